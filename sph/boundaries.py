@@ -1,0 +1,103 @@
+"""Boundary particles: mirror ghosts and the paper's phantom layers.
+
+Each ghost g carries an affine rule u_g = scale_g * u[source_g] + offset_g, applied at
+every stage, so ghosts follow the real particles exactly and the boundary can be folded
+into the assembled operator (``sph.assembly``).
+
+* ``mirror``: the image of a real particle across a side at distance d from it.
+  Dirichlet u = v: antisymmetric image u_g = 2 v - u_s (the interpolant through the wall
+  value); Neumann -k du/dn = q: symmetric image with the flux term u_g = u_s - 2 d q / k_s.
+  Edges and corners come from reflecting the ghosts of earlier axes again (repeated
+  reflection), so the rules compose.
+* ``phantom``: the lattice continued beyond each side, fixed particles holding the wall
+  value (paper section III); in a corner, the mean of the adjacent walls' values.
+
+Ghost layers reach as far as the kernel support (``reach`` = support radius) unless the
+spec fixes the number of layers (reach = layers * dx).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SpecError
+from .particles import Particles, lattice_points
+from .spec import Problem, sides_of
+
+
+@dataclass(frozen=True)
+class Ghosts:
+    """Ghost positions and their affine rule u_g = scale * u[source] + offset."""
+
+    x: np.ndarray
+    source: np.ndarray
+    scale: np.ndarray
+    offset: np.ndarray
+
+    def values(self, u: np.ndarray) -> np.ndarray:
+        return self.scale * u[self.source] + self.offset
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+
+def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
+                  conductivity: np.ndarray) -> Ghosts:
+    """Images of the particles within ``reach`` of each side, by repeated reflection."""
+    x, source = particles.x, np.arange(len(particles.x))
+    scale, offset = np.ones(len(x)), np.zeros(len(x))
+    n_real = len(x)
+    for axis, (lo, hi) in enumerate(problem.domain):
+        if reach > hi - lo:
+            raise SpecError("nx", f"the kernel support ({reach:g}) is wider than the domain "
+                                  f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor")
+        new = []
+        for side, wall, sign in ((sides_of(problem.dim)[2 * axis], lo, 1.0),
+                                 (sides_of(problem.dim)[2 * axis + 1], hi, -1.0)):
+            d = sign * (x[:, axis] - wall)
+            near = np.flatnonzero((d >= 0) & (d < reach))
+            bc = problem.boundary[side]
+            image = x[near].copy()
+            image[:, axis] = 2 * wall - image[:, axis]
+            if bc.type == "dirichlet":
+                rule = (-scale[near], 2 * bc.value - offset[near])
+            else:
+                k = conductivity[source[near]]
+                rule = (scale[near], offset[near] - 2 * d[near] * bc.flux / k)
+            new.append((image, source[near], *rule))
+        for image, src, s, o in new:
+            x, source = np.vstack([x, image]), np.concatenate([source, src])
+            scale, offset = np.concatenate([scale, s]), np.concatenate([offset, o])
+    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], offset=offset[n_real:])
+
+
+def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghosts:
+    """Fixed lattice particles in ``layers`` rows beyond every side, holding the wall value."""
+    shape, dx = particles.shape, particles.dx
+    lo = np.array([lo for lo, _ in problem.domain])
+    index = lattice_points(np.zeros(problem.dim), 1.0, [(-layers, n + layers) for n in shape]) - 0.5
+    below, above = index < 0, index >= np.array(shape)
+    outside = np.any(below | above, axis=1)
+    index, below, above = index[outside], below[outside], above[outside]
+    sides = sides_of(problem.dim)
+    value_sum = np.zeros(len(index))
+    for axis in range(problem.dim):
+        value_sum += below[:, axis] * problem.boundary[sides[2 * axis]].value
+        value_sum += above[:, axis] * problem.boundary[sides[2 * axis + 1]].value
+    n_walls = (below | above).sum(axis=1)
+    nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
+    source = np.ravel_multi_index(tuple(nearest.T), shape)
+    return Ghosts(x=lo + (index + 0.5) * dx, source=source,
+                  scale=np.zeros(len(index)), offset=value_sum / n_walls)
+
+
+def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radius: float,
+                layers: int | None, conductivity: np.ndarray) -> Ghosts:
+    """The ghosts of ``kind`` (mirror or phantom) covering ``support_radius``, or ``layers``."""
+    if layers is None:
+        layers = int(np.ceil(support_radius / particles.dx - 1e-12))
+    if kind == "mirror":
+        return mirror_ghosts(problem, particles, min(layers * particles.dx, support_radius), conductivity)
+    return phantom_ghosts(problem, particles, layers)

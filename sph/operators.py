@@ -1,0 +1,137 @@
+"""SPH discretisations of the conduction term (1 / (rho C)) div(k grad u).
+
+Every operator is a small named unit in ``OPERATORS``: given the fixed pair geometry it
+returns the linear map du_i/dt = diag_i u_i + sum_j w_ij u_j (j over real and ghost
+particles), with V_j = m_j / rho_j the particle volume and lambda_i = k_i / (rho_i C_i).
+Particles do not move, so this map is built once per run (``sph.assembly``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .kernels import Kernel
+
+
+@dataclass(frozen=True)
+class Pairs:
+    """Neighbour pairs (row i real, col j real-or-ghost) with x_ij = x_i - x_j, r_ij."""
+
+    row: np.ndarray
+    col: np.ndarray
+    xij: np.ndarray
+    r: np.ndarray
+    n_real: int
+    volume: np.ndarray          # V_j of every particle, real then ghost
+    conductivity: np.ndarray    # k_j, likewise
+    density: np.ndarray
+    heat_capacity: np.ndarray
+    kernel: Kernel
+    h: float
+    dim: int
+
+    def per_row(self, values: np.ndarray) -> np.ndarray:
+        """sum over j of values_ij, per real particle i."""
+        return np.bincount(self.row, weights=values, minlength=self.n_real)
+
+
+Operator = Callable[[Pairs], tuple[np.ndarray, np.ndarray]]
+OPERATORS: dict[str, Operator] = {}
+
+
+def register(name: str):
+    def add(func: Operator) -> Operator:
+        OPERATORS[name] = func
+        return func
+    return add
+
+
+def _lam(p: Pairs) -> np.ndarray:
+    n = p.n_real
+    return p.conductivity[:n] / (p.density[:n] * p.heat_capacity[:n])
+
+
+@register("laplace_naive")
+def laplace_naive(p: Pairs):
+    """Eq. (20)/(26): du_i/dt = lambda_i sum_j V_j u_j Laplacian(W_ij), self term j = i included."""
+    lam = _lam(p)
+    w = lam[p.row] * p.volume[p.col] * p.kernel.laplacian(p.r, p.h, p.dim)
+    self_term = p.kernel.laplacian(np.zeros(1), p.h, p.dim)[0]
+    return w, lam * p.volume[: p.n_real] * self_term
+
+
+@register("laplace")
+def laplace(p: Pairs):
+    """Eq. (22)/(28): du_i/dt = lambda_i sum_j m_j / rho_ij (u_j - u_i) Laplacian(W_ij),
+    with the harmonic-mean density rho_ij = 2 rho_i rho_j / (rho_i + rho_j), m_j = rho_j V_j."""
+    lam, rho = _lam(p), p.density
+    ratio = (rho[p.row] + rho[p.col]) / (2 * rho[p.row])  # m_j / rho_ij / V_j
+    w = lam[p.row] * p.volume[p.col] * ratio * p.kernel.laplacian(p.r, p.h, p.dim)
+    return w, -p.per_row(w)
+
+
+@register("gradient")
+def gradient(p: Pairs):
+    """Eq. (30) in the Brookshaw (1985) / Cleary & Monaghan (1999) form (SPEC section 4):
+
+    du_i/dt = 1/C_i sum_j 4 m_j / (rho_i rho_j) k_i k_j / (k_i + k_j) (u_i - u_j)
+              x_ij . grad_i W_ij / (r_ij^2 + eta^2),   eta = 0.1 h,
+    where x_ij . grad_i W_ij = r_ij dW/dr.
+    """
+    k, rho, C = p.conductivity, p.density, p.heat_capacity
+    i, j = p.row, p.col
+    k_mean = k[i] * k[j] / (k[i] + k[j])
+    eta2 = (0.1 * p.h) ** 2
+    w = (4 * p.volume[j] / (rho[i] * C[i]) * k_mean
+         * (-p.r * p.kernel.dw(p.r, p.h, p.dim)) / (p.r ** 2 + eta2))
+    return w, -p.per_row(w)
+
+
+def _sym_components(dim: int) -> list[tuple[int, int]]:
+    return [(a, b) for a in range(dim) for b in range(a, dim)]
+
+
+@register("corrected")
+def corrected(p: Pairs):
+    """A consistent Laplacian exact for quadratic fields on any particle set, in the spirit of
+    Fatehi & Manzari (2011, Comput. Math. Appl. 61, 482), built from a corrected gradient.
+
+    With x_ji = x_j - x_i, u_ji = u_j - u_i and psi_ij = dW/dr x_ji / r:
+    1. corrected gradient (Bonet & Lok 1999): g_i = sum_j V_j u_ji B_i^-1 psi_ij,
+       B_i = sum_j V_j psi_ij x_ji^T, exact for linear u;
+    2. Hessian fit: sum_j V_j (u_ji - x_ji . g_i) phi_ij = M_i : H_i with the weights
+       phi_ij = F_ij e_ji e_ji^T, F_ij = -dW/dr / r; M_i is the same sum for the quadratics,
+       so H_i is exact for quadratic u;
+    3. div(k grad u)_i = k_i tr(H_i) + grad k_i . g_i, divided by rho_i C_i.
+    The result is linear in u_ji, so it stays a fixed sparse map; it is not symmetric, so it
+    conserves heat only to truncation error.
+    """
+    i, n = p.row, p.n_real
+    d = p.dim
+    xji = -p.xij
+    dw = p.kernel.dw(p.r, p.h, p.dim)
+    V = p.volume[p.col]
+    psi = (dw / p.r)[:, None] * xji
+    B = np.stack([np.stack([p.per_row(V * psi[:, a] * xji[:, b]) for b in range(d)], -1)
+                  for a in range(d)], -2)
+    G = np.einsum("nab,nb->na", np.linalg.inv(B)[i], psi)  # gradient weights: g_i = sum V u_ji G_ij
+    comps = _sym_components(d)
+    e = xji / p.r[:, None]
+    F = -dw / p.r
+    phi = np.stack([F * e[:, a] * e[:, b] for a, b in comps], -1)            # (nnz, m)
+    quad = np.stack([xji[:, a] * xji[:, b] * (0.5 if a == b else 1.0) for a, b in comps], -1)
+    T = np.stack([np.stack([p.per_row(V * phi[:, q] * xji[:, a]) for a in range(d)], -1)
+                  for q in range(len(comps))], -2)                            # (n, m, d)
+    resid = phi - np.einsum("nqa,na->nq", T[i], G)                            # phi_ij - T_i G_ij
+    M = np.stack([np.stack([p.per_row(V * resid[:, q] * quad[:, s]) for s in range(len(comps))], -1)
+                  for q in range(len(comps))], -2)                            # (n, m, m)
+    trace = np.array([1.0 if a == b else 0.0 for a, b in comps])
+    y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(trace, (n, len(comps)))[..., None])[..., 0]
+    k = p.conductivity
+    grad_k = np.stack([p.per_row(V * (k[p.col] - k[i]) * G[:, a]) for a in range(d)], -1)
+    w = V * (k[i] * np.einsum("nq,nq->n", y[i], resid) + np.einsum("na,na->n", grad_k[i], G))
+    w /= (p.density[i] * p.heat_capacity[i])
+    return w, -p.per_row(w)

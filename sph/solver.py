@@ -1,0 +1,151 @@
+"""One SPH heat-conduction run: particles, ghosts, neighbours, the fixed operator, time loop.
+
+Particles do not move (a solid at rest), so positions, neighbour lists and kernel weights
+are computed once and the run reduces to du/dt = A u + b (``sph.assembly``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import platform
+import time
+from importlib.metadata import PackageNotFoundError, version
+
+import numpy as np
+
+from .assembly import LinearSystem, fold_ghosts
+from .boundaries import Ghosts, make_ghosts
+from .integrators import INTEGRATORS
+from .kernels import get_kernel
+from .neighbours import neighbour_lists
+from .operators import OPERATORS, Pairs
+from .particles import Particles, make_particles
+from .result import Result
+from .spec import RunSpec, parse_spec
+from .stability import rightmost_real_part, spectral_radius
+
+log = logging.getLogger(__name__)
+
+GROWTH_LIMIT = 1e6  # |u| beyond this many times the data's scale counts as divergence
+PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
+
+
+def _versions() -> dict:
+    out = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def spec_hash(mapping: dict) -> str:
+    return hashlib.sha256(json.dumps(mapping, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
+    """Particles, ghosts, and the assembled du/dt = A u + b; also the neighbour-pair count."""
+    problem, method = spec.problem, spec.method
+    kernel = get_kernel(method.kernel)
+    particles = make_particles(problem, method.nx, method.jitter, method.seed)
+    h = method.h_factor * particles.dx
+    radius = kernel.support * h
+    k, rho, C = problem.material(particles.x)
+    ghosts = make_ghosts(problem, particles, method.ghosts, radius, method.ghost_layers, k)
+    sources = np.vstack([particles.x, ghosts.x])
+    indptr, col = neighbour_lists(particles.x, sources, radius)
+    row = np.repeat(np.arange(len(particles.x)), np.diff(indptr))
+    xij = particles.x[row] - sources[col]
+    extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
+    pairs = Pairs(row=row, col=col, xij=xij, r=np.sqrt((xij ** 2).sum(axis=1)),
+                  n_real=len(particles.x), volume=extend(particles.volume),
+                  conductivity=extend(k), density=extend(rho), heat_capacity=extend(C),
+                  kernel=kernel, h=h, dim=problem.dim)
+    w, diag = OPERATORS[method.operator](pairs)
+    system = fold_ghosts(row, col, w, diag, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset)
+    return particles, ghosts, system, len(row)
+
+
+def _schedule(t_end: float, dt: float, output_times) -> tuple[int, float, np.ndarray]:
+    """Steps, the step that lands exactly on t_end, and the step index of each snapshot."""
+    steps = max(1, math.ceil(t_end / dt * (1 - 1e-12)))
+    dt_used = t_end / steps
+    wanted = sorted(set(output_times) | {t_end})
+    at = np.unique(np.rint(np.array(wanted) / dt_used).astype(np.int64))
+    return steps, dt_used, at
+
+
+def run(spec) -> Result:
+    """Run one simulation from a spec mapping (SPEC section 1) or a parsed RunSpec."""
+    started = time.perf_counter()
+    spec = parse_spec(spec)
+    problem, method = spec.problem, spec.method
+    integrator = INTEGRATORS[method.integrator]
+    particles, ghosts, system, n_pairs = build_system(spec)
+    u = problem.initial_values(particles.x)
+    build_s = time.perf_counter() - started
+
+    rho_A = spectral_radius(system.A)
+    growth = rightmost_real_part(system.A)
+    dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
+    dt = method.dt if method.dt is not None else method.dt_safety * dt_limit
+    if not math.isfinite(dt):
+        dt = spec.t_end / 100  # crank_nicolson with auto dt: 100 steps
+    status, message = "ok", ""
+    if growth > 1e-6 * rho_A:
+        status = "operator_unstable"
+        message = f"operator has a growing eigenmode, max Re(lambda) = {growth:.3e}"
+    t_end = spec.t_end
+    steps, dt_used, snap_steps = _schedule(t_end, dt, problem.output_times)
+    snapshots = np.full((len(snap_steps), len(u)), np.nan)
+    failed_step = None
+    if dt_used > dt_limit * (1 + 1e-9):
+        status = "dt_above_limit"
+        message = f"dt = {dt_used:.4g} is above the stability limit {dt_limit:.4g} of {method.integrator}"
+    else:
+        scale = GROWTH_LIMIT * max(np.abs(u).max(), np.abs(system.b).max() * dt_used, 1e-300)
+        stepper = integrator.stepper(system, dt_used)
+        next_snap = 0
+        if snap_steps[0] == 0:
+            snapshots[0] = u
+            next_snap = 1
+        for n in range(1, steps + 1):
+            stepper.step(u)
+            if not np.isfinite(u).all() or np.abs(u).max() > scale:
+                status, failed_step = "diverged", n
+                message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})"
+                break
+            if next_snap < len(snap_steps) and snap_steps[next_snap] == n:
+                snapshots[next_snap] = u
+                next_snap += 1
+    if message:
+        log.warning(message)
+    wall = time.perf_counter() - started
+    meta = {
+        "spec": spec.mapping,
+        "spec_hash": spec_hash(spec.mapping),
+        "versions": _versions(),
+        "dt": dt_used,
+        "dt_requested": method.dt,
+        "dt_limit": dt_limit,
+        "spectral_radius": rho_A,
+        "max_real_eigenvalue": growth,
+        "steps": steps,
+        "t_end": t_end,
+        "n_particles": len(u),
+        "n_ghosts": len(ghosts),
+        "n_pairs": n_pairs,
+        "dx": particles.dx,
+        "h": method.h_factor * particles.dx,
+        "failed_step": failed_step,
+        "message": message,
+        "build_s": build_s,
+        "wall_s": wall,
+    }
+    final = u if status == "diverged" else snapshots[-1]
+    return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=snap_steps * dt_used,
+                  snapshots=snapshots, status=status, meta=meta)
