@@ -29,7 +29,7 @@ from .stability import rightmost_real_part, spectral_radius
 
 log = logging.getLogger(__name__)
 
-GROWTH_LIMIT = 1e6  # |u| beyond this many times the data's scale counts as divergence
+GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: diverged
 PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
 
 
@@ -70,6 +70,19 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     return particles, ghosts, system, len(row)
 
 
+def max_principle_bound(problem, u0: np.ndarray, t_end: float) -> float:
+    """A bound on |u| for the exact solution: max(|u0|, |wall values|) by the maximum
+    principle, plus for flux sides q L / k (steady offset) times (1 + lambda t / L^2)."""
+    bound = max(np.abs(u0).max(), max(abs(b.value) for b in problem.boundary.values()))
+    flux = max(abs(b.flux) for b in problem.boundary.values())
+    if flux:
+        if problem.lam is None:
+            return np.inf  # heterogeneous material with a flux: only non-finite values count
+        length = problem.lengths.max()
+        bound += flux * length / problem.conductivity.constant * (1 + problem.lam * t_end / length ** 2)
+    return max(bound, 1e-300)
+
+
 def _schedule(t_end: float, dt: float, output_times) -> tuple[int, float, np.ndarray]:
     """Steps, the step that lands exactly on t_end, and the step index of each snapshot."""
     steps = max(1, math.ceil(t_end / dt * (1 - 1e-12)))
@@ -107,7 +120,7 @@ def run(spec) -> Result:
         status = "dt_above_limit"
         message = f"dt = {dt_used:.4g} is above the stability limit {dt_limit:.4g} of {method.integrator}"
     else:
-        scale = GROWTH_LIMIT * max(np.abs(u).max(), np.abs(system.b).max() * dt_used, 1e-300)
+        scale = GROWTH_LIMIT * max_principle_bound(problem, u, t_end)
         stepper = integrator.stepper(system, dt_used)
         next_snap = 0
         if snap_steps[0] == 0:

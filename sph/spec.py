@@ -348,6 +348,9 @@ def _method(values: Mapping, dim: int) -> Method:
 
 
 def _check_consistency(problem: Problem, method: Method) -> None:
+    from .particles import lattice_shape
+
+    lattice_shape(problem, method.nx)
     if method.jitter >= 0.5:
         raise SpecError("jitter", f"must be < 0.5 (a fraction of dx), got {method.jitter:g}")
     if problem.t_end is not None and method.steps is not None:

@@ -35,8 +35,8 @@ def spectral_radius(A: sp.csr_matrix) -> float:
     if A.shape[0] <= DENSE_LIMIT:
         return float(np.abs(np.linalg.eigvals(A.toarray())).max())
     try:
-        value = spla.eigs(A, k=1, which="LM", tol=1e-4, v0=_start_vector(A.shape[0]),
-                          maxiter=3000, return_eigenvectors=False)
+        value = spla.eigs(A, k=1, which="LM", tol=1e-3, ncv=min(A.shape[0], 40),
+                          v0=_start_vector(A.shape[0]), maxiter=3000, return_eigenvectors=False)
         return float(min(np.abs(value).max() * (1 + 1e-3), bound))
     except spla.ArpackNoConvergence:
         return bound

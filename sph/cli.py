@@ -1,0 +1,145 @@
+"""Command line: ``python -m sph run spec.yaml [-o out.npz] [--set key=value ...]``.
+
+Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user error
+(bad spec, unreadable file); user errors print one line, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .errors import SpecError
+from .spec import set_key
+
+EXAMPLE = """example:
+  python -m sph run spec.yaml --set nx=80 --set operator=laplace -o plate.npz
+
+spec.yaml (SPEC section 1):
+  dim: 2
+  domain: [[0, 2], [0, 2]]
+  diffusivity: 1.0
+  initial: 1
+  boundary: {default: {type: dirichlet, value: 0}}
+  t_end: 0.05
+  nx: 40
+  operator: gradient
+  ghosts: phantom
+  dt: 5.0e-5
+"""
+
+
+def load_spec(path: str, overrides: list[str]) -> dict:
+    """Read a YAML/JSON spec and apply ``key=value`` overrides (values parsed as YAML)."""
+    try:
+        spec = yaml.safe_load(Path(path).read_text())
+    except OSError as err:
+        raise SpecError("spec", f"cannot read {path}: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise SpecError("spec", f"{path} is not valid YAML: {err}") from None
+    if not isinstance(spec, dict):
+        raise SpecError("spec", f"{path} must hold a mapping of spec keys")
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SpecError("--set", f"expected key=value, got {item!r}")
+        try:
+            parsed = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise SpecError(key, f"cannot parse value {value!r}") from None
+        spec = set_key(spec, key.strip(), parsed)
+    return spec
+
+
+def exact_error(result) -> float | None:
+    """Relative L2 error against the analytic series, when the problem has one."""
+    try:
+        from reference import solve
+        from analysis.norms import error_norms
+    except ImportError:
+        return None
+    try:
+        exact = solve(result.meta["spec"], result.x, [result.meta["t_end"]], "analytic").u[0]
+    except SpecError:
+        return None
+    return error_norms(result.u, exact, result.volume)["l2_rel"]
+
+
+def summary(result) -> str:
+    m = result.meta
+    lines = [
+        f"status      {result.status}" + (f"  ({m['message']})" if m["message"] else ""),
+        f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  neighbour pairs {m['n_pairs']}",
+        f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  steps {m['steps']}",
+        f"wall time   {m['wall_s']:.3f} s",
+    ]
+    if result.ok:
+        err = exact_error(result)
+        if err is not None:
+            lines.append(f"l2_rel err  {err:.3e}  against the analytic solution")
+    return "\n".join(lines)
+
+
+def cmd_run(args) -> int:
+    from .solver import run
+
+    spec = load_spec(args.spec, args.set)
+    result = run(spec)
+    if args.output:
+        result.save(args.output)
+    if not args.quiet:
+        print(summary(result))
+    return 0 if result.ok else 1
+
+
+def cmd_list(args) -> int:
+    from .integrators import INTEGRATORS
+    from .kernels import KERNELS
+    from .operators import OPERATORS
+    from .spec import BOUNDARY_TYPES, GHOSTS
+
+    print("kernels:     ", ", ".join(KERNELS))
+    print("operators:   ", ", ".join(OPERATORS))
+    print("integrators: ", ", ".join(INTEGRATORS))
+    print("ghosts:      ", ", ".join(GHOSTS))
+    print("boundaries:  ", ", ".join(BOUNDARY_TYPES))
+    catalogue = Path(__file__).resolve().parent.parent / "config" / "problems.yaml"
+    if catalogue.exists():
+        problems = yaml.safe_load(catalogue.read_text()) or {}
+        print("problems:")
+        for name, problem in problems.items():
+            print(f"  {name:18s} {problem.get('description', '')}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(prog="python -m sph", description="SPH heat-conduction runs",
+                                  epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = top.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run one simulation from a spec file", epilog=EXAMPLE,
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("spec", help="YAML or JSON run spec")
+    run.add_argument("-o", "--output", help="write the Result to this .npz")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a spec key (dotted for nested, e.g. boundary.default.value=1)")
+    run.add_argument("-q", "--quiet", action="store_true", help="print nothing")
+    run.set_defaults(func=cmd_run)
+    lst = sub.add_parser("list", help="kernels, operators, integrators, boundaries, problems")
+    lst.set_defaults(func=cmd_list)
+    return top
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    logging.basicConfig(level=logging.ERROR if getattr(args, "quiet", False) else logging.WARNING,
+                        format="%(levelname)s: %(message)s")
+    try:
+        return args.func(args)
+    except SpecError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2

@@ -1,0 +1,29 @@
+"""Small spec builders shared by the solver tests."""
+
+import numpy as np
+
+DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
+INSULATED = {"default": {"type": "neumann", "flux": 0}}
+
+
+def sine_mode(dim: int, nx: int, t_end: float = 0.02, **method) -> dict:
+    """u = prod sin(pi x_a) on the unit box, Dirichlet 0, lambda = 1."""
+    spec = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
+                initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
+                boundary=DIRICHLET0, t_end=t_end, nx=nx, integrator="rk4")
+    spec.update(method)
+    return spec
+
+
+def sine_mode_exact(x: np.ndarray, t: float) -> np.ndarray:
+    dim = x.shape[1]
+    return np.exp(-dim * np.pi ** 2 * t) * np.prod(np.sin(np.pi * x), axis=1)
+
+
+def l2(result, exact) -> float:
+    return float(np.sqrt(np.sum(result.volume * (result.u - exact) ** 2)))
+
+
+def observed_order(nxs, errors) -> float:
+    """Least-squares slope of -log(error) against log(nx)."""
+    return float(-np.polyfit(np.log(nxs), np.log(errors), 1)[0])

@@ -1,0 +1,55 @@
+"""The command line: summary, exit codes, overrides, user errors without a traceback."""
+
+import subprocess
+import sys
+
+import numpy as np
+import yaml
+
+import sph
+
+from helpers import sine_mode
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "sph", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_run_prints_summary_and_writes_result(tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(sine_mode(2, 8)))
+    out = tmp_path / "out.npz"
+    proc = cli("run", str(spec), "-o", str(out), "--set", "nx=10", "--set", "operator=corrected")
+    assert proc.returncode == 0, proc.stderr
+    assert "status      ok" in proc.stdout and "particles   100" in proc.stdout
+    result = sph.Result.load(out)
+    assert result.meta["spec"]["operator"] == "corrected" and len(result.u) == 100
+    assert np.all(np.isfinite(result.u))
+
+
+def test_non_ok_status_exits_1(tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump({**sine_mode(2, 20), "dt": 2e-3, "integrator": "euler"}))
+    proc = cli("run", str(spec), "-q")
+    assert proc.returncode == 1 and proc.stdout == ""
+
+
+def test_user_errors_exit_2_without_traceback(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("dim: [2\n")
+    for args in (("run", str(bad)), ("run", str(tmp_path / "missing.yaml")),
+                 ("run", str(bad).replace("bad", "x"), "--set", "nx")):
+        proc = cli(*args)
+        assert proc.returncode == 2
+        assert "Traceback" not in proc.stderr and proc.stderr.startswith("error:")
+    good = tmp_path / "good.yaml"
+    good.write_text(yaml.safe_dump(sine_mode(2, 8)))
+    proc = cli("run", str(good), "--set", "initial=__import__('os').getcwd()")
+    assert proc.returncode == 2 and "initial" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_list_names_the_registries():
+    proc = cli("list")
+    assert proc.returncode == 0
+    for name in ("cubic_spline", "muller", "corrected", "crank_nicolson", "phantom", "neumann"):
+        assert name in proc.stdout

@@ -1,0 +1,88 @@
+"""The solver's invariants: heat conservation, reproducibility, statuses, round trips."""
+
+import numpy as np
+import pytest
+
+import sph
+from sph.result import Result
+
+from helpers import INSULATED, sine_mode
+
+
+def insulated_box(dim, **method):
+    spec = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
+                initial="1 + " + "*".join(f"cos(3*{a})" for a in "xyz"[:dim]) + " + 0.5*x*x",
+                boundary=INSULATED, t_end=0.01, nx={1: 40, 2: 16, 3: 8}[dim], jitter=0.1, seed=7)
+    spec.update(method)
+    return spec
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("operator", ["laplace", "gradient"])
+def test_symmetric_operators_keep_the_total_heat(dim, operator):
+    spec = insulated_box(dim, operator=operator, output_times=[0.0])
+    if operator == "laplace" and dim > 1:
+        spec["kernel"] = "muller"  # the cubic-spline Laplace form is unstable there
+        spec["h_factor"] = 2.4
+    result = sph.run(spec)
+    assert result.status == "ok"
+    heat0, heat = (result.volume * result.snapshots[0]).sum(), (result.volume * result.u).sum()
+    assert abs(heat - heat0) <= 1e-10 * abs(heat0)
+    assert np.abs(result.u - result.snapshots[0]).max() > 1e-2  # and heat did move
+
+
+def test_same_spec_gives_bitwise_identical_results():
+    spec = insulated_box(2, operator="corrected", integrator="rk4")
+    a, b = sph.run(spec), sph.run(dict(spec))
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
+    assert np.array_equal(a.snapshots, b.snapshots, equal_nan=True)
+    c = sph.run({**spec, "seed": 8})
+    assert not np.array_equal(a.x, c.x)
+
+
+def test_save_load_round_trip(tmp_path):
+    result = sph.run(sine_mode(2, 8, output_times=[0.01]))
+    path = result.save(tmp_path / "run.npz")
+    back = Result.load(path)
+    for name in ("x", "u", "volume", "times", "snapshots"):
+        assert np.array_equal(getattr(back, name), getattr(result, name))
+    assert back.status == result.status and back.meta == result.meta
+    assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]  # no temporary left behind
+
+
+def test_meta_is_complete():
+    result = sph.run(sine_mode(2, 8))
+    meta = result.meta
+    assert meta["spec"]["kernel"] == "cubic_spline"  # defaults filled in
+    assert meta["n_particles"] == 64 and meta["n_ghosts"] > 0 and meta["n_pairs"] > 0
+    assert meta["steps"] * meta["dt"] == pytest.approx(0.02)
+    assert meta["versions"]["numpy"] == np.__version__
+    assert list(result.times) == [pytest.approx(0.02)]
+
+
+def test_dt_above_the_limit_does_not_run():
+    result = sph.run(sine_mode(2, 20, dt=2e-3, integrator="euler"))
+    assert result.status == "dt_above_limit"
+    assert f"{result.meta['dt_limit']:.4g}" in result.meta["message"]
+    assert np.all(np.isnan(result.u))
+
+
+def test_auto_dt_is_inside_the_limit():
+    result = sph.run(sine_mode(2, 20, integrator="euler"))
+    assert result.status == "ok"
+    assert result.meta["dt"] <= 0.9 * result.meta["dt_limit"] * (1 + 1e-12)
+
+
+def test_divergence_is_reported_with_its_step():
+    # eq. (24) as printed has a parasitic root of modulus > 1: it blows up given time
+    result = sph.run(sine_mode(1, 50, t_end=2.0, integrator="as_printed", dt=2e-4))
+    assert result.status == "diverged"
+    step = result.meta["failed_step"]
+    assert 0 < step < result.meta["steps"] and f"step {step}" in result.meta["message"]
+
+
+def test_growing_eigenmodes_are_flagged():
+    # the cubic-spline Laplace form has negative weights for q < 1: growing modes in 3D
+    result = sph.run(sine_mode(3, 8, operator="laplace"))
+    assert result.status == "operator_unstable"
+    assert result.meta["max_real_eigenvalue"] > 0
