@@ -120,17 +120,29 @@ class RK4(Stepper):
 
 class CrankNicolson(Stepper):
     """Implicit trapezoidal rule, order 2, A-stable:
-    (I - dt/2 A) u^{n+1} = (I + dt/2 A) u^n + dt b, with (I - dt/2 A) factorised once (SuperLU)."""
+    (I - dt/2 A) u^{n+1} = (I + dt/2 A) u^n + dt b, with (I - dt/2 A) factorised once (SuperLU).
+
+    Rannacher (1984) start: the first two steps are each two backward-Euler half steps,
+    (I - dt/2 A) u^{n+1/2} = u^n + dt/2 b, which use the same factorisation and damp the
+    stiff modes of non-smooth data (which plain CN, amplification -> -1, leaves ringing)
+    without losing second order."""
+
+    STARTUP_STEPS = 2
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
         eye = sp.identity(system.n, format="csc")
         self.lu = spla.splu((eye - 0.5 * dt * system.A).tocsc())
         self.k1 = np.empty(system.n)
+        self.taken = 0
 
     def step(self, u):
-        rhs = u + 0.5 * self.dt * (self.rate(u, self.k1) + self._b)
-        u[:] = self.lu.solve(rhs)
+        if self.taken < self.STARTUP_STEPS:
+            for _ in range(2):
+                u[:] = self.lu.solve(u + 0.5 * self.dt * self._b)
+        else:
+            u[:] = self.lu.solve(u + 0.5 * self.dt * (self.rate(u, self.k1) + self._b))
+        self.taken += 1
         return u
 
 

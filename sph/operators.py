@@ -105,9 +105,12 @@ def corrected(p: Pairs):
     2. Hessian fit: sum_j V_j (u_ji - x_ji . g_i) phi_ij = M_i : H_i with the weights
        phi_ij = F_ij e_ji e_ji^T, F_ij = -dW/dr / r; M_i is the same sum for the quadratics,
        so H_i is exact for quadratic u;
-    3. div(k grad u)_i = k_i tr(H_i) + grad k_i . g_i, divided by rho_i C_i.
-    The result is linear in u_ji, so it stays a fixed sparse map; it is not symmetric, so it
-    conserves heat only to truncation error.
+    3. tr(H_i) = sum_j c_ij u_ji is linear in u_ji; since the c_ij reproduce tr(H) for every
+       quadratic, sum_j c_ij x_ji x_ji^T = 2 I, and with the pairwise harmonic mean
+       k_ij = 2 k_i k_j / (k_i + k_j) = k_i + x_ji . grad k / 2 + O(r^2),
+       div(k grad u)_i = sum_j c_ij k_ij u_ji + O(h), exact for constant k; divided by rho_i C_i. The harmonic mean keeps the flux right across a jump in k.
+    The map is fixed and sparse; it is not symmetric, so it conserves heat only to
+    truncation error.
     """
     i, n = p.row, p.n_real
     d = p.dim
@@ -131,7 +134,6 @@ def corrected(p: Pairs):
     trace = np.array([1.0 if a == b else 0.0 for a, b in comps])
     y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(trace, (n, len(comps)))[..., None])[..., 0]
     k = p.conductivity
-    grad_k = np.stack([p.per_row(V * (k[p.col] - k[i]) * G[:, a]) for a in range(d)], -1)
-    w = V * (k[i] * np.einsum("nq,nq->n", y[i], resid) + np.einsum("na,na->n", grad_k[i], G))
-    w /= (p.density[i] * p.heat_capacity[i])
+    k_pair = 2 * k[i] * k[p.col] / (k[i] + k[p.col])
+    w = V * np.einsum("nq,nq->n", y[i], resid) * k_pair / (p.density[i] * p.heat_capacity[i])
     return w, -p.per_row(w)
