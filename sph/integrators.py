@@ -13,32 +13,28 @@ from typing import Callable
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import njit, prange
-
+from . import sparse
 from .assembly import LinearSystem
 
 
-@njit(cache=True, parallel=True)
-def csr_affine(indptr, indices, data, u, b, out):
-    """out = A u + b for CSR A: one gather per row, the whole per-step work."""
-    for i in prange(len(out)):
-        acc = b[i]
-        for k in range(indptr[i], indptr[i + 1]):
-            acc += data[k] * u[indices[k]]
-        out[i] = acc
-
-
 class Stepper:
-    """Base of the steppers: ``step(u)`` advances u in place by dt; ``rate`` evaluates D(u)."""
+    """Base of the steppers: ``step(u)`` advances u in place by dt. Stage passes are the
+    fused CSR kernels of ``sph.sparse``: ``stage(v, acc, nxt, a, c)`` sets k = A v + b,
+    acc += c k and (unless nxt is None) nxt = u + a k."""
 
     def __init__(self, system: LinearSystem, dt: float):
         A = system.A
-        self.system, self.dt = system, dt
-        self._csr = (A.indptr.astype(np.int64), A.indices.astype(np.int64), A.data)
-        self._b = system.b
+        self.system, self.dt, self.n = system, dt, system.n
+        self._csr = (*sparse.csr_arrays(A), system.b)
+        threads = sparse.threaded(A.nnz)
+        self._stage, self._rate = sparse.STAGE[threads], sparse.RATE[threads]
+        self.u0 = None  # the u of the step being taken (stage base)
 
-    def rate(self, u: np.ndarray, out: np.ndarray) -> np.ndarray:
-        csr_affine(*self._csr, u, self._b, out)
+    def stage(self, v, acc, nxt, a, c):
+        self._stage(*self._csr, v, self.u0, acc, acc if nxt is None else nxt, a, c, nxt is not None)
+
+    def rate(self, v, out):
+        self._rate(*self._csr, v, out)
         return out
 
 
@@ -47,10 +43,13 @@ class Euler(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        self.k1 = np.empty(system.n)
+        self.acc = np.empty(self.n)
 
     def step(self, u):
-        u += self.dt * self.rate(u, self.k1)
+        self.u0 = u
+        self.acc[:] = u
+        self.stage(u, self.acc, None, 0.0, self.dt)
+        u[:] = self.acc
         return u
 
 
@@ -60,15 +59,14 @@ class Heun(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        self.k1, self.k2, self.tmp = np.empty(system.n), np.empty(system.n), np.empty(system.n)
+        self.acc, self.pred = np.empty(self.n), np.empty(self.n)
 
     def step(self, u):
-        k1 = self.rate(u, self.k1)
-        np.multiply(k1, self.dt, out=self.tmp)
-        self.tmp += u
-        k2 = self.rate(self.tmp, self.k2)
-        k1 += k2
-        u += 0.5 * self.dt * k1
+        self.u0 = u
+        self.acc[:] = u
+        self.stage(u, self.acc, self.pred, self.dt, 0.5 * self.dt)
+        self.stage(self.pred, self.acc, None, 0.0, 0.5 * self.dt)
+        u[:] = self.acc
         return u
 
 
@@ -80,20 +78,18 @@ class AsPrinted(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        self.k1, self.k2, self.tmp = np.empty(system.n), np.empty(system.n), np.empty(system.n)
-        self.previous = None
+        self.previous, self.pred = None, np.empty(self.n)
 
     def step(self, u):
         if self.previous is None:
             self.previous = u.copy()
-        k1 = self.rate(u, self.k1)
-        np.multiply(k1, self.dt, out=self.tmp)
-        self.tmp += u
-        k2 = self.rate(self.tmp, self.k2)
-        k1 += k2
-        new = self.previous + 0.5 * self.dt * k1
-        self.previous[:] = u
+        self.u0 = u
+        new = self.previous  # accumulates u^{n-1} + dt/2 (D^n + D^{n+1}) in place
+        self.stage(u, new, self.pred, self.dt, 0.5 * self.dt)
+        self.stage(self.pred, new, None, 0.0, 0.5 * self.dt)
+        self.pred[:] = u  # pred is free again: it becomes u^{n-1} of the next step
         u[:] = new
+        self.previous, self.pred = self.pred, new
         return u
 
 
@@ -102,19 +98,17 @@ class RK4(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        self.k = [np.empty(system.n) for _ in range(4)]
-        self.tmp = np.empty(system.n)
+        self.acc, self.y1, self.y2 = np.empty(self.n), np.empty(self.n), np.empty(self.n)
 
     def step(self, u):
-        dt, (k1, k2, k3, k4), tmp = self.dt, self.k, self.tmp
-        self.rate(u, k1)
-        np.add(u, 0.5 * dt * k1, out=tmp)
-        self.rate(tmp, k2)
-        np.add(u, 0.5 * dt * k2, out=tmp)
-        self.rate(tmp, k3)
-        np.add(u, dt * k3, out=tmp)
-        self.rate(tmp, k4)
-        u += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        dt, acc, y1, y2 = self.dt, self.acc, self.y1, self.y2
+        self.u0 = u
+        acc[:] = u
+        self.stage(u, acc, y1, 0.5 * dt, dt / 6)
+        self.stage(y1, acc, y2, 0.5 * dt, dt / 3)
+        self.stage(y2, acc, y1, dt, dt / 3)
+        self.stage(y1, acc, None, 0.0, dt / 6)
+        u[:] = acc
         return u
 
 
@@ -139,9 +133,9 @@ class CrankNicolson(Stepper):
     def step(self, u):
         if self.taken < self.STARTUP_STEPS:
             for _ in range(2):
-                u[:] = self.lu.solve(u + 0.5 * self.dt * self._b)
+                u[:] = self.lu.solve(u + 0.5 * self.dt * self.system.b)
         else:
-            u[:] = self.lu.solve(u + 0.5 * self.dt * (self.rate(u, self.k1) + self._b))
+            u[:] = self.lu.solve(u + 0.5 * self.dt * (self.rate(u, self.k1) + self.system.b))
         self.taken += 1
         return u
 

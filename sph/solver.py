@@ -25,6 +25,7 @@ from .operators import OPERATORS, Pairs
 from .particles import Particles, make_particles
 from .result import Result
 from .spec import RunSpec, parse_spec
+from .sparse import max_abs
 from .stability import rightmost_real_part, spectral_radius
 
 log = logging.getLogger(__name__)
@@ -128,7 +129,7 @@ def run(spec) -> Result:
             next_snap = 1
         for n in range(1, steps + 1):
             stepper.step(u)
-            if not np.isfinite(u).all() or np.abs(u).max() > scale:
+            if max_abs(u) > scale:
                 status, failed_step = "diverged", n
                 message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})"
                 break
