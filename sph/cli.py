@@ -89,7 +89,7 @@ def cmd_run(args) -> int:
     from .solver import run
 
     spec = load_spec(args.spec, args.set)
-    result = run(spec)
+    result = run(spec, progress=None if not args.quiet else False)
     if args.output:
         result.save(args.output)
     if not args.quiet:

@@ -144,16 +144,17 @@ class CrankNicolson(Stepper):
 class Integrator:
     name: str
     order: int
+    stages: int  # matrix products per step
     real_axis_limit: float  # stable for dt * |lambda| <= limit on the negative real axis
     stepper: Callable[[LinearSystem, float], Stepper]
 
 
 INTEGRATORS: dict[str, Integrator] = {
     i.name: i for i in (
-        Integrator("euler", 1, 2.0, Euler),
-        Integrator("heun", 2, 2.0, Heun),
-        Integrator("as_printed", 2, 2.0, AsPrinted),
-        Integrator("rk4", 4, 2.785293563405, RK4),
-        Integrator("crank_nicolson", 2, np.inf, CrankNicolson),
+        Integrator("euler", 1, 1, 2.0, Euler),
+        Integrator("heun", 2, 2, 2.0, Heun),
+        Integrator("as_printed", 2, 2, 2.0, AsPrinted),
+        Integrator("rk4", 4, 4, 2.785293563405, RK4),
+        Integrator("crank_nicolson", 2, 2, np.inf, CrankNicolson),
     )
 }

@@ -11,6 +11,7 @@ import json
 import logging
 import math
 import platform
+import sys
 import time
 from importlib.metadata import PackageNotFoundError, version
 
@@ -93,8 +94,23 @@ def _schedule(t_end: float, dt: float, output_times) -> tuple[int, float, np.nda
     return steps, dt_used, at
 
 
-def run(spec) -> Result:
-    """Run one simulation from a spec mapping (SPEC section 1) or a parsed RunSpec."""
+def _progress(steps: int, work: float, wanted: bool | None):
+    """A tqdm bar over the steps when wanted (None: only on a terminal and for a run that
+    should take more than a couple of seconds, ``work`` pair updates at ~5e8 per second)."""
+    if wanted is None:
+        wanted = sys.stderr.isatty() and work / 5e8 > 2.0
+    if not wanted:
+        return range(1, steps + 1)
+    from tqdm import tqdm
+
+    return tqdm(range(1, steps + 1), desc="sph", unit="step", mininterval=0.5, leave=False)
+
+
+def run(spec, progress: bool | None = None) -> Result:
+    """Run one simulation from a spec mapping (SPEC section 1) or a parsed RunSpec.
+
+    ``progress``: show a progress bar (default: on a terminal, for runs of seconds or more).
+    """
     started = time.perf_counter()
     spec = parse_spec(spec)
     problem, method = spec.problem, spec.method
@@ -127,7 +143,7 @@ def run(spec) -> Result:
         if snap_steps[0] == 0:
             snapshots[0] = u
             next_snap = 1
-        for n in range(1, steps + 1):
+        for n in _progress(steps, steps * system.A.nnz * integrator.stages, progress):
             stepper.step(u)
             if max_abs(u) > scale:
                 status, failed_step = "diverged", n
