@@ -12,7 +12,6 @@ from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from . import sparse
 from .assembly import LinearSystem
 
@@ -125,8 +124,10 @@ class CrankNicolson(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
+        from scipy.sparse.linalg import splu
+
         eye = sp.identity(system.n, format="csc")
-        self.lu = spla.splu((eye - 0.5 * dt * system.A).tocsc())
+        self.lu = splu((eye - 0.5 * dt * system.A).tocsc())
         self.k1 = np.empty(system.n)
         self.taken = 0
 

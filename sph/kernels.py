@@ -7,7 +7,8 @@ because for Mueller's kernel f'' and f'/q are singular at q = 0 while their sum 
 ``Kernel`` masks everything outside the support and scales by h.
 
 The normalisation is derived, never typed in:
-sigma_d = 1 / (S_d * int_0^support f(q) q**(d-1) dq), S_1 = 2, S_2 = 2 pi, S_3 = 4 pi.
+sigma_d = 1 / (S_d * int_0^support f(q) q**(d-1) dq), S_1 = 2, S_2 = 2 pi, S_3 = 4 pi,
+by Gauss-Legendre quadrature (``_sigma``).
 Register a new kernel by decorating its profile with ``@_kernel(name, support)``.
 """
 
@@ -18,7 +19,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import quad
 
 from sph.errors import SpecError
 
@@ -58,19 +58,25 @@ class Kernel:
         return self._terms(r, h, dim, 2)
 
 
+GAUSS_POINTS = 128
+
+
 @functools.cache
 def _sigma(kernel: Kernel, dim: int) -> float:
+    """Gauss-Legendre on each polynomial piece between knots; on the first piece the
+    substitution q = b t^2 smooths the integrable singularities of Mueller's kernel at 0."""
     if dim not in _SPHERE_AREA:
         raise SpecError("dim", f"must be 1, 2 or 3, got {dim!r}")
-    moment, _ = quad(
-        lambda q: float(kernel.profile(np.asarray(q), dim)[0]) * q ** (dim - 1),
-        0.0,
-        kernel.support,
-        points=kernel.knots or None,
-        epsabs=0.0,
-        epsrel=1e-12,
-        limit=200,
-    )
+    t, w = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+    t, w = (t + 1) / 2, w / 2  # on [0, 1]
+    edges = (0.0, *kernel.knots, kernel.support)
+    moment = 0.0
+    for a, b in zip(edges[:-1], edges[1:]):
+        if a == 0.0:
+            q, jac = b * t**2, 2 * b * t
+        else:
+            q, jac = a + (b - a) * t, np.full_like(t, b - a)
+        moment += np.sum(w * jac * kernel.profile(q, dim)[0] * q ** (dim - 1))
     return 1.0 / (_SPHERE_AREA[dim] * moment)
 
 

@@ -1,7 +1,8 @@
 """Fixed-radius neighbour search with cell-linked lists (Hockney & Eastwood 1988).
 
-Sources are binned into cubic cells of side >= radius by a counting sort; each target then
-scans the 3**dim cells around its own. Cost O(N) for a bounded density; the result is a
+Sources are binned into cubic cells of side >= radius by a counting sort and copied in
+cell order, so each target scans the 3**dim cells around its own as 3**(dim-1) contiguous
+runs. Cost O(N) for a bounded density; the result is a
 CSR structure (indptr, indices) in a deterministic order (cell order, then source index).
 """
 
@@ -42,25 +43,31 @@ def _bin(sources, lo, inv_size, ncell):
 
 
 @njit(cache=True, parallel=True)
-def _scan(targets, sources, lo, inv_size, ncell, start, order, r2max, exclude_self, indptr, indices, count_only):
+def _scan(targets, sorted_sources, lo, inv_size, ncell, start, order, r2max, exclude_self,
+          indptr, indices, count_only):
+    """Count (count_only) or list the neighbours of each target; sources are read in cell
+    order from ``sorted_sources`` (contiguous per cell) and named by ``order``."""
     for i in prange(targets.shape[0]):
         c = _cell_of(targets[i], lo, inv_size, ncell)
+        t0, t1, t2 = targets[i, 0], targets[i, 1], targets[i, 2]
         k = 0 if count_only else indptr[i]
         for cx in range(max(c[0] - 1, 0), min(c[0] + 2, ncell[0])):
             for cy in range(max(c[1] - 1, 0), min(c[1] + 2, ncell[1])):
-                for cz in range(max(c[2] - 1, 0), min(c[2] + 2, ncell[2])):
-                    cell = (cx * ncell[1] + cy) * ncell[2] + cz
-                    for s in range(start[cell], start[cell + 1]):
+                base = (cx * ncell[1] + cy) * ncell[2]
+                # the z-neighbour cells of one (x, y) column are adjacent in cell order
+                first = start[base + max(c[2] - 1, 0)]
+                last = start[base + min(c[2] + 2, ncell[2])]
+                for s in range(first, last):
+                    d0 = t0 - sorted_sources[s, 0]
+                    d1 = t1 - sorted_sources[s, 1]
+                    d2 = t2 - sorted_sources[s, 2]
+                    if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
                         j = order[s]
                         if exclude_self and j == i:
                             continue
-                        d0 = targets[i, 0] - sources[j, 0]
-                        d1 = targets[i, 1] - sources[j, 1]
-                        d2 = targets[i, 2] - sources[j, 2]
-                        if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
-                            if not count_only:
-                                indices[k] = j
-                            k += 1
+                        if not count_only:
+                            indices[k] = j
+                        k += 1
         if count_only:
             indptr[i + 1] = k
 
@@ -88,10 +95,11 @@ def neighbour_lists(targets: np.ndarray, sources: np.ndarray, radius: float,
     size = np.max(np.where(np.arange(3) < dim, span / ncell, 0.0))
     inv_size = 1.0 / max(size, radius)
     start, order = _bin(s3, lo, inv_size, ncell)
+    sorted_sources = s3[order]
     indptr = np.zeros(len(targets) + 1, np.int64)
-    dummy = np.empty(0, np.int64)
-    _scan(t3, s3, lo, inv_size, ncell, start, order, radius * radius, exclude_self, indptr, dummy, True)
+    args = (t3, sorted_sources, lo, inv_size, ncell, start, order, radius * radius, exclude_self, indptr)
+    _scan(*args, np.empty(0, np.int64), True)
     np.cumsum(indptr, out=indptr)
     indices = np.empty(indptr[-1], np.int64)
-    _scan(t3, s3, lo, inv_size, ncell, start, order, radius * radius, exclude_self, indptr, indices, False)
+    _scan(*args, indices, False)
     return indptr, indices

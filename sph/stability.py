@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 DENSE_LIMIT = 1500  # below this size, exact dense eigenvalues are cheap
 
@@ -34,6 +33,8 @@ def spectral_radius(A: sp.csr_matrix) -> float:
     bound, _ = gershgorin(A)
     if A.shape[0] <= DENSE_LIMIT:
         return float(np.abs(np.linalg.eigvals(A.toarray())).max())
+    import scipy.sparse.linalg as spla  # ARPACK; imported only for large systems
+
     try:
         value = spla.eigs(A, k=1, which="LM", tol=1e-3, ncv=min(A.shape[0], 40),
                           v0=_start_vector(A.shape[0]), maxiter=3000, return_eigenvectors=False)
@@ -49,6 +50,8 @@ def rightmost_real_part(A: sp.csr_matrix) -> float:
         return re_bound
     if A.shape[0] <= DENSE_LIMIT:
         return float(np.linalg.eigvals(A.toarray()).real.max())
+    import scipy.sparse.linalg as spla
+
     try:
         value = spla.eigs(A, k=1, which="LR", tol=1e-6, v0=_start_vector(A.shape[0]),
                           maxiter=5000, return_eigenvectors=False)
