@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from .errors import SpecError
-from .spec import set_key
+from .spec import PROBLEM_KEYS, set_key
 
 EXAMPLE = """example:
   python -m sph run spec.yaml --set nx=80 --set operator=laplace -o plate.npz
@@ -64,7 +64,8 @@ def exact_error(result) -> float | None:
     except ImportError:
         return None
     try:
-        exact = solve(result.meta["spec"], result.x, [result.meta["t_end"]], "analytic").u[0]
+        problem = {k: v for k, v in result.meta["spec"].items() if k in PROBLEM_KEYS}
+        exact = solve(problem, result.x, [result.meta["t_end"]], "analytic").u[0]
     except SpecError:
         return None
     return error_norms(result.u, exact, result.volume)["l2_rel"]

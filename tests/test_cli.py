@@ -22,6 +22,7 @@ def test_run_prints_summary_and_writes_result(tmp_path):
     proc = cli("run", str(spec), "-o", str(out), "--set", "nx=10", "--set", "operator=corrected")
     assert proc.returncode == 0, proc.stderr
     assert "status      ok" in proc.stdout and "particles   100" in proc.stdout
+    assert "l2_rel err" in proc.stdout  # the sine mode has an analytic solution
     result = sph.Result.load(out)
     assert result.meta["spec"]["operator"] == "corrected" and len(result.u) == 100
     assert np.all(np.isfinite(result.u))

@@ -1,0 +1,311 @@
+"""Exact solution by Fourier series on the box (homogeneous material, constant boundary data).
+
+For u_t = lam Laplacian(u) on prod_a [lo_a, lo_a + L_a], with a constant value (dirichlet) or
+flux q = -k du/dn (neumann) on each side, write u = w + v (Carslaw & Jaeger 1959, ch. III and
+VI; Haberman 2013, ch. 2 and 7):
+
+* the lift w(x, t) = c t + p0 + sum_a (A_a s_a^2 + B_a s_a), s_a = x_a - lo_a, carries the
+  boundary data. It exists when the steady (or uniformly heating) state is such a polynomial:
+  all sides neumann (then c = 2 lam sum_a A_a), dirichlet sides on one axis only with the other
+  axes insulated, or one value on every dirichlet side with every neumann side insulated;
+* v has homogeneous conditions and v(x, 0) = u0 - w(x, 0):
+
+      v(x, t) = sum_n b_n exp(-lam |omega_n|^2 t) prod_a phi_{a, n_a}(s_a),
+
+  per axis phi_n = sin(omega_n s) for dirichlet-dirichlet (omega_n = n pi / L, n >= 1),
+  cos(omega_n s) for neumann-neumann (n >= 0), and sin (dirichlet at lo) or cos (neumann at lo)
+  with omega_n = (n + 1/2) pi / L for mixed pairs (n >= 0).
+
+The coefficients b_n = int v0 phi_n / int phi_n^2 of the polynomial part (a constant u0
+included) are integrals by parts in closed form. A non-constant u0 is integrated by the
+midpoint rule on ``grid`` cells per axis, which is a DST/DCT of type II (IV on mixed axes;
+Strang 1999, SIAM Review 41) and is exact to rounding for a finite sum of eigenmodes below the grid size (discrete
+orthogonality); its error is estimated by the change of the coefficients on a grid half as fine.
+
+Truncation: per axis the fewest modes whose tail, bounded by the coefficient sizes and the
+geometric decay of exp(-lam omega_n^2 t), stays below ``tol``. ``meta["error_bound"]`` is that
+bound plus the transform error, per time; a warning is raised where it exceeds ``tol``. At t = 0
+the series is not used and u0 is returned as given: for data that jump at the wall, such as the
+paper's plate (u0 = 1 inside, u = 0 on the sides), no truncated series converges uniformly at
+t = 0, while for t > 0 the series converges absolutely with about L / pi * sqrt(log(1 / tol) /
+(lam t)) modes per axis.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+
+from sph.errors import SpecError
+from sph.spec import AXES, Problem, _integer, _number
+
+from .common import Solution
+
+GRID = {1: 8192, 2: 1024, 3: 128}
+CHUNK = 2_000_000  # array elements per block when evaluating the series at many points
+
+
+def defaults(problem: Problem) -> dict:
+    return {"grid": GRID[problem.dim], "tol": 1e-10, "max_modes": 100_000}
+
+
+@dataclass(frozen=True)
+class Axis:
+    """The eigenfunctions phi_n(s) of -d^2/ds^2 on [0, L] for one pair of side types."""
+
+    length: float
+    cosine: bool  # neumann at lo: cos; dirichlet at lo: sin
+    shift: float  # 1/2 for a mixed pair
+    first: int  # 1 for dirichlet-dirichlet, whose n = 0 mode vanishes
+
+    @classmethod
+    def of(cls, problem: Problem, axis: int) -> "Axis":
+        lo, hi = (problem.boundary[AXES[axis] + s].type for s in "-+")
+        return cls(length=problem.lengths[axis], cosine=lo == "neumann",
+                   shift=0.5 if lo != hi else 0.0, first=int(lo == hi == "dirichlet"))
+
+    def modes(self, count: int) -> np.ndarray:
+        return np.arange(self.first, self.first + count)
+
+    def omega(self, n):
+        return (n + self.shift) * np.pi / self.length
+
+    def phi(self, s, n) -> np.ndarray:
+        """phi_n(s) as a (len(s), len(n)) matrix."""
+        return (np.cos if self.cosine else np.sin)(np.multiply.outer(s, self.omega(n)))
+
+    def norm2(self, n) -> np.ndarray:
+        return np.where(self.omega(n) == 0, self.length, self.length / 2)
+
+    def moments(self, power: int, n) -> np.ndarray:
+        """int_0^L s^power phi_n(s) ds, by parts; sin and cos of omega L taken exactly."""
+        L, w = self.length, self.omega(n)
+        sign, zero = (-1.0) ** n, np.zeros(np.shape(n))
+        sin_wl, cos_wl = (sign, zero) if self.shift else (zero, sign)
+        safe = np.where(w == 0, 1.0, w)
+        int_sin, int_cos = (1 - cos_wl) / safe, sin_wl / safe
+        for j in range(1, power + 1):
+            int_sin, int_cos = ((-L**j * cos_wl + j * int_cos) / safe,
+                                (L**j * sin_wl - j * int_sin) / safe)
+        result = int_cos if self.cosine else int_sin
+        return np.where(w == 0, L ** (power + 1) / (power + 1), result)
+
+    def transform(self, samples: np.ndarray, axis: int) -> np.ndarray:
+        """Midpoint-rule coefficients along ``axis`` of samples at the cell centres."""
+        cells = samples.shape[axis]
+        kind = 4 if self.shift else 2
+        y = (scipy.fft.dct if self.cosine else scipy.fft.dst)(samples, type=kind, axis=axis)
+        if self.first:  # the top DST-II output (n = cells) has twice the discrete norm
+            y = np.delete(y, -1, axis=axis)
+        n = self.modes(y.shape[axis])
+        scale = (self.length / cells / 2) / self.norm2(n)
+        return y * scale.reshape([-1 if a == axis else 1 for a in range(samples.ndim)])
+
+    def decay(self, n, lam: float, t: float) -> np.ndarray:
+        return np.exp(-lam * t * self.omega(n) ** 2)
+
+    def tail(self, start: int, lam: float, t: float) -> float:
+        """A bound of sum_{n >= start} exp(-lam omega_n^2 t) (geometric ratio bound)."""
+        ratio = np.exp(-lam * t * (np.pi / self.length) ** 2 * (2 * (start + self.shift) + 1))
+        return float(self.decay(start, lam, t) / (1 - ratio))
+
+
+def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """(c, p0, A, B) of the lift c t + p0 + sum_a A_a s_a^2 + B_a s_a, or a SpecError."""
+    dim, k = problem.dim, problem.conductivity.constant
+    sides = [[problem.boundary[AXES[a] + s] for s in "-+"] for a in range(dim)]
+    A, B = np.zeros(dim), np.zeros(dim)
+    fixed = [a for a in range(dim) if any(b.type == "dirichlet" for b in sides[a])]
+    if not fixed:
+        for a, (lo, hi) in enumerate(sides):
+            B[a] = lo.flux / k
+            A[a] = -(lo.flux + hi.flux) / (2 * k * problem.lengths[a])
+        return 2 * lam * A.sum(), 0.0, A, B
+    checked = [a for a in range(dim) if len(fixed) > 1 or a not in fixed]
+    hot = [AXES[a] + s for a in checked for s, b in zip("-+", sides[a])
+           if b.type == "neumann" and b.flux != 0]
+    values = {b.value for a in fixed for b in sides[a] if b.type == "dirichlet"}
+    if hot or len(values) > 1 and len(fixed) > 1:
+        why = (f"neumann side {hot[0]} has a nonzero flux" if hot else
+               f"the dirichlet values {sorted(values)} differ on axes "
+               f"{', '.join(AXES[a] for a in fixed)}")
+        raise SpecError("boundary", f"method 'analytic' lifts the boundary data by a polynomial "
+                                    f"steady state, which does not exist here: {why}; use method "
+                                    f"'fd' or 'fem'")
+    if len(fixed) > 1:
+        return 0.0, values.pop(), A, B
+    a, (lo, hi) = fixed[0], sides[fixed[0]]
+    L = problem.lengths[a]
+    if lo.type == hi.type:
+        B[a] = (hi.value - lo.value) / L
+        return 0.0, lo.value, A, B
+    if lo.type == "dirichlet":
+        B[a] = -hi.flux / k
+        return 0.0, lo.value, A, B
+    B[a] = lo.flux / k
+    return 0.0, hi.value - B[a] * L, A, B
+
+
+def _evaluate(weights: np.ndarray, phis: list[np.ndarray]) -> np.ndarray:
+    """sum_n weights[n] prod_a phis[a][p, n_a] for every point p, in blocks of points."""
+    out = np.zeros(len(phis[0]))
+    if weights.size == 0:
+        return out
+    rest = int(np.prod(weights.shape[1:]))
+    block = max(1, CHUNK // max(rest, weights.shape[0]))
+    for start in range(0, len(out), block):
+        part = slice(start, start + block)
+        value = phis[0][part] @ weights.reshape(weights.shape[0], -1)
+        for phi in phis[1:]:
+            value = np.einsum("pm,pmr->pr", phi[part], value.reshape(len(value), phi.shape[1], -1))
+        out[part] = value[:, 0]
+    return out
+
+
+def _truncate(sizes: np.ndarray, beyond: float, budget: float) -> tuple[int, float]:
+    """The fewest leading terms whose dropped rest sum(sizes[M:]) + beyond is <= budget."""
+    rest = np.append(np.cumsum(sizes[::-1])[::-1], 0.0) + beyond
+    keep = int(np.argmax(rest <= budget)) if rest[-1] <= budget else len(sizes)
+    return keep, float(rest[keep])
+
+
+class _Separable:
+    """scale * prod_a f_a(s_a), each f_a a quadratic in s_a, with closed-form coefficients."""
+
+    def __init__(self, scale: float, polynomials, axes: list[Axis], count: int):
+        self.scale, self.axes = scale, axes
+        self.coefficients = []
+        for axis, poly in zip(axes, polynomials):
+            n = axis.modes(count)
+            c = sum(p * axis.moments(m, n) for m, p in enumerate(poly) if p) / axis.norm2(n)
+            self.coefficients.append(c)
+
+    def __call__(self, s: np.ndarray, lam: float, t: float, budget: float):
+        """Values at local coordinates s (n, dim), the truncation bound and modes per axis."""
+        sizes, beyond = [], []
+        for axis, c in zip(self.axes, self.coefficients):
+            sizes.append(np.abs(c) * axis.decay(axis.modes(len(c)), lam, t))
+            beyond.append(np.abs(c).max() * axis.tail(axis.first + len(c), lam, t))
+        totals = np.array([z.sum() + b for z, b in zip(sizes, beyond)])
+        value, kept, dropped = abs(self.scale) * np.ones(len(s)), [], []
+        for a, (axis, c) in enumerate(zip(self.axes, self.coefficients)):
+            others = np.prod(np.delete(totals, a))
+            share = budget / (len(self.axes) * others * abs(self.scale))
+            keep, rest = _truncate(sizes[a], beyond[a], share)
+            n = axis.modes(keep)
+            value = value * (axis.phi(s[:, a], n) @ (c[:keep] * axis.decay(n, lam, t)))
+            kept.append(keep)
+            dropped.append(rest)
+        held = np.array([z[:m].sum() for z, m in zip(sizes, kept)])
+        bound = abs(self.scale) * (np.prod(held + dropped) - np.prod(held))
+        return np.sign(self.scale) * value, bound, kept
+
+
+class _Transformed:
+    """The coefficient tensor of a non-constant u0 by the midpoint rule (DST/DCT).
+
+    Truncation bounds use, per axis, the largest |b_n| over the other indices; coefficients
+    beyond the grid are taken no larger than the largest in the upper half of the grid."""
+
+    def __init__(self, problem: Problem, axes: list[Axis], cells: int):
+        self.axes = axes
+        self.coefficients = self._transform(problem, cells)
+        coarse = self._transform(problem, cells // 2)
+        common = tuple(slice(0, m) for m in coarse.shape)
+        self.error = float(np.abs(self.coefficients[common] - coarse).max())
+        dim = len(axes)
+        self.sizes = [np.abs(self.coefficients).max(axis=tuple(b for b in range(dim) if b != a))
+                      for a in range(dim)]
+
+    def _transform(self, problem: Problem, cells: int) -> np.ndarray:
+        centres = [lo + (np.arange(cells) + 0.5) * (hi - lo) / cells for lo, hi in problem.domain]
+        grid = np.stack(np.meshgrid(*centres, indexing="ij"), axis=-1).reshape(-1, problem.dim)
+        values = problem.initial_values(grid).reshape((cells,) * problem.dim)
+        for a, axis in enumerate(self.axes):
+            values = axis.transform(values, a)
+        return values
+
+    def __call__(self, s: np.ndarray, lam: float, t: float, budget: float):
+        shape, dim = self.coefficients.shape, len(self.axes)
+        decays = [axis.decay(axis.modes(m), lam, t) for axis, m in zip(self.axes, shape)]
+        totals = np.array([g.sum() + axis.tail(axis.first + len(g), lam, t)
+                           for axis, g in zip(self.axes, decays)])
+        kept, bound = [], 0.0
+        for a, (axis, g, size) in enumerate(zip(self.axes, decays, self.sizes)):
+            others = np.prod(np.delete(totals, a))
+            beyond = size[len(size) // 2:].max() * axis.tail(axis.first + len(g), lam, t)
+            keep, rest = _truncate(size * g, beyond, budget / (dim * others))
+            kept.append(keep)
+            bound += rest * others
+        bound += self.error * np.prod([g[:m].sum() for g, m in zip(decays, kept)])
+        weights = self.coefficients[tuple(slice(0, m) for m in kept)]
+        for a, (g, m) in enumerate(zip(decays, kept)):
+            weights = weights * g[:m].reshape([-1 if b == a else 1 for b in range(dim)])
+        phis = [axis.phi(s[:, a], axis.modes(m))
+                for a, (axis, m) in enumerate(zip(self.axes, kept))]
+        return _evaluate(weights, phis), bound, kept
+
+
+def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
+    """u at ``points`` for each of ``times`` from the series of the module docstring."""
+    if not problem.homogeneous:
+        varying = next(key for key in ("conductivity", "density", "heat_capacity")
+                       if getattr(problem, key).constant is None)
+        raise SpecError(varying, f"method 'analytic' needs a homogeneous material, but {varying} "
+                                 f"is {getattr(problem, varying).text!r}; use method 'fd' or 'fem'")
+    cells = _integer("grid", options["grid"], minimum=8)
+    tol = _number("tol", options["tol"], positive=True)
+    count = _integer("max_modes", options["max_modes"], minimum=1)
+    lam, dim = problem.lam, problem.dim
+    axes = [Axis.of(problem, a) for a in range(dim)]
+    c, p0, A, B = _lift(problem, lam)
+
+    u0 = problem.initial.constant
+    terms = []
+    if (u0 or 0.0) != p0:
+        terms.append(_Separable((u0 or 0.0) - p0, [(1.0,)] * dim, axes, count))
+    for a in np.flatnonzero((A != 0) | (B != 0)):
+        polys = [(1.0,)] * dim
+        polys[a] = (0.0, B[a], A[a])
+        terms.append(_Separable(-1.0, polys, axes, count))
+    if u0 is None:
+        terms.append(_Transformed(problem, axes, cells))
+
+    lo = np.array([d[0] for d in problem.domain])
+    s = points - lo
+    u = np.empty((len(times), len(points)))
+    bounds, modes = [], []
+    for i, t in enumerate(times):
+        if t == 0:
+            u[i] = problem.initial_values(points)
+            bounds.append(0.0)
+            modes.append([0] * dim)
+            continue
+        u[i] = c * t + p0 + s**2 @ A + s @ B
+        bound, kept = 0.0, np.zeros(dim, int)
+        for term in terms:
+            value, b, m = term(s, lam, t, tol / len(terms))
+            u[i] += value
+            bound += b
+            kept = np.maximum(kept, m)
+        bounds.append(float(bound))
+        modes.append(kept.tolist())
+        if bound > tol:
+            warnings.warn(f"analytic: at t = {t:g} the error bound {bound:.1e} exceeds tol = "
+                          f"{tol:g}; raise grid or max_modes", RuntimeWarning, stacklevel=3)
+    transformed = u0 is None
+    meta = {
+        "method": "analytic", "diffusivity": lam, "tol": tol, "max_modes": count,
+        "lift": {"c": float(c), "p0": float(p0), "A": A.tolist(), "B": B.tolist()},
+        "coefficients": (f"midpoint rule by DST/DCT on {cells}^{dim} cells, closed form for the "
+                         "lift" if transformed else "closed form"),
+        "grid": cells if transformed else None,
+        "transform_error": terms[-1].error if transformed else 0.0,
+        "n_modes": modes, "error_bound": bounds,
+        "notes": "t = 0 returns the initial condition as given; for t > 0 the error bound is "
+                 "the truncation tail plus the coefficient error",
+    }
+    return Solution(u=u, times=times, points=points, meta=meta)

@@ -1,0 +1,69 @@
+"""What every reference method shares: the :class:`Solution` it returns and the checks
+of the points, times and options it is given."""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sph.errors import SpecError
+from sph.spec import Problem
+
+
+@dataclass
+class Solution:
+    """u at ``points`` (n, dim) for each of ``times``: ``u[i, j]`` = u(points[j], times[i])."""
+
+    u: np.ndarray
+    times: np.ndarray
+    points: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self.u, dtype=dtype)
+
+
+def check_points(points, problem: Problem) -> np.ndarray:
+    """Points as a float (n, dim) array inside the closed box; (n,) is accepted in 1D."""
+    points = np.asarray(points, dtype=float)
+    if problem.dim == 1 and points.ndim == 1:
+        points = points[:, None]
+    if points.ndim != 2 or points.shape[1] != problem.dim or len(points) == 0:
+        raise SpecError("points", f"expected a non-empty (n, {problem.dim}) array, got shape "
+                                  f"{points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise SpecError("points", "must be finite")
+    lo, hi = np.array(problem.domain).T
+    slack = 1e-12 * (hi - lo)
+    outside = np.any((points < lo - slack) | (points > hi + slack), axis=1)
+    if outside.any():
+        raise SpecError("points", f"{outside.sum()} point(s) outside the domain {problem.domain}, "
+                                  f"e.g. {points[outside][0].tolist()}")
+    return np.clip(points, lo, hi)
+
+
+def check_times(times, problem: Problem) -> np.ndarray:
+    """Times as a 1-d float array of values >= 0; None means output_times and t_end."""
+    if times is None:
+        if problem.t_end is None:
+            raise SpecError("times", "not given and the problem has no t_end")
+        times = sorted(set(problem.output_times) | {problem.t_end})
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    if times.ndim != 1 or len(times) == 0:
+        raise SpecError("times", f"expected a non-empty list of times, got shape {times.shape}")
+    if not np.all(np.isfinite(times)) or np.any(times < 0):
+        raise SpecError("times", f"must be finite and >= 0, got {times.tolist()}")
+    return times
+
+
+def check_options(method: str, given: dict, defaults: dict) -> dict:
+    """``defaults`` updated by ``given``; an option the method does not know is an error."""
+    for key in given:
+        if key not in defaults:
+            close = difflib.get_close_matches(key, list(defaults), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise SpecError(key, f"unknown option for method {method!r}{hint} "
+                                 f"(valid: {', '.join(defaults)})")
+    return {**defaults, **given}
