@@ -2,7 +2,8 @@
 
 Writes ``results/tables/bench.csv`` (one row per measurement: case, dim, N, kernel,
 operator, threads, neighbour_build_s, step_s, pairs, pairs_per_s, wall_s, error, note)
-and the figure ``bench_scaling`` (time per step against N). Every speed is a wall-clock figure of this machine, taken in
+and the figures ``bench_scaling`` (time per step against N) and ``bench_work_precision``
+(error against wall time). Every speed is a wall-clock figure of this machine, taken in
 the same run as its baseline; nothing here is asserted.
 
 Cases:
@@ -12,7 +13,10 @@ Cases:
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
   and a warm numba cache;
 * ``plate160``: the paper's plate at nx = 160, 1000 forward-Euler steps, whole process,
-  and the same case in PySPH where it is installed (``pip install -e ".[peers]"``).
+  and the same case in PySPH where it is installed (``pip install -e ".[peers]"``);
+* ``work_precision``: L2 error against the exact series and in-process wall time for SPH
+  operators, py-pde FD and scikit-fem FEM on the smooth mode and the plate;
+* ``implicit``: Crank-Nicolson with few large steps against explicit Heun at dt auto.
 """
 
 from __future__ import annotations
@@ -161,6 +165,79 @@ def plate160_rows() -> list[dict]:
     return rows
 
 
+def _catalogue() -> dict:
+    return yaml.safe_load((ROOT / "config" / "problems.yaml").read_text())
+
+
+def _timed(func):
+    start = time.perf_counter()
+    value = func()
+    return value, time.perf_counter() - start
+
+
+def _grid_points(problem: dict, n: int = 64) -> tuple[np.ndarray, float]:
+    """Cell centres of an n x n lattice of the problem's box and their common weight."""
+    (x0, x1), (y0, y1) = problem["domain"]
+    gx, gy = x0 + (np.arange(n) + 0.5) * (x1 - x0) / n, y0 + (np.arange(n) + 0.5) * (y1 - y0) / n
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    return np.stack([X.ravel(), Y.ravel()], 1), (x1 - x0) * (y1 - y0) / n ** 2
+
+
+def work_precision_rows(quick: bool) -> list[dict]:
+    """Error against wall time: SPH variants at its particles, FD and FEM on a 64^2 lattice."""
+    import sph
+    from reference import solve
+
+    problems = _catalogue()
+    sizes = (10, 20, 40) if quick else (10, 20, 40, 80, 160)
+    rows = []
+    for name in ("mode_2d", "paper_2d"):
+        problem = {k: v for k, v in problems[name].items() if k != "description"}
+        t_end = problem["t_end"]
+        for operator in ("gradient", "corrected"):
+            for nx in sizes:
+                spec = {**problem, "nx": nx, "operator": operator, "integrator": "heun"}
+                sph.run({**spec, "t_end": t_end / 10})  # compile and warm caches
+                result, wall = _timed(lambda: sph.run(spec))
+                exact = solve(problem, result.x, [t_end], "analytic").u[0]
+                rows.append(dict(case="work_precision", dim=2, N=len(result.u), operator=operator,
+                                 kernel="cubic_spline", threads=1 + sparse.threaded(result.meta["n_pairs"]),
+                                 wall_s=wall, error=float(np.sqrt(result.volume @ (result.u - exact) ** 2)),
+                                 note=f"{name} sph nx={nx}"))
+        points, weight = _grid_points(problem)
+        exact = solve(problem, points, [t_end], "analytic").u[0]
+        for method, option, values in (("fd", "nx", sizes), ("fem", "n", tuple(v // 2 for v in sizes))):
+            for value in values:
+                sol, wall = _timed(lambda: solve(problem, points, [t_end], method, **{option: value}))
+                rows.append(dict(case="work_precision", dim=2, N=value ** 2, operator=method,
+                                 wall_s=wall, error=float(np.sqrt(weight * np.sum((sol.u[0] - exact) ** 2))),
+                                 note=f"{name} {method} {option}={value}"))
+    return rows
+
+
+def implicit_rows(quick: bool) -> list[dict]:
+    """Time to solution at equal error: Crank-Nicolson (one factorisation, then a solve and
+    a product per step) against Heun at its stable dt, on the smooth mode (corrected)."""
+    import sph
+    from reference import solve
+
+    problem = {k: v for k, v in _catalogue()["mode_2d"].items() if k != "description"}
+    nx = 40 if quick else 80
+    base = {**problem, "nx": nx, "operator": "corrected"}
+    rows = []
+    for label, extra in [("heun, dt auto", {"integrator": "heun"})] + [
+            (f"crank_nicolson, {n} steps", {"integrator": "crank_nicolson", "dt": problem["t_end"] / n})
+            for n in (5, 10, 20, 40)]:
+        sph.run({**base, **extra, "t_end": problem["t_end"] / 10})
+        result, wall = _timed(lambda: sph.run({**base, **extra}))
+        exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
+        rows.append(dict(case="implicit", dim=2, N=len(result.u), operator="corrected",
+                         kernel="cubic_spline", wall_s=wall,
+                         error=float(np.sqrt(result.volume @ (result.u - exact) ** 2)),
+                         note=f"{label}; steps {result.meta['steps']}"))
+    return rows
+
+
 def write(rows: list[dict], out: Path) -> pd.DataFrame:
     frame = pd.DataFrame(rows).reindex(columns=COLUMNS)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -189,6 +266,29 @@ def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+def work_precision_figure(frame: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = frame[frame.case == "work_precision"]
+    problems = sorted({note.split()[0] for note in data.note})
+    fig, axes = plt.subplots(1, len(problems), figsize=(5 * len(problems), 4), squeeze=False)
+    for ax, problem in zip(axes[0], problems):
+        rows = data[data.note.str.startswith(problem + " ")]
+        for method, group in rows.groupby("operator"):
+            ax.loglog(group.wall_s, group.error, "o-", label=method if method in ("fd", "fem") else f"sph {method}")
+        ax.set_title(problem)
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("L2 error at t_end")
+        ax.legend()
+    fig.tight_layout()
+    for suffix in (".png", ".svg"):
+        fig.savefig(path.with_suffix(suffix))
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m analysis.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -199,13 +299,14 @@ def main(argv=None) -> int:
     sizes2 = (32, 100, 316) if args.quick else (32, 100, 316, 1000)
     sizes3 = (10, 22) if args.quick else (10, 22, 46, 100)
     rows = thread_start_rows() + scaling_rows(2, sizes2) + scaling_rows(3, sizes3)
-    rows += fixed_cost_rows()
+    rows += fixed_cost_rows() + work_precision_rows(args.quick) + implicit_rows(args.quick)
     if not args.quick:
         rows += plate160_rows()
     frame = write(rows, Path(args.out))
     figures = Path(args.figures)
     figures.mkdir(parents=True, exist_ok=True)
     scaling_figure(frame, figures / "bench_scaling")
+    work_precision_figure(frame, figures / "bench_work_precision")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(frame.drop(columns=["kernel"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return 0

@@ -27,7 +27,7 @@ from .particles import Particles, make_particles
 from .result import Result
 from .spec import RunSpec, parse_spec
 from .sparse import max_abs
-from .stability import rightmost_real_part, spectral_radius
+from .stability import spectrum_bounds
 
 log = logging.getLogger(__name__)
 
@@ -119,8 +119,7 @@ def run(spec, progress: bool | None = None) -> Result:
     u = problem.initial_values(particles.x)
     build_s = time.perf_counter() - started
 
-    rho_A = spectral_radius(system.A)
-    growth = rightmost_real_part(system.A)
+    rho_A, growth = spectrum_bounds(system.A)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
     dt = method.dt if method.dt is not None else method.dt_safety * dt_limit
     if not math.isfinite(dt):

@@ -1,12 +1,13 @@
 """Spectrum estimates of the assembled operator A (du/dt = A u + b).
 
-* ``spectral_radius``: rho(A) = max |lambda|, which bounds the explicit step,
-  dt <= limit / rho(A) with the integrator's real-axis limit. Estimated by ARPACK
-  (implicitly restarted Arnoldi) and never above the Gershgorin bound max_i sum_j |A_ij|.
-* ``rightmost_real_part``: max Re(lambda). An operator with Re(lambda) > 0 has growing
-  eigenmodes (``operator_unstable``). When every Gershgorin disc lies in Re <= 0 (diagonal
-  A_ii <= -sum_{j != i} |A_ij|, true of the symmetric operators with positive weights) the
-  operator is stable without any eigenvalue solve.
+* rho(A) = max |lambda| bounds the explicit step, dt <= limit / rho(A) with the
+  integrator's real-axis limit. Estimated by ARPACK (implicitly restarted Arnoldi), never
+  above the Gershgorin bound max_i sum_j |A_ij|.
+* max Re(lambda) > 0 means growing eigenmodes (``operator_unstable``). When every
+  Gershgorin disc lies in Re <= 0 (A_ii <= -sum_{j != i} |A_ij|, true of the symmetric
+  operators with positive weights) the operator is stable without an eigenvalue solve.
+
+Small systems (n <= DENSE_LIMIT) get exact dense eigenvalues, computed once.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-DENSE_LIMIT = 1500  # below this size, exact dense eigenvalues are cheap
+DENSE_LIMIT = 400
 
 
 def gershgorin(A: sp.csr_matrix) -> tuple[float, float]:
@@ -24,38 +25,27 @@ def gershgorin(A: sp.csr_matrix) -> tuple[float, float]:
     return float(absrow.max()), float(np.max(diag + absrow - np.abs(diag)))
 
 
-def _start_vector(n: int) -> np.ndarray:
-    return np.random.default_rng(12345).standard_normal(n)
+def _arpack(A, which: str, tol: float):
+    """The extreme eigenvalue ``which`` ('LM' or 'LR') by ARPACK, or None if it fails."""
+    import scipy.sparse.linalg as spla  # imported only for large systems
 
-
-def spectral_radius(A: sp.csr_matrix) -> float:
-    """max |lambda(A)|, estimated (exact below DENSE_LIMIT)."""
-    bound, _ = gershgorin(A)
-    if A.shape[0] <= DENSE_LIMIT:
-        return float(np.abs(np.linalg.eigvals(A.toarray())).max())
-    import scipy.sparse.linalg as spla  # ARPACK; imported only for large systems
-
+    v0 = np.random.default_rng(12345).standard_normal(A.shape[0])
     try:
-        value = spla.eigs(A, k=1, which="LM", tol=1e-3, ncv=min(A.shape[0], 40),
-                          v0=_start_vector(A.shape[0]), maxiter=3000, return_eigenvectors=False)
-        return float(min(np.abs(value).max() * (1 + 1e-3), bound))
-    except spla.ArpackNoConvergence:
-        return bound
-
-
-def rightmost_real_part(A: sp.csr_matrix) -> float:
-    """max Re(lambda(A)); 0 or below means no growing eigenmode."""
-    _, re_bound = gershgorin(A)
-    if re_bound <= 1e-12 * abs(A.diagonal()).max():
-        return re_bound
-    if A.shape[0] <= DENSE_LIMIT:
-        return float(np.linalg.eigvals(A.toarray()).real.max())
-    import scipy.sparse.linalg as spla
-
-    try:
-        value = spla.eigs(A, k=1, which="LR", tol=1e-6, v0=_start_vector(A.shape[0]),
-                          maxiter=5000, return_eigenvectors=False)
-        return float(value.real.max())
+        return spla.eigs(A, k=1, which=which, tol=tol, ncv=min(A.shape[0], 40), v0=v0,
+                         maxiter=3000, return_eigenvectors=False)
     except spla.ArpackNoConvergence as err:
-        found = err.eigenvalues
-        return float(found.real.max()) if len(found) else re_bound
+        return err.eigenvalues if len(err.eigenvalues) else None
+
+
+def spectrum_bounds(A: sp.csr_matrix) -> tuple[float, float]:
+    """(rho(A), max Re(lambda(A))), exact for small A, estimated for large."""
+    rho_bound, re_bound = gershgorin(A)
+    if A.shape[0] <= DENSE_LIMIT:
+        eig = np.linalg.eigvals(A.toarray())
+        return float(np.abs(eig).max()), float(eig.real.max())
+    found = _arpack(A, "LM", 1e-3)
+    rho = rho_bound if found is None else float(min(np.abs(found).max() * (1 + 1e-3), rho_bound))
+    if re_bound <= 1e-12 * rho_bound:
+        return rho, re_bound
+    found = _arpack(A, "LR", 1e-6)
+    return rho, re_bound if found is None else float(found.real.max())
