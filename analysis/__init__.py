@@ -12,4 +12,7 @@ Small single-purpose modules, each usable from Python and called by the workflow
 * ``figures``     the paper's figures 1-5 and the study plots
 * ``claims``      the paper's claims with measured evidence and computed verdicts
 * ``report``      the self-contained ``results/report.html``
+* ``workflow``    glue for the rules' scripts (``analysis/scripts/``): logs, threads, sys.path
+
+The workflow itself (``Snakefile``, ``rules/``) and how to use it: ``analysis/README.md``.
 """

@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from .errors import SpecError
 from .kernels import Kernel
 
 
@@ -90,6 +91,15 @@ def gradient(p: Pairs):
     return w, -p.per_row(w)
 
 
+def _require_full_rank(matrices: np.ndarray, what: str) -> None:
+    """Refuse a neighbourhood too small to fit the corrected operator's moments."""
+    cond = np.linalg.cond(matrices)
+    if not np.all(np.isfinite(cond)) or cond.max() > 1e12:
+        raise SpecError("h_factor", f"the corrected operator's {what} matrix is singular "
+                                    f"(condition {cond.max():.1e}): the kernel support holds "
+                                    "too few neighbours; raise h_factor")
+
+
 def _sym_components(dim: int) -> list[tuple[int, int]]:
     return [(a, b) for a in range(dim) for b in range(a, dim)]
 
@@ -120,6 +130,7 @@ def corrected(p: Pairs):
     psi = (dw / p.r)[:, None] * xji
     B = np.stack([np.stack([p.per_row(V * psi[:, a] * xji[:, b]) for b in range(d)], -1)
                   for a in range(d)], -2)
+    _require_full_rank(B, "gradient moment")
     G = np.einsum("nab,nb->na", np.linalg.inv(B)[i], psi)  # gradient weights: g_i = sum V u_ji G_ij
     comps = _sym_components(d)
     e = xji / p.r[:, None]
@@ -131,6 +142,7 @@ def corrected(p: Pairs):
     resid = phi - np.einsum("nqa,na->nq", T[i], G)                            # phi_ij - T_i G_ij
     M = np.stack([np.stack([p.per_row(V * resid[:, q] * quad[:, s]) for s in range(len(comps))], -1)
                   for q in range(len(comps))], -2)                            # (n, m, m)
+    _require_full_rank(M, "second-moment")
     trace = np.array([1.0 if a == b else 0.0 for a, b in comps])
     y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(trace, (n, len(comps)))[..., None])[..., 0]
     k = p.conductivity

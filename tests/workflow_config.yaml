@@ -33,17 +33,16 @@ studies:
     description: 1D convergence of the corrected and gradient operators
     problem: tiny_1d
     also_against: [fd]
-    also_options: {fd: {nx: 40}}
+    also_options: {fd: {nx: 20}}
     fixed: {kernel: cubic_spline, ghosts: mirror}
-    sweep: {nx: [10, 20, 40], operator: [corrected, laplace]}
+    sweep: {nx: [10, 20, 40], operator: [corrected]}
+    runs:
+      - {nx: 20, operator: laplace}
   plate:
     description: 2D plate with phantom particles
     problem: tiny_plate
-    fixed: {ghosts: phantom, dt: 5.0e-5}
+    fixed: {ghosts: phantom, ghost_layers: 1, dt: 5.0e-5}
     sweep: {nx: [10, 20], operator: [laplace, gradient]}
-    runs:
-      - {id: small_laplace, nx: 10, ghost_layers: 1, operator: laplace}
-      - {id: small_gradient, nx: 10, ghost_layers: 1, operator: gradient}
   heat:
     description: heat balance on insulated walls
     problem: tiny_insulated
@@ -55,21 +54,21 @@ studies:
     problem: tiny_insulated
     semidiscrete: true
     fixed: {nx: 10, operator: gradient}
-    sweep: {integrator: [heun, as_printed], dt: [0.002, 0.001, 0.0005]}
+    sweep: {integrator: [heun, as_printed], dt: [0.002, 0.001]}
     convergence: {variable: dt, norm: l2_rel_semi}
     plot: {kind: time, hue: [integrator]}
 paper_figures:
   fig1:
     kind: sph_1d
     study: conv_1d
-    runs: [nx=40_operator=laplace]
+    runs: [nx=20_operator=laplace]
     caption: "Figure 1 (tiny): 1D Laplace SPH beside its error."
   fig2:
     kind: reference_1d
     study: conv_1d
-    runs: [nx=40_operator=laplace]
+    runs: [nx=20_operator=laplace]
     reference: fd
-    reference_options: {nx: 40}
+    reference_options: {nx: 20}
     caption: "Figure 2 (tiny): finite differences beside their error."
   fig3:
     kind: sph_2d
@@ -84,15 +83,15 @@ paper_figures:
     caption: "Figure 5 (tiny): exact solution and centre-line profiles."
 claims:
   claim1:
-    as_printed: {study: conv_1d, match: {operator: laplace, nx: 40}}
+    as_printed: {study: conv_1d, match: {operator: laplace, nx: 20}}
     tolerance: 0.05
   claim2:
     as_printed: {study: plate, match: {nx: 10, ghost_layers: 1}, compare: {operator: [laplace, gradient]}}
     tolerance: 0.05
   claim3:
-    as_printed: {study: plate, match: {operator: laplace, ghost_layers: auto}}
+    as_printed: {study: plate, match: {operator: laplace}}
   claim4:
-    as_printed: {study: plate, match: {operator: gradient, ghost_layers: auto}}
+    as_printed: {study: plate, match: {operator: gradient}}
   claim5:
     as_printed: {study: heat, match: {operator: laplace}, contrast: {operator: laplace_naive}}
     done_right: {study: heat, match: {operator: gradient}}

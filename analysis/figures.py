@@ -1,0 +1,256 @@
+"""Figures (matplotlib, PNG and SVG): the paper's figures 1-5 and the study plots.
+
+Paper figures, each beside its error against the exact solution:
+
+* fig1: 1D, Laplace SPH (nx = 50, dt = 0.001, 1000 steps): u(x) at the stored times.
+* fig2: the same problem by finite differences (``reference.solve(..., 'fd')`` at the same
+  points and times).
+* fig3, fig4: the 2D plate at t_end with the gradient and the Laplace operator (nx = 40,
+  dt = 5e-5, 1000 steps), as maps.
+* fig5: the exact (Fourier series) solution in place of Liu's figure, beside the
+  centre-line profiles u(x, y = centre) of the exact solution and of figs. 3 and 4.
+
+Study plots (``plot:`` of a study): ``kind`` ``convergence`` (error against nx, log-log,
+with reference slopes), ``parameter`` (error against ``x``, e.g. jitter or h_factor),
+``time`` (time error against dt, log-log), ``heat`` (|heat drift| per run). Runs whose
+status is not ok are listed under the plot and not drawn.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+import sph  # noqa: E402
+
+from . import references  # noqa: E402
+from .convergence import method_columns, varying  # noqa: E402
+from .studies import problem_part  # noqa: E402
+
+FORMATS = ("png", "svg")
+HEAT_FLOOR = 1e-17  # where a heat drift of exactly 0 is drawn on a log axis
+
+
+def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
+    """Write ``stem``.png and ``stem``.svg; returns the paths."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fmt in FORMATS:
+        path = stem.with_suffix(f".{fmt}")
+        fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Date": None} if fmt == "svg" else None)
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+def _title(fig: plt.Figure, title: str) -> None:
+    """A (possibly two-line) title above the panels, never over them."""
+    fig.suptitle(title, fontsize=10)
+    lines = title.count("\n") + 1
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.045 * lines))
+
+
+def _describe(result: sph.Result) -> str:
+    spec = result.meta.get("spec", {})
+    return (f"{spec.get('operator')}, {spec.get('kernel')}, h = {spec.get('h_factor')} dx, "
+            f"{spec.get('ghosts')} ghosts, {spec.get('integrator')}, nx = {spec.get('nx')}, "
+            f"dt = {result.meta.get('dt', float('nan')):.3g}, {result.meta.get('steps')} steps")
+
+
+def _status_note(ax, result: sph.Result) -> None:
+    if result.status != "ok":
+        ax.text(0.5, 0.5, f"status: {result.status}\n{result.meta.get('message', '')}",
+                transform=ax.transAxes, ha="center", va="center", color="crimson", wrap=True)
+
+
+def profile_figure(x: np.ndarray, times: np.ndarray, u: np.ndarray, exact: np.ndarray,
+                   title: str, label: str) -> plt.Figure:
+    """1D: u(x) at each stored time (markers) with the exact solution (lines); the error."""
+    fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(11, 4.2))
+    order = np.argsort(x)
+    colours = plt.cm.viridis(np.linspace(0, 0.9, len(times)))
+    for k, (t, c) in enumerate(zip(times, colours)):
+        ax.plot(x[order], exact[k, order], "-", color=c, lw=1)
+        ax.plot(x[order], u[k, order], "o", color=c, ms=3, label=f"t = {t:.3g}")
+        ax_err.plot(x[order], (u[k] - exact[k])[order], "-o", color=c, ms=2, lw=1,
+                    label=f"t = {t:.3g}")
+    ax.set(xlabel="x", ylabel="u", title=f"{label} (markers) and exact (lines)")
+    ax.legend(fontsize=7, ncol=2)
+    ax_err.axhline(0, color="k", lw=0.5)
+    ax_err.set(xlabel="x", ylabel=f"u_{label} - u_exact", title="error against the exact solution")
+    _title(fig, title)
+    return fig
+
+
+def fig_1d_sph(run_path: str | Path, title: str) -> plt.Figure:
+    """Figure 1: the 1D SPH run beside its error."""
+    result = sph.Result.load(run_path)
+    problem = problem_part(result.meta["spec"])
+    exact = references.at_particles(problem, result.x, result.times, "analytic")
+    fig = profile_figure(result.x[:, 0], result.times, result.snapshots, exact,
+                         f"{title}\n{_describe(result)}", "SPH")
+    _status_note(fig.axes[0], result)
+    return fig
+
+
+def fig_1d_reference(run_path: str | Path, method: str, title: str,
+                     options: Mapping | None = None) -> plt.Figure:
+    """Figure 2: ``method`` (fd) at the run's points and times beside its error."""
+    result = sph.Result.load(run_path)
+    problem = problem_part(result.meta["spec"])
+    exact = references.at_particles(problem, result.x, result.times, "analytic")
+    other = references.at_particles(problem, result.x, result.times, method, options)
+    return profile_figure(result.x[:, 0], result.times, other, exact,
+                          f"{title}\n{method} at the {len(result.x)} SPH particle positions, "
+                          f"times {', '.join(f'{t:.3g}' for t in result.times)}", method.upper())
+
+
+def _map(ax, x: np.ndarray, values: np.ndarray, title: str, cmap: str, symmetric=False):
+    kw = {}
+    if symmetric:
+        vmax = float(np.nanmax(np.abs(values))) or 1.0
+        kw = {"vmin": -vmax, "vmax": vmax}
+    art = ax.tricontourf(x[:, 0], x[:, 1], values, levels=21, cmap=cmap, **kw)
+    ax.set_aspect("equal")
+    ax.set(xlabel="x", ylabel="y", title=title)
+    plt.colorbar(art, ax=ax, shrink=0.85)
+
+
+def fig_2d_sph(run_path: str | Path, title: str) -> plt.Figure:
+    """Figures 3, 4: the 2D field at t_end beside its error map."""
+    result = sph.Result.load(run_path)
+    fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(11, 4.6))
+    if result.status == "ok" or np.all(np.isfinite(result.u)):
+        problem = problem_part(result.meta["spec"])
+        exact = references.at_particles(problem, result.x, result.times[-1:], "analytic")[0]
+        _map(ax, result.x, result.u, f"SPH u at t = {result.times[-1]:.3g}", "inferno")
+        _map(ax_err, result.x, result.u - exact, "u_SPH - u_exact", "RdBu_r", symmetric=True)
+    _status_note(ax, result)
+    _title(fig, f"{title}\n{_describe(result)}")
+    return fig
+
+
+def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: str) -> plt.Figure:
+    """Figure 5: the exact solution at the particles of the first run; centre-line profiles."""
+    runs = [sph.Result.load(p) for p in run_paths]
+    first = runs[0]
+    problem = problem_part(first.meta["spec"])
+    exact = references.at_particles(problem, first.x, first.times[-1:], "analytic")[0]
+    fig, (ax, ax_line) = plt.subplots(1, 2, figsize=(11, 4.6))
+    _map(ax, first.x, exact, f"exact (Fourier series) u at t = {first.times[-1]:.3g}", "inferno")
+    lo, hi = problem["domain"][1]
+    centre = 0.5 * (lo + hi)
+    y_line = centre
+    for result, label, style in zip(runs, labels, ("o", "s", "^", "v")):
+        y = result.x[:, 1]
+        if len(y) == 0 or not np.all(np.isfinite(result.u)):
+            continue
+        dx = float(result.meta.get("dx") or (hi - lo) / max(1, int(result.meta["spec"]["nx"])))
+        nearest = y[np.argmin(np.abs(y - centre))]
+        if float(result.meta["spec"].get("jitter", 0) or 0) == 0:
+            row = np.abs(y - nearest) <= 1e-9 * (hi - lo)   # the lattice row nearest the centre
+            y_line = nearest
+        else:
+            row = np.abs(y - centre) <= 0.5 * dx            # a band one spacing wide
+        order = np.argsort(result.x[row, 0])
+        ax_line.plot(result.x[row, 0][order], result.u[row][order], style, ms=3,
+                     label=f"{label} (y = {nearest:.3g})")
+    fine = np.linspace(problem["domain"][0][0], problem["domain"][0][1], 201)
+    pts = np.stack([fine, np.full_like(fine, y_line)], axis=1)
+    line = references.at_particles(problem, pts, first.times[-1:], "analytic")[0]
+    ax_line.plot(fine, line, "k-", lw=1, label=f"exact (y = {y_line:.3g})")
+    ax_line.set(xlabel="x", ylabel="u", title=f"profiles along the particle row nearest y = {centre:g}")
+    ax_line.legend(fontsize=8)
+    _title(fig, title)
+    return fig
+
+
+# -- study plots ------------------------------------------------------------------------
+
+def _excluded(frame: pd.DataFrame) -> str:
+    bad = frame[frame["status"] != "ok"]
+    if bad.empty:
+        return ""
+    items = [f"{r.run_id}: {r.status}" for r in bad.itertuples()]
+    shown = items[:8] + ([f"... and {len(items) - 8} more"] if len(items) > 8 else [])
+    return "not ok, not drawn: " + "; ".join(shown)
+
+
+def _label(row: Mapping, keys: Sequence[str]) -> str:
+    return ", ".join(f"{k}={row[k]}" for k in keys) if keys else "all"
+
+
+def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
+    """A study plot from its table, per ``plot`` (kind, x, y, hue, facet, slopes)."""
+    kind = plot.get("kind", "convergence")
+    x = plot.get("x") or {"convergence": "nx", "time": "dt_used", "heat": "nx"}.get(kind, "nx")
+    y = plot.get("y") or {"time": "l2_rel_semi", "heat": "heat_drift"}.get(kind, "l2_rel")
+    facet = plot.get("facet")
+    facet = facet if facet in frame and frame[facet].nunique() > 1 else None
+    hue = [h for h in (plot.get("hue") or ["operator"]) if h in frame]
+    # never merge two methods into one line: add every other varying input column
+    inputs = method_columns(frame, "dt" if x in ("dt", "dt_used") else x)
+    hue += [c for c in varying(frame, inputs) if c not in hue and c != facet and c != x]
+    panels = sorted(frame[facet].dropna().unique(), key=str) if facet else [None]
+    ncols = min(3, len(panels))
+    nrows = int(np.ceil(len(panels) / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(max(6.4, 4.6 * ncols), 3.8 * nrows), squeeze=False,
+                             sharex=True, sharey=bool(plot.get("sharey", True)))
+    data = frame.copy()
+    data[y] = pd.to_numeric(data.get(y), errors="coerce")
+    if kind == "heat":  # |drift|, an exact 0 drawn at the floor below machine epsilon
+        data[y] = data[y].abs().clip(lower=HEAT_FLOOR)
+    for ax, panel in zip(axes.flat, panels):
+        sub = data if panel is None else data[data[facet] == panel]
+        ok = sub[(sub["status"] == "ok") & np.isfinite(sub[y])]
+        if kind != "heat":
+            ok = ok[ok[y] > 0]
+        groups = ok.groupby(hue, sort=True) if hue else [((), ok)]
+        for key, g in groups:
+            g = g.sort_values(x)
+            key = key if isinstance(key, tuple) else (key,)
+            ax.plot(g[x].astype(float), g[y].clip(lower=1e-300), "o-", ms=4,
+                    label=", ".join(str(k) for k in key) or "all")
+        if kind in ("convergence", "time") and plot.get("slopes", [1, 2]) and not ok.empty:
+            xs = np.array(sorted(ok[x].astype(float).unique()))
+            if len(xs) > 1:
+                mid = xs[len(xs) // 2]
+                y0 = float(ok.loc[np.isclose(ok[x].astype(float), mid), y].min())
+                for p in plot.get("slopes", [1, 2]):
+                    sign = -1 if x == "nx" else 1
+                    ref = y0 * (xs / mid) ** (sign * p)
+                    ax.plot(xs, ref, ":", color="grey", lw=1)
+                    ax.annotate(f"order {p}", (xs[-1], ref[-1]), fontsize=7, color="grey")
+        if kind == "heat":
+            ax.axhline(np.finfo(float).eps, color="grey", ls=":", lw=1)
+            ax.annotate("machine epsilon", (0.02, np.finfo(float).eps), xycoords=("axes fraction", "data"),
+                        fontsize=7, color="grey", va="bottom")
+        logx = plot.get("logx", kind in ("convergence", "time"))
+        logy = plot.get("logy", True)
+        if logx:
+            ax.set_xscale("log")
+        if logy:
+            ax.set_yscale("log")
+        ax.set(xlabel=x, ylabel=("|heat drift| (0 drawn at 1e-17)" if kind == "heat" else y),
+               title=f"{facet} = {panel}" if facet else "")
+        ax.grid(True, which="both", alpha=0.25)
+        if ax.lines:
+            ax.legend(fontsize=7, title=", ".join(hue) if hue else None, title_fontsize=7,
+                      loc="best", framealpha=0.8)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    note = _excluded(frame)
+    fig.suptitle(textwrap.fill(title, width=70 * ncols), fontsize=10)
+    if note:
+        fig.text(0.01, -0.02, note, fontsize=7, color="crimson", wrap=True, va="top")
+    fig.tight_layout()
+    return fig

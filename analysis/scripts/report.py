@@ -1,0 +1,31 @@
+"""Rule report: the self-contained results/report.html."""
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
+from analysis.workflow import start  # noqa: E402
+
+smk = snakemake  # noqa: F821
+start(smk)
+import pandas as pd  # noqa: E402
+
+from analysis import report  # noqa: E402
+from analysis.tables import read_table  # noqa: E402
+
+
+def by_stem(paths, suffix=""):
+    return {Path(p).stem.removesuffix(suffix): p for p in paths}
+
+
+studies = dict(smk.params.studies)
+tables, conv = by_stem(smk.input.tables), by_stem(smk.input.convergence, "_convergence")
+plots, paper = by_stem(smk.input.plots), by_stem(smk.input.paper_figures)
+parts = {name: {"table": read_table(tables[name]), "convergence": pd.read_csv(conv[name]),
+                "plot": plots.get(name)} for name in studies}
+claims = pd.read_csv(smk.input.claims[0], dtype={"claim": str}) if smk.input.claims else None
+figs = [(name, paper[name], entry.get("caption") or name)
+        for name, entry in dict(smk.params.paper_figures).items() if name in paper]
+html = report.build(title=smk.params.title, problems=dict(smk.params.problems), studies=studies,
+                    claims=claims, paper_figures=figs, study_parts=parts,
+                    notes=list(smk.params.notes))
+Path(smk.output[0]).write_text(html, encoding="utf-8")

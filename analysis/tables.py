@@ -1,0 +1,146 @@
+"""The per-study table ``results/tables/<study>.csv``: a row per run (SPEC section 3).
+
+Columns: ``study``, ``run_id``, ``status``, ``n_particles``, the error norms against the
+study's reference at the particle positions, at the final time (``l1``, ``l2``, ``linf``,
+``l2_rel``) and their maxima over the stored times (``*_tmax``); with ``also_against`` the
+same norms against further references (``l2_rel_vs_fd`` ...); with ``semidiscrete`` the
+norms against the exact solution of the run's own ODE (``l2_rel_semi`` ..., the pure time
+error); the heat balance (``heat_drift`` = (Q(t_end) - Q(0)) / |Q(0)| with Q = sum V rho C u,
+``heat_error`` = Q(t_end) / Q_ref(t_end) - 1); the run's ``dt_used``, ``dt_limit``,
+``n_steps``, ``t_final``, ``n_ghosts``, ``n_pairs``, ``wall_s``, ``message``; then every spec key (nested
+values as JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from pathlib import Path
+from typing import Iterable, Mapping
+
+import numpy as np
+import pandas as pd
+
+import sph
+
+from . import references
+from .norms import NORMS, heat, norms_over_time
+from .studies import problem_part
+
+log = logging.getLogger(__name__)
+
+LEAD_COLUMNS = ["study", "run_id", "status", "n_particles", "n_ghosts", "n_pairs"]
+META_COLUMNS = ["dt_used", "dt_limit", "n_steps", "t_final", "wall_s", "message"]
+
+
+def norm_columns(suffix: str = "") -> list[str]:
+    return [f"{n}{suffix}" for n in NORMS] + [f"{n}_tmax{suffix}" for n in NORMS]
+
+
+def _cell(value):
+    """A spec value as a table cell: scalars as they are, containers as JSON."""
+    if isinstance(value, (dict, list, tuple)):
+        return json.dumps(value, sort_keys=True)
+    return value
+
+
+def _nan_norms(suffix: str = "") -> dict:
+    return {c: float("nan") for c in norm_columns(suffix)}
+
+
+def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
+            cache_dir: str | Path | None = None) -> dict:
+    """The table row of one run."""
+    meta = result.meta
+    spec = meta.get("spec", {})
+    row = {"study": study, "run_id": run_id, "status": result.status,
+           "n_particles": meta.get("n_particles", len(result.u)),
+           "n_ghosts": meta.get("n_ghosts"), "n_pairs": meta.get("n_pairs")}
+    has_data = len(result.u) > 0 and len(result.times) > 0
+    reference_name = settings.get("reference", "analytic")
+    options = settings.get("reference_options") or {}
+    problem = problem_part(spec)
+    final_ref = None
+    if has_data:
+        ref = references.at_particles(problem, result.x, result.times, reference_name,
+                                      options, cache_dir)
+        final_ref = ref[-1]
+        row.update(norms_over_time(result.snapshots, ref, result.volume, final=result.u))
+    else:
+        row.update(_nan_norms())
+    for extra in settings.get("also_against") or []:
+        if has_data:
+            ref_x = references.at_particles(problem, result.x, result.times, extra,
+                                            (settings.get("also_options") or {}).get(extra, {}),
+                                            cache_dir)
+            row.update({f"{k}_vs_{extra}": v for k, v in
+                        norms_over_time(result.snapshots, ref_x, result.volume, final=result.u).items()})
+        else:
+            row.update(_nan_norms(f"_vs_{extra}"))
+    if settings.get("semidiscrete"):
+        if has_data:
+            exact, x = references.semidiscrete(spec, result.times)
+            if not np.allclose(x, result.x):
+                raise ValueError(f"{study}/{run_id}: semi-discrete particles differ from the run's")
+            row.update({f"{k}_semi": v for k, v in
+                        norms_over_time(result.snapshots, exact, result.volume, final=result.u).items()})
+        else:
+            row.update(_nan_norms("_semi"))
+    row.update(heat_balance(result, spec, final_ref))
+    row.update({"dt_used": meta.get("dt"), "dt_limit": meta.get("dt_limit"),
+                "n_steps": meta.get("steps"), "t_final": meta.get("t_end"),
+                "wall_s": meta.get("wall_s"), "message": meta.get("message", "")})
+    for key, value in spec.items():
+        row[key] = _cell(value)
+    return row
+
+
+def heat_balance(result: sph.Result, spec: Mapping, final_ref: np.ndarray | None) -> dict:
+    """Relative change of the heat content over the run, and its error at t_end."""
+    out = {"heat_drift": float("nan"), "heat_error": float("nan")}
+    if len(result.u) == 0 or not np.all(np.isfinite(result.u)):
+        return out
+    problem = sph.parse_spec(dict(spec)).problem
+    _k, rho, C = problem.material(result.x)
+    weight = rho * C
+    q0 = heat(problem.initial_values(result.x), result.volume, weight)
+    q1 = heat(result.u, result.volume, weight)
+    if q0 != 0:
+        out["heat_drift"] = (q1 - q0) / abs(q0)
+    if final_ref is not None:
+        qr = heat(final_ref, result.volume, weight)
+        if qr != 0:
+            out["heat_error"] = q1 / qr - 1.0
+    return out
+
+
+def build_table(study: str, run_paths: Iterable[str | Path], settings: Mapping,
+                cache_dir: str | Path | None = None) -> pd.DataFrame:
+    """The study table from its run files (run id = file stem)."""
+    rows = []
+    for path in run_paths:
+        path = Path(path)
+        started = time.perf_counter()
+        result = sph.Result.load(path)
+        row = run_row(result, study, path.stem, settings, cache_dir)
+        rows.append(row)
+        log.info("%s/%s: %s, l2_rel %.3e (%.2f s)", study, path.stem, row["status"],
+                 row.get("l2_rel", float("nan")), time.perf_counter() - started)
+    frame = pd.DataFrame(rows)
+    lead = [c for c in LEAD_COLUMNS if c in frame]
+    norms = [c for c in frame.columns if c.startswith(tuple(NORMS)) or c.startswith("heat_")]
+    meta = [c for c in META_COLUMNS if c in frame]
+    rest = [c for c in frame.columns if c not in lead + norms + meta]
+    return frame[lead + norms + meta + rest]
+
+
+def write_table(frame: pd.DataFrame, path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frame.to_csv(path, index=False, float_format="%.10g")
+    return path
+
+
+def read_table(path: str | Path) -> pd.DataFrame:
+    return pd.read_csv(path, keep_default_na=True)

@@ -1,0 +1,226 @@
+# The default studies of the SPH diffusion study (SPEC section 3). `snakemake -c2` builds
+# them all; `snakemake -c2 --configfile mine.yaml` adds (or, with `only: [...]`, selects)
+# studies. The schema (config/schema.yaml) lists every key and its default.
+#
+# A study: `problem` (config/problems.yaml, or `problems:` here), `reference` (analytic,
+# fd, fem), `fixed` run-spec keys, a `sweep` (Cartesian product, one run each) and/or
+# explicit `runs`. Write 5.0e-5, not 5e-5 (YAML 1.1 reads the latter as a string; the
+# workflow converts it anyway).
+
+title: "SPH diffusion operator study: Nait El Kaid & Mangoub, as printed and done right"
+problem_catalogue: config/problems.yaml
+
+studies:
+  # -- the paper's cases ----------------------------------------------------------------
+  paper_1d:
+    description: >-
+      The paper's 1D bar (figs. 1-2): nx = 50, dt = 0.001, 1000 steps, Laplace and gradient
+      operators with the paper's phantom particles and with mirror ghosts; errors against
+      the exact solution and against finite differences on the paper's 50-cell grid.
+    problem: paper_1d
+    also_against: [fd]
+    also_options: {fd: {nx: 50}}
+    fixed: {nx: 50, dt: 0.001, kernel: cubic_spline, h_factor: 1.2, integrator: heun,
+            output_times: [0.1, 0.25, 0.5, 0.75]}
+    sweep: {ghosts: [phantom, mirror], operator: [laplace, gradient]}
+    plot: {kind: none}
+
+  paper_2d_as_printed:
+    description: >-
+      The paper's 2D plate as printed: phantom particles, dt = 5e-5 (1000 steps),
+      cubic spline, h = 1.2 dx; nx from 10 to 160 with the Laplace and the gradient
+      operator; the small case '100 real particles and 40 phantoms' (nx = 10, one phantom
+      layer); and eq. (24) as printed at nx = 40.
+    problem: paper_2d
+    fixed: {dt: 5.0e-5, ghosts: phantom, integrator: heun, kernel: cubic_spline, h_factor: 1.2}
+    sweep: {nx: [10, 20, 40, 80, 160], operator: [laplace, gradient]}
+    runs:
+      - {id: small_laplace, nx: 10, ghost_layers: 1, operator: laplace}
+      - {id: small_gradient, nx: 10, ghost_layers: 1, operator: gradient}
+      - {id: eq24_laplace, nx: 40, operator: laplace, integrator: as_printed}
+      - {id: eq24_gradient, nx: 40, operator: gradient, integrator: as_printed}
+    plot: {kind: convergence, hue: [operator]}
+
+  paper_2d_mirror:
+    description: >-
+      The paper's 2D plate done right: mirror (antisymmetric) ghosts instead of phantoms,
+      otherwise as printed (dt = 5e-5, 1000 steps, cubic spline, h = 1.2 dx).
+    problem: paper_2d
+    fixed: {dt: 5.0e-5, ghosts: mirror, integrator: heun, kernel: cubic_spline, h_factor: 1.2}
+    sweep: {nx: [10, 20, 40, 80, 160], operator: [laplace, gradient]}
+    plot: {kind: convergence, hue: [operator]}
+
+  # -- operator x kernel convergence --------------------------------------------------------
+  plate_operators:
+    description: >-
+      Convergence on the paper's plate (discontinuous start, corner singularities): every
+      operator and kernel, mirror ghosts, dt = auto (0.9 x the stability limit), heun.
+    problem: paper_2d
+    fixed: {dt: auto, ghosts: mirror, integrator: heun, h_factor: 1.2}
+    sweep:
+      nx: [10, 20, 40, 80, 160]
+      operator: [laplace_naive, laplace, gradient, corrected]
+      kernel: [cubic_spline, quintic_spline, wendland_c2, wendland_c4, gaussian, muller]
+    plot: {kind: convergence, hue: [operator], facet: kernel}
+
+  mode_operators:
+    description: >-
+      Convergence on the smooth mode sin(pi x) sin(pi y): every operator and kernel,
+      mirror ghosts, dt = auto, heun.
+    problem: mode_2d
+    fixed: {dt: auto, ghosts: mirror, integrator: heun, h_factor: 1.2}
+    sweep:
+      nx: [10, 20, 40, 80, 160]
+      operator: [laplace_naive, laplace, gradient, corrected]
+      kernel: [cubic_spline, quintic_spline, wendland_c2, wendland_c4, gaussian, muller]
+    plot: {kind: convergence, hue: [operator], facet: kernel}
+
+  # -- disorder, smoothing length, 3D, heterogeneous material --------------------------
+  jitter:
+    description: >-
+      Disordered particles: uniform jitter of 0 to 0.2 dx (seed 0) on the smooth mode,
+      every operator, cubic spline, mirror ghosts, dt = auto.
+    problem: mode_2d
+    fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2, seed: 0}
+    sweep:
+      nx: [20, 40, 80]
+      jitter: [0.0, 0.05, 0.1, 0.2]
+      operator: [laplace_naive, laplace, gradient, corrected]
+    plot: {kind: parameter, x: jitter, hue: [operator], facet: nx, logx: false}
+
+  h_factor:
+    description: >-
+      Smoothing length h = 1.0 to 2.0 dx on the smooth mode, cubic spline, mirror ghosts,
+      dt = auto: the lattice bias of the Laplace and gradient operators depends on h / dx.
+    problem: mode_2d
+    fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline}
+    sweep:
+      nx: [20, 40, 80]
+      h_factor: [1.0, 1.2, 1.5, 2.0]
+      operator: [laplace, gradient, corrected]
+    plot: {kind: parameter, x: h_factor, hue: [operator], facet: nx, logx: false}
+
+  cube_3d:
+    description: >-
+      The unit cube, single mode: Laplace, gradient and corrected operators, cubic spline,
+      mirror ghosts, dt = auto.
+    problem: cube_3d
+    fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2}
+    sweep: {nx: [10, 20, 40], operator: [laplace, gradient, corrected]}
+    plot: {kind: convergence, hue: [operator]}
+
+  two_material_bar:
+    description: >-
+      A bar of two materials (k = 1 | 4, eq. 15) to the steady state, against finite
+      elements; the gradient (harmonic-mean k) and corrected operators, mirror ghosts.
+    problem: two_material_bar
+    reference: fem
+    fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2}
+    sweep: {nx: [10, 20, 40, 80, 160], operator: [gradient, corrected]}
+    plot: {kind: convergence, hue: [operator]}
+
+  # -- conservation and time integration ----------------------------------------------
+  insulated_heat:
+    description: >-
+      Heat balance on the insulated square: the relative change of sum V u over the run
+      for every operator, on the lattice and jittered by 0.1 dx.
+    problem: insulated_2d
+    fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2}
+    sweep: {nx: [10, 20, 40], jitter: [0.0, 0.1], operator: [laplace_naive, laplace, gradient, corrected]}
+    plot: {kind: heat, x: nx, hue: [operator], facet: jitter, logx: true}
+
+  integrators:
+    description: >-
+      Time integrators on the smooth mode (nx = 20, gradient operator, cubic spline): the
+      error against the exact solution of the semi-discrete system (the time error alone)
+      against dt, including eq. (24) as printed.
+    problem: mode_2d
+    semidiscrete: true
+    fixed: {nx: 20, operator: gradient, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2}
+    sweep:
+      integrator: [euler, heun, as_printed, rk4, crank_nicolson]
+      dt: [0.001, 0.0005, 0.00025, 0.000125]
+    convergence: {variable: dt, norm: l2_rel_semi, fit_norms: [l2_rel_semi, linf_semi]}
+    plot: {kind: time, hue: [integrator], slopes: [1, 2, 4]}
+
+paper_figures:
+  fig1:
+    kind: sph_1d
+    study: paper_1d
+    runs: [ghosts=phantom_operator=laplace]
+    title: "Fig. 1: Laplace SPH method, DT = 0.001, NX = 50, NDT = 1000"
+    caption: >-
+      Paper figure 1: the 1D bar (lambda = 0.1, v(x) = sin(pi x), assumed) by the Laplace
+      SPH method (eq. 22) with phantom particles, nx = 50, dt = 0.001, 1000 steps, at the
+      stored times; right: its error against the exact solution.
+  fig2:
+    kind: reference_1d
+    study: paper_1d
+    runs: [ghosts=phantom_operator=laplace]
+    reference: fd
+    reference_options: {nx: 50}
+    title: "Fig. 2: finite difference method, NX = 50"
+    caption: >-
+      Paper figure 2: the same problem by finite differences (py-pde, 50 cells, BDF in
+      time) at the SPH particle positions; right: its error against the exact solution.
+  fig3:
+    kind: sph_2d
+    study: paper_2d_as_printed
+    runs: [nx=40_operator=gradient]
+    title: "Fig. 3: gradient method, nx = ny = 40, dt = 5e-5, 1000 steps"
+    caption: >-
+      Paper figure 3: the plate at t = 0.05 by the gradient operator (eq. 30 in the
+      Brookshaw form) with phantom particles, nx = 40, dt = 5e-5, 1000 steps; right: its
+      error against the exact Fourier series.
+  fig4:
+    kind: sph_2d
+    study: paper_2d_as_printed
+    runs: [nx=40_operator=laplace]
+    title: "Fig. 4: Laplace method, nx = ny = 40, dt = 5e-5, 1000 steps"
+    caption: >-
+      Paper figure 4: the same by the Laplace operator (eq. 28); right: its error against
+      the exact Fourier series.
+  fig5:
+    kind: exact_2d
+    study: paper_2d_as_printed
+    runs: [nx=40_operator=gradient, nx=40_operator=laplace]
+    labels: [gradient (fig. 3), laplace (fig. 4)]
+    title: "Fig. 5: the exact solution in place of Liu's"
+    caption: >-
+      Paper figure 5 (Liu's result is not available): the exact Fourier-series solution at
+      t = 0.05 at the same particles; right: the centre-line profiles of the exact solution
+      and of figures 3 and 4.
+
+claims:
+  claim1:
+    as_printed: {study: paper_1d, match: {operator: laplace, ghosts: phantom}}
+    done_right: {study: paper_1d, match: {operator: laplace, ghosts: mirror}}
+    norm: l2_rel_vs_fd
+    tolerance: 0.02
+  claim2:
+    as_printed:
+      study: paper_2d_as_printed
+      match: {nx: 10, ghost_layers: 1}
+      compare: {operator: [laplace, gradient]}
+    done_right:
+      study: paper_2d_mirror
+      match: {nx: 10}
+      compare: {operator: [laplace, gradient]}
+    tolerance: 0.05
+  claim3:
+    as_printed: {study: paper_2d_as_printed, match: {operator: laplace, ghost_layers: auto, integrator: heun}}
+    done_right: {study: paper_2d_mirror, match: {operator: laplace}}
+    min_gain: 2.0
+    plateau_order: 0.5
+  claim4:
+    as_printed: {study: paper_2d_as_printed, match: {operator: gradient, ghost_layers: auto, integrator: heun}}
+    done_right: {study: paper_2d_mirror, match: {operator: gradient}}
+    max_order: 0.25
+  claim5:
+    as_printed: {study: insulated_heat, match: {operator: laplace}, contrast: {operator: laplace_naive}}
+    done_right: {study: insulated_heat, match: {operator: gradient}, contrast: {operator: corrected}}
+    tolerance: 1.0e-9
+  claim6:
+    as_printed: {study: integrators, match: {integrator: as_printed}}
+    done_right: {study: integrators, match: {integrator: heun}}
+    band: [1.7, 2.3]

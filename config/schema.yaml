@@ -1,0 +1,164 @@
+# JSON schema of the workflow config (SPEC section 3), checked by snakemake.utils.validate
+# before any job runs; defaults are filled in from here. analysis.config.make_plan then
+# checks what a schema cannot (known problem names, run-spec keys, every run spec parses).
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: SPH heat-conduction study workflow
+type: object
+additionalProperties: false
+required: [studies]
+
+properties:
+  title:
+    type: string
+    default: "SPH diffusion operator study: reproduction of Nait El Kaid & Mangoub"
+  problem_catalogue:
+    description: >-
+      YAML file of named problems (SPEC problem keys plus description); relative paths are
+      looked up in the working directory, then beside the Snakefile. A missing file is an
+      empty catalogue.
+    type: string
+    default: config/problems.yaml
+  problems:
+    description: problems defined (or overriding the catalogue) in the config itself
+    type: object
+    default: {}
+    additionalProperties: {type: object}
+  only:
+    description: build only these studies (default all)
+    type: array
+    items: {type: string}
+    default: []
+  resources:
+    description: per-run resources for cluster executors
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      mem_mb_min: {type: integer, minimum: 100, default: 1000}
+      mem_mb_per_pair: {type: number, minimum: 0, default: 0.002}
+      runtime_min: {type: integer, minimum: 1, default: 10}
+  studies:
+    type: object
+    additionalProperties: {$ref: "#/$defs/study"}
+  paper_figures:
+    type: object
+    default: {}
+    additionalProperties: {$ref: "#/$defs/paper_figure"}
+  claims:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      claim1: {$ref: "#/$defs/claim"}
+      claim2: {$ref: "#/$defs/claim"}
+      claim3: {$ref: "#/$defs/claim"}
+      claim4: {$ref: "#/$defs/claim"}
+      claim5: {$ref: "#/$defs/claim"}
+      claim6: {$ref: "#/$defs/claim"}
+
+$defs:
+  study:
+    type: object
+    additionalProperties: false
+    required: [problem]
+    properties:
+      description: {type: string, default: ""}
+      problem: {type: string, description: a name of the problem catalogue or of problems}
+      reference:
+        enum: [analytic, fd, fem]
+        default: analytic
+      reference_options:
+        description: resolution options passed to reference.solve
+        type: object
+        default: {}
+      also_against:
+        description: further references; adds the norms with suffix _vs_<method>
+        type: array
+        items: {enum: [analytic, fd, fem]}
+        default: []
+      also_options:
+        description: "options per further reference, e.g. {fd: {nx: 50}}"
+        type: object
+        default: {}
+      semidiscrete:
+        description: add the norms against the exact solution of the run's own ODE (suffix _semi)
+        type: boolean
+        default: false
+      fixed:
+        description: run-spec keys shared by every run (SPEC section 1; dotted keys allowed)
+        type: object
+        default: {}
+      sweep:
+        description: key -> list of values; the Cartesian product gives one run each
+        type: object
+        default: {}
+        additionalProperties: {type: array, minItems: 1}
+      runs:
+        description: explicit runs, each a mapping of run-spec keys over fixed (optional id)
+        type: array
+        default: []
+        items: {type: object}
+      convergence:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          variable: {enum: [nx, dt], default: nx}
+          norm: {type: string, default: l2_rel}
+          fit_norms:
+            type: array
+            items: {type: string}
+            default: [l2_rel, linf]
+      plot:
+        type: object
+        additionalProperties: false
+        default: {}
+        properties:
+          kind: {enum: [convergence, parameter, time, heat, none], default: convergence}
+          x: {type: string}
+          y: {type: string}
+          hue: {type: array, items: {type: string}, default: [operator]}
+          facet: {type: string}
+          logx: {type: boolean}
+          logy: {type: boolean}
+          sharey: {type: boolean, default: true}
+          slopes: {type: array, items: {type: number}, default: [1, 2]}
+
+  paper_figure:
+    type: object
+    additionalProperties: false
+    required: [kind, study, runs]
+    properties:
+      kind: {enum: [sph_1d, reference_1d, sph_2d, exact_2d]}
+      study: {type: string}
+      runs: {type: array, items: {type: string}, minItems: 1}
+      labels: {type: array, items: {type: string}, default: []}
+      reference: {enum: [analytic, fd, fem], default: fd}
+      reference_options: {type: object, default: {}}
+      title: {type: string, default: ""}
+      caption: {type: string, default: ""}
+
+  case:
+    type: object
+    additionalProperties: false
+    required: [study]
+    properties:
+      study: {type: string}
+      match: {type: object, default: {}}
+      compare:
+        description: claim 2, the key and the two values compared (laplace, gradient)
+        type: object
+      contrast: {type: object, description: claim 5, rows reported for contrast}
+
+  claim:
+    type: object
+    additionalProperties: false
+    properties:
+      as_printed: {$ref: "#/$defs/case"}
+      done_right: {$ref: "#/$defs/case"}
+      norm: {type: string}
+      tolerance: {type: number, exclusiveMinimum: 0}
+      min_gain: {type: number, exclusiveMinimum: 0}
+      plateau_order: {type: number}
+      max_order: {type: number, exclusiveMinimum: 0}
+      band: {type: array, items: {type: number}, minItems: 2, maxItems: 2}

@@ -1,0 +1,52 @@
+# Figures (PNG and SVG): a plot per study, the paper's figures 1-5. Cheap, run locally.
+
+
+rule study_plot:
+    input:
+        "results/tables/{study}.csv",
+    output:
+        png=report(
+            "results/figures/{study}.png",
+            caption="../analysis/captions/study_plot.rst",
+            category="Study plots",
+            labels={"study": "{study}"},
+        ),
+        svg="results/figures/{study}.svg",
+    log:
+        "results/logs/figures/{study}.log",
+    params:
+        plot=lambda wildcards: PLAN.studies[wildcards.study].get("plot", {}),
+        description=lambda wildcards: PLAN.studies[wildcards.study].get("description", ""),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/study_plot.py"
+
+
+rule paper_figure:
+    input:
+        paper_figure_inputs,
+    output:
+        png=report(
+            "results/figures/{fig}.png",
+            caption="../analysis/captions/paper_figure.rst",
+            category="Paper figures",
+            labels={"figure": "{fig}"},
+        ),
+        svg="results/figures/{fig}.svg",
+    log:
+        "results/logs/figures/{fig}.log",
+    params:
+        entry=lambda wildcards: config["paper_figures"][wildcards.fig],
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=5,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/paper_figure.py"

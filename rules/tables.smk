@@ -1,0 +1,80 @@
+# Per-study tables: a row per run with its error norms, and the convergence table.
+
+
+rule study_table:
+    input:
+        run_files,
+    output:
+        report(
+            "results/tables/{study}.csv",
+            caption="../analysis/captions/study_table.rst",
+            category="Tables",
+            subcategory="{study}",
+            labels={"study": "{study}", "table": "runs"},
+        ),
+    log:
+        "results/logs/tables/{study}.log",
+    params:
+        settings=study_settings,
+        cache="results/reference",
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/table.py"
+
+
+rule convergence:
+    input:
+        "results/tables/{study}.csv",
+    output:
+        csv=report(
+            "results/tables/{study}_convergence.csv",
+            caption="../analysis/captions/convergence.rst",
+            category="Tables",
+            subcategory="{study}",
+            labels={"study": "{study}", "table": "convergence"},
+        ),
+        md="results/tables/{study}_convergence.md",
+    log:
+        "results/logs/tables/{study}_convergence.log",
+    params:
+        convergence=lambda wildcards: PLAN.studies[wildcards.study].get("convergence", {}),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/convergence.py"
+
+
+rule claims:
+    input:
+        tables=claim_tables,
+        runs=claim_pair_runs,
+    output:
+        csv=report(
+            "results/tables/claims.csv",
+            caption="../analysis/captions/claims.rst",
+            category="Claims",
+            labels={"table": "claims"},
+        ),
+        md="results/tables/claims.md",
+    log:
+        "results/logs/claims.log",
+    params:
+        settings=CLAIMS,
+        pairs=claim_pairs(),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/claims.py"
