@@ -35,8 +35,10 @@ properties:
     default: {}
     properties:
       mem_mb_min: {type: integer, minimum: 100, default: 1000}
-      mem_mb_per_pair: {type: number, minimum: 0, default: 0.002}
-      runtime_min: {type: integer, minimum: 1, default: 10}
+      mem_mb_per_pair: {type: number, minimum: 0, default: 0.0003}
+      runtime_min: {type: integer, minimum: 1, default: 2}
+      max_threads: {type: integer, minimum: 1, default: 8}
+      small_run_work: {type: number, minimum: 0, default: 1.0e+10}
   studies:
     type: object
     additionalProperties: {$ref: "#/$defs/study"}

@@ -1,9 +1,15 @@
 # Shared helpers of the study workflow: the checked plan (studies -> runs), input
 # functions and resource estimates. No rules here (snakemake --lint: keep functions apart).
+import functools
 import math
 import re
 
+import numpy as np
 from snakemake.exceptions import WorkflowError
+
+import sph
+from sph.integrators import INTEGRATORS
+from sph.sparse import THREADED_MIN_NNZ
 
 from analysis.claims import case_key
 from analysis.config import make_plan
@@ -60,13 +66,64 @@ def _size(wildcards):
 
 def run_mem_mb(wildcards, attempt):
     _n, pairs = _size(wildcards)
-    per_pair = RESOURCES.get("mem_mb_per_pair", 0.002)
+    per_pair = RESOURCES.get("mem_mb_per_pair", 0.0003)
     return int(max(RESOURCES.get("mem_mb_min", 1000), 400 + per_pair * pairs) * attempt)
 
 
-def run_runtime(wildcards, attempt):
+# Cluster sizing (profiles/slurm): the work of a run is its pair count times its matrix
+# passes (integrator stages x steps, plus ~300 for the stability estimate); runtime and
+# threads follow it, small serial runs share group jobs and large ones are jobs of their own.
+PAIR_PASSES_PER_S = 1e8  # one core; 2-3e8 measured on the 2D plate, kept prudent
+
+
+@functools.lru_cache(maxsize=None)
+def _steps(study, run_id):
+    """Time steps of a run: steps, t_end / dt, or for dt: auto about 0.4 dx^2 / lambda_max."""
+    spec = PLAN.full[(study, run_id)]
+    if spec.get("steps"):
+        return int(spec["steps"])
+    t_end = float(spec["t_end"])
+    if isinstance(spec.get("dt"), (int, float)):
+        return max(1, math.ceil(t_end / float(spec["dt"])))
+    problem = sph.parse_spec(spec).problem
+    lam = problem.lam
+    if lam is None:  # heterogeneous: the largest k / (rho C) on a 9^dim sample lattice
+        axes = [np.linspace(lo, hi, 9) for lo, hi in problem.domain]
+        points = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+        k, rho, c = problem.material(points)
+        lam = float(np.max(k / (rho * c)))
+    lo, hi = problem.domain[0]
+    dx = (hi - lo) / int(spec["nx"])
+    return max(1, math.ceil(t_end * lam / (0.4 * float(spec["dt_safety"]) * dx**2)))
+
+
+def _work(wildcards):
+    """Matrix-row passes of a run, in pair products."""
     _n, pairs = _size(wildcards)
-    return int(max(RESOURCES.get("runtime_min", 10), pairs / 2e5) * attempt)
+    spec = PLAN.full[(wildcards.study, wildcards.run_id)]
+    stages = INTEGRATORS[spec["integrator"]].stages
+    return pairs * (stages * _steps(wildcards.study, wildcards.run_id) + 300)
+
+
+def run_threads(wildcards):
+    """1 below the solver's threading threshold, then doubling with the pairs, capped."""
+    _n, pairs = _size(wildcards)
+    if pairs < THREADED_MIN_NNZ:
+        return 1
+    threads = 2 ** math.ceil(math.log2(pairs / THREADED_MIN_NNZ))
+    return int(min(RESOURCES.get("max_threads", 8), max(2, threads)))
+
+
+def run_runtime(wildcards, attempt, threads):
+    minutes = 2 + 2 * _work(wildcards) / (PAIR_PASSES_PER_S * 60 * threads)
+    return int(math.ceil(max(RESOURCES.get("runtime_min", 2), minutes) * attempt))
+
+
+def run_group(wildcards):
+    """Small serial runs share a group job (profiles/slurm: group-components); large runs
+    get none, so each is one cluster job. Only cluster executions use groups."""
+    small = run_threads(wildcards) == 1 and _work(wildcards) <= RESOURCES.get("small_run_work", 1e10)
+    return "sph_small" if small else None
 
 
 def paper_figure_inputs(wildcards):

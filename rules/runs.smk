@@ -9,7 +9,9 @@ rule run_sph:
         "results/logs/runs/{study}/{run_id}.log",
     params:
         spec=run_spec,
-    threads: 1
+    group:
+        run_group
+    threads: run_threads
     resources:
         mem_mb=run_mem_mb,
         runtime=run_runtime,
