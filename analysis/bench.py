@@ -38,7 +38,7 @@ from sph import sparse
 from sph.integrators import INTEGRATORS
 from sph.neighbours import neighbour_lists
 from sph.solver import build_system
-from sph.spec import parse_spec
+from sph.spec import PROBLEM_KEYS, parse_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 PLATE = ROOT / "examples" / "paper_2d.yaml"
@@ -121,15 +121,6 @@ def fixed_cost_rows() -> list[dict]:
                  threads=0, wall_s=warm, note="the same, warm cache (best of 3)")]
 
 
-def plate_exact(x: np.ndarray, t: float, modes: int = 401) -> np.ndarray:
-    """u = sum_{m,n odd} 16 / (pi^2 m n) sin(m pi x / 2) sin(n pi y / 2) e^{-(m^2+n^2) pi^2 t / 4}."""
-    m = np.arange(1, modes + 1, 2)
-    sx = np.sin(np.outer(x[:, 0], m) * np.pi / 2) / m
-    sy = np.sin(np.outer(x[:, 1], m) * np.pi / 2) / m
-    decay = np.exp(-np.add.outer(m ** 2, m ** 2) * np.pi ** 2 * t / 4)
-    return 16 / np.pi ** 2 * np.einsum("im,mn,in->i", sx, decay, sy)
-
-
 PLATE160 = dict(yaml.safe_load(PLATE.read_text()), nx=160, ghost_layers=3, integrator="euler")
 
 
@@ -143,7 +134,11 @@ def plate160_rows() -> list[dict]:
         _whole_process([str(spec_path), "-o", str(out)])  # warm the cache
         wall = min(_whole_process([str(spec_path), "-o", str(out)]) for _ in range(3))
         result = Result.load(out)
-    error = float(np.sqrt(np.sum(result.volume * (result.u - plate_exact(result.x, 0.05)) ** 2)))
+    from reference import solve
+
+    problem = {k: v for k, v in PLATE160.items() if k in PROBLEM_KEYS}
+    exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
+    error = float(np.sqrt(np.sum(result.volume * (result.u - exact) ** 2)))
     rows = [dict(case="plate160", dim=2, N=len(result.u), kernel="cubic_spline", operator="gradient",
                  threads=1 + sparse.threaded(result.meta["n_pairs"]), pairs=result.meta["n_pairs"],
                  wall_s=wall, error=error, note="sph whole process, warm, best of 3")]
@@ -160,7 +155,7 @@ def plate160_rows() -> list[dict]:
         walls.append(time.perf_counter() - start)
     peer = json.loads(proc.stdout.strip().splitlines()[-1])
     rows.append(dict(case="plate160", dim=2, N=len(result.u), kernel="cubic_spline",
-                     operator="gradient", threads=1, wall_s=walls[-1], error=peer.get("error"),
+                     operator="gradient", threads=1, wall_s=walls[-1], error=peer["l2"],
                      note=f"pysph whole process, warm; ratio to sph {walls[-1] / wall:.1f}x"))
     return rows
 

@@ -9,6 +9,7 @@
 
 title: "SPH diffusion operator study: Nait El Kaid & Mangoub, as printed and done right"
 problem_catalogue: config/problems.yaml
+benchmark: quick   # none | quick | full: analysis.bench tables, figures and the report's performance section
 
 studies:
   # -- the paper's cases ----------------------------------------------------------------

@@ -28,6 +28,13 @@ properties:
     type: array
     items: {type: string}
     default: []
+  benchmark:
+    description: >-
+      run analysis.bench (results/tables/bench.csv, bench figures) and give the report a
+      performance section: none, quick (about two minutes) or full (about ten)
+    type: string
+    enum: [none, quick, full]
+    default: none
   resources:
     description: per-run resources for cluster executors
     type: object

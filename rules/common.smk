@@ -26,6 +26,8 @@ PAPER_FIGURES = {
     if entry["study"] in SELECTED
 }
 CLAIMS = config.get("claims", {})
+BENCH_OUTPUTS = ["results/tables/bench.csv", "results/figures/bench_scaling.png",
+                 "results/figures/bench_work_precision.png"]
 RESOURCES = config.get("resources", {})
 
 
@@ -178,5 +180,7 @@ def all_targets():
     targets += [f"results/figures/{f}.{ext}" for f in PAPER_FIGURES for ext in ("png", "svg")]
     if any(True for _ in _claim_cases()):
         targets += ["results/tables/claims.csv", "results/tables/claims.md"]
+    if config.get("benchmark", "none") != "none":
+        targets += BENCH_OUTPUTS
     targets.append("results/report.html")
     return targets

@@ -13,6 +13,7 @@ rule report:
         ],
         paper_figures=[f"results/figures/{f}.png" for f in PAPER_FIGURES],
         claims=["results/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
+        bench=BENCH_OUTPUTS if config.get("benchmark", "none") != "none" else [],
     output:
         "results/report.html",
     log:
@@ -31,3 +32,28 @@ rule report:
         "../analysis/environment.yaml"
     script:
         "../analysis/scripts/report.py"
+
+
+# Benchmarks (analysis.bench): `snakemake -c2 results/tables/bench.csv`, and in the report
+# when the config sets `benchmark: quick` or `full`. Two cores, nothing else running: the
+# figures are wall-clock times.
+rule bench:
+    output:
+        table="results/tables/bench.csv",
+        scaling=report("results/figures/bench_scaling.png", caption="../analysis/captions/bench.rst",
+                       category="Performance"),
+        work_precision=report("results/figures/bench_work_precision.png",
+                              caption="../analysis/captions/bench.rst", category="Performance"),
+    log:
+        "results/logs/bench.log",
+    params:
+        quick="--quick" if config.get("benchmark", "none") != "full" else "",
+    threads: 2  # it times 1 and 2 threads: nothing else may run beside it
+    resources:
+        mem_mb=16000,
+        runtime=60,
+    conda:
+        "../analysis/environment.yaml"
+    shell:
+        "python -m analysis.bench {params.quick} --out {output.table} "
+        "--figures $(dirname {output.scaling}) > {log} 2>&1"

@@ -68,20 +68,14 @@ def plate_lattice(nx: int, layers: int = 3, length: float = LENGTH):
     return pos[inside], pos[~inside], dx
 
 
-def plate_exact(x: np.ndarray, y: np.ndarray, t: float, n_max: int = 401) -> np.ndarray:
-    """The Fourier series of the plate: u = sum over odd m, n <= n_max of
-    16 / (pi^2 m n) sin(m pi x / 2) sin(n pi y / 2) exp(-(m^2 + n^2) pi^2 t / 4)."""
-    m = np.arange(1, n_max + 1, 2, dtype=float)
-    sx = np.sin(np.outer(x, m) * np.pi / LENGTH)
-    sy = np.sin(np.outer(y, m) * np.pi / LENGTH)
-    decay = np.exp(-m ** 2 * np.pi ** 2 * t / LENGTH ** 2)
-    amp = 4.0 / (np.pi * m) * decay          # the series factorises: (sum_m a_m sx)(sum_n a_n sy)
-    return (sx @ amp) * (sy @ amp)
-
-
 def l2_error(x: np.ndarray, u: np.ndarray, t: float, dx: float) -> dict:
-    """Volume-weighted errors against the series: l2 = sqrt(sum dx^2 (u - exact)^2)."""
-    exact = plate_exact(x[:, 0], x[:, 1], t)
+    """Volume-weighted errors against the project's exact series (``reference``, analytic):
+    l2 = sqrt(sum dx^2 (u - exact)^2)."""
+    from reference import solve
+
+    problem = {"dim": 2, "domain": [[0, LENGTH], [0, LENGTH]], "diffusivity": 1.0, "initial": 1,
+               "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    exact = solve(problem, x, [t], "analytic").u[0]
     err = u - exact
     l2 = float(np.sqrt(np.sum(dx ** 2 * err ** 2)))
     return {"l2": l2, "linf": float(np.max(np.abs(err))),

@@ -25,7 +25,11 @@ parts = {name: {"table": read_table(tables[name]), "convergence": pd.read_csv(co
 claims = pd.read_csv(smk.input.claims[0], dtype={"claim": str}) if smk.input.claims else None
 figs = [(name, paper[name], entry.get("caption") or name)
         for name, entry in dict(smk.params.paper_figures).items() if name in paper]
+bench = pd.read_csv(smk.input.bench[0]) if smk.input.bench else None
+bench_figs = [(p, caption) for p, caption in zip(
+    smk.input.bench[1:], ("Time per explicit stage against N, serial and threaded.",
+                          "Work-precision: L2 error against wall time, SPH, FD (py-pde), FEM (scikit-fem)."))]
 html = report.build(title=smk.params.title, problems=dict(smk.params.problems), studies=studies,
                     claims=claims, paper_figures=figs, study_parts=parts,
-                    notes=list(smk.params.notes))
+                    notes=list(smk.params.notes), performance=bench, performance_figures=bench_figs)
 Path(smk.output[0]).write_text(html, encoding="utf-8")
