@@ -140,6 +140,21 @@ def test_a_config_with_an_unknown_problem_or_key_fails_at_once(tmp_path, config)
     assert not (tmp_path / "a" / "results").exists()
 
 
+def test_malformed_or_mistyped_config_fails_at_once(tmp_path, config):
+    work = workdir_with(tmp_path / "yaml")
+    (work / "config" / "config.yaml").write_text("studies: {mine: [1, 2\n")
+    proc = snakemake(work, "-n", check=False)
+    assert proc.returncode != 0 and "not valid JSON or YAML" in proc.stdout + proc.stderr
+    bad = {**config, "studies": {"mine": {"problem": "tiny_1d", "sweep": {"nx": "ten"}}}}
+    proc = snakemake(workdir_with(tmp_path / "type", bad), "-n", check=False)
+    assert proc.returncode != 0 and "ten" in proc.stdout + proc.stderr
+    bad = {**config, "studies": {"mine": {"problem": "tiny_1d", "fixed": {"diffusivity": -1}}}}
+    proc = snakemake(workdir_with(tmp_path / "value", bad), "-n", check=False)
+    assert proc.returncode != 0 and "diffusivity" in proc.stdout + proc.stderr
+    for name in ("yaml", "type", "value"):
+        assert not (tmp_path / name / "results").exists()
+
+
 def test_a_user_configfile_adds_a_study_that_builds_alone(tmp_path):
     work = workdir_with(tmp_path)
     extra = {"studies": {"mine": {"problem": "tiny_1d", "fixed": {"operator": "gradient"},
