@@ -240,13 +240,24 @@ def write(rows: list[dict], out: Path) -> pd.DataFrame:
     return frame
 
 
-def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    fig.tight_layout()
+    for suffix in (".png", ".svg"):
+        fig.savefig(path.with_suffix(suffix))
+    _pyplot().close(fig)
+
+
+def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
+    fig, ax = _pyplot().subplots(figsize=(6, 4))
     scaling = frame[frame.case == "scaling"]
     for (dim, threads), group in scaling.groupby(["dim", "threads"]):
         slope = np.polyfit(np.log(group.N), np.log(group.step_s), 1)[0]
@@ -255,21 +266,13 @@ def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
     ax.set_ylabel("time per explicit stage [s]")
     ax.set_title("SPH step cost (gradient, cubic spline, h = 1.2 dx)")
     ax.legend()
-    fig.tight_layout()
-    for suffix in (".png", ".svg"):
-        fig.savefig(path.with_suffix(suffix))
-    plt.close(fig)
+    _save(fig, path)
 
 
 def work_precision_figure(frame: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     data = frame[frame.case == "work_precision"]
     problems = sorted({note.split()[0] for note in data.note})
-    fig, axes = plt.subplots(1, len(problems), figsize=(5 * len(problems), 4), squeeze=False)
+    fig, axes = _pyplot().subplots(1, len(problems), figsize=(5 * len(problems), 4), squeeze=False)
     for ax, problem in zip(axes[0], problems):
         rows = data[data.note.str.startswith(problem + " ")]
         for method, group in rows.groupby("operator"):
@@ -278,10 +281,7 @@ def work_precision_figure(frame: pd.DataFrame, path: Path) -> None:
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("L2 error at t_end")
         ax.legend()
-    fig.tight_layout()
-    for suffix in (".png", ".svg"):
-        fig.savefig(path.with_suffix(suffix))
-    plt.close(fig)
+    _save(fig, path)
 
 
 def main(argv=None) -> int:

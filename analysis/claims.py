@@ -130,9 +130,9 @@ def claim_same_result(difference: float, errors: Mapping[str, float], tolerance:
     return Case(verdict, text, {"difference": difference, **{f"l2_rel_{k}": v for k, v in errors.items()}})
 
 
-def claim_approaches(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
-                     min_gain: float = 2.0, plateau_order: float = 0.5) -> Case:
-    """(3) The error falls with nx: by ``min_gain`` overall and still between the finest two."""
+def _nx_series(table: pd.DataFrame, match: Mapping, norm: str):
+    """The matching runs, their ok ones sorted by nx, nx, the errors, the fitted order and
+    the order between the finest two; or a not-evaluated Case."""
     rows = select(table, match)
     if rows.empty:
         return not_evaluated(f"no run matching {dict(match)}")
@@ -141,9 +141,17 @@ def claim_approaches(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
         return not_evaluated("fewer than two ok resolutions" + _excluded_note(rows))
     e = pd.to_numeric(ok[norm]).to_numpy(float)
     nx = ok["nx"].to_numpy(float)
+    return rows, ok, nx, e, fit_order(1 / nx, e), fit_order(1 / nx[-2:], e[-2:])
+
+
+def claim_approaches(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
+                     min_gain: float = 2.0, plateau_order: float = 0.5) -> Case:
+    """(3) The error falls with nx: by ``min_gain`` overall and still between the finest two."""
+    series = _nx_series(table, match, norm)
+    if isinstance(series, Case):
+        return series
+    rows, ok, nx, e, order, last = series
     gain = e[0] / e[-1]
-    order = fit_order(1 / nx, e)
-    last = fit_order(1 / nx[-2:], e[-2:])
     if gain >= min_gain and last > plateau_order:
         verdict = SUPPORTED
     elif gain >= min_gain or (e[-1] < e[0] and last > plateau_order):
@@ -160,16 +168,10 @@ def claim_approaches(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
 def claim_independent(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
                       max_order: float = 0.25) -> Case:
     """(4) The error does not change with nx: |fitted order| < ``max_order``."""
-    rows = select(table, match)
-    if rows.empty:
-        return not_evaluated(f"no run matching {dict(match)}")
-    ok = _ok(rows, norm).sort_values("nx")
-    if len(ok) < 2:
-        return not_evaluated("fewer than two ok resolutions" + _excluded_note(rows))
-    e = pd.to_numeric(ok[norm]).to_numpy(float)
-    nx = ok["nx"].to_numpy(float)
-    order = fit_order(1 / nx, e)
-    last = fit_order(1 / nx[-2:], e[-2:])
+    series = _nx_series(table, match, norm)
+    if isinstance(series, Case):
+        return series
+    rows, ok, nx, e, order, last = series
     spread = e.max() / e.min()
     verdict = SUPPORTED if abs(order) < max_order else REFUTED
     text = (f"{norm} by nx: {_series(ok, norm)}; max/min = {spread:.3g}; fitted order "

@@ -6,13 +6,28 @@ DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
 INSULATED = {"default": {"type": "neumann", "flux": 0}}
 
 
+def sine_problem(dim: int, t_end: float = 0.05, **keys) -> dict:
+    """The problem u = prod sin(pi x_a) on the unit box, Dirichlet 0, lambda = 1."""
+    problem = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
+                   initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
+                   boundary=DIRICHLET0, t_end=t_end)
+    problem.update(keys)
+    return problem
+
+
 def sine_mode(dim: int, nx: int, t_end: float = 0.02, **method) -> dict:
-    """u = prod sin(pi x_a) on the unit box, Dirichlet 0, lambda = 1."""
-    spec = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
-                initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
-                boundary=DIRICHLET0, t_end=t_end, nx=nx, integrator="rk4")
-    spec.update(method)
-    return spec
+    """A run spec of ``sine_problem`` at resolution nx, rk4 by default."""
+    return {**sine_problem(dim, t_end), "nx": nx, "integrator": "rk4", **method}
+
+
+def gauss(dim: int, cells: int, order: int = 4):
+    """Gauss-Legendre points and weights of a composite rule on the unit box."""
+    g, w = np.polynomial.legendre.leggauss(order)
+    x = ((np.arange(cells)[:, None] + (g + 1) / 2) / cells).ravel()
+    wx = np.tile(w / 2 / cells, cells)
+    points = np.stack(np.meshgrid(*[x] * dim, indexing="ij"), -1).reshape(-1, dim)
+    weights = np.prod(np.stack(np.meshgrid(*[wx] * dim, indexing="ij"), -1).reshape(-1, dim), 1)
+    return points, weights
 
 
 def sine_mode_exact(x: np.ndarray, t: float) -> np.ndarray:

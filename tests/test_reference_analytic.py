@@ -10,8 +10,8 @@ import pytest
 import reference
 from sph.errors import SpecError
 
-DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
-INSULATED = {"default": {"type": "neumann", "flux": 0}}
+from helpers import DIRICHLET0, INSULATED, gauss
+
 PLATE = {"dim": 2, "domain": [[0, 2], [0, 2]], "diffusivity": 1.0, "initial": 1,
          "boundary": DIRICHLET0, "t_end": 0.05}
 
@@ -30,14 +30,6 @@ def material(dim, **keys):
     return problem
 
 
-def gauss(dim, cells=4, order=8):
-    """Gauss-Legendre points and weights on the unit box (exact for smooth integrands)."""
-    g, w = np.polynomial.legendre.leggauss(order)
-    x = ((np.arange(cells)[:, None] + (g + 1) / 2) / cells).ravel()
-    wx = np.tile(w / 2 / cells, cells)
-    points = np.stack(np.meshgrid(*[x] * dim, indexing="ij"), -1).reshape(-1, dim)
-    weights = np.prod(np.stack(np.meshgrid(*[wx] * dim, indexing="ij"), -1).reshape(-1, dim), 1)
-    return points, weights
 
 
 def images(x, t, L=2.0, lam=1.0, terms=6):
@@ -151,7 +143,7 @@ def test_lift_on_one_axis_in_2d_with_insulated_others():
 
 
 def test_insulated_box_keeps_its_mean_and_heated_box_gains_the_inflow():
-    points, weights = gauss(2)
+    points, weights = gauss(2, 4, 8)
     insulated = box(2, initial="1 + cos(pi*x)*cos(pi*y)", boundary=INSULATED)
     sol = reference.solve(insulated, points, [0.0, 0.01, 0.05, 1.0])
     assert np.abs(sol.u @ weights - 1.0).max() < 1e-12

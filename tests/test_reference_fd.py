@@ -7,26 +7,10 @@ import pytest
 import reference
 from sph.errors import SpecError
 
-DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
-INSULATED = {"default": {"type": "neumann", "flux": 0}}
+from helpers import DIRICHLET0, INSULATED, gauss
+from helpers import sine_problem as mode
 
 
-def mode(dim, **keys):
-    problem = {"dim": dim, "domain": [[0, 1]] * dim, "diffusivity": 1.0,
-               "initial": "*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
-               "boundary": DIRICHLET0, "t_end": 0.05}
-    problem.update(keys)
-    return problem
-
-
-def gauss(dim, cells, order=4):
-    """Gauss-Legendre points and weights of a composite rule on the unit box."""
-    g, w = np.polynomial.legendre.leggauss(order)
-    x = ((np.arange(cells)[:, None] + (g + 1) / 2) / cells).ravel()
-    wx = np.tile(w / 2 / cells, cells)
-    points = np.stack(np.meshgrid(*[x] * dim, indexing="ij"), -1).reshape(-1, dim)
-    weights = np.prod(np.stack(np.meshgrid(*[wx] * dim, indexing="ij"), -1).reshape(-1, dim), 1)
-    return points, weights
 
 
 def order(resolutions, errors):
