@@ -12,25 +12,31 @@ import numpy as np
 from numba import njit, prange
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cell_of(p, lo, inv_size, ncell):
-    c = np.empty(3, np.int64)
-    for a in range(3):
-        k = int((p[a] - lo[a]) * inv_size)
-        c[a] = min(max(k, 0), ncell[a] - 1)
-    return c
+    """The (x, y, z) cell of point p, clipped to the grid (a tuple: no allocation)."""
+    return (min(max(int((p[0] - lo[0]) * inv_size), 0), ncell[0] - 1),
+            min(max(int((p[1] - lo[1]) * inv_size), 0), ncell[1] - 1),
+            min(max(int((p[2] - lo[2]) * inv_size), 0), ncell[2] - 1))
 
 
-@njit(cache=True)
-def _bin(sources, lo, inv_size, ncell):
-    """Counting sort of sources by cell: (cell_start, order)."""
-    n = sources.shape[0]
-    total = ncell[0] * ncell[1] * ncell[2]
-    cell = np.empty(n, np.int64)
-    start = np.zeros(total + 1, np.int64)
-    for j in range(n):
+@njit(cache=True, parallel=True)
+def _cells(sources, lo, inv_size, ncell):
+    """The linear cell index of every source."""
+    cell = np.empty(sources.shape[0], np.int64)
+    for j in prange(sources.shape[0]):
         c = _cell_of(sources[j], lo, inv_size, ncell)
         cell[j] = (c[0] * ncell[1] + c[1]) * ncell[2] + c[2]
+    return cell
+
+
+@njit(cache=True)
+def _bin(cell, ncell):
+    """Counting sort of sources by their cell: (cell_start, order)."""
+    n = cell.shape[0]
+    total = ncell[0] * ncell[1] * ncell[2]
+    start = np.zeros(total + 1, np.int64)
+    for j in range(n):
         start[cell[j] + 1] += 1
     for k in range(total):
         start[k + 1] += start[k]
@@ -43,7 +49,7 @@ def _bin(sources, lo, inv_size, ncell):
 
 
 @njit(cache=True, parallel=True)
-def _scan(targets, sorted_sources, lo, inv_size, ncell, start, order, r2max, exclude_self,
+def _scan(targets, sorted_sources, lo, inv_size, ncell, reach, start, order, r2max, exclude_self,
           indptr, indices, count_only):
     """Count (count_only) or list the neighbours of each target; sources are read in cell
     order from ``sorted_sources`` (contiguous per cell) and named by ``order``."""
@@ -51,12 +57,12 @@ def _scan(targets, sorted_sources, lo, inv_size, ncell, start, order, r2max, exc
         c = _cell_of(targets[i], lo, inv_size, ncell)
         t0, t1, t2 = targets[i, 0], targets[i, 1], targets[i, 2]
         k = 0 if count_only else indptr[i]
-        for cx in range(max(c[0] - 1, 0), min(c[0] + 2, ncell[0])):
-            for cy in range(max(c[1] - 1, 0), min(c[1] + 2, ncell[1])):
+        for cx in range(max(c[0] - reach, 0), min(c[0] + reach + 1, ncell[0])):
+            for cy in range(max(c[1] - reach, 0), min(c[1] + reach + 1, ncell[1])):
                 base = (cx * ncell[1] + cy) * ncell[2]
                 # the z-neighbour cells of one (x, y) column are adjacent in cell order
-                first = start[base + max(c[2] - 1, 0)]
-                last = start[base + min(c[2] + 2, ncell[2])]
+                first = start[base + max(c[2] - reach, 0)]
+                last = start[base + min(c[2] + reach + 1, ncell[2])]
                 for s in range(first, last):
                     d0 = t0 - sorted_sources[s, 0]
                     d1 = t1 - sorted_sources[s, 1]
@@ -72,6 +78,20 @@ def _scan(targets, sorted_sources, lo, inv_size, ncell, start, order, r2max, exc
             indptr[i + 1] = k
 
 
+SUBCELLS = 2
+
+
+@njit(cache=True)
+def _bounds(points):
+    """Per-axis minimum and maximum of (n, 3) points in one pass."""
+    lo, hi = points[0].copy(), points[0].copy()
+    for j in range(1, points.shape[0]):
+        for a in range(3):
+            lo[a] = min(lo[a], points[j, a])
+            hi[a] = max(hi[a], points[j, a])
+    return lo, hi
+
+
 def _as3d(points: np.ndarray) -> np.ndarray:
     out = np.zeros((len(points), 3))
     out[:, : points.shape[1]] = points
@@ -79,27 +99,32 @@ def _as3d(points: np.ndarray) -> np.ndarray:
 
 
 def neighbour_lists(targets: np.ndarray, sources: np.ndarray, radius: float,
-                    exclude_self: bool = True) -> tuple[np.ndarray, np.ndarray]:
+                    exclude_self: bool = True, reach: int = SUBCELLS) -> tuple[np.ndarray, np.ndarray]:
     """CSR lists of the sources within ``radius`` (strictly) of each target.
 
     With ``exclude_self``, target i is not its own neighbour (targets are the first
-    sources). Returns ``indptr`` (n_targets + 1,) and ``indices`` into ``sources``.
+    sources). Returns ``indptr`` (n_targets + 1,) and ``indices`` into ``sources`` (int32
+    below 2**31 sources: half the memory to write). Cells are ``radius / reach`` wide and
+    each target scans ``reach`` cells each way: reach 2 scans 2.2x (3D: 1.7x) less volume
+    than cells of the radius.
     """
     t3, s3 = _as3d(targets), _as3d(sources)
     dim = targets.shape[1]
-    lo = s3.min(axis=0)
-    span = s3.max(axis=0) - lo
+    lo, hi = _bounds(s3)
+    span = hi - lo
     ncell = np.ones(3, np.int64)
-    ncell[:dim] = np.maximum(1, np.floor(span[:dim] / radius).astype(np.int64))
+    cell = radius / reach
+    ncell[:dim] = np.maximum(1, np.floor(span[:dim] / cell).astype(np.int64))
     ncell[:dim] = np.minimum(ncell[:dim], max(1, int(round(len(sources) ** (1 / dim))) * 2))
     size = np.max(np.where(np.arange(3) < dim, span / ncell, 0.0))
-    inv_size = 1.0 / max(size, radius)
-    start, order = _bin(s3, lo, inv_size, ncell)
+    inv_size = 1.0 / max(size, cell)
+    start, order = _bin(_cells(s3, lo, inv_size, ncell), ncell)
     sorted_sources = s3[order]
     indptr = np.zeros(len(targets) + 1, np.int64)
-    args = (t3, sorted_sources, lo, inv_size, ncell, start, order, radius * radius, exclude_self, indptr)
-    _scan(*args, np.empty(0, np.int64), True)
+    args = (t3, sorted_sources, lo, inv_size, ncell, reach, start, order, radius * radius,
+            exclude_self, indptr)
+    _scan(*args, np.empty(0, np.int32), True)
     np.cumsum(indptr, out=indptr)
-    indices = np.empty(indptr[-1], np.int64)
+    indices = np.empty(indptr[-1], np.int32 if len(sources) < 2**31 else np.int64)
     _scan(*args, indices, False)
     return indptr, indices
