@@ -74,11 +74,17 @@ def scaling_rows(dim: int, nxs, repeats: int = 5) -> list[dict]:
         build = _best_of(lambda: neighbour_lists(particles.x, sources, radius), 2)
         stepper = INTEGRATORS["euler"].stepper(system, 1e-12)
         u = np.prod(np.sin(np.pi * particles.x), axis=1)
+        state = {"u": u}
+
+        def advance(steps):
+            for _ in range(steps):
+                state["u"] = stepper.step(state["u"])
+
         for threads in (1, 2):
             stepper._stage = sparse.STAGE[threads > 1]
-            stepper.step(u)  # warm
+            advance(1)  # warm
             steps = max(1, int(2e8 // max(system.A.nnz, 1)))
-            per_step = _best_of(lambda: [stepper.step(u) for _ in range(steps)], repeats) / steps
+            per_step = _best_of(lambda: advance(steps), repeats) / steps
             rows.append(dict(case="scaling", dim=dim, N=len(u), kernel="cubic_spline",
                              operator="gradient", threads=threads, neighbour_build_s=build,
                              step_s=per_step, pairs=n_pairs, pairs_per_s=n_pairs / per_step))
@@ -95,8 +101,8 @@ def thread_start_rows(repeats: int = 2000) -> list[dict]:
     rows = []
     for threads in (1, 2):
         kernel = sparse.STAGE[threads > 1]
-        kernel(indptr, indices, data, b, v, v, acc, acc, 0.0, 1.0, False)
-        cost = _best_of(lambda: [kernel(indptr, indices, data, b, v, v, acc, acc, 0.0, 1.0, False)
+        kernel(indptr, indices, data, b, v, v, acc, acc, 0.0, 1.0, False, False)
+        cost = _best_of(lambda: [kernel(indptr, indices, data, b, v, v, acc, acc, 0.0, 1.0, False, False)
                                  for _ in range(repeats)], 5) / repeats
         rows.append(dict(case="thread_start", dim=0, N=n, threads=threads, step_s=cost,
                          note="per call of the stage kernel on 16 rows"))

@@ -17,9 +17,10 @@ from .assembly import LinearSystem
 
 
 class Stepper:
-    """Base of the steppers: ``step(u)`` advances u in place by dt. Stage passes are the
-    fused CSR kernels of ``sph.sparse``: ``stage(v, acc, nxt, a, c)`` sets k = A v + b,
-    acc += c k and (unless nxt is None) nxt = u + a k."""
+    """Base of the steppers: ``u = step(u)`` advances u by dt and returns the new state (a
+    buffer of the stepper: the old one is reused, so keep copies, not references). Stage
+    passes are the fused CSR kernels of ``sph.sparse``: ``stage(v, u, acc, nxt, a, c)``
+    sets k = A v + b, acc = u + c k (``init``) or acc += c k, and nxt = u + a k."""
 
     def __init__(self, system: LinearSystem, dt: float):
         A = system.A
@@ -27,10 +28,10 @@ class Stepper:
         self._csr = (*sparse.csr_arrays(A), system.b)
         threads = sparse.threaded(A.nnz)
         self._stage, self._rate = sparse.STAGE[threads], sparse.RATE[threads]
-        self.u0 = None  # the u of the step being taken (stage base)
+        self.spare = np.empty(self.n)
 
-    def stage(self, v, acc, nxt, a, c):
-        self._stage(*self._csr, v, self.u0, acc, acc if nxt is None else nxt, a, c, nxt is not None)
+    def stage(self, v, u, acc, nxt=None, a=0.0, c=0.0, init=False):
+        self._stage(*self._csr, v, u, acc, acc if nxt is None else nxt, a, c, init, nxt is not None)
 
     def rate(self, v, out):
         self._rate(*self._csr, v, out)
@@ -40,16 +41,11 @@ class Stepper:
 class Euler(Stepper):
     """Forward Euler: u^{n+1} = u^n + dt D(u^n). Order 1."""
 
-    def __init__(self, system, dt):
-        super().__init__(system, dt)
-        self.acc = np.empty(self.n)
-
     def step(self, u):
-        self.u0 = u
-        self.acc[:] = u
-        self.stage(u, self.acc, None, 0.0, self.dt)
-        u[:] = self.acc
-        return u
+        new = self.spare
+        self.stage(u, u, new, c=self.dt, init=True)
+        self.spare = u
+        return new
 
 
 class Heun(Stepper):
@@ -58,15 +54,14 @@ class Heun(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        self.acc, self.pred = np.empty(self.n), np.empty(self.n)
+        self.pred = np.empty(self.n)
 
     def step(self, u):
-        self.u0 = u
-        self.acc[:] = u
-        self.stage(u, self.acc, self.pred, self.dt, 0.5 * self.dt)
-        self.stage(self.pred, self.acc, None, 0.0, 0.5 * self.dt)
-        u[:] = self.acc
-        return u
+        new, half = self.spare, 0.5 * self.dt
+        self.stage(u, u, new, self.pred, a=self.dt, c=half, init=True)
+        self.stage(self.pred, u, new, c=half)
+        self.spare = u
+        return new
 
 
 class AsPrinted(Stepper):
@@ -82,14 +77,11 @@ class AsPrinted(Stepper):
     def step(self, u):
         if self.previous is None:
             self.previous = u.copy()
-        self.u0 = u
-        new = self.previous  # accumulates u^{n-1} + dt/2 (D^n + D^{n+1}) in place
-        self.stage(u, new, self.pred, self.dt, 0.5 * self.dt)
-        self.stage(self.pred, new, None, 0.0, 0.5 * self.dt)
-        self.pred[:] = u  # pred is free again: it becomes u^{n-1} of the next step
-        u[:] = new
-        self.previous, self.pred = self.pred, new
-        return u
+        new, half = self.previous, 0.5 * self.dt  # u^{n-1}, accumulated into u^{n+1}
+        self.stage(u, u, new, self.pred, a=self.dt, c=half)
+        self.stage(self.pred, u, new, c=half)
+        self.previous = u
+        return new
 
 
 class RK4(Stepper):
@@ -97,18 +89,16 @@ class RK4(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        self.acc, self.y1, self.y2 = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        self.y1, self.y2 = np.empty(self.n), np.empty(self.n)
 
     def step(self, u):
-        dt, acc, y1, y2 = self.dt, self.acc, self.y1, self.y2
-        self.u0 = u
-        acc[:] = u
-        self.stage(u, acc, y1, 0.5 * dt, dt / 6)
-        self.stage(y1, acc, y2, 0.5 * dt, dt / 3)
-        self.stage(y2, acc, y1, dt, dt / 3)
-        self.stage(y1, acc, None, 0.0, dt / 6)
-        u[:] = acc
-        return u
+        dt, new, y1, y2 = self.dt, self.spare, self.y1, self.y2
+        self.stage(u, u, new, y1, a=0.5 * dt, c=dt / 6, init=True)
+        self.stage(y1, u, new, y2, a=0.5 * dt, c=dt / 3)
+        self.stage(y2, u, new, y1, a=dt, c=dt / 3)
+        self.stage(y1, u, new, c=dt / 6)
+        self.spare = u
+        return new
 
 
 class CrankNicolson(Stepper):

@@ -143,7 +143,7 @@ def run(spec, progress: bool | None = None) -> Result:
             snapshots[0] = u
             next_snap = 1
         for n in _progress(steps, steps * system.A.nnz * integrator.stages, progress):
-            stepper.step(u)
+            u = stepper.step(u)
             if max_abs(u) > scale:
                 status, failed_step = "diverged", n
                 message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})"

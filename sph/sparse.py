@@ -3,9 +3,11 @@
 A stage pass evaluates the rate k = A v + b row by row and, in the same sweep, updates
 the stage accumulator and the next stage value,
 
-    acc_i <- acc_i + c k_i,      nxt_i <- u_i + a k_i,
+    acc_i <- acc_i + c k_i  (or, on the first stage, acc_i <- u_i + c k_i),
+    nxt_i <- u_i + a k_i,
 
-so a step of an s-stage method reads the matrix s times and nothing else. Column indices
+so a step of an s-stage method reads the matrix s times and nothing else: no copies,
+the steppers swap buffers. Column indices
 are unsigned (``csr_arrays``), which spares numba's negative-index wraparound per entry. Each kernel is
 compiled twice, serial and threaded (``prange``); ``pick(nnz)`` returns the threaded one
 only above the size where threads pay for their start cost (``THREADED_MIN_NNZ``, set from
@@ -39,10 +41,13 @@ def _row(indptr, indices, data, v, i):
     return (s0 + s1) + (s2 + s3)
 
 
-def _stage(indptr, indices, data, b, v, u, acc, nxt, a, c, write_next):
+def _stage(indptr, indices, data, b, v, u, acc, nxt, a, c, init, write_next):
     for i in prange(len(b)):
         k = _row(indptr, indices, data, v, i) + b[i]
-        acc[i] += c * k
+        if init:
+            acc[i] = u[i] + c * k
+        else:
+            acc[i] += c * k
         if write_next:
             nxt[i] = u[i] + a * k
 

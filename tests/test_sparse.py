@@ -21,12 +21,14 @@ def random_system(n=300, density=0.05, seed=1) -> LinearSystem:
 def test_stage_kernel_equals_scipy(threaded):
     system = random_system()
     v, u = np.random.default_rng(2).standard_normal((2, system.n))
-    acc, nxt = np.ones(system.n), np.empty(system.n)
+    acc, nxt, first = np.ones(system.n), np.empty(system.n), np.empty(system.n)
     indptr, indices, data = sparse.csr_arrays(system.A)
-    sparse.STAGE[threaded](indptr, indices, data, system.b, v, u, acc, nxt, 0.3, 0.7, True)
+    sparse.STAGE[threaded](indptr, indices, data, system.b, v, u, acc, nxt, 0.3, 0.7, False, True)
+    sparse.STAGE[threaded](indptr, indices, data, system.b, v, u, first, first, 0.0, 0.7, True, False)
     k = system.A @ v + system.b
     assert np.allclose(acc, 1 + 0.7 * k, rtol=1e-14, atol=1e-14)
     assert np.allclose(nxt, u + 0.3 * k, rtol=1e-14, atol=1e-14)
+    assert np.allclose(first, u + 0.7 * k, rtol=1e-14, atol=1e-14)
     out = np.empty(system.n)
     sparse.RATE[threaded](indptr, indices, data, system.b, v, out)
     assert np.allclose(out, k, rtol=1e-14, atol=1e-14)
@@ -69,6 +71,6 @@ def test_steppers_equal_the_plain_schemes(name):
     stepper = INTEGRATORS[name].stepper(system, dt)
     fast, slow, previous = u0.copy(), u0.copy(), u0.copy()
     for _ in range(5):
-        stepper.step(fast)
+        fast = stepper.step(fast)
         slow, previous = reference_step(name, system.A, system.b, slow, dt, previous), slow
     assert np.allclose(fast, slow, rtol=1e-12, atol=1e-12 * np.abs(slow).max())
