@@ -47,13 +47,12 @@ rule bench:
     log:
         "results/logs/bench.log",
     params:
-        quick="--quick" if config.get("benchmark", "none") != "full" else "",
+        quick=["--quick"] if config.get("benchmark", "none") != "full" else [],
     threads: 2  # it times 1 and 2 threads: nothing else may run beside it
     resources:
         mem_mb=16000,
         runtime=60,
     conda:
         "../analysis/environment.yaml"
-    shell:
-        "python -m analysis.bench {params.quick} --out {output.table} "
-        "--figures $(dirname {output.scaling}) > {log} 2>&1"
+    script:
+        "../analysis/scripts/bench.py"
