@@ -11,7 +11,6 @@ import logging
 import sys
 from pathlib import Path
 
-import numpy as np
 import yaml
 
 from .errors import SpecError

@@ -6,6 +6,7 @@ are computed once and the run reduces to du/dt = A u + b (``sph.assembly``).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -35,7 +36,9 @@ GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: d
 PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
 
 
+@functools.cache
 def _versions() -> dict:
+    """Package versions, looked up once per process (metadata reads are file I/O)."""
     out = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -157,7 +160,7 @@ def run(spec, progress: bool | None = None) -> Result:
     meta = {
         "spec": spec.mapping,
         "spec_hash": spec_hash(spec.mapping),
-        "versions": _versions(),
+        "versions": dict(_versions()),
         "dt": dt_used,
         "dt_requested": method.dt,
         "dt_limit": dt_limit,

@@ -317,7 +317,7 @@ def parse_problem(spec: Mapping | Problem) -> Problem:
 
 # -- method -----------------------------------------------------------------------------
 
-def _method(values: Mapping, dim: int) -> Method:
+def _method(values: Mapping) -> Method:
     from .integrators import INTEGRATORS
     from .kernels import KERNELS
     from .operators import OPERATORS
@@ -383,7 +383,7 @@ def parse_spec(spec: Mapping | RunSpec) -> RunSpec:
             raise _unknown(key, PROBLEM_KEYS + tuple(METHOD_DEFAULTS))
     problem = _problem(spec, allow_missing_t_end=True)
     values = {key: spec.get(key, default) for key, default in METHOD_DEFAULTS.items()}
-    method = _method(values, problem.dim)
+    method = _method(values)
     _check_consistency(problem, method)
     mapping = {key: spec[key] for key in PROBLEM_KEYS if key in spec}
     mapping.update(values)
