@@ -67,15 +67,17 @@ def _scan(targets, sorted_sources, lo, inv_size, ncell, reach, start, order, r2m
                     d0 = t0 - sorted_sources[s, 0]
                     d1 = t1 - sorted_sources[s, 1]
                     d2 = t2 - sorted_sources[s, 2]
-                    if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
+                    inside = d0 * d0 + d1 * d1 + d2 * d2 < r2max
+                    if count_only:
+                        k += inside  # branch-free
+                    elif inside:
                         j = order[s]
                         if exclude_self and j == i:
                             continue
-                        if not count_only:
-                            indices[k] = j
+                        indices[k] = j
                         k += 1
-        if count_only:
-            indptr[i + 1] = k
+        if count_only:  # target i is source i, at distance 0: counted once above
+            indptr[i + 1] = k - exclude_self
 
 
 SUBCELLS = 2
@@ -108,7 +110,8 @@ def neighbour_lists(targets: np.ndarray, sources: np.ndarray, radius: float,
     each target scans ``reach`` cells each way: reach 2 scans 2.2x (3D: 1.7x) less volume
     than cells of the radius.
     """
-    t3, s3 = _as3d(targets), _as3d(sources)
+    s3 = _as3d(sources)
+    t3 = s3[: len(targets)] if exclude_self else _as3d(targets)
     dim = targets.shape[1]
     lo, hi = _bounds(s3)
     span = hi - lo
