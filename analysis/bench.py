@@ -81,14 +81,14 @@ def scaling_rows(dim: int, nxs, repeats: int = 5) -> list[dict]:
                 state["u"] = stepper.step(state["u"])
 
         for threads in (1, 2):
-            stepper._stage = sparse.STAGE[threads > 1]
+            stepper.use_threads(threads > 1)
             advance(1)  # warm
             steps = max(1, int(2e8 // max(system.A.nnz, 1)))
             per_step = _best_of(lambda: advance(steps), repeats) / steps
             rows.append(dict(case="scaling", dim=dim, N=len(u), kernel="cubic_spline",
                              operator="gradient", threads=threads, neighbour_build_s=build,
                              step_s=per_step, pairs=n_pairs, pairs_per_s=n_pairs / per_step))
-        del system, stepper
+        system = stepper = None  # free the largest arrays before the next size
     return rows
 
 
@@ -96,13 +96,13 @@ def thread_start_rows(repeats: int = 2000) -> list[dict]:
     """Entering a threaded kernel on a 1-row system: the fixed cost threads add per stage."""
     n = 16
     indptr = np.arange(n + 1, dtype=np.int32)
-    indices, data = np.arange(n, dtype=np.uint32), np.ones(n)
+    arrays = (indptr, np.arange(n, dtype=np.uint32), np.ones(n), np.empty(0))
     b, v, acc = np.zeros(n), np.ones(n), np.zeros(n)
     rows = []
     for threads in (1, 2):
-        kernel = sparse.STAGE[threads > 1]
-        kernel(indptr, indices, data, b, v, v, acc, acc, 0.0, 1.0, False, False)
-        cost = _best_of(lambda: [kernel(indptr, indices, data, b, v, v, acc, acc, 0.0, 1.0, False, False)
+        kernel = sparse.STAGE["plain", threads > 1]
+        kernel(*arrays, b, v, v, acc, acc, 0.0, 1.0, False, False)
+        cost = _best_of(lambda: [kernel(*arrays, b, v, v, acc, acc, 0.0, 1.0, False, False)
                                  for _ in range(repeats)], 5) / repeats
         rows.append(dict(case="thread_start", dim=0, N=n, threads=threads, step_s=cost,
                          note="per call of the stage kernel on 16 rows"))

@@ -23,12 +23,16 @@ class Stepper:
     sets k = A v + b, acc = u + c k (``init``) or acc += c k, and nxt = u + a k."""
 
     def __init__(self, system: LinearSystem, dt: float):
-        A = system.A
         self.system, self.dt, self.n = system, dt, system.n
-        self._csr = (*sparse.csr_arrays(A), system.b)
-        threads = sparse.threaded(A.nnz)
-        self._stage, self._rate = sparse.STAGE[threads], sparse.RATE[threads]
+        matrix = sparse.kernel_matrix(system.A)
+        self.layout, self._csr = matrix.layout, (*matrix.arrays, system.b)
+        self.use_threads(sparse.threaded(matrix.nnz))
         self.spare = np.empty(self.n)
+
+    def use_threads(self, threaded: bool) -> None:
+        """Run the serial or the threaded build of the stage kernels."""
+        self._stage = sparse.STAGE[self.layout, threaded]
+        self._rate = sparse.RATE[self.layout, threaded]
 
     def stage(self, v, u, acc, nxt=None, a=0.0, c=0.0, init=False):
         self._stage(*self._csr, v, u, acc, acc if nxt is None else nxt, a, c, init, nxt is not None)

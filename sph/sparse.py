@@ -7,43 +7,73 @@ the stage accumulator and the next stage value,
     nxt_i <- u_i + a k_i,
 
 so a step of an s-stage method reads the matrix s times and nothing else: no copies,
-the steppers swap buffers. Column indices
-are unsigned (``csr_arrays``), which spares numba's negative-index wraparound per entry. Each kernel is
-compiled twice, serial and threaded (``prange``); ``pick(nnz)`` returns the threaded one
-only above the size where threads pay for their start cost (``THREADED_MIN_NNZ``, set from
-``python -m analysis.bench``).
+the steppers swap buffers.
+
+The product is memory-bound, so A is stored in one of two layouts (``KernelMatrix``):
+
+* ``plain``: column indices (uint32: unsigned indices spare numba's negative-index
+  wraparound) and float64 values, 12 bytes per entry;
+* ``lattice``: the column as an int16 offset j - i from its row and the value as a uint16
+  code into a table of A's distinct values, 4 bytes per entry. On a particle lattice a
+  weight is a function of the lattice offset up to the rounding of positions, so A has a
+  few hundred distinct values (``MAX_CODES`` at most); jittered particles do not. Both layouts give bitwise the
+  same products: the same values are summed in the same order.
+
+Each kernel is compiled per layout, serial and threaded (``prange``); ``Stepper`` uses
+the threaded build only above the size where threads pay for their start cost
+(``THREADED_MIN_NNZ``, set from ``python -m analysis.bench``).
 """
 
 from __future__ import annotations
 
 import types
+from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
-THREADED_MIN_NNZ = 2_000_000
+THREADED_MIN_NNZ = 200_000
+MAX_CODES = 4096  # distinct values: a table of 32 kB stays in the L1 cache
+MAX_OFFSET = 32767  # |j - i| an int16 offset can hold
 
 
 @njit(cache=True, inline="always")
-def _row(indptr, indices, data, v, i):
+def _row_plain(indptr, cols, vals, table, v, i):
     """(A v)_i with four partial sums: breaks the add-latency chain of one accumulator."""
     s0 = s1 = s2 = s3 = 0.0
     p, end = indptr[i], indptr[i + 1]
     while p + 3 < end:
-        s0 += data[p] * v[indices[p]]
-        s1 += data[p + 1] * v[indices[p + 1]]
-        s2 += data[p + 2] * v[indices[p + 2]]
-        s3 += data[p + 3] * v[indices[p + 3]]
+        s0 += vals[p] * v[cols[p]]
+        s1 += vals[p + 1] * v[cols[p + 1]]
+        s2 += vals[p + 2] * v[cols[p + 2]]
+        s3 += vals[p + 3] * v[cols[p + 3]]
         p += 4
     while p < end:
-        s0 += data[p] * v[indices[p]]
+        s0 += vals[p] * v[cols[p]]
         p += 1
     return (s0 + s1) + (s2 + s3)
 
 
-def _stage(indptr, indices, data, b, v, u, acc, nxt, a, c, init, write_next):
+@njit(cache=True, inline="always")
+def _row_lattice(indptr, cols, vals, table, v, i):
+    """(A v)_i as ``_row_plain``, with A_ij = table[vals[p]] and j = i + cols[p]."""
+    s0 = s1 = s2 = s3 = 0.0
+    p, end = indptr[i], indptr[i + 1]
+    while p + 3 < end:
+        s0 += table[vals[p]] * v[np.uint64(i + cols[p])]
+        s1 += table[vals[p + 1]] * v[np.uint64(i + cols[p + 1])]
+        s2 += table[vals[p + 2]] * v[np.uint64(i + cols[p + 2])]
+        s3 += table[vals[p + 3]] * v[np.uint64(i + cols[p + 3])]
+        p += 4
+    while p < end:
+        s0 += table[vals[p]] * v[np.uint64(i + cols[p])]
+        p += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+def _stage(indptr, cols, vals, table, b, v, u, acc, nxt, a, c, init, write_next):
     for i in prange(len(b)):
-        k = _row(indptr, indices, data, v, i) + b[i]
+        k = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821 (bound per layout by _compile)
         if init:
             acc[i] = u[i] + c * k
         else:
@@ -52,21 +82,76 @@ def _stage(indptr, indices, data, b, v, u, acc, nxt, a, c, init, write_next):
             nxt[i] = u[i] + a * k
 
 
-def _rate(indptr, indices, data, b, v, out):
+def _rate(indptr, cols, vals, table, b, v, out):
     for i in prange(len(b)):
-        out[i] = _row(indptr, indices, data, v, i) + b[i]
+        out[i] = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821
 
 
-def _compile(func, parallel: bool):
-    """A cached dispatcher of ``func``; serial and threaded builds get their own cache files."""
-    suffix = "_threaded" if parallel else "_serial"
-    clone = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix)
-    clone.__qualname__ = func.__qualname__ + suffix
+ROWS = {"plain": _row_plain, "lattice": _row_lattice}
+
+
+def _compile(func, layout: str, parallel: bool):
+    """A cached dispatcher of ``func`` reading the ``layout`` (its ``_row``); each
+    (layout, serial/threaded) build has its own name and so its own cache file."""
+    name = f"{func.__name__}_{layout}_{'threaded' if parallel else 'serial'}"
+    clone = types.FunctionType(func.__code__, {**func.__globals__, "_row": ROWS[layout]}, name)
+    clone.__qualname__ = name
     return njit(cache=True, parallel=parallel, fastmath=False)(clone)
 
 
-STAGE = {False: _compile(_stage, False), True: _compile(_stage, True)}
-RATE = {False: _compile(_rate, False), True: _compile(_rate, True)}
+STAGE = {(layout, parallel): _compile(_stage, layout, parallel) for layout in ROWS for parallel in (False, True)}
+RATE = {(layout, parallel): _compile(_rate, layout, parallel) for layout in ROWS for parallel in (False, True)}
+
+
+@njit(cache=True)
+def _lattice_arrays(indptr, indices, data):
+    """(offsets, codes, table) of the ``lattice`` layout, with data == table[codes]
+    bitwise (an open-addressing hash of the bit patterns), or three empty arrays when A
+    has more than ``MAX_CODES`` distinct values or an offset beyond ``MAX_OFFSET``."""
+    bits = data.view(np.int64)
+    size = 4 * MAX_CODES  # a power of two, at most a quarter full
+    slot_key = np.zeros(size, np.int64)
+    slot_code = np.full(size, -1, np.int64)
+    table = np.empty(MAX_CODES)
+    codes = np.empty(len(data), np.uint16)
+    offsets = np.empty(len(data), np.int16)
+    none = (offsets[:0], codes[:0], table[:0])
+    n = 0
+    for i in range(len(indptr) - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            offset = np.int64(indices[p]) - i
+            if abs(offset) > MAX_OFFSET:
+                return none
+            offsets[p] = offset
+            key = bits[p]
+            s = ((key * -7046029254386353131) >> 40) & (size - 1)
+            while slot_code[s] >= 0 and slot_key[s] != key:
+                s = (s + 1) & (size - 1)
+            if slot_code[s] < 0:
+                if n == MAX_CODES:
+                    return none
+                slot_key[s], slot_code[s] = key, n
+                table[n] = data[p]
+                n += 1
+            codes[p] = slot_code[s]
+    return offsets, codes, table[:n]
+
+
+@dataclass(frozen=True)
+class KernelMatrix:
+    """A CSR matrix in the layout the kernels read: ``arrays`` = (indptr, cols, vals, table)."""
+
+    layout: str
+    arrays: tuple
+    nnz: int
+
+
+def kernel_matrix(A) -> KernelMatrix:
+    """The ``lattice`` layout of a CSR matrix where it holds, else ``plain``."""
+    offsets, codes, table = _lattice_arrays(A.indptr, A.indices, A.data)
+    if len(table) or not A.nnz:
+        return KernelMatrix("lattice", (A.indptr, offsets, codes, table), A.nnz)
+    return KernelMatrix("plain", (A.indptr, A.indices.astype(np.uint32), A.data, A.data[:0]), A.nnz)
 
 
 @njit(cache=True)
@@ -80,10 +165,7 @@ def max_abs(u):
     return m
 
 
-def csr_arrays(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(indptr, indices as uint32, data) of a CSR matrix for the kernels above."""
-    return A.indptr, A.indices.astype(np.uint32), A.data
-
-
 def threaded(nnz: int) -> bool:
-    return nnz >= THREADED_MIN_NNZ
+    """Whether a product with ``nnz`` entries should run threaded: at least
+    ``THREADED_MIN_NNZ`` entries and more than one numba thread."""
+    return nnz >= THREADED_MIN_NNZ and get_num_threads() > 1

@@ -9,7 +9,7 @@ import sph
 from sph.solver import build_system
 from sph.spec import parse_spec
 
-from helpers import observed_order, sine_mode
+from helpers import sine_mode
 
 T_END = 0.01
 

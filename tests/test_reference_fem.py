@@ -7,7 +7,7 @@ import pytest
 import reference
 from sph.errors import SpecError
 
-from helpers import DIRICHLET0, INSULATED, gauss
+from helpers import INSULATED, gauss
 from helpers import sine_problem as mode
 
 
