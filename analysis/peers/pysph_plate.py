@@ -201,7 +201,8 @@ def run_plate(nx: int = 160, steps: int = 1000, dt: float = 5e-5, *, h_factor: f
     if solver.count != steps:
         raise RuntimeError(f"PySPH took {solver.count} steps, expected {steps}")
     x = np.column_stack([plate.x, plate.y]).astype(float)
-    return dict(x=x, u=np.asarray(plate.T, dtype=float), wall_s=t2 - t1, setup_s=t1 - t0,
+    # a copy: plate.T is a view of memory PySPH frees with the particle array
+    return dict(x=x, u=np.array(plate.T, dtype=float), wall_s=t2 - t1, setup_s=t1 - t0,
                 t=float(solver.t), steps=int(solver.count), dt=dt, dx=dx, nx=nx,
                 n_particles=len(real), n_phantoms=len(phantom), static=static,
                 cache_nnps=cache_nnps)
