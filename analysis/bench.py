@@ -8,10 +8,12 @@ the same run as its baseline; nothing here is asserted.
 
 Cases:
 * ``scaling``: neighbour build and one explicit stage (one CSR product, ``pairs``
-  neighbour-pair updates) against N in 2D and 3D, serial and threaded;
+  neighbour-pair updates) against N in 2D and 3D, serial and threaded, on the lattice
+  (``sph.sparse``'s lattice layout); ``scaling_jitter``: the largest 2D size on jittered
+  particles (the plain layout);
 * ``thread_start``: the cost of entering a threaded kernel, from a near-empty system;
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
-  and a warm numba cache;
+  and a warm numba cache, and the floor of every run (imports and numba's start-up);
 * ``plate160``: the paper's plate at nx = 160, 1000 forward-Euler steps, whole process,
   and the same case in PySPH where it is installed (``pip install -e ".[peers]"``);
 * ``work_precision``: L2 error against the exact series and in-process wall time for SPH
@@ -63,11 +65,12 @@ def mode_spec(dim: int, nx: int, **method) -> dict:
     return spec
 
 
-def scaling_rows(dim: int, nxs, repeats: int = 5) -> list[dict]:
-    """Neighbour build and per-stage time against N, serial and threaded."""
+def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0) -> list[dict]:
+    """Neighbour build and per-stage time against N, serial and threaded (case
+    ``scaling`` on the lattice, ``scaling_jitter`` on jittered particles)."""
     rows = []
     for nx in nxs:
-        spec = parse_spec(mode_spec(dim, nx))
+        spec = parse_spec(mode_spec(dim, nx, jitter=jitter))
         particles, ghosts, system, n_pairs = build_system(spec)
         sources = np.vstack([particles.x, ghosts.x])
         radius = 2.0 * spec.method.h_factor * particles.dx
@@ -85,9 +88,11 @@ def scaling_rows(dim: int, nxs, repeats: int = 5) -> list[dict]:
             advance(1)  # warm
             steps = max(1, int(2e8 // max(system.A.nnz, 1)))
             per_step = _best_of(lambda: advance(steps), repeats) / steps
-            rows.append(dict(case="scaling", dim=dim, N=len(u), kernel="cubic_spline",
-                             operator="gradient", threads=threads, neighbour_build_s=build,
-                             step_s=per_step, pairs=n_pairs, pairs_per_s=n_pairs / per_step))
+            rows.append(dict(case="scaling_jitter" if jitter else "scaling", dim=dim, N=len(u),
+                             kernel="cubic_spline", operator="gradient", threads=threads,
+                             neighbour_build_s=build, step_s=per_step, pairs=n_pairs,
+                             pairs_per_s=n_pairs / per_step,
+                             note=f"{stepper.layout} layout" + (f", jitter {jitter}" if jitter else "")))
         system = stepper = None  # free the largest arrays before the next size
     return rows
 
@@ -116,12 +121,20 @@ def _whole_process(args: list[str], env: dict | None = None) -> float:
     return time.perf_counter() - start
 
 
+FLOOR = "import numpy as np, sph, sph.sparse as s; s.max_abs(np.zeros(1))"
+
+
 def fixed_cost_rows() -> list[dict]:
-    """Whole-process wall time of the paper's plate (nx = 40): cold and warm numba cache."""
+    """Whole-process wall time of the paper's plate (nx = 40): cold and warm numba cache;
+    and the floor of any run, a process that imports sph and calls one cached kernel
+    (numba initialises its compiler on the first call, cached or not)."""
     with tempfile.TemporaryDirectory() as cache:
         cold = _whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache})
         warm = min(_whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache}) for _ in range(3))
-    return [dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
+    floor = _best_of(lambda: subprocess.run([sys.executable, "-c", FLOOR], check=True, cwd=ROOT), 5)
+    return [dict(case="fixed_cost", dim=0, N=0, threads=0, wall_s=floor,
+                 note="floor: python -c 'import sph' and one cached numba call (best of 5)"),
+            dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
                  threads=0, wall_s=cold, note="python -m sph run examples/paper_2d.yaml, cold cache"),
             dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
                  threads=0, wall_s=warm, note="the same, warm cache (best of 3)")]
@@ -300,6 +313,7 @@ def main(argv=None) -> int:
     sizes2 = (32, 100, 316) if args.quick else (32, 100, 316, 1000)
     sizes3 = (10, 22) if args.quick else (10, 22, 46, 100)
     rows = thread_start_rows() + scaling_rows(2, sizes2) + scaling_rows(3, sizes3)
+    rows += scaling_rows(2, sizes2[-1:], jitter=0.1)
     rows += fixed_cost_rows() + work_precision_rows(args.quick) + implicit_rows(args.quick)
     if not args.quick:
         rows += plate160_rows()

@@ -9,6 +9,7 @@ from snakemake.exceptions import WorkflowError
 
 import sph
 from sph.integrators import INTEGRATORS
+from sph.sparse import THREADED_MIN_NNZ
 
 from analysis.claims import case_key
 from analysis.config import make_plan
@@ -74,9 +75,6 @@ def run_mem_mb(wildcards, attempt):
 # Cluster sizing (profiles/slurm): the work of a run is its pair count times its matrix
 # passes (integrator stages x steps, plus ~300 for the stability estimate); runtime and
 # threads follow it, small serial runs share group jobs and large ones are jobs of their own.
-# A sweep runs many jobs side by side, which uses the cores better than threads within a
-# run: runs stay serial up to 10x the solver's own threading threshold.
-THREADED_MIN_PAIRS = 2_000_000
 PAIR_PASSES_PER_S = 1e8  # one core; 2-3e8 measured on the 2D plate, kept prudent
 
 
@@ -110,11 +108,11 @@ def _work(wildcards):
 
 
 def run_threads(wildcards):
-    """1 below THREADED_MIN_PAIRS, then doubling with the pairs, capped."""
+    """1 below the solver's threading threshold, then doubling with the pairs, capped."""
     _n, pairs = _size(wildcards)
-    if pairs < THREADED_MIN_PAIRS:
+    if pairs < THREADED_MIN_NNZ:
         return 1
-    threads = 2 ** math.ceil(math.log2(pairs / THREADED_MIN_PAIRS))
+    threads = 2 ** math.ceil(math.log2(pairs / THREADED_MIN_NNZ))
     return int(min(RESOURCES.get("max_threads", 8), max(2, threads)))
 
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import get_num_threads, njit, prange
 
-THREADED_MIN_NNZ = 200_000
+THREADED_MIN_NNZ = 2_000_000
 MAX_CODES = 4096  # distinct values: a table of 32 kB stays in the L1 cache
 MAX_OFFSET = 32767  # |j - i| an int16 offset can hold
 
