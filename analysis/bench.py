@@ -236,19 +236,19 @@ def implicit_rows(quick: bool) -> list[dict]:
     from reference import solve
 
     problem = {k: v for k, v in _catalogue()["mode_2d"].items() if k != "description"}
-    nx = 40 if quick else 80
-    base = {**problem, "nx": nx, "operator": "corrected"}
     rows = []
-    for label, extra in [("heun, dt auto", {"integrator": "heun"})] + [
-            (f"crank_nicolson, {n} steps", {"integrator": "crank_nicolson", "dt": problem["t_end"] / n})
-            for n in (5, 10, 20, 40)]:
-        sph.run({**base, **extra, "t_end": problem["t_end"] / 10})
-        result, wall = _timed(lambda: sph.run({**base, **extra}))
-        exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
-        rows.append(dict(case="implicit", dim=2, N=len(result.u), operator="corrected",
-                         kernel="cubic_spline", wall_s=wall,
-                         error=float(np.sqrt(result.volume @ (result.u - exact) ** 2)),
-                         note=f"{label}; steps {result.meta['steps']}"))
+    for nx in (40,) if quick else (80, 160):
+        base = {**problem, "nx": nx, "operator": "corrected"}
+        for label, extra in [("heun, dt auto", {"integrator": "heun"})] + [
+                (f"crank_nicolson, {n} steps", {"integrator": "crank_nicolson", "dt": problem["t_end"] / n})
+                for n in (5, 10, 20, 40, 80)]:
+            sph.run({**base, **extra, "t_end": problem["t_end"] / 10})
+            result, wall = _timed(lambda: sph.run({**base, **extra}))  # noqa: B023 (called at once)
+            exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
+            rows.append(dict(case="implicit", dim=2, N=len(result.u), operator="corrected",
+                             kernel="cubic_spline", wall_s=wall,
+                             error=float(np.sqrt(result.volume @ (result.u - exact) ** 2)),
+                             note=f"{label}; steps {result.meta['steps']}"))
     return rows
 
 
