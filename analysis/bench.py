@@ -10,7 +10,8 @@ Cases:
 * ``scaling``: neighbour build and one explicit stage (one CSR product, ``pairs``
   neighbour-pair updates) against N in 2D and 3D, serial and threaded, on the lattice
   (``sph.sparse``'s lattice layout); ``scaling_jitter``: the largest 2D size on jittered
-  particles (the plain layout);
+  particles (the plain layout); ``layouts``: that size's lattice matrix in both layouts,
+  serial and threaded, in alternating trials;
 * ``thread_start``: the cost of entering a threaded kernel, from a near-empty system;
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
   and a warm numba cache, and the floor of every run (imports and numba's start-up);
@@ -94,6 +95,32 @@ def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0) -> list[d
                              pairs_per_s=n_pairs / per_step,
                              note=f"{stepper.layout} layout" + (f", jitter {jitter}" if jitter else "")))
         system = stepper = None  # free the largest arrays before the next size
+    return rows
+
+
+def layout_rows(nx: int, trials: int = 3, repeats: int = 3) -> list[dict]:
+    """The same stage on one 2D lattice matrix in both layouts of ``sph.sparse`` (plain:
+    the baseline), serial and threaded, in alternating trials: the ratio holds even
+    where the machine's memory bandwidth drifts between runs."""
+    spec = parse_spec(mode_spec(2, nx))
+    _particles, _ghosts, system, n_pairs = build_system(spec)
+    A = system.A
+    arrays = {"plain": (A.indptr, A.indices.astype(np.uint32), A.data, A.data[:0]),
+              "lattice": sparse.kernel_matrix(A).arrays}
+    v = np.random.default_rng(0).standard_normal(system.n)
+    acc, nxt = np.empty(system.n), np.empty(system.n)
+    passes = max(3, int(3e8 // A.nnz))
+    rows = []
+    for trial in range(1, trials + 1):
+        for layout in ("plain", "lattice"):
+            for threads in (1, 2):
+                kernel = sparse.STAGE[layout, threads > 1]
+                args = (*arrays[layout], system.b, v, v, acc, nxt, 0.1, 0.1, True, True)
+                kernel(*args)
+                per = _best_of(lambda: [kernel(*args) for _ in range(passes)], repeats) / passes  # noqa: B023
+                rows.append(dict(case="layouts", dim=2, N=system.n, kernel="cubic_spline",
+                                 operator="gradient", threads=threads, step_s=per, pairs=n_pairs,
+                                 pairs_per_s=A.nnz / per, note=f"{layout} layout, trial {trial}"))
     return rows
 
 
@@ -313,7 +340,7 @@ def main(argv=None) -> int:
     sizes2 = (32, 100, 316) if args.quick else (32, 100, 316, 1000)
     sizes3 = (10, 22) if args.quick else (10, 22, 46, 100)
     rows = thread_start_rows() + scaling_rows(2, sizes2) + scaling_rows(3, sizes3)
-    rows += scaling_rows(2, sizes2[-1:], jitter=0.1)
+    rows += scaling_rows(2, sizes2[-1:], jitter=0.1) + layout_rows(sizes2[-1])
     rows += fixed_cost_rows() + work_precision_rows(args.quick) + implicit_rows(args.quick)
     if not args.quick:
         rows += plate160_rows()
