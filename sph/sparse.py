@@ -16,8 +16,9 @@ The product is memory-bound, so A is stored in one of two layouts (``KernelMatri
 * ``lattice``: the column as an int16 offset j - i from its row and the value as a uint16
   code into a table of A's distinct values, 4 bytes per entry. On a particle lattice a
   weight is a function of the lattice offset up to the rounding of positions, so A has a
-  few hundred distinct values (``MAX_CODES`` at most); jittered particles do not. Both layouts give bitwise the
-  same products: the same values are summed in the same order.
+  few hundred distinct values (``MAX_CODES`` at most); jittered particles do not.
+
+Both layouts give bitwise the same products: the same values summed in the same order.
 
 Each kernel is compiled per layout, serial and threaded (``prange``); ``Stepper`` uses
 the threaded build only above the size where threads pay for their start cost
