@@ -110,6 +110,12 @@ def neighbour_lists(targets: np.ndarray, sources: np.ndarray, radius: float,
     each target scans ``reach`` cells each way: reach 2 scans 2.2x (3D: 1.7x) less volume
     than cells of the radius.
     """
+    if not (radius > 0 and np.isfinite(radius)):
+        raise ValueError(f"neighbour radius must be positive and finite, got {radius}")
+    if not np.isfinite(sources).all():
+        raise ValueError("neighbour search: source positions must be finite")
+    if exclude_self and not np.array_equal(targets, sources[: len(targets)]):
+        raise ValueError("exclude_self needs the targets to be the first sources")
     s3 = _as3d(sources)
     t3 = s3[: len(targets)] if exclude_self else _as3d(targets)
     dim = targets.shape[1]

@@ -35,6 +35,7 @@ from numba import get_num_threads, njit, prange
 
 THREADED_MIN_NNZ = 2_000_000
 MAX_CODES = 4096  # distinct values: a table of 32 kB stays in the L1 cache
+HASH_BITS = 14  # 2**14 hash slots for MAX_CODES keys: at most a quarter full
 MAX_OFFSET = 32767  # |j - i| an int16 offset can hold
 
 
@@ -110,7 +111,7 @@ def _lattice_arrays(indptr, indices, data):
     bitwise (an open-addressing hash of the bit patterns), or three empty arrays when A
     has more than ``MAX_CODES`` distinct values or an offset beyond ``MAX_OFFSET``."""
     bits = data.view(np.int64)
-    size = 4 * MAX_CODES  # a power of two, at most a quarter full
+    size = 1 << HASH_BITS
     slot_key = np.zeros(size, np.int64)
     slot_code = np.full(size, -1, np.int64)
     table = np.empty(MAX_CODES)
@@ -125,7 +126,7 @@ def _lattice_arrays(indptr, indices, data):
                 return none
             offsets[p] = offset
             key = bits[p]
-            s = ((key * -7046029254386353131) >> 40) & (size - 1)
+            s = ((key * -7046029254386353131) >> (64 - HASH_BITS)) & (size - 1)  # top bits
             while slot_code[s] >= 0 and slot_key[s] != key:
                 s = (s + 1) & (size - 1)
             if slot_code[s] < 0:

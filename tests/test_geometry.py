@@ -24,6 +24,29 @@ def test_neighbour_lists_equal_brute_force(dim):
         assert set(indices[indptr[i]:indptr[i + 1]]) == expected
 
 
+def test_neighbour_lists_of_other_targets_equal_brute_force():
+    rng = np.random.default_rng(5)
+    sources, targets = rng.uniform(0, 1, size=(400, 2)), rng.uniform(0, 1, size=(50, 2))
+    indptr, indices = neighbour_lists(targets, sources, 0.2, exclude_self=False)
+    dist = np.linalg.norm(targets[:, None, :] - sources[None, :, :], axis=2)
+    for i in range(len(targets)):
+        assert set(indices[indptr[i]:indptr[i + 1]]) == set(np.flatnonzero(dist[i] < 0.2))
+
+
+@pytest.mark.parametrize("case", ["zero radius", "nan source", "targets not first sources"])
+def test_neighbour_lists_refuse_bad_input(case):
+    sources = np.random.default_rng(6).uniform(0, 1, size=(100, 2))
+    targets, radius = sources[:10], 0.1
+    if case == "zero radius":
+        radius = 0.0
+    elif case == "nan source":
+        sources[3, 1] = np.nan
+    else:
+        targets = sources[1:11]
+    with pytest.raises(ValueError):
+        neighbour_lists(targets, sources, radius)
+
+
 def test_lattice_and_jitter():
     problem = parse_spec(sine_mode(2, 4)).problem
     p = make_particles(problem, 4)
