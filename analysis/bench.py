@@ -105,7 +105,7 @@ def layout_rows(nx: int, trials: int = 3, repeats: int = 3) -> list[dict]:
     spec = parse_spec(mode_spec(2, nx))
     _particles, _ghosts, system, n_pairs = build_system(spec)
     A = system.A
-    arrays = {"plain": (A.indptr, A.indices.astype(np.uint32), A.data, A.data[:0]),
+    arrays = {"plain": sparse.plain_matrix(A).arrays,
               "lattice": sparse.kernel_matrix(A).arrays}
     v = np.random.default_rng(0).standard_normal(system.n)
     acc, nxt = np.empty(system.n), np.empty(system.n)

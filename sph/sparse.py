@@ -148,12 +148,17 @@ class KernelMatrix:
     nnz: int
 
 
+def plain_matrix(A) -> KernelMatrix:
+    """The ``plain`` layout of a CSR matrix (always possible)."""
+    return KernelMatrix("plain", (A.indptr, A.indices.astype(np.uint32), A.data, A.data[:0]), A.nnz)
+
+
 def kernel_matrix(A) -> KernelMatrix:
     """The ``lattice`` layout of a CSR matrix where it holds, else ``plain``."""
     offsets, codes, table = _lattice_arrays(A.indptr, A.indices, A.data)
     if len(table) or not A.nnz:
         return KernelMatrix("lattice", (A.indptr, offsets, codes, table), A.nnz)
-    return KernelMatrix("plain", (A.indptr, A.indices.astype(np.uint32), A.data, A.data[:0]), A.nnz)
+    return plain_matrix(A)
 
 
 @njit(cache=True)

@@ -62,7 +62,7 @@ def test_every_build_and_layout_agree_bitwise():
     system = random_system(n=2000, density=0.01, values=200)
     lattice = sparse.kernel_matrix(system.A).arrays
     A = system.A
-    plain = (A.indptr, A.indices.astype(np.uint32), A.data, A.data[:0])
+    plain = sparse.plain_matrix(A).arrays
     v = np.random.default_rng(3).standard_normal(system.n)
     outs = []
     for layout, threaded in BUILDS:
