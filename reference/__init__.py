@@ -1,5 +1,7 @@
-"""Reference solutions of the heat problem (SPEC section 2): exact series, finite differences
-(py-pde) and finite elements (scikit-fem), all reading the solver's problem keys.
+"""Reference solutions of the heat problem (docs/run-spec.md, "Python API"): exact series,
+finite differences (py-pde) and finite elements (scikit-fem), all reading the problem
+layer of ``sph`` (spec, expressions, conditions), never its solver. A method's module
+(and py-pde's numba, scikit-fem) is imported on first use.
 
     sol = reference.solve(problem, points, times, method="analytic", **options)
     sol.u  # (len(times), len(points)); np.asarray(sol) is the same array
@@ -7,15 +9,16 @@
 
 from __future__ import annotations
 
-from sph.errors import SpecError
-from sph.spec import Problem, parse_problem
+import importlib
 
-from . import analytic, fd, fem
+from sph.spec import Problem, parse_problem
+from sph.validate import choice
+
 from .common import Solution, check_options, check_points, check_times
 
 __version__ = "1"  # raise when a method's answers change (analysis caches by it)
 
-METHODS = {"analytic": analytic, "fd": fd, "fem": fem}
+METHODS = ("analytic", "fd", "fem")  # module names of this package
 
 __all__ = ["METHODS", "Solution", "solve"]
 
@@ -24,9 +27,7 @@ def solve(problem, points, times=None, method: str = "analytic", **options) -> S
     """u of ``problem`` (a mapping of problem keys or a Problem) at ``points`` (n, dim) for each
     of ``times`` (default: the problem's output_times and t_end) by ``method``; ``options`` are
     the method's resolution options, listed with their defaults in ``sol.meta["options"]``."""
-    if method not in METHODS:
-        raise SpecError("method", f"unknown method {method!r}; valid: {', '.join(METHODS)}")
-    module = METHODS[method]
+    module = importlib.import_module(f".{choice('method', method, METHODS)}", __name__)
     problem: Problem = parse_problem(problem)
     points = check_points(points, problem)
     times = check_times(times, problem)

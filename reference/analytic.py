@@ -40,7 +40,9 @@ import numpy as np
 import scipy.fft
 
 from sph.errors import SpecError
-from sph.spec import AXES, Problem, _integer, _number
+from sph.lattice import cell_centres
+from sph.spec import AXES, Problem
+from sph.validate import integer, number
 
 from .common import Solution
 
@@ -63,9 +65,9 @@ class Axis:
 
     @classmethod
     def of(cls, problem: Problem, axis: int) -> "Axis":
-        lo, hi = (problem.boundary[AXES[axis] + s].type for s in "-+")
-        return cls(length=problem.lengths[axis], cosine=lo == "neumann",
-                   shift=0.5 if lo != hi else 0.0, first=int(lo == hi == "dirichlet"))
+        lo, hi = (problem.boundary[AXES[axis] + s].fixes_value for s in "-+")
+        return cls(length=problem.lengths[axis], cosine=not lo,
+                   shift=0.5 if lo != hi else 0.0, first=int(lo and hi))
 
     def modes(self, count: int) -> np.ndarray:
         return np.arange(self.first, self.first + count)
@@ -118,7 +120,7 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
     dim, k = problem.dim, problem.conductivity.constant
     sides = [[problem.boundary[AXES[a] + s] for s in "-+"] for a in range(dim)]
     A, B = np.zeros(dim), np.zeros(dim)
-    fixed = [a for a in range(dim) if any(b.type == "dirichlet" for b in sides[a])]
+    fixed = [a for a in range(dim) if any(b.fixes_value for b in sides[a])]
     if not fixed:
         for a, (lo, hi) in enumerate(sides):
             B[a] = lo.flux / k
@@ -126,8 +128,8 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
         return 2 * lam * A.sum(), 0.0, A, B
     checked = [a for a in range(dim) if len(fixed) > 1 or a not in fixed]
     hot = [AXES[a] + s for a in checked for s, b in zip("-+", sides[a])
-           if b.type == "neumann" and b.flux != 0]
-    values = {b.value for a in fixed for b in sides[a] if b.type == "dirichlet"}
+           if not b.fixes_value and b.flux != 0]
+    values = {b.value for a in fixed for b in sides[a] if b.fixes_value}
     if hot or len(values) > 1 and len(fixed) > 1:
         why = (f"neumann side {hot[0]} has a nonzero flux" if hot else
                f"the dirichlet values {sorted(values)} differ on axes "
@@ -139,10 +141,10 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
         return 0.0, values.pop(), A, B
     a, (lo, hi) = fixed[0], sides[fixed[0]]
     L = problem.lengths[a]
-    if lo.type == hi.type:
+    if lo.fixes_value == hi.fixes_value:
         B[a] = (hi.value - lo.value) / L
         return 0.0, lo.value, A, B
-    if lo.type == "dirichlet":
+    if lo.fixes_value:
         B[a] = -hi.flux / k
         return 0.0, lo.value, A, B
     B[a] = lo.flux / k
@@ -221,8 +223,7 @@ class _Transformed:
                       for a in range(dim)]
 
     def _transform(self, problem: Problem, cells: int) -> np.ndarray:
-        centres = [lo + (np.arange(cells) + 0.5) * (hi - lo) / cells for lo, hi in problem.domain]
-        grid = np.stack(np.meshgrid(*centres, indexing="ij"), axis=-1).reshape(-1, problem.dim)
+        grid, _volume = cell_centres(problem.domain, (cells,) * problem.dim)
         values = problem.initial_values(grid).reshape((cells,) * problem.dim)
         for a, axis in enumerate(self.axes):
             values = axis.transform(values, a)
@@ -256,9 +257,9 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
                        if getattr(problem, key).constant is None)
         raise SpecError(varying, f"method 'analytic' needs a homogeneous material, but {varying} "
                                  f"is {getattr(problem, varying).text!r}; use method 'fd' or 'fem'")
-    cells = _integer("grid", options["grid"], minimum=8)
-    tol = _number("tol", options["tol"], positive=True)
-    count = _integer("max_modes", options["max_modes"], minimum=1)
+    cells = integer("grid", options["grid"], minimum=8)
+    tol = number("tol", options["tol"], positive=True)
+    count = integer("max_modes", options["max_modes"], minimum=1)
     lam, dim = problem.lam, problem.dim
     axes = [Axis.of(problem, a) for a in range(dim)]
     c, p0, A, B = _lift(problem, lam)

@@ -3,13 +3,13 @@ of the points, times and options it is given."""
 
 from __future__ import annotations
 
-import difflib
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from sph.errors import SpecError
 from sph.spec import Problem
+from sph.validate import unknown_key
 
 
 @dataclass
@@ -62,8 +62,5 @@ def check_options(method: str, given: dict, defaults: dict) -> dict:
     """``defaults`` updated by ``given``; an option the method does not know is an error."""
     for key in given:
         if key not in defaults:
-            close = difflib.get_close_matches(key, list(defaults), n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else ""
-            raise SpecError(key, f"unknown option for method {method!r}{hint} "
-                                 f"(valid: {', '.join(defaults)})")
+            raise unknown_key(key, defaults, f"option for method {method!r}")
     return {**defaults, **given}

@@ -33,7 +33,8 @@ import scipy.sparse as sparse
 from scipy.integrate import solve_ivp
 from scipy.interpolate import RegularGridInterpolator
 
-from sph.spec import AXES, Problem, _integer, _number
+from sph.spec import AXES, Problem
+from sph.validate import integer, number
 
 from .common import Solution
 
@@ -102,16 +103,12 @@ def _interpolate(grid, data: np.ndarray, bcs, reflections, points: np.ndarray) -
 
 
 def _boundary(problem: Problem, k: np.ndarray) -> dict:
-    """py-pde conditions per side; a flux becomes the outward derivative -q / k at the wall."""
+    """py-pde conditions per side, from each side's condition (``sph.conditions``)."""
     bc = {}
     for a in range(problem.dim):
         for s, end in zip("-+", (0, -1)):
-            b = problem.boundary[AXES[a] + s]
-            if b.type == "dirichlet":
-                bc[AXES[a] + s] = {"value": b.value}
-            else:
-                wall = np.take(k, end, axis=a)
-                bc[AXES[a] + s] = {"derivative": -b.flux / (wall if wall.ndim else float(wall))}
+            wall = np.take(k, end, axis=a)
+            bc[AXES[a] + s] = problem.boundary[AXES[a] + s].pypde(wall if wall.ndim else float(wall))
     return bc
 
 
@@ -145,9 +142,9 @@ def _jacobian(rhs, shape: tuple[int, ...]) -> sparse.csc_matrix:
 
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
     """u at ``points`` for each of ``times``; see the module docstring."""
-    nx = _integer("nx", options["nx"], minimum=2)
-    rtol = _number("rtol", options["rtol"], positive=True)
-    atol = _number("atol", options["atol"], positive=True)
+    nx = integer("nx", options["nx"], minimum=2)
+    rtol = number("rtol", options["rtol"], positive=True)
+    atol = number("atol", options["atol"], positive=True)
     lengths = problem.lengths
     shape = tuple(max(2, round(nx * L / lengths[0])) for L in lengths)
     grid = pde.CartesianGrid([list(d) for d in problem.domain], list(shape))
@@ -160,7 +157,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         equation = HeatPDE(grid, k, rho * capacity, bc)
     state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
-    reflections = [[-1 if problem.boundary[AXES[a] + s].type == "dirichlet" else 1 for s in "-+"]
+    reflections = [[problem.boundary[AXES[a] + s].reflection for s in "-+"]
                    for a in range(problem.dim)]
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape)

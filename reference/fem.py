@@ -34,7 +34,8 @@ from scipy.sparse.linalg import splu
 from skfem.helpers import dot, grad
 
 from sph.errors import SpecError
-from sph.spec import AXES, Problem, _choice, _integer, _number
+from sph.spec import AXES, Problem
+from sph.validate import choice, integer, number
 
 from .common import Solution
 
@@ -74,6 +75,24 @@ def _side(mesh: skfem.Mesh, problem: Problem, side: str) -> np.ndarray:
     return mesh.facets_satisfying(lambda x: np.abs(x[a] - wall) < tol)
 
 
+class SideTerms:
+    """What a boundary condition may add on one side (``Condition.fem_terms``): an
+    essential value on the side's DOFs, or the natural term -int q v ds of a flux q."""
+
+    def __init__(self, mesh, basis, facets, wall: np.ndarray, fixed: np.ndarray):
+        self.mesh, self.basis, self.facets = mesh, basis, facets
+        self.wall, self.fixed = wall, fixed
+        self.load = np.zeros(basis.N)
+
+    def fix(self, value: float) -> None:
+        dofs = self.basis.get_dofs(self.facets).all()
+        self.wall[dofs], self.fixed[dofs] = value, True
+
+    def flux(self, q: float) -> None:
+        self.load += skfem.LinearForm(lambda v, w: -q * v).assemble(
+            skfem.FacetBasis(self.mesh, self.basis.elem, facets=self.facets))
+
+
 def _steps(times: np.ndarray, option) -> tuple[float, int]:
     t_max = float(times.max())
     if t_max == 0:
@@ -82,7 +101,7 @@ def _steps(times: np.ndarray, option) -> tuple[float, int]:
         positive = times[times > 0]
         target = max(min(t_max / 1000, positive.min() / 20), t_max / 20000)
     else:
-        target = _number("dt", option, positive=True)
+        target = number("dt", option, positive=True)
     count = max(1, math.ceil(t_max / target - 1e-9))
     return t_max / count, count
 
@@ -104,11 +123,11 @@ def _stencils(times: np.ndarray, dt: float, count: int) -> list[tuple[np.ndarray
 
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
     """u at ``points`` for each of ``times``; see the module docstring."""
-    n = _integer("n", options["n"], minimum=1)
-    order = _integer("order", options["order"])
+    n = integer("n", options["n"], minimum=1)
+    order = integer("order", options["order"])
     if order not in (1, 2):
         raise SpecError("order", f"must be 1 or 2, got {order}")
-    cells = _choice("cells", options["cells"], CELLS[problem.dim])
+    cells = choice("cells", options["cells"], CELLS[problem.dim])
     mesh = _mesh(problem, n, cells)
     basis = skfem.Basis(mesh, ELEMENTS[cells, order]())
 
@@ -126,14 +145,10 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     load = np.zeros(basis.N)
     wall = np.zeros(basis.N)
     fixed = np.zeros(basis.N, bool)
-    for side, b in problem.boundary.items():
-        facets = _side(mesh, problem, side)
-        if b.type == "dirichlet":
-            dofs = basis.get_dofs(facets).all()
-            wall[dofs], fixed[dofs] = b.value, True
-        elif b.flux:
-            load += skfem.LinearForm(lambda v, w, q=b.flux: -q * v).assemble(
-                skfem.FacetBasis(mesh, basis.elem, facets=facets))
+    for side, condition in problem.boundary.items():
+        terms = SideTerms(mesh, basis, _side(mesh, problem, side), wall, fixed)
+        condition.fem_terms(terms)
+        load += terms.load
     free = np.flatnonzero(~fixed)
 
     dt, count = _steps(times, options["dt"])

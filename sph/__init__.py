@@ -1,8 +1,28 @@
-"""SPH heat conduction: ``sph.run(spec) -> sph.Result`` (SPEC section 2)."""
+"""SPH heat conduction: ``sph.run(spec) -> sph.Result``; ``sph.estimate(spec)`` before it.
+
+The package has two layers. The problem layer (``errors``, ``validate``, ``expressions``,
+``conditions``, ``spec``, ``lattice``, ``catalogue``) describes heat problems and loads
+neither numba nor the solver, so the reference solvers build on it alone. The numerics
+(kernels, particles, ghosts, neighbours, operators, assembly, integrators, stability,
+``method``, ``solver``) load on first use of ``run``, ``Result``, ``estimate`` or
+``parse_spec``.
+The run spec is documented in docs/run-spec.md.
+"""
 
 from .errors import SpecError
-from .result import Result
-from .solver import run
-from .spec import parse_problem, parse_spec
+from .spec import parse_problem
 
-__all__ = ["run", "Result", "SpecError", "parse_spec", "parse_problem"]
+__all__ = ["run", "estimate", "Result", "SpecError", "parse_spec", "parse_problem"]
+
+_LAZY = {"run": "solver", "estimate": "sizing", "Result": "result", "parse_spec": "method"}
+
+
+def __getattr__(name):
+    """Load the numerical layer only when one of its names is used (PEP 562)."""
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'sph' has no attribute {name!r}")

@@ -2,15 +2,17 @@
 
 Each ghost g carries an affine rule u_g = scale_g * u[source_g] + offset_g, applied at
 every stage, so ghosts follow the real particles exactly and the boundary can be folded
-into the assembled operator (``sph.assembly``).
+into the assembled operator (``sph.assembly``). The treatments are the registry
+``GHOSTS``; the rule of each side comes from its condition object (``sph.conditions``).
 
-* ``mirror``: the image of a real particle across a side at distance d from it.
-  Dirichlet u = v: antisymmetric image u_g = 2 v - u_s (the interpolant through the wall
-  value); Neumann -k du/dn = q: symmetric image with the flux term u_g = u_s - 2 d q / k_s.
-  Edges and corners come from reflecting the ghosts of earlier axes again (repeated
-  reflection), so the rules compose.
-* ``phantom``: the lattice continued beyond each side, fixed particles holding the wall
-  value (paper section III); in a corner, the mean of the adjacent walls' values.
+* ``mirror``: the image of a real particle across a side at distance d from it, with the
+  condition's ``mirror_rule`` (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
+  interpolant through the wall value; Neumann -k du/dn = q: symmetric image with the
+  flux term u_g = u_s - 2 d q / k_s). Edges and corners come from reflecting the ghosts
+  of earlier axes again (repeated reflection), so the rules compose.
+* ``phantom``: the lattice continued beyond each side, fixed particles holding the
+  condition's ``phantom_value`` (paper section III); in a corner, the mean of the
+  adjacent walls' values.
 
 Ghost layers reach as far as the kernel support (``reach`` = support radius) unless the
 spec fixes the number of layers (reach = layers * dx).
@@ -18,12 +20,15 @@ spec fixes the number of layers (reach = layers * dx).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
 from .errors import SpecError
-from .particles import Particles, lattice_points
+from .lattice import lattice_points
+from .particles import Particles
+from .registry import Entry, Registry
 from .spec import Problem, sides_of
 
 
@@ -58,19 +63,20 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
                                  (sides_of(problem.dim)[2 * axis + 1], hi, -1.0)):
             d = sign * (x[:, axis] - wall)
             near = np.flatnonzero((d >= 0) & (d < reach))
-            bc = problem.boundary[side]
             image = x[near].copy()
             image[:, axis] = 2 * wall - image[:, axis]
-            if bc.type == "dirichlet":
-                rule = (-scale[near], 2 * bc.value - offset[near])
-            else:
-                k = conductivity[source[near]]
-                rule = (scale[near], offset[near] - 2 * d[near] * bc.flux / k)
+            rule = problem.boundary[side].mirror_rule(scale[near], offset[near], d[near],
+                                                      conductivity[source[near]])
             new.append((image, source[near], *rule))
         for image, src, s, o in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
             scale, offset = np.concatenate([scale, s]), np.concatenate([offset, o])
     return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], offset=offset[n_real:])
+
+
+def phantom_values(problem: Problem) -> dict[str, float]:
+    """The value the phantoms beyond each side hold; a SpecError for a side without one."""
+    return {side: problem.boundary[side].phantom_value(side) for side in sides_of(problem.dim)}
 
 
 def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghosts:
@@ -82,10 +88,11 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
     outside = np.any(below | above, axis=1)
     index, below, above = index[outside], below[outside], above[outside]
     sides = sides_of(problem.dim)
+    wall = phantom_values(problem)
     value_sum = np.zeros(len(index))
     for axis in range(problem.dim):
-        value_sum += below[:, axis] * problem.boundary[sides[2 * axis]].value
-        value_sum += above[:, axis] * problem.boundary[sides[2 * axis + 1]].value
+        value_sum += below[:, axis] * wall[sides[2 * axis]]
+        value_sum += above[:, axis] * wall[sides[2 * axis + 1]]
     n_walls = (below | above).sum(axis=1)
     nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
     source = np.ravel_multi_index(tuple(nearest.T), shape)
@@ -93,11 +100,32 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
                   scale=np.zeros(len(index)), offset=value_sum / n_walls)
 
 
+@dataclass(frozen=True)
+class GhostTreatment(Entry):
+    """A registered boundary treatment: ``build(problem, particles, layers, reach, k)`` gives
+    its ghosts; ``check(problem)`` refuses, before any work, conditions it cannot hold."""
+
+    name: str
+    description: str
+    build: Callable[..., Ghosts] = field(repr=False)
+    check: Callable[[Problem], object] = field(repr=False)
+
+
+GHOSTS: Registry[GhostTreatment] = Registry("ghosts")
+GHOSTS.add(GhostTreatment(
+    "mirror", "images across each side with the condition's rule; corners by repeated reflection",
+    build=lambda problem, particles, layers, reach, k: mirror_ghosts(
+        problem, particles, min(layers * particles.dx, reach), k),
+    check=lambda problem: None))
+GHOSTS.add(GhostTreatment(
+    "phantom", "the paper's fixed lattice layers beyond each side, holding the wall value",
+    build=lambda problem, particles, layers, reach, k: phantom_ghosts(problem, particles, layers),
+    check=phantom_values))
+
+
 def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radius: float,
                 layers: int | None, conductivity: np.ndarray) -> Ghosts:
-    """The ghosts of ``kind`` (mirror or phantom) covering ``support_radius``, or ``layers``."""
+    """The ghosts of treatment ``kind`` covering ``support_radius``, or ``layers`` layers."""
     if layers is None:
         layers = int(np.ceil(support_radius / particles.dx - 1e-12))
-    if kind == "mirror":
-        return mirror_ghosts(problem, particles, min(layers * particles.dx, support_radius), conductivity)
-    return phantom_ghosts(problem, particles, layers)
+    return GHOSTS[kind].build(problem, particles, layers, support_radius, conductivity)

@@ -2,6 +2,11 @@
 
 Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user error
 (bad spec, unreadable file); user errors print one line, never a traceback.
+
+The numerics know nothing of the reference solvers or the analysis that judge them, so
+lines that need those (the error against the exact solution) come from the layers above,
+as functions ``lines(result) -> list[str]`` registered under the entry-point group
+``sph.summary`` (the project registers ``analysis.summary:exact_error``).
 """
 
 from __future__ import annotations
@@ -9,17 +14,21 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from importlib.metadata import entry_points
 from pathlib import Path
 
 import yaml
 
+from . import catalogue
 from .errors import SpecError
-from .spec import PROBLEM_KEYS, set_key
+from .spec import set_key
+
+SUMMARY_GROUP = "sph.summary"
 
 EXAMPLE = """example:
   python -m sph run spec.yaml --set nx=80 --set operator=laplace -o plate.npz
 
-spec.yaml (SPEC section 1):
+spec.yaml (every key: docs/run-spec.md):
   dim: 2
   domain: [[0, 2], [0, 2]]
   diffusivity: 1.0
@@ -34,15 +43,12 @@ spec.yaml (SPEC section 1):
 
 
 def load_spec(path: str, overrides: list[str]) -> dict:
-    """Read a YAML/JSON spec and apply ``key=value`` overrides (values parsed as YAML)."""
-    try:
-        spec = yaml.safe_load(Path(path).read_text())
-    except OSError as err:
-        raise SpecError("spec", f"cannot read {path}: {err.strerror}") from None
-    except yaml.YAMLError as err:
-        raise SpecError("spec", f"{path} is not valid YAML: {err}") from None
-    if not isinstance(spec, dict):
-        raise SpecError("spec", f"{path} must hold a mapping of spec keys")
+    """Read a YAML/JSON spec, or take a problem of the catalogue by name, and apply
+    ``key=value`` overrides (values parsed as YAML)."""
+    if not Path(path).exists() and path in catalogue.load():
+        spec = catalogue.problem(path)
+    else:
+        spec = _read(path)
     for item in overrides:
         key, sep, value = item.partition("=")
         if not sep:
@@ -55,19 +61,16 @@ def load_spec(path: str, overrides: list[str]) -> dict:
     return spec
 
 
-def exact_error(result) -> float | None:
-    """Relative L2 error against the analytic series, when the problem has one."""
+def _read(path: str) -> dict:
     try:
-        from reference import solve
-        from analysis.norms import error_norms
-    except ImportError:
-        return None
-    try:
-        problem = {k: v for k, v in result.meta["spec"].items() if k in PROBLEM_KEYS}
-        exact = solve(problem, result.x, [result.meta["t_end"]], "analytic").u[0]
-    except SpecError:
-        return None
-    return error_norms(result.u, exact, result.volume)["l2_rel"]
+        spec = yaml.safe_load(Path(path).read_text())
+    except OSError as err:
+        raise SpecError("spec", f"cannot read {path}: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise SpecError("spec", f"{path} is not valid YAML: {err}") from None
+    if not isinstance(spec, dict):
+        raise SpecError("spec", f"{path} must hold a mapping of spec keys")
+    return spec
 
 
 def summary(result) -> str:
@@ -78,10 +81,8 @@ def summary(result) -> str:
         f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  steps {m['steps']}",
         f"wall time   {m['wall_s']:.3f} s",
     ]
-    if result.ok:
-        err = exact_error(result)
-        if err is not None:
-            lines.append(f"l2_rel err  {err:.3e}  against the analytic solution")
+    for plugin in entry_points(group=SUMMARY_GROUP):
+        lines.extend(plugin.load()(result))
     return "\n".join(lines)
 
 
@@ -97,23 +98,32 @@ def cmd_run(args) -> int:
     return 0 if result.ok else 1
 
 
-def cmd_list(args) -> int:
+def registries() -> dict:
+    """Every registry of the package, by the spec key it answers."""
+    from .boundaries import GHOSTS
+    from .conditions import CONDITIONS
     from .integrators import INTEGRATORS
     from .kernels import KERNELS
     from .operators import OPERATORS
-    from .spec import BOUNDARY_TYPES, GHOSTS
 
-    print("kernels:     ", ", ".join(KERNELS))
-    print("operators:   ", ", ".join(OPERATORS))
-    print("integrators: ", ", ".join(INTEGRATORS))
-    print("ghosts:      ", ", ".join(GHOSTS))
-    print("boundaries:  ", ", ".join(BOUNDARY_TYPES))
-    catalogue = Path(__file__).resolve().parent.parent / "config" / "problems.yaml"
-    if catalogue.exists():
-        problems = yaml.safe_load(catalogue.read_text()) or {}
-        print("problems:")
-        for name, problem in problems.items():
-            print(f"  {name:18s} {problem.get('description', '')}")
+    return {"kernel": KERNELS, "operator": OPERATORS, "integrator": INTEGRATORS,
+            "ghosts": GHOSTS, "boundary type": CONDITIONS}
+
+
+def _constraints(entry) -> str:
+    return ", ".join(f"{k} {v}" for k, v in entry.constraints().items())
+
+
+def cmd_list(args) -> int:
+    for key, registry in registries().items():
+        print(f"{key}:")
+        for entry in registry.entries():
+            print(f"  {entry.name:16s} {entry.description}")
+            if entry.constraints():
+                print(f"  {'':16s} [{_constraints(entry)}]")
+    print("problems (python -m sph run <name>):")
+    for name, problem in catalogue.load().items():
+        print(f"  {name:16s} {problem.get('description', '')}")
     return 0
 
 
@@ -123,7 +133,7 @@ def parser() -> argparse.ArgumentParser:
     sub = top.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run one simulation from a spec file", epilog=EXAMPLE,
                          formatter_class=argparse.RawDescriptionHelpFormatter)
-    run.add_argument("spec", help="YAML or JSON run spec")
+    run.add_argument("spec", help="YAML or JSON run spec, or a problem name of `list`")
     run.add_argument("-o", "--output", help="write the Result to this .npz")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a spec key (dotted for nested, e.g. boundary.default.value=1)")

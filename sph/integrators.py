@@ -1,8 +1,10 @@
 """Time integrators for the fixed linear system du/dt = D(u) = A u + b.
 
-Each integrator is a small named unit in ``INTEGRATORS`` with its order and the extent of
-its stability region on the negative real axis (|dt * lambda| <= limit), which sets the
-stability limit dt <= limit / rho(A) of ``sph.stability``.
+Each integrator is a small named unit in the registry ``INTEGRATORS`` with its order, its
+matrix products per step, whether it is implicit, and the extent of its stability region
+on the negative real axis (|dt * lambda| <= limit), which sets the stability limit
+dt <= limit / rho(A) of ``sph.stability``. Its description is the first line of its
+stepper's docstring.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 from . import sparse
 from .assembly import LinearSystem
+from .registry import Entry, Registry, first_line
 
 
 class Stepper:
@@ -53,7 +56,8 @@ class Euler(Stepper):
 
 
 class Heun(Stepper):
-    """Predictor-corrector (the paper's "velocity Verlet", SPEC section 4), order 2:
+    """Predictor-corrector, order 2: the paper's "velocity Verlet" (docs/paper-notes.md).
+
     u* = u^n + dt D(u^n),  u^{n+1} = u^n + dt/2 (D(u^n) + D(u*))."""
 
     def __init__(self, system, dt):
@@ -69,7 +73,9 @@ class Heun(Stepper):
 
 
 class AsPrinted(Stepper):
-    """Eq. (24) exactly as printed: u^{n+1} = u^{n-1} + dt/2 (D^n + D^{n+1}), with
+    """Eq. (24) as printed: a three-level scheme at half the diffusivity, weakly unstable.
+
+    u^{n+1} = u^{n-1} + dt/2 (D^n + D^{n+1}), with
     D^{n+1} = D(u^n + dt D^n) and u^{-1} = u^0. It spans two steps with the increment of
     one, so it is consistent with u_t = (lambda / 2) Laplacian(u); as a three-level scheme
     it has a parasitic root of modulus > 1 for every dt > 0 (weakly unstable)."""
@@ -89,7 +95,7 @@ class AsPrinted(Stepper):
 
 
 class RK4(Stepper):
-    """Classical fourth-order Runge-Kutta."""
+    """Classical fourth-order Runge-Kutta: four stages per step."""
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
@@ -106,7 +112,8 @@ class RK4(Stepper):
 
 
 class CrankNicolson(Stepper):
-    """Implicit trapezoidal rule, order 2, A-stable:
+    """Crank-Nicolson, the implicit trapezoidal rule: order 2, A-stable.
+
     (I - dt/2 A) u^{n+1} = (I + dt/2 A) u^n + dt b, with (I - dt/2 A) factorised once (SuperLU).
 
     Rannacher (1984) start: the first two steps are each two backward-Euler half steps,
@@ -136,20 +143,25 @@ class CrankNicolson(Stepper):
 
 
 @dataclass(frozen=True)
-class Integrator:
+class Integrator(Entry):
+    """A registered time integrator: order, matrix products per step, stability on the
+    negative real axis (stable for dt |lambda| <= limit), implicit or not."""
+
     name: str
+    description: str
     order: int
-    stages: int  # matrix products per step
-    real_axis_limit: float  # stable for dt * |lambda| <= limit on the negative real axis
+    stages: int
+    real_axis_limit: float
+    implicit: bool
     stepper: Callable[[LinearSystem, float], Stepper]
 
 
-INTEGRATORS: dict[str, Integrator] = {
-    i.name: i for i in (
-        Integrator("euler", 1, 1, 2.0, Euler),
-        Integrator("heun", 2, 2, 2.0, Heun),
-        Integrator("as_printed", 2, 2, 2.0, AsPrinted),
-        Integrator("rk4", 4, 4, 2.785293563405, RK4),
-        Integrator("crank_nicolson", 2, 2, np.inf, CrankNicolson),
-    )
-}
+INTEGRATORS: Registry[Integrator] = Registry("integrator")
+for _name, _order, _stages, _limit, _implicit, _stepper in (
+        ("euler", 1, 1, 2.0, False, Euler),
+        ("heun", 2, 2, 2.0, False, Heun),
+        ("as_printed", 2, 2, 2.0, False, AsPrinted),
+        ("rk4", 4, 4, 2.785293563405, False, RK4),
+        ("crank_nicolson", 2, 2, np.inf, True, CrankNicolson)):
+    INTEGRATORS.add(Integrator(_name, first_line(_stepper.__doc__), _order, _stages, _limit,
+                               _implicit, _stepper))

@@ -9,7 +9,8 @@ because for Mueller's kernel f'' and f'/q are singular at q = 0 while their sum 
 The normalisation is derived, never typed in:
 sigma_d = 1 / (S_d * int_0^support f(q) q**(d-1) dq), S_1 = 2, S_2 = 2 pi, S_3 = 4 pi,
 by Gauss-Legendre quadrature (``_sigma``).
-Register a new kernel by decorating its profile with ``@_kernel(name, support)``.
+Register a new kernel by decorating its profile with ``@register_kernel(name, support)``;
+the first line of the profile's docstring is its description.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sph.errors import SpecError
+from .errors import SpecError
+from .registry import Entry, Registry, first_line
 
 Profile = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
@@ -28,10 +30,11 @@ _SPHERE_AREA = {1: 2.0, 2: 2.0 * np.pi, 3: 4.0 * np.pi}
 
 
 @dataclass(frozen=True)
-class Kernel:
+class Kernel(Entry):
     """A radial kernel: ``profile`` on [0, support) (q = r/h); ``knots`` where it is piecewise."""
 
     name: str
+    description: str
     support: float
     profile: Profile
     knots: tuple[float, ...] = ()
@@ -80,23 +83,16 @@ def _sigma(kernel: Kernel, dim: int) -> float:
     return 1.0 / (_SPHERE_AREA[dim] * moment)
 
 
-KERNELS: dict[str, Kernel] = {}
+KERNELS: Registry[Kernel] = Registry("kernel")
 
 
-def _kernel(name: str, support: float, knots: tuple[float, ...] = ()):
+def register_kernel(name: str, support: float, knots: tuple[float, ...] = ()):
+    """Decorator: register ``profile(q, dim) -> (f, f', Laplacian)`` as kernel ``name``."""
     def register(profile: Profile) -> Profile:
-        KERNELS[name] = Kernel(name, support, profile, knots)
+        KERNELS.add(Kernel(name, first_line(profile.__doc__), support, profile, knots))
         return profile
 
     return register
-
-
-def get_kernel(name: str) -> Kernel:
-    """The registered kernel called ``name``; a SpecError listing the valid names otherwise."""
-    try:
-        return KERNELS[name]
-    except KeyError:
-        raise SpecError("kernel", f"unknown kernel {name!r}; valid: {', '.join(KERNELS)}") from None
 
 
 def _radial_laplacian(q, df, d2f, dim: int):
@@ -116,7 +112,7 @@ def _truncated_powers(q, power: int, terms, dim: int):
     return f, df, _radial_laplacian(q, df, d2f, dim)
 
 
-@_kernel("cubic_spline", support=2.0, knots=(1.0,))
+@register_kernel("cubic_spline", support=2.0, knots=(1.0,))
 def _cubic_spline(q, dim):
     """Cubic B-spline (Monaghan & Lattanzio 1985; Monaghan 1992, 2005), paper eq. (8).
 
@@ -126,7 +122,7 @@ def _cubic_spline(q, dim):
     return _truncated_powers(q, 3, ((1 / 6, 2.0), (-4 / 6, 1.0)), dim)
 
 
-@_kernel("quintic_spline", support=3.0, knots=(1.0, 2.0))
+@register_kernel("quintic_spline", support=3.0, knots=(1.0, 2.0))
 def _quintic_spline(q, dim):
     """Quintic B-spline (Morris 1996; Morris, Fox & Zhu 1997).
 
@@ -136,7 +132,7 @@ def _quintic_spline(q, dim):
     return _truncated_powers(q, 5, ((1.0, 3.0), (-6.0, 2.0), (15.0, 1.0)), dim)
 
 
-@_kernel("wendland_c2", support=2.0)
+@register_kernel("wendland_c2", support=2.0)
 def _wendland_c2(q, dim):
     """Wendland C2 (Wendland 1995; Dehnen & Aly 2012), positive definite for d <= 3.
 
@@ -150,7 +146,7 @@ def _wendland_c2(q, dim):
     return f, df, _radial_laplacian(q, df, d2f, dim)
 
 
-@_kernel("wendland_c4", support=2.0)
+@register_kernel("wendland_c4", support=2.0)
 def _wendland_c4(q, dim):
     """Wendland C4 (Wendland 1995; Dehnen & Aly 2012), positive definite for d <= 3.
 
@@ -164,7 +160,7 @@ def _wendland_c4(q, dim):
     return f, df, _radial_laplacian(q, df, d2f, dim)
 
 
-@_kernel("gaussian", support=3.0)
+@register_kernel("gaussian", support=3.0)
 def _gaussian(q, dim):
     """Gaussian (Gingold & Monaghan 1977; Monaghan 1992), truncated at q = 3.
 
@@ -177,7 +173,7 @@ def _gaussian(q, dim):
     return f, df, _radial_laplacian(q, df, (4 * q**2 - 2) * f, dim)
 
 
-@_kernel("muller", support=1.0)
+@register_kernel("muller", support=1.0)
 def _muller(q, dim):
     """Viscosity kernel of Mueller, Charypar & Gross 2003 (paper eq. 9, garbled in print).
 

@@ -1,9 +1,12 @@
 """SPH discretisations of the conduction term (1 / (rho C)) div(k grad u).
 
-Every operator is a small named unit in ``OPERATORS``: given the fixed pair geometry it
-returns the linear map du_i/dt = diag_i u_i + sum_j w_ij u_j (j over real and ghost
-particles), with V_j = m_j / rho_j the particle volume and lambda_i = k_i / (rho_i C_i).
-Particles do not move, so this map is built once per run (``sph.assembly``).
+Every operator is a small named unit in the registry ``OPERATORS``: given the fixed pair
+geometry its ``weights`` return the linear map du_i/dt = diag_i u_i + sum_j w_ij u_j (j over
+real and ghost particles), with V_j = m_j / rho_j the particle volume and
+lambda_i = k_i / (rho_i C_i). Particles do not move, so this map is built once per run
+(``sph.assembly``). Register a new one with ``@register_operator(name, ...)``; the first
+line of its docstring is its description. Equation numbers are the paper's
+(docs/paper-notes.md).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import numpy as np
 
 from .errors import SpecError
 from .kernels import Kernel
+from .registry import Entry, Registry, first_line
 
 
 @dataclass(frozen=True)
@@ -39,13 +43,28 @@ class Pairs:
         return np.bincount(self.row, weights=values, minlength=self.n_real)
 
 
-Operator = Callable[[Pairs], tuple[np.ndarray, np.ndarray]]
-OPERATORS: dict[str, Operator] = {}
+Weights = Callable[[Pairs], tuple[np.ndarray, np.ndarray]]
 
 
-def register(name: str):
-    def add(func: Operator) -> Operator:
-        OPERATORS[name] = func
+@dataclass(frozen=True)
+class Operator(Entry):
+    """A registered discrete conduction operator and what a user must know to choose it."""
+
+    name: str
+    description: str
+    weights: Weights
+    constant_conductivity: bool  # discretises k Laplacian(u): needs a constant k
+    conservative: bool  # antisymmetric pair fluxes: heat conserved exactly (uniform material)
+
+
+OPERATORS: Registry[Operator] = Registry("operator")
+
+
+def register_operator(name: str, *, constant_conductivity: bool = False, conservative: bool = False):
+    """Decorator: register ``weights(pairs) -> (w, diag)`` as operator ``name``."""
+    def add(func: Weights) -> Weights:
+        OPERATORS.add(Operator(name, first_line(func.__doc__), func, constant_conductivity,
+                               conservative))
         return func
     return add
 
@@ -55,18 +74,22 @@ def _lam(p: Pairs) -> np.ndarray:
     return p.conductivity[:n] / (p.density[:n] * p.heat_capacity[:n])
 
 
-@register("laplace_naive")
+@register_operator("laplace_naive", constant_conductivity=True)
 def laplace_naive(p: Pairs):
-    """Eq. (20)/(26): du_i/dt = lambda_i sum_j V_j u_j Laplacian(W_ij), self term j = i included."""
+    """Kernel Laplacian applied to u_j itself, eq. (20)/(26): inconsistent, loses heat.
+
+    du_i/dt = lambda_i sum_j V_j u_j Laplacian(W_ij), self term j = i included."""
     lam = _lam(p)
     w = lam[p.row] * p.volume[p.col] * p.kernel.laplacian(p.r, p.h, p.dim)
     self_term = p.kernel.laplacian(np.zeros(1), p.h, p.dim)[0]
     return w, lam * p.volume[: p.n_real] * self_term
 
 
-@register("laplace")
+@register_operator("laplace", constant_conductivity=True, conservative=True)
 def laplace(p: Pairs):
-    """Eq. (22)/(28): du_i/dt = lambda_i sum_j m_j / rho_ij (u_j - u_i) Laplacian(W_ij),
+    """Kernel Laplacian applied to differences u_j - u_i, eq. (22)/(28).
+
+    du_i/dt = lambda_i sum_j m_j / rho_ij (u_j - u_i) Laplacian(W_ij),
     with the harmonic-mean density rho_ij = 2 rho_i rho_j / (rho_i + rho_j), m_j = rho_j V_j."""
     lam, rho = _lam(p), p.density
     ratio = (rho[p.row] + rho[p.col]) / (2 * rho[p.row])  # m_j / rho_ij / V_j
@@ -74,9 +97,11 @@ def laplace(p: Pairs):
     return w, -p.per_row(w)
 
 
-@register("gradient")
+@register_operator("gradient", conservative=True)
 def gradient(p: Pairs):
-    """Eq. (30) in the Brookshaw (1985) / Cleary & Monaghan (1999) form (SPEC section 4):
+    """First kernel derivative over r, eq. (30) read as Brookshaw / Cleary & Monaghan.
+
+    Eq. (30) in the Brookshaw (1985) / Cleary & Monaghan (1999) form (docs/paper-notes.md):
 
     du_i/dt = 1/C_i sum_j 4 m_j / (rho_i rho_j) k_i k_j / (k_i + k_j) (u_i - u_j)
               x_ij . grad_i W_ij / (r_ij^2 + eta^2),   eta = 0.1 h,
@@ -104,9 +129,11 @@ def _sym_components(dim: int) -> list[tuple[int, int]]:
     return [(a, b) for a in range(dim) for b in range(a, dim)]
 
 
-@register("corrected")
+@register_operator("corrected")
 def corrected(p: Pairs):
-    """A consistent Laplacian exact for quadratic fields on any particle set, in the spirit of
+    """Consistent Laplacian, exact for quadratic fields on any particle set (second order).
+
+    A consistent Laplacian exact for quadratic fields on any particle set, in the spirit of
     Fatehi & Manzari (2011, Comput. Math. Appl. 61, 482), built from a corrected gradient.
 
     With x_ji = x_j - x_i, u_ji = u_j - u_i and psi_ij = dW/dr x_ji / r:

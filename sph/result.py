@@ -1,14 +1,14 @@
-"""The outcome of one run (SPEC section 2) and its npz round trip."""
+"""The outcome of one run (docs/run-spec.md, "Python API") and its npz round trip."""
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import atomic_write
 
 STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable")
 
@@ -31,21 +31,11 @@ class Result:
         return self.status == "ok"
 
     def save(self, path) -> Path:
-        """Write an npz atomically (temporary file in the same folder, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, x=self.x, u=self.u, volume=self.volume, times=self.times,
-                         snapshots=self.snapshots, status=np.array(self.status),
-                         meta=np.array(json.dumps(self.meta, sort_keys=True)))
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        """Write an npz atomically (``sph.atomic``): a whole file or none."""
+        return atomic_write(path, lambda fh: np.savez(
+            fh, x=self.x, u=self.u, volume=self.volume, times=self.times,
+            snapshots=self.snapshots, status=np.array(self.status),
+            meta=np.array(json.dumps(self.meta, sort_keys=True))))
 
     @classmethod
     def load(cls, path) -> "Result":

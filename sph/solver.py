@@ -21,12 +21,12 @@ import numpy as np
 from .assembly import LinearSystem, fold_ghosts
 from .boundaries import Ghosts, make_ghosts
 from .integrators import INTEGRATORS
-from .kernels import get_kernel
+from .kernels import KERNELS
 from .neighbours import neighbour_lists
 from .operators import OPERATORS, Pairs
 from .particles import Particles, make_particles
 from .result import Result
-from .spec import RunSpec, parse_spec
+from .method import RunSpec, parse_spec
 from .sparse import max_abs
 from .stability import spectrum_bounds
 
@@ -55,7 +55,7 @@ def spec_hash(mapping: dict) -> str:
 def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     """Particles, ghosts, and the assembled du/dt = A u + b; also the neighbour-pair count."""
     problem, method = spec.problem, spec.method
-    kernel = get_kernel(method.kernel)
+    kernel = KERNELS[method.kernel]
     particles = make_particles(problem, method.nx, method.jitter, method.seed)
     h = method.h_factor * particles.dx
     radius = kernel.support * h
@@ -70,7 +70,7 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
                   n_real=len(particles.x), volume=extend(particles.volume),
                   conductivity=extend(k), density=extend(rho), heat_capacity=extend(C),
                   kernel=kernel, h=h, dim=problem.dim)
-    w, diag = OPERATORS[method.operator](pairs)
+    w, diag = OPERATORS[method.operator].weights(pairs)
     system = fold_ghosts(row, col, w, diag, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset)
     return particles, ghosts, system, len(row)
 
@@ -78,8 +78,8 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
 def max_principle_bound(problem, u0: np.ndarray, t_end: float) -> float:
     """A bound on |u| for the exact solution: max(|u0|, |wall values|) by the maximum
     principle, plus for flux sides q L / k (steady offset) times (1 + lambda t / L^2)."""
-    bound = max(np.abs(u0).max(), max(abs(b.value) for b in problem.boundary.values()))
-    flux = max(abs(b.flux) for b in problem.boundary.values())
+    bound = max(np.abs(u0).max(), max(c.value_bound for c in problem.boundary.values()))
+    flux = max(abs(c.flux) for c in problem.boundary.values())
     if flux:
         if problem.lam is None:
             return np.inf  # heterogeneous material with a flux: only non-finite values count
@@ -110,7 +110,7 @@ def _progress(steps: int, work: float, wanted: bool | None):
 
 
 def run(spec, progress: bool | None = None) -> Result:
-    """Run one simulation from a spec mapping (SPEC section 1) or a parsed RunSpec.
+    """Run one simulation from a spec mapping (docs/run-spec.md) or a parsed RunSpec.
 
     ``progress``: show a progress bar (default: on a terminal, for runs of seconds or more).
     """

@@ -1,27 +1,27 @@
-"""The run spec (SPEC section 1): one flat mapping of problem keys and method keys.
+"""The run spec (docs/run-spec.md): one flat mapping of problem keys and method keys.
 
-``parse_spec`` turns a mapping into a validated, typed :class:`RunSpec` with every
-default filled in; ``parse_problem`` does the same for the problem keys alone (the
-reference solvers take problems). Every bad value raises :class:`SpecError` naming the
-key; an unknown key is refused with a "did you mean" suggestion.
+This module is the problem layer: the names of every spec key with the method defaults,
+and ``parse_problem``, which turns the problem keys into a validated, typed
+:class:`Problem` (the reference solvers take problems). The method keys are checked
+against the solver's registries by ``sph.method.parse_spec``. Every bad value raises
+:class:`SpecError` naming the key; an unknown key is refused with a "did you mean".
 """
 
 from __future__ import annotations
 
-import difflib
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
 
+from .conditions import Condition, parse_condition
 from .errors import SpecError
 from .expressions import Expression, parse_expression
+from .lattice import lattice_shape
+from .validate import integer, mapping, number, unknown_key
 
 AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
-BOUNDARY_TYPES = ("dirichlet", "neumann")
-GHOSTS = ("mirror", "phantom")
 
 PROBLEM_KEYS = (
     "dim", "domain", "diffusivity", "conductivity", "density", "heat_capacity",
@@ -50,15 +50,6 @@ def sides_of(dim: int) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class Boundary:
-    """One side's condition: u = value (dirichlet) or -k du/dn = flux (neumann)."""
-
-    type: str
-    value: float = 0.0
-    flux: float = 0.0
-
-
-@dataclass(frozen=True)
 class Problem:
     """The heat problem rho C u_t = div(k grad u) (eq. 15) on a box, with its data."""
 
@@ -68,7 +59,7 @@ class Problem:
     density: Expression
     heat_capacity: Expression
     initial: Expression
-    boundary: Mapping[str, Boundary]
+    boundary: Mapping[str, Condition]
     t_end: float | None
     output_times: tuple[float, ...]
     diffusivity: float | None = None
@@ -90,6 +81,10 @@ class Problem:
     def lengths(self) -> np.ndarray:
         return np.array([hi - lo for lo, hi in self.domain])
 
+    def lattice(self, nx: int) -> tuple[float, tuple[int, ...]]:
+        """dx and the particle count per axis of the lattice with ``nx`` along axis 0."""
+        return lattice_shape(self.lengths, nx)
+
     def material(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """k, rho, C at ``points`` (n, dim); each must come out finite and positive."""
         values = []
@@ -108,91 +103,6 @@ class Problem:
         return u
 
 
-@dataclass(frozen=True)
-class Method:
-    """The SPH method keys of a run (SPEC section 1), defaults filled in."""
-
-    nx: int
-    kernel: str
-    h_factor: float
-    operator: str
-    ghosts: str
-    ghost_layers: int | None  # None = as many as the kernel support needs
-    integrator: str
-    dt: float | None  # None = auto
-    dt_safety: float
-    steps: int | None
-    jitter: float
-    seed: int
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """A validated run: the problem, the method, and the spec as a plain mapping."""
-
-    problem: Problem
-    method: Method
-    mapping: dict = field(repr=False)
-
-    @property
-    def t_end(self) -> float:
-        """Final time: the problem's t_end, or steps * dt."""
-        if self.problem.t_end is not None:
-            return self.problem.t_end
-        return self.method.steps * self.method.dt
-
-
-# -- small validators -------------------------------------------------------------------
-
-def _unknown(key: str, allowed) -> SpecError:
-    close = difflib.get_close_matches(key, list(allowed), n=1)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    return SpecError(key, f"unknown key{hint} (allowed: {', '.join(allowed)})")
-
-
-def _number(key: str, value, *, positive=False, nonnegative=False) -> float:
-    if isinstance(value, bool):
-        raise SpecError(key, f"must be a number, got {value!r}")
-    if isinstance(value, str):  # YAML 1.1 reads 5e-5 as a string
-        try:
-            value = float(value)
-        except ValueError:
-            raise SpecError(key, f"must be a number, got {value!r}") from None
-    if not isinstance(value, (int, float, np.integer, np.floating)):
-        raise SpecError(key, f"must be a number, got {type(value).__name__} {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise SpecError(key, f"must be finite, got {value!r}")
-    if positive and value <= 0:
-        raise SpecError(key, f"must be > 0, got {value!r}")
-    if nonnegative and value < 0:
-        raise SpecError(key, f"must be >= 0, got {value!r}")
-    return value
-
-
-def _integer(key: str, value, *, minimum: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise SpecError(key, f"must be an integer, got {value!r}")
-    value = int(value)
-    if minimum is not None and value < minimum:
-        raise SpecError(key, f"must be >= {minimum}, got {value}")
-    return value
-
-
-def _choice(key: str, value, allowed) -> str:
-    if value not in allowed:
-        close = difflib.get_close_matches(str(value), list(allowed), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise SpecError(key, f"unknown value {value!r}{hint}; valid: {', '.join(allowed)}")
-    return value
-
-
-def _mapping(key: str, value) -> Mapping:
-    if not isinstance(value, Mapping):
-        raise SpecError(key, f"must be a mapping, got {type(value).__name__} {value!r}")
-    return value
-
-
 # -- problem ----------------------------------------------------------------------------
 
 def _domain(value, dim: int) -> tuple[tuple[float, float], ...]:
@@ -204,29 +114,15 @@ def _domain(value, dim: int) -> tuple[tuple[float, float], ...]:
         key = f"domain.{axis}"
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
             raise SpecError(key, f"must be a pair [lo, hi], got {pair!r}")
-        lo, hi = (_number(key, v) for v in pair)
+        lo, hi = (number(key, v) for v in pair)
         if not hi > lo:
             raise SpecError(key, f"needs lo < hi, got [{lo:g}, {hi:g}]")
         pairs.append((lo, hi))
     return tuple(pairs)
 
 
-def _condition(key: str, value) -> Boundary:
-    value = _mapping(key, value)
-    kind = _choice(f"{key}.type", value.get("type"), BOUNDARY_TYPES)
-    allowed = ("type", "value") if kind == "dirichlet" else ("type", "flux")
-    for k in value:
-        if k not in allowed:
-            raise _unknown(f"{key}.{k}", allowed)
-    if kind == "dirichlet":
-        if "value" not in value:
-            raise SpecError(f"{key}.value", "a dirichlet condition needs a value")
-        return Boundary("dirichlet", value=_number(f"{key}.value", value["value"]))
-    return Boundary("neumann", flux=_number(f"{key}.flux", value.get("flux", 0.0)))
-
-
-def _boundary(value, dim: int) -> dict[str, Boundary]:
-    value = _mapping("boundary", value)
+def _boundary(value, dim: int) -> dict[str, Condition]:
+    value = mapping("boundary", value)
     sides = sides_of(dim)
     for side in value:
         if side != "default" and side not in sides:
@@ -235,9 +131,9 @@ def _boundary(value, dim: int) -> dict[str, Boundary]:
     resolved = {}
     for side in sides:
         if side in value:
-            resolved[side] = _condition(f"boundary.{side}", value[side])
+            resolved[side] = parse_condition(f"boundary.{side}", value[side])
         elif "default" in value:
-            resolved[side] = _condition("boundary.default", value["default"])
+            resolved[side] = parse_condition("boundary.default", value["default"])
         else:
             raise SpecError("boundary", f"no condition for side {side!r} and no 'default'")
     return resolved
@@ -249,7 +145,7 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
         if given:
             raise SpecError(given[0], "give either diffusivity or conductivity/density/"
                                       "heat_capacity, not both")
-        lam = _number("diffusivity", spec["diffusivity"], positive=True)
+        lam = number("diffusivity", spec["diffusivity"], positive=True)
         return ({"conductivity": parse_expression(lam, "conductivity", dim),
                  "density": parse_expression(1.0, "density", dim),
                  "heat_capacity": parse_expression(1.0, "heat_capacity", dim)}, lam)
@@ -261,21 +157,19 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
         raw = spec.get(key, 1.0)
         expr = parse_expression(raw, key, dim)
         if expr.constant is not None:
-            _number(key, expr.constant, positive=True)
+            number(key, expr.constant, positive=True)
         fields[key] = expr
     return fields, None
 
 
-def _times(spec: Mapping, allow_missing_t_end: bool) -> tuple[float | None, tuple[float, ...]]:
+def _times(spec: Mapping) -> tuple[float | None, tuple[float, ...]]:
     t_end = None
     if "t_end" in spec:
-        t_end = _number("t_end", spec["t_end"], positive=True)
-    elif not allow_missing_t_end:
-        raise SpecError("t_end", "missing: give the final time t_end (or steps with dt)")
+        t_end = number("t_end", spec["t_end"], positive=True)
     raw = spec.get("output_times", [])
     if not isinstance(raw, (list, tuple)):
         raise SpecError("output_times", f"must be a list of times, got {raw!r}")
-    times = tuple(_number("output_times", t, nonnegative=True) for t in raw)
+    times = tuple(number("output_times", t, nonnegative=True) for t in raw)
     if any(b <= a for a, b in zip(times, times[1:])):
         raise SpecError("output_times", f"must be strictly increasing, got {list(times)}")
     if t_end is not None and times and times[-1] > t_end * (1 + 1e-12):
@@ -283,10 +177,11 @@ def _times(spec: Mapping, allow_missing_t_end: bool) -> tuple[float | None, tupl
     return t_end, times
 
 
-def _problem(spec: Mapping, allow_missing_t_end: bool) -> Problem:
+def problem_from(spec: Mapping) -> Problem:
+    """The Problem of a mapping whose keys have been checked (the method keys are ignored)."""
     if "dim" not in spec:
         raise SpecError("dim", "missing: give the space dimension 1, 2 or 3")
-    dim = _integer("dim", spec["dim"])
+    dim = integer("dim", spec["dim"])
     if dim not in (1, 2, 3):
         raise SpecError("dim", f"must be 1, 2 or 3, got {dim}")
     for key in ("domain", "initial", "boundary"):
@@ -294,7 +189,7 @@ def _problem(spec: Mapping, allow_missing_t_end: bool) -> Problem:
             raise SpecError(key, "missing")
     domain = _domain(spec["domain"], dim)
     material, lam = _material(spec, dim)
-    t_end, output_times = _times(spec, allow_missing_t_end)
+    t_end, output_times = _times(spec)
     description = spec.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description", f"must be a string, got {description!r}")
@@ -305,100 +200,14 @@ def _problem(spec: Mapping, allow_missing_t_end: bool) -> Problem:
 
 
 def parse_problem(spec: Mapping | Problem) -> Problem:
-    """Validate the problem keys of SPEC section 1 (no method keys allowed)."""
+    """Validate the problem keys of a run spec (no method keys allowed)."""
     if isinstance(spec, Problem):
         return spec
-    spec = _mapping("problem", spec)
+    spec = mapping("problem", spec)
     for key in spec:
         if key not in PROBLEM_KEYS:
-            raise _unknown(key, PROBLEM_KEYS)
-    return _problem(spec, allow_missing_t_end=True)
-
-
-# -- method -----------------------------------------------------------------------------
-
-def _method(values: Mapping) -> Method:
-    from .integrators import INTEGRATORS
-    from .kernels import KERNELS
-    from .operators import OPERATORS
-
-    layers = values["ghost_layers"]
-    if layers != "auto":
-        layers = _integer("ghost_layers", layers, minimum=1)
-    dt = values["dt"]
-    if dt != "auto":
-        dt = _number("dt", dt, positive=True)
-    steps = values["steps"]
-    if steps is not None:
-        steps = _integer("steps", steps, minimum=1)
-    return Method(
-        nx=_integer("nx", values["nx"], minimum=2),
-        kernel=_choice("kernel", values["kernel"], KERNELS),
-        h_factor=_number("h_factor", values["h_factor"], positive=True),
-        operator=_choice("operator", values["operator"], OPERATORS),
-        ghosts=_choice("ghosts", values["ghosts"], GHOSTS),
-        ghost_layers=None if layers == "auto" else layers,
-        integrator=_choice("integrator", values["integrator"], INTEGRATORS),
-        dt=None if dt == "auto" else dt,
-        dt_safety=_number("dt_safety", values["dt_safety"], positive=True),
-        steps=steps,
-        jitter=_number("jitter", values["jitter"], nonnegative=True),
-        seed=_integer("seed", values["seed"], minimum=0),
-    )
-
-
-def _check_consistency(problem: Problem, method: Method) -> None:
-    from .particles import lattice_shape
-
-    lattice_shape(problem, method.nx)
-    if method.jitter >= 0.5:
-        raise SpecError("jitter", f"must be < 0.5 (a fraction of dx), got {method.jitter:g}")
-    if problem.t_end is not None and method.steps is not None:
-        raise SpecError("steps", "give either t_end or steps (with dt), not both")
-    if problem.t_end is None:
-        if method.steps is None:
-            raise SpecError("t_end", "missing: give t_end, or steps with a numeric dt")
-        if method.dt is None:
-            raise SpecError("dt", "steps needs a numeric dt, not auto")
-        if problem.output_times and problem.output_times[-1] > method.steps * method.dt * (1 + 1e-12):
-            raise SpecError("output_times", "a time is after steps * dt")
-    if method.ghosts == "phantom":
-        neumann = [s for s, b in problem.boundary.items() if b.type == "neumann"]
-        if neumann:
-            raise SpecError("ghosts", f"phantom particles hold a wall value (dirichlet) but "
-                                      f"side {neumann[0]} is neumann; use ghosts: mirror")
-    if method.operator in ("laplace", "laplace_naive") and problem.conductivity.constant is None:
-        raise SpecError("operator", f"{method.operator} discretises k Laplacian(u) and needs a "
-                                    "constant conductivity; use gradient or corrected for "
-                                    "div(k grad u) with variable k")
-
-
-def parse_spec(spec: Mapping | RunSpec) -> RunSpec:
-    """Validate a run spec (problem and method keys side by side) into a RunSpec."""
-    if isinstance(spec, RunSpec):
-        return spec
-    spec = _mapping("spec", spec)
-    for key in spec:
-        if key not in PROBLEM_KEYS and key not in METHOD_DEFAULTS:
-            raise _unknown(key, PROBLEM_KEYS + tuple(METHOD_DEFAULTS))
-    problem = _problem(spec, allow_missing_t_end=True)
-    values = {key: spec.get(key, default) for key, default in METHOD_DEFAULTS.items()}
-    method = _method(values)
-    _check_consistency(problem, method)
-    mapping = {key: spec[key] for key in PROBLEM_KEYS if key in spec}
-    mapping.update(values)
-    return RunSpec(problem=problem, method=method, mapping=_plain(mapping))
-
-
-def _plain(value):
-    """A JSON-able copy (numpy scalars to Python, tuples to lists)."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
+            raise unknown_key(key, PROBLEM_KEYS)
+    return problem_from(spec)
 
 
 def set_key(spec: dict, dotted: str, value) -> dict:

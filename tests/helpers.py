@@ -2,6 +2,8 @@
 
 import numpy as np
 
+from analysis.norms import l2 as volume_l2
+
 DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
 INSULATED = {"default": {"type": "neumann", "flux": 0}}
 
@@ -36,7 +38,8 @@ def sine_mode_exact(x: np.ndarray, t: float) -> np.ndarray:
 
 
 def l2(result, exact) -> float:
-    return float(np.sqrt(np.sum(result.volume * (result.u - exact) ** 2)))
+    """The volume-weighted L2 error of a run against exact values at its particles."""
+    return volume_l2(result.u - exact, result.volume)
 
 
 def observed_order(nxs, errors) -> float:

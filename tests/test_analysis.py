@@ -99,15 +99,22 @@ def test_schema_rejects_unknown_study_keys_and_fills_defaults():
     bad = _config(sweeep={"nx": [10]})
     with pytest.raises(Exception, match="sweeep"):
         validate(bad, SCHEMA)
-    with pytest.raises(Exception, match="reference"):
-        validate(_config(reference="exact"), SCHEMA)
+    validate(_config(reference="exact"), SCHEMA)  # method names: reference.METHODS, in the plan
+    with pytest.raises(StudyError, match="unknown reference 'exct'"):
+        make_plan(_config(reference="exct"))
+
+
+def test_plan_fills_the_schema_defaults_and_refuses_unknown_claims():
+    plan = make_plan(_config(sweep={"nx": [10]}))
+    assert plan.studies["s"]["reference"] == "analytic"
+    assert plan.config["resources"]["max_threads"] == 8
+    with pytest.raises(ValueError, match="claim7.*valid: claim1"):
+        make_plan({**_config(), "claims": {"claim7": {}}})
 
 
 def test_default_config_is_valid_and_expands():
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(config, SCHEMA)
-    if not (ROOT / "config" / "problems.yaml").exists():
-        pytest.skip("problem catalogue not present")
     plan = make_plan(config, ROOT)
     assert {"paper_1d", "paper_2d_as_printed", "paper_2d_mirror", "plate_operators",
             "mode_operators", "jitter", "h_factor", "cube_3d", "two_material_bar",

@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 import sph
+from sph.kernels import KERNELS
+from sph.operators import OPERATORS
 from sph.solver import build_system
-from sph.spec import parse_spec
+from sph.method import parse_spec
 
 from helpers import l2, observed_order, sine_mode, sine_mode_exact
 
@@ -70,11 +72,10 @@ def test_corrected_beats_gradient_on_jittered_particles():
     assert e["corrected"] * 2 <= e["gradient"]
 
 
-@pytest.mark.parametrize("kernel", ["cubic_spline", "quintic_spline", "wendland_c2",
-                                    "wendland_c4", "gaussian", "muller"])
-@pytest.mark.parametrize("operator", ["laplace_naive", "laplace", "gradient", "corrected"])
+@pytest.mark.parametrize("kernel", list(KERNELS))
+@pytest.mark.parametrize("operator", list(OPERATORS))
 def test_every_kernel_operator_pair_is_bounded_or_flagged(kernel, operator):
-    h_factor = 2.4 if kernel == "muller" else 1.2  # Mueller's support is h, not 2h
+    h_factor = max(1.2, 2.4 / KERNELS[kernel].support)  # a support of 2.4 dx at least
     result = sph.run(sine_mode(2, 12, kernel=kernel, operator=operator, h_factor=h_factor))
     assert result.status in sph.result.STATUSES
     if result.status == "ok":

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from sph.boundaries import make_ghosts
+from sph.boundaries import GHOSTS, make_ghosts
+from sph.method import parse_spec
 from sph.neighbours import neighbour_lists
 from sph.particles import make_particles
 from sph.solver import build_system
-from sph.spec import parse_spec
 
 from helpers import sine_mode
 
@@ -57,7 +57,7 @@ def test_lattice_and_jitter():
     assert 0 < np.abs(q.x - p.x).max() <= 0.2 * 0.25
 
 
-@pytest.mark.parametrize("ghosts", ["mirror", "phantom"])
+@pytest.mark.parametrize("ghosts", list(GHOSTS))
 def test_ghosts_cover_the_support(ghosts):
     problem = parse_spec(sine_mode(2, 10)).problem
     p = make_particles(problem, 10)

@@ -6,8 +6,9 @@ import pytest
 from scipy.sparse.linalg import expm_multiply
 
 import sph
+from sph.integrators import INTEGRATORS
+from sph.method import parse_spec
 from sph.solver import build_system
-from sph.spec import parse_spec
 
 from helpers import sine_mode
 
@@ -22,11 +23,19 @@ def exact_in_time(spec):
     return expm_multiply(system.A * T_END, u0)
 
 
-@pytest.mark.parametrize("integrator,order,steps", [("euler", 1, (40, 80, 160)),
-                                                    ("heun", 2, (40, 80, 160)),
-                                                    ("crank_nicolson", 2, (10, 20, 40)),
-                                                    ("rk4", 4, (40, 60, 80))])
-def test_time_order(integrator, order, steps):
+# as_printed is consistent with half the diffusivity, not with this problem (test below)
+CONSISTENT = [name for name in INTEGRATORS if name != "as_printed"]
+
+
+def _steps(integrator):
+    """Step counts in the asymptotic range: fewer for implicit, above round-off for rk4."""
+    entry = INTEGRATORS[integrator]
+    return (10, 20, 40) if entry.implicit else (40, 60, 80) if entry.order >= 4 else (40, 80, 160)
+
+
+@pytest.mark.parametrize("integrator", CONSISTENT)
+def test_time_order_is_the_registered_order(integrator):
+    order, steps = INTEGRATORS[integrator].order, _steps(integrator)
     spec = sine_mode(2, 12, t_end=T_END, integrator=integrator)
     spec["initial"] = "sin(pi*x)*sin(pi*y) + 0.3*sin(3*pi*x)"
     exact = exact_in_time(spec)

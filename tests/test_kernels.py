@@ -4,22 +4,23 @@ import numpy as np
 import pytest
 
 from sph.errors import SpecError
-from sph.kernels import KERNELS, get_kernel
+from sph.kernels import KERNELS
 
-NAMES = ["cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4", "gaussian", "muller"]
+SPEC_KERNELS = ["cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4", "gaussian", "muller"]
+NAMES = list(KERNELS)
 DIMS = [1, 2, 3]
 H = 0.7  # not 1, so that the h scaling is exercised
 
 
 def test_registry_has_the_spec_kernels():
-    assert sorted(KERNELS) == sorted(NAMES)
+    assert set(SPEC_KERNELS) <= set(KERNELS)
     for name in NAMES:
-        assert get_kernel(name).name == name
+        assert KERNELS[name].name == name and KERNELS[name].description
 
 
 def test_unknown_kernel_lists_valid_names():
     with pytest.raises(SpecError) as info:
-        get_kernel("nope")
+        KERNELS["nope"]
     assert info.value.key == "kernel"
     assert "nope" in str(info.value)
     for name in NAMES:
@@ -69,7 +70,7 @@ def test_normalisation(name, dim):
     origin that the Cartesian sum resolves too slowly, so it uses the radial rule). 3D: radial
     composite Gauss-Legendre, with a square-root substitution for the singular Mueller kernel.
     """
-    kernel = get_kernel(name)
+    kernel = KERNELS[name]
     if dim == 3 or (dim == 2 and name == "muller"):
         total = _radial_gauss(kernel, dim)
     else:
@@ -99,11 +100,11 @@ def test_normalisation(name, dim):
     ],
 )
 def test_sigma_closed_forms(name, dim, sigma):
-    assert get_kernel(name).sigma(dim) == pytest.approx(sigma, rel=1e-12)
+    assert KERNELS[name].sigma(dim) == pytest.approx(sigma, rel=1e-12)
 
 
 def test_quintic_3d_is_not_the_often_quoted_constant():
-    assert get_kernel("quintic_spline").sigma(3) != pytest.approx(3 / (359 * np.pi), rel=1e-3)
+    assert KERNELS["quintic_spline"].sigma(3) != pytest.approx(3 / (359 * np.pi), rel=1e-3)
 
 
 def _sample_q(kernel, n=40, seed=0):
@@ -115,7 +116,7 @@ def _sample_q(kernel, n=40, seed=0):
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("dim", DIMS)
 def test_dw_matches_finite_difference(name, dim):
-    kernel = get_kernel(name)
+    kernel = KERNELS[name]
     r = _sample_q(kernel) * H
     step = 1e-5 * H
     fd = (kernel.w(r + step, H, dim) - kernel.w(r - step, H, dim)) / (2 * step)
@@ -127,7 +128,7 @@ def test_dw_matches_finite_difference(name, dim):
 @pytest.mark.parametrize("dim", DIMS)
 def test_laplacian_matches_cartesian_finite_difference(name, dim):
     """Sum over axes of second central differences of W(|x|) at random points x."""
-    kernel = get_kernel(name)
+    kernel = KERNELS[name]
     rng = np.random.default_rng(1)
     r = _sample_q(kernel) * H
     direction = rng.normal(size=(r.size, dim))
@@ -148,7 +149,7 @@ def test_laplacian_matches_cartesian_finite_difference(name, dim):
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "muller"])
 @pytest.mark.parametrize("dim", DIMS)
 def test_laplacian_at_origin_is_the_limit(name, dim):
-    kernel = get_kernel(name)
+    kernel = KERNELS[name]
     at_zero = kernel.laplacian(np.array([0.0]), H, dim)
     assert np.isfinite(at_zero).all()
     np.testing.assert_allclose(at_zero, kernel.laplacian(np.array([1e-6 * H]), H, dim), rtol=1e-5)
@@ -157,7 +158,7 @@ def test_laplacian_at_origin_is_the_limit(name, dim):
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("dim", DIMS)
 def test_compact_support(name, dim):
-    kernel = get_kernel(name)
+    kernel = KERNELS[name]
     edge = kernel.support * H
     outside = edge * np.array([1.0, 1.0 + 1e-12, 1.3, 5.0])
     for values in (kernel.w(outside, H, dim), kernel.dw(outside, H, dim),
@@ -168,7 +169,7 @@ def test_compact_support(name, dim):
 
 @pytest.mark.parametrize("dim", DIMS)
 def test_muller_laplacian_positive_on_support(dim):
-    kernel = get_kernel("muller")
+    kernel = KERNELS["muller"]
     r = np.linspace(0.0, H, 2001)[1:-1]
     lap = kernel.laplacian(r, H, dim)
     assert (lap > 0).all()

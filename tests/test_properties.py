@@ -6,11 +6,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import sph
+from sph.kernels import KERNELS
 from sph.result import Result
 
 from helpers import INSULATED
 
-POSITIVE_KERNELS = ["cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4", "gaussian"]
+# kernels whose support (2h or more) holds enough neighbours at the default h = 1.2 dx
+WIDE_KERNELS = [name for name in KERNELS if KERNELS[name].support >= 2]
 FAST = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -22,7 +24,7 @@ def box(dim, nx, kernel, jitter, seed, boundary, operator="gradient"):
 
 
 @FAST
-@given(dim=st.integers(1, 2), nx=st.integers(8, 14), kernel=st.sampled_from(POSITIVE_KERNELS),
+@given(dim=st.integers(1, 2), nx=st.integers(8, 14), kernel=st.sampled_from(WIDE_KERNELS),
        jitter=st.floats(0, 0.3), seed=st.integers(0, 1000))
 def test_insulated_box_keeps_its_heat(dim, nx, kernel, jitter, seed):
     result = sph.run(box(dim, nx, kernel, jitter, seed, INSULATED))
@@ -32,7 +34,7 @@ def test_insulated_box_keeps_its_heat(dim, nx, kernel, jitter, seed):
 
 
 @FAST
-@given(dim=st.integers(1, 2), nx=st.integers(8, 14), kernel=st.sampled_from(POSITIVE_KERNELS),
+@given(dim=st.integers(1, 2), nx=st.integers(8, 14), kernel=st.sampled_from(WIDE_KERNELS),
        jitter=st.floats(0, 0.3), seed=st.integers(0, 1000), wall=st.floats(-1, 2))
 def test_discrete_maximum_principle(dim, nx, kernel, jitter, seed, wall):
     """Positive weights (gradient), phantom walls and forward Euler with dt <= 1 / max|A_ii|

@@ -1,18 +1,17 @@
 """The three references against each other and against exact states, on the problem catalogue
-(config/problems.yaml) at their default resolutions."""
+(sph/problems.yaml) at their default resolutions."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import reference
+from sph import catalogue
 from sph.errors import SpecError
 from sph.spec import PROBLEM_KEYS, parse_problem
 
-CATALOGUE = yaml.safe_load((Path(__file__).parents[1] / "config" / "problems.yaml").read_text())
+CATALOGUE = catalogue.load()
 
 
 def interior(problem, count=200, margin=0.1, seed=0):

@@ -11,7 +11,7 @@ from sph import sparse
 from sph.assembly import LinearSystem
 from sph.integrators import INTEGRATORS
 from sph.solver import build_system
-from sph.spec import parse_spec
+from sph.method import parse_spec
 
 from helpers import DIRICHLET0
 
@@ -109,12 +109,13 @@ def reference_step(name, A, b, u, dt, previous):
         k3 = D(u + dt / 2 * k2)
         k4 = D(u + dt * k3)
         return u + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    k1 = D(u)  # as_printed
+    assert name == "as_printed", f"no plain scheme for {name}: add one here"
+    k1 = D(u)
     return previous + dt / 2 * (k1 + D(u + dt * k1))
 
 
 @pytest.mark.parametrize("values", [None, 20])
-@pytest.mark.parametrize("name", ["euler", "heun", "rk4", "as_printed"])
+@pytest.mark.parametrize("name", [n for n in INTEGRATORS if not INTEGRATORS[n].implicit])
 def test_steppers_equal_the_plain_schemes(name, values):
     system = random_system(values=values)
     dt = 0.05

@@ -3,7 +3,8 @@
 import pytest
 
 import sph
-from sph.spec import parse_spec, set_key
+from sph.method import parse_spec
+from sph.spec import set_key
 
 from helpers import sine_mode
 

@@ -1,5 +1,6 @@
-# Problem catalogue: name -> problem mapping (the problem keys of SPEC section 1).
-# Every problem carries a one-line `description`. Write 5.0e-5, not 5e-5 (YAML 1.1).
+# The built-in problem catalogue: name -> problem mapping (the problem keys of
+# docs/run-spec.md). Every problem carries a one-line `description`. Write 5.0e-5, not
+# 5e-5 (YAML 1.1 reads the latter as a string).
 
 paper_1d:
   description: "Paper 1D bar (eq. 19): sin(pi x) on [0, 1], u = 0 at both ends, lambda = 0.1 (assumed; the paper gives none), dt 0.001 x 1000 steps"

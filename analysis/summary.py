@@ -1,0 +1,27 @@
+"""Lines the command line adds to a run's summary from the layers above the solver.
+
+Registered in ``pyproject.toml`` under the entry-point group ``sph.summary``, which
+``python -m sph run`` reads (``sph.cli``): the solver package itself never imports the
+references or the analysis.
+"""
+
+from __future__ import annotations
+
+import reference
+from sph.errors import SpecError
+from sph.spec import PROBLEM_KEYS
+
+from .norms import error_norms
+
+
+def exact_error(result) -> list[str]:
+    """The relative L2 error against the exact series, when the problem has one."""
+    if not result.ok:
+        return []
+    problem = {k: v for k, v in result.meta["spec"].items() if k in PROBLEM_KEYS}
+    try:
+        exact = reference.solve(problem, result.x, [result.meta["t_end"]], "analytic").u[0]
+    except SpecError:
+        return []
+    err = error_norms(result.u, exact, result.volume)["l2_rel"]
+    return [f"l2_rel err  {err:.3e}  against the analytic solution"]

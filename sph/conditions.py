@@ -1,0 +1,149 @@
+"""Boundary conditions of the heat problem, one class per type (docs/run-spec.md,
+"Boundary conditions").
+
+A condition is parsed from its spec mapping and then answers, for every solver of the
+project, how it enters that solver, so that a new condition type is one class here
+(and its tests) and no branch elsewhere:
+
+* ``mirror_rule``: the SPH ghost rule. A mirror ghost at distance d beyond the wall of a
+  source particle with the affine value s u + c gets the value s' u + c'.
+* ``phantom_value``: the value a fixed phantom particle holds (the paper's layers).
+* ``pypde``: the py-pde boundary condition (its ``{"value": ...}`` / ``{"derivative": ...}``
+  mappings), and ``reflection``: the factor r of the ghost cell u_g = r u_inner + beta.
+* ``fem_terms``: the scikit-fem terms, on a side object that offers ``fix(value)``
+  (essential) and ``flux(q)`` (natural term -int q v ds).
+* ``fixes_value`` and ``value``/``flux``: what the exact series need (eigenfunctions
+  vanish or have zero slope at the wall; the polynomial lift takes the data).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar, Mapping
+
+from .errors import SpecError
+from .registry import Entry, Registry, first_line
+from .validate import choice, mapping, number, unknown_key
+
+
+@dataclass(frozen=True)
+class Condition:
+    """Base of the condition types; ``type`` is the spec name."""
+
+    type: ClassVar[str]
+    keys: ClassVar[tuple[str, ...]]
+    fixes_value: ClassVar[bool]
+    reflection: ClassVar[float]  # r in u_ghost = r u_image + c (-1 antisymmetric, +1 symmetric)
+
+    value: float = 0.0
+    flux: float = 0.0
+
+    @classmethod
+    def parse(cls, key: str, spec: Mapping) -> "Condition":
+        raise NotImplementedError
+
+    def mirror_rule(self, scale, offset, distance, conductivity):
+        """(scale', offset') of a ghost mirrored at ``distance`` from the wall (arrays)."""
+        raise NotImplementedError
+
+    def phantom_value(self, side: str) -> float:
+        """The value of the phantom particles beyond ``side``; only a fixed value has one."""
+        raise SpecError("ghosts", f"phantom particles hold a wall value (dirichlet) but side "
+                                  f"{side} is {self.type}; use ghosts: mirror")
+
+    def pypde(self, conductivity) -> dict:
+        raise NotImplementedError
+
+    def fem_terms(self, side) -> None:
+        raise NotImplementedError
+
+    @property
+    def value_bound(self) -> float:
+        """|u| the condition imposes on the wall (for the maximum-principle bound)."""
+        return 0.0
+
+
+@dataclass(frozen=True)
+class Dirichlet(Condition):
+    """u = value on the side."""
+
+    type: ClassVar[str] = "dirichlet"
+    keys: ClassVar[tuple[str, ...]] = ("type", "value")
+    fixes_value: ClassVar[bool] = True
+    reflection: ClassVar[float] = -1.0
+
+    @classmethod
+    def parse(cls, key, spec):
+        if "value" not in spec:
+            raise SpecError(f"{key}.value", "a dirichlet condition needs a value")
+        return cls(value=number(f"{key}.value", spec["value"]))
+
+    def mirror_rule(self, scale, offset, distance, conductivity):
+        """Antisymmetric image through the wall value: u_g = 2 v - u_s."""
+        return -scale, 2 * self.value - offset
+
+    def phantom_value(self, side):
+        return self.value
+
+    def pypde(self, conductivity):
+        return {"value": self.value}
+
+    def fem_terms(self, side):
+        side.fix(self.value)
+
+    @property
+    def value_bound(self):
+        return abs(self.value)
+
+
+@dataclass(frozen=True)
+class Neumann(Condition):
+    """-k du/dn = flux on the side (n the outward normal; flux 0 = insulated)."""
+
+    type: ClassVar[str] = "neumann"
+    keys: ClassVar[tuple[str, ...]] = ("type", "flux")
+    fixes_value: ClassVar[bool] = False
+    reflection: ClassVar[float] = 1.0
+
+    @classmethod
+    def parse(cls, key, spec):
+        return cls(flux=number(f"{key}.flux", spec.get("flux", 0.0)))
+
+    def mirror_rule(self, scale, offset, distance, conductivity):
+        """Symmetric image with the flux term: u_g = u_s - 2 d q / k_s."""
+        return scale, offset - 2 * distance * self.flux / conductivity
+
+    def pypde(self, conductivity):
+        """The outward derivative du/dn = -q / k at the wall."""
+        return {"derivative": -self.flux / conductivity}
+
+    def fem_terms(self, side):
+        if self.flux:
+            side.flux(self.flux)
+
+
+@dataclass(frozen=True)
+class ConditionType(Entry):
+    """A registered condition type: its spec keys and the class that implements it."""
+
+    name: str
+    description: str
+    keys: tuple[str, ...]
+    fixes_value: bool
+    cls: type = field(repr=False, metadata={"hidden": True})
+
+
+CONDITIONS: Registry[ConditionType] = Registry("boundary condition")
+for _cls in (Dirichlet, Neumann):
+    CONDITIONS.add(ConditionType(_cls.type, first_line(_cls.__doc__), _cls.keys, _cls.fixes_value,
+                                 _cls))
+
+
+def parse_condition(key: str, spec) -> Condition:
+    """The condition of one side from its spec mapping ``{type: ..., ...}``."""
+    spec = mapping(key, spec)
+    entry = CONDITIONS[choice(f"{key}.type", spec.get("type"), CONDITIONS)]
+    for k in spec:
+        if k not in entry.keys:
+            raise unknown_key(f"{key}.{k}", entry.keys)
+    return entry.cls.parse(key, spec)

@@ -1,0 +1,134 @@
+"""What a run will cost, before any of it is built: ``sph.estimate(spec)`` (this module).
+
+On the cell-centred lattice everything but the time loop has a closed form:
+
+* particles: prod_a n_a with n_a = L_a / dx;
+* ghosts: mirror images of the particles within the reach of each side, m_a =
+  min(n_a, ceil(reach / dx - 1/2)) rows (or ``ghost_layers``), by repeated reflection
+  prod_a (n_a + 2 m_a) - prod_a n_a; phantoms likewise with m_a = the layer count;
+* neighbour pairs: N times the lattice offsets v != 0 with |v| dx < support * h (exact on
+  the lattice when the ghosts cover the support; jitter changes it by a few per cent);
+* the explicit step limit: the integrator's real-axis limit over the Gershgorin bound
+  |A_ii| + sum_j |A_ij| of one interior row, computed by the registered operator on the
+  stencil with the largest diffusivity of the material. Ghost rules have |scale| <= 1, so
+  no wall row exceeds it: the estimate is a lower bound of the solver's limit on a lattice;
+* memory: the peak of a run, measured at 200 to 310 bytes per pair (gradient,
+  corrected; 2D, 3.2e6 pairs) on top of the interpreter and its libraries.
+
+The workflow sizes its jobs from these numbers (threads, memory, run time).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .kernels import KERNELS
+from .lattice import lattice_points
+from .operators import OPERATORS, Pairs
+from .sparse import THREADED_MIN_NNZ
+from .method import RunSpec, parse_spec
+
+BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
+BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
+MATERIAL_SAMPLES = 9  # points per axis where the largest diffusivity is looked for
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The size and cost of one run (see the module docstring for how each is found)."""
+
+    n_particles: int
+    n_ghosts: int
+    n_pairs: int
+    dx: float
+    h: float
+    dt_limit: float  # lower estimate of the explicit stability limit (inf when implicit)
+    dt: float  # the step the run will take (given, or dt_safety * dt_limit)
+    steps: int
+    matrix_passes: int  # integrator stages x steps: products with A
+    memory_bytes: float
+
+    @property
+    def work(self) -> float:
+        """Pair updates of the time loop."""
+        return float(self.n_pairs) * self.matrix_passes
+
+    def threads(self, max_threads: int) -> int:
+        """Threads the time loop can use: 1 below THREADED_MIN_NNZ entries (the threaded
+        kernels lose to the serial ones there), then doubling with the pairs."""
+        if self.n_pairs < THREADED_MIN_NNZ:
+            return 1
+        threads = 2 ** math.ceil(math.log2(self.n_pairs / THREADED_MIN_NNZ))
+        return int(min(max_threads, max(2, threads)))
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _stencil(dim: int, radius_cells: float) -> np.ndarray:
+    """Integer lattice offsets v != 0 with |v| < radius_cells, (m, dim)."""
+    reach = int(math.ceil(radius_cells))
+    grid = lattice_points(np.full(dim, -0.5), 1.0, [(-reach, reach + 1)] * dim)
+    r = np.sqrt((grid ** 2).sum(axis=1))
+    return grid[(r < radius_cells) & (r > 0)]
+
+
+def _largest_diffusivity(spec: RunSpec) -> float:
+    problem = spec.problem
+    if problem.lam is not None:
+        return problem.lam
+    axes = [np.linspace(lo, hi, MATERIAL_SAMPLES) for lo, hi in problem.domain]
+    points = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    k, rho, c = problem.material(points)
+    return float(np.max(k / (rho * c)))
+
+
+def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
+    """Gershgorin bound of one interior row of A for a uniform material of diffusivity lam."""
+    method, dim = spec.method, spec.problem.dim
+    kernel = KERNELS[method.kernel]
+    offsets = _stencil(dim, kernel.support * h / dx) * dx
+    m = len(offsets)
+    ones = np.ones(m + 1)
+    pairs = Pairs(row=np.zeros(m, dtype=np.int64), col=np.arange(1, m + 1), xij=-offsets,
+                  r=np.sqrt((offsets ** 2).sum(axis=1)), n_real=1, volume=ones * dx ** dim,
+                  conductivity=ones * lam, density=ones, heat_capacity=ones, kernel=kernel,
+                  h=h, dim=dim)
+    w, diag = OPERATORS[method.operator].weights(pairs)
+    return float(abs(diag[0]) + np.abs(w).sum())
+
+
+def estimate(spec) -> Estimate:
+    """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``."""
+    from .integrators import INTEGRATORS
+
+    spec = parse_spec(spec)
+    problem, method = spec.problem, spec.method
+    dx, counts = problem.lattice(method.nx)
+    h = method.h_factor * dx
+    reach = KERNELS[method.kernel].support * h
+    layers = method.ghost_layers or int(math.ceil(reach / dx - 1e-12))
+    if method.ghosts == "mirror":
+        rows = min(layers, int(math.ceil(min(layers * dx, reach) / dx - 0.5)))
+    else:
+        rows = layers
+    n = math.prod(counts)
+    n_ghosts = math.prod(c + 2 * min(rows, c) for c in counts) - n
+    n_pairs = n * len(_stencil(problem.dim, reach / dx))
+    integrator = INTEGRATORS[method.integrator]
+    rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))
+    dt_limit = integrator.real_axis_limit / rho if rho > 0 else math.inf
+    if method.dt is not None:
+        dt = method.dt
+    elif math.isfinite(dt_limit):
+        dt = method.dt_safety * dt_limit
+    else:
+        dt = spec.t_end / 100  # the solver's choice for an implicit scheme with dt: auto
+    steps = max(1, math.ceil(spec.t_end / dt * (1 - 1e-12)))
+    return Estimate(n_particles=n, n_ghosts=n_ghosts, n_pairs=n_pairs, dx=dx, h=h,
+                    dt_limit=dt_limit, dt=dt, steps=steps,
+                    matrix_passes=integrator.stages * steps,
+                    memory_bytes=BASE_BYTES + BYTES_PER_PAIR * n_pairs)

@@ -1,0 +1,46 @@
+"""``sph.estimate`` against the run it estimates: exact counts on the lattice, a step limit
+below the solver's, and the solver's own threading threshold."""
+
+import itertools
+
+import pytest
+
+import sph
+from sph.boundaries import GHOSTS
+from sph.sizing import THREADED_MIN_NNZ
+from sph.kernels import KERNELS
+from sph.operators import OPERATORS
+
+from helpers import sine_mode
+
+CASES = list(itertools.product([1, 2, 3], KERNELS, GHOSTS))
+
+
+@pytest.mark.parametrize("dim,kernel,ghosts", CASES)
+def test_counts_equal_the_run_on_a_lattice(dim, kernel, ghosts):
+    nx = {1: 40, 2: 16, 3: 8}[dim]
+    spec = sine_mode(dim, nx, t_end=1e-4, kernel=kernel, ghosts=ghosts, operator="gradient",
+                     h_factor=max(1.2, 2.4 / KERNELS[kernel].support))
+    guess, run = sph.estimate(spec), sph.run(spec)
+    assert (guess.n_particles, guess.n_ghosts, guess.n_pairs) == (
+        run.meta["n_particles"], run.meta["n_ghosts"], run.meta["n_pairs"])
+
+
+@pytest.mark.parametrize("operator", list(OPERATORS))
+@pytest.mark.parametrize("dim", [1, 2])
+def test_step_limit_is_a_lower_bound_within_a_factor_two(operator, dim):
+    spec = sine_mode(dim, {1: 40, 2: 16}[dim], t_end=1e-4, operator=operator, integrator="heun")
+    guess, run = sph.estimate(spec), sph.run(spec)
+    ratio = run.meta["dt_limit"] / guess.dt_limit
+    print(f"{operator} {dim}D: solver {run.meta['dt_limit']:.4g}, estimate {guess.dt_limit:.4g}")
+    assert 1 - 1e-9 <= ratio <= 2.0
+    assert guess.steps >= run.meta["steps"]
+
+
+def test_threads_follow_the_solver_threshold():
+    spec = sine_mode(2, 16)
+    small = sph.estimate(spec)
+    assert small.n_pairs < THREADED_MIN_NNZ and small.threads(8) == 1
+    big = sph.estimate({**spec, "nx": 1000})  # 1e6 particles, 2e7 pairs: nothing is built
+    assert big.n_pairs == 20 * 10**6 and big.threads(8) == 8 and big.threads(2) == 2
+    assert big.memory_bytes > 20 * 10**6 * 200
