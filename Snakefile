@@ -1,4 +1,4 @@
-# The study workflow of the SPH heat-conduction harness (SPEC section 3).
+# The study workflow of the SPH heat-conduction harness (docs/workflow-config.md).
 #
 #   snakemake -c2                                  every study, figure, table and the report
 #   snakemake -c2 --configfile mine.yaml           adds (or replaces, with `only:`) studies

@@ -1,4 +1,4 @@
-"""Study analysis of the SPH heat-conduction harness (SPEC sections 2-3).
+"""Study analysis of the SPH heat-conduction harness (docs/run-spec.md, docs/workflow-config.md).
 
 Small single-purpose modules, each usable from Python and called by the workflow rules:
 
@@ -10,9 +10,12 @@ Small single-purpose modules, each usable from Python and called by the workflow
 * ``tables``      the per-study table, a row per run
 * ``convergence`` observed orders fitted on log-log, CSV and Markdown
 * ``figures``     the paper's figures 1-5 and the study plots
+* ``style``       one colour per operator, one marker per kernel, in every figure
 * ``claims``      the paper's claims with measured evidence and computed verdicts
 * ``report``      the self-contained ``results/report.html``
 * ``workflow``    glue for the rules' scripts (``analysis/scripts/``): logs, threads, sys.path
+* ``summary``     the lines ``python -m sph run`` adds from these layers (entry point)
+* ``bench``       benchmarks: throughput, scaling, work-precision (``results/tables/bench.csv``)
 
 The workflow itself (``Snakefile``, ``rules/``) and how to use it: ``analysis/README.md``.
 """

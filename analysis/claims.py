@@ -35,15 +35,6 @@ from .convergence import fit_order
 
 SUPPORTED, PARTLY, REFUTED, NOT_EVALUATED = "supported", "partly", "refuted", "not evaluated"
 
-CLAIMS = {
-    "1": "1D: the Laplace SPH method agrees with finite differences (figs. 1-2).",
-    "2": "With 100 real particles and 40 phantoms, the Laplace and gradient methods give "
-         "the same result.",
-    "3": "With more particles, the Laplace method approaches the reference solution.",
-    "4": "The gradient method gives practically the same result whatever the particle count.",
-    "5": "The symmetric form (eq. 22/28) conserves heat.",
-    "6": "The time scheme (eq. 24, 'velocity Verlet') is second order.",
-}
 CASES = ("as_printed", "done_right")
 
 
@@ -253,14 +244,14 @@ def evaluate(settings: Mapping, tables: Mapping[str, pd.DataFrame],
              pair_runs: Callable[[Mapping], tuple] | None = None) -> pd.DataFrame:
     """The claims table: a row per claim, evidence and verdict for each case.
 
-    ``settings`` is the config's ``claims:`` section (``claim1`` ... ``claim6``); ``tables``
+    ``settings`` is the config's ``claims:`` section (keys ``config_key(cid)``); ``tables``
     maps study -> table; ``pair_runs(case)`` returns ((path, run_id), (path, run_id)) of the
     two runs claim 2 compares, or None.
     """
     rows = []
-    for cid, text in CLAIMS.items():
-        claim = settings.get(f"claim{cid}") or {}
-        row = {"claim": cid, "statement": text}
+    for cid, definition in CLAIMS.items():
+        claim = settings.get(config_key(cid)) or {}
+        row = {"claim": cid, "statement": definition.statement}
         for case_name in CASES:
             case = claim.get(case_name)
             result = _evaluate_case(cid, claim, case, tables, pair_runs)
@@ -273,51 +264,85 @@ def evaluate(settings: Mapping, tables: Mapping[str, pd.DataFrame],
     return pd.DataFrame(rows)
 
 
+def config_key(cid: str) -> str:
+    """The key of claim ``cid`` in the config's ``claims:`` section (``claim1`` ...)."""
+    return f"claim{cid}"
+
+
+def _judge_fd(table, match, claim, case, pair_runs) -> Case:
+    return claim_fd_agreement(table, match, claim.get("norm", "l2_rel_vs_fd"),
+                              float(claim.get("tolerance", 0.02)))
+
+
+def _judge_same(table, match, claim, case, pair_runs) -> Case:
+    if pair_runs is None:
+        return not_evaluated("no run files given")
+    pair = pair_runs(case)
+    if pair is None:
+        return not_evaluated(f"study {case['study']!r} lacks the two runs {dict(match)}")
+    (path_a, id_a), (path_b, id_b) = pair
+    sub = table.set_index("run_id")
+    errors = {}
+    for label, rid in (("laplace", id_a), ("gradient", id_b)):
+        errors[label] = float(sub.loc[rid, "l2_rel"]) if rid in sub.index else float("nan")
+    statuses = {sub.loc[r, "status"] for r in (id_a, id_b) if r in sub.index}
+    diff = field_difference(path_a, path_b) if statuses == {"ok"} else float("nan")
+    n_p = int(sub.loc[id_a, "n_particles"]) if id_a in sub.index else None
+    n_g = int(sub.loc[id_a, "n_ghosts"]) if id_a in sub.index else None
+    result = claim_same_result(diff, errors, float(claim.get("tolerance", 0.05)), n_p, n_g)
+    if statuses - {"ok"}:
+        result.evidence += f" (status {', '.join(sorted(statuses))})"
+    return result
+
+
+def _judge_approaches(table, match, claim, case, pair_runs) -> Case:
+    return claim_approaches(table, match, claim.get("norm", "l2_rel"),
+                            float(claim.get("min_gain", 2.0)), float(claim.get("plateau_order", 0.5)))
+
+
+def _judge_independent(table, match, claim, case, pair_runs) -> Case:
+    return claim_independent(table, match, claim.get("norm", "l2_rel"),
+                             float(claim.get("max_order", 0.25)))
+
+
+def _judge_conserves(table, match, claim, case, pair_runs) -> Case:
+    return claim_conserves(table, match, float(claim.get("tolerance", 1e-9)), case.get("contrast"))
+
+
+def _judge_time_order(table, match, claim, case, pair_runs) -> Case:
+    band = claim.get("band", [1.7, 2.3])
+    return claim_time_order(table, match, claim.get("norm", "l2_rel_semi"),
+                            (float(band[0]), float(band[1])))
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim of the paper: its statement and the function that judges one case of it."""
+
+    statement: str
+    judge: Callable[..., Case]
+
+
+CLAIMS = {
+    "1": Claim("1D: the Laplace SPH method agrees with finite differences (figs. 1-2).", _judge_fd),
+    "2": Claim("With 100 real particles and 40 phantoms, the Laplace and gradient methods give "
+               "the same result.", _judge_same),
+    "3": Claim("With more particles, the Laplace method approaches the reference solution.",
+               _judge_approaches),
+    "4": Claim("The gradient method gives practically the same result whatever the particle "
+               "count.", _judge_independent),
+    "5": Claim("The symmetric form (eq. 22/28) conserves heat.", _judge_conserves),
+    "6": Claim("The time scheme (eq. 24, 'velocity Verlet') is second order.", _judge_time_order),
+}
+
+
 def _evaluate_case(cid: str, claim: Mapping, case: Mapping | None, tables, pair_runs) -> Case:
     if not case:
         return not_evaluated("no case configured")
     study = case.get("study")
     if study not in tables:
         return not_evaluated(f"study {study!r} not in this workflow")
-    table = tables[study]
-    match = case.get("match") or {}
-    if cid == "1":
-        return claim_fd_agreement(table, match, claim.get("norm", "l2_rel_vs_fd"),
-                                  float(claim.get("tolerance", 0.02)))
-    if cid == "2":
-        if pair_runs is None:
-            return not_evaluated("no run files given")
-        pair = pair_runs(case)
-        if pair is None:
-            return not_evaluated(f"study {study!r} lacks the two runs {dict(match)}")
-        (path_a, id_a), (path_b, id_b) = pair
-        sub = table.set_index("run_id")
-        errors = {}
-        for label, rid in (("laplace", id_a), ("gradient", id_b)):
-            errors[label] = float(sub.loc[rid, "l2_rel"]) if rid in sub.index else float("nan")
-        statuses = {sub.loc[r, "status"] for r in (id_a, id_b) if r in sub.index}
-        diff = field_difference(path_a, path_b) if statuses == {"ok"} else float("nan")
-        n_p = int(sub.loc[id_a, "n_particles"]) if id_a in sub.index else None
-        n_g = int(sub.loc[id_a, "n_ghosts"]) if id_a in sub.index else None
-        result = claim_same_result(diff, errors, float(claim.get("tolerance", 0.05)), n_p, n_g)
-        if statuses - {"ok"}:
-            result.evidence += f" (status {', '.join(sorted(statuses))})"
-        return result
-    if cid == "3":
-        return claim_approaches(table, match, claim.get("norm", "l2_rel"),
-                                float(claim.get("min_gain", 2.0)),
-                                float(claim.get("plateau_order", 0.5)))
-    if cid == "4":
-        return claim_independent(table, match, claim.get("norm", "l2_rel"),
-                                 float(claim.get("max_order", 0.25)))
-    if cid == "5":
-        return claim_conserves(table, match, float(claim.get("tolerance", 1e-9)),
-                               case.get("contrast"))
-    if cid == "6":
-        band = claim.get("band", [1.7, 2.3])
-        return claim_time_order(table, match, claim.get("norm", "l2_rel_semi"),
-                                (float(band[0]), float(band[1])))
-    return not_evaluated(f"unknown claim {cid}")
+    return CLAIMS[cid].judge(tables[study], case.get("match") or {}, claim, case, pair_runs)
 
 
 def to_markdown(frame: pd.DataFrame) -> str:

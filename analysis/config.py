@@ -1,29 +1,45 @@
-"""Load the problem catalogue and check a workflow config after its JSON schema.
+"""Check a workflow config (docs/workflow-config.md) and expand it into a plan of runs.
 
-The schema (``config/schema.yaml``, applied with ``snakemake.utils.validate``) fixes the
-shape and fills defaults; :func:`make_plan` then checks what a schema cannot: every study
-names a known problem and known run-spec keys, and every run spec parses
-(``sph.parse_spec``). Any error names the study, the run and the key, before any job runs.
+The schema (``config/schema.yaml``) is the one place that fixes the config's shape and its
+defaults: :func:`with_defaults` applies it (``snakemake.utils.validate``, which fills the
+defaults in), and the code reads the filled-in values. :func:`make_plan` then checks what
+a schema cannot: every study names a known problem, reference method, claim and run-spec
+key, and every run spec parses (``sph.parse_spec``). Any error names the study, the run
+and the key, before any job runs.
 
-Problems come from the catalogue file (``problem_catalogue``, default
-``config/problems.yaml``: a mapping name -> SPEC problem keys, optionally under a
-top-level ``problems:``) updated by the config's own ``problems:`` section.
+Problems come from the catalogue (``problem_catalogue``: ``builtin``, the catalogue
+shipped with ``sph``; a YAML file of name -> problem keys; or ``""`` for none), updated by
+the config's own ``problems:`` section.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 
-import yaml
 
+import reference
 import sph
+from sph import catalogue
 from sph.errors import SpecError
+from sph.validate import did_you_mean
 
+from .claims import CLAIMS, config_key
 from .studies import Run, StudyError, coerce, expand
 
-REFERENCES = ("analytic", "fd", "fem")
+SCHEMA = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
+BUILTIN = "builtin"
+
+
+def with_defaults(config: Mapping) -> dict:
+    """A copy of ``config`` checked against the schema, with the schema's defaults filled in."""
+    from snakemake.utils import validate
+
+    filled = json.loads(json.dumps(config, default=str))
+    validate(filled, str(SCHEMA), set_default=True)
+    return filled
 
 
 @dataclass
@@ -32,6 +48,7 @@ class Plan:
 
     problems: dict
     studies: dict
+    config: dict = field(default_factory=dict)  # the whole config, schema defaults filled in
     runs: dict = field(default_factory=dict)   # study -> list[Run]
     selected: list = field(default_factory=list)
     full: dict = field(default_factory=dict)   # (study, run_id) -> spec with defaults filled
@@ -94,16 +111,18 @@ def resolve(path: str | None, basedir: str | Path | None) -> Path | None:
     return Path(basedir) / p
 
 
-def load_catalogue(path: Path | None) -> dict:
-    """name -> problem mapping from a YAML catalogue (missing file: empty catalogue)."""
-    if path is None or not path.exists():
-        return {}
-    data = yaml.safe_load(path.read_text()) or {}
-    if isinstance(data, Mapping) and isinstance(data.get("problems"), Mapping):
-        data = data["problems"]
-    if not isinstance(data, Mapping):
-        raise ValueError(f"{path}: the problem catalogue must be a mapping name -> problem")
-    return {str(k): coerce(dict(v)) for k, v in data.items()}
+def load_catalogue(name: str, basedir: str | Path | None) -> dict:
+    """name -> problem of the config's ``problem_catalogue`` (a missing file is an error)."""
+    if name == BUILTIN:
+        problems = catalogue.load()
+    elif not name:
+        problems = {}
+    else:
+        path = resolve(name, basedir)
+        if not path.exists():
+            raise ValueError(f"problem_catalogue: no file {name!r} (nor {path})")
+        problems = catalogue.load(path)
+    return {k: coerce(v) for k, v in problems.items()}
 
 
 def check_problems(problems: Mapping[str, Mapping]) -> None:
@@ -115,25 +134,28 @@ def check_problems(problems: Mapping[str, Mapping]) -> None:
 
 
 def make_plan(config: Mapping, basedir: str | Path | None = None) -> Plan:
-    """Check ``config`` (already schema-validated) and expand every study into its runs."""
-    catalogue = load_catalogue(resolve(config.get("problem_catalogue"), basedir))
-    problems = dict(catalogue)
-    for name, problem in (config.get("problems") or {}).items():
+    """Check ``config`` and expand every study into its runs (schema defaults filled in)."""
+    config = with_defaults(config)
+    problems = load_catalogue(config["problem_catalogue"], basedir)
+    for name, problem in config["problems"].items():
         problems[str(name)] = coerce(dict(problem))
-    studies = dict(config.get("studies") or {})
+    for name in config["claims"]:
+        if name not in {config_key(cid) for cid in CLAIMS}:
+            raise ValueError(f"claims.{name}: unknown claim{did_you_mean(name, map(config_key, CLAIMS))}; "
+                             f"valid: {', '.join(map(config_key, CLAIMS))}")
+    studies = dict(config["studies"])
     used = {s.get("problem") for s in studies.values()}
     check_problems({k: v for k, v in problems.items() if k in used})
-    plan = Plan(problems=problems, studies=studies)
+    plan = Plan(problems=problems, studies=studies, config=config)
     for name, study in studies.items():
         if not isinstance(study, Mapping):
             raise StudyError(name, "", "must be a mapping")
-        if study.get("reference", "analytic") not in REFERENCES:
-            raise StudyError(name, "reference", f"unknown reference {study.get('reference')!r}; "
-                                                f"valid: {', '.join(REFERENCES)}")
-        for extra in study.get("also_against") or []:
-            if extra not in REFERENCES:
-                raise StudyError(name, "also_against", f"unknown reference {extra!r}; "
-                                                       f"valid: {', '.join(REFERENCES)}")
+        for key, method in [("reference", study["reference"])] + [
+                ("also_against", extra) for extra in study["also_against"]]:
+            if method not in reference.METHODS:
+                raise StudyError(name, key, f"unknown reference {method!r}"
+                                            f"{did_you_mean(method, reference.METHODS)}; "
+                                            f"valid: {', '.join(reference.METHODS)}")
         runs = expand(name, study, problems)
         for run in runs:
             try:
@@ -141,12 +163,12 @@ def make_plan(config: Mapping, basedir: str | Path | None = None) -> Plan:
             except SpecError as err:
                 raise StudyError(name, err.key, f"run {run.run_id!r}: {err}") from None
         plan.runs[name] = runs
-    only = config.get("only") or []
+    only = config["only"]
     for name in only:
         if name not in studies:
             raise StudyError(name, "only", f"is not a study; studies: {', '.join(studies)}")
     plan.selected = list(only) if only else list(studies)
-    for fig, entry in (config.get("paper_figures") or {}).items():
+    for fig, entry in config["paper_figures"].items():
         _check_reference_to_run(plan, f"paper_figures.{fig}", entry)
     return plan
 

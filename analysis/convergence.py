@@ -21,11 +21,8 @@ import numpy as np
 import pandas as pd
 
 from .studies import METHOD_KEYS, format_value
+from .tables import is_result
 
-# Columns of a study table that are results, not inputs: never used to group methods.
-RESULT_PREFIXES = ("l1", "l2", "linf", "heat_")
-RESULT_COLUMNS = {"study", "run_id", "status", "n_particles", "n_ghosts", "n_pairs", "dt_used",
-                  "dt_limit", "n_steps", "t_final", "wall_s", "message", "description"}
 VARIABLE_COLUMNS = {"nx": ("nx",), "dt": ("dt", "dt_used", "steps", "dt_safety")}
 
 
@@ -42,9 +39,8 @@ def fit_order(scale: Sequence[float], error: Sequence[float]) -> float:
 
 def method_columns(frame: pd.DataFrame, variable: str) -> list[str]:
     """The input columns that tell methods apart (everything but results and the variable)."""
-    skip = RESULT_COLUMNS | set(VARIABLE_COLUMNS.get(variable, (variable,)))
-    cols = [c for c in frame.columns
-            if c not in skip and not c.startswith(RESULT_PREFIXES)]
+    skip = set(VARIABLE_COLUMNS.get(variable, (variable,)))
+    cols = [c for c in frame.columns if c not in skip and not is_result(c)]
     ordered = [c for c in METHOD_KEYS if c in cols] + [c for c in cols if c not in METHOD_KEYS]
     return ordered
 
@@ -86,7 +82,7 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
                  & (sub[norm].astype(float) > 0)]
         notes = []
         for _, r in sub.iterrows():
-            label = f"{variable}={format_value(_plain(r[variable]))}"
+            label = f"{variable}={format_value(_as_written(r[variable]))}"
             if r["status"] != "ok":
                 msg = f"{label}: {r['status']}"
                 if isinstance(r.get("message"), str) and r["message"]:
@@ -96,10 +92,10 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
                 notes.append(f"{label}: error not finite, not fitted")
         for v in values:
             match = sub[sub[variable] == v]
-            row[f"{norm}@{variable}={format_value(_plain(v))}"] = (
+            row[f"{norm}@{variable}={format_value(_as_written(v))}"] = (
                 float(match[norm].iloc[0]) if len(match) else float("nan"))
             if len(match) and match["status"].iloc[0] != "ok":
-                row[f"{norm}@{variable}={format_value(_plain(v))}"] = float("nan")
+                row[f"{norm}@{variable}={format_value(_as_written(v))}"] = float("nan")
         row["n_fitted"] = len(ok)
         for n in fit_norms:
             okn = ok[np.isfinite(ok[n].astype(float)) & (ok[n].astype(float) > 0)]
@@ -113,7 +109,8 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
     return pd.DataFrame(rows)
 
 
-def _plain(value):
+def _as_written(value):
+    """A table cell as it was written in the spec (pandas reads 40 as 40.0 beside NaN)."""
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:

@@ -1,4 +1,4 @@
-"""Volume-weighted error norms of a particle field against a reference (SPEC section 2).
+"""Volume-weighted error norms of a particle field against a reference (docs/run-spec.md).
 
 With the particle volumes V_i = m_i / rho_i as quadrature weights and e_i = u_i - u_ref,i:
 
@@ -19,6 +19,12 @@ import numpy as np
 NORMS = ("l1", "l2", "linf", "l2_rel")
 
 
+def l2(values: np.ndarray, volume: np.ndarray) -> float:
+    """sqrt(sum_i V_i values_i^2): the L2 norm of a particle field, volumes as weights."""
+    values = np.asarray(values, dtype=float)
+    return float(np.sqrt(np.sum(np.asarray(volume, dtype=float) * values * values)))
+
+
 def error_norms(u: np.ndarray, reference: np.ndarray, volume: np.ndarray) -> dict[str, float]:
     """l1, l2, linf and l2_rel of u - reference, weighted by ``volume``."""
     u, reference, volume = (np.asarray(a, dtype=float) for a in (u, reference, volume))
@@ -28,13 +34,12 @@ def error_norms(u: np.ndarray, reference: np.ndarray, volume: np.ndarray) -> dic
     if u.size == 0 or not np.all(np.isfinite(u)):
         return {name: float("nan") for name in NORMS}
     e = u - reference
-    l2 = float(np.sqrt(np.sum(volume * e * e)))
-    l2_ref = float(np.sqrt(np.sum(volume * reference * reference)))
+    l2_err, l2_ref = l2(e, volume), l2(reference, volume)
     return {
         "l1": float(np.sum(volume * np.abs(e))),
-        "l2": l2,
+        "l2": l2_err,
         "linf": float(np.max(np.abs(e))),
-        "l2_rel": l2 / l2_ref if l2_ref > 0 else float("nan"),
+        "l2_rel": l2_err / l2_ref if l2_ref > 0 else float("nan"),
     }
 
 

@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import expm_multiply
+
+from sph.atomic import atomic_write
 
 CACHE_VERSION = 1
 
@@ -75,18 +75,14 @@ def at_particles(problem: Mapping, points: np.ndarray, times: np.ndarray, method
         except (OSError, ValueError):
             pass  # a broken cache entry is recomputed
     u = solve(problem, points, times, method, options)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npy")
-    with os.fdopen(fd, "wb") as fh:
-        np.save(fh, u)
-    os.replace(tmp, path)
+    atomic_write(path, lambda fh: np.save(fh, u))
     return u
 
 
 def semidiscrete(spec: Mapping, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exact solution of the run's own ODE system at ``times``; also the particle positions."""
     from sph.solver import build_system
-    from sph.spec import parse_spec
+    from sph.method import parse_spec
 
     parsed = parse_spec(dict(spec))
     particles, _ghosts, system, _pairs = build_system(parsed)

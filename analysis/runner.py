@@ -58,7 +58,7 @@ def run_one(spec: dict, output: str | Path, study: str = "", run_id: str = "") -
 
 
 def main(argv=None) -> int:
-    """``python -m analysis.runner SPEC.json OUT.npz``: one run outside the workflow."""
+    """``python -m analysis.runner spec.json out.npz``: one run outside the workflow."""
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -1,9 +1,9 @@
 """Expand a study of the workflow config into runs: a readable, stable run id and a run spec.
 
-A study (SPEC section 3) names a ``problem`` of the catalogue, ``fixed`` keys and a
+A study (docs/workflow-config.md) names a ``problem`` of the catalogue, ``fixed`` keys and a
 ``sweep`` whose Cartesian product gives one run each; it may also list explicit ``runs``
 (mappings applied over ``fixed``, with an optional ``id``). Keys are run-spec keys
-(SPEC section 1, problem or method); a dotted key such as ``boundary.default.value`` sets a
+(docs/run-spec.md, problem or method); a dotted key such as ``boundary.default.value`` sets a
 nested value. The spec of a run is ``problem <- fixed <- swept values (or explicit run)``.
 
 The run id joins the swept keys in sweep order, ``nx=40_operator=gradient``; it is made
@@ -13,7 +13,6 @@ sweep nor runs has a single run, ``base``.
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -22,9 +21,10 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from sph.spec import METHOD_DEFAULTS, PROBLEM_KEYS, set_key
+from sph.validate import did_you_mean
 
 SPEC_KEYS = tuple(PROBLEM_KEYS) + tuple(METHOD_DEFAULTS)
-# The keys that tell one method from another in the convergence tables (SPEC section 3).
+# The keys that tell one method from another in the convergence tables, in this order.
 METHOD_KEYS = ("operator", "kernel", "h_factor", "ghosts", "ghost_layers", "jitter", "integrator",
                "dt", "dt_safety", "seed")
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
@@ -89,9 +89,8 @@ def check_key(study: str, key: str) -> None:
     """A study key must name a run-spec key (its head, for a dotted key)."""
     head = key.partition(".")[0]
     if head not in SPEC_KEYS:
-        close = difflib.get_close_matches(head, SPEC_KEYS, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise StudyError(study, key, f"unknown run-spec key{hint}; valid keys: {', '.join(SPEC_KEYS)}")
+        raise StudyError(study, key, f"unknown run-spec key{did_you_mean(head, SPEC_KEYS)}; "
+                                     f"valid keys: {', '.join(SPEC_KEYS)}")
 
 
 def apply(spec: Mapping, values: Mapping[str, Any]) -> dict:
@@ -106,9 +105,8 @@ def expand(name: str, study: Mapping, problems: Mapping[str, Mapping]) -> list[R
     """The runs of study ``name``: the sweep's Cartesian product, then the explicit runs."""
     problem_name = study.get("problem")
     if problem_name not in problems:
-        close = difflib.get_close_matches(str(problem_name), list(problems), n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise StudyError(name, "problem", f"unknown problem {problem_name!r}{hint}; "
+        raise StudyError(name, "problem", f"unknown problem {problem_name!r}"
+                                          f"{did_you_mean(problem_name, problems)}; "
                                           f"known problems: {', '.join(sorted(problems)) or 'none'}")
     fixed = dict(study.get("fixed") or {})
     sweep = dict(study.get("sweep") or {})

@@ -1,4 +1,4 @@
-"""The per-study table ``results/tables/<study>.csv``: a row per run (SPEC section 3).
+"""The per-study table ``results/tables/<study>.csv``: a row per run (docs/workflow-config.md).
 
 Columns: ``study``, ``run_id``, ``status``, ``n_particles``, the error norms against the
 study's reference at the particle positions, at the final time (``l1``, ``l2``, ``linf``,
@@ -30,8 +30,21 @@ from .studies import problem_part
 
 log = logging.getLogger(__name__)
 
+# The result columns of a study table, defined here only: a column is a result (never a
+# method setting) when it is one of these or starts with RESULT_PREFIXES.
 LEAD_COLUMNS = ["study", "run_id", "status", "n_particles", "n_ghosts", "n_pairs"]
 META_COLUMNS = ["dt_used", "dt_limit", "n_steps", "t_final", "wall_s", "message"]
+RESULT_PREFIXES = tuple(NORMS) + ("heat_",)
+RESULT_COLUMNS = frozenset(LEAD_COLUMNS + META_COLUMNS + ["description"])
+# What the report shows of a table, where present.
+SUMMARY_COLUMNS = ["run_id", "status", "n_particles", "l1", "l2", "linf", "l2_rel", "l2_rel_tmax",
+                   "l2_rel_vs_fd", "l2_rel_semi", "heat_drift", "heat_error", "dt_used",
+                   "dt_limit", "n_steps", "wall_s"]
+
+
+def is_result(column: str) -> bool:
+    """True for a column that a run produced, False for one of its settings."""
+    return column in RESULT_COLUMNS or column.startswith(RESULT_PREFIXES)
 
 
 def norm_columns(suffix: str = "") -> list[str]:
@@ -51,15 +64,17 @@ def _nan_norms(suffix: str = "") -> dict:
 
 def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
             cache_dir: str | Path | None = None) -> dict:
-    """The table row of one run."""
+    """The table row of one run; ``settings`` are the study's reference keys, schema
+    defaults filled in (``reference``, ``reference_options``, ``also_against``,
+    ``also_options``, ``semidiscrete``)."""
     meta = result.meta
     spec = meta.get("spec", {})
     row = {"study": study, "run_id": run_id, "status": result.status,
            "n_particles": meta.get("n_particles", len(result.u)),
            "n_ghosts": meta.get("n_ghosts"), "n_pairs": meta.get("n_pairs")}
     has_data = len(result.u) > 0 and len(result.times) > 0
-    reference_name = settings.get("reference", "analytic")
-    options = settings.get("reference_options") or {}
+    reference_name = settings["reference"]
+    options = settings["reference_options"]
     problem = problem_part(spec)
     final_ref = None
     if has_data:
@@ -69,16 +84,16 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
         row.update(norms_over_time(result.snapshots, ref, result.volume, final=result.u))
     else:
         row.update(_nan_norms())
-    for extra in settings.get("also_against") or []:
+    for extra in settings["also_against"]:
         if has_data:
             ref_x = references.at_particles(problem, result.x, result.times, extra,
-                                            (settings.get("also_options") or {}).get(extra, {}),
+                                            settings["also_options"].get(extra, {}),
                                             cache_dir)
             row.update({f"{k}_vs_{extra}": v for k, v in
                         norms_over_time(result.snapshots, ref_x, result.volume, final=result.u).items()})
         else:
             row.update(_nan_norms(f"_vs_{extra}"))
-    if settings.get("semidiscrete"):
+    if settings["semidiscrete"]:
         if has_data:
             exact, x = references.semidiscrete(spec, result.times)
             if not np.allclose(x, result.x):
@@ -129,7 +144,7 @@ def build_table(study: str, run_paths: Iterable[str | Path], settings: Mapping,
                  row.get("l2_rel", float("nan")), time.perf_counter() - started)
     frame = pd.DataFrame(rows)
     lead = [c for c in LEAD_COLUMNS if c in frame]
-    norms = [c for c in frame.columns if c.startswith(tuple(NORMS)) or c.startswith("heat_")]
+    norms = [c for c in frame.columns if c.startswith(RESULT_PREFIXES)]
     meta = [c for c in META_COLUMNS if c in frame]
     rest = [c for c in frame.columns if c not in lead + norms + meta]
     return frame[lead + norms + meta + rest]

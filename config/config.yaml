@@ -1,14 +1,14 @@
-# The default studies of the SPH diffusion study (SPEC section 3). `snakemake -c2` builds
-# them all; `snakemake -c2 --configfile mine.yaml` adds (or, with `only: [...]`, selects)
-# studies. The schema (config/schema.yaml) lists every key and its default.
+# The default studies of the SPH diffusion study (docs/workflow-config.md). `snakemake -c2`
+# builds them all; `snakemake -c2 --configfile mine.yaml` adds (or, with `only: [...]`,
+# selects) studies. The schema (config/schema.yaml) lists every key and its default.
 #
-# A study: `problem` (config/problems.yaml, or `problems:` here), `reference` (analytic,
-# fd, fem), `fixed` run-spec keys, a `sweep` (Cartesian product, one run each) and/or
+# A study: `problem` (the built-in catalogue, sph/problems.yaml, or `problems:` here),
+# `reference` (analytic, fd, fem), `fixed` run-spec keys, a `sweep` (Cartesian product, one run each) and/or
 # explicit `runs`. Write 5.0e-5, not 5e-5 (YAML 1.1 reads the latter as a string; the
 # workflow converts it anyway).
 
 title: "SPH diffusion operator study: Nait El Kaid & Mangoub, as printed and done right"
-problem_catalogue: config/problems.yaml
+problem_catalogue: builtin
 benchmark: quick   # none | quick | full: analysis.bench tables, figures and the report's performance section
 
 studies:

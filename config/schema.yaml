@@ -1,6 +1,8 @@
-# JSON schema of the workflow config (SPEC section 3), checked by snakemake.utils.validate
-# before any job runs; defaults are filled in from here. analysis.config.make_plan then
-# checks what a schema cannot (known problem names, run-spec keys, every run spec parses).
+# JSON schema of the workflow config (docs/workflow-config.md), checked by
+# snakemake.utils.validate before any job runs; the defaults are filled in from here and
+# only from here. analysis.config.make_plan then checks what a schema cannot: known
+# problem names, reference methods (reference.METHODS), claims (analysis.claims.CLAIMS),
+# run-spec keys, and that every run spec parses.
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: SPH heat-conduction study workflow
 type: object
@@ -13,11 +15,11 @@ properties:
     default: "SPH diffusion operator study: reproduction of Nait El Kaid & Mangoub"
   problem_catalogue:
     description: >-
-      YAML file of named problems (SPEC problem keys plus description); relative paths are
-      looked up in the working directory, then beside the Snakefile. A missing file is an
-      empty catalogue.
+      named problems: builtin (the catalogue shipped in sph/problems.yaml), "" for none, or
+      a YAML file of name -> problem keys; relative paths are looked up in the working
+      directory, then beside the Snakefile
     type: string
-    default: config/problems.yaml
+    default: builtin
   problems:
     description: problems defined (or overriding the catalogue) in the config itself
     type: object
@@ -42,7 +44,10 @@ properties:
     default: {}
     properties:
       mem_mb_min: {type: integer, minimum: 100, default: 1000}
-      mem_mb_per_pair: {type: number, minimum: 0, default: 0.0003}
+      mem_mb_per_pair:
+        description: MB per neighbour pair on top of 400 MB; unset, sph.estimate gives the memory
+        type: number
+        minimum: 0
       runtime_min: {type: integer, minimum: 1, default: 2}
       max_threads: {type: integer, minimum: 1, default: 8}
       small_run_work: {type: number, minimum: 0, default: 1.0e+10}
@@ -54,16 +59,10 @@ properties:
     default: {}
     additionalProperties: {$ref: "#/$defs/paper_figure"}
   claims:
+    description: the paper's claims to judge, claim1 ... (analysis.claims.CLAIMS)
     type: object
-    additionalProperties: false
     default: {}
-    properties:
-      claim1: {$ref: "#/$defs/claim"}
-      claim2: {$ref: "#/$defs/claim"}
-      claim3: {$ref: "#/$defs/claim"}
-      claim4: {$ref: "#/$defs/claim"}
-      claim5: {$ref: "#/$defs/claim"}
-      claim6: {$ref: "#/$defs/claim"}
+    additionalProperties: {$ref: "#/$defs/claim"}
 
 $defs:
   study:
@@ -74,7 +73,8 @@ $defs:
       description: {type: string, default: ""}
       problem: {type: string, description: a name of the problem catalogue or of problems}
       reference:
-        enum: [analytic, fd, fem]
+        description: a method of reference.solve (reference.METHODS)
+        type: string
         default: analytic
       reference_options:
         description: resolution options passed to reference.solve
@@ -83,7 +83,7 @@ $defs:
       also_against:
         description: further references; adds the norms with suffix _vs_<method>
         type: array
-        items: {enum: [analytic, fd, fem]}
+        items: {type: string}
         default: []
       also_options:
         description: "options per further reference, e.g. {fd: {nx: 50}}"
@@ -94,7 +94,7 @@ $defs:
         type: boolean
         default: false
       fixed:
-        description: run-spec keys shared by every run (SPEC section 1; dotted keys allowed)
+        description: run-spec keys shared by every run (docs/run-spec.md; dotted keys allowed)
         type: object
         default: {}
       sweep:
@@ -142,7 +142,7 @@ $defs:
       study: {type: string}
       runs: {type: array, items: {type: string}, minItems: 1}
       labels: {type: array, items: {type: string}, default: []}
-      reference: {enum: [analytic, fd, fem], default: fd}
+      reference: {type: string, default: fd}
       reference_options: {type: object, default: {}}
       title: {type: string, default: ""}
       caption: {type: string, default: ""}

@@ -1,17 +1,17 @@
 # Shared helpers of the study workflow: the checked plan (studies -> runs), input
 # functions and resource estimates. No rules here (snakemake --lint: keep functions apart).
+# Solver facts (sizes, steps, threads) come from sph.estimate, config defaults from the
+# schema (validated into `config` by the Snakefile), claim ids from analysis.claims.
 import functools
 import math
 import re
 
-import numpy as np
 from snakemake.exceptions import WorkflowError
 
 import sph
-from sph.integrators import INTEGRATORS
-from sph.sparse import THREADED_MIN_NNZ
+from sph.errors import SpecError
 
-from analysis.claims import case_key
+from analysis.claims import CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
 from analysis.config import make_plan
 
 try:
@@ -22,13 +22,12 @@ except ValueError as err:  # StudyError, SpecError, bad catalogue: stop before a
 STUDIES = list(PLAN.runs)
 SELECTED = PLAN.selected
 PAPER_FIGURES = {
-    name: entry for name, entry in config.get("paper_figures", {}).items()
-    if entry["study"] in SELECTED
+    name: entry for name, entry in config["paper_figures"].items() if entry["study"] in SELECTED
 }
-CLAIMS = config.get("claims", {})
+CLAIMS = config["claims"]
 BENCH_OUTPUTS = ["results/tables/bench.csv", "results/figures/bench_scaling.png",
                  "results/figures/bench_work_precision.png"]
-RESOURCES = config.get("resources", {})
+RESOURCES = config["resources"]
 
 
 def _alternatives(names):
@@ -38,7 +37,7 @@ def _alternatives(names):
 wildcard_constraints:
     study=_alternatives(STUDIES),
     run_id=r"[^/]+",
-    fig=_alternatives(list(config.get("paper_figures", {}))),
+    fig=_alternatives(list(config["paper_figures"])),
 
 
 def run_spec(wildcards):
@@ -52,79 +51,52 @@ def run_files(wildcards):
 def study_settings(wildcards):
     study = PLAN.studies[wildcards.study]
     keys = ("reference", "reference_options", "also_against", "also_options", "semidiscrete")
-    return {k: study.get(k) for k in keys}
+    return {k: study[k] for k in keys}
 
 
-def _size(wildcards):
-    """Rough particle and pair counts of a run, for memory and time estimates."""
-    spec = PLAN.full[(wildcards.study, wildcards.run_id)]
-    dim, nx = int(spec["dim"]), int(spec["nx"])
-    lengths = [hi - lo for lo, hi in spec["domain"]]
-    n = math.prod(max(1, round(L / lengths[0] * nx)) for L in lengths)
-    radius = 3.0 * float(spec["h_factor"])  # widest kernel support in units of dx
-    neighbours = {1: 2 * radius, 2: math.pi * radius**2, 3: 4 / 3 * math.pi * radius**3}[dim]
-    return n, n * neighbours
+@functools.lru_cache(maxsize=None)
+def _estimate(study, run_id):
+    spec = PLAN.full[(study, run_id)]
+    try:
+        return sph.estimate(spec)
+    except SpecError:  # the solver will refuse the run (a result: failed); size its job
+        return sph.estimate({**spec, "operator": "gradient"})  # as that of a plain operator
 
 
 def run_mem_mb(wildcards, attempt):
-    _n, pairs = _size(wildcards)
-    per_pair = RESOURCES.get("mem_mb_per_pair", 0.0003)
-    return int(max(RESOURCES.get("mem_mb_min", 1000), 400 + per_pair * pairs) * attempt)
+    size = _estimate(wildcards.study, wildcards.run_id)
+    per_pair = RESOURCES.get("mem_mb_per_pair")
+    mb = size.memory_bytes / 1e6 if per_pair is None else 400 + per_pair * size.n_pairs
+    return int(max(RESOURCES["mem_mb_min"], mb) * attempt)
 
 
 # Cluster sizing (profiles/slurm): the work of a run is its pair count times its matrix
 # passes (integrator stages x steps, plus ~300 for the stability estimate); runtime and
 # threads follow it, small serial runs share group jobs and large ones are jobs of their own.
 PAIR_PASSES_PER_S = 1e8  # one core; 2-3e8 measured on the 2D plate, kept prudent
-
-
-@functools.lru_cache(maxsize=None)
-def _steps(study, run_id):
-    """Time steps of a run: steps, t_end / dt, or for dt: auto about 0.4 dx^2 / lambda_max."""
-    spec = PLAN.full[(study, run_id)]
-    if spec.get("steps"):
-        return int(spec["steps"])
-    t_end = float(spec["t_end"])
-    if isinstance(spec.get("dt"), (int, float)):
-        return max(1, math.ceil(t_end / float(spec["dt"])))
-    problem = sph.parse_spec(spec).problem
-    lam = problem.lam
-    if lam is None:  # heterogeneous: the largest k / (rho C) on a 9^dim sample lattice
-        axes = [np.linspace(lo, hi, 9) for lo, hi in problem.domain]
-        points = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-        k, rho, c = problem.material(points)
-        lam = float(np.max(k / (rho * c)))
-    lo, hi = problem.domain[0]
-    dx = (hi - lo) / int(spec["nx"])
-    return max(1, math.ceil(t_end * lam / (0.4 * float(spec["dt_safety"]) * dx**2)))
+STABILITY_PASSES = 300
 
 
 def _work(wildcards):
     """Matrix-row passes of a run, in pair products."""
-    _n, pairs = _size(wildcards)
-    spec = PLAN.full[(wildcards.study, wildcards.run_id)]
-    stages = INTEGRATORS[spec["integrator"]].stages
-    return pairs * (stages * _steps(wildcards.study, wildcards.run_id) + 300)
+    size = _estimate(wildcards.study, wildcards.run_id)
+    return size.work + size.n_pairs * STABILITY_PASSES
 
 
 def run_threads(wildcards):
-    """1 below the solver's threading threshold, then doubling with the pairs, capped."""
-    _n, pairs = _size(wildcards)
-    if pairs < THREADED_MIN_NNZ:
-        return 1
-    threads = 2 ** math.ceil(math.log2(pairs / THREADED_MIN_NNZ))
-    return int(min(RESOURCES.get("max_threads", 8), max(2, threads)))
+    """The threads the solver can use for the run's size (sph.Estimate.threads), capped."""
+    return _estimate(wildcards.study, wildcards.run_id).threads(RESOURCES["max_threads"])
 
 
 def run_runtime(wildcards, attempt, threads):
     minutes = 2 + 2 * _work(wildcards) / (PAIR_PASSES_PER_S * 60 * threads)
-    return int(math.ceil(max(RESOURCES.get("runtime_min", 2), minutes) * attempt))
+    return int(math.ceil(max(RESOURCES["runtime_min"], minutes) * attempt))
 
 
 def run_group(wildcards):
     """Small serial runs share a group job (profiles/slurm: group-components); large runs
     get none, so each is one cluster job. Only cluster executions use groups."""
-    small = run_threads(wildcards) == 1 and _work(wildcards) <= RESOURCES.get("small_run_work", 1e10)
+    small = run_threads(wildcards) == 1 and _work(wildcards) <= RESOURCES["small_run_work"]
     return "sph_small" if small else None
 
 
@@ -134,8 +106,8 @@ def paper_figure_inputs(wildcards):
 
 
 def _claim_cases():
-    for cid in range(1, 7):
-        claim = CLAIMS.get(f"claim{cid}") or {}
+    for cid in CLAIM_DEFINITIONS:
+        claim = CLAIMS.get(config_key(cid)) or {}
         for case_name in ("as_printed", "done_right"):
             case = claim.get(case_name)
             if case and case.get("study") in SELECTED:
@@ -151,7 +123,7 @@ def claim_pairs():
     """Claim 2: the two runs each case compares, found from the specs at DAG time."""
     pairs = {}
     for cid, case in _claim_cases():
-        if cid == 2:
+        if cid == "2":
             pair = PLAN.pair(case)
             if pair is not None:
                 pairs[case_key(case)] = pair
@@ -170,7 +142,7 @@ def report_problems():
 def study_targets(study):
     targets = [f"results/tables/{study}.csv", f"results/tables/{study}_convergence.csv",
                f"results/tables/{study}_convergence.md"]
-    if PLAN.studies[study].get("plot", {}).get("kind", "convergence") != "none":
+    if PLAN.studies[study]["plot"]["kind"] != "none":
         targets += [f"results/figures/{study}.png", f"results/figures/{study}.svg"]
     return targets
 
@@ -180,7 +152,7 @@ def all_targets():
     targets += [f"results/figures/{f}.{ext}" for f in PAPER_FIGURES for ext in ("png", "svg")]
     if any(True for _ in _claim_cases()):
         targets += ["results/tables/claims.csv", "results/tables/claims.md"]
-    if config.get("benchmark", "none") != "none":
+    if config["benchmark"] != "none":
         targets += BENCH_OUTPUTS
     targets.append("results/report.html")
     return targets

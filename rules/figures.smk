@@ -15,8 +15,8 @@ rule study_plot:
     log:
         "results/logs/figures/{study}.log",
     params:
-        plot=lambda wildcards: PLAN.studies[wildcards.study].get("plot", {}),
-        description=lambda wildcards: PLAN.studies[wildcards.study].get("description", ""),
+        plot=lambda wildcards: PLAN.studies[wildcards.study]["plot"],
+        description=lambda wildcards: PLAN.studies[wildcards.study]["description"],
     threads: 1
     resources:
         mem_mb=1000,

@@ -9,17 +9,17 @@ rule report:
         plots=[
             f"results/figures/{s}.png"
             for s in SELECTED
-            if PLAN.studies[s].get("plot", {}).get("kind", "convergence") != "none"
+            if PLAN.studies[s]["plot"]["kind"] != "none"
         ],
         paper_figures=[f"results/figures/{f}.png" for f in PAPER_FIGURES],
         claims=["results/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
-        bench=BENCH_OUTPUTS if config.get("benchmark", "none") != "none" else [],
+        bench=BENCH_OUTPUTS if config["benchmark"] != "none" else [],
     output:
         "results/report.html",
     log:
         "results/logs/report.log",
     params:
-        title=config.get("title", "SPH diffusion study"),
+        title=config["title"],
         studies={s: PLAN.studies[s] for s in SELECTED},
         problems=report_problems(),
         paper_figures=PAPER_FIGURES,
@@ -47,7 +47,7 @@ rule bench:
     log:
         "results/logs/bench.log",
     params:
-        quick=["--quick"] if config.get("benchmark", "none") != "full" else [],
+        quick=["--quick"] if config["benchmark"] != "full" else [],
     threads: 2  # it times 1 and 2 threads: nothing else may run beside it
     resources:
         mem_mb=16000,

@@ -42,7 +42,7 @@ rule convergence:
     log:
         "results/logs/tables/{study}_convergence.log",
     params:
-        convergence=lambda wildcards: PLAN.studies[wildcards.study].get("convergence", {}),
+        convergence=lambda wildcards: PLAN.studies[wildcards.study]["convergence"],
     threads: 1
     resources:
         mem_mb=1000,

@@ -1,5 +1,5 @@
 # A tiny study config for tests/test_workflow.py: every kind of target, seconds to run.
-# Problems are defined here (not taken from config/problems.yaml) so the test stands alone.
+# Problems are defined here (not taken from the built-in catalogue, sph/problems.yaml) so the test stands alone.
 title: tiny test study
 problem_catalogue: ""
 problems:
