@@ -37,11 +37,16 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from sph import sparse
+from sph import catalogue, sparse
 from sph.integrators import INTEGRATORS
+from sph.lattice import cell_centres
 from sph.neighbours import neighbour_lists
 from sph.solver import build_system
-from sph.spec import PROBLEM_KEYS, parse_spec
+from sph.method import parse_spec
+from sph.spec import PROBLEM_KEYS
+
+from . import style
+from .norms import l2
 
 ROOT = Path(__file__).resolve().parent.parent
 PLATE = ROOT / "examples" / "paper_2d.yaml"
@@ -184,7 +189,7 @@ def plate160_rows() -> list[dict]:
 
     problem = {k: v for k, v in PLATE160.items() if k in PROBLEM_KEYS}
     exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
-    error = float(np.sqrt(np.sum(result.volume * (result.u - exact) ** 2)))
+    error = l2(result.u - exact, result.volume)
     rows = [dict(case="plate160", dim=2, N=len(result.u), kernel="cubic_spline", operator="gradient",
                  threads=1 + sparse.threaded(result.meta["n_pairs"]), pairs=result.meta["n_pairs"],
                  wall_s=wall, error=error, note="sph whole process, warm, best of 3")]
@@ -206,22 +211,10 @@ def plate160_rows() -> list[dict]:
     return rows
 
 
-def _catalogue() -> dict:
-    return yaml.safe_load((ROOT / "config" / "problems.yaml").read_text())
-
-
 def _timed(func):
     start = time.perf_counter()
     value = func()
     return value, time.perf_counter() - start
-
-
-def _grid_points(problem: dict, n: int = 64) -> tuple[np.ndarray, float]:
-    """Cell centres of an n x n lattice of the problem's box and their common weight."""
-    (x0, x1), (y0, y1) = problem["domain"]
-    gx, gy = x0 + (np.arange(n) + 0.5) * (x1 - x0) / n, y0 + (np.arange(n) + 0.5) * (y1 - y0) / n
-    X, Y = np.meshgrid(gx, gy, indexing="ij")
-    return np.stack([X.ravel(), Y.ravel()], 1), (x1 - x0) * (y1 - y0) / n ** 2
 
 
 def work_precision_rows(quick: bool) -> list[dict]:
@@ -229,11 +222,10 @@ def work_precision_rows(quick: bool) -> list[dict]:
     import sph
     from reference import solve
 
-    problems = _catalogue()
     sizes = (10, 20, 40) if quick else (10, 20, 40, 80, 160)
     rows = []
     for name in ("mode_2d", "paper_2d"):
-        problem = {k: v for k, v in problems[name].items() if k != "description"}
+        problem = catalogue.problem(name)
         t_end = problem["t_end"]
         for operator in ("gradient", "corrected"):
             for nx in sizes:
@@ -243,15 +235,16 @@ def work_precision_rows(quick: bool) -> list[dict]:
                 exact = solve(problem, result.x, [t_end], "analytic").u[0]
                 rows.append(dict(case="work_precision", dim=2, N=len(result.u), operator=operator,
                                  kernel="cubic_spline", threads=1 + sparse.threaded(result.meta["n_pairs"]),
-                                 wall_s=wall, error=float(np.sqrt(result.volume @ (result.u - exact) ** 2)),
+                                 wall_s=wall, error=l2(result.u - exact, result.volume),
                                  note=f"{name} sph nx={nx}"))
-        points, weight = _grid_points(problem)
+        points, weight = cell_centres(problem["domain"], (64, 64))
+        volume = np.full(len(points), weight)
         exact = solve(problem, points, [t_end], "analytic").u[0]
         for method, option, values in (("fd", "nx", sizes), ("fem", "n", tuple(v // 2 for v in sizes))):
             for value in values:
                 sol, wall = _timed(lambda: solve(problem, points, [t_end], method, **{option: value}))
                 rows.append(dict(case="work_precision", dim=2, N=value ** 2, operator=method,
-                                 wall_s=wall, error=float(np.sqrt(weight * np.sum((sol.u[0] - exact) ** 2))),
+                                 wall_s=wall, error=l2(sol.u[0] - exact, volume),
                                  note=f"{name} {method} {option}={value}"))
     return rows
 
@@ -262,7 +255,7 @@ def implicit_rows(quick: bool) -> list[dict]:
     import sph
     from reference import solve
 
-    problem = {k: v for k, v in _catalogue()["mode_2d"].items() if k != "description"}
+    problem = catalogue.problem("mode_2d")
     rows = []
     for nx in (40,) if quick else (80, 160):
         base = {**problem, "nx": nx, "operator": "corrected"}
@@ -274,7 +267,7 @@ def implicit_rows(quick: bool) -> list[dict]:
             exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
             rows.append(dict(case="implicit", dim=2, N=len(result.u), operator="corrected",
                              kernel="cubic_spline", wall_s=wall,
-                             error=float(np.sqrt(result.volume @ (result.u - exact) ** 2)),
+                             error=l2(result.u - exact, result.volume),
                              note=f"{label}; steps {result.meta['steps']}"))
     return rows
 
@@ -305,9 +298,15 @@ def _save(fig, path: Path) -> None:
 def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
     fig, ax = _pyplot().subplots(figsize=(6, 4))
     scaling = frame[frame.case == "scaling"]
-    for (dim, threads), group in scaling.groupby(["dim", "threads"]):
+    # colour: the operator, marker: the kernel (as in every figure); linestyle: the
+    # threads; open markers: 3D
+    for (dim, threads, operator, kernel), group in scaling.groupby(
+            ["dim", "threads", "operator", "kernel"], dropna=False):
         slope = np.polyfit(np.log(group.N), np.log(group.step_s), 1)[0]
-        ax.loglog(group.N, group.step_s, "o-", label=f"{dim}D, {threads} thread(s), slope {slope:.2f}")
+        ax.loglog(group.N, group.step_s, color=style.operator_colour(operator),
+                  marker=style.kernel_marker(kernel), linestyle=style.linestyle(int(threads) - 1),
+                  fillstyle="full" if dim == 2 else "none",
+                  label=f"{dim}D, {int(threads)} thread(s), slope {slope:.2f}")
     ax.set_xlabel("particles N")
     ax.set_ylabel("time per explicit stage [s]")
     ax.set_title("SPH step cost (gradient, cubic spline, h = 1.2 dx)")
@@ -321,9 +320,15 @@ def work_precision_figure(frame: pd.DataFrame, path: Path) -> None:
     fig, axes = _pyplot().subplots(1, len(problems), figsize=(5 * len(problems), 4), squeeze=False)
     for ax, problem in zip(axes[0], problems):
         rows = data[data.note.str.startswith(problem + " ")]
-        for method, group in rows.groupby("operator"):
-            ax.loglog(group.wall_s, group.error, "o-", label=method if method in ("fd", "fem") else f"sph {method}")
+        methods = sorted(rows.operator.unique(), key=style.colour_rank)
+        for method in methods:
+            group = rows[rows.operator == method]
+            kernel = group.kernel.iloc[0]
+            ax.loglog(group.wall_s, group.error, "-", color=style.operator_colour(method),
+                      marker=style.kernel_marker(kernel),
+                      label=method if method in style.REFERENCE_METHODS else f"sph {method}, {kernel}")
         ax.set_title(problem)
+        ax.xaxis.set_minor_formatter(_pyplot().NullFormatter())  # over a short range they overlap
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("L2 error at t_end")
         ax.legend()

@@ -14,6 +14,11 @@ Study plots (``plot:`` of a study): ``kind`` ``convergence`` (error against nx, 
 with reference slopes), ``parameter`` (error against ``x``, e.g. jitter or h_factor),
 ``time`` (time error against dt, log-log), ``heat`` (|heat drift| per run). Runs whose
 status is not ok are listed under the plot and not drawn.
+
+Every figure draws an operator in one colour and a kernel with one marker
+(``analysis.style``); in a study plot the other keys that tell series apart (ghosts,
+jitter, h_factor, ...) set the linestyle. The paper's set-up behind figures 1-5 is in
+docs/paper-notes.md.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ import pandas as pd  # noqa: E402
 
 import sph  # noqa: E402
 
-from . import references  # noqa: E402
+from . import references, style  # noqa: E402
 from .convergence import method_columns, varying  # noqa: E402
 from .studies import problem_part  # noqa: E402
 
@@ -139,6 +144,20 @@ def fig_2d_sph(run_path: str | Path, title: str) -> plt.Figure:
     return fig
 
 
+def _run_styles(runs: Sequence[sph.Result]) -> list[dict]:
+    """Colour by each run's operator, marker by its kernel; runs alike in both are told
+    apart by the fill of their markers."""
+    looks, seen = [], {}
+    for result in runs:
+        spec = result.meta.get("spec", {})
+        colour = style.operator_colour(spec.get("operator"))
+        marker = style.kernel_marker(spec.get("kernel"))
+        n = seen[colour, marker] = seen.get((colour, marker), -1) + 1
+        looks.append({"color": colour, "marker": marker,
+                      "fillstyle": style.FILLSTYLES[n % len(style.FILLSTYLES)]})
+    return looks
+
+
 def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: str) -> plt.Figure:
     """Figure 5: the exact solution at the particles of the first run; centre-line profiles."""
     runs = [sph.Result.load(p) for p in run_paths]
@@ -150,7 +169,8 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
     lo, hi = problem["domain"][1]
     centre = 0.5 * (lo + hi)
     y_line = centre
-    for result, label, style in zip(runs, labels, ("o", "s", "^", "v")):
+    looks = _run_styles(runs)
+    for result, label, look in zip(runs, labels, looks):
         y = result.x[:, 1]
         if len(y) == 0 or not np.all(np.isfinite(result.u)):
             continue
@@ -162,8 +182,8 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
         else:
             row = np.abs(y - centre) <= 0.5 * dx            # a band one spacing wide
         order = np.argsort(result.x[row, 0])
-        ax_line.plot(result.x[row, 0][order], result.u[row][order], style, ms=3,
-                     label=f"{label} (y = {nearest:.3g})")
+        ax_line.plot(result.x[row, 0][order], result.u[row][order], ls="none", ms=3,
+                     label=f"{label} (y = {nearest:.3g})", **look)
     fine = np.linspace(problem["domain"][0][0], problem["domain"][0][1], 201)
     pts = np.stack([fine, np.full_like(fine, y_line)], axis=1)
     line = references.at_particles(problem, pts, first.times[-1:], "analytic")[0]
@@ -207,6 +227,9 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
                              sharex=True, sharey=bool(plot.get("sharey", True)))
     data = frame.copy()
     data[y] = pd.to_numeric(data.get(y), errors="coerce")
+    # the colour follows the operator, the marker the kernel, the linestyle the other keys,
+    # all fixed over the whole table: every panel (and every figure) agrees
+    styles = style.SeriesStyles(data, hue)
     if kind == "heat":  # |drift|, an exact 0 drawn at the floor below machine epsilon
         data[y] = data[y].abs().clip(lower=HEAT_FLOOR)
     for ax, panel in zip(axes.flat, panels):
@@ -218,8 +241,8 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
         for key, g in groups:
             g = g.sort_values(x)
             key = key if isinstance(key, tuple) else (key,)
-            ax.plot(g[x].astype(float), g[y].clip(lower=1e-300), "o-", ms=4,
-                    label=", ".join(str(k) for k in key) or "all")
+            ax.plot(g[x].astype(float), g[y].clip(lower=1e-300), ms=4,
+                    label=", ".join(str(k) for k in key) or "all", **styles(g.iloc[0]))
         if kind in ("convergence", "time") and plot.get("slopes", [1, 2]) and not ok.empty:
             xs = np.array(sorted(ok[x].astype(float).unique()))
             if len(xs) > 1:

@@ -1,9 +1,12 @@
 """The self-contained report ``results/report.html`` (figures embedded, readable offline).
 
-Sections: the problem set-up, the assumptions the paper leaves open (SPEC section 4, with
-the values actually used read from the problems), the claims table (verdicts computed by
+Sections: the problem set-up, the assumptions the paper leaves open (written up with the
+paper's set-up, equation numbers and errata in docs/paper-notes.md; here with the values
+actually used read from the problems), the claims table (verdicts computed by
 ``analysis.claims``), the paper's figures 1-5 with captions, then every study with its
 plot, convergence table and full table (folded). Nothing is fetched from the network.
+The spec keys and run statuses the tables show are those of docs/run-spec.md; the
+workflow config that lists the studies and the outputs is docs/workflow-config.md.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ from pathlib import Path
 from typing import Mapping, Sequence
 
 import pandas as pd
+
+from .tables import SUMMARY_COLUMNS
 
 VERDICT_COLOURS = {"supported": "#d8f0d8", "partly": "#fff2c4", "refuted": "#f7d4d4",
                    "not evaluated": "#e8e8e8"}
@@ -73,7 +78,8 @@ def problems_html(problems: Mapping[str, Mapping]) -> str:
 
 
 def assumptions(problems: Mapping[str, Mapping]) -> list[str]:
-    """SPEC section 4, with the values of the problems actually used filled in."""
+    """The assumptions of docs/paper-notes.md, with the values of the problems actually
+    used filled in."""
     items = [
         "Eq. (24), u^{n+1} = u^{n-1} + dt/2 (D^n + D^{n+1}), spans two steps with the "
         "increment of one: as printed it integrates with half the diffusivity (and, as a "
@@ -153,7 +159,9 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
                + ("<li><a href='#performance'>Performance</a></li>" if performance is not None else "")
                + "</ul>")
     out.append("<h2 id='setup'>Problem set-up</h2>" + problems_html(problems))
-    out.append("<h2 id='assumptions'>Assumptions the paper leaves open (SPEC section 4)</h2><ul>"
+    out.append("<h2 id='assumptions'>Assumptions the paper leaves open</h2>"
+               "<p class='small'>Each is argued, with the paper's equations and errata, in "
+               "<code>docs/paper-notes.md</code> of this repository.</p><ul>"
                + "".join(f"<li>{esc(a)}</li>" for a in assumptions(problems)) + "</ul>")
     out.append("<h2 id='claims-sec'>Claims of the paper</h2>")
     if claims is not None and len(claims):
@@ -196,10 +204,7 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
                 out.append("<p class='small'>Not ok (recorded, not fitted): " + esc("; ".join(
                     f"{r.run_id}: {r.status} {r.message if isinstance(r.message, str) else ''}"
                     for r in bad.itertuples())) + "</p>")
-            cols = [c for c in ("run_id", "status", "n_particles", "l1", "l2", "linf", "l2_rel",
-                                "l2_rel_tmax", "l2_rel_vs_fd", "l2_rel_semi", "heat_drift",
-                                "heat_error", "dt_used", "dt_limit", "n_steps", "wall_s")
-                    if c in table]
+            cols = [c for c in SUMMARY_COLUMNS if c in table]
             out.append(f"<details><summary>table ({len(table)} runs)</summary>"
                        + table_html(table[cols]) + "</details>")
     if performance is not None:

@@ -1,4 +1,4 @@
-"""The paper's 2D plate (SPEC section 4) run in PySPH, for the "against PySPH" benchmark.
+"""The paper's 2D plate (docs/paper-notes.md) run in PySPH, for the "against PySPH" benchmark.
 
 The same discretisation as ``sph`` with ``kernel: cubic_spline, h_factor: 1.2,
 operator: gradient, ghosts: phantom, ghost_layers: 3, integrator: euler``:
@@ -59,27 +59,28 @@ def _process_age_s() -> float | None:
 
 def plate_lattice(nx: int, layers: int = 3, length: float = LENGTH):
     """(real, phantom, dx): positions (n, 2) of the real particles at the cell centres,
-    row-major with x the first index, and of the ``layers`` phantom rows beyond every side."""
+    row-major with x the first index, and of the ``layers`` phantom rows beyond every side
+    (``sph.lattice``: the same lattice as ``sph``'s particles and ghosts)."""
+    from sph.lattice import lattice_points
+
     dx = length / nx
-    i = np.arange(-layers, nx + layers)
-    ix, iy = (a.ravel() for a in np.meshgrid(i, i, indexing="ij"))
-    inside = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < nx)
-    pos = np.column_stack([(ix + 0.5) * dx, (iy + 0.5) * dx])
+    pos = lattice_points((0.0, 0.0), dx, [(-layers, nx + layers)] * 2)
+    inside = np.all((pos > 0) & (pos < length), axis=1)   # centres sit half a cell off the sides
     return pos[inside], pos[~inside], dx
 
 
 def l2_error(x: np.ndarray, u: np.ndarray, t: float, dx: float) -> dict:
-    """Volume-weighted errors against the project's exact series (``reference``, analytic):
-    l2 = sqrt(sum dx^2 (u - exact)^2)."""
+    """Volume-weighted errors against the project's exact series (``reference``, analytic),
+    by ``analysis.norms.error_norms`` with V = dx^2: l2 = sqrt(sum dx^2 (u - exact)^2),
+    linf and l2_rel."""
+    from analysis.norms import error_norms
     from reference import solve
 
     problem = {"dim": 2, "domain": [[0, LENGTH], [0, LENGTH]], "diffusivity": 1.0, "initial": 1,
                "boundary": {"default": {"type": "dirichlet", "value": 0}}}
     exact = solve(problem, x, [t], "analytic").u[0]
-    err = u - exact
-    l2 = float(np.sqrt(np.sum(dx ** 2 * err ** 2)))
-    return {"l2": l2, "linf": float(np.max(np.abs(err))),
-            "l2_rel": l2 / float(np.sqrt(np.sum(dx ** 2 * exact ** 2)))}
+    norms = error_norms(u, exact, np.full(len(u), dx ** 2))
+    return {k: norms[k] for k in ("l2", "linf", "l2_rel")}
 
 
 # PySPH generates Cython from the source of these methods and expects them at the module's
