@@ -1,0 +1,26 @@
+# A small study of your own (docs/workflow-config.md lists every key):
+#
+#   snakemake -c2 --configfile examples/my_study.yaml
+#
+# Snakemake merges this file over config/config.yaml, so the default studies are there
+# too: `only:` builds just this one (the default paper figures and claims follow their
+# studies out) and `benchmark: none` skips the benchmarks. Six runs, about 15 s on two
+# cores: results/tables/my_mode_2d.csv (a row per run), my_mode_2d_convergence.csv and
+# .md (the fitted orders: about 2 for corrected, 0.5 for gradient), results/figures/
+# my_mode_2d.png and results/report.html. They go into results/ like the default
+# study's outputs, and the report replaces the default one there.
+title: "My study: the smooth 2D mode"
+problem_catalogue: builtin     # mode_2d comes from sph/problems.yaml (python -m sph list)
+benchmark: none
+only: [my_mode_2d]
+
+studies:
+  my_mode_2d:
+    description: >-
+      Convergence of the gradient and corrected operators on the smooth mode
+      sin(pi x) sin(pi y) (u = 0 on the walls, lambda = 1, t = 0.05), cubic spline,
+      mirror ghosts, dt = auto, against the exact solution.
+    problem: mode_2d
+    fixed: {kernel: cubic_spline, h_factor: 1.2, ghosts: mirror, integrator: heun, dt: auto}
+    sweep: {nx: [10, 20, 40], operator: [gradient, corrected]}
+    plot: {kind: convergence, hue: [operator]}
