@@ -1,5 +1,7 @@
 """The solver's invariants: heat conservation, reproducibility, statuses, round trips."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -48,6 +50,9 @@ def test_save_load_round_trip(tmp_path):
         assert np.array_equal(getattr(back, name), getattr(result, name))
     assert back.status == result.status and back.meta == result.meta
     assert [p.name for p in tmp_path.iterdir()] == ["run.npz"]  # no temporary left behind
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask  # an ordinary file, not mkstemp's 0600
 
 
 def test_meta_is_complete():
