@@ -22,7 +22,7 @@ import numpy as np
 import reference
 import sph
 from analysis.norms import error_norms
-from sph.kernels import KERNELS, register_kernel
+from sph.kernels import KERNELS
 
 NAME = "lucy_quartic"
 SIGMA_EXACT = {1: 5 / 8, 2: 5 / (4 * np.pi), 3: 105 / (128 * np.pi)}
@@ -39,7 +39,7 @@ PROBLEM = {
 
 # Registering at import: a second registration of the same name is an error, and
 # KERNELS.remove(NAME) undoes it (the test does).
-@register_kernel(NAME, support=2.0)
+@KERNELS.register(NAME, support=2.0)
 def lucy_quartic(q, dim):
     """Lucy's quartic (Lucy 1977): f = (1 + 3q/2) (1 - q/2)^3 on [0, 2].
 

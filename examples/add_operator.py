@@ -22,7 +22,7 @@ from __future__ import annotations
 import reference
 import sph
 from analysis.norms import error_norms, heat
-from sph.operators import OPERATORS, Pairs, register_operator
+from sph.operators import OPERATORS, Pairs
 
 NAME = "brookshaw_eta001"
 
@@ -44,7 +44,7 @@ INSULATED = {  # no heat crosses the walls: sum V u must stay put
 
 # Registering at import: a second registration of the same name is an error, and
 # OPERATORS.remove(NAME) undoes it (the test does).
-@register_operator(NAME, conservative=True)
+@OPERATORS.register(NAME, conservative=True)
 def brookshaw_eta001(p: Pairs):
     """The gradient (Brookshaw) form with eta = 0.01 h, else the built-in ``gradient``.
 

@@ -3,7 +3,8 @@
 Each ghost g carries an affine rule u_g = scale_g * u[source_g] + offset_g, applied at
 every stage, so ghosts follow the real particles exactly and the boundary can be folded
 into the assembled operator (``sph.assembly``). The treatments are the registry
-``GHOSTS``; the rule of each side comes from its condition object (``sph.conditions``).
+``GHOSTS`` (``@GHOSTS.register(name, check=...)`` on a build function); the rule of each
+side comes from its condition object (``sph.conditions``).
 
 * ``mirror``: the image of a real particle across a side at distance d from it, with the
   condition's ``mirror_rule`` (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
@@ -30,6 +31,20 @@ from .lattice import lattice_points
 from .particles import Particles
 from .registry import Entry, Registry
 from .spec import Problem, sides_of
+
+
+@dataclass(frozen=True)
+class GhostTreatment(Entry):
+    """A registered boundary treatment: ``build(problem, particles, layers, reach, k)`` gives
+    its ghosts; ``check(problem)`` refuses, before any work, conditions it cannot hold."""
+
+    name: str
+    description: str
+    build: Callable[..., "Ghosts"] = field(repr=False)
+    check: Callable[[Problem], object] = field(repr=False)
+
+
+GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build")
 
 
 @dataclass(frozen=True)
@@ -100,27 +115,18 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
                   scale=np.zeros(len(index)), offset=value_sum / n_walls)
 
 
-@dataclass(frozen=True)
-class GhostTreatment(Entry):
-    """A registered boundary treatment: ``build(problem, particles, layers, reach, k)`` gives
-    its ghosts; ``check(problem)`` refuses, before any work, conditions it cannot hold."""
-
-    name: str
-    description: str
-    build: Callable[..., Ghosts] = field(repr=False)
-    check: Callable[[Problem], object] = field(repr=False)
+@GHOSTS.register("mirror", check=lambda problem: None)
+def mirror(problem: Problem, particles: Particles, layers: int, reach: float,
+           conductivity: np.ndarray) -> Ghosts:
+    """Images across each side with the condition's rule; corners by repeated reflection."""
+    return mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
 
 
-GHOSTS: Registry[GhostTreatment] = Registry("ghosts")
-GHOSTS.add(GhostTreatment(
-    "mirror", "images across each side with the condition's rule; corners by repeated reflection",
-    build=lambda problem, particles, layers, reach, k: mirror_ghosts(
-        problem, particles, min(layers * particles.dx, reach), k),
-    check=lambda problem: None))
-GHOSTS.add(GhostTreatment(
-    "phantom", "the paper's fixed lattice layers beyond each side, holding the wall value",
-    build=lambda problem, particles, layers, reach, k: phantom_ghosts(problem, particles, layers),
-    check=phantom_values))
+@GHOSTS.register("phantom", check=phantom_values)
+def phantom(problem: Problem, particles: Particles, layers: int, reach: float,
+            conductivity: np.ndarray) -> Ghosts:
+    """The paper's fixed lattice layers beyond each side, holding the wall value."""
+    return phantom_ghosts(problem, particles, layers)
 
 
 def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radius: float,

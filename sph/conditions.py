@@ -22,15 +22,29 @@ from dataclasses import dataclass, field
 from typing import ClassVar, Mapping
 
 from .errors import SpecError
-from .registry import Entry, Registry, first_line
+from .registry import Entry, Registry
 from .validate import choice, mapping, number, unknown_key
 
 
 @dataclass(frozen=True)
-class Condition:
-    """Base of the condition types; ``type`` is the spec name."""
+class ConditionType(Entry):
+    """A registered condition type: its spec keys and the class that implements it."""
 
-    type: ClassVar[str]
+    name: str
+    description: str
+    cls: type = field(repr=False)
+
+    def constraints(self) -> dict:
+        return {"keys": self.cls.keys, "fixes_value": self.cls.fixes_value}
+
+
+CONDITIONS: Registry[ConditionType] = Registry("boundary condition", ConditionType, "cls")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """Base of the condition types (``@CONDITIONS.register(name)`` on a subclass)."""
+
     keys: ClassVar[tuple[str, ...]]
     fixes_value: ClassVar[bool]
     reflection: ClassVar[float]  # r in u_ghost = r u_image + c (-1 antisymmetric, +1 symmetric)
@@ -58,16 +72,21 @@ class Condition:
         raise NotImplementedError
 
     @property
+    def type(self) -> str:
+        """The spec name this class is registered under."""
+        return next(e.name for e in CONDITIONS.entries() if e.cls is type(self))
+
+    @property
     def value_bound(self) -> float:
         """|u| the condition imposes on the wall (for the maximum-principle bound)."""
         return 0.0
 
 
+@CONDITIONS.register("dirichlet")
 @dataclass(frozen=True)
 class Dirichlet(Condition):
     """u = value on the side."""
 
-    type: ClassVar[str] = "dirichlet"
     keys: ClassVar[tuple[str, ...]] = ("type", "value")
     fixes_value: ClassVar[bool] = True
     reflection: ClassVar[float] = -1.0
@@ -96,11 +115,11 @@ class Dirichlet(Condition):
         return abs(self.value)
 
 
+@CONDITIONS.register("neumann")
 @dataclass(frozen=True)
 class Neumann(Condition):
     """-k du/dn = flux on the side (n the outward normal; flux 0 = insulated)."""
 
-    type: ClassVar[str] = "neumann"
     keys: ClassVar[tuple[str, ...]] = ("type", "flux")
     fixes_value: ClassVar[bool] = False
     reflection: ClassVar[float] = 1.0
@@ -122,28 +141,11 @@ class Neumann(Condition):
             side.flux(self.flux)
 
 
-@dataclass(frozen=True)
-class ConditionType(Entry):
-    """A registered condition type: its spec keys and the class that implements it."""
-
-    name: str
-    description: str
-    keys: tuple[str, ...]
-    fixes_value: bool
-    cls: type = field(repr=False, metadata={"hidden": True})
-
-
-CONDITIONS: Registry[ConditionType] = Registry("boundary condition")
-for _cls in (Dirichlet, Neumann):
-    CONDITIONS.add(ConditionType(_cls.type, first_line(_cls.__doc__), _cls.keys, _cls.fixes_value,
-                                 _cls))
-
-
 def parse_condition(key: str, spec) -> Condition:
     """The condition of one side from its spec mapping ``{type: ..., ...}``."""
     spec = mapping(key, spec)
-    entry = CONDITIONS[choice(f"{key}.type", spec.get("type"), CONDITIONS)]
+    cls = CONDITIONS[choice(f"{key}.type", spec.get("type"), CONDITIONS)].cls
     for k in spec:
-        if k not in entry.keys:
-            raise unknown_key(f"{key}.{k}", entry.keys)
-    return entry.cls.parse(key, spec)
+        if k not in cls.keys:
+            raise unknown_key(f"{key}.{k}", cls.keys)
+    return cls.parse(key, spec)

@@ -3,8 +3,9 @@
 Each integrator is a small named unit in the registry ``INTEGRATORS`` with its order, its
 matrix products per step, whether it is implicit, and the extent of its stability region
 on the negative real axis (|dt * lambda| <= limit), which sets the stability limit
-dt <= limit / rho(A) of ``sph.stability``. Its description is the first line of its
-stepper's docstring.
+dt <= limit / rho(A) of ``sph.stability``, registered by decorating its stepper class with
+``@INTEGRATORS.register(name, order=..., stages=..., real_axis_limit=...)``; the first line
+of the stepper's docstring is its description.
 """
 
 from __future__ import annotations
@@ -16,7 +17,24 @@ import numpy as np
 import scipy.sparse as sp
 from . import sparse
 from .assembly import LinearSystem
-from .registry import Entry, Registry, first_line
+from .registry import Entry, Registry
+
+
+@dataclass(frozen=True)
+class Integrator(Entry):
+    """A registered time integrator: order, matrix products per step, stability on the
+    negative real axis (stable for dt |lambda| <= limit), implicit or not."""
+
+    name: str
+    description: str
+    stepper: Callable[[LinearSystem, float], "Stepper"]
+    order: int
+    stages: int
+    real_axis_limit: float
+    implicit: bool = False
+
+
+INTEGRATORS: Registry[Integrator] = Registry("integrator", Integrator, "stepper")
 
 
 class Stepper:
@@ -45,6 +63,7 @@ class Stepper:
         return out
 
 
+@INTEGRATORS.register("euler", order=1, stages=1, real_axis_limit=2.0)
 class Euler(Stepper):
     """Forward Euler: u^{n+1} = u^n + dt D(u^n). Order 1."""
 
@@ -55,6 +74,7 @@ class Euler(Stepper):
         return new
 
 
+@INTEGRATORS.register("heun", order=2, stages=2, real_axis_limit=2.0)
 class Heun(Stepper):
     """Predictor-corrector, order 2: the paper's "velocity Verlet" (docs/paper-notes.md).
 
@@ -72,6 +92,7 @@ class Heun(Stepper):
         return new
 
 
+@INTEGRATORS.register("as_printed", order=2, stages=2, real_axis_limit=2.0)
 class AsPrinted(Stepper):
     """Eq. (24) as printed: a three-level scheme at half the diffusivity, weakly unstable.
 
@@ -94,6 +115,7 @@ class AsPrinted(Stepper):
         return new
 
 
+@INTEGRATORS.register("rk4", order=4, stages=4, real_axis_limit=2.785293563405)
 class RK4(Stepper):
     """Classical fourth-order Runge-Kutta: four stages per step."""
 
@@ -111,6 +133,7 @@ class RK4(Stepper):
         return new
 
 
+@INTEGRATORS.register("crank_nicolson", order=2, stages=2, real_axis_limit=np.inf, implicit=True)
 class CrankNicolson(Stepper):
     """Crank-Nicolson, the implicit trapezoidal rule: order 2, A-stable.
 
@@ -140,28 +163,3 @@ class CrankNicolson(Stepper):
             u[:] = self.lu.solve(u + 0.5 * self.dt * (self.rate(u, self.k1) + self.system.b))
         self.taken += 1
         return u
-
-
-@dataclass(frozen=True)
-class Integrator(Entry):
-    """A registered time integrator: order, matrix products per step, stability on the
-    negative real axis (stable for dt |lambda| <= limit), implicit or not."""
-
-    name: str
-    description: str
-    order: int
-    stages: int
-    real_axis_limit: float
-    implicit: bool
-    stepper: Callable[[LinearSystem, float], Stepper]
-
-
-INTEGRATORS: Registry[Integrator] = Registry("integrator")
-for _name, _order, _stages, _limit, _implicit, _stepper in (
-        ("euler", 1, 1, 2.0, False, Euler),
-        ("heun", 2, 2, 2.0, False, Heun),
-        ("as_printed", 2, 2, 2.0, False, AsPrinted),
-        ("rk4", 4, 4, 2.785293563405, False, RK4),
-        ("crank_nicolson", 2, 2, np.inf, True, CrankNicolson)):
-    INTEGRATORS.add(Integrator(_name, first_line(_stepper.__doc__), _order, _stages, _limit,
-                               _implicit, _stepper))

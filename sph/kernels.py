@@ -9,7 +9,7 @@ because for Mueller's kernel f'' and f'/q are singular at q = 0 while their sum 
 The normalisation is derived, never typed in:
 sigma_d = 1 / (S_d * int_0^support f(q) q**(d-1) dq), S_1 = 2, S_2 = 2 pi, S_3 = 4 pi,
 by Gauss-Legendre quadrature (``_sigma``).
-Register a new kernel by decorating its profile with ``@register_kernel(name, support)``;
+Register a new kernel by decorating its profile with ``@KERNELS.register(name, support=...)``;
 the first line of the profile's docstring is its description.
 """
 
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SpecError
-from .registry import Entry, Registry, first_line
+from .registry import Entry, Registry
 
 Profile = Callable[[np.ndarray, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
@@ -83,16 +83,7 @@ def _sigma(kernel: Kernel, dim: int) -> float:
     return 1.0 / (_SPHERE_AREA[dim] * moment)
 
 
-KERNELS: Registry[Kernel] = Registry("kernel")
-
-
-def register_kernel(name: str, support: float, knots: tuple[float, ...] = ()):
-    """Decorator: register ``profile(q, dim) -> (f, f', Laplacian)`` as kernel ``name``."""
-    def register(profile: Profile) -> Profile:
-        KERNELS.add(Kernel(name, first_line(profile.__doc__), support, profile, knots))
-        return profile
-
-    return register
+KERNELS: Registry[Kernel] = Registry("kernel", Kernel, "profile")
 
 
 def _radial_laplacian(q, df, d2f, dim: int):
@@ -112,7 +103,7 @@ def _truncated_powers(q, power: int, terms, dim: int):
     return f, df, _radial_laplacian(q, df, d2f, dim)
 
 
-@register_kernel("cubic_spline", support=2.0, knots=(1.0,))
+@KERNELS.register("cubic_spline", support=2.0, knots=(1.0,))
 def _cubic_spline(q, dim):
     """Cubic B-spline (Monaghan & Lattanzio 1985; Monaghan 1992, 2005), paper eq. (8).
 
@@ -122,7 +113,7 @@ def _cubic_spline(q, dim):
     return _truncated_powers(q, 3, ((1 / 6, 2.0), (-4 / 6, 1.0)), dim)
 
 
-@register_kernel("quintic_spline", support=3.0, knots=(1.0, 2.0))
+@KERNELS.register("quintic_spline", support=3.0, knots=(1.0, 2.0))
 def _quintic_spline(q, dim):
     """Quintic B-spline (Morris 1996; Morris, Fox & Zhu 1997).
 
@@ -132,7 +123,7 @@ def _quintic_spline(q, dim):
     return _truncated_powers(q, 5, ((1.0, 3.0), (-6.0, 2.0), (15.0, 1.0)), dim)
 
 
-@register_kernel("wendland_c2", support=2.0)
+@KERNELS.register("wendland_c2", support=2.0)
 def _wendland_c2(q, dim):
     """Wendland C2 (Wendland 1995; Dehnen & Aly 2012), positive definite for d <= 3.
 
@@ -146,7 +137,7 @@ def _wendland_c2(q, dim):
     return f, df, _radial_laplacian(q, df, d2f, dim)
 
 
-@register_kernel("wendland_c4", support=2.0)
+@KERNELS.register("wendland_c4", support=2.0)
 def _wendland_c4(q, dim):
     """Wendland C4 (Wendland 1995; Dehnen & Aly 2012), positive definite for d <= 3.
 
@@ -160,7 +151,7 @@ def _wendland_c4(q, dim):
     return f, df, _radial_laplacian(q, df, d2f, dim)
 
 
-@register_kernel("gaussian", support=3.0)
+@KERNELS.register("gaussian", support=3.0)
 def _gaussian(q, dim):
     """Gaussian (Gingold & Monaghan 1977; Monaghan 1992), truncated at q = 3.
 
@@ -173,7 +164,7 @@ def _gaussian(q, dim):
     return f, df, _radial_laplacian(q, df, (4 * q**2 - 2) * f, dim)
 
 
-@register_kernel("muller", support=1.0)
+@KERNELS.register("muller", support=1.0)
 def _muller(q, dim):
     """Viscosity kernel of Mueller, Charypar & Gross 2003 (paper eq. 9, garbled in print).
 

@@ -4,7 +4,7 @@ Every operator is a small named unit in the registry ``OPERATORS``: given the fi
 geometry its ``weights`` return the linear map du_i/dt = diag_i u_i + sum_j w_ij u_j (j over
 real and ghost particles), with V_j = m_j / rho_j the particle volume and
 lambda_i = k_i / (rho_i C_i). Particles do not move, so this map is built once per run
-(``sph.assembly``). Register a new one with ``@register_operator(name, ...)``; the first
+(``sph.assembly``). Register a new one with ``@OPERATORS.register(name, ...)``; the first
 line of its docstring is its description. Equation numbers are the paper's
 (docs/paper-notes.md).
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from .errors import SpecError
 from .kernels import Kernel
-from .registry import Entry, Registry, first_line
+from .registry import Entry, Registry
 
 
 @dataclass(frozen=True)
@@ -53,20 +53,11 @@ class Operator(Entry):
     name: str
     description: str
     weights: Weights
-    constant_conductivity: bool  # discretises k Laplacian(u): needs a constant k
-    conservative: bool  # antisymmetric pair fluxes: heat conserved exactly (uniform material)
+    constant_conductivity: bool = False  # discretises k Laplacian(u): needs a constant k
+    conservative: bool = False  # antisymmetric pair fluxes: heat conserved (uniform material)
 
 
-OPERATORS: Registry[Operator] = Registry("operator")
-
-
-def register_operator(name: str, *, constant_conductivity: bool = False, conservative: bool = False):
-    """Decorator: register ``weights(pairs) -> (w, diag)`` as operator ``name``."""
-    def add(func: Weights) -> Weights:
-        OPERATORS.add(Operator(name, first_line(func.__doc__), func, constant_conductivity,
-                               conservative))
-        return func
-    return add
+OPERATORS: Registry[Operator] = Registry("operator", Operator, "weights")
 
 
 def _lam(p: Pairs) -> np.ndarray:
@@ -74,7 +65,7 @@ def _lam(p: Pairs) -> np.ndarray:
     return p.conductivity[:n] / (p.density[:n] * p.heat_capacity[:n])
 
 
-@register_operator("laplace_naive", constant_conductivity=True)
+@OPERATORS.register("laplace_naive", constant_conductivity=True)
 def laplace_naive(p: Pairs):
     """Kernel Laplacian applied to u_j itself, eq. (20)/(26): inconsistent, loses heat.
 
@@ -85,7 +76,7 @@ def laplace_naive(p: Pairs):
     return w, lam * p.volume[: p.n_real] * self_term
 
 
-@register_operator("laplace", constant_conductivity=True, conservative=True)
+@OPERATORS.register("laplace", constant_conductivity=True, conservative=True)
 def laplace(p: Pairs):
     """Kernel Laplacian applied to differences u_j - u_i, eq. (22)/(28).
 
@@ -97,7 +88,7 @@ def laplace(p: Pairs):
     return w, -p.per_row(w)
 
 
-@register_operator("gradient", conservative=True)
+@OPERATORS.register("gradient", conservative=True)
 def gradient(p: Pairs):
     """First kernel derivative over r, eq. (30) read as Brookshaw / Cleary & Monaghan.
 
@@ -129,7 +120,7 @@ def _sym_components(dim: int) -> list[tuple[int, int]]:
     return [(a, b) for a in range(dim) for b in range(a, dim)]
 
 
-@register_operator("corrected")
+@OPERATORS.register("corrected")
 def corrected(p: Pairs):
     """Consistent Laplacian, exact for quadratic fields on any particle set (second order).
 

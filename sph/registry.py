@@ -1,11 +1,18 @@
 """Registries of named methods: kernels, operators, integrators, ghost treatments and
 boundary conditions, all kept the same way.
 
-An entry is a frozen dataclass with ``name``, ``description`` and the facts a user or a
-caller needs before choosing it (its constraints: support, constant conductivity only,
-implicit, order, ...), listed by ``constraints()``. ``python -m sph list`` prints every
-registry from these entries, the spec checks names against them and the tests
-parametrise over them, so registering a new entry is the only edit a new method needs.
+An entry is a frozen dataclass with ``name``, ``description``, the implementation and the
+facts a user or a caller needs before choosing it (its constraints: support, constant
+conductivity only, implicit, order, ...), listed by ``constraints()``. Every registry is
+filled the same way, by decorating the implementation::
+
+    @OPERATORS.register("gradient", conservative=True)
+    def gradient(pairs): ...
+
+which records ``Operator(name="gradient", description=<first docstring line>,
+weights=gradient, conservative=True)``. ``python -m sph list`` prints every registry from
+its entries, the spec checks names against them and the tests parametrise over them, so
+registering a new entry is the only edit a new method needs.
 """
 
 from __future__ import annotations
@@ -44,11 +51,21 @@ class Entry:
 
 
 class Registry(Generic[T]):
-    """Entries by name, in registration order; ``kind`` names the spec key they answer."""
+    """Entries of type ``entry`` by name, in registration order; ``kind`` names the spec key
+    they answer and ``implementation`` the entry field that holds the decorated object."""
 
-    def __init__(self, kind: str):
-        self.kind = kind
+    def __init__(self, kind: str, entry: type, implementation: str):
+        self.kind, self.entry, self.implementation = kind, entry, implementation
         self._entries: dict[str, T] = {}
+
+    def register(self, name: str, **constraints):
+        """Decorator: register the decorated object as entry ``name`` with ``constraints``;
+        its docstring's first line is the description."""
+        def add(obj):
+            self.add(self.entry(name=name, description=first_line(obj.__doc__),
+                                **{self.implementation: obj}, **constraints))
+            return obj
+        return add
 
     def add(self, entry: T) -> T:
         name = entry.name
