@@ -8,6 +8,7 @@
 # The config is checked against config/schema.yaml (defaults filled in) and then by
 # analysis.config.make_plan (problem names, run-spec keys, every spec parses) before any
 # job runs. Rules live in rules/*.smk; the code they run lives in the analysis package.
+import os
 import sys
 
 from snakemake.utils import min_version, validate
@@ -16,10 +17,22 @@ min_version("8.0")
 sys.path.insert(0, workflow.basedir)  # the project's packages, installed or not
 
 
-configfile: "config/config.yaml"
+# The default config: config/config.yaml of the working directory if it has one, else the
+# project's. A config given with --configfile is merged over it (its outputs: results/<name>).
+DEFAULT_CONFIG = (
+    "config/config.yaml"
+    if os.path.exists("config/config.yaml")
+    else os.path.join(workflow.basedir, "config", "config.yaml")
+)
 
 
-validate(config, "config/schema.yaml")
+configfile: DEFAULT_CONFIG
+
+
+from analysis.config import schema_errors  # noqa: E402 (after sys.path)
+
+if not schema_errors(config):  # else rules/common.smk reports every mistake, a line each
+    validate(config, "config/schema.yaml")  # fills in the schema's defaults
 
 
 include: "rules/common.smk"

@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Mapping
 
 
+import yaml
+
 import reference
 import sph
 from sph import catalogue
@@ -28,6 +30,7 @@ from sph.validate import did_you_mean
 
 from .claims import CLAIMS, config_key
 from .studies import Run, StudyError, coerce, expand
+from .tables import table_columns
 
 SCHEMA = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
 BUILTIN = "builtin"
@@ -49,6 +52,7 @@ class Plan:
     problems: dict
     studies: dict
     config: dict = field(default_factory=dict)  # the whole config, schema defaults filled in
+    root: str = "results"  # where this config's outputs go
     runs: dict = field(default_factory=dict)   # study -> list[Run]
     selected: list = field(default_factory=list)
     full: dict = field(default_factory=dict)   # (study, run_id) -> spec with defaults filled
@@ -73,14 +77,14 @@ class Plan:
             runs = self.find(case["study"], {**(case.get("match") or {}), key: value})
             if len(runs) != 1:
                 return None
-            found.append((f"results/runs/{case['study']}/{runs[0].run_id}.npz", runs[0].run_id))
+            found.append((f"{self.root}/runs/{case['study']}/{runs[0].run_id}.npz", runs[0].run_id))
         return tuple(found)
 
     def run_ids(self, study: str) -> list[str]:
         return [r.run_id for r in self.runs[study]]
 
-    def run_paths(self, study: str, root: str = "results/runs") -> list[str]:
-        return [f"{root}/{study}/{r.run_id}.npz" for r in self.runs[study]]
+    def run_paths(self, study: str) -> list[str]:
+        return [f"{self.root}/runs/{study}/{r.run_id}.npz" for r in self.runs[study]]
 
 
 def _spec_matches(spec: Mapping, match: Mapping) -> bool:
@@ -125,59 +129,151 @@ def load_catalogue(name: str, basedir: str | Path | None) -> dict:
     return {k: coerce(v) for k, v in problems.items()}
 
 
-def check_problems(problems: Mapping[str, Mapping]) -> None:
+def check_problems(problems: Mapping[str, Mapping]) -> list[str]:
+    """One line per problem that does not parse."""
+    errors = []
     for name, problem in problems.items():
         try:
             sph.parse_problem(problem)
         except SpecError as err:
-            raise ValueError(f"problem {name!r}: {err}") from None
+            errors.append(f"problems.{name}.{err}")
+    return errors
 
 
-def make_plan(config: Mapping, basedir: str | Path | None = None) -> Plan:
-    """Check ``config`` and expand every study into its runs (schema defaults filled in)."""
+def results_root(config: Mapping, configfiles, default_config: str | Path) -> str:
+    """Where a config's outputs go: its ``results`` key if set; else ``results`` for the
+    default config alone and ``results/<stem>`` for a config file given on the command line
+    (the last one), so that a user's studies never overwrite the default results."""
+    if config.get("results"):
+        return str(config["results"]).rstrip("/")
+    default = Path(default_config).resolve()
+    given = [Path(p) for p in configfiles or () if Path(p).resolve() != default]
+    return f"results/{given[-1].stem}" if given else "results"
+
+
+class ConfigError(ValueError):
+    """Every mistake found in a workflow config, one line each."""
+
+    def __init__(self, lines: list[str]):
+        self.lines = lines
+        super().__init__("\n".join(lines))
+
+
+def schema_errors(config: Mapping) -> list[tuple[tuple, str]]:
+    """The schema's complaints about ``config``, every one, as (path, line): each line names
+    the key (an unknown key with the nearest valid one)."""
+    import jsonschema
+
+    schema = yaml.safe_load(SCHEMA.read_text())
+    validator = jsonschema.Draft202012Validator(schema)
+    lines = []
+    for error in sorted(validator.iter_errors(json.loads(json.dumps(config, default=str))),
+                        key=lambda e: list(map(str, e.absolute_path))):
+        where = ".".join(map(str, error.absolute_path)) or "config"
+        if error.validator == "additionalProperties" and isinstance(error.instance, Mapping):
+            allowed = list(error.schema.get("properties", {}))
+            for key in error.instance:
+                if key not in allowed:
+                    lines.append((tuple(error.absolute_path),
+                                  f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}; "
+                                  f"valid: {', '.join(allowed)}"))
+        else:
+            message = error.message if len(error.message) < 160 else \
+                f"{error.message[:150]}... ({error.validator} {error.validator_value!r})"
+            lines.append((tuple(error.absolute_path), f"{where}: {message}"))
+    return lines
+
+
+def _without_schema_errors(config: Mapping, found: list[tuple[tuple, str]]) -> dict | None:
+    """``config`` less the studies the schema refused, if that leaves a valid config (so
+    that the other studies are checked in the same pass); None otherwise."""
+    bad = {path[1] for path, _line in found if len(path) > 1 and path[0] == "studies"}
+    rest = {**config, "studies": {k: v for k, v in (config.get("studies") or {}).items()
+                                  if k not in bad}}
+    rest["only"] = [s for s in rest.get("only") or [] if s not in bad] if "only" in rest else []
+    return rest if not schema_errors(rest) else None
+
+
+def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> list[str]:
+    """What is wrong with one study: reference methods, keys, every run spec, plot and
+    convergence columns."""
+    errors = []
+    for key, method in [("reference", study["reference"])] + [
+            ("also_against", extra) for extra in study["also_against"]]:
+        if method not in reference.METHODS:
+            errors.append(str(StudyError(name, key, f"unknown reference {method!r}"
+                                                    f"{did_you_mean(method, reference.METHODS)}; "
+                                                    f"valid: {', '.join(reference.METHODS)}")))
+    columns = table_columns(study)
+    plot, convergence = study["plot"], study["convergence"]
+    wanted = [(f"plot.{k}", plot.get(k)) for k in ("x", "y", "facet")]
+    wanted += [("plot.hue", h) for h in plot["hue"]]
+    wanted += [("convergence.norm", convergence["norm"])]
+    wanted += [("convergence.fit_norms", n) for n in convergence["fit_norms"]]
+    for key, column in wanted:
+        if column is not None and column not in columns:
+            errors.append(str(StudyError(name, key, f"{column!r} is not a column of the study's "
+                                                    f"table{did_you_mean(column, columns)}")))
+    try:
+        runs = expand(name, study, problems)
+    except StudyError as err:
+        return errors + [str(err)]
+    seen = set()
+    for run in runs:
+        try:
+            plan.full[(name, run.run_id)] = sph.parse_spec(run.spec).mapping
+        except SpecError as err:
+            if err.key not in seen:  # one line per key, not one per run of a sweep
+                seen.add(err.key)
+                errors.append(str(StudyError(name, err.key, f"run {run.run_id!r}: {err}")))
+    plan.runs[name] = runs
+    return errors
+
+
+def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "results") -> Plan:
+    """Check ``config`` and expand every study into its runs (schema defaults filled in);
+    ``root`` is the folder its outputs go to. Every mistake is collected and raised at
+    once as a :class:`ConfigError`, before any job runs."""
+    found = schema_errors(config)
+    errors = [line for _path, line in found]
+    if found:
+        config = _without_schema_errors(config, found)
+        if config is None:
+            raise ConfigError(errors)
     config = with_defaults(config)
-    problems = load_catalogue(config["problem_catalogue"], basedir)
+    try:
+        problems = load_catalogue(config["problem_catalogue"], basedir)
+    except (ValueError, SpecError) as err:
+        raise ConfigError([str(err)]) from None
     for name, problem in config["problems"].items():
         problems[str(name)] = coerce(dict(problem))
+    claim_names = [config_key(cid) for cid in CLAIMS]
     for name in config["claims"]:
-        if name not in {config_key(cid) for cid in CLAIMS}:
-            raise ValueError(f"claims.{name}: unknown claim{did_you_mean(name, map(config_key, CLAIMS))}; "
-                             f"valid: {', '.join(map(config_key, CLAIMS))}")
+        if name not in claim_names:
+            errors.append(f"claims.{name}: unknown claim{did_you_mean(name, claim_names)}; "
+                          f"valid: {', '.join(claim_names)}")
     studies = dict(config["studies"])
-    used = {s.get("problem") for s in studies.values()}
-    check_problems({k: v for k, v in problems.items() if k in used})
-    plan = Plan(problems=problems, studies=studies, config=config)
+    used = {s["problem"] for s in studies.values()}
+    errors += check_problems({k: v for k, v in problems.items() if k in used})
+    plan = Plan(problems=problems, studies=studies, config=config, root=root)
     for name, study in studies.items():
-        if not isinstance(study, Mapping):
-            raise StudyError(name, "", "must be a mapping")
-        for key, method in [("reference", study["reference"])] + [
-                ("also_against", extra) for extra in study["also_against"]]:
-            if method not in reference.METHODS:
-                raise StudyError(name, key, f"unknown reference {method!r}"
-                                            f"{did_you_mean(method, reference.METHODS)}; "
-                                            f"valid: {', '.join(reference.METHODS)}")
-        runs = expand(name, study, problems)
-        for run in runs:
-            try:
-                plan.full[(name, run.run_id)] = sph.parse_spec(run.spec).mapping
-            except SpecError as err:
-                raise StudyError(name, err.key, f"run {run.run_id!r}: {err}") from None
-        plan.runs[name] = runs
-    only = config["only"]
-    for name in only:
+        errors += _study_errors(name, study, problems, plan)
+    for name in config["only"]:
         if name not in studies:
-            raise StudyError(name, "only", f"is not a study; studies: {', '.join(studies)}")
-    plan.selected = list(only) if only else list(studies)
+            errors.append(f"only: {name!r} is not a study{did_you_mean(name, studies)}; "
+                          f"studies: {', '.join(studies)}")
+    plan.selected = list(config["only"]) or list(studies)
     for fig, entry in config["paper_figures"].items():
-        _check_reference_to_run(plan, f"paper_figures.{fig}", entry)
+        errors += _reference_to_run_errors(plan, f"paper_figures.{fig}", entry)
+    if errors:
+        raise ConfigError(errors)
     return plan
 
 
-def _check_reference_to_run(plan: Plan, where: str, entry: Mapping) -> None:
-    study = entry.get("study")
+def _reference_to_run_errors(plan: Plan, where: str, entry: Mapping) -> list[str]:
+    study = entry["study"]
     if study not in plan.runs:
-        raise ValueError(f"{where}: unknown study {study!r}; studies: {', '.join(plan.runs)}")
-    run_id = entry.get("run")
-    if run_id is not None and run_id not in plan.run_ids(study):
-        raise ValueError(f"{where}: study {study!r} has no run {run_id!r}; "
-                         f"runs: {', '.join(plan.run_ids(study))}")
+        return [f"{where}.study: unknown study {study!r}{did_you_mean(study, plan.runs)}"]
+    ids = plan.run_ids(study)
+    return [f"{where}.runs: study {study!r} has no run {run_id!r}{did_you_mean(run_id, ids)}"
+            for run_id in entry["runs"] if run_id not in ids]

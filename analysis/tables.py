@@ -26,7 +26,7 @@ import sph
 
 from . import references
 from .norms import NORMS, heat, norms_over_time
-from .studies import problem_part
+from .studies import SPEC_KEYS, problem_part
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +49,14 @@ def is_result(column: str) -> bool:
 
 def norm_columns(suffix: str = "") -> list[str]:
     return [f"{n}{suffix}" for n in NORMS] + [f"{n}_tmax{suffix}" for n in NORMS]
+
+
+def table_columns(study: Mapping) -> list[str]:
+    """Every column the table of ``study`` (schema defaults filled in) will have."""
+    suffixes = [""] + [f"_vs_{m}" for m in study["also_against"]]
+    suffixes += ["_semi"] if study["semidiscrete"] else []
+    norms = [c for suffix in suffixes for c in norm_columns(suffix)]
+    return LEAD_COLUMNS + norms + ["heat_drift", "heat_error"] + META_COLUMNS + list(SPEC_KEYS)
 
 
 def _cell(value):

@@ -13,6 +13,13 @@ properties:
   title:
     type: string
     default: "SPH diffusion operator study: reproduction of Nait El Kaid & Mangoub"
+  results:
+    description: >-
+      the folder of this config's outputs (runs, tables, figures, report); "" means
+      results/ for the default config and results/<name>/ for a config file given with
+      --configfile (<name> its file name without .yaml)
+    type: string
+    default: ""
   problem_catalogue:
     description: >-
       named problems: builtin (the catalogue shipped in sph/problems.yaml), "" for none, or

@@ -5,10 +5,10 @@
 # Snakemake merges this file over config/config.yaml, so the default studies are there
 # too: `only:` builds just this one (the default paper figures and claims follow their
 # studies out) and `benchmark: none` skips the benchmarks. Six runs, about 15 s on two
-# cores: results/tables/my_mode_2d.csv (a row per run), my_mode_2d_convergence.csv and
-# .md (the fitted orders: about 2 for corrected, 0.5 for gradient), results/figures/
-# my_mode_2d.png and results/report.html. They go into results/ like the default
-# study's outputs, and the report replaces the default one there.
+# cores, all under results/my_study/ (a config given with --configfile has its own
+# outputs; the default results/ is left alone): tables/my_mode_2d.csv (a row per run),
+# my_mode_2d_convergence.csv and .md (the fitted orders: about 2 for corrected, 0.5 for
+# gradient), figures/my_mode_2d.png and report.html.
 title: "My study: the smooth 2D mode"
 problem_catalogue: builtin     # mode_2d comes from sph/problems.yaml (python -m sph list)
 benchmark: none

@@ -12,21 +12,23 @@ import sph
 from sph.errors import SpecError
 
 from analysis.claims import CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
-from analysis.config import make_plan
+from analysis.config import ConfigError, make_plan, results_root
 
 try:
-    PLAN = make_plan(config, workflow.basedir)
-except ValueError as err:  # StudyError, SpecError, bad catalogue: stop before any job
-    raise WorkflowError(f"invalid workflow config: {err}") from None
+    PLAN = make_plan(config, workflow.basedir,
+                     results_root(config, workflow.overwrite_configfiles, DEFAULT_CONFIG))
+except ConfigError as err:  # every mistake, a line each, before any job
+    raise WorkflowError("invalid workflow config:\n  " + "\n  ".join(err.lines)) from None
 
+OUT = PLAN.root  # results/ for the default config, results/<name>/ for another one
 STUDIES = list(PLAN.runs)
 SELECTED = PLAN.selected
 PAPER_FIGURES = {
     name: entry for name, entry in config["paper_figures"].items() if entry["study"] in SELECTED
 }
 CLAIMS = config["claims"]
-BENCH_OUTPUTS = ["results/tables/bench.csv", "results/figures/bench_scaling.png",
-                 "results/figures/bench_work_precision.png"]
+BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
+                 f"{OUT}/figures/bench_work_precision.png"]
 RESOURCES = config["resources"]
 
 
@@ -102,7 +104,7 @@ def run_group(wildcards):
 
 def paper_figure_inputs(wildcards):
     entry = config["paper_figures"][wildcards.fig]
-    return [f"results/runs/{entry['study']}/{run_id}.npz" for run_id in entry["runs"]]
+    return [f"{OUT}/runs/{entry['study']}/{run_id}.npz" for run_id in entry["runs"]]
 
 
 def _claim_cases():
@@ -116,7 +118,7 @@ def _claim_cases():
 
 def claim_tables(wildcards):
     studies = sorted({case["study"] for _cid, case in _claim_cases()})
-    return [f"results/tables/{s}.csv" for s in studies]
+    return [f"{OUT}/tables/{s}.csv" for s in studies]
 
 
 def claim_pairs():
@@ -140,19 +142,19 @@ def report_problems():
 
 
 def study_targets(study):
-    targets = [f"results/tables/{study}.csv", f"results/tables/{study}_convergence.csv",
-               f"results/tables/{study}_convergence.md"]
+    targets = [f"{OUT}/tables/{study}.csv", f"{OUT}/tables/{study}_convergence.csv",
+               f"{OUT}/tables/{study}_convergence.md"]
     if PLAN.studies[study]["plot"]["kind"] != "none":
-        targets += [f"results/figures/{study}.png", f"results/figures/{study}.svg"]
+        targets += [f"{OUT}/figures/{study}.png", f"{OUT}/figures/{study}.svg"]
     return targets
 
 
 def all_targets():
     targets = [t for s in SELECTED for t in study_targets(s)]
-    targets += [f"results/figures/{f}.{ext}" for f in PAPER_FIGURES for ext in ("png", "svg")]
+    targets += [f"{OUT}/figures/{f}.{ext}" for f in PAPER_FIGURES for ext in ("png", "svg")]
     if any(True for _ in _claim_cases()):
-        targets += ["results/tables/claims.csv", "results/tables/claims.md"]
+        targets += [f"{OUT}/tables/claims.csv", f"{OUT}/tables/claims.md"]
     if config["benchmark"] != "none":
         targets += BENCH_OUTPUTS
-    targets.append("results/report.html")
+    targets.append(f"{OUT}/report.html")
     return targets

@@ -3,17 +3,17 @@
 
 rule study_plot:
     input:
-        "results/tables/{study}.csv",
+        f"{OUT}/tables/{{study}}.csv",
     output:
         png=report(
-            "results/figures/{study}.png",
+            f"{OUT}/figures/{{study}}.png",
             caption="../analysis/captions/study_plot.rst",
             category="Study plots",
             labels={"study": "{study}"},
         ),
-        svg="results/figures/{study}.svg",
+        svg=f"{OUT}/figures/{{study}}.svg",
     log:
-        "results/logs/figures/{study}.log",
+        f"{OUT}/logs/figures/{{study}}.log",
     params:
         plot=lambda wildcards: PLAN.studies[wildcards.study]["plot"],
         description=lambda wildcards: PLAN.studies[wildcards.study]["description"],
@@ -32,14 +32,14 @@ rule paper_figure:
         paper_figure_inputs,
     output:
         png=report(
-            "results/figures/{fig}.png",
+            f"{OUT}/figures/{{fig}}.png",
             caption="../analysis/captions/paper_figure.rst",
             category="Paper figures",
             labels={"figure": "{fig}"},
         ),
-        svg="results/figures/{fig}.svg",
+        svg=f"{OUT}/figures/{{fig}}.svg",
     log:
-        "results/logs/figures/{fig}.log",
+        f"{OUT}/logs/figures/{{fig}}.log",
     params:
         entry=lambda wildcards: config["paper_figures"][wildcards.fig],
     threads: 1

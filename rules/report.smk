@@ -4,20 +4,20 @@
 
 rule report:
     input:
-        tables=[f"results/tables/{s}.csv" for s in SELECTED],
-        convergence=[f"results/tables/{s}_convergence.csv" for s in SELECTED],
+        tables=[f"{OUT}/tables/{s}.csv" for s in SELECTED],
+        convergence=[f"{OUT}/tables/{s}_convergence.csv" for s in SELECTED],
         plots=[
-            f"results/figures/{s}.png"
+            f"{OUT}/figures/{s}.png"
             for s in SELECTED
             if PLAN.studies[s]["plot"]["kind"] != "none"
         ],
-        paper_figures=[f"results/figures/{f}.png" for f in PAPER_FIGURES],
-        claims=["results/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
+        paper_figures=[f"{OUT}/figures/{f}.png" for f in PAPER_FIGURES],
+        claims=[f"{OUT}/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
         bench=BENCH_OUTPUTS if config["benchmark"] != "none" else [],
     output:
-        "results/report.html",
+        f"{OUT}/report.html",
     log:
-        "results/logs/report.log",
+        f"{OUT}/logs/report.log",
     params:
         title=config["title"],
         studies={s: PLAN.studies[s] for s in SELECTED},
@@ -39,13 +39,13 @@ rule report:
 # figures are wall-clock times.
 rule bench:
     output:
-        table="results/tables/bench.csv",
-        scaling=report("results/figures/bench_scaling.png", caption="../analysis/captions/bench.rst",
+        table=f"{OUT}/tables/bench.csv",
+        scaling=report(f"{OUT}/figures/bench_scaling.png", caption="../analysis/captions/bench.rst",
                        category="Performance"),
-        work_precision=report("results/figures/bench_work_precision.png",
+        work_precision=report(f"{OUT}/figures/bench_work_precision.png",
                               caption="../analysis/captions/bench.rst", category="Performance"),
     log:
-        "results/logs/bench.log",
+        f"{OUT}/logs/bench.log",
     params:
         quick=["--quick"] if config["benchmark"] != "full" else [],
     threads: 2  # it times 1 and 2 threads: nothing else may run beside it

@@ -4,9 +4,9 @@
 
 rule run_sph:
     output:
-        "results/runs/{study}/{run_id}.npz",
+        f"{OUT}/runs/{{study}}/{{run_id}}.npz",
     log:
-        "results/logs/runs/{study}/{run_id}.log",
+        f"{OUT}/logs/runs/{{study}}/{{run_id}}.log",
     params:
         spec=run_spec,
     group:

@@ -6,14 +6,14 @@ rule study_table:
         run_files,
     output:
         report(
-            "results/tables/{study}.csv",
+            f"{OUT}/tables/{{study}}.csv",
             caption="../analysis/captions/study_table.rst",
             category="Tables",
             subcategory="{study}",
             labels={"study": "{study}", "table": "runs"},
         ),
     log:
-        "results/logs/tables/{study}.log",
+        f"{OUT}/logs/tables/{{study}}.log",
     params:
         settings=study_settings,
         cache="results/reference",
@@ -29,18 +29,18 @@ rule study_table:
 
 rule convergence:
     input:
-        "results/tables/{study}.csv",
+        f"{OUT}/tables/{{study}}.csv",
     output:
         csv=report(
-            "results/tables/{study}_convergence.csv",
+            f"{OUT}/tables/{{study}}_convergence.csv",
             caption="../analysis/captions/convergence.rst",
             category="Tables",
             subcategory="{study}",
             labels={"study": "{study}", "table": "convergence"},
         ),
-        md="results/tables/{study}_convergence.md",
+        md=f"{OUT}/tables/{{study}}_convergence.md",
     log:
-        "results/logs/tables/{study}_convergence.log",
+        f"{OUT}/logs/tables/{{study}}_convergence.log",
     params:
         convergence=lambda wildcards: PLAN.studies[wildcards.study]["convergence"],
     threads: 1
@@ -59,14 +59,14 @@ rule claims:
         runs=claim_pair_runs,
     output:
         csv=report(
-            "results/tables/claims.csv",
+            f"{OUT}/tables/claims.csv",
             caption="../analysis/captions/claims.rst",
             category="Claims",
             labels={"table": "claims"},
         ),
-        md="results/tables/claims.md",
+        md=f"{OUT}/tables/claims.md",
     log:
-        "results/logs/claims.log",
+        f"{OUT}/logs/claims.log",
     params:
         settings=CLAIMS,
         pairs=claim_pairs(),

@@ -149,7 +149,8 @@ def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
 def snakemake(workdir: Path, *args, timeout=300) -> subprocess.CompletedProcess:
     """Snakemake on the project's Snakefile in ``workdir`` (as tests/test_workflow.py does)."""
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    proc = subprocess.run([SNAKEMAKE, "-s", str(ROOT / "Snakefile"), "-d", str(workdir), *args],
+    proc = subprocess.run([SNAKEMAKE, "-s", str(ROOT / "Snakefile"), "-d", str(workdir),
+                           "--workflow-profile", "none", *args],
                           capture_output=True, text=True, timeout=timeout, env=env, check=False)
     assert proc.returncode == 0, (f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n"
                                   f"{proc.stderr[-5000:]}")
@@ -163,7 +164,8 @@ def test_my_study_builds_its_convergence_table(tmp_path):
     shutil.copy(ROOT / "config" / "config.yaml", tmp_path / "config" / "config.yaml")
     snakemake(tmp_path, "-c2", "-q", "--configfile", str(EXAMPLES / "my_study.yaml"))
 
-    results = tmp_path / "results"
+    assert not (tmp_path / "results" / "report.html").exists()  # the default results untouched
+    results = tmp_path / "results" / "my_study"  # a --configfile's own outputs
     runs = sorted(p.stem for p in (results / "runs").rglob("*.npz"))
     assert runs == [f"nx={nx}_operator={op}" for nx in (10, 20, 40)
                     for op in ("corrected", "gradient")]  # only my study, nothing default

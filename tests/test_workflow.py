@@ -25,7 +25,9 @@ pytestmark = pytest.mark.skipif(not (ROOT / "reference" / "__init__.py").exists(
 
 def snakemake(workdir: Path, *args, check=True, timeout=600) -> subprocess.CompletedProcess:
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    proc = subprocess.run([SNAKEMAKE, "-s", str(SNAKEFILE), "-d", str(workdir), *args],
+    # the plain logger (no profiles/default): these tests read its job counts
+    proc = subprocess.run([SNAKEMAKE, "-s", str(SNAKEFILE), "-d", str(workdir),
+                           "--workflow-profile", "none", *args],
                           capture_output=True, text=True, timeout=timeout, env=env)
     if check and proc.returncode != 0:
         raise AssertionError(f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n"
@@ -161,11 +163,12 @@ def test_a_user_configfile_adds_a_study_that_builds_alone(tmp_path):
                                   "sweep": {"nx": [10, 20], "h_factor": [1.2, 1.5]}}}}
     (work / "mine.yaml").write_text(yaml.safe_dump(extra, sort_keys=False))  # sweep order = id order
     # --configfile takes several files: the target goes before it
-    proc = snakemake(work, "-n", "results/tables/mine_convergence.md",
+    proc = snakemake(work, "-n", "results/mine/tables/mine_convergence.md",
                      "--configfile", str(work / "mine.yaml"))
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
     assert jobs.get("run_sph") == "4" and jobs.get("convergence") == "1"
-    assert "results/runs/mine/nx=10_h_factor=1.2.npz" in proc.stdout + proc.stderr
+    # a user's config has its own outputs: the default results are left alone
+    assert "results/mine/runs/mine/nx=10_h_factor=1.2.npz" in proc.stdout + proc.stderr
     (work / "only.yaml").write_text(yaml.safe_dump({**extra, "only": ["mine"]}))
     proc = snakemake(work, "-n", "--configfile", str(work / "only.yaml"))
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
