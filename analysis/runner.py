@@ -1,12 +1,11 @@
 """One SPH run of a study: ``sph.run(spec)`` saved to ``results/runs/<study>/<run_id>.npz``.
 
-A run whose status is not ``ok`` (``dt_above_limit``, ``diverged``, ``operator_unstable``) is
-a result and is saved like any other. A numerical failure inside the solver (for example
-a singular correction matrix when a kernel support holds too few neighbours) is also a
-result: it is saved with status ``failed`` and the error text in ``meta.message``, so one
-bad corner of a sweep does not stop the study. A spec that does not parse is a
-configuration error and is raised; one that parses but that the solver refuses for its
-particles (non-positive material there, too few neighbours for ``corrected``) is failed.
+A run whose status is not ``ok`` (``dt_above_limit``, ``diverged``, ``operator_unstable``,
+``failed``: the solver refused its particles, e.g. too few neighbours for ``corrected``)
+is a result and is saved like any other. A run ``sph.run`` refuses for its size (memory,
+``max_steps``) or a numerical error inside the solver is saved with status ``failed`` too,
+with the error text in ``meta.message``, so one bad corner of a sweep does not stop the
+study. A spec that does not parse is a configuration error and is raised.
 """
 
 from __future__ import annotations
@@ -21,33 +20,22 @@ import numpy as np
 
 import sph
 from sph.errors import SpecError
+from sph.solver import failed
 
 log = logging.getLogger(__name__)
-FAILED = "failed"
-
-
-def failed_result(spec: dict, error: BaseException, wall_s: float) -> sph.Result:
-    """An empty Result that records a solver failure."""
-    parsed = sph.parse_spec(spec)
-    dim = parsed.problem.dim
-    empty = np.zeros((0, dim))
-    message = f"{type(error).__name__}: {error}"
-    meta = {"spec": parsed.mapping, "message": message, "wall_s": wall_s, "n_particles": 0,
-            "traceback": traceback.format_exc(limit=5)}
-    return sph.Result(x=empty, u=np.zeros(0), volume=np.zeros(0), times=np.zeros(0),
-                      snapshots=np.zeros((0, 0)), status=FAILED, meta=meta)
 
 
 def run_one(spec: dict, output: str | Path, study: str = "", run_id: str = "") -> sph.Result:
     """Run ``spec`` and save the Result to ``output``; returns it."""
     started = time.perf_counter()
-    sph.parse_spec(spec)  # a configuration error: raised
+    parsed = sph.parse_spec(spec)  # a configuration error: raised
     try:
-        result = sph.run(spec)
+        result = sph.run(parsed)
     except (SpecError, ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeError,
             MemoryError) as err:
         log.error("run %s/%s failed: %s", study, run_id, err)
-        result = failed_result(spec, err, time.perf_counter() - started)
+        result = failed(parsed, err, started)
+        result.meta["traceback"] = traceback.format_exc(limit=5)
     result.meta["study"], result.meta["run_id"] = study, run_id
     result.save(output)
     log.info("%s/%s: status %s, %s particles, %s steps, dt %s, %.2f s%s", study, run_id,

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import warnings
 from importlib.metadata import entry_points
 from pathlib import Path
 
@@ -45,10 +46,10 @@ spec.yaml (every key: docs/run-spec.md):
 def load_spec(path: str, overrides: list[str]) -> dict:
     """Read a YAML/JSON spec, or take a problem of the catalogue by name, and apply
     ``key=value`` overrides (values parsed as YAML)."""
-    if not Path(path).exists() and path in catalogue.load():
-        spec = catalogue.problem(path)
-    else:
+    if Path(path).exists() or Path(path).suffix in (".yaml", ".yml", ".json"):
         spec = _read(path)
+    else:  # a name of the problem catalogue (did you mean, if it is none)
+        spec = catalogue.problem(path)
     for item in overrides:
         key, sep, value = item.partition("=")
         if not sep:
@@ -57,7 +58,7 @@ def load_spec(path: str, overrides: list[str]) -> dict:
             parsed = yaml.safe_load(value)
         except yaml.YAMLError:
             raise SpecError(key, f"cannot parse value {value!r}") from None
-        spec = set_key(spec, key.strip(), parsed)
+        spec = set_key(spec, key.strip(), parsed, remove=parsed is None)  # key=null removes it
     return spec
 
 
@@ -74,13 +75,15 @@ def _read(path: str) -> dict:
 
 
 def summary(result) -> str:
+    """The run's status (with its message, once), sizes, step and error lines."""
     m = result.meta
-    lines = [
-        f"status      {result.status}" + (f"  ({m['message']})" if m["message"] else ""),
-        f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  neighbour pairs {m['n_pairs']}",
-        f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  steps {m['steps']}",
-        f"wall time   {m['wall_s']:.3f} s",
-    ]
+    lines = [f"status      {result.status}" + (f"  ({m['message']})" if m["message"] else "")]
+    if result.status != "failed":
+        lines += [
+            f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  neighbour pairs {m['n_pairs']}",
+            f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  steps {m['steps']}",
+        ]
+    lines.append(f"wall time   {m['wall_s']:.3f} s")
     for plugin in entry_points(group=SUMMARY_GROUP):
         lines.extend(plugin.load()(result))
     return "\n".join(lines)
@@ -90,11 +93,16 @@ def cmd_run(args) -> int:
     from .solver import run
 
     spec = load_spec(args.spec, args.set)
-    result = run(spec, progress=None if not args.quiet else False)
-    if args.output:
-        result.save(args.output)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = run(spec, progress=None if not args.quiet else False)
+        if args.output:
+            result.save(args.output)
+        text = summary(result)
     if not args.quiet:
-        print(summary(result))
+        for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):
+            print(f"warning: {message}", file=sys.stderr)  # one line each, no source path
+        print(text)
     return 0 if result.ok else 1
 
 
@@ -136,7 +144,8 @@ def parser() -> argparse.ArgumentParser:
     run.add_argument("spec", help="YAML or JSON run spec, or a problem name of `list`")
     run.add_argument("-o", "--output", help="write the Result to this .npz")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a spec key (dotted for nested, e.g. boundary.default.value=1)")
+                     help="override a spec key (dotted for nested, e.g. boundary.default.value=1); "
+                          "key=null removes it")
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
     lst = sub.add_parser("list", help="kernels, operators, integrators, boundaries, problems")

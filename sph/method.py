@@ -36,6 +36,7 @@ class Method:
     steps: int | None
     jitter: float
     seed: int
+    max_steps: int  # a run needing more steps is refused before any work
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,7 @@ def _method(values: Mapping) -> Method:
         steps=steps,
         jitter=number("jitter", values["jitter"], nonnegative=True),
         seed=integer("seed", values["seed"], minimum=0),
+        max_steps=integer("max_steps", values["max_steps"], minimum=1),
     )
 
 

@@ -10,13 +10,19 @@ import numpy as np
 
 from .atomic import atomic_write
 
-STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable")
+STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable", "failed")
 
 
 @dataclass
 class Result:
-    """Real-particle positions ``x`` (N, dim), final ``u`` (N,), ``volume`` (N,) = m / rho,
-    snapshot ``times`` and ``snapshots`` (n_times, N), ``status`` and ``meta``."""
+    """The outcome of ``sph.run``.
+
+    ``x`` (N, dim) particle positions; ``u`` (N,) the field at the final time; ``volume``
+    (N,) = m / rho; ``times`` the stored times (each of the spec's ``output_times`` and the
+    final time, so t = 0 only when ``output_times`` lists 0) and ``snapshots``
+    (len(times), N) the field at each; ``status`` (docs/run-spec.md, "Statuses"); ``meta``:
+    the spec with its defaults, dt, steps, counts, versions, wall time and ``message``.
+    """
 
     x: np.ndarray
     u: np.ndarray
@@ -36,6 +42,35 @@ class Result:
             fh, x=self.x, u=self.u, volume=self.volume, times=self.times,
             snapshots=self.snapshots, status=np.array(self.status),
             meta=np.array(json.dumps(self.meta, sort_keys=True))))
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The per-particle fields by name: x, y, z (as many as dim), volume, then u at each
+        stored time (``u@t=<time>``)."""
+        out = {axis: self.x[:, a] for a, axis in enumerate("xyz"[: self.x.shape[1]])}
+        out["volume"] = self.volume
+        out.update({f"u@t={t:.6g}": self.snapshots[k] for k, t in enumerate(self.times)})
+        return out
+
+    def to_csv(self, path) -> Path:
+        """Write :meth:`columns` as CSV, a row per particle."""
+        columns = self.columns()
+        table = np.column_stack(list(columns.values())) if columns else np.zeros((0, 0))
+        return atomic_write(path, lambda fh: np.savetxt(
+            fh, table, delimiter=",", header=",".join(columns), comments="", fmt="%.17g"))
+
+    def to_vtk(self, path) -> Path:
+        """Write the particles as a VTK point cloud (meshio; ``.vtu`` or ``.vtk``) with
+        ``volume`` and ``u@t=...`` as point data, for ParaView."""
+        import meshio
+
+        points = np.zeros((len(self.x), 3))
+        points[:, : self.x.shape[1]] = self.x
+        data = {k: v for k, v in self.columns().items() if k not in ("x", "y", "z")}
+        mesh = meshio.Mesh(points, [("vertex", np.arange(len(points))[:, None])], point_data=data)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        mesh.write(path)
+        return path
 
     @classmethod
     def load(cls, path) -> "Result":

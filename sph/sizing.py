@@ -15,6 +15,10 @@ On the cell-centred lattice everything but the time loop has a closed form:
 * memory: the peak of a run, measured at 200 to 310 bytes per pair (gradient,
   corrected; 2D, 3.2e6 pairs) on top of the interpreter and its libraries.
 
+Past STENCIL_LIMIT lattice offsets per particle (an enormous h_factor) the pair count is
+the volume of the support, and no step limit is estimated (``dt_limit`` is NaN): such a
+run is refused for its size by ``sph.run`` before anything is built.
+
 The workflow sizes its jobs from these numbers (threads, memory, run time).
 """
 
@@ -25,6 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .errors import SpecError
 from .kernels import KERNELS
 from .lattice import lattice_points
 from .operators import OPERATORS, Pairs
@@ -32,6 +37,7 @@ from .sparse import THREADED_MIN_NNZ
 from .method import RunSpec, parse_spec
 
 BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
+BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
 BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
 MATERIAL_SAMPLES = 9  # points per axis where the largest diffusivity is looked for
 
@@ -42,12 +48,12 @@ class Estimate:
 
     n_particles: int
     n_ghosts: int
-    n_pairs: int
+    n_pairs: int  # a float (the support's volume) beyond STENCIL_LIMIT
     dx: float
     h: float
-    dt_limit: float  # lower estimate of the explicit stability limit (inf when implicit)
+    dt_limit: float  # lower estimate of the explicit stability limit (inf implicit, NaN unknown)
     dt: float  # the step the run will take (given, or dt_safety * dt_limit)
-    steps: int
+    steps: int  # inf when t_end / dt overflows
     matrix_passes: int  # integrator stages x steps: products with A
     memory_bytes: float
 
@@ -68,12 +74,34 @@ class Estimate:
         return asdict(self)
 
 
-def _stencil(dim: int, radius_cells: float) -> np.ndarray:
-    """Integer lattice offsets v != 0 with |v| < radius_cells, (m, dim)."""
+STENCIL_LIMIT = 10**6  # lattice offsets enumerated at most; beyond, the count is a volume
+
+
+def _stencil(dim: int, radius_cells: float) -> np.ndarray | None:
+    """Integer lattice offsets v != 0 with |v| < radius_cells, (m, dim); None when there
+    would be more than STENCIL_LIMIT to enumerate."""
     reach = int(math.ceil(radius_cells))
+    if (2 * reach + 1) ** dim > STENCIL_LIMIT:
+        return None
     grid = lattice_points(np.full(dim, -0.5), 1.0, [(-reach, reach + 1)] * dim)
     r = np.sqrt((grid ** 2).sum(axis=1))
     return grid[(r < radius_cells) & (r > 0)]
+
+
+def _as_float(count: int) -> float:
+    """A count as a float, inf past floating point (an absurd nx or h_factor)."""
+    return float(count) if count < 10**300 else math.inf
+
+
+def _neighbours(dim: int, radius_cells: float) -> float:
+    """Neighbours of an interior particle: counted on the lattice, or the ball's volume."""
+    stencil = _stencil(dim, radius_cells)
+    if stencil is not None:
+        return float(len(stencil))
+    try:
+        return math.pi ** (dim / 2) / math.gamma(dim / 2 + 1) * radius_cells ** dim
+    except OverflowError:
+        return math.inf
 
 
 def _largest_diffusivity(spec: RunSpec) -> float:
@@ -102,7 +130,10 @@ def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
 
 
 def estimate(spec) -> Estimate:
-    """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``."""
+    """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``, without
+    building it. A SpecError for a run the solver would refuse (a support wider than the
+    domain for mirror ghosts, too few neighbours for ``corrected``, a material that is not
+    positive)."""
     from .integrators import INTEGRATORS
 
     spec = parse_spec(spec)
@@ -110,25 +141,37 @@ def estimate(spec) -> Estimate:
     dx, counts = problem.lattice(method.nx)
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
+    if method.ghosts == "mirror" and reach > min(problem.lengths):
+        raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
+                                    f"({min(problem.lengths):g}); refine nx or lower h_factor")
     layers = method.ghost_layers or int(math.ceil(reach / dx - 1e-12))
-    if method.ghosts == "mirror":
-        rows = min(layers, int(math.ceil(min(layers * dx, reach) / dx - 0.5)))
-    else:
-        rows = layers
     n = math.prod(counts)
-    n_ghosts = math.prod(c + 2 * min(rows, c) for c in counts) - n
-    n_pairs = n * len(_stencil(problem.dim, reach / dx))
+    if method.ghosts == "mirror":  # images of the particles within reach of each side
+        rows = min(layers, int(math.ceil(min(layers * dx, reach) / dx - 0.5)))
+        n_ghosts = math.prod(c + 2 * min(rows, c) for c in counts) - n
+    else:
+        n_ghosts = math.prod(c + 2 * layers for c in counts) - n
+    n_pairs = _as_float(n) * _neighbours(problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]
-    rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))
-    dt_limit = integrator.real_axis_limit / rho if rho > 0 else math.inf
+    memory = BASE_BYTES + BYTES_PER_PAIR * n_pairs + BYTES_PER_PARTICLE * (
+        _as_float(n) + _as_float(n_ghosts))
+    dt_limit = math.nan  # not estimated for a run too large to build
+    if memory < 2**50 and n_pairs > 0 and _stencil(problem.dim, reach / dx) is not None:
+        with np.errstate(over="ignore", invalid="ignore"):
+            rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))
+        if not math.isfinite(rho):  # the weights overflow floating point
+            dt_limit = 0.0
+        else:
+            dt_limit = integrator.real_axis_limit / rho if rho > 0 else math.inf
     if method.dt is not None:
         dt = method.dt
-    elif math.isfinite(dt_limit):
+    elif math.isfinite(dt_limit) or math.isnan(dt_limit):
         dt = method.dt_safety * dt_limit
     else:
         dt = spec.t_end / 100  # the solver's choice for an implicit scheme with dt: auto
-    steps = max(1, math.ceil(spec.t_end / dt * (1 - 1e-12)))
-    return Estimate(n_particles=n, n_ghosts=n_ghosts, n_pairs=n_pairs, dx=dx, h=h,
-                    dt_limit=dt_limit, dt=dt, steps=steps,
-                    matrix_passes=integrator.stages * steps,
-                    memory_bytes=BASE_BYTES + BYTES_PER_PAIR * n_pairs)
+    ratio = spec.t_end / dt if dt > 0 else math.inf
+    steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
+    return Estimate(n_particles=n, n_ghosts=n_ghosts,
+                    n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs,
+                    dx=dx, h=h, dt_limit=dt_limit, dt=dt, steps=steps,
+                    matrix_passes=integrator.stages * steps, memory_bytes=memory)

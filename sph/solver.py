@@ -11,6 +11,7 @@ import hashlib
 import json
 import logging
 import math
+import os
 import platform
 import sys
 import time
@@ -25,7 +26,9 @@ from .kernels import KERNELS
 from .neighbours import neighbour_lists
 from .operators import OPERATORS, Pairs
 from .particles import Particles, make_particles
+from .errors import SpecError
 from .result import Result
+from .sizing import Estimate, estimate
 from .method import RunSpec, parse_spec
 from .sparse import max_abs
 from .stability import spectrum_bounds
@@ -109,8 +112,65 @@ def _progress(steps: int, work: float, wanted: bool | None):
     return tqdm(range(1, steps + 1), desc="sph", unit="step", mininterval=0.5, leave=False)
 
 
+def machine_memory() -> float:
+    """Physical memory of this machine in bytes (inf where the OS does not say)."""
+    try:
+        return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return math.inf
+
+
+def refuse_oversize(size: Estimate, spec: RunSpec) -> None:
+    """Refuse, before any work, a run that cannot be computed: one whose support holds no
+    neighbour, whose operator overflows, that this machine cannot hold or that would take
+    more than ``max_steps`` steps; the message gives the estimate that says so."""
+    method = spec.method
+    if size.n_pairs == 0:
+        raise SpecError("h_factor", f"the kernel support ({method.h_factor:g} x its radius in "
+                                    f"h) holds no neighbour at dx = {size.dx:g}; raise h_factor")
+    if size.dt_limit == 0:
+        key = "diffusivity" if spec.problem.diffusivity is not None else "conductivity"
+        raise SpecError(key, f"the operator's entries overflow (lambda / dx^2 beyond "
+                             f"floating point at dx = {size.dx:g})")
+    memory = machine_memory()
+    if size.memory_bytes > memory:
+        raise SpecError("nx", f"the run needs about {size.memory_bytes / 2**30:.3g} GiB "
+                              f"({size.n_particles:.3g} particles, {size.n_pairs:.3g} neighbour "
+                              f"pairs) and this machine has {memory / 2**30:.3g} GiB; lower nx "
+                              f"or h_factor")
+    # size.steps is an upper bound (its dt limit a lower bound, within a factor 2)
+    least = size.steps if method.dt is not None else size.steps / 2
+    if least > method.max_steps:
+        raise SpecError("max_steps", f"the run needs {'at least ' if method.dt is None else ''}"
+                                     f"{least:.3g} steps (dt {size.dt:.3g}), above max_steps = "
+                                     f"{method.max_steps}; raise max_steps, a larger dt or a "
+                                     f"shorter t_end")
+
+
+def failed(spec: RunSpec, error: Exception, started: float) -> Result:
+    """The result of a run the solver refused for its particles (status ``failed``)."""
+    dim = spec.problem.dim
+    meta = {"spec": spec.mapping, "spec_hash": spec_hash(spec.mapping),
+            "versions": dict(_versions()), "message": str(error), "n_particles": 0,
+            "wall_s": time.perf_counter() - started}
+    return Result(x=np.zeros((0, dim)), u=np.zeros(0), volume=np.zeros(0), times=np.zeros(0),
+                  snapshots=np.zeros((0, 0)), status="failed", meta=meta)
+
+
 def run(spec, progress: bool | None = None) -> Result:
-    """Run one simulation from a spec mapping (docs/run-spec.md) or a parsed RunSpec.
+    """Run one simulation: ``spec`` is a mapping of run-spec keys (every key, its default
+    and meaning: docs/run-spec.md) or a parsed RunSpec.
+
+    Returns a :class:`sph.Result`: ``x`` (N, dim) particle positions, ``u`` (N,) the field
+    at the final time, ``volume`` (N,), ``times`` the stored times (the output_times and
+    the final time; t = 0 only when output_times lists 0), ``snapshots`` (len(times), N),
+    ``status`` and ``meta`` (the spec with defaults, dt, steps, counts, versions, wall time,
+    ``message``). Statuses: ``ok``; ``dt_above_limit`` (not stepped: dt is above the
+    stability limit); ``diverged`` (non-finite or far beyond the maximum-principle bound);
+    ``operator_unstable`` (stepped, but the operator has a growing mode); ``failed`` (the
+    solver refused these particles, e.g. too few neighbours for ``corrected``; the reason
+    is ``meta["message"]``). A spec that is invalid, or a run this machine cannot hold or
+    that needs more than ``max_steps`` steps, raises :class:`sph.SpecError` naming the key.
 
     ``progress``: show a progress bar (default: on a terminal, for runs of seconds or more).
     """
@@ -118,8 +178,16 @@ def run(spec, progress: bool | None = None) -> Result:
     spec = parse_spec(spec)
     problem, method = spec.problem, spec.method
     integrator = INTEGRATORS[method.integrator]
-    particles, ghosts, system, n_pairs = build_system(spec)
-    u = problem.initial_values(particles.x)
+    try:
+        size = estimate(spec)
+    except SpecError as err:
+        return failed(spec, err, started)
+    refuse_oversize(size, spec)
+    try:
+        particles, ghosts, system, n_pairs = build_system(spec)
+        u = problem.initial_values(particles.x)
+    except SpecError as err:
+        return failed(spec, err, started)
     build_s = time.perf_counter() - started
 
     rho_A, growth = spectrum_bounds(system.A)
@@ -127,6 +195,10 @@ def run(spec, progress: bool | None = None) -> Result:
     dt = method.dt if method.dt is not None else method.dt_safety * dt_limit
     if not math.isfinite(dt):
         dt = spec.t_end / 100  # crank_nicolson with auto dt: 100 steps
+    if not spec.t_end / dt <= method.max_steps:
+        raise SpecError("max_steps", f"the run needs {spec.t_end / dt:.3g} steps (dt {dt:.3g}), "
+                                     f"above max_steps = {method.max_steps}; raise max_steps, a "
+                                     f"larger dt or a shorter t_end")
     status, message = "ok", ""
     if growth > 1e-6 * rho_A:
         status = "operator_unstable"
@@ -139,7 +211,9 @@ def run(spec, progress: bool | None = None) -> Result:
         status = "dt_above_limit"
         message = f"dt = {dt_used:.4g} is above the stability limit {dt_limit:.4g} of {method.integrator}"
     else:
-        scale = GROWTH_LIMIT * max_principle_bound(problem, u, t_end)
+        bound = max_principle_bound(problem, u, t_end)
+        scale = GROWTH_LIMIT * bound if bound < sys.float_info.max / GROWTH_LIMIT \
+            else sys.float_info.max
         stepper = integrator.stepper(system, dt_used)
         next_snap = 0
         if snap_steps[0] == 0:
@@ -147,7 +221,7 @@ def run(spec, progress: bool | None = None) -> Result:
             next_snap = 1
         for n in _progress(steps, steps * system.A.nnz * integrator.stages, progress):
             u = stepper.step(u)
-            if max_abs(u) > scale:
+            if not max_abs(u) <= scale:  # beyond the bound, or not finite (inf, nan)
                 status, failed_step = "diverged", n
                 message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})"
                 break
@@ -155,7 +229,7 @@ def run(spec, progress: bool | None = None) -> Result:
                 snapshots[next_snap] = u
                 next_snap += 1
     if message:
-        log.warning(message)
+        log.info(message)  # also in meta["message"], which callers report
     wall = time.perf_counter() - started
     meta = {
         "spec": spec.mapping,

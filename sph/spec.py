@@ -40,6 +40,7 @@ METHOD_DEFAULTS: dict[str, Any] = {
     "steps": None,
     "jitter": 0.0,
     "seed": 0,
+    "max_steps": 1_000_000,
 }
 MATERIAL_KEYS = ("conductivity", "density", "heat_capacity")
 
@@ -210,8 +211,9 @@ def parse_problem(spec: Mapping | Problem) -> Problem:
     return problem_from(spec)
 
 
-def set_key(spec: dict, dotted: str, value) -> dict:
-    """A copy of ``spec`` with ``dotted`` (e.g. ``boundary.default.value``) set to value."""
+def set_key(spec: dict, dotted: str, value, remove: bool = False) -> dict:
+    """A copy of ``spec`` with ``dotted`` (e.g. ``boundary.default.value``) set to value,
+    or with it removed (``remove``: to switch ``t_end`` to ``steps``, say)."""
     out = dict(spec)
     head, _, rest = dotted.partition(".")
     if not head:
@@ -220,7 +222,9 @@ def set_key(spec: dict, dotted: str, value) -> dict:
         inner = out.get(head, {})
         if not isinstance(inner, Mapping):
             raise SpecError(head, f"is not a mapping, cannot set {dotted}")
-        out[head] = set_key(dict(inner), rest, value)
+        out[head] = set_key(dict(inner), rest, value, remove)
+    elif remove:
+        out.pop(head, None)
     else:
         out[head] = value
     return out

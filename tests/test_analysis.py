@@ -10,7 +10,7 @@ import yaml
 from snakemake.utils import validate
 
 from analysis import claims, convergence, norms
-from analysis.config import make_plan
+from analysis.config import ConfigError, make_plan
 from analysis.studies import StudyError, coerce, expand, format_value, run_id_of
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,7 +73,7 @@ def _config(**study):
 
 
 def test_plan_checks_every_spec_before_running():
-    with pytest.raises(StudyError, match="'operator'") as err:
+    with pytest.raises(ConfigError, match="'operator'") as err:
         make_plan(_config(sweep={"operator": ["lapalce"]}))
     assert "study 's'" in str(err.value) and "operator=lapalce" in str(err.value)
     plan = make_plan(_config(sweep={"nx": [10, 20]}))
@@ -100,8 +100,27 @@ def test_schema_rejects_unknown_study_keys_and_fills_defaults():
     with pytest.raises(Exception, match="sweeep"):
         validate(bad, SCHEMA)
     validate(_config(reference="exact"), SCHEMA)  # method names: reference.METHODS, in the plan
-    with pytest.raises(StudyError, match="unknown reference 'exct'"):
+    with pytest.raises(ConfigError, match="unknown reference 'exct'"):
         make_plan(_config(reference="exct"))
+
+
+def test_every_config_mistake_is_reported_at_once_in_a_line_each():
+    config = {"problems": PROBLEMS, "problem_catalogue": "", "studies": {
+        "a": {"problem": "plate", "sweeps": {"nx": [10]}},                  # schema: a key
+        "b": {"problem": "plate", "sweep": {"nx": [10]}, "plot": {"x": "jiter"}},
+        "c": {"problem": "plat"},
+        "d": {"problem": "plate", "sweep": {"operator": ["gradient", "lapalce"]},
+              "convergence": {"norm": "l2_rell"}}},
+        "only": ["a", "b", "c", "d", "e"]}
+    with pytest.raises(ConfigError) as err:
+        make_plan(config)
+    lines = err.value.lines
+    assert len(lines) == 6 and all("\n" not in line for line in lines), lines
+    text = "\n".join(lines)
+    for hint in ("'sweeps' (did you mean 'sweep'?)", "'jiter'", "(did you mean 'jitter'?)",
+                 "(did you mean 'plate'?)", "(did you mean 'laplace'?)",
+                 "(did you mean 'l2_rel'?)", "'e' is not a study"):
+        assert hint in text, hint
 
 
 def test_plan_fills_the_schema_defaults_and_refuses_unknown_claims():

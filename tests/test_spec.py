@@ -57,9 +57,11 @@ def test_missing_diffusivity_and_laplace_with_variable_k():
 
 
 def test_non_positive_material_is_refused_at_the_particles():
+    # valid as a spec, refused for its particles: status failed, as in the workflow
     spec = {k: v for k, v in GOOD.items() if k != "diffusivity"}
-    with pytest.raises(sph.SpecError, match="conductivity"):
-        sph.run({**spec, "conductivity": "x - 0.5"})
+    result = sph.run({**spec, "conductivity": "x - 0.5"})
+    assert result.status == "failed" and result.meta["message"].startswith("conductivity:")
+    assert result.u.size == 0
 
 
 def test_injection_is_refused_and_runs_nothing(tmp_path):
