@@ -290,12 +290,17 @@ def _pyplot():
 
 def _save(fig, path: Path) -> None:
     fig.tight_layout()
-    for suffix in (".png", ".svg"):
-        fig.savefig(path.with_suffix(suffix))
+    for suffix in (".png", ".svg"):  # tight: the legends beside the axes are kept
+        fig.savefig(path.with_suffix(suffix), bbox_inches="tight")
     _pyplot().close(fig)
 
 
 def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
+    _save(scaling_plot(frame), path)
+
+
+def scaling_plot(frame: pd.DataFrame):
+    """Time per explicit stage against N, a line per dimension and thread count."""
     fig, ax = _pyplot().subplots(figsize=(6, 4))
     scaling = frame[frame.case == "scaling"]
     # colour: the operator, marker: the kernel (as in every figure); linestyle: the
@@ -306,33 +311,70 @@ def scaling_figure(frame: pd.DataFrame, path: Path) -> None:
         ax.loglog(group.N, group.step_s, color=style.operator_colour(operator),
                   marker=style.kernel_marker(kernel), linestyle=style.linestyle(int(threads) - 1),
                   fillstyle="full" if dim == 2 else "none",
-                  label=f"{dim}D, {int(threads)} thread(s), slope {slope:.2f}")
+                  label=f"{int(dim)}D, {style.threads_label(threads)}, slope {slope:.2f}")
     ax.set_xlabel("particles N")
     ax.set_ylabel("time per explicit stage [s]")
     ax.set_title("SPH step cost (gradient, cubic spline, h = 1.2 dx)")
     ax.legend()
-    _save(fig, path)
+    return fig
+
+
+def _resolution(note: str) -> str:
+    """The resolution of a work-precision row from its note ('mode_2d sph nx=40' -> 'nx=40')."""
+    last = str(note).split()[-1] if isinstance(note, str) and note.split() else ""
+    return last if "=" in last else ""
+
+
+def work_precision_label(method: str, kernel, threads) -> str:
+    """'sph gradient, cubic_spline, 1 thread'; a reference method by its name."""
+    if method in style.REFERENCE_METHODS:
+        return method
+    parts = [f"sph {method}", str(kernel)] + ([style.threads_label(threads)] if style.threads_label(threads) else [])
+    return ", ".join(parts)
 
 
 def work_precision_figure(frame: pd.DataFrame, path: Path) -> None:
+    fig = work_precision_plot(frame)
+    for suffix in (".png", ".svg"):  # tight: the legend beside the panels is kept
+        fig.savefig(path.with_suffix(suffix), bbox_inches="tight")
+    _pyplot().close(fig)
+
+
+def work_precision_plot(frame: pd.DataFrame):
+    """Error against wall time per method, each point labelled with its resolution (nx for
+    SPH and FD, n for FEM): a line joins a method's points in the order of resolution, so
+    where a larger run was not slower (fixed costs dominate the small runs) it turns back,
+    and the labels show which way it goes."""
     data = frame[frame.case == "work_precision"]
     problems = sorted({note.split()[0] for note in data.note})
     fig, axes = _pyplot().subplots(1, len(problems), figsize=(5 * len(problems), 4), squeeze=False)
+    handles = {}
     for ax, problem in zip(axes[0], problems):
         rows = data[data.note.str.startswith(problem + " ")]
         methods = sorted(rows.operator.unique(), key=style.colour_rank)
         for method in methods:
             group = rows[rows.operator == method]
             kernel = group.kernel.iloc[0]
-            ax.loglog(group.wall_s, group.error, "-", color=style.operator_colour(method),
-                      marker=style.kernel_marker(kernel),
-                      label=method if method in style.REFERENCE_METHODS else f"sph {method}, {kernel}")
+            colour = style.operator_colour(method)
+            label = work_precision_label(method, kernel, group.threads.iloc[0])
+            (line,) = ax.loglog(group.wall_s, group.error, "-", color=colour,
+                                marker=style.kernel_marker(kernel), label=label)
+            handles.setdefault(label, line)
+            for wall, error, note in zip(group.wall_s, group.error, group.note):
+                ax.annotate(_resolution(note), (wall, error), xytext=(4, 3), textcoords="offset points",
+                            fontsize=7, color=colour)
         ax.set_title(problem)
-        ax.xaxis.set_minor_formatter(_pyplot().NullFormatter())  # over a short range they overlap
         ax.set_xlabel("wall time [s]")
-        ax.set_ylabel("L2 error at t_end")
-        ax.legend()
-    _save(fig, path)
+        ax.set_ylabel("L2 error against the exact solution at t_end")
+        ax.grid(True, which="both", alpha=0.25)
+        ax.margins(0.08)
+    fig.tight_layout()
+    for ax in axes[0]:
+        style.readable_log(ax.xaxis, ax.get_xlim())
+        style.readable_log(ax.yaxis, ax.get_ylim())
+    fig.legend(list(handles.values()), list(handles), loc="upper left", bbox_to_anchor=(1.0, 0.95),
+               fontsize=8, title="method (points: resolution)", title_fontsize=8)
+    return fig
 
 
 def main(argv=None) -> int:

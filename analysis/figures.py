@@ -13,7 +13,12 @@ Paper figures, each beside its error against the exact solution:
 Study plots (``plot:`` of a study): ``kind`` ``convergence`` (error against nx, log-log,
 with reference slopes), ``parameter`` (error against ``x``, e.g. jitter or h_factor),
 ``time`` (time error against dt, log-log), ``heat`` (|heat drift| per run). Runs whose
-status is not ok are listed under the plot and not drawn.
+status is not ok are listed under the plot and not drawn. The title is the study's name
+(its description goes in the caption); one legend stands beside the panels, never over a
+line; a series whose points all lie on another's (within ``COINCIDE_FRACTION`` of the
+axis span) is drawn dashed with open markers and its legend entry says "coincides with";
+the reference slopes fan out below every data point with their labels apart; a sweep's
+few x values are the ticks, written plainly.
 
 Every figure draws an operator in one colour and a kernel with one marker
 (``analysis.style``); in a study plot the other keys that tell series apart (ghosts,
@@ -30,6 +35,7 @@ from typing import Mapping, Sequence
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.lines  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -196,6 +202,19 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
 
 # -- study plots ------------------------------------------------------------------------
 
+# Two series of a panel whose every point lies within this fraction of the panel's span
+# (in decades on a log axis) of another series' point at the same x coincide: the later
+# one is drawn dashed with open, larger markers on top of the earlier and its legend entry
+# says which series it coincides with. The fraction is capped (COINCIDE_MAX_DECADES on a
+# log axis, 5 % of the value on a linear one) so that "coincides" stays numerically true.
+COINCIDE_FRACTION = 0.012
+COINCIDE_MAX_DECADES = 0.02
+COINCIDENT_LOOK = {"linestyle": (0, (4, 3)), "fillstyle": "none", "markersize": 7,
+                   "markeredgewidth": 1.3, "zorder": 3}
+GUIDE_BELOW = 0.4  # the reference slopes run at least 1/GUIDE_BELOW below every data point
+LABEL_GAP = 0.06   # the least gap between two slope labels, as a fraction of the axis height
+
+
 def _excluded(frame: pd.DataFrame) -> str:
     bad = frame[frame["status"] != "ok"]
     if bad.empty:
@@ -209,8 +228,95 @@ def _label(row: Mapping, keys: Sequence[str]) -> str:
     return ", ".join(f"{k}={row[k]}" for k in keys) if keys else "all"
 
 
+def _coincide(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray],
+              tol: float, log: bool) -> bool:
+    """Whether every point of series ``b`` lies on a point of ``a`` (same x, y within
+    ``tol``: decades on a log axis, absolute on a linear one)."""
+    (xa, ya), (xb, yb) = a, b
+    if len(xb) == 0:
+        return False
+    for x, y in zip(xb, yb):
+        at = np.isclose(xa, x, rtol=1e-9, atol=0)
+        if not at.any():
+            return False
+        other = ya[at][0]
+        gap = abs(np.log10(y) - np.log10(other)) if log else abs(y - other)
+        if not gap <= tol:
+            return False
+    return True
+
+
+def _tolerance(values: np.ndarray, log: bool) -> float:
+    values = values[np.isfinite(values) & ((values > 0) if log else True)]
+    if len(values) == 0:
+        return 0.0
+    if log:
+        span = float(np.log10(values.max()) - np.log10(values.min())) or 1.0
+        return min(COINCIDE_FRACTION * span, COINCIDE_MAX_DECADES)
+    span = float(values.max() - values.min()) or float(abs(values).max()) or 1.0
+    return min(COINCIDE_FRACTION * span, 0.05 * float(abs(values).max() or 1.0))
+
+
+def _spread(positions: list[float], gap: float, lo: float, hi: float) -> list[float]:
+    """``positions`` moved apart to at least ``gap``, in their order, kept below ``hi``."""
+    order = np.argsort(positions)
+    placed = np.array(positions, dtype=float)[order]
+    for i in range(1, len(placed)):
+        placed[i] = max(placed[i], placed[i - 1] + gap)
+    overflow = placed[-1] - (hi - gap / 2)
+    if overflow > 0:
+        placed -= overflow
+    out = np.empty_like(placed)
+    out[order] = placed
+    return list(out)
+
+
+def _guides(ax, ok: pd.DataFrame, x: str, y: str, slopes: Sequence[float]) -> list[tuple]:
+    """The reference slopes of one panel: a fan from one point at the end where they are
+    lowest (the finest nx, the smallest dt), low enough that every slope runs below every
+    data point, so no slope crosses a series. Returns the labels to place at the other
+    end, where the slopes are furthest apart: (x, y, text, side)."""
+    xs = np.array(sorted(ok[x].astype(float).unique()))
+    if len(xs) < 2:
+        return []
+    px, py = ok[x].astype(float).to_numpy(), ok[y].astype(float).to_numpy()
+    if not (np.all(px > 0) and np.all(py > 0)):
+        return []
+    sign = -1 if x == "nx" else 1   # the error falls with nx and rises with dt
+    origin = xs[-1] if sign < 0 else xs[0]
+    scale = GUIDE_BELOW * min(float(np.min(py / (px / origin) ** (sign * p))) for p in slopes)
+    labels = []
+    for p in slopes:
+        ref = scale * (xs / origin) ** (sign * p)
+        ax.plot(xs, ref, ":", color="grey", lw=1)
+        end = 0 if sign < 0 else -1
+        labels.append((xs[end], ref[end], f"order {p:g}", "left" if sign < 0 else "right"))
+    return labels
+
+
+def _place_slope_labels(ax, labels: list[tuple], logy: bool) -> None:
+    """Each label beyond the end of its slope (outside the data's x range), apart from
+    the others by at least LABEL_GAP of the axis height."""
+    if not labels:
+        return
+    lo, hi = ax.get_ylim()
+    tr = (np.log10 if logy else (lambda v: v))
+    inv = ((lambda v: 10.0 ** v) if logy else (lambda v: v))
+    tlo, thi = tr(lo), tr(hi)
+    ys = _spread([tr(v) for _x, v, _t, _s in labels], LABEL_GAP * (thi - tlo), tlo, thi)
+    for (xe, _ye, text, side), yt in zip(labels, ys):
+        left = side == "left"
+        ax.annotate(text, (xe, inv(yt)), xytext=(-7 if left else 7, 0), textcoords="offset points",
+                    fontsize=7, color="dimgrey", va="center", ha="right" if left else "left")
+
+
 def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
-    """A study plot from its table, per ``plot`` (kind, x, y, hue, facet, slopes)."""
+    """A study plot from its table, per ``plot`` (kind, x, y, hue, facet, slopes).
+
+    The title is short (the study's name); its description goes in the caption. Series
+    that coincide are drawn so that both show and their legend says so; the reference
+    slopes run below the data with labels that do not overlap; one legend, beside the
+    panels."""
     kind = plot.get("kind", "convergence")
     x = plot.get("x") or {"convergence": "nx", "time": "dt_used", "heat": "nx"}.get(kind, "nx")
     y = plot.get("y") or {"time": "l2_rel_semi", "heat": "heat_drift"}.get(kind, "l2_rel")
@@ -232,48 +338,95 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
     styles = style.SeriesStyles(data, hue)
     if kind == "heat":  # |drift|, an exact 0 drawn at the floor below machine epsilon
         data[y] = data[y].abs().clip(lower=HEAT_FLOOR)
+    logx = plot.get("logx", kind in ("convergence", "time"))
+    logy = plot.get("logy", True)
+    slopes = plot.get("slopes", [1, 2]) if kind in ("convergence", "time") else []
+    drawn = data[(data["status"] == "ok") & np.isfinite(data[y])]
+    if kind != "heat":
+        drawn = drawn[drawn[y] > 0] if logy else drawn
+    shared_tol = _tolerance(drawn[y].to_numpy(dtype=float), logy)
+    legend: dict[str, dict] = {}  # label -> its look, panels drawn, {panel: coincides with}
+    pending = []
     for ax, panel in zip(axes.flat, panels):
-        sub = data if panel is None else data[data[facet] == panel]
-        ok = sub[(sub["status"] == "ok") & np.isfinite(sub[y])]
-        if kind != "heat":
-            ok = ok[ok[y] > 0]
-        groups = ok.groupby(hue, sort=True) if hue else [((), ok)]
+        sub = drawn if panel is None else drawn[drawn[facet] == panel]
+        tol = shared_tol if plot.get("sharey", True) else _tolerance(sub[y].to_numpy(dtype=float), logy)
+        groups = sub.groupby(hue, sort=True) if hue else [((), sub)]
+        series = []
         for key, g in groups:
             g = g.sort_values(x)
             key = key if isinstance(key, tuple) else (key,)
-            ax.plot(g[x].astype(float), g[y].clip(lower=1e-300), ms=4,
-                    label=", ".join(str(k) for k in key) or "all", **styles(g.iloc[0]))
-        if kind in ("convergence", "time") and plot.get("slopes", [1, 2]) and not ok.empty:
-            xs = np.array(sorted(ok[x].astype(float).unique()))
-            if len(xs) > 1:
-                mid = xs[len(xs) // 2]
-                y0 = float(ok.loc[np.isclose(ok[x].astype(float), mid), y].min())
-                for p in plot.get("slopes", [1, 2]):
-                    sign = -1 if x == "nx" else 1
-                    ref = y0 * (xs / mid) ** (sign * p)
-                    ax.plot(xs, ref, ":", color="grey", lw=1)
-                    ax.annotate(f"order {p}", (xs[-1], ref[-1]), fontsize=7, color="grey")
+            label = ", ".join(str(k) for k in key) or "all"
+            look = styles(g.iloc[0])
+            points = (g[x].astype(float).to_numpy(), g[y].clip(lower=1e-300).to_numpy(dtype=float))
+            same = next((other for other, other_points in series
+                         if _coincide(other_points, points, tol, logy)), None)
+            drawn_look = {**look, **COINCIDENT_LOOK} if same else look
+            if same and look["linestyle"] not in ("-", "solid"):
+                drawn_look["linestyle"] = look["linestyle"]  # already broken: keep it
+            ax.plot(*points, ms=drawn_look.pop("markersize", 4), label=label, **drawn_look)
+            series.append((label, points))
+            entry = legend.setdefault(label, {"look": look, "panels": [], "same": {}})
+            entry["panels"].append(panel)
+            if same:
+                entry["same"][panel] = same
+        if slopes and not sub.empty:
+            pending.append((ax, _guides(ax, sub, x, y, slopes)))
         if kind == "heat":
             ax.axhline(np.finfo(float).eps, color="grey", ls=":", lw=1)
             ax.annotate("machine epsilon", (0.02, np.finfo(float).eps), xycoords=("axes fraction", "data"),
                         fontsize=7, color="grey", va="bottom")
-        logx = plot.get("logx", kind in ("convergence", "time"))
-        logy = plot.get("logy", True)
         if logx:
             ax.set_xscale("log")
         if logy:
             ax.set_yscale("log")
-        ax.set(xlabel=x, ylabel=("|heat drift| (0 drawn at 1e-17)" if kind == "heat" else y),
-               title=f"{facet} = {panel}" if facet else "")
+        ax.set(xlabel=x, ylabel=_ylabel(kind, y, frame), title=f"{facet} = {panel}" if facet else "")
         ax.grid(True, which="both", alpha=0.25)
-        if ax.lines:
-            ax.legend(fontsize=7, title=", ".join(hue) if hue else None, title_fontsize=7,
-                      loc="best", framealpha=0.8)
+    xvalues = drawn[x].astype(float).unique() if x in drawn else []
+    for ax in list(axes.flat)[:len(panels)]:
+        if not style.value_ticks(ax.xaxis, xvalues) and logx:
+            style.readable_log(ax.xaxis)
+        if slopes and len(xvalues) > 1 and logx:  # room for the slope labels at their end
+            lo, hi = float(np.min(xvalues)), float(np.max(xvalues))
+            wide, narrow = (hi / lo) ** 0.22, (hi / lo) ** 0.04
+            ax.set_xlim(*((lo / wide, hi * narrow) if x == "nx" else (lo / narrow, hi * wide)))
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    note = _excluded(frame)
     fig.suptitle(textwrap.fill(title, width=70 * ncols), fontsize=10)
+    note = _excluded(frame)
     if note:
         fig.text(0.01, -0.02, note, fontsize=7, color="crimson", wrap=True, va="top")
     fig.tight_layout()
+    for ax in list(axes.flat)[:len(panels)]:
+        if logy:
+            style.readable_log(ax.yaxis, ax.get_ylim())
+    for ax, labels in pending:
+        _place_slope_labels(ax, labels, logy)
+    if legend:
+        handles, texts = [], []
+        for label, entry in legend.items():
+            handles.append(matplotlib.lines.Line2D([], [], ms=4, **entry["look"]))
+            texts.append(label + _coincides_text(entry, facet))
+        fig.legend(handles, texts, loc="upper left", bbox_to_anchor=(1.0, 0.97), fontsize=7,
+                   title=", ".join(hue) if hue else None, title_fontsize=7, framealpha=0.9)
     return fig
+
+
+def _ylabel(kind: str, y: str, frame: pd.DataFrame) -> str:
+    if kind == "heat":
+        return "|heat drift| (0 drawn at 1e-17)"
+    times = pd.to_numeric(frame.get("t_final", pd.Series(dtype=float)), errors="coerce").dropna().unique()
+    if "_tmax" in y or len(times) != 1:
+        return y
+    return f"{y} at t = {times[0]:g}"
+
+
+def _coincides_text(entry: Mapping, facet) -> str:
+    """' (coincides with X)' for a series that coincides with X in every panel it is drawn
+    in, ' (coincides with X at facet = a, b)' where only in some; '' otherwise."""
+    same = entry["same"]
+    if not same:
+        return ""
+    others = ", ".join(sorted({str(v) for v in same.values()}))
+    if facet is None or len(same) == len(entry["panels"]):
+        return f" (coincides with {others})"
+    return f" (coincides with {others} at {facet} = {', '.join(str(p) for p in same)})"

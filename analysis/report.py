@@ -1,19 +1,37 @@
 """The self-contained report ``results/report.html`` (figures embedded, readable offline).
 
-Sections: the problem set-up, the assumptions the paper leaves open (written up with the
-paper's set-up, equation numbers and errata in docs/paper-notes.md; here with the values
-actually used read from the problems), the claims table (verdicts computed by
-``analysis.claims``), the paper's figures 1-5 with captions, then every study with its
-plot, convergence table and full table (folded). Nothing is fetched from the network.
-The spec keys and run statuses the tables show are those of docs/run-spec.md; the
-workflow config that lists the studies and the outputs is docs/workflow-config.md.
+Sections, in order: a header naming the config files the report was built from, its
+results root and its provenance (date, the project's git commit, package versions, the
+machine); a note on the numbers (dimensionless problems, the norms); the problem set-up
+as text; a glossary of run statuses and table columns; then the paper's sections where
+the config has them: the assumptions the paper leaves open (argued in
+docs/paper-notes.md; here with the values of the problems actually used), the claims
+table (verdicts computed by ``analysis.claims``), the paper's figures 1-5; then every
+study with its plot, convergence table (notes on the runs kept out of the fit below it)
+and full table (folded); and, with ``benchmark``, a performance section. A report of a
+user's config (``--configfile``) whose studies carry no claims, no paper figures and no
+benchmark has none of the paper's sections.
+
+Each figure and table names the command that rebuilds it. Findings that look odd (a
+"done right" case further from the reference than the paper's set-up, a kernel whose
+error is near 1) are explained where they appear, from the numbers of the tables and only
+when the observation holds. Nothing is fetched from the network. The spec keys and run
+statuses are those of docs/run-spec.md; the config, its outputs and the table columns
+are in docs/workflow-config.md.
 """
 
 from __future__ import annotations
 
 import base64
+import datetime
 import html
 import json
+import math
+import os
+import platform
+import re
+import subprocess
+from importlib import metadata
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -24,19 +42,79 @@ from .tables import SUMMARY_COLUMNS
 VERDICT_COLOURS = {"supported": "#d8f0d8", "partly": "#fff2c4", "refuted": "#f7d4d4",
                    "not evaluated": "#e8e8e8"}
 
+# docs/run-spec.md, Statuses (the workflow adds `failed`)
+STATUS_ORDER = ("ok", "dt_above_limit", "diverged", "operator_unstable", "failed")
+STATUS_GLOSSARY = {
+    "ok": "the run reached the final time.",
+    "dt_above_limit": "the step exceeds the integrator's stability limit: nothing was "
+                      "integrated (its norms are empty); the message gives the step and the limit.",
+    "diverged": "during the run the solution became non-finite or exceeded 10 times the bound "
+                "of the maximum principle; stepping stopped at the step the message names.",
+    "operator_unstable": "the assembled operator has an eigenvalue with a positive real part "
+                         "(a mode that grows); the run was carried out anyway.",
+    "failed": "the solver refused the run for its particles (e.g. the corrected operator with "
+              "too few neighbours in the kernel support); the error is in the message.",
+}
+
+# docs/workflow-config.md, Outputs
+COLUMN_GLOSSARY = (
+    ("n_particles, n_ghosts, n_pairs", "the real particles, the ghost (or phantom) particles "
+     "beyond the walls, and the neighbour pairs of the operator; n_pairs / n_particles is the "
+     "number of neighbours per particle"),
+    ("l1, l2, linf", "volume-weighted norms of the error e = u_SPH - u_ref at the particles at "
+     "t_end: l1 = sum V|e|, l2 = sqrt(sum V e^2), linf = max|e|"),
+    ("l2_rel", "l2(e) / l2(u_ref), the relative error at t_end (1 means an error as large as the "
+     "solution)"),
+    ("*_tmax", "the same norm, its largest value over the stored times (l2_rel_tmax, ...)"),
+    ("*_vs_fd, *_vs_fem, *_vs_analytic", "the norms against a further reference (also_against): "
+     "finite differences, finite elements, the exact solution"),
+    ("*_semi", "the norms against the exact solution of the run's own ODE system du/dt = A u + b "
+     "(by expm_multiply): the time-integration error alone"),
+    ("heat_drift", "(Q(t_end) - Q(0)) / |Q(0)|, Q = sum V rho C u: the relative change of the heat "
+     "content over the run (0 for a conservative scheme with insulated walls)"),
+    ("heat_error", "Q(t_end) / Q_ref(t_end) - 1: the heat content against the reference's; "
+     "negative when the run lost too much heat"),
+    ("dt_used, dt_limit, n_steps", "the step taken, the integrator's stability limit, the number "
+     "of steps"),
+    ("t_final, wall_s", "the time reached, the run's wall time in seconds"),
+    ("<norm>@nx=<v>, <norm>@dt=<v>", "in a convergence table: the error of the run at that "
+     "resolution or step (– when the run is not ok)"),
+    ("n_fitted", "the ok runs the orders are fitted on"),
+    ("order_<norm>", "the observed order p of e ~ s^p, least squares on log-log over every ok run, "
+     "s = 1/nx (or the step); p = 2 is second order, p near 0 an error that does not fall"),
+    ("order_last_<norm>", "the order between the two finest points only: shows a plateau the overall "
+     "fit averages away"),
+)
+
+PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy", "py-pde", "scikit-fem", "snakemake")
+
+REFERENCES = {"analytic": "the exact (Fourier-series) solution",
+              "fd": "finite differences (py-pde)", "fem": "finite elements (scikit-fem)"}
+
 CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em;
        line-height: 1.45; color: #222; }
 h1, h2, h3 { line-height: 1.2; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.82em; }
+h3 { margin-top: 2em; border-top: 1px solid #ddd; padding-top: 0.8em; }
+.scroll { overflow-x: auto; max-width: 100%; margin: 0.8em 0; }
+table { border-collapse: collapse; font-size: 0.82em; }
 th, td { border: 1px solid #bbb; padding: 3px 6px; vertical-align: top; }
 th { background: #f0f0f0; }
+td.num { white-space: nowrap; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+th.order, td.order { background: #e4eefb; font-weight: bold; }
 figure { margin: 1.2em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #333; margin-top: 0.3em; }
 details { margin: 0.5em 0 1.5em; }
 .verdict { font-weight: bold; }
 .small { font-size: 0.85em; color: #555; }
+.command { font-size: 0.8em; color: #555; margin: 0.2em 0 0.8em; }
+.notes { font-size: 0.85em; color: #333; margin-top: 0.2em; }
+.notes li { margin-bottom: 0.3em; }
+.finding { background: #fff8e6; border-left: 4px solid #e0b040; padding: 0.4em 0.8em; margin: 0.8em 0;
+           font-size: 0.92em; }
+table.provenance td:first-child, table.glossary td:first-child { white-space: nowrap; font-weight: 600; }
 code { background: #f4f4f4; padding: 0 2px; }
 """
 
@@ -50,32 +128,225 @@ def embed_png(path: str | Path) -> str:
     return f'<img alt="{esc(Path(path).stem)}" src="data:image/png;base64,{data}">'
 
 
-def figure(path: str | Path, caption: str) -> str:
-    return f"<figure>{embed_png(path)}<figcaption>{esc(caption)}</figcaption></figure>"
+def command_html(command: str | None) -> str:
+    return f"<p class='command'>Rebuild: <code>{esc(command)}</code></p>" if command else ""
 
 
-def table_html(frame: pd.DataFrame, float_format: str = "{:.4g}") -> str:
-    def cell(v):
-        if isinstance(v, float):
-            return "–" if pd.isna(v) else float_format.format(v)
-        return esc(v)
-    head = "".join(f"<th>{esc(c)}</th>" for c in frame.columns)
-    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>"
-                   for row in frame.itertuples(index=False))
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+def figure(path: str | Path, caption: str, command: str | None = None) -> str:
+    rebuild = f"<br><span class='command'>Rebuild: <code>{esc(command)}</code></span>" if command else ""
+    return f"<figure>{embed_png(path)}<figcaption>{esc(caption)}{rebuild}</figcaption></figure>"
+
+
+def rebuild_command(targets: Sequence[str], user_configfiles: Sequence[str] = ()) -> str:
+    """The command that remakes ``targets`` (``--configfile`` after the targets: it takes
+    several files)."""
+    parts = ["snakemake -c2", *map(str, targets)]
+    if user_configfiles:
+        parts += ["--configfile", *map(str, user_configfiles)]
+    return " ".join(parts)
+
+
+# -- cells and tables ---------------------------------------------------------------------
+
+def fmt(value, float_format: str = "{:.4g}") -> str:
+    """A table cell: NaN as –, whole floats as integers, others by ``float_format``."""
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, float) or hasattr(value, "dtype"):
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            return esc(value)
+        if math.isnan(v):
+            return "–"
+        if v.is_integer() and abs(v) < 1e7:
+            return str(int(v))
+        return float_format.format(v)
+    if isinstance(value, int):
+        return str(value)
+    if value is None:
+        return "–"
+    return esc(value)
+
+
+def _numeric(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) or hasattr(value, "dtype")
+
+
+def header(column) -> str:
+    """A long column name that may break after '_' and before '@' (l2_rel@nx=10)."""
+    text = esc(column)
+    return text.replace("_", "_<wbr>").replace("@", "<wbr>@") if len(str(column)) > 10 else text
+
+
+def table_html(frame: pd.DataFrame, float_format: str = "{:.4g}", table_id: str | None = None,
+               highlight: Sequence[str] = ("order",), first: Sequence[str] | None = None) -> str:
+    """A table in its own horizontally scrolling container; columns whose names start
+    with one of ``highlight`` (the fitted orders) stand out. ``first``: HTML of an extra
+    first cell per row (row numbers)."""
+    numeric = {c for c in frame.columns if pd.api.types.is_numeric_dtype(frame[c])
+               and not pd.api.types.is_bool_dtype(frame[c])}
+
+    def cls(column, cell=False):
+        names = ["order"] if str(column).startswith(tuple(highlight)) else []
+        if cell and column in numeric:
+            names.append("num")
+        return f' class="{" ".join(names)}"' if names else ""
+    head = ("<th>#</th>" if first is not None else "") + "".join(
+        f"<th{cls(c)}>{header(c)}</th>" for c in frame.columns)
+    rows = []
+    for i, row in enumerate(frame.itertuples(index=False)):
+        lead = f"<td>{first[i]}</td>" if first is not None else ""
+        rows.append("<tr>" + lead + "".join(f"<td{cls(c, True)}>{fmt(v, float_format)}</td>"
+                                            for c, v in zip(frame.columns, row)) + "</tr>")
+    ident = f' id="{esc(table_id)}"' if table_id else ""
+    return (f"<div class='scroll'><table{ident}><thead><tr>{head}</tr></thead>"
+            f"<tbody>{''.join(rows)}</tbody></table></div>")
+
+
+def status_counts(table: pd.DataFrame) -> str:
+    """'12 ok, 3 operator_unstable': the runs by status, in the order of docs/run-spec.md."""
+    counts = table["status"].astype(str).value_counts()
+    order = [s for s in STATUS_ORDER if s in counts] + sorted(s for s in counts.index if s not in STATUS_ORDER)
+    return ", ".join(f"{int(counts[s])} {s}" for s in order)
+
+
+# -- provenance -----------------------------------------------------------------------------
+
+def git_commit(project_dir: str | Path) -> str | None:
+    """The project's short commit (``git rev-parse --short HEAD``), None without git or a
+    repository."""
+    try:
+        proc = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=str(project_dir),
+                              capture_output=True, text=True, timeout=20, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    commit = proc.stdout.strip()
+    return commit if proc.returncode == 0 and commit else None
+
+
+def package_versions(names: Sequence[str] = PACKAGES) -> dict[str, str]:
+    out = {}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def provenance(project_dir: str | Path, configfiles: Sequence[str], out: str,
+               user_configfiles: Sequence[str] = (), now: datetime.datetime | None = None) -> dict:
+    """Where and from what the report was built."""
+    now = now or datetime.datetime.now().astimezone()
+    commit = git_commit(project_dir)
+    return {
+        "date": now.isoformat(timespec="seconds"),
+        "commit": commit or "not available (no git repository or no git)",
+        "configfiles": list(configfiles),
+        "user_configfiles": list(user_configfiles),
+        "results": out,
+        "packages": package_versions(),
+        "machine": (f"{platform.platform()} ({platform.machine() or 'unknown machine'}), "
+                    f"{os.cpu_count() or 'unknown'} CPUs, Python {platform.python_version()}"),
+    }
+
+
+def provenance_html(prov: Mapping, command: str) -> str:
+    files = prov.get("configfiles") or []
+    user = set(prov.get("user_configfiles") or [])
+    listed = ", ".join(f"<code>{esc(f)}</code>" + (" (yours, merged over the default)" if f in user
+                                                    else " (the default config)" if i == 0 else "")
+                       for i, f in enumerate(files)) or "–"
+    packages = ", ".join(f"{esc(k)} {esc(v)}" for k, v in (prov.get("packages") or {}).items())
+    rows = [("config files", listed), ("results root", f"<code>{esc(prov.get('results', ''))}/</code>"),
+            ("built", esc(prov.get("date", ""))), ("project commit", f"<code>{esc(prov.get('commit', ''))}</code>"),
+            ("packages", packages), ("machine", esc(prov.get("machine", ""))),
+            ("rebuild", f"<code>{esc(command)}</code>")]
+    body = "".join(f"<tr><td>{k}</td><td>{v}</td></tr>" for k, v in rows)
+    return f"<div class='scroll'><table class='provenance' id='provenance'><tbody>{body}</tbody></table></div>"
+
+
+# -- problems as text -----------------------------------------------------------------------
+
+SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
+
+
+def condition_text(condition: Mapping | None) -> str:
+    """A boundary condition as an equation: 'u = 0', '-k du/dn = 0 (insulated)'."""
+    if not isinstance(condition, Mapping):
+        return str(condition)
+    kind = condition.get("type")
+    if kind == "dirichlet":
+        return f"u = {condition.get('value', 0):g}" if _numeric(condition.get("value", 0)) \
+            else f"u = {condition.get('value')}"
+    if kind == "neumann":
+        q = condition.get("flux", 0)
+        text = f"-k du/dn = {q:g}" if _numeric(q) else f"-k du/dn = {q}"
+        return text + (" (insulated)" if _numeric(q) and float(q) == 0 else "")
+    rest = ", ".join(f"{k} = {v}" for k, v in condition.items() if k != "type")
+    return f"{kind} ({rest})" if rest else str(kind)
+
+
+def boundary_text(boundary: Mapping | None, dim: int | None) -> str:
+    """'x-, x+: u = 0; y-, y+: -k du/dn = 0 (insulated)'; 'every side: u = 0'."""
+    if not isinstance(boundary, Mapping):
+        return str(boundary)
+    sides = SIDES[:2 * int(dim)] if dim else tuple(s for s in SIDES if s in boundary)
+    default = boundary.get("default")
+    groups: dict[str, list[str]] = {}
+    for side in sides:
+        condition = boundary.get(side, default)
+        groups.setdefault(condition_text(condition) if condition is not None else "no condition",
+                          []).append(side)
+    if len(groups) == 1:
+        return f"every side: {next(iter(groups))}"
+    return "; ".join(f"{', '.join(s)}: {text}" for text, s in groups.items())
+
+
+def domain_text(domain) -> str:
+    """'[0, 1] x [0, 2]'."""
+    try:
+        return " × ".join(f"[{lo:g}, {hi:g}]" for lo, hi in domain)
+    except (TypeError, ValueError):
+        return str(domain)
+
+
+def material_text(problem: Mapping) -> str:
+    if "diffusivity" in problem:
+        return f"λ = {problem['diffusivity']}"
+    names = {"conductivity": "k", "density": "ρ", "heat_capacity": "C"}
+    return ", ".join(f"{names[k]} = {problem[k]}" for k in names if k in problem) or "–"
+
+
+def times_text(times) -> str:
+    return ", ".join(f"{t:g}" for t in times) if times else "t_end only"
 
 
 def problems_html(problems: Mapping[str, Mapping]) -> str:
     rows = []
     for name, p in problems.items():
-        material = ({"diffusivity": p["diffusivity"]} if "diffusivity" in p else
-                    {k: p[k] for k in ("conductivity", "density", "heat_capacity") if k in p})
         rows.append({"problem": name, "description": p.get("description", ""), "dim": p.get("dim"),
-                     "domain": json.dumps(p.get("domain")), "material": json.dumps(material),
-                     "initial": p.get("initial"), "boundary": json.dumps(p.get("boundary")),
-                     "t_end": p.get("t_end"), "output_times": json.dumps(p.get("output_times", []))})
-    return table_html(pd.DataFrame(rows)) if rows else "<p>No problems.</p>"
+                     "domain": domain_text(p.get("domain")), "material": material_text(p),
+                     "initial u0": p.get("initial"), "boundary": boundary_text(p.get("boundary"), p.get("dim")),
+                     "t_end": p.get("t_end"), "stored times": times_text(p.get("output_times", []))})
+    return table_html(pd.DataFrame(rows), table_id="problems") if rows else "<p>No problems.</p>"
 
+
+def settings_text(mapping: Mapping | None) -> str:
+    """'nx = 10, 20, 40; operator = laplace, gradient'."""
+    if not mapping:
+        return "none"
+    def value(v):
+        if isinstance(v, (list, tuple)):
+            return ", ".join(value(x) for x in v)
+        if isinstance(v, Mapping):
+            return json.dumps(v, sort_keys=True)
+        return f"{v:g}" if isinstance(v, float) else str(v)
+    return "; ".join(f"{k} = {value(v)}" for k, v in mapping.items())
+
+
+# -- the paper's sections ---------------------------------------------------------------------
 
 def assumptions(problems: Mapping[str, Mapping]) -> list[str]:
     """The assumptions of docs/paper-notes.md, with the values of the problems actually
@@ -109,14 +380,14 @@ def assumptions(problems: Mapping[str, Mapping]) -> list[str]:
     if p1:
         items.insert(0, f"The paper gives neither lambda nor v(x) for the 1D case: the runs use "
                         f"lambda = {p1.get('diffusivity')}, v(x) = {p1.get('initial')} on "
-                        f"{p1.get('domain')}, t_end = {p1.get('t_end')} (1000 steps of dt = 0.001 "
-                        f"with nx = 50).")
+                        f"{domain_text(p1.get('domain'))}, t_end = {p1.get('t_end')} (1000 steps of "
+                        f"dt = 0.001 with nx = 50).")
     p2 = problems.get("paper_2d")
     if p2:
-        items.insert(1, f"The 2D case: square {p2.get('domain')}, u = {p2.get('initial')} at "
-                        f"t = 0, boundary {json.dumps(p2.get('boundary'))}, lambda = "
-                        f"{p2.get('diffusivity')}, t_end = {p2.get('t_end')} (1000 steps of "
-                        f"dt = 5e-5 at nx = ny = 40 in the paper's runs).")
+        items.insert(1, f"The 2D case: square {domain_text(p2.get('domain'))}, u = {p2.get('initial')} "
+                        f"at t = 0, boundary {boundary_text(p2.get('boundary'), p2.get('dim'))}, "
+                        f"lambda = {p2.get('diffusivity')}, t_end = {p2.get('t_end')} (1000 steps "
+                        f"of dt = 5e-5 at nx = ny = 40 in the paper's runs).")
     return items
 
 
@@ -133,88 +404,448 @@ def claims_html(claims: pd.DataFrame) -> str:
                     f"{esc(r.done_right_study)}</span></td>{verdict(r.done_right_verdict)}</tr>")
     head = ("<tr><th>#</th><th>claim of the paper</th><th>evidence, as printed</th>"
             "<th>verdict</th><th>evidence, done right</th><th>verdict</th></tr>")
-    return f'<table id="claims"><thead>{head}</thead><tbody>{"".join(rows)}</tbody></table>'
+    return (f'<div class="scroll"><table id="claims"><thead>{head}</thead>'
+            f'<tbody>{"".join(rows)}</tbody></table></div>')
+
+
+def claims_in(claims: pd.DataFrame | None, studies: Mapping) -> pd.DataFrame:
+    """The claims with a case on a study of this report (the others cannot be evaluated)."""
+    if claims is None or not len(claims):
+        return pd.DataFrame()
+    keep = claims["as_printed_study"].astype(str).isin(studies) | \
+        claims["done_right_study"].astype(str).isin(studies)
+    return claims[keep]
+
+
+# -- glossary -----------------------------------------------------------------------------------
+
+def glossary_html() -> str:
+    statuses = "".join(f"<tr><td><code>{esc(s)}</code></td><td>{esc(t)}</td></tr>"
+                       for s, t in STATUS_GLOSSARY.items())
+    columns = "".join(f"<tr><td><code>{esc(c)}</code></td><td>{esc(t)}</td></tr>"
+                      for c, t in COLUMN_GLOSSARY)
+    return ("<h3 id='glossary-statuses'>Run statuses</h3><p class='small'>Every run ends with one "
+            "(<code>docs/run-spec.md</code>, Statuses). Only <code>ok</code> runs enter a fitted "
+            "order, a plot line or a claim; the others are recorded with their message.</p>"
+            f"<div class='scroll'><table class='glossary' id='glossary-status'><tbody>{statuses}"
+            "</tbody></table></div>"
+            "<h3 id='glossary-columns'>Table columns</h3><p class='small'>Every column is listed in "
+            "<code>docs/workflow-config.md</code>, Outputs; a study table also has every key of "
+            "the run's spec.</p>"
+            f"<div class='scroll'><table class='glossary' id='glossary-column'><tbody>{columns}"
+            "</tbody></table></div>")
+
+
+# -- convergence tables -------------------------------------------------------------------------
+
+def _is_value_column(column: str) -> bool:
+    return "@" in column or column.startswith("order") or column in ("n_fitted", "note")
+
+
+def split_note(note, variable: str = "nx") -> list[str]:
+    """The items of a convergence note, runs with the same text merged:
+    'nx=10, 20, 40: failed (...), not fitted'."""
+    if not isinstance(note, str) or not note.strip():
+        return []
+    items = re.split(rf"; (?={re.escape(variable)}=|fewer than |error not )", note)
+    grouped: dict[str, list[str]] = {}
+    plain = []
+    for item in items:
+        m = re.match(rf"{re.escape(variable)}=([^:]+): (.*)$", item, re.S)
+        if m:
+            grouped.setdefault(m.group(2), []).append(m.group(1))
+        else:
+            plain.append(item)
+    out = [f"{variable}={', '.join(values)}: {text}" for text, values in grouped.items()]
+    return out + plain
+
+
+def convergence_html(conv: pd.DataFrame, study: str, variable: str = "nx") -> str:
+    """The convergence table: the columns common to every row stated above it, the fitted
+    orders highlighted, a row number per row, and the notes (runs kept out of the fit)
+    below it, by row, not in a column."""
+    lead = [c for c in conv.columns if not _is_value_column(c)]
+    common = [c for c in lead if len(conv) > 1 and conv[c].astype(str).nunique(dropna=False) == 1]
+    shown = conv[[c for c in conv.columns if c != "note" and c not in common]]
+    labels = [c for c in lead if c not in common]
+    notes, firsts = [], []
+    for i, (_, row) in enumerate(conv.iterrows(), start=1):
+        items = split_note(row.get("note"), variable)
+        anchor = f"note-{study}-{i}"
+        if items:
+            label = ", ".join(str(row[c]) for c in labels) or f"row {i}"
+            notes.append(f"<li id='{esc(anchor)}'><b>#{i}</b> {esc(label)}: "
+                         + esc("; ".join(items)) + "</li>")
+            firsts.append(f"<a href='#{esc(anchor)}'>{i}*</a>")
+        else:
+            firsts.append(str(i))
+    out = []
+    if common:
+        out.append("<p class='small'>Every row: " + esc(", ".join(
+            f"{c} = {fmt(conv[c].iloc[0])}" for c in common)) + "</p>")
+    out.append(table_html(shown, first=firsts))
+    if notes:
+        out.append("<p class='small'>Notes (* in the table): runs kept out of the fitted orders, "
+                   "and why.</p><ul class='notes'>" + "".join(notes) + "</ul>")
+    return "".join(out)
+
+
+# -- what a plot measures ---------------------------------------------------------------------
+
+def _reference_text(method: str, options: Mapping | None = None) -> str:
+    text = REFERENCES.get(method, method)
+    if options:
+        text += f" ({settings_text(options)})"
+    return f"{text} [{method}]" if method in REFERENCES else text
+
+
+def _t_end_text(table: pd.DataFrame | None, problem: Mapping | None) -> str:
+    values = []
+    if table is not None and "t_end" in table:
+        values = sorted(pd.to_numeric(table["t_end"], errors="coerce").dropna().unique())
+    if not values and problem and problem.get("t_end") is not None:
+        values = [float(problem["t_end"])]
+    if not values:
+        return "t_end"
+    return f"t_end = {values[0]:g}" if len(values) == 1 else \
+        "t_end = " + ", ".join(f"{v:g}" for v in values) + " (per run)"
+
+
+def measured_text(column: str, study: Mapping, table: pd.DataFrame | None = None,
+                  problem: Mapping | None = None) -> str:
+    """What a column of a study table measures, against what and when: 'l2_rel, the
+    relative l2 error against the exact (Fourier-series) solution [analytic] at t_end = 0.05'."""
+    when = _t_end_text(table, problem)
+    if column.startswith("heat_drift"):
+        return (f"|{column}|, the relative change of the heat content sum V rho C u from t = 0 "
+                f"to {when}")
+    if column.startswith("heat_error"):
+        return (f"{column}, the heat content against the reference's at {when}")
+    base = column
+    against = _reference_text(study.get("reference", "analytic"), study.get("reference_options"))
+    m = re.search(r"_vs_(\w+)$", base)
+    if m:
+        method = m.group(1)
+        against = _reference_text(method, (study.get("also_options") or {}).get(method))
+        base = base[:m.start()]
+    elif base.endswith("_semi"):
+        against = ("the exact solution of the run's own semi-discrete system du/dt = A u + b "
+                   "(the time-integration error alone)")
+        base = base[:-len("_semi")]
+    at = f"at {when}"
+    if base.endswith("_tmax"):
+        base = base[:-len("_tmax")]
+        at = f"its largest value over the stored times up to {when}"
+    names = {"l2_rel": "the relative l2 error", "l2": "the l2 error", "l1": "the l1 error",
+             "linf": "the largest pointwise error"}
+    return f"{column}, {names.get(base, base)} against {against}, {at}"
+
+
+def plot_caption(name: str, study: Mapping, table: pd.DataFrame | None, problem: Mapping | None) -> str:
+    plot = study.get("plot") or {}
+    kind = plot.get("kind", "convergence")
+    y = plot.get("y") or {"time": "l2_rel_semi", "heat": "heat_drift"}.get(kind, "l2_rel")
+    x = plot.get("x") or {"time": "dt_used"}.get(kind, "nx")
+    desc = (study.get("description") or "").strip()
+    parts = [desc + ("" if not desc or desc.endswith(".") else ".")] if desc else []
+    parts.append(f"Vertical axis: {measured_text(y, study, table, problem)}; horizontal axis: {x}.")
+    if kind in ("convergence", "time") and plot.get("slopes", [1, 2]):
+        parts.append("Dotted grey: reference slopes of order "
+                     + ", ".join(f"{s:g}" for s in plot.get("slopes", [1, 2])) + ", drawn below the data.")
+    parts.append("A series that coincides with another is drawn dashed with open markers and "
+                 "named so in the legend; runs that are not ok are not drawn (listed under the plot).")
+    return " ".join(parts)
+
+
+# -- findings, explained from the tables ----------------------------------------------------------
+
+def single_mode_rate(problem: Mapping | None) -> float | None:
+    """k^2 of a problem whose solution is one decaying mode, u = exp(-lambda k^2 t) u0:
+    u0 = sin(pi x) [sin(pi y) [sin(pi z)]] on the unit box, u = 0 on every side, a constant
+    diffusivity. None for any other problem."""
+    if not problem or "diffusivity" not in problem or not _numeric(problem.get("diffusivity")):
+        return None
+    dim = int(problem.get("dim") or 0)
+    factors = re.split(r"\s*\*\s*(?=sin)", str(problem.get("initial", "")).strip())
+    axes = [m.group(1) for f in factors if (m := re.fullmatch(r"sin\(pi\s*\*\s*([xyz])\)", f))]
+    if dim < 1 or len(axes) != len(factors) or sorted(axes) != sorted("xyz"[:dim]):
+        return None
+    try:
+        if any(float(lo) != 0 or float(hi) != 1 for lo, hi in problem.get("domain")):
+            return None
+    except (TypeError, ValueError):
+        return None
+    boundary = problem.get("boundary") or {}
+    for side in SIDES[:2 * dim]:
+        c = boundary.get(side, boundary.get("default")) or {}
+        if c.get("type") != "dirichlet" or float(c.get("value", 0)) != 0:
+            return None
+    return dim * math.pi ** 2
+
+
+def rate_bias(heat_error: float, problem: Mapping, t_end: float) -> float | None:
+    """lambda_eff / lambda - 1 of a single-mode run from its heat_error: its amplitude, and
+    so its heat content, is exp(-lambda_eff k^2 t) against exp(-lambda k^2 t)."""
+    k2 = single_mode_rate(problem)
+    if k2 is None or not (heat_error > -1) or not t_end:
+        return None
+    return -math.log1p(heat_error) / (float(problem["diffusivity"]) * k2 * float(t_end))
+
+
+def _numbers(cell) -> dict:
+    try:
+        value = json.loads(cell) if isinstance(cell, str) else {}
+    except ValueError:
+        return {}
+    return value if isinstance(value, dict) else {}
+
+
+def _finite(*values) -> bool:
+    return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
+
+
+def _case_row(tables: Mapping, case: Mapping | None) -> pd.Series | None:
+    from .claims import select
+
+    if not case or case.get("study") not in tables:
+        return None
+    rows = select(tables[case["study"]], case.get("match"))
+    rows = rows[rows["status"] == "ok"]
+    return rows.iloc[0] if len(rows) == 1 else None
+
+
+def claim1_note(row, tables: Mapping, settings: Mapping, studies: Mapping,
+                problems: Mapping) -> str | None:
+    """Claim 1: why 'done right' can be further from FD than 'as printed'. Only when it is."""
+    claim = settings.get("claim1") or {}
+    norm = claim.get("norm", "l2_rel_vs_fd")
+    ap, dr = _numbers(row.as_printed_numbers), _numbers(row.done_right_numbers)
+    a, d = ap.get(norm, ap.get("l2_rel_vs_fd")), dr.get(norm, dr.get("l2_rel_vs_fd"))
+    if not _finite(a, d) or not d > a:
+        return None
+    text = [f"Claim 1: 'done right' is further from FD ({d:.3g}) than 'as printed' ({a:.3g})."]
+    ae, de = ap.get("l2_rel_vs_exact"), dr.get("l2_rel_vs_exact")
+    if _finite(ae, de) and ae > 0 and de > 0 and abs(ae / a - 1) < 0.1 and abs(de / d - 1) < 0.1:
+        text.append(f"FD is not the cause: against the exact solution the two are {de:.3g} and "
+                    f"{ae:.3g}, so FD and the exact solution are close compared with these errors, and "
+                    "the difference is the SPH error itself.")
+    case_dr, case_ap = claim.get("done_right"), claim.get("as_printed")
+    run_dr, run_ap = _case_row(tables, case_dr), _case_row(tables, case_ap)
+    if run_dr is None or case_dr.get("study") not in studies:
+        return " ".join(text)
+    problem = problems.get(studies[case_dr["study"]].get("problem"))
+    he = pd.to_numeric(run_dr.get("heat_error"), errors="coerce")
+    e = pd.to_numeric(run_dr.get("l2_rel"), errors="coerce")
+    t_end = pd.to_numeric(run_dr.get("t_end", (problem or {}).get("t_end")), errors="coerce")
+    bias = rate_bias(float(he), problem, float(t_end)) if _finite(float(he), float(t_end)) and problem else None
+    if bias is None or not _finite(float(e)) or e <= 0 or abs(abs(he) / e - 1) > 0.15:
+        return " ".join(text)
+    k2 = single_mode_rate(problem) / math.pi ** 2
+    k2 = "" if k2 == 1 else f"{k2:g} "
+    operator, h = run_dr.get("operator", "SPH"), run_dr.get("h_factor")
+    faster = "fast" if bias > 0 else "slow"
+    text.append(
+        f"With {run_dr.get('ghosts', 'these')} ghosts the error of the {operator} run is a uniform "
+        f"error of the amplitude: it ends with heat_error = {he:+.3g}, the size of its l2_rel "
+        f"({e:.3g}). The mode {problem.get('initial')} decays as exp(-lambda {k2}pi^2 t), so at "
+        f"t = {t_end:g} that is a decay too {faster} by lambda_eff/lambda - 1 = {bias:+.1%}: the "
+        f"lattice bias of the {operator} form at h = {fmt(h)} dx (README, 'What the tests "
+        "established'), which the boundary treatment does not remove.")
+    if run_ap is not None:
+        ha = pd.to_numeric(run_ap.get("heat_error"), errors="coerce")
+        if _finite(float(ha)) and ha * he < 0:
+            text.append(
+                f"The as-printed run ({run_ap.get('ghosts', 'paper')} particles) ends with "
+                f"heat_error = {ha:+.3g}, of the opposite sign: its walls add an error that offsets "
+                "the bias, so its smaller distance from FD is a compensation of two errors, not a "
+                "more accurate method.")
+    return " ".join(text)
+
+
+def claim_notes(claims: pd.DataFrame, tables: Mapping, settings: Mapping | None,
+                studies: Mapping, problems: Mapping) -> list[str]:
+    notes = []
+    for row in claims.itertuples(index=False):
+        if str(row.claim) == "1":
+            note = claim1_note(row, tables, settings or {}, studies, problems)
+            if note:
+                notes.append(note)
+    return notes
+
+
+def support_notes(table: pd.DataFrame, problem: Mapping | None) -> list[str]:
+    """An operator whose error with the muller kernel is near 1 (and far above the other
+    kernels'): its support is h, so few neighbours. Numbers from the study table."""
+    need = {"kernel", "operator", "nx", "status", "l2_rel", "n_pairs", "n_particles"}
+    if not need <= set(table.columns) or "muller" not in set(table["kernel"].astype(str)):
+        return []
+    ok = table[table["status"] == "ok"].copy()
+    for c in ("l2_rel", "nx", "n_pairs", "n_particles", "heat_error", "h_factor", "t_end"):
+        if c in ok:
+            ok[c] = pd.to_numeric(ok[c], errors="coerce")
+    ok["neighbours"] = ok["n_pairs"] / ok["n_particles"]
+    notes = []
+    for operator, rows in ok.groupby("operator", sort=False):
+        muller, others = rows[rows["kernel"] == "muller"], rows[rows["kernel"] != "muller"]
+        if muller.empty or others.empty:
+            continue
+        nx = muller["nx"].max()
+        m, o = muller[muller["nx"] == nx].iloc[0], others[others["nx"] == nx]
+        if o.empty or not (m["l2_rel"] >= 0.2 and m["l2_rel"] > 5 * o["l2_rel"].max()):
+            continue
+        text = (f"{operator} with the muller kernel: l2_rel = {m['l2_rel']:.3g} at nx = {fmt(nx)}, "
+                f"against {o['l2_rel'].min():.2g} to {o['l2_rel'].max():.2g} with the other kernels. "
+                f"The muller kernel's support is h, not 2h: at h = {fmt(m.get('h_factor'))} dx a "
+                f"particle has {m['neighbours']:.3g} neighbours (n_pairs / n_particles), against "
+                f"{o['neighbours'].min():.3g} to {o['neighbours'].max():.3g} with the other kernels: "
+                "only its nearest lattice neighbours. Over so few neighbours the lattice sum of the "
+                f"kernel's moment is far from the integral the {operator} form is built on, so the "
+                "effective diffusivity is far off.")
+        he, t_end = m.get("heat_error"), m.get("t_end", (problem or {}).get("t_end"))
+        bias = rate_bias(float(he), problem, float(t_end)) \
+            if problem and _finite(float(he), float(t_end or 0)) else None
+        if bias is not None and abs(abs(he) / m["l2_rel"] - 1) < 0.15:
+            text += (f" Here the error is that of the decay rate: heat_error = {he:+.3g}, so the "
+                     f"mode decays with lambda_eff/lambda = {1 + bias:.2g}.")
+        notes.append(text)
+    return notes
+
+
+# -- the report ---------------------------------------------------------------------------------
+
+def _section(anchor: str, title: str) -> str:
+    return f"<h2 id='{anchor}'>{esc(title)}</h2>"
+
+
+def study_html(name: str, study: Mapping, part: Mapping, problem: Mapping | None, out: str,
+               user_configfiles: Sequence[str]) -> str:
+    table, conv = part.get("table"), part.get("convergence")
+    out_html = [f"<h3 id='study-{esc(name)}'>{esc(name)}</h3>"]
+    desc = (study.get("description") or "").strip()
+    if desc:
+        out_html.append(f"<p>{esc(desc)}</p>")
+    reference = _reference_text(study.get("reference", "analytic"), study.get("reference_options"))
+    facts = [f"problem <code>{esc(study.get('problem'))}</code>", f"reference: {esc(reference)}"]
+    if study.get("also_against"):
+        facts.append("also against: " + esc(", ".join(study["also_against"])))
+    facts.append(f"fixed: {esc(settings_text(study.get('fixed')))}")
+    facts.append(f"sweep: {esc(settings_text(study.get('sweep')))}")
+    if study.get("runs"):
+        facts.append(f"{len(study['runs'])} explicit runs")
+    out_html.append("<p class='small'>" + "; ".join(facts) + "</p>")
+    if table is not None and len(table):
+        out_html.append(f"<p class='small status-counts'>Runs: {esc(status_counts(table))}.</p>")
+        for note in support_notes(table, problem):
+            out_html.append(f"<div class='finding'><b>Why this looks odd.</b> {esc(note)}</div>")
+    if part.get("plot"):
+        out_html.append(figure(part["plot"], plot_caption(name, study, table, problem),
+                               rebuild_command([f"{out}/figures/{name}.png"], user_configfiles)))
+    if conv is not None and len(conv):
+        var = (study.get("convergence") or {}).get("variable", "nx")
+        norm = (study.get("convergence") or {}).get("norm", "l2_rel")
+        out_html.append(f"<p><b>Convergence in {esc(var)}</b>: {esc(measured_text(norm, study, table, problem))}"
+                        f" per {esc(var)}; the orders (highlighted) are fitted on the ok runs.</p>")
+        out_html.append(convergence_html(conv, name, var))
+    if table is not None and len(table):
+        bad = table[table["status"] != "ok"]
+        if len(bad):
+            cols = [c for c in ("run_id", "status", "message") if c in bad]
+            out_html.append(f"<details><summary>runs not ok ({len(bad)})</summary>"
+                            + table_html(bad[cols].fillna("")) + "</details>")
+        cols = [c for c in SUMMARY_COLUMNS if c in table]
+        out_html.append(f"<details><summary>table ({len(table)} runs)</summary>"
+                        + table_html(table[cols]) + "</details>")
+    out_html.append(command_html(rebuild_command(
+        [f"{out}/tables/{name}.csv", f"{out}/tables/{name}_convergence.csv"], user_configfiles)))
+    return "\n".join(out_html)
 
 
 def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
           claims: pd.DataFrame | None, paper_figures: Sequence[tuple[str, str, str]],
           study_parts: Mapping[str, Mapping], notes: Sequence[str] = (),
           performance: pd.DataFrame | None = None,
-          performance_figures: Sequence[tuple[str, str]] = ()) -> str:
+          performance_figures: Sequence[tuple[str, str]] = (),
+          provenance: Mapping | None = None, out: str = "results",
+          user_configfiles: Sequence[str] = (), claim_settings: Mapping | None = None) -> str:
     """The report HTML. ``paper_figures``: (name, png, caption); ``study_parts[study]``:
     {"plot": png or None, "convergence": DataFrame, "table": DataFrame}; ``performance``:
-    the table of ``analysis.bench`` with its (png, caption) figures, when built."""
-    out = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{esc(title)}"
-           f"</title><style>{CSS}</style></head><body>", f"<h1>{esc(title)}</h1>"]
-    out.append("<p class='small'>Generated by the Snakemake workflow of this project "
-               "(<code>snakemake -c2</code>). Errors are volume-weighted norms of the SPH field "
-               "minus the study's reference at the particle positions (l1 = sum V|e|, "
-               "l2 = sqrt(sum V e^2), linf = max|e|, l2_rel = l2(e)/l2(u_ref)); orders are "
-               "least-squares slopes on log-log. Runs whose status is not ok are recorded and "
-               "kept out of every fit.</p>")
-    out.append("<h2>Contents</h2><ul><li><a href='#setup'>Problem set-up</a></li>"
-               "<li><a href='#assumptions'>Assumptions</a></li><li><a href='#claims-sec'>"
-               "Claims</a></li><li><a href='#figures'>The paper's figures</a></li>"
-               "<li><a href='#studies'>Studies</a></li>"
-               + ("<li><a href='#performance'>Performance</a></li>" if performance is not None else "")
-               + "</ul>")
-    out.append("<h2 id='setup'>Problem set-up</h2>" + problems_html(problems))
-    out.append("<h2 id='assumptions'>Assumptions the paper leaves open</h2>"
-               "<p class='small'>Each is argued, with the paper's equations and errata, in "
-               "<code>docs/paper-notes.md</code> of this repository.</p><ul>"
-               + "".join(f"<li>{esc(a)}</li>" for a in assumptions(problems)) + "</ul>")
-    out.append("<h2 id='claims-sec'>Claims of the paper</h2>")
-    if claims is not None and len(claims):
-        out.append("<p>Each verdict is computed from the study tables by "
-                   "<code>analysis.claims</code> with the thresholds stated in the evidence; "
-                   "'as printed' is the paper's set-up (phantom particles, eq. 22, eq. 24 as "
-                   "printed), 'done right' the consistent one (mirror ghosts, heun).</p>")
-        out.append(claims_html(claims))
-    else:
-        out.append("<p>No claims evaluated.</p>")
-    out.append("<h2 id='figures'>The paper's figures</h2>")
-    if not paper_figures:
-        out.append("<p>No paper figures in this workflow.</p>")
-    for _name, png, caption in paper_figures:
-        out.append(figure(png, caption))
-    out.append("<h2 id='studies'>Studies</h2>")
-    for name, study in studies.items():
-        part = study_parts.get(name, {})
-        out.append(f"<h3 id='study-{esc(name)}'>{esc(name)}</h3>")
-        desc = study.get("description") or ""
-        out.append(f"<p>{esc(desc)}</p><p class='small'>problem <code>{esc(study.get('problem'))}"
-                   f"</code>, reference <code>{esc(study.get('reference'))}</code>, fixed "
-                   f"<code>{esc(json.dumps(study.get('fixed', {})))}</code>, sweep "
-                   f"<code>{esc(json.dumps(study.get('sweep', {})))}</code>"
-                   + (f", {len(study.get('runs') or [])} explicit runs" if study.get("runs") else "")
-                   + "</p>")
-        if part.get("plot"):
-            out.append(figure(part["plot"], f"{name}: {desc}"))
-        conv = part.get("convergence")
-        if conv is not None and len(conv):
-            var = (study.get("convergence") or {}).get("variable", "nx")
-            out.append(f"<p><b>Convergence in {esc(var)}</b> (orders fitted on the ok runs):</p>")
-            out.append(table_html(conv))
-        table = part.get("table")
-        if table is not None and len(table):
-            counts = table["status"].value_counts().to_dict()
-            out.append(f"<p class='small'>runs by status: {esc(counts)}</p>")
-            bad = table[table["status"] != "ok"]
-            if len(bad):
-                out.append("<p class='small'>Not ok (recorded, not fitted): " + esc("; ".join(
-                    f"{r.run_id}: {r.status} {r.message if isinstance(r.message, str) else ''}"
-                    for r in bad.itertuples())) + "</p>")
-            cols = [c for c in SUMMARY_COLUMNS if c in table]
-            out.append(f"<details><summary>table ({len(table)} runs)</summary>"
-                       + table_html(table[cols]) + "</details>")
+    the table of ``analysis.bench`` with its (png, caption) figures, when built;
+    ``provenance``: from :func:`provenance`; ``out``: the results root; ``user_configfiles``:
+    the --configfile files (the rebuild commands name them); ``claim_settings``: the
+    config's ``claims:`` (the notes on the claims read their cases)."""
+    user = list(user_configfiles)
+    shown_claims = claims_in(claims, studies)
+    paper = bool(len(shown_claims)) or bool(paper_figures)
+    report_command = rebuild_command([f"{out}/report.html"], user)
+    out_html = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{esc(title)}"
+                f"</title><style>{CSS}</style></head><body>", f"<h1>{esc(title)}</h1>"]
+    configs = (provenance or {}).get("configfiles") or []
+    out_html.append("<p>Built by the Snakemake workflow of this project from "
+                    + (" + ".join(f"<code>{esc(c)}</code>" for c in configs) or "its config")
+                    + f", results under <code>{esc(out)}/</code>.</p>")
+    if provenance:
+        out_html.append(provenance_html(provenance, report_command))
+    contents = [("numbers", "About the numbers"), ("setup", "Problem set-up"), ("glossary", "Glossary")]
+    if paper:
+        contents.append(("assumptions", "Assumptions"))
+    if len(shown_claims):
+        contents.append(("claims-sec", "Claims"))
+    if paper_figures:
+        contents.append(("figures", "The paper's figures"))
+    contents.append(("studies", "Studies"))
     if performance is not None:
-        out.append("<h2 id='performance'>Performance</h2><p>Measured by "
-                   "<code>python -m analysis.bench</code> on the machine that built this "
-                   "report: wall-clock figures, each beside its baseline of the same run.</p>")
+        contents.append(("performance", "Performance"))
+    out_html.append("<h2>Contents</h2><ul>" + "".join(
+        f"<li><a href='#{a}'>{esc(t)}</a></li>" for a, t in contents) + "</ul>")
+    out_html.append(_section("numbers", "About the numbers") +
+                    "<p>The problems are dimensionless: lengths, times, temperatures u and the "
+                    "material values (λ, or k, ρ, C) are pure numbers; only wall times are in "
+                    "seconds. Errors are volume-weighted norms of the SPH field minus the study's "
+                    "reference at the particle positions (l1 = sum V|e|, l2 = sqrt(sum V e^2), "
+                    "linf = max|e|, l2_rel = l2(e)/l2(u_ref)); orders are least-squares slopes on "
+                    "log-log. Runs whose status is not ok are recorded and kept out of every fit "
+                    "and plot line (see the <a href='#glossary'>glossary</a>).</p>")
+    out_html.append(_section("setup", "Problem set-up") + problems_html(problems))
+    out_html.append(_section("glossary", "Glossary") + glossary_html())
+    if paper:
+        out_html.append(_section("assumptions", "Assumptions the paper leaves open")
+                        + "<p class='small'>Each is argued, with the paper's equations and errata, in "
+                        "<code>docs/paper-notes.md</code> of this repository.</p><ul>"
+                        + "".join(f"<li>{esc(a)}</li>" for a in assumptions(problems)) + "</ul>")
+    if len(shown_claims):
+        out_html.append(_section("claims-sec", "Claims of the paper"))
+        out_html.append("<p>Each verdict is computed from the study tables by "
+                        "<code>analysis.claims</code> with the thresholds stated in the evidence; "
+                        "'as printed' is the paper's set-up (phantom particles, eq. 22, eq. 24 as "
+                        "printed), 'done right' the consistent one (mirror ghosts, heun).</p>")
+        out_html.append(claims_html(shown_claims))
+        left = len(claims) - len(shown_claims) if claims is not None else 0
+        if left:
+            out_html.append(f"<p class='small'>{left} more claims are not evaluated: their studies "
+                            "are not in this workflow.</p>")
+        tables = {n: p["table"] for n, p in study_parts.items() if p.get("table") is not None}
+        for note in claim_notes(shown_claims, tables, claim_settings, studies, problems):
+            out_html.append(f"<div class='finding'><b>Why this looks odd.</b> {esc(note)}</div>")
+        out_html.append(command_html(rebuild_command([f"{out}/tables/claims.csv"], user)))
+    if paper_figures:
+        out_html.append(_section("figures", "The paper's figures"))
+        for name, png, caption in paper_figures:
+            out_html.append(figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user)))
+    out_html.append(_section("studies", "Studies"))
+    for name, study in studies.items():
+        out_html.append(study_html(name, study, study_parts.get(name, {}),
+                                   problems.get(study.get("problem")), out, user))
+    if performance is not None:
+        out_html.append(_section("performance", "Performance") +
+                        "<p>Measured by <code>python -m analysis.bench</code> on the machine that "
+                        "built this report: wall-clock figures, each beside its baseline of the "
+                        "same run.</p>")
         for png, caption in performance_figures:
-            out.append(figure(png, caption))
-        out.append(table_html(performance))
+            out_html.append(figure(png, caption))
+        out_html.append(f"<details><summary>table ({len(performance)} measurements)</summary>"
+                        + table_html(performance) + "</details>")
+        out_html.append(command_html(rebuild_command([f"{out}/tables/bench.csv"], user)))
     for note in notes:
-        out.append(f"<p class='small'>{esc(note)}</p>")
-    out.append("</body></html>")
-    return "\n".join(out)
+        out_html.append(f"<p class='small'>{esc(note)}</p>")
+    out_html.append("</body></html>")
+    return "\n".join(out_html)

@@ -181,3 +181,58 @@ class SeriesStyles:
             len(self.combos) + zlib.crc32("|".join(combo).encode()) % len(LINESTYLES)
         return {"color": self.colour(row), "marker": kernel_marker(row.get("kernel")),
                 "linestyle": linestyle(index), "fillstyle": fillstyle(index)}
+
+
+# -- axes -------------------------------------------------------------------------------
+
+MAX_FIXED_TICKS = 8  # up to this many distinct values: a tick at each, labelled plainly
+
+
+def plain(value: float) -> str:
+    """A tick label: the shortest plain form of ``value`` (10, 0.00025, 1.2)."""
+    return f"{value:g}"
+
+
+def value_ticks(axis, values) -> bool:
+    """A labelled tick at each of ``values`` (the resolutions or steps of a sweep) when
+    there are few of them, no minor labels; returns whether it set them."""
+    from matplotlib import ticker
+
+    values = sorted({float(v) for v in values if v is not None and math.isfinite(float(v))})
+    if not 1 < len(values) <= MAX_FIXED_TICKS:
+        return False
+    axis.set_major_locator(ticker.FixedLocator(values))
+    axis.set_major_formatter(ticker.FixedFormatter([plain(v) for v in values]))
+    axis.set_minor_formatter(ticker.NullFormatter())
+    return True
+
+
+def readable_log(axis, limits: tuple[float, float] | None = None) -> None:
+    """Log-axis labels that do not crowd: decades (10^k) over a wide range; over less than
+    about two decades, ticks at 1, 2 and 5 times each decade written plainly (0.02, 0.05,
+    0.1); minor ticks unlabelled either way."""
+    from matplotlib import ticker
+
+    lo, hi = limits if limits is not None else axis.get_view_interval()
+    if not (lo > 0 and hi > 0):
+        return
+    decades = abs(math.log10(hi) - math.log10(lo))
+    axis.set_minor_formatter(ticker.NullFormatter())
+    if decades < 2.2:
+        axis.set_major_locator(ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(ticker.FuncFormatter(lambda v, _pos: plain(v)))
+    else:
+        axis.set_major_locator(ticker.LogLocator(base=10, numticks=8))
+        axis.set_major_formatter(ticker.LogFormatterSciNotation())
+
+
+def threads_label(threads) -> str:
+    """'1 thread', '2 threads'; '' for a missing count (a reference method)."""
+    try:
+        n = float(threads)
+    except (TypeError, ValueError):
+        return ""
+    if not math.isfinite(n):
+        return ""
+    n = int(round(n))
+    return f"{n} thread" + ("" if n == 1 else "s")

@@ -24,6 +24,16 @@ rule report:
         problems=report_problems(),
         paper_figures=PAPER_FIGURES,
         notes=[],
+        claims=CLAIMS,
+        # the config files the report names: the default, then the --configfile ones
+        configfiles=[DEFAULT_CONFIG] + [
+            str(f) for f in workflow.overwrite_configfiles
+            if os.path.realpath(f) != os.path.realpath(DEFAULT_CONFIG)
+        ],
+        user_configfiles=[
+            str(f) for f in workflow.overwrite_configfiles
+            if os.path.realpath(f) != os.path.realpath(DEFAULT_CONFIG)
+        ],
     threads: 1
     resources:
         mem_mb=1000,

@@ -17,18 +17,21 @@ KERNEL_NAMES = list(KERNELS)
 
 
 def _table(operators, kernels, nxs=(10, 20, 40), drop=(), **extra):
-    """A study table as ``analysis.tables`` writes it: one row per run, errors falling."""
+    """A study table as ``analysis.tables`` writes it: one row per run, errors falling, every
+    series apart from the others (a decade per operator, a factor 1.3 per other combination:
+    series that coincide would be drawn differently, see tests/test_report.py)."""
     rows = []
     values = list(extra.items())
+    combos = list(itertools.product(kernels, *[v for _, v in values]))
     for operator, kernel, nx, *rest in itertools.product(operators, kernels, nxs,
                                                         *[v for _, v in values]):
         if (operator, kernel) in drop:
             continue
+        factor = 10.0 ** OPERATOR_NAMES.index(operator) * 1.3 ** combos.index((kernel, *rest))
         rest = dict(zip([k for k, _ in values], rest))
         rows.append({"study": "s", "run_id": f"{operator}_{kernel}_{nx}_{rest}", "status": "ok",
                      "operator": operator, "kernel": kernel, "nx": nx, "ghosts": "mirror",
-                     **rest, "n_particles": nx * nx,
-                     "l2_rel": (1 + OPERATOR_NAMES.index(operator)) * nx ** -2.0,
+                     **rest, "n_particles": nx * nx, "l2_rel": factor * nx ** -2.0,
                      "linf": 2.0 * nx ** -2.0})
     return pd.DataFrame(rows)
 

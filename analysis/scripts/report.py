@@ -1,9 +1,10 @@
 """Rule report: the self-contained results/report.html."""
+import os
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow import start  # noqa: E402
+from analysis.workflow import ROOT, start  # noqa: E402
 
 smk = snakemake  # noqa: F821
 start(smk)
@@ -27,9 +28,27 @@ figs = [(name, paper[name], entry.get("caption") or name)
         for name, entry in dict(smk.params.paper_figures).items() if name in paper]
 bench = pd.read_csv(smk.input.bench[0]) if smk.input.bench else None
 bench_figs = [(p, caption) for p, caption in zip(
-    smk.input.bench[1:], ("Time per explicit stage against N, serial and threaded.",
-                          "Work-precision: L2 error against wall time, SPH, FD (py-pde), FEM (scikit-fem)."))]
+    smk.input.bench[1:],
+    ("Time per explicit stage against the particle count N, serial and threaded (2D filled "
+     "markers, 3D open); the slope of each line is its fitted exponent of N.",
+     "Work-precision: the L2 error at t_end against the exact solution, against wall time, for "
+     "SPH operators, FD (py-pde) and FEM (scikit-fem). Each point is labelled with its "
+     "resolution (nx, or n elements per axis for FEM) and a method's points are joined in the "
+     "order of resolution: where a line turns back, the larger run was not slower (the fixed "
+     "costs of a run dominate at these small sizes)."))]
+def shown(path):
+    """A config file as the user would type it: relative to the working directory if in it."""
+    rel = os.path.relpath(path)
+    return rel if not rel.startswith("..") else str(path)
+
+
+user_configfiles = [shown(f) for f in smk.params.user_configfiles]
+configfiles = [shown(f) for f in smk.params.configfiles]
+out = Path(smk.output[0]).parent.as_posix()  # the results root: OUT/report.html
+provenance = report.provenance(ROOT, configfiles, out, user_configfiles)
 html = report.build(title=smk.params.title, problems=dict(smk.params.problems), studies=studies,
                     claims=claims, paper_figures=figs, study_parts=parts,
-                    notes=list(smk.params.notes), performance=bench, performance_figures=bench_figs)
+                    notes=list(smk.params.notes), performance=bench, performance_figures=bench_figs,
+                    provenance=provenance, out=out, user_configfiles=user_configfiles,
+                    claim_settings=dict(smk.params.claims))
 Path(smk.output[0]).write_text(html, encoding="utf-8")

@@ -12,5 +12,6 @@ from analysis.tables import read_table  # noqa: E402
 
 frame = read_table(smk.input[0])
 plot = dict(smk.params.plot)
-fig = figures.study_plot(frame, plot, f"{smk.wildcards.study}: {smk.params.description}")
+# a short title: the description goes in the caption (the report, Snakemake's report)
+fig = figures.study_plot(frame, plot, smk.wildcards.study)
 figures.save(fig, Path(smk.output.png).with_suffix(""))
