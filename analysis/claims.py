@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from .convergence import fit_order
+from .norms import error_norms
 
 SUPPORTED, PARTLY, REFUTED, NOT_EVALUATED = "supported", "partly", "refuted", "not evaluated"
 
@@ -236,8 +237,7 @@ def field_difference(path_a: str | Path, path_b: str | Path) -> float:
     a, b = sph.Result.load(path_a), sph.Result.load(path_b)
     if a.x.shape != b.x.shape or not np.allclose(a.x, b.x) or len(a.u) == 0:
         return float("nan")
-    d = a.u - b.u
-    return float(np.sqrt(np.sum(a.volume * d * d) / np.sum(b.volume * b.u * b.u)))
+    return error_norms(a.u, b.u, a.volume)["l2_rel"]
 
 
 def evaluate(settings: Mapping, tables: Mapping[str, pd.DataFrame],
@@ -321,12 +321,13 @@ class Claim:
 
     statement: str
     judge: Callable[..., Case]
+    compares_runs: bool = False  # needs the two run files of each case (claim 2)
 
 
 CLAIMS = {
     "1": Claim("1D: the Laplace SPH method agrees with finite differences (figs. 1-2).", _judge_fd),
     "2": Claim("With 100 real particles and 40 phantoms, the Laplace and gradient methods give "
-               "the same result.", _judge_same),
+               "the same result.", _judge_same, compares_runs=True),
     "3": Claim("With more particles, the Laplace method approaches the reference solution.",
                _judge_approaches),
     "4": Claim("The gradient method gives practically the same result whatever the particle "

@@ -224,10 +224,6 @@ def _excluded(frame: pd.DataFrame) -> str:
     return "not ok, not drawn: " + "; ".join(shown)
 
 
-def _label(row: Mapping, keys: Sequence[str]) -> str:
-    return ", ".join(f"{k}={row[k]}" for k in keys) if keys else "all"
-
-
 def _coincide(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray],
               tol: float, log: bool) -> bool:
     """Whether every point of series ``b`` lies on a point of ``a`` (same x, y within

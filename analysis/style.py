@@ -27,6 +27,8 @@ from typing import Callable, Mapping, Sequence
 import pandas as pd
 from matplotlib import colors as mcolors
 
+import reference
+
 # tab10, then Dark2, their greys left out (grey draws the reference slopes): 16
 # qualitative colours, distinct on white.
 PALETTE: tuple[str, ...] = (
@@ -38,7 +40,7 @@ NO_KERNEL_MARKER = "x"
 # ":" last but one: the study plots draw their reference slopes dotted (in grey)
 LINESTYLES: tuple = ("-", "--", "-.", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), ":")
 FILLSTYLES: tuple[str, ...] = ("full", "none", "left", "bottom")
-REFERENCE_METHODS: tuple[str, ...] = ("fd", "fem", "analytic")
+REFERENCE_METHODS: tuple[str, ...] = tuple(reference.METHODS)
 
 
 def _names(registry) -> tuple[str, ...]:
@@ -134,11 +136,6 @@ def linestyle(index: int):
 def fillstyle(index: int) -> str:
     """Full markers for the first ``len(LINESTYLES)`` values, then open, half-filled, ..."""
     return FILLSTYLES[(index // len(LINESTYLES)) % len(FILLSTYLES)]
-
-
-def same_colour(a, b) -> bool:
-    """Whether two matplotlib colour specifications are the same colour."""
-    return mcolors.to_rgba(a) == mcolors.to_rgba(b)
 
 
 def _sort_key(value):

@@ -10,8 +10,10 @@ from snakemake.exceptions import WorkflowError
 
 import sph
 from sph.errors import SpecError
+from sph.sizing import BASE_BYTES
+from sph.spec import METHOD_DEFAULTS
 
-from analysis.claims import CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
+from analysis.claims import CASES, CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
 from analysis.config import ConfigError, make_plan, results_root
 
 try:
@@ -62,13 +64,14 @@ def _estimate(study, run_id):
     try:
         return sph.estimate(spec)
     except SpecError:  # the solver will refuse the run (a result: failed); size its job
-        return sph.estimate({**spec, "operator": "gradient"})  # as that of a plain operator
+        return sph.estimate({**spec, "operator": METHOD_DEFAULTS["operator"]})  # as a plain one
 
 
 def run_mem_mb(wildcards, attempt):
     size = _estimate(wildcards.study, wildcards.run_id)
     per_pair = RESOURCES.get("mem_mb_per_pair")
-    mb = size.memory_bytes / 1e6 if per_pair is None else 400 + per_pair * size.n_pairs
+    base_mb = BASE_BYTES / 1e6
+    mb = size.memory_bytes / 1e6 if per_pair is None else base_mb + per_pair * size.n_pairs
     return int(max(RESOURCES["mem_mb_min"], mb) * attempt)
 
 
@@ -110,7 +113,7 @@ def paper_figure_inputs(wildcards):
 def _claim_cases():
     for cid in CLAIM_DEFINITIONS:
         claim = CLAIMS.get(config_key(cid)) or {}
-        for case_name in ("as_printed", "done_right"):
+        for case_name in CASES:
             case = claim.get(case_name)
             if case and case.get("study") in SELECTED:
                 yield cid, case
@@ -122,10 +125,10 @@ def claim_tables(wildcards):
 
 
 def claim_pairs():
-    """Claim 2: the two runs each case compares, found from the specs at DAG time."""
+    """The two runs a claim compares (claim 2), found from the specs at DAG time."""
     pairs = {}
     for cid, case in _claim_cases():
-        if cid == "2":
+        if CLAIM_DEFINITIONS[cid].compares_runs:
             pair = PLAN.pair(case)
             if pair is not None:
                 pairs[case_key(case)] = pair

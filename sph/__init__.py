@@ -18,11 +18,21 @@ _LAZY = {"run": "solver", "estimate": "sizing", "Result": "result", "parse_spec"
 
 
 def __getattr__(name):
-    """Load the numerical layer only when one of its names is used (PEP 562)."""
-    if name in _LAZY:
-        import importlib
+    """Load the numerical layer only when one of its names is used (PEP 562); a submodule
+    (``sph.kernels``, ...) loads on first use as well."""
+    import importlib
 
+    if name in _LAZY:
         value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
         globals()[name] = value
         return value
-    raise AttributeError(f"module 'sph' has no attribute {name!r}")
+    try:
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError as err:
+        if err.name != f"{__name__}.{name}":
+            raise  # the submodule exists but needs something missing
+        raise AttributeError(f"module 'sph' has no attribute {name!r}") from None
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

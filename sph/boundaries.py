@@ -21,6 +21,7 @@ spec fixes the number of layers (reach = layers * dx).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -36,12 +37,18 @@ from .spec import Problem, sides_of
 @dataclass(frozen=True)
 class GhostTreatment(Entry):
     """A registered boundary treatment: ``build(problem, particles, layers, reach, k)`` gives
-    its ghosts; ``check(problem)`` refuses, before any work, conditions it cannot hold."""
+    its ghosts, ``count`` their number on a lattice without building them."""
 
     name: str
     description: str
     build: Callable[..., "Ghosts"] = field(repr=False)
-    check: Callable[[Problem], object] = field(repr=False)
+    count: Callable[..., int] = field(repr=False)  # ghosts on a lattice: (counts, layers, reach, dx)
+    needs_fixed_value: bool = False  # every side must hold a value (phantom particles)
+
+    def check(self, problem: Problem) -> None:
+        """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
+        if self.needs_fixed_value:
+            phantom_values(problem)
 
 
 GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build")
@@ -115,14 +122,34 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
                   scale=np.zeros(len(index)), offset=value_sum / n_walls)
 
 
-@GHOSTS.register("mirror", check=lambda problem: None)
+def auto_layers(support_radius: float, dx: float) -> int:
+    """Ghost layers that cover the kernel support: ceil(support radius / dx)."""
+    return int(np.ceil(support_radius / dx - 1e-12))
+
+
+def _mirror_count(counts, layers: int, reach: float, dx: float) -> int:
+    """Images of the particles within reach of each side, by repeated reflection (which
+    needs the support narrower than the domain)."""
+    reach = min(layers * dx, reach)
+    if reach > min(counts) * dx:
+        raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
+                                    f"({min(counts) * dx:g}); refine nx or lower h_factor")
+    rows = min(layers, int(np.ceil(reach / dx - 0.5)))
+    return math.prod(c + 2 * min(rows, c) for c in counts) - math.prod(counts)
+
+
+def _phantom_count(counts, layers: int, reach: float, dx: float) -> int:
+    return math.prod(c + 2 * layers for c in counts) - math.prod(counts)
+
+
+@GHOSTS.register("mirror", count=_mirror_count)
 def mirror(problem: Problem, particles: Particles, layers: int, reach: float,
            conductivity: np.ndarray) -> Ghosts:
     """Images across each side with the condition's rule; corners by repeated reflection."""
     return mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
 
 
-@GHOSTS.register("phantom", check=phantom_values)
+@GHOSTS.register("phantom", count=_phantom_count, needs_fixed_value=True)
 def phantom(problem: Problem, particles: Particles, layers: int, reach: float,
             conductivity: np.ndarray) -> Ghosts:
     """The paper's fixed lattice layers beyond each side, holding the wall value."""
@@ -133,5 +160,5 @@ def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radiu
                 layers: int | None, conductivity: np.ndarray) -> Ghosts:
     """The ghosts of treatment ``kind`` covering ``support_radius``, or ``layers`` layers."""
     if layers is None:
-        layers = int(np.ceil(support_radius / particles.dx - 1e-12))
+        layers = auto_layers(support_radius, particles.dx)
     return GHOSTS[kind].build(problem, particles, layers, support_radius, conductivity)

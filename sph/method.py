@@ -8,6 +8,7 @@ treatment that holds wall values only), before any work is done.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
@@ -97,9 +98,19 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             raise SpecError("output_times", "a time is after steps * dt")
     GHOSTS[method.ghosts].check(problem)
     if OPERATORS[method.operator].constant_conductivity and problem.conductivity.constant is None:
+        general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]
         raise SpecError("operator", f"{method.operator} discretises k Laplacian(u) and needs a "
-                                    "constant conductivity; use gradient or corrected for "
+                                    f"constant conductivity; use {' or '.join(general)} for "
                                     "div(k grad u) with variable k")
+
+
+def time_step(method: Method, dt_limit: float, t_end: float) -> float:
+    """The step a run takes: ``dt``, or dt_safety x the stability limit; with ``dt: auto``
+    and no limit (an implicit scheme), 100 steps over t_end."""
+    if method.dt is not None:
+        return method.dt
+    dt = method.dt_safety * dt_limit
+    return dt if math.isfinite(dt) else t_end / 100
 
 
 def parse_spec(spec: Mapping | RunSpec) -> RunSpec:

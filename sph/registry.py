@@ -44,7 +44,7 @@ class Entry:
         out = {}
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("name", "description") or callable(value) or f.metadata.get("hidden"):
+            if f.name in ("name", "description") or callable(value):
                 continue
             out[f.name] = value
         return out

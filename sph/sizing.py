@@ -29,12 +29,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import SpecError
+from .boundaries import GHOSTS, auto_layers
 from .kernels import KERNELS
 from .lattice import lattice_points
+from .method import RunSpec, parse_spec, time_step
 from .operators import OPERATORS, Pairs
 from .sparse import THREADED_MIN_NNZ
-from .method import RunSpec, parse_spec
 
 BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
 BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
@@ -141,16 +141,9 @@ def estimate(spec) -> Estimate:
     dx, counts = problem.lattice(method.nx)
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
-    if method.ghosts == "mirror" and reach > min(problem.lengths):
-        raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
-                                    f"({min(problem.lengths):g}); refine nx or lower h_factor")
-    layers = method.ghost_layers or int(math.ceil(reach / dx - 1e-12))
+    layers = method.ghost_layers or auto_layers(reach, dx)
     n = math.prod(counts)
-    if method.ghosts == "mirror":  # images of the particles within reach of each side
-        rows = min(layers, int(math.ceil(min(layers * dx, reach) / dx - 0.5)))
-        n_ghosts = math.prod(c + 2 * min(rows, c) for c in counts) - n
-    else:
-        n_ghosts = math.prod(c + 2 * layers for c in counts) - n
+    n_ghosts = GHOSTS[method.ghosts].count(counts, layers, reach, dx)
     n_pairs = _as_float(n) * _neighbours(problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]
     memory = BASE_BYTES + BYTES_PER_PAIR * n_pairs + BYTES_PER_PARTICLE * (
@@ -163,13 +156,9 @@ def estimate(spec) -> Estimate:
             dt_limit = 0.0
         else:
             dt_limit = integrator.real_axis_limit / rho if rho > 0 else math.inf
-    if method.dt is not None:
-        dt = method.dt
-    elif math.isfinite(dt_limit) or math.isnan(dt_limit):
-        dt = method.dt_safety * dt_limit
-    else:
-        dt = spec.t_end / 100  # the solver's choice for an implicit scheme with dt: auto
-    ratio = spec.t_end / dt if dt > 0 else math.inf
+    dt = math.nan if method.dt is None and math.isnan(dt_limit) else \
+        time_step(method, dt_limit, spec.t_end)
+    ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan
     steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
     return Estimate(n_particles=n, n_ghosts=n_ghosts,
                     n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs,

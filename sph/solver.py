@@ -29,7 +29,7 @@ from .particles import Particles, make_particles
 from .errors import SpecError
 from .result import Result
 from .sizing import Estimate, estimate
-from .method import RunSpec, parse_spec
+from .method import RunSpec, parse_spec, time_step
 from .sparse import max_abs
 from .stability import spectrum_bounds
 
@@ -192,9 +192,7 @@ def run(spec, progress: bool | None = None) -> Result:
 
     rho_A, growth = spectrum_bounds(system.A)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
-    dt = method.dt if method.dt is not None else method.dt_safety * dt_limit
-    if not math.isfinite(dt):
-        dt = spec.t_end / 100  # crank_nicolson with auto dt: 100 steps
+    dt = time_step(method, dt_limit, spec.t_end)
     if not spec.t_end / dt <= method.max_steps:
         raise SpecError("max_steps", f"the run needs {spec.t_end / dt:.3g} steps (dt {dt:.3g}), "
                                      f"above max_steps = {method.max_steps}; raise max_steps, a "

@@ -180,3 +180,11 @@ def test_my_study_builds_its_convergence_table(tmp_path):
     assert conv.loc["corrected", "l2_rel@nx=40"] < 2.7e-3  # measured 1.35e-3
     assert conv.loc["gradient", "order_l2_rel"] < 1.0  # measured 0.51: the lattice bias
     assert np.all(conv["n_fitted"] == 3)
+
+
+def test_every_example_is_exercised_here():
+    """A new file in examples/ needs its test in this module (its name appears above)."""
+    source = Path(__file__).read_text()
+    for path in EXAMPLES.iterdir():
+        if path.suffix in (".py", ".yaml"):
+            assert f'"{path.name}"' in source or f'"{path.stem}"' in source, path.name

@@ -4,12 +4,15 @@ declared constraint holds: ``python -m sph list`` prints them all."""
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from sph.cli import registries
+from sph.conditions import CONDITIONS, parse_condition
 from sph.errors import SpecError
 from sph.method import parse_spec
 from sph.operators import OPERATORS
+from sph.spec import METHOD_DEFAULTS
 
 from helpers import sine_mode
 
@@ -29,7 +32,7 @@ def test_list_shows_every_entry_with_its_description():
     assert "mode_2d" in proc.stdout  # the problem catalogue
 
 
-@pytest.mark.parametrize("kind", ["kernel", "operator", "integrator", "ghosts"])
+@pytest.mark.parametrize("kind", [k for k in registries() if k in METHOD_DEFAULTS])
 def test_an_unknown_name_is_refused_with_the_valid_ones(kind):
     spec = {**sine_mode(2, 8), kind: "nonsense"}
     with pytest.raises(SpecError) as err:
@@ -50,3 +53,34 @@ def test_constant_conductivity_constraint_is_enforced(name):
         assert err.value.key == "operator"
     else:
         assert parse_spec(spec).method.operator == name
+
+
+@pytest.mark.parametrize("name", list(CONDITIONS))
+def test_every_condition_type_answers_for_every_solver(name):
+    """A condition class gives the SPH mirror rule, a phantom value or a refusal, a py-pde
+    condition, scikit-fem terms and what the exact series needs."""
+    cls = CONDITIONS[name].cls
+    condition = parse_condition("boundary.x-", {"type": name, **{k: 1.0 for k in cls.keys
+                                                                 if k != "type"}})
+    scale, offset = condition.mirror_rule(np.ones(3), np.zeros(3), np.full(3, 0.1), np.ones(3))
+    assert scale.shape == offset.shape == (3,) and np.all(np.abs(scale) <= 1)
+    assert abs(condition.reflection) == 1 and isinstance(condition.fixes_value, bool)
+    assert isinstance(condition.pypde(1.0), dict) and condition.type == name
+
+    class Side:
+        def __init__(self):
+            self.calls = []
+
+        def fix(self, value):
+            self.calls.append(("fix", value))
+
+        def flux(self, q):
+            self.calls.append(("flux", q))
+
+    side = Side()
+    condition.fem_terms(side)
+    assert side.calls and (side.calls[0][0] == "fix") == condition.fixes_value
+    try:
+        assert condition.phantom_value("x-") == condition.value
+    except SpecError as err:
+        assert err.key == "ghosts" and not condition.fixes_value
