@@ -21,19 +21,13 @@ from __future__ import annotations
 
 import reference
 import sph
+from sph import catalogue
 from analysis.norms import error_norms, heat
 from sph.operators import OPERATORS, Pairs
 
 NAME = "brookshaw_eta001"
 
-MODE = {  # the smooth mode, exact solution exp(-2 pi^2 t) u0
-    "dim": 2,
-    "domain": [[0, 1], [0, 1]],
-    "diffusivity": 1.0,
-    "initial": "sin(pi*x)*sin(pi*y)",
-    "boundary": {"default": {"type": "dirichlet", "value": 0}},
-    "t_end": 0.05,
-}
+MODE = catalogue.problem("mode_2d")  # the smooth mode, exact solution exp(-2 pi^2 t) u0
 INSULATED = {  # no heat crosses the walls: sum V u must stay put
     **MODE,
     "initial": "1 + cos(pi*x)*cos(pi*y)",
