@@ -269,9 +269,16 @@ def config_key(cid: str) -> str:
     return f"claim{cid}"
 
 
+def _given(claim: Mapping, *names: str) -> dict:
+    """The thresholds the config sets; the rest keep the defaults of the claim functions."""
+    out = {name: claim[name] for name in names if name in claim}
+    if "band" in out:
+        out["band"] = tuple(out["band"])
+    return out
+
+
 def _judge_fd(table, match, claim, case, pair_runs) -> Case:
-    return claim_fd_agreement(table, match, claim.get("norm", "l2_rel_vs_fd"),
-                              float(claim.get("tolerance", 0.02)))
+    return claim_fd_agreement(table, match, **_given(claim, "norm", "tolerance"))
 
 
 def _judge_same(table, match, claim, case, pair_runs) -> Case:
@@ -289,30 +296,27 @@ def _judge_same(table, match, claim, case, pair_runs) -> Case:
     diff = field_difference(path_a, path_b) if statuses == {"ok"} else float("nan")
     n_p = int(sub.loc[id_a, "n_particles"]) if id_a in sub.index else None
     n_g = int(sub.loc[id_a, "n_ghosts"]) if id_a in sub.index else None
-    result = claim_same_result(diff, errors, float(claim.get("tolerance", 0.05)), n_p, n_g)
+    result = claim_same_result(diff, errors, n_particles=n_p, n_ghosts=n_g,
+                               **_given(claim, "tolerance"))
     if statuses - {"ok"}:
         result.evidence += f" (status {', '.join(sorted(statuses))})"
     return result
 
 
 def _judge_approaches(table, match, claim, case, pair_runs) -> Case:
-    return claim_approaches(table, match, claim.get("norm", "l2_rel"),
-                            float(claim.get("min_gain", 2.0)), float(claim.get("plateau_order", 0.5)))
+    return claim_approaches(table, match, **_given(claim, "norm", "min_gain", "plateau_order"))
 
 
 def _judge_independent(table, match, claim, case, pair_runs) -> Case:
-    return claim_independent(table, match, claim.get("norm", "l2_rel"),
-                             float(claim.get("max_order", 0.25)))
+    return claim_independent(table, match, **_given(claim, "norm", "max_order"))
 
 
 def _judge_conserves(table, match, claim, case, pair_runs) -> Case:
-    return claim_conserves(table, match, float(claim.get("tolerance", 1e-9)), case.get("contrast"))
+    return claim_conserves(table, match, contrast=case.get("contrast"), **_given(claim, "tolerance"))
 
 
 def _judge_time_order(table, match, claim, case, pair_runs) -> Case:
-    band = claim.get("band", [1.7, 2.3])
-    return claim_time_order(table, match, claim.get("norm", "l2_rel_semi"),
-                            (float(band[0]), float(band[1])))
+    return claim_time_order(table, match, **_given(claim, "norm", "band"))
 
 
 @dataclass(frozen=True)

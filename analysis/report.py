@@ -42,7 +42,7 @@ from .tables import SUMMARY_COLUMNS
 VERDICT_COLOURS = {"supported": "#d8f0d8", "partly": "#fff2c4", "refuted": "#f7d4d4",
                    "not evaluated": "#e8e8e8"}
 
-# docs/run-spec.md, Statuses (the workflow adds `failed`)
+# docs/run-spec.md, Statuses
 STATUS_ORDER = ("ok", "dt_above_limit", "diverged", "operator_unstable", "failed")
 STATUS_GLOSSARY = {
     "ok": "the run reached the final time.",
@@ -53,7 +53,8 @@ STATUS_GLOSSARY = {
     "operator_unstable": "the assembled operator has an eigenvalue with a positive real part "
                          "(a mode that grows); the run was carried out anyway.",
     "failed": "the solver refused the run for its particles (e.g. the corrected operator with "
-              "too few neighbours in the kernel support); the error is in the message.",
+              "too few neighbours in the kernel support) or, in the workflow, for its size "
+              "(memory, max_steps); the reason, starting with the key, is in the message.",
 }
 
 # docs/workflow-config.md, Outputs

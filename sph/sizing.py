@@ -48,12 +48,12 @@ class Estimate:
 
     n_particles: int
     n_ghosts: int
-    n_pairs: int  # a float (the support's volume) beyond STENCIL_LIMIT
+    n_pairs: int  # from the support's volume beyond STENCIL_LIMIT; a float (inf) past 2**63
     dx: float
     h: float
     dt_limit: float  # lower estimate of the explicit stability limit (inf implicit, NaN unknown)
     dt: float  # the step the run will take (given, or dt_safety * dt_limit)
-    steps: int  # inf when t_end / dt overflows
+    steps: int  # inf when t_end / dt overflows, NaN when dt_limit is not estimated
     matrix_passes: int  # integrator stages x steps: products with A
     memory_bytes: float
 
