@@ -37,6 +37,9 @@ from typing import Mapping, Sequence
 
 import pandas as pd
 
+from sph.conditions import parse_condition
+from sph.errors import SpecError
+
 from .tables import SUMMARY_COLUMNS
 
 VERDICT_COLOURS = {"supported": "#d8f0d8", "partly": "#fff2c4", "refuted": "#f7d4d4",
@@ -274,19 +277,12 @@ SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 
 def condition_text(condition: Mapping | None) -> str:
-    """A boundary condition as an equation: 'u = 0', '-k du/dn = 0 (insulated)'."""
-    if not isinstance(condition, Mapping):
+    """A boundary condition as an equation: 'u = 0', '-k du/dn = 0 (insulated)' (each
+    condition class describes itself, ``sph.conditions``)."""
+    try:
+        return parse_condition("boundary", condition).describe()
+    except SpecError:
         return str(condition)
-    kind = condition.get("type")
-    if kind == "dirichlet":
-        return f"u = {condition.get('value', 0):g}" if _numeric(condition.get("value", 0)) \
-            else f"u = {condition.get('value')}"
-    if kind == "neumann":
-        q = condition.get("flux", 0)
-        text = f"-k du/dn = {q:g}" if _numeric(q) else f"-k du/dn = {q}"
-        return text + (" (insulated)" if _numeric(q) and float(q) == 0 else "")
-    rest = ", ".join(f"{k} = {v}" for k, v in condition.items() if k != "type")
-    return f"{kind} ({rest})" if rest else str(kind)
 
 
 def boundary_text(boundary: Mapping | None, dim: int | None) -> str:

@@ -118,6 +118,10 @@ class Axis:
 def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.ndarray]:
     """(c, p0, A, B) of the lift c t + p0 + sum_a A_a s_a^2 + B_a s_a, or a SpecError."""
     dim, k = problem.dim, problem.conductivity.constant
+    for side, condition in problem.boundary.items():
+        if not condition.series:
+            raise SpecError(f"boundary.{side}", f"method 'analytic' has no series for a "
+                                                f"{condition.type} side; use method 'fd' or 'fem'")
     sides = [[problem.boundary[AXES[a] + s] for s in "-+"] for a in range(dim)]
     A, B = np.zeros(dim), np.zeros(dim)
     fixed = [a for a in range(dim) if any(b.fixes_value for b in sides[a])]

@@ -157,8 +157,9 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         equation = HeatPDE(grid, k, rho * capacity, bc)
     state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
-    reflections = [[problem.boundary[AXES[a] + s].reflection for s in "-+"]
-                   for a in range(problem.dim)]
+    half = grid.discretization / 2  # a ghost cell centre lies half a cell beyond the wall
+    reflections = [[problem.boundary[AXES[a] + s].reflection(half[a], float(np.mean(
+        np.take(k, end, axis=a)))) for s, end in zip("-+", (0, -1))] for a in range(problem.dim)]
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape)
 

@@ -77,20 +77,29 @@ def _side(mesh: skfem.Mesh, problem: Problem, side: str) -> np.ndarray:
 
 class SideTerms:
     """What a boundary condition may add on one side (``Condition.fem_terms``): an
-    essential value on the side's DOFs, or the natural term -int q v ds of a flux q."""
+    essential value on the side's DOFs, the natural term -int q v ds of a flux q, or the
+    Robin terms int h u v ds (stiffness) and int h T v ds (load)."""
 
     def __init__(self, mesh, basis, facets, wall: np.ndarray, fixed: np.ndarray):
         self.mesh, self.basis, self.facets = mesh, basis, facets
         self.wall, self.fixed = wall, fixed
         self.load = np.zeros(basis.N)
+        self.stiffness = None
+
+    def _facet_basis(self):
+        return skfem.FacetBasis(self.mesh, self.basis.elem, facets=self.facets)
+
+    def robin(self, h: float, T: float) -> None:
+        facets = self._facet_basis()
+        self.stiffness = skfem.BilinearForm(lambda u, v, w: h * u * v).assemble(facets)
+        self.load += skfem.LinearForm(lambda v, w: h * T * v).assemble(facets)
 
     def fix(self, value: float) -> None:
         dofs = self.basis.get_dofs(self.facets).all()
         self.wall[dofs], self.fixed[dofs] = value, True
 
     def flux(self, q: float) -> None:
-        self.load += skfem.LinearForm(lambda v, w: -q * v).assemble(
-            skfem.FacetBasis(self.mesh, self.basis.elem, facets=self.facets))
+        self.load += skfem.LinearForm(lambda v, w: -q * v).assemble(self._facet_basis())
 
 
 def _steps(times: np.ndarray, option) -> tuple[float, int]:
@@ -149,6 +158,8 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         terms = SideTerms(mesh, basis, _side(mesh, problem, side), wall, fixed)
         condition.fem_terms(terms)
         load += terms.load
+        if terms.stiffness is not None:
+            K = K + terms.stiffness
     free = np.flatnonzero(~fixed)
 
     dt, count = _steps(times, options["dt"])

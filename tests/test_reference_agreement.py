@@ -87,7 +87,7 @@ def test_the_three_agree_on_the_cube():
 
 BAD = [
     ({"dim": 4}, "dim"),
-    ({"boundary": {"x-": {"type": "robin"}}}, "boundary.x-.type"),
+    ({"boundary": {"x-": {"type": "convective"}}}, "boundary.x-.type"),
     ({"boundary": {"w+": {"type": "dirichlet", "value": 0}}}, "boundary.w+"),
     ({"initial": "sin(pi*x) + os.system('ls')"}, "initial"),
     ({"initial": "y"}, "initial"),

@@ -55,17 +55,21 @@ def test_constant_conductivity_constraint_is_enforced(name):
         assert parse_spec(spec).method.operator == name
 
 
+# one valid spec per condition type: a new type must add its own here
+CONDITION_EXAMPLES = {"dirichlet": {"value": 1.0}, "neumann": {"flux": 1.0},
+                      "robin": {"h": 2.0, "T_inf": 1.0}}
+
+
 @pytest.mark.parametrize("name", list(CONDITIONS))
 def test_every_condition_type_answers_for_every_solver(name):
     """A condition class gives the SPH mirror rule, a phantom value or a refusal, a py-pde
     condition, scikit-fem terms and what the exact series needs."""
-    cls = CONDITIONS[name].cls
-    condition = parse_condition("boundary.x-", {"type": name, **{k: 1.0 for k in cls.keys
-                                                                 if k != "type"}})
+    condition = parse_condition("boundary.x-", {"type": name, **CONDITION_EXAMPLES[name]})
     scale, offset = condition.mirror_rule(np.ones(3), np.zeros(3), np.full(3, 0.1), np.ones(3))
     assert scale.shape == offset.shape == (3,) and np.all(np.abs(scale) <= 1)
-    assert abs(condition.reflection) == 1 and isinstance(condition.fixes_value, bool)
+    assert abs(condition.reflection(0.1, 1.0)) <= 1 and isinstance(condition.fixes_value, bool)
     assert isinstance(condition.pypde(1.0), dict) and condition.type == name
+    assert isinstance(condition.series, bool) and condition.describe()
 
     class Side:
         def __init__(self):
@@ -76,6 +80,9 @@ def test_every_condition_type_answers_for_every_solver(name):
 
         def flux(self, q):
             self.calls.append(("flux", q))
+
+        def robin(self, h, T):
+            self.calls.append(("robin", h, T))
 
     side = Side()
     condition.fem_terms(side)
