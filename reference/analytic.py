@@ -267,6 +267,16 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     lam, dim = problem.lam, problem.dim
     axes = [Axis.of(problem, a) for a in range(dim)]
     c, p0, A, B = _lift(problem, lam)
+    if problem.steady:  # the lift is the steady state when it does not heat up
+        if c != 0:
+            raise SpecError("t_end", "steady: the fluxes through the sides do not balance, so "
+                                     "the temperature keeps rising (no steady state)")
+        s = points - np.array([lo for lo, _ in problem.domain])
+        u = (p0 + s**2 @ A + s @ B)[None, :]
+        return Solution(u=u, times=times, points=points,
+                        meta={"method": "analytic", "lift": {"p0": float(p0), "A": A.tolist(),
+                                                             "B": B.tolist()}, "error_bound": [0.0],
+                              "tol": tol, "notes": "steady: the polynomial lift"})
 
     u0 = problem.initial.constant
     terms = []

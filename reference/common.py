@@ -53,7 +53,9 @@ def check_times(times, problem: Problem) -> np.ndarray:
     times = np.atleast_1d(np.asarray(times, dtype=float))
     if times.ndim != 1 or len(times) == 0:
         raise SpecError("times", f"expected a non-empty list of times, got shape {times.shape}")
-    if not np.all(np.isfinite(times)) or np.any(times < 0):
+    if problem.steady and not np.all(times == np.inf):
+        raise SpecError("times", "a steady problem has the one time inf (the steady state)")
+    if not problem.steady and (not np.all(np.isfinite(times)) or np.any(times < 0)):
         raise SpecError("times", f"must be finite and >= 0, got {times.tolist()}")
     return times
 

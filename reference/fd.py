@@ -31,6 +31,7 @@ import numpy as np
 import pde
 import scipy.sparse as sparse
 from scipy.integrate import solve_ivp
+from scipy.sparse.linalg import spsolve
 from scipy.interpolate import RegularGridInterpolator
 
 from sph.spec import AXES, Problem
@@ -165,6 +166,10 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
     later = np.unique(times[times > 0])
     states, work = {0.0: state.data.copy()}, {"rhs_evaluations": 0, "lu_factorisations": 0}
+    if problem.steady:  # rhs(u) = J u + rhs(0) = 0, one sparse solve
+        steady = spsolve(jacobian.tocsc(), -rhs(np.zeros(shape), 0.0).ravel())
+        states, later = {np.inf: steady.reshape(shape)}, []
+        work = {"rhs_evaluations": 2 * problem.dim + 2, "lu_factorisations": 1}
     if len(later):
         run = solve_ivp(lambda t, y: rhs(y.reshape(shape), t).ravel(), (0.0, later[-1]),
                         state.data.ravel(), method="BDF", t_eval=later, jac=jacobian,

@@ -162,7 +162,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             K = K + terms.stiffness
     free = np.flatnonzero(~fixed)
 
-    dt, count = _steps(times, options["dt"])
+    dt, count = _steps(times, options["dt"]) if not problem.steady else (0.0, 0)
     stencils = _stencils(times, dt, count)
     wanted = {int(j) for nodes, _ in stencils for j in nodes}
     probes = basis.probes(points.T)
@@ -181,6 +181,13 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
         return step
 
+    if problem.steady:  # K u = load with the wall values: one solve
+        u = stepper(K)(load)
+        meta = {"method": "fem", "element": type(basis.elem).__name__, "cells": cells,
+                "mesh": [len(np.unique(mesh.p[a])) - 1 for a in range(problem.dim)],
+                "dofs": int(basis.N), "scheme": "steady: K u = f, SuperLU"}
+        return Solution(u=np.array([basis.probes(points.T) @ u]), times=times, points=points,
+                        meta=meta)
     previous, u = None, u0
     if count:
         half, euler, bdf2 = (stepper(M + dt / 2 * K), stepper(M + dt * K),

@@ -79,10 +79,15 @@ def summary(result) -> str:
     m = result.meta
     lines = [f"status      {result.status}" + (f"  ({m['message']})" if m["message"] else "")]
     if result.status != "failed":
-        lines += [
-            f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  neighbour pairs {m['n_pairs']}",
-            f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  steps {m['steps']}",
-        ]
+        lines.append(f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  "
+                     f"neighbour pairs {m['n_pairs']}")
+        if "residual" in m:
+            lines.append(f"steady      one sparse solve, relative residual {m['residual']:.2e}")
+        else:
+            lines.append(f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  "
+                         f"steps {m['steps']}")
+    for name, values in result.probes.items():
+        lines.append(f"probe       {name} = {values[-1]:.6g}")
     lines.append(f"wall time   {m['wall_s']:.3f} s")
     for plugin in entry_points(group=SUMMARY_GROUP):
         lines.extend(plugin.load()(result))

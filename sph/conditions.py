@@ -53,6 +53,7 @@ class Condition:
     keys: ClassVar[tuple[str, ...]]
     fixes_value: ClassVar[bool]
     series: ClassVar[bool] = True  # the exact series of reference.analytic handle it
+    anchors: ClassVar[bool] = True  # ties u to a level (a steady state is unique with one)
 
     value: float = 0.0
     flux: float = 0.0
@@ -139,6 +140,7 @@ class Neumann(Condition):
 
     keys: ClassVar[tuple[str, ...]] = ("type", "flux")
     fixes_value: ClassVar[bool] = False
+    anchors: ClassVar[bool] = False
 
     @classmethod
     def parse(cls, key, spec):

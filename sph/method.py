@@ -96,6 +96,9 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             raise SpecError("dt", "steps needs a numeric dt, not auto")
         if problem.output_times and problem.output_times[-1] > method.steps * method.dt * (1 + 1e-12):
             raise SpecError("output_times", "a time is after steps * dt")
+    if problem.steady and not any(c.anchors for c in problem.boundary.values()):
+        raise SpecError("t_end", "steady: with no fixed or convective side the steady state is "
+                                 "not unique (any constant is one); give a dirichlet or robin side")
     GHOSTS[method.ghosts].check(problem)
     if OPERATORS[method.operator].constant_conductivity and problem.conductivity.constant is None:
         general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]

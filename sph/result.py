@@ -21,7 +21,9 @@ class Result:
     (N,) = m / rho; ``times`` the stored times (each of the spec's ``output_times`` and the
     final time, so t = 0 only when ``output_times`` lists 0) and ``snapshots``
     (len(times), N) the field at each; ``status`` (docs/run-spec.md, "Statuses"); ``meta``:
-    the spec with its defaults, dt, steps, counts, versions, wall time and ``message``.
+    the spec with its defaults, dt, steps, counts, versions, wall time and ``message``;
+    ``probes``: the spec's probe name -> the field there at each stored time
+    (``sph.probes``). A steady run (``t_end: steady``) stores the one time inf.
     """
 
     x: np.ndarray
@@ -31,6 +33,7 @@ class Result:
     snapshots: np.ndarray
     status: str
     meta: dict = field(default_factory=dict)
+    probes: dict = field(default_factory=dict)  # name -> values at the stored times
 
     @property
     def ok(self) -> bool:
@@ -41,7 +44,10 @@ class Result:
         return atomic_write(path, lambda fh: np.savez(
             fh, x=self.x, u=self.u, volume=self.volume, times=self.times,
             snapshots=self.snapshots, status=np.array(self.status),
-            meta=np.array(json.dumps(self.meta, sort_keys=True))))
+            meta=np.array(json.dumps(self.meta, sort_keys=True)),
+            probe_names=np.array(list(self.probes), dtype=str),
+            probe_values=np.array(list(self.probes.values()), dtype=float).reshape(
+                len(self.probes), len(self.times))))
 
     def columns(self) -> dict[str, np.ndarray]:
         """The per-particle fields by name: x, y, z (as many as dim), volume, then u at each
@@ -75,6 +81,9 @@ class Result:
     @classmethod
     def load(cls, path) -> "Result":
         with np.load(path, allow_pickle=False) as data:
+            probes = {}
+            if "probe_names" in data:  # results saved before probes existed have none
+                probes = {str(n): v for n, v in zip(data["probe_names"], data["probe_values"])}
             return cls(x=data["x"], u=data["u"], volume=data["volume"], times=data["times"],
                        snapshots=data["snapshots"], status=str(data["status"]),
-                       meta=json.loads(str(data["meta"])))
+                       meta=json.loads(str(data["meta"])), probes=probes)

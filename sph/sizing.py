@@ -156,6 +156,11 @@ def estimate(spec) -> Estimate:
             dt_limit = 0.0
         else:
             dt_limit = integrator.real_axis_limit / rho if rho > 0 else math.inf
+    if problem.steady:  # one sparse solve, no steps
+        return Estimate(n_particles=n, n_ghosts=n_ghosts,
+                        n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs, dx=dx, h=h,
+                        dt_limit=dt_limit, dt=math.nan, steps=0, matrix_passes=0,
+                        memory_bytes=memory)
     dt = math.nan if method.dt is None and math.isnan(dt_limit) else \
         time_step(method, dt_limit, spec.t_end)
     ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan

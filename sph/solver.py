@@ -26,6 +26,7 @@ from .kernels import KERNELS
 from .neighbours import neighbour_lists
 from .operators import OPERATORS, Pairs
 from .particles import Particles, make_particles
+from .probes import probe_map
 from .errors import SpecError
 from .result import Result
 from .sizing import Estimate, estimate
@@ -189,6 +190,9 @@ def run(spec, progress: bool | None = None) -> Result:
     except SpecError as err:
         return failed(spec, err, started)
     build_s = time.perf_counter() - started
+    probe = _probe_map(spec, particles, ghosts)
+    if problem.steady:
+        return _steady(spec, particles, ghosts, system, n_pairs, probe, started, build_s)
 
     rho_A, growth = spectrum_bounds(system.A)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
@@ -252,4 +256,50 @@ def run(spec, progress: bool | None = None) -> Result:
     }
     final = u if status == "diverged" else snapshots[-1]
     return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=snap_steps * dt_used,
-                  snapshots=snapshots, status=status, meta=meta)
+                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots))
+
+
+STEADY_TOL = 1e-10  # relative residual |A u + b| / (|A| |u| + |b|) (max norms) of an ok steady run
+
+
+def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
+    """The probes' names and their affine map (P, c) over the particles."""
+    names, points = spec.problem.probe_points()
+    h = spec.method.h_factor * particles.dx
+    return names, probe_map(names, points, particles.x, ghosts, KERNELS[spec.method.kernel], h)
+
+
+def _probe_values(probe, snapshots: np.ndarray) -> dict:
+    names, (P, c) = probe
+    if not names:
+        return {}
+    values = P @ snapshots.T + c[:, None]  # (n_probes, n_times)
+    return {name: values[k] for k, name in enumerate(names)}
+
+
+def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, build_s) -> Result:
+    """The steady state A u + b = 0 by a sparse direct solve (SuperLU); ``ok`` when its
+    relative residual is below STEADY_TOL."""
+    from scipy.sparse.linalg import spsolve
+
+    A, b = system.A, system.b
+    with np.errstate(all="ignore"):
+        u = spsolve(A.tocsc(), -b)
+    scale = abs(A).sum(axis=1).max() * np.abs(u).max() + np.abs(b).max()
+    residual = float(np.abs(A @ u + b).max() / scale) if scale > 0 else 0.0
+    status, message = "ok", ""
+    if not (np.all(np.isfinite(u)) and residual <= STEADY_TOL):
+        status = "failed"
+        message = (f"t_end: the steady solve left a relative residual {residual:.2e} above "
+                   f"{STEADY_TOL:g} (a singular or ill-conditioned operator)")
+    snapshots = u[None, :]
+    meta = {"spec": spec.mapping, "spec_hash": spec_hash(spec.mapping),
+            "versions": dict(_versions()), "dt": math.nan, "dt_requested": None,
+            "dt_limit": math.nan, "steps": 0, "t_end": math.inf, "n_particles": len(u),
+            "n_ghosts": len(ghosts), "n_pairs": n_pairs, "dx": particles.dx,
+            "h": spec.method.h_factor * particles.dx, "residual": residual,
+            "failed_step": None, "message": message, "build_s": build_s,
+            "wall_s": time.perf_counter() - started}
+    return Result(x=particles.x, u=u.copy(), volume=particles.volume, times=np.array([math.inf]),
+                  snapshots=snapshots, status=status, meta=meta,
+                  probes=_probe_values(probe, snapshots))

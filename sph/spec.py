@@ -9,7 +9,8 @@ against the solver's registries by ``sph.method.parse_spec``. Every bad value ra
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
@@ -25,7 +26,7 @@ SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 PROBLEM_KEYS = (
     "dim", "domain", "diffusivity", "conductivity", "density", "heat_capacity",
-    "initial", "boundary", "t_end", "output_times", "description",
+    "initial", "boundary", "t_end", "output_times", "description", "probes",
 )
 METHOD_DEFAULTS: dict[str, Any] = {
     "nx": 40,
@@ -65,6 +66,17 @@ class Problem:
     output_times: tuple[float, ...]
     diffusivity: float | None = None
     description: str = ""
+    probes: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
+
+    @property
+    def steady(self) -> bool:
+        """True for ``t_end: steady``: the state that A u + b = 0 gives (t_end is inf)."""
+        return self.t_end == math.inf
+
+    def probe_points(self) -> tuple[tuple[str, ...], np.ndarray]:
+        """The probe names and their positions (n, dim)."""
+        names = tuple(self.probes)
+        return names, np.array([self.probes[n] for n in names], dtype=float).reshape(-1, self.dim)
 
     @property
     def homogeneous(self) -> bool:
@@ -140,6 +152,23 @@ def _boundary(value, dim: int) -> dict[str, Condition]:
     return resolved
 
 
+def _probes(value, domain) -> dict[str, tuple[float, ...]]:
+    """name -> a point of the closed box (a point on a wall is allowed)."""
+    value = mapping("probes", value)
+    out = {}
+    for name, point in value.items():
+        key = f"probes.{name}"
+        if not isinstance(point, (list, tuple)) or len(point) != len(domain):
+            raise SpecError(key, f"must be a point of {len(domain)} coordinates, got {point!r}")
+        point = tuple(number(key, v) for v in point)
+        for (lo, hi), v, axis in zip(domain, point, AXES):
+            slack = 1e-12 * (hi - lo)
+            if not lo - slack <= v <= hi + slack:
+                raise SpecError(key, f"{axis} = {v:g} is outside the domain [{lo:g}, {hi:g}]")
+        out[str(name)] = point
+    return out
+
+
 def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | None]:
     given = [k for k in MATERIAL_KEYS if k in spec]
     if "diffusivity" in spec:
@@ -165,7 +194,11 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
 
 def _times(spec: Mapping) -> tuple[float | None, tuple[float, ...]]:
     t_end = None
-    if "t_end" in spec:
+    if spec.get("t_end") == "steady":  # the limit t -> inf: solve A u + b = 0
+        if spec.get("output_times"):
+            raise SpecError("output_times", "a steady problem has no times to store")
+        t_end = math.inf
+    elif "t_end" in spec:
         t_end = number("t_end", spec["t_end"], positive=True)
     raw = spec.get("output_times", [])
     if not isinstance(raw, (list, tuple)):
@@ -195,6 +228,7 @@ def problem_from(spec: Mapping) -> Problem:
     if not isinstance(description, str):
         raise SpecError("description", f"must be a string, got {description!r}")
     return Problem(dim=dim, domain=domain, initial=parse_expression(spec["initial"], "initial", dim),
+                   probes=_probes(spec.get("probes", {}), domain),
                    boundary=_boundary(spec["boundary"], dim), t_end=t_end,
                    output_times=output_times, diffusivity=lam, description=description,
                    **material)

@@ -1,0 +1,108 @@
+"""Steady states (``t_end: steady``: one sparse solve of A u + b = 0) and probes, against
+closed forms and two published standard cases: NAFEMS T4 (a plate with convective
+sides, T = 18.25 C at (0.6, 0.2)) and ISO 10211 test reference case 1 (a square conduction
+field with the series solution of the standard)."""
+
+import numpy as np
+import pytest
+
+import reference
+import sph
+
+BAR = {"dim": 1, "domain": [[0, 1]], "diffusivity": 1.0, "initial": 0, "t_end": "steady",
+       "boundary": {"x-": {"type": "dirichlet", "value": 1},
+                    "x+": {"type": "robin", "h": 2.0, "T_inf": 0.0}},
+       "probes": {"wall": [1.0], "middle": [0.5]}}
+T4 = {"dim": 2, "domain": [[0, 0.6], [0, 1.0]], "conductivity": 52.0, "initial": 0,
+      "t_end": "steady", "probes": {"E": [0.6, 0.2]},
+      "boundary": {"y-": {"type": "dirichlet", "value": 100},
+                   "x-": {"type": "neumann", "flux": 0},
+                   "x+": {"type": "robin", "h": 750, "T_inf": 0},
+                   "y+": {"type": "robin", "h": 750, "T_inf": 0}}}
+ISO1_POINTS = {f"{x}_{y}": [x, y] for x in (0.25, 0.5, 0.75, 1.0)
+               for y in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75)}
+ISO1 = {"dim": 2, "domain": [[0, 1], [0, 2]], "conductivity": 1.0, "initial": 0,
+        "t_end": "steady", "probes": ISO1_POINTS,
+        "boundary": {"y+": {"type": "dirichlet", "value": 20},
+                     "x-": {"type": "dirichlet", "value": 0},
+                     "y-": {"type": "dirichlet", "value": 0},
+                     "x+": {"type": "neumann", "flux": 0}}}
+
+
+def iso1_series(x, y, terms=2000):
+    """ISO 10211 case 1: sum over odd n of 80/(n pi) sin(n pi x / 2) sinh(n pi y / 2) /
+    sinh(n pi), the sinh ratio written as exponentials so that no term overflows."""
+    n = np.arange(1, 2 * terms, 2)
+    a = n * np.pi / 2
+    ratio = np.exp(a * (y - 2)) * (1 - np.exp(-2 * a * y)) / (1 - np.exp(-4 * a))
+    return float(np.sum(80 / (n * np.pi) * np.sin(a * x) * ratio))
+
+
+def test_steady_bar_is_the_closed_form_and_the_wall_probe_its_surface_value():
+    result = sph.run({**BAR, "nx": 20})
+    assert result.status == "ok" and result.meta["residual"] < 1e-14
+    assert np.abs(result.u - (1 - 2 / 3 * result.x[:, 0])).max() < 1e-12
+    # the probe on the convective wall gives the value its flux balance implies, 1/3,
+    # not the nearest particle's (1 - 2/3 * 0.975 = 0.35)
+    assert abs(result.probes["wall"][0] - 1 / 3) < 1e-12
+    assert abs(result.probes["middle"][0] - 2 / 3) < 1e-12
+    assert list(result.times) == [np.inf]
+
+
+@pytest.mark.parametrize("method", ["fd", "fem"])
+def test_references_solve_the_steady_bar(method):
+    x = np.linspace(0, 1, 5)[:, None]
+    u = reference.solve(BAR, x, None, method).u[0]
+    assert np.abs(u - (1 - 2 / 3 * x[:, 0])).max() < 1e-10  # measured 1e-13, 6e-13
+
+
+def test_analytic_steady_state_is_the_lift():
+    problem = {**BAR, "boundary": {"x-": {"type": "dirichlet", "value": 1},
+                                   "x+": {"type": "dirichlet", "value": 3}}}
+    x = np.linspace(0, 1, 5)[:, None]
+    assert np.allclose(reference.solve(problem, x, None, "analytic").u[0], 1 + 2 * x[:, 0],
+                       rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("operator", ["gradient", "corrected"])
+def test_nafems_t4_converges_to_the_published_temperature(operator):
+    values = [sph.run({**T4, "nx": nx, "operator": operator}).probes["E"][0] for nx in (24, 48, 96)]
+    print(f"NAFEMS T4, {operator}: T(E) at nx = 24, 48, 96: {values} (published 18.25)")
+    assert abs(values[-1] - 18.25) < 0.02  # measured 18.2587 for both
+    steps = np.abs(np.diff(values))
+    assert 3.0 < steps[0] / steps[1] < 5.0  # second order: measured 3.95
+
+
+def test_nafems_t4_finite_elements_agree():
+    u = reference.solve(T4, [[0.6, 0.2]], None, "fem", n=30).u[0, 0]
+    assert abs(u - 18.25) < 0.01  # measured 18.2538
+
+
+@pytest.mark.parametrize("operator", ["gradient", "corrected"])
+def test_iso_10211_case_1_within_its_tolerance(operator):
+    result = sph.run({**ISO1, "nx": 16, "operator": operator})
+    errors = {name: abs(v[0] - iso1_series(*ISO1_POINTS[name])) for name, v in result.probes.items()}
+    worst = max(errors, key=errors.get)
+    print(f"ISO 10211 case 1, {operator}, nx = 16: worst {worst} off by {errors[worst]:.4f} K")
+    assert len(errors) == 28 and errors[worst] < 0.1  # the standard's 0.1 K; measured 0.0047
+
+
+def test_what_a_steady_run_cannot_be_is_refused():
+    insulated = {**BAR, "boundary": {"default": {"type": "neumann", "flux": 0}}}
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**insulated, "nx": 10})
+    assert err.value.key == "t_end" and "not unique" in str(err.value)
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**BAR, "nx": 10, "output_times": [0.1]})
+    assert err.value.key == "output_times"
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**BAR, "nx": 10, "probes": {"out": [1.5]}})
+    assert err.value.key == "probes.out" and "outside" in str(err.value)
+
+
+def test_probes_survive_a_save_and_load(tmp_path):
+    result = sph.run({**BAR, "t_end": 0.05, "nx": 20, "output_times": [0.0, 0.01]})
+    assert result.probes["wall"].shape == (3,) and result.probes["wall"][0] == 0.0
+    back = sph.Result.load(result.save(tmp_path / "r.npz"))
+    assert back.probes.keys() == result.probes.keys()
+    assert all(np.array_equal(back.probes[k], result.probes[k]) for k in result.probes)
