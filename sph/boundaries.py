@@ -56,12 +56,15 @@ GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build")
 
 @dataclass(frozen=True)
 class Ghosts:
-    """Ghost positions and their affine rule u_g = scale * u[source] + offset."""
+    """Ghost positions, their affine rule u_g = scale * u[source] + offset, and the side
+    (index into ``sides_of(dim)``) whose wall each one stands beyond (an edge or corner
+    ghost: the side of its last reflection)."""
 
     x: np.ndarray
     source: np.ndarray
     scale: np.ndarray
     offset: np.ndarray
+    side: np.ndarray
 
     def values(self, u: np.ndarray) -> np.ndarray:
         return self.scale * u[self.source] + self.offset
@@ -75,25 +78,28 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
     """Images of the particles within ``reach`` of each side, by repeated reflection."""
     x, source = particles.x, np.arange(len(particles.x))
     scale, offset = np.ones(len(x)), np.zeros(len(x))
+    side_of = np.full(len(x), -1)
     n_real = len(x)
     for axis, (lo, hi) in enumerate(problem.domain):
         if reach > hi - lo:
             raise SpecError("nx", f"the kernel support ({reach:g}) is wider than the domain "
                                   f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor")
         new = []
-        for side, wall, sign in ((sides_of(problem.dim)[2 * axis], lo, 1.0),
-                                 (sides_of(problem.dim)[2 * axis + 1], hi, -1.0)):
+        for index, wall, sign in ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)):
+            side = sides_of(problem.dim)[index]
             d = sign * (x[:, axis] - wall)
             near = np.flatnonzero((d >= 0) & (d < reach))
             image = x[near].copy()
             image[:, axis] = 2 * wall - image[:, axis]
             rule = problem.boundary[side].mirror_rule(scale[near], offset[near], d[near],
                                                       conductivity[source[near]])
-            new.append((image, source[near], *rule))
-        for image, src, s, o in new:
+            new.append((image, source[near], *rule, np.full(len(near), index)))
+        for image, src, s, o, which in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
             scale, offset = np.concatenate([scale, s]), np.concatenate([offset, o])
-    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], offset=offset[n_real:])
+            side_of = np.concatenate([side_of, which])
+    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:],
+                  offset=offset[n_real:], side=side_of[n_real:])
 
 
 def phantom_values(problem: Problem) -> dict[str, float]:
@@ -118,8 +124,10 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
     n_walls = (below | above).sum(axis=1)
     nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
     source = np.ravel_multi_index(tuple(nearest.T), shape)
-    return Ghosts(x=lo + (index + 0.5) * dx, source=source,
-                  scale=np.zeros(len(index)), offset=value_sum / n_walls)
+    beyond = np.column_stack([below[:, a // 2] if a % 2 == 0 else above[:, a // 2]
+                              for a in range(2 * problem.dim)])
+    return Ghosts(x=lo + (index + 0.5) * dx, source=source, scale=np.zeros(len(index)),
+                  offset=value_sum / n_walls, side=np.argmax(beyond, axis=1))
 
 
 def auto_layers(support_radius: float, dx: float) -> int:

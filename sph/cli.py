@@ -88,6 +88,10 @@ def summary(result) -> str:
                          f"steps {m['steps']}")
     for name, values in result.probes.items():
         lines.append(f"probe       {name} = {values[-1]:.6g}")
+    if result.heat_flow:
+        flows = "  ".join(f"{side} {v[-1]:.6g}" for side, v in result.heat_flow.items())
+        lines.append(f"heat out    {flows}  (sum {sum(v[-1] for v in result.heat_flow.values()):.6g};"
+                     f" imbalance with the stored heat {m['heat_imbalance']:.1e})")
     lines.append(f"wall time   {m['wall_s']:.3f} s")
     for plugin in entry_points(group=SUMMARY_GROUP):
         lines.extend(plugin.load()(result))

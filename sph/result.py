@@ -23,7 +23,10 @@ class Result:
     (len(times), N) the field at each; ``status`` (docs/run-spec.md, "Statuses"); ``meta``:
     the spec with its defaults, dt, steps, counts, versions, wall time and ``message``;
     ``probes``: the spec's probe name -> the field there at each stored time
-    (``sph.probes``). A steady run (``t_end: steady``) stores the one time inf.
+    (``sph.probes``); ``heat_flow``: side -> the heat leaving through it at each stored time
+    (per unit depth in 2D), from the discrete operator (``sph.assembly``), with
+    ``meta["heat_imbalance"]`` the relative mismatch of stored heat and flows. A steady run
+    (``t_end: steady``) stores the one time inf.
     """
 
     x: np.ndarray
@@ -34,6 +37,7 @@ class Result:
     status: str
     meta: dict = field(default_factory=dict)
     probes: dict = field(default_factory=dict)  # name -> values at the stored times
+    heat_flow: dict = field(default_factory=dict)  # side -> heat leaving at the stored times
 
     @property
     def ok(self) -> bool:
@@ -47,7 +51,10 @@ class Result:
             meta=np.array(json.dumps(self.meta, sort_keys=True)),
             probe_names=np.array(list(self.probes), dtype=str),
             probe_values=np.array(list(self.probes.values()), dtype=float).reshape(
-                len(self.probes), len(self.times))))
+                len(self.probes), len(self.times)),
+            flow_sides=np.array(list(self.heat_flow), dtype=str),
+            flow_values=np.array(list(self.heat_flow.values()), dtype=float).reshape(
+                len(self.heat_flow), len(self.times))))
 
     def columns(self) -> dict[str, np.ndarray]:
         """The per-particle fields by name: x, y, z (as many as dim), volume, then u at each
@@ -84,6 +91,9 @@ class Result:
             probes = {}
             if "probe_names" in data:  # results saved before probes existed have none
                 probes = {str(n): v for n, v in zip(data["probe_names"], data["probe_values"])}
+            flows = {}
+            if "flow_sides" in data:
+                flows = {str(n): v for n, v in zip(data["flow_sides"], data["flow_values"])}
             return cls(x=data["x"], u=data["u"], volume=data["volume"], times=data["times"],
                        snapshots=data["snapshots"], status=str(data["status"]),
-                       meta=json.loads(str(data["meta"])), probes=probes)
+                       meta=json.loads(str(data["meta"])), probes=probes, heat_flow=flows)

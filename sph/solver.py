@@ -6,6 +6,7 @@ are computed once and the run reduces to du/dt = A u + b (``sph.assembly``).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import json
@@ -19,19 +20,20 @@ from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 
-from .assembly import LinearSystem, fold_ghosts
+from .assembly import LinearSystem, boundary_flow, fold_ghosts
 from .boundaries import Ghosts, make_ghosts
+from .errors import SpecError
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
+from .method import RunSpec, parse_spec, time_step
 from .neighbours import neighbour_lists
 from .operators import OPERATORS, Pairs
 from .particles import Particles, make_particles
 from .probes import probe_map
-from .errors import SpecError
 from .result import Result
 from .sizing import Estimate, estimate
-from .method import RunSpec, parse_spec, time_step
 from .sparse import max_abs
+from .spec import sides_of
 from .stability import spectrum_bounds
 
 log = logging.getLogger(__name__)
@@ -57,7 +59,8 @@ def spec_hash(mapping: dict) -> str:
 
 
 def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
-    """Particles, ghosts, and the assembled du/dt = A u + b; also the neighbour-pair count."""
+    """Particles, ghosts, and the assembled du/dt = A u + b (with its boundary heat-flow
+    map, ``system.flow``); also the neighbour-pair count."""
     problem, method = spec.problem, spec.method
     kernel = KERNELS[method.kernel]
     particles = make_particles(problem, method.nx, method.jitter, method.seed)
@@ -76,7 +79,24 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
                   kernel=kernel, h=h, dim=problem.dim)
     w, diag = OPERATORS[method.operator].weights(pairs)
     system = fold_ghosts(row, col, w, diag, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset)
-    return particles, ghosts, system, len(row)
+    flow = boundary_flow(row, col, w, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset,
+                         ghosts.side, rho * C * particles.volume, sides_of(problem.dim))
+    return particles, ghosts, dataclasses.replace(system, flow=flow), len(row)
+
+
+def heat_flows(system: LinearSystem, snapshots: np.ndarray) -> tuple[dict, float]:
+    """The heat leaving through each side at each stored time, and the largest imbalance
+    |d/dt stored heat + sum of flows| relative to the largest term (round-off for a
+    conservative operator)."""
+    flow = system.flow
+    if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
+        return {}, math.nan
+    u = snapshots.T
+    rates = flow.rates(u)
+    stored = flow.capacity @ (system.A @ u + system.b[:, None])
+    scale = max(np.abs(rates).max(), np.abs(stored).max(), 1e-300)
+    imbalance = float(np.abs(stored + rates.sum(axis=0)).max() / scale)
+    return {side: rates[k] for k, side in enumerate(flow.sides)}, imbalance
 
 
 def max_principle_bound(problem, u0: np.ndarray, t_end: float) -> float:
@@ -255,8 +275,10 @@ def run(spec, progress: bool | None = None) -> Result:
         "wall_s": wall,
     }
     final = u if status == "diverged" else snapshots[-1]
+    flows, meta["heat_imbalance"] = heat_flows(system, snapshots)
     return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=snap_steps * dt_used,
-                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots))
+                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots),
+                  heat_flow=flows)
 
 
 STEADY_TOL = 1e-10  # relative residual |A u + b| / (|A| |u| + |b|) (max norms) of an ok steady run
@@ -300,6 +322,7 @@ def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, b
             "h": spec.method.h_factor * particles.dx, "residual": residual,
             "failed_step": None, "message": message, "build_s": build_s,
             "wall_s": time.perf_counter() - started}
+    flows, meta["heat_imbalance"] = heat_flows(system, snapshots)
     return Result(x=particles.x, u=u.copy(), volume=particles.volume, times=np.array([math.inf]),
                   snapshots=snapshots, status=status, meta=meta,
-                  probes=_probe_values(probe, snapshots))
+                  probes=_probe_values(probe, snapshots), heat_flow=flows)

@@ -106,3 +106,53 @@ def test_probes_survive_a_save_and_load(tmp_path):
     back = sph.Result.load(result.save(tmp_path / "r.npz"))
     assert back.probes.keys() == result.probes.keys()
     assert all(np.array_equal(back.probes[k], result.probes[k]) for k in result.probes)
+
+
+@pytest.mark.parametrize("operator", ["gradient", "corrected", "laplace"])
+def test_heat_flows_balance_the_stored_heat(operator):
+    plate = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1.0, "nx": 20,
+             "initial": "sin(pi*x)*sin(pi*y)", "t_end": 0.05, "output_times": [0, 0.01],
+             "operator": operator, "boundary": {"default": {"type": "robin", "h": 1, "T_inf": 0.2},
+                                                "x-": {"type": "dirichlet", "value": 1}}}
+    result = sph.run(plate)
+    assert set(result.heat_flow) == {"x-", "x+", "y-", "y+"}
+    assert all(v.shape == (3,) for v in result.heat_flow.values())
+    assert result.meta["heat_imbalance"] < 1e-12  # measured 1e-15 to 6e-15
+    assert np.allclose(result.heat_flow["y-"], result.heat_flow["y+"], rtol=1e-12)  # symmetry
+
+
+def test_steady_bar_heat_flow_is_the_exact_flux_for_the_corrected_operator():
+    flows = {op: sph.run({**BAR, "nx": 20, "operator": op}).heat_flow
+             for op in ("corrected", "gradient", "laplace")}
+    assert abs(flows["corrected"]["x+"][0] - 2 / 3) < 1e-12  # exact for a linear field
+    assert abs(flows["corrected"]["x-"][0] + 2 / 3) < 1e-12  # the same heat enters at x-
+    # the lattice diffusivity bias shows in the flux: +1 % for gradient, +6 % for laplace
+    assert 1.005 < flows["gradient"]["x+"][0] / (2 / 3) < 1.015   # measured 1.0095
+    assert 1.05 < flows["laplace"]["x+"][0] / (2 / 3) < 1.07      # measured 1.061
+
+
+def test_a_non_conservative_operator_shows_its_imbalance():
+    result = sph.run({**BAR, "nx": 20, "operator": "laplace_naive"})
+    assert result.meta["heat_imbalance"] > 0.5  # it loses heat: stored heat and flows differ
+
+
+ISO2_K = ("where(y >= 0.0415, 1.15, where((x <= 0.015) & (y >= 0.0365), 0.12, "
+          "where(y <= 0.0015, 230, where((x <= 0.0015) & (y <= 0.0365), 230, "
+          "where((x <= 0.015) & (y >= 0.035), 230, 0.029)))))")  # concrete, wood, aluminium, insulation
+ISO2 = {"dim": 2, "domain": [[0, 0.5], [0, 0.0475]], "conductivity": ISO2_K, "initial": 0,
+        "t_end": "steady", "probes": {"A": [0, 0.0475], "I": [0.5, 0]},
+        "boundary": {"y+": {"type": "robin", "resistance": 0.06, "T_inf": 0},
+                     "y-": {"type": "robin", "resistance": 0.11, "T_inf": 20},
+                     "x-": {"type": "neumann", "flux": 0}, "x+": {"type": "neumann", "flux": 0}}}
+
+
+def test_iso_10211_case_2_heat_flow_through_the_interior_face():
+    """The composite of case 2 at dx = 0.5 mm (the 1.5 mm aluminium is three particles
+    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m)."""
+    result = sph.run({**ISO2, "nx": 1000, "operator": "corrected"})
+    q_in = -result.heat_flow["y-"][0]
+    print(f"ISO 10211 case 2, corrected, nx = 1000: {q_in:.3f} W/m in, "
+          f"A {result.probes['A'][0]:.2f} C, I {result.probes['I'][0]:.2f} C")
+    assert result.status == "ok" and abs(q_in - 9.5) < 0.1  # measured 9.473
+    assert abs(result.probes["A"][0] - 7.1) < 0.1 and abs(result.probes["I"][0] - 18.3) < 0.1
+    assert abs(result.heat_flow["y+"][0] - q_in) < 1e-9 * q_in  # what enters leaves
