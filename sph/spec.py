@@ -26,7 +26,7 @@ SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 PROBLEM_KEYS = (
     "dim", "domain", "diffusivity", "conductivity", "density", "heat_capacity",
-    "initial", "boundary", "t_end", "output_times", "description", "probes",
+    "initial", "boundary", "t_end", "output_times", "description", "probes", "materials",
 )
 METHOD_DEFAULTS: dict[str, Any] = {
     "nx": 40,
@@ -169,8 +169,66 @@ def _probes(value, domain) -> dict[str, tuple[float, ...]]:
     return out
 
 
+class Regions(Expression):
+    """A material field given by regions (``materials``): at each point the value of the
+    first region whose ``where`` holds there (a region without ``where`` holds everywhere)."""
+
+    def __init__(self, key: str, regions: list[tuple[str, Expression | None, Expression]], dim: int):
+        text = "; ".join(f"{name}: {value.text}" for name, _w, value in regions)
+        super().__init__(text, dim, None, None)
+        self.key, self.regions = key, regions
+
+    def __call__(self, points):
+        points = np.asarray(points, dtype=np.float64)
+        out = np.full(len(points), np.nan)
+        todo = np.ones(len(points), dtype=bool)
+        for _name, where, value in self.regions:
+            hit = todo & (where(points) != 0 if where is not None else True)
+            out[hit] = value(points[hit]) if hit.any() else out[hit]
+            todo &= ~hit
+        if todo.any():
+            raise SpecError("materials", f"the point {points[todo][0].tolist()} lies in no "
+                                         "region; end the list with a region without 'where'")
+        return out
+
+
+MATERIAL_REGION_KEYS = ("name", "where") + MATERIAL_KEYS
+
+
+def _regions(value, dim: int) -> dict[str, Expression]:
+    """The material fields of ``materials: [{name, where, conductivity, density,
+    heat_capacity}, ...]`` (first match wins; only the last may omit ``where``)."""
+    if not isinstance(value, (list, tuple)) or not value:
+        raise SpecError("materials", f"must be a non-empty list of regions, got {value!r}")
+    regions = []
+    for index, region in enumerate(value):
+        key = f"materials[{index}]"
+        region = mapping(key, region)
+        for k in region:
+            if k not in MATERIAL_REGION_KEYS:
+                raise unknown_key(f"{key}.{k}", MATERIAL_REGION_KEYS)
+        name = str(region.get("name", f"region{index}"))
+        if "where" not in region and index != len(value) - 1:
+            raise SpecError(f"{key}.where", "only the last region may omit 'where' (the "
+                                            "regions after it could never apply)")
+        where = parse_expression(region["where"], f"{key}.where", dim) if "where" in region else None
+        fields = {}
+        for k in MATERIAL_KEYS:
+            expr = parse_expression(region.get(k, 1.0), f"{key}.{k}", dim)
+            if expr.constant is not None:
+                number(f"{key}.{k}", expr.constant, positive=True)
+            fields[k] = expr
+        regions.append((name, where, fields))
+    return {k: Regions(k, [(n, w, f[k]) for n, w, f in regions], dim) for k in MATERIAL_KEYS}
+
+
 def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | None]:
     given = [k for k in MATERIAL_KEYS if k in spec]
+    if "materials" in spec:
+        if given or "diffusivity" in spec:
+            raise SpecError("materials", "give either materials or diffusivity / conductivity "
+                                         "/ density / heat_capacity, not both")
+        return _regions(spec["materials"], dim), None
     if "diffusivity" in spec:
         if given:
             raise SpecError(given[0], "give either diffusivity or conductivity/density/"
@@ -181,7 +239,7 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
                  "heat_capacity": parse_expression(1.0, "heat_capacity", dim)}, lam)
     if "conductivity" not in spec:
         raise SpecError("diffusivity", "missing: give diffusivity, or conductivity "
-                                       "(with optional density and heat_capacity)")
+                                       "(with optional density and heat_capacity), or materials")
     fields = {}
     for key in MATERIAL_KEYS:
         raw = spec.get(key, 1.0)
