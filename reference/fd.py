@@ -57,9 +57,10 @@ class HeatPDE(pde.PDEBase):
         self.faces = []
         for a in range(grid.dim):
             inner = 2 * k * np.roll(k, -1, axis=a) / (k + np.roll(k, -1, axis=a))
-            first = np.take(k, [0], axis=a)
-            self.faces.append(np.concatenate([first, np.delete(inner, -1, axis=a),
-                                              np.take(k, [-1], axis=a)], axis=a))
+            first, last = np.take(k, [0], axis=a), np.take(k, [-1], axis=a)
+            if grid.periodic[a]:  # the face between the last and the first cell
+                first = last = np.take(inner, [-1], axis=a)
+            self.faces.append(np.concatenate([first, np.delete(inner, -1, axis=a), last], axis=a))
 
     def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
         dim = state.grid.dim
@@ -71,35 +72,44 @@ class HeatPDE(pde.PDEBase):
         return pde.ScalarField(state.grid, rate / self.capacity)
 
 
-def _with_ghosts(data: np.ndarray, bcs, reflections=()) -> np.ndarray:
+def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=()) -> np.ndarray:
     """The cell values padded by one layer of py-pde ghost cells.
 
     With ``reflections`` (per axis the factor r of u_g = r u_inner + beta at each side: -1
     dirichlet, +1 neumann) the edge and corner ghosts are filled as well, axis after axis, by
     the same rule applied to the ghost layers of the earlier axes (beta continued from the
     nearest face cell): a double reflection, which keeps a corner between two walls at their
-    value, where py-pde's corner average does not."""
+    value, where py-pde's corner average does not. A ``periodic`` axis wraps round instead."""
     dim = data.ndim
     full = np.zeros(tuple(n + 2 for n in data.shape))
     full[(slice(1, -1),) * dim] = data
     bcs.set_ghost_cells(full)
+    wraps = list(periodic) or [False] * dim
     for a in range(1, len(reflections)):  # the faces of axis 0 are py-pde's already
         def at(i, wide):
             return tuple(i if b == a else slice(None) if wide and b < a else slice(1, -1)
                          for b in range(dim))
+        if wraps[a]:
+            full[at(0, True)], full[at(-1, True)] = full[at(-2, True)], full[at(1, True)]
+            continue
         for (ghost, inner), r in zip(((0, 1), (-1, -2)), reflections[a]):
             beta = full[at(ghost, False)] - r * full[at(inner, False)]
-            beta = np.pad(beta, [(1, 1) if b < a else (0, 0) for b in range(dim) if b != a],
-                          mode="edge")
+            others = [b for b in range(dim) if b != a]
+            for b in others:  # beta continued across the earlier axes' ghost layers
+                if b < a:
+                    axis = others.index(b)
+                    beta = np.pad(beta, [(1, 1) if c == axis else (0, 0) for c in range(beta.ndim)],
+                                  mode="wrap" if wraps[b] else "edge")
             full[at(ghost, True)] = r * full[at(inner, True)] + beta
     return full
 
 
-def _interpolate(grid, data: np.ndarray, bcs, reflections, points: np.ndarray) -> np.ndarray:
+def _interpolate(grid, data: np.ndarray, bcs, reflections, points: np.ndarray,
+                 periodic=()) -> np.ndarray:
     """Multilinear interpolation over the cell centres and the ghost-cell centres."""
     axes = [np.concatenate([[c[0] - dx], c, [c[-1] + dx]])
             for c, dx in zip(grid.axes_coords, grid.discretization)]
-    full = _with_ghosts(data, bcs, reflections)
+    full = _with_ghosts(data, bcs, reflections, periodic)
     return RegularGridInterpolator(axes, full, method="linear")(points)
 
 
@@ -113,12 +123,21 @@ def _boundary(problem: Problem, k: np.ndarray) -> dict:
     return bc
 
 
-def _jacobian(rhs, shape: tuple[int, ...]) -> sparse.csc_matrix:
+def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
     """The matrix A of the affine rhs(u) = A u + b on the star stencil, probed by colours.
 
     Colour (sum_a (a + 1) i_a) mod (2 dim + 1) differs across every star, so one evaluation
-    per colour gives each row's entry at the one cell of that colour in its star."""
+    per colour gives each row's entry at the one cell of that colour in its star. A star
+    that wraps round a periodic axis breaks the colouring: there each column is probed."""
     dim, n = len(shape), int(np.prod(shape))
+    if any(periodic):
+        offset = rhs(np.zeros(shape), 0.0).ravel()
+        columns = []
+        for j in range(n):
+            unit = np.zeros(n)
+            unit[j] = 1.0
+            columns.append(sparse.csc_matrix((rhs(unit.reshape(shape), 0.0).ravel() - offset)[:, None]))
+        return sparse.hstack(columns, format="csc")
     index = np.indices(shape).reshape(dim, -1)
     colour = (np.arange(1, dim + 1) @ index) % (2 * dim + 1)
     offset = rhs(np.zeros(shape), 0.0).ravel()
@@ -148,7 +167,8 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     atol = number("atol", options["atol"], positive=True)
     lengths = problem.lengths
     shape = tuple(max(2, round(nx * L / lengths[0])) for L in lengths)
-    grid = pde.CartesianGrid([list(d) for d in problem.domain], list(shape))
+    periodic = [problem.boundary[AXES[a] + "-"].periodic for a in range(problem.dim)]
+    grid = pde.CartesianGrid([list(d) for d in problem.domain], list(shape), periodic=periodic)
     centres = grid.cell_coords.reshape(-1, problem.dim)
     k, rho, capacity = (v.reshape(shape) for v in problem.material(centres))
     bc = _boundary(problem, k)
@@ -162,7 +182,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     reflections = [[problem.boundary[AXES[a] + s].reflection(half[a], float(np.mean(
         np.take(k, end, axis=a)))) for s, end in zip("-+", (0, -1))] for a in range(problem.dim)]
     rhs = equation.make_pde_rhs(state, backend="numpy")
-    jacobian = _jacobian(rhs, shape)
+    jacobian = _jacobian(rhs, shape, periodic)
 
     later = np.unique(times[times > 0])
     states, work = {0.0: state.data.copy()}, {"rhs_evaluations": 0, "lu_factorisations": 0}
@@ -178,7 +198,8 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             raise RuntimeError(f"fd: BDF failed: {run.message}")
         states.update(zip(later, run.y.T.reshape(-1, *shape)))
         work = {"rhs_evaluations": int(run.nfev), "lu_factorisations": int(run.nlu)}
-    u = np.array([_interpolate(grid, states[t], bcs, reflections, points) for t in times])
+    u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic)
+                  for t in times])
     if not np.all(np.isfinite(u)):
         raise RuntimeError("fd: non-finite values")
     meta = {

@@ -7,7 +7,8 @@ into the assembled operator (``sph.assembly``). The treatments are the registry
 side comes from its condition object (``sph.conditions``).
 
 * ``mirror``: the image of a real particle across a side at distance d from it, with the
-  condition's ``mirror_rule`` (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
+  condition's ``mirror_rule`` (a periodic side: the particle's copy one period along, beyond
+  the opposite side) (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
   interpolant through the wall value; Neumann -k du/dn = q: symmetric image with the
   flux term u_g = u_s - 2 d q / k_s). Edges and corners come from reflecting the ghosts
   of earlier axes again (repeated reflection), so the rules compose.
@@ -90,10 +91,14 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
             d = sign * (x[:, axis] - wall)
             near = np.flatnonzero((d >= 0) & (d < reach))
             image = x[near].copy()
-            image[:, axis] = 2 * wall - image[:, axis]
+            if problem.boundary[side].periodic:  # the copy beyond the opposite wall
+                image[:, axis] += sign * (hi - lo)
+            else:
+                image[:, axis] = 2 * wall - image[:, axis]
             rule = problem.boundary[side].mirror_rule(scale[near], offset[near], d[near],
                                                       conductivity[source[near]])
-            new.append((image, source[near], *rule, np.full(len(near), index)))
+            beyond = index ^ 1 if problem.boundary[side].periodic else index  # the side it is past
+            new.append((image, source[near], *rule, np.full(len(near), beyond)))
         for image, src, s, o, which in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
             scale, offset = np.concatenate([scale, s]), np.concatenate([offset, o])

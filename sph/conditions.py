@@ -54,6 +54,7 @@ class Condition:
     fixes_value: ClassVar[bool]
     series: ClassVar[bool] = True  # the exact series of reference.analytic handle it
     anchors: ClassVar[bool] = True  # ties u to a level (a steady state is unique with one)
+    periodic: ClassVar[bool] = False  # the side wraps round to its partner (no wall)
 
     value: float = 0.0
     flux: float = 0.0
@@ -211,6 +212,35 @@ class Robin(Condition):
     @property
     def value_bound(self):
         return abs(self.T_inf)
+
+
+@CONDITIONS.register("periodic")
+@dataclass(frozen=True)
+class Periodic(Condition):
+    """The side wraps round to the opposite side of its axis (give it on both)."""
+
+    keys: ClassVar[tuple[str, ...]] = ("type",)
+    fixes_value: ClassVar[bool] = False
+    series: ClassVar[bool] = False
+    anchors: ClassVar[bool] = False
+    periodic: ClassVar[bool] = True
+
+    @classmethod
+    def parse(cls, key, spec):
+        return cls()
+
+    def mirror_rule(self, scale, offset, distance, conductivity):
+        """A periodic ghost is a translated copy of a real particle: u_g = u_s."""
+        return scale, offset
+
+    def describe(self):
+        return "periodic"
+
+    def pypde(self, conductivity):
+        return "periodic"
+
+    def fem_terms(self, side):
+        raise SpecError("boundary", "method 'fem' has no periodic sides; use method 'fd'")
 
 
 def parse_condition(key: str, spec) -> Condition:

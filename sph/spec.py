@@ -149,6 +149,11 @@ def _boundary(value, dim: int) -> dict[str, Condition]:
             resolved[side] = parse_condition("boundary.default", value["default"])
         else:
             raise SpecError("boundary", f"no condition for side {side!r} and no 'default'")
+    for lo, hi in zip(sides[::2], sides[1::2]):
+        if resolved[lo].periodic != resolved[hi].periodic:
+            one, other = (lo, hi) if resolved[lo].periodic else (hi, lo)
+            raise SpecError(f"boundary.{other}", f"{one} is periodic, so {other} must be "
+                                                 f"periodic too (an axis wraps round as a whole)")
     return resolved
 
 

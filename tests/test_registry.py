@@ -57,7 +57,7 @@ def test_constant_conductivity_constraint_is_enforced(name):
 
 # one valid spec per condition type: a new type must add its own here
 CONDITION_EXAMPLES = {"dirichlet": {"value": 1.0}, "neumann": {"flux": 1.0},
-                      "robin": {"h": 2.0, "T_inf": 1.0}}
+                      "robin": {"h": 2.0, "T_inf": 1.0}, "periodic": {}}
 
 
 @pytest.mark.parametrize("name", list(CONDITIONS))
@@ -68,7 +68,7 @@ def test_every_condition_type_answers_for_every_solver(name):
     scale, offset = condition.mirror_rule(np.ones(3), np.zeros(3), np.full(3, 0.1), np.ones(3))
     assert scale.shape == offset.shape == (3,) and np.all(np.abs(scale) <= 1)
     assert abs(condition.reflection(0.1, 1.0)) <= 1 and isinstance(condition.fixes_value, bool)
-    assert isinstance(condition.pypde(1.0), dict) and condition.type == name
+    assert isinstance(condition.pypde(1.0), (dict, str)) and condition.type == name  # a py-pde bc
     assert isinstance(condition.series, bool) and condition.describe()
 
     class Side:
@@ -85,8 +85,11 @@ def test_every_condition_type_answers_for_every_solver(name):
             self.calls.append(("robin", h, T))
 
     side = Side()
-    condition.fem_terms(side)
-    assert side.calls and (side.calls[0][0] == "fix") == condition.fixes_value
+    try:
+        condition.fem_terms(side)
+        assert side.calls and (side.calls[0][0] == "fix") == condition.fixes_value
+    except SpecError as err:  # a reference may refuse a type, naming the key
+        assert err.key == "boundary" and not side.calls
     try:
         assert condition.phantom_value("x-") == condition.value
     except SpecError as err:
