@@ -118,6 +118,9 @@ class Axis:
 def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.ndarray]:
     """(c, p0, A, B) of the lift c t + p0 + sum_a A_a s_a^2 + B_a s_a, or a SpecError."""
     dim, k = problem.dim, problem.conductivity.constant
+    if problem.source is not None:
+        raise SpecError("source", "method 'analytic' has no series with a source; use method "
+                                  "'fd' or 'fem'")
     for side, condition in problem.boundary.items():
         if not condition.series:
             raise SpecError(f"boundary.{side}", f"method 'analytic' has no series for a "

@@ -49,8 +49,10 @@ def defaults(problem: Problem) -> dict:
 class HeatPDE(pde.PDEBase):
     """rho C u_t = div(k grad u) in flux form with harmonic face means of k."""
 
-    def __init__(self, grid: pde.CartesianGrid, k: np.ndarray, capacity: np.ndarray, bc: dict):
+    def __init__(self, grid: pde.CartesianGrid, k: np.ndarray, capacity: np.ndarray, bc: dict,
+                 source: np.ndarray | None = None):
         super().__init__()
+        self.source = 0.0 if source is None else source
         self.bcs = grid.get_boundary_conditions(bc)
         self.capacity = capacity
         self.spacing = grid.discretization
@@ -69,7 +71,7 @@ class HeatPDE(pde.PDEBase):
         for a, (k, dx) in enumerate(zip(self.faces, self.spacing)):
             line = full[tuple(slice(None) if b == a else slice(1, -1) for b in range(dim))]
             rate += np.diff(k * np.diff(line, axis=a), axis=a) / dx**2
-        return pde.ScalarField(state.grid, rate / self.capacity)
+        return pde.ScalarField(state.grid, (rate + self.source) / self.capacity)
 
 
 def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=()) -> np.ndarray:
@@ -172,10 +174,11 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     centres = grid.cell_coords.reshape(-1, problem.dim)
     k, rho, capacity = (v.reshape(shape) for v in problem.material(centres))
     bc = _boundary(problem, k)
-    if problem.homogeneous:
+    if problem.homogeneous and problem.source is None:
         equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
     else:
-        equation = HeatPDE(grid, k, rho * capacity, bc)
+        equation = HeatPDE(grid, k, rho * capacity, bc,
+                           problem.source_values(centres).reshape(shape))
     state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
     half = grid.discretization / 2  # a ghost cell centre lies half a cell beyond the wall
@@ -204,7 +207,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         raise RuntimeError("fd: non-finite values")
     meta = {
         "method": "fd", "grid": list(shape), "spacing": grid.discretization.tolist(),
-        "operator": ("pde.DiffusionPDE" if problem.homogeneous
+        "operator": ("pde.DiffusionPDE" if problem.homogeneous and problem.source is None
                      else "flux form, harmonic face means of k"),
         "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
         "rtol": rtol, "atol": atol, **work,

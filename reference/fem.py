@@ -152,6 +152,9 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
     M, K = mass.assemble(basis), stiffness.assemble(basis)
     load = np.zeros(basis.N)
+    if problem.source is not None:  # (s, v)
+        load += skfem.LinearForm(lambda v, w: problem.source_values(
+            w.x.reshape(len(w.x), -1).T).reshape(w.x.shape[1:]) * v).assemble(basis)
     wall = np.zeros(basis.N)
     fixed = np.zeros(basis.N, bool)
     for side, condition in problem.boundary.items():

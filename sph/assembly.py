@@ -42,6 +42,7 @@ class BoundaryFlow:
     F: sp.csr_matrix
     f: np.ndarray
     capacity: np.ndarray
+    heating: float = 0.0  # heat the volumetric source makes per unit time
 
     def rates(self, u: np.ndarray) -> np.ndarray:
         """(n_sides, ...) heat flows for u of shape (N,) or (N, n_times)."""
@@ -49,7 +50,7 @@ class BoundaryFlow:
 
 
 def boundary_flow(row, col, w, n_real, ghost_source, ghost_scale, ghost_offset, ghost_side,
-                  capacity, sides) -> BoundaryFlow:
+                  capacity, sides, heating: float = 0.0) -> BoundaryFlow:
     """The affine map of the heat leaving through each side (module docstring)."""
     ghost = col >= n_real
     i, g = row[ghost], col[ghost] - n_real
@@ -60,7 +61,7 @@ def boundary_flow(row, col, w, n_real, ghost_source, ghost_scale, ghost_offset, 
     data = np.concatenate([-c * ghost_scale[g], c])
     F = sp.csr_matrix((data, (rows, cols)), shape=(len(sides), n_real))
     f = np.bincount(side, weights=-c * ghost_offset[g], minlength=len(sides))
-    return BoundaryFlow(tuple(sides), F, f, capacity)
+    return BoundaryFlow(tuple(sides), F, f, capacity, heating)
 
 
 def fold_ghosts(row, col, w, diag, n_real, ghost_source, ghost_scale, ghost_offset) -> LinearSystem:

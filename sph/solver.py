@@ -79,23 +79,27 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
                   kernel=kernel, h=h, dim=problem.dim)
     w, diag = OPERATORS[method.operator].weights(pairs)
     system = fold_ghosts(row, col, w, diag, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset)
+    heating = problem.source_values(particles.x) * particles.volume  # heat made per particle
+    if heating.any():  # du_i/dt gains s_i / (rho_i C_i)
+        system = dataclasses.replace(system, b=system.b + heating / (rho * C * particles.volume))
     flow = boundary_flow(row, col, w, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset,
-                         ghosts.side, rho * C * particles.volume, sides_of(problem.dim))
+                         ghosts.side, rho * C * particles.volume, sides_of(problem.dim),
+                         float(heating.sum()))
     return particles, ghosts, dataclasses.replace(system, flow=flow), len(row)
 
 
 def heat_flows(system: LinearSystem, snapshots: np.ndarray) -> tuple[dict, float]:
     """The heat leaving through each side at each stored time, and the largest imbalance
-    |d/dt stored heat + sum of flows| relative to the largest term (round-off for a
-    conservative operator)."""
+    |d/dt stored heat + sum of flows - heat made by the source| relative to the largest
+    term (round-off for a conservative operator)."""
     flow = system.flow
     if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
         return {}, math.nan
     u = snapshots.T
     rates = flow.rates(u)
     stored = flow.capacity @ (system.A @ u + system.b[:, None])
-    scale = max(np.abs(rates).max(), np.abs(stored).max(), 1e-300)
-    imbalance = float(np.abs(stored + rates.sum(axis=0)).max() / scale)
+    scale = max(np.abs(rates).max(), np.abs(stored).max(), abs(flow.heating), 1e-300)
+    imbalance = float(np.abs(stored + rates.sum(axis=0) - flow.heating).max() / scale)
     return {side: rates[k] for k, side in enumerate(flow.sides)}, imbalance
 
 

@@ -27,6 +27,7 @@ SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 PROBLEM_KEYS = (
     "dim", "domain", "diffusivity", "conductivity", "density", "heat_capacity",
     "initial", "boundary", "t_end", "output_times", "description", "probes", "materials",
+    "source",
 )
 METHOD_DEFAULTS: dict[str, Any] = {
     "nx": 40,
@@ -67,6 +68,7 @@ class Problem:
     diffusivity: float | None = None
     description: str = ""
     probes: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
+    source: Expression | None = None  # s in rho C u_t = div(k grad u) + s
 
     @property
     def steady(self) -> bool:
@@ -108,6 +110,15 @@ class Problem:
                                      f"got min {np.nanmin(v):g} from {getattr(self, key).text!r}")
             values.append(v)
         return tuple(values)
+
+    def source_values(self, points: np.ndarray) -> np.ndarray:
+        """s at ``points`` (zeros without a source); it must come out finite."""
+        if self.source is None:
+            return np.zeros(len(points))
+        s = self.source(points)
+        if not np.all(np.isfinite(s)):
+            raise SpecError("source", f"{self.source.text!r} is not finite everywhere in the domain")
+        return s
 
     def initial_values(self, points: np.ndarray) -> np.ndarray:
         u = self.initial(points)
@@ -290,8 +301,9 @@ def problem_from(spec: Mapping) -> Problem:
     description = spec.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description", f"must be a string, got {description!r}")
+    source = parse_expression(spec["source"], "source", dim) if "source" in spec else None
     return Problem(dim=dim, domain=domain, initial=parse_expression(spec["initial"], "initial", dim),
-                   probes=_probes(spec.get("probes", {}), domain),
+                   probes=_probes(spec.get("probes", {}), domain), source=source,
                    boundary=_boundary(spec["boundary"], dim), t_end=t_end,
                    output_times=output_times, diffusivity=lam, description=description,
                    **material)
