@@ -93,9 +93,8 @@ def _as_float(count: int) -> float:
     return float(count) if count < 10**300 else math.inf
 
 
-def _neighbours(dim: int, radius_cells: float) -> float:
+def _neighbours(stencil: np.ndarray | None, dim: int, radius_cells: float) -> float:
     """Neighbours of an interior particle: counted on the lattice, or the ball's volume."""
-    stencil = _stencil(dim, radius_cells)
     if stencil is not None:
         return float(len(stencil))
     try:
@@ -114,11 +113,11 @@ def _largest_diffusivity(spec: RunSpec) -> float:
     return float(np.max(k / (rho * c)))
 
 
-def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
+def _row_bound(spec: RunSpec, stencil: np.ndarray, dx: float, h: float, lam: float) -> float:
     """Gershgorin bound of one interior row of A for a uniform material of diffusivity lam."""
     method, dim = spec.method, spec.problem.dim
     kernel = KERNELS[method.kernel]
-    offsets = _stencil(dim, kernel.support * h / dx) * dx
+    offsets = stencil * dx
     m = len(offsets)
     ones = np.ones(m + 1)
     pairs = Pairs(row=np.zeros(m, dtype=np.int64), col=np.arange(1, m + 1), xij=-offsets,
@@ -144,27 +143,26 @@ def estimate(spec) -> Estimate:
     layers = method.ghost_layers or auto_layers(reach, dx)
     n = math.prod(counts)
     n_ghosts = GHOSTS[method.ghosts].count(counts, layers, reach, dx)
-    n_pairs = _as_float(n) * _neighbours(problem.dim, reach / dx)
+    stencil = _stencil(problem.dim, reach / dx)
+    n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]
     memory = BASE_BYTES + BYTES_PER_PAIR * n_pairs + BYTES_PER_PARTICLE * (
         _as_float(n) + _as_float(n_ghosts))
     dt_limit = math.nan  # not estimated for a run too large to build
-    if memory < 2**50 and n_pairs > 0 and _stencil(problem.dim, reach / dx) is not None:
+    if memory < 2**50 and n_pairs > 0 and stencil is not None:
         with np.errstate(over="ignore", invalid="ignore"):
-            rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))
+            rho = _row_bound(spec, stencil, dx, h, _largest_diffusivity(spec))
         if not math.isfinite(rho):  # the weights overflow floating point
             dt_limit = 0.0
         else:
             dt_limit = integrator.real_axis_limit / rho if rho > 0 else math.inf
     if problem.steady:  # one sparse solve, no steps
-        return Estimate(n_particles=n, n_ghosts=n_ghosts,
-                        n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs, dx=dx, h=h,
-                        dt_limit=dt_limit, dt=math.nan, steps=0, matrix_passes=0,
-                        memory_bytes=memory)
-    dt = math.nan if method.dt is None and math.isnan(dt_limit) else \
-        time_step(method, dt_limit, spec.t_end)
-    ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan
-    steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
+        dt, steps = math.nan, 0
+    else:
+        dt = math.nan if method.dt is None and math.isnan(dt_limit) else \
+            time_step(method, dt_limit, spec.t_end)
+        ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan
+        steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
     return Estimate(n_particles=n, n_ghosts=n_ghosts,
                     n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs,
                     dx=dx, h=h, dt_limit=dt_limit, dt=dt, steps=steps,

@@ -164,12 +164,16 @@ def refuse_oversize(size: Estimate, spec: RunSpec) -> None:
                               f"pairs) and this machine has {memory / 2**30:.3g} GiB; lower nx "
                               f"or h_factor")
     # size.steps is an upper bound (its dt limit a lower bound, within a factor 2)
-    least = size.steps if method.dt is not None else size.steps / 2
-    if least > method.max_steps:
-        raise SpecError("max_steps", f"the run needs {'at least ' if method.dt is None else ''}"
-                                     f"{least:.3g} steps (dt {size.dt:.3g}), above max_steps = "
-                                     f"{method.max_steps}; raise max_steps, a larger dt or a "
-                                     f"shorter t_end")
+    refuse_steps(size.steps if method.dt is not None else size.steps / 2, size.dt, method,
+                 exact=method.dt is not None)
+
+
+def refuse_steps(steps: float, dt: float, method, exact: bool = True) -> None:
+    """Refuse a run needing more than ``max_steps`` steps (``exact``: else at least so many)."""
+    if not steps <= method.max_steps:
+        raise SpecError("max_steps", f"the run needs {'' if exact else 'at least '}{steps:.3g} "
+                                     f"steps (dt {dt:.3g}), above max_steps = {method.max_steps}; "
+                                     f"raise max_steps, a larger dt or a shorter t_end")
 
 
 def failed(spec: RunSpec, error: Exception, started: float) -> Result:
@@ -221,10 +225,7 @@ def run(spec, progress: bool | None = None) -> Result:
     rho_A, growth = spectrum_bounds(system.A)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
     dt = time_step(method, dt_limit, spec.t_end)
-    if not spec.t_end / dt <= method.max_steps:
-        raise SpecError("max_steps", f"the run needs {spec.t_end / dt:.3g} steps (dt {dt:.3g}), "
-                                     f"above max_steps = {method.max_steps}; raise max_steps, a "
-                                     f"larger dt or a shorter t_end")
+    refuse_steps(spec.t_end / dt, dt, method)
     status, message = "ok", ""
     if growth > 1e-6 * rho_A:
         status = "operator_unstable"

@@ -124,7 +124,7 @@ def test_sph_run_refuses_or_finishes_cleanly(spec):
 def test_the_mutations_reach_the_solver():
     """The property above is not vacuous: some mutated specs run (after it, in file order)."""
     reached = sum(o != "refused" for o in OUTCOMES)
-    assert OUTCOMES and reached >= 0.15 * len(OUTCOMES), OUTCOMES  # measured: 38 of 150
+    assert OUTCOMES and reached >= 0.2 * len(OUTCOMES), OUTCOMES  # measured: 38 of 150
 
 
 @settings(max_examples=40, deadline=None, derandomize=True,

@@ -148,7 +148,10 @@ ISO2 = {"dim": 2, "domain": [[0, 0.5], [0, 0.0475]], "conductivity": ISO2_K, "in
 
 def test_iso_10211_case_2_heat_flow_through_the_interior_face():
     """The composite of case 2 at dx = 0.5 mm (the 1.5 mm aluminium is three particles
-    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m)."""
+    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m); A and I, away from
+    material interfaces, within 0.1 K. Not asserted, because no configuration passes them
+    (a finding, in the README): the points on material interfaces C, D, F, G, off by
+    0.22 to 0.9 K here and 0.11 to 0.5 K at dx = 0.25 mm."""
     result = sph.run({**ISO2, "nx": 1000, "operator": "corrected"})
     q_in = -result.heat_flow["y-"][0]
     print(f"ISO 10211 case 2, corrected, nx = 1000: {q_in:.3f} W/m in, "
@@ -156,3 +159,16 @@ def test_iso_10211_case_2_heat_flow_through_the_interior_face():
     assert result.status == "ok" and abs(q_in - 9.5) < 0.1  # measured 9.473
     assert abs(result.probes["A"][0] - 7.1) < 0.1 and abs(result.probes["I"][0] - 18.3) < 0.1
     assert abs(result.heat_flow["y+"][0] - q_in) < 1e-9 * q_in  # what enters leaves
+
+
+def test_the_steady_example_of_the_run_spec_reference_runs():
+    from pathlib import Path
+
+    import yaml
+
+    text = (Path(__file__).parents[1] / "docs" / "run-spec.md").read_text()
+    block = text.split("### A steady composite")[1].split("```yaml")[1].split("```")[0]
+    result = sph.run(yaml.safe_load(block))
+    assert result.status == "ok" and set(result.probes) == {"corner", "wall"}
+    assert result.meta["heat_imbalance"] < 1e-10  # flows, stored heat and the source balance (measured 1.5e-12)
+    assert 0 < result.probes["corner"][0] < result.probes["wall"][0] < 100
