@@ -122,9 +122,17 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
         raise SpecError("source", "method 'analytic' has no series with a source; use method "
                                   "'fd' or 'fem'")
     for side, condition in problem.boundary.items():
-        if not condition.series:
-            raise SpecError(f"boundary.{side}", f"method 'analytic' has no series for a "
-                                                f"{condition.type} side; use method 'fd' or 'fem'")
+        if condition.series:
+            continue
+        if len(condition.patches) > 1 or condition.type == "patches":
+            what = "a side of patches (a list of conditions)"
+        elif condition.series_type:  # a dirichlet or neumann side whose datum varies
+            what = (f"a {condition.type} side whose {condition.datum_key} "
+                    f"{condition.datum.text!r} varies along the wall or in time")
+        else:
+            what = f"a {condition.type} side"
+        raise SpecError(f"boundary.{side}", f"method 'analytic' has no series for {what}; use "
+                                            "method 'fd' or 'fem'")
     sides = [[problem.boundary[AXES[a] + s] for s in "-+"] for a in range(dim)]
     A, B = np.zeros(dim), np.zeros(dim)
     fixed = [a for a in range(dim) if any(b.fixes_value for b in sides[a])]

@@ -1,27 +1,44 @@
 """Finite differences with py-pde: cell-centred grid, ghost-cell boundaries, BDF in time.
 
 Space: ``pde.CartesianGrid`` with ``nx`` cells along axis 0 and the same spacing (as near as
-the lengths allow) on the other axes; unknowns at the cell centres. Boundary conditions in
-py-pde's syntax, ``{"value": g}`` (ghost u_g = 2 g - u_0, so the wall value is the mean of the
-two) and ``{"derivative": -q / k}`` (outward normal derivative, u_g = u_0 + dx d). A homogeneous
-material is ``pde.DiffusionPDE``, lam times the (2 dim + 1)-point Laplacian. A varying one is
-the flux (finite-volume) form of rho C u_t = div(k grad u),
+the lengths allow) on the other axes; unknowns at the cell centres. A side of one condition
+with constant data takes py-pde's own condition (``Condition.pypde``): ``{"value": g}``
+(ghost u_g = 2 g - u_0, so the wall value is the mean of the two), ``{"derivative": -q / k}``
+(outward normal derivative, u_g = u_0 + dx d), py-pde's mixed condition for robin, or
+"periodic". A side whose datum varies along the wall or in time, or that has patches, is a
+py-pde ``ExpressionBC`` (target "virtual_point") whose callable applies the conditions' own
+ghost rule (``Condition.rule`` at half a cell, k of the adjacent cell) cell by cell,
 
-    rho_i C_i du_i/dt = sum_a [k_{i+1/2} (u_{i+1} - u_i) - k_{i-1/2} (u_i - u_{i-1})] / dx_a^2,
+    u_g = factor u_0 + coefficient g(x_w, t),
+
+x_w the centre of the cell's wall face, (factor, coefficient) those of the patch holding
+at x_w (``select``; first ``where`` wins); the same rule as py-pde's for constant data.
+A homogeneous material without a source is ``pde.DiffusionPDE``, lam times the
+(2 dim + 1)-point Laplacian. Otherwise the flux (finite-volume) form of
+rho C u_t = div(k grad u) + s,
+
+    rho_i C_i du_i/dt = sum_a [k_{i+1/2} (u_{i+1} - u_i) - k_{i-1/2} (u_i - u_{i-1})] / dx_a^2
+                        + s(x_i, t),
 
 with harmonic means k_{i+1/2} = 2 k_i k_{i+1} / (k_i + k_{i+1}) at the faces (Patankar 1980,
 section 4.2-3), exact for a jump of k on a face, and k_i of the cell at the wall faces.
 
-Time: the method of lines on py-pde's right-hand side (``make_pde_rhs``) with scipy's
-variable-order BDF, ``solve_ivp(method="BDF")`` (Shampine & Reichelt 1997), at tolerances
-``rtol``, ``atol``: the call ``pde.ScipySolver`` makes, here once over all output times
-(``t_eval``) so that BDF does not restart at each. The operator is affine, so its exact
-Jacobian is probed once with 2 dim + 2 evaluations (a distance-2 colouring of the star stencil,
-Curtis, Powell & Reid 1974) and handed to BDF, whose orders 1-5 are stable on the negative real axis where the spectrum
-lies: no step-size limit, nothing that can blow up.
+Time: the method of lines on py-pde's right-hand side (``make_pde_rhs``, numpy backend) with
+scipy's variable-order BDF, ``solve_ivp(method="BDF")`` (Shampine & Reichelt 1997), at
+tolerances ``rtol``, ``atol``: the call ``pde.ScipySolver`` makes, here once over all output
+times (``t_eval``) so that BDF does not restart at each. The right-hand side is affine,
+A u + b(t): each call takes the time BDF asks for, which reaches the ghost cells
+(``set_ghost_cells(..., args={"t": t})``) and the source, so data that depend on t are
+evaluated at the stage times. A does not depend on t (the factors are constants), so its
+exact Jacobian is probed once at t = 0 with 2 dim + 2 evaluations (a distance-2 colouring of
+the star stencil, Curtis, Powell & Reid 1974) and handed to BDF, whose orders 1-5 are stable
+on the negative real axis where the spectrum lies: no step-size limit, nothing that can blow
+up. A steady problem (data constant in time) is the one sparse solve A u = -b.
 
 Points: multilinear interpolation (``scipy.interpolate.RegularGridInterpolator``) between the
-cell centres and the ghost cells, edges and corners filled by reflecting the face ghosts again,
+cell centres and the ghost cells at the output time, edges and corners filled by reflecting
+the face ghosts again (with the factor of each wall cell's patch; the affine part continued
+linearly along the wall within a patch, so data linear along the wall are met at a corner),
 so a wall value is met on the whole wall.
 """
 
@@ -50,9 +67,9 @@ class HeatPDE(pde.PDEBase):
     """rho C u_t = div(k grad u) in flux form with harmonic face means of k."""
 
     def __init__(self, grid: pde.CartesianGrid, k: np.ndarray, capacity: np.ndarray, bc: dict,
-                 source: np.ndarray | None = None):
+                 source=None):
         super().__init__()
-        self.source = 0.0 if source is None else source
+        self.source = 0.0 if source is None else source  # an array, or a function of t
         self.bcs = grid.get_boundary_conditions(bc)
         self.capacity = capacity
         self.spacing = grid.discretization
@@ -66,26 +83,87 @@ class HeatPDE(pde.PDEBase):
 
     def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
         dim = state.grid.dim
-        full = _with_ghosts(state.data, self.bcs)
+        full = _with_ghosts(state.data, self.bcs, t=t)
         rate = np.zeros_like(state.data)
         for a, (k, dx) in enumerate(zip(self.faces, self.spacing)):
             line = full[tuple(slice(None) if b == a else slice(1, -1) for b in range(dim))]
             rate += np.diff(k * np.diff(line, axis=a), axis=a) / dx**2
-        return pde.ScalarField(state.grid, (rate + self.source) / self.capacity)
+        source = self.source(t) if callable(self.source) else self.source
+        return pde.ScalarField(state.grid, (rate + source) / self.capacity)
 
 
-def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=()) -> np.ndarray:
-    """The cell values padded by one layer of py-pde ghost cells.
+class Wall:
+    """The ghost cells of a side whose data vary along it or in time, or that has patches:
+    u_g = factor u_adjacent + coefficient g(wall point, t), (factor, coefficient) the rule of
+    the patch holding at the wall point (``Condition.rule`` at half a cell, k of the adjacent
+    cell). A py-pde ``ExpressionBC`` calls it, target "virtual_point", with the adjacent
+    cell values of the whole side (an array of the side's shape), dx, the wall points'
+    coordinates and t (the ``args={"t": t}`` of ``set_ghost_cells``)."""
 
-    With ``reflections`` (per axis the factor r of u_g = r u_inner + beta at each side: -1
-    dirichlet, +1 neumann) the edge and corner ghosts are filled as well, axis after axis, by
-    the same rule applied to the ghost layers of the earlier axes (beta continued from the
-    nearest face cell): a double reflection, which keeps a corner between two walls at their
-    value, where py-pde's corner average does not. A ``periodic`` axis wraps round instead."""
+    def __init__(self, condition, points: np.ndarray, distance: float, conductivity: np.ndarray):
+        self.shape = conductivity.shape  # the side's cells: the grid's shape less one axis
+        self.points = points.reshape(-1, points.shape[-1])
+        patch = condition.select(self.points)
+        k = np.broadcast_to(conductivity, self.shape).ravel()
+        factor, coefficient = np.empty(len(patch)), np.empty(len(patch))
+        self.static, self.timed = np.zeros(len(patch)), []
+        for index, part in enumerate(condition.patches):
+            hit = patch == index
+            factor[hit], coefficient[hit] = part.rule(np.full(hit.sum(), distance), k[hit])
+            if part.datum is not None and part.datum.uses_time:
+                self.timed.append((hit, part, coefficient[hit]))
+            elif hit.any():
+                self.static[hit] = coefficient[hit] * part.data(self.points[hit])
+        self.factor, self.patch = factor.reshape(self.shape), patch.reshape(self.shape)
+        self.checked = False
+
+    def affine(self, t: float) -> np.ndarray:
+        """coefficient g(wall point, t) on the side's cells."""
+        out = self.static
+        if self.timed:
+            out = out.copy()
+            for hit, part, coefficient in self.timed:
+                out[hit] = coefficient * part.data(self.points[hit], t)
+        return out.reshape(self.shape)
+
+    def __call__(self, value, dx, *coordinates_and_t):
+        *coordinates, t = coordinates_and_t
+        if not self.checked:  # py-pde's wall points are the ones the rule was chosen at
+            given = np.stack(np.broadcast_arrays(*coordinates), axis=-1)
+            given = given.reshape(-1, len(coordinates))
+            if given.shape != self.points.shape or not np.allclose(given, self.points):
+                raise RuntimeError("fd: py-pde's wall points differ from the side's cell faces")
+            self.checked = True
+        return self.factor * value + self.affine(float(t))
+
+
+def _continue(beta, factor, patch, axis: int):
+    """beta, the factor and the patch index of a Wall padded by one cell at both ends of
+    ``axis`` (a ghost layer of an earlier axis): beta linearly, 2 beta_0 - beta_1, where the
+    two nearest cells lie in one patch (data linear along the wall are met at the corner),
+    else its end value; the factor and the patch are those of the nearest wall cell."""
+    width = [(1, 1) if c == axis else (0, 0) for c in range(beta.ndim)]
+    near = np.pad(patch, width, mode="edge")
+    linear = near == np.pad(patch, width, mode="reflect")
+    beta = np.where(linear, np.pad(beta, width, mode="reflect", reflect_type="odd"),
+                    np.pad(beta, width, mode="edge"))
+    return beta, np.pad(factor, width, mode="edge"), near
+
+
+def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=(), t: float = 0.0) -> np.ndarray:
+    """The cell values padded by one layer of py-pde ghost cells (at time t).
+
+    With ``reflections`` (per axis and side the factor r of u_g = r u_inner + beta: -1
+    dirichlet, +1 neumann, or the side's :class:`Wall` with r per cell) the edge and corner
+    ghosts are filled as well, axis after axis, by the same rule applied to the ghost layers
+    of the earlier axes (beta continued from the nearest face cells: its end value for a
+    py-pde condition, linearly within a patch for a Wall, see ``_continue``): a double
+    reflection, which keeps a corner between two walls at their value, where py-pde's
+    corner average does not. A ``periodic`` axis wraps round instead."""
     dim = data.ndim
     full = np.zeros(tuple(n + 2 for n in data.shape))
     full[(slice(1, -1),) * dim] = data
-    bcs.set_ghost_cells(full)
+    bcs.set_ghost_cells(full, args={"t": t})
     wraps = list(periodic) or [False] * dim
     for a in range(1, len(reflections)):  # the faces of axis 0 are py-pde's already
         def at(i, wide):
@@ -94,35 +172,59 @@ def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=()) -> np.ndarr
         if wraps[a]:
             full[at(0, True)], full[at(-1, True)] = full[at(-2, True)], full[at(1, True)]
             continue
-        for (ghost, inner), r in zip(((0, 1), (-1, -2)), reflections[a]):
+        for (ghost, inner), rule in zip(((0, 1), (-1, -2)), reflections[a]):
+            wall = rule if isinstance(rule, Wall) else None
+            r = wall.factor if wall else rule
+            patch = wall.patch if wall else None
             beta = full[at(ghost, False)] - r * full[at(inner, False)]
             others = [b for b in range(dim) if b != a]
             for b in others:  # beta continued across the earlier axes' ghost layers
                 if b < a:
                     axis = others.index(b)
-                    beta = np.pad(beta, [(1, 1) if c == axis else (0, 0) for c in range(beta.ndim)],
-                                  mode="wrap" if wraps[b] else "edge")
+                    width = [(1, 1) if c == axis else (0, 0) for c in range(beta.ndim)]
+                    if wall is None:
+                        beta = np.pad(beta, width, mode="wrap" if wraps[b] else "edge")
+                    elif wraps[b]:
+                        beta, r, patch = (np.pad(v, width, mode="wrap") for v in (beta, r, patch))
+                    else:
+                        beta, r, patch = _continue(beta, r, patch, axis)
             full[at(ghost, True)] = r * full[at(inner, True)] + beta
     return full
 
 
 def _interpolate(grid, data: np.ndarray, bcs, reflections, points: np.ndarray,
-                 periodic=()) -> np.ndarray:
+                 periodic=(), t: float = 0.0) -> np.ndarray:
     """Multilinear interpolation over the cell centres and the ghost-cell centres."""
     axes = [np.concatenate([[c[0] - dx], c, [c[-1] + dx]])
             for c, dx in zip(grid.axes_coords, grid.discretization)]
-    full = _with_ghosts(data, bcs, reflections, periodic)
+    full = _with_ghosts(data, bcs, reflections, periodic, t)
     return RegularGridInterpolator(axes, full, method="linear")(points)
 
 
-def _boundary(problem: Problem, k: np.ndarray) -> dict:
-    """py-pde conditions per side, from each side's condition (``sph.conditions``)."""
-    bc = {}
+def _face_points(problem: Problem, grid, axis: int, side: str) -> np.ndarray:
+    """The wall points of one side's cells, (cells along the other axes..., dim)."""
+    lines = [np.array([problem.domain[a][0 if side == "-" else 1]]) if a == axis
+             else grid.axes_coords[a] for a in range(problem.dim)]
+    points = np.stack(np.meshgrid(*lines, indexing="ij"), axis=-1)
+    return np.take(points, 0, axis=axis)
+
+
+def _boundary(problem: Problem, grid, k: np.ndarray) -> tuple[dict, dict]:
+    """py-pde conditions per side, from each side's condition (``sph.conditions``): py-pde's
+    own for one condition of constant data, else an ``ExpressionBC`` with the side's
+    :class:`Wall` (also returned, per side)."""
+    bc, walls = {}, {}
     for a in range(problem.dim):
         for s, end in zip("-+", (0, -1)):
-            wall = np.take(k, end, axis=a)
-            bc[AXES[a] + s] = problem.boundary[AXES[a] + s].pypde(wall if wall.ndim else float(wall))
-    return bc
+            side, wall_k = AXES[a] + s, np.take(k, end, axis=a)
+            condition = problem.boundary[side]
+            if not condition.varies:
+                bc[side] = condition.pypde(wall_k if wall_k.ndim else float(wall_k))
+                continue
+            walls[side] = Wall(condition, _face_points(problem, grid, a, s),
+                               grid.discretization[a] / 2, wall_k)
+            bc[side] = {"virtual_point": walls[side]}
+    return bc, walls
 
 
 def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
@@ -173,17 +275,22 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     grid = pde.CartesianGrid([list(d) for d in problem.domain], list(shape), periodic=periodic)
     centres = grid.cell_coords.reshape(-1, problem.dim)
     k, rho, capacity = (v.reshape(shape) for v in problem.material(centres))
-    bc = _boundary(problem, k)
+    bc, walls = _boundary(problem, grid, k)
+    if problem.source is not None and problem.source.uses_time:  # s(t) at each rhs call
+        source = lambda t: problem.source_values(centres, t).reshape(shape)  # noqa: E731
+    else:
+        source = problem.source_values(centres).reshape(shape)
     if problem.homogeneous and problem.source is None:
         equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
     else:
-        equation = HeatPDE(grid, k, rho * capacity, bc,
-                           problem.source_values(centres).reshape(shape))
+        equation = HeatPDE(grid, k, rho * capacity, bc, source)
     state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
     half = grid.discretization / 2  # a ghost cell centre lies half a cell beyond the wall
-    reflections = [[problem.boundary[AXES[a] + s].reflection(half[a], float(np.mean(
-        np.take(k, end, axis=a)))) for s, end in zip("-+", (0, -1))] for a in range(problem.dim)]
+    reflections = [[walls[AXES[a] + s] if AXES[a] + s in walls else
+                    problem.boundary[AXES[a] + s].reflection(
+                        half[a], float(np.mean(np.take(k, end, axis=a))))
+                    for s, end in zip("-+", (0, -1))] for a in range(problem.dim)]
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape, periodic)
 
@@ -201,8 +308,8 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             raise RuntimeError(f"fd: BDF failed: {run.message}")
         states.update(zip(later, run.y.T.reshape(-1, *shape)))
         work = {"rhs_evaluations": int(run.nfev), "lu_factorisations": int(run.nlu)}
-    u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic)
-                  for t in times])
+    u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic,
+                              0.0 if problem.steady else t) for t in times])
     if not np.all(np.isfinite(u)):
         raise RuntimeError("fd: non-finite values")
     meta = {
@@ -210,6 +317,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         "operator": ("pde.DiffusionPDE" if problem.homogeneous and problem.source is None
                      else "flux form, harmonic face means of k"),
         "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
+        "rule_sides": sorted(walls),  # sides whose ghosts come from Condition.rule per cell
         "rtol": rtol, "atol": atol, **work,
         "notes": "values between cell centres by multilinear interpolation; t = 0 is the "
                  "initial grid function",

@@ -1,24 +1,35 @@
 """Finite elements with scikit-fem: Lagrange P1/Q1 or P2/Q2 on a uniform box mesh, BDF2.
 
-Weak form (e.g. Thomee 2006, ch. 1): find u_h(t) in V_h with u_h = g on the dirichlet sides
-such that for every v in V_h vanishing there
+Weak form (e.g. Thomee 2006, ch. 1): find u_h(t) in V_h with u_h = g(t) on the dirichlet
+DOFs such that for every v in V_h vanishing there
 
-    (rho C du_h/dt, v) + (k grad u_h, grad v) = -<q, v>_neumann,
+    (rho C du_h/dt, v) + (k grad u_h, grad v) + <h u_h, v>_robin
+        = (s(t), v) - <q(t), v>_neumann + <h T_inf(t), v>_robin,
 
-k, rho and C evaluated at the quadrature points, the flux q = -k du/dn as a facet form. With
-the mass and stiffness matrices M and K and the flux load f, BDF2 at a constant step dt,
+k, rho and C evaluated at the quadrature points, the flux q = -k du/dn and the Robin terms
+as facet forms. The data are expressions of the point and of t: g is taken at the DOF
+locations (its nodal interpolant), q, T_inf and the source s at the quadrature points of
+the facets and cells. A side of patches hands each patch the facets whose midpoint its
+``where`` holds at (the first patch that holds wins; a facet none holds at is refused, as
+``Patches.select`` refuses a wall point). With the mass and stiffness
+matrices M and K (the Robin matrix included) and the load f(t), BDF2 at a constant step dt,
 
-    (3 M + 2 dt K) u^{n+1} = M (4 u^n - u^{n-1}) + 2 dt f,
+    (3 M + 2 dt K) u^{n+1} = M (4 u^n - u^{n-1}) + 2 dt f(t_{n+1}),  u^{n+1} = g(t_{n+1}) on
+                                                                      the dirichlet DOFs,
 
 started by backward Euler extrapolated (Richardson; Lawson & Morris 1978),
-u^1 = 2 E_{dt/2}^2 u^0 - E_dt u^0 with E_h u = (M + h K)^{-1} (M u + h f): second order and,
+u^1 = 2 E_{dt/2, dt/2} E_{0, dt/2} u^0 - E_{0, dt} u^0 with the backward Euler step
+E_{t, h} u = (M + h K)^{-1} (M u + h f(t + h)), wall values g(t + h): second order and,
 like BDF2 (Hairer & Wanner 1996, V.1), L-stable, so the jump of the paper's plate (u0 = 1,
-walls 0) is damped, not ringing as under Crank-Nicolson. Dirichlet DOFs are condensed out and
-each of the three matrices is LU-factorised once.
-u^0 is the nodal interpolant of u0 with the wall values on the dirichlet DOFs (a DOF on two
-dirichlet sides takes the later one in x-, x+, y-, ... order). Values at ``points`` by
-``basis.probes``; a time between steps by cubic Lagrange interpolation of the four nearest
-steps (error O(dt^4), below the scheme's O(dt^2)).
+walls 0) is damped, not ringing as under Crank-Nicolson. Dirichlet DOFs are condensed out
+(the lift -A_free,fixed g(t_{n+1}) at each step) and each of the three matrices is
+LU-factorised once. Data that do not depend on t are assembled once; a datum that does is
+evaluated again at each stage time at the same quadrature points and summed by the
+quadrature matrix P of the basis, (f, v)_i = sum_p P_ip f(x_p).
+u^0 is the nodal interpolant of u0 with the wall values g(0) on the dirichlet DOFs (a DOF
+on two dirichlet sides or patches takes the later one in x-, x+, y-, ... order). Values at
+``points`` by ``basis.probes``; a time between steps by cubic Lagrange interpolation of
+the four nearest steps (error O(dt^4), below the scheme's O(dt^2)).
 
 The step: ``dt="auto"`` is t_max / 1000, at most a twentieth of the first positive output
 time, at least t_max / 20000.
@@ -29,6 +40,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.sparse as sparse
 import skfem
 from scipy.sparse.linalg import splu
 from skfem.helpers import dot, grad
@@ -75,31 +87,125 @@ def _side(mesh: skfem.Mesh, problem: Problem, side: str) -> np.ndarray:
     return mesh.facets_satisfying(lambda x: np.abs(x[a] - wall) < tol)
 
 
-class SideTerms:
-    """What a boundary condition may add on one side (``Condition.fem_terms``): an
-    essential value on the side's DOFs, the natural term -int q v ds of a flux q, or the
-    Robin terms int h u v ds (stiffness) and int h T v ds (load)."""
+def _values(field) -> np.ndarray:
+    """The values of a scikit-fem DiscreteField (an array itself in recent versions,
+    ``.value`` in older ones)."""
+    return np.array(field) if isinstance(field, np.ndarray) else field.value
 
-    def __init__(self, mesh, basis, facets, wall: np.ndarray, fixed: np.ndarray):
-        self.mesh, self.basis, self.facets = mesh, basis, facets
-        self.wall, self.fixed = wall, fixed
-        self.load = np.zeros(basis.N)
-        self.stiffness = None
+
+def _quadrature(basis) -> tuple[sparse.csr_matrix, np.ndarray]:
+    """(P, x): the load vector (f, v)_i of values f at the quadrature points x (n, dim) of
+    ``basis`` (a cell or a facet basis) is P @ f, so a datum that depends on t is evaluated
+    there at each step without assembling again."""
+    coordinates = _values(basis.global_coordinates())  # (dim, elements, points)
+    elements, points = coordinates.shape[1:]
+    columns = np.arange(elements * points).reshape(elements, points)
+    rows, values = [], []
+    for i, dofs in enumerate(basis.element_dofs):
+        rows.append(np.broadcast_to(dofs[:, None], (elements, points)).ravel())
+        values.append((_values(basis.basis[i][0]) * basis.dx).ravel())
+    matrix = sparse.coo_matrix(
+        (np.concatenate(values), (np.concatenate(rows), np.tile(columns.ravel(), len(rows)))),
+        shape=(basis.N, elements * points)).tocsr()
+    return matrix, coordinates.reshape(len(coordinates), -1).T
+
+
+class Data:
+    """The data of the weak form as functions of t: the load f(t) (source, fluxes, Robin
+    loads) and the wall values g(t) on the dirichlet DOFs. What depends on no t is summed
+    (or set) once; a datum that depends on t is kept with its points and evaluated again at
+    each time asked for."""
+
+    def __init__(self, size: int):
+        self.load = np.zeros(size)  # the part that does not depend on t
+        self.timed = []  # (P, points, f): f(points, t) at the quadrature points, load P @ f
+        self.wall = np.zeros(size)
+        self.fixed = np.zeros(size, bool)
+        self.fixes = []  # (dofs, points, g) in side order: a later side wins on a shared DOF
+        self.stiffness = []  # Robin matrices, added to K in side order
+
+    def add(self, basis, function, uses_time: bool) -> None:
+        """The load (f, v) of ``function(points, t)`` on the quadrature points of ``basis``."""
+        matrix, points = _quadrature(basis)
+        if uses_time:
+            self.timed.append((matrix, points, function))
+        else:
+            self.load += matrix @ function(points, 0.0)
+
+    def fix(self, dofs: np.ndarray, points: np.ndarray, g) -> None:
+        self.fixes.append((dofs, points, g))
+        self.wall[dofs], self.fixed[dofs] = g(points, 0.0), True
+
+    def load_at(self, t: float) -> np.ndarray:
+        if not self.timed:
+            return self.load
+        return self.load + sum(matrix @ function(points, t)
+                               for matrix, points, function in self.timed)
+
+    def wall_at(self, t: float) -> np.ndarray:
+        if not any(g.uses_time for _, _, g in self.fixes):
+            return self.wall
+        wall = self.wall.copy()
+        for dofs, points, g in self.fixes:  # all again, in order, so the later side wins
+            wall[dofs] = g(points, t)
+        return wall
+
+
+class SideTerms:
+    """What a boundary condition may add on (a part of) one side (``Condition.fem_terms``):
+    an essential value g(x, t) on its DOFs, the natural term -int q(x, t) v ds of a flux q,
+    or the Robin terms int h u v ds (stiffness) and int h T(x, t) v ds (load). ``part``
+    is the part of a patch."""
+
+    def __init__(self, data: Data, mesh, basis, facets: np.ndarray):
+        self.data, self.mesh, self.basis, self.facets = data, mesh, basis, facets
+        self.claimed = np.zeros(len(facets), bool)
+        self.parted = False  # whether patches took parts of it
 
     def _facet_basis(self):
         return skfem.FacetBasis(self.mesh, self.basis.elem, facets=self.facets)
 
-    def robin(self, h: float, T: float) -> None:
+    def part(self, where) -> "SideTerms":
+        """The facets not yet claimed by an earlier patch where ``where`` holds at the facet
+        midpoint (``where`` None: all that remain); they are claimed by this part."""
+        midpoints = self.midpoints()
+        hit = ~self.claimed
+        if where is not None:
+            hit &= where(midpoints) != 0
+        self.claimed |= hit
+        self.parted = True
+        return SideTerms(self.data, self.mesh, self.basis, self.facets[hit])
+
+    def midpoints(self) -> np.ndarray:
+        """The facets' midpoints (n, dim): the mean of their vertices."""
+        return self.mesh.p[:, self.mesh.facets[:, self.facets]].mean(axis=1).T
+
+    def robin(self, h: float, T) -> None:
+        if not len(self.facets):
+            return
         facets = self._facet_basis()
-        self.stiffness = skfem.BilinearForm(lambda u, v, w: h * u * v).assemble(facets)
-        self.load += skfem.LinearForm(lambda v, w: h * T * v).assemble(facets)
+        self.data.stiffness.append(skfem.BilinearForm(lambda u, v, w: h * u * v).assemble(facets))
+        if T.constant is not None:
+            value = T.constant
+            self.data.load += skfem.LinearForm(lambda v, w: h * value * v).assemble(facets)
+        else:
+            self.data.add(facets, lambda x, t: h * T(x, t), T.uses_time)
 
-    def fix(self, value: float) -> None:
+    def fix(self, g) -> None:
+        if not len(self.facets):
+            return
         dofs = self.basis.get_dofs(self.facets).all()
-        self.wall[dofs], self.fixed[dofs] = value, True
+        self.data.fix(dofs, self.basis.doflocs[:, dofs].T, g)
 
-    def flux(self, q: float) -> None:
-        self.load += skfem.LinearForm(lambda v, w: -q * v).assemble(self._facet_basis())
+    def flux(self, q) -> None:
+        if not len(self.facets):
+            return
+        if q.constant is not None:
+            value = q.constant
+            facets = self._facet_basis()
+            self.data.load += skfem.LinearForm(lambda v, w: -value * v).assemble(facets)
+        else:
+            self.data.add(self._facet_basis(), lambda x, t: -q(x, t), q.uses_time)
 
 
 def _steps(times: np.ndarray, option) -> tuple[float, int]:
@@ -151,41 +257,46 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         return k * dot(grad(u), grad(v))
 
     M, K = mass.assemble(basis), stiffness.assemble(basis)
-    load = np.zeros(basis.N)
-    if problem.source is not None:  # (s, v)
-        load += skfem.LinearForm(lambda v, w: problem.source_values(
+    data = Data(basis.N)
+    source = problem.source
+    if source is not None and not source.uses_time:  # (s, v), assembled once
+        data.load += skfem.LinearForm(lambda v, w: problem.source_values(
             w.x.reshape(len(w.x), -1).T).reshape(w.x.shape[1:]) * v).assemble(basis)
-    wall = np.zeros(basis.N)
-    fixed = np.zeros(basis.N, bool)
+    elif source is not None:  # (s(t), v) at the quadrature points, at each time
+        data.add(basis, problem.source_values, True)
     for side, condition in problem.boundary.items():
-        terms = SideTerms(mesh, basis, _side(mesh, problem, side), wall, fixed)
+        terms = SideTerms(data, mesh, basis, _side(mesh, problem, side))
         condition.fem_terms(terms)
-        load += terms.load
-        if terms.stiffness is not None:
-            K = K + terms.stiffness
+        if terms.parted and not terms.claimed.all():  # no patch holds at some midpoint
+            condition.select(terms.midpoints()[~terms.claimed])  # its SpecError, as in fd
+            raise RuntimeError(f"fem: facets of side {side} belong to no patch")
+    for matrix in data.stiffness:
+        K = K + matrix
+    fixed = data.fixed
     free = np.flatnonzero(~fixed)
 
     dt, count = _steps(times, options["dt"]) if not problem.steady else (0.0, 0)
     stencils = _stencils(times, dt, count)
     wanted = {int(j) for nodes, _ in stencils for j in nodes}
     probes = basis.probes(points.T)
-    u0 = np.where(fixed, wall, problem.initial_values(basis.doflocs.T))
+    u0 = np.where(fixed, data.wall_at(0.0), problem.initial_values(basis.doflocs.T))
     values = {0: probes @ u0} if 0 in wanted else {}
 
     def stepper(matrix):
-        """u^{n+1} from the right-hand side: dirichlet DOFs fixed, the rest by one LU."""
+        """u^{n+1} from the right-hand side and the wall values at t_{n+1}: dirichlet DOFs
+        fixed, the rest by one LU."""
         lu = splu(matrix[free][:, free].tocsc())
-        lifted = matrix[free][:, fixed] @ wall[fixed]
+        coupling = matrix[free][:, fixed]
 
-        def step(rhs):
+        def step(rhs, wall):
             out = wall.copy()
-            out[free] = lu.solve(rhs[free] - lifted)
+            out[free] = lu.solve(rhs[free] - coupling @ wall[fixed])
             return out
 
         return step
 
     if problem.steady:  # K u = load with the wall values: one solve
-        u = stepper(K)(load)
+        u = stepper(K)(data.load_at(0.0), data.wall_at(0.0))
         meta = {"method": "fem", "element": type(basis.elem).__name__, "cells": cells,
                 "mesh": [len(np.unique(mesh.p[a])) - 1 for a in range(problem.dim)],
                 "dofs": int(basis.N), "scheme": "steady: K u = f, SuperLU"}
@@ -195,12 +306,15 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     if count:
         half, euler, bdf2 = (stepper(M + dt / 2 * K), stepper(M + dt * K),
                              stepper(3 * M + 2 * dt * K))
+    load, wall = data.load_at, data.wall_at
     for step in range(1, count + 1):
-        if step == 1:
-            twice = half(M @ half(M @ u + dt / 2 * load) + dt / 2 * load)
-            previous, u = u, 2 * twice - euler(M @ u + dt * load)
+        if step == 1:  # backward Euler at dt/2 twice and at dt once, data at the stage ends
+            f_half, f_one, g_half, g_one = load(dt / 2), load(dt), wall(dt / 2), wall(dt)
+            twice = half(M @ half(M @ u + dt / 2 * f_half, g_half) + dt / 2 * f_one, g_one)
+            previous, u = u, 2 * twice - euler(M @ u + dt * f_one, g_one)
         else:
-            previous, u = u, bdf2(M @ (4 * u - previous) + 2 * dt * load)
+            t = step * dt
+            previous, u = u, bdf2(M @ (4 * u - previous) + 2 * dt * load(t), wall(t))
         if step in wanted:
             values[step] = probes @ u
     result = np.array([sum(w * values[int(j)] for j, w in zip(nodes, weights))

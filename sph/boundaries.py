@@ -1,19 +1,20 @@
 """Boundary particles: mirror ghosts and the paper's phantom layers.
 
-Each ghost g carries an affine rule u_g = scale_g * u[source_g] + offset_g, applied at
-every stage, so ghosts follow the real particles exactly and the boundary can be folded
+Each ghost g carries an affine rule u_g = scale_g * u[source_g] + offset_g(t), applied at
+every stage, its offset linear in the wall data (offset = G d(t), d the conditions' data at
+wall points, which may depend on the point and on t), so ghosts follow the real particles exactly and the boundary can be folded
 into the assembled operator (``sph.assembly``). The treatments are the registry
 ``GHOSTS`` (``@GHOSTS.register(name, check=...)`` on a build function); the rule of each
 side comes from its condition object (``sph.conditions``).
 
 * ``mirror``: the image of a real particle across a side at distance d from it, with the
-  condition's ``mirror_rule`` (a periodic side: the particle's copy one period along, beyond
+  condition's ``rule`` (a periodic side: the particle's copy one period along, beyond
   the opposite side) (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
   interpolant through the wall value; Neumann -k du/dn = q: symmetric image with the
   flux term u_g = u_s - 2 d q / k_s). Edges and corners come from reflecting the ghosts
   of earlier axes again (repeated reflection), so the rules compose.
 * ``phantom``: the lattice continued beyond each side, fixed particles holding the
-  condition's ``phantom_value`` (paper section III); in a corner, the mean of the
+  wall value at the nearest wall point (paper section III); in a corner, the mean of the
   adjacent walls' values.
 
 Ghost layers reach as far as the kernel support (``reach`` = support radius) unless the
@@ -22,11 +23,13 @@ spec fixes the number of layers (reach = layers * dx).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+import scipy.sparse as sp
 
 from .errors import SpecError
 from .lattice import lattice_points
@@ -56,83 +59,177 @@ GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build")
 
 
 @dataclass(frozen=True)
+class WallData:
+    """The wall data the ghosts use: datum j is the condition ``parts[part[j]]`` evaluated at
+    ``points[j]`` (an expression of the point and of t), the midpoint of a ghost and its
+    image. For an edge or corner ghost that midpoint lies beyond the side's end, where a
+    linear datum stays exact; where the datum is not finite there, at ``inside[j]``, the
+    nearest point of the side."""
+
+    points: np.ndarray
+    inside: np.ndarray
+    part: np.ndarray
+    conditions: tuple
+
+    def values(self, t: float = 0.0) -> np.ndarray:
+        """The data d(t), (n_data,)."""
+        out = np.zeros(len(self.points))
+        for index, condition in enumerate(self.conditions):
+            at = np.flatnonzero(self.part == index)
+            if len(at) and condition.datum is not None:
+                out[at] = condition.data(self.points[at], t)
+                bad = at[~np.isfinite(out[at])]
+                if len(bad):
+                    out[bad] = condition.data(self.inside[bad], t)
+        if not np.all(np.isfinite(out)):
+            bad = self.conditions[self.part[np.argmax(~np.isfinite(out))]]
+            raise SpecError(f"boundary.{bad.datum_key}", f"{bad.datum.text!r} is not finite on "
+                                                         f"the wall at t = {t:g}")
+        return out
+
+
+@dataclass(frozen=True)
 class Ghosts:
-    """Ghost positions, their affine rule u_g = scale * u[source] + offset, and the side
-    (index into ``sides_of(dim)``) whose wall each one stands beyond (an edge or corner
-    ghost: the side of its last reflection)."""
+    """Ghost positions, their affine rule u_g = scale * u[source] + offset(t) with the offsets
+    G d(t) linear in the wall data (``WallData``), and the boundary part (index into
+    ``Problem.parts()``) whose wall each one stands beyond (an edge or corner ghost: the
+    part of its last reflection)."""
 
     x: np.ndarray
     source: np.ndarray
     scale: np.ndarray
-    offset: np.ndarray
+    G: sp.csr_matrix
+    data: WallData
     side: np.ndarray
 
-    def values(self, u: np.ndarray) -> np.ndarray:
-        return self.scale * u[self.source] + self.offset
+    def offsets(self, t: float = 0.0) -> np.ndarray:
+        return self.G @ self.data.values(t)
+
+    @functools.cached_property
+    def offset(self) -> np.ndarray:
+        """The offsets at t = 0 (at every t for data constant in time)."""
+        return self.offsets(0.0)
+
+    def values(self, u: np.ndarray, t: float = 0.0) -> np.ndarray:
+        return self.scale * u[self.source] + self.offsets(t)
 
     def __len__(self) -> int:
         return len(self.x)
 
 
+def _wall_point(points: np.ndarray, axis: int, wall: float, domain=None) -> np.ndarray:
+    """The points projected on the plane ``x_axis = wall`` (and, given the box ``domain``,
+    clipped to it: the nearest point of the side)."""
+    out = points.copy() if domain is None else np.clip(points, [lo for lo, _ in domain],
+                                                       [hi for _, hi in domain])
+    out[:, axis] = wall
+    return out
+
+
+def _part_starts(problem: Problem) -> dict[str, int]:
+    """The index into ``problem.parts()`` of the first part of each side."""
+    starts = {}
+    for index, (_name, side, _condition) in enumerate(problem.parts()):
+        starts.setdefault(side, index)
+    return starts
+
+
+def _wall_data(problem: Problem, points: list, inside: list, parts: list) -> WallData:
+    stack = lambda arrays: np.vstack(arrays) if arrays else np.zeros((0, problem.dim))
+    return WallData(points=stack(points), inside=stack(inside),
+                    part=np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64),
+                    conditions=tuple(c for _n, _s, c in problem.parts()))
+
+
 def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
                   conductivity: np.ndarray) -> Ghosts:
-    """Images of the particles within ``reach`` of each side, by repeated reflection."""
-    x, source = particles.x, np.arange(len(particles.x))
-    scale, offset = np.ones(len(x)), np.zeros(len(x))
-    side_of = np.full(len(x), -1)
-    n_real = len(x)
+    """Images of the particles within ``reach`` of each side, by repeated reflection: a
+    ghost of a point with u = s u_src + G_row d takes factor (s, G_row) plus coefficient
+    times its own datum, the condition's ``rule`` at the wall point between them."""
+    n_real, dim = len(particles.x), problem.dim
+    x, source = particles.x, np.arange(n_real)
+    scale, part_of = np.ones(n_real), np.full(n_real, -1)
+    G = sp.csr_matrix((n_real, 0))
+    starts, points, inside, parts = _part_starts(problem), [], [], []
+    n_data = 0
     for axis, (lo, hi) in enumerate(problem.domain):
         if reach > hi - lo:
             raise SpecError("nx", f"the kernel support ({reach:g}) is wider than the domain "
                                   f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor")
         new = []
         for index, wall, sign in ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)):
-            side = sides_of(problem.dim)[index]
+            side = sides_of(dim)[index]
+            condition = problem.boundary[side]
             d = sign * (x[:, axis] - wall)
             near = np.flatnonzero((d >= 0) & (d < reach))
             image = x[near].copy()
-            if problem.boundary[side].periodic:  # the copy beyond the opposite wall
+            if condition.periodic:  # the copy beyond the opposite wall
                 image[:, axis] += sign * (hi - lo)
             else:
                 image[:, axis] = 2 * wall - image[:, axis]
-            rule = problem.boundary[side].mirror_rule(scale[near], offset[near], d[near],
-                                                      conductivity[source[near]])
-            beyond = index ^ 1 if problem.boundary[side].periodic else index  # the side it is past
-            new.append((image, source[near], *rule, np.full(len(near), beyond)))
-        for image, src, s, o, which in new:
+            foot = _wall_point(x[near], axis, wall, problem.domain)
+            patch = condition.select(foot)
+            factor, coefficient = np.empty(len(near)), np.empty(len(near))
+            for p, part in enumerate(condition.patches):
+                at = patch == p
+                factor[at], coefficient[at] = part.rule(d[near][at], conductivity[source[near]][at])
+            own = sp.csr_matrix((coefficient, (np.arange(len(near)), n_data + np.arange(len(near)))),
+                                shape=(len(near), n_data + len(near)))
+            inherited = sp.diags(factor) @ G[near]
+            inherited.resize((len(near), n_data + len(near)))
+            points.append(_wall_point(x[near], axis, wall))
+            inside.append(foot)
+            parts.append(starts[side] + patch)
+            n_data += len(near)
+            beyond = (np.full(len(near), starts[sides_of(dim)[index ^ 1]]) if condition.periodic
+                      else starts[side] + patch)
+            new.append((image, source[near], factor * scale[near], inherited + own, beyond))
+        for image, src, s, g, which in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
-            scale, offset = np.concatenate([scale, s]), np.concatenate([offset, o])
-            side_of = np.concatenate([side_of, which])
-    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:],
-                  offset=offset[n_real:], side=side_of[n_real:])
+            scale, part_of = np.concatenate([scale, s]), np.concatenate([part_of, which])
+            G.resize((G.shape[0], n_data))
+            g.resize((g.shape[0], n_data))
+            G = sp.vstack([G, g], format="csr")
+    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], G=G[n_real:],
+                  data=_wall_data(problem, points, inside, parts), side=part_of[n_real:])
 
 
-def phantom_values(problem: Problem) -> dict[str, float]:
-    """The value the phantoms beyond each side hold; a SpecError for a side without one."""
-    return {side: problem.boundary[side].phantom_value(side) for side in sides_of(problem.dim)}
+def phantom_values(problem: Problem) -> None:
+    """Refuse phantoms beyond a side (or patch) that does not fix the wall value."""
+    for side in sides_of(problem.dim):
+        problem.boundary[side].phantom_value(side)
 
 
 def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghosts:
-    """Fixed lattice particles in ``layers`` rows beyond every side, holding the wall value."""
-    shape, dx = particles.shape, particles.dx
+    """Fixed lattice particles in ``layers`` rows beyond every side, holding the wall value
+    at the nearest wall point (in an edge or corner, the mean over the adjacent walls)."""
+    phantom_values(problem)
+    shape, dx, dim = particles.shape, particles.dx, problem.dim
     lo = np.array([lo for lo, _ in problem.domain])
-    index = lattice_points(np.zeros(problem.dim), 1.0, [(-layers, n + layers) for n in shape]) - 0.5
+    index = lattice_points(np.zeros(dim), 1.0, [(-layers, n + layers) for n in shape]) - 0.5
     below, above = index < 0, index >= np.array(shape)
     outside = np.any(below | above, axis=1)
     index, below, above = index[outside], below[outside], above[outside]
-    sides = sides_of(problem.dim)
-    wall = phantom_values(problem)
-    value_sum = np.zeros(len(index))
-    for axis in range(problem.dim):
-        value_sum += below[:, axis] * wall[sides[2 * axis]]
-        value_sum += above[:, axis] * wall[sides[2 * axis + 1]]
+    x = lo + (index + 0.5) * dx
+    sides, starts = sides_of(dim), _part_starts(problem)
     n_walls = (below | above).sum(axis=1)
+    rows, points, parts, cols = [], [], [], []
+    part_of = np.full(len(x), -1)
+    for a in range(2 * dim):
+        beyond = np.flatnonzero(below[:, a // 2] if a % 2 == 0 else above[:, a // 2])
+        foot = _wall_point(x[beyond], a // 2, problem.domain[a // 2][a % 2], problem.domain)
+        patch = problem.boundary[sides[a]].select(foot)
+        cols.append(sum(len(r) for r in rows) + np.arange(len(beyond)))
+        rows.append(beyond)
+        points.append(foot)
+        parts.append(starts[sides[a]] + patch)
+        part_of[beyond] = np.where(part_of[beyond] < 0, starts[sides[a]] + patch, part_of[beyond])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    G = sp.csr_matrix((1.0 / n_walls[rows], (rows, cols)), shape=(len(x), len(cols)))
     nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
     source = np.ravel_multi_index(tuple(nearest.T), shape)
-    beyond = np.column_stack([below[:, a // 2] if a % 2 == 0 else above[:, a // 2]
-                              for a in range(2 * problem.dim)])
-    return Ghosts(x=lo + (index + 0.5) * dx, source=source, scale=np.zeros(len(index)),
-                  offset=value_sum / n_walls, side=np.argmax(beyond, axis=1))
+    return Ghosts(x=x, source=source, scale=np.zeros(len(x)), G=G,
+                  data=_wall_data(problem, points, points, parts), side=part_of)
 
 
 def auto_layers(support_radius: float, dx: float) -> int:

@@ -6,7 +6,7 @@ that evaluate on numpy arrays. Nothing is ever ``eval``-ed or compiled to code.
 
 Grammar (Python syntax, this subset only)::
 
-    expr  := number | x | y | z | pi | e
+    expr  := number | x | y | z | t | pi | e
            | expr (+ | - | * | / | **) expr | (+ | -) expr | ( expr )
            | f(expr)            f in sin cos tan exp log sqrt abs tanh sinh cosh
            | min(expr, expr, ...) | max(expr, expr, ...)      (elementwise)
@@ -15,7 +15,9 @@ Grammar (Python syntax, this subset only)::
            | cond & cond | cond | cond    (elementwise and / or of conditions;
                                            parenthesise: (x > 0.2) & (x < 0.5))
 
-Only the first ``dim`` of ``x, y, z`` exist. Numbers must be finite reals.
+Only the first ``dim`` of ``x, y, z`` exist, and the time ``t`` only where the key allows
+it (``parse_expression(..., time=True)``: wall data and the source). Numbers must be
+finite reals.
 A condition is allowed as the whole expression (it evaluates to 1.0 / 0.0), as
 the first argument of ``where`` and as an operand of ``&`` and ``|``; nowhere
 else. ``and``, ``or``, ``not`` and ``a if c else b`` are refused: use ``&``,
@@ -36,6 +38,7 @@ MAX_LENGTH = 1000
 MAX_DEPTH = 50
 
 VARIABLES = ("x", "y", "z")
+TIME = "t"
 CONSTANTS = {"pi": np.pi, "e": np.e}
 FUNCTIONS = {
     name: getattr(np, name)
@@ -80,28 +83,32 @@ NUMBER, CONDITION = "number", "condition"
 
 
 class Expression:
-    """A parsed expression: ``e(points)`` maps (n, dim) points to (n,) float64 values."""
+    """A parsed expression: ``e(points, t)`` maps (n, dim) points (and the time t, for an
+    expression that may use it) to (n,) float64 values. ``constant`` is its value when it
+    uses no variable, ``uses_time`` says whether it uses t."""
 
-    def __init__(self, text, dim, function, constant):
+    def __init__(self, text, dim, function, constant, uses_time=False):
         self.text = text
         self.dim = dim
         self.constant = constant
+        self.uses_time = uses_time
         self._function = function
 
-    def __call__(self, points):
+    def __call__(self, points, t=0.0):
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != self.dim:
             raise ValueError(f"expected points of shape (n, {self.dim}), got {points.shape}")
         with np.errstate(all="ignore"):
-            values = self._function(tuple(points.T))
+            values = self._function((*points.T, np.float64(t)))
         return np.array(np.broadcast_to(np.asarray(values, dtype=np.float64), (len(points),)))
 
     def __repr__(self):
         return f"Expression({self.text!r}, dim={self.dim})"
 
 
-def parse_expression(value, key, dim):
-    """Parse a number or an expression string of the run spec key ``key``.
+def parse_expression(value, key, dim, time=False):
+    """Parse a number or an expression string of the run spec key ``key`` (``time``: it
+    may use t as well as the coordinates).
 
     Raises ``SpecError(key, ...)`` naming the offending token for anything outside
     the grammar of the module docstring.
@@ -119,13 +126,13 @@ def parse_expression(value, key, dim):
     except (SyntaxError, ValueError, RecursionError, MemoryError) as error:
         detail = getattr(error, "msg", None) or str(error) or type(error).__name__
         raise SpecError(key, f"cannot parse expression {_short(value)!r}: {detail}") from None
-    builder = _Builder(source, key, dim)
+    builder = _Builder(source, key, dim, time)
     function, _, uses_variables = builder.build(tree.body, 1)
     constant = None
     if not uses_variables:
         with np.errstate(all="ignore"):
             constant = float(function(()))
-    return Expression(value, dim, function, constant)
+    return Expression(value, dim, function, constant, uses_time=builder.uses_time)
 
 
 def _finite(number, token, key):
@@ -145,12 +152,13 @@ def _short(token, limit=40):
 class _Builder:
     """Checks one parsed tree and turns it into closures over the coordinate columns."""
 
-    def __init__(self, source, key, dim):
-        self.source, self.key, self.dim = source, key, dim
+    def __init__(self, source, key, dim, time=False):
+        self.source, self.key, self.dim, self.time = source, key, dim, time
+        self.uses_time = False
 
     def refuse(self, node, what, why="is not allowed"):
         token = _short(ast.get_source_segment(self.source, node) or type(node).__name__)
-        allowed = ALLOWED.format(variables=", ".join(VARIABLES[: self.dim]))
+        allowed = ALLOWED.format(variables=", ".join(VARIABLES[: self.dim] + (TIME,) * self.time))
         raise SpecError(self.key, f"{what} {token!r} {why}; {allowed}")
 
     def refuse_kind(self, node, kind):
@@ -216,6 +224,12 @@ class _Builder:
         if node.id in CONSTANTS:
             constant = np.float64(CONSTANTS[node.id])
             return (lambda coords: constant), NUMBER, False
+        if node.id == TIME and self.time:
+            self.uses_time = True
+            return (lambda coords: coords[-1]), NUMBER, True
+        if node.id == TIME:
+            self.refuse(node, "variable", "is not allowed here: only the wall data (value, "
+                                          "flux, T_inf) and the source may depend on time")
         if node.id in VARIABLES:
             self.refuse(node, "variable", f"does not exist in a {self.dim}D spec")
         self.refuse(node, "name")

@@ -46,9 +46,16 @@ class Stepper:
     def __init__(self, system: LinearSystem, dt: float):
         self.system, self.dt, self.n = system, dt, system.n
         matrix = sparse.kernel_matrix(system.A)
-        self.layout, self._csr = matrix.layout, (*matrix.arrays, system.b)
+        self.b = system.b.copy() if system.forcing is not None else system.b
+        self.layout, self._csr = matrix.layout, (*matrix.arrays, self.b)
         self.use_threads(sparse.threaded(matrix.nnz))
         self.spare = np.empty(self.n)
+        self.t = 0.0  # the time of the state the next ``step`` starts from
+
+    def at(self, t: float) -> None:
+        """Set b to b(t) for the stages that follow (data that depend on t only)."""
+        if self.system.forcing is not None:
+            self.b[:] = self.system.forcing(t)
 
     def use_threads(self, threaded: bool) -> None:
         """Run the serial or the threaded build of the stage kernels."""
@@ -69,8 +76,9 @@ class Euler(Stepper):
 
     def step(self, u):
         new = self.spare
+        self.at(self.t)
         self.stage(u, u, new, c=self.dt, init=True)
-        self.spare = u
+        self.spare, self.t = u, self.t + self.dt
         return new
 
 
@@ -86,9 +94,11 @@ class Heun(Stepper):
 
     def step(self, u):
         new, half = self.spare, 0.5 * self.dt
+        self.at(self.t)
         self.stage(u, u, new, self.pred, a=self.dt, c=half, init=True)
+        self.at(self.t + self.dt)
         self.stage(self.pred, u, new, c=half)
-        self.spare = u
+        self.spare, self.t = u, self.t + self.dt
         return new
 
 
@@ -109,9 +119,11 @@ class AsPrinted(Stepper):
         if self.previous is None:
             self.previous = u.copy()
         new, half = self.previous, 0.5 * self.dt  # u^{n-1}, accumulated into u^{n+1}
+        self.at(self.t)
         self.stage(u, u, new, self.pred, a=self.dt, c=half)
+        self.at(self.t + self.dt)
         self.stage(self.pred, u, new, c=half)
-        self.previous = u
+        self.previous, self.t = u, self.t + self.dt
         return new
 
 
@@ -124,12 +136,15 @@ class RK4(Stepper):
         self.y1, self.y2 = np.empty(self.n), np.empty(self.n)
 
     def step(self, u):
-        dt, new, y1, y2 = self.dt, self.spare, self.y1, self.y2
+        dt, new, y1, y2, t = self.dt, self.spare, self.y1, self.y2, self.t
+        self.at(t)
         self.stage(u, u, new, y1, a=0.5 * dt, c=dt / 6, init=True)
+        self.at(t + 0.5 * dt)
         self.stage(y1, u, new, y2, a=0.5 * dt, c=dt / 3)
         self.stage(y2, u, new, y1, a=dt, c=dt / 3)
+        self.at(t + dt)
         self.stage(y1, u, new, c=dt / 6)
-        self.spare = u
+        self.spare, self.t = u, t + dt
         return new
 
 
@@ -137,10 +152,11 @@ class RK4(Stepper):
 class CrankNicolson(Stepper):
     """Crank-Nicolson, the implicit trapezoidal rule: order 2, A-stable.
 
-    (I - dt/2 A) u^{n+1} = (I + dt/2 A) u^n + dt b, with (I - dt/2 A) factorised once (SuperLU).
+    (I - dt/2 A) u^{n+1} = (I + dt/2 A) u^n + dt/2 (b^n + b^{n+1}), with (I - dt/2 A)
+    factorised once (SuperLU).
 
     Rannacher (1984) start: the first two steps are each two backward-Euler half steps,
-    (I - dt/2 A) u^{n+1/2} = u^n + dt/2 b, which use the same factorisation and damp the
+    (I - dt/2 A) u^{n+1/2} = u^n + dt/2 b^{n+1/2}, which use the same factorisation and damp the
     stiff modes of non-smooth data (which plain CN, amplification -> -1, leaves ringing)
     without losing second order."""
 
@@ -156,10 +172,13 @@ class CrankNicolson(Stepper):
         self.taken = 0
 
     def step(self, u):
+        half, b = 0.5 * self.dt, self.system.b_at
         if self.taken < self.STARTUP_STEPS:
-            for _ in range(2):
-                u[:] = self.lu.solve(u + 0.5 * self.dt * self.system.b)
+            for end in (self.t + half, self.t + self.dt):
+                u[:] = self.lu.solve(u + half * b(end))
         else:
-            u[:] = self.lu.solve(u + 0.5 * self.dt * (self.rate(u, self.k1) + self.system.b))
+            self.at(self.t)  # rate = A u + b^n
+            u[:] = self.lu.solve(u + half * (self.rate(u, self.k1) + b(self.t + self.dt)))
         self.taken += 1
+        self.t += self.dt
         return u

@@ -20,6 +20,8 @@ from .operators import OPERATORS
 from .spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, problem_from
 from .validate import choice, integer, mapping, number, plain, unknown_key
 
+STEADY_SOLVERS = ("auto", "direct", "amg")
+
 
 @dataclass(frozen=True)
 class Method:
@@ -38,6 +40,7 @@ class Method:
     jitter: float
     seed: int
     max_steps: int  # a run needing more steps is refused before any work
+    steady_solver: str = "auto"  # t_end: steady: direct (SuperLU), amg (pyamg), auto by size
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,7 @@ def _method(values: Mapping) -> Method:
         jitter=number("jitter", values["jitter"], nonnegative=True),
         seed=integer("seed", values["seed"], minimum=0),
         max_steps=integer("max_steps", values["max_steps"], minimum=1),
+        steady_solver=choice("steady_solver", values["steady_solver"], STEADY_SOLVERS),
     )
 
 

@@ -7,7 +7,7 @@ w_j = W(|x_j - p|, h) and the basis (1, x_j - p),
     u(p) = sum_j w_j [1, 0] M^-1 [1, x_j - p]^T u_j,   M = sum_j w_j [1, x_j - p][1, x_j - p]^T,
 
 exact for linear fields. Ghost values are affine in the real ones (``sph.boundaries``), so
-the map folds into u(p) = P u + c over the real particles. On a wall the ghosts carry the
+the map folds into u(p) = P u + Q c(t) over the real particles, c(t) the ghosts' offsets. On a wall the ghosts carry the
 condition (a mirror image of a robin side holds the value its flux balance implies), so a
 probe there gives the surface value that the wall condition implies, not the nearest
 particle's.
@@ -26,11 +26,11 @@ from .neighbours import neighbour_lists
 
 def probe_map(names, points: np.ndarray, real: np.ndarray, ghosts: Ghosts, kernel: Kernel,
               h: float) -> tuple[sp.csr_matrix, np.ndarray]:
-    """(P, c) with u(points) = P u + c, P of shape (len(points), len(real))."""
+    """(P, Q) with u(points) = P u + Q ghosts.offsets(t), P of shape (len(points), len(real))."""
     n_real, dim = len(real), real.shape[1]
     sources = np.vstack([real, ghosts.x])
     indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
-    rows, data, offset = [], [], np.zeros(len(points))
+    rows, data, ghost_rows, ghost_data = [], [], [], []
     for p, name in enumerate(names):
         j = cols[indptr[p]:indptr[p + 1]].astype(np.int64)
         d = sources[j] - points[p]
@@ -47,12 +47,16 @@ def probe_map(names, points: np.ndarray, real: np.ndarray, ghosts: Ghosts, kerne
         target[ghost] = ghosts.source[g]
         weight_real = weight.copy()
         weight_real[ghost] *= ghosts.scale[g]
-        offset[p] = weight[ghost] @ ghosts.offset[g]
+        ghost_rows.append(np.full(len(g), p))
+        ghost_data.append((g, weight[ghost]))
         rows.append(np.full(len(j), p))
         data.append((target, weight_real))
     if not names:
-        return sp.csr_matrix((0, n_real)), offset
+        return sp.csr_matrix((0, n_real)), sp.csr_matrix((0, len(ghosts)))
     P = sp.csr_matrix((np.concatenate([w for _t, w in data]),
                        (np.concatenate(rows), np.concatenate([t for t, _w in data]))),
                       shape=(len(points), n_real))
-    return P, offset
+    Q = sp.csr_matrix((np.concatenate([w for _g, w in ghost_data]),
+                       (np.concatenate(ghost_rows), np.concatenate([g for g, _w in ghost_data]))),
+                      shape=(len(points), len(ghosts)))
+    return P, Q

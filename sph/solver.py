@@ -20,7 +20,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 
-from .assembly import LinearSystem, boundary_flow, fold_ghosts
+from .assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from .boundaries import Ghosts, make_ghosts
 from .errors import SpecError
 from .integrators import INTEGRATORS
@@ -33,7 +33,6 @@ from .probes import probe_map
 from .result import Result
 from .sizing import Estimate, estimate
 from .sparse import max_abs
-from .spec import sides_of
 from .stability import spectrum_bounds
 
 log = logging.getLogger(__name__)
@@ -78,41 +77,79 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
                   conductivity=extend(k), density=extend(rho), heat_capacity=extend(C),
                   kernel=kernel, h=h, dim=problem.dim)
     w, diag = OPERATORS[method.operator].weights(pairs)
-    system = fold_ghosts(row, col, w, diag, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset)
-    heating = problem.source_values(particles.x) * particles.volume  # heat made per particle
-    if heating.any():  # du_i/dt gains s_i / (rho_i C_i)
-        system = dataclasses.replace(system, b=system.b + heating / (rho * C * particles.volume))
-    flow = boundary_flow(row, col, w, len(particles.x), ghosts.source, ghosts.scale, ghosts.offset,
-                         ghosts.side, rho * C * particles.volume, sides_of(problem.dim),
-                         float(heating.sum()))
-    return particles, ghosts, dataclasses.replace(system, flow=flow), len(row)
+    n = len(particles.x)
+    A, B = fold_ghosts(row, col, w, diag, n, ghosts)
+    capacity = rho * C * particles.volume
+    source = lambda t: problem.source_values(particles.x, t) / (rho * C)  # du_i/dt gains s_i / (rho_i C_i)
+    forcing = Forcing((B @ ghosts.G).tocsr(), ghosts.data.values, source)
+    heating = lambda t: float(problem.source_values(particles.x, t) @ particles.volume)
+    flow = boundary_flow(row, col, w, n, ghosts, capacity, [name for name, _s, _c in problem.parts()],
+                         heating)
+    system = LinearSystem(A=A, b=B @ ghosts.offset + source(0.0), flow=flow,
+                          forcing=forcing if problem.unsteady_data else None)
+    return particles, ghosts, system, len(row)
 
 
-def heat_flows(system: LinearSystem, snapshots: np.ndarray) -> tuple[dict, float]:
-    """The heat leaving through each side at each stored time, and the largest imbalance
-    |d/dt stored heat + sum of flows - heat made by the source| relative to the largest
-    term (round-off for a conservative operator)."""
+def heat_flows(system: LinearSystem, snapshots: np.ndarray, times: np.ndarray) -> tuple[dict, float]:
+    """The heat leaving through each boundary part at each stored time, and the largest
+    imbalance |d/dt stored heat + sum of flows - heat made by the source| relative to the
+    largest term (round-off for a conservative operator)."""
     flow = system.flow
     if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
         return {}, math.nan
-    u = snapshots.T
-    rates = flow.rates(u)
-    stored = flow.capacity @ (system.A @ u + system.b[:, None])
-    scale = max(np.abs(rates).max(), np.abs(stored).max(), abs(flow.heating), 1e-300)
-    imbalance = float(np.abs(stored + rates.sum(axis=0) - flow.heating).max() / scale)
+    steady = len(times) == 1 and times[0] == math.inf
+    at = [0.0 if steady else t for t in times]
+    rates = np.column_stack([flow.rates(u, t) for u, t in zip(snapshots, at)])
+    stored = np.array([flow.capacity @ (system.A @ u + system.b_at(t)) for u, t in zip(snapshots, at)])
+    heating = np.array([flow.heating(t) for t in at])
+    scale = max(np.abs(rates).max(), np.abs(stored).max(), np.abs(heating).max(), 1e-300)
+    imbalance = float(np.abs(stored + rates.sum(axis=0) - heating).max() / scale)
     return {side: rates[k] for k, side in enumerate(flow.sides)}, imbalance
 
 
-def max_principle_bound(problem, u0: np.ndarray, t_end: float) -> float:
+WALL_TIMES = 65  # times in [0, t_end] at which time-dependent wall data are sampled for the bound
+
+
+def _data_bound(problem, t_end: float, key: str) -> float:
+    """max |datum| over the parts whose datum is ``key`` (value and T_inf, or flux), sampled
+    on each side and, for data that depend on t, at WALL_TIMES times up to t_end; a datum
+    not finite there is refused before any step."""
+    from .spec import wall_samples
+
+    bound = 0.0
+    for _name, side, condition in problem.parts():
+        if condition.datum is None or (condition.datum_key == "flux") != (key == "flux"):
+            continue
+        points = wall_samples(problem.domain, side)
+        patches = problem.boundary[side].patches
+        mine = problem.boundary[side].select(points) == next(
+            i for i, p in enumerate(patches) if p is condition)
+        times = np.linspace(0, t_end, WALL_TIMES) if condition.datum.uses_time else [0.0]
+        for t in times:
+            values = condition.data(points[mine], t)
+            if not np.all(np.isfinite(values)):
+                raise SpecError(f"boundary.{side}.{condition.datum_key}",
+                                f"{condition.datum.text!r} is not finite on the side at t = {t:g}")
+            bound = max(bound, float(np.abs(values).max(initial=0.0)))
+    return bound
+
+
+def max_principle_bound(problem, x: np.ndarray, u0: np.ndarray, t_end: float) -> float:
     """A bound on |u| for the exact solution: max(|u0|, |wall values|) by the maximum
-    principle, plus for flux sides q L / k (steady offset) times (1 + lambda t / L^2)."""
-    bound = max(np.abs(u0).max(), max(c.value_bound for c in problem.boundary.values()))
-    flux = max(abs(c.flux) for c in problem.boundary.values())
-    if flux:
+    principle, plus for flux sides q L / k (steady offset) times (1 + lambda t / L^2) and
+    for a source max |s| t_end / (rho C) (s sampled at the particles x at WALL_TIMES times)."""
+    bound = max(np.abs(u0).max(), _data_bound(problem, t_end, "value"))
+    flux = _data_bound(problem, t_end, "flux")
+    if flux or problem.source is not None:
         if problem.lam is None:
-            return np.inf  # heterogeneous material with a flux: only non-finite values count
+            return np.inf  # heterogeneous material: only non-finite values count
         length = problem.lengths.max()
-        bound += flux * length / problem.conductivity.constant * (1 + problem.lam * t_end / length ** 2)
+        k = problem.conductivity.constant
+        bound += flux * length / k * (1 + problem.lam * t_end / length ** 2)
+    if problem.source is not None:
+        times = np.linspace(0, t_end, WALL_TIMES) if problem.source.uses_time else [0.0]
+        s_max = max(np.abs(problem.source_values(x, t)).max() for t in times)
+        bound += s_max * t_end * problem.lam / problem.conductivity.constant
     return max(bound, 1e-300)
 
 
@@ -238,7 +275,7 @@ def run(spec, progress: bool | None = None) -> Result:
         status = "dt_above_limit"
         message = f"dt = {dt_used:.4g} is above the stability limit {dt_limit:.4g} of {method.integrator}"
     else:
-        bound = max_principle_bound(problem, u, t_end)
+        bound = max_principle_bound(problem, particles.x, u, t_end)
         scale = GROWTH_LIMIT * bound if bound < sys.float_info.max / GROWTH_LIMIT \
             else sys.float_info.max
         stepper = integrator.stepper(system, dt_used)
@@ -280,9 +317,10 @@ def run(spec, progress: bool | None = None) -> Result:
         "wall_s": wall,
     }
     final = u if status == "diverged" else snapshots[-1]
-    flows, meta["heat_imbalance"] = heat_flows(system, snapshots)
-    return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=snap_steps * dt_used,
-                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots),
+    times = snap_steps * dt_used
+    flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
+    return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=times,
+                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots, times, ghosts),
                   heat_flow=flows)
 
 
@@ -296,38 +334,66 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
     return names, probe_map(names, points, particles.x, ghosts, KERNELS[spec.method.kernel], h)
 
 
-def _probe_values(probe, snapshots: np.ndarray) -> dict:
-    names, (P, c) = probe
+def _probe_values(probe, snapshots: np.ndarray, times: np.ndarray, ghosts: Ghosts) -> dict:
+    names, (P, Q) = probe
     if not names:
         return {}
-    values = P @ snapshots.T + c[:, None]  # (n_probes, n_times)
+    at = [0.0 if t == math.inf else t for t in times]
+    values = np.column_stack([P @ u + Q @ ghosts.offsets(t) for u, t in zip(snapshots, at)])
     return {name: values[k] for k, name in enumerate(names)}
 
 
+DIRECT_LIMIT = 50_000  # steady_solver auto: SuperLU up to this many particles, pyamg beyond
+AMG_TOL = 1e-12  # pyamg's stopping rule |b - A u|_2 / |b|_2 (then STEADY_TOL is checked)
+
+
+def _amg(A, b) -> tuple[np.ndarray, int]:
+    """-A u = b by BiCGStab preconditioned with classical algebraic multigrid (Ruge-Stuben,
+    pyamg): -A is an M-matrix-like, nearly symmetric operator (measured on the NAFEMS T4
+    plate at 6e5 particles: 6 iterations, 5 s against 165 s for SuperLU)."""
+    import pyamg
+
+    residuals = []
+    with np.errstate(all="ignore"):
+        u = pyamg.ruge_stuben_solver(-A).solve(b, tol=AMG_TOL, accel="bicgstab", maxiter=500,
+                                                residuals=residuals)
+    return u, len(residuals) - 1
+
+
 def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, build_s) -> Result:
-    """The steady state A u + b = 0 by a sparse direct solve (SuperLU); ``ok`` when its
-    relative residual is below STEADY_TOL."""
+    """The steady state A u + b = 0: a sparse direct solve (SuperLU) or, for more than
+    DIRECT_LIMIT particles (``steady_solver: auto``) or on request (``amg``), algebraic
+    multigrid; ``ok`` when the relative residual is below STEADY_TOL."""
     from scipy.sparse.linalg import spsolve
 
     A, b = system.A, system.b
-    with np.errstate(all="ignore"):
-        u = spsolve(A.tocsc(), -b)
+    solver = spec.method.steady_solver
+    if solver == "auto":
+        solver = "direct" if len(b) <= DIRECT_LIMIT else "amg"
+    iterations = None
+    if solver == "direct":
+        with np.errstate(all="ignore"):
+            u = spsolve(A.tocsc(), -b)
+    else:
+        u, iterations = _amg(A, b)
     scale = abs(A).sum(axis=1).max() * np.abs(u).max() + np.abs(b).max()
     residual = float(np.abs(A @ u + b).max() / scale) if scale > 0 else 0.0
     status, message = "ok", ""
     if not (np.all(np.isfinite(u)) and residual <= STEADY_TOL):
         status = "failed"
-        message = (f"t_end: the steady solve left a relative residual {residual:.2e} above "
-                   f"{STEADY_TOL:g} (a singular or ill-conditioned operator)")
+        message = (f"t_end: the steady solve ({solver}) left a relative residual {residual:.2e} "
+                   f"above {STEADY_TOL:g} (a singular or ill-conditioned operator"
+                   + ("; try steady_solver: direct)" if solver == "amg" else ")"))
     snapshots = u[None, :]
     meta = {"spec": spec.mapping, "spec_hash": spec_hash(spec.mapping),
             "versions": dict(_versions()), "dt": math.nan, "dt_requested": None,
             "dt_limit": math.nan, "steps": 0, "t_end": math.inf, "n_particles": len(u),
             "n_ghosts": len(ghosts), "n_pairs": n_pairs, "dx": particles.dx,
             "h": spec.method.h_factor * particles.dx, "residual": residual,
-            "failed_step": None, "message": message, "build_s": build_s,
+            "steady_solver": solver, "iterations": iterations, "failed_step": None, "message": message, "build_s": build_s,
             "wall_s": time.perf_counter() - started}
-    flows, meta["heat_imbalance"] = heat_flows(system, snapshots)
-    return Result(x=particles.x, u=u.copy(), volume=particles.volume, times=np.array([math.inf]),
+    times = np.array([math.inf])
+    flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
+    return Result(x=particles.x, u=u.copy(), volume=particles.volume, times=times,
                   snapshots=snapshots, status=status, meta=meta,
-                  probes=_probe_values(probe, snapshots), heat_flow=flows)
+                  probes=_probe_values(probe, snapshots, times, ghosts), heat_flow=flows)

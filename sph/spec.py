@@ -43,6 +43,7 @@ METHOD_DEFAULTS: dict[str, Any] = {
     "jitter": 0.0,
     "seed": 0,
     "max_steps": 1_000_000,
+    "steady_solver": "auto",
 }
 MATERIAL_KEYS = ("conductivity", "density", "heat_capacity")
 
@@ -74,6 +75,18 @@ class Problem:
     def steady(self) -> bool:
         """True for ``t_end: steady``: the state that A u + b = 0 gives (t_end is inf)."""
         return self.t_end == math.inf
+
+    def parts(self) -> tuple[tuple[str, str, Condition], ...]:
+        """The boundary's parts, (name, side, condition) in side order: a side of one
+        condition is one part named after the side, a list of patches one part per patch."""
+        return tuple((side if p is c else p.name, side, p)
+                     for side in sides_of(self.dim) for c in [self.boundary[side]] for p in c.patches)
+
+    @property
+    def unsteady_data(self) -> bool:
+        """True when a wall datum or the source depends on t (b of du/dt = A u + b varies)."""
+        data = [p.datum for c in self.boundary.values() for p in c.patches] + [self.source]
+        return any(d is not None and d.uses_time for d in data)
 
     def probe_points(self) -> tuple[tuple[str, ...], np.ndarray]:
         """The probe names and their positions (n, dim)."""
@@ -111,11 +124,11 @@ class Problem:
             values.append(v)
         return tuple(values)
 
-    def source_values(self, points: np.ndarray) -> np.ndarray:
-        """s at ``points`` (zeros without a source); it must come out finite."""
+    def source_values(self, points: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """s at ``points`` and time t (zeros without a source); it must come out finite."""
         if self.source is None:
             return np.zeros(len(points))
-        s = self.source(points)
+        s = self.source(points, t)
         if not np.all(np.isfinite(s)):
             raise SpecError("source", f"{self.source.text!r} is not finite everywhere in the domain")
         return s
@@ -145,7 +158,19 @@ def _domain(value, dim: int) -> tuple[tuple[float, float], ...]:
     return tuple(pairs)
 
 
-def _boundary(value, dim: int) -> dict[str, Condition]:
+WALL_SAMPLES = 201  # points per axis along a side at which a list of patches must hold
+
+
+def wall_samples(domain, side: str) -> np.ndarray:
+    """A grid of points on ``side`` of the box ``domain`` (its corners and edges included)."""
+    axis, dim = AXES.index(side[0]), len(domain)
+    count = WALL_SAMPLES if dim <= 2 else 41
+    axes = [np.array([domain[a][0 if side[1] == "-" else 1]]) if a == axis
+            else np.linspace(*domain[a], count) for a in range(dim)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+
+
+def _boundary(value, dim: int, domain) -> dict[str, Condition]:
     value = mapping("boundary", value)
     sides = sides_of(dim)
     for side in value:
@@ -155,11 +180,20 @@ def _boundary(value, dim: int) -> dict[str, Condition]:
     resolved = {}
     for side in sides:
         if side in value:
-            resolved[side] = parse_condition(f"boundary.{side}", value[side])
+            resolved[side] = parse_condition(f"boundary.{side}", value[side], dim, side)
         elif "default" in value:
-            resolved[side] = parse_condition("boundary.default", value["default"])
+            resolved[side] = parse_condition("boundary.default", value["default"], dim, side)
         else:
             raise SpecError("boundary", f"no condition for side {side!r} and no 'default'")
+        resolved[side].select(wall_samples(domain, side))  # a list of patches covers its side
+    names = [p.name for c in resolved.values() for p in c.patches if p.name is not None]
+    if set(names) & set(SIDES):
+        raise SpecError("boundary", f"the patch name {sorted(set(names) & set(SIDES))[0]!r} is "
+                                    "a side's name; the heat flows are reported by name")
+    if len(set(names)) != len(names):
+        twice = next(n for n in names if names.count(n) > 1)
+        raise SpecError("boundary", f"the patch name {twice!r} is given twice; the heat flows "
+                                    "are reported by name")
     for lo, hi in zip(sides[::2], sides[1::2]):
         if resolved[lo].periodic != resolved[hi].periodic:
             one, other = (lo, hi) if resolved[lo].periodic else (hi, lo)
@@ -301,12 +335,16 @@ def problem_from(spec: Mapping) -> Problem:
     description = spec.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description", f"must be a string, got {description!r}")
-    source = parse_expression(spec["source"], "source", dim) if "source" in spec else None
-    return Problem(dim=dim, domain=domain, initial=parse_expression(spec["initial"], "initial", dim),
-                   probes=_probes(spec.get("probes", {}), domain), source=source,
-                   boundary=_boundary(spec["boundary"], dim), t_end=t_end,
-                   output_times=output_times, diffusivity=lam, description=description,
-                   **material)
+    source = parse_expression(spec["source"], "source", dim, time=True) if "source" in spec else None
+    problem = Problem(dim=dim, domain=domain, initial=parse_expression(spec["initial"], "initial", dim),
+                      probes=_probes(spec.get("probes", {}), domain), source=source,
+                      boundary=_boundary(spec["boundary"], dim, domain), t_end=t_end,
+                      output_times=output_times, diffusivity=lam, description=description,
+                      **material)
+    if problem.steady and problem.unsteady_data:
+        raise SpecError("t_end", "steady: the wall data and the source must not depend on t "
+                                 "(a steady state needs constant data); give a t_end")
+    return problem
 
 
 def parse_problem(spec: Mapping | Problem) -> Problem:

@@ -64,9 +64,9 @@ CONDITION_EXAMPLES = {"dirichlet": {"value": 1.0}, "neumann": {"flux": 1.0},
 def test_every_condition_type_answers_for_every_solver(name):
     """A condition class gives the SPH mirror rule, a phantom value or a refusal, a py-pde
     condition, scikit-fem terms and what the exact series needs."""
-    condition = parse_condition("boundary.x-", {"type": name, **CONDITION_EXAMPLES[name]})
-    scale, offset = condition.mirror_rule(np.ones(3), np.zeros(3), np.full(3, 0.1), np.ones(3))
-    assert scale.shape == offset.shape == (3,) and np.all(np.abs(scale) <= 1)
+    condition = parse_condition("boundary.x-", {"type": name, **CONDITION_EXAMPLES[name]}, 2)
+    factor, coefficient = condition.rule(np.full(3, 0.1), np.ones(3))
+    assert factor.shape == coefficient.shape == (3,) and np.all(np.abs(factor) <= 1)
     assert abs(condition.reflection(0.1, 1.0)) <= 1 and isinstance(condition.fixes_value, bool)
     assert isinstance(condition.pypde(1.0), (dict, str)) and condition.type == name  # a py-pde bc
     assert isinstance(condition.series, bool) and condition.describe()
@@ -91,6 +91,7 @@ def test_every_condition_type_answers_for_every_solver(name):
     except SpecError as err:  # a reference may refuse a type, naming the key
         assert err.key == "boundary" and not side.calls
     try:
-        assert condition.phantom_value("x-") == condition.value
+        condition.phantom_value("x-")  # phantoms hold the wall value: only where it is fixed
+        assert condition.fixes_value
     except SpecError as err:
         assert err.key == "ghosts" and not condition.fixes_value
