@@ -185,3 +185,28 @@ def test_the_flow_through_an_insulated_patch_beside_a_heater_vanishes_under_refi
     flows = [sph.run({**PATCHED, "nx": nx}).heat_flow["insulated"][0] for nx in (20, 40, 80)]
     orders = np.log2(np.array(flows[:-1]) / flows[1:])
     assert np.all(orders > 0.4), (flows, orders)
+
+
+BOX = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1, "initial": 0, "t_end": 0.1,
+       "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+WALLS = {"type": "dirichlet", "value": 0}
+
+
+@pytest.mark.parametrize("change, key", [
+    ({"boundary": {"default": WALLS, "x-": {"type": "robin", "h": 0, "T_inf": 0}}}, "boundary.x-.h"),
+    ({"boundary": {"default": WALLS, "x-": {"type": "robin", "resistance": -1, "T_inf": 0}}},
+     "boundary.x-.resistance"),
+    ({"boundary": {"default": WALLS, "x-": {"type": "robin", "h": 1, "resistance": 1, "T_inf": 0}}},
+     "boundary.x-.h"),
+    ({"boundary": {"default": WALLS, "x-": {"type": "periodic"}}}, "boundary.x+"),
+    ({"boundary": {"default": WALLS, "y-": {"type": "periodic"}, "y+": {"type": "neumann"}}},
+     "boundary.y+"),
+    ({"probes": {"A": [1.5, 0.5]}}, "probes.A"),
+    ({"t_end": "steady", "boundary": {"default": {"type": "neumann", "flux": 0}}}, "t_end"),
+    ({"t_end": "steady", "boundary": {"default": {"type": "neumann"}, "x-": {"type": "periodic"},
+                                      "x+": {"type": "periodic"}}}, "t_end"),
+])
+def test_the_issues_bad_input_is_refused_before_any_work_naming_the_key(change, key):
+    with pytest.raises(sph.SpecError) as error:
+        parse_spec({**BOX, **change})
+    assert error.value.key == key, str(error.value)
