@@ -59,3 +59,90 @@ two_material_bar:
     x-: {type: dirichlet, value: 0}
     x+: {type: dirichlet, value: 1}
   t_end: 1.0
+
+# -- standard cases (analysis/standard.py holds their tabulated values and tolerances) ------
+iso10211_case1:
+  description: "ISO 10211 test reference case 1: x in [0, 1], y in [0, 2], k = 1, u = 20 on y = 2, u = 0 on x = 0 and y = 0, x = 1 adiabatic (symmetry plane); steady; probes at the standard's 28 points"
+  dim: 2
+  domain: [[0, 1], [0, 2]]
+  conductivity: 1.0
+  initial: 0
+  boundary:
+    y+: {type: dirichlet, value: 20}
+    x-: {type: dirichlet, value: 0}
+    y-: {type: dirichlet, value: 0}
+    x+: {type: neumann, flux: 0}
+  t_end: steady
+  probes:
+    "(0.25, 0.25)": [0.25, 0.25]
+    "(0.25, 0.5)": [0.25, 0.5]
+    "(0.25, 0.75)": [0.25, 0.75]
+    "(0.25, 1.0)": [0.25, 1.0]
+    "(0.25, 1.25)": [0.25, 1.25]
+    "(0.25, 1.5)": [0.25, 1.5]
+    "(0.25, 1.75)": [0.25, 1.75]
+    "(0.5, 0.25)": [0.5, 0.25]
+    "(0.5, 0.5)": [0.5, 0.5]
+    "(0.5, 0.75)": [0.5, 0.75]
+    "(0.5, 1.0)": [0.5, 1.0]
+    "(0.5, 1.25)": [0.5, 1.25]
+    "(0.5, 1.5)": [0.5, 1.5]
+    "(0.5, 1.75)": [0.5, 1.75]
+    "(0.75, 0.25)": [0.75, 0.25]
+    "(0.75, 0.5)": [0.75, 0.5]
+    "(0.75, 0.75)": [0.75, 0.75]
+    "(0.75, 1.0)": [0.75, 1.0]
+    "(0.75, 1.25)": [0.75, 1.25]
+    "(0.75, 1.5)": [0.75, 1.5]
+    "(0.75, 1.75)": [0.75, 1.75]
+    "(1.0, 0.25)": [1.0, 0.25]
+    "(1.0, 0.5)": [1.0, 0.5]
+    "(1.0, 0.75)": [1.0, 0.75]
+    "(1.0, 1.0)": [1.0, 1.0]
+    "(1.0, 1.25)": [1.0, 1.25]
+    "(1.0, 1.5)": [1.0, 1.5]
+    "(1.0, 1.75)": [1.0, 1.75]
+
+iso10211_case2:
+  description: "ISO 10211 test reference case 2: a 2D composite 500 mm x 47.5 mm in m (concrete, wood, an aluminium section, insulation), exterior y = 0.0475 at 0 C through Rse = 0.06, interior y = 0 at 20 C through Rsi = 0.11, x = 0 and x = 0.5 adiabatic; steady; probes at the points A to I"
+  dim: 2
+  domain: [[0, 0.5], [0, 0.0475]]
+  materials:
+    - {name: concrete, where: "y >= 0.0415", conductivity: 1.15}
+    - {name: wood, where: "(x <= 0.015) & (y >= 0.0365)", conductivity: 0.12}
+    - {name: aluminium lower flange, where: "y <= 0.0015", conductivity: 230}
+    - {name: aluminium web, where: "(x <= 0.0015) & (y <= 0.0365)", conductivity: 230}
+    - {name: aluminium upper flange, where: "(x <= 0.015) & (y >= 0.035) & (y <= 0.0365)", conductivity: 230}
+    - {name: insulation, conductivity: 0.029}
+  initial: 0
+  boundary:
+    y+: {type: robin, resistance: 0.06, T_inf: 0}
+    y-: {type: robin, resistance: 0.11, T_inf: 20}
+    x-: {type: neumann, flux: 0}
+    x+: {type: neumann, flux: 0}
+  t_end: steady
+  probes:
+    A: [0, 0.0475]
+    B: [0.5, 0.0475]
+    C: [0, 0.0415]
+    D: [0.015, 0.0415]
+    E: [0.5, 0.0415]
+    F: [0, 0.0365]
+    G: [0.015, 0.0365]
+    H: [0, 0]
+    I: [0.5, 0]
+
+nafems_t4:
+  description: "NAFEMS T4: plate 0.6 m (x) by 1.0 m (y), k = 52, u = 100 C on y = 0, x = 0 adiabatic, x = 0.6 and y = 1.0 convective (h = 750 W/m2K to 0 C); steady; probe E at (0.6, 0.2), published 18.25 C"
+  dim: 2
+  domain: [[0, 0.6], [0, 1.0]]
+  conductivity: 52.0
+  initial: 0
+  boundary:
+    y-: {type: dirichlet, value: 100}
+    x-: {type: neumann, flux: 0}
+    x+: {type: robin, h: 750, T_inf: 0}
+    y+: {type: robin, h: 750, T_inf: 0}
+  t_end: steady
+  probes:
+    E: [0.6, 0.2]

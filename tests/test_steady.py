@@ -8,34 +8,18 @@ import pytest
 
 import reference
 import sph
+from analysis.standard import iso1_series
+from sph import catalogue
 
 BAR = {"dim": 1, "domain": [[0, 1]], "diffusivity": 1.0, "initial": 0, "t_end": "steady",
        "boundary": {"x-": {"type": "dirichlet", "value": 1},
                     "x+": {"type": "robin", "h": 2.0, "T_inf": 0.0}},
        "probes": {"wall": [1.0], "middle": [0.5]}}
-T4 = {"dim": 2, "domain": [[0, 0.6], [0, 1.0]], "conductivity": 52.0, "initial": 0,
-      "t_end": "steady", "probes": {"E": [0.6, 0.2]},
-      "boundary": {"y-": {"type": "dirichlet", "value": 100},
-                   "x-": {"type": "neumann", "flux": 0},
-                   "x+": {"type": "robin", "h": 750, "T_inf": 0},
-                   "y+": {"type": "robin", "h": 750, "T_inf": 0}}}
-ISO1_POINTS = {f"{x}_{y}": [x, y] for x in (0.25, 0.5, 0.75, 1.0)
-               for y in (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75)}
-ISO1 = {"dim": 2, "domain": [[0, 1], [0, 2]], "conductivity": 1.0, "initial": 0,
-        "t_end": "steady", "probes": ISO1_POINTS,
-        "boundary": {"y+": {"type": "dirichlet", "value": 20},
-                     "x-": {"type": "dirichlet", "value": 0},
-                     "y-": {"type": "dirichlet", "value": 0},
-                     "x+": {"type": "neumann", "flux": 0}}}
-
-
-def iso1_series(x, y, terms=2000):
-    """ISO 10211 case 1: sum over odd n of 80/(n pi) sin(n pi x / 2) sinh(n pi y / 2) /
-    sinh(n pi), the sinh ratio written as exponentials so that no term overflows."""
-    n = np.arange(1, 2 * terms, 2)
-    a = n * np.pi / 2
-    ratio = np.exp(a * (y - 2)) * (1 - np.exp(-2 * a * y)) / (1 - np.exp(-4 * a))
-    return float(np.sum(80 / (n * np.pi) * np.sin(a * x) * ratio))
+# The standard cases come from the problem catalogue (sph/problems.yaml) and the series of
+# ISO 10211 case 1 from analysis.standard, both shared with the workflow's standard cases.
+T4 = catalogue.problem("nafems_t4")
+ISO1 = catalogue.problem("iso10211_case1")
+ISO1_POINTS = ISO1["probes"]
 
 
 def test_steady_bar_is_the_closed_form_and_the_wall_probe_its_surface_value():
@@ -84,7 +68,7 @@ def test_iso_10211_case_1_within_its_tolerance(operator):
     errors = {name: abs(v[0] - iso1_series(*ISO1_POINTS[name])) for name, v in result.probes.items()}
     worst = max(errors, key=errors.get)
     print(f"ISO 10211 case 1, {operator}, nx = 16: worst {worst} off by {errors[worst]:.4f} K")
-    assert len(errors) == 28 and errors[worst] < 0.1  # the standard's 0.1 K; measured 0.0047
+    assert len(errors) == 28 and errors[worst] < 0.1  # the standard's 0.1 K; measured 0.043
 
 
 def test_what_a_steady_run_cannot_be_is_refused():
@@ -136,14 +120,7 @@ def test_a_non_conservative_operator_shows_its_imbalance():
     assert result.meta["heat_imbalance"] > 0.5  # it loses heat: stored heat and flows differ
 
 
-ISO2_K = ("where(y >= 0.0415, 1.15, where((x <= 0.015) & (y >= 0.0365), 0.12, "
-          "where(y <= 0.0015, 230, where((x <= 0.0015) & (y <= 0.0365), 230, "
-          "where((x <= 0.015) & (y >= 0.035), 230, 0.029)))))")  # concrete, wood, aluminium, insulation
-ISO2 = {"dim": 2, "domain": [[0, 0.5], [0, 0.0475]], "conductivity": ISO2_K, "initial": 0,
-        "t_end": "steady", "probes": {"A": [0, 0.0475], "I": [0.5, 0]},
-        "boundary": {"y+": {"type": "robin", "resistance": 0.06, "T_inf": 0},
-                     "y-": {"type": "robin", "resistance": 0.11, "T_inf": 20},
-                     "x-": {"type": "neumann", "flux": 0}, "x+": {"type": "neumann", "flux": 0}}}
+ISO2 = catalogue.problem("iso10211_case2")  # concrete, wood, aluminium, insulation
 
 
 def test_iso_10211_case_2_heat_flow_through_the_interior_face():
