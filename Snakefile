@@ -46,6 +46,7 @@ localrules:
     all,
     convergence,
     claims,
+    standard_cases,
     study_plot,
     paper_figure,
     report,

@@ -29,6 +29,7 @@ from sph.errors import SpecError
 from sph.validate import did_you_mean
 
 from .claims import CLAIMS, config_key
+from .standard import CASES as STANDARD_CASES
 from .studies import Run, StudyError, coerce, expand
 from .tables import table_columns
 
@@ -265,9 +266,42 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
     plan.selected = list(config["only"]) or list(studies)
     for fig, entry in config["paper_figures"].items():
         errors += _reference_to_run_errors(plan, f"paper_figures.{fig}", entry)
+    for name, entry in config["standard_cases"].items():
+        errors += _standard_case_errors(plan, name, entry)
     if errors:
         raise ConfigError(errors)
     return plan
+
+
+def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
+    """A standard case the code knows (analysis.standard.CASES), studies that exist and whose
+    runs have every probe the case reads and the sides of its heat flows, a known check method."""
+    where = f"standard_cases.{name}"
+    if name not in STANDARD_CASES:
+        return [f"{where}: unknown standard case{did_you_mean(name, STANDARD_CASES)}; "
+                f"valid: {', '.join(STANDARD_CASES)}"]
+    case, errors = STANDARD_CASES[name], []
+    for study in entry["studies"]:
+        if study not in plan.studies:
+            errors.append(f"{where}.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+            continue
+        for run in plan.runs.get(study, []):  # a study with errors of its own has none here
+            spec = plan.full.get((study, run.run_id)) or {}
+            missing = [p for p in case.probes() if p not in (spec.get("probes") or {})]
+            sides = ("x-", "x+", "y-", "y+", "z-", "z+")[:2 * int(spec.get("dim", 3))]
+            missing += [f"side {s}" for s in case.sides() if s not in sides]
+            if missing:
+                errors.append(f"{where}.studies: study {study!r}, run {run.run_id!r}: the case "
+                              f"reads {', '.join(map(repr, missing))}, which its problem "
+                              f"{plan.studies[study]['problem']!r} does not have (probes: "
+                              f"{', '.join(spec.get('probes') or {}) or 'none'})")
+                break
+    check = entry.get("check")
+    if check and check["method"] not in reference.METHODS:
+        errors.append(f"{where}.check.method: unknown reference {check['method']!r}"
+                      f"{did_you_mean(check['method'], reference.METHODS)}; "
+                      f"valid: {', '.join(reference.METHODS)}")
+    return errors
 
 
 def _reference_to_run_errors(plan: Plan, where: str, entry: Mapping) -> list[str]:

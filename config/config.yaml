@@ -144,6 +144,63 @@ studies:
     convergence: {variable: dt, norm: l2_rel_semi, fit_norms: [l2_rel_semi, linf_semi]}
     plot: {kind: time, hue: [integrator], slopes: [1, 2, 4]}
 
+  # -- standard cases (the report's Standard cases; analysis/standard.py) ------------------
+  iso10211_case1:
+    description: >-
+      ISO 10211 test reference case 1 (steady, k = 1, u = 20 on y = 2, 0 on x = 0 and y = 0,
+      x = 1 adiabatic): the 28 temperatures of the standard against its series, the
+      consistent operators with two kernels, and laplace_naive (inconsistent) once for
+      contrast; field errors against finite differences (160 x 320 cells).
+    problem: iso10211_case1
+    reference: fd
+    reference_options: {nx: 160}
+    fixed: {ghosts: mirror, h_factor: 1.2}
+    sweep:
+      nx: [8, 16, 32]
+      operator: [laplace, gradient, corrected]
+      kernel: [cubic_spline, wendland_c2]
+    runs:
+      - {nx: 16, operator: laplace_naive, kernel: cubic_spline}
+    plot: {kind: convergence, hue: [operator], facet: kernel}
+
+  iso10211_case2:
+    description: >-
+      ISO 10211 test reference case 2 (a steady composite: concrete, wood, an aluminium
+      section and insulation between convective faces): the temperatures at A to I and the
+      heat flow through the interior face. Only the operators the registry allows for a
+      varying conductivity; dx = 0.5 mm (nx = 1000, the coarsest lattice on the material
+      interfaces) with two kernels, 0.25 mm with corrected and the cubic spline. Field
+      errors against finite differences on the 0.5 mm grid.
+    problem: iso10211_case2
+    reference: fd
+    reference_options: {nx: 1000}
+    fixed: {ghosts: mirror, h_factor: 1.2}
+    sweep:
+      nx: [1000]
+      operator: [gradient, corrected]
+      kernel: [cubic_spline, wendland_c2]
+    runs:
+      - {nx: 2000, operator: corrected, kernel: cubic_spline}
+    plot: {kind: none}
+
+  nafems_t4:
+    description: >-
+      NAFEMS T4 (steady plate, u = 100 on y = 0, convective x = 0.6 and y = 1): the
+      temperature at E = (0.6, 0.2) against the published 18.25 C, the consistent operators
+      with two kernels, and laplace_naive (inconsistent) once for contrast; field errors
+      against finite differences (120 x 200 cells).
+    problem: nafems_t4
+    reference: fd
+    reference_options: {nx: 120}
+    fixed: {ghosts: mirror, h_factor: 1.2}
+    sweep:
+      nx: [12, 24, 48]
+      operator: [laplace, gradient, corrected]
+      kernel: [cubic_spline, wendland_c2]
+    runs:
+      - {nx: 24, operator: laplace_naive, kernel: cubic_spline}
+    plot: {kind: convergence, hue: [operator], facet: kernel}
+
 paper_figures:
   fig1:
     kind: sph_1d
@@ -225,3 +282,17 @@ claims:
     as_printed: {study: integrators, match: {integrator: as_printed}}
     done_right: {study: integrators, match: {integrator: heun}}
     band: [1.7, 2.3]
+
+# The standard cases judged on their tabulated quantities (analysis.standard.CASES): the
+# studies that run each, and a reference solver at the case's probe points (is the set-up
+# the standard's?).
+standard_cases:
+  iso10211_case1:
+    studies: [iso10211_case1]
+    check: {method: fem, options: {n: 64}}
+  iso10211_case2:
+    studies: [iso10211_case2]
+    check: {method: fem, options: {n: 1000, order: 1}}
+  nafems_t4:
+    studies: [nafems_t4]
+    check: {method: fem, options: {n: 60}}

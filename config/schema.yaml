@@ -70,6 +70,13 @@ properties:
     type: object
     default: {}
     additionalProperties: {$ref: "#/$defs/claim"}
+  standard_cases:
+    description: >-
+      the standard cases to judge (analysis.standard.CASES), each with the studies that run
+      it: results/tables/standard_cases.csv, its summary and the report's Standard cases
+    type: object
+    default: {}
+    additionalProperties: {$ref: "#/$defs/standard_case"}
 
 $defs:
   study:
@@ -139,6 +146,27 @@ $defs:
           logy: {type: boolean}
           sharey: {type: boolean, default: true}
           slopes: {type: array, items: {type: number}, default: [1, 2]}
+
+  standard_case:
+    type: object
+    additionalProperties: false
+    required: [studies]
+    properties:
+      studies:
+        description: the studies whose runs are judged on the case's tabulated quantities
+        type: array
+        items: {type: string}
+        minItems: 1
+      check:
+        description: >-
+          a reference solver evaluated at the case's probe points beside the runs (is the
+          set-up itself the standard's?); no heat flows
+        type: object
+        additionalProperties: false
+        required: [method]
+        properties:
+          method: {type: string, description: a method of reference.solve (reference.METHODS)}
+          options: {type: object, default: {}, description: its resolution options}
 
   paper_figure:
     type: object

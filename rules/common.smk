@@ -15,6 +15,7 @@ from sph.spec import METHOD_DEFAULTS
 
 from analysis.claims import CASES, CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
 from analysis.config import ConfigError, make_plan, results_root
+from analysis.studies import problem_part
 
 try:
     PLAN = make_plan(config, workflow.basedir,
@@ -32,6 +33,15 @@ CLAIMS = config["claims"]
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
                  f"{OUT}/figures/bench_work_precision.png"]
 RESOURCES = config["resources"]
+# The standard cases with a selected study (analysis.standard; each lists the studies that
+# run it, reduced here to the selected ones).
+STANDARD_CASES = {
+    name: {**entry, "studies": [s for s in entry["studies"] if s in SELECTED]}
+    for name, entry in config["standard_cases"].items()
+    if any(s in SELECTED for s in entry["studies"])
+}
+STANDARD_OUTPUTS = [f"{OUT}/tables/standard_cases.csv", f"{OUT}/tables/standard_cases_summary.csv",
+                    f"{OUT}/tables/standard_cases.md"]
 
 
 def _alternatives(names):
@@ -139,6 +149,21 @@ def claim_pair_runs(wildcards):
     return sorted({path for pair in claim_pairs().values() for path, _id in pair})
 
 
+def standard_case_runs(wildcards):
+    """The run files of every study of a standard case."""
+    return sorted({path for entry in STANDARD_CASES.values() for study in entry["studies"]
+                   for path in PLAN.run_paths(study)})
+
+
+def standard_case_problems():
+    """case -> the problem its first study runs (its probes: where a check is evaluated)."""
+    out = {}
+    for name, entry in STANDARD_CASES.items():
+        study = entry["studies"][0]
+        out[name] = problem_part(PLAN.full[(study, PLAN.run_ids(study)[0])])
+    return out
+
+
 def report_problems():
     used = {PLAN.studies[s]["problem"] for s in SELECTED}
     return {name: PLAN.problems[name] for name in sorted(used)}
@@ -157,6 +182,8 @@ def all_targets():
     targets += [f"{OUT}/figures/{f}.{ext}" for f in PAPER_FIGURES for ext in ("png", "svg")]
     if any(True for _ in _claim_cases()):
         targets += [f"{OUT}/tables/claims.csv", f"{OUT}/tables/claims.md"]
+    if STANDARD_CASES:
+        targets += STANDARD_OUTPUTS
     if config["benchmark"] != "none":
         targets += BENCH_OUTPUTS
     targets.append(f"{OUT}/report.html")

@@ -1,4 +1,5 @@
-# Per-study tables: a row per run with its error norms, and the convergence table.
+# Per-study tables: a row per run with its error norms, and the convergence table; the
+# claims table; the standard cases (analysis.standard), a row per case x quantity x run.
 
 
 rule study_table:
@@ -78,3 +79,31 @@ rule claims:
         "../analysis/environment.yaml"
     script:
         "../analysis/scripts/claims.py"
+
+
+rule standard_cases:
+    input:
+        runs=standard_case_runs,
+    output:
+        csv=report(
+            f"{OUT}/tables/standard_cases.csv",
+            caption="../analysis/captions/standard_cases.rst",
+            category="Standard cases",
+            labels={"table": "standard cases"},
+        ),
+        summary=f"{OUT}/tables/standard_cases_summary.csv",
+        md=f"{OUT}/tables/standard_cases.md",
+    log:
+        f"{OUT}/logs/standard_cases.log",
+    params:
+        cases=STANDARD_CASES,
+        problems=standard_case_problems(),
+        cache="results/reference",
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/standard_cases.py"

@@ -1,0 +1,37 @@
+"""Rule standard_cases: results/tables/standard_cases.csv (a row per case x quantity x run),
+its summary per case and run (standard_cases_summary.csv, with the cheapest passing run)
+and standard_cases.md."""
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
+from analysis.workflow import start  # noqa: E402
+
+smk = snakemake  # noqa: F821
+log = start(smk)
+import sph  # noqa: E402
+
+from analysis import standard  # noqa: E402
+from analysis.tables import write_table  # noqa: E402
+
+cases = dict(smk.params.cases)  # case -> {studies: [...], check: {method, options}}
+records = {name: [] for name in cases}
+for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
+    study, run_id = path.parent.name, path.stem
+    result = sph.Result.load(path)
+    for name, entry in cases.items():
+        if study in entry["studies"]:
+            records[name].append(standard.run_record(result, study, run_id))
+for name, entry in cases.items():
+    check = entry.get("check")
+    if check:
+        options = dict(check.get("options") or {})
+        values = standard.check_values(standard.CASES[name], smk.params.problems[name],
+                                       check["method"], options, smk.params.cache)
+        records[name].append(standard.check_record(check["method"], options, values))
+    log.info("%s: %d runs", name, len(records[name]))
+table = standard.standard_table(records)
+summary = standard.summary(table)
+write_table(table, smk.output.csv)
+write_table(summary, smk.output.summary)
+Path(smk.output.md).write_text(standard.to_markdown(table, summary))
