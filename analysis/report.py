@@ -6,7 +6,10 @@ machine); a note on the numbers (dimensionless problems, the norms); the problem
 as text; a glossary of run statuses and table columns; then the paper's sections where
 the config has them: the assumptions the paper leaves open (argued in
 docs/paper-notes.md; here with the values of the problems actually used), the claims
-table (verdicts computed by ``analysis.claims``), the paper's figures 1-5; then every
+table (verdicts computed by ``analysis.claims``), the paper's figures 1-5; with
+``standard_cases`` in the config, the standard cases (per case every tabulated quantity
+against its reference and tolerance for every run, which configurations pass, the cheapest
+passing run and the findings, from ``analysis.standard``'s tables); then every
 study with its plot, convergence table (notes on the runs kept out of the fit below it)
 and full table (folded); and, with ``benchmark``, a performance section. A report of a
 user's config (``--configfile``) whose studies carry no claims, no paper figures and no
@@ -497,6 +500,11 @@ def _reference_text(method: str, options: Mapping | None = None) -> str:
 
 
 def _t_end_text(table: pd.DataFrame | None, problem: Mapping | None) -> str:
+    steady = (problem or {}).get("t_end") == "steady" or (
+        table is not None and "t_end" in table and len(table)
+        and (table["t_end"].astype(str) == "steady").all())
+    if steady:
+        return "the steady state"
     values = []
     if table is not None and "t_end" in table:
         values = sorted(pd.to_numeric(table["t_end"], errors="coerce").dropna().unique())
@@ -708,6 +716,284 @@ def support_notes(table: pd.DataFrame, problem: Mapping | None) -> list[str]:
     return notes
 
 
+# -- standard cases -----------------------------------------------------------------------------
+
+PASS_COLOUR, FAIL_COLOUR = "#d8f0d8", "#f7d4d4"
+
+
+def _run_label(row) -> str:
+    if row["solver"] != "sph":
+        return str(row["run_id"])
+    return f"{row['operator']} / {row['kernel']} / nx = {fmt(row['nx'])}"
+
+
+def _sph_runs(summary: pd.DataFrame) -> pd.DataFrame:
+    """The SPH runs of a case's summary, by operator (registry order), kernel, nx."""
+    from sph.operators import OPERATORS
+
+    runs = summary[summary["solver"] == "sph"].copy()
+    rank = {name: i for i, name in enumerate(OPERATORS)}
+    runs["_op"] = runs["operator"].map(lambda o: rank.get(o, len(rank)))
+    runs["nx"] = pd.to_numeric(runs["nx"], errors="coerce")
+    return runs.sort_values(["_op", "kernel", "nx"], kind="stable").drop(columns="_op")
+
+
+def _value_cell(value, passed, unit: str) -> str:
+    text = fmt(value, "{:.3f}")
+    if passed is None or (isinstance(passed, float) and math.isnan(passed)):
+        return f"<td class='num'>{text}</td>"
+    colour = PASS_COLOUR if passed else FAIL_COLOUR
+    return f"<td class='num' style='background:{colour}'>{text}</td>"
+
+
+def standard_case_table(rows: pd.DataFrame, summary: pd.DataFrame, case: str) -> str:
+    """Quantities down, runs across (operator / kernel / nx, then the checks): the computed
+    values, green where within the tolerance, red where not; the verdict and cost below."""
+    runs = _sph_runs(summary)
+    checks = summary[summary["solver"] != "sph"]
+    columns = list(checks.itertuples(index=False)) + list(runs.itertuples(index=False))
+    head = ("<tr><th>quantity</th><th>unit</th><th>reference</th><th>tolerance</th>"
+            + "".join(f"<th>{esc(_run_label(c._asdict()))}</th>" for c in columns) + "</tr>")
+    values = {(r.quantity, r.solver, r.run_id): r for r in rows.itertuples(index=False)}
+    body = []
+    for q in dict.fromkeys(rows["quantity"]):
+        first = rows[rows["quantity"] == q].iloc[0]
+        cells = "".join(_value_cell(values[(q, c.solver, c.run_id)].value,
+                                    values[(q, c.solver, c.run_id)].passed, first["unit"])
+                        for c in columns)
+        body.append(f"<tr><td>{esc(q)}</td><td>{esc(first['unit'])}</td>"
+                    f"<td class='num'>{fmt(first['reference'], '{:.4g}')}</td>"
+                    f"<td class='num'>{fmt(first['tolerance'])}</td>{cells}</tr>")
+
+    def footer(label, cell):
+        return (f"<tr><th colspan='4' style='text-align:left'>{esc(label)}</th>"
+                + "".join(cell(c) for c in columns) + "</tr>")
+    body.append(footer("passes the case", lambda c: (
+        f"<td class='verdict' style='background:{PASS_COLOUR if c.passed else FAIL_COLOUR}'>"
+        f"{'pass' if c.passed else 'fail'} ({c.n_passed}/{c.n_quantities})</td>")))
+    body.append(footer("worst |error| (its quantity)", lambda c: (
+        f"<td class='num'>{fmt(c.worst_abs_error, '{:.3g}')}<br><span class='small'>"
+        f"{esc(c.worst_quantity)}</span></td>")))
+    body.append(footer("particles", lambda c: f"<td class='num'>{fmt(c.n_particles)}</td>"))
+    body.append(footer("wall time, s", lambda c: f"<td class='num'>{fmt(c.wall_s, '{:.3g}')}</td>"))
+    return (f"<div class='scroll'><table id='standard-{esc(case)}'><thead>{head}</thead>"
+            f"<tbody>{''.join(body)}</tbody></table></div>")
+
+
+def _group_text(groups: Mapping[str, list[str]]) -> str:
+    """{'from nx = 16': ['gradient / cubic_spline', ...]} as 'gradient / cubic_spline and
+    ... from nx = 16; ...'."""
+    def names(items):
+        return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+    return "; ".join(f"{names(v)} {k}" for k, v in groups.items())
+
+
+def _round2(value: float) -> str:
+    """A projected resolution to two significant figures: 2150 -> '2200'."""
+    if not (value > 0 and math.isfinite(value)):
+        return "–"
+    return f"{round(value, 1 - int(math.floor(math.log10(value)))):.0f}"
+
+
+def standard_findings(rows: pd.DataFrame, summary: pd.DataFrame, case: str) -> list[str]:
+    """Sentences from the case's tables: where each operator and kernel passes, the cheapest
+    passing run, the quantities no run passes (with their errors by nx), what an operator
+    misses that another passes, and what the reference check says."""
+    runs = _sph_runs(summary)
+    if runs.empty:
+        return ["No SPH run of this case was built."]
+    out = []
+    groups: dict[str, list[str]] = {}
+    for (op, kernel), series in runs.groupby(["operator", "kernel"], sort=False):
+        flags = series["passed"].astype(bool).tolist()  # by nx
+        if not any(flags):
+            key = f"at no nx run ({', '.join(fmt(n) for n in series['nx'])})"
+        elif all(flags[flags.index(True):]):
+            key = f"from nx = {fmt(series['nx'].iloc[flags.index(True)])}"
+        else:
+            key = "at nx = " + ", ".join(fmt(n) for n, f in zip(series["nx"], flags) if f) + " only"
+        groups.setdefault(key, []).append(f"{op} / {kernel}")
+    out.append("Every quantity within its tolerance: " + _group_text(groups) + ".")
+    best = runs[runs["cheapest"].astype(bool)]
+    if len(best):
+        b = best.iloc[0]
+        unit = rows[rows["quantity"] == b["worst_quantity"]]["unit"].iloc[0]
+        text = (f"The cheapest passing run is {_run_label(b)}: {fmt(b['n_particles'])} particles, "
+                f"{fmt(b['n_pairs'])} neighbour pairs, {float(b['wall_s']):.3g} s of wall time "
+                f"(worst quantity {b['worst_quantity']}, off by {float(b['worst_abs_error']):.3g} "
+                f"{unit}, tolerance {float(b['worst_tolerance']):g}).")
+        same = runs[runs["passed"].astype(bool) & (runs.index != b.name)
+                    & (pd.to_numeric(runs["n_particles"]) == float(b["n_particles"]))
+                    & (pd.to_numeric(runs["n_pairs"]) == float(b["n_pairs"]))]
+        if len(same):
+            text += (f" {len(same)} other passing runs have as many particles and pairs ("
+                     + ", ".join(_run_label(r) for _, r in same.iterrows())
+                     + f", {pd.to_numeric(same['wall_s']).min():.3g} to "
+                     f"{pd.to_numeric(same['wall_s']).max():.3g} s): they cost the same, and the "
+                     "wall time that picked this one is within the noise.")
+        out.append(text)
+    else:
+        out.append(f"No configuration passes the whole case: of {len(runs)} SPH runs, none has "
+                   "every quantity within its tolerance.")
+    sph_rows = rows[rows["solver"] == "sph"].copy()
+    sph_rows["nx"] = pd.to_numeric(sph_rows["nx"], errors="coerce")
+    sph_rows["abs_error"] = pd.to_numeric(sph_rows["abs_error"], errors="coerce")
+    passed_by = sph_rows.groupby("quantity", sort=False)["passed"].apply(lambda v: v.astype(bool).any())
+    for q in passed_by.index[~passed_by]:
+        qrows = sph_rows[(sph_rows["quantity"] == q) & sph_rows["abs_error"].notna()]
+        if qrows.empty:
+            out.append(f"{q}: no run computed it.")
+            continue
+        unit, tol = qrows["unit"].iloc[0], float(qrows["tolerance"].iloc[0])
+        closest = qrows.loc[qrows["abs_error"].idxmin()]
+        text = (f"{q} passes in no run: the closest is {_run_label(closest)} with "
+                f"{closest['value']:.4g} {unit} against {closest['reference']:.4g}, off by "
+                f"{closest['abs_error']:.3g} (tolerance {tol:g})")
+        series = qrows[(qrows["operator"] == closest["operator"])
+                       & (qrows["kernel"] == closest["kernel"])].sort_values("nx")
+        if len(series) >= 2:
+            text += (f"; with {closest['operator']} / {closest['kernel']} it is off by "
+                     + ", ".join(f"{e:.3g} at nx = {fmt(n)}"
+                                 for n, e in zip(series["nx"], series["abs_error"])))
+            (n1, n2), (e1, e2) = series["nx"].iloc[-2:], series["abs_error"].iloc[-2:]
+            if 0 < e2 < e1 and n2 > n1:
+                order = math.log(e1 / e2) / math.log(n2 / n1)
+                text += (f" (observed order {order:.2f}; if that order held, the tolerance would "
+                         f"need nx ≈ {_round2(n2 * (e2 / tol) ** (1 / order))})")
+        out.append(text + ".")
+    if not len(best):  # are the misses the same whatever the operator?
+        probes = sph_rows[sph_rows["kind"] == "probe"]
+        wide = probes.pivot_table(index=["kernel", "nx", "quantity"], columns="operator",
+                                  values="value", aggfunc="first")
+        ops = list(wide.columns)
+        pairs = []
+        for i, a in enumerate(ops):
+            for b_ in ops[i + 1:]:
+                both = (wide[a] - wide[b_]).abs().dropna()
+                if len(both):
+                    runs_at = both.index.droplevel("quantity").unique()
+                    pairs.append(f"{a} and {b_} by at most {both.max():.3g} "
+                                 f"{probes['unit'].iloc[0]} over {len(runs_at)} kernel and nx "
+                                 f"pair{'s' if len(runs_at) > 1 else ''}")
+        if pairs:
+            out.append("At the same kernel and nx the probe values of the operators differ: "
+                       + "; ".join(pairs) + ".")
+    # what one operator misses in every run while another operator passes it
+    passable = set(passed_by.index[passed_by])
+    for op, orows in sph_rows[sph_rows["quantity"].isin(passable)].groupby("operator", sort=False):
+        missed = orows.groupby("quantity", sort=False)["passed"].apply(lambda v: not v.astype(bool).any())
+        missed = list(missed.index[missed])
+        if not missed:
+            continue
+        mrows = orows[orows["quantity"].isin(missed)]
+        others = sorted(set(sph_rows[sph_rows["quantity"].isin(missed) & sph_rows["passed"].astype(bool)]
+                            ["operator"]))
+        if len(missed) <= 3:
+            what = "; ".join(
+                f"{q} ({float(r['reference'].iloc[0]):.4g} ± {float(r['tolerance'].iloc[0]):g} "
+                f"{r['unit'].iloc[0]}): " + ", ".join(
+                    f"{v['value']:.4g} ({v['kernel']}, nx = {fmt(v['nx'])})"
+                    for _, v in r.sort_values(["kernel", "nx"]).iterrows())
+                for q, r in mrows.groupby("quantity", sort=False))
+        else:
+            worst = mrows.loc[mrows["abs_error"].idxmax()]
+            what = (f"{len(missed)} of {len(passed_by)} quantities, off by up to "
+                    f"{worst['abs_error']:.3g} {worst['unit']} ({worst['quantity']}, "
+                    f"{worst['kernel']}, nx = {fmt(worst['nx'])})")
+        out.append(f"{op} misses in every run what {', '.join(others)} pass"
+                   f"{'es' if len(others) == 1 else ''}: {what}.")
+    for c in summary[summary["solver"] != "sph"].itertuples(index=False):
+        crow = rows[(rows["solver"] == c.solver) & (rows["run_id"] == c.run_id)]
+        judged = crow[crow["passed"].notna()]
+        if judged.empty:
+            continue
+        worst = judged.loc[pd.to_numeric(judged["abs_error"]).idxmax()]
+        skipped = crow[crow["passed"].isna()]["quantity"].tolist()
+        if c.passed:
+            text = (f"The reference check, {c.run_id} at the probe points, has every probe "
+                    f"quantity within its tolerance (worst {worst['quantity']}, off by "
+                    f"{worst['abs_error']:.3g} {worst['unit']}): the problem as set up here gives "
+                    "the reference values, so where an SPH run misses them the miss is the "
+                    "operator's, not the set-up's.")
+        else:
+            misses = judged[~judged["passed"].astype(bool)]
+            text = (f"The reference check, {c.run_id} at the probe points, misses "
+                    + ", ".join(f"{r['quantity']} (off by {r['abs_error']:.3g} {r['unit']})"
+                                for _, r in misses.iterrows())
+                    + ": at those points the set-up or the reference value differs from what "
+                    "this reference solver gives.")
+        if skipped:
+            text += f" It computes no heat flow ({', '.join(skipped)}: not checked)."
+        out.append(text)
+    return out
+
+
+def operators_text(problem: Mapping | None, runs: pd.DataFrame) -> str:
+    """Which operators ran on the case, and why the others did not, from the registry."""
+    from sph.operators import OPERATORS
+
+    ran = list(dict.fromkeys(runs["operator"]))
+    rest = [o for o in OPERATORS if o not in ran]
+    text = f"Operators run: {', '.join(ran) or 'none'}."
+    if not rest:
+        return text
+    varying = False
+    if problem:
+        try:
+            from sph import parse_problem
+            varying = parse_problem(problem).conductivity.constant is None
+        except SpecError:
+            pass
+    barred = [o for o in rest if varying and OPERATORS[o].constant_conductivity]
+    if barred:
+        text += (f" The conductivity varies here, so {', '.join(barred)} cannot run this case: "
+                 "the operator registry marks them constant-conductivity only (they discretise "
+                 "k Laplacian(u)); the operators it allows for a varying k are "
+                 + ", ".join(o.name for o in OPERATORS.entries() if not o.constant_conductivity) + ".")
+    others = [o for o in rest if o not in barred]
+    if others:
+        text += f" Not in this case's studies: {', '.join(others)}."
+    return text
+
+
+def standard_cases_html(table: pd.DataFrame, summary: pd.DataFrame, settings: Mapping,
+                        studies: Mapping, problems: Mapping, out: str,
+                        user_configfiles: Sequence[str]) -> str:
+    from .standard import CASES
+
+    html_out = ["<p>Published steady problems with tabulated values, each run by the studies "
+                "named below. A quantity passes in a run when |computed − reference| ≤ tolerance; "
+                "a run passes the case when every quantity does. The verdicts are computed from the "
+                "runs by <code>analysis.standard</code>, whose entries state every reference value, "
+                "tolerance and source; the cheapest passing run is the one with the fewest "
+                "particles (then pairs, then wall time). Green cells are within the tolerance, "
+                "red cells are not. Wall times are those of the solver inside its job, two jobs "
+                "sharing the machine's cores.</p>"]
+    for name in dict.fromkeys(summary["case"]):
+        case = CASES.get(name)
+        rows, summ = table[table["case"] == name], summary[summary["case"] == name]
+        entry = settings.get(name, {})
+        case_studies = entry.get("studies", [])
+        problem_name = studies.get(case_studies[0], {}).get("problem") if case_studies else None
+        html_out.append(f"<h3 id='standard-case-{esc(name)}'>{esc(case.title if case else name)}</h3>")
+        facts = [esc(case.source) if case else "",
+                 f"problem <code>{esc(problem_name)}</code> (set-up above)" if problem_name else "",
+                 "studies: " + ", ".join(f"<a href='#study-{esc(s)}'>{esc(s)}</a>" for s in case_studies)]
+        html_out.append("<p class='small'>" + "; ".join(f for f in facts if f) + ".</p>")
+        sources = list(dict.fromkeys(rows["reference_source"]))
+        html_out.append("<p class='small'>Reference values: " + esc("; ".join(sources)) + ".</p>")
+        for note in (case.notes if case else ()):
+            html_out.append(f"<p class='small'>{esc(note)}</p>")
+        html_out.append(f"<p class='small'>{esc(operators_text(problems.get(problem_name), _sph_runs(summ)))}</p>")
+        for finding in standard_findings(rows, summ, name):
+            html_out.append(f"<div class='finding'>{esc(finding)}</div>")
+        html_out.append(standard_case_table(rows, summ, name))
+    html_out.append(command_html(rebuild_command(
+        [f"{out}/tables/standard_cases.csv", f"{out}/tables/standard_cases_summary.csv"],
+        user_configfiles)))
+    return "\n".join(html_out)
+
+
 # -- the report ---------------------------------------------------------------------------------
 
 def _section(anchor: str, title: str) -> str:
@@ -763,13 +1049,16 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
           performance: pd.DataFrame | None = None,
           performance_figures: Sequence[tuple[str, str]] = (),
           provenance: Mapping | None = None, out: str = "results",
-          user_configfiles: Sequence[str] = (), claim_settings: Mapping | None = None) -> str:
+          user_configfiles: Sequence[str] = (), claim_settings: Mapping | None = None,
+          standard: Mapping | None = None, standard_settings: Mapping | None = None) -> str:
     """The report HTML. ``paper_figures``: (name, png, caption); ``study_parts[study]``:
     {"plot": png or None, "convergence": DataFrame, "table": DataFrame}; ``performance``:
     the table of ``analysis.bench`` with its (png, caption) figures, when built;
     ``provenance``: from :func:`provenance`; ``out``: the results root; ``user_configfiles``:
     the --configfile files (the rebuild commands name them); ``claim_settings``: the
-    config's ``claims:`` (the notes on the claims read their cases)."""
+    config's ``claims:`` (the notes on the claims read their cases); ``standard``: the
+    standard-cases tables {"table": long, "summary": per run} (``analysis.standard``) and
+    ``standard_settings`` the config's ``standard_cases:``, when built."""
     user = list(user_configfiles)
     shown_claims = claims_in(claims, studies)
     paper = bool(len(shown_claims)) or bool(paper_figures)
@@ -789,6 +1078,8 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
         contents.append(("claims-sec", "Claims"))
     if paper_figures:
         contents.append(("figures", "The paper's figures"))
+    if standard is not None:
+        contents.append(("standard", "Standard cases"))
     contents.append(("studies", "Studies"))
     if performance is not None:
         contents.append(("performance", "Performance"))
@@ -828,6 +1119,10 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
         out_html.append(_section("figures", "The paper's figures"))
         for name, png, caption in paper_figures:
             out_html.append(figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user)))
+    if standard is not None:
+        out_html.append(_section("standard", "Standard cases"))
+        out_html.append(standard_cases_html(standard["table"], standard["summary"],
+                                            standard_settings or {}, studies, problems, out, user))
     out_html.append(_section("studies", "Studies"))
     for name, study in studies.items():
         out_html.append(study_html(name, study, study_parts.get(name, {}),

@@ -14,6 +14,7 @@ rule report:
         paper_figures=[f"{OUT}/figures/{f}.png" for f in PAPER_FIGURES],
         claims=[f"{OUT}/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
         bench=BENCH_OUTPUTS if config["benchmark"] != "none" else [],
+        standard=STANDARD_OUTPUTS[:2] if STANDARD_CASES else [],
     output:
         f"{OUT}/report.html",
     log:
@@ -25,6 +26,7 @@ rule report:
         paper_figures=PAPER_FIGURES,
         notes=[],
         claims=CLAIMS,
+        standard_cases=STANDARD_CASES,
         # the config files the report names: the default, then the --configfile ones
         configfiles=[DEFAULT_CONFIG] + [
             str(f) for f in workflow.overwrite_configfiles

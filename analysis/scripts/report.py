@@ -10,7 +10,7 @@ smk = snakemake  # noqa: F821
 start(smk)
 import pandas as pd  # noqa: E402
 
-from analysis import report  # noqa: E402
+from analysis import report, standard  # noqa: E402
 from analysis.tables import read_table  # noqa: E402
 
 
@@ -27,6 +27,9 @@ claims = pd.read_csv(smk.input.claims[0], dtype={"claim": str}) if smk.input.cla
 figs = [(name, paper[name], entry.get("caption") or name)
         for name, entry in dict(smk.params.paper_figures).items() if name in paper]
 bench = pd.read_csv(smk.input.bench[0]) if smk.input.bench else None
+standard_tables = ({"table": standard.read(smk.input.standard[0]),
+                    "summary": standard.read(smk.input.standard[1])}
+                   if smk.input.standard else None)
 bench_figs = [(p, caption) for p, caption in zip(
     smk.input.bench[1:],
     ("Time per explicit stage against the particle count N, serial and threaded (2D filled "
@@ -50,5 +53,6 @@ html = report.build(title=smk.params.title, problems=dict(smk.params.problems), 
                     claims=claims, paper_figures=figs, study_parts=parts,
                     notes=list(smk.params.notes), performance=bench, performance_figures=bench_figs,
                     provenance=provenance, out=out, user_configfiles=user_configfiles,
-                    claim_settings=dict(smk.params.claims))
+                    claim_settings=dict(smk.params.claims), standard=standard_tables,
+                    standard_settings=dict(smk.params.standard_cases))
 Path(smk.output[0]).write_text(html, encoding="utf-8")
