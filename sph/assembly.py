@@ -77,30 +77,22 @@ def boundary_flow(row, col, w, n_real, ghosts, capacity, sides, heating) -> Boun
     i, g = row[ghost], col[ghost] - n_real
     c = capacity[i] * w[ghost]
     side = ghosts.side[g]
-    rows = np.concatenate([side, side])
-    cols = np.concatenate([ghosts.source[g], i])
-    data = np.concatenate([-c * ghosts.scale[g], c])
-    F = sp.csr_matrix((data, (rows, cols)), shape=(len(sides), n_real))
     Fo = sp.csr_matrix((-c, (side, g)), shape=(len(sides), len(ghosts)))
-    return BoundaryFlow(tuple(sides), F, (Fo @ ghosts.G).tocsr(), ghosts.data.values, capacity,
-                        heating)
+    F = Fo @ ghosts.rule + sp.csr_matrix((c, (side, i)), shape=(len(sides), n_real))
+    return BoundaryFlow(tuple(sides), F.tocsr(), (Fo @ ghosts.G).tocsr(), ghosts.data.values,
+                        capacity, heating)
 
 
 def fold_ghosts(row, col, w, diag, n_real, ghosts) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """A, and B with b = B offsets(t), from pair weights (col >= n_real names ghost
-    col - n_real with u_g = scale u[source] + offset)."""
+    col - n_real with u_g = (S u)_g + offset_g, S = ``ghosts.rule``): A = W_real + B S."""
     ghost = col >= n_real
-    g = col[ghost] - n_real
-    cols = col.copy()
-    cols[ghost] = ghosts.source[g]
-    data = w.copy()
-    data[ghost] *= ghosts.scale[g]
-    B = sp.csr_matrix((w[ghost], (row[ghost], g)), shape=(n_real, len(ghosts)))
-    keep = data != 0
-    rows = np.concatenate([row[keep], np.arange(n_real)])
-    cols = np.concatenate([cols[keep], np.arange(n_real)])
-    data = np.concatenate([data[keep], diag])
-    A = sp.csr_matrix((data, (rows, cols)), shape=(n_real, n_real))
+    real = ~ghost & (w != 0)
+    B = sp.csr_matrix((w[ghost], (row[ghost], col[ghost] - n_real)), shape=(n_real, len(ghosts)))
+    rows = np.concatenate([row[real], np.arange(n_real)])
+    cols = np.concatenate([col[real], np.arange(n_real)])
+    A = sp.csr_matrix((np.concatenate([w[real], diag]), (rows, cols)), shape=(n_real, n_real))
+    A = (A + B @ ghosts.rule).tocsr()
     A.sum_duplicates()
     A.sort_indices()
     return A, B

@@ -48,9 +48,13 @@ class GhostTreatment(Entry):
     build: Callable[..., "Ghosts"] = field(repr=False)
     count: Callable[..., int] = field(repr=False)  # ghosts on a lattice: (counts, layers, reach, dx)
     needs_fixed_value: bool = False  # every side must hold a value (phantom particles)
+    box_only: bool = False  # continues a box's lattice: no shapes
 
     def check(self, problem: Problem) -> None:
         """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
+        if self.box_only and problem.shape is not None:
+            raise SpecError("ghosts", f"{self.name} ghosts continue the lattice beyond the faces "
+                                      "of a box; use ghosts: mirror for this domain")
         if self.needs_fixed_value:
             phantom_values(problem)
 
@@ -96,11 +100,23 @@ class Ghosts:
     part of its last reflection)."""
 
     x: np.ndarray
-    source: np.ndarray
+    source: np.ndarray  # the real particle each ghost takes its material from
     scale: np.ndarray
     G: sp.csr_matrix
     data: WallData
     side: np.ndarray
+    n_real: int  # the real particles' count (the width of ``rule``)
+    S: sp.csr_matrix | None = None  # a rule over several particles (a shape's ghosts)
+
+    @functools.cached_property
+    def rule(self) -> sp.csr_matrix:
+        """S with u_ghost = S u + offsets: scale at (g, source[g]), unless given."""
+        if self.S is not None:
+            return self.S
+        S = sp.csr_matrix((self.scale, (np.arange(len(self.x)), self.source)),
+                          shape=(len(self.x), self.n_real))
+        S.eliminate_zeros()
+        return S
 
     def offsets(self, t: float = 0.0) -> np.ndarray:
         return self.G @ self.data.values(t)
@@ -111,7 +127,7 @@ class Ghosts:
         return self.offsets(0.0)
 
     def values(self, u: np.ndarray, t: float = 0.0) -> np.ndarray:
-        return self.scale * u[self.source] + self.offsets(t)
+        return self.rule @ u + self.offsets(t)
 
     def __len__(self) -> int:
         return len(self.x)
@@ -191,7 +207,79 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
             g.resize((g.shape[0], n_data))
             G = sp.vstack([G, g], format="csr")
     return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], G=G[n_real:],
-                  data=_wall_data(problem, points, inside, parts), side=part_of[n_real:])
+                  data=_wall_data(problem, points, inside, parts), side=part_of[n_real:],
+                  n_real=n_real)
+
+
+MLS_KERNEL = "wendland_c2"  # the weight of the image points' fit; its support is the reach
+
+
+@dataclass(frozen=True)
+class WallRule:
+    """Points x beyond a shape's wall, their nearest wall points, and the rule of the
+    generalised mirror: u(x) = factor u_I + coefficient g(wall, t), u_I = fit u the MLS fit
+    of the real particles at the image 2 wall - x (rows of ``fit``)."""
+
+    x: np.ndarray
+    wall: np.ndarray
+    fit: sp.csr_matrix
+    factor: np.ndarray
+    coefficient: np.ndarray
+    part: np.ndarray  # index into Problem.parts()
+    source: np.ndarray  # the real particle nearest the image (its material)
+
+    def data(self, problem: Problem) -> WallData:
+        return WallData(points=self.wall, inside=self.wall, part=self.part,
+                        conditions=tuple(c for _n, _s, c in problem.parts()))
+
+
+def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: float,
+              conductivity: np.ndarray) -> WallRule:
+    """The generalised mirror (``WallRule``) of the points x outside ``problem.shape``."""
+    from scipy.spatial import cKDTree
+
+    from .kernels import KERNELS
+    from .mls import mls_weights
+
+    wall, _normal, part = problem.shape.project(x)
+    d = np.sqrt(((x - wall) ** 2).sum(axis=1))
+    image = 2 * wall - x
+    kernel = KERNELS[MLS_KERNEL]
+    fit = mls_weights(image, particles.x, kernel, reach / kernel.support, key="nx")
+    source = cKDTree(particles.x).query(image)[1]
+    factor, coefficient, part_of = np.empty(len(x)), np.empty(len(x)), np.empty(len(x), np.int64)
+    starts = _part_starts(problem)
+    for index, side in enumerate(problem.sides):
+        mine = np.flatnonzero(part == index)
+        condition = problem.boundary[side]
+        patch = condition.select(wall[mine])
+        for p, piece in enumerate(condition.patches):
+            at = mine[patch == p]
+            factor[at], coefficient[at] = piece.rule(d[at], conductivity[source[at]])
+        part_of[mine] = starts[side] + patch
+    return WallRule(x, wall, fit, factor, coefficient, part_of, source)
+
+
+def shape_mirror_ghosts(problem: Problem, particles: Particles, reach: float,
+                        conductivity: np.ndarray) -> Ghosts:
+    """Ghosts of a shape's curved or slanted walls (generalised mirror): the lattice points
+    outside the shape within ``reach`` of its wall; ghost g at distance d beyond its
+    nearest wall point p_w has the image x_I = 2 p_w - x_g, where the linear MLS fit of
+    the real particles gives u_I = sum_j phi_j u_j (``sph.mls``, first-order exact), and
+    takes u_g = factor u_I + coefficient g(p_w, t) by the condition's ``rule`` at d."""
+    dx = particles.dx
+    problem.shape.prepare(dx / 4)
+    layers = auto_layers(reach, dx)
+    lo = np.array([a for a, _ in problem.domain])
+    candidates = lattice_points(lo, dx, [(-layers, n + layers) for n in particles.shape])
+    distance = problem.shape.sdf(candidates)
+    rule = wall_rule(problem, particles, candidates[(distance > 0) & (distance < reach)], reach,
+                     conductivity)
+    S = (sp.diags(rule.factor) @ rule.fit).tocsr()
+    S.eliminate_zeros()
+    return Ghosts(x=rule.x, source=rule.source, scale=np.zeros(len(rule.x)),
+                  G=sp.diags(rule.coefficient).tocsr(), data=rule.data(problem), side=rule.part,
+                  n_real=len(particles.x), S=S)
 
 
 def phantom_values(problem: Problem) -> None:
@@ -229,7 +317,18 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
     nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
     source = np.ravel_multi_index(tuple(nearest.T), shape)
     return Ghosts(x=x, source=source, scale=np.zeros(len(x)), G=G,
-                  data=_wall_data(problem, points, points, parts), side=part_of)
+                  data=_wall_data(problem, points, points, parts), side=part_of,
+                  n_real=len(particles.x))
+
+
+def shape_lattice_counts(problem: Problem, dx: float, reach: float) -> tuple[int, int]:
+    """The particles (lattice points inside) and the mirror ghosts (lattice points outside
+    within ``reach`` of the wall) of a shape, counted on its lattice."""
+    layers = auto_layers(reach, dx)
+    counts = problem.lattice(round(problem.lengths[0] / dx))[1]
+    lo = np.array([a for a, _ in problem.domain])
+    distance = problem.shape.sdf(lattice_points(lo, dx, [(-layers, n + layers) for n in counts]))
+    return int((distance < 0).sum()), int(((distance > 0) & (distance < reach)).sum())
 
 
 def auto_layers(support_radius: float, dx: float) -> int:
@@ -255,11 +354,14 @@ def _phantom_count(counts, layers: int, reach: float, dx: float) -> int:
 @GHOSTS.register("mirror", count=_mirror_count)
 def mirror(problem: Problem, particles: Particles, layers: int, reach: float,
            conductivity: np.ndarray) -> Ghosts:
-    """Images across each side with the condition's rule; corners by repeated reflection."""
+    """Images across each side with the condition's rule; corners by repeated reflection
+    (a box), or the generalised mirror through the nearest wall point (a shape)."""
+    if problem.shape is not None:
+        return shape_mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
     return mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
 
 
-@GHOSTS.register("phantom", count=_phantom_count, needs_fixed_value=True)
+@GHOSTS.register("phantom", count=_phantom_count, needs_fixed_value=True, box_only=True)
 def phantom(problem: Problem, particles: Particles, layers: int, reach: float,
             conductivity: np.ndarray) -> Ghosts:
     """The paper's fixed lattice layers beyond each side, holding the wall value."""

@@ -8,7 +8,7 @@ Grammar (Python syntax, this subset only)::
 
     expr  := number | x | y | z | t | pi | e
            | expr (+ | - | * | / | **) expr | (+ | -) expr | ( expr )
-           | f(expr)            f in sin cos tan exp log sqrt abs tanh sinh cosh
+           | f(expr)            f in sin cos tan exp log sqrt abs tanh sinh cosh j0 j1
            | min(expr, expr, ...) | max(expr, expr, ...)      (elementwise)
            | where(cond, expr, expr)
     cond  := expr op expr [op expr ...]   op in < <= > >= == !=  (chains allowed)
@@ -44,6 +44,18 @@ FUNCTIONS = {
     name: getattr(np, name)
     for name in ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "sinh", "cosh")
 }
+
+
+def _bessel(order: int):
+    """J_order of the first kind, from scipy on first use (the problem layer loads no scipy)."""
+    def bessel(values):
+        import scipy.special
+
+        return (scipy.special.j0 if order == 0 else scipy.special.j1)(values)
+    return bessel
+
+
+FUNCTIONS |= {"j0": _bessel(0), "j1": _bessel(1)}
 REDUCTIONS = {"min": np.minimum, "max": np.maximum}
 BINARY = {
     ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,

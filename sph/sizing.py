@@ -2,7 +2,7 @@
 
 On the cell-centred lattice everything but the time loop has a closed form:
 
-* particles: prod_a n_a with n_a = L_a / dx;
+* particles: prod_a n_a with n_a = L_a / dx (a shape: its lattice points inside, counted);
 * ghosts: mirror images of the particles within the reach of each side, m_a =
   min(n_a, ceil(reach / dx - 1/2)) rows (or ``ghost_layers``), by repeated reflection
   prod_a (n_a + 2 m_a) - prod_a n_a; phantoms likewise with m_a = the layer count;
@@ -29,7 +29,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .boundaries import GHOSTS, auto_layers
+from .boundaries import GHOSTS, auto_layers, shape_lattice_counts
 from .kernels import KERNELS
 from .lattice import lattice_points
 from .method import RunSpec, parse_spec, time_step
@@ -141,8 +141,11 @@ def estimate(spec) -> Estimate:
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
     layers = method.ghost_layers or auto_layers(reach, dx)
-    n = math.prod(counts)
-    n_ghosts = GHOSTS[method.ghosts].count(counts, layers, reach, dx)
+    if problem.shape is None:
+        n = math.prod(counts)
+        n_ghosts = GHOSTS[method.ghosts].count(counts, layers, reach, dx)
+    else:  # counted on the shape's lattice (its sdf at every point of the bounding lattice)
+        n, n_ghosts = shape_lattice_counts(problem, dx, min(reach, layers * dx))
     stencil = _stencil(problem.dim, reach / dx)
     n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]

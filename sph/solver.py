@@ -19,9 +19,10 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
+import scipy.sparse as sp
 
 from .assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
-from .boundaries import Ghosts, make_ghosts
+from .boundaries import Ghosts, make_ghosts, wall_rule
 from .errors import SpecError
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
@@ -114,13 +115,11 @@ def _data_bound(problem, t_end: float, key: str) -> float:
     """max |datum| over the parts whose datum is ``key`` (value and T_inf, or flux), sampled
     on each side and, for data that depend on t, at WALL_TIMES times up to t_end; a datum
     not finite there is refused before any step."""
-    from .spec import wall_samples
-
     bound = 0.0
     for _name, side, condition in problem.parts():
         if condition.datum is None or (condition.datum_key == "flux") != (key == "flux"):
             continue
-        points = wall_samples(problem.domain, side)
+        points = problem.wall_points(side)
         patches = problem.boundary[side].patches
         mine = problem.boundary[side].select(points) == next(
             i for i, p in enumerate(patches) if p is condition)
@@ -320,7 +319,7 @@ def run(spec, progress: bool | None = None) -> Result:
     times = snap_steps * dt_used
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
     return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=times,
-                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots, times, ghosts),
+                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots, times),
                   heat_flow=flows)
 
 
@@ -328,18 +327,39 @@ STEADY_TOL = 1e-10  # relative residual |A u + b| / (|A| |u| + |b|) (max norms) 
 
 
 def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
-    """The probes' names and their affine map (P, c) over the particles."""
-    names, points = spec.problem.probe_points()
+    """The probes' names and their affine map u(probes) = P u + Q offsets(t) (``offsets``
+    the ghosts' offsets, then the wall data of the probes on a shape's wall)."""
+    problem = spec.problem
+    names, points = problem.probe_points()
     h = spec.method.h_factor * particles.dx
-    return names, probe_map(names, points, particles.x, ghosts, KERNELS[spec.method.kernel], h)
+    kernel = KERNELS[spec.method.kernel]
+    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h)
+    if problem.shape is None or not names:
+        return names, P, Q, ghosts.offsets
+    wall, normal, _part = problem.shape.project(points)
+    on_wall = np.flatnonzero(np.abs(problem.shape.sdf(points)) <= 1e-9 * problem.shape.scale)
+    P, Q, rule = P.tolil(), sp.hstack([Q, sp.csr_matrix((len(names), len(on_wall)))]).tolil(), None
+    if len(on_wall):
+        # the surface value of the discrete two-point balance: the mean of a ghost half a
+        # spacing beyond the wall and its image inside, (u_g + u_I) / 2
+        k = problem.material(particles.x)[0]
+        rule = wall_rule(problem, particles, wall[on_wall] + particles.dx / 2 * normal[on_wall],
+                         kernel.support * h, k)
+        P[on_wall] = sp.diags(0.5 * (1 + rule.factor)) @ rule.fit
+        Q[on_wall] = sp.hstack([sp.csr_matrix((len(on_wall), len(ghosts))),
+                                sp.diags(0.5 * rule.coefficient)])
+    data = rule.data(problem) if rule is not None else None
+    offsets = (lambda t: np.concatenate([ghosts.offsets(t), data.values(t)])) if data is not None \
+        else ghosts.offsets
+    return names, P.tocsr(), Q.tocsr(), offsets
 
 
-def _probe_values(probe, snapshots: np.ndarray, times: np.ndarray, ghosts: Ghosts) -> dict:
-    names, (P, Q) = probe
+def _probe_values(probe, snapshots: np.ndarray, times: np.ndarray) -> dict:
+    names, P, Q, offsets = probe
     if not names:
         return {}
     at = [0.0 if t == math.inf else t for t in times]
-    values = np.column_stack([P @ u + Q @ ghosts.offsets(t) for u, t in zip(snapshots, at)])
+    values = np.column_stack([P @ u + Q @ offsets(t) for u, t in zip(snapshots, at)])
     return {name: values[k] for k, name in enumerate(names)}
 
 
@@ -396,4 +416,4 @@ def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, b
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
     return Result(x=particles.x, u=u.copy(), volume=particles.volume, times=times,
                   snapshots=snapshots, status=status, meta=meta,
-                  probes=_probe_values(probe, snapshots, times, ghosts), heat_flow=flows)
+                  probes=_probe_values(probe, snapshots, times), heat_flow=flows)

@@ -18,6 +18,7 @@ import numpy as np
 from .conditions import Condition, parse_condition
 from .errors import SpecError
 from .expressions import Expression, parse_expression
+from .geometry import Box, Shape, parse_shape
 from .lattice import lattice_shape
 from .validate import integer, mapping, number, unknown_key
 
@@ -70,6 +71,12 @@ class Problem:
     description: str = ""
     probes: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
     source: Expression | None = None  # s in rho C u_t = div(k grad u) + s
+    shape: Shape | None = None  # a domain other than a box (``domain`` is then its bounds)
+
+    @property
+    def sides(self) -> tuple[str, ...]:
+        """The names of the boundary's sides: a box's x-, x+, ...; a shape's parts."""
+        return sides_of(self.dim) if self.shape is None else self.shape.parts
 
     @property
     def steady(self) -> bool:
@@ -80,7 +87,7 @@ class Problem:
         """The boundary's parts, (name, side, condition) in side order: a side of one
         condition is one part named after the side, a list of patches one part per patch."""
         return tuple((side if p is c else p.name, side, p)
-                     for side in sides_of(self.dim) for c in [self.boundary[side]] for p in c.patches)
+                     for side in self.sides for c in [self.boundary[side]] for p in c.patches)
 
     @property
     def unsteady_data(self) -> bool:
@@ -110,8 +117,16 @@ class Problem:
         return np.array([hi - lo for lo, hi in self.domain])
 
     def lattice(self, nx: int) -> tuple[float, tuple[int, ...]]:
-        """dx and the particle count per axis of the lattice with ``nx`` along axis 0."""
+        """dx and the particle count per axis of the lattice with ``nx`` along axis 0 (of
+        the bounding box of a shape, whose lattice covers the box and is then clipped)."""
+        if self.shape is not None:
+            dx = float(self.lengths[0] / nx)
+            return dx, tuple(int(math.ceil(L / dx - 1e-9)) for L in self.lengths)
         return lattice_shape(self.lengths, nx)
+
+    def wall_points(self, side: str) -> np.ndarray:
+        """Points on ``side`` (``side_points``)."""
+        return side_points(self.domain, self.shape, side)
 
     def material(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """k, rho, C at ``points`` (n, dim); each must come out finite and positive."""
@@ -142,7 +157,17 @@ class Problem:
 
 # -- problem ----------------------------------------------------------------------------
 
-def _domain(value, dim: int) -> tuple[tuple[float, float], ...]:
+def _domain(value, dim: int) -> tuple[tuple[tuple[float, float], ...], Shape | None]:
+    """The bounding box and, for a domain other than a box, its shape (``sph.geometry``)."""
+    if isinstance(value, Mapping):
+        shape = parse_shape("domain", value, dim)
+        if isinstance(shape, Box):
+            return shape.bounds, None
+        return shape.bounds, shape
+    return _box_domain(value, dim), None
+
+
+def _box_domain(value, dim: int) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
         raise SpecError("domain", f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), "
                                   f"got {value!r}")
@@ -170,9 +195,18 @@ def wall_samples(domain, side: str) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
 
 
-def _boundary(value, dim: int, domain) -> dict[str, Condition]:
+def side_points(domain, shape: Shape | None, side: str) -> np.ndarray:
+    """Points on ``side``: a grid on a box's face, or a shape's boundary samples on that part
+    (WALL_SAMPLES along the largest extent of its bounding box)."""
+    if shape is None:
+        return wall_samples(domain, side)
+    points, _normals, part = shape.sample(shape.scale / WALL_SAMPLES)
+    return points[part == shape.parts.index(side)]
+
+
+def _boundary(value, dim: int, domain, shape: Shape | None) -> dict[str, Condition]:
     value = mapping("boundary", value)
-    sides = sides_of(dim)
+    sides = sides_of(dim) if shape is None else shape.parts
     for side in value:
         if side != "default" and side not in sides:
             raise SpecError(f"boundary.{side}", f"unknown side for dim = {dim}; "
@@ -185,7 +219,9 @@ def _boundary(value, dim: int, domain) -> dict[str, Condition]:
             resolved[side] = parse_condition("boundary.default", value["default"], dim, side)
         else:
             raise SpecError("boundary", f"no condition for side {side!r} and no 'default'")
-        resolved[side].select(wall_samples(domain, side))  # a list of patches covers its side
+        resolved[side].select(side_points(domain, shape, side))  # a list of patches covers its side
+        if shape is not None and resolved[side].periodic:
+            raise SpecError(f"boundary.{side}", "only the sides of a box can be periodic")
     names = [p.name for c in resolved.values() for p in c.patches if p.name is not None]
     if set(names) & set(SIDES):
         raise SpecError("boundary", f"the patch name {sorted(set(names) & set(SIDES))[0]!r} is "
@@ -194,7 +230,7 @@ def _boundary(value, dim: int, domain) -> dict[str, Condition]:
         twice = next(n for n in names if names.count(n) > 1)
         raise SpecError("boundary", f"the patch name {twice!r} is given twice; the heat flows "
                                     "are reported by name")
-    for lo, hi in zip(sides[::2], sides[1::2]):
+    for lo, hi in zip(sides[::2], sides[1::2]) if shape is None else ():
         if resolved[lo].periodic != resolved[hi].periodic:
             one, other = (lo, hi) if resolved[lo].periodic else (hi, lo)
             raise SpecError(f"boundary.{other}", f"{one} is periodic, so {other} must be "
@@ -202,8 +238,8 @@ def _boundary(value, dim: int, domain) -> dict[str, Condition]:
     return resolved
 
 
-def _probes(value, domain) -> dict[str, tuple[float, ...]]:
-    """name -> a point of the closed box (a point on a wall is allowed)."""
+def _probes(value, domain, shape: Shape | None = None) -> dict[str, tuple[float, ...]]:
+    """name -> a point of the closed domain (a point on a wall is allowed)."""
     value = mapping("probes", value)
     out = {}
     for name, point in value.items():
@@ -215,6 +251,8 @@ def _probes(value, domain) -> dict[str, tuple[float, ...]]:
             slack = 1e-12 * (hi - lo)
             if not lo - slack <= v <= hi + slack:
                 raise SpecError(key, f"{axis} = {v:g} is outside the domain [{lo:g}, {hi:g}]")
+        if shape is not None and shape.sdf(np.array([point]))[0] > 1e-9 * shape.scale:
+            raise SpecError(key, f"{list(point)} is outside the domain")
         out[str(name)] = point
     return out
 
@@ -329,7 +367,7 @@ def problem_from(spec: Mapping) -> Problem:
     for key in ("domain", "initial", "boundary"):
         if key not in spec:
             raise SpecError(key, "missing")
-    domain = _domain(spec["domain"], dim)
+    domain, shape = _domain(spec["domain"], dim)
     material, lam = _material(spec, dim)
     t_end, output_times = _times(spec)
     description = spec.get("description", "")
@@ -337,10 +375,10 @@ def problem_from(spec: Mapping) -> Problem:
         raise SpecError("description", f"must be a string, got {description!r}")
     source = parse_expression(spec["source"], "source", dim, time=True) if "source" in spec else None
     problem = Problem(dim=dim, domain=domain, initial=parse_expression(spec["initial"], "initial", dim),
-                      probes=_probes(spec.get("probes", {}), domain), source=source,
-                      boundary=_boundary(spec["boundary"], dim, domain), t_end=t_end,
+                      probes=_probes(spec.get("probes", {}), domain, shape), source=source,
+                      boundary=_boundary(spec["boundary"], dim, domain, shape), t_end=t_end,
                       output_times=output_times, diffusivity=lam, description=description,
-                      **material)
+                      shape=shape, **material)
     if problem.steady and problem.unsteady_data:
         raise SpecError("t_end", "steady: the wall data and the source must not depend on t "
                                  "(a steady state needs constant data); give a t_end")

@@ -1,0 +1,143 @@
+"""Domains beyond boxes (sph.geometry) and the SPH solver on them: the shapes' distances,
+nearest wall points and measures; clipped lattices; the generalised mirror ghosts against
+closed forms on a disk and an annulus; heat balances on composites; bad input."""
+
+import numpy as np
+import pytest
+from scipy.special import j0, jn_zeros
+
+import sph
+from sph.geometry import parse_shape
+from sph.method import parse_spec
+from sph.particles import make_particles
+from sph.sizing import estimate
+
+J01 = float(jn_zeros(0, 1)[0])
+L_SHAPE = {"union": [[[0, 2], [0, 1]], [[0, 1], [0, 2]]]}
+SHAPES = [
+    (2, {"disk": {"center": [0.5, -1], "radius": 2}}, np.pi * 4),
+    (2, {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}}, np.pi * 0.75),
+    (2, {"polygon": {"vertices": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}}, 3.0),
+    (2, {"polygon": {"vertices": [[0, 0], [0, 3], [3, 3], [3, 0]], "holes": [[[1, 1], [2, 1], [2, 2], [1, 2]]]}}, 8.0),
+    (2, L_SHAPE, 3.0),
+    (2, {"difference": [[[0, 2], [0, 2]], {"disk": {"center": [1, 1], "radius": 0.5}}]}, 4 - np.pi / 4),
+    (3, {"sphere": {"center": [0, 0, 0], "radius": 1}}, 4 / 3 * np.pi),
+    (3, {"cylinder": {"center": [0, 0, 0], "radius": 0.5, "length": 2, "axis": "y"}}, np.pi / 2),
+    (3, {"union": [[[0, 1], [0, 1], [0, 1]], [[1, 2], [0, 1], [0, 0.5]]]}, 1.5),
+]
+
+
+@pytest.mark.parametrize("dim, spec, measure", SHAPES)
+def test_shapes_project_onto_their_walls_and_know_their_measure(dim, spec, measure):
+    shape = parse_shape("domain", spec, dim)
+    rng = np.random.default_rng(1)
+    lo, hi = np.array(shape.bounds).T
+    x = rng.uniform(lo - 0.3, hi + 0.3, size=(2000, dim))
+    shape.prepare(shape.scale / 200)
+    point, normal, part = shape.project(x)
+    assert np.abs(shape.sdf(point)).max() < 1e-9 * shape.scale  # on the wall
+    assert np.allclose(np.linalg.norm(normal, axis=1), 1)
+    distance = np.linalg.norm(x - point, axis=1)
+    # the nearest wall point: no boundary sample is nearer (to the sampling error)
+    samples = shape.sample(shape.scale / 400)[0]
+    nearest = np.min(np.linalg.norm(x[:200, None] - samples[None], axis=2), axis=1)
+    assert np.all(distance[:200] <= nearest + shape.scale / 400)
+    # |sdf| is that distance for the primitives (and outside a union)
+    inside = shape.contains(x)
+    assert np.allclose(np.abs(shape.sdf(x))[~inside], distance[~inside], atol=1e-9)
+    assert set(np.unique(part)) <= set(range(len(shape.parts)))
+    relative = 2e-3 if dim == 3 and "union" not in spec else 1e-6  # quadrature / polygons
+    assert shape.measure == pytest.approx(measure, rel=relative)
+
+
+DISK = {"dim": 2, "domain": {"disk": {"center": [0, 0], "radius": 1}}, "diffusivity": 1.0,
+        "initial": 0, "t_end": "steady", "source": 4, "operator": "corrected",
+        "boundary": {"wall": {"type": "dirichlet", "value": 0}}}
+
+
+def test_clipped_lattice_volumes_sum_to_the_measure_and_stay_inside():
+    for jitter in (0.0, 0.3):
+        problem = parse_spec({**DISK, "nx": 24}).problem
+        particles = make_particles(problem, 24, jitter, seed=2)
+        assert particles.volume.sum() == pytest.approx(np.pi, rel=1e-12)
+        assert np.all(problem.shape.contains(particles.x))
+
+
+def test_estimate_counts_the_particles_and_ghosts_that_are_built():
+    for spec in (DISK, {**DISK, "domain": L_SHAPE, "boundary": {"default": {"type": "dirichlet", "value": 0}}}):
+        size = estimate({**spec, "nx": 30})
+        result = sph.run({**spec, "nx": 30})
+        assert (size.n_particles, size.n_ghosts) == (len(result.x), result.meta["n_ghosts"])
+
+
+def test_steady_disk_converges_at_order_two_and_the_wall_takes_all_the_heat():
+    """u = 1 - r^2 with s = 4 on the unit disk, u = 0 on the wall."""
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run({**DISK, "nx": nx})
+        errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
+        assert result.heat_flow["wall"][0] == pytest.approx(4 * np.pi, rel=1e-12)
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 1.8), (errors, orders)  # measured 1.96, 2.06 (9.5e-3 ... 5.9e-4)
+
+
+def test_disk_mode_decays_as_the_bessel_mode():
+    spec = {**DISK, "initial": f"j0({J01!r}*sqrt(x**2 + y**2))", "t_end": 0.05, "source": 0}
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run({**spec, "nx": nx})
+        exact = j0(J01 * np.linalg.norm(result.x, axis=1)) * np.exp(-J01 ** 2 * 0.05)
+        errors.append(np.abs(result.u - exact).max())
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 1.5), (errors, orders)  # measured 1.71, 1.87 (1.8e-3 ... 1.5e-4)
+
+
+def test_annulus_steady_state_is_logarithmic():
+    spec = {"dim": 2, "domain": {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}},
+            "conductivity": 1.0, "initial": 0, "t_end": "steady", "operator": "corrected",
+            "boundary": {"inner": {"type": "dirichlet", "value": 1},
+                         "outer": {"type": "dirichlet", "value": 0}}}
+    errors, flows = [], []
+    for nx in (20, 40, 80):
+        result = sph.run({**spec, "nx": nx})
+        exact = np.log(np.linalg.norm(result.x, axis=1)) / np.log(0.5)
+        errors.append(np.abs(result.u - exact).max())
+        flows.append(result.heat_flow["outer"][0])
+        assert result.heat_flow["inner"][0] == pytest.approx(-flows[-1], rel=1e-12)
+    assert errors[-1] < 1e-3 and errors[-1] < errors[0] / 8  # measured 8.0e-3, 3.4e-3, 8.7e-4
+    # the flow 2 pi / ln 2 = 9.0647 from the discrete operator: within 0.5 % (measured
+    # 9.090, 9.020, 9.092: the lattice cuts the curved walls irregularly)
+    assert np.allclose(flows, 2 * np.pi / np.log(2), rtol=5e-3)
+
+
+def test_composites_with_patches_and_robin_walls_balance_their_heat():
+    spec = {"dim": 2, "domain": {"difference": [L_SHAPE, {"disk": {"center": [0.5, 0.5], "radius": 0.2}}]},
+            "conductivity": 3.0, "initial": 1, "t_end": 0.02, "nx": 40, "operator": "gradient",
+            "boundary": {"default": {"type": "neumann", "flux": 0},
+                         "wall": {"type": "dirichlet", "value": "10*t"},
+                         "x-": [{"type": "robin", "h": 4, "T_inf": 0, "where": "y < 1", "name": "cooled"},
+                                {"type": "neumann", "flux": 1}]},
+            "output_times": [0.01], "probes": {"hole": [0.5, 0.3]}}
+    result = sph.run(spec)
+    assert result.status == "ok"
+    assert set(result.heat_flow) == {"x+", "y-", "y+", "wall", "cooled", "x-[1]"}
+    assert result.meta["heat_imbalance"] < 1e-12  # a conservative operator: round-off
+    assert np.allclose(result.probes["hole"], 10 * result.times, atol=1e-12)  # the hole's wall value
+
+
+@pytest.mark.parametrize("change, key", [
+    ({"domain": {"disc": {"center": [0, 0], "radius": 1}}}, "domain.disc"),
+    ({"domain": {"sphere": {"center": [0, 0, 0], "radius": 1}}}, "domain.sphere"),
+    ({"domain": {"annulus": {"center": [0, 0], "inner": 1, "outer": 0.5}}}, "domain.annulus.outer"),
+    ({"domain": {"polygon": {"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}}}, "domain.polygon.vertices"),
+    ({"domain": {"disk": {"center": [0, 0]}}}, "domain.disk.radius"),
+    ({"domain": {"difference": [[[0, 1], [0, 1]]]}}, "domain.difference"),
+    ({"boundary": {"x-": {"type": "dirichlet", "value": 0}}}, "boundary.x-"),
+    ({"boundary": {"wall": {"type": "periodic"}}}, "boundary.wall"),
+    ({"ghosts": "phantom"}, "ghosts"),
+    ({"probes": {"A": [0.9, 0.9]}}, "probes.A"),
+])
+def test_bad_domains_are_refused_naming_the_key(change, key):
+    with pytest.raises(sph.SpecError) as error:
+        parse_spec({**DISK, **change})
+    assert error.value.key == key, str(error.value)
