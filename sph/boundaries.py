@@ -46,15 +46,19 @@ class GhostTreatment(Entry):
     name: str
     description: str
     build: Callable[..., "Ghosts"] = field(repr=False)
-    count: Callable[..., int] = field(repr=False)  # ghosts on a lattice: (counts, layers, reach, dx)
+    count: Callable[..., int] = field(repr=False)  # ghosts on a lattice: (problem, counts, layers, reach, dx)
     needs_fixed_value: bool = False  # every side must hold a value (phantom particles)
     box_only: bool = False  # continues a box's lattice: no shapes
+    periodic_sides: bool = True  # can wrap a periodic axis round
 
     def check(self, problem: Problem) -> None:
         """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
         if self.box_only and problem.shape is not None:
             raise SpecError("ghosts", f"{self.name} ghosts continue the lattice beyond the faces "
                                       "of a box; use ghosts: mirror for this domain")
+        if not self.periodic_sides and any(c.periodic for c in problem.boundary.values()):
+            raise SpecError("ghosts", f"{self.name} ghosts stand on walls; a periodic side has "
+                                      "none: use ghosts: mirror")
         if self.needs_fixed_value:
             phantom_values(problem)
 
@@ -234,14 +238,15 @@ class WallRule:
 
 
 def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: float,
-              conductivity: np.ndarray) -> WallRule:
-    """The generalised mirror (``WallRule``) of the points x outside ``problem.shape``."""
+              conductivity: np.ndarray, shape=None) -> WallRule:
+    """The generalised mirror (``WallRule``) of the points x outside ``shape`` (default
+    ``problem.shape``)."""
     from scipy.spatial import cKDTree
 
     from .kernels import KERNELS
     from .mls import mls_weights
 
-    wall, _normal, part = problem.shape.project(x)
+    wall, _normal, part = (shape or problem.shape).project(x)
     d = np.sqrt(((x - wall) ** 2).sum(axis=1))
     image = 2 * wall - x
     kernel = KERNELS[MLS_KERNEL]
@@ -336,10 +341,12 @@ def auto_layers(support_radius: float, dx: float) -> int:
     return int(np.ceil(support_radius / dx - 1e-12))
 
 
-def _mirror_count(counts, layers: int, reach: float, dx: float) -> int:
+def _mirror_count(problem: Problem, counts, layers: int, reach: float, dx: float) -> int:
     """Images of the particles within reach of each side, by repeated reflection (which
-    needs the support narrower than the domain)."""
+    needs the support narrower than the domain); a shape's, counted on its lattice."""
     reach = min(layers * dx, reach)
+    if problem.shape is not None:
+        return shape_lattice_counts(problem, dx, reach)[1]
     if reach > min(counts) * dx:
         raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
                                     f"({min(counts) * dx:g}); refine nx or lower h_factor")
@@ -347,7 +354,7 @@ def _mirror_count(counts, layers: int, reach: float, dx: float) -> int:
     return math.prod(c + 2 * min(rows, c) for c in counts) - math.prod(counts)
 
 
-def _phantom_count(counts, layers: int, reach: float, dx: float) -> int:
+def _phantom_count(problem: Problem, counts, layers: int, reach: float, dx: float) -> int:
     return math.prod(c + 2 * layers for c in counts) - math.prod(counts)
 
 
@@ -366,6 +373,41 @@ def phantom(problem: Problem, particles: Particles, layers: int, reach: float,
             conductivity: np.ndarray) -> Ghosts:
     """The paper's fixed lattice layers beyond each side, holding the wall value."""
     return phantom_ghosts(problem, particles, layers)
+
+
+def wall_points(problem: Problem, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points on the wall about dx apart (a box's faces or a shape's parts, each point
+    once), and the outward normals there."""
+    from .geometry import Box
+
+    shape = problem.shape or Box(problem.domain)
+    points, normals, _part = shape.sample(dx)
+    _, first = np.unique(np.round(points / dx, 6), axis=0, return_index=True)
+    first = np.sort(first)
+    return points[first], normals[first]
+
+
+def _wall_count(problem: Problem, counts, layers: int, reach: float, dx: float) -> int:
+    return len(wall_points(problem, dx)[0])
+
+
+@GHOSTS.register("wall", count=_wall_count, periodic_sides=False)
+def wall(problem: Problem, particles: Particles, layers: int, reach: float,
+         conductivity: np.ndarray) -> Ghosts:
+    """One layer of particles on the wall, about dx apart, holding the wall value that the
+    condition implies: the mean (u_g + u_I) / 2 of a ghost half a spacing beyond the wall
+    and its image (the wall value itself on a dirichlet wall)."""
+    from .geometry import Box
+
+    shape = problem.shape or Box(problem.domain)
+    shape.prepare(particles.dx / 4)
+    x, normal = wall_points(problem, particles.dx)
+    rule = wall_rule(problem, particles, x + particles.dx / 2 * normal, reach, conductivity, shape)
+    S = (sp.diags(0.5 * (1 + rule.factor)) @ rule.fit).tocsr()
+    S.eliminate_zeros()
+    return Ghosts(x=x, source=rule.source, scale=np.zeros(len(x)),
+                  G=sp.diags(0.5 * rule.coefficient).tocsr(), data=rule.data(problem),
+                  side=rule.part, n_real=len(particles.x), S=S)
 
 
 def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radius: float,

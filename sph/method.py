@@ -21,6 +21,7 @@ from .spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, problem_from
 from .validate import choice, integer, mapping, number, plain, unknown_key
 
 STEADY_SOLVERS = ("auto", "direct", "amg")
+PARTICLES = ("lattice", "relaxed")
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,7 @@ class Method:
     seed: int
     max_steps: int  # a run needing more steps is refused before any work
     steady_solver: str = "auto"  # t_end: steady: direct (SuperLU), amg (pyamg), auto by size
+    particles: str = "lattice"  # lattice (clipped to a shape) or relaxed (body-fitted)
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,7 @@ def _method(values: Mapping) -> Method:
         dt_safety=number("dt_safety", values["dt_safety"], positive=True),
         steps=steps,
         jitter=number("jitter", values["jitter"], nonnegative=True),
+        particles=choice("particles", values["particles"], PARTICLES),
         seed=integer("seed", values["seed"], minimum=0),
         max_steps=integer("max_steps", values["max_steps"], minimum=1),
         steady_solver=choice("steady_solver", values["steady_solver"], STEADY_SOLVERS),

@@ -141,11 +141,8 @@ def estimate(spec) -> Estimate:
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
     layers = method.ghost_layers or auto_layers(reach, dx)
-    if problem.shape is None:
-        n = math.prod(counts)
-        n_ghosts = GHOSTS[method.ghosts].count(counts, layers, reach, dx)
-    else:  # counted on the shape's lattice (its sdf at every point of the bounding lattice)
-        n, n_ghosts = shape_lattice_counts(problem, dx, min(reach, layers * dx))
+    n = math.prod(counts) if problem.shape is None else shape_lattice_counts(problem, dx, reach)[0]
+    n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
     stencil = _stencil(problem.dim, reach / dx)
     n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]

@@ -63,7 +63,7 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     map, ``system.flow``); also the neighbour-pair count."""
     problem, method = spec.problem, spec.method
     kernel = KERNELS[method.kernel]
-    particles = make_particles(problem, method.nx, method.jitter, method.seed)
+    particles = make_particles(problem, method.nx, method.jitter, method.seed, method.particles)
     h = method.h_factor * particles.dx
     radius = kernel.support * h
     k, rho, C = problem.material(particles.x)

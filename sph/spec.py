@@ -41,6 +41,7 @@ METHOD_DEFAULTS: dict[str, Any] = {
     "dt": "auto",
     "dt_safety": 0.9,
     "steps": None,
+    "particles": "lattice",
     "jitter": 0.0,
     "seed": 0,
     "max_steps": 1_000_000,

@@ -141,3 +141,55 @@ def test_bad_domains_are_refused_naming_the_key(change, key):
     with pytest.raises(sph.SpecError) as error:
         parse_spec({**DISK, **change})
     assert error.value.key == key, str(error.value)
+
+
+def test_wall_particles_hold_the_wall_value_and_converge():
+    """ghosts: wall, one layer of particles on the wall. corrected is exact for the
+    quadratic 1 - r^2 on the disk once the wall particles hold its wall value; gradient
+    converges at order about 1 there (measured 0.91, 0.89) and keeps the heat balance."""
+    exact = sph.run({**DISK, "nx": 40, "ghosts": "wall"})
+    assert np.abs(exact.u - (1 - (exact.x ** 2).sum(axis=1))).max() < 1e-11  # measured 3e-14
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run({**DISK, "nx": nx, "ghosts": "wall", "operator": "gradient"})
+        errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
+        assert result.heat_flow["wall"][0] == pytest.approx(4 * np.pi, rel=1e-12)
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 0.8), (errors, orders)
+    assert estimate({**DISK, "nx": 40, "ghosts": "wall"}).n_ghosts == exact.meta["n_ghosts"]
+
+
+def test_wall_particles_on_a_box_converge_at_order_two_with_corrected():
+    spec = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1, "t_end": 0.05,
+            "initial": "sin(pi*x)*sin(pi*y)", "ghosts": "wall", "operator": "corrected",
+            "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run({**spec, "nx": nx})
+        exact = np.sin(np.pi * result.x[:, 0]) * np.sin(np.pi * result.x[:, 1]) * np.exp(-2 * np.pi ** 2 * 0.05)
+        errors.append(np.abs(result.u - exact).max())
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 1.9), (errors, orders)  # measured 2.004, 2.002
+    with pytest.raises(sph.SpecError) as error:
+        parse_spec({**spec, "boundary": {"default": {"type": "periodic"}}})
+    assert error.value.key == "ghosts"
+
+
+def test_relaxed_particles_are_uniform_wall_conforming_and_reproducible():
+    from scipy.spatial import cKDTree
+
+    problem = parse_spec({**DISK, "nx": 40, "particles": "relaxed"}).problem
+    lattice = make_particles(problem, 40)
+    relaxed = make_particles(problem, 40, distribution="relaxed")
+    assert np.array_equal(relaxed.x, make_particles(problem, 40, distribution="relaxed").x)
+    assert len(relaxed.x) == len(lattice.x) and np.all(problem.shape.contains(relaxed.x))
+    gap = -problem.shape.sdf(relaxed.x) / relaxed.dx
+    assert gap.min() > 0.3 > (-problem.shape.sdf(lattice.x)).min() / lattice.dx  # measured 0.34, 0.04
+    spacing = cKDTree(relaxed.x).query(relaxed.x, k=2)[0][:, 1] / relaxed.dx
+    assert spacing.min() > 0.75 and spacing.std() < 0.05  # measured 0.83, 0.030
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run({**DISK, "nx": nx, "particles": "relaxed"})
+        errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 1.7), (errors, orders)  # measured 2.00, 1.90
