@@ -50,6 +50,7 @@ class GhostTreatment(Entry):
     needs_fixed_value: bool = False  # every side must hold a value (phantom particles)
     box_only: bool = False  # continues a box's lattice: no shapes
     periodic_sides: bool = True  # can wrap a periodic axis round
+    covers_support: bool = True  # ghosts fill every wall particle's kernel support
 
     def check(self, problem: Problem) -> None:
         """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
@@ -391,7 +392,7 @@ def _wall_count(problem: Problem, counts, layers: int, reach: float, dx: float) 
     return len(wall_points(problem, dx)[0])
 
 
-@GHOSTS.register("wall", count=_wall_count, periodic_sides=False)
+@GHOSTS.register("wall", count=_wall_count, periodic_sides=False, covers_support=False)
 def wall(problem: Problem, particles: Particles, layers: int, reach: float,
          conductivity: np.ndarray) -> Ghosts:
     """One layer of particles on the wall, about dx apart, holding the wall value that the

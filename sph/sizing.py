@@ -7,7 +7,9 @@ On the cell-centred lattice everything but the time loop has a closed form:
   min(n_a, ceil(reach / dx - 1/2)) rows (or ``ghost_layers``), by repeated reflection
   prod_a (n_a + 2 m_a) - prod_a n_a; phantoms likewise with m_a = the layer count;
 * neighbour pairs: N times the lattice offsets v != 0 with |v| dx < support * h (exact on
-  the lattice when the ghosts cover the support; jitter changes it by a few per cent);
+  the lattice when the ghosts cover the support; for a treatment that does not,
+  ``covers_support`` False, an estimate, measured within -1 % and +13 % on coarse boxes;
+  jitter changes it by a few per cent);
 * the explicit step limit: the integrator's real-axis limit over the Gershgorin bound
   |A_ii| + sum_j |A_ij| of one interior row, computed by the registered operator on the
   stencil with the largest diffusivity of the material. Ghost rules have |scale| <= 1, so

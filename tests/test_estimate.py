@@ -22,8 +22,11 @@ def test_counts_equal_the_run_on_a_lattice(dim, kernel, ghosts):
     spec = sine_mode(dim, nx, t_end=1e-4, kernel=kernel, ghosts=ghosts, operator="gradient",
                      h_factor=max(1.2, 2.4 / KERNELS[kernel].support))
     guess, run = sph.estimate(spec), sph.run(spec)
-    assert (guess.n_particles, guess.n_ghosts, guess.n_pairs) == (
-        run.meta["n_particles"], run.meta["n_ghosts"], run.meta["n_pairs"])
+    assert (guess.n_particles, guess.n_ghosts) == (run.meta["n_particles"], run.meta["n_ghosts"])
+    if GHOSTS[ghosts].covers_support:
+        assert guess.n_pairs == run.meta["n_pairs"]
+    else:  # wall particles, not a lattice beyond: an estimate, measured -0.8 % to +13 %
+        assert abs(guess.n_pairs - run.meta["n_pairs"]) <= 0.2 * run.meta["n_pairs"]
 
 
 @pytest.mark.parametrize("operator", list(OPERATORS))

@@ -66,6 +66,9 @@ def test_ghosts_cover_the_support(ghosts):
     layers = 3
     assert len(g) == (10 + 2 * layers) ** 2 - 100 if ghosts == "phantom" else len(g) > 0
     d_out = np.maximum(0, np.maximum(-g.x, g.x - 1)).max(axis=1)
+    if not GHOSTS[ghosts].covers_support:  # particles on the wall itself
+        assert np.all(d_out == 0) and np.all(np.abs(g.x - 0.5).max(axis=1) == 0.5)
+        return
     reach = 0.24 if ghosts == "mirror" else layers * 0.1 - 0.05  # phantoms sit at cell centres
     assert d_out.max() <= reach + 1e-12 and d_out.max() > reach - 0.1
 
