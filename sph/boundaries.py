@@ -273,13 +273,7 @@ def shape_mirror_ghosts(problem: Problem, particles: Particles, reach: float,
     nearest wall point p_w has the image x_I = 2 p_w - x_g, where the linear MLS fit of
     the real particles gives u_I = sum_j phi_j u_j (``sph.mls``, first-order exact), and
     takes u_g = factor u_I + coefficient g(p_w, t) by the condition's ``rule`` at d."""
-    dx = particles.dx
-    problem.shape.prepare(dx / 4)
-    layers = auto_layers(reach, dx)
-    lo = np.array([a for a, _ in problem.domain])
-    candidates = lattice_points(lo, dx, [(-layers, n + layers) for n in particles.shape])
-    distance = problem.shape.sdf(candidates)
-    rule = wall_rule(problem, particles, candidates[(distance > 0) & (distance < reach)], reach,
+    rule = wall_rule(problem, particles, _outside_lattice(problem, particles.dx, reach), reach,
                      conductivity)
     S = (sp.diags(rule.factor) @ rule.fit).tocsr()
     S.eliminate_zeros()
@@ -327,14 +321,28 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
                   n_real=len(particles.x))
 
 
-def shape_lattice_counts(problem: Problem, dx: float, reach: float) -> tuple[int, int]:
-    """The particles (lattice points inside) and the mirror ghosts (lattice points outside
-    within ``reach`` of the wall) of a shape, counted on its lattice."""
+def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
+    """The lattice points outside a shape closer than ``reach`` to its wall. The signed
+    distance of a composite is a lower bound of the distance outside, so the candidates
+    it selects are checked against their nearest wall point."""
     layers = auto_layers(reach, dx)
     counts = problem.lattice(round(problem.lengths[0] / dx))[1]
     lo = np.array([a for a, _ in problem.domain])
-    distance = problem.shape.sdf(lattice_points(lo, dx, [(-layers, n + layers) for n in counts]))
-    return int((distance < 0).sum()), int(((distance > 0) & (distance < reach)).sum())
+    points = lattice_points(lo, dx, [(-layers, n + layers) for n in counts])
+    distance = problem.shape.sdf(points)
+    points = points[(distance > 0) & (distance < reach)]
+    problem.shape.prepare(dx / 4)
+    wall = problem.shape.project(points)[0]
+    return points[((points - wall) ** 2).sum(axis=1) < reach ** 2]
+
+
+def shape_lattice_counts(problem: Problem, dx: float, reach: float) -> tuple[int, int]:
+    """The particles (lattice points inside) and the mirror ghosts (lattice points outside
+    within ``reach`` of the wall) of a shape, counted on its lattice."""
+    counts = problem.lattice(round(problem.lengths[0] / dx))[1]
+    lo = np.array([a for a, _ in problem.domain])
+    inside = problem.shape.contains(lattice_points(lo, dx, [(0, n) for n in counts]))
+    return int(inside.sum()), len(_outside_lattice(problem, dx, reach))
 
 
 def auto_layers(support_radius: float, dx: float) -> int:

@@ -10,6 +10,7 @@ Grammar (Python syntax, this subset only)::
            | expr (+ | - | * | / | **) expr | (+ | -) expr | ( expr )
            | f(expr)            f in sin cos tan exp log sqrt abs tanh sinh cosh j0 j1
            | min(expr, expr, ...) | max(expr, expr, ...)      (elementwise)
+           | atan2(expr, expr)  (the angle of (x, y) = (second, first), in (-pi, pi])
            | where(cond, expr, expr)
     cond  := expr op expr [op expr ...]   op in < <= > >= == !=  (chains allowed)
            | cond & cond | cond | cond    (elementwise and / or of conditions;
@@ -57,6 +58,7 @@ def _bessel(order: int):
 
 FUNCTIONS |= {"j0": _bessel(0), "j1": _bessel(1)}
 REDUCTIONS = {"min": np.minimum, "max": np.maximum}
+PAIRS = {"atan2": np.arctan2}  # functions of two arguments: atan2(y, x), the polar angle
 BINARY = {
     ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,
     ast.Div: np.true_divide, ast.Pow: np.power,
@@ -88,7 +90,7 @@ USE_INSTEAD = {
 }
 ALLOWED = (
     "allowed: numbers, {variables}, pi, e, + - * / **, comparisons, & |, "
-    + ", ".join(FUNCTIONS) + ", min, max, where"
+    + ", ".join(FUNCTIONS) + ", min, max, atan2, where"
 )
 
 NUMBER, CONDITION = "number", "condition"
@@ -268,11 +270,12 @@ class _Builder:
         if name is None:
             self.build(node.func, depth)  # refuses attribute access, subscripts, ...
             self.refuse(node.func, "calling")
-        if name not in FUNCTIONS and name not in REDUCTIONS and name != "where":
+        if name not in FUNCTIONS and name not in REDUCTIONS and name not in PAIRS and name != "where":
             self.refuse(node.func, "function")
         if node.keywords:
             self.refuse(node.keywords[0], "keyword argument")
-        arity = {"where": (3, 3)}.get(name, (2, None) if name in REDUCTIONS else (1, 1))
+        arity = {"where": (3, 3)}.get(name, (2, None) if name in REDUCTIONS else
+                                      (2, 2) if name in PAIRS else (1, 1))
         count = len(node.args)
         if count < arity[0] or (arity[1] is not None and count > arity[1]):
             expected = f"exactly {arity[0]}" if arity[0] == arity[1] else f"at least {arity[0]}"
@@ -284,6 +287,9 @@ class _Builder:
         if name == "where":
             cond, a, b = functions
             return (lambda coords: np.where(cond(coords), a(coords), b(coords))), NUMBER, uses_variables
+        if name in PAIRS:
+            pair, (first, second) = PAIRS[name], functions
+            return (lambda coords: pair(first(coords), second(coords))), NUMBER, uses_variables
         if name in REDUCTIONS:
             reduce = REDUCTIONS[name]
 

@@ -193,3 +193,53 @@ def test_relaxed_particles_are_uniform_wall_conforming_and_reproducible():
         errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.7), (errors, orders)  # measured 2.00, 1.90
+
+
+ANGLE = "where(atan2(y, x) < 0, atan2(y, x) + 2*pi, atan2(y, x))"
+CORNER = f"(x**2 + y**2)**(1/3) * sin(2/3*{ANGLE})"  # r^(2/3) sin(2 theta / 3), harmonic
+
+
+def test_the_re_entrant_corner_limits_the_order_as_the_theory_says():
+    """The L-shape (-1, 1)^2 minus the fourth quadrant with u = r^(2/3) sin(2 theta / 3) on
+    its wall: the solution's gradient is singular at the corner (r^(-1/3)), so no
+    discretisation converges faster than h^(2/3) pointwise and h^(4/3) in L2 (e.g.
+    Strang & Fix 1973, ch. 8); measured 0.64, 0.66 and 1.30, 1.32 for corrected."""
+    spec = {"dim": 2, "domain": {"difference": [[[-1, 1], [-1, 1]], [[0, 1], [-1, 0]]]},
+            "conductivity": 1, "initial": 0, "t_end": "steady", "operator": "corrected",
+            "boundary": {"default": {"type": "dirichlet", "value": CORNER}}}
+    worst, mean = [], []
+    for nx in (20, 40, 80):
+        result = sph.run({**spec, "nx": nx})
+        x, y = result.x.T
+        angle = np.mod(np.arctan2(y, x), 2 * np.pi)
+        error = np.abs(result.u - (x ** 2 + y ** 2) ** (1 / 3) * np.sin(2 / 3 * angle))
+        worst.append(error.max())
+        mean.append(np.sqrt((error ** 2 * result.volume).sum()))
+    pointwise, l2 = (np.log2(np.array(e[:-1]) / e[1:]) for e in (worst, mean))
+    assert np.all((pointwise > 0.55) & (pointwise < 0.8)), pointwise
+    assert np.all((l2 > 1.15) & (l2 < 1.5)), l2
+
+
+def test_a_thin_slanted_strip_converges_with_walls_inside_every_support():
+    """A strip 0.08 wide at 30 degrees, 3.5 then 7 spacings across (the support is 4.8
+    spacings wide, so each reaches both long walls), insulated along its sides and held
+    at the linear field u = 3 s at its ends: the error falls at order 1.8 (measured 1.77,
+    from 1.9e-2) and the flow through it tends to k 3 W = 0.48 (measured 0.492, 0.484 in
+    and out at nx = 80, the sides' flows, from corner ghosts, 0.012 and 0.021)."""
+    c, s = float(np.cos(np.pi / 6)), float(np.sin(np.pi / 6))
+    vertices = np.array([[0, 0], [1, 0], [1, 0.08], [0, 0.08]]) @ np.array([[c, s], [-s, c]])
+    wall = f"3*({c!r}*x + {s!r}*y)"
+    spec = {"dim": 2, "domain": {"polygon": {"vertices": vertices.tolist(),
+                                             "names": ["side1", "end", "side2", "start"]}},
+            "conductivity": 2, "initial": 0, "t_end": "steady", "operator": "corrected",
+            "boundary": {"default": {"type": "neumann", "flux": 0},
+                         "start": {"type": "dirichlet", "value": wall},
+                         "end": {"type": "dirichlet", "value": wall}}}
+    errors = []
+    for nx in (40, 80):
+        result = sph.run({**spec, "nx": nx})
+        errors.append(np.abs(result.u - 3 * (c * result.x[:, 0] + s * result.x[:, 1])).max())
+    assert errors[1] < errors[0] / 3
+    flows = result.heat_flow
+    assert abs(flows["end"][0] + 0.48) < 0.03 and abs(flows["start"][0] - 0.48) < 0.03
+    assert abs(flows["side1"][0]) < 0.05 and abs(flows["side2"][0]) < 0.05
