@@ -243,3 +243,17 @@ def test_a_thin_slanted_strip_converges_with_walls_inside_every_support():
     flows = result.heat_flow
     assert abs(flows["end"][0] + 0.48) < 0.03 and abs(flows["start"][0] - 0.48) < 0.03
     assert abs(flows["side1"][0]) < 0.05 and abs(flows["side2"][0]) < 0.05
+
+
+def test_ball_mode_decays_as_the_spherical_bessel_mode():
+    """sin(pi r) / (pi r) exp(-pi^2 t) on the unit ball, u = 0 on its wall."""
+    spec = {"dim": 3, "domain": {"sphere": {"center": [0, 0, 0], "radius": 1}}, "diffusivity": 1,
+            "t_end": 0.02, "operator": "corrected", "boundary": {"wall": {"type": "dirichlet", "value": 0}},
+            "initial": "where(x**2 + y**2 + z**2 > 0, sin(pi*sqrt(x**2 + y**2 + z**2))"
+                       " / (pi*sqrt(x**2 + y**2 + z**2)), 1)"}
+    errors = []
+    for nx in (10, 20):
+        result = sph.run({**spec, "nx": nx})
+        exact = np.sinc(np.linalg.norm(result.x, axis=1)) * np.exp(-np.pi ** 2 * 0.02)
+        errors.append(np.abs(result.u - exact).max())
+    assert np.log2(errors[0] / errors[1]) > 1.5, errors  # measured 1.78 (8.9e-3, 2.6e-3)
