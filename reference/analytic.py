@@ -1,4 +1,6 @@
-"""Exact solution by Fourier series on the box (homogeneous material, constant boundary data).
+"""Exact solution by Fourier series on the box (homogeneous material, constant boundary data);
+on a disk, a sphere or an annulus the series and steady states of ``reference.radial``, and
+no other domain (key ``domain``).
 
 For u_t = lam Laplacian(u) on prod_a [lo_a, lo_a + L_a], with a constant value (dirichlet) or
 flux q = -k du/dn (neumann) on each side, write u = w + v (Carslaw & Jaeger 1959, ch. III and
@@ -50,8 +52,12 @@ GRID = {1: 8192, 2: 1024, 3: 128}
 CHUNK = 2_000_000  # array elements per block when evaluating the series at many points
 
 
+RADIAL_GRID = 4096  # Gauss-Legendre nodes along the radius of a disk or ball (reference.radial)
+
+
 def defaults(problem: Problem) -> dict:
-    return {"grid": GRID[problem.dim], "tol": 1e-10, "max_modes": 100_000}
+    grid = GRID[problem.dim] if problem.shape is None else RADIAL_GRID
+    return {"grid": grid, "tol": 1e-10, "max_modes": 100_000}
 
 
 @dataclass(frozen=True)
@@ -266,7 +272,12 @@ class _Transformed:
 
 
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
-    """u at ``points`` for each of ``times`` from the series of the module docstring."""
+    """u at ``points`` for each of ``times`` from the series of the module docstring (on a
+    disk, a ball or an annulus those of ``reference.radial``)."""
+    if problem.shape is not None:
+        from . import radial
+
+        return radial.solve(problem, points, times, options)
     if not problem.homogeneous:
         varying = next(key for key in ("conductivity", "density", "heat_capacity")
                        if getattr(problem, key).constant is None)

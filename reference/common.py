@@ -26,7 +26,8 @@ class Solution:
 
 
 def check_points(points, problem: Problem) -> np.ndarray:
-    """Points as a float (n, dim) array inside the closed box; (n,) is accepted in 1D."""
+    """Points as a float (n, dim) array inside the closed domain (the box, or a shape: its
+    signed distance at most 1e-9 of its extent, as for probes); (n,) is accepted in 1D."""
     points = np.asarray(points, dtype=float)
     if problem.dim == 1 and points.ndim == 1:
         points = points[:, None]
@@ -41,6 +42,12 @@ def check_points(points, problem: Problem) -> np.ndarray:
     if outside.any():
         raise SpecError("points", f"{outside.sum()} point(s) outside the domain {problem.domain}, "
                                   f"e.g. {points[outside][0].tolist()}")
+    if problem.shape is not None:
+        outside = problem.shape.sdf(points) > 1e-9 * problem.shape.scale
+        if outside.any():
+            raise SpecError("points", f"{outside.sum()} point(s) outside the domain (a "
+                                      f"{type(problem.shape).__name__.lower()} in the box "
+                                      f"{problem.domain}), e.g. {points[outside][0].tolist()}")
     return np.clip(points, lo, hi)
 
 

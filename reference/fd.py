@@ -40,6 +40,12 @@ cell centres and the ghost cells at the output time, edges and corners filled by
 the face ghosts again (with the factor of each wall cell's patch; the affine part continued
 linearly along the wall within a patch, so data linear along the wall are met at a corner),
 so a wall value is met on the whole wall.
+
+A disk, a sphere or an annulus with radially symmetric data (``reference.radial``: a
+homogeneous material, a constant source, one condition of constant data per wall, an
+initial field of r alone) goes to py-pde's PolarSymGrid or SphericalSymGrid instead
+(``_solve_radial``); any other domain than a box is refused (key ``domain``: use method
+'fem').
 """
 
 from __future__ import annotations
@@ -51,6 +57,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse.linalg import spsolve
 from scipy.interpolate import RegularGridInterpolator
 
+from sph.errors import SpecError
 from sph.spec import AXES, Problem
 from sph.validate import integer, number
 
@@ -59,8 +66,12 @@ from .common import Solution
 NX = {1: 400, 2: 80, 3: 16}
 
 
+RADIAL_NX = 800  # a disk or ball: 400 cells along its radius (reference.radial)
+
+
 def defaults(problem: Problem) -> dict:
-    return {"nx": NX[problem.dim], "rtol": 1e-7, "atol": 1e-10}
+    nx = NX[problem.dim] if problem.shape is None else RADIAL_NX
+    return {"nx": nx, "rtol": 1e-7, "atol": 1e-10}
 
 
 class HeatPDE(pde.PDEBase):
@@ -264,11 +275,101 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
     return matrix
 
 
+def _march(rhs, jacobian, initial: np.ndarray, times: np.ndarray, steady: bool, rtol: float,
+           atol: float) -> tuple[dict, dict]:
+    """The grid states at ``times`` (t -> state; inf for the steady state) and the work: BDF
+    over all later times at once, or the one sparse solve J u = -rhs(0)."""
+    shape = initial.shape
+    later = np.unique(times[times > 0])
+    states, work = {0.0: initial.copy()}, {"rhs_evaluations": 0, "lu_factorisations": 0}
+    if steady:  # rhs(u) = J u + rhs(0) = 0, one sparse solve
+        solution = spsolve(jacobian.tocsc(), -rhs(np.zeros(shape), 0.0).ravel())
+        states, later = {np.inf: solution.reshape(shape)}, []
+        work = {"rhs_evaluations": 2 * len(shape) + 2, "lu_factorisations": 1}
+    if len(later):
+        run = solve_ivp(lambda t, y: rhs(y.reshape(shape), t).ravel(), (0.0, later[-1]),
+                        initial.ravel(), method="BDF", t_eval=later, jac=jacobian,
+                        rtol=rtol, atol=atol)
+        if not run.success:
+            raise RuntimeError(f"fd: BDF failed: {run.message}")
+        states.update(zip(later, run.y.T.reshape(-1, *shape)))
+        work = {"rhs_evaluations": int(run.nfev), "lu_factorisations": int(run.nlu)}
+    return states, work
+
+
+class RadialHeat(pde.PDEBase):
+    """u_t = lam Laplacian(u) + s / (rho C) on a polar or spherical grid (a constant s)."""
+
+    def __init__(self, lam: float, rate: float, bc):
+        super().__init__()
+        self.lam, self.rate, self.bc = lam, rate, bc
+
+    def evolution_rate(self, state: pde.ScalarField, t: float = 0) -> pde.ScalarField:
+        return self.lam * state.laplace(self.bc) + self.rate
+
+
+def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: int,
+                  rtol: float, atol: float) -> Solution:
+    """A disk, ball or annulus with radially symmetric data (``reference.radial``) on
+    py-pde's PolarSymGrid / SphericalSymGrid: cells of the spacing of the bounding box's
+    axis 0 over ``nx`` along the radius, the symmetry condition du/dr = 0 at r = 0, each
+    wall's py-pde condition (its outward normal derivative, so also on an inner wall),
+    py-pde's conservative radial Laplacian; values at a point by linear interpolation in
+    r = |x - centre| between the cell centres and the ghost cells."""
+    from .radial import profile, radial_problem
+
+    radial = radial_problem(problem, "fd")
+    if problem.steady and not any(c.anchors for c in radial.walls.values()):
+        raise SpecError("t_end", f"steady: every wall of the {radial.kind} is neumann, so there "
+                                 "is no unique steady state")
+    spacing = problem.lengths[0] / nx
+    cells = max(2, round((radial.outer - radial.inner) / spacing))
+    grid_class = pde.PolarSymGrid if radial.d == 2 else pde.SphericalSymGrid
+    grid = grid_class(radius=radial.outer if radial.kind != "annulus" else
+                      (radial.inner, radial.outer), shape=cells)
+    k = problem.conductivity.constant
+    if radial.kind == "annulus":
+        bc = {"r-": radial.walls["inner"].pypde(k), "r+": radial.walls["outer"].pypde(k)}
+    else:
+        bc = {"r-": {"derivative": 0.0}, "r+": radial.walls["wall"].pypde(k)}
+    s = problem.source.constant if problem.source is not None else 0.0
+    if s == 0:
+        equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
+    else:
+        equation = RadialHeat(problem.lam, s / (problem.density.constant *
+                                                problem.heat_capacity.constant), bc)
+    centres = grid.axes_coords[0]
+    state = pde.ScalarField(grid, profile(problem, radial, centres))
+    rhs = equation.make_pde_rhs(state, backend="numpy")
+    jacobian = _jacobian(rhs, (cells,))
+    states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
+    bcs = grid.get_boundary_conditions(bc)
+    dr = grid.discretization[0]
+    axis = np.concatenate([[centres[0] - dr], centres, [centres[-1] + dr]])
+    r = radial.radius(points)
+    u = np.array([np.interp(r, axis, _with_ghosts(states[t], bcs, t=0.0 if problem.steady else t))
+                  for t in times])
+    if not np.all(np.isfinite(u)):
+        raise RuntimeError("fd: non-finite values")
+    meta = {
+        "method": "fd", "grid": [cells], "spacing": [float(dr)],
+        "grid_type": f"pde.{grid_class.__name__}", "domain": radial.kind,
+        "operator": "pde.DiffusionPDE" if s == 0 else "lam Laplacian(u) + s / (rho C)",
+        "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
+        "rtol": rtol, "atol": atol, **work,
+        "notes": "radially symmetric: values by linear interpolation in r between cell "
+                 "centres; t = 0 is the initial grid function",
+    }
+    return Solution(u=u, times=times, points=points, meta=meta)
+
+
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
     """u at ``points`` for each of ``times``; see the module docstring."""
     nx = integer("nx", options["nx"], minimum=2)
     rtol = number("rtol", options["rtol"], positive=True)
     atol = number("atol", options["atol"], positive=True)
+    if problem.shape is not None:
+        return _solve_radial(problem, points, times, nx, rtol, atol)
     lengths = problem.lengths
     shape = tuple(max(2, round(nx * L / lengths[0])) for L in lengths)
     periodic = [problem.boundary[AXES[a] + "-"].periodic for a in range(problem.dim)]
@@ -293,21 +394,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
                     for s, end in zip("-+", (0, -1))] for a in range(problem.dim)]
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape, periodic)
-
-    later = np.unique(times[times > 0])
-    states, work = {0.0: state.data.copy()}, {"rhs_evaluations": 0, "lu_factorisations": 0}
-    if problem.steady:  # rhs(u) = J u + rhs(0) = 0, one sparse solve
-        steady = spsolve(jacobian.tocsc(), -rhs(np.zeros(shape), 0.0).ravel())
-        states, later = {np.inf: steady.reshape(shape)}, []
-        work = {"rhs_evaluations": 2 * problem.dim + 2, "lu_factorisations": 1}
-    if len(later):
-        run = solve_ivp(lambda t, y: rhs(y.reshape(shape), t).ravel(), (0.0, later[-1]),
-                        state.data.ravel(), method="BDF", t_eval=later, jac=jacobian,
-                        rtol=rtol, atol=atol)
-        if not run.success:
-            raise RuntimeError(f"fd: BDF failed: {run.message}")
-        states.update(zip(later, run.y.T.reshape(-1, *shape)))
-        work = {"rhs_evaluations": int(run.nfev), "lu_factorisations": int(run.nlu)}
+    states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
     u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic,
                               0.0 if problem.steady else t) for t in times])
     if not np.all(np.isfinite(u)):

@@ -1,4 +1,5 @@
-"""Finite elements with scikit-fem: Lagrange P1/Q1 or P2/Q2 on a uniform box mesh, BDF2.
+"""Finite elements with scikit-fem: Lagrange P1/Q1 or P2/Q2 on a uniform box mesh (or P1/P2
+on a gmsh mesh of any other domain, below), BDF2.
 
 Weak form (e.g. Thomee 2006, ch. 1): find u_h(t) in V_h with u_h = g(t) on the dirichlet
 DOFs such that for every v in V_h vanishing there
@@ -33,6 +34,21 @@ the four nearest steps (error O(dt^4), below the scheme's O(dt^2)).
 
 The step: ``dt="auto"`` is t_max / 1000, at most a twentieth of the first positive output
 time, at least t_max / 20000.
+
+A domain other than a box (``problem.shape``, 2D and 3D) is meshed by gmsh
+(``reference.meshing``) into triangles or tetrahedra of size h = (the bounding box's width
+along axis 0) / n; for order 2 the mesh is of second order (MeshTri2 / MeshTet2: the edge
+nodes of the boundary on the curved walls, isoparametric P2, walls to O(h^3)), for order 1
+straight-sided (walls to O(h^2)). The weak form, the data and the time stepping are the
+ones above. Each boundary facet goes to the wall part nearest its midpoint
+(``Shape.project``, whose part index is into ``problem.sides``) and carries that nearest wall
+point, where a patch's ``where`` is tested; a DOF on two parts takes the later one in
+``problem.sides`` order. Materials are evaluated at the quadrature points, so an interface
+that does not follow mesh lines cuts elements and converges at a reduced order (about 1 in
+the max norm). Values at points by the element whose reference coordinates (Newton's method
+on a curved element) lie least outside the reference simplex, among the nearest centroids:
+a point of the shape just outside the curved mesh (by O(h^3)) is evaluated by continuing
+that element's polynomial. ``meta["heat"]`` is int rho C u_h dx at each time (1^T M u).
 """
 
 from __future__ import annotations
@@ -53,6 +69,7 @@ from .common import Solution
 
 N = {1: 64, 2: 40, 3: 6}
 CELLS = {1: ("line",), 2: ("quad", "tri"), 3: ("hex", "tet")}
+SIMPLICES = {2: "tri", 3: "tet"}  # the cells of a mesh of a domain other than a box
 MESHES = {"line": skfem.MeshLine, "quad": skfem.MeshQuad, "tri": skfem.MeshTri,
           "hex": skfem.MeshHex, "tet": skfem.MeshTet}
 ELEMENTS = {
@@ -65,11 +82,16 @@ ELEMENTS = {
 
 
 def defaults(problem: Problem) -> dict:
-    return {"n": N[problem.dim], "order": 2, "cells": CELLS[problem.dim][0], "dt": "auto"}
+    cells = CELLS[problem.dim][0] if problem.shape is None else SIMPLICES.get(problem.dim)
+    return {"n": N[problem.dim], "order": 2, "cells": cells, "dt": "auto"}
 
 
-def _mesh(problem: Problem, n: int, cells: str) -> skfem.Mesh:
+def _mesh(problem: Problem, n: int, cells: str, order: int) -> skfem.Mesh:
     lengths = problem.lengths
+    if problem.shape is not None:  # gmsh, curved walls to second order (reference.meshing)
+        from .meshing import mesh_shape
+
+        return mesh_shape(problem.shape, float(lengths[0] / n), order)
     nodes = [np.linspace(lo, hi, max(1, round(n * (hi - lo) / lengths[0])) + 1)
              for lo, hi in problem.domain]
     return MESHES[cells].init_tensor(*nodes)
@@ -85,6 +107,74 @@ def _side(mesh: skfem.Mesh, problem: Problem, side: str) -> np.ndarray:
     wall = problem.domain[a][0 if side[1] == "-" else 1]
     tol = 1e-9 * problem.lengths[a]
     return mesh.facets_satisfying(lambda x: np.abs(x[a] - wall) < tol)
+
+
+def _shape_sides(mesh: skfem.Mesh, problem: Problem, h: float) -> dict:
+    """side -> (facets, wall points) of a shape's mesh: each boundary facet goes to the part
+    of the wall nearest its midpoint (``Shape.project``: the part index into
+    ``problem.sides``), and carries that nearest wall point."""
+    facets = mesh.boundary_facets()
+    middle = mesh.p[:, mesh.facets[:, facets]].mean(axis=1).T
+    problem.shape.prepare(min(h / 4, problem.shape.scale / 400))
+    wall, _normal, part = problem.shape.project(middle)
+    return {side: (facets[part == i], wall[part == i]) for i, side in enumerate(problem.sides)}
+
+
+def _shape_probes(basis, points: np.ndarray) -> sparse.coo_matrix:
+    """The matrix of the values of ``basis``'s functions at ``points`` on a shape's mesh.
+
+    The element of a point: among the elements of the nearest centroids (k-d tree), the
+    two whose straight (vertex) simplices it lies least outside of, in barycentric terms;
+    on a curved mesh then the one of those two whose own reference coordinates X (the
+    inverse of its map by Newton's method, unclipped, from the barycentric ones) lie least
+    outside the reference simplex. A point of the shape just outside the curved mesh (a wall
+    point where the quadratic wall lies inside the true one, O(h^3) off) is so evaluated by
+    its element's polynomial continued beyond it (skfem's ``probes`` refuses such points)."""
+    from scipy.spatial import cKDTree
+
+    mesh, mapping, dim = basis.mesh, basis.mapping, basis.mesh.dim()
+    count = min(8 if dim == 2 else 16, mesh.t.shape[1])
+    _d, candidates = cKDTree(mesh.p[:, mesh.t].mean(axis=1).T).query(points, count)
+    candidates = candidates.reshape(len(points), count)
+    straight = skfem.MappingAffine(mesh)
+    x = points.T[:, :, None]
+
+    def outside(X):
+        """How far reference coordinates X (dim, n) lie outside the reference simplex."""
+        out = np.max(np.vstack([-X, X.sum(axis=0, keepdims=True) - 1]), axis=0)
+        return np.where(np.isfinite(out), out, np.inf)
+
+    barycentric = np.array([outside(straight.invF(x, tind=candidates[:, j])[:, :, 0])
+                            for j in range(count)]).T  # (n, count)
+    rows = np.arange(len(points))
+    nearest = candidates[rows[:, None], np.argsort(barycentric, axis=1)[:, :2]]
+    if isinstance(mapping, skfem.MappingAffine):
+        cells = nearest[:, 0]
+        X = mapping.invF(x, tind=cells)
+        best = outside(X[:, :, 0])
+    else:
+        best, cells, X = np.full(len(points), np.inf), nearest[:, 0].copy(), None
+        for j in range(nearest.shape[1]):
+            tried = nearest[:, j]
+            Y = straight.invF(x, tind=tried)
+            with np.errstate(all="ignore"):
+                for _ in range(20):
+                    step = np.einsum("ijkl,jkl->ikl", mapping.invDF(Y, tried), x - mapping.F(Y, tried))
+                    Y = Y + step
+                    if np.nanmax(np.abs(step)) < 1e-13:
+                        break
+            away = outside(Y[:, :, 0])
+            better = away < best
+            best[better], cells[better] = away[better], tried[better]
+            X = Y if X is None else np.where(better[None, :, None], Y, X)
+    if best.max() > 0.25:
+        raise RuntimeError(f"fem: the point {points[np.argmax(best)].tolist()} is in no element "
+                           "of the mesh")
+    phis = np.array([basis.elem.gbasis(mapping, X, k, tind=cells)[0]
+                     for k in range(basis.Nbfun)]).reshape(basis.Nbfun, len(points))
+    columns = basis.element_dofs[:, cells].ravel()
+    return sparse.coo_matrix((phis.ravel(), (np.tile(rows, basis.Nbfun), columns)),
+                             shape=(len(points), basis.N))
 
 
 def _values(field) -> np.ndarray:
@@ -157,8 +247,9 @@ class SideTerms:
     or the Robin terms int h u v ds (stiffness) and int h T(x, t) v ds (load). ``part``
     is the part of a patch."""
 
-    def __init__(self, data: Data, mesh, basis, facets: np.ndarray):
+    def __init__(self, data: Data, mesh, basis, facets: np.ndarray, wall=None):
         self.data, self.mesh, self.basis, self.facets = data, mesh, basis, facets
+        self.wall = wall  # the facets' points on the wall (n, dim), or None: their midpoints
         self.claimed = np.zeros(len(facets), bool)
         self.parted = False  # whether patches took parts of it
 
@@ -174,10 +265,14 @@ class SideTerms:
             hit &= where(midpoints) != 0
         self.claimed |= hit
         self.parted = True
-        return SideTerms(self.data, self.mesh, self.basis, self.facets[hit])
+        return SideTerms(self.data, self.mesh, self.basis, self.facets[hit],
+                         None if self.wall is None else self.wall[hit])
 
     def midpoints(self) -> np.ndarray:
-        """The facets' midpoints (n, dim): the mean of their vertices."""
+        """The facets' midpoints (n, dim): the mean of their vertices, or on a curved wall
+        that mean's nearest wall point (``Shape.project``)."""
+        if self.wall is not None:
+            return self.wall
         return self.mesh.p[:, self.mesh.facets[:, self.facets]].mean(axis=1).T
 
     def robin(self, h: float, T) -> None:
@@ -242,9 +337,17 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     order = integer("order", options["order"])
     if order not in (1, 2):
         raise SpecError("order", f"must be 1 or 2, got {order}")
+    shape = problem.shape
+    if shape is not None and problem.dim not in SIMPLICES:
+        raise SpecError("domain", "method 'fem' meshes domains other than a box in 2D and 3D; "
+                                  "write a 1D domain as a box [[lo, hi]]")
     cells = choice("cells", options["cells"], CELLS[problem.dim])
-    mesh = _mesh(problem, n, cells)
+    if shape is not None and cells != SIMPLICES[problem.dim]:
+        raise SpecError("cells", f"a domain other than a box is meshed by gmsh into "
+                                 f"{SIMPLICES[problem.dim]} cells, not {cells}")
+    mesh = _mesh(problem, n, cells, order)
     basis = skfem.Basis(mesh, ELEMENTS[cells, order]())
+    h = float(problem.lengths[0] / n)
 
     @skfem.BilinearForm
     def mass(u, v, w):
@@ -264,8 +367,12 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             w.x.reshape(len(w.x), -1).T).reshape(w.x.shape[1:]) * v).assemble(basis)
     elif source is not None:  # (s(t), v) at the quadrature points, at each time
         data.add(basis, problem.source_values, True)
+    walls = _shape_sides(mesh, problem, h) if shape is not None else {}
     for side, condition in problem.boundary.items():
-        terms = SideTerms(data, mesh, basis, _side(mesh, problem, side))
+        if shape is None:
+            terms = SideTerms(data, mesh, basis, _side(mesh, problem, side))
+        else:
+            terms = SideTerms(data, mesh, basis, *walls[side])
         condition.fem_terms(terms)
         if terms.parted and not terms.claimed.all():  # no patch holds at some midpoint
             condition.select(terms.midpoints()[~terms.claimed])  # its SpecError, as in fd
@@ -278,9 +385,11 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     dt, count = _steps(times, options["dt"]) if not problem.steady else (0.0, 0)
     stencils = _stencils(times, dt, count)
     wanted = {int(j) for nodes, _ in stencils for j in nodes}
-    probes = basis.probes(points.T)
+    probes = basis.probes(points.T) if shape is None else _shape_probes(basis, points).tocsr()
     u0 = np.where(fixed, data.wall_at(0.0), problem.initial_values(basis.doflocs.T))
+    content = M @ np.ones(basis.N)  # the heat int rho C u_h dx is content @ u (M symmetric)
     values = {0: probes @ u0} if 0 in wanted else {}
+    heats = {0: content @ u0} if 0 in wanted else {}
 
     def stepper(matrix):
         """u^{n+1} from the right-hand side and the wall values at t_{n+1}: dirichlet DOFs
@@ -295,13 +404,21 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
         return step
 
+    if shape is None:
+        described = {"mesh": [len(np.unique(mesh.p[a])) - 1 for a in range(problem.dim)]}
+    else:
+        import gmsh
+
+        described = {"mesh": {"mesher": f"gmsh {gmsh.__version__} (OpenCASCADE)", "h": h,
+                              "elements": int(mesh.t.shape[1]), "vertices": int(mesh.p.shape[1]),
+                              "geometry_order": order},
+                     "wall_facets": {side: int(len(f)) for side, (f, _w) in walls.items()}}
     if problem.steady:  # K u = load with the wall values: one solve
         u = stepper(K)(data.load_at(0.0), data.wall_at(0.0))
         meta = {"method": "fem", "element": type(basis.elem).__name__, "cells": cells,
-                "mesh": [len(np.unique(mesh.p[a])) - 1 for a in range(problem.dim)],
-                "dofs": int(basis.N), "scheme": "steady: K u = f, SuperLU"}
-        return Solution(u=np.array([basis.probes(points.T) @ u]), times=times, points=points,
-                        meta=meta)
+                **described, "dofs": int(basis.N), "scheme": "steady: K u = f, SuperLU",
+                "heat": [float(content @ u)]}
+        return Solution(u=np.array([probes @ u]), times=times, points=points, meta=meta)
     previous, u = None, u0
     if count:
         half, euler, bdf2 = (stepper(M + dt / 2 * K), stepper(M + dt * K),
@@ -316,16 +433,17 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             t = step * dt
             previous, u = u, bdf2(M @ (4 * u - previous) + 2 * dt * load(t), wall(t))
         if step in wanted:
-            values[step] = probes @ u
+            values[step], heats[step] = probes @ u, content @ u
     result = np.array([sum(w * values[int(j)] for j, w in zip(nodes, weights))
                        for nodes, weights in stencils])
     if not np.all(np.isfinite(result)):
         raise RuntimeError("fem: non-finite values")
     meta = {
-        "method": "fem", "element": type(basis.elem).__name__, "cells": cells,
-        "mesh": [len(np.unique(mesh.p[a])) - 1 for a in range(problem.dim)],
+        "method": "fem", "element": type(basis.elem).__name__, "cells": cells, **described,
         "dofs": int(basis.N), "scheme": "BDF2, started by extrapolated backward Euler",
         "dt": dt, "steps": count,
+        "heat": [float(sum(w * heats[int(j)] for j, w in zip(nodes, weights)))
+                 for nodes, weights in stencils],
         "notes": "t = 0 is the nodal interpolant of u0 with the dirichlet values; times between "
                  "steps by cubic Lagrange interpolation",
     }

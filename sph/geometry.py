@@ -18,7 +18,8 @@ composite takes the nearest of the nearest kept sample (a k-d tree over the samp
 ``prepare(spacing)`` made) and the children's exact nearest points that are kept.
 Polygons use shapely (point-in-polygon, area, orientation); curved composites in 2D get
 their area from shapely's polygonal approximation at 4096 segments per circle (relative
-error below 1e-6); 3D composites by quadrature on a 160^3 lattice of the bounding box.
+error below 1e-6); 3D composites by quadrature on a 160^3 lattice of the bounding box,
+1D ones on 10^6 points.
 """
 
 from __future__ import annotations
@@ -377,7 +378,7 @@ class Composite(Shape):
     def measure(self) -> float:
         if self.dim == 2:
             return float(_shapely(self).area)
-        return _quadrature_measure(self)
+        return _quadrature_measure(self, 160 if self.dim == 3 else 10**6)
 
 
 def _shapely(shape: Shape):
@@ -397,11 +398,14 @@ def _shapely(shape: Shape):
     return shapely.union_all(parts) if shape.kind == "union" else parts[0].difference(parts[1])
 
 
-def _quadrature_measure(shape: Shape, count: int = 160) -> float:
-    """The volume of a 3D shape by the midpoint rule on a count^3 lattice of its bounds."""
+def _quadrature_measure(shape: Shape, count: int) -> float:
+    """The length (1D) or volume (3D) of a shape by the midpoint rule on a count^dim
+    lattice of its bounds, a plane of it at a time."""
     lo = np.array([a for a, _ in shape.bounds])
     widths = np.array([b - a for a, b in shape.bounds]) / count
-    axes = [lo[a] + (np.arange(count) + 0.5) * widths[a] for a in range(3)]
+    axes = [lo[a] + (np.arange(count) + 0.5) * widths[a] for a in range(shape.dim)]
+    if shape.dim == 1:
+        return float(shape.contains(axes[0][:, None]).sum() * widths[0])
     inside = 0
     for x0 in axes[0]:
         y, z = np.meshgrid(axes[1], axes[2], indexing="ij")
