@@ -283,7 +283,7 @@ def condition_text(condition: Mapping | None) -> str:
     """A boundary condition as an equation: 'u = 0', '-k du/dn = 0 (insulated)' (each
     condition class describes itself, ``sph.conditions``)."""
     try:
-        return parse_condition("boundary", condition).describe()
+        return parse_condition("boundary", condition, 3).describe()
     except SpecError:
         return str(condition)
 

@@ -149,3 +149,13 @@ def test_the_steady_example_of_the_run_spec_reference_runs():
     assert result.status == "ok" and set(result.probes) == {"corner", "wall"}
     assert result.meta["heat_imbalance"] < 1e-10  # flows, stored heat and the source balance (measured 1.5e-12)
     assert 0 < result.probes["corner"][0] < result.probes["wall"][0] < 100
+
+
+@pytest.mark.parametrize("operator", ["gradient", "corrected"])
+def test_algebraic_multigrid_gives_the_direct_steady_state(operator):
+    """steady_solver: amg (pyamg, what auto takes for large systems) against SuperLU."""
+    direct = sph.run({**T4, "nx": 48, "operator": operator})
+    amg = sph.run({**T4, "nx": 48, "operator": operator, "steady_solver": "amg"})
+    assert direct.meta["steady_solver"] == "direct" and amg.meta["steady_solver"] == "amg"
+    assert amg.status == "ok" and amg.meta["residual"] < 1e-10 and 0 < amg.meta["iterations"] < 50
+    assert np.abs(amg.u - direct.u).max() < 1e-8 * np.abs(direct.u).max()  # measured 2.2e-13 (5 iterations)
