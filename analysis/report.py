@@ -913,8 +913,9 @@ def standard_findings(rows: pd.DataFrame, summary: pd.DataFrame, case: str) -> l
             text = (f"The reference check, {c.run_id} at the probe points, has every probe "
                     f"quantity within its tolerance (worst {worst['quantity']}, off by "
                     f"{worst['abs_error']:.3g} {worst['unit']}): the problem as set up here gives "
-                    "the reference values, so where an SPH run misses them the miss is the "
-                    "operator's, not the set-up's.")
+                    "the reference values, so where an SPH run misses them the miss is the SPH "
+                    "run's (its discretisation, resolution or probe evaluation), not the "
+                    "set-up's.")
         else:
             misses = judged[~judged["passed"].astype(bool)]
             text = (f"The reference check, {c.run_id} at the probe points, misses "
