@@ -4,6 +4,7 @@ closed forms on a disk and an annulus; heat balances on composites; bad input.""
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 from scipy.special import j0, jn_zeros
 
 import sph
@@ -40,8 +41,8 @@ def test_shapes_project_onto_their_walls_and_know_their_measure(dim, spec, measu
     distance = np.linalg.norm(x - point, axis=1)
     # the nearest wall point: no boundary sample is nearer (to the sampling error)
     samples = shape.sample(shape.scale / 400)[0]
-    nearest = np.min(np.linalg.norm(x[:200, None] - samples[None], axis=2), axis=1)
-    assert np.all(distance[:200] <= nearest + shape.scale / 400)
+    nearest = cKDTree(samples).query(x)[0]
+    assert np.all(distance <= nearest + shape.scale / 400)
     # |sdf| is that distance for the primitives (and outside a union)
     inside = shape.contains(x)
     assert np.allclose(np.abs(shape.sdf(x))[~inside], distance[~inside], atol=1e-9)
@@ -176,8 +177,6 @@ def test_wall_particles_on_a_box_converge_at_order_two_with_corrected():
 
 
 def test_relaxed_particles_are_uniform_wall_conforming_and_reproducible():
-    from scipy.spatial import cKDTree
-
     problem = parse_spec({**DISK, "nx": 40, "particles": "relaxed"}).problem
     lattice = make_particles(problem, 40)
     relaxed = make_particles(problem, 40, distribution="relaxed")
