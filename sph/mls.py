@@ -23,14 +23,21 @@ CONDITION_LIMIT = 1e12  # a moment matrix M beyond this condition number has too
 
 
 def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: float,
-                names=None, key: str = "probes") -> sp.csr_matrix:
+                names=None, key: str = "probes", groups=None) -> sp.csr_matrix:
     """W (len(points), len(sources)) with u(points) = W u(sources): the linear MLS fit of
-    the module docstring over the sources within the kernel support of each point. A point
-    with too few sources for the fit is a SpecError on ``key`` (``probes.<name>``)."""
+    the module docstring over the sources within the kernel support of each point (with
+    ``groups`` = (group of each point, group of each source), only the sources of the
+    point's group: a fit that does not straddle a material interface, where the field has a
+    kink). A point with too few sources for the fit is a SpecError on ``key``
+    (``probes.<name>``)."""
     dim = sources.shape[1]
     indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
     rows = np.repeat(np.arange(len(points)), np.diff(indptr))
     cols = cols.astype(np.int64)
+    if groups is not None:
+        same = groups[0][rows] == groups[1][cols]
+        rows, cols = rows[same], cols[same]
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(points)))])
     d = sources[cols] - points[rows]
     w = kernel.w(np.sqrt((d ** 2).sum(axis=1)), h, dim)
     basis = np.hstack([np.ones((len(cols), 1)), d / h])

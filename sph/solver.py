@@ -333,7 +333,10 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
     names, points = problem.probe_points()
     h = spec.method.h_factor * particles.dx
     kernel = KERNELS[spec.method.kernel]
-    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h)
+    materials = None
+    if problem.conductivity.constant is None and names:  # fit within each material
+        materials = (problem.material(points)[0], problem.material(particles.x)[0])
+    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h, materials)
     if problem.shape is None or not names:
         return names, P, Q, ghosts.offsets
     wall, normal, _part = problem.shape.project(points)

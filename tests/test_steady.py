@@ -125,16 +125,18 @@ ISO2 = catalogue.problem("iso10211_case2")  # concrete, wood, aluminium, insulat
 
 def test_iso_10211_case_2_heat_flow_through_the_interior_face():
     """The composite of case 2 at dx = 0.5 mm (the 1.5 mm aluminium is three particles
-    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m); A and I, away from
-    material interfaces, within 0.1 K. Not asserted, because no configuration passes them
-    (a finding, in the README): the points on material interfaces C, D, F, G, off by
-    0.22 to 0.9 K here and 0.11 to 0.5 K at dx = 0.25 mm."""
+    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m), and every point
+    but G is within 0.1 K (measured off by 0.01 to 0.084 K; each probe fits only the
+    particles of its own material: one fit across an interface put C, D, F off by 0.22 to
+    0.32 K). Not asserted, because no configuration passes it (a finding, in the README):
+    G, where wood, aluminium and insulation meet, off by 0.28 K here and 0.14 K at
+    dx = 0.25 mm (first order)."""
     result = sph.run({**ISO2, "nx": 1000, "operator": "corrected"})
     q_in = -result.heat_flow["y-"][0]
-    print(f"ISO 10211 case 2, corrected, nx = 1000: {q_in:.3f} W/m in, "
-          f"A {result.probes['A'][0]:.2f} C, I {result.probes['I'][0]:.2f} C")
     assert result.status == "ok" and abs(q_in - 9.5) < 0.1  # measured 9.473
-    assert abs(result.probes["A"][0] - 7.1) < 0.1 and abs(result.probes["I"][0] - 18.3) < 0.1
+    published = {"A": 7.1, "B": 0.8, "C": 7.9, "D": 6.3, "E": 0.8, "F": 16.4, "H": 16.8, "I": 18.3}
+    for point, value in published.items():
+        assert abs(result.probes[point][0] - value) < 0.1, (point, result.probes[point][0])
     assert abs(result.heat_flow["y+"][0] - q_in) < 1e-9 * q_in  # what enters leaves
 
 
