@@ -1,4 +1,4 @@
-"""Standard cases: published steady problems with tabulated values, judged from the runs.
+"""Standard cases: published problems with tabulated values, judged from the runs.
 
 A case (:data:`CASES`) lists its tabulated quantities, each a :class:`Quantity`: a probe
 temperature (``Result.probes[name]``) or the heat flow through a named side
@@ -145,6 +145,17 @@ CASES: dict[str, Case] = {
         notes=("NAFEMS publishes the target value alone, no tolerance: 0.1 K, the tolerance "
                "ISO 10211 sets for its test reference cases, is this project's choice, and the "
                "table gives the absolute error of every run for any other.",)),
+    "nafems_t3": Case(
+        name="nafems_t3",
+        title="NAFEMS T3",
+        source="NAFEMS, The Standard NAFEMS Benchmarks, test T3 (1D transient conduction with "
+               "a wall temperature varying in time)",
+        quantities=(Quantity("T(P) at x = 0.08 m, t = 32 s", PROBE, "P", 36.60, 0.1, "C",
+                             "NAFEMS T3 target 36.60 C; tolerance 0.1 K chosen here "
+                             "(NAFEMS publishes none)"),),
+        notes=("A transient case: the wall x = 0.1 m follows 100 sin(pi t / 40) C, so the "
+               "runs step b(t) at every stage; the value is the probe at the final time "
+               "t = 32 s. The 0.1 K tolerance is this project's choice, as for T4.",)),
 }
 
 

@@ -183,6 +183,20 @@ studies:
       - {nx: 2000, operator: corrected, kernel: cubic_spline}
     plot: {kind: none}
 
+  nafems_t3:
+    description: >-
+      NAFEMS T3 (a bar whose end follows 100 sin(pi t / 40) C): the temperature at
+      x = 0.08 m at t = 32 s against the published 36.60 C, three operators by resolution;
+      field errors against finite differences (400 cells).
+    problem: nafems_t3
+    reference: fd
+    reference_options: {nx: 400}
+    fixed: {ghosts: mirror, h_factor: 1.2, kernel: cubic_spline}
+    sweep:
+      nx: [10, 20, 40, 80]
+      operator: [laplace, gradient, corrected]
+    plot: {kind: convergence, hue: [operator]}
+
   nafems_t4:
     description: >-
       NAFEMS T4 (steady plate, u = 100 on y = 0, convective x = 0.6 and y = 1): the
@@ -287,6 +301,9 @@ claims:
 # studies that run each, and a reference solver at the case's probe points (is the set-up
 # the standard's?).
 standard_cases:
+  nafems_t3:
+    studies: [nafems_t3]
+    check: {method: fem, options: {n: 200}}
   iso10211_case1:
     studies: [iso10211_case1]
     check: {method: fem, options: {n: 64}}

@@ -146,3 +146,18 @@ nafems_t4:
   t_end: steady
   probes:
     E: [0.6, 0.2]
+
+nafems_t3:
+  description: "NAFEMS T3: a steel bar 0.1 m long (k = 35, rho = 7200, C = 440.5), at 0 C at t = 0, x = 0 held at 0 C, x = 0.1 at 100 sin(pi t / 40) C; probe P at x = 0.08 at t = 32 s, published 36.60 C"
+  dim: 1
+  domain: [[0, 0.1]]
+  conductivity: 35.0
+  density: 7200.0
+  heat_capacity: 440.5
+  initial: 0
+  boundary:
+    x-: {type: dirichlet, value: 0}
+    x+: {type: dirichlet, value: "100*sin(pi*t/40)"}
+  t_end: 32.0
+  probes:
+    P: [0.08]

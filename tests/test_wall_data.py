@@ -7,6 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import sph
+from sph import catalogue
 from sph.integrators import INTEGRATORS
 from sph.method import parse_spec
 from sph.solver import build_system
@@ -160,10 +161,7 @@ def test_a_wall_datum_that_is_not_finite_is_refused_naming_it():
 
 # NAFEMS T3: a steel bar 0.1 m long at 0 C, one end held at 0 C, the other at
 # 100 sin(pi t / 40) C; the target is 36.60 C at x = 0.08 m, t = 32 s
-T3 = {"dim": 1, "domain": [[0, 0.1]], "conductivity": 35.0, "density": 7200.0,
-      "heat_capacity": 440.5, "initial": 0, "t_end": 32.0, "probes": {"P": [0.08]},
-      "boundary": {"x-": {"type": "dirichlet", "value": 0},
-                   "x+": {"type": "dirichlet", "value": "100*sin(pi*t/40)"}}}
+T3 = catalogue.problem("nafems_t3")
 
 
 def test_nafems_t3_the_references_and_the_corrected_operator_meet_the_target():
