@@ -251,9 +251,9 @@ def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: floa
     d = np.sqrt(((x - wall) ** 2).sum(axis=1))
     image = 2 * wall - x
     kernel = KERNELS[MLS_KERNEL]
-    fit = mls_weights(image, particles.x, kernel, reach / kernel.support, key="nx")
     source = cKDTree(particles.x).query(image)[1]
     factor, coefficient, part_of = np.empty(len(x)), np.empty(len(x)), np.empty(len(x), np.int64)
+    fixed = np.zeros(len(x), dtype=bool)
     starts = _part_starts(problem)
     for index, side in enumerate(problem.sides):
         mine = np.flatnonzero(part == index)
@@ -262,16 +262,25 @@ def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: floa
         for p, piece in enumerate(condition.patches):
             at = mine[patch == p]
             factor[at], coefficient[at] = piece.rule(d[at], conductivity[source[at]])
+            fixed[at] = piece.fixes_value
         part_of[mine] = starts[side] + patch
-    return WallRule(x, wall, fit, factor, coefficient, part_of, source)
+    # a wall value: the antisymmetric continuation is O(d^2) whatever the fit, take the
+    # linear one; a flux: the continuation is O(d^3), take the quadratic fit
+    h = reach / kernel.support
+    fit = sp.diags(fixed.astype(float)) @ mls_weights(image, particles.x, kernel, h, key="nx")
+    if not fixed.all():
+        fit = fit + sp.diags((~fixed).astype(float)) @ mls_weights(
+            image, particles.x, kernel, h, key="nx", degree=2, fallback=True)
+    return WallRule(x, wall, fit.tocsr(), factor, coefficient, part_of, source)
 
 
 def shape_mirror_ghosts(problem: Problem, particles: Particles, reach: float,
                         conductivity: np.ndarray) -> Ghosts:
     """Ghosts of a shape's curved or slanted walls (generalised mirror): the lattice points
     outside the shape within ``reach`` of its wall; ghost g at distance d beyond its
-    nearest wall point p_w has the image x_I = 2 p_w - x_g, where the linear MLS fit of
-    the real particles gives u_I = sum_j phi_j u_j (``sph.mls``, first-order exact), and
+    nearest wall point p_w has the image x_I = 2 p_w - x_g, where the MLS fit of the real
+    particles gives u_I = sum_j phi_j u_j (``sph.mls``: linear for a wall value, quadratic
+    for a flux or robin wall, linear where too few particles surround the image), and
     takes u_g = factor u_I + coefficient g(p_w, t) by the condition's ``rule`` at d."""
     rule = wall_rule(problem, particles, _outside_lattice(problem, particles.dx, reach), reach,
                      conductivity)

@@ -5,9 +5,11 @@ With weights w_j = W(|x_j - p|, h) of a kernel and the linear basis b_j = (1, (x
 
     u(p) = sum_j w_j b_j . M^-1 e_0 u_j,   M = sum_j w_j b_j b_j^T,
 
-exact for fields linear in x (first-order consistent). Used for probes (``sph.probes``) and
-for the ghosts of a curved wall, whose values come from the image point inside
-(``sph.boundaries``).
+exact for fields linear in x (first-order consistent); with the quadratic basis (the
+products (x_j - p)_a (x_j - p)_b / h^2 added) exact for quadratic fields. Probes use the
+linear fit (``sph.probes``); the ghosts of a curved flux or robin wall take their image's
+value from the quadratic one (``sph.boundaries``), whose O(h^3) error keeps the wall's flux
+second order where the linear fit's O(h^2) left it first order.
 """
 
 from __future__ import annotations
@@ -22,14 +24,25 @@ from .neighbours import neighbour_lists
 CONDITION_LIMIT = 1e12  # a moment matrix M beyond this condition number has too few sources
 
 
+def _basis(d: np.ndarray, degree: int) -> np.ndarray:
+    """The monomials of the offsets d / h up to ``degree`` (1: 1, d; 2: also d_a d_b, a <= b)."""
+    dim = d.shape[1]
+    columns = [np.ones((len(d), 1)), d]
+    if degree == 2:
+        columns += [d[:, [a]] * d[:, [b]] for a in range(dim) for b in range(a, dim)]
+    return np.hstack(columns)
+
+
 def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: float,
-                names=None, key: str = "probes", groups=None) -> sp.csr_matrix:
-    """W (len(points), len(sources)) with u(points) = W u(sources): the linear MLS fit of
-    the module docstring over the sources within the kernel support of each point (with
+                names=None, key: str = "probes", groups=None, degree: int = 1,
+                fallback: bool = False) -> sp.csr_matrix:
+    """W (len(points), len(sources)) with u(points) = W u(sources): the MLS fit of the
+    module docstring (linear, or with ``degree`` 2 quadratic: exact for quadratic fields)
+    over the sources within the kernel support of each point (with
     ``groups`` = (group of each point, group of each source), only the sources of the
     point's group: a fit that does not straddle a material interface, where the field has a
     kink). A point with too few sources for the fit is a SpecError on ``key``
-    (``probes.<name>``)."""
+    (``probes.<name>``), or, with ``fallback``, fitted one degree lower."""
     dim = sources.shape[1]
     indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
     rows = np.repeat(np.arange(len(points)), np.diff(indptr))
@@ -40,18 +53,28 @@ def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: floa
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(points)))])
     d = sources[cols] - points[rows]
     w = kernel.w(np.sqrt((d ** 2).sum(axis=1)), h, dim)
-    basis = np.hstack([np.ones((len(cols), 1)), d / h])
-    M = np.zeros((len(points), dim + 1, dim + 1))
+    basis = _basis(d / h, degree)
+    m = basis.shape[1]
+    M = np.zeros((len(points), m, m))
     np.add.at(M, rows, basis[:, :, None] * basis[:, None, :] * w[:, None, None])
     count = np.diff(indptr)
     with np.errstate(all="ignore"):
-        bad = (count <= dim) | ~(np.linalg.cond(M) < CONDITION_LIMIT)
-    if np.any(bad):
+        bad = (count < m) | ~(np.linalg.cond(M) < CONDITION_LIMIT)
+    if np.any(bad) and fallback and degree > 1:
+        M[bad] = np.eye(m)  # solved, then replaced by the lower-degree fit
+    if np.any(bad) and not (fallback and degree > 1):
         first = int(np.argmax(bad))
         where = f"{key}.{names[first]}" if names is not None else key
         raise SpecError(where, "too few particles within the kernel support of "
                                f"{'this point' if names is not None else points[first].tolist()} "
                                "to fit the field")
-    e0 = np.linalg.solve(M, np.broadcast_to(np.eye(dim + 1)[0], (len(points), dim + 1))[..., None])[..., 0]
+    e0 = np.linalg.solve(M, np.broadcast_to(np.eye(m)[0], (len(points), m))[..., None])[..., 0]
     weight = w * np.einsum("pk,pk->p", basis, e0[rows])
-    return sp.csr_matrix((weight, (rows, cols)), shape=(len(points), len(sources)))
+    W = sp.csr_matrix((weight, (rows, cols)), shape=(len(points), len(sources)))
+    if np.any(bad) and fallback and degree > 1:
+        lower = mls_weights(points[bad], sources, kernel, h, None, key, None if groups is None
+                            else (groups[0][bad], groups[1]), degree - 1, fallback)
+        keep = sp.diags((~bad).astype(float))
+        W = (keep @ W + sp.csr_matrix((np.ones(bad.sum()), (np.flatnonzero(bad), np.arange(bad.sum()))),
+                                      shape=(len(points), bad.sum())) @ lower).tocsr()
+    return W

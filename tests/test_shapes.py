@@ -256,3 +256,24 @@ def test_ball_mode_decays_as_the_spherical_bessel_mode():
         exact = np.sinc(np.linalg.norm(result.x, axis=1)) * np.exp(-np.pi ** 2 * 0.02)
         errors.append(np.abs(result.u - exact).max())
     assert np.log2(errors[0] / errors[1]) > 1.5, errors  # measured 1.78 (8.9e-3, 2.6e-3)
+
+
+def test_flux_and_robin_walls_of_an_annulus_converge_at_order_two():
+    """Heat injected through the inner wall (flux -2), convected away at the outer one
+    (h = 3 to 1): the exact log profile (reference.analytic). The images of flux-wall ghosts
+    take the quadratic MLS fit: with the linear one the orders were 0.92, 0.71 and the
+    inner wall's flow 2 % short at nx = 80; now 1.57, 2.02 (2.1e-2 ... 1.7e-3) and within
+    0.06 % of -2 pi."""
+    import reference
+
+    spec = {"dim": 2, "domain": {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}},
+            "conductivity": 1.5, "initial": 0, "t_end": "steady", "operator": "corrected",
+            "boundary": {"inner": {"type": "neumann", "flux": -2.0},
+                         "outer": {"type": "robin", "h": 3, "T_inf": 1}}}
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run({**spec, "nx": nx})
+        errors.append(np.abs(result.u - reference.solve(spec, result.x, None, "analytic").u[0]).max())
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 1.4), (errors, orders)
+    assert result.heat_flow["inner"][0] == pytest.approx(-2 * np.pi, rel=5e-3)
