@@ -273,7 +273,8 @@ def test_flux_and_robin_walls_of_an_annulus_converge_at_order_two():
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**spec, "nx": nx})
-        errors.append(np.abs(result.u - reference.solve(spec, result.x, None, "analytic").u[0]).max())
+        problem = {k: v for k, v in spec.items() if k != "operator"}
+        errors.append(np.abs(result.u - reference.solve(problem, result.x, None, "analytic").u[0]).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.4), (errors, orders)
     assert result.heat_flow["inner"][0] == pytest.approx(-2 * np.pi, rel=5e-3)
