@@ -379,8 +379,8 @@ def _phantom_count(problem: Problem, counts, layers: int, reach: float, dx: floa
 @GHOSTS.register("mirror", count=_mirror_count)
 def mirror(problem: Problem, particles: Particles, layers: int, reach: float,
            conductivity: np.ndarray) -> Ghosts:
-    """Images across each side with the condition's rule; corners by repeated reflection
-    (a box), or the generalised mirror through the nearest wall point (a shape)."""
+    """Images through the wall with the condition's rule: a box's by reflection (corners
+    by repeated reflection), a shape's through the nearest wall point."""
     if problem.shape is not None:
         return shape_mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
     return mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
