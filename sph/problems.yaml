@@ -161,3 +161,45 @@ nafems_t3:
   t_end: 32.0
   probes:
     P: [0.08]
+
+# -- domains beyond boxes (docs/run-spec.md, Domains; the report's "Domains beyond boxes") --
+disk_mode:
+  description: "Unit disk, u = 0 on its wall, lambda = 1, from the first Bessel mode J0(j01 r) (j01 = 2.404825557695773, the first zero of J0): u = exp(-j01^2 t) J0(j01 r), exact (reference analytic)"
+  dim: 2
+  domain: {disk: {center: [0, 0], radius: 1}}
+  diffusivity: 1.0
+  initial: j0(2.404825557695773*sqrt(x**2 + y**2))
+  boundary: {wall: {type: dirichlet, value: 0}}
+  t_end: 0.05
+
+annulus_steady:
+  description: "Annulus 0.5 < r < 1, k = 1, u = 1 on the inner wall and u = 0 on the outer; steady: u = ln(r) / ln(0.5), exact (reference analytic), the heat flow 2 pi / ln 2 = 9.0647 through each wall"
+  dim: 2
+  domain: {annulus: {center: [0, 0], inner: 0.5, outer: 1}}
+  conductivity: 1.0
+  initial: 0
+  boundary:
+    inner: {type: dirichlet, value: 1}
+    outer: {type: dirichlet, value: 0}
+  t_end: steady
+
+l_corner:
+  description: "L-shape (-1, 1)^2 minus the fourth quadrant (a re-entrant corner of 270 degrees at the origin), k = 1, u = r^(2/3) sin(2 theta / 3) on every wall (theta in [0, 2 pi)); steady: that harmonic function is the solution, its gradient singular at the corner as r^(-1/3)"
+  dim: 2
+  domain: {difference: [[[-1, 1], [-1, 1]], [[0, 1], [-1, 0]]]}
+  conductivity: 1.0
+  initial: 0
+  boundary:
+    default: {type: dirichlet, value: "(x**2 + y**2)**(1/3) * sin(2/3*where(atan2(y, x) < 0, atan2(y, x) + 2*pi, atan2(y, x)))"}
+  t_end: steady
+
+fin_3d:
+  description: "3D composite of two boxes, a base plate [0, 1] x [0, 0.25] x [0, 0.25] and a fin [0.375, 0.625] x [0, 0.25] x [0.25, 1] on it, k = 1; its base z = 0 held at u = 1, every other face convective (-k du/dn = h u, h = 2, T_inf = 0); steady, no closed form (reference fem)"
+  dim: 3
+  domain: {union: [[[0, 1], [0, 0.25], [0, 0.25]], [[0.375, 0.625], [0, 0.25], [0.25, 1]]]}
+  conductivity: 1.0
+  initial: 0
+  boundary:
+    default: {type: robin, h: 2, T_inf: 0}
+    z-: {type: dirichlet, value: 1}
+  t_end: steady
