@@ -21,8 +21,8 @@ def interior(problem, count=200, margin=0.1, seed=0):
 
 
 def test_catalogue_entries_are_valid_problems_with_a_description():
-    assert set(CATALOGUE) == {"paper_1d", "paper_2d", "mode_2d", "cube_3d", "insulated_2d",
-                              "two_material_bar", "iso10211_case1", "iso10211_case2", "nafems_t4"}
+    assert {"paper_1d", "paper_2d", "mode_2d", "cube_3d", "insulated_2d", "two_material_bar",
+            "iso10211_case1", "iso10211_case2", "nafems_t3", "nafems_t4"} <= set(CATALOGUE)
     for name, problem in CATALOGUE.items():
         assert set(problem) <= set(PROBLEM_KEYS), name
         parsed = parse_problem(problem)
