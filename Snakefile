@@ -49,6 +49,7 @@ localrules:
     standard_cases,
     study_plot,
     paper_figure,
+    domain_figure,
     report,
 
 

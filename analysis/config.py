@@ -29,8 +29,9 @@ from sph.errors import SpecError
 from sph.validate import did_you_mean
 
 from .claims import CLAIMS, config_key
+from .references import EXACT, METHODS as REFERENCE_METHODS, exact_expression
 from .standard import CASES as STANDARD_CASES
-from .studies import Run, StudyError, coerce, expand
+from .studies import Run, StudyError, apply, coerce, expand
 from .tables import table_columns
 
 SCHEMA = Path(__file__).resolve().parents[1] / "config" / "schema.yaml"
@@ -57,6 +58,7 @@ class Plan:
     runs: dict = field(default_factory=dict)   # study -> list[Run]
     selected: list = field(default_factory=list)
     full: dict = field(default_factory=dict)   # (study, run_id) -> spec with defaults filled
+    domain_figures: dict = field(default_factory=dict)  # name -> run spec of a domains figure
 
     def run(self, study: str, run_id: str) -> Run:
         for run in self.runs[study]:
@@ -201,10 +203,18 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
     errors = []
     for key, method in [("reference", study["reference"])] + [
             ("also_against", extra) for extra in study["also_against"]]:
-        if method not in reference.METHODS:
+        if method not in REFERENCE_METHODS:
             errors.append(str(StudyError(name, key, f"unknown reference {method!r}"
-                                                    f"{did_you_mean(method, reference.METHODS)}; "
-                                                    f"valid: {', '.join(reference.METHODS)}")))
+                                                    f"{did_you_mean(method, REFERENCE_METHODS)}; "
+                                                    f"valid: {', '.join(REFERENCE_METHODS)}")))
+        elif method == EXACT and study["problem"] in problems:  # its closed form parses
+            options, where = ((study["reference_options"], "reference_options") if key == "reference"
+                              else (study["also_options"].get(EXACT), f"also_options.{EXACT}"))
+            try:
+                exact_expression(problems[study["problem"]], options, where)
+            except SpecError as err:
+                if err.key.startswith(where):  # else the problem itself: check_problems says so
+                    errors.append(str(StudyError(name, err.key, str(err).removeprefix(f"{err.key}: "))))
     columns = table_columns(study)
     plot, convergence = study["plot"], study["convergence"]
     wanted = [(f"plot.{k}", plot.get(k)) for k in ("x", "y", "facet")]
@@ -268,6 +278,7 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
         errors += _reference_to_run_errors(plan, f"paper_figures.{fig}", entry)
     for name, entry in config["standard_cases"].items():
         errors += _standard_case_errors(plan, name, entry)
+    errors += _domains_errors(plan, config["domains"], config["paper_figures"])
     if errors:
         raise ConfigError(errors)
     return plan
@@ -301,6 +312,58 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
         errors.append(f"{where}.check.method: unknown reference {check['method']!r}"
                       f"{did_you_mean(check['method'], reference.METHODS)}; "
                       f"valid: {', '.join(reference.METHODS)}")
+    return errors
+
+
+def _domains_errors(plan: Plan, domains: Mapping, paper_figures: Mapping) -> list[str]:
+    """The report's "Domains beyond boxes": its studies exist, its corners are its studies',
+    and each figure names a known 2D problem whose spec parses with every operator,
+    distribution and treatment drawn, a known reference, and a name no study plot or paper
+    figure has (they share the figures folder)."""
+    errors = []
+    for study in domains["studies"]:
+        if study not in plan.studies:
+            errors.append(f"domains.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+    for study in domains["corners"]:
+        if study not in domains["studies"]:
+            errors.append(f"domains.corners.{study}: not one of domains.studies "
+                          f"({', '.join(domains['studies']) or 'none'})")
+    for name, entry in domains["figures"].items():
+        where = f"domains.figures.{name}"
+        if name in plan.studies or name in paper_figures:
+            errors.append(f"{where}: the name of a {'study' if name in plan.studies else 'paper figure'}, "
+                          f"whose figure is results/figures/{name}.png too; choose another")
+        problem = plan.problems.get(entry["problem"])
+        if problem is None:
+            errors.append(f"{where}.problem: unknown problem {entry['problem']!r}"
+                          f"{did_you_mean(entry['problem'], plan.problems)}")
+            continue
+        base = apply({k: v for k, v in problem.items() if k != "description"}, entry["fixed"])
+        variants = ([{"operator": op} for op in entry["operators"]] if entry["kind"] == "error_maps"
+                    else [{"particles": d, "ghosts": g} for d in entry["distributions"]
+                          for g in entry["treatments"]])
+        for values in variants:
+            try:
+                spec = sph.parse_spec({**base, **values})
+            except SpecError as err:
+                errors.append(f"{where}: {', '.join(f'{k} {v}' for k, v in values.items())}: {err}")
+                break
+            if spec.problem.dim != 2:
+                errors.append(f"{where}.problem: {entry['problem']!r} is {spec.problem.dim}D; the "
+                              "figures of shapes draw 2D problems")
+                break
+        plan.domain_figures[name] = base
+        if entry["kind"] == "error_maps":
+            method = entry["reference"]
+            if method not in REFERENCE_METHODS:
+                errors.append(f"{where}.reference: unknown reference {method!r}"
+                              f"{did_you_mean(method, REFERENCE_METHODS)}; valid: "
+                              f"{', '.join(REFERENCE_METHODS)}")
+            elif method == EXACT:
+                try:
+                    exact_expression(problem, entry["reference_options"], f"{where}.reference_options")
+                except SpecError as err:
+                    errors.append(str(err))
     return errors
 
 

@@ -3,6 +3,11 @@
 * :func:`at_particles` calls ``reference.solve(problem, points, times, method, **options)``
   (``analytic``, ``fd`` or ``fem``) and caches the answer on disk, addressed by a hash of
   everything it depends on, so a table rebuilt or two studies on the same lattice pay once.
+* method ``exact`` (this module's, not ``reference``'s): a solution known in closed form,
+  given as an expression of x, y, z (and t for a time-dependent problem) in the option
+  ``u`` (the grammar of docs/run-spec.md, e.g. the re-entrant corner's r^(2/3) sin(2 theta
+  / 3)), evaluated at the points and times; nothing is solved, so nothing is cached. It
+  states a solution, it does not check one: the problem's data must be that solution's.
 * :func:`semidiscrete` is the exact solution of the SPH system itself, du/dt = A u + b
   (``sph.solver.build_system``), by ``scipy.sparse.linalg.expm_multiply`` on the augmented
   matrix [[A, b], [0, 0]]: the error of a run against it is the time-integration error
@@ -20,9 +25,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import expm_multiply
 
+import reference
 from sph.atomic import atomic_write
+from sph.errors import SpecError
 
 CACHE_VERSION = 1
+EXACT = "exact"  # a closed form given in the config (``reference_options: {u: <expression>}``)
+METHODS = tuple(reference.METHODS) + (EXACT,)  # what a study's reference may name
 
 
 def _digest(*parts) -> str:
@@ -37,19 +46,51 @@ def _digest(*parts) -> str:
 
 
 def _reference_version() -> str:
-    try:
-        import reference
-        return str(getattr(reference, "__version__", ""))
-    except ImportError:
-        return ""
+    return str(getattr(reference, "__version__", ""))
+
+
+def exact_expression(problem: Mapping, options: Mapping | None, key: str = "reference_options"):
+    """The expression of method ``exact`` (its option ``u``), parsed for ``problem``: of x, y, z
+    up to its dimension, and of t unless the problem is steady. A SpecError names the option
+    (``<key>.u``) when it is missing, unknown or does not parse."""
+    from sph import parse_problem
+    from sph.expressions import parse_expression
+    from sph.validate import unknown_key
+
+    options = dict(options or {})
+    for name in options:
+        if name != "u":
+            raise unknown_key(f"{key}.{name}", ["u"], f"option for method {EXACT!r}")
+    if "u" not in options:
+        raise SpecError(f"{key}.u", f"method {EXACT!r} needs the solution as an expression of "
+                                    "x, y, z (and t), e.g. {u: 'exp(-2*pi**2*t)*sin(pi*x)*sin(pi*y)'}")
+    parsed = parse_problem(dict(problem))
+    expression = parse_expression(options["u"], f"{key}.u", parsed.dim, time=True)
+    if parsed.steady and expression.uses_time:
+        raise SpecError(f"{key}.u", f"the problem is steady (t_end: steady), so its solution "
+                                    f"cannot depend on t: {options['u']!r}")
+    return expression
+
+
+def _exact(problem: Mapping, points: np.ndarray, times: np.ndarray, options: Mapping) -> np.ndarray:
+    expression = exact_expression(problem, options)
+    points = np.asarray(points, dtype=float)
+    u = np.empty((len(times), len(points)))
+    for i, t in enumerate(times):
+        u[i] = expression(points, float(t) if np.isfinite(t) else 0.0)  # steady: no t
+    if not np.all(np.isfinite(u)):
+        raise SpecError("reference_options.u", f"the exact solution {options['u']!r} is not "
+                                               "finite at every point")
+    return u
 
 
 def solve(problem: Mapping, points: np.ndarray, times: np.ndarray, method: str,
           options: Mapping | None = None) -> np.ndarray:
-    """u (n_times, n_points) from ``reference.solve``."""
-    import reference
-
+    """u (n_times, n_points) from ``reference.solve``, or from the closed form of method
+    ``exact``."""
     options = dict(options or {})
+    if method == EXACT:
+        return _exact(problem, points, np.asarray(times, dtype=float), options)
     result = reference.solve(dict(problem), np.asarray(points, dtype=float),
                              np.asarray(times, dtype=float), method, **options)
     u = np.asarray(result.u, dtype=float)
@@ -64,7 +105,7 @@ def at_particles(problem: Mapping, points: np.ndarray, times: np.ndarray, method
     """Reference u at ``points`` for each of ``times``, cached in ``cache_dir`` if given."""
     if len(points) == 0 or len(times) == 0:
         return np.zeros((len(times), len(points)))
-    if cache_dir is None:
+    if cache_dir is None or method == EXACT:
         return solve(problem, points, times, method, options)
     key = _digest(CACHE_VERSION, _reference_version(), method, dict(options or {}),
                   dict(problem), np.asarray(points), np.asarray(times))

@@ -77,8 +77,63 @@ properties:
     type: object
     default: {}
     additionalProperties: {$ref: "#/$defs/standard_case"}
+  domains:
+    description: >-
+      the report's "Domains beyond boxes": the studies on shapes whose orders it states, the
+      re-entrant corners whose orders it sets against the theory, and the figures of shapes
+      (particles and ghosts, error maps) it shows
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      studies:
+        description: studies whose convergence tables the section reads (each on a shape)
+        type: array
+        items: {type: string}
+        default: []
+      corners:
+        description: >-
+          study -> {angle}: the interior angle in degrees (above 180) of the re-entrant corner
+          of the study's problem; the section sets its orders against the theory's pi / angle
+          (pointwise) and 2 pi / angle (L2)
+        type: object
+        default: {}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [angle]
+          properties:
+            angle: {type: number, exclusiveMinimum: 180, maximum: 360}
+      figures:
+        description: figure name -> a figure of a 2D shape (results/figures/<name>.png)
+        type: object
+        default: {}
+        additionalProperties: {$ref: "#/$defs/domain_figure"}
 
 $defs:
+  domain_figure:
+    type: object
+    additionalProperties: false
+    required: [kind, problem]
+    properties:
+      kind:
+        description: >-
+          particles: the particles and ghosts per distribution x wall treatment; error_maps:
+          |u - reference| per particle, a panel per operator
+        enum: [particles, error_maps]
+      problem: {type: string, description: a name of the problem catalogue or of problems (2D)}
+      fixed: {type: object, default: {}, description: run-spec keys over the problem (nx, kernel, ...)}
+      operators: {type: array, items: {type: string}, minItems: 1, default: [gradient, corrected]}
+      distributions: {type: array, items: {type: string}, minItems: 1, default: [lattice, relaxed]}
+      treatments: {type: array, items: {type: string}, minItems: 1, default: [mirror, wall]}
+      reference:
+        description: error_maps, the solution the errors are taken against (as a study's reference)
+        type: string
+        default: analytic
+      reference_options: {type: object, default: {}}
+      title: {type: string, default: ""}
+      caption: {type: string, default: ""}
+
   study:
     type: object
     additionalProperties: false
@@ -87,11 +142,13 @@ $defs:
       description: {type: string, default: ""}
       problem: {type: string, description: a name of the problem catalogue or of problems}
       reference:
-        description: a method of reference.solve (reference.METHODS)
+        description: >-
+          a method of reference.solve (reference.METHODS), or exact: the closed form given as
+          reference_options {u: <expression of x, y, z, t>} (analysis.references)
         type: string
         default: analytic
       reference_options:
-        description: resolution options passed to reference.solve
+        description: resolution options passed to reference.solve (for exact, u)
         type: object
         default: {}
       also_against:

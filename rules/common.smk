@@ -42,6 +42,13 @@ STANDARD_CASES = {
 }
 STANDARD_OUTPUTS = [f"{OUT}/tables/standard_cases.csv", f"{OUT}/tables/standard_cases_summary.csv",
                     f"{OUT}/tables/standard_cases.md"]
+# The report's "Domains beyond boxes" (domains: of the config): its selected studies, and its
+# figures of shapes, drawn when one of its studies is selected (or it names none).
+DOMAINS = config["domains"]
+DOMAIN_STUDIES = [s for s in DOMAINS["studies"] if s in SELECTED]
+DOMAIN_FIGURES = (
+    dict(DOMAINS["figures"]) if DOMAIN_STUDIES or not DOMAINS["studies"] else {}
+)
 
 
 def _alternatives(names):
@@ -52,6 +59,7 @@ wildcard_constraints:
     study=_alternatives(STUDIES),
     run_id=r"[^/]+",
     fig=_alternatives(list(config["paper_figures"])),
+    domfig=_alternatives(list(DOMAINS["figures"])),
 
 
 def run_spec(wildcards):
@@ -184,6 +192,7 @@ def all_targets():
         targets += [f"{OUT}/tables/claims.csv", f"{OUT}/tables/claims.md"]
     if STANDARD_CASES:
         targets += STANDARD_OUTPUTS
+    targets += [f"{OUT}/figures/{f}.{ext}" for f in DOMAIN_FIGURES for ext in ("png", "svg")]
     if config["benchmark"] != "none":
         targets += BENCH_OUTPUTS
     targets.append(f"{OUT}/report.html")

@@ -1,4 +1,5 @@
-# Figures (PNG and SVG): a plot per study, the paper's figures 1-5. Cheap, run locally.
+# Figures (PNG and SVG): a plot per study, the paper's figures 1-5, the figures of shapes
+# (domains.figures). Cheap, run locally.
 
 
 rule study_plot:
@@ -50,3 +51,29 @@ rule paper_figure:
         "../analysis/environment.yaml"
     script:
         "../analysis/scripts/paper_figure.py"
+
+
+# A figure of a 2D shape (domains.figures): its particles and ghosts, or per-operator error
+# maps. It runs its own small SPH runs (analysis.geometry_figures), a few seconds.
+rule domain_figure:
+    output:
+        png=report(
+            f"{OUT}/figures/{{domfig}}.png",
+            caption="../analysis/captions/domain_figure.rst",
+            category="Domains beyond boxes",
+            labels={"figure": "{domfig}"},
+        ),
+        svg=f"{OUT}/figures/{{domfig}}.svg",
+    log:
+        f"{OUT}/logs/figures/{{domfig}}.log",
+    params:
+        entry=lambda wildcards: DOMAINS["figures"][wildcards.domfig],
+        spec=lambda wildcards: PLAN.domain_figures[wildcards.domfig],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/domain_figure.py"

@@ -15,6 +15,7 @@ rule report:
         claims=[f"{OUT}/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
         bench=BENCH_OUTPUTS if config["benchmark"] != "none" else [],
         standard=STANDARD_OUTPUTS[:2] if STANDARD_CASES else [],
+        domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
     output:
         f"{OUT}/report.html",
     log:
@@ -27,6 +28,7 @@ rule report:
         notes=[],
         claims=CLAIMS,
         standard_cases=STANDARD_CASES,
+        domains={**DOMAINS, "studies": DOMAIN_STUDIES, "figures": DOMAIN_FIGURES},
         # the config files the report names: the default, then the --configfile ones
         configfiles=[DEFAULT_CONFIG] + [
             str(f) for f in workflow.overwrite_configfiles
