@@ -96,7 +96,8 @@ COLUMN_GLOSSARY = (
 PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy", "py-pde", "scikit-fem", "snakemake")
 
 REFERENCES = {"analytic": "the exact (Fourier-series) solution",
-              "fd": "finite differences (py-pde)", "fem": "finite elements (scikit-fem)"}
+              "fd": "finite differences (py-pde)", "fem": "finite elements (scikit-fem)",
+              "exact": "the exact solution in closed form"}
 
 CSS = """
 body { font-family: system-ui, sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em;
@@ -288,10 +289,17 @@ def condition_text(condition: Mapping | None) -> str:
         return str(condition)
 
 
-def boundary_text(boundary: Mapping | None, dim: int | None) -> str:
-    """'x-, x+: u = 0; y-, y+: -k du/dn = 0 (insulated)'; 'every side: u = 0'."""
+def boundary_text(boundary: Mapping | None, dim: int | None, domain=None) -> str:
+    """'x-, x+: u = 0; y-, y+: -k du/dn = 0 (insulated)'; 'every side: u = 0'. On a shape
+    (``domain`` a mapping), the parts its boundary names, then 'every other part'."""
     if not isinstance(boundary, Mapping):
         return str(boundary)
+    if isinstance(domain, Mapping) and "box" not in domain:
+        named = [(part, condition_text(c)) for part, c in boundary.items() if part != "default"]
+        if "default" in boundary:
+            named.append(("every other part" if named else "every part",
+                          condition_text(boundary["default"])))
+        return "; ".join(f"{part}: {text}" for part, text in named) or "–"
     sides = SIDES[:2 * int(dim)] if dim else tuple(s for s in SIDES if s in boundary)
     default = boundary.get("default")
     groups: dict[str, list[str]] = {}
@@ -304,8 +312,38 @@ def boundary_text(boundary: Mapping | None, dim: int | None) -> str:
     return "; ".join(f"{', '.join(s)}: {text}" for text, s in groups.items())
 
 
+def _point_text(point) -> str:
+    return "(" + ", ".join(f"{float(v):g}" for v in point) + ")"
+
+
 def domain_text(domain) -> str:
-    """'[0, 1] x [0, 2]'."""
+    """'[0, 1] x [0, 2]'; a shape in words: 'disk, centre (0, 0), radius 1', 'union of
+    ([0, 1] x [0, 1]) and (...)' (docs/run-spec.md, Domains)."""
+    if isinstance(domain, Mapping) and len(domain) == 1:
+        (kind, spec), = domain.items()
+        try:
+            if kind == "box":
+                return domain_text(spec)
+            if kind in ("disk", "sphere"):
+                return f"{kind}, centre {_point_text(spec['center'])}, radius {float(spec['radius']):g}"
+            if kind == "annulus":
+                return (f"annulus, centre {_point_text(spec['center'])}, radii "
+                        f"{float(spec['inner']):g} to {float(spec['outer']):g}")
+            if kind == "cylinder":
+                return (f"cylinder along {spec.get('axis', 'z')}, centre {_point_text(spec['center'])}, "
+                        f"radius {float(spec['radius']):g}, length {float(spec['length']):g}")
+            if kind == "polygon":
+                holes = len(spec.get("holes") or [])
+                return (f"polygon of {len(spec['vertices'])} vertices "
+                        + " ".join(map(_point_text, spec["vertices"]))
+                        + (f", {holes} hole{'s' if holes > 1 else ''}" if holes else ""))
+            if kind == "union":
+                return "union of " + " and ".join(f"({domain_text(d)})" for d in spec)
+            if kind == "difference":
+                return f"({domain_text(spec[0])}) minus ({domain_text(spec[1])})"
+        except (KeyError, TypeError, ValueError, IndexError):
+            pass
+        return str(domain)
     try:
         return " × ".join(f"[{lo:g}, {hi:g}]" for lo, hi in domain)
     except (TypeError, ValueError):
@@ -328,7 +366,7 @@ def problems_html(problems: Mapping[str, Mapping]) -> str:
     for name, p in problems.items():
         rows.append({"problem": name, "description": p.get("description", ""), "dim": p.get("dim"),
                      "domain": domain_text(p.get("domain")), "material": material_text(p),
-                     "initial u0": p.get("initial"), "boundary": boundary_text(p.get("boundary"), p.get("dim")),
+                     "initial u0": p.get("initial"), "boundary": boundary_text(p.get("boundary"), p.get("dim"), p.get("domain")),
                      "t_end": p.get("t_end"), "stored times": times_text(p.get("output_times", []))})
     return table_html(pd.DataFrame(rows), table_id="problems") if rows else "<p>No problems.</p>"
 
@@ -995,6 +1033,253 @@ def standard_cases_html(table: pd.DataFrame, summary: pd.DataFrame, settings: Ma
     return "\n".join(html_out)
 
 
+# -- domains beyond boxes ------------------------------------------------------------------------
+
+def distribution_text(particles, jitter) -> str:
+    """'lattice', 'lattice + jitter 0.1', 'relaxed': a particle distribution as the section
+    names it (docs/run-spec.md, Domains: particles, jitter)."""
+    name = "lattice" if particles in (None, "") or (isinstance(particles, float) and math.isnan(particles)) \
+        else str(particles)
+    try:
+        j = float(jitter)
+    except (TypeError, ValueError):
+        j = 0.0
+    return f"{name} + jitter {j:g}" if j and math.isfinite(j) else name
+
+
+def _not_ok_text(note, variable: str = "nx") -> str:
+    """'diverged at nx = 16, 32, 64' from a convergence note (the runs kept out of the fit)."""
+    if not isinstance(note, str):
+        return ""
+    found: dict[str, list[str]] = {}
+    for value, status in re.findall(rf"(?:^|; ){re.escape(variable)}=([^:;]+): (\w+)", note):
+        found.setdefault(status, []).append(value)
+    return "; ".join(f"{status} at {variable} = {', '.join(v)}" for status, v in found.items())
+
+
+def domain_orders(studies: Sequence[str], settings: Mapping, parts: Mapping) -> pd.DataFrame:
+    """A row per method of the listed studies' convergence tables: study, problem, operator,
+    ghosts, distribution, the error at the finest resolution, the fitted orders of the
+    study's norm and of linf (all points, and the two finest) and the runs not ok."""
+    rows = []
+    for study in studies:
+        part, setting = parts.get(study) or {}, settings.get(study) or {}
+        conv, table = part.get("convergence"), part.get("table")
+        if conv is None or not len(conv):
+            continue
+        convergence = setting.get("convergence") or {}
+        variable, norm = convergence.get("variable", "nx"), convergence.get("norm", "l2_rel")
+        columns = [c for c in conv.columns if c.startswith(f"{norm}@{variable}=")]
+        values = [float(c.split("=", 1)[1]) for c in columns]
+        for _, row in conv.iterrows():
+            def value(key, default=None):
+                if key in row.index:
+                    return row[key]
+                if table is not None and key in table and table[key].astype(str).nunique() == 1:
+                    return table[key].iloc[0]
+                return default
+            errors = [(v, float(row[c])) for v, c in zip(values, columns) if pd.notna(row[c])]
+            finest = max(errors) if errors else (float("nan"), float("nan"))
+            out = {"study": study, "problem": setting.get("problem"),
+                   "operator": value("operator", "–"), "ghosts": value("ghosts", "mirror"),
+                   "distribution": distribution_text(value("particles", "lattice"), value("jitter", 0)),
+                   "n_fitted": row.get("n_fitted"), "norm": norm, "variable": variable,
+                   f"finest {variable}": finest[0], f"{norm} at finest": finest[1]}
+            out.update({c: row[c] for c in columns})
+            for name in dict.fromkeys([norm, "l2", "linf"]):
+                for kind in ("order", "order_last"):
+                    key = f"{kind}_{name}"
+                    if key in row.index:
+                        out[key] = row[key]
+            for key in [c for c in row.index if c.startswith("order_") and "_vs_" in c]:
+                out[key] = row[key]
+            out["not ok"] = _not_ok_text(row.get("note"), variable)
+            rows.append(out)
+    return pd.DataFrame(rows)
+
+
+def _range_text(rows: pd.DataFrame, column: str) -> str:
+    """'1.97 (mirror, lattice + jitter 0.1) to 2.04 (mirror, relaxed)', or one value."""
+    rows = rows[pd.to_numeric(rows[column], errors="coerce").notna()]
+    if rows.empty:
+        return "–"
+    rows = rows.assign(_v=pd.to_numeric(rows[column])).sort_values("_v")
+    def label(r):
+        return f"{r['ghosts']}, {r['distribution']}"
+    lo, hi = rows.iloc[0], rows.iloc[-1]
+    if len(rows) == 1 or abs(hi["_v"] - lo["_v"]) < 0.005:
+        return f"{lo['_v']:.2f}" + (f" ({label(lo)})" if len(rows) == 1 else " (both)" if len(rows) == 2 else f" (all {len(rows)})")
+    return f"{lo['_v']:.2f} ({label(lo)}) to {hi['_v']:.2f} ({label(hi)})"
+
+
+def domain_findings(rows: pd.DataFrame) -> list[str]:
+    """Per operator of one problem's rows: the range of its fitted orders over the wall
+    treatments and distributions, with the combinations at either end, and the
+    combinations that gave no order (their runs not ok), every number from the tables."""
+    out = []
+    if rows.empty:
+        return out
+    norm = rows["norm"].iloc[0]
+    for operator, op_rows in rows.groupby("operator", sort=False):
+        fitted = op_rows[pd.to_numeric(op_rows.get(f"order_{norm}"), errors="coerce").notna()]
+        text = f"{operator}: "
+        if len(fitted):
+            text += (f"order {_range_text(fitted, f'order_{norm}')} in {norm}"
+                     + (f", {_range_text(fitted, 'order_linf')} in linf" if "order_linf" in fitted else ""))
+            if len(op_rows) > 1:
+                text += f" over {len(fitted)} of {len(op_rows)} wall treatment x distribution combinations"
+            errors = pd.to_numeric(fitted[f"{norm} at finest"], errors="coerce").dropna()
+            if len(errors):
+                nx = fitted[f"finest {rows['variable'].iloc[0]}"].max()
+                text += (f"; {norm} at nx = {fmt(nx)} {errors.min():.2g}" if len(errors) == 1 or
+                         errors.min() == errors.max() else
+                         f"; {norm} at nx = {fmt(nx)} from {errors.min():.2g} to {errors.max():.2g}")
+        else:
+            text += "no order in any combination"
+        unfitted = op_rows[~op_rows.index.isin(fitted.index)]
+        if len(unfitted):
+            text += "; no order with " + "; ".join(
+                f"{r['ghosts']}, {r['distribution']} ({r['not ok'] or 'fewer than 2 ok runs'})"
+                for _, r in unfitted.iterrows())
+        partly = fitted[fitted["not ok"].astype(bool)]
+        if len(partly):
+            text += "; fitted without some runs: " + "; ".join(
+                f"{r['ghosts']}, {r['distribution']} ({r['not ok']})" for _, r in partly.iterrows())
+        out.append(text + ".")
+    out += _same_errors(rows)
+    return out
+
+
+SAME_ERRORS = 0.01  # two operators whose errors agree to 1 % at every resolution "coincide"
+
+
+def _same_errors(rows: pd.DataFrame) -> list[str]:
+    """Operators whose errors coincide (within ``SAME_ERRORS`` at every resolution) in the
+    same wall treatment and distribution: said once, with the largest relative difference."""
+    norm = rows["norm"].iloc[0]
+    columns = [c for c in rows.columns if c.startswith(f"{norm}@")]
+    if not columns:
+        return []
+    found: dict[tuple[str, str], list[str]] = {}
+    for (ghosts, distribution), group in rows.groupby(["ghosts", "distribution"], sort=False):
+        ops = [r for _, r in group.iterrows()]
+        for i, a in enumerate(ops):
+            for b in ops[i + 1:]:
+                ea = pd.to_numeric(a[columns], errors="coerce").astype(float)
+                eb = pd.to_numeric(b[columns], errors="coerce").astype(float)
+                both = ea.notna() & eb.notna() & (ea > 0)
+                if both.sum() >= 2 and ((ea[both] - eb[both]).abs() / ea[both]).max() <= SAME_ERRORS:
+                    diff = float(((ea[both] - eb[both]).abs() / ea[both]).max())
+                    found.setdefault((a["operator"], b["operator"]), []).append(
+                        f"{ghosts}, {distribution} (within {diff:.1%})")
+    return [f"{a} and {b} give the same {norm} at every nx with " + "; ".join(where) + "."
+            for (a, b), where in found.items()]
+
+
+def corner_findings(rows: pd.DataFrame, angle: float) -> list[str]:
+    """The re-entrant corner's measured orders against the theory: with the interior angle
+    omega the solution behaves as r^lambda, lambda = pi / omega, so on uniform resolution the
+    error falls at best as h^lambda pointwise and h^(2 lambda) in L2."""
+    lam = 180.0 / float(angle)
+    l2 = "order_l2" if "order_l2" in rows else f"order_{rows['norm'].iloc[0]}"
+    out = [f"Theory: the re-entrant corner's interior angle is {angle:g} degrees, so the solution "
+           f"behaves as r^λ near it with λ = π / ω = {lam:.3f} and its gradient is singular; on "
+           f"uniform resolution no method converges faster than h^λ pointwise (order {lam:.2f}, "
+           f"linf) and h^(2λ) in L2 (order {2 * lam:.2f}), e.g. Strang & Fix 1973, ch. 8."]
+    measured = []
+    for _, r in rows.iterrows():
+        p_inf, p_l2 = r.get("order_linf"), r.get(l2)
+        if not (_finite(p_inf) and _finite(p_l2)):
+            measured.append(f"{r['operator']} / {r['ghosts']}: no order ({r['not ok'] or 'not ok'})")
+            continue
+        measured.append(f"{r['operator']} / {r['ghosts']}: {p_inf:.2f} in linf ({p_inf - lam:+.2f}) "
+                        f"and {p_l2:.2f} in {l2.removeprefix('order_')} ({p_l2 - 2 * lam:+.2f})")
+    out.append("Measured against the exact solution (fitted order, and its difference from the "
+               "theory's): " + "; ".join(measured) + ".")
+    versus = sorted({c.rsplit("_vs_", 1)[1] for c in rows.columns if c.startswith("order_") and "_vs_" in c})
+    for method in versus:
+        pairs = []
+        for _, r in rows.iterrows():
+            p_inf, p_l2 = r.get(f"order_linf_vs_{method}"), r.get(f"order_l2_vs_{method}")
+            if _finite(p_inf) and _finite(p_l2):
+                pairs.append(f"{r['operator']} / {r['ghosts']}: {p_inf:.2f} (linf), {p_l2:.2f} (l2)")
+        if pairs:
+            out.append(f"Against {REFERENCES.get(method, method)} as the reference instead: "
+                       + "; ".join(pairs) + ".")
+    return out
+
+
+DOMAIN_COLUMNS = ("operator", "ghosts", "distribution", "n_fitted")
+
+
+def _sort_methods(rows: pd.DataFrame) -> pd.DataFrame:
+    """Rows by operator (registry order), wall treatment (registry order), distribution
+    (lattice, jittered, relaxed)."""
+    from sph.boundaries import GHOSTS
+    from sph.operators import OPERATORS
+
+    ops, ghosts = {n: i for i, n in enumerate(OPERATORS)}, {n: i for i, n in enumerate(GHOSTS)}
+    key = pd.DataFrame({
+        "op": rows["operator"].map(lambda o: ops.get(o, len(ops))),
+        "ghosts": rows["ghosts"].map(lambda g: ghosts.get(g, len(ghosts))),
+        "relaxed": rows["distribution"].astype(str).str.startswith("relaxed"),
+        "dist": rows["distribution"].astype(str)}, index=rows.index)
+    return rows.loc[key.sort_values(["op", "ghosts", "relaxed", "dist"], kind="stable").index]
+
+
+def domains_html(settings: Mapping, studies: Mapping, parts: Mapping, problems: Mapping,
+                 figures: Sequence[tuple[str, str, str]], out: str,
+                 user_configfiles: Sequence[str]) -> str:
+    """The report's "Domains beyond boxes": the figures of shapes, then per problem of the
+    listed studies a table of the fitted orders per operator x wall treatment x particle
+    distribution and the findings read from it; for a re-entrant corner (``corners``) its
+    orders against the theory's."""
+    names = [s for s in settings.get("studies", []) if s in studies]
+    html_out = ["<p>Studies on domains beyond boxes (docs/run-spec.md, Domains): each operator with "
+                "the generalised mirror (ghosts beyond the wall, their values from images through "
+                "the nearest wall point) and with wall particles, on the lattice clipped to the "
+                "shape, the same jittered, and relaxed particles. The orders are those of the "
+                "studies' convergence tables (least squares on log-log over the ok runs, s = 1/nx; "
+                "order_last between the two finest): positive orders fall with dx. "
+                + ("Studies: " + ", ".join(f"<a href='#study-{esc(n)}'>{esc(n)}</a>" for n in names) + "."
+                   if names else "") + "</p>"]
+    for name, png, caption in figures:
+        html_out.append(figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user_configfiles)))
+    rows = domain_orders(names, studies, parts)
+    corners = settings.get("corners") or {}
+    if rows.empty:
+        html_out.append("<p>No convergence table of these studies was built.</p>")
+        return "\n".join(html_out)
+    for problem, prows in rows.groupby("problem", sort=False):
+        first = studies[prows["study"].iloc[0]]
+        p = problems.get(problem) or {}
+        method = first.get("reference", "analytic")
+        ref = ("the exact series solution of reference.radial [analytic]"
+               if method == "analytic" and isinstance(p.get("domain"), Mapping)
+               else _reference_text(method, first.get("reference_options")))
+        description = (p.get("description") or "").strip()
+        description += "." if description and not description.endswith(".") else ""
+        prows = _sort_methods(prows)
+        html_out.append(f"<h3 id='domains-{esc(problem)}'>{esc(problem)}</h3>")
+        html_out.append(f"<p class='small'>{esc(description)} Domain: "
+                        f"{esc(domain_text(p.get('domain')))}. Errors against {esc(ref)}; studies "
+                        + ", ".join(f"<a href='#study-{esc(s)}'>{esc(s)}</a>" for s in dict.fromkeys(prows["study"]))
+                        + ".</p>")
+        prows = prows.dropna(axis=1, how="all")
+        show = [c for c in DOMAIN_COLUMNS if c in prows] + [
+            c for c in prows.columns if "@" in c or c.startswith("order")] + ["not ok"]
+        html_out.append(table_html(prows[show]))
+        for finding in domain_findings(prows):
+            html_out.append(f"<div class='finding'>{esc(finding)}</div>")
+        for study in dict.fromkeys(prows["study"]):
+            if study in corners:
+                for finding in corner_findings(prows[prows["study"] == study], corners[study]["angle"]):
+                    html_out.append(f"<div class='finding'>{esc(finding)}</div>")
+    targets = [f"{out}/tables/{s}_convergence.csv" for s in names]
+    html_out.append(command_html(rebuild_command(targets, user_configfiles)))
+    return "\n".join(html_out)
+
+
 # -- the report ---------------------------------------------------------------------------------
 
 def _section(anchor: str, title: str) -> str:
@@ -1051,7 +1336,9 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
           performance_figures: Sequence[tuple[str, str]] = (),
           provenance: Mapping | None = None, out: str = "results",
           user_configfiles: Sequence[str] = (), claim_settings: Mapping | None = None,
-          standard: Mapping | None = None, standard_settings: Mapping | None = None) -> str:
+          standard: Mapping | None = None, standard_settings: Mapping | None = None,
+          domains: Mapping | None = None,
+          domain_figures: Sequence[tuple[str, str, str]] = ()) -> str:
     """The report HTML. ``paper_figures``: (name, png, caption); ``study_parts[study]``:
     {"plot": png or None, "convergence": DataFrame, "table": DataFrame}; ``performance``:
     the table of ``analysis.bench`` with its (png, caption) figures, when built;
@@ -1059,7 +1346,9 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
     the --configfile files (the rebuild commands name them); ``claim_settings``: the
     config's ``claims:`` (the notes on the claims read their cases); ``standard``: the
     standard-cases tables {"table": long, "summary": per run} (``analysis.standard``) and
-    ``standard_settings`` the config's ``standard_cases:``, when built."""
+    ``standard_settings`` the config's ``standard_cases:``, when built; ``domains``: the
+    config's ``domains:`` (its selected studies) and ``domain_figures`` its figures as
+    (name, png, caption), for the section "Domains beyond boxes"."""
     user = list(user_configfiles)
     shown_claims = claims_in(claims, studies)
     paper = bool(len(shown_claims)) or bool(paper_figures)
@@ -1081,6 +1370,9 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
         contents.append(("figures", "The paper's figures"))
     if standard is not None:
         contents.append(("standard", "Standard cases"))
+    show_domains = bool(domains and (domains.get("studies") or domain_figures))
+    if show_domains:
+        contents.append(("domains", "Domains beyond boxes"))
     contents.append(("studies", "Studies"))
     if performance is not None:
         contents.append(("performance", "Performance"))
@@ -1124,6 +1416,9 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
         out_html.append(_section("standard", "Standard cases"))
         out_html.append(standard_cases_html(standard["table"], standard["summary"],
                                             standard_settings or {}, studies, problems, out, user))
+    if show_domains:
+        out_html.append(_section("domains", "Domains beyond boxes"))
+        out_html.append(domains_html(domains, studies, study_parts, problems, domain_figures, out, user))
     out_html.append(_section("studies", "Studies"))
     for name, study in studies.items():
         out_html.append(study_html(name, study, study_parts.get(name, {}),

@@ -27,6 +27,10 @@ claims = pd.read_csv(smk.input.claims[0], dtype={"claim": str}) if smk.input.cla
 figs = [(name, paper[name], entry.get("caption") or name)
         for name, entry in dict(smk.params.paper_figures).items() if name in paper]
 bench = pd.read_csv(smk.input.bench[0]) if smk.input.bench else None
+domains = dict(smk.params.domains)
+domain_pngs = by_stem(smk.input.domain_figures)
+domain_figs = [(name, domain_pngs[name], entry.get("caption") or name)
+               for name, entry in dict(domains.get("figures") or {}).items() if name in domain_pngs]
 standard_tables = ({"table": standard.read(smk.input.standard[0]),
                     "summary": standard.read(smk.input.standard[1])}
                    if smk.input.standard else None)
@@ -54,5 +58,6 @@ html = report.build(title=smk.params.title, problems=dict(smk.params.problems), 
                     notes=list(smk.params.notes), performance=bench, performance_figures=bench_figs,
                     provenance=provenance, out=out, user_configfiles=user_configfiles,
                     claim_settings=dict(smk.params.claims), standard=standard_tables,
-                    standard_settings=dict(smk.params.standard_cases))
+                    standard_settings=dict(smk.params.standard_cases), domains=domains,
+                    domain_figures=domain_figs)
 Path(smk.output[0]).write_text(html, encoding="utf-8")
