@@ -215,6 +215,120 @@ studies:
       - {nx: 24, operator: laplace_naive, kernel: cubic_spline}
     plot: {kind: convergence, hue: [operator], facet: kernel}
 
+  # -- domains beyond boxes (the report's "Domains beyond boxes"; domains: below) --------------
+  # The consistent operators x wall treatment (the generalised mirror, wall particles) x
+  # particle distribution: the clipped lattice, the lattice jittered by 0.1 dx (seed 0), and
+  # the relaxed particles (a study of their own: a sweep's jitter would jitter them too);
+  # laplace and laplace_naive once each (mirror, lattice) for contrast, to keep the added
+  # wall time of `snakemake -c2` near 90 s (README).
+  disk_lattice:
+    description: >-
+      The unit disk's first Bessel mode J0(j01 r), which decays as exp(-j01^2 t), to t = 0.05
+      against the exact solution: gradient and corrected with the generalised mirror and with
+      wall particles, on the clipped lattice and jittered by 0.1 dx; laplace and laplace_naive
+      (inconsistent) with the mirror on the lattice, for contrast. Cubic spline, h = 1.2 dx,
+      dt = auto, heun.
+    problem: disk_mode
+    fixed: {dt: auto, kernel: cubic_spline, h_factor: 1.2, particles: lattice, seed: 0}
+    sweep:
+      nx: [16, 32, 64]
+      operator: [gradient, corrected]
+      ghosts: [mirror, wall]
+      jitter: [0.0, 0.1]
+    runs:
+      - {nx: 16, operator: laplace}
+      - {nx: 32, operator: laplace}
+      - {nx: 64, operator: laplace}
+      - {nx: 16, operator: laplace_naive}
+      - {nx: 32, operator: laplace_naive}
+      - {nx: 64, operator: laplace_naive}
+    plot: {kind: convergence, hue: [operator, jitter], facet: ghosts}
+
+  disk_relaxed:
+    description: >-
+      The disk's Bessel mode as in disk_lattice, on relaxed particles (the clipped lattice
+      shifted down its kernel-sum gradient against the wall's mirror): gradient and corrected
+      with the generalised mirror and with wall particles.
+    problem: disk_mode
+    fixed: {dt: auto, kernel: cubic_spline, h_factor: 1.2, particles: relaxed}
+    sweep:
+      nx: [16, 32, 64]
+      operator: [gradient, corrected]
+      ghosts: [mirror, wall]
+    plot: {kind: convergence, hue: [operator], facet: ghosts}
+
+  annulus_lattice:
+    description: >-
+      The annulus 0.5 < r < 1 with u = 1 inside and 0 outside, steady, against its exact
+      logarithmic profile: gradient and corrected with the generalised mirror and with wall
+      particles, on the clipped lattice and jittered by 0.1 dx; laplace and laplace_naive with
+      the mirror on the lattice, for contrast. Cubic spline, h = 1.2 dx.
+    problem: annulus_steady
+    fixed: {kernel: cubic_spline, h_factor: 1.2, particles: lattice, seed: 0}
+    sweep:
+      nx: [16, 32, 64]
+      operator: [gradient, corrected]
+      ghosts: [mirror, wall]
+      jitter: [0.0, 0.1]
+    runs:
+      - {nx: 16, operator: laplace}
+      - {nx: 32, operator: laplace}
+      - {nx: 64, operator: laplace}
+      - {nx: 16, operator: laplace_naive}
+      - {nx: 32, operator: laplace_naive}
+      - {nx: 64, operator: laplace_naive}
+    plot: {kind: convergence, hue: [operator, jitter], facet: ghosts}
+
+  annulus_relaxed:
+    description: >-
+      The annulus' steady state as in annulus_lattice, on relaxed particles: gradient and
+      corrected with the generalised mirror and with wall particles.
+    problem: annulus_steady
+    fixed: {kernel: cubic_spline, h_factor: 1.2, particles: relaxed}
+    sweep:
+      nx: [16, 32, 64]
+      operator: [gradient, corrected]
+      ghosts: [mirror, wall]
+    plot: {kind: convergence, hue: [operator], facet: ghosts}
+
+  l_corner:
+    description: >-
+      The L-shape's re-entrant corner (270 degrees), steady, with u = r^(2/3) sin(2 theta / 3)
+      on its walls: errors against that exact harmonic solution (and, as the issue asks,
+      against finite elements, P2 on a gmsh mesh of 64 elements per width, suffix _vs_fem).
+      Gradient and corrected with the generalised mirror and with wall particles, on the
+      clipped lattice; cubic spline, h = 1.2 dx.
+    problem: l_corner
+    reference: exact
+    reference_options:
+      u: "(x**2 + y**2)**(1/3) * sin(2/3*where(atan2(y, x) < 0, atan2(y, x) + 2*pi, atan2(y, x)))"
+    also_against: [fem]
+    also_options: {fem: {n: 64}}
+    fixed: {kernel: cubic_spline, h_factor: 1.2, particles: lattice}
+    sweep:
+      nx: [16, 32, 64]
+      operator: [gradient, corrected]
+      ghosts: [mirror, wall]
+    convergence: {fit_norms: [l2_rel, l2, linf, l2_vs_fem, linf_vs_fem]}
+    plot: {kind: convergence, hue: [operator], facet: ghosts}
+
+  fin_3d:
+    description: >-
+      A 3D composite of two boxes (a fin on a base plate), its base held at u = 1 and every
+      other face convective (h = 2 to 0), steady, against finite elements (P2 on a gmsh mesh
+      of 16 elements per unit length): gradient and corrected with the generalised mirror
+      and with wall particles, cubic spline, h = 1.2 dx. nx is a multiple of 8, so that the
+      lattice's cells end on every face (x = 0.375, 0.625; y, z = 0.25).
+    problem: fin_3d
+    reference: fem
+    reference_options: {n: 16}
+    fixed: {kernel: cubic_spline, h_factor: 1.2}
+    sweep:
+      nx: [16, 24, 32]
+      operator: [gradient, corrected]
+      ghosts: [mirror, wall]
+    plot: {kind: convergence, hue: [operator], facet: ghosts}
+
 paper_figures:
   fig1:
     kind: sph_1d
@@ -296,6 +410,52 @@ claims:
     as_printed: {study: integrators, match: {integrator: as_printed}}
     done_right: {study: integrators, match: {integrator: heun}}
     band: [1.7, 2.3]
+
+# The report's "Domains beyond boxes": the orders of the studies on shapes per operator x wall
+# treatment x particle distribution, the re-entrant corner against the theory, and figures
+# of shapes (results/figures/<name>.png).
+domains:
+  studies: [disk_lattice, disk_relaxed, annulus_lattice, annulus_relaxed, l_corner, fin_3d]
+  corners:
+    l_corner: {angle: 270}
+  figures:
+    shapes_particles:
+      kind: particles
+      problem: disk_mode
+      fixed: {nx: 12}
+      caption: >-
+        The unit disk at nx = 12 (dx = 1/6): its particles (filled) on the clipped lattice and
+        relaxed (columns), with the generalised mirror's ghosts beyond the wall (top; grey
+        lines join a few ghosts to their images inside, through their nearest wall points)
+        and with wall particles instead (bottom); the wall drawn from the shape's samples.
+    shapes_errors_disk:
+      kind: error_maps
+      problem: disk_mode
+      fixed: {nx: 32}
+      operators: [laplace, gradient, corrected]
+      title: "Disk, Bessel mode at t = 0.05, nx = 32, mirror ghosts, lattice"
+      caption: >-
+        Where the error sits on the disk: |u - exact| at every particle at t = 0.05 (the
+        Bessel mode, nx = 32, generalised mirror, clipped lattice, cubic spline), a panel per
+        operator on one log scale. laplace and gradient carry the lattice bias of their
+        effective diffusivity: their error follows the mode, largest at the centre. corrected's
+        largest errors sit within a spacing of the wall, where the clipped lattice leaves
+        particles at any distance from it (down to a few hundredths of dx), above a smaller
+        error over the interior.
+    shapes_errors_corner:
+      kind: error_maps
+      problem: l_corner
+      reference: exact
+      reference_options:
+        u: "(x**2 + y**2)**(1/3) * sin(2/3*where(atan2(y, x) < 0, atan2(y, x) + 2*pi, atan2(y, x)))"
+      fixed: {nx: 32}
+      operators: [gradient, corrected]
+      title: "L-shape, r^(2/3) sin(2 theta / 3), steady, nx = 32, mirror ghosts"
+      caption: >-
+        Where the error sits on the L-shape: |u - exact| at every particle of the steady
+        re-entrant corner problem (nx = 32, generalised mirror, clipped lattice), a panel per
+        operator on one log scale: the error is largest at the re-entrant corner, where the
+        solution's gradient is singular.
 
 # The standard cases judged on their tabulated quantities (analysis.standard.CASES): the
 # studies that run each, and a reference solver at the case's probe points (is the set-up
