@@ -1141,6 +1141,15 @@ def domain_findings(rows: pd.DataFrame) -> list[str]:
             text += "; no order with " + "; ".join(
                 f"{r['ghosts']}, {r['distribution']} ({r['not ok'] or 'fewer than 2 ok runs'})"
                 for _, r in unfitted.iterrows())
+        rising = []  # a step up in a series whose fitted order is positive (falls overall)
+        for _, r in fitted[pd.to_numeric(fitted[f"order_{norm}"], errors="coerce") > 0].iterrows():
+            series = sorted((_resolution(c), float(r[c])) for c in r.index
+                            if c.startswith(f"{norm}@") and pd.notna(r[c]))
+            ups = [(a, b) for a, b in zip(series, series[1:]) if b[1] > a[1]]
+            rising += [f"{r['ghosts']}, {r['distribution']} from {a[1]:.2g} at nx = {fmt(a[0])} "
+                       f"to {b[1]:.2g} at nx = {fmt(b[0])}" for a, b in ups]
+        if rising:
+            text += f"; not monotone: {norm} rises with " + "; ".join(rising)
         partly = fitted[fitted["not ok"].astype(bool)]
         if len(partly):
             text += "; fitted without some runs: " + "; ".join(
@@ -1212,6 +1221,14 @@ def corner_findings(rows: pd.DataFrame, angle: float) -> list[str]:
 DOMAIN_COLUMNS = ("operator", "ghosts", "distribution", "n_fitted")
 
 
+def _resolution(column: str) -> float:
+    """The value of 'l2_rel@nx=24': 24.0."""
+    try:
+        return float(column.rsplit("=", 1)[1])
+    except (IndexError, ValueError):
+        return math.inf
+
+
 def _sort_methods(rows: pd.DataFrame) -> pd.DataFrame:
     """Rows by operator (registry order), wall treatment (registry order), distribution
     (lattice, jittered, relaxed)."""
@@ -1266,8 +1283,9 @@ def domains_html(settings: Mapping, studies: Mapping, parts: Mapping, problems: 
                         + ", ".join(f"<a href='#study-{esc(s)}'>{esc(s)}</a>" for s in dict.fromkeys(prows["study"]))
                         + ".</p>")
         prows = prows.dropna(axis=1, how="all")
-        show = [c for c in DOMAIN_COLUMNS if c in prows] + [
-            c for c in prows.columns if "@" in c or c.startswith("order")] + ["not ok"]
+        errors = sorted((c for c in prows.columns if "@" in c), key=_resolution)
+        show = [c for c in DOMAIN_COLUMNS if c in prows] + errors + [
+            c for c in prows.columns if c.startswith("order")] + ["not ok"]
         html_out.append(table_html(prows[show]))
         for finding in domain_findings(prows):
             html_out.append(f"<div class='finding'>{esc(finding)}</div>")

@@ -152,6 +152,16 @@ def test_section_states_the_orders_and_the_runs_not_ok_from_the_tables(tmp_path)
     assert "disk, centre (0, 0), radius 1" in html
 
 
+def test_a_step_up_in_a_falling_series_is_named_with_its_numbers():
+    rows = pd.DataFrame([{"operator": "corrected", "ghosts": "mirror", "distribution": "lattice",
+                          "norm": "l2_rel", "variable": "nx", "l2_rel@nx=16": 0.047,
+                          "l2_rel@nx=24": 0.0153, "l2_rel@nx=32": 0.0204, "finest nx": 32,
+                          "l2_rel at finest": 0.0204, "order_l2_rel": 1.3, "order_linf": 0.69,
+                          "not ok": ""}])
+    (text,) = report.domain_findings(rows)
+    assert "not monotone: l2_rel rises with mirror, lattice from 0.015 at nx = 24 to 0.02 at nx = 32" in text
+
+
 def test_corner_findings_set_the_orders_against_the_theory():
     rows = pd.DataFrame([{"operator": "corrected", "ghosts": "mirror", "norm": "l2_rel",
                           "order_linf": 0.639, "order_l2": 1.306, "order_linf_vs_fem": 0.644,
