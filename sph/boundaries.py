@@ -32,6 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import SpecError
+from .geometry import ON_WALL
 from .lattice import lattice_points
 from .particles import Particles
 from .registry import Entry, Registry
@@ -331,16 +332,19 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
 
 
 def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
-    """The lattice points outside a shape closer than ``reach`` to its wall. The signed
-    distance of a composite is a lower bound of the distance outside, so the candidates
-    it selects are checked against their nearest wall point."""
+    """The lattice points outside a shape closer than ``reach`` to its wall, those on the
+    wall included (within ON_WALL dx: not particles, ``sph.particles``; a ghost at d = 0 is
+    its own image, so it holds the wall value of a dirichlet wall and the fitted one of a
+    flux wall). The signed distance of a composite is a lower bound of the distance
+    outside, so the candidates it selects are checked against their nearest wall point."""
     layers = auto_layers(reach, dx)
     counts = problem.lattice(round(problem.lengths[0] / dx))[1]
     lo = np.array([a for a, _ in problem.domain])
     points = lattice_points(lo, dx, [(-layers, n + layers) for n in counts])
     distance = problem.shape.sdf(points)
-    points = points[(distance > 0) & (distance < reach)]
     problem.shape.prepare(dx / 4)
+    points = points[(distance >= -ON_WALL * dx) & (distance < reach)]
+    points = points[~problem.shape.inside(points, ON_WALL * dx)]
     wall = problem.shape.project(points)[0]
     return points[((points - wall) ** 2).sum(axis=1) < reach ** 2]
 
@@ -350,7 +354,8 @@ def shape_lattice_counts(problem: Problem, dx: float, reach: float) -> tuple[int
     within ``reach`` of the wall) of a shape, counted on its lattice."""
     counts = problem.lattice(round(problem.lengths[0] / dx))[1]
     lo = np.array([a for a, _ in problem.domain])
-    inside = problem.shape.contains(lattice_points(lo, dx, [(0, n) for n in counts]))
+    problem.shape.prepare(dx / 4)
+    inside = problem.shape.inside(lattice_points(lo, dx, [(0, n) for n in counts]), ON_WALL * dx)
     return int(inside.sum()), len(_outside_lattice(problem, dx, reach))
 
 

@@ -32,6 +32,7 @@ from .validate import mapping, number, unknown_key
 
 AXES = "xyz"
 EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells its sides apart
+ON_WALL = 1e-9  # a lattice point this many spacings from the wall lies on it: a ghost, not a particle
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
@@ -53,6 +54,18 @@ class Shape:
 
     def contains(self, x: np.ndarray) -> np.ndarray:
         return self.sdf(np.asarray(x, dtype=float)) < 0
+
+    def inside(self, x: np.ndarray, tol: float) -> np.ndarray:
+        """Points strictly inside: farther than ``tol`` from the wall. A point with
+        |sdf| <= tol is on the wall only if its nearest wall point is within ``tol`` (a
+        union's members meet on faces where sdf is 0 inside the union)."""
+        distance = self.sdf(x)
+        out = distance < -tol
+        near = np.flatnonzero(np.abs(distance) <= tol)
+        if len(near):
+            wall = self.project(x[near])[0]
+            out[near] = ((wall - x[near]) ** 2).sum(axis=1) > tol ** 2
+        return out
 
     def prepare(self, spacing: float) -> None:
         """Get ready to ``project`` at resolution ``spacing`` (composites sample their walls)."""

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SpecError
+from .geometry import ON_WALL
 from .lattice import lattice_points
 from .spec import Problem
 
@@ -37,8 +38,9 @@ def make_particles(problem: Problem, nx: int, jitter: float = 0.0, seed: int = 0
     dx, shape = problem.lattice(nx)
     lo = np.array([lo for lo, _ in problem.domain])
     x = lattice_points(lo, dx, [(0, n) for n in shape])
-    if problem.shape is not None:
-        x = x[problem.shape.contains(x)]
+    if problem.shape is not None:  # a point on the wall is a ghost (sph.boundaries)
+        problem.shape.prepare(dx / 4)
+        x = x[problem.shape.inside(x, ON_WALL * dx)]
         if len(x) == 0:
             raise SpecError("nx", f"no lattice point of spacing {dx:g} lies inside the domain")
         if distribution == "relaxed":

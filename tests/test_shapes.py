@@ -278,3 +278,18 @@ def test_flux_and_robin_walls_of_an_annulus_converge_at_order_two():
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.4), (errors, orders)
     assert result.heat_flow["inner"][0] == pytest.approx(-2 * np.pi, rel=5e-3)
+
+
+def test_lattice_points_on_the_wall_are_ghosts_and_on_a_union_seam_particles():
+    """At nx = 21 the L-shape's cell centres lie on y = 1: on its wall for x > 1, on the seam
+    between its two boxes (inside) for x < 1. The first are ghosts at d = 0, the second
+    particles, so the stencil has no hole: corrected reproduces the linear steady field
+    (a hole there put gradient 0.24 off on the 3D fin at nx = 18)."""
+    spec = {"dim": 2, "domain": L_SHAPE, "conductivity": 1, "initial": 0, "t_end": "steady",
+            "nx": 21, "operator": "corrected",
+            "boundary": {"default": {"type": "dirichlet", "value": "x + 2*y"}}}
+    result = sph.run(spec)
+    on_seam = np.isclose(result.x[:, 1], 1) & (result.x[:, 0] < 1)
+    assert on_seam.sum() == 10 and not np.any(np.isclose(result.x[:, 1], 1) & (result.x[:, 0] > 1))
+    assert np.abs(result.u - result.x[:, 0] - 2 * result.x[:, 1]).max() < 1e-10
+    assert estimate(spec).n_ghosts == result.meta["n_ghosts"]
