@@ -286,7 +286,8 @@ def run(spec, progress: bool | None = None) -> Result:
             u = stepper.step(u)
             if not max_abs(u) <= scale:  # beyond the bound, or not finite (inf, nan)
                 status, failed_step = "diverged", n
-                message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})"
+                message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})" + (
+                    f"; {message}" if message else "")  # e.g. the growing eigenmode found before
                 break
             if next_snap < len(snap_steps) and snap_steps[next_snap] == n:
                 snapshots[next_snap] = u

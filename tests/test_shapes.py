@@ -293,3 +293,13 @@ def test_lattice_points_on_the_wall_are_ghosts_and_on_a_union_seam_particles():
     assert on_seam.sum() == 10 and not np.any(np.isclose(result.x[:, 1], 1) & (result.x[:, 0] > 1))
     assert np.abs(result.u - result.x[:, 0] - 2 * result.x[:, 1]).max() < 1e-10
     assert estimate(spec).n_ghosts == result.meta["n_ghosts"]
+
+
+def test_a_growing_mode_found_before_stepping_is_named_when_the_run_diverges():
+    """corrected with wall particles on the disk's clipped lattice (a particle 0.047 dx from
+    the wall at nx = 32) has growing eigenmodes (max Re 1.2e4 at nx = 32, found by the
+    spectrum check); the run then diverges, and its message says both (a finding: on
+    relaxed particles the same combination converges at order 2)."""
+    result = sph.run({**DISK, "nx": 32, "ghosts": "wall", "t_end": 0.05, "source": 0, "initial": 1})
+    assert result.status == "diverged" and result.meta["max_real_eigenvalue"] > 1e3
+    assert "growing eigenmode" in result.meta["message"]
