@@ -238,6 +238,18 @@ class WallRule:
         return WallData(points=self.wall, inside=self.wall, part=self.part,
                         conditions=tuple(c for _n, _s, c in problem.parts()))
 
+    def surface(self) -> tuple[sp.csr_matrix, np.ndarray]:
+        """(P, c) of the surface value the condition implies at the wall points, the mean
+        (u_x + u_I) / 2 of each point x and its image: u_wall = P u + c g(wall, t)."""
+        return (sp.diags(0.5 * (1 + self.factor)) @ self.fit).tocsr(), 0.5 * self.coefficient
+
+
+def surface_rule(problem: Problem, particles: Particles, wall: np.ndarray, normal: np.ndarray,
+                 reach: float, conductivity: np.ndarray, shape=None) -> WallRule:
+    """The generalised mirror of points half a spacing beyond the wall points ``wall``
+    (outward ``normal``), whose ``surface`` is the wall value that the condition implies."""
+    return wall_rule(problem, particles, wall + particles.dx / 2 * normal, reach, conductivity, shape)
+
 
 def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: float,
               conductivity: np.ndarray, shape=None) -> WallRule:
@@ -425,11 +437,11 @@ def wall(problem: Problem, particles: Particles, layers: int, reach: float,
     shape = problem.shape or Box(problem.domain)
     shape.prepare(particles.dx / 4)
     x, normal = wall_points(problem, particles.dx)
-    rule = wall_rule(problem, particles, x + particles.dx / 2 * normal, reach, conductivity, shape)
-    S = (sp.diags(0.5 * (1 + rule.factor)) @ rule.fit).tocsr()
+    rule = surface_rule(problem, particles, x, normal, reach, conductivity, shape)
+    S, coefficient = rule.surface()
     S.eliminate_zeros()
     return Ghosts(x=x, source=rule.source, scale=np.zeros(len(x)),
-                  G=sp.diags(0.5 * rule.coefficient).tocsr(), data=rule.data(problem),
+                  G=sp.diags(coefficient).tocsr(), data=rule.data(problem),
                   side=rule.part, n_real=len(particles.x), S=S)
 
 

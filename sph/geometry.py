@@ -70,6 +70,13 @@ class Shape:
     def prepare(self, spacing: float) -> None:
         """Get ready to ``project`` at resolution ``spacing`` (composites sample their walls)."""
 
+    def samples(self, spacing: float):
+        """``sample(spacing)``, computed once per spacing (the spec checks each part on them)."""
+        cache = self.__dict__.setdefault("_samples_at", {})
+        if spacing not in cache:
+            cache[spacing] = self.sample(spacing)
+        return cache[spacing]
+
     @property
     def scale(self) -> float:
         return max(hi - lo for lo, hi in self.bounds)

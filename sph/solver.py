@@ -22,7 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
-from .boundaries import Ghosts, make_ghosts, wall_rule
+from .boundaries import Ghosts, make_ghosts, surface_rule
 from .errors import SpecError
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
@@ -347,11 +347,11 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
         # the surface value of the discrete two-point balance: the mean of a ghost half a
         # spacing beyond the wall and its image inside, (u_g + u_I) / 2
         k = problem.material(particles.x)[0]
-        rule = wall_rule(problem, particles, wall[on_wall] + particles.dx / 2 * normal[on_wall],
-                         kernel.support * h, k)
-        P[on_wall] = sp.diags(0.5 * (1 + rule.factor)) @ rule.fit
-        Q[on_wall] = sp.hstack([sp.csr_matrix((len(on_wall), len(ghosts))),
-                                sp.diags(0.5 * rule.coefficient)])
+        rule = surface_rule(problem, particles, wall[on_wall], normal[on_wall],
+                            kernel.support * h, k)
+        surface, coefficient = rule.surface()
+        P[on_wall] = surface
+        Q[on_wall] = sp.hstack([sp.csr_matrix((len(on_wall), len(ghosts))), sp.diags(coefficient)])
     data = rule.data(problem) if rule is not None else None
     offsets = (lambda t: np.concatenate([ghosts.offsets(t), data.values(t)])) if data is not None \
         else ghosts.offsets

@@ -201,7 +201,7 @@ def side_points(domain, shape: Shape | None, side: str) -> np.ndarray:
     (WALL_SAMPLES along the largest extent of its bounding box)."""
     if shape is None:
         return wall_samples(domain, side)
-    points, _normals, part = shape.sample(shape.scale / WALL_SAMPLES)
+    points, _normals, part = shape.samples(shape.scale / WALL_SAMPLES)
     return points[part == shape.parts.index(side)]
 
 
