@@ -58,6 +58,10 @@ properties:
       runtime_min: {type: integer, minimum: 1, default: 2}
       max_threads: {type: integer, minimum: 1, default: 8}
       small_run_work: {type: number, minimum: 0, default: 1.0e+10}
+      warm_worker:
+        description: one-thread runs go to the machine's warm worker (analysis/warm.py)
+        type: boolean
+        default: true
   studies:
     type: object
     additionalProperties: {$ref: "#/$defs/study"}

@@ -3,7 +3,9 @@
 # Solver facts (sizes, steps, threads) come from sph.estimate, config defaults from the
 # schema (validated into `config` by the Snakefile), claim ids from analysis.claims.
 import functools
+import json
 import math
+import os
 import re
 
 from snakemake.exceptions import WorkflowError
@@ -33,6 +35,10 @@ CLAIMS = config["claims"]
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
                  f"{OUT}/figures/bench_work_precision.png"]
 RESOURCES = config["resources"]
+# The run jobs' client of the warm worker (analysis/warm.py); resources.warm_worker: false
+# runs every run in its own process (SPH_WARM=0).
+WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "warm.py")
+WARM_ENV = "" if RESOURCES["warm_worker"] else "SPH_WARM=0 "
 # The standard cases with a selected study (analysis.standard; each lists the studies that
 # run it, reduced here to the selected ones).
 STANDARD_CASES = {

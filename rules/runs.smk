@@ -1,5 +1,7 @@
 # One job per run: results/runs/<study>/<run_id>.npz (an sph.Result; a run that is not ok
-# is a result too, saved with its status).
+# is a result too, saved with its status). The job is a small client (analysis/warm.py):
+# a one-thread run is handed to the machine's warm worker, which has paid imports and
+# numba's loading once and runs it in a fork; a threaded run runs in the job's process.
 
 
 rule run_sph:
@@ -8,7 +10,9 @@ rule run_sph:
     log:
         f"{OUT}/logs/runs/{{study}}/{{run_id}}.log",
     params:
-        spec=run_spec,
+        spec=lambda wildcards: json.dumps(run_spec(wildcards)),
+        client=WARM_CLIENT,
+        warm=WARM_ENV,
     group:
         run_group
     threads: run_threads
@@ -17,5 +21,7 @@ rule run_sph:
         runtime=run_runtime,
     conda:
         "../analysis/environment.yaml"
-    script:
-        "../analysis/scripts/run.py"
+    shell:
+        "{params.warm}python {params.client:q} run --threads {threads} --output {output:q}"
+        " --log {log:q} --study {wildcards.study:q} --run-id {wildcards.run_id:q}"
+        " --spec {params.spec:q}"

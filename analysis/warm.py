@@ -1,0 +1,323 @@
+"""A warm worker for the workflow's run jobs: start-up paid once per machine, not per run.
+
+A run job (rule ``run_sph``) is ``python analysis/warm.py run ...``, a client that imports
+only the standard library. A serial run goes to a worker process on the same machine over
+a Unix socket: the worker has imported the solver and loaded numba's compiled functions
+once (``warm_up``: tiny runs of every registered operator and kernel, and the wall
+treatments), and runs each job in a fork of itself. A job then costs a fork instead of
+the ~1 s of imports and numba loading a fresh process pays (``python -m analysis.bench``,
+case ``warm_worker``). Every run is still its own Snakemake job: its own output, log and
+rerun, and the SLURM profile's group jobs are unchanged (a group job's members share the
+worker of their node).
+
+* Fork safety: numba's OpenMP threading layer aborts a fork once its threads have started,
+  so the worker uses numba's ``workqueue`` layer. Only one-thread runs go to the worker;
+  a threaded run runs in the job's own process, as a plain ``python`` would.
+* No stale code: the socket's name carries a hash of the interpreter, the versions of
+  numpy and numba and every source file of the project (path, size, modification time);
+  an edit starts a new worker and the old one exits when idle (``IDLE_S``).
+* Equal results: a run through the worker writes bitwise the arrays a plain process
+  writes (tests/test_warm.py).
+* No silent loss: a worker that cannot start, or ``SPH_WARM=0``, makes the job run in
+  its own process, and the job's log says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import hashlib
+import json
+import os
+import selectors
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from importlib import metadata
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SOURCES = ("sph", "reference", "analysis")
+IDLE_S = 120.0  # a worker with no job for this long exits
+START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function first
+REQUEST_TIMEOUT_S = 10.0
+
+
+def source_key(root: Path = ROOT) -> str:
+    """A hash of what a run's result depends on besides its spec: the interpreter, numpy's
+    and numba's versions, and every source file of the project (path, size, mtime)."""
+    digest = hashlib.sha1()
+    digest.update(f"{sys.executable}\0{sys.version}\0".encode())
+    for package in ("numpy", "numba", "scipy"):
+        try:
+            digest.update(f"{package}={metadata.version(package)}\0".encode())
+        except metadata.PackageNotFoundError:
+            digest.update(f"{package}=none\0".encode())
+    for package in SOURCES:
+        for path in sorted((root / package).rglob("*")):
+            if path.suffix in (".py", ".yaml") and "__pycache__" not in path.parts:
+                stat = path.stat()
+                digest.update(f"{path.relative_to(root)}\0{stat.st_size}\0"
+                              f"{stat.st_mtime_ns}\0".encode())
+    return digest.hexdigest()[:16]
+
+
+def socket_path(key: str | None = None) -> Path:
+    """The worker's socket: $SPH_WARM_DIR (else the temporary directory) / one per user and
+    source key."""
+    base = Path(os.environ.get("SPH_WARM_DIR") or tempfile.gettempdir())
+    return base / f"sph-warm-{os.getuid()}-{key or source_key()}.sock"
+
+
+# --- the client: a run job ------------------------------------------------------------
+
+
+def _request(path: Path, message: dict) -> dict:
+    """Send one request to the worker at ``path`` and wait for its one-line reply."""
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
+        conn.connect(str(path))
+        conn.sendall(json.dumps(message).encode() + b"\n")
+        reply = conn.makefile("rb").readline()
+    if not reply:
+        raise ConnectionError("the worker closed the connection without a reply")
+    return json.loads(reply)
+
+
+def _connectable(path: Path) -> bool:
+    try:
+        _request(path, {"kind": "ping"})
+        return True
+    except OSError:
+        return False
+
+
+def ensure_worker(path: Path) -> None:
+    """Start the worker for ``path`` unless one answers there; one client starts it (a
+    file lock), the others wait for it. Raises OSError if it does not come up."""
+    if _connectable(path):
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(f"{path}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if _connectable(path):
+            return
+        log = open(f"{path}.log", "w")
+        worker = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "serve",
+                                   str(path)], stdin=subprocess.DEVNULL, stdout=log,
+                                  stderr=subprocess.STDOUT, start_new_session=True)
+        started = time.monotonic()
+        while not _connectable(path):
+            if worker.poll() is not None:
+                raise OSError(f"the warm worker exited with {worker.returncode}; its log: "
+                              f"{path}.log")
+            if time.monotonic() - started > START_TIMEOUT_S:
+                worker.kill()
+                raise OSError(f"the warm worker did not start in {START_TIMEOUT_S:.0f} s")
+            time.sleep(0.05)
+
+
+def run_here(job: dict, reason: str) -> int:
+    """The run in this process (a threaded run, or no worker): the plain path."""
+    from analysis.workflow import log_to, thread_env
+
+    thread_env(job["threads"])
+    log_to(job["log"])
+    import logging
+
+    logging.getLogger("analysis.warm").info("run in the job's own process: %s", reason)
+    from analysis.runner import run_one
+
+    run_one(job["spec"], job["output"], job["study"], job["run_id"])
+    return 0
+
+
+def run_job(job: dict) -> int:
+    """A run job: through the warm worker if it is serial and workers are allowed."""
+    if job["threads"] > 1:
+        return run_here(job, f"{job['threads']} threads")
+    if os.environ.get("SPH_WARM", "1") == "0":
+        return run_here(job, "SPH_WARM=0")
+    path = socket_path()
+    try:
+        ensure_worker(path)
+        reply = _request(path, {"kind": "run", "cwd": os.getcwd(), "env": dict(os.environ),
+                                **job})
+    except OSError as err:
+        return run_here(job, f"no warm worker ({err})")
+    return int(reply["rc"])
+
+
+# --- the worker ------------------------------------------------------------------------
+
+
+def warm_specs() -> list[dict]:
+    """Tiny runs that load the compiled functions of the common paths: every registered
+    operator in 1D to 3D, every kernel, the phantom and wall treatments of a box, and a
+    disk's mirror and wall ghosts on relaxed particles."""
+    from sph.catalogue import problem
+    from sph.kernels import KERNELS
+    from sph.operators import OPERATORS
+
+    base = {"t_end": 2e-4, "dt": 1e-4, "integrator": "euler"}
+    specs = []
+    for name in ("paper_1d", "paper_2d", "cube_3d"):
+        for operator in OPERATORS:
+            specs.append({**problem(name), "nx": 8, "operator": operator, **base})
+    for kernel in KERNELS:
+        specs.append({**problem("paper_2d"), "nx": 8, "kernel": kernel, **base})
+    for ghosts in ("mirror", "wall"):
+        specs.append({**problem("disk_mode"), "nx": 12, "operator": "corrected",
+                      "ghosts": ghosts, "particles": "relaxed", **base})
+    return specs
+
+
+def warm_up(log) -> None:
+    import sph
+
+    started = time.perf_counter()
+    for spec in warm_specs():
+        try:
+            sph.run(spec)
+        except Exception as err:  # a warm-up that fails only leaves its functions cold
+            log.write(f"warm-up run {spec.get('description', '')!r}: {err}\n")
+    log.write(f"warm-up: {len(warm_specs())} runs in {time.perf_counter() - started:.1f} s\n")
+    log.flush()
+
+
+def _child(request: dict) -> None:
+    """In the fork: the job's directory, environment and log, one thread, the run."""
+    code = 1
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        os.chdir(request["cwd"])
+        os.environ.clear()
+        os.environ.update(request["env"])
+        import numba
+
+        numba.set_num_threads(1)
+        from analysis.workflow import log_to
+
+        log_to(request["log"])
+        os.dup2(sys.stderr.fileno(), 1)  # output of compiled code too
+        os.dup2(sys.stderr.fileno(), 2)
+        import logging
+
+        logging.getLogger("analysis.warm").info("run in fork %d of the warm worker %d",
+                                                os.getpid(), os.getppid())
+        from analysis.runner import run_one
+
+        run_one(request["spec"], request["output"], request["study"], request["run_id"])
+        code = 0
+    except BaseException:  # noqa: BLE001 (the job's log gets the traceback)
+        import traceback
+
+        traceback.print_exc()
+    finally:
+        sys.stderr.flush()
+        os._exit(code)
+
+
+def serve(path: Path) -> None:
+    """Listen at ``path``; fork a child per run, reply with its exit code; exit when idle."""
+    os.environ["NUMBA_THREADING_LAYER"] = "workqueue"  # fork-safe (module docstring)
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    os.environ["OMP_NUM_THREADS"] = os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # exit through the finally below
+    sys.path.insert(0, str(ROOT))
+    import analysis.runner  # noqa: F401  (imported once, for every fork)
+
+    warm_up(sys.stdout)
+    if path.exists():
+        path.unlink()
+    listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    listener.bind(str(path))
+    listener.listen(64)
+    selector = selectors.DefaultSelector()
+    selector.register(listener, selectors.EVENT_READ)
+    children: dict[int, socket.socket] = {}
+    last_job = time.monotonic()
+    try:
+        while children or time.monotonic() - last_job < IDLE_S:
+            for key, _ in selector.select(timeout=0.05):
+                if key.fileobj is listener:
+                    conn, _ = listener.accept()
+                    pid = _answer(conn, listener, children)
+                    if pid:
+                        children[pid] = conn
+                        selector.register(conn, selectors.EVENT_READ, pid)
+                elif not key.fileobj.recv(1):  # the job was killed: so is its run
+                    os.kill(key.data, signal.SIGTERM)
+            while children:
+                pid, status = os.waitpid(-1, os.WNOHANG)
+                if pid == 0:
+                    break
+                conn = children.pop(pid)
+                selector.unregister(conn)
+                _reply(conn, {"rc": os.waitstatus_to_exitcode(status), "worker": os.getpid()})
+                last_job = time.monotonic()
+    finally:
+        for pid in children:  # a stopped worker stops its runs
+            os.kill(pid, signal.SIGTERM)
+        path.unlink(missing_ok=True)
+
+
+def _reply(conn: socket.socket, message: dict) -> None:
+    try:
+        conn.sendall(json.dumps(message).encode() + b"\n")
+    except OSError:
+        pass
+    conn.close()
+
+
+def _answer(conn: socket.socket, listener: socket.socket, children: dict) -> int:
+    """Read one request: a ping is answered at once, a run forks; returns the child's pid."""
+    conn.settimeout(REQUEST_TIMEOUT_S)
+    try:
+        request = json.loads(conn.makefile("rb").readline())
+    except (OSError, ValueError):
+        conn.close()
+        return 0
+    if request.get("kind") != "run":
+        _reply(conn, {"rc": 0, "worker": os.getpid()})
+        return 0
+    pid = os.fork()
+    if pid == 0:
+        listener.close()
+        for other in children.values():
+            other.close()
+        conn.close()
+        _child(request)
+    return pid
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    run = commands.add_parser("run", help="one run job of the workflow")
+    run.add_argument("--spec", required=True, help="the run spec, as JSON")
+    run.add_argument("--output", required=True)
+    run.add_argument("--log", required=True)
+    run.add_argument("--study", default="")
+    run.add_argument("--run-id", default="")
+    run.add_argument("--threads", type=int, default=1)
+    serve_cmd = commands.add_parser("serve", help="the worker (started by a run job)")
+    serve_cmd.add_argument("socket")
+    commands.add_parser("key", help="print this machine's worker socket")
+    args = parser.parse_args(argv)
+    if args.command == "serve":
+        serve(Path(args.socket))
+        return 0
+    if args.command == "key":
+        print(socket_path())
+        return 0
+    job = {"spec": json.loads(args.spec), "output": args.output, "log": args.log,
+           "study": args.study, "run_id": args.run_id, "threads": args.threads}
+    return run_job(job)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    sys.exit(main())

@@ -1,0 +1,114 @@
+"""The warm worker of the run jobs (analysis/warm.py): a run handed to it writes bitwise the
+arrays of a run in its own process, one worker serves every job, an edit of the code makes
+a new one, a failing run fails its job, and a killed job takes its run with it."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from analysis import warm
+from sph.catalogue import problem
+
+CLIENT = [sys.executable, str(warm.ROOT / "analysis" / "warm.py"), "run"]
+SPECS = {
+    "plate": {**problem("paper_2d"), "nx": 20, "operator": "corrected", "t_end": 0.01},
+    "disk": {**problem("disk_mode"), "nx": 16, "operator": "corrected", "ghosts": "wall",
+             "particles": "relaxed", "t_end": 0.005},
+}
+
+
+@pytest.fixture(scope="module")
+def worker_dir(tmp_path_factory):
+    """A worker of this module's own (SPH_WARM_DIR), stopped at the end."""
+    base = tmp_path_factory.mktemp("warm")
+    yield base
+    for sock in base.glob("*.sock"):
+        try:
+            os.kill(warm._request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
+        except OSError:
+            pass
+
+
+def job(spec, out, env_dir, warm_on=True, background=False):
+    env = {**os.environ, "SPH_WARM_DIR": str(env_dir), "SPH_WARM": "1" if warm_on else "0"}
+    args = CLIENT + ["--spec", json.dumps(spec), "--output", str(out.with_suffix(".npz")),
+                     "--log", str(out.with_suffix(".log")), "--study", "s", "--run-id", out.name]
+    if background:
+        return subprocess.Popen(args, env=env)
+    return subprocess.run(args, env=env, timeout=900).returncode
+
+
+def arrays(path):
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files if data[k].dtype.kind in "fiub"}
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+def test_a_forked_run_writes_the_arrays_of_its_own_process(name, worker_dir, tmp_path):
+    assert job(SPECS[name], tmp_path / "forked", worker_dir) == 0
+    assert job(SPECS[name], tmp_path / "plain", worker_dir, warm_on=False) == 0
+    assert "in fork" in (tmp_path / "forked.log").read_text()
+    assert "own process: SPH_WARM=0" in (tmp_path / "plain.log").read_text()
+    forked, plain = arrays(tmp_path / "forked.npz"), arrays(tmp_path / "plain.npz")
+    assert forked.keys() == plain.keys() and "u" in forked
+    for key in forked:
+        assert np.array_equal(forked[key], plain[key], equal_nan=True), key
+
+
+def test_one_worker_serves_every_job(worker_dir, tmp_path):
+    for i in range(3):
+        assert job(SPECS["plate"], tmp_path / f"run{i}", worker_dir) == 0
+    lines = [(tmp_path / f"run{i}.log").read_text() for i in range(3)]
+    found = [re.search(r"in fork (\d+) of the warm worker (\d+)", text) for text in lines]
+    assert all(found)
+    assert len({m.group(2) for m in found}) == 1  # one worker
+    assert len({m.group(1) for m in found}) == 3  # a fork per run
+
+
+def test_a_failing_run_fails_its_job(worker_dir, tmp_path):
+    assert job({"nx": 8, "no_such_key": 1}, tmp_path / "bad", worker_dir) == 1
+    assert "no_such_key" in (tmp_path / "bad.log").read_text()
+
+
+def test_a_killed_job_kills_its_run(worker_dir, tmp_path):
+    long = {**SPECS["plate"], "nx": 40, "t_end": 5.0, "dt": 1e-5}
+    client = job(long, tmp_path / "long", worker_dir, background=True)
+    log = tmp_path / "long.log"
+    deadline = time.monotonic() + 120
+    while not (log.exists() and "in fork" in log.read_text()):
+        assert time.monotonic() < deadline and client.poll() is None
+        time.sleep(0.05)
+    child = int(re.search(r"in fork (\d+)", log.read_text()).group(1))
+    client.kill()
+    client.wait()
+    deadline = time.monotonic() + 10
+    while _alive(child):
+        assert time.monotonic() < deadline, "the run outlived its job"
+        time.sleep(0.05)
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_the_socket_follows_the_code(tmp_path):
+    for package in warm.SOURCES:
+        (tmp_path / package).mkdir()
+    source = tmp_path / "sph" / "solver.py"
+    source.write_text("x = 1\n")
+    key = warm.source_key(tmp_path)
+    assert warm.source_key(tmp_path) == key
+    source.write_text("x = 2\n")  # same size, new time
+    os.utime(source, ns=(time.time_ns() + 10**9,) * 2)
+    assert warm.source_key(tmp_path) != key
