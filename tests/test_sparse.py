@@ -1,7 +1,7 @@
 """The fast paths against simple reference implementations: the fused CSR stage kernels
-(both layouts, serial and threaded builds) against scipy's product, the layouts against
-each other bitwise, and each explicit stepper against the same scheme written with plain
-scipy products."""
+(every layout, serial and threaded builds) against scipy's product, the layouts against
+each other bitwise, the choice of layout, and each explicit stepper against the same
+scheme written with plain scipy products."""
 
 import numpy as np
 import pytest
@@ -29,10 +29,21 @@ def random_system(n=300, density=0.05, seed=1, values=None) -> LinearSystem:
     return LinearSystem(A=A, b=rng.standard_normal(n))
 
 
-def plate_system(jitter=0.0) -> LinearSystem:
-    spec = dict(dim=2, domain=[[0, 2], [0, 2]], diffusivity=1.0, initial=1, boundary=DIRICHLET0,
-                t_end=0.01, nx=24, operator="gradient", ghosts="phantom", jitter=jitter)
+def plate_system(jitter=0.0, nx=24, dim=2, ghosts="phantom") -> LinearSystem:
+    """A lattice (or jittered) plate with dirichlet walls: its boundary rows differ from
+    the interior ones. At nx = 24 its rows share too few patterns for the stencil layout."""
+    spec = dict(dim=dim, domain=[[0, 2]] * dim, diffusivity=1.0, initial=1, boundary=DIRICHLET0,
+                t_end=0.01, nx=nx, operator="gradient", ghosts=ghosts, jitter=jitter)
     return build_system(parse_spec(spec))[2]
+
+
+def stencil_system() -> LinearSystem:
+    """A 2D lattice plate the stencil layout holds for (some hundreds of patterns: the
+    rounding of positions makes interior rows differ in their last bits)."""
+    return plate_system(nx=96)
+
+
+SYSTEMS = {"plain": random_system, "lattice": lambda: random_system(values=50), "stencil": stencil_system}
 
 
 def arrays(system, layout):
@@ -43,33 +54,77 @@ def arrays(system, layout):
 
 @pytest.mark.parametrize("layout, threaded", BUILDS)
 def test_stage_kernel_equals_scipy(layout, threaded):
-    system = random_system(values=50) if layout == "lattice" else random_system()
+    system = SYSTEMS[layout]()
     v, u = np.random.default_rng(2).standard_normal((2, system.n))
     acc, nxt, first = np.ones(system.n), np.empty(system.n), np.empty(system.n)
     csr = arrays(system, layout)
     sparse.STAGE[layout, threaded](*csr, system.b, v, u, acc, nxt, 0.3, 0.7, False, True)
     sparse.STAGE[layout, threaded](*csr, system.b, v, u, first, first, 0.0, 0.7, True, False)
     k = system.A @ v + system.b
-    assert np.allclose(acc, 1 + 0.7 * k, rtol=1e-14, atol=1e-14)
-    assert np.allclose(nxt, u + 0.3 * k, rtol=1e-14, atol=1e-14)
-    assert np.allclose(first, u + 0.7 * k, rtol=1e-14, atol=1e-14)
+    # scipy sums in another order: round-off within 1e-14 of each row's sum of |terms|
+    # (the bound n eps sum |a_ij v_j| of a sum of n <= 45 terms in any order)
+    atol = 1e-14 * (abs(system.A) @ abs(v) + abs(system.b)) + 1e-14
+    assert np.all(abs(acc - (1 + 0.7 * k)) <= atol + 1e-14 * abs(acc))
+    assert np.all(abs(nxt - (u + 0.3 * k)) <= atol + 1e-14 * abs(nxt))
+    assert np.all(abs(first - (u + 0.7 * k)) <= atol + 1e-14 * abs(first))
     out = np.empty(system.n)
     sparse.RATE[layout, threaded](*csr, system.b, v, out)
-    assert np.allclose(out, k, rtol=1e-14, atol=1e-14)
+    assert np.all(abs(out - k) <= atol + 1e-14 * abs(out))
 
 
 def test_every_build_and_layout_agree_bitwise():
+    """Plain and lattice on a random matrix (the stencil layout: on lattices, below)."""
     system = random_system(n=2000, density=0.01, values=200)
     lattice = sparse.kernel_matrix(system.A).arrays
     A = system.A
     plain = sparse.plain_matrix(A).arrays
     v = np.random.default_rng(3).standard_normal(system.n)
     outs = []
-    for layout, threaded in BUILDS:
+    for layout, threaded in [(layout, threaded) for layout, threaded in BUILDS if layout != "stencil"]:
         out = np.empty(system.n)
         sparse.RATE[layout, threaded](*(lattice if layout == "lattice" else plain), system.b, v, out)
         outs.append(out)
     assert all(np.array_equal(outs[0], out) for out in outs[1:])
+
+
+@pytest.mark.parametrize("system", [stencil_system, lambda: plate_system(nx=16, dim=3, ghosts="mirror")],
+                         ids=["2d phantom", "3d mirror"])
+def test_stencil_layout_agrees_bitwise_with_plain(system):
+    """Every layout that holds, serial and threaded, STAGE (both modes) and RATE, bitwise."""
+    system = system()
+    A = system.A
+    lattice = sparse.lattice_matrix(A)
+    matrices = [sparse.plain_matrix(A), lattice, sparse.kernel_matrix(A)]
+    assert [m.layout for m in matrices] == ["plain", "lattice", "stencil"]
+    rng = np.random.default_rng(5)
+    v, u, acc0 = rng.standard_normal((3, system.n))
+    results = []
+    for matrix in matrices:
+        for threaded in (False, True):
+            out, acc, nxt, first = np.empty(system.n), acc0.copy(), np.empty(system.n), np.empty(system.n)
+            sparse.RATE[matrix.layout, threaded](*matrix.arrays, system.b, v, out)
+            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, system.b, v, u, acc, nxt, 0.3, 0.7, False, True)
+            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, system.b, v, u, first, first, 0.0, 0.7, True, False)
+            results.append((out, acc, nxt, first))
+    assert all(np.array_equal(x, y) for other in results[1:] for x, y in zip(results[0], other))
+    assert np.allclose(results[0][0], A @ v + system.b, rtol=1e-13, atol=1e-13 * abs(A).max())
+
+
+def test_stencil_layout_is_exact_and_compact():
+    system = stencil_system()
+    A = system.A
+    row_pattern, pattern_ptr, offsets, values = arrays(system, "stencil")
+    assert row_pattern.dtype == np.uint16 and offsets.dtype == np.int16
+    patterns = len(pattern_ptr) - 1
+    assert 1 < patterns <= sparse.MAX_PATTERNS and len(values) * sparse.MIN_SHARE <= A.nnz
+    assert len(np.unique(row_pattern)) == patterns  # every pattern is some row's
+    lengths = np.diff(pattern_ptr)[row_pattern]
+    assert np.array_equal(lengths, np.diff(A.indptr))
+    entry = np.concatenate([np.arange(pattern_ptr[q], pattern_ptr[q + 1]) for q in row_pattern])
+    rows = np.repeat(np.arange(system.n), lengths)
+    assert np.array_equal(rows + offsets[entry], A.indices)
+    assert np.array_equal(values[entry].view(np.int64), A.data.view(np.int64))  # bitwise
+    assert sparse.kernel_matrix(A).nbytes < A.nnz  # under a byte per entry
 
 
 def test_lattice_layout_is_exact_and_compact():
@@ -80,6 +135,15 @@ def test_lattice_layout_is_exact_and_compact():
     assert np.array_equal(rows + offsets, system.A.indices)
     assert np.array_equal(table[codes], system.A.data)
     assert len(table) == len(np.unique(system.A.data)) <= sparse.MAX_CODES
+
+
+@pytest.mark.parametrize("case", ["small lattice", "few values"])
+def test_lattice_layout_where_the_stencil_layout_does_not_hold(case):
+    """Rows that share too few patterns (each stored pattern entry read by fewer than
+    MIN_SHARE rows on average) keep the lattice layout."""
+    system = plate_system() if case == "small lattice" else random_system(n=2000, density=0.01, values=20)
+    assert sparse.stencil_matrix(sparse.lattice_matrix(system.A)) is None
+    assert sparse.kernel_matrix(system.A).layout == "lattice"
 
 
 @pytest.mark.parametrize("case", ["jitter", "many values", "far column"])
@@ -114,14 +178,14 @@ def reference_step(name, A, b, u, dt, previous):
     return previous + dt / 2 * (k1 + D(u + dt * k1))
 
 
-@pytest.mark.parametrize("values", [None, 20])
+@pytest.mark.parametrize("values", [None, 20, "lattice"])
 @pytest.mark.parametrize("name", [n for n in INTEGRATORS if not INTEGRATORS[n].implicit])
 def test_steppers_equal_the_plain_schemes(name, values):
-    system = random_system(values=values)
-    dt = 0.05
+    system = stencil_system() if values == "lattice" else random_system(values=values)
+    dt = 0.05 if values != "lattice" else 1e-5
     u0 = np.random.default_rng(4).standard_normal(system.n)
     stepper = INTEGRATORS[name].stepper(system, dt)
-    assert stepper.layout == ("plain" if values is None else "lattice")
+    assert stepper.layout == {None: "plain", 20: "lattice", "lattice": "stencil"}[values]
     fast, slow, previous = u0.copy(), u0.copy(), u0.copy()
     for _ in range(5):
         fast = stepper.step(fast)
