@@ -1,22 +1,35 @@
 """Benchmarks of the SPH solver: ``python -m analysis.bench [--quick]``.
 
 Writes ``results/tables/bench.csv`` (one row per measurement: case, dim, N, kernel,
-operator, threads, neighbour_build_s, step_s, pairs, pairs_per_s, wall_s, error, note)
-and the figures ``bench_scaling`` (time per step against N) and ``bench_work_precision``
-(error against wall time). Every speed is a wall-clock figure of this machine, taken in
-the same run as its baseline; nothing here is asserted.
+operator, threads, neighbour_build_s, step_s, pairs, pairs_per_s, bytes_per_pair,
+bound_pairs_per_s, wall_s, error, note) and the figures ``bench_scaling`` (time per step
+against N), ``bench_roofline`` (pair updates/s against the bytes each moves, under the
+measured bandwidth) and ``bench_work_precision`` (error against wall time). Every speed
+is a wall-clock figure of this machine, taken in the same run as its baseline, with the
+load average of the machine in its note where others may share it; nothing here is
+asserted.
 
 Cases:
+* ``bandwidth``: a STREAM triad a = b + s c on arrays of 256 MB each (beyond the caches),
+  1 and 2 threads, 24 bytes per element counted (STREAM's convention); the bound of each
+  stage below is this bandwidth over its bytes per pair update;
 * ``scaling``: neighbour build and one explicit stage (one CSR product, ``pairs``
   neighbour-pair updates) against N in 2D and 3D, serial and threaded, on the lattice
-  (``sph.sparse``'s lattice layout); ``scaling_jitter``: the largest 2D size on jittered
-  particles (the plain layout); ``layouts``: that size's lattice matrix in both layouts,
-  serial and threaded, in alternating trials;
+  (in the layout ``sph.sparse.kernel_matrix`` picks); ``scaling_jitter``: the largest 2D
+  size on jittered particles (the plain layout); ``layouts``: the largest 2D and 3D
+  lattice matrices in the three layouts (plain, lattice, stencil), serial and threaded,
+  in alternating trials, a pair update being one stored entry of A (diagonal included),
+  each beside its bandwidth bound: bytes per pair = (the layout's arrays + 32 bytes per
+  row for b, v read and acc, nxt written) / nnz;
 * ``thread_start``: the cost of entering a threaded kernel, from a near-empty system;
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
   and a warm numba cache, and the floor of every run (imports and numba's start-up);
-* ``plate160``: the paper's plate at nx = 160, 1000 forward-Euler steps, whole process,
-  and the same case in PySPH where it is installed (``pip install -e ".[peers]"``);
+* ``plate160``, ``plate320`` (full only): the paper's plate at nx = 160, 1000
+  forward-Euler steps of 5e-5, and at nx = 320, 4000 steps of 1.25e-5, whole process,
+  serial (NUMBA_NUM_THREADS=1), warm, and the same case in PySPH (serial) where it is
+  installed (``pip install -e ".[peers]"``), with both errors; and where our time goes:
+  the time loop timed in this process, the start-up (the rest of the whole process) and
+  its parts (the floor of any run, the assembly, the spectrum estimate);
 * ``work_precision``: L2 error against the exact series and in-process wall time for SPH
   operators, py-pde FD and scikit-fem FEM on the smooth mode and the plate;
 * ``implicit``: Crank-Nicolson with few large steps against explicit Heun at dt auto;
@@ -39,6 +52,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import yaml
+from numba import njit, prange
 
 from sph import catalogue, sparse
 from sph.integrators import INTEGRATORS
@@ -54,7 +68,9 @@ from .norms import l2
 ROOT = Path(__file__).resolve().parent.parent
 PLATE = ROOT / "examples" / "paper_2d.yaml"
 COLUMNS = ["case", "dim", "N", "kernel", "operator", "threads", "neighbour_build_s", "step_s",
-           "pairs", "pairs_per_s", "wall_s", "error", "note"]
+           "pairs", "pairs_per_s", "bytes_per_pair", "bound_pairs_per_s", "wall_s", "error", "note"]
+VECTOR_BYTES = 32  # per row of a stage pass: b and v read, acc and nxt written (8 B each)
+TRIAD_N = 1 << 25  # elements of each triad array: 256 MB, three of them beyond the caches
 
 
 def _best_of(func, repeats: int) -> float:
@@ -66,6 +82,47 @@ def _best_of(func, repeats: int) -> float:
     return best
 
 
+def _load() -> str:
+    """The machine's load average (1 min): others' work beside a timing."""
+    return f"load {os.getloadavg()[0]:.1f}"
+
+
+@njit(cache=True)
+def _triad_serial(a, b, c, s):
+    for i in range(len(a)):
+        a[i] = b[i] + s * c[i]
+
+
+@njit(cache=True, parallel=True)
+def _triad_threaded(a, b, c, s):
+    for i in prange(len(a)):
+        a[i] = b[i] + s * c[i]
+
+
+def bandwidth_rows(n: int = TRIAD_N, repeats: int = 5) -> list[dict]:
+    """STREAM triad, 1 and 2 threads: bytes/s in ``wall_s``'s place would mislead, so the
+    bandwidth is the note's number and ``bound_pairs_per_s`` is left empty here."""
+    a, b, c = np.zeros(n), np.ones(n), np.ones(n)
+    rows = []
+    for threads, triad in ((1, _triad_serial), (2, _triad_threaded)):
+        triad(a, b, c, 0.5)
+        per = _best_of(lambda: triad(a, b, c, 0.5), repeats)  # noqa: B023
+        rows.append(dict(case="bandwidth", dim=0, N=n, threads=threads, step_s=per,
+                         bytes_per_pair=24.0, note=f"triad {24 * n / per / 1e9:.1f} GB/s; {_load()}"))
+    return rows
+
+
+def bandwidth(rows: list[dict]) -> dict:
+    """Bytes/s of the triad by thread count, from ``bandwidth_rows``."""
+    return {r["threads"]: 24 * r["N"] / r["step_s"] for r in rows if r["case"] == "bandwidth"}
+
+
+def matrix_bytes(matrix, n: int, per: int | None = None) -> float:
+    """Bytes a stage pass moves in ``matrix``'s layout per stored entry of A (or per
+    ``per`` updates: the neighbour pairs of a scaling row)."""
+    return (matrix.nbytes + VECTOR_BYTES * n) / max(matrix.nnz if per is None else per, 1)
+
+
 def mode_spec(dim: int, nx: int, **method) -> dict:
     spec = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
                 initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
@@ -74,7 +131,7 @@ def mode_spec(dim: int, nx: int, **method) -> dict:
     return spec
 
 
-def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0) -> list[dict]:
+def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0, bw: dict | None = None) -> list[dict]:
     """Neighbour build and per-stage time against N, serial and threaded (case
     ``scaling`` on the lattice, ``scaling_jitter`` on jittered particles)."""
     rows = []
@@ -85,6 +142,7 @@ def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0) -> list[d
         radius = 2.0 * spec.method.h_factor * particles.dx
         build = _best_of(lambda: neighbour_lists(particles.x, sources, radius), 2)
         stepper = INTEGRATORS["euler"].stepper(system, 1e-12)
+        per_pair = matrix_bytes(sparse.kernel_matrix(system.A), system.n, n_pairs)
         u = np.prod(np.sin(np.pi * particles.x), axis=1)
         state = {"u": u}
 
@@ -100,35 +158,47 @@ def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0) -> list[d
             rows.append(dict(case="scaling_jitter" if jitter else "scaling", dim=dim, N=len(u),
                              kernel="cubic_spline", operator="gradient", threads=threads,
                              neighbour_build_s=build, step_s=per_step, pairs=n_pairs,
-                             pairs_per_s=n_pairs / per_step,
-                             note=f"{stepper.layout} layout" + (f", jitter {jitter}" if jitter else "")))
+                             pairs_per_s=n_pairs / per_step, bytes_per_pair=per_pair,
+                             bound_pairs_per_s=(bw or {}).get(threads, np.nan) / per_pair,
+                             note=f"{stepper.layout} layout" + (f", jitter {jitter}" if jitter else "")
+                             + f"; {_load()}"))
         system = stepper = None  # free the largest arrays before the next size
     return rows
 
 
-def layout_rows(nx: int, trials: int = 3, repeats: int = 3) -> list[dict]:
-    """The same stage on one 2D lattice matrix in both layouts of ``sph.sparse`` (plain:
+def layout_rows(dim: int, nx: int, bw: dict, trials: int = 3, repeats: int = 3) -> list[dict]:
+    """The same stage on one lattice matrix in the three layouts of ``sph.sparse`` (plain:
     the baseline), serial and threaded, in alternating trials: the ratio holds even
-    where the machine's memory bandwidth drifts between runs."""
-    spec = parse_spec(mode_spec(2, nx))
+    where the machine's memory bandwidth drifts between runs; each beside its bound
+    (``bw``: the triad's bytes/s by thread count)."""
+    spec = parse_spec(mode_spec(dim, nx))
     _particles, _ghosts, system, n_pairs = build_system(spec)
     A = system.A
-    arrays = {"plain": sparse.plain_matrix(A).arrays,
-              "lattice": sparse.kernel_matrix(A).arrays}
+    lattice = sparse.lattice_matrix(A)
+    matrices = {"plain": sparse.plain_matrix(A), "lattice": lattice,
+                "stencil": sparse.stencil_matrix(lattice)}
+    matrices = {k: m for k, m in matrices.items() if m is not None}
     v = np.random.default_rng(0).standard_normal(system.n)
     acc, nxt = np.empty(system.n), np.empty(system.n)
     passes = max(3, int(3e8 // A.nnz))
     rows = []
     for trial in range(1, trials + 1):
-        for layout in ("plain", "lattice"):
+        for layout, matrix in matrices.items():
+            per_pair = matrix_bytes(matrix, system.n)
             for threads in (1, 2):
                 kernel = sparse.STAGE[layout, threads > 1]
-                args = (*arrays[layout], system.b, v, v, acc, nxt, 0.1, 0.1, True, True)
+                args = (*matrix.arrays, system.b, v, v, acc, nxt, 0.1, 0.1, True, True)
                 kernel(*args)
                 per = _best_of(lambda: [kernel(*args) for _ in range(passes)], repeats) / passes  # noqa: B023
-                rows.append(dict(case="layouts", dim=2, N=system.n, kernel="cubic_spline",
-                                 operator="gradient", threads=threads, step_s=per, pairs=n_pairs,
-                                 pairs_per_s=A.nnz / per, note=f"{layout} layout, trial {trial}"))
+                bound = bw.get(threads, np.nan) / per_pair
+                rows.append(dict(case="layouts", dim=dim, N=system.n, kernel="cubic_spline",
+                                 operator="gradient", threads=threads, step_s=per, pairs=A.nnz,
+                                 pairs_per_s=A.nnz / per, bytes_per_pair=per_pair,
+                                 bound_pairs_per_s=bound,
+                                 note=f"{layout} layout, trial {trial}; {_load()}"))
+                print(f"layouts {dim}D N={system.n} {layout:8s} {threads} thread(s): "
+                      f"{A.nnz / per:.3g} pair updates/s, bound {bound:.3g} "
+                      f"({per_pair:.2f} B/pair); {_load()}", flush=True)
     return rows
 
 
@@ -247,42 +317,97 @@ def planning_rows() -> list[dict]:
                       + ("" if proc.returncode == 0 else f" (exit {proc.returncode})"))]
 
 
-PLATE160 = dict(yaml.safe_load(PLATE.read_text()), nx=160, ghost_layers=3, integrator="euler")
+PLATES = {160: (5e-5, 1000), 320: (1.25e-5, 4000)}  # nx: (dt, steps), t_end = 0.05
 
 
-def plate160_rows() -> list[dict]:
-    """The PySPH comparison case: ours as a whole process, then PySPH's where installed."""
+def plate_spec(nx: int) -> dict:
+    """The PySPH comparison case (``analysis.peers.pysph_plate``): the paper's plate."""
+    dt, steps = PLATES[nx]
+    return dict(yaml.safe_load(PLATE.read_text()), nx=nx, ghost_layers=3, integrator="euler",
+                dt=dt, t_end=dt * steps)
+
+
+SERIAL = {"NUMBA_NUM_THREADS": "1"}
+
+
+def _where_time_goes(spec: dict) -> dict:
+    """In this process, serial: the assembly, the spectrum estimate (``sph.stability``)
+    and the time loop of ``spec`` (Euler steps through the stepper the solver uses)."""
+    from sph.stability import spectrum_bounds
+
+    parsed = parse_spec(spec)
+    (particles, _g, system, _pairs), build = _timed(lambda: build_system(parsed))
+    _, spectrum = _timed(lambda: spectrum_bounds(system.A))
+    stepper, setup = _timed(lambda: INTEGRATORS["euler"].stepper(system, spec["dt"]))
+    stepper.use_threads(False)
+    u = parsed.problem.initial_values(particles.x)
+    stepper.step(u.copy())  # warm
+    steps = round(spec["t_end"] / spec["dt"])
+
+    def loop():
+        w = u.copy()
+        for _ in range(steps):
+            w = stepper.step(w)
+            sparse.max_abs(w)  # as the solver checks each step
+
+    return dict(build=build, spectrum=spectrum, setup=setup, loop=_best_of(loop, 2),
+                layout=stepper.layout, nnz=system.A.nnz)
+
+
+def plate_rows(nx: int, floor: float | None = None) -> list[dict]:
+    """The PySPH comparison at ``nx``: ours as a whole process, serial and warm, then
+    PySPH's (serial) where installed, both errors against the exact series; the note of
+    ours says where its time goes (``_where_time_goes``; ``floor``: the fixed_cost floor)."""
     from sph.result import Result
 
+    spec = plate_spec(nx)
+    case = f"plate{nx}"
     with tempfile.TemporaryDirectory() as tmp:
-        spec_path, out = Path(tmp) / "plate160.yaml", Path(tmp) / "out.npz"
-        spec_path.write_text(yaml.safe_dump(PLATE160))
-        _whole_process([str(spec_path), "-o", str(out)])  # warm the cache
-        wall = min(_whole_process([str(spec_path), "-o", str(out)]) for _ in range(3))
+        spec_path, out = Path(tmp) / f"{case}.yaml", Path(tmp) / "out.npz"
+        spec_path.write_text(yaml.safe_dump(spec))
+        _whole_process([str(spec_path), "-o", str(out)], SERIAL)  # warm the cache
+        wall = min(_whole_process([str(spec_path), "-o", str(out)], SERIAL) for _ in range(3))
         result = Result.load(out)
     from reference import solve
 
-    problem = {k: v for k, v in PLATE160.items() if k in PROBLEM_KEYS}
+    problem = {k: v for k, v in spec.items() if k in PROBLEM_KEYS}
     exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
     error = l2(result.u - exact, result.volume)
-    rows = [dict(case="plate160", dim=2, N=len(result.u), kernel="cubic_spline", operator="gradient",
-                 threads=1 + sparse.threaded(result.meta["n_pairs"]), pairs=result.meta["n_pairs"],
-                 wall_s=wall, error=error, note="sph whole process, warm, best of 3")]
+    parts = _where_time_goes(spec)
+    start_up = wall - parts["loop"]
+    note = (f"sph whole process, serial, warm, best of 3; time loop {parts['loop']:.2f} s "
+            f"({result.meta['steps']} steps, {parts['layout']} layout, "
+            f"{parts['nnz'] * result.meta['steps'] / parts['loop']:.3g} pair updates/s); "
+            f"start-up {start_up:.2f} s = {100 * start_up / wall:.0f}% of the process: "
+            + (f"floor {floor:.2f} s, " if floor is not None else "")
+            + f"assembly {parts['build']:.2f} s, spectrum estimate {parts['spectrum']:.2f} s, "
+            f"stepper set-up {parts['setup']:.3f} s; {_load()}")
+    rows = [dict(case=case, dim=2, N=len(result.u), kernel="cubic_spline", operator="gradient",
+                 threads=1, pairs=result.meta["n_pairs"], step_s=parts["loop"] / result.meta["steps"],
+                 wall_s=wall, error=error, note=note)]
+    print(f"{case}: sph {wall:.2f} s (error {error:.4g}); {note}", flush=True)
     try:
         import pysph  # noqa: F401
     except ImportError:
-        print("plate160: PySPH is not installed (pip install -e '.[peers]'); peer row skipped")
+        print(f"{case}: PySPH is not installed (pip install -e '.[peers]'); peer row skipped")
         return rows
-    walls = []
-    for _ in range(2):  # the first run compiles PySPH's kernels
+    dt, steps = PLATES[nx]
+    walls, peer = [], None
+    for _ in range(2 if nx == min(PLATES) else 1):  # the first run compiles PySPH's kernels
         start = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "analysis.peers.pysph_plate"], cwd=ROOT,
+        proc = subprocess.run([sys.executable, "-m", "analysis.peers.pysph_plate", "--nx", str(nx),
+                               "--steps", str(steps), "--dt", str(dt)], cwd=ROOT,
                               capture_output=True, text=True, check=True)
         walls.append(time.perf_counter() - start)
-    peer = json.loads(proc.stdout.strip().splitlines()[-1])
-    rows.append(dict(case="plate160", dim=2, N=len(result.u), kernel="cubic_spline",
+        peer = json.loads(proc.stdout.strip().splitlines()[-1])
+    ratio = walls[-1] / wall
+    rows.append(dict(case=case, dim=2, N=len(result.u), kernel="cubic_spline",
                      operator="gradient", threads=1, wall_s=walls[-1], error=peer["l2"],
-                     note=f"pysph whole process, warm; ratio to sph {walls[-1] / wall:.1f}x"))
+                     step_s=peer["wall_s"] / steps,
+                     note=f"pysph whole process, serial, warm; time loop {peer['wall_s']:.2f} s, "
+                          f"set-up {peer['setup_s']:.2f} s; ratio to sph {ratio:.1f}x "
+                          f"(errors {peer['l2']:.4g} and {error:.4g}); {_load()}"))
+    print(f"{case}: pysph {walls[-1]:.2f} s (error {peer['l2']:.4g}), ratio {ratio:.1f}x", flush=True)
     return rows
 
 
@@ -394,6 +519,45 @@ def scaling_plot(frame: pd.DataFrame):
     return fig
 
 
+LAYOUT_COLOURS = {"plain": "tab:grey", "lattice": "tab:blue", "stencil": "tab:red"}
+
+
+def roofline_plot(frame: pd.DataFrame):
+    """Pair updates/s against bytes moved per pair update (a roofline in bytes: the
+    bandwidth ceiling is the line bandwidth / bytes), the triad's ceilings of 1 and 2
+    threads (the first and the last triad of the run: the spread is the drift) and each
+    layout's best trial (2D filled, 3D open; serial circles, threaded squares), with the
+    jittered lattice's stage (plain layout)."""
+    fig, ax = _pyplot().subplots(figsize=(6.5, 4.5))
+    triads = frame[frame.case == "bandwidth"]
+    points = frame[frame.case.isin(["layouts", "scaling_jitter"])]
+    x = np.geomspace(0.5, 30, 50)
+    for threads, group in triads.groupby("threads"):
+        rates = 24 * group.N / group.step_s
+        ax.fill_between(x, rates.min() / x, rates.max() / x, color="k",
+                        alpha=0.12 if threads == 1 else 0.25, lw=0)
+        ax.plot(x, rates.max() / x, color="k", linestyle=style.linestyle(int(threads) - 1), lw=1,
+                label=f"triad bound, {style.threads_label(threads)}: {rates.max() / 1e9:.1f} GB/s")
+    layouts = frame[frame.case == "layouts"].assign(layout=lambda f: f.note.str.split().str[0])
+    best = layouts.loc[layouts.groupby(["dim", "layout", "threads"]).pairs_per_s.idxmax()]
+    for _, row in best.iterrows():
+        ax.loglog(row.bytes_per_pair, row.pairs_per_s, marker="o" if row.threads == 1 else "s",
+                  color=LAYOUT_COLOURS.get(row.layout, "k"), fillstyle="full" if row.dim == 2 else "none",
+                  linestyle="none", label=f"{row.layout}, {int(row.dim)}D, {style.threads_label(row.threads)}")
+    for _, row in frame[frame.case == "scaling_jitter"].iterrows():
+        ax.loglog(row.bytes_per_pair, row.pairs_per_s, marker="^" if row.threads == 1 else "v",
+                  color="tab:green", linestyle="none",
+                  label=f"jittered, plain, {style.threads_label(row.threads)}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("bytes moved per pair update (matrix + vectors)")
+    ax.set_ylabel("pair updates / s")
+    ax.set_title("Stage kernels against the measured bandwidth")
+    ax.grid(True, which="both", alpha=0.25)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return fig
+
+
 def _resolution(note: str) -> str:
     """The resolution of a work-precision row from its note ('mode_2d sph nx=40' -> 'nx=40')."""
     last = str(note).split()[-1] if isinstance(note, str) and note.split() else ""
@@ -461,15 +625,21 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     sizes2 = (32, 100, 316) if args.quick else (32, 100, 316, 1000)
     sizes3 = (10, 22) if args.quick else (10, 22, 46, 100)
-    rows = thread_start_rows() + scaling_rows(2, sizes2) + scaling_rows(3, sizes3)
-    rows += scaling_rows(2, sizes2[-1:], jitter=0.1) + layout_rows(sizes2[-1])
-    rows += fixed_cost_rows() + work_precision_rows(args.quick) + implicit_rows(args.quick)
+    rows = bandwidth_rows()
+    bw = bandwidth(rows)
+    rows += thread_start_rows() + scaling_rows(2, sizes2, bw=bw) + scaling_rows(3, sizes3, bw=bw)
+    rows += scaling_rows(2, sizes2[-1:], jitter=0.1, bw=bw)
+    rows += layout_rows(2, sizes2[-1], bw) + layout_rows(3, sizes3[-1], bw) + bandwidth_rows()
+    fixed = fixed_cost_rows()
+    rows += fixed + work_precision_rows(args.quick) + implicit_rows(args.quick)
     if not args.quick:
-        rows += plate160_rows() + planning_rows() + large_solve_rows()
+        rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
+        rows += planning_rows() + large_solve_rows()
     frame = write(rows, Path(args.out))
     figures = Path(args.figures)
     figures.mkdir(parents=True, exist_ok=True)
     scaling_figure(frame, figures / "bench_scaling")
+    _save(roofline_plot(frame), figures / "bench_roofline")
     work_precision_figure(frame, figures / "bench_work_precision")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(frame.drop(columns=["kernel"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))

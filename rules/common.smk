@@ -33,7 +33,7 @@ PAPER_FIGURES = {
 }
 CLAIMS = config["claims"]
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
-                 f"{OUT}/figures/bench_work_precision.png"]
+                 f"{OUT}/figures/bench_work_precision.png", f"{OUT}/figures/bench_roofline.png"]
 RESOURCES = config["resources"]
 # The run jobs' client of the warm worker (analysis/warm.py); resources.warm_worker: false
 # runs every run in its own process (SPH_WARM=0).

@@ -61,6 +61,8 @@ rule bench:
                        category="Performance"),
         work_precision=report(f"{OUT}/figures/bench_work_precision.png",
                               caption="../analysis/captions/bench.rst", category="Performance"),
+        roofline=report(f"{OUT}/figures/bench_roofline.png", caption="../analysis/captions/bench.rst",
+                        category="Performance"),
     log:
         f"{OUT}/logs/bench.log",
     params:
