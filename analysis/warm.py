@@ -41,6 +41,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ("sph", "reference", "analysis")
+# The worker's numba and BLAS settings, kept in every fork whatever the job's environment:
+# numba rereads its environment when it compiles, and refuses a thread count that differs
+# from the one its pool was launched with.
+WORKER_ENV = {"NUMBA_THREADING_LAYER": "workqueue", "NUMBA_NUM_THREADS": "1",
+              "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 IDLE_S = 120.0  # a worker with no job for this long exits
 START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function first
 REQUEST_TIMEOUT_S = 10.0
@@ -194,7 +199,7 @@ def _child(request: dict) -> None:
     try:
         os.chdir(request["cwd"])
         os.environ.clear()
-        os.environ.update(request["env"])
+        os.environ.update({**request["env"], **WORKER_ENV})
         import numba
 
         numba.set_num_threads(1)
@@ -222,9 +227,7 @@ def _child(request: dict) -> None:
 
 def serve(path: Path) -> None:
     """Listen at ``path``; fork a child per run, reply with its exit code; exit when idle."""
-    os.environ["NUMBA_THREADING_LAYER"] = "workqueue"  # fork-safe (module docstring)
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    os.environ["OMP_NUM_THREADS"] = os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    os.environ.update(WORKER_ENV)  # workqueue: fork-safe (module docstring)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # exit through the finally below
     sys.path.insert(0, str(ROOT))
     import analysis.runner  # noqa: F401  (imported once, for every fork)

@@ -112,3 +112,21 @@ def test_the_socket_follows_the_code(tmp_path):
     source.write_text("x = 2\n")  # same size, new time
     os.utime(source, ns=(time.time_ns() + 10**9,) * 2)
     assert warm.source_key(tmp_path) != key
+
+
+def test_a_job_environment_does_not_change_the_workers_numba(tmp_path, monkeypatch):
+    """numba rereads NUMBA_NUM_THREADS when it compiles: a job environment with another
+    value (or none, numba's default: the CPU count) must not make that fail. A worker of
+    its own with an empty numba cache, so that Crank-Nicolson's solve (not in the warm-up)
+    is compiled in the fork."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "3")
+    spec = {**SPECS["plate"], "integrator": "crank_nicolson", "dt": 1e-3}
+    try:
+        assert job(spec, tmp_path / "cn", tmp_path) == 0
+        assert "in fork" in (tmp_path / "cn.log").read_text()
+        with np.load(tmp_path / "cn.npz") as data:
+            assert str(data["status"]) == "ok", (tmp_path / "cn.log").read_text()
+    finally:
+        for sock in tmp_path.glob("*.sock"):
+            os.kill(warm._request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
