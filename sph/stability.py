@@ -7,6 +7,11 @@
   Gershgorin disc lies in Re <= 0 (A_ii <= -sum_{j != i} |A_ij|, true of the symmetric
   operators with positive weights) the operator is stable without an eigenvalue solve.
 
+  The largest real part is sought on A + c I, c = LR_SHIFT x the Gershgorin bound: a
+  conservative operator on periodic sides has the eigenvalue 0 (the constant), which
+  ARPACK's relative tolerance cannot reach, so the search ran to its iteration limit
+  (64 s at 4096 particles; 0.2 s shifted, the answer within 1e-9 of the bound).
+
 Small systems (n <= DENSE_LIMIT) get exact dense eigenvalues, computed once.
 """
 
@@ -16,6 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 
 DENSE_LIMIT = 400
+LR_SHIFT = 1e-3
 
 
 def gershgorin(A: sp.csr_matrix) -> tuple[float, float]:
@@ -37,9 +43,13 @@ def _arpack(A, which: str, tol: float):
         return err.eigenvalues if len(err.eigenvalues) else None
 
 
-def spectrum_bounds(A: sp.csr_matrix) -> tuple[float, float]:
-    """(rho(A), max Re(lambda(A))), exact for small A, estimated for large."""
+def spectrum_bounds(A: sp.csr_matrix, nonpositive: bool = False) -> tuple[float, float]:
+    """(rho(A), max Re(lambda(A))), exact for small A, estimated for large; ``nonpositive``:
+    the operator is known to have real eigenvalues <= 0 (a proof, as for a self-adjoint
+    operator, sph.operators), so with its constant mode max Re(lambda) = 0 without a search."""
     rho_bound, re_bound = gershgorin(A)
+    if nonpositive:
+        re_bound = 0.0
     if A.shape[0] <= DENSE_LIMIT:
         eig = np.linalg.eigvals(A.toarray())
         return float(np.abs(eig).max()), float(eig.real.max())
@@ -47,5 +57,6 @@ def spectrum_bounds(A: sp.csr_matrix) -> tuple[float, float]:
     rho = rho_bound if found is None else float(min(np.abs(found).max() * (1 + 1e-3), rho_bound))
     if re_bound <= 1e-12 * rho_bound:
         return rho, re_bound
-    found = _arpack(A, "LR", 1e-6)
-    return rho, re_bound if found is None else float(found.real.max())
+    shift = LR_SHIFT * rho_bound
+    found = _arpack(A + shift * sp.identity(A.shape[0], format="csr"), "LR", 1e-6)
+    return rho, re_bound if found is None else float(found.real.max()) - shift
