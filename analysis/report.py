@@ -354,7 +354,18 @@ def material_text(problem: Mapping) -> str:
     if "diffusivity" in problem:
         return f"λ = {problem['diffusivity']}"
     names = {"conductivity": "k", "density": "ρ", "heat_capacity": "C"}
-    return ", ".join(f"{names[k]} = {problem[k]}" for k in names if k in problem) or "–"
+    parts = []
+    for key, name in names.items():
+        value = problem.get(key)
+        if isinstance(value, Mapping) and "principal" in value:  # a tensor (sph.anisotropy)
+            value = (f"R({value.get('angle', 0)}°) diag({', '.join(map(str, value['principal']))})"
+                     " Rᵀ")
+            name = "K"
+        elif isinstance(value, (list, tuple)):
+            name = "K"
+        if value is not None:
+            parts.append(f"{name} = {value}")
+    return ", ".join(parts) or "–"
 
 
 def times_text(times) -> str:

@@ -6,7 +6,8 @@ study's reference at the particle positions, at the final time (``l1``, ``l2``, 
 same norms against further references (``l2_rel_vs_fd`` ...); with ``semidiscrete`` the
 norms against the exact solution of the run's own ODE (``l2_rel_semi`` ..., the pure time
 error); the heat balance (``heat_drift`` = (Q(t_end) - Q(0)) / |Q(0)| with Q = sum V rho C u,
-``heat_error`` = Q(t_end) / Q_ref(t_end) - 1); the run's ``dt_used``, ``dt_limit``,
+``heat_error`` = Q(t_end) / Q_ref(t_end) - 1); the maximum principle (``mp_violations``,
+``mp_undershoot``, see :func:`maximum_principle`); the run's ``dt_used``, ``dt_limit``,
 ``n_steps``, ``t_final``, ``n_ghosts``, ``n_pairs``, ``wall_s``, ``message``; then every spec key (nested
 values as JSON).
 """
@@ -34,7 +35,9 @@ log = logging.getLogger(__name__)
 # method setting) when it is one of these or starts with RESULT_PREFIXES.
 LEAD_COLUMNS = ["study", "run_id", "status", "n_particles", "n_ghosts", "n_pairs"]
 META_COLUMNS = ["dt_used", "dt_limit", "n_steps", "t_final", "wall_s", "message"]
-RESULT_PREFIXES = tuple(NORMS) + ("heat_",)
+RESULT_PREFIXES = tuple(NORMS) + ("heat_", "mp_")
+PRINCIPLE_COLUMNS = ["mp_violations", "mp_undershoot"]  # the maximum principle (maximum_principle)
+MP_TOL = 1e-12  # of the range: round-off is not a violation
 RESULT_COLUMNS = frozenset(LEAD_COLUMNS + META_COLUMNS + ["description"])
 # What the report shows of a table, where present.
 SUMMARY_COLUMNS = ["run_id", "status", "n_particles", "l1", "l2", "linf", "l2_rel", "l2_rel_tmax",
@@ -56,7 +59,8 @@ def table_columns(study: Mapping) -> list[str]:
     suffixes = [""] + [f"_vs_{m}" for m in study["also_against"]]
     suffixes += ["_semi"] if study["semidiscrete"] else []
     norms = [c for suffix in suffixes for c in norm_columns(suffix)]
-    return LEAD_COLUMNS + norms + ["heat_drift", "heat_error"] + META_COLUMNS + list(SPEC_KEYS)
+    return (LEAD_COLUMNS + norms + ["heat_drift", "heat_error"] + PRINCIPLE_COLUMNS
+            + META_COLUMNS + list(SPEC_KEYS))
 
 
 def _cell(value):
@@ -111,6 +115,7 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
         else:
             row.update(_nan_norms("_semi"))
     row.update(heat_balance(result, spec, final_ref))
+    row.update(maximum_principle(result, spec))
     row.update({"dt_used": meta.get("dt"), "dt_limit": meta.get("dt_limit"),
                 "n_steps": meta.get("steps"), "t_final": meta.get("t_end"),
                 "wall_s": meta.get("wall_s"), "message": meta.get("message", "")})
@@ -135,6 +140,36 @@ def heat_balance(result: sph.Result, spec: Mapping, final_ref: np.ndarray | None
         qr = heat(final_ref, result.volume, weight)
         if qr != 0:
             out["heat_error"] = q1 / qr - 1.0
+    return out
+
+
+def maximum_principle(result: sph.Result, spec: Mapping) -> dict:
+    """The maximum principle of a run without a source whose walls hold constant values or
+    wrap round: every stored value lies in [lo, hi], the least and largest of the initial
+    values and the wall values. ``mp_violations`` counts the stored values (particles x
+    times) outside by more than MP_TOL of hi - lo, ``mp_undershoot`` is the largest
+    excursion over hi - lo (0 when none). NaN where the principle does not bound u this way
+    (a source, a flux or convective wall, a wall value that varies), or without data."""
+    out = {"mp_violations": float("nan"), "mp_undershoot": float("nan")}
+    if len(result.u) == 0 or not np.all(np.isfinite(result.snapshots)):
+        return out
+    problem = sph.parse_spec(dict(spec)).problem
+    if problem.source is not None:
+        return out
+    u0 = problem.initial_values(result.x)
+    values = [u0.min(), u0.max()]
+    for _name, _side, condition in problem.parts():
+        if condition.periodic:
+            continue
+        datum = condition.datum if condition.fixes_value else None
+        if datum is None or datum.constant is None:
+            return out
+        values.append(datum.constant)
+    lo, hi = min(values), max(values)
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    excess = np.maximum(lo - result.snapshots, result.snapshots - hi) / span
+    out["mp_violations"] = int((excess > MP_TOL).sum())
+    out["mp_undershoot"] = float(max(excess.max(), 0.0))
     return out
 
 

@@ -360,6 +360,61 @@ studies:
       ghosts: [mirror, wall]
     plot: {kind: convergence, hue: [operator], facet: ghosts}
 
+  # -- anisotropic conduction (docs/workflow-config.md, "Anisotropic conduction") --
+  aniso_mode:
+    description: >-
+      The rotated Fourier mode cos(2 pi (x + 2 y)) in the periodic unit square under a
+      conductivity tensor K = R(angle) diag(1, 1/ratio) R^T: isotropic; ratio 10 at 0, 30 and
+      45 degrees; ratio 100 at 30 degrees. The three operators that take a tensor
+      (corrected, brookshaw_tensor, two_derivatives), on the lattice and jittered by 0.1 dx,
+      cubic spline, h = 1.2 dx, RK4 at 0.9 of the stable step, against the exact decay
+      exp(-(k . K k) t). The table's dt_limit is each scheme's largest stable step.
+    problem: aniso_mode
+    reference: analytic
+    fixed: {kernel: cubic_spline, h_factor: 1.2, integrator: rk4}
+    sweep:
+      conductivity:
+        - {principal: [1.0, 1.0], angle: 0}
+        - {principal: [1.0, 0.1], angle: 0}
+        - {principal: [1.0, 0.1], angle: 30}
+        - {principal: [1.0, 0.1], angle: 45}
+        - {principal: [1.0, 0.01], angle: 30}
+      operator: [corrected, brookshaw_tensor, two_derivatives]
+      jitter: [0.0, 0.1]
+      nx: [16, 32, 64]
+    plot: {kind: convergence, hue: [operator, jitter], facet: conductivity}
+
+  aniso_pulse:
+    description: >-
+      A Gaussian pulse in the periodic unit square under K = R(30 deg) diag(1, 0.1) R^T, started
+      narrow (t0 = 1/392) and run to t = 0.005, against the image sum (reference analytic):
+      the three tensor operators on the lattice and jittered by 0.1 dx, cubic spline,
+      h = 1.2 dx, RK4. The pulse stays positive, so mp_violations counts the negative
+      temperatures each scheme makes.
+    problem: aniso_pulse
+    reference: analytic
+    fixed: {kernel: cubic_spline, h_factor: 1.2, integrator: rk4}
+    sweep:
+      operator: [corrected, brookshaw_tensor, two_derivatives]
+      jitter: [0.0, 0.1]
+      nx: [32, 64, 128]
+    plot: {kind: convergence, hue: [operator], facet: jitter}
+
+  aniso_linear:
+    description: >-
+      The steady linear field u = x + 2 y under K = R(30 deg) diag(1, 0.1) R^T with that field
+      on every wall of the unit square (reference exact): corrected and brookshaw_tensor with
+      mirror ghosts, on the lattice and jittered by 0.1 dx.
+    problem: aniso_linear
+    reference: exact
+    reference_options: {u: "x + 2*y"}
+    fixed: {kernel: cubic_spline, h_factor: 1.2, ghosts: mirror}
+    sweep:
+      operator: [corrected, brookshaw_tensor]
+      jitter: [0.0, 0.1]
+      nx: [16, 32]
+    plot: {kind: none}
+
 paper_figures:
   fig1:
     kind: sph_1d

@@ -274,6 +274,10 @@ class _Transformed:
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
     """u at ``points`` for each of ``times`` from the series of the module docstring (on a
     disk, a ball or an annulus those of ``reference.radial``)."""
+    if problem.tensor is not None:
+        from . import anisotropic
+
+        return anisotropic.solve(problem, points, times, options)
     if problem.shape is not None:
         from . import radial
 

@@ -333,3 +333,60 @@ def manufactured_source(points, K, lo=0.0, hi=1.0, m=None) -> np.ndarray:
         rest = np.prod(np.delete(sin, [a, b], axis=1), axis=1)
         s -= 2 * K[a, b] * w[a] * w[b] * cos[:, a] * cos[:, b] * rest
     return s
+
+
+# --- the reference of method 'analytic' for a tensor conductivity (reference.analytic) ---
+
+
+def solve(problem, points: np.ndarray, times: np.ndarray, options: dict):
+    """u of a periodic box with a constant conductivity tensor K, for any initial condition:
+
+        u(x, t) = sum_k c_k exp(-k^T K k t / (rho C)) exp(i k . x),
+
+    c_k the discrete Fourier coefficients of the initial condition sampled at grid^d cell
+    centres (``options['grid']``). Modes whose decayed coefficient is below ``tol`` x the
+    largest are dropped; ``meta['error_bound']`` per time is their sum plus the sampling
+    (aliasing) estimate, the largest coefficient on the outer half of the grid's modes.
+    The exact pulse and mode above check it (tests/test_reference_anisotropic.py)."""
+    from sph.errors import SpecError
+    from sph.lattice import cell_centres
+    from sph.validate import integer, number
+
+    from .common import Solution
+
+    if not all(condition.periodic for condition in problem.boundary.values()):
+        raise SpecError("boundary", "method 'analytic' with a conductivity tensor solves a "
+                                    "periodic box (every side periodic); use method 'fem'")
+    if problem.source is not None:
+        raise SpecError("source", "method 'analytic' with a conductivity tensor has no source")
+    cells = integer("grid", options["grid"], minimum=8)
+    tol = number("tol", options["tol"], positive=True)
+    dim, lo = problem.dim, np.array([a for a, _ in problem.domain])
+    lengths = problem.lengths
+    rho_c = problem.density.constant * problem.heat_capacity.constant
+    centres, _ = cell_centres(problem.domain, (cells,) * dim)
+    samples = problem.initial_values(centres).reshape((cells,) * dim)
+    c = np.fft.fftn(samples) / cells ** dim
+    m = np.stack(np.meshgrid(*[np.fft.fftfreq(cells, 1.0 / cells)] * dim, indexing="ij"), -1)
+    k = 2 * np.pi * m / lengths  # (cells,)*dim x dim
+    # the samples sit at cell centres lo + (i + 1/2) L / cells: shift the phase to x
+    c = c * np.exp(-1j * (k @ (lo + lengths / cells / 2)))
+    rate = np.einsum("...a,ab,...b->...", k, problem.K, k) / rho_c
+    outer = np.any(np.abs(m) > cells / 4, axis=-1)
+    alias = float(np.abs(c[outer]).max(initial=0.0))
+    c, k, rate = c.ravel(), k.reshape(-1, dim), rate.ravel()
+    points = np.asarray(points, dtype=float)
+    u = np.empty((len(times), len(points)))
+    bounds = []
+    for i, t in enumerate(times):
+        decayed = c * np.exp(-rate * t)
+        size = np.abs(decayed)
+        keep = size >= tol * size.max()
+        bounds.append(float(size[~keep].sum() + alias))
+        for start in range(0, len(points), 4096):
+            block = points[start:start + 4096]
+            u[i, start:start + 4096] = (np.exp(1j * (block @ k[keep].T)) @ decayed[keep]).real
+    return Solution(u=u, times=times, points=points,
+                    meta={"method": "analytic", "error_bound": bounds, "tol": tol,
+                          "notes": "periodic box, conductivity tensor: Fourier series of the "
+                                   "sampled initial condition"})

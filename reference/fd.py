@@ -368,6 +368,10 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     nx = integer("nx", options["nx"], minimum=2)
     rtol = number("rtol", options["rtol"], positive=True)
     atol = number("atol", options["atol"], positive=True)
+    if problem.K is not None:
+        raise SpecError("conductivity", "method 'fd' (py-pde's diffusion) is isotropic; for a "
+                                        "conductivity tensor use method 'analytic' (periodic) "
+                                        "or 'fem'")
     if problem.shape is not None:
         return _solve_radial(problem, points, times, nx, rtol, atol)
     lengths = problem.lengths

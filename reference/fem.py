@@ -356,6 +356,10 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
     @skfem.BilinearForm
     def stiffness(u, v, w):
+        if problem.K is not None:  # (K grad u) . grad v for a conductivity tensor
+            K = problem.K
+            return sum(K[a, b] * grad(u)[b] * grad(v)[a]
+                       for a in range(problem.dim) for b in range(problem.dim))
         k, _, _ = _material(problem, w.x)
         return k * dot(grad(u), grad(v))
 

@@ -65,14 +65,19 @@ class BoundaryFlow:
     data: Callable[[float], np.ndarray]
     capacity: np.ndarray
     heating: Callable[[float], float]
+    known: bool = True  # False: the operator's fluxes are not pairwise (flows are NaN)
 
     def rates(self, u: np.ndarray, t: float = 0.0) -> np.ndarray:
         """(n_sides,) heat flows for u of shape (N,) at time t."""
+        if not self.known:
+            return np.full(len(self.sides), np.nan)
         return self.F @ u + self.Fd @ self.data(t)
 
 
-def boundary_flow(row, col, w, n_real, ghosts, capacity, sides, heating) -> BoundaryFlow:
-    """The affine map of the heat leaving through each part (module docstring)."""
+def boundary_flow(row, col, w, n_real, ghosts, capacity, sides, heating,
+                  known: bool = True) -> BoundaryFlow:
+    """The affine map of the heat leaving through each part (module docstring); an operator
+    whose map is not a sum of pair fluxes (``known`` False) reports NaN."""
     ghost = col >= n_real
     i, g = row[ghost], col[ghost] - n_real
     c = capacity[i] * w[ghost]
@@ -80,7 +85,7 @@ def boundary_flow(row, col, w, n_real, ghosts, capacity, sides, heating) -> Boun
     Fo = sp.csr_matrix((-c, (side, g)), shape=(len(sides), len(ghosts)))
     F = Fo @ ghosts.rule + sp.csr_matrix((c, (side, i)), shape=(len(sides), n_real))
     return BoundaryFlow(tuple(sides), F.tocsr(), (Fo @ ghosts.G).tocsr(), ghosts.data.values,
-                        capacity, heating)
+                        capacity, heating, known)
 
 
 def fold_ghosts(row, col, w, diag, n_real, ghosts) -> tuple[sp.csr_matrix, sp.csr_matrix]:

@@ -107,7 +107,16 @@ def _check_consistency(problem: Problem, method: Method) -> None:
         raise SpecError("t_end", "steady: with no fixed or convective side the steady state is "
                                  "not unique (any constant is one); give a dirichlet or robin side")
     GHOSTS[method.ghosts].check(problem)
-    if OPERATORS[method.operator].constant_conductivity and problem.conductivity.constant is None:
+    operator = OPERATORS[method.operator]
+    if problem.tensor is not None and not operator.tensor:
+        able = [o.name for o in OPERATORS.entries() if o.tensor]
+        raise SpecError("operator", f"{method.operator} discretises a scalar conductivity; for "
+                                    f"the conductivity tensor use {' or '.join(able)}")
+    if operator.periodic_only and not all(c.periodic for _n, _s, c in problem.parts()):
+        raise SpecError("operator", f"{method.operator} needs the gradient at its ghosts, known "
+                                    "only for the copies of periodic sides: make every side "
+                                    "periodic, or use another operator")
+    if operator.constant_conductivity and problem.conductivity.constant is None:
         general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]
         raise SpecError("operator", f"{method.operator} discretises k Laplacian(u) and needs a "
                                     f"constant conductivity; use {' or '.join(general)} for "

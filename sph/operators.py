@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+import scipy.sparse as sp
 
 from .errors import SpecError
 from .kernels import Kernel
@@ -38,6 +39,8 @@ class Pairs:
     h: float
     dim: int
     pair_conductivity: np.ndarray | None = None  # k_ij per pair (sph.interfaces); None: harmonic mean
+    tensor: np.ndarray | None = None  # K (dim x dim) of an anisotropic material (sph.anisotropy)
+    ghost_source: np.ndarray | None = None  # the real particle each ghost copies (periodic sides)
 
     def k_pair(self) -> np.ndarray:
         """k_ij of each pair: ``pair_conductivity``, or the harmonic mean 2 k_i k_j / (k_i + k_j)."""
@@ -51,7 +54,7 @@ class Pairs:
         return np.bincount(self.row, weights=values, minlength=self.n_real)
 
 
-Weights = Callable[[Pairs], tuple[np.ndarray, np.ndarray]]
+Weights = Callable[[Pairs], "tuple[np.ndarray, np.ndarray] | sp.csr_matrix"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,9 @@ class Operator(Entry):
     weights: Weights
     constant_conductivity: bool = False  # discretises k Laplacian(u): needs a constant k
     conservative: bool = False  # antisymmetric pair fluxes: heat conserved (uniform material)
+    tensor: bool = False  # discretises div(K grad u) for a conductivity tensor K
+    periodic_only: bool = False  # needs the gradient at its ghosts: every side periodic
+    self_adjoint: bool = False  # V A symmetric non-positive on any particles: no growing mode
 
 
 OPERATORS: Registry[Operator] = Registry("operator", Operator, "weights")
@@ -130,7 +136,7 @@ def _sym_components(dim: int) -> list[tuple[int, int]]:
     return [(a, b) for a in range(dim) for b in range(a, dim)]
 
 
-@OPERATORS.register("corrected")
+@OPERATORS.register("corrected", tensor=True)
 def corrected(p: Pairs):
     """Consistent Laplacian, exact for quadratic fields on any particle set (second order).
 
@@ -174,7 +180,75 @@ def corrected(p: Pairs):
     M = np.stack([np.stack([p.per_row(V * resid[:, q] * quad[:, s]) for s in range(len(comps))], -1)
                   for q in range(len(comps))], -2)                            # (n, m, m)
     _require_full_rank(M, "second-moment")
-    trace = np.array([1.0 if a == b else 0.0 for a, b in comps])
-    y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(trace, (n, len(comps)))[..., None])[..., 0]
-    w = V * np.einsum("nq,nq->n", y[i], resid) * p.k_pair() / (p.density[i] * p.heat_capacity[i])
+    if p.tensor is None:  # tr(H), times k_ij
+        target, k = np.array([1.0 if a == b else 0.0 for a, b in comps]), p.k_pair()
+    else:  # K : H = sum_a K_aa H_aa + 2 sum_{a<b} K_ab H_ab
+        target, k = np.array([p.tensor[a, b] * (1.0 if a == b else 2.0) for a, b in comps]), 1.0
+    y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(target, (n, len(comps)))[..., None])[..., 0]
+    w = V * np.einsum("nq,nq->n", y[i], resid) * k / (p.density[i] * p.heat_capacity[i])
     return w, -p.per_row(w)
+
+
+def _tensor_or_isotropic(p: Pairs) -> np.ndarray:
+    """K per pair, (nnz, dim, dim): the tensor, or k_ij I for a scalar conductivity."""
+    if p.tensor is not None:
+        return np.broadcast_to(p.tensor, (len(p.row), p.dim, p.dim))
+    return p.k_pair()[:, None, None] * np.eye(p.dim)
+
+
+@OPERATORS.register("brookshaw_tensor", conservative=True, tensor=True)
+def brookshaw_tensor(p: Pairs):
+    """Brookshaw's operator for a tensor K (Espanol & Revenga 2003), as SPHinXsys's
+    directional diffusion.
+
+    From the kernel's second moments, sum_j V_j F_ij [(d + 2) e_ij e_ij^T - I] (u_j - u_i)
+    approximates the Hessian (Espanol & Revenga 2003, Phys. Rev. E 67, 026705, eq. 28), so
+
+    du_i/dt = 1/(rho_i C_i) sum_j V_j [(d + 2) e_ij . K e_ij - tr K] F_ij (u_j - u_i),
+    F_ij = -r_ij dW/dr / (r_ij^2 + eta^2), eta = 0.1 h,
+
+    with K = k_ij I for a scalar conductivity, where it is ``gradient`` (eq. 30) to round-off.
+    The bracket is negative for pairs across the strong axis when the anisotropy exceeds
+    d + 1: the weights are then not all positive and the maximum principle can fail.
+    """
+    rho, C = p.density, p.heat_capacity
+    i, j = p.row, p.col
+    K = _tensor_or_isotropic(p)
+    e = p.xij / p.r[:, None]
+    bracket = (p.dim + 2) * np.einsum("na,nab,nb->n", e, K, e) - np.trace(K, axis1=1, axis2=2)
+    F = -p.r * p.kernel.dw(p.r, p.h, p.dim) / (p.r ** 2 + (0.1 * p.h) ** 2)
+    w = p.volume[j] / (rho[i] * C[i]) * bracket * F
+    return w, -p.per_row(w)
+
+
+@OPERATORS.register("two_derivatives", conservative=True, tensor=True, periodic_only=True,
+                    constant_conductivity=True, self_adjoint=True)
+def two_derivatives(p: Pairs):
+    """Two first derivatives (Biriukov & Price 2019, MNRAS 483, 4901): a gradient, then the
+    divergence of its flux.
+
+    g_i = sum_j V_j (u_j - u_i) grad_i W_ij,
+    du_i/dt = 1/(rho_i C_i) sum_j V_j (K g_i + K g_j) . grad_i W_ij,
+
+    grad_i W_ij = dW/dr x_ij / r_ij. The pair flux is antisymmetric (heat conserved). With
+    P_ij = V_j grad_i W_ij, V_i P_ij = -V_j P_ji, so the divergence is minus the adjoint of
+    the gradient in the volume inner product: V A = -G^T V K G (rho C = 1), symmetric and
+    non-positive for any particle set; no mode grows (``self_adjoint``, tested on jittered
+    particles). The map couples particles up to two supports apart, so it is returned as
+    a matrix over the real particles. A ghost's gradient is its source's, exact for the
+    translated copies of periodic sides only (``periodic_only``).
+    """
+    n, i, j = p.n_real, p.row, p.col
+    src = np.concatenate([np.arange(n), p.ghost_source])[j]  # the real particle j stands for
+    K = p.tensor if p.tensor is not None else np.eye(p.dim) * p.conductivity[0]
+    grad_w = (p.kernel.dw(p.r, p.h, p.dim) / p.r)[:, None] * p.xij  # grad_i W_ij
+    V = p.volume[j]
+    pair = lambda values, cols: sp.csr_matrix((values, (i, cols)), shape=(n, n))
+    # G_b u = sum_j V_j (u_src(j) - u_i) dW_b: gradient component b over the real particles
+    G = [pair(V * grad_w[:, b], src) - sp.diags(p.per_row(V * grad_w[:, b])) for b in range(p.dim)]
+    # divergence of the flux F = K g: sum_j V_j (F_i + F_src(j)) . grad_i W_ij
+    D_pair = [pair(V * grad_w[:, a], src) for a in range(p.dim)]
+    D_self = [sp.diags(p.per_row(V * grad_w[:, a])) for a in range(p.dim)]
+    A = sum(K[a, b] * ((D_pair[a] + D_self[a]) @ G[b]) for a in range(p.dim) for b in range(p.dim))
+    scale = 1.0 / (p.density[:n] * p.heat_capacity[:n])
+    return (sp.diags(scale) @ A).tocsr()

@@ -243,3 +243,31 @@ fin_3d:
     default: {type: robin, h: 2, T_inf: 0}
     z-: {type: dirichlet, value: 1}
   t_end: steady
+
+# -- anisotropic conduction (docs/run-spec.md, "Anisotropic conduction"; the report's "Anisotropic conduction") --
+aniso_mode:
+  description: "Periodic unit square, K = R(30 deg) diag(1, 0.1) R^T (principal values 1 and 0.1, the first axis at 30 degrees from x), rho = C = 1; the Fourier mode u = cos(2 pi (x + 2 y)), k = 2 pi (1, 2), decays as exp(-(k . K k) t): exact for any K (reference analytic)"
+  dim: 2
+  domain: [[0, 1], [0, 1]]
+  conductivity: {principal: [1.0, 0.1], angle: 30}
+  initial: cos(2*pi*(x + 2*y))
+  boundary: {default: {type: periodic}}
+  t_end: 0.01
+
+aniso_pulse:
+  description: "Periodic unit square, K = R(30 deg) diag(1, 0.1) R^T; a Gaussian pulse of peak 1 at (0.5, 0.5) started at t0 = 1/392 (its width along the first axis 1/14 of the box, so the images are below 1e-10 of the peak): u = exp(-(x - x0) . K^-1 (x - x0) / (4 t0)), then the image sum of the same pulse at t + t0 (reference analytic). It stays positive: a negative temperature breaks the maximum principle"
+  dim: 2
+  domain: [[0, 1], [0, 1]]
+  conductivity: {principal: [1.0, 0.1], angle: 30}
+  initial: "exp(-(318.5*(x - 0.5)**2 - 763.8344061*(x - 0.5)*(y - 0.5) + 759.5*(y - 0.5)**2))"
+  boundary: {default: {type: periodic}}
+  t_end: 0.005
+
+aniso_linear:
+  description: "Unit square, K = R(30 deg) diag(1, 0.1) R^T, u = x + 2 y on every wall; steady: that linear field is the solution for any constant K, its flux -K (1, 2) (reference exact)"
+  dim: 2
+  domain: [[0, 1], [0, 1]]
+  conductivity: {principal: [1.0, 0.1], angle: 30}
+  initial: 0
+  boundary: {default: {type: dirichlet, value: x + 2*y}}
+  t_end: steady

@@ -129,9 +129,44 @@ def interior_row(operator: str, kernel: str, dim: int, h: float, dx: float = 1.0
     pairs = Pairs(row=np.zeros(m, dtype=np.int64), col=np.arange(1, m + 1), xij=-offsets,
                   r=np.sqrt((offsets ** 2).sum(axis=1)), n_real=1, volume=ones * dx ** dim,
                   conductivity=ones * lam, density=ones, heat_capacity=ones,
-                  kernel=KERNELS[kernel], h=h, dim=dim)
-    w, diag = OPERATORS[operator].weights(pairs)
-    return offsets, w, float(diag[0])
+                  kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(m, dtype=np.int64))
+    weights = OPERATORS[operator].weights(pairs)
+    if isinstance(weights, tuple):
+        w, diag = weights
+        return offsets, w, float(diag[0])
+    return _periodic_row(operator, kernel, dim, h, dx, lam, stencil)
+
+
+def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
+                  stencil: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``interior_row`` of an operator whose map is not pairwise, a product of two pair maps
+    (it reaches two supports): the centre row of its matrix on a lattice of 4 reach + 1
+    cells a side, where only the centre and its neighbours have pairs (what that row
+    reads), none wrapping round."""
+    stencil = np.rint(stencil).astype(np.int64)
+    reach = int(np.abs(stencil).max())
+    side = 4 * reach + 1
+    shape = (side,) * dim
+    centre_cell = np.full(dim, 2 * reach)
+    rows = np.ravel_multi_index(tuple((np.vstack([np.zeros((1, dim), np.int64), stencil])
+                                       + centre_cell).T), shape)
+    cells = np.stack(np.unravel_index(rows, shape), axis=1)
+    n = side ** dim
+    neighbours = (cells[:, None, :] + stencil[None, :, :]).reshape(-1, dim)
+    col = np.ravel_multi_index(tuple(neighbours.T), shape)
+    xij = -np.tile(stencil, (len(rows), 1)) * dx
+    ones = np.ones(n)
+    pairs = Pairs(row=np.repeat(rows, len(stencil)), col=col, xij=xij,
+                  r=np.sqrt((xij ** 2).sum(axis=1)), n_real=n, volume=ones * dx ** dim,
+                  conductivity=ones * lam, density=ones, heat_capacity=ones,
+                  kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(0, dtype=np.int64))
+    A = OPERATORS[operator].weights(pairs).tocsr()
+    centre = int(np.ravel_multi_index((2 * reach,) * dim, shape))
+    cols = A.indices[A.indptr[centre]:A.indptr[centre + 1]]
+    vals = A.data[A.indptr[centre]:A.indptr[centre + 1]]
+    off = np.stack(np.unravel_index(cols, shape), axis=1) - 2 * reach
+    others = cols != centre
+    return off[others] * dx, vals[others], float(vals[~others].sum())
 
 
 def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:

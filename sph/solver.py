@@ -80,16 +80,24 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
                   n_real=len(particles.x), volume=extend(particles.volume),
                   conductivity=extend(k), density=extend(rho), heat_capacity=extend(C),
                   kernel=kernel, h=h, dim=problem.dim,
-                  pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)))
-    w, diag = OPERATORS[method.operator].weights(pairs)
+                  pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)),
+                  tensor=problem.K, ghost_source=ghosts.source)
+    weights = OPERATORS[method.operator].weights(pairs)
     n = len(particles.x)
-    A, B = fold_ghosts(row, col, w, diag, n, ghosts)
+    pairwise = isinstance(weights, tuple)
+    if not pairwise:  # a map over the real particles (periodic sides: nothing to fold)
+        A, B = weights, sp.csr_matrix((n, len(ghosts)))
+        A.sort_indices()
+        row, col, w = row[:0], col[:0], np.zeros(0)
+    else:
+        w, diag = weights
+        A, B = fold_ghosts(row, col, w, diag, n, ghosts)
     capacity = rho * C * particles.volume
     source = lambda t: problem.source_values(particles.x, t) / (rho * C)  # du_i/dt gains s_i / (rho_i C_i)
     forcing = Forcing((B @ ghosts.G).tocsr(), ghosts.data.values, source)
     heating = lambda t: float(problem.source_values(particles.x, t) @ particles.volume)
     flow = boundary_flow(row, col, w, n, ghosts, capacity, [name for name, _s, _c in problem.parts()],
-                         heating)
+                         heating, pairwise)
     system = LinearSystem(A=A, b=B @ ghosts.offset + source(0.0), flow=flow,
                           forcing=forcing if problem.unsteady_data else None)
     return particles, ghosts, system, len(row)
@@ -265,7 +273,7 @@ def run(spec, progress: bool | None = None) -> Result:
     if problem.steady:
         return _steady(spec, particles, ghosts, system, n_pairs, probe, started, build_s)
 
-    rho_A, growth = spectrum_bounds(system.A)
+    rho_A, growth = spectrum_bounds(system.A, OPERATORS[method.operator].self_adjoint)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
     dt = time_step(method, dt_limit, spec.t_end)
     refuse_steps(spec.t_end / dt, dt, method)

@@ -15,6 +15,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .anisotropy import is_tensor, parse_tensor
 from .conditions import Condition, parse_condition
 from .errors import SpecError
 from .expressions import Expression, parse_expression
@@ -73,6 +74,7 @@ class Problem:
     probes: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
     source: Expression | None = None  # s in rho C u_t = div(k grad u) + s
     shape: Shape | None = None  # a domain other than a box (``domain`` is then its bounds)
+    tensor: tuple[tuple[float, ...], ...] | None = None  # K of div(K grad u) (sph.anisotropy)
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -105,6 +107,12 @@ class Problem:
     def homogeneous(self) -> bool:
         """True when k, rho and C are all constants."""
         return all(getattr(self, key).constant is not None for key in MATERIAL_KEYS)
+
+    @property
+    def K(self) -> np.ndarray | None:
+        """The conductivity tensor (dim x dim) of an anisotropic material, else None; then
+        ``conductivity`` is its largest principal value (the scale of step-size bounds)."""
+        return None if self.tensor is None else np.array(self.tensor)
 
     @property
     def lam(self) -> float | None:
@@ -321,6 +329,28 @@ def _regions(value, dim: int) -> dict[str, Expression]:
     return {k: Regions(k, [(n, w, f[k]) for n, w, f in regions], dim) for k in MATERIAL_KEYS}
 
 
+def _tensor_material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], np.ndarray] | None:
+    """k, rho, C and K when ``conductivity`` or ``diffusivity`` is a tensor (sph.anisotropy):
+    k is then K's largest principal value; a diffusivity tensor has rho = C = 1."""
+    key = next((k for k in ("conductivity", "diffusivity") if is_tensor(spec.get(k))), None)
+    if key is None:
+        return None
+    if "materials" in spec:
+        raise SpecError("materials", "give either materials or a conductivity tensor, not both")
+    if key == "diffusivity" and any(k in spec for k in MATERIAL_KEYS):
+        raise SpecError("diffusivity", "give either diffusivity or conductivity/density/"
+                                       "heat_capacity, not both")
+    K = parse_tensor(spec[key], dim, key)
+    fields = {"conductivity": parse_expression(float(np.linalg.eigvalsh(K).max()), key, dim)}
+    for k in ("density", "heat_capacity"):
+        fields[k] = parse_expression(spec.get(k, 1.0) if key == "conductivity" else 1.0, k, dim)
+        if fields[k].constant is None:
+            raise SpecError(k, "with a conductivity tensor, density and heat_capacity must be "
+                               "constants")
+        number(k, fields[k].constant, positive=True)
+    return fields, K
+
+
 def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | None]:
     given = [k for k in MATERIAL_KEYS if k in spec]
     if "materials" in spec:
@@ -379,7 +409,8 @@ def problem_from(spec: Mapping) -> Problem:
         if key not in spec:
             raise SpecError(key, "missing")
     domain, shape = _domain(spec["domain"], dim)
-    material, lam = _material(spec, dim)
+    tensor = _tensor_material(spec, dim)
+    material, lam = (tensor[0], None) if tensor else _material(spec, dim)
     t_end, output_times = _times(spec)
     description = spec.get("description", "")
     if not isinstance(description, str):
@@ -389,11 +420,24 @@ def problem_from(spec: Mapping) -> Problem:
                       probes=_probes(spec.get("probes", {}), domain, shape), source=source,
                       boundary=_boundary(spec["boundary"], dim, domain, shape), t_end=t_end,
                       output_times=output_times, diffusivity=lam, description=description,
-                      shape=shape, **material)
+                      shape=shape, tensor=None if tensor is None else tuple(map(tuple, tensor[1])),
+                      **material)
+    if tensor is not None:
+        _tensor_walls(problem)
     if problem.steady and problem.unsteady_data:
         raise SpecError("t_end", "steady: the wall data and the source must not depend on t "
                                  "(a steady state needs constant data); give a t_end")
     return problem
+
+
+def _tensor_walls(problem: Problem) -> None:
+    """A tensor's walls fix the value or wrap round: the flux of a neumann or robin side is
+    n . K grad u, with a tangential part that the wall treatments do not model."""
+    for name, side, condition in problem.parts():
+        if not (condition.fixes_value or condition.periodic):
+            raise SpecError(f"boundary.{side}", f"{name} is {condition.describe()}, but with a "
+                                                "conductivity tensor only dirichlet and periodic "
+                                                "sides are modelled")
 
 
 def parse_problem(spec: Mapping | Problem) -> Problem:

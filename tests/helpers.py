@@ -24,6 +24,16 @@ def sine_mode(dim: int, nx: int, t_end: float = 0.02, **method) -> dict:
     return {**sine_problem(dim, t_end), "nx": nx, "integrator": "rk4", **method}
 
 
+def sides_for(spec: dict) -> dict:
+    """``spec`` with every side periodic when its operator takes periodic sides only
+    (``periodic_only`` in the registry): the same box and initial condition, wrapped round."""
+    from sph.operators import OPERATORS
+
+    if OPERATORS[spec.get("operator", "gradient")].periodic_only:
+        return {**spec, "boundary": {"default": {"type": "periodic"}}}
+    return spec
+
+
 def gauss(dim: int, cells: int, order: int = 4):
     """Gauss-Legendre points and weights of a composite rule on the unit box."""
     g, w = np.polynomial.legendre.leggauss(order)

@@ -12,7 +12,7 @@ from sph.operators import OPERATORS
 from sph.solver import build_system
 from sph.method import parse_spec
 
-from helpers import l2, observed_order, sine_mode, sine_mode_exact
+from helpers import l2, observed_order, sides_for, sine_mode, sine_mode_exact
 
 RESOLUTIONS = {1: (20, 40, 80), 2: (10, 20, 40), 3: (6, 9, 12)}
 
@@ -76,7 +76,8 @@ def test_corrected_beats_gradient_on_jittered_particles():
 @pytest.mark.parametrize("operator", list(OPERATORS))
 def test_every_kernel_operator_pair_is_bounded_or_flagged(kernel, operator):
     h_factor = max(1.2, 2.4 / KERNELS[kernel].support)  # a support of 2.4 dx at least
-    result = sph.run(sine_mode(2, 12, kernel=kernel, operator=operator, h_factor=h_factor))
+    result = sph.run(sides_for(sine_mode(2, 12, kernel=kernel, operator=operator,
+                                         h_factor=h_factor)))
     assert result.status in sph.result.STATUSES
     if result.status == "ok":
         assert np.all(np.isfinite(result.u))

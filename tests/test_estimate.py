@@ -11,7 +11,7 @@ from sph.sizing import THREADED_MIN_NNZ
 from sph.kernels import KERNELS
 from sph.operators import OPERATORS
 
-from helpers import sine_mode
+from helpers import sides_for, sine_mode
 
 CASES = list(itertools.product([1, 2, 3], KERNELS, GHOSTS))
 
@@ -32,7 +32,8 @@ def test_counts_equal_the_run_on_a_lattice(dim, kernel, ghosts):
 @pytest.mark.parametrize("operator", list(OPERATORS))
 @pytest.mark.parametrize("dim", [1, 2])
 def test_step_limit_is_a_lower_bound_within_a_factor_two(operator, dim):
-    spec = sine_mode(dim, {1: 40, 2: 16}[dim], t_end=1e-4, operator=operator, integrator="heun")
+    spec = sides_for(sine_mode(dim, {1: 40, 2: 16}[dim], t_end=1e-4, operator=operator,
+                               integrator="heun"))
     guess, run = sph.estimate(spec), sph.run(spec)
     ratio = run.meta["dt_limit"] / guess.dt_limit
     print(f"{operator} {dim}D: solver {run.meta['dt_limit']:.4g}, estimate {guess.dt_limit:.4g}")

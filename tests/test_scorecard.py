@@ -81,7 +81,9 @@ def test_key_findings_are_sentences_with_the_tables_numbers():
     claims = pd.DataFrame({"claim": ["1", "2"], "as_printed_verdict": ["refuted", "supported"],
                            "done_right_verdict": ["supported", "refuted"]})
     text = findings.key_findings(card, claims, summary)
-    assert text[0].startswith("Ranked first of 24 operator x kernel pairs: corrected with cubic_spline, order 2")
+    pairs = len(OPERATORS) * len(KERNELS)  # every registered pair has its row
+    assert text[0].startswith(f"Ranked first of {pairs} operator x kernel pairs: corrected with "
+                              "cubic_spline, order 2")
     bias = card.set_index(["operator", "kernel"]).loc[("gradient", "cubic_spline"), "bias"]
     assert any(f"gradient stalls at order 0.25 (its effective diffusivity off by {100 * bias:+.2f} %)" in t
                for t in text)
