@@ -75,11 +75,32 @@ def zone(dim: int, points: int | None = None) -> np.ndarray:
     return np.stack([g.ravel() for g in np.meshgrid(*[axis] * dim, indexing="ij")], axis=1)
 
 
+def zone_symbol(offsets: np.ndarray, w: np.ndarray, diag: float, dim: int,
+                points: int | None = None) -> np.ndarray:
+    """:func:`symbol` on :func:`zone` (same order) for integer offsets, axis by axis:
+    sigma(k) = diag + sum_o W_o prod_a exp(i k_a o_a) with the weights W on the offsets'
+    integer box, a one-axis sum at a time (the product of per-axis factors), far fewer
+    operations than one exponential per wave vector and neighbour."""
+    axis = np.linspace(0, np.pi, points or ZONE_POINTS[dim])
+    if not len(w):
+        return np.full(len(axis) ** dim, complex(diag))
+    cells = np.rint(offsets).astype(np.int64)
+    if np.abs(cells - offsets).max() > 1e-9:
+        raise ValueError("zone_symbol needs offsets in whole spacings")
+    lo = cells.min(axis=0)
+    weights = np.zeros(cells.max(axis=0) - lo + 1, dtype=complex)
+    np.add.at(weights, tuple((cells - lo).T), w)
+    for a in range(dim):
+        factors = np.exp(1j * np.outer(axis, np.arange(lo[a], lo[a] + weights.shape[a])))
+        weights = np.moveaxis(np.tensordot(factors, weights, axes=([1], [a])), 0, a)
+    return diag + weights.ravel()
+
+
 def symbol_row(kernel: str, operator: str, dim: int, h_factor: float) -> dict:
     """The table row of one combination (module docstring); a SpecError if the operator
     refuses the support."""
     offsets, w, diag = interior_row(operator, kernel, dim, h_factor)
-    sigma = symbol(offsets, w, diag, zone(dim))
+    sigma = zone_symbol(offsets, w, diag, dim)
     return {"kernel": kernel, "operator": operator, "dim": dim, "h_factor": h_factor,
             "lambda_eff_ratio": effective_ratio(offsets, w, np.eye(dim)[0]),
             "lambda_eff_ratio_diagonal": effective_ratio(offsets, w, np.ones(dim)),

@@ -177,7 +177,7 @@ studies:
     fixed: {ghosts: mirror, h_factor: 1.2}
     sweep:
       nx: [1000]
-      operator: [gradient, corrected]
+      operator: [gradient, corrected, brookshaw_tensor]
       kernel: [cubic_spline, wendland_c2]
     runs:
       - {nx: 2000, operator: corrected, kernel: cubic_spline}

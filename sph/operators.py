@@ -54,7 +54,7 @@ class Pairs:
         return np.bincount(self.row, weights=values, minlength=self.n_real)
 
 
-Weights = Callable[[Pairs], "tuple[np.ndarray, np.ndarray] | sp.csr_matrix"]
+Weights = Callable[[Pairs], "tuple[np.ndarray, np.ndarray] | sp.csr_matrix"]  # see pairwise
 
 
 @dataclass(frozen=True)
@@ -69,6 +69,7 @@ class Operator(Entry):
     tensor: bool = False  # discretises div(K grad u) for a conductivity tensor K
     periodic_only: bool = False  # needs the gradient at its ghosts: every side periodic
     self_adjoint: bool = False  # V A symmetric non-positive on any particles: no growing mode
+    pairwise: bool = True  # weights are pair terms (w_ij, diag); False: a matrix over the reals
 
 
 OPERATORS: Registry[Operator] = Registry("operator", Operator, "weights")
@@ -222,7 +223,7 @@ def brookshaw_tensor(p: Pairs):
 
 
 @OPERATORS.register("two_derivatives", conservative=True, tensor=True, periodic_only=True,
-                    constant_conductivity=True, self_adjoint=True)
+                    constant_conductivity=True, self_adjoint=True, pairwise=False)
 def two_derivatives(p: Pairs):
     """Two first derivatives (Biriukov & Price 2019, MNRAS 483, 4901): a gradient, then the
     divergence of its flux.
@@ -249,6 +250,7 @@ def two_derivatives(p: Pairs):
     # divergence of the flux F = K g: sum_j V_j (F_i + F_src(j)) . grad_i W_ij
     D_pair = [pair(V * grad_w[:, a], src) for a in range(p.dim)]
     D_self = [sp.diags(p.per_row(V * grad_w[:, a])) for a in range(p.dim)]
-    A = sum(K[a, b] * ((D_pair[a] + D_self[a]) @ G[b]) for a in range(p.dim) for b in range(p.dim))
+    A = sum((sum(K[a, b] * (D_pair[a] + D_self[a]) for a in range(p.dim)) @ G[b]).tocsr()
+            for b in range(p.dim))
     scale = 1.0 / (p.density[:n] * p.heat_capacity[:n])
     return (sp.diags(scale) @ A).tocsr()

@@ -123,18 +123,17 @@ def interior_row(operator: str, kernel: str, dim: int, h: float, dx: float = 1.0
     sum_j w_j u_j. A SpecError when the operator refuses the support (``corrected`` with
     too few neighbours)."""
     stencil = _stencil(dim, KERNELS[kernel].support * h / dx)
+    if not OPERATORS[operator].pairwise:
+        return _periodic_row(operator, kernel, dim, h, dx, lam, stencil)
     offsets = stencil * dx
     m = len(offsets)
     ones = np.ones(m + 1)
     pairs = Pairs(row=np.zeros(m, dtype=np.int64), col=np.arange(1, m + 1), xij=-offsets,
                   r=np.sqrt((offsets ** 2).sum(axis=1)), n_real=1, volume=ones * dx ** dim,
                   conductivity=ones * lam, density=ones, heat_capacity=ones,
-                  kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(m, dtype=np.int64))
-    weights = OPERATORS[operator].weights(pairs)
-    if isinstance(weights, tuple):
-        w, diag = weights
-        return offsets, w, float(diag[0])
-    return _periodic_row(operator, kernel, dim, h, dx, lam, stencil)
+                  kernel=KERNELS[kernel], h=h, dim=dim)
+    w, diag = OPERATORS[operator].weights(pairs)
+    return offsets, w, float(diag[0])
 
 
 def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
@@ -144,6 +143,8 @@ def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam
     cells a side, where only the centre and its neighbours have pairs (what that row
     reads), none wrapping round."""
     stencil = np.rint(stencil).astype(np.int64)
+    if not len(stencil):  # a support within the particle's own cell: no neighbours
+        return stencil * dx, np.zeros(0), 0.0
     reach = int(np.abs(stencil).max())
     side = 4 * reach + 1
     shape = (side,) * dim

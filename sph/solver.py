@@ -82,16 +82,16 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
                   kernel=kernel, h=h, dim=problem.dim,
                   pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)),
                   tensor=problem.K, ghost_source=ghosts.source)
-    weights = OPERATORS[method.operator].weights(pairs)
+    operator = OPERATORS[method.operator]
     n = len(particles.x)
-    pairwise = isinstance(weights, tuple)
-    if not pairwise:  # a map over the real particles (periodic sides: nothing to fold)
-        A, B = weights, sp.csr_matrix((n, len(ghosts)))
+    pairwise = operator.pairwise
+    if pairwise:
+        w, diag = operator.weights(pairs)
+        A, B = fold_ghosts(row, col, w, diag, n, ghosts)
+    else:  # a map over the real particles (periodic sides: nothing to fold)
+        A, B = operator.weights(pairs).tocsr(), sp.csr_matrix((n, len(ghosts)))
         A.sort_indices()
         row, col, w = row[:0], col[:0], np.zeros(0)
-    else:
-        w, diag = weights
-        A, B = fold_ghosts(row, col, w, diag, n, ghosts)
     capacity = rho * C * particles.volume
     source = lambda t: problem.source_values(particles.x, t) / (rho * C)  # du_i/dt gains s_i / (rho_i C_i)
     forcing = Forcing((B @ ghosts.G).tocsr(), ghosts.data.values, source)
