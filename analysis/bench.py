@@ -24,6 +24,8 @@ Cases:
 * ``thread_start``: the cost of entering a threaded kernel, from a near-empty system;
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
   and a warm numba cache, and the floor of every run (imports and numba's start-up);
+* ``warm_worker``: a workflow run job (``analysis/warm.py``) through the warm worker and
+  in its own process, whole process, alternating;
 * ``plate160``, ``plate320`` (full only): the paper's plate at nx = 160, 1000
   forward-Euler steps of 5e-5, and at nx = 320, 4000 steps of 1.25e-5, whole process,
   serial (NUMBA_NUM_THREADS=1), warm, and the same case in PySPH (serial) where it is
@@ -243,6 +245,42 @@ def fixed_cost_rows() -> list[dict]:
                  threads=0, wall_s=cold, note="python -m sph run examples/paper_2d.yaml, cold cache"),
             dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
                  threads=0, wall_s=warm, note="the same, warm cache (best of 3)")]
+
+
+WARM_JOBS = 8  # run jobs per mode in the warm_worker case
+
+
+def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
+    """A run job of the workflow as a whole process (``analysis/warm.py run``): the
+    paper's plate at nx = 20 through the warm worker and in its own process
+    (``SPH_WARM=0``), alternating, after a first job that starts the worker; a worker of
+    the bench's own (SPH_WARM_DIR), stopped at the end."""
+    from . import warm
+
+    spec = json.dumps({**yaml.safe_load(PLATE.read_text()), "nx": 20})
+    times = {"1": [], "0": []}
+    with tempfile.TemporaryDirectory() as base:
+        def job(mode: str, i: int) -> float:
+            args = [sys.executable, str(ROOT / "analysis" / "warm.py"), "run", "--spec", spec,
+                    "--output", f"{base}/{mode}{i}.npz", "--log", f"{base}/{mode}{i}.log"]
+            env = {**os.environ, "SPH_WARM_DIR": base, "SPH_WARM": mode}
+            started = time.perf_counter()
+            subprocess.run(args, env=env, check=True)
+            return time.perf_counter() - started
+
+        first = job("1", -1)
+        for i in range(jobs):
+            for mode in ("1", "0"):
+                times[mode].append(job(mode, i))
+        for sock in Path(base).glob("*.sock"):
+            os.kill(warm._request(sock, {"kind": "ping"})["worker"], 15)
+    forked, own = np.median(times["1"]), np.median(times["0"])
+    row = dict(case="warm_worker", dim=2, N=400, kernel="cubic_spline", operator="gradient",
+               threads=1)
+    return [{**row, "wall_s": first, "note": "first job: starts the worker (imports, warm-up runs)"},
+            {**row, "wall_s": forked, "note": f"a job through the warm worker (median of {jobs})"},
+            {**row, "wall_s": own, "note": f"a job in its own process, SPH_WARM=0 (median of "
+                                           f"{jobs}); {own / forked:.1f}x the forked job"}]
 
 
 def large_solve_rows() -> list[dict]:
@@ -631,7 +669,7 @@ def main(argv=None) -> int:
     rows += scaling_rows(2, sizes2[-1:], jitter=0.1, bw=bw)
     rows += layout_rows(2, sizes2[-1], bw) + layout_rows(3, sizes3[-1], bw) + bandwidth_rows()
     fixed = fixed_cost_rows()
-    rows += fixed + work_precision_rows(args.quick) + implicit_rows(args.quick)
+    rows += fixed + warm_worker_rows() + work_precision_rows(args.quick) + implicit_rows(args.quick)
     if not args.quick:
         rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
         rows += planning_rows() + large_solve_rows()
