@@ -122,6 +122,13 @@ def run_runtime(wildcards, attempt, threads):
     return int(math.ceil(max(RESOURCES["runtime_min"], minutes) * attempt))
 
 
+def run_priority(wildcards):
+    """The decimal order of the run's work: the largest runs start first, so that the last
+    job to finish is a short one (a 77 s 3D run started last held the whole workflow
+    back by six minutes)."""
+    return int(math.log10(max(_work(wildcards), 1.0)))
+
+
 def run_group(wildcards):
     """Small serial runs share a group job (profiles/slurm: group-components); large runs
     get none, so each is one cluster job. Only cluster executions use groups."""

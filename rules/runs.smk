@@ -16,6 +16,7 @@ rule run_sph:
     group:
         run_group
     threads: run_threads
+    priority: run_priority
     resources:
         mem_mb=run_mem_mb,
         runtime=run_runtime,
