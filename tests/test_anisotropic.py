@@ -179,3 +179,20 @@ def test_fem_with_a_tensor_converges_on_the_manufactured_state():
     assert np.log2(errors[0] / errors[1]) > 2.5, errors
     with pytest.raises(SpecError, match="isotropic"):
         reference.solve(spec, points, None, "fd")
+
+
+def test_corrected_with_a_3d_tensor_converges_on_a_rotated_mode():
+    """3D: K turned about z (k3 along z), the mode cos(2 pi (x + y + z)) in the periodic cube."""
+    K = exact.tensor([1.0, 0.2, 0.5], 30)
+    spec = {"dim": 3, "domain": [[0, 1]] * 3, "conductivity": {"principal": [1.0, 0.2, 0.5],
+                                                                "angle": 30},
+            "initial": "cos(2*pi*(x + y + z))", "boundary": {"default": {"type": "periodic"}},
+            "t_end": 0.005, "operator": "corrected", "integrator": "rk4"}
+    assert np.allclose(sph.parse_problem({k: v for k, v in spec.items()
+                                          if k not in ("operator", "integrator")}).K, K)
+    errors = []
+    for nx in (8, 16):
+        r = sph.run({**spec, "nx": nx})
+        u = exact.mode(r.x, r.times[-1], K, [0] * 3, [1] * 3, [1, 1, 1])
+        errors.append(np.sqrt(np.sum(r.volume * (r.u - u) ** 2) / np.sum(r.volume * u ** 2)))
+    assert np.log2(errors[0] / errors[1]) > 1.8, errors
