@@ -1442,17 +1442,6 @@ ROOFLINE_CAPTION = (
     "last triad of the run); green: the jittered lattice (plain layout).")
 
 
-def with_roofline(figures: Sequence[tuple[str, str]]) -> list[tuple[str, str]]:
-    """The performance figures and, beside them when the bench wrote it and the list lacks
-    it, ``bench_roofline.png`` with ``ROOFLINE_CAPTION``."""
-    figures = list(figures)
-    if figures:
-        roofline = Path(figures[0][0]).with_name("bench_roofline.png")
-        if roofline.exists() and all(Path(png).name != roofline.name for png, _ in figures):
-            figures.append((str(roofline), ROOFLINE_CAPTION))
-    return figures
-
-
 def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
           claims: pd.DataFrame | None, paper_figures: Sequence[tuple[str, str, str]],
           study_parts: Mapping[str, Mapping], notes: Sequence[str] = (),
@@ -1585,7 +1574,7 @@ def build(*, title: str, problems: Mapping, studies: Mapping[str, Mapping],
                         "<p>Measured by <code>python -m analysis.bench</code> on the machine that "
                         "built this report: wall-clock figures, each beside its baseline of the "
                         "same run.</p>")
-        for png, caption in with_roofline(performance_figures):
+        for png, caption in performance_figures:
             out_html.append(figure(png, caption))
         out_html.append(f"<details><summary>table ({len(performance)} measurements)</summary>"
                         + table_html(performance) + "</details>")

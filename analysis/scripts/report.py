@@ -43,7 +43,8 @@ bench_figs = [(p, caption) for p, caption in zip(
      "SPH operators, FD (py-pde) and FEM (scikit-fem). Each point is labelled with its "
      "resolution (nx, or n elements per axis for FEM) and a method's points are joined in the "
      "order of resolution: where a line turns back, the larger run was not slower (the fixed "
-     "costs of a run dominate at these small sizes)."))]
+     "costs of a run dominate at these small sizes).",
+     report.ROOFLINE_CAPTION))]
 def shown(path):
     """A config file as the user would type it: relative to the working directory if in it."""
     rel = os.path.relpath(path)
