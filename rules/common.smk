@@ -122,11 +122,17 @@ def run_runtime(wildcards, attempt, threads):
     return int(math.ceil(max(RESOURCES["runtime_min"], minutes) * attempt))
 
 
+# The long jobs that need no run (the symbols, the maps, claim 7's comparison, the bench:
+# 15 s to 4 min each) start before every run, so that they overlap the runs instead of
+# ending the workflow; a run's priority (run_priority) stays below it.
+INDEPENDENT_PRIORITY = 20
+
+
 def run_priority(wildcards):
     """The decimal order of the run's work: the largest runs start first, so that the last
     job to finish is a short one (a 77 s 3D run started last held the whole workflow
     back by six minutes)."""
-    return int(math.log10(max(_work(wildcards), 1.0)))
+    return min(int(math.log10(max(_work(wildcards), 1.0))), INDEPENDENT_PRIORITY - 1)
 
 
 def run_group(wildcards):

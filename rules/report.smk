@@ -67,6 +67,7 @@ rule bench:
         f"{OUT}/logs/bench.log",
     params:
         quick=["--quick"] if config["benchmark"] != "full" else [],
+    priority: INDEPENDENT_PRIORITY
     threads: 2  # it times 1 and 2 threads: nothing else may run beside it
     resources:
         mem_mb=16000,

@@ -100,6 +100,7 @@ rule symbol:
         f"{OUT}/logs/symbol.log",
     params:
         settings=SYMBOL,
+    priority: INDEPENDENT_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
@@ -128,6 +129,7 @@ rule maps:
         f"{OUT}/logs/maps.log",
     params:
         settings=MAPS,
+    priority: INDEPENDENT_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
@@ -201,6 +203,7 @@ rule wall_accuracy:
     params:
         entry=WALL_ACCURACY,
         spec=PLAN.wall_accuracy,
+    priority: INDEPENDENT_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
