@@ -122,21 +122,17 @@ def run_runtime(wildcards, attempt, threads):
     return int(math.ceil(max(RESOURCES["runtime_min"], minutes) * attempt))
 
 
-# Job order (priority: higher first). Threaded runs come first of all: a job of two
-# threads starts only when both cores are free, so behind a stream of one-thread jobs it
-# waits until they run out (a 2-thread ISO 10211 run started 8 min into the build and
-# ended it). Then the long jobs that need no run (symbols, maps, claim 7's comparison, the
-# bench: 15 s to 5 min each), so that they overlap the runs; then the other runs, largest
-# first, so that the last job to finish is a short one.
+# The long jobs that need no run (the symbols, the maps, claim 7's comparison, the bench:
+# 15 s to 4 min each) start before every run, so that they overlap the runs instead of
+# ending the workflow; a run's priority (run_priority) stays below it.
 INDEPENDENT_PRIORITY = 20
-THREADED_PRIORITY = 40
 
 
 def run_priority(wildcards):
-    """THREADED_PRIORITY for a threaded run, else the decimal order of its work (below
-    INDEPENDENT_PRIORITY); larger work first within each."""
-    order = min(int(math.log10(max(_work(wildcards), 1.0))), INDEPENDENT_PRIORITY - 1)
-    return THREADED_PRIORITY + order if run_threads(wildcards) > 1 else order
+    """The decimal order of the run's work: the largest runs start first, so that the last
+    job to finish is a short one (a 77 s 3D run started last held the whole workflow
+    back by six minutes)."""
+    return min(int(math.log10(max(_work(wildcards), 1.0))), INDEPENDENT_PRIORITY - 1)
 
 
 def run_group(wildcards):
