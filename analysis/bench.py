@@ -568,7 +568,6 @@ def roofline_plot(frame: pd.DataFrame):
     jittered lattice's stage (plain layout)."""
     fig, ax = _pyplot().subplots(figsize=(6.5, 4.5))
     triads = frame[frame.case == "bandwidth"]
-    points = frame[frame.case.isin(["layouts", "scaling_jitter"])]
     x = np.geomspace(0.5, 30, 50)
     for threads, group in triads.groupby("threads"):
         rates = 24 * group.N / group.step_s
