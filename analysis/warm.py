@@ -146,10 +146,13 @@ def run_job(job: dict) -> int:
     if os.environ.get("SPH_WARM", "1") == "0":
         return run_here(job, "SPH_WARM=0")
     path = socket_path()
+    request = {"kind": "run", "cwd": os.getcwd(), "env": dict(os.environ), **job}
     try:
-        ensure_worker(path)
-        reply = _request(path, {"kind": "run", "cwd": os.getcwd(), "env": dict(os.environ),
-                                **job})
+        try:
+            reply = _request(path, request)
+        except (FileNotFoundError, ConnectionRefusedError):  # no worker yet: start one
+            ensure_worker(path)
+            reply = _request(path, request)
     except OSError as err:
         return run_here(job, f"no warm worker ({err})")
     return int(reply["rc"])

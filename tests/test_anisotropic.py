@@ -82,20 +82,24 @@ def test_corrected_converges_at_second_order_on_the_rotated_mode(jitter):
     assert orders.min() > 1.8, (errors, orders)
 
 
-def test_corrected_with_a_tensor_on_the_manufactured_steady_state():
-    """u = sin(pi x) sin(pi y), zero on the walls, source -div(K grad u) with its cross term."""
-    K = K30
+def manufactured_problem(K):
+    """u = sin(pi x) sin(pi y) in the unit square, zero on the walls, steady, with the source
+    -div(K grad u), cross term included."""
     pi2 = np.pi ** 2
-    spec = {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": K.tolist(), "initial": 0,
+    return {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": K.tolist(), "initial": 0,
             "boundary": {"default": {"type": "dirichlet", "value": 0}}, "t_end": "steady",
             "source": f"{pi2 * (K[0, 0] + K[1, 1])}*sin(pi*x)*sin(pi*y) - "
-                      f"{2 * pi2 * K[0, 1]}*cos(pi*x)*cos(pi*y)",
-            "operator": "corrected", "ghosts": "mirror"}
+                      f"{2 * pi2 * K[0, 1]}*cos(pi*x)*cos(pi*y)"}
+
+
+def test_corrected_with_a_tensor_on_the_manufactured_steady_state():
+    K = K30
+    spec = {**manufactured_problem(K), "operator": "corrected", "ghosts": "mirror"}
     errors = []
     for nx in (16, 32):
         r = sph.run({**spec, "nx": nx})
-        assert np.allclose(exact.manufactured_source(r.x, K), sph.parse_problem(
-            {k: v for k, v in spec.items() if k not in ("operator", "ghosts")}).source_values(r.x))
+        assert np.allclose(exact.manufactured_source(r.x, K),
+                           sph.parse_problem(manufactured_problem(K)).source_values(r.x))
         errors.append(np.abs(r.u - exact.manufactured(r.x)).max())
     assert np.log2(errors[0] / errors[1]) > 1.8, errors
 
@@ -167,12 +171,7 @@ def test_analytic_reference_of_a_periodic_tensor_problem_is_the_image_sum():
 
 
 def test_fem_with_a_tensor_converges_on_the_manufactured_state():
-    K = K30
-    pi2 = np.pi ** 2
-    spec = {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": K.tolist(), "initial": 0,
-            "boundary": {"default": {"type": "dirichlet", "value": 0}}, "t_end": "steady",
-            "source": f"{pi2 * (K[0, 0] + K[1, 1])}*sin(pi*x)*sin(pi*y) - "
-                      f"{2 * pi2 * K[0, 1]}*cos(pi*x)*cos(pi*y)"}
+    spec = manufactured_problem(K30)
     points = np.random.default_rng(4).random((100, 2)) * 0.8 + 0.1
     errors = [np.abs(reference.solve(spec, points, None, "fem", n=n, order=2).u[0]
                      - exact.manufactured(points)).max() for n in (8, 16)]
