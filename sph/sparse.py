@@ -30,7 +30,20 @@ The product is memory-bound, so A is stored in one of three layouts (``KernelMat
   entry read by ``MIN_SHARE`` rows on average: below that the patterns are no smaller
   than the lattice layout by enough to pay for their scattered reads).
 
-All layouts give bitwise the same products: the same values summed in the same order.
+* ``translation``: the ``stencil`` layout with the patterns that are translates of one
+  stencil to round-off merged into it (same offsets, values within ``MERGE_RTOL`` of the
+  pattern's largest), and the rows cut into segments: a run of at least ``MIN_RUN``
+  consecutive rows of one pattern is applied as that stencil, entry by entry, in a vector
+  loop across its rows (``_run_rate``: contiguous loads, no per-row lookup; the loop numba
+  leaves scalar for a single row), the other rows row by row. On a lattice the interior
+  rows along the fastest axis form such runs (2D nx = 1000: 99 % of the rows). Used where
+  runs hold at least ``MIN_RUN_SHARE`` of the rows.
+
+The first three layouts give bitwise the same products: the same values summed in the
+same order. ``translation`` gives bitwise the products of its merged matrix
+(``merged_matrix``), whose entries are A's to ``MERGE_RTOL`` relative to the largest of
+their row: the round-off of lattice positions (about 1e-13 at nx = 1000), far below any
+difference of two stencils that the physics makes.
 
 Each kernel is compiled per layout, serial and threaded (``prange``); ``Stepper`` uses
 the threaded build only above the size where threads pay for their start cost
@@ -51,6 +64,10 @@ HASH_BITS = 14  # 2**14 hash slots for MAX_CODES keys: at most a quarter full
 MAX_OFFSET = 32767  # |j - i| an int16 offset can hold
 MAX_PATTERNS = 65536  # stencil patterns: a uint16 id per row
 MIN_SHARE = 8  # stencil: A's entries per stored pattern entry, at least
+MERGE_RTOL = 1e-11  # translation: patterns merged where values agree to this, relative
+MIN_RUN = 16  # translation: the shortest run of rows applied as one stencil
+MIN_RUN_SHARE = 0.5  # translation: the share of rows in runs it needs
+BLOCK = 256  # translation: rows per segment, the partial sums (8 kB) in the L1 cache
 
 
 @njit(cache=True, inline="always")
@@ -122,20 +139,83 @@ def _rate(indptr, cols, vals, table, b, v, out):
         out[i] = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821
 
 
+@njit(cache=True, inline="always")
+def _update(u, acc, nxt, a, c, init, write_next, i, k):
+    """The stage's updates of row i from its rate k (module docstring)."""
+    if init:
+        acc[i] = u[i] + c * k
+    else:
+        acc[i] += c * k
+    if write_next:
+        nxt[i] = u[i] + a * k
+
+
+@njit(cache=True, inline="always")
+def _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, s):
+    """s[r, t] = partial sum r of (A v)_i for the rows i = start + t < stop, all of
+    pattern q: entry p of the pattern added to s_(p mod 4) as in ``_row_plain``, in a
+    loop across the rows that LLVM vectorises (contiguous slices of v); returns (A v + b)
+    of the rows in s[0]."""
+    first, end = pattern_ptr[q], pattern_ptr[q + 1]
+    full = (end - first) - (end - first) % 4
+    length = stop - start
+    s[:, :length] = 0.0
+    for p in range(first, end):
+        sums = s[(p - first) % 4 if p - first < full else 0]
+        weight = values[p]
+        column = v[start + offsets[p]:start + offsets[p] + length]
+        for t in range(length):
+            sums[t] += weight * column[t]
+    rate = s[0]
+    for t in range(length):
+        rate[t] = ((s[0, t] + s[1, t]) + (s[2, t] + s[3, t])) + b[start + t]
+    return rate
+
+
+def _stage_translation(row_pattern, pattern_ptr, offsets, values, seg_start, seg_pattern,
+                       b, v, u, acc, nxt, a, c, init, write_next):
+    for g in prange(len(seg_pattern)):
+        start, stop, q = seg_start[g], seg_start[g + 1], seg_pattern[g]
+        if q < 0:
+            for i in range(start, stop):
+                k = _row_stencil(row_pattern, pattern_ptr, offsets, values, v, i) + b[i]
+                _update(u, acc, nxt, a, c, init, write_next, i, k)
+        else:
+            rate = _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, np.empty((4, BLOCK)))
+            for t in range(stop - start):
+                _update(u, acc, nxt, a, c, init, write_next, start + t, rate[t])
+
+
+def _rate_translation(row_pattern, pattern_ptr, offsets, values, seg_start, seg_pattern, b, v, out):
+    for g in prange(len(seg_pattern)):
+        start, stop, q = seg_start[g], seg_start[g + 1], seg_pattern[g]
+        if q < 0:
+            for i in range(start, stop):
+                out[i] = _row_stencil(row_pattern, pattern_ptr, offsets, values, v, i) + b[i]
+        else:
+            out[start:stop] = _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop,
+                                        np.empty((4, BLOCK)))[:stop - start]
+
+
 ROWS = {"plain": _row_plain, "lattice": _row_lattice, "stencil": _row_stencil}
+SEGMENTED = {"translation": (_stage_translation, _rate_translation)}
+LAYOUTS = (*ROWS, *SEGMENTED)
 
 
 def _compile(func, layout: str, parallel: bool):
-    """A cached dispatcher of ``func`` reading the ``layout`` (its ``_row``); each
-    (layout, serial/threaded) build has its own name and so its own cache file."""
+    """A cached dispatcher of ``func`` reading the ``layout`` (its ``_row``, or the
+    layout's own kernel); each (layout, serial/threaded) build has its own name and so
+    its own cache file."""
+    if layout in SEGMENTED:
+        func = SEGMENTED[layout][func is _rate]
     name = f"{func.__name__}_{layout}_{'threaded' if parallel else 'serial'}"
-    clone = types.FunctionType(func.__code__, {**func.__globals__, "_row": ROWS[layout]}, name)
+    clone = types.FunctionType(func.__code__, {**func.__globals__, "_row": ROWS.get(layout)}, name)
     clone.__qualname__ = name
     return njit(cache=True, parallel=parallel, fastmath=False)(clone)
 
 
-STAGE = {(layout, parallel): _compile(_stage, layout, parallel) for layout in ROWS for parallel in (False, True)}
-RATE = {(layout, parallel): _compile(_rate, layout, parallel) for layout in ROWS for parallel in (False, True)}
+STAGE = {(layout, parallel): _compile(_stage, layout, parallel) for layout in LAYOUTS for parallel in (False, True)}
+RATE = {(layout, parallel): _compile(_rate, layout, parallel) for layout in LAYOUTS for parallel in (False, True)}
 
 
 @njit(cache=True)
@@ -231,11 +311,93 @@ def _stencil_arrays(indptr, offsets, codes, table, max_patterns, max_entries):
     return row_pattern, pattern_ptr, pattern_offsets, values
 
 
+@njit(cache=True, inline="always")
+def _close(pattern_ptr, offsets, values, q, r, rtol):
+    """Whether pattern q is pattern r to ``rtol``: the same offsets, values within rtol of
+    r's largest |value|."""
+    a, b, c = pattern_ptr[q], pattern_ptr[q + 1], pattern_ptr[r]
+    if pattern_ptr[r + 1] - c != b - a:
+        return False
+    scale = 0.0
+    for k in range(b - a):
+        if offsets[a + k] != offsets[c + k]:
+            return False
+        scale = max(scale, abs(values[c + k]))
+    for k in range(b - a):
+        if abs(values[a + k] - values[c + k]) > rtol * scale:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _merged_patterns(pattern_ptr, offsets, values, rtol):
+    """The representative of each pattern: the first pattern it is ``_close`` to (an
+    open-addressing hash of the offsets, then a chain of representatives per offsets)."""
+    count = len(pattern_ptr) - 1
+    bits = 4
+    while (1 << bits) < 2 * count:
+        bits += 1
+    size = 1 << bits
+    slot = np.full(size, -1, np.int64)  # the first representative of some offsets
+    chain = np.full(count, -1, np.int64)  # the next representative of the same offsets
+    representative = np.empty(count, np.int64)
+    for q in range(count):
+        key = np.int64(pattern_ptr[q + 1] - pattern_ptr[q])
+        for p in range(pattern_ptr[q], pattern_ptr[q + 1]):
+            key = (key ^ np.int64(offsets[p])) * np.int64(1099511628211)
+        s = ((key * -7046029254386353131) >> (64 - bits)) & (size - 1)
+        while True:
+            head = slot[s]
+            if head < 0:
+                slot[s], representative[q] = q, q
+                break
+            if _close(pattern_ptr, offsets, values, q, head, np.inf):  # the same offsets
+                r = head
+                while r >= 0 and not _close(pattern_ptr, offsets, values, q, r, rtol):
+                    r = chain[r]
+                if r < 0:
+                    chain[q], chain[head], r = chain[head], q, q
+                representative[q] = r
+                break
+            s = (s + 1) & (size - 1)
+    return representative
+
+
+@njit(cache=True)
+def _segments(row_pattern, min_run, block):
+    """(seg_start, seg_pattern): the rows cut into segments of at most ``block`` rows,
+    each either in a run of at least ``min_run`` rows of one pattern (its id) or not (-1)."""
+    n = len(row_pattern)
+    starts, patterns = [0], [-1]
+    starts.clear()
+    patterns.clear()
+    i = 0
+    while i < n:
+        j = i
+        while j < n and row_pattern[j] == row_pattern[i]:
+            j += 1
+        q = np.int64(row_pattern[i]) if j - i >= min_run else np.int64(-1)
+        while i < j:
+            if q < 0 and patterns and patterns[-1] < 0 and i - starts[-1] < block:
+                step = min(j - i, block - (i - starts[-1]))  # extend the open row segment
+            else:
+                starts.append(i)
+                patterns.append(q)
+                step = min(j - i, block)
+            i += step
+    seg_start = np.empty(len(starts) + 1, np.int64)
+    seg_pattern = np.empty(len(patterns), np.int64)
+    for g in range(len(starts)):
+        seg_start[g], seg_pattern[g] = starts[g], patterns[g]
+    seg_start[len(starts)] = n
+    return seg_start, seg_pattern
+
+
 @dataclass(frozen=True)
 class KernelMatrix:
     """A CSR matrix in the layout the kernels read: ``arrays`` = (indptr, cols, vals,
     table) for ``plain`` and ``lattice``, (row_pattern, pattern_ptr, offsets, values) for
-    ``stencil``."""
+    ``stencil``, and these with (seg_start, seg_pattern) for ``translation``."""
 
     layout: str
     arrays: tuple
@@ -270,24 +432,69 @@ def stencil_matrix(lattice: KernelMatrix) -> KernelMatrix | None:
     return KernelMatrix("stencil", arrays, lattice.nnz)
 
 
+def translation_matrix(stencil: KernelMatrix) -> KernelMatrix | None:
+    """The ``translation`` layout of a matrix in the ``stencil`` layout, or None where
+    runs of at least ``MIN_RUN`` rows hold less than ``MIN_RUN_SHARE`` of its rows."""
+    row_pattern, pattern_ptr, offsets, values = stencil.arrays
+    representative = _merged_patterns(pattern_ptr, offsets, values, MERGE_RTOL)
+    kept = np.unique(representative)
+    new_id = np.empty(len(representative), np.int64)
+    new_id[kept] = np.arange(len(kept))
+    rows = new_id[representative][row_pattern].astype(np.uint16)
+    seg_start, seg_pattern = _segments(rows, MIN_RUN, BLOCK)
+    in_runs = np.diff(seg_start)[seg_pattern >= 0].sum()
+    if in_runs < MIN_RUN_SHARE * len(rows):
+        return None
+    entries, ptr = _ranges(pattern_ptr[kept], np.diff(pattern_ptr)[kept])
+    return KernelMatrix("translation", (rows, ptr, offsets[entries], values[entries], seg_start, seg_pattern),
+                        stencil.nnz)
+
+
+def merged_matrix(matrix: KernelMatrix):
+    """The CSR matrix whose products a ``translation`` layout gives bitwise."""
+    import scipy.sparse as sp
+
+    rows, ptr, offsets, values = matrix.arrays[:4]
+    lengths = np.diff(ptr)[rows]
+    entry, indptr = _ranges(ptr[rows], lengths)
+    cols = np.repeat(np.arange(len(rows)), lengths) + offsets[entry]
+    return sp.csr_matrix((values[entry], cols, indptr), shape=(len(rows), len(rows)))
+
+
+def _ranges(starts, lengths):
+    """The indices starts[g] .. starts[g] + lengths[g] - 1 of every g, concatenated, and
+    their pointer array (0, then the cumulative lengths)."""
+    ptr = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    return np.repeat(starts - ptr[:-1], lengths) + np.arange(ptr[-1]), ptr
+
+
 def kernel_matrix(A) -> KernelMatrix:
-    """The ``stencil`` layout of a CSR matrix where it holds, else ``lattice``, else
-    ``plain``."""
+    """The ``translation`` layout of a CSR matrix where it holds, else ``stencil``, else
+    ``lattice``, else ``plain``."""
     lattice = lattice_matrix(A)
     if lattice is None:
         return plain_matrix(A)
-    return stencil_matrix(lattice) or lattice
+    stencil = stencil_matrix(lattice)
+    if stencil is None:
+        return lattice
+    return translation_matrix(stencil) or stencil
+
+
+SIGN_CLEARED = np.uint64(0x7FFFFFFFFFFFFFFF)
+INF_BITS = np.uint64(0x7FF0000000000000)  # |x| at or above it: inf or nan
 
 
 @njit(cache=True)
 def max_abs(u):
-    """max |u_i|, or inf if any u_i is not finite."""
-    m = 0.0
-    for x in u:
-        if not np.isfinite(x):
-            return np.inf
-        m = max(m, abs(x))
-    return m
+    """max |u_i|, or inf if any u_i is not finite (u contiguous): the largest bit pattern
+    of |u_i|, its sign bit cleared; for non-negative floats the integer order is the
+    float order, with inf and nan above every finite value (a loop with no branch)."""
+    m = np.uint64(0)
+    for bits in u.view(np.uint64):
+        m = max(m, bits & SIGN_CLEARED)
+    if m >= INF_BITS:
+        return np.inf
+    return np.array([m]).view(np.float64)[0]
 
 
 def threaded(nnz: int) -> bool:

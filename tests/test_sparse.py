@@ -15,7 +15,7 @@ from sph.method import parse_spec
 
 from helpers import DIRICHLET0
 
-BUILDS = [(layout, threaded) for layout in sparse.ROWS for threaded in (False, True)]
+BUILDS = [(layout, threaded) for layout in sparse.LAYOUTS for threaded in (False, True)]
 
 
 def random_system(n=300, density=0.05, seed=1, values=None) -> LinearSystem:
@@ -38,12 +38,24 @@ def plate_system(jitter=0.0, nx=24, dim=2, ghosts="phantom") -> LinearSystem:
 
 
 def stencil_system() -> LinearSystem:
-    """A 2D lattice plate the stencil layout holds for (some hundreds of patterns: the
-    rounding of positions makes interior rows differ in their last bits)."""
+    """A 2D lattice plate the stencil and translation layouts hold for (some hundreds of
+    patterns: the rounding of positions makes interior rows differ in their last bits)."""
     return plate_system(nx=96)
 
 
-SYSTEMS = {"plain": random_system, "lattice": lambda: random_system(values=50), "stencil": stencil_system}
+def alternating_system(delta: float, n: int = 2000) -> LinearSystem:
+    """A banded matrix whose odd rows are its even rows' stencil (offsets -2 .. 2) with
+    values scaled by 1 + delta: two patterns, in runs of one row, unless merged."""
+    base = np.array([0.5, 1.25, -3.5, 1.0, 0.75])
+    scale = np.where(np.arange(n) % 2, 1.0 + delta, 1.0)
+    A = sp.diags([base[k] * scale[max(0, 2 - k):n + min(0, 2 - k)] for k in range(5)],
+                 range(-2, 3), format="csr")
+    A.sort_indices()
+    return LinearSystem(A=A, b=np.random.default_rng(6).standard_normal(n))
+
+
+SYSTEMS = {"plain": random_system, "lattice": lambda: random_system(values=50),
+           "stencil": lambda: alternating_system(1e-6), "translation": stencil_system}
 
 
 def arrays(system, layout):
@@ -60,6 +72,8 @@ def test_stage_kernel_equals_scipy(layout, threaded):
     csr = arrays(system, layout)
     sparse.STAGE[layout, threaded](*csr, system.b, v, u, acc, nxt, 0.3, 0.7, False, True)
     sparse.STAGE[layout, threaded](*csr, system.b, v, u, first, first, 0.0, 0.7, True, False)
+    if layout == "translation":  # its products are those of its merged matrix (tested below)
+        system = LinearSystem(A=sparse.merged_matrix(sparse.kernel_matrix(system.A)), b=system.b)
     k = system.A @ v + system.b
     # scipy sums in another order: round-off within 1e-14 of each row's sum of |terms|
     # (the bound n eps sum |a_ij v_j| of a sum of n <= 45 terms in any order)
@@ -80,7 +94,7 @@ def test_every_build_and_layout_agree_bitwise():
     plain = sparse.plain_matrix(A).arrays
     v = np.random.default_rng(3).standard_normal(system.n)
     outs = []
-    for layout, threaded in [(layout, threaded) for layout, threaded in BUILDS if layout != "stencil"]:
+    for layout, threaded in [(layout, threaded) for layout, threaded in BUILDS if layout in ("plain", "lattice")]:
         out = np.empty(system.n)
         sparse.RATE[layout, threaded](*(lattice if layout == "lattice" else plain), system.b, v, out)
         outs.append(out)
@@ -94,26 +108,74 @@ def test_stencil_layout_agrees_bitwise_with_plain(system):
     system = system()
     A = system.A
     lattice = sparse.lattice_matrix(A)
-    matrices = [sparse.plain_matrix(A), lattice, sparse.kernel_matrix(A)]
-    assert [m.layout for m in matrices] == ["plain", "lattice", "stencil"]
-    rng = np.random.default_rng(5)
-    v, u, acc0 = rng.standard_normal((3, system.n))
+    matrices = [sparse.plain_matrix(A), lattice, sparse.stencil_matrix(lattice)]
+    assert [m.layout for m in matrices if m is not None] == ["plain", "lattice", "stencil"]
+    results, v = all_products(matrices, system.b)
+    assert all(np.array_equal(x, y) for other in results[1:] for x, y in zip(results[0], other))
+    assert np.allclose(results[0][0], A @ v + system.b, rtol=1e-13, atol=1e-13 * abs(A).max())
+
+
+def all_products(matrices, b):
+    """(RATE, STAGE's acc and nxt, STAGE's first stage) of each matrix, serial and threaded,
+    for the same random vectors, and the vector v of the products."""
+    n = len(b)
+    v, u, acc0 = np.random.default_rng(5).standard_normal((3, n))
     results = []
     for matrix in matrices:
         for threaded in (False, True):
-            out, acc, nxt, first = np.empty(system.n), acc0.copy(), np.empty(system.n), np.empty(system.n)
-            sparse.RATE[matrix.layout, threaded](*matrix.arrays, system.b, v, out)
-            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, system.b, v, u, acc, nxt, 0.3, 0.7, False, True)
-            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, system.b, v, u, first, first, 0.0, 0.7, True, False)
+            out, acc, nxt, first = np.empty(n), acc0.copy(), np.empty(n), np.empty(n)
+            sparse.RATE[matrix.layout, threaded](*matrix.arrays, b, v, out)
+            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, b, v, u, acc, nxt, 0.3, 0.7, False, True)
+            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, b, v, u, first, first, 0.0, 0.7, True, False)
             results.append((out, acc, nxt, first))
+    return results, v
+
+
+@pytest.mark.parametrize("system", [stencil_system, lambda: plate_system(nx=32, dim=3, ghosts="mirror"),
+                                    lambda: alternating_system(1e-13)],
+                         ids=["2d phantom", "3d mirror", "merged alternation"])
+def test_translation_layout_is_its_merged_matrix_bitwise(system):
+    """The translation layout, serial and threaded, STAGE (both modes) and RATE, bitwise
+    the plain layout of its merged matrix; that matrix is A with the same columns and
+    values within MERGE_RTOL of the largest of their row; runs cover the rows it needs."""
+    system = system()
+    A = system.A
+    translation = sparse.kernel_matrix(A)
+    assert translation.layout == "translation"
+    merged = sparse.merged_matrix(translation)
+    assert np.array_equal(merged.indptr, A.indptr) and np.array_equal(merged.indices, A.indices)
+    row_max = abs(A).max(axis=1).toarray().ravel()
+    change = abs(merged - A).max(axis=1).toarray().ravel()
+    assert np.all(change <= sparse.MERGE_RTOL * row_max)
+    results, _v = all_products([sparse.plain_matrix(merged), translation], system.b)
     assert all(np.array_equal(x, y) for other in results[1:] for x, y in zip(results[0], other))
-    assert np.allclose(results[0][0], A @ v + system.b, rtol=1e-13, atol=1e-13 * abs(A).max())
+
+    rows, ptr, _offsets, _values, seg_start, seg_pattern = translation.arrays
+    lengths = np.diff(seg_start)
+    assert seg_start[0] == 0 and seg_start[-1] == system.n and np.all((1 <= lengths) & (lengths <= sparse.BLOCK))
+    assert lengths[seg_pattern >= 0].sum() >= sparse.MIN_RUN_SHARE * system.n
+    for g in np.flatnonzero(seg_pattern >= 0):
+        assert np.all(rows[seg_start[g]:seg_start[g + 1]] == seg_pattern[g])
+    patterns = len(sparse.stencil_matrix(sparse.lattice_matrix(A)).arrays[1]) - 1
+    assert len(ptr) - 1 < patterns  # rows that differ only by round-off share a pattern
+
+
+@pytest.mark.parametrize("delta, merged", [(1e-13, True), (1e-9, False)])
+def test_patterns_merge_only_within_the_tolerance(delta, merged):
+    """Two stencils 1e-13 apart (relative) are one; 1e-9 apart they stay two, and their
+    rows, which alternate, form no runs: the stencil layout."""
+    system = alternating_system(delta)
+    matrix = sparse.kernel_matrix(system.A)
+    assert matrix.layout == ("translation" if merged else "stencil")
+    if merged:
+        interior = sparse.merged_matrix(matrix)[2:-2]  # rows with all five offsets
+        assert len(np.unique(interior.data)) == 5  # the even rows' values, for every row
 
 
 def test_stencil_layout_is_exact_and_compact():
     system = stencil_system()
     A = system.A
-    row_pattern, pattern_ptr, offsets, values = arrays(system, "stencil")
+    row_pattern, pattern_ptr, offsets, values = sparse.stencil_matrix(sparse.lattice_matrix(A)).arrays
     assert row_pattern.dtype == np.uint16 and offsets.dtype == np.int16
     patterns = len(pattern_ptr) - 1
     assert 1 < patterns <= sparse.MAX_PATTERNS and len(values) * sparse.MIN_SHARE <= A.nnz
@@ -185,9 +247,19 @@ def test_steppers_equal_the_plain_schemes(name, values):
     dt = 0.05 if values != "lattice" else 1e-5
     u0 = np.random.default_rng(4).standard_normal(system.n)
     stepper = INTEGRATORS[name].stepper(system, dt)
-    assert stepper.layout == {None: "plain", 20: "lattice", "lattice": "stencil"}[values]
+    assert stepper.layout == {None: "plain", 20: "lattice", "lattice": "translation"}[values]
     fast, slow, previous = u0.copy(), u0.copy(), u0.copy()
     for _ in range(5):
         fast = stepper.step(fast)
         slow, previous = reference_step(name, system.A, system.b, slow, dt, previous), slow
     assert np.allclose(fast, slow, rtol=1e-12, atol=1e-12 * np.abs(slow).max())
+
+
+@pytest.mark.parametrize("special", [None, np.nan, np.inf, -np.inf, -1e300, 5e-324, -0.0])
+def test_max_abs_is_numpys_or_inf_where_not_finite(special):
+    u = np.random.default_rng(7).standard_normal(1001)
+    if special is not None:
+        u[500] = special
+    expected = np.inf if not np.all(np.isfinite(u)) else np.abs(u).max()
+    assert sparse.max_abs(u) == expected
+    assert sparse.max_abs(u[:0]) == 0.0
