@@ -17,7 +17,7 @@ Cases:
   neighbour-pair updates) against N in 2D and 3D, serial and threaded, on the lattice
   (in the layout ``sph.sparse.kernel_matrix`` picks); ``scaling_jitter``: the largest 2D
   size on jittered particles (the plain layout); ``layouts``: the largest 2D and 3D
-  lattice matrices in the three layouts (plain, lattice, stencil), serial and threaded,
+  lattice matrices in the four layouts (plain, lattice, stencil, translation), serial and threaded,
   in alternating trials, a pair update being one stored entry of A (diagonal included),
   each beside its bandwidth bound: bytes per pair = (the layout's arrays + 32 bytes per
   row for b, v read and acc, nxt written) / nnz;
@@ -35,7 +35,9 @@ Cases:
 * ``work_precision``: L2 error against the exact series and in-process wall time for SPH
   operators, py-pde FD and scikit-fem FEM on the smooth mode and the plate;
 * ``implicit``: Crank-Nicolson with few large steps against explicit Heun at dt auto;
-* ``large_solve`` (full only): a 2D steady solve and a 3D Crank-Nicolson step at N = 1e6;
+* ``large_solve`` (full only): a 2D steady solve and a 3D Crank-Nicolson step at N = 1e6,
+  each on a problem with a closed-form solution, and both at smaller N as panels of the
+  work-precision figure (error against the time from the assembly to the solution);
 * ``slurm_planning`` (full only): Snakemake's dry run of a sweep of 10,000 small runs
   through ``profiles/slurm``, whole process, with the submissions it plans.
 """
@@ -169,7 +171,7 @@ def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0, bw: dict 
 
 
 def layout_rows(dim: int, nx: int, bw: dict, trials: int = 3, repeats: int = 3) -> list[dict]:
-    """The same stage on one lattice matrix in the three layouts of ``sph.sparse`` (plain:
+    """The same stage on one lattice matrix in the four layouts of ``sph.sparse`` (plain:
     the baseline), serial and threaded, in alternating trials: the ratio holds even
     where the machine's memory bandwidth drifts between runs; each beside its bound
     (``bw``: the triad's bytes/s by thread count)."""
@@ -177,8 +179,9 @@ def layout_rows(dim: int, nx: int, bw: dict, trials: int = 3, repeats: int = 3) 
     _particles, _ghosts, system, n_pairs = build_system(spec)
     A = system.A
     lattice = sparse.lattice_matrix(A)
-    matrices = {"plain": sparse.plain_matrix(A), "lattice": lattice,
-                "stencil": sparse.stencil_matrix(lattice)}
+    stencil = sparse.stencil_matrix(lattice)
+    matrices = {"plain": sparse.plain_matrix(A), "lattice": lattice, "stencil": stencil,
+                "translation": stencil and sparse.translation_matrix(stencil)}
     matrices = {k: m for k, m in matrices.items() if m is not None}
     v = np.random.default_rng(0).standard_normal(system.n)
     acc, nxt = np.empty(system.n), np.empty(system.n)
@@ -283,39 +286,74 @@ def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
                                            f"{jobs}); {own / forked:.1f}x the forked job"}]
 
 
+LARGE_SIZES = {2: (250, 500, 1000), 3: (25, 50, 100)}  # nx of the large solves: N to 1e6
+
+
+def steady_spec(nx: int) -> dict:
+    """The 2D steady solve: -div grad u = 2 pi^2 sin(pi x) sin(pi y) on the unit square,
+    u = 0 on the walls, whose solution is u = sin(pi x) sin(pi y)."""
+    return {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": 1.0, "initial": 0,
+            "t_end": "steady", "source": "2*pi**2*sin(pi*x)*sin(pi*y)", "nx": nx,
+            "operator": "gradient", "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+
+
+def transient_spec(nx: int) -> dict:
+    """The 3D Crank-Nicolson run: the sine mode to t = 0.01 in 10 steps of 1e-3, whose
+    solution is exp(-3 pi^2 t) sin(pi x) sin(pi y) sin(pi z)."""
+    return {"dim": 3, "domain": [[0, 1]] * 3, "diffusivity": 1.0, "t_end": 0.01, "nx": nx,
+            "initial": "sin(pi*x)*sin(pi*y)*sin(pi*z)", "operator": "gradient",
+            "integrator": "crank_nicolson", "dt": 1e-3,
+            "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+
+
 def large_solve_rows() -> list[dict]:
-    """The solves at N = 1e6 (full only): a 2D steady state (source 1, dirichlet walls,
-    gradient) by algebraic multigrid, and a 3D Crank-Nicolson step (the sine mode, dt =
-    1e-3) by the iterative path of ``sph.integrators``, each timed after the assembly (and
-    the step after its solver's set-up: the mean of three steps past the Rannacher start)."""
+    """The solves at N up to 1e6 (full only), each on a problem with a closed-form
+    solution: a 2D steady state (``steady_spec``) by algebraic multigrid, and a 3D
+    Crank-Nicolson run (``transient_spec``) by the iterative path of ``sph.integrators``.
+    Each size gives a ``work_precision`` row (error against wall time from the assembly to
+    the solution); the largest also a ``large_solve`` row, timed after the assembly (the
+    step: after its solver's set-up, the mean of the steps past the Rannacher start)."""
     from sph.solver import _amg
 
     rows = []
-    steady = {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": 1.0, "initial": 0,
-              "t_end": "steady", "source": 1.0, "nx": 1000, "operator": "gradient",
-              "boundary": {"default": {"type": "dirichlet", "value": 0}}}
-    (particles, _g, system, pairs), build = _timed(lambda: build_system(parse_spec(steady)))
-    (u, iterations), wall = _timed(lambda: _amg(system.A, system.b))
-    rows.append(dict(case="large_solve", dim=2, N=len(u), operator="gradient", kernel="cubic_spline",
-                     threads=1, pairs=pairs, wall_s=wall,
-                     note=f"steady solve, pyamg Ruge-Stuben BiCGStab, {iterations} iterations; "
-                          f"assembly {build:.1f} s"))
-    transient = {"dim": 3, "domain": [[0, 1]] * 3, "diffusivity": 1.0, "t_end": 0.01, "nx": 100,
-                 "initial": "sin(pi*x)*sin(pi*y)*sin(pi*z)", "operator": "gradient",
-                 "integrator": "crank_nicolson", "dt": 1e-3,
-                 "boundary": {"default": {"type": "dirichlet", "value": 0}}}
-    spec = parse_spec(transient)
-    (particles, _g, system, pairs), build = _timed(lambda: build_system(spec))
-    stepper, setup = _timed(lambda: INTEGRATORS["crank_nicolson"].stepper(system, 1e-3))
-    u = spec.problem.initial_values(particles.x)
-    for _ in range(stepper.STARTUP_STEPS):
-        u = stepper.step(u)
-    _, wall = _timed(lambda: [stepper.step(u) for _ in range(3)])
-    rows.append(dict(case="large_solve", dim=3, N=len(u), operator="gradient", kernel="cubic_spline",
-                     threads=1 + sparse.threaded(pairs), pairs=pairs, step_s=wall / 3, wall_s=wall / 3,
-                     note=f"Crank-Nicolson step, {type(stepper.lu).__name__.strip('_')}, "
-                          f"{stepper.lu.iterations[-1]} iterations; assembly {build:.1f} s, "
-                          f"solver set-up {setup:.1f} s"))
+    for nx in LARGE_SIZES[2]:
+        spec = parse_spec(steady_spec(nx))
+        (particles, _g, system, pairs), build = _timed(lambda: build_system(spec))  # noqa: B023
+        (u, iterations), wall = _timed(lambda: _amg(system.A, system.b))  # noqa: B023
+        exact = np.sin(np.pi * particles.x[:, 0]) * np.sin(np.pi * particles.x[:, 1])
+        error = l2(u - exact, particles.volume)
+        common = dict(dim=2, N=len(u), operator="gradient", kernel="cubic_spline", threads=1, pairs=pairs,
+                      error=error)
+        rows.append(dict(case="work_precision", **common, wall_s=build + wall,
+                         note=f"steady_2d sph nx={nx}"))
+        if nx == max(LARGE_SIZES[2]):
+            rows.append(dict(case="large_solve", **common, wall_s=wall,
+                             note=f"steady solve, pyamg Ruge-Stuben BiCGStab, {iterations} iterations; "
+                                  f"assembly {build:.1f} s"))
+        system = None  # free the largest arrays before the next size
+    for nx in LARGE_SIZES[3]:
+        spec = parse_spec(transient_spec(nx))
+        (particles, _g, system, pairs), build = _timed(lambda: build_system(spec))  # noqa: B023
+        dt = spec.method.dt
+        stepper, setup = _timed(lambda: INTEGRATORS["crank_nicolson"].stepper(system, dt))  # noqa: B023
+        u = spec.problem.initial_values(particles.x)
+        steps = round(spec.t_end / dt)
+        walls = []
+        for _ in range(steps):
+            u, wall = _timed(lambda: stepper.step(u))  # noqa: B023
+            walls.append(wall)
+        exact = np.exp(-3 * np.pi ** 2 * spec.t_end) * np.prod(np.sin(np.pi * particles.x), axis=1)
+        common = dict(dim=3, N=len(u), operator="gradient", kernel="cubic_spline",
+                      threads=1 + sparse.threaded(pairs), pairs=pairs, error=l2(u - exact, particles.volume))
+        rows.append(dict(case="work_precision", **common, wall_s=build + setup + sum(walls),
+                         note=f"crank_nicolson_3d sph nx={nx}"))
+        if nx == max(LARGE_SIZES[3]):
+            per_step = float(np.mean(walls[stepper.STARTUP_STEPS:]))
+            rows.append(dict(case="large_solve", **common, step_s=per_step, wall_s=per_step,
+                             note=f"Crank-Nicolson step, {type(stepper.lu).__name__.strip('_')}, "
+                                  f"{stepper.lu.iterations[-1]} iterations; assembly {build:.1f} s, "
+                                  f"solver set-up {setup:.1f} s"))
+        system = stepper = None
     return rows
 
 
@@ -557,7 +595,7 @@ def scaling_plot(frame: pd.DataFrame):
     return fig
 
 
-LAYOUT_COLOURS = {"plain": "tab:grey", "lattice": "tab:blue", "stencil": "tab:red"}
+LAYOUT_COLOURS = {"plain": "tab:grey", "lattice": "tab:blue", "stencil": "tab:red", "translation": "tab:purple"}
 
 
 def roofline_plot(frame: pd.DataFrame):
