@@ -41,6 +41,7 @@ class Pairs:
     pair_conductivity: np.ndarray | None = None  # k_ij per pair (sph.interfaces); None: harmonic mean
     tensor: np.ndarray | None = None  # K (dim x dim) of an anisotropic material (sph.anisotropy)
     ghost_source: np.ndarray | None = None  # the real particle each ghost copies (periodic sides)
+    wanted_rows: np.ndarray | None = None  # a matrix operator's rows that are read (None: all; others may be empty)
 
     def k_pair(self) -> np.ndarray:
         """k_ij of each pair: ``pair_conductivity``, or the harmonic mean 2 k_i k_j / (k_i + k_j)."""
@@ -247,9 +248,13 @@ def two_derivatives(p: Pairs):
     pair = lambda values, cols: sp.csr_matrix((values, (i, cols)), shape=(n, n))
     # G_b u = sum_j V_j (u_src(j) - u_i) dW_b: gradient component b over the real particles
     G = [pair(V * grad_w[:, b], src) - sp.diags(p.per_row(V * grad_w[:, b])) for b in range(p.dim)]
-    # divergence of the flux F = K g: sum_j V_j (F_i + F_src(j)) . grad_i W_ij
-    D_pair = [pair(V * grad_w[:, a], src) for a in range(p.dim)]
-    D_self = [sp.diags(p.per_row(V * grad_w[:, a])) for a in range(p.dim)]
+    # divergence of the flux F = K g: sum_j V_j (F_i + F_src(j)) . grad_i W_ij, on the
+    # wanted rows only (the product with G costs the divergence's entries times a support)
+    keep = np.ones(len(i), bool) if p.wanted_rows is None else np.isin(i, p.wanted_rows)
+    D_pair = [sp.csr_matrix(((V * grad_w[:, a])[keep], (i[keep], src[keep])), shape=(n, n))
+              for a in range(p.dim)]
+    D_self = [sp.diags(np.bincount(i[keep], weights=(V * grad_w[:, a])[keep], minlength=n))
+              for a in range(p.dim)]
     A = sum((sum(K[a, b] * (D_pair[a] + D_self[a]) for a in range(p.dim)) @ G[b]).tocsr()
             for b in range(p.dim))
     scale = 1.0 / (p.density[:n] * p.heat_capacity[:n])

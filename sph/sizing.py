@@ -149,6 +149,7 @@ def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam
     side = 4 * reach + 1
     shape = (side,) * dim
     centre_cell = np.full(dim, 2 * reach)
+    centre = int(np.ravel_multi_index(tuple(centre_cell), shape))
     rows = np.ravel_multi_index(tuple((np.vstack([np.zeros((1, dim), np.int64), stencil])
                                        + centre_cell).T), shape)
     cells = np.stack(np.unravel_index(rows, shape), axis=1)
@@ -160,9 +161,9 @@ def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam
     pairs = Pairs(row=np.repeat(rows, len(stencil)), col=col, xij=xij,
                   r=np.sqrt((xij ** 2).sum(axis=1)), n_real=n, volume=ones * dx ** dim,
                   conductivity=ones * lam, density=ones, heat_capacity=ones,
-                  kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(0, dtype=np.int64))
+                  kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(0, dtype=np.int64),
+                  wanted_rows=np.array([centre]))
     A = OPERATORS[operator].weights(pairs).tocsr()
-    centre = int(np.ravel_multi_index((2 * reach,) * dim, shape))
     cols = A.indices[A.indptr[centre]:A.indptr[centre + 1]]
     vals = A.data[A.indptr[centre]:A.indptr[centre + 1]]
     off = np.stack(np.unravel_index(cols, shape), axis=1) - 2 * reach

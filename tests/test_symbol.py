@@ -67,7 +67,8 @@ def periodic_matrix(operator, kernel, dim, nx, h_factor):
 
 @pytest.mark.parametrize("operator, kernel, dim, nx, h", [
     ("gradient", "cubic_spline", 2, 16, 1.2), ("laplace", "cubic_spline", 3, 8, 1.2),
-    ("corrected", "wendland_c2", 2, 12, 1.3), ("laplace_naive", "wendland_c2", 1, 32, 1.2)])
+    ("corrected", "wendland_c2", 2, 12, 1.3), ("laplace_naive", "wendland_c2", 1, 32, 1.2),
+    ("two_derivatives", "quintic_spline", 2, 16, 1.1)])
 def test_the_symbol_at_a_periodic_lattice_s_wave_numbers_is_its_spectrum(operator, kernel, dim, nx, h):
     """A periodic lattice's A is circulant: its eigenvalues are sigma(2 pi m / nx), m in
     Z^dim mod nx, to round-off; the zone's largest |sigma| is its spectral radius to 1 %,
