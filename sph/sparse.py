@@ -37,7 +37,10 @@ The product is memory-bound, so A is stored in one of three layouts (``KernelMat
   loop across its rows (``_run_rate``: contiguous loads, no per-row lookup; the loop numba
   leaves scalar for a single row), the other rows row by row. On a lattice the interior
   rows along the fastest axis form such runs (2D nx = 1000: 99 % of the rows). Used where
-  runs hold at least ``MIN_RUN_SHARE`` of the rows.
+  runs hold at least ``MIN_RUN_SHARE`` of the rows, from at most ``MAX_PATTERNS``
+  patterns before merging, however many entries they hold (a wide kernel's rows near the
+  walls: the quintic spline's plate at nx = 160 has too many for ``stencil``, 5x faster
+  here than in ``lattice``).
 
 The first three layouts give bitwise the same products: the same values summed in the
 same order. ``translation`` gives bitwise the products of its merged matrix
@@ -404,6 +407,11 @@ class KernelMatrix:
     nnz: int
 
     @property
+    def pattern_entries(self) -> int:
+        """The entries of the stored patterns of a ``stencil`` layout."""
+        return len(self.arrays[2])
+
+    @property
     def nbytes(self) -> int:
         """The bytes the layout stores (for ``stencil``, mostly the cached patterns)."""
         return sum(a.nbytes for a in self.arrays)
@@ -422,11 +430,11 @@ def lattice_matrix(A) -> KernelMatrix | None:
     return None
 
 
-def stencil_matrix(lattice: KernelMatrix) -> KernelMatrix | None:
+def stencil_matrix(lattice: KernelMatrix, min_share: float = MIN_SHARE) -> KernelMatrix | None:
     """The ``stencil`` layout of a matrix in the ``lattice`` layout, or None where it has
-    more than ``MAX_PATTERNS`` patterns or these more than 1 / ``MIN_SHARE`` of its entries."""
+    more than ``MAX_PATTERNS`` patterns or these more than 1 / ``min_share`` of its entries."""
     indptr, offsets, codes, table = lattice.arrays
-    arrays = _stencil_arrays(indptr, offsets, codes, table, MAX_PATTERNS, lattice.nnz // MIN_SHARE)
+    arrays = _stencil_arrays(indptr, offsets, codes, table, MAX_PATTERNS, int(lattice.nnz // min_share))
     if len(arrays[0]) != len(indptr) - 1:
         return None
     return KernelMatrix("stencil", arrays, lattice.nnz)
@@ -470,14 +478,17 @@ def _ranges(starts, lengths):
 
 def kernel_matrix(A) -> KernelMatrix:
     """The ``translation`` layout of a CSR matrix where it holds, else ``stencil``, else
-    ``lattice``, else ``plain``."""
+    ``lattice``, else ``plain`` (module docstring)."""
     lattice = lattice_matrix(A)
     if lattice is None:
         return plain_matrix(A)
-    stencil = stencil_matrix(lattice)
-    if stencil is None:
+    patterns = stencil_matrix(lattice, min_share=1)  # merging may leave few where there are many
+    if patterns is None:
         return lattice
-    return translation_matrix(stencil) or stencil
+    translation = translation_matrix(patterns)
+    if translation is not None:
+        return translation
+    return patterns if patterns.pattern_entries * MIN_SHARE <= lattice.nnz else lattice
 
 
 SIGN_CLEARED = np.uint64(0x7FFFFFFFFFFFFFFF)

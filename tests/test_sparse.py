@@ -31,7 +31,8 @@ def random_system(n=300, density=0.05, seed=1, values=None) -> LinearSystem:
 
 def plate_system(jitter=0.0, nx=24, dim=2, ghosts="phantom") -> LinearSystem:
     """A lattice (or jittered) plate with dirichlet walls: its boundary rows differ from
-    the interior ones. At nx = 24 its rows share too few patterns for the stencil layout."""
+    the interior ones. At nx = 24 its rows share too few patterns for the stencil layout
+    (until merged: the translation layout)."""
     spec = dict(dim=dim, domain=[[0, 2]] * dim, diffusivity=1.0, initial=1, boundary=DIRICHLET0,
                 t_end=0.01, nx=nx, operator="gradient", ghosts=ghosts, jitter=jitter)
     return build_system(parse_spec(spec))[2]
@@ -132,8 +133,8 @@ def all_products(matrices, b):
 
 
 @pytest.mark.parametrize("system", [stencil_system, lambda: plate_system(nx=32, dim=3, ghosts="mirror"),
-                                    lambda: alternating_system(1e-13)],
-                         ids=["2d phantom", "3d mirror", "merged alternation"])
+                                    lambda: alternating_system(1e-13), plate_system],
+                         ids=["2d phantom", "3d mirror", "merged alternation", "too many for stencil"])
 def test_translation_layout_is_its_merged_matrix_bitwise(system):
     """The translation layout, serial and threaded, STAGE (both modes) and RATE, bitwise
     the plain layout of its merged matrix; that matrix is A with the same columns and
@@ -156,7 +157,7 @@ def test_translation_layout_is_its_merged_matrix_bitwise(system):
     assert lengths[seg_pattern >= 0].sum() >= sparse.MIN_RUN_SHARE * system.n
     for g in np.flatnonzero(seg_pattern >= 0):
         assert np.all(rows[seg_start[g]:seg_start[g + 1]] == seg_pattern[g])
-    patterns = len(sparse.stencil_matrix(sparse.lattice_matrix(A)).arrays[1]) - 1
+    patterns = len(sparse.stencil_matrix(sparse.lattice_matrix(A), min_share=1).arrays[1]) - 1
     assert len(ptr) - 1 < patterns  # rows that differ only by round-off share a pattern
 
 
@@ -191,7 +192,7 @@ def test_stencil_layout_is_exact_and_compact():
 
 def test_lattice_layout_is_exact_and_compact():
     system = plate_system()
-    offsets, codes, table = arrays(system, "lattice")[1:]
+    offsets, codes, table = sparse.lattice_matrix(system.A).arrays[1:]
     assert offsets.itemsize + codes.itemsize == 4
     rows = np.repeat(np.arange(system.n), np.diff(system.A.indptr))
     assert np.array_equal(rows + offsets, system.A.indices)
@@ -202,8 +203,9 @@ def test_lattice_layout_is_exact_and_compact():
 @pytest.mark.parametrize("case", ["small lattice", "few values"])
 def test_lattice_layout_where_the_stencil_layout_does_not_hold(case):
     """Rows that share too few patterns (each stored pattern entry read by fewer than
-    MIN_SHARE rows on average) keep the lattice layout."""
-    system = plate_system() if case == "small lattice" else random_system(n=2000, density=0.01, values=20)
+    MIN_SHARE rows on average) and form no runs of MIN_RUN rows (a 3D lattice of 12 a
+    side) keep the lattice layout."""
+    system = plate_system(nx=12, dim=3) if case == "small lattice" else random_system(n=2000, density=0.01, values=20)
     assert sparse.stencil_matrix(sparse.lattice_matrix(system.A)) is None
     assert sparse.kernel_matrix(system.A).layout == "lattice"
 
