@@ -181,7 +181,7 @@ def layout_rows(dim: int, nx: int, bw: dict, trials: int = 3, repeats: int = 3) 
     lattice = sparse.lattice_matrix(A)
     stencil = sparse.stencil_matrix(lattice)
     matrices = {"plain": sparse.plain_matrix(A), "lattice": lattice, "stencil": stencil,
-                "translation": stencil and sparse.translation_matrix(stencil)}
+                "translation": sparse.translation_matrix(A)}
     matrices = {k: m for k, m in matrices.items() if m is not None}
     v = np.random.default_rng(0).standard_normal(system.n)
     acc, nxt = np.empty(system.n), np.empty(system.n)

@@ -30,17 +30,15 @@ The product is memory-bound, so A is stored in one of three layouts (``KernelMat
   entry read by ``MIN_SHARE`` rows on average: below that the patterns are no smaller
   than the lattice layout by enough to pay for their scattered reads).
 
-* ``translation``: the ``stencil`` layout with the patterns that are translates of one
-  stencil to round-off merged into it (same offsets, values within ``MERGE_RTOL`` of the
-  pattern's largest), and the rows cut into segments: a run of at least ``MIN_RUN``
-  consecutive rows of one pattern is applied as that stencil, entry by entry, in a vector
-  loop across its rows (``_run_rate``: contiguous loads, no per-row lookup; the loop numba
-  leaves scalar for a single row), the other rows row by row. On a lattice the interior
-  rows along the fastest axis form such runs (2D nx = 1000: 99 % of the rows). Used where
-  runs hold at least ``MIN_RUN_SHARE`` of the rows, from at most ``MAX_PATTERNS``
-  patterns before merging, however many entries they hold (a wide kernel's rows near the
-  walls: the quintic spline's plate at nx = 160 has too many for ``stencil``, 5x faster
-  here than in ``lattice``).
+* ``translation``: runs of at least ``MIN_RUN`` consecutive rows that are translates of
+  the run's first row to round-off (the same offsets j - i, values within ``MERGE_RTOL``
+  of its largest) are applied as that row's stencil, entry by entry, in a vector loop
+  across the run's rows (``_run_rate``: contiguous loads, no per-row lookup; the loop
+  numba leaves scalar for a single row); the other rows are kept as ``plain`` CSR rows.
+  On a lattice the interior rows along the fastest axis form such runs (2D nx = 1000:
+  99.6 % of the rows), whatever the rows near the walls hold (the corrected operator's
+  there have too many distinct values for ``lattice``). Used where runs hold at least
+  ``MIN_RUN_SHARE`` of the rows.
 
 The first three layouts give bitwise the same products: the same values summed in the
 same order. ``translation`` gives bitwise the products of its merged matrix
@@ -155,8 +153,8 @@ def _update(u, acc, nxt, a, c, init, write_next, i, k):
 
 @njit(cache=True, inline="always")
 def _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, s):
-    """s[r, t] = partial sum r of (A v)_i for the rows i = start + t < stop, all of
-    pattern q: entry p of the pattern added to s_(p mod 4) as in ``_row_plain``, in a
+    """s[r, t] = partial sum r of (A v)_i for the rows i = start + t < stop, all of run
+    q's pattern: entry p of the pattern added to s_(p mod 4) as in ``_row_plain``, in a
     loop across the rows that LLVM vectorises (contiguous slices of v); returns (A v + b)
     of the rows in s[0]."""
     first, end = pattern_ptr[q], pattern_ptr[q + 1]
@@ -175,13 +173,13 @@ def _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, s):
     return rate
 
 
-def _stage_translation(row_pattern, pattern_ptr, offsets, values, seg_start, seg_pattern,
+def _stage_translation(row_ptr, cols, vals, pattern_ptr, offsets, values, seg_start, seg_pattern,
                        b, v, u, acc, nxt, a, c, init, write_next):
     for g in prange(len(seg_pattern)):
         start, stop, q = seg_start[g], seg_start[g + 1], seg_pattern[g]
         if q < 0:
             for i in range(start, stop):
-                k = _row_stencil(row_pattern, pattern_ptr, offsets, values, v, i) + b[i]
+                k = _row_plain(row_ptr, cols, vals, vals, v, i) + b[i]
                 _update(u, acc, nxt, a, c, init, write_next, i, k)
         else:
             rate = _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, np.empty((4, BLOCK)))
@@ -189,12 +187,12 @@ def _stage_translation(row_pattern, pattern_ptr, offsets, values, seg_start, seg
                 _update(u, acc, nxt, a, c, init, write_next, start + t, rate[t])
 
 
-def _rate_translation(row_pattern, pattern_ptr, offsets, values, seg_start, seg_pattern, b, v, out):
+def _rate_translation(row_ptr, cols, vals, pattern_ptr, offsets, values, seg_start, seg_pattern, b, v, out):
     for g in prange(len(seg_pattern)):
         start, stop, q = seg_start[g], seg_start[g + 1], seg_pattern[g]
         if q < 0:
             for i in range(start, stop):
-                out[i] = _row_stencil(row_pattern, pattern_ptr, offsets, values, v, i) + b[i]
+                out[i] = _row_plain(row_ptr, cols, vals, vals, v, i) + b[i]
         else:
             out[start:stop] = _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop,
                                         np.empty((4, BLOCK)))[:stop - start]
@@ -314,84 +312,65 @@ def _stencil_arrays(indptr, offsets, codes, table, max_patterns, max_entries):
     return row_pattern, pattern_ptr, pattern_offsets, values
 
 
-@njit(cache=True, inline="always")
-def _close(pattern_ptr, offsets, values, q, r, rtol):
-    """Whether pattern q is pattern r to ``rtol``: the same offsets, values within rtol of
-    r's largest |value|."""
-    a, b, c = pattern_ptr[q], pattern_ptr[q + 1], pattern_ptr[r]
-    if pattern_ptr[r + 1] - c != b - a:
-        return False
-    scale = 0.0
-    for k in range(b - a):
-        if offsets[a + k] != offsets[c + k]:
-            return False
-        scale = max(scale, abs(values[c + k]))
-    for k in range(b - a):
-        if abs(values[a + k] - values[c + k]) > rtol * scale:
-            return False
-    return True
+@njit(cache=True)
+def _runs(indptr, indices, data, rtol, min_run):
+    """The runs (first rows, ends) of at least ``min_run`` consecutive rows that are
+    translates of the run's first row: the same offsets j - i, values within ``rtol`` of
+    the first row's largest |value| (each row compared with the first, so no drift)."""
+    n = len(indptr) - 1
+    firsts, ends = [0], [0]
+    firsts.clear()
+    ends.clear()
+    i = 0
+    while i < n:
+        a, b = indptr[i], indptr[i + 1]
+        scale = 0.0
+        for p in range(a, b):
+            scale = max(scale, abs(data[p]))
+        j = i + 1
+        while j < n and indptr[j + 1] - indptr[j] == b - a:
+            c = indptr[j]
+            same = True
+            for k in range(b - a):
+                if indices[c + k] - j != indices[a + k] - i or abs(data[c + k] - data[a + k]) > rtol * scale:
+                    same = False
+                    break
+            if not same:
+                break
+            j += 1
+        if j - i >= min_run:
+            firsts.append(i)
+            ends.append(j)
+        i = j
+    first, end = np.empty(len(firsts), np.int64), np.empty(len(ends), np.int64)
+    for g in range(len(firsts)):
+        first[g], end[g] = firsts[g], ends[g]
+    return first, end
 
 
 @njit(cache=True)
-def _merged_patterns(pattern_ptr, offsets, values, rtol):
-    """The representative of each pattern: the first pattern it is ``_close`` to (an
-    open-addressing hash of the offsets, then a chain of representatives per offsets)."""
-    count = len(pattern_ptr) - 1
-    bits = 4
-    while (1 << bits) < 2 * count:
-        bits += 1
-    size = 1 << bits
-    slot = np.full(size, -1, np.int64)  # the first representative of some offsets
-    chain = np.full(count, -1, np.int64)  # the next representative of the same offsets
-    representative = np.empty(count, np.int64)
-    for q in range(count):
-        key = np.int64(pattern_ptr[q + 1] - pattern_ptr[q])
-        for p in range(pattern_ptr[q], pattern_ptr[q + 1]):
-            key = (key ^ np.int64(offsets[p])) * np.int64(1099511628211)
-        s = ((key * -7046029254386353131) >> (64 - bits)) & (size - 1)
-        while True:
-            head = slot[s]
-            if head < 0:
-                slot[s], representative[q] = q, q
-                break
-            if _close(pattern_ptr, offsets, values, q, head, np.inf):  # the same offsets
-                r = head
-                while r >= 0 and not _close(pattern_ptr, offsets, values, q, r, rtol):
-                    r = chain[r]
-                if r < 0:
-                    chain[q], chain[head], r = chain[head], q, q
-                representative[q] = r
-                break
-            s = (s + 1) & (size - 1)
-    return representative
-
-
-@njit(cache=True)
-def _segments(row_pattern, min_run, block):
-    """(seg_start, seg_pattern): the rows cut into segments of at most ``block`` rows,
-    each either in a run of at least ``min_run`` rows of one pattern (its id) or not (-1)."""
-    n = len(row_pattern)
-    starts, patterns = [0], [-1]
+def _segments(n, first, end, block):
+    """(seg_start, seg_pattern): rows 0..n-1 cut into segments of at most ``block`` rows,
+    each within run g (``first[g]`` to ``end[g]``: pattern g) or between runs (-1)."""
+    starts, patterns = [0], [0]
     starts.clear()
     patterns.clear()
     i = 0
-    while i < n:
-        j = i
-        while j < n and row_pattern[j] == row_pattern[i]:
-            j += 1
-        q = np.int64(row_pattern[i]) if j - i >= min_run else np.int64(-1)
-        while i < j:
-            if q < 0 and patterns and patterns[-1] < 0 and i - starts[-1] < block:
-                step = min(j - i, block - (i - starts[-1]))  # extend the open row segment
-            else:
+    for g in range(len(first) + 1):
+        stop = first[g] if g < len(first) else n
+        while i < stop:  # rows between runs
+            starts.append(i)
+            patterns.append(-1)
+            i = min(stop, i + block)
+        if g < len(first):
+            while i < end[g]:
                 starts.append(i)
-                patterns.append(q)
-                step = min(j - i, block)
-            i += step
+                patterns.append(g)
+                i = min(end[g], i + block)
     seg_start = np.empty(len(starts) + 1, np.int64)
     seg_pattern = np.empty(len(patterns), np.int64)
-    for g in range(len(starts)):
-        seg_start[g], seg_pattern[g] = starts[g], patterns[g]
+    for k in range(len(starts)):
+        seg_start[k], seg_pattern[k] = starts[k], patterns[k]
     seg_start[len(starts)] = n
     return seg_start, seg_pattern
 
@@ -400,16 +379,12 @@ def _segments(row_pattern, min_run, block):
 class KernelMatrix:
     """A CSR matrix in the layout the kernels read: ``arrays`` = (indptr, cols, vals,
     table) for ``plain`` and ``lattice``, (row_pattern, pattern_ptr, offsets, values) for
-    ``stencil``, and these with (seg_start, seg_pattern) for ``translation``."""
+    ``stencil``, (row_ptr, cols, vals: the rows outside the runs; pattern_ptr, offsets,
+    values: each run's pattern; seg_start, seg_pattern) for ``translation``."""
 
     layout: str
     arrays: tuple
     nnz: int
-
-    @property
-    def pattern_entries(self) -> int:
-        """The entries of the stored patterns of a ``stencil`` layout."""
-        return len(self.arrays[2])
 
     @property
     def nbytes(self) -> int:
@@ -430,43 +405,58 @@ def lattice_matrix(A) -> KernelMatrix | None:
     return None
 
 
-def stencil_matrix(lattice: KernelMatrix, min_share: float = MIN_SHARE) -> KernelMatrix | None:
+def stencil_matrix(lattice: KernelMatrix) -> KernelMatrix | None:
     """The ``stencil`` layout of a matrix in the ``lattice`` layout, or None where it has
-    more than ``MAX_PATTERNS`` patterns or these more than 1 / ``min_share`` of its entries."""
+    more than ``MAX_PATTERNS`` patterns or these more than 1 / ``MIN_SHARE`` of its entries."""
     indptr, offsets, codes, table = lattice.arrays
-    arrays = _stencil_arrays(indptr, offsets, codes, table, MAX_PATTERNS, int(lattice.nnz // min_share))
+    arrays = _stencil_arrays(indptr, offsets, codes, table, MAX_PATTERNS, lattice.nnz // MIN_SHARE)
     if len(arrays[0]) != len(indptr) - 1:
         return None
     return KernelMatrix("stencil", arrays, lattice.nnz)
 
 
-def translation_matrix(stencil: KernelMatrix) -> KernelMatrix | None:
-    """The ``translation`` layout of a matrix in the ``stencil`` layout, or None where
-    runs of at least ``MIN_RUN`` rows hold less than ``MIN_RUN_SHARE`` of its rows."""
-    row_pattern, pattern_ptr, offsets, values = stencil.arrays
-    representative = _merged_patterns(pattern_ptr, offsets, values, MERGE_RTOL)
-    kept = np.unique(representative)
-    new_id = np.empty(len(representative), np.int64)
-    new_id[kept] = np.arange(len(kept))
-    rows = new_id[representative][row_pattern].astype(np.uint16)
-    seg_start, seg_pattern = _segments(rows, MIN_RUN, BLOCK)
-    in_runs = np.diff(seg_start)[seg_pattern >= 0].sum()
-    if in_runs < MIN_RUN_SHARE * len(rows):
+def translation_matrix(A) -> KernelMatrix | None:
+    """The ``translation`` layout of a CSR matrix (sorted columns), or None where runs of
+    at least ``MIN_RUN`` rows hold less than ``MIN_RUN_SHARE`` of its rows."""
+    n = A.shape[0]
+    first, end = _runs(A.indptr, A.indices, A.data, MERGE_RTOL, MIN_RUN)
+    if (end - first).sum() < MIN_RUN_SHARE * n:
         return None
-    entries, ptr = _ranges(pattern_ptr[kept], np.diff(pattern_ptr)[kept])
-    return KernelMatrix("translation", (rows, ptr, offsets[entries], values[entries], seg_start, seg_pattern),
-                        stencil.nnz)
+    in_run = np.zeros(n + 1, np.int64)
+    np.add.at(in_run, first, 1)
+    np.add.at(in_run, end, -1)
+    in_run = np.cumsum(in_run[:-1]) > 0
+    lengths = np.diff(A.indptr)
+    kept = ~np.repeat(in_run, lengths)  # the entries of rows outside the runs
+    row_ptr = np.concatenate([[0], np.cumsum(np.where(in_run, 0, lengths))]).astype(np.int64)
+    entries, pattern_ptr = _ranges(A.indptr[first], lengths[first])
+    offsets = A.indices[entries].astype(np.int64) - np.repeat(first, lengths[first])
+    seg_start, seg_pattern = _segments(n, first, end, BLOCK)
+    return KernelMatrix("translation", (row_ptr, A.indices[kept].astype(np.uint32), A.data[kept], pattern_ptr,
+                                        offsets, A.data[entries], seg_start, seg_pattern), A.nnz)
 
 
 def merged_matrix(matrix: KernelMatrix):
-    """The CSR matrix whose products a ``translation`` layout gives bitwise."""
+    """The CSR matrix whose products a ``translation`` layout gives bitwise: each run's
+    rows with its first row's values."""
     import scipy.sparse as sp
 
-    rows, ptr, offsets, values = matrix.arrays[:4]
-    lengths = np.diff(ptr)[rows]
-    entry, indptr = _ranges(ptr[rows], lengths)
-    cols = np.repeat(np.arange(len(rows)), lengths) + offsets[entry]
-    return sp.csr_matrix((values[entry], cols, indptr), shape=(len(rows), len(rows)))
+    row_ptr, cols, vals, pattern_ptr, offsets, values, seg_start, seg_pattern = matrix.arrays
+    n = len(row_ptr) - 1
+    run = np.full(n, -1)
+    for g in np.flatnonzero(seg_pattern >= 0):
+        run[seg_start[g]:seg_start[g + 1]] = seg_pattern[g]
+    in_run = run >= 0
+    lengths = np.where(in_run, np.diff(pattern_ptr)[run], np.diff(row_ptr))
+    starts = np.where(in_run, pattern_ptr[run], row_ptr[:-1])
+    entry, indptr = _ranges(starts, lengths)
+    from_run = np.repeat(in_run, lengths)
+    rows = np.repeat(np.arange(n), lengths)
+    col, data = np.empty(len(entry), np.int64), np.empty(len(entry))
+    col[from_run] = rows[from_run] + offsets[entry[from_run]]
+    data[from_run] = values[entry[from_run]]
+    col[~from_run], data[~from_run] = cols[entry[~from_run]], vals[entry[~from_run]]
+    return sp.csr_matrix((data, col, indptr), shape=(n, n))
 
 
 def _ranges(starts, lengths):
@@ -479,16 +469,13 @@ def _ranges(starts, lengths):
 def kernel_matrix(A) -> KernelMatrix:
     """The ``translation`` layout of a CSR matrix where it holds, else ``stencil``, else
     ``lattice``, else ``plain`` (module docstring)."""
+    translation = translation_matrix(A)
+    if translation is not None:
+        return translation
     lattice = lattice_matrix(A)
     if lattice is None:
         return plain_matrix(A)
-    patterns = stencil_matrix(lattice, min_share=1)  # merging may leave few where there are many
-    if patterns is None:
-        return lattice
-    translation = translation_matrix(patterns)
-    if translation is not None:
-        return translation
-    return patterns if patterns.pattern_entries * MIN_SHARE <= lattice.nnz else lattice
+    return stencil_matrix(lattice) or lattice
 
 
 SIGN_CLEARED = np.uint64(0x7FFFFFFFFFFFFFFF)

@@ -29,12 +29,12 @@ def random_system(n=300, density=0.05, seed=1, values=None) -> LinearSystem:
     return LinearSystem(A=A, b=rng.standard_normal(n))
 
 
-def plate_system(jitter=0.0, nx=24, dim=2, ghosts="phantom") -> LinearSystem:
+def plate_system(jitter=0.0, nx=24, dim=2, ghosts="phantom", operator="gradient") -> LinearSystem:
     """A lattice (or jittered) plate with dirichlet walls: its boundary rows differ from
     the interior ones. At nx = 24 its rows share too few patterns for the stencil layout
-    (until merged: the translation layout)."""
+    (the translation layout holds)."""
     spec = dict(dim=dim, domain=[[0, 2]] * dim, diffusivity=1.0, initial=1, boundary=DIRICHLET0,
-                t_end=0.01, nx=nx, operator="gradient", ghosts=ghosts, jitter=jitter)
+                t_end=0.01, nx=nx, operator=operator, ghosts=ghosts, jitter=jitter)
     return build_system(parse_spec(spec))[2]
 
 
@@ -133,8 +133,10 @@ def all_products(matrices, b):
 
 
 @pytest.mark.parametrize("system", [stencil_system, lambda: plate_system(nx=32, dim=3, ghosts="mirror"),
-                                    lambda: alternating_system(1e-13), plate_system],
-                         ids=["2d phantom", "3d mirror", "merged alternation", "too many for stencil"])
+                                    lambda: alternating_system(1e-13), plate_system,
+                                    lambda: plate_system(operator="corrected", nx=48)],
+                         ids=["2d phantom", "3d mirror", "merged alternation", "too many for stencil",
+                              "corrected: too many values for lattice"])
 def test_translation_layout_is_its_merged_matrix_bitwise(system):
     """The translation layout, serial and threaded, STAGE (both modes) and RATE, bitwise
     the plain layout of its merged matrix; that matrix is A with the same columns and
@@ -151,14 +153,16 @@ def test_translation_layout_is_its_merged_matrix_bitwise(system):
     results, _v = all_products([sparse.plain_matrix(merged), translation], system.b)
     assert all(np.array_equal(x, y) for other in results[1:] for x, y in zip(results[0], other))
 
-    rows, ptr, _offsets, _values, seg_start, seg_pattern = translation.arrays
+    _row_ptr, _cols, _vals, _pattern_ptr, _offsets, _values, seg_start, seg_pattern = translation.arrays
     lengths = np.diff(seg_start)
     assert seg_start[0] == 0 and seg_start[-1] == system.n and np.all((1 <= lengths) & (lengths <= sparse.BLOCK))
-    assert lengths[seg_pattern >= 0].sum() >= sparse.MIN_RUN_SHARE * system.n
-    for g in np.flatnonzero(seg_pattern >= 0):
-        assert np.all(rows[seg_start[g]:seg_start[g + 1]] == seg_pattern[g])
-    patterns = len(sparse.stencil_matrix(sparse.lattice_matrix(A), min_share=1).arrays[1]) - 1
-    assert len(ptr) - 1 < patterns  # rows that differ only by round-off share a pattern
+    in_runs = lengths[seg_pattern >= 0].sum()
+    assert in_runs >= sparse.MIN_RUN_SHARE * system.n
+    for g in np.flatnonzero(seg_pattern >= 0):  # a run's rows: its first row's values
+        first = merged[seg_start[g]]
+        rows = merged[seg_start[g]:seg_start[g + 1]]
+        assert np.array_equal(rows.data, np.tile(first.data, rows.shape[0]))
+    assert len(_vals) + len(_values) <= A.nnz / 2  # the rows outside runs, and one row per run
 
 
 @pytest.mark.parametrize("delta, merged", [(1e-13, True), (1e-9, False)])
@@ -218,7 +222,7 @@ def test_plain_layout_where_the_lattice_layout_does_not_hold(case):
         system = random_system(n=2000, density=0.01, values=sparse.MAX_CODES + 1000)
     else:
         n = sparse.MAX_OFFSET + 2
-        A = sp.diags([-np.ones(n), [1.0]], [0, n - 1], format="csr")
+        A = sp.diags([-1.0 - np.arange(n) % 2, [1.0]], [0, n - 1], format="csr")  # rows alternate: no runs
         system = LinearSystem(A=A, b=np.zeros(n))
     assert sparse.kernel_matrix(system.A).layout == "plain"
 
