@@ -11,7 +11,7 @@ the steppers swap buffers. Each row is summed as (A v)_i = (s0 + s1) + (s2 + s3)
 p of the row (in CSR order) added to s_(p mod 4), and every entry past the last full
 group of four to s0 (four partial sums break the add-latency chain of one).
 
-The product is memory-bound, so A is stored in one of three layouts (``KernelMatrix``):
+The product is memory-bound, so A is stored in one of four layouts (``KernelMatrix``):
 
 * ``plain``: column indices (uint32: unsigned indices spare numba's negative-index
   wraparound) and float64 values, 12 bytes per entry;
@@ -28,8 +28,7 @@ The product is memory-bound, so A is stored in one of three layouts (``KernelMat
   per entry, the patterns read from the cache. Used where there are at most
   ``MAX_PATTERNS`` patterns holding at most 1 / ``MIN_SHARE`` of A's entries (each stored
   entry read by ``MIN_SHARE`` rows on average: below that the patterns are no smaller
-  than the lattice layout by enough to pay for their scattered reads).
-
+  than the lattice layout by enough to pay for their scattered reads);
 * ``translation``: runs of at least ``MIN_RUN`` consecutive rows that are translates of
   the run's first row to round-off (the same offsets j - i, values within ``MERGE_RTOL``
   of its largest) are applied as that row's stencil, entry by entry, in a vector loop
@@ -37,7 +36,7 @@ The product is memory-bound, so A is stored in one of three layouts (``KernelMat
   numba leaves scalar for a single row); the other rows are kept as ``plain`` CSR rows.
   On a lattice the interior rows along the fastest axis form such runs (2D nx = 1000:
   99.6 % of the rows), whatever the rows near the walls hold (the corrected operator's
-  there have too many distinct values for ``lattice``). Used where runs hold at least
+  rows there have too many distinct values for ``lattice``). Used where runs hold at least
   ``MIN_RUN_SHARE`` of the rows.
 
 The first three layouts give bitwise the same products: the same values summed in the
@@ -65,7 +64,7 @@ HASH_BITS = 14  # 2**14 hash slots for MAX_CODES keys: at most a quarter full
 MAX_OFFSET = 32767  # |j - i| an int16 offset can hold
 MAX_PATTERNS = 65536  # stencil patterns: a uint16 id per row
 MIN_SHARE = 8  # stencil: A's entries per stored pattern entry, at least
-MERGE_RTOL = 1e-11  # translation: patterns merged where values agree to this, relative
+MERGE_RTOL = 1e-11  # translation: a row joins a run where its values agree to this, relative
 MIN_RUN = 16  # translation: the shortest run of rows applied as one stencil
 MIN_RUN_SHARE = 0.5  # translation: the share of rows in runs it needs
 BLOCK = 256  # translation: rows per segment, the partial sums (8 kB) in the L1 cache
