@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from numba import njit, prange
 
 from . import sparse
+from .stability import symmetric
 
 SOLVE_TOL = 1e-12  # the stopping rule of every solve here: |r - M x|_2 <= SOLVE_TOL |r|_2
 SOLVE_MAXITER = 2000
@@ -78,7 +79,7 @@ class Krylov:
         self._stage = sparse.STAGE[matrix.layout, threaded]
         self._csr = (*matrix.arrays, np.zeros(A.shape[0]))  # b = 0: the stage is A v
         self.c, self.inverse_diagonal = c, 1.0 / (1.0 - c * A.diagonal())
-        self.symmetric = abs(A - A.T).max() <= 1e-14 * abs(A).max() if A.nnz else True
+        self.symmetric = symmetric(A)
         self.x, self.previous, self.iterations = None, None, []
 
     def _apply(self, v: np.ndarray, out: np.ndarray) -> np.ndarray:

@@ -123,22 +123,6 @@ def _row_stencil(row_pattern, pattern_ptr, offsets, values, v, i):
     return (s0 + s1) + (s2 + s3)
 
 
-def _stage(indptr, cols, vals, table, b, v, u, acc, nxt, a, c, init, write_next):
-    for i in prange(len(b)):
-        k = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821 (bound per layout by _compile)
-        if init:
-            acc[i] = u[i] + c * k
-        else:
-            acc[i] += c * k
-        if write_next:
-            nxt[i] = u[i] + a * k
-
-
-def _rate(indptr, cols, vals, table, b, v, out):
-    for i in prange(len(b)):
-        out[i] = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821
-
-
 @njit(cache=True, inline="always")
 def _update(u, acc, nxt, a, c, init, write_next, i, k):
     """The stage's updates of row i from its rate k (module docstring)."""
@@ -148,6 +132,17 @@ def _update(u, acc, nxt, a, c, init, write_next, i, k):
         acc[i] += c * k
     if write_next:
         nxt[i] = u[i] + a * k
+
+
+def _stage(indptr, cols, vals, table, b, v, u, acc, nxt, a, c, init, write_next):
+    for i in prange(len(b)):
+        k = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821 (bound per layout by _compile)
+        _update(u, acc, nxt, a, c, init, write_next, i, k)
+
+
+def _rate(indptr, cols, vals, table, b, v, out):
+    for i in prange(len(b)):
+        out[i] = _row(indptr, cols, vals, table, v, i) + b[i]  # noqa: F821
 
 
 @njit(cache=True, inline="always")

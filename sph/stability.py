@@ -54,6 +54,11 @@ def _arpack(A, which: str, tol: float):
         return err.eigenvalues if len(err.eigenvalues) else None
 
 
+def symmetric(A: sp.csr_matrix) -> bool:
+    """Whether A equals its transpose to 1e-14 of its largest entry (an empty A is)."""
+    return not A.nnz or abs(A - A.T).max() <= 1e-14 * abs(A).max()
+
+
 def lanczos_radius(A: sp.csr_matrix, tol: float, maxiter: int = LANCZOS_MAXITER) -> float | None:
     """max |lambda| of a symmetric A by the Lanczos recurrence (module docstring), or None
     if it has not met the test within ``maxiter`` steps (or breaks down: an invariant
@@ -65,7 +70,6 @@ def lanczos_radius(A: sp.csr_matrix, tol: float, maxiter: int = LANCZOS_MAXITER)
     previous, beta = np.zeros_like(q), 0.0
     alphas, betas = [], []
     for k in range(1, min(maxiter, A.shape[0]) + 1):
-        radius = 0.0
         w = A @ q - beta * previous
         alpha = float(q @ w)
         w -= alpha * q
@@ -73,6 +77,7 @@ def lanczos_radius(A: sp.csr_matrix, tol: float, maxiter: int = LANCZOS_MAXITER)
         alphas.append(alpha)
         betas.append(beta)
         if k % 10 == 0 or k == maxiter:
+            radius = 0.0
             for end in (0, k - 1):  # the smallest and the largest Ritz value, each O(k)
                 theta, s = eigh_tridiagonal(alphas, betas[:-1], select="i", select_range=(end, end))
                 if abs(theta[0]) >= radius:
@@ -95,7 +100,7 @@ def spectrum_bounds(A: sp.csr_matrix, nonpositive: bool = False) -> tuple[float,
     if A.shape[0] <= DENSE_LIMIT:
         eig = np.linalg.eigvals(A.toarray())
         return float(np.abs(eig).max()), float(eig.real.max())
-    if abs(A - A.T).max() <= 1e-14 * abs(A).max():
+    if symmetric(A):
         found = lanczos_radius(A, RHO_TOL)
     else:
         found = _arpack(A, "LM", RHO_TOL)
