@@ -24,7 +24,9 @@ E_{t, h} u = (M + h K)^{-1} (M u + h f(t + h)), wall values g(t + h): second ord
 like BDF2 (Hairer & Wanner 1996, V.1), L-stable, so the jump of the paper's plate (u0 = 1,
 walls 0) is damped, not ringing as under Crank-Nicolson. Dirichlet DOFs are condensed out
 (the lift -A_free,fixed g(t_{n+1}) at each step) and each of the three matrices is
-LU-factorised once. Data that do not depend on t are assembled once; a datum that does is
+LU-factorised once; a large symmetric steady system is solved by multigrid-preconditioned
+conjugate gradients instead (``_steady``). k, rho and C are evaluated once at the quadrature
+points. Data that do not depend on t are assembled once; a datum that does is
 evaluated again at each stage time at the same quadrature points and summed by the
 quadrature matrix P of the basis, (f, v)_i = sum_p P_ip f(x_p).
 u^0 is the nodal interpolant of u0 with the wall values g(0) on the dirichlet DOFs (a DOF
@@ -69,6 +71,11 @@ from .common import Solution
 
 N = {1: 64, 2: 40, 3: 6}
 CELLS = {1: ("line",), 2: ("quad", "tri"), 3: ("hex", "tet")}
+# Steady systems of at least AMG_MIN_DOFS free DOFs take multigrid-preconditioned CG
+# (``_steady``); below it SuperLU is as fast and needs no stopping rule.
+AMG_MIN_DOFS = 20000
+STEADY_TOL = 1e-12
+STEADY_MAXITER = 500
 SIMPLICES = {2: "tri", 3: "tet"}  # the cells of a mesh of a domain other than a box
 MESHES = {"line": skfem.MeshLine, "quad": skfem.MeshQuad, "tri": skfem.MeshTri,
           "hex": skfem.MeshHex, "tet": skfem.MeshTet}
@@ -100,6 +107,38 @@ def _mesh(problem: Problem, n: int, cells: str, order: int) -> skfem.Mesh:
 def _material(problem: Problem, x: np.ndarray) -> tuple[np.ndarray, ...]:
     """k, rho, C at the quadrature points x (dim, elements, points)."""
     return tuple(v.reshape(x.shape[1:]) for v in problem.material(x.reshape(len(x), -1).T))
+
+
+def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
+            fixed: np.ndarray) -> tuple[np.ndarray, str]:
+    """u with K_ff u_f = load_f - K_fd g on the free DOFs, u = g on the dirichlet ones.
+
+    K_ff symmetric (a symmetric conductivity, Robin terms): conjugate gradients
+    preconditioned with smoothed-aggregation multigrid (pyamg), to |r|_2 <= STEADY_TOL
+    |rhs|_2, checked on the true residual; SuperLU otherwise, and for any K_ff whose
+    iteration stops short of that (at 4e5 DOFs, P2 in 3D, SuperLU's fill took 117 s
+    against seconds for the multigrid iteration)."""
+    matrix = K.tocsr()
+    inner = matrix[free][:, free]
+    rhs = load[free] - matrix[free][:, fixed] @ wall[fixed]
+    u = wall.copy()
+    if len(free) >= AMG_MIN_DOFS and _is_symmetric(inner):
+        import pyamg
+
+        solver = pyamg.smoothed_aggregation_solver(inner, symmetry="symmetric")
+        x = solver.solve(rhs, tol=STEADY_TOL, accel="cg", maxiter=STEADY_MAXITER)
+        scale = np.linalg.norm(rhs)
+        if np.linalg.norm(rhs - inner @ x) <= STEADY_TOL * scale or scale == 0.0:
+            u[free] = x
+            return u, f"CG with smoothed-aggregation AMG (pyamg), |r| <= {STEADY_TOL:g} |f|"
+    u[free] = splu(inner.tocsc()).solve(rhs)
+    return u, "SuperLU"
+
+
+def _is_symmetric(matrix) -> bool:
+    """|A - A^T| <= 1e-12 max|A|, entry-wise."""
+    difference = abs(matrix - matrix.T)
+    return difference.nnz == 0 or difference.max() <= 1e-12 * abs(matrix).max()
 
 
 def _side(mesh: skfem.Mesh, problem: Problem, side: str) -> np.ndarray:
@@ -351,8 +390,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
     @skfem.BilinearForm
     def mass(u, v, w):
-        _, rho, capacity = _material(problem, w.x)
-        return rho * capacity * u * v
+        return w.rho * w.capacity * u * v
 
     @skfem.BilinearForm
     def stiffness(u, v, w):
@@ -360,10 +398,13 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             K = problem.K
             return sum(K[a, b] * grad(u)[b] * grad(v)[a]
                        for a in range(problem.dim) for b in range(problem.dim))
-        k, _, _ = _material(problem, w.x)
-        return k * dot(grad(u), grad(v))
+        return w.k * dot(grad(u), grad(v))
 
-    M, K = mass.assemble(basis), stiffness.assemble(basis)
+    # k, rho, C at the quadrature points, evaluated once (the forms run per pair of basis
+    # functions: 100 pairs for P2 tetrahedra)
+    k, rho, capacity = _material(problem, basis.global_coordinates().value)
+    M = mass.assemble(basis, rho=rho, capacity=capacity)
+    K = stiffness.assemble(basis, k=k)
     data = Data(basis.N)
     source = problem.source
     if source is not None and not source.uses_time:  # (s, v), assembled once
@@ -418,9 +459,9 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
                               "geometry_order": order},
                      "wall_facets": {side: int(len(f)) for side, (f, _w) in walls.items()}}
     if problem.steady:  # K u = load with the wall values: one solve
-        u = stepper(K)(data.load_at(0.0), data.wall_at(0.0))
+        u, scheme = _steady(K, data.load_at(0.0), data.wall_at(0.0), free, fixed)
         meta = {"method": "fem", "element": type(basis.elem).__name__, "cells": cells,
-                **described, "dofs": int(basis.N), "scheme": "steady: K u = f, SuperLU",
+                **described, "dofs": int(basis.N), "scheme": f"steady: K u = f, {scheme}",
                 "heat": [float(content @ u)]}
         return Solution(u=np.array([probes @ u]), times=times, points=points, meta=meta)
     previous, u = None, u0

@@ -111,6 +111,33 @@ def test_3d_mode(cells, degree):
     assert np.abs(sol.u[0] - exact).max() < 1e-2
 
 
+def test_multigrid_steady_solve_is_superlu_to_its_tolerance(monkeypatch):
+    """A steady system above AMG_MIN_DOFS takes CG with smoothed-aggregation multigrid: the
+    same temperatures as SuperLU to round-off (NAFEMS T4: convection, dirichlet, a hot edge)."""
+    import reference.fem as fem
+    from sph import catalogue
+
+    t4, points = catalogue.problem("nafems_t4"), [[0.6, 0.2], [0.3, 0.5], [0.55, 0.95]]
+    direct = reference.solve(t4, points, None, "fem", n=30)
+    monkeypatch.setattr(fem, "AMG_MIN_DOFS", 1)
+    amg = reference.solve(t4, points, None, "fem", n=30)
+    assert direct.meta["scheme"].endswith("SuperLU") and "AMG" in amg.meta["scheme"]
+    assert np.abs(amg.u - direct.u).max() < 1e-9 * np.abs(direct.u).max()
+
+
+def test_a_non_symmetric_steady_system_goes_to_superlu():
+    import scipy.sparse as sp
+
+    import reference.fem as fem
+
+    n = fem.AMG_MIN_DOFS + 10
+    upwind = sp.diags([np.full(n, 3.0), np.full(n - 1, -1.5), np.full(n - 1, -0.5)], [0, -1, 1])
+    assert not fem._is_symmetric(upwind.tocsr())
+    free, fixed = np.arange(n), np.zeros(n, dtype=bool)
+    u, scheme = fem._steady(upwind, np.ones(n), np.zeros(n), free, fixed)
+    assert scheme == "SuperLU" and np.abs(upwind @ u - 1).max() < 1e-12
+
+
 @pytest.mark.parametrize("options, key", [
     ({"order": 3}, "order"), ({"cells": "tri"}, "cells"), ({"dt": -1.0}, "dt"), ({"n": 0}, "n"),
     ({"nx": 8}, "nx"),
