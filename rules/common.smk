@@ -66,6 +66,7 @@ wildcard_constraints:
     run_id=r"[^/]+",
     fig=_alternatives(list(config["paper_figures"])),
     domfig=_alternatives(list(DOMAINS["figures"])),
+    case=_alternatives([name for name, entry in STANDARD_CASES.items() if entry.get("check")]),
 
 
 def run_spec(wildcards):
@@ -202,6 +203,14 @@ def standard_case_runs(wildcards):
                    for path in PLAN.run_paths(study)})
 
 
+def standard_check_files(wildcards):
+    """The reference solver's values of each standard case that has a check (rule
+    standard_check: needs no run, so it starts with the other independent jobs)."""
+    return [f"{OUT}/standard_checks/{name}.json" for name, entry in STANDARD_CASES.items()
+            if entry.get("check")]
+
+
+@functools.lru_cache(maxsize=None)
 def standard_case_problems():
     """case -> the problem its first study runs (its probes: where a check is evaluated)."""
     out = {}

@@ -214,9 +214,30 @@ rule wall_accuracy:
         "../analysis/scripts/wall_accuracy.py"
 
 
+rule standard_check:
+    output:
+        f"{OUT}/standard_checks/{{case}}.json",
+    log:
+        f"{OUT}/logs/standard_checks/{{case}}.log",
+    params:
+        check=lambda wildcards: STANDARD_CASES[wildcards.case]["check"],
+        problem=lambda wildcards: standard_case_problems()[wildcards.case],
+        cache="results/reference",
+    priority: INDEPENDENT_PRIORITY
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=15,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/standard_check.py"
+
+
 rule standard_cases:
     input:
         runs=standard_case_runs,
+        checks=standard_check_files,
     output:
         csv=report(
             f"{OUT}/tables/standard_cases.csv",
@@ -230,8 +251,6 @@ rule standard_cases:
         f"{OUT}/logs/standard_cases.log",
     params:
         cases=STANDARD_CASES,
-        problems=standard_case_problems(),
-        cache="results/reference",
     threads: 1
     resources:
         mem_mb=4000,

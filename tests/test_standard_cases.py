@@ -2,6 +2,7 @@
 entry that gets its rows and its report section with no other edit, the config checks,
 and the workflow's standard-case tables and report section on a small NAFEMS T4 sweep."""
 
+import json
 import math
 import os
 import re
@@ -206,6 +207,10 @@ def test_the_workflow_writes_the_standard_case_tables(built):
         assert not sph_rows.loc[(op, 6), "passed"] and sph_rows.loc[(op, 6), "abs_error"] > 0.5
     check = table[table["solver"] == "fem"].iloc[0]
     assert check["passed"] and abs(check["value"] - 18.25) < 0.02  # measured 18.2538 at n = 60
+    # the check is its own job (rule standard_check, no run needed): its values, as tabled
+    checked = json.loads((built / "results/standard_checks/nafems_t4.json").read_text())
+    assert checked["method"] == "fem" and checked["options"] == {"n": 30}
+    assert list(checked["values"].values()) == [pytest.approx(check["value"], rel=1e-9)]  # CSV digits
     summary = standard.read(built / "results/tables/standard_cases_summary.csv")
     cheapest = summary[summary["cheapest"]]
     assert len(cheapest) == 1 and cheapest.iloc[0]["nx"] == 24

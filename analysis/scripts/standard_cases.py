@@ -1,6 +1,7 @@
-"""Rule standard_cases: results/tables/standard_cases.csv (a row per case x quantity x run),
-its summary per case and run (standard_cases_summary.csv, with the cheapest passing run)
-and standard_cases.md."""
+"""Rule standard_cases: results/tables/standard_cases.csv (a row per case x quantity x run,
+and per reference check of rule standard_check), its summary per case and run
+(standard_cases_summary.csv, with the cheapest passing run) and standard_cases.md."""
+import json
 import sys
 from pathlib import Path
 
@@ -22,14 +23,12 @@ for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
     for name, entry in cases.items():
         if study in entry["studies"]:
             records[name].append(standard.run_record(result, study, run_id))
-for name, entry in cases.items():
-    check = entry.get("check")
-    if check:
-        options = dict(check.get("options") or {})
-        values = standard.check_values(standard.CASES[name], smk.params.problems[name],
-                                       check["method"], options, smk.params.cache)
-        records[name].append(standard.check_record(check["method"], options, values))
-    log.info("%s: %d runs", name, len(records[name]))
+for path in map(Path, smk.input.checks):  # OUT/standard_checks/<case>.json
+    check = json.loads(path.read_text())
+    records[path.stem].append(standard.check_record(check["method"], check["options"],
+                                                    check["values"]))
+for name in cases:
+    log.info("%s: %d records", name, len(records[name]))
 table = standard.standard_table(records)
 summary = standard.summary(table)
 write_table(table, smk.output.csv)
