@@ -38,6 +38,14 @@ from .method import RunSpec, parse_spec, time_step
 from .operators import OPERATORS, Pairs
 from .sparse import THREADED_MIN_NNZ
 
+# A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
+# gradient and 2.1 us for corrected (cube_3d, nx = 40, 3.6e6 pairs: built in 2.1 s and
+# 7.6 s, then 150 matrix passes in 0.8 s). Below 4000 passes the loop (at 0.7e9 pair
+# updates/s) is under three quarters of such a run, the second core would save it less
+# than 3/8 of its time, and it runs more runs side by side instead (measured: 9.2 s on one
+# thread and 8.4 s on two for the corrected cube, 21.4 s and 23.2 s for the steady
+# ISO 10211 case 4 at nx = 80).
+THREADED_MIN_PASSES = 4000
 BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
 BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
 BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
@@ -66,8 +74,10 @@ class Estimate:
 
     def threads(self, max_threads: int) -> int:
         """Threads the time loop can use: 1 below THREADED_MIN_NNZ entries (the threaded
-        kernels lose to the serial ones there), then doubling with the pairs."""
-        if self.n_pairs < THREADED_MIN_NNZ:
+        kernels lose to the serial ones there) and below THREADED_MIN_PASSES products with A
+        (a steady run has none: the serial assembly and solve are the run), then doubling
+        with the pairs."""
+        if self.n_pairs < THREADED_MIN_NNZ or not self.matrix_passes >= THREADED_MIN_PASSES:
             return 1
         threads = 2 ** math.ceil(math.log2(self.n_pairs / THREADED_MIN_NNZ))
         return int(min(max_threads, max(2, threads)))

@@ -7,7 +7,7 @@ import pytest
 
 import sph
 from sph.boundaries import GHOSTS
-from sph.sizing import THREADED_MIN_NNZ
+from sph.sizing import THREADED_MIN_NNZ, THREADED_MIN_PASSES
 from sph.kernels import KERNELS
 from sph.operators import OPERATORS
 
@@ -47,4 +47,10 @@ def test_threads_follow_the_solver_threshold():
     assert small.n_pairs < THREADED_MIN_NNZ and small.threads(8) == 1
     big = sph.estimate({**spec, "nx": 1000})  # 1e6 particles, 2e7 pairs: nothing is built
     assert big.n_pairs == 20 * 10**6 and big.threads(8) == 8 and big.threads(2) == 2
+    assert big.matrix_passes >= THREADED_MIN_PASSES
+    # few products with A (a steady state: none): the serial assembly is the run, one thread
+    short = sph.estimate({**spec, "nx": 1000, "t_end": 1e-9})
+    steady = sph.estimate({**spec, "nx": 1000, "t_end": "steady"})
+    assert short.matrix_passes < THREADED_MIN_PASSES and short.threads(8) == 1
+    assert steady.matrix_passes == 0 and steady.threads(8) == 1
     assert big.memory_bytes > 20 * 10**6 * 200
