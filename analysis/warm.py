@@ -29,14 +29,11 @@ import fcntl
 import hashlib
 import json
 import os
-import selectors
 import signal
 import socket
-import subprocess
 import sys
 import tempfile
 import time
-from importlib import metadata
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,16 +48,34 @@ START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function f
 REQUEST_TIMEOUT_S = 10.0
 
 
+VERSIONED = ("numpy", "numba", "scipy")
+
+
+def installed_versions(packages=VERSIONED) -> dict[str, str]:
+    """package -> version of the first ``<package>-<version>.dist-info`` on sys.path (where
+    ``importlib.metadata`` looks too; it takes longer to import than a run job's client
+    takes for everything else); "none" for a package not found."""
+    found: dict[str, str] = {}
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for name in names:
+            package, _, version = name.removesuffix(".dist-info").partition("-")
+            if name.endswith(".dist-info") and package.lower() in packages:
+                found.setdefault(package.lower(), version)
+    return {package: found.get(package, "none") for package in packages}
+
+
 def source_key(root: Path = ROOT) -> str:
-    """A hash of what a run's result depends on besides its spec: the interpreter, numpy's
-    and numba's versions, and every source file of the project (path, size, mtime)."""
+    """A hash of what a run's result depends on besides its spec: the interpreter, the
+    versions of numpy, numba and scipy, and every source file of the project (path, size,
+    mtime)."""
     digest = hashlib.sha1()
     digest.update(f"{sys.executable}\0{sys.version}\0".encode())
-    for package in ("numpy", "numba", "scipy"):
-        try:
-            digest.update(f"{package}={metadata.version(package)}\0".encode())
-        except metadata.PackageNotFoundError:
-            digest.update(f"{package}=none\0".encode())
+    for package, version in installed_versions().items():
+        digest.update(f"{package}={version}\0".encode())
     for package in SOURCES:
         for path in sorted((root / package).rglob("*")):
             if path.suffix in (".py", ".yaml") and "__pycache__" not in path.parts:
@@ -109,6 +124,8 @@ def ensure_worker(path: Path) -> None:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if _connectable(path):
             return
+        import subprocess
+
         log = open(f"{path}.log", "w")
         worker = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "serve",
                                    str(path)], stdin=subprocess.DEVNULL, stdout=log,
@@ -236,21 +253,33 @@ def serve(path: Path) -> None:
     import analysis.runner  # noqa: F401  (imported once, for every fork)
 
     warm_up(sys.stdout)
+    import selectors
+
     if path.exists():
         path.unlink()
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     listener.bind(str(path))
     listener.listen(64)
+    # a run's end wakes the loop at once (SIGCHLD to a wake-up socket), not at its next
+    # timeout: the reply, and with it the job's end, is not held back
+    wake, woken = socket.socketpair()
+    wake.setblocking(False)
+    woken.setblocking(False)
+    signal.set_wakeup_fd(wake.fileno(), warn_on_full_buffer=False)
+    signal.signal(signal.SIGCHLD, lambda *_: None)
     selector = selectors.DefaultSelector()
     selector.register(listener, selectors.EVENT_READ)
+    selector.register(woken, selectors.EVENT_READ)
     children: dict[int, socket.socket] = {}
     last_job = time.monotonic()
     try:
         while children or time.monotonic() - last_job < IDLE_S:
-            for key, _ in selector.select(timeout=0.05):
-                if key.fileobj is listener:
+            for key, _ in selector.select(timeout=1.0):
+                if key.fileobj is woken:
+                    _drain(woken)
+                elif key.fileobj is listener:
                     conn, _ = listener.accept()
-                    pid = _answer(conn, listener, children)
+                    pid = _answer(conn, (listener, wake, woken), children)
                     if pid:
                         children[pid] = conn
                         selector.register(conn, selectors.EVENT_READ, pid)
@@ -270,6 +299,14 @@ def serve(path: Path) -> None:
         path.unlink(missing_ok=True)
 
 
+def _drain(sock: socket.socket) -> None:
+    try:
+        while sock.recv(4096):
+            pass
+    except BlockingIOError:
+        pass
+
+
 def _reply(conn: socket.socket, message: dict) -> None:
     try:
         conn.sendall(json.dumps(message).encode() + b"\n")
@@ -278,8 +315,9 @@ def _reply(conn: socket.socket, message: dict) -> None:
     conn.close()
 
 
-def _answer(conn: socket.socket, listener: socket.socket, children: dict) -> int:
-    """Read one request: a ping is answered at once, a run forks; returns the child's pid."""
+def _answer(conn: socket.socket, own: tuple, children: dict) -> int:
+    """Read one request: a ping is answered at once, a run forks; returns the child's pid.
+    ``own``: the worker's sockets, which a child closes."""
     conn.settimeout(REQUEST_TIMEOUT_S)
     try:
         request = json.loads(conn.makefile("rb").readline())
@@ -291,8 +329,9 @@ def _answer(conn: socket.socket, listener: socket.socket, children: dict) -> int
         return 0
     pid = os.fork()
     if pid == 0:
-        listener.close()
-        for other in children.values():
+        signal.set_wakeup_fd(-1)
+        signal.signal(signal.SIGCHLD, signal.SIG_DFL)
+        for other in (*own, *children.values()):
             other.close()
         conn.close()
         _child(request)

@@ -130,3 +130,11 @@ def test_a_job_environment_does_not_change_the_workers_numba(tmp_path, monkeypat
     finally:
         for sock in tmp_path.glob("*.sock"):
             os.kill(warm._request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
+
+
+def test_the_key_reads_the_versions_importlib_metadata_reads():
+    from importlib import metadata
+
+    versions = warm.installed_versions(warm.VERSIONED + ("no_such_package",))
+    assert versions == {**{p: metadata.version(p) for p in warm.VERSIONED},
+                        "no_such_package": "none"}
