@@ -10,6 +10,11 @@ case ``warm_worker``). Every run is still its own Snakemake job: its own output,
 rerun, and the SLURM profile's group jobs are unchanged (a group job's members share the
 worker of their node).
 
+* Script jobs: a one-thread Snakemake script job (tables, figures, the report) hands its
+  script file to the worker too (``run_script``, called by ``analysis.workflow.start``):
+  the worker has imported pandas, matplotlib and the analysis modules (SCRIPT_MODULES)
+  and runs the script as ``__main__`` in a fork, with the job's directory, environment
+  and log; the job's process exits with the fork's code.
 * Fork safety: numba's OpenMP threading layer aborts a fork once its threads have started,
   so the worker uses numba's ``workqueue`` layer. Only one-thread runs go to the worker;
   a threaded run runs in the job's own process, as a plain ``python`` would.
@@ -43,6 +48,10 @@ SOURCES = ("sph", "reference", "analysis")
 # from the one its pool was launched with.
 WORKER_ENV = {"NUMBA_THREADING_LAYER": "workqueue", "NUMBA_NUM_THREADS": "1",
               "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+# What the forks of a script job need imported: the table, figure and report modules,
+# pandas and matplotlib with them, and Snakemake's script preamble.
+SCRIPT_MODULES = ("analysis.figures", "analysis.tables", "analysis.report", "snakemake.script")
+IN_WORKER = "SPH_WARM_CHILD"  # set in a fork of the worker: its job runs there
 IDLE_S = 120.0  # a worker with no job for this long exits
 START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function first
 REQUEST_TIMEOUT_S = 10.0
@@ -156,23 +165,45 @@ def run_here(job: dict, reason: str) -> int:
     return 0
 
 
+def _submit(request: dict) -> dict:
+    """Hand ``request`` to this machine's worker (started if none answers) and wait for
+    its reply; OSError if no worker takes it."""
+    path = socket_path()
+    request = {**request, "cwd": os.getcwd(), "env": dict(os.environ)}
+    try:
+        return _request(path, request)
+    except (FileNotFoundError, ConnectionRefusedError):  # no worker yet: start one
+        ensure_worker(path)
+        return _request(path, request)
+
+
 def run_job(job: dict) -> int:
     """A run job: through the warm worker if it is serial and workers are allowed."""
     if job["threads"] > 1:
         return run_here(job, f"{job['threads']} threads")
     if os.environ.get("SPH_WARM", "1") == "0":
         return run_here(job, "SPH_WARM=0")
-    path = socket_path()
-    request = {"kind": "run", "cwd": os.getcwd(), "env": dict(os.environ), **job}
     try:
-        try:
-            reply = _request(path, request)
-        except (FileNotFoundError, ConnectionRefusedError):  # no worker yet: start one
-            ensure_worker(path)
-            reply = _request(path, request)
+        reply = _submit({"kind": "run", **job})
     except OSError as err:
         return run_here(job, f"no warm worker ({err})")
     return int(reply["rc"])
+
+
+def run_script(log: str | None) -> None:
+    """A one-thread Snakemake script job (``analysis.workflow.start``): this process's
+    script file run again in a fork of the worker, which has imported pandas, matplotlib
+    and the analysis modules (SCRIPT_MODULES); this process then exits with its exit code.
+    Returns, for the job to go on here, if workers are off (SPH_WARM=0) or none takes it."""
+    if os.environ.get("SPH_WARM", "1") == "0":
+        return
+    try:
+        reply = _submit({"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log})
+    except OSError:
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(int(reply["rc"]))
 
 
 # --- the worker ------------------------------------------------------------------------
@@ -245,12 +276,48 @@ def _child(request: dict) -> None:
         os._exit(code)
 
 
+def _child_script(request: dict) -> None:
+    """In the fork: the job's directory and environment, its log as stdout and stderr
+    (``analysis.workflow.start`` reopens it), its script as ``__main__``."""
+    code = 1
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        os.chdir(request["cwd"])
+        os.environ.clear()
+        os.environ.update({**request["env"], **WORKER_ENV, IN_WORKER: "1"})
+        if request["log"]:
+            Path(request["log"]).parent.mkdir(parents=True, exist_ok=True)
+            log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+            os.dup2(log, 1)
+            os.dup2(log, 2)
+        import runpy
+
+        sys.argv = [request["script"]]
+        runpy.run_path(request["script"], run_name="__main__")
+        code = 0
+    except SystemExit as stop:
+        code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
+    except BaseException:  # noqa: BLE001 (the job's log gets the traceback)
+        import traceback
+
+        traceback.print_exc()
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+
+
 def serve(path: Path) -> None:
     """Listen at ``path``; fork a child per run, reply with its exit code; exit when idle."""
     os.environ.update(WORKER_ENV)  # workqueue: fork-safe (module docstring)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # exit through the finally below
     sys.path.insert(0, str(ROOT))
+    import importlib
+
     import analysis.runner  # noqa: F401  (imported once, for every fork)
+
+    for module in SCRIPT_MODULES:
+        importlib.import_module(module)
 
     warm_up(sys.stdout)
     import selectors
@@ -324,7 +391,7 @@ def _answer(conn: socket.socket, own: tuple, children: dict) -> int:
     except (OSError, ValueError):
         conn.close()
         return 0
-    if request.get("kind") != "run":
+    if request.get("kind") not in ("run", "script"):
         _reply(conn, {"rc": 0, "worker": os.getpid()})
         return 0
     pid = os.fork()
@@ -334,7 +401,7 @@ def _answer(conn: socket.socket, own: tuple, children: dict) -> int:
         for other in (*own, *children.values()):
             other.close()
         conn.close()
-        _child(request)
+        (_child if request["kind"] == "run" else _child_script)(request)
     return pid
 
 

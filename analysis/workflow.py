@@ -14,12 +14,28 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def start(smk, threads_env: bool = True) -> logging.Logger:
-    """Configure a Snakemake script job: log file, numba threads, import path."""
-    if threads_env:
-        thread_env(int(smk.threads))
+    """Configure a Snakemake script job: log file, numba threads, import path.
+
+    A one-thread job is first handed to the machine's warm worker (``analysis.warm``,
+    unless ``resources.warm_worker`` is false), which runs the same script in a fork with
+    the heavy imports done; this process then exits with the fork's code. In that fork,
+    and wherever no worker takes the job, the script goes on here."""
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
+    from analysis import warm
+
+    in_worker = os.environ.get(warm.IN_WORKER) == "1"
+    if (not in_worker and int(smk.threads) == 1
+            and smk.config.get("resources", {}).get("warm_worker", True)):
+        warm.run_script(smk.log[0] if len(smk.log) else None)
+    if threads_env:
+        thread_env(int(smk.threads))
     log_to(smk.log[0] if len(smk.log) else None)
+    if in_worker:  # output of compiled code and of the fork's own writes: the same log
+        os.dup2(sys.stderr.fileno(), 1)
+        os.dup2(sys.stderr.fileno(), 2)
+        logging.getLogger("analysis.warm").info("script in fork %d of the warm worker %d",
+                                                os.getpid(), os.getppid())
     return logging.getLogger(f"analysis.rule.{smk.rule}")
 
 

@@ -59,7 +59,7 @@ properties:
       max_threads: {type: integer, minimum: 1, default: 8}
       small_run_work: {type: number, minimum: 0, default: 1.0e+10}
       warm_worker:
-        description: one-thread runs go to the machine's warm worker (analysis/warm.py)
+        description: one-thread runs and script jobs go to the machine's warm worker (analysis/warm.py)
         type: boolean
         default: true
   studies:

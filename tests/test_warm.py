@@ -138,3 +138,38 @@ def test_the_key_reads_the_versions_importlib_metadata_reads():
     versions = warm.installed_versions(warm.VERSIONED + ("no_such_package",))
     assert versions == {**{p: metadata.version(p) for p in warm.VERSIONED},
                         "no_such_package": "none"}
+
+
+SCRIPT = """
+import os, sys
+sys.path.insert(0, {root!r})
+from analysis import warm
+if os.environ.get(warm.IN_WORKER) != "1":
+    warm.run_script({log!r})
+    raise SystemExit(7)  # no worker took it
+import pandas  # imported by the worker already
+print("written by", os.getpid())
+open({out!r}, "w").write(str(os.getppid()))
+if os.environ.get("FAIL"):
+    raise ValueError("asked to fail")
+"""
+
+
+def script_job(tmp_path, worker_dir, **env):
+    script = tmp_path / "job.py"
+    log, out = tmp_path / "job.log", tmp_path / "out.txt"
+    script.write_text(SCRIPT.format(root=str(warm.ROOT), log=str(log), out=str(out)))
+    rc = subprocess.run([sys.executable, str(script)], timeout=900,
+                        env={**os.environ, "SPH_WARM_DIR": str(worker_dir), **env}).returncode
+    return rc, log, out
+
+
+def test_a_script_job_runs_in_a_fork_of_the_worker_and_returns_its_code(worker_dir, tmp_path):
+    rc, log, out = script_job(tmp_path, worker_dir)
+    (sock,) = worker_dir.glob("*.sock")
+    assert rc == 0 and int(out.read_text()) == warm._request(sock, {"kind": "ping"})["worker"]
+    assert "written by" in log.read_text()
+    rc, log, out = script_job(tmp_path, worker_dir, FAIL="1")
+    assert rc == 1 and "ValueError: asked to fail" in log.read_text()
+    rc, log, out = script_job(tmp_path, worker_dir, SPH_WARM="0")  # workers off: runs here
+    assert rc == 7
