@@ -11,7 +11,8 @@ rerun, and the SLURM profile's group jobs are unchanged (a group job's members s
 worker of their node).
 
 * Script jobs: a one-thread Snakemake script job (tables, figures, the report) hands its
-  script file to the worker too (``run_script``, called by ``analysis.workflow.start``):
+  script file to a running worker too (``run_script``, called by
+  ``analysis.workflow.start``; it starts none):
   the worker has imported pandas, matplotlib and the analysis modules (SCRIPT_MODULES)
   and runs the script as ``__main__`` in a fork, with the job's directory, environment
   and log; the job's process exits with the fork's code.
@@ -165,14 +166,16 @@ def run_here(job: dict, reason: str) -> int:
     return 0
 
 
-def _submit(request: dict) -> dict:
-    """Hand ``request`` to this machine's worker (started if none answers) and wait for
-    its reply; OSError if no worker takes it."""
+def _submit(request: dict, start: bool = True) -> dict:
+    """Hand ``request`` to this machine's worker (started if none answers and ``start``)
+    and wait for its reply; OSError if no worker takes it."""
     path = socket_path()
     request = {**request, "cwd": os.getcwd(), "env": dict(os.environ)}
     try:
         return _request(path, request)
     except (FileNotFoundError, ConnectionRefusedError):  # no worker yet: start one
+        if not start:
+            raise
         ensure_worker(path)
         return _request(path, request)
 
@@ -194,11 +197,14 @@ def run_script(log: str | None) -> None:
     """A one-thread Snakemake script job (``analysis.workflow.start``): this process's
     script file run again in a fork of the worker, which has imported pandas, matplotlib
     and the analysis modules (SCRIPT_MODULES); this process then exits with its exit code.
-    Returns, for the job to go on here, if workers are off (SPH_WARM=0) or none takes it."""
+    Returns, for the job to go on here, if workers are off (SPH_WARM=0) or none is running:
+    a script job starts none (the run jobs do), so that a single job on a cluster node, or
+    one that needs no run at the start of a build, does not wait for a worker's warm-up."""
     if os.environ.get("SPH_WARM", "1") == "0":
         return
     try:
-        reply = _submit({"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log})
+        reply = _submit({"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log},
+                        start=False)
     except OSError:
         return
     sys.stdout.flush()

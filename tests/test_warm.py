@@ -165,6 +165,11 @@ def script_job(tmp_path, worker_dir, **env):
 
 
 def test_a_script_job_runs_in_a_fork_of_the_worker_and_returns_its_code(worker_dir, tmp_path):
+    empty = tmp_path / "no_worker"
+    empty.mkdir()
+    rc, log, out = script_job(tmp_path, empty)  # a script job starts no worker: runs here
+    assert rc == 7 and not list(empty.glob("*.sock"))
+    assert job(SPECS["plate"], tmp_path / "run", worker_dir) == 0  # a run job starts one
     rc, log, out = script_job(tmp_path, worker_dir)
     (sock,) = worker_dir.glob("*.sock")
     assert rc == 0 and int(out.read_text()) == warm._request(sock, {"kind": "ping"})["worker"]
