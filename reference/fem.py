@@ -125,7 +125,11 @@ def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
     if len(free) >= AMG_MIN_DOFS and _is_symmetric(inner):
         import pyamg
 
-        solver = pyamg.smoothed_aggregation_solver(inner, symmetry="symmetric")
+        # the prolongation smoother weighted row by row (Gershgorin), not by a spectral
+        # radius estimate from a random start: the same solution bit for bit on every run
+        solver = pyamg.smoothed_aggregation_solver(
+            inner, symmetry="symmetric", smooth=("jacobi", {"omega": 4.0 / 3.0,
+                                                            "weighting": "local"}))
         x = solver.solve(rhs, tol=STEADY_TOL, accel="cg", maxiter=STEADY_MAXITER)
         scale = np.linalg.norm(rhs)
         if np.linalg.norm(rhs - inner @ x) <= STEADY_TOL * scale or scale == 0.0:

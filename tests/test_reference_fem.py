@@ -123,6 +123,8 @@ def test_multigrid_steady_solve_is_superlu_to_its_tolerance(monkeypatch):
     amg = reference.solve(t4, points, None, "fem", n=30)
     assert direct.meta["scheme"].endswith("SuperLU") and "AMG" in amg.meta["scheme"]
     assert np.abs(amg.u - direct.u).max() < 1e-9 * np.abs(direct.u).max()
+    again = reference.solve(t4, points, None, "fem", n=30)  # no random start in the set-up
+    assert np.array_equal(again.u, amg.u)
 
 
 def test_a_non_symmetric_steady_system_goes_to_superlu():
