@@ -250,56 +250,18 @@ def warm_up(log) -> None:
 
 
 def _child(request: dict) -> None:
-    """In the fork: the job's directory, environment and log, one thread, the run."""
-    code = 1
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    try:
-        os.chdir(request["cwd"])
-        os.environ.clear()
-        os.environ.update({**request["env"], **WORKER_ENV})
-        import numba
-
-        numba.set_num_threads(1)
-        from analysis.workflow import log_to
-
-        log_to(request["log"])
-        os.dup2(sys.stderr.fileno(), 1)  # output of compiled code too
-        os.dup2(sys.stderr.fileno(), 2)
-        import logging
-
-        logging.getLogger("analysis.warm").info("run in fork %d of the warm worker %d",
-                                                os.getpid(), os.getppid())
-        from analysis.runner import run_one
-
-        run_one(request["spec"], request["output"], request["study"], request["run_id"])
-        code = 0
-    except BaseException:  # noqa: BLE001 (the job's log gets the traceback)
-        import traceback
-
-        traceback.print_exc()
-    finally:
-        sys.stderr.flush()
-        os._exit(code)
-
-
-def _child_script(request: dict) -> None:
-    """In the fork: the job's directory and environment, its log as stdout and stderr
-    (``analysis.workflow.start`` reopens it), its script as ``__main__``."""
+    """In the fork: the job's directory and environment, one thread, then its run or its
+    script (``_run``, ``_script``); exits with the job's code."""
     code = 1
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         os.chdir(request["cwd"])
         os.environ.clear()
         os.environ.update({**request["env"], **WORKER_ENV, IN_WORKER: "1"})
-        if request["log"]:
-            Path(request["log"]).parent.mkdir(parents=True, exist_ok=True)
-            log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-            os.dup2(log, 1)
-            os.dup2(log, 2)
-        import runpy
+        import numba
 
-        sys.argv = [request["script"]]
-        runpy.run_path(request["script"], run_name="__main__")
+        numba.set_num_threads(1)
+        (_run if request["kind"] == "run" else _script)(request)
         code = 0
     except SystemExit as stop:
         code = stop.code if isinstance(stop.code, int) else int(stop.code is not None)
@@ -311,6 +273,29 @@ def _child_script(request: dict) -> None:
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)
+
+
+def _run(request: dict) -> None:
+    from analysis.runner import run_one
+    from analysis.workflow import fork_log
+
+    fork_log(request["log"], "run")
+    run_one(request["spec"], request["output"], request["study"], request["run_id"])
+
+
+def _script(request: dict) -> None:
+    """The job's script as ``__main__``, its log as stdout and stderr until
+    ``analysis.workflow.start`` takes it over (a script that fails before leaves its
+    traceback there)."""
+    import runpy
+
+    if request["log"]:
+        Path(request["log"]).parent.mkdir(parents=True, exist_ok=True)
+        log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        os.dup2(log, 1)
+        os.dup2(log, 2)
+    sys.argv = [request["script"]]
+    runpy.run_path(request["script"], run_name="__main__")
 
 
 def serve(path: Path) -> None:
@@ -407,7 +392,7 @@ def _answer(conn: socket.socket, own: tuple, children: dict) -> int:
         for other in (*own, *children.values()):
             other.close()
         conn.close()
-        (_child if request["kind"] == "run" else _child_script)(request)
+        _child(request)
     return pid
 
 

@@ -30,13 +30,21 @@ def start(smk, threads_env: bool = True) -> logging.Logger:
         warm.run_script(smk.log[0] if len(smk.log) else None)
     if threads_env:
         thread_env(int(smk.threads))
-    log_to(smk.log[0] if len(smk.log) else None)
-    if in_worker:  # output of compiled code and of the fork's own writes: the same log
-        os.dup2(sys.stderr.fileno(), 1)
-        os.dup2(sys.stderr.fileno(), 2)
-        logging.getLogger("analysis.warm").info("script in fork %d of the warm worker %d",
-                                                os.getpid(), os.getppid())
+    if in_worker:
+        fork_log(smk.log[0] if len(smk.log) else None, "script")
+    else:
+        log_to(smk.log[0] if len(smk.log) else None)
     return logging.getLogger(f"analysis.rule.{smk.rule}")
+
+
+def fork_log(log_path: str | Path | None, what: str) -> None:
+    """``log_to`` in a fork of the warm worker, whose file descriptors 1 and 2 (the output
+    of compiled code) then write to the same log, and a line saying so."""
+    log_to(log_path)
+    os.dup2(sys.stderr.fileno(), 1)
+    os.dup2(sys.stderr.fileno(), 2)
+    logging.getLogger("analysis.warm").info("%s in fork %d of the warm worker %d", what,
+                                            os.getpid(), os.getppid())
 
 
 def thread_env(threads: int) -> None:

@@ -118,9 +118,9 @@ def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
     |rhs|_2, checked on the true residual; SuperLU otherwise, and for any K_ff whose
     iteration stops short of that (at 4e5 DOFs, P2 in 3D, SuperLU's fill took 117 s
     against seconds for the multigrid iteration)."""
-    matrix = K.tocsr()
-    inner = matrix[free][:, free]
-    rhs = load[free] - matrix[free][:, fixed] @ wall[fixed]
+    rows = K.tocsr()[free]
+    inner = rows[:, free]
+    rhs = load[free] - rows[:, fixed] @ wall[fixed]
     u = wall.copy()
     if len(free) >= AMG_MIN_DOFS and _is_symmetric(inner):
         import pyamg
@@ -140,7 +140,8 @@ def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
 
 
 def _is_symmetric(matrix) -> bool:
-    """|A - A^T| <= 1e-12 max|A|, entry-wise."""
+    """|A - A^T| <= 1e-12 max|A|, entry-wise (the references do not import the solver's
+    ``sph.stability.symmetric``: they stay independent of its numerics)."""
     difference = abs(matrix - matrix.T)
     return difference.nnz == 0 or difference.max() <= 1e-12 * abs(matrix).max()
 

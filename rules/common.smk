@@ -46,6 +46,8 @@ STANDARD_CASES = {
     for name, entry in config["standard_cases"].items()
     if any(s in SELECTED for s in entry["studies"])
 }
+# the cases with a reference check (rule standard_check)
+CHECKED_CASES = [name for name, entry in STANDARD_CASES.items() if entry.get("check")]
 STANDARD_OUTPUTS = [f"{OUT}/tables/standard_cases.csv", f"{OUT}/tables/standard_cases_summary.csv",
                     f"{OUT}/tables/standard_cases.md"]
 # The report's "Domains beyond boxes" (domains: of the config): its selected studies, and its
@@ -66,7 +68,7 @@ wildcard_constraints:
     run_id=r"[^/]+",
     fig=_alternatives(list(config["paper_figures"])),
     domfig=_alternatives(list(DOMAINS["figures"])),
-    case=_alternatives([name for name, entry in STANDARD_CASES.items() if entry.get("check")]),
+    case=_alternatives(CHECKED_CASES),
 
 
 def run_spec(wildcards):
@@ -206,8 +208,7 @@ def standard_case_runs(wildcards):
 def standard_check_files(wildcards):
     """The reference solver's values of each standard case that has a check (rule
     standard_check: needs no run, so it starts with the other independent jobs)."""
-    return [f"{OUT}/standard_checks/{name}.json" for name, entry in STANDARD_CASES.items()
-            if entry.get("check")]
+    return [f"{OUT}/standard_checks/{name}.json" for name in CHECKED_CASES]
 
 
 @functools.lru_cache(maxsize=None)
