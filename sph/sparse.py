@@ -39,6 +39,11 @@ The product is memory-bound, so A is stored in one of four layouts (``KernelMatr
   rows there have too many distinct values for ``lattice``). Used where runs hold at least
   ``MIN_RUN_SHARE`` of the rows.
 
+Every position p in the arrays is unsigned (``np.uint64``, stepped by ``U1`` .. ``U4``):
+numba wraps a negative signed index around, a compare and a select for every load, and
+with them the product was bound by instructions rather than by memory (the products are
+the same; the bench's ``layouts`` rows show the rates).
+
 The first three layouts give bitwise the same products: the same values summed in the
 same order. ``translation`` gives bitwise the products of its merged matrix
 (``merged_matrix``), whose entries are A's to ``MERGE_RTOL`` relative to the largest of
@@ -68,22 +73,23 @@ MERGE_RTOL = 1e-11  # translation: a row joins a run where its values agree to t
 MIN_RUN = 16  # translation: the shortest run of rows applied as one stencil
 MIN_RUN_SHARE = 0.5  # translation: the share of rows in runs it needs
 BLOCK = 256  # translation: rows per segment, the partial sums (8 kB) in the L1 cache
+U1, U2, U3, U4 = (np.uint64(k) for k in range(1, 5))  # steps of an unsigned entry position
 
 
 @njit(cache=True, inline="always")
 def _row_plain(indptr, cols, vals, table, v, i):
     """(A v)_i with four partial sums: breaks the add-latency chain of one accumulator."""
     s0 = s1 = s2 = s3 = 0.0
-    p, end = indptr[i], indptr[i + 1]
-    while p + 3 < end:
+    p, end = np.uint64(indptr[i]), np.uint64(indptr[i + 1])
+    while p + U3 < end:
         s0 += vals[p] * v[cols[p]]
-        s1 += vals[p + 1] * v[cols[p + 1]]
-        s2 += vals[p + 2] * v[cols[p + 2]]
-        s3 += vals[p + 3] * v[cols[p + 3]]
-        p += 4
+        s1 += vals[p + U1] * v[cols[p + U1]]
+        s2 += vals[p + U2] * v[cols[p + U2]]
+        s3 += vals[p + U3] * v[cols[p + U3]]
+        p += U4
     while p < end:
         s0 += vals[p] * v[cols[p]]
-        p += 1
+        p += U1
     return (s0 + s1) + (s2 + s3)
 
 
@@ -91,16 +97,16 @@ def _row_plain(indptr, cols, vals, table, v, i):
 def _row_lattice(indptr, cols, vals, table, v, i):
     """(A v)_i as ``_row_plain``, with A_ij = table[vals[p]] and j = i + cols[p]."""
     s0 = s1 = s2 = s3 = 0.0
-    p, end = indptr[i], indptr[i + 1]
-    while p + 3 < end:
+    p, end = np.uint64(indptr[i]), np.uint64(indptr[i + 1])
+    while p + U3 < end:
         s0 += table[vals[p]] * v[np.uint64(i + cols[p])]
-        s1 += table[vals[p + 1]] * v[np.uint64(i + cols[p + 1])]
-        s2 += table[vals[p + 2]] * v[np.uint64(i + cols[p + 2])]
-        s3 += table[vals[p + 3]] * v[np.uint64(i + cols[p + 3])]
-        p += 4
+        s1 += table[vals[p + U1]] * v[np.uint64(i + cols[p + U1])]
+        s2 += table[vals[p + U2]] * v[np.uint64(i + cols[p + U2])]
+        s3 += table[vals[p + U3]] * v[np.uint64(i + cols[p + U3])]
+        p += U4
     while p < end:
         s0 += table[vals[p]] * v[np.uint64(i + cols[p])]
-        p += 1
+        p += U1
     return (s0 + s1) + (s2 + s3)
 
 
@@ -110,16 +116,16 @@ def _row_stencil(row_pattern, pattern_ptr, offsets, values, v, i):
     j = i + offsets[p] for p in pattern_ptr[q] .. pattern_ptr[q + 1]."""
     s0 = s1 = s2 = s3 = 0.0
     q = row_pattern[i]
-    p, end = pattern_ptr[q], pattern_ptr[q + 1]
-    while p + 3 < end:
+    p, end = np.uint64(pattern_ptr[q]), np.uint64(pattern_ptr[q + 1])
+    while p + U3 < end:
         s0 += values[p] * v[np.uint64(i + offsets[p])]
-        s1 += values[p + 1] * v[np.uint64(i + offsets[p + 1])]
-        s2 += values[p + 2] * v[np.uint64(i + offsets[p + 2])]
-        s3 += values[p + 3] * v[np.uint64(i + offsets[p + 3])]
-        p += 4
+        s1 += values[p + U1] * v[np.uint64(i + offsets[p + U1])]
+        s2 += values[p + U2] * v[np.uint64(i + offsets[p + U2])]
+        s3 += values[p + U3] * v[np.uint64(i + offsets[p + U3])]
+        p += U4
     while p < end:
         s0 += values[p] * v[np.uint64(i + offsets[p])]
-        p += 1
+        p += U1
     return (s0 + s1) + (s2 + s3)
 
 
