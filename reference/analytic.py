@@ -50,6 +50,8 @@ from .common import Solution
 
 GRID = {1: 8192, 2: 1024, 3: 128}
 CHUNK = 2_000_000  # array elements per block when evaluating the series at many points
+TRANSFORMS_KEPT = 4  # coefficient tensors a process keeps (_Transformed)
+_TRANSFORMS: dict = {}  # (u0's text, dim, box, axes, grid) -> _Transformed._tensor
 
 
 RADIAL_GRID = 4096  # Gauss-Legendre nodes along the radius of a disk or ball (reference.radial)
@@ -231,17 +233,31 @@ class _Transformed:
     """The coefficient tensor of a non-constant u0 by the midpoint rule (DST/DCT).
 
     Truncation bounds use, per axis, the largest |b_n| over the other indices; coefficients
-    beyond the grid are taken no larger than the largest in the upper half of the grid."""
+    beyond the grid are taken no larger than the largest in the upper half of the grid.
+    The tensor depends on u0, the box, the axes and the grid alone, so a process keeps the
+    last ``TRANSFORMS_KEPT`` (a table or a map asks for the same problem at many runs'
+    points)."""
 
     def __init__(self, problem: Problem, axes: list[Axis], cells: int):
         self.axes = axes
-        self.coefficients = self._transform(problem, cells)
+        key = (problem.initial.text, problem.dim, problem.domain, tuple(axes), cells)
+        if key not in _TRANSFORMS:
+            _TRANSFORMS[key] = self._tensor(problem, cells)
+            while len(_TRANSFORMS) > TRANSFORMS_KEPT:
+                _TRANSFORMS.pop(next(iter(_TRANSFORMS)))
+        self.coefficients, self.error, self.sizes = _TRANSFORMS[key]
+
+    def _tensor(self, problem: Problem, cells: int) -> tuple[np.ndarray, float, list[np.ndarray]]:
+        """(coefficients, their error estimate, per axis the largest |b_n| over the others)."""
+        coefficients = self._transform(problem, cells)
         coarse = self._transform(problem, cells // 2)
         common = tuple(slice(0, m) for m in coarse.shape)
-        self.error = float(np.abs(self.coefficients[common] - coarse).max())
-        dim = len(axes)
-        self.sizes = [np.abs(self.coefficients).max(axis=tuple(b for b in range(dim) if b != a))
-                      for a in range(dim)]
+        error = float(np.abs(coefficients[common] - coarse).max())
+        dim = len(self.axes)
+        sizes = [np.abs(coefficients).max(axis=tuple(b for b in range(dim) if b != a)) for a in range(dim)]
+        for array in (coefficients, *sizes):
+            array.flags.writeable = False  # shared by every solve of the same u0
+        return coefficients, error, sizes
 
     def _transform(self, problem: Problem, cells: int) -> np.ndarray:
         grid, _volume = cell_centres(problem.domain, (cells,) * problem.dim)

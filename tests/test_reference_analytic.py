@@ -201,3 +201,26 @@ def test_unknown_method():
     with pytest.raises(SpecError, match="valid: analytic, fd, fem") as error:
         reference.solve(box(1), [[0.5]], [0.01], method="spectral")
     assert error.value.key == "method"
+
+
+@pytest.mark.filterwarnings("ignore:analytic:RuntimeWarning")  # u0 need not fit the sides here
+def test_transform_kept_for_the_same_initial_and_box_only():
+    """A process keeps the coefficient tensor of u0 (reference.analytic._TRANSFORMS): a
+    solve that reuses it is bitwise the fresh solve, and the same u0 on another box or
+    with other side types is transformed anew (a stale tensor would move its values)."""
+    from reference import analytic
+
+    bump = "x * y * (1.5 - x) * (1 - y) * exp(x)"
+    cases = [box(2, initial=bump, domain=[[0, 1.5], [0, 1]]),
+             box(2, initial=bump, domain=[[0.5, 2], [0, 1]]),  # same lengths, moved
+             box(2, initial=bump, domain=[[0, 1.5], [0, 1]], boundary={**DIRICHLET0, "y-": INSULATED["default"]})]
+    points = np.random.default_rng(3).uniform([0.5, 0], [1.5, 1], (50, 2))
+    fresh = []
+    for problem in cases:
+        analytic._TRANSFORMS.clear()
+        fresh.append(reference.solve(problem, points, [0.02]).u)
+    analytic._TRANSFORMS.clear()
+    for problem, expected in zip(cases * 2, fresh * 2):  # each after the others are kept
+        assert np.array_equal(reference.solve(problem, points, [0.02]).u, expected)
+    assert len(analytic._TRANSFORMS) == len(cases)
+    assert not np.array_equal(fresh[0], fresh[1]) and not np.array_equal(fresh[0], fresh[2])
