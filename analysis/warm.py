@@ -3,12 +3,12 @@
 A run job (rule ``run_sph``) is ``python analysis/warm.py run ...``, a client that imports
 only the standard library. A serial run goes to a worker process on the same machine over
 a Unix socket: the worker has imported the solver and loaded numba's compiled functions
-once (``warm_up``: tiny runs of every registered operator and kernel, and the wall
-treatments), and runs each job in a fork of itself. A job then costs a fork instead of
-the ~1 s of imports and numba loading a fresh process pays (``python -m analysis.bench``,
-case ``warm_worker``). Every run is still its own Snakemake job: its own output, log and
-rerun, and the SLURM profile's group jobs are unchanged (a group job's members share the
-worker of their node).
+once (``warm_up``: every layout's serial stage and rate kernels, tiny runs of every
+registered operator and kernel, and the wall treatments), and runs each job in a fork of
+itself. A job then costs a fork instead of the ~1 s of imports and numba loading a fresh
+process pays (``python -m analysis.bench``, case ``warm_worker``). Every run is still its
+own Snakemake job: its own output, log and rerun, and the SLURM profile's group jobs are
+unchanged (a group job's members share the worker of their node).
 
 * Script jobs: a one-thread Snakemake script job (tables, figures, the report) hands its
   script file to a running worker too (``run_script``, called by
@@ -217,8 +217,9 @@ def run_script(log: str | None) -> None:
 
 def warm_specs() -> list[dict]:
     """Tiny runs that load the compiled functions of the common paths: every registered
-    operator in 1D to 3D, every kernel, the phantom and wall treatments of a box, and a
-    disk's mirror and wall ghosts on relaxed particles."""
+    operator in 1D to 3D, every kernel, the phantom and wall treatments of a box, a
+    disk's mirror and wall ghosts on relaxed particles, and Crank-Nicolson's rate kernel
+    (``sph.sparse.RATE``; the explicit steppers share the stage kernel) on both."""
     from sph.catalogue import problem
     from sph.kernels import KERNELS
     from sph.operators import OPERATORS
@@ -233,13 +234,18 @@ def warm_specs() -> list[dict]:
     for ghosts in ("mirror", "wall"):
         specs.append({**problem("disk_mode"), "nx": 12, "operator": "corrected",
                       "ghosts": ghosts, "particles": "relaxed", **base})
+    implicit = {**base, "integrator": "crank_nicolson", "t_end": 4e-4}  # steps 3, 4: past its start-up
+    specs.append({**problem("paper_2d"), "nx": 8, **implicit})
+    specs.append({**problem("disk_mode"), "nx": 12, "operator": "corrected", "particles": "relaxed", **implicit})
     return specs
 
 
 def warm_up(log) -> None:
     import sph
+    from sph.sparse import load_serial_kernels
 
     started = time.perf_counter()
+    load_serial_kernels()
     for spec in warm_specs():
         try:
             sph.run(spec)

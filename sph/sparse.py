@@ -478,6 +478,21 @@ def kernel_matrix(A) -> KernelMatrix:
     return stencil_matrix(lattice) or lattice
 
 
+def load_serial_kernels() -> None:
+    """Call every layout's serial stage and rate kernel once, on a small second-difference
+    matrix in that layout, so that a process loads (or compiles) them all now: the warm
+    worker does, before it forks a run (``analysis.warm``)."""
+    import scipy.sparse as sp
+
+    A = sp.diags([1.0, -2.0, 1.0], [-1, 0, 1], shape=(64, 64), format="csr")
+    lattice = lattice_matrix(A)
+    matrices = (plain_matrix(A), lattice, stencil_matrix(lattice), translation_matrix(A))
+    v, out = np.ones(64), np.empty(64)
+    for matrix in matrices:
+        STAGE[matrix.layout, False](*matrix.arrays, out, v, v, out, out, 0.0, 0.0, True, False)
+        RATE[matrix.layout, False](*matrix.arrays, out, v, out)
+
+
 SIGN_CLEARED = np.uint64(0x7FFFFFFFFFFFFFFF)
 INF_BITS = np.uint64(0x7FF0000000000000)  # |x| at or above it: inf or nan
 

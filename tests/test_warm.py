@@ -178,3 +178,26 @@ def test_a_script_job_runs_in_a_fork_of_the_worker_and_returns_its_code(worker_d
     assert rc == 1 and "ValueError: asked to fail" in log.read_text()
     rc, log, out = script_job(tmp_path, worker_dir, SPH_WARM="0")  # workers off: runs here
     assert rc == 7
+
+
+def test_the_warm_up_loads_every_kernel_the_runs_call():
+    """After the worker's warm-up, a run on a lattice (translation layout) and on jittered
+    particles (plain), explicit and Crank-Nicolson, compiles no new stage or rate kernel:
+    a fork would otherwise load it anew (or, on a cold cache, compile it) every run."""
+    import sph
+    from sph import sparse
+
+    warm.warm_up(open(os.devnull, "w"))
+    kernels = {**{("stage", *k): f for k, f in sparse.STAGE.items()},
+               **{("rate", *k): f for k, f in sparse.RATE.items()}}
+    before = {k: len(f.signatures) for k, f in kernels.items()}
+    layouts = set()
+    for jitter in (0.0, 0.2):
+        for integrator in ("heun", "crank_nicolson"):
+            spec = {**problem("paper_2d"), "nx": 30, "jitter": jitter, "integrator": integrator,
+                    "dt": 1e-4, "t_end": 6e-4}
+            assert sph.run(spec, progress=False).status == "ok"
+            layouts.add(sparse.kernel_matrix(sph.solver.build_system(sph.parse_spec(spec))[2].A).layout)
+    assert layouts == {"translation", "plain"}
+    assert {k: len(f.signatures) for k, f in kernels.items()} == before
+    assert all(before[kind, layout, False] == 1 for kind in ("stage", "rate") for layout in sparse.LAYOUTS)
