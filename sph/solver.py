@@ -382,7 +382,10 @@ def _probe_values(probe, snapshots: np.ndarray, times: np.ndarray) -> dict:
     return {name: values[k] for k, name in enumerate(names)}
 
 
-DIRECT_LIMIT = 50_000  # steady_solver auto: SuperLU up to this many particles, pyamg beyond
+# steady_solver auto: SuperLU up to this many particles, pyamg beyond. In 3D SuperLU's fill
+# grows fast: on ISO 10211 case 4 it took 0.48 s at 2916 particles, 2.4 s at 6248 and 16.7 s
+# at 12928, the multigrid 0.12 s, 0.17 s and 0.42 s (equal to 1.4e-13).
+DIRECT_LIMIT = {1: 50_000, 2: 50_000, 3: 2_000}
 AMG_MAXITER = 500  # the multigrid's iterations at most (its stopping rule: sph.krylov.SOLVE_TOL, 1e-12)
 
 
@@ -393,24 +396,34 @@ def _amg(A, b) -> tuple[np.ndarray, int]:
     return solver.solve(b), solver.iterations[-1]
 
 
+def _relative_residual(A, b, u) -> float:
+    """max|A u + b| / (max row sum|A| max|u| + max|b|), 0 for a zero problem."""
+    scale = abs(A).sum(axis=1).max() * np.abs(u).max() + np.abs(b).max()
+    return float(np.abs(A @ u + b).max() / scale) if scale > 0 else 0.0
+
+
 def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, build_s) -> Result:
-    """The steady state A u + b = 0: a sparse direct solve (SuperLU) or, for more than
-    DIRECT_LIMIT particles (``steady_solver: auto``) or on request (``amg``), algebraic
-    multigrid; ``ok`` when the relative residual is below STEADY_TOL."""
+    """The steady state A u + b = 0: a sparse direct solve (SuperLU) or algebraic multigrid,
+    on request (``steady_solver``) or, for ``auto``, the multigrid above DIRECT_LIMIT
+    particles (by dimension), and SuperLU where the multigrid leaves a residual above
+    STEADY_TOL; ``ok`` when the relative residual is below STEADY_TOL."""
     from scipy.sparse.linalg import spsolve
 
     A, b = system.A, system.b
-    solver = spec.method.steady_solver
+    solver, iterations = spec.method.steady_solver, None
+    fallback = solver == "auto"
     if solver == "auto":
-        solver = "direct" if len(b) <= DIRECT_LIMIT else "amg"
-    iterations = None
+        solver = "direct" if len(b) <= DIRECT_LIMIT[spec.problem.dim] else "amg"
+    if solver == "amg":
+        u, iterations = _amg(A, b)
+        if fallback and not _relative_residual(A, b, u) <= STEADY_TOL:
+            log.info("steady: the multigrid left a relative residual %.2e after %d iterations; "
+                     "solving directly", _relative_residual(A, b, u), iterations)
+            solver, iterations = "direct", None
     if solver == "direct":
         with np.errstate(all="ignore"):
             u = spsolve(A.tocsc(), -b)
-    else:
-        u, iterations = _amg(A, b)
-    scale = abs(A).sum(axis=1).max() * np.abs(u).max() + np.abs(b).max()
-    residual = float(np.abs(A @ u + b).max() / scale) if scale > 0 else 0.0
+    residual = _relative_residual(A, b, u)
     status, message = "ok", ""
     if not (np.all(np.isfinite(u)) and residual <= STEADY_TOL):
         status = "failed"

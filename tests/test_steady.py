@@ -183,3 +183,31 @@ def test_algebraic_multigrid_gives_the_direct_steady_state(operator):
     assert direct.meta["steady_solver"] == "direct" and amg.meta["steady_solver"] == "amg"
     assert amg.status == "ok" and amg.meta["residual"] < 1e-10 and 0 < amg.meta["iterations"] < 50
     assert np.abs(amg.u - direct.u).max() < 1e-8 * np.abs(direct.u).max()  # measured 2.2e-13 (5 iterations)
+
+
+def test_auto_takes_the_multigrid_above_the_3d_limit_and_the_direct_solve_below():
+    """ISO 10211 case 4 (3D) at nx = 24 (2916 particles): auto takes the multigrid beyond
+    DIRECT_LIMIT[3] = 2000 particles, and it gives the direct steady state."""
+    from sph import solver
+
+    spec = {**catalogue.problem("iso10211_case4"), "nx": 24, "operator": "corrected"}
+    auto, direct = sph.run(spec), sph.run({**spec, "steady_solver": "direct"})
+    assert len(auto.u) > solver.DIRECT_LIMIT[3] and auto.meta["steady_solver"] == "amg"
+    assert auto.status == direct.status == "ok" and direct.meta["steady_solver"] == "direct"
+    assert np.abs(auto.u - direct.u).max() < 1e-10 * np.abs(direct.u).max()  # measured 1.0e-14
+    small = sph.run({**T4, "nx": 24})
+    assert len(small.u) <= solver.DIRECT_LIMIT[2] and small.meta["steady_solver"] == "direct"
+
+
+def test_auto_solves_directly_where_the_multigrid_stops_short(monkeypatch):
+    """With one multigrid iteration allowed the residual stays far above STEADY_TOL: auto
+    then solves directly (ok), while steady_solver: amg reports the failure."""
+    from sph import solver
+
+    monkeypatch.setattr(solver, "AMG_MAXITER", 1)
+    monkeypatch.setitem(solver.DIRECT_LIMIT, 2, 0)
+    auto = sph.run({**T4, "nx": 24})
+    assert auto.status == "ok" and auto.meta["steady_solver"] == "direct" and auto.meta["residual"] < 1e-10
+    amg = sph.run({**T4, "nx": 24, "steady_solver": "amg"})
+    assert amg.status == "failed" and amg.meta["residual"] > solver.STEADY_TOL
+    assert "steady_solver: direct" in amg.meta["message"]
