@@ -411,19 +411,20 @@ def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, b
 
     A, b = system.A, system.b
     solver, iterations = spec.method.steady_solver, None
-    fallback = solver == "auto"
+    may_fall_back = solver == "auto"
     if solver == "auto":
         solver = "direct" if len(b) <= DIRECT_LIMIT[spec.problem.dim] else "amg"
     if solver == "amg":
         u, iterations = _amg(A, b)
-        if fallback and not _relative_residual(A, b, u) <= STEADY_TOL:
+        residual = _relative_residual(A, b, u)
+        if may_fall_back and not residual <= STEADY_TOL:
             log.info("steady: the multigrid left a relative residual %.2e after %d iterations; "
-                     "solving directly", _relative_residual(A, b, u), iterations)
+                     "solving directly", residual, iterations)
             solver, iterations = "direct", None
     if solver == "direct":
         with np.errstate(all="ignore"):
             u = spsolve(A.tocsc(), -b)
-    residual = _relative_residual(A, b, u)
+        residual = _relative_residual(A, b, u)
     status, message = "ok", ""
     if not (np.all(np.isfinite(u)) and residual <= STEADY_TOL):
         status = "failed"

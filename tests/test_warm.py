@@ -2,6 +2,7 @@
 arrays of a run in its own process, one worker serves every job, an edit of the code makes
 a new one, a failing run fails its job, and a killed job takes its run with it."""
 
+import io
 import json
 import os
 import re
@@ -187,7 +188,7 @@ def test_the_warm_up_loads_every_kernel_the_runs_call():
     import sph
     from sph import sparse
 
-    warm.warm_up(open(os.devnull, "w"))
+    warm.warm_up(io.StringIO())
     kernels = {**{("stage", *k): f for k, f in sparse.STAGE.items()},
                **{("rate", *k): f for k, f in sparse.RATE.items()}}
     before = {k: len(f.signatures) for k, f in kernels.items()}
