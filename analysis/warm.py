@@ -217,9 +217,9 @@ def run_script(log: str | None) -> None:
 
 def warm_specs() -> list[dict]:
     """Tiny runs that load the compiled functions of the common paths: every registered
-    operator in 1D to 3D, every kernel, the phantom and wall treatments of a box, a
-    disk's mirror and wall ghosts on relaxed particles, and Crank-Nicolson's rate kernel
-    (``sph.sparse.RATE``; the explicit steppers share the stage kernel) on both."""
+    operator in 1D to 3D, every kernel, the phantom and wall treatments of a box, and a
+    disk's mirror and wall ghosts on relaxed particles (the stage and rate kernels of
+    every layout, which such tiny runs do not all reach, ``warm_up`` loads directly)."""
     from sph.catalogue import problem
     from sph.kernels import KERNELS
     from sph.operators import OPERATORS
@@ -234,9 +234,6 @@ def warm_specs() -> list[dict]:
     for ghosts in ("mirror", "wall"):
         specs.append({**problem("disk_mode"), "nx": 12, "operator": "corrected",
                       "ghosts": ghosts, "particles": "relaxed", **base})
-    implicit = {**base, "integrator": "crank_nicolson", "t_end": 4e-4}  # steps 3, 4: past its start-up
-    specs.append({**problem("paper_2d"), "nx": 8, **implicit})
-    specs.append({**problem("disk_mode"), "nx": 12, "operator": "corrected", "particles": "relaxed", **implicit})
     return specs
 
 
