@@ -234,20 +234,21 @@ def _whole_process(args: list[str], env: dict | None = None) -> float:
 FLOOR = "import numpy as np, sph, sph.sparse as s; s.max_abs(np.zeros(1))"
 
 
-def fixed_cost_rows() -> list[dict]:
-    """Whole-process wall time of the paper's plate (nx = 40): cold and warm numba cache;
-    and the floor of any run, a process that imports sph and calls one cached kernel
-    (numba initialises its compiler on the first call, cached or not)."""
+def fixed_cost_rows(repeats: int = 3) -> list[dict]:
+    """Whole-process wall time of the paper's plate (nx = 40): cold and warm numba cache
+    (best of ``repeats``); and the floor of any run, a process that imports sph and calls
+    one cached kernel (numba initialises its compiler on the first call, cached or not)."""
     with tempfile.TemporaryDirectory() as cache:
         cold = _whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache})
-        warm = min(_whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache}) for _ in range(3))
-    floor = _best_of(lambda: subprocess.run([sys.executable, "-c", FLOOR], check=True, cwd=ROOT), 5)
+        warm = min(_whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache}) for _ in range(repeats))
+    floors = repeats + 2
+    floor = _best_of(lambda: subprocess.run([sys.executable, "-c", FLOOR], check=True, cwd=ROOT), floors)
     return [dict(case="fixed_cost", dim=0, N=0, threads=0, wall_s=floor,
-                 note="floor: python -c 'import sph' and one cached numba call (best of 5)"),
+                 note=f"floor: python -c 'import sph' and one cached numba call (best of {floors})"),
             dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
                  threads=0, wall_s=cold, note="python -m sph run examples/paper_2d.yaml, cold cache"),
             dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
-                 threads=0, wall_s=warm, note="the same, warm cache (best of 3)")]
+                 threads=0, wall_s=warm, note=f"the same, warm cache (best of {repeats})")]
 
 
 WARM_JOBS = 8  # run jobs per mode in the warm_worker case
@@ -700,13 +701,17 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     sizes2 = (32, 100, 316) if args.quick else (32, 100, 316, 1000)
     sizes3 = (10, 22) if args.quick else (10, 22, 46, 100)
+    # quick: one trial of the layouts and fewer repeats, the same cases (the workflow's
+    # bench job holds both cores, so its every second is two of the build's)
+    trials, jobs, warm_repeats = (1, 3, 1) if args.quick else (3, WARM_JOBS, 3)
     rows = bandwidth_rows()
     bw = bandwidth(rows)
     rows += thread_start_rows() + scaling_rows(2, sizes2, bw=bw) + scaling_rows(3, sizes3, bw=bw)
     rows += scaling_rows(2, sizes2[-1:], jitter=0.1, bw=bw)
-    rows += layout_rows(2, sizes2[-1], bw) + layout_rows(3, sizes3[-1], bw) + bandwidth_rows()
-    fixed = fixed_cost_rows()
-    rows += fixed + warm_worker_rows() + work_precision_rows(args.quick) + implicit_rows(args.quick)
+    rows += layout_rows(2, sizes2[-1], bw, trials) + layout_rows(3, sizes3[-1], bw, trials)
+    rows += bandwidth_rows()
+    fixed = fixed_cost_rows(warm_repeats)
+    rows += fixed + warm_worker_rows(jobs) + work_precision_rows(args.quick) + implicit_rows(args.quick)
     if not args.quick:
         rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
         rows += planning_rows() + large_solve_rows()
