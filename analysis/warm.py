@@ -38,11 +38,11 @@ import os
 import signal
 import socket
 import sys
-import tempfile
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+# The client (a run job's process) imports only light standard modules: no pathlib and no
+# tempfile, whose imports took longer than the rest of its work (docs/performance.md).
+ROOT = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
 SOURCES = ("sph", "reference", "analysis")
 # The worker's numba and BLAS settings, kept in every fork whatever the job's environment:
 # numba rereads its environment when it compiles, and refuses a thread count that differs
@@ -78,7 +78,7 @@ def installed_versions(packages=VERSIONED) -> dict[str, str]:
     return {package: found.get(package, "none") for package in packages}
 
 
-def source_key(root: Path = ROOT) -> str:
+def source_key(root: str | os.PathLike = ROOT) -> str:
     """A hash of what a run's result depends on besides its spec: the interpreter, the
     versions of numpy, numba and scipy, and every source file of the project (path, size,
     mtime)."""
@@ -86,29 +86,46 @@ def source_key(root: Path = ROOT) -> str:
     digest.update(f"{sys.executable}\0{sys.version}\0".encode())
     for package, version in installed_versions().items():
         digest.update(f"{package}={version}\0".encode())
+    root = os.fspath(root)
     for package in SOURCES:
-        for path in sorted((root / package).rglob("*")):
-            if path.suffix in (".py", ".yaml") and "__pycache__" not in path.parts:
-                stat = path.stat()
-                digest.update(f"{path.relative_to(root)}\0{stat.st_size}\0"
-                              f"{stat.st_mtime_ns}\0".encode())
+        files = []
+        for folder, subfolders, names in os.walk(os.path.join(root, package)):
+            subfolders[:] = [d for d in subfolders if d != "__pycache__"]
+            files += [os.path.join(folder, name) for name in names if name.endswith((".py", ".yaml"))]
+        for path in sorted(files):
+            stat = os.stat(path)
+            digest.update(f"{os.path.relpath(path, root)}\0{stat.st_size}\0"
+                          f"{stat.st_mtime_ns}\0".encode())
     return digest.hexdigest()[:16]
 
 
-def socket_path(key: str | None = None) -> Path:
+def temporary_dir() -> str:
+    """``tempfile.gettempdir()`` without importing tempfile where it is plain: $TMPDIR,
+    $TEMP or $TMP if set, else /tmp if writable, else tempfile's own answer."""
+    for name in ("TMPDIR", "TEMP", "TMP"):
+        if os.environ.get(name):
+            return os.environ[name]
+    if os.access("/tmp", os.W_OK | os.X_OK):
+        return "/tmp"
+    import tempfile
+
+    return tempfile.gettempdir()
+
+
+def socket_path(key: str | None = None) -> str:
     """The worker's socket: $SPH_WARM_DIR (else the temporary directory) / one per user and
     source key."""
-    base = Path(os.environ.get("SPH_WARM_DIR") or tempfile.gettempdir())
-    return base / f"sph-warm-{os.getuid()}-{key or source_key()}.sock"
+    base = os.environ.get("SPH_WARM_DIR") or temporary_dir()
+    return os.path.join(base, f"sph-warm-{os.getuid()}-{key or source_key()}.sock")
 
 
 # --- the client: a run job ------------------------------------------------------------
 
 
-def _request(path: Path, message: dict) -> dict:
+def _request(path: str, message: dict) -> dict:
     """Send one request to the worker at ``path`` and wait for its one-line reply."""
     with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
-        conn.connect(str(path))
+        conn.connect(os.fspath(path))
         conn.sendall(json.dumps(message).encode() + b"\n")
         reply = conn.makefile("rb").readline()
     if not reply:
@@ -116,7 +133,7 @@ def _request(path: Path, message: dict) -> dict:
     return json.loads(reply)
 
 
-def _connectable(path: Path) -> bool:
+def _connectable(path: str) -> bool:
     try:
         _request(path, {"kind": "ping"})
         return True
@@ -124,12 +141,12 @@ def _connectable(path: Path) -> bool:
         return False
 
 
-def ensure_worker(path: Path) -> None:
+def ensure_worker(path: str) -> None:
     """Start the worker for ``path`` unless one answers there; one client starts it (a
     file lock), the others wait for it. Raises OSError if it does not come up."""
     if _connectable(path):
         return
-    path.parent.mkdir(parents=True, exist_ok=True)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
     with open(f"{path}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if _connectable(path):
@@ -137,7 +154,7 @@ def ensure_worker(path: Path) -> None:
         import subprocess
 
         log = open(f"{path}.log", "w")
-        worker = subprocess.Popen([sys.executable, str(Path(__file__).resolve()), "serve",
+        worker = subprocess.Popen([sys.executable, os.path.realpath(__file__), "serve",
                                    str(path)], stdin=subprocess.DEVNULL, stdout=log,
                                   stderr=subprocess.STDOUT, start_new_session=True)
         started = time.monotonic()
@@ -293,7 +310,7 @@ def _script(request: dict) -> None:
     import runpy
 
     if request["log"]:
-        Path(request["log"]).parent.mkdir(parents=True, exist_ok=True)
+        os.makedirs(os.path.dirname(os.path.abspath(request["log"])), exist_ok=True)
         log = os.open(request["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         os.dup2(log, 1)
         os.dup2(log, 2)
@@ -301,11 +318,11 @@ def _script(request: dict) -> None:
     runpy.run_path(request["script"], run_name="__main__")
 
 
-def serve(path: Path) -> None:
+def serve(path: str) -> None:
     """Listen at ``path``; fork a child per run, reply with its exit code; exit when idle."""
     os.environ.update(WORKER_ENV)  # workqueue: fork-safe (module docstring)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # exit through the finally below
-    sys.path.insert(0, str(ROOT))
+    sys.path.insert(0, ROOT)
     import importlib
 
     import analysis.runner  # noqa: F401  (imported once, for every fork)
@@ -316,8 +333,7 @@ def serve(path: Path) -> None:
     warm_up(sys.stdout)
     import selectors
 
-    if path.exists():
-        path.unlink()
+    _remove(path)
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     listener.bind(str(path))
     listener.listen(64)
@@ -357,7 +373,14 @@ def serve(path: Path) -> None:
     finally:
         for pid in children:  # a stopped worker stops its runs
             os.kill(pid, signal.SIGTERM)
-        path.unlink(missing_ok=True)
+        _remove(path)
+
+
+def _remove(path: str) -> None:
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
 
 
 def _drain(sock: socket.socket) -> None:
@@ -414,7 +437,7 @@ def main(argv=None) -> int:
     commands.add_parser("key", help="print this machine's worker socket")
     args = parser.parse_args(argv)
     if args.command == "serve":
-        serve(Path(args.socket))
+        serve(args.socket)
         return 0
     if args.command == "key":
         print(socket_path())
@@ -425,5 +448,5 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(ROOT))
+    sys.path.insert(0, ROOT)
     sys.exit(main())

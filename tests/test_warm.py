@@ -17,7 +17,7 @@ import pytest
 from analysis import warm
 from sph.catalogue import problem
 
-CLIENT = [sys.executable, str(warm.ROOT / "analysis" / "warm.py"), "run"]
+CLIENT = [sys.executable, os.path.join(warm.ROOT, "analysis", "warm.py"), "run"]
 SPECS = {
     "plate": {**problem("paper_2d"), "nx": 20, "operator": "corrected", "t_end": 0.01},
     "disk": {**problem("disk_mode"), "nx": 16, "operator": "corrected", "ghosts": "wall",
