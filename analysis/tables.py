@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 import sph
+from sph.spec import Problem
 
 from . import references
 from .norms import NORMS, heat, norms_over_time
@@ -114,8 +115,10 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
                         norms_over_time(result.snapshots, exact, result.volume, final=result.u).items()})
         else:
             row.update(_nan_norms("_semi"))
-    row.update(heat_balance(result, spec, final_ref))
-    row.update(maximum_principle(result, spec))
+    # parsed once for both (a run with values ran, so its spec parses)
+    parsed = sph.parse_spec(dict(spec)).problem if len(result.u) else None
+    row.update(heat_balance(result, parsed, final_ref))
+    row.update(maximum_principle(result, parsed))
     row.update({"dt_used": meta.get("dt"), "dt_limit": meta.get("dt_limit"),
                 "n_steps": meta.get("steps"), "t_final": meta.get("t_end"),
                 "wall_s": meta.get("wall_s"), "message": meta.get("message", "")})
@@ -124,12 +127,13 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
     return row
 
 
-def heat_balance(result: sph.Result, spec: Mapping, final_ref: np.ndarray | None) -> dict:
-    """Relative change of the heat content over the run, and its error at t_end."""
+def heat_balance(result: sph.Result, problem: Problem | None,
+                 final_ref: np.ndarray | None) -> dict:
+    """Relative change of the heat content over the run, and its error at t_end;
+    ``problem`` is the run's (``sph.parse_spec(spec).problem``)."""
     out = {"heat_drift": float("nan"), "heat_error": float("nan")}
-    if len(result.u) == 0 or not np.all(np.isfinite(result.u)):
+    if problem is None or len(result.u) == 0 or not np.all(np.isfinite(result.u)):
         return out
-    problem = sph.parse_spec(dict(spec)).problem
     _k, rho, C = problem.material(result.x)
     weight = rho * C
     q0 = heat(problem.initial_values(result.x), result.volume, weight)
@@ -143,17 +147,17 @@ def heat_balance(result: sph.Result, spec: Mapping, final_ref: np.ndarray | None
     return out
 
 
-def maximum_principle(result: sph.Result, spec: Mapping) -> dict:
+def maximum_principle(result: sph.Result, problem: Problem | None) -> dict:
     """The maximum principle of a run without a source whose walls hold constant values or
     wrap round: every stored value lies in [lo, hi], the least and largest of the initial
     values and the wall values. ``mp_violations`` counts the stored values (particles x
     times) outside by more than MP_TOL of hi - lo, ``mp_undershoot`` is the largest
     excursion over hi - lo (0 when none). NaN where the principle does not bound u this way
-    (a source, a flux or convective wall, a wall value that varies), or without data."""
+    (a source, a flux or convective wall, a wall value that varies), or without data.
+    ``problem`` is the run's (``sph.parse_spec(spec).problem``)."""
     out = {"mp_violations": float("nan"), "mp_undershoot": float("nan")}
-    if len(result.u) == 0 or not np.all(np.isfinite(result.snapshots)):
+    if problem is None or len(result.u) == 0 or not np.all(np.isfinite(result.snapshots)):
         return out
-    problem = sph.parse_spec(dict(spec)).problem
     if problem.source is not None:
         return out
     u0 = problem.initial_values(result.x)
