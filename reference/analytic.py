@@ -287,6 +287,18 @@ class _Transformed:
         return _evaluate(weights, phis), bound, kept
 
 
+def discretise(problem: Problem, times: np.ndarray, options: dict):
+    """The function of the points that gives their Solution (:func:`solve`): with a
+    conductivity tensor its coefficients are computed here, once (``reference.anisotropic``);
+    the box's and the radial series at each call (a box's u0 coefficients are kept anyway,
+    ``_Transformed``)."""
+    if problem.tensor is not None:
+        from . import anisotropic
+
+        return anisotropic.discretise(problem, times, options)
+    return lambda points: solve(problem, points, times, options)
+
+
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
     """u at ``points`` for each of ``times`` from the series of the module docstring (on a
     disk, a ball or an annulus those of ``reference.radial``)."""

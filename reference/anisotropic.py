@@ -338,16 +338,9 @@ def manufactured_source(points, K, lo=0.0, hi=1.0, m=None) -> np.ndarray:
 # --- the reference of method 'analytic' for a tensor conductivity (reference.analytic) ---
 
 
-def solve(problem, points: np.ndarray, times: np.ndarray, options: dict):
-    """u of a periodic box with a constant conductivity tensor K, for any initial condition:
-
-        u(x, t) = sum_k c_k exp(-k^T K k t / (rho C)) exp(i k . x),
-
-    c_k the discrete Fourier coefficients of the initial condition sampled at grid^d cell
-    centres (``options['grid']``). Modes whose decayed coefficient is below ``tol`` x the
-    largest are dropped; ``meta['error_bound']`` per time is their sum plus the sampling
-    (aliasing) estimate, the largest coefficient on the outer half of the grid's modes.
-    The exact pulse and mode above check it (tests/test_reference_anisotropic.py)."""
+def discretise(problem, times: np.ndarray, options: dict):
+    """The coefficients of :func:`solve`'s series, decayed to each of ``times`` and truncated,
+    computed once: returns the function of the points that sums them there (a Solution)."""
     from sph.errors import SpecError
     from sph.lattice import cell_centres
     from sph.validate import integer, number
@@ -375,18 +368,37 @@ def solve(problem, points: np.ndarray, times: np.ndarray, options: dict):
     outer = np.any(np.abs(m) > cells / 4, axis=-1)
     alias = float(np.abs(c[outer]).max(initial=0.0))
     c, k, rate = c.ravel(), k.reshape(-1, dim), rate.ravel()
-    points = np.asarray(points, dtype=float)
-    u = np.empty((len(times), len(points)))
-    bounds = []
-    for i, t in enumerate(times):
+    modes, bounds = [], []  # per time: the kept wave vectors and their decayed coefficients
+    for t in times:
         decayed = c * np.exp(-rate * t)
         size = np.abs(decayed)
         keep = size >= tol * size.max()
         bounds.append(float(size[~keep].sum() + alias))
-        for start in range(0, len(points), 4096):
-            block = points[start:start + 4096]
-            u[i, start:start + 4096] = (np.exp(1j * (block @ k[keep].T)) @ decayed[keep]).real
-    return Solution(u=u, times=times, points=points,
-                    meta={"method": "analytic", "error_bound": bounds, "tol": tol,
-                          "notes": "periodic box, conductivity tensor: Fourier series of the "
-                                   "sampled initial condition"})
+        modes.append((k[keep].T, decayed[keep]))
+    meta = {"method": "analytic", "error_bound": bounds, "tol": tol,
+            "notes": "periodic box, conductivity tensor: Fourier series of the sampled "
+                     "initial condition"}
+
+    def at(points: np.ndarray) -> Solution:
+        points = np.asarray(points, dtype=float)
+        u = np.empty((len(times), len(points)))
+        for i, (vectors, coefficients) in enumerate(modes):
+            for start in range(0, len(points), 4096):
+                block = points[start:start + 4096]
+                u[i, start:start + 4096] = (np.exp(1j * (block @ vectors)) @ coefficients).real
+        return Solution(u=u, times=times, points=points, meta=dict(meta))
+
+    return at
+
+
+def solve(problem, points: np.ndarray, times: np.ndarray, options: dict):
+    """u of a periodic box with a constant conductivity tensor K, for any initial condition:
+
+        u(x, t) = sum_k c_k exp(-k^T K k t / (rho C)) exp(i k . x),
+
+    c_k the discrete Fourier coefficients of the initial condition sampled at grid^d cell
+    centres (``options['grid']``). Modes whose decayed coefficient is below ``tol`` x the
+    largest are dropped; ``meta['error_bound']`` per time is their sum plus the sampling
+    (aliasing) estimate, the largest coefficient on the outer half of the grid's modes.
+    The exact pulse and mode above check it (tests/test_reference_anisotropic.py)."""
+    return discretise(problem, times, options)(points)

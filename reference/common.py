@@ -1,5 +1,6 @@
-"""What every reference method shares: the :class:`Solution` it returns and the checks
-of the points, times and options it is given."""
+"""What every reference method shares: the :class:`Solution` it returns, the
+:class:`Field` that gives it at any points, and the checks of the points, times and options
+it is given."""
 
 from __future__ import annotations
 
@@ -23,6 +24,22 @@ class Solution:
 
     def __array__(self, dtype=None, copy=None):
         return np.asarray(self.u, dtype=dtype)
+
+
+class Field:
+    """A method's solution of ``problem`` at ``times``: ``at(points)`` is its Solution there.
+    The method module's ``discretise(problem, times, options)`` solves what does not depend
+    on the points once, here (fd's grid, fem's mesh, a tensor's Fourier coefficients); each
+    ``at`` evaluates it (interpolates, probes, sums)."""
+
+    def __init__(self, problem: Problem, times: np.ndarray, options: dict, module):
+        self.problem, self.times, self.options = problem, times, options
+        self._at = module.discretise(problem, times, options)
+
+    def at(self, points) -> Solution:
+        solution = self._at(check_points(points, self.problem))
+        solution.meta["options"] = self.options
+        return solution
 
 
 def check_points(points, problem: Problem) -> np.ndarray:

@@ -363,8 +363,9 @@ def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: i
     return Solution(u=u, times=times, points=points, meta=meta)
 
 
-def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
-    """u at ``points`` for each of ``times``; see the module docstring."""
+def discretise(problem: Problem, times: np.ndarray, options: dict):
+    """The grid states at ``times`` (the module docstring), solved once: returns the function
+    of (checked) points that interpolates them into a Solution."""
     nx = integer("nx", options["nx"], minimum=2)
     rtol = number("rtol", options["rtol"], positive=True)
     atol = number("atol", options["atol"], positive=True)
@@ -373,7 +374,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
                                         "conductivity tensor use method 'analytic' (periodic) "
                                         "or 'fem'")
     if problem.shape is not None:
-        return _solve_radial(problem, points, times, nx, rtol, atol)
+        return lambda points: _solve_radial(problem, points, times, nx, rtol, atol)
     lengths = problem.lengths
     shape = tuple(max(2, round(nx * L / lengths[0])) for L in lengths)
     periodic = [problem.boundary[AXES[a] + "-"].periodic for a in range(problem.dim)]
@@ -399,10 +400,6 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape, periodic)
     states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
-    u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic,
-                              0.0 if problem.steady else t) for t in times])
-    if not np.all(np.isfinite(u)):
-        raise RuntimeError("fd: non-finite values")
     meta = {
         "method": "fd", "grid": list(shape), "spacing": grid.discretization.tolist(),
         "operator": ("pde.DiffusionPDE" if problem.homogeneous and problem.source is None
@@ -413,4 +410,17 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         "notes": "values between cell centres by multilinear interpolation; t = 0 is the "
                  "initial grid function",
     }
-    return Solution(u=u, times=times, points=points, meta=meta)
+
+    def at(points: np.ndarray) -> Solution:
+        u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic,
+                                   0.0 if problem.steady else t) for t in times])
+        if not np.all(np.isfinite(u)):
+            raise RuntimeError("fd: non-finite values")
+        return Solution(u=u, times=times, points=points, meta=dict(meta))
+
+    return at
+
+
+def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
+    """u at ``points`` for each of ``times``; see the module docstring."""
+    return discretise(problem, times, options)(points)

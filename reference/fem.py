@@ -375,8 +375,9 @@ def _stencils(times: np.ndarray, dt: float, count: int) -> list[tuple[np.ndarray
     return out
 
 
-def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
-    """u at ``points`` for each of ``times``; see the module docstring."""
+def discretise(problem: Problem, times: np.ndarray, options: dict):
+    """The finite-element states at ``times`` (the module docstring), solved once: returns the
+    function of (checked) points that probes them into a Solution."""
     n = integer("n", options["n"], minimum=1)
     order = integer("order", options["order"])
     if order not in (1, 2):
@@ -435,11 +436,14 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     dt, count = _steps(times, options["dt"]) if not problem.steady else (0.0, 0)
     stencils = _stencils(times, dt, count)
     wanted = {int(j) for nodes, _ in stencils for j in nodes}
-    probes = basis.probes(points.T) if shape is None else _shape_probes(basis, points).tocsr()
     u0 = np.where(fixed, data.wall_at(0.0), problem.initial_values(basis.doflocs.T))
     content = M @ np.ones(basis.N)  # the heat int rho C u_h dx is content @ u (M symmetric)
-    values = {0: probes @ u0} if 0 in wanted else {}
+    states = {0: u0} if 0 in wanted else {}  # the DOFs at the steps the stencils take
     heats = {0: content @ u0} if 0 in wanted else {}
+
+    def probes(points: np.ndarray):
+        """The matrix of the basis functions' values at ``points``."""
+        return basis.probes(points.T) if shape is None else _shape_probes(basis, points).tocsr()
 
     def stepper(matrix):
         """u^{n+1} from the right-hand side and the wall values at t_{n+1}: dirichlet DOFs
@@ -468,7 +472,8 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         meta = {"method": "fem", "element": type(basis.elem).__name__, "cells": cells,
                 **described, "dofs": int(basis.N), "scheme": f"steady: K u = f, {scheme}",
                 "heat": [float(content @ u)]}
-        return Solution(u=np.array([probes @ u]), times=times, points=points, meta=meta)
+        return lambda points: Solution(u=np.array([probes(points) @ u]), times=times,
+                                       points=points, meta=dict(meta))
     previous, u = None, u0
     if count:
         half, euler, bdf2 = (stepper(M + dt / 2 * K), stepper(M + dt * K),
@@ -483,11 +488,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             t = step * dt
             previous, u = u, bdf2(M @ (4 * u - previous) + 2 * dt * load(t), wall(t))
         if step in wanted:
-            values[step], heats[step] = probes @ u, content @ u
-    result = np.array([sum(w * values[int(j)] for j, w in zip(nodes, weights))
-                       for nodes, weights in stencils])
-    if not np.all(np.isfinite(result)):
-        raise RuntimeError("fem: non-finite values")
+            states[step], heats[step] = u, content @ u
     meta = {
         "method": "fem", "element": type(basis.elem).__name__, "cells": cells, **described,
         "dofs": int(basis.N), "scheme": "BDF2, started by extrapolated backward Euler",
@@ -497,5 +498,20 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         "notes": "t = 0 is the nodal interpolant of u0 with the dirichlet values; times between "
                  "steps by cubic Lagrange interpolation",
     }
-    return Solution(u=result, times=times, points=points, meta=meta)
+
+    def at(points: np.ndarray) -> Solution:
+        at_points = probes(points)
+        values = {j: at_points @ u for j, u in states.items()}
+        result = np.array([sum(w * values[int(j)] for j, w in zip(nodes, weights))
+                           for nodes, weights in stencils])
+        if not np.all(np.isfinite(result)):
+            raise RuntimeError("fem: non-finite values")
+        return Solution(u=result, times=times, points=points, meta=dict(meta))
+
+    return at
+
+
+def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
+    """u at ``points`` for each of ``times``; see the module docstring."""
+    return discretise(problem, times, options)(points)
 

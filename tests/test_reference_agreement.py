@@ -114,3 +114,17 @@ def test_meta_is_plain_json(method):
     sol = reference.solve(CATALOGUE["paper_1d"], [[0.5]], [0.0, 0.5], method=method)
     meta = json.loads(json.dumps(sol.meta))
     assert meta["method"] == method and meta["options"] == sol.meta["options"]
+
+
+@pytest.mark.parametrize("name, method", [("paper_2d", "fd"), ("paper_2d", "fem"),
+                                          ("two_material_bar", "fem"), ("aniso_mode", "analytic")])
+def test_a_field_gives_every_set_of_points_the_values_of_solve(name, method):
+    """reference.field solves once; its values at each set of points are solve's, bitwise."""
+    problem = CATALOGUE[name]
+    times = [0.0, 0.02, 0.05] if method != "analytic" else [0.0, 0.01]
+    if parse_problem(problem).steady:
+        times = None
+    fld = reference.field(problem, times, method)
+    for seed, count in [(0, 50), (1, 300)]:
+        points = interior(problem, count, seed=seed)
+        assert np.array_equal(fld.at(points).u, reference.solve(problem, points, times, method).u)
