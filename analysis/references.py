@@ -1,8 +1,11 @@
 """Reference values at a run's particle positions and stored times.
 
-* :func:`at_particles` calls ``reference.solve(problem, points, times, method, **options)``
-  (``analytic``, ``fd`` or ``fem``) and caches the answer on disk, addressed by a hash of
-  everything it depends on, so a table rebuilt or two studies on the same lattice pay once.
+* :func:`at_particles` evaluates ``reference.field(problem, times, method, **options)``
+  (``analytic``, ``fd`` or ``fem``; the values of ``reference.solve``) at the points and
+  caches the answer on disk, addressed by a hash of everything it depends on, so a table
+  rebuilt or two studies on the same lattice pay once. A process keeps the last
+  ``FIELDS_KEPT`` fields (keyed by all but the points): fd's grid and fem's mesh are solved
+  once for the particles of every run (a study's resolutions), then interpolated or probed.
 * method ``exact`` (this module's, not ``reference``'s): a solution known in closed form,
   given as an expression of x, y, z (and t for a time-dependent problem) in the option
   ``u`` (the grammar of docs/run-spec.md, e.g. the re-entrant corner's r^(2/3) sin(2 theta
@@ -30,6 +33,8 @@ from sph.atomic import atomic_write
 from sph.errors import SpecError
 
 CACHE_VERSION = 1
+FIELDS_KEPT = 2  # reference.field solutions a process keeps (_field)
+_FIELDS: dict = {}  # digest of (method, options, problem, times) -> reference.Field
 EXACT = "exact"  # a closed form given in the config (``reference_options: {u: <expression>}``)
 METHODS = tuple(reference.METHODS) + (EXACT,)  # what a study's reference may name
 
@@ -86,18 +91,29 @@ def _exact(problem: Mapping, points: np.ndarray, times: np.ndarray, options: Map
 
 def solve(problem: Mapping, points: np.ndarray, times: np.ndarray, method: str,
           options: Mapping | None = None) -> np.ndarray:
-    """u (n_times, n_points) from ``reference.solve``, or from the closed form of method
-    ``exact``."""
+    """u (n_times, n_points) from ``reference.field`` (the values of ``reference.solve``), or
+    from the closed form of method ``exact``."""
     options = dict(options or {})
     if method == EXACT:
         return _exact(problem, points, np.asarray(times, dtype=float), options)
-    result = reference.solve(dict(problem), np.asarray(points, dtype=float),
-                             np.asarray(times, dtype=float), method, **options)
+    points, times = np.asarray(points, dtype=float), np.asarray(times, dtype=float)
+    result = _field(problem, times, method, options).at(points)
     u = np.asarray(result.u, dtype=float)
     expected = (len(times), len(points))
     if u.shape != expected:
         raise ValueError(f"reference.solve({method}) returned shape {u.shape}, expected {expected}")
     return u
+
+
+def _field(problem: Mapping, times: np.ndarray, method: str, options: Mapping) -> reference.Field:
+    """``reference.field`` of ``problem`` at ``times``, solved once for every set of points
+    that asks for it while it is among the last FIELDS_KEPT."""
+    key = _digest(method, dict(options), dict(problem), times)
+    if key not in _FIELDS:
+        _FIELDS[key] = reference.field(dict(problem), times, method, **options)
+        while len(_FIELDS) > FIELDS_KEPT:
+            _FIELDS.pop(next(iter(_FIELDS)))
+    return _FIELDS[key]
 
 
 def at_particles(problem: Mapping, points: np.ndarray, times: np.ndarray, method: str,
