@@ -69,6 +69,9 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
     groups = method_columns(frame, variable)
     vary = varying(frame, groups)
     keep = [c for c in dict.fromkeys([*[c for c in shown if c in frame], *vary])]
+    # only the columns read below: a study table has ~80, which every filter would copy
+    used = [*keep, variable, *VARIABLE_COLUMNS.get(variable, ()), "status", "message", *fit_norms]
+    frame = frame[[c for c in dict.fromkeys(used) if c in frame]]
     values = sorted(frame[variable].dropna().unique(), key=float)
     rows = []
     grouped = frame.groupby(vary, dropna=False, sort=False) if vary else [((), frame)]
