@@ -14,6 +14,7 @@ values as JSON).
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import time
@@ -115,8 +116,7 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
                         norms_over_time(result.snapshots, exact, result.volume, final=result.u).items()})
         else:
             row.update(_nan_norms("_semi"))
-    # parsed once for both (a run with values ran, so its spec parses)
-    parsed = sph.parse_spec(dict(spec)).problem if len(result.u) else None
+    parsed = _parsed(json.dumps(problem, sort_keys=True)) if len(result.u) else None
     row.update(heat_balance(result, parsed, final_ref))
     row.update(maximum_principle(result, parsed))
     row.update({"dt_used": meta.get("dt"), "dt_limit": meta.get("dt_limit"),
@@ -125,6 +125,14 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
     for key, value in spec.items():
         row[key] = _cell(value)
     return row
+
+
+@functools.lru_cache(maxsize=16)
+def _parsed(problem: str) -> Problem:
+    """The Problem of a run's problem keys (as JSON) for the heat balance and the maximum
+    principle: parsed once for every run of a study that shares them (a shape's walls are
+    sampled at each parse)."""
+    return sph.parse_problem(json.loads(problem))
 
 
 def heat_balance(result: sph.Result, problem: Problem | None,
