@@ -79,11 +79,13 @@ def installed_versions(packages=VERSIONED) -> dict[str, str]:
 
 
 def source_key(root: str | os.PathLike = ROOT) -> str:
-    """A hash of what a run's result depends on besides its spec: the interpreter, the
-    versions of numpy, numba and scipy, and every source file of the project (path, size,
-    mtime)."""
+    """A hash of what a run's result depends on besides its spec: the interpreter (its
+    environment and its binary, by whichever name it was started), the versions of numpy,
+    numba and scipy, and every source file of the project (path, size, mtime)."""
     digest = hashlib.sha1()
-    digest.update(f"{sys.executable}\0{sys.version}\0".encode())
+    # Snakemake runs a script job with its own sys.executable (a venv's bin/python3, from
+    # the shebang of bin/snakemake), a run job's shell with `python`: one environment
+    digest.update(f"{sys.prefix}\0{os.path.realpath(sys.executable)}\0{sys.version}\0".encode())
     for package, version in installed_versions().items():
         digest.update(f"{package}={version}\0".encode())
     root = os.fspath(root)

@@ -133,6 +133,26 @@ def test_a_job_environment_does_not_change_the_workers_numba(tmp_path, monkeypat
             os.kill(warm._request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
 
 
+def _other_name():
+    """The interpreter under another of its names (python, python3, python3.X) in its bin
+    directory, as a venv and most installs have them."""
+    here = sys.executable
+    names = ("python", "python3", f"python{sys.version_info.major}.{sys.version_info.minor}")
+    others = [os.path.join(os.path.dirname(here), name) for name in names
+              if name != os.path.basename(here)]
+    same = [o for o in others if os.path.exists(o) and os.path.realpath(o) == os.path.realpath(here)]
+    assert same, f"{here} has no other name among {names}"
+    return same[0]
+
+
+def test_the_key_is_one_per_environment_by_any_name_of_its_interpreter(tmp_path, monkeypatch):
+    key = warm.source_key(tmp_path)
+    monkeypatch.setattr(sys, "executable", _other_name())
+    assert warm.source_key(tmp_path) == key
+    monkeypatch.setattr(sys, "prefix", str(tmp_path))  # another environment
+    assert warm.source_key(tmp_path) != key
+
+
 def test_the_key_reads_the_versions_importlib_metadata_reads():
     from importlib import metadata
 
@@ -156,11 +176,11 @@ if os.environ.get("FAIL"):
 """
 
 
-def script_job(tmp_path, worker_dir, **env):
+def script_job(tmp_path, worker_dir, python=sys.executable, **env):
     script = tmp_path / "job.py"
     log, out = tmp_path / "job.log", tmp_path / "out.txt"
     script.write_text(SCRIPT.format(root=str(warm.ROOT), log=str(log), out=str(out)))
-    rc = subprocess.run([sys.executable, str(script)], timeout=900,
+    rc = subprocess.run([str(python), str(script)], timeout=900,
                         env={**os.environ, "SPH_WARM_DIR": str(worker_dir), **env}).returncode
     return rc, log, out
 
@@ -179,6 +199,15 @@ def test_a_script_job_runs_in_a_fork_of_the_worker_and_returns_its_code(worker_d
     assert rc == 1 and "ValueError: asked to fail" in log.read_text()
     rc, log, out = script_job(tmp_path, worker_dir, SPH_WARM="0")  # workers off: runs here
     assert rc == 7
+
+
+def test_a_script_job_started_by_another_name_of_the_interpreter_finds_the_worker(
+        worker_dir, tmp_path):
+    """Snakemake starts a script job with its own sys.executable (a venv's bin/python3, the
+    shebang of bin/snakemake), a run job's shell with ``python``: one worker serves both."""
+    assert job(SPECS["plate"], tmp_path / "run", worker_dir) == 0
+    rc, log, out = script_job(tmp_path, worker_dir, python=_other_name())
+    assert rc == 0 and "written by" in log.read_text()
 
 
 def test_the_warm_up_loads_every_kernel_the_runs_call():
