@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 from .errors import SpecError
 from .kernels import Kernel
@@ -31,6 +32,24 @@ def _basis(d: np.ndarray, degree: int) -> np.ndarray:
     if degree == 2:
         columns += [d[:, [a]] * d[:, [b]] for a in range(dim) for b in range(a, dim)]
     return np.hstack(columns)
+
+
+@njit(cache=True)
+def _moments(rows, basis, w, n_points):
+    """M_p = sum_j w_j b_j b_j^T over the pairs j of point p = rows[j], summed in pair
+    order (as np.add.at); the upper triangle, then mirrored (b_a b_b = b_b b_a exactly)."""
+    m = basis.shape[1]
+    M = np.zeros((n_points, m, m))
+    for j in range(len(rows)):
+        p = rows[j]
+        for a in range(m):
+            for b in range(a, m):
+                M[p, a, b] += basis[j, a] * basis[j, b] * w[j]
+    for p in range(n_points):
+        for a in range(m):
+            for b in range(a):
+                M[p, a, b] = M[p, b, a]
+    return M
 
 
 def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: float,
@@ -55,8 +74,7 @@ def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: floa
     w = kernel.w(np.sqrt((d ** 2).sum(axis=1)), h, dim)
     basis = _basis(d / h, degree)
     m = basis.shape[1]
-    M = np.zeros((len(points), m, m))
-    np.add.at(M, rows, basis[:, :, None] * basis[:, None, :] * w[:, None, None])
+    M = _moments(rows, basis, w, len(points))
     count = np.diff(indptr)
     with np.errstate(all="ignore"):
         bad = (count < m) | ~(np.linalg.cond(M) < CONDITION_LIMIT)
