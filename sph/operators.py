@@ -16,6 +16,7 @@ from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 from .errors import SpecError
 from .kernels import Kernel
@@ -160,35 +161,116 @@ def corrected(p: Pairs):
        interface is exact.
     The map is fixed and sparse; it is not symmetric, so it conserves heat only to
     truncation error.
+
+    The sums over j are compiled loops over the pairs (``_first_moments``,
+    ``_second_moments``, ``_corrected_weights``), each summed in pair order from zero as
+    ``per_row`` sums; the small products B_i^-1 psi_ij, T_i G_ij and y_i . resid_ij in
+    index order (numpy's einsum summed them in its own order: equal to round-off).
     """
     i, n = p.row, p.n_real
-    d = p.dim
+    comps = np.array(_sym_components(p.dim), dtype=np.int64)
     xji = -p.xij
     dw = p.kernel.dw(p.r, p.h, p.dim)
     V = p.volume[p.col]
-    psi = (dw / p.r)[:, None] * xji
-    B = np.stack([np.stack([p.per_row(V * psi[:, a] * xji[:, b]) for b in range(d)], -1)
-                  for a in range(d)], -2)
+    B, T = _first_moments(i, xji, p.r, dw, V, comps, n)
     _require_full_rank(B, "gradient moment")
-    G = np.einsum("nab,nb->na", np.linalg.inv(B)[i], psi)  # gradient weights: g_i = sum V u_ji G_ij
-    comps = _sym_components(d)
-    e = xji / p.r[:, None]
-    F = -dw / p.r
-    phi = np.stack([F * e[:, a] * e[:, b] for a, b in comps], -1)            # (nnz, m)
-    quad = np.stack([xji[:, a] * xji[:, b] * (0.5 if a == b else 1.0) for a, b in comps], -1)
-    T = np.stack([np.stack([p.per_row(V * phi[:, q] * xji[:, a]) for a in range(d)], -1)
-                  for q in range(len(comps))], -2)                            # (n, m, d)
-    resid = phi - np.einsum("nqa,na->nq", T[i], G)                            # phi_ij - T_i G_ij
-    M = np.stack([np.stack([p.per_row(V * resid[:, q] * quad[:, s]) for s in range(len(comps))], -1)
-                  for q in range(len(comps))], -2)                            # (n, m, m)
+    Binv = np.linalg.inv(B)
+    M = _second_moments(i, xji, p.r, dw, V, comps, Binv, T)
     _require_full_rank(M, "second-moment")
     if p.tensor is None:  # tr(H), times k_ij
         target, k = np.array([1.0 if a == b else 0.0 for a, b in comps]), p.k_pair()
     else:  # K : H = sum_a K_aa H_aa + 2 sum_{a<b} K_ab H_ab
-        target, k = np.array([p.tensor[a, b] * (1.0 if a == b else 2.0) for a, b in comps]), 1.0
+        target = np.array([p.tensor[a, b] * (1.0 if a == b else 2.0) for a, b in comps])
+        k = np.ones(len(i))  # K is in the target
     y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(target, (n, len(comps)))[..., None])[..., 0]
-    w = V * np.einsum("nq,nq->n", y[i], resid) * k / (p.density[i] * p.heat_capacity[i])
+    w = _corrected_weights(i, xji, p.r, dw, V, comps, Binv, T, y, k, p.density[:n] * p.heat_capacity[:n])
     return w, -p.per_row(w)
+
+
+@njit(cache=True, inline="always")
+def _psi_phi(x, r, dw, comps, psi, phi):
+    """psi_ij = dW/dr x_ji / r and phi_ij = F_ij e_ji e_ji^T (components ``comps``,
+    F_ij = -dW/dr / r) of one pair, x = x_ji, into ``psi`` and ``phi`` (e_ji in ``psi``
+    first)."""
+    for a in range(len(psi)):
+        psi[a] = x[a] / r
+    F = -(dw / r)
+    for q in range(len(phi)):
+        phi[q] = F * psi[comps[q, 0]] * psi[comps[q, 1]]
+    for a in range(len(psi)):
+        psi[a] = dw / r * x[a]
+
+
+@njit(cache=True, inline="always")
+def _residual(x, r, dw, comps, Binv, T, i, psi, g, phi):
+    """phi_ij - T_i G_ij of one pair, with the gradient weights G_ij = B_i^-1 psi_ij (in
+    ``g``), into ``phi``."""
+    _psi_phi(x, r, dw, comps, psi, phi)
+    d = len(psi)
+    for a in range(d):
+        g[a] = 0.0
+        for b in range(d):
+            g[a] += Binv[i, a, b] * psi[b]
+    for q in range(len(phi)):
+        tg = 0.0
+        for a in range(d):
+            tg += T[i, q, a] * g[a]
+        phi[q] -= tg
+
+
+@njit(cache=True)
+def _first_moments(row, xji, r, dw, V, comps, n):
+    """B_i = sum_j V_j psi_ij x_ji^T (d, d) and T_i = sum_j V_j phi_ij x_ji^T (m, d),
+    summed in pair order (as per_row)."""
+    d, m = xji.shape[1], len(comps)
+    B, T = np.zeros((n, d, d)), np.zeros((n, m, d))
+    psi, phi = np.empty(d), np.empty(m)
+    for k in range(len(row)):
+        i = row[k]
+        _psi_phi(xji[k], r[k], dw[k], comps, psi, phi)
+        for a in range(d):
+            for b in range(d):
+                B[i, a, b] += V[k] * psi[a] * xji[k, b]
+        for q in range(m):
+            for a in range(d):
+                T[i, q, a] += V[k] * phi[q] * xji[k, a]
+    return B, T
+
+
+@njit(cache=True)
+def _second_moments(row, xji, r, dw, V, comps, Binv, T):
+    """M_i = sum_j V_j (phi_ij - T_i G_ij) quad_ji^T (m, m), quad_ji the quadratics
+    x_a x_b (halved for a = b), summed in pair order."""
+    d, m = xji.shape[1], len(comps)
+    M = np.zeros((Binv.shape[0], m, m))
+    psi, g, resid, quad = np.empty(d), np.empty(d), np.empty(m), np.empty(m)
+    for k in range(len(row)):
+        i = row[k]
+        _residual(xji[k], r[k], dw[k], comps, Binv, T, i, psi, g, resid)
+        for s in range(m):
+            a, b = comps[s, 0], comps[s, 1]
+            quad[s] = xji[k, a] * xji[k, b] * (0.5 if a == b else 1.0)
+        for q in range(m):
+            v = V[k] * resid[q]
+            for s in range(m):
+                M[i, q, s] += v * quad[s]
+    return M
+
+
+@njit(cache=True)
+def _corrected_weights(row, xji, r, dw, V, comps, Binv, T, y, k, rho_c):
+    """w_ij = V_j c_ij k_ij / (rho_i C_i), c_ij = y_i . (phi_ij - T_i G_ij)."""
+    d, m = xji.shape[1], len(comps)
+    w = np.empty(len(row))
+    psi, g, resid = np.empty(d), np.empty(d), np.empty(m)
+    for j in range(len(row)):
+        i = row[j]
+        _residual(xji[j], r[j], dw[j], comps, Binv, T, i, psi, g, resid)
+        c = 0.0
+        for q in range(m):
+            c += y[i, q] * resid[q]
+        w[j] = V[j] * c * k[j] / rho_c[i]
+    return w
 
 
 def _tensor_or_isotropic(p: Pairs) -> np.ndarray:
