@@ -36,31 +36,34 @@ def pair_conductivity(regions, x: np.ndarray, row: np.ndarray, col: np.ndarray,
     operators take the harmonic mean themselves."""
     if regions is None:
         return None
-    k_pair = 2 * k[row] * k[col] / (k[row] + k[col])
-    pair = np.flatnonzero(k[row] != k[col])
-    a, b = x[row[pair]], x[col[pair]]
+    ki, kj = k[row], k[col]
+    k_pair = 2 * ki * kj / (ki + kj)
+    pair = np.flatnonzero(ki != kj)
+    a = np.ascontiguousarray(x[row[pair]].T)  # (dim, pair): the expressions read contiguous coordinates
+    ab = np.ascontiguousarray(x[col[pair]].T) - a  # b - a
     t = np.linspace(0, 1, SAMPLES + 1)
-    index = np.stack([_region_at(regions, a, b, np.full(len(pair), s)) for s in t], axis=1)
-    changes = (np.diff(index, axis=1) != 0).sum(axis=1)
+    index = np.stack([_region_at(regions, a, ab, np.full(len(pair), s)) for s in t])  # (sample, pair)
+    step = index[1:] != index[:-1]
+    changes = step.sum(axis=0)
     once = np.flatnonzero(changes == 1)
-    lo = t[np.argmax(np.diff(index[once], axis=1) != 0, axis=1)]
+    lo = t[np.argmax(step[:, once], axis=0)]
     hi = lo + 1 / SAMPLES
+    a_once, ab_once, first = a[:, once], ab[:, once], index[0, once]
     for _ in range(BISECTIONS):  # keep the change of region inside [lo, hi]
         mid = (lo + hi) / 2
-        same = _region_at(regions, a[once], b[once], mid) == index[once, 0]
+        same = _region_at(regions, a_once, ab_once, mid) == first
         lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
     cross = (lo + hi) / 2
-    ki, kj = k[row[pair[once]]], k[col[pair[once]]]
-    k_pair[pair[once]] = 1 / (cross / ki + (1 - cross) / kj)
+    k_pair[pair[once]] = 1 / (cross / ki[pair[once]] + (1 - cross) / kj[pair[once]])
     several = np.flatnonzero(changes > 1)
     if len(several):
         mids = (np.arange(SAMPLES) + 0.5) / SAMPLES
-        resistance = np.mean([1 / regions(a[several] + m * (b[several] - a[several])) for m in mids],
-                             axis=0)
+        resistance = np.mean([1 / regions((a[:, several] + m * ab[:, several]).T) for m in mids], axis=0)
         k_pair[pair[several]] = 1 / resistance
     return k_pair
 
 
-def _region_at(regions, a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """The region index at a + t (b - a), one t per segment."""
-    return regions.index(a + t[:, None] * (b - a))
+def _region_at(regions, a: np.ndarray, ab: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The region index at a + t (b - a), one t per segment (a and ``ab`` = b - a as
+    (dim, segment) arrays)."""
+    return regions.index((a + t * ab).T)
