@@ -34,7 +34,7 @@ import scipy.sparse as sp
 from .errors import SpecError
 from .geometry import ON_WALL
 from .lattice import lattice_points
-from .particles import Particles, clipped_lattice
+from .particles import Particles
 from .registry import Entry, Registry
 from .spec import Problem, sides_of
 
@@ -365,13 +365,6 @@ def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
     return points[((points - wall) ** 2).sum(axis=1) < reach ** 2]
 
 
-def shape_lattice_counts(problem: Problem, dx: float, reach: float) -> tuple[int, int]:
-    """The particles (lattice points inside) and the mirror ghosts (lattice points outside
-    within ``reach`` of the wall) of a shape, counted on its lattice."""
-    inside = clipped_lattice(problem, round(problem.lengths[0] / dx))
-    return len(inside), len(_outside_lattice(problem, dx, reach))
-
-
 def auto_layers(support_radius: float, dx: float) -> int:
     """Ghost layers that cover the kernel support: ceil(support radius / dx)."""
     return int(np.ceil(support_radius / dx - 1e-12))
@@ -382,7 +375,7 @@ def _mirror_count(problem: Problem, counts, layers: int, reach: float, dx: float
     needs the support narrower than the domain); a shape's, counted on its lattice."""
     reach = min(layers * dx, reach)
     if problem.shape is not None:
-        return shape_lattice_counts(problem, dx, reach)[1]
+        return len(_outside_lattice(problem, dx, reach))
     if reach > min(counts) * dx:
         raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
                                     f"({min(counts) * dx:g}); refine nx or lower h_factor")

@@ -31,11 +31,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .boundaries import GHOSTS, auto_layers, shape_lattice_counts
+from .boundaries import GHOSTS, auto_layers
 from .kernels import KERNELS
 from .lattice import lattice_points
 from .method import RunSpec, parse_spec, time_step
 from .operators import OPERATORS, Pairs
+from .particles import clipped_lattice
 from .sparse import THREADED_MIN_NNZ
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
@@ -201,7 +202,7 @@ def estimate(spec) -> Estimate:
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
     layers = method.ghost_layers or auto_layers(reach, dx)
-    n = math.prod(counts) if problem.shape is None else shape_lattice_counts(problem, dx, reach)[0]
+    n = math.prod(counts) if problem.shape is None else len(clipped_lattice(problem, method.nx))
     n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
     stencil = _stencil(problem.dim, reach / dx)
     n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
