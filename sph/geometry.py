@@ -25,7 +25,9 @@ between its faces.
 
 from __future__ import annotations
 
+import functools
 import math
+
 import numpy as np
 
 from .errors import SpecError
@@ -37,7 +39,14 @@ ON_WALL = 1e-9  # a lattice point this many spacings from the wall lies on it: a
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
-    return np.sqrt((v ** 2).sum(axis=1))
+    """|v| per row, the squares summed column by column (a column-wise sum is 2x faster
+    than a reduction along rows of 2 or 3; the same sums in the same order)."""
+    return np.sqrt(sum(v[:, a] ** 2 for a in range(v.shape[1])))
+
+
+def _row_max(q: np.ndarray) -> np.ndarray:
+    """max_a q[:, a], column by column (as ``_norm``)."""
+    return functools.reduce(np.maximum, (q[:, a] for a in range(q.shape[1])))
 
 
 def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -104,7 +113,7 @@ class Box(Shape):
 
     def sdf(self, x):
         q = self._excess(x)
-        return _norm(np.maximum(q, 0)) + np.minimum(q.max(axis=1), 0)
+        return _norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
 
     def project(self, x):
         q = self._excess(x)
@@ -295,7 +304,7 @@ class Cylinder(Shape):
     def sdf(self, x):
         _rel, _radial, r, z = self._split(x)
         q = np.column_stack([r - self.R, np.abs(z) - self.L / 2])
-        return _norm(np.maximum(q, 0)) + np.minimum(q.max(axis=1), 0)
+        return _norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
 
     def project(self, x):
         _rel, radial, r, z = self._split(x)
