@@ -163,15 +163,32 @@ def _wall_data(problem: Problem, points: list, inside: list, parts: list) -> Wal
                     conditions=tuple(c for _n, _s, c in problem.parts()))
 
 
+def _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data):
+    """G's rows of the ghosts of the points ``near``, factor_r (G row near_r) plus
+    coefficient_r at the ghost's own datum n_data + r, from G's rows so far (``counts``
+    entries per point, ``cols``, ``vals``): (counts, cols, vals) of the new rows, each
+    in column order (its source's columns come before its own), without zeros."""
+    start = np.concatenate([[0], np.cumsum(counts)])[near]
+    length = counts[near]
+    at = np.repeat(start - np.cumsum(length) + length, length) + np.arange(length.sum())
+    row = np.concatenate([np.repeat(np.arange(len(near)), length), np.arange(len(near))])
+    col = np.concatenate([cols[at], n_data + np.arange(len(near))])
+    val = np.concatenate([np.repeat(factor, length) * vals[at], coefficient])
+    keep = np.flatnonzero(val != 0)
+    keep = keep[np.argsort(row[keep], kind="stable")]
+    return np.bincount(row[keep], minlength=len(near)), col[keep], val[keep]
+
+
 def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
                   conductivity: np.ndarray) -> Ghosts:
     """Images of the particles within ``reach`` of each side, by repeated reflection: a
     ghost of a point with u = s u_src + G_row d takes factor (s, G_row) plus coefficient
-    times its own datum, the condition's ``rule`` at the wall point between them."""
+    times its own datum, the condition's ``rule`` at the wall point between them. G is
+    kept as CSR arrays over every point so far (a real particle's row is empty)."""
     n_real, dim = len(particles.x), problem.dim
     x, source = particles.x, np.arange(n_real)
     scale, part_of = np.ones(n_real), np.full(n_real, -1)
-    G = sp.csr_matrix((n_real, 0))
+    counts, cols, vals = np.zeros(n_real, np.int64), np.zeros(0, np.int64), np.zeros(0)
     starts, points, inside, parts = _part_starts(problem), [], [], []
     n_data = 0
     for axis, (lo, hi) in enumerate(problem.domain):
@@ -195,24 +212,21 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
             for p, part in enumerate(condition.patches):
                 at = patch == p
                 factor[at], coefficient[at] = part.rule(d[near][at], conductivity[source[near]][at])
-            own = sp.csr_matrix((coefficient, (np.arange(len(near)), n_data + np.arange(len(near)))),
-                                shape=(len(near), n_data + len(near)))
-            inherited = sp.diags(factor) @ G[near]
-            inherited.resize((len(near), n_data + len(near)))
+            rows = _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data)
             points.append(_wall_point(x[near], axis, wall))
             inside.append(foot)
             parts.append(starts[side] + patch)
             n_data += len(near)
             beyond = (np.full(len(near), starts[sides_of(dim)[index ^ 1]]) if condition.periodic
                       else starts[side] + patch)
-            new.append((image, source[near], factor * scale[near], inherited + own, beyond))
-        for image, src, s, g, which in new:
+            new.append((image, source[near], factor * scale[near], rows, beyond))
+        for image, src, s, (c, j, v), which in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
             scale, part_of = np.concatenate([scale, s]), np.concatenate([part_of, which])
-            G.resize((G.shape[0], n_data))
-            g.resize((g.shape[0], n_data))
-            G = sp.vstack([G, g], format="csr")
-    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], G=G[n_real:],
+            counts, cols, vals = np.concatenate([counts, c]), np.concatenate([cols, j]), np.concatenate([vals, v])
+    indptr = np.concatenate([[0], np.cumsum(counts[n_real:])])
+    G = sp.csr_matrix((vals, cols, indptr), shape=(len(x) - n_real, n_data))
+    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], G=G,
                   data=_wall_data(problem, points, inside, parts), side=part_of[n_real:],
                   n_real=n_real)
 
