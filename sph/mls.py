@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from .conditioning import condition_numbers
 from .errors import SpecError
 from .kernels import Kernel
 from .neighbours import neighbour_lists
@@ -76,8 +77,7 @@ def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: floa
     m = basis.shape[1]
     M = _moments(rows, basis, w, len(points))
     count = np.diff(indptr)
-    with np.errstate(all="ignore"):
-        bad = (count < m) | ~(np.linalg.cond(M) < CONDITION_LIMIT)
+    bad = (count < m) | ~(condition_numbers(M) < CONDITION_LIMIT)
     if np.any(bad) and fallback and degree > 1:
         M[bad] = np.eye(m)  # solved, then replaced by the lower-degree fit
     if np.any(bad) and not (fallback and degree > 1):

@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
+from .conditioning import condition_numbers
 from .errors import SpecError
 from .kernels import Kernel
 from .registry import Entry, Registry
@@ -128,7 +129,7 @@ def gradient(p: Pairs):
 
 def _require_full_rank(matrices: np.ndarray, what: str) -> None:
     """Refuse a neighbourhood too small to fit the corrected operator's moments."""
-    cond = np.linalg.cond(matrices)
+    cond = condition_numbers(matrices)
     if not np.all(np.isfinite(cond)) or cond.max() > 1e12:
         raise SpecError("h_factor", f"the corrected operator's {what} matrix is singular "
                                     f"(condition {cond.max():.1e}): the kernel support holds "

@@ -1,0 +1,73 @@
+"""Condition numbers of many small moment matrices, for the checks that refuse a fit
+(``sph.mls``, the corrected operator).
+
+A check asks only whether cond_2(A) = ||A||_2 ||A^-1||_2 is below a limit (1e12), and
+np.linalg.cond's SVD costs several times an inverse. Since
+
+    cond_2(A) <= ||A||_F ||A^-1||_F <= m cond_2(A)   (A of m x m),
+
+the Frobenius bound, from an inverse by Gauss-Jordan elimination with partial pivoting,
+stands for cond_2 where it is below SCREEN, a hundredth of the limits; elsewhere (and
+where a pivot is zero or the bound not finite) np.linalg.cond gives cond_2 itself. A
+computed inverse is accurate to about m eps cond_2 relative, so a matrix near or beyond
+a limit has a bound near or beyond it too, never below SCREEN: every comparison with a
+limit of at least 100 SCREEN comes out as with np.linalg.cond.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+SCREEN = 1e10  # a Frobenius bound below this stands for cond_2 (module docstring)
+
+
+@njit(cache=True)
+def _frobenius_bounds(matrices):
+    """||A||_F ||A^-1||_F of each (m, m) matrix, inf where a pivot is zero."""
+    n, m = matrices.shape[0], matrices.shape[1]
+    out = np.empty(n)
+    a = np.empty((m, 2 * m))  # [A | I], reduced to [I | A^-1]
+    for k in range(n):
+        norm = 0.0
+        for i in range(m):
+            for j in range(m):
+                a[i, j] = matrices[k, i, j]
+                a[i, m + j] = 1.0 if i == j else 0.0
+                norm += a[i, j] * a[i, j]
+        out[k] = np.inf
+        for c in range(m):
+            p = c
+            for i in range(c + 1, m):
+                if abs(a[i, c]) > abs(a[p, c]):
+                    p = i
+            if a[p, c] == 0.0:
+                break
+            for j in range(2 * m):
+                a[c, j], a[p, j] = a[p, j], a[c, j]
+            pivot = a[c, c]
+            for j in range(2 * m):
+                a[c, j] /= pivot
+            for i in range(m):
+                if i != c:
+                    f = a[i, c]
+                    for j in range(2 * m):
+                        a[i, j] -= f * a[c, j]
+        else:
+            inverse = 0.0
+            for i in range(m):
+                for j in range(m, 2 * m):
+                    inverse += a[i, j] * a[i, j]
+            out[k] = np.sqrt(norm * inverse)
+    return out
+
+
+def condition_numbers(matrices: np.ndarray) -> np.ndarray:
+    """cond_2 of each matrix of ``matrices`` (n, m, m) as np.linalg.cond gives it, or,
+    where that is certainly below SCREEN, a bound between cond_2 and SCREEN."""
+    out = _frobenius_bounds(np.ascontiguousarray(matrices, dtype=np.float64))
+    exact = ~(out < SCREEN)
+    if np.any(exact):
+        with np.errstate(all="ignore"):
+            out[exact] = np.linalg.cond(matrices[exact])
+    return out
