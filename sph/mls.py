@@ -26,13 +26,23 @@ from .neighbours import neighbour_lists
 CONDITION_LIMIT = 1e12  # a moment matrix M beyond this condition number has too few sources
 
 
-def _basis(d: np.ndarray, degree: int) -> np.ndarray:
+@njit(cache=True)
+def _basis(d, degree):
     """The monomials of the offsets d / h up to ``degree`` (1: 1, d; 2: also d_a d_b, a <= b)."""
-    dim = d.shape[1]
-    columns = [np.ones((len(d), 1)), d]
-    if degree == 2:
-        columns += [d[:, [a]] * d[:, [b]] for a in range(dim) for b in range(a, dim)]
-    return np.hstack(columns)
+    n, dim = d.shape
+    out = np.empty((n, 1 + dim + (dim * (dim + 1) // 2 if degree == 2 else 0)))
+    for j in range(n):
+        out[j, 0] = 1.0
+        k = 1
+        for a in range(dim):
+            out[j, k] = d[j, a]
+            k += 1
+        if degree == 2:
+            for a in range(dim):
+                for b in range(a, dim):
+                    out[j, k] = d[j, a] * d[j, b]
+                    k += 1
+    return out
 
 
 @njit(cache=True)
