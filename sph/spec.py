@@ -283,8 +283,9 @@ class Regions(Expression):
         """The index of the region that holds at each point."""
         points = np.asarray(points, dtype=np.float64)
         out = np.full(len(points), -1, dtype=np.int64)
-        for number_, (_name, where, _value) in enumerate(self.regions):
-            out[(out < 0) & (where(points) != 0 if where is not None else True)] = number_
+        for number_ in reversed(range(len(self.regions))):  # an earlier region overrides a later one
+            where = self.regions[number_][1]
+            out = np.where(where(points) != 0, number_, out) if where is not None else np.full_like(out, number_)
         if np.any(out < 0):
             raise SpecError("materials", f"the point {points[out < 0][0].tolist()} lies in no "
                                          "region; end the list with a region without 'where'")
