@@ -38,19 +38,20 @@ EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells i
 ON_WALL = 1e-9  # a lattice point this many spacings from the wall lies on it: a ghost, not a particle
 
 
-def _norm(v: np.ndarray) -> np.ndarray:
-    """|v| per row, the squares summed column by column (a column-wise sum is 2x faster
-    than a reduction along rows of 2 or 3; the same sums in the same order)."""
+def norm(v: np.ndarray) -> np.ndarray:
+    """|v| per row, the squares summed column by column: the sums of
+    np.sqrt((v ** 2).sum(axis=1)) in the same order, 2x to 3x faster than that reduction
+    along rows of 2 or 3."""
     return np.sqrt(sum(v[:, a] ** 2 for a in range(v.shape[1])))
 
 
 def _row_max(q: np.ndarray) -> np.ndarray:
-    """max_a q[:, a], column by column (as ``_norm``)."""
+    """max_a q[:, a], column by column (as ``norm``)."""
     return functools.reduce(np.maximum, (q[:, a] for a in range(q.shape[1])))
 
 
 def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
-    length = _norm(v)
+    length = norm(v)
     out = np.where(length[:, None] > 0, v / np.where(length > 0, length, 1)[:, None], fallback)
     return out
 
@@ -113,7 +114,7 @@ class Box(Shape):
 
     def sdf(self, x):
         q = self._excess(x)
-        return _norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
+        return norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
 
     def project(self, x):
         q = self._excess(x)
@@ -156,7 +157,7 @@ class Ball(Shape):
         self.measure = math.pi * self.R ** 2 if dim == 2 else 4 / 3 * math.pi * self.R ** 3
 
     def sdf(self, x):
-        return _norm(x - self.c) - self.R
+        return norm(x - self.c) - self.R
 
     def project(self, x):
         fallback = np.eye(self.dim)[0]
@@ -188,12 +189,12 @@ class Annulus(Shape):
         self.measure = math.pi * (self.Ro ** 2 - self.Ri ** 2)
 
     def sdf(self, x):
-        r = _norm(x - self.c)
+        r = norm(x - self.c)
         return np.maximum(r - self.Ro, self.Ri - r)
 
     def project(self, x):
         e = _unit(x - self.c, np.array([1.0, 0.0]))
-        outer = _norm(x - self.c) > (self.Ri + self.Ro) / 2
+        outer = norm(x - self.c) > (self.Ri + self.Ro) / 2
         radius = np.where(outer, self.Ro, self.Ri)
         return self.c + radius[:, None] * e, np.where(outer[:, None], e, -e), outer.astype(np.int64)
 
@@ -228,7 +229,7 @@ class Polygon(Shape):
             sign = 1.0 if ccw == (index == 0) else -1.0
             a, b = ring, np.roll(ring, -1, axis=0)
             d = b - a
-            normal = sign * np.column_stack([d[:, 1], -d[:, 0]]) / _norm(d)[:, None]
+            normal = sign * np.column_stack([d[:, 1], -d[:, 0]]) / norm(d)[:, None]
             starts.append(a), ends.append(b), outward.append(normal)
             for k in range(len(ring)):
                 if index == 0:
@@ -251,7 +252,7 @@ class Polygon(Shape):
             d = b - a
             s = np.clip(((x - a) @ d) / (d @ d), 0, 1)
             p = a + s[:, None] * d
-            dist = _norm(x - p)
+            dist = norm(x - p)
             closer = dist < best
             best[closer], point[closer], edge[closer], along[closer] = dist[closer], p[closer], k, s[closer]
         return best, point, edge, along
@@ -299,12 +300,12 @@ class Cylinder(Shape):
         rel = x - self.c
         radial = rel.copy()
         radial[:, self.axis] = 0
-        return rel, radial, _norm(radial), rel[:, self.axis]
+        return rel, radial, norm(radial), rel[:, self.axis]
 
     def sdf(self, x):
         _rel, _radial, r, z = self._split(x)
         q = np.column_stack([r - self.R, np.abs(z) - self.L / 2])
-        return _norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
+        return norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
 
     def project(self, x):
         _rel, radial, r, z = self._split(x)
@@ -403,7 +404,7 @@ class Composite(Shape):
         for index, child in enumerate(self.children):
             p, n, k = child.project(x)
             n = self._flip(index) * n
-            distance = _norm(p - x)
+            distance = norm(p - x)
             better = self._kept(p, n) & (distance <= best)
             point[better], normal[better] = p[better], n[better]
             part[better], best[better] = self.maps[index][k[better]], distance[better]

@@ -20,6 +20,7 @@ from numba import njit
 
 from .conditioning import condition_numbers
 from .errors import SpecError
+from .geometry import norm
 from .kernels import Kernel
 from .neighbours import neighbour_lists
 
@@ -82,7 +83,7 @@ def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: floa
         rows, cols = rows[same], cols[same]
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(points)))])
     d = sources[cols] - points[rows]
-    w = kernel.w(np.sqrt((d ** 2).sum(axis=1)), h, dim)
+    w = kernel.w(norm(d), h, dim)
     basis = _basis(d / h, degree)
     m = basis.shape[1]
     M = _moments(rows, basis, w, len(points))

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import SpecError
-from .geometry import ON_WALL
+from .geometry import ON_WALL, norm
 from .lattice import lattice_points
 from .spec import Problem
 
@@ -100,7 +100,7 @@ def relax(shape, x: np.ndarray, dx: float) -> np.ndarray:
         indptr, col = neighbour_lists(x, sources, radius)
         row = np.repeat(np.arange(len(x)), np.diff(indptr))
         xij = x[row] - sources[col]
-        r = np.sqrt((xij ** 2).sum(axis=1))
+        r = norm(xij)
         grad = (volume * kernel.dw(r, h, dim) / np.where(r > 0, r, 1))[:, None] * xij
         gradient = np.column_stack([np.bincount(row, grad[:, a], len(x)) for a in range(dim)])
         step = -RELAX_RATE * h ** 2 * gradient

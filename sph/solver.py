@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from .assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from .boundaries import Ghosts, make_ghosts, surface_rule
 from .errors import SpecError
+from .geometry import norm
 from .integrators import INTEGRATORS
 from .krylov import Multigrid
 from .interfaces import pair_conductivity
@@ -76,7 +77,7 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     xij = particles.x[row] - sources[col]
     extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
     regions = problem.conductivity if isinstance(problem.conductivity, Regions) else None
-    pairs = Pairs(row=row, col=col, xij=xij, r=np.sqrt((xij ** 2).sum(axis=1)),
+    pairs = Pairs(row=row, col=col, xij=xij, r=norm(xij),
                   n_real=len(particles.x), volume=extend(particles.volume),
                   conductivity=extend(k), density=extend(rho), heat_capacity=extend(C),
                   kernel=kernel, h=h, dim=problem.dim,
