@@ -295,10 +295,14 @@ def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: floa
     # linear one; a flux: the continuation is O(d^3), take the quadratic fit
     # in a composite, fit only the particles of the image's own material (the field has a
     # kink at an interface, and a fit across a jump of k mixes the two slopes)
+    # without a wall value the linear fit is not used, and the quadratic one refuses the
+    # same points: its fallback fits the linear one where the quadratic has too few
+    # sources, and its moment matrix holds the linear one's (a condition at least as large)
     h = reach / kernel.support
     groups = None if np.all(conductivity == conductivity[0]) else (conductivity[source], conductivity)
-    fit = sp.diags(fixed.astype(float)) @ mls_weights(image, particles.x, kernel, h, key="nx",
-                                                       groups=groups)
+    linear = mls_weights(image, particles.x, kernel, h, key="nx", groups=groups) if fixed.any() \
+        else sp.csr_matrix((len(x), len(particles.x)))
+    fit = sp.diags(fixed.astype(float)) @ linear
     if not fixed.all():
         fit = fit + sp.diags((~fixed).astype(float)) @ mls_weights(
             image, particles.x, kernel, h, key="nx", groups=groups, degree=2, fallback=True)
