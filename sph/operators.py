@@ -176,7 +176,7 @@ def corrected(p: Pairs):
     B, T = _first_moments(i, xji, p.r, dw, V, comps, n)
     _require_full_rank(B, "gradient moment")
     Binv = np.linalg.inv(B)
-    M = _second_moments(i, xji, p.r, dw, V, comps, Binv, T)
+    M, resid = _second_moments(i, xji, p.r, dw, V, comps, Binv, T)
     _require_full_rank(M, "second-moment")
     if p.tensor is None:  # tr(H), times k_ij
         target, k = np.array([1.0 if a == b else 0.0 for a, b in comps]), p.k_pair()
@@ -184,7 +184,7 @@ def corrected(p: Pairs):
         target = np.array([p.tensor[a, b] * (1.0 if a == b else 2.0) for a, b in comps])
         k = np.ones(len(i))  # K is in the target
     y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(target, (n, len(comps)))[..., None])[..., 0]
-    w = _corrected_weights(i, xji, p.r, dw, V, comps, Binv, T, y, k, p.density[:n] * p.heat_capacity[:n])
+    w = _corrected_weights(i, resid, V, y, k, p.density[:n] * p.heat_capacity[:n])
     return w, -p.per_row(w)
 
 
@@ -240,36 +240,33 @@ def _first_moments(row, xji, r, dw, V, comps, n):
 
 @njit(cache=True)
 def _second_moments(row, xji, r, dw, V, comps, Binv, T):
-    """M_i = sum_j V_j (phi_ij - T_i G_ij) quad_ji^T (m, m), quad_ji the quadratics
-    x_a x_b (halved for a = b), summed in pair order."""
+    """M_i = sum_j V_j resid_ij quad_ji^T (m, m), quad_ji the quadratics x_a x_b (halved
+    for a = b), summed in pair order, and resid_ij = phi_ij - T_i G_ij (nnz, m)."""
     d, m = xji.shape[1], len(comps)
-    M = np.zeros((Binv.shape[0], m, m))
-    psi, g, resid, quad = np.empty(d), np.empty(d), np.empty(m), np.empty(m)
+    M, resid = np.zeros((Binv.shape[0], m, m)), np.empty((len(row), m))
+    psi, g, quad = np.empty(d), np.empty(d), np.empty(m)
     for k in range(len(row)):
         i = row[k]
-        _residual(xji[k], r[k], dw[k], comps, Binv, T, i, psi, g, resid)
+        _residual(xji[k], r[k], dw[k], comps, Binv, T, i, psi, g, resid[k])
         for s in range(m):
             a, b = comps[s, 0], comps[s, 1]
             quad[s] = xji[k, a] * xji[k, b] * (0.5 if a == b else 1.0)
         for q in range(m):
-            v = V[k] * resid[q]
+            v = V[k] * resid[k, q]
             for s in range(m):
                 M[i, q, s] += v * quad[s]
-    return M
+    return M, resid
 
 
 @njit(cache=True)
-def _corrected_weights(row, xji, r, dw, V, comps, Binv, T, y, k, rho_c):
-    """w_ij = V_j c_ij k_ij / (rho_i C_i), c_ij = y_i . (phi_ij - T_i G_ij)."""
-    d, m = xji.shape[1], len(comps)
+def _corrected_weights(row, resid, V, y, k, rho_c):
+    """w_ij = V_j c_ij k_ij / (rho_i C_i), c_ij = y_i . resid_ij."""
     w = np.empty(len(row))
-    psi, g, resid = np.empty(d), np.empty(d), np.empty(m)
     for j in range(len(row)):
         i = row[j]
-        _residual(xji[j], r[j], dw[j], comps, Binv, T, i, psi, g, resid)
         c = 0.0
-        for q in range(m):
-            c += y[i, q] * resid[q]
+        for q in range(resid.shape[1]):
+            c += y[i, q] * resid[j, q]
         w[j] = V[j] * c * k[j] / rho_c[i]
     return w
 
