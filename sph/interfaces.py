@@ -46,12 +46,16 @@ def pair_conductivity(regions, x: np.ndarray, row: np.ndarray, col: np.ndarray,
     step = index[1:] != index[:-1]
     changes = step.sum(axis=0)
     once = np.flatnonzero(changes == 1)
+    once = once[np.argsort(index[0, once], kind="stable")]  # grouped by the region at x_i
     lo = t[np.argmax(step[:, once], axis=0)]
     hi = lo + 1 / SAMPLES
-    a_once, ab_once, first = a[:, once], ab[:, once], index[0, once]
+    a_once, ab_once = a[:, once], ab[:, once]
+    first, start = np.unique(index[0, once], return_index=True)
+    groups = [(r, slice(s, e)) for r, s, e in zip(first, start, [*start[1:], len(once)])]
     for _ in range(BISECTIONS):  # keep the change of region inside [lo, hi]
         mid = (lo + hi) / 2
-        same = _region_at(regions, a_once, ab_once, mid) == first
+        same = np.concatenate([regions.holds(r, (a_once[:, g] + mid[g] * ab_once[:, g]).T)
+                               for r, g in groups] or [np.zeros(0, dtype=bool)])
         lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
     cross = (lo + hi) / 2
     k_pair[pair[once]] = 1 / (cross / ki[pair[once]] + (1 - cross) / kj[pair[once]])

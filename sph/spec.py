@@ -291,6 +291,18 @@ class Regions(Expression):
                                          "region; end the list with a region without 'where'")
         return out
 
+    def holds(self, number: int, points) -> np.ndarray:
+        """index(points) == number, from the regions up to ``number`` only (the later ones
+        cannot change it) when the last region holds everywhere (no point lies in none)."""
+        if self.regions[-1][1] is not None:
+            return self.index(points) == number
+        points = np.asarray(points, dtype=np.float64)
+        where = self.regions[number][1]
+        out = np.ones(len(points), dtype=bool) if where is None else where(points) != 0
+        for _name, earlier, _value in self.regions[:number]:
+            out &= earlier(points) == 0
+        return out
+
     def __call__(self, points):
         points = np.asarray(points, dtype=np.float64)
         region, out = self.index(points), np.full(len(points), np.nan)
