@@ -9,6 +9,11 @@ is a wall-clock figure of this machine, taken in the same run as its baseline, w
 load average of the machine in its note where others may share it; nothing here is
 asserted.
 
+The cases come in two parts (``--part``): the threaded ones, which time two threads and
+need both cores free, and the serial ones, one process at a time, which the workflow runs
+beside its other jobs (rules ``bench_part`` and ``bench``: a core held idle for them cost
+the build as much again); ``--merge`` joins the two tables and draws the figures.
+
 Cases:
 * ``bandwidth``: a STREAM triad a = b + s c on arrays of 256 MB each (beyond the caches),
   1 and 2 threads, 24 bytes per element counted (STREAM's convention); the bound of each
@@ -692,35 +697,64 @@ def work_precision_plot(frame: pd.DataFrame):
     return fig
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m analysis.bench", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quick", action="store_true", help="small sizes only (about a minute)")
-    parser.add_argument("--out", default=str(ROOT / "results" / "tables" / "bench.csv"))
-    parser.add_argument("--figures", default=str(ROOT / "results" / "figures"))
-    args = parser.parse_args(argv)
-    sizes2 = (32, 100, 316) if args.quick else (32, 100, 316, 1000)
-    sizes3 = (10, 22) if args.quick else (10, 22, 46, 100)
-    # quick: one trial of the layouts and fewer repeats, the same cases (the workflow's
-    # bench job holds both cores, so its every second is two of the build's)
-    trials, jobs, warm_repeats = (1, 3, 1) if args.quick else (3, WARM_JOBS, 3)
+def threaded_rows(quick: bool) -> list[dict]:
+    """The cases that time two threads (and one beside them): the bandwidth, the stage
+    kernels and the large solves. Nothing else may run beside them."""
+    sizes2 = (32, 100, 316) if quick else (32, 100, 316, 1000)
+    sizes3 = (10, 22) if quick else (10, 22, 46, 100)
+    trials = 1 if quick else 3  # quick: one trial of the layouts (the workflow's default)
     rows = bandwidth_rows()
     bw = bandwidth(rows)
     rows += thread_start_rows() + scaling_rows(2, sizes2, bw=bw) + scaling_rows(3, sizes3, bw=bw)
     rows += scaling_rows(2, sizes2[-1:], jitter=0.1, bw=bw)
     rows += layout_rows(2, sizes2[-1], bw, trials) + layout_rows(3, sizes3[-1], bw, trials)
     rows += bandwidth_rows()
+    return rows + ([] if quick else large_solve_rows())
+
+
+def serial_rows(quick: bool) -> list[dict]:
+    """The cases of one process at a time, each serial: start-up, the warm worker, the
+    work-precision and implicit comparisons, and (full) PySPH and the SLURM planning."""
+    jobs, warm_repeats = (3, 1) if quick else (WARM_JOBS, 3)
     fixed = fixed_cost_rows(warm_repeats)
-    rows += fixed + warm_worker_rows(jobs) + work_precision_rows(args.quick) + implicit_rows(args.quick)
-    if not args.quick:
+    rows = fixed + warm_worker_rows(jobs) + work_precision_rows(quick) + implicit_rows(quick)
+    if not quick:
         rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
-        rows += planning_rows() + large_solve_rows()
-    frame = write(rows, Path(args.out))
-    figures = Path(args.figures)
+        rows += planning_rows()
+    return rows
+
+
+def draw(frame: pd.DataFrame, figures: Path) -> None:
+    """The three bench figures of a bench table."""
     figures.mkdir(parents=True, exist_ok=True)
     scaling_figure(frame, figures / "bench_scaling")
     _save(roofline_plot(frame), figures / "bench_roofline")
     work_precision_figure(frame, figures / "bench_work_precision")
+
+
+PARTS = {"threaded": threaded_rows, "serial": serial_rows}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m analysis.bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="small sizes only (about a minute)")
+    parser.add_argument("--part", choices=["all", *PARTS], default="all",
+                        help="only the threaded cases (two cores free) or only the serial "
+                             "ones, a table without figures; `--merge` joins them")
+    parser.add_argument("--merge", nargs="+", metavar="CSV",
+                        help="join these parts' tables into --out and draw the figures")
+    parser.add_argument("--out", default=str(ROOT / "results" / "tables" / "bench.csv"))
+    parser.add_argument("--figures", default=str(ROOT / "results" / "figures"))
+    args = parser.parse_args(argv)
+    if args.merge:
+        rows = pd.concat([pd.read_csv(part) for part in args.merge]).to_dict("records")
+    else:
+        rows = [row for name, part in PARTS.items() if args.part in ("all", name)
+                for row in part(args.quick)]
+    frame = write(rows, Path(args.out))
+    if args.part == "all":
+        draw(frame, Path(args.figures))
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(frame.drop(columns=["kernel"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return 0

@@ -52,9 +52,33 @@ rule report:
 
 
 # Benchmarks (analysis.bench): `snakemake -c2 results/tables/bench.csv`, and in the report
-# when the config sets `benchmark: quick` or `full`. Two cores, nothing else running: the
-# figures are wall-clock times.
+# when the config sets `benchmark: quick` or `full`. The threaded cases hold both cores
+# (nothing else may run beside them: they are wall-clock times of 1 and 2 threads); the
+# serial ones, one process at a time, run beside other jobs as every run job does.
+rule bench_part:
+    output:
+        f"{OUT}/tables/bench_parts/{{part}}.csv",
+    log:
+        f"{OUT}/logs/bench_{{part}}.log",
+    params:
+        quick=["--quick"] if config["benchmark"] != "full" else [],
+    wildcard_constraints:
+        part="threaded|serial",
+    priority: INDEPENDENT_PRIORITY
+    threads: lambda wildcards: 2 if wildcards.part == "threaded" else 1
+    resources:
+        mem_mb=16000,
+        runtime=60,
+    conda:
+        "../analysis/environment.yaml"
+    script:
+        "../analysis/scripts/bench.py"
+
+
 rule bench:
+    input:
+        threaded=f"{OUT}/tables/bench_parts/threaded.csv",
+        serial=f"{OUT}/tables/bench_parts/serial.csv",
     output:
         table=f"{OUT}/tables/bench.csv",
         scaling=report(f"{OUT}/figures/bench_scaling.png", caption="../analysis/captions/bench.rst",
@@ -65,13 +89,10 @@ rule bench:
                         category="Performance"),
     log:
         f"{OUT}/logs/bench.log",
-    params:
-        quick=["--quick"] if config["benchmark"] != "full" else [],
-    priority: INDEPENDENT_PRIORITY
-    threads: 2  # it times 1 and 2 threads: nothing else may run beside it
+    threads: 1
     resources:
-        mem_mb=16000,
-        runtime=60,
+        mem_mb=1000,
+        runtime=5,
     conda:
         "../analysis/environment.yaml"
     script:

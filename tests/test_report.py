@@ -440,3 +440,22 @@ def test_work_precision_points_carry_their_resolution_and_threads_read_plainly()
     assert not any("thread(s)" in t or "1.0 thread" in t for t in labels)
     figures.plt.close(fig)
     assert style.threads_label(1.0) == "1 thread" and style.threads_label(np.nan) == ""
+
+
+def test_the_bench_parts_merge_into_one_table_and_its_figures(tmp_path):
+    """The workflow runs the bench's threaded and serial cases as two jobs (rule
+    bench_part) and joins them (rule bench): every row of both parts, in order, and the
+    three figures."""
+    frame = _bench_frame()
+    threaded, serial = frame[frame["case"] == "scaling"], frame[frame["case"] != "scaling"]
+    threaded.to_csv(tmp_path / "threaded.csv", index=False)
+    serial.to_csv(tmp_path / "serial.csv", index=False)
+    assert bench.main(["--merge", str(tmp_path / "threaded.csv"), str(tmp_path / "serial.csv"),
+                       "--out", str(tmp_path / "bench.csv"), "--figures", str(tmp_path)]) == 0
+    merged = pd.read_csv(tmp_path / "bench.csv")
+    assert list(merged.columns) == bench.COLUMNS
+    assert list(merged["case"]) == list(threaded["case"]) + list(serial["case"])
+    assert np.array_equal(merged["wall_s"].to_numpy(), pd.concat([threaded, serial])["wall_s"].to_numpy(),
+                          equal_nan=True)
+    for name in ("bench_scaling", "bench_roofline", "bench_work_precision"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 0

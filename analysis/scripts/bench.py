@@ -1,4 +1,6 @@
-"""Rule bench: results/tables/bench.csv and the bench figures (analysis.bench)."""
+"""Rules bench_part and bench (analysis.bench): a part's table, results/tables/bench_parts/
+<part>.csv (threaded or serial), or the two joined into results/tables/bench.csv with the
+bench figures."""
 import sys
 from pathlib import Path
 
@@ -10,5 +12,8 @@ start(smk)
 sys.stdout = sys.stderr  # the printed table goes to the rule's log
 from analysis import bench  # noqa: E402
 
-bench.main([*smk.params.quick, "--out", smk.output.table,
-            "--figures", str(Path(smk.output.scaling).parent)])
+if smk.rule == "bench":
+    bench.main(["--merge", smk.input.threaded, smk.input.serial, "--out", smk.output.table,
+                "--figures", str(Path(smk.output.scaling).parent)])
+else:
+    bench.main([*smk.params.quick, "--part", smk.wildcards.part, "--out", smk.output[0]])
