@@ -4,8 +4,9 @@
   (``analytic``, ``fd`` or ``fem``; the values of ``reference.solve``) at the points and
   caches the answer on disk, addressed by a hash of everything it depends on, so a table
   rebuilt or two studies on the same lattice pay once. A process keeps the last
-  ``FIELDS_KEPT`` fields (keyed by all but the points): fd's grid and fem's mesh are solved
-  once for the particles of every run (a study's resolutions), then interpolated or probed.
+  ``FIELDS_KEPT`` fields (keyed by all but the points): fd's grid on a box, fem's mesh and
+  a tensor's series are solved once for the particles of every run (a study's
+  resolutions), then interpolated, probed or summed; the other series are summed anew.
 * method ``exact`` (this module's, not ``reference``'s): a solution known in closed form,
   given as an expression of x, y, z (and t for a time-dependent problem) in the option
   ``u`` (the grammar of docs/run-spec.md, e.g. the re-entrant corner's r^(2/3) sin(2 theta

@@ -80,12 +80,13 @@ def installed_versions(packages=VERSIONED) -> dict[str, str]:
 
 def source_key(root: str | os.PathLike = ROOT) -> str:
     """A hash of what a run's result depends on besides its spec: the interpreter (its
-    environment and its binary, by whichever name it was started), the versions of numpy,
+    environment and version, by whichever name it was started), the versions of numpy,
     numba and scipy, and every source file of the project (path, size, mtime)."""
     digest = hashlib.sha1()
     # Snakemake runs a script job with its own sys.executable (a venv's bin/python3, from
-    # the shebang of bin/snakemake), a run job's shell with `python`: one environment
-    digest.update(f"{sys.prefix}\0{os.path.realpath(sys.executable)}\0{sys.version}\0".encode())
+    # the shebang of bin/snakemake), a run job's shell with `python`: one environment, whose
+    # names may be links or (venv --copies) copies of one binary
+    digest.update(f"{sys.prefix}\0{sys.base_prefix}\0{sys.version}\0".encode())
     for package, version in installed_versions().items():
         digest.update(f"{package}={version}\0".encode())
     root = os.fspath(root)
@@ -102,13 +103,12 @@ def source_key(root: str | os.PathLike = ROOT) -> str:
 
 
 def temporary_dir() -> str:
-    """``tempfile.gettempdir()`` without importing tempfile where it is plain: $TMPDIR,
-    $TEMP or $TMP if set, else /tmp if writable, else tempfile's own answer."""
-    for name in ("TMPDIR", "TEMP", "TMP"):
-        if os.environ.get(name):
-            return os.environ[name]
-    if os.access("/tmp", os.W_OK | os.X_OK):
-        return "/tmp"
+    """``tempfile.gettempdir()`` without importing tempfile where it is plain: the first
+    of $TMPDIR, $TEMP, $TMP and /tmp that is a writable directory (absolute), else
+    tempfile's own answer."""
+    for folder in (*(os.environ.get(name) for name in ("TMPDIR", "TEMP", "TMP")), "/tmp"):
+        if folder and os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
+            return os.path.abspath(folder)
     import tempfile
 
     return tempfile.gettempdir()

@@ -38,7 +38,7 @@ class Field:
 
     def at(self, points) -> Solution:
         solution = self._at(check_points(points, self.problem))
-        solution.meta["options"] = self.options
+        solution.meta["options"] = dict(self.options)
         return solution
 
 

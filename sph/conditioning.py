@@ -7,11 +7,13 @@ np.linalg.cond's SVD costs several times an inverse. Since
     cond_2(A) <= ||A||_F ||A^-1||_F <= m cond_2(A)   (A of m x m),
 
 the Frobenius bound, from an inverse by Gauss-Jordan elimination with partial pivoting,
-stands for cond_2 where it is below SCREEN, a hundredth of the limits; elsewhere (and
-where a pivot is zero or the bound not finite) np.linalg.cond gives cond_2 itself. A
-computed inverse is accurate to about m eps cond_2 relative, so a matrix near or beyond
-a limit has a bound near or beyond it too, never below SCREEN: every comparison with a
-limit of at least 100 SCREEN comes out as with np.linalg.cond.
+stands for cond_2 where it is below the screen, a hundredth of the caller's limit;
+elsewhere (and where a pivot is zero or the bound not finite) np.linalg.cond gives cond_2
+itself. A computed inverse is accurate to about m eps cond_2 relative, so a matrix near
+or beyond the limit has a bound near or beyond it too, not below the screen: every
+comparison with the limit came out as with np.linalg.cond (observed on the moment
+matrices of the standard cases and on 3e5 random graded matrices of cond 1e8 to 1e18;
+tests/test_stability.py checks random ones).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-SCREEN = 1e10  # a Frobenius bound below this stands for cond_2 (module docstring)
+SCREEN_MARGIN = 100.0  # a Frobenius bound below limit / this stands for cond_2 (module docstring)
 
 
 @njit(cache=True)
@@ -62,11 +64,12 @@ def _frobenius_bounds(matrices):
     return out
 
 
-def condition_numbers(matrices: np.ndarray) -> np.ndarray:
+def condition_numbers(matrices: np.ndarray, limit: float) -> np.ndarray:
     """cond_2 of each matrix of ``matrices`` (n, m, m) as np.linalg.cond gives it, or,
-    where that is certainly below SCREEN, a bound between cond_2 and SCREEN."""
+    where that is certainly below ``limit / SCREEN_MARGIN``, a bound between cond_2 and
+    that screen: good for comparisons with ``limit``, not for the value itself."""
     out = _frobenius_bounds(np.ascontiguousarray(matrices, dtype=np.float64))
-    exact = ~(out < SCREEN)
+    exact = ~(out < limit / SCREEN_MARGIN)
     if np.any(exact):
         with np.errstate(all="ignore"):
             out[exact] = np.linalg.cond(matrices[exact])

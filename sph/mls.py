@@ -88,7 +88,7 @@ def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: floa
     m = basis.shape[1]
     M = _moments(rows, basis, w, len(points))
     count = np.diff(indptr)
-    bad = (count < m) | ~(condition_numbers(M) < CONDITION_LIMIT)
+    bad = (count < m) | ~(condition_numbers(M, CONDITION_LIMIT) < CONDITION_LIMIT)
     if np.any(bad) and fallback and degree > 1:
         M[bad] = np.eye(m)  # solved, then replaced by the lower-degree fit
     if np.any(bad) and not (fallback and degree > 1):

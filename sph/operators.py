@@ -127,10 +127,13 @@ def gradient(p: Pairs):
     return w, -p.per_row(w)
 
 
+FULL_RANK_LIMIT = 1e12  # a moment matrix beyond this condition number: too few neighbours
+
+
 def _require_full_rank(matrices: np.ndarray, what: str) -> None:
     """Refuse a neighbourhood too small to fit the corrected operator's moments."""
-    cond = condition_numbers(matrices)
-    if not np.all(np.isfinite(cond)) or cond.max() > 1e12:
+    cond = condition_numbers(matrices, FULL_RANK_LIMIT)
+    if not np.all(np.isfinite(cond)) or cond.max() > FULL_RANK_LIMIT:
         raise SpecError("h_factor", f"the corrected operator's {what} matrix is singular "
                                     f"(condition {cond.max():.1e}): the kernel support holds "
                                     "too few neighbours; raise h_factor")

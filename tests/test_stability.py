@@ -50,3 +50,30 @@ def test_lanczos_stops_at_a_breakdown():
     assert stability.spectrum_bounds(zero)[0] == 0.0
     two_values = sp.diags([np.r_[np.full(300, 3.0), np.full(300, -2.0)]], [0], format="csr")
     assert stability.lanczos_radius(two_values, 1e-3) == pytest.approx(3.0, rel=1e-12)
+
+
+def test_the_screened_condition_numbers_decide_as_numpy_does():
+    """sph.conditioning: a Frobenius bound stands for cond_2 where it is a hundredth of the
+    limit below it; the refusals (cond >= 1e12) must be numpy's on graded matrices from
+    well conditioned to singular, and a bound must never be below cond_2."""
+    from sph.conditioning import SCREEN_MARGIN, condition_numbers
+
+    rng = np.random.default_rng(3)
+    limit, matrices = 1e12, []
+    for m in (2, 3, 6, 10):
+        for log_cond in np.linspace(0, 18, 37):
+            q1, _ = np.linalg.qr(rng.standard_normal((m, m)))
+            q2, _ = np.linalg.qr(rng.standard_normal((m, m)))
+            s = np.logspace(0, -log_cond, m) * 10.0 ** rng.uniform(-4, 4)
+            matrices.append(q1 @ np.diag(s) @ q2)
+        singular = rng.standard_normal((m, m))
+        singular[-1] = singular[0]
+        matrices.append(singular)
+    matrices = np.array([np.pad(a, (0, 10 - len(a)), constant_values=0) + np.diag(
+        [0.0] * len(a) + [1.0] * (10 - len(a))) for a in matrices])
+    exact = np.linalg.cond(matrices)
+    screened = condition_numbers(matrices, limit)
+    assert np.array_equal(screened < limit, exact < limit)
+    bounded = screened < limit / SCREEN_MARGIN
+    assert 0 < bounded.sum() < len(matrices) and np.all(screened[bounded] >= exact[bounded] * (1 - 1e-9))
+    assert np.array_equal(screened[~bounded], exact[~bounded], equal_nan=True)

@@ -1,6 +1,7 @@
 """Rules bench_part and bench (analysis.bench): a part's table, results/tables/bench_parts/
 <part>.csv (threaded or serial), or the two joined into results/tables/bench.csv with the
 bench figures."""
+import os
 import sys
 from pathlib import Path
 
@@ -8,6 +9,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa:
 from analysis.workflow import start  # noqa: E402
 
 smk = snakemake  # noqa: F821
+os.environ["SPH_WARM"] = "0"  # a bench job times processes: never a fork of the warm worker
 start(smk)
 sys.stdout = sys.stderr  # the printed table goes to the rule's log
 from analysis import bench  # noqa: E402
