@@ -42,6 +42,14 @@ class Field:
         return solution
 
 
+def finite_solution(method: str, u: np.ndarray, times, points, meta: dict) -> Solution:
+    """A Solution of ``u`` (its own copy of ``meta``), or a RuntimeError where a value is
+    not finite (a grid or mesh solve that failed must not pass for a reference)."""
+    if not np.all(np.isfinite(u)):
+        raise RuntimeError(f"{method}: non-finite values")
+    return Solution(u=u, times=times, points=points, meta=dict(meta))
+
+
 def check_points(points, problem: Problem) -> np.ndarray:
     """Points as a float (n, dim) array inside the closed domain (the box, or a shape: its
     signed distance at most 1e-9 of its extent, as for probes); (n,) is accepted in 1D."""

@@ -61,7 +61,7 @@ from sph.errors import SpecError
 from sph.spec import AXES, Problem
 from sph.validate import integer, number
 
-from .common import Solution
+from .common import Solution, finite_solution
 
 NX = {1: 400, 2: 80, 3: 16}
 
@@ -414,13 +414,6 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     def at(points: np.ndarray) -> Solution:
         u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic,
                                    0.0 if problem.steady else t) for t in times])
-        if not np.all(np.isfinite(u)):
-            raise RuntimeError("fd: non-finite values")
-        return Solution(u=u, times=times, points=points, meta=dict(meta))
+        return finite_solution("fd", u, times, points, meta)
 
     return at
-
-
-def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
-    """u at ``points`` for each of ``times``; see the module docstring."""
-    return discretise(problem, times, options)(points)

@@ -67,7 +67,7 @@ from sph.errors import SpecError
 from sph.spec import AXES, Problem
 from sph.validate import choice, integer, number
 
-from .common import Solution
+from .common import Solution, finite_solution
 
 N = {1: 64, 2: 40, 3: 6}
 CELLS = {1: ("line",), 2: ("quad", "tri"), 3: ("hex", "tet")}
@@ -504,14 +504,7 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         values = {j: at_points @ u for j, u in states.items()}
         result = np.array([sum(w * values[int(j)] for j, w in zip(nodes, weights))
                            for nodes, weights in stencils])
-        if not np.all(np.isfinite(result)):
-            raise RuntimeError("fem: non-finite values")
-        return Solution(u=result, times=times, points=points, meta=dict(meta))
+        return finite_solution("fem", result, times, points, meta)
 
     return at
-
-
-def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
-    """u at ``points`` for each of ``times``; see the module docstring."""
-    return discretise(problem, times, options)(points)
 
