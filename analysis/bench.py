@@ -29,7 +29,7 @@ Cases:
 * ``thread_start``: the cost of entering a threaded kernel, from a near-empty system;
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
   and a warm numba cache, and the floor of every run (imports and numba's start-up);
-* ``warm_worker``: a workflow run job (``analysis/warm.py``) through the warm worker and
+* ``warm_worker``: a workflow run job (``analysis/warm_client.py``) through the warm worker and
   in its own process, whole process, alternating;
 * ``plate160``, ``plate320`` (full only): the paper's plate at nx = 160, 1000
   forward-Euler steps of 5e-5, and at nx = 320, 4000 steps of 1.25e-5, whole process,
@@ -260,18 +260,19 @@ WARM_JOBS = 8  # run jobs per mode in the warm_worker case
 
 
 def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
-    """A run job of the workflow as a whole process (``analysis/warm.py run``): the
-    paper's plate at nx = 20 through the warm worker and in its own process
+    """A run job of the workflow as a whole process (``python -S analysis/warm_client.py
+    run``): the paper's plate at nx = 20 through the warm worker and in its own process
     (``SPH_WARM=0``), alternating, after a first job that starts the worker; a worker of
     the bench's own (SPH_WARM_DIR), stopped at the end."""
-    from . import warm
+    from . import warm_client
 
     spec = json.dumps({**yaml.safe_load(PLATE.read_text()), "nx": 20})
     times = {"1": [], "0": []}
     with tempfile.TemporaryDirectory() as base:
         def job(mode: str, i: int) -> float:
-            args = [sys.executable, str(ROOT / "analysis" / "warm.py"), "run", "--spec", spec,
-                    "--output", f"{base}/{mode}{i}.npz", "--log", f"{base}/{mode}{i}.log"]
+            args = [sys.executable, "-S", str(ROOT / "analysis" / "warm_client.py"), "run",
+                    "--spec", spec, "--output", f"{base}/{mode}{i}.npz",
+                    "--log", f"{base}/{mode}{i}.log"]
             env = {**os.environ, "SPH_WARM_DIR": base, "SPH_WARM": mode}
             started = time.perf_counter()
             subprocess.run(args, env=env, check=True)
@@ -282,7 +283,7 @@ def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
             for mode in ("1", "0"):
                 times[mode].append(job(mode, i))
         for sock in Path(base).glob("*.sock"):
-            os.kill(warm._request(sock, {"kind": "ping"})["worker"], 15)
+            os.kill(warm_client.request(sock, {"kind": "ping"})["worker"], 15)
     forked, own = np.median(times["1"]), np.median(times["0"])
     row = dict(case="warm_worker", dim=2, N=400, kernel="cubic_spline", operator="gradient",
                threads=1)

@@ -1,27 +1,33 @@
-"""A warm worker for the workflow's run jobs: start-up paid once per machine, not per run.
+"""The warm worker of the workflow's jobs: start-up paid once per machine, not per run.
 
-A run job (rule ``run_sph``) is ``python analysis/warm.py run ...``, a client that imports
-only the standard library. A serial run goes to a worker process on the same machine over
-a Unix socket: the worker has imported the solver and loaded numba's compiled functions
-once (``warm_up``: every layout's serial stage and rate kernels, tiny runs of every
-registered operator and kernel, and the wall treatments), and runs each job in a fork of
-itself. A job then costs a fork instead of the ~1 s of imports and numba loading a fresh
-process pays (``python -m analysis.bench``, case ``warm_worker``). Every run is still its
-own Snakemake job: its own output, log and rerun, and the SLURM profile's group jobs are
-unchanged (a group job's members share the worker of their node).
+A run job (rule ``run_sph``) is ``python -S analysis/warm_client.py run ...``, a client
+that imports only what is built into the interpreter. A serial run goes to a worker
+process on the same machine over a Unix socket: the worker has imported the solver and
+loaded numba's compiled functions once (``warm_up``: every layout's serial stage and rate
+kernels, tiny runs of every registered operator and kernel, and the wall treatments), and
+runs each job in a fork of itself. A job then costs a fork instead of the ~1 s of imports
+and numba loading a fresh process pays (``python -m analysis.bench``, case
+``warm_worker``). Every run is still its own Snakemake job: its own output, log and rerun,
+and the SLURM profile's group jobs are unchanged (a group job's members share the worker
+of their node).
 
 * Script jobs: a one-thread Snakemake script job (tables, figures, the report) hands its
   script file to a running worker too (``run_script``, called by
-  ``analysis.workflow.start``; it starts none):
-  the worker has imported pandas, matplotlib and the analysis modules (SCRIPT_MODULES)
-  and runs the script as ``__main__`` in a fork, with the job's directory, environment
-  and log; the job's process exits with the fork's code.
+  ``analysis.workflow.start``): the worker has imported pandas, matplotlib and the
+  analysis modules (SCRIPT_MODULES) and runs the script as ``__main__`` in a fork, with
+  the job's directory, environment and log; the job's process exits with the fork's code.
+  A script job starts no worker unless it asks to (``start``: a job that would otherwise
+  compile what the warm-up compiles, the error and stability maps).
 * Fork safety: numba's OpenMP threading layer aborts a fork once its threads have started,
   so the worker uses numba's ``workqueue`` layer. Only one-thread runs go to the worker;
   a threaded run runs in the job's own process, as a plain ``python`` would.
-* No stale code: the socket's name carries a hash of the interpreter, the versions of
-  numpy and numba and every source file of the project (path, size, modification time);
-  an edit starts a new worker and the old one exits when idle (``IDLE_S``).
+* No stale code: the worker notes ``source_key`` (the versions of numpy, numba and scipy,
+  and every source file's path, size and modification time) before it imports the
+  project, and compares it at every job: after an edit it answers ``stale``, stops
+  listening and exits once its runs are done; the client starts a new one.
+* Copy-on-write: the worker freezes its objects out of the garbage collector
+  (``gc.freeze``) once warm, so that a fork's collections do not write to (and copy) every
+  page of the parent's objects.
 * Equal results: a run through the worker writes bitwise the arrays a plain process
   writes (tests/test_warm.py).
 * No silent loss: a worker that cannot start, or ``SPH_WARM=0``, makes the job run in
@@ -31,7 +37,7 @@ unchanged (a group job's members share the worker of their node).
 from __future__ import annotations
 
 import argparse
-import fcntl
+import gc
 import hashlib
 import json
 import os
@@ -40,9 +46,11 @@ import socket
 import sys
 import time
 
-# The client (a run job's process) imports only light standard modules: no pathlib and no
-# tempfile, whose imports took longer than the rest of its work (docs/performance.md).
 ROOT = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
+if ROOT not in sys.path:  # run as a script (the worker, a job in its own process)
+    sys.path.insert(0, ROOT)
+from analysis.warm_client import receive, send, socket_path, submit  # noqa: E402
+
 SOURCES = ("sph", "reference", "analysis")
 # The worker's numba and BLAS settings, kept in every fork whatever the job's environment:
 # numba rereads its environment when it compiles, and refuses a thread count that differs
@@ -54,7 +62,6 @@ WORKER_ENV = {"NUMBA_THREADING_LAYER": "workqueue", "NUMBA_NUM_THREADS": "1",
 SCRIPT_MODULES = ("analysis.figures", "analysis.tables", "analysis.report", "snakemake.script")
 IN_WORKER = "SPH_WARM_CHILD"  # set in a fork of the worker: its job runs there
 IDLE_S = 120.0  # a worker with no job for this long exits
-START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function first
 REQUEST_TIMEOUT_S = 10.0
 
 
@@ -63,8 +70,7 @@ VERSIONED = ("numpy", "numba", "scipy")
 
 def installed_versions(packages=VERSIONED) -> dict[str, str]:
     """package -> version of the first ``<package>-<version>.dist-info`` on sys.path (where
-    ``importlib.metadata`` looks too; it takes longer to import than a run job's client
-    takes for everything else); "none" for a package not found."""
+    ``importlib.metadata`` looks too, without its import); "none" for a package not found."""
     found: dict[str, str] = {}
     for entry in sys.path:
         try:
@@ -79,14 +85,10 @@ def installed_versions(packages=VERSIONED) -> dict[str, str]:
 
 
 def source_key(root: str | os.PathLike = ROOT) -> str:
-    """A hash of what a run's result depends on besides its spec: the interpreter (its
-    environment and version, by whichever name it was started), the versions of numpy,
-    numba and scipy, and every source file of the project (path, size, mtime)."""
+    """A hash of what a run's result depends on besides its spec and the interpreter: the
+    versions of numpy, numba and scipy, and every source file of the project (path, size,
+    mtime)."""
     digest = hashlib.sha1()
-    # Snakemake runs a script job with its own sys.executable (a venv's bin/python3, from
-    # the shebang of bin/snakemake), a run job's shell with `python`: one environment, whose
-    # names may be links or (venv --copies) copies of one binary
-    digest.update(f"{sys.prefix}\0{sys.base_prefix}\0{sys.version}\0".encode())
     for package, version in installed_versions().items():
         digest.update(f"{package}={version}\0".encode())
     root = os.fspath(root)
@@ -102,76 +104,11 @@ def source_key(root: str | os.PathLike = ROOT) -> str:
     return digest.hexdigest()[:16]
 
 
-def temporary_dir() -> str:
-    """``tempfile.gettempdir()`` without importing tempfile where it is plain: the first
-    of $TMPDIR, $TEMP, $TMP and /tmp that is a writable directory (absolute), else
-    tempfile's own answer."""
-    for folder in (*(os.environ.get(name) for name in ("TMPDIR", "TEMP", "TMP")), "/tmp"):
-        if folder and os.path.isdir(folder) and os.access(folder, os.W_OK | os.X_OK):
-            return os.path.abspath(folder)
-    import tempfile
-
-    return tempfile.gettempdir()
-
-
-def socket_path(key: str | None = None) -> str:
-    """The worker's socket: $SPH_WARM_DIR (else the temporary directory) / one per user and
-    source key."""
-    base = os.environ.get("SPH_WARM_DIR") or temporary_dir()
-    return os.path.join(base, f"sph-warm-{os.getuid()}-{key or source_key()}.sock")
-
-
-# --- the client: a run job ------------------------------------------------------------
-
-
-def _request(path: str, message: dict) -> dict:
-    """Send one request to the worker at ``path`` and wait for its one-line reply."""
-    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as conn:
-        conn.connect(os.fspath(path))
-        conn.sendall(json.dumps(message).encode() + b"\n")
-        reply = conn.makefile("rb").readline()
-    if not reply:
-        raise ConnectionError("the worker closed the connection without a reply")
-    return json.loads(reply)
-
-
-def _connectable(path: str) -> bool:
-    try:
-        _request(path, {"kind": "ping"})
-        return True
-    except OSError:
-        return False
-
-
-def ensure_worker(path: str) -> None:
-    """Start the worker for ``path`` unless one answers there; one client starts it (a
-    file lock), the others wait for it. Raises OSError if it does not come up."""
-    if _connectable(path):
-        return
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    with open(f"{path}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if _connectable(path):
-            return
-        import subprocess
-
-        log = open(f"{path}.log", "w")
-        worker = subprocess.Popen([sys.executable, os.path.realpath(__file__), "serve",
-                                   str(path)], stdin=subprocess.DEVNULL, stdout=log,
-                                  stderr=subprocess.STDOUT, start_new_session=True)
-        started = time.monotonic()
-        while not _connectable(path):
-            if worker.poll() is not None:
-                raise OSError(f"the warm worker exited with {worker.returncode}; its log: "
-                              f"{path}.log")
-            if time.monotonic() - started > START_TIMEOUT_S:
-                worker.kill()
-                raise OSError(f"the warm worker did not start in {START_TIMEOUT_S:.0f} s")
-            time.sleep(0.05)
+# --- the clients in a full interpreter: a job in its own process, a script job -----------
 
 
 def run_here(job: dict, reason: str) -> int:
-    """The run in this process (a threaded run, or no worker): the plain path."""
+    """The run in this process (a threaded run, SPH_WARM=0, or no worker): the plain path."""
     from analysis.workflow import log_to, thread_env
 
     thread_env(job["threads"])
@@ -185,45 +122,19 @@ def run_here(job: dict, reason: str) -> int:
     return 0
 
 
-def _submit(request: dict, start: bool = True) -> dict:
-    """Hand ``request`` to this machine's worker (started if none answers and ``start``)
-    and wait for its reply; OSError if no worker takes it."""
-    path = socket_path()
-    request = {**request, "cwd": os.getcwd(), "env": dict(os.environ)}
-    try:
-        return _request(path, request)
-    except (FileNotFoundError, ConnectionRefusedError):  # no worker yet: start one
-        if not start:
-            raise
-        ensure_worker(path)
-        return _request(path, request)
-
-
-def run_job(job: dict) -> int:
-    """A run job: through the warm worker if it is serial and workers are allowed."""
-    if job["threads"] > 1:
-        return run_here(job, f"{job['threads']} threads")
-    if os.environ.get("SPH_WARM", "1") == "0":
-        return run_here(job, "SPH_WARM=0")
-    try:
-        reply = _submit({"kind": "run", **job})
-    except OSError as err:
-        return run_here(job, f"no warm worker ({err})")
-    return int(reply["rc"])
-
-
-def run_script(log: str | None) -> None:
+def run_script(log: str | None, start: bool = False) -> None:
     """A one-thread Snakemake script job (``analysis.workflow.start``): this process's
     script file run again in a fork of the worker, which has imported pandas, matplotlib
     and the analysis modules (SCRIPT_MODULES); this process then exits with its exit code.
-    Returns, for the job to go on here, if workers are off (SPH_WARM=0) or none is running:
-    a script job starts none (the run jobs do), so that a single job on a cluster node, or
-    one that needs no run at the start of a build, does not wait for a worker's warm-up."""
+    Returns, for the job to go on here, if workers are off (SPH_WARM=0) or none is running
+    and ``start`` is false: a script job starts none by default (the run jobs do), so that
+    a single job on a cluster node, or one that needs no compiled function at the start of
+    a build, does not wait for a worker's warm-up."""
     if os.environ.get("SPH_WARM", "1") == "0":
         return
     try:
-        reply = _submit({"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log},
-                        start=False)
+        reply = submit({"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log},
+                       start=start)
     except OSError:
         return
     sys.stdout.flush()
@@ -302,7 +213,7 @@ def _run(request: dict) -> None:
     from analysis.workflow import fork_log
 
     fork_log(request["log"], "run")
-    run_one(request["spec"], request["output"], request["study"], request["run_id"])
+    run_one(json.loads(request["spec"]), request["output"], request["study"], request["run_id"])
 
 
 def _script(request: dict) -> None:
@@ -321,10 +232,11 @@ def _script(request: dict) -> None:
 
 
 def serve(path: str) -> None:
-    """Listen at ``path``; fork a child per run, reply with its exit code; exit when idle."""
+    """Listen at ``path``; fork a child per job, reply with its exit code; exit when idle,
+    or, once the sources changed (``source_key``), when its runs are done."""
+    key = source_key()  # before the imports: an edit during the warm-up is seen
     os.environ.update(WORKER_ENV)  # workqueue: fork-safe (module docstring)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # exit through the finally below
-    sys.path.insert(0, ROOT)
     import importlib
 
     import analysis.runner  # noqa: F401  (imported once, for every fork)
@@ -333,11 +245,15 @@ def serve(path: str) -> None:
         importlib.import_module(module)
 
     warm_up(sys.stdout)
+    gc.collect()
+    gc.freeze()  # the forks' collections leave the parent's pages shared
     import selectors
 
     _remove(path)
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     listener.bind(str(path))
+    os.chmod(path, 0o600)  # this user's jobs only
+    bound = os.stat(path).st_ino
     listener.listen(64)
     # a run's end wakes the loop at once (SIGCHLD to a wake-up socket), not at its next
     # timeout: the reply, and with it the job's end, is not held back
@@ -351,19 +267,32 @@ def serve(path: str) -> None:
     selector.register(woken, selectors.EVENT_READ)
     children: dict[int, socket.socket] = {}
     last_job = time.monotonic()
+    listening = True
     try:
-        while children or time.monotonic() - last_job < IDLE_S:
-            for key, _ in selector.select(timeout=1.0):
-                if key.fileobj is woken:
+        while children or (listening and time.monotonic() - last_job < IDLE_S):
+            for event, _ in selector.select(timeout=1.0):
+                if event.fileobj is woken:
                     _drain(woken)
-                elif key.fileobj is listener:
+                elif event.fileobj is listener:
                     conn, _ = listener.accept()
-                    pid = _answer(conn, (listener, wake, woken), children)
-                    if pid:
+                    request = _read(conn)
+                    if request is None:
+                        continue
+                    if request.get("kind") not in ("run", "script"):
+                        _reply(conn, {"rc": 0, "worker": os.getpid()})
+                    elif source_key() != key:  # an edit since this worker's imports
+                        _reply(conn, {"stale": True, "worker": os.getpid()})
+                        selector.unregister(listener)
+                        listener.close()
+                        _remove(path, bound)
+                        listening = False
+                        break
+                    else:
+                        pid = _fork(conn, request, (listener, wake, woken), children)
                         children[pid] = conn
                         selector.register(conn, selectors.EVENT_READ, pid)
-                elif not key.fileobj.recv(1):  # the job was killed: so is its run
-                    os.kill(key.data, signal.SIGTERM)
+                elif not event.fileobj.recv(1):  # the job was killed: so is its run
+                    os.kill(event.data, signal.SIGTERM)
             while children:
                 pid, status = os.waitpid(-1, os.WNOHANG)
                 if pid == 0:
@@ -375,12 +304,15 @@ def serve(path: str) -> None:
     finally:
         for pid in children:  # a stopped worker stops its runs
             os.kill(pid, signal.SIGTERM)
-        _remove(path)
+        if listening:
+            _remove(path, bound)
 
 
-def _remove(path: str) -> None:
+def _remove(path: str, inode: int | None = None) -> None:
+    """Unlink ``path`` (only if it is still the socket ``inode``, not a newer worker's)."""
     try:
-        os.unlink(path)
+        if inode is None or os.stat(path).st_ino == inode:
+            os.unlink(path)
     except FileNotFoundError:
         pass
 
@@ -393,26 +325,30 @@ def _drain(sock: socket.socket) -> None:
         pass
 
 
+def _read(conn: socket.socket) -> dict | None:
+    """One request from a new connection, or None (closed, cut short, not a message)."""
+    conn.settimeout(REQUEST_TIMEOUT_S)
+    try:
+        request = receive(conn)
+    except (OSError, ValueError, EOFError, TypeError):
+        request = None
+    if not isinstance(request, dict):
+        conn.close()
+        return None
+    return request
+
+
 def _reply(conn: socket.socket, message: dict) -> None:
     try:
-        conn.sendall(json.dumps(message).encode() + b"\n")
+        send(conn, message)
     except OSError:
         pass
     conn.close()
 
 
-def _answer(conn: socket.socket, own: tuple, children: dict) -> int:
-    """Read one request: a ping is answered at once, a run forks; returns the child's pid.
-    ``own``: the worker's sockets, which a child closes."""
-    conn.settimeout(REQUEST_TIMEOUT_S)
-    try:
-        request = json.loads(conn.makefile("rb").readline())
-    except (OSError, ValueError):
-        conn.close()
-        return 0
-    if request.get("kind") not in ("run", "script"):
-        _reply(conn, {"rc": 0, "worker": os.getpid()})
-        return 0
+def _fork(conn: socket.socket, request: dict, own: tuple, children: dict) -> int:
+    """Fork a child for ``request``; returns its pid. ``own``: the worker's sockets, which
+    the child closes."""
     pid = os.fork()
     if pid == 0:
         signal.set_wakeup_fd(-1)
@@ -427,14 +363,16 @@ def _answer(conn: socket.socket, own: tuple, children: dict) -> int:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("run", help="one run job of the workflow")
+    run = commands.add_parser("run", help="one run job in this process (the plain path of "
+                                          "analysis/warm_client.py)")
     run.add_argument("--spec", required=True, help="the run spec, as JSON")
     run.add_argument("--output", required=True)
     run.add_argument("--log", required=True)
     run.add_argument("--study", default="")
     run.add_argument("--run-id", default="")
     run.add_argument("--threads", type=int, default=1)
-    serve_cmd = commands.add_parser("serve", help="the worker (started by a run job)")
+    run.add_argument("--reason", default="asked for", help="why it is not in a worker")
+    serve_cmd = commands.add_parser("serve", help="the worker (started by a client)")
     serve_cmd.add_argument("socket")
     commands.add_parser("key", help="print this machine's worker socket")
     args = parser.parse_args(argv)
@@ -446,9 +384,8 @@ def main(argv=None) -> int:
         return 0
     job = {"spec": json.loads(args.spec), "output": args.output, "log": args.log,
            "study": args.study, "run_id": args.run_id, "threads": args.threads}
-    return run_job(job)
+    return run_here(job, args.reason)
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, ROOT)
     sys.exit(main())

@@ -13,13 +13,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def start(smk, threads_env: bool = True) -> logging.Logger:
+def start(smk, threads_env: bool = True, start_worker: bool = False) -> logging.Logger:
     """Configure a Snakemake script job: log file, numba threads, import path.
 
     A one-thread job is first handed to the machine's warm worker (``analysis.warm``,
     unless ``resources.warm_worker`` is false), which runs the same script in a fork with
     the heavy imports done; this process then exits with the fork's code. In that fork,
-    and wherever no worker takes the job, the script goes on here."""
+    and wherever no worker takes the job, the script goes on here. A job that would
+    compile what the worker's warm-up compiles passes ``start_worker``: it starts the
+    worker if none runs (or waits for one starting), so the compiling is done once."""
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))
     from analysis import warm
@@ -27,7 +29,7 @@ def start(smk, threads_env: bool = True) -> logging.Logger:
     in_worker = os.environ.get(warm.IN_WORKER) == "1"
     if (not in_worker and int(smk.threads) == 1
             and smk.config.get("resources", {}).get("warm_worker", True)):
-        warm.run_script(smk.log[0] if len(smk.log) else None)
+        warm.run_script(smk.log[0] if len(smk.log) else None, start=start_worker)
     if threads_env:
         thread_env(int(smk.threads))
     if in_worker:

@@ -37,7 +37,7 @@ BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
 RESOURCES = config["resources"]
 # The run jobs' client of the warm worker (analysis/warm.py); resources.warm_worker: false
 # runs every run in its own process (SPH_WARM=0).
-WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "warm.py")
+WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "warm_client.py")
 WARM_ENV = "" if RESOURCES["warm_worker"] else "SPH_WARM=0 "
 # The standard cases with a selected study (analysis.standard; each lists the studies that
 # run it, reduced here to the selected ones).

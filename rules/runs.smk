@@ -1,7 +1,8 @@
 # One job per run: results/runs/<study>/<run_id>.npz (an sph.Result; a run that is not ok
-# is a result too, saved with its status). The job is a small client (analysis/warm.py):
-# a one-thread run is handed to the machine's warm worker, which has paid imports and
-# numba's loading once and runs it in a fork; a threaded run runs in the job's process.
+# is a result too, saved with its status). The job is a small client (analysis/warm_client.py,
+# started without site-packages): a one-thread run is handed to the machine's warm worker,
+# which has paid imports and numba's loading once and runs it in a fork; a threaded run
+# runs in the job's process.
 
 
 rule run_sph:
@@ -23,6 +24,6 @@ rule run_sph:
     conda:
         "../analysis/environment.yaml"
     shell:
-        "{params.warm}python {params.client:q} run --threads {threads} --output {output:q}"
+        "{params.warm}python -S {params.client:q} run --threads {threads} --output {output:q}"
         " --log {log:q} --study {wildcards.study:q} --run-id {wildcards.run_id:q}"
         " --spec {params.spec:q}"

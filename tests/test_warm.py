@@ -1,6 +1,7 @@
-"""The warm worker of the run jobs (analysis/warm.py): a run handed to it writes bitwise the
-arrays of a run in its own process, one worker serves every job, an edit of the code makes
-a new one, a failing run fails its job, and a killed job takes its run with it."""
+"""The warm worker of the run jobs (analysis/warm.py, its client analysis/warm_client.py): a
+run handed to it writes bitwise the arrays of a run in its own process, one worker serves
+every job, an edit of the code makes a new one, a failing run fails its job, and a killed
+job takes its run with it."""
 
 import io
 import json
@@ -14,10 +15,10 @@ import time
 import numpy as np
 import pytest
 
-from analysis import warm
+from analysis import warm, warm_client
 from sph.catalogue import problem
 
-CLIENT = [sys.executable, os.path.join(warm.ROOT, "analysis", "warm.py"), "run"]
+CLIENT = [sys.executable, "-S", os.path.join(warm.ROOT, "analysis", "warm_client.py"), "run"]
 SPECS = {
     "plate": {**problem("paper_2d"), "nx": 20, "operator": "corrected", "t_end": 0.01},
     "disk": {**problem("disk_mode"), "nx": 16, "operator": "corrected", "ghosts": "wall",
@@ -32,7 +33,7 @@ def worker_dir(tmp_path_factory):
     yield base
     for sock in base.glob("*.sock"):
         try:
-            os.kill(warm._request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
+            os.kill(warm_client.request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
         except OSError:
             pass
 
@@ -103,7 +104,7 @@ def _alive(pid):
         return False
 
 
-def test_the_socket_follows_the_code(tmp_path):
+def test_the_key_follows_the_code(tmp_path):
     for package in warm.SOURCES:
         (tmp_path / package).mkdir()
     source = tmp_path / "sph" / "solver.py"
@@ -113,6 +114,52 @@ def test_the_socket_follows_the_code(tmp_path):
     source.write_text("x = 2\n")  # same size, new time
     os.utime(source, ns=(time.time_ns() + 10**9,) * 2)
     assert warm.source_key(tmp_path) != key
+
+
+def test_an_edit_of_the_code_hands_the_jobs_to_a_new_worker(tmp_path):
+    """A worker whose sources changed since its imports answers the next job ``stale`` and
+    quits; the client starts a worker of the new code, which runs the job."""
+    source = os.path.join(warm.ROOT, "analysis", "environment.yaml")
+    before = os.stat(source)
+    workers = []
+    try:
+        for i in range(2):
+            assert job(SPECS["plate"], tmp_path / f"run{i}", tmp_path) == 0
+            found = re.search(r"warm worker (\d+)", (tmp_path / f"run{i}.log").read_text())
+            workers.append(int(found.group(1)))
+            os.utime(source, ns=(before.st_atime_ns, time.time_ns() + 10**9))  # an edit
+        assert workers[0] != workers[1]
+        deadline = time.monotonic() + 10
+        while _alive(workers[0]):  # the stale one quits once its runs are done
+            assert time.monotonic() < deadline, "the stale worker did not quit"
+            time.sleep(0.05)
+    finally:
+        os.utime(source, ns=(before.st_atime_ns, before.st_mtime_ns))
+        for pid in workers:
+            if _alive(pid):
+                os.kill(pid, signal.SIGTERM)
+
+
+def test_the_client_imports_only_what_the_interpreter_has_built_in():
+    """The run job's process starts without site-packages and imports neither json nor
+    argparse nor hashlib (their imports cost more than the rest of its work)."""
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import warm_client; "
+            "print(' '.join(sorted(sys.modules)))")
+    out = subprocess.run([sys.executable, "-S", "-c", code, os.path.join(warm.ROOT, "analysis")],
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert "warm_client" in out
+    assert not {"json", "argparse", "hashlib", "socket", "numpy", "re"} & set(out)
+
+
+@pytest.mark.parametrize("argv", [[], ["serve"], ["run", "--spec", "{}"],
+                                  ["run", "--spec", "{}", "--output", "a", "--log", "b", "--x", "1"],
+                                  ["run", "--spec", "{}", "--output", "a", "--log", "b",
+                                   "--threads", "two"]])
+def test_the_client_refuses_a_malformed_job(argv, tmp_path):
+    done = subprocess.run(CLIENT[:3] + argv, capture_output=True, text=True,
+                          env={**os.environ, "SPH_WARM_DIR": str(tmp_path)})
+    assert done.returncode != 0 and "usage:" in done.stderr
+    assert not list(tmp_path.glob("*.sock"))  # and started no worker
 
 
 def test_a_job_environment_does_not_change_the_workers_numba(tmp_path, monkeypatch):
@@ -130,7 +177,7 @@ def test_a_job_environment_does_not_change_the_workers_numba(tmp_path, monkeypat
             assert str(data["status"]) == "ok", (tmp_path / "cn.log").read_text()
     finally:
         for sock in tmp_path.glob("*.sock"):
-            os.kill(warm._request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
+            os.kill(warm_client.request(sock, {"kind": "ping"})["worker"], signal.SIGTERM)
 
 
 def _other_name():
@@ -145,12 +192,12 @@ def _other_name():
     return same[0]
 
 
-def test_the_key_is_one_per_environment_by_any_name_of_its_interpreter(tmp_path, monkeypatch):
-    key = warm.source_key(tmp_path)
+def test_the_socket_is_one_per_environment_by_any_name_of_its_interpreter(tmp_path, monkeypatch):
+    path = warm_client.socket_path()
     monkeypatch.setattr(sys, "executable", _other_name())
-    assert warm.source_key(tmp_path) == key
-    monkeypatch.setattr(sys, "prefix", str(tmp_path))  # another environment
-    assert warm.source_key(tmp_path) != key
+    assert warm_client.socket_path() == path
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "bin" / "python"))  # another one
+    assert warm_client.socket_path() != path
 
 
 def test_the_key_reads_the_versions_importlib_metadata_reads():
@@ -166,7 +213,7 @@ import os, sys
 sys.path.insert(0, {root!r})
 from analysis import warm
 if os.environ.get(warm.IN_WORKER) != "1":
-    warm.run_script({log!r})
+    warm.run_script({log!r}, start={start!r})
     raise SystemExit(7)  # no worker took it
 import pandas  # imported by the worker already
 print("written by", os.getpid())
@@ -176,10 +223,10 @@ if os.environ.get("FAIL"):
 """
 
 
-def script_job(tmp_path, worker_dir, python=sys.executable, **env):
+def script_job(tmp_path, worker_dir, python=sys.executable, start=False, **env):
     script = tmp_path / "job.py"
     log, out = tmp_path / "job.log", tmp_path / "out.txt"
-    script.write_text(SCRIPT.format(root=str(warm.ROOT), log=str(log), out=str(out)))
+    script.write_text(SCRIPT.format(root=str(warm.ROOT), log=str(log), out=str(out), start=start))
     rc = subprocess.run([str(python), str(script)], timeout=900,
                         env={**os.environ, "SPH_WARM_DIR": str(worker_dir), **env}).returncode
     return rc, log, out
@@ -193,7 +240,7 @@ def test_a_script_job_runs_in_a_fork_of_the_worker_and_returns_its_code(worker_d
     assert job(SPECS["plate"], tmp_path / "run", worker_dir) == 0  # a run job starts one
     rc, log, out = script_job(tmp_path, worker_dir)
     (sock,) = worker_dir.glob("*.sock")
-    assert rc == 0 and int(out.read_text()) == warm._request(sock, {"kind": "ping"})["worker"]
+    assert rc == 0 and int(out.read_text()) == warm_client.request(sock, {"kind": "ping"})["worker"]
     assert "written by" in log.read_text()
     rc, log, out = script_job(tmp_path, worker_dir, FAIL="1")
     assert rc == 1 and "ValueError: asked to fail" in log.read_text()
@@ -208,6 +255,17 @@ def test_a_script_job_started_by_another_name_of_the_interpreter_finds_the_worke
     assert job(SPECS["plate"], tmp_path / "run", worker_dir) == 0
     rc, log, out = script_job(tmp_path, worker_dir, python=_other_name())
     assert rc == 0 and "written by" in log.read_text()
+
+
+def test_a_script_job_that_asks_starts_a_worker(tmp_path):
+    """The maps' job (``start_worker``) starts the worker it then runs in."""
+    rc, log, out = script_job(tmp_path, tmp_path, start=True)
+    (sock,) = tmp_path.glob("*.sock")
+    worker = warm_client.request(sock, {"kind": "ping"})["worker"]
+    try:
+        assert rc == 0 and int(out.read_text()) == worker
+    finally:
+        os.kill(worker, signal.SIGTERM)
 
 
 def test_the_warm_up_loads_every_kernel_the_runs_call():
