@@ -17,7 +17,7 @@ from .errors import SpecError
 from .integrators import INTEGRATORS
 from .kernels import KERNELS
 from .operators import OPERATORS
-from .spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, problem_from
+from .spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
 from .validate import choice, integer, mapping, number, plain, unknown_key
 
 STEADY_SOLVERS = ("auto", "direct", "amg")
@@ -140,7 +140,7 @@ def parse_spec(spec: Mapping | RunSpec) -> RunSpec:
     for key in spec:
         if key not in PROBLEM_KEYS and key not in METHOD_DEFAULTS:
             raise unknown_key(key, PROBLEM_KEYS + tuple(METHOD_DEFAULTS))
-    problem = problem_from(spec)
+    problem = shared_problem(spec)
     values = {key: spec.get(key, default) for key, default in METHOD_DEFAULTS.items()}
     method = _method(values)
     _check_consistency(problem, method)

@@ -411,6 +411,38 @@ def _times(spec: Mapping) -> tuple[float | None, tuple[float, ...]]:
     return t_end, times
 
 
+PROBLEMS_KEPT = 64  # distinct problems a process keeps parsed (shared_problem)
+_PARSED: dict[tuple, Problem] = {}
+
+
+def shared_problem(spec: Mapping) -> Problem:
+    """``problem_from(spec)``, parsed once per distinct problem part: the runs of a sweep
+    share their problem (planning the default workflow parsed ~1,200 run specs of a few
+    dozen problems, each checking its walls' patches at WALL_SAMPLES points a side). The
+    key is an exact copy of the problem keys' plain data (dicts in their order, lists,
+    strings, numbers by type); a spec holding anything else is parsed every time. A
+    Problem is frozen, so sharing it changes nothing downstream."""
+    try:
+        key = _plain_key({k: spec[k] for k in PROBLEM_KEYS if k in spec})
+    except TypeError:
+        return problem_from(spec)
+    if key not in _PARSED:
+        if len(_PARSED) >= PROBLEMS_KEPT:
+            del _PARSED[next(iter(_PARSED))]
+        _PARSED[key] = problem_from(spec)
+    return _PARSED[key]
+
+
+def _plain_key(value) -> tuple:
+    if isinstance(value, Mapping):
+        return ("map", tuple((_plain_key(k), _plain_key(v)) for k, v in value.items()))
+    if isinstance(value, (list, tuple)):
+        return (type(value).__name__, tuple(_plain_key(v) for v in value))
+    if value is None or type(value) in (str, bool, int, float):
+        return (type(value).__name__, value)
+    raise TypeError(f"not plain data: {type(value).__name__}")
+
+
 def problem_from(spec: Mapping) -> Problem:
     """The Problem of a mapping whose keys have been checked (the method keys are ignored)."""
     if "dim" not in spec:

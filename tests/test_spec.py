@@ -94,3 +94,22 @@ def test_defaults_are_filled_and_steps_with_dt_work():
 def test_set_key_is_dotted_and_copies():
     spec = set_key(GOOD, "boundary.default.value", 2)
     assert spec["boundary"]["default"]["value"] == 2 and GOOD["boundary"]["default"]["value"] == 0
+
+
+def test_the_runs_of_a_sweep_share_their_parsed_problem_and_no_other_does():
+    """shared_problem: one Problem per distinct problem part, told apart by value and type
+    (1 is not 1.0, a list is not a tuple); anything but plain data is parsed anew."""
+    import numpy as np
+
+    from sph.spec import shared_problem
+
+    problem = parse_spec(GOOD).problem
+    assert parse_spec({**GOOD, "nx": 16, "operator": "corrected"}).problem is problem
+    assert shared_problem({**GOOD, "t_end": 0.05}) is not problem
+    assert shared_problem({**GOOD, "t_end": 1}) is not shared_problem({**GOOD, "t_end": 1.0})
+    domain = [list(side) for side in GOOD["domain"]]
+    assert shared_problem({**GOOD, "domain": domain}) is not shared_problem(
+        {**GOOD, "domain": [tuple(side) for side in domain]})
+    as_array = {**GOOD, "t_end": np.float64(0.05)}
+    assert shared_problem(as_array) is not shared_problem(as_array)
+    assert shared_problem(as_array).t_end == float(as_array["t_end"])
