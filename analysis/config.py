@@ -14,6 +14,7 @@ the config's own ``problems:`` section.
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -163,13 +164,18 @@ class ConfigError(ValueError):
         super().__init__("\n".join(lines))
 
 
+@functools.cache
+def _schema() -> dict:
+    """config/schema.yaml, read once a process (libyaml's loader where PyYAML has it)."""
+    return yaml.load(SCHEMA.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
 def schema_errors(config: Mapping) -> list[tuple[tuple, str]]:
     """The schema's complaints about ``config``, every one, as (path, line): each line names
     the key (an unknown key with the nearest valid one)."""
     import jsonschema
 
-    schema = yaml.safe_load(SCHEMA.read_text())
-    validator = jsonschema.Draft202012Validator(schema)
+    validator = jsonschema.Draft202012Validator(_schema())
     lines = []
     for error in sorted(validator.iter_errors(json.loads(json.dumps(config, default=str))),
                         key=lambda e: list(map(str, e.absolute_path))):
