@@ -127,8 +127,11 @@ def run_runtime(wildcards, attempt, threads):
 
 # The long jobs that need no run (the symbols, the maps, claim 7's comparison, the bench:
 # 15 s to 4 min each) start before every run, so that they overlap the runs instead of
-# ending the workflow; a run's priority (run_priority) stays below it.
+# ending the workflow; a run's priority (run_priority) stays below it. The symbols start
+# first: they compile little, and run beside the warm worker's warm-up, which the maps,
+# claim 7's comparison and the first runs wait for (analysis.warm: compiled once).
 INDEPENDENT_PRIORITY = 20
+SYMBOL_PRIORITY = INDEPENDENT_PRIORITY + 1
 
 
 def run_priority(wildcards):

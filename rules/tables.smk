@@ -100,7 +100,7 @@ rule symbol:
         f"{OUT}/logs/symbol.log",
     params:
         settings=SYMBOL,
-    priority: INDEPENDENT_PRIORITY
+    priority: SYMBOL_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,

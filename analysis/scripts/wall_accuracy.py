@@ -8,7 +8,7 @@ sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa:
 from analysis.workflow import start  # noqa: E402
 
 smk = snakemake  # noqa: F821
-log = start(smk)
+log = start(smk, start_worker=True)  # its runs compile what the warm-up compiles
 from analysis import wall_accuracy  # noqa: E402
 
 entry, spec = dict(smk.params.entry), dict(smk.params.spec)
