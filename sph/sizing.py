@@ -30,6 +30,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numba import njit
 
 from .boundaries import GHOSTS, auto_layers
 from .kernels import KERNELS
@@ -135,7 +136,7 @@ def interior_row(operator: str, kernel: str, dim: int, h: float, dx: float = 1.0
     too few neighbours)."""
     stencil = _stencil(dim, KERNELS[kernel].support * h / dx)
     if not OPERATORS[operator].pairwise:
-        return _periodic_row(operator, kernel, dim, h, dx, lam, stencil)
+        return _non_pairwise_row(operator, kernel, dim, h, dx, lam, stencil)
     offsets = stencil * dx
     m = len(offsets)
     ones = np.ones(m + 1)
@@ -147,24 +148,38 @@ def interior_row(operator: str, kernel: str, dim: int, h: float, dx: float = 1.0
     return offsets, w, float(diag[0])
 
 
-def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
-                  stencil: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def _non_pairwise_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
+                      stencil: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """``interior_row`` of an operator whose map is not pairwise, a product of two pair maps
     (it reaches two supports): the centre row of its matrix on a lattice of 4 reach + 1
-    cells a side, where only the centre and its neighbours have pairs (what that row
-    reads), none wrapping round."""
+    cells a side (reach the stencil's largest offset), none wrapping round; its entries in
+    the matrix's order (sums over the row, as the symbol's, follow it). From ``LATTICE_ROWS`` where the operator has a closed form there,
+    else from the operator's matrix (``_matrix_row``)."""
     stencil = np.rint(stencil).astype(np.int64)
     if not len(stencil):  # a support within the particle's own cell: no neighbours
         return stencil * dx, np.zeros(0), 0.0
     reach = int(np.abs(stencil).max())
-    side = 4 * reach + 1
-    shape = (side,) * dim
-    centre_cell = np.full(dim, 2 * reach)
+    shape = (4 * reach + 1,) * dim
+    centre = int(np.ravel_multi_index((2 * reach,) * dim, shape))
+    if operator in LATTICE_ROWS:
+        cols, vals = LATTICE_ROWS[operator](kernel, dim, h, dx, lam, stencil, shape)
+    else:
+        cols, vals = _matrix_row(operator, kernel, dim, h, dx, lam, stencil, shape)
+    off = np.stack(np.unravel_index(cols, shape), axis=1) - 2 * reach
+    others = cols != centre
+    return off[others] * dx, vals[others], float(vals[~others].sum())
+
+
+def _matrix_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
+                stencil: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The centre row (lattice indices, values) of the operator's matrix on the lattice
+    ``shape``, where only the centre and its neighbours have pairs (what that row reads)."""
+    centre_cell = np.array(shape) // 2
     centre = int(np.ravel_multi_index(tuple(centre_cell), shape))
     rows = np.ravel_multi_index(tuple((np.vstack([np.zeros((1, dim), np.int64), stencil])
                                        + centre_cell).T), shape)
     cells = np.stack(np.unravel_index(rows, shape), axis=1)
-    n = side ** dim
+    n = math.prod(shape)
     neighbours = (cells[:, None, :] + stencil[None, :, :]).reshape(-1, dim)
     col = np.ravel_multi_index(tuple(neighbours.T), shape)
     xij = -np.tile(stencil, (len(rows), 1)) * dx
@@ -175,11 +190,96 @@ def _periodic_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam
                   kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(0, dtype=np.int64),
                   wanted_rows=np.array([centre]))
     A = OPERATORS[operator].weights(pairs).tocsr()
-    cols = A.indices[A.indptr[centre]:A.indptr[centre + 1]]
-    vals = A.data[A.indptr[centre]:A.indptr[centre + 1]]
-    off = np.stack(np.unravel_index(cols, shape), axis=1) - 2 * reach
-    others = cols != centre
-    return off[others] * dx, vals[others], float(vals[~others].sum())
+    entries = slice(A.indptr[centre], A.indptr[centre + 1])
+    return A.indices[entries], A.data[entries]
+
+
+def _two_derivatives_row(kernel: str, dim: int, h: float, dx: float, lam: float,
+                         stencil: np.ndarray, shape: tuple[int, ...]
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """The centre row of ``two_derivatives`` (Biriukov & Price 2019) on the lattice as
+    ``_matrix_row`` finds it, bit for bit and in its order, from the kernel gradient at the
+    m stencil offsets instead of scipy's sparse products over (m + 1) m pairs.
+
+    With P_s = V grad_i W_ij for the neighbour j at offset s (x_ij = -s dx, V = dx^dim) and
+    S = sum_s P_s (summed as ``per_row`` sums it), every row of the gradient G_b is the same
+    stencil, g_s = P_s,b and g_0 = -S_b, and the centre row of the divergence D_b is
+    d_s = P_s,b, d_0 = S_b (K = lam I, rho C = 1), so the centre row of A = sum_b D_b lam G_b
+    is a discrete convolution,
+
+        A_0k = sum_b sum_{t + u = k} lam d_t,b g_u,b,   t, u in {0} and the stencil,
+
+    each product summed and listed as scipy's csr_matmat does (``_product_row``), their sum
+    as its csr_plus_csr (``_sparse_sum``), then listed backwards as the final product with
+    diag(1 / (rho C)) lists it. (In 1D scipy keeps an entry lam P_s that underflows to 0,
+    skipped here: for lam below ~1e-300 / |P_s| the order could differ.)"""
+    m = len(stencil)
+    xij = -stencil * dx
+    r = np.sqrt((xij ** 2).sum(axis=1))
+    pair = dx ** dim * ((KERNELS[kernel].dw(r, h, dim) / r)[:, None] * xij)  # P_s
+    size = math.prod(shape)
+    # the centre and the stencil in column order, as lattice index steps from the centre
+    step = np.concatenate([[0], stencil @ (shape[0] ** np.arange(dim - 1, -1, -1))])
+    order = np.argsort(step)
+    row = None
+    for b in range(dim):
+        total = np.bincount(np.zeros(m, np.int64), weights=pair[:, b])[0]  # S_b
+        g = np.concatenate([[-total], pair[:, b]])[order]
+        d = lam * np.concatenate([[total], pair[:, b]])[order]
+        product = _product_row(step[order], d, g, size // 2, size)
+        row = product if row is None else _sparse_sum(row, product, size)
+    cols, vals = row
+    return cols[::-1], vals[::-1]
+
+
+@njit(cache=True)
+def _product_row(step, d, g, centre, size):
+    """Row ``centre`` of D G as scipy's csr_matmat forms it, D's row d and every row of G
+    the same g, on the lattice index steps ``step`` (in column order) from the row's own
+    index: for D's entries in column order, G's in column order, zero entries skipped,
+    sums[k] += d_t g_u; the columns listed last touched first, zero sums dropped."""
+    sums = np.zeros(size)
+    touched = np.zeros(size, np.bool_)
+    first = np.empty(size, np.int64)  # the columns in the order first touched
+    n = 0
+    for t in range(len(step)):
+        if d[t] == 0.0:
+            continue
+        for u in range(len(step)):
+            if g[u] == 0.0:
+                continue
+            k = centre + step[t] + step[u]
+            sums[k] += d[t] * g[u]
+            if not touched[k]:
+                touched[k] = True
+                first[n] = k
+                n += 1
+    cols = np.empty(n, np.int64)
+    kept = 0
+    for q in range(n - 1, -1, -1):
+        if sums[first[q]] != 0.0:
+            cols[kept] = first[q]
+            kept += 1
+    return cols[:kept], sums[cols[:kept]]
+
+
+def _sparse_sum(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray],
+                size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row a + row b (columns, values) as scipy's csr_plus_csr sums rows that are not
+    sorted: a_k + b_k (0 where a row has no entry), the columns listed last seen first
+    (a's, then b's), zeros dropped. (Sorted rows it merges in column order, but a
+    product's row is never sorted: its smallest column, D's first plus G's first, is the
+    first it touches, listed last.)"""
+    dense = np.zeros((2, size))
+    dense[0, a[0]], dense[1, b[0]] = a[1], b[1]
+    cols = np.concatenate([a[0], b[0]])
+    cols = cols[np.sort(np.unique(cols, return_index=True)[1])][::-1]
+    vals = dense[0, cols] + dense[1, cols]
+    return cols[vals != 0], vals[vals != 0]
+
+
+# non-pairwise operators whose lattice centre row has a closed form (else ``_matrix_row``)
+LATTICE_ROWS = {"two_derivatives": _two_derivatives_row}
 
 
 def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:

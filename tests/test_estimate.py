@@ -1,8 +1,10 @@
 """``sph.estimate`` against the run it estimates: exact counts on the lattice, a step limit
-below the solver's, and the solver's own threading threshold."""
+below the solver's, and the solver's own threading threshold; the interior row of a
+non-pairwise operator from its closed form against its matrix."""
 
 import itertools
 
+import numpy as np
 import pytest
 
 import sph
@@ -54,3 +56,30 @@ def test_threads_follow_the_solver_threshold():
     assert short.matrix_passes < THREADED_MIN_PASSES and short.threads(8) == 1
     assert steady.matrix_passes == 0 and steady.threads(8) == 1
     assert big.memory_bytes > 20 * 10**6 * 200
+
+
+def same_bits(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("kernel", list(KERNELS))
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_two_derivatives_lattice_row_is_its_matrix_row_bit_for_bit(kernel, dim, monkeypatch):
+    """``sph.sizing.interior_row`` of two_derivatives from its closed form on the lattice
+    (``LATTICE_ROWS``) is the centre row of the operator's own sparse matrix
+    (``OPERATORS["two_derivatives"].weights`` on the periodic lattice, ``_matrix_row``):
+    offsets, weights and diagonal bit for bit and in the same order, for supports of 0.9 to
+    5.3 cells (the first two within the particle's own cell: no neighbours), at dx = 1 and
+    0.05, lam = 1 and 3 (the symbol table's row has dx = lam = 1, an estimate's not)."""
+    from sph import sizing
+
+    radii = [0.9, 1.0, 1.2, 1.5, 2.3, 3.1] + ([5.3] if dim < 3 else [])
+    for radius, dx, lam in itertools.product(radii, [1.0, 0.05], [1.0, 3.0]):
+        h = radius * dx / KERNELS[kernel].support
+        fast = sizing.interior_row("two_derivatives", kernel, dim, h, dx, lam)
+        with monkeypatch.context() as patch:
+            patch.delitem(sizing.LATTICE_ROWS, "two_derivatives")
+            matrix = sizing.interior_row("two_derivatives", kernel, dim, h, dx, lam)
+        assert len(fast[1]) == len(matrix[1]) and (len(fast[1]) > 0) == (radius > 1.0)
+        assert all(same_bits(a, b) for a, b in zip(fast, matrix)), (radius, dx, lam)
