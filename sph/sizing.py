@@ -153,8 +153,9 @@ def _non_pairwise_row(operator: str, kernel: str, dim: int, h: float, dx: float,
     """``interior_row`` of an operator whose map is not pairwise, a product of two pair maps
     (it reaches two supports): the centre row of its matrix on a lattice of 4 reach + 1
     cells a side (reach the stencil's largest offset), none wrapping round; its entries in
-    the matrix's order (sums over the row, as the symbol's, follow it). From ``LATTICE_ROWS`` where the operator has a closed form there,
-    else from the operator's matrix (``_matrix_row``)."""
+    the matrix's order (sums over the row, as the symbol's, follow it). From
+    ``LATTICE_ROWS`` where the operator has a closed form there, else from the operator's
+    matrix (``_matrix_row``)."""
     stencil = np.rint(stencil).astype(np.int64)
     if not len(stencil):  # a support within the particle's own cell: no neighbours
         return stencil * dx, np.zeros(0), 0.0
