@@ -16,8 +16,8 @@ of their node).
   ``analysis.workflow.start``): the worker has imported pandas, matplotlib and the
   analysis modules (SCRIPT_MODULES) and runs the script as ``__main__`` in a fork, with
   the job's directory, environment and log; the job's process exits with the fork's code.
-  A script job starts no worker unless it asks to (``start``: a job that would otherwise
-  compile what the warm-up compiles, the error and stability maps).
+  A script job starts no worker unless it asks to (``start``: a job whose runs would
+  otherwise compile what the warm-up compiles, the maps and claim 7's comparison).
 * Fork safety: numba's OpenMP threading layer aborts a fork once its threads have started,
   so the worker uses numba's ``workqueue`` layer. Only one-thread runs go to the worker;
   a threaded run runs in the job's own process, as a plain ``python`` would.
@@ -98,9 +98,12 @@ def source_key(root: str | os.PathLike = ROOT) -> str:
             subfolders[:] = [d for d in subfolders if d != "__pycache__"]
             files += [os.path.join(folder, name) for name in names if name.endswith((".py", ".yaml"))]
         for path in sorted(files):
-            stat = os.stat(path)
-            digest.update(f"{os.path.relpath(path, root)}\0{stat.st_size}\0"
-                          f"{stat.st_mtime_ns}\0".encode())
+            try:
+                stat = os.stat(path)
+                found = f"{stat.st_size}\0{stat.st_mtime_ns}"
+            except OSError:  # an editor's dangling lock link, a file gone mid-walk
+                found = "missing"
+            digest.update(f"{os.path.relpath(path, root)}\0{found}\0".encode())
     return digest.hexdigest()[:16]
 
 
@@ -126,10 +129,11 @@ def run_script(log: str | None, start: bool = False) -> None:
     """A one-thread Snakemake script job (``analysis.workflow.start``): this process's
     script file run again in a fork of the worker, which has imported pandas, matplotlib
     and the analysis modules (SCRIPT_MODULES); this process then exits with its exit code.
-    Returns, for the job to go on here, if workers are off (SPH_WARM=0) or none is running
-    and ``start`` is false: a script job starts none by default (the run jobs do), so that
-    a single job on a cluster node, or one that needs no compiled function at the start of
-    a build, does not wait for a worker's warm-up."""
+    Returns, for the job to go on here, if workers are off (SPH_WARM=0), if no current
+    worker is running and ``start`` is false, or if none could be started: a script job
+    starts none by default (the run jobs do), so that a single job on a cluster node, or
+    one that needs no compiled function at the start of a build, does not wait for a
+    worker's warm-up."""
     if os.environ.get("SPH_WARM", "1") == "0":
         return
     try:
@@ -251,9 +255,12 @@ def serve(path: str) -> None:
 
     _remove(path)
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    listener.bind(str(path))
-    os.chmod(path, 0o600)  # this user's jobs only
-    bound = os.stat(path).st_ino
+    umask = os.umask(0o177)  # the socket is this user's only, from its creation
+    try:
+        listener.bind(str(path))
+    finally:
+        os.umask(umask)
+    bound = _identity(path)
     listener.listen(64)
     # a run's end wakes the loop at once (SIGCHLD to a wake-up socket), not at its next
     # timeout: the reply, and with it the job's end, is not held back
@@ -278,17 +285,24 @@ def serve(path: str) -> None:
                     request = _read(conn)
                     if request is None:
                         continue
-                    if request.get("kind") not in ("run", "script"):
-                        _reply(conn, {"rc": 0, "worker": os.getpid()})
-                    elif source_key() != key:  # an edit since this worker's imports
-                        _reply(conn, {"stale": True, "worker": os.getpid()})
+                    if not _current(key):  # an edit since this worker's imports
+                        _remove(path, bound)  # while still listening: the inode is ours
                         selector.unregister(listener)
                         listener.close()
-                        _remove(path, bound)
                         listening = False
+                        _reply(conn, {"stale": True, "worker": os.getpid()})
                         break
+                    if request.get("kind") == "ping":
+                        _reply(conn, {"rc": 0, "worker": os.getpid()})
+                    elif request.get("kind") not in ("run", "script"):
+                        _reply(conn, {"error": f"unknown request {request.get('kind')!r}",
+                                      "worker": os.getpid()})
                     else:
-                        pid = _fork(conn, request, (listener, wake, woken), children)
+                        try:
+                            pid = _fork(conn, request, (listener, wake, woken), children)
+                        except OSError as err:  # no fork (memory, process limit): no job
+                            _reply(conn, {"error": f"fork: {err}", "worker": os.getpid()})
+                            continue
                         children[pid] = conn
                         selector.register(conn, selectors.EVENT_READ, pid)
                 elif not event.fileobj.recv(1):  # the job was killed: so is its run
@@ -308,10 +322,23 @@ def serve(path: str) -> None:
             _remove(path, bound)
 
 
-def _remove(path: str, inode: int | None = None) -> None:
-    """Unlink ``path`` (only if it is still the socket ``inode``, not a newer worker's)."""
+def _current(key: str) -> bool:
+    """The sources are still those of ``key`` (a failure to read them counts as a change)."""
     try:
-        if inode is None or os.stat(path).st_ino == inode:
+        return source_key() == key
+    except OSError:
+        return False
+
+
+def _identity(path: str) -> tuple[int, int]:
+    stat = os.stat(path)
+    return stat.st_dev, stat.st_ino
+
+
+def _remove(path: str, identity: tuple[int, int] | None = None) -> None:
+    """Unlink ``path`` (only if it is still the socket ``identity``, not a newer worker's)."""
+    try:
+        if identity is None or _identity(path) == identity:
             os.unlink(path)
     except FileNotFoundError:
         pass
@@ -374,12 +401,12 @@ def main(argv=None) -> int:
     run.add_argument("--reason", default="asked for", help="why it is not in a worker")
     serve_cmd = commands.add_parser("serve", help="the worker (started by a client)")
     serve_cmd.add_argument("socket")
-    commands.add_parser("key", help="print this machine's worker socket")
+    commands.add_parser("socket", help="print the path of this checkout's worker socket")
     args = parser.parse_args(argv)
     if args.command == "serve":
         serve(args.socket)
         return 0
-    if args.command == "key":
+    if args.command == "socket":
         print(socket_path())
         return 0
     job = {"spec": json.loads(args.spec), "output": args.output, "log": args.log,

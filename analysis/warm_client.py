@@ -3,15 +3,16 @@
     python -S analysis/warm_client.py run --spec JSON --output OUT --log LOG
         [--study S] [--run-id R] [--threads N]
 
-It imports only what is built into the interpreter (os, sys, marshal, _socket) and starts
-without site-packages (``-S``): a job's own process costs ~12 ms of CPU, not the ~55 ms
-that argparse, json and hashlib took (docs/performance.md). A one-thread run goes to the
+It imports only os, sys, marshal and _socket, and starts without site-packages (``-S``):
+a job's own process costs ~23 ms of CPU on the development machine, not the ~80 ms that
+argparse, json, hashlib and site took (docs/performance.md). A one-thread run goes to the
 machine's worker over a Unix socket (started here if none answers); a threaded run,
 ``SPH_WARM=0`` or no worker is run in a process of its own: this one replaced by
 ``python analysis/warm.py run`` with site-packages.
 
-* The socket: one per user and environment, named by a hash of the interpreter's bin
-  directory and version (``python`` and ``python3`` of one venv are one environment).
+* The socket: one per user, checkout and environment, named by a hash of the project's
+  root, the interpreter's bin directory and its version (``python`` and ``python3`` of
+  one venv are one environment; two clones on one venv get a worker each).
 * No stale code: the worker checks at every job that the project's sources and packages
   are those it imported (``analysis.warm.source_key``); if not, it answers ``stale`` and
   quits, and the client starts a new worker.
@@ -28,16 +29,19 @@ import _socket
 ROOT = os.path.dirname(os.path.dirname(os.path.realpath(__file__)))
 WORKER = os.path.join(ROOT, "analysis", "warm.py")
 START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function first
+MESSAGE_MAX = 64 << 20  # bytes: a longer length header is not one of ours
+SOCKET_PATH_MAX = 107  # bytes of an AF_UNIX path (sun_path less its terminating NUL)
 FLAGS = {"--spec": "spec", "--output": "output", "--log": "log", "--study": "study",
          "--run-id": "run_id", "--threads": "threads"}
 USAGE = ("usage: python -S analysis/warm_client.py run --spec JSON --output OUT --log LOG "
          "[--study S] [--run-id R] [--threads N]")
 
 
-def environment_key() -> str:
-    """FNV-1a (64 bits) of the interpreter's bin directory and version: one key for an
-    environment by whichever of its names it was started."""
-    text = f"{os.path.dirname(os.path.abspath(sys.executable))}\0{sys.version}"
+def environment_key(root: str = ROOT) -> str:
+    """FNV-1a (64 bits) of the project's root, the interpreter's bin directory and its
+    version: one key for a checkout in an environment, by whichever name the interpreter
+    was started."""
+    text = f"{root}\0{os.path.dirname(os.path.abspath(sys.executable))}\0{sys.version}"
     value = 0xCBF29CE484222325
     for byte in text.encode():
         value = ((value ^ byte) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
@@ -57,10 +61,14 @@ def temporary_dir() -> str:
 
 
 def socket_path() -> str:
-    """The worker's socket: $SPH_WARM_DIR (else the temporary directory) / one per user
-    and environment."""
-    base = os.environ.get("SPH_WARM_DIR") or temporary_dir()
-    return os.path.join(base, f"sph-warm-{os.getuid()}-{environment_key()}.sock")
+    """The worker's socket: $SPH_WARM_DIR (else the temporary directory) / one per user,
+    checkout and environment. OSError if the path is too long for a Unix socket."""
+    base = os.path.abspath(os.environ.get("SPH_WARM_DIR") or temporary_dir())
+    path = os.path.join(base, f"sph-warm-{os.getuid()}-{environment_key()}.sock")
+    if len(os.fsencode(path)) > SOCKET_PATH_MAX:
+        raise OSError(f"the worker's socket path {path!r} is longer than a Unix socket's "
+                      f"{SOCKET_PATH_MAX} bytes: set SPH_WARM_DIR to a shorter directory")
+    return path
 
 
 # --- the wire ---------------------------------------------------------------------------
@@ -76,7 +84,10 @@ def receive(conn) -> dict | None:
     head = _exactly(conn, 8)
     if head is None:
         return None
-    data = _exactly(conn, int.from_bytes(head, "big"))
+    size = int.from_bytes(head, "big")
+    if size > MESSAGE_MAX:
+        raise ValueError(f"a message of {size} bytes: not one of this protocol's")
+    data = _exactly(conn, size)
     if data is None:
         raise ConnectionError("the connection closed inside a message")
     return marshal.loads(data)
@@ -110,9 +121,9 @@ def request(path: str, message: dict) -> dict:
 
 
 def _connectable(path: str) -> bool:
+    """A current worker answers at ``path`` (a stale one answers ``stale`` and quits)."""
     try:
-        request(path, {"kind": "ping"})
-        return True
+        return not request(path, {"kind": "ping"}).get("stale")
     except OSError:
         return False
 
@@ -131,7 +142,7 @@ def ensure_worker(path: str) -> None:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if _connectable(path):
             return
-        with open(f"{path}.log", "w") as log:
+        with open(f"{path}.log", "a") as log:
             worker = subprocess.Popen([sys.executable, WORKER, "serve", path],
                                       stdin=subprocess.DEVNULL, stdout=log,
                                       stderr=subprocess.STDOUT, start_new_session=True)
@@ -162,7 +173,9 @@ def submit(message: dict, start: bool = True) -> dict:
         ensure_worker(path)
         reply = request(path, message)
         if reply.get("stale"):
-            raise ConnectionError("a new warm worker found the sources changed again")
+            raise ConnectionError("the warm worker was stale or gone twice")
+    if "error" in reply:
+        raise ConnectionError(f"the warm worker refused the job: {reply['error']}")
     return reply
 
 
@@ -178,7 +191,7 @@ def parse(argv: list[str]) -> dict:
         if flag not in FLAGS:
             raise SystemExit(f"unknown argument {flag!r}; {USAGE}")
         job[FLAGS[flag]] = value
-    if not all(key in job for key in ("spec", "output", "log")) or not job["threads"].isdigit():
+    if not all(key in job for key in ("spec", "output", "log")) or not job["threads"].isdecimal():
         raise SystemExit(USAGE)
     job["threads"] = int(job["threads"])
     return job

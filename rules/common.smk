@@ -35,8 +35,8 @@ CLAIMS = config["claims"]
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
                  f"{OUT}/figures/bench_work_precision.png", f"{OUT}/figures/bench_roofline.png"]
 RESOURCES = config["resources"]
-# The run jobs' client of the warm worker (analysis/warm.py); resources.warm_worker: false
-# runs every run in its own process (SPH_WARM=0).
+# The run jobs' client of the warm worker (analysis/warm_client.py, of analysis/warm.py);
+# resources.warm_worker: false runs every run in its own process (SPH_WARM=0).
 WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "warm_client.py")
 WARM_ENV = "" if RESOURCES["warm_worker"] else "SPH_WARM=0 "
 # The standard cases with a selected study (analysis.standard; each lists the studies that

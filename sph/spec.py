@@ -417,20 +417,25 @@ _PARSED: dict[tuple, Problem] = {}
 
 def shared_problem(spec: Mapping) -> Problem:
     """``problem_from(spec)``, parsed once per distinct problem part: the runs of a sweep
-    share their problem (planning the default workflow parsed ~1,200 run specs of a few
-    dozen problems, each checking its walls' patches at WALL_SAMPLES points a side). The
-    key is an exact copy of the problem keys' plain data (dicts in their order, lists,
-    strings, numbers by type); a spec holding anything else is parsed every time. A
-    Problem is frozen, so sharing it changes nothing downstream."""
+    share their problem (planning the eleven studies of the default config parsed 1,202
+    run specs of a few dozen problems, each checking its walls' patches at WALL_SAMPLES
+    points a side). The key is an exact copy of the problem keys' plain data (dicts in
+    their order, lists, strings, numbers by type and bits); a spec holding anything else
+    is parsed every time. Only a box's Problem is shared: a shape keeps state from its use
+    (a Composite's search tree at the finest spacing it has seen), so a domain with a
+    shape is parsed anew for each spec, as before."""
     try:
         key = _plain_key({k: spec[k] for k in PROBLEM_KEYS if k in spec})
     except TypeError:
         return problem_from(spec)
-    if key not in _PARSED:
+    if key in _PARSED:
+        return _PARSED[key]
+    problem = problem_from(spec)
+    if problem.shape is None:
         if len(_PARSED) >= PROBLEMS_KEPT:
             del _PARSED[next(iter(_PARSED))]
-        _PARSED[key] = problem_from(spec)
-    return _PARSED[key]
+        _PARSED[key] = problem
+    return problem
 
 
 def _plain_key(value) -> tuple:
@@ -438,7 +443,9 @@ def _plain_key(value) -> tuple:
         return ("map", tuple((_plain_key(k), _plain_key(v)) for k, v in value.items()))
     if isinstance(value, (list, tuple)):
         return (type(value).__name__, tuple(_plain_key(v) for v in value))
-    if value is None or type(value) in (str, bool, int, float):
+    if type(value) is float:  # by its bits: -0.0 is not 0.0
+        return ("float", value.hex())
+    if value is None or type(value) in (str, bool, int):
         return (type(value).__name__, value)
     raise TypeError(f"not plain data: {type(value).__name__}")
 

@@ -113,3 +113,16 @@ def test_the_runs_of_a_sweep_share_their_parsed_problem_and_no_other_does():
     as_array = {**GOOD, "t_end": np.float64(0.05)}
     assert shared_problem(as_array) is not shared_problem(as_array)
     assert shared_problem(as_array).t_end == float(as_array["t_end"])
+
+
+def test_a_domain_with_a_shape_is_parsed_for_each_spec():
+    """A shape keeps state from its use (a Composite's search tree at the finest spacing
+    it saw): two runs of the L-shaped corner must not share one."""
+    from sph.catalogue import problem
+    from sph.spec import shared_problem
+
+    corner = problem("l_corner")
+    assert shared_problem({**corner, "nx": 40}).shape is not shared_problem(
+        {**corner, "nx": 10}).shape
+    zero, minus_zero = {**GOOD, "probes": {"p": [0.0, 0.5]}}, {**GOOD, "probes": {"p": [-0.0, 0.5]}}
+    assert shared_problem(zero) is not shared_problem(minus_zero)  # -0.0 is not 0.0

@@ -140,6 +140,36 @@ def test_an_edit_of_the_code_hands_the_jobs_to_a_new_worker(tmp_path):
                 os.kill(pid, signal.SIGTERM)
 
 
+def test_the_key_survives_a_source_it_cannot_read(tmp_path):
+    """An editor's lock link to nowhere (.#solver.py) or a file gone mid-walk is a change
+    of the sources, not an error that would stop the worker and its runs."""
+    for package in warm.SOURCES:
+        (tmp_path / package).mkdir()
+    (tmp_path / "sph" / "solver.py").write_text("x = 1\n")
+    key = warm.source_key(tmp_path)
+    os.symlink(tmp_path / "nowhere", tmp_path / "sph" / ".#solver.py")
+    assert warm.source_key(tmp_path) != key
+
+
+def test_the_worker_refuses_a_request_it_does_not_know(worker_dir, tmp_path, monkeypatch):
+    assert job(SPECS["plate"], tmp_path / "run", worker_dir) == 0  # a worker runs
+    (sock,) = worker_dir.glob("*.sock")
+    reply = warm_client.request(sock, {"kind": "runn"})
+    assert "unknown request 'runn'" in reply["error"]
+    monkeypatch.setenv("SPH_WARM_DIR", str(worker_dir))
+    with pytest.raises(ConnectionError, match="refused the job"):
+        warm_client.submit({"kind": "runn"}, start=False)
+
+
+def test_a_socket_path_too_long_runs_the_job_in_its_own_process(tmp_path):
+    deep = tmp_path / ("d" * 100)
+    deep.mkdir()
+    assert job(SPECS["plate"], tmp_path / "long", deep) == 0
+    text = (tmp_path / "long.log").read_text()
+    assert "own process: no warm worker" in text and "SPH_WARM_DIR" in text
+    assert not list(deep.glob("*.sock"))
+
+
 def test_the_client_imports_only_what_the_interpreter_has_built_in():
     """The run job's process starts without site-packages and imports neither json nor
     argparse nor hashlib (their imports cost more than the rest of its work)."""
@@ -192,8 +222,10 @@ def _other_name():
     return same[0]
 
 
-def test_the_socket_is_one_per_environment_by_any_name_of_its_interpreter(tmp_path, monkeypatch):
+def test_the_socket_is_one_per_checkout_and_environment_by_any_name_of_its_interpreter(
+        tmp_path, monkeypatch):
     path = warm_client.socket_path()
+    assert warm_client.environment_key(str(tmp_path)) != warm_client.environment_key()
     monkeypatch.setattr(sys, "executable", _other_name())
     assert warm_client.socket_path() == path
     monkeypatch.setattr(sys, "executable", str(tmp_path / "bin" / "python"))  # another one
