@@ -1,7 +1,7 @@
 """The warm worker of the workflow's jobs: start-up paid once per machine, not per run.
 
 A run job (rule ``run_sph``) is ``python -S analysis/warm_client.py run ...``, a client
-that imports only what is built into the interpreter. A serial run goes to a worker
+that imports only os, sys, marshal and _socket. A serial run goes to a worker
 process on the same machine over a Unix socket: the worker has imported the solver and
 loaded numba's compiled functions once (``warm_up``: every layout's serial stage and rate
 kernels, tiny runs of every registered operator and kernel, and the wall treatments), and
@@ -285,7 +285,7 @@ def serve(path: str) -> None:
                     request = _read(conn)
                     if request is None:
                         continue
-                    if not _current(key):  # an edit since this worker's imports
+                    if source_key() != key:  # an edit since this worker's imports
                         _remove(path, bound)  # while still listening: the inode is ours
                         selector.unregister(listener)
                         listener.close()
@@ -320,14 +320,6 @@ def serve(path: str) -> None:
             os.kill(pid, signal.SIGTERM)
         if listening:
             _remove(path, bound)
-
-
-def _current(key: str) -> bool:
-    """The sources are still those of ``key`` (a failure to read them counts as a change)."""
-    try:
-        return source_key() == key
-    except OSError:
-        return False
 
 
 def _identity(path: str) -> tuple[int, int]:
