@@ -6,7 +6,7 @@
 #   snakemake --report results/snakemake-report.html
 #
 # The config is checked against config/schema.yaml (defaults filled in) and then by
-# analysis.config.make_plan (problem names, run-spec keys, every spec parses) before any
+# analysis.workflow.config.make_plan (problem names, run-spec keys, every spec parses) before any
 # job runs. Rules live in rules/*.smk; the code they run lives in the analysis package.
 import os
 import sys
@@ -29,7 +29,7 @@ DEFAULT_CONFIG = (
 configfile: DEFAULT_CONFIG
 
 
-from analysis.config import schema_errors  # noqa: E402 (after sys.path)
+from analysis.workflow.config import schema_errors  # noqa: E402 (after sys.path)
 
 if not schema_errors(config):  # else rules/common.smk reports every mistake, a line each
     validate(config, "config/schema.yaml")  # fills in the schema's defaults

@@ -13,7 +13,7 @@ Small single-purpose modules, each usable from Python and called by the workflow
 * ``style``       one colour per operator, one marker per kernel, in every figure
 * ``claims``      the paper's claims with measured evidence and computed verdicts
 * ``report``      the self-contained ``results/report.html``
-* ``workflow``    glue for the rules' scripts (``analysis/scripts/``): logs, threads, sys.path
+* ``workflow``    glue for the rules' scripts (``rules/scripts/``): logs, threads, sys.path
 * ``summary``     the lines ``python -m sph run`` adds from these layers (entry point)
 * ``bench``       benchmarks: throughput, scaling, work-precision (``results/tables/bench.csv``)
 

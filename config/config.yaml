@@ -2,14 +2,14 @@
 # builds them all; `snakemake -c2 --configfile mine.yaml` adds (or, with `only: [...]`,
 # selects) studies. The schema (config/schema.yaml) lists every key and its default.
 #
-# A study: `problem` (the built-in catalogue, sph/problems.yaml, or `problems:` here),
+# A study: `problem` (the built-in catalogue, sph/problem/problems.yaml, or `problems:` here),
 # `reference` (analytic, fd, fem), `fixed` run-spec keys, a `sweep` (Cartesian product, one run each) and/or
 # explicit `runs`. Write 5.0e-5, not 5e-5 (YAML 1.1 reads the latter as a string; the
 # workflow converts it anyway).
 
 title: "SPH diffusion operator study: Nait El Kaid & Mangoub, as printed and done right"
 problem_catalogue: builtin
-benchmark: quick   # none | quick | full: analysis.bench tables, figures and the report's performance section
+benchmark: quick   # none | quick | full: analysis.bench.cases tables, figures and the report's performance section
 
 studies:
   # -- the paper's cases ----------------------------------------------------------------
@@ -144,7 +144,7 @@ studies:
     convergence: {variable: dt, norm: l2_rel_semi, fit_norms: [l2_rel_semi, linf_semi]}
     plot: {kind: time, hue: [integrator], slopes: [1, 2, 4]}
 
-  # -- standard cases (the report's Standard cases; analysis/standard.py) ------------------
+  # -- standard cases (the report's Standard cases; analysis/studies/standard.py) ------------------
   iso10211_case1:
     description: >-
       ISO 10211 test reference case 1 (steady, k = 1, u = 20 on y = 2, 0 on x = 0 and y = 0,
@@ -503,7 +503,7 @@ claims:
 # The report's "Domains beyond boxes": the orders of the studies on shapes per operator x wall
 # treatment x particle distribution, the re-entrant corner against the theory, and figures
 # of shapes (results/figures/<name>.png).
-# The operator scorecard (analysis.scorecard; results/tables/scorecard.csv, the report's
+# The operator scorecard (analysis.studies.scorecard; results/tables/scorecard.csv, the report's
 # Key findings): a row per operator x kernel from these studies, the symbols and the
 # standard cases.
 scorecard:
@@ -514,7 +514,7 @@ scorecard:
   geometry: [disk_lattice, disk_relaxed, annulus_lattice, annulus_relaxed, l_corner, fin_3d]
   min_order: 1.0
 
-# Error and stability maps (analysis.maps; the report's "Error and stability maps"): the
+# Error and stability maps (analysis.studies.maps; the report's "Error and stability maps"): the
 # smooth mode's error over nx x h / dx, on the lattice and jittered by 0.1 dx, for the
 # cubic spline and Wendland C2 and every operator, with the truncation model of Quinlan,
 # Basa & Lastiwka (2006) fitted; the periodic lattice's spectrum for every kernel and
@@ -531,7 +531,7 @@ maps:
     seeds: [0, 1, 2]
     nx: 12
 
-# The lattice Fourier symbols of every registered operator and kernel (analysis.symbol;
+# The lattice Fourier symbols of every registered operator and kernel (analysis.studies.symbol;
 # the report's "Fourier symbols"): 1D to 3D, h / dx from 0.5 to 2.5 by 0.05.
 symbol:
   dims: [1, 2, 3]
@@ -596,7 +596,7 @@ domains:
         operator on one log scale: the error is largest at the re-entrant corner, where the
         solution's gradient is singular.
 
-# The standard cases judged on their tabulated quantities (analysis.standard.CASES): the
+# The standard cases judged on their tabulated quantities (analysis.studies.standard.CASES): the
 # studies that run each, and a reference solver at the case's probe points (is the set-up
 # the standard's?).
 standard_cases:

@@ -1,7 +1,7 @@
 # JSON schema of the workflow config (docs/workflow-config.md), checked by
 # snakemake.utils.validate before any job runs; the defaults are filled in from here and
-# only from here. analysis.config.make_plan then checks what a schema cannot: known
-# problem names, reference methods (reference.METHODS), claims (analysis.claims.CLAIMS),
+# only from here. analysis.workflow.config.make_plan then checks what a schema cannot: known
+# problem names, reference methods (reference.METHODS), claims (analysis.studies.claims.CLAIMS),
 # run-spec keys, and that every run spec parses.
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: SPH heat-conduction study workflow
@@ -22,7 +22,7 @@ properties:
     default: ""
   problem_catalogue:
     description: >-
-      named problems: builtin (the catalogue shipped in sph/problems.yaml), "" for none, or
+      named problems: builtin (the catalogue shipped in sph/problem/problems.yaml), "" for none, or
       a YAML file of name -> problem keys; relative paths are looked up in the working
       directory, then beside the Snakefile
     type: string
@@ -39,7 +39,7 @@ properties:
     default: []
   benchmark:
     description: >-
-      run analysis.bench (results/tables/bench.csv, bench figures) and give the report a
+      run analysis.bench.cases (results/tables/bench.csv, bench figures) and give the report a
       performance section: none, quick (about two minutes) or full (about ten)
     type: string
     enum: [none, quick, full]
@@ -59,7 +59,7 @@ properties:
       max_threads: {type: integer, minimum: 1, default: 8}
       small_run_work: {type: number, minimum: 0, default: 1.0e+10}
       warm_worker:
-        description: one-thread runs and script jobs go to the machine's warm worker (analysis/warm.py)
+        description: one-thread runs and script jobs go to the machine's warm worker (analysis/workflow/warm.py)
         type: boolean
         default: true
   studies:
@@ -70,23 +70,23 @@ properties:
     default: {}
     additionalProperties: {$ref: "#/$defs/paper_figure"}
   claims:
-    description: the paper's claims to judge, claim1 ... (analysis.claims.CLAIMS)
+    description: the paper's claims to judge, claim1 ... (analysis.studies.claims.CLAIMS)
     type: object
     default: {}
     additionalProperties: {$ref: "#/$defs/claim"}
   standard_cases:
     description: >-
-      the standard cases to judge (analysis.standard.CASES), each with the studies that run
+      the standard cases to judge (analysis.studies.standard.CASES), each with the studies that run
       it: results/tables/standard_cases.csv, its summary and the report's Standard cases
     type: object
     default: {}
     additionalProperties: {$ref: "#/$defs/standard_case"}
   scorecard:
     description: >-
-      the operator scorecard (analysis.scorecard): results/tables/scorecard.csv and .md, a
+      the operator scorecard (analysis.studies.scorecard): results/tables/scorecard.csv and .md, a
       row per registered operator x kernel from the studies' tables, the symbols and the
       standard cases, and the report's Key findings; not built when empty (needs symbol);
-      a key left out takes analysis.scorecard.DEFAULTS
+      a key left out takes analysis.studies.scorecard.DEFAULTS
     type: object
     additionalProperties: false
     default: {}
@@ -108,12 +108,12 @@ properties:
       norm: {type: string}
   maps:
     description: >-
-      error and stability maps (analysis.maps): the smooth mode's error over nx x h / dx x
+      error and stability maps (analysis.studies.maps): the smooth mode's error over nx x h / dx x
       jitter per kernel and operator with the fitted truncation-error model, and the
       periodic lattice's largest real eigenvalue over kernel x operator x h / dx x jitter x
       seed: results/tables/error_map.csv, truncation_fit.csv, stability_map.csv, their
       figures and the report's "Error and stability maps"; not built when empty; a key
-      left out takes the function's default (analysis.maps)
+      left out takes the function's default (analysis.studies.maps)
     type: object
     additionalProperties: false
     default: {}
@@ -141,9 +141,9 @@ properties:
   symbol:
     description: >-
       the lattice Fourier symbols of every registered operator and kernel
-      (analysis.symbol): results/tables/symbol.csv, symbol_unbiased.csv, the figures
+      (analysis.studies.symbol): results/tables/symbol.csv, symbol_unbiased.csv, the figures
       symbol_bias, symbol_growth, symbol_dispersion and the report's "Fourier symbols";
-      not built when empty; a key left out takes analysis.symbol.DEFAULTS
+      not built when empty; a key left out takes analysis.studies.symbol.DEFAULTS
     type: object
     additionalProperties: false
     default: {}
@@ -197,7 +197,7 @@ properties:
             angle: {type: number, exclusiveMinimum: 180, maximum: 360}
       wall_accuracy:
         description: >-
-          claim 7's evidence (results/tables/wall_accuracy.csv, analysis.wall_accuracy): on
+          claim 7's evidence (results/tables/wall_accuracy.csv, analysis.studies.wall_accuracy): on
           a problem on a shape with an exact solution, the error within band equivalent
           spacings of the wall of each SPH configuration at each nx and of P1 and P2 finite
           elements at each n, with their unknowns and wall times
@@ -267,7 +267,7 @@ $defs:
       reference:
         description: >-
           a method of reference.solve (reference.METHODS), or exact: the closed form given as
-          reference_options {u: <expression of x, y, z, t>} (analysis.references)
+          reference_options {u: <expression of x, y, z, t>} (analysis.measure.references)
         type: string
         default: analytic
       reference_options:

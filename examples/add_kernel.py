@@ -21,8 +21,8 @@ import numpy as np
 
 import reference
 import sph
-from analysis.norms import error_norms
-from sph.kernels import KERNELS
+from analysis.measure.norms import error_norms
+from sph.discretise.kernels import KERNELS
 
 NAME = "lucy_quartic"
 SIGMA_EXACT = {1: 5 / 8, 2: 5 / (4 * np.pi), 3: 105 / (128 * np.pi)}

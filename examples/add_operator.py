@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import reference
 import sph
-from sph import catalogue
-from analysis.norms import error_norms, heat
-from sph.operators import OPERATORS, Pairs
+from sph.problem import catalogue
+from analysis.measure.norms import error_norms, heat
+from sph.discretise.operators import OPERATORS, Pairs
 
 NAME = "brookshaw_eta001"
 

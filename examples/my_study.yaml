@@ -10,7 +10,7 @@
 # my_mode_2d_convergence.csv and .md (the fitted orders: about 2 for corrected, 0.5 for
 # gradient), figures/my_mode_2d.png and report.html.
 title: "My study: the smooth 2D mode"
-problem_catalogue: builtin     # mode_2d comes from sph/problems.yaml (python -m sph list)
+problem_catalogue: builtin     # mode_2d comes from sph/problem/problems.yaml (python -m sph list)
 benchmark: none
 only: [my_mode_2d]
 

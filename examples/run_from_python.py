@@ -5,7 +5,7 @@
 The smooth mode u0 = sin(pi x) sin(pi y) on the unit square, u = 0 on the walls and
 diffusivity 1, decays as exp(-2 pi^2 t) u0. The script sizes the run (``sph.estimate``),
 runs it (``sph.run``), compares it with the exact Fourier solution (``reference.solve``)
-in the volume-weighted norms of ``analysis.norms`` and saves the result (an .npz that
+in the volume-weighted norms of ``analysis.measure.norms`` and saves the result (an .npz that
 ``sph.Result.load`` reads back) to OUT.npz, or to a temporary folder.
 """
 
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import reference
 import sph
-from analysis.norms import error_norms
+from analysis.measure.norms import error_norms
 
 # Problem keys (docs/run-spec.md): what is solved. reference.solve takes these alone.
 PROBLEM = {

@@ -41,12 +41,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
-from sph.errors import SpecError
-from sph.lattice import cell_centres
-from sph.spec import AXES, Problem
-from sph.validate import integer, number
+from sph.problem.errors import SpecError
+from sph.problem.lattice import cell_centres
+from sph.problem.spec import AXES, Problem
+from sph.problem.validate import integer, number
 
-from .common import Solution
+from reference.common import Solution
 
 GRID = {1: 8192, 2: 1024, 3: 128}
 CHUNK = 2_000_000  # array elements per block when evaluating the series at many points
@@ -293,7 +293,7 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     the box's and the radial series at each call (a box's u0 coefficients are kept anyway,
     ``_Transformed``)."""
     if problem.tensor is not None:
-        from . import anisotropic
+        from reference import anisotropic
 
         return anisotropic.discretise(problem, times, options)
     return lambda points: solve(problem, points, times, options)
@@ -303,11 +303,11 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     """u at ``points`` for each of ``times`` from the series of the module docstring (on a
     disk, a ball or an annulus those of ``reference.radial``)."""
     if problem.tensor is not None:
-        from . import anisotropic
+        from reference import anisotropic
 
         return anisotropic.solve(problem, points, times, options)
     if problem.shape is not None:
-        from . import radial
+        from reference import radial
 
         return radial.solve(problem, points, times, options)
     if not problem.homogeneous:

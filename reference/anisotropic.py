@@ -341,11 +341,11 @@ def manufactured_source(points, K, lo=0.0, hi=1.0, m=None) -> np.ndarray:
 def discretise(problem, times: np.ndarray, options: dict):
     """The coefficients of :func:`solve`'s series, decayed to each of ``times`` and truncated,
     computed once: returns the function of the points that sums them there (a Solution)."""
-    from sph.errors import SpecError
-    from sph.lattice import cell_centres
-    from sph.validate import integer, number
+    from sph.problem.errors import SpecError
+    from sph.problem.lattice import cell_centres
+    from sph.problem.validate import integer, number
 
-    from .common import Solution
+    from reference.common import Solution
 
     if not all(condition.periodic for condition in problem.boundary.values()):
         raise SpecError("boundary", "method 'analytic' with a conductivity tensor solves a "

@@ -8,9 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sph.errors import SpecError
-from sph.spec import Problem
-from sph.validate import unknown_key
+from sph.problem.errors import SpecError
+from sph.problem.spec import Problem
+from sph.problem.validate import unknown_key
 
 
 @dataclass

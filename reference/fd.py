@@ -57,11 +57,11 @@ from scipy.integrate import solve_ivp
 from scipy.sparse.linalg import spsolve
 from scipy.interpolate import RegularGridInterpolator
 
-from sph.errors import SpecError
-from sph.spec import AXES, Problem
-from sph.validate import integer, number
+from sph.problem.errors import SpecError
+from sph.problem.spec import AXES, Problem
+from sph.problem.validate import integer, number
 
-from .common import Solution, finite_solution
+from reference.common import Solution, finite_solution
 
 NX = {1: 400, 2: 80, 3: 16}
 
@@ -221,7 +221,7 @@ def _face_points(problem: Problem, grid, axis: int, side: str) -> np.ndarray:
 
 
 def _boundary(problem: Problem, grid, k: np.ndarray) -> tuple[dict, dict]:
-    """py-pde conditions per side, from each side's condition (``sph.conditions``): py-pde's
+    """py-pde conditions per side, from each side's condition (``sph.problem.conditions``): py-pde's
     own for one condition of constant data, else an ``ExpressionBC`` with the side's
     :class:`Wall` (also returned, per side)."""
     bc, walls = {}, {}
@@ -316,7 +316,7 @@ def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: i
     wall's py-pde condition (its outward normal derivative, so also on an inner wall),
     py-pde's conservative radial Laplacian; values at a point by linear interpolation in
     r = |x - centre| between the cell centres and the ghost cells."""
-    from .radial import profile, radial_problem
+    from reference.radial import profile, radial_problem
 
     radial = radial_problem(problem, "fd")
     if problem.steady and not any(c.anchors for c in radial.walls.values()):

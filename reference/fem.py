@@ -63,11 +63,11 @@ import skfem
 from scipy.sparse.linalg import splu
 from skfem.helpers import dot, grad
 
-from sph.errors import SpecError
-from sph.spec import AXES, Problem
-from sph.validate import choice, integer, number
+from sph.problem.errors import SpecError
+from sph.problem.spec import AXES, Problem
+from sph.problem.validate import choice, integer, number
 
-from .common import Solution, finite_solution
+from reference.common import Solution, finite_solution
 
 N = {1: 64, 2: 40, 3: 6}
 CELLS = {1: ("line",), 2: ("quad", "tri"), 3: ("hex", "tet")}
@@ -96,7 +96,7 @@ def defaults(problem: Problem) -> dict:
 def _mesh(problem: Problem, n: int, cells: str, order: int) -> skfem.Mesh:
     lengths = problem.lengths
     if problem.shape is not None:  # gmsh, curved walls to second order (reference.meshing)
-        from .meshing import mesh_shape
+        from reference.meshing import mesh_shape
 
         return mesh_shape(problem.shape, float(lengths[0] / n), order)
     nodes = [np.linspace(lo, hi, max(1, round(n * (hi - lo) / lengths[0])) + 1)
@@ -141,7 +141,7 @@ def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
 
 def _is_symmetric(matrix) -> bool:
     """|A - A^T| <= 1e-12 max|A|, entry-wise (the references do not import the solver's
-    ``sph.stability.symmetric``: they stay independent of its numerics)."""
+    ``sph.integrate.stability.symmetric``: they stay independent of its numerics)."""
     difference = abs(matrix - matrix.T)
     return difference.nnz == 0 or difference.max() <= 1e-12 * abs(matrix).max()
 

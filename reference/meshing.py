@@ -1,4 +1,4 @@
-"""Meshes of the domains beyond boxes (``sph.geometry`` shapes) for ``reference.fem``.
+"""Meshes of the domains beyond boxes (``sph.problem.geometry`` shapes) for ``reference.fem``.
 
 The shape is rebuilt in gmsh's OpenCASCADE kernel (Geuzaine & Remacle 2009) from its own
 parameters: a box is ``addRectangle``/``addBox``, a disk ``addDisk``, a sphere
@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 import skfem
 
-from sph.errors import SpecError
-from sph.geometry import Annulus, Ball, Box, Composite, Cylinder, Polygon, Shape
+from sph.problem.errors import SpecError
+from sph.problem.geometry import Annulus, Ball, Box, Composite, Cylinder, Polygon, Shape
 
 # gmsh element types: (dim, order) -> (type number, node permutation to skfem's order)
 TYPES = {(2, 1): (2, None), (2, 2): (9, None),

@@ -54,13 +54,13 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import j0, j1, jn_zeros
 
-from sph.conditions import Condition
-from sph.errors import SpecError
-from sph.geometry import Annulus, Ball
-from sph.spec import Problem
-from sph.validate import integer, number
+from sph.problem.conditions import Condition
+from sph.problem.errors import SpecError
+from sph.problem.geometry import Annulus, Ball
+from sph.problem.spec import Problem
+from sph.problem.validate import integer, number
 
-from .common import Solution
+from reference.common import Solution
 
 PROFILE_RADII, PROFILE_DIRECTIONS = 65, 12
 RADIAL_TOLERANCE = 1e-9

@@ -1,7 +1,7 @@
 # Shared helpers of the study workflow: the checked plan (studies -> runs), input
 # functions and resource estimates. No rules here (snakemake --lint: keep functions apart).
 # Solver facts (sizes, steps, threads) come from sph.estimate, config defaults from the
-# schema (validated into `config` by the Snakefile), claim ids from analysis.claims.
+# schema (validated into `config` by the Snakefile), claim ids from analysis.studies.claims.
 import functools
 import json
 import math
@@ -11,13 +11,13 @@ import re
 from snakemake.exceptions import WorkflowError
 
 import sph
-from sph.errors import SpecError
+from sph.problem.errors import SpecError
 from sph.sizing import BASE_BYTES
-from sph.spec import METHOD_DEFAULTS
+from sph.problem.spec import METHOD_DEFAULTS
 
-from analysis.claims import CASES, CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
-from analysis.config import ConfigError, make_plan, results_root
-from analysis.studies import problem_part
+from analysis.studies.claims import CASES, CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
+from analysis.workflow.config import ConfigError, make_plan, results_root
+from analysis.measure.keys import problem_part
 
 try:
     PLAN = make_plan(config, workflow.basedir,
@@ -35,11 +35,11 @@ CLAIMS = config["claims"]
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
                  f"{OUT}/figures/bench_work_precision.png", f"{OUT}/figures/bench_roofline.png"]
 RESOURCES = config["resources"]
-# The run jobs' client of the warm worker (analysis/warm_client.py, of analysis/warm.py);
+# The run jobs' client of the warm worker (analysis/workflow/warm_client.py, of analysis/workflow/warm.py);
 # resources.warm_worker: false runs every run in its own process (SPH_WARM=0).
-WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "warm_client.py")
+WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "workflow", "warm_client.py")
 WARM_ENV = "" if RESOURCES["warm_worker"] else "SPH_WARM=0 "
-# The standard cases with a selected study (analysis.standard; each lists the studies that
+# The standard cases with a selected study (analysis.studies.standard; each lists the studies that
 # run it, reduced here to the selected ones).
 STANDARD_CASES = {
     name: {**entry, "studies": [s for s in entry["studies"] if s in SELECTED]}
@@ -129,7 +129,7 @@ def run_runtime(wildcards, attempt, threads):
 # 15 s to 4 min each) start before every run, so that they overlap the runs instead of
 # ending the workflow; a run's priority (run_priority) stays below it. The symbols start
 # first: they compile little, and run beside the warm worker's warm-up, which the maps,
-# claim 7's comparison and the first runs wait for (analysis.warm: compiled once).
+# claim 7's comparison and the first runs wait for (analysis.workflow.warm: compiled once).
 INDEPENDENT_PRIORITY = 20
 SYMBOL_PRIORITY = INDEPENDENT_PRIORITY + 1
 

@@ -8,7 +8,7 @@ rule study_plot:
     output:
         png=report(
             f"{OUT}/figures/{{study}}.png",
-            caption="../analysis/captions/study_plot.rst",
+            caption="captions/study_plot.rst",
             category="Study plots",
             labels={"study": "{study}"},
         ),
@@ -23,9 +23,9 @@ rule study_plot:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/study_plot.py"
+        "scripts/study_plot.py"
 
 
 rule paper_figure:
@@ -34,7 +34,7 @@ rule paper_figure:
     output:
         png=report(
             f"{OUT}/figures/{{fig}}.png",
-            caption="../analysis/captions/paper_figure.rst",
+            caption="captions/paper_figure.rst",
             category="Paper figures",
             labels={"figure": "{fig}"},
         ),
@@ -48,18 +48,18 @@ rule paper_figure:
         mem_mb=1500,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/paper_figure.py"
+        "scripts/paper_figure.py"
 
 
 # A figure of a 2D shape (domains.figures): its particles and ghosts, or per-operator error
-# maps. It runs its own small SPH runs (analysis.geometry_figures), a few seconds.
+# maps. It runs its own small SPH runs (analysis.figures.domains), a few seconds.
 rule domain_figure:
     output:
         png=report(
             f"{OUT}/figures/{{domfig}}.png",
-            caption="../analysis/captions/domain_figure.rst",
+            caption="captions/domain_figure.rst",
             category="Domains beyond boxes",
             labels={"figure": "{domfig}"},
         ),
@@ -74,6 +74,6 @@ rule domain_figure:
         mem_mb=2000,
         runtime=10,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/domain_figure.py"
+        "scripts/domain_figure.py"

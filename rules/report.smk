@@ -46,12 +46,12 @@ rule report:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/report.py"
+        "scripts/report.py"
 
 
-# Benchmarks (analysis.bench): `snakemake -c2 results/tables/bench.csv`, and in the report
+# Benchmarks (analysis.bench.cases): `snakemake -c2 results/tables/bench.csv`, and in the report
 # when the config sets `benchmark: quick` or `full`. The threaded cases hold both cores
 # (nothing else may run beside them: they are wall-clock times of 1 and 2 threads); the
 # serial ones, one process at a time, run beside other jobs as every run job does.
@@ -70,9 +70,9 @@ rule bench_part:
         mem_mb=16000,
         runtime=60,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/bench.py"
+        "scripts/bench.py"
 
 
 rule bench:
@@ -81,11 +81,11 @@ rule bench:
         serial=f"{OUT}/tables/bench_parts/serial.csv",
     output:
         table=f"{OUT}/tables/bench.csv",
-        scaling=report(f"{OUT}/figures/bench_scaling.png", caption="../analysis/captions/bench.rst",
+        scaling=report(f"{OUT}/figures/bench_scaling.png", caption="captions/bench.rst",
                        category="Performance"),
         work_precision=report(f"{OUT}/figures/bench_work_precision.png",
-                              caption="../analysis/captions/bench.rst", category="Performance"),
-        roofline=report(f"{OUT}/figures/bench_roofline.png", caption="../analysis/captions/bench.rst",
+                              caption="captions/bench.rst", category="Performance"),
+        roofline=report(f"{OUT}/figures/bench_roofline.png", caption="captions/bench.rst",
                         category="Performance"),
     log:
         f"{OUT}/logs/bench.log",
@@ -94,6 +94,6 @@ rule bench:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/bench.py"
+        "scripts/bench.py"

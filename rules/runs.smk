@@ -1,5 +1,5 @@
 # One job per run: results/runs/<study>/<run_id>.npz (an sph.Result; a run that is not ok
-# is a result too, saved with its status). The job is a small client (analysis/warm_client.py,
+# is a result too, saved with its status). The job is a small client (analysis/workflow/warm_client.py,
 # started without site-packages): a one-thread run is handed to the machine's warm worker,
 # which has paid imports and numba's loading once and runs it in a fork; a threaded run
 # runs in the job's process.
@@ -22,7 +22,7 @@ rule run_sph:
         mem_mb=run_mem_mb,
         runtime=run_runtime,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     shell:
         "{params.warm}python -S {params.client:q} run --threads {threads} --output {output:q}"
         " --log {log:q} --study {wildcards.study:q} --run-id {wildcards.run_id:q}"

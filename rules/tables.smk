@@ -1,5 +1,5 @@
 # Per-study tables: a row per run with its error norms, and the convergence table; the
-# claims table; the standard cases (analysis.standard), a row per case x quantity x run.
+# claims table; the standard cases (analysis.studies.standard), a row per case x quantity x run.
 
 
 rule study_table:
@@ -8,7 +8,7 @@ rule study_table:
     output:
         report(
             f"{OUT}/tables/{{study}}.csv",
-            caption="../analysis/captions/study_table.rst",
+            caption="captions/study_table.rst",
             category="Tables",
             subcategory="{study}",
             labels={"study": "{study}", "table": "runs"},
@@ -23,9 +23,9 @@ rule study_table:
         mem_mb=4000,
         runtime=30,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/table.py"
+        "scripts/table.py"
 
 
 rule convergence:
@@ -34,7 +34,7 @@ rule convergence:
     output:
         csv=report(
             f"{OUT}/tables/{{study}}_convergence.csv",
-            caption="../analysis/captions/convergence.rst",
+            caption="captions/convergence.rst",
             category="Tables",
             subcategory="{study}",
             labels={"study": "{study}", "table": "convergence"},
@@ -49,9 +49,9 @@ rule convergence:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/convergence.py"
+        "scripts/convergence.py"
 
 
 rule claims:
@@ -61,7 +61,7 @@ rule claims:
     output:
         csv=report(
             f"{OUT}/tables/claims.csv",
-            caption="../analysis/captions/claims.rst",
+            caption="captions/claims.rst",
             category="Claims",
             labels={"table": "claims"},
         ),
@@ -76,16 +76,16 @@ rule claims:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/claims.py"
+        "scripts/claims.py"
 
 
 rule symbol:
     output:
         table=report(
             f"{OUT}/tables/symbol.csv",
-            caption="../analysis/captions/symbol.rst",
+            caption="captions/symbol.rst",
             category="Fourier symbols",
             labels={"table": "symbol"},
         ),
@@ -106,16 +106,16 @@ rule symbol:
         mem_mb=2000,
         runtime=15,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/symbol.py"
+        "scripts/symbol.py"
 
 
 rule maps:
     output:
         error=report(
             f"{OUT}/tables/error_map.csv",
-            caption="../analysis/captions/maps.rst",
+            caption="captions/maps.rst",
             category="Error and stability maps",
             labels={"table": "error_map"},
         ),
@@ -135,9 +135,9 @@ rule maps:
         mem_mb=2000,
         runtime=20,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/maps.py"
+        "scripts/maps.py"
 
 
 rule symbol_runs:
@@ -153,9 +153,9 @@ rule symbol_runs:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/symbol_runs.py"
+        "scripts/symbol_runs.py"
 
 
 rule scorecard:
@@ -171,7 +171,7 @@ rule scorecard:
     output:
         csv=report(
             f"{OUT}/tables/scorecard.csv",
-            caption="../analysis/captions/scorecard.rst",
+            caption="captions/scorecard.rst",
             category="Scorecard",
             labels={"table": "scorecard"},
         ),
@@ -185,16 +185,16 @@ rule scorecard:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/scorecard.py"
+        "scripts/scorecard.py"
 
 
 rule wall_accuracy:
     output:
         csv=report(
             f"{OUT}/tables/wall_accuracy.csv",
-            caption="../analysis/captions/wall_accuracy.rst",
+            caption="captions/wall_accuracy.rst",
             category="Claims",
             labels={"table": "wall_accuracy"},
         ),
@@ -209,9 +209,9 @@ rule wall_accuracy:
         mem_mb=2000,
         runtime=15,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/wall_accuracy.py"
+        "scripts/wall_accuracy.py"
 
 
 rule standard_check:
@@ -229,9 +229,9 @@ rule standard_check:
         mem_mb=4000,
         runtime=15,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/standard_check.py"
+        "scripts/standard_check.py"
 
 
 rule standard_cases:
@@ -241,7 +241,7 @@ rule standard_cases:
     output:
         csv=report(
             f"{OUT}/tables/standard_cases.csv",
-            caption="../analysis/captions/standard_cases.rst",
+            caption="captions/standard_cases.rst",
             category="Standard cases",
             labels={"table": "standard cases"},
         ),
@@ -256,6 +256,6 @@ rule standard_cases:
         mem_mb=4000,
         runtime=10,
     conda:
-        "../analysis/environment.yaml"
+        "envs/sph.yaml"
     script:
-        "../analysis/scripts/standard_cases.py"
+        "scripts/standard_cases.py"

@@ -1,37 +1,47 @@
 """SPH heat conduction: ``sph.run(spec) -> sph.Result``; ``sph.estimate(spec)`` before it.
 
-The package has two layers. The problem layer (``errors``, ``validate``, ``expressions``,
-``conditions``, ``spec``, ``lattice``, ``catalogue``) describes heat problems and loads
-neither numba nor the solver, so the reference solvers build on it alone. The numerics
-(kernels, particles, ghosts, neighbours, operators, assembly, integrators, stability,
-``method``, ``solver``) load on first use of ``run``, ``Result``, ``estimate`` or
-``parse_spec``.
-The run spec is documented in docs/run-spec.md.
+Packages by concept, importing downwards only (contracts in ``pyproject.toml``):
+
+* ``sph.problem``     what a run spec says: keys, conditions, expressions, domains, the
+  catalogue, the registries' base; loads neither numba nor scipy, so the reference
+  solvers build on it alone
+* ``sph.discretise``  particles, ghosts, neighbours, kernels and operators: the fixed
+  semi-discrete system du/dt = A u + b
+* ``sph.integrate``   time integrators, Krylov and multigrid solves, the spectrum estimate
+* ``sph.method``, ``sph.sizing``, ``sph.solver``, ``sph.result``, ``sph.cli``: a run from
+  its spec to its result
+
+``run``, ``estimate``, ``Result`` and ``parse_spec`` load the numerics on first use (so
+that ``import sph`` stays light). The run spec is documented in docs/run-spec.md.
 """
 
-from .errors import SpecError
-from .spec import parse_problem
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+from sph.problem.errors import SpecError
+from sph.problem.spec import parse_problem
+
+if TYPE_CHECKING:  # the names a type checker sees; at run time __getattr__ loads them
+    from sph.method import parse_spec
+    from sph.result import Result
+    from sph.sizing import estimate
+    from sph.solver import run
 
 __all__ = ["run", "estimate", "Result", "SpecError", "parse_spec", "parse_problem"]
 
-_LAZY = {"run": "solver", "estimate": "sizing", "Result": "result", "parse_spec": "method"}
+_LAZY = {"run": "sph.solver", "estimate": "sph.sizing", "Result": "sph.result",
+         "parse_spec": "sph.method"}
 
 
-def __getattr__(name):
-    """Load the numerical layer only when one of its names is used (PEP 562); a submodule
-    (``sph.kernels``, ...) loads on first use as well."""
-    import importlib
-
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    try:
-        return importlib.import_module(f".{name}", __name__)
-    except ModuleNotFoundError as err:
-        if err.name != f"{__name__}.{name}":
-            raise  # the submodule exists but needs something missing
-        raise AttributeError(f"module 'sph' has no attribute {name!r}") from None
+def __getattr__(name: str):
+    """Load the numerical layer only when one of its names is used (PEP 562)."""
+    if name not in _LAZY:
+        raise AttributeError(f"module 'sph' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value
 
 
 def __dir__():

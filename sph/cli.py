@@ -6,7 +6,7 @@ Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user e
 The numerics know nothing of the reference solvers or the analysis that judge them, so
 lines that need those (the error against the exact solution) come from the layers above,
 as functions ``lines(result) -> list[str]`` registered under the entry-point group
-``sph.summary`` (the project registers ``analysis.summary:exact_error``).
+``sph.summary`` (the project registers ``analysis.measure.summary:exact_error``).
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ from pathlib import Path
 
 import yaml
 
-from . import catalogue
-from .errors import SpecError
-from .spec import set_key
+from sph.problem import catalogue
+from sph.problem.errors import SpecError
+from sph.problem.spec import set_key
 
 SUMMARY_GROUP = "sph.summary"
 
@@ -99,7 +99,7 @@ def summary(result) -> str:
 
 
 def cmd_run(args) -> int:
-    from .solver import run
+    from sph.solver import run
 
     spec = load_spec(args.spec, args.set)
     with warnings.catch_warnings(record=True) as caught:
@@ -117,11 +117,11 @@ def cmd_run(args) -> int:
 
 def registries() -> dict:
     """Every registry of the package, by the spec key it answers."""
-    from .boundaries import GHOSTS
-    from .conditions import CONDITIONS
-    from .integrators import INTEGRATORS
-    from .kernels import KERNELS
-    from .operators import OPERATORS
+    from sph.discretise.ghosts import GHOSTS
+    from sph.problem.conditions import CONDITIONS
+    from sph.integrate.integrators import INTEGRATORS
+    from sph.discretise.kernels import KERNELS
+    from sph.discretise.operators import OPERATORS
 
     return {"kernel": KERNELS, "operator": OPERATORS, "integrator": INTEGRATORS,
             "ghosts": GHOSTS, "boundary type": CONDITIONS}

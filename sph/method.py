@@ -1,6 +1,6 @@
 """The method keys of a run spec and the whole run: ``parse_spec(spec) -> RunSpec``.
 
-The problem keys are the problem layer's (``sph.spec``); the method keys are checked here
+The problem keys are the problem layer's (``sph.problem.spec``); the method keys are checked here
 against the solver's registries (kernels, operators, ghost treatments, integrators), with
 the constraints each entry declares (an operator for constant conductivity only, a ghost
 treatment that holds wall values only), before any work is done.
@@ -12,13 +12,13 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from .boundaries import GHOSTS
-from .errors import SpecError
-from .integrators import INTEGRATORS
-from .kernels import KERNELS
-from .operators import OPERATORS
-from .spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
-from .validate import choice, integer, mapping, number, plain, unknown_key
+from sph.discretise.ghosts import GHOSTS
+from sph.problem.errors import SpecError
+from sph.integrate.integrators import INTEGRATORS
+from sph.discretise.kernels import KERNELS
+from sph.discretise.operators import OPERATORS
+from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
+from sph.problem.validate import choice, integer, mapping, number, plain, unknown_key
 
 STEADY_SOLVERS = ("auto", "direct", "amg")
 PARTICLES = ("lattice", "relaxed")

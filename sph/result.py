@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_write
+from sph.atomic import atomic_write
 
 STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable", "failed")
 
@@ -23,8 +23,8 @@ class Result:
     (len(times), N) the field at each; ``status`` (docs/run-spec.md, "Statuses"); ``meta``:
     the spec with its defaults, dt, steps, counts, versions, wall time and ``message``;
     ``probes``: the spec's probe name -> the field there at each stored time
-    (``sph.probes``); ``heat_flow``: side -> the heat leaving through it at each stored time
-    (per unit depth in 2D), from the discrete operator (``sph.assembly``), with
+    (``sph.discretise.probes``); ``heat_flow``: side -> the heat leaving through it at each stored time
+    (per unit depth in 2D), from the discrete operator (``sph.discretise.assembly``), with
     ``meta["heat_imbalance"]`` the relative mismatch of stored heat and flows. A steady run
     (``t_end: steady``) stores the one time inf.
     """

@@ -32,13 +32,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit
 
-from .boundaries import GHOSTS, auto_layers
-from .kernels import KERNELS
-from .lattice import lattice_points
-from .method import RunSpec, parse_spec, time_step
-from .operators import OPERATORS, Pairs
-from .particles import clipped_lattice
-from .sparse import THREADED_MIN_NNZ
+from sph.discretise.ghosts import GHOSTS, auto_layers
+from sph.discretise.kernels import KERNELS
+from sph.problem.lattice import lattice_points
+from sph.method import RunSpec, parse_spec, time_step
+from sph.discretise.operators import OPERATORS, Pairs
+from sph.discretise.particles import clipped_lattice
+from sph.integrate.sparse import THREADED_MIN_NNZ
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
 # gradient and 2.1 us for corrected (cube_3d, nx = 40, 3.6e6 pairs: built in 2.1 s and
@@ -295,7 +295,7 @@ def estimate(spec) -> Estimate:
     building it. A SpecError for a run the solver would refuse (a support wider than the
     domain for mirror ghosts, too few neighbours for ``corrected``, a material that is not
     positive)."""
-    from .integrators import INTEGRATORS
+    from sph.integrate.integrators import INTEGRATORS
 
     spec = parse_spec(spec)
     problem, method = spec.problem, spec.method

@@ -1,7 +1,7 @@
 """One SPH heat-conduction run: particles, ghosts, neighbours, the fixed operator, time loop.
 
 Particles do not move (a solid at rest), so positions, neighbour lists and kernel weights
-are computed once and the run reduces to du/dt = A u + b (``sph.assembly``).
+are computed once and the run reduces to du/dt = A u + b (``sph.discretise.assembly``).
 """
 
 from __future__ import annotations
@@ -20,24 +20,24 @@ from importlib.metadata import PackageNotFoundError, version
 import numpy as np
 import scipy.sparse as sp
 
-from .assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
-from .boundaries import Ghosts, make_ghosts, surface_rule
-from .errors import SpecError
-from .geometry import norm
-from .integrators import INTEGRATORS
-from .krylov import Multigrid
-from .interfaces import pair_conductivity
-from .kernels import KERNELS
-from .method import RunSpec, parse_spec, time_step
-from .neighbours import neighbour_lists
-from .operators import OPERATORS, Pairs
-from .particles import Particles, make_particles
-from .probes import probe_map
-from .result import Result
-from .sizing import Estimate, estimate
-from .sparse import max_abs
-from .spec import Regions
-from .stability import spectrum_bounds
+from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
+from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
+from sph.problem.errors import SpecError
+from sph.problem.geometry import norm
+from sph.integrate.integrators import INTEGRATORS
+from sph.integrate.krylov import Multigrid
+from sph.discretise.interfaces import pair_conductivity
+from sph.discretise.kernels import KERNELS
+from sph.method import RunSpec, parse_spec, time_step
+from sph.discretise.neighbours import neighbour_lists
+from sph.discretise.operators import OPERATORS, Pairs
+from sph.discretise.particles import Particles, make_particles
+from sph.discretise.probes import probe_map
+from sph.result import Result
+from sph.sizing import Estimate, estimate
+from sph.integrate.sparse import max_abs
+from sph.problem.spec import Regions
+from sph.integrate.stability import spectrum_bounds
 
 log = logging.getLogger(__name__)
 
@@ -387,12 +387,12 @@ def _probe_values(probe, snapshots: np.ndarray, times: np.ndarray) -> dict:
 # grows fast: on ISO 10211 case 4 it took 0.48 s at 2916 particles, 2.4 s at 6248 and 16.7 s
 # at 12928, the multigrid 0.12 s, 0.17 s and 0.42 s (equal to 1.4e-13).
 DIRECT_LIMIT = {1: 50_000, 2: 50_000, 3: 2_000}
-AMG_MAXITER = 500  # the multigrid's iterations at most (its stopping rule: sph.krylov.SOLVE_TOL, 1e-12)
+AMG_MAXITER = 500  # the multigrid's iterations at most (its stopping rule: sph.integrate.krylov.SOLVE_TOL, 1e-12)
 
 
 def _amg(A, b) -> tuple[np.ndarray, int]:
     """-A u = b by BiCGStab preconditioned with classical algebraic multigrid
-    (``sph.krylov.Multigrid``): -A is an M-matrix-like, nearly symmetric operator."""
+    (``sph.integrate.krylov.Multigrid``): -A is an M-matrix-like, nearly symmetric operator."""
     solver = Multigrid(-A, maxiter=AMG_MAXITER)
     return solver.solve(b), solver.iterations[-1]
 

@@ -4,7 +4,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from analysis.norms import l2 as volume_l2
+from analysis.measure.norms import l2 as volume_l2
 
 DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
 INSULATED = {"default": {"type": "neumann", "flux": 0}}
@@ -27,7 +27,7 @@ def sine_mode(dim: int, nx: int, t_end: float = 0.02, **method) -> dict:
 def sides_for(spec: dict) -> dict:
     """``spec`` with every side periodic when its operator takes periodic sides only
     (``periodic_only`` in the registry): the same box and initial condition, wrapped round."""
-    from sph.operators import OPERATORS
+    from sph.discretise.operators import OPERATORS
 
     if OPERATORS[spec.get("operator", "gradient")].periodic_only:
         return {**spec, "boundary": {"default": {"type": "periodic"}}}
@@ -63,7 +63,7 @@ def observed_order(nxs, errors) -> float:
 def scaled_gradient(name: str, scale: float):
     """Register, for the duration, the toy operator ``name``: the gradient operator's
     weights times ``scale`` (a newly registered operator must get its rows with no other edit)."""
-    from sph.operators import OPERATORS, gradient
+    from sph.discretise.operators import OPERATORS, gradient
 
     @OPERATORS.register(name, conservative=True)
     def toy(pairs):

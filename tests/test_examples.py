@@ -21,13 +21,14 @@ import yaml
 
 import reference
 import sph
-from analysis.norms import error_norms
-from sph.kernels import KERNELS
-from sph.operators import OPERATORS
+from analysis.measure.norms import error_norms
+from sph.discretise.kernels import KERNELS
+from sph.discretise.operators import OPERATORS
+from workflow_helpers import snakemake
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-SNAKEMAKE = shutil.which("snakemake", path=str(Path(sys.executable).parent)) or "snakemake"
+
 
 
 def load_example(name: str):
@@ -145,17 +146,6 @@ def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
 
 
 # -- my_study.yaml ------------------------------------------------------------------------
-
-def snakemake(workdir: Path, *args, timeout=300) -> subprocess.CompletedProcess:
-    """Snakemake on the project's Snakefile in ``workdir`` (as tests/test_workflow.py does)."""
-    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    proc = subprocess.run([SNAKEMAKE, "-s", str(ROOT / "Snakefile"), "-d", str(workdir),
-                           "--workflow-profile", "none", *args],
-                          capture_output=True, text=True, timeout=timeout, env=env, check=False)
-    assert proc.returncode == 0, (f"snakemake {' '.join(args)} failed:\n{proc.stdout[-3000:]}\n"
-                                  f"{proc.stderr[-5000:]}")
-    return proc
-
 
 def test_my_study_builds_its_convergence_table(tmp_path):
     # what `snakemake -c2 --configfile examples/my_study.yaml` does in the project folder,

@@ -18,7 +18,7 @@ def test_import_contracts_are_kept():
 
 
 def test_the_problem_layer_and_the_references_load_no_numba():
-    code = ("import sys, sph.spec, sph.catalogue, reference; "
+    code = ("import sys, sph.problem.spec, sph.problem.catalogue, reference; "
             "assert 'numba' not in sys.modules and 'sph.solver' not in sys.modules, "
             "sorted(m for m in sys.modules if m.startswith(('numba', 'sph.')))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)

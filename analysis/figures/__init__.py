@@ -1,0 +1,1 @@
+"""Figures: the paper's, the study plots, symbols, maps and domains."""

@@ -1,0 +1,1 @@
+"""Measurement: error norms, references at the particles, tables, orders."""

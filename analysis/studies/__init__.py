@@ -1,0 +1,1 @@
+"""The studies that judge the operators: claims, standard cases, symbols, maps."""

@@ -1,0 +1,1 @@
+"""The study workflow's plumbing: config, plan, run jobs, logs."""

@@ -1,0 +1,426 @@
+"""Check a workflow config (docs/workflow-config.md) and expand it into a plan of runs.
+
+The schema (``config/schema.yaml``) is the one place that fixes the config's shape and its
+defaults: :func:`with_defaults` applies it (``snakemake.utils.validate``, which fills the
+defaults in), and the code reads the filled-in values. :func:`make_plan` then checks what
+a schema cannot: every study names a known problem, reference method, claim and run-spec
+key, and every run spec parses (``sph.parse_spec``). Any error names the study, the run
+and the key, before any job runs.
+
+Problems come from the catalogue (``problem_catalogue``: ``builtin``, the catalogue
+shipped with ``sph``; a YAML file of name -> problem keys; or ``""`` for none), updated by
+the config's own ``problems:`` section.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+
+import yaml
+
+import reference
+import sph
+from sph.problem import catalogue
+from sph.problem.errors import SpecError
+from sph.problem.validate import did_you_mean
+
+from analysis.studies.claims import CLAIMS, config_key
+from analysis.measure.references import EXACT, METHODS as REFERENCE_METHODS, exact_expression
+from analysis.studies.standard import CASES as STANDARD_CASES
+from analysis.workflow.expansion import Run, StudyError, apply, coerce, expand
+from analysis.measure.tables import table_columns
+
+SCHEMA = Path(__file__).resolve().parents[2] / "config" / "schema.yaml"
+BUILTIN = "builtin"
+
+
+def with_defaults(config: Mapping) -> dict:
+    """A copy of ``config`` checked against the schema, with the schema's defaults filled in."""
+    from snakemake.utils import validate
+
+    filled = json.loads(json.dumps(config, default=str))
+    validate(filled, str(SCHEMA), set_default=True)
+    return filled
+
+
+@dataclass
+class Plan:
+    """The checked workflow: problems, study settings (defaults filled), runs per study."""
+
+    problems: dict
+    studies: dict
+    config: dict = field(default_factory=dict)  # the whole config, schema defaults filled in
+    root: str = "results"  # where this config's outputs go
+    runs: dict = field(default_factory=dict)   # study -> list[Run]
+    selected: list = field(default_factory=list)
+    full: dict = field(default_factory=dict)   # (study, run_id) -> spec with defaults filled
+    domain_figures: dict = field(default_factory=dict)  # name -> run spec of a domains figure
+    wall_accuracy: dict = field(default_factory=dict)  # the run spec of claim 7's comparison
+
+    def run(self, study: str, run_id: str) -> Run:
+        for run in self.runs[study]:
+            if run.run_id == run_id:
+                return run
+        raise KeyError(f"study {study!r} has no run {run_id!r}")
+
+    def find(self, study: str, match: Mapping | None = None) -> list[Run]:
+        """The runs of ``study`` whose spec has every value of ``match`` (dotted keys allowed)."""
+        return [r for r in self.runs.get(study, [])
+                if _spec_matches(self.full.get((study, r.run_id), r.spec), match or {})]
+
+    def pair(self, case: Mapping) -> tuple | None:
+        """Claim 2: the two runs of ``case`` (match + compare {key: [a, b]}), as (path, id)."""
+        compare = dict(case.get("compare") or {"operator": ["laplace", "gradient"]})
+        (key, values), = compare.items()
+        found = []
+        for value in values[:2]:
+            runs = self.find(case["study"], {**(case.get("match") or {}), key: value})
+            if len(runs) != 1:
+                return None
+            found.append((f"{self.root}/runs/{case['study']}/{runs[0].run_id}.npz", runs[0].run_id))
+        return tuple(found)
+
+    def run_ids(self, study: str) -> list[str]:
+        return [r.run_id for r in self.runs[study]]
+
+    def run_paths(self, study: str) -> list[str]:
+        return [f"{self.root}/runs/{study}/{r.run_id}.npz" for r in self.runs[study]]
+
+
+def _spec_matches(spec: Mapping, match: Mapping) -> bool:
+    for key, want in match.items():
+        value = spec
+        for part in key.split("."):
+            if not isinstance(value, Mapping) or part not in value:
+                value = None
+                break
+            value = value[part]
+        want = coerce(want)
+        if isinstance(want, (int, float)) and not isinstance(want, bool) \
+                and isinstance(value, (int, float)) and not isinstance(value, bool):
+            if abs(float(value) - float(want)) > 1e-12 * max(1.0, abs(float(want))):
+                return False
+        elif value != want:
+            return False
+    return True
+
+
+def resolve(path: str | None, basedir: str | Path | None) -> Path | None:
+    """A relative path: in the working directory if there, else beside the Snakefile."""
+    if not path:
+        return None
+    p = Path(path)
+    if p.is_absolute() or p.exists() or basedir is None:
+        return p
+    return Path(basedir) / p
+
+
+def load_catalogue(name: str, basedir: str | Path | None) -> dict:
+    """name -> problem of the config's ``problem_catalogue`` (a missing file is an error)."""
+    if name == BUILTIN:
+        problems = catalogue.load()
+    elif not name:
+        problems = {}
+    else:
+        path = resolve(name, basedir)
+        if not path.exists():
+            raise ValueError(f"problem_catalogue: no file {name!r} (nor {path})")
+        problems = catalogue.load(path)
+    return {k: coerce(v) for k, v in problems.items()}
+
+
+def check_problems(problems: Mapping[str, Mapping]) -> list[str]:
+    """One line per problem that does not parse."""
+    errors = []
+    for name, problem in problems.items():
+        try:
+            sph.parse_problem(problem)
+        except SpecError as err:
+            errors.append(f"problems.{name}.{err}")
+    return errors
+
+
+def results_root(config: Mapping, configfiles, default_config: str | Path) -> str:
+    """Where a config's outputs go: its ``results`` key if set; else ``results`` for the
+    default config alone and ``results/<stem>`` for a config file given on the command line
+    (the last one), so that a user's studies never overwrite the default results."""
+    if config.get("results"):
+        return str(config["results"]).rstrip("/")
+    default = Path(default_config).resolve()
+    given = [Path(p) for p in configfiles or () if Path(p).resolve() != default]
+    return f"results/{given[-1].stem}" if given else "results"
+
+
+class ConfigError(ValueError):
+    """Every mistake found in a workflow config, one line each."""
+
+    def __init__(self, lines: list[str]):
+        self.lines = lines
+        super().__init__("\n".join(lines))
+
+
+@functools.cache
+def _schema() -> dict:
+    """config/schema.yaml, read once a process (libyaml's loader where PyYAML has it)."""
+    return yaml.load(SCHEMA.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
+def schema_errors(config: Mapping) -> list[tuple[tuple, str]]:
+    """The schema's complaints about ``config``, every one, as (path, line): each line names
+    the key (an unknown key with the nearest valid one)."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(_schema())
+    lines = []
+    for error in sorted(validator.iter_errors(json.loads(json.dumps(config, default=str))),
+                        key=lambda e: list(map(str, e.absolute_path))):
+        where = ".".join(map(str, error.absolute_path)) or "config"
+        if error.validator == "additionalProperties" and isinstance(error.instance, Mapping):
+            allowed = list(error.schema.get("properties", {}))
+            for key in error.instance:
+                if key not in allowed:
+                    lines.append((tuple(error.absolute_path),
+                                  f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}; "
+                                  f"valid: {', '.join(allowed)}"))
+        else:
+            message = error.message if len(error.message) < 160 else \
+                f"{error.message[:150]}... ({error.validator} {error.validator_value!r})"
+            lines.append((tuple(error.absolute_path), f"{where}: {message}"))
+    return lines
+
+
+def _without_schema_errors(config: Mapping, found: list[tuple[tuple, str]]) -> dict | None:
+    """``config`` less the studies the schema refused, if that leaves a valid config (so
+    that the other studies are checked in the same pass); None otherwise."""
+    bad = {path[1] for path, _line in found if len(path) > 1 and path[0] == "studies"}
+    rest = {**config, "studies": {k: v for k, v in (config.get("studies") or {}).items()
+                                  if k not in bad}}
+    rest["only"] = [s for s in rest.get("only") or [] if s not in bad] if "only" in rest else []
+    return rest if not schema_errors(rest) else None
+
+
+def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> list[str]:
+    """What is wrong with one study: reference methods, keys, every run spec, plot and
+    convergence columns."""
+    errors = []
+    for key, method in [("reference", study["reference"])] + [
+            ("also_against", extra) for extra in study["also_against"]]:
+        if method not in REFERENCE_METHODS:
+            errors.append(str(StudyError(name, key, f"unknown reference {method!r}"
+                                                    f"{did_you_mean(method, REFERENCE_METHODS)}; "
+                                                    f"valid: {', '.join(REFERENCE_METHODS)}")))
+        elif method == EXACT and study["problem"] in problems:  # its closed form parses
+            options, where = ((study["reference_options"], "reference_options") if key == "reference"
+                              else (study["also_options"].get(EXACT), f"also_options.{EXACT}"))
+            try:
+                exact_expression(problems[study["problem"]], options, where)
+            except SpecError as err:
+                if err.key.startswith(where):  # else the problem itself: check_problems says so
+                    errors.append(str(StudyError(name, err.key, str(err).removeprefix(f"{err.key}: "))))
+    columns = table_columns(study)
+    plot, convergence = study["plot"], study["convergence"]
+    wanted = [(f"plot.{k}", plot.get(k)) for k in ("x", "y", "facet")]
+    wanted += [("plot.hue", h) for h in plot["hue"]]
+    wanted += [("convergence.norm", convergence["norm"])]
+    wanted += [("convergence.fit_norms", n) for n in convergence["fit_norms"]]
+    for key, column in wanted:
+        if column is not None and column not in columns:
+            errors.append(str(StudyError(name, key, f"{column!r} is not a column of the study's "
+                                                    f"table{did_you_mean(column, columns)}")))
+    try:
+        runs = expand(name, study, problems)
+    except StudyError as err:
+        return errors + [str(err)]
+    seen = set()
+    for run in runs:
+        try:
+            plan.full[(name, run.run_id)] = sph.parse_spec(run.spec).mapping
+        except SpecError as err:
+            if err.key not in seen:  # one line per key, not one per run of a sweep
+                seen.add(err.key)
+                errors.append(str(StudyError(name, err.key, f"run {run.run_id!r}: {err}")))
+    plan.runs[name] = runs
+    return errors
+
+
+def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "results") -> Plan:
+    """Check ``config`` and expand every study into its runs (schema defaults filled in);
+    ``root`` is the folder its outputs go to. Every mistake is collected and raised at
+    once as a :class:`ConfigError`, before any job runs."""
+    found = schema_errors(config)
+    errors = [line for _path, line in found]
+    if found:
+        config = _without_schema_errors(config, found)
+        if config is None:
+            raise ConfigError(errors)
+    config = with_defaults(config)
+    try:
+        problems = load_catalogue(config["problem_catalogue"], basedir)
+    except (ValueError, SpecError) as err:
+        raise ConfigError([str(err)]) from None
+    for name, problem in config["problems"].items():
+        problems[str(name)] = coerce(dict(problem))
+    claim_names = [config_key(cid) for cid in CLAIMS]
+    for name in config["claims"]:
+        if name not in claim_names:
+            errors.append(f"claims.{name}: unknown claim{did_you_mean(name, claim_names)}; "
+                          f"valid: {', '.join(claim_names)}")
+    studies = dict(config["studies"])
+    used = {s["problem"] for s in studies.values()}
+    errors += check_problems({k: v for k, v in problems.items() if k in used})
+    plan = Plan(problems=problems, studies=studies, config=config, root=root)
+    for name, study in studies.items():
+        errors += _study_errors(name, study, problems, plan)
+    for name in config["only"]:
+        if name not in studies:
+            errors.append(f"only: {name!r} is not a study{did_you_mean(name, studies)}; "
+                          f"studies: {', '.join(studies)}")
+    plan.selected = list(config["only"]) or list(studies)
+    for fig, entry in config["paper_figures"].items():
+        errors += _reference_to_run_errors(plan, f"paper_figures.{fig}", entry)
+    for name, entry in config["standard_cases"].items():
+        errors += _standard_case_errors(plan, name, entry)
+    errors += _domains_errors(plan, config["domains"], config["paper_figures"])
+    errors += _scorecard_errors(plan, config.get("scorecard") or {}, config.get("symbol") or {})
+    if errors:
+        raise ConfigError(errors)
+    return plan
+
+
+def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
+    """A standard case the code knows (analysis.studies.standard.CASES), studies that exist and whose
+    runs have every probe the case reads and the sides of its heat flows, a known check method."""
+    where = f"standard_cases.{name}"
+    if name not in STANDARD_CASES:
+        return [f"{where}: unknown standard case{did_you_mean(name, STANDARD_CASES)}; "
+                f"valid: {', '.join(STANDARD_CASES)}"]
+    case, errors = STANDARD_CASES[name], []
+    for study in entry["studies"]:
+        if study not in plan.studies:
+            errors.append(f"{where}.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+            continue
+        for run in plan.runs.get(study, []):  # a study with errors of its own has none here
+            spec = plan.full.get((study, run.run_id)) or {}
+            missing = [p for p in case.probes() if p not in (spec.get("probes") or {})]
+            try:  # the boundary's parts: its sides, or the names of their patches
+                parts = [name for name, _s, _c in sph.parse_spec(spec).problem.parts()]
+            except SpecError:
+                parts = []  # the study reports the spec's error itself
+            missing += [f"boundary part {s}" for s in case.sides() if s not in parts]
+            if missing:
+                errors.append(f"{where}.studies: study {study!r}, run {run.run_id!r}: the case "
+                              f"reads {', '.join(map(repr, missing))}, which its problem "
+                              f"{plan.studies[study]['problem']!r} does not have (probes: "
+                              f"{', '.join(spec.get('probes') or {}) or 'none'})")
+                break
+    check = entry.get("check")
+    if check and check["method"] not in reference.METHODS:
+        errors.append(f"{where}.check.method: unknown reference {check['method']!r}"
+                      f"{did_you_mean(check['method'], reference.METHODS)}; "
+                      f"valid: {', '.join(reference.METHODS)}")
+    return errors
+
+
+def _domains_errors(plan: Plan, domains: Mapping, paper_figures: Mapping) -> list[str]:
+    """The report's "Domains beyond boxes": its studies exist, its corners are its studies',
+    and each figure names a known 2D problem whose spec parses with every operator,
+    distribution and treatment drawn, a known reference, and a name no study plot or paper
+    figure has (they share the figures folder)."""
+    errors = []
+    for study in domains["studies"]:
+        if study not in plan.studies:
+            errors.append(f"domains.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+    for study in domains["corners"]:
+        if study not in domains["studies"]:
+            errors.append(f"domains.corners.{study}: not one of domains.studies "
+                          f"({', '.join(domains['studies']) or 'none'})")
+    for name, entry in domains["figures"].items():
+        where = f"domains.figures.{name}"
+        if name in plan.studies or name in paper_figures:
+            errors.append(f"{where}: the name of a {'study' if name in plan.studies else 'paper figure'}, "
+                          f"whose figure is results/figures/{name}.png too; choose another")
+        problem = plan.problems.get(entry["problem"])
+        if problem is None:
+            errors.append(f"{where}.problem: unknown problem {entry['problem']!r}"
+                          f"{did_you_mean(entry['problem'], plan.problems)}")
+            continue
+        base = apply({k: v for k, v in problem.items() if k != "description"}, entry["fixed"])
+        variants = ([{"operator": op} for op in entry["operators"]] if entry["kind"] == "error_maps"
+                    else [{"particles": d, "ghosts": g} for d in entry["distributions"]
+                          for g in entry["treatments"]])
+        for values in variants:
+            try:
+                spec = sph.parse_spec({**base, **values})
+            except SpecError as err:
+                errors.append(f"{where}: {', '.join(f'{k} {v}' for k, v in values.items())}: {err}")
+                break
+            if spec.problem.dim != 2:
+                errors.append(f"{where}.problem: {entry['problem']!r} is {spec.problem.dim}D; the "
+                              "figures of shapes draw 2D problems")
+                break
+        plan.domain_figures[name] = base
+        if entry["kind"] == "error_maps":
+            method = entry["reference"]
+            if method not in REFERENCE_METHODS:
+                errors.append(f"{where}.reference: unknown reference {method!r}"
+                              f"{did_you_mean(method, REFERENCE_METHODS)}; valid: "
+                              f"{', '.join(REFERENCE_METHODS)}")
+            elif method == EXACT:
+                try:
+                    exact_expression(problem, entry["reference_options"], f"{where}.reference_options")
+                except SpecError as err:
+                    errors.append(str(err))
+    return errors + _wall_accuracy_errors(plan, domains.get("wall_accuracy"))
+
+
+def _scorecard_errors(plan: Plan, settings: Mapping, symbol: Mapping) -> list[str]:
+    """scorecard: needs symbol, and names studies that exist."""
+    if not settings:
+        return []
+    errors = [] if symbol else ["scorecard: needs symbol (its bias, stability and cost columns "
+                                "read the symbol table)"]
+    for key in ("lattice", "jitter", "conservation"):
+        study = (settings.get(key) or {}).get("study")
+        if study is not None and study not in plan.studies:
+            errors.append(f"scorecard.{key}.study: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+    for study in settings.get("geometry", []):
+        if study not in plan.studies:
+            errors.append(f"scorecard.geometry: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+    return errors
+
+
+def _wall_accuracy_errors(plan: Plan, entry: Mapping | None) -> list[str]:
+    """domains.wall_accuracy (claim 7): a known problem on a shape with an exact solution,
+    whose spec parses with every SPH configuration; its spec is ``plan.wall_accuracy``."""
+    if not entry:
+        return []
+    where = "domains.wall_accuracy"
+    problem = plan.problems.get(entry["problem"])
+    if problem is None:
+        return [f"{where}.problem: unknown problem {entry['problem']!r}"
+                f"{did_you_mean(entry['problem'], plan.problems)}"]
+    base = apply({k: v for k, v in problem.items() if k != "description"}, entry["fixed"])
+    for index, values in enumerate(entry["configs"]):
+        try:
+            spec = sph.parse_spec({**base, **values, "nx": entry["nx"][0]})
+        except SpecError as err:
+            return [f"{where}.configs[{index}]: {err}"]
+    if spec.problem.shape is None:
+        return [f"{where}.problem: {entry['problem']!r} is a box; the finite elements mesh "
+                "shapes (reference.meshing)"]
+    plan.wall_accuracy = base
+    return []
+
+
+def _reference_to_run_errors(plan: Plan, where: str, entry: Mapping) -> list[str]:
+    study = entry["study"]
+    if study not in plan.runs:
+        return [f"{where}.study: unknown study {study!r}{did_you_mean(study, plan.runs)}"]
+    ids = plan.run_ids(study)
+    return [f"{where}.runs: study {study!r} has no run {run_id!r}{did_you_mean(run_id, ids)}"
+            for run_id in entry["runs"] if run_id not in ids]

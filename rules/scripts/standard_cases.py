@@ -1,0 +1,36 @@
+"""Rule standard_cases: results/tables/standard_cases.csv (a row per case x quantity x run,
+and per reference check of rule standard_check), its summary per case and run
+(standard_cases_summary.csv, with the cheapest passing run) and standard_cases.md."""
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
+from analysis.workflow.jobs import start  # noqa: E402
+
+smk = snakemake  # noqa: F821
+log = start(smk)
+import sph  # noqa: E402
+
+from analysis.studies import standard  # noqa: E402
+from analysis.measure.tables import write_table  # noqa: E402
+
+cases = dict(smk.params.cases)  # case -> {studies: [...], check: {method, options}}
+records = {name: [] for name in cases}
+for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
+    study, run_id = path.parent.name, path.stem
+    result = sph.Result.load(path)
+    for name, entry in cases.items():
+        if study in entry["studies"]:
+            records[name].append(standard.run_record(result, study, run_id))
+for path in map(Path, smk.input.checks):  # OUT/standard_checks/<case>.json
+    check = json.loads(path.read_text())
+    records[path.stem].append(standard.check_record(check["method"], check["options"],
+                                                    check["values"]))
+for name in cases:
+    log.info("%s: %d records", name, len(records[name]))
+table = standard.standard_table(records)
+summary = standard.summary(table)
+write_table(table, smk.output.csv)
+write_table(summary, smk.output.summary)
+Path(smk.output.md).write_text(standard.to_markdown(table, summary))

@@ -1,0 +1,1 @@
+"""Particles, ghosts, neighbours, kernels and operators: the semi-discrete system."""

@@ -1,0 +1,465 @@
+"""Boundary particles: mirror ghosts and the paper's phantom layers.
+
+Each ghost g carries an affine rule u_g = scale_g * u[source_g] + offset_g(t), applied at
+every stage, its offset linear in the wall data (offset = G d(t), d the conditions' data at
+wall points, which may depend on the point and on t), so ghosts follow the real particles exactly and the boundary can be folded
+into the assembled operator (``sph.discretise.assembly``). The treatments are the registry
+``GHOSTS`` (``@GHOSTS.register(name, check=...)`` on a build function); the rule of each
+side comes from its condition object (``sph.problem.conditions``).
+
+* ``mirror``: the image of a real particle across a side at distance d from it, with the
+  condition's ``rule`` (a periodic side: the particle's copy one period along, beyond
+  the opposite side) (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
+  interpolant through the wall value; Neumann -k du/dn = q: symmetric image with the
+  flux term u_g = u_s - 2 d q / k_s). Edges and corners come from reflecting the ghosts
+  of earlier axes again (repeated reflection), so the rules compose.
+* ``phantom``: the lattice continued beyond each side, fixed particles holding the
+  wall value at the nearest wall point (paper section III); in a corner, the mean of the
+  adjacent walls' values.
+
+Ghost layers reach as far as the kernel support (``reach`` = support radius) unless the
+spec fixes the number of layers (reach = layers * dx).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+
+from sph.problem.errors import SpecError
+from sph.problem.geometry import ON_WALL
+from sph.problem.lattice import lattice_points
+from sph.discretise.particles import Particles
+from sph.problem.registry import Entry, Registry
+from sph.problem.spec import Problem, sides_of
+
+
+@dataclass(frozen=True)
+class GhostTreatment(Entry):
+    """A registered boundary treatment: ``build(problem, particles, layers, reach, k)`` gives
+    its ghosts, ``count`` their number on a lattice without building them."""
+
+    name: str
+    description: str
+    build: Callable[..., "Ghosts"] = field(repr=False)
+    count: Callable[..., int] = field(repr=False)  # ghosts on a lattice: (problem, counts, layers, reach, dx)
+    needs_fixed_value: bool = False  # every side must hold a value (phantom particles)
+    box_only: bool = False  # continues a box's lattice: no shapes
+    periodic_sides: bool = True  # can wrap a periodic axis round
+    covers_support: bool = True  # ghosts fill every wall particle's kernel support
+
+    def check(self, problem: Problem) -> None:
+        """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
+        if self.box_only and problem.shape is not None:
+            raise SpecError("ghosts", f"{self.name} ghosts continue the lattice beyond the faces "
+                                      "of a box; use ghosts: mirror for this domain")
+        if not self.periodic_sides and any(c.periodic for c in problem.boundary.values()):
+            raise SpecError("ghosts", f"{self.name} ghosts stand on walls; a periodic side has "
+                                      "none: use ghosts: mirror")
+        if self.needs_fixed_value:
+            phantom_values(problem)
+
+
+GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build")
+
+
+@dataclass(frozen=True)
+class WallData:
+    """The wall data the ghosts use: datum j is the condition ``parts[part[j]]`` evaluated at
+    ``points[j]`` (an expression of the point and of t), the midpoint of a ghost and its
+    image. For an edge or corner ghost that midpoint lies beyond the side's end, where a
+    linear datum stays exact; where the datum is not finite there, at ``inside[j]``, the
+    nearest point of the side."""
+
+    points: np.ndarray
+    inside: np.ndarray
+    part: np.ndarray
+    conditions: tuple
+
+    def values(self, t: float = 0.0) -> np.ndarray:
+        """The data d(t), (n_data,)."""
+        out = np.zeros(len(self.points))
+        for index, condition in enumerate(self.conditions):
+            at = np.flatnonzero(self.part == index)
+            if len(at) and condition.datum is not None:
+                out[at] = condition.data(self.points[at], t)
+                bad = at[~np.isfinite(out[at])]
+                if len(bad):
+                    out[bad] = condition.data(self.inside[bad], t)
+        if not np.all(np.isfinite(out)):
+            bad = self.conditions[self.part[np.argmax(~np.isfinite(out))]]
+            raise SpecError(f"boundary.{bad.datum_key}", f"{bad.datum.text!r} is not finite on "
+                                                         f"the wall at t = {t:g}")
+        return out
+
+
+@dataclass(frozen=True)
+class Ghosts:
+    """Ghost positions, their affine rule u_g = scale * u[source] + offset(t) with the offsets
+    G d(t) linear in the wall data (``WallData``), and the boundary part (index into
+    ``Problem.parts()``) whose wall each one stands beyond (an edge or corner ghost: the
+    part of its last reflection)."""
+
+    x: np.ndarray
+    source: np.ndarray  # the real particle each ghost takes its material from
+    scale: np.ndarray
+    G: sp.csr_matrix
+    data: WallData
+    side: np.ndarray
+    n_real: int  # the real particles' count (the width of ``rule``)
+    S: sp.csr_matrix | None = None  # a rule over several particles (a shape's ghosts)
+
+    @functools.cached_property
+    def rule(self) -> sp.csr_matrix:
+        """S with u_ghost = S u + offsets: scale at (g, source[g]), unless given."""
+        if self.S is not None:
+            return self.S
+        S = sp.csr_matrix((self.scale, (np.arange(len(self.x)), self.source)),
+                          shape=(len(self.x), self.n_real))
+        S.eliminate_zeros()
+        return S
+
+    def offsets(self, t: float = 0.0) -> np.ndarray:
+        return self.G @ self.data.values(t)
+
+    @functools.cached_property
+    def offset(self) -> np.ndarray:
+        """The offsets at t = 0 (at every t for data constant in time)."""
+        return self.offsets(0.0)
+
+    def values(self, u: np.ndarray, t: float = 0.0) -> np.ndarray:
+        return self.rule @ u + self.offsets(t)
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+
+def _wall_point(points: np.ndarray, axis: int, wall: float, domain=None) -> np.ndarray:
+    """The points projected on the plane ``x_axis = wall`` (and, given the box ``domain``,
+    clipped to it: the nearest point of the side)."""
+    out = points.copy() if domain is None else np.clip(points, [lo for lo, _ in domain],
+                                                       [hi for _, hi in domain])
+    out[:, axis] = wall
+    return out
+
+
+def _part_starts(problem: Problem) -> dict[str, int]:
+    """The index into ``problem.parts()`` of the first part of each side."""
+    starts = {}
+    for index, (_name, side, _condition) in enumerate(problem.parts()):
+        starts.setdefault(side, index)
+    return starts
+
+
+def _wall_data(problem: Problem, points: list, inside: list, parts: list) -> WallData:
+    stack = lambda arrays: np.vstack(arrays) if arrays else np.zeros((0, problem.dim))
+    return WallData(points=stack(points), inside=stack(inside),
+                    part=np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64),
+                    conditions=tuple(c for _n, _s, c in problem.parts()))
+
+
+def _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data):
+    """G's rows of the ghosts of the points ``near``, factor_r (G row near_r) plus
+    coefficient_r at the ghost's own datum n_data + r, from G's rows so far (``counts``
+    entries per point, ``cols``, ``vals``): (counts, cols, vals) of the new rows, each
+    in column order (its source's columns come before its own), without zeros."""
+    start = np.concatenate([[0], np.cumsum(counts)])[near]
+    length = counts[near]
+    at = np.repeat(start - np.cumsum(length) + length, length) + np.arange(length.sum())
+    row = np.concatenate([np.repeat(np.arange(len(near)), length), np.arange(len(near))])
+    col = np.concatenate([cols[at], n_data + np.arange(len(near))])
+    val = np.concatenate([np.repeat(factor, length) * vals[at], coefficient])
+    keep = np.flatnonzero(val != 0)
+    keep = keep[np.argsort(row[keep], kind="stable")]
+    return np.bincount(row[keep], minlength=len(near)), col[keep], val[keep]
+
+
+def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
+                  conductivity: np.ndarray) -> Ghosts:
+    """Images of the particles within ``reach`` of each side, by repeated reflection: a
+    ghost of a point with u = s u_src + G_row d takes factor (s, G_row) plus coefficient
+    times its own datum, the condition's ``rule`` at the wall point between them. G is
+    kept as CSR arrays over every point so far (a real particle's row is empty)."""
+    n_real, dim = len(particles.x), problem.dim
+    x, source = particles.x, np.arange(n_real)
+    scale, part_of = np.ones(n_real), np.full(n_real, -1)
+    counts, cols, vals = np.zeros(n_real, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    starts, points, inside, parts = _part_starts(problem), [], [], []
+    n_data = 0
+    for axis, (lo, hi) in enumerate(problem.domain):
+        if reach > hi - lo:
+            raise SpecError("nx", f"the kernel support ({reach:g}) is wider than the domain "
+                                  f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor")
+        new = []
+        for index, wall, sign in ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)):
+            side = sides_of(dim)[index]
+            condition = problem.boundary[side]
+            d = sign * (x[:, axis] - wall)
+            near = np.flatnonzero((d >= 0) & (d < reach))
+            image = x[near].copy()
+            if condition.periodic:  # the copy beyond the opposite wall
+                image[:, axis] += sign * (hi - lo)
+            else:
+                image[:, axis] = 2 * wall - image[:, axis]
+            foot = _wall_point(x[near], axis, wall, problem.domain)
+            patch = condition.select(foot)
+            factor, coefficient = np.empty(len(near)), np.empty(len(near))
+            for p, part in enumerate(condition.patches):
+                at = patch == p
+                factor[at], coefficient[at] = part.rule(d[near][at], conductivity[source[near]][at])
+            rows = _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data)
+            points.append(_wall_point(x[near], axis, wall))
+            inside.append(foot)
+            parts.append(starts[side] + patch)
+            n_data += len(near)
+            beyond = (np.full(len(near), starts[sides_of(dim)[index ^ 1]]) if condition.periodic
+                      else starts[side] + patch)
+            new.append((image, source[near], factor * scale[near], rows, beyond))
+        for image, src, s, (c, j, v), which in new:
+            x, source = np.vstack([x, image]), np.concatenate([source, src])
+            scale, part_of = np.concatenate([scale, s]), np.concatenate([part_of, which])
+            counts, cols, vals = np.concatenate([counts, c]), np.concatenate([cols, j]), np.concatenate([vals, v])
+    indptr = np.concatenate([[0], np.cumsum(counts[n_real:])])
+    G = sp.csr_matrix((vals, cols, indptr), shape=(len(x) - n_real, n_data))
+    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], G=G,
+                  data=_wall_data(problem, points, inside, parts), side=part_of[n_real:],
+                  n_real=n_real)
+
+
+MLS_KERNEL = "wendland_c2"  # the weight of the image points' fit; its support is the reach
+
+
+@dataclass(frozen=True)
+class WallRule:
+    """Points x beyond a shape's wall, their nearest wall points, and the rule of the
+    generalised mirror: u(x) = factor u_I + coefficient g(wall, t), u_I = fit u the MLS fit
+    of the real particles at the image 2 wall - x (rows of ``fit``)."""
+
+    x: np.ndarray
+    wall: np.ndarray
+    fit: sp.csr_matrix
+    factor: np.ndarray
+    coefficient: np.ndarray
+    part: np.ndarray  # index into Problem.parts()
+    source: np.ndarray  # the real particle nearest the image (its material)
+
+    def data(self, problem: Problem) -> WallData:
+        return WallData(points=self.wall, inside=self.wall, part=self.part,
+                        conditions=tuple(c for _n, _s, c in problem.parts()))
+
+    def surface(self) -> tuple[sp.csr_matrix, np.ndarray]:
+        """(P, c) of the surface value the condition implies at the wall points, the mean
+        (u_x + u_I) / 2 of each point x and its image: u_wall = P u + c g(wall, t)."""
+        return (sp.diags(0.5 * (1 + self.factor)) @ self.fit).tocsr(), 0.5 * self.coefficient
+
+
+def surface_rule(problem: Problem, particles: Particles, wall: np.ndarray, normal: np.ndarray,
+                 reach: float, conductivity: np.ndarray, shape=None) -> WallRule:
+    """The generalised mirror of points half a spacing beyond the wall points ``wall``
+    (outward ``normal``), whose ``surface`` is the wall value that the condition implies."""
+    return wall_rule(problem, particles, wall + particles.dx / 2 * normal, reach, conductivity, shape)
+
+
+def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: float,
+              conductivity: np.ndarray, shape=None) -> WallRule:
+    """The generalised mirror (``WallRule``) of the points x outside ``shape`` (default
+    ``problem.shape``)."""
+    from scipy.spatial import cKDTree
+
+    from sph.discretise.kernels import KERNELS
+    from sph.discretise.mls import mls_weights
+
+    wall, _normal, part = (shape or problem.shape).project(x)
+    d = np.sqrt(((x - wall) ** 2).sum(axis=1))
+    image = 2 * wall - x
+    kernel = KERNELS[MLS_KERNEL]
+    source = cKDTree(particles.x).query(image)[1]
+    factor, coefficient, part_of = np.empty(len(x)), np.empty(len(x)), np.empty(len(x), np.int64)
+    fixed = np.zeros(len(x), dtype=bool)
+    starts = _part_starts(problem)
+    for index, side in enumerate(problem.sides):
+        mine = np.flatnonzero(part == index)
+        condition = problem.boundary[side]
+        patch = condition.select(wall[mine])
+        for p, piece in enumerate(condition.patches):
+            at = mine[patch == p]
+            factor[at], coefficient[at] = piece.rule(d[at], conductivity[source[at]])
+            fixed[at] = piece.fixes_value
+        part_of[mine] = starts[side] + patch
+    # a wall value: the antisymmetric continuation is O(d^2) whatever the fit, take the
+    # linear one; a flux: the continuation is O(d^3), take the quadratic fit
+    # in a composite, fit only the particles of the image's own material (the field has a
+    # kink at an interface, and a fit across a jump of k mixes the two slopes)
+    # without a wall value the linear fit is not used, and the quadratic one refuses the
+    # same points: its fallback fits the linear one where the quadratic has too few
+    # sources, and its moment matrix holds the linear one's (a condition at least as large)
+    h = reach / kernel.support
+    groups = None if np.all(conductivity == conductivity[0]) else (conductivity[source], conductivity)
+    linear = mls_weights(image, particles.x, kernel, h, key="nx", groups=groups) if fixed.any() \
+        else sp.csr_matrix((len(x), len(particles.x)))
+    fit = sp.diags(fixed.astype(float)) @ linear
+    if not fixed.all():
+        fit = fit + sp.diags((~fixed).astype(float)) @ mls_weights(
+            image, particles.x, kernel, h, key="nx", groups=groups, degree=2, fallback=True)
+    return WallRule(x, wall, fit.tocsr(), factor, coefficient, part_of, source)
+
+
+def shape_mirror_ghosts(problem: Problem, particles: Particles, reach: float,
+                        conductivity: np.ndarray) -> Ghosts:
+    """Ghosts of a shape's curved or slanted walls (generalised mirror): the lattice points
+    outside the shape within ``reach`` of its wall; ghost g at distance d beyond its
+    nearest wall point p_w has the image x_I = 2 p_w - x_g, where the MLS fit of the real
+    particles gives u_I = sum_j phi_j u_j (``sph.discretise.mls``: linear for a wall value, quadratic
+    for a flux or robin wall, linear where too few particles surround the image), and
+    takes u_g = factor u_I + coefficient g(p_w, t) by the condition's ``rule`` at d."""
+    rule = wall_rule(problem, particles, _outside_lattice(problem, particles.dx, reach), reach,
+                     conductivity)
+    S = (sp.diags(rule.factor) @ rule.fit).tocsr()
+    S.eliminate_zeros()
+    return Ghosts(x=rule.x, source=rule.source, scale=np.zeros(len(rule.x)),
+                  G=sp.diags(rule.coefficient).tocsr(), data=rule.data(problem), side=rule.part,
+                  n_real=len(particles.x), S=S)
+
+
+def phantom_values(problem: Problem) -> None:
+    """Refuse phantoms beyond a side (or patch) that does not fix the wall value."""
+    for side in sides_of(problem.dim):
+        problem.boundary[side].phantom_value(side)
+
+
+def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghosts:
+    """Fixed lattice particles in ``layers`` rows beyond every side, holding the wall value
+    at the nearest wall point (in an edge or corner, the mean over the adjacent walls)."""
+    phantom_values(problem)
+    shape, dx, dim = particles.shape, particles.dx, problem.dim
+    lo = np.array([lo for lo, _ in problem.domain])
+    index = lattice_points(np.zeros(dim), 1.0, [(-layers, n + layers) for n in shape]) - 0.5
+    below, above = index < 0, index >= np.array(shape)
+    outside = np.any(below | above, axis=1)
+    index, below, above = index[outside], below[outside], above[outside]
+    x = lo + (index + 0.5) * dx
+    sides, starts = sides_of(dim), _part_starts(problem)
+    n_walls = (below | above).sum(axis=1)
+    rows, points, parts, cols = [], [], [], []
+    part_of = np.full(len(x), -1)
+    for a in range(2 * dim):
+        beyond = np.flatnonzero(below[:, a // 2] if a % 2 == 0 else above[:, a // 2])
+        foot = _wall_point(x[beyond], a // 2, problem.domain[a // 2][a % 2], problem.domain)
+        patch = problem.boundary[sides[a]].select(foot)
+        cols.append(sum(len(r) for r in rows) + np.arange(len(beyond)))
+        rows.append(beyond)
+        points.append(foot)
+        parts.append(starts[sides[a]] + patch)
+        part_of[beyond] = np.where(part_of[beyond] < 0, starts[sides[a]] + patch, part_of[beyond])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    G = sp.csr_matrix((1.0 / n_walls[rows], (rows, cols)), shape=(len(x), len(cols)))
+    nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
+    source = np.ravel_multi_index(tuple(nearest.T), shape)
+    return Ghosts(x=x, source=source, scale=np.zeros(len(x)), G=G,
+                  data=_wall_data(problem, points, points, parts), side=part_of,
+                  n_real=len(particles.x))
+
+
+def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
+    """The lattice points outside a shape closer than ``reach`` to its wall, those on the
+    wall included (within ON_WALL dx: not particles, ``sph.discretise.particles``; a ghost at d = 0 is
+    its own image, so it holds the wall value of a dirichlet wall and the fitted one of a
+    flux wall). The signed distance of a composite is a lower bound of the distance
+    outside, so the candidates it selects are checked against their nearest wall point."""
+    layers = auto_layers(reach, dx)
+    counts = problem.lattice(round(problem.lengths[0] / dx))[1]
+    lo = np.array([a for a, _ in problem.domain])
+    points = lattice_points(lo, dx, [(-layers, n + layers) for n in counts])
+    distance = problem.shape.sdf(points)
+    problem.shape.prepare(dx / 4)
+    points = points[(distance >= -ON_WALL * dx) & (distance < reach)]
+    points = points[~problem.shape.inside(points, ON_WALL * dx)]
+    wall = problem.shape.project(points)[0]
+    return points[((points - wall) ** 2).sum(axis=1) < reach ** 2]
+
+
+def auto_layers(support_radius: float, dx: float) -> int:
+    """Ghost layers that cover the kernel support: ceil(support radius / dx)."""
+    return int(np.ceil(support_radius / dx - 1e-12))
+
+
+def _mirror_count(problem: Problem, counts, layers: int, reach: float, dx: float) -> int:
+    """Images of the particles within reach of each side, by repeated reflection (which
+    needs the support narrower than the domain); a shape's, counted on its lattice."""
+    reach = min(layers * dx, reach)
+    if problem.shape is not None:
+        return len(_outside_lattice(problem, dx, reach))
+    if reach > min(counts) * dx:
+        raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
+                                    f"({min(counts) * dx:g}); refine nx or lower h_factor")
+    rows = min(layers, int(np.ceil(reach / dx - 0.5)))
+    return math.prod(c + 2 * min(rows, c) for c in counts) - math.prod(counts)
+
+
+def _phantom_count(problem: Problem, counts, layers: int, reach: float, dx: float) -> int:
+    return math.prod(c + 2 * layers for c in counts) - math.prod(counts)
+
+
+@GHOSTS.register("mirror", count=_mirror_count)
+def mirror(problem: Problem, particles: Particles, layers: int, reach: float,
+           conductivity: np.ndarray) -> Ghosts:
+    """Images through the wall with the condition's rule: a box's by reflection (corners
+    by repeated reflection), a shape's through the nearest wall point."""
+    if problem.shape is not None:
+        return shape_mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
+    return mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
+
+
+@GHOSTS.register("phantom", count=_phantom_count, needs_fixed_value=True, box_only=True)
+def phantom(problem: Problem, particles: Particles, layers: int, reach: float,
+            conductivity: np.ndarray) -> Ghosts:
+    """The paper's fixed lattice layers beyond each side, holding the wall value."""
+    return phantom_ghosts(problem, particles, layers)
+
+
+def wall_points(problem: Problem, dx: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points on the wall about dx apart (a box's faces or a shape's parts, each point
+    once), and the outward normals there."""
+    from sph.problem.geometry import Box
+
+    shape = problem.shape or Box(problem.domain)
+    points, normals, _part = shape.sample(dx)
+    _, first = np.unique(np.round(points / dx, 6), axis=0, return_index=True)
+    first = np.sort(first)
+    return points[first], normals[first]
+
+
+def _wall_count(problem: Problem, counts, layers: int, reach: float, dx: float) -> int:
+    return len(wall_points(problem, dx)[0])
+
+
+@GHOSTS.register("wall", count=_wall_count, periodic_sides=False, covers_support=False)
+def wall(problem: Problem, particles: Particles, layers: int, reach: float,
+         conductivity: np.ndarray) -> Ghosts:
+    """One layer of particles on the wall, about dx apart, holding the wall value that the
+    condition implies: the mean (u_g + u_I) / 2 of a ghost half a spacing beyond the wall
+    and its image (the wall value itself on a dirichlet wall)."""
+    from sph.problem.geometry import Box
+
+    shape = problem.shape or Box(problem.domain)
+    shape.prepare(particles.dx / 4)
+    x, normal = wall_points(problem, particles.dx)
+    rule = surface_rule(problem, particles, x, normal, reach, conductivity, shape)
+    S, coefficient = rule.surface()
+    S.eliminate_zeros()
+    return Ghosts(x=x, source=rule.source, scale=np.zeros(len(x)),
+                  G=sp.diags(coefficient).tocsr(), data=rule.data(problem),
+                  side=rule.part, n_real=len(particles.x), S=S)
+
+
+def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radius: float,
+                layers: int | None, conductivity: np.ndarray) -> Ghosts:
+    """The ghosts of treatment ``kind`` covering ``support_radius``, or ``layers`` layers."""
+    if layers is None:
+        layers = auto_layers(support_radius, particles.dx)
+    return GHOSTS[kind].build(problem, particles, layers, support_radius, conductivity)

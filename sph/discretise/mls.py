@@ -1,0 +1,109 @@
+"""Moving-least-squares interpolation: the field at points as a sparse linear map of its
+values at scattered sources (Lancaster & Salkauskas 1981).
+
+With weights w_j = W(|x_j - p|, h) of a kernel and the linear basis b_j = (1, (x_j - p) / h),
+
+    u(p) = sum_j w_j b_j . M^-1 e_0 u_j,   M = sum_j w_j b_j b_j^T,
+
+exact for fields linear in x (first-order consistent); with the quadratic basis (the
+products (x_j - p)_a (x_j - p)_b / h^2 added) exact for quadratic fields. Probes use the
+linear fit (``sph.discretise.probes``); the ghosts of a curved flux or robin wall take their image's
+value from the quadratic one (``sph.discretise.ghosts``), whose O(h^3) error keeps the wall's flux
+second order where the linear fit's O(h^2) left it first order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit
+
+from sph.discretise.conditioning import condition_numbers
+from sph.problem.errors import SpecError
+from sph.problem.geometry import norm
+from sph.discretise.kernels import Kernel
+from sph.discretise.neighbours import neighbour_lists
+
+CONDITION_LIMIT = 1e12  # a moment matrix M beyond this condition number has too few sources
+
+
+@njit(cache=True)
+def _basis(d, degree):
+    """The monomials of the offsets d / h up to ``degree`` (1: 1, d; 2: also d_a d_b, a <= b)."""
+    n, dim = d.shape
+    out = np.empty((n, 1 + dim + (dim * (dim + 1) // 2 if degree == 2 else 0)))
+    for j in range(n):
+        out[j, 0] = 1.0
+        k = 1
+        for a in range(dim):
+            out[j, k] = d[j, a]
+            k += 1
+        if degree == 2:
+            for a in range(dim):
+                for b in range(a, dim):
+                    out[j, k] = d[j, a] * d[j, b]
+                    k += 1
+    return out
+
+
+@njit(cache=True)
+def _moments(rows, basis, w, n_points):
+    """M_p = sum_j w_j b_j b_j^T over the pairs j of point p = rows[j], summed in pair
+    order (as np.add.at); the upper triangle, then mirrored (b_a b_b = b_b b_a exactly)."""
+    m = basis.shape[1]
+    M = np.zeros((n_points, m, m))
+    for j in range(len(rows)):
+        p = rows[j]
+        for a in range(m):
+            for b in range(a, m):
+                M[p, a, b] += basis[j, a] * basis[j, b] * w[j]
+    for p in range(n_points):
+        for a in range(m):
+            for b in range(a):
+                M[p, a, b] = M[p, b, a]
+    return M
+
+
+def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: float,
+                names=None, key: str = "probes", groups=None, degree: int = 1,
+                fallback: bool = False) -> sp.csr_matrix:
+    """W (len(points), len(sources)) with u(points) = W u(sources): the MLS fit of the
+    module docstring (linear, or with ``degree`` 2 quadratic: exact for quadratic fields)
+    over the sources within the kernel support of each point (with
+    ``groups`` = (group of each point, group of each source), only the sources of the
+    point's group: a fit that does not straddle a material interface, where the field has a
+    kink). A point with too few sources for the fit is a SpecError on ``key``
+    (``probes.<name>``), or, with ``fallback``, fitted one degree lower."""
+    dim = sources.shape[1]
+    indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
+    rows = np.repeat(np.arange(len(points)), np.diff(indptr))
+    cols = cols.astype(np.int64)
+    if groups is not None:
+        same = groups[0][rows] == groups[1][cols]
+        rows, cols = rows[same], cols[same]
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(points)))])
+    d = sources[cols] - points[rows]
+    w = kernel.w(norm(d), h, dim)
+    basis = _basis(d / h, degree)
+    m = basis.shape[1]
+    M = _moments(rows, basis, w, len(points))
+    count = np.diff(indptr)
+    bad = (count < m) | ~(condition_numbers(M, CONDITION_LIMIT) < CONDITION_LIMIT)
+    if np.any(bad) and fallback and degree > 1:
+        M[bad] = np.eye(m)  # solved, then replaced by the lower-degree fit
+    if np.any(bad) and not (fallback and degree > 1):
+        first = int(np.argmax(bad))
+        where = f"{key}.{names[first]}" if names is not None else key
+        raise SpecError(where, "too few particles within the kernel support of "
+                               f"{'this point' if names is not None else points[first].tolist()} "
+                               "to fit the field")
+    e0 = np.linalg.solve(M, np.broadcast_to(np.eye(m)[0], (len(points), m))[..., None])[..., 0]
+    weight = w * np.einsum("pk,pk->p", basis, e0[rows])
+    W = sp.csr_matrix((weight, (rows, cols)), shape=(len(points), len(sources)))
+    if np.any(bad) and fallback and degree > 1:
+        lower = mls_weights(points[bad], sources, kernel, h, None, key, None if groups is None
+                            else (groups[0][bad], groups[1]), degree - 1, fallback)
+        keep = sp.diags((~bad).astype(float))
+        W = (keep @ W + sp.csr_matrix((np.ones(bad.sum()), (np.flatnonzero(bad), np.arange(bad.sum()))),
+                                      shape=(len(points), bad.sum())) @ lower).tocsr()
+    return W

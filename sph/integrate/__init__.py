@@ -1,0 +1,1 @@
+"""Time integration and solves of du/dt = A u + b."""

@@ -1,0 +1,596 @@
+"""Domains beyond boxes: disks, annuli, polygons, spheres, cylinders and boxes, and their
+unions and differences (docs/run-spec.md, "Domains").
+
+A shape answers, for points x (n, dim):
+
+* ``sdf(x)``: the signed distance to its boundary, negative inside (exact for the
+  primitives; for a union min_i sdf_i, for a difference max(sdf_a, -sdf_b), exact outside
+  a union and a bound elsewhere, enough to tell inside from outside);
+* ``project(x)``: the nearest point of its boundary, the outward unit normal there and the
+  boundary part it lies on (an index into ``parts``, the names the ``boundary`` keys use);
+* ``sample(spacing)``: points on its boundary about ``spacing`` apart, with normals and parts;
+* ``measure``: its length, area or volume.
+
+A composite's boundary is the part of its children's boundaries that separates its
+inside from its outside: a child's boundary point p with outward normal n (flipped for the
+subtracted shape) is kept when sdf(p + eps n) > 0 > sdf(p - eps n). ``project`` on a
+composite takes the nearest of the nearest kept sample (a k-d tree over the samples
+``prepare(spacing)`` made) and the children's exact nearest points that are kept.
+Polygons use shapely (point-in-polygon, area, orientation); curved composites in 2D get
+their area from shapely's polygonal approximation at 4096 segments per circle (relative
+error below 1e-6); 3D composites by quadrature on a 160^3 lattice of the bounding box,
+1D ones on 10^6 points; a composite of boxes only has its exact measure, from the cells
+between its faces.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from sph.problem.errors import SpecError
+from sph.problem.validate import mapping, number, unknown_key
+
+AXES = "xyz"
+EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells its sides apart
+ON_WALL = 1e-9  # a lattice point this many spacings from the wall lies on it: a ghost, not a particle
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """|v| per row, the squares summed column by column: the sums of
+    np.sqrt((v ** 2).sum(axis=1)) in the same order, 2x to 3x faster than that reduction
+    along rows of 2 or 3."""
+    return np.sqrt(sum(v[:, a] ** 2 for a in range(v.shape[1])))
+
+
+def _row_max(q: np.ndarray) -> np.ndarray:
+    """max_a q[:, a], column by column (as ``norm``)."""
+    return functools.reduce(np.maximum, (q[:, a] for a in range(q.shape[1])))
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    length = norm(v)
+    out = np.where(length[:, None] > 0, v / np.where(length > 0, length, 1)[:, None], fallback)
+    return out
+
+
+class Shape:
+    """Base of the shapes (module docstring)."""
+
+    dim: int
+    parts: tuple[str, ...]
+    bounds: tuple[tuple[float, float], ...]
+
+    def contains(self, x: np.ndarray) -> np.ndarray:
+        return self.sdf(np.asarray(x, dtype=float)) < 0
+
+    def inside(self, x: np.ndarray, tol: float) -> np.ndarray:
+        """Points strictly inside: farther than ``tol`` from the wall. A point with
+        |sdf| <= tol is on the wall only if its nearest wall point is within ``tol`` (a
+        union's members meet on faces where sdf is 0 inside the union)."""
+        distance = self.sdf(x)
+        out = distance < -tol
+        near = np.flatnonzero(np.abs(distance) <= tol)
+        if len(near):
+            wall = self.project(x[near])[0]
+            out[near] = ((wall - x[near]) ** 2).sum(axis=1) > tol ** 2
+        return out
+
+    def prepare(self, spacing: float) -> None:
+        """Get ready to ``project`` at resolution ``spacing`` (composites sample their walls)."""
+
+    def samples(self, spacing: float):
+        """``sample(spacing)``, computed once per spacing (the spec checks each part on them)."""
+        cache = self.__dict__.setdefault("_samples_at", {})
+        if spacing not in cache:
+            cache[spacing] = self.sample(spacing)
+        return cache[spacing]
+
+    @property
+    def scale(self) -> float:
+        return max(hi - lo for lo, hi in self.bounds)
+
+    def members(self, key: str):
+        """(key, shape) of each piece that must hold particles of its own: the shape itself;
+        a union's members, each in turn (``key`` is the key of this shape's spec)."""
+        yield key, self
+
+
+class Box(Shape):
+    """[lo_0, hi_0] x ... ; parts x-, x+, y-, ... (its own faces)."""
+
+    def __init__(self, pairs):
+        self.lo = np.array([a for a, _ in pairs], dtype=float)
+        self.hi = np.array([b for _, b in pairs], dtype=float)
+        self.dim = len(pairs)
+        self.parts = tuple(AXES[a] + s for a in range(self.dim) for s in "-+")
+        self.bounds = tuple((float(a), float(b)) for a, b in zip(self.lo, self.hi))
+        self.measure = float(np.prod(self.hi - self.lo))
+
+    def _excess(self, x):
+        return np.maximum(self.lo - x, x - self.hi)  # > 0 beyond a face, per axis
+
+    def sdf(self, x):
+        q = self._excess(x)
+        return norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
+
+    def project(self, x):
+        q = self._excess(x)
+        axis = np.argmax(q, axis=1)
+        rows = np.arange(len(x))
+        upper = (x[rows, axis] - (self.lo[axis] + self.hi[axis]) / 2) > 0
+        inside = q.max(axis=1) <= 0
+        point = np.clip(x, self.lo, self.hi)
+        point[rows[inside], axis[inside]] = np.where(upper, self.hi[axis], self.lo[axis])[inside]
+        face = np.zeros_like(x)
+        face[rows, axis] = np.where(upper, 1.0, -1.0)
+        normal = np.where(inside[:, None], face, _unit(x - point, face))
+        return point, normal, 2 * axis + upper
+
+    def sample(self, spacing):
+        points, normals, parts = [], [], []
+        for a in range(self.dim):
+            others = [b for b in range(self.dim) if b != a]
+            axes = [np.linspace(self.lo[b], self.hi[b], max(2, math.ceil((self.hi[b] - self.lo[b])
+                                                                       / spacing) + 1)) for b in others]
+            grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(others)) \
+                if others else np.zeros((1, 0))
+            for s, wall in ((-1.0, self.lo[a]), (1.0, self.hi[a])):
+                p = np.zeros((len(grid), self.dim))
+                p[:, others] = grid
+                p[:, a] = wall
+                n = np.zeros_like(p)
+                n[:, a] = s
+                points.append(p), normals.append(n), parts.append(np.full(len(p), 2 * a + (s > 0)))
+        return np.vstack(points), np.vstack(normals), np.concatenate(parts)
+
+
+class Ball(Shape):
+    """A disk (2D, part ``wall``) or a sphere (3D, part ``wall``): |x - c| <= R."""
+
+    def __init__(self, center, radius, dim):
+        self.c, self.R, self.dim = np.asarray(center, dtype=float), float(radius), dim
+        self.parts = ("wall",)
+        self.bounds = tuple((float(c - radius), float(c + radius)) for c in self.c)
+        self.measure = math.pi * self.R ** 2 if dim == 2 else 4 / 3 * math.pi * self.R ** 3
+
+    def sdf(self, x):
+        return norm(x - self.c) - self.R
+
+    def project(self, x):
+        fallback = np.eye(self.dim)[0]
+        n = _unit(x - self.c, fallback)
+        return self.c + self.R * n, n, np.zeros(len(x), dtype=np.int64)
+
+    def sample(self, spacing):
+        if self.dim == 2:
+            count = max(16, math.ceil(2 * math.pi * self.R / spacing))
+            angle = 2 * math.pi * np.arange(count) / count
+            n = np.column_stack([np.cos(angle), np.sin(angle)])
+        else:  # a Fibonacci lattice on the sphere
+            count = max(64, math.ceil(4 * math.pi * self.R ** 2 / spacing ** 2))
+            k = np.arange(count) + 0.5
+            polar = np.arccos(1 - 2 * k / count)
+            azimuth = math.pi * (1 + 5 ** 0.5) * k
+            n = np.column_stack([np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar),
+                                 np.cos(polar)])
+        return self.c + self.R * n, n, np.zeros(len(n), dtype=np.int64)
+
+
+class Annulus(Shape):
+    """inner <= |x - c| <= outer in 2D; parts ``inner`` and ``outer``."""
+
+    def __init__(self, center, inner, outer):
+        self.c, self.Ri, self.Ro, self.dim = np.asarray(center, dtype=float), float(inner), float(outer), 2
+        self.parts = ("inner", "outer")
+        self.bounds = tuple((float(c - outer), float(c + outer)) for c in self.c)
+        self.measure = math.pi * (self.Ro ** 2 - self.Ri ** 2)
+
+    def sdf(self, x):
+        r = norm(x - self.c)
+        return np.maximum(r - self.Ro, self.Ri - r)
+
+    def project(self, x):
+        e = _unit(x - self.c, np.array([1.0, 0.0]))
+        outer = norm(x - self.c) > (self.Ri + self.Ro) / 2
+        radius = np.where(outer, self.Ro, self.Ri)
+        return self.c + radius[:, None] * e, np.where(outer[:, None], e, -e), outer.astype(np.int64)
+
+    def sample(self, spacing):
+        points, normals, parts = [], [], []
+        for part, radius, sign in ((0, self.Ri, -1.0), (1, self.Ro, 1.0)):
+            count = max(16, math.ceil(2 * math.pi * radius / spacing))
+            angle = 2 * math.pi * np.arange(count) / count
+            e = np.column_stack([np.cos(angle), np.sin(angle)])
+            points.append(self.c + radius * e), normals.append(sign * e)
+            parts.append(np.full(count, part))
+        return np.vstack(points), np.vstack(normals), np.concatenate(parts)
+
+
+class Polygon(Shape):
+    """A polygon with holes (2D); parts ``edge0``, ``edge1``, ... of the outer ring in the
+    order given (edge i from vertex i to vertex i + 1), then ``hole0_edge0``, ..., or
+    ``names`` given for the outer ring."""
+
+    def __init__(self, vertices, holes=(), names=None):
+        import shapely
+
+        self.dim = 2
+        rings = [np.asarray(vertices, dtype=float)] + [np.asarray(h, dtype=float) for h in holes]
+        self.polygon = shapely.Polygon(rings[0], [r for r in rings[1:]])
+        shapely.prepare(self.polygon)
+        starts, ends, outward, names_out = [], [], [], []
+        for index, ring in enumerate(rings):
+            area2 = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
+            ccw = area2 > 0
+            # the domain lies left of a counter-clockwise outer ring and right of a hole's
+            sign = 1.0 if ccw == (index == 0) else -1.0
+            a, b = ring, np.roll(ring, -1, axis=0)
+            d = b - a
+            normal = sign * np.column_stack([d[:, 1], -d[:, 0]]) / norm(d)[:, None]
+            starts.append(a), ends.append(b), outward.append(normal)
+            for k in range(len(ring)):
+                if index == 0:
+                    names_out.append(names[k] if names is not None else f"edge{k}")
+                else:
+                    names_out.append(f"hole{index - 1}_edge{k}")
+        self.a, self.b = np.vstack(starts), np.vstack(ends)
+        self.edge_normal = np.vstack(outward)
+        self.parts = tuple(dict.fromkeys(names_out))
+        self.edge_part = np.array([self.parts.index(n) for n in names_out])
+        lo, hi = rings[0].min(axis=0), rings[0].max(axis=0)
+        self.bounds = tuple((float(a), float(b)) for a, b in zip(lo, hi))
+        self.measure = float(self.polygon.area)
+
+    def _nearest(self, x):
+        """Per point: the nearest edge, the nearest point on it and where along it (0..1)."""
+        best = np.full(len(x), np.inf)
+        point, edge, along = np.zeros_like(x), np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
+        for k, (a, b) in enumerate(zip(self.a, self.b)):
+            d = b - a
+            s = np.clip(((x - a) @ d) / (d @ d), 0, 1)
+            p = a + s[:, None] * d
+            dist = norm(x - p)
+            closer = dist < best
+            best[closer], point[closer], edge[closer], along[closer] = dist[closer], p[closer], k, s[closer]
+        return best, point, edge, along
+
+    def sdf(self, x):
+        import shapely
+
+        distance = self._nearest(x)[0]
+        inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
+        return np.where(inside, -distance, distance)
+
+    def project(self, x):
+        distance, point, edge, along = self._nearest(x)
+        normal = self.edge_normal[edge]
+        at_vertex = (along <= 0) | (along >= 1)
+        outside = self.sdf(x) > 0
+        toward = _unit(np.where(outside[:, None], x - point, point - x), normal)
+        return point, np.where(at_vertex[:, None], toward, normal), self.edge_part[edge]
+
+    def sample(self, spacing):
+        points, normals, parts = [], [], []
+        for a, b, n, part in zip(self.a, self.b, self.edge_normal, self.edge_part):
+            count = max(2, math.ceil(np.linalg.norm(b - a) / spacing) + 1)
+            s = np.linspace(0, 1, count)[:, None]
+            points.append(a + s * (b - a)), normals.append(np.tile(n, (count, 1)))
+            parts.append(np.full(count, part))
+        return np.vstack(points), np.vstack(normals), np.concatenate(parts)
+
+
+class Cylinder(Shape):
+    """A capped circular cylinder (3D) along ``axis``, centre ``center`` (its middle),
+    ``radius`` and ``length``; parts ``side``, ``bottom``, ``top``."""
+
+    def __init__(self, center, radius, length, axis):
+        self.c, self.R, self.L, self.axis, self.dim = (np.asarray(center, dtype=float), float(radius),
+                                                       float(length), AXES.index(axis), 3)
+        self.across = [a for a in range(3) if a != self.axis]
+        self.parts = ("side", "bottom", "top")
+        half = np.full(3, self.R)
+        half[self.axis] = self.L / 2
+        self.bounds = tuple((float(c - h), float(c + h)) for c, h in zip(self.c, half))
+        self.measure = math.pi * self.R ** 2 * self.L
+
+    def _split(self, x):
+        rel = x - self.c
+        radial = rel.copy()
+        radial[:, self.axis] = 0
+        return rel, radial, norm(radial), rel[:, self.axis]
+
+    def sdf(self, x):
+        _rel, _radial, r, z = self._split(x)
+        q = np.column_stack([r - self.R, np.abs(z) - self.L / 2])
+        return norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
+
+    def project(self, x):
+        _rel, radial, r, z = self._split(x)
+        fallback = np.eye(3)[self.across[0]]
+        e = _unit(radial, fallback)
+        up = np.eye(3)[self.axis]
+        dr, dz = r - self.R, np.abs(z) - self.L / 2
+        cap = dz > dr  # the cap is nearer (inside) or more violated (outside)
+        top = z > 0
+        rc = np.minimum(r, self.R)
+        zc = np.clip(z, -self.L / 2, self.L / 2)
+        zc = np.where(cap, np.where(top, self.L / 2, -self.L / 2), zc)
+        rc = np.where(cap, rc, self.R)
+        point = self.c + rc[:, None] * e + zc[:, None] * up
+        face = np.where(cap[:, None], np.where(top[:, None], up, -up), e)
+        outside = (dr > 0) | (dz > 0)
+        normal = np.where(outside[:, None], _unit(x - point, face), face)
+        part = np.where(cap, np.where(top, 2, 1), 0)
+        return point, normal, part
+
+    def sample(self, spacing):
+        up, (a1, a2) = np.eye(3)[self.axis], (np.eye(3)[self.across[0]], np.eye(3)[self.across[1]])
+        count = max(16, math.ceil(2 * math.pi * self.R / spacing))
+        angle = 2 * math.pi * np.arange(count) / count
+        ring = np.outer(np.cos(angle), a1) + np.outer(np.sin(angle), a2)
+        heights = np.linspace(-self.L / 2, self.L / 2, max(2, math.ceil(self.L / spacing) + 1))
+        side = (self.c + self.R * ring[None, :, :] + heights[:, None, None] * up).reshape(-1, 3)
+        side_n = np.tile(ring, (len(heights), 1))
+        grid = np.arange(-self.R, self.R + spacing / 2, spacing)
+        u, v = np.meshgrid(grid, grid, indexing="ij")
+        keep = u ** 2 + v ** 2 <= self.R ** 2
+        disk = np.outer(u[keep], a1) + np.outer(v[keep], a2)
+        bottom = self.c + disk - self.L / 2 * up
+        top = self.c + disk + self.L / 2 * up
+        points = np.vstack([side, bottom, top])
+        normals = np.vstack([side_n, np.tile(-up, (len(disk), 1)), np.tile(up, (len(disk), 1))])
+        parts = np.concatenate([np.zeros(len(side)), np.ones(len(disk)), np.full(len(disk), 2)])
+        return points, normals, parts.astype(np.int64)
+
+
+class Composite(Shape):
+    """A union of shapes, or a difference of two (``kind``)."""
+
+    def __init__(self, kind: str, children: list[Shape]):
+        self.kind, self.children, self.dim = kind, children, children[0].dim
+        self.parts = tuple(dict.fromkeys(p for c in children for p in c.parts))
+        self.maps = [np.array([self.parts.index(p) for p in c.parts]) for c in children]
+        first = children[0].bounds
+        if kind == "union":
+            self.bounds = tuple((min(c.bounds[a][0] for c in children), max(c.bounds[a][1] for c in children))
+                                for a in range(self.dim))
+        else:
+            self.bounds = first
+        self._spacing, self._tree = None, None
+
+    def sdf(self, x):
+        values = [c.sdf(x) for c in self.children]
+        if self.kind == "union":
+            return np.min(values, axis=0)
+        return np.maximum(values[0], -values[1])
+
+    def _flip(self, index: int) -> float:
+        return -1.0 if self.kind == "difference" and index == 1 else 1.0
+
+    def _kept(self, points, normals) -> np.ndarray:
+        eps = EPS * self.scale * 1e3
+        return (self.sdf(points + eps * normals) > 0) & (self.sdf(points - eps * normals) < 0)
+
+    def sample(self, spacing):
+        points, normals, parts = [], [], []
+        for index, child in enumerate(self.children):
+            p, n, part = child.sample(spacing)
+            n = self._flip(index) * n
+            keep = self._kept(p, n)
+            points.append(p[keep]), normals.append(n[keep]), parts.append(self.maps[index][part[keep]])
+        return np.vstack(points), np.vstack(normals), np.concatenate(parts)
+
+    def prepare(self, spacing):
+        from scipy.spatial import cKDTree
+
+        if self._spacing is not None and self._spacing <= spacing:
+            return
+        self._samples = self.sample(spacing)
+        self._tree, self._spacing = cKDTree(self._samples[0]), spacing
+        for child in self.children:
+            child.prepare(spacing)
+
+    def project(self, x):
+        """The nearest of: the nearest kept sample, and each child's nearest point where
+        that point is kept."""
+        if self._tree is None:
+            self.prepare(self.scale / 400)
+        samples, normals, parts = self._samples
+        best, nearest = self._tree.query(x)
+        point, normal, part = samples[nearest].copy(), normals[nearest].copy(), parts[nearest].copy()
+        for index, child in enumerate(self.children):
+            p, n, k = child.project(x)
+            n = self._flip(index) * n
+            distance = norm(p - x)
+            better = self._kept(p, n) & (distance <= best)
+            point[better], normal[better] = p[better], n[better]
+            part[better], best[better] = self.maps[index][k[better]], distance[better]
+        return point, normal, part
+
+    def members(self, key):
+        if self.kind == "difference":
+            yield from super().members(key)
+            return
+        for index, child in enumerate(self.children):
+            yield from child.members(f"{key}.union[{index}]")
+
+    def leaves(self):
+        for child in self.children:
+            yield from child.leaves() if isinstance(child, Composite) else (child,)
+
+    @property
+    def measure(self) -> float:
+        if all(isinstance(leaf, Box) for leaf in self.leaves()):
+            return _box_measure(self)
+        if self.dim == 2:
+            return float(_shapely(self).area)
+        return _quadrature_measure(self, 160 if self.dim == 3 else 10**6)
+
+
+def _box_measure(shape: Composite) -> float:
+    """The exact measure of a union or difference of boxes: the sum of the cells, between
+    consecutive coordinates of the boxes' faces, whose centres lie inside."""
+    edges = [np.unique([v for leaf in shape.leaves() for v in (leaf.lo[a], leaf.hi[a])])
+             for a in range(shape.dim)]
+    centres = np.meshgrid(*[(e[1:] + e[:-1]) / 2 for e in edges], indexing="ij")
+    sizes = np.meshgrid(*[np.diff(e) for e in edges], indexing="ij")
+    inside = shape.contains(np.stack([c.ravel() for c in centres], axis=1))
+    return float(np.prod([s.ravel() for s in sizes], axis=0)[inside].sum())
+
+
+def _shapely(shape: Shape):
+    """A shapely geometry of a 2D shape (circles as 4096-gons)."""
+    import shapely
+
+    if isinstance(shape, Box):
+        return shapely.box(*shape.lo, *shape.hi)
+    if isinstance(shape, Ball):
+        return shapely.Point(*shape.c).buffer(shape.R, quad_segs=1024)
+    if isinstance(shape, Annulus):
+        return shapely.Point(*shape.c).buffer(shape.Ro, quad_segs=1024).difference(
+            shapely.Point(*shape.c).buffer(shape.Ri, quad_segs=1024))
+    if isinstance(shape, Polygon):
+        return shape.polygon
+    parts = [_shapely(c) for c in shape.children]
+    return shapely.union_all(parts) if shape.kind == "union" else parts[0].difference(parts[1])
+
+
+def _quadrature_measure(shape: Shape, count: int) -> float:
+    """The length (1D) or volume (3D) of a shape by the midpoint rule on a count^dim
+    lattice of its bounds, a plane of it at a time."""
+    lo = np.array([a for a, _ in shape.bounds])
+    widths = np.array([b - a for a, b in shape.bounds]) / count
+    axes = [lo[a] + (np.arange(count) + 0.5) * widths[a] for a in range(shape.dim)]
+    if shape.dim == 1:
+        return float(shape.contains(axes[0][:, None]).sum() * widths[0])
+    inside = 0
+    for x0 in axes[0]:
+        y, z = np.meshgrid(axes[1], axes[2], indexing="ij")
+        points = np.column_stack([np.full(y.size, x0), y.ravel(), z.ravel()])
+        inside += int(shape.contains(points).sum())
+    return float(inside * np.prod(widths))
+
+
+# -- parsing --------------------------------------------------------------------------------
+
+SHAPES = {"box": (1, 2, 3), "disk": (2,), "annulus": (2,), "polygon": (2,), "sphere": (3,),
+          "cylinder": (3,), "union": (1, 2, 3), "difference": (1, 2, 3)}
+
+
+def _point(key, value, dim):
+    if not isinstance(value, (list, tuple)) or len(value) != dim:
+        raise SpecError(key, f"must be a point of {dim} coordinates, got {value!r}")
+    return [number(key, v) for v in value]
+
+
+def _box(key, value, dim) -> Box:
+    if not isinstance(value, (list, tuple)) or len(value) != dim:
+        raise SpecError(key, f"must be {dim} pairs [lo, hi] (one per axis), got {value!r}")
+    pairs = []
+    for axis, pair in zip(AXES, value):
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise SpecError(f"{key}.{axis}", f"must be a pair [lo, hi], got {pair!r}")
+        lo, hi = (number(f"{key}.{axis}", v) for v in pair)
+        if not hi > lo:
+            raise SpecError(f"{key}.{axis}", f"needs lo < hi, got [{lo:g}, {hi:g}]")
+        pairs.append((lo, hi))
+    return Box(pairs)
+
+
+def _keys(key, spec, allowed, required):
+    spec = mapping(key, spec)
+    for k in spec:
+        if k not in allowed:
+            raise unknown_key(f"{key}.{k}", allowed)
+    for k in required:
+        if k not in spec:
+            raise SpecError(f"{key}.{k}", "missing")
+    return spec
+
+
+def _ring(key, value, minimum=3):
+    """The points of a closed ring; a point repeated next to itself (the closing point of
+    a ring written closed, as shapely and GeoJSON write them) is taken once."""
+    if not isinstance(value, (list, tuple)):
+        raise SpecError(key, f"must be a list of at least {minimum} points [x, y], got {value!r}")
+    points = [_point(f"{key}[{i}]", v, 2) for i, v in enumerate(value)]
+    points = [p for i, p in enumerate(points) if p != points[i - 1]] if len(points) > 1 else points
+    if len(points) < minimum:
+        raise SpecError(key, f"must be a list of at least {minimum} distinct points [x, y], "
+                             f"got {value!r}")
+    return points
+
+
+def parse_shape(key: str, value, dim: int) -> Shape:
+    """The shape of ``domain`` (module docstring; a list of pairs is a box)."""
+    if isinstance(value, (list, tuple)):
+        return _box(key, value, dim)
+    value = mapping(key, value)
+    if len(value) != 1:
+        raise SpecError(key, f"must name one shape ({', '.join(SHAPES)}), got {sorted(value)}")
+    (name, spec), = value.items()
+    if name not in SHAPES:
+        raise unknown_key(f"{key}.{name}", tuple(SHAPES))
+    if dim not in SHAPES[name]:
+        raise SpecError(f"{key}.{name}", f"is a shape of dimension {' or '.join(map(str, SHAPES[name]))}, "
+                                         f"not {dim}")
+    here = f"{key}.{name}"
+    if name == "box":
+        return _box(here, spec, dim)
+    if name in ("disk", "sphere"):
+        spec = _keys(here, spec, ("center", "radius"), ("center", "radius"))
+        return Ball(_point(f"{here}.center", spec["center"], dim),
+                    number(f"{here}.radius", spec["radius"], positive=True), dim)
+    if name == "annulus":
+        spec = _keys(here, spec, ("center", "inner", "outer"), ("center", "inner", "outer"))
+        inner = number(f"{here}.inner", spec["inner"], positive=True)
+        outer = number(f"{here}.outer", spec["outer"], positive=True)
+        if not outer > inner:
+            raise SpecError(f"{here}.outer", f"must exceed inner ({inner:g}), got {outer:g}")
+        return Annulus(_point(f"{here}.center", spec["center"], 2), inner, outer)
+    if name == "cylinder":
+        spec = _keys(here, spec, ("center", "radius", "length", "axis"), ("center", "radius", "length"))
+        axis = spec.get("axis", "z")
+        if axis not in AXES:
+            raise SpecError(f"{here}.axis", f"must be x, y or z, got {axis!r}")
+        return Cylinder(_point(f"{here}.center", spec["center"], 3),
+                        number(f"{here}.radius", spec["radius"], positive=True),
+                        number(f"{here}.length", spec["length"], positive=True), axis)
+    if name == "polygon":
+        return _polygon(here, spec)
+    if not isinstance(spec, (list, tuple)) or len(spec) < 2 or (name == "difference" and len(spec) != 2):
+        count = "two" if name == "difference" else "at least two"
+        raise SpecError(here, f"must be a list of {count} domains, got {spec!r}")
+    children = [parse_shape(f"{here}[{i}]", v, dim) for i, v in enumerate(spec)]
+    return Composite(name, children)
+
+
+def _polygon(key, spec) -> Polygon:
+    import shapely
+
+    spec = _keys(key, spec, ("vertices", "holes", "names"), ("vertices",))
+    vertices = _ring(f"{key}.vertices", spec["vertices"])
+    holes = spec.get("holes", [])
+    if not isinstance(holes, (list, tuple)):
+        raise SpecError(f"{key}.holes", f"must be a list of rings, got {holes!r}")
+    holes = [_ring(f"{key}.holes[{i}]", h) for i, h in enumerate(holes)]
+    names = spec.get("names")
+    if names is not None:
+        if (not isinstance(names, (list, tuple)) or len(names) != len(vertices)
+                or not all(isinstance(n, str) and n for n in names)):
+            raise SpecError(f"{key}.names", f"must be {len(vertices)} names, one per edge of the "
+                                            f"outer ring, got {names!r}")
+    outer = shapely.Polygon(vertices)
+    for i, hole in enumerate(holes):
+        if outer.is_valid and not outer.contains(shapely.Polygon(hole)):
+            raise SpecError(f"{key}.holes[{i}]", "must lie inside the polygon's vertices "
+                                                 "(it reaches outside or crosses an edge)")
+    polygon = shapely.Polygon(vertices, holes)
+    if not polygon.is_valid or polygon.area <= 0:
+        raise SpecError(f"{key}.vertices", f"is not a simple polygon of positive area "
+                                           f"({shapely.is_valid_reason(polygon)})")
+    return Polygon(vertices, holes, names)
+

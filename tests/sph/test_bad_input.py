@@ -1,0 +1,220 @@
+"""Bad input ends in a clean refusal naming a key, or in a finished run whose values are
+finite (or flagged as not ok): random mutations of valid specs through ``sph.run`` and the
+command line, and the cases a new user hit, one by one."""
+
+import contextlib
+import io
+import math
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sph
+from sph import cli
+from sph.result import STATUSES
+from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS
+
+from helpers import sine_mode
+
+KEYS = set(PROBLEM_KEYS) | set(METHOD_DEFAULTS) | {"spec", "problem"}
+# max_steps keeps every accepted run to a second or so (a mutated t_end or dt is refused)
+BASES = [sine_mode(1, 12, t_end=0.01, max_steps=20_000),
+         sine_mode(2, 8, t_end=0.01, integrator="heun", max_steps=20_000),
+         {**sine_mode(2, 8, t_end=0.01, max_steps=20_000), "ghosts": "phantom",
+          "operator": "laplace"}]
+VALUES = [None, True, False, 0, -1, 1, 2, 0.5, 1e-300, 1e300, 1e308, -1e308, 10**6, 2**40,
+          "inf", "nan", "x", "sin(", "1/0", "", [], [1, 2], ["gradient", "laplace"], {}, {"a": 1},
+          "gradient", "corrected", "phantom", "muller", "rk4", "crank_nicolson",
+          {"type": "neumann", "flux": 1e308}, {"type": "robin"}, [[0, 1]], [[0, 1], [0, 1]]]
+
+
+def _paths(value, prefix=()):
+    """Every key path of a nested spec."""
+    if isinstance(value, dict):
+        for key, inner in value.items():
+            yield prefix + (key,)
+            yield from _paths(inner, prefix + (key,))
+
+
+def _mutate(spec, path, value):
+    out = dict(spec)
+    if len(path) == 1:
+        out[path[0]] = value
+    else:
+        out[path[0]] = _mutate(out[path[0]], path[1:], value)
+    return out
+
+
+NAMES = ["cubic_spline", "quintic_spline", "wendland_c2", "gaussian", "muller", "laplace_naive",
+         "laplace", "gradient", "corrected", "mirror", "phantom", "euler", "heun", "as_printed",
+         "rk4", "crank_nicolson", "auto", "1 + x", "where(x < 0.5, 2, 1)", "exp(-x)"]
+SCALES = [2, 0.5, 3, 0.9, 10, 0.01, 1e3, -1, 0, 1e-6, 1e6]  # hypothesis starts at the first
+
+
+def _get(spec, path):
+    for key in path:
+        spec = spec[key]
+    return spec
+
+
+def _parent(spec, path):
+    try:
+        return _get(spec, path[:-1])
+    except (KeyError, TypeError):
+        return None
+
+
+@st.composite
+def mutated(draw):
+    """One or two keys of a valid spec changed: to a nearby value of the same kind
+    (a number scaled, another registered name) or to anything of the pool."""
+    spec = draw(st.sampled_from(BASES))
+    for _ in range(draw(st.sampled_from([1, 1, 1, 2]))):
+        paths = [("nx",), ("h_factor",), ("dt",), ("t_end",), ("jitter",), ("kernel",),
+                 ("operator",), ("ghosts",), ("integrator",), ("dt_safety",), ("ghost_layers",),
+                 ("diffusivity",), ("initial",), ("boundary", "default", "value")]
+        paths = [p for p in paths if len(p) == 1 or isinstance(_parent(spec, p), dict)]
+        paths += [p for p in _paths(spec) if p not in paths]
+        path = draw(st.sampled_from(paths))
+        try:
+            old = _get(spec, path)
+        except (KeyError, TypeError):
+            old = None
+        if draw(st.integers(0, 3)) == 3:
+            value = draw(st.sampled_from(VALUES))
+        elif isinstance(old, (int, float)) and not isinstance(old, bool):
+            value = type(old)(old * draw(st.sampled_from(SCALES))) if isinstance(old, float) \
+                else int(old * draw(st.sampled_from([s for s in SCALES if abs(s) >= 1 or s == 0])))
+        else:
+            value = draw(st.sampled_from(NAMES))
+        if isinstance(value, (int, float)) and path == ("nx",) and value > 400:
+            value = draw(st.sampled_from([10**6, 2**40]))  # refused for memory, not run
+        spec = _mutate(spec, path, value)
+    return spec
+
+
+def _acceptable(run):
+    """A refusal naming a spec key, or a result: ok means finite everywhere."""
+    try:
+        result = run()
+    except sph.SpecError as err:
+        assert err.key.split(".")[0] in KEYS, err
+        return "refused"
+    assert result.status in STATUSES
+    if result.status == "ok":
+        assert np.all(np.isfinite(result.u)) and np.all(np.isfinite(result.snapshots))
+    if result.status == "failed":
+        assert result.meta["message"].split(":")[0].split(".")[0] in KEYS
+    return result.status
+
+
+OUTCOMES = []
+
+
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(spec=mutated())
+def test_sph_run_refuses_or_finishes_cleanly(spec):
+    OUTCOMES.append(_acceptable(lambda: sph.run(spec)))
+
+
+def test_the_mutations_reach_the_solver():
+    """The property above is not vacuous: some mutated specs run (after it, in file order)."""
+    reached = sum(o != "refused" for o in OUTCOMES)
+    assert OUTCOMES and reached >= 0.2 * len(OUTCOMES), OUTCOMES  # measured: 38 of 150
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(spec=mutated())
+def test_the_command_line_exits_cleanly(spec, tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = cli.main(["run", str(path), "--quiet"])  # no exception escapes
+    assert code in (0, 1, 2)
+    if code == 2:
+        assert err.getvalue().startswith("error: ")
+        assert len(err.getvalue().strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("change,key", [
+    ({"nx": 1_000_000}, "nx"),                      # 1e12 particles: memory
+    ({"h_factor": 1e-300}, "h_factor"),             # no neighbour in the support
+    ({"h_factor": 1e300, "ghosts": "phantom"}, "nx"),  # an infinite neighbourhood: memory
+    ({"diffusivity": 1e308}, "diffusivity"),        # the operator overflows
+    ({"t_end": 1099511627776}, "max_steps"),        # hours of steps
+    ({"dt": 5e-324}, "max_steps"),
+    ({"operator": ["gradient", "laplace"]}, "operator"),  # a list where a name is expected
+    ({"kernel": {"a": 1}}, "kernel"),
+])
+def test_what_cannot_be_computed_is_refused_before_any_work(change, key):
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**sine_mode(2, 20, t_end=0.01), **change})
+    assert err.value.key == key
+
+
+def test_max_steps_can_be_raised():
+    spec = {**sine_mode(1, 10, t_end=0.01), "dt": 1e-4}  # 100 steps
+    with pytest.raises(sph.SpecError, match="max_steps"):
+        sph.run({**spec, "max_steps": 50})
+    assert sph.run({**spec, "max_steps": 100}).meta["steps"] == 100
+
+
+def test_a_field_that_overflows_is_never_ok():
+    result = sph.run({**sine_mode(2, 8, t_end=0.01), "initial": 1e308})
+    assert result.status == "diverged" and not np.all(np.isfinite(result.u))
+
+
+def test_a_refused_operator_is_failed_in_the_api_and_the_command_line(tmp_path, capsys):
+    spec = {**sine_mode(2, 8), "operator": "corrected", "h_factor": 0.6}
+    result = sph.run(spec)
+    assert result.status == "failed" and result.meta["message"].startswith("h_factor:")
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    assert cli.main(["run", str(path)]) == 1  # a run that is not ok, as in the workflow
+    out = capsys.readouterr().out
+    assert out.count("too few neighbours") == 1 and "status      failed" in out
+
+
+def test_dt_above_limit_says_so_once(tmp_path, capsys):
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump({**sine_mode(2, 8), "dt_safety": 2.0}))
+    assert cli.main(["run", str(path)]) == 1
+    captured = capsys.readouterr()
+    assert (captured.out + captured.err).count("above the stability limit") == 1
+
+
+def test_a_catalogue_problem_runs_by_name_and_null_removes_a_key(capsys):
+    assert cli.main(["run", "mode_2d", "--set", "nx=10", "--set", "t_end=null",
+                     "--set", "steps=5", "--set", "dt=1e-4"]) == 0
+    out = capsys.readouterr().out
+    assert "steps 5" in out and "l2_rel err" in out
+    assert cli.main(["run", "mode_2x"]) == 2
+    assert "did you mean 'mode_2d'" in capsys.readouterr().err
+
+
+def test_a_reference_that_did_not_converge_is_flagged(tmp_path, capsys):
+    spec = {**sine_mode(2, 8, t_end=1e-4), "initial": "where(x < 0.5, 1, 0)", "nx": 8}
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    assert cli.main(["run", str(path)]) == 0
+    captured = capsys.readouterr()
+    assert "not converged" in captured.out
+    assert "RuntimeWarning" not in captured.err and "analytic.py" not in captured.err
+
+
+def test_result_exports_csv_and_vtk(tmp_path):
+    import meshio
+
+    result = sph.run({**sine_mode(2, 8), "output_times": [0.0]})
+    assert result.times[0] == 0.0 and math.isclose(result.times[-1], 0.02)
+    rows = np.loadtxt(result.to_csv(tmp_path / "r.csv"), delimiter=",", skiprows=1)
+    assert rows.shape == (64, 2 + 1 + 2) and np.array_equal(rows[:, -1], result.u)
+    mesh = meshio.read(result.to_vtk(tmp_path / "r.vtu"))
+    assert np.array_equal(mesh.point_data["u@t=0.02"], result.u)
+    assert np.array_equal(mesh.points[:, :2], result.x)
