@@ -72,8 +72,9 @@ def error(nx: int, operator: str, kernel: str = NAME) -> dict:
     return {"status": result.status, **error_norms(result.u, exact, result.volume)}
 
 
-def main(resolutions=(20, 40), operators=("corrected", "gradient"),
-         kernels=(NAME, "cubic_spline")) -> dict:
+def main(
+    resolutions=(20, 40), operators=("corrected", "gradient"), kernels=(NAME, "cubic_spline")
+) -> dict:
     """Check the normalisation, then the 1D sine mode with the new kernel and a built-in one."""
     kernel = KERNELS[NAME]
     print(f"{kernel.name}: {kernel.description}")
@@ -81,15 +82,21 @@ def main(resolutions=(20, 40), operators=("corrected", "gradient"),
     for dim in (1, 2, 3):
         out["sigma"][dim] = kernel.sigma(dim)
         out["integral"][dim] = integral_of_w(dim)
-        print(f"  {dim}D: sigma = {kernel.sigma(dim):.10f} (closed form {SIGMA_EXACT[dim]:.10f}), "
-              f"int W = {out['integral'][dim]:.6f}")
+        print(
+            f"  {dim}D: sigma = {kernel.sigma(dim):.10f} (closed form {SIGMA_EXACT[dim]:.10f}), "
+            f"int W = {out['integral'][dim]:.6f}"
+        )
     print(f"1D sine mode, l2_rel at t = {PROBLEM['t_end']}:")
     for operator in operators:
         for name in kernels:
             runs = {nx: error(nx, operator, name) for nx in resolutions}
             out["runs"].update({(operator, name, nx): run for nx, run in runs.items()})
-            print(f"  {operator:>9} {name:>13}: " + ", ".join(
-                f"nx = {nx} {run['l2_rel']:.2e} ({run['status']})" for nx, run in runs.items()))
+            print(
+                f"  {operator:>9} {name:>13}: "
+                + ", ".join(
+                    f"nx = {nx} {run['l2_rel']:.2e} ({run['status']})" for nx, run in runs.items()
+                )
+            )
     return out
 
 

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import reference
 import sph
-from sph.problem import catalogue
 from analysis.measure.norms import error_norms, heat
 from sph.discretise.operators import OPERATORS, Pairs
+from sph.problem import catalogue
 
 NAME = "brookshaw_eta001"
 
@@ -45,13 +45,13 @@ def brookshaw_eta001(p: Pairs):
     du_i/dt = 1/(rho_i C_i) sum_j 4 V_j k_i k_j / (k_i + k_j) (u_j - u_i) F_ij,
     F_ij = -x_ij . grad_i W_ij / (r_ij^2 + eta^2) = -r_ij dW/dr / (r_ij^2 + eta^2) > 0.
     """
-    i, j = p.row, p.col                          # pair k couples real i = row[k] with j = col[k]
+    i, j = p.row, p.col  # pair k couples real i = row[k] with j = col[k]
     k, rho, c = p.conductivity, p.density, p.heat_capacity  # per particle, real then ghost
-    k_mean = k[i] * k[j] / (k[i] + k[j])         # harmonic mean / 2: a jump in k is fine
+    k_mean = k[i] * k[j] / (k[i] + k[j])  # harmonic mean / 2: a jump in k is fine
     eta2 = (0.01 * p.h) ** 2
     F = -p.r * p.kernel.dw(p.r, p.h, p.dim) / (p.r**2 + eta2)  # p.kernel: the run's kernel
     w = 4 * p.volume[j] / (rho[i] * c[i]) * k_mean * F
-    return w, -p.per_row(w)                      # sum_j w_ij (u_j - u_i): constants are steady
+    return w, -p.per_row(w)  # sum_j w_ij (u_j - u_i): constants are steady
 
 
 def run(problem: dict, operator: str, nx: int) -> sph.Result:
@@ -68,11 +68,16 @@ def main(nx: int = 20, operators=(NAME, "gradient")) -> dict:
         exact = reference.solve(MODE, mode.x, [MODE["t_end"]], "analytic").u[-1]
         insulated = run(INSULATED, operator, nx)
         q0, q1 = (heat(u, insulated.volume) for u in (insulated.snapshots[0], insulated.u))
-        out[operator] = {"status": mode.status, "insulated_status": insulated.status,
-                         "l2_rel": error_norms(mode.u, exact, mode.volume)["l2_rel"],
-                         "heat_drift": (q1 - q0) / abs(q0)}
-        print(f"  {operator:>16} nx = {nx}: mode l2_rel = {out[operator]['l2_rel']:.4e} "
-              f"({mode.status}), insulated heat drift = {out[operator]['heat_drift']:.1e}")
+        out[operator] = {
+            "status": mode.status,
+            "insulated_status": insulated.status,
+            "l2_rel": error_norms(mode.u, exact, mode.volume)["l2_rel"],
+            "heat_drift": (q1 - q0) / abs(q0),
+        }
+        print(
+            f"  {operator:>16} nx = {nx}: mode l2_rel = {out[operator]['l2_rel']:.4e} "
+            f"({mode.status}), insulated heat drift = {out[operator]['heat_drift']:.1e}"
+        )
     return out
 
 

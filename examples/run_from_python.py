@@ -46,26 +46,38 @@ def main(out: str | Path | None = None, **method) -> dict:
     spec = {**PROBLEM, **METHOD, **method}
 
     size = sph.estimate(spec)  # closed forms on the lattice: nothing is built yet
-    print(f"particles {size.n_particles}, ghosts {size.n_ghosts}, pairs {size.n_pairs}, "
-          f"dt limit >= {size.dt_limit:.3g}, at most {size.steps} steps")
+    print(
+        f"particles {size.n_particles}, ghosts {size.n_ghosts}, pairs {size.n_pairs}, "
+        f"dt limit >= {size.dt_limit:.3g}, at most {size.steps} steps"
+    )
 
     result = sph.run(spec, progress=False)
     meta = result.meta
-    print(f"status {result.status}: dt {meta['dt']:.3g} (limit {meta['dt_limit']:.3g}), "
-          f"{meta['steps']} steps in {meta['wall_s']:.2f} s")
+    print(
+        f"status {result.status}: dt {meta['dt']:.3g} (limit {meta['dt_limit']:.3g}), "
+        f"{meta['steps']} steps in {meta['wall_s']:.2f} s"
+    )
 
     t_end = PROBLEM["t_end"]
     exact = reference.solve(PROBLEM, result.x, [t_end], "analytic").u[-1]
     norms = error_norms(result.u, exact, result.volume)
-    print(f"{spec['operator']} at nx = {spec['nx']}: l2_rel = {norms['l2_rel']:.3e}, "
-          f"linf = {norms['linf']:.3e} at t = {t_end}")
+    print(
+        f"{spec['operator']} at nx = {spec['nx']}: l2_rel = {norms['l2_rel']:.3e}, "
+        f"linf = {norms['linf']:.3e} at t = {t_end}"
+    )
 
     if out is None:
         out = Path(tempfile.mkdtemp(prefix="sph-example-")) / "mode_2d.npz"
     path = result.save(out)
     print(f"saved {path}")
-    return {"status": result.status, "path": Path(path), "n_particles": size.n_particles,
-            "n_pairs": size.n_pairs, "steps": result.meta["steps"], **norms}
+    return {
+        "status": result.status,
+        "path": Path(path),
+        "n_particles": size.n_particles,
+        "n_pairs": size.n_pairs,
+        "steps": result.meta["steps"],
+        **norms,
+    }
 
 
 if __name__ == "__main__":

@@ -14,10 +14,9 @@ from __future__ import annotations
 
 import importlib
 
+from reference.common import Field, Solution, check_options, check_points, check_times
 from sph.problem.spec import Problem, parse_problem
 from sph.problem.validate import choice
-
-from reference.common import Field, Solution, check_options, check_points, check_times
 
 __version__ = "1"  # raise when a method's answers change (analysis caches by it)
 

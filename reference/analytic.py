@@ -41,12 +41,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
+from reference.common import Solution
 from sph.problem.errors import SpecError
 from sph.problem.lattice import cell_centres
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import integer, number
-
-from reference.common import Solution
 
 GRID = {1: 8192, 2: 1024, 3: 128}
 CHUNK = 2_000_000  # array elements per block when evaluating the series at many points
@@ -74,8 +73,12 @@ class Axis:
     @classmethod
     def of(cls, problem: Problem, axis: int) -> "Axis":
         lo, hi = (problem.boundary[AXES[axis] + s].fixes_value for s in "-+")
-        return cls(length=problem.lengths[axis], cosine=not lo,
-                   shift=0.5 if lo != hi else 0.0, first=int(lo and hi))
+        return cls(
+            length=problem.lengths[axis],
+            cosine=not lo,
+            shift=0.5 if lo != hi else 0.0,
+            first=int(lo and hi),
+        )
 
     def modes(self, count: int) -> np.ndarray:
         return np.arange(self.first, self.first + count)
@@ -98,8 +101,10 @@ class Axis:
         safe = np.where(w == 0, 1.0, w)
         int_sin, int_cos = (1 - cos_wl) / safe, sin_wl / safe
         for j in range(1, power + 1):
-            int_sin, int_cos = ((-L**j * cos_wl + j * int_cos) / safe,
-                                (L**j * sin_wl - j * int_sin) / safe)
+            int_sin, int_cos = (
+                (-(L**j) * cos_wl + j * int_cos) / safe,
+                (L**j * sin_wl - j * int_sin) / safe,
+            )
         result = int_cos if self.cosine else int_sin
         return np.where(w == 0, L ** (power + 1) / (power + 1), result)
 
@@ -127,20 +132,25 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
     """(c, p0, A, B) of the lift c t + p0 + sum_a A_a s_a^2 + B_a s_a, or a SpecError."""
     dim, k = problem.dim, problem.conductivity.constant
     if problem.source is not None:
-        raise SpecError("source", "method 'analytic' has no series with a source; use method "
-                                  "'fd' or 'fem'")
+        raise SpecError(
+            "source", "method 'analytic' has no series with a source; use method 'fd' or 'fem'"
+        )
     for side, condition in problem.boundary.items():
         if condition.series:
             continue
         if len(condition.patches) > 1 or condition.type == "patches":
             what = "a side of patches (a list of conditions)"
         elif condition.series_type:  # a dirichlet or neumann side whose datum varies
-            what = (f"a {condition.type} side whose {condition.datum_key} "
-                    f"{condition.datum.text!r} varies along the wall or in time")
+            what = (
+                f"a {condition.type} side whose {condition.datum_key} "
+                f"{condition.datum.text!r} varies along the wall or in time"
+            )
         else:
             what = f"a {condition.type} side"
-        raise SpecError(f"boundary.{side}", f"method 'analytic' has no series for {what}; use "
-                                            "method 'fd' or 'fem'")
+        raise SpecError(
+            f"boundary.{side}",
+            f"method 'analytic' has no series for {what}; use method 'fd' or 'fem'",
+        )
     sides = [[problem.boundary[AXES[a] + s] for s in "-+"] for a in range(dim)]
     A, B = np.zeros(dim), np.zeros(dim)
     fixed = [a for a in range(dim) if any(b.fixes_value for b in sides[a])]
@@ -150,16 +160,26 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
             A[a] = -(lo.flux + hi.flux) / (2 * k * problem.lengths[a])
         return 2 * lam * A.sum(), 0.0, A, B
     checked = [a for a in range(dim) if len(fixed) > 1 or a not in fixed]
-    hot = [AXES[a] + s for a in checked for s, b in zip("-+", sides[a])
-           if not b.fixes_value and b.flux != 0]
+    hot = [
+        AXES[a] + s
+        for a in checked
+        for s, b in zip("-+", sides[a])
+        if not b.fixes_value and b.flux != 0
+    ]
     values = {b.value for a in fixed for b in sides[a] if b.fixes_value}
     if hot or len(values) > 1 and len(fixed) > 1:
-        why = (f"neumann side {hot[0]} has a nonzero flux" if hot else
-               f"the dirichlet values {sorted(values)} differ on axes "
-               f"{', '.join(AXES[a] for a in fixed)}")
-        raise SpecError("boundary", f"method 'analytic' lifts the boundary data by a polynomial "
-                                    f"steady state, which does not exist here: {why}; use method "
-                                    f"'fd' or 'fem'")
+        why = (
+            f"neumann side {hot[0]} has a nonzero flux"
+            if hot
+            else f"the dirichlet values {sorted(values)} differ on axes "
+            f"{', '.join(AXES[a] for a in fixed)}"
+        )
+        raise SpecError(
+            "boundary",
+            f"method 'analytic' lifts the boundary data by a polynomial "
+            f"steady state, which does not exist here: {why}; use method "
+            f"'fd' or 'fem'",
+        )
     if len(fixed) > 1:
         return 0.0, values.pop(), A, B
     a, (lo, hi) = fixed[0], sides[fixed[0]]
@@ -254,7 +274,10 @@ class _Transformed:
         common = tuple(slice(0, m) for m in coarse.shape)
         error = float(np.abs(coefficients[common] - coarse).max())
         dim = len(self.axes)
-        sizes = [np.abs(coefficients).max(axis=tuple(b for b in range(dim) if b != a)) for a in range(dim)]
+        sizes = [
+            np.abs(coefficients).max(axis=tuple(b for b in range(dim) if b != a))
+            for a in range(dim)
+        ]
         for array in (coefficients, *sizes):
             array.flags.writeable = False  # shared by every solve of the same u0
         return coefficients, error, sizes
@@ -269,12 +292,13 @@ class _Transformed:
     def __call__(self, s: np.ndarray, lam: float, t: float, budget: float):
         shape, dim = self.coefficients.shape, len(self.axes)
         decays = [axis.decay(axis.modes(m), lam, t) for axis, m in zip(self.axes, shape)]
-        totals = np.array([g.sum() + axis.tail(axis.first + len(g), lam, t)
-                           for axis, g in zip(self.axes, decays)])
+        totals = np.array(
+            [g.sum() + axis.tail(axis.first + len(g), lam, t) for axis, g in zip(self.axes, decays)]
+        )
         kept, bound = [], 0.0
         for a, (axis, g, size) in enumerate(zip(self.axes, decays, self.sizes)):
             others = np.prod(np.delete(totals, a))
-            beyond = size[len(size) // 2:].max() * axis.tail(axis.first + len(g), lam, t)
+            beyond = size[len(size) // 2 :].max() * axis.tail(axis.first + len(g), lam, t)
             keep, rest = _truncate(size * g, beyond, budget / (dim * others))
             kept.append(keep)
             bound += rest * others
@@ -282,8 +306,9 @@ class _Transformed:
         weights = self.coefficients[tuple(slice(0, m) for m in kept)]
         for a, (g, m) in enumerate(zip(decays, kept)):
             weights = weights * g[:m].reshape([-1 if b == a else 1 for b in range(dim)])
-        phis = [axis.phi(s[:, a], axis.modes(m))
-                for a, (axis, m) in enumerate(zip(self.axes, kept))]
+        phis = [
+            axis.phi(s[:, a], axis.modes(m)) for a, (axis, m) in enumerate(zip(self.axes, kept))
+        ]
         return _evaluate(weights, phis), bound, kept
 
 
@@ -311,10 +336,16 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
         return radial.solve(problem, points, times, options)
     if not problem.homogeneous:
-        varying = next(key for key in ("conductivity", "density", "heat_capacity")
-                       if getattr(problem, key).constant is None)
-        raise SpecError(varying, f"method 'analytic' needs a homogeneous material, but {varying} "
-                                 f"is {getattr(problem, varying).text!r}; use method 'fd' or 'fem'")
+        varying = next(
+            key
+            for key in ("conductivity", "density", "heat_capacity")
+            if getattr(problem, key).constant is None
+        )
+        raise SpecError(
+            varying,
+            f"method 'analytic' needs a homogeneous material, but {varying} "
+            f"is {getattr(problem, varying).text!r}; use method 'fd' or 'fem'",
+        )
     cells = integer("grid", options["grid"], minimum=8)
     tol = number("tol", options["tol"], positive=True)
     count = integer("max_modes", options["max_modes"], minimum=1)
@@ -323,14 +354,25 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     c, p0, A, B = _lift(problem, lam)
     if problem.steady:  # the lift is the steady state when it does not heat up
         if c != 0:
-            raise SpecError("t_end", "steady: the fluxes through the sides do not balance, so "
-                                     "the temperature keeps rising (no steady state)")
+            raise SpecError(
+                "t_end",
+                "steady: the fluxes through the sides do not balance, so "
+                "the temperature keeps rising (no steady state)",
+            )
         s = points - np.array([lo for lo, _ in problem.domain])
         u = (p0 + s**2 @ A + s @ B)[None, :]
-        return Solution(u=u, times=times, points=points,
-                        meta={"method": "analytic", "lift": {"p0": float(p0), "A": A.tolist(),
-                                                             "B": B.tolist()}, "error_bound": [0.0],
-                              "tol": tol, "notes": "steady: the polynomial lift"})
+        return Solution(
+            u=u,
+            times=times,
+            points=points,
+            meta={
+                "method": "analytic",
+                "lift": {"p0": float(p0), "A": A.tolist(), "B": B.tolist()},
+                "error_bound": [0.0],
+                "tol": tol,
+                "notes": "steady: the polynomial lift",
+            },
+        )
 
     u0 = problem.initial.constant
     terms = []
@@ -363,18 +405,29 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         bounds.append(float(bound))
         modes.append(kept.tolist())
         if bound > tol:
-            warnings.warn(f"analytic: at t = {t:g} the error bound {bound:.1e} exceeds tol = "
-                          f"{tol:g}; raise grid or max_modes", RuntimeWarning, stacklevel=3)
+            warnings.warn(
+                f"analytic: at t = {t:g} the error bound {bound:.1e} exceeds tol = "
+                f"{tol:g}; raise grid or max_modes",
+                RuntimeWarning,
+                stacklevel=3,
+            )
     transformed = u0 is None
     meta = {
-        "method": "analytic", "diffusivity": lam, "tol": tol, "max_modes": count,
+        "method": "analytic",
+        "diffusivity": lam,
+        "tol": tol,
+        "max_modes": count,
         "lift": {"c": float(c), "p0": float(p0), "A": A.tolist(), "B": B.tolist()},
-        "coefficients": (f"midpoint rule by DST/DCT on {cells}^{dim} cells, closed form for the "
-                         "lift" if transformed else "closed form"),
+        "coefficients": (
+            f"midpoint rule by DST/DCT on {cells}^{dim} cells, closed form for the lift"
+            if transformed
+            else "closed form"
+        ),
         "grid": cells if transformed else None,
         "transform_error": terms[-1].error if transformed else 0.0,
-        "n_modes": modes, "error_bound": bounds,
+        "n_modes": modes,
+        "error_bound": bounds,
         "notes": "t = 0 returns the initial condition as given; for t > 0 the error bound is "
-                 "the truncation tail plus the coefficient error",
+        "the truncation tail plus the coefficient error",
     }
     return Solution(u=u, times=times, points=points, meta=meta)

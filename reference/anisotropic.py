@@ -78,20 +78,24 @@ def check_tensor(K, dim: int) -> np.ndarray:
     if K.ndim == 0 and dim == 1:
         K = K.reshape(1, 1)
     if K.shape != (dim, dim):
-        raise ValueError(f"conductivity tensor: expected a {dim} x {dim} matrix, got shape "
-                         f"{K.shape}")
+        raise ValueError(
+            f"conductivity tensor: expected a {dim} x {dim} matrix, got shape {K.shape}"
+        )
     if not np.all(np.isfinite(K)):
         raise ValueError("conductivity tensor: entries must be finite")
     asymmetry = np.abs(K - K.T).max()
     if asymmetry > SYMMETRY_RTOL * np.abs(K).max():
         i, j = np.unravel_index(np.argmax(np.abs(K - K.T)), K.shape)
-        raise ValueError(f"conductivity tensor: not symmetric, K[{i}, {j}] = {K[i, j]:.6g} but "
-                         f"K[{j}, {i}] = {K[j, i]:.6g}")
+        raise ValueError(
+            f"conductivity tensor: not symmetric, K[{i}, {j}] = {K[i, j]:.6g} but "
+            f"K[{j}, {i}] = {K[j, i]:.6g}"
+        )
     K = (K + K.T) / 2
     smallest = float(np.linalg.eigvalsh(K)[0])
     if not smallest > 0:
-        raise ValueError(f"conductivity tensor: not positive definite, smallest eigenvalue "
-                         f"{smallest:.6g}")
+        raise ValueError(
+            f"conductivity tensor: not positive definite, smallest eigenvalue {smallest:.6g}"
+        )
     return K
 
 
@@ -136,8 +140,9 @@ def _exponent(r: np.ndarray, D: np.ndarray, s: float) -> np.ndarray:
     return np.einsum("pa,pa->p", r, np.linalg.solve(D, r.T).T) / (4 * s)
 
 
-def pulse(points, t: float, K, x0, mass: float = 1.0, rho_c: float = 1.0,
-          t0: float = 0.0) -> np.ndarray:
+def pulse(
+    points, t: float, K, x0, mass: float = 1.0, rho_c: float = 1.0, t0: float = 0.0
+) -> np.ndarray:
     """The free-space Gaussian M / ((4 pi s)^(d/2) sqrt(det D)) exp(-(x - x0)^T D^-1 (x - x0)
     / (4 s)), s = t + t0, D = K / rho_c (the point source of Carslaw & Jaeger 1959, ch. X, in
     x = D^(1/2) x'); int u dx = M. For D = lam I it is the isotropic M (4 pi lam s)^(-d/2)
@@ -161,7 +166,7 @@ def _image_tail(beta, counts) -> np.ndarray:
     exp(-beta (y / L - n)^2) for |y| <= L / 2 (|y / L - n| >= |n| - 1/2, then a geometric
     bound of the squares); with N = 0, 1 + tail bounds the sum over all n for any y."""
     h = np.asarray(counts) + 0.5
-    return 2 * np.exp(-beta * h ** 2) / -np.expm1(-2 * beta * h)
+    return 2 * np.exp(-beta * h**2) / -np.expm1(-2 * beta * h)
 
 
 def _image_rates(D: np.ndarray, s: float, lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -171,7 +176,7 @@ def _image_rates(D: np.ndarray, s: float, lengths: np.ndarray) -> tuple[np.ndarr
     column a."""
     P = np.linalg.inv(D)
     P = (P + P.T) / 2
-    beta = lengths ** 2 / (4 * s * np.diag(D))
+    beta = lengths**2 / (4 * s * np.diag(D))
     rest = np.ones(len(D))
     for a in range(len(D)):
         others = [b for b in range(len(D)) if b != a]
@@ -204,8 +209,9 @@ def image_bound(t: float, K, lo, hi, counts, rho_c: float = 1.0, t0: float = 0.0
     return float(np.sum(_image_tail(beta, counts) * rest))
 
 
-def image_counts(t: float, K, lo, hi, rho_c: float = 1.0, t0: float = 0.0,
-                 rtol: float = IMAGE_RTOL) -> tuple[np.ndarray, float]:
+def image_counts(
+    t: float, K, lo, hi, rho_c: float = 1.0, t0: float = 0.0, rtol: float = IMAGE_RTOL
+) -> tuple[np.ndarray, float]:
     """The image counts N_a per axis for :func:`pulse_periodic` and their :func:`image_bound`
     (relative to the peak), at most ``rtol``: per axis the fewest N_a with tail_a(N_a) rest_a
     <= rtol / d. A ValueError if that takes more than MAX_IMAGES shifts (a pulse much wider
@@ -220,14 +226,27 @@ def image_counts(t: float, K, lo, hi, rho_c: float = 1.0, t0: float = 0.0,
         while _image_tail(beta[a], counts[a]) * rest[a] > rtol / len(D):
             counts[a] += 1
             if np.prod(2 * counts + 1) > MAX_IMAGES:
-                raise ValueError(f"the periodic pulse needs more than {MAX_IMAGES} image shifts "
-                                 f"for rtol {rtol:g} (it is much wider than the box at t + t0 = "
-                                 f"{t + t0:g})")
+                raise ValueError(
+                    f"the periodic pulse needs more than {MAX_IMAGES} image shifts "
+                    f"for rtol {rtol:g} (it is much wider than the box at t + t0 = "
+                    f"{t + t0:g})"
+                )
     return counts, float(np.sum(_image_tail(beta, counts) * rest))
 
 
-def pulse_periodic(points, t: float, K, x0, lo, hi, mass: float = 1.0, rho_c: float = 1.0,
-                   t0: float = 0.0, rtol: float = IMAGE_RTOL, images=None) -> np.ndarray:
+def pulse_periodic(
+    points,
+    t: float,
+    K,
+    x0,
+    lo,
+    hi,
+    mass: float = 1.0,
+    rho_c: float = 1.0,
+    t0: float = 0.0,
+    rtol: float = IMAGE_RTOL,
+    images=None,
+) -> np.ndarray:
     """The Gaussian :func:`pulse` in the periodic box prod_a [lo_a, hi_a] by the method of
     images, u(x) = sum_{n in Z^d} G(y - n L), y = x - x0 reduced into [-L/2, L/2]^d per axis,
     G the free-space pulse centred at 0; int over the box = M. The shifts |n_a| <= N_a are
@@ -239,8 +258,11 @@ def pulse_periodic(points, t: float, K, x0, lo, hi, mass: float = 1.0, rho_c: fl
     lo, hi = _box(lo, hi, d)
     L = hi - lo
     s = _elapsed(t, t0)
-    counts = (image_counts(t, K, lo, hi, rho_c, t0, rtol)[0] if images is None else
-              np.broadcast_to(np.asarray(images, dtype=int), (d,)))
+    counts = (
+        image_counts(t, K, lo, hi, rho_c, t0, rtol)[0]
+        if images is None
+        else np.broadcast_to(np.asarray(images, dtype=int), (d,))
+    )
     y = x - np.asarray(x0, dtype=float)
     y -= L * np.round(y / L)
     total = np.zeros(len(x))
@@ -267,8 +289,9 @@ def mode_rate(K, lo, hi, m, rho_c: float = 1.0) -> float:
     return float(k @ D @ k)
 
 
-def mode(points, t: float, K, lo, hi, m, phase: float = 0.0, amplitude: float = 1.0,
-         rho_c: float = 1.0) -> np.ndarray:
+def mode(
+    points, t: float, K, lo, hi, m, phase: float = 0.0, amplitude: float = 1.0, rho_c: float = 1.0
+) -> np.ndarray:
     """The Fourier mode A exp(-(k^T D k) t) cos(k . x + phase), k = 2 pi (m_1 / L_1, ...), of the
     periodic box: grad grad cos = -k k^T cos, so div(D grad u) = -(k^T D k) u for any D."""
     k = wavevector(lo, hi, m)
@@ -314,8 +337,9 @@ def manufactured_gradient(points, lo=0.0, hi=1.0, m=None) -> np.ndarray:
     flux is -grad u @ K."""
     w, sin, cos = _sines(points, lo, hi, m)
     d = sin.shape[1]
-    return np.column_stack([w[a] * cos[:, a] * np.prod(np.delete(sin, a, axis=1), axis=1)
-                            for a in range(d)])
+    return np.column_stack(
+        [w[a] * cos[:, a] * np.prod(np.delete(sin, a, axis=1), axis=1) for a in range(d)]
+    )
 
 
 def manufactured_source(points, K, lo=0.0, hi=1.0, m=None) -> np.ndarray:
@@ -341,15 +365,17 @@ def manufactured_source(points, K, lo=0.0, hi=1.0, m=None) -> np.ndarray:
 def discretise(problem, times: np.ndarray, options: dict):
     """The coefficients of :func:`solve`'s series, decayed to each of ``times`` and truncated,
     computed once: returns the function of the points that sums them there (a Solution)."""
+    from reference.common import Solution
     from sph.problem.errors import SpecError
     from sph.problem.lattice import cell_centres
     from sph.problem.validate import integer, number
 
-    from reference.common import Solution
-
     if not all(condition.periodic for condition in problem.boundary.values()):
-        raise SpecError("boundary", "method 'analytic' with a conductivity tensor solves a "
-                                    "periodic box (every side periodic); use method 'fem'")
+        raise SpecError(
+            "boundary",
+            "method 'analytic' with a conductivity tensor solves a "
+            "periodic box (every side periodic); use method 'fem'",
+        )
     if problem.source is not None:
         raise SpecError("source", "method 'analytic' with a conductivity tensor has no source")
     cells = integer("grid", options["grid"], minimum=8)
@@ -359,7 +385,7 @@ def discretise(problem, times: np.ndarray, options: dict):
     rho_c = problem.density.constant * problem.heat_capacity.constant
     centres, _ = cell_centres(problem.domain, (cells,) * dim)
     samples = problem.initial_values(centres).reshape((cells,) * dim)
-    c = np.fft.fftn(samples) / cells ** dim
+    c = np.fft.fftn(samples) / cells**dim
     m = np.stack(np.meshgrid(*[np.fft.fftfreq(cells, 1.0 / cells)] * dim, indexing="ij"), -1)
     k = 2 * np.pi * m / lengths  # (cells,)*dim x dim
     # the samples sit at cell centres lo + (i + 1/2) L / cells: shift the phase to x
@@ -375,17 +401,21 @@ def discretise(problem, times: np.ndarray, options: dict):
         keep = size >= tol * size.max()
         bounds.append(float(size[~keep].sum() + alias))
         modes.append((k[keep].T, decayed[keep]))
-    meta = {"method": "analytic", "error_bound": bounds, "tol": tol,
-            "notes": "periodic box, conductivity tensor: Fourier series of the sampled "
-                     "initial condition"}
+    meta = {
+        "method": "analytic",
+        "error_bound": bounds,
+        "tol": tol,
+        "notes": "periodic box, conductivity tensor: Fourier series of the sampled "
+        "initial condition",
+    }
 
     def at(points: np.ndarray) -> Solution:
         points = np.asarray(points, dtype=float)
         u = np.empty((len(times), len(points)))
         for i, (vectors, coefficients) in enumerate(modes):
             for start in range(0, len(points), 4096):
-                block = points[start:start + 4096]
-                u[i, start:start + 4096] = (np.exp(1j * (block @ vectors)) @ coefficients).real
+                block = points[start : start + 4096]
+                u[i, start : start + 4096] = (np.exp(1j * (block @ vectors)) @ coefficients).real
         return Solution(u=u, times=times, points=points, meta=dict(meta))
 
     return at

@@ -57,22 +57,29 @@ def check_points(points, problem: Problem) -> np.ndarray:
     if problem.dim == 1 and points.ndim == 1:
         points = points[:, None]
     if points.ndim != 2 or points.shape[1] != problem.dim or len(points) == 0:
-        raise SpecError("points", f"expected a non-empty (n, {problem.dim}) array, got shape "
-                                  f"{points.shape}")
+        raise SpecError(
+            "points", f"expected a non-empty (n, {problem.dim}) array, got shape {points.shape}"
+        )
     if not np.all(np.isfinite(points)):
         raise SpecError("points", "must be finite")
     lo, hi = np.array(problem.domain).T
     slack = 1e-12 * (hi - lo)
     outside = np.any((points < lo - slack) | (points > hi + slack), axis=1)
     if outside.any():
-        raise SpecError("points", f"{outside.sum()} point(s) outside the domain {problem.domain}, "
-                                  f"e.g. {points[outside][0].tolist()}")
+        raise SpecError(
+            "points",
+            f"{outside.sum()} point(s) outside the domain {problem.domain}, "
+            f"e.g. {points[outside][0].tolist()}",
+        )
     if problem.shape is not None:
         outside = problem.shape.sdf(points) > 1e-9 * problem.shape.scale
         if outside.any():
-            raise SpecError("points", f"{outside.sum()} point(s) outside the domain (a "
-                                      f"{type(problem.shape).__name__.lower()} in the box "
-                                      f"{problem.domain}), e.g. {points[outside][0].tolist()}")
+            raise SpecError(
+                "points",
+                f"{outside.sum()} point(s) outside the domain (a "
+                f"{type(problem.shape).__name__.lower()} in the box "
+                f"{problem.domain}), e.g. {points[outside][0].tolist()}",
+            )
     return np.clip(points, lo, hi)
 
 

@@ -54,14 +54,13 @@ import numpy as np
 import pde
 import scipy.sparse as sparse
 from scipy.integrate import solve_ivp
-from scipy.sparse.linalg import spsolve
 from scipy.interpolate import RegularGridInterpolator
+from scipy.sparse.linalg import spsolve
 
+from reference.common import Solution, finite_solution
 from sph.problem.errors import SpecError
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import integer, number
-
-from reference.common import Solution, finite_solution
 
 NX = {1: 400, 2: 80, 3: 16}
 
@@ -77,8 +76,9 @@ def defaults(problem: Problem) -> dict:
 class HeatPDE(pde.PDEBase):
     """rho C u_t = div(k grad u) in flux form with harmonic face means of k."""
 
-    def __init__(self, grid: pde.CartesianGrid, k: np.ndarray, capacity: np.ndarray, bc: dict,
-                 source=None):
+    def __init__(
+        self, grid: pde.CartesianGrid, k: np.ndarray, capacity: np.ndarray, bc: dict, source=None
+    ):
         super().__init__()
         self.source = 0.0 if source is None else source  # an array, or a function of t
         self.bcs = grid.get_boundary_conditions(bc)
@@ -156,8 +156,11 @@ def _continue(beta, factor, patch, axis: int):
     width = [(1, 1) if c == axis else (0, 0) for c in range(beta.ndim)]
     near = np.pad(patch, width, mode="edge")
     linear = near == np.pad(patch, width, mode="reflect")
-    beta = np.where(linear, np.pad(beta, width, mode="reflect", reflect_type="odd"),
-                    np.pad(beta, width, mode="edge"))
+    beta = np.where(
+        linear,
+        np.pad(beta, width, mode="reflect", reflect_type="odd"),
+        np.pad(beta, width, mode="edge"),
+    )
     return beta, np.pad(factor, width, mode="edge"), near
 
 
@@ -177,9 +180,12 @@ def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=(), t: float = 
     bcs.set_ghost_cells(full, args={"t": t})
     wraps = list(periodic) or [False] * dim
     for a in range(1, len(reflections)):  # the faces of axis 0 are py-pde's already
+
         def at(i, wide):
-            return tuple(i if b == a else slice(None) if wide and b < a else slice(1, -1)
-                         for b in range(dim))
+            return tuple(
+                i if b == a else slice(None) if wide and b < a else slice(1, -1) for b in range(dim)
+            )
+
         if wraps[a]:
             full[at(0, True)], full[at(-1, True)] = full[at(-2, True)], full[at(1, True)]
             continue
@@ -203,19 +209,24 @@ def _with_ghosts(data: np.ndarray, bcs, reflections=(), periodic=(), t: float = 
     return full
 
 
-def _interpolate(grid, data: np.ndarray, bcs, reflections, points: np.ndarray,
-                 periodic=(), t: float = 0.0) -> np.ndarray:
+def _interpolate(
+    grid, data: np.ndarray, bcs, reflections, points: np.ndarray, periodic=(), t: float = 0.0
+) -> np.ndarray:
     """Multilinear interpolation over the cell centres and the ghost-cell centres."""
-    axes = [np.concatenate([[c[0] - dx], c, [c[-1] + dx]])
-            for c, dx in zip(grid.axes_coords, grid.discretization)]
+    axes = [
+        np.concatenate([[c[0] - dx], c, [c[-1] + dx]])
+        for c, dx in zip(grid.axes_coords, grid.discretization)
+    ]
     full = _with_ghosts(data, bcs, reflections, periodic, t)
     return RegularGridInterpolator(axes, full, method="linear")(points)
 
 
 def _face_points(problem: Problem, grid, axis: int, side: str) -> np.ndarray:
     """The wall points of one side's cells, (cells along the other axes..., dim)."""
-    lines = [np.array([problem.domain[a][0 if side == "-" else 1]]) if a == axis
-             else grid.axes_coords[a] for a in range(problem.dim)]
+    lines = [
+        np.array([problem.domain[a][0 if side == "-" else 1]]) if a == axis else grid.axes_coords[a]
+        for a in range(problem.dim)
+    ]
     points = np.stack(np.meshgrid(*lines, indexing="ij"), axis=-1)
     return np.take(points, 0, axis=axis)
 
@@ -232,8 +243,9 @@ def _boundary(problem: Problem, grid, k: np.ndarray) -> tuple[dict, dict]:
             if not condition.varies:
                 bc[side] = condition.pypde(wall_k if wall_k.ndim else float(wall_k))
                 continue
-            walls[side] = Wall(condition, _face_points(problem, grid, a, s),
-                               grid.discretization[a] / 2, wall_k)
+            walls[side] = Wall(
+                condition, _face_points(problem, grid, a, s), grid.discretization[a] / 2, wall_k
+            )
             bc[side] = {"virtual_point": walls[side]}
     return bc, walls
 
@@ -251,13 +263,19 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
         for j in range(n):
             unit = np.zeros(n)
             unit[j] = 1.0
-            columns.append(sparse.csc_matrix((rhs(unit.reshape(shape), 0.0).ravel() - offset)[:, None]))
+            columns.append(
+                sparse.csc_matrix((rhs(unit.reshape(shape), 0.0).ravel() - offset)[:, None])
+            )
         return sparse.hstack(columns, format="csc")
     index = np.indices(shape).reshape(dim, -1)
     colour = (np.arange(1, dim + 1) @ index) % (2 * dim + 1)
     offset = rhs(np.zeros(shape), 0.0).ravel()
-    probes = np.array([rhs((colour == c).astype(float).reshape(shape), 0.0).ravel() - offset
-                       for c in range(2 * dim + 1)])
+    probes = np.array(
+        [
+            rhs((colour == c).astype(float).reshape(shape), 0.0).ravel() - offset
+            for c in range(2 * dim + 1)
+        ]
+    )
     rows, cols = [np.arange(n)], [np.arange(n)]
     for a in range(dim):
         for step in (-1, 1):
@@ -269,14 +287,19 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     matrix = sparse.csc_matrix((probes[colour[cols], rows], (rows, cols)), shape=(n, n))
     test = np.random.default_rng(0).standard_normal(n)
-    if not np.allclose(matrix @ test + offset, rhs(test.reshape(shape), 0.0).ravel(),
-                       rtol=1e-9, atol=1e-9 * np.abs(matrix).max()):
+    if not np.allclose(
+        matrix @ test + offset,
+        rhs(test.reshape(shape), 0.0).ravel(),
+        rtol=1e-9,
+        atol=1e-9 * np.abs(matrix).max(),
+    ):
         raise RuntimeError("fd: the operator is not an affine star stencil; cannot probe it")
     return matrix
 
 
-def _march(rhs, jacobian, initial: np.ndarray, times: np.ndarray, steady: bool, rtol: float,
-           atol: float) -> tuple[dict, dict]:
+def _march(
+    rhs, jacobian, initial: np.ndarray, times: np.ndarray, steady: bool, rtol: float, atol: float
+) -> tuple[dict, dict]:
     """The grid states at ``times`` (t -> state; inf for the steady state) and the work: BDF
     over all later times at once, or the one sparse solve J u = -rhs(0)."""
     shape = initial.shape
@@ -287,9 +310,16 @@ def _march(rhs, jacobian, initial: np.ndarray, times: np.ndarray, steady: bool, 
         states, later = {np.inf: solution.reshape(shape)}, []
         work = {"rhs_evaluations": 2 * len(shape) + 2, "lu_factorisations": 1}
     if len(later):
-        run = solve_ivp(lambda t, y: rhs(y.reshape(shape), t).ravel(), (0.0, later[-1]),
-                        initial.ravel(), method="BDF", t_eval=later, jac=jacobian,
-                        rtol=rtol, atol=atol)
+        run = solve_ivp(
+            lambda t, y: rhs(y.reshape(shape), t).ravel(),
+            (0.0, later[-1]),
+            initial.ravel(),
+            method="BDF",
+            t_eval=later,
+            jac=jacobian,
+            rtol=rtol,
+            atol=atol,
+        )
         if not run.success:
             raise RuntimeError(f"fd: BDF failed: {run.message}")
         states.update(zip(later, run.y.T.reshape(-1, *shape)))
@@ -308,8 +338,9 @@ class RadialHeat(pde.PDEBase):
         return self.lam * state.laplace(self.bc) + self.rate
 
 
-def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: int,
-                  rtol: float, atol: float) -> Solution:
+def _solve_radial(
+    problem: Problem, points: np.ndarray, times: np.ndarray, nx: int, rtol: float, atol: float
+) -> Solution:
     """A disk, ball or annulus with radially symmetric data (``reference.radial``) on
     py-pde's PolarSymGrid / SphericalSymGrid: cells of the spacing of the bounding box's
     axis 0 over ``nx`` along the radius, the symmetry condition du/dr = 0 at r = 0, each
@@ -320,13 +351,18 @@ def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: i
 
     radial = radial_problem(problem, "fd")
     if problem.steady and not any(c.anchors for c in radial.walls.values()):
-        raise SpecError("t_end", f"steady: every wall of the {radial.kind} is neumann, so there "
-                                 "is no unique steady state")
+        raise SpecError(
+            "t_end",
+            f"steady: every wall of the {radial.kind} is neumann, so there "
+            "is no unique steady state",
+        )
     spacing = problem.lengths[0] / nx
     cells = max(2, round((radial.outer - radial.inner) / spacing))
     grid_class = pde.PolarSymGrid if radial.d == 2 else pde.SphericalSymGrid
-    grid = grid_class(radius=radial.outer if radial.kind != "annulus" else
-                      (radial.inner, radial.outer), shape=cells)
+    grid = grid_class(
+        radius=radial.outer if radial.kind != "annulus" else (radial.inner, radial.outer),
+        shape=cells,
+    )
     k = problem.conductivity.constant
     if radial.kind == "annulus":
         bc = {"r-": radial.walls["inner"].pypde(k), "r+": radial.walls["outer"].pypde(k)}
@@ -336,8 +372,9 @@ def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: i
     if s == 0:
         equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
     else:
-        equation = RadialHeat(problem.lam, s / (problem.density.constant *
-                                                problem.heat_capacity.constant), bc)
+        equation = RadialHeat(
+            problem.lam, s / (problem.density.constant * problem.heat_capacity.constant), bc
+        )
     centres = grid.axes_coords[0]
     state = pde.ScalarField(grid, profile(problem, radial, centres))
     rhs = equation.make_pde_rhs(state, backend="numpy")
@@ -347,18 +384,27 @@ def _solve_radial(problem: Problem, points: np.ndarray, times: np.ndarray, nx: i
     dr = grid.discretization[0]
     axis = np.concatenate([[centres[0] - dr], centres, [centres[-1] + dr]])
     r = radial.radius(points)
-    u = np.array([np.interp(r, axis, _with_ghosts(states[t], bcs, t=0.0 if problem.steady else t))
-                  for t in times])
+    u = np.array(
+        [
+            np.interp(r, axis, _with_ghosts(states[t], bcs, t=0.0 if problem.steady else t))
+            for t in times
+        ]
+    )
     if not np.all(np.isfinite(u)):
         raise RuntimeError("fd: non-finite values")
     meta = {
-        "method": "fd", "grid": [cells], "spacing": [float(dr)],
-        "grid_type": f"pde.{grid_class.__name__}", "domain": radial.kind,
+        "method": "fd",
+        "grid": [cells],
+        "spacing": [float(dr)],
+        "grid_type": f"pde.{grid_class.__name__}",
+        "domain": radial.kind,
         "operator": "pde.DiffusionPDE" if s == 0 else "lam Laplacian(u) + s / (rho C)",
         "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
-        "rtol": rtol, "atol": atol, **work,
+        "rtol": rtol,
+        "atol": atol,
+        **work,
         "notes": "radially symmetric: values by linear interpolation in r between cell "
-                 "centres; t = 0 is the initial grid function",
+        "centres; t = 0 is the initial grid function",
     }
     return Solution(u=u, times=times, points=points, meta=meta)
 
@@ -370,9 +416,12 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     rtol = number("rtol", options["rtol"], positive=True)
     atol = number("atol", options["atol"], positive=True)
     if problem.K is not None:
-        raise SpecError("conductivity", "method 'fd' (py-pde's diffusion) is isotropic; for a "
-                                        "conductivity tensor use method 'analytic' (periodic) "
-                                        "or 'fem'")
+        raise SpecError(
+            "conductivity",
+            "method 'fd' (py-pde's diffusion) is isotropic; for a "
+            "conductivity tensor use method 'analytic' (periodic) "
+            "or 'fem'",
+        )
     if problem.shape is not None:
         return lambda points: _solve_radial(problem, points, times, nx, rtol, atol)
     lengths = problem.lengths
@@ -393,27 +442,53 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
     half = grid.discretization / 2  # a ghost cell centre lies half a cell beyond the wall
-    reflections = [[walls[AXES[a] + s] if AXES[a] + s in walls else
-                    problem.boundary[AXES[a] + s].reflection(
-                        half[a], float(np.mean(np.take(k, end, axis=a))))
-                    for s, end in zip("-+", (0, -1))] for a in range(problem.dim)]
+    reflections = [
+        [
+            walls[AXES[a] + s]
+            if AXES[a] + s in walls
+            else problem.boundary[AXES[a] + s].reflection(
+                half[a], float(np.mean(np.take(k, end, axis=a)))
+            )
+            for s, end in zip("-+", (0, -1))
+        ]
+        for a in range(problem.dim)
+    ]
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape, periodic)
     states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
     meta = {
-        "method": "fd", "grid": list(shape), "spacing": grid.discretization.tolist(),
-        "operator": ("pde.DiffusionPDE" if problem.homogeneous and problem.source is None
-                     else "flux form, harmonic face means of k"),
+        "method": "fd",
+        "grid": list(shape),
+        "spacing": grid.discretization.tolist(),
+        "operator": (
+            "pde.DiffusionPDE"
+            if problem.homogeneous and problem.source is None
+            else "flux form, harmonic face means of k"
+        ),
         "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
         "rule_sides": sorted(walls),  # sides whose ghosts come from Condition.rule per cell
-        "rtol": rtol, "atol": atol, **work,
+        "rtol": rtol,
+        "atol": atol,
+        **work,
         "notes": "values between cell centres by multilinear interpolation; t = 0 is the "
-                 "initial grid function",
+        "initial grid function",
     }
 
     def at(points: np.ndarray) -> Solution:
-        u = np.array([_interpolate(grid, states[t], bcs, reflections, points, periodic,
-                                   0.0 if problem.steady else t) for t in times])
+        u = np.array(
+            [
+                _interpolate(
+                    grid,
+                    states[t],
+                    bcs,
+                    reflections,
+                    points,
+                    periodic,
+                    0.0 if problem.steady else t,
+                )
+                for t in times
+            ]
+        )
         return finite_solution("fd", u, times, points, meta)
 
     return at

@@ -63,11 +63,10 @@ import skfem
 from scipy.sparse.linalg import splu
 from skfem.helpers import dot, grad
 
+from reference.common import Solution, finite_solution
 from sph.problem.errors import SpecError
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import choice, integer, number
-
-from reference.common import Solution, finite_solution
 
 N = {1: 64, 2: 40, 3: 6}
 CELLS = {1: ("line",), 2: ("quad", "tri"), 3: ("hex", "tet")}
@@ -77,14 +76,24 @@ AMG_MIN_DOFS = 20000
 STEADY_TOL = 1e-12
 STEADY_MAXITER = 500
 SIMPLICES = {2: "tri", 3: "tet"}  # the cells of a mesh of a domain other than a box
-MESHES = {"line": skfem.MeshLine, "quad": skfem.MeshQuad, "tri": skfem.MeshTri,
-          "hex": skfem.MeshHex, "tet": skfem.MeshTet}
+MESHES = {
+    "line": skfem.MeshLine,
+    "quad": skfem.MeshQuad,
+    "tri": skfem.MeshTri,
+    "hex": skfem.MeshHex,
+    "tet": skfem.MeshTet,
+}
 ELEMENTS = {
-    ("line", 1): skfem.ElementLineP1, ("line", 2): skfem.ElementLineP2,
-    ("quad", 1): skfem.ElementQuad1, ("quad", 2): skfem.ElementQuad2,
-    ("tri", 1): skfem.ElementTriP1, ("tri", 2): skfem.ElementTriP2,
-    ("hex", 1): skfem.ElementHex1, ("hex", 2): skfem.ElementHex2,
-    ("tet", 1): skfem.ElementTetP1, ("tet", 2): skfem.ElementTetP2,
+    ("line", 1): skfem.ElementLineP1,
+    ("line", 2): skfem.ElementLineP2,
+    ("quad", 1): skfem.ElementQuad1,
+    ("quad", 2): skfem.ElementQuad2,
+    ("tri", 1): skfem.ElementTriP1,
+    ("tri", 2): skfem.ElementTriP2,
+    ("hex", 1): skfem.ElementHex1,
+    ("hex", 2): skfem.ElementHex2,
+    ("tet", 1): skfem.ElementTetP1,
+    ("tet", 2): skfem.ElementTetP2,
 }
 
 
@@ -99,8 +108,10 @@ def _mesh(problem: Problem, n: int, cells: str, order: int) -> skfem.Mesh:
         from reference.meshing import mesh_shape
 
         return mesh_shape(problem.shape, float(lengths[0] / n), order)
-    nodes = [np.linspace(lo, hi, max(1, round(n * (hi - lo) / lengths[0])) + 1)
-             for lo, hi in problem.domain]
+    nodes = [
+        np.linspace(lo, hi, max(1, round(n * (hi - lo) / lengths[0])) + 1)
+        for lo, hi in problem.domain
+    ]
     return MESHES[cells].init_tensor(*nodes)
 
 
@@ -109,8 +120,9 @@ def _material(problem: Problem, x: np.ndarray) -> tuple[np.ndarray, ...]:
     return tuple(v.reshape(x.shape[1:]) for v in problem.material(x.reshape(len(x), -1).T))
 
 
-def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
-            fixed: np.ndarray) -> tuple[np.ndarray, str]:
+def _steady(
+    K, load: np.ndarray, wall: np.ndarray, free: np.ndarray, fixed: np.ndarray
+) -> tuple[np.ndarray, str]:
     """u with K_ff u_f = load_f - K_fd g on the free DOFs, u = g on the dirichlet ones.
 
     K_ff symmetric (a symmetric conductivity, Robin terms): conjugate gradients
@@ -128,8 +140,10 @@ def _steady(K, load: np.ndarray, wall: np.ndarray, free: np.ndarray,
         # the prolongation smoother weighted row by row (Gershgorin), not by a spectral
         # radius estimate from a random start: the same solution bit for bit on every run
         solver = pyamg.smoothed_aggregation_solver(
-            inner, symmetry="symmetric", smooth=("jacobi", {"omega": 4.0 / 3.0,
-                                                            "weighting": "local"}))
+            inner,
+            symmetry="symmetric",
+            smooth=("jacobi", {"omega": 4.0 / 3.0, "weighting": "local"}),
+        )
         x = solver.solve(rhs, tol=STEADY_TOL, accel="cg", maxiter=STEADY_MAXITER)
         scale = np.linalg.norm(rhs)
         if np.linalg.norm(rhs - inner @ x) <= STEADY_TOL * scale or scale == 0.0:
@@ -188,8 +202,9 @@ def _shape_probes(basis, points: np.ndarray) -> sparse.coo_matrix:
         out = np.max(np.vstack([-X, X.sum(axis=0, keepdims=True) - 1]), axis=0)
         return np.where(np.isfinite(out), out, np.inf)
 
-    barycentric = np.array([outside(straight.invF(x, tind=candidates[:, j])[:, :, 0])
-                            for j in range(count)]).T  # (n, count)
+    barycentric = np.array(
+        [outside(straight.invF(x, tind=candidates[:, j])[:, :, 0]) for j in range(count)]
+    ).T  # (n, count)
     rows = np.arange(len(points))
     nearest = candidates[rows[:, None], np.argsort(barycentric, axis=1)[:, :2]]
     if isinstance(mapping, skfem.MappingAffine):
@@ -203,7 +218,9 @@ def _shape_probes(basis, points: np.ndarray) -> sparse.coo_matrix:
             Y = straight.invF(x, tind=tried)
             with np.errstate(all="ignore"):
                 for _ in range(20):
-                    step = np.einsum("ijkl,jkl->ikl", mapping.invDF(Y, tried), x - mapping.F(Y, tried))
+                    step = np.einsum(
+                        "ijkl,jkl->ikl", mapping.invDF(Y, tried), x - mapping.F(Y, tried)
+                    )
                     Y = Y + step
                     if np.nanmax(np.abs(step)) < 1e-13:
                         break
@@ -212,13 +229,16 @@ def _shape_probes(basis, points: np.ndarray) -> sparse.coo_matrix:
             best[better], cells[better] = away[better], tried[better]
             X = Y if X is None else np.where(better[None, :, None], Y, X)
     if best.max() > 0.25:
-        raise RuntimeError(f"fem: the point {points[np.argmax(best)].tolist()} is in no element "
-                           "of the mesh")
-    phis = np.array([basis.elem.gbasis(mapping, X, k, tind=cells)[0]
-                     for k in range(basis.Nbfun)]).reshape(basis.Nbfun, len(points))
+        raise RuntimeError(
+            f"fem: the point {points[np.argmax(best)].tolist()} is in no element of the mesh"
+        )
+    phis = np.array(
+        [basis.elem.gbasis(mapping, X, k, tind=cells)[0] for k in range(basis.Nbfun)]
+    ).reshape(basis.Nbfun, len(points))
     columns = basis.element_dofs[:, cells].ravel()
-    return sparse.coo_matrix((phis.ravel(), (np.tile(rows, basis.Nbfun), columns)),
-                             shape=(len(points), basis.N))
+    return sparse.coo_matrix(
+        (phis.ravel(), (np.tile(rows, basis.Nbfun), columns)), shape=(len(points), basis.N)
+    )
 
 
 def _values(field) -> np.ndarray:
@@ -240,7 +260,8 @@ def _quadrature(basis) -> tuple[sparse.csr_matrix, np.ndarray]:
         values.append((_values(basis.basis[i][0]) * basis.dx).ravel())
     matrix = sparse.coo_matrix(
         (np.concatenate(values), (np.concatenate(rows), np.tile(columns.ravel(), len(rows)))),
-        shape=(basis.N, elements * points)).tocsr()
+        shape=(basis.N, elements * points),
+    ).tocsr()
     return matrix, coordinates.reshape(len(coordinates), -1).T
 
 
@@ -273,8 +294,9 @@ class Data:
     def load_at(self, t: float) -> np.ndarray:
         if not self.timed:
             return self.load
-        return self.load + sum(matrix @ function(points, t)
-                               for matrix, points, function in self.timed)
+        return self.load + sum(
+            matrix @ function(points, t) for matrix, points, function in self.timed
+        )
 
     def wall_at(self, t: float) -> np.ndarray:
         if not any(g.uses_time for _, _, g in self.fixes):
@@ -309,8 +331,13 @@ class SideTerms:
             hit &= where(midpoints) != 0
         self.claimed |= hit
         self.parted = True
-        return SideTerms(self.data, self.mesh, self.basis, self.facets[hit],
-                         None if self.wall is None else self.wall[hit])
+        return SideTerms(
+            self.data,
+            self.mesh,
+            self.basis,
+            self.facets[hit],
+            None if self.wall is None else self.wall[hit],
+        )
 
     def midpoints(self) -> np.ndarray:
         """The facets' midpoints (n, dim): the mean of their vertices, or on a curved wall
@@ -384,12 +411,18 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         raise SpecError("order", f"must be 1 or 2, got {order}")
     shape = problem.shape
     if shape is not None and problem.dim not in SIMPLICES:
-        raise SpecError("domain", "method 'fem' meshes domains other than a box in 2D and 3D; "
-                                  "write a 1D domain as a box [[lo, hi]]")
+        raise SpecError(
+            "domain",
+            "method 'fem' meshes domains other than a box in 2D and 3D; "
+            "write a 1D domain as a box [[lo, hi]]",
+        )
     cells = choice("cells", options["cells"], CELLS[problem.dim])
     if shape is not None and cells != SIMPLICES[problem.dim]:
-        raise SpecError("cells", f"a domain other than a box is meshed by gmsh into "
-                                 f"{SIMPLICES[problem.dim]} cells, not {cells}")
+        raise SpecError(
+            "cells",
+            f"a domain other than a box is meshed by gmsh into "
+            f"{SIMPLICES[problem.dim]} cells, not {cells}",
+        )
     mesh = _mesh(problem, n, cells, order)
     basis = skfem.Basis(mesh, ELEMENTS[cells, order]())
     h = float(problem.lengths[0] / n)
@@ -402,8 +435,11 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     def stiffness(u, v, w):
         if problem.K is not None:  # (K grad u) . grad v for a conductivity tensor
             K = problem.K
-            return sum(K[a, b] * grad(u)[b] * grad(v)[a]
-                       for a in range(problem.dim) for b in range(problem.dim))
+            return sum(
+                K[a, b] * grad(u)[b] * grad(v)[a]
+                for a in range(problem.dim)
+                for b in range(problem.dim)
+            )
         return w.k * dot(grad(u), grad(v))
 
     # k, rho, C at the quadrature points, evaluated once (the forms run per pair of basis
@@ -414,8 +450,11 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     data = Data(basis.N)
     source = problem.source
     if source is not None and not source.uses_time:  # (s, v), assembled once
-        data.load += skfem.LinearForm(lambda v, w: problem.source_values(
-            w.x.reshape(len(w.x), -1).T).reshape(w.x.shape[1:]) * v).assemble(basis)
+        data.load += skfem.LinearForm(
+            lambda v, w: (
+                problem.source_values(w.x.reshape(len(w.x), -1).T).reshape(w.x.shape[1:]) * v
+            )
+        ).assemble(basis)
     elif source is not None:  # (s(t), v) at the quadrature points, at each time
         data.add(basis, problem.source_values, True)
     walls = _shape_sides(mesh, problem, h) if shape is not None else {}
@@ -463,21 +502,37 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     else:
         import gmsh
 
-        described = {"mesh": {"mesher": f"gmsh {gmsh.__version__} (OpenCASCADE)", "h": h,
-                              "elements": int(mesh.t.shape[1]), "vertices": int(mesh.p.shape[1]),
-                              "geometry_order": order},
-                     "wall_facets": {side: int(len(f)) for side, (f, _w) in walls.items()}}
+        described = {
+            "mesh": {
+                "mesher": f"gmsh {gmsh.__version__} (OpenCASCADE)",
+                "h": h,
+                "elements": int(mesh.t.shape[1]),
+                "vertices": int(mesh.p.shape[1]),
+                "geometry_order": order,
+            },
+            "wall_facets": {side: int(len(f)) for side, (f, _w) in walls.items()},
+        }
     if problem.steady:  # K u = load with the wall values: one solve
         u, scheme = _steady(K, data.load_at(0.0), data.wall_at(0.0), free, fixed)
-        meta = {"method": "fem", "element": type(basis.elem).__name__, "cells": cells,
-                **described, "dofs": int(basis.N), "scheme": f"steady: K u = f, {scheme}",
-                "heat": [float(content @ u)]}
-        return lambda points: Solution(u=np.array([probes(points) @ u]), times=times,
-                                       points=points, meta=dict(meta))
+        meta = {
+            "method": "fem",
+            "element": type(basis.elem).__name__,
+            "cells": cells,
+            **described,
+            "dofs": int(basis.N),
+            "scheme": f"steady: K u = f, {scheme}",
+            "heat": [float(content @ u)],
+        }
+        return lambda points: Solution(
+            u=np.array([probes(points) @ u]), times=times, points=points, meta=dict(meta)
+        )
     previous, u = None, u0
     if count:
-        half, euler, bdf2 = (stepper(M + dt / 2 * K), stepper(M + dt * K),
-                             stepper(3 * M + 2 * dt * K))
+        half, euler, bdf2 = (
+            stepper(M + dt / 2 * K),
+            stepper(M + dt * K),
+            stepper(3 * M + 2 * dt * K),
+        )
     load, wall = data.load_at, data.wall_at
     for step in range(1, count + 1):
         if step == 1:  # backward Euler at dt/2 twice and at dt once, data at the stage ends
@@ -490,21 +545,28 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         if step in wanted:
             states[step], heats[step] = u, content @ u
     meta = {
-        "method": "fem", "element": type(basis.elem).__name__, "cells": cells, **described,
-        "dofs": int(basis.N), "scheme": "BDF2, started by extrapolated backward Euler",
-        "dt": dt, "steps": count,
-        "heat": [float(sum(w * heats[int(j)] for j, w in zip(nodes, weights)))
-                 for nodes, weights in stencils],
+        "method": "fem",
+        "element": type(basis.elem).__name__,
+        "cells": cells,
+        **described,
+        "dofs": int(basis.N),
+        "scheme": "BDF2, started by extrapolated backward Euler",
+        "dt": dt,
+        "steps": count,
+        "heat": [
+            float(sum(w * heats[int(j)] for j, w in zip(nodes, weights)))
+            for nodes, weights in stencils
+        ],
         "notes": "t = 0 is the nodal interpolant of u0 with the dirichlet values; times between "
-                 "steps by cubic Lagrange interpolation",
+        "steps by cubic Lagrange interpolation",
     }
 
     def at(points: np.ndarray) -> Solution:
         at_points = probes(points)
         values = {j: at_points @ u for j, u in states.items()}
-        result = np.array([sum(w * values[int(j)] for j, w in zip(nodes, weights))
-                           for nodes, weights in stencils])
+        result = np.array(
+            [sum(w * values[int(j)] for j, w in zip(nodes, weights)) for nodes, weights in stencils]
+        )
         return finite_solution("fem", result, times, points, meta)
 
     return at
-

@@ -25,10 +25,18 @@ from sph.problem.errors import SpecError
 from sph.problem.geometry import Annulus, Ball, Box, Composite, Cylinder, Polygon, Shape
 
 # gmsh element types: (dim, order) -> (type number, node permutation to skfem's order)
-TYPES = {(2, 1): (2, None), (2, 2): (9, None),
-         (3, 1): (4, None), (3, 2): (11, [0, 1, 2, 3, 4, 5, 6, 7, 9, 8])}
-MESHES = {(2, 1): skfem.MeshTri1, (2, 2): skfem.MeshTri2,
-          (3, 1): skfem.MeshTet1, (3, 2): skfem.MeshTet2}
+TYPES = {
+    (2, 1): (2, None),
+    (2, 2): (9, None),
+    (3, 1): (4, None),
+    (3, 2): (11, [0, 1, 2, 3, 4, 5, 6, 7, 9, 8]),
+}
+MESHES = {
+    (2, 1): skfem.MeshTri1,
+    (2, 2): skfem.MeshTri2,
+    (3, 1): skfem.MeshTet1,
+    (3, 2): skfem.MeshTet2,
+}
 EDGES = {2: [(0, 1), (1, 2), (0, 2)], 3: [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)]}
 
 
@@ -53,8 +61,9 @@ def _build(occ, shape: Shape) -> list[tuple[int, int]]:
         for ring in [shape.polygon.exterior, *shape.polygon.interiors]:
             xy = np.asarray(ring.coords)[:-1]
             points = [occ.addPoint(x, y, 0.0) for x, y in xy]
-            lines = [occ.addLine(points[i], points[(i + 1) % len(points)])
-                     for i in range(len(points))]
+            lines = [
+                occ.addLine(points[i], points[(i + 1) % len(points)]) for i in range(len(points))
+            ]
             loops.append(occ.addCurveLoop(lines))
         return [(2, occ.addPlaneSurface(loops))]
     if isinstance(shape, Cylinder):
@@ -76,8 +85,10 @@ def mesh_shape(shape: Shape, h: float, order: int) -> skfem.Mesh:
 
     dim = shape.dim
     if dim not in (2, 3):
-        raise SpecError("domain", "method 'fem' meshes shapes in 2D and 3D; write a 1D "
-                                  "domain as a box [[lo, hi]]")
+        raise SpecError(
+            "domain",
+            "method 'fem' meshes shapes in 2D and 3D; write a 1D domain as a box [[lo, hi]]",
+        )
     started = not gmsh.isInitialized()
     if started:
         try:  # no SIGINT handler of its own (gmsh >= 4.11), so the caller's Ctrl-C works
@@ -102,7 +113,9 @@ def mesh_shape(shape: Shape, h: float, order: int) -> skfem.Mesh:
             if order == 2:
                 gmsh.model.mesh.setOrder(2)
         except Exception as error:  # gmsh raises a bare Exception with its log's last line
-            raise RuntimeError(f"fem: gmsh could not mesh the domain at h = {h:g}: {error}") from None
+            raise RuntimeError(
+                f"fem: gmsh could not mesh the domain at h = {h:g}: {error}"
+            ) from None
         kind, permutation = TYPES[dim, order]
         _tags, nodes = gmsh.model.mesh.getElementsByType(kind)
         node_tags, coordinates, _ = gmsh.model.mesh.getNodes()
@@ -137,5 +150,6 @@ def _check_edges(points: np.ndarray, t: np.ndarray, dim: int, h: float) -> None:
         length = np.linalg.norm(points[t[:, a]] - points[t[:, b]], axis=1)
         off = np.linalg.norm(points[t[:, corners + k]] - middle, axis=1)
         if np.any(off > 0.25 * length):
-            raise RuntimeError("fem: the second-order node order of gmsh's elements is not "
-                               "the one expected")
+            raise RuntimeError(
+                "fem: the second-order node order of gmsh's elements is not the one expected"
+            )

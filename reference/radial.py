@@ -54,13 +54,12 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import j0, j1, jn_zeros
 
+from reference.common import Solution
 from sph.problem.conditions import Condition
 from sph.problem.errors import SpecError
 from sph.problem.geometry import Annulus, Ball
 from sph.problem.spec import Problem
 from sph.problem.validate import integer, number
-
-from reference.common import Solution
 
 PROFILE_RADII, PROFILE_DIRECTIONS = 65, 12
 RADIAL_TOLERANCE = 1e-9
@@ -89,9 +88,10 @@ def _directions(d: int) -> np.ndarray:
         return np.column_stack([np.cos(angle), np.sin(angle)])
     k = np.arange(PROFILE_DIRECTIONS) + 0.5  # a Fibonacci lattice on the sphere, then +x
     polar = np.arccos(1 - 2 * k / PROFILE_DIRECTIONS)
-    azimuth = np.pi * (1 + 5 ** 0.5) * k
-    out = np.column_stack([np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar),
-                           np.cos(polar)])
+    azimuth = np.pi * (1 + 5**0.5) * k
+    out = np.column_stack(
+        [np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)]
+    )
     out[0] = [1.0, 0.0, 0.0]
     return out
 
@@ -99,31 +99,55 @@ def _directions(d: int) -> np.ndarray:
 def radial_problem(problem: Problem, method: str) -> Radial:
     """The :class:`Radial` of ``problem``, or a SpecError naming the key that is not radial."""
     shape = problem.shape
-    use = "use method 'fem'" if method == "fd" else "use method 'fem' (or 'fd' for radially symmetric data)"
+    use = (
+        "use method 'fem'"
+        if method == "fd"
+        else "use method 'fem' (or 'fd' for radially symmetric data)"
+    )
     if not isinstance(shape, (Ball, Annulus)):
-        raise SpecError("domain", f"method {method!r} takes a box, a disk, a sphere or an annulus; "
-                                  f"the domain is a {type(shape).__name__.lower()}: use method 'fem'")
+        raise SpecError(
+            "domain",
+            f"method {method!r} takes a box, a disk, a sphere or an annulus; "
+            f"the domain is a {type(shape).__name__.lower()}: use method 'fem'",
+        )
     if not problem.homogeneous:
-        varying = next(key for key in ("conductivity", "density", "heat_capacity")
-                       if getattr(problem, key).constant is None)
-        raise SpecError(varying, f"method {method!r} on a {_name(shape)} needs a homogeneous "
-                                 f"material, but {varying} is {getattr(problem, varying).text!r}; "
-                                 "use method 'fem'")
+        varying = next(
+            key
+            for key in ("conductivity", "density", "heat_capacity")
+            if getattr(problem, key).constant is None
+        )
+        raise SpecError(
+            varying,
+            f"method {method!r} on a {_name(shape)} needs a homogeneous "
+            f"material, but {varying} is {getattr(problem, varying).text!r}; "
+            "use method 'fem'",
+        )
     if problem.source is not None and problem.source.constant is None:
-        raise SpecError("source", f"method {method!r} on a {_name(shape)} takes a constant source, "
-                                  f"not {problem.source.text!r}; {use}")
+        raise SpecError(
+            "source",
+            f"method {method!r} on a {_name(shape)} takes a constant source, "
+            f"not {problem.source.text!r}; {use}",
+        )
     walls = {}
     for side in problem.sides:
         condition = problem.boundary[side]
         if condition.type not in WALL_TYPES:
-            what = "a list of patches" if condition.type == "patches" else f"a {condition.type} wall"
-            raise SpecError(f"boundary.{side}", f"method {method!r} on a {_name(shape)} takes one "
-                                                f"dirichlet, neumann or robin condition per wall, "
-                                                f"not {what}; use method 'fem'")
+            what = (
+                "a list of patches" if condition.type == "patches" else f"a {condition.type} wall"
+            )
+            raise SpecError(
+                f"boundary.{side}",
+                f"method {method!r} on a {_name(shape)} takes one "
+                f"dirichlet, neumann or robin condition per wall, "
+                f"not {what}; use method 'fem'",
+            )
         if condition.varies:
-            raise SpecError(f"boundary.{side}", f"method {method!r} on a {_name(shape)} needs data "
-                                                f"constant along the wall and in time, not "
-                                                f"{condition.datum.text!r}; use method 'fem'")
+            raise SpecError(
+                f"boundary.{side}",
+                f"method {method!r} on a {_name(shape)} needs data "
+                f"constant along the wall and in time, not "
+                f"{condition.datum.text!r}; use method 'fem'",
+            )
         walls[side] = condition
     d = shape.dim
     if isinstance(shape, Ball):
@@ -137,10 +161,13 @@ def radial_problem(problem: Problem, method: str) -> Radial:
     spread = np.abs(values - values[:, :1]).max()
     if spread > RADIAL_TOLERANCE * np.abs(values).max():
         where = np.unravel_index(np.argmax(np.abs(values - values[:, :1])), values.shape)
-        raise SpecError("initial", f"method {method!r} on a {_name(shape)} needs an initial field "
-                                   f"of the distance from the centre alone, but {problem.initial.text!r} "
-                                   f"differs by {spread:.3g} between directions at r = "
-                                   f"{radii[where[0]]:g}; use method 'fem'")
+        raise SpecError(
+            "initial",
+            f"method {method!r} on a {_name(shape)} needs an initial field "
+            f"of the distance from the centre alone, but {problem.initial.text!r} "
+            f"differs by {spread:.3g} between directions at r = "
+            f"{radii[where[0]]:g}; use method 'fem'",
+        )
     return radial
 
 
@@ -155,6 +182,7 @@ def profile(problem: Problem, radial: Radial, r: np.ndarray) -> np.ndarray:
 
 
 # -- eigenfunctions of the disk and the ball ---------------------------------------------
+
 
 class Family:
     """phi_n(r) = J0(mu_n r) (d = 2) or sin(mu_n r) / (mu_n r) (d = 3) on [0, R] with the
@@ -174,8 +202,10 @@ class Family:
                 z = np.concatenate([[0.0], jn_zeros(1, count - 1)]) if count > 1 else np.zeros(1)
             else:
                 f = lambda x: x * math.cos(x) - math.sin(x)  # noqa: E731  tan z = z
-                z = np.array([0.0] + [brentq(f, n * np.pi + 1e-12, (n + 0.5) * np.pi)
-                                      for n in range(1, count)])
+                z = np.array(
+                    [0.0]
+                    + [brentq(f, n * np.pi + 1e-12, (n + 0.5) * np.pi) for n in range(1, count)]
+                )
         elif d == 2:  # robin: z J1(z) = Bi J0(z), one root between j1_{n-1} and j0_n
             bi = self.biot
             f = lambda x: x * j1(x) - bi * j0(x)  # noqa: E731
@@ -197,17 +227,17 @@ class Family:
         """int_0^R phi_n^2 r^(d-1) dr."""
         z, R = mu * self.R, self.R
         if self.d == 2:
-            return R ** 2 / 2 * (j0(z) ** 2 + j1(z) ** 2)
+            return R**2 / 2 * (j0(z) ** 2 + j1(z) ** 2)
         safe = np.where(z == 0, 1.0, z)
-        return R ** 3 * np.where(z == 0, 1 / 3, (safe - np.sin(safe) * np.cos(safe)) / (2 * safe ** 3))
+        return R**3 * np.where(z == 0, 1 / 3, (safe - np.sin(safe) * np.cos(safe)) / (2 * safe**3))
 
     def moment(self, mu: np.ndarray) -> np.ndarray:
         """int_0^R phi_n r^(d-1) dr (the coefficient integral of a constant)."""
         z, R = mu * self.R, self.R
         safe = np.where(z == 0, 1.0, z)
         if self.d == 2:
-            return R ** 2 * np.where(z == 0, 0.5, j1(safe) / safe)
-        return R ** 3 * np.where(z == 0, 1 / 3, (np.sin(safe) - safe * np.cos(safe)) / safe ** 3)
+            return R**2 * np.where(z == 0, 0.5, j1(safe) / safe)
+        return R**3 * np.where(z == 0, 1 / 3, (np.sin(safe) - safe * np.cos(safe)) / safe**3)
 
 
 def _gauss(R: float, nodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -228,12 +258,12 @@ def _lift(problem: Problem, radial: Radial):
     rho_c = problem.density.constant * problem.heat_capacity.constant
     if condition.type == "dirichlet":
         g = condition.value
-        return 0.0, lambda r: g + s * (R ** 2 - r ** 2) / (2 * d * k), s != 0
+        return 0.0, lambda r: g + s * (R**2 - r**2) / (2 * d * k), s != 0
     if condition.type == "robin":
         T, h = condition.T_inf, condition.h
-        return 0.0, lambda r: T + s * R / (d * h) + s * (R ** 2 - r ** 2) / (2 * d * k), s != 0
+        return 0.0, lambda r: T + s * R / (d * h) + s * (R**2 - r**2) / (2 * d * k), s != 0
     A = -condition.flux / (2 * k * R)
-    return 2 * d * problem.lam * A + s / rho_c, lambda r: A * r ** 2, A != 0
+    return 2 * d * problem.lam * A + s / rho_c, lambda r: A * r**2, A != 0
 
 
 def _annulus_steady(problem: Problem, radial: Radial) -> tuple[float, float, float]:
@@ -244,18 +274,21 @@ def _annulus_steady(problem: Problem, radial: Radial) -> tuple[float, float, flo
     rows, rhs = [], []
     for side, r_w, sign in (("inner", radial.inner, -1.0), ("outer", radial.outer, 1.0)):
         c = radial.walls[side]
-        slope = (sign * s * r_w / 2)  # -k sign u' = -k sign B / r_w + slope
+        slope = sign * s * r_w / 2  # -k sign u' = -k sign B / r_w + slope
         if c.type == "dirichlet":
-            rows.append([1.0, math.log(r_w)]), rhs.append(c.value + e * r_w ** 2)
+            rows.append([1.0, math.log(r_w)]), rhs.append(c.value + e * r_w**2)
         elif c.type == "neumann":
             rows.append([0.0, -k * sign / r_w]), rhs.append(c.flux - slope)
         else:
             h = c.h
             rows.append([h, h * math.log(r_w) + k * sign / r_w])
-            rhs.append(h * c.T_inf + h * e * r_w ** 2 + slope)
+            rhs.append(h * c.T_inf + h * e * r_w**2 + slope)
     if all(radial.walls[side].type == "neumann" for side in ("inner", "outer")):
-        raise SpecError("t_end", "steady: both walls of the annulus are neumann, so there is no "
-                                 "unique steady state (and none unless the fluxes balance)")
+        raise SpecError(
+            "t_end",
+            "steady: both walls of the annulus are neumann, so there is no "
+            "unique steady state (and none unless the fluxes balance)",
+        )
     A, B = np.linalg.solve(np.array(rows), np.array(rhs))
     return float(A), float(B), e
 
@@ -269,23 +302,47 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     r = radial.radius(points)
     if radial.kind == "annulus":
         if not problem.steady:
-            raise SpecError("domain", "method 'analytic' has the annulus's steady state only "
-                                      "(t_end: steady); use method 'fem' or 'fd' for its transient")
+            raise SpecError(
+                "domain",
+                "method 'analytic' has the annulus's steady state only "
+                "(t_end: steady); use method 'fem' or 'fd' for its transient",
+            )
         A, B, e = _annulus_steady(problem, radial)
-        return Solution(u=(A + B * np.log(r) - e * r ** 2)[None, :], times=times, points=points,
-                        meta={"method": "analytic", "domain": "annulus", "error_bound": [0.0],
-                              "tol": tol, "steady": {"A": A, "B": B, "source_term": e},
-                              "notes": "steady: u = A + B ln r - s r^2 / (4 k)"})
-    (side, condition), = radial.walls.items()
+        return Solution(
+            u=(A + B * np.log(r) - e * r**2)[None, :],
+            times=times,
+            points=points,
+            meta={
+                "method": "analytic",
+                "domain": "annulus",
+                "error_bound": [0.0],
+                "tol": tol,
+                "steady": {"A": A, "B": B, "source_term": e},
+                "notes": "steady: u = A + B ln r - s r^2 / (4 k)",
+            },
+        )
+    ((side, condition),) = radial.walls.items()
     c, w, lift_varies = _lift(problem, radial)
     if problem.steady:
         if condition.type == "neumann":
-            raise SpecError("t_end", f"steady: the {radial.kind}'s wall is neumann, so there is no "
-                                     "unique steady state (and none unless the flux and the "
-                                     "source balance)")
-        return Solution(u=w(r)[None, :], times=times, points=points,
-                        meta={"method": "analytic", "domain": radial.kind, "error_bound": [0.0],
-                              "tol": tol, "notes": "steady: the lift"})
+            raise SpecError(
+                "t_end",
+                f"steady: the {radial.kind}'s wall is neumann, so there is no "
+                "unique steady state (and none unless the flux and the "
+                "source balance)",
+            )
+        return Solution(
+            u=w(r)[None, :],
+            times=times,
+            points=points,
+            meta={
+                "method": "analytic",
+                "domain": radial.kind,
+                "error_bound": [0.0],
+                "tol": tol,
+                "notes": "steady: the lift",
+            },
+        )
     lam, R = problem.lam, radial.outer
     family = Family(radial.d, R, condition, problem.conductivity.constant)
     u0 = problem.initial.constant
@@ -294,7 +351,10 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         nodes_r, weights = _gauss(R, nodes)
         coarse_r, coarse_w = _gauss(R, nodes // 2)
         v0 = lambda x: profile(problem, radial, x) - w(x)  # noqa: E731
-        fine, rough = v0(nodes_r) * nodes_r ** (radial.d - 1), v0(coarse_r) * coarse_r ** (radial.d - 1)
+        fine, rough = (
+            v0(nodes_r) * nodes_r ** (radial.d - 1),
+            v0(coarse_r) * coarse_r ** (radial.d - 1),
+        )
 
     def coefficients(mu):
         if constant:
@@ -309,7 +369,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     while True:
         mu = family.mu(count)
         b, error = coefficients(mu)
-        upper = np.abs(b[len(b) // 2:]).max() if len(b) > 1 else abs(b[0])
+        upper = np.abs(b[len(b) // 2 :]).max() if len(b) > 1 else abs(b[0])
 
         def beyond(t):  # the modes after the last one computed (geometric bound)
             q = math.exp(-2 * lam * t * mu[-1] * delta)
@@ -326,7 +386,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             bounds.append(0.0)
             modes.append(0)
             continue
-        decay = np.exp(-lam * mu ** 2 * t)
+        decay = np.exp(-lam * mu**2 * t)
         sizes = np.abs(b) * decay
         rest = np.append(np.cumsum(sizes[::-1])[::-1], 0.0) + beyond(t)
         keep = int(np.argmax(rest <= tol / 2)) if rest[-1] <= tol / 2 else len(sizes)
@@ -342,19 +402,31 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         bounds.append(bound)
         modes.append(keep)
         if bound > tol:
-            warnings.warn(f"analytic: at t = {t:g} the error bound {bound:.1e} exceeds tol = "
-                          f"{tol:g}; raise grid or max_modes", RuntimeWarning, stacklevel=3)
+            warnings.warn(
+                f"analytic: at t = {t:g} the error bound {bound:.1e} exceeds tol = "
+                f"{tol:g}; raise grid or max_modes",
+                RuntimeWarning,
+                stacklevel=3,
+            )
     meta = {
-        "method": "analytic", "domain": radial.kind, "wall": condition.type,
-        "diffusivity": lam, "tol": tol, "max_modes": max_modes, "n_modes": modes,
+        "method": "analytic",
+        "domain": radial.kind,
+        "wall": condition.type,
+        "diffusivity": lam,
+        "tol": tol,
+        "max_modes": max_modes,
+        "n_modes": modes,
         "eigenvalues": "roots of the wall's condition (module docstring of reference.radial)",
-        "coefficients": ("closed form" if constant else
-                         f"composite Gauss-Legendre, {len(nodes_r)} nodes along the radius"),
+        "coefficients": (
+            "closed form"
+            if constant
+            else f"composite Gauss-Legendre, {len(nodes_r)} nodes along the radius"
+        ),
         "grid": None if constant else len(nodes_r),
         "transform_error": 0.0 if constant else error,
         "lift": {"c": float(c), "w(0)": float(w(0.0)), "w(R)": float(w(R))},
         "error_bound": bounds,
         "notes": "t = 0 returns the initial condition as given; for t > 0 the error bound is "
-                 "the truncation tail plus the coefficient error",
+        "the truncation tail plus the coefficient error",
     }
     return Solution(u=u, times=times, points=points, meta=meta)

@@ -31,8 +31,12 @@ if TYPE_CHECKING:  # the names a type checker sees; at run time __getattr__ load
 
 __all__ = ["run", "estimate", "Result", "SpecError", "parse_spec", "parse_problem"]
 
-_LAZY = {"run": "sph.solver", "estimate": "sph.sizing", "Result": "sph.result",
-         "parse_spec": "sph.method"}
+_LAZY = {
+    "run": "sph.solver",
+    "estimate": "sph.sizing",
+    "Result": "sph.result",
+    "parse_spec": "sph.method",
+}
 
 
 def __getattr__(name: str):

@@ -79,19 +79,25 @@ def summary(result) -> str:
     m = result.meta
     lines = [f"status      {result.status}" + (f"  ({m['message']})" if m["message"] else "")]
     if result.status != "failed":
-        lines.append(f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  "
-                     f"neighbour pairs {m['n_pairs']}")
+        lines.append(
+            f"particles   {m['n_particles']}  ghosts {m['n_ghosts']}  "
+            f"neighbour pairs {m['n_pairs']}"
+        )
         if "residual" in m:
             lines.append(f"steady      one sparse solve, relative residual {m['residual']:.2e}")
         else:
-            lines.append(f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  "
-                         f"steps {m['steps']}")
+            lines.append(
+                f"dt          {m['dt']:.4g}  (stability limit {m['dt_limit']:.4g})  "
+                f"steps {m['steps']}"
+            )
     for name, values in result.probes.items():
         lines.append(f"probe       {name} = {values[-1]:.6g}")
     if result.heat_flow:
         flows = "  ".join(f"{side} {v[-1]:.6g}" for side, v in result.heat_flow.items())
-        lines.append(f"heat out    {flows}  (sum {sum(v[-1] for v in result.heat_flow.values()):.6g};"
-                     f" imbalance with the stored heat {m['heat_imbalance']:.1e})")
+        lines.append(
+            f"heat out    {flows}  (sum {sum(v[-1] for v in result.heat_flow.values()):.6g};"
+            f" imbalance with the stored heat {m['heat_imbalance']:.1e})"
+        )
     lines.append(f"wall time   {m['wall_s']:.3f} s")
     for plugin in entry_points(group=SUMMARY_GROUP):
         lines.extend(plugin.load()(result))
@@ -118,13 +124,18 @@ def cmd_run(args) -> int:
 def registries() -> dict:
     """Every registry of the package, by the spec key it answers."""
     from sph.discretise.ghosts import GHOSTS
-    from sph.problem.conditions import CONDITIONS
-    from sph.integrate.integrators import INTEGRATORS
     from sph.discretise.kernels import KERNELS
     from sph.discretise.operators import OPERATORS
+    from sph.integrate.integrators import INTEGRATORS
+    from sph.problem.conditions import CONDITIONS
 
-    return {"kernel": KERNELS, "operator": OPERATORS, "integrator": INTEGRATORS,
-            "ghosts": GHOSTS, "boundary type": CONDITIONS}
+    return {
+        "kernel": KERNELS,
+        "operator": OPERATORS,
+        "integrator": INTEGRATORS,
+        "ghosts": GHOSTS,
+        "boundary type": CONDITIONS,
+    }
 
 
 def _constraints(entry) -> str:
@@ -145,16 +156,29 @@ def cmd_list(args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(prog="python -m sph", description="SPH heat-conduction runs",
-                                  epilog=EXAMPLE, formatter_class=argparse.RawDescriptionHelpFormatter)
+    top = argparse.ArgumentParser(
+        prog="python -m sph",
+        description="SPH heat-conduction runs",
+        epilog=EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = top.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run one simulation from a spec file", epilog=EXAMPLE,
-                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    run = sub.add_parser(
+        "run",
+        help="run one simulation from a spec file",
+        epilog=EXAMPLE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     run.add_argument("spec", help="YAML or JSON run spec, or a problem name of `list`")
     run.add_argument("-o", "--output", help="write the Result to this .npz")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a spec key (dotted for nested, e.g. boundary.default.value=1); "
-                          "key=null removes it")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a spec key (dotted for nested, e.g. boundary.default.value=1); "
+        "key=null removes it",
+    )
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
     lst = sub.add_parser("list", help="kernels, operators, integrators, boundaries, problems")
@@ -164,8 +188,10 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    logging.basicConfig(level=logging.ERROR if getattr(args, "quiet", False) else logging.WARNING,
-                        format="%(levelname)s: %(message)s")
+    logging.basicConfig(
+        level=logging.ERROR if getattr(args, "quiet", False) else logging.WARNING,
+        format="%(levelname)s: %(message)s",
+    )
     try:
         return args.func(args)
     except SpecError as err:

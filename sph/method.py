@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from sph.discretise.ghosts import GHOSTS
-from sph.problem.errors import SpecError
-from sph.integrate.integrators import INTEGRATORS
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
+from sph.integrate.integrators import INTEGRATORS
+from sph.problem.errors import SpecError
 from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
 from sph.problem.validate import choice, integer, mapping, number, plain, unknown_key
 
@@ -101,26 +101,40 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             raise SpecError("t_end", "missing: give t_end, or steps with a numeric dt")
         if method.dt is None:
             raise SpecError("dt", "steps needs a numeric dt, not auto")
-        if problem.output_times and problem.output_times[-1] > method.steps * method.dt * (1 + 1e-12):
+        if problem.output_times and problem.output_times[-1] > method.steps * method.dt * (
+            1 + 1e-12
+        ):
             raise SpecError("output_times", "a time is after steps * dt")
     if problem.steady and not any(c.anchors for c in problem.boundary.values()):
-        raise SpecError("t_end", "steady: with no fixed or convective side the steady state is "
-                                 "not unique (any constant is one); give a dirichlet or robin side")
+        raise SpecError(
+            "t_end",
+            "steady: with no fixed or convective side the steady state is "
+            "not unique (any constant is one); give a dirichlet or robin side",
+        )
     GHOSTS[method.ghosts].check(problem)
     operator = OPERATORS[method.operator]
     if problem.tensor is not None and not operator.tensor:
         able = [o.name for o in OPERATORS.entries() if o.tensor]
-        raise SpecError("operator", f"{method.operator} discretises a scalar conductivity; for "
-                                    f"the conductivity tensor use {' or '.join(able)}")
+        raise SpecError(
+            "operator",
+            f"{method.operator} discretises a scalar conductivity; for "
+            f"the conductivity tensor use {' or '.join(able)}",
+        )
     if operator.periodic_only and not all(c.periodic for _n, _s, c in problem.parts()):
-        raise SpecError("operator", f"{method.operator} needs the gradient at its ghosts, known "
-                                    "only for the copies of periodic sides: make every side "
-                                    "periodic, or use another operator")
+        raise SpecError(
+            "operator",
+            f"{method.operator} needs the gradient at its ghosts, known "
+            "only for the copies of periodic sides: make every side "
+            "periodic, or use another operator",
+        )
     if operator.constant_conductivity and problem.conductivity.constant is None:
         general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]
-        raise SpecError("operator", f"{method.operator} discretises k Laplacian(u) and needs a "
-                                    f"constant conductivity; use {' or '.join(general)} for "
-                                    "div(k grad u) with variable k")
+        raise SpecError(
+            "operator",
+            f"{method.operator} discretises k Laplacian(u) and needs a "
+            f"constant conductivity; use {' or '.join(general)} for "
+            "div(k grad u) with variable k",
+        )
 
 
 def time_step(method: Method, dt_limit: float, t_end: float) -> float:

@@ -45,16 +45,27 @@ class Result:
 
     def save(self, path) -> Path:
         """Write an npz atomically (``sph.atomic``): a whole file or none."""
-        return atomic_write(path, lambda fh: np.savez(
-            fh, x=self.x, u=self.u, volume=self.volume, times=self.times,
-            snapshots=self.snapshots, status=np.array(self.status),
-            meta=np.array(json.dumps(self.meta, sort_keys=True)),
-            probe_names=np.array(list(self.probes), dtype=str),
-            probe_values=np.array(list(self.probes.values()), dtype=float).reshape(
-                len(self.probes), len(self.times)),
-            flow_sides=np.array(list(self.heat_flow), dtype=str),
-            flow_values=np.array(list(self.heat_flow.values()), dtype=float).reshape(
-                len(self.heat_flow), len(self.times))))
+        return atomic_write(
+            path,
+            lambda fh: np.savez(
+                fh,
+                x=self.x,
+                u=self.u,
+                volume=self.volume,
+                times=self.times,
+                snapshots=self.snapshots,
+                status=np.array(self.status),
+                meta=np.array(json.dumps(self.meta, sort_keys=True)),
+                probe_names=np.array(list(self.probes), dtype=str),
+                probe_values=np.array(list(self.probes.values()), dtype=float).reshape(
+                    len(self.probes), len(self.times)
+                ),
+                flow_sides=np.array(list(self.heat_flow), dtype=str),
+                flow_values=np.array(list(self.heat_flow.values()), dtype=float).reshape(
+                    len(self.heat_flow), len(self.times)
+                ),
+            ),
+        )
 
     def columns(self) -> dict[str, np.ndarray]:
         """The per-particle fields by name: x, y, z (as many as dim), volume, then u at each
@@ -68,8 +79,12 @@ class Result:
         """Write :meth:`columns` as CSV, a row per particle."""
         columns = self.columns()
         table = np.column_stack(list(columns.values())) if columns else np.zeros((0, 0))
-        return atomic_write(path, lambda fh: np.savetxt(
-            fh, table, delimiter=",", header=",".join(columns), comments="", fmt="%.17g"))
+        return atomic_write(
+            path,
+            lambda fh: np.savetxt(
+                fh, table, delimiter=",", header=",".join(columns), comments="", fmt="%.17g"
+            ),
+        )
 
     def to_vtk(self, path) -> Path:
         """Write the particles as a VTK point cloud (meshio; ``.vtu`` or ``.vtk``) with
@@ -94,6 +109,14 @@ class Result:
             flows = {}
             if "flow_sides" in data:
                 flows = {str(n): v for n, v in zip(data["flow_sides"], data["flow_values"])}
-            return cls(x=data["x"], u=data["u"], volume=data["volume"], times=data["times"],
-                       snapshots=data["snapshots"], status=str(data["status"]),
-                       meta=json.loads(str(data["meta"])), probes=probes, heat_flow=flows)
+            return cls(
+                x=data["x"],
+                u=data["u"],
+                volume=data["volume"],
+                times=data["times"],
+                snapshots=data["snapshots"],
+                status=str(data["status"]),
+                meta=json.loads(str(data["meta"])),
+                probes=probes,
+                heat_flow=flows,
+            )

@@ -34,11 +34,11 @@ from numba import njit
 
 from sph.discretise.ghosts import GHOSTS, auto_layers
 from sph.discretise.kernels import KERNELS
-from sph.problem.lattice import lattice_points
-from sph.method import RunSpec, parse_spec, time_step
 from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import clipped_lattice
 from sph.integrate.sparse import THREADED_MIN_NNZ
+from sph.method import RunSpec, parse_spec, time_step
+from sph.problem.lattice import lattice_points
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
 # gradient and 2.1 us for corrected (cube_3d, nx = 40, 3.6e6 pairs: built in 2.1 s and
@@ -98,7 +98,7 @@ def _stencil(dim: int, radius_cells: float) -> np.ndarray | None:
     if (2 * reach + 1) ** dim > STENCIL_LIMIT:
         return None
     grid = lattice_points(np.full(dim, -0.5), 1.0, [(-reach, reach + 1)] * dim)
-    r = np.sqrt((grid ** 2).sum(axis=1))
+    r = np.sqrt((grid**2).sum(axis=1))
     return grid[(r < radius_cells) & (r > 0)]
 
 
@@ -112,7 +112,7 @@ def _neighbours(stencil: np.ndarray | None, dim: int, radius_cells: float) -> fl
     if stencil is not None:
         return float(len(stencil))
     try:
-        return math.pi ** (dim / 2) / math.gamma(dim / 2 + 1) * radius_cells ** dim
+        return math.pi ** (dim / 2) / math.gamma(dim / 2 + 1) * radius_cells**dim
     except OverflowError:
         return math.inf
 
@@ -127,8 +127,9 @@ def _largest_diffusivity(spec: RunSpec) -> float:
     return float(np.max(k / (rho * c)))
 
 
-def interior_row(operator: str, kernel: str, dim: int, h: float, dx: float = 1.0,
-                 lam: float = 1.0) -> tuple[np.ndarray, np.ndarray, float]:
+def interior_row(
+    operator: str, kernel: str, dim: int, h: float, dx: float = 1.0, lam: float = 1.0
+) -> tuple[np.ndarray, np.ndarray, float]:
     """One interior row of A on the infinite lattice of spacing dx, smoothing length h,
     for a uniform material of diffusivity lam (rho = C = 1): the neighbours' offsets
     x_j - x_i (m, dim), their weights w_j and the diagonal, du_i/dt = diag u_i +
@@ -140,16 +141,27 @@ def interior_row(operator: str, kernel: str, dim: int, h: float, dx: float = 1.0
     offsets = stencil * dx
     m = len(offsets)
     ones = np.ones(m + 1)
-    pairs = Pairs(row=np.zeros(m, dtype=np.int64), col=np.arange(1, m + 1), xij=-offsets,
-                  r=np.sqrt((offsets ** 2).sum(axis=1)), n_real=1, volume=ones * dx ** dim,
-                  conductivity=ones * lam, density=ones, heat_capacity=ones,
-                  kernel=KERNELS[kernel], h=h, dim=dim)
+    pairs = Pairs(
+        row=np.zeros(m, dtype=np.int64),
+        col=np.arange(1, m + 1),
+        xij=-offsets,
+        r=np.sqrt((offsets**2).sum(axis=1)),
+        n_real=1,
+        volume=ones * dx**dim,
+        conductivity=ones * lam,
+        density=ones,
+        heat_capacity=ones,
+        kernel=KERNELS[kernel],
+        h=h,
+        dim=dim,
+    )
     w, diag = OPERATORS[operator].weights(pairs)
     return offsets, w, float(diag[0])
 
 
-def _non_pairwise_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
-                      stencil: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def _non_pairwise_row(
+    operator: str, kernel: str, dim: int, h: float, dx: float, lam: float, stencil: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, float]:
     """``interior_row`` of an operator whose map is not pairwise, a product of two pair maps
     (it reaches two supports): the centre row of its matrix on a lattice of 4 reach + 1
     cells a side (reach the stencil's largest offset), none wrapping round; its entries in
@@ -171,33 +183,59 @@ def _non_pairwise_row(operator: str, kernel: str, dim: int, h: float, dx: float,
     return off[others] * dx, vals[others], float(vals[~others].sum())
 
 
-def _matrix_row(operator: str, kernel: str, dim: int, h: float, dx: float, lam: float,
-                stencil: np.ndarray, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+def _matrix_row(
+    operator: str,
+    kernel: str,
+    dim: int,
+    h: float,
+    dx: float,
+    lam: float,
+    stencil: np.ndarray,
+    shape: tuple[int, ...],
+) -> tuple[np.ndarray, np.ndarray]:
     """The centre row (lattice indices, values) of the operator's matrix on the lattice
     ``shape``, where only the centre and its neighbours have pairs (what that row reads)."""
     centre_cell = np.array(shape) // 2
     centre = int(np.ravel_multi_index(tuple(centre_cell), shape))
-    rows = np.ravel_multi_index(tuple((np.vstack([np.zeros((1, dim), np.int64), stencil])
-                                       + centre_cell).T), shape)
+    rows = np.ravel_multi_index(
+        tuple((np.vstack([np.zeros((1, dim), np.int64), stencil]) + centre_cell).T), shape
+    )
     cells = np.stack(np.unravel_index(rows, shape), axis=1)
     n = math.prod(shape)
     neighbours = (cells[:, None, :] + stencil[None, :, :]).reshape(-1, dim)
     col = np.ravel_multi_index(tuple(neighbours.T), shape)
     xij = -np.tile(stencil, (len(rows), 1)) * dx
     ones = np.ones(n)
-    pairs = Pairs(row=np.repeat(rows, len(stencil)), col=col, xij=xij,
-                  r=np.sqrt((xij ** 2).sum(axis=1)), n_real=n, volume=ones * dx ** dim,
-                  conductivity=ones * lam, density=ones, heat_capacity=ones,
-                  kernel=KERNELS[kernel], h=h, dim=dim, ghost_source=np.zeros(0, dtype=np.int64),
-                  wanted_rows=np.array([centre]))
+    pairs = Pairs(
+        row=np.repeat(rows, len(stencil)),
+        col=col,
+        xij=xij,
+        r=np.sqrt((xij**2).sum(axis=1)),
+        n_real=n,
+        volume=ones * dx**dim,
+        conductivity=ones * lam,
+        density=ones,
+        heat_capacity=ones,
+        kernel=KERNELS[kernel],
+        h=h,
+        dim=dim,
+        ghost_source=np.zeros(0, dtype=np.int64),
+        wanted_rows=np.array([centre]),
+    )
     A = OPERATORS[operator].weights(pairs).tocsr()
     entries = slice(A.indptr[centre], A.indptr[centre + 1])
     return A.indices[entries], A.data[entries]
 
 
-def _two_derivatives_row(kernel: str, dim: int, h: float, dx: float, lam: float,
-                         stencil: np.ndarray, shape: tuple[int, ...]
-                         ) -> tuple[np.ndarray, np.ndarray]:
+def _two_derivatives_row(
+    kernel: str,
+    dim: int,
+    h: float,
+    dx: float,
+    lam: float,
+    stencil: np.ndarray,
+    shape: tuple[int, ...],
+) -> tuple[np.ndarray, np.ndarray]:
     """The centre row of ``two_derivatives`` (Biriukov & Price 2019) on the lattice as
     ``_matrix_row`` finds it, bit for bit and in its order, from the kernel gradient at the
     m stencil offsets instead of scipy's sparse products over (m + 1) m pairs.
@@ -216,8 +254,8 @@ def _two_derivatives_row(kernel: str, dim: int, h: float, dx: float, lam: float,
     skipped here: for lam below ~1e-300 / |P_s| the order could differ.)"""
     m = len(stencil)
     xij = -stencil * dx
-    r = np.sqrt((xij ** 2).sum(axis=1))
-    pair = dx ** dim * ((KERNELS[kernel].dw(r, h, dim) / r)[:, None] * xij)  # P_s
+    r = np.sqrt((xij**2).sum(axis=1))
+    pair = dx**dim * ((KERNELS[kernel].dw(r, h, dim) / r)[:, None] * xij)  # P_s
     size = math.prod(shape)
     # the centre and the stencil in column order, as lattice index steps from the centre
     step = np.concatenate([[0], stencil @ (shape[0] ** np.arange(dim - 1, -1, -1))])
@@ -264,8 +302,9 @@ def _product_row(step, d, g, centre, size):
     return cols[:kept], sums[cols[:kept]]
 
 
-def _sparse_sum(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray],
-                size: int) -> tuple[np.ndarray, np.ndarray]:
+def _sparse_sum(
+    a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray], size: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Row a + row b (columns, values) as scipy's csr_plus_csr sums rows that are not
     sorted: a_k + b_k (0 where a row has no entry), the columns listed last seen first
     (a's, then b's), zeros dropped. (Sorted rows it merges in column order, but a
@@ -308,8 +347,11 @@ def estimate(spec) -> Estimate:
     stencil = _stencil(problem.dim, reach / dx)
     n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]
-    memory = BASE_BYTES + BYTES_PER_PAIR * n_pairs + BYTES_PER_PARTICLE * (
-        _as_float(n) + _as_float(n_ghosts))
+    memory = (
+        BASE_BYTES
+        + BYTES_PER_PAIR * n_pairs
+        + BYTES_PER_PARTICLE * (_as_float(n) + _as_float(n_ghosts))
+    )
     dt_limit = math.nan  # not estimated for a run too large to build
     if memory < 2**50 and n_pairs > 0 and stencil is not None:
         with np.errstate(over="ignore", invalid="ignore"):
@@ -321,11 +363,22 @@ def estimate(spec) -> Estimate:
     if problem.steady:  # one sparse solve, no steps
         dt, steps = math.nan, 0
     else:
-        dt = math.nan if method.dt is None and math.isnan(dt_limit) else \
-            time_step(method, dt_limit, spec.t_end)
+        dt = (
+            math.nan
+            if method.dt is None and math.isnan(dt_limit)
+            else time_step(method, dt_limit, spec.t_end)
+        )
         ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan
         steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
-    return Estimate(n_particles=n, n_ghosts=n_ghosts,
-                    n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs,
-                    dx=dx, h=h, dt_limit=dt_limit, dt=dt, steps=steps,
-                    matrix_passes=integrator.stages * steps, memory_bytes=memory)
+    return Estimate(
+        n_particles=n,
+        n_ghosts=n_ghosts,
+        n_pairs=int(n_pairs) if n_pairs < 2**63 else n_pairs,
+        dx=dx,
+        h=h,
+        dt_limit=dt_limit,
+        dt=dt,
+        steps=steps,
+        matrix_passes=integrator.stages * steps,
+        memory_bytes=memory,
+    )

@@ -22,22 +22,22 @@ import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
-from sph.problem.errors import SpecError
-from sph.problem.geometry import norm
-from sph.integrate.integrators import INTEGRATORS
-from sph.integrate.krylov import Multigrid
 from sph.discretise.interfaces import pair_conductivity
 from sph.discretise.kernels import KERNELS
-from sph.method import RunSpec, parse_spec, time_step
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import Particles, make_particles
 from sph.discretise.probes import probe_map
+from sph.integrate.integrators import INTEGRATORS
+from sph.integrate.krylov import Multigrid
+from sph.integrate.sparse import max_abs
+from sph.integrate.stability import spectrum_bounds
+from sph.method import RunSpec, parse_spec, time_step
+from sph.problem.errors import SpecError
+from sph.problem.geometry import norm
+from sph.problem.spec import Regions
 from sph.result import Result
 from sph.sizing import Estimate, estimate
-from sph.integrate.sparse import max_abs
-from sph.problem.spec import Regions
-from sph.integrate.stability import spectrum_bounds
 
 log = logging.getLogger(__name__)
 
@@ -77,12 +77,23 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     xij = particles.x[row] - sources[col]
     extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
     regions = problem.conductivity if isinstance(problem.conductivity, Regions) else None
-    pairs = Pairs(row=row, col=col, xij=xij, r=norm(xij),
-                  n_real=len(particles.x), volume=extend(particles.volume),
-                  conductivity=extend(k), density=extend(rho), heat_capacity=extend(C),
-                  kernel=kernel, h=h, dim=problem.dim,
-                  pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)),
-                  tensor=problem.K, ghost_source=ghosts.source)
+    pairs = Pairs(
+        row=row,
+        col=col,
+        xij=xij,
+        r=norm(xij),
+        n_real=len(particles.x),
+        volume=extend(particles.volume),
+        conductivity=extend(k),
+        density=extend(rho),
+        heat_capacity=extend(C),
+        kernel=kernel,
+        h=h,
+        dim=problem.dim,
+        pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)),
+        tensor=problem.K,
+        ghost_source=ghosts.source,
+    )
     operator = OPERATORS[method.operator]
     n = len(particles.x)
     pairwise = operator.pairwise
@@ -94,17 +105,34 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
         A.sort_indices()
         row, col, w = row[:0], col[:0], np.zeros(0)
     capacity = rho * C * particles.volume
-    source = lambda t: problem.source_values(particles.x, t) / (rho * C)  # du_i/dt gains s_i / (rho_i C_i)
+    source = lambda t: (
+        problem.source_values(particles.x, t) / (rho * C)
+    )  # du_i/dt gains s_i / (rho_i C_i)
     forcing = Forcing((B @ ghosts.G).tocsr(), ghosts.data.values, source)
     heating = lambda t: float(problem.source_values(particles.x, t) @ particles.volume)
-    flow = boundary_flow(row, col, w, n, ghosts, capacity, [name for name, _s, _c in problem.parts()],
-                         heating, pairwise)
-    system = LinearSystem(A=A, b=B @ ghosts.offset + source(0.0), flow=flow,
-                          forcing=forcing if problem.unsteady_data else None)
+    flow = boundary_flow(
+        row,
+        col,
+        w,
+        n,
+        ghosts,
+        capacity,
+        [name for name, _s, _c in problem.parts()],
+        heating,
+        pairwise,
+    )
+    system = LinearSystem(
+        A=A,
+        b=B @ ghosts.offset + source(0.0),
+        flow=flow,
+        forcing=forcing if problem.unsteady_data else None,
+    )
     return particles, ghosts, system, len(row)
 
 
-def heat_flows(system: LinearSystem, snapshots: np.ndarray, times: np.ndarray) -> tuple[dict, float]:
+def heat_flows(
+    system: LinearSystem, snapshots: np.ndarray, times: np.ndarray
+) -> tuple[dict, float]:
     """The heat leaving through each boundary part at each stored time, and the largest
     imbalance |d/dt stored heat + sum of flows - heat made by the source| relative to the
     largest term (round-off for a conservative operator)."""
@@ -114,7 +142,9 @@ def heat_flows(system: LinearSystem, snapshots: np.ndarray, times: np.ndarray) -
     steady = len(times) == 1 and times[0] == math.inf
     at = [0.0 if steady else t for t in times]
     rates = np.column_stack([flow.rates(u, t) for u, t in zip(snapshots, at)])
-    stored = np.array([flow.capacity @ (system.A @ u + system.b_at(t)) for u, t in zip(snapshots, at)])
+    stored = np.array(
+        [flow.capacity @ (system.A @ u + system.b_at(t)) for u, t in zip(snapshots, at)]
+    )
     heating = np.array([flow.heating(t) for t in at])
     scale = max(np.abs(rates).max(), np.abs(stored).max(), np.abs(heating).max(), 1e-300)
     imbalance = float(np.abs(stored + rates.sum(axis=0) - heating).max() / scale)
@@ -138,13 +168,16 @@ def _data_bound(problem, t_end: float, key: str) -> float:
         points = problem.wall_points(side)
         patches = problem.boundary[side].patches
         mine = problem.boundary[side].select(points) == next(
-            i for i, p in enumerate(patches) if p is condition)
+            i for i, p in enumerate(patches) if p is condition
+        )
         times = np.linspace(0, t_end, WALL_TIMES) if condition.datum.uses_time else [0.0]
         for t in times:
             values = condition.data(points[mine], t)
             if not np.all(np.isfinite(values)):
-                raise SpecError(f"boundary.{side}.{condition.datum_key}",
-                                f"{condition.datum.text!r} is not finite on the side at t = {t:g}")
+                raise SpecError(
+                    f"boundary.{side}.{condition.datum_key}",
+                    f"{condition.datum.text!r} is not finite on the side at t = {t:g}",
+                )
             bound = max(bound, float(np.abs(values).max(initial=0.0)))
     return bound
 
@@ -160,7 +193,7 @@ def max_principle_bound(problem, x: np.ndarray, u0: np.ndarray, t_end: float) ->
             return np.inf  # heterogeneous material: only non-finite values count
         length = problem.lengths.max()
         k = problem.conductivity.constant
-        bound += flux * length / k * (1 + problem.lam * t_end / length ** 2)
+        bound += flux * length / k * (1 + problem.lam * t_end / length**2)
     if problem.source is not None:
         times = np.linspace(0, t_end, WALL_TIMES) if problem.source.uses_time else [0.0]
         s_max = max(np.abs(problem.source_values(x, t)).max() for t in times)
@@ -203,39 +236,67 @@ def refuse_oversize(size: Estimate, spec: RunSpec) -> None:
     more than ``max_steps`` steps; the message gives the estimate that says so."""
     method = spec.method
     if size.n_pairs == 0:
-        raise SpecError("h_factor", f"the kernel support ({method.h_factor:g} x its radius in "
-                                    f"h) holds no neighbour at dx = {size.dx:g}; raise h_factor")
+        raise SpecError(
+            "h_factor",
+            f"the kernel support ({method.h_factor:g} x its radius in "
+            f"h) holds no neighbour at dx = {size.dx:g}; raise h_factor",
+        )
     if size.dt_limit == 0:
         key = "diffusivity" if spec.problem.diffusivity is not None else "conductivity"
-        raise SpecError(key, f"the operator's entries overflow (lambda / dx^2 beyond "
-                             f"floating point at dx = {size.dx:g})")
+        raise SpecError(
+            key,
+            f"the operator's entries overflow (lambda / dx^2 beyond "
+            f"floating point at dx = {size.dx:g})",
+        )
     memory = machine_memory()
     if size.memory_bytes > memory:
-        raise SpecError("nx", f"the run needs about {size.memory_bytes / 2**30:.3g} GiB "
-                              f"({size.n_particles:.3g} particles, {size.n_pairs:.3g} neighbour "
-                              f"pairs) and this machine has {memory / 2**30:.3g} GiB; lower nx "
-                              f"or h_factor")
+        raise SpecError(
+            "nx",
+            f"the run needs about {size.memory_bytes / 2**30:.3g} GiB "
+            f"({size.n_particles:.3g} particles, {size.n_pairs:.3g} neighbour "
+            f"pairs) and this machine has {memory / 2**30:.3g} GiB; lower nx "
+            f"or h_factor",
+        )
     # size.steps is an upper bound (its dt limit a lower bound, within a factor 2)
-    refuse_steps(size.steps if method.dt is not None else size.steps / 2, size.dt, method,
-                 exact=method.dt is not None)
+    refuse_steps(
+        size.steps if method.dt is not None else size.steps / 2,
+        size.dt,
+        method,
+        exact=method.dt is not None,
+    )
 
 
 def refuse_steps(steps: float, dt: float, method, exact: bool = True) -> None:
     """Refuse a run needing more than ``max_steps`` steps (``exact``: else at least so many)."""
     if not steps <= method.max_steps:
-        raise SpecError("max_steps", f"the run needs {'' if exact else 'at least '}{steps:.3g} "
-                                     f"steps (dt {dt:.3g}), above max_steps = {method.max_steps}; "
-                                     f"raise max_steps, a larger dt or a shorter t_end")
+        raise SpecError(
+            "max_steps",
+            f"the run needs {'' if exact else 'at least '}{steps:.3g} "
+            f"steps (dt {dt:.3g}), above max_steps = {method.max_steps}; "
+            f"raise max_steps, a larger dt or a shorter t_end",
+        )
 
 
 def failed(spec: RunSpec, error: Exception, started: float) -> Result:
     """The result of a run the solver refused for its particles (status ``failed``)."""
     dim = spec.problem.dim
-    meta = {"spec": spec.mapping, "spec_hash": spec_hash(spec.mapping),
-            "versions": dict(_versions()), "message": str(error), "n_particles": 0,
-            "wall_s": time.perf_counter() - started}
-    return Result(x=np.zeros((0, dim)), u=np.zeros(0), volume=np.zeros(0), times=np.zeros(0),
-                  snapshots=np.zeros((0, 0)), status="failed", meta=meta)
+    meta = {
+        "spec": spec.mapping,
+        "spec_hash": spec_hash(spec.mapping),
+        "versions": dict(_versions()),
+        "message": str(error),
+        "n_particles": 0,
+        "wall_s": time.perf_counter() - started,
+    }
+    return Result(
+        x=np.zeros((0, dim)),
+        u=np.zeros(0),
+        volume=np.zeros(0),
+        times=np.zeros(0),
+        snapshots=np.zeros((0, 0)),
+        status="failed",
+        meta=meta,
+    )
 
 
 def run(spec, progress: bool | None = None) -> Result:
@@ -288,11 +349,16 @@ def run(spec, progress: bool | None = None) -> Result:
     failed_step = None
     if dt_used > dt_limit * (1 + 1e-9):
         status = "dt_above_limit"
-        message = f"dt = {dt_used:.4g} is above the stability limit {dt_limit:.4g} of {method.integrator}"
+        message = (
+            f"dt = {dt_used:.4g} is above the stability limit {dt_limit:.4g} of {method.integrator}"
+        )
     else:
         bound = max_principle_bound(problem, particles.x, u, t_end)
-        scale = GROWTH_LIMIT * bound if bound < sys.float_info.max / GROWTH_LIMIT \
+        scale = (
+            GROWTH_LIMIT * bound
+            if bound < sys.float_info.max / GROWTH_LIMIT
             else sys.float_info.max
+        )
         stepper = integrator.stepper(system, dt_used)
         next_snap = 0
         if snap_steps[0] == 0:
@@ -303,7 +369,8 @@ def run(spec, progress: bool | None = None) -> Result:
             if not max_abs(u) <= scale:  # beyond the bound, or not finite (inf, nan)
                 status, failed_step = "diverged", n
                 message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})" + (
-                    f"; {message}" if message else "")  # e.g. the growing eigenmode found before
+                    f"; {message}" if message else ""
+                )  # e.g. the growing eigenmode found before
                 break
             if next_snap < len(snap_steps) and snap_steps[next_snap] == n:
                 snapshots[next_snap] = u
@@ -335,9 +402,17 @@ def run(spec, progress: bool | None = None) -> Result:
     final = u if status == "diverged" else snapshots[-1]
     times = snap_steps * dt_used
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
-    return Result(x=particles.x, u=final.copy(), volume=particles.volume, times=times,
-                  snapshots=snapshots, status=status, meta=meta, probes=_probe_values(probe, snapshots, times),
-                  heat_flow=flows)
+    return Result(
+        x=particles.x,
+        u=final.copy(),
+        volume=particles.volume,
+        times=times,
+        snapshots=snapshots,
+        status=status,
+        meta=meta,
+        probes=_probe_values(probe, snapshots, times),
+        heat_flow=flows,
+    )
 
 
 STEADY_TOL = 1e-10  # relative residual |A u + b| / (|A| |u| + |b|) (max norms) of an ok steady run
@@ -363,14 +438,18 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
         # the surface value of the discrete two-point balance: the mean of a ghost half a
         # spacing beyond the wall and its image inside, (u_g + u_I) / 2
         k = problem.material(particles.x)[0]
-        rule = surface_rule(problem, particles, wall[on_wall], normal[on_wall],
-                            kernel.support * h, k)
+        rule = surface_rule(
+            problem, particles, wall[on_wall], normal[on_wall], kernel.support * h, k
+        )
         surface, coefficient = rule.surface()
         P[on_wall] = surface
         Q[on_wall] = sp.hstack([sp.csr_matrix((len(on_wall), len(ghosts))), sp.diags(coefficient)])
     data = rule.data(problem) if rule is not None else None
-    offsets = (lambda t: np.concatenate([ghosts.offsets(t), data.values(t)])) if data is not None \
+    offsets = (
+        (lambda t: np.concatenate([ghosts.offsets(t), data.values(t)]))
+        if data is not None
         else ghosts.offsets
+    )
     return names, P.tocsr(), Q.tocsr(), offsets
 
 
@@ -419,8 +498,12 @@ def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, b
         u, iterations = _amg(A, b)
         residual = _relative_residual(A, b, u)
         if may_fall_back and not residual <= STEADY_TOL:
-            log.info("steady: the multigrid left a relative residual %.2e after %d iterations; "
-                     "solving directly", residual, iterations)
+            log.info(
+                "steady: the multigrid left a relative residual %.2e after %d iterations; "
+                "solving directly",
+                residual,
+                iterations,
+            )
             solver, iterations = "direct", None
     if solver == "direct":
         with np.errstate(all="ignore"):
@@ -429,19 +512,44 @@ def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, b
     status, message = "ok", ""
     if not (np.all(np.isfinite(u)) and residual <= STEADY_TOL):
         status = "failed"
-        message = (f"t_end: the steady solve ({solver}) left a relative residual {residual:.2e} "
-                   f"above {STEADY_TOL:g} (a singular or ill-conditioned operator"
-                   + ("; try steady_solver: direct)" if solver == "amg" else ")"))
+        message = (
+            f"t_end: the steady solve ({solver}) left a relative residual {residual:.2e} "
+            f"above {STEADY_TOL:g} (a singular or ill-conditioned operator"
+            + ("; try steady_solver: direct)" if solver == "amg" else ")")
+        )
     snapshots = u[None, :]
-    meta = {"spec": spec.mapping, "spec_hash": spec_hash(spec.mapping),
-            "versions": dict(_versions()), "dt": math.nan, "dt_requested": None,
-            "dt_limit": math.nan, "steps": 0, "t_end": math.inf, "n_particles": len(u),
-            "n_ghosts": len(ghosts), "n_pairs": n_pairs, "dx": particles.dx,
-            "h": spec.method.h_factor * particles.dx, "residual": residual,
-            "steady_solver": solver, "iterations": iterations, "failed_step": None, "message": message, "build_s": build_s,
-            "wall_s": time.perf_counter() - started}
+    meta = {
+        "spec": spec.mapping,
+        "spec_hash": spec_hash(spec.mapping),
+        "versions": dict(_versions()),
+        "dt": math.nan,
+        "dt_requested": None,
+        "dt_limit": math.nan,
+        "steps": 0,
+        "t_end": math.inf,
+        "n_particles": len(u),
+        "n_ghosts": len(ghosts),
+        "n_pairs": n_pairs,
+        "dx": particles.dx,
+        "h": spec.method.h_factor * particles.dx,
+        "residual": residual,
+        "steady_solver": solver,
+        "iterations": iterations,
+        "failed_step": None,
+        "message": message,
+        "build_s": build_s,
+        "wall_s": time.perf_counter() - started,
+    }
     times = np.array([math.inf])
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
-    return Result(x=particles.x, u=u.copy(), volume=particles.volume, times=times,
-                  snapshots=snapshots, status=status, meta=meta,
-                  probes=_probe_values(probe, snapshots, times), heat_flow=flows)
+    return Result(
+        x=particles.x,
+        u=u.copy(),
+        volume=particles.volume,
+        times=times,
+        snapshots=snapshots,
+        status=status,
+        meta=meta,
+        probes=_probe_values(probe, snapshots, times),
+        heat_flow=flows,
+    )

@@ -22,8 +22,10 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.slow)
     if os.environ.get("SPH_TEST_SLURM") == "1":
         return
-    skip = pytest.mark.skip(reason="starts a SLURM cluster as root (apt-get, daemons): "
-                                   "run with SPH_TEST_SLURM=1 python -m pytest -m slurm")
+    skip = pytest.mark.skip(
+        reason="starts a SLURM cluster as root (apt-get, daemons): "
+        "run with SPH_TEST_SLURM=1 python -m pytest -m slurm"
+    )
     for item in items:
         if "slurm" in item.keywords:
             item.add_marker(skip)

@@ -12,9 +12,14 @@ INSULATED = {"default": {"type": "neumann", "flux": 0}}
 
 def sine_problem(dim: int, t_end: float = 0.05, **keys) -> dict:
     """The problem u = prod sin(pi x_a) on the unit box, Dirichlet 0, lambda = 1."""
-    problem = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
-                   initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
-                   boundary=DIRICHLET0, t_end=t_end)
+    problem = dict(
+        dim=dim,
+        domain=[[0, 1]] * dim,
+        diffusivity=1.0,
+        initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
+        boundary=DIRICHLET0,
+        t_end=t_end,
+    )
     problem.update(keys)
     return problem
 
@@ -46,7 +51,7 @@ def gauss(dim: int, cells: int, order: int = 4):
 
 def sine_mode_exact(x: np.ndarray, t: float) -> np.ndarray:
     dim = x.shape[1]
-    return np.exp(-dim * np.pi ** 2 * t) * np.prod(np.sin(np.pi * x), axis=1)
+    return np.exp(-dim * np.pi**2 * t) * np.prod(np.sin(np.pi * x), axis=1)
 
 
 def l2(result, exact) -> float:

@@ -8,7 +8,6 @@ of the default config that Snakemake merges it over, so the repository's results
 never touched. The bounds are about twice the measured errors (noted beside each)."""
 
 import importlib.util
-import os
 import shutil
 import subprocess
 import sys
@@ -18,17 +17,16 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from workflow_helpers import snakemake
 
 import reference
 import sph
 from analysis.measure.norms import error_norms
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
-from workflow_helpers import snakemake
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-
 
 
 def load_example(name: str):
@@ -52,13 +50,20 @@ def registered(request):
 
 
 def run_script(*args, cwd=ROOT, timeout=300) -> subprocess.CompletedProcess:
-    proc = subprocess.run([sys.executable, *map(str, args)], cwd=cwd, capture_output=True,
-                          text=True, timeout=timeout, check=False)
+    proc = subprocess.run(
+        [sys.executable, *map(str, args)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
     assert proc.returncode == 0, f"{args} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
     return proc
 
 
 # -- run_from_python.py -------------------------------------------------------------------
+
 
 def test_run_from_python_matches_the_exact_solution(tmp_path, capsys):
     example = load_example("run_from_python")
@@ -86,8 +91,8 @@ def test_run_from_python_as_a_script(tmp_path):
 
 # -- add_kernel.py ------------------------------------------------------------------------
 
-@pytest.mark.parametrize("registered", [("add_kernel", KERNELS, "lucy_quartic")],
-                         indirect=True)
+
+@pytest.mark.parametrize("registered", [("add_kernel", KERNELS, "lucy_quartic")], indirect=True)
 def test_add_kernel_is_normalised_and_converges(registered):
     example = registered
     kernel = KERNELS["lucy_quartic"]
@@ -114,8 +119,10 @@ def test_add_kernel_as_a_script():
 
 # -- add_operator.py ----------------------------------------------------------------------
 
-@pytest.mark.parametrize("registered", [("add_operator", OPERATORS, "brookshaw_eta001")],
-                         indirect=True)
+
+@pytest.mark.parametrize(
+    "registered", [("add_operator", OPERATORS, "brookshaw_eta001")], indirect=True
+)
 def test_add_operator_beats_gradient_and_conserves_heat(registered):
     entry = OPERATORS["brookshaw_eta001"]
     assert entry.conservative and not entry.constant_conductivity
@@ -135,9 +142,9 @@ def test_add_operator_as_a_script():
 
 # -- paper_2d.yaml ------------------------------------------------------------------------
 
+
 def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
-    run_script("-m", "sph", "run", EXAMPLES / "paper_2d.yaml", "-o", tmp_path / "plate.npz",
-               "-q")
+    run_script("-m", "sph", "run", EXAMPLES / "paper_2d.yaml", "-o", tmp_path / "plate.npz", "-q")
     result = sph.Result.load(tmp_path / "plate.npz")
     spec = sph.parse_spec(yaml.safe_load((EXAMPLES / "paper_2d.yaml").read_text()))
     assert result.ok and result.meta["steps"] == 1000 and len(result.u) == 1600
@@ -146,6 +153,7 @@ def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
 
 
 # -- my_study.yaml ------------------------------------------------------------------------
+
 
 def test_my_study_builds_its_convergence_table(tmp_path):
     # what `snakemake -c2 --configfile examples/my_study.yaml` does in the project folder,
@@ -157,8 +165,9 @@ def test_my_study_builds_its_convergence_table(tmp_path):
     assert not (tmp_path / "results" / "report.html").exists()  # the default results untouched
     results = tmp_path / "results" / "my_study"  # a --configfile's own outputs
     runs = sorted(p.stem for p in (results / "runs").rglob("*.npz"))
-    assert runs == [f"nx={nx}_operator={op}" for nx in (10, 20, 40)
-                    for op in ("corrected", "gradient")]  # only my study, nothing default
+    assert runs == [
+        f"nx={nx}_operator={op}" for nx in (10, 20, 40) for op in ("corrected", "gradient")
+    ]  # only my study, nothing default
     assert not (results / "tables" / "bench.csv").exists()
     assert (results / "figures" / "my_mode_2d.png").stat().st_size > 0
     assert "My study: the smooth 2D mode" in (results / "report.html").read_text()

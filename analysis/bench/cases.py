@@ -63,22 +63,36 @@ import pandas as pd
 import yaml
 from numba import njit, prange
 
-from sph.problem import catalogue
-from sph.integrate import sparse
-from sph.integrate.integrators import INTEGRATORS
-from sph.problem.lattice import cell_centres
-from sph.discretise.neighbours import neighbour_lists
-from sph.solver import build_system
-from sph.method import parse_spec
-from sph.problem.spec import PROBLEM_KEYS
-
 from analysis.figures import style
 from analysis.measure.norms import l2
+from sph.discretise.neighbours import neighbour_lists
+from sph.integrate import sparse
+from sph.integrate.integrators import INTEGRATORS
+from sph.method import parse_spec
+from sph.problem import catalogue
+from sph.problem.lattice import cell_centres
+from sph.problem.spec import PROBLEM_KEYS
+from sph.solver import build_system
 
 ROOT = Path(__file__).resolve().parents[2]
 PLATE = ROOT / "examples" / "paper_2d.yaml"
-COLUMNS = ["case", "dim", "N", "kernel", "operator", "threads", "neighbour_build_s", "step_s",
-           "pairs", "pairs_per_s", "bytes_per_pair", "bound_pairs_per_s", "wall_s", "error", "note"]
+COLUMNS = [
+    "case",
+    "dim",
+    "N",
+    "kernel",
+    "operator",
+    "threads",
+    "neighbour_build_s",
+    "step_s",
+    "pairs",
+    "pairs_per_s",
+    "bytes_per_pair",
+    "bound_pairs_per_s",
+    "wall_s",
+    "error",
+    "note",
+]
 VECTOR_BYTES = 32  # per row of a stage pass: b and v read, acc and nxt written (8 B each)
 TRIAD_N = 1 << 25  # elements of each triad array: 256 MB, three of them beyond the caches
 
@@ -117,8 +131,17 @@ def bandwidth_rows(n: int = TRIAD_N, repeats: int = 5) -> list[dict]:
     for threads, triad in ((1, _triad_serial), (2, _triad_threaded)):
         triad(a, b, c, 0.5)
         per = _best_of(lambda: triad(a, b, c, 0.5), repeats)  # noqa: B023
-        rows.append(dict(case="bandwidth", dim=0, N=n, threads=threads, step_s=per,
-                         bytes_per_pair=24.0, note=f"triad {24 * n / per / 1e9:.1f} GB/s; {_load()}"))
+        rows.append(
+            dict(
+                case="bandwidth",
+                dim=0,
+                N=n,
+                threads=threads,
+                step_s=per,
+                bytes_per_pair=24.0,
+                note=f"triad {24 * n / per / 1e9:.1f} GB/s; {_load()}",
+            )
+        )
     return rows
 
 
@@ -134,14 +157,22 @@ def matrix_bytes(matrix, n: int, per: int | None = None) -> float:
 
 
 def mode_spec(dim: int, nx: int, **method) -> dict:
-    spec = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
-                initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
-                boundary={"default": {"type": "dirichlet", "value": 0}}, t_end=1e-3, nx=nx)
+    spec = dict(
+        dim=dim,
+        domain=[[0, 1]] * dim,
+        diffusivity=1.0,
+        initial="*".join(f"sin(pi*{a})" for a in "xyz"[:dim]),
+        boundary={"default": {"type": "dirichlet", "value": 0}},
+        t_end=1e-3,
+        nx=nx,
+    )
     spec.update(method)
     return spec
 
 
-def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0, bw: dict | None = None) -> list[dict]:
+def scaling_rows(
+    dim: int, nxs, repeats: int = 5, jitter: float = 0.0, bw: dict | None = None
+) -> list[dict]:
     """Neighbour build and per-stage time against N, serial and threaded (case
     ``scaling`` on the lattice, ``scaling_jitter`` on jittered particles)."""
     rows = []
@@ -165,13 +196,25 @@ def scaling_rows(dim: int, nxs, repeats: int = 5, jitter: float = 0.0, bw: dict 
             advance(1)  # warm
             steps = max(1, int(2e8 // max(system.A.nnz, 1)))
             per_step = _best_of(lambda: advance(steps), repeats) / steps
-            rows.append(dict(case="scaling_jitter" if jitter else "scaling", dim=dim, N=len(u),
-                             kernel="cubic_spline", operator="gradient", threads=threads,
-                             neighbour_build_s=build, step_s=per_step, pairs=n_pairs,
-                             pairs_per_s=n_pairs / per_step, bytes_per_pair=per_pair,
-                             bound_pairs_per_s=(bw or {}).get(threads, np.nan) / per_pair,
-                             note=f"{stepper.layout} layout" + (f", jitter {jitter}" if jitter else "")
-                             + f"; {_load()}"))
+            rows.append(
+                dict(
+                    case="scaling_jitter" if jitter else "scaling",
+                    dim=dim,
+                    N=len(u),
+                    kernel="cubic_spline",
+                    operator="gradient",
+                    threads=threads,
+                    neighbour_build_s=build,
+                    step_s=per_step,
+                    pairs=n_pairs,
+                    pairs_per_s=n_pairs / per_step,
+                    bytes_per_pair=per_pair,
+                    bound_pairs_per_s=(bw or {}).get(threads, np.nan) / per_pair,
+                    note=f"{stepper.layout} layout"
+                    + (f", jitter {jitter}" if jitter else "")
+                    + f"; {_load()}",
+                )
+            )
         system = stepper = None  # free the largest arrays before the next size
     return rows
 
@@ -186,8 +229,12 @@ def layout_rows(dim: int, nx: int, bw: dict, trials: int = 3, repeats: int = 3) 
     A = system.A
     lattice = sparse.lattice_matrix(A)
     stencil = sparse.stencil_matrix(lattice)
-    matrices = {"plain": sparse.plain_matrix(A), "lattice": lattice, "stencil": stencil,
-                "translation": sparse.translation_matrix(A)}
+    matrices = {
+        "plain": sparse.plain_matrix(A),
+        "lattice": lattice,
+        "stencil": stencil,
+        "translation": sparse.translation_matrix(A),
+    }
     matrices = {k: m for k, m in matrices.items() if m is not None}
     v = np.random.default_rng(0).standard_normal(system.n)
     acc, nxt = np.empty(system.n), np.empty(system.n)
@@ -202,14 +249,28 @@ def layout_rows(dim: int, nx: int, bw: dict, trials: int = 3, repeats: int = 3) 
                 kernel(*args)
                 per = _best_of(lambda: [kernel(*args) for _ in range(passes)], repeats) / passes  # noqa: B023
                 bound = bw.get(threads, np.nan) / per_pair
-                rows.append(dict(case="layouts", dim=dim, N=system.n, kernel="cubic_spline",
-                                 operator="gradient", threads=threads, step_s=per, pairs=A.nnz,
-                                 pairs_per_s=A.nnz / per, bytes_per_pair=per_pair,
-                                 bound_pairs_per_s=bound,
-                                 note=f"{layout} layout, trial {trial}; {_load()}"))
-                print(f"layouts {dim}D N={system.n} {layout:8s} {threads} thread(s): "
-                      f"{A.nnz / per:.3g} pair updates/s, bound {bound:.3g} "
-                      f"({per_pair:.2f} B/pair); {_load()}", flush=True)
+                rows.append(
+                    dict(
+                        case="layouts",
+                        dim=dim,
+                        N=system.n,
+                        kernel="cubic_spline",
+                        operator="gradient",
+                        threads=threads,
+                        step_s=per,
+                        pairs=A.nnz,
+                        pairs_per_s=A.nnz / per,
+                        bytes_per_pair=per_pair,
+                        bound_pairs_per_s=bound,
+                        note=f"{layout} layout, trial {trial}; {_load()}",
+                    )
+                )
+                print(
+                    f"layouts {dim}D N={system.n} {layout:8s} {threads} thread(s): "
+                    f"{A.nnz / per:.3g} pair updates/s, bound {bound:.3g} "
+                    f"({per_pair:.2f} B/pair); {_load()}",
+                    flush=True,
+                )
     return rows
 
 
@@ -223,17 +284,37 @@ def thread_start_rows(repeats: int = 2000) -> list[dict]:
     for threads in (1, 2):
         kernel = sparse.STAGE["plain", threads > 1]
         kernel(*arrays, b, v, v, acc, acc, 0.0, 1.0, False, False)
-        cost = _best_of(lambda: [kernel(*arrays, b, v, v, acc, acc, 0.0, 1.0, False, False)
-                                 for _ in range(repeats)], 5) / repeats
-        rows.append(dict(case="thread_start", dim=0, N=n, threads=threads, step_s=cost,
-                         note="per call of the stage kernel on 16 rows"))
+        cost = (
+            _best_of(
+                lambda: [
+                    kernel(*arrays, b, v, v, acc, acc, 0.0, 1.0, False, False)
+                    for _ in range(repeats)
+                ],
+                5,
+            )
+            / repeats
+        )
+        rows.append(
+            dict(
+                case="thread_start",
+                dim=0,
+                N=n,
+                threads=threads,
+                step_s=cost,
+                note="per call of the stage kernel on 16 rows",
+            )
+        )
     return rows
 
 
 def _whole_process(args: list[str], env: dict | None = None) -> float:
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "sph", "run", *args, "-q"], check=False,
-                   env={**os.environ, **(env or {})}, cwd=ROOT)
+    subprocess.run(
+        [sys.executable, "-m", "sph", "run", *args, "-q"],
+        check=False,
+        env={**os.environ, **(env or {})},
+        cwd=ROOT,
+    )
     return time.perf_counter() - start
 
 
@@ -248,13 +329,39 @@ def fixed_cost_rows(repeats: int = 3) -> list[dict]:
         cold = _whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache})
         warm = min(_whole_process([str(PLATE)], {"NUMBA_CACHE_DIR": cache}) for _ in range(repeats))
     floors = repeats + 2
-    floor = _best_of(lambda: subprocess.run([sys.executable, "-c", FLOOR], check=True, cwd=ROOT), floors)
-    return [dict(case="fixed_cost", dim=0, N=0, threads=0, wall_s=floor,
-                 note=f"floor: python -c 'import sph' and one cached numba call (best of {floors})"),
-            dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
-                 threads=0, wall_s=cold, note="python -m sph run examples/paper_2d.yaml, cold cache"),
-            dict(case="fixed_cost", dim=2, N=1600, kernel="cubic_spline", operator="gradient",
-                 threads=0, wall_s=warm, note=f"the same, warm cache (best of {repeats})")]
+    floor = _best_of(
+        lambda: subprocess.run([sys.executable, "-c", FLOOR], check=True, cwd=ROOT), floors
+    )
+    return [
+        dict(
+            case="fixed_cost",
+            dim=0,
+            N=0,
+            threads=0,
+            wall_s=floor,
+            note=f"floor: python -c 'import sph' and one cached numba call (best of {floors})",
+        ),
+        dict(
+            case="fixed_cost",
+            dim=2,
+            N=1600,
+            kernel="cubic_spline",
+            operator="gradient",
+            threads=0,
+            wall_s=cold,
+            note="python -m sph run examples/paper_2d.yaml, cold cache",
+        ),
+        dict(
+            case="fixed_cost",
+            dim=2,
+            N=1600,
+            kernel="cubic_spline",
+            operator="gradient",
+            threads=0,
+            wall_s=warm,
+            note=f"the same, warm cache (best of {repeats})",
+        ),
+    ]
 
 
 WARM_JOBS = 8  # run jobs per mode in the warm_worker case
@@ -270,10 +377,20 @@ def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
     spec = json.dumps({**yaml.safe_load(PLATE.read_text()), "nx": 20})
     times = {"1": [], "0": []}
     with tempfile.TemporaryDirectory() as base:
+
         def job(mode: str, i: int) -> float:
-            args = [sys.executable, "-S", str(ROOT / "analysis" / "warm_client.py"), "run",
-                    "--spec", spec, "--output", f"{base}/{mode}{i}.npz",
-                    "--log", f"{base}/{mode}{i}.log"]
+            args = [
+                sys.executable,
+                "-S",
+                str(ROOT / "analysis" / "warm_client.py"),
+                "run",
+                "--spec",
+                spec,
+                "--output",
+                f"{base}/{mode}{i}.npz",
+                "--log",
+                f"{base}/{mode}{i}.log",
+            ]
             env = {**os.environ, "SPH_WARM_DIR": base, "SPH_WARM": mode}
             started = time.perf_counter()
             subprocess.run(args, env=env, check=True)
@@ -286,12 +403,19 @@ def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
         for sock in Path(base).glob("*.sock"):
             os.kill(warm_client.request(sock, {"kind": "ping"})["worker"], 15)
     forked, own = np.median(times["1"]), np.median(times["0"])
-    row = dict(case="warm_worker", dim=2, N=400, kernel="cubic_spline", operator="gradient",
-               threads=1)
-    return [{**row, "wall_s": first, "note": "first job: starts the worker (imports, warm-up runs)"},
-            {**row, "wall_s": forked, "note": f"a job through the warm worker (median of {jobs})"},
-            {**row, "wall_s": own, "note": f"a job in its own process, SPH_WARM=0 (median of "
-                                           f"{jobs}); {own / forked:.1f}x the forked job"}]
+    row = dict(
+        case="warm_worker", dim=2, N=400, kernel="cubic_spline", operator="gradient", threads=1
+    )
+    return [
+        {**row, "wall_s": first, "note": "first job: starts the worker (imports, warm-up runs)"},
+        {**row, "wall_s": forked, "note": f"a job through the warm worker (median of {jobs})"},
+        {
+            **row,
+            "wall_s": own,
+            "note": f"a job in its own process, SPH_WARM=0 (median of "
+            f"{jobs}); {own / forked:.1f}x the forked job",
+        },
+    ]
 
 
 LARGE_SIZES = {2: (250, 500, 1000), 3: (25, 50, 100)}  # nx of the large solves: N to 1e6
@@ -300,18 +424,34 @@ LARGE_SIZES = {2: (250, 500, 1000), 3: (25, 50, 100)}  # nx of the large solves:
 def steady_spec(nx: int) -> dict:
     """The 2D steady solve: -div grad u = 2 pi^2 sin(pi x) sin(pi y) on the unit square,
     u = 0 on the walls, whose solution is u = sin(pi x) sin(pi y)."""
-    return {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": 1.0, "initial": 0,
-            "t_end": "steady", "source": "2*pi**2*sin(pi*x)*sin(pi*y)", "nx": nx,
-            "operator": "gradient", "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    return {
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "conductivity": 1.0,
+        "initial": 0,
+        "t_end": "steady",
+        "source": "2*pi**2*sin(pi*x)*sin(pi*y)",
+        "nx": nx,
+        "operator": "gradient",
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    }
 
 
 def transient_spec(nx: int) -> dict:
     """The 3D Crank-Nicolson run: the sine mode to t = 0.01 in 10 steps of 1e-3, whose
     solution is exp(-3 pi^2 t) sin(pi x) sin(pi y) sin(pi z)."""
-    return {"dim": 3, "domain": [[0, 1]] * 3, "diffusivity": 1.0, "t_end": 0.01, "nx": nx,
-            "initial": "sin(pi*x)*sin(pi*y)*sin(pi*z)", "operator": "gradient",
-            "integrator": "crank_nicolson", "dt": 1e-3,
-            "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    return {
+        "dim": 3,
+        "domain": [[0, 1]] * 3,
+        "diffusivity": 1.0,
+        "t_end": 0.01,
+        "nx": nx,
+        "initial": "sin(pi*x)*sin(pi*y)*sin(pi*z)",
+        "operator": "gradient",
+        "integrator": "crank_nicolson",
+        "dt": 1e-3,
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    }
 
 
 def large_solve_rows() -> list[dict]:
@@ -330,14 +470,30 @@ def large_solve_rows() -> list[dict]:
         (u, iterations), wall = _timed(lambda: _amg(system.A, system.b))  # noqa: B023
         exact = np.sin(np.pi * particles.x[:, 0]) * np.sin(np.pi * particles.x[:, 1])
         error = l2(u - exact, particles.volume)
-        common = dict(dim=2, N=len(u), operator="gradient", kernel="cubic_spline", threads=1, pairs=pairs,
-                      error=error)
-        rows.append(dict(case="work_precision", **common, wall_s=build + wall,
-                         note=f"steady_2d sph nx={nx}"))
+        common = dict(
+            dim=2,
+            N=len(u),
+            operator="gradient",
+            kernel="cubic_spline",
+            threads=1,
+            pairs=pairs,
+            error=error,
+        )
+        rows.append(
+            dict(
+                case="work_precision", **common, wall_s=build + wall, note=f"steady_2d sph nx={nx}"
+            )
+        )
         if nx == max(LARGE_SIZES[2]):
-            rows.append(dict(case="large_solve", **common, wall_s=wall,
-                             note=f"steady solve, pyamg Ruge-Stuben BiCGStab, {iterations} iterations; "
-                                  f"assembly {build:.1f} s"))
+            rows.append(
+                dict(
+                    case="large_solve",
+                    **common,
+                    wall_s=wall,
+                    note=f"steady solve, pyamg Ruge-Stuben BiCGStab, {iterations} iterations; "
+                    f"assembly {build:.1f} s",
+                )
+            )
         system = None  # free the largest arrays before the next size
     for nx in LARGE_SIZES[3]:
         spec = parse_spec(transient_spec(nx))
@@ -350,23 +506,46 @@ def large_solve_rows() -> list[dict]:
         for _ in range(steps):
             u, wall = _timed(lambda: stepper.step(u))  # noqa: B023
             walls.append(wall)
-        exact = np.exp(-3 * np.pi ** 2 * spec.t_end) * np.prod(np.sin(np.pi * particles.x), axis=1)
-        common = dict(dim=3, N=len(u), operator="gradient", kernel="cubic_spline",
-                      threads=1 + sparse.threaded(pairs), pairs=pairs, error=l2(u - exact, particles.volume))
-        rows.append(dict(case="work_precision", **common, wall_s=build + setup + sum(walls),
-                         note=f"crank_nicolson_3d sph nx={nx}"))
+        exact = np.exp(-3 * np.pi**2 * spec.t_end) * np.prod(np.sin(np.pi * particles.x), axis=1)
+        common = dict(
+            dim=3,
+            N=len(u),
+            operator="gradient",
+            kernel="cubic_spline",
+            threads=1 + sparse.threaded(pairs),
+            pairs=pairs,
+            error=l2(u - exact, particles.volume),
+        )
+        rows.append(
+            dict(
+                case="work_precision",
+                **common,
+                wall_s=build + setup + sum(walls),
+                note=f"crank_nicolson_3d sph nx={nx}",
+            )
+        )
         if nx == max(LARGE_SIZES[3]):
-            per_step = float(np.mean(walls[stepper.STARTUP_STEPS:]))
-            rows.append(dict(case="large_solve", **common, step_s=per_step, wall_s=per_step,
-                             note=f"Crank-Nicolson step, {type(stepper.lu).__name__.strip('_')}, "
-                                  f"{stepper.lu.iterations[-1]} iterations; assembly {build:.1f} s, "
-                                  f"solver set-up {setup:.1f} s"))
+            per_step = float(np.mean(walls[stepper.STARTUP_STEPS :]))
+            rows.append(
+                dict(
+                    case="large_solve",
+                    **common,
+                    step_s=per_step,
+                    wall_s=per_step,
+                    note=f"Crank-Nicolson step, {type(stepper.lu).__name__.strip('_')}, "
+                    f"{stepper.lu.iterations[-1]} iterations; assembly {build:.1f} s, "
+                    f"solver set-up {setup:.1f} s",
+                )
+            )
         system = stepper = None
     return rows
 
 
-PLANNED_RUNS = {"nx": list(range(10, 50, 2)), "jitter": [round(0.01 * i, 2) for i in range(10)],
-                "seed": list(range(50))}  # 20 x 10 x 50 = 10,000 small runs
+PLANNED_RUNS = {
+    "nx": list(range(10, 50, 2)),
+    "jitter": [round(0.01 * i, 2) for i in range(10)],
+    "seed": list(range(50)),
+}  # 20 x 10 x 50 = 10,000 small runs
 
 
 def planning_rows() -> list[dict]:
@@ -380,25 +559,53 @@ def planning_rows() -> list[dict]:
     if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
         return []
     config = yaml.safe_load((ROOT / "tests" / "slurm_config.yaml").read_text())
-    config["studies"] = {"sweep10k": {"problem": "slurm_bar", "fixed": {"dt": "auto"},
-                                      "sweep": PLANNED_RUNS, "plot": {"kind": "none"}}}
+    config["studies"] = {
+        "sweep10k": {
+            "problem": "slurm_bar",
+            "fixed": {"dt": "auto"},
+            "sweep": PLANNED_RUNS,
+            "plot": {"kind": "none"},
+        }
+    }
     runs = int(np.prod([len(v) for v in PLANNED_RUNS.values()]))
     with tempfile.TemporaryDirectory() as work:
         (Path(work) / "config").mkdir()
         (Path(work) / "config" / "config.yaml").write_text(yaml.safe_dump(config))
         start = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "snakemake", "results/tables/sweep10k.csv",
-                               "--dry-run", "--workflow-profile", str(ROOT / "profiles" / "slurm"),
-                               "--snakefile", str(ROOT / "Snakefile"), "--directory", work],
-                              cwd=work, capture_output=True, text=True)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "snakemake",
+                "results/tables/sweep10k.csv",
+                "--dry-run",
+                "--workflow-profile",
+                str(ROOT / "profiles" / "slurm"),
+                "--snakefile",
+                str(ROOT / "Snakefile"),
+                "--directory",
+                work,
+            ],
+            cwd=work,
+            capture_output=True,
+            text=True,
+        )
         wall = time.perf_counter() - start
     log = proc.stdout + proc.stderr
     groups = len(re.findall(r"^\[[^\]]*\] Group job ", log, flags=re.M))
     single = len(re.findall(r"^rule (?!all:)\w+:", log, flags=re.M))
-    return [dict(case="slurm_planning", dim=1, N=runs, threads=1, wall_s=wall,
-                 note=f"snakemake --dry-run --workflow-profile profiles/slurm: {groups} group jobs "
-                      f"+ {single} other jobs = {groups + single} submissions for {runs} runs"
-                      + ("" if proc.returncode == 0 else f" (exit {proc.returncode})"))]
+    return [
+        dict(
+            case="slurm_planning",
+            dim=1,
+            N=runs,
+            threads=1,
+            wall_s=wall,
+            note=f"snakemake --dry-run --workflow-profile profiles/slurm: {groups} group jobs "
+            f"+ {single} other jobs = {groups + single} submissions for {runs} runs"
+            + ("" if proc.returncode == 0 else f" (exit {proc.returncode})"),
+        )
+    ]
 
 
 PLATES = {160: (5e-5, 1000), 320: (1.25e-5, 4000)}  # nx: (dt, steps), t_end = 0.05
@@ -407,8 +614,14 @@ PLATES = {160: (5e-5, 1000), 320: (1.25e-5, 4000)}  # nx: (dt, steps), t_end = 0
 def plate_spec(nx: int) -> dict:
     """The PySPH comparison case (``analysis.bench.pysph_plate``): the paper's plate."""
     dt, steps = PLATES[nx]
-    return dict(yaml.safe_load(PLATE.read_text()), nx=nx, ghost_layers=3, integrator="euler",
-                dt=dt, t_end=dt * steps)
+    return dict(
+        yaml.safe_load(PLATE.read_text()),
+        nx=nx,
+        ghost_layers=3,
+        integrator="euler",
+        dt=dt,
+        t_end=dt * steps,
+    )
 
 
 SERIAL = {"NUMBA_NUM_THREADS": "1"}
@@ -434,8 +647,14 @@ def _where_time_goes(spec: dict) -> dict:
             w = stepper.step(w)
             sparse.max_abs(w)  # as the solver checks each step
 
-    return dict(build=build, spectrum=spectrum, setup=setup, loop=_best_of(loop, 2),
-                layout=stepper.layout, nnz=system.A.nnz)
+    return dict(
+        build=build,
+        spectrum=spectrum,
+        setup=setup,
+        loop=_best_of(loop, 2),
+        layout=stepper.layout,
+        nnz=system.A.nnz,
+    )
 
 
 def plate_rows(nx: int, floor: float | None = None) -> list[dict]:
@@ -459,16 +678,30 @@ def plate_rows(nx: int, floor: float | None = None) -> list[dict]:
     error = l2(result.u - exact, result.volume)
     parts = _where_time_goes(spec)
     start_up = wall - parts["loop"]
-    note = (f"sph whole process, serial, warm, best of 3; time loop {parts['loop']:.2f} s "
-            f"({result.meta['steps']} steps, {parts['layout']} layout, "
-            f"{parts['nnz'] * result.meta['steps'] / parts['loop']:.3g} pair updates/s); "
-            f"start-up {start_up:.2f} s = {100 * start_up / wall:.0f}% of the process: "
-            + (f"floor {floor:.2f} s, " if floor is not None else "")
-            + f"assembly {parts['build']:.2f} s, spectrum estimate {parts['spectrum']:.2f} s, "
-            f"stepper set-up {parts['setup']:.3f} s; {_load()}")
-    rows = [dict(case=case, dim=2, N=len(result.u), kernel="cubic_spline", operator="gradient",
-                 threads=1, pairs=result.meta["n_pairs"], step_s=parts["loop"] / result.meta["steps"],
-                 wall_s=wall, error=error, note=note)]
+    note = (
+        f"sph whole process, serial, warm, best of 3; time loop {parts['loop']:.2f} s "
+        f"({result.meta['steps']} steps, {parts['layout']} layout, "
+        f"{parts['nnz'] * result.meta['steps'] / parts['loop']:.3g} pair updates/s); "
+        f"start-up {start_up:.2f} s = {100 * start_up / wall:.0f}% of the process: "
+        + (f"floor {floor:.2f} s, " if floor is not None else "")
+        + f"assembly {parts['build']:.2f} s, spectrum estimate {parts['spectrum']:.2f} s, "
+        f"stepper set-up {parts['setup']:.3f} s; {_load()}"
+    )
+    rows = [
+        dict(
+            case=case,
+            dim=2,
+            N=len(result.u),
+            kernel="cubic_spline",
+            operator="gradient",
+            threads=1,
+            pairs=result.meta["n_pairs"],
+            step_s=parts["loop"] / result.meta["steps"],
+            wall_s=wall,
+            error=error,
+            note=note,
+        )
+    ]
     print(f"{case}: sph {wall:.2f} s (error {error:.4g}); {note}", flush=True)
     try:
         import pysph  # noqa: F401
@@ -479,19 +712,45 @@ def plate_rows(nx: int, floor: float | None = None) -> list[dict]:
     walls, peer = [], None
     for _ in range(2 if nx == min(PLATES) else 1):  # the first run compiles PySPH's kernels
         start = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "analysis.bench.pysph_plate", "--nx", str(nx),
-                               "--steps", str(steps), "--dt", str(dt)], cwd=ROOT,
-                              capture_output=True, text=True, check=True)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "analysis.bench.pysph_plate",
+                "--nx",
+                str(nx),
+                "--steps",
+                str(steps),
+                "--dt",
+                str(dt),
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         walls.append(time.perf_counter() - start)
         peer = json.loads(proc.stdout.strip().splitlines()[-1])
     ratio = walls[-1] / wall
-    rows.append(dict(case=case, dim=2, N=len(result.u), kernel="cubic_spline",
-                     operator="gradient", threads=1, wall_s=walls[-1], error=peer["l2"],
-                     step_s=peer["wall_s"] / steps,
-                     note=f"pysph whole process, serial, warm; time loop {peer['wall_s']:.2f} s, "
-                          f"set-up {peer['setup_s']:.2f} s; ratio to sph {ratio:.1f}x "
-                          f"(errors {peer['l2']:.4g} and {error:.4g}); {_load()}"))
-    print(f"{case}: pysph {walls[-1]:.2f} s (error {peer['l2']:.4g}), ratio {ratio:.1f}x", flush=True)
+    rows.append(
+        dict(
+            case=case,
+            dim=2,
+            N=len(result.u),
+            kernel="cubic_spline",
+            operator="gradient",
+            threads=1,
+            wall_s=walls[-1],
+            error=peer["l2"],
+            step_s=peer["wall_s"] / steps,
+            note=f"pysph whole process, serial, warm; time loop {peer['wall_s']:.2f} s, "
+            f"set-up {peer['setup_s']:.2f} s; ratio to sph {ratio:.1f}x "
+            f"(errors {peer['l2']:.4g} and {error:.4g}); {_load()}",
+        )
+    )
+    print(
+        f"{case}: pysph {walls[-1]:.2f} s (error {peer['l2']:.4g}), ratio {ratio:.1f}x", flush=True
+    )
     return rows
 
 
@@ -517,19 +776,41 @@ def work_precision_rows(quick: bool) -> list[dict]:
                 sph.run({**spec, "t_end": t_end / 10})  # compile and warm caches
                 result, wall = _timed(lambda: sph.run(spec))
                 exact = solve(problem, result.x, [t_end], "analytic").u[0]
-                rows.append(dict(case="work_precision", dim=2, N=len(result.u), operator=operator,
-                                 kernel="cubic_spline", threads=1 + sparse.threaded(result.meta["n_pairs"]),
-                                 wall_s=wall, error=l2(result.u - exact, result.volume),
-                                 note=f"{name} sph nx={nx}"))
+                rows.append(
+                    dict(
+                        case="work_precision",
+                        dim=2,
+                        N=len(result.u),
+                        operator=operator,
+                        kernel="cubic_spline",
+                        threads=1 + sparse.threaded(result.meta["n_pairs"]),
+                        wall_s=wall,
+                        error=l2(result.u - exact, result.volume),
+                        note=f"{name} sph nx={nx}",
+                    )
+                )
         points, weight = cell_centres(problem["domain"], (64, 64))
         volume = np.full(len(points), weight)
         exact = solve(problem, points, [t_end], "analytic").u[0]
-        for method, option, values in (("fd", "nx", sizes), ("fem", "n", tuple(v // 2 for v in sizes))):
+        for method, option, values in (
+            ("fd", "nx", sizes),
+            ("fem", "n", tuple(v // 2 for v in sizes)),
+        ):
             for value in values:
-                sol, wall = _timed(lambda: solve(problem, points, [t_end], method, **{option: value}))
-                rows.append(dict(case="work_precision", dim=2, N=value ** 2, operator=method,
-                                 wall_s=wall, error=l2(sol.u[0] - exact, volume),
-                                 note=f"{name} {method} {option}={value}"))
+                sol, wall = _timed(
+                    lambda: solve(problem, points, [t_end], method, **{option: value})
+                )
+                rows.append(
+                    dict(
+                        case="work_precision",
+                        dim=2,
+                        N=value**2,
+                        operator=method,
+                        wall_s=wall,
+                        error=l2(sol.u[0] - exact, volume),
+                        note=f"{name} {method} {option}={value}",
+                    )
+                )
     return rows
 
 
@@ -544,15 +825,27 @@ def implicit_rows(quick: bool) -> list[dict]:
     for nx in (40,) if quick else (80, 160):
         base = {**problem, "nx": nx, "operator": "corrected"}
         for label, extra in [("heun, dt auto", {"integrator": "heun"})] + [
-                (f"crank_nicolson, {n} steps", {"integrator": "crank_nicolson", "dt": problem["t_end"] / n})
-                for n in (5, 10, 20, 40, 80)]:
+            (
+                f"crank_nicolson, {n} steps",
+                {"integrator": "crank_nicolson", "dt": problem["t_end"] / n},
+            )
+            for n in (5, 10, 20, 40, 80)
+        ]:
             sph.run({**base, **extra, "t_end": problem["t_end"] / 10})
             result, wall = _timed(lambda: sph.run({**base, **extra}))  # noqa: B023 (called at once)
             exact = solve(problem, result.x, [problem["t_end"]], "analytic").u[0]
-            rows.append(dict(case="implicit", dim=2, N=len(result.u), operator="corrected",
-                             kernel="cubic_spline", wall_s=wall,
-                             error=l2(result.u - exact, result.volume),
-                             note=f"{label}; steps {result.meta['steps']}"))
+            rows.append(
+                dict(
+                    case="implicit",
+                    dim=2,
+                    N=len(result.u),
+                    operator="corrected",
+                    kernel="cubic_spline",
+                    wall_s=wall,
+                    error=l2(result.u - exact, result.volume),
+                    note=f"{label}; steps {result.meta['steps']}",
+                )
+            )
     return rows
 
 
@@ -590,12 +883,18 @@ def scaling_plot(frame: pd.DataFrame):
     # colour: the operator, marker: the kernel (as in every figure); linestyle: the
     # threads; open markers: 3D
     for (dim, threads, operator, kernel), group in scaling.groupby(
-            ["dim", "threads", "operator", "kernel"], dropna=False):
+        ["dim", "threads", "operator", "kernel"], dropna=False
+    ):
         slope = np.polyfit(np.log(group.N), np.log(group.step_s), 1)[0]
-        ax.loglog(group.N, group.step_s, color=style.operator_colour(operator),
-                  marker=style.kernel_marker(kernel), linestyle=style.linestyle(int(threads) - 1),
-                  fillstyle="full" if dim == 2 else "none",
-                  label=f"{int(dim)}D, {style.threads_label(threads)}, slope {slope:.2f}")
+        ax.loglog(
+            group.N,
+            group.step_s,
+            color=style.operator_colour(operator),
+            marker=style.kernel_marker(kernel),
+            linestyle=style.linestyle(int(threads) - 1),
+            fillstyle="full" if dim == 2 else "none",
+            label=f"{int(dim)}D, {style.threads_label(threads)}, slope {slope:.2f}",
+        )
     ax.set_xlabel("particles N")
     ax.set_ylabel("time per explicit stage [s]")
     ax.set_title("SPH step cost (gradient, cubic spline, h = 1.2 dx)")
@@ -603,7 +902,12 @@ def scaling_plot(frame: pd.DataFrame):
     return fig
 
 
-LAYOUT_COLOURS = {"plain": "tab:grey", "lattice": "tab:blue", "stencil": "tab:red", "translation": "tab:purple"}
+LAYOUT_COLOURS = {
+    "plain": "tab:grey",
+    "lattice": "tab:blue",
+    "stencil": "tab:red",
+    "translation": "tab:purple",
+}
 
 
 def roofline_plot(frame: pd.DataFrame):
@@ -617,20 +921,43 @@ def roofline_plot(frame: pd.DataFrame):
     x = np.geomspace(0.5, 30, 50)
     for threads, group in triads.groupby("threads"):
         rates = 24 * group.N / group.step_s
-        ax.fill_between(x, rates.min() / x, rates.max() / x, color="k",
-                        alpha=0.12 if threads == 1 else 0.25, lw=0)
-        ax.plot(x, rates.max() / x, color="k", linestyle=style.linestyle(int(threads) - 1), lw=1,
-                label=f"triad bound, {style.threads_label(threads)}: {rates.max() / 1e9:.1f} GB/s")
+        ax.fill_between(
+            x,
+            rates.min() / x,
+            rates.max() / x,
+            color="k",
+            alpha=0.12 if threads == 1 else 0.25,
+            lw=0,
+        )
+        ax.plot(
+            x,
+            rates.max() / x,
+            color="k",
+            linestyle=style.linestyle(int(threads) - 1),
+            lw=1,
+            label=f"triad bound, {style.threads_label(threads)}: {rates.max() / 1e9:.1f} GB/s",
+        )
     layouts = frame[frame.case == "layouts"].assign(layout=lambda f: f.note.str.split().str[0])
     best = layouts.loc[layouts.groupby(["dim", "layout", "threads"]).pairs_per_s.idxmax()]
     for _, row in best.iterrows():
-        ax.loglog(row.bytes_per_pair, row.pairs_per_s, marker="o" if row.threads == 1 else "s",
-                  color=LAYOUT_COLOURS.get(row.layout, "k"), fillstyle="full" if row.dim == 2 else "none",
-                  linestyle="none", label=f"{row.layout}, {int(row.dim)}D, {style.threads_label(row.threads)}")
+        ax.loglog(
+            row.bytes_per_pair,
+            row.pairs_per_s,
+            marker="o" if row.threads == 1 else "s",
+            color=LAYOUT_COLOURS.get(row.layout, "k"),
+            fillstyle="full" if row.dim == 2 else "none",
+            linestyle="none",
+            label=f"{row.layout}, {int(row.dim)}D, {style.threads_label(row.threads)}",
+        )
     for _, row in frame[frame.case == "scaling_jitter"].iterrows():
-        ax.loglog(row.bytes_per_pair, row.pairs_per_s, marker="^" if row.threads == 1 else "v",
-                  color="tab:green", linestyle="none",
-                  label=f"jittered, plain, {style.threads_label(row.threads)}")
+        ax.loglog(
+            row.bytes_per_pair,
+            row.pairs_per_s,
+            marker="^" if row.threads == 1 else "v",
+            color="tab:green",
+            linestyle="none",
+            label=f"jittered, plain, {style.threads_label(row.threads)}",
+        )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("bytes moved per pair update (matrix + vectors)")
@@ -651,7 +978,9 @@ def work_precision_label(method: str, kernel, threads) -> str:
     """'sph gradient, cubic_spline, 1 thread'; a reference method by its name."""
     if method in style.REFERENCE_METHODS:
         return method
-    parts = [f"sph {method}", str(kernel)] + ([style.threads_label(threads)] if style.threads_label(threads) else [])
+    parts = [f"sph {method}", str(kernel)] + (
+        [style.threads_label(threads)] if style.threads_label(threads) else []
+    )
     return ", ".join(parts)
 
 
@@ -679,12 +1008,24 @@ def work_precision_plot(frame: pd.DataFrame):
             kernel = group.kernel.iloc[0]
             colour = style.operator_colour(method)
             label = work_precision_label(method, kernel, group.threads.iloc[0])
-            (line,) = ax.loglog(group.wall_s, group.error, "-", color=colour,
-                                marker=style.kernel_marker(kernel), label=label)
+            (line,) = ax.loglog(
+                group.wall_s,
+                group.error,
+                "-",
+                color=colour,
+                marker=style.kernel_marker(kernel),
+                label=label,
+            )
             handles.setdefault(label, line)
             for wall, error, note in zip(group.wall_s, group.error, group.note):
-                ax.annotate(_resolution(note), (wall, error), xytext=(4, 3), textcoords="offset points",
-                            fontsize=7, color=colour)
+                ax.annotate(
+                    _resolution(note),
+                    (wall, error),
+                    xytext=(4, 3),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color=colour,
+                )
         ax.set_title(problem)
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel("L2 error against the exact solution at t_end")
@@ -694,8 +1035,15 @@ def work_precision_plot(frame: pd.DataFrame):
     for ax in axes[0]:
         style.readable_log(ax.xaxis, ax.get_xlim())
         style.readable_log(ax.yaxis, ax.get_ylim())
-    fig.legend(list(handles.values()), list(handles), loc="upper left", bbox_to_anchor=(1.0, 0.95),
-               fontsize=8, title="method (points: resolution)", title_fontsize=8)
+    fig.legend(
+        list(handles.values()),
+        list(handles),
+        loc="upper left",
+        bbox_to_anchor=(1.0, 0.95),
+        fontsize=8,
+        title="method (points: resolution)",
+        title_fontsize=8,
+    )
     return fig
 
 
@@ -738,27 +1086,44 @@ PARTS = {"threaded": threaded_rows, "serial": serial_rows}
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m analysis.bench.cases", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="python -m analysis.bench.cases",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--quick", action="store_true", help="small sizes only (about a minute)")
-    parser.add_argument("--part", choices=["all", *PARTS], default="all",
-                        help="only the threaded cases (two cores free) or only the serial "
-                             "ones, a table without figures; `--merge` joins them")
-    parser.add_argument("--merge", nargs="+", metavar="CSV",
-                        help="join these parts' tables into --out and draw the figures")
+    parser.add_argument(
+        "--part",
+        choices=["all", *PARTS],
+        default="all",
+        help="only the threaded cases (two cores free) or only the serial "
+        "ones, a table without figures; `--merge` joins them",
+    )
+    parser.add_argument(
+        "--merge",
+        nargs="+",
+        metavar="CSV",
+        help="join these parts' tables into --out and draw the figures",
+    )
     parser.add_argument("--out", default=str(ROOT / "results" / "tables" / "bench.csv"))
     parser.add_argument("--figures", default=str(ROOT / "results" / "figures"))
     args = parser.parse_args(argv)
     if args.merge:
         rows = pd.concat([pd.read_csv(part) for part in args.merge]).to_dict("records")
     else:
-        rows = [row for name, part in PARTS.items() if args.part in ("all", name)
-                for row in part(args.quick)]
+        rows = [
+            row
+            for name, part in PARTS.items()
+            if args.part in ("all", name)
+            for row in part(args.quick)
+        ]
     frame = write(rows, Path(args.out))
     if args.part == "all":
         draw(frame, Path(args.figures))
     with pd.option_context("display.width", 200, "display.max_columns", 20):
-        print(frame.drop(columns=["kernel"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        print(
+            frame.drop(columns=["kernel"]).to_string(index=False, float_format=lambda v: f"{v:.4g}")
+        )
     return 0
 
 

@@ -65,7 +65,7 @@ def plate_lattice(nx: int, layers: int = 3, length: float = LENGTH):
 
     dx = length / nx
     pos = lattice_points((0.0, 0.0), dx, [(-layers, nx + layers)] * 2)
-    inside = np.all((pos > 0) & (pos < length), axis=1)   # centres sit half a cell off the sides
+    inside = np.all((pos > 0) & (pos < length), axis=1)  # centres sit half a cell off the sides
     return pos[inside], pos[~inside], dx
 
 
@@ -76,10 +76,15 @@ def l2_error(x: np.ndarray, u: np.ndarray, t: float, dx: float) -> dict:
     from analysis.measure.norms import error_norms
     from reference import solve
 
-    problem = {"dim": 2, "domain": [[0, LENGTH], [0, LENGTH]], "diffusivity": 1.0, "initial": 1,
-               "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    problem = {
+        "dim": 2,
+        "domain": [[0, LENGTH], [0, LENGTH]],
+        "diffusivity": 1.0,
+        "initial": 1,
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    }
     exact = solve(problem, x, [t], "analytic").u[0]
-    norms = error_norms(u, exact, np.full(len(u), dx ** 2))
+    norms = error_norms(u, exact, np.full(len(u), dx**2))
     return {k: norms[k] for k in ("l2", "linf", "l2_rel")}
 
 
@@ -97,13 +102,21 @@ class _BrookshawConduction:
     def initialize(self, d_idx, d_aT):
         d_aT[d_idx] = 0.0
 
-    def loop(self, d_idx, s_idx, d_T, s_T, d_k, s_k, d_rho, s_rho, s_m, d_cp, d_aT,
-             XIJ, DWIJ, R2IJ, HIJ):
+    def loop(
+        self, d_idx, s_idx, d_T, s_T, d_k, s_k, d_rho, s_rho, s_m, d_cp, d_aT, XIJ, DWIJ, R2IJ, HIJ
+    ):
         eta = self.eta_factor * HIJ
         xdw = XIJ[0] * DWIJ[0] + XIJ[1] * DWIJ[1] + XIJ[2] * DWIJ[2]
         kij = d_k[d_idx] * s_k[s_idx] / (d_k[d_idx] + s_k[s_idx])
-        d_aT[d_idx] += (4.0 * s_m[s_idx] / (d_rho[d_idx] * s_rho[s_idx] * d_cp[d_idx])
-                        * kij * (d_T[d_idx] - s_T[s_idx]) * xdw / (R2IJ + eta * eta))
+        d_aT[d_idx] += (
+            4.0
+            * s_m[s_idx]
+            / (d_rho[d_idx] * s_rho[s_idx] * d_cp[d_idx])
+            * kij
+            * (d_T[d_idx] - s_T[s_idx])
+            * xdw
+            / (R2IJ + eta * eta)
+        )
 
 
 class _TemperatureEulerStep:
@@ -144,11 +157,18 @@ def _pysph():
     TemperatureEulerStep = make("TemperatureEulerStep", _TemperatureEulerStep, IntegratorStep)
     StaticEulerIntegrator = make("StaticEulerIntegrator", _StaticEulerIntegrator, Integrator)
 
-    return dict(get_config=get_config, CubicSpline=CubicSpline, LinkedListNNPS=LinkedListNNPS,
-                get_particle_array=get_particle_array, Solver=Solver, Group=Group,
-                EulerIntegrator=EulerIntegrator, StaticEulerIntegrator=StaticEulerIntegrator,
-                BrookshawConduction=BrookshawConduction,
-                TemperatureEulerStep=TemperatureEulerStep)
+    return dict(
+        get_config=get_config,
+        CubicSpline=CubicSpline,
+        LinkedListNNPS=LinkedListNNPS,
+        get_particle_array=get_particle_array,
+        Solver=Solver,
+        Group=Group,
+        EulerIntegrator=EulerIntegrator,
+        StaticEulerIntegrator=StaticEulerIntegrator,
+        BrookshawConduction=BrookshawConduction,
+        TemperatureEulerStep=TemperatureEulerStep,
+    )
 
 
 def pysph_versions() -> dict:
@@ -158,14 +178,28 @@ def pysph_versions() -> dict:
     import cyarray
     import Cython
     import pysph
-    return {"pysph": pysph.__version__, "compyle": compyle.__version__,
-            "cyarray": getattr(cyarray, "__version__", "?"), "cython": Cython.__version__,
-            "numpy": np.__version__, "python": sys.version.split()[0]}
+
+    return {
+        "pysph": pysph.__version__,
+        "compyle": compyle.__version__,
+        "cyarray": getattr(cyarray, "__version__", "?"),
+        "cython": Cython.__version__,
+        "numpy": np.__version__,
+        "python": sys.version.split()[0],
+    }
 
 
-def run_plate(nx: int = 160, steps: int = 1000, dt: float = 5e-5, *, h_factor: float = 1.2,
-              layers: int = 3, eta_factor: float = 0.1, static: bool = False,
-              cache_nnps: bool = False) -> dict:
+def run_plate(
+    nx: int = 160,
+    steps: int = 1000,
+    dt: float = 5e-5,
+    *,
+    h_factor: float = 1.2,
+    layers: int = 3,
+    eta_factor: float = 0.1,
+    static: bool = False,
+    cache_nnps: bool = False,
+) -> dict:
     """Run the plate in PySPH, serial. Returns ``x`` (N, 2) and ``u`` (N,) at the real
     particles after ``steps`` Euler steps of ``dt``, ``wall_s`` (the time loop,
     ``Solver.solve``), ``setup_s`` (arrays, neighbour search, compiling or loading the
@@ -179,22 +213,40 @@ def run_plate(nx: int = 160, steps: int = 1000, dt: float = 5e-5, *, h_factor: f
     def array(name, pos, value):
         n = len(pos)
         return p["get_particle_array"](
-            name=name, x=pos[:, 0], y=pos[:, 1], h=np.full(n, h), m=np.full(n, dx * dx),
-            rho=np.ones(n), k=np.ones(n), cp=np.ones(n), T=np.full(n, value), aT=np.zeros(n))
+            name=name,
+            x=pos[:, 0],
+            y=pos[:, 1],
+            h=np.full(n, h),
+            m=np.full(n, dx * dx),
+            rho=np.ones(n),
+            k=np.ones(n),
+            cp=np.ones(n),
+            T=np.full(n, value),
+            aT=np.zeros(n),
+        )
 
     plate, wall = array("plate", real, 1.0), array("wall", phantom, 0.0)
     kernel = p["CubicSpline"](dim=2)
     integ = (p["StaticEulerIntegrator"] if static else p["EulerIntegrator"])(
-        plate=p["TemperatureEulerStep"]())
+        plate=p["TemperatureEulerStep"]()
+    )
     solver = p["Solver"](dim=2, integrator=integ, kernel=kernel, dt=dt, tf=steps * dt)
-    solver.set_parallel_manager(None)   # serial (as Application does without MPI)
+    solver.set_parallel_manager(None)  # serial (as Application does without MPI)
     solver.set_max_steps(steps)
     solver.set_disable_output(True)
-    solver.set_print_freq(10 ** 9)
-    equations = [p["Group"](equations=[p["BrookshawConduction"](
-        dest="plate", sources=["plate", "wall"], eta_factor=eta_factor)])]
-    nnps = p["LinkedListNNPS"](dim=2, particles=[plate, wall], radius_scale=kernel.radius_scale,
-                               cache=cache_nnps)
+    solver.set_print_freq(10**9)
+    equations = [
+        p["Group"](
+            equations=[
+                p["BrookshawConduction"](
+                    dest="plate", sources=["plate", "wall"], eta_factor=eta_factor
+                )
+            ]
+        )
+    ]
+    nnps = p["LinkedListNNPS"](
+        dim=2, particles=[plate, wall], radius_scale=kernel.radius_scale, cache=cache_nnps
+    )
     solver.setup(particles=[plate, wall], equations=equations, nnps=nnps, kernel=kernel)
     t1 = time.perf_counter()
     solver.solve(show_progress=False)
@@ -203,27 +255,43 @@ def run_plate(nx: int = 160, steps: int = 1000, dt: float = 5e-5, *, h_factor: f
         raise RuntimeError(f"PySPH took {solver.count} steps, expected {steps}")
     x = np.column_stack([plate.x, plate.y]).astype(float)
     # a copy: plate.T is a view of memory PySPH frees with the particle array
-    return dict(x=x, u=np.array(plate.T, dtype=float), wall_s=t2 - t1, setup_s=t1 - t0,
-                t=float(solver.t), steps=int(solver.count), dt=dt, dx=dx, nx=nx,
-                n_particles=len(real), n_phantoms=len(phantom), static=static,
-                cache_nnps=cache_nnps)
+    return dict(
+        x=x,
+        u=np.array(plate.T, dtype=float),
+        wall_s=t2 - t1,
+        setup_s=t1 - t0,
+        t=float(solver.t),
+        steps=int(solver.count),
+        dt=dt,
+        dx=dx,
+        nx=nx,
+        n_particles=len(real),
+        n_phantoms=len(phantom),
+        static=static,
+        cache_nnps=cache_nnps,
+    )
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.bench.pysph_plate",
-                                 description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m analysis.bench.pysph_plate", description=__doc__.split("\n\n")[0]
+    )
     ap.add_argument("--nx", type=int, default=160)
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--dt", type=float, default=5e-5)
-    ap.add_argument("--static", action="store_true",
-                    help="do not rebuild the neighbour lists each step (fixed particles)")
+    ap.add_argument(
+        "--static",
+        action="store_true",
+        help="do not rebuild the neighbour lists each step (fixed particles)",
+    )
     ap.add_argument("--cache-nnps", action="store_true", help="PySPH's cached neighbour lists")
     ap.add_argument("--full", action="store_true", help="include x and u in the JSON")
     ap.add_argument("--out", help="save x, u and the timings to this .npz")
     args = ap.parse_args(argv)
     try:
-        res = run_plate(args.nx, args.steps, args.dt, static=args.static,
-                        cache_nnps=args.cache_nnps)
+        res = run_plate(
+            args.nx, args.steps, args.dt, static=args.static, cache_nnps=args.cache_nnps
+        )
     except ImportError as exc:
         print(f"skipped: {exc}", file=sys.stderr)
         return 2
@@ -231,8 +299,9 @@ def main(argv=None) -> int:
     report.update(l2_error(res["x"], res["u"], args.steps * args.dt, res["dx"]))
     report["versions"] = pysph_versions()
     if args.out:
-        np.savez(args.out, x=res["x"], u=res["u"],
-                 meta=json.dumps({k: v for k, v in report.items()}))
+        np.savez(
+            args.out, x=res["x"], u=res["u"], meta=json.dumps({k: v for k, v in report.items()})
+        )
     if args.full:
         report["x"], report["u"] = res["x"].tolist(), res["u"].tolist()
     report["process_s"] = _process_age_s()

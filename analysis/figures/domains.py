@@ -22,11 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import sph  # noqa: E402
-from sph.method import parse_spec  # noqa: E402
-from sph.solver import build_system  # noqa: E402
-
 from analysis.figures import style  # noqa: E402
 from analysis.figures.plots import save  # noqa: E402
+from sph.method import parse_spec  # noqa: E402
+from sph.solver import build_system  # noqa: E402
 
 IMAGE_LINES = 12  # ghosts whose image is drawn, per panel
 
@@ -36,13 +35,21 @@ def _wall(ax, problem) -> None:
     ax.plot(points[:, 0], points[:, 1], ",", color="0.2")
 
 
-def particles(spec: Mapping, stem: str | Path, distributions: Sequence[str] = ("lattice", "relaxed"),
-              treatments: Sequence[str] = ("mirror", "wall")) -> tuple[list[Path], dict]:
+def particles(
+    spec: Mapping,
+    stem: str | Path,
+    distributions: Sequence[str] = ("lattice", "relaxed"),
+    treatments: Sequence[str] = ("mirror", "wall"),
+) -> tuple[list[Path], dict]:
     """A panel per (distribution, treatment) of the 2D shape ``spec`` (a run spec); also
     the particle and ghost counts of each panel."""
     counts = {}
-    fig, axes = plt.subplots(len(treatments), len(distributions), squeeze=False,
-                             figsize=(4.2 * len(distributions), 4.2 * len(treatments)))
+    fig, axes = plt.subplots(
+        len(treatments),
+        len(distributions),
+        squeeze=False,
+        figsize=(4.2 * len(distributions), 4.2 * len(treatments)),
+    )
     for row, treatment in enumerate(treatments):
         for col, distribution in enumerate(distributions):
             ax = axes[row, col]
@@ -50,19 +57,36 @@ def particles(spec: Mapping, stem: str | Path, distributions: Sequence[str] = ("
             real, ghosts, _system, _pairs = build_system(run)
             counts[distribution, treatment] = (len(real.x), len(ghosts))
             _wall(ax, run.problem)
-            ax.plot(real.x[:, 0], real.x[:, 1], "o", ms=3, color=style.PALETTE[0], label="particles")
-            ax.plot(ghosts.x[:, 0], ghosts.x[:, 1], "s", ms=3, mfc="none", color=style.PALETTE[3],
-                    label="ghosts" if treatment != "wall" else "wall particles")
+            ax.plot(
+                real.x[:, 0], real.x[:, 1], "o", ms=3, color=style.PALETTE[0], label="particles"
+            )
+            ax.plot(
+                ghosts.x[:, 0],
+                ghosts.x[:, 1],
+                "s",
+                ms=3,
+                mfc="none",
+                color=style.PALETTE[3],
+                label="ghosts" if treatment != "wall" else "wall particles",
+            )
             if treatment == "mirror":
                 wall = ghosts.data.points
                 step = max(1, len(ghosts) // IMAGE_LINES)
                 for g in range(0, len(ghosts), step):
                     image = 2 * wall[g] - ghosts.x[g]
-                    ax.plot([ghosts.x[g, 0], image[0]], [ghosts.x[g, 1], image[1]], "-", lw=0.6,
-                            color="0.5")
+                    ax.plot(
+                        [ghosts.x[g, 0], image[0]],
+                        [ghosts.x[g, 1], image[1]],
+                        "-",
+                        lw=0.6,
+                        color="0.5",
+                    )
             ax.set_aspect("equal")
-            ax.set_title(f"particles: {distribution}, ghosts: {treatment}\n"
-                         f"{len(real.x)} particles, {len(ghosts)} ghosts", fontsize=9)
+            ax.set_title(
+                f"particles: {distribution}, ghosts: {treatment}\n"
+                f"{len(real.x)} particles, {len(ghosts)} ghosts",
+                fontsize=9,
+            )
             ax.set_xticks([]), ax.set_yticks([])
     axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=8, frameon=False)
     fig.tight_layout()
@@ -71,8 +95,13 @@ def particles(spec: Mapping, stem: str | Path, distributions: Sequence[str] = ("
     return paths, counts
 
 
-def error_maps(spec: Mapping, exact: Callable[[np.ndarray, float], np.ndarray],
-               operators: Sequence[str], stem: str | Path, title: str = "") -> tuple[list[Path], dict]:
+def error_maps(
+    spec: Mapping,
+    exact: Callable[[np.ndarray, float], np.ndarray],
+    operators: Sequence[str],
+    stem: str | Path,
+    title: str = "",
+) -> tuple[list[Path], dict]:
     """|u - exact(x, t_end)| per particle, a panel per operator, one log colour scale; also
     each operator's largest error (NaN for a run that is not ok)."""
     results = {op: sph.run({**spec, "operator": op}) for op in operators}
@@ -87,11 +116,19 @@ def error_maps(spec: Mapping, exact: Callable[[np.ndarray, float], np.ndarray],
     image = None
     for ax, (op, error) in zip(axes[0], errors.items()):
         result = results[op]
-        ax.set_title(f"{op}: max {error.max():.2g}" if error is not None else f"{op}: {result.status}",
-                     fontsize=9)
+        ax.set_title(
+            f"{op}: max {error.max():.2g}" if error is not None else f"{op}: {result.status}",
+            fontsize=9,
+        )
         if error is not None:
-            image = ax.scatter(result.x[:, 0], result.x[:, 1], c=np.maximum(error, top * 1e-4),
-                               s=6, norm=norm, cmap="viridis")
+            image = ax.scatter(
+                result.x[:, 0],
+                result.x[:, 1],
+                c=np.maximum(error, top * 1e-4),
+                s=6,
+                norm=norm,
+                cmap="viridis",
+            )
         ax.set_aspect("equal"), ax.set_xticks([]), ax.set_yticks([])
     if image is not None:
         fig.colorbar(image, ax=list(axes[0]), label="|u - exact|", shrink=0.8)
@@ -99,4 +136,6 @@ def error_maps(spec: Mapping, exact: Callable[[np.ndarray, float], np.ndarray],
         fig.suptitle(title, fontsize=10)
     paths = save(fig, stem)
     plt.close(fig)
-    return paths, {op: float(e.max()) if e is not None else float("nan") for op, e in errors.items()}
+    return paths, {
+        op: float(e.max()) if e is not None else float("nan") for op, e in errors.items()
+    }

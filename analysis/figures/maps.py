@@ -29,10 +29,15 @@ import pandas as pd  # noqa: E402
 from analysis.figures.plots import save  # noqa: E402
 from analysis.studies.maps import GROWING  # noqa: E402
 
-LINTHRESH = 1e-6   # the stability map's colour scale is linear within +-LINTHRESH
+LINTHRESH = 1e-6  # the stability map's colour scale is linear within +-LINTHRESH
 HATCH = "////"
-STATUS_LABELS = {"operator_unstable": "unstable", "diverged": "diverged", "failed": "failed",
-                 "refused": "refused", "dt_above_limit": "dt > limit"}
+STATUS_LABELS = {
+    "operator_unstable": "unstable",
+    "diverged": "diverged",
+    "failed": "failed",
+    "refused": "refused",
+    "dt_above_limit": "dt > limit",
+}
 
 
 def _order(values) -> list:
@@ -42,8 +47,18 @@ def _order(values) -> list:
 
 def _hatched(ax, shape: tuple[int, int]) -> None:
     """A hatched ground under a panel's cells: a blank (NaN) cell shows it."""
-    ax.add_patch(matplotlib.patches.Rectangle((-0.5, -0.5), shape[1], shape[0], fill=False,
-                                              hatch=HATCH, edgecolor="0.75", lw=0, zorder=0))
+    ax.add_patch(
+        matplotlib.patches.Rectangle(
+            (-0.5, -0.5),
+            shape[1],
+            shape[0],
+            fill=False,
+            hatch=HATCH,
+            edgecolor="0.75",
+            lw=0,
+            zorder=0,
+        )
+    )
     ax.set_facecolor("white")
 
 
@@ -68,31 +83,55 @@ def error_heatmaps(table: pd.DataFrame, stem: str | Path) -> list[Path]:
     nxs, hs = sorted(_order(table["nx"])), sorted(_order(table["h_factor"]))
     error = pd.to_numeric(table["l2_rel"], errors="coerce")
     shown = error[(table["status"] == "ok") & np.isfinite(error) & (error > 0)]
-    lo, hi = (np.floor(np.log10(shown.min())), np.ceil(np.log10(shown.max()))) if len(shown) else (-3, 0)
+    lo, hi = (
+        (np.floor(np.log10(shown.min())), np.ceil(np.log10(shown.max()))) if len(shown) else (-3, 0)
+    )
     norm = mcolors.Normalize(vmin=lo, vmax=max(hi, lo + 1))
     rows = [(k, j) for k in kernels for j in jitters]
-    fig, axes = plt.subplots(len(rows), len(operators), squeeze=False, layout="constrained",
-                             figsize=(2.6 * len(operators) + 1.2, 2.1 * len(rows) + 0.8))
+    fig, axes = plt.subplots(
+        len(rows),
+        len(operators),
+        squeeze=False,
+        layout="constrained",
+        figsize=(2.6 * len(operators) + 1.2, 2.1 * len(rows) + 0.8),
+    )
     image = None
     for r, (kernel, jitter) in enumerate(rows):
         for c, operator in enumerate(operators):
             ax = axes[r, c]
-            sub = table[(table["kernel"] == kernel) & (table["jitter"] == jitter)
-                        & (table["operator"] == operator)].copy()
+            sub = table[
+                (table["kernel"] == kernel)
+                & (table["jitter"] == jitter)
+                & (table["operator"] == operator)
+            ].copy()
             sub["l2_rel"] = pd.to_numeric(sub["l2_rel"], errors="coerce")
             values, status = _grid(sub, "nx", "h_factor", nxs, hs, "l2_rel")
             with np.errstate(divide="ignore", invalid="ignore"):
                 logs = np.where(values > 0, np.log10(values), np.nan)
             _hatched(ax, logs.shape)
-            image = ax.imshow(np.ma.masked_invalid(logs), origin="lower", cmap="viridis", norm=norm,
-                              aspect="auto", zorder=1)
+            image = ax.imshow(
+                np.ma.masked_invalid(logs),
+                origin="lower",
+                cmap="viridis",
+                norm=norm,
+                aspect="auto",
+                zorder=1,
+            )
             for i in range(len(hs)):
                 for j in range(len(nxs)):
                     if np.isfinite(logs[i, j]):
-                        text, colour = f"{values[i, j]:.1e}", "white" if norm(logs[i, j]) < 0.6 else "black"
+                        text, colour = (
+                            f"{values[i, j]:.1e}",
+                            "white" if norm(logs[i, j]) < 0.6 else "black",
+                        )
                     else:
-                        text, colour = STATUS_LABELS.get(status[i, j], status[i, j] or "no run"), "crimson"
-                    ax.text(j, i, text, ha="center", va="center", fontsize=6, color=colour, zorder=2)
+                        text, colour = (
+                            STATUS_LABELS.get(status[i, j], status[i, j] or "no run"),
+                            "crimson",
+                        )
+                    ax.text(
+                        j, i, text, ha="center", va="center", fontsize=6, color=colour, zorder=2
+                    )
             ax.set_xticks(range(len(nxs)), [str(n) for n in nxs], fontsize=7)
             ax.set_yticks(range(len(hs)), [f"{h:g}" for h in hs], fontsize=7)
             if r == len(rows) - 1:
@@ -103,8 +142,11 @@ def error_heatmaps(table: pd.DataFrame, stem: str | Path) -> list[Path]:
                 ax.set_title(operator, fontsize=9)
     if image is not None:
         fig.colorbar(image, ax=axes, shrink=0.6, label="log10 l2_rel at t_end")
-    fig.suptitle("Error map of the smooth mode (mode_2d, rk4): relative L2 error at t_end; "
-                 "hatched: no error (status named)", fontsize=10)
+    fig.suptitle(
+        "Error map of the smooth mode (mode_2d, rk4): relative L2 error at t_end; "
+        "hatched: no error (status named)",
+        fontsize=10,
+    )
     return save(fig, stem)
 
 
@@ -114,10 +156,16 @@ def worst_over_seeds(table: pd.DataFrame) -> pd.DataFrame:
     out = []
     for key, group in table.groupby(["kernel", "operator", "jitter", "h_factor"], sort=False):
         ok = group[group["status"] == "ok"]
-        out.append({**dict(zip(["kernel", "operator", "jitter", "h_factor"], key)),
-                    "status": "ok" if len(ok) else group["status"].iloc[0],
-                    "max_real": float(ok["max_real"].max()) if len(ok) else np.nan})
-    return pd.DataFrame(out, columns=["kernel", "operator", "jitter", "h_factor", "status", "max_real"])
+        out.append(
+            {
+                **dict(zip(["kernel", "operator", "jitter", "h_factor"], key)),
+                "status": "ok" if len(ok) else group["status"].iloc[0],
+                "max_real": float(ok["max_real"].max()) if len(ok) else np.nan,
+            }
+        )
+    return pd.DataFrame(
+        out, columns=["kernel", "operator", "jitter", "h_factor", "status", "max_real"]
+    )
 
 
 def stability_heatmap(table: pd.DataFrame, stem: str | Path) -> list[Path]:
@@ -129,31 +177,62 @@ def stability_heatmap(table: pd.DataFrame, stem: str | Path) -> list[Path]:
     finite = worst["max_real"][np.isfinite(worst["max_real"])]
     top = max(float(finite.abs().max()) if len(finite) else 0.0, 10 * LINTHRESH)
     norm = mcolors.SymLogNorm(linthresh=LINTHRESH, linscale=0.5, vmin=-top, vmax=top, base=10)
-    fig, axes = plt.subplots(1, len(jitters), squeeze=False, layout="constrained",
-                             figsize=(1.1 * len(hs) * len(jitters) + 3.5, 0.28 * len(labels) + 1.6))
+    fig, axes = plt.subplots(
+        1,
+        len(jitters),
+        squeeze=False,
+        layout="constrained",
+        figsize=(1.1 * len(hs) * len(jitters) + 3.5, 0.28 * len(labels) + 1.6),
+    )
     image = None
     for c, jitter in enumerate(jitters):
         ax = axes[0, c]
-        values, status = _grid(worst[worst["jitter"] == jitter], "h_factor", "row", hs, labels,
-                               "max_real")
+        values, status = _grid(
+            worst[worst["jitter"] == jitter], "h_factor", "row", hs, labels, "max_real"
+        )
         _hatched(ax, values.shape)
-        image = ax.imshow(np.ma.masked_invalid(values), origin="upper", cmap="RdBu_r", norm=norm,
-                          aspect="auto", zorder=1)
+        image = ax.imshow(
+            np.ma.masked_invalid(values),
+            origin="upper",
+            cmap="RdBu_r",
+            norm=norm,
+            aspect="auto",
+            zorder=1,
+        )
         for i in range(len(labels)):
             for j in range(len(hs)):
                 if np.isfinite(values[i, j]) and values[i, j] > GROWING:
-                    ax.text(j, i, f"{values[i, j]:.2g}", ha="center", va="center", fontsize=6,
-                            color="white" if values[i, j] > 0.1 * top else "black", zorder=2)
+                    ax.text(
+                        j,
+                        i,
+                        f"{values[i, j]:.2g}",
+                        ha="center",
+                        va="center",
+                        fontsize=6,
+                        color="white" if values[i, j] > 0.1 * top else "black",
+                        zorder=2,
+                    )
                 elif not np.isfinite(values[i, j]):
-                    ax.text(j, i, STATUS_LABELS.get(status[i, j], status[i, j] or "no run"),
-                            ha="center", va="center", fontsize=6, color="crimson", zorder=2)
+                    ax.text(
+                        j,
+                        i,
+                        STATUS_LABELS.get(status[i, j], status[i, j] or "no run"),
+                        ha="center",
+                        va="center",
+                        fontsize=6,
+                        color="crimson",
+                        zorder=2,
+                    )
         ax.set_xticks(range(len(hs)), [f"{h:g}" for h in hs], fontsize=7)
         ax.set_yticks(range(len(labels)), labels if c == 0 else [""] * len(labels), fontsize=7)
         ax.set_xlabel("h / dx", fontsize=8)
         ax.set_title(f"jitter {jitter:g}", fontsize=9)
     if image is not None:
-        fig.colorbar(image, ax=axes, shrink=0.7,
-                     label="max Re(eig A) dx^2 / lambda (largest over seeds)")
-    fig.suptitle("Stability map, periodic lattice: growing modes in red (values written "
-                 f"above {GROWING:g})", fontsize=10)
+        fig.colorbar(
+            image, ax=axes, shrink=0.7, label="max Re(eig A) dx^2 / lambda (largest over seeds)"
+        )
+    fig.suptitle(
+        f"Stability map, periodic lattice: growing modes in red (values written above {GROWING:g})",
+        fontsize=10,
+    )
     return save(fig, stem)

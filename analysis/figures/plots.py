@@ -41,9 +41,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 import sph  # noqa: E402
-
-from analysis.measure import references  # noqa: E402
 from analysis.figures import style
+from analysis.measure import references  # noqa: E402
 from analysis.measure.convergence import method_columns, varying  # noqa: E402
 from analysis.measure.keys import problem_part  # noqa: E402
 
@@ -58,7 +57,9 @@ def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
     paths = []
     for fmt in FORMATS:
         path = stem.with_suffix(f".{fmt}")
-        fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Date": None} if fmt == "svg" else None)
+        fig.savefig(
+            path, dpi=120, bbox_inches="tight", metadata={"Date": None} if fmt == "svg" else None
+        )
         paths.append(path)
     plt.close(fig)
     return paths
@@ -73,19 +74,30 @@ def _title(fig: plt.Figure, title: str) -> None:
 
 def _describe(result: sph.Result) -> str:
     spec = result.meta.get("spec", {})
-    return (f"{spec.get('operator')}, {spec.get('kernel')}, h = {spec.get('h_factor')} dx, "
-            f"{spec.get('ghosts')} ghosts, {spec.get('integrator')}, nx = {spec.get('nx')}, "
-            f"dt = {result.meta.get('dt', float('nan')):.3g}, {result.meta.get('steps')} steps")
+    return (
+        f"{spec.get('operator')}, {spec.get('kernel')}, h = {spec.get('h_factor')} dx, "
+        f"{spec.get('ghosts')} ghosts, {spec.get('integrator')}, nx = {spec.get('nx')}, "
+        f"dt = {result.meta.get('dt', float('nan')):.3g}, {result.meta.get('steps')} steps"
+    )
 
 
 def _status_note(ax, result: sph.Result) -> None:
     if result.status != "ok":
-        ax.text(0.5, 0.5, f"status: {result.status}\n{result.meta.get('message', '')}",
-                transform=ax.transAxes, ha="center", va="center", color="crimson", wrap=True)
+        ax.text(
+            0.5,
+            0.5,
+            f"status: {result.status}\n{result.meta.get('message', '')}",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            color="crimson",
+            wrap=True,
+        )
 
 
-def profile_figure(x: np.ndarray, times: np.ndarray, u: np.ndarray, exact: np.ndarray,
-                   title: str, label: str) -> plt.Figure:
+def profile_figure(
+    x: np.ndarray, times: np.ndarray, u: np.ndarray, exact: np.ndarray, title: str, label: str
+) -> plt.Figure:
     """1D: u(x) at each stored time (markers) with the exact solution (lines); the error."""
     fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(11, 4.2))
     order = np.argsort(x)
@@ -93,8 +105,9 @@ def profile_figure(x: np.ndarray, times: np.ndarray, u: np.ndarray, exact: np.nd
     for k, (t, c) in enumerate(zip(times, colours)):
         ax.plot(x[order], exact[k, order], "-", color=c, lw=1)
         ax.plot(x[order], u[k, order], "o", color=c, ms=3, label=f"t = {t:.3g}")
-        ax_err.plot(x[order], (u[k] - exact[k])[order], "-o", color=c, ms=2, lw=1,
-                    label=f"t = {t:.3g}")
+        ax_err.plot(
+            x[order], (u[k] - exact[k])[order], "-o", color=c, ms=2, lw=1, label=f"t = {t:.3g}"
+        )
     ax.set(xlabel="x", ylabel="u", title=f"{label} (markers) and exact (lines)")
     ax.legend(fontsize=7, ncol=2)
     ax_err.axhline(0, color="k", lw=0.5)
@@ -108,22 +121,35 @@ def fig_1d_sph(run_path: str | Path, title: str) -> plt.Figure:
     result = sph.Result.load(run_path)
     problem = problem_part(result.meta["spec"])
     exact = references.at_particles(problem, result.x, result.times, "analytic")
-    fig = profile_figure(result.x[:, 0], result.times, result.snapshots, exact,
-                         f"{title}\n{_describe(result)}", "SPH")
+    fig = profile_figure(
+        result.x[:, 0],
+        result.times,
+        result.snapshots,
+        exact,
+        f"{title}\n{_describe(result)}",
+        "SPH",
+    )
     _status_note(fig.axes[0], result)
     return fig
 
 
-def fig_1d_reference(run_path: str | Path, method: str, title: str,
-                     options: Mapping | None = None) -> plt.Figure:
+def fig_1d_reference(
+    run_path: str | Path, method: str, title: str, options: Mapping | None = None
+) -> plt.Figure:
     """Figure 2: ``method`` (fd) at the run's points and times beside its error."""
     result = sph.Result.load(run_path)
     problem = problem_part(result.meta["spec"])
     exact = references.at_particles(problem, result.x, result.times, "analytic")
     other = references.at_particles(problem, result.x, result.times, method, options)
-    return profile_figure(result.x[:, 0], result.times, other, exact,
-                          f"{title}\n{method} at the {len(result.x)} SPH particle positions, "
-                          f"times {', '.join(f'{t:.3g}' for t in result.times)}", method.upper())
+    return profile_figure(
+        result.x[:, 0],
+        result.times,
+        other,
+        exact,
+        f"{title}\n{method} at the {len(result.x)} SPH particle positions, "
+        f"times {', '.join(f'{t:.3g}' for t in result.times)}",
+        method.upper(),
+    )
 
 
 def _map(ax, x: np.ndarray, values: np.ndarray, title: str, cmap: str, symmetric=False):
@@ -160,8 +186,13 @@ def _run_styles(runs: Sequence[sph.Result]) -> list[dict]:
         colour = style.operator_colour(spec.get("operator"))
         marker = style.kernel_marker(spec.get("kernel"))
         n = seen[colour, marker] = seen.get((colour, marker), -1) + 1
-        looks.append({"color": colour, "marker": marker,
-                      "fillstyle": style.FILLSTYLES[n % len(style.FILLSTYLES)]})
+        looks.append(
+            {
+                "color": colour,
+                "marker": marker,
+                "fillstyle": style.FILLSTYLES[n % len(style.FILLSTYLES)],
+            }
+        )
     return looks
 
 
@@ -184,18 +215,26 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
         dx = float(result.meta.get("dx") or (hi - lo) / max(1, int(result.meta["spec"]["nx"])))
         nearest = y[np.argmin(np.abs(y - centre))]
         if float(result.meta["spec"].get("jitter", 0) or 0) == 0:
-            row = np.abs(y - nearest) <= 1e-9 * (hi - lo)   # the lattice row nearest the centre
+            row = np.abs(y - nearest) <= 1e-9 * (hi - lo)  # the lattice row nearest the centre
             y_line = nearest
         else:
-            row = np.abs(y - centre) <= 0.5 * dx            # a band one spacing wide
+            row = np.abs(y - centre) <= 0.5 * dx  # a band one spacing wide
         order = np.argsort(result.x[row, 0])
-        ax_line.plot(result.x[row, 0][order], result.u[row][order], ls="none", ms=3,
-                     label=f"{label} (y = {nearest:.3g})", **look)
+        ax_line.plot(
+            result.x[row, 0][order],
+            result.u[row][order],
+            ls="none",
+            ms=3,
+            label=f"{label} (y = {nearest:.3g})",
+            **look,
+        )
     fine = np.linspace(problem["domain"][0][0], problem["domain"][0][1], 201)
     pts = np.stack([fine, np.full_like(fine, y_line)], axis=1)
     line = references.at_particles(problem, pts, first.times[-1:], "analytic")[0]
     ax_line.plot(fine, line, "k-", lw=1, label=f"exact (y = {y_line:.3g})")
-    ax_line.set(xlabel="x", ylabel="u", title=f"profiles along the particle row nearest y = {centre:g}")
+    ax_line.set(
+        xlabel="x", ylabel="u", title=f"profiles along the particle row nearest y = {centre:g}"
+    )
     ax_line.legend(fontsize=8)
     _title(fig, title)
     return fig
@@ -210,10 +249,15 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
 # log axis, 5 % of the value on a linear one) so that "coincides" stays numerically true.
 COINCIDE_FRACTION = 0.012
 COINCIDE_MAX_DECADES = 0.02
-COINCIDENT_LOOK = {"linestyle": (0, (4, 3)), "fillstyle": "none", "markersize": 7,
-                   "markeredgewidth": 1.3, "zorder": 3}
+COINCIDENT_LOOK = {
+    "linestyle": (0, (4, 3)),
+    "fillstyle": "none",
+    "markersize": 7,
+    "markeredgewidth": 1.3,
+    "zorder": 3,
+}
 GUIDE_BELOW = 0.4  # the reference slopes run at least 1/GUIDE_BELOW below every data point
-LABEL_GAP = 0.06   # the least gap between two slope labels, as a fraction of the axis height
+LABEL_GAP = 0.06  # the least gap between two slope labels, as a fraction of the axis height
 
 
 def _excluded(frame: pd.DataFrame) -> str:
@@ -225,8 +269,9 @@ def _excluded(frame: pd.DataFrame) -> str:
     return "not ok, not drawn: " + "; ".join(shown)
 
 
-def _coincide(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray],
-              tol: float, log: bool) -> bool:
+def _coincide(
+    a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray], tol: float, log: bool
+) -> bool:
     """Whether every point of series ``b`` lies on a point of ``a`` (same x, y within
     ``tol``: decades on a log axis, absolute on a linear one)."""
     (xa, ya), (xb, yb) = a, b
@@ -279,7 +324,7 @@ def _guides(ax, ok: pd.DataFrame, x: str, y: str, slopes: Sequence[float]) -> li
     px, py = ok[x].astype(float).to_numpy(), ok[y].astype(float).to_numpy()
     if not (np.all(px > 0) and np.all(py > 0)):
         return []
-    sign = -1 if x == "nx" else 1   # the error falls with nx and rises with dt
+    sign = -1 if x == "nx" else 1  # the error falls with nx and rises with dt
     origin = xs[-1] if sign < 0 else xs[0]
     scale = GUIDE_BELOW * min(float(np.min(py / (px / origin) ** (sign * p))) for p in slopes)
     labels = []
@@ -297,14 +342,22 @@ def _place_slope_labels(ax, labels: list[tuple], logy: bool) -> None:
     if not labels:
         return
     lo, hi = ax.get_ylim()
-    tr = (np.log10 if logy else (lambda v: v))
-    inv = ((lambda v: 10.0 ** v) if logy else (lambda v: v))
+    tr = np.log10 if logy else (lambda v: v)
+    inv = (lambda v: 10.0**v) if logy else (lambda v: v)
     tlo, thi = tr(lo), tr(hi)
     ys = _spread([tr(v) for _x, v, _t, _s in labels], LABEL_GAP * (thi - tlo), tlo, thi)
     for (xe, _ye, text, side), yt in zip(labels, ys):
         left = side == "left"
-        ax.annotate(text, (xe, inv(yt)), xytext=(-7 if left else 7, 0), textcoords="offset points",
-                    fontsize=7, color="dimgrey", va="center", ha="right" if left else "left")
+        ax.annotate(
+            text,
+            (xe, inv(yt)),
+            xytext=(-7 if left else 7, 0),
+            textcoords="offset points",
+            fontsize=7,
+            color="dimgrey",
+            va="center",
+            ha="right" if left else "left",
+        )
 
 
 def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
@@ -326,8 +379,14 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
     panels = sorted(frame[facet].dropna().unique(), key=str) if facet else [None]
     ncols = min(3, len(panels))
     nrows = int(np.ceil(len(panels) / ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(max(6.4, 4.6 * ncols), 3.8 * nrows), squeeze=False,
-                             sharex=True, sharey=bool(plot.get("sharey", True)))
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(max(6.4, 4.6 * ncols), 3.8 * nrows),
+        squeeze=False,
+        sharex=True,
+        sharey=bool(plot.get("sharey", True)),
+    )
     data = frame.copy()
     data[y] = pd.to_numeric(data.get(y), errors="coerce")
     # the colour follows the operator, the marker the kernel, the linestyle the other keys,
@@ -346,7 +405,11 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
     pending = []
     for ax, panel in zip(axes.flat, panels):
         sub = drawn if panel is None else drawn[drawn[facet] == panel]
-        tol = shared_tol if plot.get("sharey", True) else _tolerance(sub[y].to_numpy(dtype=float), logy)
+        tol = (
+            shared_tol
+            if plot.get("sharey", True)
+            else _tolerance(sub[y].to_numpy(dtype=float), logy)
+        )
         groups = sub.groupby(hue, sort=True) if hue else [((), sub)]
         series = []
         for key, g in groups:
@@ -355,8 +418,14 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
             label = ", ".join(str(k) for k in key) or "all"
             look = styles(g.iloc[0])
             points = (g[x].astype(float).to_numpy(), g[y].clip(lower=1e-300).to_numpy(dtype=float))
-            same = next((other for other, other_points in series
-                         if _coincide(other_points, points, tol, logy)), None)
+            same = next(
+                (
+                    other
+                    for other, other_points in series
+                    if _coincide(other_points, points, tol, logy)
+                ),
+                None,
+            )
             drawn_look = {**look, **COINCIDENT_LOOK} if same else look
             if same and look["linestyle"] not in ("-", "solid"):
                 drawn_look["linestyle"] = look["linestyle"]  # already broken: keep it
@@ -370,30 +439,38 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
             pending.append((ax, _guides(ax, sub, x, y, slopes)))
         if kind == "heat":
             ax.axhline(np.finfo(float).eps, color="grey", ls=":", lw=1)
-            ax.annotate("machine epsilon", (0.02, np.finfo(float).eps), xycoords=("axes fraction", "data"),
-                        fontsize=7, color="grey", va="bottom")
+            ax.annotate(
+                "machine epsilon",
+                (0.02, np.finfo(float).eps),
+                xycoords=("axes fraction", "data"),
+                fontsize=7,
+                color="grey",
+                va="bottom",
+            )
         if logx:
             ax.set_xscale("log")
         if logy:
             ax.set_yscale("log")
-        ax.set(xlabel=x, ylabel=_ylabel(kind, y, frame), title=f"{facet} = {panel}" if facet else "")
+        ax.set(
+            xlabel=x, ylabel=_ylabel(kind, y, frame), title=f"{facet} = {panel}" if facet else ""
+        )
         ax.grid(True, which="both", alpha=0.25)
     xvalues = drawn[x].astype(float).unique() if x in drawn else []
-    for ax in list(axes.flat)[:len(panels)]:
+    for ax in list(axes.flat)[: len(panels)]:
         if not style.value_ticks(ax.xaxis, xvalues) and logx:
             style.readable_log(ax.xaxis)
         if slopes and len(xvalues) > 1 and logx:  # room for the slope labels at their end
             lo, hi = float(np.min(xvalues)), float(np.max(xvalues))
             wide, narrow = (hi / lo) ** 0.22, (hi / lo) ** 0.04
             ax.set_xlim(*((lo / wide, hi * narrow) if x == "nx" else (lo / narrow, hi * wide)))
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.suptitle(textwrap.fill(title, width=70 * ncols), fontsize=10)
     note = _excluded(frame)
     if note:
         fig.text(0.01, -0.02, note, fontsize=7, color="crimson", wrap=True, va="top")
     fig.tight_layout()
-    for ax in list(axes.flat)[:len(panels)]:
+    for ax in list(axes.flat)[: len(panels)]:
         if logy:
             style.readable_log(ax.yaxis, ax.get_ylim())
     for ax, labels in pending:
@@ -403,15 +480,27 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
         for label, entry in legend.items():
             handles.append(matplotlib.lines.Line2D([], [], ms=4, **entry["look"]))
             texts.append(label + _coincides_text(entry, facet))
-        fig.legend(handles, texts, loc="upper left", bbox_to_anchor=(1.0, 0.97), fontsize=7,
-                   title=", ".join(hue) if hue else None, title_fontsize=7, framealpha=0.9)
+        fig.legend(
+            handles,
+            texts,
+            loc="upper left",
+            bbox_to_anchor=(1.0, 0.97),
+            fontsize=7,
+            title=", ".join(hue) if hue else None,
+            title_fontsize=7,
+            framealpha=0.9,
+        )
     return fig
 
 
 def _ylabel(kind: str, y: str, frame: pd.DataFrame) -> str:
     if kind == "heat":
         return "|heat drift| (0 drawn at 1e-17)"
-    times = pd.to_numeric(frame.get("t_final", pd.Series(dtype=float)), errors="coerce").dropna().unique()
+    times = (
+        pd.to_numeric(frame.get("t_final", pd.Series(dtype=float)), errors="coerce")
+        .dropna()
+        .unique()
+    )
     if "_tmax" in y or len(times) != 1:
         return y
     return f"{y} at t = {times[0]:g}"

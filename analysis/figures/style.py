@@ -31,8 +31,22 @@ import reference
 # tab10, then Dark2, their greys left out (grey draws the reference slopes): 16
 # qualitative colours, distinct on white.
 PALETTE: tuple[str, ...] = (
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#bcbd22",
-    "#17becf", "#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d",
+    "#1f77b4",
+    "#ff7f0e",
+    "#2ca02c",
+    "#d62728",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#bcbd22",
+    "#17becf",
+    "#1b9e77",
+    "#d95f02",
+    "#7570b3",
+    "#e7298a",
+    "#66a61e",
+    "#e6ab02",
+    "#a6761d",
 )
 MARKERS: tuple[str, ...] = ("o", "s", "^", "v", "D", "P", "X", "*", "<", ">", "h", "p", "d", "8")
 NO_KERNEL_MARKER = "x"
@@ -74,8 +88,11 @@ def _fallback(name: str, n: int, taken: int) -> int:
 
 
 def _is_missing(name) -> bool:
-    return name is None or (isinstance(name, float) and math.isnan(name)) \
+    return (
+        name is None
+        or (isinstance(name, float) and math.isnan(name))
         or str(name) in ("", "nan", "None")
+    )
 
 
 def _colour_order() -> tuple[str, ...]:
@@ -111,7 +128,9 @@ def kernel_marker(name) -> str:
 
 # keys other than the operator that a figure may colour by, with their registry order
 _ORDERS: dict[str, Callable[[], tuple[str, ...]]] = {
-    "operator": _colour_order, "kernel": kernel_names, "integrator": integrator_names,
+    "operator": _colour_order,
+    "kernel": kernel_names,
+    "integrator": integrator_names,
 }
 
 
@@ -157,11 +176,15 @@ class SeriesStyles:
 
     def __init__(self, frame: pd.DataFrame, keys: Sequence[str], colour_key: str | None = None):
         self.keys = [k for k in keys if k in frame]
-        self.colour_key = colour_key or ("operator" if "operator" in self.keys
-                                         else (self.keys[0] if self.keys else None))
+        self.colour_key = colour_key or (
+            "operator" if "operator" in self.keys else (self.keys[0] if self.keys else None)
+        )
         self.rest = [k for k in self.keys if k not in (self.colour_key, "kernel")]
-        combos = {tuple(str(v) for v in row) for row in frame[self.rest].itertuples(index=False)} \
-            if self.rest else set()
+        combos = (
+            {tuple(str(v) for v in row) for row in frame[self.rest].itertuples(index=False)}
+            if self.rest
+            else set()
+        )
         self.combos = sorted(combos, key=lambda c: tuple(_sort_key(v) for v in c))
 
     def colour(self, row: Mapping) -> str:
@@ -173,10 +196,17 @@ class SeriesStyles:
 
     def __call__(self, row: Mapping) -> dict:
         combo = tuple(str(row[k]) for k in self.rest)
-        index = self.combos.index(combo) if combo in self.combos else \
-            len(self.combos) + zlib.crc32("|".join(combo).encode()) % len(LINESTYLES)
-        return {"color": self.colour(row), "marker": kernel_marker(row.get("kernel")),
-                "linestyle": linestyle(index), "fillstyle": fillstyle(index)}
+        index = (
+            self.combos.index(combo)
+            if combo in self.combos
+            else len(self.combos) + zlib.crc32("|".join(combo).encode()) % len(LINESTYLES)
+        )
+        return {
+            "color": self.colour(row),
+            "marker": kernel_marker(row.get("kernel")),
+            "linestyle": linestyle(index),
+            "fillstyle": fillstyle(index),
+        }
 
 
 # -- axes -------------------------------------------------------------------------------

@@ -25,31 +25,45 @@ from analysis.figures.plots import save  # noqa: E402
 from analysis.studies.symbol import dispersion as dispersion_of  # noqa: E402
 
 
-def _per_kernel(table: pd.DataFrame, column: str, stem, ylabel: str, reference: float,
-                symlog: bool = False):
+def _per_kernel(
+    table: pd.DataFrame, column: str, stem, ylabel: str, reference: float, symlog: bool = False
+):
     kernels = list(dict.fromkeys(table["kernel"]))
     dims = sorted(table["dim"].unique())
     cols = min(3, len(kernels))
     rows = int(np.ceil(len(kernels) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False,
-                             sharex=True)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, sharex=True
+    )
     for ax, kernel in zip(axes.flat, kernels):
         part = table[table["kernel"] == kernel]
         for (operator, dim), line in part.groupby(["operator", "dim"], sort=False):
-            ax.plot(line["h_factor"], line[column], color=style.operator_colour(operator),
-                    linestyle=style.linestyle(dims.index(dim)), lw=1.2,
-                    label=f"{operator}, {dim}D")
+            ax.plot(
+                line["h_factor"],
+                line[column],
+                color=style.operator_colour(operator),
+                linestyle=style.linestyle(dims.index(dim)),
+                lw=1.2,
+                label=f"{operator}, {dim}D",
+            )
         ax.axhline(reference, color="0.6", lw=0.8)
         if symlog:
             ax.set_yscale("symlog", linthresh=1e-3)
         ax.set_title(kernel, fontsize=10)
         ax.set_xlabel("h / dx")
         ax.set_ylabel(ylabel)
-    for ax in list(axes.flat)[len(kernels):]:
+    for ax in list(axes.flat)[len(kernels) :]:
         ax.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=min(6, len(labels)), fontsize=7,
-               frameon=False, bbox_to_anchor=(0.5, 1.0))
+    fig.legend(
+        handles,
+        labels,
+        loc="upper center",
+        ncol=min(6, len(labels)),
+        fontsize=7,
+        frameon=False,
+        bbox_to_anchor=(0.5, 1.0),
+    )
     fig.tight_layout(rect=(0, 0, 1, 0.92))
     paths = save(fig, stem)
     plt.close(fig)
@@ -74,7 +88,9 @@ def dispersion(kernel: str, dim: int, h_factor: float, operators: Sequence[str],
         colour = style.operator_colour(operator)
         ax.plot(k, along, color=colour, lw=1.2, label=f"{operator}, axis")
         if dim > 1:
-            ax.plot(k, diagonal, color=colour, lw=1.2, linestyle="--", label=f"{operator}, diagonal")
+            ax.plot(
+                k, diagonal, color=colour, lw=1.2, linestyle="--", label=f"{operator}, diagonal"
+            )
     ax.axhline(1.0, color="0.6", lw=0.8)
     ax.set_xlabel("|k| dx")
     ax.set_ylabel("σ(k) / (-λ |k|²)")

@@ -58,10 +58,13 @@ def _scale(frame: pd.DataFrame, variable: str) -> pd.Series:
     return frame[variable].astype(float)
 
 
-def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2_rel",
-                      fit_norms: Sequence[str] = ("l2_rel", "linf"),
-                      shown: Sequence[str] = ("operator", "kernel", "h_factor", "ghosts",
-                                              "jitter", "integrator")) -> pd.DataFrame:
+def convergence_table(
+    frame: pd.DataFrame,
+    variable: str = "nx",
+    norm: str = "l2_rel",
+    fit_norms: Sequence[str] = ("l2_rel", "linf"),
+    shown: Sequence[str] = ("operator", "kernel", "h_factor", "ghosts", "jitter", "integrator"),
+) -> pd.DataFrame:
     """One row per method: errors per value of ``variable``, fitted orders, notes."""
     if variable not in frame:
         raise KeyError(f"the study table has no column {variable!r}")
@@ -81,8 +84,11 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
         sub = sub.sort_values("_scale", ascending=False)
         first = sub.iloc[0]
         row = {c: first[c] for c in keep}
-        ok = sub[(sub["status"] == "ok") & np.isfinite(sub[norm].astype(float))
-                 & (sub[norm].astype(float) > 0)]
+        ok = sub[
+            (sub["status"] == "ok")
+            & np.isfinite(sub[norm].astype(float))
+            & (sub[norm].astype(float) > 0)
+        ]
         notes = []
         for _, r in sub.iterrows():
             label = f"{variable}={format_value(_as_written(r[variable]))}"
@@ -96,7 +102,8 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
         for v in values:
             match = sub[sub[variable] == v]
             row[f"{norm}@{variable}={format_value(_as_written(v))}"] = (
-                float(match[norm].iloc[0]) if len(match) else float("nan"))
+                float(match[norm].iloc[0]) if len(match) else float("nan")
+            )
             if len(match) and match["status"].iloc[0] != "ok":
                 row[f"{norm}@{variable}={format_value(_as_written(v))}"] = float("nan")
         row["n_fitted"] = len(ok)
@@ -104,7 +111,9 @@ def convergence_table(frame: pd.DataFrame, variable: str = "nx", norm: str = "l2
             okn = ok[np.isfinite(ok[n].astype(float)) & (ok[n].astype(float) > 0)]
             row[f"order_{n}"] = fit_order(okn["_scale"], okn[n])
             tail = okn.tail(2)
-            row[f"order_last_{n}"] = fit_order(tail["_scale"], tail[n]) if len(tail) == 2 else float("nan")
+            row[f"order_last_{n}"] = (
+                fit_order(tail["_scale"], tail[n]) if len(tail) == 2 else float("nan")
+            )
         if len(ok) < 2:
             notes.append("fewer than 2 ok points: no order")
         row["note"] = "; ".join(notes)

@@ -12,8 +12,18 @@ from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS
 
 SPEC_KEYS = tuple(PROBLEM_KEYS) + tuple(METHOD_DEFAULTS)
 # The keys that tell one method from another in the convergence tables, in this order.
-METHOD_KEYS = ("operator", "kernel", "h_factor", "ghosts", "ghost_layers", "jitter", "integrator",
-               "dt", "dt_safety", "seed")
+METHOD_KEYS = (
+    "operator",
+    "kernel",
+    "h_factor",
+    "ghosts",
+    "ghost_layers",
+    "jitter",
+    "integrator",
+    "dt",
+    "dt_safety",
+    "seed",
+)
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]")
 
 

@@ -29,8 +29,9 @@ def error_norms(u: np.ndarray, reference: np.ndarray, volume: np.ndarray) -> dic
     """l1, l2, linf and l2_rel of u - reference, weighted by ``volume``."""
     u, reference, volume = (np.asarray(a, dtype=float) for a in (u, reference, volume))
     if u.shape != reference.shape or u.shape != volume.shape:
-        raise ValueError(f"shapes differ: u {u.shape}, reference {reference.shape}, "
-                         f"volume {volume.shape}")
+        raise ValueError(
+            f"shapes differ: u {u.shape}, reference {reference.shape}, volume {volume.shape}"
+        )
     if u.size == 0 or not np.all(np.isfinite(u)):
         return {name: float("nan") for name in NORMS}
     e = u - reference
@@ -43,21 +44,29 @@ def error_norms(u: np.ndarray, reference: np.ndarray, volume: np.ndarray) -> dic
     }
 
 
-def norms_over_time(snapshots: np.ndarray, reference: np.ndarray, volume: np.ndarray,
-                    final: np.ndarray | None = None, final_reference: np.ndarray | None = None
-                    ) -> dict[str, float]:
+def norms_over_time(
+    snapshots: np.ndarray,
+    reference: np.ndarray,
+    volume: np.ndarray,
+    final: np.ndarray | None = None,
+    final_reference: np.ndarray | None = None,
+) -> dict[str, float]:
     """Norms at the final time (``l2`` ...) and their maximum over the stored times (``l2_tmax``).
 
     ``snapshots`` and ``reference`` are (n_times, N); a row of NaN (a time the run never
     reached) makes the maxima NaN. ``final`` overrides the last row (e.g. a diverged run).
     """
-    out = error_norms(snapshots[-1] if final is None else final,
-                      reference[-1] if final_reference is None else final_reference, volume)
+    out = error_norms(
+        snapshots[-1] if final is None else final,
+        reference[-1] if final_reference is None else final_reference,
+        volume,
+    )
     per_time = [error_norms(s, r, volume) for s, r in zip(snapshots, reference)]
     for name in NORMS:
         values = np.array([p[name] for p in per_time], dtype=float)
-        out[f"{name}_tmax"] = float(np.max(values)) if values.size and np.all(np.isfinite(values)) \
-            else float("nan")
+        out[f"{name}_tmax"] = (
+            float(np.max(values)) if values.size and np.all(np.isfinite(values)) else float("nan")
+        )
     return out
 
 

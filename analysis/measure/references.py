@@ -68,13 +68,19 @@ def exact_expression(problem: Mapping, options: Mapping | None, key: str = "refe
         if name != "u":
             raise unknown_key(f"{key}.{name}", ["u"], f"option for method {EXACT!r}")
     if "u" not in options:
-        raise SpecError(f"{key}.u", f"method {EXACT!r} needs the solution as an expression of "
-                                    "x, y, z (and t), e.g. {u: 'exp(-2*pi**2*t)*sin(pi*x)*sin(pi*y)'}")
+        raise SpecError(
+            f"{key}.u",
+            f"method {EXACT!r} needs the solution as an expression of "
+            "x, y, z (and t), e.g. {u: 'exp(-2*pi**2*t)*sin(pi*x)*sin(pi*y)'}",
+        )
     parsed = parse_problem(dict(problem))
     expression = parse_expression(options["u"], f"{key}.u", parsed.dim, time=True)
     if parsed.steady and expression.uses_time:
-        raise SpecError(f"{key}.u", f"the problem is steady (t_end: steady), so its solution "
-                                    f"cannot depend on t: {options['u']!r}")
+        raise SpecError(
+            f"{key}.u",
+            f"the problem is steady (t_end: steady), so its solution "
+            f"cannot depend on t: {options['u']!r}",
+        )
     return expression
 
 
@@ -85,13 +91,20 @@ def _exact(problem: Mapping, points: np.ndarray, times: np.ndarray, options: Map
     for i, t in enumerate(times):
         u[i] = expression(points, float(t) if np.isfinite(t) else 0.0)  # steady: no t
     if not np.all(np.isfinite(u)):
-        raise SpecError("reference_options.u", f"the exact solution {options['u']!r} is not "
-                                               "finite at every point")
+        raise SpecError(
+            "reference_options.u",
+            f"the exact solution {options['u']!r} is not finite at every point",
+        )
     return u
 
 
-def solve(problem: Mapping, points: np.ndarray, times: np.ndarray, method: str,
-          options: Mapping | None = None) -> np.ndarray:
+def solve(
+    problem: Mapping,
+    points: np.ndarray,
+    times: np.ndarray,
+    method: str,
+    options: Mapping | None = None,
+) -> np.ndarray:
     """u (n_times, n_points) from ``reference.field`` (the values of ``reference.solve``), or
     from the closed form of method ``exact``."""
     options = dict(options or {})
@@ -117,15 +130,28 @@ def _field(problem: Mapping, times: np.ndarray, method: str, options: Mapping) -
     return _FIELDS[key]
 
 
-def at_particles(problem: Mapping, points: np.ndarray, times: np.ndarray, method: str,
-                 options: Mapping | None = None, cache_dir: str | Path | None = None) -> np.ndarray:
+def at_particles(
+    problem: Mapping,
+    points: np.ndarray,
+    times: np.ndarray,
+    method: str,
+    options: Mapping | None = None,
+    cache_dir: str | Path | None = None,
+) -> np.ndarray:
     """Reference u at ``points`` for each of ``times``, cached in ``cache_dir`` if given."""
     if len(points) == 0 or len(times) == 0:
         return np.zeros((len(times), len(points)))
     if cache_dir is None or method == EXACT:
         return solve(problem, points, times, method, options)
-    key = _digest(CACHE_VERSION, _reference_version(), method, dict(options or {}),
-                  dict(problem), np.asarray(points), np.asarray(times))
+    key = _digest(
+        CACHE_VERSION,
+        _reference_version(),
+        method,
+        dict(options or {}),
+        dict(problem),
+        np.asarray(points),
+        np.asarray(times),
+    )
     path = Path(cache_dir) / f"{method}_{key}.npy"
     if path.exists():
         try:
@@ -139,16 +165,21 @@ def at_particles(problem: Mapping, points: np.ndarray, times: np.ndarray, method
 
 def semidiscrete(spec: Mapping, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exact solution of the run's own ODE system at ``times``; also the particle positions."""
-    from sph.solver import build_system
     from sph.method import parse_spec
+    from sph.solver import build_system
 
     parsed = parse_spec(dict(spec))
     particles, _ghosts, system, _pairs = build_system(parsed)
     u0 = parsed.problem.initial_values(particles.x)
     n = len(u0)
     A = sp.csr_matrix(system.A)
-    aug = sp.bmat([[A, sp.csr_matrix(system.b.reshape(-1, 1))],
-                   [sp.csr_matrix((1, n)), sp.csr_matrix((1, 1))]], format="csr")
+    aug = sp.bmat(
+        [
+            [A, sp.csr_matrix(system.b.reshape(-1, 1))],
+            [sp.csr_matrix((1, n)), sp.csr_matrix((1, 1))],
+        ],
+        format="csr",
+    )
     v0 = np.concatenate([u0, [1.0]])
     times = np.asarray(times, dtype=float)
     out = np.empty((len(times), n))

@@ -10,10 +10,9 @@ from __future__ import annotations
 import warnings
 
 import reference
+from analysis.measure.norms import error_norms
 from sph.problem.errors import SpecError
 from sph.problem.spec import PROBLEM_KEYS
-
-from analysis.measure.norms import error_norms
 
 
 def exact_error(result) -> list[str]:
@@ -32,6 +31,8 @@ def exact_error(result) -> list[str]:
     line = f"l2_rel err  {err:.3e}  against the analytic solution"
     bound, tol = solution.meta["error_bound"][-1], solution.meta["tol"]
     if bound > tol:
-        line += (f"  (not converged: the series is only good to {bound:.1e}, above its "
-                 f"tolerance {tol:g})")
+        line += (
+            f"  (not converged: the series is only good to {bound:.1e}, above its "
+            f"tolerance {tol:g})"
+        )
     return [line]

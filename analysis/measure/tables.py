@@ -25,11 +25,10 @@ import numpy as np
 import pandas as pd
 
 import sph
-from sph.problem.spec import Problem
-
 from analysis.measure import references
-from analysis.measure.norms import NORMS, heat, norms_over_time
 from analysis.measure.keys import SPEC_KEYS, problem_part
+from analysis.measure.norms import NORMS, heat, norms_over_time
+from sph.problem.spec import Problem
 
 log = logging.getLogger(__name__)
 
@@ -42,9 +41,24 @@ PRINCIPLE_COLUMNS = ["mp_violations", "mp_undershoot"]  # the maximum principle 
 MP_TOL = 1e-12  # of the range: round-off is not a violation
 RESULT_COLUMNS = frozenset(LEAD_COLUMNS + META_COLUMNS + ["description"])
 # What the report shows of a table, where present.
-SUMMARY_COLUMNS = ["run_id", "status", "n_particles", "l1", "l2", "linf", "l2_rel", "l2_rel_tmax",
-                   "l2_rel_vs_fd", "l2_rel_semi", "heat_drift", "heat_error", "dt_used",
-                   "dt_limit", "n_steps", "wall_s"]
+SUMMARY_COLUMNS = [
+    "run_id",
+    "status",
+    "n_particles",
+    "l1",
+    "l2",
+    "linf",
+    "l2_rel",
+    "l2_rel_tmax",
+    "l2_rel_vs_fd",
+    "l2_rel_semi",
+    "heat_drift",
+    "heat_error",
+    "dt_used",
+    "dt_limit",
+    "n_steps",
+    "wall_s",
+]
 
 
 def is_result(column: str) -> bool:
@@ -61,8 +75,14 @@ def table_columns(study: Mapping) -> list[str]:
     suffixes = [""] + [f"_vs_{m}" for m in study["also_against"]]
     suffixes += ["_semi"] if study["semidiscrete"] else []
     norms = [c for suffix in suffixes for c in norm_columns(suffix)]
-    return (LEAD_COLUMNS + norms + ["heat_drift", "heat_error"] + PRINCIPLE_COLUMNS
-            + META_COLUMNS + list(SPEC_KEYS))
+    return (
+        LEAD_COLUMNS
+        + norms
+        + ["heat_drift", "heat_error"]
+        + PRINCIPLE_COLUMNS
+        + META_COLUMNS
+        + list(SPEC_KEYS)
+    )
 
 
 def _cell(value):
@@ -76,35 +96,57 @@ def _nan_norms(suffix: str = "") -> dict:
     return {c: float("nan") for c in norm_columns(suffix)}
 
 
-def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
-            cache_dir: str | Path | None = None) -> dict:
+def run_row(
+    result: sph.Result,
+    study: str,
+    run_id: str,
+    settings: Mapping,
+    cache_dir: str | Path | None = None,
+) -> dict:
     """The table row of one run; ``settings`` are the study's reference keys, schema
     defaults filled in (``reference``, ``reference_options``, ``also_against``,
     ``also_options``, ``semidiscrete``)."""
     meta = result.meta
     spec = meta.get("spec", {})
-    row = {"study": study, "run_id": run_id, "status": result.status,
-           "n_particles": meta.get("n_particles", len(result.u)),
-           "n_ghosts": meta.get("n_ghosts"), "n_pairs": meta.get("n_pairs")}
+    row = {
+        "study": study,
+        "run_id": run_id,
+        "status": result.status,
+        "n_particles": meta.get("n_particles", len(result.u)),
+        "n_ghosts": meta.get("n_ghosts"),
+        "n_pairs": meta.get("n_pairs"),
+    }
     has_data = len(result.u) > 0 and len(result.times) > 0
     reference_name = settings["reference"]
     options = settings["reference_options"]
     problem = problem_part(spec)
     final_ref = None
     if has_data:
-        ref = references.at_particles(problem, result.x, result.times, reference_name,
-                                      options, cache_dir)
+        ref = references.at_particles(
+            problem, result.x, result.times, reference_name, options, cache_dir
+        )
         final_ref = ref[-1]
         row.update(norms_over_time(result.snapshots, ref, result.volume, final=result.u))
     else:
         row.update(_nan_norms())
     for extra in settings["also_against"]:
         if has_data:
-            ref_x = references.at_particles(problem, result.x, result.times, extra,
-                                            settings["also_options"].get(extra, {}),
-                                            cache_dir)
-            row.update({f"{k}_vs_{extra}": v for k, v in
-                        norms_over_time(result.snapshots, ref_x, result.volume, final=result.u).items()})
+            ref_x = references.at_particles(
+                problem,
+                result.x,
+                result.times,
+                extra,
+                settings["also_options"].get(extra, {}),
+                cache_dir,
+            )
+            row.update(
+                {
+                    f"{k}_vs_{extra}": v
+                    for k, v in norms_over_time(
+                        result.snapshots, ref_x, result.volume, final=result.u
+                    ).items()
+                }
+            )
         else:
             row.update(_nan_norms(f"_vs_{extra}"))
     if settings["semidiscrete"]:
@@ -112,16 +154,29 @@ def run_row(result: sph.Result, study: str, run_id: str, settings: Mapping,
             exact, x = references.semidiscrete(spec, result.times)
             if not np.allclose(x, result.x):
                 raise ValueError(f"{study}/{run_id}: semi-discrete particles differ from the run's")
-            row.update({f"{k}_semi": v for k, v in
-                        norms_over_time(result.snapshots, exact, result.volume, final=result.u).items()})
+            row.update(
+                {
+                    f"{k}_semi": v
+                    for k, v in norms_over_time(
+                        result.snapshots, exact, result.volume, final=result.u
+                    ).items()
+                }
+            )
         else:
             row.update(_nan_norms("_semi"))
     parsed = _parsed(json.dumps(problem, sort_keys=True)) if len(result.u) else None
     row.update(heat_balance(result, parsed, final_ref))
     row.update(maximum_principle(result, parsed))
-    row.update({"dt_used": meta.get("dt"), "dt_limit": meta.get("dt_limit"),
-                "n_steps": meta.get("steps"), "t_final": meta.get("t_end"),
-                "wall_s": meta.get("wall_s"), "message": meta.get("message", "")})
+    row.update(
+        {
+            "dt_used": meta.get("dt"),
+            "dt_limit": meta.get("dt_limit"),
+            "n_steps": meta.get("steps"),
+            "t_final": meta.get("t_end"),
+            "wall_s": meta.get("wall_s"),
+            "message": meta.get("message", ""),
+        }
+    )
     for key, value in spec.items():
         row[key] = _cell(value)
     return row
@@ -135,8 +190,7 @@ def _parsed(problem: str) -> Problem:
     return sph.parse_problem(json.loads(problem))
 
 
-def heat_balance(result: sph.Result, problem: Problem | None,
-                 final_ref: np.ndarray | None) -> dict:
+def heat_balance(result: sph.Result, problem: Problem | None, final_ref: np.ndarray | None) -> dict:
     """Relative change of the heat content over the run, and its error at t_end;
     ``problem`` is the run's (``sph.parse_spec(spec).problem``)."""
     out = {"heat_drift": float("nan"), "heat_error": float("nan")}
@@ -185,8 +239,12 @@ def maximum_principle(result: sph.Result, problem: Problem | None) -> dict:
     return out
 
 
-def build_table(study: str, run_paths: Iterable[str | Path], settings: Mapping,
-                cache_dir: str | Path | None = None) -> pd.DataFrame:
+def build_table(
+    study: str,
+    run_paths: Iterable[str | Path],
+    settings: Mapping,
+    cache_dir: str | Path | None = None,
+) -> pd.DataFrame:
     """The study table from its run files (run id = file stem)."""
     rows = []
     for path in run_paths:
@@ -195,8 +253,14 @@ def build_table(study: str, run_paths: Iterable[str | Path], settings: Mapping,
         result = sph.Result.load(path)
         row = run_row(result, study, path.stem, settings, cache_dir)
         rows.append(row)
-        log.info("%s/%s: %s, l2_rel %.3e (%.2f s)", study, path.stem, row["status"],
-                 row.get("l2_rel", float("nan")), time.perf_counter() - started)
+        log.info(
+            "%s/%s: %s, l2_rel %.3e (%.2f s)",
+            study,
+            path.stem,
+            row["status"],
+            row.get("l2_rel", float("nan")),
+            time.perf_counter() - started,
+        )
     frame = pd.DataFrame(rows)
     lead = [c for c in LEAD_COLUMNS if c in frame]
     norms = [c for c in frame.columns if c.startswith(RESULT_PREFIXES)]

@@ -59,6 +59,7 @@ def not_evaluated(why: str) -> Case:
 
 # -- row selection ----------------------------------------------------------------------
 
+
 def _equal(series: pd.Series, value) -> pd.Series:
     if isinstance(value, bool) or value is None:
         return series.astype(str).str.lower() == str(value).lower()
@@ -96,8 +97,14 @@ def _series(rows: pd.DataFrame, norm: str) -> str:
 
 # -- the claims -------------------------------------------------------------------------
 
-def claim_fd_agreement(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel_vs_fd",
-                       tolerance: float = 0.02, exact_norm: str = "l2_rel") -> Case:
+
+def claim_fd_agreement(
+    table: pd.DataFrame,
+    match: Mapping,
+    norm: str = "l2_rel_vs_fd",
+    tolerance: float = 0.02,
+    exact_norm: str = "l2_rel",
+) -> Case:
     """(1) SPH against the FD solution at the same particles and times."""
     rows = select(table, match)
     if rows.empty or norm not in rows:
@@ -108,23 +115,37 @@ def claim_fd_agreement(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel_
     value = float(pd.to_numeric(rows[norm]).max())
     exact = float(pd.to_numeric(rows[exact_norm]).max()) if exact_norm in rows else float("nan")
     verdict = SUPPORTED if value <= tolerance else PARTLY if value <= 5 * tolerance else REFUTED
-    text = (f"l2_rel(SPH - FD) = {value:.3g} (tolerance {tolerance:g}, partly up to "
-            f"{5 * tolerance:g}); SPH against the exact solution: l2_rel = {exact:.3g}")
+    text = (
+        f"l2_rel(SPH - FD) = {value:.3g} (tolerance {tolerance:g}, partly up to "
+        f"{5 * tolerance:g}); SPH against the exact solution: l2_rel = {exact:.3g}"
+    )
     return Case(verdict, text, {"l2_rel_vs_fd": value, "l2_rel_vs_exact": exact})
 
 
-def claim_same_result(difference: float, errors: Mapping[str, float], tolerance: float = 0.05,
-                      n_particles: int | None = None, n_ghosts: int | None = None) -> Case:
+def claim_same_result(
+    difference: float,
+    errors: Mapping[str, float],
+    tolerance: float = 0.05,
+    n_particles: int | None = None,
+    n_ghosts: int | None = None,
+) -> Case:
     """(2) The relative l2 difference of the Laplace and gradient fields."""
     if difference is None or not np.isfinite(difference):
         return not_evaluated("the two runs are missing or did not finish")
     verdict = SUPPORTED if difference <= tolerance else REFUTED
     errs = ", ".join(f"{k}: {v:.3g}" for k, v in errors.items())
-    setup = (f"{n_particles} real particles, {n_ghosts} phantoms/ghosts; "
-             if n_particles is not None else "")
-    text = (f"{setup}l2(u_laplace - u_gradient) / l2(u_gradient) = {difference:.3g} "
-            f"(tolerance {tolerance:g}); l2_rel against the exact solution: {errs}")
-    return Case(verdict, text, {"difference": difference, **{f"l2_rel_{k}": v for k, v in errors.items()}})
+    setup = (
+        f"{n_particles} real particles, {n_ghosts} phantoms/ghosts; "
+        if n_particles is not None
+        else ""
+    )
+    text = (
+        f"{setup}l2(u_laplace - u_gradient) / l2(u_gradient) = {difference:.3g} "
+        f"(tolerance {tolerance:g}); l2_rel against the exact solution: {errs}"
+    )
+    return Case(
+        verdict, text, {"difference": difference, **{f"l2_rel_{k}": v for k, v in errors.items()}}
+    )
 
 
 def _nx_series(table: pd.DataFrame, match: Mapping, norm: str):
@@ -141,8 +162,13 @@ def _nx_series(table: pd.DataFrame, match: Mapping, norm: str):
     return rows, ok, nx, e, fit_order(1 / nx, e), fit_order(1 / nx[-2:], e[-2:])
 
 
-def claim_approaches(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
-                     min_gain: float = 2.0, plateau_order: float = 0.5) -> Case:
+def claim_approaches(
+    table: pd.DataFrame,
+    match: Mapping,
+    norm: str = "l2_rel",
+    min_gain: float = 2.0,
+    plateau_order: float = 0.5,
+) -> Case:
     """(3) The error falls with nx: by ``min_gain`` overall and still between the finest two."""
     series = _nx_series(table, match, norm)
     if isinstance(series, Case):
@@ -155,15 +181,26 @@ def claim_approaches(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
         verdict = PARTLY
     else:
         verdict = REFUTED
-    text = (f"{norm} by nx: {_series(ok, norm)}; coarsest/finest = {gain:.3g} (needs >= "
-            f"{min_gain:g}); fitted order {order:.2f}, between the two finest {last:.2f} "
-            f"(still approaching if > {plateau_order:g})" + _excluded_note(rows))
-    return Case(verdict, text, {"gain": gain, "order": order, "order_last": last,
-                                "errors": dict(zip(nx.astype(int).tolist(), e.tolist()))})
+    text = (
+        f"{norm} by nx: {_series(ok, norm)}; coarsest/finest = {gain:.3g} (needs >= "
+        f"{min_gain:g}); fitted order {order:.2f}, between the two finest {last:.2f} "
+        f"(still approaching if > {plateau_order:g})" + _excluded_note(rows)
+    )
+    return Case(
+        verdict,
+        text,
+        {
+            "gain": gain,
+            "order": order,
+            "order_last": last,
+            "errors": dict(zip(nx.astype(int).tolist(), e.tolist())),
+        },
+    )
 
 
-def claim_independent(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
-                      max_order: float = 0.25) -> Case:
+def claim_independent(
+    table: pd.DataFrame, match: Mapping, norm: str = "l2_rel", max_order: float = 0.25
+) -> Case:
     """(4) The error does not change with nx: |fitted order| < ``max_order``."""
     series = _nx_series(table, match, norm)
     if isinstance(series, Case):
@@ -171,15 +208,26 @@ def claim_independent(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel",
     rows, ok, nx, e, order, last = series
     spread = e.max() / e.min()
     verdict = SUPPORTED if abs(order) < max_order else REFUTED
-    text = (f"{norm} by nx: {_series(ok, norm)}; max/min = {spread:.3g}; fitted order "
-            f"{order:.2f} (the same result needs |order| < {max_order:g}), between the two "
-            f"finest {last:.2f}" + _excluded_note(rows))
-    return Case(verdict, text, {"order": order, "order_last": last, "spread": spread,
-                                "errors": dict(zip(nx.astype(int).tolist(), e.tolist()))})
+    text = (
+        f"{norm} by nx: {_series(ok, norm)}; max/min = {spread:.3g}; fitted order "
+        f"{order:.2f} (the same result needs |order| < {max_order:g}), between the two "
+        f"finest {last:.2f}" + _excluded_note(rows)
+    )
+    return Case(
+        verdict,
+        text,
+        {
+            "order": order,
+            "order_last": last,
+            "spread": spread,
+            "errors": dict(zip(nx.astype(int).tolist(), e.tolist())),
+        },
+    )
 
 
-def claim_conserves(table: pd.DataFrame, match: Mapping, tolerance: float = 1e-9,
-                    contrast: Mapping | None = None) -> Case:
+def claim_conserves(
+    table: pd.DataFrame, match: Mapping, tolerance: float = 1e-9, contrast: Mapping | None = None
+) -> Case:
     """(5) max |heat_drift| of the matching runs <= ``tolerance``; ``contrast`` runs reported."""
     rows = select(table, match)
     if rows.empty or "heat_drift" not in rows:
@@ -191,8 +239,10 @@ def claim_conserves(table: pd.DataFrame, match: Mapping, tolerance: float = 1e-9
     worst = float(drift[np.isfinite(drift)].max())
     verdict = SUPPORTED if worst <= tolerance else REFUTED
     statuses = ", ".join(sorted(set(finished["status"])))
-    text = (f"max |Q(t_end)/Q(0) - 1| = {worst:.3g} over {len(finished)} insulated runs "
-            f"(status {statuses}; tolerance {tolerance:g})")
+    text = (
+        f"max |Q(t_end)/Q(0) - 1| = {worst:.3g} over {len(finished)} insulated runs "
+        f"(status {statuses}; tolerance {tolerance:g})"
+    )
     numbers = {"max_heat_drift": worst}
     if contrast:
         others = select(table, contrast)
@@ -202,24 +252,34 @@ def claim_conserves(table: pd.DataFrame, match: Mapping, tolerance: float = 1e-9
                 numbers[f"max_heat_drift_{op}"] = float(d[np.isfinite(d)].max())
         if len(numbers) > 1:
             text += "; for contrast: " + ", ".join(
-                f"{k.removeprefix('max_heat_drift_')} {v:.3g}" for k, v in numbers.items()
-                if k != "max_heat_drift")
+                f"{k.removeprefix('max_heat_drift_')} {v:.3g}"
+                for k, v in numbers.items()
+                if k != "max_heat_drift"
+            )
     return Case(verdict, text, numbers)
 
 
-def claim_time_order(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel_semi",
-                     band: tuple[float, float] = (1.7, 2.3)) -> Case:
+def claim_time_order(
+    table: pd.DataFrame,
+    match: Mapping,
+    norm: str = "l2_rel_semi",
+    band: tuple[float, float] = (1.7, 2.3),
+) -> Case:
     """(6) The order of the time error against dt lies in ``band``."""
     rows = select(table, match)
     if rows.empty or norm not in rows:
         return not_evaluated(f"no run matching {dict(match)} with column {norm}")
     ok = _ok(rows, norm).sort_values("dt_used")
     bad = rows[rows["status"] != "ok"]
-    note = ("; excluded: " + ", ".join(f"dt={r.dt_used:.3g} {r.status}" for r in bad.itertuples())
-            if not bad.empty else "")
+    note = (
+        "; excluded: " + ", ".join(f"dt={r.dt_used:.3g} {r.status}" for r in bad.itertuples())
+        if not bad.empty
+        else ""
+    )
     if len(ok) < 2:
-        return Case(REFUTED if len(bad) else NOT_EVALUATED,
-                    "fewer than two dt with status ok" + note)
+        return Case(
+            REFUTED if len(bad) else NOT_EVALUATED, "fewer than two dt with status ok" + note
+        )
     dt = ok["dt_used"].to_numpy(float)
     e = pd.to_numeric(ok[norm]).to_numpy(float)
     order = fit_order(dt, e)
@@ -227,13 +287,19 @@ def claim_time_order(table: pd.DataFrame, match: Mapping, norm: str = "l2_rel_se
     lo, hi = band
     verdict = SUPPORTED if lo <= order <= hi else REFUTED
     series = ", ".join(f"{d:.3g}: {v:.3g}" for d, v in zip(dt, e))
-    text = (f"{norm} (time error) by dt: {series}; fitted order {order:.2f}, between the two "
-            f"smallest dt {last:.2f} (second order needs {lo:g}..{hi:g})" + note)
-    return Case(verdict, text, {"order": order, "order_smallest": last,
-                                "errors": dict(zip(dt.tolist(), e.tolist()))})
+    text = (
+        f"{norm} (time error) by dt: {series}; fitted order {order:.2f}, between the two "
+        f"smallest dt {last:.2f} (second order needs {lo:g}..{hi:g})" + note
+    )
+    return Case(
+        verdict,
+        text,
+        {"order": order, "order_smallest": last, "errors": dict(zip(dt.tolist(), e.tolist()))},
+    )
 
 
 # -- evaluation from the config ---------------------------------------------------------
+
 
 def field_difference(path_a: str | Path, path_b: str | Path) -> float:
     """l2(u_a - u_b) / l2(u_b), volume-weighted, of two runs on the same particles."""
@@ -245,8 +311,11 @@ def field_difference(path_a: str | Path, path_b: str | Path) -> float:
     return error_norms(a.u, b.u, a.volume)["l2_rel"]
 
 
-def evaluate(settings: Mapping, tables: Mapping[str, pd.DataFrame],
-             pair_runs: Callable[[Mapping], tuple] | None = None) -> pd.DataFrame:
+def evaluate(
+    settings: Mapping,
+    tables: Mapping[str, pd.DataFrame],
+    pair_runs: Callable[[Mapping], tuple] | None = None,
+) -> pd.DataFrame:
     """The claims table: a row per claim, evidence and verdict for each case.
 
     ``settings`` is the config's ``claims:`` section (keys ``config_key(cid)``); ``tables``
@@ -301,7 +370,9 @@ def claim_wall_accuracy(table: pd.DataFrame, match: Mapping) -> Case:
     rows = sph_rows[np.logical_and.reduce([sph_rows[k] == best[k] for k in SPH_CONFIG])]
     last = compare(rows, fem_rows).sort_values("nx").iloc[-1]
     elements = sorted(fem_rows["method"].unique())
-    better = {m: (last[f"ratio_{m}_at_unknowns"] < 1, last[f"ratio_{m}_at_time"] < 1) for m in elements}
+    better = {
+        m: (last[f"ratio_{m}_at_unknowns"] < 1, last[f"ratio_{m}_at_time"] < 1) for m in elements
+    }
     if all(all(b) for b in better.values()):
         verdict = SUPPORTED
     elif any(not any(b) for b in better.values()):
@@ -309,14 +380,26 @@ def claim_wall_accuracy(table: pd.DataFrame, match: Mapping) -> Case:
     else:
         verdict = PARTLY
     label = ", ".join(f"{best[k]}" for k in SPH_CONFIG)
-    parts = [f"{m.replace('fem_', '').upper()} {last[f'{m}_at_unknowns']:.2g} at equal unknowns "
-             f"(SPH/FEM {last[f'ratio_{m}_at_unknowns']:.2g}), {last[f'{m}_at_time']:.2g} at equal "
-             f"time ({last[f'ratio_{m}_at_time']:.2g})" for m in elements]
-    text = (f"best SPH near the wall: {label} at nx = {int(last['nx'])} ({int(last['unknowns'])} "
-            f"particles, {last['wall_s']:.2g} s): max error within {best['band']:g} spacings of "
-            f"the wall {last['wall_error']:.2g}; " + "; ".join(parts))
-    return Case(verdict, text, {"config": label, "wall_error": float(last["wall_error"]),
-                                **{k: float(v) for k, v in last.items() if k.startswith("ratio")}})
+    parts = [
+        f"{m.replace('fem_', '').upper()} {last[f'{m}_at_unknowns']:.2g} at equal unknowns "
+        f"(SPH/FEM {last[f'ratio_{m}_at_unknowns']:.2g}), {last[f'{m}_at_time']:.2g} at equal "
+        f"time ({last[f'ratio_{m}_at_time']:.2g})"
+        for m in elements
+    ]
+    text = (
+        f"best SPH near the wall: {label} at nx = {int(last['nx'])} ({int(last['unknowns'])} "
+        f"particles, {last['wall_s']:.2g} s): max error within {best['band']:g} spacings of "
+        f"the wall {last['wall_error']:.2g}; " + "; ".join(parts)
+    )
+    return Case(
+        verdict,
+        text,
+        {
+            "config": label,
+            "wall_error": float(last["wall_error"]),
+            **{k: float(v) for k, v in last.items() if k.startswith("ratio")},
+        },
+    )
 
 
 def _judge_fd(table, match, claim, case, pair_runs) -> Case:
@@ -338,8 +421,9 @@ def _judge_same(table, match, claim, case, pair_runs) -> Case:
     diff = field_difference(path_a, path_b) if statuses == {"ok"} else float("nan")
     n_p = int(sub.loc[id_a, "n_particles"]) if id_a in sub.index else None
     n_g = int(sub.loc[id_a, "n_ghosts"]) if id_a in sub.index else None
-    result = claim_same_result(diff, errors, n_particles=n_p, n_ghosts=n_g,
-                               **_given(claim, "tolerance"))
+    result = claim_same_result(
+        diff, errors, n_particles=n_p, n_ghosts=n_g, **_given(claim, "tolerance")
+    )
     if statuses - {"ok"}:
         result.evidence += f" (status {', '.join(sorted(statuses))})"
     return result
@@ -354,7 +438,9 @@ def _judge_independent(table, match, claim, case, pair_runs) -> Case:
 
 
 def _judge_conserves(table, match, claim, case, pair_runs) -> Case:
-    return claim_conserves(table, match, contrast=case.get("contrast"), **_given(claim, "tolerance"))
+    return claim_conserves(
+        table, match, contrast=case.get("contrast"), **_given(claim, "tolerance")
+    )
 
 
 def _judge_time_order(table, match, claim, case, pair_runs) -> Case:
@@ -376,16 +462,27 @@ class Claim:
 
 CLAIMS = {
     "1": Claim("1D: the Laplace SPH method agrees with finite differences (figs. 1-2).", _judge_fd),
-    "2": Claim("With 100 real particles and 40 phantoms, the Laplace and gradient methods give "
-               "the same result.", _judge_same, compares_runs=True),
-    "3": Claim("With more particles, the Laplace method approaches the reference solution.",
-               _judge_approaches),
-    "4": Claim("The gradient method gives practically the same result whatever the particle "
-               "count.", _judge_independent),
+    "2": Claim(
+        "With 100 real particles and 40 phantoms, the Laplace and gradient methods give "
+        "the same result.",
+        _judge_same,
+        compares_runs=True,
+    ),
+    "3": Claim(
+        "With more particles, the Laplace method approaches the reference solution.",
+        _judge_approaches,
+    ),
+    "4": Claim(
+        "The gradient method gives practically the same result whatever the particle count.",
+        _judge_independent,
+    ),
     "5": Claim("The symmetric form (eq. 22/28) conserves heat.", _judge_conserves),
     "6": Claim("The time scheme (eq. 24, 'velocity Verlet') is second order.", _judge_time_order),
-    "7": Claim("The main advantage of SPH is the approximation of functions at the edges, "
-               "which is difficult with finite elements (conclusion).", _judge_wall),
+    "7": Claim(
+        "The main advantage of SPH is the approximation of functions at the edges, "
+        "which is difficult with finite elements (conclusion).",
+        _judge_wall,
+    ),
 }
 
 
@@ -399,16 +496,25 @@ def _evaluate_case(cid: str, claim: Mapping, case: Mapping | None, tables, pair_
 
 
 def to_markdown(frame: pd.DataFrame) -> str:
-    lines = ["| # | claim | as printed | verdict | done right | verdict |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| # | claim | as printed | verdict | done right | verdict |",
+        "|---|---|---|---|---|---|",
+    ]
     for _, r in frame.iterrows():
-        cells = [r["claim"], r["statement"], r["as_printed_evidence"], r["as_printed_verdict"],
-                 r["done_right_evidence"], r["done_right_verdict"]]
+        cells = [
+            r["claim"],
+            r["statement"],
+            r["as_printed_evidence"],
+            r["as_printed_verdict"],
+            r["done_right_evidence"],
+            r["done_right_verdict"],
+        ]
         lines.append("| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def case_key(case: Mapping) -> str:
     """A stable text key of a claim case (to hand the claim-2 run pairs to the claims job)."""
-    return json.dumps({k: case.get(k) for k in ("study", "match", "compare")}, sort_keys=True,
-                      default=str)
+    return json.dumps(
+        {k: case.get(k) for k in ("study", "match", "compare")}, sort_keys=True, default=str
+    )

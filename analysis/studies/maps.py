@@ -80,27 +80,57 @@ from scipy.optimize import least_squares
 
 import reference
 import sph
-from sph.problem import catalogue
-from sph.problem.errors import SpecError
+from analysis.measure.keys import problem_part
+from analysis.measure.norms import error_norms
+from analysis.studies.symbol import GROWING
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
-
-from analysis.measure.norms import error_norms
-from analysis.measure.keys import problem_part
-from analysis.studies.symbol import GROWING
+from sph.problem import catalogue
+from sph.problem.errors import SpecError
 
 PROBLEM = "mode_2d"
-ERROR_COLUMNS = ["kernel", "operator", "nx", "h_factor", "jitter", "seed", "status", "dx",
-                 "l2_rel", "wall_s", "message"]
-FIT_COLUMNS = ["kernel", "operator", "jitter", "a", "b", "beta", "beta_theory", "points",
-               "rms_log_residual", "discretisation_share", "beta_at_bound"]
-STABILITY_COLUMNS = ["kernel", "operator", "h_factor", "jitter", "seed", "status", "max_real",
-                     "rho_dx2", "message"]
-MIN_POINTS = 4          # fewer ok points than parameters + 1: no fit
-SYMMETRIC_TOL = 1e-13   # |A - A^T| / |A| (max norms) below this: A is taken as symmetric
+ERROR_COLUMNS = [
+    "kernel",
+    "operator",
+    "nx",
+    "h_factor",
+    "jitter",
+    "seed",
+    "status",
+    "dx",
+    "l2_rel",
+    "wall_s",
+    "message",
+]
+FIT_COLUMNS = [
+    "kernel",
+    "operator",
+    "jitter",
+    "a",
+    "b",
+    "beta",
+    "beta_theory",
+    "points",
+    "rms_log_residual",
+    "discretisation_share",
+    "beta_at_bound",
+]
+STABILITY_COLUMNS = [
+    "kernel",
+    "operator",
+    "h_factor",
+    "jitter",
+    "seed",
+    "status",
+    "max_real",
+    "rho_dx2",
+    "message",
+]
+MIN_POINTS = 4  # fewer ok points than parameters + 1: no fit
+SYMMETRIC_TOL = 1e-13  # |A - A^T| / |A| (max norms) below this: A is taken as symmetric
 BETA_STARTS = (0.0, 2.0, 4.0, 8.0)  # starting betas of the fit; the best end point is kept
 BETA_BOUNDS = (-3.0, 30.0)
-LOG_BOUND = 200.0       # |log a|, |log b| at most this (keeps exp() finite)
+LOG_BOUND = 200.0  # |log a|, |log b| at most this (keeps exp() finite)
 
 DEFAULT_NXS = (16, 32, 64)
 DEFAULT_H_FACTORS = (1.0, 1.2, 1.5, 2.0)
@@ -114,28 +144,60 @@ def _names(values: Iterable[str] | None, registry) -> list[str]:
 
 # -- error map ---------------------------------------------------------------------------
 
+
 def mode_spec() -> dict:
     """The problem keys of the smooth mode (``mode_2d``, its description left out)."""
     return {k: v for k, v in catalogue.problem(PROBLEM).items() if k != "description"}
 
 
-def error_row(problem: dict, kernel: str, operator: str, nx: int, h_factor: float,
-              jitter: float, seed: int = 0) -> dict:
+def error_row(
+    problem: dict,
+    kernel: str,
+    operator: str,
+    nx: int,
+    h_factor: float,
+    jitter: float,
+    seed: int = 0,
+) -> dict:
     """One row of the error map (module docstring)."""
-    spec = {**problem, "kernel": kernel, "operator": operator, "nx": int(nx),
-            "h_factor": float(h_factor), "jitter": float(jitter), "seed": int(seed),
-            "integrator": "rk4", "dt": "auto"}
-    row = {"kernel": kernel, "operator": operator, "nx": int(nx), "h_factor": float(h_factor),
-           "jitter": float(jitter), "seed": int(seed), "dx": 1.0 / nx, "l2_rel": math.nan,
-           "wall_s": math.nan, "message": ""}
+    spec = {
+        **problem,
+        "kernel": kernel,
+        "operator": operator,
+        "nx": int(nx),
+        "h_factor": float(h_factor),
+        "jitter": float(jitter),
+        "seed": int(seed),
+        "integrator": "rk4",
+        "dt": "auto",
+    }
+    row = {
+        "kernel": kernel,
+        "operator": operator,
+        "nx": int(nx),
+        "h_factor": float(h_factor),
+        "jitter": float(jitter),
+        "seed": int(seed),
+        "dx": 1.0 / nx,
+        "l2_rel": math.nan,
+        "wall_s": math.nan,
+        "message": "",
+    }
     started = time.perf_counter()
     try:
         result = sph.run(spec, progress=False)
     except SpecError as err:
-        return {**row, "status": "refused", "message": str(err),
-                "wall_s": time.perf_counter() - started}
-    row.update(status=result.status, message=result.meta.get("message", "") or "",
-               wall_s=float(result.meta.get("wall_s", time.perf_counter() - started)))
+        return {
+            **row,
+            "status": "refused",
+            "message": str(err),
+            "wall_s": time.perf_counter() - started,
+        }
+    row.update(
+        status=result.status,
+        message=result.meta.get("message", "") or "",
+        wall_s=float(result.meta.get("wall_s", time.perf_counter() - started)),
+    )
     row["dx"] = float(result.meta.get("dx") or row["dx"])
     if result.status == "ok":
         only_problem = problem_part(spec)
@@ -144,28 +206,47 @@ def error_row(problem: dict, kernel: str, operator: str, nx: int, h_factor: floa
     return row
 
 
-def error_map(kernels: Sequence[str] | None = None, operators: Sequence[str] | None = None,
-              nxs: Sequence[int] = DEFAULT_NXS, h_factors: Sequence[float] = DEFAULT_H_FACTORS,
-              jitters: Sequence[float] = (0.0, 0.1), seed: int = 0) -> pd.DataFrame:
+def error_map(
+    kernels: Sequence[str] | None = None,
+    operators: Sequence[str] | None = None,
+    nxs: Sequence[int] = DEFAULT_NXS,
+    h_factors: Sequence[float] = DEFAULT_H_FACTORS,
+    jitters: Sequence[float] = (0.0, 0.1),
+    seed: int = 0,
+) -> pd.DataFrame:
     """A row per kernel x operator x jitter x h_factor x nx of the smooth mode's error at
     t_end (columns ``ERROR_COLUMNS``); None: every registered kernel / operator."""
     kernels, operators = _names(kernels, KERNELS), _names(operators, OPERATORS)
     problem = mode_spec()
     if kernels and operators:  # numba loads its compiled code here, not in a timed run
         try:
-            sph.run({**problem, "nx": 8, "kernel": kernels[0], "operator": "gradient",
-                     "integrator": "rk4"}, progress=False)
+            sph.run(
+                {
+                    **problem,
+                    "nx": 8,
+                    "kernel": kernels[0],
+                    "operator": "gradient",
+                    "integrator": "rk4",
+                },
+                progress=False,
+            )
         except SpecError:
             pass
-    rows = [error_row(problem, kernel, operator, nx, h, jitter, seed)
-            for kernel, operator, jitter, h, nx
-            in itertools.product(kernels, operators, jitters, h_factors, nxs)]
+    rows = [
+        error_row(problem, kernel, operator, nx, h, jitter, seed)
+        for kernel, operator, jitter, h, nx in itertools.product(
+            kernels, operators, jitters, h_factors, nxs
+        )
+    ]
     return pd.DataFrame(rows, columns=ERROR_COLUMNS)
 
 
 # -- truncation model --------------------------------------------------------------------
 
-def truncation_model(h: np.ndarray, ratio: np.ndarray, a: float, b: float, beta: float) -> np.ndarray:
+
+def truncation_model(
+    h: np.ndarray, ratio: np.ndarray, a: float, b: float, beta: float
+) -> np.ndarray:
     """a h^2 + b ratio^(beta + 2), ratio = dx / h."""
     return a * np.asarray(h) ** 2 + b * np.asarray(ratio) ** (beta + 2)
 
@@ -184,15 +265,26 @@ def _fit(h: np.ndarray, ratio: np.ndarray, error: np.ndarray) -> tuple[np.ndarra
     hi = [LOG_BOUND, LOG_BOUND, BETA_BOUNDS[1]]
     for beta0 in BETA_STARTS:
         # a, b of the start from the linear least squares of the relative errors at beta0
-        basis = np.column_stack([h ** 2, ratio ** (beta0 + 2)]) / error[:, None]
+        basis = np.column_stack([h**2, ratio ** (beta0 + 2)]) / error[:, None]
         coef, *_ = np.linalg.lstsq(basis, np.ones_like(error), rcond=None)
         coef = np.where(coef > 0, coef, 1e-3 * np.abs(coef).max() or 1.0)
-        start = np.clip([np.log(coef[0]), np.log(coef[1]), beta0], np.array(lo) + 1, np.array(hi) - 1)
-        fit = least_squares(residual, start, bounds=(lo, hi), method="trf", x_scale="jac",
-                            xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=20000)
+        start = np.clip(
+            [np.log(coef[0]), np.log(coef[1]), beta0], np.array(lo) + 1, np.array(hi) - 1
+        )
+        fit = least_squares(
+            residual,
+            start,
+            bounds=(lo, hi),
+            method="trf",
+            x_scale="jac",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+            max_nfev=20000,
+        )
         if best is None or fit.cost < best.cost:
             best = fit
-    return best.x, float(np.sqrt(np.mean(best.fun ** 2)))
+    return best.x, float(np.sqrt(np.mean(best.fun**2)))
 
 
 def fit_truncation_model(table: pd.DataFrame) -> pd.DataFrame:
@@ -201,23 +293,38 @@ def fit_truncation_model(table: pd.DataFrame) -> pd.DataFrame:
     beside the derived ``beta_theory``, the points used and the rms log residual; NaN with
     fewer than ``MIN_POINTS`` points."""
     rows = []
-    for (kernel, operator, jitter), group in table.groupby(["kernel", "operator", "jitter"], sort=False):
+    for (kernel, operator, jitter), group in table.groupby(
+        ["kernel", "operator", "jitter"], sort=False
+    ):
         error = pd.to_numeric(group["l2_rel"], errors="coerce").to_numpy(float)
         use = (group["status"].to_numpy() == "ok") & np.isfinite(error) & (error > 0)
         dx = pd.to_numeric(group["dx"], errors="coerce").to_numpy(float)[use]
         h = group["h_factor"].to_numpy(float)[use] * dx
-        row = {"kernel": kernel, "operator": operator, "jitter": jitter, "a": math.nan,
-               "b": math.nan, "beta": math.nan, "beta_theory": theory_beta(kernel) if kernel in KERNELS else math.nan,
-               "points": int(use.sum()),
-               "rms_log_residual": math.nan, "discretisation_share": math.nan,
-               "beta_at_bound": False}
+        row = {
+            "kernel": kernel,
+            "operator": operator,
+            "jitter": jitter,
+            "a": math.nan,
+            "b": math.nan,
+            "beta": math.nan,
+            "beta_theory": theory_beta(kernel) if kernel in KERNELS else math.nan,
+            "points": int(use.sum()),
+            "rms_log_residual": math.nan,
+            "discretisation_share": math.nan,
+            "beta_at_bound": False,
+        }
         if use.sum() >= MIN_POINTS:
             (log_a, log_b, beta), rms = _fit(h, dx / h, error[use])
             a, b = math.exp(log_a), math.exp(log_b)
             share = b * (dx / h) ** (beta + 2) / truncation_model(h, dx / h, a, b, beta)
-            row.update(a=a, b=b, beta=float(beta), rms_log_residual=rms,
-                       discretisation_share=float(np.mean(share)),
-                       beta_at_bound=bool(min(abs(beta - bound) for bound in BETA_BOUNDS) < 1e-6))
+            row.update(
+                a=a,
+                b=b,
+                beta=float(beta),
+                rms_log_residual=rms,
+                discretisation_share=float(np.mean(share)),
+                beta_at_bound=bool(min(abs(beta - bound) for bound in BETA_BOUNDS) < 1e-6),
+            )
         rows.append(row)
     return pd.DataFrame(rows, columns=FIT_COLUMNS)
 
@@ -245,13 +352,31 @@ def theory_beta(kernel: str, dim: int = 2) -> int:
 
 # -- stability map -----------------------------------------------------------------------
 
-def periodic_spec(kernel: str, operator: str, h_factor: float, jitter: float, seed: int,
-                  nx: int = 12, dim: int = 2) -> dict:
+
+def periodic_spec(
+    kernel: str,
+    operator: str,
+    h_factor: float,
+    jitter: float,
+    seed: int,
+    nx: int = 12,
+    dim: int = 2,
+) -> dict:
     """The run spec of the periodic unit lattice (lambda = 1) of one map cell."""
-    return {"dim": dim, "domain": [[0, 1]] * dim, "diffusivity": 1.0, "initial": 0,
-            "t_end": 0.01, "boundary": {"default": {"type": "periodic"}}, "nx": int(nx),
-            "kernel": kernel, "operator": operator, "h_factor": float(h_factor),
-            "jitter": float(jitter), "seed": int(seed)}
+    return {
+        "dim": dim,
+        "domain": [[0, 1]] * dim,
+        "diffusivity": 1.0,
+        "initial": 0,
+        "t_end": 0.01,
+        "boundary": {"default": {"type": "periodic"}},
+        "nx": int(nx),
+        "kernel": kernel,
+        "operator": operator,
+        "h_factor": float(h_factor),
+        "jitter": float(jitter),
+        "seed": int(seed),
+    }
 
 
 def eigenvalues(A: np.ndarray) -> np.ndarray:
@@ -264,34 +389,57 @@ def eigenvalues(A: np.ndarray) -> np.ndarray:
     return np.linalg.eigvals(A)
 
 
-def stability_row(kernel: str, operator: str, h_factor: float, jitter: float, seed: int,
-                  nx: int = 12, dim: int = 2) -> dict:
+def stability_row(
+    kernel: str,
+    operator: str,
+    h_factor: float,
+    jitter: float,
+    seed: int,
+    nx: int = 12,
+    dim: int = 2,
+) -> dict:
     """One row of the stability map (module docstring)."""
     from sph.solver import build_system
 
-    row = {"kernel": kernel, "operator": operator, "h_factor": float(h_factor),
-           "jitter": float(jitter), "seed": int(seed), "status": "ok", "max_real": math.nan,
-           "rho_dx2": math.nan, "message": ""}
+    row = {
+        "kernel": kernel,
+        "operator": operator,
+        "h_factor": float(h_factor),
+        "jitter": float(jitter),
+        "seed": int(seed),
+        "status": "ok",
+        "max_real": math.nan,
+        "rho_dx2": math.nan,
+        "message": "",
+    }
     spec = periodic_spec(kernel, operator, h_factor, jitter, seed, nx, dim)
     try:
         run_spec = sph.parse_spec(spec)
         particles, _ghosts, system, n_pairs = build_system(run_spec)
         if n_pairs == 0:
-            raise SpecError("h_factor", f"the kernel support ({h_factor:g} x its radius in h) "
-                                        f"holds no neighbour at dx = {particles.dx:g}")
+            raise SpecError(
+                "h_factor",
+                f"the kernel support ({h_factor:g} x its radius in h) "
+                f"holds no neighbour at dx = {particles.dx:g}",
+            )
     except SpecError as err:
         return {**row, "status": "refused", "message": str(err)}
-    scale = particles.dx ** 2 / run_spec.problem.lam
+    scale = particles.dx**2 / run_spec.problem.lam
     eig = eigenvalues(system.A.toarray())
     row["max_real"] = float(eig.real.max() * scale)
     row["rho_dx2"] = float(np.abs(eig).max() * scale)
     return row
 
 
-def stability_map(kernels: Sequence[str] | None = None, operators: Sequence[str] | None = None,
-                  h_factors: Sequence[float] = DEFAULT_STABILITY_H,
-                  jitters: Sequence[float] = (0.0, 0.1), seeds: Sequence[int] = (0, 1, 2),
-                  nx: int = 12, dim: int = 2) -> pd.DataFrame:
+def stability_map(
+    kernels: Sequence[str] | None = None,
+    operators: Sequence[str] | None = None,
+    h_factors: Sequence[float] = DEFAULT_STABILITY_H,
+    jitters: Sequence[float] = (0.0, 0.1),
+    seeds: Sequence[int] = (0, 1, 2),
+    nx: int = 12,
+    dim: int = 2,
+) -> pd.DataFrame:
     """A row per kernel x operator x h_factor x jitter x seed (jitter 0: the first seed
     only) of the periodic lattice's spectrum (columns ``STABILITY_COLUMNS``); None: every
     registered kernel / operator. The time is the dense eigen-solves': measured on a

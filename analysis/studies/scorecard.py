@@ -34,27 +34,48 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
+from analysis.studies.claims import select
+from analysis.studies.symbol import GROWING, with_defaults
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
 
-from analysis.studies.claims import select
-from analysis.studies.symbol import GROWING, with_defaults
-
-RULE = ("no growing mode at the default h / dx first; then the higher order on the lattice "
-        "(rounded to 0.1; unmeasured last); then more standard cases passed; then the smaller "
-        "|bias| of the effective diffusivity")
-DEFAULTS = {"lattice": None, "jitter": None, "conservation": None,
-            "symbol": {"dim": 2, "h_factor": 1.2}, "geometry": [], "min_order": 1.0, "norm": "l2_rel"}
-COLUMNS = ["rank", "operator", "kernel", "order_lattice", "order_jitter", "bias", "stable_default",
-           "growing_h", "growing_h_jittered", "heat_drift", "pairs_per_particle", "standard_passed",
-           "geometry_passed"]
+RULE = (
+    "no growing mode at the default h / dx first; then the higher order on the lattice "
+    "(rounded to 0.1; unmeasured last); then more standard cases passed; then the smaller "
+    "|bias| of the effective diffusivity"
+)
+DEFAULTS = {
+    "lattice": None,
+    "jitter": None,
+    "conservation": None,
+    "symbol": {"dim": 2, "h_factor": 1.2},
+    "geometry": [],
+    "min_order": 1.0,
+    "norm": "l2_rel",
+}
+COLUMNS = [
+    "rank",
+    "operator",
+    "kernel",
+    "order_lattice",
+    "order_jitter",
+    "bias",
+    "stable_default",
+    "growing_h",
+    "growing_h_jittered",
+    "heat_drift",
+    "pairs_per_particle",
+    "standard_passed",
+    "geometry_passed",
+]
 
 
 def _order(tables: Mapping, entry: Mapping | None, operator: str, kernel: str, norm: str) -> float:
     if not entry or entry["study"] not in tables:
         return np.nan
-    rows = select(tables[entry["study"]], {**entry.get("match", {}), "operator": operator,
-                                           "kernel": kernel})
+    rows = select(
+        tables[entry["study"]], {**entry.get("match", {}), "operator": operator, "kernel": kernel}
+    )
     column = f"order_{norm}"
     values = pd.to_numeric(rows[column], errors="coerce").dropna() if column in rows else []
     return float(values.iloc[0]) if len(values) else np.nan
@@ -78,10 +99,14 @@ def _fraction(passed: int, total: int) -> str:
     return f"{passed} / {total}" if total else ""
 
 
-def scorecard(settings: Mapping, convergence: Mapping[str, pd.DataFrame],
-              runs: Mapping[str, pd.DataFrame], symbols: pd.DataFrame,
-              standard_summary: pd.DataFrame | None = None,
-              stability: pd.DataFrame | None = None) -> pd.DataFrame:
+def scorecard(
+    settings: Mapping,
+    convergence: Mapping[str, pd.DataFrame],
+    runs: Mapping[str, pd.DataFrame],
+    symbols: pd.DataFrame,
+    standard_summary: pd.DataFrame | None = None,
+    stability: pd.DataFrame | None = None,
+) -> pd.DataFrame:
     """The scorecard (module docstring). ``convergence``: study -> its convergence table;
     ``runs``: study -> its run table (for ``conservation``); ``symbols``: the symbol table;
     ``standard_summary``: the standard cases' per-run summary and ``stability`` the
@@ -92,23 +117,34 @@ def scorecard(settings: Mapping, convergence: Mapping[str, pd.DataFrame],
     rows = []
     for operator in OPERATORS:
         for kernel in KERNELS:
-            row = {"operator": operator, "kernel": kernel,
-                   "order_lattice": _order(convergence, settings.get("lattice"), operator, kernel, norm),
-                   "order_jitter": _order(convergence, settings.get("jitter"), operator, kernel, norm)}
-            sym = symbols[(symbols["operator"] == operator) & (symbols["kernel"] == kernel)
-                          & (symbols["dim"] == dim)].sort_values("h_factor")
+            row = {
+                "operator": operator,
+                "kernel": kernel,
+                "order_lattice": _order(
+                    convergence, settings.get("lattice"), operator, kernel, norm
+                ),
+                "order_jitter": _order(convergence, settings.get("jitter"), operator, kernel, norm),
+            }
+            sym = symbols[
+                (symbols["operator"] == operator)
+                & (symbols["kernel"] == kernel)
+                & (symbols["dim"] == dim)
+            ].sort_values("h_factor")
             at = sym[(sym["h_factor"] - h).abs() < 1e-9]
             row["bias"] = float(at["lambda_eff_ratio"].iloc[0] - 1) if len(at) else np.nan
             row["stable_default"] = bool(at["max_real"].iloc[0] <= GROWING) if len(at) else None
             row["pairs_per_particle"] = int(at["neighbours"].iloc[0]) if len(at) else np.nan
             grid = sym["h_factor"].to_numpy()
             step = float(np.min(np.diff(grid))) if len(grid) > 1 else 0.0
-            row["growing_h"] = _ranges(grid[sym["max_real"].to_numpy() > GROWING], step) if len(sym) else ""
+            row["growing_h"] = (
+                _ranges(grid[sym["max_real"].to_numpy() > GROWING], step) if len(sym) else ""
+            )
             row["growing_h_jittered"] = _jittered(stability, operator, kernel)
             row["heat_drift"] = _drift(runs, settings.get("conservation"), operator, kernel)
             row["standard_passed"] = _standard(standard_summary, operator, kernel)
-            row["geometry_passed"] = _geometry(convergence, settings["geometry"], operator,
-                                               kernel, norm, min_order)
+            row["geometry_passed"] = _geometry(
+                convergence, settings["geometry"], operator, kernel, norm, min_order
+            )
             rows.append(row)
     frame = pd.DataFrame(rows)
     return _ranked(frame)[COLUMNS]
@@ -117,8 +153,12 @@ def scorecard(settings: Mapping, convergence: Mapping[str, pd.DataFrame],
 def _jittered(stability: pd.DataFrame | None, operator: str, kernel: str) -> str:
     if stability is None:
         return ""
-    rows = stability[(stability["operator"] == operator) & (stability["kernel"] == kernel)
-                     & (pd.to_numeric(stability["jitter"]) > 0) & (stability["status"] == "ok")]
+    rows = stability[
+        (stability["operator"] == operator)
+        & (stability["kernel"] == kernel)
+        & (pd.to_numeric(stability["jitter"]) > 0)
+        & (stability["status"] == "ok")
+    ]
     if rows.empty:
         return ""
     worst = rows.groupby("h_factor")["max_real"].max()
@@ -129,8 +169,9 @@ def _jittered(stability: pd.DataFrame | None, operator: str, kernel: str) -> str
 def _drift(runs: Mapping, entry: Mapping | None, operator: str, kernel: str) -> float:
     if not entry or entry["study"] not in runs:
         return np.nan
-    rows = select(runs[entry["study"]], {**entry.get("match", {}), "operator": operator,
-                                         "kernel": kernel})
+    rows = select(
+        runs[entry["study"]], {**entry.get("match", {}), "operator": operator, "kernel": kernel}
+    )
     drift = pd.to_numeric(rows.loc[rows["status"] == "ok", "heat_drift"], errors="coerce").abs()
     return float(drift.max()) if drift.notna().any() else np.nan
 
@@ -138,20 +179,28 @@ def _drift(runs: Mapping, entry: Mapping | None, operator: str, kernel: str) -> 
 def _standard(summary: pd.DataFrame | None, operator: str, kernel: str) -> str:
     if summary is None or summary.empty:
         return ""
-    rows = summary[(summary["solver"] == "sph") & (summary["operator"] == operator)
-                   & (summary["kernel"] == kernel)]
-    passed = rows.groupby("case")["passed"].apply(lambda p: p.astype(str).str.lower().eq("true").any())
+    rows = summary[
+        (summary["solver"] == "sph")
+        & (summary["operator"] == operator)
+        & (summary["kernel"] == kernel)
+    ]
+    passed = rows.groupby("case")["passed"].apply(
+        lambda p: p.astype(str).str.lower().eq("true").any()
+    )
     return _fraction(int(passed.sum()), len(passed))
 
 
-def _geometry(convergence: Mapping, studies, operator: str, kernel: str, norm: str,
-              min_order: float) -> str:
+def _geometry(
+    convergence: Mapping, studies, operator: str, kernel: str, norm: str, min_order: float
+) -> str:
     passed = total = 0
     for study in studies:
         if study not in convergence:
             continue
         rows = select(convergence[study], {"operator": operator, "kernel": kernel})
-        orders = pd.to_numeric(rows.get(f"order_{norm}", pd.Series(dtype=float)), errors="coerce").dropna()
+        orders = pd.to_numeric(
+            rows.get(f"order_{norm}", pd.Series(dtype=float)), errors="coerce"
+        ).dropna()
         if len(orders):
             total += 1
             passed += int(orders.max() >= min_order)
@@ -162,18 +211,36 @@ def _ranked(frame: pd.DataFrame) -> pd.DataFrame:
     passed = frame["standard_passed"].map(lambda s: int(s.split(" / ")[0]) if s else -1)
     order = frame["order_lattice"].round(1).fillna(-np.inf)
     stable = frame["stable_default"].map(lambda s: 1 if s is True else 0)
-    key = pd.DataFrame({"stable": -stable, "order": -order, "passed": -passed,
-                        "bias": frame["bias"].abs().fillna(np.inf)})
+    key = pd.DataFrame(
+        {
+            "stable": -stable,
+            "order": -order,
+            "passed": -passed,
+            "bias": frame["bias"].abs().fillna(np.inf),
+        }
+    )
     ranked = frame.loc[key.sort_values(["stable", "order", "passed", "bias"], kind="stable").index]
     return ranked.assign(rank=np.arange(1, len(ranked) + 1)).reset_index(drop=True)
 
 
 def to_markdown(frame: pd.DataFrame) -> str:
     """The scorecard as a Markdown table, its ranking rule above it."""
-    lines = [f"Ranked by: {RULE}.", "", "| " + " | ".join(frame.columns) + " |",
-             "|" + "---|" * len(frame.columns)]
+    lines = [
+        f"Ranked by: {RULE}.",
+        "",
+        "| " + " | ".join(frame.columns) + " |",
+        "|" + "---|" * len(frame.columns),
+    ]
     for _, r in frame.iterrows():
-        cells = [("" if isinstance(v, float) and np.isnan(v) else f"{v:.3g}" if isinstance(v, float)
-                  else str(v)) for v in r]
+        cells = [
+            (
+                ""
+                if isinstance(v, float) and np.isnan(v)
+                else f"{v:.3g}"
+                if isinstance(v, float)
+                else str(v)
+            )
+            for v in r
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -36,26 +36,64 @@ PROBE, HEAT_FLOW = "probe", "heat_flow"
 SPH = "sph"
 
 # The long table, in this order (docs/workflow-config.md, The standard cases tables).
-COLUMNS = ["case", "quantity", "kind", "at", "unit", "solver", "study", "run_id", "status",
-           "operator", "kernel", "h_factor", "nx", "n_particles", "n_pairs", "wall_s",
-           "value", "reference", "tolerance", "abs_error", "passed", "reference_source"]
-SUMMARY_COLUMNS = ["case", "solver", "study", "run_id", "status", "operator", "kernel",
-                   "h_factor", "nx", "n_particles", "n_pairs", "wall_s", "n_quantities",
-                   "n_passed", "passed", "worst_quantity", "worst_abs_error",
-                   "worst_tolerance", "cheapest"]
+COLUMNS = [
+    "case",
+    "quantity",
+    "kind",
+    "at",
+    "unit",
+    "solver",
+    "study",
+    "run_id",
+    "status",
+    "operator",
+    "kernel",
+    "h_factor",
+    "nx",
+    "n_particles",
+    "n_pairs",
+    "wall_s",
+    "value",
+    "reference",
+    "tolerance",
+    "abs_error",
+    "passed",
+    "reference_source",
+]
+SUMMARY_COLUMNS = [
+    "case",
+    "solver",
+    "study",
+    "run_id",
+    "status",
+    "operator",
+    "kernel",
+    "h_factor",
+    "nx",
+    "n_particles",
+    "n_pairs",
+    "wall_s",
+    "n_quantities",
+    "n_passed",
+    "passed",
+    "worst_quantity",
+    "worst_abs_error",
+    "worst_tolerance",
+    "cheapest",
+]
 
 
 @dataclass(frozen=True)
 class Quantity:
     """One tabulated value of a case."""
 
-    name: str          # as the report shows it, e.g. "T(A)"
-    kind: str          # PROBE or HEAT_FLOW
-    at: str            # the probe's name in the problem, or the side ("y-")
+    name: str  # as the report shows it, e.g. "T(A)"
+    kind: str  # PROBE or HEAT_FLOW
+    at: str  # the probe's name in the problem, or the side ("y-")
     reference: float
     tolerance: float
     unit: str
-    source: str        # where the reference value and the tolerance come from
+    source: str  # where the reference value and the tolerance come from
     sign: float = 1.0  # HEAT_FLOW: +1 the heat leaving through the side, -1 the heat entering
 
     def value(self, probes: Mapping[str, float], flows: Mapping[str, float]) -> float:
@@ -87,6 +125,7 @@ class Case:
 
 # -- the cases ---------------------------------------------------------------------------
 
+
 def iso1_series(x: float, y: float, terms: int = 2000) -> float:
     """ISO 10211 case 1: sum over odd n of 80/(n pi) sin(n pi x / 2) sinh(n pi y / 2) /
     sinh(n pi), the sinh ratio written as exponentials so that no term overflows."""
@@ -105,11 +144,22 @@ def iso1_probe(x: float, y: float) -> str:
     return f"({x!r}, {y!r})"
 
 
-ISO1_SOURCE = ("ISO 10211, test reference case 1: the series sum over odd n of 80/(n pi) "
-               "sin(n pi x/2) sinh(n pi y/2) / sinh(n pi) (2000 odd terms); tolerance 0.1 K")
+ISO1_SOURCE = (
+    "ISO 10211, test reference case 1: the series sum over odd n of 80/(n pi) "
+    "sin(n pi x/2) sinh(n pi y/2) / sinh(n pi) (2000 odd terms); tolerance 0.1 K"
+)
 ISO2_SOURCE = "ISO 10211, test reference case 2, tabulated value; tolerance 0.1 K"
-ISO2_POINTS = {"A": 7.1, "B": 0.8, "C": 7.9, "D": 6.3, "E": 0.8, "F": 16.4, "G": 16.3,
-               "H": 16.8, "I": 18.3}
+ISO2_POINTS = {
+    "A": 7.1,
+    "B": 0.8,
+    "C": 7.9,
+    "D": 6.3,
+    "E": 0.8,
+    "F": 16.4,
+    "G": 16.3,
+    "H": 16.8,
+    "I": 18.3,
+}
 
 ISO3_SOURCE = "ISO 10211, test reference case 3, tabulated value; tolerance 1 %"
 ISO3_SOURCE_T = "ISO 10211, test reference case 3, tabulated value; tolerance 0.1 K"
@@ -120,89 +170,194 @@ CASES: dict[str, Case] = {
         title="ISO 10211, test reference case 1",
         source="EN ISO 10211, Annex A, test reference case 1 (square conduction field)",
         quantities=tuple(
-            Quantity(f"T{iso1_probe(x, y)}", PROBE, iso1_probe(x, y), iso1_series(x, y), 0.1,
-                     "C", ISO1_SOURCE)
-            for x in ISO1_X for y in ISO1_Y),
-        notes=("The standard tabulates this series rounded; the series itself is the reference "
-               "value here, so a computed value is judged against the exact temperature and "
-               "not against its rounding.",)),
+            Quantity(
+                f"T{iso1_probe(x, y)}",
+                PROBE,
+                iso1_probe(x, y),
+                iso1_series(x, y),
+                0.1,
+                "C",
+                ISO1_SOURCE,
+            )
+            for x in ISO1_X
+            for y in ISO1_Y
+        ),
+        notes=(
+            "The standard tabulates this series rounded; the series itself is the reference "
+            "value here, so a computed value is judged against the exact temperature and "
+            "not against its rounding.",
+        ),
+    ),
     "iso10211_case2": Case(
         name="iso10211_case2",
         title="ISO 10211, test reference case 2",
         source="EN ISO 10211, Annex A, test reference case 2 (a 2D composite section)",
         quantities=tuple(
             Quantity(f"T({p})", PROBE, p, t, 0.1, "C", ISO2_SOURCE) for p, t in ISO2_POINTS.items()
-        ) + (Quantity("heat flow in through the interior face y = 0", HEAT_FLOW, "y-", 9.5, 0.1,
-                      "W/m", "ISO 10211, test reference case 2, tabulated value; tolerance 0.1 W/m",
-                      sign=-1.0),),
-        notes=("The domain is in metres and k in W/(m K), so the heat flow of a 2D run is per "
-               "metre of length: the heat entering through y = 0 is -Result.heat_flow['y-'] "
-               "(heat_flow counts the heat leaving through a side).",)),
+        )
+        + (
+            Quantity(
+                "heat flow in through the interior face y = 0",
+                HEAT_FLOW,
+                "y-",
+                9.5,
+                0.1,
+                "W/m",
+                "ISO 10211, test reference case 2, tabulated value; tolerance 0.1 W/m",
+                sign=-1.0,
+            ),
+        ),
+        notes=(
+            "The domain is in metres and k in W/(m K), so the heat flow of a 2D run is per "
+            "metre of length: the heat entering through y = 0 is -Result.heat_flow['y-'] "
+            "(heat_flow counts the heat leaving through a side).",
+        ),
+    ),
     "iso10211_case3": Case(
         name="iso10211_case3",
         title="ISO 10211, test reference case 3",
         source="EN ISO 10211, Annex C, test reference case 3 (3D: a building corner whose "
-               "floor slab pierces the insulation to a balcony)",
+        "floor slab pierces the insulation to a balcony)",
         quantities=(
-            Quantity("heat flow out to the exterior", HEAT_FLOW, "exterior", 59.98, 0.5998,
-                     "W", ISO3_SOURCE),
-            Quantity("heat flow in from the lower room (20 C)", HEAT_FLOW, "lower_room", 46.09,
-                     0.4609, "W", ISO3_SOURCE, sign=-1.0),
-            Quantity("heat flow in from the upper room (15 C)", HEAT_FLOW, "upper_room", 13.89,
-                     0.1389, "W", ISO3_SOURCE, sign=-1.0),
-            Quantity("lowest surface temperature of the lower room", PROBE, "lower_corner",
-                     11.32, 0.1, "C", ISO3_SOURCE_T),
-            Quantity("lowest surface temperature of the upper room", PROBE, "upper_corner",
-                     11.11, 0.1, "C", ISO3_SOURCE_T)),
-        notes=("The set-up is that of the Feel++ toolbox's ISO 10211 case files "
-               "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case3), the "
-               "standard's figure not at hand; the lowest surface temperature of each room "
-               "is probed at the corner where its two walls meet the slab, this project's "
-               "reading of where it lies. The 50 mm insulation and floor layers are two "
-               "spacings thick at nx = 52 (dx = 25 mm), the finest lattice a 24 GiB machine "
-               "holds comfortably (4 GiB, 44 s).",)),
+            Quantity(
+                "heat flow out to the exterior",
+                HEAT_FLOW,
+                "exterior",
+                59.98,
+                0.5998,
+                "W",
+                ISO3_SOURCE,
+            ),
+            Quantity(
+                "heat flow in from the lower room (20 C)",
+                HEAT_FLOW,
+                "lower_room",
+                46.09,
+                0.4609,
+                "W",
+                ISO3_SOURCE,
+                sign=-1.0,
+            ),
+            Quantity(
+                "heat flow in from the upper room (15 C)",
+                HEAT_FLOW,
+                "upper_room",
+                13.89,
+                0.1389,
+                "W",
+                ISO3_SOURCE,
+                sign=-1.0,
+            ),
+            Quantity(
+                "lowest surface temperature of the lower room",
+                PROBE,
+                "lower_corner",
+                11.32,
+                0.1,
+                "C",
+                ISO3_SOURCE_T,
+            ),
+            Quantity(
+                "lowest surface temperature of the upper room",
+                PROBE,
+                "upper_corner",
+                11.11,
+                0.1,
+                "C",
+                ISO3_SOURCE_T,
+            ),
+        ),
+        notes=(
+            "The set-up is that of the Feel++ toolbox's ISO 10211 case files "
+            "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case3), the "
+            "standard's figure not at hand; the lowest surface temperature of each room "
+            "is probed at the corner where its two walls meet the slab, this project's "
+            "reading of where it lies. The 50 mm insulation and floor layers are two "
+            "spacings thick at nx = 52 (dx = 25 mm), the finest lattice a 24 GiB machine "
+            "holds comfortably (4 GiB, 44 s).",
+        ),
+    ),
     "iso10211_case4": Case(
         name="iso10211_case4",
         title="ISO 10211, test reference case 4",
         source="EN ISO 10211, Annex C, test reference case 4 (3D: an iron bar through an "
-               "insulation layer)",
+        "insulation layer)",
         quantities=(
-            Quantity("warmest exterior surface temperature (the bar's end)", PROBE, "warmest",
-                     0.805, 0.005, "C", "ISO 10211, test reference case 4, tabulated value; "
-                     "tolerance 0.005 K"),
-            Quantity("heat flow out through the exterior face y = 0", HEAT_FLOW, "y-", 0.540,
-                     0.0054, "W", "ISO 10211, test reference case 4, tabulated value; "
-                     "tolerance 1 % (0.0054 W)")),
-        notes=("The set-up (dimensions, surface resistances, which faces meet which "
-               "environment) is that of the Feel++ toolbox's ISO 10211 case files "
-               "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case4); the standard's "
-               "figure itself was not at hand. The bar's cross-section is 2 x 4 spacings at "
-               "nx = 40, 4 x 8 at nx = 80.",)),
+            Quantity(
+                "warmest exterior surface temperature (the bar's end)",
+                PROBE,
+                "warmest",
+                0.805,
+                0.005,
+                "C",
+                "ISO 10211, test reference case 4, tabulated value; tolerance 0.005 K",
+            ),
+            Quantity(
+                "heat flow out through the exterior face y = 0",
+                HEAT_FLOW,
+                "y-",
+                0.540,
+                0.0054,
+                "W",
+                "ISO 10211, test reference case 4, tabulated value; tolerance 1 % (0.0054 W)",
+            ),
+        ),
+        notes=(
+            "The set-up (dimensions, surface resistances, which faces meet which "
+            "environment) is that of the Feel++ toolbox's ISO 10211 case files "
+            "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case4); the standard's "
+            "figure itself was not at hand. The bar's cross-section is 2 x 4 spacings at "
+            "nx = 40, 4 x 8 at nx = 80.",
+        ),
+    ),
     "nafems_t4": Case(
         name="nafems_t4",
         title="NAFEMS T4",
         source="NAFEMS, The Standard NAFEMS Benchmarks, test T4 (2D conduction with convection)",
-        quantities=(Quantity("T(E) at (0.6, 0.2)", PROBE, "E", 18.25, 0.1, "C",
-                             "NAFEMS T4 target 18.25 C; tolerance 0.1 K chosen here "
-                             "(NAFEMS publishes none)"),),
-        notes=("NAFEMS publishes the target value alone, no tolerance: 0.1 K, the tolerance "
-               "ISO 10211 sets for its test reference cases, is this project's choice, and the "
-               "table gives the absolute error of every run for any other.",)),
+        quantities=(
+            Quantity(
+                "T(E) at (0.6, 0.2)",
+                PROBE,
+                "E",
+                18.25,
+                0.1,
+                "C",
+                "NAFEMS T4 target 18.25 C; tolerance 0.1 K chosen here (NAFEMS publishes none)",
+            ),
+        ),
+        notes=(
+            "NAFEMS publishes the target value alone, no tolerance: 0.1 K, the tolerance "
+            "ISO 10211 sets for its test reference cases, is this project's choice, and the "
+            "table gives the absolute error of every run for any other.",
+        ),
+    ),
     "nafems_t3": Case(
         name="nafems_t3",
         title="NAFEMS T3",
         source="NAFEMS, The Standard NAFEMS Benchmarks, test T3 (1D transient conduction with "
-               "a wall temperature varying in time)",
-        quantities=(Quantity("T(P) at x = 0.08 m, t = 32 s", PROBE, "P", 36.60, 0.1, "C",
-                             "NAFEMS T3 target 36.60 C; tolerance 0.1 K chosen here "
-                             "(NAFEMS publishes none)"),),
-        notes=("A transient case: the wall x = 0.1 m follows 100 sin(pi t / 40) C, so the "
-               "runs step b(t) at every stage; the value is the probe at the final time "
-               "t = 32 s. The 0.1 K tolerance is this project's choice, as for T4.",)),
+        "a wall temperature varying in time)",
+        quantities=(
+            Quantity(
+                "T(P) at x = 0.08 m, t = 32 s",
+                PROBE,
+                "P",
+                36.60,
+                0.1,
+                "C",
+                "NAFEMS T3 target 36.60 C; tolerance 0.1 K chosen here (NAFEMS publishes none)",
+            ),
+        ),
+        notes=(
+            "A transient case: the wall x = 0.1 m follows 100 sin(pi t / 40) C, so the "
+            "runs step b(t) at every stage; the value is the probe at the final time "
+            "t = 32 s. The 0.1 K tolerance is this project's choice, as for T4.",
+        ),
+    ),
 }
 
 
 # -- rows and verdicts -------------------------------------------------------------------------
+
 
 def passes(value: float, reference: float, tolerance: float) -> bool:
     """|value - reference| <= tolerance; a missing (NaN) value never passes."""
@@ -214,29 +369,54 @@ def run_record(result, study: str, run_id: str) -> dict:
     """What the tables need of one run (an ``sph.Result``): its settings, cost, status and
     its probes and heat flows at the final stored time."""
     meta, spec = result.meta, result.meta.get("spec", {})
-    last = {k: float(np.asarray(v)[-1]) if np.size(v) else math.nan
-            for k, v in result.probes.items()}
-    flows = {k: float(np.asarray(v)[-1]) if np.size(v) else math.nan
-             for k, v in result.heat_flow.items()}
-    return {"solver": SPH, "study": study, "run_id": run_id, "status": result.status,
-            "operator": spec.get("operator"), "kernel": spec.get("kernel"),
-            "h_factor": spec.get("h_factor"), "nx": spec.get("nx"),
-            "n_particles": meta.get("n_particles", len(result.u)), "n_pairs": meta.get("n_pairs"),
-            "wall_s": meta.get("wall_s"), "probes": last, "heat_flow": flows}
+    last = {
+        k: float(np.asarray(v)[-1]) if np.size(v) else math.nan for k, v in result.probes.items()
+    }
+    flows = {
+        k: float(np.asarray(v)[-1]) if np.size(v) else math.nan for k, v in result.heat_flow.items()
+    }
+    return {
+        "solver": SPH,
+        "study": study,
+        "run_id": run_id,
+        "status": result.status,
+        "operator": spec.get("operator"),
+        "kernel": spec.get("kernel"),
+        "h_factor": spec.get("h_factor"),
+        "nx": spec.get("nx"),
+        "n_particles": meta.get("n_particles", len(result.u)),
+        "n_pairs": meta.get("n_pairs"),
+        "wall_s": meta.get("wall_s"),
+        "probes": last,
+        "heat_flow": flows,
+    }
 
 
 def check_record(method: str, options: Mapping, values: Mapping[str, float]) -> dict:
     """A reference solver's values at the probe points, as a record like a run's."""
-    label = method + (" (" + ", ".join(f"{k} = {v}" for k, v in options.items()) + ")"
-                      if options else "")
-    return {"solver": method, "study": "", "run_id": label, "status": "ok", "operator": "",
-            "kernel": "", "h_factor": math.nan, "nx": math.nan,
-            "n_particles": math.nan, "n_pairs": math.nan, "wall_s": math.nan,
-            "probes": dict(values), "heat_flow": {}}
+    label = method + (
+        " (" + ", ".join(f"{k} = {v}" for k, v in options.items()) + ")" if options else ""
+    )
+    return {
+        "solver": method,
+        "study": "",
+        "run_id": label,
+        "status": "ok",
+        "operator": "",
+        "kernel": "",
+        "h_factor": math.nan,
+        "nx": math.nan,
+        "n_particles": math.nan,
+        "n_pairs": math.nan,
+        "wall_s": math.nan,
+        "probes": dict(values),
+        "heat_flow": {},
+    }
 
 
-def check_values(case: Case, problem: Mapping, method: str, options: Mapping | None = None,
-                 cache_dir=None) -> dict[str, float]:
+def check_values(
+    case: Case, problem: Mapping, method: str, options: Mapping | None = None, cache_dir=None
+) -> dict[str, float]:
     """A reference solver (``reference.solve``, cached by ``analysis.measure.references``) at the
     case's probe points of ``problem``, at its final time: probe name -> value."""
     from analysis.measure.references import at_particles
@@ -261,21 +441,44 @@ def case_rows(case: Case, records: Iterable[Mapping]) -> list[dict]:
             check_without = record["solver"] != SPH and q.kind != PROBE
             value = q.value(record["probes"], record["heat_flow"]) if ok else math.nan
             error = abs(value - q.reference)
-            rows.append({
-                "case": case.name, "quantity": q.name, "kind": q.kind, "at": q.at, "unit": q.unit,
-                **{k: record.get(k) for k in ("solver", "study", "run_id", "status", "operator",
-                                              "kernel", "h_factor", "nx", "n_particles",
-                                              "n_pairs", "wall_s")},
-                "value": value, "reference": q.reference, "tolerance": q.tolerance,
-                "abs_error": error,
-                # a check computes no heat flow: neither passed nor failed
-                "passed": None if check_without else passes(value, q.reference, q.tolerance),
-                "reference_source": q.source})
+            rows.append(
+                {
+                    "case": case.name,
+                    "quantity": q.name,
+                    "kind": q.kind,
+                    "at": q.at,
+                    "unit": q.unit,
+                    **{
+                        k: record.get(k)
+                        for k in (
+                            "solver",
+                            "study",
+                            "run_id",
+                            "status",
+                            "operator",
+                            "kernel",
+                            "h_factor",
+                            "nx",
+                            "n_particles",
+                            "n_pairs",
+                            "wall_s",
+                        )
+                    },
+                    "value": value,
+                    "reference": q.reference,
+                    "tolerance": q.tolerance,
+                    "abs_error": error,
+                    # a check computes no heat flow: neither passed nor failed
+                    "passed": None if check_without else passes(value, q.reference, q.tolerance),
+                    "reference_source": q.source,
+                }
+            )
     return rows
 
 
-def standard_table(records: Mapping[str, Sequence[Mapping]],
-                   cases: Mapping[str, Case] | None = None) -> pd.DataFrame:
+def standard_table(
+    records: Mapping[str, Sequence[Mapping]], cases: Mapping[str, Case] | None = None
+) -> pd.DataFrame:
     """The long table: ``records[case]`` are the runs (and checks) of that case."""
     cases = CASES if cases is None else cases
     rows = [row for name, recs in records.items() for row in case_rows(cases[name], recs)]
@@ -297,13 +500,18 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
         passed = judged["passed"].astype(bool)
         ratio = (judged["abs_error"] / judged["tolerance"]).fillna(np.inf)
         worst = judged.loc[ratio.idxmax()] if len(judged) else None
-        out.append({**{c: first[c] for c in SUMMARY_COLUMNS[:12]},
-                    "n_quantities": len(judged), "n_passed": int(passed.sum()),
-                    "passed": bool(len(judged) and passed.all()),
-                    "worst_quantity": worst["quantity"] if worst is not None else "",
-                    "worst_abs_error": worst["abs_error"] if worst is not None else math.nan,
-                    "worst_tolerance": worst["tolerance"] if worst is not None else math.nan,
-                    "cheapest": False})
+        out.append(
+            {
+                **{c: first[c] for c in SUMMARY_COLUMNS[:12]},
+                "n_quantities": len(judged),
+                "n_passed": int(passed.sum()),
+                "passed": bool(len(judged) and passed.all()),
+                "worst_quantity": worst["quantity"] if worst is not None else "",
+                "worst_abs_error": worst["abs_error"] if worst is not None else math.nan,
+                "worst_tolerance": worst["tolerance"] if worst is not None else math.nan,
+                "cheapest": False,
+            }
+        )
     frame = pd.DataFrame(out, columns=SUMMARY_COLUMNS)
     for case in frame["case"].unique():
         best = cheapest(frame, case)
@@ -315,12 +523,16 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
 def cheapest(summary_frame: pd.DataFrame, case: str):
     """The index (in ``summary_frame``) of the cheapest SPH run that passes ``case``: the
     fewest particles, then the fewest pairs, then the shortest wall time; None if none passes."""
-    rows = summary_frame[(summary_frame["case"] == case) & (summary_frame["solver"] == SPH)
-                         & summary_frame["passed"].astype(bool)]
+    rows = summary_frame[
+        (summary_frame["case"] == case)
+        & (summary_frame["solver"] == SPH)
+        & summary_frame["passed"].astype(bool)
+    ]
     if rows.empty:
         return None
-    order = rows.assign(**{c: pd.to_numeric(rows[c], errors="coerce")
-                           for c in ("n_particles", "n_pairs", "wall_s")})
+    order = rows.assign(
+        **{c: pd.to_numeric(rows[c], errors="coerce") for c in ("n_particles", "n_pairs", "wall_s")}
+    )
     return order.sort_values(["n_particles", "n_pairs", "wall_s"], kind="stable").index[0]
 
 
@@ -331,32 +543,44 @@ def read(path) -> pd.DataFrame:
     for column in ("passed", "cheapest"):
         if column in frame:
             frame[column] = frame[column].map(
-                lambda v: v if isinstance(v, bool) else
-                {"true": True, "false": False}.get(str(v).strip().lower(), None))
+                lambda v: (
+                    v
+                    if isinstance(v, bool)
+                    else {"true": True, "false": False}.get(str(v).strip().lower(), None)
+                )
+            )
     return frame
 
 
-def to_markdown(table: pd.DataFrame, summary_frame: pd.DataFrame,
-                cases: Mapping[str, Case] | None = None) -> str:
+def to_markdown(
+    table: pd.DataFrame, summary_frame: pd.DataFrame, cases: Mapping[str, Case] | None = None
+) -> str:
     """The summary per case as Markdown: a line per run, the cheapest passing run."""
     cases = CASES if cases is None else cases
     lines = ["# Standard cases", ""]
     for name, rows in summary_frame.groupby("case", sort=False):
         case = cases.get(name)
-        lines += [f"## {case.title if case else name}", "",
-                  "| solver | run | passed | worst quantity | abs error | tolerance | particles | wall s |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"## {case.title if case else name}",
+            "",
+            "| solver | run | passed | worst quantity | abs error | tolerance | particles | wall s |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for r in rows.itertuples(index=False):
-            lines.append(f"| {r.solver} | {r.run_id} | {r.n_passed}/{r.n_quantities}"
-                         f"{' (all)' if r.passed else ''} | {r.worst_quantity} | "
-                         f"{r.worst_abs_error:.3g} | {r.worst_tolerance:g} | {_int(r.n_particles)} | "
-                         f"{_num(r.wall_s)} |")
+            lines.append(
+                f"| {r.solver} | {r.run_id} | {r.n_passed}/{r.n_quantities}"
+                f"{' (all)' if r.passed else ''} | {r.worst_quantity} | "
+                f"{r.worst_abs_error:.3g} | {r.worst_tolerance:g} | {_int(r.n_particles)} | "
+                f"{_num(r.wall_s)} |"
+            )
         best = rows[rows["cheapest"].astype(bool)]
         lines.append("")
         if len(best):
             b = best.iloc[0]
-            lines.append(f"Cheapest passing run: {b['run_id']} ({_int(b['n_particles'])} particles, "
-                         f"{_num(b['wall_s'])} s).")
+            lines.append(
+                f"Cheapest passing run: {b['run_id']} ({_int(b['n_particles'])} particles, "
+                f"{_num(b['wall_s'])} s)."
+            )
         else:
             lines.append("No SPH run passes every quantity.")
         lines.append("")

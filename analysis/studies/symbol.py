@@ -35,25 +35,44 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from sph.problem.errors import SpecError
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
+from sph.problem.errors import SpecError
 from sph.sizing import interior_row
 
 ZONE_POINTS = {1: 257, 2: 65, 3: 17}  # points per axis of [0, pi]^dim
 GROWING = 1e-9  # max Re sigma dx^2 / lambda above this: a growing mode (round-off is below)
-COLUMNS = ["kernel", "operator", "dim", "h_factor", "lambda_eff_ratio", "lambda_eff_ratio_diagonal",
-           "sigma0_dx2", "max_real", "rho_dx2", "neighbours"]
+COLUMNS = [
+    "kernel",
+    "operator",
+    "dim",
+    "h_factor",
+    "lambda_eff_ratio",
+    "lambda_eff_ratio_diagonal",
+    "sigma0_dx2",
+    "max_real",
+    "rho_dx2",
+    "neighbours",
+]
 
 
-DEFAULTS = {"dims": [1, 2, 3], "h_factor": {"start": 0.5, "stop": 2.5, "step": 0.05},
-            "dispersion": {"kernel": "cubic_spline", "dim": 2, "h_factor": 1.2}}
+DEFAULTS = {
+    "dims": [1, 2, 3],
+    "h_factor": {"start": 0.5, "stop": 2.5, "step": 0.05},
+    "dispersion": {"kernel": "cubic_spline", "dim": 2, "h_factor": 1.2},
+}
 
 
 def with_defaults(settings: Mapping, defaults: Mapping = DEFAULTS) -> dict:
     """``settings`` (the config's ``symbol:``) over ``defaults``, mappings merged a level deep."""
-    return {key: ({**value, **settings.get(key, {})} if isinstance(value, Mapping)
-                  else settings.get(key, value)) for key, value in defaults.items()}
+    return {
+        key: (
+            {**value, **settings.get(key, {})}
+            if isinstance(value, Mapping)
+            else settings.get(key, value)
+        )
+        for key, value in defaults.items()
+    }
 
 
 def symbol(offsets: np.ndarray, w: np.ndarray, diag: float, k: np.ndarray) -> np.ndarray:
@@ -61,8 +80,9 @@ def symbol(offsets: np.ndarray, w: np.ndarray, diag: float, k: np.ndarray) -> np
     return diag + np.exp(1j * (k @ offsets.T)) @ w
 
 
-def effective_ratio(offsets: np.ndarray, w: np.ndarray, direction: Sequence[float],
-                    lam: float = 1.0) -> float:
+def effective_ratio(
+    offsets: np.ndarray, w: np.ndarray, direction: Sequence[float], lam: float = 1.0
+) -> float:
     """lambda_eff / lambda along ``direction``: sum_j w_j (x_j . e)^2 / (2 lambda)."""
     e = np.asarray(direction, dtype=float)
     e = e / np.linalg.norm(e)
@@ -75,8 +95,9 @@ def zone(dim: int, points: int | None = None) -> np.ndarray:
     return np.stack([g.ravel() for g in np.meshgrid(*[axis] * dim, indexing="ij")], axis=1)
 
 
-def zone_symbol(offsets: np.ndarray, w: np.ndarray, diag: float, dim: int,
-                points: int | None = None) -> np.ndarray:
+def zone_symbol(
+    offsets: np.ndarray, w: np.ndarray, diag: float, dim: int, points: int | None = None
+) -> np.ndarray:
     """:func:`symbol` on :func:`zone` (same order) for integer offsets, axis by axis:
     sigma(k) = diag + sum_o W_o prod_a exp(i k_a o_a) with the weights W on the offsets'
     integer box, a one-axis sum at a time (the product of per-axis factors), far fewer
@@ -101,11 +122,18 @@ def symbol_row(kernel: str, operator: str, dim: int, h_factor: float) -> dict:
     refuses the support."""
     offsets, w, diag = interior_row(operator, kernel, dim, h_factor)
     sigma = zone_symbol(offsets, w, diag, dim)
-    return {"kernel": kernel, "operator": operator, "dim": dim, "h_factor": h_factor,
-            "lambda_eff_ratio": effective_ratio(offsets, w, np.eye(dim)[0]),
-            "lambda_eff_ratio_diagonal": effective_ratio(offsets, w, np.ones(dim)),
-            "sigma0_dx2": float(diag + w.sum()), "max_real": float(sigma.real.max()),
-            "rho_dx2": float(np.abs(sigma).max()), "neighbours": len(w)}
+    return {
+        "kernel": kernel,
+        "operator": operator,
+        "dim": dim,
+        "h_factor": h_factor,
+        "lambda_eff_ratio": effective_ratio(offsets, w, np.eye(dim)[0]),
+        "lambda_eff_ratio_diagonal": effective_ratio(offsets, w, np.ones(dim)),
+        "sigma0_dx2": float(diag + w.sum()),
+        "max_real": float(sigma.real.max()),
+        "rho_dx2": float(np.abs(sigma).max()),
+        "neighbours": len(w),
+    }
 
 
 def h_factors(start: float = 0.5, stop: float = 2.5, step: float = 0.05) -> np.ndarray:
@@ -113,15 +141,19 @@ def h_factors(start: float = 0.5, stop: float = 2.5, step: float = 0.05) -> np.n
     return np.round(np.arange(start, stop + step / 2, step), 10)
 
 
-def symbol_table(dims: Iterable[int] = (1, 2, 3), grid: Sequence[float] | None = None,
-                 kernels: Iterable[str] | None = None,
-                 operators: Iterable[str] | None = None) -> pd.DataFrame:
+def symbol_table(
+    dims: Iterable[int] = (1, 2, 3),
+    grid: Sequence[float] | None = None,
+    kernels: Iterable[str] | None = None,
+    operators: Iterable[str] | None = None,
+) -> pd.DataFrame:
     """A row per kernel x operator x dim x h_factor of ``grid`` (default :func:`h_factors`)
     that the operator accepts (every registered kernel and operator by default)."""
     grid = h_factors() if grid is None else grid
     rows = []
-    for kernel, operator, dim in itertools.product(kernels or list(KERNELS), operators or list(OPERATORS),
-                                                   dims):
+    for kernel, operator, dim in itertools.product(
+        kernels or list(KERNELS), operators or list(OPERATORS), dims
+    ):
         for h in grid:
             try:
                 rows.append(symbol_row(kernel, operator, dim, float(h)))
@@ -140,8 +172,14 @@ def unbiased_h(table: pd.DataFrame) -> pd.DataFrame:
         if np.all(np.abs(r) < 1e-9):
             continue
         for a in np.flatnonzero(np.sign(r[:-1]) * np.sign(r[1:]) < 0):
-            rows.append({"kernel": kernel, "operator": operator, "dim": dim,
-                         "h_factor": h[a] - r[a] * (h[a + 1] - h[a]) / (r[a + 1] - r[a])})
+            rows.append(
+                {
+                    "kernel": kernel,
+                    "operator": operator,
+                    "dim": dim,
+                    "h_factor": h[a] - r[a] * (h[a + 1] - h[a]) / (r[a + 1] - r[a]),
+                }
+            )
     return pd.DataFrame(rows, columns=["kernel", "operator", "dim", "h_factor"])
 
 
@@ -153,7 +191,7 @@ def dispersion(kernel: str, operator: str, dim: int, h_factor: float, points: in
     axis = np.zeros((len(k), dim))
     axis[:, 0] = k
     diagonal = np.outer(k, np.ones(dim)) / np.sqrt(dim)
-    ratio = lambda q: (symbol(offsets, w, diag, q) / -(q ** 2).sum(axis=1)).real
+    ratio = lambda q: (symbol(offsets, w, diag, q) / -(q**2).sum(axis=1)).real
     return k, ratio(axis), ratio(diagonal)
 
 
@@ -167,14 +205,23 @@ def against_runs(symbols: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     kernel x dim x h_factor with ``runs``, ``grew`` (the runs that ended ``operator_unstable``,
     a growing mode of the assembled operator with its walls, or ``diverged``) and
     ``max_real`` and ``growing`` of the symbol (the infinite lattice)."""
-    lattice = runs[(pd.to_numeric(runs.get("jitter", 0), errors="coerce").fillna(0) == 0)
-                   & (runs.get("particles", "lattice").fillna("lattice") == "lattice")]
-    lattice = lattice[[c for c in ["study", "status", *RUN_KEYS] if c in lattice]].dropna(subset=RUN_KEYS)
-    lattice = lattice.assign(dim=lattice["dim"].astype(int),
-                             h_factor=lattice["h_factor"].astype(float).round(10),
-                             grew=lattice["status"].isin(GREW))
-    grouped = (lattice.groupby(["study", *RUN_KEYS], sort=False)
-               .agg(runs=("status", "size"), grew=("grew", "sum")).reset_index())
+    lattice = runs[
+        (pd.to_numeric(runs.get("jitter", 0), errors="coerce").fillna(0) == 0)
+        & (runs.get("particles", "lattice").fillna("lattice") == "lattice")
+    ]
+    lattice = lattice[[c for c in ["study", "status", *RUN_KEYS] if c in lattice]].dropna(
+        subset=RUN_KEYS
+    )
+    lattice = lattice.assign(
+        dim=lattice["dim"].astype(int),
+        h_factor=lattice["h_factor"].astype(float).round(10),
+        grew=lattice["status"].isin(GREW),
+    )
+    grouped = (
+        lattice.groupby(["study", *RUN_KEYS], sort=False)
+        .agg(runs=("status", "size"), grew=("grew", "sum"))
+        .reset_index()
+    )
     table = symbols.assign(h_factor=symbols["h_factor"].round(10))[RUN_KEYS + ["max_real"]]
     out = grouped.merge(table, on=RUN_KEYS, how="inner")
     return out.assign(growing=out["max_real"] > GROWING)

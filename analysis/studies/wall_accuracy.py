@@ -24,11 +24,24 @@ import pandas as pd
 
 import reference
 import sph
-
 from analysis.measure.keys import problem_part
 
-COLUMNS = ["method", "operator", "ghosts", "particles", "nx", "order", "n", "status",
-           "unknowns", "wall_s", "spacing", "band", "wall_error", "interior_error"]
+COLUMNS = [
+    "method",
+    "operator",
+    "ghosts",
+    "particles",
+    "nx",
+    "order",
+    "n",
+    "status",
+    "unknowns",
+    "wall_s",
+    "spacing",
+    "band",
+    "wall_error",
+    "interior_error",
+]
 
 
 def _errors(shape, points, error, spacing, band) -> tuple[float, float]:
@@ -36,8 +49,14 @@ def _errors(shape, points, error, spacing, band) -> tuple[float, float]:
     return tuple(float(error[part].max()) if part.any() else np.nan for part in (near, ~near))
 
 
-def measure(spec: Mapping, nx: Sequence[int], configs: Sequence[Mapping],
-            fem_orders: Sequence[int], fem_n: Sequence[int], band: float = 2.0) -> pd.DataFrame:
+def measure(
+    spec: Mapping,
+    nx: Sequence[int],
+    configs: Sequence[Mapping],
+    fem_orders: Sequence[int],
+    fem_n: Sequence[int],
+    band: float = 2.0,
+) -> pd.DataFrame:
     """The rows of the module docstring for the problem ``spec`` (a run spec without nx)."""
     problem = sph.parse_spec({**spec, "nx": nx[0]}).problem
     shape, dim = problem.shape, problem.dim
@@ -47,13 +66,21 @@ def measure(spec: Mapping, nx: Sequence[int], configs: Sequence[Mapping],
         sph.run({**spec, **config, "nx": nx[0]})  # numba compiles here, not in a timed run
         for n in nx:
             result = sph.run({**spec, **config, "nx": n})
-            row = {"method": "sph", "nx": n, "status": result.status, "band": band,
-                   "unknowns": len(result.x), "wall_s": result.meta["wall_s"], **config}
+            row = {
+                "method": "sph",
+                "nx": n,
+                "status": result.status,
+                "band": band,
+                "unknowns": len(result.x),
+                "wall_s": result.meta["wall_s"],
+                **config,
+            }
             if result.status == "ok":
                 exact = reference.solve(only_problem, result.x, [result.times[-1]], "analytic").u[0]
                 row["spacing"] = (shape.measure / len(result.x)) ** (1 / dim)
                 row["wall_error"], row["interior_error"] = _errors(
-                    shape, result.x, np.abs(result.u - exact), row["spacing"], band)
+                    shape, result.x, np.abs(result.u - exact), row["spacing"], band
+                )
             rows.append(row)
     from reference.meshing import mesh_shape
 
@@ -66,9 +93,20 @@ def measure(spec: Mapping, nx: Sequence[int], configs: Sequence[Mapping],
             exact = reference.solve(only_problem, vertices, [sol.times[-1]], "analytic").u[0]
             spacing = (shape.measure / sol.meta["dofs"]) ** (1 / dim)
             wall, interior = _errors(shape, vertices, np.abs(sol.u[-1] - exact), spacing, band)
-            rows.append({"method": f"fem_p{order}", "order": order, "n": n, "status": "ok",
-                         "unknowns": sol.meta["dofs"], "wall_s": wall_s, "spacing": spacing,
-                         "band": band, "wall_error": wall, "interior_error": interior})
+            rows.append(
+                {
+                    "method": f"fem_p{order}",
+                    "order": order,
+                    "n": n,
+                    "status": "ok",
+                    "unknowns": sol.meta["dofs"],
+                    "wall_s": wall_s,
+                    "spacing": spacing,
+                    "band": band,
+                    "wall_error": wall,
+                    "interior_error": interior,
+                }
+            )
     return pd.DataFrame(rows).reindex(columns=COLUMNS)
 
 
@@ -89,8 +127,11 @@ def compare(sph_rows: pd.DataFrame, fem_rows: pd.DataFrame) -> pd.DataFrame:
     for method, rows in fem_rows.groupby("method"):
         for axis, name in (("unknowns", "at_unknowns"), ("wall_s", "at_time")):
             curve = rows.sort_values(axis)
-            value = loglog(out[axis].to_numpy(float), curve[axis].to_numpy(float),
-                           curve["wall_error"].to_numpy(float))
+            value = loglog(
+                out[axis].to_numpy(float),
+                curve[axis].to_numpy(float),
+                curve["wall_error"].to_numpy(float),
+            )
             out[f"{method}_{name}"] = value
             out[f"ratio_{method}_{name}"] = out["wall_error"] / value
     return out

@@ -20,20 +20,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 
-
 import yaml
 
 import reference
 import sph
+from analysis.measure.references import EXACT, exact_expression
+from analysis.measure.references import METHODS as REFERENCE_METHODS
+from analysis.measure.tables import table_columns
+from analysis.studies.claims import CLAIMS, config_key
+from analysis.studies.standard import CASES as STANDARD_CASES
+from analysis.workflow.expansion import Run, StudyError, apply, coerce, expand
 from sph.problem import catalogue
 from sph.problem.errors import SpecError
 from sph.problem.validate import did_you_mean
-
-from analysis.studies.claims import CLAIMS, config_key
-from analysis.measure.references import EXACT, METHODS as REFERENCE_METHODS, exact_expression
-from analysis.studies.standard import CASES as STANDARD_CASES
-from analysis.workflow.expansion import Run, StudyError, apply, coerce, expand
-from analysis.measure.tables import table_columns
 
 SCHEMA = Path(__file__).resolve().parents[2] / "config" / "schema.yaml"
 BUILTIN = "builtin"
@@ -56,9 +55,9 @@ class Plan:
     studies: dict
     config: dict = field(default_factory=dict)  # the whole config, schema defaults filled in
     root: str = "results"  # where this config's outputs go
-    runs: dict = field(default_factory=dict)   # study -> list[Run]
+    runs: dict = field(default_factory=dict)  # study -> list[Run]
     selected: list = field(default_factory=list)
-    full: dict = field(default_factory=dict)   # (study, run_id) -> spec with defaults filled
+    full: dict = field(default_factory=dict)  # (study, run_id) -> spec with defaults filled
     domain_figures: dict = field(default_factory=dict)  # name -> run spec of a domains figure
     wall_accuracy: dict = field(default_factory=dict)  # the run spec of claim 7's comparison
 
@@ -70,13 +69,16 @@ class Plan:
 
     def find(self, study: str, match: Mapping | None = None) -> list[Run]:
         """The runs of ``study`` whose spec has every value of ``match`` (dotted keys allowed)."""
-        return [r for r in self.runs.get(study, [])
-                if _spec_matches(self.full.get((study, r.run_id), r.spec), match or {})]
+        return [
+            r
+            for r in self.runs.get(study, [])
+            if _spec_matches(self.full.get((study, r.run_id), r.spec), match or {})
+        ]
 
     def pair(self, case: Mapping) -> tuple | None:
         """Claim 2: the two runs of ``case`` (match + compare {key: [a, b]}), as (path, id)."""
         compare = dict(case.get("compare") or {"operator": ["laplace", "gradient"]})
-        (key, values), = compare.items()
+        ((key, values),) = compare.items()
         found = []
         for value in values[:2]:
             runs = self.find(case["study"], {**(case.get("match") or {}), key: value})
@@ -101,8 +103,12 @@ def _spec_matches(spec: Mapping, match: Mapping) -> bool:
                 break
             value = value[part]
         want = coerce(want)
-        if isinstance(want, (int, float)) and not isinstance(want, bool) \
-                and isinstance(value, (int, float)) and not isinstance(value, bool):
+        if (
+            isinstance(want, (int, float))
+            and not isinstance(want, bool)
+            and isinstance(value, (int, float))
+            and not isinstance(value, bool)
+        ):
             if abs(float(value) - float(want)) > 1e-12 * max(1.0, abs(float(want))):
                 return False
         elif value != want:
@@ -177,19 +183,28 @@ def schema_errors(config: Mapping) -> list[tuple[tuple, str]]:
 
     validator = jsonschema.Draft202012Validator(_schema())
     lines = []
-    for error in sorted(validator.iter_errors(json.loads(json.dumps(config, default=str))),
-                        key=lambda e: list(map(str, e.absolute_path))):
+    for error in sorted(
+        validator.iter_errors(json.loads(json.dumps(config, default=str))),
+        key=lambda e: list(map(str, e.absolute_path)),
+    ):
         where = ".".join(map(str, error.absolute_path)) or "config"
         if error.validator == "additionalProperties" and isinstance(error.instance, Mapping):
             allowed = list(error.schema.get("properties", {}))
             for key in error.instance:
                 if key not in allowed:
-                    lines.append((tuple(error.absolute_path),
-                                  f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}; "
-                                  f"valid: {', '.join(allowed)}"))
+                    lines.append(
+                        (
+                            tuple(error.absolute_path),
+                            f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}; "
+                            f"valid: {', '.join(allowed)}",
+                        )
+                    )
         else:
-            message = error.message if len(error.message) < 160 else \
-                f"{error.message[:150]}... ({error.validator} {error.validator_value!r})"
+            message = (
+                error.message
+                if len(error.message) < 160
+                else f"{error.message[:150]}... ({error.validator} {error.validator_value!r})"
+            )
             lines.append((tuple(error.absolute_path), f"{where}: {message}"))
     return lines
 
@@ -198,8 +213,10 @@ def _without_schema_errors(config: Mapping, found: list[tuple[tuple, str]]) -> d
     """``config`` less the studies the schema refused, if that leaves a valid config (so
     that the other studies are checked in the same pass); None otherwise."""
     bad = {path[1] for path, _line in found if len(path) > 1 and path[0] == "studies"}
-    rest = {**config, "studies": {k: v for k, v in (config.get("studies") or {}).items()
-                                  if k not in bad}}
+    rest = {
+        **config,
+        "studies": {k: v for k, v in (config.get("studies") or {}).items() if k not in bad},
+    }
     rest["only"] = [s for s in rest.get("only") or [] if s not in bad] if "only" in rest else []
     return rest if not schema_errors(rest) else None
 
@@ -209,19 +226,33 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
     convergence columns."""
     errors = []
     for key, method in [("reference", study["reference"])] + [
-            ("also_against", extra) for extra in study["also_against"]]:
+        ("also_against", extra) for extra in study["also_against"]
+    ]:
         if method not in REFERENCE_METHODS:
-            errors.append(str(StudyError(name, key, f"unknown reference {method!r}"
-                                                    f"{did_you_mean(method, REFERENCE_METHODS)}; "
-                                                    f"valid: {', '.join(REFERENCE_METHODS)}")))
+            errors.append(
+                str(
+                    StudyError(
+                        name,
+                        key,
+                        f"unknown reference {method!r}"
+                        f"{did_you_mean(method, REFERENCE_METHODS)}; "
+                        f"valid: {', '.join(REFERENCE_METHODS)}",
+                    )
+                )
+            )
         elif method == EXACT and study["problem"] in problems:  # its closed form parses
-            options, where = ((study["reference_options"], "reference_options") if key == "reference"
-                              else (study["also_options"].get(EXACT), f"also_options.{EXACT}"))
+            options, where = (
+                (study["reference_options"], "reference_options")
+                if key == "reference"
+                else (study["also_options"].get(EXACT), f"also_options.{EXACT}")
+            )
             try:
                 exact_expression(problems[study["problem"]], options, where)
             except SpecError as err:
                 if err.key.startswith(where):  # else the problem itself: check_problems says so
-                    errors.append(str(StudyError(name, err.key, str(err).removeprefix(f"{err.key}: "))))
+                    errors.append(
+                        str(StudyError(name, err.key, str(err).removeprefix(f"{err.key}: ")))
+                    )
     columns = table_columns(study)
     plot, convergence = study["plot"], study["convergence"]
     wanted = [(f"plot.{k}", plot.get(k)) for k in ("x", "y", "facet")]
@@ -230,8 +261,16 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
     wanted += [("convergence.fit_norms", n) for n in convergence["fit_norms"]]
     for key, column in wanted:
         if column is not None and column not in columns:
-            errors.append(str(StudyError(name, key, f"{column!r} is not a column of the study's "
-                                                    f"table{did_you_mean(column, columns)}")))
+            errors.append(
+                str(
+                    StudyError(
+                        name,
+                        key,
+                        f"{column!r} is not a column of the study's "
+                        f"table{did_you_mean(column, columns)}",
+                    )
+                )
+            )
     try:
         runs = expand(name, study, problems)
     except StudyError as err:
@@ -268,8 +307,10 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
     claim_names = [config_key(cid) for cid in CLAIMS]
     for name in config["claims"]:
         if name not in claim_names:
-            errors.append(f"claims.{name}: unknown claim{did_you_mean(name, claim_names)}; "
-                          f"valid: {', '.join(claim_names)}")
+            errors.append(
+                f"claims.{name}: unknown claim{did_you_mean(name, claim_names)}; "
+                f"valid: {', '.join(claim_names)}"
+            )
     studies = dict(config["studies"])
     used = {s["problem"] for s in studies.values()}
     errors += check_problems({k: v for k, v in problems.items() if k in used})
@@ -278,8 +319,10 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
         errors += _study_errors(name, study, problems, plan)
     for name in config["only"]:
         if name not in studies:
-            errors.append(f"only: {name!r} is not a study{did_you_mean(name, studies)}; "
-                          f"studies: {', '.join(studies)}")
+            errors.append(
+                f"only: {name!r} is not a study{did_you_mean(name, studies)}; "
+                f"studies: {', '.join(studies)}"
+            )
     plan.selected = list(config["only"]) or list(studies)
     for fig, entry in config["paper_figures"].items():
         errors += _reference_to_run_errors(plan, f"paper_figures.{fig}", entry)
@@ -297,12 +340,16 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
     runs have every probe the case reads and the sides of its heat flows, a known check method."""
     where = f"standard_cases.{name}"
     if name not in STANDARD_CASES:
-        return [f"{where}: unknown standard case{did_you_mean(name, STANDARD_CASES)}; "
-                f"valid: {', '.join(STANDARD_CASES)}"]
+        return [
+            f"{where}: unknown standard case{did_you_mean(name, STANDARD_CASES)}; "
+            f"valid: {', '.join(STANDARD_CASES)}"
+        ]
     case, errors = STANDARD_CASES[name], []
     for study in entry["studies"]:
         if study not in plan.studies:
-            errors.append(f"{where}.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+            errors.append(
+                f"{where}.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}"
+            )
             continue
         for run in plan.runs.get(study, []):  # a study with errors of its own has none here
             spec = plan.full.get((study, run.run_id)) or {}
@@ -313,16 +360,20 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
                 parts = []  # the study reports the spec's error itself
             missing += [f"boundary part {s}" for s in case.sides() if s not in parts]
             if missing:
-                errors.append(f"{where}.studies: study {study!r}, run {run.run_id!r}: the case "
-                              f"reads {', '.join(map(repr, missing))}, which its problem "
-                              f"{plan.studies[study]['problem']!r} does not have (probes: "
-                              f"{', '.join(spec.get('probes') or {}) or 'none'})")
+                errors.append(
+                    f"{where}.studies: study {study!r}, run {run.run_id!r}: the case "
+                    f"reads {', '.join(map(repr, missing))}, which its problem "
+                    f"{plan.studies[study]['problem']!r} does not have (probes: "
+                    f"{', '.join(spec.get('probes') or {}) or 'none'})"
+                )
                 break
     check = entry.get("check")
     if check and check["method"] not in reference.METHODS:
-        errors.append(f"{where}.check.method: unknown reference {check['method']!r}"
-                      f"{did_you_mean(check['method'], reference.METHODS)}; "
-                      f"valid: {', '.join(reference.METHODS)}")
+        errors.append(
+            f"{where}.check.method: unknown reference {check['method']!r}"
+            f"{did_you_mean(check['method'], reference.METHODS)}; "
+            f"valid: {', '.join(reference.METHODS)}"
+        )
     return errors
 
 
@@ -334,25 +385,39 @@ def _domains_errors(plan: Plan, domains: Mapping, paper_figures: Mapping) -> lis
     errors = []
     for study in domains["studies"]:
         if study not in plan.studies:
-            errors.append(f"domains.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+            errors.append(
+                f"domains.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}"
+            )
     for study in domains["corners"]:
         if study not in domains["studies"]:
-            errors.append(f"domains.corners.{study}: not one of domains.studies "
-                          f"({', '.join(domains['studies']) or 'none'})")
+            errors.append(
+                f"domains.corners.{study}: not one of domains.studies "
+                f"({', '.join(domains['studies']) or 'none'})"
+            )
     for name, entry in domains["figures"].items():
         where = f"domains.figures.{name}"
         if name in plan.studies or name in paper_figures:
-            errors.append(f"{where}: the name of a {'study' if name in plan.studies else 'paper figure'}, "
-                          f"whose figure is results/figures/{name}.png too; choose another")
+            errors.append(
+                f"{where}: the name of a {'study' if name in plan.studies else 'paper figure'}, "
+                f"whose figure is results/figures/{name}.png too; choose another"
+            )
         problem = plan.problems.get(entry["problem"])
         if problem is None:
-            errors.append(f"{where}.problem: unknown problem {entry['problem']!r}"
-                          f"{did_you_mean(entry['problem'], plan.problems)}")
+            errors.append(
+                f"{where}.problem: unknown problem {entry['problem']!r}"
+                f"{did_you_mean(entry['problem'], plan.problems)}"
+            )
             continue
         base = apply({k: v for k, v in problem.items() if k != "description"}, entry["fixed"])
-        variants = ([{"operator": op} for op in entry["operators"]] if entry["kind"] == "error_maps"
-                    else [{"particles": d, "ghosts": g} for d in entry["distributions"]
-                          for g in entry["treatments"]])
+        variants = (
+            [{"operator": op} for op in entry["operators"]]
+            if entry["kind"] == "error_maps"
+            else [
+                {"particles": d, "ghosts": g}
+                for d in entry["distributions"]
+                for g in entry["treatments"]
+            ]
+        )
         for values in variants:
             try:
                 spec = sph.parse_spec({**base, **values})
@@ -360,19 +425,25 @@ def _domains_errors(plan: Plan, domains: Mapping, paper_figures: Mapping) -> lis
                 errors.append(f"{where}: {', '.join(f'{k} {v}' for k, v in values.items())}: {err}")
                 break
             if spec.problem.dim != 2:
-                errors.append(f"{where}.problem: {entry['problem']!r} is {spec.problem.dim}D; the "
-                              "figures of shapes draw 2D problems")
+                errors.append(
+                    f"{where}.problem: {entry['problem']!r} is {spec.problem.dim}D; the "
+                    "figures of shapes draw 2D problems"
+                )
                 break
         plan.domain_figures[name] = base
         if entry["kind"] == "error_maps":
             method = entry["reference"]
             if method not in REFERENCE_METHODS:
-                errors.append(f"{where}.reference: unknown reference {method!r}"
-                              f"{did_you_mean(method, REFERENCE_METHODS)}; valid: "
-                              f"{', '.join(REFERENCE_METHODS)}")
+                errors.append(
+                    f"{where}.reference: unknown reference {method!r}"
+                    f"{did_you_mean(method, REFERENCE_METHODS)}; valid: "
+                    f"{', '.join(REFERENCE_METHODS)}"
+                )
             elif method == EXACT:
                 try:
-                    exact_expression(problem, entry["reference_options"], f"{where}.reference_options")
+                    exact_expression(
+                        problem, entry["reference_options"], f"{where}.reference_options"
+                    )
                 except SpecError as err:
                     errors.append(str(err))
     return errors + _wall_accuracy_errors(plan, domains.get("wall_accuracy"))
@@ -382,15 +453,24 @@ def _scorecard_errors(plan: Plan, settings: Mapping, symbol: Mapping) -> list[st
     """scorecard: needs symbol, and names studies that exist."""
     if not settings:
         return []
-    errors = [] if symbol else ["scorecard: needs symbol (its bias, stability and cost columns "
-                                "read the symbol table)"]
+    errors = (
+        []
+        if symbol
+        else [
+            "scorecard: needs symbol (its bias, stability and cost columns read the symbol table)"
+        ]
+    )
     for key in ("lattice", "jitter", "conservation"):
         study = (settings.get(key) or {}).get("study")
         if study is not None and study not in plan.studies:
-            errors.append(f"scorecard.{key}.study: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+            errors.append(
+                f"scorecard.{key}.study: unknown study {study!r}{did_you_mean(study, plan.studies)}"
+            )
     for study in settings.get("geometry", []):
         if study not in plan.studies:
-            errors.append(f"scorecard.geometry: unknown study {study!r}{did_you_mean(study, plan.studies)}")
+            errors.append(
+                f"scorecard.geometry: unknown study {study!r}{did_you_mean(study, plan.studies)}"
+            )
     return errors
 
 
@@ -402,8 +482,10 @@ def _wall_accuracy_errors(plan: Plan, entry: Mapping | None) -> list[str]:
     where = "domains.wall_accuracy"
     problem = plan.problems.get(entry["problem"])
     if problem is None:
-        return [f"{where}.problem: unknown problem {entry['problem']!r}"
-                f"{did_you_mean(entry['problem'], plan.problems)}"]
+        return [
+            f"{where}.problem: unknown problem {entry['problem']!r}"
+            f"{did_you_mean(entry['problem'], plan.problems)}"
+        ]
     base = apply({k: v for k, v in problem.items() if k != "description"}, entry["fixed"])
     for index, values in enumerate(entry["configs"]):
         try:
@@ -411,8 +493,10 @@ def _wall_accuracy_errors(plan: Plan, entry: Mapping | None) -> list[str]:
         except SpecError as err:
             return [f"{where}.configs[{index}]: {err}"]
     if spec.problem.shape is None:
-        return [f"{where}.problem: {entry['problem']!r} is a box; the finite elements mesh "
-                "shapes (reference.meshing)"]
+        return [
+            f"{where}.problem: {entry['problem']!r} is a box; the finite elements mesh "
+            "shapes (reference.meshing)"
+        ]
     plan.wall_accuracy = base
     return []
 
@@ -422,5 +506,8 @@ def _reference_to_run_errors(plan: Plan, where: str, entry: Mapping) -> list[str
     if study not in plan.runs:
         return [f"{where}.study: unknown study {study!r}{did_you_mean(study, plan.runs)}"]
     ids = plan.run_ids(study)
-    return [f"{where}.runs: study {study!r} has no run {run_id!r}{did_you_mean(run_id, ids)}"
-            for run_id in entry["runs"] if run_id not in ids]
+    return [
+        f"{where}.runs: study {study!r} has no run {run_id!r}{did_you_mean(run_id, ids)}"
+        for run_id in entry["runs"]
+        if run_id not in ids
+    ]

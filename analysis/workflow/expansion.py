@@ -67,8 +67,12 @@ def check_key(study: str, key: str) -> None:
     """A study key must name a run-spec key (its head, for a dotted key)."""
     head = key.partition(".")[0]
     if head not in SPEC_KEYS:
-        raise StudyError(study, key, f"unknown run-spec key{did_you_mean(head, SPEC_KEYS)}; "
-                                     f"valid keys: {', '.join(SPEC_KEYS)}")
+        raise StudyError(
+            study,
+            key,
+            f"unknown run-spec key{did_you_mean(head, SPEC_KEYS)}; "
+            f"valid keys: {', '.join(SPEC_KEYS)}",
+        )
 
 
 def apply(spec: Mapping, values: Mapping[str, Any]) -> dict:
@@ -83,9 +87,13 @@ def expand(name: str, study: Mapping, problems: Mapping[str, Mapping]) -> list[R
     """The runs of study ``name``: the sweep's Cartesian product, then the explicit runs."""
     problem_name = study.get("problem")
     if problem_name not in problems:
-        raise StudyError(name, "problem", f"unknown problem {problem_name!r}"
-                                          f"{did_you_mean(problem_name, problems)}; "
-                                          f"known problems: {', '.join(sorted(problems)) or 'none'}")
+        raise StudyError(
+            name,
+            "problem",
+            f"unknown problem {problem_name!r}"
+            f"{did_you_mean(problem_name, problems)}; "
+            f"known problems: {', '.join(sorted(problems)) or 'none'}",
+        )
     fixed = dict(study.get("fixed") or {})
     sweep = dict(study.get("sweep") or {})
     explicit = list(study.get("runs") or [])
@@ -106,7 +114,9 @@ def expand(name: str, study: Mapping, problems: Mapping[str, Mapping]) -> list[R
             runs.append(Run(name, run_id_of(varied), apply(base, varied), varied))
     for index, entry in enumerate(explicit):
         if not isinstance(entry, Mapping):
-            raise StudyError(name, f"runs[{index}]", f"must be a mapping of run-spec keys, got {entry!r}")
+            raise StudyError(
+                name, f"runs[{index}]", f"must be a mapping of run-spec keys, got {entry!r}"
+            )
         varied = {k: coerce(v) for k, v in entry.items() if k != "id"}
         run_id = format_value(str(entry["id"])) if "id" in entry else run_id_of(varied)
         runs.append(Run(name, run_id, apply(base, varied), varied))
@@ -115,7 +125,11 @@ def expand(name: str, study: Mapping, problems: Mapping[str, Mapping]) -> list[R
     seen: dict[str, int] = {}
     for run in runs:
         if run.run_id in seen:
-            raise StudyError(name, "runs", f"two runs have the same id {run.run_id!r}; give the "
-                                           "explicit run an 'id' or change its values")
+            raise StudyError(
+                name,
+                "runs",
+                f"two runs have the same id {run.run_id!r}; give the "
+                "explicit run an 'id' or change its values",
+            )
         seen[run.run_id] = 1
     return runs

@@ -27,8 +27,11 @@ def start(smk, threads_env: bool = True, start_worker: bool = False) -> logging.
     from analysis.workflow import warm
 
     in_worker = os.environ.get(warm.IN_WORKER) == "1"
-    if (not in_worker and int(smk.threads) == 1
-            and smk.config.get("resources", {}).get("warm_worker", True)):
+    if (
+        not in_worker
+        and int(smk.threads) == 1
+        and smk.config.get("resources", {}).get("warm_worker", True)
+    ):
         warm.run_script(smk.log[0] if len(smk.log) else None, start=start_worker)
     if threads_env:
         thread_env(int(smk.threads))
@@ -45,8 +48,9 @@ def fork_log(log_path: str | Path | None, what: str) -> None:
     log_to(log_path)
     os.dup2(sys.stderr.fileno(), 1)
     os.dup2(sys.stderr.fileno(), 2)
-    logging.getLogger("analysis.workflow.warm").info("%s in fork %d of the warm worker %d", what,
-                                            os.getpid(), os.getppid())
+    logging.getLogger("analysis.workflow.warm").info(
+        "%s in fork %d of the warm worker %d", what, os.getpid(), os.getppid()
+    )
 
 
 def thread_env(threads: int) -> None:
@@ -66,6 +70,10 @@ def log_to(log_path: str | Path | None) -> None:
         stream = open(log_path, "w", buffering=1)
         sys.stderr = stream  # warnings and tracebacks of the job go to its log too
         handlers = [logging.StreamHandler(stream)]
-    logging.basicConfig(level=logging.INFO, handlers=handlers, force=True,
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.INFO,
+        handlers=handlers,
+        force=True,
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+    )
     logging.captureWarnings(True)

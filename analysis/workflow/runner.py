@@ -31,17 +31,30 @@ def run_one(spec: dict, output: str | Path, study: str = "", run_id: str = "") -
     parsed = sph.parse_spec(spec)  # a configuration error: raised
     try:
         result = sph.run(parsed)
-    except (SpecError, ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeError,
-            MemoryError) as err:
+    except (
+        SpecError,
+        ArithmeticError,
+        ValueError,
+        np.linalg.LinAlgError,
+        RuntimeError,
+        MemoryError,
+    ) as err:
         log.error("run %s/%s failed: %s", study, run_id, err)
         result = failed(parsed, err, started)
         result.meta["traceback"] = traceback.format_exc(limit=5)
     result.meta["study"], result.meta["run_id"] = study, run_id
     result.save(output)
-    log.info("%s/%s: status %s, %s particles, %s steps, dt %s, %.2f s%s", study, run_id,
-             result.status, result.meta.get("n_particles"), result.meta.get("steps"),
-             result.meta.get("dt"), result.meta.get("wall_s", 0.0),
-             f" ({result.meta['message']})" if result.meta.get("message") else "")
+    log.info(
+        "%s/%s: status %s, %s particles, %s steps, dt %s, %.2f s%s",
+        study,
+        run_id,
+        result.status,
+        result.meta.get("n_particles"),
+        result.meta.get("steps"),
+        result.meta.get("dt"),
+        result.meta.get("wall_s", 0.0),
+        f" ({result.meta['message']})" if result.meta.get("message") else "",
+    )
     return result
 
 

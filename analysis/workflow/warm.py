@@ -55,11 +55,20 @@ SOURCES = ("sph", "reference", "analysis")
 # The worker's numba and BLAS settings, kept in every fork whatever the job's environment:
 # numba rereads its environment when it compiles, and refuses a thread count that differs
 # from the one its pool was launched with.
-WORKER_ENV = {"NUMBA_THREADING_LAYER": "workqueue", "NUMBA_NUM_THREADS": "1",
-              "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+WORKER_ENV = {
+    "NUMBA_THREADING_LAYER": "workqueue",
+    "NUMBA_NUM_THREADS": "1",
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+}
 # What the forks of a script job need imported: the table, figure and report modules,
 # pandas and matplotlib with them, and Snakemake's script preamble.
-SCRIPT_MODULES = ("analysis.figures.plots", "analysis.measure.tables", "analysis.report.page", "snakemake.script")
+SCRIPT_MODULES = (
+    "analysis.figures.plots",
+    "analysis.measure.tables",
+    "analysis.report.page",
+    "snakemake.script",
+)
 IN_WORKER = "SPH_WARM_CHILD"  # set in a fork of the worker: its job runs there
 IDLE_S = 120.0  # a worker with no job for this long exits
 REQUEST_TIMEOUT_S = 10.0
@@ -96,7 +105,9 @@ def source_key(root: str | os.PathLike = ROOT) -> str:
         files = []
         for folder, subfolders, names in os.walk(os.path.join(root, package)):
             subfolders[:] = [d for d in subfolders if d != "__pycache__"]
-            files += [os.path.join(folder, name) for name in names if name.endswith((".py", ".yaml"))]
+            files += [
+                os.path.join(folder, name) for name in names if name.endswith((".py", ".yaml"))
+            ]
         for path in sorted(files):
             try:
                 stat = os.stat(path)
@@ -137,8 +148,9 @@ def run_script(log: str | None, start: bool = False) -> None:
     if os.environ.get("SPH_WARM", "1") == "0":
         return
     try:
-        reply = submit({"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log},
-                       start=start)
+        reply = submit(
+            {"kind": "script", "script": os.path.abspath(sys.argv[0]), "log": log}, start=start
+        )
     except OSError:
         return
     sys.stdout.flush()
@@ -154,9 +166,9 @@ def warm_specs() -> list[dict]:
     operator in 1D to 3D, every kernel, the phantom and wall treatments of a box, and a
     disk's mirror and wall ghosts on relaxed particles (the stage and rate kernels of
     every layout, which such tiny runs do not all reach, ``warm_up`` loads directly)."""
-    from sph.problem.catalogue import problem
     from sph.discretise.kernels import KERNELS
     from sph.discretise.operators import OPERATORS
+    from sph.problem.catalogue import problem
 
     base = {"t_end": 2e-4, "dt": 1e-4, "integrator": "euler"}
     specs = []
@@ -166,8 +178,16 @@ def warm_specs() -> list[dict]:
     for kernel in KERNELS:
         specs.append({**problem("paper_2d"), "nx": 8, "kernel": kernel, **base})
     for ghosts in ("mirror", "wall"):
-        specs.append({**problem("disk_mode"), "nx": 12, "operator": "corrected",
-                      "ghosts": ghosts, "particles": "relaxed", **base})
+        specs.append(
+            {
+                **problem("disk_mode"),
+                "nx": 12,
+                "operator": "corrected",
+                "ghosts": ghosts,
+                "particles": "relaxed",
+                **base,
+            }
+        )
     return specs
 
 
@@ -213,8 +233,8 @@ def _child(request: dict) -> None:
 
 
 def _run(request: dict) -> None:
-    from analysis.workflow.runner import run_one
     from analysis.workflow.jobs import fork_log
+    from analysis.workflow.runner import run_one
 
     fork_log(request["log"], "run")
     run_one(json.loads(request["spec"]), request["output"], request["study"], request["run_id"])
@@ -295,8 +315,13 @@ def serve(path: str) -> None:
                     if request.get("kind") == "ping":
                         _reply(conn, {"rc": 0, "worker": os.getpid()})
                     elif request.get("kind") not in ("run", "script"):
-                        _reply(conn, {"error": f"unknown request {request.get('kind')!r}",
-                                      "worker": os.getpid()})
+                        _reply(
+                            conn,
+                            {
+                                "error": f"unknown request {request.get('kind')!r}",
+                                "worker": os.getpid(),
+                            },
+                        )
                     else:
                         try:
                             pid = _fork(conn, request, (listener, wake, woken), children)
@@ -382,8 +407,10 @@ def _fork(conn: socket.socket, request: dict, own: tuple, children: dict) -> int
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("run", help="one run job in this process (the plain path of "
-                                          "analysis/workflow/warm_client.py)")
+    run = commands.add_parser(
+        "run",
+        help="one run job in this process (the plain path of analysis/workflow/warm_client.py)",
+    )
     run.add_argument("--spec", required=True, help="the run spec, as JSON")
     run.add_argument("--output", required=True)
     run.add_argument("--log", required=True)
@@ -401,8 +428,14 @@ def main(argv=None) -> int:
     if args.command == "socket":
         print(socket_path())
         return 0
-    job = {"spec": json.loads(args.spec), "output": args.output, "log": args.log,
-           "study": args.study, "run_id": args.run_id, "threads": args.threads}
+    job = {
+        "spec": json.loads(args.spec),
+        "output": args.output,
+        "log": args.log,
+        "study": args.study,
+        "run_id": args.run_id,
+        "threads": args.threads,
+    }
     return run_here(job, args.reason)
 
 

@@ -20,21 +20,28 @@ machine's worker over a Unix socket (started here if none answers); a threaded r
   and worker are one interpreter version, so marshal's format is theirs.
 """
 
+import _socket
 import marshal
 import os
 import sys
-
-import _socket
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 WORKER = os.path.join(ROOT, "analysis", "workflow", "warm.py")
 START_TIMEOUT_S = 1800.0  # a cold numba cache compiles every warm-up function first
 MESSAGE_MAX = 64 << 20  # bytes: a longer length header is not one of ours
 SOCKET_PATH_MAX = 107  # bytes of an AF_UNIX path (sun_path less its terminating NUL)
-FLAGS = {"--spec": "spec", "--output": "output", "--log": "log", "--study": "study",
-         "--run-id": "run_id", "--threads": "threads"}
-USAGE = ("usage: python -S analysis/workflow/warm_client.py run --spec JSON --output OUT --log LOG "
-         "[--study S] [--run-id R] [--threads N]")
+FLAGS = {
+    "--spec": "spec",
+    "--output": "output",
+    "--log": "log",
+    "--study": "study",
+    "--run-id": "run_id",
+    "--threads": "threads",
+}
+USAGE = (
+    "usage: python -S analysis/workflow/warm_client.py run --spec JSON --output OUT --log LOG "
+    "[--study S] [--run-id R] [--threads N]"
+)
 
 
 def environment_key(root: str = ROOT) -> str:
@@ -66,8 +73,10 @@ def socket_path() -> str:
     base = os.path.abspath(os.environ.get("SPH_WARM_DIR") or temporary_dir())
     path = os.path.join(base, f"sph-warm-{os.getuid()}-{environment_key()}.sock")
     if len(os.fsencode(path)) > SOCKET_PATH_MAX:
-        raise OSError(f"the worker's socket path {path!r} is longer than a Unix socket's "
-                      f"{SOCKET_PATH_MAX} bytes: set SPH_WARM_DIR to a shorter directory")
+        raise OSError(
+            f"the worker's socket path {path!r} is longer than a Unix socket's "
+            f"{SOCKET_PATH_MAX} bytes: set SPH_WARM_DIR to a shorter directory"
+        )
     return path
 
 
@@ -143,14 +152,19 @@ def ensure_worker(path: str) -> None:
         if _connectable(path):
             return
         with open(f"{path}.log", "a") as log:
-            worker = subprocess.Popen([sys.executable, WORKER, "serve", path],
-                                      stdin=subprocess.DEVNULL, stdout=log,
-                                      stderr=subprocess.STDOUT, start_new_session=True)
+            worker = subprocess.Popen(
+                [sys.executable, WORKER, "serve", path],
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
         started = time.monotonic()
         while not _connectable(path):
             if worker.poll() is not None:
-                raise OSError(f"the warm worker exited with {worker.returncode}; its log: "
-                              f"{path}.log")
+                raise OSError(
+                    f"the warm worker exited with {worker.returncode}; its log: {path}.log"
+                )
             if time.monotonic() - started > START_TIMEOUT_S:
                 worker.kill()
                 raise OSError(f"the warm worker did not start in {START_TIMEOUT_S:.0f} s")

@@ -1,4 +1,5 @@
 """Rule claims: results/tables/claims.{csv,md}, the paper's claims with computed verdicts."""
+
 import sys
 from pathlib import Path
 
@@ -7,8 +8,8 @@ from analysis.workflow.jobs import start  # noqa: E402
 
 smk = snakemake  # noqa: F821
 start(smk)
-from analysis.studies import claims  # noqa: E402
 from analysis.measure.tables import read_table  # noqa: E402
+from analysis.studies import claims  # noqa: E402
 
 tables = {Path(p).stem: read_table(p) for p in smk.input.tables}
 pairs = dict(smk.params.pairs)  # "study|match" -> ((path, id), (path, id))

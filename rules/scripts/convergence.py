@@ -1,4 +1,5 @@
 """Rule convergence: results/tables/<study>_convergence.{csv,md}."""
+
 import sys
 from pathlib import Path
 
@@ -12,9 +13,16 @@ from analysis.measure.tables import read_table  # noqa: E402
 
 settings = dict(smk.params.convergence)
 frame = read_table(smk.input[0])
-table = convergence.convergence_table(frame, settings.get("variable", "nx"),
-                                      settings.get("norm", "l2_rel"),
-                                      settings.get("fit_norms", ["l2_rel", "linf"]))
-convergence.write(table, smk.output.csv, smk.output.md,
-                  f"{smk.wildcards.study}: {settings.get('norm', 'l2_rel')} against "
-                  f"{settings.get('variable', 'nx')}")
+table = convergence.convergence_table(
+    frame,
+    settings.get("variable", "nx"),
+    settings.get("norm", "l2_rel"),
+    settings.get("fit_norms", ["l2_rel", "linf"]),
+)
+convergence.write(
+    table,
+    smk.output.csv,
+    smk.output.md,
+    f"{smk.wildcards.study}: {settings.get('norm', 'l2_rel')} against "
+    f"{settings.get('variable', 'nx')}",
+)

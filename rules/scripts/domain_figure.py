@@ -1,6 +1,7 @@
 """Rule domain_figure: a figure of a 2D shape (PNG and SVG) for the report's "Domains beyond
 boxes": its particles and ghosts per distribution x wall treatment, or |u - reference| per
 particle and operator (analysis.figures.domains)."""
+
 import sys
 from pathlib import Path
 
@@ -19,10 +20,17 @@ from sph import parse_problem  # noqa: E402
 entry, spec = dict(smk.params.entry), dict(smk.params.spec)
 stem = Path(smk.output.png).with_suffix("")
 if entry["kind"] == "particles":
-    _paths, counts = geometry_figures.particles(spec, stem, entry["distributions"], entry["treatments"])
+    _paths, counts = geometry_figures.particles(
+        spec, stem, entry["distributions"], entry["treatments"]
+    )
     for (distribution, treatment), (n_real, n_ghosts) in counts.items():
-        log.info("particles %s, ghosts %s: %d particles, %d ghosts", distribution, treatment,
-                 n_real, n_ghosts)
+        log.info(
+            "particles %s, ghosts %s: %d particles, %d ghosts",
+            distribution,
+            treatment,
+            n_real,
+            n_ghosts,
+        )
 else:
     problem = problem_part(spec)
     steady = parse_problem(problem).steady
@@ -32,7 +40,8 @@ else:
         times = np.array([np.inf if steady else t])
         return references.solve(problem, x, times, method, options)[0]
 
-    _paths, worst = geometry_figures.error_maps(spec, exact, entry["operators"], stem,
-                                                entry.get("title") or "")
+    _paths, worst = geometry_figures.error_maps(
+        spec, exact, entry["operators"], stem, entry.get("title") or ""
+    )
     for operator, value in worst.items():
         log.info("%s: max |u - %s| = %.3g", operator, method, value)

@@ -1,10 +1,13 @@
 """Rule maps: the error map and its fitted truncation model, the stability map, and their
 figures (analysis.studies.maps, analysis.figures.maps)."""
+
 import os
 import sys
 from pathlib import Path
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # the dense eigen-solves: one thread beside numba's
+os.environ.setdefault(
+    "OPENBLAS_NUM_THREADS", "1"
+)  # the dense eigen-solves: one thread beside numba's
 sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
 from analysis.workflow.jobs import start  # noqa: E402
 
@@ -22,5 +25,10 @@ stability = maps.stability_map(**settings.get("stability", {}))
 stability.to_csv(smk.output.stability, index=False)
 map_figures.error_heatmaps(error, Path(smk.output.error_png).with_suffix(""))
 map_figures.stability_heatmap(stability, Path(smk.output.stability_png).with_suffix(""))
-log.info("error map %d rows, fit %d rows, stability map %d rows (%d growing cells)", len(error),
-         len(fit), len(stability), len(maps.growing_modes(stability)))
+log.info(
+    "error map %d rows, fit %d rows, stability map %d rows (%d growing cells)",
+    len(error),
+    len(fit),
+    len(stability),
+    len(maps.growing_modes(stability)),
+)

@@ -1,4 +1,5 @@
 """Rule paper_figure: the paper's figure <fig> (PNG and SVG) beside its error."""
+
 import sys
 from pathlib import Path
 
@@ -14,8 +15,9 @@ kind, title, runs = entry["kind"], entry.get("title") or smk.wildcards.fig, list
 if kind == "sph_1d":
     fig = figures.fig_1d_sph(runs[0], title)
 elif kind == "reference_1d":
-    fig = figures.fig_1d_reference(runs[0], entry.get("reference", "fd"), title,
-                                   entry.get("reference_options") or {})
+    fig = figures.fig_1d_reference(
+        runs[0], entry.get("reference", "fd"), title, entry.get("reference_options") or {}
+    )
 elif kind == "sph_2d":
     fig = figures.fig_2d_sph(runs[0], title)
 elif kind == "exact_2d":

@@ -1,4 +1,5 @@
 """Rule report: the self-contained results/report.html."""
+
 import os
 import sys
 from pathlib import Path
@@ -10,10 +11,10 @@ smk = snakemake  # noqa: F821
 start(smk)
 import pandas as pd  # noqa: E402
 
+from analysis.measure.tables import read_table  # noqa: E402
 from analysis.report import page as report  # noqa: E402
 from analysis.studies import standard
 from analysis.studies.findings import key_findings  # noqa: E402
-from analysis.measure.tables import read_table  # noqa: E402
 
 
 def by_stem(paths, suffix=""):
@@ -23,29 +24,51 @@ def by_stem(paths, suffix=""):
 studies = dict(smk.params.studies)
 tables, conv = by_stem(smk.input.tables), by_stem(smk.input.convergence, "_convergence")
 plots, paper = by_stem(smk.input.plots), by_stem(smk.input.paper_figures)
-parts = {name: {"table": read_table(tables[name]), "convergence": pd.read_csv(conv[name]),
-                "plot": plots.get(name)} for name in studies}
+parts = {
+    name: {
+        "table": read_table(tables[name]),
+        "convergence": pd.read_csv(conv[name]),
+        "plot": plots.get(name),
+    }
+    for name in studies
+}
 claims = pd.read_csv(smk.input.claims[0], dtype={"claim": str}) if smk.input.claims else None
-figs = [(name, paper[name], entry.get("caption") or name)
-        for name, entry in dict(smk.params.paper_figures).items() if name in paper]
+figs = [
+    (name, paper[name], entry.get("caption") or name)
+    for name, entry in dict(smk.params.paper_figures).items()
+    if name in paper
+]
 bench = pd.read_csv(smk.input.bench[0]) if smk.input.bench else None
 domains = dict(smk.params.domains)
 domain_pngs = by_stem(smk.input.domain_figures)
-domain_figs = [(name, domain_pngs[name], entry.get("caption") or name)
-               for name, entry in dict(domains.get("figures") or {}).items() if name in domain_pngs]
-standard_tables = ({"table": standard.read(smk.input.standard[0]),
-                    "summary": standard.read(smk.input.standard[1])}
-                   if smk.input.standard else None)
-bench_figs = [(p, caption) for p, caption in zip(
-    smk.input.bench[1:],
-    ("Time per explicit stage against the particle count N, serial and threaded (2D filled "
-     "markers, 3D open); the slope of each line is its fitted exponent of N.",
-     "Work-precision: the L2 error at t_end against the exact solution, against wall time, for "
-     "SPH operators, FD (py-pde) and FEM (scikit-fem). Each point is labelled with its "
-     "resolution (nx, or n elements per axis for FEM) and a method's points are joined in the "
-     "order of resolution: where a line turns back, the larger run was not slower (the fixed "
-     "costs of a run dominate at these small sizes).",
-     report.ROOFLINE_CAPTION))]
+domain_figs = [
+    (name, domain_pngs[name], entry.get("caption") or name)
+    for name, entry in dict(domains.get("figures") or {}).items()
+    if name in domain_pngs
+]
+standard_tables = (
+    {"table": standard.read(smk.input.standard[0]), "summary": standard.read(smk.input.standard[1])}
+    if smk.input.standard
+    else None
+)
+bench_figs = [
+    (p, caption)
+    for p, caption in zip(
+        smk.input.bench[1:],
+        (
+            "Time per explicit stage against the particle count N, serial and threaded (2D filled "
+            "markers, 3D open); the slope of each line is its fitted exponent of N.",
+            "Work-precision: the L2 error at t_end against the exact solution, against wall time, for "
+            "SPH operators, FD (py-pde) and FEM (scikit-fem). Each point is labelled with its "
+            "resolution (nx, or n elements per axis for FEM) and a method's points are joined in the "
+            "order of resolution: where a line turns back, the larger run was not slower (the fixed "
+            "costs of a run dominate at these small sizes).",
+            report.ROOFLINE_CAPTION,
+        ),
+    )
+]
+
+
 def shown(path):
     """A config file as the user would type it: relative to the working directory if in it."""
     rel = os.path.relpath(path)
@@ -58,14 +81,16 @@ SYMBOL_CAPTIONS = (
     "The symbol's largest real part over the Brillouin zone (times dx²/λ, symmetric log "
     "scale): above zero the operator has a growing mode on the lattice.",
     "σ(k)/(-λ|k|²) along axis 0 (solid) and the diagonal (dashed) for every operator: 1 is "
-    "the exact Laplacian; the value at k → 0 is λ_eff/λ.")
+    "the exact Laplacian; the value at k → 0 is λ_eff/λ.",
+)
 MAP_CAPTIONS = (
     "log10 of the smooth mode's relative L2 error over nx (columns of each panel) and h/dx "
     "(rows), a panel per kernel x jitter (rows) and operator (columns), on one colour scale; "
     "hatched: no ok run.",
     "The periodic lattice's largest real eigenvalue (times dx²/λ, worst over the seeds), a "
     "panel per jitter: a row per kernel x operator, a column per h/dx; above zero (red) a "
-    "growing mode.")
+    "growing mode.",
+)
 
 
 def tables_and_figures(paths, names, captions):
@@ -75,24 +100,43 @@ def tables_and_figures(paths, names, captions):
         return None
     paths = list(paths)
     part = {name: pd.read_csv(p) for name, p in zip(names, paths)}
-    return {**part, "figures": list(zip(paths[len(names):], captions))}
+    return {**part, "figures": list(zip(paths[len(names) :], captions))}
 
 
 symbols = tables_and_figures(smk.input.symbol, ("table", "unbiased", "runs"), SYMBOL_CAPTIONS)
 maps = tables_and_figures(smk.input.maps, ("error", "fit", "stability"), MAP_CAPTIONS)
 card = pd.read_csv(smk.input.scorecard[0]) if smk.input.scorecard else None
-findings = key_findings(card, claims, standard_tables["summary"] if standard_tables else None,
-                        symbols["runs"] if symbols else None)
+findings = key_findings(
+    card,
+    claims,
+    standard_tables["summary"] if standard_tables else None,
+    symbols["runs"] if symbols else None,
+)
 user_configfiles = [shown(f) for f in smk.params.user_configfiles]
 configfiles = [shown(f) for f in smk.params.configfiles]
 out = Path(smk.output[0]).parent.as_posix()  # the results root: OUT/report.html
 provenance = report.provenance(ROOT, configfiles, out, user_configfiles)
-html = report.build(title=smk.params.title, problems=dict(smk.params.problems), studies=studies,
-                    claims=claims, paper_figures=figs, study_parts=parts,
-                    notes=list(smk.params.notes), performance=bench, performance_figures=bench_figs,
-                    provenance=provenance, out=out, user_configfiles=user_configfiles,
-                    claim_settings=dict(smk.params.claims), standard=standard_tables,
-                    standard_settings=dict(smk.params.standard_cases), domains=domains,
-                    domain_figures=domain_figs, symbols=symbols, scorecard=card,
-                    findings=findings, maps=maps)
+html = report.build(
+    title=smk.params.title,
+    problems=dict(smk.params.problems),
+    studies=studies,
+    claims=claims,
+    paper_figures=figs,
+    study_parts=parts,
+    notes=list(smk.params.notes),
+    performance=bench,
+    performance_figures=bench_figs,
+    provenance=provenance,
+    out=out,
+    user_configfiles=user_configfiles,
+    claim_settings=dict(smk.params.claims),
+    standard=standard_tables,
+    standard_settings=dict(smk.params.standard_cases),
+    domains=domains,
+    domain_figures=domain_figs,
+    symbols=symbols,
+    scorecard=card,
+    findings=findings,
+    maps=maps,
+)
 Path(smk.output[0]).write_text(html, encoding="utf-8")

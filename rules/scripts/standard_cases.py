@@ -1,6 +1,7 @@
 """Rule standard_cases: results/tables/standard_cases.csv (a row per case x quantity x run,
 and per reference check of rule standard_check), its summary per case and run
 (standard_cases_summary.csv, with the cheapest passing run) and standard_cases.md."""
+
 import json
 import sys
 from pathlib import Path
@@ -11,9 +12,8 @@ from analysis.workflow.jobs import start  # noqa: E402
 smk = snakemake  # noqa: F821
 log = start(smk)
 import sph  # noqa: E402
-
-from analysis.studies import standard  # noqa: E402
 from analysis.measure.tables import write_table  # noqa: E402
+from analysis.studies import standard  # noqa: E402
 
 cases = dict(smk.params.cases)  # case -> {studies: [...], check: {method, options}}
 records = {name: [] for name in cases}
@@ -25,8 +25,9 @@ for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
             records[name].append(standard.run_record(result, study, run_id))
 for path in map(Path, smk.input.checks):  # OUT/standard_checks/<case>.json
     check = json.loads(path.read_text())
-    records[path.stem].append(standard.check_record(check["method"], check["options"],
-                                                    check["values"]))
+    records[path.stem].append(
+        standard.check_record(check["method"], check["options"], check["values"])
+    )
 for name in cases:
     log.info("%s: %d records", name, len(records[name]))
 table = standard.standard_table(records)

@@ -1,4 +1,5 @@
 """Rule study_plot: results/figures/<study>.{png,svg} from the study table."""
+
 import sys
 from pathlib import Path
 

@@ -74,8 +74,9 @@ class BoundaryFlow:
         return self.F @ u + self.Fd @ self.data(t)
 
 
-def boundary_flow(row, col, w, n_real, ghosts, capacity, sides, heating,
-                  known: bool = True) -> BoundaryFlow:
+def boundary_flow(
+    row, col, w, n_real, ghosts, capacity, sides, heating, known: bool = True
+) -> BoundaryFlow:
     """The affine map of the heat leaving through each part (module docstring); an operator
     whose map is not a sum of pair fluxes (``known`` False) reports NaN."""
     ghost = col >= n_real
@@ -84,8 +85,15 @@ def boundary_flow(row, col, w, n_real, ghosts, capacity, sides, heating,
     side = ghosts.side[g]
     Fo = sp.csr_matrix((-c, (side, g)), shape=(len(sides), len(ghosts)))
     F = Fo @ ghosts.rule + sp.csr_matrix((c, (side, i)), shape=(len(sides), n_real))
-    return BoundaryFlow(tuple(sides), F.tocsr(), (Fo @ ghosts.G).tocsr(), ghosts.data.values,
-                        capacity, heating, known)
+    return BoundaryFlow(
+        tuple(sides),
+        F.tocsr(),
+        (Fo @ ghosts.G).tocsr(),
+        ghosts.data.values,
+        capacity,
+        heating,
+        known,
+    )
 
 
 def fold_ghosts(row, col, w, diag, n_real, ghosts) -> tuple[sp.csr_matrix, sp.csr_matrix]:

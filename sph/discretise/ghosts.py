@@ -31,10 +31,10 @@ from typing import Callable
 import numpy as np
 import scipy.sparse as sp
 
+from sph.discretise.particles import Particles
 from sph.problem.errors import SpecError
 from sph.problem.geometry import ON_WALL
 from sph.problem.lattice import lattice_points
-from sph.discretise.particles import Particles
 from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, sides_of
 
@@ -47,7 +47,9 @@ class GhostTreatment(Entry):
     name: str
     description: str
     build: Callable[..., "Ghosts"] = field(repr=False)
-    count: Callable[..., int] = field(repr=False)  # ghosts on a lattice: (problem, counts, layers, reach, dx)
+    count: Callable[..., int] = field(
+        repr=False
+    )  # ghosts on a lattice: (problem, counts, layers, reach, dx)
     needs_fixed_value: bool = False  # every side must hold a value (phantom particles)
     box_only: bool = False  # continues a box's lattice: no shapes
     periodic_sides: bool = True  # can wrap a periodic axis round
@@ -56,11 +58,16 @@ class GhostTreatment(Entry):
     def check(self, problem: Problem) -> None:
         """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
         if self.box_only and problem.shape is not None:
-            raise SpecError("ghosts", f"{self.name} ghosts continue the lattice beyond the faces "
-                                      "of a box; use ghosts: mirror for this domain")
+            raise SpecError(
+                "ghosts",
+                f"{self.name} ghosts continue the lattice beyond the faces "
+                "of a box; use ghosts: mirror for this domain",
+            )
         if not self.periodic_sides and any(c.periodic for c in problem.boundary.values()):
-            raise SpecError("ghosts", f"{self.name} ghosts stand on walls; a periodic side has "
-                                      "none: use ghosts: mirror")
+            raise SpecError(
+                "ghosts",
+                f"{self.name} ghosts stand on walls; a periodic side has none: use ghosts: mirror",
+            )
         if self.needs_fixed_value:
             phantom_values(problem)
 
@@ -93,8 +100,10 @@ class WallData:
                     out[bad] = condition.data(self.inside[bad], t)
         if not np.all(np.isfinite(out)):
             bad = self.conditions[self.part[np.argmax(~np.isfinite(out))]]
-            raise SpecError(f"boundary.{bad.datum_key}", f"{bad.datum.text!r} is not finite on "
-                                                         f"the wall at t = {t:g}")
+            raise SpecError(
+                f"boundary.{bad.datum_key}",
+                f"{bad.datum.text!r} is not finite on the wall at t = {t:g}",
+            )
         return out
 
 
@@ -119,8 +128,9 @@ class Ghosts:
         """S with u_ghost = S u + offsets: scale at (g, source[g]), unless given."""
         if self.S is not None:
             return self.S
-        S = sp.csr_matrix((self.scale, (np.arange(len(self.x)), self.source)),
-                          shape=(len(self.x), self.n_real))
+        S = sp.csr_matrix(
+            (self.scale, (np.arange(len(self.x)), self.source)), shape=(len(self.x), self.n_real)
+        )
         S.eliminate_zeros()
         return S
 
@@ -142,8 +152,11 @@ class Ghosts:
 def _wall_point(points: np.ndarray, axis: int, wall: float, domain=None) -> np.ndarray:
     """The points projected on the plane ``x_axis = wall`` (and, given the box ``domain``,
     clipped to it: the nearest point of the side)."""
-    out = points.copy() if domain is None else np.clip(points, [lo for lo, _ in domain],
-                                                       [hi for _, hi in domain])
+    out = (
+        points.copy()
+        if domain is None
+        else np.clip(points, [lo for lo, _ in domain], [hi for _, hi in domain])
+    )
     out[:, axis] = wall
     return out
 
@@ -158,9 +171,12 @@ def _part_starts(problem: Problem) -> dict[str, int]:
 
 def _wall_data(problem: Problem, points: list, inside: list, parts: list) -> WallData:
     stack = lambda arrays: np.vstack(arrays) if arrays else np.zeros((0, problem.dim))
-    return WallData(points=stack(points), inside=stack(inside),
-                    part=np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64),
-                    conditions=tuple(c for _n, _s, c in problem.parts()))
+    return WallData(
+        points=stack(points),
+        inside=stack(inside),
+        part=np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64),
+        conditions=tuple(c for _n, _s, c in problem.parts()),
+    )
 
 
 def _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data):
@@ -179,8 +195,9 @@ def _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data):
     return np.bincount(row[keep], minlength=len(near)), col[keep], val[keep]
 
 
-def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
-                  conductivity: np.ndarray) -> Ghosts:
+def mirror_ghosts(
+    problem: Problem, particles: Particles, reach: float, conductivity: np.ndarray
+) -> Ghosts:
     """Images of the particles within ``reach`` of each side, by repeated reflection: a
     ghost of a point with u = s u_src + G_row d takes factor (s, G_row) plus coefficient
     times its own datum, the condition's ``rule`` at the wall point between them. G is
@@ -193,8 +210,11 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
     n_data = 0
     for axis, (lo, hi) in enumerate(problem.domain):
         if reach > hi - lo:
-            raise SpecError("nx", f"the kernel support ({reach:g}) is wider than the domain "
-                                  f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor")
+            raise SpecError(
+                "nx",
+                f"the kernel support ({reach:g}) is wider than the domain "
+                f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor",
+            )
         new = []
         for index, wall, sign in ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)):
             side = sides_of(dim)[index]
@@ -217,18 +237,31 @@ def mirror_ghosts(problem: Problem, particles: Particles, reach: float,
             inside.append(foot)
             parts.append(starts[side] + patch)
             n_data += len(near)
-            beyond = (np.full(len(near), starts[sides_of(dim)[index ^ 1]]) if condition.periodic
-                      else starts[side] + patch)
+            beyond = (
+                np.full(len(near), starts[sides_of(dim)[index ^ 1]])
+                if condition.periodic
+                else starts[side] + patch
+            )
             new.append((image, source[near], factor * scale[near], rows, beyond))
         for image, src, s, (c, j, v), which in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
             scale, part_of = np.concatenate([scale, s]), np.concatenate([part_of, which])
-            counts, cols, vals = np.concatenate([counts, c]), np.concatenate([cols, j]), np.concatenate([vals, v])
+            counts, cols, vals = (
+                np.concatenate([counts, c]),
+                np.concatenate([cols, j]),
+                np.concatenate([vals, v]),
+            )
     indptr = np.concatenate([[0], np.cumsum(counts[n_real:])])
     G = sp.csr_matrix((vals, cols, indptr), shape=(len(x) - n_real, n_data))
-    return Ghosts(x=x[n_real:], source=source[n_real:], scale=scale[n_real:], G=G,
-                  data=_wall_data(problem, points, inside, parts), side=part_of[n_real:],
-                  n_real=n_real)
+    return Ghosts(
+        x=x[n_real:],
+        source=source[n_real:],
+        scale=scale[n_real:],
+        G=G,
+        data=_wall_data(problem, points, inside, parts),
+        side=part_of[n_real:],
+        n_real=n_real,
+    )
 
 
 MLS_KERNEL = "wendland_c2"  # the weight of the image points' fit; its support is the reach
@@ -249,8 +282,12 @@ class WallRule:
     source: np.ndarray  # the real particle nearest the image (its material)
 
     def data(self, problem: Problem) -> WallData:
-        return WallData(points=self.wall, inside=self.wall, part=self.part,
-                        conditions=tuple(c for _n, _s, c in problem.parts()))
+        return WallData(
+            points=self.wall,
+            inside=self.wall,
+            part=self.part,
+            conditions=tuple(c for _n, _s, c in problem.parts()),
+        )
 
     def surface(self) -> tuple[sp.csr_matrix, np.ndarray]:
         """(P, c) of the surface value the condition implies at the wall points, the mean
@@ -258,15 +295,30 @@ class WallRule:
         return (sp.diags(0.5 * (1 + self.factor)) @ self.fit).tocsr(), 0.5 * self.coefficient
 
 
-def surface_rule(problem: Problem, particles: Particles, wall: np.ndarray, normal: np.ndarray,
-                 reach: float, conductivity: np.ndarray, shape=None) -> WallRule:
+def surface_rule(
+    problem: Problem,
+    particles: Particles,
+    wall: np.ndarray,
+    normal: np.ndarray,
+    reach: float,
+    conductivity: np.ndarray,
+    shape=None,
+) -> WallRule:
     """The generalised mirror of points half a spacing beyond the wall points ``wall``
     (outward ``normal``), whose ``surface`` is the wall value that the condition implies."""
-    return wall_rule(problem, particles, wall + particles.dx / 2 * normal, reach, conductivity, shape)
+    return wall_rule(
+        problem, particles, wall + particles.dx / 2 * normal, reach, conductivity, shape
+    )
 
 
-def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: float,
-              conductivity: np.ndarray, shape=None) -> WallRule:
+def wall_rule(
+    problem: Problem,
+    particles: Particles,
+    x: np.ndarray,
+    reach: float,
+    conductivity: np.ndarray,
+    shape=None,
+) -> WallRule:
     """The generalised mirror (``WallRule``) of the points x outside ``shape`` (default
     ``problem.shape``)."""
     from scipy.spatial import cKDTree
@@ -299,31 +351,46 @@ def wall_rule(problem: Problem, particles: Particles, x: np.ndarray, reach: floa
     # same points: its fallback fits the linear one where the quadratic has too few
     # sources, and its moment matrix holds the linear one's (a condition at least as large)
     h = reach / kernel.support
-    groups = None if np.all(conductivity == conductivity[0]) else (conductivity[source], conductivity)
-    linear = mls_weights(image, particles.x, kernel, h, key="nx", groups=groups) if fixed.any() \
+    groups = (
+        None if np.all(conductivity == conductivity[0]) else (conductivity[source], conductivity)
+    )
+    linear = (
+        mls_weights(image, particles.x, kernel, h, key="nx", groups=groups)
+        if fixed.any()
         else sp.csr_matrix((len(x), len(particles.x)))
+    )
     fit = sp.diags(fixed.astype(float)) @ linear
     if not fixed.all():
         fit = fit + sp.diags((~fixed).astype(float)) @ mls_weights(
-            image, particles.x, kernel, h, key="nx", groups=groups, degree=2, fallback=True)
+            image, particles.x, kernel, h, key="nx", groups=groups, degree=2, fallback=True
+        )
     return WallRule(x, wall, fit.tocsr(), factor, coefficient, part_of, source)
 
 
-def shape_mirror_ghosts(problem: Problem, particles: Particles, reach: float,
-                        conductivity: np.ndarray) -> Ghosts:
+def shape_mirror_ghosts(
+    problem: Problem, particles: Particles, reach: float, conductivity: np.ndarray
+) -> Ghosts:
     """Ghosts of a shape's curved or slanted walls (generalised mirror): the lattice points
     outside the shape within ``reach`` of its wall; ghost g at distance d beyond its
     nearest wall point p_w has the image x_I = 2 p_w - x_g, where the MLS fit of the real
     particles gives u_I = sum_j phi_j u_j (``sph.discretise.mls``: linear for a wall value, quadratic
     for a flux or robin wall, linear where too few particles surround the image), and
     takes u_g = factor u_I + coefficient g(p_w, t) by the condition's ``rule`` at d."""
-    rule = wall_rule(problem, particles, _outside_lattice(problem, particles.dx, reach), reach,
-                     conductivity)
+    rule = wall_rule(
+        problem, particles, _outside_lattice(problem, particles.dx, reach), reach, conductivity
+    )
     S = (sp.diags(rule.factor) @ rule.fit).tocsr()
     S.eliminate_zeros()
-    return Ghosts(x=rule.x, source=rule.source, scale=np.zeros(len(rule.x)),
-                  G=sp.diags(rule.coefficient).tocsr(), data=rule.data(problem), side=rule.part,
-                  n_real=len(particles.x), S=S)
+    return Ghosts(
+        x=rule.x,
+        source=rule.source,
+        scale=np.zeros(len(rule.x)),
+        G=sp.diags(rule.coefficient).tocsr(),
+        data=rule.data(problem),
+        side=rule.part,
+        n_real=len(particles.x),
+        S=S,
+    )
 
 
 def phantom_values(problem: Problem) -> None:
@@ -360,9 +427,15 @@ def phantom_ghosts(problem: Problem, particles: Particles, layers: int) -> Ghost
     G = sp.csr_matrix((1.0 / n_walls[rows], (rows, cols)), shape=(len(x), len(cols)))
     nearest = np.clip(index, 0, np.array(shape) - 1).astype(np.int64)
     source = np.ravel_multi_index(tuple(nearest.T), shape)
-    return Ghosts(x=x, source=source, scale=np.zeros(len(x)), G=G,
-                  data=_wall_data(problem, points, points, parts), side=part_of,
-                  n_real=len(particles.x))
+    return Ghosts(
+        x=x,
+        source=source,
+        scale=np.zeros(len(x)),
+        G=G,
+        data=_wall_data(problem, points, points, parts),
+        side=part_of,
+        n_real=len(particles.x),
+    )
 
 
 def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
@@ -380,7 +453,7 @@ def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
     points = points[(distance >= -ON_WALL * dx) & (distance < reach)]
     points = points[~problem.shape.inside(points, ON_WALL * dx)]
     wall = problem.shape.project(points)[0]
-    return points[((points - wall) ** 2).sum(axis=1) < reach ** 2]
+    return points[((points - wall) ** 2).sum(axis=1) < reach**2]
 
 
 def auto_layers(support_radius: float, dx: float) -> int:
@@ -395,8 +468,11 @@ def _mirror_count(problem: Problem, counts, layers: int, reach: float, dx: float
     if problem.shape is not None:
         return len(_outside_lattice(problem, dx, reach))
     if reach > min(counts) * dx:
-        raise SpecError("h_factor", f"the kernel support ({reach:g}) is wider than the domain "
-                                    f"({min(counts) * dx:g}); refine nx or lower h_factor")
+        raise SpecError(
+            "h_factor",
+            f"the kernel support ({reach:g}) is wider than the domain "
+            f"({min(counts) * dx:g}); refine nx or lower h_factor",
+        )
     rows = min(layers, int(np.ceil(reach / dx - 0.5)))
     return math.prod(c + 2 * min(rows, c) for c in counts) - math.prod(counts)
 
@@ -406,18 +482,22 @@ def _phantom_count(problem: Problem, counts, layers: int, reach: float, dx: floa
 
 
 @GHOSTS.register("mirror", count=_mirror_count)
-def mirror(problem: Problem, particles: Particles, layers: int, reach: float,
-           conductivity: np.ndarray) -> Ghosts:
+def mirror(
+    problem: Problem, particles: Particles, layers: int, reach: float, conductivity: np.ndarray
+) -> Ghosts:
     """Images through the wall with the condition's rule: a box's by reflection (corners
     by repeated reflection), a shape's through the nearest wall point."""
     if problem.shape is not None:
-        return shape_mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
+        return shape_mirror_ghosts(
+            problem, particles, min(layers * particles.dx, reach), conductivity
+        )
     return mirror_ghosts(problem, particles, min(layers * particles.dx, reach), conductivity)
 
 
 @GHOSTS.register("phantom", count=_phantom_count, needs_fixed_value=True, box_only=True)
-def phantom(problem: Problem, particles: Particles, layers: int, reach: float,
-            conductivity: np.ndarray) -> Ghosts:
+def phantom(
+    problem: Problem, particles: Particles, layers: int, reach: float, conductivity: np.ndarray
+) -> Ghosts:
     """The paper's fixed lattice layers beyond each side, holding the wall value."""
     return phantom_ghosts(problem, particles, layers)
 
@@ -439,8 +519,9 @@ def _wall_count(problem: Problem, counts, layers: int, reach: float, dx: float) 
 
 
 @GHOSTS.register("wall", count=_wall_count, periodic_sides=False, covers_support=False)
-def wall(problem: Problem, particles: Particles, layers: int, reach: float,
-         conductivity: np.ndarray) -> Ghosts:
+def wall(
+    problem: Problem, particles: Particles, layers: int, reach: float, conductivity: np.ndarray
+) -> Ghosts:
     """One layer of particles on the wall, about dx apart, holding the wall value that the
     condition implies: the mean (u_g + u_I) / 2 of a ghost half a spacing beyond the wall
     and its image (the wall value itself on a dirichlet wall)."""
@@ -452,13 +533,26 @@ def wall(problem: Problem, particles: Particles, layers: int, reach: float,
     rule = surface_rule(problem, particles, x, normal, reach, conductivity, shape)
     S, coefficient = rule.surface()
     S.eliminate_zeros()
-    return Ghosts(x=x, source=rule.source, scale=np.zeros(len(x)),
-                  G=sp.diags(coefficient).tocsr(), data=rule.data(problem),
-                  side=rule.part, n_real=len(particles.x), S=S)
+    return Ghosts(
+        x=x,
+        source=rule.source,
+        scale=np.zeros(len(x)),
+        G=sp.diags(coefficient).tocsr(),
+        data=rule.data(problem),
+        side=rule.part,
+        n_real=len(particles.x),
+        S=S,
+    )
 
 
-def make_ghosts(problem: Problem, particles: Particles, kind: str, support_radius: float,
-                layers: int | None, conductivity: np.ndarray) -> Ghosts:
+def make_ghosts(
+    problem: Problem,
+    particles: Particles,
+    kind: str,
+    support_radius: float,
+    layers: int | None,
+    conductivity: np.ndarray,
+) -> Ghosts:
     """The ghosts of treatment ``kind`` covering ``support_radius``, or ``layers`` layers."""
     if layers is None:
         layers = auto_layers(support_radius, particles.dx)

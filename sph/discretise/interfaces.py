@@ -28,8 +28,9 @@ SAMPLES = 16  # points along a segment at which the region index is read
 BISECTIONS = 30  # halvings of the sub-interval where the index changes
 
 
-def pair_conductivity(regions, x: np.ndarray, row: np.ndarray, col: np.ndarray,
-                      k: np.ndarray) -> np.ndarray | None:
+def pair_conductivity(
+    regions, x: np.ndarray, row: np.ndarray, col: np.ndarray, k: np.ndarray
+) -> np.ndarray | None:
     """k_ij for the pairs (row i real, col j real or ghost, positions ``x`` of both, k of
     both) with ``regions`` (a Regions field): the harmonic mean of the ends, and the series
     conductance for each pair that joins two regions. None without regions: the
@@ -39,10 +40,14 @@ def pair_conductivity(regions, x: np.ndarray, row: np.ndarray, col: np.ndarray,
     ki, kj = k[row], k[col]
     k_pair = 2 * ki * kj / (ki + kj)
     pair = np.flatnonzero(ki != kj)
-    a = np.ascontiguousarray(x[row[pair]].T)  # (dim, pair): the expressions read contiguous coordinates
+    a = np.ascontiguousarray(
+        x[row[pair]].T
+    )  # (dim, pair): the expressions read contiguous coordinates
     ab = np.ascontiguousarray(x[col[pair]].T) - a  # b - a
     t = np.linspace(0, 1, SAMPLES + 1)
-    index = np.stack([_region_at(regions, a, ab, np.full(len(pair), s)) for s in t])  # (sample, pair)
+    index = np.stack(
+        [_region_at(regions, a, ab, np.full(len(pair), s)) for s in t]
+    )  # (sample, pair)
     step = index[1:] != index[:-1]
     changes = step.sum(axis=0)
     once = np.flatnonzero(changes == 1)
@@ -54,15 +59,19 @@ def pair_conductivity(regions, x: np.ndarray, row: np.ndarray, col: np.ndarray,
     groups = [(r, slice(s, e)) for r, s, e in zip(first, start, [*start[1:], len(once)])]
     for _ in range(BISECTIONS):  # keep the change of region inside [lo, hi]
         mid = (lo + hi) / 2
-        same = np.concatenate([regions.holds(r, (a_once[:, g] + mid[g] * ab_once[:, g]).T)
-                               for r, g in groups] or [np.zeros(0, dtype=bool)])
+        same = np.concatenate(
+            [regions.holds(r, (a_once[:, g] + mid[g] * ab_once[:, g]).T) for r, g in groups]
+            or [np.zeros(0, dtype=bool)]
+        )
         lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
     cross = (lo + hi) / 2
     k_pair[pair[once]] = 1 / (cross / ki[pair[once]] + (1 - cross) / kj[pair[once]])
     several = np.flatnonzero(changes > 1)
     if len(several):
         mids = (np.arange(SAMPLES) + 0.5) / SAMPLES
-        resistance = np.mean([1 / regions((a[:, several] + m * ab[:, several]).T) for m in mids], axis=0)
+        resistance = np.mean(
+            [1 / regions((a[:, several] + m * ab[:, several]).T) for m in mids], axis=0
+        )
         k_pair[pair[several]] = 1 / resistance
     return k_pair
 

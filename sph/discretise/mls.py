@@ -19,10 +19,10 @@ import scipy.sparse as sp
 from numba import njit
 
 from sph.discretise.conditioning import condition_numbers
-from sph.problem.errors import SpecError
-from sph.problem.geometry import norm
 from sph.discretise.kernels import Kernel
 from sph.discretise.neighbours import neighbour_lists
+from sph.problem.errors import SpecError
+from sph.problem.geometry import norm
 
 CONDITION_LIMIT = 1e12  # a moment matrix M beyond this condition number has too few sources
 
@@ -64,9 +64,17 @@ def _moments(rows, basis, w, n_points):
     return M
 
 
-def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: float,
-                names=None, key: str = "probes", groups=None, degree: int = 1,
-                fallback: bool = False) -> sp.csr_matrix:
+def mls_weights(
+    points: np.ndarray,
+    sources: np.ndarray,
+    kernel: Kernel,
+    h: float,
+    names=None,
+    key: str = "probes",
+    groups=None,
+    degree: int = 1,
+    fallback: bool = False,
+) -> sp.csr_matrix:
     """W (len(points), len(sources)) with u(points) = W u(sources): the MLS fit of the
     module docstring (linear, or with ``degree`` 2 quadratic: exact for quadratic fields)
     over the sources within the kernel support of each point (with
@@ -94,16 +102,34 @@ def mls_weights(points: np.ndarray, sources: np.ndarray, kernel: Kernel, h: floa
     if np.any(bad) and not (fallback and degree > 1):
         first = int(np.argmax(bad))
         where = f"{key}.{names[first]}" if names is not None else key
-        raise SpecError(where, "too few particles within the kernel support of "
-                               f"{'this point' if names is not None else points[first].tolist()} "
-                               "to fit the field")
+        raise SpecError(
+            where,
+            "too few particles within the kernel support of "
+            f"{'this point' if names is not None else points[first].tolist()} "
+            "to fit the field",
+        )
     e0 = np.linalg.solve(M, np.broadcast_to(np.eye(m)[0], (len(points), m))[..., None])[..., 0]
     weight = w * np.einsum("pk,pk->p", basis, e0[rows])
     W = sp.csr_matrix((weight, (rows, cols)), shape=(len(points), len(sources)))
     if np.any(bad) and fallback and degree > 1:
-        lower = mls_weights(points[bad], sources, kernel, h, None, key, None if groups is None
-                            else (groups[0][bad], groups[1]), degree - 1, fallback)
+        lower = mls_weights(
+            points[bad],
+            sources,
+            kernel,
+            h,
+            None,
+            key,
+            None if groups is None else (groups[0][bad], groups[1]),
+            degree - 1,
+            fallback,
+        )
         keep = sp.diags((~bad).astype(float))
-        W = (keep @ W + sp.csr_matrix((np.ones(bad.sum()), (np.flatnonzero(bad), np.arange(bad.sum()))),
-                                      shape=(len(points), bad.sum())) @ lower).tocsr()
+        W = (
+            keep @ W
+            + sp.csr_matrix(
+                (np.ones(bad.sum()), (np.flatnonzero(bad), np.arange(bad.sum()))),
+                shape=(len(points), bad.sum()),
+            )
+            @ lower
+        ).tocsr()
     return W

@@ -15,9 +15,11 @@ from numba import njit, prange
 @njit(cache=True, inline="always")
 def _cell_of(p, lo, inv_size, ncell):
     """The (x, y, z) cell of point p, clipped to the grid (a tuple: no allocation)."""
-    return (min(max(int((p[0] - lo[0]) * inv_size), 0), ncell[0] - 1),
-            min(max(int((p[1] - lo[1]) * inv_size), 0), ncell[1] - 1),
-            min(max(int((p[2] - lo[2]) * inv_size), 0), ncell[2] - 1))
+    return (
+        min(max(int((p[0] - lo[0]) * inv_size), 0), ncell[0] - 1),
+        min(max(int((p[1] - lo[1]) * inv_size), 0), ncell[1] - 1),
+        min(max(int((p[2] - lo[2]) * inv_size), 0), ncell[2] - 1),
+    )
 
 
 @njit(cache=True, parallel=True)
@@ -49,8 +51,21 @@ def _bin(cell, ncell):
 
 
 @njit(cache=True, parallel=True)
-def _scan(targets, sorted_sources, lo, inv_size, ncell, reach, start, order, r2max, exclude_self,
-          indptr, indices, count_only):
+def _scan(
+    targets,
+    sorted_sources,
+    lo,
+    inv_size,
+    ncell,
+    reach,
+    start,
+    order,
+    r2max,
+    exclude_self,
+    indptr,
+    indices,
+    count_only,
+):
     """Count (count_only) or list the neighbours of each target; sources are read in cell
     order from ``sorted_sources`` (contiguous per cell) and named by ``order``."""
     for i in prange(targets.shape[0]):
@@ -100,8 +115,13 @@ def _as3d(points: np.ndarray) -> np.ndarray:
     return out
 
 
-def neighbour_lists(targets: np.ndarray, sources: np.ndarray, radius: float,
-                    exclude_self: bool = True, reach: int = SUBCELLS) -> tuple[np.ndarray, np.ndarray]:
+def neighbour_lists(
+    targets: np.ndarray,
+    sources: np.ndarray,
+    radius: float,
+    exclude_self: bool = True,
+    reach: int = SUBCELLS,
+) -> tuple[np.ndarray, np.ndarray]:
     """CSR lists of the sources within ``radius`` (strictly) of each target.
 
     With ``exclude_self``, target i is not its own neighbour (targets are the first
@@ -130,8 +150,19 @@ def neighbour_lists(targets: np.ndarray, sources: np.ndarray, radius: float,
     start, order = _bin(_cells(s3, lo, inv_size, ncell), ncell)
     sorted_sources = s3[order]
     indptr = np.zeros(len(targets) + 1, np.int64)
-    args = (t3, sorted_sources, lo, inv_size, ncell, reach, start, order, radius * radius,
-            exclude_self, indptr)
+    args = (
+        t3,
+        sorted_sources,
+        lo,
+        inv_size,
+        ncell,
+        reach,
+        start,
+        order,
+        radius * radius,
+        exclude_self,
+        indptr,
+    )
     _scan(*args, np.empty(0, np.int32), True)
     np.cumsum(indptr, out=indptr)
     indices = np.empty(indptr[-1], np.int32 if len(sources) < 2**31 else np.int64)

@@ -19,8 +19,8 @@ import scipy.sparse as sp
 from numba import njit
 
 from sph.discretise.conditioning import condition_numbers
-from sph.problem.errors import SpecError
 from sph.discretise.kernels import Kernel
+from sph.problem.errors import SpecError
 from sph.problem.registry import Entry, Registry
 
 
@@ -33,17 +33,23 @@ class Pairs:
     xij: np.ndarray
     r: np.ndarray
     n_real: int
-    volume: np.ndarray          # V_j of every particle, real then ghost
-    conductivity: np.ndarray    # k_j, likewise
+    volume: np.ndarray  # V_j of every particle, real then ghost
+    conductivity: np.ndarray  # k_j, likewise
     density: np.ndarray
     heat_capacity: np.ndarray
     kernel: Kernel
     h: float
     dim: int
-    pair_conductivity: np.ndarray | None = None  # k_ij per pair (sph.discretise.interfaces); None: harmonic mean
-    tensor: np.ndarray | None = None  # K (dim x dim) of an anisotropic material (sph.problem.anisotropy)
+    pair_conductivity: np.ndarray | None = (
+        None  # k_ij per pair (sph.discretise.interfaces); None: harmonic mean
+    )
+    tensor: np.ndarray | None = (
+        None  # K (dim x dim) of an anisotropic material (sph.problem.anisotropy)
+    )
     ghost_source: np.ndarray | None = None  # the real particle each ghost copies (periodic sides)
-    wanted_rows: np.ndarray | None = None  # a matrix operator's rows that are read (None: all; others may be empty)
+    wanted_rows: np.ndarray | None = (
+        None  # a matrix operator's rows that are read (None: all; others may be empty)
+    )
 
     def k_pair(self) -> np.ndarray:
         """k_ij of each pair: ``pair_conductivity``, or the harmonic mean 2 k_i k_j / (k_i + k_j)."""
@@ -122,8 +128,14 @@ def gradient(p: Pairs):
     eta2 = (0.1 * p.h) ** 2
     k, k_ij = p.conductivity, p.pair_conductivity
     k_mean = k[i] * k[j] / (k[i] + k[j]) if k_ij is None else k_ij / 2  # k_ij / 2
-    w = (4 * p.volume[j] / (rho[i] * C[i]) * k_mean
-         * (-p.r * p.kernel.dw(p.r, p.h, p.dim)) / (p.r ** 2 + eta2))
+    w = (
+        4
+        * p.volume[j]
+        / (rho[i] * C[i])
+        * k_mean
+        * (-p.r * p.kernel.dw(p.r, p.h, p.dim))
+        / (p.r**2 + eta2)
+    )
     return w, -p.per_row(w)
 
 
@@ -134,9 +146,12 @@ def _require_full_rank(matrices: np.ndarray, what: str) -> None:
     """Refuse a neighbourhood too small to fit the corrected operator's moments."""
     cond = condition_numbers(matrices, FULL_RANK_LIMIT)
     if not np.all(np.isfinite(cond)) or cond.max() > FULL_RANK_LIMIT:
-        raise SpecError("h_factor", f"the corrected operator's {what} matrix is singular "
-                                    f"(condition {cond.max():.1e}): the kernel support holds "
-                                    "too few neighbours; raise h_factor")
+        raise SpecError(
+            "h_factor",
+            f"the corrected operator's {what} matrix is singular "
+            f"(condition {cond.max():.1e}): the kernel support holds "
+            "too few neighbours; raise h_factor",
+        )
 
 
 def _sym_components(dim: int) -> list[tuple[int, int]]:
@@ -186,7 +201,9 @@ def corrected(p: Pairs):
     else:  # K : H = sum_a K_aa H_aa + 2 sum_{a<b} K_ab H_ab
         target = np.array([p.tensor[a, b] * (1.0 if a == b else 2.0) for a, b in comps])
         k = np.ones(len(i))  # K is in the target
-    y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(target, (n, len(comps)))[..., None])[..., 0]
+    y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(target, (n, len(comps)))[..., None])[
+        ..., 0
+    ]
     w = _corrected_weights(i, resid, V, y, k, p.density[:n] * p.heat_capacity[:n])
     return w, -p.per_row(w)
 
@@ -301,13 +318,20 @@ def brookshaw_tensor(p: Pairs):
     K = _tensor_or_isotropic(p)
     e = p.xij / p.r[:, None]
     bracket = (p.dim + 2) * np.einsum("na,nab,nb->n", e, K, e) - np.trace(K, axis1=1, axis2=2)
-    F = -p.r * p.kernel.dw(p.r, p.h, p.dim) / (p.r ** 2 + (0.1 * p.h) ** 2)
+    F = -p.r * p.kernel.dw(p.r, p.h, p.dim) / (p.r**2 + (0.1 * p.h) ** 2)
     w = p.volume[j] / (rho[i] * C[i]) * bracket * F
     return w, -p.per_row(w)
 
 
-@OPERATORS.register("two_derivatives", conservative=True, tensor=True, periodic_only=True,
-                    constant_conductivity=True, self_adjoint=True, pairwise=False)
+@OPERATORS.register(
+    "two_derivatives",
+    conservative=True,
+    tensor=True,
+    periodic_only=True,
+    constant_conductivity=True,
+    self_adjoint=True,
+    pairwise=False,
+)
 def two_derivatives(p: Pairs):
     """Two first derivatives (Biriukov & Price 2019, MNRAS 483, 4901): a gradient, then the
     divergence of its flux.
@@ -334,11 +358,17 @@ def two_derivatives(p: Pairs):
     # divergence of the flux F = K g: sum_j V_j (F_i + F_src(j)) . grad_i W_ij, on the
     # wanted rows only (the product with G costs the divergence's entries times a support)
     keep = np.ones(len(i), bool) if p.wanted_rows is None else np.isin(i, p.wanted_rows)
-    D_pair = [sp.csr_matrix(((V * grad_w[:, a])[keep], (i[keep], src[keep])), shape=(n, n))
-              for a in range(p.dim)]
-    D_self = [sp.diags(np.bincount(i[keep], weights=(V * grad_w[:, a])[keep], minlength=n))
-              for a in range(p.dim)]
-    A = sum((sum(K[a, b] * (D_pair[a] + D_self[a]) for a in range(p.dim)) @ G[b]).tocsr()
-            for b in range(p.dim))
+    D_pair = [
+        sp.csr_matrix(((V * grad_w[:, a])[keep], (i[keep], src[keep])), shape=(n, n))
+        for a in range(p.dim)
+    ]
+    D_self = [
+        sp.diags(np.bincount(i[keep], weights=(V * grad_w[:, a])[keep], minlength=n))
+        for a in range(p.dim)
+    ]
+    A = sum(
+        (sum(K[a, b] * (D_pair[a] + D_self[a]) for a in range(p.dim)) @ G[b]).tocsr()
+        for b in range(p.dim)
+    )
     scale = 1.0 / (p.density[:n] * p.heat_capacity[:n])
     return (sp.diags(scale) @ A).tocsr()

@@ -28,8 +28,9 @@ class Particles:
     shape: tuple[int, ...]
 
 
-def make_particles(problem: Problem, nx: int, jitter: float = 0.0, seed: int = 0,
-                   distribution: str = "lattice") -> Particles:
+def make_particles(
+    problem: Problem, nx: int, jitter: float = 0.0, seed: int = 0, distribution: str = "lattice"
+) -> Particles:
     """The lattice of ``problem``'s box at resolution ``nx``, jittered by ``jitter`` * dx.
     For a shape (``problem.shape``), the lattice of its bounding box clipped to it: the
     cell centres inside, ``relaxed`` to a uniform wall-conforming distribution if asked,
@@ -45,7 +46,7 @@ def make_particles(problem: Problem, nx: int, jitter: float = 0.0, seed: int = 0
         if problem.shape is not None:
             moved = np.where(problem.shape.contains(moved)[:, None], moved, x)
         x = moved
-    cell = dx ** problem.dim if problem.shape is None else problem.shape.measure / len(x)
+    cell = dx**problem.dim if problem.shape is None else problem.shape.measure / len(x)
     volume = np.full(len(x), cell)
     return Particles(x=x, volume=volume, dx=dx, shape=shape)
 
@@ -63,12 +64,17 @@ def clipped_lattice(problem: Problem, nx: int) -> np.ndarray:
     x = x[problem.shape.inside(x, ON_WALL * dx)]
     for key, member in problem.shape.members("domain"):
         if not np.any(member.sdf(x) < 0):
-            raise SpecError(key, f"is empty or thinner than the particle spacing dx = "
-                                 f"{dx:g} (nx = {nx}): no particle lies inside it; raise nx")
+            raise SpecError(
+                key,
+                f"is empty or thinner than the particle spacing dx = "
+                f"{dx:g} (nx = {nx}): no particle lies inside it; raise nx",
+            )
     return x
 
 
-RELAX_STEPS = 100  # relaxation iterations (the spread of neighbour distances: 4 % of dx at 25, 3 % at 100)
+RELAX_STEPS = (
+    100  # relaxation iterations (the spread of neighbour distances: 4 % of dx at 25, 3 % at 100)
+)
 RELAX_H = 1.3  # the relaxation kernel's smoothing length, in dx (Wendland C2, support 2h)
 RELAX_RATE = 0.1  # a step moves by RELAX_RATE h^2 times the kernel-sum gradient, capped at
 RELAX_CAP = 0.1  # this fraction of dx
@@ -91,7 +97,7 @@ def relax(shape, x: np.ndarray, dx: float) -> np.ndarray:
     kernel = KERNELS["wendland_c2"]
     h, dim = RELAX_H * dx, x.shape[1]
     radius = kernel.support * h
-    volume = dx ** dim
+    volume = dx**dim
     shape.prepare(dx / 4)
     for _ in range(RELAX_STEPS):
         near = np.flatnonzero(shape.sdf(x) > -radius)
@@ -103,8 +109,8 @@ def relax(shape, x: np.ndarray, dx: float) -> np.ndarray:
         r = norm(xij)
         grad = (volume * kernel.dw(r, h, dim) / np.where(r > 0, r, 1))[:, None] * xij
         gradient = np.column_stack([np.bincount(row, grad[:, a], len(x)) for a in range(dim)])
-        step = -RELAX_RATE * h ** 2 * gradient
-        length = np.sqrt((step ** 2).sum(axis=1))
+        step = -RELAX_RATE * h**2 * gradient
+        length = np.sqrt((step**2).sum(axis=1))
         step *= np.minimum(1, RELAX_CAP * dx / np.where(length > 0, length, 1))[:, None]
         x = x + step
         outside = np.flatnonzero(shape.sdf(x) > -dx / 4)

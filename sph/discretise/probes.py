@@ -21,8 +21,15 @@ from sph.discretise.kernels import Kernel
 from sph.discretise.mls import mls_weights
 
 
-def probe_map(names, points: np.ndarray, real: np.ndarray, ghosts: Ghosts, kernel: Kernel,
-              h: float, materials=None) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+def probe_map(
+    names,
+    points: np.ndarray,
+    real: np.ndarray,
+    ghosts: Ghosts,
+    kernel: Kernel,
+    h: float,
+    materials=None,
+) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """(P, Q) with u(points) = P u + Q ghosts.offsets(t), P of shape (len(points), len(real));
     ``materials`` = (k at the points, k of the real particles): each probe fits only the
     particles (and their ghosts) of its own material."""

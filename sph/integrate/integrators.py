@@ -15,8 +15,9 @@ from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
-from sph.integrate import sparse
+
 from sph.discretise.assembly import LinearSystem
+from sph.integrate import sparse
 from sph.integrate.krylov import Krylov, Multigrid
 from sph.problem.registry import Entry, Registry
 
@@ -149,7 +150,9 @@ class RK4(Stepper):
         return new
 
 
-IMPLICIT_DIRECT_LIMIT = 50_000  # crank_nicolson: SuperLU up to this many particles, iterative beyond
+IMPLICIT_DIRECT_LIMIT = (
+    50_000  # crank_nicolson: SuperLU up to this many particles, iterative beyond
+)
 STIFF = 100.0  # dt/2 x 2 max|A_ii| (a bound on dt/2 rho(A)) above this: multigrid, else Krylov
 
 

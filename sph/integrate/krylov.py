@@ -64,8 +64,14 @@ class Multigrid:
     def solve(self, r: np.ndarray) -> np.ndarray:
         residuals = []
         with np.errstate(all="ignore"):
-            self.x = self.hierarchy.solve(r, x0=self.x, tol=SOLVE_TOL, accel="bicgstab",
-                                          maxiter=self.maxiter, residuals=residuals)
+            self.x = self.hierarchy.solve(
+                r,
+                x0=self.x,
+                tol=SOLVE_TOL,
+                accel="bicgstab",
+                maxiter=self.maxiter,
+                residuals=residuals,
+            )
         self.iterations.append(len(residuals) - 1)
         return self.x
 
@@ -97,8 +103,10 @@ class Krylov:
         goal = SOLVE_TOL * np.linalg.norm(r)
         x, iterations = (self._cg if self.symmetric else self._bicgstab)(r, x, goal)
         if iterations > SOLVE_MAXITER:
-            raise RuntimeError(f"crank_nicolson: the iterative solve did not converge in "
-                               f"{SOLVE_MAXITER} iterations")
+            raise RuntimeError(
+                f"crank_nicolson: the iterative solve did not converge in "
+                f"{SOLVE_MAXITER} iterations"
+            )
         self.previous, self.x = self.x, x
         self.iterations.append(iterations)
         return x

@@ -164,7 +164,7 @@ def _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, s):
     for p in range(first, end):
         sums = s[(p - first) % 4 if p - first < full else 0]
         weight = values[p]
-        column = v[start + offsets[p]:start + offsets[p] + length]
+        column = v[start + offsets[p] : start + offsets[p] + length]
         for t in range(length):
             sums[t] += weight * column[t]
     rate = s[0]
@@ -173,8 +173,25 @@ def _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, s):
     return rate
 
 
-def _stage_translation(row_ptr, cols, vals, pattern_ptr, offsets, values, seg_start, seg_pattern,
-                       b, v, u, acc, nxt, a, c, init, write_next):
+def _stage_translation(
+    row_ptr,
+    cols,
+    vals,
+    pattern_ptr,
+    offsets,
+    values,
+    seg_start,
+    seg_pattern,
+    b,
+    v,
+    u,
+    acc,
+    nxt,
+    a,
+    c,
+    init,
+    write_next,
+):
     for g in prange(len(seg_pattern)):
         start, stop, q = seg_start[g], seg_start[g + 1], seg_pattern[g]
         if q < 0:
@@ -182,20 +199,25 @@ def _stage_translation(row_ptr, cols, vals, pattern_ptr, offsets, values, seg_st
                 k = _row_plain(row_ptr, cols, vals, vals, v, i) + b[i]
                 _update(u, acc, nxt, a, c, init, write_next, i, k)
         else:
-            rate = _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop, np.empty((4, BLOCK)))
+            rate = _run_rate(
+                pattern_ptr, offsets, values, b, v, q, start, stop, np.empty((4, BLOCK))
+            )
             for t in range(stop - start):
                 _update(u, acc, nxt, a, c, init, write_next, start + t, rate[t])
 
 
-def _rate_translation(row_ptr, cols, vals, pattern_ptr, offsets, values, seg_start, seg_pattern, b, v, out):
+def _rate_translation(
+    row_ptr, cols, vals, pattern_ptr, offsets, values, seg_start, seg_pattern, b, v, out
+):
     for g in prange(len(seg_pattern)):
         start, stop, q = seg_start[g], seg_start[g + 1], seg_pattern[g]
         if q < 0:
             for i in range(start, stop):
                 out[i] = _row_plain(row_ptr, cols, vals, vals, v, i) + b[i]
         else:
-            out[start:stop] = _run_rate(pattern_ptr, offsets, values, b, v, q, start, stop,
-                                        np.empty((4, BLOCK)))[:stop - start]
+            out[start:stop] = _run_rate(
+                pattern_ptr, offsets, values, b, v, q, start, stop, np.empty((4, BLOCK))
+            )[: stop - start]
 
 
 ROWS = {"plain": _row_plain, "lattice": _row_lattice, "stencil": _row_stencil}
@@ -215,8 +237,16 @@ def _compile(func, layout: str, parallel: bool):
     return njit(cache=True, parallel=parallel, fastmath=False)(clone)
 
 
-STAGE = {(layout, parallel): _compile(_stage, layout, parallel) for layout in LAYOUTS for parallel in (False, True)}
-RATE = {(layout, parallel): _compile(_rate, layout, parallel) for layout in LAYOUTS for parallel in (False, True)}
+STAGE = {
+    (layout, parallel): _compile(_stage, layout, parallel)
+    for layout in LAYOUTS
+    for parallel in (False, True)
+}
+RATE = {
+    (layout, parallel): _compile(_rate, layout, parallel)
+    for layout in LAYOUTS
+    for parallel in (False, True)
+}
 
 
 @njit(cache=True)
@@ -282,7 +312,9 @@ def _stencil_arrays(indptr, offsets, codes, table, max_patterns, max_entries):
         a, b = indptr[i], indptr[i + 1]
         key = np.int64(b - a)
         for p in range(a, b):  # FNV-1a over the row's (offset, code) pairs
-            key = (key ^ ((np.int64(offsets[p]) << 16) | np.int64(codes[p]))) * np.int64(1099511628211)
+            key = (key ^ ((np.int64(offsets[p]) << 16) | np.int64(codes[p]))) * np.int64(
+                1099511628211
+            )
         s = ((key * -7046029254386353131) >> (64 - bits)) & (size - 1)
         while True:
             q = slot[s]
@@ -332,7 +364,10 @@ def _runs(indptr, indices, data, rtol, min_run):
             c = indptr[j]
             same = True
             for k in range(b - a):
-                if indices[c + k] - j != indices[a + k] - i or abs(data[c + k] - data[a + k]) > rtol * scale:
+                if (
+                    indices[c + k] - j != indices[a + k] - i
+                    or abs(data[c + k] - data[a + k]) > rtol * scale
+                ):
                     same = False
                     break
             if not same:
@@ -432,8 +467,20 @@ def translation_matrix(A) -> KernelMatrix | None:
     entries, pattern_ptr = _ranges(A.indptr[first], lengths[first])
     offsets = A.indices[entries].astype(np.int64) - np.repeat(first, lengths[first])
     seg_start, seg_pattern = _segments(n, first, end, BLOCK)
-    return KernelMatrix("translation", (row_ptr, A.indices[kept].astype(np.uint32), A.data[kept], pattern_ptr,
-                                        offsets, A.data[entries], seg_start, seg_pattern), A.nnz)
+    return KernelMatrix(
+        "translation",
+        (
+            row_ptr,
+            A.indices[kept].astype(np.uint32),
+            A.data[kept],
+            pattern_ptr,
+            offsets,
+            A.data[entries],
+            seg_start,
+            seg_pattern,
+        ),
+        A.nnz,
+    )
 
 
 def merged_matrix(matrix: KernelMatrix):
@@ -445,7 +492,7 @@ def merged_matrix(matrix: KernelMatrix):
     n = len(row_ptr) - 1
     run = np.full(n, -1)
     for g in np.flatnonzero(seg_pattern >= 0):
-        run[seg_start[g]:seg_start[g + 1]] = seg_pattern[g]
+        run[seg_start[g] : seg_start[g + 1]] = seg_pattern[g]
     in_run = run >= 0
     lengths = np.where(in_run, np.diff(pattern_ptr)[run], np.diff(row_ptr))
     starts = np.where(in_run, pattern_ptr[run], row_ptr[:-1])

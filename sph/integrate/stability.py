@@ -48,8 +48,16 @@ def _arpack(A, which: str, tol: float):
 
     v0 = np.random.default_rng(12345).standard_normal(A.shape[0])
     try:
-        return spla.eigs(A, k=1, which=which, tol=tol, ncv=min(A.shape[0], 40), v0=v0,
-                         maxiter=3000, return_eigenvectors=False)
+        return spla.eigs(
+            A,
+            k=1,
+            which=which,
+            tol=tol,
+            ncv=min(A.shape[0], 40),
+            v0=v0,
+            maxiter=3000,
+            return_eigenvectors=False,
+        )
     except spla.ArpackNoConvergence as err:
         return err.eigenvalues if len(err.eigenvalues) else None
 

@@ -46,30 +46,39 @@ def parse_tensor(value, dim: int, key: str = "conductivity") -> np.ndarray:
     if isinstance(value, Mapping):
         extra = sorted(set(value) - {"principal", "angle"})
         if extra:
-            raise SpecError(f"{key}.{extra[0]}", "unknown key; a tensor by its principal values "
-                                                 "takes 'principal' and 'angle'")
+            raise SpecError(
+                f"{key}.{extra[0]}",
+                "unknown key; a tensor by its principal values takes 'principal' and 'angle'",
+            )
         principal = _numbers(value["principal"], f"{key}.principal")
         if len(principal) != dim:
-            raise SpecError(f"{key}.principal", f"needs {dim} values in {dim}D, got {len(principal)}")
+            raise SpecError(
+                f"{key}.principal", f"needs {dim} values in {dim}D, got {len(principal)}"
+            )
         angle = _numbers([value.get("angle", 0.0)], f"{key}.angle")[0]
         R = rotation(angle, dim)
         K = R @ np.diag(principal) @ R.T
     else:
         rows = [_numbers(row, f"{key}[{i}]") for i, row in enumerate(value)]
         if len(rows) != dim or any(len(r) != dim for r in rows):
-            raise SpecError(key, f"must be a {dim} x {dim} matrix in {dim}D, got "
-                                 f"{[len(r) for r in rows]} entries per row")
+            raise SpecError(
+                key,
+                f"must be a {dim} x {dim} matrix in {dim}D, got "
+                f"{[len(r) for r in rows]} entries per row",
+            )
         K = np.array(rows, dtype=float)
         scale = np.abs(K).max()
         if np.abs(K - K.T).max() > SYMMETRY_TOL * scale:
             i, j = np.unravel_index(np.argmax(np.abs(K - K.T)), K.shape)
-            raise SpecError(key, f"must be symmetric: K[{i}][{j}] = {K[i, j]:g} but "
-                                 f"K[{j}][{i}] = {K[j, i]:g}")
+            raise SpecError(
+                key, f"must be symmetric: K[{i}][{j}] = {K[i, j]:g} but K[{j}][{i}] = {K[j, i]:g}"
+            )
         K = (K + K.T) / 2
     smallest = float(np.linalg.eigvalsh(K).min())
     if not smallest > 0:
-        raise SpecError(key, f"must be positive definite, but its smallest eigenvalue is "
-                             f"{smallest:g}")
+        raise SpecError(
+            key, f"must be positive definite, but its smallest eigenvalue is {smallest:g}"
+        )
     return K
 
 

@@ -45,6 +45,8 @@ def problem(name: str) -> dict:
     """The problem keys of catalogue entry ``name`` (its description left out)."""
     problems = _builtin()
     if name not in problems:
-        raise SpecError("problem", f"unknown problem {name!r}{did_you_mean(name, problems)}; "
-                                   f"known: {', '.join(problems)}")
+        raise SpecError(
+            "problem",
+            f"unknown problem {name!r}{did_you_mean(name, problems)}; known: {', '.join(problems)}",
+        )
     return {k: v for k, v in problems[name].items() if k != "description"}

@@ -36,8 +36,8 @@ from typing import ClassVar, Mapping
 import numpy as np
 
 from sph.problem.errors import SpecError
-from sph.problem.registry import Entry, Registry
 from sph.problem.expressions import Expression, parse_expression
+from sph.problem.registry import Entry, Registry
 from sph.problem.validate import choice, mapping, number, unknown_key
 
 
@@ -115,8 +115,11 @@ class Condition:
     def phantom_value(self, side: str) -> None:
         """Refuse phantoms beyond ``side`` unless the condition fixes the wall value."""
         if not self.fixes_value:
-            raise SpecError("ghosts", f"phantom particles hold a wall value (dirichlet) but side "
-                                      f"{side} is {self.type}; use ghosts: mirror")
+            raise SpecError(
+                "ghosts",
+                f"phantom particles hold a wall value (dirichlet) but side "
+                f"{side} is {self.type}; use ghosts: mirror",
+            )
 
     def pypde(self, conductivity) -> dict:
         raise NotImplementedError
@@ -131,8 +134,10 @@ class Condition:
 
     def _constant(self, what: str) -> float:
         if self.varies:
-            raise SpecError(f"boundary.{what}", f"{self.datum.text!r} varies; this solver "
-                                                "takes only constant data here")
+            raise SpecError(
+                f"boundary.{what}",
+                f"{self.datum.text!r} varies; this solver takes only constant data here",
+            )
         return self.datum.constant if self.datum is not None else 0.0
 
 
@@ -199,7 +204,9 @@ class Neumann(Condition):
         return np.ones_like(distance), -2 * distance / conductivity
 
     def describe(self):
-        return f"-k du/dn = {self.datum.text}" + (" (insulated)" if self.datum.constant == 0 else "")
+        return f"-k du/dn = {self.datum.text}" + (
+            " (insulated)" if self.datum.constant == 0 else ""
+        )
 
     def pypde(self, conductivity):
         """The outward derivative du/dn = -q / k at the wall."""
@@ -226,15 +233,21 @@ class Robin(Condition):
     def parse(cls, key, spec, dim):
         given = [k for k in ("h", "resistance") if k in spec]
         if len(given) != 1:
-            raise SpecError(f"{key}.h", "a robin condition needs exactly one of h (the heat "
-                                        f"transfer coefficient) and resistance = 1/h, got "
-                                        f"{' and '.join(given) or 'neither'}")
+            raise SpecError(
+                f"{key}.h",
+                "a robin condition needs exactly one of h (the heat "
+                f"transfer coefficient) and resistance = 1/h, got "
+                f"{' and '.join(given) or 'neither'}",
+            )
         value = number(f"{key}.{given[0]}", spec[given[0]], positive=True)
         if "T_inf" not in spec:
-            raise SpecError(f"{key}.T_inf", "a robin condition needs T_inf, the temperature "
-                                            "the wall exchanges heat with")
-        return cls(h=value if given[0] == "h" else 1.0 / value,
-                   datum=_datum(key, spec, "T_inf", dim))
+            raise SpecError(
+                f"{key}.T_inf",
+                "a robin condition needs T_inf, the temperature the wall exchanges heat with",
+            )
+        return cls(
+            h=value if given[0] == "h" else 1.0 / value, datum=_datum(key, spec, "T_inf", dim)
+        )
 
     @property
     def T_inf(self) -> float:
@@ -253,8 +266,11 @@ class Robin(Condition):
 
     def pypde(self, conductivity):
         """py-pde's mixed condition du/dn + gamma u = beta, gamma = h / k, beta = h T_inf / k."""
-        return {"type": "mixed", "value": self.h / conductivity,
-                "const": self.h * self.T_inf / conductivity}
+        return {
+            "type": "mixed",
+            "value": self.h / conductivity,
+            "const": self.h * self.T_inf / conductivity,
+        }
 
     def fem_terms(self, side):
         side.robin(self.h, self.datum)
@@ -325,9 +341,12 @@ class Patches(Condition):
             out[hit] = index
         if np.any(out < 0):
             point = ", ".join(f"{v:g}" for v in points[np.argmax(out < 0)])
-            raise SpecError(f"boundary.{self.side}", f"no patch holds at the wall point "
-                                                     f"({point}); end the list with a condition "
-                                                     "without 'where'")
+            raise SpecError(
+                f"boundary.{self.side}",
+                f"no patch holds at the wall point "
+                f"({point}); end the list with a condition "
+                "without 'where'",
+            )
         return out
 
     def phantom_value(self, side):
@@ -373,15 +392,22 @@ def _patches(key: str, specs, dim: int, side: str) -> Patches:
         spec = dict(mapping(here, spec))
         where, name = spec.pop("where", None), spec.pop("name", f"{side}[{index}]")
         if where is None and index != len(specs) - 1:
-            raise SpecError(f"{here}.where", "only the last patch may omit 'where' (the "
-                                             "patches after it could never apply)")
+            raise SpecError(
+                f"{here}.where",
+                "only the last patch may omit 'where' (the patches after it could never apply)",
+            )
         condition = parse_condition(here, spec, dim)
         if condition.periodic:
-            raise SpecError(f"{here}.type", "a periodic side wraps round as a whole; it "
-                                            "cannot be a patch")
+            raise SpecError(
+                f"{here}.type", "a periodic side wraps round as a whole; it cannot be a patch"
+            )
         if not isinstance(name, str) or not name:
             raise SpecError(f"{here}.name", f"must be a non-empty string, got {name!r}")
-        parts.append(dataclasses.replace(
-            condition, name=name,
-            where=None if where is None else parse_expression(where, f"{here}.where", dim)))
+        parts.append(
+            dataclasses.replace(
+                condition,
+                name=name,
+                where=None if where is None else parse_expression(where, f"{here}.where", dim),
+            )
+        )
     return Patches(parts=tuple(parts), side=side)

@@ -49,10 +49,12 @@ FUNCTIONS = {
 
 def _bessel(order: int):
     """J_order of the first kind, from scipy on first use (the problem layer loads no scipy)."""
+
     def bessel(values):
         import scipy.special
 
         return (scipy.special.j0 if order == 0 else scipy.special.j1)(values)
+
     return bessel
 
 
@@ -60,28 +62,55 @@ FUNCTIONS |= {"j0": _bessel(0), "j1": _bessel(1)}
 REDUCTIONS = {"min": np.minimum, "max": np.maximum}
 PAIRS = {"atan2": np.arctan2}  # functions of two arguments: atan2(y, x), the polar angle
 BINARY = {
-    ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply,
-    ast.Div: np.true_divide, ast.Pow: np.power,
+    ast.Add: np.add,
+    ast.Sub: np.subtract,
+    ast.Mult: np.multiply,
+    ast.Div: np.true_divide,
+    ast.Pow: np.power,
 }
 LOGICAL = {ast.BitAnd: np.logical_and, ast.BitOr: np.logical_or}
 UNARY = {ast.UAdd: np.positive, ast.USub: np.negative}
 COMPARE = {
-    ast.Lt: np.less, ast.LtE: np.less_equal, ast.Gt: np.greater,
-    ast.GtE: np.greater_equal, ast.Eq: np.equal, ast.NotEq: np.not_equal,
+    ast.Lt: np.less,
+    ast.LtE: np.less_equal,
+    ast.Gt: np.greater,
+    ast.GtE: np.greater_equal,
+    ast.Eq: np.equal,
+    ast.NotEq: np.not_equal,
 }
 # What a refused node or operator is called in the message; the class name otherwise.
 REFUSED = {
-    ast.Attribute: "attribute access", ast.Subscript: "subscript", ast.Lambda: "lambda",
-    ast.ListComp: "list comprehension", ast.SetComp: "set comprehension",
-    ast.DictComp: "dict comprehension", ast.GeneratorExp: "generator expression",
-    ast.IfExp: "conditional expression", ast.BoolOp: "'and'/'or'",
-    ast.NamedExpr: "assignment expression ':='", ast.Starred: "starred argument",
-    ast.JoinedStr: "f-string", ast.Tuple: "tuple", ast.List: "list", ast.Dict: "dict",
-    ast.Set: "set", ast.Await: "await", ast.Yield: "yield", ast.YieldFrom: "yield",
-    ast.FloorDiv: "operator '//'", ast.Mod: "operator '%'", ast.MatMult: "operator '@'",
-    ast.LShift: "operator '<<'", ast.RShift: "operator '>>'", ast.BitXor: "operator '^'",
-    ast.Invert: "operator '~'", ast.Not: "'not'", ast.Is: "operator 'is'",
-    ast.IsNot: "operator 'is not'", ast.In: "operator 'in'", ast.NotIn: "operator 'not in'",
+    ast.Attribute: "attribute access",
+    ast.Subscript: "subscript",
+    ast.Lambda: "lambda",
+    ast.ListComp: "list comprehension",
+    ast.SetComp: "set comprehension",
+    ast.DictComp: "dict comprehension",
+    ast.GeneratorExp: "generator expression",
+    ast.IfExp: "conditional expression",
+    ast.BoolOp: "'and'/'or'",
+    ast.NamedExpr: "assignment expression ':='",
+    ast.Starred: "starred argument",
+    ast.JoinedStr: "f-string",
+    ast.Tuple: "tuple",
+    ast.List: "list",
+    ast.Dict: "dict",
+    ast.Set: "set",
+    ast.Await: "await",
+    ast.Yield: "yield",
+    ast.YieldFrom: "yield",
+    ast.FloorDiv: "operator '//'",
+    ast.Mod: "operator '%'",
+    ast.MatMult: "operator '@'",
+    ast.LShift: "operator '<<'",
+    ast.RShift: "operator '>>'",
+    ast.BitXor: "operator '^'",
+    ast.Invert: "operator '~'",
+    ast.Not: "'not'",
+    ast.Is: "operator 'is'",
+    ast.IsNot: "operator 'is not'",
+    ast.In: "operator 'in'",
+    ast.NotIn: "operator 'not in'",
 }
 USE_INSTEAD = {
     ast.IfExp: "use where(cond, a, b)",
@@ -90,7 +119,8 @@ USE_INSTEAD = {
 }
 ALLOWED = (
     "allowed: numbers, {variables}, pi, e, + - * / **, comparisons, & |, "
-    + ", ".join(FUNCTIONS) + ", min, max, atan2, where"
+    + ", ".join(FUNCTIONS)
+    + ", min, max, atan2, where"
 )
 
 NUMBER, CONDITION = "number", "condition"
@@ -133,7 +163,9 @@ def parse_expression(value, key, dim, time=False):
     if not isinstance(value, str):
         raise SpecError(key, f"expected a number or an expression string, got {value!r}")
     if len(value) > MAX_LENGTH:
-        raise SpecError(key, f"expression is {len(value)} characters long, the limit is {MAX_LENGTH}")
+        raise SpecError(
+            key, f"expression is {len(value)} characters long, the limit is {MAX_LENGTH}"
+        )
     source = value.strip()
     try:
         tree = ast.parse(source, mode="eval")
@@ -198,7 +230,9 @@ class _Builder:
     def operand(self, node, depth, kind):
         function, got, uses_variables = self.build(node, depth)
         if got != kind and kind == NUMBER:
-            self.refuse(node, "comparison", "is used where a number is expected (use where(cond, a, b))")
+            self.refuse(
+                node, "comparison", "is used where a number is expected (use where(cond, a, b))"
+            )
         if got != kind:
             self.refuse(node, "number", "is used where a comparison is expected (e.g. x > 0.5)")
         return function, uses_variables
@@ -215,11 +249,15 @@ class _Builder:
             return self._name(node)
         if isinstance(node, ast.BinOp) and type(node.op) in BINARY:
             op = BINARY[type(node.op)]
-            (left, lv), (right, rv) = (self.operand(n, depth, NUMBER) for n in (node.left, node.right))
+            (left, lv), (right, rv) = (
+                self.operand(n, depth, NUMBER) for n in (node.left, node.right)
+            )
             return (lambda coords: op(left(coords), right(coords))), NUMBER, lv or rv
         if isinstance(node, ast.BinOp) and type(node.op) in LOGICAL:
             op = LOGICAL[type(node.op)]
-            (left, lv), (right, rv) = (self.operand(n, depth, CONDITION) for n in (node.left, node.right))
+            (left, lv), (right, rv) = (
+                self.operand(n, depth, CONDITION) for n in (node.left, node.right)
+            )
             return (lambda coords: op(left(coords), right(coords))), CONDITION, lv or rv
         if isinstance(node, ast.UnaryOp) and type(node.op) in UNARY:
             op = UNARY[type(node.op)]
@@ -229,7 +267,9 @@ class _Builder:
             return self._compare(node, depth)
         if isinstance(node, ast.Call):
             return self._call(node, depth)
-        self.refuse_kind(node, type(node.op) if isinstance(node, (ast.BinOp, ast.UnaryOp)) else type(node))
+        self.refuse_kind(
+            node, type(node.op) if isinstance(node, (ast.BinOp, ast.UnaryOp)) else type(node)
+        )
 
     def _name(self, node):
         if node.id in VARIABLES[: self.dim]:
@@ -242,8 +282,12 @@ class _Builder:
             self.uses_time = True
             return (lambda coords: coords[-1]), NUMBER, True
         if node.id == TIME:
-            self.refuse(node, "variable", "is not allowed here: only the wall data (value, "
-                                          "flux, T_inf) and the source may depend on time")
+            self.refuse(
+                node,
+                "variable",
+                "is not allowed here: only the wall data (value, "
+                "flux, T_inf) and the source may depend on time",
+            )
         if node.id in VARIABLES:
             self.refuse(node, "variable", f"does not exist in a {self.dim}D spec")
         self.refuse(node, "name")
@@ -270,12 +314,18 @@ class _Builder:
         if name is None:
             self.build(node.func, depth)  # refuses attribute access, subscripts, ...
             self.refuse(node.func, "calling")
-        if name not in FUNCTIONS and name not in REDUCTIONS and name not in PAIRS and name != "where":
+        if (
+            name not in FUNCTIONS
+            and name not in REDUCTIONS
+            and name not in PAIRS
+            and name != "where"
+        ):
             self.refuse(node.func, "function")
         if node.keywords:
             self.refuse(node.keywords[0], "keyword argument")
-        arity = {"where": (3, 3)}.get(name, (2, None) if name in REDUCTIONS else
-                                      (2, 2) if name in PAIRS else (1, 1))
+        arity = {"where": (3, 3)}.get(
+            name, (2, None) if name in REDUCTIONS else (2, 2) if name in PAIRS else (1, 1)
+        )
         count = len(node.args)
         if count < arity[0] or (arity[1] is not None and count > arity[1]):
             expected = f"exactly {arity[0]}" if arity[0] == arity[1] else f"at least {arity[0]}"
@@ -286,7 +336,11 @@ class _Builder:
         uses_variables = any(uses for _, uses in args)
         if name == "where":
             cond, a, b = functions
-            return (lambda coords: np.where(cond(coords), a(coords), b(coords))), NUMBER, uses_variables
+            return (
+                (lambda coords: np.where(cond(coords), a(coords), b(coords))),
+                NUMBER,
+                uses_variables,
+            )
         if name in PAIRS:
             pair, (first, second) = PAIRS[name], functions
             return (lambda coords: pair(first(coords), second(coords))), NUMBER, uses_variables

@@ -35,7 +35,9 @@ from sph.problem.validate import mapping, number, unknown_key
 
 AXES = "xyz"
 EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells its sides apart
-ON_WALL = 1e-9  # a lattice point this many spacings from the wall lies on it: a ghost, not a particle
+ON_WALL = (
+    1e-9  # a lattice point this many spacings from the wall lies on it: a ghost, not a particle
+)
 
 
 def norm(v: np.ndarray) -> np.ndarray:
@@ -75,7 +77,7 @@ class Shape:
         near = np.flatnonzero(np.abs(distance) <= tol)
         if len(near):
             wall = self.project(x[near])[0]
-            out[near] = ((wall - x[near]) ** 2).sum(axis=1) > tol ** 2
+            out[near] = ((wall - x[near]) ** 2).sum(axis=1) > tol**2
         return out
 
     def prepare(self, spacing: float) -> None:
@@ -133,10 +135,19 @@ class Box(Shape):
         points, normals, parts = [], [], []
         for a in range(self.dim):
             others = [b for b in range(self.dim) if b != a]
-            axes = [np.linspace(self.lo[b], self.hi[b], max(2, math.ceil((self.hi[b] - self.lo[b])
-                                                                       / spacing) + 1)) for b in others]
-            grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(others)) \
-                if others else np.zeros((1, 0))
+            axes = [
+                np.linspace(
+                    self.lo[b],
+                    self.hi[b],
+                    max(2, math.ceil((self.hi[b] - self.lo[b]) / spacing) + 1),
+                )
+                for b in others
+            ]
+            grid = (
+                np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(others))
+                if others
+                else np.zeros((1, 0))
+            )
             for s, wall in ((-1.0, self.lo[a]), (1.0, self.hi[a])):
                 p = np.zeros((len(grid), self.dim))
                 p[:, others] = grid
@@ -154,7 +165,7 @@ class Ball(Shape):
         self.c, self.R, self.dim = np.asarray(center, dtype=float), float(radius), dim
         self.parts = ("wall",)
         self.bounds = tuple((float(c - radius), float(c + radius)) for c in self.c)
-        self.measure = math.pi * self.R ** 2 if dim == 2 else 4 / 3 * math.pi * self.R ** 3
+        self.measure = math.pi * self.R**2 if dim == 2 else 4 / 3 * math.pi * self.R**3
 
     def sdf(self, x):
         return norm(x - self.c) - self.R
@@ -170,12 +181,13 @@ class Ball(Shape):
             angle = 2 * math.pi * np.arange(count) / count
             n = np.column_stack([np.cos(angle), np.sin(angle)])
         else:  # a Fibonacci lattice on the sphere
-            count = max(64, math.ceil(4 * math.pi * self.R ** 2 / spacing ** 2))
+            count = max(64, math.ceil(4 * math.pi * self.R**2 / spacing**2))
             k = np.arange(count) + 0.5
             polar = np.arccos(1 - 2 * k / count)
-            azimuth = math.pi * (1 + 5 ** 0.5) * k
-            n = np.column_stack([np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar),
-                                 np.cos(polar)])
+            azimuth = math.pi * (1 + 5**0.5) * k
+            n = np.column_stack(
+                [np.cos(azimuth) * np.sin(polar), np.sin(azimuth) * np.sin(polar), np.cos(polar)]
+            )
         return self.c + self.R * n, n, np.zeros(len(n), dtype=np.int64)
 
 
@@ -183,10 +195,15 @@ class Annulus(Shape):
     """inner <= |x - c| <= outer in 2D; parts ``inner`` and ``outer``."""
 
     def __init__(self, center, inner, outer):
-        self.c, self.Ri, self.Ro, self.dim = np.asarray(center, dtype=float), float(inner), float(outer), 2
+        self.c, self.Ri, self.Ro, self.dim = (
+            np.asarray(center, dtype=float),
+            float(inner),
+            float(outer),
+            2,
+        )
         self.parts = ("inner", "outer")
         self.bounds = tuple((float(c - outer), float(c + outer)) for c in self.c)
-        self.measure = math.pi * (self.Ro ** 2 - self.Ri ** 2)
+        self.measure = math.pi * (self.Ro**2 - self.Ri**2)
 
     def sdf(self, x):
         r = norm(x - self.c)
@@ -223,7 +240,9 @@ class Polygon(Shape):
         shapely.prepare(self.polygon)
         starts, ends, outward, names_out = [], [], [], []
         for index, ring in enumerate(rings):
-            area2 = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
+            area2 = np.sum(
+                ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1]
+            )
             ccw = area2 > 0
             # the domain lies left of a counter-clockwise outer ring and right of a hole's
             sign = 1.0 if ccw == (index == 0) else -1.0
@@ -254,7 +273,12 @@ class Polygon(Shape):
             p = a + s[:, None] * d
             dist = norm(x - p)
             closer = dist < best
-            best[closer], point[closer], edge[closer], along[closer] = dist[closer], p[closer], k, s[closer]
+            best[closer], point[closer], edge[closer], along[closer] = (
+                dist[closer],
+                p[closer],
+                k,
+                s[closer],
+            )
         return best, point, edge, along
 
     def sdf(self, x):
@@ -287,14 +311,19 @@ class Cylinder(Shape):
     ``radius`` and ``length``; parts ``side``, ``bottom``, ``top``."""
 
     def __init__(self, center, radius, length, axis):
-        self.c, self.R, self.L, self.axis, self.dim = (np.asarray(center, dtype=float), float(radius),
-                                                       float(length), AXES.index(axis), 3)
+        self.c, self.R, self.L, self.axis, self.dim = (
+            np.asarray(center, dtype=float),
+            float(radius),
+            float(length),
+            AXES.index(axis),
+            3,
+        )
         self.across = [a for a in range(3) if a != self.axis]
         self.parts = ("side", "bottom", "top")
         half = np.full(3, self.R)
         half[self.axis] = self.L / 2
         self.bounds = tuple((float(c - h), float(c + h)) for c, h in zip(self.c, half))
-        self.measure = math.pi * self.R ** 2 * self.L
+        self.measure = math.pi * self.R**2 * self.L
 
     def _split(self, x):
         rel = x - self.c
@@ -336,7 +365,7 @@ class Cylinder(Shape):
         side_n = np.tile(ring, (len(heights), 1))
         grid = np.arange(-self.R, self.R + spacing / 2, spacing)
         u, v = np.meshgrid(grid, grid, indexing="ij")
-        keep = u ** 2 + v ** 2 <= self.R ** 2
+        keep = u**2 + v**2 <= self.R**2
         disk = np.outer(u[keep], a1) + np.outer(v[keep], a2)
         bottom = self.c + disk - self.L / 2 * up
         top = self.c + disk + self.L / 2 * up
@@ -355,8 +384,10 @@ class Composite(Shape):
         self.maps = [np.array([self.parts.index(p) for p in c.parts]) for c in children]
         first = children[0].bounds
         if kind == "union":
-            self.bounds = tuple((min(c.bounds[a][0] for c in children), max(c.bounds[a][1] for c in children))
-                                for a in range(self.dim))
+            self.bounds = tuple(
+                (min(c.bounds[a][0] for c in children), max(c.bounds[a][1] for c in children))
+                for a in range(self.dim)
+            )
         else:
             self.bounds = first
         self._spacing, self._tree = None, None
@@ -380,7 +411,11 @@ class Composite(Shape):
             p, n, part = child.sample(spacing)
             n = self._flip(index) * n
             keep = self._kept(p, n)
-            points.append(p[keep]), normals.append(n[keep]), parts.append(self.maps[index][part[keep]])
+            (
+                points.append(p[keep]),
+                normals.append(n[keep]),
+                parts.append(self.maps[index][part[keep]]),
+            )
         return np.vstack(points), np.vstack(normals), np.concatenate(parts)
 
     def prepare(self, spacing):
@@ -400,7 +435,11 @@ class Composite(Shape):
             self.prepare(self.scale / 400)
         samples, normals, parts = self._samples
         best, nearest = self._tree.query(x)
-        point, normal, part = samples[nearest].copy(), normals[nearest].copy(), parts[nearest].copy()
+        point, normal, part = (
+            samples[nearest].copy(),
+            normals[nearest].copy(),
+            parts[nearest].copy(),
+        )
         for index, child in enumerate(self.children):
             p, n, k = child.project(x)
             n = self._flip(index) * n
@@ -433,8 +472,10 @@ class Composite(Shape):
 def _box_measure(shape: Composite) -> float:
     """The exact measure of a union or difference of boxes: the sum of the cells, between
     consecutive coordinates of the boxes' faces, whose centres lie inside."""
-    edges = [np.unique([v for leaf in shape.leaves() for v in (leaf.lo[a], leaf.hi[a])])
-             for a in range(shape.dim)]
+    edges = [
+        np.unique([v for leaf in shape.leaves() for v in (leaf.lo[a], leaf.hi[a])])
+        for a in range(shape.dim)
+    ]
     centres = np.meshgrid(*[(e[1:] + e[:-1]) / 2 for e in edges], indexing="ij")
     sizes = np.meshgrid(*[np.diff(e) for e in edges], indexing="ij")
     inside = shape.contains(np.stack([c.ravel() for c in centres], axis=1))
@@ -450,8 +491,11 @@ def _shapely(shape: Shape):
     if isinstance(shape, Ball):
         return shapely.Point(*shape.c).buffer(shape.R, quad_segs=1024)
     if isinstance(shape, Annulus):
-        return shapely.Point(*shape.c).buffer(shape.Ro, quad_segs=1024).difference(
-            shapely.Point(*shape.c).buffer(shape.Ri, quad_segs=1024))
+        return (
+            shapely.Point(*shape.c)
+            .buffer(shape.Ro, quad_segs=1024)
+            .difference(shapely.Point(*shape.c).buffer(shape.Ri, quad_segs=1024))
+        )
     if isinstance(shape, Polygon):
         return shape.polygon
     parts = [_shapely(c) for c in shape.children]
@@ -476,8 +520,16 @@ def _quadrature_measure(shape: Shape, count: int) -> float:
 
 # -- parsing --------------------------------------------------------------------------------
 
-SHAPES = {"box": (1, 2, 3), "disk": (2,), "annulus": (2,), "polygon": (2,), "sphere": (3,),
-          "cylinder": (3,), "union": (1, 2, 3), "difference": (1, 2, 3)}
+SHAPES = {
+    "box": (1, 2, 3),
+    "disk": (2,),
+    "annulus": (2,),
+    "polygon": (2,),
+    "sphere": (3,),
+    "cylinder": (3,),
+    "union": (1, 2, 3),
+    "difference": (1, 2, 3),
+}
 
 
 def _point(key, value, dim):
@@ -519,8 +571,9 @@ def _ring(key, value, minimum=3):
     points = [_point(f"{key}[{i}]", v, 2) for i, v in enumerate(value)]
     points = [p for i, p in enumerate(points) if p != points[i - 1]] if len(points) > 1 else points
     if len(points) < minimum:
-        raise SpecError(key, f"must be a list of at least {minimum} distinct points [x, y], "
-                             f"got {value!r}")
+        raise SpecError(
+            key, f"must be a list of at least {minimum} distinct points [x, y], got {value!r}"
+        )
     return points
 
 
@@ -531,19 +584,24 @@ def parse_shape(key: str, value, dim: int) -> Shape:
     value = mapping(key, value)
     if len(value) != 1:
         raise SpecError(key, f"must name one shape ({', '.join(SHAPES)}), got {sorted(value)}")
-    (name, spec), = value.items()
+    ((name, spec),) = value.items()
     if name not in SHAPES:
         raise unknown_key(f"{key}.{name}", tuple(SHAPES))
     if dim not in SHAPES[name]:
-        raise SpecError(f"{key}.{name}", f"is a shape of dimension {' or '.join(map(str, SHAPES[name]))}, "
-                                         f"not {dim}")
+        raise SpecError(
+            f"{key}.{name}",
+            f"is a shape of dimension {' or '.join(map(str, SHAPES[name]))}, not {dim}",
+        )
     here = f"{key}.{name}"
     if name == "box":
         return _box(here, spec, dim)
     if name in ("disk", "sphere"):
         spec = _keys(here, spec, ("center", "radius"), ("center", "radius"))
-        return Ball(_point(f"{here}.center", spec["center"], dim),
-                    number(f"{here}.radius", spec["radius"], positive=True), dim)
+        return Ball(
+            _point(f"{here}.center", spec["center"], dim),
+            number(f"{here}.radius", spec["radius"], positive=True),
+            dim,
+        )
     if name == "annulus":
         spec = _keys(here, spec, ("center", "inner", "outer"), ("center", "inner", "outer"))
         inner = number(f"{here}.inner", spec["inner"], positive=True)
@@ -552,16 +610,25 @@ def parse_shape(key: str, value, dim: int) -> Shape:
             raise SpecError(f"{here}.outer", f"must exceed inner ({inner:g}), got {outer:g}")
         return Annulus(_point(f"{here}.center", spec["center"], 2), inner, outer)
     if name == "cylinder":
-        spec = _keys(here, spec, ("center", "radius", "length", "axis"), ("center", "radius", "length"))
+        spec = _keys(
+            here, spec, ("center", "radius", "length", "axis"), ("center", "radius", "length")
+        )
         axis = spec.get("axis", "z")
         if axis not in AXES:
             raise SpecError(f"{here}.axis", f"must be x, y or z, got {axis!r}")
-        return Cylinder(_point(f"{here}.center", spec["center"], 3),
-                        number(f"{here}.radius", spec["radius"], positive=True),
-                        number(f"{here}.length", spec["length"], positive=True), axis)
+        return Cylinder(
+            _point(f"{here}.center", spec["center"], 3),
+            number(f"{here}.radius", spec["radius"], positive=True),
+            number(f"{here}.length", spec["length"], positive=True),
+            axis,
+        )
     if name == "polygon":
         return _polygon(here, spec)
-    if not isinstance(spec, (list, tuple)) or len(spec) < 2 or (name == "difference" and len(spec) != 2):
+    if (
+        not isinstance(spec, (list, tuple))
+        or len(spec) < 2
+        or (name == "difference" and len(spec) != 2)
+    ):
         count = "two" if name == "difference" else "at least two"
         raise SpecError(here, f"must be a list of {count} domains, got {spec!r}")
     children = [parse_shape(f"{here}[{i}]", v, dim) for i, v in enumerate(spec)]
@@ -579,18 +646,26 @@ def _polygon(key, spec) -> Polygon:
     holes = [_ring(f"{key}.holes[{i}]", h) for i, h in enumerate(holes)]
     names = spec.get("names")
     if names is not None:
-        if (not isinstance(names, (list, tuple)) or len(names) != len(vertices)
-                or not all(isinstance(n, str) and n for n in names)):
-            raise SpecError(f"{key}.names", f"must be {len(vertices)} names, one per edge of the "
-                                            f"outer ring, got {names!r}")
+        if (
+            not isinstance(names, (list, tuple))
+            or len(names) != len(vertices)
+            or not all(isinstance(n, str) and n for n in names)
+        ):
+            raise SpecError(
+                f"{key}.names",
+                f"must be {len(vertices)} names, one per edge of the outer ring, got {names!r}",
+            )
     outer = shapely.Polygon(vertices)
     for i, hole in enumerate(holes):
         if outer.is_valid and not outer.contains(shapely.Polygon(hole)):
-            raise SpecError(f"{key}.holes[{i}]", "must lie inside the polygon's vertices "
-                                                 "(it reaches outside or crosses an edge)")
+            raise SpecError(
+                f"{key}.holes[{i}]",
+                "must lie inside the polygon's vertices (it reaches outside or crosses an edge)",
+            )
     polygon = shapely.Polygon(vertices, holes)
     if not polygon.is_valid or polygon.area <= 0:
-        raise SpecError(f"{key}.vertices", f"is not a simple polygon of positive area "
-                                           f"({shapely.is_valid_reason(polygon)})")
+        raise SpecError(
+            f"{key}.vertices",
+            f"is not a simple polygon of positive area ({shapely.is_valid_reason(polygon)})",
+        )
     return Polygon(vertices, holes, names)
-

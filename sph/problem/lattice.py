@@ -18,8 +18,11 @@ def lattice_shape(lengths, nx: int) -> tuple[float, tuple[int, ...]]:
     dx = lengths[0] / nx
     counts = np.rint(lengths / dx).astype(int)
     if np.any(np.abs(counts * dx - lengths) > 1e-9 * lengths):
-        raise SpecError("nx", f"dx = {dx:g} (from nx = {nx}) must divide every side of the "
-                              f"domain, lengths {lengths.tolist()}")
+        raise SpecError(
+            "nx",
+            f"dx = {dx:g} (from nx = {nx}) must divide every side of the "
+            f"domain, lengths {lengths.tolist()}",
+        )
     return float(dx), tuple(int(c) for c in counts)
 
 
@@ -27,8 +30,9 @@ def lattice_points(lo, dx: float, index_ranges) -> np.ndarray:
     """Points lo + (i + 1/2) dx for the Cartesian product of integer ranges, C order
     (the last axis fastest), as an (n, dim) array."""
     lo = np.asarray(lo, dtype=float)
-    axes = [lo[a] + (np.arange(start, stop) + 0.5) * dx
-            for a, (start, stop) in enumerate(index_ranges)]
+    axes = [
+        lo[a] + (np.arange(start, stop) + 0.5) * dx for a, (start, stop) in enumerate(index_ranges)
+    ]
     grids = np.meshgrid(*axes, indexing="ij")
     return np.stack([g.ravel() for g in grids], axis=1)
 

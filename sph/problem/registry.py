@@ -61,10 +61,18 @@ class Registry(Generic[T]):
     def register(self, name: str, **constraints):
         """Decorator: register the decorated object as entry ``name`` with ``constraints``;
         its docstring's first line is the description."""
+
         def add(obj):
-            self.add(self.entry(name=name, description=first_line(obj.__doc__),
-                                **{self.implementation: obj}, **constraints))
+            self.add(
+                self.entry(
+                    name=name,
+                    description=first_line(obj.__doc__),
+                    **{self.implementation: obj},
+                    **constraints,
+                )
+            )
             return obj
+
         return add
 
     def add(self, entry: T) -> T:
@@ -84,8 +92,10 @@ class Registry(Generic[T]):
         try:
             return self._entries[name]
         except (KeyError, TypeError):
-            raise SpecError(self.kind, f"unknown {self.kind} {name!r}{did_you_mean(name, self)}; "
-                                       f"valid: {', '.join(self)}") from None
+            raise SpecError(
+                self.kind,
+                f"unknown {self.kind} {name!r}{did_you_mean(name, self)}; valid: {', '.join(self)}",
+            ) from None
 
     def __contains__(self, name) -> bool:
         return isinstance(name, str) and name in self._entries

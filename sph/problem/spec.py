@@ -27,8 +27,19 @@ AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 PROBLEM_KEYS = (
-    "dim", "domain", "diffusivity", "conductivity", "density", "heat_capacity",
-    "initial", "boundary", "t_end", "output_times", "description", "probes", "materials",
+    "dim",
+    "domain",
+    "diffusivity",
+    "conductivity",
+    "density",
+    "heat_capacity",
+    "initial",
+    "boundary",
+    "t_end",
+    "output_times",
+    "description",
+    "probes",
+    "materials",
     "source",
 )
 METHOD_DEFAULTS: dict[str, Any] = {
@@ -74,7 +85,9 @@ class Problem:
     probes: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
     source: Expression | None = None  # s in rho C u_t = div(k grad u) + s
     shape: Shape | None = None  # a domain other than a box (``domain`` is then its bounds)
-    tensor: tuple[tuple[float, ...], ...] | None = None  # K of div(K grad u) (sph.problem.anisotropy)
+    tensor: tuple[tuple[float, ...], ...] | None = (
+        None  # K of div(K grad u) (sph.problem.anisotropy)
+    )
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -89,8 +102,12 @@ class Problem:
     def parts(self) -> tuple[tuple[str, str, Condition], ...]:
         """The boundary's parts, (name, side, condition) in side order: a side of one
         condition is one part named after the side, a list of patches one part per patch."""
-        return tuple((side if p is c else p.name, side, p)
-                     for side in self.sides for c in [self.boundary[side]] for p in c.patches)
+        return tuple(
+            (side if p is c else p.name, side, p)
+            for side in self.sides
+            for c in [self.boundary[side]]
+            for p in c.patches
+        )
 
     @property
     def unsteady_data(self) -> bool:
@@ -143,8 +160,11 @@ class Problem:
         for key in MATERIAL_KEYS:
             v = getattr(self, key)(points)
             if not np.all(np.isfinite(v)) or np.any(v <= 0):
-                raise SpecError(key, f"must be finite and > 0 everywhere in the domain, "
-                                     f"got min {np.nanmin(v):g} from {getattr(self, key).text!r}")
+                raise SpecError(
+                    key,
+                    f"must be finite and > 0 everywhere in the domain, "
+                    f"got min {np.nanmin(v):g} from {getattr(self, key).text!r}",
+                )
             values.append(v)
         return tuple(values)
 
@@ -154,17 +174,22 @@ class Problem:
             return np.zeros(len(points))
         s = self.source(points, t)
         if not np.all(np.isfinite(s)):
-            raise SpecError("source", f"{self.source.text!r} is not finite everywhere in the domain")
+            raise SpecError(
+                "source", f"{self.source.text!r} is not finite everywhere in the domain"
+            )
         return s
 
     def initial_values(self, points: np.ndarray) -> np.ndarray:
         u = self.initial(points)
         if not np.all(np.isfinite(u)):
-            raise SpecError("initial", f"{self.initial.text!r} is not finite everywhere in the domain")
+            raise SpecError(
+                "initial", f"{self.initial.text!r} is not finite everywhere in the domain"
+            )
         return u
 
 
 # -- problem ----------------------------------------------------------------------------
+
 
 def _domain(value, dim: int) -> tuple[tuple[tuple[float, float], ...], Shape | None]:
     """The bounding box and, for a domain other than a box, its shape (``sph.problem.geometry``)."""
@@ -178,8 +203,9 @@ def _domain(value, dim: int) -> tuple[tuple[tuple[float, float], ...], Shape | N
 
 def _box_domain(value, dim: int) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
-        raise SpecError("domain", f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), "
-                                  f"got {value!r}")
+        raise SpecError(
+            "domain", f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), got {value!r}"
+        )
     pairs = []
     for axis, pair in zip(AXES, value):
         key = f"domain.{axis}"
@@ -199,8 +225,12 @@ def wall_samples(domain, side: str) -> np.ndarray:
     """A grid of points on ``side`` of the box ``domain`` (its corners and edges included)."""
     axis, dim = AXES.index(side[0]), len(domain)
     count = WALL_SAMPLES if dim <= 2 else 41
-    axes = [np.array([domain[a][0 if side[1] == "-" else 1]]) if a == axis
-            else np.linspace(*domain[a], count) for a in range(dim)]
+    axes = [
+        np.array([domain[a][0 if side[1] == "-" else 1]])
+        if a == axis
+        else np.linspace(*domain[a], count)
+        for a in range(dim)
+    ]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
 
 
@@ -218,8 +248,10 @@ def _boundary(value, dim: int, domain, shape: Shape | None) -> dict[str, Conditi
     sides = sides_of(dim) if shape is None else shape.parts
     for side in value:
         if side != "default" and side not in sides:
-            raise SpecError(f"boundary.{side}", f"unknown side for dim = {dim}; "
-                                                f"valid: {', '.join(sides)}, default")
+            raise SpecError(
+                f"boundary.{side}",
+                f"unknown side for dim = {dim}; valid: {', '.join(sides)}, default",
+            )
     resolved, taken = {}, {}
     for side in sides:
         key = f"boundary.{side}" if side in value else "boundary.default"
@@ -237,17 +269,25 @@ def _boundary(value, dim: int, domain, shape: Shape | None) -> dict[str, Conditi
     for key, (count, seen) in taken.items():
         idle = sorted(set(range(count)) - seen)
         if count > 1 and idle:
-            raise SpecError(f"{key}[{idle[0]}]", "selects no point of the wall that an earlier "
-                                                 "patch does not take")
+            raise SpecError(
+                f"{key}[{idle[0]}]",
+                "selects no point of the wall that an earlier patch does not take",
+            )
     names = [p.name for c in resolved.values() for p in c.patches if p.name is not None]
     if set(names) & set(SIDES):
-        raise SpecError("boundary", f"the patch name {sorted(set(names) & set(SIDES))[0]!r} is "
-                                    "a side's name; the heat flows are reported by name")
+        raise SpecError(
+            "boundary",
+            f"the patch name {sorted(set(names) & set(SIDES))[0]!r} is "
+            "a side's name; the heat flows are reported by name",
+        )
     for lo, hi in zip(sides[::2], sides[1::2]) if shape is None else ():
         if resolved[lo].periodic != resolved[hi].periodic:
             one, other = (lo, hi) if resolved[lo].periodic else (hi, lo)
-            raise SpecError(f"boundary.{other}", f"{one} is periodic, so {other} must be "
-                                                 f"periodic too (an axis wraps round as a whole)")
+            raise SpecError(
+                f"boundary.{other}",
+                f"{one} is periodic, so {other} must be "
+                f"periodic too (an axis wraps round as a whole)",
+            )
     return resolved
 
 
@@ -274,7 +314,9 @@ class Regions(Expression):
     """A material field given by regions (``materials``): at each point the value of the
     first region whose ``where`` holds there (a region without ``where`` holds everywhere)."""
 
-    def __init__(self, key: str, regions: list[tuple[str, Expression | None, Expression]], dim: int):
+    def __init__(
+        self, key: str, regions: list[tuple[str, Expression | None, Expression]], dim: int
+    ):
         text = "; ".join(f"{name}: {value.text}" for name, _w, value in regions)
         super().__init__(text, dim, None, None)
         self.key, self.regions = key, regions
@@ -283,12 +325,21 @@ class Regions(Expression):
         """The index of the region that holds at each point."""
         points = np.asarray(points, dtype=np.float64)
         out = np.full(len(points), -1, dtype=np.int64)
-        for number_ in reversed(range(len(self.regions))):  # an earlier region overrides a later one
+        for number_ in reversed(
+            range(len(self.regions))
+        ):  # an earlier region overrides a later one
             where = self.regions[number_][1]
-            out = np.where(where(points) != 0, number_, out) if where is not None else np.full_like(out, number_)
+            out = (
+                np.where(where(points) != 0, number_, out)
+                if where is not None
+                else np.full_like(out, number_)
+            )
         if np.any(out < 0):
-            raise SpecError("materials", f"the point {points[out < 0][0].tolist()} lies in no "
-                                         "region; end the list with a region without 'where'")
+            raise SpecError(
+                "materials",
+                f"the point {points[out < 0][0].tolist()} lies in no "
+                "region; end the list with a region without 'where'",
+            )
         return out
 
     def holds(self, number: int, points) -> np.ndarray:
@@ -329,9 +380,13 @@ def _regions(value, dim: int) -> dict[str, Expression]:
                 raise unknown_key(f"{key}.{k}", MATERIAL_REGION_KEYS)
         name = str(region.get("name", f"region{index}"))
         if "where" not in region and index != len(value) - 1:
-            raise SpecError(f"{key}.where", "only the last region may omit 'where' (the "
-                                            "regions after it could never apply)")
-        where = parse_expression(region["where"], f"{key}.where", dim) if "where" in region else None
+            raise SpecError(
+                f"{key}.where",
+                "only the last region may omit 'where' (the regions after it could never apply)",
+            )
+        where = (
+            parse_expression(region["where"], f"{key}.where", dim) if "where" in region else None
+        )
         fields = {}
         for k in MATERIAL_KEYS:
             expr = parse_expression(region.get(k, 1.0), f"{key}.{k}", dim)
@@ -351,15 +406,17 @@ def _tensor_material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], np
     if "materials" in spec:
         raise SpecError("materials", "give either materials or a conductivity tensor, not both")
     if key == "diffusivity" and any(k in spec for k in MATERIAL_KEYS):
-        raise SpecError("diffusivity", "give either diffusivity or conductivity/density/"
-                                       "heat_capacity, not both")
+        raise SpecError(
+            "diffusivity", "give either diffusivity or conductivity/density/heat_capacity, not both"
+        )
     K = parse_tensor(spec[key], dim, key)
     fields = {"conductivity": parse_expression(float(np.linalg.eigvalsh(K).max()), key, dim)}
     for k in ("density", "heat_capacity"):
         fields[k] = parse_expression(spec.get(k, 1.0) if key == "conductivity" else 1.0, k, dim)
         if fields[k].constant is None:
-            raise SpecError(k, "with a conductivity tensor, density and heat_capacity must be "
-                               "constants")
+            raise SpecError(
+                k, "with a conductivity tensor, density and heat_capacity must be constants"
+            )
         number(k, fields[k].constant, positive=True)
     return fields, K
 
@@ -368,20 +425,32 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
     given = [k for k in MATERIAL_KEYS if k in spec]
     if "materials" in spec:
         if given or "diffusivity" in spec:
-            raise SpecError("materials", "give either materials or diffusivity / conductivity "
-                                         "/ density / heat_capacity, not both")
+            raise SpecError(
+                "materials",
+                "give either materials or diffusivity / conductivity "
+                "/ density / heat_capacity, not both",
+            )
         return _regions(spec["materials"], dim), None
     if "diffusivity" in spec:
         if given:
-            raise SpecError(given[0], "give either diffusivity or conductivity/density/"
-                                      "heat_capacity, not both")
+            raise SpecError(
+                given[0], "give either diffusivity or conductivity/density/heat_capacity, not both"
+            )
         lam = number("diffusivity", spec["diffusivity"], positive=True)
-        return ({"conductivity": parse_expression(lam, "conductivity", dim),
-                 "density": parse_expression(1.0, "density", dim),
-                 "heat_capacity": parse_expression(1.0, "heat_capacity", dim)}, lam)
+        return (
+            {
+                "conductivity": parse_expression(lam, "conductivity", dim),
+                "density": parse_expression(1.0, "density", dim),
+                "heat_capacity": parse_expression(1.0, "heat_capacity", dim),
+            },
+            lam,
+        )
     if "conductivity" not in spec:
-        raise SpecError("diffusivity", "missing: give diffusivity, or conductivity "
-                                       "(with optional density and heat_capacity), or materials")
+        raise SpecError(
+            "diffusivity",
+            "missing: give diffusivity, or conductivity "
+            "(with optional density and heat_capacity), or materials",
+        )
     fields = {}
     for key in MATERIAL_KEYS:
         raw = spec.get(key, 1.0)
@@ -467,18 +536,32 @@ def problem_from(spec: Mapping) -> Problem:
     description = spec.get("description", "")
     if not isinstance(description, str):
         raise SpecError("description", f"must be a string, got {description!r}")
-    source = parse_expression(spec["source"], "source", dim, time=True) if "source" in spec else None
-    problem = Problem(dim=dim, domain=domain, initial=parse_expression(spec["initial"], "initial", dim),
-                      probes=_probes(spec.get("probes", {}), domain, shape), source=source,
-                      boundary=_boundary(spec["boundary"], dim, domain, shape), t_end=t_end,
-                      output_times=output_times, diffusivity=lam, description=description,
-                      shape=shape, tensor=None if tensor is None else tuple(map(tuple, tensor[1])),
-                      **material)
+    source = (
+        parse_expression(spec["source"], "source", dim, time=True) if "source" in spec else None
+    )
+    problem = Problem(
+        dim=dim,
+        domain=domain,
+        initial=parse_expression(spec["initial"], "initial", dim),
+        probes=_probes(spec.get("probes", {}), domain, shape),
+        source=source,
+        boundary=_boundary(spec["boundary"], dim, domain, shape),
+        t_end=t_end,
+        output_times=output_times,
+        diffusivity=lam,
+        description=description,
+        shape=shape,
+        tensor=None if tensor is None else tuple(map(tuple, tensor[1])),
+        **material,
+    )
     if tensor is not None:
         _tensor_walls(problem)
     if problem.steady and problem.unsteady_data:
-        raise SpecError("t_end", "steady: the wall data and the source must not depend on t "
-                                 "(a steady state needs constant data); give a t_end")
+        raise SpecError(
+            "t_end",
+            "steady: the wall data and the source must not depend on t "
+            "(a steady state needs constant data); give a t_end",
+        )
     return problem
 
 
@@ -487,9 +570,12 @@ def _tensor_walls(problem: Problem) -> None:
     n . K grad u, with a tangential part that the wall treatments do not model."""
     for name, side, condition in problem.parts():
         if not (condition.fixes_value or condition.periodic):
-            raise SpecError(f"boundary.{side}", f"{name} is {condition.describe()}, but with a "
-                                                "conductivity tensor only dirichlet and periodic "
-                                                "sides are modelled")
+            raise SpecError(
+                f"boundary.{side}",
+                f"{name} is {condition.describe()}, but with a "
+                "conductivity tensor only dirichlet and periodic "
+                "sides are modelled",
+            )
 
 
 def parse_problem(spec: Mapping | Problem) -> Problem:

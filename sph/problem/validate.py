@@ -63,8 +63,10 @@ def choice(key: str, value, allowed: Iterable[str]) -> str:
     """One of the names ``allowed``."""
     allowed = list(allowed)
     if not isinstance(value, str) or value not in allowed:
-        raise SpecError(key, f"unknown value {value!r}{did_you_mean(value, allowed)}; "
-                             f"valid: {', '.join(allowed)}")
+        raise SpecError(
+            key,
+            f"unknown value {value!r}{did_you_mean(value, allowed)}; valid: {', '.join(allowed)}",
+        )
     return value
 
 

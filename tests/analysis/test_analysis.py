@@ -9,24 +9,34 @@ import pytest
 import yaml
 from snakemake.utils import validate
 
-from analysis.studies import claims, wall_accuracy
 from analysis.measure import convergence, norms
-from analysis.workflow.config import ConfigError, make_plan
 from analysis.measure.keys import format_value
+from analysis.studies import claims, wall_accuracy
+from analysis.workflow.config import ConfigError, make_plan
 from analysis.workflow.expansion import StudyError, coerce, expand, run_id_of
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = str(ROOT / "config" / "schema.yaml")
-PLATE = {"dim": 2, "domain": [[0, 2], [0, 2]], "diffusivity": 1.0, "initial": 1,
-         "boundary": {"default": {"type": "dirichlet", "value": 0}}, "t_end": 0.05}
+PLATE = {
+    "dim": 2,
+    "domain": [[0, 2], [0, 2]],
+    "diffusivity": 1.0,
+    "initial": 1,
+    "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    "t_end": 0.05,
+}
 PROBLEMS = {"plate": PLATE}
 
 
 # -- studies ----------------------------------------------------------------------------
 
+
 def test_sweep_is_a_cartesian_product_with_readable_stable_ids():
-    study = {"problem": "plate", "fixed": {"dt": "5e-5", "ghosts": "phantom"},
-             "sweep": {"nx": [10, 20, 40], "operator": ["laplace", "gradient"]}}
+    study = {
+        "problem": "plate",
+        "fixed": {"dt": "5e-5", "ghosts": "phantom"},
+        "sweep": {"nx": [10, 20, 40], "operator": ["laplace", "gradient"]},
+    }
     runs = expand("s", study, PROBLEMS)
     assert [r.run_id for r in runs][:2] == ["nx=10_operator=laplace", "nx=10_operator=gradient"]
     assert len(runs) == 6
@@ -37,8 +47,11 @@ def test_sweep_is_a_cartesian_product_with_readable_stable_ids():
 
 
 def test_explicit_runs_ids_and_dotted_keys():
-    study = {"problem": "plate", "fixed": {"boundary.default.value": 0.5},
-             "runs": [{"id": "small", "nx": 10, "ghost_layers": 1}, {"nx": 20, "jitter": 0.1}]}
+    study = {
+        "problem": "plate",
+        "fixed": {"boundary.default.value": 0.5},
+        "runs": [{"id": "small", "nx": 10, "ghost_layers": 1}, {"nx": 20, "jitter": 0.1}],
+    }
     runs = expand("s", study, PROBLEMS)
     assert [r.run_id for r in runs] == ["small", "nx=20_jitter=0.1"]
     assert runs[0].spec["boundary"]["default"]["value"] == 0.5
@@ -51,7 +64,9 @@ def test_format_value():
     assert format_value("laplace_naive") == "laplace_naive"
     assert format_value("a/b c") == "a-b-c"
     assert format_value(True) == "true"
-    assert run_id_of({"h_factor": 1.2, "kernel": "wendland_c2"}) == "h_factor=1.2_kernel=wendland_c2"
+    assert (
+        run_id_of({"h_factor": 1.2, "kernel": "wendland_c2"}) == "h_factor=1.2_kernel=wendland_c2"
+    )
     assert coerce("1.0e-3") == 0.001 and coerce("sin(pi*x)") == "sin(pi*x)"
 
 
@@ -71,7 +86,11 @@ def test_duplicate_run_ids_are_refused():
 
 
 def _config(**study):
-    return {"problems": PROBLEMS, "problem_catalogue": "", "studies": {"s": {"problem": "plate", **study}}}
+    return {
+        "problems": PROBLEMS,
+        "problem_catalogue": "",
+        "studies": {"s": {"problem": "plate", **study}},
+    }
 
 
 def test_plan_checks_every_spec_before_running():
@@ -86,22 +105,40 @@ def test_plan_checks_every_spec_before_running():
 
 
 def test_plan_checks_the_wall_accuracy_comparison():
-    entry = {"problem": "disk", "nx": [8, 16], "configs": [{"operator": "corrected"}], "fem_n": [4, 8]}
-    disk = {"dim": 2, "domain": {"disk": {"center": [0, 0], "radius": 1}}, "diffusivity": 1,
-            "initial": 1, "t_end": 0.01, "boundary": {"wall": {"type": "dirichlet", "value": 0}}}
+    entry = {
+        "problem": "disk",
+        "nx": [8, 16],
+        "configs": [{"operator": "corrected"}],
+        "fem_n": [4, 8],
+    }
+    disk = {
+        "dim": 2,
+        "domain": {"disk": {"center": [0, 0], "radius": 1}},
+        "diffusivity": 1,
+        "initial": 1,
+        "t_end": 0.01,
+        "boundary": {"wall": {"type": "dirichlet", "value": 0}},
+    }
     config = {**_config(), "problems": {**PROBLEMS, "disk": disk}}
     plan = make_plan({**config, "domains": {"wall_accuracy": entry}})
-    assert plan.wall_accuracy["domain"] == disk["domain"] and plan.config["domains"]["wall_accuracy"]["band"] == 2
-    for change, message in [({"problem": "disc"}, "did you mean 'disk'"),
-                            ({"problem": "plate"}, "is a box"),
-                            ({"configs": [{"operator": "corected"}]}, r"configs\[0\]")]:
+    assert (
+        plan.wall_accuracy["domain"] == disk["domain"]
+        and plan.config["domains"]["wall_accuracy"]["band"] == 2
+    )
+    for change, message in [
+        ({"problem": "disc"}, "did you mean 'disk'"),
+        ({"problem": "plate"}, "is a box"),
+        ({"configs": [{"operator": "corected"}]}, r"configs\[0\]"),
+    ]:
         with pytest.raises(ConfigError, match=message):
             make_plan({**config, "domains": {"wall_accuracy": {**entry, **change}}})
 
 
 def test_plan_finds_the_claim2_pair():
     plan = make_plan(_config(sweep={"nx": [10, 20], "operator": ["laplace", "gradient"]}))
-    pair = plan.pair({"study": "s", "match": {"nx": 10}, "compare": {"operator": ["laplace", "gradient"]}})
+    pair = plan.pair(
+        {"study": "s", "match": {"nx": 10}, "compare": {"operator": ["laplace", "gradient"]}}
+    )
     assert [rid for _p, rid in pair] == ["nx=10_operator=laplace", "nx=10_operator=gradient"]
     assert plan.pair({"study": "s", "match": {"nx": 40}}) is None
 
@@ -121,21 +158,35 @@ def test_schema_rejects_unknown_study_keys_and_fills_defaults():
 
 
 def test_every_config_mistake_is_reported_at_once_in_a_line_each():
-    config = {"problems": PROBLEMS, "problem_catalogue": "", "studies": {
-        "a": {"problem": "plate", "sweeps": {"nx": [10]}},                  # schema: a key
-        "b": {"problem": "plate", "sweep": {"nx": [10]}, "plot": {"x": "jiter"}},
-        "c": {"problem": "plat"},
-        "d": {"problem": "plate", "sweep": {"operator": ["gradient", "lapalce"]},
-              "convergence": {"norm": "l2_rell"}}},
-        "only": ["a", "b", "c", "d", "e"]}
+    config = {
+        "problems": PROBLEMS,
+        "problem_catalogue": "",
+        "studies": {
+            "a": {"problem": "plate", "sweeps": {"nx": [10]}},  # schema: a key
+            "b": {"problem": "plate", "sweep": {"nx": [10]}, "plot": {"x": "jiter"}},
+            "c": {"problem": "plat"},
+            "d": {
+                "problem": "plate",
+                "sweep": {"operator": ["gradient", "lapalce"]},
+                "convergence": {"norm": "l2_rell"},
+            },
+        },
+        "only": ["a", "b", "c", "d", "e"],
+    }
     with pytest.raises(ConfigError) as err:
         make_plan(config)
     lines = err.value.lines
     assert len(lines) == 6 and all("\n" not in line for line in lines), lines
     text = "\n".join(lines)
-    for hint in ("'sweeps' (did you mean 'sweep'?)", "'jiter'", "(did you mean 'jitter'?)",
-                 "(did you mean 'plate'?)", "(did you mean 'laplace'?)",
-                 "(did you mean 'l2_rel'?)", "'e' is not a study"):
+    for hint in (
+        "'sweeps' (did you mean 'sweep'?)",
+        "'jiter'",
+        "(did you mean 'jitter'?)",
+        "(did you mean 'plate'?)",
+        "(did you mean 'laplace'?)",
+        "(did you mean 'l2_rel'?)",
+        "'e' is not a study",
+    ):
         assert hint in text, hint
 
 
@@ -151,15 +202,26 @@ def test_default_config_is_valid_and_expands():
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     validate(config, SCHEMA)
     plan = make_plan(config, ROOT)
-    assert {"paper_1d", "paper_2d_as_printed", "paper_2d_mirror", "plate_operators",
-            "mode_operators", "jitter", "h_factor", "cube_3d", "two_material_bar",
-            "integrators", "insulated_heat"} <= set(plan.runs)
+    assert {
+        "paper_1d",
+        "paper_2d_as_printed",
+        "paper_2d_mirror",
+        "plate_operators",
+        "mode_operators",
+        "jitter",
+        "h_factor",
+        "cube_3d",
+        "two_material_bar",
+        "integrators",
+        "insulated_heat",
+    } <= set(plan.runs)
     assert len(plan.runs["plate_operators"]) == 5 * 4 * 6
     assert "nx=40_operator=gradient" in plan.run_ids("paper_2d_as_printed")
     assert plan.pair(config["claims"]["claim2"]["as_printed"]) is not None
 
 
 # -- norms ------------------------------------------------------------------------------
+
 
 def test_norms_are_volume_weighted():
     ref = np.array([1.0, 2.0, 3.0, 4.0])
@@ -184,11 +246,22 @@ def test_norms_over_time_report_final_and_maximum():
 
 # -- convergence ------------------------------------------------------------------------
 
+
 def _table(errors, nx=(10, 20, 40, 80), status=None, **cols):
     rows = []
     for k, (n, e) in enumerate(zip(nx, errors)):
-        rows.append({"study": "s", "run_id": f"nx={n}", "status": (status or {}).get(n, "ok"),
-                     "nx": n, "l2_rel": e, "linf": 2 * e, "message": "", **cols})
+        rows.append(
+            {
+                "study": "s",
+                "run_id": f"nx={n}",
+                "status": (status or {}).get(n, "ok"),
+                "nx": n,
+                "l2_rel": e,
+                "linf": 2 * e,
+                "message": "",
+                **cols,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -201,8 +274,12 @@ def test_fit_order_recovers_the_exponent():
 def test_convergence_table_excludes_runs_that_are_not_ok():
     nx = np.array([10, 20, 40, 80])
     a = _table(5 * nx**-2.0, operator="corrected", kernel="cubic_spline")
-    b = _table(np.r_[0.1, 0.06, 0.05, 1e3], operator="laplace", kernel="cubic_spline",
-               status={80: "dt_above_limit"})
+    b = _table(
+        np.r_[0.1, 0.06, 0.05, 1e3],
+        operator="laplace",
+        kernel="cubic_spline",
+        status={80: "dt_above_limit"},
+    )
     table = convergence.convergence_table(pd.concat([a, b], ignore_index=True))
     assert list(table["operator"]) == ["corrected", "laplace"]
     row_c, row_l = table.iloc[0], table.iloc[1]
@@ -216,23 +293,44 @@ def test_convergence_table_excludes_runs_that_are_not_ok():
 
 def test_convergence_in_dt():
     dt = np.array([1e-3, 5e-4, 2.5e-4])
-    frame = pd.DataFrame({"status": "ok", "run_id": [f"dt={d}" for d in dt], "dt": dt,
-                          "dt_used": dt, "integrator": "heun", "l2_rel_semi": 7 * dt**2,
-                          "nx": 20, "message": ""})
+    frame = pd.DataFrame(
+        {
+            "status": "ok",
+            "run_id": [f"dt={d}" for d in dt],
+            "dt": dt,
+            "dt_used": dt,
+            "integrator": "heun",
+            "l2_rel_semi": 7 * dt**2,
+            "nx": 20,
+            "message": "",
+        }
+    )
     table = convergence.convergence_table(frame, "dt", "l2_rel_semi", ["l2_rel_semi"])
     assert len(table) == 1 and table["order_l2_rel_semi"].iloc[0] == pytest.approx(2.0)
 
 
 # -- claim verdicts on constructed tables -----------------------------------------------
 
+
 def test_claim_fd_agreement_thresholds():
-    t = pd.DataFrame({"status": ["ok"], "operator": ["laplace"], "l2_rel_vs_fd": [0.01],
-                      "l2_rel": [0.02], "nx": [50]})
-    assert claims.claim_fd_agreement(t, {"operator": "laplace"}, tolerance=0.02).verdict == "supported"
+    t = pd.DataFrame(
+        {
+            "status": ["ok"],
+            "operator": ["laplace"],
+            "l2_rel_vs_fd": [0.01],
+            "l2_rel": [0.02],
+            "nx": [50],
+        }
+    )
+    assert (
+        claims.claim_fd_agreement(t, {"operator": "laplace"}, tolerance=0.02).verdict == "supported"
+    )
     t["l2_rel_vs_fd"] = 0.05
     assert claims.claim_fd_agreement(t, {"operator": "laplace"}, tolerance=0.02).verdict == "partly"
     t["l2_rel_vs_fd"] = 0.5
-    assert claims.claim_fd_agreement(t, {"operator": "laplace"}, tolerance=0.02).verdict == "refuted"
+    assert (
+        claims.claim_fd_agreement(t, {"operator": "laplace"}, tolerance=0.02).verdict == "refuted"
+    )
     assert claims.claim_fd_agreement(t, {"operator": "gradient"}).verdict == "not evaluated"
 
 
@@ -266,9 +364,14 @@ def test_claim_independent():
 
 
 def test_claim_conserves():
-    t = pd.DataFrame({"status": ["ok", "ok", "operator_unstable"], "nx": [10, 20, 10],
-                      "operator": ["laplace", "laplace", "laplace_naive"],
-                      "heat_drift": [1e-16, -3e-15, -0.2]})
+    t = pd.DataFrame(
+        {
+            "status": ["ok", "ok", "operator_unstable"],
+            "nx": [10, 20, 10],
+            "operator": ["laplace", "laplace", "laplace_naive"],
+            "heat_drift": [1e-16, -3e-15, -0.2],
+        }
+    )
     case = claims.claim_conserves(t, {"operator": "laplace"}, 1e-9, {"operator": "laplace_naive"})
     assert case.verdict == "supported" and case.numbers["max_heat_drift_laplace_naive"] == 0.2
     assert claims.claim_conserves(t, {"operator": "laplace_naive"}, 1e-9).verdict == "refuted"
@@ -276,8 +379,14 @@ def test_claim_conserves():
 
 def test_claim_time_order():
     dt = np.array([1e-3, 5e-4, 2.5e-4, 1.25e-4])
-    t = pd.DataFrame({"status": ["diverged", "ok", "ok", "ok"], "dt_used": dt,
-                      "integrator": "heun", "l2_rel_semi": 3 * dt**2})
+    t = pd.DataFrame(
+        {
+            "status": ["diverged", "ok", "ok", "ok"],
+            "dt_used": dt,
+            "integrator": "heun",
+            "l2_rel_semi": 3 * dt**2,
+        }
+    )
     case = claims.claim_time_order(t, {"integrator": "heun"})
     assert case.verdict == "supported" and "dt=0.001 diverged" in case.evidence
     t["l2_rel_semi"] = 0.3  # as printed: half the diffusivity, no convergence
@@ -290,21 +399,41 @@ def _wall_table(sph_errors, fem_errors, sph_time=1.0):
     rows, unknowns = [], np.array([100, 400, 1600])
     for operator, scale in (("corrected", 1.0), ("laplace", 10.0)):
         for n, e in zip(unknowns, sph_errors):
-            rows.append({"method": "sph", "operator": operator, "ghosts": "mirror",
-                         "particles": "lattice", "nx": int(np.sqrt(n)), "status": "ok",
-                         "unknowns": n, "wall_s": sph_time * n / 100, "band": 2,
-                         "wall_error": e * scale})
+            rows.append(
+                {
+                    "method": "sph",
+                    "operator": operator,
+                    "ghosts": "mirror",
+                    "particles": "lattice",
+                    "nx": int(np.sqrt(n)),
+                    "status": "ok",
+                    "unknowns": n,
+                    "wall_s": sph_time * n / 100,
+                    "band": 2,
+                    "wall_error": e * scale,
+                }
+            )
     for method, errors in fem_errors.items():
         for n, e in zip(unknowns, errors):
-            rows.append({"method": method, "status": "ok", "unknowns": n, "wall_s": n / 100,
-                         "band": 2, "wall_error": e})
+            rows.append(
+                {
+                    "method": method,
+                    "status": "ok",
+                    "unknowns": n,
+                    "wall_s": n / 100,
+                    "band": 2,
+                    "wall_error": e,
+                }
+            )
     return pd.DataFrame(rows)
 
 
 def test_wall_accuracy_interpolates_in_log_log_and_extends_the_end_segments():
     xs, ys = np.array([10.0, 100.0, 1000.0]), np.array([1.0, 1e-2, 1e-3])
-    assert np.allclose(wall_accuracy.loglog(np.array([10.0, np.sqrt(10) * 10, 1e4, 1.0]), xs, ys),
-                       [1.0, 0.1, 1e-4, 100.0])
+    assert np.allclose(
+        wall_accuracy.loglog(np.array([10.0, np.sqrt(10) * 10, 1e4, 1.0]), xs, ys),
+        [1.0, 0.1, 1e-4, 100.0],
+    )
 
 
 def test_claim_wall_accuracy_judges_the_best_configuration_at_equal_unknowns_and_time():
@@ -317,20 +446,30 @@ def test_claim_wall_accuracy_judges_the_best_configuration_at_equal_unknowns_and
     # better than P2 at equal unknowns only: SPH ten times slower per unknown
     slow = claims.claim_wall_accuracy(_wall_table([5e-3, 5e-4, 1e-4], fem, sph_time=100.0), {})
     assert slow.verdict == "partly", slow.evidence
-    laplace = claims.claim_wall_accuracy(_wall_table([1e-3, 1e-4, 1e-5], fem), {"operator": "laplace"})
+    laplace = claims.claim_wall_accuracy(
+        _wall_table([1e-3, 1e-4, 1e-5], fem), {"operator": "laplace"}
+    )
     assert laplace.numbers["wall_error"] == pytest.approx(1e-4) and "laplace" in laplace.evidence
-    assert claims.claim_wall_accuracy(_wall_table([1e-3] * 3, {"fem_p1": fem["fem_p1"]}),
-                                      {}).verdict == "not evaluated"
+    assert (
+        claims.claim_wall_accuracy(_wall_table([1e-3] * 3, {"fem_p1": fem["fem_p1"]}), {}).verdict
+        == "not evaluated"
+    )
 
 
 def test_evaluate_marks_missing_studies_not_evaluated():
-    settings = {"claim3": {"as_printed": {"study": "s", "match": {"operator": "laplace"}},
-                           "done_right": {"study": "missing"}}}
+    settings = {
+        "claim3": {
+            "as_printed": {"study": "s", "match": {"operator": "laplace"}},
+            "done_right": {"study": "missing"},
+        }
+    }
     nx = np.array([10, 20, 40, 80])
     frame = claims.evaluate(settings, {"s": _table(nx**-1.0, operator="laplace")})
     assert list(frame["claim"]) == list(claims.CLAIMS)
     row = frame.set_index("claim").loc["3"]
     assert row["as_printed_verdict"] == "supported" and row["verdict"] == "supported"
     assert row["done_right_verdict"] == "not evaluated"
-    assert (frame.set_index("claim").loc[["1", "2", "4", "5", "6", "7"], "verdict"] == "not evaluated").all()
+    assert (
+        frame.set_index("claim").loc[["1", "2", "4", "5", "6", "7"], "verdict"] == "not evaluated"
+    ).all()
     assert "| 3 |" in claims.to_markdown(frame)

@@ -7,8 +7,15 @@ import sph
 from analysis.figures import domains as geometry_figures
 
 J01 = float(jn_zeros(0, 1)[0])
-DISK = {"dim": 2, "domain": {"disk": {"center": [0, 0], "radius": 1}}, "diffusivity": 1,
-        "initial": 0, "t_end": 0.05, "nx": 12, "boundary": {"wall": {"type": "dirichlet", "value": 0}}}
+DISK = {
+    "dim": 2,
+    "domain": {"disk": {"center": [0, 0], "radius": 1}},
+    "diffusivity": 1,
+    "initial": 0,
+    "t_end": 0.05,
+    "nx": 12,
+    "boundary": {"wall": {"type": "dirichlet", "value": 0}},
+}
 
 
 def test_particles_figure_draws_every_distribution_and_treatment(tmp_path):
@@ -21,7 +28,9 @@ def test_particles_figure_draws_every_distribution_and_treatment(tmp_path):
 
 def test_error_maps_show_corrected_ten_times_below_gradient_on_the_disk_mode(tmp_path):
     spec = {**DISK, "nx": 40, "initial": f"j0({J01!r}*sqrt(x**2 + y**2))"}
-    exact = lambda x, t: j0(J01 * np.linalg.norm(x, axis=1)) * np.exp(-J01 ** 2 * t)
-    paths, worst = geometry_figures.error_maps(spec, exact, ["gradient", "corrected"], tmp_path / "errors")
+    exact = lambda x, t: j0(J01 * np.linalg.norm(x, axis=1)) * np.exp(-(J01**2) * t)
+    paths, worst = geometry_figures.error_maps(
+        spec, exact, ["gradient", "corrected"], tmp_path / "errors"
+    )
     assert all(p.stat().st_size > 0 for p in paths)
     assert worst["corrected"] < worst["gradient"] / 5  # measured 5.6e-4 against 5.8e-3

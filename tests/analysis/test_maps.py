@@ -7,12 +7,11 @@ import itertools
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import scaled_gradient
 
 import sph
 from analysis.studies import maps, symbol
 from sph.discretise.operators import OPERATORS
-
-from helpers import scaled_gradient
 
 
 def symbol_at_lattice(operator, kernel, h_factor, nx, dim=2):
@@ -28,8 +27,9 @@ def test_the_stability_map_is_the_symbol_on_the_unjittered_lattice():
     the zone (0.168) is at k = (pi, pi), which nx = 12 holds, so the lattice's value is
     the zone's, 0.16752062865077472 (computed once from the symbol, kept here to 1e-9);
     corrected and gradient have none (their max_real is the constant mode's 0)."""
-    table = maps.stability_map(["cubic_spline"], ["laplace", "corrected", "gradient"], [1.5],
-                               jitters=(0.0,), nx=12)
+    table = maps.stability_map(
+        ["cubic_spline"], ["laplace", "corrected", "gradient"], [1.5], jitters=(0.0,), nx=12
+    )
     got = table.set_index("operator")
     assert list(table["status"]) == ["ok"] * 3
     sigma = symbol_at_lattice("laplace", "cubic_spline", 1.5, 12)
@@ -44,8 +44,9 @@ def test_the_stability_map_is_the_symbol_on_the_unjittered_lattice():
 
 
 def test_jitter_zero_takes_one_seed_and_refusals_are_rows():
-    table = maps.stability_map(["cubic_spline", "muller"], ["gradient"], [0.8], jitters=(0.0, 0.1),
-                               seeds=(0, 1, 2), nx=8)
+    table = maps.stability_map(
+        ["cubic_spline", "muller"], ["gradient"], [0.8], jitters=(0.0, 0.1), seeds=(0, 1, 2), nx=8
+    )
     counts = table.groupby(["kernel", "jitter"]).size()
     assert counts["cubic_spline", 0.0] == 1 and counts["cubic_spline", 0.1] == 3
     muller = table[table["kernel"] == "muller"]
@@ -66,7 +67,9 @@ def small_error_map():
 
 
 def order(table, operator):
-    rows = table[(table["operator"] == operator) & (table["kernel"] == "cubic_spline")].sort_values("nx")
+    rows = table[(table["operator"] == operator) & (table["kernel"] == "cubic_spline")].sort_values(
+        "nx"
+    )
     e, n = rows["l2_rel"].to_numpy(float), rows["nx"].to_numpy(float)
     return float(np.log(e[0] / e[1]) / np.log(n[1] / n[0]))
 
@@ -96,12 +99,21 @@ def test_the_fit_recovers_the_model_it_was_built_from():
     for nx, hf in itertools.product([16, 32, 64, 128], [1.0, 1.2, 1.5, 2.0, 3.0]):
         dx = 1 / nx
         h = hf * dx
-        rows.append({"kernel": "k", "operator": "op", "jitter": 0.0, "status": "ok", "nx": nx,
-                     "h_factor": hf, "dx": dx,
-                     "l2_rel": float(maps.truncation_model(h, dx / h, a, b, beta))})
+        rows.append(
+            {
+                "kernel": "k",
+                "operator": "op",
+                "jitter": 0.0,
+                "status": "ok",
+                "nx": nx,
+                "h_factor": hf,
+                "dx": dx,
+                "l2_rel": float(maps.truncation_model(h, dx / h, a, b, beta)),
+            }
+        )
     rows.append({**rows[0], "status": "diverged", "l2_rel": 1e3})  # not ok: left out
-    rows.append({**rows[1], "l2_rel": np.nan})                       # no error: left out
-    for nx in (16, 32, 64):                                         # three points: no fit
+    rows.append({**rows[1], "l2_rel": np.nan})  # no error: left out
+    for nx in (16, 32, 64):  # three points: no fit
         rows.append({**rows[0], "jitter": 0.1, "nx": nx, "dx": 1 / nx, "l2_rel": 1e-3})
     fit = maps.fit_truncation_model(pd.DataFrame(rows)).set_index("jitter")
     row = fit.loc[0.0]
@@ -116,19 +128,35 @@ def test_the_fit_recovers_the_model_it_was_built_from():
 
 def test_the_derived_beta_follows_the_kernel_s_edge():
     """p - 2, p the contact order at the support's edge, read from the profiles."""
-    assert {k: maps.theory_beta(k) for k in ("cubic_spline", "quintic_spline", "wendland_c2",
-                                             "wendland_c4", "gaussian", "muller")} == \
-        {"cubic_spline": 1, "quintic_spline": 3, "wendland_c2": 2, "wendland_c4": 4,
-         "gaussian": -2, "muller": 1}
+    assert {
+        k: maps.theory_beta(k)
+        for k in (
+            "cubic_spline",
+            "quintic_spline",
+            "wendland_c2",
+            "wendland_c4",
+            "gaussian",
+            "muller",
+        )
+    } == {
+        "cubic_spline": 1,
+        "quintic_spline": 3,
+        "wendland_c2": 2,
+        "wendland_c4": 4,
+        "gaussian": -2,
+        "muller": 1,
+    }
 
 
 def test_a_registered_operator_gets_its_rows_with_no_other_edit():
     with scaled_gradient("toy_half", 0.5):
-        table = maps.stability_map(["cubic_spline"], h_factors=[1.2], jitters=(0.0, 0.1),
-                                   seeds=(0,), nx=8)
+        table = maps.stability_map(
+            ["cubic_spline"], h_factors=[1.2], jitters=(0.0, 0.1), seeds=(0,), nx=8
+        )
         assert set(table["operator"]) == set(OPERATORS)
         rows = table.set_index(["operator", "jitter"])
         for jitter in (0.0, 0.1):
             assert rows.loc[("toy_half", jitter), "rho_dx2"] == pytest.approx(
-                rows.loc[("gradient", jitter), "rho_dx2"] / 2, rel=1e-12)
+                rows.loc[("gradient", jitter), "rho_dx2"] / 2, rel=1e-12
+            )
             assert rows.loc[("toy_half", jitter), "max_real"] <= maps.GROWING

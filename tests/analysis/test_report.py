@@ -20,7 +20,8 @@ import pandas as pd
 import pytest
 
 from analysis.bench import cases as bench
-from analysis.figures import plots as figures, style
+from analysis.figures import plots as figures
+from analysis.figures import style
 from analysis.report import page as report
 
 PNG = bytes.fromhex("89504e470d0a1a0a")  # the signature suffices for embedding
@@ -28,46 +29,105 @@ PNG = bytes.fromhex("89504e470d0a1a0a")  # the signature suffices for embedding
 
 # -- constructed inputs -----------------------------------------------------------------------
 
+
 def _study_table(statuses=("ok", "ok", "operator_unstable"), study="s"):
     rows = []
     for i, status in enumerate(statuses):
-        nx = 10 * 2 ** i
-        rows.append({"study": study, "run_id": f"nx={nx}", "status": status, "n_particles": nx * nx,
-                     "n_ghosts": 4 * nx, "n_pairs": 20 * nx * nx, "l1": 1e-3, "l2": 1e-3,
-                     "linf": 2e-3, "l2_rel": 0.01 / 2 ** i, "l2_rel_tmax": 0.02, "heat_drift": 0.0,
-                     "heat_error": -0.01, "dt_used": 1e-4, "dt_limit": 2e-4, "n_steps": 500,
-                     "t_final": 0.05, "wall_s": 0.1,
-                     "message": "" if status == "ok" else "operator has a growing eigenmode",
-                     "operator": "gradient", "kernel": "cubic_spline", "nx": nx, "t_end": 0.05,
-                     "h_factor": 1.2, "ghosts": "mirror"})
+        nx = 10 * 2**i
+        rows.append(
+            {
+                "study": study,
+                "run_id": f"nx={nx}",
+                "status": status,
+                "n_particles": nx * nx,
+                "n_ghosts": 4 * nx,
+                "n_pairs": 20 * nx * nx,
+                "l1": 1e-3,
+                "l2": 1e-3,
+                "linf": 2e-3,
+                "l2_rel": 0.01 / 2**i,
+                "l2_rel_tmax": 0.02,
+                "heat_drift": 0.0,
+                "heat_error": -0.01,
+                "dt_used": 1e-4,
+                "dt_limit": 2e-4,
+                "n_steps": 500,
+                "t_final": 0.05,
+                "wall_s": 0.1,
+                "message": "" if status == "ok" else "operator has a growing eigenmode",
+                "operator": "gradient",
+                "kernel": "cubic_spline",
+                "nx": nx,
+                "t_end": 0.05,
+                "h_factor": 1.2,
+                "ghosts": "mirror",
+            }
+        )
     return pd.DataFrame(rows)
 
 
-LONG_NOTE = ("nx=10: failed (SpecError: h_factor: the corrected operator's second-moment matrix "
-             "is singular (condition inf): the kernel support holds too few neighbours; raise "
-             "h_factor), not fitted; nx=20: failed (SpecError: h_factor: the corrected operator's "
-             "second-moment matrix is singular (condition inf): the kernel support holds too few "
-             "neighbours; raise h_factor), not fitted; fewer than 2 ok points: no order")
+LONG_NOTE = (
+    "nx=10: failed (SpecError: h_factor: the corrected operator's second-moment matrix "
+    "is singular (condition inf): the kernel support holds too few neighbours; raise "
+    "h_factor), not fitted; nx=20: failed (SpecError: h_factor: the corrected operator's "
+    "second-moment matrix is singular (condition inf): the kernel support holds too few "
+    "neighbours; raise h_factor), not fitted; fewer than 2 ok points: no order"
+)
 
 
 def _convergence():
-    return pd.DataFrame([
-        {"operator": "gradient", "kernel": "cubic_spline", "h_factor": 1.2, "ghosts": "mirror",
-         "l2_rel@nx=10": 0.04, "l2_rel@nx=20": 0.02, "n_fitted": 2, "order_l2_rel": 1.0,
-         "order_last_l2_rel": 1.0, "note": np.nan},
-        {"operator": "corrected", "kernel": "muller", "h_factor": 1.2, "ghosts": "mirror",
-         "l2_rel@nx=10": np.nan, "l2_rel@nx=20": np.nan, "n_fitted": 0, "order_l2_rel": np.nan,
-         "order_last_l2_rel": np.nan, "note": LONG_NOTE},
-    ])
+    return pd.DataFrame(
+        [
+            {
+                "operator": "gradient",
+                "kernel": "cubic_spline",
+                "h_factor": 1.2,
+                "ghosts": "mirror",
+                "l2_rel@nx=10": 0.04,
+                "l2_rel@nx=20": 0.02,
+                "n_fitted": 2,
+                "order_l2_rel": 1.0,
+                "order_last_l2_rel": 1.0,
+                "note": np.nan,
+            },
+            {
+                "operator": "corrected",
+                "kernel": "muller",
+                "h_factor": 1.2,
+                "ghosts": "mirror",
+                "l2_rel@nx=10": np.nan,
+                "l2_rel@nx=20": np.nan,
+                "n_fitted": 0,
+                "order_l2_rel": np.nan,
+                "order_last_l2_rel": np.nan,
+                "note": LONG_NOTE,
+            },
+        ]
+    )
 
 
-PROBLEM = {"description": "a sine mode", "dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1.0,
-           "initial": "sin(pi*x)*sin(pi*y)", "t_end": 0.05, "output_times": [],
-           "boundary": {"default": {"type": "dirichlet", "value": 0},
-                        "y-": {"type": "neumann", "flux": 0}}}
-STUDY = {"description": "A user's sweep.", "problem": "mode", "reference": "analytic",
-         "fixed": {"kernel": "cubic_spline"}, "sweep": {"nx": [10, 20, 40]},
-         "plot": {"kind": "convergence", "slopes": [1, 2]}, "convergence": {"variable": "nx"}}
+PROBLEM = {
+    "description": "a sine mode",
+    "dim": 2,
+    "domain": [[0, 1], [0, 1]],
+    "diffusivity": 1.0,
+    "initial": "sin(pi*x)*sin(pi*y)",
+    "t_end": 0.05,
+    "output_times": [],
+    "boundary": {
+        "default": {"type": "dirichlet", "value": 0},
+        "y-": {"type": "neumann", "flux": 0},
+    },
+}
+STUDY = {
+    "description": "A user's sweep.",
+    "problem": "mode",
+    "reference": "analytic",
+    "fixed": {"kernel": "cubic_spline"},
+    "sweep": {"nx": [10, 20, 40]},
+    "plot": {"kind": "convergence", "slopes": [1, 2]},
+    "convergence": {"variable": "nx"},
+}
 
 
 def _provenance(tmp_path, user=("mine.yaml",), out="results/mine"):
@@ -75,51 +135,121 @@ def _provenance(tmp_path, user=("mine.yaml",), out="results/mine"):
     return report.provenance(tmp_path, configs, out, list(user))
 
 
-def _build(tmp_path, *, claims=None, paper_figures=(), performance=None, user=("mine.yaml",),
-           out="results/mine", table=None, conv=None, studies=None, problems=None, settings=None):
+def _build(
+    tmp_path,
+    *,
+    claims=None,
+    paper_figures=(),
+    performance=None,
+    user=("mine.yaml",),
+    out="results/mine",
+    table=None,
+    conv=None,
+    studies=None,
+    problems=None,
+    settings=None,
+):
     plot = tmp_path / "s.png"
     plot.write_bytes(PNG)
     studies = studies or {"s": STUDY}
-    parts = {name: {"table": _study_table(study=name) if table is None else table,
-                    "convergence": _convergence() if conv is None else conv, "plot": str(plot)}
-             for name in studies}
+    parts = {
+        name: {
+            "table": _study_table(study=name) if table is None else table,
+            "convergence": _convergence() if conv is None else conv,
+            "plot": str(plot),
+        }
+        for name in studies
+    }
     if isinstance(table, dict):
-        parts = {name: {"table": table[name], "convergence": _convergence(), "plot": str(plot)}
-                 for name in studies}
-    return report.build(title="t", problems=problems or {"mode": PROBLEM}, studies=studies,
-                        claims=claims, paper_figures=list(paper_figures), study_parts=parts,
-                        performance=performance, provenance=_provenance(tmp_path, user, out),
-                        out=out, user_configfiles=list(user), claim_settings=settings)
+        parts = {
+            name: {"table": table[name], "convergence": _convergence(), "plot": str(plot)}
+            for name in studies
+        }
+    return report.build(
+        title="t",
+        problems=problems or {"mode": PROBLEM},
+        studies=studies,
+        claims=claims,
+        paper_figures=list(paper_figures),
+        study_parts=parts,
+        performance=performance,
+        provenance=_provenance(tmp_path, user, out),
+        out=out,
+        user_configfiles=list(user),
+        claim_settings=settings,
+    )
 
 
 def _claims(ap_fd=0.0296, dr_fd=0.0577, ap_exact=0.0296, dr_exact=0.0574, study="paper_1d"):
-    rows = [{"claim": "1", "statement": "1D: Laplace agrees with FD.",
-             "as_printed_study": study, "as_printed_evidence": "e", "as_printed_verdict": "partly",
-             "as_printed_numbers": json.dumps({"l2_rel_vs_fd": ap_fd, "l2_rel_vs_exact": ap_exact}),
-             "done_right_study": study, "done_right_evidence": "e", "done_right_verdict": "partly",
-             "done_right_numbers": json.dumps({"l2_rel_vs_fd": dr_fd, "l2_rel_vs_exact": dr_exact}),
-             "verdict": "partly"}]
+    rows = [
+        {
+            "claim": "1",
+            "statement": "1D: Laplace agrees with FD.",
+            "as_printed_study": study,
+            "as_printed_evidence": "e",
+            "as_printed_verdict": "partly",
+            "as_printed_numbers": json.dumps({"l2_rel_vs_fd": ap_fd, "l2_rel_vs_exact": ap_exact}),
+            "done_right_study": study,
+            "done_right_evidence": "e",
+            "done_right_verdict": "partly",
+            "done_right_numbers": json.dumps({"l2_rel_vs_fd": dr_fd, "l2_rel_vs_exact": dr_exact}),
+            "verdict": "partly",
+        }
+    ]
     return pd.DataFrame(rows)
 
 
 def _paper_1d_table(he_mirror=-0.057356, he_phantom=0.013478, e_mirror=0.057356):
-    base = {"study": "paper_1d", "status": "ok", "n_particles": 50, "n_ghosts": 6, "n_pairs": 250,
-            "operator": "laplace", "kernel": "cubic_spline", "h_factor": 1.2, "nx": 50, "t_end": 1.0,
-            "t_final": 1.0, "message": ""}
-    return pd.DataFrame([
-        {**base, "run_id": "ghosts=phantom_operator=laplace", "ghosts": "phantom",
-         "l2_rel": 0.0296, "heat_error": he_phantom},
-        {**base, "run_id": "ghosts=mirror_operator=laplace", "ghosts": "mirror",
-         "l2_rel": e_mirror, "heat_error": he_mirror},
-    ])
+    base = {
+        "study": "paper_1d",
+        "status": "ok",
+        "n_particles": 50,
+        "n_ghosts": 6,
+        "n_pairs": 250,
+        "operator": "laplace",
+        "kernel": "cubic_spline",
+        "h_factor": 1.2,
+        "nx": 50,
+        "t_end": 1.0,
+        "t_final": 1.0,
+        "message": "",
+    }
+    return pd.DataFrame(
+        [
+            {
+                **base,
+                "run_id": "ghosts=phantom_operator=laplace",
+                "ghosts": "phantom",
+                "l2_rel": 0.0296,
+                "heat_error": he_phantom,
+            },
+            {
+                **base,
+                "run_id": "ghosts=mirror_operator=laplace",
+                "ghosts": "mirror",
+                "l2_rel": e_mirror,
+                "heat_error": he_mirror,
+            },
+        ]
+    )
 
 
-PAPER_1D = {"description": "bar", "dim": 1, "domain": [[0, 1]], "diffusivity": 0.1,
-            "initial": "sin(pi*x)", "boundary": {"default": {"type": "dirichlet", "value": 0}},
-            "t_end": 1.0}
-CLAIM_SETTINGS = {"claim1": {"as_printed": {"study": "paper_1d", "match": {"ghosts": "phantom"}},
-                             "done_right": {"study": "paper_1d", "match": {"ghosts": "mirror"}},
-                             "norm": "l2_rel_vs_fd"}}
+PAPER_1D = {
+    "description": "bar",
+    "dim": 1,
+    "domain": [[0, 1]],
+    "diffusivity": 0.1,
+    "initial": "sin(pi*x)",
+    "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    "t_end": 1.0,
+}
+CLAIM_SETTINGS = {
+    "claim1": {
+        "as_printed": {"study": "paper_1d", "match": {"ghosts": "phantom"}},
+        "done_right": {"study": "paper_1d", "match": {"ghosts": "mirror"}},
+        "norm": "l2_rel_vs_fd",
+    }
+}
 
 
 def _section(html, anchor):
@@ -130,12 +260,15 @@ def _section(html, anchor):
 
 # -- the report ---------------------------------------------------------------------------------
 
+
 def test_status_counts_are_text_not_a_dict(tmp_path):
     html = _build(tmp_path)
     assert "Runs: 2 ok, 1 operator_unstable." in html
     assert "{'ok'" not in html and "{&#x27;ok&#x27;" not in html
-    assert report.status_counts(_study_table(("failed", "ok", "diverged", "ok"))) == \
-        "2 ok, 1 diverged, 1 failed"  # the order of docs/run-spec.md, not by count
+    assert (
+        report.status_counts(_study_table(("failed", "ok", "diverged", "ok")))
+        == "2 ok, 1 diverged, 1 failed"
+    )  # the order of docs/run-spec.md, not by count
 
 
 def test_glossary_names_every_status_and_the_columns(tmp_path):
@@ -143,20 +276,45 @@ def test_glossary_names_every_status_and_the_columns(tmp_path):
     assert glossary
     for status in ("ok", "dt_above_limit", "diverged", "operator_unstable", "failed"):
         assert f"<td><code>{status}</code></td>" in glossary, status
-    for column in ("l1, l2, linf", "l2_rel", "*_tmax", "*_vs_fd", "*_semi", "heat_drift",
-                   "heat_error", "dt_used, dt_limit, n_steps", "n_particles, n_ghosts, n_pairs",
-                   "wall_s", "order_&lt;norm&gt;"):
+    for column in (
+        "l1, l2, linf",
+        "l2_rel",
+        "*_tmax",
+        "*_vs_fd",
+        "*_semi",
+        "heat_drift",
+        "heat_error",
+        "dt_used, dt_limit, n_steps",
+        "n_particles, n_ghosts, n_pairs",
+        "wall_s",
+        "order_&lt;norm&gt;",
+    ):
         assert column in glossary, column
 
 
 def test_provenance_at_the_top(tmp_path):
     html = _build(tmp_path)
-    top = html[:html.index("<h2")]
+    top = html[: html.index("<h2")]
     table = re.search(r"<table class='provenance'.*?</table>", top, re.S).group(0)
-    for field in ("config files", "results root", "built", "project commit", "packages", "machine",
-                  "rebuild"):
+    for field in (
+        "config files",
+        "results root",
+        "built",
+        "project commit",
+        "packages",
+        "machine",
+        "rebuild",
+    ):
         assert f"<td>{field}</td>" in table, field
-    for package in ("sph-diffusion", "numpy", "numba", "scipy", "py-pde", "scikit-fem", "snakemake"):
+    for package in (
+        "sph-diffusion",
+        "numpy",
+        "numba",
+        "scipy",
+        "py-pde",
+        "scikit-fem",
+        "snakemake",
+    ):
         assert package in table, package
     assert re.search(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d", table)
     assert "CPUs" in table and "mine.yaml" in table and "results/mine/" in table
@@ -178,14 +336,19 @@ def test_a_user_config_report_has_no_paper_sections(tmp_path):
         assert f"id='{anchor}'" not in html, anchor
         assert f"href='#{anchor}'" not in html, anchor
     assert "No claims evaluated" not in html and "No paper figures" not in html
-    header = html[:html.index("<h2")]
+    header = html[: html.index("<h2")]
     assert "config/config.yaml" in header and "mine.yaml" in header and "results/mine/" in header
     # the same builder with the paper's parts shows them: the test above can fail
     fig = tmp_path / "fig1.png"
     fig.write_bytes(PNG)
-    full = _build(tmp_path, claims=_claims(study="s"), paper_figures=[("fig1", str(fig), "Fig. 1")],
-                  performance=pd.DataFrame({"case": ["scaling"], "wall_s": [1.0]}), user=(),
-                  out="results")
+    full = _build(
+        tmp_path,
+        claims=_claims(study="s"),
+        paper_figures=[("fig1", str(fig), "Fig. 1")],
+        performance=pd.DataFrame({"case": ["scaling"], "wall_s": [1.0]}),
+        user=(),
+        out="results",
+    )
     for anchor in ("assumptions", "claims-sec", "figures", "performance"):
         assert f"id='{anchor}'" in full, anchor
 
@@ -198,8 +361,10 @@ def test_claims_of_studies_not_in_the_report_are_left_out(tmp_path):
 def test_rebuild_commands_name_the_root_and_the_user_config(tmp_path):
     html = _build(tmp_path)
     assert "snakemake -c2 results/mine/figures/s.png --configfile mine.yaml" in html
-    assert ("snakemake -c2 results/mine/tables/s.csv results/mine/tables/s_convergence.csv "
-            "--configfile mine.yaml") in html
+    assert (
+        "snakemake -c2 results/mine/tables/s.csv results/mine/tables/s_convergence.csv "
+        "--configfile mine.yaml"
+    ) in html
     assert "snakemake -c2 results/mine/report.html --configfile mine.yaml" in html
     default = _build(tmp_path, user=(), out="results")
     assert "snakemake -c2 results/figures/s.png<" in default.replace("</code>", "<")
@@ -208,14 +373,16 @@ def test_rebuild_commands_name_the_root_and_the_user_config(tmp_path):
 
 def test_convergence_tables_scroll_with_notes_below_and_orders_highlighted(tmp_path):
     html = _build(tmp_path)
-    study = html[html.index("<h3 id='study-s'>"):]
-    m = re.search(r"<div class='scroll'><table><thead><tr><th>#</th>(.*?)</table></div>", study, re.S)
+    study = html[html.index("<h3 id='study-s'>") :]
+    m = re.search(
+        r"<div class='scroll'><table><thead><tr><th>#</th>(.*?)</table></div>", study, re.S
+    )
     assert m, "the convergence table is not in its scrolling container"
     table = m.group(0)
     assert ".scroll { overflow-x: auto" in html
     assert ">note<" not in table and "singular" not in table  # no note column
-    notes = study[m.end():]
-    notes = notes[:notes.index("</ul>")]
+    notes = study[m.end() :]
+    notes = notes[: notes.index("</ul>")]
     assert "class='notes'" in notes and "#2" in notes and "corrected, muller" in notes
     assert "nx=10, 20: failed (SpecError" in notes  # the same message once for both runs
     assert "fewer than 2 ok points" in notes
@@ -226,11 +393,20 @@ def test_convergence_tables_scroll_with_notes_below_and_orders_highlighted(tmp_p
 
 
 def test_set_up_reads_as_text(tmp_path):
-    assert report.boundary_text(PROBLEM["boundary"], 2) == \
-        "x-, x+, y+: u = 0; y-: -k du/dn = 0 (insulated)"
-    assert report.boundary_text({"default": {"type": "dirichlet", "value": 0}}, 1) == "every side: u = 0"
-    assert report.material_text({"conductivity": "where(x < 0.5, 1, 4)", "density": 1,
-                                 "heat_capacity": 1}) == "k = where(x < 0.5, 1, 4), ρ = 1, C = 1"
+    assert (
+        report.boundary_text(PROBLEM["boundary"], 2)
+        == "x-, x+, y+: u = 0; y-: -k du/dn = 0 (insulated)"
+    )
+    assert (
+        report.boundary_text({"default": {"type": "dirichlet", "value": 0}}, 1)
+        == "every side: u = 0"
+    )
+    assert (
+        report.material_text(
+            {"conductivity": "where(x < 0.5, 1, 4)", "density": 1, "heat_capacity": 1}
+        )
+        == "k = where(x < 0.5, 1, 4), ρ = 1, C = 1"
+    )
     assert report.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
     setup = _section(_build(tmp_path), "setup")
     assert "y-: -k du/dn = 0" in setup and "λ = 1" in setup
@@ -253,8 +429,12 @@ def test_plot_caption_says_against_what_and_when(tmp_path):
 
 def test_claim1_note_reads_the_numbers_and_holds_only_when_observed(tmp_path):
     studies = {"paper_1d": {**STUDY, "problem": "paper_1d"}}
-    kwargs = dict(studies=studies, problems={"paper_1d": PAPER_1D}, settings=CLAIM_SETTINGS,
-                  table={"paper_1d": _paper_1d_table()})
+    kwargs = dict(
+        studies=studies,
+        problems={"paper_1d": PAPER_1D},
+        settings=CLAIM_SETTINGS,
+        table={"paper_1d": _paper_1d_table()},
+    )
     html = _build(tmp_path, claims=_claims(), **kwargs)
     claims = _section(html, "claims-sec")
     note = re.search(r"<div class='finding'>(.*?)</div>", claims, re.S)
@@ -262,15 +442,20 @@ def test_claim1_note_reads_the_numbers_and_holds_only_when_observed(tmp_path):
     text = note.group(1)
     assert "further from FD (0.0577) than &#x27;as printed&#x27; (0.0296)" in text
     # the bias from heat_error of the mirror run: -ln(1 - 0.057356) / (0.1 pi^2 1) = +6.0 %
-    expected = -math.log1p(-0.057356) / (0.1 * math.pi ** 2)
+    expected = -math.log1p(-0.057356) / (0.1 * math.pi**2)
     assert f"{expected:+.1%}" in text and "+6.0%" in text
     assert "opposite sign" in text  # the phantom run's heat_error is positive
     # other numbers, another text: nothing is hard-coded
-    other = _build(tmp_path, claims=_claims(ap_fd=0.011, dr_fd=0.033, ap_exact=0.0111, dr_exact=0.0332),
-                   **{**kwargs, "table": {"paper_1d": _paper_1d_table(-0.0332, -0.005, 0.0332)}})
-    text = re.search(r"<div class='finding'>(.*?)</div>", _section(other, "claims-sec"), re.S).group(1)
+    other = _build(
+        tmp_path,
+        claims=_claims(ap_fd=0.011, dr_fd=0.033, ap_exact=0.0111, dr_exact=0.0332),
+        **{**kwargs, "table": {"paper_1d": _paper_1d_table(-0.0332, -0.005, 0.0332)}},
+    )
+    text = re.search(
+        r"<div class='finding'>(.*?)</div>", _section(other, "claims-sec"), re.S
+    ).group(1)
     assert "(0.033)" in text and "(0.011)" in text
-    assert f"{-math.log1p(-0.0332) / (0.1 * math.pi ** 2):+.1%}" in text
+    assert f"{-math.log1p(-0.0332) / (0.1 * math.pi**2):+.1%}" in text
     assert "opposite sign" not in text
     # no observation, no explanation
     plain = _build(tmp_path, claims=_claims(ap_fd=0.05, dr_fd=0.01), **kwargs)
@@ -279,23 +464,42 @@ def test_claim1_note_reads_the_numbers_and_holds_only_when_observed(tmp_path):
 
 def _muller_table(e_muller=1.17, he_muller=1.17):
     rows = []
-    for kernel, e, neighbours in (("cubic_spline", 0.02, 20), ("quintic_spline", 0.01, 36),
-                                  ("muller", e_muller, 4)):
+    for kernel, e, neighbours in (
+        ("cubic_spline", 0.02, 20),
+        ("quintic_spline", 0.01, 36),
+        ("muller", e_muller, 4),
+    ):
         for nx in (20, 40):
-            rows.append({"study": "m", "run_id": f"{kernel}_{nx}", "status": "ok", "operator": "gradient",
-                         "kernel": kernel, "nx": nx, "l2_rel": e, "n_particles": nx * nx,
-                         "n_pairs": neighbours * nx * nx, "heat_error": he_muller if kernel == "muller" else e,
-                         "h_factor": 1.2, "t_end": 0.05, "t_final": 0.05, "message": ""})
+            rows.append(
+                {
+                    "study": "m",
+                    "run_id": f"{kernel}_{nx}",
+                    "status": "ok",
+                    "operator": "gradient",
+                    "kernel": kernel,
+                    "nx": nx,
+                    "l2_rel": e,
+                    "n_particles": nx * nx,
+                    "n_pairs": neighbours * nx * nx,
+                    "heat_error": he_muller if kernel == "muller" else e,
+                    "h_factor": 1.2,
+                    "t_end": 0.05,
+                    "t_final": 0.05,
+                    "message": "",
+                }
+            )
     return pd.DataFrame(rows)
 
 
 def test_muller_note_reads_the_study_table(tmp_path):
-    notes = report.support_notes(_muller_table(), PROBLEM | {"boundary": {"default": {"type": "dirichlet", "value": 0}}})
+    notes = report.support_notes(
+        _muller_table(), PROBLEM | {"boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    )
     assert len(notes) == 1
     note = notes[0]
     assert "l2_rel = 1.17 at nx = 40" in note and "4 neighbours" in note and "20 to 36" in note
     assert "support is h" in note
-    bias = -math.log1p(1.17) / (2 * math.pi ** 2 * 0.05)
+    bias = -math.log1p(1.17) / (2 * math.pi**2 * 0.05)
     assert f"lambda_eff/lambda = {1 + bias:.2g}" in note
     assert report.support_notes(_muller_table(e_muller=0.03, he_muller=0.03), PROBLEM) == []
     html = _build(tmp_path, studies={"m": STUDY}, table={"m": _muller_table()})
@@ -304,14 +508,25 @@ def test_muller_note_reads_the_study_table(tmp_path):
 
 # -- the figures ------------------------------------------------------------------------------
 
+
 def _conv_table(series, nxs=(10, 20, 40, 80)):
     """A study table with one operator per entry of ``series``: name -> error at nx = 10,
     falling at order 1."""
     rows = []
     for operator, e0 in series.items():
         for nx in nxs:
-            rows.append({"study": "s", "run_id": f"{operator}_{nx}", "status": "ok", "operator": operator,
-                         "kernel": "cubic_spline", "nx": nx, "l2_rel": e0 * 10 / nx, "t_final": 0.05})
+            rows.append(
+                {
+                    "study": "s",
+                    "run_id": f"{operator}_{nx}",
+                    "status": "ok",
+                    "operator": operator,
+                    "kernel": "cubic_spline",
+                    "nx": nx,
+                    "l2_rel": e0 * 10 / nx,
+                    "t_final": 0.05,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -326,7 +541,9 @@ def test_coinciding_series_are_marked():
     texts = _legend_texts(fig)
     assert "gradient (coincides with corrected)" in texts
     assert "corrected" in texts and "laplace" in texts  # the others unmarked
-    lines = {line.get_label(): line for line in fig.axes[0].lines if not line.get_label().startswith("_")}
+    lines = {
+        line.get_label(): line for line in fig.axes[0].lines if not line.get_label().startswith("_")
+    }
     assert lines["gradient"].get_linestyle() != lines["corrected"].get_linestyle()
     assert lines["gradient"].get_fillstyle() == "none"
     assert lines["laplace"].get_fillstyle() == "full"
@@ -340,7 +557,9 @@ def _bboxes(fig, texts):
 
 
 def _overlap(a, b, pad=1.0):
-    return not (a.x1 + pad <= b.x0 or b.x1 + pad <= a.x0 or a.y1 + pad <= b.y0 or b.y1 + pad <= a.y0)
+    return not (
+        a.x1 + pad <= b.x0 or b.x1 + pad <= a.x0 or a.y1 + pad <= b.y0 or b.y1 + pad <= a.y0
+    )
 
 
 @pytest.mark.parametrize("kind, x", [("time", "dt_used"), ("convergence", "nx")])
@@ -348,12 +567,25 @@ def test_slope_labels_clear_each_other_and_the_data(kind, x):
     # the integrators study: errors from 1 down to 1e-13, slopes 1, 2 and 4
     rows = []
     values = (0.001, 0.0005, 0.00025, 0.000125) if kind == "time" else (10, 20, 40, 80)
-    for integrator, (e0, p) in {"as_printed": (0.63, 0), "euler": (9e-3, 1), "heun": (6e-5, 2),
-                                "rk4": (1e-9, 4)}.items():
+    for integrator, (e0, p) in {
+        "as_printed": (0.63, 0),
+        "euler": (9e-3, 1),
+        "heun": (6e-5, 2),
+        "rk4": (1e-9, 4),
+    }.items():
         for i, v in enumerate(values):
-            rows.append({"study": "s", "run_id": f"{integrator}_{v}", "status": "ok",
-                         "integrator": integrator, x: v, "l2_rel": e0 / 2 ** (p * i),
-                         "l2_rel_semi": e0 / 2 ** (p * i), "t_final": 0.05})
+            rows.append(
+                {
+                    "study": "s",
+                    "run_id": f"{integrator}_{v}",
+                    "status": "ok",
+                    "integrator": integrator,
+                    x: v,
+                    "l2_rel": e0 / 2 ** (p * i),
+                    "l2_rel_semi": e0 / 2 ** (p * i),
+                    "t_final": 0.05,
+                }
+            )
     frame = pd.DataFrame(rows)
     fig = figures.study_plot(frame, {"kind": kind, "hue": ["integrator"], "slopes": [1, 2, 4]}, "s")
     ax = fig.axes[0]
@@ -368,12 +600,20 @@ def test_slope_labels_clear_each_other_and_the_data(kind, x):
             continue
         points = ax.transData.transform(np.column_stack(line.get_data()))
         for box, label in zip(boxes, labels):
-            inside = ((points[:, 0] >= box.x0 - 3) & (points[:, 0] <= box.x1 + 3)
-                      & (points[:, 1] >= box.y0 - 3) & (points[:, 1] <= box.y1 + 3))
+            inside = (
+                (points[:, 0] >= box.x0 - 3)
+                & (points[:, 0] <= box.x1 + 3)
+                & (points[:, 1] >= box.y0 - 3)
+                & (points[:, 1] <= box.y1 + 3)
+            )
             assert not inside.any(), (label.get_text(), line.get_label())
     # every guide runs below every data point
     data = [line for line in ax.lines if not line.get_label().startswith("_")]
-    guides = [line for line in ax.lines if line.get_label().startswith("_") and line.get_linestyle() == ":"]
+    guides = [
+        line
+        for line in ax.lines
+        if line.get_label().startswith("_") and line.get_linestyle() == ":"
+    ]
     assert len(guides) == 3
     for guide in guides:
         gx, gy = guide.get_data()
@@ -387,7 +627,9 @@ def test_slope_labels_clear_each_other_and_the_data(kind, x):
 def test_the_legend_covers_no_axes():
     frame = _conv_table({"corrected": 1e-3, "gradient": 2e-2, "laplace": 0.1, "laplace_naive": 1.0})
     frame = pd.concat([frame.assign(jitter=j) for j in (0.0, 0.1, 0.2)], ignore_index=True)
-    fig = figures.study_plot(frame, {"kind": "parameter", "x": "nx", "facet": "jitter", "logx": False}, "jitter")
+    fig = figures.study_plot(
+        frame, {"kind": "parameter", "x": "nx", "facet": "jitter", "logx": False}, "jitter"
+    )
     assert fig.legends and not any(ax.get_legend() for ax in fig.axes)
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
@@ -399,7 +641,9 @@ def test_the_legend_covers_no_axes():
 
 
 def test_short_title_and_plain_ticks():
-    fig = figures.study_plot(_conv_table({"gradient": 1e-2}), {"kind": "convergence"}, "two_material_bar")
+    fig = figures.study_plot(
+        _conv_table({"gradient": 1e-2}), {"kind": "convergence"}, "two_material_bar"
+    )
     assert fig._suptitle.get_text() == "two_material_bar"
     fig.canvas.draw()
     ticks = [t.get_text() for t in fig.axes[0].get_xticklabels() if t.get_text()]
@@ -411,18 +655,51 @@ def test_short_title_and_plain_ticks():
 def _bench_frame():
     rows = []
     for problem in ("mode_2d", "paper_2d"):
-        for operator, walls in (("gradient", (0.03, 0.07, 0.02)), ("corrected", (0.027, 0.067, 0.037))):
+        for operator, walls in (
+            ("gradient", (0.03, 0.07, 0.02)),
+            ("corrected", (0.027, 0.067, 0.037)),
+        ):
             for nx, wall in zip((10, 20, 40), walls):
-                rows.append({"case": "work_precision", "dim": 2, "N": nx * nx, "kernel": "cubic_spline",
-                             "operator": operator, "threads": 1.0, "wall_s": wall, "error": 1.0 / nx ** 2,
-                             "note": f"{problem} sph nx={nx}"})
+                rows.append(
+                    {
+                        "case": "work_precision",
+                        "dim": 2,
+                        "N": nx * nx,
+                        "kernel": "cubic_spline",
+                        "operator": operator,
+                        "threads": 1.0,
+                        "wall_s": wall,
+                        "error": 1.0 / nx**2,
+                        "note": f"{problem} sph nx={nx}",
+                    }
+                )
         for n, wall in ((5, 0.09), (10, 0.17)):
-            rows.append({"case": "work_precision", "dim": 2, "N": n * n, "kernel": np.nan, "operator": "fem",
-                         "threads": np.nan, "wall_s": wall, "error": 1e-3 / n, "note": f"{problem} fem n={n}"})
+            rows.append(
+                {
+                    "case": "work_precision",
+                    "dim": 2,
+                    "N": n * n,
+                    "kernel": np.nan,
+                    "operator": "fem",
+                    "threads": np.nan,
+                    "wall_s": wall,
+                    "error": 1e-3 / n,
+                    "note": f"{problem} fem n={n}",
+                }
+            )
     for dim, threads in ((2, 1.0), (2, 2.0)):
         for n in (1000, 10000):
-            rows.append({"case": "scaling", "dim": dim, "N": n, "kernel": "cubic_spline", "operator": "gradient",
-                         "threads": threads, "step_s": n * 1e-8 / threads})
+            rows.append(
+                {
+                    "case": "scaling",
+                    "dim": dim,
+                    "N": n,
+                    "kernel": "cubic_spline",
+                    "operator": "gradient",
+                    "threads": threads,
+                    "step_s": n * 1e-8 / threads,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -452,12 +729,27 @@ def test_the_bench_parts_merge_into_one_table_and_its_figures(tmp_path):
     threaded, serial = frame[frame["case"] == "scaling"], frame[frame["case"] != "scaling"]
     threaded.to_csv(tmp_path / "threaded.csv", index=False)
     serial.to_csv(tmp_path / "serial.csv", index=False)
-    assert bench.main(["--merge", str(tmp_path / "threaded.csv"), str(tmp_path / "serial.csv"),
-                       "--out", str(tmp_path / "bench.csv"), "--figures", str(tmp_path)]) == 0
+    assert (
+        bench.main(
+            [
+                "--merge",
+                str(tmp_path / "threaded.csv"),
+                str(tmp_path / "serial.csv"),
+                "--out",
+                str(tmp_path / "bench.csv"),
+                "--figures",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     merged = pd.read_csv(tmp_path / "bench.csv")
     assert list(merged.columns) == bench.COLUMNS
     assert list(merged["case"]) == list(threaded["case"]) + list(serial["case"])
-    assert np.array_equal(merged["wall_s"].to_numpy(), pd.concat([threaded, serial])["wall_s"].to_numpy(),
-                          equal_nan=True)
+    assert np.array_equal(
+        merged["wall_s"].to_numpy(),
+        pd.concat([threaded, serial])["wall_s"].to_numpy(),
+        equal_nan=True,
+    )
     for name in ("bench_scaling", "bench_roofline", "bench_work_precision"):
         assert (tmp_path / f"{name}.png").stat().st_size > 0

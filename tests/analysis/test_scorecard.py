@@ -4,33 +4,70 @@ ranking, a newly registered operator's row, sentences whose numbers are the tabl
 
 import pandas as pd
 import pytest
+from helpers import scaled_gradient
 
 from analysis.studies import findings, scorecard, symbol
 from analysis.workflow.config import ConfigError, make_plan
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
 
-from helpers import scaled_gradient
-
-SETTINGS = {"lattice": {"study": "mode", "match": {"h_factor": 1.2}},
-            "jitter": {"study": "mode", "match": {"h_factor": 1.5}},
-            "conservation": {"study": "heat"}, "symbol": {"dim": 2, "h_factor": 1.2},
-            "geometry": ["disk"], "min_order": 1.0}
+SETTINGS = {
+    "lattice": {"study": "mode", "match": {"h_factor": 1.2}},
+    "jitter": {"study": "mode", "match": {"h_factor": 1.5}},
+    "conservation": {"study": "heat"},
+    "symbol": {"dim": 2, "h_factor": 1.2},
+    "geometry": ["disk"],
+    "min_order": 1.0,
+}
 
 
 def tables(orders):
     """Convergence tables of the 'mode' and 'disk' studies with the given orders per
     operator (cubic spline), a run table of 'heat', standard cases, the 2D symbols."""
-    mode = pd.DataFrame([{"operator": op, "kernel": "cubic_spline", "h_factor": h, "order_l2_rel": o + d}
-                         for op, o in orders.items() for h, d in ((1.2, 0.0), (1.5, -0.1))])
-    disk = pd.DataFrame([{"operator": op, "kernel": "cubic_spline", "ghosts": g, "order_l2_rel": o - d}
-                         for op, o in orders.items() for g, d in (("mirror", 0.5), ("wall", 0.0))])
-    heat = pd.DataFrame([{"operator": op, "kernel": "cubic_spline", "status": "ok",
-                          "heat_drift": 0.5 if op == "laplace_naive" else 1e-15} for op in orders])
-    summary = pd.DataFrame([{"case": c, "solver": "sph", "operator": op, "kernel": "cubic_spline",
-                             "passed": op == "corrected" or c == "a", "cheapest": False, "nx": 8,
-                             "n_particles": 64} for op in orders for c in ("a", "b")])
-    symbols = symbol.symbol_table(dims=(2,), grid=[1.0, 1.2, 1.5], kernels=["cubic_spline", "wendland_c2"])
+    mode = pd.DataFrame(
+        [
+            {"operator": op, "kernel": "cubic_spline", "h_factor": h, "order_l2_rel": o + d}
+            for op, o in orders.items()
+            for h, d in ((1.2, 0.0), (1.5, -0.1))
+        ]
+    )
+    disk = pd.DataFrame(
+        [
+            {"operator": op, "kernel": "cubic_spline", "ghosts": g, "order_l2_rel": o - d}
+            for op, o in orders.items()
+            for g, d in (("mirror", 0.5), ("wall", 0.0))
+        ]
+    )
+    heat = pd.DataFrame(
+        [
+            {
+                "operator": op,
+                "kernel": "cubic_spline",
+                "status": "ok",
+                "heat_drift": 0.5 if op == "laplace_naive" else 1e-15,
+            }
+            for op in orders
+        ]
+    )
+    summary = pd.DataFrame(
+        [
+            {
+                "case": c,
+                "solver": "sph",
+                "operator": op,
+                "kernel": "cubic_spline",
+                "passed": op == "corrected" or c == "a",
+                "cheapest": False,
+                "nx": 8,
+                "n_particles": 64,
+            }
+            for op in orders
+            for c in ("a", "b")
+        ]
+    )
+    symbols = symbol.symbol_table(
+        dims=(2,), grid=[1.0, 1.2, 1.5], kernels=["cubic_spline", "wendland_c2"]
+    )
     return {"mode": mode, "disk": disk}, {"heat": heat}, symbols, summary
 
 
@@ -40,24 +77,57 @@ def test_the_scorecard_reads_each_column_from_its_table_and_ranks_by_its_rule():
     card = scorecard.scorecard(SETTINGS, convergence, runs, symbols, summary)
     assert len(card) == len(OPERATORS) * len(KERNELS)
     rows = card[card["kernel"] == "cubic_spline"].set_index("operator")
-    assert rows.loc["corrected", "order_lattice"] == 2.0 and rows.loc["corrected", "order_jitter"] == 1.9
-    assert rows.loc["corrected", "standard_passed"] == "2 / 2" and rows.loc["gradient", "standard_passed"] == "1 / 2"
-    assert rows.loc["corrected", "geometry_passed"] == "1 / 1" and rows.loc["gradient", "geometry_passed"] == "0 / 1"
+    assert (
+        rows.loc["corrected", "order_lattice"] == 2.0
+        and rows.loc["corrected", "order_jitter"] == 1.9
+    )
+    assert (
+        rows.loc["corrected", "standard_passed"] == "2 / 2"
+        and rows.loc["gradient", "standard_passed"] == "1 / 2"
+    )
+    assert (
+        rows.loc["corrected", "geometry_passed"] == "1 / 1"
+        and rows.loc["gradient", "geometry_passed"] == "0 / 1"
+    )
     assert rows.loc["laplace_naive", "heat_drift"] == 0.5
-    at = symbols[(symbols.operator == "gradient") & (symbols.kernel == "cubic_spline") & (symbols.h_factor == 1.2)]
-    assert rows.loc["gradient", "bias"] == pytest.approx(at["lambda_eff_ratio"].iloc[0] - 1, abs=1e-15)
+    at = symbols[
+        (symbols.operator == "gradient")
+        & (symbols.kernel == "cubic_spline")
+        & (symbols.h_factor == 1.2)
+    ]
+    assert rows.loc["gradient", "bias"] == pytest.approx(
+        at["lambda_eff_ratio"].iloc[0] - 1, abs=1e-15
+    )
     assert rows.loc["gradient", "pairs_per_particle"] == 20
     assert rows.loc["laplace", "growing_h"] == "1.5"  # on this grid: 1.0, 1.2 stable
     assert (card["growing_h_jittered"] == "").all()  # no stability map given
-    stability = pd.DataFrame([{"operator": "laplace", "kernel": "cubic_spline", "h_factor": h,
-                               "jitter": j, "seed": seed, "status": "ok", "max_real": m}
-                              for h, j, seed, m in [(1.2, 0.1, 0, -1e-12), (1.2, 0.1, 1, 0.3),
-                                                    (1.0, 0.1, 0, -1e-12), (2.0, 0.0, 0, 0.5)]])
+    stability = pd.DataFrame(
+        [
+            {
+                "operator": "laplace",
+                "kernel": "cubic_spline",
+                "h_factor": h,
+                "jitter": j,
+                "seed": seed,
+                "status": "ok",
+                "max_real": m,
+            }
+            for h, j, seed, m in [
+                (1.2, 0.1, 0, -1e-12),
+                (1.2, 0.1, 1, 0.3),
+                (1.0, 0.1, 0, -1e-12),
+                (2.0, 0.0, 0, 0.5),
+            ]
+        ]
+    )
     jittered = scorecard.scorecard(SETTINGS, convergence, runs, symbols, summary, stability)
     one = jittered.set_index(["operator", "kernel"])["growing_h_jittered"]
     assert one["laplace", "cubic_spline"] == "1.2" and one["gradient", "cubic_spline"] == ""
     # the rule: stable at the default h first, then the order on the lattice
-    assert list(card["operator"][:2]) == ["corrected", "laplace"] and card["rank"].tolist()[:2] == [1, 2]
+    assert list(card["operator"][:2]) == ["corrected", "laplace"] and card["rank"].tolist()[:2] == [
+        1,
+        2,
+    ]
     assert card.loc[card["rank"] == 1, "kernel"].item() == "cubic_spline"
     unmeasured = card[card["kernel"] == "wendland_c2"]
     assert unmeasured["order_lattice"].isna().all() and (unmeasured["standard_passed"] == "").all()
@@ -68,9 +138,12 @@ def test_a_registered_operator_gets_its_scorecard_row_with_no_other_edit():
     with scaled_gradient("toy_third", 1 / 3):
         orders = {"laplace_naive": -0.1, "laplace": 0.3, "gradient": 0.25, "corrected": 2.0}
         convergence, runs, symbols, summary = tables(orders)
-        card = scorecard.scorecard(SETTINGS, convergence, runs, symbols, summary).set_index(["operator", "kernel"])
+        card = scorecard.scorecard(SETTINGS, convergence, runs, symbols, summary).set_index(
+            ["operator", "kernel"]
+        )
         assert card.loc[("toy_third", "cubic_spline"), "bias"] == pytest.approx(
-            (1 + card.loc[("gradient", "cubic_spline"), "bias"]) / 3 - 1, rel=1e-12)
+            (1 + card.loc[("gradient", "cubic_spline"), "bias"]) / 3 - 1, rel=1e-12
+        )
         assert card.loc[("toy_third", "cubic_spline"), "growing_h"] == "none"
 
 
@@ -78,15 +151,23 @@ def test_key_findings_are_sentences_with_the_tables_numbers():
     orders = {"laplace_naive": -0.1, "laplace": 0.3, "gradient": 0.25, "corrected": 2.0}
     convergence, runs, symbols, summary = tables(orders)
     card = scorecard.scorecard(SETTINGS, convergence, runs, symbols, summary)
-    claims = pd.DataFrame({"claim": ["1", "2"], "as_printed_verdict": ["refuted", "supported"],
-                           "done_right_verdict": ["supported", "refuted"]})
+    claims = pd.DataFrame(
+        {
+            "claim": ["1", "2"],
+            "as_printed_verdict": ["refuted", "supported"],
+            "done_right_verdict": ["supported", "refuted"],
+        }
+    )
     text = findings.key_findings(card, claims, summary)
     pairs = len(OPERATORS) * len(KERNELS)  # every registered pair has its row
-    assert text[0].startswith(f"Ranked first of {pairs} operator x kernel pairs: corrected with "
-                              "cubic_spline, order 2")
+    assert text[0].startswith(
+        f"Ranked first of {pairs} operator x kernel pairs: corrected with cubic_spline, order 2"
+    )
     bias = card.set_index(["operator", "kernel"]).loc[("gradient", "cubic_spline"), "bias"]
-    assert any(f"gradient stalls at order 0.25 (its effective diffusivity off by {100 * bias:+.2f} %)" in t
-               for t in text)
+    assert any(
+        f"gradient stalls at order 0.25 (its effective diffusivity off by {100 * bias:+.2f} %)" in t
+        for t in text
+    )
     assert any("laplace_naive with cubic_spline (largest relative drift 0.5" in t for t in text)
     assert any("refuted even done right: claim 2" in t for t in text)
     assert any("passed by at least one SPH run: a, b; by none: none" in t for t in text)
@@ -94,35 +175,94 @@ def test_key_findings_are_sentences_with_the_tables_numbers():
 
 
 def test_the_config_names_the_scorecard_s_studies_and_needs_the_symbols():
-    config = {"problems": {"plate": {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1,
-                                     "initial": 0, "t_end": 0.01,
-                                     "boundary": {"default": {"type": "dirichlet", "value": 0}}}},
-              "problem_catalogue": "", "studies": {"s": {"problem": "plate"}},
-              "symbol": {"dims": [2]}}
+    config = {
+        "problems": {
+            "plate": {
+                "dim": 2,
+                "domain": [[0, 1], [0, 1]],
+                "diffusivity": 1,
+                "initial": 0,
+                "t_end": 0.01,
+                "boundary": {"default": {"type": "dirichlet", "value": 0}},
+            }
+        },
+        "problem_catalogue": "",
+        "studies": {"s": {"problem": "plate"}},
+        "symbol": {"dims": [2]},
+    }
     make_plan({**config, "scorecard": {"lattice": {"study": "s"}}})
     with pytest.raises(ConfigError, match="scorecard.lattice.study: unknown study 'z'"):
         make_plan({**config, "scorecard": {"lattice": {"study": "z"}}})
     with pytest.raises(ConfigError, match="scorecard: needs symbol"):
-        make_plan({**{k: v for k, v in config.items() if k != "symbol"}, "scorecard": {"geometry": ["s"]}})
+        make_plan(
+            {**{k: v for k, v in config.items() if k != "symbol"}, "scorecard": {"geometry": ["s"]}}
+        )
 
 
 def test_the_symbols_verdict_is_set_beside_the_runs_that_grew():
-    symbols = symbol.symbol_table(dims=(2,), grid=[1.2, 1.5], kernels=["cubic_spline"],
-                                  operators=["laplace", "gradient"])
-    runs = pd.DataFrame([
-        {"study": "s", "operator": "laplace", "kernel": "cubic_spline", "dim": 2, "h_factor": 1.5,
-         "jitter": 0.0, "particles": "lattice", "status": "operator_unstable"},
-        {"study": "s", "operator": "laplace", "kernel": "cubic_spline", "dim": 2, "h_factor": 1.5,
-         "jitter": 0.0, "particles": "lattice", "status": "diverged"},
-        {"study": "s", "operator": "gradient", "kernel": "cubic_spline", "dim": 2, "h_factor": 1.2,
-         "jitter": 0.0, "particles": "lattice", "status": "ok"},
-        {"study": "t", "operator": "gradient", "kernel": "cubic_spline", "dim": 2, "h_factor": 1.2,
-         "jitter": 0.0, "particles": "lattice", "status": "diverged"},
-        {"study": "s", "operator": "gradient", "kernel": "cubic_spline", "dim": 2, "h_factor": 1.2,
-         "jitter": 0.1, "particles": "lattice", "status": "diverged"}])  # jittered: not compared
+    symbols = symbol.symbol_table(
+        dims=(2,), grid=[1.2, 1.5], kernels=["cubic_spline"], operators=["laplace", "gradient"]
+    )
+    runs = pd.DataFrame(
+        [
+            {
+                "study": "s",
+                "operator": "laplace",
+                "kernel": "cubic_spline",
+                "dim": 2,
+                "h_factor": 1.5,
+                "jitter": 0.0,
+                "particles": "lattice",
+                "status": "operator_unstable",
+            },
+            {
+                "study": "s",
+                "operator": "laplace",
+                "kernel": "cubic_spline",
+                "dim": 2,
+                "h_factor": 1.5,
+                "jitter": 0.0,
+                "particles": "lattice",
+                "status": "diverged",
+            },
+            {
+                "study": "s",
+                "operator": "gradient",
+                "kernel": "cubic_spline",
+                "dim": 2,
+                "h_factor": 1.2,
+                "jitter": 0.0,
+                "particles": "lattice",
+                "status": "ok",
+            },
+            {
+                "study": "t",
+                "operator": "gradient",
+                "kernel": "cubic_spline",
+                "dim": 2,
+                "h_factor": 1.2,
+                "jitter": 0.0,
+                "particles": "lattice",
+                "status": "diverged",
+            },
+            {
+                "study": "s",
+                "operator": "gradient",
+                "kernel": "cubic_spline",
+                "dim": 2,
+                "h_factor": 1.2,
+                "jitter": 0.1,
+                "particles": "lattice",
+                "status": "diverged",
+            },
+        ]
+    )  # jittered: not compared
     table = symbol.against_runs(symbols, runs).set_index(["study", "operator"])
     assert table.loc[("s", "laplace"), "grew"] == 2 and table.loc[("s", "laplace"), "growing"]
     assert table.loc[("s", "gradient"), "runs"] == 1 and not table.loc[("s", "gradient"), "growing"]
     text = findings.key_findings(symbol_runs=table.reset_index())[0]
-    assert text.startswith("The symbols predict the runs: 2 of the 2 runs") and "1 of the 2 whose" in text
+    assert (
+        text.startswith("The symbols predict the runs: 2 of the 2 runs")
+        and "1 of the 2 whose" in text
+    )
     assert "(in t:" in text

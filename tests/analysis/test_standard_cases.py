@@ -4,50 +4,77 @@ and the workflow's standard-case tables and report section on a small NAFEMS T4 
 
 import json
 import math
-import os
 import re
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from workflow_helpers import snakemake
 
 import sph
 from analysis.report import page as report
 from analysis.studies import standard
-from analysis.workflow.config import ConfigError, make_plan
 from analysis.studies.standard import HEAT_FLOW, PROBE, Case, Quantity
-from workflow_helpers import snakemake
+from analysis.workflow.config import ConfigError, make_plan
 
 ROOT = Path(__file__).resolve().parents[2]
 
 # a toy case: one probe and the heat entering through x-
-TOY = Case(name="toy_bar", title="A toy bar", source="made up for the test",
-           quantities=(Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "toy table"),
-                       Quantity("heat in at x-", HEAT_FLOW, "x-", 5.0, 0.5, "W", "toy table",
-                                sign=-1.0)))
+TOY = Case(
+    name="toy_bar",
+    title="A toy bar",
+    source="made up for the test",
+    quantities=(
+        Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "toy table"),
+        Quantity("heat in at x-", HEAT_FLOW, "x-", 5.0, 0.5, "W", "toy table", sign=-1.0),
+    ),
+)
 
 
-def record(run_id, nx, mid, flow_x, status="ok", operator="corrected", kernel="cubic_spline",
-           particles=None, wall=0.1):
-    return {"solver": "sph", "study": "toy", "run_id": run_id, "status": status,
-            "operator": operator, "kernel": kernel, "h_factor": 1.2, "nx": nx,
-            "n_particles": particles or nx, "n_pairs": 10 * nx, "wall_s": wall,
-            "probes": {"mid": mid}, "heat_flow": {"x-": flow_x, "x+": -flow_x}}
+def record(
+    run_id,
+    nx,
+    mid,
+    flow_x,
+    status="ok",
+    operator="corrected",
+    kernel="cubic_spline",
+    particles=None,
+    wall=0.1,
+):
+    return {
+        "solver": "sph",
+        "study": "toy",
+        "run_id": run_id,
+        "status": status,
+        "operator": operator,
+        "kernel": kernel,
+        "h_factor": 1.2,
+        "nx": nx,
+        "n_particles": particles or nx,
+        "n_pairs": 10 * nx,
+        "wall_s": wall,
+        "probes": {"mid": mid},
+        "heat_flow": {"x-": flow_x, "x+": -flow_x},
+    }
 
 
 def test_a_value_inside_the_tolerance_passes_and_one_outside_fails():
     assert standard.passes(18.30, 18.25, 0.1) and standard.passes(18.16, 18.25, 0.1)
     assert not standard.passes(18.36, 18.25, 0.1) and not standard.passes(18.14, 18.25, 0.1)
     assert not standard.passes(float("nan"), 18.25, 0.1)
-    rows = pd.DataFrame(standard.case_rows(TOY, [
-        record("a", 10, mid=2.05, flow_x=-5.2),    # both inside
-        record("b", 20, mid=2.15, flow_x=-5.2),    # the probe 0.15 off: outside
-        record("c", 40, mid=2.0, flow_x=-4.4),     # the flow 0.6 off: outside
-        record("d", 80, mid=2.0, flow_x=-5.0, status="diverged")]))
+    rows = pd.DataFrame(
+        standard.case_rows(
+            TOY,
+            [
+                record("a", 10, mid=2.05, flow_x=-5.2),  # both inside
+                record("b", 20, mid=2.15, flow_x=-5.2),  # the probe 0.15 off: outside
+                record("c", 40, mid=2.0, flow_x=-4.4),  # the flow 0.6 off: outside
+                record("d", 80, mid=2.0, flow_x=-5.0, status="diverged"),
+            ],
+        )
+    )
     assert len(rows) == 8 and list(rows.columns) == standard.COLUMNS
     by = rows.set_index(["run_id", "at"])
     assert by.loc[("a", "x-"), "value"] == pytest.approx(5.2)  # the heat entering: -heat_flow
@@ -60,20 +87,30 @@ def test_a_value_inside_the_tolerance_passes_and_one_outside_fails():
 
 def test_summary_judges_each_run_and_marks_the_cheapest_passing_one(monkeypatch):
     monkeypatch.setitem(standard.CASES, TOY.name, TOY)
-    records = [record("coarse", 10, mid=2.3, flow_x=-5.0),                 # fails
-               record("big", 40, mid=2.01, flow_x=-5.01, wall=0.01),       # passes, larger
-               record("small", 20, mid=2.05, flow_x=-4.8, wall=0.5),       # passes, fewer particles
-               record("wrong", 5, mid=2.0, flow_x=-5.0, status="failed")]  # not ok
+    records = [
+        record("coarse", 10, mid=2.3, flow_x=-5.0),  # fails
+        record("big", 40, mid=2.01, flow_x=-5.01, wall=0.01),  # passes, larger
+        record("small", 20, mid=2.05, flow_x=-4.8, wall=0.5),  # passes, fewer particles
+        record("wrong", 5, mid=2.0, flow_x=-5.0, status="failed"),
+    ]  # not ok
     table = standard.standard_table({TOY.name: records})
     summary = standard.summary(table).set_index("run_id")
-    assert summary["passed"].to_dict() == {"coarse": False, "big": True, "small": True,
-                                           "wrong": False}
+    assert summary["passed"].to_dict() == {
+        "coarse": False,
+        "big": True,
+        "small": True,
+        "wrong": False,
+    }
     assert summary.loc["coarse", "worst_quantity"] == "T(mid)"
     assert summary.loc["coarse", "worst_abs_error"] == pytest.approx(0.3)
     assert summary.loc["small", "n_passed"] == 2 and summary.loc["coarse", "n_passed"] == 1
     # the cheapest is the fewest particles, not the shortest (noisy) wall time
-    assert summary["cheapest"].to_dict() == {"coarse": False, "big": False, "small": True,
-                                             "wrong": False}
+    assert summary["cheapest"].to_dict() == {
+        "coarse": False,
+        "big": False,
+        "small": True,
+        "wrong": False,
+    }
     none = standard.summary(standard.standard_table({TOY.name: records[:1]}))
     assert not none["cheapest"].any()
 
@@ -84,73 +121,112 @@ def test_a_check_gives_no_heat_flow_and_is_never_the_cheapest():
     by = rows.set_index("at")
     assert by.loc["mid", "passed"] is True and by.loc["mid", "abs_error"] == pytest.approx(0.02)
     assert by.loc["x-", "passed"] is None and math.isnan(by.loc["x-", "value"])
-    summary = standard.summary(pd.DataFrame(standard.case_rows(TOY, [check]),
-                                            columns=standard.COLUMNS))
+    summary = standard.summary(
+        pd.DataFrame(standard.case_rows(TOY, [check]), columns=standard.COLUMNS)
+    )
     assert summary.loc[0, "passed"] and summary.loc[0, "n_quantities"] == 1
     assert not summary["cheapest"].any()
 
 
 def test_tables_survive_a_csv_round_trip(tmp_path):
-    records = [record("a", 10, mid=2.05, flow_x=-5.2), standard.check_record("fem", {}, {"mid": 2.5})]
+    records = [
+        record("a", 10, mid=2.05, flow_x=-5.2),
+        standard.check_record("fem", {}, {"mid": 2.5}),
+    ]
     table = pd.DataFrame(standard.case_rows(TOY, records), columns=standard.COLUMNS)
     table.to_csv(tmp_path / "t.csv", index=False)
     back = standard.read(tmp_path / "t.csv")
     assert back["passed"].tolist() == [True, True, False, None]
 
 
-BAR = {"description": "a steady bar: u = 3 at x = 0, heat leaving through a convective x = 1",
-       "dim": 1, "domain": [[0, 1]], "conductivity": 2.0, "initial": 0, "t_end": "steady",
-       "boundary": {"x-": {"type": "dirichlet", "value": 3},
-                    "x+": {"type": "robin", "h": 1.0, "T_inf": 0}},
-       "probes": {"mid": [0.5]}}
+BAR = {
+    "description": "a steady bar: u = 3 at x = 0, heat leaving through a convective x = 1",
+    "dim": 1,
+    "domain": [[0, 1]],
+    "conductivity": 2.0,
+    "initial": 0,
+    "t_end": "steady",
+    "boundary": {
+        "x-": {"type": "dirichlet", "value": 3},
+        "x+": {"type": "robin", "h": 1.0, "T_inf": 0},
+    },
+    "probes": {"mid": [0.5]},
+}
 # the exact steady state: u = 3 - a x with k a = h (3 - a), a = 1: u(0.5) = 2.5, heat in = 2
-NEW_CASE = Case(name="steady_bar", title="Steady bar (a new case)", source="closed form",
-                quantities=(Quantity("T(mid)", PROBE, "mid", 2.5, 0.01, "C", "closed form"),
-                            Quantity("heat in at x = 0", HEAT_FLOW, "x-", 2.0, 0.01, "W",
-                                     "closed form", sign=-1.0)))
+NEW_CASE = Case(
+    name="steady_bar",
+    title="Steady bar (a new case)",
+    source="closed form",
+    quantities=(
+        Quantity("T(mid)", PROBE, "mid", 2.5, 0.01, "C", "closed form"),
+        Quantity("heat in at x = 0", HEAT_FLOW, "x-", 2.0, 0.01, "W", "closed form", sign=-1.0),
+    ),
+)
 
 
 def test_a_new_case_entry_gets_its_rows_and_its_report_section(monkeypatch):
     monkeypatch.setitem(standard.CASES, NEW_CASE.name, NEW_CASE)
-    config = {"problem_catalogue": "", "problems": {"bar": BAR},
-              "studies": {"bar": {"problem": "bar", "fixed": {"operator": "corrected"},
-                                  "sweep": {"nx": [10, 20]}}},
-              "standard_cases": {"steady_bar": {"studies": ["bar"]}}}
+    config = {
+        "problem_catalogue": "",
+        "problems": {"bar": BAR},
+        "studies": {
+            "bar": {"problem": "bar", "fixed": {"operator": "corrected"}, "sweep": {"nx": [10, 20]}}
+        },
+        "standard_cases": {"steady_bar": {"studies": ["bar"]}},
+    }
     plan = make_plan(config)
-    records = {"steady_bar": [standard.run_record(sph.run(r.spec), "bar", r.run_id)
-                              for r in plan.runs["bar"]]}
+    records = {
+        "steady_bar": [
+            standard.run_record(sph.run(r.spec), "bar", r.run_id) for r in plan.runs["bar"]
+        ]
+    }
     table = standard.standard_table(records)
     assert len(table) == 2 * 2 and set(table["case"]) == {"steady_bar"}
     flows = table[table["kind"] == HEAT_FLOW]
-    assert flows["value"].tolist() == pytest.approx([2.0, 2.0], abs=1e-9)  # corrected: the exact flux
+    assert flows["value"].tolist() == pytest.approx(
+        [2.0, 2.0], abs=1e-9
+    )  # corrected: the exact flux
     mid = table[table["at"] == "mid"]
     assert mid["value"].tolist() == pytest.approx([2.5, 2.5], abs=1e-9)  # a linear field is exact
     summary = standard.summary(table)
     assert summary["passed"].all() and summary["cheapest"].sum() == 1
-    html = report.standard_cases_html(table, summary, plan.config["standard_cases"], plan.studies,
-                                      plan.problems, "results", [])
+    html = report.standard_cases_html(
+        table, summary, plan.config["standard_cases"], plan.studies, plan.problems, "results", []
+    )
     assert "Steady bar (a new case)" in html and "id='standard-steady_bar'" in html
     assert "The cheapest passing run is corrected / cubic_spline / nx = 10: 10 particles" in html
 
 
 def test_the_config_names_known_cases_existing_studies_and_the_probes_they_read(monkeypatch):
     monkeypatch.setitem(standard.CASES, NEW_CASE.name, NEW_CASE)
-    base = {"problem_catalogue": "", "problems": {"bar": BAR},
-            "studies": {"bar": {"problem": "bar", "sweep": {"nx": [10]}}}}
+    base = {
+        "problem_catalogue": "",
+        "problems": {"bar": BAR},
+        "studies": {"bar": {"problem": "bar", "sweep": {"nx": [10]}}},
+    }
     with pytest.raises(ConfigError) as err:
         make_plan({**base, "standard_cases": {"steady_bars": {"studies": ["bar"]}}})
-    assert "standard_cases.steady_bars: unknown standard case (did you mean 'steady_bar'?)" in str(err.value)
+    assert "standard_cases.steady_bars: unknown standard case (did you mean 'steady_bar'?)" in str(
+        err.value
+    )
     with pytest.raises(ConfigError) as err:
         make_plan({**base, "standard_cases": {"steady_bar": {"studies": ["baz"]}}})
     assert "unknown study 'baz' (did you mean 'bar'?)" in str(err.value)
-    no_probe = {**base, "problems": {"bar": {**BAR, "probes": {"middle": [0.5]}}},
-                "standard_cases": {"steady_bar": {"studies": ["bar"]}}}
+    no_probe = {
+        **base,
+        "problems": {"bar": {**BAR, "probes": {"middle": [0.5]}}},
+        "standard_cases": {"steady_bar": {"studies": ["bar"]}},
+    }
     with pytest.raises(ConfigError) as err:
         make_plan(no_probe)
     assert "the case reads 'mid'" in str(err.value) and "probes: middle" in str(err.value)
     with pytest.raises(ConfigError) as err:
-        make_plan({**base, "standard_cases": {"steady_bar": {"studies": ["bar"],
-                                                             "check": {"method": "femm"}}}})
+        make_plan(
+            {
+                **base,
+                "standard_cases": {"steady_bar": {"studies": ["bar"], "check": {"method": "femm"}}},
+            }
+        )
     assert "check.method: unknown reference 'femm' (did you mean 'fem'?)" in str(err.value)
     with pytest.raises(ConfigError) as err:  # the schema: studies required
         make_plan({**base, "standard_cases": {"steady_bar": {}}})
@@ -169,6 +245,7 @@ def test_the_default_config_judges_the_three_cases_with_the_registry_s_operators
     assert iso1.quantities[0].reference == pytest.approx(standard.iso1_series(0.25, 0.25))
     assert max(abs(q.reference - round(q.reference, 1)) for q in iso1.quantities) <= 0.05
     from sph.discretise.operators import OPERATORS
+
     ops = {r.spec["operator"] for r in plan.runs["iso10211_case2"]}
     assert ops == {o.name for o in OPERATORS.entries() if not o.constant_conductivity}
 
@@ -177,10 +254,18 @@ def test_the_default_config_judges_the_three_cases_with_the_registry_s_operators
 
 T4_CONFIG = {
     "title": "standard cases test",
-    "studies": {"t4": {"problem": "nafems_t4", "reference": "fd", "reference_options": {"nx": 30},
-                       "sweep": {"nx": [6, 24], "operator": ["gradient", "corrected"]},
-                       "plot": {"kind": "none"}}},
-    "standard_cases": {"nafems_t4": {"studies": ["t4"], "check": {"method": "fem", "options": {"n": 30}}}},
+    "studies": {
+        "t4": {
+            "problem": "nafems_t4",
+            "reference": "fd",
+            "reference_options": {"nx": 30},
+            "sweep": {"nx": [6, 24], "operator": ["gradient", "corrected"]},
+            "plot": {"kind": "none"},
+        }
+    },
+    "standard_cases": {
+        "nafems_t4": {"studies": ["t4"], "check": {"method": "fem", "options": {"n": 30}}}
+    },
 }
 
 
@@ -200,14 +285,18 @@ def test_the_workflow_writes_the_standard_case_tables(built):
     sph_rows = table[table["solver"] == "sph"].set_index(["operator", "nx"])
     # measured 18.331 (gradient) and 18.331 (corrected) at nx = 24, 19.44 at nx = 6
     for op in ("gradient", "corrected"):
-        assert sph_rows.loc[(op, 24), "passed"] and abs(sph_rows.loc[(op, 24), "value"] - 18.25) < 0.1
+        assert (
+            sph_rows.loc[(op, 24), "passed"] and abs(sph_rows.loc[(op, 24), "value"] - 18.25) < 0.1
+        )
         assert not sph_rows.loc[(op, 6), "passed"] and sph_rows.loc[(op, 6), "abs_error"] > 0.5
     check = table[table["solver"] == "fem"].iloc[0]
     assert check["passed"] and abs(check["value"] - 18.25) < 0.02  # measured 18.2538 at n = 60
     # the check is its own job (rule standard_check, no run needed): its values, as tabled
     checked = json.loads((built / "results/standard_checks/nafems_t4.json").read_text())
     assert checked["method"] == "fem" and checked["options"] == {"n": 30}
-    assert list(checked["values"].values()) == [pytest.approx(check["value"], rel=1e-9)]  # CSV digits
+    assert list(checked["values"].values()) == [
+        pytest.approx(check["value"], rel=1e-9)
+    ]  # CSV digits
     summary = standard.read(built / "results/tables/standard_cases_summary.csv")
     cheapest = summary[summary["cheapest"]]
     assert len(cheapest) == 1 and cheapest.iloc[0]["nx"] == 24
@@ -220,8 +309,10 @@ def test_the_report_has_the_standard_cases_section(built):
     html = (built / "results/report.html").read_text()
     assert "<h2 id='standard'>Standard cases</h2>" in html
     section = re.search(r"<table id='standard-nafems_t4'>(.*?)</table>", html, re.S).group(1)
-    assert section.count(f"background:{report.PASS_COLOUR}") >= 3   # 2 runs at nx = 24, the check
-    assert section.count(f"background:{report.FAIL_COLOUR}") >= 2   # 2 runs at nx = 6
-    assert "Every quantity within its tolerance: gradient / cubic_spline and corrected / " \
-           "cubic_spline from nx = 24." in html
+    assert section.count(f"background:{report.PASS_COLOUR}") >= 3  # 2 runs at nx = 24, the check
+    assert section.count(f"background:{report.FAIL_COLOUR}") >= 2  # 2 runs at nx = 6
+    assert (
+        "Every quantity within its tolerance: gradient / cubic_spline and corrected / "
+        "cubic_spline from nx = 24." in html
+    )
     assert "NAFEMS publishes the target value alone" in html

@@ -8,7 +8,8 @@ import pandas as pd
 import pytest
 from matplotlib import colors as mcolors
 
-from analysis.figures import plots as figures, style
+from analysis.figures import plots as figures
+from analysis.figures import style
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
 
@@ -23,16 +24,28 @@ def _table(operators, kernels, nxs=(10, 20, 40), drop=(), **extra):
     rows = []
     values = list(extra.items())
     combos = list(itertools.product(kernels, *[v for _, v in values]))
-    for operator, kernel, nx, *rest in itertools.product(operators, kernels, nxs,
-                                                        *[v for _, v in values]):
+    for operator, kernel, nx, *rest in itertools.product(
+        operators, kernels, nxs, *[v for _, v in values]
+    ):
         if (operator, kernel) in drop:
             continue
         factor = 10.0 ** OPERATOR_NAMES.index(operator) * 1.3 ** combos.index((kernel, *rest))
         rest = dict(zip([k for k, _ in values], rest))
-        rows.append({"study": "s", "run_id": f"{operator}_{kernel}_{nx}_{rest}", "status": "ok",
-                     "operator": operator, "kernel": kernel, "nx": nx, "ghosts": "mirror",
-                     **rest, "n_particles": nx * nx, "l2_rel": factor * nx ** -2.0,
-                     "linf": 2.0 * nx ** -2.0})
+        rows.append(
+            {
+                "study": "s",
+                "run_id": f"{operator}_{kernel}_{nx}_{rest}",
+                "status": "ok",
+                "operator": operator,
+                "kernel": kernel,
+                "nx": nx,
+                "ghosts": "mirror",
+                **rest,
+                "n_particles": nx * nx,
+                "l2_rel": factor * nx**-2.0,
+                "linf": 2.0 * nx**-2.0,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -42,8 +55,9 @@ def _series(fig):
     for i, ax in enumerate(fig.axes):
         if not ax.get_visible():
             continue
-        out[i] = {line.get_label(): line for line in ax.lines
-                  if not line.get_label().startswith("_")}
+        out[i] = {
+            line.get_label(): line for line in ax.lines if not line.get_label().startswith("_")
+        }
     return out
 
 
@@ -57,8 +71,9 @@ def test_operators_keep_their_colour_in_every_panel():
     kernels = KERNEL_NAMES[:2] + ["muller"] if "muller" in KERNEL_NAMES else KERNEL_NAMES[:3]
     drop = {(op, kernels[-1]) for op in OPERATOR_NAMES[:2]}
     frame = _table(OPERATOR_NAMES, kernels, drop=drop)
-    fig = figures.study_plot(frame, {"kind": "convergence", "hue": ["operator"], "facet": "kernel"},
-                             "faceted")
+    fig = figures.study_plot(
+        frame, {"kind": "convergence", "hue": ["operator"], "facet": "kernel"}, "faceted"
+    )
     panels = _series(fig)
     assert len(panels) == len(kernels)
     colours = {}
@@ -89,7 +104,9 @@ def test_colour_follows_the_operator_and_linestyle_the_other_keys():
         assert line.get_marker() == style.kernel_marker(kernel)
     styles_by_jitter = {}
     for label, line in labels.items():
-        styles_by_jitter.setdefault(label.split(",")[-1].strip(), set()).add(str(line.get_linestyle()))
+        styles_by_jitter.setdefault(label.split(",")[-1].strip(), set()).add(
+            str(line.get_linestyle())
+        )
     assert all(len(s) == 1 for s in styles_by_jitter.values())
     assert len(set.union(*styles_by_jitter.values())) == 2
     figures.plt.close(fig)
@@ -109,8 +126,9 @@ def test_distinct_names_get_distinct_looks_and_unknown_names_a_stable_fallback()
         assert c == style.operator_colour(unknown)
         mcolors.to_rgba(c)
         assert style.kernel_marker(unknown) == style.kernel_marker(unknown) in style.MARKERS
-    assert style.operator_colour("not_an_operator") not in colours[:len(OPERATOR_NAMES)] or \
-        len(style.PALETTE) <= len(names)
+    assert style.operator_colour("not_an_operator") not in colours[: len(OPERATOR_NAMES)] or len(
+        style.PALETTE
+    ) <= len(names)
 
 
 @pytest.mark.parametrize("name", OPERATOR_NAMES)

@@ -6,14 +6,13 @@ import itertools
 
 import numpy as np
 import pytest
+from helpers import scaled_gradient
 
 import sph
 from analysis.studies import symbol
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
 from sph.solver import build_system
-
-from helpers import scaled_gradient
 
 
 def lattice(dim, radius):
@@ -24,28 +23,42 @@ def lattice(dim, radius):
     return grid[(r > 0) & (r < radius)]
 
 
-@pytest.mark.parametrize("kernel, dim, h", [("cubic_spline", 1, 1.2), ("wendland_c2", 2, 1.5),
-                                            ("quintic_spline", 3, 1.0), ("gaussian", 2, 0.9)])
+@pytest.mark.parametrize(
+    "kernel, dim, h",
+    [
+        ("cubic_spline", 1, 1.2),
+        ("wendland_c2", 2, 1.5),
+        ("quintic_spline", 3, 1.0),
+        ("gaussian", 2, 0.9),
+    ],
+)
 def test_effective_diffusivity_is_the_independent_lattice_sum(kernel, dim, h):
     """gradient: lambda_eff / lambda = sum_j (-r W'(r)) x_j0^2 / (r^2 + (0.1 h)^2) (unit
     volumes, k_i k_j / (k_i + k_j) = 1/2); laplace: sum_j Laplacian W(r) x_j0^2 / 2."""
     x = lattice(dim, KERNELS[kernel].support * h)
     r = np.linalg.norm(x, axis=1)
     profile = KERNELS[kernel]
-    by_hand = {"gradient": np.sum(-r * profile.dw(r, h, dim) * x[:, 0] ** 2 / (r ** 2 + (0.1 * h) ** 2)),
-               "laplace": np.sum(profile.laplacian(r, h, dim) * x[:, 0] ** 2) / 2}
+    by_hand = {
+        "gradient": np.sum(-r * profile.dw(r, h, dim) * x[:, 0] ** 2 / (r**2 + (0.1 * h) ** 2)),
+        "laplace": np.sum(profile.laplacian(r, h, dim) * x[:, 0] ** 2) / 2,
+    }
     for operator, value in by_hand.items():
         row = symbol.symbol_row(kernel, operator, dim, h)
         assert row["lambda_eff_ratio"] == pytest.approx(value, rel=1e-10, abs=1e-12), operator
         assert abs(row["sigma0_dx2"]) < 1e-10  # both keep a constant
     naive = symbol.symbol_row(kernel, "laplace_naive", dim, h)
-    assert naive["sigma0_dx2"] == pytest.approx(np.sum(profile.laplacian(r, h, dim))
-                                                + profile.laplacian(np.zeros(1), h, dim)[0], rel=1e-10)
+    assert naive["sigma0_dx2"] == pytest.approx(
+        np.sum(profile.laplacian(r, h, dim)) + profile.laplacian(np.zeros(1), h, dim)[0], rel=1e-10
+    )
 
 
 def test_corrected_has_no_bias_and_the_grid_starts_where_the_operator_does():
-    table = symbol.symbol_table(dims=(1, 2), grid=symbol.h_factors(0.5, 1.5, 0.1),
-                                kernels=["cubic_spline"], operators=["corrected", "gradient"])
+    table = symbol.symbol_table(
+        dims=(1, 2),
+        grid=symbol.h_factors(0.5, 1.5, 0.1),
+        kernels=["cubic_spline"],
+        operators=["corrected", "gradient"],
+    )
     corrected = table[table["operator"] == "corrected"]
     assert np.allclose(corrected["lambda_eff_ratio"], 1, atol=1e-10)
     assert np.allclose(corrected["lambda_eff_ratio_diagonal"], 1, atol=1e-10)
@@ -58,24 +71,42 @@ def test_corrected_has_no_bias_and_the_grid_starts_where_the_operator_does():
 
 
 def periodic_matrix(operator, kernel, dim, nx, h_factor):
-    spec = {"dim": dim, "domain": [[0, 1]] * dim, "diffusivity": 1.0, "initial": 0,
-            "t_end": 0.01, "nx": nx, "operator": operator, "kernel": kernel,
-            "h_factor": h_factor, "boundary": {"default": {"type": "periodic"}}}
+    spec = {
+        "dim": dim,
+        "domain": [[0, 1]] * dim,
+        "diffusivity": 1.0,
+        "initial": 0,
+        "t_end": 0.01,
+        "nx": nx,
+        "operator": operator,
+        "kernel": kernel,
+        "h_factor": h_factor,
+        "boundary": {"default": {"type": "periodic"}},
+    }
     _particles, _ghosts, system, _n = build_system(sph.parse_spec(spec))
-    return system.A.toarray() / nx ** 2  # in units of lambda / dx^2
+    return system.A.toarray() / nx**2  # in units of lambda / dx^2
 
 
-@pytest.mark.parametrize("operator, kernel, dim, nx, h", [
-    ("gradient", "cubic_spline", 2, 16, 1.2), ("laplace", "cubic_spline", 3, 8, 1.2),
-    ("corrected", "wendland_c2", 2, 12, 1.3), ("laplace_naive", "wendland_c2", 1, 32, 1.2),
-    ("two_derivatives", "quintic_spline", 2, 16, 1.1)])
-def test_the_symbol_at_a_periodic_lattice_s_wave_numbers_is_its_spectrum(operator, kernel, dim, nx, h):
+@pytest.mark.parametrize(
+    "operator, kernel, dim, nx, h",
+    [
+        ("gradient", "cubic_spline", 2, 16, 1.2),
+        ("laplace", "cubic_spline", 3, 8, 1.2),
+        ("corrected", "wendland_c2", 2, 12, 1.3),
+        ("laplace_naive", "wendland_c2", 1, 32, 1.2),
+        ("two_derivatives", "quintic_spline", 2, 16, 1.1),
+    ],
+)
+def test_the_symbol_at_a_periodic_lattice_s_wave_numbers_is_its_spectrum(
+    operator, kernel, dim, nx, h
+):
     """A periodic lattice's A is circulant: its eigenvalues are sigma(2 pi m / nx), m in
     Z^dim mod nx, to round-off; the zone's largest |sigma| is its spectral radius to 1 %,
     as the solver estimates it (sph.integrate.stability.spectrum_bounds)."""
+    import scipy.sparse as sp
+
     from sph.integrate.stability import spectrum_bounds
 
-    import scipy.sparse as sp
     A = periodic_matrix(operator, kernel, dim, nx, h)
     offsets, w, diag = sph.sizing.interior_row(operator, kernel, dim, h)
     m = np.array(list(itertools.product(range(nx), repeat=dim)), dtype=float)
@@ -105,19 +136,31 @@ def test_the_predicted_error_of_a_smooth_mode_matches_the_run():
     the run's, with a time step small enough that the spatial bias dominates, matches it
     within 5 %."""
     nx, t, k = 32, 0.02, 2 * np.pi * np.array([[1.0, 1.0]])
-    spec = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1.0, "t_end": t, "nx": nx,
-            "initial": "sin(2*pi*x)*sin(2*pi*y)", "operator": "gradient", "h_factor": 1.2,
-            "integrator": "rk4", "boundary": {"default": {"type": "periodic"}}}
+    spec = {
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "diffusivity": 1.0,
+        "t_end": t,
+        "nx": nx,
+        "initial": "sin(2*pi*x)*sin(2*pi*y)",
+        "operator": "gradient",
+        "h_factor": 1.2,
+        "integrator": "rk4",
+        "boundary": {"default": {"type": "periodic"}},
+    }
     result = sph.run(spec)
     offsets, w, diag = sph.sizing.interior_row("gradient", "cubic_spline", 2, 1.2)
-    sigma = symbol.symbol(offsets, w, diag, k / nx)[0].real * nx ** 2
-    exact = np.exp(-(k ** 2).sum() * t)
+    sigma = symbol.symbol(offsets, w, diag, k / nx)[0].real * nx**2
+    exact = np.exp(-(k**2).sum() * t)
     predicted = abs(np.exp(sigma * t) - exact) / exact
     shape = np.sin(2 * np.pi * result.x[:, 0]) * np.sin(2 * np.pi * result.x[:, 1])
     amplitude = result.u @ shape / (shape @ shape)
     measured = abs(amplitude - exact) / exact
     assert predicted > 1e-2  # the bias is what the run measures (0.98 x lambda: 4.46e-2)
-    assert measured == pytest.approx(predicted, rel=0.05), (measured, predicted)  # measured: 1.5e-6 apart
+    assert measured == pytest.approx(predicted, rel=0.05), (
+        measured,
+        predicted,
+    )  # measured: 1.5e-6 apart
 
 
 def test_a_registered_operator_gets_its_rows_with_no_other_edit():
@@ -131,8 +174,9 @@ def test_a_registered_operator_gets_its_rows_with_no_other_edit():
 def test_the_report_states_the_bias_and_where_the_growing_modes_are():
     from analysis.report.page import symbols_html
 
-    table = symbol.symbol_table(dims=(3,), grid=[1.0, 1.2], kernels=["cubic_spline"],
-                                operators=["laplace", "corrected"])
+    table = symbol.symbol_table(
+        dims=(3,), grid=[1.0, 1.2], kernels=["cubic_spline"], operators=["laplace", "corrected"]
+    )
     html = symbols_html(table, symbol.unbiased_h(table), [], "results", [])
     laplace = table[(table.operator == "laplace") & (table.h_factor == 1.2)].iloc[0]
     assert f"laplace {laplace.lambda_eff_ratio:.4f}" in html and "corrected 1.0000" in html

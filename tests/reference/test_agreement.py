@@ -21,16 +21,31 @@ def interior(problem, count=200, margin=0.1, seed=0):
 
 
 def test_catalogue_entries_are_valid_problems_with_a_description():
-    assert {"paper_1d", "paper_2d", "mode_2d", "cube_3d", "insulated_2d", "two_material_bar",
-            "iso10211_case1", "iso10211_case2", "nafems_t3", "nafems_t4"} <= set(CATALOGUE)
+    assert {
+        "paper_1d",
+        "paper_2d",
+        "mode_2d",
+        "cube_3d",
+        "insulated_2d",
+        "two_material_bar",
+        "iso10211_case1",
+        "iso10211_case2",
+        "nafems_t3",
+        "nafems_t4",
+    } <= set(CATALOGUE)
     for name, problem in CATALOGUE.items():
         assert set(problem) <= set(PROBLEM_KEYS), name
         parsed = parse_problem(problem)
         assert parsed.description and "\n" not in parsed.description
         assert parsed.t_end is not None
     assert {k: v for k, v in CATALOGUE["paper_2d"].items() if k != "description"} == {
-        "dim": 2, "domain": [[0, 2], [0, 2]], "diffusivity": 1.0, "initial": 1,
-        "boundary": {"default": {"type": "dirichlet", "value": 0}}, "t_end": 0.05}
+        "dim": 2,
+        "domain": [[0, 2], [0, 2]],
+        "diffusivity": 1.0,
+        "initial": 1,
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+        "t_end": 0.05,
+    }
     paper_1d = parse_problem(CATALOGUE["paper_1d"])
     assert (paper_1d.lam, paper_1d.initial.text, paper_1d.t_end) == (0.1, "sin(pi*x)", 1.0)
 
@@ -116,8 +131,15 @@ def test_meta_is_plain_json(method):
     assert meta["method"] == method and meta["options"] == sol.meta["options"]
 
 
-@pytest.mark.parametrize("name, method", [("paper_2d", "fd"), ("paper_2d", "fem"),
-                                          ("two_material_bar", "fem"), ("aniso_mode", "analytic")])
+@pytest.mark.parametrize(
+    "name, method",
+    [
+        ("paper_2d", "fd"),
+        ("paper_2d", "fem"),
+        ("two_material_bar", "fem"),
+        ("aniso_mode", "analytic"),
+    ],
+)
 def test_a_field_gives_every_set_of_points_the_values_of_solve(name, method):
     """reference.field solves once; its values at each set of points are solve's, bitwise."""
     problem = CATALOGUE[name]

@@ -6,19 +6,30 @@ import warnings
 
 import numpy as np
 import pytest
+from helpers import DIRICHLET0, INSULATED, gauss
 
 import reference
 from sph.problem.errors import SpecError
 
-from helpers import DIRICHLET0, INSULATED, gauss
-
-PLATE = {"dim": 2, "domain": [[0, 2], [0, 2]], "diffusivity": 1.0, "initial": 1,
-         "boundary": DIRICHLET0, "t_end": 0.05}
+PLATE = {
+    "dim": 2,
+    "domain": [[0, 2], [0, 2]],
+    "diffusivity": 1.0,
+    "initial": 1,
+    "boundary": DIRICHLET0,
+    "t_end": 0.05,
+}
 
 
 def box(dim, **keys):
-    problem = {"dim": dim, "domain": [[0, 1]] * dim, "diffusivity": 1.0, "initial": 0,
-               "boundary": DIRICHLET0, "t_end": 0.05}
+    problem = {
+        "dim": dim,
+        "domain": [[0, 1]] * dim,
+        "diffusivity": 1.0,
+        "initial": 0,
+        "boundary": DIRICHLET0,
+        "t_end": 0.05,
+    }
     problem.update(keys)
     return problem
 
@@ -30,14 +41,14 @@ def material(dim, **keys):
     return problem
 
 
-
-
 def images(x, t, L=2.0, lam=1.0, terms=6):
     """u0 = 1 on (0, L), u = 0 at both ends, by the method of images (erf sums)."""
     E = lambda z: np.vectorize(math.erf)(z / (2 * math.sqrt(lam * t)))  # noqa: E731
-    return sum(0.5 * (E(x - 2 * m * L) - E(x - (2 * m + 1) * L))
-               - 0.5 * (E(x - (2 * m - 1) * L) - E(x - 2 * m * L))
-               for m in range(-terms, terms + 1))
+    return sum(
+        0.5 * (E(x - 2 * m * L) - E(x - (2 * m + 1) * L))
+        - 0.5 * (E(x - (2 * m - 1) * L) - E(x - 2 * m * L))
+        for m in range(-terms, terms + 1)
+    )
 
 
 MODES = {  # side types at lo, hi -> (function, frequency / pi) of an eigenmode
@@ -61,8 +72,12 @@ def test_single_modes_are_exact_for_every_side_pair(dim, pair):
     initial = "*".join(f"{function}({frequency}*pi*{a})" for a in axes)
     points = np.random.default_rng(dim).uniform(0, 1, (40, dim))
     times = np.array([0.0, 0.002, 0.05])
-    sol = reference.solve(box(dim, initial=initial, boundary=boundary), points, times,
-                          grid={1: 256, 2: 64, 3: 16}[dim])
+    sol = reference.solve(
+        box(dim, initial=initial, boundary=boundary),
+        points,
+        times,
+        grid={1: 256, 2: 64, 3: 16}[dim],
+    )
     shape = np.prod(getattr(np, function)(frequency * np.pi * points), axis=1)
     exact = np.exp(-dim * (frequency * np.pi) ** 2 * times)[:, None] * shape
     assert np.abs(sol.u - exact).max() < 1e-12
@@ -109,18 +124,26 @@ def test_transformed_initial_condition_has_an_honest_error_estimate():
         sol = reference.solve(box(1, initial="x*(1 - x)"), x, [0.01, 0.1], grid=512)
     n = np.arange(1, 4000, 2)
     for i, t in enumerate(sol.times):
-        exact = (8 / (n * np.pi) ** 3 * np.exp(-(n * np.pi) ** 2 * t)
-                 * np.sin(np.outer(x, n) * np.pi)).sum(1)
+        exact = (
+            8 / (n * np.pi) ** 3 * np.exp(-((n * np.pi) ** 2) * t) * np.sin(np.outer(x, n) * np.pi)
+        ).sum(1)
         error = np.abs(sol.u[i] - exact).max()
         assert error <= sol.meta["error_bound"][i] < 1e-5
     assert 0 < sol.meta["transform_error"] < 1e-5
 
 
-@pytest.mark.parametrize("lo, hi, steady", [
-    ({"type": "dirichlet", "value": 1}, {"type": "dirichlet", "value": 3}, lambda x: 1 + 2 * x),
-    ({"type": "dirichlet", "value": 2}, {"type": "neumann", "flux": 1}, lambda x: 2 - 0.5 * x),
-    ({"type": "neumann", "flux": -1}, {"type": "dirichlet", "value": 0}, lambda x: 0.5 * (1 - x)),
-])
+@pytest.mark.parametrize(
+    "lo, hi, steady",
+    [
+        ({"type": "dirichlet", "value": 1}, {"type": "dirichlet", "value": 3}, lambda x: 1 + 2 * x),
+        ({"type": "dirichlet", "value": 2}, {"type": "neumann", "flux": 1}, lambda x: 2 - 0.5 * x),
+        (
+            {"type": "neumann", "flux": -1},
+            {"type": "dirichlet", "value": 0},
+            lambda x: 0.5 * (1 - x),
+        ),
+    ],
+)
 def test_constant_boundary_data_are_lifted_to_the_steady_state(lo, hi, steady):
     x = np.linspace(0, 1, 9)
     problem = box(1, diffusivity=2.0, initial="sin(3*x)", boundary={"x-": lo, "x+": hi})
@@ -130,14 +153,20 @@ def test_constant_boundary_data_are_lifted_to_the_steady_state(lo, hi, steady):
 
 
 def test_lift_on_one_axis_in_2d_with_insulated_others():
-    problem = box(2, boundary={"x-": {"type": "dirichlet", "value": 1},
-                               "x+": {"type": "dirichlet", "value": 0},
-                               "default": condition("neumann")})
+    problem = box(
+        2,
+        boundary={
+            "x-": {"type": "dirichlet", "value": 1},
+            "x+": {"type": "dirichlet", "value": 0},
+            "default": condition("neumann"),
+        },
+    )
     points = np.random.default_rng(2).uniform(0, 1, (20, 2))
     sol = reference.solve(problem, points, [0.05, 5.0])
     x, n = points[:, 0], np.arange(1, 20000)
-    transient = (-2 / (n * np.pi) * np.exp(-(n * np.pi) ** 2 * 0.05)
-                 * np.sin(np.outer(x, n) * np.pi)).sum(1)
+    transient = (
+        -2 / (n * np.pi) * np.exp(-((n * np.pi) ** 2) * 0.05) * np.sin(np.outer(x, n) * np.pi)
+    ).sum(1)
     assert np.abs(sol.u[0] - (1 - x + transient)).max() < 1e-9
     assert np.abs(sol.u[1] - (1 - x)).max() < 1e-10
 
@@ -148,9 +177,14 @@ def test_insulated_box_keeps_its_mean_and_heated_box_gains_the_inflow():
     sol = reference.solve(insulated, points, [0.0, 0.01, 0.05, 1.0])
     assert np.abs(sol.u @ weights - 1.0).max() < 1e-12
     # all neumann, heat flowing in at x- (q = -k du/dn = -3): the mean rises by 3 t / (rho C L)
-    heated = material(2, conductivity=2.0, density=1.5, heat_capacity=2.0, initial="1 + cos(pi*y)",
-                      boundary={"x-": {"type": "neumann", "flux": -3.0},
-                                "default": condition("neumann")})
+    heated = material(
+        2,
+        conductivity=2.0,
+        density=1.5,
+        heat_capacity=2.0,
+        initial="1 + cos(pi*y)",
+        boundary={"x-": {"type": "neumann", "flux": -3.0}, "default": condition("neumann")},
+    )
     sol = reference.solve(heated, points, [0.0, 0.1, 0.4])
     assert np.abs(sol.u @ weights - (1 + 3 * sol.times / 3.0)).max() < 1e-12
     assert sol.meta["lift"]["c"] == pytest.approx(1.0)
@@ -164,21 +198,48 @@ def test_solution_api():
     assert sol.meta["method"] == "analytic" and sol.meta["options"]["tol"] == 1e-10
 
 
-@pytest.mark.parametrize("problem, options, key, words", [
-    (material(1, conductivity="where(x < 0.5, 1, 4)"), {}, "conductivity",
-     "needs a homogeneous material, but conductivity is 'where(x < 0.5, 1, 4)'; "
-     "use method 'fd' or 'fem'"),
-    (material(1, conductivity=1, density="1 + x"), {}, "density", "use method 'fd' or 'fem'"),
-    (box(2, boundary={"x-": {"type": "dirichlet", "value": 1}, "default": condition("dirichlet")}),
-     {}, "boundary", "the dirichlet values [0.0, 1.0] differ on axes x, y"),
-    (box(2, boundary={"x-": condition("dirichlet"), "y-": {"type": "neumann", "flux": 1},
-                      "default": condition("neumann")}),
-     {}, "boundary", "neumann side y- has a nonzero flux"),
-    (box(1), {"max_mode": 10}, "max_mode", "did you mean 'max_modes'"),
-    (box(1), {"tol": -1}, "tol", "> 0"),
-    (box(1, initial="__import__('os')"), {}, "initial", "not allowed"),
-    ({**box(1), "diffusivty": 1.0}, {}, "diffusivty", "did you mean"),
-])
+@pytest.mark.parametrize(
+    "problem, options, key, words",
+    [
+        (
+            material(1, conductivity="where(x < 0.5, 1, 4)"),
+            {},
+            "conductivity",
+            "needs a homogeneous material, but conductivity is 'where(x < 0.5, 1, 4)'; "
+            "use method 'fd' or 'fem'",
+        ),
+        (material(1, conductivity=1, density="1 + x"), {}, "density", "use method 'fd' or 'fem'"),
+        (
+            box(
+                2,
+                boundary={
+                    "x-": {"type": "dirichlet", "value": 1},
+                    "default": condition("dirichlet"),
+                },
+            ),
+            {},
+            "boundary",
+            "the dirichlet values [0.0, 1.0] differ on axes x, y",
+        ),
+        (
+            box(
+                2,
+                boundary={
+                    "x-": condition("dirichlet"),
+                    "y-": {"type": "neumann", "flux": 1},
+                    "default": condition("neumann"),
+                },
+            ),
+            {},
+            "boundary",
+            "neumann side y- has a nonzero flux",
+        ),
+        (box(1), {"max_mode": 10}, "max_mode", "did you mean 'max_modes'"),
+        (box(1), {"tol": -1}, "tol", "> 0"),
+        (box(1, initial="__import__('os')"), {}, "initial", "not allowed"),
+        ({**box(1), "diffusivty": 1.0}, {}, "diffusivty", "did you mean"),
+    ],
+)
 def test_bad_problems_and_options_are_clear_errors(problem, options, key, words):
     with pytest.raises(SpecError) as error:
         reference.solve(problem, np.full((1, problem["dim"]), 0.5), [0.01], **options)
@@ -186,12 +247,15 @@ def test_bad_problems_and_options_are_clear_errors(problem, options, key, words)
     assert words in str(error.value)
 
 
-@pytest.mark.parametrize("points, times, words", [
-    ([[0.5, 0.5]], [0.01], "(n, 1)"),
-    ([[1.5]], [0.01], "outside the domain"),
-    ([[0.5]], [-1.0], ">= 0"),
-    ([[np.nan]], [0.01], "finite"),
-])
+@pytest.mark.parametrize(
+    "points, times, words",
+    [
+        ([[0.5, 0.5]], [0.01], "(n, 1)"),
+        ([[1.5]], [0.01], "outside the domain"),
+        ([[0.5]], [-1.0], ">= 0"),
+        ([[np.nan]], [0.01], "finite"),
+    ],
+)
 def test_bad_points_and_times(points, times, words):
     with pytest.raises(SpecError, match=words.replace("(", r"\(").replace(")", r"\)")):
         reference.solve(box(1), points, times)
@@ -211,9 +275,16 @@ def test_transform_kept_for_the_same_initial_and_box_only():
     from reference import analytic
 
     bump = "x * y * (1.5 - x) * (1 - y) * exp(x)"
-    cases = [box(2, initial=bump, domain=[[0, 1.5], [0, 1]]),
-             box(2, initial=bump, domain=[[0.5, 2], [0, 1]]),  # same lengths, moved
-             box(2, initial=bump, domain=[[0, 1.5], [0, 1]], boundary={**DIRICHLET0, "y-": INSULATED["default"]})]
+    cases = [
+        box(2, initial=bump, domain=[[0, 1.5], [0, 1]]),
+        box(2, initial=bump, domain=[[0.5, 2], [0, 1]]),  # same lengths, moved
+        box(
+            2,
+            initial=bump,
+            domain=[[0, 1.5], [0, 1]],
+            boundary={**DIRICHLET0, "y-": INSULATED["default"]},
+        ),
+    ]
     points = np.random.default_rng(3).uniform([0.5, 0], [1.5, 1], (50, 2))
     fresh = []
     for problem in cases:

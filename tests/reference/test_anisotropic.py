@@ -13,8 +13,11 @@ from reference import anisotropic as A
 
 EPS_U = 1e-14  # bound of the relative rounding error of one value of a solution
 K2 = A.tensor([2.0, 0.5], 30.0)
-K3 = A.tensor([2.0, 0.5, 1.2], 0.0, rotation=np.linalg.qr(np.array(
-    [[1.0, 0.3, -0.2], [0.4, 1.0, 0.1], [-0.3, 0.2, 1.0]]))[0])
+K3 = A.tensor(
+    [2.0, 0.5, 1.2],
+    0.0,
+    rotation=np.linalg.qr(np.array([[1.0, 0.3, -0.2], [0.4, 1.0, 0.1], [-0.3, 0.2, 1.0]]))[0],
+)
 TENSORS = {2: K2, 3: K3}
 
 
@@ -36,10 +39,11 @@ def div_K_grad(u, x, K, h):
     u0 = u(x)
     out = np.zeros(len(x))
     for a in range(d):
-        out += K[a, a] * (u(x + e[a]) - 2 * u0 + u(x - e[a])) / h ** 2
+        out += K[a, a] * (u(x + e[a]) - 2 * u0 + u(x - e[a])) / h**2
     for a, b in itertools.combinations(range(d), 2):
-        mixed = (u(x + e[a] + e[b]) - u(x + e[a] - e[b]) - u(x - e[a] + e[b])
-                 + u(x - e[a] - e[b])) / (4 * h ** 2)
+        mixed = (
+            u(x + e[a] + e[b]) - u(x + e[a] - e[b]) - u(x - e[a] + e[b]) + u(x - e[a] - e[b])
+        ) / (4 * h**2)
         out += 2 * K[a, b] * mixed
     return out
 
@@ -49,7 +53,7 @@ def space_bound(K, h, M4, umax):
     d = len(K)
     diag = sum(K[a, a] for a in range(d))
     cross = sum(2 * abs(K[a, b]) for a, b in itertools.combinations(range(d), 2))
-    return (diag / 12 + cross * 2 / 3) * h ** 2 * M4 + (4 * diag + cross) * EPS_U * umax / h ** 2
+    return (diag / 12 + cross * 2 / 3) * h**2 * M4 + (4 * diag + cross) * EPS_U * umax / h**2
 
 
 def time_derivative(u, t, tau):
@@ -79,17 +83,20 @@ def test_tensor_has_the_given_principal_axes_and_values():
     assert np.array_equal(A.check_tensor(K3, 3), K3)
 
 
-@pytest.mark.parametrize("K, dim, message", [
-    ([[1.0, 0.2], [0.3, 1.0]], 2, "not symmetric, K[0, 1] = 0.2 but K[1, 0] = 0.3"),
-    ([[1.0, 1.0 + 1e-11], [1.0, 1.0]], 2, "not symmetric"),
-    ([[1.0, 2.0], [2.0, 1.0]], 2, "not positive definite, smallest eigenvalue -1"),
-    ([[1.0, 1.0], [1.0, 1.0]], 2, "not positive definite, smallest eigenvalue 0"),
-    (-np.eye(3), 3, "smallest eigenvalue -1"),
-    (np.eye(3), 2, "expected a 2 x 2 matrix, got shape (3, 3)"),
-    (np.ones((2, 3)), 2, "got shape (2, 3)"),
-    ([1.0, 1.0], 2, "got shape (2,)"),
-    ([[1.0, np.nan], [np.nan, 1.0]], 2, "finite"),
-])
+@pytest.mark.parametrize(
+    "K, dim, message",
+    [
+        ([[1.0, 0.2], [0.3, 1.0]], 2, "not symmetric, K[0, 1] = 0.2 but K[1, 0] = 0.3"),
+        ([[1.0, 1.0 + 1e-11], [1.0, 1.0]], 2, "not symmetric"),
+        ([[1.0, 2.0], [2.0, 1.0]], 2, "not positive definite, smallest eigenvalue -1"),
+        ([[1.0, 1.0], [1.0, 1.0]], 2, "not positive definite, smallest eigenvalue 0"),
+        (-np.eye(3), 3, "smallest eigenvalue -1"),
+        (np.eye(3), 2, "expected a 2 x 2 matrix, got shape (3, 3)"),
+        (np.ones((2, 3)), 2, "got shape (2, 3)"),
+        ([1.0, 1.0], 2, "got shape (2,)"),
+        ([[1.0, np.nan], [np.nan, 1.0]], 2, "finite"),
+    ],
+)
 def test_bad_tensors_are_refused(K, dim, message):
     with pytest.raises(ValueError, match="conductivity tensor") as info:
         A.check_tensor(K, dim)
@@ -128,8 +135,9 @@ def test_isotropic_tensor_gives_the_isotropic_gaussian(dim):
     x0 = np.full(dim, 0.3)
     x = cloud(dim, 50, lo=-0.5, hi=1.0)
     lam, s = k / rho_c, t + t0
-    exact = M * (4 * math.pi * lam * s) ** (-dim / 2) * np.exp(
-        -((x - x0) ** 2).sum(1) / (4 * lam * s))
+    exact = (
+        M * (4 * math.pi * lam * s) ** (-dim / 2) * np.exp(-((x - x0) ** 2).sum(1) / (4 * lam * s))
+    )
     u = A.pulse(x, t, k * np.eye(dim), x0, mass=M, rho_c=rho_c, t0=t0)
     np.testing.assert_allclose(u, exact, rtol=1e-13, atol=0)
     K = A.tensor([k] * dim, 40.0 if dim > 1 else 0.0)  # rotated isotropic: the same
@@ -142,7 +150,7 @@ def pulse_M4(t, K, rho_c=1.0):
     3 / sigma^4 of its top, and a symmetric 4-tensor's largest entry is at most its largest
     value on unit vectors (Banach 1938)."""
     sigma2 = 2 * t * np.linalg.eigvalsh(np.asarray(K) / rho_c)[0]
-    return 3 * A.peak(t, K, rho_c=rho_c) / sigma2 ** 2
+    return 3 * A.peak(t, K, rho_c=rho_c) / sigma2**2
 
 
 def pulse_M3t(x, t, tau, K, x0, rho_c=1.0, images=None, L=None):
@@ -151,8 +159,11 @@ def pulse_M3t(x, t, tau, K, x0, rho_c=1.0, images=None, L=None):
     the images, at the three times, doubled (tau / t <= 1e-3: f''' varies by far less)."""
     D = np.asarray(K) / rho_c
     d = len(D)
-    shifts = [np.zeros(d)] if images is None else [
-        np.array(n) * L for n in itertools.product(*(range(-c, c + 1) for c in images))]
+    shifts = (
+        [np.zeros(d)]
+        if images is None
+        else [np.array(n) * L for n in itertools.product(*(range(-c, c + 1) for c in images))]
+    )
     y = x - x0
     if L is not None:
         y = y - L * np.round(y / L)
@@ -163,9 +174,12 @@ def pulse_M3t(x, t, tau, K, x0, rho_c=1.0, images=None, L=None):
             r = y - shift
             q = np.einsum("pa,pa->p", r, np.linalg.solve(D, r.T).T)
             f = A.peak(s, K, rho_c=rho_c) * np.exp(-q / (4 * s))
-            g, g1, g2 = (-d / (2 * s) + q / (4 * s ** 2), d / (2 * s ** 2) - q / (2 * s ** 3),
-                         -d / s ** 3 + 3 * q / (2 * s ** 4))
-            total += np.abs(f * (g ** 3 + 3 * g * g1 + g2))
+            g, g1, g2 = (
+                -d / (2 * s) + q / (4 * s**2),
+                d / (2 * s**2) - q / (2 * s**3),
+                -d / s**3 + 3 * q / (2 * s**4),
+            )
+            total += np.abs(f * (g**3 + 3 * g * g1 + g2))
         worst = np.maximum(worst, total)
     return 2 * worst.max()
 
@@ -180,8 +194,9 @@ def test_pulse_satisfies_the_pde_by_centred_differences(dim, rho_c):
     ut = time_derivative(lambda s: u(x, s), t, tau)
     space = div_K_grad(u, x, K, h)
     umax = A.peak(t - tau, K, rho_c=rho_c)
-    bound = (space_bound(K, h, pulse_M4(t - tau, K, rho_c), umax)
-             + rho_c * (tau ** 2 * pulse_M3t(x, t, tau, K, x0, rho_c) / 6 + EPS_U * umax / tau))
+    bound = space_bound(K, h, pulse_M4(t - tau, K, rho_c), umax) + rho_c * (
+        tau**2 * pulse_M3t(x, t, tau, K, x0, rho_c) / 6 + EPS_U * umax / tau
+    )
     residual = np.abs(rho_c * ut - space)
     assert residual.max() <= bound
     assert bound <= 1e-3 * np.abs(space).max()  # the check is sharp...
@@ -196,15 +211,15 @@ def test_periodic_pulse_satisfies_the_pde_by_centred_differences(dim):
     images, _ = A.image_counts(t, K, lo, hi, rho_c)
     x = cloud(dim, 30)
     h, tau = 3e-4, 2e-5
-    u = lambda p, s=t: A.pulse_periodic(p, s, K, x0, lo, hi, rho_c=rho_c,
-                                        images=images)
+    u = lambda p, s=t: A.pulse_periodic(p, s, K, x0, lo, hi, rho_c=rho_c, images=images)
     ut = time_derivative(lambda s: u(x, s), t, tau)
     space = div_K_grad(u, x, K, h)
     count = np.prod(2 * images + 1)  # each image's 4th derivatives, as for the pulse
     umax = count * A.peak(t - tau, K, rho_c=rho_c)
     M3t = pulse_M3t(x, t, tau, K, x0, rho_c, images, hi - lo)
-    bound = (space_bound(K, h, count * pulse_M4(t - tau, K, rho_c), umax)
-             + rho_c * (tau ** 2 * M3t / 6 + EPS_U * umax / tau))
+    bound = space_bound(K, h, count * pulse_M4(t - tau, K, rho_c), umax) + rho_c * (
+        tau**2 * M3t / 6 + EPS_U * umax / tau
+    )
     assert np.abs(rho_c * ut - space).max() <= bound
     assert bound <= 1e-2 * np.abs(space).max()
     assert np.abs(rho_c * ut - div_K_grad(u, x, flipped(K), h)).max() > 10 * bound
@@ -227,9 +242,9 @@ def test_periodic_pulse_integrates_to_its_mass(dim, n, t):
     x0 = np.array([0.9, 0.1, 0.6][:dim])  # near a corner: the images carry part of the mass
     x = periodic_grid(dim, n, lo, hi)
     u = A.pulse_periodic(x, t, K, x0, lo, hi, mass=M, rho_c=rho_c, t0=t0)
-    total = u.sum() * np.prod(hi - lo) / n ** dim
+    total = u.sum() * np.prod(hi - lo) / n**dim
     assert abs(total - M) <= 1e-10 * M
-    free = A.pulse(x, t, K, x0, mass=M, rho_c=rho_c, t0=t0).sum() * np.prod(hi - lo) / n ** dim
+    free = A.pulse(x, t, K, x0, mass=M, rho_c=rho_c, t0=t0).sum() * np.prod(hi - lo) / n**dim
     assert free < M * (1 - 1e-4)  # without images the box misses mass: they matter here
 
 
@@ -260,8 +275,16 @@ def test_periodic_pulse_is_periodic_and_agrees_with_its_fourier_series(dim):
     np.testing.assert_allclose(u, series, rtol=0, atol=1e-12 * top)
 
 
-@pytest.mark.parametrize("K, t", [(K2, 0.05), (K2, 0.3), (A.tensor([3.0, 0.2], 60.0), 0.3),
-                                  (np.diag([2.0, 0.5]), 0.3), (K3, 0.1)])
+@pytest.mark.parametrize(
+    "K, t",
+    [
+        (K2, 0.05),
+        (K2, 0.3),
+        (A.tensor([3.0, 0.2], 60.0), 0.3),
+        (np.diag([2.0, 0.5]), 0.3),
+        (K3, 0.1),
+    ],
+)
 @pytest.mark.parametrize("rtol", [1e-3, 1e-6, 1e-10])
 def test_image_truncation_bound_holds_and_is_not_loose(K, t, rtol):
     dim = len(K)
@@ -302,9 +325,8 @@ def test_mode_satisfies_the_pde_for_any_tensor(dim, m):
     u = lambda p, s=t: A.mode(p, s, K, lo, hi, m, phase, amp, rho_c)
     h, tau = 1e-3, 1e-5
     umax = amp * np.exp(-rate * (t - tau))
-    M4, M3t = umax * np.abs(k).max() ** 4, umax * rate ** 3  # |d^4 cos(k.x)| <= |k|_inf^4
-    bound = (space_bound(K, h, M4, umax)
-             + rho_c * (tau ** 2 * M3t / 6 + EPS_U * umax / tau))
+    M4, M3t = umax * np.abs(k).max() ** 4, umax * rate**3  # |d^4 cos(k.x)| <= |k|_inf^4
+    bound = space_bound(K, h, M4, umax) + rho_c * (tau**2 * M3t / 6 + EPS_U * umax / tau)
     ut = time_derivative(lambda s: u(x, s), t, tau)
     space = div_K_grad(u, x, K, h)
     assert np.abs(rho_c * ut - space).max() <= bound
@@ -339,7 +361,7 @@ def test_manufactured_source_in_the_unit_square_is_the_stated_formula():
     s = A.manufactured_source(x, K)
     sx, sy = np.sin(np.pi * x).T
     cx, cy = np.cos(np.pi * x).T
-    expected = np.pi ** 2 * ((K[0, 0] + K[1, 1]) * sx * sy - 2 * K[0, 1] * cx * cy)
+    expected = np.pi**2 * ((K[0, 0] + K[1, 1]) * sx * sy - 2 * K[0, 1] * cx * cy)
     np.testing.assert_allclose(s, expected, rtol=1e-13, atol=1e-13)
 
 
@@ -364,5 +386,9 @@ def test_manufactured_solution_is_steady_under_its_source(dim, m):
         assert np.abs(u(wall)).max() <= 1e-15
     # the gradient by centred differences (error <= h^2 w^3 / 6 + rounding)
     gradient = np.column_stack([(u(x + e) - u(x - e)) / (2 * h) for e in np.eye(dim) * h])
-    np.testing.assert_allclose(A.manufactured_gradient(x, lo, hi, m), gradient, rtol=0,
-                               atol=h ** 2 * w.max() ** 3 / 6 + 1e-13 / h)
+    np.testing.assert_allclose(
+        A.manufactured_gradient(x, lo, hi, m),
+        gradient,
+        rtol=0,
+        atol=h**2 * w.max() ** 3 / 6 + 1e-13 / h,
+    )

@@ -3,14 +3,11 @@ time error below the space error, conservation with varying rho C, flux signs, r
 
 import numpy as np
 import pytest
-
-import reference
-from sph.problem.errors import SpecError
-
 from helpers import INSULATED, gauss
 from helpers import sine_problem as mode
 
-
+import reference
+from sph.problem.errors import SpecError
 
 
 def simpson(n, dim):
@@ -44,8 +41,9 @@ def test_l2_orders_with_time_error_below_space_error(dim, degree, cells, resolut
     exact = np.exp(-dim * np.pi**2 * t) * np.prod(np.sin(np.pi * points), axis=1)
 
     def error(n, step):
-        sol = reference.solve(mode(dim), points, [t], method="fem", n=n, order=degree,
-                              cells=cells, dt=step)
+        sol = reference.solve(
+            mode(dim), points, [t], method="fem", n=n, order=degree, cells=cells, dt=step
+        )
         return np.sqrt(weights @ (sol.u[0] - exact) ** 2)
 
     errors = [error(n, dt) for n in resolutions]
@@ -55,8 +53,14 @@ def test_l2_orders_with_time_error_below_space_error(dim, degree, cells, resolut
 
 def test_insulated_energy_is_kept_with_varying_heat_capacity():
     n = 8
-    problem = mode(2, conductivity="1 + x*y", density="where(x < 0.5, 1, 3)", heat_capacity=2,
-                   initial="1 + cos(pi*x)*(1 + cos(2*pi*y))", boundary=INSULATED)
+    problem = mode(
+        2,
+        conductivity="1 + x*y",
+        density="where(x < 0.5, 1, 3)",
+        heat_capacity=2,
+        initial="1 + cos(pi*x)*(1 + cos(2*pi*y))",
+        boundary=INSULATED,
+    )
     del problem["diffusivity"]
     points, weights = simpson(n, 2)
     sol = reference.solve(problem, points, [0.0, 0.02, 0.2], method="fem", n=n, dt=1e-3)
@@ -71,9 +75,14 @@ def test_insulated_energy_is_kept_with_varying_heat_capacity():
 
 def test_heated_bar_gains_the_inflow():
     """Neumann flux q = -k du/dn = -2 at x- (heat in): the mean rises 2 t / (rho C)."""
-    problem = mode(1, conductivity=0.5, density=2, heat_capacity=1.5, initial=0,
-                   boundary={"x-": {"type": "neumann", "flux": -2},
-                             "x+": {"type": "neumann", "flux": 0}})
+    problem = mode(
+        1,
+        conductivity=0.5,
+        density=2,
+        heat_capacity=1.5,
+        initial=0,
+        boundary={"x-": {"type": "neumann", "flux": -2}, "x+": {"type": "neumann", "flux": 0}},
+    )
     del problem["diffusivity"]
     points, weights = simpson(16, 1)
     sol = reference.solve(problem, points, [0.1, 0.3], method="fem", n=16)
@@ -93,8 +102,13 @@ def test_times_between_steps_are_interpolated_to_the_scheme_accuracy():
 
 
 def test_dirichlet_walls_hold_and_auto_dt_is_reported():
-    problem = mode(1, boundary={"x-": {"type": "dirichlet", "value": 2},
-                                "x+": {"type": "dirichlet", "value": -1}})
+    problem = mode(
+        1,
+        boundary={
+            "x-": {"type": "dirichlet", "value": 2},
+            "x+": {"type": "dirichlet", "value": -1},
+        },
+    )
     sol = reference.solve(problem, [[0.0], [1.0], [0.37]], [0.3], method="fem", n=8)
     assert sol.u[0, :2] == pytest.approx([2, -1], abs=1e-12)
     assert sol.meta["dt"] == pytest.approx(0.3 / 1000) and sol.meta["steps"] == 1000
@@ -106,8 +120,9 @@ def test_3d_mode(cells, degree):
     points = np.random.default_rng(3).uniform(0, 1, (20, 3))
     problem = mode(3, t_end=0.02)
     exact = np.exp(-3 * np.pi**2 * 0.02) * np.prod(np.sin(np.pi * points), axis=1)
-    sol = reference.solve(problem, points, [0.02], method="fem", n=4, order=degree, cells=cells,
-                          dt=1e-3)
+    sol = reference.solve(
+        problem, points, [0.02], method="fem", n=4, order=degree, cells=cells, dt=1e-3
+    )
     assert np.abs(sol.u[0] - exact).max() < 1e-2
 
 
@@ -140,10 +155,16 @@ def test_a_non_symmetric_steady_system_goes_to_superlu():
     assert scheme == "SuperLU" and np.abs(upwind @ u - 1).max() < 1e-12
 
 
-@pytest.mark.parametrize("options, key", [
-    ({"order": 3}, "order"), ({"cells": "tri"}, "cells"), ({"dt": -1.0}, "dt"), ({"n": 0}, "n"),
-    ({"nx": 8}, "nx"),
-])
+@pytest.mark.parametrize(
+    "options, key",
+    [
+        ({"order": 3}, "order"),
+        ({"cells": "tri"}, "cells"),
+        ({"dt": -1.0}, "dt"),
+        ({"n": 0}, "n"),
+        ({"nx": 8}, "nx"),
+    ],
+)
 def test_bad_options(options, key):
     with pytest.raises(SpecError) as error:
         reference.solve(mode(1), [[0.5]], [0.01], method="fem", **options)

@@ -9,26 +9,59 @@ import math
 import numpy as np
 import pytest
 import yaml
+from helpers import sine_mode
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import sph
 from sph import cli
-from sph.result import STATUSES
 from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS
-
-from helpers import sine_mode
+from sph.result import STATUSES
 
 KEYS = set(PROBLEM_KEYS) | set(METHOD_DEFAULTS) | {"spec", "problem"}
 # max_steps keeps every accepted run to a second or so (a mutated t_end or dt is refused)
-BASES = [sine_mode(1, 12, t_end=0.01, max_steps=20_000),
-         sine_mode(2, 8, t_end=0.01, integrator="heun", max_steps=20_000),
-         {**sine_mode(2, 8, t_end=0.01, max_steps=20_000), "ghosts": "phantom",
-          "operator": "laplace"}]
-VALUES = [None, True, False, 0, -1, 1, 2, 0.5, 1e-300, 1e300, 1e308, -1e308, 10**6, 2**40,
-          "inf", "nan", "x", "sin(", "1/0", "", [], [1, 2], ["gradient", "laplace"], {}, {"a": 1},
-          "gradient", "corrected", "phantom", "muller", "rk4", "crank_nicolson",
-          {"type": "neumann", "flux": 1e308}, {"type": "robin"}, [[0, 1]], [[0, 1], [0, 1]]]
+BASES = [
+    sine_mode(1, 12, t_end=0.01, max_steps=20_000),
+    sine_mode(2, 8, t_end=0.01, integrator="heun", max_steps=20_000),
+    {**sine_mode(2, 8, t_end=0.01, max_steps=20_000), "ghosts": "phantom", "operator": "laplace"},
+]
+VALUES = [
+    None,
+    True,
+    False,
+    0,
+    -1,
+    1,
+    2,
+    0.5,
+    1e-300,
+    1e300,
+    1e308,
+    -1e308,
+    10**6,
+    2**40,
+    "inf",
+    "nan",
+    "x",
+    "sin(",
+    "1/0",
+    "",
+    [],
+    [1, 2],
+    ["gradient", "laplace"],
+    {},
+    {"a": 1},
+    "gradient",
+    "corrected",
+    "phantom",
+    "muller",
+    "rk4",
+    "crank_nicolson",
+    {"type": "neumann", "flux": 1e308},
+    {"type": "robin"},
+    [[0, 1]],
+    [[0, 1], [0, 1]],
+]
 
 
 def _paths(value, prefix=()):
@@ -48,9 +81,28 @@ def _mutate(spec, path, value):
     return out
 
 
-NAMES = ["cubic_spline", "quintic_spline", "wendland_c2", "gaussian", "muller", "laplace_naive",
-         "laplace", "gradient", "corrected", "mirror", "phantom", "euler", "heun", "as_printed",
-         "rk4", "crank_nicolson", "auto", "1 + x", "where(x < 0.5, 2, 1)", "exp(-x)"]
+NAMES = [
+    "cubic_spline",
+    "quintic_spline",
+    "wendland_c2",
+    "gaussian",
+    "muller",
+    "laplace_naive",
+    "laplace",
+    "gradient",
+    "corrected",
+    "mirror",
+    "phantom",
+    "euler",
+    "heun",
+    "as_printed",
+    "rk4",
+    "crank_nicolson",
+    "auto",
+    "1 + x",
+    "where(x < 0.5, 2, 1)",
+    "exp(-x)",
+]
 SCALES = [2, 0.5, 3, 0.9, 10, 0.01, 1e3, -1, 0, 1e-6, 1e6]  # hypothesis starts at the first
 
 
@@ -73,9 +125,22 @@ def mutated(draw):
     (a number scaled, another registered name) or to anything of the pool."""
     spec = draw(st.sampled_from(BASES))
     for _ in range(draw(st.sampled_from([1, 1, 1, 2]))):
-        paths = [("nx",), ("h_factor",), ("dt",), ("t_end",), ("jitter",), ("kernel",),
-                 ("operator",), ("ghosts",), ("integrator",), ("dt_safety",), ("ghost_layers",),
-                 ("diffusivity",), ("initial",), ("boundary", "default", "value")]
+        paths = [
+            ("nx",),
+            ("h_factor",),
+            ("dt",),
+            ("t_end",),
+            ("jitter",),
+            ("kernel",),
+            ("operator",),
+            ("ghosts",),
+            ("integrator",),
+            ("dt_safety",),
+            ("ghost_layers",),
+            ("diffusivity",),
+            ("initial",),
+            ("boundary", "default", "value"),
+        ]
         paths = [p for p in paths if len(p) == 1 or isinstance(_parent(spec, p), dict)]
         paths += [p for p in _paths(spec) if p not in paths]
         path = draw(st.sampled_from(paths))
@@ -86,8 +151,11 @@ def mutated(draw):
         if draw(st.integers(0, 3)) == 3:
             value = draw(st.sampled_from(VALUES))
         elif isinstance(old, (int, float)) and not isinstance(old, bool):
-            value = type(old)(old * draw(st.sampled_from(SCALES))) if isinstance(old, float) \
+            value = (
+                type(old)(old * draw(st.sampled_from(SCALES)))
+                if isinstance(old, float)
                 else int(old * draw(st.sampled_from([s for s in SCALES if abs(s) >= 1 or s == 0])))
+            )
         else:
             value = draw(st.sampled_from(NAMES))
         if isinstance(value, (int, float)) and path == ("nx",) and value > 400:
@@ -114,8 +182,9 @@ def _acceptable(run):
 OUTCOMES = []
 
 
-@settings(max_examples=150, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(spec=mutated())
 def test_sph_run_refuses_or_finishes_cleanly(spec):
     OUTCOMES.append(_acceptable(lambda: sph.run(spec)))
@@ -127,8 +196,9 @@ def test_the_mutations_reach_the_solver():
     assert OUTCOMES and reached >= 0.2 * len(OUTCOMES), OUTCOMES  # measured: 38 of 150
 
 
-@settings(max_examples=40, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 @given(spec=mutated())
 def test_the_command_line_exits_cleanly(spec, tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "spec.yaml"
@@ -142,16 +212,19 @@ def test_the_command_line_exits_cleanly(spec, tmp_path_factory):
         assert len(err.getvalue().strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("change,key", [
-    ({"nx": 1_000_000}, "nx"),                      # 1e12 particles: memory
-    ({"h_factor": 1e-300}, "h_factor"),             # no neighbour in the support
-    ({"h_factor": 1e300, "ghosts": "phantom"}, "nx"),  # an infinite neighbourhood: memory
-    ({"diffusivity": 1e308}, "diffusivity"),        # the operator overflows
-    ({"t_end": 1099511627776}, "max_steps"),        # hours of steps
-    ({"dt": 5e-324}, "max_steps"),
-    ({"operator": ["gradient", "laplace"]}, "operator"),  # a list where a name is expected
-    ({"kernel": {"a": 1}}, "kernel"),
-])
+@pytest.mark.parametrize(
+    "change,key",
+    [
+        ({"nx": 1_000_000}, "nx"),  # 1e12 particles: memory
+        ({"h_factor": 1e-300}, "h_factor"),  # no neighbour in the support
+        ({"h_factor": 1e300, "ghosts": "phantom"}, "nx"),  # an infinite neighbourhood: memory
+        ({"diffusivity": 1e308}, "diffusivity"),  # the operator overflows
+        ({"t_end": 1099511627776}, "max_steps"),  # hours of steps
+        ({"dt": 5e-324}, "max_steps"),
+        ({"operator": ["gradient", "laplace"]}, "operator"),  # a list where a name is expected
+        ({"kernel": {"a": 1}}, "kernel"),
+    ],
+)
 def test_what_cannot_be_computed_is_refused_before_any_work(change, key):
     with pytest.raises(sph.SpecError) as err:
         sph.run({**sine_mode(2, 20, t_end=0.01), **change})
@@ -190,8 +263,23 @@ def test_dt_above_limit_says_so_once(tmp_path, capsys):
 
 
 def test_a_catalogue_problem_runs_by_name_and_null_removes_a_key(capsys):
-    assert cli.main(["run", "mode_2d", "--set", "nx=10", "--set", "t_end=null",
-                     "--set", "steps=5", "--set", "dt=1e-4"]) == 0
+    assert (
+        cli.main(
+            [
+                "run",
+                "mode_2d",
+                "--set",
+                "nx=10",
+                "--set",
+                "t_end=null",
+                "--set",
+                "steps=5",
+                "--set",
+                "dt=1e-4",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "steps 5" in out and "l2_rel err" in out
     assert cli.main(["run", "mode_2x"]) == 2

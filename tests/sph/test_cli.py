@@ -5,14 +5,15 @@ import sys
 
 import numpy as np
 import yaml
+from helpers import sine_mode
 
 import sph
 
-from helpers import sine_mode
-
 
 def cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "sph", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "sph", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 def test_run_prints_summary_and_writes_result(tmp_path):
@@ -38,8 +39,11 @@ def test_non_ok_status_exits_1(tmp_path):
 def test_user_errors_exit_2_without_traceback(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("dim: [2\n")
-    for args in (("run", str(bad)), ("run", str(tmp_path / "missing.yaml")),
-                 ("run", str(bad).replace("bad", "x"), "--set", "nx")):
+    for args in (
+        ("run", str(bad)),
+        ("run", str(tmp_path / "missing.yaml")),
+        ("run", str(bad).replace("bad", "x"), "--set", "nx"),
+    ):
         proc = cli(*args)
         assert proc.returncode == 2
         assert "Traceback" not in proc.stderr and proc.stderr.startswith("error:")

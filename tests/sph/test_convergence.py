@@ -5,14 +5,13 @@ h / dx, and their error is exactly their effective-diffusivity bias."""
 
 import numpy as np
 import pytest
+from helpers import l2, observed_order, sides_for, sine_mode, sine_mode_exact
 
 import sph
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
-from sph.solver import build_system
 from sph.method import parse_spec
-
-from helpers import l2, observed_order, sides_for, sine_mode, sine_mode_exact
+from sph.solver import build_system
 
 RESOLUTIONS = {1: (20, 40, 80), 2: (10, 20, 40), 3: (6, 9, 12)}
 
@@ -44,15 +43,17 @@ def test_kernel_sum_error_is_its_diffusivity_bias(dim, operator):
     result = sph.run(spec)
     _, _, system, _ = build_system(parse_spec(spec))
     u0 = np.prod(np.sin(np.pi * result.x), axis=1)
-    k2 = dim * np.pi ** 2
+    k2 = dim * np.pi**2
     centre = np.argmin(np.linalg.norm(result.x - 0.5, axis=1))
     lam_eff = -(system.A @ u0 + system.b)[centre] / (k2 * u0[centre])
     predicted = np.exp(-lam_eff * k2 * 0.02) * u0
     error = l2(result, sine_mode_exact(result.x, 0.02))
     bias_error = l2(result, predicted)
-    print(f"{operator} dim={dim} nx={nx}: lambda_eff - 1 = {lam_eff - 1:+.2e}, L2 error {error:.2e}")
-    assert bias_error < 0.02 * error          # the error is the bias, nothing else
-    assert abs(lam_eff - 1) > 5e-3            # and the bias does not vanish at fixed h/dx
+    print(
+        f"{operator} dim={dim} nx={nx}: lambda_eff - 1 = {lam_eff - 1:+.2e}, L2 error {error:.2e}"
+    )
+    assert bias_error < 0.02 * error  # the error is the bias, nothing else
+    assert abs(lam_eff - 1) > 5e-3  # and the bias does not vanish at fixed h/dx
 
 
 def test_gradient_plateaus_on_the_lattice():
@@ -65,9 +66,11 @@ def test_gradient_plateaus_on_the_lattice():
 
 def test_corrected_beats_gradient_on_jittered_particles():
     nx = 40
-    e = {op: l2(r, sine_mode_exact(r.x, 0.02))
-         for op in ("corrected", "gradient")
-         for r in [sph.run(sine_mode(2, nx, operator=op, jitter=0.1))]}
+    e = {
+        op: l2(r, sine_mode_exact(r.x, 0.02))
+        for op in ("corrected", "gradient")
+        for r in [sph.run(sine_mode(2, nx, operator=op, jitter=0.1))]
+    }
     print(f"jitter 0.1, nx={nx}: corrected {e['corrected']:.2e}, gradient {e['gradient']:.2e}")
     assert e["corrected"] * 2 <= e["gradient"]
 
@@ -76,8 +79,9 @@ def test_corrected_beats_gradient_on_jittered_particles():
 @pytest.mark.parametrize("operator", list(OPERATORS))
 def test_every_kernel_operator_pair_is_bounded_or_flagged(kernel, operator):
     h_factor = max(1.2, 2.4 / KERNELS[kernel].support)  # a support of 2.4 dx at least
-    result = sph.run(sides_for(sine_mode(2, 12, kernel=kernel, operator=operator,
-                                         h_factor=h_factor)))
+    result = sph.run(
+        sides_for(sine_mode(2, 12, kernel=kernel, operator=operator, h_factor=h_factor))
+    )
     assert result.status in sph.result.STATUSES
     if result.status == "ok":
         assert np.all(np.isfinite(result.u))

@@ -6,14 +6,13 @@ import itertools
 
 import numpy as np
 import pytest
+from helpers import sides_for, sine_mode
 
 import sph
 from sph.discretise.ghosts import GHOSTS
-from sph.sizing import THREADED_MIN_NNZ, THREADED_MIN_PASSES
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
-
-from helpers import sides_for, sine_mode
+from sph.sizing import THREADED_MIN_NNZ, THREADED_MIN_PASSES
 
 CASES = list(itertools.product([1, 2, 3], KERNELS, GHOSTS))
 
@@ -21,8 +20,15 @@ CASES = list(itertools.product([1, 2, 3], KERNELS, GHOSTS))
 @pytest.mark.parametrize("dim,kernel,ghosts", CASES)
 def test_counts_equal_the_run_on_a_lattice(dim, kernel, ghosts):
     nx = {1: 40, 2: 16, 3: 8}[dim]
-    spec = sine_mode(dim, nx, t_end=1e-4, kernel=kernel, ghosts=ghosts, operator="gradient",
-                     h_factor=max(1.2, 2.4 / KERNELS[kernel].support))
+    spec = sine_mode(
+        dim,
+        nx,
+        t_end=1e-4,
+        kernel=kernel,
+        ghosts=ghosts,
+        operator="gradient",
+        h_factor=max(1.2, 2.4 / KERNELS[kernel].support),
+    )
     guess, run = sph.estimate(spec), sph.run(spec)
     assert (guess.n_particles, guess.n_ghosts) == (run.meta["n_particles"], run.meta["n_ghosts"])
     if GHOSTS[ghosts].covers_support:
@@ -34,8 +40,9 @@ def test_counts_equal_the_run_on_a_lattice(dim, kernel, ghosts):
 @pytest.mark.parametrize("operator", list(OPERATORS))
 @pytest.mark.parametrize("dim", [1, 2])
 def test_step_limit_is_a_lower_bound_within_a_factor_two(operator, dim):
-    spec = sides_for(sine_mode(dim, {1: 40, 2: 16}[dim], t_end=1e-4, operator=operator,
-                               integrator="heun"))
+    spec = sides_for(
+        sine_mode(dim, {1: 40, 2: 16}[dim], t_end=1e-4, operator=operator, integrator="heun")
+    )
     guess, run = sph.estimate(spec), sph.run(spec)
     ratio = run.meta["dt_limit"] / guess.dt_limit
     print(f"{operator} {dim}D: solver {run.meta['dt_limit']:.4g}, estimate {guess.dt_limit:.4g}")

@@ -29,16 +29,22 @@ def test_product_of_sines_matches_numpy():
     )
 
 
-@pytest.mark.parametrize("name", ["sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "sinh", "cosh"])
+@pytest.mark.parametrize(
+    "name", ["sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "sinh", "cosh"]
+)
 def test_each_function_matches_numpy(name):
     points = RNG.uniform(0.1, 2.0, size=(20, 1))
-    np.testing.assert_allclose(values(f"{name}(x)", points), getattr(np, name)(points[:, 0]), rtol=1e-15)
+    np.testing.assert_allclose(
+        values(f"{name}(x)", points), getattr(np, name)(points[:, 0]), rtol=1e-15
+    )
 
 
 def test_arithmetic_operators_and_constant_e():
     x, y = POINTS_2D.T
     expected = -x + (+y) ** 2 / (1.5 - x * y) + np.e
-    np.testing.assert_allclose(values("-x + (+y)**2 / (1.5 - x*y) + e", POINTS_2D), expected, rtol=1e-14)
+    np.testing.assert_allclose(
+        values("-x + (+y)**2 / (1.5 - x*y) + e", POINTS_2D), expected, rtol=1e-14
+    )
 
 
 def test_where_selects_elementwise():
@@ -57,18 +63,24 @@ def test_chained_comparison_is_a_conjunction():
 def test_and_or_of_comparisons():
     points = np.array([[0.1], [0.3], [0.6], [0.9]])
     np.testing.assert_array_equal(values("(x > 0.2) & (x < 0.5)", points), [0, 1, 0, 0])
-    np.testing.assert_array_equal(values("where((x < 0.2) | (x > 0.8), 7, -1)", points), [7, -1, -1, 7])
+    np.testing.assert_array_equal(
+        values("where((x < 0.2) | (x > 0.8), 7, -1)", points), [7, -1, -1, 7]
+    )
 
 
 def test_min_max_of_several_arguments():
     x, y = POINTS_2D.T
-    np.testing.assert_array_equal(values("min(x, y, 0.3)", POINTS_2D), np.minimum(np.minimum(x, y), 0.3))
+    np.testing.assert_array_equal(
+        values("min(x, y, 0.3)", POINTS_2D), np.minimum(np.minimum(x, y), 0.3)
+    )
     np.testing.assert_array_equal(values("max(x, y)", POINTS_2D), np.maximum(x, y))
 
 
 def test_z_is_available_in_three_dimensions():
     points = RNG.uniform(size=(10, 3))
-    np.testing.assert_allclose(values("x + 10*y + 100*z", points), points @ [1.0, 10.0, 100.0], rtol=1e-15)
+    np.testing.assert_allclose(
+        values("x + 10*y + 100*z", points), points @ [1.0, 10.0, 100.0], rtol=1e-15
+    )
 
 
 def test_constants_fold_at_parse_time():

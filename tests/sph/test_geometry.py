@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
+from helpers import sine_mode
 
 from sph.discretise.ghosts import GHOSTS, make_ghosts
-from sph.method import parse_spec
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.particles import make_particles
+from sph.method import parse_spec
 from sph.solver import build_system
-
-from helpers import sine_mode
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
@@ -21,7 +20,7 @@ def test_neighbour_lists_equal_brute_force(dim):
     dist = np.linalg.norm(targets[:, None, :] - sources[None, :, :], axis=2)
     for i in range(len(targets)):
         expected = set(np.flatnonzero(dist[i] < 0.17)) - {i}
-        assert set(indices[indptr[i]:indptr[i + 1]]) == expected
+        assert set(indices[indptr[i] : indptr[i + 1]]) == expected
 
 
 def test_neighbour_lists_of_other_targets_equal_brute_force():
@@ -30,7 +29,7 @@ def test_neighbour_lists_of_other_targets_equal_brute_force():
     indptr, indices = neighbour_lists(targets, sources, 0.2, exclude_self=False)
     dist = np.linalg.norm(targets[:, None, :] - sources[None, :, :], axis=2)
     for i in range(len(targets)):
-        assert set(indices[indptr[i]:indptr[i + 1]]) == set(np.flatnonzero(dist[i] < 0.2))
+        assert set(indices[indptr[i] : indptr[i + 1]]) == set(np.flatnonzero(dist[i] < 0.2))
 
 
 @pytest.mark.parametrize("case", ["zero radius", "nan source", "targets not first sources"])
@@ -80,19 +79,34 @@ def test_paper_small_case_has_one_phantom_layer():
 
 
 @pytest.mark.parametrize("operator", ["gradient", "corrected"])
-@pytest.mark.parametrize("side,condition,u", [
-    ("x-", {"type": "dirichlet", "value": 0.3}, "0.3 + 2*x"),
-    ("x-", {"type": "neumann", "flux": 0.5}, "0.5*x"),        # -k du/dn = k du/dx at x-
-    ("x+", {"type": "neumann", "flux": 0.5}, "-0.5*x"),
-])
+@pytest.mark.parametrize(
+    "side,condition,u",
+    [
+        ("x-", {"type": "dirichlet", "value": 0.3}, "0.3 + 2*x"),
+        ("x-", {"type": "neumann", "flux": 0.5}, "0.5*x"),  # -k du/dn = k du/dx at x-
+        ("x+", {"type": "neumann", "flux": 0.5}, "-0.5*x"),
+    ],
+)
 def test_mirror_ghosts_are_exact_for_linear_fields(operator, side, condition, u):
     """A linear u that satisfies the wall condition is steady: A u + b = 0 to round-off
     (gradient on the lattice, where it is exact for linear fields; corrected on jitter)."""
     other = {"x-": "x+", "x+": "x-"}[side]
     value = {"0.3 + 2*x": 2.3, "0.5*x": 0.5, "-0.5*x": -0.5}[u]
-    boundary = {side: condition, other: {"type": "dirichlet", "value": value if other == "x+" else 0.0}}
-    spec = dict(dim=1, domain=[[0, 1]], diffusivity=1.0, initial=u, boundary=boundary,
-                t_end=0.01, nx=20, operator=operator, jitter=0.1 if operator == "corrected" else 0.0)
+    boundary = {
+        side: condition,
+        other: {"type": "dirichlet", "value": value if other == "x+" else 0.0},
+    }
+    spec = dict(
+        dim=1,
+        domain=[[0, 1]],
+        diffusivity=1.0,
+        initial=u,
+        boundary=boundary,
+        t_end=0.01,
+        nx=20,
+        operator=operator,
+        jitter=0.1 if operator == "corrected" else 0.0,
+    )
     particles, _, system, _ = build_system(parse_spec(spec))
     x = particles.x[:, 0]
     field = {"0.3 + 2*x": 0.3 + 2 * x, "0.5*x": 0.5 * x, "-0.5*x": -0.5 * x}[u]

@@ -3,14 +3,13 @@
 
 import numpy as np
 import pytest
+from helpers import sine_mode
 from scipy.sparse.linalg import expm_multiply
 
 import sph
 from sph.integrate.integrators import INTEGRATORS
 from sph.method import parse_spec
 from sph.solver import build_system
-
-from helpers import sine_mode
 
 T_END = 0.01
 
@@ -52,23 +51,30 @@ def test_as_printed_solves_with_half_the_diffusivity():
     printed = sph.run({**base, "integrator": "as_printed"}).u
     full = sph.run({**base, "integrator": "heun"}).u
     half = sph.run({**base, "integrator": "heun", "diffusivity": 0.05}).u
-    print(f"as_printed vs heun(lambda): {np.abs(printed - full).max():.2e}, "
-          f"vs heun(lambda/2): {np.abs(printed - half).max():.2e}")
+    print(
+        f"as_printed vs heun(lambda): {np.abs(printed - full).max():.2e}, "
+        f"vs heun(lambda/2): {np.abs(printed - half).max():.2e}"
+    )
     assert np.abs(printed - half).max() < 1e-3 * np.abs(printed - full).max()
 
 
-@pytest.mark.parametrize("method, iterative, stiff", [
-    ({"operator": "gradient"}, "Krylov", False),                       # symmetric: CG
-    ({"operator": "corrected", "jitter": 0.1}, "Krylov", False),       # not symmetric: BiCGStab
-    ({"operator": "gradient", "dt": 0.02}, "Multigrid", True)])        # a stiff step: AMG
+@pytest.mark.parametrize(
+    "method, iterative, stiff",
+    [
+        ({"operator": "gradient"}, "Krylov", False),  # symmetric: CG
+        ({"operator": "corrected", "jitter": 0.1}, "Krylov", False),  # not symmetric: BiCGStab
+        ({"operator": "gradient", "dt": 0.02}, "Multigrid", True),
+    ],
+)  # a stiff step: AMG
 def test_iterative_crank_nicolson_equals_the_direct_solve(monkeypatch, method, iterative, stiff):
     """Beyond IMPLICIT_DIRECT_LIMIT particles crank_nicolson solves its steps iteratively
     to a relative residual of 1e-12; forced here on a small 2D mode, the field equals the
     SuperLU path's to 1e-9 of its size (measured 2e-13 to 6e-13)."""
     import sph.integrate.integrators as integrators
 
-    spec = parse_spec({**sine_mode(2, 24, t_end=0.1), "integrator": "crank_nicolson",
-                       "dt": 0.005, **method})
+    spec = parse_spec(
+        {**sine_mode(2, 24, t_end=0.1), "integrator": "crank_nicolson", "dt": 0.005, **method}
+    )
     particles, _ghosts, system, _n = build_system(spec)
     u0 = spec.problem.initial_values(particles.x)
 

@@ -3,10 +3,17 @@
 import numpy as np
 import pytest
 
-from sph.problem.errors import SpecError
 from sph.discretise.kernels import KERNELS
+from sph.problem.errors import SpecError
 
-SPEC_KERNELS = ["cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4", "gaussian", "muller"]
+SPEC_KERNELS = [
+    "cubic_spline",
+    "quintic_spline",
+    "wendland_c2",
+    "wendland_c4",
+    "gaussian",
+    "muller",
+]
 NAMES = list(KERNELS)
 DIMS = [1, 2, 3]
 H = 0.7  # not 1, so that the h scaling is exercised
@@ -161,8 +168,11 @@ def test_compact_support(name, dim):
     kernel = KERNELS[name]
     edge = kernel.support * H
     outside = edge * np.array([1.0, 1.0 + 1e-12, 1.3, 5.0])
-    for values in (kernel.w(outside, H, dim), kernel.dw(outside, H, dim),
-                   kernel.laplacian(outside, H, dim)):
+    for values in (
+        kernel.w(outside, H, dim),
+        kernel.dw(outside, H, dim),
+        kernel.laplacian(outside, H, dim),
+    ):
         np.testing.assert_array_equal(values, 0.0)
     assert kernel.w(np.array([0.99 * edge]), H, dim)[0] > 0
 

@@ -2,6 +2,7 @@
 exact save/load, over random kernels, resolutions, jitter and seeds."""
 
 import numpy as np
+from helpers import INSULATED
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -9,23 +10,37 @@ import sph
 from sph.discretise.kernels import KERNELS
 from sph.result import Result
 
-from helpers import INSULATED
-
 # kernels whose support (2h or more) holds enough neighbours at the default h = 1.2 dx
 WIDE_KERNELS = [name for name in KERNELS if KERNELS[name].support >= 2]
 FAST = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def box(dim, nx, kernel, jitter, seed, boundary, operator="gradient"):
-    return dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=0.7, boundary=boundary,
-                initial="where(x < 0.4, 2, -1) + 0.3*sin(7*x)", t_end=0.005, nx=nx,
-                kernel=kernel, jitter=jitter, seed=seed, operator=operator,
-                integrator="euler", output_times=[0.0])
+    return dict(
+        dim=dim,
+        domain=[[0, 1]] * dim,
+        diffusivity=0.7,
+        boundary=boundary,
+        initial="where(x < 0.4, 2, -1) + 0.3*sin(7*x)",
+        t_end=0.005,
+        nx=nx,
+        kernel=kernel,
+        jitter=jitter,
+        seed=seed,
+        operator=operator,
+        integrator="euler",
+        output_times=[0.0],
+    )
 
 
 @FAST
-@given(dim=st.integers(1, 2), nx=st.integers(8, 14), kernel=st.sampled_from(WIDE_KERNELS),
-       jitter=st.floats(0, 0.3), seed=st.integers(0, 1000))
+@given(
+    dim=st.integers(1, 2),
+    nx=st.integers(8, 14),
+    kernel=st.sampled_from(WIDE_KERNELS),
+    jitter=st.floats(0, 0.3),
+    seed=st.integers(0, 1000),
+)
 def test_insulated_box_keeps_its_heat(dim, nx, kernel, jitter, seed):
     result = sph.run(box(dim, nx, kernel, jitter, seed, INSULATED))
     assert result.status == "ok"
@@ -34,8 +49,14 @@ def test_insulated_box_keeps_its_heat(dim, nx, kernel, jitter, seed):
 
 
 @FAST
-@given(dim=st.integers(1, 2), nx=st.integers(8, 14), kernel=st.sampled_from(WIDE_KERNELS),
-       jitter=st.floats(0, 0.3), seed=st.integers(0, 1000), wall=st.floats(-1, 2))
+@given(
+    dim=st.integers(1, 2),
+    nx=st.integers(8, 14),
+    kernel=st.sampled_from(WIDE_KERNELS),
+    jitter=st.floats(0, 0.3),
+    seed=st.integers(0, 1000),
+    wall=st.floats(-1, 2),
+)
 def test_discrete_maximum_principle(dim, nx, kernel, jitter, seed, wall):
     """Positive weights (gradient), phantom walls and forward Euler with dt <= 1 / max|A_ii|
     (dt_safety 0.45 gives dt = 0.9 / rho(A), and rho(A) >= max|A_ii| for this symmetric A):

@@ -6,15 +6,14 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import sine_mode
 
 from sph.cli import registries
+from sph.discretise.operators import OPERATORS
+from sph.method import parse_spec
 from sph.problem.conditions import CONDITIONS, parse_condition
 from sph.problem.errors import SpecError
-from sph.method import parse_spec
-from sph.discretise.operators import OPERATORS
 from sph.problem.spec import METHOD_DEFAULTS
-
-from helpers import sine_mode
 
 ENTRIES = [(kind, entry) for kind, registry in registries().items() for entry in registry.entries()]
 
@@ -56,8 +55,12 @@ def test_constant_conductivity_constraint_is_enforced(name):
 
 
 # one valid spec per condition type: a new type must add its own here
-CONDITION_EXAMPLES = {"dirichlet": {"value": 1.0}, "neumann": {"flux": 1.0},
-                      "robin": {"h": 2.0, "T_inf": 1.0}, "periodic": {}}
+CONDITION_EXAMPLES = {
+    "dirichlet": {"value": 1.0},
+    "neumann": {"flux": 1.0},
+    "robin": {"h": 2.0, "T_inf": 1.0},
+    "periodic": {},
+}
 
 
 @pytest.mark.parametrize("name", list(CONDITIONS))

@@ -11,12 +11,25 @@ import sph
 
 ROBIN = {"type": "robin", "h": 2.0, "T_inf": 0.0}
 # u(0) = 1, convective end at x = 1: the steady state is linear, u = 1 - h / (k + h) x
-BAR = {"dim": 1, "domain": [[0, 1]], "diffusivity": 1.0, "initial": 0, "t_end": 5.0,
-       "boundary": {"x-": {"type": "dirichlet", "value": 1}, "x+": ROBIN}}
-PLATE = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1.0,
-         "initial": "sin(pi*x)*sin(pi*y) + 1", "t_end": 0.05,
-         "boundary": {"default": {"type": "robin", "h": 3.0, "T_inf": 0.5},
-                      "y-": {"type": "dirichlet", "value": 0}}}
+BAR = {
+    "dim": 1,
+    "domain": [[0, 1]],
+    "diffusivity": 1.0,
+    "initial": 0,
+    "t_end": 5.0,
+    "boundary": {"x-": {"type": "dirichlet", "value": 1}, "x+": ROBIN},
+}
+PLATE = {
+    "dim": 2,
+    "domain": [[0, 1], [0, 1]],
+    "diffusivity": 1.0,
+    "initial": "sin(pi*x)*sin(pi*y) + 1",
+    "t_end": 0.05,
+    "boundary": {
+        "default": {"type": "robin", "h": 3.0, "T_inf": 0.5},
+        "y-": {"type": "dirichlet", "value": 0},
+    },
+}
 
 
 def steady(x):
@@ -39,8 +52,14 @@ def test_references_bar_reach_the_closed_form_steady_state(method, bound):
 
 
 def test_robin_tends_to_insulated_and_to_a_fixed_wall():
-    base = {**BAR, "t_end": 0.05, "initial": "cos(pi*x)", "nx": 20, "operator": "corrected",
-            "boundary": {"default": {}}}
+    base = {
+        **BAR,
+        "t_end": 0.05,
+        "initial": "cos(pi*x)",
+        "nx": 20,
+        "operator": "corrected",
+        "boundary": {"default": {}},
+    }
     run = lambda condition: sph.run({**base, "boundary": {"default": condition}}).u  # noqa: E731
     insulated = run({"type": "neumann", "flux": 0})
     fixed = run({"type": "dirichlet", "value": 0.3})

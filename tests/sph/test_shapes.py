@@ -8,9 +8,9 @@ from scipy.spatial import cKDTree
 from scipy.special import j0, jn_zeros
 
 import sph
-from sph.problem.geometry import Box, parse_shape
-from sph.method import parse_spec
 from sph.discretise.particles import make_particles
+from sph.method import parse_spec
+from sph.problem.geometry import Box, parse_shape
 from sph.sizing import estimate
 
 J01 = float(jn_zeros(0, 1)[0])
@@ -19,15 +19,36 @@ SHAPES = [
     (2, {"disk": {"center": [0.5, -1], "radius": 2}}, np.pi * 4),
     (2, {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}}, np.pi * 0.75),
     (2, {"polygon": {"vertices": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}}, 3.0),
-    (2, {"polygon": {"vertices": [[0, 0], [0, 3], [3, 3], [3, 0]], "holes": [[[1, 1], [2, 1], [2, 2], [1, 2]]]}}, 8.0),
+    (
+        2,
+        {
+            "polygon": {
+                "vertices": [[0, 0], [0, 3], [3, 3], [3, 0]],
+                "holes": [[[1, 1], [2, 1], [2, 2], [1, 2]]],
+            }
+        },
+        8.0,
+    ),
     (2, L_SHAPE, 3.0),
-    (2, {"difference": [[[0, 2], [0, 2]], {"disk": {"center": [1, 1], "radius": 0.5}}]}, 4 - np.pi / 4),
+    (
+        2,
+        {"difference": [[[0, 2], [0, 2]], {"disk": {"center": [1, 1], "radius": 0.5}}]},
+        4 - np.pi / 4,
+    ),
     (3, {"sphere": {"center": [0, 0, 0], "radius": 1}}, 4 / 3 * np.pi),
     (3, {"cylinder": {"center": [0, 0, 0], "radius": 0.5, "length": 2, "axis": "y"}}, np.pi / 2),
     (3, {"union": [[[0, 1], [0, 1], [0, 1]], [[1, 2], [0, 1], [0, 0.5]]]}, 1.5),
     # a bar through a slab, its faces off any 1/160 grid: boxes only, so exact
-    (3, {"union": [[[0, 1], [0, 1], [0, 0.2]], [[0.453, 0.557], [0.45, 0.55], [0.1, 0.7]]]}, 0.2 + 0.0104 * 0.5),
-    (3, {"difference": [[[0, 1], [0, 1], [0, 1]], [[0.3, 0.71], [0.2, 0.5], [0.2, 0.3]]]}, 1 - 0.0123),
+    (
+        3,
+        {"union": [[[0, 1], [0, 1], [0, 0.2]], [[0.453, 0.557], [0.45, 0.55], [0.1, 0.7]]]},
+        0.2 + 0.0104 * 0.5,
+    ),
+    (
+        3,
+        {"difference": [[[0, 1], [0, 1], [0, 1]], [[0.3, 0.71], [0.2, 0.5], [0.2, 0.3]]]},
+        1 - 0.0123,
+    ),
 ]
 
 
@@ -55,9 +76,16 @@ def test_shapes_project_onto_their_walls_and_know_their_measure(dim, spec, measu
     assert shape.measure == pytest.approx(measure, rel=relative)
 
 
-DISK = {"dim": 2, "domain": {"disk": {"center": [0, 0], "radius": 1}}, "diffusivity": 1.0,
-        "initial": 0, "t_end": "steady", "source": 4, "operator": "corrected",
-        "boundary": {"wall": {"type": "dirichlet", "value": 0}}}
+DISK = {
+    "dim": 2,
+    "domain": {"disk": {"center": [0, 0], "radius": 1}},
+    "diffusivity": 1.0,
+    "initial": 0,
+    "t_end": "steady",
+    "source": 4,
+    "operator": "corrected",
+    "boundary": {"wall": {"type": "dirichlet", "value": 0}},
+}
 
 
 def test_clipped_lattice_volumes_sum_to_the_measure_and_stay_inside():
@@ -69,7 +97,10 @@ def test_clipped_lattice_volumes_sum_to_the_measure_and_stay_inside():
 
 
 def test_estimate_counts_the_particles_and_ghosts_that_are_built():
-    for spec in (DISK, {**DISK, "domain": L_SHAPE, "boundary": {"default": {"type": "dirichlet", "value": 0}}}):
+    for spec in (
+        DISK,
+        {**DISK, "domain": L_SHAPE, "boundary": {"default": {"type": "dirichlet", "value": 0}}},
+    ):
         size = estimate({**spec, "nx": 30})
         result = sph.run({**spec, "nx": 30})
         assert (size.n_particles, size.n_ghosts) == (len(result.x), result.meta["n_ghosts"])
@@ -80,7 +111,7 @@ def test_steady_disk_converges_at_order_two_and_the_wall_takes_all_the_heat():
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**DISK, "nx": nx})
-        errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
+        errors.append(np.abs(result.u - (1 - (result.x**2).sum(axis=1))).max())
         assert result.heat_flow["wall"][0] == pytest.approx(4 * np.pi, rel=1e-12)
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.8), (errors, orders)  # measured 1.96, 2.06 (9.5e-3 ... 5.9e-4)
@@ -91,17 +122,25 @@ def test_disk_mode_decays_as_the_bessel_mode():
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**spec, "nx": nx})
-        exact = j0(J01 * np.linalg.norm(result.x, axis=1)) * np.exp(-J01 ** 2 * 0.05)
+        exact = j0(J01 * np.linalg.norm(result.x, axis=1)) * np.exp(-(J01**2) * 0.05)
         errors.append(np.abs(result.u - exact).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.5), (errors, orders)  # measured 1.71, 1.87 (1.8e-3 ... 1.5e-4)
 
 
 def test_annulus_steady_state_is_logarithmic():
-    spec = {"dim": 2, "domain": {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}},
-            "conductivity": 1.0, "initial": 0, "t_end": "steady", "operator": "corrected",
-            "boundary": {"inner": {"type": "dirichlet", "value": 1},
-                         "outer": {"type": "dirichlet", "value": 0}}}
+    spec = {
+        "dim": 2,
+        "domain": {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}},
+        "conductivity": 1.0,
+        "initial": 0,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {
+            "inner": {"type": "dirichlet", "value": 1},
+            "outer": {"type": "dirichlet", "value": 0},
+        },
+    }
     errors, flows = [], []
     for nx in (20, 40, 80):
         result = sph.run({**spec, "nx": nx})
@@ -116,66 +155,153 @@ def test_annulus_steady_state_is_logarithmic():
 
 
 def test_composites_with_patches_and_robin_walls_balance_their_heat():
-    spec = {"dim": 2, "domain": {"difference": [L_SHAPE, {"disk": {"center": [0.5, 0.5], "radius": 0.2}}]},
-            "conductivity": 3.0, "initial": 1, "t_end": 0.02, "nx": 40, "operator": "gradient",
-            "boundary": {"default": {"type": "neumann", "flux": 0},
-                         "wall": {"type": "dirichlet", "value": "10*t"},
-                         "x-": [{"type": "robin", "h": 4, "T_inf": 0, "where": "y < 1", "name": "cooled"},
-                                {"type": "neumann", "flux": 1}]},
-            "output_times": [0.01], "probes": {"hole": [0.5, 0.3]}}
+    spec = {
+        "dim": 2,
+        "domain": {"difference": [L_SHAPE, {"disk": {"center": [0.5, 0.5], "radius": 0.2}}]},
+        "conductivity": 3.0,
+        "initial": 1,
+        "t_end": 0.02,
+        "nx": 40,
+        "operator": "gradient",
+        "boundary": {
+            "default": {"type": "neumann", "flux": 0},
+            "wall": {"type": "dirichlet", "value": "10*t"},
+            "x-": [
+                {"type": "robin", "h": 4, "T_inf": 0, "where": "y < 1", "name": "cooled"},
+                {"type": "neumann", "flux": 1},
+            ],
+        },
+        "output_times": [0.01],
+        "probes": {"hole": [0.5, 0.3]},
+    }
     result = sph.run(spec)
     assert result.status == "ok"
     assert set(result.heat_flow) == {"x+", "y-", "y+", "wall", "cooled", "x-[1]"}
     assert result.meta["heat_imbalance"] < 1e-12  # a conservative operator: round-off
-    assert np.allclose(result.probes["hole"], 10 * result.times, atol=1e-12)  # the hole's wall value
+    assert np.allclose(
+        result.probes["hole"], 10 * result.times, atol=1e-12
+    )  # the hole's wall value
 
 
-@pytest.mark.parametrize("change, key", [
-    ({"domain": {"disc": {"center": [0, 0], "radius": 1}}}, "domain.disc"),
-    ({"domain": {"sphere": {"center": [0, 0, 0], "radius": 1}}}, "domain.sphere"),
-    ({"domain": {"annulus": {"center": [0, 0], "inner": 1, "outer": 0.5}}}, "domain.annulus.outer"),
-    ({"domain": {"polygon": {"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}}}, "domain.polygon.vertices"),
-    ({"domain": {"disk": {"center": [0, 0]}}}, "domain.disk.radius"),
-    ({"domain": {"difference": [[[0, 1], [0, 1]]]}}, "domain.difference"),
-    ({"domain": {"union": []}}, "domain.union"),
-    ({"domain": {"polygon": {"vertices": [[0, 0], [1, 0], [1, 0], [0, 0]]}}}, "domain.polygon.vertices"),
-    ({"domain": {"polygon": {"vertices": [[0, 0], [1, 0], [1, 1]], "holes": [[[2, 2], [3, 2], [3, 3]]]}}},
-     "domain.polygon.holes[0]"),
-    ({"domain": {"polygon": {"vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
-                             "holes": [[[0.5, 0.5], [1.5, 0.5], [1.5, 0.7]]]}}}, "domain.polygon.holes[0]"),
-    ({"boundary": {"wall": [{"type": "dirichlet", "value": 0, "where": "x > 5"},
-                            {"type": "dirichlet", "value": 1}]}}, "boundary.wall[0]"),
-    ({"boundary": {"wall": [{"type": "dirichlet", "value": 0, "where": "x > -2"},
-                            {"type": "dirichlet", "value": 1}]}}, "boundary.wall[1]"),
-    ({"boundary": {"x-": {"type": "dirichlet", "value": 0}}}, "boundary.x-"),
-    ({"boundary": {"wall": {"type": "periodic"}}}, "boundary.wall"),
-    ({"ghosts": "phantom"}, "ghosts"),
-    ({"probes": {"A": [0.9, 0.9]}}, "probes.A"),
-])
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        ({"domain": {"disc": {"center": [0, 0], "radius": 1}}}, "domain.disc"),
+        ({"domain": {"sphere": {"center": [0, 0, 0], "radius": 1}}}, "domain.sphere"),
+        (
+            {"domain": {"annulus": {"center": [0, 0], "inner": 1, "outer": 0.5}}},
+            "domain.annulus.outer",
+        ),
+        (
+            {"domain": {"polygon": {"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}}},
+            "domain.polygon.vertices",
+        ),
+        ({"domain": {"disk": {"center": [0, 0]}}}, "domain.disk.radius"),
+        ({"domain": {"difference": [[[0, 1], [0, 1]]]}}, "domain.difference"),
+        ({"domain": {"union": []}}, "domain.union"),
+        (
+            {"domain": {"polygon": {"vertices": [[0, 0], [1, 0], [1, 0], [0, 0]]}}},
+            "domain.polygon.vertices",
+        ),
+        (
+            {
+                "domain": {
+                    "polygon": {
+                        "vertices": [[0, 0], [1, 0], [1, 1]],
+                        "holes": [[[2, 2], [3, 2], [3, 3]]],
+                    }
+                }
+            },
+            "domain.polygon.holes[0]",
+        ),
+        (
+            {
+                "domain": {
+                    "polygon": {
+                        "vertices": [[0, 0], [1, 0], [1, 1], [0, 1]],
+                        "holes": [[[0.5, 0.5], [1.5, 0.5], [1.5, 0.7]]],
+                    }
+                }
+            },
+            "domain.polygon.holes[0]",
+        ),
+        (
+            {
+                "boundary": {
+                    "wall": [
+                        {"type": "dirichlet", "value": 0, "where": "x > 5"},
+                        {"type": "dirichlet", "value": 1},
+                    ]
+                }
+            },
+            "boundary.wall[0]",
+        ),
+        (
+            {
+                "boundary": {
+                    "wall": [
+                        {"type": "dirichlet", "value": 0, "where": "x > -2"},
+                        {"type": "dirichlet", "value": 1},
+                    ]
+                }
+            },
+            "boundary.wall[1]",
+        ),
+        ({"boundary": {"x-": {"type": "dirichlet", "value": 0}}}, "boundary.x-"),
+        ({"boundary": {"wall": {"type": "periodic"}}}, "boundary.wall"),
+        ({"ghosts": "phantom"}, "ghosts"),
+        ({"probes": {"A": [0.9, 0.9]}}, "probes.A"),
+    ],
+)
 def test_bad_domains_are_refused_naming_the_key(change, key):
     with pytest.raises(sph.SpecError) as error:
         parse_spec({**DISK, **change})
     assert error.value.key == key, str(error.value)
 
 
-@pytest.mark.parametrize("domain, key", [
-    ({"union": [[[0, 1], [0, 1]], [[0, 2], [0, 0.01]]]}, "domain.union[1]"),  # a fin 0.01 thin
-    ({"union": [[[0, 1], [0, 1]], {"union": [[[0, 2], [0, 0.01]], [[0, 1], [0, 2]]]}]}, "domain.union[1].union[0]"),
-    ({"polygon": {"vertices": [[0, 0], [1, 0], [1, 0.01], [0, 0.01]]}}, "domain"),
-    ({"difference": [{"disk": {"center": [0, 0], "radius": 1}}, {"disk": {"center": [0, 0], "radius": 2}}]},
-     "domain"),  # empty
-])
+@pytest.mark.parametrize(
+    "domain, key",
+    [
+        ({"union": [[[0, 1], [0, 1]], [[0, 2], [0, 0.01]]]}, "domain.union[1]"),  # a fin 0.01 thin
+        (
+            {"union": [[[0, 1], [0, 1]], {"union": [[[0, 2], [0, 0.01]], [[0, 1], [0, 2]]]}]},
+            "domain.union[1].union[0]",
+        ),
+        ({"polygon": {"vertices": [[0, 0], [1, 0], [1, 0.01], [0, 0.01]]}}, "domain"),
+        (
+            {
+                "difference": [
+                    {"disk": {"center": [0, 0], "radius": 1}},
+                    {"disk": {"center": [0, 0], "radius": 2}},
+                ]
+            },
+            "domain",
+        ),  # empty
+    ],
+)
 def test_a_domain_or_union_member_thinner_than_the_spacing_is_refused_naming_it(domain, key):
-    result = sph.run({**DISK, "domain": domain, "boundary": {"default": {"type": "dirichlet", "value": 0}}})
-    assert result.status == "failed" and result.meta["message"].startswith(f"{key}: is empty or thinner")
+    result = sph.run(
+        {**DISK, "domain": domain, "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    )
+    assert result.status == "failed" and result.meta["message"].startswith(
+        f"{key}: is empty or thinner"
+    )
 
 
 def test_a_closed_ring_is_the_same_polygon_and_shared_patch_names_sum_their_flows():
     square = [[0, 0], [1, 0], [1, 1], [0, 1]]
     cold = {"type": "dirichlet", "value": 0, "where": "y < 0.5", "name": "cold"}
     hot = {"type": "dirichlet", "value": 1, "name": "hot"}
-    spec = {**DISK, "t_end": "steady", "operator": "corrected", "boundary": {"default": [cold, hot]}}
-    results = [sph.run({**spec, "domain": {"polygon": {"vertices": ring}}}) for ring in (square, square + [[0, 0]])]
+    spec = {
+        **DISK,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {"default": [cold, hot]},
+    }
+    results = [
+        sph.run({**spec, "domain": {"polygon": {"vertices": ring}}})
+        for ring in (square, square + [[0, 0]])
+    ]
     assert np.array_equal(results[0].u, results[1].u)
     box = sph.run({**spec, "domain": [[0, 1], [0, 1]]})  # default covers the four sides
     assert set(box.heat_flow) == {"cold", "hot"}
@@ -189,11 +315,11 @@ def test_wall_particles_hold_the_wall_value_and_converge():
     quadratic 1 - r^2 on the disk once the wall particles hold its wall value; gradient
     converges at order about 1 there (measured 0.91, 0.89) and keeps the heat balance."""
     exact = sph.run({**DISK, "nx": 40, "ghosts": "wall"})
-    assert np.abs(exact.u - (1 - (exact.x ** 2).sum(axis=1))).max() < 1e-11  # measured 3e-14
+    assert np.abs(exact.u - (1 - (exact.x**2).sum(axis=1))).max() < 1e-11  # measured 3e-14
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**DISK, "nx": nx, "ghosts": "wall", "operator": "gradient"})
-        errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
+        errors.append(np.abs(result.u - (1 - (result.x**2).sum(axis=1))).max())
         assert result.heat_flow["wall"][0] == pytest.approx(4 * np.pi, rel=1e-12)
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 0.8), (errors, orders)
@@ -201,13 +327,24 @@ def test_wall_particles_hold_the_wall_value_and_converge():
 
 
 def test_wall_particles_on_a_box_converge_at_order_two_with_corrected():
-    spec = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1, "t_end": 0.05,
-            "initial": "sin(pi*x)*sin(pi*y)", "ghosts": "wall", "operator": "corrected",
-            "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    spec = {
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "diffusivity": 1,
+        "t_end": 0.05,
+        "initial": "sin(pi*x)*sin(pi*y)",
+        "ghosts": "wall",
+        "operator": "corrected",
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    }
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**spec, "nx": nx})
-        exact = np.sin(np.pi * result.x[:, 0]) * np.sin(np.pi * result.x[:, 1]) * np.exp(-2 * np.pi ** 2 * 0.05)
+        exact = (
+            np.sin(np.pi * result.x[:, 0])
+            * np.sin(np.pi * result.x[:, 1])
+            * np.exp(-2 * np.pi**2 * 0.05)
+        )
         errors.append(np.abs(result.u - exact).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.9), (errors, orders)  # measured 2.004, 2.002
@@ -223,13 +360,15 @@ def test_relaxed_particles_are_uniform_wall_conforming_and_reproducible():
     assert np.array_equal(relaxed.x, make_particles(problem, 40, distribution="relaxed").x)
     assert len(relaxed.x) == len(lattice.x) and np.all(problem.shape.contains(relaxed.x))
     gap = -problem.shape.sdf(relaxed.x) / relaxed.dx
-    assert gap.min() > 0.3 > (-problem.shape.sdf(lattice.x)).min() / lattice.dx  # measured 0.34, 0.04
+    assert (
+        gap.min() > 0.3 > (-problem.shape.sdf(lattice.x)).min() / lattice.dx
+    )  # measured 0.34, 0.04
     spacing = cKDTree(relaxed.x).query(relaxed.x, k=2)[0][:, 1] / relaxed.dx
     assert spacing.min() > 0.75 and spacing.std() < 0.05  # measured 0.83, 0.030
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**DISK, "nx": nx, "particles": "relaxed"})
-        errors.append(np.abs(result.u - (1 - (result.x ** 2).sum(axis=1))).max())
+        errors.append(np.abs(result.u - (1 - (result.x**2).sum(axis=1))).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.7), (errors, orders)  # measured 2.00, 1.90
 
@@ -243,17 +382,23 @@ def test_the_re_entrant_corner_limits_the_order_as_the_theory_says():
     its wall: the solution's gradient is singular at the corner (r^(-1/3)), so no
     discretisation converges faster than h^(2/3) pointwise and h^(4/3) in L2 (e.g.
     Strang & Fix 1973, ch. 8); measured 0.64, 0.66 and 1.30, 1.32 for corrected."""
-    spec = {"dim": 2, "domain": {"difference": [[[-1, 1], [-1, 1]], [[0, 1], [-1, 0]]]},
-            "conductivity": 1, "initial": 0, "t_end": "steady", "operator": "corrected",
-            "boundary": {"default": {"type": "dirichlet", "value": CORNER}}}
+    spec = {
+        "dim": 2,
+        "domain": {"difference": [[[-1, 1], [-1, 1]], [[0, 1], [-1, 0]]]},
+        "conductivity": 1,
+        "initial": 0,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {"default": {"type": "dirichlet", "value": CORNER}},
+    }
     worst, mean = [], []
     for nx in (20, 40, 80):
         result = sph.run({**spec, "nx": nx})
         x, y = result.x.T
         angle = np.mod(np.arctan2(y, x), 2 * np.pi)
-        error = np.abs(result.u - (x ** 2 + y ** 2) ** (1 / 3) * np.sin(2 / 3 * angle))
+        error = np.abs(result.u - (x**2 + y**2) ** (1 / 3) * np.sin(2 / 3 * angle))
         worst.append(error.max())
-        mean.append(np.sqrt((error ** 2 * result.volume).sum()))
+        mean.append(np.sqrt((error**2 * result.volume).sum()))
     pointwise, l2 = (np.log2(np.array(e[:-1]) / e[1:]) for e in (worst, mean))
     assert np.all((pointwise > 0.55) & (pointwise < 0.8)), pointwise
     assert np.all((l2 > 1.15) & (l2 < 1.5)), l2
@@ -268,12 +413,21 @@ def test_a_thin_slanted_strip_converges_with_walls_inside_every_support():
     c, s = float(np.cos(np.pi / 6)), float(np.sin(np.pi / 6))
     vertices = np.array([[0, 0], [1, 0], [1, 0.08], [0, 0.08]]) @ np.array([[c, s], [-s, c]])
     wall = f"3*({c!r}*x + {s!r}*y)"
-    spec = {"dim": 2, "domain": {"polygon": {"vertices": vertices.tolist(),
-                                             "names": ["side1", "end", "side2", "start"]}},
-            "conductivity": 2, "initial": 0, "t_end": "steady", "operator": "corrected",
-            "boundary": {"default": {"type": "neumann", "flux": 0},
-                         "start": {"type": "dirichlet", "value": wall},
-                         "end": {"type": "dirichlet", "value": wall}}}
+    spec = {
+        "dim": 2,
+        "domain": {
+            "polygon": {"vertices": vertices.tolist(), "names": ["side1", "end", "side2", "start"]}
+        },
+        "conductivity": 2,
+        "initial": 0,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {
+            "default": {"type": "neumann", "flux": 0},
+            "start": {"type": "dirichlet", "value": wall},
+            "end": {"type": "dirichlet", "value": wall},
+        },
+    }
     errors = []
     for nx in (40, 80):
         result = sph.run({**spec, "nx": nx})
@@ -286,14 +440,20 @@ def test_a_thin_slanted_strip_converges_with_walls_inside_every_support():
 
 def test_ball_mode_decays_as_the_spherical_bessel_mode():
     """sin(pi r) / (pi r) exp(-pi^2 t) on the unit ball, u = 0 on its wall."""
-    spec = {"dim": 3, "domain": {"sphere": {"center": [0, 0, 0], "radius": 1}}, "diffusivity": 1,
-            "t_end": 0.02, "operator": "corrected", "boundary": {"wall": {"type": "dirichlet", "value": 0}},
-            "initial": "where(x**2 + y**2 + z**2 > 0, sin(pi*sqrt(x**2 + y**2 + z**2))"
-                       " / (pi*sqrt(x**2 + y**2 + z**2)), 1)"}
+    spec = {
+        "dim": 3,
+        "domain": {"sphere": {"center": [0, 0, 0], "radius": 1}},
+        "diffusivity": 1,
+        "t_end": 0.02,
+        "operator": "corrected",
+        "boundary": {"wall": {"type": "dirichlet", "value": 0}},
+        "initial": "where(x**2 + y**2 + z**2 > 0, sin(pi*sqrt(x**2 + y**2 + z**2))"
+        " / (pi*sqrt(x**2 + y**2 + z**2)), 1)",
+    }
     errors = []
     for nx in (10, 20):
         result = sph.run({**spec, "nx": nx})
-        exact = np.sinc(np.linalg.norm(result.x, axis=1)) * np.exp(-np.pi ** 2 * 0.02)
+        exact = np.sinc(np.linalg.norm(result.x, axis=1)) * np.exp(-(np.pi**2) * 0.02)
         errors.append(np.abs(result.u - exact).max())
     assert np.log2(errors[0] / errors[1]) > 1.5, errors  # measured 1.78 (8.9e-3, 2.6e-3)
 
@@ -306,15 +466,25 @@ def test_flux_and_robin_walls_of_an_annulus_converge_at_order_two():
     0.06 % of -2 pi."""
     import reference
 
-    spec = {"dim": 2, "domain": {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}},
-            "conductivity": 1.5, "initial": 0, "t_end": "steady", "operator": "corrected",
-            "boundary": {"inner": {"type": "neumann", "flux": -2.0},
-                         "outer": {"type": "robin", "h": 3, "T_inf": 1}}}
+    spec = {
+        "dim": 2,
+        "domain": {"annulus": {"center": [0, 0], "inner": 0.5, "outer": 1}},
+        "conductivity": 1.5,
+        "initial": 0,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {
+            "inner": {"type": "neumann", "flux": -2.0},
+            "outer": {"type": "robin", "h": 3, "T_inf": 1},
+        },
+    }
     errors = []
     for nx in (20, 40, 80):
         result = sph.run({**spec, "nx": nx})
         problem = {k: v for k, v in spec.items() if k != "operator"}
-        errors.append(np.abs(result.u - reference.solve(problem, result.x, None, "analytic").u[0]).max())
+        errors.append(
+            np.abs(result.u - reference.solve(problem, result.x, None, "analytic").u[0]).max()
+        )
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > 1.4), (errors, orders)
     assert result.heat_flow["inner"][0] == pytest.approx(-2 * np.pi, rel=5e-3)
@@ -325,9 +495,16 @@ def test_lattice_points_on_the_wall_are_ghosts_and_on_a_union_seam_particles():
     between its two boxes (inside) for x < 1. The first are ghosts at d = 0, the second
     particles, so the stencil has no hole: corrected reproduces the linear steady field
     (a hole there put gradient 0.24 off on the 3D fin at nx = 18)."""
-    spec = {"dim": 2, "domain": L_SHAPE, "conductivity": 1, "initial": 0, "t_end": "steady",
-            "nx": 21, "operator": "corrected",
-            "boundary": {"default": {"type": "dirichlet", "value": "x + 2*y"}}}
+    spec = {
+        "dim": 2,
+        "domain": L_SHAPE,
+        "conductivity": 1,
+        "initial": 0,
+        "t_end": "steady",
+        "nx": 21,
+        "operator": "corrected",
+        "boundary": {"default": {"type": "dirichlet", "value": "x + 2*y"}},
+    }
     result = sph.run(spec)
     on_seam = np.isclose(result.x[:, 1], 1) & (result.x[:, 0] < 1)
     assert on_seam.sum() == 10 and not np.any(np.isclose(result.x[:, 1], 1) & (result.x[:, 0] > 1))

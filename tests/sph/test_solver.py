@@ -4,17 +4,24 @@ import os
 
 import numpy as np
 import pytest
+from helpers import INSULATED, sine_mode
 
 import sph
 from sph.result import Result
 
-from helpers import INSULATED, sine_mode
-
 
 def insulated_box(dim, **method):
-    spec = dict(dim=dim, domain=[[0, 1]] * dim, diffusivity=1.0,
-                initial="1 + " + "*".join(f"cos(3*{a})" for a in "xyz"[:dim]) + " + 0.5*x*x",
-                boundary=INSULATED, t_end=0.01, nx={1: 40, 2: 16, 3: 8}[dim], jitter=0.1, seed=7)
+    spec = dict(
+        dim=dim,
+        domain=[[0, 1]] * dim,
+        diffusivity=1.0,
+        initial="1 + " + "*".join(f"cos(3*{a})" for a in "xyz"[:dim]) + " + 0.5*x*x",
+        boundary=INSULATED,
+        t_end=0.01,
+        nx={1: 40, 2: 16, 3: 8}[dim],
+        jitter=0.1,
+        seed=7,
+    )
     spec.update(method)
     return spec
 

@@ -7,8 +7,15 @@ import pytest
 import reference
 import sph
 
-BAR = {"dim": 1, "domain": [[0, 1]], "conductivity": 1.0, "initial": 0, "t_end": "steady",
-       "source": 2.0, "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+BAR = {
+    "dim": 1,
+    "domain": [[0, 1]],
+    "conductivity": 1.0,
+    "initial": 0,
+    "t_end": "steady",
+    "source": 2.0,
+    "boundary": {"default": {"type": "dirichlet", "value": 0}},
+}
 TRANSIENT = {**BAR, "t_end": 0.1, "source": "10*exp(-x)", "initial": "sin(pi*x)"}
 
 
@@ -24,7 +31,10 @@ def test_sph_steady_bar_converges_at_order_two():
 @pytest.mark.parametrize("operator", ["gradient", "corrected"])
 def test_the_heat_made_leaves_through_the_walls(operator):
     result = sph.run({**BAR, "nx": 20, "operator": operator})
-    assert abs(result.heat_flow["x-"][0] - 1.0) < 1e-12 and abs(result.heat_flow["x+"][0] - 1.0) < 1e-12
+    assert (
+        abs(result.heat_flow["x-"][0] - 1.0) < 1e-12
+        and abs(result.heat_flow["x+"][0] - 1.0) < 1e-12
+    )
     assert result.meta["heat_imbalance"] < 1e-12
     transient = sph.run({**TRANSIENT, "nx": 40, "operator": operator, "output_times": [0, 0.05]})
     assert transient.meta["heat_imbalance"] < 1e-12  # measured 7e-15 (gradient)
@@ -33,7 +43,9 @@ def test_the_heat_made_leaves_through_the_walls(operator):
 @pytest.mark.parametrize("method", ["fd", "fem"])
 def test_references_solve_the_steady_bar(method):
     x = np.linspace(0, 1, 5)[:, None]
-    assert np.abs(reference.solve(BAR, x, None, method).u[0] - x[:, 0] * (1 - x[:, 0])).max() < 1e-10
+    assert (
+        np.abs(reference.solve(BAR, x, None, method).u[0] - x[:, 0] * (1 - x[:, 0])).max() < 1e-10
+    )
 
 
 def test_references_agree_on_a_transient_source_and_the_series_refuses_it():

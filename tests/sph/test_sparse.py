@@ -6,14 +6,13 @@ scheme written with plain scipy products."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
-from sph.integrate import sparse
-from sph.discretise.assembly import LinearSystem
-from sph.integrate.integrators import INTEGRATORS
-from sph.solver import build_system
-from sph.method import parse_spec
-
 from helpers import DIRICHLET0
+
+from sph.discretise.assembly import LinearSystem
+from sph.integrate import sparse
+from sph.integrate.integrators import INTEGRATORS
+from sph.method import parse_spec
+from sph.solver import build_system
 
 BUILDS = [(layout, threaded) for layout in sparse.LAYOUTS for threaded in (False, True)]
 
@@ -33,8 +32,18 @@ def plate_system(jitter=0.0, nx=24, dim=2, ghosts="phantom", operator="gradient"
     """A lattice (or jittered) plate with dirichlet walls: its boundary rows differ from
     the interior ones. At nx = 24 its rows share too few patterns for the stencil layout
     (the translation layout holds)."""
-    spec = dict(dim=dim, domain=[[0, 2]] * dim, diffusivity=1.0, initial=1, boundary=DIRICHLET0,
-                t_end=0.01, nx=nx, operator=operator, ghosts=ghosts, jitter=jitter)
+    spec = dict(
+        dim=dim,
+        domain=[[0, 2]] * dim,
+        diffusivity=1.0,
+        initial=1,
+        boundary=DIRICHLET0,
+        t_end=0.01,
+        nx=nx,
+        operator=operator,
+        ghosts=ghosts,
+        jitter=jitter,
+    )
     return build_system(parse_spec(spec))[2]
 
 
@@ -49,14 +58,21 @@ def alternating_system(delta: float, n: int = 2000) -> LinearSystem:
     values scaled by 1 + delta: two patterns, in runs of one row, unless merged."""
     base = np.array([0.5, 1.25, -3.5, 1.0, 0.75])
     scale = np.where(np.arange(n) % 2, 1.0 + delta, 1.0)
-    A = sp.diags([base[k] * scale[max(0, 2 - k):n + min(0, 2 - k)] for k in range(5)],
-                 range(-2, 3), format="csr")
+    A = sp.diags(
+        [base[k] * scale[max(0, 2 - k) : n + min(0, 2 - k)] for k in range(5)],
+        range(-2, 3),
+        format="csr",
+    )
     A.sort_indices()
     return LinearSystem(A=A, b=np.random.default_rng(6).standard_normal(n))
 
 
-SYSTEMS = {"plain": random_system, "lattice": lambda: random_system(values=50),
-           "stencil": lambda: alternating_system(1e-6), "translation": stencil_system}
+SYSTEMS = {
+    "plain": random_system,
+    "lattice": lambda: random_system(values=50),
+    "stencil": lambda: alternating_system(1e-6),
+    "translation": stencil_system,
+}
 
 
 def arrays(system, layout):
@@ -95,15 +111,22 @@ def test_every_build_and_layout_agree_bitwise():
     plain = sparse.plain_matrix(A).arrays
     v = np.random.default_rng(3).standard_normal(system.n)
     outs = []
-    for layout, threaded in [(layout, threaded) for layout, threaded in BUILDS if layout in ("plain", "lattice")]:
+    for layout, threaded in [
+        (layout, threaded) for layout, threaded in BUILDS if layout in ("plain", "lattice")
+    ]:
         out = np.empty(system.n)
-        sparse.RATE[layout, threaded](*(lattice if layout == "lattice" else plain), system.b, v, out)
+        sparse.RATE[layout, threaded](
+            *(lattice if layout == "lattice" else plain), system.b, v, out
+        )
         outs.append(out)
     assert all(np.array_equal(outs[0], out) for out in outs[1:])
 
 
-@pytest.mark.parametrize("system", [stencil_system, lambda: plate_system(nx=16, dim=3, ghosts="mirror")],
-                         ids=["2d phantom", "3d mirror"])
+@pytest.mark.parametrize(
+    "system",
+    [stencil_system, lambda: plate_system(nx=16, dim=3, ghosts="mirror")],
+    ids=["2d phantom", "3d mirror"],
+)
 def test_stencil_layout_agrees_bitwise_with_plain(system):
     """Every layout that holds, serial and threaded, STAGE (both modes) and RATE, bitwise."""
     system = system()
@@ -126,17 +149,33 @@ def all_products(matrices, b):
         for threaded in (False, True):
             out, acc, nxt, first = np.empty(n), acc0.copy(), np.empty(n), np.empty(n)
             sparse.RATE[matrix.layout, threaded](*matrix.arrays, b, v, out)
-            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, b, v, u, acc, nxt, 0.3, 0.7, False, True)
-            sparse.STAGE[matrix.layout, threaded](*matrix.arrays, b, v, u, first, first, 0.0, 0.7, True, False)
+            sparse.STAGE[matrix.layout, threaded](
+                *matrix.arrays, b, v, u, acc, nxt, 0.3, 0.7, False, True
+            )
+            sparse.STAGE[matrix.layout, threaded](
+                *matrix.arrays, b, v, u, first, first, 0.0, 0.7, True, False
+            )
             results.append((out, acc, nxt, first))
     return results, v
 
 
-@pytest.mark.parametrize("system", [stencil_system, lambda: plate_system(nx=32, dim=3, ghosts="mirror"),
-                                    lambda: alternating_system(1e-13), plate_system,
-                                    lambda: plate_system(operator="corrected", nx=48)],
-                         ids=["2d phantom", "3d mirror", "merged alternation", "too many for stencil",
-                              "corrected: too many values for lattice"])
+@pytest.mark.parametrize(
+    "system",
+    [
+        stencil_system,
+        lambda: plate_system(nx=32, dim=3, ghosts="mirror"),
+        lambda: alternating_system(1e-13),
+        plate_system,
+        lambda: plate_system(operator="corrected", nx=48),
+    ],
+    ids=[
+        "2d phantom",
+        "3d mirror",
+        "merged alternation",
+        "too many for stencil",
+        "corrected: too many values for lattice",
+    ],
+)
 def test_translation_layout_is_its_merged_matrix_bitwise(system):
     """The translation layout, serial and threaded, STAGE (both modes) and RATE, bitwise
     the plain layout of its merged matrix; that matrix is A with the same columns and
@@ -153,14 +192,20 @@ def test_translation_layout_is_its_merged_matrix_bitwise(system):
     results, _v = all_products([sparse.plain_matrix(merged), translation], system.b)
     assert all(np.array_equal(x, y) for other in results[1:] for x, y in zip(results[0], other))
 
-    _row_ptr, _cols, _vals, _pattern_ptr, _offsets, _values, seg_start, seg_pattern = translation.arrays
+    _row_ptr, _cols, _vals, _pattern_ptr, _offsets, _values, seg_start, seg_pattern = (
+        translation.arrays
+    )
     lengths = np.diff(seg_start)
-    assert seg_start[0] == 0 and seg_start[-1] == system.n and np.all((1 <= lengths) & (lengths <= sparse.BLOCK))
+    assert (
+        seg_start[0] == 0
+        and seg_start[-1] == system.n
+        and np.all((1 <= lengths) & (lengths <= sparse.BLOCK))
+    )
     in_runs = lengths[seg_pattern >= 0].sum()
     assert in_runs >= sparse.MIN_RUN_SHARE * system.n
     for g in np.flatnonzero(seg_pattern >= 0):  # a run's rows: its first row's values
         first = merged[seg_start[g]]
-        rows = merged[seg_start[g]:seg_start[g + 1]]
+        rows = merged[seg_start[g] : seg_start[g + 1]]
         assert np.array_equal(rows.data, np.tile(first.data, rows.shape[0]))
     assert len(_vals) + len(_values) <= A.nnz / 2  # the rows outside runs, and one row per run
 
@@ -180,7 +225,9 @@ def test_patterns_merge_only_within_the_tolerance(delta, merged):
 def test_stencil_layout_is_exact_and_compact():
     system = stencil_system()
     A = system.A
-    row_pattern, pattern_ptr, offsets, values = sparse.stencil_matrix(sparse.lattice_matrix(A)).arrays
+    row_pattern, pattern_ptr, offsets, values = sparse.stencil_matrix(
+        sparse.lattice_matrix(A)
+    ).arrays
     assert row_pattern.dtype == np.uint16 and offsets.dtype == np.int16
     patterns = len(pattern_ptr) - 1
     assert 1 < patterns <= sparse.MAX_PATTERNS and len(values) * sparse.MIN_SHARE <= A.nnz
@@ -209,7 +256,11 @@ def test_lattice_layout_where_the_stencil_layout_does_not_hold(case):
     """Rows that share too few patterns (each stored pattern entry read by fewer than
     MIN_SHARE rows on average) and form no runs of MIN_RUN rows (a 3D lattice of 12 a
     side) keep the lattice layout."""
-    system = plate_system(nx=12, dim=3) if case == "small lattice" else random_system(n=2000, density=0.01, values=20)
+    system = (
+        plate_system(nx=12, dim=3)
+        if case == "small lattice"
+        else random_system(n=2000, density=0.01, values=20)
+    )
     assert sparse.stencil_matrix(sparse.lattice_matrix(system.A)) is None
     assert sparse.kernel_matrix(system.A).layout == "lattice"
 
@@ -222,7 +273,9 @@ def test_plain_layout_where_the_lattice_layout_does_not_hold(case):
         system = random_system(n=2000, density=0.01, values=sparse.MAX_CODES + 1000)
     else:
         n = sparse.MAX_OFFSET + 2
-        A = sp.diags([-1.0 - np.arange(n) % 2, [1.0]], [0, n - 1], format="csr")  # rows alternate: no runs
+        A = sp.diags(
+            [-1.0 - np.arange(n) % 2, [1.0]], [0, n - 1], format="csr"
+        )  # rows alternate: no runs
         system = LinearSystem(A=A, b=np.zeros(n))
     assert sparse.kernel_matrix(system.A).layout == "plain"
 

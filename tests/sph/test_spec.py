@@ -1,55 +1,90 @@
 """Bad specs are refused before any work, with the key (and the valid names) in the message."""
 
 import pytest
+from helpers import sine_mode
 
 import sph
 from sph.method import parse_spec
 from sph.problem.spec import set_key
 
-from helpers import sine_mode
-
 GOOD = sine_mode(2, 8)
 
 
-@pytest.mark.parametrize("change,key,fragment", [
-    ({"kernal": "cubic_spline"}, "kernal", "did you mean 'kernel'"),
-    ({"kernel": "cubic"}, "kernel", "cubic_spline, quintic_spline"),
-    ({"operator": "brookshaw"}, "operator", "laplace_naive, laplace, gradient, corrected"),
-    ({"integrator": "verlet"}, "integrator", "euler, heun"),
-    ({"ghosts": "ghost"}, "ghosts", "mirror, phantom"),
-    ({"nx": 8.5}, "nx", "integer"),
-    ({"nx": 1}, "nx", ">= 2"),
-    ({"domain": [[0, 1], [0, 1.1]]}, "nx", "must divide"),
-    ({"dt": -1e-3}, "dt", "> 0"),
-    ({"dt": "fast"}, "dt", "number"),
-    ({"diffusivity": float("nan")}, "diffusivity", "finite"),
-    ({"diffusivity": -1.0}, "diffusivity", "> 0"),
-    ({"t_end": float("inf")}, "t_end", "finite"),
-    ({"jitter": 0.7}, "jitter", "< 0.5"),
-    ({"dim": 4}, "dim", "1, 2 or 3"),
-    ({"dim": 3}, "domain", "3 pairs"),
-    ({"domain": [[1, 0], [0, 1]]}, "domain.x", "lo < hi"),
-    ({"domain": [[0, 0], [0, 1]]}, "domain.x", "lo < hi"),
-    ({"initial": "sin(pi*z)"}, "initial", "z"),
-    ({"initial": "sin(pi*x"}, "initial", ""),
-    ({"boundary": {"x-": {"type": "dirichlet", "value": 0}}}, "boundary", "x+"),
-    ({"boundary": {"default": {"type": "convective"}}}, "boundary.default.type", "dirichlet, neumann, robin"),
-    ({"boundary": {"default": {"type": "robin", "T_inf": 0}}}, "boundary.default.h", "exactly one"),
-    ({"boundary": {"default": {"type": "robin", "h": 1, "resistance": 1, "T_inf": 0}}},
-     "boundary.default.h", "exactly one"),
-    ({"boundary": {"default": {"type": "robin", "h": 0, "T_inf": 0}}}, "boundary.default.h", "> 0"),
-    ({"boundary": {"default": {"type": "robin", "resistance": -1, "T_inf": 0}}},
-     "boundary.default.resistance", "> 0"),
-    ({"boundary": {"default": {"type": "robin", "h": 1}}}, "boundary.default.T_inf", "needs T_inf"),
-    ({"boundary": {"default": {"type": "robin", "h": 1, "T_inf": 0, "flux": 1}}},
-     "boundary.default.flux", "unknown key"),
-    ({"boundary": {"w-": {"type": "dirichlet", "value": 0}}}, "boundary.w-", "x-, x+, y-, y+"),
-    ({"boundary": {"default": {"type": "dirichlet"}}}, "boundary.default.value", "needs a value"),
-    ({"boundary": {"default": {"type": "neumann", "flux": 0, "value": 1}}}, "boundary.default.value", "unknown key"),
-    ({"conductivity": 1.0}, "conductivity", "not both"),
-    ({"output_times": [0.03]}, "output_times", "after t_end"),
-    ({"steps": 10}, "steps", "not both"),
-])
+@pytest.mark.parametrize(
+    "change,key,fragment",
+    [
+        ({"kernal": "cubic_spline"}, "kernal", "did you mean 'kernel'"),
+        ({"kernel": "cubic"}, "kernel", "cubic_spline, quintic_spline"),
+        ({"operator": "brookshaw"}, "operator", "laplace_naive, laplace, gradient, corrected"),
+        ({"integrator": "verlet"}, "integrator", "euler, heun"),
+        ({"ghosts": "ghost"}, "ghosts", "mirror, phantom"),
+        ({"nx": 8.5}, "nx", "integer"),
+        ({"nx": 1}, "nx", ">= 2"),
+        ({"domain": [[0, 1], [0, 1.1]]}, "nx", "must divide"),
+        ({"dt": -1e-3}, "dt", "> 0"),
+        ({"dt": "fast"}, "dt", "number"),
+        ({"diffusivity": float("nan")}, "diffusivity", "finite"),
+        ({"diffusivity": -1.0}, "diffusivity", "> 0"),
+        ({"t_end": float("inf")}, "t_end", "finite"),
+        ({"jitter": 0.7}, "jitter", "< 0.5"),
+        ({"dim": 4}, "dim", "1, 2 or 3"),
+        ({"dim": 3}, "domain", "3 pairs"),
+        ({"domain": [[1, 0], [0, 1]]}, "domain.x", "lo < hi"),
+        ({"domain": [[0, 0], [0, 1]]}, "domain.x", "lo < hi"),
+        ({"initial": "sin(pi*z)"}, "initial", "z"),
+        ({"initial": "sin(pi*x"}, "initial", ""),
+        ({"boundary": {"x-": {"type": "dirichlet", "value": 0}}}, "boundary", "x+"),
+        (
+            {"boundary": {"default": {"type": "convective"}}},
+            "boundary.default.type",
+            "dirichlet, neumann, robin",
+        ),
+        (
+            {"boundary": {"default": {"type": "robin", "T_inf": 0}}},
+            "boundary.default.h",
+            "exactly one",
+        ),
+        (
+            {"boundary": {"default": {"type": "robin", "h": 1, "resistance": 1, "T_inf": 0}}},
+            "boundary.default.h",
+            "exactly one",
+        ),
+        (
+            {"boundary": {"default": {"type": "robin", "h": 0, "T_inf": 0}}},
+            "boundary.default.h",
+            "> 0",
+        ),
+        (
+            {"boundary": {"default": {"type": "robin", "resistance": -1, "T_inf": 0}}},
+            "boundary.default.resistance",
+            "> 0",
+        ),
+        (
+            {"boundary": {"default": {"type": "robin", "h": 1}}},
+            "boundary.default.T_inf",
+            "needs T_inf",
+        ),
+        (
+            {"boundary": {"default": {"type": "robin", "h": 1, "T_inf": 0, "flux": 1}}},
+            "boundary.default.flux",
+            "unknown key",
+        ),
+        ({"boundary": {"w-": {"type": "dirichlet", "value": 0}}}, "boundary.w-", "x-, x+, y-, y+"),
+        (
+            {"boundary": {"default": {"type": "dirichlet"}}},
+            "boundary.default.value",
+            "needs a value",
+        ),
+        (
+            {"boundary": {"default": {"type": "neumann", "flux": 0, "value": 1}}},
+            "boundary.default.value",
+            "unknown key",
+        ),
+        ({"conductivity": 1.0}, "conductivity", "not both"),
+        ({"output_times": [0.03]}, "output_times", "after t_end"),
+        ({"steps": 10}, "steps", "not both"),
+    ],
+)
 def test_bad_spec_is_refused_with_the_key(change, key, fragment):
     with pytest.raises(sph.SpecError) as err:
         parse_spec({**GOOD, **change})
@@ -109,7 +144,8 @@ def test_the_runs_of_a_sweep_share_their_parsed_problem_and_no_other_does():
     assert shared_problem({**GOOD, "t_end": 1}) is not shared_problem({**GOOD, "t_end": 1.0})
     domain = [list(side) for side in GOOD["domain"]]
     assert shared_problem({**GOOD, "domain": domain}) is not shared_problem(
-        {**GOOD, "domain": [tuple(side) for side in domain]})
+        {**GOOD, "domain": [tuple(side) for side in domain]}
+    )
     as_array = {**GOOD, "t_end": np.float64(0.05)}
     assert shared_problem(as_array) is not shared_problem(as_array)
     assert shared_problem(as_array).t_end == float(as_array["t_end"])
@@ -122,7 +158,8 @@ def test_a_domain_with_a_shape_is_parsed_for_each_spec():
     from sph.problem.spec import shared_problem
 
     corner = problem("l_corner")
-    assert shared_problem({**corner, "nx": 40}).shape is not shared_problem(
-        {**corner, "nx": 10}).shape
+    assert (
+        shared_problem({**corner, "nx": 40}).shape is not shared_problem({**corner, "nx": 10}).shape
+    )
     zero, minus_zero = {**GOOD, "probes": {"p": [0.0, 0.5]}}, {**GOOD, "probes": {"p": [-0.0, 0.5]}}
     assert shared_problem(zero) is not shared_problem(minus_zero)  # -0.0 is not 0.0

@@ -12,8 +12,8 @@ def dirichlet_laplacian(n: int) -> tuple[sp.csr_matrix, float]:
     """The 1D second difference on n points with zero ends, and its exact spectral radius
     4 (n + 1)^2 sin^2(n pi / (2 (n + 1)))."""
     h = 1.0 / (n + 1)
-    A = sp.diags([np.ones(n - 1), -2 * np.ones(n), np.ones(n - 1)], [-1, 0, 1], format="csr") / h ** 2
-    return A, 4 / h ** 2 * np.sin(n * np.pi / (2 * (n + 1))) ** 2
+    A = sp.diags([np.ones(n - 1), -2 * np.ones(n), np.ones(n - 1)], [-1, 0, 1], format="csr") / h**2
+    return A, 4 / h**2 * np.sin(n * np.pi / (2 * (n + 1))) ** 2
 
 
 @pytest.mark.parametrize("n", [1000, 20000])
@@ -21,7 +21,9 @@ def test_lanczos_radius_is_within_its_tolerance_and_below_the_radius(n):
     A, rho = dirichlet_laplacian(n)
     found = stability.lanczos_radius(A, stability.RHO_TOL)
     assert found is not None
-    assert rho * (1 - stability.RHO_TOL) <= found <= rho * (1 + 1e-12)  # a Ritz value lies in the spectrum
+    assert (
+        rho * (1 - stability.RHO_TOL) <= found <= rho * (1 + 1e-12)
+    )  # a Ritz value lies in the spectrum
 
 
 def test_a_symmetric_matrix_takes_lanczos_and_the_bound_covers_the_radius():
@@ -34,7 +36,9 @@ def test_a_symmetric_matrix_takes_lanczos_and_the_bound_covers_the_radius():
 def test_a_non_symmetric_matrix_takes_arpack():
     """An upwinded operator (not symmetric): its radius from ARPACK, against dense eigenvalues."""
     n = 600
-    A = sp.diags([1.5 * np.ones(n - 1), -2 * np.ones(n), 0.5 * np.ones(n - 1)], [-1, 0, 1], format="csr")
+    A = sp.diags(
+        [1.5 * np.ones(n - 1), -2 * np.ones(n), 0.5 * np.ones(n - 1)], [-1, 0, 1], format="csr"
+    )
     assert abs(A - A.T).max() > 0
     rho = np.abs(np.linalg.eigvals(A.toarray())).max()
     estimate, _growth = stability.spectrum_bounds(A)
@@ -69,11 +73,18 @@ def test_the_screened_condition_numbers_decide_as_numpy_does():
         singular = rng.standard_normal((m, m))
         singular[-1] = singular[0]
         matrices.append(singular)
-    matrices = np.array([np.pad(a, (0, 10 - len(a)), constant_values=0) + np.diag(
-        [0.0] * len(a) + [1.0] * (10 - len(a))) for a in matrices])
+    matrices = np.array(
+        [
+            np.pad(a, (0, 10 - len(a)), constant_values=0)
+            + np.diag([0.0] * len(a) + [1.0] * (10 - len(a)))
+            for a in matrices
+        ]
+    )
     exact = np.linalg.cond(matrices)
     screened = condition_numbers(matrices, limit)
     assert np.array_equal(screened < limit, exact < limit)
     bounded = screened < limit / SCREEN_MARGIN
-    assert 0 < bounded.sum() < len(matrices) and np.all(screened[bounded] >= exact[bounded] * (1 - 1e-9))
+    assert 0 < bounded.sum() < len(matrices) and np.all(
+        screened[bounded] >= exact[bounded] * (1 - 1e-9)
+    )
     assert np.array_equal(screened[~bounded], exact[~bounded], equal_nan=True)

@@ -11,10 +11,18 @@ import sph
 from analysis.studies.standard import iso1_series
 from sph.problem import catalogue
 
-BAR = {"dim": 1, "domain": [[0, 1]], "diffusivity": 1.0, "initial": 0, "t_end": "steady",
-       "boundary": {"x-": {"type": "dirichlet", "value": 1},
-                    "x+": {"type": "robin", "h": 2.0, "T_inf": 0.0}},
-       "probes": {"wall": [1.0], "middle": [0.5]}}
+BAR = {
+    "dim": 1,
+    "domain": [[0, 1]],
+    "diffusivity": 1.0,
+    "initial": 0,
+    "t_end": "steady",
+    "boundary": {
+        "x-": {"type": "dirichlet", "value": 1},
+        "x+": {"type": "robin", "h": 2.0, "T_inf": 0.0},
+    },
+    "probes": {"wall": [1.0], "middle": [0.5]},
+}
 # The standard cases come from the problem catalogue (sph/problem/problems.yaml) and the series of
 # ISO 10211 case 1 from analysis.studies.standard, both shared with the workflow's standard cases.
 T4 = catalogue.problem("nafems_t4")
@@ -41,11 +49,17 @@ def test_references_solve_the_steady_bar(method):
 
 
 def test_analytic_steady_state_is_the_lift():
-    problem = {**BAR, "boundary": {"x-": {"type": "dirichlet", "value": 1},
-                                   "x+": {"type": "dirichlet", "value": 3}}}
+    problem = {
+        **BAR,
+        "boundary": {
+            "x-": {"type": "dirichlet", "value": 1},
+            "x+": {"type": "dirichlet", "value": 3},
+        },
+    }
     x = np.linspace(0, 1, 5)[:, None]
-    assert np.allclose(reference.solve(problem, x, None, "analytic").u[0], 1 + 2 * x[:, 0],
-                       rtol=0, atol=1e-14)
+    assert np.allclose(
+        reference.solve(problem, x, None, "analytic").u[0], 1 + 2 * x[:, 0], rtol=0, atol=1e-14
+    )
 
 
 @pytest.mark.parametrize("operator", ["gradient", "corrected"])
@@ -65,7 +79,9 @@ def test_nafems_t4_finite_elements_agree():
 @pytest.mark.parametrize("operator", ["gradient", "corrected"])
 def test_iso_10211_case_1_within_its_tolerance(operator):
     result = sph.run({**ISO1, "nx": 16, "operator": operator})
-    errors = {name: abs(v[0] - iso1_series(*ISO1_POINTS[name])) for name, v in result.probes.items()}
+    errors = {
+        name: abs(v[0] - iso1_series(*ISO1_POINTS[name])) for name, v in result.probes.items()
+    }
     worst = max(errors, key=errors.get)
     print(f"ISO 10211 case 1, {operator}, nx = 16: worst {worst} off by {errors[worst]:.4f} K")
     assert len(errors) == 28 and errors[worst] < 0.1  # the standard's 0.1 K; measured 0.043
@@ -94,10 +110,20 @@ def test_probes_survive_a_save_and_load(tmp_path):
 
 @pytest.mark.parametrize("operator", ["gradient", "corrected", "laplace"])
 def test_heat_flows_balance_the_stored_heat(operator):
-    plate = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1.0, "nx": 20,
-             "initial": "sin(pi*x)*sin(pi*y)", "t_end": 0.05, "output_times": [0, 0.01],
-             "operator": operator, "boundary": {"default": {"type": "robin", "h": 1, "T_inf": 0.2},
-                                                "x-": {"type": "dirichlet", "value": 1}}}
+    plate = {
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "diffusivity": 1.0,
+        "nx": 20,
+        "initial": "sin(pi*x)*sin(pi*y)",
+        "t_end": 0.05,
+        "output_times": [0, 0.01],
+        "operator": operator,
+        "boundary": {
+            "default": {"type": "robin", "h": 1, "T_inf": 0.2},
+            "x-": {"type": "dirichlet", "value": 1},
+        },
+    }
     result = sph.run(plate)
     assert set(result.heat_flow) == {"x-", "x+", "y-", "y+"}
     assert all(v.shape == (3,) for v in result.heat_flow.values())
@@ -106,13 +132,15 @@ def test_heat_flows_balance_the_stored_heat(operator):
 
 
 def test_steady_bar_heat_flow_is_the_exact_flux_for_the_corrected_operator():
-    flows = {op: sph.run({**BAR, "nx": 20, "operator": op}).heat_flow
-             for op in ("corrected", "gradient", "laplace")}
+    flows = {
+        op: sph.run({**BAR, "nx": 20, "operator": op}).heat_flow
+        for op in ("corrected", "gradient", "laplace")
+    }
     assert abs(flows["corrected"]["x+"][0] - 2 / 3) < 1e-12  # exact for a linear field
     assert abs(flows["corrected"]["x-"][0] + 2 / 3) < 1e-12  # the same heat enters at x-
     # the lattice diffusivity bias shows in the flux: +1 % for gradient, +6 % for laplace
-    assert 1.005 < flows["gradient"]["x+"][0] / (2 / 3) < 1.015   # measured 1.0095
-    assert 1.05 < flows["laplace"]["x+"][0] / (2 / 3) < 1.07      # measured 1.061
+    assert 1.005 < flows["gradient"]["x+"][0] / (2 / 3) < 1.015  # measured 1.0095
+    assert 1.05 < flows["laplace"]["x+"][0] / (2 / 3) < 1.07  # measured 1.061
 
 
 def test_a_non_conservative_operator_shows_its_imbalance():
@@ -171,7 +199,9 @@ def test_the_steady_example_of_the_run_spec_reference_runs():
     block = text.split("### A steady composite")[1].split("```yaml")[1].split("```")[0]
     result = sph.run(yaml.safe_load(block))
     assert result.status == "ok" and set(result.probes) == {"corner", "wall"}
-    assert result.meta["heat_imbalance"] < 1e-10  # flows, stored heat and the source balance (measured 1.5e-12)
+    assert (
+        result.meta["heat_imbalance"] < 1e-10
+    )  # flows, stored heat and the source balance (measured 1.5e-12)
     assert 0 < result.probes["corner"][0] < result.probes["wall"][0] < 100
 
 
@@ -182,7 +212,9 @@ def test_algebraic_multigrid_gives_the_direct_steady_state(operator):
     amg = sph.run({**T4, "nx": 48, "operator": operator, "steady_solver": "amg"})
     assert direct.meta["steady_solver"] == "direct" and amg.meta["steady_solver"] == "amg"
     assert amg.status == "ok" and amg.meta["residual"] < 1e-10 and 0 < amg.meta["iterations"] < 50
-    assert np.abs(amg.u - direct.u).max() < 1e-8 * np.abs(direct.u).max()  # measured 2.2e-13 (5 iterations)
+    assert (
+        np.abs(amg.u - direct.u).max() < 1e-8 * np.abs(direct.u).max()
+    )  # measured 2.2e-13 (5 iterations)
 
 
 def test_auto_takes_the_multigrid_above_the_3d_limit_and_the_direct_solve_below():
@@ -207,7 +239,11 @@ def test_auto_solves_directly_where_the_multigrid_stops_short(monkeypatch):
     monkeypatch.setattr(solver, "AMG_MAXITER", 1)
     monkeypatch.setitem(solver.DIRECT_LIMIT, 2, 0)
     auto = sph.run({**T4, "nx": 24})
-    assert auto.status == "ok" and auto.meta["steady_solver"] == "direct" and auto.meta["residual"] < 1e-10
+    assert (
+        auto.status == "ok"
+        and auto.meta["steady_solver"] == "direct"
+        and auto.meta["residual"] < 1e-10
+    )
     amg = sph.run({**T4, "nx": 24, "steady_solver": "amg"})
     assert amg.status == "failed" and amg.meta["residual"] > solver.STEADY_TOL
     assert "steady_solver: direct" in amg.meta["message"]

@@ -7,21 +7,30 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import sph
-from sph.problem import catalogue
 from sph.integrate.integrators import INTEGRATORS
 from sph.method import parse_spec
+from sph.problem import catalogue
 from sph.solver import build_system
 
 # u = exp(-pi^2 t) sin(pi x) + x t solves u_t = u_xx + x with u(0, t) = 0, u(1, t) = t
-BAR = {"dim": 1, "domain": [[0, 1]], "diffusivity": 1.0, "initial": "sin(pi*x)", "source": "x",
-       "t_end": 0.1, "output_times": [0.05],
-       "boundary": {"x-": {"type": "dirichlet", "value": 0},
-                    "x+": {"type": "dirichlet", "value": "t"}},
-       "probes": {"wall": [1.0]}}
+BAR = {
+    "dim": 1,
+    "domain": [[0, 1]],
+    "diffusivity": 1.0,
+    "initial": "sin(pi*x)",
+    "source": "x",
+    "t_end": 0.1,
+    "output_times": [0.05],
+    "boundary": {
+        "x-": {"type": "dirichlet", "value": 0},
+        "x+": {"type": "dirichlet", "value": "t"},
+    },
+    "probes": {"wall": [1.0]},
+}
 
 
 def bar_exact(x, t):
-    return np.exp(-np.pi ** 2 * t) * np.sin(np.pi * x) + x * t
+    return np.exp(-(np.pi**2) * t) * np.sin(np.pi * x) + x * t
 
 
 def test_corrected_converges_at_order_two_with_a_wall_value_in_time():
@@ -31,21 +40,32 @@ def test_corrected_converges_at_order_two_with_a_wall_value_in_time():
         assert result.status == "ok"
         errors.append(np.abs(result.u - bar_exact(result.x[:, 0], 0.1)).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
-    assert np.all(orders > 1.9), (errors, orders)  # measured 2.006, 2.002 (errors 1.1e-3 ... 6.9e-5)
+    assert np.all(orders > 1.9), (
+        errors,
+        orders,
+    )  # measured 2.006, 2.002 (errors 1.1e-3 ... 6.9e-5)
 
 
 def test_the_wall_probe_follows_the_wall_value_and_the_flow_the_exact_flux():
     result = sph.run({**BAR, "nx": 80, "operator": "corrected"})
     assert np.allclose(result.probes["wall"], result.times, rtol=0, atol=1e-13)
     # heat leaving through x+: -du/dx(1, t) = pi exp(-pi^2 t) - t
-    exact = np.pi * np.exp(-np.pi ** 2 * result.times) - result.times
-    assert np.abs(result.heat_flow["x+"] - exact).max() < 2e-3 * np.abs(exact).max()  # measured 1.4e-4
+    exact = np.pi * np.exp(-(np.pi**2) * result.times) - result.times
+    assert (
+        np.abs(result.heat_flow["x+"] - exact).max() < 2e-3 * np.abs(exact).max()
+    )  # measured 1.4e-4
     assert result.meta["heat_imbalance"] < 1e-12  # the source made heat in time, the flows balance
 
 
 def _ode_solution(system, u0, t_end):
-    run = solve_ivp(lambda t, u: system.A @ u + system.b_at(t), (0, t_end), u0, method="DOP853",
-                    rtol=1e-13, atol=1e-13)
+    run = solve_ivp(
+        lambda t, u: system.A @ u + system.b_at(t),
+        (0, t_end),
+        u0,
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-13,
+    )
     return run.y[:, -1]
 
 
@@ -55,9 +75,18 @@ def test_integrators_keep_their_order_when_b_depends_on_t(name):
     tight ODE solution: b(t) at every stage's time keeps the registered order (a b frozen
     at the step's start would make every scheme first order)."""
     entry = INTEGRATORS[name]
-    spec = parse_spec({**BAR, "source": "x*cos(20*t)", "nx": 10, "operator": "corrected",
-                       "boundary": {"x-": {"type": "robin", "h": 2, "T_inf": "sin(30*t)"},
-                                    "x+": {"type": "neumann", "flux": "t*t"}}})
+    spec = parse_spec(
+        {
+            **BAR,
+            "source": "x*cos(20*t)",
+            "nx": 10,
+            "operator": "corrected",
+            "boundary": {
+                "x-": {"type": "robin", "h": 2, "T_inf": "sin(30*t)"},
+                "x+": {"type": "neumann", "flux": "t*t"},
+            },
+        }
+    )
     particles, _ghosts, system, _pairs = build_system(spec)
     u0 = spec.problem.initial_values(particles.x)
     t_end = 0.05
@@ -81,25 +110,45 @@ def test_a_linear_wall_value_gives_the_linear_steady_field_exactly():
     """u = x + 2 y: the antisymmetric ghosts through the wall value at the mirror midpoint
     (beyond the side's end for corner ghosts) continue a linear field exactly, and the
     corrected operator is exact for it."""
-    spec = {"dim": 2, "domain": [[0, 1], [0, 2]], "conductivity": 1.0, "initial": 0,
-            "t_end": "steady", "nx": 12, "operator": "corrected",
-            "boundary": {"default": {"type": "dirichlet", "value": "x + 2*y"}},
-            "probes": {"corner": [1, 2], "edge": [0.5, 0]}}
+    spec = {
+        "dim": 2,
+        "domain": [[0, 1], [0, 2]],
+        "conductivity": 1.0,
+        "initial": 0,
+        "t_end": "steady",
+        "nx": 12,
+        "operator": "corrected",
+        "boundary": {"default": {"type": "dirichlet", "value": "x + 2*y"}},
+        "probes": {"corner": [1, 2], "edge": [0.5, 0]},
+    }
     result = sph.run(spec)
     exact = result.x[:, 0] + 2 * result.x[:, 1]
     assert np.abs(result.u - exact).max() < 1e-11
-    assert abs(result.probes["corner"][0] - 5) < 1e-11 and abs(result.probes["edge"][0] - 0.5) < 1e-11
+    assert (
+        abs(result.probes["corner"][0] - 5) < 1e-11 and abs(result.probes["edge"][0] - 0.5) < 1e-11
+    )
 
 
-PATCHED = {"dim": 2, "domain": [[0, 1], [0, 1]], "conductivity": 2.0, "initial": 0,
-           "t_end": "steady", "operator": "corrected",
-           "boundary": {"default": {"type": "neumann", "flux": 0},
-                        "x-": [{"type": "dirichlet", "value": 1, "where": "y < 0.5", "name": "hot"},
-                               {"type": "neumann", "flux": 0, "name": "insulated"}],
-                        "x+": [{"type": "robin", "h": 5, "T_inf": 0, "where": "y > 0.25",
-                                "name": "cooled"},
-                               {"type": "dirichlet", "value": "y"}]},
-           "probes": {"hot": [0, 0.25]}}
+PATCHED = {
+    "dim": 2,
+    "domain": [[0, 1], [0, 1]],
+    "conductivity": 2.0,
+    "initial": 0,
+    "t_end": "steady",
+    "operator": "corrected",
+    "boundary": {
+        "default": {"type": "neumann", "flux": 0},
+        "x-": [
+            {"type": "dirichlet", "value": 1, "where": "y < 0.5", "name": "hot"},
+            {"type": "neumann", "flux": 0, "name": "insulated"},
+        ],
+        "x+": [
+            {"type": "robin", "h": 5, "T_inf": 0, "where": "y > 0.25", "name": "cooled"},
+            {"type": "dirichlet", "value": "y"},
+        ],
+    },
+    "probes": {"hot": [0, 0.25]},
+}
 
 
 def test_patches_report_their_own_flows_which_balance():
@@ -112,39 +161,103 @@ def test_patches_report_their_own_flows_which_balance():
 
 
 def test_a_single_patch_without_where_is_the_plain_condition():
-    plain = sph.run({**PATCHED, "nx": 16, "boundary": {"default": {"type": "dirichlet", "value": "y"},
-                                                       "x-": {"type": "robin", "h": 3, "T_inf": 1}}})
-    patched = sph.run({**PATCHED, "nx": 16, "boundary": {"default": {"type": "dirichlet", "value": "y"},
-                                                         "x-": [{"type": "robin", "h": 3, "T_inf": 1,
-                                                                 "name": "only"}]}})
+    plain = sph.run(
+        {
+            **PATCHED,
+            "nx": 16,
+            "boundary": {
+                "default": {"type": "dirichlet", "value": "y"},
+                "x-": {"type": "robin", "h": 3, "T_inf": 1},
+            },
+        }
+    )
+    patched = sph.run(
+        {
+            **PATCHED,
+            "nx": 16,
+            "boundary": {
+                "default": {"type": "dirichlet", "value": "y"},
+                "x-": [{"type": "robin", "h": 3, "T_inf": 1, "name": "only"}],
+            },
+        }
+    )
     assert np.array_equal(plain.u, patched.u)
     assert np.array_equal(plain.heat_flow["x-"], patched.heat_flow["only"])
 
 
-@pytest.mark.parametrize("change, key", [
-    ({"initial": "sin(t)"}, "initial"),
-    ({"conductivity": "1 + t"}, "conductivity"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0},
-                   "x-": [{"type": "dirichlet", "value": 1, "where": "t > 0"}, {"type": "neumann"}]}},
-     "boundary.x-[0].where"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0},
-                   "x-": [{"type": "dirichlet", "value": 1, "where": "y < 0.5"}]}}, "boundary.x-"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0},
-                   "x-": [{"type": "neumann"}, {"type": "dirichlet", "value": 1, "where": "y < 0.5"}]}},
-     "boundary.x-[0].where"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0},  # an entry that selects nothing
-                   "x-": [{"type": "neumann", "where": "y < 2"}, {"type": "neumann", "name": "a"}]}},
-     "boundary.x-[1]"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0},
-                   "x-": [{"type": "neumann", "where": "y < 0.5", "name": "y+"}, {"type": "neumann"}]}},
-     "boundary"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0},
-                   "x-": [{"type": "periodic", "where": "y < 0.5"}, {"type": "neumann"}]}},
-     "boundary.x-[0].type"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": 0}, "x-": []}}, "boundary.x-"),
-    ({"boundary": {"default": {"type": "dirichlet", "value": "sin(t)"}}}, "t_end"),
-    ({"source": "t"}, "t_end"),
-])
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        ({"initial": "sin(t)"}, "initial"),
+        ({"conductivity": "1 + t"}, "conductivity"),
+        (
+            {
+                "boundary": {
+                    "default": {"type": "dirichlet", "value": 0},
+                    "x-": [
+                        {"type": "dirichlet", "value": 1, "where": "t > 0"},
+                        {"type": "neumann"},
+                    ],
+                }
+            },
+            "boundary.x-[0].where",
+        ),
+        (
+            {
+                "boundary": {
+                    "default": {"type": "dirichlet", "value": 0},
+                    "x-": [{"type": "dirichlet", "value": 1, "where": "y < 0.5"}],
+                }
+            },
+            "boundary.x-",
+        ),
+        (
+            {
+                "boundary": {
+                    "default": {"type": "dirichlet", "value": 0},
+                    "x-": [
+                        {"type": "neumann"},
+                        {"type": "dirichlet", "value": 1, "where": "y < 0.5"},
+                    ],
+                }
+            },
+            "boundary.x-[0].where",
+        ),
+        (
+            {
+                "boundary": {
+                    "default": {"type": "dirichlet", "value": 0},  # an entry that selects nothing
+                    "x-": [{"type": "neumann", "where": "y < 2"}, {"type": "neumann", "name": "a"}],
+                }
+            },
+            "boundary.x-[1]",
+        ),
+        (
+            {
+                "boundary": {
+                    "default": {"type": "dirichlet", "value": 0},
+                    "x-": [
+                        {"type": "neumann", "where": "y < 0.5", "name": "y+"},
+                        {"type": "neumann"},
+                    ],
+                }
+            },
+            "boundary",
+        ),
+        (
+            {
+                "boundary": {
+                    "default": {"type": "dirichlet", "value": 0},
+                    "x-": [{"type": "periodic", "where": "y < 0.5"}, {"type": "neumann"}],
+                }
+            },
+            "boundary.x-[0].type",
+        ),
+        ({"boundary": {"default": {"type": "dirichlet", "value": 0}, "x-": []}}, "boundary.x-"),
+        ({"boundary": {"default": {"type": "dirichlet", "value": "sin(t)"}}}, "t_end"),
+        ({"source": "t"}, "t_end"),
+    ],
+)
 def test_bad_wall_data_and_patches_are_refused_naming_the_key(change, key):
     with pytest.raises(sph.SpecError) as error:
         parse_spec({**PATCHED, **change})
@@ -153,9 +266,17 @@ def test_bad_wall_data_and_patches_are_refused_naming_the_key(change, key):
 
 def test_a_wall_datum_that_is_not_finite_is_refused_naming_it():
     with pytest.raises(sph.SpecError) as error:
-        sph.run({**BAR, "t_end": 0.2, "nx": 10,
-                 "boundary": {"x-": {"type": "dirichlet", "value": 0},
-                              "x+": {"type": "dirichlet", "value": "log(0.1 - t)"}}})
+        sph.run(
+            {
+                **BAR,
+                "t_end": 0.2,
+                "nx": 10,
+                "boundary": {
+                    "x-": {"type": "dirichlet", "value": 0},
+                    "x+": {"type": "dirichlet", "value": "log(0.1 - t)"},
+                },
+            }
+        )
     assert error.value.key == "boundary.x+.value"
 
 
@@ -170,7 +291,9 @@ def test_nafems_t3_the_references_and_the_corrected_operator_meet_the_target():
     for method in ("fd", "fem"):
         value = reference.solve(T3, np.array([[0.08]]), [32.0], method).u[0, 0]
         assert abs(value - 36.60) < 0.01, (method, value)  # measured 36.6026, 36.6033
-    values = [sph.run({**T3, "nx": nx, "operator": "corrected"}).probes["P"][0] for nx in (20, 40, 80)]
+    values = [
+        sph.run({**T3, "nx": nx, "operator": "corrected"}).probes["P"][0] for nx in (20, 40, 80)
+    ]
     errors = np.abs(np.array(values) - 36.6026)
     assert errors[-1] < 0.05 and np.all(np.diff(errors) < 0)  # measured 0.23, 0.053, 0.013
 
@@ -185,25 +308,57 @@ def test_the_flow_through_an_insulated_patch_beside_a_heater_vanishes_under_refi
     assert np.all(orders > 0.4), (flows, orders)
 
 
-BOX = {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1, "initial": 0, "t_end": 0.1,
-       "boundary": {"default": {"type": "dirichlet", "value": 0}}}
+BOX = {
+    "dim": 2,
+    "domain": [[0, 1], [0, 1]],
+    "diffusivity": 1,
+    "initial": 0,
+    "t_end": 0.1,
+    "boundary": {"default": {"type": "dirichlet", "value": 0}},
+}
 WALLS = {"type": "dirichlet", "value": 0}
 
 
-@pytest.mark.parametrize("change, key", [
-    ({"boundary": {"default": WALLS, "x-": {"type": "robin", "h": 0, "T_inf": 0}}}, "boundary.x-.h"),
-    ({"boundary": {"default": WALLS, "x-": {"type": "robin", "resistance": -1, "T_inf": 0}}},
-     "boundary.x-.resistance"),
-    ({"boundary": {"default": WALLS, "x-": {"type": "robin", "h": 1, "resistance": 1, "T_inf": 0}}},
-     "boundary.x-.h"),
-    ({"boundary": {"default": WALLS, "x-": {"type": "periodic"}}}, "boundary.x+"),
-    ({"boundary": {"default": WALLS, "y-": {"type": "periodic"}, "y+": {"type": "neumann"}}},
-     "boundary.y+"),
-    ({"probes": {"A": [1.5, 0.5]}}, "probes.A"),
-    ({"t_end": "steady", "boundary": {"default": {"type": "neumann", "flux": 0}}}, "t_end"),
-    ({"t_end": "steady", "boundary": {"default": {"type": "neumann"}, "x-": {"type": "periodic"},
-                                      "x+": {"type": "periodic"}}}, "t_end"),
-])
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        (
+            {"boundary": {"default": WALLS, "x-": {"type": "robin", "h": 0, "T_inf": 0}}},
+            "boundary.x-.h",
+        ),
+        (
+            {"boundary": {"default": WALLS, "x-": {"type": "robin", "resistance": -1, "T_inf": 0}}},
+            "boundary.x-.resistance",
+        ),
+        (
+            {
+                "boundary": {
+                    "default": WALLS,
+                    "x-": {"type": "robin", "h": 1, "resistance": 1, "T_inf": 0},
+                }
+            },
+            "boundary.x-.h",
+        ),
+        ({"boundary": {"default": WALLS, "x-": {"type": "periodic"}}}, "boundary.x+"),
+        (
+            {"boundary": {"default": WALLS, "y-": {"type": "periodic"}, "y+": {"type": "neumann"}}},
+            "boundary.y+",
+        ),
+        ({"probes": {"A": [1.5, 0.5]}}, "probes.A"),
+        ({"t_end": "steady", "boundary": {"default": {"type": "neumann", "flux": 0}}}, "t_end"),
+        (
+            {
+                "t_end": "steady",
+                "boundary": {
+                    "default": {"type": "neumann"},
+                    "x-": {"type": "periodic"},
+                    "x+": {"type": "periodic"},
+                },
+            },
+            "t_end",
+        ),
+    ],
+)
 def test_the_issues_bad_input_is_refused_before_any_work_naming_the_key(change, key):
     with pytest.raises(sph.SpecError) as error:
         parse_spec({**BOX, **change})

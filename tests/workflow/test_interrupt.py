@@ -9,19 +9,30 @@ import time
 from pathlib import Path
 
 import yaml
+from workflow_helpers import SNAKEFILE, SNAKEMAKE, snakemake
 
 import sph
 
-from workflow_helpers import SNAKEFILE, SNAKEMAKE, snakemake
-
 SWEEP = {
-    "problems": {"mode": {"dim": 2, "domain": [[0, 1], [0, 1]], "diffusivity": 1.0,
-                          "initial": "sin(pi*x)*sin(pi*y)", "t_end": 0.02,
-                          "boundary": {"default": {"type": "dirichlet", "value": 0}}}},
+    "problems": {
+        "mode": {
+            "dim": 2,
+            "domain": [[0, 1], [0, 1]],
+            "diffusivity": 1.0,
+            "initial": "sin(pi*x)*sin(pi*y)",
+            "t_end": 0.02,
+            "boundary": {"default": {"type": "dirichlet", "value": 0}},
+        }
+    },
     "problem_catalogue": "",
-    "studies": {"sweep": {"problem": "mode", "reference": "analytic",
-                          "fixed": {"integrator": "rk4", "dt": 2.0e-6},
-                          "sweep": {"nx": [12, 16, 20, 24, 28, 32], "operator": ["gradient", "corrected"]}}},
+    "studies": {
+        "sweep": {
+            "problem": "mode",
+            "reference": "analytic",
+            "fixed": {"integrator": "rk4", "dt": 2.0e-6},
+            "sweep": {"nx": [12, 16, 20, 24, 28, 32], "operator": ["gradient", "corrected"]},
+        }
+    },
     "paper_figures": {},
 }
 
@@ -36,9 +47,13 @@ def test_killed_sweep_restarts_and_completes(tmp_path):
     (tmp_path / "config" / "config.yaml").write_text(yaml.safe_dump(SWEEP))
     target = "results/tables/sweep.csv"
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    proc = subprocess.Popen([SNAKEMAKE, "-s", str(SNAKEFILE), "-d", str(tmp_path), "-c1", target],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [SNAKEMAKE, "-s", str(SNAKEFILE), "-d", str(tmp_path), "-c1", target],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        start_new_session=True,
+    )
     deadline = time.time() + 240
     while len(runs(tmp_path)) < 3 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)

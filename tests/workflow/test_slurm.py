@@ -40,11 +40,11 @@ CONFIG = Path(__file__).with_name("slurm_config.yaml")
 STUDY = "slurm_smoke"
 TARGETS = [f"results/tables/{STUDY}.csv", f"results/tables/{STUDY}_convergence.csv"]
 RUN_RULE, GROUP = "run_sph", "sph_small"
-GROUP_SIZE = 4                      # 6 runs -> 2 group jobs (the profile's 25 -> 1)
-WALL_CLOCK = {"wall_s"}             # the only columns that may differ between the runs
+GROUP_SIZE = 4  # 6 runs -> 2 group jobs (the profile's 25 -> 1)
+WALL_CLOCK = {"wall_s"}  # the only columns that may differ between the runs
 STATE = Path(os.environ.get("SPH_SLURM_DIR", "/tmp/sph-slurm-pytest"))
 ACCOUNTING = os.environ.get("SPH_SLURM_ACCOUNTING", "slurmdbd")
-SNAKEMAKE_TIMEOUT = 300             # `timeout -k 10 300`: a stuck status check never ends
+SNAKEMAKE_TIMEOUT = 300  # `timeout -k 10 300`: a stuck status check never ends
 
 
 def _required() -> bool:
@@ -67,8 +67,11 @@ def _need_plugin():
 
 
 def _env(**extra) -> dict:
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("SLURM_", "SBATCH_", "SRUN_")) and k != "SNAKEMAKE_PROFILE"}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith(("SLURM_", "SBATCH_", "SRUN_")) and k != "SNAKEMAKE_PROFILE"
+    }
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     env.update(extra)
     return env
@@ -86,14 +89,29 @@ def _workdir(path: Path, config: dict | None = None) -> Path:
 
 
 def _snakemake(workdir: Path, *args: str, env: dict, timeout: int = SNAKEMAKE_TIMEOUT):
-    cmd = [sys.executable, "-m", "snakemake", *args, "--snakefile", str(ROOT / "Snakefile"),
-           "--directory", str(workdir)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakemake",
+        *args,
+        "--snakefile",
+        str(ROOT / "Snakefile"),
+        "--directory",
+        str(workdir),
+    ]
     if shutil.which("timeout"):
         cmd = ["timeout", "-k", "10", str(timeout)] + cmd
     started = time.monotonic()
-    proc = subprocess.run(cmd, cwd=workdir, env=env, stdin=subprocess.DEVNULL,
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                          timeout=timeout + 30)
+    proc = subprocess.run(
+        cmd,
+        cwd=workdir,
+        env=env,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        timeout=timeout + 30,
+    )
     return proc, time.monotonic() - started
 
 
@@ -108,11 +126,20 @@ def _submissions(dry_run_log: str, rule: str = RUN_RULE) -> tuple[int, int]:
 def test_profile_groups_small_runs(tmp_path):
     """500 small runs through the profile: 20 group jobs, not 500 cluster jobs."""
     _need_plugin()
-    sweep = {"nx": list(range(10, 30, 2)), "jitter": [round(0.01 * i, 2) for i in range(10)],
-             "seed": list(range(5))}
+    sweep = {
+        "nx": list(range(10, 30, 2)),
+        "jitter": [round(0.01 * i, 2) for i in range(10)],
+        "seed": list(range(5)),
+    }
     config = yaml.safe_load(CONFIG.read_text())
-    config["studies"] = {"sweep500": {"problem": "slurm_bar", "fixed": {"dt": "auto"},
-                                      "sweep": sweep, "plot": {"kind": "none"}}}
+    config["studies"] = {
+        "sweep500": {
+            "problem": "slurm_bar",
+            "fixed": {"dt": "auto"},
+            "sweep": sweep,
+            "plot": {"kind": "none"},
+        }
+    }
     n_runs = math.prod(len(v) for v in sweep.values())
     assert n_runs == 500
     work = _workdir(tmp_path / "work", config)
@@ -125,9 +152,17 @@ def test_profile_groups_small_runs(tmp_path):
     size = yaml.safe_load((PROFILE / "profile.yaml").read_text())["group-components"][GROUP]
     assert groups + single == math.ceil(n_runs / size) == 20, (groups, single)
 
-    ungrouped, _ = _snakemake(work, *args, "--workflow-profile", str(PROFILE),
-                              "--groups", f"{RUN_RULE}=none_", "--group-components", "none_=1",
-                              env=env)
+    ungrouped, _ = _snakemake(
+        work,
+        *args,
+        "--workflow-profile",
+        str(PROFILE),
+        "--groups",
+        f"{RUN_RULE}=none_",
+        "--group-components",
+        "none_=1",
+        env=env,
+    )
     assert ungrouped.returncode == 0, ungrouped.stdout[-3000:]
     groups_u, single_u = _submissions(ungrouped.stdout)
     assert groups_u + single_u == n_runs, (groups_u, single_u)
@@ -144,15 +179,24 @@ def slurm_cluster():
         _skip("starting SLURM needs root (apt-get install slurm-wlm munge, daemons as root)")
     if shutil.which("bash") is None:
         _skip("no bash to run .ci/slurm-up.sh")
-    if not shutil.which("apt-get") and not shutil.which("slurmctld") \
-            and not Path("/usr/sbin/slurmctld").exists():
+    if (
+        not shutil.which("apt-get")
+        and not shutil.which("slurmctld")
+        and not Path("/usr/sbin/slurmctld").exists()
+    ):
         _skip("SLURM is not installed and there is no apt-get to install it")
     env = _env(SPH_SLURM_ACCOUNTING=ACCOUNTING)
     started = time.monotonic()
     try:
-        proc = subprocess.run(["bash", str(UP), str(STATE)], env=env, stdin=subprocess.DEVNULL,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              timeout=600)
+        proc = subprocess.run(
+            ["bash", str(UP), str(STATE)],
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=600,
+        )
         bring_up = time.monotonic() - started
         if proc.returncode == 3:
             why = (proc.stderr.strip().splitlines() or ["slurm-up.sh exited 3"])[-1]
@@ -161,9 +205,15 @@ def slurm_cluster():
         print(f"SLURM bring-up: {bring_up:.1f} s\n{proc.stderr}")
         yield {"bring_up_s": bring_up, "accounting": ACCOUNTING}
     finally:
-        down = subprocess.run(["bash", str(DOWN), str(STATE)], env=env, stdin=subprocess.DEVNULL,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              timeout=120)
+        down = subprocess.run(
+            ["bash", str(DOWN), str(STATE)],
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=120,
+        )
         print(down.stderr)
         left = [p.name for p in (STATE / "pids").glob("*.pid")] if (STATE / "pids").exists() else []
         assert down.returncode == 0 and not left, f"daemons left running: {left}\n{down.stderr}"
@@ -173,16 +223,20 @@ def _slurm_jobs(job_ids: list[str]) -> dict[str, dict]:
     """scontrol's view of finished jobs (kept for MinJobAge = 300 s)."""
     out = {}
     for job_id in job_ids:
-        text = subprocess.run(["scontrol", "-o", "show", "job", job_id], capture_output=True,
-                              text=True, timeout=30).stdout
+        text = subprocess.run(
+            ["scontrol", "-o", "show", "job", job_id], capture_output=True, text=True, timeout=30
+        ).stdout
         out[job_id] = dict(re.findall(r"(\w+)=(\S*)", text))
     return out
 
 
 def _read_table(path: Path) -> pd.DataFrame:
     table = pd.read_csv(path)
-    return table.drop(columns=[c for c in WALL_CLOCK if c in table.columns]) \
-                .sort_values(list(table.columns[:2])).reset_index(drop=True)
+    return (
+        table.drop(columns=[c for c in WALL_CLOCK if c in table.columns])
+        .sort_values(list(table.columns[:2]))
+        .reset_index(drop=True)
+    )
 
 
 def test_study_through_slurm(slurm_cluster, tmp_path):
@@ -190,31 +244,39 @@ def test_study_through_slurm(slurm_cluster, tmp_path):
     local_dir, slurm_dir = _workdir(tmp_path / "local"), _workdir(tmp_path / "slurm")
 
     # The local reference run first (it also fills numba's cache for the cluster jobs).
-    local, local_s = _snakemake(local_dir, *common, "-c2", "--workflow-profile", "none",
-                                env=_env())
+    local, local_s = _snakemake(local_dir, *common, "-c2", "--workflow-profile", "none", env=_env())
     assert local.returncode == 0, local.stdout[-4000:]
 
     site = {"SPH_SLURM_PARTITION": "debug"}
-    extra = ["--slurm-init-seconds-before-status-checks", "2",
-             "--group-components", f"{GROUP}={GROUP_SIZE}"]
+    extra = [
+        "--slurm-init-seconds-before-status-checks",
+        "2",
+        "--group-components",
+        f"{GROUP}={GROUP_SIZE}",
+    ]
     if slurm_cluster["accounting"] == "slurmdbd":
-        site["SPH_SLURM_ACCOUNT"] = "root"         # validated by the plugin with sacctmgr
+        site["SPH_SLURM_ACCOUNT"] = "root"  # validated by the plugin with sacctmgr
     else:
         extra += ["--slurm-status-command", "squeue", "--slurm-no-account"]
-    cluster, cluster_s = _snakemake(slurm_dir, *common, "--workflow-profile", str(PROFILE),
-                                    *extra, env=_env(**site))
+    cluster, cluster_s = _snakemake(
+        slurm_dir, *common, "--workflow-profile", str(PROFILE), *extra, env=_env(**site)
+    )
     log = cluster.stdout
     print(f"local run {local_s:.1f} s, through SLURM {cluster_s:.1f} s")
-    assert cluster.returncode == 0, f"snakemake through SLURM failed ({cluster_s:.0f} s):\n{log[-6000:]}"
+    assert cluster.returncode == 0, (
+        f"snakemake through SLURM failed ({cluster_s:.0f} s):\n{log[-6000:]}"
+    )
 
     # The same numbers.
     for target in TARGETS:
-        pd.testing.assert_frame_equal(_read_table(slurm_dir / target),
-                                      _read_table(local_dir / target), check_exact=True)
+        pd.testing.assert_frame_equal(
+            _read_table(slurm_dir / target), _read_table(local_dir / target), check_exact=True
+        )
 
     # They came from the cluster: the runs as group jobs of one CPU, the table job alone.
-    submitted = re.findall(r"has been submitted with SLURM jobid (\d+) \(log: (\S+?)\)\.?$",
-                           log, flags=re.M)
+    submitted = re.findall(
+        r"has been submitted with SLURM jobid (\d+) \(log: (\S+?)\)\.?$", log, flags=re.M
+    )
     n_runs = len(list((slurm_dir / "results" / "runs" / STUDY).glob("*.npz")))
     assert n_runs == 6
     group_jobs = [job for job, path in submitted if f"group_{GROUP}_" in path]
@@ -228,7 +290,11 @@ def test_study_through_slurm(slurm_cluster, tmp_path):
     for job_id in group_jobs:
         assert jobs[job_id].get("NumCPUs") == "1", (job_id, jobs[job_id])
     if slurm_cluster["accounting"] == "slurmdbd":
-        sacct = subprocess.run(["sacct", "-X", "-n", "-P", "-o", "JobID,State",
-                                "-j", ",".join(jobs)], capture_output=True, text=True, timeout=30)
+        sacct = subprocess.run(
+            ["sacct", "-X", "-n", "-P", "-o", "JobID,State", "-j", ",".join(jobs)],
+            capture_output=True,
+            text=True,
+            timeout=30,
+        )
         states = dict(line.split("|") for line in sacct.stdout.split())
         assert states == {job: "COMPLETED" for job in jobs}, sacct.stdout + sacct.stderr

@@ -21,8 +21,14 @@ from sph.problem.catalogue import problem
 CLIENT = [sys.executable, "-S", os.path.join(warm.ROOT, "analysis", "warm_client.py"), "run"]
 SPECS = {
     "plate": {**problem("paper_2d"), "nx": 20, "operator": "corrected", "t_end": 0.01},
-    "disk": {**problem("disk_mode"), "nx": 16, "operator": "corrected", "ghosts": "wall",
-             "particles": "relaxed", "t_end": 0.005},
+    "disk": {
+        **problem("disk_mode"),
+        "nx": 16,
+        "operator": "corrected",
+        "ghosts": "wall",
+        "particles": "relaxed",
+        "t_end": 0.005,
+    },
 }
 
 
@@ -40,8 +46,18 @@ def worker_dir(tmp_path_factory):
 
 def job(spec, out, env_dir, warm_on=True, background=False):
     env = {**os.environ, "SPH_WARM_DIR": str(env_dir), "SPH_WARM": "1" if warm_on else "0"}
-    args = CLIENT + ["--spec", json.dumps(spec), "--output", str(out.with_suffix(".npz")),
-                     "--log", str(out.with_suffix(".log")), "--study", "s", "--run-id", out.name]
+    args = CLIENT + [
+        "--spec",
+        json.dumps(spec),
+        "--output",
+        str(out.with_suffix(".npz")),
+        "--log",
+        str(out.with_suffix(".log")),
+        "--study",
+        "s",
+        "--run-id",
+        out.name,
+    ]
     if background:
         return subprocess.Popen(args, env=env)
     return subprocess.run(args, env=env, timeout=900).returncode
@@ -173,21 +189,37 @@ def test_a_socket_path_too_long_runs_the_job_in_its_own_process(tmp_path):
 def test_the_client_imports_only_what_the_interpreter_has_built_in():
     """The run job's process starts without site-packages and imports neither json nor
     argparse nor hashlib (their imports cost more than the rest of its work)."""
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import warm_client; "
-            "print(' '.join(sorted(sys.modules)))")
-    out = subprocess.run([sys.executable, "-S", "-c", code, os.path.join(warm.ROOT, "analysis")],
-                         capture_output=True, text=True, check=True).stdout.split()
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import warm_client; "
+        "print(' '.join(sorted(sys.modules)))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-S", "-c", code, os.path.join(warm.ROOT, "analysis")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
     assert "warm_client" in out
     assert not {"json", "argparse", "hashlib", "socket", "numpy", "re"} & set(out)
 
 
-@pytest.mark.parametrize("argv", [[], ["serve"], ["run", "--spec", "{}"],
-                                  ["run", "--spec", "{}", "--output", "a", "--log", "b", "--x", "1"],
-                                  ["run", "--spec", "{}", "--output", "a", "--log", "b",
-                                   "--threads", "two"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["serve"],
+        ["run", "--spec", "{}"],
+        ["run", "--spec", "{}", "--output", "a", "--log", "b", "--x", "1"],
+        ["run", "--spec", "{}", "--output", "a", "--log", "b", "--threads", "two"],
+    ],
+)
 def test_the_client_refuses_a_malformed_job(argv, tmp_path):
-    done = subprocess.run(CLIENT[:3] + argv, capture_output=True, text=True,
-                          env={**os.environ, "SPH_WARM_DIR": str(tmp_path)})
+    done = subprocess.run(
+        CLIENT[:3] + argv,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "SPH_WARM_DIR": str(tmp_path)},
+    )
     assert done.returncode != 0 and "usage:" in done.stderr
     assert not list(tmp_path.glob("*.sock"))  # and started no worker
 
@@ -215,15 +247,21 @@ def _other_name():
     directory, as a venv and most installs have them."""
     here = sys.executable
     names = ("python", "python3", f"python{sys.version_info.major}.{sys.version_info.minor}")
-    others = [os.path.join(os.path.dirname(here), name) for name in names
-              if name != os.path.basename(here)]
-    same = [o for o in others if os.path.exists(o) and os.path.realpath(o) == os.path.realpath(here)]
+    others = [
+        os.path.join(os.path.dirname(here), name)
+        for name in names
+        if name != os.path.basename(here)
+    ]
+    same = [
+        o for o in others if os.path.exists(o) and os.path.realpath(o) == os.path.realpath(here)
+    ]
     assert same, f"{here} has no other name among {names}"
     return same[0]
 
 
 def test_the_socket_is_one_per_checkout_and_environment_by_any_name_of_its_interpreter(
-        tmp_path, monkeypatch):
+    tmp_path, monkeypatch
+):
     path = warm_client.socket_path()
     assert warm_client.environment_key(str(tmp_path)) != warm_client.environment_key()
     monkeypatch.setattr(sys, "executable", _other_name())
@@ -236,8 +274,10 @@ def test_the_key_reads_the_versions_importlib_metadata_reads():
     from importlib import metadata
 
     versions = warm.installed_versions(warm.VERSIONED + ("no_such_package",))
-    assert versions == {**{p: metadata.version(p) for p in warm.VERSIONED},
-                        "no_such_package": "none"}
+    assert versions == {
+        **{p: metadata.version(p) for p in warm.VERSIONED},
+        "no_such_package": "none",
+    }
 
 
 SCRIPT = """
@@ -259,8 +299,11 @@ def script_job(tmp_path, worker_dir, python=sys.executable, start=False, **env):
     script = tmp_path / "job.py"
     log, out = tmp_path / "job.log", tmp_path / "out.txt"
     script.write_text(SCRIPT.format(root=str(warm.ROOT), log=str(log), out=str(out), start=start))
-    rc = subprocess.run([str(python), str(script)], timeout=900,
-                        env={**os.environ, "SPH_WARM_DIR": str(worker_dir), **env}).returncode
+    rc = subprocess.run(
+        [str(python), str(script)],
+        timeout=900,
+        env={**os.environ, "SPH_WARM_DIR": str(worker_dir), **env},
+    ).returncode
     return rc, log, out
 
 
@@ -281,7 +324,8 @@ def test_a_script_job_runs_in_a_fork_of_the_worker_and_returns_its_code(worker_d
 
 
 def test_a_script_job_started_by_another_name_of_the_interpreter_finds_the_worker(
-        worker_dir, tmp_path):
+    worker_dir, tmp_path
+):
     """Snakemake starts a script job with its own sys.executable (a venv's bin/python3, the
     shebang of bin/snakemake), a run job's shell with ``python``: one worker serves both."""
     assert job(SPECS["plate"], tmp_path / "run", worker_dir) == 0
@@ -308,16 +352,28 @@ def test_the_warm_up_loads_every_kernel_the_runs_call():
     from sph.integrate import sparse
 
     warm.warm_up(io.StringIO())
-    kernels = {**{("stage", *k): f for k, f in sparse.STAGE.items()},
-               **{("rate", *k): f for k, f in sparse.RATE.items()}}
+    kernels = {
+        **{("stage", *k): f for k, f in sparse.STAGE.items()},
+        **{("rate", *k): f for k, f in sparse.RATE.items()},
+    }
     before = {k: len(f.signatures) for k, f in kernels.items()}
     layouts = set()
     for jitter in (0.0, 0.2):
         for integrator in ("heun", "crank_nicolson"):
-            spec = {**problem("paper_2d"), "nx": 30, "jitter": jitter, "integrator": integrator,
-                    "dt": 1e-4, "t_end": 6e-4}
+            spec = {
+                **problem("paper_2d"),
+                "nx": 30,
+                "jitter": jitter,
+                "integrator": integrator,
+                "dt": 1e-4,
+                "t_end": 6e-4,
+            }
             assert sph.run(spec, progress=False).status == "ok"
-            layouts.add(sparse.kernel_matrix(sph.solver.build_system(sph.parse_spec(spec))[2].A).layout)
+            layouts.add(
+                sparse.kernel_matrix(sph.solver.build_system(sph.parse_spec(spec))[2].A).layout
+            )
     assert layouts == {"translation", "plain"}
     assert {k: len(f.signatures) for k, f in kernels.items()} == before
-    assert all(before[kind, layout, False] == 1 for kind in ("stage", "rate") for layout in sparse.LAYOUTS)
+    assert all(
+        before[kind, layout, False] == 1 for kind in ("stage", "rate") for layout in sparse.LAYOUTS
+    )

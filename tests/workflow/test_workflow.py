@@ -3,17 +3,14 @@ temporary working directory: every target built, tables with the expected column
 falling errors, the report with its figures and claims table, Snakemake's own report, and
 configs that must fail before any job runs."""
 
-import os
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
-from workflow_helpers import ROOT, SNAKEFILE, snakemake
+from workflow_helpers import snakemake
 
 CONFIG = Path(__file__).with_name("workflow_config.yaml")
 
@@ -41,9 +38,13 @@ def config():
 
 def test_every_target_is_built(built, config):
     for study in config["studies"]:
-        for target in (f"results/tables/{study}.csv", f"results/tables/{study}_convergence.csv",
-                       f"results/tables/{study}_convergence.md", f"results/figures/{study}.png",
-                       f"results/figures/{study}.svg"):
+        for target in (
+            f"results/tables/{study}.csv",
+            f"results/tables/{study}_convergence.csv",
+            f"results/tables/{study}_convergence.md",
+            f"results/figures/{study}.png",
+            f"results/figures/{study}.svg",
+        ):
             assert (built / target).stat().st_size > 0, target
     for fig in config["paper_figures"]:
         assert (built / f"results/figures/{fig}.png").exists()
@@ -59,9 +60,28 @@ def test_every_target_is_built(built, config):
 
 def test_tables_have_the_columns_and_errors_fall(built):
     table = pd.read_csv(built / "results/tables/conv_1d.csv")
-    for column in ("run_id", "status", "n_particles", "l1", "l2", "linf", "l2_rel", "l2_tmax",
-                   "l2_rel_vs_fd", "heat_drift", "wall_s", "dt_used", "nx", "operator",
-                   "kernel", "h_factor", "ghosts", "integrator", "jitter", "diffusivity"):
+    for column in (
+        "run_id",
+        "status",
+        "n_particles",
+        "l1",
+        "l2",
+        "linf",
+        "l2_rel",
+        "l2_tmax",
+        "l2_rel_vs_fd",
+        "heat_drift",
+        "wall_s",
+        "dt_used",
+        "nx",
+        "operator",
+        "kernel",
+        "h_factor",
+        "ghosts",
+        "integrator",
+        "jitter",
+        "diffusivity",
+    ):
         assert column in table, column
     corrected = table[table["operator"] == "corrected"].sort_values("nx")
     assert (corrected["status"] == "ok").all()
@@ -89,12 +109,14 @@ def test_report_holds_figures_and_claims(built, config):
     for caption in ("Figure 1 (tiny)", "Figure 5 (tiny)"):
         assert caption in html
     assert "Assumptions" in html
-    claims = pd.read_csv(built / "results/tables/claims.csv", dtype={"claim": str}).set_index("claim")
+    claims = pd.read_csv(built / "results/tables/claims.csv", dtype={"claim": str}).set_index(
+        "claim"
+    )
     verdicts = {"supported", "partly", "refuted", "not evaluated"}
     assert set(claims["as_printed_verdict"]) <= verdicts
-    assert claims.loc["5", "as_printed_verdict"] == "supported"      # laplace conserves heat
-    assert claims.loc["6", "as_printed_verdict"] == "refuted"        # eq. 24 as printed
-    assert claims.loc["6", "done_right_verdict"] == "supported"      # heun is second order
+    assert claims.loc["5", "as_printed_verdict"] == "supported"  # laplace conserves heat
+    assert claims.loc["6", "as_printed_verdict"] == "refuted"  # eq. 24 as printed
+    assert claims.loc["6", "done_right_verdict"] == "supported"  # heun is second order
 
 
 def test_snakemake_report_and_lint(built):
@@ -142,12 +164,26 @@ def test_malformed_or_mistyped_config_fails_at_once(tmp_path, config):
 
 def test_a_user_configfile_adds_a_study_that_builds_alone(tmp_path):
     work = workdir_with(tmp_path)
-    extra = {"studies": {"mine": {"problem": "tiny_1d", "fixed": {"operator": "gradient"},
-                                  "sweep": {"nx": [10, 20], "h_factor": [1.2, 1.5]}}}}
-    (work / "mine.yaml").write_text(yaml.safe_dump(extra, sort_keys=False))  # sweep order = id order
+    extra = {
+        "studies": {
+            "mine": {
+                "problem": "tiny_1d",
+                "fixed": {"operator": "gradient"},
+                "sweep": {"nx": [10, 20], "h_factor": [1.2, 1.5]},
+            }
+        }
+    }
+    (work / "mine.yaml").write_text(
+        yaml.safe_dump(extra, sort_keys=False)
+    )  # sweep order = id order
     # --configfile takes several files: the target goes before it
-    proc = snakemake(work, "-n", "results/mine/tables/mine_convergence.md",
-                     "--configfile", str(work / "mine.yaml"))
+    proc = snakemake(
+        work,
+        "-n",
+        "results/mine/tables/mine_convergence.md",
+        "--configfile",
+        str(work / "mine.yaml"),
+    )
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
     assert jobs.get("run_sph") == "4" and jobs.get("convergence") == "1"
     # a user's config has its own outputs: the default results are left alone
