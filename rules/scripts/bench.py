@@ -6,14 +6,13 @@ import os
 import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 os.environ["SPH_WARM"] = "0"  # a bench job times processes: never a fork of the warm worker
 start(smk)
 sys.stdout = sys.stderr  # the printed table goes to the rule's log
-from analysis.bench import cases as bench  # noqa: E402
+from analysis.bench import cases as bench
 
 if smk.rule == "bench":
     bench.main(

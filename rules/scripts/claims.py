@@ -1,15 +1,13 @@
 """Rule claims: results/tables/claims.{csv,md}, the paper's claims with computed verdicts."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 start(smk)
-from analysis.measure.tables import read_table  # noqa: E402
-from analysis.studies import claims  # noqa: E402
+from analysis.measure.tables import read_table
+from analysis.studies import claims
 
 tables = {Path(p).stem: read_table(p) for p in smk.input.tables}
 pairs = dict(smk.params.pairs)  # "study|match" -> ((path, id), (path, id))

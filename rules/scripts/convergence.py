@@ -1,15 +1,11 @@
 """Rule convergence: results/tables/<study>_convergence.{csv,md}."""
 
-import sys
-from pathlib import Path
+from script_job import start
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
-
-smk = snakemake  # noqa: F821
+smk = snakemake
 start(smk)
-from analysis.measure import convergence  # noqa: E402
-from analysis.measure.tables import read_table  # noqa: E402
+from analysis.measure import convergence
+from analysis.measure.tables import read_table
 
 settings = dict(smk.params.convergence)
 frame = read_table(smk.input[0])

@@ -2,20 +2,18 @@
 boxes": its particles and ghosts per distribution x wall treatment, or |u - reference| per
 particle and operator (analysis.figures.domains)."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk)
-import numpy as np  # noqa: E402
+import numpy as np
 
-from analysis.figures import domains as geometry_figures  # noqa: E402
+from analysis.figures import domains as geometry_figures
 from analysis.measure import references
-from analysis.measure.keys import problem_part  # noqa: E402
-from sph import parse_problem  # noqa: E402
+from analysis.measure.keys import problem_part
+from sph import parse_problem
 
 entry, spec = dict(smk.params.entry), dict(smk.params.spec)
 stem = Path(smk.output.png).with_suffix("")

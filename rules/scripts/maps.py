@@ -2,18 +2,16 @@
 figures (analysis.studies.maps, analysis.figures.maps)."""
 
 import os
-import sys
 from pathlib import Path
 
 os.environ.setdefault(
     "OPENBLAS_NUM_THREADS", "1"
 )  # the dense eigen-solves: one thread beside numba's
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk, start_worker=True)  # its runs compile what the warm-up compiles
-from analysis.figures import maps as map_figures  # noqa: E402
+from analysis.figures import maps as map_figures
 from analysis.studies import maps
 
 settings = dict(smk.params.settings)

@@ -1,14 +1,12 @@
 """Rule paper_figure: the paper's figure <fig> (PNG and SVG) beside its error."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 start(smk)
-from analysis.figures import plots as figures  # noqa: E402
+from analysis.figures import plots as figures
 
 entry = dict(smk.params.entry)
 kind, title, runs = entry["kind"], entry.get("title") or smk.wildcards.fig, list(smk.input)

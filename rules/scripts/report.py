@@ -1,20 +1,18 @@
 """Rule report: the self-contained results/report.html."""
 
 import os
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import ROOT, start  # noqa: E402
+from script_job import ROOT, start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 start(smk)
-import pandas as pd  # noqa: E402
+import pandas as pd
 
-from analysis.measure.tables import read_table  # noqa: E402
-from analysis.report import page as report  # noqa: E402
+from analysis.measure.tables import read_table
+from analysis.report import page as report
 from analysis.studies import standard
-from analysis.studies.findings import key_findings  # noqa: E402
+from analysis.studies.findings import key_findings
 
 
 def by_stem(paths, suffix=""):

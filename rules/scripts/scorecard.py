@@ -1,18 +1,16 @@
 """Rule scorecard: results/tables/scorecard.{csv,md}, a row per operator x kernel
 (analysis.studies.scorecard)."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk)
-import pandas as pd  # noqa: E402
+import pandas as pd
 
-from analysis.measure.tables import read_table  # noqa: E402
-from analysis.studies import scorecard  # noqa: E402
+from analysis.measure.tables import read_table
+from analysis.studies import scorecard
 
 convergence = {
     Path(p).stem.removesuffix("_convergence"): pd.read_csv(p) for p in smk.input.convergence

@@ -3,17 +3,15 @@ and per reference check of rule standard_check), its summary per case and run
 (standard_cases_summary.csv, with the cheapest passing run) and standard_cases.md."""
 
 import json
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk)
-import sph  # noqa: E402
-from analysis.measure.tables import write_table  # noqa: E402
-from analysis.studies import standard  # noqa: E402
+import sph
+from analysis.measure.tables import write_table
+from analysis.studies import standard
 
 cases = dict(smk.params.cases)  # case -> {studies: [...], check: {method, options}}
 records = {name: [] for name in cases}

@@ -2,15 +2,13 @@
 a standard case's probe points (analysis.studies.standard.check_values), for rule standard_cases."""
 
 import json
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk)
-from analysis.studies import standard  # noqa: E402
+from analysis.studies import standard
 
 case, check = smk.wildcards.case, dict(smk.params.check)
 options = dict(check.get("options") or {})

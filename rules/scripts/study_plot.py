@@ -1,15 +1,13 @@
 """Rule study_plot: results/figures/<study>.{png,svg} from the study table."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 start(smk)
-from analysis.figures import plots as figures  # noqa: E402
-from analysis.measure.tables import read_table  # noqa: E402
+from analysis.figures import plots as figures
+from analysis.measure.tables import read_table
 
 frame = read_table(smk.input[0])
 plot = dict(smk.params.plot)

@@ -1,16 +1,14 @@
 """Rule symbol: the lattice Fourier symbols of every registered operator and kernel
 (analysis.studies.symbol): their table, the h / dx where the bias vanishes, three figures."""
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
+from script_job import start
 
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk)
 from analysis.figures import symbol as symbol_figures
-from analysis.studies import symbol  # noqa: E402
+from analysis.studies import symbol
 
 settings = symbol.with_defaults(dict(smk.params.settings))
 grid = symbol.h_factors(**settings["h_factor"])

@@ -1,18 +1,14 @@
 """Rule symbol_runs: results/tables/symbol_runs.csv, the runs on a lattice beside their
 symbol's verdict (analysis.studies.symbol.against_runs): did the runs whose symbol grows grow?"""
 
-import sys
-from pathlib import Path
+from script_job import start
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
-
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk)
-import pandas as pd  # noqa: E402
+import pandas as pd
 
-from analysis.measure.tables import read_table  # noqa: E402
-from analysis.studies import symbol  # noqa: E402
+from analysis.measure.tables import read_table
+from analysis.studies import symbol
 
 runs = pd.concat([read_table(p) for p in smk.input.tables], ignore_index=True)
 table = symbol.against_runs(pd.read_csv(smk.input.symbol), runs)

@@ -1,14 +1,10 @@
 """Rule study_table: results/tables/<study>.csv, a row per run with its error norms."""
 
-import sys
-from pathlib import Path
+from script_job import start
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
-
-smk = snakemake  # noqa: F821
+smk = snakemake
 start(smk)
-from analysis.measure.tables import build_table, write_table  # noqa: E402
+from analysis.measure.tables import build_table, write_table
 
 frame = build_table(
     smk.wildcards.study, list(smk.input), dict(smk.params.settings), smk.params.cache

@@ -2,15 +2,11 @@
 the wall of SPH configurations and of P1 and P2 finite elements on one shape
 (analysis.studies.wall_accuracy)."""
 
-import sys
-from pathlib import Path
+from script_job import start
 
-sys.path.insert(0, str(Path(snakemake.scriptdir).resolve().parents[1]))  # noqa: F821
-from analysis.workflow.jobs import start  # noqa: E402
-
-smk = snakemake  # noqa: F821
+smk = snakemake
 log = start(smk, start_worker=True)  # its runs compile what the warm-up compiles
-from analysis.studies import wall_accuracy  # noqa: E402
+from analysis.studies import wall_accuracy
 
 entry, spec = dict(smk.params.entry), dict(smk.params.spec)
 table = wall_accuracy.measure(
