@@ -44,6 +44,7 @@ include: "rules/report.smk"
 
 localrules:
     all,
+    compile_solver,
     convergence,
     claims,
     standard_cases,

@@ -44,8 +44,14 @@ properties:
     type: string
     enum: [none, quick, full]
     default: none
+  run_cache:
+    description: >-
+      folder of the run cache (a run's result by its spec and the solver's code version,
+      analysis.workflow.runcache); null keeps no cache
+    type: [string, "null"]
+    default: results/cache/runs
   resources:
-    description: per-run resources for cluster executors
+    description: run jobs' sizes and resources (docs/workflow-config.md)
     type: object
     additionalProperties: false
     default: {}
@@ -57,11 +63,21 @@ properties:
         minimum: 0
       runtime_min: {type: integer, minimum: 1, default: 2}
       max_threads: {type: integer, minimum: 1, default: 8}
-      small_run_work: {type: number, minimum: 0, default: 1.0e+10}
-      warm_worker:
-        description: one-thread runs and script jobs go to the machine's warm worker (analysis/workflow/warm.py)
-        type: boolean
-        default: true
+      small_run_work:
+        description: a one-thread run of at most this many pair products is small (packed into chunks)
+        type: number
+        minimum: 0
+        default: 1.0e+10
+      chunk_runs:
+        description: small runs per chunk job at most
+        type: integer
+        minimum: 1
+        default: 25
+      chunk_work:
+        description: pair products per chunk job at most (a larger small run is a chunk alone)
+        type: number
+        minimum: 0
+        default: 1.0e+9
   studies:
     type: object
     additionalProperties: {$ref: "#/$defs/study"}

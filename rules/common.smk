@@ -4,8 +4,6 @@
 # schema (validated into `config` by the Snakefile), claim ids from analysis.studies.claims.
 import functools
 import json
-import math
-import os
 import re
 
 from snakemake.exceptions import WorkflowError
@@ -16,6 +14,7 @@ from sph.sizing import BASE_BYTES
 from sph.problem.spec import METHOD_DEFAULTS
 
 from analysis.studies.claims import CASES, CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
+from analysis.workflow import chunks, runcache
 from analysis.workflow.config import ConfigError, make_plan, results_root
 from analysis.measure.keys import problem_part
 
@@ -35,10 +34,6 @@ CLAIMS = config["claims"]
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
                  f"{OUT}/figures/bench_work_precision.png", f"{OUT}/figures/bench_roofline.png"]
 RESOURCES = config["resources"]
-# The run jobs' client of the warm worker (analysis/workflow/warm_client.py, of analysis/workflow/warm.py);
-# resources.warm_worker: false runs every run in its own process (SPH_WARM=0).
-WARM_CLIENT = os.path.join(workflow.basedir, "analysis", "workflow", "warm_client.py")
-WARM_ENV = "" if RESOURCES["warm_worker"] else "SPH_WARM=0 "
 # The standard cases with a selected study (analysis.studies.standard; each lists the studies that
 # run it, reduced here to the selected ones).
 STANDARD_CASES = {
@@ -71,10 +66,6 @@ wildcard_constraints:
     case=_alternatives(CHECKED_CASES),
 
 
-def run_spec(wildcards):
-    return PLAN.run(wildcards.study, wildcards.run_id).spec
-
-
 def run_files(wildcards):
     return PLAN.run_paths(wildcards.study)
 
@@ -85,67 +76,57 @@ def study_settings(wildcards):
     return {k: study[k] for k in keys}
 
 
-@functools.lru_cache(maxsize=None)
-def _estimate(study, run_id):
-    spec = PLAN.full[(study, run_id)]
+def _estimate(spec):
     try:
         return sph.estimate(spec)
     except SpecError:  # the solver will refuse the run (a result: failed); size its job
         return sph.estimate({**spec, "operator": METHOD_DEFAULTS["operator"]})  # as a plain one
 
 
-def run_mem_mb(wildcards, attempt):
-    size = _estimate(wildcards.study, wildcards.run_id)
+def _memory_bytes(size):
+    """The estimate's memory, or resources.mem_mb_per_pair's rule when the config sets it."""
     per_pair = RESOURCES.get("mem_mb_per_pair")
-    base_mb = BASE_BYTES / 1e6
-    mb = size.memory_bytes / 1e6 if per_pair is None else base_mb + per_pair * size.n_pairs
-    return int(max(RESOURCES["mem_mb_min"], mb) * attempt)
+    return None if per_pair is None else BASE_BYTES + per_pair * 1e6 * size.n_pairs
 
 
-# Cluster sizing (profiles/slurm): the work of a run is its pair count times its matrix
-# passes (integrator stages x steps, plus ~300 for the stability estimate); runtime and
-# threads follow it, small serial runs share group jobs and large ones are jobs of their own.
-PAIR_PASSES_PER_S = 1e8  # one core; 2-3e8 measured on the 2D plate, kept prudent
-STABILITY_PASSES = 300
+def _planned(study, run_id):
+    spec = PLAN.full[(study, run_id)]
+    size = _estimate(spec)
+    return chunks.planned(study, run_id, spec, OUT, size, RESOURCES["max_threads"],
+                          _memory_bytes(size))
 
 
-def _work(wildcards):
-    """Matrix-row passes of a run, in pair products."""
-    size = _estimate(wildcards.study, wildcards.run_id)
-    return size.work + size.n_pairs * STABILITY_PASSES
+# The run jobs (analysis.workflow.chunks): small runs packed into chunks, each large run a
+# job of its own; every job keyed in the run cache by the solver's code version.
+RUN_JOBS = chunks.pack(
+    (_planned(study, run.run_id) for study in STUDIES for run in PLAN.runs[study]),
+    RESOURCES["small_run_work"],
+    RESOURCES["chunk_runs"],
+    RESOURCES["chunk_work"],
+)
+CODE_VERSION = runcache.code_version()
+RUN_CACHE = config["run_cache"] or None
+def _job_resources(job):
+    """A job's memory and time, scaled by the attempt (the cluster retries once)."""
+    return {
+        "mem_mb": lambda wildcards, attempt: job.mem_mb(RESOURCES["mem_mb_min"], attempt),
+        "runtime": lambda wildcards, attempt: job.runtime_min(RESOURCES["runtime_min"], attempt),
+        "slots": 1,  # profiles/slurm: the members of a group job run one after another
+    }
 
 
-def run_threads(wildcards):
-    """The threads the solver can use for the run's size (sph.Estimate.threads), capped."""
-    return _estimate(wildcards.study, wildcards.run_id).threads(RESOURCES["max_threads"])
-
-
-def run_runtime(wildcards, attempt, threads):
-    minutes = 2 + 2 * _work(wildcards) / (PAIR_PASSES_PER_S * 60 * threads)
-    return int(math.ceil(max(RESOURCES["runtime_min"], minutes) * attempt))
-
+# The solver's compiled functions, compiled (or loaded from numba's cache) by one job
+# before the jobs that run the solver (rule compile_solver).
+COMPILED = f"{OUT}/logs/compile_solver.done"
 
 # The long jobs that need no run (the symbols, the maps, claim 7's comparison, the bench:
 # 15 s to 4 min each) start before every run, so that they overlap the runs instead of
-# ending the workflow; a run's priority (run_priority) stays below it. The symbols start
-# first: they compile little, and run beside the warm worker's warm-up, which the maps,
-# claim 7's comparison and the first runs wait for (analysis.workflow.warm: compiled once).
+# ending the workflow; a run job's priority (RunJob.priority) stays below it. The compile
+# job starts first, then the symbols, which compile little and run beside it; the maps,
+# claim 7's comparison and the run jobs wait for it.
 INDEPENDENT_PRIORITY = 20
 SYMBOL_PRIORITY = INDEPENDENT_PRIORITY + 1
-
-
-def run_priority(wildcards):
-    """The decimal order of the run's work: the largest runs start first, so that the last
-    job to finish is a short one (a 77 s 3D run started last held the whole workflow
-    back by six minutes)."""
-    return min(int(math.log10(max(_work(wildcards), 1.0))), INDEPENDENT_PRIORITY - 1)
-
-
-def run_group(wildcards):
-    """Small serial runs share a group job (profiles/slurm: group-components); large runs
-    get none, so each is one cluster job. Only cluster executions use groups."""
-    small = run_threads(wildcards) == 1 and _work(wildcards) <= RESOURCES["small_run_work"]
-    return "sph_small" if small else None
+COMPILE_PRIORITY = INDEPENDENT_PRIORITY + 2
 
 
 def paper_figure_inputs(wildcards):

@@ -1,29 +1,53 @@
-# One job per run: results/runs/<study>/<run_id>.npz (an sph.Result; a run that is not ok
-# is a result too, saved with its status). The job is a small client (analysis/workflow/warm_client.py,
-# started without site-packages): a one-thread run is handed to the machine's warm worker,
-# which has paid imports and numba's loading once and runs it in a fork; a threaded run
-# runs in the job's process.
+# The run jobs: results/runs/<study>/<run_id>.npz and results/logs/runs/<study>/<run_id>.log
+# (an sph.Result per run; a run that is not ok is a result too, saved with its status).
+# One rule per job of analysis.workflow.chunks: a chunk of small runs in one process, or one
+# large run with its threads. A job's parameters are its run ids, a digest of their specs
+# (a changed spec reruns the job) and the solver's code version (an edit of the solver
+# reruns every job); each run is taken from the run cache (run_cache:) when the same spec
+# was solved by the same code. The compile job comes first: jobs side by side would
+# otherwise compile the same functions on a cold numba cache.
 
 
-rule run_sph:
+rule compile_solver:
     output:
-        f"{OUT}/runs/{{study}}/{{run_id}}.npz",
+        touch(COMPILED),
     log:
-        f"{OUT}/logs/runs/{{study}}/{{run_id}}.log",
-    params:
-        spec=lambda wildcards: json.dumps(run_spec(wildcards)),
-        client=WARM_CLIENT,
-        warm=WARM_ENV,
-    group:
-        run_group
-    threads: run_threads
-    priority: run_priority
+        f"{OUT}/logs/compile_solver.log",
+    threads: 1
+    priority: COMPILE_PRIORITY
     resources:
-        mem_mb=run_mem_mb,
-        runtime=run_runtime,
+        mem_mb=2000,
+        runtime=10,
     conda:
         "envs/sph.yaml"
-    shell:
-        "{params.warm}python -S {params.client:q} run --threads {threads} --output {output:q}"
-        " --log {log:q} --study {wildcards.study:q} --run-id {wildcards.run_id:q}"
-        " --spec {params.spec:q}"
+    script:
+        "scripts/compile_solver.py"
+
+
+for job in RUN_JOBS:
+
+    rule:
+        name:
+            job.name
+        input:
+            COMPILED,
+        output:
+            [run.output for run in job.runs],
+        log:
+            [run.log for run in job.runs],
+        params:
+            study=job.study,
+            run_ids=job.run_ids,
+            digest=job.digest,
+            code=CODE_VERSION,
+            cache=RUN_CACHE,
+        group:
+            job.group
+        threads: job.threads
+        priority: job.priority(INDEPENDENT_PRIORITY)
+        resources:
+            **_job_resources(job),
+        conda:
+            "envs/sph.yaml"
+        script:
+            "scripts/run_job.py"

@@ -112,6 +112,8 @@ rule symbol:
 
 
 rule maps:
+    input:
+        COMPILED,
     output:
         error=report(
             f"{OUT}/tables/error_map.csv",
@@ -191,6 +193,8 @@ rule scorecard:
 
 
 rule wall_accuracy:
+    input:
+        COMPILED,
     output:
         csv=report(
             f"{OUT}/tables/wall_accuracy.csv",

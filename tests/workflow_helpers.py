@@ -13,9 +13,14 @@ SNAKEMAKE = shutil.which("snakemake", path=str(Path(sys.executable).parent)) or 
 
 
 def snakemake(
-    workdir: Path, *args, check: bool = True, timeout: int = 600, env: dict | None = None
+    workdir: Path,
+    *args,
+    check: bool = True,
+    timeout: int = 600,
+    env: dict | None = None,
+    snakefile: Path = SNAKEFILE,
 ) -> subprocess.CompletedProcess:
-    """``snakemake -s Snakefile -d workdir --workflow-profile none *args``; with ``check``
+    """``snakemake -s snakefile -d workdir --workflow-profile none *args``; with ``check``
     a failure raises with the tail of its output."""
     env = {
         **os.environ,
@@ -23,7 +28,7 @@ def snakemake(
         "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
     }
     proc = subprocess.run(
-        [SNAKEMAKE, "-s", str(SNAKEFILE), "-d", str(workdir), "--workflow-profile", "none", *args],
+        [SNAKEMAKE, "-s", str(snakefile), "-d", str(workdir), "--workflow-profile", "none", *args],
         capture_output=True,
         text=True,
         timeout=timeout,

@@ -29,8 +29,8 @@ Cases:
 * ``thread_start``: the cost of entering a threaded kernel, from a near-empty system;
 * ``fixed_cost``: a whole ``python -m sph run`` of the paper's plate at nx = 40, with a cold
   and a warm numba cache, and the floor of every run (imports and numba's start-up);
-* ``warm_worker``: a workflow run job (``analysis/workflow/warm_client.py``) through the warm worker and
-  in its own process, whole process, alternating;
+* ``run_job``: small runs packed into one workflow job (``analysis.workflow.chunks``) against
+  one process per run, whole processes;
 * ``plate160``, ``plate320`` (full only): the paper's plate at nx = 160, 1000
   forward-Euler steps of 5e-5, and at nx = 320, 4000 steps of 1.25e-5, whole process,
   serial (NUMBA_NUM_THREADS=1), warm, and the same case in PySPH (serial) where it is
@@ -364,56 +364,42 @@ def fixed_cost_rows(repeats: int = 3) -> list[dict]:
     ]
 
 
-WARM_JOBS = 8  # run jobs per mode in the warm_worker case
+CHUNK_RUNS = 8  # runs of the run_job case
 
 
-def warm_worker_rows(jobs: int = WARM_JOBS) -> list[dict]:
-    """A run job of the workflow as a whole process (``python -S analysis/workflow/warm_client.py
-    run``): the paper's plate at nx = 20 through the warm worker and in its own process
-    (``SPH_WARM=0``), alternating, after a first job that starts the worker; a worker of
-    the bench's own (SPH_WARM_DIR), stopped at the end."""
-    from analysis.workflow import warm_client
-
-    spec = json.dumps({**yaml.safe_load(PLATE.read_text()), "nx": 20})
-    times = {"1": [], "0": []}
-    with tempfile.TemporaryDirectory() as base:
-
-        def job(mode: str, i: int) -> float:
-            args = [
-                sys.executable,
-                "-S",
-                str(ROOT / "analysis" / "warm_client.py"),
-                "run",
-                "--spec",
-                spec,
-                "--output",
-                f"{base}/{mode}{i}.npz",
-                "--log",
-                f"{base}/{mode}{i}.log",
-            ]
-            env = {**os.environ, "SPH_WARM_DIR": base, "SPH_WARM": mode}
-            started = time.perf_counter()
-            subprocess.run(args, env=env, check=True)
-            return time.perf_counter() - started
-
-        first = job("1", -1)
-        for i in range(jobs):
-            for mode in ("1", "0"):
-                times[mode].append(job(mode, i))
-        for sock in Path(base).glob("*.sock"):
-            os.kill(warm_client.request(sock, {"kind": "ping"})["worker"], 15)
-    forked, own = np.median(times["1"]), np.median(times["0"])
-    row = dict(
-        case="warm_worker", dim=2, N=400, kernel="cubic_spline", operator="gradient", threads=1
+def run_job_rows(runs: int = CHUNK_RUNS) -> list[dict]:
+    """What packing small runs into one job buys: ``runs`` runs of the paper's plate at
+    nx = 20 as one chunk job's process (``analysis.workflow.chunks.run_job``, no run
+    cache) against one whole ``python -m sph run`` process each, warm numba cache."""
+    spec = {**yaml.safe_load(PLATE.read_text()), "nx": 20}
+    full = parse_spec(spec).mapping
+    code = (
+        "import json, sys; from analysis.workflow.chunks import run_job; "
+        "raise SystemExit(run_job(json.loads(sys.argv[1]), None))"
     )
+    with tempfile.TemporaryDirectory() as base:
+        _whole_process([str(PLATE), "--set", "nx=20"])  # warm the cache
+        jobs = [
+            {
+                "study": "bench",
+                "run_id": f"r{i}",
+                "spec": full,
+                "output": f"{base}/r{i}.npz",
+                "log": f"{base}/r{i}.log",
+            }
+            for i in range(runs)
+        ]
+        started = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code, json.dumps(jobs)], check=True, cwd=ROOT)
+        chunk = time.perf_counter() - started
+        own = sum(_whole_process([str(PLATE), "--set", "nx=20"]) for _ in range(runs))
+    row = dict(case="run_job", dim=2, N=400, kernel="cubic_spline", operator="gradient", threads=1)
     return [
-        {**row, "wall_s": first, "note": "first job: starts the worker (imports, warm-up runs)"},
-        {**row, "wall_s": forked, "note": f"a job through the warm worker (median of {jobs})"},
+        {**row, "wall_s": chunk / runs, "note": f"a run in a chunk job of {runs} (per run)"},
         {
             **row,
-            "wall_s": own,
-            "note": f"a job in its own process, SPH_WARM=0 (median of "
-            f"{jobs}); {own / forked:.1f}x the forked job",
+            "wall_s": own / runs,
+            "note": f"a run in its own process (mean of {runs}); {own / chunk:.1f}x the chunk's",
         },
     ]
 
@@ -558,7 +544,8 @@ def planning_rows() -> list[dict]:
 
     if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
         return []
-    config = yaml.safe_load((ROOT / "tests" / "slurm_config.yaml").read_text())
+    config = yaml.safe_load((ROOT / "tests" / "workflow" / "slurm_config.yaml").read_text())
+    config.pop("resources")  # the defaults: chunks of 25 runs
     config["studies"] = {
         "sweep10k": {
             "problem": "slurm_bar",
@@ -1063,11 +1050,11 @@ def threaded_rows(quick: bool) -> list[dict]:
 
 
 def serial_rows(quick: bool) -> list[dict]:
-    """The cases of one process at a time, each serial: start-up, the warm worker, the
+    """The cases of one process at a time, each serial: start-up, the run jobs, the
     work-precision and implicit comparisons, and (full) PySPH and the SLURM planning."""
-    jobs, warm_repeats = (3, 1) if quick else (WARM_JOBS, 3)
+    jobs, warm_repeats = (3, 1) if quick else (CHUNK_RUNS, 3)
     fixed = fixed_cost_rows(warm_repeats)
-    rows = fixed + warm_worker_rows(jobs) + work_precision_rows(quick) + implicit_rows(quick)
+    rows = fixed + run_job_rows(jobs) + work_precision_rows(quick) + implicit_rows(quick)
     if not quick:
         rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
         rows += planning_rows()
@@ -1125,7 +1112,3 @@ def main(argv=None) -> int:
             frame.drop(columns=["kernel"]).to_string(index=False, float_format=lambda v: f"{v:.4g}")
         )
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -287,6 +287,21 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
     return errors
 
 
+def config_problems(config: Mapping, basedir: str | Path | None) -> dict:
+    """name -> problem: the config's catalogue, then its own ``problems`` over it."""
+    problems = load_catalogue(config.get("problem_catalogue", BUILTIN), basedir)
+    for name, problem in (config.get("problems") or {}).items():
+        problems[str(name)] = coerce(dict(problem))
+    return problems
+
+
+def study_specs(config: Mapping, study: str, basedir: str | Path | None) -> dict[str, dict]:
+    """run id -> full spec (defaults filled in) of one study of a checked config: what
+    the plan holds for it (``Plan.full``), made again by a run job for its own study."""
+    runs = expand(study, config["studies"][study], config_problems(config, basedir))
+    return {run.run_id: sph.parse_spec(run.spec).mapping for run in runs}
+
+
 def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "results") -> Plan:
     """Check ``config`` and expand every study into its runs (schema defaults filled in);
     ``root`` is the folder its outputs go to. Every mistake is collected and raised at
@@ -299,11 +314,9 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
             raise ConfigError(errors)
     config = with_defaults(config)
     try:
-        problems = load_catalogue(config["problem_catalogue"], basedir)
+        problems = config_problems(config, basedir)
     except (ValueError, SpecError) as err:
         raise ConfigError([str(err)]) from None
-    for name, problem in config["problems"].items():
-        problems[str(name)] = coerce(dict(problem))
     claim_names = [config_key(cid) for cid in CLAIMS]
     for name in config["claims"]:
         if name not in claim_names:

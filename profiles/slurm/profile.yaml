@@ -23,27 +23,24 @@ keep-going: true
 retries: 1
 rerun-incomplete: true
 
-# What a job asks for when its rule says nothing. run_sph sets mem_mb and runtime from
-# the run's size (rules/common.smk); partition and account come from the environment
-# (unset: the cluster's default partition, and the plugin guesses the account).
+# What a job asks for when its rule says nothing. A run job sets mem_mb and runtime from
+# its runs' sizes (analysis.workflow.chunks); partition and account come from the
+# environment (unset: the cluster's default partition, and the plugin guesses the account).
 default-resources:
   mem_mb: 2000
   runtime: 30
   slurm_partition: "__import__('os').environ.get('SPH_SLURM_PARTITION') or None"
   slurm_account: "__import__('os').environ.get('SPH_SLURM_ACCOUNT') or None"
 
-# Many small runs, few submissions: small runs (rules/common.smk: run_group) are packed into
-# group jobs of up to 25 runs
-# (a sweep of 500 runs is 20 SLURM jobs, not 500). Inside a group job the SLURM plugin
-# runs the members one after another; the `slots` resource below makes Snakemake size
-# the group that way (1 CPU, the largest member's memory, the members' runtimes added)
-# instead of asking for 25 CPUs it would leave idle.
+# Many small runs, few submissions: small runs are packed into chunk jobs of up to 25 runs
+# (resources.chunk_runs), and chunk jobs into group jobs of up to 4 chunks: a sweep of
+# 10,000 small runs is about 100 SLURM jobs. Inside a group job the SLURM plugin runs the
+# members one after another; the `slots` resource (1 per run job, rules/runs.smk) makes
+# Snakemake size the group that way (1 CPU, the largest member's memory, the members'
+# runtimes added) instead of asking for a CPU per member that it would leave idle.
 group-components:
-  sph_small: 25
+  sph_small: 4
 resources:
   - slots=1
 set-resource-scopes:
   - slots=local
-set-resources:
-  run_sph:
-    slots: 1

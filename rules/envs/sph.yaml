@@ -1,5 +1,5 @@
 # Software of every rule (snakemake --sdm conda); the project root is put on sys.path by
-# analysis/workflow/jobs.py, so sph, reference and analysis need not be installed.
+# rules/scripts/script_job.py, so sph, reference and analysis need not be installed.
 channels:
   - conda-forge
 dependencies:

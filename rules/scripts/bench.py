@@ -2,14 +2,12 @@
 <part>.csv (threaded or serial), or the two joined into results/tables/bench.csv with the
 bench figures."""
 
-import os
 import sys
 from pathlib import Path
 
 from script_job import start
 
 smk = snakemake
-os.environ["SPH_WARM"] = "0"  # a bench job times processes: never a fork of the warm worker
 start(smk)
 sys.stdout = sys.stderr  # the printed table goes to the rule's log
 from analysis.bench import cases as bench

@@ -10,7 +10,7 @@ os.environ.setdefault(
 from script_job import start
 
 smk = snakemake
-log = start(smk, start_worker=True)  # its runs compile what the warm-up compiles
+log = start(smk)
 from analysis.figures import maps as map_figures
 from analysis.studies import maps
 

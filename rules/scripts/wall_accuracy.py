@@ -5,7 +5,7 @@ the wall of SPH configurations and of P1 and P2 finite elements on one shape
 from script_job import start
 
 smk = snakemake
-log = start(smk, start_worker=True)  # its runs compile what the warm-up compiles
+log = start(smk)
 from analysis.studies import wall_accuracy
 
 entry, spec = dict(smk.params.entry), dict(smk.params.spec)

@@ -527,8 +527,8 @@ def kernel_matrix(A) -> KernelMatrix:
 
 def load_serial_kernels() -> None:
     """Call every layout's serial stage and rate kernel once, on a small second-difference
-    matrix in that layout, so that a process loads (or compiles) them all now: the warm
-    worker does, before it forks a run (``analysis.workflow.warm``)."""
+    matrix in that layout, so that a process loads (or compiles) them all now
+    (``analysis.workflow.compile``)."""
     import scipy.sparse as sp
 
     A = sp.diags([1.0, -2.0, 1.0], [-1, 0, 1], shape=(64, 64), format="csr")

@@ -4,6 +4,8 @@
 # <workdir>/config/config.yaml), with its own problem; seconds per run.
 #   snakemake -c2 results/tables/slurm_smoke.csv     (in such a working directory)
 title: SLURM smoke study
+# chunks of two runs, so that the cluster run has several run jobs to group
+resources: {chunk_runs: 2}
 problem_catalogue: ""
 problems:
   slurm_bar:

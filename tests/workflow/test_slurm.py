@@ -9,11 +9,11 @@
   to the cluster as group jobs of one CPU each, and every daemon is stopped by its PID at
   the end, pass or fail.
 
-Skipped, with the reason, where SLURM cannot be started (not root, no apt-get and no
-SLURM installed, the plugin not installed). Under CI (``CI`` set, as root) or with
-``SPH_REQUIRE_SLURM=1`` a reason to skip is a failure instead; ``SPH_SLURM_TEST=0``
-skips on purpose. ``SPH_SLURM_ACCOUNTING=none`` uses no database (status by ``squeue``,
-about 30 s less to install).
+The real-SLURM test installs system packages and starts daemons as root, so it runs
+only where asked: ``SPH_TEST_SLURM=1`` (CI sets it; marker ``slurm``). There a reason not
+to start SLURM (not root, no apt-get and no SLURM installed) is a failure.
+``SPH_SLURM_ACCOUNTING=none`` uses no database (status by ``squeue``, about 30 s less to
+install).
 """
 
 from __future__ import annotations
@@ -39,31 +39,23 @@ PROFILE = ROOT / "profiles" / "slurm"
 CONFIG = Path(__file__).with_name("slurm_config.yaml")
 STUDY = "slurm_smoke"
 TARGETS = [f"results/tables/{STUDY}.csv", f"results/tables/{STUDY}_convergence.csv"]
-RUN_RULE, GROUP = "run_sph", "sph_small"
-GROUP_SIZE = 4  # 6 runs -> 2 group jobs (the profile's 25 -> 1)
+GROUP = "sph_small"
+GROUP_SIZE = 2  # 6 runs in chunks of 2 (slurm_config.yaml) -> 3 chunks -> 2 group jobs
 WALL_CLOCK = {"wall_s"}  # the only columns that may differ between the runs
 STATE = Path(os.environ.get("SPH_SLURM_DIR", "/tmp/sph-slurm-pytest"))
 ACCOUNTING = os.environ.get("SPH_SLURM_ACCOUNTING", "slurmdbd")
 SNAKEMAKE_TIMEOUT = 300  # `timeout -k 10 300`: a stuck status check never ends
 
 
-def _required() -> bool:
-    if "SPH_REQUIRE_SLURM" in os.environ:
-        return os.environ["SPH_REQUIRE_SLURM"] == "1"
-    return bool(os.environ.get("CI")) and hasattr(os, "geteuid") and os.geteuid() == 0
-
-
-def _skip(reason: str):
-    if os.environ.get("SPH_SLURM_TEST") == "0":
-        pytest.skip("SPH_SLURM_TEST=0")
-    if _required():
-        pytest.fail(f"SLURM is required here (CI as root, or SPH_REQUIRE_SLURM=1): {reason}")
-    pytest.skip(reason)
+def _cannot(reason: str):
+    """Asked for (SPH_TEST_SLURM=1) and impossible here: a failure with the reason."""
+    pytest.fail(f"SLURM cannot be started here: {reason}")
 
 
 def _need_plugin():
-    if importlib.util.find_spec("snakemake_executor_plugin_slurm") is None:
-        _skip('snakemake-executor-plugin-slurm is not installed (pip install -e ".[slurm]")')
+    assert importlib.util.find_spec("snakemake_executor_plugin_slurm") is not None, (
+        'snakemake-executor-plugin-slurm is not installed (pip install -e ".[slurm]")'
+    )
 
 
 def _env(**extra) -> dict:
@@ -115,16 +107,19 @@ def _snakemake(workdir: Path, *args: str, env: dict, timeout: int = SNAKEMAKE_TI
     return proc, time.monotonic() - started
 
 
-def _submissions(dry_run_log: str, rule: str = RUN_RULE) -> tuple[int, int]:
-    """(group jobs, ungrouped jobs of ``rule``) in a dry run: the SLURM submissions."""
+def _submissions(dry_run_log: str) -> tuple[int, int, int]:
+    """(group jobs, ungrouped run jobs, run jobs) in a dry run: the first two are the
+    SLURM submissions of the runs."""
     groups = len(re.findall(r"^\[[^\]]*\] Group job ", dry_run_log, flags=re.M))
-    single = len(re.findall(rf"^rule {rule}:", dry_run_log, flags=re.M))
-    return groups, single
+    run_jobs = re.findall(r"^(\s*)rule (runs?_\w+):", dry_run_log, flags=re.M)
+    single = sum(1 for indent, _name in run_jobs if not indent)
+    return groups, single, len(run_jobs)
 
 
 # ----------------------------------------------------------------------------- dry run
 def test_profile_groups_small_runs(tmp_path):
-    """500 small runs through the profile: 20 group jobs, not 500 cluster jobs."""
+    """500 small runs through the profile: 20 chunk jobs of 25 runs, 5 group jobs of 4
+    chunks: 5 SLURM submissions, not 500."""
     _need_plugin()
     sweep = {
         "nx": list(range(10, 30, 2)),
@@ -132,6 +127,7 @@ def test_profile_groups_small_runs(tmp_path):
         "seed": list(range(5)),
     }
     config = yaml.safe_load(CONFIG.read_text())
+    config.pop("resources")
     config["studies"] = {
         "sweep500": {
             "problem": "slurm_bar",
@@ -143,48 +139,38 @@ def test_profile_groups_small_runs(tmp_path):
     n_runs = math.prod(len(v) for v in sweep.values())
     assert n_runs == 500
     work = _workdir(tmp_path / "work", config)
-    env = _env()
-
-    args = ["results/tables/sweep500.csv", "--dry-run"]
-    grouped, _ = _snakemake(work, *args, "--workflow-profile", str(PROFILE), env=env)
-    assert grouped.returncode == 0, grouped.stdout[-3000:]
-    groups, single = _submissions(grouped.stdout)
-    size = yaml.safe_load((PROFILE / "profile.yaml").read_text())["group-components"][GROUP]
-    assert groups + single == math.ceil(n_runs / size) == 20, (groups, single)
-
-    ungrouped, _ = _snakemake(
+    grouped, _ = _snakemake(
         work,
-        *args,
+        "results/tables/sweep500.csv",
+        "--dry-run",
         "--workflow-profile",
         str(PROFILE),
-        "--groups",
-        f"{RUN_RULE}=none_",
-        "--group-components",
-        "none_=1",
-        env=env,
+        env=_env(),
     )
-    assert ungrouped.returncode == 0, ungrouped.stdout[-3000:]
-    groups_u, single_u = _submissions(ungrouped.stdout)
-    assert groups_u + single_u == n_runs, (groups_u, single_u)
+    assert grouped.returncode == 0, grouped.stdout[-3000:]
+    groups, single, run_jobs = _submissions(grouped.stdout)
+    profile = yaml.safe_load((PROFILE / "profile.yaml").read_text())
+    chunk_runs = 25  # resources.chunk_runs's default (config/schema.yaml)
+    assert run_jobs == math.ceil(n_runs / chunk_runs) == 20, run_jobs
+    size = profile["group-components"][GROUP]
+    assert groups + single == math.ceil(run_jobs / size) == 5, (groups, single)
 
 
 # ------------------------------------------------------------------------- real SLURM
 @pytest.fixture(scope="module")
 def slurm_cluster():
     """A single-node SLURM started by .ci/slurm-up.sh; stopped by PID at the end."""
-    if os.environ.get("SPH_SLURM_TEST") == "0":
-        pytest.skip("SPH_SLURM_TEST=0")
     _need_plugin()
     if not hasattr(os, "geteuid") or os.geteuid() != 0:
-        _skip("starting SLURM needs root (apt-get install slurm-wlm munge, daemons as root)")
+        _cannot("starting SLURM needs root (apt-get install slurm-wlm munge, daemons as root)")
     if shutil.which("bash") is None:
-        _skip("no bash to run .ci/slurm-up.sh")
+        _cannot("no bash to run .ci/slurm-up.sh")
     if (
         not shutil.which("apt-get")
         and not shutil.which("slurmctld")
         and not Path("/usr/sbin/slurmctld").exists()
     ):
-        _skip("SLURM is not installed and there is no apt-get to install it")
+        _cannot("SLURM is not installed and there is no apt-get to install it")
     env = _env(SPH_SLURM_ACCOUNTING=ACCOUNTING)
     started = time.monotonic()
     try:
@@ -200,7 +186,7 @@ def slurm_cluster():
         bring_up = time.monotonic() - started
         if proc.returncode == 3:
             why = (proc.stderr.strip().splitlines() or ["slurm-up.sh exited 3"])[-1]
-            _skip(f"SLURM cannot be started here: {why}")
+            _cannot(f"SLURM cannot be started here: {why}")
         assert proc.returncode == 0, f"slurm-up.sh failed:\n{proc.stderr[-4000:]}"
         print(f"SLURM bring-up: {bring_up:.1f} s\n{proc.stderr}")
         yield {"bring_up_s": bring_up, "accounting": ACCOUNTING}
@@ -239,6 +225,7 @@ def _read_table(path: Path) -> pd.DataFrame:
     )
 
 
+@pytest.mark.slurm
 def test_study_through_slurm(slurm_cluster, tmp_path):
     common = TARGETS
     local_dir, slurm_dir = _workdir(tmp_path / "local"), _workdir(tmp_path / "slurm")
@@ -280,8 +267,9 @@ def test_study_through_slurm(slurm_cluster, tmp_path):
     n_runs = len(list((slurm_dir / "results" / "runs" / STUDY).glob("*.npz")))
     assert n_runs == 6
     group_jobs = [job for job, path in submitted if f"group_{GROUP}_" in path]
-    assert len(group_jobs) == math.ceil(n_runs / GROUP_SIZE), submitted
-    assert not [path for _job, path in submitted if f"rule_{RUN_RULE}" in path], submitted
+    chunks = math.ceil(n_runs / yaml.safe_load(CONFIG.read_text())["resources"]["chunk_runs"])
+    assert len(group_jobs) == math.ceil(chunks / GROUP_SIZE), submitted
+    assert not [path for _job, path in submitted if "rule_runs_" in path], submitted
     assert len(submitted) <= len(group_jobs) + 1, submitted  # + study_table; the rest is local
     jobs = _slurm_jobs([job for job, _ in submitted])
     for job_id, info in jobs.items():

@@ -126,11 +126,21 @@ def test_snakemake_report_and_lint(built):
     assert "Congratulations, your workflow is in a good condition" in proc.stdout + proc.stderr
 
 
+def planned_runs(stdout: str) -> set[str]:
+    """The run files a dry run's jobs would write."""
+    return set(re.findall(r"results/(?:\w+/)?runs/(\S+?)\.npz", stdout))
+
+
 def test_a_single_study_table_builds_only_its_runs(tmp_path):
     work = workdir_with(tmp_path)
     proc = snakemake(work, "-n", "results/tables/heat.csv")
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
-    assert jobs.get("run_sph") == "3" and jobs.get("study_table") == "1"
+    assert planned_runs(proc.stdout) == {
+        "heat/operator=laplace_naive",
+        "heat/operator=laplace",
+        "heat/operator=gradient",
+    }
+    assert jobs.get("runs_heat_1") == "1" and jobs.get("study_table") == "1"
     assert "report" not in jobs
 
 
@@ -185,10 +195,14 @@ def test_a_user_configfile_adds_a_study_that_builds_alone(tmp_path):
         str(work / "mine.yaml"),
     )
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
-    assert jobs.get("run_sph") == "4" and jobs.get("convergence") == "1"
+    assert len(planned_runs(proc.stdout)) == 4 and jobs.get("convergence") == "1"
     # a user's config has its own outputs: the default results are left alone
     assert "results/mine/runs/mine/nx=10_h_factor=1.2.npz" in proc.stdout + proc.stderr
     (work / "only.yaml").write_text(yaml.safe_dump({**extra, "only": ["mine"]}))
     proc = snakemake(work, "-n", "--configfile", str(work / "only.yaml"))
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
-    assert jobs.get("run_sph") == "4" and jobs.get("report") == "1"
+    # (yaml.safe_dump sorted the sweep's keys: h_factor first)
+    assert planned_runs(proc.stdout) == {
+        f"mine/h_factor={h}_nx={n}" for h in (1.2, 1.5) for n in (10, 20)
+    }
+    assert jobs.get("report") == "1"

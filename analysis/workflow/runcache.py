@@ -1,0 +1,127 @@
+"""The run cache: a finished run's result, addressed by its spec and the solver's code.
+
+A run is a pure function of its full spec (defaults filled in) and of the code that
+solves it, so its result is stored under ``<cache>/<key>.npz`` with
+
+    key = sha256(full spec as canonical JSON, code version)[:24]
+
+and a run job that finds its key there copies the result instead of solving again: a
+rerun after an edit that does not touch the solver (the analysis, the figures, a study's
+table) redoes no run, a study that repeats another's spec pays once, and the runs of a
+job that failed half-way are kept for the rerun. The code version (``code_version``) is a
+hash of every file of the ``sph`` package (its sources and ``problems.yaml``, by path and
+content), the Python version, and the version of each installed distribution that the
+package imports (read from its import statements): an edit of the solver, or an upgrade
+of numpy, numba, scipy, shapely or pyamg, makes every key new, so every run that depends
+on them is redone. Runs that ended ``failed`` are not cached (their cause may be the
+machine's, e.g. its memory).
+
+Snakemake's own between-workflow cache (``cache: true`` with ``--cache``) keys a job by
+its rule's code, parameters and inputs, which do not include the solver's modules, and
+needs a shared folder set in the environment; this cache is keyed by the solver itself.
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+import hashlib
+import json
+import logging
+import os
+import shutil
+import sys
+from importlib import metadata
+from pathlib import Path
+from typing import Mapping
+
+import sph
+
+log = logging.getLogger(__name__)
+
+PACKAGE = Path(sph.__file__).resolve().parent
+CACHED_STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable")
+
+
+def _package_files(root: Path = PACKAGE) -> list[Path]:
+    return sorted(
+        p
+        for p in root.rglob("*")
+        if p.is_file() and p.suffix in (".py", ".yaml") and "__pycache__" not in p.parts
+    )
+
+
+def _imported_distributions(files: list[Path]) -> list[str]:
+    """The installed distributions that the modules in ``files`` import (top-level
+    names of their import statements, mapped by ``importlib.metadata``)."""
+    names = set()
+    for path in files:
+        if path.suffix != ".py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                names.update(alias.name.partition(".")[0] for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.partition(".")[0])
+    owners = metadata.packages_distributions()
+    return sorted({dist for name in names for dist in owners.get(name, ())})
+
+
+@functools.cache
+def code_version(root: Path = PACKAGE) -> str:
+    """sha256 of the solver's files (path and content), the Python version and the
+    versions of the distributions it imports; computed once a process."""
+    files = _package_files(root)
+    digest = hashlib.sha256(sys.version.encode())
+    for path in files:
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
+    for dist in _imported_distributions(files):
+        digest.update(f"{dist}=={metadata.version(dist)}\0".encode())
+    return digest.hexdigest()[:24]
+
+
+def run_key(full_spec: Mapping, code: str) -> str:
+    """The cache key of a run: its full spec (``sph.parse_spec(spec).mapping``) and the
+    code version."""
+    text = json.dumps(full_spec, sort_keys=True) + "\0" + code
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def fetch(cache: Path, key: str, output: Path, study: str, run_id: str) -> bool:
+    """Put the cached result of ``key`` at ``output`` as the run ``study/run_id``; False
+    when there is none (or it cannot be read: it is then solved again)."""
+    path = Path(cache) / f"{key}.npz"
+    if not path.exists():
+        return False
+    try:
+        result = sph.Result.load(path)
+    except (OSError, ValueError, KeyError) as err:
+        log.warning("run cache entry %s unreadable (%s): solving again", path, err)
+        return False
+    if (result.meta.get("study"), result.meta.get("run_id")) == (study, run_id):
+        _copy(path, Path(output))
+    else:
+        result.meta["study"], result.meta["run_id"] = study, run_id
+        result.save(output)
+    return True
+
+
+def store(cache: Path, key: str, result: sph.Result, output: Path) -> None:
+    """Keep the result just written at ``output`` under ``key`` (not a failed run)."""
+    if result.status not in CACHED_STATUSES:
+        return
+    path = Path(cache) / f"{key}.npz"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    _copy(Path(output), path)
+
+
+def _copy(source: Path, target: Path) -> None:
+    """A hard link where the file system allows (the two names share the bytes; a result
+    is replaced, never rewritten in place), else a copy; whole or none either way."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.with_name(f".{target.name}.{os.getpid()}")
+    try:
+        os.link(source, tmp)
+    except OSError:
+        shutil.copyfile(source, tmp)
+    os.replace(tmp, target)
