@@ -1,15 +1,20 @@
-"""The method keys of a run spec and the whole run: ``parse_spec(spec) -> RunSpec``.
+"""A whole run spec, problem and method keys: ``parse_spec(spec) -> RunSpec``.
 
-The problem keys are the problem layer's (``sph.problem.spec``); the method keys are checked here
-against the solver's registries (kernels, operators, ghost treatments, integrators), with
-the constraints each entry declares (an operator for constant conductivity only, a ghost
-treatment that holds wall values only), before any work is done.
+The problem keys are the problem layer's (``sph.problem.spec``). The method keys, each
+declared once in ``sph.problem.method_keys``, are checked here: each against its type and
+range, a name against the solver's registry (kernels, operators, ghost treatments,
+integrators), then with the constraints each entry declares (an operator for constant
+conductivity only, a ghost treatment that holds wall values only), before any work is
+done. ``python -m sph.method`` prints the method keys table of docs/run-spec.md;
+``--write`` writes it there.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Mapping
 
 from sph.discretise.ghosts import GHOSTS
@@ -17,32 +22,12 @@ from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
 from sph.integrate.integrators import INTEGRATORS
 from sph.problem.errors import SpecError
+from sph.problem.method_keys import KEYS, Method, markdown, with_table
 from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
-from sph.problem.validate import choice, integer, mapping, number, plain, unknown_key
+from sph.problem.validate import mapping, plain, unknown_key
 
-STEADY_SOLVERS = ("auto", "direct", "amg")
-PARTICLES = ("lattice", "relaxed")
-
-
-@dataclass(frozen=True)
-class Method:
-    """The SPH method keys of a run (docs/run-spec.md), defaults filled in."""
-
-    nx: int
-    kernel: str
-    h_factor: float
-    operator: str
-    ghosts: str
-    ghost_layers: int | None  # None = as many as the kernel support needs
-    integrator: str
-    dt: float | None  # None = auto
-    dt_safety: float
-    steps: int | None
-    jitter: float
-    seed: int
-    max_steps: int  # a run needing more steps is refused before any work
-    steady_solver: str = "auto"  # t_end: steady: direct (SuperLU), amg (pyamg), auto by size
-    particles: str = "lattice"  # lattice (clipped to a shape) or relaxed (body-fitted)
+REGISTRIES = {r.kind: r for r in (KERNELS, OPERATORS, INTEGRATORS, GHOSTS)}  # by spec key
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "run-spec.md"
 
 
 @dataclass(frozen=True)
@@ -62,38 +47,16 @@ class RunSpec:
 
 
 def _method(values: Mapping) -> Method:
-    layers = values["ghost_layers"]
-    if layers != "auto":
-        layers = integer("ghost_layers", layers, minimum=1)
-    dt = values["dt"]
-    if dt != "auto":
-        dt = number("dt", dt, positive=True)
-    steps = values["steps"]
-    if steps is not None:
-        steps = integer("steps", steps, minimum=1)
     return Method(
-        nx=integer("nx", values["nx"], minimum=2),
-        kernel=choice("kernel", values["kernel"], KERNELS),
-        h_factor=number("h_factor", values["h_factor"], positive=True),
-        operator=choice("operator", values["operator"], OPERATORS),
-        ghosts=choice("ghosts", values["ghosts"], GHOSTS),
-        ghost_layers=None if layers == "auto" else layers,
-        integrator=choice("integrator", values["integrator"], INTEGRATORS),
-        dt=None if dt == "auto" else dt,
-        dt_safety=number("dt_safety", values["dt_safety"], positive=True),
-        steps=steps,
-        jitter=number("jitter", values["jitter"], nonnegative=True),
-        particles=choice("particles", values["particles"], PARTICLES),
-        seed=integer("seed", values["seed"], minimum=0),
-        max_steps=integer("max_steps", values["max_steps"], minimum=1),
-        steady_solver=choice("steady_solver", values["steady_solver"], STEADY_SOLVERS),
+        **{
+            name: key.parse(name, values[name], REGISTRIES.get(name, ()))
+            for name, key in KEYS.items()
+        }
     )
 
 
 def _check_consistency(problem: Problem, method: Method) -> None:
     problem.lattice(method.nx)
-    if method.jitter >= 0.5:
-        raise SpecError("jitter", f"must be < 0.5 (a fraction of dx), got {method.jitter:g}")
     if problem.t_end is not None and method.steps is not None:
         raise SpecError("steps", "give either t_end or steps (with dt), not both")
     if problem.t_end is None:
@@ -161,3 +124,29 @@ def parse_spec(spec: Mapping | RunSpec) -> RunSpec:
     filled = {key: spec[key] for key in PROBLEM_KEYS if key in spec}
     filled.update(values)
     return RunSpec(problem=problem, method=method, mapping=plain(filled))
+
+
+def key_table() -> str:
+    """The method keys table of docs/run-spec.md, with the names of each registry."""
+    return markdown({kind: list(registry) for kind, registry in REGISTRIES.items()})
+
+
+def main(argv: list[str]) -> int:
+    """``python -m sph.method`` prints the method keys table; ``--write`` puts it in the docs."""
+    if argv == ["--write"]:
+        try:
+            DOCS.write_text(with_table(DOCS.read_text(), key_table()))
+        except (OSError, ValueError) as err:
+            print(f"error: {DOCS}: {err}", file=sys.stderr)
+            return 1
+        print(f"wrote the method keys table of {DOCS}")
+    elif argv:
+        print("usage: python -m sph.method [--write]", file=sys.stderr)
+        return 2
+    else:
+        print(key_table(), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,10 +1,11 @@
 """The run spec (docs/run-spec.md): one flat mapping of problem keys and method keys.
 
-This module is the problem layer: the names of every spec key with the method defaults,
-and ``parse_problem``, which turns the problem keys into a validated, typed
-:class:`Problem` (the reference solvers take problems). The method keys are checked
-against the solver's registries by ``sph.method.parse_spec``. Every bad value raises
-:class:`SpecError` naming the key; an unknown key is refused with a "did you mean".
+This module is the problem layer: the names of every spec key with the method defaults
+(each method key is declared in ``sph.problem.method_keys``), and ``parse_problem``, which
+turns the problem keys into a validated, typed :class:`Problem` (the reference solvers
+take problems). The method keys are checked against the solver's registries by
+``sph.method.parse_spec``. Every bad value raises :class:`SpecError` naming the key; an
+unknown key is refused with a "did you mean".
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from sph.problem import method_keys
 from sph.problem.anisotropy import is_tensor, parse_tensor
 from sph.problem.conditions import Condition, parse_condition
 from sph.problem.errors import SpecError
@@ -42,23 +44,7 @@ PROBLEM_KEYS = (
     "materials",
     "source",
 )
-METHOD_DEFAULTS: dict[str, Any] = {
-    "nx": 40,
-    "kernel": "cubic_spline",
-    "h_factor": 1.2,
-    "operator": "gradient",
-    "ghosts": "mirror",
-    "ghost_layers": "auto",
-    "integrator": "heun",
-    "dt": "auto",
-    "dt_safety": 0.9,
-    "steps": None,
-    "particles": "lattice",
-    "jitter": 0.0,
-    "seed": 0,
-    "max_steps": 1_000_000,
-    "steady_solver": "auto",
-}
+METHOD_DEFAULTS: dict[str, Any] = {k: key.default for k, key in method_keys.KEYS.items()}
 MATERIAL_KEYS = ("conductivity", "density", "heat_capacity")
 
 
