@@ -123,19 +123,10 @@ def cmd_run(args) -> int:
 
 def registries() -> dict:
     """Every registry of the package, by the spec key it answers."""
-    from sph.discretise.ghosts import GHOSTS
-    from sph.discretise.kernels import KERNELS
-    from sph.discretise.operators import OPERATORS
-    from sph.integrate.integrators import INTEGRATORS
+    from sph.method import REGISTRIES
     from sph.problem.conditions import CONDITIONS
 
-    return {
-        "kernel": KERNELS,
-        "operator": OPERATORS,
-        "integrator": INTEGRATORS,
-        "ghosts": GHOSTS,
-        "boundary type": CONDITIONS,
-    }
+    return {**REGISTRIES, "boundary type": CONDITIONS}
 
 
 def _constraints(entry) -> str:
