@@ -3,8 +3,8 @@ on a disk, a sphere or an annulus the series and steady states of ``reference.ra
 no other domain (key ``domain``).
 
 For u_t = lam Laplacian(u) on prod_a [lo_a, lo_a + L_a], with a constant value (dirichlet) or
-flux q = -k du/dn (neumann) on each side, write u = w + v (Carslaw & Jaeger 1959, ch. III and
-VI; Haberman 2013, ch. 2 and 7):
+flux q = -k du/dn (neumann) on each side (``SERIES``: each side by its condition type), write
+u = w + v (Carslaw & Jaeger 1959, ch. III and VI; Haberman 2013, ch. 2 and 7):
 
 * the lift w(x, t) = c t + p0 + sum_a (A_a s_a^2 + B_a s_a), s_a = x_a - lo_a, carries the
   boundary data. It exists when the steady (or uniformly heating) state is such a polynomial:
@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
-from reference.common import Solution
+from reference.common import PATCHES, Refusal, Solution, pose
 from sph.problem.errors import SpecError
 from sph.problem.lattice import cell_centres
 from sph.problem.spec import AXES, Problem
@@ -62,6 +62,50 @@ def defaults(problem: Problem) -> dict:
 
 
 @dataclass(frozen=True)
+class Side:
+    """A side as the series take it: a fixed value (eigenfunctions vanish there) or a
+    flux (eigenfunctions have zero slope there), and that number for the lift."""
+
+    fixed: bool
+    datum: float  # the wall value if fixed, else the flux q = -k du/dn
+
+
+def _constant(condition, side: str) -> float:
+    """The side's datum, which the series need constant along the wall and in time."""
+    if condition.varies:
+        raise SpecError(
+            f"boundary.{side}",
+            f"method 'analytic' has no series for a {condition.type} side whose "
+            f"{condition.datum_key} {condition.datum.text!r} varies along the wall or in time; "
+            "use method 'fd' or 'fem'",
+        )
+    return condition.datum.constant
+
+
+def _value(condition, side: str) -> Side:
+    """u = g: sine modes at the side, the lift takes the value g."""
+    return Side(fixed=True, datum=_constant(condition, side))
+
+
+def _flux(condition, side: str) -> Side:
+    """-k du/dn = q: cosine modes at the side, the lift takes the flux q."""
+    return Side(fixed=False, datum=_constant(condition, side))
+
+
+NO_SERIES = "(the box's eigenfunctions are those of dirichlet and neumann sides)"
+# condition type -> the side as the series take it, adapter(condition, side)
+SERIES = {
+    "dirichlet": _value,
+    "neumann": _flux,
+    "robin": Refusal(f"has no series for a robin side {NO_SERIES}; use method 'fd' or 'fem'"),
+    "periodic": Refusal(f"has no series for a periodic side {NO_SERIES}; use method 'fd'"),
+    PATCHES: Refusal(
+        "has no series for a side of patches (a list of conditions); use method 'fd' or 'fem'"
+    ),
+}
+
+
+@dataclass(frozen=True)
 class Axis:
     """The eigenfunctions phi_n(s) of -d^2/ds^2 on [0, L] for one pair of side types."""
 
@@ -71,10 +115,10 @@ class Axis:
     first: int  # 1 for dirichlet-dirichlet, whose n = 0 mode vanishes
 
     @classmethod
-    def of(cls, problem: Problem, axis: int) -> "Axis":
-        lo, hi = (problem.boundary[AXES[axis] + s].fixes_value for s in "-+")
+    def of(cls, length: float, sides: tuple[Side, Side]) -> "Axis":
+        lo, hi = (side.fixed for side in sides)
         return cls(
-            length=problem.lengths[axis],
+            length=length,
             cosine=not lo,
             shift=0.5 if lo != hi else 0.0,
             first=int(lo and hi),
@@ -128,45 +172,37 @@ class Axis:
         return float(self.decay(start, lam, t) / (1 - ratio))
 
 
-def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.ndarray]:
-    """(c, p0, A, B) of the lift c t + p0 + sum_a A_a s_a^2 + B_a s_a, or a SpecError."""
-    dim, k = problem.dim, problem.conductivity.constant
+def _sides(problem: Problem) -> list[list[Side]]:
+    """Per axis its (lo, hi) sides as the series take them (``SERIES``), or a SpecError
+    naming the first side they cannot take."""
     if problem.source is not None:
         raise SpecError(
             "source", "method 'analytic' has no series with a source; use method 'fd' or 'fem'"
         )
-    for side, condition in problem.boundary.items():
-        if condition.series:
-            continue
-        if len(condition.patches) > 1 or condition.type == "patches":
-            what = "a side of patches (a list of conditions)"
-        elif condition.series_type:  # a dirichlet or neumann side whose datum varies
-            what = (
-                f"a {condition.type} side whose {condition.datum_key} "
-                f"{condition.datum.text!r} varies along the wall or in time"
-            )
-        else:
-            what = f"a {condition.type} side"
-        raise SpecError(
-            f"boundary.{side}",
-            f"method 'analytic' has no series for {what}; use method 'fd' or 'fem'",
-        )
-    sides = [[problem.boundary[AXES[a] + s] for s in "-+"] for a in range(dim)]
+    sides = {
+        side: pose(SERIES, "method 'analytic'", condition, side)
+        for side, condition in problem.boundary.items()
+    }
+    return [[sides[AXES[a] + s] for s in "-+"] for a in range(problem.dim)]
+
+
+def _lift(
+    problem: Problem, lam: float, sides: list[list[Side]]
+) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """(c, p0, A, B) of the lift c t + p0 + sum_a A_a s_a^2 + B_a s_a, or a SpecError."""
+    dim, k = problem.dim, problem.conductivity.constant
     A, B = np.zeros(dim), np.zeros(dim)
-    fixed = [a for a in range(dim) if any(b.fixes_value for b in sides[a])]
+    fixed = [a for a in range(dim) if any(b.fixed for b in sides[a])]
     if not fixed:
         for a, (lo, hi) in enumerate(sides):
-            B[a] = lo.flux / k
-            A[a] = -(lo.flux + hi.flux) / (2 * k * problem.lengths[a])
+            B[a] = lo.datum / k
+            A[a] = -(lo.datum + hi.datum) / (2 * k * problem.lengths[a])
         return 2 * lam * A.sum(), 0.0, A, B
     checked = [a for a in range(dim) if len(fixed) > 1 or a not in fixed]
     hot = [
-        AXES[a] + s
-        for a in checked
-        for s, b in zip("-+", sides[a])
-        if not b.fixes_value and b.flux != 0
+        AXES[a] + s for a in checked for s, b in zip("-+", sides[a]) if not b.fixed and b.datum != 0
     ]
-    values = {b.value for a in fixed for b in sides[a] if b.fixes_value}
+    values = {b.datum for a in fixed for b in sides[a] if b.fixed}
     if hot or len(values) > 1 and len(fixed) > 1:
         why = (
             f"neumann side {hot[0]} has a nonzero flux"
@@ -184,14 +220,14 @@ def _lift(problem: Problem, lam: float) -> tuple[float, float, np.ndarray, np.nd
         return 0.0, values.pop(), A, B
     a, (lo, hi) = fixed[0], sides[fixed[0]]
     L = problem.lengths[a]
-    if lo.fixes_value == hi.fixes_value:
-        B[a] = (hi.value - lo.value) / L
-        return 0.0, lo.value, A, B
-    if lo.fixes_value:
-        B[a] = -hi.flux / k
-        return 0.0, lo.value, A, B
-    B[a] = lo.flux / k
-    return 0.0, hi.value - B[a] * L, A, B
+    if lo.fixed == hi.fixed:
+        B[a] = (hi.datum - lo.datum) / L
+        return 0.0, lo.datum, A, B
+    if lo.fixed:
+        B[a] = -hi.datum / k
+        return 0.0, lo.datum, A, B
+    B[a] = lo.datum / k
+    return 0.0, hi.datum - B[a] * L, A, B
 
 
 def _evaluate(weights: np.ndarray, phis: list[np.ndarray]) -> np.ndarray:
@@ -350,8 +386,9 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     tol = number("tol", options["tol"], positive=True)
     count = integer("max_modes", options["max_modes"], minimum=1)
     lam, dim = problem.lam, problem.dim
-    axes = [Axis.of(problem, a) for a in range(dim)]
-    c, p0, A, B = _lift(problem, lam)
+    sides = _sides(problem)
+    axes = [Axis.of(problem.lengths[a], sides[a]) for a in range(dim)]
+    c, p0, A, B = _lift(problem, lam, sides)
     if problem.steady:  # the lift is the steady state when it does not heat up
         if c != 0:
             raise SpecError(

@@ -1,13 +1,24 @@
 """What every reference method shares: the :class:`Solution` it returns, the
-:class:`Field` that gives it at any points, and the checks of the points, times and options
-it is given."""
+:class:`Field` that gives it at any points, the checks of the points, times and options
+it is given, and how it poses a boundary condition (:func:`pose`).
+
+Each reference keeps a table from condition type (its name in
+``sph.problem.conditions.CONDITIONS``, or ``"patches"`` for a side of patches) to its
+adapter, a function ``adapter(condition, side, *context)`` that returns or adds what the
+reference makes of the condition, or to a :class:`Refusal` that says why it cannot pose
+it: ``reference.fd.PYPDE``, ``reference.fem.FEM_TERMS``, ``reference.analytic.SERIES`` and
+``reference.radial.WALLS``. A table has an entry for every type (tests/reference/
+test_adapters.py).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Mapping
 
 import numpy as np
 
+from sph.problem.conditions import CONDITIONS, Condition
 from sph.problem.errors import SpecError
 from sph.problem.spec import Problem
 from sph.problem.validate import unknown_key
@@ -105,3 +116,31 @@ def check_options(method: str, given: dict, defaults: dict) -> dict:
         if key not in defaults:
             raise unknown_key(key, defaults, f"option for method {method!r}")
     return {**defaults, **given}
+
+
+PATCHES = "patches"  # the type of a side of patches (``Patches.type``), in every table
+
+
+def condition_types() -> tuple[str, ...]:
+    """Every type a side's condition may have: the registered ones and patches."""
+    return (*CONDITIONS, PATCHES)
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """A table's entry for a condition type its reference cannot pose: ``why`` ends the
+    sentence that begins with the method (``pose``'s ``who``)."""
+
+    why: str
+
+
+def pose(table: Mapping, who: str, condition: Condition, side: str, *context):
+    """``table``'s adapter of the condition's type called as ``adapter(condition, side,
+    *context)``; a :class:`Refusal`, or a type the table lacks, is a SpecError on
+    ``boundary.<side>`` that begins with ``who`` (e.g. "method 'fem'")."""
+    adapter = table.get(condition.type)
+    if adapter is None:
+        raise SpecError(f"boundary.{side}", f"{who} has no adapter for a {condition.type} side")
+    if isinstance(adapter, Refusal):
+        raise SpecError(f"boundary.{side}", f"{who} {adapter.why}")
+    return adapter(condition, side, *context)

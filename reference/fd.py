@@ -2,7 +2,7 @@
 
 Space: ``pde.CartesianGrid`` with ``nx`` cells along axis 0 and the same spacing (as near as
 the lengths allow) on the other axes; unknowns at the cell centres. A side of one condition
-with constant data takes py-pde's own condition (``Condition.pypde``): ``{"value": g}``
+with constant data takes py-pde's own condition (``PYPDE``, by condition type): ``{"value": g}``
 (ghost u_g = 2 g - u_0, so the wall value is the mean of the two), ``{"derivative": -q / k}``
 (outward normal derivative, u_g = u_0 + dx d), py-pde's mixed condition for robin, or
 "periodic". A side whose datum varies along the wall or in time, or that has patches, is a
@@ -57,7 +57,7 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import RegularGridInterpolator
 from scipy.sparse.linalg import spsolve
 
-from reference.common import Solution, finite_solution
+from reference.common import PATCHES, Refusal, Solution, finite_solution, pose
 from sph.problem.errors import SpecError
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import integer, number
@@ -71,6 +71,57 @@ RADIAL_NX = 800  # a disk or ball: 400 cells along its radius (reference.radial)
 def defaults(problem: Problem) -> dict:
     nx = NX[problem.dim] if problem.shape is None else RADIAL_NX
     return {"nx": nx, "rtol": 1e-7, "atol": 1e-10}
+
+
+def _value(condition, side, conductivity) -> dict:
+    """u = g: py-pde's value condition (ghost u_g = 2 g - u_0)."""
+    return {"value": condition.datum.constant}
+
+
+def _derivative(condition, side, conductivity) -> dict:
+    """-k du/dn = q: the outward derivative du/dn = -q / k at the wall."""
+    return {"derivative": -condition.datum.constant / conductivity}
+
+
+def _mixed(condition, side, conductivity) -> dict:
+    """-k du/dn = h (u - T_inf): py-pde's mixed condition du/dn + gamma u = beta,
+    gamma = h / k, beta = h T_inf / k."""
+    return {
+        "type": "mixed",
+        "value": condition.h / conductivity,
+        "const": condition.h * condition.datum.constant / conductivity,
+    }
+
+
+def _periodic(condition, side, conductivity) -> str:
+    """The side wraps round to its partner: py-pde's periodic axis."""
+    return "periodic"
+
+
+# condition type -> py-pde's condition of a side of constant data, adapter(condition, side, k)
+PYPDE = {
+    "dirichlet": _value,
+    "neumann": _derivative,
+    "robin": _mixed,
+    "periodic": _periodic,
+    PATCHES: Refusal(
+        "has no single py-pde condition for a side of patches; its ghost cells take their "
+        "patches' rules (Wall)"
+    ),
+}
+
+
+def pypde_condition(condition, side: str, conductivity) -> dict | str:
+    """The py-pde boundary condition of ``side``, one condition of constant data, with k the
+    conductivity of the cells along it (a number or an array)."""
+    return pose(PYPDE, "method 'fd'", condition, side, conductivity)
+
+
+def _reflection(condition, distance: float, conductivity: float) -> float:
+    """The factor r of the condition's ghost rule u_g = r u_image + c at ``distance`` beyond
+    the wall (``Condition.rule``)."""
+    factor, _ = condition.rule(np.full(1, distance), np.full(1, conductivity))
+    return float(factor[0])
 
 
 class HeatPDE(pde.PDEBase):
@@ -232,16 +283,18 @@ def _face_points(problem: Problem, grid, axis: int, side: str) -> np.ndarray:
 
 
 def _boundary(problem: Problem, grid, k: np.ndarray) -> tuple[dict, dict]:
-    """py-pde conditions per side, from each side's condition (``sph.problem.conditions``): py-pde's
-    own for one condition of constant data, else an ``ExpressionBC`` with the side's
-    :class:`Wall` (also returned, per side)."""
+    """py-pde conditions per side: py-pde's own for one condition of constant data
+    (``PYPDE``), else an ``ExpressionBC`` with the side's :class:`Wall` (also returned, per
+    side)."""
     bc, walls = {}, {}
     for a in range(problem.dim):
         for s, end in zip("-+", (0, -1)):
             side, wall_k = AXES[a] + s, np.take(k, end, axis=a)
             condition = problem.boundary[side]
             if not condition.varies:
-                bc[side] = condition.pypde(wall_k if wall_k.ndim else float(wall_k))
+                bc[side] = pypde_condition(
+                    condition, side, wall_k if wall_k.ndim else float(wall_k)
+                )
                 continue
             walls[side] = Wall(
                 condition, _face_points(problem, grid, a, s), grid.discretization[a] / 2, wall_k
@@ -365,9 +418,12 @@ def _solve_radial(
     )
     k = problem.conductivity.constant
     if radial.kind == "annulus":
-        bc = {"r-": radial.walls["inner"].pypde(k), "r+": radial.walls["outer"].pypde(k)}
+        bc = {
+            "r-": pypde_condition(radial.walls["inner"], "inner", k),
+            "r+": pypde_condition(radial.walls["outer"], "outer", k),
+        }
     else:
-        bc = {"r-": {"derivative": 0.0}, "r+": radial.walls["wall"].pypde(k)}
+        bc = {"r-": {"derivative": 0.0}, "r+": pypde_condition(radial.walls["wall"], "wall", k)}
     s = problem.source.constant if problem.source is not None else 0.0
     if s == 0:
         equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
@@ -446,8 +502,8 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         [
             walls[AXES[a] + s]
             if AXES[a] + s in walls
-            else problem.boundary[AXES[a] + s].reflection(
-                half[a], float(np.mean(np.take(k, end, axis=a)))
+            else _reflection(
+                problem.boundary[AXES[a] + s], half[a], float(np.mean(np.take(k, end, axis=a)))
             )
             for s, end in zip("-+", (0, -1))
         ]

@@ -63,7 +63,7 @@ import skfem
 from scipy.sparse.linalg import splu
 from skfem.helpers import dot, grad
 
-from reference.common import Solution, finite_solution
+from reference.common import PATCHES, Refusal, Solution, finite_solution, pose
 from sph.problem.errors import SpecError
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import choice, integer, number
@@ -308,10 +308,10 @@ class Data:
 
 
 class SideTerms:
-    """What a boundary condition may add on (a part of) one side (``Condition.fem_terms``):
-    an essential value g(x, t) on its DOFs, the natural term -int q(x, t) v ds of a flux q,
-    or the Robin terms int h u v ds (stiffness) and int h T(x, t) v ds (load). ``part``
-    is the part of a patch."""
+    """What a boundary condition may add on (a part of) one side (its adapter in
+    ``FEM_TERMS``): an essential value g(x, t) on its DOFs, the natural term -int q(x, t) v ds
+    of a flux q, or the Robin terms int h u v ds (stiffness) and int h T(x, t) v ds (load).
+    ``part`` is the part of a patch."""
 
     def __init__(self, data: Data, mesh, basis, facets: np.ndarray, wall=None):
         self.data, self.mesh, self.basis, self.facets = data, mesh, basis, facets
@@ -372,6 +372,40 @@ class SideTerms:
             self.data.load += skfem.LinearForm(lambda v, w: -value * v).assemble(facets)
         else:
             self.data.add(self._facet_basis(), lambda x, t: -q(x, t), q.uses_time)
+
+
+def _fix(condition, side: str, terms: SideTerms) -> None:
+    """u = g: the essential condition, g at the side's DOFs."""
+    terms.fix(condition.datum)
+
+
+def _flux(condition, side: str, terms: SideTerms) -> None:
+    """-k du/dn = q: the natural term -int q v ds (none for an insulated side)."""
+    if condition.datum.constant != 0:
+        terms.flux(condition.datum)
+
+
+def _robin(condition, side: str, terms: SideTerms) -> None:
+    """-k du/dn = h (u - T_inf): int h u v ds on the left, int h T_inf v ds on the right."""
+    terms.robin(condition.h, condition.datum)
+
+
+def _patches(condition, side: str, terms: SideTerms) -> None:
+    """Each patch's terms on the facets its ``where`` claims (the first that holds wins)."""
+    for patch in condition.parts:
+        pose(FEM_TERMS, "method 'fem'", patch, side, terms.part(patch.where))
+
+
+# condition type -> the scikit-fem terms it adds on a side, adapter(condition, side, terms)
+FEM_TERMS = {
+    "dirichlet": _fix,
+    "neumann": _flux,
+    "robin": _robin,
+    "periodic": Refusal(
+        "has no periodic sides (its box meshes are not joined across them); use method 'fd'"
+    ),
+    PATCHES: _patches,
+}
 
 
 def _steps(times: np.ndarray, option) -> tuple[float, int]:
@@ -463,7 +497,7 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             terms = SideTerms(data, mesh, basis, _side(mesh, problem, side))
         else:
             terms = SideTerms(data, mesh, basis, *walls[side])
-        condition.fem_terms(terms)
+        pose(FEM_TERMS, "method 'fem'", condition, side, terms)
         if terms.parted and not terms.claimed.all():  # no patch holds at some midpoint
             condition.select(terms.midpoints()[~terms.claimed])  # its SpecError, as in fd
             raise RuntimeError(f"fem: facets of side {side} belong to no patch")

@@ -4,11 +4,11 @@ polar and spherical grids).
 
 A problem is radially symmetric when its domain is a disk, a sphere or an annulus, its
 material is homogeneous, its source (if any) a constant, each wall one condition
-(dirichlet, neumann or robin) of constant data, and its initial field a function of the
-distance r from the centre alone. The last is checked by evaluating ``initial`` on 65 radii
-along 12 directions from the centre: the values must agree along every direction to 1e-9
-of their largest size (a check at sample points, not a proof; a field that is radial only
-between them would pass).
+(dirichlet, neumann or robin: ``WALLS``, by condition type) of constant data, and its
+initial field a function of the distance r from the centre alone. The last is checked by
+evaluating ``initial`` on 65 radii along 12 directions from the centre: the values must
+agree along every direction to 1e-9 of their largest size (a check at sample points, not a
+proof; a field that is radial only between them would pass).
 
 Exact solutions (Carslaw & Jaeger 1959, sections 7.7, 9.3, 9.8, 13.3; Crank 1975, ch. 5 and 6;
 Haberman 2013, ch. 7). With lam = k / (rho C) and R the radius, d = 2 (disk) or 3 (ball),
@@ -54,8 +54,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import j0, j1, jn_zeros
 
-from reference.common import Solution
-from sph.problem.conditions import Condition
+from reference.common import PATCHES, Refusal, Solution, pose
 from sph.problem.errors import SpecError
 from sph.problem.geometry import Annulus, Ball
 from sph.problem.spec import Problem
@@ -64,7 +63,6 @@ from sph.problem.validate import integer, number
 PROFILE_RADII, PROFILE_DIRECTIONS = 65, 12
 RADIAL_TOLERANCE = 1e-9
 CHUNK = 2_000_000
-WALL_TYPES = ("dirichlet", "neumann", "robin")
 
 
 @dataclass(frozen=True)
@@ -77,9 +75,101 @@ class Radial:
     outer: float
     d: int
     walls: dict  # side name -> Condition: {"wall": ...} or {"inner": ..., "outer": ...}
+    series: dict  # side name -> its wall as the exact solutions pose it (``WALLS``)
 
     def radius(self, points: np.ndarray) -> np.ndarray:
         return np.clip(np.linalg.norm(points - self.centre, axis=1), self.inner, self.outer)
+
+
+class DirichletWall:
+    """u = g on the wall: phi_n vanish there, w = g + s (R^2 - r^2) / (2 d k)."""
+
+    def __init__(self, condition, side: str):
+        self.g = condition.datum.constant
+
+    def roots(self, d: int, count: int, R: float, k: float) -> np.ndarray:
+        """The first ``count`` z = mu R: J0(z) = 0 on the disk, sin z = 0 on the ball."""
+        return jn_zeros(0, count) if d == 2 else np.pi * np.arange(1, count + 1)
+
+    def lift(self, k: float, R: float, d: int, s: float, lam: float, rho_c: float):
+        """(c, w, whether w varies) of the lift c t + w(r)."""
+        g = self.g
+        return 0.0, lambda r: g + s * (R**2 - r**2) / (2 * d * k), s != 0
+
+    def row(self, r_w: float, sign: float, k: float, e: float, slope: float):
+        """The annulus's equation of A and B at this wall: A + B ln r_w = g + e r_w^2."""
+        return [1.0, math.log(r_w)], self.g + e * r_w**2
+
+
+class NeumannWall:
+    """-k du/dn = q on the wall: phi_n have zero slope there, w = c t + A r^2 with
+    A = -q / (2 k R), c = 2 d lam A + s / (rho C)."""
+
+    def __init__(self, condition, side: str):
+        self.q = condition.datum.constant
+
+    def roots(self, d: int, count: int, R: float, k: float) -> np.ndarray:
+        """The first ``count`` z = mu R: z = 0 and J1(z) = 0 on the disk, z = 0 and
+        tan z = z on the ball."""
+        if d == 2:
+            return np.concatenate([[0.0], jn_zeros(1, count - 1)]) if count > 1 else np.zeros(1)
+        f = lambda x: x * math.cos(x) - math.sin(x)  # noqa: E731  tan z = z
+        return np.array(
+            [0.0] + [brentq(f, n * np.pi + 1e-12, (n + 0.5) * np.pi) for n in range(1, count)]
+        )
+
+    def lift(self, k: float, R: float, d: int, s: float, lam: float, rho_c: float):
+        """(c, w, whether w varies) of the lift c t + w(r)."""
+        A = -self.q / (2 * k * R)
+        return 2 * d * lam * A + s / rho_c, lambda r: A * r**2, A != 0
+
+    def row(self, r_w: float, sign: float, k: float, e: float, slope: float):
+        """The annulus's equation of A and B at this wall: -k sign u'(r_w) = q."""
+        return [0.0, -k * sign / r_w], self.q - slope
+
+
+class RobinWall:
+    """-k du/dn = h (u - T) on the wall: z J1(z) = Bi J0(z) (disk) or z cot z = 1 - Bi (ball),
+    Bi = h R / k, w = T + s R / (d h) + s (R^2 - r^2) / (2 d k)."""
+
+    def __init__(self, condition, side: str):
+        self.h, self.T = condition.h, condition.datum.constant
+
+    def roots(self, d: int, count: int, R: float, k: float) -> np.ndarray:
+        """The first ``count`` z = mu R, bracketed by the neighbouring families' zeros."""
+        bi = self.h * R / k
+        if d == 2:  # z J1(z) = Bi J0(z), one root between j1_{n-1} and j0_n
+            f = lambda x: x * j1(x) - bi * j0(x)  # noqa: E731
+            lower = np.concatenate([[0.0], jn_zeros(1, count - 1)]) if count > 1 else np.zeros(1)
+            upper = jn_zeros(0, count)
+            return np.array([brentq(f, a, b) for a, b in zip(lower, upper)])
+        # on the ball: z cos z = (1 - Bi) sin z, one root in (n pi, (n + 1) pi)
+        f = lambda x: x * math.cos(x) - (1 - bi) * math.sin(x)  # noqa: E731
+        return np.array([brentq(f, max(n * np.pi, 1e-9), (n + 1) * np.pi) for n in range(count)])
+
+    def lift(self, k: float, R: float, d: int, s: float, lam: float, rho_c: float):
+        """(c, w, whether w varies) of the lift c t + w(r)."""
+        T, h = self.T, self.h
+        return 0.0, lambda r: T + s * R / (d * h) + s * (R**2 - r**2) / (2 * d * k), s != 0
+
+    def row(self, r_w: float, sign: float, k: float, e: float, slope: float):
+        """The annulus's equation of A and B at this wall: -k sign u'(r_w) = h (u(r_w) - T)."""
+        h = self.h
+        return [h, h * math.log(r_w) + k * sign / r_w], h * self.T + h * e * r_w**2 + slope
+
+
+ONE_PER_WALL = "takes one dirichlet, neumann or robin condition per wall"
+# condition type -> its wall as the radial problems pose it, adapter(condition, side);
+# reference.fd's polar and spherical grids take the same walls (by reference.fd.PYPDE)
+WALLS = {
+    "dirichlet": DirichletWall,
+    "neumann": NeumannWall,
+    "robin": RobinWall,
+    "periodic": Refusal(
+        f"{ONE_PER_WALL}, not a periodic wall (periodic sides are a box's); use method 'fem'"
+    ),
+    PATCHES: Refusal(f"{ONE_PER_WALL}, not a list of patches; use method 'fem'"),
+}
 
 
 def _directions(d: int) -> np.ndarray:
@@ -128,19 +218,10 @@ def radial_problem(problem: Problem, method: str) -> Radial:
             f"method {method!r} on a {_name(shape)} takes a constant source, "
             f"not {problem.source.text!r}; {use}",
         )
-    walls = {}
+    walls, series = {}, {}
     for side in problem.sides:
         condition = problem.boundary[side]
-        if condition.type not in WALL_TYPES:
-            what = (
-                "a list of patches" if condition.type == "patches" else f"a {condition.type} wall"
-            )
-            raise SpecError(
-                f"boundary.{side}",
-                f"method {method!r} on a {_name(shape)} takes one "
-                f"dirichlet, neumann or robin condition per wall, "
-                f"not {what}; use method 'fem'",
-            )
+        series[side] = pose(WALLS, f"method {method!r} on a {_name(shape)}", condition, side)
         if condition.varies:
             raise SpecError(
                 f"boundary.{side}",
@@ -151,9 +232,9 @@ def radial_problem(problem: Problem, method: str) -> Radial:
         walls[side] = condition
     d = shape.dim
     if isinstance(shape, Ball):
-        radial = Radial("disk" if d == 2 else "ball", shape.c, 0.0, shape.R, d, walls)
+        radial = Radial("disk" if d == 2 else "ball", shape.c, 0.0, shape.R, d, walls, series)
     else:
-        radial = Radial("annulus", shape.c, shape.Ri, shape.Ro, 2, walls)
+        radial = Radial("annulus", shape.c, shape.Ri, shape.Ro, 2, walls, series)
     radii = np.linspace(radial.inner, radial.outer, PROFILE_RADII)
     directions = _directions(d)
     points = radial.centre + radii[:, None, None] * directions[None]
@@ -186,37 +267,14 @@ def profile(problem: Problem, radial: Radial, r: np.ndarray) -> np.ndarray:
 
 class Family:
     """phi_n(r) = J0(mu_n r) (d = 2) or sin(mu_n r) / (mu_n r) (d = 3) on [0, R] with the
-    homogeneous form of the wall's condition (module docstring)."""
+    homogeneous form of the wall's condition (module docstring; ``wall`` from ``WALLS``)."""
 
-    def __init__(self, d: int, R: float, condition: Condition, k: float):
-        self.d, self.R, self.type = d, R, condition.type
-        self.biot = condition.h * R / k if self.type == "robin" else None
+    def __init__(self, d: int, R: float, wall, k: float):
+        self.d, self.R, self.wall, self.k = d, R, wall, k
 
     def mu(self, count: int) -> np.ndarray:
         """The first ``count`` eigenvalues mu_n, ascending."""
-        R, d = self.R, self.d
-        if self.type == "dirichlet":
-            z = jn_zeros(0, count) if d == 2 else np.pi * np.arange(1, count + 1)
-        elif self.type == "neumann":
-            if d == 2:
-                z = np.concatenate([[0.0], jn_zeros(1, count - 1)]) if count > 1 else np.zeros(1)
-            else:
-                f = lambda x: x * math.cos(x) - math.sin(x)  # noqa: E731  tan z = z
-                z = np.array(
-                    [0.0]
-                    + [brentq(f, n * np.pi + 1e-12, (n + 0.5) * np.pi) for n in range(1, count)]
-                )
-        elif d == 2:  # robin: z J1(z) = Bi J0(z), one root between j1_{n-1} and j0_n
-            bi = self.biot
-            f = lambda x: x * j1(x) - bi * j0(x)  # noqa: E731
-            lower = np.concatenate([[0.0], jn_zeros(1, count - 1)]) if count > 1 else np.zeros(1)
-            upper = jn_zeros(0, count)
-            z = np.array([brentq(f, a, b) for a, b in zip(lower, upper)])
-        else:  # robin on the ball: z cos z = (1 - Bi) sin z, one root in (n pi, (n + 1) pi)
-            bi = self.biot
-            f = lambda x: x * math.cos(x) - (1 - bi) * math.sin(x)  # noqa: E731
-            z = np.array([brentq(f, max(n * np.pi, 1e-9), (n + 1) * np.pi) for n in range(count)])
-        return z / R
+        return self.wall.roots(self.d, count, self.R, self.k) / self.R
 
     def phi(self, r: np.ndarray, mu: np.ndarray) -> np.ndarray:
         """phi_n(r) as a (len(r), len(mu)) matrix."""
@@ -252,18 +310,11 @@ def _gauss(R: float, nodes: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _lift(problem: Problem, radial: Radial):
     """(c, w) of the lift c t + w(r) (module docstring) for the disk or ball's wall."""
-    (condition,) = radial.walls.values()
+    (wall,) = radial.series.values()
     k, R, d = problem.conductivity.constant, radial.outer, radial.d
     s = problem.source.constant if problem.source is not None else 0.0
     rho_c = problem.density.constant * problem.heat_capacity.constant
-    if condition.type == "dirichlet":
-        g = condition.value
-        return 0.0, lambda r: g + s * (R**2 - r**2) / (2 * d * k), s != 0
-    if condition.type == "robin":
-        T, h = condition.T_inf, condition.h
-        return 0.0, lambda r: T + s * R / (d * h) + s * (R**2 - r**2) / (2 * d * k), s != 0
-    A = -condition.flux / (2 * k * R)
-    return 2 * d * problem.lam * A + s / rho_c, lambda r: A * r**2, A != 0
+    return wall.lift(k, R, d, s, problem.lam, rho_c)
 
 
 def _annulus_steady(problem: Problem, radial: Radial) -> tuple[float, float, float]:
@@ -273,17 +324,10 @@ def _annulus_steady(problem: Problem, radial: Radial) -> tuple[float, float, flo
     e = s / (4 * k)
     rows, rhs = [], []
     for side, r_w, sign in (("inner", radial.inner, -1.0), ("outer", radial.outer, 1.0)):
-        c = radial.walls[side]
         slope = sign * s * r_w / 2  # -k sign u' = -k sign B / r_w + slope
-        if c.type == "dirichlet":
-            rows.append([1.0, math.log(r_w)]), rhs.append(c.value + e * r_w**2)
-        elif c.type == "neumann":
-            rows.append([0.0, -k * sign / r_w]), rhs.append(c.flux - slope)
-        else:
-            h = c.h
-            rows.append([h, h * math.log(r_w) + k * sign / r_w])
-            rhs.append(h * c.T_inf + h * e * r_w**2 + slope)
-    if all(radial.walls[side].type == "neumann" for side in ("inner", "outer")):
+        row, right = radial.series[side].row(r_w, sign, k, e, slope)
+        rows.append(row), rhs.append(right)
+    if not any(radial.walls[side].anchors for side in ("inner", "outer")):
         raise SpecError(
             "t_end",
             "steady: both walls of the annulus are neumann, so there is no "
@@ -324,7 +368,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     ((side, condition),) = radial.walls.items()
     c, w, lift_varies = _lift(problem, radial)
     if problem.steady:
-        if condition.type == "neumann":
+        if not condition.anchors:
             raise SpecError(
                 "t_end",
                 f"steady: the {radial.kind}'s wall is neumann, so there is no "
@@ -344,7 +388,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             },
         )
     lam, R = problem.lam, radial.outer
-    family = Family(radial.d, R, condition, problem.conductivity.constant)
+    family = Family(radial.d, R, radial.series[side], problem.conductivity.constant)
     u0 = problem.initial.constant
     constant = u0 is not None and not lift_varies  # v0 = u0 - w(0) is a constant
     if not constant:
