@@ -75,7 +75,7 @@ class Radial:
     outer: float
     d: int
     walls: dict  # side name -> Condition: {"wall": ...} or {"inner": ..., "outer": ...}
-    series: dict  # side name -> its wall as the exact solutions pose it (``WALLS``)
+    series_walls: dict  # side name -> its wall as the exact solutions pose it (``WALLS``)
 
     def radius(self, points: np.ndarray) -> np.ndarray:
         return np.clip(np.linalg.norm(points - self.centre, axis=1), self.inner, self.outer)
@@ -310,7 +310,7 @@ def _gauss(R: float, nodes: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _lift(problem: Problem, radial: Radial):
     """(c, w) of the lift c t + w(r) (module docstring) for the disk or ball's wall."""
-    (wall,) = radial.series.values()
+    (wall,) = radial.series_walls.values()
     k, R, d = problem.conductivity.constant, radial.outer, radial.d
     s = problem.source.constant if problem.source is not None else 0.0
     rho_c = problem.density.constant * problem.heat_capacity.constant
@@ -325,7 +325,7 @@ def _annulus_steady(problem: Problem, radial: Radial) -> tuple[float, float, flo
     rows, rhs = [], []
     for side, r_w, sign in (("inner", radial.inner, -1.0), ("outer", radial.outer, 1.0)):
         slope = sign * s * r_w / 2  # -k sign u' = -k sign B / r_w + slope
-        row, right = radial.series[side].row(r_w, sign, k, e, slope)
+        row, right = radial.series_walls[side].row(r_w, sign, k, e, slope)
         rows.append(row), rhs.append(right)
     if not any(radial.walls[side].anchors for side in ("inner", "outer")):
         raise SpecError(
@@ -388,7 +388,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
             },
         )
     lam, R = problem.lam, radial.outer
-    family = Family(radial.d, R, radial.series[side], problem.conductivity.constant)
+    family = Family(radial.d, R, radial.series_walls[side], problem.conductivity.constant)
     u0 = problem.initial.constant
     constant = u0 is not None and not lift_varies  # v0 = u0 - w(0) is a constant
     if not constant:
