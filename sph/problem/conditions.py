@@ -1,25 +1,22 @@
 """Boundary conditions of the heat problem, one class per type (docs/run-spec.md,
 "Boundary conditions").
 
-A condition is parsed from its spec mapping and then answers, for every solver of the
-project, how it enters that solver, so that a new condition type is one class here
-(and its tests) and no branch elsewhere:
+A condition is parsed from its spec mapping and holds its data (``datum``: the wall value,
+the flux or T_inf, an expression of the wall point and of t; robin's ``h``) and what the
+problem and the SPH solver need of it:
 
 * ``rule``: the ghost rule. A ghost at distance d beyond the wall, the image of a point at
   distance d inside it, takes u_g = factor u_image + coefficient g, where g is the
-  condition's datum (``datum``: the wall value, the flux or T_inf, an expression of the
-  wall point and of t) at the wall point between them. SPH mirror ghosts and py-pde's
-  ghost cells (``reflection`` is the factor) both use it; composing it per axis gives the
-  edge and corner ghosts.
+  condition's datum at the wall point between them. SPH mirror ghosts and reference.fd's
+  ghost cells of a varying side both use it; composing it per axis gives the edge and
+  corner ghosts.
 * ``phantom_value``: whether a fixed phantom particle may hold the datum (the paper's layers).
-* ``pypde``: the py-pde boundary condition of constant data (its ``{"value": ...}``,
-  ``{"derivative": ...}``, ``{"type": "mixed", ...}`` mappings).
-* ``fem_terms``: the scikit-fem terms, on a side object that offers ``fix(g)``
-  (essential), ``flux(q)`` (natural term -int q v ds) and ``robin(h, T)`` (the terms
-  int h u v ds and int h T v ds), each datum an expression of the point and of t.
-* ``series``, ``fixes_value`` and ``value``/``flux``: what the exact series need (they
-  take dirichlet and neumann sides of constant data: eigenfunctions vanish or have zero
-  slope at the wall; the polynomial lift takes the data).
+* ``fixes_value``, ``anchors``, ``periodic``: whether it fixes the wall value, ties u to a
+  level, wraps round.
+
+How a reference solver poses a condition (py-pde's conditions, scikit-fem's terms, the
+exact series) is that reference's table keyed by condition type, in ``reference``: a new
+condition type is one class here and an entry (or a stated refusal) in each of those.
 
 A side may instead hold a list of conditions, each with ``where`` (an expression of the
 coordinates) selecting its part of the side, the first that holds winning: a
@@ -63,7 +60,6 @@ class Condition:
     keys: ClassVar[tuple[str, ...]]
     fixes_value: ClassVar[bool]
     datum_key: ClassVar[str | None] = None  # the spec key of the datum g of ``rule``
-    series_type: ClassVar[bool] = True  # the exact series of reference.analytic handle it
     anchors: ClassVar[bool] = True  # ties u to a level (a steady state is unique with one)
     periodic: ClassVar[bool] = False  # the side wraps round to its partner (no wall)
 
@@ -83,11 +79,6 @@ class Condition:
         """The condition as an equation, for people."""
         raise NotImplementedError
 
-    def reflection(self, distance: float, conductivity: float) -> float:
-        """The factor r in u_ghost = r u_image + c for a ghost at ``distance`` beyond the wall."""
-        factor, _ = self.rule(np.full(1, distance), np.full(1, conductivity))
-        return float(factor[0])
-
     def data(self, points: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The datum g at wall ``points`` (n, dim) at time t (zeros for a condition without)."""
         if self.datum is None:
@@ -98,11 +89,6 @@ class Condition:
     def varies(self) -> bool:
         """True when the datum depends on the wall point or on t."""
         return self.datum is not None and self.datum.constant is None
-
-    @property
-    def series(self) -> bool:
-        """True when the exact series of reference.analytic take this side."""
-        return self.series_type and not self.varies
 
     @property
     def patches(self) -> tuple["Condition", ...]:
@@ -121,24 +107,10 @@ class Condition:
                 f"{side} is {self.type}; use ghosts: mirror",
             )
 
-    def pypde(self, conductivity) -> dict:
-        raise NotImplementedError
-
-    def fem_terms(self, side) -> None:
-        raise NotImplementedError
-
     @property
     def type(self) -> str:
         """The spec name this class is registered under."""
         return next(e.name for e in CONDITIONS.entries() if e.cls is type(self))
-
-    def _constant(self, what: str) -> float:
-        if self.varies:
-            raise SpecError(
-                f"boundary.{what}",
-                f"{self.datum.text!r} varies; this solver takes only constant data here",
-            )
-        return self.datum.constant if self.datum is not None else 0.0
 
 
 def _datum(key: str, spec: Mapping, name: str, dim: int, default=None) -> Expression:
@@ -163,22 +135,12 @@ class Dirichlet(Condition):
             raise SpecError(f"{key}.value", "a dirichlet condition needs a value")
         return cls(datum=_datum(key, spec, "value", dim))
 
-    @property
-    def value(self) -> float:
-        return self._constant("value")
-
     def rule(self, distance, conductivity):
         """Antisymmetric image through the wall value: u_g = 2 g - u_s."""
         return -np.ones_like(distance), np.full_like(distance, 2.0)
 
     def describe(self):
         return f"u = {self.datum.text}"
-
-    def pypde(self, conductivity):
-        return {"value": self.value}
-
-    def fem_terms(self, side):
-        side.fix(self.datum)
 
 
 @CONDITIONS.register("neumann")
@@ -195,10 +157,6 @@ class Neumann(Condition):
     def parse(cls, key, spec, dim):
         return cls(datum=_datum(key, spec, "flux", dim, default=0.0))
 
-    @property
-    def flux(self) -> float:
-        return self._constant("flux")
-
     def rule(self, distance, conductivity):
         """Symmetric image with the flux term: u_g = u_s - 2 d q / k_s."""
         return np.ones_like(distance), -2 * distance / conductivity
@@ -207,14 +165,6 @@ class Neumann(Condition):
         return f"-k du/dn = {self.datum.text}" + (
             " (insulated)" if self.datum.constant == 0 else ""
         )
-
-    def pypde(self, conductivity):
-        """The outward derivative du/dn = -q / k at the wall."""
-        return {"derivative": -self.flux / conductivity}
-
-    def fem_terms(self, side):
-        if self.datum.constant != 0:
-            side.flux(self.datum)
 
 
 @CONDITIONS.register("robin")
@@ -225,7 +175,6 @@ class Robin(Condition):
     keys: ClassVar[tuple[str, ...]] = ("type", "h", "resistance", "T_inf")
     fixes_value: ClassVar[bool] = False
     datum_key: ClassVar[str] = "T_inf"
-    series_type: ClassVar[bool] = False
 
     h: float = 0.0
 
@@ -249,10 +198,6 @@ class Robin(Condition):
             h=value if given[0] == "h" else 1.0 / value, datum=_datum(key, spec, "T_inf", dim)
         )
 
-    @property
-    def T_inf(self) -> float:
-        return self._constant("T_inf")
-
     def rule(self, distance, conductivity):
         """The ghost that makes the two-point flux balance hold at the wall: with
         u_w = (u_s + u_g) / 2 and du/dn = (u_g - u_s) / 2d, -k du/dn = h (u_w - T_inf) gives
@@ -264,17 +209,6 @@ class Robin(Condition):
     def describe(self):
         return f"-k du/dn = {self.h:g} (u - {self.datum.text})"
 
-    def pypde(self, conductivity):
-        """py-pde's mixed condition du/dn + gamma u = beta, gamma = h / k, beta = h T_inf / k."""
-        return {
-            "type": "mixed",
-            "value": self.h / conductivity,
-            "const": self.h * self.T_inf / conductivity,
-        }
-
-    def fem_terms(self, side):
-        side.robin(self.h, self.datum)
-
 
 @CONDITIONS.register("periodic")
 @dataclass(frozen=True)
@@ -283,7 +217,6 @@ class Periodic(Condition):
 
     keys: ClassVar[tuple[str, ...]] = ("type",)
     fixes_value: ClassVar[bool] = False
-    series_type: ClassVar[bool] = False
     anchors: ClassVar[bool] = False
     periodic: ClassVar[bool] = True
 
@@ -298,12 +231,6 @@ class Periodic(Condition):
     def describe(self):
         return "periodic"
 
-    def pypde(self, conductivity):
-        return "periodic"
-
-    def fem_terms(self, side):
-        raise SpecError("boundary", "method 'fem' has no periodic sides; use method 'fd'")
-
 
 @dataclass(frozen=True)
 class Patches(Condition):
@@ -312,7 +239,6 @@ class Patches(Condition):
 
     keys: ClassVar[tuple[str, ...]] = ()
     fixes_value: ClassVar[bool] = False
-    series_type: ClassVar[bool] = False
 
     parts: tuple[Condition, ...] = ()
     side: str = ""
@@ -355,13 +281,6 @@ class Patches(Condition):
 
     def describe(self):
         return "; ".join(f"{p.name}: {p.describe()}" for p in self.parts)
-
-    def pypde(self, conductivity):
-        raise SpecError(f"boundary.{self.side}", "a side of patches has no single py-pde condition")
-
-    def fem_terms(self, side):
-        for patch in self.parts:
-            patch.fem_terms(side.part(patch.where))
 
     def rule(self, distance, conductivity):
         raise SpecError(f"boundary.{self.side}", "a side of patches has a rule per patch")

@@ -64,35 +64,14 @@ CONDITION_EXAMPLES = {
 
 
 @pytest.mark.parametrize("name", list(CONDITIONS))
-def test_every_condition_type_answers_for_every_solver(name):
-    """A condition class gives the SPH mirror rule, a phantom value or a refusal, a py-pde
-    condition, scikit-fem terms and what the exact series needs."""
+def test_every_condition_type_answers_for_the_sph_solver(name):
+    """A condition class gives the SPH mirror rule and a phantom value or a refusal (the
+    references' adapters: tests/reference/test_adapters.py)."""
     condition = parse_condition("boundary.x-", {"type": name, **CONDITION_EXAMPLES[name]}, 2)
     factor, coefficient = condition.rule(np.full(3, 0.1), np.ones(3))
     assert factor.shape == coefficient.shape == (3,) and np.all(np.abs(factor) <= 1)
-    assert abs(condition.reflection(0.1, 1.0)) <= 1 and isinstance(condition.fixes_value, bool)
-    assert isinstance(condition.pypde(1.0), (dict, str)) and condition.type == name  # a py-pde bc
-    assert isinstance(condition.series, bool) and condition.describe()
-
-    class Side:
-        def __init__(self):
-            self.calls = []
-
-        def fix(self, value):
-            self.calls.append(("fix", value))
-
-        def flux(self, q):
-            self.calls.append(("flux", q))
-
-        def robin(self, h, T):
-            self.calls.append(("robin", h, T))
-
-    side = Side()
-    try:
-        condition.fem_terms(side)
-        assert side.calls and (side.calls[0][0] == "fix") == condition.fixes_value
-    except SpecError as err:  # a reference may refuse a type, naming the key
-        assert err.key == "boundary" and not side.calls
+    assert isinstance(condition.fixes_value, bool)
+    assert condition.type == name and condition.describe()
     try:
         condition.phantom_value("x-")  # phantoms hold the wall value: only where it is fixed
         assert condition.fixes_value
