@@ -4,7 +4,7 @@ it is given, and how it poses a boundary condition (:func:`pose`).
 
 Each reference keeps a table from condition type (its name in
 ``sph.problem.conditions.CONDITIONS``, or ``"patches"`` for a side of patches) to its
-adapter, a function ``adapter(condition, side, *context)`` that returns or adds what the
+adapter, a callable ``adapter(condition, side, *context)`` that returns or adds what the
 reference makes of the condition, or to a :class:`Refusal` that says why it cannot pose
 it: ``reference.fd.PYPDE``, ``reference.fem.FEM_TERMS``, ``reference.analytic.SERIES`` and
 ``reference.radial.WALLS``. A table has an entry for every type (tests/reference/
