@@ -5,13 +5,14 @@
 #   snakemake -c2 results/tables/<study>.csv       one study: only its own runs
 #   snakemake --report results/snakemake-report.html
 #
-# The config is checked against config/schema.yaml (defaults filled in) and then by
-# analysis.workflow.config.make_plan (problem names, run-spec keys, every spec parses) before any
-# job runs. Rules live in rules/*.smk; the code they run lives in the analysis package.
+# analysis.workflow.config.make_plan (rules/common.smk) checks the config against
+# config/schema.yaml once (defaults filled in), then what a schema cannot (problem names,
+# run-spec keys, every spec parses), before any job runs. Rules live in rules/*.smk, their
+# scripts in rules/scripts/; the code they run lives in the analysis package.
 import os
 import sys
 
-from snakemake.utils import min_version, validate
+from snakemake.utils import min_version
 
 min_version("8.0")
 sys.path.insert(0, workflow.basedir)  # the project's packages, installed or not
@@ -27,12 +28,6 @@ DEFAULT_CONFIG = (
 
 
 configfile: DEFAULT_CONFIG
-
-
-from analysis.workflow.config import schema_errors  # noqa: E402 (after sys.path)
-
-if not schema_errors(config):  # else rules/common.smk reports every mistake, a line each
-    validate(config, "config/schema.yaml")  # fills in the schema's defaults
 
 
 include: "rules/common.smk"

@@ -1,7 +1,7 @@
 # Shared helpers of the study workflow: the checked plan (studies -> runs), input
 # functions and resource estimates. No rules here (snakemake --lint: keep functions apart).
 # Solver facts (sizes, steps, threads) come from sph.estimate, config defaults from the
-# schema (validated into `config` by the Snakefile), claim ids from analysis.studies.claims.
+# schema (filled in by make_plan), claim ids from analysis.studies.claims.
 import functools
 import json
 import re
@@ -23,6 +23,7 @@ try:
                      results_root(config, workflow.overwrite_configfiles, DEFAULT_CONFIG))
 except ConfigError as err:  # every mistake, a line each, before any job
     raise WorkflowError("invalid workflow config:\n  " + "\n  ".join(err.lines)) from None
+config.update(PLAN.config)  # checked against config/schema.yaml, its defaults filled in
 
 OUT = PLAN.root  # results/ for the default config, results/<name>/ for another one
 STUDIES = list(PLAN.runs)

@@ -1,9 +1,10 @@
 """Check a workflow config (docs/workflow-config.md) and expand it into a plan of runs.
 
 The schema (``config/schema.yaml``) is the one place that fixes the config's shape and its
-defaults: :func:`with_defaults` applies it (``snakemake.utils.validate``, which fills the
-defaults in), and the code reads the filled-in values. :func:`make_plan` then checks what
-a schema cannot: every study names a known problem, reference method, claim and run-spec
+defaults. :func:`make_plan` validates the config against it once a process
+(``snakemake.utils.validate``, which fills the defaults in; the Snakefile takes the
+filled-in config from the plan) and collects every complaint when it is not valid. It
+then checks what a schema cannot: every study names a known problem, reference method, claim and run-spec
 key, and every run spec parses (``sph.parse_spec``). Any error names the study, the run
 and the key, before any job runs.
 
@@ -39,12 +40,28 @@ BUILTIN = "builtin"
 
 
 def with_defaults(config: Mapping) -> dict:
-    """A copy of ``config`` checked against the schema, with the schema's defaults filled in."""
+    """A copy of ``config`` checked against the schema (``snakemake.utils.validate``), with
+    the schema's defaults filled in; raises at its first error."""
     from snakemake.utils import validate
 
     filled = json.loads(json.dumps(config, default=str))
     validate(filled, str(SCHEMA), set_default=True)
     return filled
+
+
+def _checked(config: Mapping) -> tuple[dict | None, list[str]]:
+    """``config`` with the schema's defaults and the schema's complaints: one validation
+    when it is valid; when not, every complaint (``schema_errors``), and the config less
+    the studies the schema refused if that leaves a valid one (so that the other studies
+    are checked in the same pass), else None."""
+    from snakemake.exceptions import WorkflowError
+
+    try:
+        return with_defaults(config), []
+    except WorkflowError:
+        found = schema_errors(config)
+        rest = _without_schema_errors(config, found)
+        return (None if rest is None else with_defaults(rest)), [line for _path, line in found]
 
 
 @dataclass
@@ -306,13 +323,9 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
     """Check ``config`` and expand every study into its runs (schema defaults filled in);
     ``root`` is the folder its outputs go to. Every mistake is collected and raised at
     once as a :class:`ConfigError`, before any job runs."""
-    found = schema_errors(config)
-    errors = [line for _path, line in found]
-    if found:
-        config = _without_schema_errors(config, found)
-        if config is None:
-            raise ConfigError(errors)
-    config = with_defaults(config)
+    config, errors = _checked(config)
+    if config is None:
+        raise ConfigError(errors)
     try:
         problems = config_problems(config, basedir)
     except (ValueError, SpecError) as err:

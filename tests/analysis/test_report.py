@@ -14,6 +14,7 @@ import json
 import math
 import re
 from html import unescape as html_unescape
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -321,8 +322,7 @@ def test_provenance_at_the_top(tmp_path):
 
 
 def test_git_commit_is_read_and_its_absence_handled(tmp_path):
-    from analysis.workflow.jobs import ROOT
-
+    ROOT = Path(__file__).resolve().parents[2]
     commit = report.git_commit(ROOT)
     if (ROOT / ".git").exists():
         assert commit and re.fullmatch(r"[0-9a-f]{4,40}", commit)
