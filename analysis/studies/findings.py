@@ -1,134 +1,170 @@
-"""The report's Key findings: the main results in sentences whose numbers are read from the
-tables (the scorecard, the symbols against the runs, the claims, the standard cases),
-never typed in.
+"""The report's Key findings: the main results as data read from the tables (the
+scorecard, the symbols against the runs, the claims, the standard cases), never typed in.
 
-:func:`key_findings` returns the sentences; each is left out when the table it reads was
-not built.
+:func:`key_findings` returns them in order, each a dataclass of its numbers; each is left
+out when the table it reads was not built. The standard cases' part is that of
+``analysis.studies.standard_findings``.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from dataclasses import dataclass
+
 import pandas as pd
 
+from analysis.studies.standard_findings import Cheapest, cases_cheapest, passed_cases
 
-def _fmt(value: float, digits: int = 3) -> str:
-    return (
-        "n/a"
-        if value is None or (isinstance(value, float) and np.isnan(value))
-        else f"{value:.{digits}g}"
-    )
+LOSSY = 1e-6  # a relative heat drift above this: heat is not conserved
 
 
-def _scorecard_findings(card: pd.DataFrame) -> list[str]:
-    out = []
+@dataclass(frozen=True)
+class Ranked:
+    """The scorecard's first row of ``n_pairs``: its orders on the lattice and on
+    particles jittered by 0.1 dx, its lattice bias and the studies it passed."""
+
+    n_pairs: int
+    operator: str
+    kernel: str
+    order_lattice: float
+    order_jitter: float
+    bias: float
+    standard_passed: object
+    geometry_passed: object
+
+
+@dataclass(frozen=True)
+class Stalls:
+    """The other operators with the first-ranked kernel whose lattice order is below 1:
+    (operator, order, lattice bias)."""
+
+    stalls: tuple[tuple[str, float, float], ...]
+
+
+@dataclass(frozen=True)
+class GrowingPairs:
+    """The pairs of ``n_pairs`` with growing modes on the lattice at some h / dx:
+    (operator, kernel, the h / dx)."""
+
+    n_pairs: int
+    pairs: tuple[tuple[str, str, str], ...]
+
+
+@dataclass(frozen=True)
+class HeatLoss:
+    """The pairs whose largest relative heat drift exceeds ``LOSSY``: (operator, kernel,
+    drift)."""
+
+    pairs: tuple[tuple[str, str, float], ...]
+
+
+@dataclass(frozen=True)
+class SymbolRuns:
+    """The runs on a lattice that grew (operator_unstable or diverged) where the symbol has
+    a growing mode and where it has none, and the studies of the latter."""
+
+    grew_growing: int
+    runs_growing: int
+    grew_stable: int
+    runs_stable: int
+    where: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ClaimCounts:
+    """The claims' verdicts counted per case, and the claims refuted even done right."""
+
+    n_claims: int
+    as_printed: dict
+    done_right: dict
+    refuted: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class StandardPassed:
+    """The standard cases passed by at least one SPH run, and those passed by none."""
+
+    passed: tuple[str, ...]
+    failed: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class CheapestRuns:
+    """Every standard case's cheapest passing run."""
+
+    runs: tuple[Cheapest, ...]
+
+
+def scorecard_findings(card: pd.DataFrame) -> list:
+    """The first-ranked pair, the operators that stall with its kernel, the pairs with
+    growing modes and those that do not conserve heat."""
     best = card.iloc[0]
-    out.append(
-        f"Ranked first of {len(card)} operator x kernel pairs: {best.operator} with "
-        f"{best.kernel}, order {_fmt(best.order_lattice)} on the lattice and "
-        f"{_fmt(best.order_jitter)} on particles jittered by 0.1 dx, lattice bias "
-        f"{100 * best.bias:+.2f} %, standard cases passed {best.standard_passed or 'n/a'}, "
-        f"geometry studies passed {best.geometry_passed or 'n/a'}."
-    )
-    spline = card[card["kernel"] == best.kernel].set_index("operator")
-    stalls = [
-        op
-        for op in spline.index
-        if op != best.operator
-        and pd.notna(spline.loc[op, "order_lattice"])
-        and spline.loc[op, "order_lattice"] < 1
-    ]
-    if stalls:
-        out.append(
-            "With the same kernel, "
-            + "; ".join(
-                f"{op} stalls at order {_fmt(spline.loc[op, 'order_lattice'], 2)} (its effective "
-                f"diffusivity off by {100 * spline.loc[op, 'bias']:+.2f} %)"
-                for op in stalls
-            )
-            + ": the lattice bias, which the symbols give in closed form."
+    out: list = [
+        Ranked(
+            len(card),
+            best.operator,
+            best.kernel,
+            best.order_lattice,
+            best.order_jitter,
+            best.bias,
+            best.standard_passed,
+            best.geometry_passed,
         )
-    growing = card[card["growing_h"].astype(str).ne("none") & card["growing_h"].astype(str).ne("")]
+    ]
+    same = card[card["kernel"] == best.kernel].set_index("operator")
+    stalls = tuple(
+        (op, same.loc[op, "order_lattice"], same.loc[op, "bias"])
+        for op in same.index
+        if op != best.operator
+        and pd.notna(same.loc[op, "order_lattice"])
+        and same.loc[op, "order_lattice"] < 1
+    )
+    if stalls:
+        out.append(Stalls(stalls))
+    growing_h = card["growing_h"].astype(str)
+    growing = card[growing_h.ne("none") & growing_h.ne("")]
     if len(growing):
         out.append(
-            f"{len(growing)} of {len(card)} pairs have growing modes on the lattice at some "
-            "h / dx: "
-            + "; ".join(
-                f"{r.operator} with {r.kernel} (h / dx {r.growing_h})" for r in growing.itertuples()
+            GrowingPairs(
+                len(card), tuple((r.operator, r.kernel, r.growing_h) for r in growing.itertuples())
             )
-            + "."
         )
-    lossy = card[pd.to_numeric(card["heat_drift"], errors="coerce") > 1e-6]
+    lossy = card[pd.to_numeric(card["heat_drift"], errors="coerce") > LOSSY]
     if len(lossy):
         out.append(
-            "Heat is not conserved by "
-            + "; ".join(
-                f"{r.operator} with {r.kernel} (largest relative drift {_fmt(r.heat_drift, 2)} over the "
-                "runs of the conservation study)"
-                for r in lossy.itertuples()
-            )
-            + "."
+            HeatLoss(tuple((r.operator, r.kernel, r.heat_drift) for r in lossy.itertuples()))
         )
     return out
 
 
-def _claim_findings(claims: pd.DataFrame) -> list[str]:
+def claim_counts(claims: pd.DataFrame) -> ClaimCounts:
     counts = {
         case: claims[f"{case}_verdict"].value_counts().to_dict()
         for case in ("as_printed", "done_right")
     }
-    text = lambda c: ", ".join(f"{n} {v}" for v, n in sorted(c.items()))
-    refuted = claims.loc[claims["done_right_verdict"] == "refuted", "claim"].astype(str).tolist()
-    sentence = (
-        f"The paper's {len(claims)} claims: as printed {text(counts['as_printed'])}; done "
-        f"right {text(counts['done_right'])}"
-    )
-    return [
-        sentence + (f" (refuted even done right: claim {', '.join(refuted)})." if refuted else ".")
-    ]
+    refuted = claims.loc[claims["done_right_verdict"] == "refuted", "claim"].astype(str)
+    return ClaimCounts(len(claims), counts["as_printed"], counts["done_right"], tuple(refuted))
 
 
-def _standard_findings(summary: pd.DataFrame) -> list[str]:
-    sph = summary[summary["solver"] == "sph"]
-    passed = sph.groupby("case")["passed"].apply(
-        lambda p: p.astype(str).str.lower().eq("true").any()
-    )
-    yes, no = sorted(passed[passed].index), sorted(passed[~passed].index)
-    out = [
-        f"Standard cases passed by at least one SPH run: {', '.join(yes) or 'none'}; by none: "
-        f"{', '.join(no) or 'none'}."
-    ]
-    cheapest = sph[sph["cheapest"].astype(str).str.lower() == "true"]
-    if len(cheapest):
-        out.append(
-            "Cheapest passing runs: "
-            + "; ".join(
-                f"{r.case} {r.operator} with {r.kernel} at nx = {int(r.nx)} ({int(r.n_particles)} particles)"
-                for r in cheapest.itertuples()
-            )
-            + "."
-        )
+def standard_passed(summary: pd.DataFrame) -> list:
+    """Which standard cases some SPH run passes, and the cheapest passing runs."""
+    yes, no = passed_cases(summary)
+    out: list = [StandardPassed(tuple(yes), tuple(no))]
+    cheapest = cases_cheapest(summary)
+    if cheapest:
+        out.append(CheapestRuns(tuple(cheapest)))
     return out
 
 
-def _symbol_run_findings(runs: pd.DataFrame) -> list[str]:
-    growing, stable = runs[runs["growing"].astype(bool)], runs[~runs["growing"].astype(bool)]
-    text = (
-        f"The symbols predict the runs: {int(growing['grew'].sum())} of the "
-        f"{int(growing['runs'].sum())} runs on a lattice whose symbol has a growing mode grew "
-        f"(operator_unstable or diverged), and {int(stable['grew'].sum())} of the "
-        f"{int(stable['runs'].sum())} whose symbol has none"
+def symbol_run_counts(runs: pd.DataFrame) -> SymbolRuns:
+    growing = runs["growing"].astype(bool)
+    grown, stable = runs[growing], runs[~growing]
+    return SymbolRuns(
+        int(grown["grew"].sum()),
+        int(grown["runs"].sum()),
+        int(stable["grew"].sum()),
+        int(stable["runs"].sum()),
+        tuple(sorted(set(stable.loc[stable["grew"] > 0, "study"]))),
     )
-    where = sorted(set(stable.loc[stable["grew"] > 0, "study"]))
-    return [
-        text
-        + (
-            f" (in {', '.join(where)}: growth the interior's symbol does not describe, "
-            "from the walls or the time scheme; their messages are in the study tables)."
-            if where
-            else "."
-        )
-    ]
 
 
 def key_findings(
@@ -136,15 +172,15 @@ def key_findings(
     claims: pd.DataFrame | None = None,
     standard_summary: pd.DataFrame | None = None,
     symbol_runs: pd.DataFrame | None = None,
-) -> list[str]:
-    """The Key findings' sentences from whichever of the tables were built."""
-    out = []
+) -> list:
+    """The Key findings from whichever of the tables were built, in the report's order."""
+    out: list = []
     if scorecard is not None and len(scorecard):
-        out += _scorecard_findings(scorecard)
+        out += scorecard_findings(scorecard)
     if symbol_runs is not None and len(symbol_runs):
-        out += _symbol_run_findings(symbol_runs)
+        out.append(symbol_run_counts(symbol_runs))
     if claims is not None and len(claims):
-        out += _claim_findings(claims)
+        out.append(claim_counts(claims))
     if standard_summary is not None and len(standard_summary):
-        out += _standard_findings(standard_summary)
+        out += standard_passed(standard_summary)
     return out

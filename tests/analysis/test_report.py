@@ -23,6 +23,9 @@ from analysis.bench import cases as bench
 from analysis.figures import plots as figures
 from analysis.figures import style
 from analysis.report import page as report
+from analysis.report import text as report_text
+from analysis.report.sentences import sentences
+from analysis.studies import explanations
 
 PNG = bytes.fromhex("89504e470d0a1a0a")  # the signature suffices for embedding
 
@@ -266,7 +269,7 @@ def test_status_counts_are_text_not_a_dict(tmp_path):
     assert "Runs: 2 ok, 1 operator_unstable." in html
     assert "{'ok'" not in html and "{&#x27;ok&#x27;" not in html
     assert (
-        report.status_counts(_study_table(("failed", "ok", "diverged", "ok")))
+        report_text.status_counts(_study_table(("failed", "ok", "diverged", "ok")))
         == "2 ok, 1 diverged, 1 failed"
     )  # the order of docs/run-spec.md, not by count
 
@@ -394,20 +397,20 @@ def test_convergence_tables_scroll_with_notes_below_and_orders_highlighted(tmp_p
 
 def test_set_up_reads_as_text(tmp_path):
     assert (
-        report.boundary_text(PROBLEM["boundary"], 2)
+        report_text.boundary_text(PROBLEM["boundary"], 2)
         == "x-, x+, y+: u = 0; y-: -k du/dn = 0 (insulated)"
     )
     assert (
-        report.boundary_text({"default": {"type": "dirichlet", "value": 0}}, 1)
+        report_text.boundary_text({"default": {"type": "dirichlet", "value": 0}}, 1)
         == "every side: u = 0"
     )
     assert (
-        report.material_text(
+        report_text.material_text(
             {"conductivity": "where(x < 0.5, 1, 4)", "density": 1, "heat_capacity": 1}
         )
         == "k = where(x < 0.5, 1, 4), ρ = 1, C = 1"
     )
-    assert report.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
+    assert report_text.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
     setup = _section(_build(tmp_path), "setup")
     assert "y-: -k du/dn = 0" in setup and "λ = 1" in setup
     assert '{"' not in setup and "&quot;type&quot;" not in setup  # no JSON
@@ -421,9 +424,11 @@ def test_plot_caption_says_against_what_and_when(tmp_path):
     assert "A user's sweep." in caption
     assert "against the exact (Fourier-series) solution [analytic]" in caption
     assert "t_end = 0.05" in caption
-    semi = report.measured_text("l2_rel_semi", STUDY, _study_table(), PROBLEM)
+    semi = report_text.measured_text("l2_rel_semi", STUDY, _study_table(), PROBLEM)
     assert "semi-discrete" in semi and "t_end = 0.05" in semi
-    fd = report.measured_text("l2_rel_tmax_vs_fd", {**STUDY, "also_options": {"fd": {"nx": 50}}})
+    fd = report_text.measured_text(
+        "l2_rel_tmax_vs_fd", {**STUDY, "also_options": {"fd": {"nx": 50}}}
+    )
     assert "finite differences (py-pde) (nx = 50) [fd]" in fd and "largest value" in fd
 
 
@@ -492,16 +497,21 @@ def _muller_table(e_muller=1.17, he_muller=1.17):
 
 
 def test_muller_note_reads_the_study_table(tmp_path):
-    notes = report.support_notes(
-        _muller_table(), PROBLEM | {"boundary": {"default": {"type": "dirichlet", "value": 0}}}
-    )
-    assert len(notes) == 1
-    note = notes[0]
-    assert "l2_rel = 1.17 at nx = 40" in note and "4 neighbours" in note and "20 to 36" in note
-    assert "support is h" in note
+    problem = PROBLEM | {"boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    (note,) = explanations.support_explanations(_muller_table(), problem)
+    assert (note.operator, note.nx, note.l2_rel) == ("gradient", 40, 1.17)
+    assert note.neighbours == 4 and note.others_neighbours == (20, 36)
+    assert note.others_l2_rel == (0.01, 0.02)
     bias = -math.log1p(1.17) / (2 * math.pi**2 * 0.05)
-    assert f"lambda_eff/lambda = {1 + bias:.2g}" in note
-    assert report.support_notes(_muller_table(e_muller=0.03, he_muller=0.03), PROBLEM) == []
+    assert note.rate == pytest.approx(1 + bias, rel=1e-12)
+    (text,) = sentences(note)
+    assert "l2_rel = 1.17 at nx = 40" in text and "4 neighbours" in text and "20 to 36" in text
+    assert "support is h" in text
+    assert f"lambda_eff/lambda = {1 + bias:.2g}" in text
+    assert explanations.support_explanations(_muller_table(0.03, 0.03), PROBLEM) == []
+    # an insulated side: sin(pi y) is no eigenmode there, so no decay rate is claimed
+    (insulated,) = explanations.support_explanations(_muller_table(), PROBLEM)
+    assert insulated.rate is None and "decay rate" not in sentences(insulated)[0]
     html = _build(tmp_path, studies={"m": STUDY}, table={"m": _muller_table()})
     assert "class='finding'" in html and "support is h" in html
 

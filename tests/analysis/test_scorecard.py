@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 from helpers import scaled_gradient
 
+from analysis.report.sentences import sentences
 from analysis.studies import findings, scorecard, symbol
 from analysis.workflow.config import ConfigError, make_plan
 from sph.discretise.kernels import KERNELS
@@ -158,12 +159,25 @@ def test_key_findings_are_sentences_with_the_tables_numbers():
             "done_right_verdict": ["supported", "refuted"],
         }
     )
-    text = findings.key_findings(card, claims, summary)
+    found = findings.key_findings(card, claims, summary)
+    kinds = {type(f): f for f in found}
     pairs = len(OPERATORS) * len(KERNELS)  # every registered pair has its row
+    ranked = kinds[findings.Ranked]
+    assert (ranked.n_pairs, ranked.operator, ranked.kernel) == (pairs, "corrected", "cubic_spline")
+    assert ranked.order_lattice == 2.0 and ranked.order_jitter == pytest.approx(1.9)
+    bias = card.set_index(["operator", "kernel"]).loc[("gradient", "cubic_spline"), "bias"]
+    stalls = {op: (order, b) for op, order, b in kinds[findings.Stalls].stalls}
+    assert set(stalls) == {"laplace_naive", "laplace", "gradient"}  # below order 1
+    assert stalls["gradient"] == (0.25, bias)
+    assert kinds[findings.HeatLoss].pairs == (("laplace_naive", "cubic_spline", 0.5),)
+    counts = kinds[findings.ClaimCounts]
+    assert counts.as_printed == {"refuted": 1, "supported": 1} and counts.refuted == ("2",)
+    assert kinds[findings.StandardPassed] == findings.StandardPassed(("a", "b"), ())
+    assert findings.CheapestRuns not in kinds  # no run of the summary is marked cheapest
+    text = [t for f in found for t in sentences(f)]
     assert text[0].startswith(
         f"Ranked first of {pairs} operator x kernel pairs: corrected with cubic_spline, order 2"
     )
-    bias = card.set_index(["operator", "kernel"]).loc[("gradient", "cubic_spline"), "bias"]
     assert any(
         f"gradient stalls at order 0.25 (its effective diffusivity off by {100 * bias:+.2f} %)" in t
         for t in text
@@ -172,6 +186,24 @@ def test_key_findings_are_sentences_with_the_tables_numbers():
     assert any("refuted even done right: claim 2" in t for t in text)
     assert any("passed by at least one SPH run: a, b; by none: none" in t for t in text)
     assert findings.key_findings() == []
+
+
+def test_the_standard_key_findings_name_the_cases_and_their_cheapest_runs():
+    orders = {"laplace": 0.3, "corrected": 2.0}
+    summary = tables(orders)[3]
+    summary["passed"] = summary["case"].eq("a") & summary["operator"].eq("corrected")
+    summary["cheapest"] = summary["passed"]
+    summary.loc[summary["passed"], "n_particles"] = 144
+    passed, cheapest = findings.standard_passed(summary)
+    assert (passed.passed, passed.failed) == (("a",), ("b",))
+    (run,) = cheapest.runs
+    assert (run.case, run.run.operator, run.n_particles) == ("a", "corrected", 144)
+    assert sentences(cheapest) == [
+        "Cheapest passing runs: a corrected with cubic_spline at nx = 8 (144 particles)."
+    ]
+    # verdicts read back from text count as well
+    as_text = summary.assign(passed=summary["passed"].map({True: "True", False: "False"}))
+    assert findings.standard_passed(as_text)[0] == passed
 
 
 def test_the_config_names_the_scorecard_s_studies_and_needs_the_symbols():
@@ -260,7 +292,10 @@ def test_the_symbols_verdict_is_set_beside_the_runs_that_grew():
     table = symbol.against_runs(symbols, runs).set_index(["study", "operator"])
     assert table.loc[("s", "laplace"), "grew"] == 2 and table.loc[("s", "laplace"), "growing"]
     assert table.loc[("s", "gradient"), "runs"] == 1 and not table.loc[("s", "gradient"), "growing"]
-    text = findings.key_findings(symbol_runs=table.reset_index())[0]
+    (counts,) = findings.key_findings(symbol_runs=table.reset_index())
+    assert (counts.grew_growing, counts.runs_growing) == (2, 2)
+    assert (counts.grew_stable, counts.runs_stable, counts.where) == (1, 2, ("t",))
+    (text,) = sentences(counts)
     assert (
         text.startswith("The symbols predict the runs: 2 of the 2 runs")
         and "1 of the 2 whose" in text

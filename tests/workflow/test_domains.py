@@ -16,6 +16,9 @@ from workflow_helpers import snakemake
 import sph
 from analysis.measure import references
 from analysis.report import page as report
+from analysis.report import text as report_text
+from analysis.report.sentences import sentences
+from analysis.studies import domain_findings
 from analysis.workflow.config import ConfigError, make_plan
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -194,11 +197,11 @@ def test_section_states_the_orders_and_the_runs_not_ok_from_the_tables(tmp_path)
     table = pd.DataFrame({"particles": ["lattice"] * 9, "status": ["ok"] * 9})
     studies = {"s": {"problem": "disk_mode", "reference": "analytic", "convergence": {}}}
     parts = {"s": {"convergence": conv, "table": table}}
-    rows = report.domain_orders(["s"], studies, parts)
+    rows = domain_findings.domain_orders(["s"], studies, parts)
     assert list(rows["distribution"]) == ["lattice", "lattice + jitter 0.1", "lattice"]
     assert rows.loc[1, "not ok"] == "diverged at nx = 16, 32, 64"
-    findings = report.domain_findings(report._sort_methods(rows))
-    text = " ".join(findings)
+    findings = domain_findings.findings(domain_findings.sort_methods(rows))
+    text = " ".join(t for f in findings for t in sentences(f))
     assert (
         "gradient: order 1.95 (mirror, lattice) in l2_rel, 0.50 (mirror, lattice) in linf" in text
     )
@@ -242,7 +245,7 @@ def test_a_step_up_in_a_falling_series_is_named_with_its_numbers():
             }
         ]
     )
-    (text,) = report.domain_findings(rows)
+    (text,) = (t for f in domain_findings.findings(rows) for t in sentences(f))
     assert (
         "not monotone: l2_rel rises with mirror, lattice from 0.015 at nx = 24 to 0.02 at nx = 32"
         in text
@@ -264,7 +267,7 @@ def test_corner_findings_set_the_orders_against_the_theory():
             }
         ]
     )
-    theory, measured, versus = report.corner_findings(rows, 270)
+    theory, measured, versus = sentences(domain_findings.corner_orders(rows, 270))
     assert "λ = π / ω = 0.667" in theory and "order 0.67, linf" in theory and "order 1.33" in theory
     assert "corrected / mirror: 0.64 in linf (-0.03) and 1.31 in l2 (-0.03)" in measured
     assert "finite elements" in versus and "0.64 (linf), 1.24 (l2)" in versus
@@ -273,19 +276,19 @@ def test_corner_findings_set_the_orders_against_the_theory():
 def test_shapes_read_as_text():
     problems = sph.problem.catalogue.load()
     assert (
-        report.domain_text(problems["annulus_steady"]["domain"])
+        report_text.domain_text(problems["annulus_steady"]["domain"])
         == "annulus, centre (0, 0), radii 0.5 to 1"
     )
     assert (
-        report.domain_text(problems["l_corner"]["domain"])
+        report_text.domain_text(problems["l_corner"]["domain"])
         == "([-1, 1] × [-1, 1]) minus ([0, 1] × [-1, 0])"
     )
-    assert report.domain_text(problems["fin_3d"]["domain"]).startswith(
+    assert report_text.domain_text(problems["fin_3d"]["domain"]).startswith(
         "union of ([0, 1] × [0, 0.25] × [0, 0.25]) and"
     )
     fin = problems["fin_3d"]
     assert (
-        report.boundary_text(fin["boundary"], 3, fin["domain"])
+        report_text.boundary_text(fin["boundary"], 3, fin["domain"])
         == "z-: u = 1; every other part: -k du/dn = 2 (u - 0)"
     )
 

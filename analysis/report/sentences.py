@@ -1,0 +1,459 @@
+"""The findings of ``analysis.studies`` in sentences: :func:`sentences` gives the list of
+sentences of one finding (a dataclass of its numbers), in plain text (the templates
+escape it).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import singledispatch
+
+import numpy as np
+
+from analysis.report.text import REFERENCES, cell_text
+from analysis.studies.decay import Mode
+from analysis.studies.domain_findings import (
+    CornerOrders,
+    OperatorOrders,
+    Range,
+    SameErrors,
+)
+from analysis.studies.explanations import Claim1Explanation, SupportExplanation
+from analysis.studies.findings import (
+    CheapestRuns,
+    ClaimCounts,
+    GrowingPairs,
+    HeatLoss,
+    Ranked,
+    Stalls,
+    StandardPassed,
+    SymbolRuns,
+)
+from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
+
+__all__ = ["sentences", "run_label", "Mode"]
+
+
+@singledispatch
+def sentences(finding) -> list[str]:
+    """The sentences of ``finding``."""
+    raise TypeError(f"no sentences for {type(finding).__name__}")
+
+
+def _g3(value, digits: int = 3) -> str:
+    return (
+        "n/a"
+        if value is None or (isinstance(value, float) and np.isnan(value))
+        else f"{value:.{digits}g}"
+    )
+
+
+def run_label(run: Run) -> str:
+    """'gradient / cubic_spline / nx = 16' for an SPH run, the run_id for a check."""
+    if run.solver != "sph":
+        return run.run_id
+    return f"{run.operator} / {run.kernel} / nx = {cell_text(run.nx)}"
+
+
+# -- key findings ---------------------------------------------------------------------------
+
+
+@sentences.register
+def _(f: Ranked) -> list[str]:
+    return [
+        f"Ranked first of {f.n_pairs} operator x kernel pairs: {f.operator} with "
+        f"{f.kernel}, order {_g3(f.order_lattice)} on the lattice and "
+        f"{_g3(f.order_jitter)} on particles jittered by 0.1 dx, lattice bias "
+        f"{100 * f.bias:+.2f} %, standard cases passed {f.standard_passed or 'n/a'}, "
+        f"geometry studies passed {f.geometry_passed or 'n/a'}."
+    ]
+
+
+@sentences.register
+def _(f: Stalls) -> list[str]:
+    return [
+        "With the same kernel, "
+        + "; ".join(
+            f"{op} stalls at order {_g3(order, 2)} (its effective "
+            f"diffusivity off by {100 * bias:+.2f} %)"
+            for op, order, bias in f.stalls
+        )
+        + ": the lattice bias, which the symbols give in closed form."
+    ]
+
+
+@sentences.register
+def _(f: GrowingPairs) -> list[str]:
+    return [
+        f"{len(f.pairs)} of {f.n_pairs} pairs have growing modes on the lattice at some "
+        "h / dx: "
+        + "; ".join(f"{op} with {kernel} (h / dx {h})" for op, kernel, h in f.pairs)
+        + "."
+    ]
+
+
+@sentences.register
+def _(f: HeatLoss) -> list[str]:
+    return [
+        "Heat is not conserved by "
+        + "; ".join(
+            f"{op} with {kernel} (largest relative drift {_g3(drift, 2)} over the "
+            "runs of the conservation study)"
+            for op, kernel, drift in f.pairs
+        )
+        + "."
+    ]
+
+
+@sentences.register
+def _(f: SymbolRuns) -> list[str]:
+    text = (
+        f"The symbols predict the runs: {f.grew_growing} of the "
+        f"{f.runs_growing} runs on a lattice whose symbol has a growing mode grew "
+        f"(operator_unstable or diverged), and {f.grew_stable} of the "
+        f"{f.runs_stable} whose symbol has none"
+    )
+    return [
+        text
+        + (
+            f" (in {', '.join(f.where)}: growth the interior's symbol does not describe, "
+            "from the walls or the time scheme; their messages are in the study tables)."
+            if f.where
+            else "."
+        )
+    ]
+
+
+@sentences.register
+def _(f: ClaimCounts) -> list[str]:
+    def text(c):
+        return ", ".join(f"{n} {v}" for v, n in sorted(c.items()))
+
+    sentence = (
+        f"The paper's {f.n_claims} claims: as printed {text(f.as_printed)}; done "
+        f"right {text(f.done_right)}"
+    )
+    return [
+        sentence
+        + (f" (refuted even done right: claim {', '.join(f.refuted)})." if f.refuted else ".")
+    ]
+
+
+@sentences.register
+def _(f: StandardPassed) -> list[str]:
+    return [
+        f"Standard cases passed by at least one SPH run: {', '.join(f.passed) or 'none'}; by "
+        f"none: {', '.join(f.failed) or 'none'}."
+    ]
+
+
+@sentences.register
+def _(f: CheapestRuns) -> list[str]:
+    return [
+        "Cheapest passing runs: "
+        + "; ".join(
+            f"{c.case} {c.run.operator} with {c.run.kernel} at nx = {int(c.run.nx)} "
+            f"({int(c.n_particles)} particles)"
+            for c in f.runs
+        )
+        + "."
+    ]
+
+
+# -- the standard cases ---------------------------------------------------------------------
+
+
+def _names(items) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _where(group) -> str:
+    nx = ", ".join(cell_text(n) for n in group.nx)
+    if group.where == "none":
+        return f"at no nx run ({nx})"
+    if group.where == "from":
+        return f"from nx = {nx}"
+    return f"at nx = {nx} only"
+
+
+def round2(value: float) -> str:
+    """A projected resolution to two significant figures: 2150 -> '2200'."""
+    if not (value > 0 and math.isfinite(value)):
+        return "–"
+    return f"{round(value, 1 - int(math.floor(math.log10(value)))):.0f}"
+
+
+@sentences.register
+def _(f: CaseFindings) -> list[str]:
+    if not f.n_runs:
+        return ["No SPH run of this case was built."]
+    out = [
+        "Every quantity within its tolerance: "
+        + "; ".join(f"{_names(g.pairs)} {_where(g)}" for g in f.groups)
+        + "."
+    ]
+    b = f.cheapest
+    if b is not None:
+        text = (
+            f"The cheapest passing run is {run_label(b.run)}: {cell_text(b.n_particles)} "
+            f"particles, {cell_text(b.n_pairs)} neighbour pairs, {b.wall_s:.3g} s of wall time "
+            f"(worst quantity {b.worst_quantity}, off by {b.worst_abs_error:.3g} "
+            f"{b.unit}, tolerance {b.worst_tolerance:g})."
+        )
+        if b.same:
+            lo, hi = b.same_wall_s
+            text += (
+                f" {len(b.same)} other passing runs have as many particles and pairs ("
+                + ", ".join(run_label(r) for r in b.same)
+                + f", {lo:.3g} to {hi:.3g} s): they cost the same, and the "
+                "wall time that picked this one is within the noise."
+            )
+        out.append(text)
+    else:
+        out.append(
+            f"No configuration passes the whole case: of {f.n_runs} SPH runs, none has "
+            "every quantity within its tolerance."
+        )
+    for u in f.unpassed:
+        if not u.computed:
+            out.append(f"{u.quantity}: no run computed it.")
+            continue
+        text = (
+            f"{u.quantity} passes in no run: the closest is {run_label(u.closest)} with "
+            f"{u.value:.4g} {u.unit} against {u.reference:.4g}, off by "
+            f"{u.abs_error:.3g} (tolerance {u.tolerance:g})"
+        )
+        if u.series:
+            text += f"; with {u.closest.operator} / {u.closest.kernel} it is off by " + ", ".join(
+                f"{e:.3g} at nx = {cell_text(n)}" for n, e in u.series
+            )
+            if u.order is not None:
+                text += (
+                    f" (observed order {u.order:.2f}; if that order held, the tolerance would "
+                    f"need nx ≈ {round2(u.needed_nx)})"
+                )
+        out.append(text + ".")
+    if f.spreads:
+        out.append(
+            "At the same kernel and nx the probe values of the operators differ: "
+            + "; ".join(
+                f"{s.a} and {s.b} by at most {s.largest:.3g} {s.unit} over {s.runs} kernel and "
+                f"nx pair{'s' if s.runs > 1 else ''}"
+                for s in f.spreads
+            )
+            + "."
+        )
+    for m in f.misses:
+        if len(m.missed) <= 3:
+            what = "; ".join(
+                f"{q.quantity} ({q.reference:.4g} ± {q.tolerance:g} {q.unit}): "
+                + ", ".join(
+                    f"{value:.4g} ({kernel}, nx = {cell_text(nx)})"
+                    for value, kernel, nx in q.values
+                )
+                for q in m.missed
+            )
+        else:
+            error, unit, quantity, kernel, nx = m.worst
+            what = (
+                f"{len(m.missed)} of {m.n_quantities} quantities, off by up to "
+                f"{error:.3g} {unit} ({quantity}, {kernel}, nx = {cell_text(nx)})"
+            )
+        out.append(
+            f"{m.operator} misses in every run what {', '.join(m.others)} pass"
+            f"{'es' if len(m.others) == 1 else ''}: {what}."
+        )
+    for c in f.checks:
+        if c.passed:
+            text = (
+                f"The reference check, {c.run_id} at the probe points, has every probe "
+                f"quantity within its tolerance (worst {c.worst_quantity}, off by "
+                f"{c.worst_abs_error:.3g} {c.unit}): the problem as set up here gives "
+                "the reference values, so where an SPH run misses them the miss is the SPH "
+                "run's (its discretisation, resolution or probe evaluation), not the "
+                "set-up's."
+            )
+        else:
+            text = (
+                f"The reference check, {c.run_id} at the probe points, misses "
+                + ", ".join(f"{q} (off by {e:.3g} {unit})" for q, e, unit in c.misses)
+                + ": at those points the set-up or the reference value differs from what "
+                "this reference solver gives."
+            )
+        if c.skipped:
+            text += f" It computes no heat flow ({', '.join(c.skipped)}: not checked)."
+        out.append(text)
+    return out
+
+
+@sentences.register
+def _(f: CaseOperators) -> list[str]:
+    text = f"Operators run: {', '.join(f.ran) or 'none'}."
+    if f.barred:
+        text += (
+            f" The conductivity varies here, so {', '.join(f.barred)} cannot run this case: "
+            "the operator registry marks them constant-conductivity only (they discretise "
+            "k Laplacian(u)); the operators it allows for a varying k are "
+            + ", ".join(f.allowed)
+            + "."
+        )
+    if f.others:
+        text += f" Not in this case's studies: {', '.join(f.others)}."
+    return [text]
+
+
+# -- domains beyond boxes -------------------------------------------------------------------
+
+
+def _method(method) -> str:
+    return f"{method[0]}, {method[1]}"
+
+
+def range_text(r: Range | None) -> str:
+    """'1.97 (mirror, lattice + jitter 0.1) to 2.04 (mirror, relaxed)', or one value when
+    the two ends agree to two decimals."""
+    if r is None:
+        return "–"
+    if r.n == 1 or abs(r.hi - r.lo) < 0.005:
+        return f"{r.lo:.2f}" + (
+            f" ({_method(r.lo_method)})" if r.n == 1 else " (both)" if r.n == 2 else f" (all {r.n})"
+        )
+    return f"{r.lo:.2f} ({_method(r.lo_method)}) to {r.hi:.2f} ({_method(r.hi_method)})"
+
+
+@sentences.register
+def _(f: OperatorOrders) -> list[str]:
+    norm = f.norm
+    text = f"{f.operator}: "
+    if f.n_fitted:
+        text += f"order {range_text(f.order)} in {norm}" + (
+            f", {range_text(f.linf)} in linf" if f.has_linf else ""
+        )
+        if f.n_methods > 1:
+            text += (
+                f" over {f.n_fitted} of {f.n_methods} wall treatment x distribution combinations"
+            )
+        if f.finest_errors is not None:
+            lo, hi = f.finest_errors
+            text += (
+                f"; {norm} at nx = {cell_text(f.finest)} {lo:.2g}"
+                if lo == hi
+                else f"; {norm} at nx = {cell_text(f.finest)} from {lo:.2g} to {hi:.2g}"
+            )
+    else:
+        text += "no order in any combination"
+    if f.unfitted:
+        text += "; no order with " + "; ".join(
+            f"{_method(m)} ({why or 'fewer than 2 ok runs'})" for m, why in f.unfitted
+        )
+    if f.rising:
+        text += f"; not monotone: {norm} rises with " + "; ".join(
+            f"{_method(m)} from {a[1]:.2g} at nx = {cell_text(a[0])} "
+            f"to {b[1]:.2g} at nx = {cell_text(b[0])}"
+            for m, a, b in f.rising
+        )
+    if f.partly:
+        text += "; fitted without some runs: " + "; ".join(
+            f"{_method(m)} ({why})" for m, why in f.partly
+        )
+    return [text + "."]
+
+
+@sentences.register
+def _(f: SameErrors) -> list[str]:
+    return [
+        f"{f.a} and {f.b} give the same {f.norm} at every nx with "
+        + "; ".join(f"{_method(m)} (within {diff:.1%})" for m, diff in f.where)
+        + "."
+    ]
+
+
+@sentences.register
+def _(f: CornerOrders) -> list[str]:
+    lam, l2 = f.lam, f.l2.removeprefix("order_")
+    out = [
+        f"Theory: the re-entrant corner's interior angle is {f.angle:g} degrees, so the solution "
+        f"behaves as r^λ near it with λ = π / ω = {lam:.3f} and its gradient is singular; on "
+        f"uniform resolution no method converges faster than h^λ pointwise (order {lam:.2f}, "
+        f"linf) and h^(2λ) in L2 (order {2 * lam:.2f}), e.g. Strang & Fix 1973, ch. 8."
+    ]
+    measured = [
+        f"{m.operator} / {m.ghosts}: no order ({m.not_ok or 'not ok'})"
+        if m.l2 is None
+        else f"{m.operator} / {m.ghosts}: {m.linf:.2f} in linf ({m.linf - lam:+.2f}) "
+        f"and {m.l2:.2f} in {l2} ({m.l2 - 2 * lam:+.2f})"
+        for m in f.measured
+    ]
+    out.append(
+        "Measured against the exact solution (fitted order, and its difference from the "
+        "theory's): " + "; ".join(measured) + "."
+    )
+    for method, methods in f.versus:
+        out.append(
+            f"Against {REFERENCES.get(method, method)} as the reference instead: "
+            + "; ".join(
+                f"{m.operator} / {m.ghosts}: {m.linf:.2f} (linf), {m.l2:.2f} (l2)" for m in methods
+            )
+            + "."
+        )
+    return out
+
+
+# -- explanations of odd results ------------------------------------------------------------
+
+
+@sentences.register
+def _(f: Claim1Explanation) -> list[str]:
+    text = [
+        f"Claim 1: 'done right' is further from FD ({f.done_right:.3g}) than 'as printed' "
+        f"({f.as_printed:.3g})."
+    ]
+    if f.exact is not None:
+        de, ae = f.exact
+        text.append(
+            f"FD is not the cause: against the exact solution the two are {de:.3g} and "
+            f"{ae:.3g}, so FD and the exact solution are close compared with these errors, and "
+            "the difference is the SPH error itself."
+        )
+    a = f.amplitude
+    if a is not None:
+        k2 = "" if a.k2_pi2 == 1 else f"{a.k2_pi2:g} "
+        faster = "fast" if a.bias > 0 else "slow"
+        text.append(
+            f"With {a.ghosts} ghosts the error of the {a.operator} run is a uniform "
+            f"error of the amplitude: it ends with heat_error = {a.heat_error:+.3g}, the size of "
+            f"its l2_rel ({a.l2_rel:.3g}). The mode {a.initial} decays as exp(-lambda "
+            f"{k2}pi^2 t), so at t = {a.t_end:g} that is a decay too {faster} by "
+            f"lambda_eff/lambda - 1 = {a.bias:+.1%}: the lattice bias of the {a.operator} form "
+            f"at h = {cell_text(a.h_factor)} dx (README, 'What the tests established'), which "
+            "the boundary treatment does not remove."
+        )
+        if a.opposite is not None:
+            ghosts, ha = a.opposite
+            text.append(
+                f"The as-printed run ({ghosts} particles) ends with heat_error = {ha:+.3g}, of "
+                "the opposite sign: its walls add an error that offsets the bias, so its smaller "
+                "distance from FD is a compensation of two errors, not a more accurate method."
+            )
+    return [" ".join(text)]
+
+
+@sentences.register
+def _(f: SupportExplanation) -> list[str]:
+    (lo, hi), (nlo, nhi) = f.others_l2_rel, f.others_neighbours
+    text = (
+        f"{f.operator} with the muller kernel: l2_rel = {f.l2_rel:.3g} at nx = {cell_text(f.nx)}, "
+        f"against {lo:.2g} to {hi:.2g} with the other kernels. "
+        f"The muller kernel's support is h, not 2h: at h = {cell_text(f.h_factor)} dx a "
+        f"particle has {f.neighbours:.3g} neighbours (n_pairs / n_particles), against "
+        f"{nlo:.3g} to {nhi:.3g} with the other kernels: "
+        "only its nearest lattice neighbours. Over so few neighbours the lattice sum of the "
+        f"kernel's moment is far from the integral the {f.operator} form is built on, so the "
+        "effective diffusivity is far off."
+    )
+    if f.rate is not None:
+        text += (
+            f" Here the error is that of the decay rate: heat_error = {f.heat_error:+.3g}, so "
+            f"the mode decays with lambda_eff/lambda = {f.rate:.2g}."
+        )
+    return [text]
