@@ -11,6 +11,7 @@ import pandas as pd
 
 from analysis.measure.tables import read_table
 from analysis.report import page as report
+from analysis.report.provenance import provenance
 from analysis.studies import standard
 from analysis.studies.findings import key_findings
 
@@ -113,7 +114,7 @@ findings = key_findings(
 user_configfiles = [shown(f) for f in smk.params.user_configfiles]
 configfiles = [shown(f) for f in smk.params.configfiles]
 out = Path(smk.output[0]).parent.as_posix()  # the results root: OUT/report.html
-provenance = report.provenance(ROOT, configfiles, out, user_configfiles)
+prov = provenance(ROOT, configfiles, out, user_configfiles)
 html = report.build(
     title=smk.params.title,
     problems=dict(smk.params.problems),
@@ -124,7 +125,7 @@ html = report.build(
     notes=list(smk.params.notes),
     performance=bench,
     performance_figures=bench_figs,
-    provenance=provenance,
+    provenance=prov,
     out=out,
     user_configfiles=user_configfiles,
     claim_settings=dict(smk.params.claims),

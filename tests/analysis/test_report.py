@@ -23,6 +23,7 @@ from analysis.bench import cases as bench
 from analysis.figures import plots as figures
 from analysis.figures import style
 from analysis.report import page as report
+from analysis.report import provenance as report_provenance
 from analysis.report import text as report_text
 from analysis.report.sentences import sentences
 from analysis.studies import explanations
@@ -135,7 +136,7 @@ STUDY = {
 
 def _provenance(tmp_path, user=("mine.yaml",), out="results/mine"):
     configs = ["config/config.yaml", *user]
-    return report.provenance(tmp_path, configs, out, list(user))
+    return report_provenance.provenance(tmp_path, configs, out, list(user))
 
 
 def _build(
@@ -267,7 +268,7 @@ def _section(html, anchor):
 def test_status_counts_are_text_not_a_dict(tmp_path):
     html = _build(tmp_path)
     assert "Runs: 2 ok, 1 operator_unstable." in html
-    assert "{'ok'" not in html and "{&#x27;ok&#x27;" not in html
+    assert "{'ok'" not in html_unescape(html)
     assert (
         report_text.status_counts(_study_table(("failed", "ok", "diverged", "ok")))
         == "2 ok, 1 diverged, 1 failed"
@@ -298,7 +299,7 @@ def test_glossary_names_every_status_and_the_columns(tmp_path):
 def test_provenance_at_the_top(tmp_path):
     html = _build(tmp_path)
     top = html[: html.index("<h2")]
-    table = re.search(r"<table class='provenance'.*?</table>", top, re.S).group(0)
+    table = re.search(r"<table class=.provenance.*?</table>", top, re.S).group(0)
     for field in (
         "config files",
         "results root",
@@ -326,11 +327,13 @@ def test_provenance_at_the_top(tmp_path):
 def test_git_commit_is_read_and_its_absence_handled(tmp_path):
     from analysis.workflow.jobs import ROOT
 
-    commit = report.git_commit(ROOT)
+    commit = report_provenance.git_commit(ROOT)
     if (ROOT / ".git").exists():
         assert commit and re.fullmatch(r"[0-9a-f]{4,40}", commit)
-    assert report.git_commit(tmp_path) is None  # not a repository
-    assert report.provenance(tmp_path, [], "results")["commit"].startswith("not available")
+    assert report_provenance.git_commit(tmp_path) is None  # not a repository
+    assert report_provenance.provenance(tmp_path, [], "results")["commit"].startswith(
+        "not available"
+    )
 
 
 def test_a_user_config_report_has_no_paper_sections(tmp_path):
@@ -413,7 +416,7 @@ def test_set_up_reads_as_text(tmp_path):
     assert report_text.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
     setup = _section(_build(tmp_path), "setup")
     assert "y-: -k du/dn = 0" in setup and "λ = 1" in setup
-    assert '{"' not in setup and "&quot;type&quot;" not in setup  # no JSON
+    assert '{"' not in html_unescape(setup) and '"type"' not in html_unescape(setup)  # no JSON
     numbers = _section(_build(tmp_path), "numbers")
     assert "dimensionless" in numbers
 
@@ -444,8 +447,8 @@ def test_claim1_note_reads_the_numbers_and_holds_only_when_observed(tmp_path):
     claims = _section(html, "claims-sec")
     note = re.search(r"<div class='finding'>(.*?)</div>", claims, re.S)
     assert note, "no note on claim 1"
-    text = note.group(1)
-    assert "further from FD (0.0577) than &#x27;as printed&#x27; (0.0296)" in text
+    text = html_unescape(note.group(1))
+    assert "further from FD (0.0577) than 'as printed' (0.0296)" in text
     # the bias from heat_error of the mirror run: -ln(1 - 0.057356) / (0.1 pi^2 1) = +6.0 %
     expected = -math.log1p(-0.057356) / (0.1 * math.pi**2)
     assert f"{expected:+.1%}" in text and "+6.0%" in text

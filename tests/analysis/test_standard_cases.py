@@ -193,7 +193,7 @@ def test_a_new_case_entry_gets_its_rows_and_its_report_section(monkeypatch):
     html = report.standard_cases_html(
         table, summary, plan.config["standard_cases"], plan.studies, plan.problems, "results", []
     )
-    assert "Steady bar (a new case)" in html and "id='standard-steady_bar'" in html
+    assert "Steady bar (a new case)" in html and 'id="standard-steady_bar"' in html
     assert "The cheapest passing run is corrected / cubic_spline / nx = 10: 10 particles" in html
 
 
@@ -308,7 +308,7 @@ def test_the_workflow_writes_the_standard_case_tables(built):
 def test_the_report_has_the_standard_cases_section(built):
     html = (built / "results/report.html").read_text()
     assert "<h2 id='standard'>Standard cases</h2>" in html
-    section = re.search(r"<table id='standard-nafems_t4'>(.*?)</table>", html, re.S).group(1)
+    section = re.search(r"<table id=.standard-nafems_t4.>(.*?)</table>", html, re.S).group(1)
     assert section.count(f"background:{report.PASS_COLOUR}") >= 3  # 2 runs at nx = 24, the check
     assert section.count(f"background:{report.FAIL_COLOUR}") >= 2  # 2 runs at nx = 6
     assert (
