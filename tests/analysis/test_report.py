@@ -14,6 +14,7 @@ import json
 import math
 import re
 from html import unescape as html_unescape
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -517,6 +518,137 @@ def test_muller_note_reads_the_study_table(tmp_path):
     assert insulated.rate is None and "decay rate" not in sentences(insulated)[0]
     html = _build(tmp_path, studies={"m": STUDY}, table={"m": _muller_table()})
     assert "class='finding'" in html and "support is h" in html
+
+
+def _every_section(tmp_path, monkeypatch):
+    """A page with every section, each from small constructed tables."""
+    from analysis.studies import findings, standard, symbol
+    from analysis.studies.standard import PROBE, Case, Quantity
+
+    png = tmp_path / "fig.png"
+    png.write_bytes(PNG)
+    case = Case(
+        "toy", "A toy <case>", "made up", (Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "t"),)
+    )
+    runs = [
+        {
+            "solver": "sph",
+            "study": "s",
+            "run_id": f"nx={nx}",
+            "status": "ok",
+            "operator": "corrected",
+            "kernel": "cubic_spline",
+            "h_factor": 1.2,
+            "nx": nx,
+            "n_particles": nx,
+            "n_pairs": 10 * nx,
+            "wall_s": 0.1,
+            "probes": {"mid": mid},
+            "heat_flow": {},
+        }
+        for nx, mid in ((10, 2.3), (20, 2.05))
+    ]
+    monkeypatch.setitem(standard.CASES, case.name, case)
+    rows = pd.DataFrame(standard.case_rows(case, runs), columns=standard.COLUMNS)
+    table = symbol.symbol_table(
+        dims=(2,), grid=[1.0, 1.2], kernels=["cubic_spline"], operators=["laplace", "corrected"]
+    )
+    stability = pd.DataFrame(
+        {
+            "kernel": ["cubic_spline"] * 2,
+            "operator": ["laplace"] * 2,
+            "jitter": [0.0, 0.1],
+            "h_factor": [1.2, 1.2],
+            "max_real": [0.5, -1.0],
+            "status": ["ok", "ok"],
+        }
+    )
+    studies = {"s": {**STUDY, "description": "A <b>bold</b> & plain sweep."}}
+    return report.build(
+        title="every <section> & more",
+        problems={"mode": PROBLEM},
+        studies=studies,
+        claims=_claims(study="s"),
+        paper_figures=[("fig1", str(png), "Fig. 1")],
+        study_parts={
+            "s": {"table": _study_table(), "convergence": _convergence(), "plot": str(png)}
+        },
+        notes=["A closing note."],
+        performance=pd.DataFrame({"case": ["scaling"], "wall_s": [1.0]}),
+        performance_figures=[(str(png), "Scaling.")],
+        provenance=_provenance(tmp_path),
+        out="results/mine",
+        user_configfiles=["mine.yaml"],
+        claim_settings={},
+        standard={"table": rows, "summary": standard.summary(rows)},
+        standard_settings={"toy": {"studies": ["s"]}},
+        domains={"studies": ["s"], "corners": {}},
+        domain_figures=[("shapes", str(png), "Shapes.")],
+        symbols={
+            "table": table,
+            "unbiased": symbol.unbiased_h(table),
+            "figures": [(str(png), "B.")],
+        },
+        scorecard=pd.DataFrame({"operator": ["corrected"], "kernel": ["cubic_spline"]}),
+        findings=[findings.StandardPassed(("toy",), ())],
+        maps={
+            "fit": pd.DataFrame({"kernel": ["cubic_spline"], "beta": [2.0]}),
+            "stability": stability,
+            "figures": [(str(png), "Maps.")],
+        },
+    )
+
+
+def test_the_page_is_valid_html_with_every_section(tmp_path, monkeypatch):
+    import html5lib
+
+    html = _every_section(tmp_path, monkeypatch)
+    html5lib.HTMLParser(strict=True).parse(html)  # raises on the first parse error
+    for anchor in (
+        "findings",
+        "claims-sec",
+        "figures",
+        "standard",
+        "domains",
+        "symbols",
+        "maps",
+        "scorecard",
+        "studies",
+        "performance",
+    ):
+        assert f"<h2 id='{anchor}'>" in html and f"href='#{anchor}'" in html, anchor
+    assert html.count("data:image/png;base64,") == 6  # every figure embedded
+    assert "Standard cases passed by at least one SPH run: toy; by none: none." in html
+    assert "The cheapest passing run is corrected / cubic_spline / nx = 20" in html
+    assert "growing modes: laplace with cubic_spline, jitter 0, at h/dx 1.2" in html
+    assert "<p class='small'>A closing note.</p>" in html
+    with pytest.raises(html5lib.html5parser.ParseError):  # the check can fail
+        html5lib.HTMLParser(strict=True).parse(html.replace("</table>", "", 1))
+
+
+def test_text_is_escaped_once_and_the_css_inlined(tmp_path, monkeypatch):
+    html = _every_section(tmp_path, monkeypatch)
+    assert "<title>every &lt;section&gt; &amp; more</title>" in html
+    assert "<p>A &lt;b&gt;bold&lt;/b&gt; &amp; plain sweep.</p>" in html
+    assert "A toy &lt;case&gt;</h3>" in html and "&amp;amp;" not in html
+    assert "<b>bold</b>" not in html and "<case>" not in html
+    css = (Path(report.__file__).with_name("report.css")).read_text()
+    style = re.search(r"<style>(.*?)</style>", html, re.S).group(1)
+    assert style.strip() == css.strip() and "<link" not in html and "<script" not in html
+
+
+def test_a_frame_table_marks_numbers_orders_and_long_names():
+    from analysis.report.tables import frame_table
+
+    table = frame_table(
+        pd.DataFrame({"operator": ["a"], "l2_rel@nx=10": [0.5], "order_l2_rel": [2.0]})
+    )
+    head = {c.text: c for c in table.head}
+    assert not head["operator"].breaks and head["l2_rel@nx=10"].breaks
+    assert head["order_l2_rel"].cls == "order"
+    ((op, error, order),) = table.rows
+    assert (op.text, op.cls) == ("a", "") and (error.text, error.cls) == ("0.5", "num")
+    assert (order.text, order.cls) == ("2", "order num")  # a whole float as an integer
 
 
 # -- the figures ------------------------------------------------------------------------------
