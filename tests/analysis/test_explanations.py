@@ -68,6 +68,8 @@ def test_claim1_explains_only_what_holds():
     # FD far from the exact solution: that part is left out
     (note,) = explain(claim(0.0296, 0.0577, 0.01, 0.02), runs(-0.057356, 0.013478, 0.057356))
     assert note.exact is None and note.amplitude is not None
+    (note,) = explain(claim(0.0296, 0.0577, 0.0296, 0.04), runs(-0.057356, 0.013478, 0.057356))
+    assert note.exact is None  # the done-right case's errors 30 % apart
     # the same sign for both runs: no compensation to name
     (note,) = explain(claim(0.011, 0.033, 0.0111, 0.0332), runs(-0.0332, -0.005, 0.0332))
     assert note.amplitude.opposite is None
@@ -119,6 +121,10 @@ def test_the_muller_explanation_counts_the_neighbours_and_the_rate():
     # an error near 1 but not 5x the other kernels'; an error well below 1
     assert explanations.support_explanations(muller_table(0.09, 0.09), mode) == []
     assert explanations.support_explanations(muller_table(0.15, 0.15), mode) == []
+    # near 1 but the other kernels' errors within 5x of it
+    close = muller_table(0.3, 0.3)
+    close.loc[close["kernel"] != "muller", "l2_rel"] = 0.1
+    assert explanations.support_explanations(close, mode) == []
     # no muller kernel in the table
     table = muller_table(1.17, 1.17)
     assert explanations.support_explanations(table[table["kernel"] != "muller"], mode) == []

@@ -21,7 +21,7 @@ WALL = {"laplace": 0.2, "gradient": 0.3, "corrected": 0.1}
 VALUES = {
     "laplace": [(2.02, 6.0, 1.2)] * 3,  # the heat flow 1 W off everywhere
     "gradient": [(2.3, 5.0, 1.1), (2.05, 5.2, 1.1), (2.02, 5.8, 1.1)],  # passes at nx = 20 only
-    "corrected": [(2.3, 5.0, 1.08), (2.05, 5.1, 1.04), (2.01, 5.0, 1.02)],  # from nx = 20
+    "corrected": [(2.3, 5.0, 1.32), (2.05, 5.1, 1.08), (2.01, 5.0, 1.02)],  # from nx = 20
 }
 
 
@@ -102,17 +102,17 @@ def test_a_quantity_no_run_passes_gets_its_order_and_the_nx_it_would_need():
     assert (edge.closest.operator, edge.closest.nx) == ("corrected", 40)
     assert edge.value == pytest.approx(1.02) and edge.abs_error == pytest.approx(0.02)
     assert [n for n, _ in edge.series] == [10, 20, 40]
-    assert [e for _, e in edge.series] == pytest.approx([0.08, 0.04, 0.02])
-    assert edge.order == pytest.approx(1.0, rel=1e-9)  # halved per doubling of nx
-    assert edge.needed_nx == pytest.approx(80.0, rel=1e-9)  # 40 (0.02 / 0.01)^(1/1)
+    assert [e for _, e in edge.series] == pytest.approx([0.32, 0.08, 0.02])
+    assert edge.order == pytest.approx(2.0, rel=1e-9)  # quartered per doubling of nx
+    assert edge.needed_nx == pytest.approx(40 * math.sqrt(2), rel=1e-9)  # 40 (0.02 / 0.01)^(1/2)
     spreads = {(s.a, s.b): (s.largest, s.runs) for s in found.spreads}
-    assert spreads[("corrected", "gradient")] == (pytest.approx(0.08), 3)  # T(edge) at nx = 40
+    assert spreads[("corrected", "gradient")] == (pytest.approx(0.22), 3)  # T(edge) at nx = 10
     assert spreads[("gradient", "laplace")] == (pytest.approx(0.28), 3)  # T(mid) at nx = 10
     (check,) = found.checks
     assert check.passed  # the check's T(edge) is 0.005 off
     text = " ".join(sentences(found))
     assert "T(edge) passes in no run: the closest is corrected / cubic_spline / nx = 40" in text
-    assert "(observed order 1.00; if that order held, the tolerance would need nx ≈ 80)" in text
+    assert "(observed order 2.00; if that order held, the tolerance would need nx ≈ 57)" in text
 
 
 def test_passed_cases_and_their_cheapest_runs_over_the_cases():
