@@ -87,6 +87,8 @@ ENV = jinja2.Environment(
     undefined=jinja2.StrictUndefined,
 )
 ENV.filters["breakable"] = breakable
+ENV.globals["Cell"] = Cell
+ENV.globals["Table"] = Table
 
 
 def render(template: str, **context) -> Markup:
@@ -120,12 +122,11 @@ def figure(path: str | Path, caption: str, command: str | None = None) -> Figure
 # -- header, set-up, glossary ---------------------------------------------------------------
 
 
-def provenance_table(prov: Mapping, command: str) -> Table:
+def provenance_html(prov: Mapping, command: str) -> Markup:
     """The provenance (``analysis.report.provenance``) as a table of fields."""
-    files = prov.get("configfiles") or []
     user = set(prov.get("user_configfiles") or [])
-    listed = Markup(", ").join(
-        Markup("<code>{}</code>{}").format(
+    files = [
+        (
             f,
             " (yours, merged over the default)"
             if f in user
@@ -133,19 +134,10 @@ def provenance_table(prov: Mapping, command: str) -> Table:
             if i == 0
             else "",
         )
-        for i, f in enumerate(files)
-    )
-    packages = ", ".join(f"{k} {v}" for k, v in (prov.get("packages") or {}).items())
-    rows = [
-        ("config files", Cell(listed or "–")),
-        ("results root", Cell(f"{prov.get('results', '')}/", code=True)),
-        ("built", Cell(prov.get("date", ""))),
-        ("project commit", Cell(prov.get("commit", ""), code=True)),
-        ("packages", Cell(packages)),
-        ("machine", Cell(prov.get("machine", ""))),
-        ("rebuild", Cell(command, code=True)),
+        for i, f in enumerate(prov.get("configfiles") or [])
     ]
-    return Table([[Cell(k), v] for k, v in rows], id="provenance", cls="provenance")
+    packages = ", ".join(f"{k} {v}" for k, v in (prov.get("packages") or {}).items())
+    return render("provenance.html", prov=prov, files=files, packages=packages, command=command)
 
 
 def problems_table(problems: Mapping[str, Mapping]) -> Table | None:
@@ -745,7 +737,7 @@ def build(
         css=css(),
         configs=(provenance or {}).get("configfiles") or [],
         out=out,
-        provenance=provenance_table(provenance, report_command) if provenance else None,
+        provenance=provenance_html(provenance, report_command) if provenance else None,
         contents=contents,
         findings=[t for f in findings for t in sentences(f)],
         problems=problems_table(problems),

@@ -11,7 +11,6 @@ from functools import singledispatch
 import numpy as np
 
 from analysis.report.text import REFERENCES, cell_text
-from analysis.studies.decay import Mode
 from analysis.studies.domain_findings import (
     CornerOrders,
     OperatorOrders,
@@ -30,8 +29,6 @@ from analysis.studies.findings import (
     SymbolRuns,
 )
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
-
-__all__ = ["sentences", "run_label", "Mode"]
 
 
 @singledispatch
