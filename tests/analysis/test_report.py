@@ -24,6 +24,10 @@ from analysis.bench import cases as bench
 from analysis.figures import plots as figures
 from analysis.figures import style
 from analysis.report import page as report
+from analysis.report import provenance as report_provenance
+from analysis.report import text as report_text
+from analysis.report.sentences import sentences
+from analysis.studies import explanations
 
 PNG = bytes.fromhex("89504e470d0a1a0a")  # the signature suffices for embedding
 
@@ -133,7 +137,7 @@ STUDY = {
 
 def _provenance(tmp_path, user=("mine.yaml",), out="results/mine"):
     configs = ["config/config.yaml", *user]
-    return report.provenance(tmp_path, configs, out, list(user))
+    return report_provenance.provenance(tmp_path, configs, out, list(user))
 
 
 def _build(
@@ -265,9 +269,9 @@ def _section(html, anchor):
 def test_status_counts_are_text_not_a_dict(tmp_path):
     html = _build(tmp_path)
     assert "Runs: 2 ok, 1 operator_unstable." in html
-    assert "{'ok'" not in html and "{&#x27;ok&#x27;" not in html
+    assert "{'ok'" not in html_unescape(html)
     assert (
-        report.status_counts(_study_table(("failed", "ok", "diverged", "ok")))
+        report_text.status_counts(_study_table(("failed", "ok", "diverged", "ok")))
         == "2 ok, 1 diverged, 1 failed"
     )  # the order of docs/run-spec.md, not by count
 
@@ -296,7 +300,7 @@ def test_glossary_names_every_status_and_the_columns(tmp_path):
 def test_provenance_at_the_top(tmp_path):
     html = _build(tmp_path)
     top = html[: html.index("<h2")]
-    table = re.search(r"<table class='provenance'.*?</table>", top, re.S).group(0)
+    table = re.search(r"<table class=.provenance.*?</table>", top, re.S).group(0)
     for field in (
         "config files",
         "results root",
@@ -323,11 +327,13 @@ def test_provenance_at_the_top(tmp_path):
 
 def test_git_commit_is_read_and_its_absence_handled(tmp_path):
     ROOT = Path(__file__).resolve().parents[2]
-    commit = report.git_commit(ROOT)
+    commit = report_provenance.git_commit(ROOT)
     if (ROOT / ".git").exists():
         assert commit and re.fullmatch(r"[0-9a-f]{4,40}", commit)
-    assert report.git_commit(tmp_path) is None  # not a repository
-    assert report.provenance(tmp_path, [], "results")["commit"].startswith("not available")
+    assert report_provenance.git_commit(tmp_path) is None  # not a repository
+    assert report_provenance.provenance(tmp_path, [], "results")["commit"].startswith(
+        "not available"
+    )
 
 
 def test_a_user_config_report_has_no_paper_sections(tmp_path):
@@ -394,23 +400,23 @@ def test_convergence_tables_scroll_with_notes_below_and_orders_highlighted(tmp_p
 
 def test_set_up_reads_as_text(tmp_path):
     assert (
-        report.boundary_text(PROBLEM["boundary"], 2)
+        report_text.boundary_text(PROBLEM["boundary"], 2)
         == "x-, x+, y+: u = 0; y-: -k du/dn = 0 (insulated)"
     )
     assert (
-        report.boundary_text({"default": {"type": "dirichlet", "value": 0}}, 1)
+        report_text.boundary_text({"default": {"type": "dirichlet", "value": 0}}, 1)
         == "every side: u = 0"
     )
     assert (
-        report.material_text(
+        report_text.material_text(
             {"conductivity": "where(x < 0.5, 1, 4)", "density": 1, "heat_capacity": 1}
         )
         == "k = where(x < 0.5, 1, 4), ρ = 1, C = 1"
     )
-    assert report.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
+    assert report_text.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
     setup = _section(_build(tmp_path), "setup")
     assert "y-: -k du/dn = 0" in setup and "λ = 1" in setup
-    assert '{"' not in setup and "&quot;type&quot;" not in setup  # no JSON
+    assert '{"' not in html_unescape(setup) and '"type"' not in html_unescape(setup)  # no JSON
     numbers = _section(_build(tmp_path), "numbers")
     assert "dimensionless" in numbers
 
@@ -421,9 +427,11 @@ def test_plot_caption_says_against_what_and_when(tmp_path):
     assert "A user's sweep." in caption
     assert "against the exact (Fourier-series) solution [analytic]" in caption
     assert "t_end = 0.05" in caption
-    semi = report.measured_text("l2_rel_semi", STUDY, _study_table(), PROBLEM)
+    semi = report_text.measured_text("l2_rel_semi", STUDY, _study_table(), PROBLEM)
     assert "semi-discrete" in semi and "t_end = 0.05" in semi
-    fd = report.measured_text("l2_rel_tmax_vs_fd", {**STUDY, "also_options": {"fd": {"nx": 50}}})
+    fd = report_text.measured_text(
+        "l2_rel_tmax_vs_fd", {**STUDY, "also_options": {"fd": {"nx": 50}}}
+    )
     assert "finite differences (py-pde) (nx = 50) [fd]" in fd and "largest value" in fd
 
 
@@ -439,8 +447,8 @@ def test_claim1_note_reads_the_numbers_and_holds_only_when_observed(tmp_path):
     claims = _section(html, "claims-sec")
     note = re.search(r"<div class='finding'>(.*?)</div>", claims, re.S)
     assert note, "no note on claim 1"
-    text = note.group(1)
-    assert "further from FD (0.0577) than &#x27;as printed&#x27; (0.0296)" in text
+    text = html_unescape(note.group(1))
+    assert "further from FD (0.0577) than 'as printed' (0.0296)" in text
     # the bias from heat_error of the mirror run: -ln(1 - 0.057356) / (0.1 pi^2 1) = +6.0 %
     expected = -math.log1p(-0.057356) / (0.1 * math.pi**2)
     assert f"{expected:+.1%}" in text and "+6.0%" in text
@@ -492,18 +500,154 @@ def _muller_table(e_muller=1.17, he_muller=1.17):
 
 
 def test_muller_note_reads_the_study_table(tmp_path):
-    notes = report.support_notes(
-        _muller_table(), PROBLEM | {"boundary": {"default": {"type": "dirichlet", "value": 0}}}
-    )
-    assert len(notes) == 1
-    note = notes[0]
-    assert "l2_rel = 1.17 at nx = 40" in note and "4 neighbours" in note and "20 to 36" in note
-    assert "support is h" in note
+    problem = PROBLEM | {"boundary": {"default": {"type": "dirichlet", "value": 0}}}
+    (note,) = explanations.support_explanations(_muller_table(), problem)
+    assert (note.operator, note.nx, note.l2_rel) == ("gradient", 40, 1.17)
+    assert note.neighbours == 4 and note.others_neighbours == (20, 36)
+    assert note.others_l2_rel == (0.01, 0.02)
     bias = -math.log1p(1.17) / (2 * math.pi**2 * 0.05)
-    assert f"lambda_eff/lambda = {1 + bias:.2g}" in note
-    assert report.support_notes(_muller_table(e_muller=0.03, he_muller=0.03), PROBLEM) == []
+    assert note.rate == pytest.approx(1 + bias, rel=1e-12)
+    (text,) = sentences(note)
+    assert "l2_rel = 1.17 at nx = 40" in text and "4 neighbours" in text and "20 to 36" in text
+    assert "support is h" in text
+    assert f"lambda_eff/lambda = {1 + bias:.2g}" in text
+    assert explanations.support_explanations(_muller_table(0.03, 0.03), PROBLEM) == []
+    # an insulated side: sin(pi y) is no eigenmode there, so no decay rate is claimed
+    (insulated,) = explanations.support_explanations(_muller_table(), PROBLEM)
+    assert insulated.rate is None and "decay rate" not in sentences(insulated)[0]
     html = _build(tmp_path, studies={"m": STUDY}, table={"m": _muller_table()})
     assert "class='finding'" in html and "support is h" in html
+
+
+def _every_section(tmp_path, monkeypatch):
+    """A page with every section, each from small constructed tables."""
+    from analysis.studies import findings, standard, symbol
+    from analysis.studies.standard import PROBE, Case, Quantity
+
+    png = tmp_path / "fig.png"
+    png.write_bytes(PNG)
+    case = Case(
+        "toy", "A toy <case>", "made up", (Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "t"),)
+    )
+    runs = [
+        {
+            "solver": "sph",
+            "study": "s",
+            "run_id": f"nx={nx}",
+            "status": "ok",
+            "operator": "corrected",
+            "kernel": "cubic_spline",
+            "h_factor": 1.2,
+            "nx": nx,
+            "n_particles": nx,
+            "n_pairs": 10 * nx,
+            "wall_s": 0.1,
+            "probes": {"mid": mid},
+            "heat_flow": {},
+        }
+        for nx, mid in ((10, 2.3), (20, 2.05))
+    ]
+    monkeypatch.setitem(standard.CASES, case.name, case)
+    rows = pd.DataFrame(standard.case_rows(case, runs), columns=standard.COLUMNS)
+    table = symbol.symbol_table(
+        dims=(2,), grid=[1.0, 1.2], kernels=["cubic_spline"], operators=["laplace", "corrected"]
+    )
+    stability = pd.DataFrame(
+        {
+            "kernel": ["cubic_spline"] * 2,
+            "operator": ["laplace"] * 2,
+            "jitter": [0.0, 0.1],
+            "h_factor": [1.2, 1.2],
+            "max_real": [0.5, -1.0],
+            "status": ["ok", "ok"],
+        }
+    )
+    studies = {"s": {**STUDY, "description": "A <b>bold</b> & plain sweep."}}
+    return report.build(
+        title="every <section> & more",
+        problems={"mode": PROBLEM},
+        studies=studies,
+        claims=_claims(study="s"),
+        paper_figures=[("fig1", str(png), "Fig. 1")],
+        study_parts={
+            "s": {"table": _study_table(), "convergence": _convergence(), "plot": str(png)}
+        },
+        notes=["A closing note."],
+        performance=pd.DataFrame({"case": ["scaling"], "wall_s": [1.0]}),
+        performance_figures=[(str(png), "Scaling.")],
+        provenance=_provenance(tmp_path),
+        out="results/mine",
+        user_configfiles=["mine.yaml"],
+        claim_settings={},
+        standard={"table": rows, "summary": standard.summary(rows)},
+        standard_settings={"toy": {"studies": ["s"]}},
+        domains={"studies": ["s"], "corners": {}},
+        domain_figures=[("shapes", str(png), "Shapes.")],
+        symbols={
+            "table": table,
+            "unbiased": symbol.unbiased_h(table),
+            "figures": [(str(png), "B.")],
+        },
+        scorecard=pd.DataFrame({"operator": ["corrected"], "kernel": ["cubic_spline"]}),
+        findings=[findings.StandardPassed(("toy",), ())],
+        maps={
+            "fit": pd.DataFrame({"kernel": ["cubic_spline"], "beta": [2.0]}),
+            "stability": stability,
+            "figures": [(str(png), "Maps.")],
+        },
+    )
+
+
+def test_the_page_is_valid_html_with_every_section(tmp_path, monkeypatch):
+    import html5lib
+
+    html = _every_section(tmp_path, monkeypatch)
+    html5lib.HTMLParser(strict=True).parse(html)  # raises on the first parse error
+    for anchor in (
+        "findings",
+        "claims-sec",
+        "figures",
+        "standard",
+        "domains",
+        "symbols",
+        "maps",
+        "scorecard",
+        "studies",
+        "performance",
+    ):
+        assert f"<h2 id='{anchor}'>" in html and f"href='#{anchor}'" in html, anchor
+    assert html.count("data:image/png;base64,") == 6  # every figure embedded
+    assert "Standard cases passed by at least one SPH run: toy; by none: none." in html
+    assert "The cheapest passing run is corrected / cubic_spline / nx = 20" in html
+    assert "growing modes: laplace with cubic_spline, jitter 0, at h/dx 1.2" in html
+    assert "<p class='small'>A closing note.</p>" in html
+    with pytest.raises(html5lib.html5parser.ParseError):  # the check can fail
+        html5lib.HTMLParser(strict=True).parse(html.replace("</table>", "", 1))
+
+
+def test_text_is_escaped_once_and_the_css_inlined(tmp_path, monkeypatch):
+    html = _every_section(tmp_path, monkeypatch)
+    assert "<title>every &lt;section&gt; &amp; more</title>" in html
+    assert "<p>A &lt;b&gt;bold&lt;/b&gt; &amp; plain sweep.</p>" in html
+    assert "A toy &lt;case&gt;</h3>" in html and "&amp;amp;" not in html
+    assert "<b>bold</b>" not in html and "<case>" not in html
+    css = (Path(report.__file__).with_name("report.css")).read_text()
+    style = re.search(r"<style>(.*?)</style>", html, re.S).group(1)
+    assert style.strip() == css.strip() and "<link" not in html and "<script" not in html
+
+
+def test_a_frame_table_marks_numbers_orders_and_long_names():
+    from analysis.report.tables import frame_table
+
+    table = frame_table(
+        pd.DataFrame({"operator": ["a"], "l2_rel@nx=10": [0.5], "order_l2_rel": [2.0]})
+    )
+    head = {c.text: c for c in table.head}
+    assert not head["operator"].breaks and head["l2_rel@nx=10"].breaks
+    assert head["order_l2_rel"].cls == "order"
+    ((op, error, order),) = table.rows
+    assert (op.text, op.cls) == ("a", "") and (error.text, error.cls) == ("0.5", "num")
+    assert (order.text, order.cls) == ("2", "order num")  # a whole float as an integer
 
 
 # -- the figures ------------------------------------------------------------------------------
