@@ -10,5 +10,6 @@ dependencies:
   - pandas >=2.0
   - matplotlib >=3.8
   - pyyaml >=6.0
+  - jinja2 >=3.1
   - scikit-fem >=9.0
   - py-pde >=0.37
