@@ -73,12 +73,12 @@ def _method(values: Mapping) -> Method:
         steps = integer("steps", steps, minimum=1)
     return Method(
         nx=integer("nx", values["nx"], minimum=2),
-        kernel=choice("kernel", values["kernel"], KERNELS),
+        kernel=KERNELS.choose("kernel", values["kernel"]),
         h_factor=number("h_factor", values["h_factor"], positive=True),
-        operator=choice("operator", values["operator"], OPERATORS),
-        ghosts=choice("ghosts", values["ghosts"], GHOSTS),
+        operator=OPERATORS.choose("operator", values["operator"]),
+        ghosts=GHOSTS.choose("ghosts", values["ghosts"]),
         ghost_layers=None if layers == "auto" else layers,
-        integrator=choice("integrator", values["integrator"], INTEGRATORS),
+        integrator=INTEGRATORS.choose("integrator", values["integrator"]),
         dt=None if dt == "auto" else dt,
         dt_safety=number("dt_safety", values["dt_safety"], positive=True),
         steps=steps,

@@ -72,7 +72,7 @@ class GhostTreatment(Entry):
             phantom_values(problem)
 
 
-GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build")
+GHOSTS: Registry[GhostTreatment] = Registry("ghosts", GhostTreatment, "build", group="sph.ghosts")
 
 
 @dataclass(frozen=True)

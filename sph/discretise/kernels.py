@@ -10,7 +10,8 @@ The normalisation is derived, never typed in:
 sigma_d = 1 / (S_d * int_0^support f(q) q**(d-1) dq), S_1 = 2, S_2 = 2 pi, S_3 = 4 pi,
 by Gauss-Legendre quadrature (``_sigma``).
 Register a new kernel by decorating its profile with ``@KERNELS.register(name, support=...)``;
-the first line of the profile's docstring is its description.
+the first line of the profile's docstring is its description. An installed distribution
+adds kernels through the entry-point group ``sph.kernels`` (docs/extending.md).
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def _sigma(kernel: Kernel, dim: int) -> float:
     return 1.0 / (_SPHERE_AREA[dim] * moment)
 
 
-KERNELS: Registry[Kernel] = Registry("kernel", Kernel, "profile")
+KERNELS: Registry[Kernel] = Registry("kernel", Kernel, "profile", group="sph.kernels")
 
 
 def _radial_laplacian(q, df, d2f, dim: int):

@@ -5,7 +5,8 @@ geometry its ``weights`` return the linear map du_i/dt = diag_i u_i + sum_j w_ij
 real and ghost particles), with V_j = m_j / rho_j the particle volume and
 lambda_i = k_i / (rho_i C_i). Particles do not move, so this map is built once per run
 (``sph.discretise.assembly``). Register a new one with ``@OPERATORS.register(name, ...)``; the first
-line of its docstring is its description. Equation numbers are the paper's
+line of its docstring is its description (an installed distribution adds operators through
+the entry-point group ``sph.operators``, docs/extending.md). Equation numbers are the paper's
 (docs/paper-notes.md).
 """
 
@@ -81,7 +82,7 @@ class Operator(Entry):
     pairwise: bool = True  # weights are pair terms (w_ij, diag); False: a matrix over the reals
 
 
-OPERATORS: Registry[Operator] = Registry("operator", Operator, "weights")
+OPERATORS: Registry[Operator] = Registry("operator", Operator, "weights", group="sph.operators")
 
 
 def _lam(p: Pairs) -> np.ndarray:

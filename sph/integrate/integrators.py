@@ -36,7 +36,9 @@ class Integrator(Entry):
     implicit: bool = False
 
 
-INTEGRATORS: Registry[Integrator] = Registry("integrator", Integrator, "stepper")
+INTEGRATORS: Registry[Integrator] = Registry(
+    "integrator", Integrator, "stepper", group="sph.integrators"
+)
 
 
 class Stepper:

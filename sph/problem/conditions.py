@@ -38,7 +38,7 @@ import numpy as np
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, parse_expression
 from sph.problem.registry import Entry, Registry
-from sph.problem.validate import choice, mapping, number, unknown_key
+from sph.problem.validate import mapping, number, unknown_key
 
 
 @dataclass(frozen=True)
@@ -376,7 +376,7 @@ def parse_condition(key: str, spec, dim: int, side: str = "") -> Condition:
     if isinstance(spec, (list, tuple)):
         return _patches(key, spec, dim, side)
     spec = mapping(key, spec)
-    cls = CONDITIONS[choice(f"{key}.type", spec.get("type"), CONDITIONS)].cls
+    cls = CONDITIONS[CONDITIONS.choose(f"{key}.type", spec.get("type"))].cls
     for k in spec:
         if k not in cls.keys:
             raise unknown_key(f"{key}.{k}", cls.keys)

@@ -1,5 +1,6 @@
-"""Registries of named methods: kernels, operators, integrators, ghost treatments and
-boundary conditions, all kept the same way.
+"""Registries of named methods, all kept the same way: kernels, operators, ghost treatments,
+integrators and boundary conditions here, the reference methods (``reference.METHODS``) and
+the standard cases (``analysis.studies.standard.CASES``) above.
 
 An entry is a frozen dataclass with ``name``, ``description``, the implementation and the
 facts a user or a caller needs before choosing it (its constraints: support, constant
@@ -11,19 +12,37 @@ filled the same way, by decorating the implementation::
 
 which records ``Operator(name="gradient", description=<first docstring line>,
 weights=gradient, conservative=True)``. ``python -m sph list`` prints every registry from
-its entries, the spec checks names against them and the tests parametrise over them, so
-registering a new entry is the only edit a new method needs.
+its entries, the spec checks names against them (``choose``: "unknown operator 'x' (did
+you mean ...); valid: ...") and the tests parametrise over them, so registering a new
+entry is the only edit a new method needs.
+
+Plugins: a registry with an entry-point ``group`` (``sph.kernels``, ``sph.operators``, ...;
+docs/extending.md) imports the object each installed entry point of that group names,
+once, before its first lookup or listing; that import registers the plugin's entries with
+the same decorator. A plugin that fails (an import error, a name already taken) is
+skipped with one warning line naming its distribution and entry point, and what it
+registered before failing is removed: runs that do not name its entries go on, and a run
+that does is refused with the reason.
 """
 
 from __future__ import annotations
 
-from dataclasses import fields
-from typing import Generic, Iterator, TypeVar
+import functools
+import logging
+from dataclasses import dataclass, field, fields
+from importlib import metadata
+from typing import Generic, Iterable, Iterator, TypeVar
 
 from sph.problem.errors import SpecError
 from sph.problem.validate import did_you_mean
 
 T = TypeVar("T")
+
+log = logging.getLogger("sph.plugins")
+
+
+class RegistryError(ValueError):
+    """An entry that cannot be registered: no name, no description, a name taken."""
 
 
 def first_line(doc: str | None) -> str:
@@ -50,13 +69,41 @@ class Entry:
         return out
 
 
+@functools.cache
+def installed_entry_points() -> metadata.EntryPoints:
+    """Every entry point of the installed distributions, read once a process."""
+    return metadata.entry_points()
+
+
+def plugin_label(point: metadata.EntryPoint) -> str:
+    """``distribution 'x' 1.0, entry point sph.kernels: name = module``."""
+    dist = getattr(point, "dist", None)
+    where = f"distribution {dist.name!r} {dist.version}" if dist is not None else "a distribution"
+    return f"{where}, entry point {point.group}: {point.name} = {point.value}"
+
+
+@dataclass(eq=False)
+class _Plugin:
+    """A plugin being imported: its distribution and the (registry, name) it has added."""
+
+    origin: str
+    added: list = field(default_factory=list)
+
+
+_LOADING: list[_Plugin] = []  # the plugins being imported, innermost last
+
+
 class Registry(Generic[T]):
     """Entries of type ``entry`` by name, in registration order; ``kind`` names the spec key
-    they answer and ``implementation`` the entry field that holds the decorated object."""
+    they answer, ``implementation`` the entry field that holds the decorated object and
+    ``group`` the entry-point group whose plugins add entries (None: no plugins)."""
 
-    def __init__(self, kind: str, entry: type, implementation: str):
-        self.kind, self.entry, self.implementation = kind, entry, implementation
+    def __init__(self, kind: str, entry: type, implementation: str, group: str | None = None):
+        self.kind, self.entry, self.implementation, self.group = kind, entry, implementation, group
         self._entries: dict[str, T] = {}
+        self._origins: dict[str, str] = {}  # name -> the plugin that registered it
+        self._failed: list[str] = []  # plugins that did not load, with the reason
+        self._loaded = group is None
 
     def register(self, name: str, **constraints):
         """Decorator: register the decorated object as entry ``name`` with ``constraints``;
@@ -77,34 +124,91 @@ class Registry(Generic[T]):
 
     def add(self, entry: T) -> T:
         name = entry.name
-        if not name or name in self._entries:
-            raise ValueError(f"{self.kind} {name!r}: empty or already registered")
+        if not name:
+            raise RegistryError(f"a {self.kind} needs a name")
+        if name in self._entries:
+            by = self._origins.get(name)
+            raise RegistryError(
+                f"{self.kind} {name!r} is already registered ({f'by {by}' if by else 'built in'})"
+            )
         if not entry.description:
-            raise ValueError(f"{self.kind} {name!r}: an entry needs a description")
+            raise RegistryError(f"{self.kind} {name!r}: an entry needs a description")
         self._entries[name] = entry
+        if _LOADING:
+            _LOADING[-1].added.append((self, name))
+            self._origins[name] = _LOADING[-1].origin
         return entry
 
     def remove(self, name: str) -> None:
         """Unregister ``name`` (examples and tests that register a toy entry clean up)."""
         del self._entries[name]
+        self._origins.pop(name, None)
+
+    def load(self) -> None:
+        """Import the plugins of ``group`` (once; every lookup and listing calls this)."""
+        if self._loaded:
+            return
+        self._loaded = True  # first: a plugin that looks an entry up while it loads
+        for point in installed_entry_points().select(group=self.group):
+            self._load_plugin(point)
+
+    def _load_plugin(self, point: metadata.EntryPoint) -> None:
+        label = plugin_label(point)
+        dist = getattr(point, "dist", None)
+        plugin = _Plugin(f"{dist.name} {dist.version}" if dist is not None else label)
+        _LOADING.append(plugin)
+        try:
+            point.load()
+        except Exception as err:  # any failure of a plugin's import: skipped, said in a line
+            for registry, name in plugin.added:
+                registry.remove(name)
+            reason = str(err) if isinstance(err, RegistryError) else f"{type(err).__name__}: {err}"
+            reason = " ".join(reason.split())
+            self._failed.append(f"{label} ({reason})")
+            log.warning("plugin not loaded, skipped: %s: %s", label, reason)
+        finally:
+            _LOADING.pop()
+
+    def origin(self, name: str) -> str | None:
+        """The plugin (distribution and version) that registered ``name``; None if built in."""
+        self.load()
+        return self._origins.get(name)
+
+    def unknown(self, name, also: Iterable[str] = ()) -> str:
+        """The refusal of ``name``: the nearest valid name, every valid one (``also`` after
+        the entries) and any plugin of the group that did not load."""
+        valid = [*self, *also]
+        text = f"unknown {self.kind} {name!r}{did_you_mean(name, valid)}; valid: {', '.join(valid)}"
+        if self._failed:
+            text += "; not loaded: " + "; ".join(self._failed)
+        return text
+
+    def choose(self, key: str, name) -> str:
+        """``name`` if it is an entry, else a SpecError naming ``key`` (the spec key it came
+        from, e.g. ``boundary.x-.type``)."""
+        if name not in self:
+            raise SpecError(key, self.unknown(name))
+        return name
 
     def __getitem__(self, name: str) -> T:
+        self.load()
         try:
             return self._entries[name]
         except (KeyError, TypeError):
-            raise SpecError(
-                self.kind,
-                f"unknown {self.kind} {name!r}{did_you_mean(name, self)}; valid: {', '.join(self)}",
-            ) from None
+            raise SpecError(self.kind, self.unknown(name)) from None
 
     def __contains__(self, name) -> bool:
+        self.load()
         return isinstance(name, str) and name in self._entries
 
     def __iter__(self) -> Iterator[str]:
+        self.load()
         return iter(list(self._entries))
 
     def __len__(self) -> int:
+        self.load()
         return len(self._entries)
 
     def entries(self) -> list[T]:
+        self.load()
         return list(self._entries.values())
