@@ -8,28 +8,65 @@ layer of ``sph`` (spec, expressions, conditions), never its solver. A method's m
 
     fld = reference.field(problem, times, method="fd", **options)  # solved once
     fld.at(points).u  # the same values as solve, for any number of sets of points
+
+The methods are the registry ``METHODS``, filled like the solver's registries
+(``sph.problem.registry``): ``@METHODS.register(name)`` on a function that returns the
+method's module (or any object) with ``defaults(problem) -> dict`` of its resolution
+options and ``discretise(problem, times, options) -> at(points) -> Solution``; an
+installed distribution adds methods through the entry-point group ``reference.methods``
+(docs/extending.md).
 """
 
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
+from typing import Callable
 
 from reference.common import Field, Solution, check_options, check_points, check_times
+from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, parse_problem
-from sph.problem.validate import choice
 
 __version__ = "1"  # raise when a method's answers change (analysis caches by it)
 
-METHODS = ("analytic", "fd", "fem")  # module names of this package
+__all__ = ["METHODS", "Field", "Method", "Solution", "field", "solve"]
 
-__all__ = ["METHODS", "Field", "Solution", "field", "solve"]
+
+@dataclass(frozen=True)
+class Method(Entry):
+    """A registered reference method: ``load()`` gives its module (imported on first use)."""
+
+    name: str
+    description: str
+    load: Callable[[], object]
+
+
+METHODS: Registry[Method] = Registry("reference", Method, "load", group="reference.methods")
+
+
+@METHODS.register("analytic")
+def _analytic():
+    """Exact Fourier series on a box, radial series on a disk, ball or annulus."""
+    return importlib.import_module("reference.analytic")
+
+
+@METHODS.register("fd")
+def _fd():
+    """Finite differences (py-pde): cell-centred grid, ghost-cell walls, BDF in time."""
+    return importlib.import_module("reference.fd")
+
+
+@METHODS.register("fem")
+def _fem():
+    """Finite elements (scikit-fem): P1/Q1 or P2/Q2 on a box or gmsh mesh, BDF2 in time."""
+    return importlib.import_module("reference.fem")
 
 
 def solve(problem, points, times=None, method: str = "analytic", **options) -> Solution:
     """u of ``problem`` (a mapping of problem keys or a Problem) at ``points`` (n, dim) for each
     of ``times`` (default: the problem's output_times and t_end) by ``method``; ``options`` are
     the method's resolution options, listed with their defaults in ``sol.meta["options"]``."""
-    choice("method", method, METHODS)  # the checks in their order: method, problem, points,
+    METHODS.choose("method", method)  # the checks in their order: method, problem, points,
     problem: Problem = parse_problem(problem)
     check_points(points, problem)  # then (in field) times and options, before any solve
     return field(problem, times, method, **options).at(points)
@@ -39,7 +76,7 @@ def field(problem, times=None, method: str = "analytic", **options) -> Field:
     """The solution of ``problem`` by ``method`` at ``times`` (as for :func:`solve`), to be
     evaluated at points (``Field.at``): fd and fem solve on their grid or mesh here, once for
     every set of points; the series are summed at each set."""
-    module = importlib.import_module(f".{choice('method', method, METHODS)}", __name__)
+    module = METHODS[METHODS.choose("method", method)].load()
     problem: Problem = parse_problem(problem)
     times = check_times(times, problem)
     options = check_options(method, options, module.defaults(problem))

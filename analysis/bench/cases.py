@@ -976,7 +976,7 @@ def _resolution(note: str) -> str:
 
 def work_precision_label(method: str, kernel, threads) -> str:
     """'sph gradient, cubic_spline, 1 thread'; a reference method by its name."""
-    if method in style.REFERENCE_METHODS:
+    if method in style.reference_names():
         return method
     parts = [f"sph {method}", str(kernel)] + (
         [style.threads_label(threads)] if style.threads_label(threads) else []

@@ -53,7 +53,6 @@ NO_KERNEL_MARKER = "x"
 # ":" last but one: the study plots draw their reference slopes dotted (in grey)
 LINESTYLES: tuple = ("-", "--", "-.", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)), ":")
 FILLSTYLES: tuple[str, ...] = ("full", "none", "left", "bottom")
-REFERENCE_METHODS: tuple[str, ...] = tuple(reference.METHODS)
 
 
 def _names(registry) -> tuple[str, ...]:
@@ -79,6 +78,10 @@ def integrator_names() -> tuple[str, ...]:
     return _names(INTEGRATORS)
 
 
+def reference_names() -> tuple[str, ...]:
+    return _names(reference.METHODS)
+
+
 def _fallback(name: str, n: int, taken: int) -> int:
     """A deterministic index for an unknown name: among the slots after the ``taken``
     known ones where any are left, else over all ``n``."""
@@ -97,7 +100,7 @@ def _is_missing(name) -> bool:
 
 def _colour_order() -> tuple[str, ...]:
     names = list(operator_names())
-    names += [m for m in REFERENCE_METHODS if m not in names]
+    names += [m for m in reference_names() if m not in names]
     return tuple(names)
 
 

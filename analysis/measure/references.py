@@ -37,7 +37,6 @@ CACHE_VERSION = 1
 FIELDS_KEPT = 2  # reference.field solutions a process keeps (_field)
 _FIELDS: dict = {}  # digest of (method, options, problem, times) -> reference.Field
 EXACT = "exact"  # a closed form given in the config (``reference_options: {u: <expression>}``)
-METHODS = tuple(reference.METHODS) + (EXACT,)  # what a study's reference may name
 
 
 def _digest(*parts) -> str:
@@ -51,8 +50,21 @@ def _digest(*parts) -> str:
     return h.hexdigest()[:24]
 
 
-def _reference_version() -> str:
-    return str(getattr(reference, "__version__", ""))
+def methods() -> list[str]:
+    """What a study's reference may name: the methods of ``reference.METHODS``, then exact."""
+    return [*reference.METHODS, EXACT]
+
+
+def unknown_method(method) -> str:
+    """The refusal of a study's reference that is none of :func:`methods`."""
+    return reference.METHODS.unknown(method, also=[EXACT])
+
+
+def _reference_version(method: str) -> str:
+    """What the answers of ``method`` depend on besides its inputs: the package's version,
+    and a plugin method's distribution and version."""
+    origin = reference.METHODS.origin(method)
+    return str(reference.__version__) + (f" {origin}" if origin else "")
 
 
 def exact_expression(problem: Mapping, options: Mapping | None, key: str = "reference_options"):
@@ -145,7 +157,7 @@ def at_particles(
         return solve(problem, points, times, method, options)
     key = _digest(
         CACHE_VERSION,
-        _reference_version(),
+        _reference_version(method),
         method,
         dict(options or {}),
         dict(problem),

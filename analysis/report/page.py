@@ -1301,7 +1301,7 @@ def standard_cases_html(
         case_studies = entry.get("studies", [])
         problem_name = studies.get(case_studies[0], {}).get("problem") if case_studies else None
         html_out.append(
-            f"<h3 id='standard-case-{esc(name)}'>{esc(case.title if case else name)}</h3>"
+            f"<h3 id='standard-case-{esc(name)}'>{esc(case.description if case else name)}</h3>"
         )
         facts = [
             esc(case.source) if case else "",

@@ -1,13 +1,16 @@
 """Standard cases: published problems with tabulated values, judged from the runs.
 
-A case (:data:`CASES`) lists its tabulated quantities, each a :class:`Quantity`: a probe
+A case (the registry :data:`CASES`) lists its tabulated quantities, each a :class:`Quantity`: a probe
 temperature (``Result.probes[name]``) or the heat flow through a named side
 (``Result.heat_flow[side]``, the heat leaving through it; ``sign = -1`` for the heat
 entering), with its reference value, its tolerance and where both come from. The problem
 itself is a catalogue entry (``sph/problem/problems.yaml``) whose probes carry the names used
 here; the workflow config's ``standard_cases:`` names the studies that run each case
-(docs/workflow-config.md). A new case is one entry of :data:`CASES`, a problem and a
-study: nothing else in the code names a case.
+(docs/workflow-config.md). A new case is a function returning its quantities, registered
+with ``@CASES.register(name, source=..., notes=...)`` (the first docstring line is its
+title), a problem and a study: nothing else in the code names a case. An installed
+distribution adds cases through the entry-point group ``analysis.standard_cases``
+(docs/extending.md).
 
 A quantity passes in a run when the run is ``ok`` and |computed - reference| <=
 tolerance; a run passes the case when every quantity passes. :func:`standard_table` makes
@@ -25,12 +28,15 @@ candidate for the cheapest run.
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass, field
-from typing import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+
+from sph.problem.registry import Entry, Registry
 
 PROBE, HEAT_FLOW = "probe", "heat_flow"
 SPH = "sph"
@@ -107,14 +113,22 @@ class Quantity:
 
 
 @dataclass(frozen=True)
-class Case:
-    """A standard case: its title, its source and its tabulated quantities."""
+class Case(Entry):
+    """A standard case: its title (``description``), its source and its tabulated
+    quantities, which ``tabulated()`` gives (on first use)."""
 
     name: str
-    title: str
+    description: str
+    tabulated: Callable[[], Iterable[Quantity]]
     source: str
-    quantities: tuple[Quantity, ...]
-    notes: tuple[str, ...] = field(default=())  # what the report says about the references
+    notes: tuple[str, ...] = ()  # what the report says about the references
+
+    @functools.cached_property
+    def quantities(self) -> tuple[Quantity, ...]:
+        return tuple(self.tabulated())
+
+    def constraints(self) -> dict:
+        return {"quantities": len(self.quantities), "source": self.source}
 
     def probes(self) -> list[str]:
         return [q.at for q in self.quantities if q.kind == PROBE]
@@ -164,196 +178,215 @@ ISO2_POINTS = {
 ISO3_SOURCE = "ISO 10211, test reference case 3, tabulated value; tolerance 1 %"
 ISO3_SOURCE_T = "ISO 10211, test reference case 3, tabulated value; tolerance 0.1 K"
 
-CASES: dict[str, Case] = {
-    "iso10211_case1": Case(
-        name="iso10211_case1",
-        title="ISO 10211, test reference case 1",
-        source="EN ISO 10211, Annex A, test reference case 1 (square conduction field)",
-        quantities=tuple(
-            Quantity(
-                f"T{iso1_probe(x, y)}",
-                PROBE,
-                iso1_probe(x, y),
-                iso1_series(x, y),
-                0.1,
-                "C",
-                ISO1_SOURCE,
-            )
-            for x in ISO1_X
-            for y in ISO1_Y
-        ),
-        notes=(
-            "The standard tabulates this series rounded; the series itself is the reference "
-            "value here, so a computed value is judged against the exact temperature and "
-            "not against its rounding.",
-        ),
+CASES: Registry[Case] = Registry(
+    "standard case", Case, "tabulated", group="analysis.standard_cases"
+)
+
+
+@CASES.register(
+    "iso10211_case1",
+    source="EN ISO 10211, Annex A, test reference case 1 (square conduction field)",
+    notes=(
+        "The standard tabulates this series rounded; the series itself is the reference "
+        "value here, so a computed value is judged against the exact temperature and "
+        "not against its rounding.",
     ),
-    "iso10211_case2": Case(
-        name="iso10211_case2",
-        title="ISO 10211, test reference case 2",
-        source="EN ISO 10211, Annex A, test reference case 2 (a 2D composite section)",
-        quantities=tuple(
-            Quantity(f"T({p})", PROBE, p, t, 0.1, "C", ISO2_SOURCE) for p, t in ISO2_POINTS.items()
+)
+def _iso10211_case1():
+    """ISO 10211, test reference case 1"""
+    return tuple(
+        Quantity(
+            f"T{iso1_probe(x, y)}",
+            PROBE,
+            iso1_probe(x, y),
+            iso1_series(x, y),
+            0.1,
+            "C",
+            ISO1_SOURCE,
         )
-        + (
-            Quantity(
-                "heat flow in through the interior face y = 0",
-                HEAT_FLOW,
-                "y-",
-                9.5,
-                0.1,
-                "W/m",
-                "ISO 10211, test reference case 2, tabulated value; tolerance 0.1 W/m",
-                sign=-1.0,
-            ),
-        ),
-        notes=(
-            "The domain is in metres and k in W/(m K), so the heat flow of a 2D run is per "
-            "metre of length: the heat entering through y = 0 is -Result.heat_flow['y-'] "
-            "(heat_flow counts the heat leaving through a side).",
-        ),
+        for x in ISO1_X
+        for y in ISO1_Y
+    )
+
+
+@CASES.register(
+    "iso10211_case2",
+    source="EN ISO 10211, Annex A, test reference case 2 (a 2D composite section)",
+    notes=(
+        "The domain is in metres and k in W/(m K), so the heat flow of a 2D run is per "
+        "metre of length: the heat entering through y = 0 is -Result.heat_flow['y-'] "
+        "(heat_flow counts the heat leaving through a side).",
     ),
-    "iso10211_case3": Case(
-        name="iso10211_case3",
-        title="ISO 10211, test reference case 3",
-        source="EN ISO 10211, Annex C, test reference case 3 (3D: a building corner whose "
-        "floor slab pierces the insulation to a balcony)",
-        quantities=(
-            Quantity(
-                "heat flow out to the exterior",
-                HEAT_FLOW,
-                "exterior",
-                59.98,
-                0.5998,
-                "W",
-                ISO3_SOURCE,
-            ),
-            Quantity(
-                "heat flow in from the lower room (20 C)",
-                HEAT_FLOW,
-                "lower_room",
-                46.09,
-                0.4609,
-                "W",
-                ISO3_SOURCE,
-                sign=-1.0,
-            ),
-            Quantity(
-                "heat flow in from the upper room (15 C)",
-                HEAT_FLOW,
-                "upper_room",
-                13.89,
-                0.1389,
-                "W",
-                ISO3_SOURCE,
-                sign=-1.0,
-            ),
-            Quantity(
-                "lowest surface temperature of the lower room",
-                PROBE,
-                "lower_corner",
-                11.32,
-                0.1,
-                "C",
-                ISO3_SOURCE_T,
-            ),
-            Quantity(
-                "lowest surface temperature of the upper room",
-                PROBE,
-                "upper_corner",
-                11.11,
-                0.1,
-                "C",
-                ISO3_SOURCE_T,
-            ),
+)
+def _iso10211_case2():
+    """ISO 10211, test reference case 2"""
+    points = [
+        Quantity(f"T({p})", PROBE, p, t, 0.1, "C", ISO2_SOURCE) for p, t in ISO2_POINTS.items()
+    ]
+    return points + [
+        Quantity(
+            "heat flow in through the interior face y = 0",
+            HEAT_FLOW,
+            "y-",
+            9.5,
+            0.1,
+            "W/m",
+            "ISO 10211, test reference case 2, tabulated value; tolerance 0.1 W/m",
+            sign=-1.0,
         ),
-        notes=(
-            "The set-up is that of the Feel++ toolbox's ISO 10211 case files "
-            "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case3), the "
-            "standard's figure not at hand; the lowest surface temperature of each room "
-            "is probed at the corner where its two walls meet the slab, this project's "
-            "reading of where it lies. The 50 mm insulation and floor layers are two "
-            "spacings thick at nx = 52 (dx = 25 mm), the finest lattice a 24 GiB machine "
-            "holds comfortably (4 GiB, 44 s).",
-        ),
+    ]
+
+
+@CASES.register(
+    "iso10211_case3",
+    source="EN ISO 10211, Annex C, test reference case 3 (3D: a building corner whose "
+    "floor slab pierces the insulation to a balcony)",
+    notes=(
+        "The set-up is that of the Feel++ toolbox's ISO 10211 case files "
+        "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case3), the "
+        "standard's figure not at hand; the lowest surface temperature of each room "
+        "is probed at the corner where its two walls meet the slab, this project's "
+        "reading of where it lies. The 50 mm insulation and floor layers are two "
+        "spacings thick at nx = 52 (dx = 25 mm), the finest lattice a 24 GiB machine "
+        "holds comfortably (4 GiB, 44 s).",
     ),
-    "iso10211_case4": Case(
-        name="iso10211_case4",
-        title="ISO 10211, test reference case 4",
-        source="EN ISO 10211, Annex C, test reference case 4 (3D: an iron bar through an "
-        "insulation layer)",
-        quantities=(
-            Quantity(
-                "warmest exterior surface temperature (the bar's end)",
-                PROBE,
-                "warmest",
-                0.805,
-                0.005,
-                "C",
-                "ISO 10211, test reference case 4, tabulated value; tolerance 0.005 K",
-            ),
-            Quantity(
-                "heat flow out through the exterior face y = 0",
-                HEAT_FLOW,
-                "y-",
-                0.540,
-                0.0054,
-                "W",
-                "ISO 10211, test reference case 4, tabulated value; tolerance 1 % (0.0054 W)",
-            ),
+)
+def _iso10211_case3():
+    """ISO 10211, test reference case 3"""
+    return (
+        Quantity(
+            "heat flow out to the exterior",
+            HEAT_FLOW,
+            "exterior",
+            59.98,
+            0.5998,
+            "W",
+            ISO3_SOURCE,
         ),
-        notes=(
-            "The set-up (dimensions, surface resistances, which faces meet which "
-            "environment) is that of the Feel++ toolbox's ISO 10211 case files "
-            "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case4); the standard's "
-            "figure itself was not at hand. The bar's cross-section is 2 x 4 spacings at "
-            "nx = 40, 4 x 8 at nx = 80.",
+        Quantity(
+            "heat flow in from the lower room (20 C)",
+            HEAT_FLOW,
+            "lower_room",
+            46.09,
+            0.4609,
+            "W",
+            ISO3_SOURCE,
+            sign=-1.0,
         ),
+        Quantity(
+            "heat flow in from the upper room (15 C)",
+            HEAT_FLOW,
+            "upper_room",
+            13.89,
+            0.1389,
+            "W",
+            ISO3_SOURCE,
+            sign=-1.0,
+        ),
+        Quantity(
+            "lowest surface temperature of the lower room",
+            PROBE,
+            "lower_corner",
+            11.32,
+            0.1,
+            "C",
+            ISO3_SOURCE_T,
+        ),
+        Quantity(
+            "lowest surface temperature of the upper room",
+            PROBE,
+            "upper_corner",
+            11.11,
+            0.1,
+            "C",
+            ISO3_SOURCE_T,
+        ),
+    )
+
+
+@CASES.register(
+    "iso10211_case4",
+    source="EN ISO 10211, Annex C, test reference case 4 (3D: an iron bar through an "
+    "insulation layer)",
+    notes=(
+        "The set-up (dimensions, surface resistances, which faces meet which "
+        "environment) is that of the Feel++ toolbox's ISO 10211 case files "
+        "(toolboxes/heat/cases/Building/ThermalBridgesENISO10211/case4); the standard's "
+        "figure itself was not at hand. The bar's cross-section is 2 x 4 spacings at "
+        "nx = 40, 4 x 8 at nx = 80.",
     ),
-    "nafems_t4": Case(
-        name="nafems_t4",
-        title="NAFEMS T4",
-        source="NAFEMS, The Standard NAFEMS Benchmarks, test T4 (2D conduction with convection)",
-        quantities=(
-            Quantity(
-                "T(E) at (0.6, 0.2)",
-                PROBE,
-                "E",
-                18.25,
-                0.1,
-                "C",
-                "NAFEMS T4 target 18.25 C; tolerance 0.1 K chosen here (NAFEMS publishes none)",
-            ),
+)
+def _iso10211_case4():
+    """ISO 10211, test reference case 4"""
+    return (
+        Quantity(
+            "warmest exterior surface temperature (the bar's end)",
+            PROBE,
+            "warmest",
+            0.805,
+            0.005,
+            "C",
+            "ISO 10211, test reference case 4, tabulated value; tolerance 0.005 K",
         ),
-        notes=(
-            "NAFEMS publishes the target value alone, no tolerance: 0.1 K, the tolerance "
-            "ISO 10211 sets for its test reference cases, is this project's choice, and the "
-            "table gives the absolute error of every run for any other.",
+        Quantity(
+            "heat flow out through the exterior face y = 0",
+            HEAT_FLOW,
+            "y-",
+            0.540,
+            0.0054,
+            "W",
+            "ISO 10211, test reference case 4, tabulated value; tolerance 1 % (0.0054 W)",
         ),
+    )
+
+
+@CASES.register(
+    "nafems_t4",
+    source="NAFEMS, The Standard NAFEMS Benchmarks, test T4 (2D conduction with convection)",
+    notes=(
+        "NAFEMS publishes the target value alone, no tolerance: 0.1 K, the tolerance "
+        "ISO 10211 sets for its test reference cases, is this project's choice, and the "
+        "table gives the absolute error of every run for any other.",
     ),
-    "nafems_t3": Case(
-        name="nafems_t3",
-        title="NAFEMS T3",
-        source="NAFEMS, The Standard NAFEMS Benchmarks, test T3 (1D transient conduction with "
-        "a wall temperature varying in time)",
-        quantities=(
-            Quantity(
-                "T(P) at x = 0.08 m, t = 32 s",
-                PROBE,
-                "P",
-                36.60,
-                0.1,
-                "C",
-                "NAFEMS T3 target 36.60 C; tolerance 0.1 K chosen here (NAFEMS publishes none)",
-            ),
+)
+def _nafems_t4():
+    """NAFEMS T4"""
+    return (
+        Quantity(
+            "T(E) at (0.6, 0.2)",
+            PROBE,
+            "E",
+            18.25,
+            0.1,
+            "C",
+            "NAFEMS T4 target 18.25 C; tolerance 0.1 K chosen here (NAFEMS publishes none)",
         ),
-        notes=(
-            "A transient case: the wall x = 0.1 m follows 100 sin(pi t / 40) C, so the "
-            "runs step b(t) at every stage; the value is the probe at the final time "
-            "t = 32 s. The 0.1 K tolerance is this project's choice, as for T4.",
-        ),
+    )
+
+
+@CASES.register(
+    "nafems_t3",
+    source="NAFEMS, The Standard NAFEMS Benchmarks, test T3 (1D transient conduction with "
+    "a wall temperature varying in time)",
+    notes=(
+        "A transient case: the wall x = 0.1 m follows 100 sin(pi t / 40) C, so the "
+        "runs step b(t) at every stage; the value is the probe at the final time "
+        "t = 32 s. The 0.1 K tolerance is this project's choice, as for T4.",
     ),
-}
+)
+def _nafems_t3():
+    """NAFEMS T3"""
+    return (
+        Quantity(
+            "T(P) at x = 0.08 m, t = 32 s",
+            PROBE,
+            "P",
+            36.60,
+            0.1,
+            "C",
+            "NAFEMS T3 target 36.60 C; tolerance 0.1 K chosen here (NAFEMS publishes none)",
+        ),
+    )
 
 
 # -- rows and verdicts -------------------------------------------------------------------------
@@ -561,7 +594,7 @@ def to_markdown(
     for name, rows in summary_frame.groupby("case", sort=False):
         case = cases.get(name)
         lines += [
-            f"## {case.title if case else name}",
+            f"## {case.description if case else name}",
             "",
             "| solver | run | passed | worst quantity | abs error | tolerance | particles | wall s |",
             "|---|---|---|---|---|---|---|---|",

@@ -24,8 +24,7 @@ import yaml
 
 import reference
 import sph
-from analysis.measure.references import EXACT, exact_expression
-from analysis.measure.references import METHODS as REFERENCE_METHODS
+from analysis.measure.references import EXACT, exact_expression, methods, unknown_method
 from analysis.measure.tables import table_columns
 from analysis.studies.claims import CLAIMS, config_key
 from analysis.studies.standard import CASES as STANDARD_CASES
@@ -228,18 +227,8 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
     for key, method in [("reference", study["reference"])] + [
         ("also_against", extra) for extra in study["also_against"]
     ]:
-        if method not in REFERENCE_METHODS:
-            errors.append(
-                str(
-                    StudyError(
-                        name,
-                        key,
-                        f"unknown reference {method!r}"
-                        f"{did_you_mean(method, REFERENCE_METHODS)}; "
-                        f"valid: {', '.join(REFERENCE_METHODS)}",
-                    )
-                )
-            )
+        if method not in methods():
+            errors.append(str(StudyError(name, key, unknown_method(method))))
         elif method == EXACT and study["problem"] in problems:  # its closed form parses
             options, where = (
                 (study["reference_options"], "reference_options")
@@ -336,14 +325,11 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
 
 
 def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
-    """A standard case the code knows (analysis.studies.standard.CASES), studies that exist and whose
+    """A registered standard case (analysis.studies.standard.CASES), studies that exist and whose
     runs have every probe the case reads and the sides of its heat flows, a known check method."""
     where = f"standard_cases.{name}"
     if name not in STANDARD_CASES:
-        return [
-            f"{where}: unknown standard case{did_you_mean(name, STANDARD_CASES)}; "
-            f"valid: {', '.join(STANDARD_CASES)}"
-        ]
+        return [f"{where}: {STANDARD_CASES.unknown(name)}"]
     case, errors = STANDARD_CASES[name], []
     for study in entry["studies"]:
         if study not in plan.studies:
@@ -369,11 +355,7 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
                 break
     check = entry.get("check")
     if check and check["method"] not in reference.METHODS:
-        errors.append(
-            f"{where}.check.method: unknown reference {check['method']!r}"
-            f"{did_you_mean(check['method'], reference.METHODS)}; "
-            f"valid: {', '.join(reference.METHODS)}"
-        )
+        errors.append(f"{where}.check.method: {reference.METHODS.unknown(check['method'])}")
     return errors
 
 
@@ -433,12 +415,8 @@ def _domains_errors(plan: Plan, domains: Mapping, paper_figures: Mapping) -> lis
         plan.domain_figures[name] = base
         if entry["kind"] == "error_maps":
             method = entry["reference"]
-            if method not in REFERENCE_METHODS:
-                errors.append(
-                    f"{where}.reference: unknown reference {method!r}"
-                    f"{did_you_mean(method, REFERENCE_METHODS)}; valid: "
-                    f"{', '.join(REFERENCE_METHODS)}"
-                )
+            if method not in methods():
+                errors.append(f"{where}.reference: {unknown_method(method)}")
             elif method == EXACT:
                 try:
                     exact_expression(

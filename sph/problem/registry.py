@@ -197,6 +197,10 @@ class Registry(Generic[T]):
         except (KeyError, TypeError):
             raise SpecError(self.kind, self.unknown(name)) from None
 
+    def get(self, name: str, default=None):
+        """The entry ``name``, or ``default``."""
+        return self._entries.get(name, default) if name in self else default
+
     def __contains__(self, name) -> bool:
         self.load()
         return isinstance(name, str) and name in self._entries

@@ -5,6 +5,7 @@ and the workflow's standard-case tables and report section on a small NAFEMS T4 
 import json
 import math
 import re
+from contextlib import contextmanager
 from pathlib import Path
 
 import pandas as pd
@@ -23,13 +24,23 @@ ROOT = Path(__file__).resolve().parents[2]
 # a toy case: one probe and the heat entering through x-
 TOY = Case(
     name="toy_bar",
-    title="A toy bar",
+    description="A toy bar",
     source="made up for the test",
-    quantities=(
+    tabulated=lambda: (
         Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "toy table"),
         Quantity("heat in at x-", HEAT_FLOW, "x-", 5.0, 0.5, "W", "toy table", sign=-1.0),
     ),
 )
+
+
+@contextmanager
+def registered(case: Case):
+    """``case`` among the standard cases for the duration."""
+    standard.CASES.add(case)
+    try:
+        yield
+    finally:
+        standard.CASES.remove(case.name)
 
 
 def record(
@@ -85,15 +96,16 @@ def test_a_value_inside_the_tolerance_passes_and_one_outside_fails():
     assert math.isnan(by.loc[("d", "mid"), "value"]) and not by.loc[("d", "mid"), "passed"]
 
 
-def test_summary_judges_each_run_and_marks_the_cheapest_passing_one(monkeypatch):
-    monkeypatch.setitem(standard.CASES, TOY.name, TOY)
+def test_summary_judges_each_run_and_marks_the_cheapest_passing_one():
     records = [
         record("coarse", 10, mid=2.3, flow_x=-5.0),  # fails
         record("big", 40, mid=2.01, flow_x=-5.01, wall=0.01),  # passes, larger
         record("small", 20, mid=2.05, flow_x=-4.8, wall=0.5),  # passes, fewer particles
         record("wrong", 5, mid=2.0, flow_x=-5.0, status="failed"),
     ]  # not ok
-    table = standard.standard_table({TOY.name: records})
+    with registered(TOY):
+        table = standard.standard_table({TOY.name: records})
+        none = standard.summary(standard.standard_table({TOY.name: records[:1]}))
     summary = standard.summary(table).set_index("run_id")
     assert summary["passed"].to_dict() == {
         "coarse": False,
@@ -111,7 +123,6 @@ def test_summary_judges_each_run_and_marks_the_cheapest_passing_one(monkeypatch)
         "small": True,
         "wrong": False,
     }
-    none = standard.summary(standard.standard_table({TOY.name: records[:1]}))
     assert not none["cheapest"].any()
 
 
@@ -155,17 +166,22 @@ BAR = {
 # the exact steady state: u = 3 - a x with k a = h (3 - a), a = 1: u(0.5) = 2.5, heat in = 2
 NEW_CASE = Case(
     name="steady_bar",
-    title="Steady bar (a new case)",
+    description="Steady bar (a new case)",
     source="closed form",
-    quantities=(
+    tabulated=lambda: (
         Quantity("T(mid)", PROBE, "mid", 2.5, 0.01, "C", "closed form"),
         Quantity("heat in at x = 0", HEAT_FLOW, "x-", 2.0, 0.01, "W", "closed form", sign=-1.0),
     ),
 )
 
 
-def test_a_new_case_entry_gets_its_rows_and_its_report_section(monkeypatch):
-    monkeypatch.setitem(standard.CASES, NEW_CASE.name, NEW_CASE)
+@pytest.fixture
+def new_case():
+    with registered(NEW_CASE):
+        yield NEW_CASE
+
+
+def test_a_new_case_entry_gets_its_rows_and_its_report_section(new_case):
     config = {
         "problem_catalogue": "",
         "problems": {"bar": BAR},
@@ -197,8 +213,7 @@ def test_a_new_case_entry_gets_its_rows_and_its_report_section(monkeypatch):
     assert "The cheapest passing run is corrected / cubic_spline / nx = 10: 10 particles" in html
 
 
-def test_the_config_names_known_cases_existing_studies_and_the_probes_they_read(monkeypatch):
-    monkeypatch.setitem(standard.CASES, NEW_CASE.name, NEW_CASE)
+def test_the_config_names_known_cases_existing_studies_and_the_probes_they_read(new_case):
     base = {
         "problem_catalogue": "",
         "problems": {"bar": BAR},
@@ -206,8 +221,9 @@ def test_the_config_names_known_cases_existing_studies_and_the_probes_they_read(
     }
     with pytest.raises(ConfigError) as err:
         make_plan({**base, "standard_cases": {"steady_bars": {"studies": ["bar"]}}})
-    assert "standard_cases.steady_bars: unknown standard case (did you mean 'steady_bar'?)" in str(
-        err.value
+    assert (
+        "standard_cases.steady_bars: unknown standard case 'steady_bars' (did you mean "
+        "'steady_bar'?)" in str(err.value)
     )
     with pytest.raises(ConfigError) as err:
         make_plan({**base, "standard_cases": {"steady_bar": {"studies": ["baz"]}}})

@@ -113,7 +113,7 @@ def test_colour_follows_the_operator_and_linestyle_the_other_keys():
 
 
 def test_distinct_names_get_distinct_looks_and_unknown_names_a_stable_fallback():
-    names = OPERATOR_NAMES + list(style.REFERENCE_METHODS)
+    names = OPERATOR_NAMES + list(style.reference_names())
     colours = [style.operator_colour(n) for n in names]
     assert len(set(colours)) == len(names)
     markers = [style.kernel_marker(k) for k in KERNEL_NAMES]
