@@ -4,9 +4,11 @@ Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user e
 (bad spec, unreadable file); user errors print one line, never a traceback.
 
 The numerics know nothing of the reference solvers or the analysis that judge them, so
-lines that need those (the error against the exact solution) come from the layers above,
-as functions ``lines(result) -> list[str]`` registered under the entry-point group
-``sph.summary`` (the project registers ``analysis.measure.summary:exact_error``).
+what needs those comes from the layers above through entry-point groups: the summary's
+lines (the error against the exact solution) as functions ``lines(result) -> list[str]``
+under ``sph.summary`` (the project registers ``analysis.measure.summary:exact_error``), and
+the registries ``list`` prints beside the package's under ``sph.registries`` (the
+project's reference methods and standard cases).
 """
 
 from __future__ import annotations
@@ -15,16 +17,17 @@ import argparse
 import logging
 import sys
 import warnings
-from importlib.metadata import entry_points
 from pathlib import Path
 
 import yaml
 
 from sph.problem import catalogue
 from sph.problem.errors import SpecError
+from sph.problem.registry import installed_entry_points, load_plugin
 from sph.problem.spec import set_key
 
 SUMMARY_GROUP = "sph.summary"
+REGISTRIES_GROUP = "sph.registries"
 
 EXAMPLE = """example:
   python -m sph run spec.yaml --set nx=80 --set operator=laplace -o plate.npz
@@ -99,8 +102,10 @@ def summary(result) -> str:
             f" imbalance with the stored heat {m['heat_imbalance']:.1e})"
         )
     lines.append(f"wall time   {m['wall_s']:.3f} s")
-    for plugin in entry_points(group=SUMMARY_GROUP):
-        lines.extend(plugin.load()(result))
+    for point in installed_entry_points().select(group=SUMMARY_GROUP):
+        lines_of, _failure = load_plugin(point)
+        if lines_of is not None:
+            lines.extend(lines_of(result))
     return "\n".join(lines)
 
 
@@ -138,17 +143,31 @@ def registries() -> dict:
     }
 
 
-def _constraints(entry) -> str:
-    return ", ".join(f"{k} {v}" for k, v in entry.constraints().items())
+def listed() -> dict:
+    """The registries ``list`` prints: the package's, then those of the layers above named
+    under the entry-point group ``sph.registries``."""
+    out = registries()
+    for point in installed_entry_points().select(group=REGISTRIES_GROUP):
+        registry, _failure = load_plugin(point)
+        if registry is not None:
+            out[point.name.replace("_", " ")] = registry
+    return out
+
+
+def _facts(registry, entry) -> str:
+    facts = [f"{k} {v}" for k, v in entry.constraints().items()]
+    origin = registry.origin(entry.name)
+    return ", ".join(facts + ([f"plugin {origin}"] if origin else []))
 
 
 def cmd_list(args) -> int:
-    for key, registry in registries().items():
-        print(f"{key}:")
+    for key, registry in listed().items():
+        group = f" (plugins: entry-point group {registry.group})" if registry.group else ""
+        print(f"{key}{group}:")
         for entry in registry.entries():
             print(f"  {entry.name:16s} {entry.description}")
-            if entry.constraints():
-                print(f"  {'':16s} [{_constraints(entry)}]")
+            if _facts(registry, entry):
+                print(f"  {'':16s} [{_facts(registry, entry)}]")
     print("problems (python -m sph run <name>):")
     for name, problem in catalogue.load().items():
         print(f"  {name:16s} {problem.get('description', '')}")
@@ -181,7 +200,11 @@ def parser() -> argparse.ArgumentParser:
     )
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)
-    lst = sub.add_parser("list", help="kernels, operators, integrators, boundaries, problems")
+    lst = sub.add_parser(
+        "list",
+        help="kernels, operators, integrators, ghosts, boundaries, references, standard "
+        "cases, problems",
+    )
     lst.set_defaults(func=cmd_list)
     return top
 

@@ -93,6 +93,26 @@ class _Plugin:
 _LOADING: list[_Plugin] = []  # the plugins being imported, innermost last
 
 
+def load_plugin(point: metadata.EntryPoint) -> tuple[object, str | None]:
+    """The object ``point`` names, imported (which registers the plugin's entries), and
+    None; or, if that fails, None and the failure, said in one warning line, with every
+    entry the plugin registered before it failed removed again."""
+    dist = getattr(point, "dist", None)
+    plugin = _Plugin(f"{dist.name} {dist.version}" if dist is not None else point.value)
+    _LOADING.append(plugin)
+    try:
+        return point.load(), None
+    except Exception as err:  # any failure of a plugin's import: skipped, said in a line
+        for registry, name in plugin.added:
+            registry.remove(name)
+        reason = str(err) if isinstance(err, RegistryError) else f"{type(err).__name__}: {err}"
+        failure = f"{plugin_label(point)} ({' '.join(reason.split())})"
+        log.warning("plugin not loaded, skipped: %s", failure)
+        return None, failure
+    finally:
+        _LOADING.pop()
+
+
 class Registry(Generic[T]):
     """Entries of type ``entry`` by name, in registration order; ``kind`` names the spec key
     they answer, ``implementation`` the entry field that holds the decorated object and
@@ -153,21 +173,9 @@ class Registry(Generic[T]):
             self._load_plugin(point)
 
     def _load_plugin(self, point: metadata.EntryPoint) -> None:
-        label = plugin_label(point)
-        dist = getattr(point, "dist", None)
-        plugin = _Plugin(f"{dist.name} {dist.version}" if dist is not None else label)
-        _LOADING.append(plugin)
-        try:
-            point.load()
-        except Exception as err:  # any failure of a plugin's import: skipped, said in a line
-            for registry, name in plugin.added:
-                registry.remove(name)
-            reason = str(err) if isinstance(err, RegistryError) else f"{type(err).__name__}: {err}"
-            reason = " ".join(reason.split())
-            self._failed.append(f"{label} ({reason})")
-            log.warning("plugin not loaded, skipped: %s: %s", label, reason)
-        finally:
-            _LOADING.pop()
+        _obj, failure = load_plugin(point)
+        if failure:
+            self._failed.append(failure)
 
     def origin(self, name: str) -> str | None:
         """The plugin (distribution and version) that registered ``name``; None if built in."""
