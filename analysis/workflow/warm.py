@@ -22,7 +22,8 @@ of their node).
   so the worker uses numba's ``workqueue`` layer. Only one-thread runs go to the worker;
   a threaded run runs in the job's own process, as a plain ``python`` would.
 * No stale code: the worker notes ``source_key`` (the versions of numpy, numba and scipy,
-  and every source file's path, size and modification time) before it imports the
+  the installed distributions, and every source file's path, size and modification
+  time) before it imports the
   project, and compares it at every job: after an edit it answers ``stale``, stops
   listening and exits once its runs are done; the client starts a new one.
 * Copy-on-write: the worker freezes its objects out of the garbage collector
@@ -93,13 +94,28 @@ def installed_versions(packages=VERSIONED) -> dict[str, str]:
     return {package: found.get(package, "none") for package in packages}
 
 
+def installed_distributions() -> list[str]:
+    """The ``<name>-<version>.dist-info`` folders on sys.path: a plugin (docs/extending.md)
+    installed, upgraded or removed changes what a run may load."""
+    found = []
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        found += [os.path.join(entry, name) for name in names if name.endswith(".dist-info")]
+    return sorted(found)
+
+
 def source_key(root: str | os.PathLike = ROOT) -> str:
     """A hash of what a run's result depends on besides its spec and the interpreter: the
-    versions of numpy, numba and scipy, and every source file of the project (path, size,
-    mtime)."""
+    versions of numpy, numba and scipy, the installed distributions (plugins among them)
+    and every source file of the project (path, size, mtime)."""
     digest = hashlib.sha1()
     for package, version in installed_versions().items():
         digest.update(f"{package}={version}\0".encode())
+    for folder in installed_distributions():
+        digest.update(f"{folder}\0".encode())
     root = os.fspath(root)
     for package in SOURCES:
         files = []

@@ -11,8 +11,9 @@ machine's worker over a Unix socket (started here if none answers); a threaded r
 ``python analysis/workflow/warm.py run`` with site-packages.
 
 * The socket: one per user, checkout and environment, named by a hash of the project's
-  root, the interpreter's bin directory and its version (``python`` and ``python3`` of
-  one venv are one environment; two clones on one venv get a worker each).
+  root, the interpreter's bin directory, its version and $PYTHONPATH (``python`` and
+  ``python3`` of one venv are one environment; two clones on one venv, or a $PYTHONPATH
+  that adds a plugin, get a worker each).
 * No stale code: the worker checks at every job that the project's sources and packages
   are those it imported (``analysis.workflow.warm.source_key``); if not, it answers ``stale`` and
   quits, and the client starts a new worker.
@@ -45,10 +46,13 @@ USAGE = (
 
 
 def environment_key(root: str = ROOT) -> str:
-    """FNV-1a (64 bits) of the project's root, the interpreter's bin directory and its
-    version: one key for a checkout in an environment, by whichever name the interpreter
-    was started."""
-    text = f"{root}\0{os.path.dirname(os.path.abspath(sys.executable))}\0{sys.version}"
+    """FNV-1a (64 bits) of the project's root, the interpreter's bin directory, its version
+    and $PYTHONPATH (which may add plugins): one key for a checkout in an environment, by
+    whichever name the interpreter was started."""
+    text = (
+        f"{root}\0{os.path.dirname(os.path.abspath(sys.executable))}\0{sys.version}"
+        f"\0{os.environ.get('PYTHONPATH', '')}"
+    )
     value = 0xCBF29CE484222325
     for byte in text.encode():
         value = ((value ^ byte) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF

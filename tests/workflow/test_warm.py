@@ -132,6 +132,18 @@ def test_the_key_follows_the_code(tmp_path):
     assert warm.source_key(tmp_path) != key
 
 
+def test_the_key_follows_the_installed_distributions(tmp_path, monkeypatch):
+    """A plugin installed (or upgraded, or removed) is code a run may load."""
+    for package in warm.SOURCES:
+        (tmp_path / package).mkdir()
+    site = tmp_path / "site"
+    site.mkdir()
+    monkeypatch.syspath_prepend(str(site))
+    key = warm.source_key(tmp_path)
+    (site / "sph_plugin_example-0.1.0.dist-info").mkdir()
+    assert warm.source_key(tmp_path) != key
+
+
 def test_an_edit_of_the_code_hands_the_jobs_to_a_new_worker(tmp_path):
     """A worker whose sources changed since its imports answers the next job ``stale`` and
     quits; the client starts a worker of the new code, which runs the job."""
@@ -264,9 +276,13 @@ def test_the_socket_is_one_per_checkout_and_environment_by_any_name_of_its_inter
 ):
     path = warm_client.socket_path()
     assert warm_client.environment_key(str(tmp_path)) != warm_client.environment_key()
-    monkeypatch.setattr(sys, "executable", _other_name())
+    other = _other_name()
+    monkeypatch.setattr(sys, "executable", other)
     assert warm_client.socket_path() == path
     monkeypatch.setattr(sys, "executable", str(tmp_path / "bin" / "python"))  # another one
+    assert warm_client.socket_path() != path
+    monkeypatch.setattr(sys, "executable", other)
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))  # other packages: plugins, maybe
     assert warm_client.socket_path() != path
 
 
