@@ -8,6 +8,8 @@ of the default config that Snakemake merges it over, so the repository's results
 never touched. The bounds are about twice the measured errors (noted beside each)."""
 
 import importlib.util
+import json
+import os
 import shutil
 import subprocess
 import sys
@@ -22,8 +24,10 @@ from workflow_helpers import snakemake
 import reference
 import sph
 from analysis.measure.norms import error_norms
+from analysis.workflow.config import ConfigError, make_plan
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
+from sph.problem import catalogue
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -140,6 +144,143 @@ def test_add_operator_as_a_script():
     assert "brookshaw_eta001 nx = 20: mode l2_rel" in proc.stdout
 
 
+# -- plugin/: a kernel and an operator of an installed distribution ----------------------
+
+MODE = catalogue.problem("mode_2d")  # u = exp(-2 pi^2 t) sin(pi x) sin(pi y), t_end 0.05
+
+
+@pytest.fixture(scope="module")
+def plugin_env(tmp_path_factory):
+    """examples/plugin installed by pip into a folder of its own (no network, nothing into
+    the environment); the environment of a process that has that folder on PYTHONPATH."""
+    target = tmp_path_factory.mktemp("plugin")
+    command = [sys.executable, "-m", "pip", "install", "-q", "--target", str(target)]
+    command += ["--no-deps", "--no-build-isolation", "--no-index", str(EXAMPLES / "plugin")]
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=300, check=False)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    paths = [str(ROOT), str(target), os.environ.get("PYTHONPATH", "")]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in paths if p)}
+
+
+def with_plugin(env, *args) -> subprocess.CompletedProcess:
+    """``python *args`` with the plugin installed; it must succeed."""
+    proc = subprocess.run(
+        [sys.executable, *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, f"{args} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return proc
+
+
+def printed_error(stdout: str) -> float:
+    """The l2_rel error against the analytic solution that ``python -m sph run`` prints."""
+    (line,) = [line for line in stdout.splitlines() if line.startswith("l2_rel err")]
+    return float(line.split()[2])
+
+
+def exact_error(result) -> float:
+    exact = reference.solve(MODE, result.x, [MODE["t_end"]], "analytic").u[-1]
+    return error_norms(result.u, exact, result.volume)["l2_rel"]
+
+
+def test_plugin_entries_are_listed_with_their_distribution(plugin_env):
+    listed = with_plugin(plugin_env, "-m", "sph", "list")
+    assert listed.stderr == ""
+    lines = listed.stdout.splitlines()
+    for name, description in (
+        (
+            "quintic_2h",
+            "Quintic B-spline on the support 2h: W(r, h) = quintic_spline's W(r, 2h/3).",
+        ),
+        (
+            "gradient_x2",
+            "Twice the gradient form (a toy): runs as gradient at twice the diffusivity.",
+        ),
+    ):
+        (at,) = [i for i, line in enumerate(lines) if line.split()[:1] == [name]]
+        assert description in lines[at] and "plugin sph-plugin-example 0.1.0" in lines[at + 1]
+    assert "quintic_2h" not in KERNELS and "gradient_x2" not in OPERATORS  # not in this process
+
+
+def test_plugin_kernel_runs_as_the_quintic_spline_at_two_thirds_of_h(plugin_env, tmp_path):
+    out = tmp_path / "quintic_2h.npz"
+    args = ["--set", "nx=20", "--set", "kernel=quintic_2h", "--set", "h_factor=1.8"]
+    ran = with_plugin(
+        plugin_env, "-m", "sph", "run", "mode_2d", *args, "--set", "operator=corrected", "-o", out
+    )
+    plugin = sph.Result.load(out)
+    builtin = sph.run(
+        {**MODE, "nx": 20, "kernel": "quintic_spline", "h_factor": 1.2, "operator": "corrected"},
+        progress=False,
+    )
+    assert plugin.ok and plugin.meta["spec"]["kernel"] == "quintic_2h"
+    assert (
+        plugin.meta["steps"] == builtin.meta["steps"]
+        and plugin.meta["n_pairs"] == builtin.meta["n_pairs"]
+    )
+    assert np.allclose(plugin.u, builtin.u, rtol=1e-12, atol=1e-14)  # measured 1.2e-15
+    assert printed_error(ran.stdout) == pytest.approx(exact_error(builtin), rel=1e-3)
+    assert exact_error(builtin) < 1.7e-2  # measured 8.63e-3
+
+
+def test_plugin_operator_runs_as_gradient_at_twice_the_diffusivity(plugin_env, tmp_path):
+    out = tmp_path / "gradient_x2.npz"
+    args = ["--set", "nx=20", "--set", "operator=gradient_x2", "--set", "dt=1e-4"]
+    ran = with_plugin(plugin_env, "-m", "sph", "run", "mode_2d", *args, "-o", out)
+    plugin = sph.Result.load(out)
+    doubled = sph.run({**MODE, "nx": 20, "diffusivity": 2.0, "dt": 1e-4}, progress=False)
+    assert plugin.ok and plugin.meta["spec"]["operator"] == "gradient_x2"
+    assert np.allclose(plugin.u, doubled.u, rtol=1e-12, atol=1e-14)  # measured: bitwise
+    # the mode decays as exp(-4 pi^2 t), not exp(-2 pi^2 t): l2_rel = 1 - exp(-2 pi^2 t_end)
+    # but for the gradient form's own error
+    error = printed_error(ran.stdout)
+    assert error == pytest.approx(exact_error(doubled), rel=1e-3)  # measured 0.6087
+    assert error == pytest.approx(1 - np.exp(-2 * np.pi**2 * MODE["t_end"]), abs=0.03)  # 0.6273
+
+
+PLUGIN_STUDY = {
+    "problem_catalogue": "builtin",
+    "studies": {
+        "plugin_mode": {
+            "problem": "mode_2d",
+            "fixed": {"kernel": "quintic_2h", "h_factor": 1.8},
+            "sweep": {"nx": [8], "operator": ["gradient_x2", "corrected"]},
+            "plot": {"kind": "none"},
+        }
+    },
+}
+
+
+def test_a_workflow_config_may_name_the_plugin_entries(plugin_env):
+    script = (
+        "import json, sys; from analysis.workflow.config import make_plan; "
+        "plan = make_plan(json.loads(sys.argv[1])); print(plan.run_ids('plugin_mode'))"
+    )
+    checked = with_plugin(plugin_env, "-c", script, json.dumps(PLUGIN_STUDY))
+    assert checked.stdout.split() == ["['nx=8_operator=gradient_x2',", "'nx=8_operator=corrected']"]
+    with pytest.raises(ConfigError) as err:  # this process has not the plugin
+        make_plan(PLUGIN_STUDY)
+    assert "unknown kernel 'quintic_2h'" in str(err.value)
+
+
+@pytest.mark.workflow
+def test_a_workflow_run_job_runs_with_the_plugin_entries(plugin_env, tmp_path):
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "config.yaml").write_text(yaml.safe_dump(PLUGIN_STUDY))
+    run = tmp_path / "results" / "runs" / "plugin_mode" / "nx=8_operator=gradient_x2.npz"
+    snakemake(tmp_path, str(run.relative_to(tmp_path)), "-c1", "-q", env=plugin_env)
+    result = sph.Result.load(run)
+    assert result.ok and len(result.u) == 64
+    assert (result.meta["spec"]["kernel"], result.meta["spec"]["operator"]) == (
+        "quintic_2h",
+        "gradient_x2",
+    )
+
+
 # -- paper_2d.yaml ------------------------------------------------------------------------
 
 
@@ -185,5 +326,5 @@ def test_every_example_is_exercised_here():
     """A new file in examples/ needs its test in this module (its name appears above)."""
     source = Path(__file__).read_text()
     for path in EXAMPLES.iterdir():
-        if path.suffix in (".py", ".yaml"):
+        if path.suffix in (".py", ".yaml") or (path.is_dir() and not path.name.startswith(".")):
             assert f'"{path.name}"' in source or f'"{path.stem}"' in source, path.name
