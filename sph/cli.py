@@ -103,7 +103,7 @@ def summary(result) -> str:
         )
     lines.append(f"wall time   {m['wall_s']:.3f} s")
     for point in installed_entry_points().select(group=SUMMARY_GROUP):
-        lines_of, _failure = load_plugin(point)
+        lines_of, _failure = load_plugin(point, registers=False)
         if lines_of is not None:
             lines.extend(lines_of(result))
     return "\n".join(lines)
@@ -148,7 +148,7 @@ def listed() -> dict:
     under the entry-point group ``sph.registries``."""
     out = registries()
     for point in installed_entry_points().select(group=REGISTRIES_GROUP):
-        registry, _failure = load_plugin(point)
+        registry, _failure = load_plugin(point, registers=False)
         if registry is not None:
             out[point.name.replace("_", " ")] = registry
     return out

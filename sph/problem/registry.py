@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import sys
 from dataclasses import dataclass, field, fields
 from importlib import metadata
 from typing import Generic, Iterable, Iterator, TypeVar
@@ -84,22 +85,42 @@ def plugin_label(point: metadata.EntryPoint) -> str:
 
 @dataclass(eq=False)
 class _Plugin:
-    """A plugin being imported: its distribution and the (registry, name) it has added."""
+    """A plugin being imported: its distribution, its top-level package and the
+    (registry, name) it has added."""
 
     origin: str
+    package: str
     added: list = field(default_factory=list)
+
+    def owns(self, module: str) -> bool:
+        """Whether code of ``module`` is the plugin's (not a module it imports, such as the
+        registries' own, whose built-in entries register on their first import)."""
+        return module.partition(".")[0] == self.package
 
 
 _LOADING: list[_Plugin] = []  # the plugins being imported, innermost last
 
 
-def load_plugin(point: metadata.EntryPoint) -> tuple[object, str | None]:
-    """The object ``point`` names, imported (which registers the plugin's entries), and
-    None; or, if that fails, None and the failure, said in one warning line, with every
-    entry the plugin registered before it failed removed again."""
+def _registering_module() -> str:
+    """The module of the code that registers: the first caller outside this module."""
+    frame = sys._getframe(1)
+    while frame is not None and frame.f_globals is globals():
+        frame = frame.f_back
+    return frame.f_globals.get("__name__", "") if frame is not None else ""
+
+
+def load_plugin(point: metadata.EntryPoint, registers: bool = True) -> tuple[object, str | None]:
+    """The object ``point`` names, imported, and None; or, if that fails, None and the
+    failure, said in one warning line. With ``registers`` (a plugin of a registry's
+    group) the entries its package registers are marked with its distribution, and removed
+    again if it fails."""
     dist = getattr(point, "dist", None)
-    plugin = _Plugin(f"{dist.name} {dist.version}" if dist is not None else point.value)
-    _LOADING.append(plugin)
+    plugin = _Plugin(
+        f"{dist.name} {dist.version}" if dist is not None else point.value,
+        point.module.partition(".")[0],
+    )
+    if registers:
+        _LOADING.append(plugin)
     try:
         return point.load(), None
     except Exception as err:  # any failure of a plugin's import: skipped, said in a line
@@ -110,7 +131,8 @@ def load_plugin(point: metadata.EntryPoint) -> tuple[object, str | None]:
         log.warning("plugin not loaded, skipped: %s", failure)
         return None, failure
     finally:
-        _LOADING.pop()
+        if registers:
+            _LOADING.pop()
 
 
 class Registry(Generic[T]):
@@ -154,7 +176,7 @@ class Registry(Generic[T]):
         if not entry.description:
             raise RegistryError(f"{self.kind} {name!r}: an entry needs a description")
         self._entries[name] = entry
-        if _LOADING:
+        if _LOADING and _LOADING[-1].owns(_registering_module()):
             _LOADING[-1].added.append((self, name))
             self._origins[name] = _LOADING[-1].origin
         return entry

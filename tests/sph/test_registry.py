@@ -254,3 +254,20 @@ def test_a_broken_distribution_is_one_warning_line_and_stops_no_other_run(tmp_pa
     error = refused.stderr.splitlines()[-1]
     assert error.startswith("error: operator: unknown operator 'broken_first'")
     assert error.endswith(f"not loaded: {warnings[1].removeprefix('plugin not loaded, skipped: ')}")
+
+
+def test_entries_a_plugin_imports_for_the_first_time_stay_built_in(toys, tmp_path):
+    """A plugin whose import is the first of a module with built-in entries (here
+    ``toy_more``, outside the plugin's package) neither owns them nor takes them away
+    when it fails."""
+    (tmp_path / "toy_more.py").write_text(
+        "from toy_registry import TOYS\n\n"
+        "@TOYS.register('more')\n"
+        "def more():\n"
+        "    '''A built-in toy of another module.'''\n"
+    )
+    toys.plugin("toy_late", "import toy_more\nraise RuntimeError('late')\n")
+    try:
+        assert list(toys) == ["builtin", "more"] and toys.origin("more") is None
+    finally:
+        sys.modules.pop("toy_more", None)
