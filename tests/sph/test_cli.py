@@ -2,12 +2,17 @@
 
 import subprocess
 import sys
+import tomllib
+from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 import yaml
 from helpers import sine_mode
 
 import sph
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def cli(*args, cwd=None):
@@ -58,3 +63,32 @@ def test_list_names_the_registries():
     assert proc.returncode == 0
     for name in ("cubic_spline", "muller", "corrected", "crank_nicolson", "phantom", "neumann"):
         assert name in proc.stdout
+
+
+def test_list_names_the_registries_of_the_layers_above():
+    """The reference methods and the standard cases come through the project's entry-point
+    group sph.registries, read from its installed metadata."""
+    declared = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["entry-points"]
+    installed = {
+        (p.group, p.name, p.value) for p in metadata.distribution("sph-diffusion").entry_points
+    }
+    missing = [
+        f"{group}: {name} = {value}"
+        for group, points in declared.items()
+        for name, value in points.items()
+        if (group, name, value) not in installed
+    ]
+    assert not missing, (
+        f"the installed metadata lacks {missing} of pyproject.toml: reinstall the project "
+        "(pip install --no-deps -e .)"
+    )
+    proc = cli("list")
+    assert proc.returncode == 0 and proc.stderr == ""
+    for line in (
+        "reference (plugins: entry-point group reference.methods):",
+        "  analytic ",
+        "  fem ",
+        "standard case (plugins: entry-point group analysis.standard_cases):",
+        "  nafems_t4 ",
+    ):
+        assert line in proc.stdout
