@@ -192,12 +192,9 @@ class Registry(Generic[T]):
             return
         self._loaded = True  # first: a plugin that looks an entry up while it loads
         for point in installed_entry_points().select(group=self.group):
-            self._load_plugin(point)
-
-    def _load_plugin(self, point: metadata.EntryPoint) -> None:
-        _obj, failure = load_plugin(point)
-        if failure:
-            self._failed.append(failure)
+            _obj, failure = load_plugin(point)
+            if failure:
+                self._failed.append(failure)
 
     def origin(self, name: str) -> str | None:
         """The plugin (distribution and version) that registered ``name``; None if built in."""
