@@ -49,7 +49,7 @@ class RunSpec:
 def _method(values: Mapping) -> Method:
     return Method(
         **{
-            name: key.parse(name, values[name], REGISTRIES.get(name, ()))
+            name: key.parse(name, values[name], REGISTRIES.get(name))
             for name, key in KEYS.items()
         }
     )

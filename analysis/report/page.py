@@ -348,7 +348,7 @@ def standard_cases_html(
         cases.append(
             {
                 "name": name,
-                "title": case.title if case else name,
+                "title": case.description if case else name,
                 "source": case.source if case else "",
                 "problem": problem,
                 "studies": case_studies,

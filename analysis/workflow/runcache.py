@@ -11,9 +11,10 @@ table) redoes no run, a study that repeats another's spec pays once, and the run
 job that failed half-way are kept for the rerun. The code version (``code_version``) is a
 hash of every file of the ``sph`` package (its sources and ``problems.yaml``, by path and
 content), the Python version, and the version of each installed distribution that the
-package imports (read from its import statements): an edit of the solver, or an upgrade
-of numpy, numba, scipy, shapely or pyamg, makes every key new, so every run that depends
-on them is redone. Runs that ended ``failed`` are not cached (their cause may be the
+package imports (read from its import statements) or that adds a kernel, operator, ghost
+treatment or integrator to it (an entry point of ``SOLVER_GROUPS``): an edit of the
+solver, an upgrade of numpy, numba, scipy, shapely or pyamg, or a plugin installed or
+upgraded makes every key new, so every run that depends on them is redone. Runs that ended ``failed`` are not cached (their cause may be the
 machine's, e.g. its memory).
 
 Snakemake's own between-workflow cache (``cache: true`` with ``--cache``) keys a job by
@@ -41,6 +42,8 @@ log = logging.getLogger(__name__)
 
 PACKAGE = Path(sph.__file__).resolve().parent
 CACHED_STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable")
+# the entry-point groups whose installed plugins add methods to the solver (docs/extending.md)
+SOLVER_GROUPS = ("sph.kernels", "sph.operators", "sph.ghosts", "sph.integrators")
 
 
 def _package_files(root: Path = PACKAGE) -> list[Path]:
@@ -48,6 +51,14 @@ def _package_files(root: Path = PACKAGE) -> list[Path]:
         p
         for p in root.rglob("*")
         if p.is_file() and p.suffix in (".py", ".yaml") and "__pycache__" not in p.parts
+    )
+
+
+def _plugin_distributions() -> list[str]:
+    """The installed distributions with entry points in the solver's plugin groups."""
+    points = metadata.entry_points()
+    return sorted(
+        {p.dist.name for g in SOLVER_GROUPS for p in points.select(group=g) if p.dist is not None}
     )
 
 
@@ -69,13 +80,14 @@ def _imported_distributions(files: list[Path]) -> list[str]:
 
 @functools.cache
 def code_version(root: Path = PACKAGE) -> str:
-    """sha256 of the solver's files (path and content), the Python version and the
-    versions of the distributions it imports; computed once a process."""
+    """sha256 of the solver's files (path and content), the Python version, and the
+    versions of the distributions it imports and of the plugins that add methods to it;
+    computed once a process."""
     files = _package_files(root)
     digest = hashlib.sha256(sys.version.encode())
     for path in files:
         digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
-    for dist in _imported_distributions(files):
+    for dist in _imported_distributions(files) + _plugin_distributions():
         digest.update(f"{dist}=={metadata.version(dist)}\0".encode())
     return digest.hexdigest()[:24]
 

@@ -37,14 +37,15 @@ class Key:
     auto: bool = False  # ``auto`` is allowed: None in the Method
     null: bool = False  # null is allowed: None in the Method
 
-    def parse(self, key: str, value, names: Iterable[str] = ()) -> Any:
-        """The typed value of ``key`` (``names``: its registry's), or a SpecError naming it."""
+    def parse(self, key: str, value, registry: Registry | None = None) -> Any:
+        """The typed value of ``key`` (a name of ``registry``, for a key that names one), or a
+        SpecError naming it."""
         if (self.auto and isinstance(value, str) and value == "auto") or (
             self.null and value is None
         ):
             return None
         if self.type == "name":
-            return choice(key, value, self.names or names)
+            return choice(key, value, self.names) if registry is None else registry.choose(key, value)
         if self.type == "integer":
             value = integer(key, value, minimum=self.minimum)
         else:

@@ -56,7 +56,7 @@ def test_each_key_is_declared_whole(name):
         assert bool(key.names) != bool(key.registry), "a name key takes its names or a registry's"
     else:
         assert not key.names and not key.registry
-    default = key.parse(name, key.default, REGISTRIES.get(name, ()))
+    default = key.parse(name, key.default, REGISTRIES.get(name))
     if name not in GOOD:
         assert getattr(parse_spec(GOOD).method, name) == default
 
