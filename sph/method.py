@@ -48,10 +48,7 @@ class RunSpec:
 
 def _method(values: Mapping) -> Method:
     return Method(
-        **{
-            name: key.parse(name, values[name], REGISTRIES.get(name))
-            for name, key in KEYS.items()
-        }
+        **{name: key.parse(name, values[name], REGISTRIES.get(name)) for name, key in KEYS.items()}
     )
 
 

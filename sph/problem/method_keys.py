@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Iterable, Mapping
 
 from sph.problem.errors import SpecError
+from sph.problem.registry import Registry
 from sph.problem.validate import choice, integer, number
 
 TABLE_START = (
@@ -45,7 +46,9 @@ class Key:
         ):
             return None
         if self.type == "name":
-            return choice(key, value, self.names) if registry is None else registry.choose(key, value)
+            return (
+                choice(key, value, self.names) if registry is None else registry.choose(key, value)
+            )
         if self.type == "integer":
             value = integer(key, value, minimum=self.minimum)
         else:
