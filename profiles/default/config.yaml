@@ -1,8 +1,10 @@
 # The workflow profile Snakemake reads by itself (profiles/default) on every local run.
-# The rich logger (snakemake-logger-plugin-rich) draws one progress bar on a terminal
-# instead of every job's banner, and shows the log of a job that fails, by name, with its
+# The project's logger (snakemake_logger_plugin_sph: Snakemake's rich logger with the run
+# jobs shown as one rule) draws a progress bar per kind of job on a terminal instead of
+# every job's banner, prints a progress line at least every 30 s or 5 % of the jobs when
+# the output is not a terminal, and shows the log of a job that fails, by name, with its
 # content. Give `--logger` and `--quiet` on the command line to choose otherwise.
-logger: rich
+logger: sph
 quiet: [rules, host, reason]
 # The greedy job selector, not Snakemake's default ILP one: with hundreds of small run jobs
 # ready at once, solving the ILP each time a job ends cost ~30 ms of the main process's

@@ -72,8 +72,6 @@ def _env(**extra) -> dict:
 def _workdir(path: Path, config: dict | None = None) -> Path:
     """A fresh working directory whose config/config.yaml (read by the Snakefile) is the
     smoke-study config, or ``config``."""
-    if not (ROOT / "Snakefile").exists():
-        pytest.skip("no Snakefile yet")
     (path / "config").mkdir(parents=True)
     text = CONFIG.read_text() if config is None else yaml.safe_dump(config)
     (path / "config" / "config.yaml").write_text(text)
