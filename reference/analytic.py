@@ -172,7 +172,7 @@ class Axis:
         return float(self.decay(start, lam, t) / (1 - ratio))
 
 
-def _sides(problem: Problem) -> list[list[Side]]:
+def box_sides(problem: Problem) -> list[list[Side]]:
     """Per axis its (lo, hi) sides as the series take them (``SERIES``), or a SpecError
     naming the first side they cannot take."""
     if problem.source is not None:
@@ -386,7 +386,7 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
     tol = number("tol", options["tol"], positive=True)
     count = integer("max_modes", options["max_modes"], minimum=1)
     lam, dim = problem.lam, problem.dim
-    sides = _sides(problem)
+    sides = box_sides(problem)
     axes = [Axis.of(problem.lengths[a], sides[a]) for a in range(dim)]
     c, p0, A, B = _lift(problem, lam, sides)
     if problem.steady:  # the lift is the steady state when it does not heat up

@@ -80,3 +80,13 @@ def scaled_gradient(name: str, scale: float):
         yield
     finally:
         OPERATORS.remove(name)
+
+
+@contextmanager
+def registered(registry, entry):
+    """``entry`` in ``registry`` for the duration (a toy kernel, operator or standard case)."""
+    registry.add(entry)
+    try:
+        yield entry
+    finally:
+        registry.remove(entry.name)

@@ -44,7 +44,7 @@ def single_mode(problem: Mapping | None) -> Mode | None:
     """The one eigenmode the problem's u0 is (module docstring); None for any other
     problem: a shape, a varying or anisotropic material, a source, wall data that are not
     homogeneous, or a u0 of several modes or of none that decays."""
-    from reference.analytic import Axis
+    from reference.analytic import Axis, box_sides
     from sph.problem.errors import SpecError
     from sph.problem.lattice import cell_centres
     from sph.problem.spec import PROBLEM_KEYS, parse_problem
@@ -57,12 +57,13 @@ def single_mode(problem: Mapping | None) -> Mode | None:
         return None
     if p.shape is not None or p.tensor is not None or p.source is not None or p.lam is None:
         return None
-    for condition in p.boundary.values():
-        if not condition.series or condition.type not in ("dirichlet", "neumann"):
+    for condition in p.boundary.values():  # u = 0 or zero flux, the same on the whole side
+        if condition.type not in ("dirichlet", "neumann") or condition.varies:
             return None
-        if (condition.value if condition.fixes_value else condition.flux) != 0:
+        if condition.datum is None or condition.datum.constant != 0:
             return None
-    axes = [Axis.of(p, a) for a in range(p.dim)]
+    sides = box_sides(p)
+    axes = [Axis.of(p.lengths[a], sides[a]) for a in range(p.dim)]
     cells = GRID[p.dim]
     points, _volume = cell_centres(p.domain, (cells,) * p.dim)
     try:

@@ -209,12 +209,14 @@ def run_job(runs: Sequence[Mapping], cache: str | Path | None, code: str | None 
         study, run_id, output = run["study"], run["run_id"], Path(run["output"])
         key = runcache.run_key(run["spec"], here)
         try:
-            if cache is not None and runcache.fetch(Path(cache), key, output, study, run_id):
+            if cache is None:
+                run_one(run["spec"], output, study, run_id)
+            elif runcache.fetch(Path(cache), key, output, study, run_id):
                 log.info("%s/%s: from the run cache (%s)", study, run_id, key)
-                continue
-            result = run_one(run["spec"], output, study, run_id)
-            if cache is not None:
-                runcache.store(Path(cache), key, result, output)
+            else:
+                staged = runcache.staging(Path(cache), key)
+                result = run_one(run["spec"], staged, study, run_id)
+                runcache.keep(Path(cache), key, result, staged, output)
         except Exception:  # a defect: this run's log has it, the job's other runs go on
             log.exception("run %s/%s raised", study, run_id)
             raised.append(f"{study}/{run_id}")

@@ -118,13 +118,22 @@ def fetch(cache: Path, key: str, output: Path, study: str, run_id: str) -> bool:
     return True
 
 
-def store(cache: Path, key: str, result: sph.Result, output: Path) -> None:
-    """Keep the result just written at ``output`` under ``key`` (not a failed run)."""
+def staging(cache: Path, key: str) -> Path:
+    """Where a run of ``key`` writes its result before ``keep`` places it."""
+    return Path(cache) / f".{key}.{os.getpid()}.npz"
+
+
+def keep(cache: Path, key: str, result: sph.Result, staged: Path, output: Path) -> None:
+    """The result a run wrote at ``staged``: into the cache under ``key``, then at
+    ``output`` (so an output never exists without its cache entry); a failed run goes to
+    ``output`` alone."""
     if result.status not in CACHED_STATUSES:
+        Path(output).parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staged, output)
         return
     path = Path(cache) / f"{key}.npz"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    _copy(Path(output), path)
+    os.replace(staged, path)
+    _copy(path, Path(output))
 
 
 def _copy(source: Path, target: Path) -> None:

@@ -519,7 +519,7 @@ def test_muller_note_reads_the_study_table(tmp_path):
     assert "class='finding'" in html and "support is h" in html
 
 
-def _every_section(tmp_path, monkeypatch):
+def _every_section(tmp_path, request):
     """A page with every section, each from small constructed tables."""
     from analysis.studies import findings, standard, symbol
     from analysis.studies.standard import PROBE, Case, Quantity
@@ -527,7 +527,10 @@ def _every_section(tmp_path, monkeypatch):
     png = tmp_path / "fig.png"
     png.write_bytes(PNG)
     case = Case(
-        "toy", "A toy <case>", "made up", (Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "t"),)
+        name="toy",
+        description="A toy <case>",
+        tabulated=lambda: (Quantity("T(mid)", PROBE, "mid", 2.0, 0.1, "C", "t"),),
+        source="made up",
     )
     runs = [
         {
@@ -547,7 +550,8 @@ def _every_section(tmp_path, monkeypatch):
         }
         for nx, mid in ((10, 2.3), (20, 2.05))
     ]
-    monkeypatch.setitem(standard.CASES, case.name, case)
+    standard.CASES.add(case)
+    request.addfinalizer(lambda: standard.CASES.remove(case.name))
     rows = pd.DataFrame(standard.case_rows(case, runs), columns=standard.COLUMNS)
     table = symbol.symbol_table(
         dims=(2,), grid=[1.0, 1.2], kernels=["cubic_spline"], operators=["laplace", "corrected"]
@@ -598,10 +602,10 @@ def _every_section(tmp_path, monkeypatch):
     )
 
 
-def test_the_page_is_valid_html_with_every_section(tmp_path, monkeypatch):
+def test_the_page_is_valid_html_with_every_section(tmp_path, request):
     import html5lib
 
-    html = _every_section(tmp_path, monkeypatch)
+    html = _every_section(tmp_path, request)
     html5lib.HTMLParser(strict=True).parse(html)  # raises on the first parse error
     for anchor in (
         "findings",
@@ -625,8 +629,8 @@ def test_the_page_is_valid_html_with_every_section(tmp_path, monkeypatch):
         html5lib.HTMLParser(strict=True).parse(html.replace("</table>", "", 1))
 
 
-def test_text_is_escaped_once_and_the_css_inlined(tmp_path, monkeypatch):
-    html = _every_section(tmp_path, monkeypatch)
+def test_text_is_escaped_once_and_the_css_inlined(tmp_path, request):
+    html = _every_section(tmp_path, request)
     assert "<title>every &lt;section&gt; &amp; more</title>" in html
     assert "<p>A &lt;b&gt;bold&lt;/b&gt; &amp; plain sweep.</p>" in html
     assert "A toy &lt;case&gt;</h3>" in html and "&amp;amp;" not in html

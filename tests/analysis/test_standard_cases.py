@@ -5,12 +5,12 @@ and the workflow's standard-case tables and report section on a small NAFEMS T4 
 import json
 import math
 import re
-from contextlib import contextmanager
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from helpers import registered
 from workflow_helpers import snakemake
 
 import sph
@@ -31,16 +31,6 @@ TOY = Case(
         Quantity("heat in at x-", HEAT_FLOW, "x-", 5.0, 0.5, "W", "toy table", sign=-1.0),
     ),
 )
-
-
-@contextmanager
-def registered(case: Case):
-    """``case`` among the standard cases for the duration."""
-    standard.CASES.add(case)
-    try:
-        yield
-    finally:
-        standard.CASES.remove(case.name)
 
 
 def record(
@@ -103,7 +93,7 @@ def test_summary_judges_each_run_and_marks_the_cheapest_passing_one():
         record("small", 20, mid=2.05, flow_x=-4.8, wall=0.5),  # passes, fewer particles
         record("wrong", 5, mid=2.0, flow_x=-5.0, status="failed"),
     ]  # not ok
-    with registered(TOY):
+    with registered(standard.CASES, TOY):
         table = standard.standard_table({TOY.name: records})
         none = standard.summary(standard.standard_table({TOY.name: records[:1]}))
     summary = standard.summary(table).set_index("run_id")
@@ -177,7 +167,7 @@ NEW_CASE = Case(
 
 @pytest.fixture
 def new_case():
-    with registered(NEW_CASE):
+    with registered(standard.CASES, NEW_CASE):
         yield NEW_CASE
 
 

@@ -26,7 +26,7 @@ VALUES = {
 
 
 def tables(*quantities):
-    case = Case("toy", "A toy", "made up", quantities)
+    case = Case(name="toy", description="A toy", tabulated=lambda: quantities, source="made up")
     records = [
         {
             "solver": "sph",

@@ -1,5 +1,6 @@
 """No data lost: a sweep killed half-way and restarted finishes with every result valid and
-reruns only what is missing (a real snakemake process is killed, SIGKILL, mid-sweep)."""
+solves again only what is missing (a real snakemake process is killed, SIGKILL, mid-sweep;
+its runs share one chunk job, whose finished runs the restart takes from the run cache)."""
 
 import os
 import signal
@@ -61,16 +62,30 @@ def test_killed_sweep_restarts_and_completes(tmp_path):
     proc.wait()
     before = runs(tmp_path)
     assert 3 <= len(before) < 12, "the kill must land mid-sweep"
+    folder = tmp_path / "results" / "runs" / "sweep"
+    kept = {}
     for name in before:  # atomic writes: whatever exists is a whole, loadable result
-        assert sph.Result.load(tmp_path / "results" / "runs" / "sweep" / name).status == "ok"
-    assert not list((tmp_path / "results" / "runs" / "sweep").glob(".*"))  # no temporaries left
+        kept[name] = sph.Result.load(folder / name)
+        assert kept[name].status == "ok"
+    assert not list(folder.glob(".*"))  # no temporaries left
     snakemake(tmp_path, "--unlock", target)  # the killed process could not release its lock
     snakemake(tmp_path, "-c2", "--rerun-incomplete", target)
     after = runs(tmp_path)
     assert len(after) == 12
-    # finished runs are kept; only the job in flight at the kill (-c1: one) is run again,
-    # because snakemake had not registered it as complete
-    rerun = [name for name, mtime in before.items() if after[name] != mtime]
-    assert len(rerun) <= 1
+    # a job that had finished is kept; a job in flight at the kill ran again, taking the
+    # runs it had finished from the run cache (the same results): only the runs missing at
+    # the kill were solved again
+    logs = tmp_path / "results" / "logs" / "runs" / "sweep"
+    for name, result in kept.items():
+        log = (logs / name.replace(".npz", ".log")).read_text()
+        assert after[name] == before[name] or "from the run cache" in log, name
+        assert (sph.Result.load(folder / name).u == result.u).all()
+    solved = [n for n in after if n not in before or after[n] != before[n]]
+    solved = [
+        n
+        for n in solved
+        if "from the run cache" not in (logs / n.replace(".npz", ".log")).read_text()
+    ]
+    assert sorted(solved) == sorted(set(after) - set(before))
     table = __import__("pandas").read_csv(tmp_path / target)
     assert len(table) == 12 and (table.status == "ok").all()
