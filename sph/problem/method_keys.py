@@ -38,7 +38,7 @@ class Key:
     auto: bool = False  # ``auto`` is allowed: None in the Method
     null: bool = False  # null is allowed: None in the Method
 
-    def parse(self, key: str, value, registry: Registry | None = None) -> Any:
+    def parse(self, key: str, value: Any, registry: Registry[Any] | None = None) -> Any:
         """The typed value of ``key`` (a name of ``registry``, for a key that names one), or a
         SpecError naming it."""
         if (self.auto and isinstance(value, str) and value == "auto") or (
@@ -80,7 +80,7 @@ class Key:
         return f"{self.meaning}. {self.details}" if self.details else self.meaning
 
 
-def _key(type: str, default, meaning: str, details: str = "", **limits) -> Any:
+def _key(type: str, default: Any, meaning: str, details: str = "", **limits: Any) -> Any:
     return field(metadata={"key": Key(type, default, meaning, details, **limits)})
 
 
@@ -228,7 +228,7 @@ def _either(words: list[str]) -> str:
     return words[0] if len(words) == 1 else f"{', '.join(words[:-1])} or {words[-1]}"
 
 
-def _shown(value) -> str:
+def _shown(value: object) -> str:
     if value is None:
         return "null"
     if isinstance(value, str):

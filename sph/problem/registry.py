@@ -30,14 +30,16 @@ from __future__ import annotations
 import functools
 import logging
 import sys
-from dataclasses import dataclass, field, fields
+from dataclasses import Field, dataclass, field, fields
 from importlib import metadata
-from typing import Generic, Iterable, Iterator, TypeVar
+from types import FrameType
+from typing import Any, Callable, ClassVar, Generic, Iterable, Iterator, Protocol, TypeVar
 
 from sph.problem.errors import SpecError
 from sph.problem.validate import did_you_mean
 
-T = TypeVar("T")
+T = TypeVar("T", bound="Entry")
+F = TypeVar("F")  # the object a ``register`` decorator registers and gives back
 
 log = logging.getLogger("sph.plugins")
 
@@ -59,8 +61,9 @@ class Entry:
 
     name: str
     description: str
+    __dataclass_fields__: ClassVar[dict[str, Field[Any]]]  # every entry is a dataclass
 
-    def constraints(self) -> dict:
+    def constraints(self) -> dict[str, Any]:
         out = {}
         for f in fields(self):
             value = getattr(self, f.name)
@@ -70,8 +73,15 @@ class Entry:
         return out
 
 
+class EntryPointGroups(Protocol):
+    """What ``metadata.entry_points()`` gives: SelectableGroups up to Python 3.11,
+    EntryPoints from 3.12; both select a group."""
+
+    def select(self, *, group: str) -> metadata.EntryPoints: ...
+
+
 @functools.cache
-def installed_entry_points() -> metadata.EntryPoints:
+def installed_entry_points() -> EntryPointGroups:
     """Every entry point of the installed distributions, read once a process."""
     return metadata.entry_points()
 
@@ -90,7 +100,7 @@ class _Plugin:
 
     origin: str
     package: str
-    added: list = field(default_factory=list)
+    added: list[tuple[Registry[Any], str]] = field(default_factory=list)
 
     def owns(self, module: str) -> bool:
         """Whether code of ``module`` is the plugin's (not a module it imports, such as the
@@ -103,7 +113,7 @@ _LOADING: list[_Plugin] = []  # the plugins being imported, innermost last
 
 def _registering_module() -> str:
     """The module of the code that registers: the first caller outside this module."""
-    frame = sys._getframe(1)
+    frame: FrameType | None = sys._getframe(1)
     while frame is not None and frame.f_globals is globals():
         frame = frame.f_back
     return frame.f_globals.get("__name__", "") if frame is not None else ""
@@ -140,18 +150,20 @@ class Registry(Generic[T]):
     they answer, ``implementation`` the entry field that holds the decorated object and
     ``group`` the entry-point group whose plugins add entries (None: no plugins)."""
 
-    def __init__(self, kind: str, entry: type, implementation: str, group: str | None = None):
+    def __init__(
+        self, kind: str, entry: Callable[..., T], implementation: str, group: str | None = None
+    ) -> None:
         self.kind, self.entry, self.implementation, self.group = kind, entry, implementation, group
         self._entries: dict[str, T] = {}
         self._origins: dict[str, str] = {}  # name -> the plugin that registered it
         self._failed: list[str] = []  # plugins that did not load, with the reason
         self._loaded = group is None
 
-    def register(self, name: str, **constraints):
+    def register(self, name: str, **constraints: Any) -> Callable[[F], F]:
         """Decorator: register the decorated object as entry ``name`` with ``constraints``;
         its docstring's first line is the description."""
 
-        def add(obj):
+        def add(obj: F) -> F:
             self.add(
                 self.entry(
                     name=name,
@@ -188,7 +200,7 @@ class Registry(Generic[T]):
 
     def load(self) -> None:
         """Import the plugins of ``group`` (once; every lookup and listing calls this)."""
-        if self._loaded:
+        if self._loaded or self.group is None:  # no group: _loaded from the start
             return
         self._loaded = True  # first: a plugin that looks an entry up while it loads
         for point in installed_entry_points().select(group=self.group):
@@ -201,7 +213,7 @@ class Registry(Generic[T]):
         self.load()
         return self._origins.get(name)
 
-    def unknown(self, name, also: Iterable[str] = ()) -> str:
+    def unknown(self, name: object, also: Iterable[str] = ()) -> str:
         """The refusal of ``name``: the nearest valid name, every valid one (``also`` after
         the entries) and any plugin of the group that did not load."""
         valid = [*self, *also]
@@ -210,10 +222,10 @@ class Registry(Generic[T]):
             text += "; not loaded: " + "; ".join(self._failed)
         return text
 
-    def choose(self, key: str, name) -> str:
+    def choose(self, key: str, name: object) -> str:
         """``name`` if it is an entry, else a SpecError naming ``key`` (the spec key it came
         from, e.g. ``boundary.x-.type``)."""
-        if name not in self:
+        if not isinstance(name, str) or name not in self:  # a name is a str (__contains__)
             raise SpecError(key, self.unknown(name))
         return name
 
@@ -224,11 +236,11 @@ class Registry(Generic[T]):
         except (KeyError, TypeError):
             raise SpecError(self.kind, self.unknown(name)) from None
 
-    def get(self, name: str, default=None):
+    def get(self, name: str, default: T | None = None) -> T | None:
         """The entry ``name``, or ``default``."""
         return self._entries.get(name, default) if name in self else default
 
-    def __contains__(self, name) -> bool:
+    def __contains__(self, name: object) -> bool:
         self.load()
         return isinstance(name, str) and name in self._entries
 

@@ -49,7 +49,7 @@ def number(key: str, value, *, positive=False, nonnegative=False) -> float:
     return value
 
 
-def integer(key: str, value, *, minimum: int | None = None) -> int:
+def integer(key: str, value, *, minimum: float | None = None) -> int:
     """An integer (not a bool), at least ``minimum`` if given."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise SpecError(key, f"must be an integer, got {value!r}")
