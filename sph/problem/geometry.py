@@ -65,6 +65,15 @@ class Shape:
     parts: tuple[str, ...]
     bounds: tuple[tuple[float, float], ...]
 
+    def sdf(self, x: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def project(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def sample(self, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
     def contains(self, x: np.ndarray) -> np.ndarray:
         return self.sdf(np.asarray(x, dtype=float)) < 0
 
@@ -83,7 +92,7 @@ class Shape:
     def prepare(self, spacing: float) -> None:
         """Get ready to ``project`` at resolution ``spacing`` (composites sample their walls)."""
 
-    def samples(self, spacing: float):
+    def samples(self, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``sample(spacing)``, computed once per spacing (the spec checks each part on them)."""
         cache = self.__dict__.setdefault("_samples_at", {})
         if spacing not in cache:

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from sph.problem import method_keys
 from sph.problem.anisotropy import is_tensor, parse_tensor
@@ -89,7 +90,7 @@ class Problem:
         """The boundary's parts, (name, side, condition) in side order: a side of one
         condition is one part named after the side, a list of patches one part per patch."""
         return tuple(
-            (side if p is c else p.name, side, p)
+            (side if p is c or p.name is None else p.name, side, p)  # a patch has a name
             for side in self.sides
             for c in [self.boundary[side]]
             for p in c.patches
@@ -177,7 +178,7 @@ class Problem:
 # -- problem ----------------------------------------------------------------------------
 
 
-def _domain(value, dim: int) -> tuple[tuple[tuple[float, float], ...], Shape | None]:
+def _domain(value: Any, dim: int) -> tuple[tuple[tuple[float, float], ...], Shape | None]:
     """The bounding box and, for a domain other than a box, its shape (``sph.problem.geometry``)."""
     if isinstance(value, Mapping):
         shape = parse_shape("domain", value, dim)
@@ -187,7 +188,7 @@ def _domain(value, dim: int) -> tuple[tuple[tuple[float, float], ...], Shape | N
     return _box_domain(value, dim), None
 
 
-def _box_domain(value, dim: int) -> tuple[tuple[float, float], ...]:
+def _box_domain(value: Any, dim: int) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
         raise SpecError(
             "domain", f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), got {value!r}"
@@ -207,7 +208,7 @@ def _box_domain(value, dim: int) -> tuple[tuple[float, float], ...]:
 WALL_SAMPLES = 201  # points per axis along a side at which a list of patches must hold
 
 
-def wall_samples(domain, side: str) -> np.ndarray:
+def wall_samples(domain: Sequence[tuple[float, float]], side: str) -> np.ndarray:
     """A grid of points on ``side`` of the box ``domain`` (its corners and edges included)."""
     axis, dim = AXES.index(side[0]), len(domain)
     count = WALL_SAMPLES if dim <= 2 else 41
@@ -220,7 +221,9 @@ def wall_samples(domain, side: str) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
 
 
-def side_points(domain, shape: Shape | None, side: str) -> np.ndarray:
+def side_points(
+    domain: Sequence[tuple[float, float]], shape: Shape | None, side: str
+) -> np.ndarray:
     """Points on ``side``: a grid on a box's face, or a shape's boundary samples on that part
     (WALL_SAMPLES along the largest extent of its bounding box)."""
     if shape is None:
@@ -229,7 +232,9 @@ def side_points(domain, shape: Shape | None, side: str) -> np.ndarray:
     return points[part == shape.parts.index(side)]
 
 
-def _boundary(value, dim: int, domain, shape: Shape | None) -> dict[str, Condition]:
+def _boundary(
+    value: Any, dim: int, domain: Sequence[tuple[float, float]], shape: Shape | None
+) -> dict[str, Condition]:
     value = mapping("boundary", value)
     sides = sides_of(dim) if shape is None else shape.parts
     for side in value:
@@ -238,7 +243,8 @@ def _boundary(value, dim: int, domain, shape: Shape | None) -> dict[str, Conditi
                 f"boundary.{side}",
                 f"unknown side for dim = {dim}; valid: {', '.join(sides)}, default",
             )
-    resolved, taken = {}, {}
+    resolved: dict[str, Condition] = {}
+    taken: dict[str, tuple[int, set[int]]] = {}
     for side in sides:
         key = f"boundary.{side}" if side in value else "boundary.default"
         if side in value:
@@ -277,7 +283,9 @@ def _boundary(value, dim: int, domain, shape: Shape | None) -> dict[str, Conditi
     return resolved
 
 
-def _probes(value, domain, shape: Shape | None = None) -> dict[str, tuple[float, ...]]:
+def _probes(
+    value: Any, domain: Sequence[tuple[float, float]], shape: Shape | None = None
+) -> dict[str, tuple[float, ...]]:
     """name -> a point of the closed domain (a point on a wall is allowed)."""
     value = mapping("probes", value)
     out = {}
@@ -307,7 +315,7 @@ class Regions(Expression):
         super().__init__(text, dim, None, None)
         self.key, self.regions = key, regions
 
-    def index(self, points) -> np.ndarray:
+    def index(self, points: ArrayLike) -> np.ndarray:
         """The index of the region that holds at each point."""
         points = np.asarray(points, dtype=np.float64)
         out = np.full(len(points), -1, dtype=np.int64)
@@ -328,7 +336,7 @@ class Regions(Expression):
             )
         return out
 
-    def holds(self, number: int, points) -> np.ndarray:
+    def holds(self, number: int, points: ArrayLike) -> np.ndarray:
         """index(points) == number, from the regions up to ``number`` only (the later ones
         cannot change it) when the last region holds everywhere (no point lies in none)."""
         if self.regions[-1][1] is not None:
@@ -337,10 +345,11 @@ class Regions(Expression):
         where = self.regions[number][1]
         out = np.ones(len(points), dtype=bool) if where is None else where(points) != 0
         for _name, earlier, _value in self.regions[:number]:
+            assert earlier is not None  # only the last region may omit where (_regions)
             out &= earlier(points) == 0
         return out
 
-    def __call__(self, points):
+    def __call__(self, points: ArrayLike, t: float = 0.0) -> np.ndarray:
         points = np.asarray(points, dtype=np.float64)
         region, out = self.index(points), np.full(len(points), np.nan)
         for number_, (_name, _where, value) in enumerate(self.regions):
@@ -352,7 +361,7 @@ class Regions(Expression):
 MATERIAL_REGION_KEYS = ("name", "where") + MATERIAL_KEYS
 
 
-def _regions(value, dim: int) -> dict[str, Expression]:
+def _regions(value: Any, dim: int) -> dict[str, Expression]:
     """The material fields of ``materials: [{name, where, conductivity, density,
     heat_capacity}, ...]`` (first match wins; only the last may omit ``where``)."""
     if not isinstance(value, (list, tuple)) or not value:
@@ -493,7 +502,7 @@ def shared_problem(spec: Mapping) -> Problem:
     return problem
 
 
-def _plain_key(value) -> tuple:
+def _plain_key(value: object) -> tuple:
     if isinstance(value, Mapping):
         return ("map", tuple((_plain_key(k), _plain_key(v)) for k, v in value.items()))
     if isinstance(value, (list, tuple)):
@@ -575,7 +584,7 @@ def parse_problem(spec: Mapping | Problem) -> Problem:
     return problem_from(spec)
 
 
-def set_key(spec: dict, dotted: str, value, remove: bool = False) -> dict:
+def set_key(spec: dict, dotted: str, value: Any, remove: bool = False) -> dict:
     """A copy of ``spec`` with ``dotted`` (e.g. ``boundary.default.value``) set to value,
     or with it removed (``remove``: to switch ``t_end`` to ``steps``, say)."""
     out = dict(spec)
