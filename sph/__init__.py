@@ -39,7 +39,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     """Load the numerical layer only when one of its names is used (PEP 562)."""
     if name not in _LAZY:
         raise AttributeError(f"module 'sph' has no attribute {name!r}")
@@ -48,5 +48,5 @@ def __getattr__(name: str):
     return value
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))

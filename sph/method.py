@@ -15,7 +15,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping
 
 from sph.discretise.ghosts import GHOSTS
 from sph.discretise.kernels import KERNELS
@@ -36,17 +36,19 @@ class RunSpec:
 
     problem: Problem
     method: Method
-    mapping: dict = field(repr=False)
+    mapping: dict[str, Any] = field(repr=False)
 
     @property
     def t_end(self) -> float:
         """Final time: the problem's t_end, or steps * dt."""
         if self.problem.t_end is not None:
             return self.problem.t_end
-        return self.method.steps * self.method.dt
+        steps, dt = self.method.steps, self.method.dt
+        assert steps is not None and dt is not None  # without t_end (parse_spec)
+        return steps * dt
 
 
-def _method(values: Mapping) -> Method:
+def _method(values: Mapping[str, Any]) -> Method:
     return Method(
         **{name: key.parse(name, values[name], REGISTRIES.get(name)) for name, key in KEYS.items()}
     )

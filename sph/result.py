@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -35,15 +37,17 @@ class Result:
     times: np.ndarray
     snapshots: np.ndarray
     status: str
-    meta: dict = field(default_factory=dict)
-    probes: dict = field(default_factory=dict)  # name -> values at the stored times
-    heat_flow: dict = field(default_factory=dict)  # side -> heat leaving at the stored times
+    meta: dict[str, Any] = field(default_factory=dict)
+    # name -> values at the stored times
+    probes: dict[str, np.ndarray] = field(default_factory=dict)
+    # side -> heat leaving at the stored times
+    heat_flow: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
 
-    def save(self, path) -> Path:
+    def save(self, path: str | os.PathLike[str]) -> Path:
         """Write an npz atomically (``sph.atomic``): a whole file or none."""
         return atomic_write(
             path,
@@ -75,7 +79,7 @@ class Result:
         out.update({f"u@t={t:.6g}": self.snapshots[k] for k, t in enumerate(self.times)})
         return out
 
-    def to_csv(self, path) -> Path:
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`columns` as CSV, a row per particle."""
         columns = self.columns()
         table = np.column_stack(list(columns.values())) if columns else np.zeros((0, 0))
@@ -86,7 +90,7 @@ class Result:
             ),
         )
 
-    def to_vtk(self, path) -> Path:
+    def to_vtk(self, path: str | os.PathLike[str]) -> Path:
         """Write the particles as a VTK point cloud (meshio; ``.vtu`` or ``.vtk``) with
         ``volume`` and ``u@t=...`` as point data, for ParaView."""
         import meshio
@@ -101,7 +105,7 @@ class Result:
         return path
 
     @classmethod
-    def load(cls, path) -> "Result":
+    def load(cls, path: str | os.PathLike[str]) -> "Result":
         with np.load(path, allow_pickle=False) as data:
             probes = {}
             if "probe_names" in data:  # results saved before probes existed have none

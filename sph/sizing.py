@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from typing import Any, Mapping
 
 import numpy as np
 from numba import njit
@@ -60,13 +61,13 @@ class Estimate:
 
     n_particles: int
     n_ghosts: int
-    n_pairs: int  # from the support's volume beyond STENCIL_LIMIT; a float (inf) past 2**63
+    n_pairs: int | float  # from the support's volume beyond STENCIL_LIMIT; a float (inf) past 2**63
     dx: float
     h: float
     dt_limit: float  # lower estimate of the explicit stability limit (inf implicit, NaN unknown)
     dt: float  # the step the run will take (given, or dt_safety * dt_limit)
-    steps: int  # inf when t_end / dt overflows, NaN when dt_limit is not estimated
-    matrix_passes: int  # integrator stages x steps: products with A
+    steps: int | float  # inf when t_end / dt overflows, NaN when dt_limit is not estimated
+    matrix_passes: int | float  # integrator stages x steps: products with A
     memory_bytes: float
 
     @property
@@ -84,7 +85,7 @@ class Estimate:
         threads = 2 ** math.ceil(math.log2(self.n_pairs / THREADED_MIN_NNZ))
         return int(min(max_threads, max(2, threads)))
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
@@ -136,6 +137,7 @@ def interior_row(
     sum_j w_j u_j. A SpecError when the operator refuses the support (``corrected`` with
     too few neighbours)."""
     stencil = _stencil(dim, KERNELS[kernel].support * h / dx)
+    assert stencil is not None  # a support of at most STENCIL_LIMIT lattice offsets
     if not OPERATORS[operator].pairwise:
         return _non_pairwise_row(operator, kernel, dim, h, dx, lam, stencil)
     offsets = stencil * dx
@@ -222,7 +224,9 @@ def _matrix_row(
         ghost_source=np.zeros(0, dtype=np.int64),
         wanted_rows=np.array([centre]),
     )
-    A = OPERATORS[operator].weights(pairs).tocsr()
+    matrix = OPERATORS[operator].weights(pairs)
+    assert not isinstance(matrix, tuple)  # not pairwise: a matrix, not pair weights
+    A = matrix.tocsr()
     entries = slice(A.indptr[centre], A.indptr[centre + 1])
     return A.indices[entries], A.data[entries]
 
@@ -260,19 +264,22 @@ def _two_derivatives_row(
     # the centre and the stencil in column order, as lattice index steps from the centre
     step = np.concatenate([[0], stencil @ (shape[0] ** np.arange(dim - 1, -1, -1))])
     order = np.argsort(step)
-    row = None
+    row: tuple[np.ndarray, np.ndarray] | None = None
     for b in range(dim):
         total = np.bincount(np.zeros(m, np.int64), weights=pair[:, b])[0]  # S_b
         g = np.concatenate([[-total], pair[:, b]])[order]
         d = lam * np.concatenate([[total], pair[:, b]])[order]
         product = _product_row(step[order], d, g, size // 2, size)
         row = product if row is None else _sparse_sum(row, product, size)
+    assert row is not None  # dim >= 1
     cols, vals = row
     return cols[::-1], vals[::-1]
 
 
 @njit(cache=True)
-def _product_row(step, d, g, centre, size):
+def _product_row(
+    step: np.ndarray, d: np.ndarray, g: np.ndarray, centre: int, size: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Row ``centre`` of D G as scipy's csr_matmat forms it, D's row d and every row of G
     the same g, on the lattice index steps ``step`` (in column order) from the row's own
     index: for D's entries in column order, G's in column order, zero entries skipped,
@@ -329,7 +336,7 @@ def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
     return float(abs(diag) + np.abs(w).sum())
 
 
-def estimate(spec) -> Estimate:
+def estimate(spec: Mapping | RunSpec) -> Estimate:
     """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``, without
     building it. A SpecError for a run the solver would refuse (a support wider than the
     domain for mirror ghosts, too few neighbours for ``corrected``, a material that is not
@@ -353,6 +360,7 @@ def estimate(spec) -> Estimate:
         + BYTES_PER_PARTICLE * (_as_float(n) + _as_float(n_ghosts))
     )
     dt_limit = math.nan  # not estimated for a run too large to build
+    steps: int | float
     if memory < 2**50 and n_pairs > 0 and stencil is not None:
         with np.errstate(over="ignore", invalid="ignore"):
             rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))

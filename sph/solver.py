@@ -16,6 +16,7 @@ import platform
 import sys
 import time
 from importlib.metadata import PackageNotFoundError, version
+from typing import Callable, Iterable, Mapping
 
 import numpy as np
 import scipy.sparse as sp
@@ -35,7 +36,8 @@ from sph.integrate.stability import spectrum_bounds
 from sph.method import RunSpec, parse_spec, time_step
 from sph.problem.errors import SpecError
 from sph.problem.geometry import norm
-from sph.problem.spec import Regions
+from sph.problem.method_keys import Method
+from sph.problem.spec import Problem, Regions
 from sph.result import Result
 from sph.sizing import Estimate, estimate
 
@@ -46,9 +48,9 @@ PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
 
 
 @functools.cache
-def _versions() -> dict:
+def _versions() -> dict[str, str | None]:
     """Package versions, looked up once per process (metadata reads are file I/O)."""
-    out = {"python": platform.python_version()}
+    out: dict[str, str | None] = {"python": platform.python_version()}
     for name in PACKAGES:
         try:
             out[name] = version(name)
@@ -101,7 +103,9 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
         w, diag = operator.weights(pairs)
         A, B = fold_ghosts(row, col, w, diag, n, ghosts)
     else:  # a map over the real particles (periodic sides: nothing to fold)
-        A, B = operator.weights(pairs).tocsr(), sp.csr_matrix((n, len(ghosts)))
+        matrix = operator.weights(pairs)
+        assert not isinstance(matrix, tuple)  # not pairwise: a matrix, not pair weights
+        A, B = matrix.tocsr(), sp.csr_matrix((n, len(ghosts)))
         A.sort_indices()
         row, col, w = row[:0], col[:0], np.zeros(0)
     capacity = rho * C * particles.volume
@@ -132,13 +136,14 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
 
 def heat_flows(
     system: LinearSystem, snapshots: np.ndarray, times: np.ndarray
-) -> tuple[dict, float]:
+) -> tuple[dict[str, np.ndarray], float]:
     """The heat leaving through each boundary part at each stored time, and the largest
     imbalance |d/dt stored heat + sum of flows - heat made by the source| relative to the
     largest term (round-off for a conservative operator)."""
     flow = system.flow
     if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
         return {}, math.nan
+    assert flow is not None  # build_system gives every system its flow map
     steady = len(times) == 1 and times[0] == math.inf
     at = [0.0 if steady else t for t in times]
     rates = np.column_stack([flow.rates(u, t) for u, t in zip(snapshots, at)])
@@ -148,7 +153,7 @@ def heat_flows(
     heating = np.array([flow.heating(t) for t in at])
     scale = max(np.abs(rates).max(), np.abs(stored).max(), np.abs(heating).max(), 1e-300)
     imbalance = float(np.abs(stored + rates.sum(axis=0) - heating).max() / scale)
-    flows = {}
+    flows: dict[str, np.ndarray] = {}
     for k, name in enumerate(flow.sides):  # patches that share a name report their sum
         flows[name] = flows.get(name, 0.0) + rates[k]
     return flows, imbalance
@@ -157,7 +162,7 @@ def heat_flows(
 WALL_TIMES = 65  # times in [0, t_end] at which time-dependent wall data are sampled for the bound
 
 
-def _data_bound(problem, t_end: float, key: str) -> float:
+def _data_bound(problem: Problem, t_end: float, key: str) -> float:
     """max |datum| over the parts whose datum is ``key`` (value and T_inf, or flux), sampled
     on each side and, for data that depend on t, at WALL_TIMES times up to t_end; a datum
     not finite there is refused before any step."""
@@ -182,7 +187,7 @@ def _data_bound(problem, t_end: float, key: str) -> float:
     return bound
 
 
-def max_principle_bound(problem, x: np.ndarray, u0: np.ndarray, t_end: float) -> float:
+def max_principle_bound(problem: Problem, x: np.ndarray, u0: np.ndarray, t_end: float) -> float:
     """A bound on |u| for the exact solution: max(|u0|, |wall values|) by the maximum
     principle, plus for flux sides q L / k (steady offset) times (1 + lambda t / L^2) and
     for a source max |s| t_end / (rho C) (s sampled at the particles x at WALL_TIMES times)."""
@@ -201,7 +206,9 @@ def max_principle_bound(problem, x: np.ndarray, u0: np.ndarray, t_end: float) ->
     return max(bound, 1e-300)
 
 
-def _schedule(t_end: float, dt: float, output_times) -> tuple[int, float, np.ndarray]:
+def _schedule(
+    t_end: float, dt: float, output_times: Iterable[float]
+) -> tuple[int, float, np.ndarray]:
     """Steps, the step that lands exactly on t_end, and the step index of each snapshot."""
     steps = max(1, math.ceil(t_end / dt * (1 - 1e-12)))
     dt_used = t_end / steps
@@ -210,7 +217,7 @@ def _schedule(t_end: float, dt: float, output_times) -> tuple[int, float, np.nda
     return steps, dt_used, at
 
 
-def _progress(steps: int, work: float, wanted: bool | None):
+def _progress(steps: int, work: float, wanted: bool | None) -> Iterable[int]:
     """A tqdm bar over the steps when wanted (None: only on a terminal and for a run that
     should take more than a couple of seconds, ``work`` pair updates at ~5e8 per second)."""
     if wanted is None:
@@ -266,7 +273,7 @@ def refuse_oversize(size: Estimate, spec: RunSpec) -> None:
     )
 
 
-def refuse_steps(steps: float, dt: float, method, exact: bool = True) -> None:
+def refuse_steps(steps: float, dt: float, method: Method, exact: bool = True) -> None:
     """Refuse a run needing more than ``max_steps`` steps (``exact``: else at least so many)."""
     if not steps <= method.max_steps:
         raise SpecError(
@@ -299,7 +306,7 @@ def failed(spec: RunSpec, error: Exception, started: float) -> Result:
     )
 
 
-def run(spec, progress: bool | None = None) -> Result:
+def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     """Run one simulation: ``spec`` is a mapping of run-spec keys (every key, its default
     and meaning: docs/run-spec.md) or a parsed RunSpec.
 
@@ -417,8 +424,11 @@ def run(spec, progress: bool | None = None) -> Result:
 
 STEADY_TOL = 1e-10  # relative residual |A u + b| / (|A| |u| + |b|) (max norms) of an ok steady run
 
+# the probes' names and their map u(probes) = P u + Q offsets(t) (_probe_map)
+Probe = tuple[tuple[str, ...], sp.csr_matrix, sp.csr_matrix, Callable[[float], np.ndarray]]
 
-def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
+
+def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts) -> Probe:
     """The probes' names and their affine map u(probes) = P u + Q offsets(t) (``offsets``
     the ghosts' offsets, then the wall data of the probes on a shape's wall)."""
     problem = spec.problem
@@ -453,7 +463,7 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts):
     return names, P.tocsr(), Q.tocsr(), offsets
 
 
-def _probe_values(probe, snapshots: np.ndarray, times: np.ndarray) -> dict:
+def _probe_values(probe: Probe, snapshots: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:
     names, P, Q, offsets = probe
     if not names:
         return {}
@@ -469,20 +479,29 @@ DIRECT_LIMIT = {1: 50_000, 2: 50_000, 3: 2_000}
 AMG_MAXITER = 500  # the multigrid's iterations at most (its stopping rule: sph.integrate.krylov.SOLVE_TOL, 1e-12)
 
 
-def _amg(A, b) -> tuple[np.ndarray, int]:
+def _amg(A: sp.csr_matrix, b: np.ndarray) -> tuple[np.ndarray, int]:
     """-A u = b by BiCGStab preconditioned with classical algebraic multigrid
     (``sph.integrate.krylov.Multigrid``): -A is an M-matrix-like, nearly symmetric operator."""
     solver = Multigrid(-A, maxiter=AMG_MAXITER)
     return solver.solve(b), solver.iterations[-1]
 
 
-def _relative_residual(A, b, u) -> float:
+def _relative_residual(A: sp.csr_matrix, b: np.ndarray, u: np.ndarray) -> float:
     """max|A u + b| / (max row sum|A| max|u| + max|b|), 0 for a zero problem."""
     scale = abs(A).sum(axis=1).max() * np.abs(u).max() + np.abs(b).max()
     return float(np.abs(A @ u + b).max() / scale) if scale > 0 else 0.0
 
 
-def _steady(spec: RunSpec, particles, ghosts, system, n_pairs, probe, started, build_s) -> Result:
+def _steady(
+    spec: RunSpec,
+    particles: Particles,
+    ghosts: Ghosts,
+    system: LinearSystem,
+    n_pairs: int,
+    probe: Probe,
+    started: float,
+    build_s: float,
+) -> Result:
     """The steady state A u + b = 0: a sparse direct solve (SuperLU) or algebraic multigrid,
     on request (``steady_solver``) or, for ``auto``, the multigrid above DIRECT_LIMIT
     particles (by dimension), and SuperLU where the multigrid leaves a residual above

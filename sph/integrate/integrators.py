@@ -56,6 +56,9 @@ class Stepper:
         self.spare = np.empty(self.n)
         self.t = 0.0  # the time of the state the next ``step`` starts from
 
+    def step(self, u: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
     def at(self, t: float) -> None:
         """Set b to b(t) for the stages that follow (data that depend on t only)."""
         if self.system.forcing is not None:
