@@ -21,7 +21,10 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
-from typing import Callable
+from types import ModuleType
+from typing import Any, Callable, Mapping
+
+from numpy.typing import ArrayLike
 
 from reference.common import Field, Solution, check_options, check_points, check_times
 from sph.problem.registry import Entry, Registry
@@ -38,46 +41,57 @@ class Method(Entry):
 
     name: str
     description: str
-    load: Callable[[], object]
+    load: Callable[[], Any]  # a module, or any object with defaults and discretise
 
 
 METHODS: Registry[Method] = Registry("reference", Method, "load", group="reference.methods")
 
 
 @METHODS.register("analytic")
-def _analytic():
+def _analytic() -> ModuleType:
     """Exact Fourier series on a box, radial series on a disk, ball or annulus."""
     return importlib.import_module("reference.analytic")
 
 
 @METHODS.register("fd")
-def _fd():
+def _fd() -> ModuleType:
     """Finite differences (py-pde): cell-centred grid, ghost-cell walls, BDF in time."""
     return importlib.import_module("reference.fd")
 
 
 @METHODS.register("fem")
-def _fem():
+def _fem() -> ModuleType:
     """Finite elements (scikit-fem): P1/Q1 or P2/Q2 on a box or gmsh mesh, BDF2 in time."""
     return importlib.import_module("reference.fem")
 
 
-def solve(problem, points, times=None, method: str = "analytic", **options) -> Solution:
+def solve(
+    problem: Mapping[str, Any] | Problem,
+    points: ArrayLike,
+    times: ArrayLike | None = None,
+    method: str = "analytic",
+    **options: Any,
+) -> Solution:
     """u of ``problem`` (a mapping of problem keys or a Problem) at ``points`` (n, dim) for each
     of ``times`` (default: the problem's output_times and t_end) by ``method``; ``options`` are
     the method's resolution options, listed with their defaults in ``sol.meta["options"]``."""
     METHODS.choose("method", method)  # the checks in their order: method, problem, points,
-    problem: Problem = parse_problem(problem)
+    problem = parse_problem(problem)
     check_points(points, problem)  # then (in field) times and options, before any solve
     return field(problem, times, method, **options).at(points)
 
 
-def field(problem, times=None, method: str = "analytic", **options) -> Field:
+def field(
+    problem: Mapping[str, Any] | Problem,
+    times: ArrayLike | None = None,
+    method: str = "analytic",
+    **options: Any,
+) -> Field:
     """The solution of ``problem`` by ``method`` at ``times`` (as for :func:`solve`), to be
     evaluated at points (``Field.at``): fd and fem solve on their grid or mesh here, once for
     every set of points; the series are summed at each set."""
     module = METHODS[METHODS.choose("method", method)].load()
-    problem: Problem = parse_problem(problem)
+    problem = parse_problem(problem)
     times = check_times(times, problem)
     options = check_options(method, options, module.defaults(problem))
     return Field(problem, times, options, module)

@@ -14,9 +14,10 @@ test_adapters.py).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike
 
 from sph.problem.conditions import CONDITIONS, Condition
 from sph.problem.errors import SpecError
@@ -31,9 +32,9 @@ class Solution:
     u: np.ndarray
     times: np.ndarray
     points: np.ndarray
-    meta: dict = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
 
-    def __array__(self, dtype=None, copy=None):
+    def __array__(self, dtype: DTypeLike | None = None, copy: bool | None = None) -> np.ndarray:
         return np.asarray(self.u, dtype=dtype)
 
 
@@ -43,17 +44,19 @@ class Field:
     on the points once, here (fd's grid, fem's mesh, a tensor's Fourier coefficients); each
     ``at`` evaluates it (interpolates, probes, sums)."""
 
-    def __init__(self, problem: Problem, times: np.ndarray, options: dict, module):
+    def __init__(self, problem: Problem, times: np.ndarray, options: dict[str, Any], module: Any):
         self.problem, self.times, self.options = problem, times, options
-        self._at = module.discretise(problem, times, options)
+        self._at: Callable[[np.ndarray], Solution] = module.discretise(problem, times, options)
 
-    def at(self, points) -> Solution:
+    def at(self, points: ArrayLike) -> Solution:
         solution = self._at(check_points(points, self.problem))
         solution.meta["options"] = dict(self.options)
         return solution
 
 
-def finite_solution(method: str, u: np.ndarray, times, points, meta: dict) -> Solution:
+def finite_solution(
+    method: str, u: np.ndarray, times: np.ndarray, points: np.ndarray, meta: dict[str, Any]
+) -> Solution:
     """A Solution of ``u`` (its own copy of ``meta``), or a RuntimeError where a value is
     not finite (a grid or mesh solve that failed must not pass for a reference)."""
     if not np.all(np.isfinite(u)):
@@ -61,7 +64,7 @@ def finite_solution(method: str, u: np.ndarray, times, points, meta: dict) -> So
     return Solution(u=u, times=times, points=points, meta=dict(meta))
 
 
-def check_points(points, problem: Problem) -> np.ndarray:
+def check_points(points: ArrayLike, problem: Problem) -> np.ndarray:
     """Points as a float (n, dim) array inside the closed domain (the box, or a shape: its
     signed distance at most 1e-9 of its extent, as for probes); (n,) is accepted in 1D."""
     points = np.asarray(points, dtype=float)
@@ -94,7 +97,7 @@ def check_points(points, problem: Problem) -> np.ndarray:
     return np.clip(points, lo, hi)
 
 
-def check_times(times, problem: Problem) -> np.ndarray:
+def check_times(times: ArrayLike | None, problem: Problem) -> np.ndarray:
     """Times as a 1-d float array of values >= 0; None means output_times and t_end."""
     if times is None:
         if problem.t_end is None:
@@ -110,7 +113,9 @@ def check_times(times, problem: Problem) -> np.ndarray:
     return times
 
 
-def check_options(method: str, given: dict, defaults: dict) -> dict:
+def check_options(
+    method: str, given: Mapping[str, Any], defaults: Mapping[str, Any]
+) -> dict[str, Any]:
     """``defaults`` updated by ``given``; an option the method does not know is an error."""
     for key in given:
         if key not in defaults:
@@ -134,7 +139,7 @@ class Refusal:
     why: str
 
 
-def pose(table: Mapping, who: str, condition: Condition, side: str, *context):
+def pose(table: Mapping[str, Any], who: str, condition: Condition, side: str, *context: Any) -> Any:
     """``table``'s adapter of the condition's type called as ``adapter(condition, side,
     *context)``; a :class:`Refusal`, or a type the table lacks, is a SpecError on
     ``boundary.<side>`` that begins with ``who`` (e.g. "method 'fem'")."""
