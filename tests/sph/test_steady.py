@@ -156,7 +156,7 @@ def test_iso_10211_case_2_heat_flow_through_the_interior_face():
     thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m), and every point
     but G is within 0.1 K (measured off by 0.028 to 0.079 K; each probe fits only the
     particles of its own material: one fit across an interface put C, D, F off by 0.22 to
-    0.32 K). Not asserted, because no configuration passes it (a finding, in the README):
+    0.32 K). Not asserted, because no configuration passes it (a finding, in docs/results.md):
     G, where wood, aluminium and insulation meet, off by 0.245 K here and 0.124 K at
     dx = 0.25 mm (first order; 0.28 and 0.14 K with the harmonic mean of the pair's ends
     in place of the series conductance across the interfaces)."""
@@ -180,7 +180,7 @@ def test_iso_10211_case_4_balances_its_heat_and_nears_the_published_values():
     0.5214 W against 0.540 (1 %), 0.8132 C and 0.5356 W at nx = 120; the bounds here, set
     after measuring, catch a set-up or a wall treatment gone wrong (a wall fit across the
     bar's interface gave 0.749 C and 0.577 W). No run of the workflow passes the case: a
-    finding, in the README."""
+    finding, in docs/results.md."""
     result = sph.run({**ISO4, "nx": 40, "operator": "corrected"})
     flows = {name: values[0] for name, values in result.heat_flow.items()}
     assert result.status == "ok" and set(flows) == {"y-", "interior", "cut"}
