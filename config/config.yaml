@@ -251,7 +251,7 @@ studies:
   # particle distribution: the clipped lattice, the lattice jittered by 0.1 dx (seed 0), and
   # the relaxed particles (a study of their own: a sweep's jitter would jitter them too);
   # laplace and laplace_naive once each (mirror, lattice) for contrast, to keep the added
-  # wall time of `snakemake -c2` near 90 s (README).
+  # wall time of `snakemake -c2` near 90 s.
   disk_lattice:
     description: >-
       The unit disk's first Bessel mode J0(j01 r), which decays as exp(-j01^2 t), to t = 0.05
@@ -325,8 +325,8 @@ studies:
   l_corner:
     description: >-
       The L-shape's re-entrant corner (270 degrees), steady, with u = r^(2/3) sin(2 theta / 3)
-      on its walls: errors against that exact harmonic solution (and, as the issue asks,
-      against finite elements, P2 on a gmsh mesh of 64 elements per width, suffix _vs_fem).
+      on its walls: errors against that exact harmonic solution, and against finite
+      elements (P2 on a gmsh mesh of 64 elements per width, suffix _vs_fem).
       Gradient and corrected with the generalised mirror and with wall particles, on the
       clipped lattice; cubic spline, h = 1.2 dx.
     problem: l_corner

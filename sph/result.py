@@ -104,7 +104,7 @@ class Result:
     def load(cls, path) -> "Result":
         with np.load(path, allow_pickle=False) as data:
             probes = {}
-            if "probe_names" in data:  # results saved before probes existed have none
+            if "probe_names" in data:  # a file without probe names holds no probes
                 probes = {str(n): v for n, v in zip(data["probe_names"], data["probe_values"])}
             flows = {}
             if "flow_sides" in data:

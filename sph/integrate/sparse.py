@@ -41,7 +41,7 @@ The product is memory-bound, so A is stored in one of four layouts (``KernelMatr
 
 Every position p in the arrays is unsigned (``np.uint64``, stepped by ``U1`` .. ``U4``):
 numba wraps a negative signed index around, a compare and a select for every load, and
-with them the product was bound by instructions rather than by memory (the products are
+with them the product would be bound by instructions rather than by memory (the products are
 the same; the bench's ``layouts`` rows show the rates).
 
 The first three layouts give bitwise the same products: the same values summed in the
