@@ -422,7 +422,7 @@ def _(f: Claim1Explanation) -> list[str]:
             f"its l2_rel ({a.l2_rel:.3g}). The mode {a.initial} decays as exp(-lambda "
             f"{k2}pi^2 t), so at t = {a.t_end:g} that is a decay too {faster} by "
             f"lambda_eff/lambda - 1 = {a.bias:+.1%}: the lattice bias of the {a.operator} form "
-            f"at h = {cell_text(a.h_factor)} dx (README, 'What the tests established'), which "
+            f"at h = {cell_text(a.h_factor)} dx (docs/results.md, 'Operators on the lattice'), which "
             "the boundary treatment does not remove."
         )
         if a.opposite is not None:
