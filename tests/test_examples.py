@@ -69,6 +69,7 @@ def run_script(*args, cwd=ROOT, timeout=300) -> subprocess.CompletedProcess:
 # -- run_from_python.py -------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_run_from_python_matches_the_exact_solution(tmp_path, capsys):
     example = load_example("run_from_python")
     out = example.main(tmp_path / "mode.npz")
@@ -87,6 +88,7 @@ def test_run_from_python_matches_the_exact_solution(tmp_path, capsys):
     assert 3.0 < coarse["l2_rel"] / out["l2_rel"] < 5.5  # measured 4.14
 
 
+@pytest.mark.slow
 def test_run_from_python_as_a_script(tmp_path):
     proc = run_script(EXAMPLES / "run_from_python.py", tmp_path / "out.npz")
     assert "status ok" in proc.stdout and "l2_rel = " in proc.stdout
@@ -127,6 +129,7 @@ def test_add_kernel_as_a_script():
 @pytest.mark.parametrize(
     "registered", [("add_operator", OPERATORS, "brookshaw_eta001")], indirect=True
 )
+@pytest.mark.slow
 def test_add_operator_beats_gradient_and_conserves_heat(registered):
     entry = OPERATORS["brookshaw_eta001"]
     assert entry.conservative and not entry.constant_conductivity
@@ -139,6 +142,7 @@ def test_add_operator_beats_gradient_and_conserves_heat(registered):
     assert new["l2_rel"] < 0.75 * builtin["l2_rel"]  # measured 1.47e-2 against 2.47e-2
 
 
+@pytest.mark.slow
 def test_add_operator_as_a_script():
     proc = run_script(EXAMPLES / "add_operator.py")
     assert "brookshaw_eta001 nx = 20: mode l2_rel" in proc.stdout
@@ -206,6 +210,7 @@ def test_plugin_entries_are_listed_with_their_distribution(plugin_env):
     assert "quintic_2h" not in KERNELS and "gradient_x2" not in OPERATORS  # not in this process
 
 
+@pytest.mark.slow
 def test_plugin_kernel_runs_as_the_quintic_spline_at_two_thirds_of_h(plugin_env, tmp_path):
     out = tmp_path / "quintic_2h.npz"
     args = ["--set", "nx=20", "--set", "kernel=quintic_2h", "--set", "h_factor=1.8"]
@@ -296,6 +301,7 @@ def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
 # -- my_study.yaml ------------------------------------------------------------------------
 
 
+@pytest.mark.workflow
 def test_my_study_builds_its_convergence_table(tmp_path):
     # what `snakemake -c2 --configfile examples/my_study.yaml` does in the project folder,
     # in a copy: the default config is read from <workdir>/config/config.yaml

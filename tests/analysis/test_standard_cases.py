@@ -284,6 +284,7 @@ def built(tmp_path_factory):
     return work
 
 
+@pytest.mark.workflow
 def test_the_workflow_writes_the_standard_case_tables(built):
     table = standard.read(built / "results/tables/standard_cases.csv")
     assert list(table.columns) == standard.COLUMNS
@@ -311,6 +312,7 @@ def test_the_workflow_writes_the_standard_case_tables(built):
     assert "## NAFEMS T4" in md and "Cheapest passing run: nx=24_operator=" in md
 
 
+@pytest.mark.workflow
 def test_the_report_has_the_standard_cases_section(built):
     html = (built / "results/report.html").read_text()
     assert "<h2 id='standard'>Standard cases</h2>" in html

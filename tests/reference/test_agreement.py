@@ -50,6 +50,7 @@ def test_catalogue_entries_are_valid_problems_with_a_description():
     assert (paper_1d.lam, paper_1d.initial.text, paper_1d.t_end) == (0.1, "sin(pi*x)", 1.0)
 
 
+@pytest.mark.slow
 def test_the_three_agree_on_the_paper_plate():
     problem = CATALOGUE["paper_2d"]
     points = interior(problem)
@@ -140,6 +141,7 @@ def test_meta_is_plain_json(method):
         ("aniso_mode", "analytic"),
     ],
 )
+@pytest.mark.slow
 def test_a_field_gives_every_set_of_points_the_values_of_solve(name, method):
     """reference.field solves once; its values at each set of points are solve's, bitwise."""
     problem = CATALOGUE[name]

@@ -232,6 +232,7 @@ def periodic_grid(dim, n, lo, hi):
     return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, dim)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dim, n", [(2, 96), (3, 40)])
 @pytest.mark.parametrize("t", [0.005, 0.3])
 def test_periodic_pulse_integrates_to_its_mass(dim, n, t):

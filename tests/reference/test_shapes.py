@@ -453,6 +453,7 @@ def test_fem_meshes_a_union_conforming_to_its_members_so_their_materials_are_ele
 # -- fd on polar and spherical grids ----------------------------------------------------
 
 
+@pytest.mark.slow
 def test_fd_polar_and_spherical_grids_converge_to_the_series():
     """Robin and neumann walls with a source and a radial start: fd at order 2 against the
     eigenfunction series (whose robin roots and neumann lift it checks in turn)."""

@@ -235,6 +235,7 @@ def test_patches_fd_and_fem_agree_and_the_difference_shrinks():
     assert np.all(np.array(differences[:-1]) / differences[1:] > 1.8)
 
 
+@pytest.mark.slow
 def test_time_dependent_robin_and_flux_in_2d_fd_agrees_with_fem():
     """A robin wall with T_inf = t (1 + y) and a heating flux -4 t x (1 - x) (zero at the
     dirichlet corner) on a plate from u = 0: fd converges to fem at order 2."""

@@ -185,6 +185,7 @@ OUTCOMES = []
 @settings(
     max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
+@pytest.mark.slow
 @given(spec=mutated())
 def test_sph_run_refuses_or_finishes_cleanly(spec):
     OUTCOMES.append(_acceptable(lambda: sph.run(spec)))
@@ -199,6 +200,7 @@ def test_the_mutations_reach_the_solver():
 @settings(
     max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
+@pytest.mark.slow
 @given(spec=mutated())
 def test_the_command_line_exits_cleanly(spec, tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "spec.yaml"

@@ -7,6 +7,7 @@ from importlib import metadata
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from helpers import sine_mode
 
@@ -34,6 +35,7 @@ def test_run_prints_summary_and_writes_result(tmp_path):
     assert np.all(np.isfinite(result.u))
 
 
+@pytest.mark.slow
 def test_non_ok_status_exits_1(tmp_path):
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump({**sine_mode(2, 20), "dt": 2e-3, "integrator": "euler"}))
@@ -41,6 +43,7 @@ def test_non_ok_status_exits_1(tmp_path):
     assert proc.returncode == 1 and proc.stdout == ""
 
 
+@pytest.mark.slow
 def test_user_errors_exit_2_without_traceback(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("dim: [2\n")

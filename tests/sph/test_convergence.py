@@ -25,6 +25,7 @@ def errors(dim, **method):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dim", [1, 2, 3])
 @pytest.mark.parametrize("jitter", [0.0, 0.1])
 def test_corrected_is_second_order(dim, jitter):

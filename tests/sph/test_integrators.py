@@ -32,6 +32,7 @@ def _steps(integrator):
     return (10, 20, 40) if entry.implicit else (40, 60, 80) if entry.order >= 4 else (40, 80, 160)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", CONSISTENT)
 def test_time_order_is_the_registered_order(integrator):
     order, steps = INTEGRATORS[integrator].order, _steps(integrator)
@@ -66,6 +67,7 @@ def test_as_printed_solves_with_half_the_diffusivity():
         ({"operator": "gradient", "dt": 0.02}, "Multigrid", True),
     ],
 )  # a stiff step: AMG
+@pytest.mark.slow
 def test_iterative_crank_nicolson_equals_the_direct_solve(monkeypatch, method, iterative, stiff):
     """Beyond IMPLICIT_DIRECT_LIMIT particles crank_nicolson solves its steps iteratively
     to a relative residual of 1e-12; forced here on a small 2D mode, the field equals the

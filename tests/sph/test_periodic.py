@@ -46,6 +46,7 @@ def slab_exact(p, t):
     ],
     ids=["ring", "slab"],
 )
+@pytest.mark.slow
 def test_corrected_converges_at_order_two_on_periodic_modes(problem, exact, nxs):
     errors = []
     for nx in nxs:
@@ -64,6 +65,7 @@ def test_heat_goes_round_a_periodic_ring():
     assert result.meta["heat_imbalance"] < 1e-12
 
 
+@pytest.mark.slow
 def test_finite_differences_wrap_round_too():
     x = np.linspace(0, 1, 7)[:, None]
     assert (

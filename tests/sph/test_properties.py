@@ -2,6 +2,7 @@
 exact save/load, over random kernels, resolutions, jitter and seeds."""
 
 import numpy as np
+import pytest
 from helpers import INSULATED
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -41,6 +42,7 @@ def box(dim, nx, kernel, jitter, seed, boundary, operator="gradient"):
     jitter=st.floats(0, 0.3),
     seed=st.integers(0, 1000),
 )
+@pytest.mark.slow
 def test_insulated_box_keeps_its_heat(dim, nx, kernel, jitter, seed):
     result = sph.run(box(dim, nx, kernel, jitter, seed, INSULATED))
     assert result.status == "ok"

@@ -34,6 +34,7 @@ def test_every_entry_has_a_one_line_description(kind, entry):
     assert entry.description and "\n" not in entry.description and len(entry.description) < 100
 
 
+@pytest.mark.slow
 def test_list_shows_every_entry_with_its_description():
     proc = subprocess.run([sys.executable, "-m", "sph", "list"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
@@ -190,6 +191,7 @@ def test_a_broken_plugin_is_skipped_with_one_line_and_what_it_added_removed(toys
     assert "fine" in toys and not caplog.records  # warned once, not at every lookup
 
 
+@pytest.mark.slow
 def test_a_broken_distribution_is_one_warning_line_and_stops_no_other_run(tmp_path):
     """An installed distribution whose plugin does not import, and one whose plugin takes a
     built-in name: ``list`` and a run that names neither go on, each saying so in one

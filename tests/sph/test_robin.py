@@ -67,6 +67,7 @@ def test_robin_tends_to_insulated_and_to_a_fixed_wall():
     assert np.abs(run({"type": "robin", "resistance": 1e-9, "T_inf": 0.3}) - fixed).max() < 1e-6
 
 
+@pytest.mark.slow
 def test_references_agree_on_a_2d_convective_plate():
     points = np.random.default_rng(0).uniform(0.05, 0.95, (200, 2))
     fd = reference.solve(PLATE, points, [0.05], "fd", nx=160).u[0]
@@ -74,6 +75,7 @@ def test_references_agree_on_a_2d_convective_plate():
     assert np.abs(fd - fem).max() < 2e-4  # measured 4.0e-5
 
 
+@pytest.mark.slow
 def test_corrected_converges_at_order_two_on_the_convective_plate():
     errors = []
     for nx in (10, 20, 40):

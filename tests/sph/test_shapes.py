@@ -326,6 +326,7 @@ def test_wall_particles_hold_the_wall_value_and_converge():
     assert estimate({**DISK, "nx": 40, "ghosts": "wall"}).n_ghosts == exact.meta["n_ghosts"]
 
 
+@pytest.mark.slow
 def test_wall_particles_on_a_box_converge_at_order_two_with_corrected():
     spec = {
         "dim": 2,
@@ -353,6 +354,7 @@ def test_wall_particles_on_a_box_converge_at_order_two_with_corrected():
     assert error.value.key == "ghosts"
 
 
+@pytest.mark.slow
 def test_relaxed_particles_are_uniform_wall_conforming_and_reproducible():
     problem = parse_spec({**DISK, "nx": 40, "particles": "relaxed"}).problem
     lattice = make_particles(problem, 40)

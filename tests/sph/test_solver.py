@@ -26,6 +26,7 @@ def insulated_box(dim, **method):
     return spec
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dim", [1, 2, 3])
 @pytest.mark.parametrize("operator", ["laplace", "gradient"])
 def test_symmetric_operators_keep_the_total_heat(dim, operator):

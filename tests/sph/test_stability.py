@@ -33,6 +33,7 @@ def test_a_symmetric_matrix_takes_lanczos_and_the_bound_covers_the_radius():
     assert growth == 0.0
 
 
+@pytest.mark.slow
 def test_a_non_symmetric_matrix_takes_arpack():
     """An upwinded operator (not symmetric): its radius from ARPACK, against dense eigenvalues."""
     n = 600

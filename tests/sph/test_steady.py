@@ -108,6 +108,7 @@ def test_probes_survive_a_save_and_load(tmp_path):
     assert all(np.array_equal(back.probes[k], result.probes[k]) for k in result.probes)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("operator", ["gradient", "corrected", "laplace"])
 def test_heat_flows_balance_the_stored_heat(operator):
     plate = {

@@ -21,6 +21,8 @@ from analysis.report.sentences import sentences
 from analysis.studies import domain_findings
 from analysis.workflow.config import ConfigError, make_plan
 
+pytestmark = pytest.mark.workflow  # every test here runs Snakemake
+
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = Path(__file__).with_name("domains_config.yaml")
 

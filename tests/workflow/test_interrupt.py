@@ -9,10 +9,13 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import yaml
 from workflow_helpers import SNAKEFILE, SNAKEMAKE, snakemake
 
 import sph
+
+pytestmark = pytest.mark.workflow  # every test here runs Snakemake
 
 SWEEP = {
     "problems": {

@@ -32,6 +32,8 @@ import pandas as pd
 import pytest
 import yaml
 
+pytestmark = pytest.mark.workflow  # every test here runs Snakemake
+
 ROOT = Path(__file__).resolve().parents[2]
 UP = ROOT / ".ci" / "slurm-up.sh"
 DOWN = ROOT / ".ci" / "slurm-down.sh"

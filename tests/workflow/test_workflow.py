@@ -12,6 +12,8 @@ import pytest
 import yaml
 from workflow_helpers import snakemake
 
+pytestmark = pytest.mark.workflow  # every test here runs Snakemake
+
 CONFIG = Path(__file__).with_name("workflow_config.yaml")
 
 
