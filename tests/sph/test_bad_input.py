@@ -191,6 +191,7 @@ def test_sph_run_refuses_or_finishes_cleanly(spec):
     OUTCOMES.append(_acceptable(lambda: sph.run(spec)))
 
 
+@pytest.mark.slow  # reads what the slow property test above recorded
 def test_the_mutations_reach_the_solver():
     """The property above is not vacuous: some mutated specs run (after it, in file order)."""
     reached = sum(o != "refused" for o in OUTCOMES)
