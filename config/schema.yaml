@@ -77,7 +77,7 @@ properties:
         description: pair products per chunk job at most (a larger small run is a chunk alone)
         type: number
         minimum: 0
-        default: 1.0e+9
+        default: 2.0e+10
   studies:
     type: object
     additionalProperties: {$ref: "#/$defs/study"}

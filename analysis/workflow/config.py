@@ -29,13 +29,18 @@ from analysis.measure.references import EXACT, exact_expression, methods, unknow
 from analysis.measure.tables import table_columns
 from analysis.studies.claims import CLAIMS, config_key
 from analysis.studies.standard import CASES as STANDARD_CASES
-from analysis.workflow.expansion import Run, StudyError, apply, coerce, expand
-from sph.problem import catalogue
+from analysis.workflow.expansion import (
+    Run,
+    StudyError,
+    apply,
+    coerce,
+    config_problems,
+    expand,
+)
 from sph.problem.errors import SpecError
 from sph.problem.validate import did_you_mean
 
 SCHEMA = Path(__file__).resolve().parents[2] / "config" / "schema.yaml"
-BUILTIN = "builtin"
 
 
 def with_defaults(config: Mapping) -> dict:
@@ -130,30 +135,6 @@ def _spec_matches(spec: Mapping, match: Mapping) -> bool:
         elif value != want:
             return False
     return True
-
-
-def resolve(path: str | None, basedir: str | Path | None) -> Path | None:
-    """A relative path: in the working directory if there, else beside the Snakefile."""
-    if not path:
-        return None
-    p = Path(path)
-    if p.is_absolute() or p.exists() or basedir is None:
-        return p
-    return Path(basedir) / p
-
-
-def load_catalogue(name: str, basedir: str | Path | None) -> dict:
-    """name -> problem of the config's ``problem_catalogue`` (a missing file is an error)."""
-    if name == BUILTIN:
-        problems = catalogue.load()
-    elif not name:
-        problems = {}
-    else:
-        path = resolve(name, basedir)
-        if not path.exists():
-            raise ValueError(f"problem_catalogue: no file {name!r} (nor {path})")
-        problems = catalogue.load(path)
-    return {k: coerce(v) for k, v in problems.items()}
 
 
 def check_problems(problems: Mapping[str, Mapping]) -> list[str]:
@@ -291,21 +272,6 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
                 errors.append(str(StudyError(name, err.key, f"run {run.run_id!r}: {err}")))
     plan.runs[name] = runs
     return errors
-
-
-def config_problems(config: Mapping, basedir: str | Path | None) -> dict:
-    """name -> problem: the config's catalogue, then its own ``problems`` over it."""
-    problems = load_catalogue(config.get("problem_catalogue", BUILTIN), basedir)
-    for name, problem in (config.get("problems") or {}).items():
-        problems[str(name)] = coerce(dict(problem))
-    return problems
-
-
-def study_specs(config: Mapping, study: str, basedir: str | Path | None) -> dict[str, dict]:
-    """run id -> full spec (defaults filled in) of one study of a checked config: what
-    the plan holds for it (``Plan.full``), made again by a run job for its own study."""
-    runs = expand(study, config["studies"][study], config_problems(config, basedir))
-    return {run.run_id: sph.parse_spec(run.spec).mapping for run in runs}
 
 
 def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "results") -> Plan:

@@ -16,12 +16,16 @@ from __future__ import annotations
 import itertools
 import re
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping
 
+import sph
 from analysis.measure.keys import SPEC_KEYS, format_value
+from sph.problem import catalogue
 from sph.problem.spec import set_key
 from sph.problem.validate import did_you_mean
 
+BUILTIN = "builtin"  # problem_catalogue: the catalogue shipped with sph
 _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 
 
@@ -133,3 +137,42 @@ def expand(name: str, study: Mapping, problems: Mapping[str, Mapping]) -> list[R
             )
         seen[run.run_id] = 1
     return runs
+
+
+def resolve(path: str | None, basedir: str | Path | None) -> Path | None:
+    """A relative path: in the working directory if there, else beside the Snakefile."""
+    if not path:
+        return None
+    p = Path(path)
+    if p.is_absolute() or p.exists() or basedir is None:
+        return p
+    return Path(basedir) / p
+
+
+def load_catalogue(name: str, basedir: str | Path | None) -> dict:
+    """name -> problem of the config's ``problem_catalogue`` (a missing file is an error)."""
+    if name == BUILTIN:
+        problems = catalogue.load()
+    elif not name:
+        problems = {}
+    else:
+        path = resolve(name, basedir)
+        if not path.exists():
+            raise ValueError(f"problem_catalogue: no file {name!r} (nor {path})")
+        problems = catalogue.load(path)
+    return {k: coerce(v) for k, v in problems.items()}
+
+
+def config_problems(config: Mapping, basedir: str | Path | None) -> dict:
+    """name -> problem: the config's catalogue, then its own ``problems`` over it."""
+    problems = load_catalogue(config.get("problem_catalogue", BUILTIN), basedir)
+    for name, problem in (config.get("problems") or {}).items():
+        problems[str(name)] = coerce(dict(problem))
+    return problems
+
+
+def study_specs(config: Mapping, study: str, basedir: str | Path | None) -> dict[str, dict]:
+    """run id -> full spec (defaults filled in) of one study of a checked config: what
+    the plan holds for it (``Plan.full``), made again by a run job for its own study."""
+    runs = expand(study, config["studies"][study], config_problems(config, basedir))
+    return {run.run_id: sph.parse_spec(run.spec).mapping for run in runs}

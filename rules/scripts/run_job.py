@@ -7,7 +7,7 @@ from script_job import ROOT, start
 smk = snakemake
 start(smk)
 from analysis.workflow.chunks import job_runs, run_job
-from analysis.workflow.config import study_specs
+from analysis.workflow.expansion import study_specs
 
 p = smk.params
 specs = study_specs(smk.config, p.study, ROOT)
