@@ -40,10 +40,8 @@ include: "rules/report.smk"
 localrules:
     all,
     compile_solver,
-    convergence,
     claims,
     standard_cases,
-    study_plot,
     paper_figure,
     domain_figure,
     report,

@@ -72,7 +72,7 @@ properties:
         description: small runs per chunk job at most
         type: integer
         minimum: 1
-        default: 25
+        default: 50
       chunk_work:
         description: pair products per chunk job at most (a larger small run is a chunk alone)
         type: number

@@ -55,6 +55,11 @@ DOMAIN_FIGURES = (
 )
 
 
+# the studies whose table job also draws their plot (rule study_table_and_plot)
+PLOTTED = [s for s in STUDIES if PLAN.studies[s]["plot"]["kind"] != "none"]
+UNPLOTTED = [s for s in STUDIES if s not in PLOTTED]
+
+
 def _alternatives(names):
     return "|".join(re.escape(n) for n in names) if names else "(?!x)x"
 
@@ -90,22 +95,22 @@ def _memory_bytes(size):
     return None if per_pair is None else BASE_BYTES + per_pair * 1e6 * size.n_pairs
 
 
-def _planned(study, run_id):
-    spec = PLAN.full[(study, run_id)]
-    size = _estimate(spec)
-    return chunks.planned(study, run_id, spec, OUT, size, RESOURCES["max_threads"],
+def _planned(run):
+    size = _estimate(PLAN.full[(run.study, run.run_id)])
+    return chunks.planned(run.study, run.run_id, run.spec, OUT, size, RESOURCES["max_threads"],
                           _memory_bytes(size))
 
 
 # The run jobs (analysis.workflow.chunks): small runs packed into chunks, each large run a
 # job of its own; every job keyed in the run cache by the solver's code version.
 RUN_JOBS = chunks.pack(
-    (_planned(study, run.run_id) for study in STUDIES for run in PLAN.runs[study]),
+    (_planned(run) for study in STUDIES for run in PLAN.runs[study]),
     RESOURCES["small_run_work"],
     RESOURCES["chunk_runs"],
     RESOURCES["chunk_work"],
 )
 CODE_VERSION = runcache.code_version()
+CODE_STAMP = runcache.code_stamp()
 RUN_CACHE = config["run_cache"] or None
 def _job_resources(job):
     """A job's memory and time, scaled by the attempt (the cluster retries once)."""

@@ -1,31 +1,5 @@
-# Figures (PNG and SVG): a plot per study, the paper's figures 1-5, the figures of shapes
-# (domains.figures). Cheap, run locally.
-
-
-rule study_plot:
-    input:
-        f"{OUT}/tables/{{study}}.csv",
-    output:
-        png=report(
-            f"{OUT}/figures/{{study}}.png",
-            caption="captions/study_plot.rst",
-            category="Study plots",
-            labels={"study": "{study}"},
-        ),
-        svg=f"{OUT}/figures/{{study}}.svg",
-    log:
-        f"{OUT}/logs/figures/{{study}}.log",
-    params:
-        plot=lambda wildcards: PLAN.studies[wildcards.study]["plot"],
-        description=lambda wildcards: PLAN.studies[wildcards.study]["description"],
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
-    conda:
-        "envs/sph.yaml"
-    script:
-        "scripts/study_plot.py"
+# Figures (PNG and SVG): the paper's figures 1-5, the figures of shapes (domains.figures);
+# a study's plot is made with its table (rules/tables.smk). Cheap, run locally.
 
 
 rule paper_figure:

@@ -40,6 +40,7 @@ for job in RUN_JOBS:
             run_ids=job.run_ids,
             digest=job.digest,
             code=CODE_VERSION,
+            stamp=CODE_STAMP,
             cache=RUN_CACHE,
         group:
             job.group

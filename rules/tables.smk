@@ -1,23 +1,34 @@
-# Per-study tables: a row per run with its error norms, and the convergence table; the
-# claims table; the standard cases (analysis.studies.standard), a row per case x quantity x run.
+# Per-study tables: a row per run with its error norms, the convergence table and the
+# study's plot when it has one (one job: they share its imports); the claims table; the standard cases (analysis.studies.standard), a row per case x quantity x run.
 
 
 rule study_table:
     input:
         run_files,
     output:
-        report(
+        table=report(
             f"{OUT}/tables/{{study}}.csv",
             caption="captions/study_table.rst",
             category="Tables",
             subcategory="{study}",
             labels={"study": "{study}", "table": "runs"},
         ),
+        csv=report(
+            f"{OUT}/tables/{{study}}_convergence.csv",
+            caption="captions/convergence.rst",
+            category="Tables",
+            subcategory="{study}",
+            labels={"study": "{study}", "table": "convergence"},
+        ),
+        md=f"{OUT}/tables/{{study}}_convergence.md",
     log:
         f"{OUT}/logs/tables/{{study}}.log",
+    wildcard_constraints:
+        study=_alternatives(UNPLOTTED),
     params:
         settings=study_settings,
         cache="results/reference",
+        convergence=lambda wildcards: PLAN.studies[wildcards.study]["convergence"],
     threads: 1
     resources:
         mem_mb=4000,
@@ -28,10 +39,15 @@ rule study_table:
         "scripts/table.py"
 
 
-rule convergence:
-    input:
-        f"{OUT}/tables/{{study}}.csv",
+use rule study_table as study_table_and_plot with:
     output:
+        table=report(
+            f"{OUT}/tables/{{study}}.csv",
+            caption="captions/study_table.rst",
+            category="Tables",
+            subcategory="{study}",
+            labels={"study": "{study}", "table": "runs"},
+        ),
         csv=report(
             f"{OUT}/tables/{{study}}_convergence.csv",
             caption="captions/convergence.rst",
@@ -40,18 +56,20 @@ rule convergence:
             labels={"study": "{study}", "table": "convergence"},
         ),
         md=f"{OUT}/tables/{{study}}_convergence.md",
-    log:
-        f"{OUT}/logs/tables/{{study}}_convergence.log",
+        png=report(
+            f"{OUT}/figures/{{study}}.png",
+            caption="captions/study_plot.rst",
+            category="Study plots",
+            labels={"study": "{study}"},
+        ),
+        svg=f"{OUT}/figures/{{study}}.svg",
+    wildcard_constraints:
+        study=_alternatives(PLOTTED),
     params:
+        settings=study_settings,
+        cache="results/reference",
         convergence=lambda wildcards: PLAN.studies[wildcards.study]["convergence"],
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
-    conda:
-        "envs/sph.yaml"
-    script:
-        "scripts/convergence.py"
+        plot=lambda wildcards: PLAN.studies[wildcards.study]["plot"],
 
 
 rule claims:

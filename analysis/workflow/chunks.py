@@ -49,7 +49,7 @@ class PlannedRun:
 
     study: str
     run_id: str
-    spec: dict  # the full spec, defaults filled in
+    spec: dict  # as the study expanded it (sph.parse_spec fills the defaults)
     output: str
     log: str
     work: float  # pair products, stability estimate included
@@ -118,7 +118,7 @@ def job_runs(
     outputs: Sequence[str],
     logs: Sequence[str],
 ) -> list[dict]:
-    """The runs of a job (``run_job``'s input) from its study's full specs (``study_specs``),
+    """The runs of a job (``run_job``'s input) from its study's specs (``study_specs``),
     checked against the digest the job was planned with."""
     mine = {run_id: specs[run_id] for run_id in run_ids}
     if spec_digest(mine) != digest:
@@ -195,13 +195,14 @@ def planned(
     )
 
 
-def run_job(runs: Sequence[Mapping], cache: str | Path | None, code: str | None = None) -> int:
-    """Run a job's runs (``job_runs``: full specs) one after another, each logged to
-    its own log and taken from (or put in) the run cache; 0, or 1 naming the runs that
+def run_job(
+    runs: Sequence[Mapping], cache: str | Path | None, code: tuple[str, str] | None = None
+) -> int:
+    """Run a job's runs (``job_runs``) one after another, each logged to its own log and
+    taken from (or put in) the run cache, keyed by the code version (``code``: the
+    planned version and stamp, ``runcache.job_code``); 0, or 1 naming the runs that
     raised."""
-    here = runcache.code_version()
-    if code is not None and code != here:
-        log.warning("the solver changed since the workflow was planned: keyed by the code that ran")
+    here = runcache.job_code(code)
     raised = []
     stderr = sys.stderr
     for run in runs:

@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import sph
 from analysis.measure.keys import SPEC_KEYS, format_value
 from sph.problem import catalogue
 from sph.problem.spec import set_key
@@ -172,7 +171,7 @@ def config_problems(config: Mapping, basedir: str | Path | None) -> dict:
 
 
 def study_specs(config: Mapping, study: str, basedir: str | Path | None) -> dict[str, dict]:
-    """run id -> full spec (defaults filled in) of one study of a checked config: what
-    the plan holds for it (``Plan.full``), made again by a run job for its own study."""
+    """run id -> run spec of one study of a checked config (``Run.spec``: what the plan
+    expanded), made again by a run job for its own study."""
     runs = expand(study, config["studies"][study], config_problems(config, basedir))
-    return {run.run_id: sph.parse_spec(run.spec).mapping for run in runs}
+    return {run.run_id: run.spec for run in runs}

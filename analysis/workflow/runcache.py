@@ -1,9 +1,9 @@
 """The run cache: a finished run's result, addressed by its spec and the solver's code.
 
-A run is a pure function of its full spec (defaults filled in) and of the code that
-solves it, so its result is stored under ``<cache>/<key>.npz`` with
+A run is a pure function of its spec and of the code that solves it (the defaults it
+does not name are the code's), so its result is stored under ``<cache>/<key>.npz`` with
 
-    key = sha256(full spec as canonical JSON, code version)[:24]
+    key = sha256(spec as canonical JSON, code version)[:24]
 
 and a run job that finds its key there copies the result instead of solving again: a
 rerun after an edit that does not touch the solver (the analysis, the figures, a study's
@@ -92,10 +92,30 @@ def code_version(root: Path = PACKAGE) -> str:
     return digest.hexdigest()[:24]
 
 
-def run_key(full_spec: Mapping, code: str) -> str:
-    """The cache key of a run: its full spec (``sph.parse_spec(spec).mapping``) and the
-    code version."""
-    text = json.dumps(full_spec, sort_keys=True) + "\0" + code
+def code_stamp(root: Path = PACKAGE) -> str:
+    """A hash of the solver's files' paths, sizes and modification times: cheap, and the
+    same as long as no file was touched, so a job planned with ``code_version`` takes
+    that version when its stamp is the plan's (``job_code``)."""
+    digest = hashlib.sha256()
+    for path in _package_files(root):
+        stat = path.stat()
+        digest.update(f"{path.relative_to(root)}\0{stat.st_size}\0{stat.st_mtime_ns}\0".encode())
+    return digest.hexdigest()[:24]
+
+
+def job_code(planned: tuple[str, str] | None) -> str:
+    """The code version a job's runs are keyed by: the planned (version, stamp) while the
+    files are untouched since planning, else computed from the files (an edit during the
+    build is keyed by the code that runs)."""
+    if planned is not None and code_stamp() == planned[1]:
+        return planned[0]
+    return code_version()
+
+
+def run_key(spec: Mapping, code: str) -> str:
+    """The cache key of a run: its spec (as the study expanded it; a default is part of
+    the code) and the code version."""
+    text = json.dumps(spec, sort_keys=True) + "\0" + code
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

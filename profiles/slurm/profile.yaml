@@ -32,9 +32,9 @@ default-resources:
   slurm_partition: "__import__('os').environ.get('SPH_SLURM_PARTITION') or None"
   slurm_account: "__import__('os').environ.get('SPH_SLURM_ACCOUNT') or None"
 
-# Many small runs, few submissions: small runs are packed into chunk jobs of up to 25 runs
+# Many small runs, few submissions: small runs are packed into chunk jobs of up to 50 runs
 # (resources.chunk_runs), and chunk jobs into group jobs of up to 4 chunks: a sweep of
-# 10,000 small runs is about 100 SLURM jobs. Inside a group job the SLURM plugin runs the
+# 10,000 small runs is about 50 SLURM jobs. Inside a group job the SLURM plugin runs the
 # members one after another; the `slots` resource (1 per run job, rules/runs.smk) makes
 # Snakemake size the group that way (1 CPU, the largest member's memory, the members'
 # runtimes added) instead of asking for a CPU per member that it would leave idle.

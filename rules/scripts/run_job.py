@@ -12,4 +12,4 @@ from analysis.workflow.expansion import study_specs
 p = smk.params
 specs = study_specs(smk.config, p.study, ROOT)
 runs = job_runs(specs, p.study, p.run_ids, p.digest, smk.output, smk.log)
-raise SystemExit(run_job(runs, p.cache, p.code))
+raise SystemExit(run_job(runs, p.cache, (p.code, p.stamp)))

@@ -139,6 +139,19 @@ def test_the_code_version_follows_the_solver_files_only(package_copy, tmp_path):
     assert runcache.code_version.__wrapped__(package_copy) != before
 
 
+def test_a_job_takes_the_planned_version_while_the_files_are_untouched(package_copy):
+    planned = (runcache.code_version.__wrapped__(package_copy), runcache.code_stamp(package_copy))
+    assert runcache.code_stamp(package_copy) == planned[1]
+    solver = package_copy / "solver.py"
+    solver.write_text(solver.read_text() + "\n# an edit after planning\n")
+    assert runcache.code_stamp(package_copy) != planned[1]
+    # the package of this process is untouched: its planned version is taken as it is
+    here = (runcache.code_version(), runcache.code_stamp())
+    assert runcache.job_code(here) == here[0]
+    assert runcache.job_code(("made up", here[1])) == "made up"
+    assert runcache.job_code(("made up", "another stamp")) == runcache.code_version()
+
+
 def test_the_code_version_holds_the_solver_dependencies():
     dists = runcache._imported_distributions(runcache._package_files())
     assert {"numpy", "numba", "scipy", "shapely", "pyamg"} <= {d.lower() for d in dists}

@@ -118,8 +118,8 @@ def _submissions(dry_run_log: str) -> tuple[int, int, int]:
 
 # ----------------------------------------------------------------------------- dry run
 def test_profile_groups_small_runs(tmp_path):
-    """500 small runs through the profile: 20 chunk jobs of 25 runs, 5 group jobs of 4
-    chunks: 5 SLURM submissions, not 500."""
+    """500 small runs through the profile: 10 chunk jobs of 50 runs, 3 group jobs of up to
+    4 chunks: 3 SLURM submissions, not 500."""
     _need_plugin()
     sweep = {
         "nx": list(range(10, 30, 2)),
@@ -150,10 +150,10 @@ def test_profile_groups_small_runs(tmp_path):
     assert grouped.returncode == 0, grouped.stdout[-3000:]
     groups, single, run_jobs = _submissions(grouped.stdout)
     profile = yaml.safe_load((PROFILE / "profile.yaml").read_text())
-    chunk_runs = 25  # resources.chunk_runs's default (config/schema.yaml)
-    assert run_jobs == math.ceil(n_runs / chunk_runs) == 20, run_jobs
+    chunk_runs = 50  # resources.chunk_runs's default (config/schema.yaml)
+    assert run_jobs == math.ceil(n_runs / chunk_runs) == 10, run_jobs
     size = profile["group-components"][GROUP]
-    assert groups + single == math.ceil(run_jobs / size) == 5, (groups, single)
+    assert groups + single == math.ceil(run_jobs / size) == 3, (groups, single)
 
 
 # ------------------------------------------------------------------------- real SLURM

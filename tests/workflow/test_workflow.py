@@ -142,7 +142,7 @@ def test_a_single_study_table_builds_only_its_runs(tmp_path):
         "heat/operator=laplace",
         "heat/operator=gradient",
     }
-    assert jobs.get("runs_heat_1") == "1" and jobs.get("study_table") == "1"
+    assert jobs.get("runs_heat_1") == "1" and jobs.get("study_table_and_plot") == "1"
     assert "report" not in jobs
 
 
@@ -197,7 +197,7 @@ def test_a_user_configfile_adds_a_study_that_builds_alone(tmp_path):
         str(work / "mine.yaml"),
     )
     jobs = dict(re.findall(r"^(\w+)\s+(\d+)$", proc.stdout, re.M))
-    assert len(planned_runs(proc.stdout)) == 4 and jobs.get("convergence") == "1"
+    assert len(planned_runs(proc.stdout)) == 4 and jobs.get("study_table_and_plot") == "1"
     # a user's config has its own outputs: the default results are left alone
     assert "results/mine/runs/mine/nx=10_h_factor=1.2.npz" in proc.stdout + proc.stderr
     (work / "only.yaml").write_text(yaml.safe_dump({**extra, "only": ["mine"]}))
