@@ -26,8 +26,8 @@ except ConfigError as err:  # every mistake, a line each, before any job
 config.update(PLAN.config)  # checked against config/schema.yaml, its defaults filled in
 
 OUT = PLAN.root  # results/ for the default config, results/<name>/ for another one
-STUDIES = list(PLAN.runs)
 SELECTED = PLAN.selected
+STUDIES = list(SELECTED)  # the studies with rules (only:, else all): their runs are sized at start
 PAPER_FIGURES = {
     name: entry for name, entry in config["paper_figures"].items() if entry["study"] in SELECTED
 }

@@ -24,12 +24,12 @@ needs a shared folder set in the environment; this cache is keyed by the solver 
 
 from __future__ import annotations
 
-import ast
 import functools
 import hashlib
 import json
 import logging
 import os
+import re
 import shutil
 import sys
 from importlib import metadata
@@ -62,18 +62,17 @@ def _plugin_distributions() -> list[str]:
     )
 
 
+IMPORT = re.compile(r"^\s*(?:import|from)\s+([A-Za-z_]\w*)", re.M)
+
+
 def _imported_distributions(files: list[Path]) -> list[str]:
-    """The installed distributions that the modules in ``files`` import (top-level
-    names of their import statements, mapped by ``importlib.metadata``)."""
+    """The installed distributions that the modules in ``files`` import: the top-level
+    names their import statements begin with (a line-start match; a stray match only adds
+    a version to the hash), mapped by ``importlib.metadata``."""
     names = set()
     for path in files:
-        if path.suffix != ".py":
-            continue
-        for node in ast.walk(ast.parse(path.read_text(), str(path))):
-            if isinstance(node, ast.Import):
-                names.update(alias.name.partition(".")[0] for alias in node.names)
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                names.add(node.module.partition(".")[0])
+        if path.suffix == ".py":
+            names.update(IMPORT.findall(path.read_text()))
     owners = metadata.packages_distributions()
     return sorted({dist for name in names for dist in owners.get(name, ())})
 
