@@ -14,7 +14,7 @@ import sys
 
 from snakemake.utils import min_version
 
-min_version("8.0")
+min_version("9.0")  # logger plugins (profiles/default: logger: sph)
 sys.path.insert(0, workflow.basedir)  # the project's packages, installed or not
 
 
