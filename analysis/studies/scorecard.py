@@ -17,8 +17,8 @@ Columns (NaN, or an empty cell, where the workflow has not measured the combinat
   ok runs (insulated walls: 0 for a conservative operator);
 * ``pairs_per_particle``: the neighbours of an interior particle at the default h / dx,
   the cost of a step per particle (each pair is one multiply-add per stage);
-* ``standard_passed``: "p / n", the standard cases of which at least one run passes, of
-  the n the operator and kernel ran;
+* ``standard_passed``: "p / n", the standard cases of which at least one run passes at
+  its nx and at every finer one of its configuration, of the n the operator and kernel ran;
 * ``geometry_passed``: "p / n", the ``geometry`` studies (domains beyond boxes) in which
   the operator's best configuration converges at order >= ``min_order``.
 
@@ -184,7 +184,7 @@ def _standard(summary: pd.DataFrame | None, operator: str, kernel: str) -> str:
         & (summary["operator"] == operator)
         & (summary["kernel"] == kernel)
     ]
-    passed = rows.groupby("case")["passed"].apply(
+    passed = rows.groupby("case")["passed_finer"].apply(
         lambda p: p.astype(str).str.lower().eq("true").any()
     )
     return _fraction(int(passed.sum()), len(passed))

@@ -19,6 +19,12 @@ and run with its cost, and :func:`cheapest` the cheapest passing run of each cas
 fewest particles, then the fewest neighbour pairs, then the shortest wall time (wall
 times of small runs are mostly noise; the particle and pair counts are not).
 
+A pass counts (``passed_finer``) only when it holds at every finer resolution of the same
+configuration in the study: the runs whose ids differ only in their ``nx=`` part
+(:func:`configuration`). A run whose error changes sign on the way to a biased limit
+passes at one coarse nx by chance and fails at every finer one; such a pass is not the
+configuration's, and it is neither the cheapest run nor a case passed.
+
 A case may also name a reference solver (``check`` in the config, e.g. finite elements)
 evaluated at its probe points: its rows (``solver`` = the method) show whether the set-up
 itself reproduces the published values, so that a miss of the SPH runs is theirs and
@@ -30,6 +36,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 from dataclasses import dataclass
 from typing import Callable, Iterable, Mapping, Sequence
 
@@ -82,6 +89,7 @@ SUMMARY_COLUMNS = [
     "n_quantities",
     "n_passed",
     "passed",
+    "passed_finer",
     "worst_quantity",
     "worst_abs_error",
     "worst_tolerance",
@@ -542,10 +550,12 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
                 "worst_quantity": worst["quantity"] if worst is not None else "",
                 "worst_abs_error": worst["abs_error"] if worst is not None else math.nan,
                 "worst_tolerance": worst["tolerance"] if worst is not None else math.nan,
+                "passed_finer": False,
                 "cheapest": False,
             }
         )
     frame = pd.DataFrame(out, columns=SUMMARY_COLUMNS)
+    frame["passed_finer"] = passed_finer(frame)
     for case in frame["case"].unique():
         best = cheapest(frame, case)
         if best is not None:
@@ -553,13 +563,44 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
     return frame
 
 
+def configuration(run_id: str) -> str:
+    """A run's configuration: its id without the ``nx=`` part (``nx=40_operator=gradient``
+    -> ``operator=gradient``); an id without one (a named run, a check) is its own."""
+    return _NX_PART.sub("", str(run_id)).strip("_") or "base"
+
+
+_NX_PART = re.compile(r"(?:^|_)nx=[^_]*(?=_|$)")
+
+
+def passed_finer(summary_frame: pd.DataFrame) -> pd.Series:
+    """Per row: passed here and at every larger nx of the same case, solver, study and
+    :func:`configuration` (a row without nx: its own verdict)."""
+    passed = summary_frame["passed"].astype(bool)
+    nx = pd.to_numeric(summary_frame["nx"], errors="coerce")
+    keys = [
+        summary_frame["case"],
+        summary_frame["solver"],
+        summary_frame["study"].fillna(""),
+        summary_frame["run_id"].map(configuration),
+    ]
+    out = passed.copy()
+    for _key, index in summary_frame.groupby(keys, sort=False).groups.items():
+        order = nx[index].sort_values(ascending=False, kind="stable").index
+        holds = True
+        for i in order:  # from the finest down: a pass counts while every finer one passed
+            holds = holds and bool(passed[i])
+            out[i] = holds if not math.isnan(nx[i]) else bool(passed[i])
+    return out
+
+
 def cheapest(summary_frame: pd.DataFrame, case: str):
-    """The index (in ``summary_frame``) of the cheapest SPH run that passes ``case``: the
-    fewest particles, then the fewest pairs, then the shortest wall time; None if none passes."""
+    """The index (in ``summary_frame``) of the cheapest SPH run whose pass of ``case``
+    holds at every finer nx (``passed_finer``): the fewest particles, then the fewest pairs,
+    then the shortest wall time; None if there is none."""
     rows = summary_frame[
         (summary_frame["case"] == case)
         & (summary_frame["solver"] == SPH)
-        & summary_frame["passed"].astype(bool)
+        & summary_frame["passed_finer"].astype(bool)
     ]
     if rows.empty:
         return None
@@ -569,11 +610,17 @@ def cheapest(summary_frame: pd.DataFrame, case: str):
     return order.sort_values(["n_particles", "n_pairs", "wall_s"], kind="stable").index[0]
 
 
+def _verdict(passed, holds) -> str:
+    if not passed:
+        return ""
+    return " (all)" if holds else " (all; not at a finer nx)"
+
+
 def read(path) -> pd.DataFrame:
     """A standard-cases table (long or summary) as written, ``passed`` and ``cheapest`` back
     to booleans (an empty ``passed``: a quantity a check does not compute)."""
     frame = pd.read_csv(path)
-    for column in ("passed", "cheapest"):
+    for column in ("passed", "passed_finer", "cheapest"):
         if column in frame:
             frame[column] = frame[column].map(
                 lambda v: (
@@ -602,7 +649,7 @@ def to_markdown(
         for r in rows.itertuples(index=False):
             lines.append(
                 f"| {r.solver} | {r.run_id} | {r.n_passed}/{r.n_quantities}"
-                f"{' (all)' if r.passed else ''} | {r.worst_quantity} | "
+                f"{_verdict(r.passed, r.passed_finer)} | {r.worst_quantity} | "
                 f"{r.worst_abs_error:.3g} | {r.worst_tolerance:g} | {_int(r.n_particles)} | "
                 f"{_num(r.wall_s)} |"
             )
@@ -615,7 +662,7 @@ def to_markdown(
                 f"{_num(b['wall_s'])} s)."
             )
         else:
-            lines.append("No SPH run passes every quantity.")
+            lines.append("No SPH run passes every quantity at its nx and every finer one.")
         lines.append("")
     return "\n".join(lines)
 

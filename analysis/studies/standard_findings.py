@@ -59,8 +59,9 @@ def cheapest_runs(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def passed_cases(summary: pd.DataFrame) -> tuple[list[str], list[str]]:
-    """The cases passed by at least one SPH run and those passed by none, each sorted."""
-    passed = sph_runs(summary).groupby("case")["passed"].apply(lambda p: flags(p).any())
+    """The cases passed by at least one SPH run whose pass holds at every finer nx
+    (``passed_finer``) and those passed by none, each sorted."""
+    passed = sph_runs(summary).groupby("case")["passed_finer"].apply(lambda p: flags(p).any())
     return sorted(passed[passed].index), sorted(passed[~passed].index)
 
 
@@ -219,7 +220,7 @@ def _groups(runs: pd.DataFrame) -> tuple[PassGroup, ...]:
 
 def _same_size(runs: pd.DataFrame, best) -> pd.DataFrame:
     return runs[
-        flags(runs["passed"])
+        flags(runs["passed_finer"])
         & (runs.index != best.name)
         & (pd.to_numeric(runs["n_particles"]) == float(best["n_particles"]))
         & (pd.to_numeric(runs["n_pairs"]) == float(best["n_pairs"]))

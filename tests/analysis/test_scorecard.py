@@ -58,6 +58,7 @@ def tables(orders):
                 "operator": op,
                 "kernel": "cubic_spline",
                 "passed": op == "corrected" or c == "a",
+                "passed_finer": op == "corrected" or c == "a",
                 "cheapest": False,
                 "nx": 8,
                 "n_particles": 64,
@@ -192,7 +193,7 @@ def test_the_standard_key_findings_name_the_cases_and_their_cheapest_runs():
     orders = {"laplace": 0.3, "corrected": 2.0}
     summary = tables(orders)[3]
     summary["passed"] = summary["case"].eq("a") & summary["operator"].eq("corrected")
-    summary["cheapest"] = summary["passed"]
+    summary["passed_finer"] = summary["cheapest"] = summary["passed"]
     summary.loc[summary["passed"], "n_particles"] = 144
     passed, cheapest = findings.standard_passed(summary)
     assert (passed.passed, passed.failed) == (("a",), ("b",))
@@ -202,7 +203,9 @@ def test_the_standard_key_findings_name_the_cases_and_their_cheapest_runs():
         "Cheapest passing runs: a corrected with cubic_spline at nx = 8 (144 particles)."
     ]
     # verdicts read back from text count as well
-    as_text = summary.assign(passed=summary["passed"].map({True: "True", False: "False"}))
+    as_text = summary.assign(
+        passed_finer=summary["passed_finer"].map({True: "True", False: "False"})
+    )
     assert findings.standard_passed(as_text)[0] == passed
 
 

@@ -116,6 +116,44 @@ def test_summary_judges_each_run_and_marks_the_cheapest_passing_one():
     assert not none["cheapest"].any()
 
 
+def test_a_pass_counts_only_when_it_holds_at_every_finer_nx_of_its_configuration():
+    # gradient's error changes sign on the way to a biased limit: it passes at nx = 20 by
+    # chance and fails at 40 and 80; corrected fails at 10 and passes from 20 on
+    records = [
+        record("nx=10_operator=gradient", 10, mid=1.7, flow_x=-5.0, operator="gradient"),
+        record("nx=20_operator=gradient", 20, mid=2.05, flow_x=-5.0, operator="gradient"),
+        record("nx=40_operator=gradient", 40, mid=2.3, flow_x=-5.0, operator="gradient"),
+        record("nx=80_operator=gradient", 80, mid=2.3, flow_x=-5.0, operator="gradient"),
+        record("nx=10_operator=corrected", 10, mid=2.4, flow_x=-5.0),
+        record("nx=20_operator=corrected", 20, mid=2.06, flow_x=-5.0, particles=21),
+        record("nx=40_operator=corrected", 40, mid=2.02, flow_x=-5.0),
+        record("nx=80_operator=corrected", 80, mid=2.01, flow_x=-5.0),
+    ]
+    with registered(standard.CASES, TOY):
+        summary = standard.summary(standard.standard_table({TOY.name: records}))
+        text = standard.to_markdown(standard.standard_table({TOY.name: records}), summary)
+    by = summary.set_index("run_id")
+    assert by["passed"].sum() == 4 and by.loc["nx=20_operator=gradient", "passed"]
+    assert by["passed_finer"].to_dict() == {
+        "nx=10_operator=gradient": False,
+        "nx=20_operator=gradient": False,
+        "nx=40_operator=gradient": False,
+        "nx=80_operator=gradient": False,
+        "nx=10_operator=corrected": False,
+        "nx=20_operator=corrected": True,
+        "nx=40_operator=corrected": True,
+        "nx=80_operator=corrected": True,
+    }
+    # the cheapest is corrected at nx = 20 (21 particles), not gradient's chance pass (20)
+    assert by.index[by["cheapest"]].tolist() == ["nx=20_operator=corrected"]
+    assert "| nx=20_operator=gradient | 2/2 (all; not at a finer nx) |" in text
+    assert standard.configuration("nx=40_operator=laplace_naive_kernel=cubic_spline") == (
+        "operator=laplace_naive_kernel=cubic_spline"
+    )
+    assert standard.configuration("kernel=wendland_c2_nx=16") == "kernel=wendland_c2"
+    assert standard.configuration("nx=52") == "base" and standard.configuration("fine") == "fine"
+
+
 def test_a_check_gives_no_heat_flow_and_is_never_the_cheapest():
     check = standard.check_record("fem", {"n": 30}, {"mid": 2.02})
     rows = pd.DataFrame(standard.case_rows(TOY, [check]))
