@@ -23,6 +23,7 @@ from sph.discretise.operators import OPERATORS
 from sph.integrate.integrators import INTEGRATORS
 from sph.problem.errors import SpecError
 from sph.problem.method_keys import KEYS, Method, markdown, with_table
+from sph.problem.resolution import check_resolution
 from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
 from sph.problem.validate import mapping, plain, unknown_key
 
@@ -74,6 +75,8 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             "not unique (any constant is one); give a dirichlet or robin side",
         )
     GHOSTS[method.ghosts].check(problem)
+    if method.resolution is not None:
+        _check_resolution(problem, method)
     operator = OPERATORS[method.operator]
     if problem.tensor is not None and not operator.tensor:
         able = [o.name for o in OPERATORS.entries() if o.tensor]
@@ -97,6 +100,40 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             f"constant conductivity; use {' or '.join(general)} for "
             "div(k grad u) with variable k",
         )
+
+
+GRADED_OPERATORS = ("laplace_naive", "laplace", "gradient", "corrected", "brookshaw_tensor")
+
+
+def _check_resolution(problem: Problem, method: Method) -> None:
+    """Refuse what graded particles do not support yet, with the reason (docs/graded-resolution.md)."""
+    assert method.resolution is not None
+    if problem.shape is not None:
+        raise SpecError(
+            "resolution",
+            "graded particles are built on a box only (a shape's clipped or relaxed particles "
+            "are uniform): use a box domain, or no resolution",
+        )
+    if method.ghosts != "mirror":
+        raise SpecError(
+            "resolution",
+            f"graded particles take mirror ghosts only ({method.ghosts} ghosts are laid at one "
+            "spacing): use ghosts: mirror",
+        )
+    if method.operator not in GRADED_OPERATORS:
+        raise SpecError(
+            "resolution",
+            f"{method.operator} is not built for a smoothing length per particle; use one of "
+            f"{', '.join(GRADED_OPERATORS)}",
+        )
+    if method.ghost_layers is not None:
+        raise SpecError(
+            "resolution",
+            "ghost_layers counts layers of one spacing; with graded particles the ghosts "
+            "cover the support: leave ghost_layers auto",
+        )
+    periodic = {side: c.periodic for side, c in problem.boundary.items()}
+    check_resolution(method.resolution, problem.dim, problem.domain, periodic)
 
 
 def time_step(method: Method, dt_limit: float, t_end: float) -> float:

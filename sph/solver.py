@@ -68,13 +68,31 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     map, ``system.flow``); also the neighbour-pair count."""
     problem, method = spec.problem, spec.method
     kernel = KERNELS[method.kernel]
-    particles = make_particles(problem, method.nx, method.jitter, method.seed, method.particles)
+    particles = make_particles(
+        problem, method.nx, method.jitter, method.seed, method.particles, method.resolution
+    )
     h = method.h_factor * particles.dx
+    h_all = None  # h per particle, real then ghost: graded particles only
     radius = kernel.support * h
     k, rho, C = problem.material(particles.x)
-    ghosts = make_ghosts(problem, particles, method.ghosts, radius, method.ghost_layers, k)
-    sources = np.vstack([particles.x, ghosts.x])
-    indptr, col = neighbour_lists(particles.x, sources, radius)
+    if particles.graded:  # the ghosts cover the largest support; each keeps its source's h
+        h_real = particles.h(method.h_factor)
+        assert isinstance(h_real, np.ndarray)
+        ghosts = make_ghosts(
+            problem, particles, method.ghosts, kernel.support * h_real.max(), None, k
+        )
+        h_all = np.concatenate([h_real, h_real[ghosts.source]])
+        sources = np.vstack([particles.x, ghosts.x])
+        indptr, col = neighbour_lists(
+            particles.x,
+            sources,
+            kernel.support * h_real,
+            source_radius=kernel.support * h_all,
+        )
+    else:
+        ghosts = make_ghosts(problem, particles, method.ghosts, radius, method.ghost_layers, k)
+        sources = np.vstack([particles.x, ghosts.x])
+        indptr, col = neighbour_lists(particles.x, sources, radius)
     row = np.repeat(np.arange(len(particles.x)), np.diff(indptr))
     xij = particles.x[row] - sources[col]
     extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
@@ -95,6 +113,8 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
         pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)),
         tensor=problem.K,
         ghost_source=ghosts.source,
+        h_particle=h_all,
+        pair_kernel=method.pair_kernel,
     )
     operator = OPERATORS[method.operator]
     n = len(particles.x)
@@ -401,6 +421,8 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
         "n_pairs": n_pairs,
         "dx": particles.dx,
         "h": method.h_factor * particles.dx,
+        "dx_min": particles.finest,
+        "h_min": method.h_factor * particles.finest,
         "failed_step": failed_step,
         "message": message,
         "build_s": build_s,
@@ -433,7 +455,12 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts) -> Probe:
     the ghosts' offsets, then the wall data of the probes on a shape's wall)."""
     problem = spec.problem
     names, points = problem.probe_points()
-    h = spec.method.h_factor * particles.dx
+    h: float | np.ndarray = spec.method.h_factor * particles.dx
+    if particles.graded and names:  # the smoothing length of the particle nearest each probe
+        from scipy.spatial import cKDTree
+
+        nearest = cKDTree(particles.x).query(points)[1]
+        h = np.asarray(particles.h(spec.method.h_factor))[nearest]
     kernel = KERNELS[spec.method.kernel]
     materials = None
     if problem.conductivity.constant is None and names:  # fit within each material
@@ -551,6 +578,8 @@ def _steady(
         "n_pairs": n_pairs,
         "dx": particles.dx,
         "h": spec.method.h_factor * particles.dx,
+        "dx_min": particles.finest,
+        "h_min": spec.method.h_factor * particles.finest,
         "residual": residual,
         "steady_solver": solver,
         "iterations": iterations,

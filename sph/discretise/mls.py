@@ -68,7 +68,7 @@ def mls_weights(
     points: np.ndarray,
     sources: np.ndarray,
     kernel: Kernel,
-    h: float,
+    h: float | np.ndarray,
     names=None,
     key: str = "probes",
     groups=None,
@@ -81,9 +81,21 @@ def mls_weights(
     ``groups`` = (group of each point, group of each source), only the sources of the
     point's group: a fit that does not straddle a material interface, where the field has a
     kink). A point with too few sources for the fit is a SpecError on ``key``
-    (``probes.<name>``), or, with ``fallback``, fitted one degree lower."""
+    (``probes.<name>``), or, with ``fallback``, fitted one degree lower. ``h`` may be one
+    per point (graded particles: the support and the basis scale of each point's own)."""
     dim = sources.shape[1]
-    indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
+    per_point = np.ndim(h) == 1
+    if per_point:
+        h = np.asarray(h, dtype=float)
+        indptr, cols = neighbour_lists(
+            points,
+            sources,
+            kernel.support * h,
+            exclude_self=False,
+            source_radius=np.zeros(len(sources)),
+        )
+    else:
+        indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
     rows = np.repeat(np.arange(len(points)), np.diff(indptr))
     cols = cols.astype(np.int64)
     if groups is not None:
@@ -91,8 +103,9 @@ def mls_weights(
         rows, cols = rows[same], cols[same]
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(points)))])
     d = sources[cols] - points[rows]
-    w = kernel.w(norm(d), h, dim)
-    basis = _basis(d / h, degree)
+    h_pair = h[rows] if per_point else h  # type: ignore[index]
+    w = kernel.w(norm(d), h_pair, dim)
+    basis = _basis(d / (h_pair[:, None] if per_point else h_pair), degree)
     m = basis.shape[1]
     M = _moments(rows, basis, w, len(points))
     count = np.diff(indptr)
@@ -116,7 +129,7 @@ def mls_weights(
             points[bad],
             sources,
             kernel,
-            h,
+            h[bad] if per_point else h,  # type: ignore[index]
             None,
             key,
             None if groups is None else (groups[0][bad], groups[1]),

@@ -95,6 +95,52 @@ def _scan(
             indptr[i + 1] = k - exclude_self
 
 
+@njit(cache=True, parallel=True)
+def _scan_variable(
+    targets,
+    sorted_sources,
+    lo,
+    inv_size,
+    ncell,
+    reach,
+    start,
+    order,
+    target_radius,
+    source_radius,
+    exclude_self,
+    indptr,
+    indices,
+    count_only,
+):
+    """``_scan`` with a radius per point: source j is a neighbour of target i when
+    |x_i - x_j| < max(R_i, R_j) (the larger support of the pair); the cells are sized by
+    the largest radius, so every candidate lies in the scanned cells."""
+    for i in prange(targets.shape[0]):
+        c = _cell_of(targets[i], lo, inv_size, ncell)
+        t0, t1, t2 = targets[i, 0], targets[i, 1], targets[i, 2]
+        ri = target_radius[i]
+        k = 0 if count_only else indptr[i]
+        for cx in range(max(c[0] - reach, 0), min(c[0] + reach + 1, ncell[0])):
+            for cy in range(max(c[1] - reach, 0), min(c[1] + reach + 1, ncell[1])):
+                base = (cx * ncell[1] + cy) * ncell[2]
+                first = start[base + max(c[2] - reach, 0)]
+                last = start[base + min(c[2] + reach + 1, ncell[2])]
+                for s in range(first, last):
+                    d0 = t0 - sorted_sources[s, 0]
+                    d1 = t1 - sorted_sources[s, 1]
+                    d2 = t2 - sorted_sources[s, 2]
+                    j = order[s]
+                    r = max(ri, source_radius[j])
+                    if d0 * d0 + d1 * d1 + d2 * d2 < r * r:
+                        if exclude_self and j == i:
+                            continue
+                        if not count_only:
+                            indices[k] = j
+                        k += 1
+        if count_only:
+            indptr[i + 1] = k
+
+
 SUBCELLS = 2
 
 
@@ -118,11 +164,16 @@ def _as3d(points: np.ndarray) -> np.ndarray:
 def neighbour_lists(
     targets: np.ndarray,
     sources: np.ndarray,
-    radius: float,
+    radius: float | np.ndarray,
     exclude_self: bool = True,
     reach: int = SUBCELLS,
+    source_radius: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """CSR lists of the sources within ``radius`` (strictly) of each target.
+
+    A radius per point (``radius`` per target and ``source_radius`` per source, graded
+    particles): the sources closer than the larger of the pair's two radii, in the same
+    order as a fixed radius (the largest) lists them.
 
     With ``exclude_self``, target i is not its own neighbour (targets are the first
     sources). Returns ``indptr`` (n_targets + 1,) and ``indices`` into ``sources`` (int32
@@ -130,6 +181,13 @@ def neighbour_lists(
     each target scans ``reach`` cells each way: reach 2 scans 2.2x (3D: 1.7x) less volume
     than cells of the radius.
     """
+    variable = source_radius is not None
+    if variable:
+        assert source_radius is not None and np.ndim(radius) == 1
+        target_radius = np.asarray(radius, dtype=float)
+        source_radius = np.asarray(source_radius, dtype=float)
+        radius = float(max(target_radius.max(initial=0.0), source_radius.max(initial=0.0)))
+    radius = float(radius)  # type: ignore[arg-type]  # the largest, when variable
     if not (radius > 0 and np.isfinite(radius)):
         raise ValueError(f"neighbour radius must be positive and finite, got {radius}")
     if not np.isfinite(sources).all():
@@ -150,6 +208,14 @@ def neighbour_lists(
     start, order = _bin(_cells(s3, lo, inv_size, ncell), ncell)
     sorted_sources = s3[order]
     indptr = np.zeros(len(targets) + 1, np.int64)
+    if variable:
+        vargs = (t3, sorted_sources, lo, inv_size, ncell, reach, start, order)
+        vargs += (target_radius, source_radius, exclude_self, indptr)
+        _scan_variable(*vargs, np.empty(0, np.int32), True)
+        np.cumsum(indptr, out=indptr)
+        indices = np.empty(indptr[-1], np.int32 if len(sources) < 2**31 else np.int64)
+        _scan_variable(*vargs, indices, False)
+        return indptr, indices
     args = (
         t3,
         sorted_sources,

@@ -51,6 +51,33 @@ class Pairs:
     wanted_rows: np.ndarray | None = (
         None  # a matrix operator's rows that are read (None: all; others may be empty)
     )
+    h_particle: np.ndarray | None = None  # h_j of every particle, real then ghost (graded)
+    pair_kernel: str = "mean_h"  # how a pair shares a kernel when h_i != h_j
+
+    def h_pair(self) -> float | np.ndarray:
+        """h_ij = (h_i + h_j) / 2 per pair on graded particles, else the one h."""
+        if self.h_particle is None:
+            return self.h
+        return (self.h_particle[self.row] + self.h_particle[self.col]) / 2
+
+    def _kernel(self, term: Callable) -> np.ndarray:
+        """A kernel term of each pair: term(r, h) for one h; with an h per particle the
+        symmetric pair form ``pair_kernel``, W(r, (h_i + h_j) / 2) (``mean_h``) or
+        (W(r, h_i) + W(r, h_j)) / 2 (``mean_w``; Hernquist & Katz 1989, eq. 2.13)."""
+        if self.h_particle is None:
+            return term(self.r, self.h, self.dim)
+        if self.pair_kernel == "mean_h":
+            return term(self.r, self.h_pair(), self.dim)
+        hi, hj = self.h_particle[self.row], self.h_particle[self.col]
+        return (term(self.r, hi, self.dim) + term(self.r, hj, self.dim)) / 2
+
+    def dw(self) -> np.ndarray:
+        """dW/dr of each pair (``_kernel``)."""
+        return self._kernel(self.kernel.dw)
+
+    def laplacian(self) -> np.ndarray:
+        """The kernel's Laplacian of each pair (``_kernel``)."""
+        return self._kernel(self.kernel.laplacian)
 
     def k_pair(self) -> np.ndarray:
         """k_ij of each pair: ``pair_conductivity``, or the harmonic mean 2 k_i k_j / (k_i + k_j)."""
@@ -96,8 +123,9 @@ def laplace_naive(p: Pairs):
 
     du_i/dt = lambda_i sum_j V_j u_j Laplacian(W_ij), self term j = i included."""
     lam = _lam(p)
-    w = lam[p.row] * p.volume[p.col] * p.kernel.laplacian(p.r, p.h, p.dim)
-    self_term = p.kernel.laplacian(np.zeros(1), p.h, p.dim)[0]
+    w = lam[p.row] * p.volume[p.col] * p.laplacian()
+    h_self = p.h if p.h_particle is None else p.h_particle[: p.n_real]
+    self_term = p.kernel.laplacian(np.zeros(p.n_real), h_self, p.dim)
     return w, lam * p.volume[: p.n_real] * self_term
 
 
@@ -109,7 +137,7 @@ def laplace(p: Pairs):
     with the harmonic-mean density rho_ij = 2 rho_i rho_j / (rho_i + rho_j), m_j = rho_j V_j."""
     lam, rho = _lam(p), p.density
     ratio = (rho[p.row] + rho[p.col]) / (2 * rho[p.row])  # m_j / rho_ij / V_j
-    w = lam[p.row] * p.volume[p.col] * ratio * p.kernel.laplacian(p.r, p.h, p.dim)
+    w = lam[p.row] * p.volume[p.col] * ratio * p.laplacian()
     return w, -p.per_row(w)
 
 
@@ -126,17 +154,10 @@ def gradient(p: Pairs):
     """
     rho, C = p.density, p.heat_capacity
     i, j = p.row, p.col
-    eta2 = (0.1 * p.h) ** 2
+    eta2 = (0.1 * p.h_pair()) ** 2
     k, k_ij = p.conductivity, p.pair_conductivity
     k_mean = k[i] * k[j] / (k[i] + k[j]) if k_ij is None else k_ij / 2  # k_ij / 2
-    w = (
-        4
-        * p.volume[j]
-        / (rho[i] * C[i])
-        * k_mean
-        * (-p.r * p.kernel.dw(p.r, p.h, p.dim))
-        / (p.r**2 + eta2)
-    )
+    w = 4 * p.volume[j] / (rho[i] * C[i]) * k_mean * (-p.r * p.dw()) / (p.r**2 + eta2)
     return w, -p.per_row(w)
 
 
@@ -190,7 +211,7 @@ def corrected(p: Pairs):
     i, n = p.row, p.n_real
     comps = np.array(_sym_components(p.dim), dtype=np.int64)
     xji = -p.xij
-    dw = p.kernel.dw(p.r, p.h, p.dim)
+    dw = p.dw()
     V = p.volume[p.col]
     B, T = _first_moments(i, xji, p.r, dw, V, comps, n)
     _require_full_rank(B, "gradient moment")
@@ -319,7 +340,7 @@ def brookshaw_tensor(p: Pairs):
     K = _tensor_or_isotropic(p)
     e = p.xij / p.r[:, None]
     bracket = (p.dim + 2) * np.einsum("na,nab,nb->n", e, K, e) - np.trace(K, axis1=1, axis2=2)
-    F = -p.r * p.kernel.dw(p.r, p.h, p.dim) / (p.r**2 + (0.1 * p.h) ** 2)
+    F = -p.r * p.dw() / (p.r**2 + (0.1 * p.h_pair()) ** 2)
     w = p.volume[j] / (rho[i] * C[i]) * bracket * F
     return w, -p.per_row(w)
 
@@ -351,7 +372,7 @@ def two_derivatives(p: Pairs):
     n, i, j = p.n_real, p.row, p.col
     src = np.concatenate([np.arange(n), p.ghost_source])[j]  # the real particle j stands for
     K = p.tensor if p.tensor is not None else np.eye(p.dim) * p.conductivity[0]
-    grad_w = (p.kernel.dw(p.r, p.h, p.dim) / p.r)[:, None] * p.xij  # grad_i W_ij
+    grad_w = (p.dw() / p.r)[:, None] * p.xij  # grad_i W_ij
     V = p.volume[j]
     pair = lambda values, cols: sp.csr_matrix((values, (i, cols)), shape=(n, n))
     # G_b u = sum_j V_j (u_src(j) - u_i) dW_b: gradient component b over the real particles

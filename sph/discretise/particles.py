@@ -15,27 +15,55 @@ import numpy as np
 from sph.problem.errors import SpecError
 from sph.problem.geometry import ON_WALL, norm
 from sph.problem.lattice import lattice_points
+from sph.problem.resolution import Resolution, axis_centres, axis_uniform, graded_axes
 from sph.problem.spec import Problem
 
 
 @dataclass(frozen=True)
 class Particles:
-    """Real particles: positions (N, dim), volumes (N,), spacing and lattice shape."""
+    """Real particles: positions (N, dim), volumes (N,), spacing and lattice shape.
+
+    ``dx`` is the coarsest spacing (the uniform lattice's); on a graded lattice
+    (``resolution``) ``spacing`` is each particle's local spacing, the largest width of
+    its cell, and ``edges`` the cell edges of each axis; both None on a uniform lattice."""
 
     x: np.ndarray
     volume: np.ndarray
     dx: float
     shape: tuple[int, ...]
+    spacing: np.ndarray | None = None
+    edges: tuple[np.ndarray, ...] | None = None
+
+    @property
+    def graded(self) -> bool:
+        return self.spacing is not None
+
+    def h(self, h_factor: float) -> float | np.ndarray:
+        """The smoothing length: h_factor dx, or per particle h_i = h_factor s_i when graded."""
+        return h_factor * self.dx if self.spacing is None else h_factor * self.spacing
+
+    @property
+    def finest(self) -> float:
+        """The smallest local spacing (dx on a uniform lattice)."""
+        return self.dx if self.spacing is None else float(self.spacing.min())
 
 
 def make_particles(
-    problem: Problem, nx: int, jitter: float = 0.0, seed: int = 0, distribution: str = "lattice"
+    problem: Problem,
+    nx: int,
+    jitter: float = 0.0,
+    seed: int = 0,
+    distribution: str = "lattice",
+    resolution: Resolution | None = None,
 ) -> Particles:
     """The lattice of ``problem``'s box at resolution ``nx``, jittered by ``jitter`` * dx.
     For a shape (``problem.shape``), the lattice of its bounding box clipped to it: the
     cell centres inside, ``relaxed`` to a uniform wall-conforming distribution if asked,
     a jittered particle that would leave kept where it was, each volume measure / N so
-    that the volumes sum to the shape's measure."""
+    that the volumes sum to the shape's measure. With ``resolution`` (a box), the graded
+    lattice (``graded_particles``)."""
+    if resolution is not None:
+        return graded_particles(problem, nx, resolution, jitter, seed)
     dx, shape = problem.lattice(nx)
     x = clipped_lattice(problem, nx)
     if problem.shape is not None and distribution == "relaxed":
@@ -49,6 +77,37 @@ def make_particles(
     cell = dx**problem.dim if problem.shape is None else problem.shape.measure / len(x)
     volume = np.full(len(x), cell)
     return Particles(x=x, volume=volume, dx=dx, shape=shape)
+
+
+def graded_particles(
+    problem: Problem, nx: int, resolution: Resolution, jitter: float = 0.0, seed: int = 0
+) -> Particles:
+    """The tensor-product graded lattice of a box (``sph.problem.resolution``): particle a at
+    the centre of its cell, volume V_a = prod_axes w_axis (the cell's widths, so the volumes
+    add up to the box's measure to round-off), local spacing s_a = max_axes w_axis (so the
+    support h_factor x support x s_a spans as many cells along every axis as on the uniform
+    lattice); jitter moves each coordinate by [-jitter, jitter) times its cell's width on
+    that axis. A uniform field gives the uniform lattice's positions and volumes bit for bit."""
+    dx, counts = problem.lattice(nx)
+    edges = graded_axes(problem.domain, dx, counts, resolution)
+    flat = [axis_uniform(resolution, a, lo, hi) for a, (lo, hi) in enumerate(problem.domain)]
+    centres = [axis_centres(e, lo, dx, u) for e, (lo, _), u in zip(edges, problem.domain, flat)]
+    widths = [np.full(len(e) - 1, dx) if u else np.diff(e) for e, u in zip(edges, flat)]
+    grid = lambda axes: [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
+    x = np.stack(grid(centres), axis=1)
+    w = np.stack(grid(widths), axis=1)
+    if jitter > 0:
+        rng = np.random.default_rng(seed)
+        x = x + rng.uniform(-jitter, jitter, size=x.shape) * w
+    volume = np.prod(w, axis=1) if problem.dim > 1 else w[:, 0].copy()
+    return Particles(
+        x=x,
+        volume=volume,
+        dx=dx,
+        shape=tuple(len(c) for c in centres),
+        spacing=w.max(axis=1),
+        edges=tuple(edges),
+    )
 
 
 def clipped_lattice(problem: Problem, nx: int) -> np.ndarray:

@@ -27,12 +27,13 @@ def probe_map(
     real: np.ndarray,
     ghosts: Ghosts,
     kernel: Kernel,
-    h: float,
+    h: float | np.ndarray,
     materials=None,
 ) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     """(P, Q) with u(points) = P u + Q ghosts.offsets(t), P of shape (len(points), len(real));
     ``materials`` = (k at the points, k of the real particles): each probe fits only the
-    particles (and their ghosts) of its own material."""
+    particles (and their ghosts) of its own material. ``h`` may be one per point (graded
+    particles: the smoothing length of the particle nearest each point)."""
     n_real = len(real)
     if not names:
         return sp.csr_matrix((0, n_real)), sp.csr_matrix((0, len(ghosts)))

@@ -9,10 +9,11 @@ and the method keys table of docs/run-spec.md (``python -m sph.method --write``)
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 from sph.problem.errors import SpecError
 from sph.problem.registry import Registry
+from sph.problem.resolution import Resolution, parse_resolution
 from sph.problem.validate import choice, integer, number
 
 TABLE_START = (
@@ -25,7 +26,7 @@ TABLE_END = "<!-- end of method keys -->"
 class Key:
     """What a method key takes and means."""
 
-    type: str  # "integer", "number" or "name"
+    type: str  # "integer", "number", "name" or "mapping"
     default: Any  # as written in a spec
     meaning: str  # one line
     details: str = ""  # the rest of its row in docs/run-spec.md (markdown)
@@ -37,6 +38,7 @@ class Key:
     registry: str = ""  # the registry of a name key's values, checked by sph.method
     auto: bool = False  # ``auto`` is allowed: None in the Method
     null: bool = False  # null is allowed: None in the Method
+    parser: Callable[[str, Any], Any] | None = None  # a mapping key's parser (its own checks)
 
     def parse(self, key: str, value: Any, registry: Registry[Any] | None = None) -> Any:
         """The typed value of ``key`` (a name of ``registry``, for a key that names one), or a
@@ -49,6 +51,9 @@ class Key:
             return (
                 choice(key, value, self.names) if registry is None else registry.choose(key, value)
             )
+        if self.type == "mapping":
+            assert self.parser is not None  # a mapping key declares its parser
+            return self.parser(key, value)
         if self.type == "integer":
             value = integer(key, value, minimum=self.minimum)
         else:
@@ -64,6 +69,8 @@ class Key:
         """What a spec may give, as the type column of docs/run-spec.md says it."""
         if self.type == "name":
             return _either([f"`{n}`" for n in self.names or names])
+        if self.type == "mapping":
+            return "mapping" + (" or null" if self.null else "")
         if self.minimum is not None and self.below is not None:
             text = f"{self.type}, {self.minimum:g} <= {key} < {self.below:g}"
         elif self.minimum is not None:
@@ -204,6 +211,28 @@ class Method:
         "(with `dt: auto`, half of it, as that estimate's limit is a lower bound), then by the "
         "solver's own count once it has the stability limit. Raise it to allow a longer run",
         minimum=1,
+    )
+    resolution: Resolution | None = _key(
+        "mapping",
+        None,
+        "the particle spacing as a field, finer near named sides and points (null: uniform)",
+        "`{near: [sides], points: [[x, ...]], finest, band, grading}`: the spacing along each "
+        "axis falls from dx to `finest` x dx (default 0.5) towards the named features, held "
+        "finest within `band` (a length, default 0) of them, growing by at most the ratio "
+        "`grading` (default 1.2, at most 2) between neighbouring particles; `nx` stays the "
+        "coarsest spacing. A box with mirror ghosts only. See "
+        "[Graded resolution](graded-resolution.md)",
+        null=True,
+        parser=parse_resolution,
+    )
+    pair_kernel: str = _key(
+        "name",
+        "mean_h",
+        "how a pair of particles with different smoothing lengths shares a kernel",
+        "`mean_h`: W(r, (h_i + h_j) / 2); `mean_w`: (W(r, h_i) + W(r, h_j)) / 2. Both are "
+        "symmetric in i and j; they differ only where `resolution` grades the spacing. See "
+        "[Graded resolution](graded-resolution.md)",
+        names=("mean_h", "mean_w"),
     )
     steady_solver: str = _key(
         "name",

@@ -1,0 +1,193 @@
+"""Graded resolution: the particle spacing as a field, and the graded lattice that follows it.
+
+The ``resolution`` key (docs/graded-resolution.md) names features, box sides (``near``)
+and points (``points``), and the spacing along each axis a is the 1D size field
+
+    s_a(x) = min(dx, f + alpha * max(d_a(x) - band, 0)),   f = finest * dx,
+
+with d_a(x) the distance along axis a to the nearest feature coordinate of that axis (lo
+for a side ``x-``, hi for ``x+``, p_a for a point p) and dx = L_0 / nx the coarsest
+spacing, as on the uniform lattice. Its slope alpha = (g - 1) / (g + 1) for the grading
+g (``grading``) bounds the ratio of neighbouring cells by g (``axis_edges``).
+
+The lattice is the tensor product of the axes' graded cells (as a stretched finite
+difference grid; Thompson, Warsi & Mastin 1985, ch. 8): each axis's cell edges
+e_0 = lo < e_1 < ... < e_n = hi equidistribute the density 1 / s_a,
+
+    integral_{e_k}^{e_k+1} dx / s_a(x) = Phi / n,   Phi = integral_lo^hi dx / s_a,   n = ceil(Phi),
+
+so that no cell is wider than s_a at its point of the mean value theorem (hence none
+wider than dx), a particle sits at each cell centre (half its cell's width from a wall,
+as on the uniform lattice) and its volume is the product of its cell's widths: the
+volumes add up to the box's measure. An axis with no feature (or ``finest: 1``) keeps
+the uniform lattice's coordinates lo + (i + 1/2) dx exactly.
+Pure geometry: the particles (``sph.discretise.particles``) and the estimate use it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from sph.problem.errors import SpecError
+from sph.problem.validate import mapping, number, unknown_key
+
+KEYS = ("near", "points", "finest", "band", "grading")
+SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
+GRADING_MAX = 2.0  # neighbouring cells differ by at most this ratio
+DEFAULT_GRADING = 1.2
+QUADRATURE = 8  # samples of the size field per finest cell (Phi by the trapezoid rule)
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """The parsed ``resolution`` key: the features and the size field's parameters."""
+
+    near: tuple[str, ...]
+    points: tuple[tuple[float, ...], ...]
+    finest: float  # the finest spacing, a fraction of dx
+    band: float  # the width beside each feature held at the finest spacing (a length)
+    grading: float  # the largest ratio of neighbouring cells
+
+    @property
+    def uniform(self) -> bool:
+        """Whether the field is dx everywhere (``finest: 1`` or no feature)."""
+        return self.finest == 1.0 or not (self.near or self.points)
+
+    @property
+    def slope(self) -> float:
+        """alpha = (g - 1) / (g + 1): the size field's slope that bounds the ratio by g."""
+        return (self.grading - 1) / (self.grading + 1)
+
+
+def parse_resolution(key: str, value: Any) -> Resolution:
+    """The ``resolution`` mapping, each entry checked on its own (the problem-dependent
+    checks, sides of the box and points inside it, are ``check_resolution``'s)."""
+    value = mapping(key, value)
+    for name in value:
+        if name not in KEYS:
+            raise unknown_key(f"{key}.{name}", KEYS)
+    near = value.get("near", [])
+    if isinstance(near, str):
+        near = [near]
+    if not isinstance(near, (list, tuple)) or not all(isinstance(s, str) for s in near):
+        raise SpecError(f"{key}.near", f"must be a list of box sides (x-, x+, ...), got {near!r}")
+    for side in near:
+        if side not in SIDES:
+            raise unknown_key(f"{key}.near", SIDES, what=f"side {side!r}")
+    if len(set(near)) != len(near):
+        raise SpecError(f"{key}.near", f"names a side twice: {list(near)}")
+    points = value.get("points", [])
+    if not isinstance(points, (list, tuple)):
+        raise SpecError(f"{key}.points", f"must be a list of points [x, y, ...], got {points!r}")
+    parsed = []
+    for index, point in enumerate(points):
+        where = f"{key}.points[{index}]"
+        if not isinstance(point, (list, tuple)) or not point:
+            raise SpecError(where, f"must be a point [x, y, ...], got {point!r}")
+        parsed.append(tuple(number(where, c) for c in point))
+    if not near and not parsed:
+        raise SpecError(key, "names no feature: give near (box sides) or points")
+    finest = number(f"{key}.finest", value.get("finest", 0.5), positive=True)
+    if finest > 1:
+        raise SpecError(
+            f"{key}.finest", f"must be <= 1 (a fraction of the coarsest spacing dx), got {finest:g}"
+        )
+    band = number(f"{key}.band", value.get("band", 0.0), nonnegative=True)
+    grading = number(f"{key}.grading", value.get("grading", DEFAULT_GRADING))
+    if not 1 < grading <= GRADING_MAX:
+        raise SpecError(
+            f"{key}.grading",
+            f"must be > 1 and <= {GRADING_MAX:g} (the largest ratio of neighbouring "
+            f"spacings), got {grading:g}",
+        )
+    return Resolution(tuple(near), tuple(parsed), finest, band, grading)
+
+
+def check_resolution(
+    resolution: Resolution, dim: int, domain, periodic: Mapping[str, bool]
+) -> None:
+    """Refuse features that the box does not have: a side beyond ``dim``, a periodic side
+    (no wall to refine towards), a point of the wrong dimension or outside the box."""
+    for side in resolution.near:
+        if SIDES.index(side) >= 2 * dim:
+            raise SpecError("resolution.near", f"{side} is not a side of a {dim}D box")
+        if periodic.get(side):
+            raise SpecError(
+                "resolution.near", f"{side} is periodic: it has no wall to refine towards"
+            )
+    for index, point in enumerate(resolution.points):
+        where = f"resolution.points[{index}]"
+        if len(point) != dim:
+            raise SpecError(where, f"has {len(point)} coordinates in a {dim}D domain")
+        if any(not lo <= c <= hi for c, (lo, hi) in zip(point, domain)):
+            raise SpecError(where, f"{list(point)} is outside the domain {domain}")
+    if resolution.points and any(periodic.values()):
+        raise SpecError(
+            "resolution.points",
+            "a periodic axis cannot be graded round a point (its period would join cells "
+            "of different widths); refine towards non-periodic sides only",
+        )
+
+
+def features(resolution: Resolution, axis: int, lo: float, hi: float) -> np.ndarray:
+    """The coordinates along ``axis`` that the size field refines towards."""
+    out = [lo if side[1] == "-" else hi for side in resolution.near if "xyz".index(side[0]) == axis]
+    out += [p[axis] for p in resolution.points]
+    return np.array(sorted(set(out)), dtype=float)
+
+
+def size_field(x: np.ndarray, at: np.ndarray, dx: float, resolution: Resolution) -> np.ndarray:
+    """s(x) = min(dx, f + alpha max(d(x) - band, 0)) (module docstring), d the distance to
+    the nearest of the coordinates ``at``."""
+    if not len(at):
+        return np.full(len(x), dx)
+    d = np.abs(x[:, None] - at[None, :]).min(axis=1)
+    f = resolution.finest * dx
+    return np.minimum(dx, f + resolution.slope * np.maximum(d - resolution.band, 0.0))
+
+
+def axis_edges(
+    lo: float, hi: float, dx: float, n_uniform: int, resolution: Resolution, axis: int
+) -> np.ndarray:
+    """The cell edges of one axis equidistributing 1 / s (module docstring); the uniform
+    lattice's edges lo + i dx (n_uniform cells) where the field is dx on the whole axis."""
+    at = features(resolution, axis, lo, hi)
+    if resolution.uniform or not len(at):
+        return lo + np.arange(n_uniform + 1) * dx
+    samples = int(math.ceil(QUADRATURE * (hi - lo) / (resolution.finest * dx))) + 1
+    x = np.unique(
+        np.concatenate(
+            [np.linspace(lo, hi, samples), at, at - resolution.band, at + resolution.band]
+        )
+    )
+    x = x[(x >= lo) & (x <= hi)]
+    density = 1.0 / size_field(x, at, dx, resolution)
+    phi = np.concatenate([[0.0], np.cumsum(np.diff(x) * (density[1:] + density[:-1]) / 2)])
+    n = max(1, int(math.ceil(phi[-1] * (1 - 1e-12))))
+    edges = np.interp(np.arange(n + 1) * (phi[-1] / n), phi, x)
+    edges[0], edges[-1] = lo, hi
+    return edges
+
+
+def graded_axes(domain, dx: float, counts, resolution: Resolution) -> list[np.ndarray]:
+    """The cell edges of every axis of the box ``domain`` (``counts`` uniform cells each)."""
+    return [
+        axis_edges(lo, hi, dx, n, resolution, axis)
+        for axis, ((lo, hi), n) in enumerate(zip(domain, counts))
+    ]
+
+
+def axis_centres(edges: np.ndarray, lo: float, dx: float, uniform: bool) -> np.ndarray:
+    """The cell centres of an axis: lo + (i + 1/2) dx on a uniform axis (the lattice's own
+    coordinates, bit for bit), else the edges' midpoints."""
+    if uniform:
+        return lo + (np.arange(len(edges) - 1) + 0.5) * dx
+    return (edges[1:] + edges[:-1]) / 2
+
+
+def axis_uniform(resolution: Resolution, axis: int, lo: float, hi: float) -> bool:
+    return resolution.uniform or not len(features(resolution, axis, lo, hi))
