@@ -14,6 +14,9 @@ On the cell-centred lattice everything but the time loop has a closed form:
   |A_ii| + sum_j |A_ij| of one interior row, computed by the registered operator on the
   stencil with the largest diffusivity of the material. Ghost rules have |scale| <= 1, so
   no wall row exceeds it: the estimate is a lower bound of the solver's limit on a lattice;
+* graded particles (``resolution``): the particles and ghosts counted on the graded axes,
+  the pairs from each particle's own support (``_graded_counts``), and the step limit
+  from the interior row at the finest local spacing, where the explicit step is smallest;
 * memory: the peak of a run, measured at 200 to 310 bytes per pair (gradient,
   corrected; 2D, 3.2e6 pairs) on top of the interpreter and its libraries.
 
@@ -336,6 +339,36 @@ def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
     return float(abs(diag) + np.abs(w).sum())
 
 
+def _graded_counts(
+    spec: RunSpec, stencil: np.ndarray | None, radius_cells: float
+) -> tuple[int, int, float, float]:
+    """Particles, mirror ghosts, pairs and the finest local spacing of a graded lattice
+    (``resolution``): the particles and ghosts counted on its axes (the ghosts of an axis
+    are the images of the coordinates within the largest support of each side, by
+    repeated reflection prod_a (n_a + m_a- + m_a+) - prod_a n_a), the pairs as each
+    particle's own support on a lattice of its cell's volume, sum_i m s_i^d / V_i (m the
+    uniform lattice's neighbours; the pairs that the larger support of a pair adds where
+    the spacing grows are not counted)."""
+    from sph.discretise.particles import graded_particles
+
+    problem, method = spec.problem, spec.method
+    assert method.resolution is not None
+    particles = graded_particles(problem, method.nx, method.resolution)
+    assert particles.spacing is not None and particles.edges is not None
+    reach = KERNELS[method.kernel].support * method.h_factor * float(particles.spacing.max())
+    n = len(particles.x)
+    widths = []
+    for edges in particles.edges:
+        centres = (edges[1:] + edges[:-1]) / 2
+        lo, hi = edges[0], edges[-1]
+        images = int(np.sum(centres - lo < reach)) + int(np.sum(hi - centres < reach))
+        widths.append(len(centres) + images)
+    n_ghosts = math.prod(widths) - n
+    per_volume = float(np.sum(particles.spacing**problem.dim / particles.volume))
+    n_pairs = per_volume * _neighbours(stencil, problem.dim, radius_cells)
+    return n, n_ghosts, n_pairs, float(particles.spacing.min())
+
+
 def estimate(spec: Mapping | RunSpec) -> Estimate:
     """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``, without
     building it. A SpecError for a run the solver would refuse (a support wider than the
@@ -349,10 +382,14 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
     layers = method.ghost_layers or auto_layers(reach, dx)
-    n = math.prod(counts) if problem.shape is None else len(clipped_lattice(problem, method.nx))
-    n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
     stencil = _stencil(problem.dim, reach / dx)
-    n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
+    if method.resolution is not None:
+        n, n_ghosts, n_pairs, finest = _graded_counts(spec, stencil, reach / dx)
+    else:
+        n = math.prod(counts) if problem.shape is None else len(clipped_lattice(problem, method.nx))
+        n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
+        n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
+        finest = dx
     integrator = INTEGRATORS[method.integrator]
     memory = (
         BASE_BYTES
@@ -363,7 +400,7 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     steps: int | float
     if memory < 2**50 and n_pairs > 0 and stencil is not None:
         with np.errstate(over="ignore", invalid="ignore"):
-            rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))
+            rho = _row_bound(spec, finest, method.h_factor * finest, _largest_diffusivity(spec))
         if not math.isfinite(rho):  # the weights overflow floating point
             dt_limit = 0.0
         else:
