@@ -63,7 +63,7 @@ class Pairs:
     def _kernel(self, term: Callable) -> np.ndarray:
         """A kernel term of each pair: term(r, h) for one h; with an h per particle the
         symmetric pair form ``pair_kernel``, W(r, (h_i + h_j) / 2) (``mean_h``) or
-        (W(r, h_i) + W(r, h_j)) / 2 (``mean_w``; Hernquist & Katz 1989, eq. 2.13)."""
+        (W(r, h_i) + W(r, h_j)) / 2 (``mean_kernel``; Hernquist & Katz 1989, eq. 2.13)."""
         if self.h_particle is None:
             return term(self.r, self.h, self.dim)
         if self.pair_kernel == "mean_h":

@@ -229,10 +229,10 @@ class Method:
         "name",
         "mean_h",
         "how a pair of particles with different smoothing lengths shares a kernel",
-        "`mean_h`: W(r, (h_i + h_j) / 2); `mean_w`: (W(r, h_i) + W(r, h_j)) / 2. Both are "
+        "`mean_h`: W(r, (h_i + h_j) / 2); `mean_kernel`: (W(r, h_i) + W(r, h_j)) / 2. Both are "
         "symmetric in i and j; they differ only where `resolution` grades the spacing. See "
         "[Graded resolution](graded-resolution.md)",
-        names=("mean_h", "mean_w"),
+        names=("mean_h", "mean_kernel"),
     )
     steady_solver: str = _key(
         "name",

@@ -50,12 +50,13 @@ def test_the_defaults_are_the_fields_of_method_in_order():
 @pytest.mark.parametrize("name", list(KEYS))
 def test_each_key_is_declared_whole(name):
     key = KEYS[name]
-    assert key.type in ("integer", "number", "name")
+    assert key.type in ("integer", "number", "name", "mapping")
     assert key.meaning and "\n" not in key.meaning and len(key.meaning) < 100
     if key.type == "name":
         assert bool(key.names) != bool(key.registry), "a name key takes its names or a registry's"
     else:
         assert not key.names and not key.registry
+    assert (key.parser is not None) == (key.type == "mapping"), "a mapping key has its parser"
     default = key.parse(name, key.default, REGISTRIES.get(name))
     if name not in GOOD:
         assert getattr(parse_spec(GOOD).method, name) == default
@@ -75,6 +76,8 @@ def _refused(name):
     if key.type == "name":
         names = key.names or list(REGISTRIES[name])
         return [("nonsense", ", ".join(names)), (names[0][:-1], f"did you mean {names[0]!r}")]
+    if key.type == "mapping":  # its entries: the parser's own tests (tests/sph/test_graded.py)
+        return [("auto", "must be a mapping"), ([1], "must be a mapping")]
     out = [("auto", "must be") if not key.auto else ("automatic", "must be"), ([1], "must be")]
     if key.type == "integer":
         out.append((1.5, "must be an integer"))

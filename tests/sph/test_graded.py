@@ -1,0 +1,179 @@
+"""Graded resolution (``resolution``): the graded lattice, h per particle, the variable
+support, and what the operators keep on it (docs/graded-resolution.md)."""
+
+import numpy as np
+import pytest
+from helpers import observed_order
+
+import sph
+from sph.discretise.neighbours import neighbour_lists
+from sph.discretise.particles import graded_particles
+from sph.method import parse_spec
+from sph.problem.errors import SpecError
+
+DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
+PLATE = dict(
+    dim=2,
+    domain=[[0, 2], [0, 1]],
+    diffusivity=1.0,
+    initial=1,
+    boundary={**DIRICHLET0, "y+": {"type": "neumann", "flux": 0.5}},
+    t_end=0.01,
+    nx=16,
+)
+BAND = {"near": ["x-", "y+"], "finest": 0.25, "grading": 1.5}
+
+
+def _particles(spec):
+    spec = parse_spec(spec)
+    return graded_particles(spec.problem, spec.method.nx, spec.method.resolution)
+
+
+@pytest.mark.parametrize(
+    "resolution",
+    [BAND, {"points": [[0.7, 0.3]], "finest": 0.5, "band": 0.1, "grading": 2.0}],
+)
+def test_the_graded_lattice_fills_the_box_with_a_bounded_grading(resolution):
+    spec = {**PLATE, "resolution": resolution}
+    p = _particles(spec)
+    dx, grading = 2 / 16, resolution["grading"]
+    assert abs(p.volume.sum() - 2.0) < 1e-14 * 2
+    assert len(p.x) > 16 * 8  # finer than the uniform lattice
+    for axis, edges in enumerate(p.edges):
+        w = np.diff(edges)
+        assert edges[0] == PLATE["domain"][axis][0] and edges[-1] == PLATE["domain"][axis][1]
+        assert w.max() <= dx * (1 + 1e-12)  # nx is the coarsest spacing
+        # cells equidistribute 1/s in n = ceil(Phi) cells: each at least (n - 1) / n of the field
+        assert w.min() >= resolution["finest"] * dx * (len(w) - 1) / len(w)
+        ratio = np.maximum(w[1:] / w[:-1], w[:-1] / w[1:])
+        assert ratio.max() <= grading
+    # the first particle of each axis is half its cell's width from the wall
+    first = np.unique(p.x[:, 0])[0]
+    assert first == pytest.approx(np.diff(p.edges[0])[0] / 2, rel=1e-14)
+
+
+def test_a_uniform_resolution_is_the_uniform_run_bit_for_bit():
+    for operator in ("gradient", "corrected"):
+        uniform = sph.run({**PLATE, "operator": operator})
+        for pair_kernel in ("mean_h", "mean_kernel"):
+            graded = sph.run(
+                {
+                    **PLATE,
+                    "operator": operator,
+                    "pair_kernel": pair_kernel,
+                    "resolution": {"near": ["x-"], "finest": 1},
+                }
+            )
+            assert np.array_equal(graded.x, uniform.x)
+            assert np.array_equal(graded.u, uniform.u)
+            assert graded.meta["n_pairs"] == uniform.meta["n_pairs"]
+
+
+@pytest.mark.parametrize("operator", ["gradient", "laplace", "brookshaw_tensor"])
+@pytest.mark.parametrize("pair_kernel", ["mean_h", "mean_kernel"])
+def test_the_conservative_operators_conserve_heat_on_graded_particles(operator, pair_kernel):
+    spec = {**PLATE, "operator": operator, "pair_kernel": pair_kernel, "resolution": BAND}
+    result = sph.run(spec)
+    assert result.meta["n_particles"] > 16 * 8
+    assert result.meta["heat_imbalance"] < 1e-13
+    assert result.status in ("ok", "operator_unstable")  # laplace: its known growing modes
+
+
+def _decay_errors(finest, nxs, **method):
+    """Relative L2 errors of the decaying mode sin(pi x) on [0, 1] with a band refined to
+    ``finest`` dx within 0.2 of x-."""
+    errors = []
+    for nx in nxs:
+        spec = dict(
+            dim=1,
+            domain=[[0, 1]],
+            diffusivity=1.0,
+            initial="sin(pi*x)",
+            boundary=DIRICHLET0,
+            t_end=0.05,
+            nx=nx,
+            operator="corrected",
+            resolution={"near": ["x-"], "finest": finest, "band": 0.2, "grading": 1.5},
+            **method,
+        )
+        r = sph.run(spec)
+        assert r.status == "ok"
+        exact = np.exp(-(np.pi**2) * 0.05) * np.sin(np.pi * r.x[:, 0])
+        errors.append(np.sqrt(r.volume @ (r.u - exact) ** 2 / (r.volume @ exact**2)))
+    return errors
+
+
+@pytest.mark.parametrize("ratio", [2, 4])
+def test_corrected_keeps_second_order_on_graded_particles(ratio):
+    nxs = (20, 40, 80)
+    errors = _decay_errors(1 / ratio, nxs)
+    order = observed_order(nxs, errors)
+    print(f"corrected, grading ratio {ratio}: errors {errors}, order {order:.2f}")
+    assert order >= 1.7
+
+
+def test_the_variable_support_is_the_larger_of_each_pair():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0, 1, size=(300, 2))
+    radius = rng.uniform(0.05, 0.2, size=300)
+    indptr, col = neighbour_lists(x, x, radius, source_radius=radius)
+    d = np.sqrt(((x[:, None] - x[None]) ** 2).sum(axis=2))
+    expected = (d < np.maximum(radius[:, None], radius[None])) & ~np.eye(300, dtype=bool)
+    found = np.zeros_like(expected)
+    found[np.repeat(np.arange(300), np.diff(indptr)), col] = True
+    assert np.array_equal(found, expected)
+
+
+def test_the_estimate_counts_graded_particles_and_the_finest_step():
+    spec = {**PLATE, "operator": "corrected", "resolution": BAND}
+    size, result = sph.estimate(spec), sph.run(spec)
+    assert size.n_particles == result.meta["n_particles"]
+    assert size.n_ghosts == result.meta["n_ghosts"]
+    assert abs(size.n_pairs / result.meta["n_pairs"] - 1) < 0.15  # an estimate
+    # a lower bound of the solver's limit, taken at the finest local spacing: the limit
+    # scales as h^2, and the finest cells are a quarter of dx on both axes in the corner
+    assert size.dt_limit <= result.meta["dt_limit"]
+    uniform = sph.estimate({**PLATE, "operator": "corrected"})
+    finest = result.meta["dx_min"] / result.meta["dx"]
+    assert size.dt_limit == pytest.approx(uniform.dt_limit * finest**2, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "change,key,fragment",
+    [
+        ({"domain": {"disk": {"center": [0, 0], "radius": 1}}}, "resolution", "box only"),
+        ({"ghosts": "phantom", "boundary": DIRICHLET0}, "resolution", "mirror ghosts only"),
+        ({"ghosts": "wall"}, "resolution", "mirror ghosts only"),
+        ({"ghost_layers": 2}, "resolution", "ghost_layers"),
+        ({"resolution": {"near": ["z-"]}}, "resolution.near", "not a side of a 2D box"),
+        (
+            {"resolution": {"near": ["x+"]}, "boundary": {"default": {"type": "periodic"}}},
+            "resolution.near",
+            "periodic",
+        ),
+        ({"resolution": {"near": ["q-"]}}, "resolution.near", "unknown side"),
+        ({"resolution": {"points": [[3, 0.5]]}}, "resolution.points[0]", "outside"),
+        ({"resolution": {"points": [[0.5]]}}, "resolution.points[0]", "coordinates"),
+        ({"resolution": {"near": ["x-"], "finest": 2}}, "resolution.finest", "<= 1"),
+        ({"resolution": {"near": ["x-"], "grading": 3}}, "resolution.grading", "<= 2"),
+        ({"resolution": {"near": ["x-"], "band": -1}}, "resolution.band", ">= 0"),
+        ({"resolution": {"nearr": ["x-"]}}, "resolution.nearr", "did you mean 'near'"),
+        ({"resolution": {}}, "resolution", "names no feature"),
+        ({"resolution": [1]}, "resolution", "must be a mapping"),
+    ],
+)
+def test_what_graded_particles_do_not_support_is_refused(change, key, fragment):
+    spec = {**PLATE, "resolution": BAND, **change}
+    if "domain" in change:
+        spec["dim"] = 2
+        spec["boundary"] = DIRICHLET0
+    with pytest.raises(SpecError) as err:
+        parse_spec(spec)
+    assert err.value.key == key and fragment in str(err.value), err.value
+    assert "\n" not in str(err.value)
+
+
+def test_two_derivatives_is_refused_with_the_reason():
+    spec = {**PLATE, "operator": "two_derivatives", "resolution": {"points": [[1, 0.5]]}}
+    with pytest.raises(SpecError, match="resolution: two_derivatives is not built"):
+        parse_spec(spec)
