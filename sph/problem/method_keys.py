@@ -190,7 +190,8 @@ class Method:
         0.0,
         "moves each coordinate of each real particle by a uniform random amount in "
         "[-jitter, jitter) dx",
-        "A particle stays in its cell, and volumes stay dx^dim",
+        "A particle stays in its cell, and volumes stay dx^dim. On graded particles "
+        "(`resolution`) the fraction is of the cell's width along each axis",
         minimum=0,
         below=0.5,
         note="a fraction of dx",
