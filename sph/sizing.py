@@ -42,7 +42,9 @@ from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import clipped_lattice
 from sph.integrate.sparse import THREADED_MIN_NNZ
 from sph.method import RunSpec, parse_spec, time_step
+from sph.problem.errors import SpecError
 from sph.problem.lattice import lattice_points
+from sph.problem.resolution import graded_axes
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
 # gradient and 2.1 us for corrected (cube_3d, nx = 40, 3.6e6 pairs: built in 2.1 s and
@@ -56,6 +58,8 @@ BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
 BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
 BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
 MATERIAL_SAMPLES = 9  # points per axis where the largest diffusivity is looked for
+GRADED_AXIS_LIMIT = 1e7  # cells of one graded axis at most (its size field is sampled 8x finer)
+GRADED_BUILD_LIMIT = 5 * 10**7  # graded particles built to count their pairs, at most
 
 
 @dataclass(frozen=True)
@@ -352,21 +356,36 @@ def _graded_counts(
     from sph.discretise.particles import graded_particles
 
     problem, method = spec.problem, spec.method
-    assert method.resolution is not None
-    particles = graded_particles(problem, method.nx, method.resolution)
-    assert particles.spacing is not None and particles.edges is not None
-    reach = KERNELS[method.kernel].support * method.h_factor * float(particles.spacing.max())
-    n = len(particles.x)
-    widths = []
-    for edges in particles.edges:
-        centres = (edges[1:] + edges[:-1]) / 2
-        lo, hi = edges[0], edges[-1]
-        images = int(np.sum(centres - lo < reach)) + int(np.sum(hi - centres < reach))
-        widths.append(len(centres) + images)
-    n_ghosts = math.prod(widths) - n
-    per_volume = float(np.sum(particles.spacing**problem.dim / particles.volume))
+    resolution = method.resolution
+    assert resolution is not None
+    dx, counts = problem.lattice(method.nx)
+    if max(counts) / resolution.finest > GRADED_AXIS_LIMIT:
+        raise SpecError(
+            "nx",
+            f"a graded axis of about {max(counts) / resolution.finest:.3g} cells is beyond "
+            f"{GRADED_AXIS_LIMIT:.0e}; lower nx or raise resolution.finest",
+        )
+    edges = graded_axes(problem.domain, dx, counts, resolution)
+    n = math.prod(len(e) - 1 for e in edges)
+    widths = [np.diff(e) for e in edges]
+    largest = max(float(w.max()) for w in widths)
+    finest = max(float(w.min()) for w in widths)  # the finest cell's largest width
+    reach = KERNELS[method.kernel].support * method.h_factor * largest
+    images = []
+    for e in edges:
+        centres = (e[1:] + e[:-1]) / 2
+        ends = int(np.sum(centres - e[0] < reach)) + int(np.sum(e[-1] - centres < reach))
+        images.append(len(centres) + ends)
+    n_ghosts = math.prod(images) - n
+    if n <= GRADED_BUILD_LIMIT:
+        particles = graded_particles(problem, method.nx, resolution)
+        assert particles.spacing is not None
+        per_volume = float(np.sum(particles.spacing**problem.dim / particles.volume))
+        finest = float(particles.spacing.min())
+    else:  # beyond any machine's memory: an upper bound, s_i^d / V_i <= largest^d / min V
+        per_volume = n * largest**problem.dim / math.prod(float(w.min()) for w in widths)
     n_pairs = per_volume * _neighbours(stencil, problem.dim, radius_cells)
-    return n, n_ghosts, n_pairs, float(particles.spacing.min())
+    return n, n_ghosts, n_pairs, finest
 
 
 def estimate(spec: Mapping | RunSpec) -> Estimate:
