@@ -177,3 +177,9 @@ def test_two_derivatives_is_refused_with_the_reason():
     spec = {**PLATE, "operator": "two_derivatives", "resolution": {"points": [[1, 0.5]]}}
     with pytest.raises(SpecError, match="resolution: two_derivatives is not built"):
         parse_spec(spec)
+
+
+def test_an_absurd_graded_nx_is_refused_before_anything_is_built():
+    with pytest.raises(SpecError, match="graded axis") as err:
+        sph.estimate({**PLATE, "nx": 10**8, "resolution": BAND})
+    assert err.value.key == "nx"
