@@ -183,3 +183,13 @@ def test_an_absurd_graded_nx_is_refused_before_anything_is_built():
     with pytest.raises(SpecError, match="graded axis") as err:
         sph.estimate({**PLATE, "nx": 10**8, "resolution": BAND})
     assert err.value.key == "nx"
+
+
+def test_jitter_keeps_each_graded_particle_inside_its_cell():
+    spec = parse_spec({**PLATE, "resolution": BAND})
+    p = graded_particles(spec.problem, spec.method.nx, spec.method.resolution, 0.49, seed=3)
+    cells = np.unravel_index(np.arange(len(p.x)), p.shape)
+    for axis, edges in enumerate(p.edges):
+        assert np.all(edges[cells[axis]] < p.x[:, axis])
+        assert np.all(p.x[:, axis] < edges[cells[axis] + 1])
+    assert abs(p.volume.sum() - 2.0) < 1e-14 * 2
