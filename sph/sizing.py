@@ -14,6 +14,9 @@ On the cell-centred lattice everything but the time loop has a closed form:
   |A_ii| + sum_j |A_ij| of one interior row, computed by the registered operator on the
   stencil with the largest diffusivity of the material. Ghost rules have |scale| <= 1, so
   no wall row exceeds it: the estimate is a lower bound of the solver's limit on a lattice;
+* graded particles (``resolution``): the particles and ghosts counted on the graded axes,
+  the pairs from each particle's own support (``_graded_counts``), and the step limit
+  from the interior row at the finest local spacing, where the explicit step is smallest;
 * memory: the peak of a run, measured at 200 to 310 bytes per pair (gradient,
   corrected; 2D, 3.2e6 pairs) on top of the interpreter and its libraries.
 
@@ -39,7 +42,9 @@ from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import clipped_lattice
 from sph.integrate.sparse import THREADED_MIN_NNZ
 from sph.method import RunSpec, parse_spec, time_step
+from sph.problem.errors import SpecError
 from sph.problem.lattice import lattice_points
+from sph.problem.resolution import graded_axes
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
 # gradient and 2.1 us for corrected (cube_3d, nx = 40, 3.6e6 pairs: built in 2.1 s and
@@ -53,6 +58,8 @@ BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
 BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
 BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
 MATERIAL_SAMPLES = 9  # points per axis where the largest diffusivity is looked for
+GRADED_AXIS_LIMIT = 1e7  # cells of one graded axis at most (its size field is sampled 8x finer)
+GRADED_BUILD_LIMIT = 5 * 10**7  # graded particles built to count their pairs, at most
 
 
 @dataclass(frozen=True)
@@ -336,6 +343,51 @@ def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
     return float(abs(diag) + np.abs(w).sum())
 
 
+def _graded_counts(
+    spec: RunSpec, stencil: np.ndarray | None, radius_cells: float
+) -> tuple[int, int, float, float]:
+    """Particles, mirror ghosts, pairs and the finest local spacing of a graded lattice
+    (``resolution``): the particles and ghosts counted on its axes (the ghosts of an axis
+    are the images of the coordinates within the largest support of each side, by
+    repeated reflection prod_a (n_a + m_a- + m_a+) - prod_a n_a), the pairs as each
+    particle's own support on a lattice of its cell's volume, sum_i m s_i^d / V_i (m the
+    uniform lattice's neighbours; the pairs that the larger support of a pair adds where
+    the spacing grows are not counted)."""
+    from sph.discretise.particles import graded_particles
+
+    problem, method = spec.problem, spec.method
+    resolution = method.resolution
+    assert resolution is not None
+    dx, counts = problem.lattice(method.nx)
+    if max(counts) / resolution.finest > GRADED_AXIS_LIMIT:
+        raise SpecError(
+            "nx",
+            f"a graded axis of about {max(counts) / resolution.finest:.3g} cells is beyond "
+            f"{GRADED_AXIS_LIMIT:.0e}; lower nx or raise resolution.finest",
+        )
+    edges = graded_axes(problem.domain, dx, counts, resolution)
+    n = math.prod(len(e) - 1 for e in edges)
+    widths = [np.diff(e) for e in edges]
+    largest = max(float(w.max()) for w in widths)
+    finest = max(float(w.min()) for w in widths)  # the finest cell's largest width
+    reach = KERNELS[method.kernel].support * method.h_factor * largest
+    images = []
+    for e in edges:
+        centres = (e[1:] + e[:-1]) / 2
+        ends = int(np.sum(centres - e[0] < reach)) + int(np.sum(e[-1] - centres < reach))
+        images.append(len(centres) + ends)
+    n_ghosts = math.prod(images) - n
+    if n <= GRADED_BUILD_LIMIT:
+        particles = graded_particles(problem, method.nx, resolution)
+        assert particles.spacing is not None
+        per_volume = float(np.sum(particles.spacing**problem.dim / particles.volume))
+        finest = float(particles.spacing.min())
+    else:  # beyond any machine's memory: an upper bound, s_i^d / V_i <= largest^d / min V
+        per_volume = n * largest**problem.dim / math.prod(float(w.min()) for w in widths)
+    n_pairs = per_volume * _neighbours(stencil, problem.dim, radius_cells)
+    return n, n_ghosts, n_pairs, finest
+
+
 def estimate(spec: Mapping | RunSpec) -> Estimate:
     """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``, without
     building it. A SpecError for a run the solver would refuse (a support wider than the
@@ -349,10 +401,14 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
     layers = method.ghost_layers or auto_layers(reach, dx)
-    n = math.prod(counts) if problem.shape is None else len(clipped_lattice(problem, method.nx))
-    n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
     stencil = _stencil(problem.dim, reach / dx)
-    n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
+    if method.resolution is not None:
+        n, n_ghosts, n_pairs, finest = _graded_counts(spec, stencil, reach / dx)
+    else:
+        n = math.prod(counts) if problem.shape is None else len(clipped_lattice(problem, method.nx))
+        n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
+        n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
+        finest = dx
     integrator = INTEGRATORS[method.integrator]
     memory = (
         BASE_BYTES
@@ -363,7 +419,7 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     steps: int | float
     if memory < 2**50 and n_pairs > 0 and stencil is not None:
         with np.errstate(over="ignore", invalid="ignore"):
-            rho = _row_bound(spec, dx, h, _largest_diffusivity(spec))
+            rho = _row_bound(spec, finest, method.h_factor * finest, _largest_diffusivity(spec))
         if not math.isfinite(rho):  # the weights overflow floating point
             dt_limit = 0.0
         else:
