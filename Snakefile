@@ -1,7 +1,8 @@
 # The study workflow of the SPH heat-conduction harness (docs/workflow-config.md).
 #
 #   snakemake -c2                                  every study, figure, table and the report
-#   snakemake -c2 --configfile mine.yaml           adds (or replaces, with `only:`) studies
+#   snakemake -c2 --configfile mine.yaml           adds (or replaces, with `only:`) studies;
+#                                                  with `only:`, only the extras it sets
 #   snakemake -c2 results/tables/<study>.csv       one study: only its own runs
 #   snakemake --report results/snakemake-report.html
 #

@@ -1,6 +1,7 @@
 # The default studies of the SPH diffusion study (docs/workflow-config.md). `snakemake -c2`
 # builds them all; `snakemake -c2 --configfile mine.yaml` adds (or, with `only: [...]`,
-# selects) studies. The schema (config/schema.yaml) lists every key and its default.
+# selects) studies; with `only:` it builds only the extras below (benchmark, maps, symbol,
+# scorecard, ...) that mine.yaml sets itself or whose studies it selects. The schema (config/schema.yaml) lists every key and its default.
 #
 # A study: `problem` (the built-in catalogue, sph/problem/problems.yaml, or `problems:` here),
 # `reference` (analytic, fd, fem), `fixed` run-spec keys, a `sweep` (Cartesian product, one run each) and/or

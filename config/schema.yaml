@@ -33,14 +33,18 @@ properties:
     default: {}
     additionalProperties: {type: object}
   only:
-    description: build only these studies (default all)
+    description: >-
+      build only these studies (default all); set in a config of your own (--configfile,
+      --config), also only the extras that config sets itself or whose studies it selects
+      (docs/workflow-config.md, "A config of your own")
     type: array
     items: {type: string}
     default: []
   benchmark:
     description: >-
       run analysis.bench.cases (results/tables/bench.csv, bench figures) and give the report a
-      performance section: none, quick (about two minutes) or full (about ten)
+      performance section: none, quick (about two minutes) or full (about ten); a config of
+      your own with only runs none unless it sets this key
     type: string
     enum: [none, quick, full]
     default: none

@@ -15,12 +15,18 @@ from sph.problem.spec import METHOD_DEFAULTS
 
 from analysis.studies.claims import CASES, CLAIMS as CLAIM_DEFINITIONS, case_key, config_key
 from analysis.workflow import chunks, runcache
-from analysis.workflow.config import ConfigError, make_plan, results_root
+from analysis.workflow.config import ConfigError, make_plan, results_root, user_config
 from analysis.measure.keys import problem_part
 
+# What the user's own config sets (--configfile files and --config values; None for the
+# default config alone): with `only:` in it, it gets only the extras it asks for
+# (analysis.workflow.config.extras, PLAN.extras).
+USER_CONFIG = user_config(workflow.overwrite_configfiles, DEFAULT_CONFIG,
+                          getattr(workflow.config_settings, "config", None))
 try:
     PLAN = make_plan(config, workflow.basedir,
-                     results_root(config, workflow.overwrite_configfiles, DEFAULT_CONFIG))
+                     results_root(config, workflow.overwrite_configfiles, DEFAULT_CONFIG),
+                     USER_CONFIG)
 except ConfigError as err:  # every mistake, a line each, before any job
     raise WorkflowError("invalid workflow config:\n  " + "\n  ".join(err.lines)) from None
 config.update(PLAN.config)  # checked against config/schema.yaml, its defaults filled in
@@ -32,27 +38,26 @@ PAPER_FIGURES = {
     name: entry for name, entry in config["paper_figures"].items() if entry["study"] in SELECTED
 }
 CLAIMS = config["claims"]
+# What this build makes beside the studies (analysis.workflow.config.Extras): the rules
+# below stay for a target asked for by name, with the config's settings.
+EXTRAS = PLAN.extras
+BENCHMARK = EXTRAS.benchmark  # the benchmark of the target all and the report
 BENCH_OUTPUTS = [f"{OUT}/tables/bench.csv", f"{OUT}/figures/bench_scaling.png",
                  f"{OUT}/figures/bench_work_precision.png", f"{OUT}/figures/bench_roofline.png"]
 RESOURCES = config["resources"]
 # The standard cases with a selected study (analysis.studies.standard; each lists the studies that
-# run it, reduced here to the selected ones).
-STANDARD_CASES = {
-    name: {**entry, "studies": [s for s in entry["studies"] if s in SELECTED]}
-    for name, entry in config["standard_cases"].items()
-    if any(s in SELECTED for s in entry["studies"])
-}
+# run it, reduced to the selected ones).
+STANDARD_CASES = EXTRAS.standard_cases
 # the cases with a reference check (rule standard_check)
 CHECKED_CASES = [name for name, entry in STANDARD_CASES.items() if entry.get("check")]
 STANDARD_OUTPUTS = [f"{OUT}/tables/standard_cases.csv", f"{OUT}/tables/standard_cases_summary.csv",
                     f"{OUT}/tables/standard_cases.md"]
 # The report's "Domains beyond boxes" (domains: of the config): its selected studies, and its
-# figures of shapes, drawn when one of its studies is selected (or it names none).
+# figures of shapes, drawn when one of its studies is selected (or it names none, or a
+# user's config with `only:` sets the figure).
 DOMAINS = config["domains"]
-DOMAIN_STUDIES = [s for s in DOMAINS["studies"] if s in SELECTED]
-DOMAIN_FIGURES = (
-    dict(DOMAINS["figures"]) if DOMAIN_STUDIES or not DOMAINS["studies"] else {}
-)
+DOMAIN_STUDIES = EXTRAS.domain_studies
+DOMAIN_FIGURES = {name: DOMAINS["figures"][name] for name in EXTRAS.domain_figures}
 
 
 # the studies whose table job also draws their plot (rule study_table_and_plot)
@@ -140,23 +145,26 @@ def paper_figure_inputs(wildcards):
     return [f"{OUT}/runs/{entry['study']}/{run_id}.npz" for run_id in entry["runs"]]
 
 
-# The lattice Fourier symbols (symbol: of the config), built when configured.
+# The lattice Fourier symbols (symbol: of the config), built when configured (and, with a
+# user's `only:`, asked for: EXTRAS).
 SYMBOL = config["symbol"]
 SYMBOL_OUTPUTS = ([f"{OUT}/tables/symbol.csv", f"{OUT}/tables/symbol_unbiased.csv",
                    f"{OUT}/tables/symbol_runs.csv"]
                   + [f"{OUT}/figures/symbol_{f}.{ext}" for f in ("bias", "growth", "dispersion")
-                     for ext in ("png", "svg")]) if SYMBOL else []
-# The error and stability maps (maps: of the config), built when configured.
+                     for ext in ("png", "svg")]) if EXTRAS.symbol else []
+# The error and stability maps (maps: of the config), built when configured (likewise).
 MAPS = config["maps"]
 MAPS_OUTPUTS = ([f"{OUT}/tables/{t}.csv" for t in ("error_map", "truncation_fit", "stability_map")]
                 + [f"{OUT}/figures/{f}.{ext}" for f in ("error_maps", "stability_map")
-                   for ext in ("png", "svg")]) if MAPS else []
+                   for ext in ("png", "svg")]) if EXTRAS.maps else []
 # The operator scorecard (scorecard: of the config), built with the symbols.
 SCORECARD = (config["scorecard"] or {}) if SYMBOL else {}
-SCORECARD_OUTPUTS = [f"{OUT}/tables/scorecard.csv", f"{OUT}/tables/scorecard.md"] if SCORECARD else []
+SCORECARD_OUTPUTS = ([f"{OUT}/tables/scorecard.csv", f"{OUT}/tables/scorecard.md"]
+                     if EXTRAS.scorecard else [])
 # Tables a claim may read that are not a study's: claim 7's comparison of SPH and finite
-# elements at the wall (domains.wall_accuracy), made when configured and a domain study runs.
-WALL_ACCURACY = DOMAINS.get("wall_accuracy") if DOMAIN_STUDIES or not DOMAINS["studies"] else None
+# elements at the wall (domains.wall_accuracy), made when configured and a domain study runs
+# (or a user's `only:` config sets it).
+WALL_ACCURACY = DOMAINS.get("wall_accuracy") if EXTRAS.wall_accuracy else None
 CLAIM_ONLY_TABLES = {"wall_accuracy"} if WALL_ACCURACY else set()
 
 
@@ -233,7 +241,7 @@ def all_targets():
         targets += STANDARD_OUTPUTS
     targets += [f"{OUT}/figures/{f}.{ext}" for f in DOMAIN_FIGURES for ext in ("png", "svg")]
     targets += SYMBOL_OUTPUTS + SCORECARD_OUTPUTS + MAPS_OUTPUTS
-    if config["benchmark"] != "none":
+    if BENCHMARK != "none":
         targets += BENCH_OUTPUTS
     targets.append(f"{OUT}/report.html")
     return targets

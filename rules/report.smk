@@ -13,7 +13,7 @@ rule report:
         ],
         paper_figures=[f"{OUT}/figures/{f}.png" for f in PAPER_FIGURES],
         claims=[f"{OUT}/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
-        bench=BENCH_OUTPUTS if config["benchmark"] != "none" else [],
+        bench=BENCH_OUTPUTS if BENCHMARK != "none" else [],
         standard=STANDARD_OUTPUTS[:2] if STANDARD_CASES else [],
         domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],

@@ -186,7 +186,7 @@ rule scorecard:
         else [],
         symbol=f"{OUT}/tables/symbol.csv",
         symbol_runs=f"{OUT}/tables/symbol_runs.csv",
-        standard=STANDARD_OUTPUTS[1:2],
+        standard=STANDARD_OUTPUTS[1:2] if STANDARD_CASES else [],
         stability=[p for p in MAPS_OUTPUTS if p.endswith("stability_map.csv")],
     output:
         csv=report(
@@ -223,7 +223,7 @@ rule wall_accuracy:
     log:
         f"{OUT}/logs/wall_accuracy.log",
     params:
-        entry=WALL_ACCURACY,
+        entry=DOMAINS.get("wall_accuracy"),
         spec=PLAN.wall_accuracy,
     priority: INDEPENDENT_PRIORITY
     threads: 1

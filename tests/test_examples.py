@@ -315,7 +315,10 @@ def test_my_study_builds_its_convergence_table(tmp_path):
     assert runs == [
         f"nx={nx}_operator={op}" for nx in (10, 20, 40) for op in ("corrected", "gradient")
     ]  # only my study, nothing default
-    assert not (results / "tables" / "bench.csv").exists()
+    # none of the default config's extras, which my_study.yaml does not set
+    for table in ("bench", "error_map", "symbol", "scorecard", "standard_cases", "wall_accuracy"):
+        assert not (results / "tables" / f"{table}.csv").exists(), table
+    assert sorted(p.name for p in (results / "figures").glob("*.png")) == ["my_mode_2d.png"]
     assert (results / "figures" / "my_mode_2d.png").stat().st_size > 0
     assert "My study: the smooth 2D mode" in (results / "report.html").read_text()
 

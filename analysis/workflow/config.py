@@ -69,6 +69,22 @@ def _checked(config: Mapping) -> tuple[dict | None, list[str]]:
 
 
 @dataclass
+class Extras:
+    """What a build makes beside its studies' tables and plots (the paper figures and the
+    claims follow their studies), by :func:`extras` (docs/workflow-config.md, "A config of
+    your own")."""
+
+    benchmark: str = "none"  # the benchmark run: none, quick or full
+    maps: bool = False
+    symbol: bool = False
+    scorecard: bool = False
+    standard_cases: dict = field(default_factory=dict)  # case -> entry, its selected studies
+    domain_studies: list = field(default_factory=list)  # the selected studies of domains
+    domain_figures: list = field(default_factory=list)  # the names of domains.figures drawn
+    wall_accuracy: bool = False  # claim 7's comparison (domains.wall_accuracy)
+
+
+@dataclass
 class Plan:
     """The checked workflow: problems, study settings (defaults filled), runs per study."""
 
@@ -81,6 +97,8 @@ class Plan:
     full: dict = field(default_factory=dict)  # (study, run_id) -> spec with defaults filled
     domain_figures: dict = field(default_factory=dict)  # name -> run spec of a domains figure
     wall_accuracy: dict = field(default_factory=dict)  # the run spec of claim 7's comparison
+    refused: set = field(default_factory=set)  # studies the schema refused (reported already)
+    extras: Extras = field(default_factory=lambda: Extras())  # what is built beside the studies
 
     def run(self, study: str, run_id: str) -> Run:
         for run in self.runs[study]:
@@ -157,6 +175,83 @@ def results_root(config: Mapping, configfiles, default_config: str | Path) -> st
     default = Path(default_config).resolve()
     given = [Path(p) for p in configfiles or () if Path(p).resolve() != default]
     return f"results/{given[-1].stem}" if given else "results"
+
+
+def user_config(
+    configfiles, default_config: str | Path, overrides: Mapping | None = None
+) -> dict | None:
+    """What the user's own config sets, or None for the default config alone: the files
+    given with ``--configfile`` (the default config aside), merged in order as Snakemake
+    merges them, then the values given with ``--config``."""
+    from snakemake.common.configfile import load_configfile
+    from snakemake.utils import update_config
+
+    default = Path(default_config).resolve()
+    files = [Path(p) for p in configfiles or () if Path(p).resolve() != default]
+    if not files and not overrides:
+        return None
+    user: dict = {}
+    for path in files:
+        update_config(user, load_configfile(str(path)))
+    update_config(user, json.loads(json.dumps(dict(overrides or {}), default=str)))
+    return user
+
+
+def extras(config: Mapping, selected: list, user: Mapping | None = None) -> Extras:
+    """What a build makes beside the studies of ``selected``, from the checked ``config``.
+
+    ``user`` is what the user's own config sets (:func:`user_config`). When it selects
+    studies (``only``), it gets only what it asks for: the maps, the symbols and the
+    benchmark when it sets them itself, the scorecard when it sets it or one of the
+    scorecard's studies is selected (and the symbols with it, which it reads), a figure of
+    ``domains`` and claim 7's comparison when it sets them or one of the section's studies
+    is selected. Otherwise (the default config alone, or a config that only adds studies)
+    everything the merged config sets is built. Either way a standard case and the section
+    "Domains beyond boxes" follow their selected studies."""
+    own = bool(user and user.get("only"))
+
+    def asks(key: str, *path: str) -> bool:  # the user's config sets it, non-empty
+        value = user.get(key) if user else None
+        for part in path:
+            value = value.get(part) if isinstance(value, Mapping) else None
+        return bool(value)
+
+    chosen = set(selected)
+    scorecard = dict(config.get("scorecard") or {})
+    score_studies = {
+        (scorecard.get(k) or {}).get("study") for k in ("lattice", "jitter", "conservation")
+    } | set(scorecard.get("geometry") or [])
+    on_scorecard = bool(scorecard and config.get("symbol")) and (
+        not own or asks("scorecard") or bool(score_studies & chosen)
+    )
+    domains = config.get("domains") or {}
+    domain_studies = [s for s in domains.get("studies", []) if s in chosen]
+    section = bool(domain_studies) or not domains.get("studies")
+    figures = list(domains.get("figures") or {})
+    if own:
+        figures = [f for f in figures if domain_studies or asks("domains", "figures", f)]
+        wall = bool(domains.get("wall_accuracy")) and (
+            bool(domain_studies) or asks("domains", "wall_accuracy")
+        )
+    else:
+        figures = figures if section else []
+        wall = bool(domains.get("wall_accuracy")) and section
+    return Extras(
+        benchmark=config.get("benchmark", "none")
+        if not own or "benchmark" in (user or {})
+        else "none",
+        maps=bool(config.get("maps")) and (not own or asks("maps")),
+        symbol=bool(config.get("symbol")) and (not own or asks("symbol") or on_scorecard),
+        scorecard=on_scorecard,
+        standard_cases={
+            name: {**entry, "studies": [s for s in entry["studies"] if s in chosen]}
+            for name, entry in (config.get("standard_cases") or {}).items()
+            if any(s in chosen for s in entry["studies"])
+        },
+        domain_studies=domain_studies,
+        domain_figures=figures,
+        wall_accuracy=wall,
+    )
 
 
 class ConfigError(ValueError):
@@ -274,10 +369,16 @@ def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> l
     return errors
 
 
-def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "results") -> Plan:
+def make_plan(
+    config: Mapping,
+    basedir: str | Path | None = None,
+    root: str = "results",
+    user: Mapping | None = None,
+) -> Plan:
     """Check ``config`` and expand every study into its runs (schema defaults filled in);
-    ``root`` is the folder its outputs go to. Every mistake is collected and raised at
-    once as a :class:`ConfigError`, before any job runs."""
+    ``root`` is the folder its outputs go to, ``user`` what the user's own config sets
+    (:func:`user_config`; it decides the extras built, :func:`extras`). Every mistake is
+    collected and raised at once as a :class:`ConfigError`, before any job runs."""
     config, errors = _checked(config)
     if config is None:
         raise ConfigError(errors)
@@ -305,6 +406,7 @@ def make_plan(config: Mapping, basedir: str | Path | None = None, root: str = "r
                 f"studies: {', '.join(studies)}"
             )
     plan.selected = list(config["only"]) or list(studies)
+    plan.extras = extras(config, plan.selected, user)
     for fig, entry in config["paper_figures"].items():
         errors += _reference_to_run_errors(plan, f"paper_figures.{fig}", entry)
     for name, entry in config["standard_cases"].items():
