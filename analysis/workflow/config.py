@@ -53,19 +53,21 @@ def with_defaults(config: Mapping) -> dict:
     return filled
 
 
-def _checked(config: Mapping) -> tuple[dict | None, list[str]]:
-    """``config`` with the schema's defaults and the schema's complaints: one validation
-    when it is valid; when not, every complaint (``schema_errors``), and the config less
-    the studies the schema refused if that leaves a valid one (so that the other studies
-    are checked in the same pass), else None."""
+def _checked(config: Mapping) -> tuple[dict | None, list[str], set[str]]:
+    """``config`` with the schema's defaults, the schema's complaints and the studies it
+    refused: one validation when it is valid; when not, every complaint
+    (``schema_errors``), and the config less what the schema refused (a study, a figure, a
+    key that takes its default again: ``_without_schema_errors``) if that leaves a valid
+    one, so that the rest is checked in the same pass; else None."""
     from snakemake.exceptions import WorkflowError
 
     try:
-        return with_defaults(config), []
+        return with_defaults(config), [], set()
     except WorkflowError:
         found = schema_errors(config)
-        rest = _without_schema_errors(config, found)
-        return (None if rest is None else with_defaults(rest)), [line for _path, line in found]
+        rest, refused = _without_schema_errors(config, found)
+        lines = [line for _path, line in found]
+        return (None if rest is None else with_defaults(rest)), lines, refused
 
 
 @dataclass
@@ -282,15 +284,25 @@ def schema_errors(config: Mapping) -> list[tuple[tuple, str]]:
         where = ".".join(map(str, error.absolute_path)) or "config"
         if error.validator == "additionalProperties" and isinstance(error.instance, Mapping):
             allowed = list(error.schema.get("properties", {}))
+            what = "key" if error.absolute_path else "top-level key"
             for key in error.instance:
                 if key not in allowed:
                     lines.append(
                         (
                             tuple(error.absolute_path),
-                            f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}; "
+                            f"{where}: unknown {what} {key!r}{did_you_mean(key, allowed)}; "
                             f"valid: {', '.join(allowed)}",
                         )
                     )
+        elif error.validator == "enum" and isinstance(error.instance, str):
+            options = [str(o) for o in error.validator_value]
+            lines.append(
+                (
+                    tuple(error.absolute_path),
+                    f"{where}: {error.instance!r} is not one of "
+                    f"{', '.join(options)}{did_you_mean(error.instance, options)}",
+                )
+            )
         else:
             message = (
                 error.message
@@ -301,16 +313,59 @@ def schema_errors(config: Mapping) -> list[tuple[tuple, str]]:
     return lines
 
 
-def _without_schema_errors(config: Mapping, found: list[tuple[tuple, str]]) -> dict | None:
-    """``config`` less the studies the schema refused, if that leaves a valid config (so
-    that the other studies are checked in the same pass); None otherwise."""
-    bad = {path[1] for path, _line in found if len(path) > 1 and path[0] == "studies"}
-    rest = {
-        **config,
-        "studies": {k: v for k, v in (config.get("studies") or {}).items() if k not in bad},
-    }
-    rest["only"] = [s for s in rest.get("only") or [] if s not in bad] if "only" in rest else []
-    return rest if not schema_errors(rest) else None
+# The sections whose entries the user names: a schema mistake inside an entry leaves out
+# that entry alone (a study, a problem, a paper figure, ...).
+_NAMED = (("studies",), ("problems",), ("paper_figures",), ("claims",), ("standard_cases",))
+_NAMED_IN = (("domains", "figures"), ("domains", "corners"))
+
+
+def _refused_part(path: tuple) -> tuple:
+    """The part of the config that a schema mistake at ``path`` leaves out: the named entry
+    it is in (``studies.<name>``, ``domains.figures.<name>``, ...), else the key of a
+    section (``maps.error``, ``resources.chunk_runs``), else the top-level key (which takes
+    its default again)."""
+    for named in _NAMED_IN + _NAMED:
+        if path[: len(named)] == named and len(path) > len(named):
+            return path[: len(named) + 1]
+    return path[:2] if len(path) > 1 and isinstance(path[1], str) else path[:1]
+
+
+def _without_schema_errors(
+    config: Mapping, found: list[tuple[tuple, str]]
+) -> tuple[dict | None, set[str]]:
+    """``config`` less what the schema refused (``_refused_part`` of each mistake; an
+    unknown top-level key is dropped), if that leaves a valid config, so that the rest is
+    checked in the same pass; None otherwise. Also the names of the studies refused (a
+    reference to one is not a mistake of its own)."""
+    rest = json.loads(json.dumps(config, default=str))
+    if not isinstance(rest, dict):
+        return None, set()
+    known = set(_schema()["properties"])
+    refused: set[str] = set()
+    for path, _line in found:
+        if not path:  # the top level: an unknown key (or no studies: nothing to check)
+            for key in [k for k in rest if k not in known]:
+                del rest[key]
+            continue
+        part = _refused_part(tuple(path))
+        if part[0] == "studies" and len(part) == 2:
+            refused.add(str(part[1]))
+        parent = rest
+        for key in part[:-1]:
+            parent = parent.get(key) if isinstance(parent, dict) else None
+        if isinstance(parent, dict):
+            parent.pop(part[-1], None)
+    if isinstance(rest.get("only"), list):
+        rest["only"] = [s for s in rest["only"] if s not in refused]
+    return (rest if not schema_errors(rest) else None), refused
+
+
+def _unknown_study(plan: Plan, where: str, study: str) -> list[str]:
+    """The line for a reference to a study that does not exist; none for one the schema
+    refused, whose own line says why."""
+    if study in plan.studies or study in plan.refused:
+        return []
+    return [f"{where}: unknown study {study!r}{did_you_mean(study, plan.studies)}"]
 
 
 def _study_errors(name: str, study: Mapping, problems: Mapping, plan: Plan) -> list[str]:
@@ -379,7 +434,7 @@ def make_plan(
     ``root`` is the folder its outputs go to, ``user`` what the user's own config sets
     (:func:`user_config`; it decides the extras built, :func:`extras`). Every mistake is
     collected and raised at once as a :class:`ConfigError`, before any job runs."""
-    config, errors = _checked(config)
+    config, errors, refused = _checked(config)
     if config is None:
         raise ConfigError(errors)
     try:
@@ -396,7 +451,7 @@ def make_plan(
     studies = dict(config["studies"])
     used = {s["problem"] for s in studies.values()}
     errors += check_problems({k: v for k, v in problems.items() if k in used})
-    plan = Plan(problems=problems, studies=studies, config=config, root=root)
+    plan = Plan(problems=problems, studies=studies, config=config, root=root, refused=refused)
     for name, study in studies.items():
         errors += _study_errors(name, study, problems, plan)
     for name in config["only"]:
@@ -427,9 +482,7 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
     case, errors = STANDARD_CASES[name], []
     for study in entry["studies"]:
         if study not in plan.studies:
-            errors.append(
-                f"{where}.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}"
-            )
+            errors += _unknown_study(plan, f"{where}.studies", study)
             continue
         for run in plan.runs.get(study, []):  # a study with errors of its own has none here
             spec = plan.full.get((study, run.run_id)) or {}
@@ -460,10 +513,7 @@ def _domains_errors(plan: Plan, domains: Mapping, paper_figures: Mapping) -> lis
     figure has (they share the figures folder)."""
     errors = []
     for study in domains["studies"]:
-        if study not in plan.studies:
-            errors.append(
-                f"domains.studies: unknown study {study!r}{did_you_mean(study, plan.studies)}"
-            )
+        errors += _unknown_study(plan, "domains.studies", study)
     for study in domains["corners"]:
         if study not in domains["studies"]:
             errors.append(
@@ -534,15 +584,10 @@ def _scorecard_errors(plan: Plan, settings: Mapping, symbol: Mapping) -> list[st
     )
     for key in ("lattice", "jitter", "conservation"):
         study = (settings.get(key) or {}).get("study")
-        if study is not None and study not in plan.studies:
-            errors.append(
-                f"scorecard.{key}.study: unknown study {study!r}{did_you_mean(study, plan.studies)}"
-            )
+        if study is not None:
+            errors += _unknown_study(plan, f"scorecard.{key}.study", study)
     for study in settings.get("geometry", []):
-        if study not in plan.studies:
-            errors.append(
-                f"scorecard.geometry: unknown study {study!r}{did_you_mean(study, plan.studies)}"
-            )
+        errors += _unknown_study(plan, "scorecard.geometry", study)
     return errors
 
 
@@ -575,8 +620,8 @@ def _wall_accuracy_errors(plan: Plan, entry: Mapping | None) -> list[str]:
 
 def _reference_to_run_errors(plan: Plan, where: str, entry: Mapping) -> list[str]:
     study = entry["study"]
-    if study not in plan.runs:
-        return [f"{where}.study: unknown study {study!r}{did_you_mean(study, plan.runs)}"]
+    if study not in plan.runs:  # a study with mistakes of its own has no runs: said there
+        return _unknown_study(plan, f"{where}.study", study)
     ids = plan.run_ids(study)
     return [
         f"{where}.runs: study {study!r} has no run {run_id!r}{did_you_mean(run_id, ids)}"

@@ -190,6 +190,45 @@ def test_every_config_mistake_is_reported_at_once_in_a_line_each():
         assert hint in text, hint
 
 
+def test_schema_mistakes_outside_the_studies_hide_no_study_mistake():
+    """A misspelt top-level key, a wrong value and a bad figure are reported with the
+    studies' own mistakes, in one pass, a line each naming the key; a reference to a study
+    the schema refused is not reported again."""
+    figure = {"kind": "sph_1d", "study": "a", "runs": ["base"]}
+    config = {
+        "problems": PROBLEMS,
+        "problem_catalogue": "",
+        "benchmarks": "quick",  # schema: an unknown top-level key
+        "benchmark": "ful",  # schema: not one of its values
+        "maps": {"error": {"nxs": [16]}},  # schema: too short
+        "paper_figures": {"fig1": {**figure, "kindd": 1}, "fig2": figure},
+        "studies": {
+            "a": {"problem": "plate", "sweeps": {"nx": [10]}},  # schema: a key
+            "b": {"problem": "plate", "sweep": {"kernal": ["gaussian"]}},  # plan: a key
+            "c": {"problem": "plat"},  # plan: a problem
+        },
+        "only": ["a", "b", "c"],
+        "domains": {"studies": ["a", "bb"]},
+    }
+    with pytest.raises(ConfigError) as err:
+        make_plan(config)
+    lines = err.value.lines
+    assert all("\n" not in line for line in lines), lines
+    expected = [
+        "config: unknown top-level key 'benchmarks' (did you mean 'benchmark'?)",
+        "benchmark: 'ful' is not one of none, quick, full (did you mean 'full'?)",
+        "maps.error.nxs: [16] is too short",
+        "paper_figures.fig1: unknown key 'kindd' (did you mean 'kind'?)",
+        "studies.a: unknown key 'sweeps' (did you mean 'sweep'?)",
+        "study 'b', key 'kernal': unknown run-spec key (did you mean 'kernel'?)",
+        "study 'c', key 'problem': unknown problem 'plat' (did you mean 'plate'?)",
+        "domains.studies: unknown study 'bb' (did you mean 'b'?)",
+    ]
+    assert len(lines) == len(expected), lines
+    for line, start in zip(lines, expected):
+        assert line.startswith(start), (line, start)
+
+
 def test_plan_fills_the_schema_defaults_and_refuses_unknown_claims():
     plan = make_plan(_config(sweep={"nx": [10]}))
     assert plan.studies["s"]["reference"] == "analytic"
