@@ -14,8 +14,12 @@ project's reference methods and standard cases).
 from __future__ import annotations
 
 import argparse
+import inspect
 import logging
+import re
+import shutil
 import sys
+import textwrap
 import warnings
 from pathlib import Path
 
@@ -151,17 +155,80 @@ def _facts(registry, entry) -> str:
     return ", ".join(facts + ([f"plugin {origin}"] if origin else []))
 
 
+# The end of a sentence: a stop (and a closing bracket or quote) before a space or the end
+# of the text, not that of an initial ("J. Comput.") or an abbreviation ("eq. 28", "e.g.").
+_ABBREVIATIONS = ("eq", "eqs", "e.g", "i.e", "cf", "al", "vs", "fig", "Fig", "Phys", "Rev")
+_SENTENCE_END = re.compile(
+    r"(?<!\b[A-Z])"
+    + "".join(rf"(?<!\b{re.escape(a)})" for a in _ABBREVIATIONS)
+    + r"[.!?][)\]'\"]*(?=\s|$)"
+)
+NAME_WIDTH = 16  # the names' column of ``list``; descriptions start two spaces and this on
+
+
+def first_paragraph(doc: str | None) -> str:
+    """A docstring's first paragraph on one line."""
+    lines = []
+    for line in inspect.cleandoc(doc or "").splitlines():
+        if not line.strip():
+            if lines:
+                break
+            continue
+        lines.append(line.strip())
+    return " ".join(lines)
+
+
+def ends_sentence(text: str) -> bool:
+    """Whether ``text`` ends with the end of a sentence."""
+    return any(m.end() == len(text) for m in _SENTENCE_END.finditer(text))
+
+
+def described(registry, entry) -> str:
+    """What ``list`` says of an entry: its description (the first line of its docstring)
+    carried on to the end of the sentence that line cuts, from its docstring's first
+    paragraph; the description alone if the docstring does not start with it."""
+    text = " ".join(entry.description.split())
+    implementation = getattr(entry, registry.implementation, None)
+    paragraph = first_paragraph(getattr(implementation, "__doc__", None))
+    if not paragraph.startswith(text) or ends_sentence(text):
+        return text
+    end = _SENTENCE_END.search(paragraph, len(text) - 1)
+    return paragraph[: end.end()] if end else paragraph
+
+
+def wrapped(name: str, text: str, width: int) -> str:
+    """``name`` in its column and ``text`` after it, wrapped to ``width`` and indented
+    under its start (a word longer than a line is not broken)."""
+    if not text:
+        return f"  {name}"
+    return textwrap.fill(
+        text,
+        width=width,
+        initial_indent=f"  {name:{NAME_WIDTH}s} ",
+        subsequent_indent=" " * (NAME_WIDTH + 3),
+        break_long_words=False,
+        break_on_hyphens=False,
+    )
+
+
+def list_width() -> int:
+    """The terminal's width (``COLUMNS``, else 100 when the output is not a terminal),
+    at least 60."""
+    return max(60, shutil.get_terminal_size((100, 24)).columns)
+
+
 def cmd_list(args) -> int:
+    width = list_width()
     for key, registry in listed().items():
         group = f" (plugins: entry-point group {registry.group})" if registry.group else ""
         print(f"{key}{group}:")
         for entry in registry.entries():
-            print(f"  {entry.name:16s} {entry.description}")
+            print(wrapped(entry.name, described(registry, entry), width))
             if _facts(registry, entry):
-                print(f"  {'':16s} [{_facts(registry, entry)}]")
+                print(wrapped("", f"[{_facts(registry, entry)}]", width))
     print("problems (python -m sph run <name>):")
     for name, problem in catalogue.load().items():
-        print(f"  {name:16s} {problem.get('description', '')}")
+        print(wrapped(name, " ".join(str(problem.get("description", "")).split()), width))
     return 0
 
 

@@ -1,5 +1,6 @@
 """The command line: summary, exit codes, overrides, user errors without a traceback."""
 
+import os
 import subprocess
 import sys
 import tomllib
@@ -95,3 +96,61 @@ def test_list_names_the_registries_of_the_layers_above():
         "  nafems_t4 ",
     ):
         assert line in proc.stdout
+
+
+def listed_sections(stdout: str) -> dict[str, dict[str, tuple[str, str]]]:
+    """``list``'s output as heading -> entry name -> (description, facts), each of its
+    wrapped lines joined (the problems have no facts)."""
+    sections: dict[str, dict[str, list[list[str]]]] = {}
+    entry: list[list[str]] = [[], []]
+    heading = ""
+    for line in stdout.splitlines():
+        if not line.startswith(" "):  # a heading: "kernel (plugins: ...):"
+            heading = line.split(" (")[0].rstrip(":")
+            section = sections.setdefault(heading, {})
+        elif line[2] != " ":  # an entry: its name in the column, its description after it
+            name, _, text = line.strip().partition(" ")
+            entry = section.setdefault(name, [[text.strip()], []])
+        elif heading != "problems" and (line.strip().startswith("[") or entry[1]):  # facts
+            entry[1].append(line.strip())
+        else:  # the description's next line
+            entry[0].append(line.strip())
+    return {
+        heading: {name: (" ".join(d), " ".join(f)) for name, (d, f) in entries.items()}
+        for heading, entries in sections.items()
+    }
+
+
+def docstring_paragraph(obj) -> str:
+    import inspect
+
+    return " ".join(inspect.cleandoc(obj.__doc__ or "").split("\n\n")[0].split())
+
+
+def test_list_wraps_whole_sentences_to_the_terminal(tmp_path):
+    """Every description of ``list`` ends with its sentence's end (the first docstring line
+    carried on to it) or is its docstring's whole first paragraph, the catalogue's
+    problems whole, every line within the terminal's width, indented under the name."""
+    from sph.cli import listed
+    from sph.problem import catalogue
+
+    env = {**os.environ, "COLUMNS": "80"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "sph", "list"], capture_output=True, text=True, env=env
+    )
+    assert proc.returncode == 0, proc.stderr
+    for line in proc.stdout.splitlines():
+        assert len(line) <= 80 or " " not in line.strip(), line
+    sections = listed_sections(proc.stdout)
+    for key, registry in listed().items():
+        for entry in registry.entries():
+            shown, facts = sections[key][entry.name]
+            whole = docstring_paragraph(getattr(entry, registry.implementation))
+            assert whole.startswith(shown) or shown == entry.description, (entry.name, shown)
+            ends = shown.rstrip(")\"'").endswith((".", "!", "?"))
+            assert ends or shown == whole, f"{key} {entry.name}: cut mid-sentence: {shown!r}"
+            assert facts.startswith("[") == bool(entry.constraints() or registry.origin(entry.name))
+    assert sections["operator"]["brookshaw_tensor"][0].endswith("directional diffusion.")
+    problems = sections["problems"]
+    for name, problem in catalogue.load().items():
+        assert problems[name][0] == " ".join(problem.get("description", "").split()), name
