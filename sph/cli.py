@@ -1,4 +1,4 @@
-"""Command line: ``python -m sph run spec.yaml [-o out.npz] [--set key=value ...]``.
+"""Command line: ``python -m sph run spec.yaml [-o out.npz|.csv|.vtu] [--set key=value ...]``.
 
 Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user error
 (bad spec, unreadable file); user errors print one line, never a traceback.
@@ -22,6 +22,7 @@ import sys
 import textwrap
 import warnings
 from pathlib import Path
+from typing import Any, Callable
 
 import yaml
 
@@ -29,6 +30,7 @@ from sph.problem import catalogue
 from sph.problem.errors import SpecError
 from sph.problem.registry import installed_entry_points, load_plugin
 from sph.problem.spec import set_key
+from sph.problem.validate import did_you_mean
 
 SUMMARY_GROUP = "sph.summary"
 REGISTRIES_GROUP = "sph.registries"
@@ -113,15 +115,50 @@ def summary(result) -> str:
     return "\n".join(lines)
 
 
+# What ``run -o`` writes, by the file's extension: the method of sph.Result and what it is.
+OUTPUT_FORMATS = {
+    ".npz": ("save", "the Result, read back by sph.Result.load"),
+    ".csv": ("to_csv", "a row per particle: x, y, z, volume, u at each stored time"),
+    ".vtu": ("to_vtk", "a VTK point cloud for ParaView (XML)"),
+    ".vtk": ("to_vtk", "a VTK point cloud for ParaView (legacy)"),
+}
+
+
+def output_writer(path: str | None) -> Callable[[Any], None] | None:
+    """What writes a run's result to ``-o path``, chosen by its extension (None without
+    ``-o``); an unknown extension is a SpecError (exit 2), raised before any run."""
+    if path is None:
+        return None
+    suffix = Path(path).suffix.lower()
+    if suffix not in OUTPUT_FORMATS:
+        raise SpecError(
+            "-o",
+            f"{path}: unknown extension {suffix!r}{did_you_mean(suffix, OUTPUT_FORMATS)}; "
+            f"valid: {', '.join(OUTPUT_FORMATS)}"
+            if suffix
+            else f"{path}: no extension; valid: {', '.join(OUTPUT_FORMATS)}",
+        )
+    method = OUTPUT_FORMATS[suffix][0]
+
+    def write(result) -> None:
+        try:
+            getattr(result, method)(path)
+        except OSError as err:
+            raise SpecError("-o", f"cannot write {path}: {err.strerror or err}") from None
+
+    return write
+
+
 def cmd_run(args) -> int:
     from sph.solver import run
 
+    write = output_writer(args.output)  # a wrong -o is refused before the run
     spec = load_spec(args.spec, args.set)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = run(spec, progress=None if not args.quiet else False)
-        if args.output:
-            result.save(args.output)
+        if write is not None:
+            write(result)
         text = summary(result)
     if not args.quiet:
         for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):
@@ -247,7 +284,13 @@ def parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     run.add_argument("spec", help="YAML or JSON run spec, or a problem name of `list`")
-    run.add_argument("-o", "--output", help="write the Result to this .npz")
+    run.add_argument(
+        "-o",
+        "--output",
+        metavar="OUT",
+        help="write the result to OUT, in the format of its extension: "
+        + "; ".join(f"{ext} {what}" for ext, (_m, what) in OUTPUT_FORMATS.items()),
+    )
     run.add_argument(
         "--set",
         action="append",

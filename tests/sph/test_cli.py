@@ -154,3 +154,42 @@ def test_list_wraps_whole_sentences_to_the_terminal(tmp_path):
     problems = sections["problems"]
     for name, problem in catalogue.load().items():
         assert problems[name][0] == " ".join(problem.get("description", "").split()), name
+
+
+@pytest.mark.parametrize("name", ["out.csv", "out.vtu", "OUT.VTK"])
+def test_run_writes_the_format_of_the_output_extension(tmp_path, name):
+    """``-o`` writes CSV or VTK by the file's extension: the run's particles and their
+    values, the same as ``Result.to_csv`` and ``Result.to_vtk`` of its ``.npz``."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(sine_mode(2, 10, output_times=[0.01])))
+    out, npz = tmp_path / name, tmp_path / "out.npz"
+    for path in (out, npz):
+        proc = cli("run", str(spec), "-q", "-o", str(path))
+        assert proc.returncode == 0, proc.stderr
+    result = sph.Result.load(npz)
+    if out.suffix == ".csv":
+        table = np.genfromtxt(out, delimiter=",", names=True)
+        assert table.dtype.names == ("x", "y", "volume", "ut001", "ut002")  # u@t=0.01, u@t=0.02
+        assert len(table) == 100
+        np.testing.assert_array_equal(table["x"], result.x[:, 0])
+        np.testing.assert_array_equal(table["ut002"], result.u)
+    else:
+        import meshio
+
+        mesh = meshio.read(out)
+        np.testing.assert_array_equal(mesh.points[:, :2], result.x)
+        np.testing.assert_allclose(mesh.point_data["u@t=0.02"], result.u, rtol=1e-12)
+
+
+def test_an_unknown_output_extension_is_refused_before_the_run(tmp_path):
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(sine_mode(2, 10)))
+    for name in ("out.txt", "out"):
+        proc = cli("run", str(spec), "-o", str(tmp_path / name))
+        assert proc.returncode == 2 and proc.stdout == "", proc.stdout  # no run, no summary
+        (line,) = proc.stderr.splitlines()
+        assert line.startswith("error: -o: ") and "valid: .npz, .csv, .vtu, .vtk" in line, line
+        assert not (tmp_path / name).exists()
+    # before the spec is read, let alone run: a run of 10^10 particles is refused for its -o
+    proc = cli("run", str(spec), "--set", "nx=100000", "-o", str(tmp_path / "out.txt"))
+    assert proc.returncode == 2 and proc.stderr.startswith("error: -o: "), proc.stderr
