@@ -47,3 +47,46 @@ def test_no_module_of_sph_imports_the_judges():
         p.name: _imports(p) & {"reference", "analysis"} for p in (ROOT / "sph").glob("*.py")
     }
     assert not any(offenders.values()), offenders
+
+
+def _main_job_imports() -> dict[str, set[str]]:
+    """Top-level module -> the files of the main job (``snakemake -c2``: the Snakefile, the
+    rules and their scripts, and the packages they run) that import it."""
+    import re
+
+    found: dict[str, set[str]] = {}
+    for package in ("sph", "reference", "analysis", "rules", "snakemake_logger_plugin_sph"):
+        for path in (ROOT / package).rglob("*.py"):
+            for name in _imports(path):
+                found.setdefault(name, set()).add(str(path.relative_to(ROOT)))
+    for path in [ROOT / "Snakefile", *(ROOT / "rules").glob("*.smk")]:  # Python, not parsed
+        for match in re.finditer(r"^\s*(?:from|import)\s+(\w+)", path.read_text(), re.M):
+            found.setdefault(match.group(1), set()).add(str(path.relative_to(ROOT)))
+    return found
+
+
+def test_the_main_job_imports_nothing_of_the_test_extra():
+    """``pip install -e .`` is enough for ``snakemake -c2``: no code the main job runs
+    imports a package that only the ``test`` extra installs (pytest, hypothesis, ruff,
+    mypy, html5lib, import-linter, the SLURM plugin)."""
+    import tomllib
+    from importlib import metadata
+
+    from packaging.requirements import Requirement
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    main = {Requirement(r).name.lower() for r in project["dependencies"]}
+    extra = {
+        Requirement(r).name.lower()
+        for group in ("test", "slurm")
+        for r in project["optional-dependencies"][group]
+    }
+    test_only = extra - main - {project["name"]}
+    assert {"pytest", "hypothesis", "html5lib", "ruff", "mypy"} <= test_only
+    modules = {  # the import names of the test-only distributions (installed here)
+        module
+        for module, dists in metadata.packages_distributions().items()
+        if {d.lower() for d in dists} & test_only
+    } | {"pytest", "hypothesis", "html5lib", "ruff", "mypy", "importlinter"}
+    offenders = {m: sorted(files) for m, files in _main_job_imports().items() if m in modules}
+    assert not offenders, f"the main job imports packages of the test extra: {offenders}"
