@@ -38,8 +38,9 @@ def test_every_entry_has_a_one_line_description(kind, entry):
 def test_list_shows_every_entry_with_its_description():
     proc = subprocess.run([sys.executable, "-m", "sph", "list"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    text = " ".join(proc.stdout.split())  # descriptions are wrapped to the terminal
     for _kind, entry in ENTRIES:
-        assert f"{entry.name}" in proc.stdout and entry.description in proc.stdout
+        assert f"{entry.name}" in proc.stdout and " ".join(entry.description.split()) in text
     assert "mode_2d" in proc.stdout  # the problem catalogue
 
 
