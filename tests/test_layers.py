@@ -90,3 +90,44 @@ def test_the_main_job_imports_nothing_of_the_test_extra():
     } | {"pytest", "hypothesis", "html5lib", "ruff", "mypy", "importlinter"}
     offenders = {m: sorted(files) for m, files in _main_job_imports().items() if m in modules}
     assert not offenders, f"the main job imports packages of the test extra: {offenders}"
+
+
+def test_every_package_the_main_job_imports_is_installed_by_pip_install_e():
+    """The other half: every module outside the standard library and the project that the
+    main job imports comes from a distribution ``pip install -e .`` installs (the declared
+    dependencies, with their extras, and what they require in turn), but PySPH and its
+    compiler, which only the bench imports, lazily, with the extra ``peers``."""
+    import tomllib
+    from importlib import metadata
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    installed: dict[str, set[str]] = {}  # distribution -> the extras asked of it
+    todo = [Requirement(r) for r in project["dependencies"]]
+    while todo:
+        requirement = todo.pop()
+        name = canonicalize_name(requirement.name)
+        if name in installed and requirement.extras <= installed[name]:
+            continue
+        installed[name] = installed.get(name, set()) | requirement.extras
+        for line in metadata.requires(requirement.name) or []:
+            needed = Requirement(line)
+            extras = installed[name] | {""}
+            if needed.marker is None or any(needed.marker.evaluate({"extra": e}) for e in extras):
+                todo.append(needed)
+    distributions = metadata.packages_distributions()
+    own = {"sph", "reference", "analysis", "rules", "snakemake_logger_plugin_sph", "__future__"}
+    own |= {path.stem for path in (ROOT / "rules" / "scripts").glob("*.py")}  # script_job
+    peers = {"pysph", "compyle", "cyarray", "Cython"}
+    missing = {}
+    for module, files in _main_job_imports().items():
+        if module in sys.stdlib_module_names or module in own:
+            continue
+        if module in peers:
+            assert all(f.startswith("analysis/bench/") for f in files), (module, files)
+            continue
+        if not {canonicalize_name(d) for d in distributions.get(module, [])} & set(installed):
+            missing[module] = sorted(files)
+    assert not missing, f"the main job imports what pip install -e . does not install: {missing}"
