@@ -6,11 +6,13 @@
 # too: `only:` builds just this one (the default paper figures and claims follow their
 # studies out), and none of the default's extras (benchmark, maps, symbols, scorecard,
 # standard cases, figures of shapes), which this file does not set
-# (docs/workflow-config.md, "A config of your own"). Six runs, about 20 s on two cores
-# (fresh results, numba's cache warm), all under results/my_study/ (a config given with
-# --configfile has its own outputs; the default results/ is left alone):
-# tables/my_mode_2d.csv (a row per run), my_mode_2d_convergence.csv and .md (the fitted
-# orders: about 2 for corrected, 0.5 for gradient), figures/my_mode_2d.png and report.html.
+# (docs/workflow-config.md, "A config of your own"). Six runs, measured on two cores
+# shared with other work (docs/performance.md, 23 Dec 2026): 1 min 7 s from a fresh clone,
+# most of it numba compiling the solver once, then 32 to 34 s with fresh results and
+# numba's cache warm. All under results/my_study/ (a config given with --configfile has
+# its own outputs; the default results/ is left alone): tables/my_mode_2d.csv (a row per
+# run), my_mode_2d_convergence.csv and .md (the fitted orders: about 2 for corrected, 0.5
+# for gradient), figures/my_mode_2d.png and report.html.
 title: "My study: the smooth 2D mode"
 problem_catalogue: builtin     # mode_2d comes from sph/problem/problems.yaml (python -m sph list)
 only: [my_mode_2d]

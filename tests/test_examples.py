@@ -301,6 +301,32 @@ def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
 # -- my_study.yaml ------------------------------------------------------------------------
 
 
+def test_my_study_states_a_measured_time():
+    """Each time that my_study.yaml's header states is a wall time measured in
+    docs/performance.md's section on it (no time asserted here: the figures are checked
+    against their record)."""
+    import re
+
+    header = "".join(
+        line[1:]
+        for line in (EXAMPLES / "my_study.yaml").read_text().splitlines()
+        if line[:1] == "#"
+    )
+    header = " ".join(header.split())
+    stated = re.findall(r"\d+ min \d+ s|\d+(?= to \d+ s)|\d+ s\b", header)
+    stated = [s if s.endswith(" s") else f"{s} s" for s in stated]
+    assert stated, "my_study.yaml states no time"
+    performance = (ROOT / "docs" / "performance.md").read_text()
+    section = performance.split("a study of your own, `examples/my_study.yaml`", 1)[1]
+    section = section.split("\n### ", 1)[0]
+    table = [line for line in section.splitlines() if line.startswith("| ")]
+    rows = [[cell.strip(" *") for cell in line.strip("|").split("|")] for line in table]
+    wall = rows[0].index("wall time")
+    measured = {row[wall] for row in rows[1:]}
+    for time in stated:
+        assert time in measured, f"my_study.yaml states {time!r}, not a measured wall time"
+
+
 @pytest.mark.workflow
 def test_my_study_builds_its_convergence_table(tmp_path):
     # what `snakemake -c2 --configfile examples/my_study.yaml` does in the project folder,
