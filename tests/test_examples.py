@@ -8,6 +8,7 @@ of the default config that Snakemake merges it over, so the repository's results
 never touched. The bounds are about twice the measured errors (noted beside each)."""
 
 import importlib.util
+import itertools
 import json
 import os
 import shutil
@@ -206,7 +207,11 @@ def test_plugin_entries_are_listed_with_their_distribution(plugin_env):
         ),
     ):
         (at,) = [i for i, line in enumerate(lines) if line.split()[:1] == [name]]
-        assert description in lines[at] and "plugin sph-plugin-example 0.1.0" in lines[at + 1]
+        entry = [lines[at]]  # its lines as wrapped to the terminal, up to the next entry
+        entry += itertools.takewhile(lambda line: line.startswith("   "), lines[at + 1 :])
+        text = " ".join(" ".join(entry).split())
+        assert description in text, entry
+        assert "plugin sph-plugin-example 0.1.0]" in text, entry
     assert "quintic_2h" not in KERNELS and "gradient_x2" not in OPERATORS  # not in this process
 
 
