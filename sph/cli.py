@@ -1,4 +1,4 @@
-"""Command line: ``python -m sph run spec.yaml [-o out.npz] [--set key=value ...]``.
+"""Command line: ``python -m sph run spec.yaml [-o out.npz|.csv|.vtu] [--set key=value ...]``.
 
 Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user error
 (bad spec, unreadable file); user errors print one line, never a traceback.
@@ -14,10 +14,15 @@ project's reference methods and standard cases).
 from __future__ import annotations
 
 import argparse
+import inspect
 import logging
+import re
+import shutil
 import sys
+import textwrap
 import warnings
 from pathlib import Path
+from typing import Any, Callable
 
 import yaml
 
@@ -25,6 +30,7 @@ from sph.problem import catalogue
 from sph.problem.errors import SpecError
 from sph.problem.registry import installed_entry_points, load_plugin
 from sph.problem.spec import set_key
+from sph.problem.validate import did_you_mean
 
 SUMMARY_GROUP = "sph.summary"
 REGISTRIES_GROUP = "sph.registries"
@@ -109,15 +115,50 @@ def summary(result) -> str:
     return "\n".join(lines)
 
 
+# What ``run -o`` writes, by the file's extension: the method of sph.Result and what it is.
+OUTPUT_FORMATS = {
+    ".npz": ("save", "the Result, read back by sph.Result.load"),
+    ".csv": ("to_csv", "a row per particle: x, y, z, volume, u at each stored time"),
+    ".vtu": ("to_vtk", "a VTK point cloud for ParaView (XML)"),
+    ".vtk": ("to_vtk", "a VTK point cloud for ParaView (legacy)"),
+}
+
+
+def output_writer(path: str | None) -> Callable[[Any], None] | None:
+    """What writes a run's result to ``-o path``, chosen by its extension (None without
+    ``-o``); an unknown extension is a SpecError (exit 2), raised before any run."""
+    if path is None:
+        return None
+    suffix = Path(path).suffix.lower()
+    if suffix not in OUTPUT_FORMATS:
+        raise SpecError(
+            "-o",
+            f"{path}: unknown extension {suffix!r}{did_you_mean(suffix, OUTPUT_FORMATS)}; "
+            f"valid: {', '.join(OUTPUT_FORMATS)}"
+            if suffix
+            else f"{path}: no extension; valid: {', '.join(OUTPUT_FORMATS)}",
+        )
+    method = OUTPUT_FORMATS[suffix][0]
+
+    def write(result) -> None:
+        try:
+            getattr(result, method)(path)
+        except OSError as err:
+            raise SpecError("-o", f"cannot write {path}: {err.strerror or err}") from None
+
+    return write
+
+
 def cmd_run(args) -> int:
     from sph.solver import run
 
+    write = output_writer(args.output)  # a wrong -o is refused before the run
     spec = load_spec(args.spec, args.set)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = run(spec, progress=None if not args.quiet else False)
-        if args.output:
-            result.save(args.output)
+        if write is not None:
+            write(result)
         text = summary(result)
     if not args.quiet:
         for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):
@@ -151,17 +192,80 @@ def _facts(registry, entry) -> str:
     return ", ".join(facts + ([f"plugin {origin}"] if origin else []))
 
 
+# The end of a sentence: a stop (and a closing bracket or quote) before a space or the end
+# of the text, not that of an initial ("J. Comput.") or an abbreviation ("eq. 28", "e.g.").
+_ABBREVIATIONS = ("eq", "eqs", "e.g", "i.e", "cf", "al", "vs", "fig", "Fig", "Phys", "Rev")
+_SENTENCE_END = re.compile(
+    r"(?<!\b[A-Z])"
+    + "".join(rf"(?<!\b{re.escape(a)})" for a in _ABBREVIATIONS)
+    + r"[.!?][)\]'\"]*(?=\s|$)"
+)
+NAME_WIDTH = 16  # the names' column of ``list``; descriptions start two spaces and this on
+
+
+def first_paragraph(doc: str | None) -> str:
+    """A docstring's first paragraph on one line."""
+    lines = []
+    for line in inspect.cleandoc(doc or "").splitlines():
+        if not line.strip():
+            if lines:
+                break
+            continue
+        lines.append(line.strip())
+    return " ".join(lines)
+
+
+def ends_sentence(text: str) -> bool:
+    """Whether ``text`` ends with the end of a sentence."""
+    return any(m.end() == len(text) for m in _SENTENCE_END.finditer(text))
+
+
+def described(registry, entry) -> str:
+    """What ``list`` says of an entry: its description (the first line of its docstring)
+    carried on to the end of the sentence that line cuts, from its docstring's first
+    paragraph; the description alone if the docstring does not start with it."""
+    text = " ".join(entry.description.split())
+    implementation = getattr(entry, registry.implementation, None)
+    paragraph = first_paragraph(getattr(implementation, "__doc__", None))
+    if not paragraph.startswith(text) or ends_sentence(text):
+        return text
+    end = _SENTENCE_END.search(paragraph, len(text) - 1)
+    return paragraph[: end.end()] if end else paragraph
+
+
+def wrapped(name: str, text: str, width: int) -> str:
+    """``name`` in its column and ``text`` after it, wrapped to ``width`` and indented
+    under its start (a word longer than a line is not broken)."""
+    if not text:
+        return f"  {name}"
+    return textwrap.fill(
+        text,
+        width=width,
+        initial_indent=f"  {name:{NAME_WIDTH}s} ",
+        subsequent_indent=" " * (NAME_WIDTH + 3),
+        break_long_words=False,
+        break_on_hyphens=False,
+    )
+
+
+def list_width() -> int:
+    """The terminal's width (``COLUMNS``, else 100 when the output is not a terminal),
+    at least 60."""
+    return max(60, shutil.get_terminal_size((100, 24)).columns)
+
+
 def cmd_list(args) -> int:
+    width = list_width()
     for key, registry in listed().items():
         group = f" (plugins: entry-point group {registry.group})" if registry.group else ""
         print(f"{key}{group}:")
         for entry in registry.entries():
-            print(f"  {entry.name:16s} {entry.description}")
+            print(wrapped(entry.name, described(registry, entry), width))
             if _facts(registry, entry):
-                print(f"  {'':16s} [{_facts(registry, entry)}]")
+                print(wrapped("", f"[{_facts(registry, entry)}]", width))
     print("problems (python -m sph run <name>):")
     for name, problem in catalogue.load().items():
-        print(f"  {name:16s} {problem.get('description', '')}")
+        print(wrapped(name, " ".join(str(problem.get("description", "")).split()), width))
     return 0
 
 
@@ -180,7 +284,13 @@ def parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     run.add_argument("spec", help="YAML or JSON run spec, or a problem name of `list`")
-    run.add_argument("-o", "--output", help="write the Result to this .npz")
+    run.add_argument(
+        "-o",
+        "--output",
+        metavar="OUT",
+        help="write the result to OUT, in the format of its extension: "
+        + "; ".join(f"{ext} {what}" for ext, (_m, what) in OUTPUT_FORMATS.items()),
+    )
     run.add_argument(
         "--set",
         action="append",

@@ -8,6 +8,7 @@ of the default config that Snakemake merges it over, so the repository's results
 never touched. The bounds are about twice the measured errors (noted beside each)."""
 
 import importlib.util
+import itertools
 import json
 import os
 import shutil
@@ -206,7 +207,11 @@ def test_plugin_entries_are_listed_with_their_distribution(plugin_env):
         ),
     ):
         (at,) = [i for i, line in enumerate(lines) if line.split()[:1] == [name]]
-        assert description in lines[at] and "plugin sph-plugin-example 0.1.0" in lines[at + 1]
+        entry = [lines[at]]  # its lines as wrapped to the terminal, up to the next entry
+        entry += itertools.takewhile(lambda line: line.startswith("   "), lines[at + 1 :])
+        text = " ".join(" ".join(entry).split())
+        assert description in text, entry
+        assert "plugin sph-plugin-example 0.1.0]" in text, entry
     assert "quintic_2h" not in KERNELS and "gradient_x2" not in OPERATORS  # not in this process
 
 
@@ -301,6 +306,32 @@ def test_paper_2d_spec_runs_from_the_command_line(tmp_path):
 # -- my_study.yaml ------------------------------------------------------------------------
 
 
+def test_my_study_states_a_measured_time():
+    """Each time that my_study.yaml's header states is a wall time measured in
+    docs/performance.md's section on it (no time asserted here: the figures are checked
+    against their record)."""
+    import re
+
+    header = "".join(
+        line[1:]
+        for line in (EXAMPLES / "my_study.yaml").read_text().splitlines()
+        if line[:1] == "#"
+    )
+    header = " ".join(header.split())
+    stated = re.findall(r"\d+ min \d+ s|\d+(?= to \d+ s)|\d+ s\b", header)
+    stated = [s if s.endswith(" s") else f"{s} s" for s in stated]
+    assert stated, "my_study.yaml states no time"
+    performance = (ROOT / "docs" / "performance.md").read_text()
+    section = performance.split("a study of your own, `examples/my_study.yaml`", 1)[1]
+    section = section.split("\n### ", 1)[0]
+    table = [line for line in section.splitlines() if line.startswith("| ")]
+    rows = [[cell.strip(" *") for cell in line.strip("|").split("|")] for line in table]
+    wall = rows[0].index("wall time")
+    measured = {row[wall] for row in rows[1:]}
+    for time in stated:
+        assert time in measured, f"my_study.yaml states {time!r}, not a measured wall time"
+
+
 @pytest.mark.workflow
 def test_my_study_builds_its_convergence_table(tmp_path):
     # what `snakemake -c2 --configfile examples/my_study.yaml` does in the project folder,
@@ -315,7 +346,10 @@ def test_my_study_builds_its_convergence_table(tmp_path):
     assert runs == [
         f"nx={nx}_operator={op}" for nx in (10, 20, 40) for op in ("corrected", "gradient")
     ]  # only my study, nothing default
-    assert not (results / "tables" / "bench.csv").exists()
+    # none of the default config's extras, which my_study.yaml does not set
+    for table in ("bench", "error_map", "symbol", "scorecard", "standard_cases", "wall_accuracy"):
+        assert not (results / "tables" / f"{table}.csv").exists(), table
+    assert sorted(p.name for p in (results / "figures").glob("*.png")) == ["my_mode_2d.png"]
     assert (results / "figures" / "my_mode_2d.png").stat().st_size > 0
     assert "My study: the smooth 2D mode" in (results / "report.html").read_text()
 
