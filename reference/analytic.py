@@ -1,6 +1,7 @@
 """Exact solution by Fourier series on the box (homogeneous material, constant boundary data);
-on a disk, a sphere or an annulus the series and steady states of ``reference.radial``, and
-no other domain (key ``domain``).
+on a disk, a sphere or an annulus the series and steady states of ``reference.radial``; for
+a 1D slab of layers (``materials:`` of constant k, rho, C) the eigenfunction series of
+``reference.layered``; no other domain (key ``domain``).
 
 For u_t = lam Laplacian(u) on prod_a [lo_a, lo_a + L_a], with a constant value (dirichlet) or
 flux q = -k du/dn (neumann) on each side (``SERIES``: each side by its condition type), write
@@ -372,6 +373,11 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
 
         return radial.solve(problem, points, times, options)
     if not problem.homogeneous:
+        from reference import layered
+
+        layers = layered.layers_of(problem)  # a 1D slab of materials: its own series
+        if layers is not None:
+            return layered.solve(problem, layers, points, times, options)
         varying = next(
             key
             for key in ("conductivity", "density", "heat_capacity")
