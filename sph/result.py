@@ -27,7 +27,10 @@ class Result:
     ``probes``: the spec's probe name -> the field there at each stored time
     (``sph.discretise.probes``); ``heat_flow``: side -> the heat leaving through it at each stored time
     (per unit depth in 2D), from the discrete operator (``sph.discretise.assembly``), with
-    ``meta["heat_imbalance"]`` the relative mismatch of stored heat and flows. A steady run
+    ``meta["heat_imbalance"]`` the relative mismatch of stored heat and flows; ``rho_c``
+    (N,) the heat capacity per unit volume each particle carries, so that its heat is
+    rho_c V u (with ``materials:`` the mean over its cell where an interface cuts it,
+    sph.discretise.interfaces; None for a result without it). A steady run
     (``t_end: steady``) stores the one time inf.
     """
 
@@ -42,6 +45,7 @@ class Result:
     probes: dict[str, np.ndarray] = field(default_factory=dict)
     # side -> heat leaving at the stored times
     heat_flow: dict[str, np.ndarray] = field(default_factory=dict)
+    rho_c: np.ndarray | None = None  # rho C per particle, as the solver took it
 
     @property
     def ok(self) -> bool:
@@ -49,6 +53,7 @@ class Result:
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write an npz atomically (``sph.atomic``): a whole file or none."""
+        extra: dict[str, Any] = {} if self.rho_c is None else {"rho_c": self.rho_c}
         return atomic_write(
             path,
             lambda fh: np.savez(
@@ -68,6 +73,7 @@ class Result:
                 flow_values=np.array(list(self.heat_flow.values()), dtype=float).reshape(
                     len(self.heat_flow), len(self.times)
                 ),
+                **extra,
             ),
         )
 
@@ -123,4 +129,5 @@ class Result:
                 meta=json.loads(str(data["meta"])),
                 probes=probes,
                 heat_flow=flows,
+                rho_c=data["rho_c"] if "rho_c" in data else None,
             )

@@ -23,7 +23,7 @@ import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
-from sph.discretise.interfaces import pair_conductivity
+from sph.discretise.interfaces import cell_material, pair_conductivity
 from sph.discretise.kernels import KERNELS
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
@@ -79,6 +79,8 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     xij = particles.x[row] - sources[col]
     extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
     regions = problem.conductivity if isinstance(problem.conductivity, Regions) else None
+    if regions is not None and not problem.steady:  # a cut cell holds its contents' mean
+        rho, C = cell_material(problem, particles, rho, C, sources, row, col)
     pairs = Pairs(
         row=row,
         col=col,
@@ -419,6 +421,7 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
         meta=meta,
         probes=_probe_values(probe, snapshots, times),
         heat_flow=flows,
+        rho_c=system.flow.capacity / particles.volume if system.flow is not None else None,
     )
 
 
@@ -571,4 +574,5 @@ def _steady(
         meta=meta,
         probes=_probe_values(probe, snapshots, times),
         heat_flow=flows,
+        rho_c=system.flow.capacity / particles.volume if system.flow is not None else None,
     )

@@ -196,8 +196,11 @@ def heat_balance(result: sph.Result, problem: Problem | None, final_ref: np.ndar
     out = {"heat_drift": float("nan"), "heat_error": float("nan")}
     if problem is None or len(result.u) == 0 or not np.all(np.isfinite(result.u)):
         return out
-    _k, rho, C = problem.material(result.x)
-    weight = rho * C
+    rho_c = getattr(result, "rho_c", None)  # the solver's, cut cells averaged
+    if rho_c is None:
+        _k, rho, C = problem.material(result.x)
+        rho_c = rho * C
+    weight = rho_c
     q0 = heat(problem.initial_values(result.x), result.volume, weight)
     q1 = heat(result.u, result.volume, weight)
     if q0 != 0:

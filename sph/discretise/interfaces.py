@@ -80,3 +80,191 @@ def _region_at(regions, a: np.ndarray, ab: np.ndarray, t: np.ndarray) -> np.ndar
     """The region index at a + t (b - a), one t per segment (a and ``ab`` = b - a as
     (dim, segment) arrays)."""
     return regions.index((a + t * ab).T)
+
+
+# -- the material of a cut cell ---------------------------------------------------------
+
+CELL_SUBDIVISIONS = 4  # sub-cells per axis of a cut cell (1D: 4 x 4 sub-segments)
+INSET = 1e-9  # the cut test's points lie this fraction of the side inside the cell
+
+
+def cell_material(
+    problem, particles, rho: np.ndarray, C: np.ndarray, sources: np.ndarray, row, col
+) -> tuple[np.ndarray, np.ndarray]:
+    """rho and C of each particle averaged over its cell where a region's interface cuts
+    the cell (``materials:``), the particle's own region's values elsewhere.
+
+    A particle i stands for its cell Omega_i (``Particles.cells``), and its heat is
+    rho_i C_i V_i u_i. With the region of its centre for the whole cell, a cell that the
+    interface cuts carries the wrong heat capacity: an O(1) error in a layer of cells
+    one spacing thick, which makes the transient first order when rho C jumps (the
+    steady state does not see it). The cell's own averages,
+
+        <rho>_i = sum_r f_ir rho_r,   <rho C>_i = sum_r f_ir rho_r C_r,
+        C_i = <rho C>_i / <rho>_i,     f_ir = |Omega_i ∩ region r| / |Omega_i|,
+
+    (the volume-fraction rule of volume-of-fluid and cut-cell methods, Hirt & Nichols
+    1981, J. Comput. Phys. 39, 201; the region values read at the particle) give each
+    cell the heat capacity of its contents, to O(dx) in a layer of cells O(dx) thick:
+    second order. The operators keep their pair fluxes, so the conservative ones conserve
+    sum_i <rho C>_i V_i u_i. (The solver skips this for a steady run, whose solution rho C
+    does not enter.)
+
+    The volume fractions f_ir: only particles with a neighbour (real or ghost) in another
+    region are candidates (a region thinner than the spacing that holds no particle is not
+    seen). Of those, a cell whose 3^dim points (corners, edge and face middles, centre,
+    drawn in by INSET of the side) lie in one region is whole: a plane that cuts the cell
+    separates its corners, and an interface on a face of the cell does not cut it. In 1D the cell is cut into 16 segments, each interface placed by bisection:
+    exact. In 2D the cell is cut into CELL_SUBDIVISIONS^2 squares whose corners are read,
+    each change of region along an edge placed by bisection, and each region's part of a
+    square is the polygon of its corners and crossings (marching squares with exact
+    crossings): exact for a planar interface, O(dx^2) of the cell for a curved one. In
+    3D the same on CELL_SUBDIVISIONS slices across z, each taken at its mid-plane (the
+    midpoint rule in z: O(1 / CELL_SUBDIVISIONS^2) of the cut cell's volume)."""
+    regions = problem.conductivity
+    index = regions.index(sources)
+    near = np.unique(row[index[row] != index[col]])
+    if len(near) == 0:
+        return rho, C
+    centres, side = particles.cells
+    dim = problem.dim
+    fractions = _fractions(regions, centres[near], side, dim)  # (cell, region)
+    at = particles.x[near]
+    mean_rho = np.zeros(len(near))
+    mean_rho_c = np.zeros(len(near))
+    for r, (_name, _where, _value) in enumerate(regions.regions):
+        hit = fractions[:, r] > 0
+        if not hit.any():
+            continue
+        rho_r = problem.density.regions[r][2](at[hit])
+        c_r = problem.heat_capacity.regions[r][2](at[hit])
+        mean_rho[hit] += fractions[hit, r] * rho_r
+        mean_rho_c[hit] += fractions[hit, r] * rho_r * c_r
+    rho, C = rho.copy(), C.copy()
+    rho[near], C[near] = mean_rho, mean_rho_c / mean_rho
+    return rho, C
+
+
+def _fractions(regions, centres: np.ndarray, side: float, dim: int) -> np.ndarray:
+    """f_ir (cell, region): the fraction of each cube (centre, side) in each region. A cube
+    whose 3^dim points (corners, edge and face middles, centre; drawn in by INSET of the
+    side) lie in one region is taken as whole (a plane through it would separate some of
+    its corners)."""
+    n_regions = len(regions.regions)
+    inset = 0.5 - INSET  # an interface on a face of the cell does not cut it
+    grid = np.stack(np.meshgrid(*[[-inset, 0.0, inset]] * dim, indexing="ij"), -1)
+    grid = grid.reshape(-1, dim)
+    index = regions.index((centres[:, None, :] + side * grid).reshape(-1, dim))
+    index = index.reshape(len(centres), -1)
+    one = np.all(index == index[:, :1], axis=1)
+    out = np.zeros((len(centres), n_regions))
+    out[np.flatnonzero(one), index[one, 0]] = 1.0
+    cut = np.flatnonzero(~one)
+    if len(cut):
+        out[cut] = _cut_fractions(regions, centres[cut], side, dim, n_regions)
+    return out
+
+
+def _cut_fractions(
+    regions, centres: np.ndarray, side: float, dim: int, n_regions: int
+) -> np.ndarray:
+    if dim == 1:
+        return _fractions_1d(regions, centres[:, 0], side, n_regions)
+    if dim == 2:
+        return _fractions_2d(regions, centres, side, n_regions)
+    q = CELL_SUBDIVISIONS
+    out = np.zeros((len(centres), n_regions))
+    for m in range(q):
+        plane = centres.copy()
+        plane[:, 2] += ((m + 0.5) / q - 0.5) * side
+        out += _fractions_2d(regions, plane, side, n_regions) / q
+    return out
+
+
+def _crossings(regions, a: np.ndarray, b: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """The point on each segment a -> b (rows) where the region changes from ``start``
+    (the region at a), to 2^-BISECTIONS of the segment, by bisection."""
+    lo, hi = np.zeros(len(a)), np.ones(len(a))
+    order = np.argsort(start, kind="stable")
+    a, b, start = a[order], b[order], start[order]
+    first, begin = np.unique(start, return_index=True)
+    groups = [(r, slice(s, e)) for r, s, e in zip(first, begin, [*begin[1:], len(a)])]
+    for _ in range(BISECTIONS):
+        mid = (lo + hi) / 2
+        point = a + mid[:, None] * (b - a)
+        same = np.concatenate(
+            [regions.holds(int(r), point[g]) for r, g in groups] or [np.zeros(0, dtype=bool)]
+        )
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    t = np.empty(len(a))
+    t[order] = (lo + hi) / 2
+    return t
+
+
+def _fractions_1d(regions, centres: np.ndarray, side: float, n_regions: int) -> np.ndarray:
+    n = 4 * CELL_SUBDIVISIONS
+    s = centres[:, None] + side * (np.arange(n + 1) / n - 0.5)  # (cell, n + 1)
+    index = regions.index(s.reshape(-1, 1)).reshape(s.shape)
+    out = np.zeros((len(centres), n_regions))
+    cells = np.arange(len(centres))
+    for m in range(n):
+        left, right = index[:, m], index[:, m + 1]
+        t = np.ones(len(centres))
+        change = np.flatnonzero(left != right)
+        if len(change):
+            t[change] = _crossings(
+                regions, s[change, m, None], s[change, m + 1, None], left[change]
+            )
+        np.add.at(out, (cells, left), t / n)
+        np.add.at(out, (cells, right), (1 - t) / n)
+    return out
+
+
+def _fractions_2d(regions, centres: np.ndarray, side: float, n_regions: int) -> np.ndarray:
+    """Marching squares with exact crossings over the x-y square of each cell: a
+    sub-square whose corners lie in one region is that region's; the others are clipped."""
+    q, n, dim = CELL_SUBDIVISIONS, len(centres), centres.shape[1]
+    grid = side * (np.arange(q + 1) / q - 0.5)
+    offsets = np.zeros((q + 1, q + 1, dim))
+    offsets[..., 0], offsets[..., 1] = grid[:, None], grid[None, :]
+    index = regions.index((centres[:, None, None, :] + offsets).reshape(-1, dim))
+    index = index.reshape(n, q + 1, q + 1)
+    # the sub-squares' corners c0..c3 counter-clockwise: (i, j), (i+1, j), (i+1, j+1), (i, j+1)
+    steps = ((0, 0), (1, 0), (1, 1), (0, 1))
+    ic = np.stack([index[:, a : a + q, b : b + q] for a, b in steps], axis=-1)  # (n, q, q, 4)
+    out = np.zeros((n, n_regions))
+    whole = np.all(ic == ic[..., :1], axis=-1)
+    cell = np.broadcast_to(np.arange(n)[:, None, None], whole.shape)
+    np.add.at(out, (cell[whole], ic[..., 0][whole]), 1.0 / q**2)
+    cut_cell, ci, cj = np.nonzero(~whole)
+    if len(cut_cell) == 0:
+        return out
+    ic = ic[cut_cell, ci, cj]  # (m, 4)
+    corner = np.stack(
+        [centres[cut_cell] + offsets[ci + a, cj + b] for a, b in steps], axis=1
+    )  # (m, 4, dim)
+    crossing = corner.copy()  # on edge c_k -> c_k+1 where its ends' regions differ
+    for k in range(4):
+        nxt = (k + 1) % 4
+        change = np.flatnonzero(ic[:, k] != ic[:, nxt])
+        if len(change):
+            a, b = corner[change, k], corner[change, nxt]
+            t = _crossings(regions, a, b, ic[change, k])
+            crossing[change, k] = a + t[:, None] * (b - a)
+    for r in np.unique(ic):
+        P = np.empty((len(ic), 8, 2))
+        ok = np.empty((len(ic), 8), dtype=bool)
+        for k in range(4):
+            nxt = (k + 1) % 4
+            P[:, 2 * k], P[:, 2 * k + 1] = corner[:, k, :2], crossing[:, k, :2]
+            ok[:, 2 * k] = ic[:, k] == r
+            ok[:, 2 * k + 1] = (ic[:, k] != ic[:, nxt]) & ((ic[:, k] == r) | (ic[:, nxt] == r))
+        for _ in range(2):  # an invalid vertex takes the next valid one (adds no area)
+            for k in reversed(range(8)):
+                k1 = (k + 1) % 8
+                P[:, k] = np.where(ok[:, k, None], P[:, k], P[:, k1])
+                ok[:, k] |= ok[:, k1]
+        Q = np.roll(P, -1, axis=1)
+        area = 0.5 * np.sum(P[..., 0] * Q[..., 1] - Q[..., 0] * P[..., 1], axis=1)
+        np.add.at(out[:, r], cut_cell, np.where(ok[:, 0], area, 0.0) / side**2)
+    return out / out.sum(axis=1, keepdims=True)

@@ -20,12 +20,23 @@ from sph.problem.spec import Problem
 
 @dataclass(frozen=True)
 class Particles:
-    """Real particles: positions (N, dim), volumes (N,), spacing and lattice shape."""
+    """Real particles: positions (N, dim), volumes (N,), spacing and lattice shape, and
+    each particle's cell: the cube of side ``cell_side`` about ``centres`` (its lattice
+    cell, where a jittered particle stays; a relaxed particle's cube of its volume about
+    itself), over which a cut cell's material is averaged (sph.discretise.interfaces)."""
 
     x: np.ndarray
     volume: np.ndarray
     dx: float
     shape: tuple[int, ...]
+    centres: np.ndarray | None = None  # None: the positions x
+    cell_side: float | None = None  # None: dx
+
+    @property
+    def cells(self) -> tuple[np.ndarray, float]:
+        """The cell centres (N, dim) and the cells' side."""
+        centres = self.x if self.centres is None else self.centres
+        return centres, self.dx if self.cell_side is None else self.cell_side
 
 
 def make_particles(
@@ -40,6 +51,7 @@ def make_particles(
     x = clipped_lattice(problem, nx)
     if problem.shape is not None and distribution == "relaxed":
         x = relax(problem.shape, x, dx)
+    centres = x
     if jitter > 0:
         rng = np.random.default_rng(seed)
         moved = x + rng.uniform(-jitter, jitter, size=x.shape) * dx
@@ -48,7 +60,15 @@ def make_particles(
         x = moved
     cell = dx**problem.dim if problem.shape is None else problem.shape.measure / len(x)
     volume = np.full(len(x), cell)
-    return Particles(x=x, volume=volume, dx=dx, shape=shape)
+    relaxed = problem.shape is not None and distribution == "relaxed"
+    return Particles(
+        x=x,
+        volume=volume,
+        dx=dx,
+        shape=shape,
+        centres=centres,
+        cell_side=cell ** (1 / problem.dim) if relaxed else dx,
+    )
 
 
 def clipped_lattice(problem: Problem, nx: int) -> np.ndarray:
