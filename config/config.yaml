@@ -112,12 +112,28 @@ studies:
 
   two_material_bar:
     description: >-
-      A bar of two materials (k = 1 | 4, eq. 15) to the steady state, against finite
-      elements; the gradient (harmonic-mean k) and corrected operators, mirror ghosts.
+      A bar of two material regions (k = 1 | 4, eq. 15) to the steady state, against its
+      exact series; the gradient and corrected operators, mirror ghosts. A pair across the
+      interface takes the series conductance of its segment, so the piecewise-linear
+      steady state is exact at every nx (errors at the level of the transient left at
+      t = 1, no order to fit); the same jump written as where() in conductivity takes the
+      harmonic mean of the pair's ends and is first order (1.04).
     problem: two_material_bar
-    reference: fem
+    reference: analytic
     fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2}
     sweep: {nx: [10, 20, 40, 80, 160], operator: [gradient, corrected]}
+    plot: {kind: convergence, hue: [operator]}
+
+  two_layer_slab:
+    description: >-
+      The transient of a slab of two layers (k 1 | 10, rho C 1 | 4) against its exact
+      eigenfunction series, the interface at x = 0.7 cutting each cell 0.2 dx beyond its
+      particle at every nx (nx = 10 m + 1): corrected and gradient, rk4, mirror ghosts.
+      The cut cells hold the volume-weighted rho C of their contents.
+    problem: two_layer_slab
+    reference: analytic
+    fixed: {dt: auto, ghosts: mirror, kernel: cubic_spline, h_factor: 1.2, integrator: rk4}
+    sweep: {nx: [11, 21, 41, 81, 161], operator: [gradient, corrected]}
     plot: {kind: convergence, hue: [operator]}
 
   # -- conservation and time integration ----------------------------------------------

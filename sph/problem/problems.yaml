@@ -48,17 +48,30 @@ insulated_2d:
   t_end: 0.05
 
 two_material_bar:
-  description: "Bar on [0, 1] with k = 1 for x < 0.5 and k = 4 beyond, u = 0 at x = 0, u = 1 at x = 1, from u = 0: steady state 1.6 x | 0.8 + 0.4 (x - 0.5) (transient below 1e-9 at t = 1)"
+  description: "Bar on [0, 1] with k = 1 for x < 0.5 and k = 4 beyond (two material regions), u = 0 at x = 0, u = 1 at x = 1, from u = 0: steady state 1.6 x | 0.8 + 0.4 (x - 0.5) (transient below 1e-9 at t = 1)"
   dim: 1
   domain: [[0, 1]]
-  conductivity: where(x < 0.5, 1, 4)
-  density: 1
-  heat_capacity: 1
+  materials:
+    - {name: left, where: "x < 0.5", conductivity: 1}
+    - {name: right, conductivity: 4}
   initial: 0
   boundary:
     x-: {type: dirichlet, value: 0}
     x+: {type: dirichlet, value: 1}
   t_end: 1.0
+
+two_layer_slab:
+  description: "Slab on [0, 1] of two layers, k = 1, rho C = 1 for x < 0.7 and k = 10, rho C = 4 beyond, u = 0 at x = 0, u = 1 at x = 1, from u = x + sin(pi x), to t = 0.05: the layered eigenfunction series (reference.layered) is exact"
+  dim: 1
+  domain: [[0, 1]]
+  materials:
+    - {name: below, where: "x < 0.7", conductivity: 1}
+    - {name: above, conductivity: 10, density: 4}
+  initial: x + sin(pi*x)
+  boundary:
+    x-: {type: dirichlet, value: 0}
+    x+: {type: dirichlet, value: 1}
+  t_end: 0.05
 
 # -- standard cases (analysis/studies/standard.py holds their tabulated values and tolerances) ------
 iso10211_case1:
