@@ -1,4 +1,6 @@
-"""The conductivity of a pair of particles: k_ij in the operators' two-point fluxes.
+"""Material interfaces: the conductivity of a pair of particles, k_ij in the operators'
+two-point fluxes, and the heat capacity of a cell that an interface cuts
+(``cell_material``).
 
 A pair whose ends hold the same k takes it. Otherwise the operators take the harmonic mean
 of the two ends, k_ij = 2 k_i k_j / (k_i + k_j) (Cleary & Monaghan 1999), which is the
