@@ -238,6 +238,15 @@ def material_text(problem: Mapping) -> str:
     if "diffusivity" in problem:
         return f"λ = {problem['diffusivity']}"
     names = {"conductivity": "k", "density": "ρ", "heat_capacity": "C"}
+    if isinstance(problem.get("materials"), (list, tuple)):  # regions: name (where): values
+        regions = []
+        for index, region in enumerate(problem["materials"]):
+            if not isinstance(region, Mapping):
+                return str(problem["materials"])
+            values = ", ".join(f"{n} = {region[k]}" for k, n in names.items() if k in region)
+            where = f" ({region['where']})" if "where" in region else ""
+            regions.append(f"{region.get('name', f'region{index}')}{where}: {values or 'k = 1'}")
+        return "; ".join(regions)
     parts = []
     for key, name in names.items():
         value = problem.get(key)

@@ -413,6 +413,14 @@ def test_set_up_reads_as_text(tmp_path):
         )
         == "k = where(x < 0.5, 1, 4), ρ = 1, C = 1"
     )
+    regions = [
+        {"name": "left", "where": "x < 0.5", "conductivity": 1},
+        {"name": "right", "conductivity": 4, "density": 2},
+    ]
+    assert (
+        report_text.material_text({"materials": regions})
+        == "left (x < 0.5): k = 1; right: k = 4, ρ = 2"
+    )
     assert report_text.domain_text([[0, 1], [0, 2]]) == "[0, 1] × [0, 2]"
     setup = _section(_build(tmp_path), "setup")
     assert "y-: -k du/dn = 0" in setup and "λ = 1" in setup
