@@ -121,8 +121,10 @@ def cell_material(
     each change of region along an edge placed by bisection, and each region's part of a
     square is the polygon of its corners and crossings (marching squares with exact
     crossings): exact for a planar interface, O(dx^2) of the cell for a curved one. In
-    3D the same on CELL_SUBDIVISIONS slices across z, each taken at its mid-plane (the
-    midpoint rule in z: O(1 / CELL_SUBDIVISIONS^2) of the cut cell's volume)."""
+    3D the same on CELL_SUBDIVISIONS slices, each taken at its mid-plane, across the axis
+    along which the interface turns least (the smallest component of its normal): for a
+    plane the slices' areas are then smooth in the slice coordinate, and the midpoint rule
+    leaves O(1 / CELL_SUBDIVISIONS^2) of the part of the cell near its edges."""
     regions = problem.conductivity
     index = regions.index(sources)
     near = np.unique(row[index[row] != index[col]])
@@ -174,12 +176,24 @@ def _cut_fractions(
         return _fractions_1d(regions, centres[:, 0], side, n_regions)
     if dim == 2:
         return _fractions_2d(regions, centres, side, n_regions)
+    # 3D: slices across the axis along which the interface turns least (the smallest
+    # component of its normal, from the first moment of the centre's region over the
+    # 3^3 points), so that each slice's area varies smoothly from slice to slice
+    grid = np.stack(np.meshgrid(*[[-0.5, 0.0, 0.5]] * 3, indexing="ij"), -1).reshape(-1, 3)
+    index = regions.index((centres[:, None, :] + side * grid).reshape(-1, 3))
+    inside = index.reshape(len(centres), -1) == index.reshape(len(centres), -1)[:, 13:14]
+    across = np.argmin(np.abs(inside.astype(float) @ grid), axis=1)
     q = CELL_SUBDIVISIONS
     out = np.zeros((len(centres), n_regions))
-    for m in range(q):
-        plane = centres.copy()
-        plane[:, 2] += ((m + 0.5) / q - 0.5) * side
-        out += _fractions_2d(regions, plane, side, n_regions) / q
+    for axis in range(3):
+        mine = np.flatnonzero(across == axis)
+        if len(mine) == 0:
+            continue
+        plane_axes = tuple(a for a in range(3) if a != axis)
+        for m in range(q):
+            plane = centres[mine].copy()
+            plane[:, axis] += ((m + 0.5) / q - 0.5) * side
+            out[mine] += _fractions_2d(regions, plane, side, n_regions, plane_axes) / q
     return out
 
 
@@ -222,13 +236,16 @@ def _fractions_1d(regions, centres: np.ndarray, side: float, n_regions: int) -> 
     return out
 
 
-def _fractions_2d(regions, centres: np.ndarray, side: float, n_regions: int) -> np.ndarray:
-    """Marching squares with exact crossings over the x-y square of each cell: a
+def _fractions_2d(
+    regions, centres: np.ndarray, side: float, n_regions: int, axes: tuple[int, int] = (0, 1)
+) -> np.ndarray:
+    """Marching squares with exact crossings over the square of each cell in the plane of
+    ``axes`` (x-y by default) through its centre: a
     sub-square whose corners lie in one region is that region's; the others are clipped."""
     q, n, dim = CELL_SUBDIVISIONS, len(centres), centres.shape[1]
     grid = side * (np.arange(q + 1) / q - 0.5)
     offsets = np.zeros((q + 1, q + 1, dim))
-    offsets[..., 0], offsets[..., 1] = grid[:, None], grid[None, :]
+    offsets[..., axes[0]], offsets[..., axes[1]] = grid[:, None], grid[None, :]
     index = regions.index((centres[:, None, None, :] + offsets).reshape(-1, dim))
     index = index.reshape(n, q + 1, q + 1)
     # the sub-squares' corners c0..c3 counter-clockwise: (i, j), (i+1, j), (i+1, j+1), (i, j+1)
@@ -246,19 +263,17 @@ def _fractions_2d(regions, centres: np.ndarray, side: float, n_regions: int) -> 
         [centres[cut_cell] + offsets[ci + a, cj + b] for a, b in steps], axis=1
     )  # (m, 4, dim)
     crossing = corner.copy()  # on edge c_k -> c_k+1 where its ends' regions differ
-    for k in range(4):
-        nxt = (k + 1) % 4
-        change = np.flatnonzero(ic[:, k] != ic[:, nxt])
-        if len(change):
-            a, b = corner[change, k], corner[change, nxt]
-            t = _crossings(regions, a, b, ic[change, k])
-            crossing[change, k] = a + t[:, None] * (b - a)
+    nxt = [1, 2, 3, 0]
+    square, edge = np.nonzero(ic != ic[:, nxt])  # every changing edge, one bisection
+    a, b = corner[square, edge], corner[square, np.take(nxt, edge)]
+    t = _crossings(regions, a, b, ic[square, edge])
+    crossing[square, edge] = a + t[:, None] * (b - a)
     for r in np.unique(ic):
         P = np.empty((len(ic), 8, 2))
         ok = np.empty((len(ic), 8), dtype=bool)
         for k in range(4):
             nxt = (k + 1) % 4
-            P[:, 2 * k], P[:, 2 * k + 1] = corner[:, k, :2], crossing[:, k, :2]
+            P[:, 2 * k], P[:, 2 * k + 1] = corner[:, k, axes], crossing[:, k, axes]
             ok[:, 2 * k] = ic[:, k] == r
             ok[:, 2 * k + 1] = (ic[:, k] != ic[:, nxt]) & ((ic[:, k] == r) | (ic[:, nxt] == r))
         for _ in range(2):  # an invalid vertex takes the next valid one (adds no area)

@@ -148,6 +148,37 @@ def test_cell_fractions_of_a_tilted_line_are_exact():
     assert np.abs(f.sum(axis=1) - 1).max() < 1e-14
 
 
+def test_3d_cells_hold_the_volume_of_a_tilted_plane_and_of_a_ball():
+    """The cells' fractions below z = 0.3 + 0.37 x + 0.11 y sum to its volume to 1e-11
+    (the slices across the axis along which the plane turns least); those of a ball of
+    radius sqrt(0.1) at second order (measured errors 2.0e-4, 5.0e-5, 9.9e-6 at nx = 8,
+    16, 32)."""
+
+    def volume(where: str, distance, nx: int) -> float:
+        """The fractions of the cells within a diagonal of the surface (signed
+        ``distance``), and the cells beyond whole."""
+        spec = {**PLATE, "dim": 3, "domain": [[0, 1]] * 3, "materials": plate(where)["materials"]}
+        regions = sph.parse_spec({**spec, "nx": nx}).problem.conductivity
+        centres = (np.arange(nx) + 0.5) / nx
+        cells = np.stack(np.meshgrid(*[centres] * 3, indexing="ij"), -1).reshape(-1, 3)
+        d = distance(cells)
+        near = np.abs(d) < 0.9 / nx
+        f = _fractions(regions, cells[near], 1 / nx, 3)[:, 0]
+        return float((f.sum() + np.sum(~near & (d < 0))) / nx**3)
+
+    normal = np.array([-0.37, -0.11, 1.0])
+    tilted = lambda x: (x @ normal - 0.3) / np.linalg.norm(normal)
+    ball = lambda x: np.linalg.norm(x - 0.5, axis=1) - np.sqrt(0.1)
+    for nx in (10, 20):
+        plane = volume("z < 0.3 + 0.37*x + 0.11*y", tilted, nx)
+        assert plane == pytest.approx(0.54, abs=1e-11)
+    nxs = (8, 16, 32)
+    inside = "(x - 0.5)**2 + (y - 0.5)**2 + (z - 0.5)**2 < 0.1"
+    errors = [abs(volume(inside, ball, nx) - 4 / 3 * np.pi * 0.1**1.5) for nx in nxs]
+    assert observed_order(nxs, errors) > 1.8
+    assert errors[-1] < 2e-5
+
+
 def test_a_conservative_operator_conserves_the_heat_of_the_cut_cells(tmp_path):
     """gradient on the insulated square with a disk of rho C 6 in rho C 1: the heat
     sum_i <rho C>_i V_i u_i stays to round-off (measured 1.6e-15 at nx = 20), and
