@@ -49,7 +49,7 @@ METHODS: Registry[Method] = Registry("reference", Method, "load", group="referen
 
 @METHODS.register("analytic")
 def _analytic() -> ModuleType:
-    """Exact Fourier series on a box, radial series on a disk, ball or annulus."""
+    """Exact series: Fourier on a box, radial on a disk, ball or annulus, a 1D slab's layers."""
     return importlib.import_module("reference.analytic")
 
 
