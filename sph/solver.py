@@ -23,7 +23,7 @@ import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
-from sph.discretise.interfaces import cell_material, pair_conductivity
+from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity
 from sph.discretise.kernels import KERNELS
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
@@ -94,7 +94,14 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
         kernel=kernel,
         h=h,
         dim=problem.dim,
-        pair_conductivity=pair_conductivity(regions, sources, row, col, extend(k)),
+        pair_conductivity=pair_conductivity(
+            regions,
+            sources,
+            row,
+            col,
+            extend(k),
+            box_fold(problem) if regions is not None else None,
+        ),
         tensor=problem.K,
         ghost_source=ghosts.source,
     )

@@ -30,15 +30,51 @@ SAMPLES = 16  # points along a segment at which the region index is read
 BISECTIONS = 30  # halvings of the sub-interval where the index changes
 
 
+def box_fold(problem):
+    """The map that folds a point beyond a box's wall back into the box, the way its ghosts
+    were made: by reflection in a wall, by a period's translation on a periodic axis; None
+    for a shape. The regions along a ghost pair's segment are read at the folded points,
+    so that the segment from i to the image of j sees the materials of the path from i to
+    the wall and back to j, and the pair (j, image of i) the same path reversed: their
+    series conductances are equal and an insulated mirror wall passes no heat, also where
+    an interface meets it at an angle (read beyond the wall, as the regions' ``where``
+    extends them, the two differed: heat drifted by 1e-6 to 1e-5 through an insulated wall
+    at a tilted interface)."""
+    if problem.shape is not None:
+        return None
+    lo = np.array([a for a, _ in problem.domain])
+    length = np.array([b - a for a, b in problem.domain])
+    periodic = np.array(
+        [problem.boundary[f"{'xyz'[a]}-"].periodic for a in range(problem.dim)], dtype=bool
+    )
+
+    def fold(points: np.ndarray) -> np.ndarray:
+        s = points - lo
+        wrapped = np.mod(s, length)
+        mirrored = np.mod(s, 2 * length)
+        mirrored = np.where(mirrored > length, 2 * length - mirrored, mirrored)
+        return lo + np.where(periodic, wrapped, mirrored)
+
+    return fold
+
+
 def pair_conductivity(
-    regions, x: np.ndarray, row: np.ndarray, col: np.ndarray, k: np.ndarray
+    regions,
+    x: np.ndarray,
+    row: np.ndarray,
+    col: np.ndarray,
+    k: np.ndarray,
+    fold=None,
 ) -> np.ndarray | None:
     """k_ij for the pairs (row i real, col j real or ghost, positions ``x`` of both, k of
     both) with ``regions`` (a Regions field): the harmonic mean of the ends, and the series
-    conductance for each pair that joins two regions. None without regions: the
+    conductance for each pair that joins two regions, the regions read at the points
+    ``fold`` maps them to (``box_fold``; None: where they are). None without regions: the
     operators take the harmonic mean themselves."""
     if regions is None:
         return None
+    if fold is not None:
+        regions = _Folded(regions, fold)
     ki, kj = k[row], k[col]
     k_pair = 2 * ki * kj / (ki + kj)
     pair = np.flatnonzero(ki != kj)
@@ -76,6 +112,22 @@ def pair_conductivity(
         )
         k_pair[pair[several]] = 1 / resistance
     return k_pair
+
+
+class _Folded:
+    """A Regions field read at folded points (``box_fold``)."""
+
+    def __init__(self, regions, fold):
+        self.regions, self.fold = regions, fold
+
+    def index(self, points):
+        return self.regions.index(self.fold(np.asarray(points, dtype=np.float64)))
+
+    def holds(self, number, points):
+        return self.regions.holds(number, self.fold(np.asarray(points, dtype=np.float64)))
+
+    def __call__(self, points, t=0.0):
+        return self.regions(self.fold(np.asarray(points, dtype=np.float64)), t)
 
 
 def _region_at(regions, a: np.ndarray, ab: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -191,3 +191,17 @@ def test_a_conservative_operator_conserves_the_heat_of_the_cut_cells(tmp_path):
     assert abs(cap @ (result.u - u0)) / (cap @ u0) < 1e-13
     loaded = sph.Result.load(result.save(tmp_path / "run.npz"))
     assert np.array_equal(loaded.rho_c, result.rho_c)
+
+
+@pytest.mark.parametrize("nx", [10, 40])
+def test_no_heat_passes_an_insulated_wall_where_an_interface_meets_it_at_an_angle(nx):
+    """The interface y = 0.3 + 0.37 x meets the insulated walls x = 0 and x = 1 at an
+    angle; a ghost pair's regions are read along the path folded back into the box
+    (sph.discretise.interfaces.box_fold), so the pairs (i, image of j) and (j, image of i)
+    take the same conductance and gradient conserves the heat to round-off (measured
+    2.8e-16, 2.4e-15; read beyond the wall they drifted by 1.4e-5 and 1.2e-6)."""
+    spec = {**plate("y < 0.3 + 0.37*x"), "nx": nx}
+    result = sph.run(spec)
+    cap = result.rho_c * result.volume
+    u0 = sph.parse_spec(spec).problem.initial_values(result.x)
+    assert abs(cap @ (result.u - u0)) / (cap @ u0) < 1e-13
