@@ -1,4 +1,6 @@
-"""The conductivity of a pair of particles: k_ij in the operators' two-point fluxes.
+"""Material interfaces: the conductivity of a pair of particles, k_ij in the operators'
+two-point fluxes, and the heat capacity of a cell that an interface cuts
+(``cell_material``).
 
 A pair whose ends hold the same k takes it. Otherwise the operators take the harmonic mean
 of the two ends, k_ij = 2 k_i k_j / (k_i + k_j) (Cleary & Monaghan 1999), which is the
@@ -28,15 +30,51 @@ SAMPLES = 16  # points along a segment at which the region index is read
 BISECTIONS = 30  # halvings of the sub-interval where the index changes
 
 
+def box_fold(problem):
+    """The map that folds a point beyond a box's wall back into the box, the way its ghosts
+    were made: by reflection in a wall, by a period's translation on a periodic axis; None
+    for a shape. The regions along a ghost pair's segment are read at the folded points,
+    so that the segment from i to the image of j sees the materials of the path from i to
+    the wall and back to j, and the pair (j, image of i) the same path reversed: their
+    series conductances are equal and an insulated mirror wall passes no heat, also where
+    an interface meets it at an angle (read beyond the wall, as the regions' ``where``
+    extends them, the two differed: heat drifted by 1e-6 to 1e-5 through an insulated wall
+    at a tilted interface)."""
+    if problem.shape is not None:
+        return None
+    lo = np.array([a for a, _ in problem.domain])
+    length = np.array([b - a for a, b in problem.domain])
+    periodic = np.array(
+        [problem.boundary[f"{'xyz'[a]}-"].periodic for a in range(problem.dim)], dtype=bool
+    )
+
+    def fold(points: np.ndarray) -> np.ndarray:
+        s = points - lo
+        wrapped = np.mod(s, length)
+        mirrored = np.mod(s, 2 * length)
+        mirrored = np.where(mirrored > length, 2 * length - mirrored, mirrored)
+        return lo + np.where(periodic, wrapped, mirrored)
+
+    return fold
+
+
 def pair_conductivity(
-    regions, x: np.ndarray, row: np.ndarray, col: np.ndarray, k: np.ndarray
+    regions,
+    x: np.ndarray,
+    row: np.ndarray,
+    col: np.ndarray,
+    k: np.ndarray,
+    fold=None,
 ) -> np.ndarray | None:
     """k_ij for the pairs (row i real, col j real or ghost, positions ``x`` of both, k of
     both) with ``regions`` (a Regions field): the harmonic mean of the ends, and the series
-    conductance for each pair that joins two regions. None without regions: the
+    conductance for each pair that joins two regions, the regions read at the points
+    ``fold`` maps them to (``box_fold``; None: where they are). None without regions: the
     operators take the harmonic mean themselves."""
     if regions is None:
         return None
+    if fold is not None:
+        regions = _Folded(regions, fold)
     ki, kj = k[row], k[col]
     k_pair = 2 * ki * kj / (ki + kj)
     pair = np.flatnonzero(ki != kj)
@@ -76,7 +114,226 @@ def pair_conductivity(
     return k_pair
 
 
+class _Folded:
+    """A Regions field read at folded points (``box_fold``)."""
+
+    def __init__(self, regions, fold):
+        self.regions, self.fold = regions, fold
+
+    def index(self, points):
+        return self.regions.index(self.fold(np.asarray(points, dtype=np.float64)))
+
+    def holds(self, number, points):
+        return self.regions.holds(number, self.fold(np.asarray(points, dtype=np.float64)))
+
+    def __call__(self, points, t=0.0):
+        return self.regions(self.fold(np.asarray(points, dtype=np.float64)), t)
+
+
 def _region_at(regions, a: np.ndarray, ab: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The region index at a + t (b - a), one t per segment (a and ``ab`` = b - a as
     (dim, segment) arrays)."""
     return regions.index((a + t * ab).T)
+
+
+# -- the material of a cut cell ---------------------------------------------------------
+
+CELL_SUBDIVISIONS = 4  # sub-cells per axis of a cut cell (1D: 4 x 4 sub-segments)
+INSET = 1e-9  # the cut test's points lie this fraction of the side inside the cell
+
+
+def cell_material(
+    problem, particles, rho: np.ndarray, C: np.ndarray, sources: np.ndarray, row, col
+) -> tuple[np.ndarray, np.ndarray]:
+    """rho and C of each particle averaged over its cell where a region's interface cuts
+    the cell (``materials:``), the particle's own region's values elsewhere.
+
+    A particle i stands for its cell Omega_i (``Particles.cells``), and its heat is
+    rho_i C_i V_i u_i. With the region of its centre for the whole cell, a cell that the
+    interface cuts carries the wrong heat capacity: an O(1) error in a layer of cells
+    one spacing thick, which makes the transient first order when rho C jumps (the
+    steady state does not see it). The cell's own averages,
+
+        <rho>_i = sum_r f_ir rho_r,   <rho C>_i = sum_r f_ir rho_r C_r,
+        C_i = <rho C>_i / <rho>_i,     f_ir = |Omega_i ∩ region r| / |Omega_i|,
+
+    (the volume-fraction rule of volume-of-fluid and cut-cell methods, Hirt & Nichols
+    1981, J. Comput. Phys. 39, 201; the region values read at the particle) give each
+    cell the heat capacity of its contents, to O(dx) in a layer of cells O(dx) thick:
+    second order. The operators keep their pair fluxes, so the conservative ones conserve
+    sum_i <rho C>_i V_i u_i. (The solver skips this for a steady run, whose solution rho C
+    does not enter.)
+
+    The volume fractions f_ir: only particles with a neighbour (real or ghost) in another
+    region are candidates (a region thinner than the spacing that holds no particle is not
+    seen). Of those, a cell whose 3^dim points (corners, edge and face middles, centre,
+    drawn in by INSET of the side) lie in one region is whole: a plane that cuts the cell
+    separates its corners, and an interface on a face of the cell does not cut it. In 1D the cell is cut into 16 segments, each interface placed by bisection:
+    exact. In 2D the cell is cut into CELL_SUBDIVISIONS^2 squares whose corners are read,
+    each change of region along an edge placed by bisection, and each region's part of a
+    square is the polygon of its corners and crossings (marching squares with exact
+    crossings): exact for a planar interface, O(dx^2) of the cell for a curved one. In
+    3D the same on CELL_SUBDIVISIONS slices, each taken at its mid-plane, across the axis
+    along which the interface turns least (the smallest component of its normal): for a
+    plane the slices' areas are then smooth in the slice coordinate, and the midpoint rule
+    leaves O(1 / CELL_SUBDIVISIONS^2) of the part of the cell near its edges."""
+    regions = problem.conductivity
+    index = regions.index(sources)
+    near = np.unique(row[index[row] != index[col]])
+    if len(near) == 0:
+        return rho, C
+    centres, side = particles.cells
+    dim = problem.dim
+    fractions = _fractions(regions, centres[near], side, dim)  # (cell, region)
+    at = particles.x[near]
+    mean_rho = np.zeros(len(near))
+    mean_rho_c = np.zeros(len(near))
+    for r, (_name, _where, _value) in enumerate(regions.regions):
+        hit = fractions[:, r] > 0
+        if not hit.any():
+            continue
+        rho_r = problem.density.regions[r][2](at[hit])
+        c_r = problem.heat_capacity.regions[r][2](at[hit])
+        mean_rho[hit] += fractions[hit, r] * rho_r
+        mean_rho_c[hit] += fractions[hit, r] * rho_r * c_r
+    rho, C = rho.copy(), C.copy()
+    rho[near], C[near] = mean_rho, mean_rho_c / mean_rho
+    return rho, C
+
+
+def _fractions(regions, centres: np.ndarray, side: float, dim: int) -> np.ndarray:
+    """f_ir (cell, region): the fraction of each cube (centre, side) in each region. A cube
+    whose 3^dim points (corners, edge and face middles, centre; drawn in by INSET of the
+    side) lie in one region is taken as whole (a plane through it would separate some of
+    its corners)."""
+    n_regions = len(regions.regions)
+    inset = 0.5 - INSET  # an interface on a face of the cell does not cut it
+    grid = np.stack(np.meshgrid(*[[-inset, 0.0, inset]] * dim, indexing="ij"), -1)
+    grid = grid.reshape(-1, dim)
+    index = regions.index((centres[:, None, :] + side * grid).reshape(-1, dim))
+    index = index.reshape(len(centres), -1)
+    one = np.all(index == index[:, :1], axis=1)
+    out = np.zeros((len(centres), n_regions))
+    out[np.flatnonzero(one), index[one, 0]] = 1.0
+    cut = np.flatnonzero(~one)
+    if len(cut):
+        out[cut] = _cut_fractions(regions, centres[cut], side, dim, n_regions)
+    return out
+
+
+def _cut_fractions(
+    regions, centres: np.ndarray, side: float, dim: int, n_regions: int
+) -> np.ndarray:
+    if dim == 1:
+        return _fractions_1d(regions, centres[:, 0], side, n_regions)
+    if dim == 2:
+        return _fractions_2d(regions, centres, side, n_regions)
+    # 3D: slices across the axis along which the interface turns least (the smallest
+    # component of its normal, from the first moment of the centre's region over the
+    # 3^3 points), so that each slice's area varies smoothly from slice to slice
+    grid = np.stack(np.meshgrid(*[[-0.5, 0.0, 0.5]] * 3, indexing="ij"), -1).reshape(-1, 3)
+    index = regions.index((centres[:, None, :] + side * grid).reshape(-1, 3))
+    inside = index.reshape(len(centres), -1) == index.reshape(len(centres), -1)[:, 13:14]
+    across = np.argmin(np.abs(inside.astype(float) @ grid), axis=1)
+    q = CELL_SUBDIVISIONS
+    out = np.zeros((len(centres), n_regions))
+    for axis in range(3):
+        mine = np.flatnonzero(across == axis)
+        if len(mine) == 0:
+            continue
+        plane_axes = tuple(a for a in range(3) if a != axis)
+        for m in range(q):
+            plane = centres[mine].copy()
+            plane[:, axis] += ((m + 0.5) / q - 0.5) * side
+            out[mine] += _fractions_2d(regions, plane, side, n_regions, plane_axes) / q
+    return out
+
+
+def _crossings(regions, a: np.ndarray, b: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """The point on each segment a -> b (rows) where the region changes from ``start``
+    (the region at a), to 2^-BISECTIONS of the segment, by bisection."""
+    lo, hi = np.zeros(len(a)), np.ones(len(a))
+    order = np.argsort(start, kind="stable")
+    a, b, start = a[order], b[order], start[order]
+    first, begin = np.unique(start, return_index=True)
+    groups = [(r, slice(s, e)) for r, s, e in zip(first, begin, [*begin[1:], len(a)])]
+    for _ in range(BISECTIONS):
+        mid = (lo + hi) / 2
+        point = a + mid[:, None] * (b - a)
+        same = np.concatenate(
+            [regions.holds(int(r), point[g]) for r, g in groups] or [np.zeros(0, dtype=bool)]
+        )
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    t = np.empty(len(a))
+    t[order] = (lo + hi) / 2
+    return t
+
+
+def _fractions_1d(regions, centres: np.ndarray, side: float, n_regions: int) -> np.ndarray:
+    n = 4 * CELL_SUBDIVISIONS
+    s = centres[:, None] + side * (np.arange(n + 1) / n - 0.5)  # (cell, n + 1)
+    index = regions.index(s.reshape(-1, 1)).reshape(s.shape)
+    out = np.zeros((len(centres), n_regions))
+    cells = np.arange(len(centres))
+    for m in range(n):
+        left, right = index[:, m], index[:, m + 1]
+        t = np.ones(len(centres))
+        change = np.flatnonzero(left != right)
+        if len(change):
+            t[change] = _crossings(
+                regions, s[change, m, None], s[change, m + 1, None], left[change]
+            )
+        np.add.at(out, (cells, left), t / n)
+        np.add.at(out, (cells, right), (1 - t) / n)
+    return out
+
+
+def _fractions_2d(
+    regions, centres: np.ndarray, side: float, n_regions: int, axes: tuple[int, int] = (0, 1)
+) -> np.ndarray:
+    """Marching squares with exact crossings over the square of each cell in the plane of
+    ``axes`` (x-y by default) through its centre: a
+    sub-square whose corners lie in one region is that region's; the others are clipped."""
+    q, n, dim = CELL_SUBDIVISIONS, len(centres), centres.shape[1]
+    grid = side * (np.arange(q + 1) / q - 0.5)
+    offsets = np.zeros((q + 1, q + 1, dim))
+    offsets[..., axes[0]], offsets[..., axes[1]] = grid[:, None], grid[None, :]
+    index = regions.index((centres[:, None, None, :] + offsets).reshape(-1, dim))
+    index = index.reshape(n, q + 1, q + 1)
+    # the sub-squares' corners c0..c3 counter-clockwise: (i, j), (i+1, j), (i+1, j+1), (i, j+1)
+    steps = ((0, 0), (1, 0), (1, 1), (0, 1))
+    ic = np.stack([index[:, a : a + q, b : b + q] for a, b in steps], axis=-1)  # (n, q, q, 4)
+    out = np.zeros((n, n_regions))
+    whole = np.all(ic == ic[..., :1], axis=-1)
+    cell = np.broadcast_to(np.arange(n)[:, None, None], whole.shape)
+    np.add.at(out, (cell[whole], ic[..., 0][whole]), 1.0 / q**2)
+    cut_cell, ci, cj = np.nonzero(~whole)
+    if len(cut_cell) == 0:
+        return out
+    ic = ic[cut_cell, ci, cj]  # (m, 4)
+    corner = np.stack(
+        [centres[cut_cell] + offsets[ci + a, cj + b] for a, b in steps], axis=1
+    )  # (m, 4, dim)
+    crossing = corner.copy()  # on edge c_k -> c_k+1 where its ends' regions differ
+    nxt = [1, 2, 3, 0]
+    square, edge = np.nonzero(ic != ic[:, nxt])  # every changing edge, one bisection
+    a, b = corner[square, edge], corner[square, np.take(nxt, edge)]
+    t = _crossings(regions, a, b, ic[square, edge])
+    crossing[square, edge] = a + t[:, None] * (b - a)
+    for r in np.unique(ic):
+        P = np.empty((len(ic), 8, 2))
+        ok = np.empty((len(ic), 8), dtype=bool)
+        for k in range(4):
+            nxt = (k + 1) % 4
+            P[:, 2 * k], P[:, 2 * k + 1] = corner[:, k, axes], crossing[:, k, axes]
+            ok[:, 2 * k] = ic[:, k] == r
+            ok[:, 2 * k + 1] = (ic[:, k] != ic[:, nxt]) & ((ic[:, k] == r) | (ic[:, nxt] == r))
+        for _ in range(2):  # an invalid vertex takes the next valid one (adds no area)
+            for k in reversed(range(8)):
+                k1 = (k + 1) % 8
+                P[:, k] = np.where(ok[:, k, None], P[:, k], P[:, k1])
+                ok[:, k] |= ok[:, k1]
+        Q = np.roll(P, -1, axis=1)
+        area = 0.5 * np.sum(P[..., 0] * Q[..., 1] - Q[..., 0] * P[..., 1], axis=1)
+        np.add.at(out[:, r], cut_cell, np.where(ok[:, 0], area, 0.0) / side**2)
+    return out / out.sum(axis=1, keepdims=True)

@@ -173,6 +173,36 @@ def test_what_graded_particles_do_not_support_is_refused(change, key, fragment):
     assert "\n" not in str(err.value)
 
 
+MATERIALS = [
+    {"name": "left", "where": "x < 0.7", "conductivity": 1},
+    {"name": "right", "conductivity": 10, "density": 4},
+]
+
+
+def test_a_transient_run_with_materials_is_refused_and_a_steady_one_runs_exactly():
+    spec = {**PLATE, "materials": MATERIALS, "resolution": BAND}
+    spec.pop("diffusivity")
+    with pytest.raises(SpecError, match="resolution: a transient run with materials"):
+        parse_spec(spec)
+    # steady: rho C does not enter; a field linear in each layer with continuous flux
+    # (k u' = 10/4.6 on both sides) is reproduced by corrected to round-off
+    steady = {
+        **spec,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {
+            "x-": {"type": "dirichlet", "value": 0},
+            "x+": {"type": "dirichlet", "value": 1},
+            "default": {"type": "neumann", "flux": 0},
+        },
+        "resolution": {"near": ["x-"], "finest": 0.5},
+    }
+    result = sph.run(steady)
+    x = result.x[:, 0]
+    exact = np.where(x < 0.7, 10 * x, 7 + (x - 0.7)) / 8.3
+    assert result.status == "ok" and np.abs(result.u - exact).max() < 1e-10
+
+
 def test_two_derivatives_is_refused_with_the_reason():
     spec = {**PLATE, "operator": "two_derivatives", "resolution": {"points": [[1, 0.5]]}}
     with pytest.raises(SpecError, match="resolution: two_derivatives is not built"):
