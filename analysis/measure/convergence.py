@@ -10,6 +10,10 @@ that a global fit averages away.
 
 Rows whose status is not ``ok``, or whose error is not finite and positive, are kept out
 of the fit and named in the ``note``.
+
+Beside the errors, ``wall_s@<variable>=<v>`` is the wall time in seconds of the run at each
+value (whatever its status: a run that is not ok took its time too; empty where the study
+table has no ``wall_s``), so that accuracy can be weighed against cost.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from analysis.measure.keys import METHOD_KEYS, format_value
 from analysis.measure.tables import is_result
 
 VARIABLE_COLUMNS = {"nx": ("nx",), "dt": ("dt", "dt_used", "steps", "dt_safety")}
+WALL = "wall_s"  # the wall-time columns: wall_s@nx=<v>
 
 
 def fit_order(scale: Sequence[float], error: Sequence[float]) -> float:
@@ -73,7 +78,15 @@ def convergence_table(
     vary = varying(frame, groups)
     keep = [c for c in dict.fromkeys([*[c for c in shown if c in frame], *vary])]
     # only the columns read below: a study table has ~80, which every filter would copy
-    used = [*keep, variable, *VARIABLE_COLUMNS.get(variable, ()), "status", "message", *fit_norms]
+    used = [
+        *keep,
+        variable,
+        *VARIABLE_COLUMNS.get(variable, ()),
+        "status",
+        "message",
+        "wall_s",
+        *fit_norms,
+    ]
     frame = frame[[c for c in dict.fromkeys(used) if c in frame]]
     values = sorted(frame[variable].dropna().unique(), key=float)
     rows = []
@@ -106,6 +119,12 @@ def convergence_table(
             )
             if len(match) and match["status"].iloc[0] != "ok":
                 row[f"{norm}@{variable}={format_value(_as_written(v))}"] = float("nan")
+        if "wall_s" in sub:
+            for v in values:
+                match = pd.to_numeric(sub.loc[sub[variable] == v, "wall_s"], errors="coerce")
+                row[f"{WALL}@{variable}={format_value(_as_written(v))}"] = (
+                    float(match.iloc[0]) if len(match) else float("nan")
+                )
         row["n_fitted"] = len(ok)
         for n in fit_norms:
             okn = ok[np.isfinite(ok[n].astype(float)) & (ok[n].astype(float) > 0)]
@@ -136,6 +155,8 @@ def _fmt(value, column: str) -> str:
             return "–"
         if column.startswith("order"):
             return f"{value:.2f}"
+        if column.startswith(f"{WALL}@"):
+            return f"{value:.3g}"
         if "@" in column:
             return f"{value:.3e}"
         return f"{value:g}"

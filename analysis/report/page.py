@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import base64
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -41,6 +41,7 @@ import jinja2
 import pandas as pd
 from markupsafe import Markup, escape
 
+from analysis.measure.convergence import WALL
 from analysis.measure.tables import SUMMARY_COLUMNS
 from analysis.report.sentences import run_label, sentences
 from analysis.report.tables import Cell, Table, frame_table
@@ -51,6 +52,7 @@ from analysis.report.text import (
     boundary_text,
     cell_text,
     domain_text,
+    is_steady,
     is_value_column,
     material_text,
     measured_text,
@@ -235,13 +237,34 @@ def claims_html(
 # -- convergence tables ---------------------------------------------------------------------
 
 
-def convergence_view(conv: pd.DataFrame, study: str, variable: str = "nx") -> dict:
+STEADY_UNUSED = ("integrator",)  # method keys a steady run does not use
+
+
+def convergence_view(
+    conv: pd.DataFrame, study: str, variable: str = "nx", steady: bool = False
+) -> dict:
     """The convergence table: the columns common to every row stated above it, the fitted
-    orders highlighted, a row number per row, and the notes (runs kept out of the fit)
-    below it, by row, not in a column."""
+    orders highlighted, a row number per row, each error with its run's wall time below it
+    (``wall_s@...``), and the notes (runs kept out of the fit) below it, by row, not in a
+    column. ``steady``: the study's runs are steady, so the columns of time integration
+    (``STEADY_UNUSED``) are left out."""
     lead = [c for c in conv.columns if not is_value_column(c)]
     common = [c for c in lead if len(conv) > 1 and conv[c].astype(str).nunique(dropna=False) == 1]
-    shown = conv[[c for c in conv.columns if c != "note" and c not in common]]
+    if steady:  # a steady run has no time step: its integrator is not used
+        common = [c for c in common if c not in STEADY_UNUSED]
+        lead = [c for c in lead if c not in STEADY_UNUSED]
+    walls = {c: f"{WALL}@{c.split('@', 1)[1]}" for c in conv.columns if "@" in c}
+    walls = {c: w for c, w in walls.items() if w in conv and not c.startswith(f"{WALL}@")}
+    shown = conv[
+        [
+            c
+            for c in conv.columns
+            if c != "note"
+            and c not in common
+            and not c.startswith(f"{WALL}@")
+            and (c in lead or is_value_column(c))
+        ]
+    ]
     labels = [c for c in lead if c not in common]
     notes, firsts = [], []
     for i, (_, row) in enumerate(conv.iterrows(), start=1):
@@ -253,10 +276,24 @@ def convergence_view(conv: pd.DataFrame, study: str, variable: str = "nx") -> di
             firsts.append(Cell(f"{i}*", link=anchor))
         else:
             firsts.append(Cell(str(i)))
+    table = frame_table(shown, first=firsts)
+    if walls:  # each error with its run's wall time below it
+        columns = list(shown.columns)
+        rows = []
+        for i, cells in enumerate(table.rows):
+            cells = list(cells)
+            for column, wall in walls.items():
+                seconds = conv[wall].iloc[i]
+                if pd.notna(seconds):
+                    at = columns.index(column) + 1  # after the row number
+                    cells[at] = replace(cells[at], note=f"{seconds:.2g} s")
+            rows.append(cells)
+        table = replace(table, rows=rows)
     return {
         "common": ", ".join(f"{c} = {cell_text(conv[c].iloc[0])}" for c in common),
-        "table": frame_table(shown, first=firsts),
+        "table": table,
         "notes": notes,
+        "walls": bool(walls),
     }
 
 
@@ -578,7 +615,7 @@ def study_html(
         context["convergence"] = {
             "variable": var,
             "measured": measured_text(norm, study, table, problem),
-            **convergence_view(conv, name, var),
+            **convergence_view(conv, name, var, is_steady(table, problem)),
         }
     if built:
         bad = table[table["status"] != "ok"]

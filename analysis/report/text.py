@@ -359,14 +359,21 @@ def reference_text(method: str, options: Mapping | None = None) -> str:
     return f"{text} [{method}]" if method in REFERENCES else text
 
 
-def t_end_text(table: pd.DataFrame | None, problem: Mapping | None) -> str:
-    steady = (problem or {}).get("t_end") == "steady" or (
-        table is not None
-        and "t_end" in table
-        and len(table)
-        and (table["t_end"].astype(str) == "steady").all()
+def is_steady(table: pd.DataFrame | None, problem: Mapping | None) -> bool:
+    """Whether the study solves for the steady state (its problem's or every run's t_end)."""
+    return bool(
+        (problem or {}).get("t_end") == "steady"
+        or (
+            table is not None
+            and "t_end" in table
+            and len(table)
+            and (table["t_end"].astype(str) == "steady").all()
+        )
     )
-    if steady:
+
+
+def t_end_text(table: pd.DataFrame | None, problem: Mapping | None) -> str:
+    if is_steady(table, problem):
         return "the steady state"
     values = []
     if table is not None and "t_end" in table:

@@ -291,6 +291,30 @@ def test_convergence_table_excludes_runs_that_are_not_ok():
     assert "| operator |" in md and "dt_above_limit" in md and "2.00" in md
 
 
+def test_convergence_table_has_each_run_s_wall_time_beside_its_error():
+    nx = np.array([10, 20, 40])
+    a = _table(5 * nx**-2.0, operator="corrected", kernel="cubic_spline")
+    b = _table(
+        np.r_[0.1, 0.06, 0.05], operator="laplace", kernel="cubic_spline", status={40: "diverged"}
+    )
+    frame = pd.concat([a, b], ignore_index=True)
+    frame["wall_s"] = [0.1, 0.4, 1.6, 0.2, 0.8, 3.2]
+    table = convergence.convergence_table(frame).set_index("operator")
+    assert [c for c in table.columns if c.startswith("wall_s@")] == [
+        "wall_s@nx=10",
+        "wall_s@nx=20",
+        "wall_s@nx=40",
+    ]
+    assert table.loc["corrected", "wall_s@nx=40"] == 1.6
+    assert table.loc["laplace", "wall_s@nx=40"] == 3.2  # a run not ok took its time too
+    assert np.isnan(table.loc["laplace", "l2_rel@nx=40"])
+    md = convergence.to_markdown(table.reset_index())
+    assert " wall_s@nx=40 |" in md and "| 1.6 |" in md
+    # a table without wall times gets no such columns
+    plain = convergence.convergence_table(frame.drop(columns="wall_s"))
+    assert not [c for c in plain.columns if c.startswith("wall_s")]
+
+
 def test_convergence_in_dt():
     dt = np.array([1e-3, 5e-4, 2.5e-4])
     frame = pd.DataFrame(

@@ -901,3 +901,23 @@ def test_the_bench_parts_merge_into_one_table_and_its_figures(tmp_path):
     )
     for name in ("bench_scaling", "bench_roofline", "bench_work_precision"):
         assert (tmp_path / f"{name}.png").stat().st_size > 0
+
+
+def test_convergence_tables_show_each_run_s_wall_time_below_its_error(tmp_path):
+    conv = _convergence().assign(**{"wall_s@nx=10": [0.012, 0.5], "wall_s@nx=20": [0.25, 1.5]})
+    html = _build(tmp_path, conv=conv)
+    study = html[html.index("<h3 id='study-s'>") :]
+    table = re.search(r"<table><thead><tr><th>#</th>(.*?)</table>", study, re.S).group(0)
+    assert "wall_s@" not in table  # no column of its own: below each error
+    assert "<td class=\"num\">0.04<br><span class='small'>0.012 s</span></td>" in table
+    assert "0.25 s" in table and "1.5 s" in table
+    assert "each with its run's wall time below it" in study
+    # a steady study: no integrator among the columns common to every row
+    steady = _build(
+        tmp_path,
+        conv=conv.assign(integrator="heun"),
+        problems={"mode": {**PROBLEM, "t_end": "steady"}},
+    )
+    assert "integrator = heun" not in steady
+    transient = _build(tmp_path, conv=conv.assign(integrator="heun"))
+    assert "integrator = heun" in transient
