@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from functools import singledispatch
+from typing import Mapping
 
 import numpy as np
 
@@ -19,14 +20,17 @@ from analysis.studies.domain_findings import (
 )
 from analysis.studies.explanations import Claim1Explanation, SupportExplanation
 from analysis.studies.findings import (
+    Biased,
     CheapestRuns,
     ClaimCounts,
     GrowingPairs,
-    HeatLoss,
+    NoHeat,
     Ranked,
     Stalls,
     StandardPassed,
+    StudyResult,
     SymbolRuns,
+    TradeOffs,
 )
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
 
@@ -52,96 +56,220 @@ def run_label(run: Run) -> str:
     return f"{run.operator} / {run.kernel} / nx = {cell_text(run.nx)}"
 
 
+# -- numbers in words ------------------------------------------------------------------------
+
+UNBIASED = 1e-10  # a bias below this is round-off: "no bias"
+
+
+def plural(n: int, word: str, words: str | None = None) -> str:
+    """'1 run', '2 runs', '0 runs'; ``words`` for an irregular plural."""
+    return f"{n} {word if n == 1 else words or word + 's'}"
+
+
+def listing(items) -> str:
+    """'a', 'a and b', 'a, b and c'."""
+    items = [str(i) for i in items]
+    if not items:
+        return ""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def bias_text(bias: float) -> str:
+    """The effective diffusivity's bias: 'no bias (below 1e-10)', '-1.9 %', '' if unknown."""
+    if not math.isfinite(bias):
+        return ""
+    if abs(bias) < UNBIASED:
+        return f"no bias (below {UNBIASED:g})"
+    return f"{100 * bias:+.2g} %"
+
+
+def drift_text(drift: float) -> str:
+    """A relative heat drift: '0.15 %' from 1e-4 up, '3.2e-14' below."""
+    return f"{100 * drift:.2g} %" if drift >= 1e-4 else f"{drift:.2g}"
+
+
+def order_words(order: float) -> str:
+    """'second order' (from verdicts.SECOND_ORDER), 'first order' (FIRST_ORDER), 'no
+    convergence' below."""
+    from analysis.studies.verdicts import FIRST_ORDER, SECOND_ORDER
+
+    if order >= SECOND_ORDER:
+        return "second order"
+    return "first order" if order >= FIRST_ORDER else "no convergence"
+
+
+def _fraction(text: str) -> tuple[int, int] | None:
+    try:
+        a, b = (int(v) for v in str(text).split("/"))
+        return a, b
+    except ValueError:
+        return None
+
+
 # -- key findings ---------------------------------------------------------------------------
 
 
 @sentences.register
 def _(f: Ranked) -> list[str]:
-    return [
-        f"Ranked first of {f.n_pairs} operator x kernel pairs: {f.operator} with "
-        f"{f.kernel}, order {_g3(f.order_lattice)} on the lattice and "
-        f"{_g3(f.order_jitter)} on particles jittered by 0.1 dx, lattice bias "
-        f"{100 * f.bias:+.2f} %, standard cases passed {f.standard_passed or 'n/a'}, "
-        f"geometry studies passed {f.geometry_passed or 'n/a'}."
-    ]
+    where, orders = [], []
+    for label, order in (
+        ("on a lattice", f.order_lattice),
+        ("on jittered particles", f.order_jitter),
+    ):
+        if math.isfinite(order):
+            where.append(f"{label} ({order:.2f})")
+            orders.append(order)
+    text = f"Best of the {f.n_pairs} operator and kernel pairs: {f.operator} with {f.kernel}"
+    if where:
+        text += f", {order_words(min(orders))} {listing(where)}"
+    bias = bias_text(f.bias)
+    if bias:
+        text += ", " + (bias if bias.startswith("no") else f"effective diffusivity {bias} off")
+    out = [text + "."]
+    standard, geometry = _fraction(f.standard_passed), _fraction(f.geometry_passed)
+    parts = []
+    if standard:
+        parts.append(f"passes {standard[0]} of the {plural(standard[1], 'standard case')} it ran")
+    if geometry:
+        parts.append(
+            f"converges at order 1 or more in {geometry[0]} of {plural(geometry[1], 'study', 'studies')} on shapes"
+        )
+    if parts:
+        out.append(f"It {listing(parts)}.")
+    return [" ".join(out)]
+
+
+def _trade(item) -> str:
+    if isinstance(item, NoHeat):
+        return (
+            f"{item.operator} is {order_words(item.order)}"
+            + (f" ({item.order:.2f})" if math.isfinite(item.order) else "")
+            + f" but does not conserve heat: on insulated walls its heat content drifts by {drift_text(item.drift)}"
+        )
+    if isinstance(item, Biased):
+        direction = "too low" if item.bias < 0 else "too high"
+        bias = f"{abs(100 * item.bias):.2g} %"
+        return (
+            f"{item.operator} conserves heat (drift {drift_text(item.drift)}) but its effective "
+            f"diffusivity on a lattice is {bias} {direction}, so its error stops falling "
+            f"(order {item.order:.2f})"
+        )
+    verb = {
+        "diverged": "diverges",
+        "operator_unstable": "has a growing mode",
+        "failed": "is refused",
+    }
+    nx = ", ".join(f"{n:g}" for n in item.nx)
+    text = (
+        f"{item.operator} with {listing(item.situations).replace(' and ', ' or ')} "
+        f"{verb.get(item.status, item.status)} ({item.study}, at nx = {nx})"
+    )
+    if item.instead:
+        text += ": it is recommended with " + listing(
+            f"{label} (order {order:.2f})" for label, order in item.instead
+        )
+    return text
+
+
+@sentences.register
+def _(f: TradeOffs) -> list[str]:
+    """One sentence per trade-off (the report lists them together, under one heading)."""
+    return [_trade(i)[0].upper() + _trade(i)[1:] + "." for i in f.items]
 
 
 @sentences.register
 def _(f: Stalls) -> list[str]:
-    return [
-        "With the same kernel, "
-        + "; ".join(
-            f"{op} stalls at order {_g3(order, 2)} (its effective "
-            f"diffusivity off by {100 * bias:+.2f} %)"
-            for op, order, bias in f.stalls
+    items = []
+    for op, order, bias in f.stalls:
+        b = bias_text(bias)
+        items.append(
+            f"{op} at order {order:.2f}"
+            + (f" (effective diffusivity {b})" if b and not b.startswith("no") else "")
         )
-        + ": the lattice bias, which the symbols give in closed form."
+    return [
+        "With the same kernel the other operators do not converge on a lattice: "
+        + listing(items)
+        + ": the lattice bias the Fourier symbols give in closed form."
     ]
 
 
 @sentences.register
 def _(f: GrowingPairs) -> list[str]:
+    items = []
+    for op, n, of, h in f.operators:
+        where = f"with {f.kernel} from h = {h:g} dx" if math.isfinite(h) else f"not with {f.kernel}"
+        items.append(f"{op} with {n} of its {plural(of, 'kernel')} ({where})")
     return [
-        f"{len(f.pairs)} of {f.n_pairs} pairs have growing modes on the lattice at some "
-        "h / dx: "
-        + "; ".join(f"{op} with {kernel} (h / dx {h})" for op, kernel, h in f.pairs)
-        + "."
-    ]
-
-
-@sentences.register
-def _(f: HeatLoss) -> list[str]:
-    return [
-        "Heat is not conserved by "
-        + "; ".join(
-            f"{op} with {kernel} (largest relative drift {_g3(drift, 2)} over the "
-            "runs of the conservation study)"
-            for op, kernel, drift in f.pairs
-        )
-        + "."
+        "Growing modes on the lattice (Fourier symbols): "
+        + "; ".join(items)
+        + f". The default is h = {f.default_h:g} dx."
     ]
 
 
 @sentences.register
 def _(f: SymbolRuns) -> list[str]:
-    text = (
-        f"The symbols predict the runs: {f.grew_growing} of the "
-        f"{f.runs_growing} runs on a lattice whose symbol has a growing mode grew "
-        f"(operator_unstable or diverged), and {f.grew_stable} of the "
-        f"{f.runs_stable} whose symbol has none"
+    grew = (
+        f"all {plural(f.runs_growing, 'run')}"
+        if f.grew_growing == f.runs_growing
+        else f"{f.grew_growing} of the {plural(f.runs_growing, 'run')}"
     )
-    return [
-        text
-        + (
-            f" (in {', '.join(f.where)}: growth the interior's symbol does not describe, "
-            "from the walls or the time scheme; their messages are in the study tables)."
-            if f.where
-            else "."
+    text = (
+        f"The symbols predict the runs: {grew} on a lattice whose symbol has a growing mode "
+        f"grew (operator_unstable or diverged)"
+        if f.runs_growing
+        else "No run on a lattice has a symbol with a growing mode"
+    )
+    if f.grew_stable:
+        text += (
+            f"; of the {plural(f.runs_stable, 'run')} whose symbol has none, {f.grew_stable} grew too"
+            + (
+                f" (in {listing(f.where)}: growth the interior's symbol does not describe, from "
+                "the walls or the time scheme)"
+                if f.where
+                else ""
+            )
         )
-    ]
+    elif f.runs_stable:
+        text += f"; none of the {plural(f.runs_stable, 'run')} whose symbol has none grew"
+    return [text + "."]
+
+
+CLAIM_WORDS = {
+    "supported": ("holds", "hold"),
+    "partly": ("holds in part", "hold in part"),
+    "refuted": ("is refuted", "are refuted"),
+    "not evaluated": ("is not evaluated", "are not evaluated"),
+}
+CLAIM_ORDER = ("supported", "partly", "refuted", "not evaluated")
+
+
+def _claim_counts(counts: Mapping) -> str:
+    return ", ".join(
+        f"{counts[v]} {CLAIM_WORDS[v][0] if counts[v] == 1 else CLAIM_WORDS[v][1]}"
+        for v in sorted(counts, key=lambda v: CLAIM_ORDER.index(v) if v in CLAIM_ORDER else 9)
+    )
 
 
 @sentences.register
 def _(f: ClaimCounts) -> list[str]:
-    def text(c):
-        return ", ".join(f"{n} {v}" for v, n in sorted(c.items()))
-
-    sentence = (
-        f"The paper's {f.n_claims} claims: as printed {text(f.as_printed)}; done "
-        f"right {text(f.done_right)}"
+    text = (
+        f"Of the paper's {plural(f.n_claims, 'claim')} evaluated here, as printed "
+        f"{_claim_counts(f.as_printed)}; done right {_claim_counts(f.done_right)}."
     )
-    return [
-        sentence
-        + (f" (refuted even done right: claim {', '.join(f.refuted)})." if f.refuted else ".")
-    ]
+    if f.refuted:
+        text += f" Refuted even done right: {'claim' if len(f.refuted) == 1 else 'claims'} {listing(f.refuted)}."
+    if f.not_evaluated:
+        text += f" {plural(f.not_evaluated, 'more claim')} {'is' if f.not_evaluated == 1 else 'are'} not evaluated (their studies are not in this build)."
+    return [text]
 
 
 @sentences.register
 def _(f: StandardPassed) -> list[str]:
-    return [
-        f"Standard cases passed by at least one SPH run: {', '.join(f.passed) or 'none'}; by "
-        f"none: {', '.join(f.failed) or 'none'}."
-    ]
+    if not f.passed:
+        return [f"No SPH run passes any of the standard cases ({listing(f.failed)})."]
+    text = f"Standard cases passed by some SPH run: {listing(f.passed)}"
+    text += f"; by none: {listing(f.failed)}." if f.failed else "; every case is passed."
+    return [text]
 
 
 @sentences.register
@@ -149,12 +277,49 @@ def _(f: CheapestRuns) -> list[str]:
     return [
         "Cheapest passing runs: "
         + "; ".join(
-            f"{c.case} {c.run.operator} with {c.run.kernel} at nx = {int(c.run.nx)} "
-            f"({int(c.n_particles)} particles)"
+            f"{c.case} by {c.run.operator} with {c.run.kernel} at nx = {int(c.run.nx)} "
+            f"({plural(int(c.n_particles), 'particle')})"
             for c in f.runs
         )
         + "."
     ]
+
+
+@sentences.register
+def _(f: StudyResult) -> list[str]:
+    if not f.best:
+        text = f"{f.study}: no order fitted (every method has fewer than 2 ok runs)."
+    else:
+        from analysis.studies.verdicts import FIRST_ORDER
+
+        measured = f"{f.norm} {f.error:.2g} at nx = {f.finest:g}"
+        if f.order >= FIRST_ORDER:
+            text = (
+                f"{f.study}: {f.best} converges fastest, {order_words(f.order)} "
+                f"(order {f.order:.2f}; {measured})"
+            )
+        else:
+            text = (
+                f"{f.study}: no method converges; the highest order is {f.order:.2f}, "
+                f"{f.best} ({measured})"
+            )
+        if f.others:
+            text += "; the others: " + ", ".join(f"{label} {o:.2f}" for label, o in f.others)
+        if f.unfitted:
+            text += f"; no order for {listing(f.unfitted)}"
+        text += "."
+    if f.not_ok:
+        count = sum(len(nx) for _l, _s, nx in f.not_ok)
+        text += (
+            f" {count} of the {plural(f.n_runs, 'run')} {'is' if count == 1 else 'are'} not ok: "
+            + "; ".join(
+                f"{label}: {status} at nx = {', '.join(nx)}" for label, status, nx in f.not_ok
+            )
+            + "."
+        )
+    elif f.n_runs:
+        text += " The run is ok." if f.n_runs == 1 else f" All {plural(f.n_runs, 'run')} are ok."
+    return [text]
 
 
 # -- the standard cases ---------------------------------------------------------------------

@@ -102,6 +102,22 @@ WALL_TEXT = {
     "phantom": "phantom particles",
     "periodic": "periodic, no wall",
 }
+WALL_PHRASE = {
+    "mirror": "mirror ghosts at planar walls",
+    "mirror, curved": "mirror ghosts at curved walls",
+    "wall": "wall particles",
+    "phantom": "phantom particles",
+    "periodic": "periodic sides",
+}
+
+
+def situation_phrase(wall: str, distribution: str) -> str:
+    """'wall particles on a clipped lattice': a wall x distribution row in a sentence."""
+    on = {"jittered": "jittered particles", "relaxed": "relaxed particles"}.get(distribution)
+    if on is None:
+        on = "a clipped lattice" if wall in ("wall", "mirror, curved") else "a lattice"
+    return f"{WALL_PHRASE.get(wall, wall)} on {on}"
+
 
 CASE_COLUMNS = [
     "study",
@@ -349,11 +365,13 @@ class Verdict:
 
 @dataclass(frozen=True)
 class Row:
-    """A situation: its key, its label (plain text) and a verdict per operator."""
+    """A situation: its key, its label (plain text, the table's), a verdict per operator
+    and the situation as a sentence says it (``phrase``)."""
 
     key: str
     label: str
     cells: Mapping[str, Verdict]
+    phrase: str = ""
 
 
 @dataclass(frozen=True)
@@ -528,12 +546,15 @@ def verdicts(
     at_default = data[(data["kernel"] == kernel) & ((data["h_factor"] - h).abs() < 1e-9)]
     uniform = at_default[at_default["material"] == "uniform"]
     situations: list[tuple[str, str, pd.DataFrame]] = []
+    phrases = {}
     for wall in WALLS:
         for distribution in DISTRIBUTIONS:
+            key = f"{wall} / {distribution}"
+            phrases[key] = situation_phrase(wall, distribution)
             situations.append(
                 (
-                    f"{wall} / {distribution}",
-                    f"{WALL_TEXT[wall]}; {distribution}",
+                    key,
+                    f"{WALL_TEXT[wall]} · {distribution}",
                     uniform[(uniform["wall"] == wall) & (uniform["distribution"] == distribution)],
                 )
             )
@@ -572,10 +593,10 @@ def verdicts(
             if not part.empty or key.split(" / ")[0] in set(data["wall"]):
                 unmeasured.append(label)
             continue
-        rows.append(Row(key, label, cells))
+        rows.append(Row(key, label, cells, phrases.get(key, label)))
     standard, unpassed = standard_verdicts(standard_summary, operators)
     if standard and any(c.why != "none" for c in standard.values()):
-        rows.append(Row("standard", "standard cases passed", standard))
+        rows.append(Row("standard", "standard cases passed", standard, "the standard cases"))
     return Verdicts(
         operators=operators,
         rows=tuple(rows),

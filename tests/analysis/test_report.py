@@ -621,7 +621,7 @@ def test_the_page_is_valid_html_with_every_section(tmp_path, request):
     ):
         assert f"<h2 id='{anchor}'>" in html and f"href='#{anchor}'" in html, anchor
     assert html.count("data:image/png;base64,") == 6  # every figure embedded
-    assert "Standard cases passed by at least one SPH run: toy; by none: none." in html
+    assert "Standard cases passed by some SPH run: toy; every case is passed." in html
     assert "The cheapest passing run is corrected / cubic_spline / nx = 20" in html
     assert "growing modes: laplace with cubic_spline, jitter 0, at h/dx 1.2" in html
     assert "<p class='small'>A closing note.</p>" in html

@@ -148,15 +148,16 @@ def test_a_registered_operator_gets_its_scorecard_row_with_no_other_edit():
         assert card.loc[("toy_third", "cubic_spline"), "growing_h"] == "none"
 
 
-def test_key_findings_are_sentences_with_the_tables_numbers():
+def test_key_findings_are_short_sentences_with_the_tables_numbers():
     orders = {"laplace_naive": -0.1, "laplace": 0.3, "gradient": 0.25, "corrected": 2.0}
     convergence, runs, symbols, summary = tables(orders)
+    runs["heat"].loc[runs["heat"]["operator"] == "corrected", "heat_drift"] = 1.5e-3
     card = scorecard.scorecard(SETTINGS, convergence, runs, symbols, summary)
     claims = pd.DataFrame(
         {
-            "claim": ["1", "2"],
-            "as_printed_verdict": ["refuted", "supported"],
-            "done_right_verdict": ["supported", "refuted"],
+            "claim": ["1", "2", "3"],
+            "as_printed_verdict": ["refuted", "supported", "not evaluated"],
+            "done_right_verdict": ["supported", "refuted", "not evaluated"],
         }
     )
     found = findings.key_findings(card, claims, summary)
@@ -169,23 +170,81 @@ def test_key_findings_are_sentences_with_the_tables_numbers():
     stalls = {op: (order, b) for op, order, b in kinds[findings.Stalls].stalls}
     assert set(stalls) == {"laplace_naive", "laplace", "gradient"}  # below order 1
     assert stalls["gradient"] == (0.25, bias)
-    assert kinds[findings.HeatLoss].pairs == (("laplace_naive", "cubic_spline", 0.5),)
+    # the trade-offs together: the best operator loses heat, a conservative one is biased
+    trade = kinds[findings.TradeOffs].items
+    assert findings.NoHeat("corrected", 2.0, 1.5e-3) in trade
+    biased = {t.operator: t for t in trade if isinstance(t, findings.Biased)}
+    assert set(biased) == {"laplace", "gradient"}  # conservative, heat kept, stalled
+    assert biased["gradient"].bias == bias
     counts = kinds[findings.ClaimCounts]
+    assert counts.n_claims == 2 and counts.not_evaluated == 1
     assert counts.as_printed == {"refuted": 1, "supported": 1} and counts.refuted == ("2",)
     assert kinds[findings.StandardPassed] == findings.StandardPassed(("a", "b"), ())
     assert findings.CheapestRuns not in kinds  # no run of the summary is marked cheapest
     text = [t for f in found for t in sentences(f)]
     assert text[0].startswith(
-        f"Ranked first of {pairs} operator x kernel pairs: corrected with cubic_spline, order 2"
+        f"Best of the {pairs} operator and kernel pairs: corrected with cubic_spline, second "
+        "order on a lattice (2.00) and on jittered particles (1.90)"
     )
+    assert "no bias (below 1e-10)" in text[0] and "-0.00 %" not in text[0]
     assert any(
-        f"gradient stalls at order 0.25 (its effective diffusivity off by {100 * bias:+.2f} %)" in t
+        t.startswith("Corrected is second order (2.00) but does not conserve heat")
+        and "0.15 %" in t
         for t in text
     )
-    assert any("laplace_naive with cubic_spline (largest relative drift 0.5" in t for t in text)
-    assert any("refuted even done right: claim 2" in t for t in text)
-    assert any("passed by at least one SPH run: a, b; by none: none" in t for t in text)
+    assert any(
+        f"gradient at order 0.25 (effective diffusivity {100 * bias:+.2g} %)" in t for t in text
+    )
+    assert any(f"{abs(100 * bias):.2g} % too low" in t for t in text)
+    assert any(
+        "as printed 1 holds, 1 is refuted; done right 1 holds, 1 is refuted" in t
+        and "Refuted even done right: claim 2." in t
+        and "1 more claim is not evaluated" in t
+        for t in text
+    )
+    assert any("passed by some SPH run: a and b; every case is passed." in t for t in text)
     assert findings.key_findings() == []
+    # claims none of which is evaluated give no count (never "0 of 0")
+    none = claims.assign(as_printed_verdict="not evaluated", done_right_verdict="not evaluated")
+    assert findings.claim_counts(none) is None
+
+
+def test_a_user_config_s_findings_speak_of_its_own_studies():
+    nx = [10, 20, 40]
+    rows = []
+    for op, p, status in (("corrected", 2.0, "ok"), ("gradient", 0.3, "ok"), ("laplace", 0.0, "x")):
+        for n in nx:
+            rows.append(
+                {
+                    "study": "mine",
+                    "run_id": f"{op}_{n}",
+                    "operator": op,
+                    "nx": n,
+                    "status": "diverged" if status == "x" and n > 10 else "ok",
+                    "l2_rel": 0.1 * (10 / n) ** p,
+                    "message": "",
+                }
+            )
+    from analysis.measure.convergence import convergence_table
+
+    table = pd.DataFrame(rows)
+    parts = {"mine": {"table": table, "convergence": convergence_table(table)}}
+    (result,) = findings.study_results({"mine": {}}, parts)
+    assert (result.best, result.order) == ("corrected", pytest.approx(2.0))
+    assert result.others == (("gradient", pytest.approx(0.3)),)
+    assert result.unfitted == ("laplace",)
+    assert result.not_ok == (("laplace", "diverged", ("20", "40")),)
+    found = findings.key_findings(studies=[result])
+    (text,) = sentences(found[0])
+    assert text.startswith("mine: corrected converges fastest, second order (order 2.00;")
+    assert "the others: gradient 0.30" in text and "no order for laplace" in text
+    assert "2 of the 9 runs are not ok: laplace: diverged at nx = 20, 40." in text
+    assert "nan" not in text.lower()
+    # a study where nothing converges says so
+    flat = table.assign(l2_rel=0.1)
+    parts = {"mine": {"table": flat, "convergence": convergence_table(flat)}}
+    (text,) = sentences(findings.study_results({"mine": {}}, parts)[0])
+    assert "no method converges" in text and "converges fastest" not in text
 
 
 def test_the_standard_key_findings_name_the_cases_and_their_cheapest_runs():
@@ -199,7 +258,7 @@ def test_the_standard_key_findings_name_the_cases_and_their_cheapest_runs():
     (run,) = cheapest.runs
     assert (run.case, run.run.operator, run.n_particles) == ("a", "corrected", 144)
     assert sentences(cheapest) == [
-        "Cheapest passing runs: a corrected with cubic_spline at nx = 8 (144 particles)."
+        "Cheapest passing runs: a by corrected with cubic_spline at nx = 8 (144 particles)."
     ]
     # verdicts read back from text count as well
     as_text = summary.assign(passed=summary["passed"].map({True: "True", False: "False"}))
@@ -296,8 +355,5 @@ def test_the_symbols_verdict_is_set_beside_the_runs_that_grew():
     assert (counts.grew_growing, counts.runs_growing) == (2, 2)
     assert (counts.grew_stable, counts.runs_stable, counts.where) == (1, 2, ("t",))
     (text,) = sentences(counts)
-    assert (
-        text.startswith("The symbols predict the runs: 2 of the 2 runs")
-        and "1 of the 2 whose" in text
-    )
-    assert "(in t:" in text
+    assert text.startswith("The symbols predict the runs: all 2 runs on a lattice")
+    assert "of the 2 runs whose symbol has none, 1 grew too (in t:" in text

@@ -128,7 +128,7 @@ def test_the_registry_refuses_and_the_rest_is_not_measured():
     # rows no case measures are left out; those of a wall the data has are named
     keys = [r.key for r in result.rows]
     assert "anisotropic" not in keys and "wall / lattice" not in keys
-    assert "mirror ghosts, box; relaxed" in result.unmeasured
+    assert "mirror ghosts, box · relaxed" in result.unmeasured
     assert not any(u.startswith("wall particles") for u in result.unmeasured)
 
 
