@@ -19,6 +19,7 @@ rule report:
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],
         scorecard=SCORECARD_OUTPUTS[:1],
         maps=[p for p in MAPS_OUTPUTS if not p.endswith(".svg")],
+        wall_accuracy=[f"{OUT}/tables/wall_accuracy.csv"] if WALL_ACCURACY else [],
     output:
         f"{OUT}/report.html",
     log:

@@ -43,7 +43,7 @@ from markupsafe import Markup, escape
 
 from analysis.measure.convergence import WALL
 from analysis.measure.tables import SUMMARY_COLUMNS
-from analysis.report.sentences import run_label, sentences
+from analysis.report.sentences import plural, run_label, sentences
 from analysis.report.tables import Cell, Table, frame_table
 from analysis.report.text import (
     COLUMN_GLOSSARY,
@@ -89,6 +89,7 @@ ENV = jinja2.Environment(
     undefined=jinja2.StrictUndefined,
 )
 ENV.filters["breakable"] = breakable
+ENV.filters["plural"] = plural
 ENV.globals["Cell"] = Cell
 ENV.globals["Table"] = Table
 
@@ -204,13 +205,17 @@ def claims_table(claims: pd.DataFrame) -> Table:
 
 
 def claims_in(claims: pd.DataFrame | None, studies: Mapping) -> pd.DataFrame:
-    """The claims with a case on a study of this report (the others cannot be evaluated)."""
+    """The claims this report can show: those with evidence in some case (a verdict other
+    than 'not evaluated': their table, a study's or a comparison such as claim 7's
+    wall_accuracy, was built), and those with a case on a study of this report."""
     if claims is None or not len(claims):
         return pd.DataFrame()
-    keep = claims["as_printed_study"].astype(str).isin(studies) | claims["done_right_study"].astype(
+    cases = ("as_printed", "done_right")
+    evaluated = (claims[[f"{c}_verdict" for c in cases]] != "not evaluated").any(axis=1)
+    here = claims["as_printed_study"].astype(str).isin(studies) | claims["done_right_study"].astype(
         str
     ).isin(studies)
-    return claims[keep]
+    return claims[evaluated | here]
 
 
 def claims_html(
@@ -231,6 +236,75 @@ def claims_html(
         left=len(claims) - len(shown),
         notes=[t for n in notes for t in sentences(n)],
         command=command,
+    )
+
+
+# -- the error at the wall: SPH against finite elements ----------------------------------------
+
+ELEMENTS = {"fem_p1": "P1", "fem_p2": "P2"}
+
+
+def wall_accuracy_html(
+    table: pd.DataFrame, settings: Mapping | None, out: str, user_configfiles: Sequence[str]
+) -> Markup | None:
+    """The report's "Error at the wall" (claim 7's evidence, ``analysis.studies.
+    wall_accuracy``): a row per SPH configuration at its finest nx beside P1 and P2 at equal
+    unknowns and at equal wall time (ratios below 1: SPH more accurate), the whole table
+    folded. None when the table has no SPH configuration or no element."""
+    from analysis.studies.wall_accuracy import comparison
+
+    rows = comparison(table)
+    if rows.empty:
+        return None
+    elements = [m for m in dict.fromkeys(table["method"].astype(str)) if m.startswith("fem")]
+    head = [
+        Cell(t, "th")
+        for t in (
+            "SPH configuration",
+            "nx",
+            "particles",
+            "wall time, s",
+            "error at the wall",
+            "interior error",
+        )
+    ]
+    for m in elements:
+        for axis in ("as many unknowns", "the same wall time"):
+            head.append(Cell(f"{ELEMENTS.get(m, m)}, {axis}", "th"))
+    body = []
+    for r in rows.itertuples(index=False):
+        row = r._asdict()
+        cells = [
+            Cell(f"{row['operator']}, {row['ghosts']}, {row['particles']}"),
+            Cell(cell_text(row["nx"]), cls="num"),
+            Cell(cell_text(row["unknowns"]), cls="num"),
+            Cell(cell_text(row["wall_s"], "{:.2g}"), cls="num"),
+            Cell(cell_text(row["wall_error"], "{:.2g}"), cls="num"),
+            Cell(cell_text(row["interior_error"], "{:.2g}"), cls="num"),
+        ]
+        for m in elements:
+            for axis in ("at_unknowns", "at_time"):
+                ratio = row.get(f"ratio_{m}_{axis}", math.nan)
+                cells.append(
+                    Cell(
+                        cell_text(row.get(f"{m}_{axis}", math.nan), "{:.2g}"),
+                        cls="num",
+                        note=f"SPH / {ELEMENTS.get(m, m)} = {ratio:.2g}" if pd.notna(ratio) else "",
+                        style=f"background:{PASS_COLOUR if ratio < 1 else FAIL_COLOUR}"
+                        if pd.notna(ratio)
+                        else "",
+                    )
+                )
+        body.append(cells)
+    band = pd.to_numeric(table.get("band"), errors="coerce").dropna()
+    return render(
+        "wall_accuracy.html",
+        problem=(settings or {}).get("problem"),
+        band=f"{band.iloc[0]:g}" if len(band) else "2",
+        table=Table(body, head, id="wall-accuracy"),
+        rows=len(table),
+        full=frame_table(table),
+        command=rebuild_command([f"{out}/tables/wall_accuracy.csv"], user_configfiles),
     )
 
 
@@ -658,6 +732,7 @@ def build(
     scorecard: pd.DataFrame | None = None,
     findings: Sequence = (),
     maps: Mapping | None = None,
+    wall_accuracy: pd.DataFrame | None = None,
 ) -> str:
     """The report HTML. ``paper_figures``: (name, png, caption); ``study_parts[study]``:
     {"plot": png or None, "convergence": DataFrame, "table": DataFrame}; ``performance``:
@@ -672,12 +747,20 @@ def build(
     tables {"table", "unbiased"} and their "figures" (png, caption), for "Fourier symbols";
     ``scorecard``: the operator scorecard (``analysis.studies.scorecard``); ``findings``: the Key
     findings (``analysis.studies.findings``), shown first; ``maps``: the maps' tables
-    {"fit", "stability"} and "figures" (png, caption), for "Error and stability maps"."""
+    {"fit", "stability"} and "figures" (png, caption), for "Error and stability maps";
+    ``wall_accuracy``: claim 7's comparison table, for "Error at the wall"."""
     user = list(user_configfiles)
     shown_claims = claims_in(claims, studies)
     paper = bool(len(shown_claims)) or bool(paper_figures)
     show_domains = bool(domains and (domains.get("studies") or domain_figures))
     sections = []
+    wall = (
+        wall_accuracy_html(wall_accuracy, (domains or {}).get("wall_accuracy"), out, user)
+        if wall_accuracy is not None and len(wall_accuracy)
+        else None
+    )
+    if wall is not None:
+        sections.append(("wall-accuracy", "Error at the wall: SPH against finite elements", wall))
     if standard is not None:
         sections.append(
             (

@@ -12,6 +12,8 @@ mesh vertices, where P1 and P2 hold their values) within ``band`` s of the wall
 :func:`compare` sets one SPH configuration against each element at equal unknowns and at
 equal wall time: the element's error at the SPH run's N (or wall time) by piecewise linear
 interpolation in log-log, extended along the end segments beyond its range.
+:func:`comparison` gives the report's table: a row per SPH configuration at its finest nx
+beside each element at equal unknowns and at equal wall time, best wall error first.
 """
 
 from __future__ import annotations
@@ -135,3 +137,38 @@ def compare(sph_rows: pd.DataFrame, fem_rows: pd.DataFrame) -> pd.DataFrame:
             out[f"{method}_{name}"] = value
             out[f"ratio_{method}_{name}"] = out["wall_error"] / value
     return out
+
+
+CONFIG = ("operator", "ghosts", "particles")
+
+
+def comparison(table: pd.DataFrame) -> pd.DataFrame:
+    """A row per SPH configuration (operator, ghosts, particles) at its finest ok nx: its
+    unknowns, wall time, wall and interior errors, and per element the wall error at equal
+    unknowns and at equal time with the ratio SPH / element (:func:`compare`); the lowest
+    wall error first. Empty without SPH rows or without an element."""
+    sph_rows = table[(table["method"] == "sph") & (table["status"] == "ok")]
+    sph_rows = sph_rows[np.isfinite(pd.to_numeric(sph_rows["wall_error"], errors="coerce"))]
+    fem_rows = table[table["method"].astype(str).str.startswith("fem")]
+    if sph_rows.empty or fem_rows.empty:
+        return pd.DataFrame()
+    rows = []
+    for key, runs in sph_rows.groupby(list(CONFIG), sort=False):
+        finest = runs.loc[[runs["nx"].astype(float).idxmax()]]
+        compared = compare(finest, fem_rows).iloc[0]
+        rows.append(
+            {
+                **dict(zip(CONFIG, key)),
+                "nx": float(finest["nx"].iloc[0]),
+                "unknowns": float(finest["unknowns"].iloc[0]),
+                "wall_s": float(finest["wall_s"].iloc[0]),
+                "wall_error": float(finest["wall_error"].iloc[0]),
+                "interior_error": float(
+                    pd.to_numeric(finest.get("interior_error"), errors="coerce").iloc[0]
+                )
+                if "interior_error" in finest
+                else np.nan,
+                **{k: float(v) for k, v in compared.items() if k.startswith(("fem", "ratio"))},
+            }
+        )
+    return pd.DataFrame(rows).sort_values("wall_error", kind="stable").reset_index(drop=True)

@@ -105,6 +105,7 @@ def tables_and_figures(paths, names, captions):
 symbols = tables_and_figures(smk.input.symbol, ("table", "unbiased", "runs"), SYMBOL_CAPTIONS)
 maps = tables_and_figures(smk.input.maps, ("error", "fit", "stability"), MAP_CAPTIONS)
 card = pd.read_csv(smk.input.scorecard[0]) if smk.input.scorecard else None
+wall_accuracy = pd.read_csv(smk.input.wall_accuracy[0]) if smk.input.wall_accuracy else None
 findings = key_findings(
     card,
     claims,
@@ -137,5 +138,6 @@ html = report.build(
     scorecard=card,
     findings=findings,
     maps=maps,
+    wall_accuracy=wall_accuracy,
 )
 Path(smk.output[0]).write_text(html, encoding="utf-8")

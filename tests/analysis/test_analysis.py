@@ -480,6 +480,22 @@ def test_claim_wall_accuracy_judges_the_best_configuration_at_equal_unknowns_and
     )
 
 
+def test_the_wall_comparison_sets_each_configuration_at_its_finest_nx_beside_the_elements():
+    fem = {"fem_p1": [4e-2, 1e-2, 2.5e-3], "fem_p2": [1e-2, 1.25e-3, 1.6e-4]}
+    table = _wall_table([1e-3, 1e-4, 1e-5], fem)
+    table.loc[table["operator"].eq("laplace") & table["nx"].eq(40), "status"] = "diverged"
+    table["interior_error"] = table["wall_error"] / 2
+    rows = wall_accuracy.comparison(table)
+    assert list(rows["operator"]) == ["corrected", "laplace"]  # the lower wall error first
+    best = rows.iloc[0]
+    assert best["unknowns"] == 1600 and best["wall_error"] == pytest.approx(1e-5)
+    assert best["interior_error"] == pytest.approx(5e-6)
+    assert best["fem_p2_at_unknowns"] == pytest.approx(1.6e-4)
+    assert best["ratio_fem_p2_at_unknowns"] == pytest.approx(1e-5 / 1.6e-4)
+    assert rows.iloc[1]["unknowns"] == 400  # its finest ok nx: the run at nx = 40 diverged
+    assert wall_accuracy.comparison(table[table["method"] == "sph"]).empty
+
+
 def test_evaluate_marks_missing_studies_not_evaluated():
     settings = {
         "claim3": {

@@ -360,8 +360,117 @@ def test_a_user_config_report_has_no_paper_sections(tmp_path):
 
 
 def test_claims_of_studies_not_in_the_report_are_left_out(tmp_path):
-    html = _build(tmp_path, claims=_claims(study="not_selected"))
+    unevaluated = _claims(study="not_selected").assign(
+        as_printed_verdict="not evaluated", done_right_verdict="not evaluated"
+    )
+    html = _build(tmp_path, claims=unevaluated)
     assert "id='claims-sec'" not in html and "id='assumptions'" not in html
+
+
+def _claim7(verdict="refuted"):
+    return pd.DataFrame(
+        [
+            {
+                "claim": "7",
+                "statement": "The main advantage of SPH is the approximation at the edges.",
+                "as_printed_study": "wall_accuracy",
+                "as_printed_evidence": "best SPH near the wall: laplace, mirror, lattice",
+                "as_printed_verdict": verdict,
+                "as_printed_numbers": "{}",
+                "done_right_study": "wall_accuracy",
+                "done_right_evidence": "best SPH near the wall: corrected, wall, relaxed",
+                "done_right_verdict": verdict,
+                "done_right_numbers": "{}",
+                "verdict": verdict,
+            }
+        ]
+    )
+
+
+def test_every_claim_with_evidence_is_in_the_claims_table(tmp_path):
+    """Claim 7 reads the wall-accuracy table, no study's: it is shown with its evidence,
+    and only the claims without any are counted as not evaluated (in words that agree)."""
+    unevaluated = _claims(study="not_selected").assign(
+        claim="3", as_printed_verdict="not evaluated", done_right_verdict="not evaluated"
+    )
+    claims = pd.concat([_claims(study="s"), _claim7(), unevaluated], ignore_index=True)
+    section = _section(_build(tmp_path, claims=claims), "claims-sec")
+    table = re.search(r"<table id=\"claims\">.*?</table>", section, re.S).group(0)
+    assert "<td>7</td>" in table and "best SPH near the wall: corrected, wall, relaxed" in table
+    assert "<td>3</td>" not in table
+    assert "1 more claim is not evaluated: its study is not in this build." in section
+    assert "1 more claims" not in section
+
+
+def _wall_rows():
+    rows = []
+    for operator, ghosts, particles, errors in (
+        ("corrected", "wall", "relaxed", (1e-3, 1e-4)),
+        ("laplace", "mirror", "lattice", (2e-2, 8e-3)),
+    ):
+        for nx, unknowns, e in zip((16, 32), (200, 800), errors):
+            rows.append(
+                {
+                    "method": "sph",
+                    "operator": operator,
+                    "ghosts": ghosts,
+                    "particles": particles,
+                    "nx": nx,
+                    "status": "ok",
+                    "unknowns": unknowns,
+                    "wall_s": 0.1 * nx,
+                    "band": 2,
+                    "wall_error": e,
+                    "interior_error": e / 2,
+                }
+            )
+    for method, errors in (("fem_p1", (4e-3, 1e-3)), ("fem_p2", (2e-4, 2e-5))):
+        for n, unknowns, e in zip((8, 16), (100, 400), errors):
+            rows.append(
+                {
+                    "method": method,
+                    "order": int(method[-1]),
+                    "n": n,
+                    "status": "ok",
+                    "unknowns": unknowns,
+                    "wall_s": 0.05 * n,
+                    "band": 2,
+                    "wall_error": e,
+                    "interior_error": e,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_the_error_at_the_wall_has_its_section(tmp_path):
+    html = report.build(
+        title="t",
+        problems={"mode": PROBLEM},
+        studies={"s": STUDY},
+        claims=None,
+        paper_figures=[],
+        study_parts={"s": {"table": _study_table(), "convergence": _convergence()}},
+        domains={"studies": [], "wall_accuracy": {"problem": "disk_mode"}},
+        wall_accuracy=_wall_rows(),
+    )
+    section = _section(html, "wall-accuracy")
+    assert section and "href='#wall-accuracy'" in html
+    assert "<code>disk_mode</code>" in section and "within 2 equivalent spacings" in section
+    table = re.search(r"<table id=\"wall-accuracy\">.*?</table>", section, re.S).group(0)
+    first = table[table.index("<tbody>") :]
+    assert first.index("corrected, wall, relaxed") < first.index("laplace, mirror, lattice")
+    assert "P2, as many unknowns" in table and "P1, the same wall time" in table
+    assert "SPH / P2 = " in table and "background:#f7d4d4" in table  # P2 beats SPH here
+    assert "the whole table (8 rows" in section
+    bare = report.build(
+        title="t",
+        problems={"mode": PROBLEM},
+        studies={"s": STUDY},
+        claims=None,
+        paper_figures=[],
+        study_parts={"s": {"table": _study_table(), "convergence": _convergence()}},
+    )
+    assert "wall-accuracy" not in bare  # no table, no section
 
 
 def test_rebuild_commands_name_the_root_and_the_user_config(tmp_path):
