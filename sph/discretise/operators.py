@@ -80,6 +80,7 @@ class Operator(Entry):
     periodic_only: bool = False  # needs the gradient at its ghosts: every side periodic
     self_adjoint: bool = False  # V A symmetric non-positive on any particles: no growing mode
     pairwise: bool = True  # weights are pair terms (w_ij, diag); False: a matrix over the reals
+    source: str = ""  # where the operator comes from: its reference (the report names it)
 
 
 OPERATORS: Registry[Operator] = Registry("operator", Operator, "weights", group="sph.operators")
@@ -90,7 +91,11 @@ def _lam(p: Pairs) -> np.ndarray:
     return p.conductivity[:n] / (p.density[:n] * p.heat_capacity[:n])
 
 
-@OPERATORS.register("laplace_naive", constant_conductivity=True)
+@OPERATORS.register(
+    "laplace_naive",
+    constant_conductivity=True,
+    source="the paper's eq. (20)/(26): the kernel Laplacian applied to u_j itself",
+)
 def laplace_naive(p: Pairs):
     """Kernel Laplacian applied to u_j itself, eq. (20)/(26): inconsistent, loses heat.
 
@@ -101,7 +106,12 @@ def laplace_naive(p: Pairs):
     return w, lam * p.volume[: p.n_real] * self_term
 
 
-@OPERATORS.register("laplace", constant_conductivity=True, conservative=True)
+@OPERATORS.register(
+    "laplace",
+    constant_conductivity=True,
+    conservative=True,
+    source="the paper's eq. (22)/(28): the kernel Laplacian applied to u_j - u_i",
+)
 def laplace(p: Pairs):
     """Kernel Laplacian applied to differences u_j - u_i, eq. (22)/(28).
 
@@ -113,7 +123,12 @@ def laplace(p: Pairs):
     return w, -p.per_row(w)
 
 
-@OPERATORS.register("gradient", conservative=True)
+@OPERATORS.register(
+    "gradient",
+    conservative=True,
+    source="Brookshaw 1985; Cleary & Monaghan 1999 (J. Comput. Phys. 148, 227): the paper's "
+    "eq. (30), the conduction term the PySPH comparison also runs",
+)
 def gradient(p: Pairs):
     """First kernel derivative over r, eq. (30) read as Brookshaw / Cleary & Monaghan.
 
@@ -159,7 +174,12 @@ def _sym_components(dim: int) -> list[tuple[int, int]]:
     return [(a, b) for a in range(dim) for b in range(a, dim)]
 
 
-@OPERATORS.register("corrected", tensor=True)
+@OPERATORS.register(
+    "corrected",
+    tensor=True,
+    source="after Fatehi & Manzari 2011 (Comput. Math. Appl. 61, 482), on the corrected "
+    "gradient of Bonet & Lok 1999",
+)
 def corrected(p: Pairs):
     """Consistent Laplacian, exact for quadratic fields on any particle set (second order).
 
@@ -299,7 +319,13 @@ def _tensor_or_isotropic(p: Pairs) -> np.ndarray:
     return p.k_pair()[:, None, None] * np.eye(p.dim)
 
 
-@OPERATORS.register("brookshaw_tensor", conservative=True, tensor=True)
+@OPERATORS.register(
+    "brookshaw_tensor",
+    conservative=True,
+    tensor=True,
+    source="Espanol & Revenga 2003 (Phys. Rev. E 67, 026705): Brookshaw's form for a tensor "
+    "K, as in SPHinXsys's directional diffusion",
+)
 def brookshaw_tensor(p: Pairs):
     """Brookshaw's operator for a tensor K (Espanol & Revenga 2003), as SPHinXsys's
     directional diffusion.
@@ -332,6 +358,7 @@ def brookshaw_tensor(p: Pairs):
     constant_conductivity=True,
     self_adjoint=True,
     pairwise=False,
+    source="Biriukov & Price 2019 (MNRAS 483, 4901): two first derivatives",
 )
 def two_derivatives(p: Pairs):
     """Two first derivatives (Biriukov & Price 2019, MNRAS 483, 4901): a gradient, then the
