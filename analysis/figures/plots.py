@@ -58,7 +58,10 @@ def save(fig: plt.Figure, stem: str | Path) -> list[Path]:
     for fmt in FORMATS:
         path = stem.with_suffix(f".{fmt}")
         fig.savefig(
-            path, dpi=120, bbox_inches="tight", metadata={"Date": None} if fmt == "svg" else None
+            path,
+            dpi=style.DPI,
+            bbox_inches="tight",
+            metadata={"Date": None} if fmt == "svg" else None,
         )
         paths.append(path)
     plt.close(fig)

@@ -28,6 +28,8 @@ import pandas as pd
 
 import reference
 
+DPI = 120  # every PNG is saved at this resolution (plots.save); the report shows it at 96 / DPI
+
 # tab10, then Dark2, their greys left out (grey draws the reference slopes): 16
 # qualitative colours, distinct on white.
 PALETTE: tuple[str, ...] = (

@@ -65,6 +65,7 @@ from analysis.report.text import (
     times_text,
 )
 from analysis.studies import domain_findings, explanations, standard_findings
+from analysis.studies.verdicts import Verdicts
 
 VERDICT_COLOURS = {
     "supported": "#d8f0d8",
@@ -109,17 +110,35 @@ def css() -> Markup:
 
 @dataclass(frozen=True)
 class Figure:
-    """An embedded PNG (base64), its caption and the command that rebuilds it."""
+    """An embedded PNG (base64), its caption, the command that rebuilds it and the width
+    at which it is shown (CSS px: its size in inches at 96 px per inch, so that a font of
+    9 pt in the figure is 9 pt on the page at 100 % zoom; None where the PNG's header does
+    not say)."""
 
     alt: str
     data: str
     caption: str
     command: str | None = None
+    width: int | None = None
+
+
+def png_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) in pixels from a PNG's IHDR chunk; None for anything else."""
+    if len(data) < 24 or data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        return None
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
 
 
 def figure(path: str | Path, caption: str, command: str | None = None) -> Figure:
-    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-    return Figure(Path(path).stem, data, caption, command)
+    from analysis.figures.style import DPI
+
+    raw = Path(path).read_bytes()
+    size = png_size(raw)
+    width = round(size[0] * CSS_DPI / DPI) if size else None
+    return Figure(Path(path).stem, base64.b64encode(raw).decode("ascii"), caption, command, width)
+
+
+CSS_DPI = 96  # CSS px per inch
 
 
 # -- header, set-up, glossary ---------------------------------------------------------------
@@ -170,6 +189,98 @@ def glossary_html() -> Markup:
         statuses=table(STATUS_GLOSSARY.items(), "glossary-status"),
         columns=table(COLUMN_GLOSSARY, "glossary-column"),
     )
+
+
+# -- which operator when, key findings, the operators ----------------------------------------------
+
+VERDICT_CELL_COLOURS = {
+    "recommended": "#cfeecf",
+    "usable": "#fff0b8",
+    "avoid": "#f6cccc",
+    "not measured": "#ededed",
+}
+
+
+def verdict_html(table: Verdicts) -> Markup:
+    """The table "Which operator when" (``analysis.studies.verdicts``): a row per
+    situation, a column per operator, each cell its verdict, coloured, with the one-line
+    reason and its number below (``sentences.verdict_reason``); how it is computed, the
+    studies whose problem bounds the order and the rows no case measures, folded."""
+    from analysis.report.sentences import verdict_detail, verdict_reason
+
+    head = [Cell("situation", "th")] + [
+        Cell(op, "th", link=f"operator-{op}") for op in table.operators
+    ]
+    rows = []
+    for row in table.rows:
+        cells = [Cell(row.label, "th", cls="situation")]
+        for op in table.operators:
+            v = row.cells[op]
+            cells.append(
+                Cell(
+                    v.verdict,
+                    cls="verdict-cell",
+                    style=f"background:{VERDICT_CELL_COLOURS.get(v.verdict, '#fff')}",
+                    note=verdict_reason(v),
+                    title=verdict_detail(v),
+                )
+            )
+        rows.append(cells)
+    from analysis.studies import verdicts as rules
+
+    return render(
+        "verdict.html",
+        table=Table(rows, head, id="verdicts", cls="verdicts"),
+        kernel=table.kernel,
+        h=f"{table.h_factor:g}",
+        rules=rules,
+        limited=table.limited,
+        uninformative=table.uninformative,
+        unmeasured=table.unmeasured,
+        unpassed=table.unpassed,
+        colours=VERDICT_CELL_COLOURS,
+    )
+
+
+def findings_html(findings: Sequence) -> Markup:
+    """The Key findings as a list, the trade-offs together under their own heading."""
+    from analysis.studies.findings import TradeOffs
+
+    trades = [t for f in findings if isinstance(f, TradeOffs) for t in sentences(f)]
+    plain = [t for f in findings if not isinstance(f, TradeOffs) for t in sentences(f)]
+    return render("findings.html", findings=plain, trades=trades)
+
+
+def operators_table() -> Table:
+    """Each registered operator: where it comes from (its registry entry's ``source``),
+    its description and what the registry says of it."""
+    from sph.discretise.operators import OPERATORS
+
+    def what(entry) -> str:
+        """The first paragraph of the operator's docstring (its description is one line)."""
+        doc = (getattr(entry.weights, "__doc__", "") or "").strip().split("\n\n")[0]
+        return " ".join(doc.split()) or entry.description
+
+    flags = {
+        "conservative": "conserves heat",
+        "tensor": "conductivity tensor",
+        "constant_conductivity": "constant k only",
+        "periodic_only": "periodic sides only",
+        "self_adjoint": "no growing mode",
+    }
+    rows = []
+    for entry in OPERATORS.entries():
+        said = [text for key, text in flags.items() if getattr(entry, key, False)]
+        rows.append(
+            [
+                Cell(entry.name, code=True, anchor=f"operator-{entry.name}"),
+                Cell(getattr(entry, "source", "") or "–"),
+                Cell(what(entry)),
+                Cell(", ".join(said) or "–"),
+            ]
+        )
+    head = [Cell(t, "th") for t in ("operator", "from", "what it is", "registry")]
+    return Table(rows, head, id="operators")
 
 
 # -- the paper's claims ---------------------------------------------------------------------
@@ -442,9 +553,11 @@ def standard_cases_html(
     problems: Mapping,
     out: str,
     user_configfiles: Sequence[str],
-) -> Markup:
-    """The report's "Standard cases": per case its source, references, the operators run,
-    the findings (``analysis.studies.standard_findings``) and its table."""
+) -> tuple[Markup, tuple[tuple[str, str], ...]]:
+    """The report's "Standard cases": per case (folded, its verdict in the heading) its
+    source, references, the operators run, the findings
+    (``analysis.studies.standard_findings``) and its table; and the cases' anchors for the
+    contents."""
     from analysis.studies.standard import CASES
 
     cases = []
@@ -468,13 +581,41 @@ def standard_cases_html(
                 "operators": sentences(operators)[0],
                 "findings": sentences(standard_findings.case_findings(rows, summ)),
                 "table": standard_case_table(rows, summ, name),
+                "summary": case_summary(summ),
+                "steady": (problems.get(problem) or {}).get("t_end") == "steady",
             }
         )
     command = rebuild_command(
         [f"{out}/tables/standard_cases.csv", f"{out}/tables/standard_cases_summary.csv"],
         user_configfiles,
     )
-    return render("standard.html", cases=cases, command=command)
+    steady = sum(1 for c in cases if c["steady"])
+    body = render(
+        "standard.html",
+        cases=cases,
+        command=command,
+        kinds=", ".join(
+            p
+            for p in (
+                plural(steady, "steady case") if steady else "",
+                plural(len(cases) - steady, "transient case") if len(cases) > steady else "",
+            )
+            if p
+        ),
+    )
+    return body, tuple((f"standard-case-{c['name']}", c["name"]) for c in cases)
+
+
+def case_summary(summary: pd.DataFrame) -> str:
+    """A case's line in its folded heading: which SPH runs pass it, or that none does."""
+    runs = standard_findings.sph_runs(summary)
+    passed = runs[standard_findings.flags(runs["passed"])]
+    if runs.empty:
+        return "no SPH run"
+    if passed.empty:
+        return f"no SPH run passes ({plural(len(runs), 'run')})"
+    pairs = dict.fromkeys(f"{r.operator} / {r.kernel}" for r in passed.itertuples())
+    return f"passed by {len(passed)} of the {plural(len(runs), 'SPH run')}: " + ", ".join(pairs)
 
 
 # -- domains beyond boxes -------------------------------------------------------------------
@@ -490,8 +631,9 @@ def domains_html(
     figures: Sequence[tuple[str, str, str]],
     out: str,
     user_configfiles: Sequence[str],
-) -> Markup:
-    """The report's "Domains beyond boxes": the figures of shapes, then per problem of the
+) -> Markup | None:
+    """The report's "Domains beyond boxes" (None when no table and no figure of it was
+    built): the figures of shapes, then per problem of the
     listed studies a table of the fitted orders per operator x wall treatment x particle
     distribution and the findings read from it (``analysis.studies.domain_findings``); for
     a re-entrant corner (``corners``) its orders against the theory's."""
@@ -539,6 +681,8 @@ def domains_html(
                 "findings": [t for f in found for t in sentences(f)],
             }
         )
+    if not sections and not shown:
+        return None
     command = rebuild_command(
         [f"{out}/tables/{s}_convergence.csv" for s in names], user_configfiles
     )
@@ -573,12 +717,13 @@ def symbols_html(
                 + ", ".join(f"{r.operator} {r.lambda_eff_ratio:.4f}" for r in part.itertuples())
             )
     growing = table[table["max_real"] > GROWING]
+    growth: list[str] = []
     for (kernel, operator, dim), part in growing.groupby(["kernel", "operator", "dim"], sort=False):
         of = int(
             ((table.kernel == kernel) & (table.operator == operator) & (table.dim == dim)).sum()
         )
-        findings.append(
-            f"growing modes: {operator} with {kernel} in {dim}D at {len(part)} of the {of} "
+        growth.append(
+            f"{operator} with {kernel} in {dim}D at {len(part)} of the {of} "
             f"values of h / dx (largest max Re σ dx²/λ = {part['max_real'].max():.3g} "
             f"at h = {part.loc[part['max_real'].idxmax(), 'h_factor']:g} dx)"
         )
@@ -592,6 +737,7 @@ def symbols_html(
     return render(
         "symbols.html",
         findings=findings,
+        growth=growth,
         figures=[figure(png, caption) for png, caption in figures],
         crossings=len(unbiased),
         unbiased=frame_table(unbiased),
@@ -664,6 +810,7 @@ def study_html(
         "problem": study.get("problem"),
         "facts": facts,
         "status_counts": status_counts(table) if built else "",
+        "summary": study_summary(table, conv, study) if built else "not built",
         "notes": [
             t for n in explanations.support_explanations(table, problem) for t in sentences(n)
         ]
@@ -700,6 +847,64 @@ def study_html(
     return render("study.html", **context)
 
 
+def peer_table(bench: pd.DataFrame) -> Table | None:
+    """The PySPH comparison of the bench (cases plate160, plate320: ours and PySPH's
+    whole processes, serial, on the paper's plate): a row per case with both wall times,
+    their ratio and both errors against the exact series; None when the bench did not run
+    it (``benchmark: full`` does)."""
+    if "case" not in bench:
+        return None
+    plates = bench[bench["case"].astype(str).str.fullmatch(r"plate\d+")]
+    rows = []
+    for case, part in plates.groupby("case", sort=False):
+        note = part.get("note", pd.Series("", index=part.index)).fillna("").astype(str)
+        ours, peer = part[note.str.startswith("sph")], part[note.str.startswith("pysph")]
+        if ours.empty:
+            continue
+        o = ours.iloc[0]
+        p = peer.iloc[0] if len(peer) else None
+        ratio = float(p["wall_s"]) / float(o["wall_s"]) if p is not None else math.nan
+        rows.append(
+            [
+                Cell(case),
+                Cell(cell_text(o.get("N")), cls="num"),
+                Cell(cell_text(o["wall_s"], "{:.3g}"), cls="num"),
+                Cell(cell_text(p["wall_s"] if p is not None else None, "{:.3g}"), cls="num"),
+                Cell(f"{ratio:.1f}x" if math.isfinite(ratio) else "PySPH not installed", cls="num"),
+                Cell(cell_text(o.get("error"), "{:.4g}"), cls="num"),
+                Cell(cell_text(p.get("error") if p is not None else None, "{:.4g}"), cls="num"),
+            ]
+        )
+    if not rows:
+        return None
+    head = [
+        Cell(t, "th")
+        for t in (
+            "case",
+            "particles",
+            "this solver, s",
+            "PySPH, s",
+            "PySPH / this solver",
+            "L2 error, this solver",
+            "L2 error, PySPH",
+        )
+    ]
+    return Table(rows, head, id="pysph")
+
+
+def study_summary(table: pd.DataFrame, conv: pd.DataFrame | None, study: Mapping) -> str:
+    """A study's line in its folded heading: its runs by status and its best fitted order."""
+    text = plural(len(table), "run") + ": " + status_counts(table)
+    norm = (study.get("convergence") or {}).get("norm", "l2_rel")
+    if conv is not None and f"order_{norm}" in conv:
+        orders = pd.to_numeric(conv[f"order_{norm}"], errors="coerce")
+        if orders.notna().any():
+            best = conv.loc[orders.idxmax()]
+            who = f" ({best['operator']})" if "operator" in conv else ""
+            text += f"; highest order {orders.max():.2f}{who}"
+    return text
+
+
 ROOFLINE_CAPTION = (
     "Roofline of the stage kernels (analysis.bench.cases, case layouts): pair updates per second "
     "against the bytes each moves per pair update (the layout's arrays and 32 bytes per row "
@@ -707,6 +912,17 @@ ROOFLINE_CAPTION = (
     "triad measured in the same run (1 and 2 threads; the shaded band spans the first and "
     "last triad of the run); green: the jittered lattice (plain layout)."
 )
+
+
+@dataclass(frozen=True)
+class Section:
+    """A section of the page: its anchor, title, body and the entries it adds under its
+    own in the contents (anchor, label)."""
+
+    anchor: str
+    title: str
+    body: Markup
+    children: tuple[tuple[str, str], ...] = ()
 
 
 def build(
@@ -733,124 +949,146 @@ def build(
     findings: Sequence = (),
     maps: Mapping | None = None,
     wall_accuracy: pd.DataFrame | None = None,
+    verdicts: Verdicts | None = None,
 ) -> str:
     """The report HTML. ``paper_figures``: (name, png, caption); ``study_parts[study]``:
     {"plot": png or None, "convergence": DataFrame, "table": DataFrame}; ``performance``:
     the table of ``analysis.bench.cases`` with its (png, caption) figures, when built;
-    ``provenance``: from ``analysis.report.provenance``; ``out``: the results root; ``user_configfiles``:
-    the --configfile files (the rebuild commands name them); ``claim_settings``: the
-    config's ``claims:`` (the notes on the claims read their cases); ``standard``: the
-    standard-cases tables {"table": long, "summary": per run} (``analysis.studies.standard``) and
-    ``standard_settings`` the config's ``standard_cases:``, when built; ``domains``: the
-    config's ``domains:`` (its selected studies) and ``domain_figures`` its figures as
-    (name, png, caption), for the section "Domains beyond boxes"; ``symbols``: the symbol
-    tables {"table", "unbiased"} and their "figures" (png, caption), for "Fourier symbols";
-    ``scorecard``: the operator scorecard (``analysis.studies.scorecard``); ``findings``: the Key
-    findings (``analysis.studies.findings``), shown first; ``maps``: the maps' tables
-    {"fit", "stability"} and "figures" (png, caption), for "Error and stability maps";
-    ``wall_accuracy``: claim 7's comparison table, for "Error at the wall"."""
+    ``provenance``: from ``analysis.report.provenance``; ``out``: the results root;
+    ``user_configfiles``: the --configfile files (the rebuild commands name them);
+    ``claim_settings``: the config's ``claims:`` (the notes on the claims read their
+    cases); ``standard``: the standard-cases tables {"table": long, "summary": per run}
+    (``analysis.studies.standard``) and ``standard_settings`` the config's
+    ``standard_cases:``, when built; ``domains``: the config's ``domains:`` (its selected
+    studies) and ``domain_figures`` its figures as (name, png, caption), for "Domains
+    beyond boxes"; ``symbols``: the symbol tables {"table", "unbiased"} and their
+    "figures" (png, caption), for "Fourier symbols"; ``scorecard``: the operator scorecard
+    (``analysis.studies.scorecard``); ``findings``: the Key findings
+    (``analysis.studies.findings``); ``maps``: the maps' tables {"fit", "stability"} and
+    "figures" (png, caption), for "Error and stability maps"; ``wall_accuracy``: claim 7's
+    comparison table, for "Error at the wall"; ``verdicts``: the table "Which operator
+    when" (``analysis.studies.verdicts``), shown first.
+
+    A section whose data are absent is left out, never printed empty: a user's config
+    without the default extras (maps, symbols, scorecard, standard cases) gets the
+    sections of its own studies."""
     user = list(user_configfiles)
     shown_claims = claims_in(claims, studies)
     paper = bool(len(shown_claims)) or bool(paper_figures)
-    show_domains = bool(domains and (domains.get("studies") or domain_figures))
-    sections = []
-    wall = (
-        wall_accuracy_html(wall_accuracy, (domains or {}).get("wall_accuracy"), out, user)
-        if wall_accuracy is not None and len(wall_accuracy)
-        else None
-    )
-    if wall is not None:
-        sections.append(("wall-accuracy", "Error at the wall: SPH against finite elements", wall))
-    if standard is not None:
-        sections.append(
-            (
-                "standard",
-                "Standard cases",
-                standard_cases_html(
-                    standard["table"],
-                    standard["summary"],
-                    standard_settings or {},
-                    studies,
-                    problems,
-                    out,
-                    user,
-                ),
-            )
-        )
-    if show_domains:
-        sections.append(
-            (
-                "domains",
-                "Domains beyond boxes",
-                domains_html(domains, studies, study_parts, problems, domain_figures, out, user),
-            )
-        )
-    if symbols is not None:
-        sections.append(
-            (
-                "symbols",
-                "Fourier symbols",
-                symbols_html(
-                    symbols["table"],
-                    symbols["unbiased"],
-                    symbols["figures"],
-                    out,
-                    user,
-                    symbols.get("runs"),
-                ),
-            )
-        )
-    if maps is not None:
-        sections.append(
-            (
-                "maps",
-                "Error and stability maps",
-                maps_html(maps["fit"], maps["stability"], maps["figures"], out, user),
-            )
-        )
-    contents = [("findings", "Key findings")] if findings else []
-    contents += [("numbers", "About the numbers"), ("setup", "Problem set-up")]
-    contents.append(("glossary", "Glossary"))
-    if paper:
-        contents.append(("assumptions", "Assumptions"))
-    if len(shown_claims):
-        contents.append(("claims-sec", "Claims"))
-    if paper_figures:
-        contents.append(("figures", "The paper's figures"))
-    contents += [(anchor, title) for anchor, title, _ in sections]
-    if scorecard is not None:
-        contents.append(("scorecard", "Operator scorecard"))
-    contents.append(("studies", "Studies"))
-    if performance is not None:
-        contents.append(("performance", "Performance"))
-    claims_part = None
+    sections: list[Section] = []
+    if verdicts is not None and verdicts.rows:
+        sections.append(Section("verdict", "Which operator when", verdict_html(verdicts)))
+    if findings:
+        sections.append(Section("findings", "Key findings", findings_html(findings)))
+    sections.append(Section("numbers", "About the numbers", render("numbers.html")))
     if len(shown_claims):
         tables = {n: p["table"] for n, p in study_parts.items() if p.get("table") is not None}
-        claims_part = claims_html(
+        body = claims_html(
             shown_claims,
-            claims,
+            claims if claims is not None else shown_claims,
             tables,
             claim_settings,
             studies,
             problems,
             rebuild_command([f"{out}/tables/claims.csv"], user),
         )
-    card = None
-    if scorecard is not None:
+        sections.append(Section("claims-sec", "Claims of the paper", body))
+    if wall_accuracy is not None and len(wall_accuracy):
+        wall = wall_accuracy_html(wall_accuracy, (domains or {}).get("wall_accuracy"), out, user)
+        if wall is not None:
+            sections.append(
+                Section("wall-accuracy", "Error at the wall: SPH against finite elements", wall)
+            )
+    if standard is not None and len(standard.get("summary", ())):
+        body, children = standard_cases_html(
+            standard["table"],
+            standard["summary"],
+            standard_settings or {},
+            studies,
+            problems,
+            out,
+            user,
+        )
+        sections.append(Section("standard", "Standard cases", body, children))
+    if domains and (domains.get("studies") or domain_figures):
+        body = domains_html(domains, studies, study_parts, problems, domain_figures, out, user)
+        if body is not None:
+            sections.append(Section("domains", "Domains beyond boxes", body))
+    if scorecard is not None and len(scorecard):
         from analysis.studies.scorecard import RULE
 
-        card = {
-            "rule": RULE,
-            "table": frame_table(scorecard),
-            "command": rebuild_command([f"{out}/tables/scorecard.csv"], user),
-        }
-    bench = None
+        body = render(
+            "scorecard.html",
+            rule=RULE,
+            table=frame_table(scorecard),
+            operators=operators_table(),
+            command=rebuild_command([f"{out}/tables/scorecard.csv"], user),
+        )
+        sections.append(Section("scorecard", "Operator scorecard", body))
+    else:
+        sections.append(
+            Section(
+                "operators", "The operators", render("scorecard.html", operators=operators_table())
+            )
+        )
+    if symbols is not None:
+        body = symbols_html(
+            symbols["table"],
+            symbols["unbiased"],
+            symbols["figures"],
+            out,
+            user,
+            symbols.get("runs"),
+        )
+        sections.append(Section("symbols", "Fourier symbols", body))
+    if maps is not None:
+        body = maps_html(maps["fit"], maps["stability"], maps["figures"], out, user)
+        sections.append(Section("maps", "Error and stability maps", body))
+    if paper_figures:
+        figures = [
+            figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user))
+            for name, png, caption in paper_figures
+        ]
+        sections.append(
+            Section("figures", "The paper's figures", render("paper_figures.html", figures=figures))
+        )
+    sections.append(
+        Section(
+            "studies",
+            "Studies",
+            Markup("\n").join(
+                study_html(
+                    name, s, study_parts.get(name, {}), problems.get(s.get("problem")), out, user
+                )
+                for name, s in studies.items()
+            ),
+            tuple((f"study-{name}", name) for name in studies),
+        )
+    )
     if performance is not None:
         bench = {
             "figures": [figure(png, caption) for png, caption in performance_figures],
             "table": frame_table(performance),
+            "peers": peer_table(performance),
             "command": rebuild_command([f"{out}/tables/bench.csv"], user),
         }
+        sections.append(
+            Section("performance", "Performance", render("performance.html", performance=bench))
+        )
+    problem_rows = problems_table(problems)
+    if problem_rows is not None:
+        sections.append(
+            Section("setup", "Problem set-up", render("setup.html", problems=problem_rows))
+        )
+    sections.append(Section("glossary", "Glossary", glossary_html()))
+    if paper:
+        sections.append(
+            Section(
+                "assumptions",
+                "Assumptions the paper leaves open",
+                render("assumptions.html", assumptions=assumptions(problems)),
+            )
+        )
     report_command = rebuild_command([f"{out}/report.html"], user)
     return ENV.get_template("report.html").render(
         title=title,
@@ -858,24 +1096,6 @@ def build(
         configs=(provenance or {}).get("configfiles") or [],
         out=out,
         provenance=provenance_html(provenance, report_command) if provenance else None,
-        contents=contents,
-        findings=[t for f in findings for t in sentences(f)],
-        problems=problems_table(problems),
-        glossary=glossary_html(),
-        assumptions=assumptions(problems) if paper else [],
-        claims=claims_part,
-        paper_figures=[
-            figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user))
-            for name, png, caption in paper_figures
-        ],
         sections=sections,
-        scorecard=card,
-        studies=[
-            study_html(
-                name, s, study_parts.get(name, {}), problems.get(s.get("problem")), out, user
-            )
-            for name, s in studies.items()
-        ],
-        performance=bench,
         notes=list(notes),
     )

@@ -33,6 +33,7 @@ from analysis.studies.findings import (
     TradeOffs,
 )
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
+from analysis.studies.verdicts import Verdict
 
 
 @singledispatch
@@ -619,3 +620,70 @@ def _(f: SupportExplanation) -> list[str]:
             f"the mode decays with lambda_eff/lambda = {f.rate:.2g}."
         )
     return [text]
+
+
+# -- which operator when --------------------------------------------------------------------
+
+GREW_WORDS = {
+    "diverged": "diverges",
+    "operator_unstable": "grows",
+    "failed": "refused by the solver",
+}
+
+
+def verdict_reason(v: Verdict) -> str:
+    """A verdict cell's one-line reason with the number behind it."""
+    from analysis.studies.verdicts import SECOND_ORDER
+
+    if v.why == "refused":
+        return f"refused: {v.refused}"
+    if v.why == "none":
+        return ""
+    if v.why == "not_ok":
+        status, _nx, study = v.failures[0]
+        more = len({s for _st, _n, s in v.failures} - {study})
+        return f"{GREW_WORDS.get(status, status)} ({study}" + (
+            f" and {plural(more, 'more study', 'more studies')})" if more else ")"
+        )
+    if v.why == "passes":
+        return f"passes {len(v.passed)} of {len(v.ran)}"
+    if v.why == "exact":
+        return "exact (round-off)"
+    if v.why == "heat":
+        return f"heat drifts {drift_text(v.drift)}; order {v.order:.2f}"
+    order = (
+        f"order {v.lo:.2f}–{v.hi:.2f}"
+        if v.n > 1 and math.isfinite(v.lo) and v.hi - v.lo >= 0.005
+        else f"order {v.order:.2f}"
+    )
+    if v.why == "stalls":
+        text = f"stalls: order {v.order:.2f}"
+        bias = bias_text(v.bias)
+        if bias and not bias.startswith("no"):
+            text += f", bias {bias}"
+    elif v.reachable < SECOND_ORDER:
+        text = f"{order}, the best here"
+    else:
+        text = order
+    if math.isfinite(v.drift) and v.drift <= 1e-9 and v.why == "stalls":
+        text += "; heat kept"
+    return text
+
+
+def verdict_detail(v: Verdict) -> str:
+    """The cell's tooltip: the studies and runs behind the reason."""
+    if v.why == "not_ok":
+        return "; ".join(
+            f"{study}: {status} at nx = {', '.join(f'{n:g}' for n in nx)}"
+            for status, nx, study in v.failures
+        )
+    if v.why == "passes":
+        return "passes " + (", ".join(v.passed) or "none") + " of " + ", ".join(v.ran)
+    if v.why in ("order", "stalls", "heat", "exact") and v.study:
+        text = f"lowest case: {v.study}, order {v.order:.2f}"
+        if v.n > 1:
+            text += f"; {plural(v.n, 'case')} counted"
+        if math.isfinite(v.drift):
+            text += f"; largest heat drift {v.drift:.2g}"
+        return text
+    return ""

@@ -17,7 +17,8 @@ from analysis.report.text import cell_text
 class Cell:
     """A table cell: its text (escaped when rendered), the tag, class, style and colspan;
     ``code``: the text as code; ``link``: an anchor the text links to; ``note``: a small
-    second line; ``breaks``: break opportunities after '_' and before '@' (long names)."""
+    second line; ``breaks``: break opportunities after '_' and before '@' (long names);
+    ``title``: a tooltip; ``anchor``: an id the cell carries (a link target)."""
 
     text: object = ""
     tag: str = "td"
@@ -28,6 +29,8 @@ class Cell:
     link: str = ""
     note: str = ""
     breaks: bool = False
+    title: str = ""
+    anchor: str = ""
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ import pandas as pd
 from analysis.measure.tables import read_table
 from analysis.report import page as report
 from analysis.report.provenance import provenance
-from analysis.studies import standard
-from analysis.studies.findings import key_findings
+from analysis.studies import standard, verdicts
+from analysis.studies.findings import key_findings, study_results
 
 
 def by_stem(paths, suffix=""):
@@ -106,11 +106,18 @@ symbols = tables_and_figures(smk.input.symbol, ("table", "unbiased", "runs"), SY
 maps = tables_and_figures(smk.input.maps, ("error", "fit", "stability"), MAP_CAPTIONS)
 card = pd.read_csv(smk.input.scorecard[0]) if smk.input.scorecard else None
 wall_accuracy = pd.read_csv(smk.input.wall_accuracy[0]) if smk.input.wall_accuracy else None
+problems = dict(smk.params.problems)
+summary = standard_tables["summary"] if standard_tables else None
+verdict_table = verdicts.verdicts(
+    verdicts.cases(studies, parts, problems), summary, symbols["table"] if symbols else None
+)
 findings = key_findings(
     card,
     claims,
-    standard_tables["summary"] if standard_tables else None,
+    summary,
     symbols["runs"] if symbols else None,
+    verdict_table,
+    study_results(studies, parts) if card is None else None,
 )
 user_configfiles = [shown(f) for f in smk.params.user_configfiles]
 configfiles = [shown(f) for f in smk.params.configfiles]
@@ -118,7 +125,7 @@ out = Path(smk.output[0]).parent.as_posix()  # the results root: OUT/report.html
 prov = provenance(ROOT, configfiles, out, user_configfiles)
 html = report.build(
     title=smk.params.title,
-    problems=dict(smk.params.problems),
+    problems=problems,
     studies=studies,
     claims=claims,
     paper_figures=figs,
@@ -139,5 +146,6 @@ html = report.build(
     findings=findings,
     maps=maps,
     wall_accuracy=wall_accuracy,
+    verdicts=verdict_table,
 )
 Path(smk.output[0]).write_text(html, encoding="utf-8")

@@ -1030,3 +1030,170 @@ def test_convergence_tables_show_each_run_s_wall_time_below_its_error(tmp_path):
     assert "integrator = heun" not in steady
     transient = _build(tmp_path, conv=conv.assign(integrator="heun"))
     assert "integrator = heun" in transient
+
+
+def _verdict_table():
+    from analysis.studies import verdicts
+
+    base = dict(
+        kernel="cubic_spline",
+        h_factor=1.2,
+        integrator="heun",
+        distribution="lattice",
+        material="uniform",
+        insulated=False,
+        robin=False,
+        dim=2,
+        n_fitted=3,
+        failures=(),
+        finest_nx=64.0,
+        finest_error=1e-3,
+        drift=float("nan"),
+        wall_s=1.0,
+    )
+    rows = [
+        {**base, "study": "s", "operator": "corrected", "wall": "mirror", "order": 2.02},
+        {**base, "study": "s", "operator": "gradient", "wall": "mirror", "order": 0.26},
+        {
+            **base,
+            "study": "d",
+            "operator": "corrected",
+            "wall": "wall",
+            "order": float("nan"),
+            "n_fitted": 0,
+            "failures": (("diverged", (16.0, 32.0)),),
+        },
+        {**base, "study": "d", "operator": "gradient", "wall": "wall", "order": 1.9},
+    ]
+    frame = pd.DataFrame(rows, columns=verdicts.CASE_COLUMNS)
+    return verdicts.verdicts(frame, operators=("laplace", "gradient", "corrected"))
+
+
+def test_the_page_opens_with_which_operator_when(tmp_path):
+    html = report.build(
+        title="t",
+        problems={"mode": PROBLEM},
+        studies={"s": STUDY},
+        claims=None,
+        paper_figures=[],
+        study_parts={"s": {"table": _study_table(), "convergence": _convergence()}},
+        provenance=_provenance(tmp_path),
+        verdicts=_verdict_table(),
+    )
+    first = re.search(r"<h2 id='(\w[\w-]*)'>", html).group(1)
+    assert first == "verdict"  # the verdict is the first section, above every other
+    section = _section(html, "verdict")
+    table = re.search(r"<table class=\"verdicts\" id=\"verdicts\">.*?</table>", section, re.S)
+    table = table.group(0)
+    head = table[: table.index("</thead>")]
+    assert [h for h in re.findall(r"operator-(\w+)", head)] == ["laplace", "gradient", "corrected"]
+    rows = re.findall(r"<tr><th class=\"situation\">(.*?)</th>(.*?)</tr>", table, re.S)
+    cells = {
+        label: re.findall(r">(recommended|usable|avoid|not measured)<", rest)
+        for label, rest in rows
+    }
+    assert cells["mirror ghosts, box · lattice"] == ["not measured", "avoid", "recommended"]
+    assert cells["wall particles · lattice"] == ["not measured", "recommended", "avoid"]
+    assert "stalls: order 0.26" in table and "order 2.02" in table and "diverges (d)" in table
+    assert 'title="d: diverged at nx = 16, 32"' in table  # the runs behind it, on hover
+    # the contents stay in view beside the page
+    assert "<nav class='toc'" in html and "nav.toc { position: fixed" in html
+    nav = html[html.index("<nav") : html.index("</nav>")]
+    assert nav.index("#verdict") < nav.index("#studies") and "#study-s" in nav
+
+
+def test_a_user_config_report_without_the_extras_speaks_of_its_studies(tmp_path):
+    """No scorecard, symbols, maps or standard cases (a config with only:): the Key findings
+    are the study's own, no section is printed empty, no nan, no '0 of 0'."""
+    from analysis.studies import findings, verdicts
+
+    conv = _convergence()
+    parts = {"s": {"table": _study_table(), "convergence": conv, "plot": None}}
+    studies = {"s": STUDY}
+    table = verdicts.verdicts(verdicts.cases(studies, parts, {"mode": PROBLEM}))
+    found = findings.key_findings(
+        None, None, None, None, table, findings.study_results(studies, parts)
+    )
+    html = report.build(
+        title="mine",
+        problems={"mode": PROBLEM},
+        studies=studies,
+        claims=None,
+        paper_figures=[],
+        study_parts=parts,
+        provenance=_provenance(tmp_path),
+        out="results/mine",
+        user_configfiles=["mine.yaml"],
+        findings=found,
+        verdicts=table,
+        domains={"studies": [], "figures": {}},
+    )
+    key = html_unescape(re.sub(r"<[^>]+>", " ", _section(html, "findings")))
+    assert "s: gradient (kernel cubic_spline) converges fastest, first order (order 1.00;" in key
+    assert "no order for corrected (kernel muller)" in key
+    assert "1 of the 3 runs is not ok: gradient (kernel cubic_spline): operator_unstable" in key
+    for anchor in (
+        "standard",
+        "symbols",
+        "maps",
+        "scorecard",
+        "domains",
+        "wall-accuracy",
+        "claims-sec",
+    ):
+        assert f"id='{anchor}'" not in html, anchor
+    text = html_unescape(re.sub(r"<[^>]+>", " ", html))
+    assert not re.search(r"\bnan\b", text, re.I) and "0 of 0" not in text
+    assert "No problems." not in text and "No convergence table" not in text
+
+
+def test_the_performance_section_shows_the_pysph_comparison(tmp_path):
+    bench_rows = pd.DataFrame(
+        [
+            {"case": "scaling", "N": 100, "wall_s": 1.0, "note": ""},
+            {
+                "case": "plate160",
+                "N": 25600,
+                "wall_s": 1.5,
+                "error": 0.02922,
+                "note": "sph whole process",
+            },
+            {
+                "case": "plate160",
+                "N": 25600,
+                "wall_s": 22.0,
+                "error": 0.02923,
+                "note": "pysph whole process",
+            },
+            {
+                "case": "plate320",
+                "N": 102400,
+                "wall_s": 4.24,
+                "error": 0.01848,
+                "note": "sph whole process",
+            },
+        ]
+    )
+    html = _build(tmp_path, performance=bench_rows)
+    section = _section(html, "performance")
+    table = re.search(r"<table id=\"pysph\">.*?</table>", section, re.S).group(0)
+    assert "plate160" in table and "14.7x" in table and "0.02923" in table
+    assert "PySPH not installed" in table  # plate320 has no PySPH row
+    quick = _section(_build(tmp_path, performance=bench_rows.iloc[:1]), "performance")
+    assert '<table id="pysph">' not in quick and "benchmark: full" in quick
+
+
+def test_figures_are_shown_at_their_size_in_inches(tmp_path):
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(5, 2))
+    fig.savefig(tmp_path / "f.png", dpi=style.DPI)
+    plt.close(fig)
+    shown = report.figure(tmp_path / "f.png", "c")
+    assert shown.width == 5 * report.CSS_DPI  # 9 pt in the figure is 9 pt on the page
+    assert (
+        report.png_size(PNG) is None
+        and report.figure(
+            tmp_path / "s.png" if (tmp_path / "s.png").exists() else tmp_path / "f.png", "c"
+        ).width
+    )

@@ -196,9 +196,11 @@ def test_a_new_case_entry_gets_its_rows_and_its_report_section(new_case):
     assert mid["value"].tolist() == pytest.approx([2.5, 2.5], abs=1e-9)  # a linear field is exact
     summary = standard.summary(table)
     assert summary["passed"].all() and summary["cheapest"].sum() == 1
-    html = report.standard_cases_html(
+    html, contents = report.standard_cases_html(
         table, summary, plan.config["standard_cases"], plan.studies, plan.problems, "results", []
     )
+    assert contents == (("standard-case-steady_bar", "steady_bar"),)
+    assert "(1 steady case)" in html and "passed by 2 of the 2 SPH runs" in html
     assert "Steady bar (a new case)" in html and 'id="standard-steady_bar"' in html
     assert "The cheapest passing run is corrected / cubic_spline / nx = 10: 10 particles" in html
 

@@ -180,5 +180,5 @@ def test_the_report_states_the_bias_and_where_the_growing_modes_are():
     html = symbols_html(table, symbol.unbiased_h(table), [], "results", [])
     laplace = table[(table.operator == "laplace") & (table.h_factor == 1.2)].iloc[0]
     assert f"laplace {laplace.lambda_eff_ratio:.4f}" in html and "corrected 1.0000" in html
-    assert "growing modes: laplace with cubic_spline in 3D" in html
-    assert "growing modes: corrected" not in html
+    assert "<li>laplace with cubic_spline in 3D at" in html
+    assert "<li>corrected with" not in html
