@@ -4,7 +4,18 @@
 
 rule paper_figure:
     input:
-        paper_figure_inputs,
+        runs=paper_figure_inputs,
+        # the runs of the study's other maps (kind sph_2d): figures 3 and 4 share their
+        # colour scales, so that they can be compared
+        peers=lambda wildcards: [
+            f"{OUT}/runs/{other['study']}/{run_id}.npz"
+            for name, other in PAPER_FIGURES.items()
+            if config["paper_figures"][wildcards.fig]["kind"] == "sph_2d"
+            and name != wildcards.fig
+            and other["kind"] == "sph_2d"
+            and other["study"] == config["paper_figures"][wildcards.fig]["study"]
+            for run_id in other["runs"]
+        ],
     output:
         png=report(
             f"{OUT}/figures/{{fig}}.png",

@@ -90,3 +90,62 @@ def registered(registry, entry):
         yield entry
     finally:
         registry.remove(entry.name)
+
+
+# -- figures --------------------------------------------------------------------------------
+
+
+def saved_figures(monkeypatch) -> list:
+    """The figures that analysis.figures code saves from now on, in order, each once; PNG
+    only (the SVG is the same figure, and slow to write)."""
+    from analysis.figures import plots
+
+    figures: list = []
+    original = plots.plt.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        if all(f is not fig for f in figures):
+            figures.append(fig)
+        return original(fig, *args, **kwargs)
+
+    monkeypatch.setattr(plots, "FORMATS", ("png",))
+    monkeypatch.setattr(plots.plt.Figure, "savefig", keep)
+    return figures
+
+
+def legibility(fig) -> dict:
+    """The saved width in inches, the smallest visible text in points, the longest legend
+    and the texts of ``fig`` (then closed), as the report shows it (analysis.figures.style)."""
+    import io
+
+    import matplotlib.text
+
+    from analysis.figures import plots, style
+    from analysis.report.page import png_size
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=style.DPI, bbox_inches="tight")
+    width = png_size(buffer.getvalue())[0] / style.DPI
+    texts = [
+        t
+        for t in fig.findobj(matplotlib.text.Text)
+        if t.get_visible() and t.get_text().strip() and t.get_figure() is not None
+    ]
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    out = {
+        "width": width,
+        "font": min(t.get_fontsize() for t in texts),
+        "legend": max((len(legend.get_texts()) for legend in legends), default=0),
+        "texts": [t.get_text() for t in texts],
+    }
+    plots.plt.close(fig)
+    return out
+
+
+def assert_legible(found: dict) -> None:
+    """At most MAX_WIDTH_IN wide, no text below MIN_FONT, no legend over MAX_LEGEND."""
+    from analysis.figures import style
+
+    assert found["width"] <= style.MAX_WIDTH_IN, found["width"]
+    assert found["font"] >= style.MIN_FONT, found["font"]
+    assert found["legend"] <= style.MAX_LEGEND, found["legend"]

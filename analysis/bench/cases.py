@@ -951,7 +951,7 @@ def roofline_plot(frame: pd.DataFrame):
     ax.set_ylabel("pair updates / s")
     ax.set_title("Stage kernels against the measured bandwidth")
     ax.grid(True, which="both", alpha=0.25)
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    ax.legend(fontsize=style.SMALL, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return fig
 
 
@@ -985,7 +985,9 @@ def work_precision_plot(frame: pd.DataFrame):
     and the labels show which way it goes."""
     data = frame[frame.case == "work_precision"]
     problems = sorted({note.split()[0] for note in data.note})
-    fig, axes = _pyplot().subplots(1, len(problems), figsize=(5 * len(problems), 4), squeeze=False)
+    fig, axes = _pyplot().subplots(
+        1, len(problems), figsize=(4.2 * len(problems), 3.6), squeeze=False
+    )
     handles = {}
     for ax, problem in zip(axes[0], problems):
         rows = data[data.note.str.startswith(problem + " ")]
@@ -1010,7 +1012,7 @@ def work_precision_plot(frame: pd.DataFrame):
                     (wall, error),
                     xytext=(4, 3),
                     textcoords="offset points",
-                    fontsize=7,
+                    fontsize=style.SMALL,
                     color=colour,
                 )
         ax.set_title(problem)
@@ -1027,9 +1029,9 @@ def work_precision_plot(frame: pd.DataFrame):
         list(handles),
         loc="upper left",
         bbox_to_anchor=(1.0, 0.95),
-        fontsize=8,
+        fontsize=style.SMALL,
         title="method (points: resolution)",
-        title_fontsize=8,
+        title_fontsize=style.SMALL,
     )
     return fig
 

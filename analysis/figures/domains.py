@@ -3,8 +3,8 @@ where the error of a run sits (walls, corners, interior).
 
 * ``particles``: a coarse disk under each particle distribution (``lattice``,
   ``relaxed``) and wall treatment (``mirror``: ghosts beyond the wall, each joined to its
-  image inside by a thin line for a few of them; ``wall``: particles on the wall), the wall
-  drawn from the shape's own samples.
+  image inside by a thin line for a few of them; ``wall``: wall particles on the wall, so
+  named in the panel and its counts), the wall drawn from the shape's own samples.
 * ``error_maps``: |u - exact| at every particle, per operator, on a log colour scale
   shared by the panels, for a problem with a closed-form solution.
 """
@@ -24,6 +24,7 @@ import numpy as np  # noqa: E402
 import sph  # noqa: E402
 from analysis.figures import style  # noqa: E402
 from analysis.figures.plots import save  # noqa: E402
+from analysis.measure.keys import ghosts_text  # noqa: E402
 from sph.method import parse_spec  # noqa: E402
 from sph.solver import build_system  # noqa: E402
 
@@ -48,7 +49,7 @@ def particles(
         len(treatments),
         len(distributions),
         squeeze=False,
-        figsize=(4.2 * len(distributions), 4.2 * len(treatments)),
+        figsize=(3.9 * len(distributions), 3.9 * len(treatments)),
     )
     for row, treatment in enumerate(treatments):
         for col, distribution in enumerate(distributions):
@@ -82,13 +83,16 @@ def particles(
                         color="0.5",
                     )
             ax.set_aspect("equal")
+            outside = ghosts_text(treatment)
             ax.set_title(
-                f"particles: {distribution}, ghosts: {treatment}\n"
-                f"{len(real.x)} particles, {len(ghosts)} ghosts",
-                fontsize=9,
+                f"{distribution} particles, {outside}\n"
+                f"{len(real.x)} particles, {len(ghosts)} {outside}",
+                fontsize=style.SMALL,
             )
             ax.set_xticks([]), ax.set_yticks([])
-    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=8, frameon=False)
+    axes[0, -1].legend(
+        loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=style.SMALL, frameon=False
+    )
     fig.tight_layout()
     paths = save(fig, stem)
     plt.close(fig)
@@ -112,13 +116,16 @@ def error_maps(
     finite = [e[e > 0] for e in errors.values() if e is not None and np.any(e > 0)]
     top = max(e.max() for e in finite) if finite else 1.0
     norm = matplotlib.colors.LogNorm(vmin=top * 1e-4, vmax=top)
-    fig, axes = plt.subplots(1, len(operators), squeeze=False, figsize=(4 * len(operators), 4))
+    width = min(3.3, (style.MAX_WIDTH_IN - 1.4) / max(1, len(operators)))  # the colour bar beside
+    fig, axes = plt.subplots(
+        1, len(operators), squeeze=False, figsize=(width * len(operators) + 1.0, width + 0.6)
+    )
     image = None
     for ax, (op, error) in zip(axes[0], errors.items()):
         result = results[op]
         ax.set_title(
             f"{op}: max {error.max():.2g}" if error is not None else f"{op}: {result.status}",
-            fontsize=9,
+            fontsize=style.SMALL,
         )
         if error is not None:
             image = ax.scatter(

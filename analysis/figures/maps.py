@@ -1,6 +1,6 @@
 """Heat maps of the error map and the stability map (``analysis.studies.maps``), PNG and SVG.
 
-* :func:`error_heatmaps`: a panel per kernel x jitter (rows) and operator (columns);
+* :func:`error_heatmaps`: a panel per operator (rows) and kernel x jitter (columns);
   in each, log10(l2_rel) of the smooth mode over nx (x axis) and h_factor (y axis), both
   categorical, on one colour scale shared by every panel, with one colour bar. A cell
   whose run is not ``ok`` (operator_unstable, diverged, failed, refused) has no error: it
@@ -26,10 +26,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis.figures import style  # noqa: E402
 from analysis.figures.plots import save  # noqa: E402
 from analysis.studies.maps import GROWING  # noqa: E402
 
 LINTHRESH = 1e-6  # the stability map's colour scale is linear within +-LINTHRESH
+CELL_WIDTH, CELL_HEIGHT = 0.7, 0.34  # inches per heat-map cell: room for a 9-pt value
 HATCH = "////"
 STATUS_LABELS = {
     "operator_unstable": "unstable",
@@ -87,17 +89,20 @@ def error_heatmaps(table: pd.DataFrame, stem: str | Path) -> list[Path]:
         (np.floor(np.log10(shown.min())), np.ceil(np.log10(shown.max()))) if len(shown) else (-3, 0)
     )
     norm = mcolors.Normalize(vmin=lo, vmax=max(hi, lo + 1))
-    rows = [(k, j) for k in kernels for j in jitters]
+    columns = [(k, j) for k in kernels for j in jitters]
     fig, axes = plt.subplots(
-        len(rows),
         len(operators),
+        len(columns),
         squeeze=False,
         layout="constrained",
-        figsize=(2.6 * len(operators) + 1.2, 2.1 * len(rows) + 0.8),
+        figsize=(
+            min(style.MAX_WIDTH_IN - 0.2, CELL_WIDTH * len(nxs) * len(columns) + 2.4),
+            CELL_HEIGHT * len(hs) * len(operators) + 1.2,
+        ),
     )
     image = None
-    for r, (kernel, jitter) in enumerate(rows):
-        for c, operator in enumerate(operators):
+    for r, operator in enumerate(operators):
+        for c, (kernel, jitter) in enumerate(columns):
             ax = axes[r, c]
             sub = table[
                 (table["kernel"] == kernel)
@@ -121,7 +126,7 @@ def error_heatmaps(table: pd.DataFrame, stem: str | Path) -> list[Path]:
                 for j in range(len(nxs)):
                     if np.isfinite(logs[i, j]):
                         text, colour = (
-                            f"{values[i, j]:.1e}",
+                            f"{values[i, j]:.1g}",
                             "white" if norm(logs[i, j]) < 0.6 else "black",
                         )
                     else:
@@ -130,22 +135,28 @@ def error_heatmaps(table: pd.DataFrame, stem: str | Path) -> list[Path]:
                             "crimson",
                         )
                     ax.text(
-                        j, i, text, ha="center", va="center", fontsize=6, color=colour, zorder=2
+                        j,
+                        i,
+                        text,
+                        ha="center",
+                        va="center",
+                        fontsize=style.SMALL,
+                        color=colour,
+                        zorder=2,
                     )
-            ax.set_xticks(range(len(nxs)), [str(n) for n in nxs], fontsize=7)
-            ax.set_yticks(range(len(hs)), [f"{h:g}" for h in hs], fontsize=7)
-            if r == len(rows) - 1:
-                ax.set_xlabel("nx", fontsize=8)
+            ax.set_xticks(range(len(nxs)), [str(n) for n in nxs])
+            ax.set_yticks(range(len(hs)), [f"{h:g}" for h in hs])
+            if r == len(operators) - 1:
+                ax.set_xlabel("nx")
             if c == 0:
-                ax.set_ylabel(f"{kernel}, jitter {jitter:g}\nh / dx", fontsize=8)
+                ax.set_ylabel(f"{operator}\nh / dx")
             if r == 0:
-                ax.set_title(operator, fontsize=9)
+                ax.set_title(f"{kernel}\njitter {jitter:g}")
     if image is not None:
-        fig.colorbar(image, ax=axes, shrink=0.6, label="log10 l2_rel at t_end")
+        fig.colorbar(image, ax=axes, shrink=0.5, label="log10 l2_rel at t_end")
     fig.suptitle(
-        "Error map of the smooth mode (mode_2d, rk4): relative L2 error at t_end; "
+        "Error map of the smooth mode (mode_2d, rk4): relative L2 error at t_end\n"
         "hatched: no error (status named)",
-        fontsize=10,
     )
     return save(fig, stem)
 
@@ -182,7 +193,10 @@ def stability_heatmap(table: pd.DataFrame, stem: str | Path) -> list[Path]:
         len(jitters),
         squeeze=False,
         layout="constrained",
-        figsize=(1.1 * len(hs) * len(jitters) + 3.5, 0.28 * len(labels) + 1.6),
+        figsize=(
+            min(style.MAX_WIDTH_IN - 0.2, 0.62 * len(hs) * len(jitters) + 4.2),
+            0.22 * len(labels) + 1.6,
+        ),
     )
     image = None
     for c, jitter in enumerate(jitters):
@@ -208,7 +222,7 @@ def stability_heatmap(table: pd.DataFrame, stem: str | Path) -> list[Path]:
                         f"{values[i, j]:.2g}",
                         ha="center",
                         va="center",
-                        fontsize=6,
+                        fontsize=style.SMALL,
                         color="white" if values[i, j] > 0.1 * top else "black",
                         zorder=2,
                     )
@@ -219,20 +233,20 @@ def stability_heatmap(table: pd.DataFrame, stem: str | Path) -> list[Path]:
                         STATUS_LABELS.get(status[i, j], status[i, j] or "no run"),
                         ha="center",
                         va="center",
-                        fontsize=6,
+                        fontsize=style.SMALL,
                         color="crimson",
                         zorder=2,
                     )
-        ax.set_xticks(range(len(hs)), [f"{h:g}" for h in hs], fontsize=7)
-        ax.set_yticks(range(len(labels)), labels if c == 0 else [""] * len(labels), fontsize=7)
-        ax.set_xlabel("h / dx", fontsize=8)
-        ax.set_title(f"jitter {jitter:g}", fontsize=9)
+        ax.set_xticks(range(len(hs)), [f"{h:g}" for h in hs])
+        ax.set_yticks(range(len(labels)), labels if c == 0 else [""] * len(labels))
+        ax.set_xlabel("h / dx")
+        ax.set_title(f"jitter {jitter:g}")
     if image is not None:
         fig.colorbar(
-            image, ax=axes, shrink=0.7, label="max Re(eig A) dx^2 / lambda (largest over seeds)"
+            image, ax=axes, shrink=0.7, label="max Re(eig A) dx² / λ\n(largest over the seeds)"
         )
     fig.suptitle(
-        f"Stability map, periodic lattice: growing modes in red (values written above {GROWING:g})",
-        fontsize=10,
+        "Stability map, periodic lattice: growing modes in red\n"
+        f"(values written above {GROWING:g})",
     )
     return save(fig, stem)

@@ -44,7 +44,7 @@ import sph  # noqa: E402
 from analysis.figures import style
 from analysis.measure import references  # noqa: E402
 from analysis.measure.convergence import method_columns, varying  # noqa: E402
-from analysis.measure.keys import problem_part  # noqa: E402
+from analysis.measure.keys import ghosts_text, problem_part  # noqa: E402
 
 FORMATS = ("png", "svg")
 HEAT_FLOOR = 1e-17  # where a heat drift of exactly 0 is drawn on a log axis
@@ -77,10 +77,15 @@ def _title(fig: plt.Figure, title: str) -> None:
 
 def _describe(result: sph.Result) -> str:
     spec = result.meta.get("spec", {})
-    return (
+    text = (
         f"{spec.get('operator')}, {spec.get('kernel')}, h = {spec.get('h_factor')} dx, "
-        f"{spec.get('ghosts')} ghosts, {spec.get('integrator')}, nx = {spec.get('nx')}, "
-        f"dt = {result.meta.get('dt', float('nan')):.3g}, {result.meta.get('steps')} steps"
+        f"{ghosts_text(spec.get('ghosts'))}, nx = {spec.get('nx')}"
+    )
+    if spec.get("t_end") == "steady":  # a steady solve has no integrator and no step
+        return text + ", steady"
+    return (
+        text + f", {spec.get('integrator')}, dt = {result.meta.get('dt', float('nan')):.3g}, "
+        f"{result.meta.get('steps')} steps"
     )
 
 
@@ -102,7 +107,7 @@ def profile_figure(
     x: np.ndarray, times: np.ndarray, u: np.ndarray, exact: np.ndarray, title: str, label: str
 ) -> plt.Figure:
     """1D: u(x) at each stored time (markers) with the exact solution (lines); the error."""
-    fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(10.5, 4.2))
     order = np.argsort(x)
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(times)))
     for k, (t, c) in enumerate(zip(times, colours)):
@@ -112,7 +117,7 @@ def profile_figure(
             x[order], (u[k] - exact[k])[order], "-o", color=c, ms=2, lw=1, label=f"t = {t:.3g}"
         )
     ax.set(xlabel="x", ylabel="u", title=f"{label} (markers) and exact (lines)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=style.SMALL, ncol=2)
     ax_err.axhline(0, color="k", lw=0.5)
     ax_err.set(xlabel="x", ylabel=f"u_{label} - u_exact", title="error against the exact solution")
     _title(fig, title)
@@ -155,26 +160,70 @@ def fig_1d_reference(
     )
 
 
-def _map(ax, x: np.ndarray, values: np.ndarray, title: str, cmap: str, symmetric=False):
-    kw = {}
-    if symmetric:
-        vmax = float(np.nanmax(np.abs(values))) or 1.0
-        kw = {"vmin": -vmax, "vmax": vmax}
-    art = ax.tricontourf(x[:, 0], x[:, 1], values, levels=21, cmap=cmap, **kw)
+def _map(
+    ax,
+    x: np.ndarray,
+    values: np.ndarray,
+    title: str,
+    cmap: str,
+    symmetric=False,
+    limits: tuple[float, float] | None = None,
+):
+    """A filled contour map on one colour scale: ``limits`` (shared with the figures it is
+    compared with), else the values' own (symmetric about 0 for an error)."""
+    if limits is None:
+        if symmetric:
+            vmax = float(np.nanmax(np.abs(values))) or 1.0
+            limits = (-vmax, vmax)
+        else:
+            limits = (float(np.nanmin(values)), float(np.nanmax(values)))
+    lo, hi = limits
+    if not hi > lo:
+        hi = lo + 1.0
+    levels = np.linspace(lo, hi, 22)
+    art = ax.tricontourf(
+        x[:, 0], x[:, 1], np.clip(values, lo, hi), levels=levels, cmap=cmap, extend="neither"
+    )
     ax.set_aspect("equal")
     ax.set(xlabel="x", ylabel="y", title=title)
     plt.colorbar(art, ax=ax, shrink=0.85)
 
 
-def fig_2d_sph(run_path: str | Path, title: str) -> plt.Figure:
-    """Figures 3, 4: the 2D field at t_end beside its error map."""
+def _field_and_error(result: sph.Result) -> tuple[np.ndarray, np.ndarray] | None:
+    """u at t_end and u - exact of a 2D run, or None when the run has no finite field."""
+    if not (result.status == "ok" or np.all(np.isfinite(result.u))):
+        return None
+    problem = problem_part(result.meta["spec"])
+    exact = references.at_particles(problem, result.x, result.times[-1:], "analytic")[0]
+    return result.u, result.u - exact
+
+
+def fig_2d_sph(run_path: str | Path, title: str, peers: Sequence[str | Path] = ()) -> plt.Figure:
+    """Figures 3, 4: the 2D field at t_end beside its error map, on colour scales shared
+    with the ``peers`` (the runs of the figures it is compared with: figures 3 and 4 on one
+    scale for u and one for the error)."""
     result = sph.Result.load(run_path)
-    fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(11, 4.6))
-    if result.status == "ok" or np.all(np.isfinite(result.u)):
-        problem = problem_part(result.meta["spec"])
-        exact = references.at_particles(problem, result.x, result.times[-1:], "analytic")[0]
-        _map(ax, result.x, result.u, f"SPH u at t = {result.times[-1]:.3g}", "inferno")
-        _map(ax_err, result.x, result.u - exact, "u_SPH - u_exact", "RdBu_r", symmetric=True)
+    fig, (ax, ax_err) = plt.subplots(1, 2, figsize=(10.5, 4.6))
+    mine = _field_and_error(result)
+    if mine is not None:
+        fields = [mine] + [
+            f for f in (_field_and_error(sph.Result.load(p)) for p in peers) if f is not None
+        ]
+        u_lo = min(float(np.nanmin(u)) for u, _e in fields)
+        u_hi = max(float(np.nanmax(u)) for u, _e in fields)
+        e_max = max(float(np.nanmax(np.abs(e))) for _u, e in fields) or 1.0
+        u, error = mine
+        _map(
+            ax, result.x, u, f"SPH u at t = {result.times[-1]:.3g}", "inferno", limits=(u_lo, u_hi)
+        )
+        _map(
+            ax_err,
+            result.x,
+            error,
+            "u_SPH - u_exact" + (" (scale shared with the compared figure)" if peers else ""),
+            "RdBu_r",
+            limits=(-e_max, e_max),
+        )
     _status_note(ax, result)
     _title(fig, f"{title}\n{_describe(result)}")
     return fig
@@ -205,7 +254,7 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
     first = runs[0]
     problem = problem_part(first.meta["spec"])
     exact = references.at_particles(problem, first.x, first.times[-1:], "analytic")[0]
-    fig, (ax, ax_line) = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig, (ax, ax_line) = plt.subplots(1, 2, figsize=(10.5, 4.6))
     _map(ax, first.x, exact, f"exact (Fourier series) u at t = {first.times[-1]:.3g}", "inferno")
     lo, hi = problem["domain"][1]
     centre = 0.5 * (lo + hi)
@@ -238,7 +287,7 @@ def fig_2d_exact(run_paths: Sequence[str | Path], labels: Sequence[str], title: 
     ax_line.set(
         xlabel="x", ylabel="u", title=f"profiles along the particle row nearest y = {centre:g}"
     )
-    ax_line.legend(fontsize=8)
+    ax_line.legend(fontsize=style.SMALL)
     _title(fig, title)
     return fig
 
@@ -259,17 +308,37 @@ COINCIDENT_LOOK = {
     "markeredgewidth": 1.3,
     "zorder": 3,
 }
+PANEL_COLUMNS = 2  # panels per row: with the legend beside them, within style.MAX_WIDTH_IN
+PANEL_WIDTH, PANEL_HEIGHT = 3.7, 3.0  # inches per panel
 GUIDE_BELOW = 0.4  # the reference slopes run at least 1/GUIDE_BELOW below every data point
-LABEL_GAP = 0.06  # the least gap between two slope labels, as a fraction of the axis height
+LABEL_GAP = 1.5  # the least gap between two slope labels' centres, in lines of their font
 
 
-def _excluded(frame: pd.DataFrame) -> str:
+def _plain_value(value) -> str:
+    number = pd.to_numeric(value, errors="coerce")
+    return str(value) if isinstance(value, str) or pd.isna(number) else f"{float(number):g}"
+
+
+def _excluded(frame: pd.DataFrame, x: str = "nx") -> str:
+    """Every run that is not ok, grouped by method and status with its values of ``x``:
+    'not ok, not drawn: corrected, ghosts wall, jitter 0: diverged at nx = 16, 32, 64'.
+    Complete: no run is left out of the list."""
     bad = frame[frame["status"] != "ok"]
     if bad.empty:
         return ""
-    items = [f"{r.run_id}: {r.status}" for r in bad.itertuples()]
-    shown = items[:8] + ([f"... and {len(items) - 8} more"] if len(items) > 8 else [])
-    return "not ok, not drawn: " + "; ".join(shown)
+    keys = [c for c in varying(frame, method_columns(frame, x)) if c in bad and c != x]
+    groups: dict[tuple[str, str], list[str]] = {}
+    for _, r in bad.iterrows():
+        label = ", ".join(
+            _plain_value(r[c]) if c == "operator" else f"{c} {_plain_value(r[c])}" for c in keys
+        )
+        value = _plain_value(r[x]) if x in bad else str(r.get("run_id", ""))
+        groups.setdefault((label or "run", str(r["status"])), []).append(value)
+    items = [
+        f"{label}: {status} at {x} = {', '.join(values)}"
+        for (label, status), values in groups.items()
+    ]
+    return "not ok, not drawn: " + "; ".join(items)
 
 
 def _coincide(
@@ -341,14 +410,16 @@ def _guides(ax, ok: pd.DataFrame, x: str, y: str, slopes: Sequence[float]) -> li
 
 def _place_slope_labels(ax, labels: list[tuple], logy: bool) -> None:
     """Each label beyond the end of its slope (outside the data's x range), apart from
-    the others by at least LABEL_GAP of the axis height."""
+    the others by at least LABEL_GAP lines of their font."""
     if not labels:
         return
     lo, hi = ax.get_ylim()
     tr = np.log10 if logy else (lambda v: v)
     inv = (lambda v: 10.0**v) if logy else (lambda v: v)
     tlo, thi = tr(lo), tr(hi)
-    ys = _spread([tr(v) for _x, v, _t, _s in labels], LABEL_GAP * (thi - tlo), tlo, thi)
+    height_pt = ax.get_position().height * ax.figure.get_figheight() * 72
+    gap = LABEL_GAP * style.SMALL / height_pt  # as a fraction of the axis height
+    ys = _spread([tr(v) for _x, v, _t, _s in labels], gap * (thi - tlo), tlo, thi)
     for (xe, _ye, text, side), yt in zip(labels, ys):
         left = side == "left"
         ax.annotate(
@@ -356,7 +427,7 @@ def _place_slope_labels(ax, labels: list[tuple], logy: bool) -> None:
             (xe, inv(yt)),
             xytext=(-7 if left else 7, 0),
             textcoords="offset points",
-            fontsize=7,
+            fontsize=style.SMALL,
             color="dimgrey",
             va="center",
             ha="right" if left else "left",
@@ -379,13 +450,20 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
     # never merge two methods into one line: add every other varying input column
     inputs = method_columns(frame, "dt" if x in ("dt", "dt_used") else x)
     hue += [c for c in varying(frame, inputs) if c not in hue and c != facet and c != x]
+    if facet is None and _series(frame, hue) > style.MAX_LEGEND:
+        # too many series for one legend: a panel per value of the key with most values
+        # (not the colour's), the rest in the legend
+        others = [h for h in hue if h != hue[0]] if len(hue) > 1 else []
+        if others:
+            facet = max(others, key=lambda h: frame[h].astype(str).nunique())
+            hue = [h for h in hue if h != facet]
     panels = sorted(frame[facet].dropna().unique(), key=str) if facet else [None]
-    ncols = min(3, len(panels))
+    ncols = min(PANEL_COLUMNS, len(panels))
     nrows = int(np.ceil(len(panels) / ncols))
     fig, axes = plt.subplots(
         nrows,
         ncols,
-        figsize=(max(6.4, 4.6 * ncols), 3.8 * nrows),
+        figsize=(max(5.6, PANEL_WIDTH * ncols), PANEL_HEIGHT * nrows),
         squeeze=False,
         sharex=True,
         sharey=bool(plot.get("sharey", True)),
@@ -446,7 +524,7 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
                 "machine epsilon",
                 (0.02, np.finfo(float).eps),
                 xycoords=("axes fraction", "data"),
-                fontsize=7,
+                fontsize=style.SMALL,
                 color="grey",
                 va="bottom",
             )
@@ -469,9 +547,17 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.suptitle(textwrap.fill(title, width=70 * ncols), fontsize=10)
-    note = _excluded(frame)
-    if note:
-        fig.text(0.01, -0.02, note, fontsize=7, color="crimson", wrap=True, va="top")
+    note = _excluded(frame, x)
+    if note:  # wrapped to the panels' width at style.SMALL: every run named, legibly
+        width = int(fig.get_figwidth() * 72 / (0.55 * style.SMALL))
+        fig.text(
+            0.01,
+            -0.02,
+            textwrap.fill(note, width=width),
+            fontsize=style.SMALL,
+            color="crimson",
+            va="top",
+        )
     fig.tight_layout()
     for ax in list(axes.flat)[: len(panels)]:
         if logy:
@@ -485,25 +571,36 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
             texts.append(label + _coincides_text(entry, facet))
         fig.legend(
             handles,
-            texts,
+            [textwrap.fill(t, LEGEND_WRAP) for t in texts],
             loc="upper left",
             bbox_to_anchor=(1.0, 0.97),
-            fontsize=7,
+            fontsize=style.SMALL,
             title=", ".join(hue) if hue else None,
-            title_fontsize=7,
+            title_fontsize=style.SMALL,
             framealpha=0.9,
         )
     return fig
 
 
+LEGEND_WRAP = 40  # characters per line of a legend entry: the legend stays narrow
+
+
+def _series(frame: pd.DataFrame, hue: Sequence[str]) -> int:
+    """The number of series (legend entries) ``hue`` makes of ``frame``."""
+    return len(frame[list(hue)].astype(str).drop_duplicates()) if hue else 1
+
+
 def _ylabel(kind: str, y: str, frame: pd.DataFrame) -> str:
     if kind == "heat":
         return "|heat drift| (0 drawn at 1e-17)"
+    if "t_end" in frame and len(frame) and (frame["t_end"].astype(str) == "steady").all():
+        return y if "_tmax" in y else f"{y}, steady state"
     times = (
         pd.to_numeric(frame.get("t_final", pd.Series(dtype=float)), errors="coerce")
         .dropna()
         .unique()
     )
+    times = times[np.isfinite(times)]
     if "_tmax" in y or len(times) != 1:
         return y
     return f"{y} at t = {times[0]:g}"

@@ -16,6 +16,12 @@
 
 A name no registry knows gets a deterministic fallback from its text (CRC-32), never an
 error, so figures of old tables still draw.
+
+Legibility, the same for every figure: the report shows a PNG at its size in inches (96 CSS
+px per inch, ``analysis.report.page.figure``), so a figure at most ``MAX_WIDTH_IN`` wide
+with no text below ``MIN_FONT`` points reads at 100 % zoom in the report's column
+(1100 px at a window of 1400 px); a legend lists at most ``MAX_LEGEND`` entries (a figure
+with more series facets them). ``rcParams`` below set the sizes every figure starts from.
 """
 
 from __future__ import annotations
@@ -29,6 +35,31 @@ import pandas as pd
 import reference
 
 DPI = 120  # every PNG is saved at this resolution (plots.save); the report shows it at 96 / DPI
+MIN_FONT = 9.0  # points: the smallest text of a figure
+SMALL = MIN_FONT  # slope labels, annotations, legends, cell values
+MAX_WIDTH_IN = 11.0  # inches: the report's column at a window of 1400 px, 96 px per inch
+MAX_LEGEND = 8  # entries of one legend
+
+
+def apply_sizes() -> None:
+    """The rcParams every figure starts from: no text below MIN_FONT."""
+    import matplotlib
+
+    matplotlib.rcParams.update(
+        {
+            "font.size": 10,
+            "axes.titlesize": 10,
+            "axes.labelsize": 10,
+            "xtick.labelsize": SMALL,
+            "ytick.labelsize": SMALL,
+            "legend.fontsize": SMALL,
+            "legend.title_fontsize": SMALL,
+            "figure.titlesize": 11,
+        }
+    )
+
+
+apply_sizes()
 
 # tab10, then Dark2, their greys left out (grey draws the reference slopes): 16
 # qualitative colours, distinct on white.

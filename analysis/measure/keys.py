@@ -27,6 +27,12 @@ METHOD_KEYS = (
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]")
 
 
+def ghosts_text(ghosts: Any) -> str:
+    """A wall treatment in words: 'mirror ghosts', 'phantom ghosts', but 'wall particles'
+    (``wall`` puts particles on the wall, not ghosts beyond it)."""
+    return "wall particles" if ghosts == "wall" else f"{ghosts} ghosts"
+
+
 def format_value(value: Any) -> str:
     """A value as it appears in a run id: short, filesystem-safe and deterministic."""
     if isinstance(value, bool):

@@ -1,6 +1,7 @@
 """The figures of domains beyond boxes: they are written, and they draw what the runs hold."""
 
 import numpy as np
+from helpers import assert_legible, legibility, saved_figures
 from scipy.special import j0, jn_zeros
 
 import sph
@@ -18,12 +19,19 @@ DISK = {
 }
 
 
-def test_particles_figure_draws_every_distribution_and_treatment(tmp_path):
+def test_particles_figure_draws_every_distribution_and_treatment(tmp_path, monkeypatch):
+    drawn = saved_figures(monkeypatch)
     paths, counts = geometry_figures.particles(DISK, tmp_path / "particles")
     assert all(p.stat().st_size > 0 for p in paths) and len(counts) == 4
     for (distribution, treatment), (n_real, n_ghosts) in counts.items():
         size = sph.estimate({**DISK, "ghosts": treatment, "particles": distribution})
         assert (n_real, n_ghosts) == (size.n_particles, size.n_ghosts)
+    # wall particles are named so, not 'ghosts: wall ... 38 ghosts'; legible at 100 %
+    (fig,) = drawn
+    titles = [ax.get_title() for ax in fig.axes]
+    wall = [t for t in titles if "wall" in t]
+    assert len(wall) == 2 and all("wall particles" in t and "ghosts" not in t for t in wall)
+    assert_legible(legibility(fig))
 
 
 def test_error_maps_show_corrected_ten_times_below_gradient_on_the_disk_mode(tmp_path):
