@@ -76,15 +76,18 @@ def shown(path):
 
 SYMBOL_CAPTIONS = (
     "λ_eff/λ of the smooth modes against h / dx, a panel per kernel, a colour per operator, a "
-    "line style per dimension: where a line crosses 1 the lattice bias vanishes.",
+    "line style per dimension: where a line crosses 1 the lattice bias vanishes. An operator "
+    "whose curves equal another's is drawn as × marks on that one's line.",
     "The symbol's largest real part over the Brillouin zone (times dx²/λ, symmetric log "
     "scale): above zero the operator has a growing mode on the lattice.",
     "σ(k)/(-λ|k|²) along axis 0 (solid) and the diagonal (dashed) for every operator: 1 is "
-    "the exact Laplacian; the value at k → 0 is λ_eff/λ.",
+    "the exact Laplacian; the value at k → 0 is λ_eff/λ. An operator that does not map a "
+    "constant to zero (σ(0) ≠ 0) has a ratio that grows without bound as k → 0: it is drawn "
+    "on an axis of its own, so that the others' scale shows their differences.",
 )
 MAP_CAPTIONS = (
     "log10 of the smooth mode's relative L2 error over nx (columns of each panel) and h/dx "
-    "(rows), a panel per kernel x jitter (rows) and operator (columns), on one colour scale; "
+    "(rows), a panel per operator (rows) and kernel x jitter (columns), on one colour scale; "
     "hatched: no ok run.",
     "The periodic lattice's largest real eigenvalue (times dx²/λ, worst over the seeds), a "
     "panel per jitter: a row per kernel x operator, a column per h/dx; above zero (red) a "
