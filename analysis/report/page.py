@@ -649,11 +649,7 @@ def domains_html(
         first = studies[prows["study"].iloc[0]]
         p = problems.get(problem) or {}
         method = first.get("reference", "analytic")
-        ref = (
-            "the exact series solution of reference.radial [analytic]"
-            if method == "analytic" and isinstance(p.get("domain"), Mapping)
-            else reference_text(method, first.get("reference_options"))
-        )
+        ref = reference_text(method, first.get("reference_options"), p)
         description = (p.get("description") or "").strip()
         description += "." if description and not description.endswith(".") else ""
         prows = domain_findings.sort_methods(prows).dropna(axis=1, how="all")
@@ -795,7 +791,9 @@ def study_html(
     """One study: its settings, the runs by status, explanations of odd results, the plot,
     the convergence table with its notes, the runs not ok and the whole table."""
     table, conv = part.get("table"), part.get("convergence")
-    reference = reference_text(study.get("reference", "analytic"), study.get("reference_options"))
+    reference = reference_text(
+        study.get("reference", "analytic"), study.get("reference_options"), problem
+    )
     facts = [f"reference: {reference}"]
     if study.get("also_against"):
         facts.append("also against: " + ", ".join(study["also_against"]))

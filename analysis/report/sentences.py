@@ -260,7 +260,11 @@ def _(f: ClaimCounts) -> list[str]:
     if f.refuted:
         text += f" Refuted even done right: {'claim' if len(f.refuted) == 1 else 'claims'} {listing(f.refuted)}."
     if f.not_evaluated:
-        text += f" {plural(f.not_evaluated, 'more claim')} {'is' if f.not_evaluated == 1 else 'are'} not evaluated (their studies are not in this build)."
+        one = f.not_evaluated == 1
+        text += (
+            f" {plural(f.not_evaluated, 'more claim')} {'is' if one else 'are'} not evaluated "
+            f"({'its study is' if one else 'their studies are'} not in this build)."
+        )
     return [text]
 
 
@@ -333,7 +337,7 @@ def _names(items) -> str:
 def _where(group) -> str:
     nx = ", ".join(cell_text(n) for n in group.nx)
     if group.where == "none":
-        return f"at no nx run ({nx})"
+        return f"in none of its runs (nx = {nx})"
     if group.where == "from":
         return f"from nx = {nx}"
     return f"at nx = {nx} only"
@@ -365,17 +369,25 @@ def _(f: CaseFindings) -> list[str]:
         )
         if b.same:
             lo, hi = b.same_wall_s
+            one = len(b.same) == 1
+            seconds = f"{lo:.3g} s" if lo == hi else f"{lo:.3g} to {hi:.3g} s"
             text += (
-                f" {len(b.same)} other passing runs have as many particles and pairs ("
+                f" {plural(len(b.same), 'other passing run')} "
+                f"{'has' if one else 'have'} as many particles and pairs ("
                 + ", ".join(run_label(r) for r in b.same)
-                + f", {lo:.3g} to {hi:.3g} s): they cost the same, and the "
+                + f", {seconds}): {'it costs' if one else 'they cost'} the same, and the "
                 "wall time that picked this one is within the noise."
             )
         out.append(text)
     else:
         out.append(
-            f"No configuration passes the whole case: of {f.n_runs} SPH runs, none has "
-            "every quantity within its tolerance."
+            "No configuration passes the whole case: "
+            + (
+                "its one SPH run does not have every quantity within its tolerance."
+                if f.n_runs == 1
+                else f"of {plural(f.n_runs, 'SPH run')}, none has every quantity within "
+                "its tolerance."
+            )
         )
     for u in f.unpassed:
         if not u.computed:
@@ -419,7 +431,8 @@ def _(f: CaseFindings) -> list[str]:
         else:
             error, unit, quantity, kernel, nx = m.worst
             what = (
-                f"{len(m.missed)} of {m.n_quantities} quantities, off by up to "
+                f"{len(m.missed)} of {plural(m.n_quantities, 'quantity', 'quantities')}, "
+                "off by up to "
                 f"{error:.3g} {unit} ({quantity}, {kernel}, nx = {cell_text(nx)})"
             )
         out.append(

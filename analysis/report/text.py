@@ -352,8 +352,28 @@ def split_note(note, variable: str = "nx") -> list[str]:
 # -- what a plot measures ---------------------------------------------------------------------
 
 
-def reference_text(method: str, options: Mapping | None = None) -> str:
-    text = REFERENCES.get(method, method)
+def analytic_text(problem: Mapping | None) -> str:
+    """What ``reference.analytic`` computes for ``problem``: a Fourier series on a box, a
+    Bessel series (J0) on a disk, a spherical Bessel series (sin(mu r) / (mu r)) on a ball,
+    a closed form for a steady state (a polynomial on a box, A + B ln r on an annulus)."""
+    if not problem:
+        return REFERENCES["analytic"]
+    if problem.get("t_end") == "steady":
+        return "the exact steady state in closed form"
+    domain = problem.get("domain")
+    shape = next(iter(domain), None) if isinstance(domain, Mapping) else "box"
+    return {
+        "disk": "the exact (Bessel-series) solution",
+        "sphere": "the exact (spherical Bessel-series) solution",
+    }.get(shape, REFERENCES["analytic"])
+
+
+def reference_text(
+    method: str, options: Mapping | None = None, problem: Mapping | None = None
+) -> str:
+    """The reference a study's errors are against, by name: 'the exact (Bessel-series)
+    solution [analytic]' (``problem`` names the series the analytic reference sums)."""
+    text = analytic_text(problem) if method == "analytic" else REFERENCES.get(method, method)
     if options:
         text += f" ({settings_text(options)})"
     return f"{text} [{method}]" if method in REFERENCES else text
@@ -403,7 +423,9 @@ def measured_text(
     if column.startswith("heat_error"):
         return f"{column}, the heat content against the reference's at {when}"
     base = column
-    against = reference_text(study.get("reference", "analytic"), study.get("reference_options"))
+    against = reference_text(
+        study.get("reference", "analytic"), study.get("reference_options"), problem
+    )
     m = re.search(r"_vs_(\w+)$", base)
     if m:
         method = m.group(1)

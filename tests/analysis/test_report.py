@@ -628,8 +628,9 @@ def test_muller_note_reads_the_study_table(tmp_path):
     assert "class='finding'" in html and "support is h" in html
 
 
-def _every_section(tmp_path, request):
-    """A page with every section, each from small constructed tables."""
+def _every_section(tmp_path, request, probes=((10, 2.3), (20, 2.05)), **overrides):
+    """A page with every section, each from small constructed tables: the toy case's SPH
+    runs at (nx, T(mid)) ``probes``; ``overrides`` replace arguments of report.build."""
     from analysis.studies import findings, standard, symbol
     from analysis.studies.standard import PROBE, Case, Quantity
 
@@ -657,10 +658,11 @@ def _every_section(tmp_path, request):
             "probes": {"mid": mid},
             "heat_flow": {},
         }
-        for nx, mid in ((10, 2.3), (20, 2.05))
+        for nx, mid in probes
     ]
-    standard.CASES.add(case)
-    request.addfinalizer(lambda: standard.CASES.remove(case.name))
+    if case.name not in standard.CASES:  # once per test, however many pages it builds
+        standard.CASES.add(case)
+        request.addfinalizer(lambda: standard.CASES.remove(case.name))
     rows = pd.DataFrame(standard.case_rows(case, runs), columns=standard.COLUMNS)
     table = symbol.symbol_table(
         dims=(2,), grid=[1.0, 1.2], kernels=["cubic_spline"], operators=["laplace", "corrected"]
@@ -676,7 +678,7 @@ def _every_section(tmp_path, request):
         }
     )
     studies = {"s": {**STUDY, "description": "A <b>bold</b> & plain sweep."}}
-    return report.build(
+    arguments = dict(
         title="every <section> & more",
         problems={"mode": PROBLEM},
         studies=studies,
@@ -709,6 +711,7 @@ def _every_section(tmp_path, request):
             "figures": [(str(png), "Maps.")],
         },
     )
+    return report.build(**{**arguments, **overrides})
 
 
 def test_the_page_is_valid_html_with_every_section(tmp_path, request):
@@ -1197,3 +1200,115 @@ def test_figures_are_shown_at_their_size_in_inches(tmp_path):
             tmp_path / "s.png" if (tmp_path / "s.png").exists() else tmp_path / "f.png", "c"
         ).width
     )
+
+
+# -- words --------------------------------------------------------------------------------
+
+# words of the people and tools that made the code, not of its results
+INTERNAL_WORDS = re.compile(
+    r"\b(issues?|as asked|stop note|stop|sessions?|reviews?|reviewers?|mends?|mended|"
+    r"warm[ _-]worker|todo|fixme)\b",
+    re.I,
+)
+# the nouns generated text counts
+COUNTED = (
+    "run|claim|case|study|operator|kernel|quantity|point|entry|ghost|particle|crossing|row|"
+    "seed|mode|panel|pair|step|layer|neighbour|configuration|figure|table|cell|value|method"
+)
+PLURALS = {"study": "studies", "quantity": "quantities", "entry": "entries"}
+COUNTED_PLURAL = "|".join(PLURALS.get(n, n + "s") for n in COUNTED.split("|"))
+NUMBER_WORDS = r"(?:more |other |SPH |passing |ok )*"
+ONE_WITH_PLURAL = re.compile(rf"\b1 {NUMBER_WORDS}({COUNTED_PLURAL})\b")
+# not a noun before a noun ('200 neighbour pairs'), not a name ('ISO 10211 case 1')
+MANY_WITH_SINGULAR = re.compile(
+    rf"\b(?:0|[2-9]|[1-9][0-9]+) {NUMBER_WORDS}({COUNTED})\b(?![-_/]| [a-z]+s\b| [0-9])"
+)
+
+
+def wording_mistakes(text: str) -> list[str]:
+    """Internal words, plurals that disagree with their number, nan and '0 of 0' in
+    ``text``, each with its context."""
+    found = []
+    for pattern, keep in (
+        (INTERNAL_WORDS, lambda m: True),
+        (ONE_WITH_PLURAL, lambda m: True),
+        (MANY_WITH_SINGULAR, lambda m: True),
+        (re.compile(r"\bnan\b|\b0 of (?:the )?0\b|at no nx run", re.I), lambda m: True),
+    ):
+        found += [
+            text[max(0, m.start() - 40) : m.end() + 20] for m in pattern.finditer(text) if keep(m)
+        ]
+    return found
+
+
+def page_text(html: str) -> str:
+    """The words a reader sees: no style, no tags, entities decoded, spaces collapsed."""
+    html = re.sub(r"<style>.*?</style>", " ", html, flags=re.S)
+    return re.sub(r"\s+", " ", html_unescape(re.sub(r"<[^>]+>", " ", html)))
+
+
+def test_the_wording_check_finds_each_kind_of_mistake():
+    for wrong in (
+        "as the issue asks",
+        "the warm worker",
+        "1 more claims are not evaluated",
+        "of 1 SPH runs",
+        "2 run of the case",
+        "at no nx run (10, 20)",
+        "order nan",
+        "0 of 0 runs",
+    ):
+        assert wording_mistakes(f"Some text: {wrong}."), wrong
+    assert (
+        wording_mistakes("1 run has 2 runs; 1 more claim is; 1 holds; its error stops falling")
+        == []
+    )
+
+
+def test_the_page_and_the_readme_use_plain_words_and_right_plurals(tmp_path, request):
+    """Rendered pages (every section; a case whose one SPH run fails, one claim not
+    evaluated, a study on a disk) and the README: no internal words, plurals that agree,
+    no nan, and the wordings that replaced the wrong ones."""
+    from analysis.studies import findings
+
+    disk = {
+        **PROBLEM,
+        "description": "a disk, convective wall",
+        "domain": {"disk": {"center": [0, 0], "radius": 1}},
+        "boundary": {"wall": {"type": "robin", "h": 2, "T_inf": 0}},
+    }
+    unevaluated = _claims(study="not_selected").assign(
+        claim="3", as_printed_verdict="not evaluated", done_right_verdict="not evaluated"
+    )
+    png = tmp_path / "d.png"
+    png.write_bytes(PNG)
+    pages = [
+        _every_section(tmp_path, request),
+        _every_section(
+            tmp_path,
+            request,
+            probes=((10, 2.3),),
+            problems={"mode": PROBLEM, "disk": disk},
+            studies={"s": STUDY, "d": {**STUDY, "problem": "disk"}},
+            study_parts={
+                name: {"table": _study_table(study=name), "convergence": _convergence()}
+                | {"plot": str(png)}
+                for name in ("s", "d")
+            },
+            claims=pd.concat([_claims(study="s"), unevaluated], ignore_index=True),
+            findings=[
+                findings.ClaimCounts(1, {"partly": 1}, {"partly": 1}, (), not_evaluated=1),
+                findings.StandardPassed((), ("toy",)),
+            ],
+        ),
+    ]
+    for html in pages:
+        assert wording_mistakes(page_text(html)) == [], wording_mistakes(page_text(html))
+    text = page_text(pages[1])
+    assert "corrected / cubic_spline in none of its runs (nx = 10)" in text
+    assert "its one SPH run does not have every quantity within its tolerance" in text
+    assert "1 more claim is not evaluated (its study is not in this build)" in text
+    assert "reference: the exact (Bessel-series) solution [analytic]" in text
+    assert "reference: the exact (Fourier-series) solution [analytic]" in text  # the box
+    readme = (Path(__file__).parents[2] / "README.md").read_text()
+    assert wording_mistakes(readme) == []

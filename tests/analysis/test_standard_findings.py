@@ -87,11 +87,14 @@ def test_where_each_operator_passes_and_the_cheapest_run():
     assert check.worst_abs_error == pytest.approx(0.02) and check.skipped == ("heat in at x-",)
     text = sentences(found)
     assert text[0] == (
-        "Every quantity within its tolerance: laplace / cubic_spline at no nx run (10, 20, 40); "
+        "Every quantity within its tolerance: laplace / cubic_spline in none of its runs "
+        "(nx = 10, 20, 40); "
         "gradient / cubic_spline at nx = 20 only; corrected / cubic_spline from nx = 20."
     )
     assert text[1].startswith("The cheapest passing run is corrected / cubic_spline / nx = 20:")
-    assert "1 other passing runs have as many particles and pairs" in text[1]
+    assert "1 other passing run has as many particles and pairs (" in text[1]
+    assert "0.3 s): it costs the same" in text[1]  # one run, one time: no '0.3 to 0.3 s'
+    assert "runs have" not in text[1]
 
 
 def test_a_quantity_no_run_passes_gets_its_order_and_the_nx_it_would_need():
