@@ -311,6 +311,8 @@ COINCIDENT_LOOK = {
 PANEL_COLUMNS = 2  # panels per row: with the legend beside them, within style.MAX_WIDTH_IN
 PANEL_WIDTH, PANEL_HEIGHT = 3.7, 3.0  # inches per panel
 GUIDE_BELOW = 0.4  # the reference slopes run at least 1/GUIDE_BELOW below every data point
+SLOPE_LABEL_PT = 5.2 * style.SMALL  # 'order 2' (7 characters), its offset and a gap
+NARROW = 0.04  # the margin after the data, as a power of the data's range (hi / lo)
 LABEL_GAP = 1.5  # the least gap between two slope labels' centres, in lines of their font
 
 
@@ -542,7 +544,12 @@ def study_plot(frame: pd.DataFrame, plot: Mapping, title: str) -> plt.Figure:
             style.readable_log(ax.xaxis)
         if slopes and len(xvalues) > 1 and logx:  # room for the slope labels at their end
             lo, hi = float(np.min(xvalues)), float(np.max(xvalues))
-            wide, narrow = (hi / lo) ** 0.22, (hi / lo) ** 0.04
+            # the room a label takes ('order 2' at style.SMALL and its offset), as a share
+            # of the axis width: the margin before the data that holds it
+            width_pt = ax.get_position().width * fig.get_figwidth() * 72
+            share = min(0.4, SLOPE_LABEL_PT / max(width_pt, 1.0))
+            edge = share * (1 + NARROW) / (1 - share)
+            wide, narrow = (hi / lo) ** edge, (hi / lo) ** NARROW
             ax.set_xlim(*((lo / wide, hi * narrow) if x == "nx" else (lo / narrow, hi * wide)))
     for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)

@@ -51,6 +51,13 @@ def test_a_study_plot_with_many_series_facets_them_and_stays_legible():
     fig = plots.study_plot(frame, {"kind": "convergence", "hue": ["operator"]}, "mode_operators")
     titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
     assert titles == [f"kernel = {k}" for k in sorted(KERNELS)]  # a panel per kernel
+    fig.canvas.draw()  # the slope labels inside their axes, clear of its left spine
+    renderer = fig.canvas.get_renderer()
+    slope_labels = [
+        (ax, t) for ax in fig.axes for t in ax.texts if t.get_text().startswith("order ")
+    ]
+    assert len(slope_labels) == 2 * len(KERNELS)
+    assert all(t.get_window_extent(renderer).x0 > ax.bbox.x0 for ax, t in slope_labels)
     found = legibility(fig)
     assert_legible(found)
     assert found["legend"] == 4  # the operators
