@@ -1312,3 +1312,18 @@ def test_the_page_and_the_readme_use_plain_words_and_right_plurals(tmp_path, req
     assert "reference: the exact (Fourier-series) solution [analytic]" in text  # the box
     readme = (Path(__file__).parents[2] / "README.md").read_text()
     assert wording_mistakes(readme) == []
+
+
+def test_the_page_says_where_each_operator_comes_from(tmp_path):
+    """A reader who knows SPHinXsys finds brookshaw_tensor's origin; every registered
+    operator has its reference, with or without a scorecard."""
+    from sph.discretise.operators import OPERATORS
+
+    table = report.operators_table()
+    sources = {row[0].text: row[1].text for row in table.rows}
+    assert set(sources) == {entry.name for entry in OPERATORS.entries()}
+    assert all(text and text != "–" for text in sources.values())
+    assert "SPHinXsys" in sources["brookshaw_tensor"] and "2003" in sources["brookshaw_tensor"]
+    assert "Brookshaw 1985" in sources["gradient"]
+    text = page_text(_build(tmp_path))  # no scorecard: the operators have a section of their own
+    assert "Where each operator comes from" in text and "as in SPHinXsys" in text
