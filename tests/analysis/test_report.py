@@ -1213,15 +1213,17 @@ INTERNAL_WORDS = re.compile(
 # the nouns generated text counts
 COUNTED = (
     "run|claim|case|study|operator|kernel|quantity|point|entry|ghost|particle|crossing|row|"
-    "seed|mode|panel|pair|step|layer|neighbour|configuration|figure|table|cell|value|method"
+    "seed|mode|panel|pair|step|layer|neighbour|configuration|figure|cell|value|method"
 )
 PLURALS = {"study": "studies", "quantity": "quantities", "entry": "entries"}
 COUNTED_PLURAL = "|".join(PLURALS.get(n, n + "s") for n in COUNTED.split("|"))
 NUMBER_WORDS = r"(?:more |other |SPH |passing |ok )*"
-ONE_WITH_PLURAL = re.compile(rf"\b1 {NUMBER_WORDS}({COUNTED_PLURAL})\b")
-# not a noun before a noun ('200 neighbour pairs'), not a name ('ISO 10211 case 1')
+ONE_WITH_PLURAL = re.compile(rf"(?<![.\d])\b1 {NUMBER_WORDS}({COUNTED_PLURAL})\b")
+# a whole number (not the end of 0.276), not a noun before a noun ('200 neighbour
+# pairs', '36 operator and kernel pairs'), not a name ('ISO 10211 case 1')
 MANY_WITH_SINGULAR = re.compile(
-    rf"\b(?:0|[2-9]|[1-9][0-9]+) {NUMBER_WORDS}({COUNTED})\b(?![-_/]| [a-z]+s\b| [0-9])"
+    rf"(?<![.\d])\b(?:0|[2-9]|[1-9][0-9]+) {NUMBER_WORDS}({COUNTED})\b"
+    r"(?![-_/=]| [a-z]+s\b| [0-9]|,| and | or )"
 )
 
 
