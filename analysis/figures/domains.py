@@ -68,7 +68,7 @@ def particles(
                 ms=3,
                 mfc="none",
                 color=style.PALETTE[3],
-                label="ghosts" if treatment != "wall" else "wall particles",
+                label=ghosts_text(treatment),
             )
             if treatment == "mirror":
                 wall = ghosts.data.points
@@ -90,9 +90,10 @@ def particles(
                 fontsize=style.SMALL,
             )
             ax.set_xticks([]), ax.set_yticks([])
-    axes[0, -1].legend(
-        loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=style.SMALL, frameon=False
-    )
+    for row in range(len(treatments)):  # a legend per row: ghosts or wall particles
+        axes[row, -1].legend(
+            loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=style.SMALL, frameon=False
+        )
     fig.tight_layout()
     paths = save(fig, stem)
     plt.close(fig)

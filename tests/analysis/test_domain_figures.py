@@ -31,6 +31,11 @@ def test_particles_figure_draws_every_distribution_and_treatment(tmp_path, monke
     titles = [ax.get_title() for ax in fig.axes]
     wall = [t for t in titles if "wall" in t]
     assert len(wall) == 2 and all("wall particles" in t and "ghosts" not in t for t in wall)
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    assert [[t.get_text() for t in legend.get_texts()] for legend in legends] == [
+        ["particles", "mirror ghosts"],
+        ["particles", "wall particles"],
+    ]
     assert_legible(legibility(fig))
 
 
