@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import base64
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -41,8 +41,9 @@ import jinja2
 import pandas as pd
 from markupsafe import Markup, escape
 
+from analysis.measure.convergence import WALL
 from analysis.measure.tables import SUMMARY_COLUMNS
-from analysis.report.sentences import run_label, sentences
+from analysis.report.sentences import plural, run_label, sentences
 from analysis.report.tables import Cell, Table, frame_table
 from analysis.report.text import (
     COLUMN_GLOSSARY,
@@ -51,6 +52,7 @@ from analysis.report.text import (
     boundary_text,
     cell_text,
     domain_text,
+    is_steady,
     is_value_column,
     material_text,
     measured_text,
@@ -63,6 +65,7 @@ from analysis.report.text import (
     times_text,
 )
 from analysis.studies import domain_findings, explanations, standard_findings
+from analysis.studies.verdicts import Verdicts
 
 VERDICT_COLOURS = {
     "supported": "#d8f0d8",
@@ -87,6 +90,7 @@ ENV = jinja2.Environment(
     undefined=jinja2.StrictUndefined,
 )
 ENV.filters["breakable"] = breakable
+ENV.filters["plural"] = plural
 ENV.globals["Cell"] = Cell
 ENV.globals["Table"] = Table
 
@@ -106,17 +110,35 @@ def css() -> Markup:
 
 @dataclass(frozen=True)
 class Figure:
-    """An embedded PNG (base64), its caption and the command that rebuilds it."""
+    """An embedded PNG (base64), its caption, the command that rebuilds it and the width
+    at which it is shown (CSS px: its size in inches at 96 px per inch, so that a font of
+    9 pt in the figure is 9 pt on the page at 100 % zoom; None where the PNG's header does
+    not say)."""
 
     alt: str
     data: str
     caption: str
     command: str | None = None
+    width: int | None = None
+
+
+def png_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) in pixels from a PNG's IHDR chunk; None for anything else."""
+    if len(data) < 24 or data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        return None
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
 
 
 def figure(path: str | Path, caption: str, command: str | None = None) -> Figure:
-    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
-    return Figure(Path(path).stem, data, caption, command)
+    from analysis.figures.style import DPI
+
+    raw = Path(path).read_bytes()
+    size = png_size(raw)
+    width = round(size[0] * CSS_DPI / DPI) if size else None
+    return Figure(Path(path).stem, base64.b64encode(raw).decode("ascii"), caption, command, width)
+
+
+CSS_DPI = 96  # CSS px per inch
 
 
 # -- header, set-up, glossary ---------------------------------------------------------------
@@ -169,6 +191,98 @@ def glossary_html() -> Markup:
     )
 
 
+# -- which operator when, key findings, the operators ----------------------------------------------
+
+VERDICT_CELL_COLOURS = {
+    "recommended": "#cfeecf",
+    "usable": "#fff0b8",
+    "avoid": "#f6cccc",
+    "not measured": "#ededed",
+}
+
+
+def verdict_html(table: Verdicts) -> Markup:
+    """The table "Which operator when" (``analysis.studies.verdicts``): a row per
+    situation, a column per operator, each cell its verdict, coloured, with the one-line
+    reason and its number below (``sentences.verdict_reason``); how it is computed, the
+    studies whose problem bounds the order and the rows no case measures, folded."""
+    from analysis.report.sentences import verdict_detail, verdict_reason
+
+    head = [Cell("situation", "th")] + [
+        Cell(op, "th", link=f"operator-{op}") for op in table.operators
+    ]
+    rows = []
+    for row in table.rows:
+        cells = [Cell(row.label, "th", cls="situation")]
+        for op in table.operators:
+            v = row.cells[op]
+            cells.append(
+                Cell(
+                    v.verdict,
+                    cls="verdict-cell",
+                    style=f"background:{VERDICT_CELL_COLOURS.get(v.verdict, '#fff')}",
+                    note=verdict_reason(v),
+                    title=verdict_detail(v),
+                )
+            )
+        rows.append(cells)
+    from analysis.studies import verdicts as rules
+
+    return render(
+        "verdict.html",
+        table=Table(rows, head, id="verdicts", cls="verdicts"),
+        kernel=table.kernel,
+        h=f"{table.h_factor:g}",
+        rules=rules,
+        limited=table.limited,
+        uninformative=table.uninformative,
+        unmeasured=table.unmeasured,
+        unpassed=table.unpassed,
+        colours=VERDICT_CELL_COLOURS,
+    )
+
+
+def findings_html(findings: Sequence) -> Markup:
+    """The Key findings as a list, the trade-offs together under their own heading."""
+    from analysis.studies.findings import TradeOffs
+
+    trades = [t for f in findings if isinstance(f, TradeOffs) for t in sentences(f)]
+    plain = [t for f in findings if not isinstance(f, TradeOffs) for t in sentences(f)]
+    return render("findings.html", findings=plain, trades=trades)
+
+
+def operators_table() -> Table:
+    """Each registered operator: where it comes from (its registry entry's ``source``),
+    its description and what the registry says of it."""
+    from sph.discretise.operators import OPERATORS
+
+    def what(entry) -> str:
+        """The first paragraph of the operator's docstring (its description is one line)."""
+        doc = (getattr(entry.weights, "__doc__", "") or "").strip().split("\n\n")[0]
+        return " ".join(doc.split()) or entry.description
+
+    flags = {
+        "conservative": "conserves heat",
+        "tensor": "conductivity tensor",
+        "constant_conductivity": "constant k only",
+        "periodic_only": "periodic sides only",
+        "self_adjoint": "no growing mode",
+    }
+    rows = []
+    for entry in OPERATORS.entries():
+        said = [text for key, text in flags.items() if getattr(entry, key, False)]
+        rows.append(
+            [
+                Cell(entry.name, code=True, anchor=f"operator-{entry.name}"),
+                Cell(getattr(entry, "source", "") or "–"),
+                Cell(what(entry)),
+                Cell(", ".join(said) or "–"),
+            ]
+        )
+    head = [Cell(t, "th") for t in ("operator", "from", "what it is", "registry")]
+    return Table(rows, head, id="operators")
+
+
 # -- the paper's claims ---------------------------------------------------------------------
 
 
@@ -202,13 +316,17 @@ def claims_table(claims: pd.DataFrame) -> Table:
 
 
 def claims_in(claims: pd.DataFrame | None, studies: Mapping) -> pd.DataFrame:
-    """The claims with a case on a study of this report (the others cannot be evaluated)."""
+    """The claims this report can show: those with evidence in some case (a verdict other
+    than 'not evaluated': their table, a study's or a comparison such as claim 7's
+    wall_accuracy, was built), and those with a case on a study of this report."""
     if claims is None or not len(claims):
         return pd.DataFrame()
-    keep = claims["as_printed_study"].astype(str).isin(studies) | claims["done_right_study"].astype(
+    cases = ("as_printed", "done_right")
+    evaluated = (claims[[f"{c}_verdict" for c in cases]] != "not evaluated").any(axis=1)
+    here = claims["as_printed_study"].astype(str).isin(studies) | claims["done_right_study"].astype(
         str
     ).isin(studies)
-    return claims[keep]
+    return claims[evaluated | here]
 
 
 def claims_html(
@@ -232,16 +350,106 @@ def claims_html(
     )
 
 
+# -- the error at the wall: SPH against finite elements ----------------------------------------
+
+ELEMENTS = {"fem_p1": "P1", "fem_p2": "P2"}
+
+
+def wall_accuracy_html(
+    table: pd.DataFrame, settings: Mapping | None, out: str, user_configfiles: Sequence[str]
+) -> Markup | None:
+    """The report's "Error at the wall" (claim 7's evidence, ``analysis.studies.
+    wall_accuracy``): a row per SPH configuration at its finest nx beside P1 and P2 at equal
+    unknowns and at equal wall time (ratios below 1: SPH more accurate), the whole table
+    folded. None when the table has no SPH configuration or no element."""
+    from analysis.studies.wall_accuracy import comparison
+
+    rows = comparison(table)
+    if rows.empty:
+        return None
+    elements = [m for m in dict.fromkeys(table["method"].astype(str)) if m.startswith("fem")]
+    head = [
+        Cell(t, "th")
+        for t in (
+            "SPH configuration",
+            "nx",
+            "particles",
+            "wall time, s",
+            "error at the wall",
+            "interior error",
+        )
+    ]
+    for m in elements:
+        for axis in ("as many unknowns", "the same wall time"):
+            head.append(Cell(f"{ELEMENTS.get(m, m)}, {axis}", "th"))
+    body = []
+    for r in rows.itertuples(index=False):
+        row = r._asdict()
+        cells = [
+            Cell(f"{row['operator']}, {row['ghosts']}, {row['particles']}"),
+            Cell(cell_text(row["nx"]), cls="num"),
+            Cell(cell_text(row["unknowns"]), cls="num"),
+            Cell(cell_text(row["wall_s"], "{:.2g}"), cls="num"),
+            Cell(cell_text(row["wall_error"], "{:.2g}"), cls="num"),
+            Cell(cell_text(row["interior_error"], "{:.2g}"), cls="num"),
+        ]
+        for m in elements:
+            for axis in ("at_unknowns", "at_time"):
+                ratio = row.get(f"ratio_{m}_{axis}", math.nan)
+                cells.append(
+                    Cell(
+                        cell_text(row.get(f"{m}_{axis}", math.nan), "{:.2g}"),
+                        cls="num",
+                        note=f"SPH / {ELEMENTS.get(m, m)} = {ratio:.2g}" if pd.notna(ratio) else "",
+                        style=f"background:{PASS_COLOUR if ratio < 1 else FAIL_COLOUR}"
+                        if pd.notna(ratio)
+                        else "",
+                    )
+                )
+        body.append(cells)
+    band = pd.to_numeric(table.get("band"), errors="coerce").dropna()
+    return render(
+        "wall_accuracy.html",
+        problem=(settings or {}).get("problem"),
+        band=f"{band.iloc[0]:g}" if len(band) else "2",
+        table=Table(body, head, id="wall-accuracy"),
+        rows=len(table),
+        full=frame_table(table),
+        command=rebuild_command([f"{out}/tables/wall_accuracy.csv"], user_configfiles),
+    )
+
+
 # -- convergence tables ---------------------------------------------------------------------
 
 
-def convergence_view(conv: pd.DataFrame, study: str, variable: str = "nx") -> dict:
+STEADY_UNUSED = ("integrator",)  # method keys a steady run does not use
+
+
+def convergence_view(
+    conv: pd.DataFrame, study: str, variable: str = "nx", steady: bool = False
+) -> dict:
     """The convergence table: the columns common to every row stated above it, the fitted
-    orders highlighted, a row number per row, and the notes (runs kept out of the fit)
-    below it, by row, not in a column."""
+    orders highlighted, a row number per row, each error with its run's wall time below it
+    (``wall_s@...``), and the notes (runs kept out of the fit) below it, by row, not in a
+    column. ``steady``: the study's runs are steady, so the columns of time integration
+    (``STEADY_UNUSED``) are left out."""
     lead = [c for c in conv.columns if not is_value_column(c)]
     common = [c for c in lead if len(conv) > 1 and conv[c].astype(str).nunique(dropna=False) == 1]
-    shown = conv[[c for c in conv.columns if c != "note" and c not in common]]
+    if steady:  # a steady run has no time step: its integrator is not used
+        common = [c for c in common if c not in STEADY_UNUSED]
+        lead = [c for c in lead if c not in STEADY_UNUSED]
+    walls = {c: f"{WALL}@{c.split('@', 1)[1]}" for c in conv.columns if "@" in c}
+    walls = {c: w for c, w in walls.items() if w in conv and not c.startswith(f"{WALL}@")}
+    shown = conv[
+        [
+            c
+            for c in conv.columns
+            if c != "note"
+            and c not in common
+            and not c.startswith(f"{WALL}@")
+            and (c in lead or is_value_column(c))
+        ]
+    ]
     labels = [c for c in lead if c not in common]
     notes, firsts = [], []
     for i, (_, row) in enumerate(conv.iterrows(), start=1):
@@ -253,10 +461,24 @@ def convergence_view(conv: pd.DataFrame, study: str, variable: str = "nx") -> di
             firsts.append(Cell(f"{i}*", link=anchor))
         else:
             firsts.append(Cell(str(i)))
+    table = frame_table(shown, first=firsts)
+    if walls:  # each error with its run's wall time below it
+        columns = list(shown.columns)
+        rows = []
+        for i, cells in enumerate(table.rows):
+            cells = list(cells)
+            for column, wall in walls.items():
+                seconds = conv[wall].iloc[i]
+                if pd.notna(seconds):
+                    at = columns.index(column) + 1  # after the row number
+                    cells[at] = replace(cells[at], note=f"{seconds:.2g} s")
+            rows.append(cells)
+        table = replace(table, rows=rows)
     return {
         "common": ", ".join(f"{c} = {cell_text(conv[c].iloc[0])}" for c in common),
-        "table": frame_table(shown, first=firsts),
+        "table": table,
         "notes": notes,
+        "walls": bool(walls),
     }
 
 
@@ -331,9 +553,11 @@ def standard_cases_html(
     problems: Mapping,
     out: str,
     user_configfiles: Sequence[str],
-) -> Markup:
-    """The report's "Standard cases": per case its source, references, the operators run,
-    the findings (``analysis.studies.standard_findings``) and its table."""
+) -> tuple[Markup, tuple[tuple[str, str], ...]]:
+    """The report's "Standard cases": per case (folded, its verdict in the heading) its
+    source, references, the operators run, the findings
+    (``analysis.studies.standard_findings``) and its table; and the cases' anchors for the
+    contents."""
     from analysis.studies.standard import CASES
 
     cases = []
@@ -357,13 +581,41 @@ def standard_cases_html(
                 "operators": sentences(operators)[0],
                 "findings": sentences(standard_findings.case_findings(rows, summ)),
                 "table": standard_case_table(rows, summ, name),
+                "summary": case_summary(summ),
+                "steady": (problems.get(problem) or {}).get("t_end") == "steady",
             }
         )
     command = rebuild_command(
         [f"{out}/tables/standard_cases.csv", f"{out}/tables/standard_cases_summary.csv"],
         user_configfiles,
     )
-    return render("standard.html", cases=cases, command=command)
+    steady = sum(1 for c in cases if c["steady"])
+    body = render(
+        "standard.html",
+        cases=cases,
+        command=command,
+        kinds=", ".join(
+            p
+            for p in (
+                plural(steady, "steady case") if steady else "",
+                plural(len(cases) - steady, "transient case") if len(cases) > steady else "",
+            )
+            if p
+        ),
+    )
+    return body, tuple((f"standard-case-{c['name']}", c["name"]) for c in cases)
+
+
+def case_summary(summary: pd.DataFrame) -> str:
+    """A case's line in its folded heading: which SPH runs pass it, or that none does."""
+    runs = standard_findings.sph_runs(summary)
+    passed = runs[standard_findings.flags(runs["passed"])]
+    if runs.empty:
+        return "no SPH run"
+    if passed.empty:
+        return f"no SPH run passes ({plural(len(runs), 'run')})"
+    pairs = dict.fromkeys(f"{r.operator} / {r.kernel}" for r in passed.itertuples())
+    return f"passed by {len(passed)} of the {plural(len(runs), 'SPH run')}: " + ", ".join(pairs)
 
 
 # -- domains beyond boxes -------------------------------------------------------------------
@@ -379,8 +631,9 @@ def domains_html(
     figures: Sequence[tuple[str, str, str]],
     out: str,
     user_configfiles: Sequence[str],
-) -> Markup:
-    """The report's "Domains beyond boxes": the figures of shapes, then per problem of the
+) -> Markup | None:
+    """The report's "Domains beyond boxes" (None when no table and no figure of it was
+    built): the figures of shapes, then per problem of the
     listed studies a table of the fitted orders per operator x wall treatment x particle
     distribution and the findings read from it (``analysis.studies.domain_findings``); for
     a re-entrant corner (``corners``) its orders against the theory's."""
@@ -396,11 +649,7 @@ def domains_html(
         first = studies[prows["study"].iloc[0]]
         p = problems.get(problem) or {}
         method = first.get("reference", "analytic")
-        ref = (
-            "the exact series solution of reference.radial [analytic]"
-            if method == "analytic" and isinstance(p.get("domain"), Mapping)
-            else reference_text(method, first.get("reference_options"))
-        )
+        ref = reference_text(method, first.get("reference_options"), p)
         description = (p.get("description") or "").strip()
         description += "." if description and not description.endswith(".") else ""
         prows = domain_findings.sort_methods(prows).dropna(axis=1, how="all")
@@ -428,6 +677,8 @@ def domains_html(
                 "findings": [t for f in found for t in sentences(f)],
             }
         )
+    if not sections and not shown:
+        return None
     command = rebuild_command(
         [f"{out}/tables/{s}_convergence.csv" for s in names], user_configfiles
     )
@@ -462,12 +713,13 @@ def symbols_html(
                 + ", ".join(f"{r.operator} {r.lambda_eff_ratio:.4f}" for r in part.itertuples())
             )
     growing = table[table["max_real"] > GROWING]
+    growth: list[str] = []
     for (kernel, operator, dim), part in growing.groupby(["kernel", "operator", "dim"], sort=False):
         of = int(
             ((table.kernel == kernel) & (table.operator == operator) & (table.dim == dim)).sum()
         )
-        findings.append(
-            f"growing modes: {operator} with {kernel} in {dim}D at {len(part)} of the {of} "
+        growth.append(
+            f"{operator} with {kernel} in {dim}D at {len(part)} of the {of} "
             f"values of h / dx (largest max Re σ dx²/λ = {part['max_real'].max():.3g} "
             f"at h = {part.loc[part['max_real'].idxmax(), 'h_factor']:g} dx)"
         )
@@ -481,6 +733,7 @@ def symbols_html(
     return render(
         "symbols.html",
         findings=findings,
+        growth=growth,
         figures=[figure(png, caption) for png, caption in figures],
         crossings=len(unbiased),
         unbiased=frame_table(unbiased),
@@ -538,7 +791,9 @@ def study_html(
     """One study: its settings, the runs by status, explanations of odd results, the plot,
     the convergence table with its notes, the runs not ok and the whole table."""
     table, conv = part.get("table"), part.get("convergence")
-    reference = reference_text(study.get("reference", "analytic"), study.get("reference_options"))
+    reference = reference_text(
+        study.get("reference", "analytic"), study.get("reference_options"), problem
+    )
     facts = [f"reference: {reference}"]
     if study.get("also_against"):
         facts.append("also against: " + ", ".join(study["also_against"]))
@@ -553,6 +808,7 @@ def study_html(
         "problem": study.get("problem"),
         "facts": facts,
         "status_counts": status_counts(table) if built else "",
+        "summary": study_summary(table, conv, study) if built else "not built",
         "notes": [
             t for n in explanations.support_explanations(table, problem) for t in sentences(n)
         ]
@@ -578,7 +834,7 @@ def study_html(
         context["convergence"] = {
             "variable": var,
             "measured": measured_text(norm, study, table, problem),
-            **convergence_view(conv, name, var),
+            **convergence_view(conv, name, var, is_steady(table, problem)),
         }
     if built:
         bad = table[table["status"] != "ok"]
@@ -589,6 +845,64 @@ def study_html(
     return render("study.html", **context)
 
 
+def peer_table(bench: pd.DataFrame) -> Table | None:
+    """The PySPH comparison of the bench (cases plate160, plate320: ours and PySPH's
+    whole processes, serial, on the paper's plate): a row per case with both wall times,
+    their ratio and both errors against the exact series; None when the bench did not run
+    it (``benchmark: full`` does)."""
+    if "case" not in bench:
+        return None
+    plates = bench[bench["case"].astype(str).str.fullmatch(r"plate\d+")]
+    rows = []
+    for case, part in plates.groupby("case", sort=False):
+        note = part.get("note", pd.Series("", index=part.index)).fillna("").astype(str)
+        ours, peer = part[note.str.startswith("sph")], part[note.str.startswith("pysph")]
+        if ours.empty:
+            continue
+        o = ours.iloc[0]
+        p = peer.iloc[0] if len(peer) else None
+        ratio = float(p["wall_s"]) / float(o["wall_s"]) if p is not None else math.nan
+        rows.append(
+            [
+                Cell(case),
+                Cell(cell_text(o.get("N")), cls="num"),
+                Cell(cell_text(o["wall_s"], "{:.3g}"), cls="num"),
+                Cell(cell_text(p["wall_s"] if p is not None else None, "{:.3g}"), cls="num"),
+                Cell(f"{ratio:.1f}x" if math.isfinite(ratio) else "PySPH not installed", cls="num"),
+                Cell(cell_text(o.get("error"), "{:.4g}"), cls="num"),
+                Cell(cell_text(p.get("error") if p is not None else None, "{:.4g}"), cls="num"),
+            ]
+        )
+    if not rows:
+        return None
+    head = [
+        Cell(t, "th")
+        for t in (
+            "case",
+            "particles",
+            "this solver, s",
+            "PySPH, s",
+            "PySPH / this solver",
+            "L2 error, this solver",
+            "L2 error, PySPH",
+        )
+    ]
+    return Table(rows, head, id="pysph")
+
+
+def study_summary(table: pd.DataFrame, conv: pd.DataFrame | None, study: Mapping) -> str:
+    """A study's line in its folded heading: its runs by status and its best fitted order."""
+    text = plural(len(table), "run") + ": " + status_counts(table)
+    norm = (study.get("convergence") or {}).get("norm", "l2_rel")
+    if conv is not None and f"order_{norm}" in conv:
+        orders = pd.to_numeric(conv[f"order_{norm}"], errors="coerce")
+        if orders.notna().any():
+            best = conv.loc[orders.idxmax()]
+            who = f" ({best['operator']})" if "operator" in conv else ""
+            text += f"; highest order {orders.max():.2f}{who}"
+    return text
+
+
 ROOFLINE_CAPTION = (
     "Roofline of the stage kernels (analysis.bench.cases, case layouts): pair updates per second "
     "against the bytes each moves per pair update (the layout's arrays and 32 bytes per row "
@@ -596,6 +910,17 @@ ROOFLINE_CAPTION = (
     "triad measured in the same run (1 and 2 threads; the shaded band spans the first and "
     "last triad of the run); green: the jittered lattice (plain layout)."
 )
+
+
+@dataclass(frozen=True)
+class Section:
+    """A section of the page: its anchor, title, body and the entries it adds under its
+    own in the contents (anchor, label)."""
+
+    anchor: str
+    title: str
+    body: Markup
+    children: tuple[tuple[str, str], ...] = ()
 
 
 def build(
@@ -621,116 +946,147 @@ def build(
     scorecard: pd.DataFrame | None = None,
     findings: Sequence = (),
     maps: Mapping | None = None,
+    wall_accuracy: pd.DataFrame | None = None,
+    verdicts: Verdicts | None = None,
 ) -> str:
     """The report HTML. ``paper_figures``: (name, png, caption); ``study_parts[study]``:
     {"plot": png or None, "convergence": DataFrame, "table": DataFrame}; ``performance``:
     the table of ``analysis.bench.cases`` with its (png, caption) figures, when built;
-    ``provenance``: from ``analysis.report.provenance``; ``out``: the results root; ``user_configfiles``:
-    the --configfile files (the rebuild commands name them); ``claim_settings``: the
-    config's ``claims:`` (the notes on the claims read their cases); ``standard``: the
-    standard-cases tables {"table": long, "summary": per run} (``analysis.studies.standard``) and
-    ``standard_settings`` the config's ``standard_cases:``, when built; ``domains``: the
-    config's ``domains:`` (its selected studies) and ``domain_figures`` its figures as
-    (name, png, caption), for the section "Domains beyond boxes"; ``symbols``: the symbol
-    tables {"table", "unbiased"} and their "figures" (png, caption), for "Fourier symbols";
-    ``scorecard``: the operator scorecard (``analysis.studies.scorecard``); ``findings``: the Key
-    findings (``analysis.studies.findings``), shown first; ``maps``: the maps' tables
-    {"fit", "stability"} and "figures" (png, caption), for "Error and stability maps"."""
+    ``provenance``: from ``analysis.report.provenance``; ``out``: the results root;
+    ``user_configfiles``: the --configfile files (the rebuild commands name them);
+    ``claim_settings``: the config's ``claims:`` (the notes on the claims read their
+    cases); ``standard``: the standard-cases tables {"table": long, "summary": per run}
+    (``analysis.studies.standard``) and ``standard_settings`` the config's
+    ``standard_cases:``, when built; ``domains``: the config's ``domains:`` (its selected
+    studies) and ``domain_figures`` its figures as (name, png, caption), for "Domains
+    beyond boxes"; ``symbols``: the symbol tables {"table", "unbiased"} and their
+    "figures" (png, caption), for "Fourier symbols"; ``scorecard``: the operator scorecard
+    (``analysis.studies.scorecard``); ``findings``: the Key findings
+    (``analysis.studies.findings``); ``maps``: the maps' tables {"fit", "stability"} and
+    "figures" (png, caption), for "Error and stability maps"; ``wall_accuracy``: claim 7's
+    comparison table, for "Error at the wall"; ``verdicts``: the table "Which operator
+    when" (``analysis.studies.verdicts``), shown first.
+
+    A section whose data are absent is left out, never printed empty: a user's config
+    without the default extras (maps, symbols, scorecard, standard cases) gets the
+    sections of its own studies."""
     user = list(user_configfiles)
     shown_claims = claims_in(claims, studies)
     paper = bool(len(shown_claims)) or bool(paper_figures)
-    show_domains = bool(domains and (domains.get("studies") or domain_figures))
-    sections = []
-    if standard is not None:
-        sections.append(
-            (
-                "standard",
-                "Standard cases",
-                standard_cases_html(
-                    standard["table"],
-                    standard["summary"],
-                    standard_settings or {},
-                    studies,
-                    problems,
-                    out,
-                    user,
-                ),
-            )
-        )
-    if show_domains:
-        sections.append(
-            (
-                "domains",
-                "Domains beyond boxes",
-                domains_html(domains, studies, study_parts, problems, domain_figures, out, user),
-            )
-        )
-    if symbols is not None:
-        sections.append(
-            (
-                "symbols",
-                "Fourier symbols",
-                symbols_html(
-                    symbols["table"],
-                    symbols["unbiased"],
-                    symbols["figures"],
-                    out,
-                    user,
-                    symbols.get("runs"),
-                ),
-            )
-        )
-    if maps is not None:
-        sections.append(
-            (
-                "maps",
-                "Error and stability maps",
-                maps_html(maps["fit"], maps["stability"], maps["figures"], out, user),
-            )
-        )
-    contents = [("findings", "Key findings")] if findings else []
-    contents += [("numbers", "About the numbers"), ("setup", "Problem set-up")]
-    contents.append(("glossary", "Glossary"))
-    if paper:
-        contents.append(("assumptions", "Assumptions"))
-    if len(shown_claims):
-        contents.append(("claims-sec", "Claims"))
-    if paper_figures:
-        contents.append(("figures", "The paper's figures"))
-    contents += [(anchor, title) for anchor, title, _ in sections]
-    if scorecard is not None:
-        contents.append(("scorecard", "Operator scorecard"))
-    contents.append(("studies", "Studies"))
-    if performance is not None:
-        contents.append(("performance", "Performance"))
-    claims_part = None
+    sections: list[Section] = []
+    if verdicts is not None and verdicts.rows:
+        sections.append(Section("verdict", "Which operator when", verdict_html(verdicts)))
+    if findings:
+        sections.append(Section("findings", "Key findings", findings_html(findings)))
+    sections.append(Section("numbers", "About the numbers", render("numbers.html")))
     if len(shown_claims):
         tables = {n: p["table"] for n, p in study_parts.items() if p.get("table") is not None}
-        claims_part = claims_html(
+        body = claims_html(
             shown_claims,
-            claims,
+            claims if claims is not None else shown_claims,
             tables,
             claim_settings,
             studies,
             problems,
             rebuild_command([f"{out}/tables/claims.csv"], user),
         )
-    card = None
-    if scorecard is not None:
+        sections.append(Section("claims-sec", "Claims of the paper", body))
+    if wall_accuracy is not None and len(wall_accuracy):
+        wall = wall_accuracy_html(wall_accuracy, (domains or {}).get("wall_accuracy"), out, user)
+        if wall is not None:
+            sections.append(
+                Section("wall-accuracy", "Error at the wall: SPH against finite elements", wall)
+            )
+    if standard is not None and len(standard.get("summary", ())):
+        body, children = standard_cases_html(
+            standard["table"],
+            standard["summary"],
+            standard_settings or {},
+            studies,
+            problems,
+            out,
+            user,
+        )
+        sections.append(Section("standard", "Standard cases", body, children))
+    if domains and (domains.get("studies") or domain_figures):
+        body = domains_html(domains, studies, study_parts, problems, domain_figures, out, user)
+        if body is not None:
+            sections.append(Section("domains", "Domains beyond boxes", body))
+    if scorecard is not None and len(scorecard):
         from analysis.studies.scorecard import RULE
 
-        card = {
-            "rule": RULE,
-            "table": frame_table(scorecard),
-            "command": rebuild_command([f"{out}/tables/scorecard.csv"], user),
-        }
-    bench = None
+        body = render(
+            "scorecard.html",
+            rule=RULE,
+            table=frame_table(scorecard),
+            operators=operators_table(),
+            command=rebuild_command([f"{out}/tables/scorecard.csv"], user),
+        )
+        sections.append(Section("scorecard", "Operator scorecard", body))
+    else:
+        sections.append(
+            Section(
+                "operators", "The operators", render("scorecard.html", operators=operators_table())
+            )
+        )
+    if symbols is not None:
+        body = symbols_html(
+            symbols["table"],
+            symbols["unbiased"],
+            symbols["figures"],
+            out,
+            user,
+            symbols.get("runs"),
+        )
+        sections.append(Section("symbols", "Fourier symbols", body))
+    if maps is not None:
+        body = maps_html(maps["fit"], maps["stability"], maps["figures"], out, user)
+        sections.append(Section("maps", "Error and stability maps", body))
+    if paper_figures:
+        figures = [
+            figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user))
+            for name, png, caption in paper_figures
+        ]
+        sections.append(
+            Section("figures", "The paper's figures", render("paper_figures.html", figures=figures))
+        )
+    sections.append(
+        Section(
+            "studies",
+            "Studies",
+            Markup("\n").join(
+                study_html(
+                    name, s, study_parts.get(name, {}), problems.get(s.get("problem")), out, user
+                )
+                for name, s in studies.items()
+            ),
+            tuple((f"study-{name}", name) for name in studies),
+        )
+    )
     if performance is not None:
         bench = {
             "figures": [figure(png, caption) for png, caption in performance_figures],
             "table": frame_table(performance),
+            "peers": peer_table(performance),
             "command": rebuild_command([f"{out}/tables/bench.csv"], user),
         }
+        sections.append(
+            Section("performance", "Performance", render("performance.html", performance=bench))
+        )
+    problem_rows = problems_table(problems)
+    if problem_rows is not None:
+        sections.append(
+            Section("setup", "Problem set-up", render("setup.html", problems=problem_rows))
+        )
+    sections.append(Section("glossary", "Glossary", glossary_html()))
+    if paper:
+        sections.append(
+            Section(
+                "assumptions",
+                "Assumptions the paper leaves open",
+                render("assumptions.html", assumptions=assumptions(problems)),
+            )
+        )
     report_command = rebuild_command([f"{out}/report.html"], user)
     return ENV.get_template("report.html").render(
         title=title,
@@ -738,24 +1094,6 @@ def build(
         configs=(provenance or {}).get("configfiles") or [],
         out=out,
         provenance=provenance_html(provenance, report_command) if provenance else None,
-        contents=contents,
-        findings=[t for f in findings for t in sentences(f)],
-        problems=problems_table(problems),
-        glossary=glossary_html(),
-        assumptions=assumptions(problems) if paper else [],
-        claims=claims_part,
-        paper_figures=[
-            figure(png, caption, rebuild_command([f"{out}/figures/{name}.png"], user))
-            for name, png, caption in paper_figures
-        ],
         sections=sections,
-        scorecard=card,
-        studies=[
-            study_html(
-                name, s, study_parts.get(name, {}), problems.get(s.get("problem")), out, user
-            )
-            for name, s in studies.items()
-        ],
-        performance=bench,
         notes=list(notes),
     )

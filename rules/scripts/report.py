@@ -12,8 +12,8 @@ import pandas as pd
 from analysis.measure.tables import read_table
 from analysis.report import page as report
 from analysis.report.provenance import provenance
-from analysis.studies import standard
-from analysis.studies.findings import key_findings
+from analysis.studies import standard, verdicts
+from analysis.studies.findings import key_findings, study_results
 
 
 def by_stem(paths, suffix=""):
@@ -76,15 +76,18 @@ def shown(path):
 
 SYMBOL_CAPTIONS = (
     "λ_eff/λ of the smooth modes against h / dx, a panel per kernel, a colour per operator, a "
-    "line style per dimension: where a line crosses 1 the lattice bias vanishes.",
+    "line style per dimension: where a line crosses 1 the lattice bias vanishes. An operator "
+    "whose curves equal another's is drawn as × marks on that one's line.",
     "The symbol's largest real part over the Brillouin zone (times dx²/λ, symmetric log "
     "scale): above zero the operator has a growing mode on the lattice.",
     "σ(k)/(-λ|k|²) along axis 0 (solid) and the diagonal (dashed) for every operator: 1 is "
-    "the exact Laplacian; the value at k → 0 is λ_eff/λ.",
+    "the exact Laplacian; the value at k → 0 is λ_eff/λ. An operator that does not map a "
+    "constant to zero (σ(0) ≠ 0) has a ratio that grows without bound as k → 0: it is drawn "
+    "on an axis of its own, so that the others' scale shows their differences.",
 )
 MAP_CAPTIONS = (
     "log10 of the smooth mode's relative L2 error over nx (columns of each panel) and h/dx "
-    "(rows), a panel per kernel x jitter (rows) and operator (columns), on one colour scale; "
+    "(rows), a panel per operator (rows) and kernel x jitter (columns), on one colour scale; "
     "hatched: no ok run.",
     "The periodic lattice's largest real eigenvalue (times dx²/λ, worst over the seeds), a "
     "panel per jitter: a row per kernel x operator, a column per h/dx; above zero (red) a "
@@ -105,11 +108,19 @@ def tables_and_figures(paths, names, captions):
 symbols = tables_and_figures(smk.input.symbol, ("table", "unbiased", "runs"), SYMBOL_CAPTIONS)
 maps = tables_and_figures(smk.input.maps, ("error", "fit", "stability"), MAP_CAPTIONS)
 card = pd.read_csv(smk.input.scorecard[0]) if smk.input.scorecard else None
+wall_accuracy = pd.read_csv(smk.input.wall_accuracy[0]) if smk.input.wall_accuracy else None
+problems = dict(smk.params.problems)
+summary = standard_tables["summary"] if standard_tables else None
+verdict_table = verdicts.verdicts(
+    verdicts.cases(studies, parts, problems), summary, symbols["table"] if symbols else None
+)
 findings = key_findings(
     card,
     claims,
-    standard_tables["summary"] if standard_tables else None,
+    summary,
     symbols["runs"] if symbols else None,
+    verdict_table,
+    study_results(studies, parts) if card is None else None,
 )
 user_configfiles = [shown(f) for f in smk.params.user_configfiles]
 configfiles = [shown(f) for f in smk.params.configfiles]
@@ -117,7 +128,7 @@ out = Path(smk.output[0]).parent.as_posix()  # the results root: OUT/report.html
 prov = provenance(ROOT, configfiles, out, user_configfiles)
 html = report.build(
     title=smk.params.title,
-    problems=dict(smk.params.problems),
+    problems=problems,
     studies=studies,
     claims=claims,
     paper_figures=figs,
@@ -137,5 +148,7 @@ html = report.build(
     scorecard=card,
     findings=findings,
     maps=maps,
+    wall_accuracy=wall_accuracy,
+    verdicts=verdict_table,
 )
 Path(smk.output[0]).write_text(html, encoding="utf-8")

@@ -330,6 +330,30 @@ def test_convergence_table_excludes_runs_that_are_not_ok():
     assert "| operator |" in md and "dt_above_limit" in md and "2.00" in md
 
 
+def test_convergence_table_has_each_run_s_wall_time_beside_its_error():
+    nx = np.array([10, 20, 40])
+    a = _table(5 * nx**-2.0, operator="corrected", kernel="cubic_spline")
+    b = _table(
+        np.r_[0.1, 0.06, 0.05], operator="laplace", kernel="cubic_spline", status={40: "diverged"}
+    )
+    frame = pd.concat([a, b], ignore_index=True)
+    frame["wall_s"] = [0.1, 0.4, 1.6, 0.2, 0.8, 3.2]
+    table = convergence.convergence_table(frame).set_index("operator")
+    assert [c for c in table.columns if c.startswith("wall_s@")] == [
+        "wall_s@nx=10",
+        "wall_s@nx=20",
+        "wall_s@nx=40",
+    ]
+    assert table.loc["corrected", "wall_s@nx=40"] == 1.6
+    assert table.loc["laplace", "wall_s@nx=40"] == 3.2  # a run not ok took its time too
+    assert np.isnan(table.loc["laplace", "l2_rel@nx=40"])
+    md = convergence.to_markdown(table.reset_index())
+    assert " wall_s@nx=40 |" in md and "| 1.6 |" in md
+    # a table without wall times gets no such columns
+    plain = convergence.convergence_table(frame.drop(columns="wall_s"))
+    assert not [c for c in plain.columns if c.startswith("wall_s")]
+
+
 def test_convergence_in_dt():
     dt = np.array([1e-3, 5e-4, 2.5e-4])
     frame = pd.DataFrame(
@@ -493,6 +517,22 @@ def test_claim_wall_accuracy_judges_the_best_configuration_at_equal_unknowns_and
         claims.claim_wall_accuracy(_wall_table([1e-3] * 3, {"fem_p1": fem["fem_p1"]}), {}).verdict
         == "not evaluated"
     )
+
+
+def test_the_wall_comparison_sets_each_configuration_at_its_finest_nx_beside_the_elements():
+    fem = {"fem_p1": [4e-2, 1e-2, 2.5e-3], "fem_p2": [1e-2, 1.25e-3, 1.6e-4]}
+    table = _wall_table([1e-3, 1e-4, 1e-5], fem)
+    table.loc[table["operator"].eq("laplace") & table["nx"].eq(40), "status"] = "diverged"
+    table["interior_error"] = table["wall_error"] / 2
+    rows = wall_accuracy.comparison(table)
+    assert list(rows["operator"]) == ["corrected", "laplace"]  # the lower wall error first
+    best = rows.iloc[0]
+    assert best["unknowns"] == 1600 and best["wall_error"] == pytest.approx(1e-5)
+    assert best["interior_error"] == pytest.approx(5e-6)
+    assert best["fem_p2_at_unknowns"] == pytest.approx(1.6e-4)
+    assert best["ratio_fem_p2_at_unknowns"] == pytest.approx(1e-5 / 1.6e-4)
+    assert rows.iloc[1]["unknowns"] == 400  # its finest ok nx: the run at nx = 40 diverged
+    assert wall_accuracy.comparison(table[table["method"] == "sph"]).empty
 
 
 def test_evaluate_marks_missing_studies_not_evaluated():

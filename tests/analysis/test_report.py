@@ -360,8 +360,117 @@ def test_a_user_config_report_has_no_paper_sections(tmp_path):
 
 
 def test_claims_of_studies_not_in_the_report_are_left_out(tmp_path):
-    html = _build(tmp_path, claims=_claims(study="not_selected"))
+    unevaluated = _claims(study="not_selected").assign(
+        as_printed_verdict="not evaluated", done_right_verdict="not evaluated"
+    )
+    html = _build(tmp_path, claims=unevaluated)
     assert "id='claims-sec'" not in html and "id='assumptions'" not in html
+
+
+def _claim7(verdict="refuted"):
+    return pd.DataFrame(
+        [
+            {
+                "claim": "7",
+                "statement": "The main advantage of SPH is the approximation at the edges.",
+                "as_printed_study": "wall_accuracy",
+                "as_printed_evidence": "best SPH near the wall: laplace, mirror, lattice",
+                "as_printed_verdict": verdict,
+                "as_printed_numbers": "{}",
+                "done_right_study": "wall_accuracy",
+                "done_right_evidence": "best SPH near the wall: corrected, wall, relaxed",
+                "done_right_verdict": verdict,
+                "done_right_numbers": "{}",
+                "verdict": verdict,
+            }
+        ]
+    )
+
+
+def test_every_claim_with_evidence_is_in_the_claims_table(tmp_path):
+    """Claim 7 reads the wall-accuracy table, no study's: it is shown with its evidence,
+    and only the claims without any are counted as not evaluated (in words that agree)."""
+    unevaluated = _claims(study="not_selected").assign(
+        claim="3", as_printed_verdict="not evaluated", done_right_verdict="not evaluated"
+    )
+    claims = pd.concat([_claims(study="s"), _claim7(), unevaluated], ignore_index=True)
+    section = _section(_build(tmp_path, claims=claims), "claims-sec")
+    table = re.search(r"<table id=\"claims\">.*?</table>", section, re.S).group(0)
+    assert "<td>7</td>" in table and "best SPH near the wall: corrected, wall, relaxed" in table
+    assert "<td>3</td>" not in table
+    assert "1 more claim is not evaluated: its study is not in this build." in section
+    assert "1 more claims" not in section
+
+
+def _wall_rows():
+    rows = []
+    for operator, ghosts, particles, errors in (
+        ("corrected", "wall", "relaxed", (1e-3, 1e-4)),
+        ("laplace", "mirror", "lattice", (2e-2, 8e-3)),
+    ):
+        for nx, unknowns, e in zip((16, 32), (200, 800), errors):
+            rows.append(
+                {
+                    "method": "sph",
+                    "operator": operator,
+                    "ghosts": ghosts,
+                    "particles": particles,
+                    "nx": nx,
+                    "status": "ok",
+                    "unknowns": unknowns,
+                    "wall_s": 0.1 * nx,
+                    "band": 2,
+                    "wall_error": e,
+                    "interior_error": e / 2,
+                }
+            )
+    for method, errors in (("fem_p1", (4e-3, 1e-3)), ("fem_p2", (2e-4, 2e-5))):
+        for n, unknowns, e in zip((8, 16), (100, 400), errors):
+            rows.append(
+                {
+                    "method": method,
+                    "order": int(method[-1]),
+                    "n": n,
+                    "status": "ok",
+                    "unknowns": unknowns,
+                    "wall_s": 0.05 * n,
+                    "band": 2,
+                    "wall_error": e,
+                    "interior_error": e,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_the_error_at_the_wall_has_its_section(tmp_path):
+    html = report.build(
+        title="t",
+        problems={"mode": PROBLEM},
+        studies={"s": STUDY},
+        claims=None,
+        paper_figures=[],
+        study_parts={"s": {"table": _study_table(), "convergence": _convergence()}},
+        domains={"studies": [], "wall_accuracy": {"problem": "disk_mode"}},
+        wall_accuracy=_wall_rows(),
+    )
+    section = _section(html, "wall-accuracy")
+    assert section and "href='#wall-accuracy'" in html
+    assert "<code>disk_mode</code>" in section and "within 2 equivalent spacings" in section
+    table = re.search(r"<table id=\"wall-accuracy\">.*?</table>", section, re.S).group(0)
+    first = table[table.index("<tbody>") :]
+    assert first.index("corrected, wall, relaxed") < first.index("laplace, mirror, lattice")
+    assert "P2, as many unknowns" in table and "P1, the same wall time" in table
+    assert "SPH / P2 = " in table and "background:#f7d4d4" in table  # P2 beats SPH here
+    assert "the whole table (8 rows" in section
+    bare = report.build(
+        title="t",
+        problems={"mode": PROBLEM},
+        studies={"s": STUDY},
+        claims=None,
+        paper_figures=[],
+        study_parts={"s": {"table": _study_table(), "convergence": _convergence()}},
+    )
+    assert "wall-accuracy" not in bare  # no table, no section
 
 
 def test_rebuild_commands_name_the_root_and_the_user_config(tmp_path):
@@ -527,8 +636,9 @@ def test_muller_note_reads_the_study_table(tmp_path):
     assert "class='finding'" in html and "support is h" in html
 
 
-def _every_section(tmp_path, request):
-    """A page with every section, each from small constructed tables."""
+def _every_section(tmp_path, request, probes=((10, 2.3), (20, 2.05)), **overrides):
+    """A page with every section, each from small constructed tables: the toy case's SPH
+    runs at (nx, T(mid)) ``probes``; ``overrides`` replace arguments of report.build."""
     from analysis.studies import findings, standard, symbol
     from analysis.studies.standard import PROBE, Case, Quantity
 
@@ -556,10 +666,11 @@ def _every_section(tmp_path, request):
             "probes": {"mid": mid},
             "heat_flow": {},
         }
-        for nx, mid in ((10, 2.3), (20, 2.05))
+        for nx, mid in probes
     ]
-    standard.CASES.add(case)
-    request.addfinalizer(lambda: standard.CASES.remove(case.name))
+    if case.name not in standard.CASES:  # once per test, however many pages it builds
+        standard.CASES.add(case)
+        request.addfinalizer(lambda: standard.CASES.remove(case.name))
     rows = pd.DataFrame(standard.case_rows(case, runs), columns=standard.COLUMNS)
     table = symbol.symbol_table(
         dims=(2,), grid=[1.0, 1.2], kernels=["cubic_spline"], operators=["laplace", "corrected"]
@@ -575,7 +686,7 @@ def _every_section(tmp_path, request):
         }
     )
     studies = {"s": {**STUDY, "description": "A <b>bold</b> & plain sweep."}}
-    return report.build(
+    arguments = dict(
         title="every <section> & more",
         problems={"mode": PROBLEM},
         studies=studies,
@@ -608,6 +719,7 @@ def _every_section(tmp_path, request):
             "figures": [(str(png), "Maps.")],
         },
     )
+    return report.build(**{**arguments, **overrides})
 
 
 def test_the_page_is_valid_html_with_every_section(tmp_path, request):
@@ -629,7 +741,7 @@ def test_the_page_is_valid_html_with_every_section(tmp_path, request):
     ):
         assert f"<h2 id='{anchor}'>" in html and f"href='#{anchor}'" in html, anchor
     assert html.count("data:image/png;base64,") == 6  # every figure embedded
-    assert "Standard cases passed by at least one SPH run: toy; by none: none." in html
+    assert "Standard cases passed by some SPH run: toy; every case is passed." in html
     assert "The cheapest passing run is corrected / cubic_spline / nx = 20" in html
     assert "growing modes: laplace with cubic_spline, jitter 0, at h/dx 1.2" in html
     assert "<p class='small'>A closing note.</p>" in html
@@ -909,3 +1021,319 @@ def test_the_bench_parts_merge_into_one_table_and_its_figures(tmp_path):
     )
     for name in ("bench_scaling", "bench_roofline", "bench_work_precision"):
         assert (tmp_path / f"{name}.png").stat().st_size > 0
+
+
+def test_convergence_tables_show_each_run_s_wall_time_below_its_error(tmp_path):
+    conv = _convergence().assign(**{"wall_s@nx=10": [0.012, 0.5], "wall_s@nx=20": [0.25, 1.5]})
+    html = _build(tmp_path, conv=conv)
+    study = html[html.index("<h3 id='study-s'>") :]
+    table = re.search(r"<table><thead><tr><th>#</th>(.*?)</table>", study, re.S).group(0)
+    assert "wall_s@" not in table  # no column of its own: below each error
+    assert "<td class=\"num\">0.04<br><span class='small'>0.012 s</span></td>" in table
+    assert "0.25 s" in table and "1.5 s" in table
+    assert "each with its run's wall time below it" in study
+    # a steady study: no integrator among the columns common to every row
+    steady = _build(
+        tmp_path,
+        conv=conv.assign(integrator="heun"),
+        problems={"mode": {**PROBLEM, "t_end": "steady"}},
+    )
+    assert "integrator = heun" not in steady
+    transient = _build(tmp_path, conv=conv.assign(integrator="heun"))
+    assert "integrator = heun" in transient
+
+
+def _verdict_table():
+    from analysis.studies import verdicts
+
+    base = dict(
+        kernel="cubic_spline",
+        h_factor=1.2,
+        integrator="heun",
+        distribution="lattice",
+        material="uniform",
+        insulated=False,
+        robin=False,
+        dim=2,
+        n_fitted=3,
+        failures=(),
+        finest_nx=64.0,
+        finest_error=1e-3,
+        drift=float("nan"),
+        wall_s=1.0,
+    )
+    rows = [
+        {**base, "study": "s", "operator": "corrected", "wall": "mirror", "order": 2.02},
+        {**base, "study": "s", "operator": "gradient", "wall": "mirror", "order": 0.26},
+        {
+            **base,
+            "study": "d",
+            "operator": "corrected",
+            "wall": "wall",
+            "order": float("nan"),
+            "n_fitted": 0,
+            "failures": (("diverged", (16.0, 32.0)),),
+        },
+        {**base, "study": "d", "operator": "gradient", "wall": "wall", "order": 1.9},
+    ]
+    frame = pd.DataFrame(rows, columns=verdicts.CASE_COLUMNS)
+    return verdicts.verdicts(frame, operators=("laplace", "gradient", "corrected"))
+
+
+def test_the_page_opens_with_which_operator_when(tmp_path):
+    html = report.build(
+        title="t",
+        problems={"mode": PROBLEM},
+        studies={"s": STUDY},
+        claims=None,
+        paper_figures=[],
+        study_parts={"s": {"table": _study_table(), "convergence": _convergence()}},
+        provenance=_provenance(tmp_path),
+        verdicts=_verdict_table(),
+    )
+    first = re.search(r"<h2 id='(\w[\w-]*)'>", html).group(1)
+    assert first == "verdict"  # the verdict is the first section, above every other
+    section = _section(html, "verdict")
+    table = re.search(r"<table class=\"verdicts\" id=\"verdicts\">.*?</table>", section, re.S)
+    table = table.group(0)
+    head = table[: table.index("</thead>")]
+    assert [h for h in re.findall(r"operator-(\w+)", head)] == ["laplace", "gradient", "corrected"]
+    rows = re.findall(r"<tr><th class=\"situation\">(.*?)</th>(.*?)</tr>", table, re.S)
+    cells = {
+        label: re.findall(r">(recommended|usable|avoid|not measured)<", rest)
+        for label, rest in rows
+    }
+    assert cells["mirror ghosts, box · lattice"] == ["not measured", "avoid", "recommended"]
+    assert cells["wall particles · lattice"] == ["not measured", "recommended", "avoid"]
+    assert "stalls: order 0.26" in table and "order 2.02" in table and "diverges (d)" in table
+    assert 'title="d: diverged at nx = 16, 32"' in table  # the runs behind it, on hover
+    # the contents stay in view beside the page
+    assert "<nav class='toc'" in html and "nav.toc { position: fixed" in html
+    nav = html[html.index("<nav") : html.index("</nav>")]
+    assert nav.index("#verdict") < nav.index("#studies") and "#study-s" in nav
+
+
+def test_a_user_config_report_without_the_extras_speaks_of_its_studies(tmp_path):
+    """No scorecard, symbols, maps or standard cases (a config with only:): the Key findings
+    are the study's own, no section is printed empty, no nan, no '0 of 0'."""
+    from analysis.studies import findings, verdicts
+
+    conv = _convergence()
+    parts = {"s": {"table": _study_table(), "convergence": conv, "plot": None}}
+    studies = {"s": STUDY}
+    table = verdicts.verdicts(verdicts.cases(studies, parts, {"mode": PROBLEM}))
+    found = findings.key_findings(
+        None, None, None, None, table, findings.study_results(studies, parts)
+    )
+    html = report.build(
+        title="mine",
+        problems={"mode": PROBLEM},
+        studies=studies,
+        claims=None,
+        paper_figures=[],
+        study_parts=parts,
+        provenance=_provenance(tmp_path),
+        out="results/mine",
+        user_configfiles=["mine.yaml"],
+        findings=found,
+        verdicts=table,
+        domains={"studies": [], "figures": {}},
+    )
+    key = html_unescape(re.sub(r"<[^>]+>", " ", _section(html, "findings")))
+    assert "s: gradient (kernel cubic_spline) converges fastest, first order (order 1.00;" in key
+    assert "no order for corrected (kernel muller)" in key
+    assert "1 of the 3 runs is not ok: gradient (kernel cubic_spline): operator_unstable" in key
+    for anchor in (
+        "standard",
+        "symbols",
+        "maps",
+        "scorecard",
+        "domains",
+        "wall-accuracy",
+        "claims-sec",
+    ):
+        assert f"id='{anchor}'" not in html, anchor
+    text = html_unescape(re.sub(r"<[^>]+>", " ", html))
+    assert not re.search(r"\bnan\b", text, re.I) and "0 of 0" not in text
+    assert "No problems." not in text and "No convergence table" not in text
+
+
+def test_the_performance_section_shows_the_pysph_comparison(tmp_path):
+    bench_rows = pd.DataFrame(
+        [
+            {"case": "scaling", "N": 100, "wall_s": 1.0, "note": ""},
+            {
+                "case": "plate160",
+                "N": 25600,
+                "wall_s": 1.5,
+                "error": 0.02922,
+                "note": "sph whole process",
+            },
+            {
+                "case": "plate160",
+                "N": 25600,
+                "wall_s": 22.0,
+                "error": 0.02923,
+                "note": "pysph whole process",
+            },
+            {
+                "case": "plate320",
+                "N": 102400,
+                "wall_s": 4.24,
+                "error": 0.01848,
+                "note": "sph whole process",
+            },
+        ]
+    )
+    html = _build(tmp_path, performance=bench_rows)
+    section = _section(html, "performance")
+    table = re.search(r"<table id=\"pysph\">.*?</table>", section, re.S).group(0)
+    assert "plate160" in table and "14.7x" in table and "0.02923" in table
+    assert "PySPH not installed" in table  # plate320 has no PySPH row
+    quick = _section(_build(tmp_path, performance=bench_rows.iloc[:1]), "performance")
+    assert '<table id="pysph">' not in quick and "benchmark: full" in quick
+
+
+def test_figures_are_shown_at_their_size_in_inches(tmp_path):
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(5, 2))
+    fig.savefig(tmp_path / "f.png", dpi=style.DPI)
+    plt.close(fig)
+    shown = report.figure(tmp_path / "f.png", "c")
+    assert shown.width == 5 * report.CSS_DPI  # 9 pt in the figure is 9 pt on the page
+    assert (
+        report.png_size(PNG) is None
+        and report.figure(
+            tmp_path / "s.png" if (tmp_path / "s.png").exists() else tmp_path / "f.png", "c"
+        ).width
+    )
+
+
+# -- words --------------------------------------------------------------------------------
+
+# words of the people and tools that made the code, not of its results
+INTERNAL_WORDS = re.compile(
+    r"\b(issues?|as asked|stop note|stop|sessions?|reviews?|reviewers?|mends?|mended|"
+    r"warm[ _-]worker|todo|fixme)\b",
+    re.I,
+)
+# the nouns generated text counts
+COUNTED = (
+    "run|claim|case|study|operator|kernel|quantity|point|entry|ghost|particle|crossing|row|"
+    "seed|mode|panel|pair|step|layer|neighbour|configuration|figure|cell|value|method"
+)
+PLURALS = {"study": "studies", "quantity": "quantities", "entry": "entries"}
+COUNTED_PLURAL = "|".join(PLURALS.get(n, n + "s") for n in COUNTED.split("|"))
+NUMBER_WORDS = r"(?:more |other |SPH |passing |ok )*"
+ONE_WITH_PLURAL = re.compile(rf"(?<![.\d])\b1 {NUMBER_WORDS}({COUNTED_PLURAL})\b")
+# a whole number (not the end of 0.276), not a noun before a noun ('200 neighbour
+# pairs', '36 operator and kernel pairs'), not a name ('ISO 10211 case 1')
+MANY_WITH_SINGULAR = re.compile(
+    rf"(?<![.\d])\b(?:0|[2-9]|[1-9][0-9]+) {NUMBER_WORDS}({COUNTED})\b"
+    r"(?![-_/=]| [a-z]+s\b| [0-9]|,| and | or )"
+)
+
+
+def wording_mistakes(text: str) -> list[str]:
+    """Internal words, plurals that disagree with their number, nan and '0 of 0' in
+    ``text``, each with its context."""
+    found = []
+    for pattern, keep in (
+        (INTERNAL_WORDS, lambda m: True),
+        (ONE_WITH_PLURAL, lambda m: True),
+        (MANY_WITH_SINGULAR, lambda m: True),
+        (re.compile(r"\bnan\b|\b0 of (?:the )?0\b|at no nx run", re.I), lambda m: True),
+    ):
+        found += [
+            text[max(0, m.start() - 40) : m.end() + 20] for m in pattern.finditer(text) if keep(m)
+        ]
+    return found
+
+
+def page_text(html: str) -> str:
+    """The words a reader sees: no style, no tags, entities decoded, spaces collapsed."""
+    html = re.sub(r"<style>.*?</style>", " ", html, flags=re.S)
+    return re.sub(r"\s+", " ", html_unescape(re.sub(r"<[^>]+>", " ", html)))
+
+
+def test_the_wording_check_finds_each_kind_of_mistake():
+    for wrong in (
+        "as the issue asks",
+        "the warm worker",
+        "1 more claims are not evaluated",
+        "of 1 SPH runs",
+        "2 run of the case",
+        "at no nx run (10, 20)",
+        "order nan",
+        "0 of 0 runs",
+    ):
+        assert wording_mistakes(f"Some text: {wrong}."), wrong
+    assert (
+        wording_mistakes("1 run has 2 runs; 1 more claim is; 1 holds; its error stops falling")
+        == []
+    )
+
+
+def test_the_page_and_the_readme_use_plain_words_and_right_plurals(tmp_path, request):
+    """Rendered pages (every section; a case whose one SPH run fails, one claim not
+    evaluated, a study on a disk) and the README: no internal words, plurals that agree,
+    no nan, and the wordings that replaced the wrong ones."""
+    from analysis.studies import findings
+
+    disk = {
+        **PROBLEM,
+        "description": "a disk, convective wall",
+        "domain": {"disk": {"center": [0, 0], "radius": 1}},
+        "boundary": {"wall": {"type": "robin", "h": 2, "T_inf": 0}},
+    }
+    unevaluated = _claims(study="not_selected").assign(
+        claim="3", as_printed_verdict="not evaluated", done_right_verdict="not evaluated"
+    )
+    png = tmp_path / "d.png"
+    png.write_bytes(PNG)
+    pages = [
+        _every_section(tmp_path, request),
+        _every_section(
+            tmp_path,
+            request,
+            probes=((10, 2.3),),
+            problems={"mode": PROBLEM, "disk": disk},
+            studies={"s": STUDY, "d": {**STUDY, "problem": "disk"}},
+            study_parts={
+                name: {"table": _study_table(study=name), "convergence": _convergence()}
+                | {"plot": str(png)}
+                for name in ("s", "d")
+            },
+            claims=pd.concat([_claims(study="s"), unevaluated], ignore_index=True),
+            findings=[
+                findings.ClaimCounts(1, {"partly": 1}, {"partly": 1}, (), not_evaluated=1),
+                findings.StandardPassed((), ("toy",)),
+            ],
+        ),
+    ]
+    for html in pages:
+        assert wording_mistakes(page_text(html)) == [], wording_mistakes(page_text(html))
+    text = page_text(pages[1])
+    assert "corrected / cubic_spline in none of its runs (nx = 10)" in text
+    assert "its one SPH run does not have every quantity within its tolerance" in text
+    assert "1 more claim is not evaluated (its study is not in this build)" in text
+    assert "reference: the exact (Bessel-series) solution [analytic]" in text
+    assert "reference: the exact (Fourier-series) solution [analytic]" in text  # the box
+    readme = (Path(__file__).parents[2] / "README.md").read_text()
+    assert wording_mistakes(readme) == []
+
+
+def test_the_page_says_where_each_operator_comes_from(tmp_path):
+    """A reader who knows SPHinXsys finds brookshaw_tensor's origin; every registered
+    operator has its reference, with or without a scorecard."""
+    from sph.discretise.operators import OPERATORS
+
+    table = report.operators_table()
+    sources = {row[0].text: row[1].text for row in table.rows}
+    assert set(sources) == {entry.name for entry in OPERATORS.entries()}
+    assert all(text and text != "–" for text in sources.values())
+    assert "SPHinXsys" in sources["brookshaw_tensor"] and "2003" in sources["brookshaw_tensor"]
+    assert "Brookshaw 1985" in sources["gradient"]
+    text = page_text(_build(tmp_path))  # no scorecard: the operators have a section of their own
+    assert "Where each operator comes from" in text and "as in SPHinXsys" in text
