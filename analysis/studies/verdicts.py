@@ -48,7 +48,8 @@ A cell (operator x row) is judged on its cases, in this order:
 5. in the row of insulated walls, a heat drift above HEAT_TOL (max |Q(t_end)/Q(0) - 1|
    over the case's ok runs) lowers **recommended** to **usable**.
 
-The standard cases' row (``analysis.studies.standard``'s summary, any kernel): among the
+The standard cases' row (``analysis.studies.standard``'s summary, any kernel; a pass
+counts when it holds at every finer nx, ``passed_finer``): among the
 cases that some SPH run passes (the others tell no operator apart: ``unpassed``), the
 operator passes every one it ran: **recommended**; some: **usable**; none: **avoid**; it
 ran none of them: **not measured**.
@@ -504,7 +505,7 @@ def standard_verdicts(
     if summary is None or not len(summary):
         return {}, ()
     runs = sph_runs(summary)
-    passes = runs.assign(passed=flags(runs["passed"]))
+    passes = runs.assign(passed=flags(runs["passed_finer"]))  # passes that hold when refined
     by_case = passes.groupby("case", sort=False)["passed"].any()
     passable = [c for c, p in by_case.items() if p]
     unpassed = tuple(c for c, p in by_case.items() if not p)

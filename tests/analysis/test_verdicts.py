@@ -193,6 +193,7 @@ def test_the_standard_cases_row_counts_the_cases_some_run_passes():
             "kernel": "cubic_spline",
             "nx": 10,
             "passed": passed,
+            "passed_finer": passed,
         }
 
     summary = pd.DataFrame(
