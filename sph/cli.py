@@ -1,7 +1,8 @@
 """Command line: ``python -m sph run spec.yaml [-o out.npz] [--set key=value ...]``.
 
 Exit status: 0 for an ok run, 1 for a run whose status is not ok, 2 for a user error
-(bad spec, unreadable file); user errors print one line, never a traceback.
+(bad spec, unreadable file), 3 for a fault of the program; errors print one line, never a
+traceback.
 
 The numerics know nothing of the reference solvers or the analysis that judge them, so
 what needs those comes from the layers above through entry-point groups: the summary's
@@ -16,15 +17,15 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import traceback
 import warnings
 from pathlib import Path
 
-import yaml
-
-from sph.problem import catalogue
-from sph.problem.errors import SpecError
+from sph.problem import catalogue, loader
+from sph.problem.errors import SpecError, excerpt
 from sph.problem.registry import installed_entry_points, load_plugin
 from sph.problem.spec import set_key
+from sph.problem.validate import shown
 
 SUMMARY_GROUP = "sph.summary"
 REGISTRIES_GROUP = "sph.registries"
@@ -56,24 +57,17 @@ def load_spec(path: str, overrides: list[str]) -> dict:
     for item in overrides:
         key, sep, value = item.partition("=")
         if not sep:
-            raise SpecError("--set", f"expected key=value, got {item!r}")
-        try:
-            parsed = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise SpecError(key, f"cannot parse value {value!r}") from None
+            raise SpecError("--set", f"expected key=value, got {shown(item)}")
+        parsed = loader.load(value, f"--set {excerpt(key, 40)}", key.strip() or "--set")
         spec = set_key(spec, key.strip(), parsed, remove=parsed is None)  # key=null removes it
     return spec
 
 
 def _read(path: str) -> dict:
-    try:
-        spec = yaml.safe_load(Path(path).read_text())
-    except OSError as err:
-        raise SpecError("spec", f"cannot read {path}: {err.strerror}") from None
-    except yaml.YAMLError as err:
-        raise SpecError("spec", f"{path} is not valid YAML: {err}") from None
+    """The mapping of a spec file: bounded plain data (``sph.problem.loader``) or a refusal."""
+    spec = loader.read(path)
     if not isinstance(spec, dict):
-        raise SpecError("spec", f"{path} must hold a mapping of spec keys")
+        raise SpecError("spec", f"{excerpt(path, 80)} must hold a mapping of spec keys")
     return spec
 
 
@@ -211,3 +205,20 @@ def main(argv=None) -> int:
     except SpecError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except Exception as err:  # a fault of the program, not of the spec: one line, status 3
+        print(f"error: {internal_error(err)}", file=sys.stderr)
+        return 3
+
+
+def internal_error(err: BaseException) -> str:
+    """One line for an exception that is not a refusal: its type, an excerpt of its
+    message, and the innermost place of the package it came from."""
+    where = ""
+    for frame in traceback.extract_tb(err.__traceback__)[::-1]:
+        path = Path(frame.filename)
+        if "sph" in path.parts:
+            where = f" (at {'/'.join(path.parts[path.parts.index('sph') :])} line {frame.lineno})"
+            break
+    return f"internal error, not a fault of the spec{where}: {type(err).__name__}: " + excerpt(
+        str(err), 80
+    )

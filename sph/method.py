@@ -24,7 +24,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.problem.errors import SpecError
 from sph.problem.method_keys import KEYS, Method, markdown, with_table
 from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
-from sph.problem.validate import mapping, plain, unknown_key
+from sph.problem.validate import mapping, plain, plain_data, unknown_key
 
 REGISTRIES = {r.kind: r for r in (KERNELS, OPERATORS, INTEGRATORS, GHOSTS)}  # by spec key
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "run-spec.md"
@@ -113,6 +113,7 @@ def parse_spec(spec: Mapping | RunSpec) -> RunSpec:
     if isinstance(spec, RunSpec):
         return spec
     spec = mapping("spec", spec)
+    plain_data("spec", spec)  # bounded plain data before anything walks it
     for key in spec:
         if key not in PROBLEM_KEYS and key not in METHOD_DEFAULTS:
             raise unknown_key(key, PROBLEM_KEYS + tuple(METHOD_DEFAULTS))

@@ -37,6 +37,7 @@ from sph.problem.geometry import ON_WALL
 from sph.problem.lattice import lattice_points
 from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, sides_of
+from sph.problem.validate import shown
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class WallData:
             bad = self.conditions[self.part[np.argmax(~np.isfinite(out))]]
             raise SpecError(
                 f"boundary.{bad.datum_key}",
-                f"{bad.datum.text!r} is not finite on the wall at t = {t:g}",
+                f"{shown(bad.datum.text)} is not finite on the wall at t = {t:g}",
             )
         return out
 

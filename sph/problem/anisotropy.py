@@ -21,6 +21,7 @@ from typing import Mapping
 import numpy as np
 
 from sph.problem.errors import SpecError
+from sph.problem.validate import shown
 
 SYMMETRY_TOL = 1e-12
 
@@ -84,10 +85,14 @@ def parse_tensor(value, dim: int, key: str = "conductivity") -> np.ndarray:
 
 def _numbers(values, key: str) -> list[float]:
     if not isinstance(values, (list, tuple)):
-        raise SpecError(key, f"must be a list of numbers, got {values!r}")
+        raise SpecError(key, f"must be a list of numbers, got {shown(values)}")
     out = []
     for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise SpecError(key, f"must hold finite numbers, got {v!r}")
+        try:
+            finite = not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+        except OverflowError:  # an integer beyond floating point
+            finite = False
+        if not finite:
+            raise SpecError(key, f"must hold finite numbers, got {shown(v)}")
         out.append(float(v))
     return out

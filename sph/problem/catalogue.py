@@ -14,7 +14,7 @@ from typing import Mapping
 import yaml
 
 from sph.problem.errors import SpecError
-from sph.problem.validate import did_you_mean
+from sph.problem.validate import did_you_mean, listing, shown
 
 PATH = Path(__file__).with_name("problems.yaml")
 
@@ -47,6 +47,6 @@ def problem(name: str) -> dict:
     if name not in problems:
         raise SpecError(
             "problem",
-            f"unknown problem {name!r}{did_you_mean(name, problems)}; known: {', '.join(problems)}",
+            f"unknown problem {shown(name)}{did_you_mean(name, problems)}; known: {listing(problems)}",
         )
     return {k: v for k, v in problems[name].items() if k != "description"}

@@ -35,7 +35,7 @@ import numpy as np
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, parse_expression
 from sph.problem.registry import Entry, Registry
-from sph.problem.validate import mapping, number, unknown_key
+from sph.problem.validate import mapping, number, shown, unknown_key
 
 
 @dataclass(frozen=True)
@@ -321,7 +321,7 @@ def _patches(key: str, specs, dim: int, side: str) -> Patches:
                 f"{here}.type", "a periodic side wraps round as a whole; it cannot be a patch"
             )
         if not isinstance(name, str) or not name:
-            raise SpecError(f"{here}.name", f"must be a non-empty string, got {name!r}")
+            raise SpecError(f"{here}.name", f"must be a non-empty string, got {shown(name)}")
         parts.append(
             dataclasses.replace(
                 condition,

@@ -34,6 +34,7 @@ import numbers
 import numpy as np
 
 from sph.problem.errors import SpecError
+from sph.problem.validate import shown
 
 MAX_LENGTH = 1000
 MAX_DEPTH = 50
@@ -119,8 +120,8 @@ USE_INSTEAD = {
 }
 ALLOWED = (
     "allowed: numbers, {variables}, pi, e, + - * / **, comparisons, & |, "
-    + ", ".join(FUNCTIONS)
-    + ", min, max, atan2, where"
+    + " ".join(FUNCTIONS)
+    + " min max atan2 where"
 )
 
 NUMBER, CONDITION = "number", "condition"
@@ -158,10 +159,10 @@ def parse_expression(value, key, dim, time=False):
     the grammar of the module docstring.
     """
     if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
-        number = _finite(value, str(value), key)
+        number = _finite(value, shown(value), key)  # str() of a huge int can fail
         return Expression(str(value), dim, lambda coords: number, number)
     if not isinstance(value, str):
-        raise SpecError(key, f"expected a number or an expression string, got {value!r}")
+        raise SpecError(key, f"expected a number or an expression string, got {shown(value)}")
     if len(value) > MAX_LENGTH:
         raise SpecError(
             key, f"expression is {len(value)} characters long, the limit is {MAX_LENGTH}"
@@ -202,10 +203,11 @@ class _Builder:
         self.source, self.key, self.dim, self.time = source, key, dim, time
         self.uses_time = False
 
-    def refuse(self, node, what, why="is not allowed"):
+    def refuse(self, node, what, why="is not allowed", allowed=True):
+        """Refuse ``node``, naming it (an excerpt) and, with ``allowed``, what is allowed."""
         token = _short(ast.get_source_segment(self.source, node) or type(node).__name__)
-        allowed = ALLOWED.format(variables=", ".join(VARIABLES[: self.dim] + (TIME,) * self.time))
-        raise SpecError(self.key, f"{what} {token!r} {why}; {allowed}")
+        forms = ALLOWED.format(variables=", ".join(VARIABLES[: self.dim] + (TIME,) * self.time))
+        raise SpecError(self.key, f"{what} {token!r} {why}" + (f"; {forms}" if allowed else ""))
 
     def refuse_kind(self, node, kind):
         """Refuse ``node`` because of ``kind``: its own class or the class of its operator."""
@@ -219,7 +221,9 @@ class _Builder:
         The children of ``node`` are built at ``depth + 1``; constant subtrees are folded.
         """
         if depth > MAX_DEPTH:
-            self.refuse(node, "sub-expression", f"nests deeper than {MAX_DEPTH} levels")
+            self.refuse(
+                node, "sub-expression", f"nests deeper than {MAX_DEPTH} levels", allowed=False
+            )
         function, kind, uses_variables = self._node(node, depth + 1)
         if not uses_variables:
             with np.errstate(all="ignore"):

@@ -31,7 +31,7 @@ import math
 import numpy as np
 
 from sph.problem.errors import SpecError
-from sph.problem.validate import mapping, number, unknown_key
+from sph.problem.validate import mapping, number, shown, unknown_key
 
 AXES = "xyz"
 EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells its sides apart
@@ -543,17 +543,17 @@ SHAPES = {
 
 def _point(key, value, dim):
     if not isinstance(value, (list, tuple)) or len(value) != dim:
-        raise SpecError(key, f"must be a point of {dim} coordinates, got {value!r}")
+        raise SpecError(key, f"must be a point of {dim} coordinates, got {shown(value)}")
     return [number(key, v) for v in value]
 
 
 def _box(key, value, dim) -> Box:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
-        raise SpecError(key, f"must be {dim} pairs [lo, hi] (one per axis), got {value!r}")
+        raise SpecError(key, f"must be {dim} pairs [lo, hi] (one per axis), got {shown(value)}")
     pairs = []
     for axis, pair in zip(AXES, value):
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-            raise SpecError(f"{key}.{axis}", f"must be a pair [lo, hi], got {pair!r}")
+            raise SpecError(f"{key}.{axis}", f"must be a pair [lo, hi], got {shown(pair)}")
         lo, hi = (number(f"{key}.{axis}", v) for v in pair)
         if not hi > lo:
             raise SpecError(f"{key}.{axis}", f"needs lo < hi, got [{lo:g}, {hi:g}]")
@@ -576,12 +576,14 @@ def _ring(key, value, minimum=3):
     """The points of a closed ring; a point repeated next to itself (the closing point of
     a ring written closed, as shapely and GeoJSON write them) is taken once."""
     if not isinstance(value, (list, tuple)):
-        raise SpecError(key, f"must be a list of at least {minimum} points [x, y], got {value!r}")
+        raise SpecError(
+            key, f"must be a list of at least {minimum} points [x, y], got {shown(value)}"
+        )
     points = [_point(f"{key}[{i}]", v, 2) for i, v in enumerate(value)]
     points = [p for i, p in enumerate(points) if p != points[i - 1]] if len(points) > 1 else points
     if len(points) < minimum:
         raise SpecError(
-            key, f"must be a list of at least {minimum} distinct points [x, y], got {value!r}"
+            key, f"must be a list of at least {minimum} distinct points [x, y], got {shown(value)}"
         )
     return points
 
@@ -624,7 +626,7 @@ def parse_shape(key: str, value, dim: int) -> Shape:
         )
         axis = spec.get("axis", "z")
         if axis not in AXES:
-            raise SpecError(f"{here}.axis", f"must be x, y or z, got {axis!r}")
+            raise SpecError(f"{here}.axis", f"must be x, y or z, got {shown(axis)}")
         return Cylinder(
             _point(f"{here}.center", spec["center"], 3),
             number(f"{here}.radius", spec["radius"], positive=True),
@@ -639,7 +641,7 @@ def parse_shape(key: str, value, dim: int) -> Shape:
         or (name == "difference" and len(spec) != 2)
     ):
         count = "two" if name == "difference" else "at least two"
-        raise SpecError(here, f"must be a list of {count} domains, got {spec!r}")
+        raise SpecError(here, f"must be a list of {count} domains, got {shown(spec)}")
     children = [parse_shape(f"{here}[{i}]", v, dim) for i, v in enumerate(spec)]
     return Composite(name, children)
 
@@ -651,7 +653,7 @@ def _polygon(key, spec) -> Polygon:
     vertices = _ring(f"{key}.vertices", spec["vertices"])
     holes = spec.get("holes", [])
     if not isinstance(holes, (list, tuple)):
-        raise SpecError(f"{key}.holes", f"must be a list of rings, got {holes!r}")
+        raise SpecError(f"{key}.holes", f"must be a list of rings, got {shown(holes)}")
     holes = [_ring(f"{key}.holes[{i}]", h) for i, h in enumerate(holes)]
     names = spec.get("names")
     if names is not None:
@@ -662,7 +664,7 @@ def _polygon(key, spec) -> Polygon:
         ):
             raise SpecError(
                 f"{key}.names",
-                f"must be {len(vertices)} names, one per edge of the outer ring, got {names!r}",
+                f"must be {len(vertices)} names, one per edge of the outer ring, got {shown(names)}",
             )
     outer = shapely.Polygon(vertices)
     for i, hole in enumerate(holes):

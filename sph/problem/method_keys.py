@@ -13,7 +13,7 @@ from typing import Any, Iterable, Mapping
 
 from sph.problem.errors import SpecError
 from sph.problem.registry import Registry
-from sph.problem.validate import choice, integer, number
+from sph.problem.validate import choice, integer, number, shown
 
 TABLE_START = (
     "<!-- method keys: from sph/problem/method_keys.py by python -m sph.method --write -->"
@@ -54,7 +54,7 @@ class Key:
         else:
             value = number(key, value, positive=self.positive)
             if self.minimum is not None and value < self.minimum:
-                raise SpecError(key, f"must be >= {self.minimum:g}, got {value!r}")
+                raise SpecError(key, f"must be >= {self.minimum:g}, got {shown(value)}")
         if self.below is not None and not value < self.below:
             note = f" ({self.note})" if self.note else ""
             raise SpecError(key, f"must be < {self.below:g}{note}, got {value:g}")

@@ -36,7 +36,7 @@ from types import FrameType
 from typing import Any, Callable, ClassVar, Generic, Iterable, Iterator, Protocol, TypeVar
 
 from sph.problem.errors import SpecError
-from sph.problem.validate import did_you_mean
+from sph.problem.validate import did_you_mean, listing, shown
 
 T = TypeVar("T", bound="Entry")
 F = TypeVar("F")  # the object a ``register`` decorator registers and gives back
@@ -217,7 +217,9 @@ class Registry(Generic[T]):
         """The refusal of ``name``: the nearest valid name, every valid one (``also`` after
         the entries) and any plugin of the group that did not load."""
         valid = [*self, *also]
-        text = f"unknown {self.kind} {name!r}{did_you_mean(name, valid)}; valid: {', '.join(valid)}"
+        text = (
+            f"unknown {self.kind} {shown(name)}{did_you_mean(name, valid)}; valid: {listing(valid)}"
+        )
         if self._failed:
             text += "; not loaded: " + "; ".join(self._failed)
         return text

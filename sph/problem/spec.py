@@ -24,7 +24,7 @@ from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, parse_expression
 from sph.problem.geometry import Box, Shape, parse_shape
 from sph.problem.lattice import lattice_shape
-from sph.problem.validate import integer, mapping, number, unknown_key
+from sph.problem.validate import integer, mapping, number, plain_data, shown, unknown_key
 
 AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -150,7 +150,7 @@ class Problem:
                 raise SpecError(
                     key,
                     f"must be finite and > 0 everywhere in the domain, "
-                    f"got min {np.nanmin(v):g} from {getattr(self, key).text!r}",
+                    f"got min {np.nanmin(v):g} from {shown(getattr(self, key).text)}",
                 )
             values.append(v)
         return tuple(values)
@@ -162,7 +162,7 @@ class Problem:
         s = self.source(points, t)
         if not np.all(np.isfinite(s)):
             raise SpecError(
-                "source", f"{self.source.text!r} is not finite everywhere in the domain"
+                "source", f"{shown(self.source.text)} is not finite everywhere in the domain"
             )
         return s
 
@@ -170,7 +170,7 @@ class Problem:
         u = self.initial(points)
         if not np.all(np.isfinite(u)):
             raise SpecError(
-                "initial", f"{self.initial.text!r} is not finite everywhere in the domain"
+                "initial", f"{shown(self.initial.text)} is not finite everywhere in the domain"
             )
         return u
 
@@ -191,13 +191,14 @@ def _domain(value: Any, dim: int) -> tuple[tuple[tuple[float, float], ...], Shap
 def _box_domain(value: Any, dim: int) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
         raise SpecError(
-            "domain", f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), got {value!r}"
+            "domain",
+            f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), got {shown(value)}",
         )
     pairs = []
     for axis, pair in zip(AXES, value):
         key = f"domain.{axis}"
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-            raise SpecError(key, f"must be a pair [lo, hi], got {pair!r}")
+            raise SpecError(key, f"must be a pair [lo, hi], got {shown(pair)}")
         lo, hi = (number(key, v) for v in pair)
         if not hi > lo:
             raise SpecError(key, f"needs lo < hi, got [{lo:g}, {hi:g}]")
@@ -252,7 +253,7 @@ def _boundary(
         elif "default" in value:
             resolved[side] = parse_condition(key, value["default"], dim, side)
         else:
-            raise SpecError("boundary", f"no condition for side {side!r} and no 'default'")
+            raise SpecError("boundary", f"no condition for side {shown(side)} and no 'default'")
         chosen = resolved[side].select(side_points(domain, shape, side))  # patches cover the side
         count, seen = taken.setdefault(key, (len(resolved[side].patches), set()))
         seen.update(chosen.tolist())
@@ -292,7 +293,9 @@ def _probes(
     for name, point in value.items():
         key = f"probes.{name}"
         if not isinstance(point, (list, tuple)) or len(point) != len(domain):
-            raise SpecError(key, f"must be a point of {len(domain)} coordinates, got {point!r}")
+            raise SpecError(
+                key, f"must be a point of {len(domain)} coordinates, got {shown(point)}"
+            )
         point = tuple(number(key, v) for v in point)
         for (lo, hi), v, axis in zip(domain, point, AXES):
             slack = 1e-12 * (hi - lo)
@@ -365,7 +368,7 @@ def _regions(value: Any, dim: int) -> dict[str, Expression]:
     """The material fields of ``materials: [{name, where, conductivity, density,
     heat_capacity}, ...]`` (first match wins; only the last may omit ``where``)."""
     if not isinstance(value, (list, tuple)) or not value:
-        raise SpecError("materials", f"must be a non-empty list of regions, got {value!r}")
+        raise SpecError("materials", f"must be a non-empty list of regions, got {shown(value)}")
     regions = []
     for index, region in enumerate(value):
         key = f"materials[{index}]"
@@ -466,7 +469,7 @@ def _times(spec: Mapping) -> tuple[float | None, tuple[float, ...]]:
         t_end = number("t_end", spec["t_end"], positive=True)
     raw = spec.get("output_times", [])
     if not isinstance(raw, (list, tuple)):
-        raise SpecError("output_times", f"must be a list of times, got {raw!r}")
+        raise SpecError("output_times", f"must be a list of times, got {shown(raw)}")
     times = tuple(number("output_times", t, nonnegative=True) for t in raw)
     if any(b <= a for a, b in zip(times, times[1:])):
         raise SpecError("output_times", f"must be strictly increasing, got {list(times)}")
@@ -530,7 +533,7 @@ def problem_from(spec: Mapping) -> Problem:
     t_end, output_times = _times(spec)
     description = spec.get("description", "")
     if not isinstance(description, str):
-        raise SpecError("description", f"must be a string, got {description!r}")
+        raise SpecError("description", f"must be a string, got {shown(description)}")
     source = (
         parse_expression(spec["source"], "source", dim, time=True) if "source" in spec else None
     )
@@ -578,6 +581,7 @@ def parse_problem(spec: Mapping | Problem) -> Problem:
     if isinstance(spec, Problem):
         return spec
     spec = mapping("problem", spec)
+    plain_data("problem", spec)  # bounded plain data before anything walks it
     for key in spec:
         if key not in PROBLEM_KEYS:
             raise unknown_key(key, PROBLEM_KEYS)

@@ -3,8 +3,10 @@ finite (or flagged as not ok): random mutations of valid specs through ``sph.run
 command line, and the cases a new user hit, one by one."""
 
 import contextlib
+import datetime
 import io
 import math
+import time
 
 import numpy as np
 import pytest
@@ -15,6 +17,7 @@ from hypothesis import strategies as st
 
 import sph
 from sph import cli
+from sph.problem import loader
 from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS
 from sph.result import STATUSES
 
@@ -309,3 +312,201 @@ def test_result_exports_csv_and_vtk(tmp_path):
     mesh = meshio.read(result.to_vtk(tmp_path / "r.vtu"))
     assert np.array_equal(mesh.point_data["u@t=0.02"], result.u)
     assert np.array_equal(mesh.points[:, :2], result.x)
+
+
+# -- the cases of a mutation run of the newer keys, one by one --------------------------
+
+BASE_YAML = """\
+dim: 2
+domain: [[0, 1], [0, 1]]
+diffusivity: 1.0
+initial: "sin(pi*x)*sin(pi*y)"
+boundary: {default: {type: dirichlet, value: 0}}
+t_end: 0.01
+nx: 8
+"""
+
+
+def _cli(tmp_path, text, *extra):
+    """Exit status and stderr of ``python -m sph run`` on a spec file holding ``text``."""
+    path = tmp_path / "spec.yaml"
+    path.write_text(text)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = cli.main(["run", str(path), "--quiet", *extra])
+    return code, err.getvalue()
+
+
+def _refused(code, err, key):
+    """One line, ``error: <key>: ...``, at most 200 characters, exit status 2."""
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and len(err.rstrip("\n")) <= 200, err[:400]
+    assert err.startswith(f"error: {key}"), err[:400]
+
+
+def _alias_bomb(where: str) -> str:
+    """Nine levels of anchors, each ten aliases of the one before: 10^9 values expanded."""
+    levels = ["&a0 [x, x, x, x, x, x, x, x, x, x]"]
+    levels += [f"&a{i} [{', '.join([f'*a{i - 1}'] * 10)}]" for i in range(1, 9)]
+    return f"{where}: [{', '.join(levels)}]\n"
+
+
+@pytest.mark.parametrize(
+    "text,key",
+    [
+        (BASE_YAML + _alias_bomb("description"), "spec"),
+        (
+            BASE_YAML.replace("diffusivity: 1.0\n", "")
+            + "materials:\n  - name: "
+            + _alias_bomb("x").split(": ", 1)[1]
+            + "    conductivity: 1\n",
+            "spec",
+        ),
+        (BASE_YAML + "self: &s [*s]\n", "spec"),  # an alias inside its own anchor
+    ],
+)
+def test_an_alias_bomb_is_refused_while_it_is_read(tmp_path, text, key):
+    started = time.perf_counter()
+    code, err = _cli(tmp_path, text)
+    _refused(code, err, key)
+    assert "*a" not in err and "x, x" not in err  # the structure is not echoed
+    assert time.perf_counter() - started < 5
+
+
+def test_aliases_of_a_small_spec_are_read():
+    spec = loader.load(BASE_YAML + "probes: {a: &p [0.5, 0.5], b: *p}\n")
+    assert spec["probes"] == {"a": [0.5, 0.5], "b": [0.5, 0.5]}
+
+
+HUGE = "1" + "0" * 400
+
+
+@pytest.mark.parametrize(
+    "old,new,key",
+    [
+        ("nx: 8", f"nx: {HUGE}", "nx"),
+        ("t_end: 0.01", f"t_end: 0.01\nprobes: {{p: [{HUGE}, 0.5]}}", "probes.p"),
+        ("[[0, 1], [0, 1]]", f"[[0, {HUGE}], [0, 1]]", "domain.x"),
+        ("[[0, 1], [0, 1]]", f"{{disk: {{center: [0, 0], radius: {HUGE}}}}}", "domain.disk.radius"),
+        ("t_end: 0.01", f"t_end: {HUGE}", "t_end"),
+        ("nx: 8", "nx: 8\nmax_steps: " + HUGE, "max_steps"),
+        ("value: 0", f"value: {HUGE}", "boundary.default.value"),
+        ("diffusivity: 1.0", f"conductivity: [[{HUGE}, 0], [0, 1]]", "conductivity"),
+    ],
+)
+def test_a_huge_integer_is_refused_naming_its_key(tmp_path, old, new, key):
+    _refused(*_cli(tmp_path, BASE_YAML.replace(old, new)), key)
+
+
+@pytest.mark.parametrize(
+    "text,key",
+    [
+        (BASE_YAML + "7: 1\n", "7"),
+        (
+            BASE_YAML.replace("[[0, 1], [0, 1]]", "{disk: {center: [0, 0], radius: 1}, 7: 1}"),
+            "domain.7",
+        ),
+        (
+            BASE_YAML.replace("default:", "null: {type: dirichlet, value: 0}, default:"),
+            "boundary.None",
+        ),
+    ],
+)
+def test_a_key_that_is_not_a_string_is_refused(tmp_path, text, key):
+    _refused(*_cli(tmp_path, text), key)
+
+
+def test_a_date_stays_a_string_and_other_tags_are_refused(tmp_path):
+    materials = BASE_YAML.replace(
+        "diffusivity: 1.0", "materials: [{name: 2020-01-01, conductivity: 1}]"
+    )
+    assert loader.load(materials)["materials"][0]["name"] == "2020-01-01"
+    assert _cli(tmp_path, materials)[0] == 0
+    for tagged in (
+        "!!binary aGVsbG8=",
+        "!!set {a, b}",
+        "!!timestamp 2020-01-01",
+        "!!python/tuple [1]",
+    ):
+        code, err = _cli(tmp_path, materials.replace("2020-01-01", tagged))
+        _refused(code, err, "spec")
+        assert "line 3, column" in err
+    # through the API, a value that is not plain data names its key
+    spec = {**sine_mode(2, 8), "description": datetime.date(2020, 1, 1)}
+    with pytest.raises(sph.SpecError, match="description: .* got a date"):
+        sph.run(spec)
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**sine_mode(2, 8), "probes": {"p": {0.5, 0.6}}})
+    assert err.value.key == "probes.p"
+
+
+def _unions(depth: int):
+    domain = {"box": [[0, 1], [0, 1]]}
+    for _ in range(depth):
+        domain = {"union": [domain, {"box": [[0, 1], [0, 1]]}]}
+    return domain
+
+
+def test_deep_nesting_is_refused(tmp_path):
+    flow = "{box: [[0, 1], [0, 1]]}"
+    for _ in range(400):
+        flow = f"{{union: [{flow}, {{box: [[0, 1], [0, 1]]}}]}}"
+    text = BASE_YAML.replace("[[0, 1], [0, 1]]", flow)
+    code, err = _cli(tmp_path, text)
+    _refused(code, err, "spec")
+    assert "deeper than" in err
+    spec = {**sine_mode(2, 8), "domain": _unions(1200)}
+    with pytest.raises(sph.SpecError, match="deeper than") as refused:
+        sph.run(spec)
+    assert refused.value.key.startswith("domain.union[0]")
+    nested = {**sine_mode(2, 8), "domain": _unions(6)}  # a few levels are fine
+    assert sph.parse_spec(nested).problem.shape is not None
+
+
+@pytest.mark.parametrize(
+    "text,key",
+    [
+        (BASE_YAML + '"x-\\nbad": 1\n', "x-\\nbad"),
+        (
+            BASE_YAML.replace("default:", '"x-\\nbad": {type: dirichlet, value: 0}, default:'),
+            "boundary.x-\\nbad",
+        ),
+        (BASE_YAML + 'probes: {"a\\nb": [2, 2]}\n', "probes.a\\nb"),
+        (BASE_YAML + "foo: [1, 2\nbar: }\n", "spec"),  # a syntax error
+        (BASE_YAML + "foo: !!python/object:os.system x\n", "spec"),
+        (BASE_YAML + "kernel: " + "a" * 1_000_000 + "\n", "kernel"),
+        (BASE_YAML + "a" * 1_000_000 + ": 1\n", "spec"),  # a long unknown key: YAML refuses it
+        (BASE_YAML + '"' + "a" * 1000 + '": 1\n', "a" * 40),
+        (BASE_YAML + "operator: [" + ", ".join(["gradient"] * 10_000) + "]\n", "operator"),
+        (BASE_YAML.replace("value: 0", "value: '" + "x+" * 400 + "x'"), "boundary.default.value"),
+    ],
+)
+def test_every_refusal_is_one_short_line(tmp_path, text, key):
+    code, err = _cli(tmp_path, text)
+    _refused(code, err, key)
+    assert "aaaaaaaaaa" * 10 not in err
+
+
+def test_yaml_errors_give_the_line_and_column(tmp_path):
+    code, err = _cli(tmp_path, BASE_YAML + "foo: [1, 2\nbar: }\n")
+    assert "line 9, column" in err and "not valid YAML" in err
+    code, err = _cli(tmp_path, BASE_YAML + "\t- x\n")
+    _refused(code, err, "spec")
+    (tmp_path / "latin1.yaml").write_bytes(BASE_YAML.encode() + b"description: caf\xe9\n")
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        assert cli.main(["run", str(tmp_path / "latin1.yaml")]) == 2
+    assert "not UTF-8" in err.getvalue()
+
+
+def test_an_internal_error_is_one_line_with_status_3(tmp_path, monkeypatch):
+    """A fault of the program (not of the spec) is neither a traceback nor status 1."""
+    import sph.solver
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(sph.solver, "run", broken)
+    code, err = _cli(tmp_path, BASE_YAML)
+    assert code == 3 and len(err.splitlines()) == 1
+    assert err.startswith("error: internal error") and "ZeroDivisionError" in err
