@@ -52,6 +52,12 @@ THREADED_MIN_PASSES = 4000
 BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
 BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
 BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
+# a shape's particles are the points of its bounding box's lattice that lie inside it:
+# up to SHAPE_COUNTED of them are built and counted by the estimate (as the run builds
+# them), beyond that the counts come from the shape's measure (``_shape_sizes``); testing
+# them takes BYTES_PER_LATTICE_POINT each while they are built
+SHAPE_COUNTED = 2_000_000
+BYTES_PER_LATTICE_POINT = 200
 MATERIAL_SAMPLES = 9  # points per axis where the largest diffusivity is looked for
 
 
@@ -336,6 +342,33 @@ def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
     return float(abs(diag) + np.abs(w).sum())
 
 
+WALL_SAMPLES = {1: 1, 2: 400, 3: 100}  # samples across a shape's extent that measure its wall
+
+
+def _shape_sizes(problem, dx: float, depth: float, ghosts: str) -> tuple[int, int]:
+    """Particles and ghosts of a shape from its measure and its wall's, without a lattice:
+    measure / dx^dim particles; ghosts in a layer ``depth`` deep beyond the wall (wall
+    measure x depth / dx^dim) for a treatment that covers the support, one layer on it
+    (wall measure / dx^(dim - 1)) for one that does not. The wall's measure comes from its
+    samples at a spacing of 1/WALL_SAMPLES of the shape's extent (points in 1D)."""
+    shape, dim = problem.shape, problem.dim
+    spacing = shape.scale / WALL_SAMPLES[dim]
+    samples = len(shape.samples(spacing)[0])
+    wall = samples * spacing ** (dim - 1) if dim > 1 else float(samples)
+    with np.errstate(over="ignore"):
+        n = float(shape.measure) / dx**dim
+        if GHOSTS[ghosts].covers_support:
+            n_ghosts = wall * depth / dx**dim
+        else:
+            n_ghosts = wall / dx ** (dim - 1)
+    return _as_count(n), _as_count(n_ghosts)
+
+
+def _as_count(value: float) -> int:
+    """A count from a measure: an integer (inf past floating point stays a huge integer)."""
+    return int(round(value)) if math.isfinite(value) else 2**63
+
+
 def estimate(spec: Mapping | RunSpec) -> Estimate:
     """Particles, ghosts, pairs, step limit, steps and memory of the run ``spec``, without
     building it. A SpecError for a run the solver would refuse (a support wider than the
@@ -349,8 +382,15 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     h = method.h_factor * dx
     reach = KERNELS[method.kernel].support * h
     layers = method.ghost_layers or auto_layers(reach, dx)
-    n = math.prod(counts) if problem.shape is None else len(clipped_lattice(problem, method.nx))
-    n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
+    lattice = math.prod(c + 2 * layers for c in counts)  # the points a shape's lattice tests
+    if problem.shape is None:
+        n = math.prod(counts)
+        n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
+    elif lattice <= SHAPE_COUNTED:  # counted on the clipped lattice, as the run builds it
+        n = len(clipped_lattice(problem, method.nx))
+        n_ghosts = GHOSTS[method.ghosts].count(problem, counts, layers, reach, dx)
+    else:  # too many to count: from the shape's measure and its wall's
+        n, n_ghosts = _shape_sizes(problem, dx, min(layers * dx, reach), method.ghosts)
     stencil = _stencil(problem.dim, reach / dx)
     n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]
@@ -358,6 +398,7 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
         BASE_BYTES
         + BYTES_PER_PAIR * n_pairs
         + BYTES_PER_PARTICLE * (_as_float(n) + _as_float(n_ghosts))
+        + (BYTES_PER_LATTICE_POINT * _as_float(lattice) if problem.shape is not None else 0.0)
     )
     dt_limit = math.nan  # not estimated for a run too large to build
     steps: int | float

@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 from sph.problem.errors import SpecError
-from sph.problem.validate import mapping, number, shown, unknown_key
+from sph.problem.validate import listing, mapping, number, shown, unknown_key
 
 AXES = "xyz"
 EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells its sides apart
@@ -99,6 +100,20 @@ class Shape:
             cache[spacing] = self.sample(spacing)
         return cache[spacing]
 
+    def part_samples(self, spacing: float, part: str) -> np.ndarray:
+        """The points of ``samples(spacing)`` on the wall part ``part``, in their order;
+        grouped once per spacing, so that asking for every part costs one pass over the
+        samples (a polygon may have thousands of parts)."""
+        cache = self.__dict__.setdefault("_parts_at", {})
+        if spacing not in cache:
+            points, _normals, parts = self.samples(spacing)
+            order = np.argsort(parts, kind="stable")
+            starts = np.searchsorted(parts[order], np.arange(len(self.parts) + 1))
+            cache[spacing] = (points[order], starts, {p: k for k, p in enumerate(self.parts)})
+        points, starts, index = cache[spacing]
+        k = index[part]
+        return points[starts[k] : starts[k + 1]]
+
     @property
     def scale(self) -> float:
         return max(hi - lo for lo, hi in self.bounds)
@@ -118,7 +133,8 @@ class Box(Shape):
         self.dim = len(pairs)
         self.parts = tuple(AXES[a] + s for a in range(self.dim) for s in "-+")
         self.bounds = tuple((float(a), float(b)) for a, b in zip(self.lo, self.hi))
-        self.measure = float(np.prod(self.hi - self.lo))
+        with np.errstate(over="ignore"):  # refused when not finite (_sized)
+            self.measure = float(np.prod(self.hi - self.lo))
 
     def _excess(self, x):
         return np.maximum(self.lo - x, x - self.hi)  # > 0 beyond a face, per axis
@@ -174,7 +190,8 @@ class Ball(Shape):
         self.c, self.R, self.dim = np.asarray(center, dtype=float), float(radius), dim
         self.parts = ("wall",)
         self.bounds = tuple((float(c - radius), float(c + radius)) for c in self.c)
-        self.measure = math.pi * self.R**2 if dim == 2 else 4 / 3 * math.pi * self.R**3
+        R = self.R  # products, not powers: an overflow is inf, not an OverflowError
+        self.measure = math.pi * R * R if dim == 2 else 4 / 3 * math.pi * R * R * R
 
     def sdf(self, x):
         return norm(x - self.c) - self.R
@@ -212,7 +229,7 @@ class Annulus(Shape):
         )
         self.parts = ("inner", "outer")
         self.bounds = tuple((float(c - outer), float(c + outer)) for c in self.c)
-        self.measure = math.pi * (self.Ro**2 - self.Ri**2)
+        self.measure = math.pi * (self.Ro - self.Ri) * (self.Ro + self.Ri)
 
     def sdf(self, x):
         r = norm(x - self.c)
@@ -235,10 +252,20 @@ class Annulus(Shape):
         return np.vstack(points), np.vstack(normals), np.concatenate(parts)
 
 
+MAX_VERTICES = 100_000  # vertices of a polygon, its holes' included, at most
+MAX_PARTS = 10_000  # wall parts of a domain at most (a polygon's edge is one, unless named)
+DIRECT_EDGES = 64  # up to this many edges the nearest is found by a loop over them
+NEAREST_CHUNK = 100_000  # points per query of the edges' search tree
+
+
 class Polygon(Shape):
     """A polygon with holes (2D); parts ``edge0``, ``edge1``, ... of the outer ring in the
     order given (edge i from vertex i to vertex i + 1), then ``hole0_edge0``, ..., or
-    ``names`` given for the outer ring."""
+    ``names`` given for the outer ring.
+
+    Its cost is near-linear in the vertex count: the nearest edge of a point is looked up
+    in a search tree of the edges (shapely's STRtree) beyond DIRECT_EDGES edges, and the
+    parts and samples are built without a loop over the edges."""
 
     def __init__(self, vertices, holes=(), names=None):
         import shapely
@@ -259,36 +286,88 @@ class Polygon(Shape):
             d = b - a
             normal = sign * np.column_stack([d[:, 1], -d[:, 0]]) / norm(d)[:, None]
             starts.append(a), ends.append(b), outward.append(normal)
-            for k in range(len(ring)):
-                if index == 0:
-                    names_out.append(names[k] if names is not None else f"edge{k}")
-                else:
-                    names_out.append(f"hole{index - 1}_edge{k}")
+            if index == 0:
+                names_out += (
+                    list(names) if names is not None else [f"edge{k}" for k in range(len(ring))]
+                )
+            else:
+                names_out += [f"hole{index - 1}_edge{k}" for k in range(len(ring))]
         self.a, self.b = np.vstack(starts), np.vstack(ends)
         self.edge_normal = np.vstack(outward)
-        self.parts = tuple(dict.fromkeys(names_out))
-        self.edge_part = np.array([self.parts.index(n) for n in names_out])
+        part_of = {n: k for k, n in enumerate(dict.fromkeys(names_out))}
+        self.parts = tuple(part_of)
+        self.edge_part = np.array([part_of[n] for n in names_out])
         lo, hi = rings[0].min(axis=0), rings[0].max(axis=0)
         self.bounds = tuple((float(a), float(b)) for a, b in zip(lo, hi))
         self.measure = float(self.polygon.area)
+        self._tree = None
 
     def _nearest(self, x):
-        """Per point: the nearest edge, the nearest point on it and where along it (0..1)."""
-        best = np.full(len(x), np.inf)
-        point, edge, along = np.zeros_like(x), np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
-        for k, (a, b) in enumerate(zip(self.a, self.b)):
-            d = b - a
-            s = np.clip(((x - a) @ d) / (d @ d), 0, 1)
-            p = a + s[:, None] * d
-            dist = norm(x - p)
-            closer = dist < best
-            best[closer], point[closer], edge[closer], along[closer] = (
-                dist[closer],
-                p[closer],
-                k,
-                s[closer],
-            )
+        """Per point: the nearest edge, the nearest point on it and where along it (0..1);
+        of equally near edges the first. Up to DIRECT_EDGES edges by a pass over each
+        edge; beyond, only the edges that the search tree finds within (1 + 1e-9) of the
+        nearest distance are measured, by the same arithmetic (``_on_edges``), so the
+        answer is the same."""
+        if len(self.a) <= DIRECT_EDGES:
+            best = np.full(len(x), np.inf)
+            point = np.zeros_like(x)
+            edge, along = np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
+            for k in range(len(self.a)):
+                dist, p, s = self._on_edges(x, np.full(len(x), k))
+                closer = dist < best
+                best[closer], point[closer], edge[closer], along[closer] = (
+                    dist[closer],
+                    p[closer],
+                    k,
+                    s[closer],
+                )
+            return best, point, edge, along
+        import shapely
+
+        if self._tree is None:
+            self._tree = shapely.STRtree(shapely.linestrings(np.stack([self.a, self.b], axis=1)))
+        parts = [
+            self._nearest_in_tree(x[k : k + NEAREST_CHUNK]) for k in range(0, len(x), NEAREST_CHUNK)
+        ]
+        if not parts:
+            return np.zeros(0), np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
+        best, point, edge, along = (np.concatenate(column) for column in zip(*parts))
         return best, point, edge, along
+
+    def _nearest_in_tree(self, x):
+        import shapely
+
+        points = shapely.points(x)
+        pairs, found = self._tree.query_nearest(points, return_distance=True, all_matches=False)
+        distance = np.zeros(len(x))
+        distance[pairs[0]] = found
+        near = distance * (1 + 1e-9) + 1e-12 * self.scale
+        which, edges = self._tree.query(points, predicate="dwithin", distance=near)
+        dist, p, s = self._on_edges(x[which], edges)
+        order = np.lexsort((edges, dist, which))  # per point: the nearest, then the first edge
+        first = order[np.r_[True, which[order][1:] != which[order][:-1]]]
+        rows = which[first]
+        assert len(rows) == len(x)  # each point's nearest edge is among its candidates
+        best, point = np.full(len(x), np.inf), np.zeros_like(x)
+        edge, along = np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
+        best[rows], point[rows], edge[rows], along[rows] = (
+            dist[first],
+            p[first],
+            edges[first],
+            s[first],
+        )
+        return best, point, edge, along
+
+    def _on_edges(self, x, edges):
+        """For each point x[i] and edge edges[i]: the distance to the edge, the nearest point
+        on it and where along it (0..1)."""
+        a, d = self.a[edges], self.b[edges] - self.a[edges]
+        rel = x - a
+        s = np.clip(
+            (rel[:, 0] * d[:, 0] + rel[:, 1] * d[:, 1]) / (d[:, 0] ** 2 + d[:, 1] ** 2), 0, 1
+        )
+        p = a + s[:, None] * d
+        return norm(x - p), p, s
 
     def sdf(self, x):
         import shapely
@@ -298,21 +377,27 @@ class Polygon(Shape):
         return np.where(inside, -distance, distance)
 
     def project(self, x):
+        import shapely
+
         distance, point, edge, along = self._nearest(x)
         normal = self.edge_normal[edge]
         at_vertex = (along <= 0) | (along >= 1)
-        outside = self.sdf(x) > 0
+        inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
+        outside = np.where(inside, -distance, distance) > 0
         toward = _unit(np.where(outside[:, None], x - point, point - x), normal)
         return point, np.where(at_vertex[:, None], toward, normal), self.edge_part[edge]
 
     def sample(self, spacing):
-        points, normals, parts = [], [], []
-        for a, b, n, part in zip(self.a, self.b, self.edge_normal, self.edge_part):
-            count = max(2, math.ceil(np.linalg.norm(b - a) / spacing) + 1)
-            s = np.linspace(0, 1, count)[:, None]
-            points.append(a + s * (b - a)), normals.append(np.tile(n, (count, 1)))
-            parts.append(np.full(count, part))
-        return np.vstack(points), np.vstack(normals), np.concatenate(parts)
+        """Points along each edge, ends included, about ``spacing`` apart (each edge's as
+        ``np.linspace`` places them)."""
+        d = self.b - self.a
+        counts = np.maximum(2, np.ceil(norm(d) / spacing).astype(np.int64) + 1)
+        edge = np.repeat(np.arange(len(self.a)), counts)
+        step = np.arange(len(edge)) - np.repeat(np.cumsum(counts) - counts, counts)
+        s = step * (1.0 / (counts - 1))[edge]
+        s[np.cumsum(counts) - 1] = 1.0  # the last point of each edge at its end
+        points = self.a[edge] + s[:, None] * d[edge]
+        return points, self.edge_normal[edge], self.edge_part[edge]
 
 
 class Cylinder(Shape):
@@ -332,7 +417,7 @@ class Cylinder(Shape):
         half = np.full(3, self.R)
         half[self.axis] = self.L / 2
         self.bounds = tuple((float(c - h), float(c + h)) for c, h in zip(self.c, half))
-        self.measure = math.pi * self.R**2 * self.L
+        self.measure = math.pi * self.R * self.R * self.L
 
     def _split(self, x):
         rel = x - self.c
@@ -390,7 +475,8 @@ class Composite(Shape):
     def __init__(self, kind: str, children: list[Shape]):
         self.kind, self.children, self.dim = kind, children, children[0].dim
         self.parts = tuple(dict.fromkeys(p for c in children for p in c.parts))
-        self.maps = [np.array([self.parts.index(p) for p in c.parts]) for c in children]
+        index = {p: k for k, p in enumerate(self.parts)}
+        self.maps = [np.array([index[p] for p in c.parts]) for c in children]
         first = children[0].bounds
         if kind == "union":
             self.bounds = tuple(
@@ -589,12 +675,49 @@ def _ring(key, value, minimum=3):
 
 
 def parse_shape(key: str, value, dim: int) -> Shape:
-    """The shape of ``domain`` (module docstring; a list of pairs is a box)."""
+    """The shape of ``domain`` (module docstring; a list of pairs is a box), whose bounding
+    box and measure floating point holds (``_sized``)."""
+    shape = _parse_shape(key, value, dim)
+    if isinstance(value, Mapping) and len(value) == 1:
+        key = f"{key}.{next(iter(value))}"
+    return _sized(key, shape)
+
+
+def _sized(key: str, shape: Shape) -> Shape:
+    """``shape``, if its bounding box is finite with every side of positive width in
+    floating point, and a primitive's length, area or volume is finite and positive (a
+    composite's members are checked each)."""
+    for axis, (lo, hi) in zip(AXES, shape.bounds):
+        if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(hi - lo)):
+            raise SpecError(key, f"reaches beyond floating point on axis {axis} ([{lo:g}, {hi:g}])")
+        if not hi - lo > 0:
+            raise SpecError(
+                key,
+                f"has no width on axis {axis} in floating point ([{lo:.17g}, {hi:.17g}]): "
+                "it is smaller than the rounding of its position",
+            )
+    if len(shape.parts) > MAX_PARTS:
+        raise SpecError(
+            key,
+            f"has {len(shape.parts)} wall parts, more than {MAX_PARTS} (each is a boundary "
+            "key and a heat flow); name a polygon's edges to group them (names)",
+        )
+    if not isinstance(shape, Composite):
+        what = ("length", "area", "volume")[shape.dim - 1]
+        measure = float(shape.measure)
+        if not (math.isfinite(measure) and measure > 0):
+            flow = "underflows to 0" if measure == 0 else f"is {measure:g}"
+            raise SpecError(key, f"its {what} {flow} in floating point")
+    return shape
+
+
+def _parse_shape(key: str, value, dim: int) -> Shape:
     if isinstance(value, (list, tuple)):
         return _box(key, value, dim)
     value = mapping(key, value)
     if len(value) != 1:
-        raise SpecError(key, f"must name one shape ({', '.join(SHAPES)}), got {sorted(value)}")
+        names = listing(sorted(map(str, value)))
+        raise SpecError(key, f"must name one shape ({', '.join(SHAPES)}), got {names}")
     ((name, spec),) = value.items()
     if name not in SHAPES:
         raise unknown_key(f"{key}.{name}", tuple(SHAPES))
@@ -625,7 +748,7 @@ def parse_shape(key: str, value, dim: int) -> Shape:
             here, spec, ("center", "radius", "length", "axis"), ("center", "radius", "length")
         )
         axis = spec.get("axis", "z")
-        if axis not in AXES:
+        if not isinstance(axis, str) or axis not in tuple(AXES):
             raise SpecError(f"{here}.axis", f"must be x, y or z, got {shown(axis)}")
         return Cylinder(
             _point(f"{here}.center", spec["center"], 3),
@@ -650,10 +773,23 @@ def _polygon(key, spec) -> Polygon:
     import shapely
 
     spec = _keys(key, spec, ("vertices", "holes", "names"), ("vertices",))
+    if isinstance(spec["vertices"], (list, tuple)) and len(spec["vertices"]) > MAX_VERTICES:
+        raise SpecError(
+            f"{key}.vertices",
+            f"has {len(spec['vertices'])} vertices, more than the {MAX_VERTICES} a polygon may have",
+        )
     vertices = _ring(f"{key}.vertices", spec["vertices"])
     holes = spec.get("holes", [])
     if not isinstance(holes, (list, tuple)):
         raise SpecError(f"{key}.holes", f"must be a list of rings, got {shown(holes)}")
+    count = len(spec["vertices"]) + sum(
+        len(h) if isinstance(h, (list, tuple)) else 0 for h in holes
+    )
+    if count > MAX_VERTICES:
+        raise SpecError(
+            f"{key}.vertices",
+            f"has {count} vertices with its holes', more than the {MAX_VERTICES} a polygon may have",
+        )
     holes = [_ring(f"{key}.holes[{i}]", h) for i, h in enumerate(holes)]
     names = spec.get("names")
     if names is not None:

@@ -7,16 +7,50 @@ solvers and the benchmarks alike.
 
 from __future__ import annotations
 
+import math
+import sys
+
 import numpy as np
 
 from sph.problem.errors import SpecError
 
+RESOLUTION = 2.0**-36  # dx at least this fraction of the largest coordinate of the domain
+MAX_CELLS = 2**62  # cells along an axis at most (counts are int64)
 
-def lattice_shape(lengths, nx: int) -> tuple[float, tuple[int, ...]]:
-    """dx = lengths[0] / nx and the cell count per axis; dx must divide every side."""
+
+def spacing(lengths, nx: int, domain=None) -> float:
+    """dx = lengths[0] / nx, refused (key ``nx``) where floating point cannot hold the
+    lattice: a spacing that is not a normal number, or below RESOLUTION of the largest
+    coordinate of ``domain`` (positions lo + (i + 1/2) dx would then be rounded by more
+    than 2**-16 dx, and neighbours would coincide), or more than MAX_CELLS cells along an
+    axis."""
     lengths = np.asarray(lengths, dtype=float)
-    dx = lengths[0] / nx
-    counts = np.rint(lengths / dx).astype(int)
+    dx = float(lengths[0] / nx)
+    biggest = max((abs(v) for pair in domain for v in pair), default=0.0) if domain else 0.0
+    if not (math.isfinite(dx) and dx >= sys.float_info.min and dx >= RESOLUTION * biggest):
+        raise SpecError(
+            "nx",
+            f"the spacing dx = {dx:g} (nx = {nx}) is too fine for floating point at "
+            f"coordinates up to {biggest:g}; lower nx, or move the domain near the origin",
+        )
+    with np.errstate(over="ignore"):
+        cells = lengths / dx
+    for axis, count in zip("xyz", cells):
+        if not count < MAX_CELLS:
+            raise SpecError(
+                "nx",
+                f"the domain is {count:.3g} spacings dx = {dx:g} long on axis {axis}, "
+                "beyond any run; lower nx or shrink the domain",
+            )
+    return dx
+
+
+def lattice_shape(lengths, nx: int, domain=None) -> tuple[float, tuple[int, ...]]:
+    """dx = lengths[0] / nx and the cell count per axis; dx must divide every side (and
+    floating point hold the lattice, ``spacing``)."""
+    lengths = np.asarray(lengths, dtype=float)
+    dx = spacing(lengths, nx, domain)
+    counts = np.rint(lengths / dx).astype(np.int64)
     if np.any(np.abs(counts * dx - lengths) > 1e-9 * lengths):
         raise SpecError(
             "nx",

@@ -11,8 +11,9 @@ unknown key is refused with a "did you mean".
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence  # faster isinstance than typing's aliases
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -23,8 +24,16 @@ from sph.problem.conditions import Condition, parse_condition
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, parse_expression
 from sph.problem.geometry import Box, Shape, parse_shape
-from sph.problem.lattice import lattice_shape
-from sph.problem.validate import integer, mapping, number, plain_data, shown, unknown_key
+from sph.problem.lattice import lattice_shape, spacing
+from sph.problem.validate import (
+    integer,
+    listing,
+    mapping,
+    number,
+    plain_data,
+    shown,
+    unknown_key,
+)
 
 AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -133,9 +142,9 @@ class Problem:
         """dx and the particle count per axis of the lattice with ``nx`` along axis 0 (of
         the bounding box of a shape, whose lattice covers the box and is then clipped)."""
         if self.shape is not None:
-            dx = float(self.lengths[0] / nx)
+            dx = spacing(self.lengths, nx, self.domain)
             return dx, tuple(int(math.ceil(L / dx - 1e-9)) for L in self.lengths)
-        return lattice_shape(self.lengths, nx)
+        return lattice_shape(self.lengths, nx, self.domain)
 
     def wall_points(self, side: str) -> np.ndarray:
         """Points on ``side`` (``side_points``)."""
@@ -202,6 +211,8 @@ def _box_domain(value: Any, dim: int) -> tuple[tuple[float, float], ...]:
         lo, hi = (number(key, v) for v in pair)
         if not hi > lo:
             raise SpecError(key, f"needs lo < hi, got [{lo:g}, {hi:g}]")
+        if not math.isfinite(hi - lo):
+            raise SpecError(key, f"is wider than floating point holds: [{lo:g}, {hi:g}]")
         pairs.append((lo, hi))
     return tuple(pairs)
 
@@ -229,8 +240,7 @@ def side_points(
     (WALL_SAMPLES along the largest extent of its bounding box)."""
     if shape is None:
         return wall_samples(domain, side)
-    points, _normals, part = shape.samples(shape.scale / WALL_SAMPLES)
-    return points[part == shape.parts.index(side)]
+    return shape.part_samples(shape.scale / WALL_SAMPLES, side)
 
 
 def _boundary(
@@ -238,23 +248,30 @@ def _boundary(
 ) -> dict[str, Condition]:
     value = mapping("boundary", value)
     sides = sides_of(dim) if shape is None else shape.parts
+    known = set(sides)
     for side in value:
-        if side != "default" and side not in sides:
+        if side != "default" and side not in known:
             raise SpecError(
                 f"boundary.{side}",
-                f"unknown side for dim = {dim}; valid: {', '.join(sides)}, default",
+                f"unknown side for dim = {dim}; valid: {listing([*sides, 'default'])}",
             )
     resolved: dict[str, Condition] = {}
     taken: dict[str, tuple[int, set[int]]] = {}
+    default = None  # the default condition, parsed once (a list of patches: once per side)
     for side in sides:
         key = f"boundary.{side}" if side in value else "boundary.default"
         if side in value:
             resolved[side] = parse_condition(key, value[side], dim, side)
         elif "default" in value:
-            resolved[side] = parse_condition(key, value["default"], dim, side)
+            if default is None or isinstance(value["default"], (list, tuple)):
+                default = parse_condition(key, value["default"], dim, side)
+            resolved[side] = default
         else:
             raise SpecError("boundary", f"no condition for side {shown(side)} and no 'default'")
-        chosen = resolved[side].select(side_points(domain, shape, side))  # patches cover the side
+        if resolved[side].patches[0] is resolved[side]:  # one condition: it covers the side
+            chosen = np.zeros(1, dtype=np.int64)
+        else:  # patches must cover the side
+            chosen = resolved[side].select(side_points(domain, shape, side))
         count, seen = taken.setdefault(key, (len(resolved[side].patches), set()))
         seen.update(chosen.tolist())
         if shape is not None and resolved[side].periodic:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import difflib
 import math
 import reprlib
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping  # faster isinstance than typing's aliases
 
 import numpy as np
 
@@ -145,6 +145,7 @@ def plain(value):
 MAX_DEPTH = 32  # lists and mappings nested in a spec at most (the spec itself is level 1)
 MAX_NODES = 1_000_000  # values (lists, mappings and leaves) in a spec at most
 PLAIN = (str, bool, int, float, np.bool_, np.integer, np.floating)
+LEAVES = {str, bool, int, float}
 
 
 def plain_data(key: str, value, root: str = "") -> None:
@@ -168,7 +169,10 @@ def plain_data(key: str, value, root: str = "") -> None:
                 f"holds more than {MAX_NODES} values (lists, mappings and their items, "
                 "each repeat of a YAML alias counted); a spec is far smaller",
             )
-        if isinstance(inner, (Mapping, list, tuple)):
+        kind = type(inner)
+        if kind in LEAVES or inner is None:
+            continue
+        if kind is dict or kind is list or isinstance(inner, (Mapping, list, tuple)):
             if depth > MAX_DEPTH:
                 raise SpecError(
                     _dotted(entry) or key,

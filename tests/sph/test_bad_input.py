@@ -510,3 +510,176 @@ def test_an_internal_error_is_one_line_with_status_3(tmp_path, monkeypatch):
     code, err = _cli(tmp_path, BASE_YAML)
     assert code == 3 and len(err.splitlines()) == 1
     assert err.startswith("error: internal error") and "ZeroDivisionError" in err
+
+
+DISK = {
+    "dim": 2,
+    "domain": {"disk": {"center": [0, 0], "radius": 1}},
+    "diffusivity": 1.0,
+    "initial": 1,
+    "boundary": {"wall": {"type": "dirichlet", "value": 0}},
+    "t_end": 0.01,
+}
+
+
+def test_a_large_shaped_run_is_refused_before_its_lattice_is_built():
+    started = time.perf_counter()
+    size = sph.estimate({**DISK, "nx": 1_000_000})  # 7.9e11 particles: never built
+    assert size.n_particles == pytest.approx(math.pi * 500_000**2, rel=1e-3)
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**DISK, "nx": 1_000_000})
+    assert err.value.key == "nx" and "GiB" in str(err.value)
+    assert time.perf_counter() - started < 10
+
+
+SHAPES = [
+    DISK,
+    {
+        **DISK,
+        "domain": {"annulus": {"center": [0, 0], "inner": 0.3, "outer": 1}},
+        "boundary": {"default": {"type": "neumann", "flux": 0}},
+    },
+    {
+        **DISK,
+        "domain": {"polygon": {"vertices": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}},
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    },
+    {**DISK, "dim": 3, "domain": {"sphere": {"center": [0, 0, 0], "radius": 1}}},
+    {
+        **DISK,
+        "dim": 3,
+        "domain": {"cylinder": {"center": [0, 0, 0], "radius": 1, "length": 2}},
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    },
+]
+
+
+@pytest.mark.parametrize("ghosts", ["mirror", "wall"])
+@pytest.mark.parametrize("shape", SHAPES, ids=lambda s: next(iter(s["domain"])))
+def test_a_shape_sized_from_its_measure_matches_its_lattice(shape, ghosts, monkeypatch):
+    """Beyond SHAPE_COUNTED lattice points the estimate takes the particles from the
+    shape's measure and the ghosts from its wall's: within a few per cent of the count."""
+    from sph import sizing
+
+    spec = {**shape, "nx": 80 if shape["dim"] == 2 else 32, "ghosts": ghosts}
+    counted = sph.estimate(spec)
+    monkeypatch.setattr(sizing, "SHAPE_COUNTED", 0)
+    measured = sph.estimate(spec)
+    assert measured.n_particles == pytest.approx(counted.n_particles, rel=0.03)
+    assert measured.n_ghosts == pytest.approx(counted.n_ghosts, rel=0.25)
+    assert measured.memory_bytes >= 0.9 * counted.memory_bytes
+
+
+def _wavy(n: int) -> list:
+    a = 2 * np.pi * np.arange(n) / n
+    r = 1 + 0.1 * np.sin(7 * a)
+    return np.column_stack([r * np.cos(a), r * np.sin(a)]).tolist()
+
+
+def test_a_polygon_of_many_vertices_costs_near_linear_time():
+    from sph.problem.geometry import Polygon
+
+    started = time.perf_counter()
+    polygon = Polygon(_wavy(100_000))  # each edge a part: its index was a search per edge
+    points = np.random.default_rng(0).uniform(-1.2, 1.2, (10_000, 2))
+    polygon.sdf(points)  # the nearest edge was a loop over the edges
+    polygon.sample(polygon.scale / 200)
+    assert time.perf_counter() - started < 10
+
+
+def test_the_edge_tree_finds_the_loop_s_nearest_edge_bit_for_bit(monkeypatch):
+    from sph.problem import geometry
+
+    polygon = geometry.Polygon(_wavy(300), holes=[[[0.1, 0.1], [0.3, 0.1], [0.2, 0.3]]])
+    vertices = np.vstack([polygon.a, (polygon.a + polygon.b) / 2])  # ties and points on edges
+    points = np.vstack([np.random.default_rng(1).uniform(-1.3, 1.3, (5000, 2)), vertices])
+    tree = polygon._nearest(points)
+    monkeypatch.setattr(geometry, "DIRECT_EDGES", 10**9)
+    loop = polygon._nearest(points)
+    assert all(np.array_equal(a, b) for a, b in zip(tree, loop))
+
+
+def test_a_polygon_beyond_the_limits_is_refused_before_the_work():
+    from sph.problem.geometry import MAX_PARTS, MAX_VERTICES
+
+    many = {**SHAPES[2], "nx": 40, "domain": {"polygon": {"vertices": _wavy(MAX_VERTICES + 1)}}}
+    started = time.perf_counter()
+    with pytest.raises(sph.SpecError, match="more than the 100000") as err:
+        sph.run(many)
+    assert err.value.key == "domain.polygon.vertices" and time.perf_counter() - started < 5
+    parts = {**many, "domain": {"polygon": {"vertices": _wavy(MAX_PARTS + 1)}}}
+    with pytest.raises(sph.SpecError, match="wall parts") as err:
+        sph.run(parts)
+    assert err.value.key == "domain.polygon"
+    n = MAX_PARTS + 1  # the same edges named in two groups: two parts
+    named = {"vertices": _wavy(n), "names": ["a"] * (n // 2) + ["b"] * (n - n // 2)}
+    problem = sph.parse_problem({**SHAPES[2], "domain": {"polygon": named}})
+    assert problem.sides == ("a", "b")
+
+
+CYLINDER = {
+    "dim": 3,
+    "diffusivity": 1.0,
+    "initial": 0,
+    "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    "t_end": 0.01,
+    "nx": 8,
+}
+
+
+@pytest.mark.parametrize(
+    "domain,key",
+    [
+        ({"cylinder": {"center": [1.0e308, 0, 0], "radius": 0.5, "length": 1}}, "domain.cylinder"),
+        ({"cylinder": {"center": [0, 0, 0], "radius": 0.5, "length": 1.0e300}}, "nx"),
+        ({"cylinder": {"center": [0, 0, 0], "radius": 1e200, "length": 1e200}}, "domain.cylinder"),
+        ({"sphere": {"center": [0, 0, 0], "radius": 5e-324}}, "domain.sphere"),
+        ({"sphere": {"center": [0, 0, 0], "radius": 1e-120}}, "domain.sphere"),
+        ({"box": [[0, 1], [0, 1], [-1e308, 1e308]]}, "domain.box"),
+        (
+            {"cylinder": {"center": [0, 0, 0], "radius": 1, "length": 1, "axis": ["z"]}},
+            "domain.cylinder.axis",
+        ),
+        (
+            {"cylinder": {"center": [0, 0, 0], "radius": 1, "length": 1, "axis": "xy"}},
+            "domain.cylinder.axis",
+        ),
+        (
+            {"cylinder": {"center": [0, 0, 0], "radius": 1, "length": 1, "axis": ""}},
+            "domain.cylinder.axis",
+        ),
+    ],
+)
+def test_extreme_shape_sizes_are_refused_naming_the_key(domain, key):
+    with pytest.raises(sph.SpecError) as err:
+        sph.run({**CYLINDER, "domain": domain})
+    assert err.value.key == key, err.value
+
+
+@pytest.mark.parametrize(
+    "domain,key",
+    [
+        (
+            {
+                "difference": [
+                    {"box": [[0, 1], [0, 1.0e308]]},
+                    {"disk": {"center": [0.5, 0.5], "radius": 0.1}},
+                ]
+            },
+            "nx",
+        ),
+        ([[0, 1], [0, 1.0e308]], "nx"),
+        ([[0, 5e-324], [0, 5e-324]], "nx"),
+        ([[-1e308, 1e308], [0, 1]], "domain.x"),
+        ({"disk": {"center": [1e300, 0], "radius": 1}}, "domain.disk"),
+    ],
+)
+def test_extreme_domains_in_2d_are_refused_naming_the_key(domain, key):
+    spec = {
+        **sine_mode(2, 8),
+        "domain": domain,
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    }
+    with pytest.raises(sph.SpecError) as err:
+        sph.run(spec)
+    assert err.value.key == key, err.value
