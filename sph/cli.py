@@ -103,10 +103,40 @@ def summary(result) -> str:
     return "\n".join(lines)
 
 
+LONG_RUN_S = 10.0  # a run expected to take longer is announced before it starts
+
+
+def announce(spec, quiet: bool) -> None:
+    """Say on stderr, before a run that ``sph.estimate`` expects to take more than
+    LONG_RUN_S, how many steps it takes and how long it is expected to take."""
+    from sph.sizing import estimate
+
+    if quiet:
+        return
+    try:
+        size = estimate(spec)
+    except SpecError:  # particles the solver refuses: the run says so (status failed)
+        return
+    if size.seconds > LONG_RUN_S:
+        steps = f"{size.steps:.3g} steps" if size.steps else "a steady solve"
+        hours = f" ({size.seconds / 3600:.3g} h)" if size.seconds > 3600 else ""
+        print(
+            f"sph: {steps}, about {size.seconds:.3g} s expected{hours}; "
+            "--max-wall SECONDS bounds a run",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def cmd_run(args) -> int:
+    from sph.method import parse_spec
     from sph.solver import run
 
     spec = load_spec(args.spec, args.set)
+    if args.max_wall is not None:
+        spec = set_key(spec, "max_wall_s", args.max_wall)
+    spec = parse_spec(spec)
+    announce(spec, args.quiet)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = run(spec, progress=None if not args.quiet else False)
@@ -182,6 +212,13 @@ def parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a spec key (dotted for nested, e.g. boundary.default.value=1); "
         "key=null removes it",
+    )
+    run.add_argument(
+        "--max-wall",
+        type=float,
+        metavar="SECONDS",
+        help="stop the run after SECONDS of wall time (status failed), or refuse it if it "
+        "is expected to take longer (spec key max_wall_s)",
     )
     run.add_argument("-q", "--quiet", action="store_true", help="print nothing")
     run.set_defaults(func=cmd_run)

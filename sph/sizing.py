@@ -14,8 +14,16 @@ On the cell-centred lattice everything but the time loop has a closed form:
   |A_ii| + sum_j |A_ij| of one interior row, computed by the registered operator on the
   stencil with the largest diffusivity of the material. Ghost rules have |scale| <= 1, so
   no wall row exceeds it: the estimate is a lower bound of the solver's limit on a lattice;
-* memory: the peak of a run, measured at 200 to 310 bytes per pair (gradient,
-  corrected; 2D, 3.2e6 pairs) on top of the interpreter and its libraries.
+* memory: the peak of a run, an upper bound of the peak resident memory measured
+  (tests/sph/test_bad_input.py): BASE_BYTES for the interpreter and its libraries (174 to
+  226 MB measured at 1e3 particles), BYTES_PER_PAIR (145 bytes a pair measured at 2e6
+  pairs in 2D and 5e6 in 3D, 200 to 310 for the corrected operator at 3.2e6 pairs) and
+  BYTES_PER_PARTICLE, and for a sparse LU factorisation (crank_nicolson up to
+  IMPLICIT_DIRECT_LIMIT particles, a direct steady solve) its fill (``_factor``): 2.1 GB
+  measured for 46656 particles in 3D, 0.19 GB for 49729 in 2D;
+* time: ``seconds``, the wall time expected, from the pairs (assembly, the stability
+  estimate, the matrix passes at PAIR_UPDATES_PER_S), a Python call per stage and the
+  factorisation; within a factor of a few (it is what ``max_wall_s`` compares).
 
 Past STENCIL_LIMIT lattice offsets per particle (an enormous h_factor) the pair count is
 the volume of the support, and no step limit is estimated (``dt_limit`` is NaN): such a
@@ -27,6 +35,7 @@ The workflow sizes its jobs from these numbers (threads, memory, run time).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import asdict, dataclass
 from typing import Any, Mapping
 
@@ -40,6 +49,7 @@ from sph.discretise.particles import clipped_lattice
 from sph.integrate.sparse import THREADED_MIN_NNZ
 from sph.method import RunSpec, parse_spec, time_step
 from sph.problem.lattice import lattice_points
+from sph.problem.spec import Problem
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
 # gradient and 2.1 us for corrected (cube_3d, nx = 40, 3.6e6 pairs: built in 2.1 s and
@@ -49,9 +59,19 @@ from sph.problem.lattice import lattice_points
 # thread and 8.4 s on two for the corrected cube, 21.4 s and 23.2 s for the steady
 # ISO 10211 case 4 at nx = 80).
 THREADED_MIN_PASSES = 4000
-BYTES_PER_PAIR = 400  # above the 310 measured for the corrected operator
+BYTES_PER_PAIR = 400  # above the 145 to 310 measured (the module docstring)
 BYTES_PER_PARTICLE = 200  # positions, volumes, material, ghost rules
-BASE_BYTES = 400e6  # the interpreter, numpy, scipy and numba
+BASE_BYTES = 250e6  # the interpreter, numpy, scipy and numba: 174 to 226 MB measured
+# a direct steady solve's particles at most by dimension (as sph.solver.DIRECT_LIMIT, which
+# this layer cannot import; a test holds them equal)
+STEADY_DIRECT_LIMIT = {1: 50_000, 2: 50_000, 3: 2_000}
+# the wall time: the assembly (0.35 to 1.4 us a pair measured), the stability estimate
+# (Lanczos or ARPACK, in matrix passes), a matrix pass at PAIR_UPDATES_PER_S (as the
+# progress bar assumes) and a Python call per stage (3 to 8 us measured on small runs)
+BUILD_S_PER_PAIR = 1e-6
+STABILITY_PASSES = 1000
+PAIR_UPDATES_PER_S = 5e8
+PASS_OVERHEAD_S = 5e-6
 # a shape's particles are the points of its bounding box's lattice that lie inside it:
 # up to SHAPE_COUNTED of them are built and counted by the estimate (as the run builds
 # them), beyond that the counts come from the shape's measure (``_shape_sizes``); testing
@@ -75,6 +95,7 @@ class Estimate:
     steps: int | float  # inf when t_end / dt overflows, NaN when dt_limit is not estimated
     matrix_passes: int | float  # integrator stages x steps: products with A
     memory_bytes: float
+    seconds: float = math.nan  # the wall time expected (the module docstring)
 
     @property
     def work(self) -> float:
@@ -345,23 +366,46 @@ def _row_bound(spec: RunSpec, dx: float, h: float, lam: float) -> float:
 WALL_SAMPLES = {1: 1, 2: 400, 3: 100}  # samples across a shape's extent that measure its wall
 
 
-def _shape_sizes(problem, dx: float, depth: float, ghosts: str) -> tuple[int, int]:
+def _shape_sizes(problem: Problem, dx: float, depth: float, ghosts: str) -> tuple[int, int]:
     """Particles and ghosts of a shape from its measure and its wall's, without a lattice:
     measure / dx^dim particles; ghosts in a layer ``depth`` deep beyond the wall (wall
     measure x depth / dx^dim) for a treatment that covers the support, one layer on it
     (wall measure / dx^(dim - 1)) for one that does not. The wall's measure comes from its
     samples at a spacing of 1/WALL_SAMPLES of the shape's extent (points in 1D)."""
     shape, dim = problem.shape, problem.dim
+    assert shape is not None  # a domain other than a box
+    measure: float = getattr(shape, "measure")  # an attribute, or a composite's property
     spacing = shape.scale / WALL_SAMPLES[dim]
     samples = len(shape.samples(spacing)[0])
     wall = samples * spacing ** (dim - 1) if dim > 1 else float(samples)
     with np.errstate(over="ignore"):
-        n = float(shape.measure) / dx**dim
+        n = measure / dx**dim
         if GHOSTS[ghosts].covers_support:
             n_ghosts = wall * depth / dx**dim
         else:
             n_ghosts = wall / dx ** (dim - 1)
     return _as_count(n), _as_count(n_ghosts)
+
+
+def _factor(dim: int, n: float) -> tuple[float, float]:
+    """Bytes and seconds of a sparse LU factorisation (SuperLU, its default ordering) of
+    the operator of n particles: its fill grows as n^2 in 3D (2.1 GB and 480 s measured at
+    46656 particles, 0.11 GB at 10648) and about as n^1.5 in 2D (0.19 GB and ~10 s at
+    49729, 28 MB at 1e4), both taken with some margin; in 1D it is banded."""
+    if dim == 3:
+        return 1.2 * n * n, 480.0 * (n / 46656) ** 3
+    if dim == 2:
+        return 5000.0 * n * max(1.0, n / 5e4) ** 0.5, 10.0 * (n / 5e4) ** 1.5
+    return 200.0 * n, 1e-6 * n
+
+
+def _seconds(n_pairs: float, passes: float, steady: bool, factor_s: float) -> float:
+    """The wall time expected of a run (the module docstring)."""
+    pairs = float(n_pairs)
+    spectrum = 0.0 if steady else STABILITY_PASSES * pairs / PAIR_UPDATES_PER_S
+    with np.errstate(over="ignore", invalid="ignore"):
+        loop = float(passes) * (PASS_OVERHEAD_S + pairs / PAIR_UPDATES_PER_S)
+    return BUILD_S_PER_PAIR * pairs + spectrum + loop + factor_s
 
 
 def _as_count(value: float) -> int:
@@ -374,9 +418,21 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     building it. A SpecError for a run the solver would refuse (a support wider than the
     domain for mirror ghosts, too few neighbours for ``corrected``, a material that is not
     positive)."""
-    from sph.integrate.integrators import INTEGRATORS
+    if isinstance(spec, RunSpec) and _last is not None and _last[0]() is spec:
+        return _last[1]  # the same parsed spec as the last call (the command line's, then run's)
+    parsed = parse_spec(spec)
+    size = _estimate(parsed)
+    if isinstance(spec, RunSpec):
+        globals()["_last"] = (weakref.ref(spec), size)
+    return size
 
-    spec = parse_spec(spec)
+
+_last: tuple[weakref.ref, Estimate] | None = None  # the last RunSpec estimated, and its size
+
+
+def _estimate(spec: RunSpec) -> Estimate:
+    from sph.integrate.integrators import IMPLICIT_DIRECT_LIMIT, INTEGRATORS
+
     problem, method = spec.problem, spec.method
     dx, counts = problem.lattice(method.nx)
     h = method.h_factor * dx
@@ -394,11 +450,22 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
     stencil = _stencil(problem.dim, reach / dx)
     n_pairs = _as_float(n) * _neighbours(stencil, problem.dim, reach / dx)
     integrator = INTEGRATORS[method.integrator]
+    factorised = (  # a sparse LU factorisation of the operator
+        (integrator.implicit and not problem.steady and n <= IMPLICIT_DIRECT_LIMIT)
+        or (problem.steady and method.steady_solver == "direct")
+        or (
+            problem.steady
+            and method.steady_solver == "auto"
+            and n <= STEADY_DIRECT_LIMIT[problem.dim]
+        )
+    )
+    factor_bytes, factor_s = _factor(problem.dim, _as_float(n)) if factorised else (0.0, 0.0)
     memory = (
         BASE_BYTES
         + BYTES_PER_PAIR * n_pairs
         + BYTES_PER_PARTICLE * (_as_float(n) + _as_float(n_ghosts))
         + (BYTES_PER_LATTICE_POINT * _as_float(lattice) if problem.shape is not None else 0.0)
+        + factor_bytes
     )
     dt_limit = math.nan  # not estimated for a run too large to build
     steps: int | float
@@ -430,4 +497,5 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
         steps=steps,
         matrix_passes=integrator.stages * steps,
         memory_bytes=memory,
+        seconds=_seconds(n_pairs, integrator.stages * steps, problem.steady, factor_s),
     )

@@ -29,7 +29,7 @@ from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import Particles, make_particles
 from sph.discretise.probes import probe_map
-from sph.integrate.integrators import INTEGRATORS
+from sph.integrate.integrators import INTEGRATORS, Stepper
 from sph.integrate.krylov import Multigrid
 from sph.integrate.sparse import max_abs
 from sph.integrate.stability import spectrum_bounds
@@ -144,6 +144,8 @@ def heat_flows(
     if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
         return {}, math.nan
     assert flow is not None  # build_system gives every system its flow map
+    if not flow.known:  # not a sum of pair fluxes: no flows (meta["heat_flow_note"] says why)
+        return {}, math.nan
     steady = len(times) == 1 and times[0] == math.inf
     at = [0.0 if steady else t for t in times]
     rates = np.column_stack([flow.rates(u, t) for u, t in zip(snapshots, at)])
@@ -157,6 +159,19 @@ def heat_flows(
     for k, name in enumerate(flow.sides):  # patches that share a name report their sum
         flows[name] = flows.get(name, 0.0) + rates[k]
     return flows, imbalance
+
+
+def heat_flow_note(system: LinearSystem, method: Method) -> dict[str, str]:
+    """``{"heat_flow_note": why}`` when the heat flows are not reported (an operator whose
+    map is not a sum of pair fluxes), else nothing."""
+    if system.flow is None or system.flow.known:
+        return {}
+    return {
+        "heat_flow_note": f"{method.operator}: its map is a product of two pair maps "
+        "(a gradient, then a divergence), not a sum of two-point fluxes, so the heat "
+        "crossing each side is not computed: heat_flow is empty and heat_imbalance NaN "
+        "(every side is periodic, so no heat leaves the domain)"
+    }
 
 
 WALL_TIMES = 65  # times in [0, t_end] at which time-dependent wall data are sampled for the bound
@@ -271,6 +286,50 @@ def refuse_oversize(size: Estimate, spec: RunSpec) -> None:
         method,
         exact=method.dt is not None,
     )
+    if method.max_wall_s is not None and not size.seconds <= method.max_wall_s:
+        raise SpecError(
+            "max_wall_s",
+            f"the run is expected to take about {size.seconds:.3g} s ({size.steps:.3g} "
+            f"steps), above max_wall_s = {method.max_wall_s:g} s; raise max_wall_s "
+            "(--max-wall), or ask for fewer steps or particles",
+        )
+
+
+class OutOfTime(SpecError):
+    """A run stopped past its wall-time limit (``max_wall_s``): its status is ``failed``."""
+
+
+class _Timed:
+    """A stepper that stops the run once it has taken more than ``max_wall_s`` seconds
+    since it started (checked before the first step and then at every step)."""
+
+    def __init__(self, stepper: Stepper, limit: float, started: float, steps: int, dt: float):
+        self.stepper, self.limit, self.started = stepper, limit, started
+        self.steps, self.dt, self.taken = steps, dt, 0
+        self.check()
+
+    def check(self) -> None:
+        spent = time.perf_counter() - self.started
+        if spent > self.limit:
+            raise OutOfTime(
+                "max_wall_s",
+                f"stopped after {spent:.3g} s, above max_wall_s = {self.limit:g} s, at step "
+                f"{self.taken} of {self.steps} (t = {self.taken * self.dt:.4g})",
+            )
+
+    def step(self, u: np.ndarray) -> np.ndarray:
+        self.check()
+        self.taken += 1
+        return self.stepper.step(u)
+
+
+def _timed(
+    stepper: Stepper, method: Method, started: float, steps: int, dt: float
+) -> Stepper | _Timed:
+    """``stepper``, bounded by ``max_wall_s`` when the spec sets it."""
+    if method.max_wall_s is None:
+        return stepper
+    return _Timed(stepper, method.max_wall_s, started, steps, dt)
 
 
 def refuse_steps(steps: float, dt: float, method: Method, exact: bool = True) -> None:
@@ -322,9 +381,17 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     that needs more than ``max_steps`` steps, raises :class:`sph.SpecError` naming the key.
 
     ``progress``: show a progress bar (default: on a terminal, for runs of seconds or more).
+    A run that takes more than ``max_wall_s`` stops with status ``failed``.
     """
     started = time.perf_counter()
     spec = parse_spec(spec)
+    try:
+        return _run(spec, progress, started)
+    except OutOfTime as err:
+        return failed(spec, err, started)
+
+
+def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
     problem, method = spec.problem, spec.method
     integrator = INTEGRATORS[method.integrator]
     try:
@@ -366,7 +433,7 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
             if bound < sys.float_info.max / GROWTH_LIMIT
             else sys.float_info.max
         )
-        stepper = integrator.stepper(system, dt_used)
+        stepper = _timed(integrator.stepper(system, dt_used), method, started, steps, dt_used)
         next_snap = 0
         if snap_steps[0] == 0:
             snapshots[0] = u
@@ -409,6 +476,7 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     final = u if status == "diverged" else snapshots[-1]
     times = snap_steps * dt_used
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
+    meta.update(heat_flow_note(system, method))
     return Result(
         x=particles.x,
         u=final.copy(),
@@ -561,6 +629,7 @@ def _steady(
     }
     times = np.array([math.inf])
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
+    meta.update(heat_flow_note(system, spec.method))
     return Result(
         x=particles.x,
         u=u.copy(),

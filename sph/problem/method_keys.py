@@ -205,6 +205,18 @@ class Method:
         "solver's own count once it has the stability limit. Raise it to allow a longer run",
         minimum=1,
     )
+    max_wall_s: float | None = _key(
+        "number",
+        None,
+        "the most wall-clock seconds a run may take, or null for no limit",
+        "A run that `sph.estimate` expects to take longer (`Estimate.seconds`) is refused "
+        "before any work, with an error on `max_wall_s`; one that runs over all the same "
+        "stops between two time steps with status `failed`, its message on `max_wall_s` "
+        "(the step it reached and the time). A steady solve is not interrupted. The command "
+        "line's `--max-wall SECONDS` sets it. Example: `max_wall_s: 600`",
+        positive=True,
+        null=True,
+    )
     steady_solver: str = _key(
         "name",
         "auto",

@@ -412,6 +412,23 @@ def _regions(value: Any, dim: int) -> dict[str, Expression]:
     return {k: Regions(k, [(n, w, f[k]) for n, w, f in regions], dim) for k in MATERIAL_KEYS}
 
 
+def _material_conflicts(spec: Mapping) -> None:
+    """Refuse two ways of giving the material at once: ``materials`` beside any of the
+    others, ``diffusivity`` beside conductivity, density or heat_capacity (a tensor or not:
+    one of them would be ignored)."""
+    given = [k for k in MATERIAL_KEYS if k in spec]
+    if "materials" in spec and (given or "diffusivity" in spec):
+        raise SpecError(
+            "materials",
+            "give either materials or diffusivity / conductivity / density / heat_capacity, "
+            "not both",
+        )
+    if "diffusivity" in spec and given:
+        raise SpecError(
+            given[0], "give either diffusivity or conductivity/density/heat_capacity, not both"
+        )
+
+
 def _tensor_material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], np.ndarray] | None:
     """k, rho, C and K when ``conductivity`` or ``diffusivity`` is a tensor (sph.problem.anisotropy):
     k is then K's largest principal value; a diffusivity tensor has rho = C = 1."""
@@ -545,6 +562,7 @@ def problem_from(spec: Mapping) -> Problem:
         if key not in spec:
             raise SpecError(key, "missing")
     domain, shape = _domain(spec["domain"], dim)
+    _material_conflicts(spec)
     tensor = _tensor_material(spec, dim)
     material, lam = (tensor[0], None) if tensor else _material(spec, dim)
     t_end, output_times = _times(spec)

@@ -5,8 +5,13 @@ command line, and the cases a new user hit, one by one."""
 import contextlib
 import datetime
 import io
+import json
 import math
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -683,3 +688,122 @@ def test_extreme_domains_in_2d_are_refused_naming_the_key(domain, key):
     with pytest.raises(sph.SpecError) as err:
         sph.run(spec)
     assert err.value.key == key, err.value
+
+
+def test_a_tensor_with_a_diffusivity_is_refused():
+    spec = {**sine_mode(2, 8), "conductivity": [[1, 0], [0, 2]], "operator": "corrected"}
+    with pytest.raises(sph.SpecError, match="not both") as err:
+        sph.run({**spec, "diffusivity": 50})  # was accepted, the diffusivity ignored
+    assert err.value.key == "conductivity"
+    tensor = {**spec, "diffusivity": {"principal": [1, 2], "angle": 0}, "density": 2}
+    del tensor["conductivity"]
+    with pytest.raises(sph.SpecError, match="not both"):
+        sph.run(tensor)
+    with pytest.raises(sph.SpecError, match="not both") as err:
+        sph.run({**spec, "materials": [{"name": "a", "conductivity": 1}]})
+    assert err.value.key == "materials"
+
+
+def test_two_derivatives_reports_no_heat_flow_and_says_why(tmp_path):
+    spec = {
+        **sine_mode(2, 8),
+        "operator": "two_derivatives",
+        "boundary": {"default": {"type": "periodic"}},
+    }
+    result = sph.run(spec)
+    assert result.status == "ok" and result.heat_flow == {}
+    assert math.isnan(result.meta["heat_imbalance"])
+    assert "two_derivatives" in result.meta["heat_flow_note"]
+    again = sph.Result.load(result.save(tmp_path / "r.npz"))
+    assert again.meta["heat_flow_note"] == result.meta["heat_flow_note"]
+    assert "heat_flow_note" not in sph.run({**spec, "operator": "gradient"}).meta
+
+
+def test_a_long_run_is_announced_and_bounded_by_max_wall(tmp_path):
+    text = BASE_YAML + "dt: 1.0e-12\nmax_steps: 1000000000000\n"  # 1e10 steps: hours
+    started = time.perf_counter()
+    code, err = _cli(tmp_path, text, "--max-wall", "5")
+    _refused(code, err, "max_wall_s")
+    assert time.perf_counter() - started < 10
+    path = tmp_path / "spec.yaml"
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        assert cli.main(["run", str(path), "--max-wall", "5"]) == 2  # not quiet: announced
+    first = err.getvalue().splitlines()[0]
+    assert first.startswith("sph: 1e+10 steps, about ") and " s expected" in first
+    size = sph.estimate(yaml.safe_load(text))
+    assert size.steps == 10**10 and size.seconds > 3600
+    with pytest.raises(sph.SpecError) as refused:
+        sph.run({**yaml.safe_load(text), "max_wall_s": 5})
+    assert refused.value.key == "max_wall_s"
+
+
+def test_a_run_past_max_wall_stops_with_status_failed(monkeypatch):
+    """A run the estimate underrates is stopped between two steps."""
+    from sph import sizing
+
+    monkeypatch.setattr(sizing, "PASS_OVERHEAD_S", 0.0)
+    monkeypatch.setattr(sizing, "PAIR_UPDATES_PER_S", 1e30)
+    monkeypatch.setattr(sizing, "BUILD_S_PER_PAIR", 0.0)
+    spec = {**sine_mode(1, 8, t_end=1.0), "dt": 1e-6, "max_steps": 10**7, "max_wall_s": 0.5}
+    started = time.perf_counter()
+    result = sph.run(spec)
+    assert time.perf_counter() - started < 5
+    assert result.status == "failed" and result.meta["message"].startswith("max_wall_s: stopped")
+    assert "of 1000000" in result.meta["message"]
+
+
+def test_max_wall_s_is_a_documented_method_key():
+    assert METHOD_DEFAULTS["max_wall_s"] is None
+    docs = (Path(__file__).parents[2] / "docs" / "run-spec.md").read_text()
+    assert "| `max_wall_s` | number > 0 or null | null |" in docs
+    assert "heat_flow_note" in docs and "--max-wall" in docs
+
+
+def test_the_estimate_knows_the_solver_s_direct_limits():
+    from sph import sizing, solver
+
+    assert sizing.STEADY_DIRECT_LIMIT == solver.DIRECT_LIMIT
+
+
+MEMORY_FACTOR = 3  # the estimate is an upper bound of the measured peak, within this factor
+MEASURE = """
+import json, resource, sys
+import sph
+spec = json.loads(sys.argv[1])
+size = sph.estimate(spec)
+result = sph.run(spec, progress=False)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # kilobytes on Linux
+print(json.dumps([size.n_particles, size.memory_bytes, peak, result.status]))
+"""
+
+
+@pytest.mark.slow  # a process per size, up to 1e5 particles: ~40 s
+@pytest.mark.skipif(sys.platform != "linux", reason="ru_maxrss is in kilobytes on Linux")
+@pytest.mark.parametrize(
+    "dim,nx,keys",
+    [
+        (2, 32, {}),
+        (2, 100, {}),
+        (2, 316, {}),
+        (2, 100, {"t_end": "steady"}),  # a sparse LU factorisation
+        (3, 10, {"integrator": "crank_nicolson", "operator": "corrected"}),
+        (3, 22, {"integrator": "crank_nicolson", "operator": "corrected"}),  # LU fill in 3D
+        (3, 46, {}),
+    ],
+)
+def test_the_memory_estimate_bounds_the_measured_peak(dim, nx, keys):
+    spec = {**sine_mode(dim, nx, t_end=1e-5, integrator="heun"), **keys}
+    out = subprocess.run(
+        [sys.executable, "-c", MEASURE, json.dumps(spec)],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    n, estimate, peak, status = json.loads(out.stdout.splitlines()[-1])
+    print(
+        f"{dim}D nx={nx} {keys}: {n} particles, estimate {estimate / 1e6:.0f} MB, peak {peak / 1e6:.0f} MB"
+    )
+    assert status == "ok" and 1e3 <= n <= 1.1e5
+    assert peak <= estimate <= MEMORY_FACTOR * peak
