@@ -449,7 +449,7 @@ def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
     counts = problem.lattice(round(problem.lengths[0] / dx))[1]
     lo = np.array([a for a, _ in problem.domain])
     points = lattice_points(lo, dx, [(-layers, n + layers) for n in counts])
-    distance = problem.shape.sdf(points)
+    distance = problem.shape.sdf_within(points, 2 * reach)
     problem.shape.prepare(dx / 4)
     points = points[(distance >= -ON_WALL * dx) & (distance < reach)]
     points = points[~problem.shape.inside(points, ON_WALL * dx)]

@@ -63,7 +63,7 @@ def clipped_lattice(problem: Problem, nx: int) -> np.ndarray:
     problem.shape.prepare(dx / 4)
     x = x[problem.shape.inside(x, ON_WALL * dx)]
     for key, member in problem.shape.members("domain"):
-        if not np.any(member.sdf(x) < 0):
+        if not np.any(member.contains(x)):
             raise SpecError(
                 key,
                 f"is empty or thinner than the particle spacing dx = "
@@ -100,7 +100,7 @@ def relax(shape, x: np.ndarray, dx: float) -> np.ndarray:
     volume = dx**dim
     shape.prepare(dx / 4)
     for _ in range(RELAX_STEPS):
-        near = np.flatnonzero(shape.sdf(x) > -radius)
+        near = np.flatnonzero(shape.sdf_within(x, radius) > -radius)
         wall, _normal, _part = shape.project(x[near])
         sources = np.vstack([x, 2 * wall - x[near]])
         indptr, col = neighbour_lists(x, sources, radius)
@@ -113,7 +113,7 @@ def relax(shape, x: np.ndarray, dx: float) -> np.ndarray:
         length = np.sqrt((step**2).sum(axis=1))
         step *= np.minimum(1, RELAX_CAP * dx / np.where(length > 0, length, 1))[:, None]
         x = x + step
-        outside = np.flatnonzero(shape.sdf(x) > -dx / 4)
+        outside = np.flatnonzero(shape.sdf_within(x, dx / 2) > -dx / 4)
         if len(outside):
             wall, normal, _part = shape.project(x[outside])
             x[outside] = wall - dx / 2 * normal

@@ -75,14 +75,20 @@ class Shape:
     def sample(self, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise NotImplementedError
 
+    def sdf_within(self, x: np.ndarray, width: float) -> np.ndarray:
+        """``sdf(x)`` where it is below ``width`` in magnitude, and -width or width (its
+        sign) beyond: what a test against a band of the wall needs, at the cost of the
+        band (a polygon searches its edges no farther than ``width``)."""
+        return np.clip(self.sdf(x), -width, width)
+
     def contains(self, x: np.ndarray) -> np.ndarray:
-        return self.sdf(np.asarray(x, dtype=float)) < 0
+        return self.sdf_within(np.asarray(x, dtype=float), EPS * self.scale) < 0
 
     def inside(self, x: np.ndarray, tol: float) -> np.ndarray:
         """Points strictly inside: farther than ``tol`` from the wall. A point with
         |sdf| <= tol is on the wall only if its nearest wall point is within ``tol`` (a
         union's members meet on faces where sdf is 0 inside the union)."""
-        distance = self.sdf(x)
+        distance = self.sdf_within(x, 2 * tol) if tol > 0 else self.sdf(x)
         out = distance < -tol
         near = np.flatnonzero(np.abs(distance) <= tol)
         if len(near):
@@ -300,14 +306,15 @@ class Polygon(Shape):
         lo, hi = rings[0].min(axis=0), rings[0].max(axis=0)
         self.bounds = tuple((float(a), float(b)) for a, b in zip(lo, hi))
         self.measure = float(self.polygon.area)
-        self._tree = None
+        self._tree = self._segments = None
 
-    def _nearest(self, x):
+    def _nearest(self, x, within=None):
         """Per point: the nearest edge, the nearest point on it and where along it (0..1);
         of equally near edges the first. Up to DIRECT_EDGES edges by a pass over each
-        edge; beyond, only the edges that the search tree finds within (1 + 1e-9) of the
-        nearest distance are measured, by the same arithmetic (``_on_edges``), so the
-        answer is the same."""
+        edge; beyond, only the edges that have a point of ``_pieces`` within the nearest
+        distance plus half a piece are measured, by the same arithmetic (``_on_edges``),
+        so the answer is the same. With ``within``, a point farther than that from every
+        edge is not searched: its distance is inf (and its other values 0)."""
         if len(self.a) <= DIRECT_EDGES:
             best = np.full(len(x), np.inf)
             point = np.zeros_like(x)
@@ -321,33 +328,65 @@ class Polygon(Shape):
                     k,
                     s[closer],
                 )
+            if within is not None:
+                best[best > within] = np.inf
             return best, point, edge, along
-        import shapely
-
-        if self._tree is None:
-            self._tree = shapely.STRtree(shapely.linestrings(np.stack([self.a, self.b], axis=1)))
         parts = [
-            self._nearest_in_tree(x[k : k + NEAREST_CHUNK]) for k in range(0, len(x), NEAREST_CHUNK)
+            self._nearest_in_tree(x[k : k + NEAREST_CHUNK], within)
+            for k in range(0, len(x), NEAREST_CHUNK)
         ]
         if not parts:
             return np.zeros(0), np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
         best, point, edge, along = (np.concatenate(column) for column in zip(*parts))
         return best, point, edge, along
 
-    def _nearest_in_tree(self, x):
+    def _pieces(self):
+        """A k-d tree of the midpoints of the edges cut into pieces of at most the mean
+        edge length (at most twice as many pieces as edges): every point of an edge is
+        within ``_half`` of a midpoint of its own pieces (``_piece_edge``)."""
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            length = norm(self.b - self.a)
+            count = np.maximum(1, np.ceil(length / length.mean())).astype(np.int64)
+            edge = np.repeat(np.arange(len(self.a)), count)
+            k = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+            s = (k + 0.5) / count[edge]
+            self._tree = cKDTree(self.a[edge] + s[:, None] * (self.b - self.a)[edge])
+            self._piece_edge = edge
+            self._half = float((length / count).max() / 2) + 1e-12 * self.scale
+        return self._tree
+
+    def _nearest_in_tree(self, x, within=None):
+        """``_nearest`` beyond DIRECT_EDGES edges: the nearest piece (``_pieces``) gives an
+        edge and its distance d0, at least the nearest distance d; the edges within d0
+        (shapely's STRtree of the edges, with a margin for rounding) hold every edge
+        within d, and only those are measured."""
         import shapely
 
-        points = shapely.points(x)
-        pairs, found = self._tree.query_nearest(points, return_distance=True, all_matches=False)
-        distance = np.zeros(len(x))
-        distance[pairs[0]] = found
-        near = distance * (1 + 1e-9) + 1e-12 * self.scale
-        which, edges = self._tree.query(points, predicate="dwithin", distance=near)
+        tree = self._pieces()
+        bound = np.inf if within is None else within + self._half
+        r0, i0 = tree.query(x, distance_upper_bound=bound * (1 + 1e-9))
+        found = np.flatnonzero(np.isfinite(r0))
+        d0 = self._on_edges(x[found], self._piece_edge[i0[found]])[0]
+        if within is not None:
+            d0 = np.minimum(d0, within)
+        if self._segments is None:
+            self._segments = shapely.STRtree(
+                shapely.linestrings(np.stack([self.a, self.b], axis=1))
+            )
+        which, edges = self._segments.query(
+            shapely.points(x[found]),
+            predicate="dwithin",
+            distance=d0 * (1 + 1e-9) + 1e-12 * self.scale,
+        )
+        which = found[which]
         dist, p, s = self._on_edges(x[which], edges)
         order = np.lexsort((edges, dist, which))  # per point: the nearest, then the first edge
-        first = order[np.r_[True, which[order][1:] != which[order][:-1]]]
+        first = order[np.r_[True, which[order][1:] != which[order][:-1]]] if len(order) else order
         rows = which[first]
-        assert len(rows) == len(x)  # each point's nearest edge is among its candidates
+        # each point's nearest edge is among its candidates, or it is farther than within
+        assert within is not None or len(rows) == len(found)
         best, point = np.full(len(x), np.inf), np.zeros_like(x)
         edge, along = np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
         best[rows], point[rows], edge[rows], along[rows] = (
@@ -356,6 +395,8 @@ class Polygon(Shape):
             edges[first],
             s[first],
         )
+        if within is not None:
+            best[best > within] = np.inf
         return best, point, edge, along
 
     def _on_edges(self, x, edges):
@@ -373,6 +414,13 @@ class Polygon(Shape):
         import shapely
 
         distance = self._nearest(x)[0]
+        inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
+        return np.where(inside, -distance, distance)
+
+    def sdf_within(self, x, width):
+        import shapely
+
+        distance = np.minimum(self._nearest(x, within=width)[0], width)
         inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
         return np.where(inside, -distance, distance)
 
@@ -488,7 +536,13 @@ class Composite(Shape):
         self._spacing, self._tree = None, None
 
     def sdf(self, x):
-        values = [c.sdf(x) for c in self.children]
+        return self._combine([c.sdf(x) for c in self.children])
+
+    def sdf_within(self, x, width):
+        # clipping commutes with the min and max that combine the members
+        return self._combine([c.sdf_within(x, width) for c in self.children])
+
+    def _combine(self, values):
         if self.kind == "union":
             return np.min(values, axis=0)
         return np.maximum(values[0], -values[1])
@@ -498,7 +552,8 @@ class Composite(Shape):
 
     def _kept(self, points, normals) -> np.ndarray:
         eps = EPS * self.scale * 1e3
-        return (self.sdf(points + eps * normals) > 0) & (self.sdf(points - eps * normals) < 0)
+        outer = self.sdf_within(points + eps * normals, eps)
+        return (outer > 0) & (self.sdf_within(points - eps * normals, eps) < 0)
 
     def sample(self, spacing):
         points, normals, parts = [], [], []

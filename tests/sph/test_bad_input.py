@@ -10,7 +10,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -370,12 +369,19 @@ def _alias_bomb(where: str) -> str:
         (BASE_YAML + "self: &s [*s]\n", "spec"),  # an alias inside its own anchor
     ],
 )
-def test_an_alias_bomb_is_refused_while_it_is_read(tmp_path, text, key):
-    started = time.perf_counter()
+def test_an_alias_bomb_is_refused_while_it_is_read(tmp_path, text, key, monkeypatch):
+    composed = []  # the nodes the loader composes: the text's, never the expansion's
+    compose = loader._Loader.compose_node
+
+    def counted(self, parent, index):
+        composed.append(1)
+        return compose(self, parent, index)
+
+    monkeypatch.setattr(loader._Loader, "compose_node", counted)
     code, err = _cli(tmp_path, text)
     _refused(code, err, key)
     assert "*a" not in err and "x, x" not in err  # the structure is not echoed
-    assert time.perf_counter() - started < 5
+    assert len(composed) <= 200 and ("more than 1000000 values" in err or "alias" in err)
 
 
 def test_aliases_of_a_small_spec_are_read():
@@ -527,14 +533,25 @@ DISK = {
 }
 
 
-def test_a_large_shaped_run_is_refused_before_its_lattice_is_built():
-    started = time.perf_counter()
+def _no_work(monkeypatch):
+    """Building the particles or a shape's clipped lattice fails the test: what is refused
+    must be refused before any of it."""
+    from sph import sizing, solver
+
+    def built(*args, **kwargs):
+        raise AssertionError("particles built before the refusal")
+
+    monkeypatch.setattr(sizing, "clipped_lattice", built)
+    monkeypatch.setattr(solver, "make_particles", built)
+
+
+def test_a_large_shaped_run_is_refused_before_its_lattice_is_built(monkeypatch):
+    _no_work(monkeypatch)
     size = sph.estimate({**DISK, "nx": 1_000_000})  # 7.9e11 particles: never built
     assert size.n_particles == pytest.approx(math.pi * 500_000**2, rel=1e-3)
     with pytest.raises(sph.SpecError) as err:
         sph.run({**DISK, "nx": 1_000_000})
     assert err.value.key == "nx" and "GiB" in str(err.value)
-    assert time.perf_counter() - started < 10
 
 
 SHAPES = [
@@ -581,15 +598,74 @@ def _wavy(n: int) -> list:
     return np.column_stack([r * np.cos(a), r * np.sin(a)]).tolist()
 
 
-def test_a_polygon_of_many_vertices_costs_near_linear_time():
+def _calls(action) -> int:
+    """The Python and C function calls ``action()`` makes (a loop over the edges, or a
+    search per edge, makes a call per edge)."""
+    count = [0]
+
+    def profile(frame, event, arg):
+        count[0] += event in ("call", "c_call")
+
+    sys.setprofile(profile)
+    try:
+        action()
+    finally:
+        sys.setprofile(None)
+    return count[0]
+
+
+def test_a_polygon_of_many_vertices_costs_the_same_calls_as_a_small_one():
+    """Building, sampling and the signed distance make as many function calls at 2 x 10^4
+    vertices as at 10^3: none is per edge (each edge a part: its index was a search per
+    edge; the nearest edge was a loop over the edges in Python)."""
     from sph.problem.geometry import Polygon
 
-    started = time.perf_counter()
-    polygon = Polygon(_wavy(100_000))  # each edge a part: its index was a search per edge
-    points = np.random.default_rng(0).uniform(-1.2, 1.2, (10_000, 2))
-    polygon.sdf(points)  # the nearest edge was a loop over the edges
-    polygon.sample(polygon.scale / 200)
-    assert time.perf_counter() - started < 10
+    points = np.random.default_rng(0).uniform(-1.2, 1.2, (1000, 2))
+    counts = []
+    for n in (1000, 1000, 20_000):  # the first imports what the polygon uses
+        held = []
+        build = _calls(lambda: held.append(Polygon(_wavy(n))))
+        polygon = held[0]
+        sample = _calls(lambda: polygon.sample(polygon.scale / 200))
+        sdf = _calls(lambda: polygon.sdf(points))
+        band = _calls(lambda: polygon.sdf_within(points, 0.01))
+        counts.append((build, sample, sdf, band))
+    small, large = counts[1], counts[2]
+    assert all(b <= a + 10 for a, b in zip(small, large)), counts
+
+
+def test_a_polygon_measures_few_edges_per_point(monkeypatch):
+    """Of 2 x 10^4 edges, the signed distance measures at most a few hundred per point (the
+    edges about as near as the nearest: the wavy ring's troughs seen from its centre), and
+    within a band of the wall fewer than one."""
+    from sph.problem.geometry import Polygon
+
+    polygon = Polygon(_wavy(20_000))
+    points = np.random.default_rng(0).uniform(-1.2, 1.2, (2000, 2))
+    measured = []
+    on_edges = polygon._on_edges
+    monkeypatch.setattr(
+        polygon, "_on_edges", lambda x, e: measured.append(len(e)) or on_edges(x, e)
+    )
+    polygon.sdf(points)
+    assert sum(measured) <= 500 * len(points)  # a loop: 2 x 10^4 per point
+    measured.clear()
+    polygon.sdf_within(points, 0.01)
+    assert sum(measured) <= 2 * len(points)
+
+
+def test_the_signed_distance_within_a_band_is_the_clipped_distance():
+    from sph.problem.geometry import Composite, Polygon
+
+    polygon = Polygon(_wavy(300), holes=[[[0.1, 0.1], [0.3, 0.1], [0.2, 0.3]]])
+    disk = sph.parse_problem(DISK).shape
+    points = np.vstack(
+        [np.random.default_rng(2).uniform(-1.3, 1.3, (5000, 2)), polygon.a, disk.sample(0.1)[0]]
+    )
+    for shape in (polygon, Composite("difference", [polygon, disk])):
+        for width in (1e-9, 0.01, 0.3, 10.0):
+            band = shape.sdf_within(points, width)
+            assert np.array_equal(band, np.clip(shape.sdf(points), -width, width)), width
 
 
 def test_the_edge_tree_finds_the_loop_s_nearest_edge_bit_for_bit(monkeypatch):
@@ -604,14 +680,17 @@ def test_the_edge_tree_finds_the_loop_s_nearest_edge_bit_for_bit(monkeypatch):
     assert all(np.array_equal(a, b) for a, b in zip(tree, loop))
 
 
-def test_a_polygon_beyond_the_limits_is_refused_before_the_work():
+def test_a_polygon_beyond_the_limits_is_refused_before_the_work(monkeypatch):
+    from sph.problem import geometry
     from sph.problem.geometry import MAX_PARTS, MAX_VERTICES
 
     many = {**SHAPES[2], "nx": 40, "domain": {"polygon": {"vertices": _wavy(MAX_VERTICES + 1)}}}
-    started = time.perf_counter()
-    with pytest.raises(sph.SpecError, match="more than the 100000") as err:
-        sph.run(many)
-    assert err.value.key == "domain.polygon.vertices" and time.perf_counter() - started < 5
+    with monkeypatch.context() as patch:  # refused before the polygon is built
+        patch.setattr(geometry, "Polygon", None)
+        patch.setattr(geometry, "_ring", None)
+        with pytest.raises(sph.SpecError, match="more than the 100000") as err:
+            sph.run(many)
+    assert err.value.key == "domain.polygon.vertices"
     parts = {**many, "domain": {"polygon": {"vertices": _wavy(MAX_PARTS + 1)}}}
     with pytest.raises(sph.SpecError, match="wall parts") as err:
         sph.run(parts)
@@ -719,12 +798,11 @@ def test_two_derivatives_reports_no_heat_flow_and_says_why(tmp_path):
     assert "heat_flow_note" not in sph.run({**spec, "operator": "gradient"}).meta
 
 
-def test_a_long_run_is_announced_and_bounded_by_max_wall(tmp_path):
+def test_a_long_run_is_announced_and_bounded_by_max_wall(tmp_path, monkeypatch):
+    _no_work(monkeypatch)
     text = BASE_YAML + "dt: 1.0e-12\nmax_steps: 1000000000000\n"  # 1e10 steps: hours
-    started = time.perf_counter()
     code, err = _cli(tmp_path, text, "--max-wall", "5")
     _refused(code, err, "max_wall_s")
-    assert time.perf_counter() - started < 10
     path = tmp_path / "spec.yaml"
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
@@ -739,18 +817,23 @@ def test_a_long_run_is_announced_and_bounded_by_max_wall(tmp_path):
 
 
 def test_a_run_past_max_wall_stops_with_status_failed(monkeypatch):
-    """A run the estimate underrates is stopped between two steps."""
-    from sph import sizing
+    """A run the estimate underrates is stopped between two steps (on a clock that
+    advances 0.1 s each time it is read)."""
+    import types
+
+    from sph import sizing, solver
 
     monkeypatch.setattr(sizing, "PASS_OVERHEAD_S", 0.0)
     monkeypatch.setattr(sizing, "PAIR_UPDATES_PER_S", 1e30)
     monkeypatch.setattr(sizing, "BUILD_S_PER_PAIR", 0.0)
+    reads = []
+    clock = types.SimpleNamespace(perf_counter=lambda: 0.1 * len(reads.append(1) or reads))
+    monkeypatch.setattr(solver, "time", clock)
     spec = {**sine_mode(1, 8, t_end=1.0), "dt": 1e-6, "max_steps": 10**7, "max_wall_s": 0.5}
-    started = time.perf_counter()
     result = sph.run(spec)
-    assert time.perf_counter() - started < 5
     assert result.status == "failed" and result.meta["message"].startswith("max_wall_s: stopped")
-    assert "of 1000000" in result.meta["message"]
+    step = int(result.meta["message"].split(" at step ")[1].split(" of ")[0])
+    assert step < 10 and "of 1000000 " in result.meta["message"]
 
 
 def test_max_wall_s_is_a_documented_method_key():
