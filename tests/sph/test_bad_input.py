@@ -318,6 +318,293 @@ def test_result_exports_csv_and_vtk(tmp_path):
     assert np.array_equal(mesh.points[:, :2], result.x)
 
 
+# -- the same property for the newer keys: shapes, materials, tensors, periodic and robin
+# sides, patches, probes, time-dependent data, steady, max_steps, the wall and relaxed
+# particles; mutated anywhere in the nested spec, through sph.run and the command line --
+
+NEWER_BASES = [
+    {  # a disk with a convective wall whose surroundings warm in time, a probe
+        "dim": 2,
+        "domain": {"disk": {"center": [0, 0], "radius": 1}},
+        "diffusivity": 1.0,
+        "initial": 1,
+        "boundary": {"wall": {"type": "robin", "h": 2, "T_inf": "sin(t)"}},
+        "t_end": 0.01,
+        "nx": 10,
+        "probes": {"c": [0, 0], "w": [1, 0]},
+        "max_steps": 20_000,
+    },
+    {  # a periodic strip of an anisotropic material
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "conductivity": [[1, 0.2], [0.2, 2]],
+        "initial": "sin(2*pi*x)*sin(pi*y)",
+        "boundary": {
+            "x-": {"type": "periodic"},
+            "x+": {"type": "periodic"},
+            "default": {"type": "dirichlet", "value": 0},
+        },
+        "operator": "corrected",
+        "t_end": 0.01,
+        "nx": 8,
+        "max_steps": 20_000,
+    },
+    {  # two materials, a patched side, a source: one steady solve
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "materials": [
+            {"name": "a", "where": "x < 0.5", "conductivity": 2, "density": 1},
+            {"name": "b", "conductivity": 1},
+        ],
+        "source": "exp(-x)",
+        "initial": 0,
+        "boundary": {
+            "x-": [
+                {"where": "y < 0.5", "type": "dirichlet", "value": 1, "name": "low"},
+                {"type": "neumann", "flux": 0},
+            ],
+            "default": {"type": "robin", "h": 5, "T_inf": 0},
+        },
+        "t_end": "steady",
+        "probes": {"p": [0.25, 0.5]},
+        "nx": 8,
+    },
+    {  # a polygon with a hole and named edges, wall particles
+        "dim": 2,
+        "domain": {
+            "difference": [
+                {"polygon": {"vertices": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}},
+                {"disk": {"center": [0.5, 0.5], "radius": 0.2}},
+            ]
+        },
+        "diffusivity": 1.0,
+        "initial": 0,
+        "boundary": {
+            "default": {"type": "dirichlet", "value": "1 + 0*t"},
+            "wall": {"type": "neumann", "flux": 1},
+        },
+        "ghosts": "wall",
+        "t_end": 0.01,
+        "nx": 12,
+        "max_steps": 20_000,
+    },
+]
+
+NEWER_VALUES = [
+    10**400,
+    "1e400",
+    -(10**30),
+    5e-324,
+    float("inf"),
+    datetime.date(2020, 1, 1),
+    {7: 1},
+    "x-\nbad",
+    "a" * 1000,
+    "t",
+    "sin(t)",
+    "x*t",
+    "exp(1000*t)",
+    "where(y < 0.5, 1, 0)",
+    "steady",
+    "relaxed",
+    "wall",
+    "two_derivatives",
+    [[1, 0], [0, -1]],
+    [[1, 2], [3, 4]],
+    [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+    {"principal": [1, 2], "angle": 0.5},
+    [{"name": "m", "conductivity": 1}],
+    [{"name": "m", "where": "x < 0.1", "conductivity": 1}],
+    [{"name": "m", "conductivity": 1}, {"name": "m", "conductivity": 2}],
+    {"type": "robin", "h": -1, "T_inf": 0},
+    {"type": "robin", "h": 1, "resistance": 1, "T_inf": 0},
+    {"type": "periodic"},
+    {"type": "dirichlet", "value": "sin(t)"},
+    [{"where": "y < 0.5", "type": "dirichlet", "value": 0}],
+    [{"where": "y < 2", "type": "dirichlet", "value": 0}, {"type": "periodic"}],
+    {"disk": {"center": [0, 0], "radius": 1}},
+    {"annulus": {"center": [0, 0], "inner": 1, "outer": 0.5}},
+    {"polygon": {"vertices": [[0, 0], [1, 0], [0, 1]]}},
+    {"polygon": {"vertices": [[0, 0], [1, 1], [1, 0], [0, 1]]}},
+    {"union": [{"box": [[0, 1], [0, 1]]}, {"disk": {"center": [1, 1], "radius": 0.5}}]},
+    {"cylinder": {"center": [0, 0, 0], "radius": 1, "length": 1}},
+    {"sphere": {"center": [0, 0, 0], "radius": 5e-324}},
+    {"p": [5, 5]},
+    {"p": [0.5]},
+    [0.5, 0.5],
+]
+NEWER_NAMES = NAMES + [
+    "robin",
+    "periodic",
+    "neumann",
+    "dirichlet",
+    "lattice",
+    "relaxed",
+    "wall",
+    "two_derivatives",
+    "steady",
+    "direct",
+    "amg",
+]
+
+
+def _nested_paths(value, prefix=()):
+    """Every path into a nested spec, through mappings and lists."""
+    items = value.items() if isinstance(value, dict) else enumerate(value)
+    for key, inner in items:
+        yield prefix + (key,)
+        if isinstance(inner, (dict, list)):
+            yield from _nested_paths(inner, prefix + (key,))
+
+
+BASE_STRINGS = sorted(  # the names and expressions of the bases: a string's neighbours
+    {
+        v
+        for base in NEWER_BASES
+        for path in _nested_paths(base)
+        if isinstance(v := _get(base, path), str)
+    }
+)
+ADDED = [  # keys a user adds to a spec
+    ("particles", "relaxed"),
+    ("ghosts", "wall"),
+    ("ghosts", "phantom"),
+    ("max_steps", 1),
+    ("max_wall_s", 1e-9),
+    ("max_wall_s", -1),
+    ("output_times", [0.005, 0.5]),
+    ("t_end", "steady"),
+    ("diffusivity", 50),
+    ("conductivity", [[1, 0], [0, 2]]),
+    ("steady_solver", "amg"),
+    ("source", "sin(t)"),
+    ("probes", {"q": [0.1, 0.1]}),
+    (7, 1),
+]
+
+
+def _set(value, path, new):
+    """``value`` with the item at ``path`` replaced by ``new`` (removed if ``new`` is
+    ``_REMOVED``), copied along the path."""
+    out = dict(value) if isinstance(value, dict) else list(value)
+    if len(path) == 1:
+        if new is _REMOVED:
+            del out[path[0]]
+        else:
+            out[path[0]] = new
+    else:
+        out[path[0]] = _set(out[path[0]], path[1:], new)
+    return out
+
+
+_REMOVED = object()
+
+
+@st.composite
+def newer_mutated(draw):
+    """A valid spec of the newer keys with one or two changes: an item anywhere in it set
+    to a nearby value (a number scaled, another name) or to anything of the pools, an item
+    removed, or a key added."""
+    spec = draw(st.sampled_from(NEWER_BASES))
+    for _ in range(draw(st.sampled_from([1, 1, 1, 2]))):
+        kind = draw(st.sampled_from(["set", "set", "set", "set", "remove", "add"]))
+        if kind == "add":
+            key, value = draw(st.sampled_from(ADDED))
+            spec = {**spec, key: value}
+            continue
+        paths = list(_nested_paths(spec))
+        leaves = [p for p in paths if p != ("dim",) and not isinstance(_get(spec, p), (dict, list))]
+        path = draw(st.sampled_from(leaves if kind == "set" and draw(st.booleans()) else paths))
+        if kind == "remove":
+            spec = _set(spec, path, _REMOVED)
+            continue
+        old = _get(spec, path)
+        pick = draw(st.integers(0, 3))
+        if pick == 3:
+            value = draw(st.sampled_from(VALUES + NEWER_VALUES))
+        elif isinstance(old, (int, float)) and not isinstance(old, bool):
+            value = old * draw(st.sampled_from(SCALES))
+            value = int(value) if isinstance(old, int) and abs(value) < 2**62 else value
+        elif isinstance(old, str):
+            value = draw(st.sampled_from(BASE_STRINGS + NEWER_NAMES))
+        else:
+            value = draw(st.sampled_from(NEWER_VALUES))
+        if path == ("nx",) and isinstance(value, (int, float)) and value > 100:
+            value = 10**6  # refused for memory, not run
+        spec = _set(spec, path, value)
+    return spec
+
+
+def _acceptable_newer(spec, run):
+    """A refusal naming a key of the spec (or 'spec'), or a result of a listed status:
+    ok means finite fields and probes, failed a message that starts with a key."""
+    names = KEYS | {str(k) for k in spec}
+    try:
+        result = run()
+    except sph.SpecError as err:
+        assert err.key.split(".")[0].split("[")[0] in names, err
+        assert "\n" not in str(err) and len(str(err)) <= 200, str(err)[:300]
+        return "refused"
+    assert result.status in STATUSES
+    if result.status == "ok":
+        assert np.all(np.isfinite(result.u)) and np.all(np.isfinite(result.snapshots))
+        assert all(np.all(np.isfinite(v)) for v in result.probes.values())
+    if result.status == "failed":
+        assert result.meta["message"].split(":")[0].split(".")[0].split("[")[0] in names
+    return result.status
+
+
+NEWER_OUTCOMES: list[str] = []
+NEWER_SETTINGS = settings(
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+
+
+def test_the_newer_bases_run_ok():
+    """Each base of the mutations below is valid and runs: a mutation starts from a run."""
+    assert all(sph.run(spec).status == "ok" for spec in NEWER_BASES)
+
+
+@NEWER_SETTINGS
+@given(spec=newer_mutated())
+def test_newer_keys_mutated_refuse_or_finish_cleanly(spec):
+    NEWER_OUTCOMES.append(_acceptable_newer(spec, lambda: sph.run(spec)))
+
+
+def test_the_newer_mutations_reach_the_solver():
+    """The property above is not vacuous (it runs first, in file order): a share of the
+    mutated specs gets past the checks into the solver, reported here."""
+    reached = sum(o != "refused" for o in NEWER_OUTCOMES)
+    share = reached / max(1, len(NEWER_OUTCOMES))
+    print(f"newer keys: {reached} of {len(NEWER_OUTCOMES)} mutated specs reached the solver")
+    assert len(NEWER_OUTCOMES) >= 30 and share >= 0.2, NEWER_OUTCOMES
+
+
+@settings(
+    max_examples=20,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(spec=newer_mutated())
+def test_newer_keys_mutated_through_the_command_line(spec, tmp_path_factory):
+    """Exit status 0, 1 or 2, never a traceback (status 3 is a fault of the program), and a
+    refusal is one line of at most 200 characters."""
+    path = tmp_path_factory.mktemp("cli") / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = cli.main(["run", str(path), "--quiet"])
+    assert code in (0, 1, 2), err.getvalue()[:300]
+    if code == 2:
+        assert err.getvalue().startswith("error: ")
+        assert len(err.getvalue().strip().splitlines()) == 1
+        assert len(err.getvalue().strip()) <= 200
+
+
 # -- the cases of a mutation run of the newer keys, one by one --------------------------
 
 BASE_YAML = """\
@@ -851,18 +1138,20 @@ def test_the_estimate_knows_the_solver_s_direct_limits():
 
 MEMORY_FACTOR = 3  # the estimate is an upper bound of the measured peak, within this factor
 MEASURE = """
-import json, resource, sys
+import json, sys
 import sph
 spec = json.loads(sys.argv[1])
 size = sph.estimate(spec)
 result = sph.run(spec, progress=False)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # kilobytes on Linux
+# VmHWM, the peak of this process's own memory: ru_maxrss survives exec, so it would be
+# the forking test process's size when that is larger
+status = open("/proc/self/status").read().split("VmHWM:")[1].split()
+peak = int(status[0]) * 1024  # kB
 print(json.dumps([size.n_particles, size.memory_bytes, peak, result.status]))
 """
 
 
 @pytest.mark.slow  # a process per size, up to 1e5 particles: ~40 s
-@pytest.mark.skipif(sys.platform != "linux", reason="ru_maxrss is in kilobytes on Linux")
 @pytest.mark.parametrize(
     "dim,nx,keys",
     [
