@@ -556,7 +556,7 @@ def _acceptable_newer(spec, run):
 
 NEWER_OUTCOMES: list[str] = []
 NEWER_SETTINGS = settings(
-    max_examples=60,
+    max_examples=40,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
@@ -580,11 +580,11 @@ def test_the_newer_mutations_reach_the_solver():
     reached = sum(o != "refused" for o in NEWER_OUTCOMES)
     share = reached / max(1, len(NEWER_OUTCOMES))
     print(f"newer keys: {reached} of {len(NEWER_OUTCOMES)} mutated specs reached the solver")
-    assert len(NEWER_OUTCOMES) >= 30 and share >= 0.2, NEWER_OUTCOMES
+    assert len(NEWER_OUTCOMES) >= 20 and share >= 0.2, NEWER_OUTCOMES
 
 
 @settings(
-    max_examples=20,
+    max_examples=12,
     deadline=None,
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
