@@ -686,6 +686,11 @@ HUGE = "1" + "0" * 400
         ("t_end: 0.01", f"t_end: 0.01\nprobes: {{p: [{HUGE}, 0.5]}}", "probes.p"),
         ("[[0, 1], [0, 1]]", f"[[0, {HUGE}], [0, 1]]", "domain.x"),
         ("[[0, 1], [0, 1]]", f"{{disk: {{center: [0, 0], radius: {HUGE}}}}}", "domain.disk.radius"),
+        (
+            "dim: 2\ndomain: [[0, 1], [0, 1]]",
+            f"dim: 3\ndomain: {{cylinder: {{center: [0, 0, 0], radius: {HUGE}, length: 1}}}}",
+            "domain.cylinder.radius",
+        ),
         ("t_end: 0.01", f"t_end: {HUGE}", "t_end"),
         ("nx: 8", "nx: 8\nmax_steps: " + HUGE, "max_steps"),
         ("value: 0", f"value: {HUGE}", "boundary.default.value"),
@@ -986,6 +991,29 @@ def test_a_polygon_beyond_the_limits_is_refused_before_the_work(monkeypatch):
     named = {"vertices": _wavy(n), "names": ["a"] * (n // 2) + ["b"] * (n - n // 2)}
     problem = sph.parse_problem({**SHAPES[2], "domain": {"polygon": named}})
     assert problem.sides == ("a", "b")
+
+
+@pytest.mark.slow  # the relaxation's first compile and 100 steps: ~10 s
+def test_a_relaxed_run_on_a_polygon_of_4000_vertices_measures_few_edges(monkeypatch):
+    """The reproducer of a relaxed run that searched every edge for every particle at every
+    step: it finishes, measuring a few edges per particle and step."""
+    from sph.discretise.particles import RELAX_STEPS
+    from sph.problem import geometry
+
+    measured = []
+    on_edges = geometry.Polygon._on_edges
+
+    def counted(self, x, edges):
+        measured.append(len(edges))
+        return on_edges(self, x, edges)
+
+    monkeypatch.setattr(geometry.Polygon, "_on_edges", counted)
+    named = {"vertices": _wavy(4000), "names": ["wall"] * 4000}
+    spec = {**DISK, "domain": {"polygon": named}, "nx": 16, "particles": "relaxed"}
+    result = sph.run({**spec, "t_end": 0.001})
+    assert result.status == "ok"
+    # measured: 3.4 edges per particle and step; a search of every edge: 4000
+    assert sum(measured) <= 100 * result.meta["n_particles"] * RELAX_STEPS, sum(measured)
 
 
 CYLINDER = {
