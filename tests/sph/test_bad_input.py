@@ -4,6 +4,7 @@ command line, and the cases a new user hit, one by one."""
 
 import contextlib
 import datetime
+import gc
 import io
 import json
 import math
@@ -898,11 +899,13 @@ def _calls(action) -> int:
     def profile(frame, event, arg):
         count[0] += event in ("call", "c_call")
 
+    gc.disable()  # a collection would call the finalizers of earlier tests' garbage
     sys.setprofile(profile)
     try:
         action()
     finally:
         sys.setprofile(None)
+        gc.enable()
     return count[0]
 
 
@@ -915,8 +918,8 @@ def test_a_polygon_of_many_vertices_costs_the_same_calls_as_a_small_one():
     points = np.random.default_rng(0).uniform(-1.2, 1.2, (1000, 2))
     counts = []
     for n in (1000, 1000, 20_000):  # the first imports what the polygon uses
-        held = []
-        build = _calls(lambda: held.append(Polygon(_wavy(n))))
+        held, vertices = [], _wavy(n)
+        build = _calls(lambda: held.append(Polygon(vertices)))
         polygon = held[0]
         sample = _calls(lambda: polygon.sample(polygon.scale / 200))
         sdf = _calls(lambda: polygon.sdf(points))
