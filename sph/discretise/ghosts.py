@@ -37,6 +37,7 @@ from sph.problem.geometry import ON_WALL
 from sph.problem.lattice import lattice_points
 from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, sides_of
+from sph.problem.validate import shown
 
 
 @dataclass(frozen=True)
@@ -102,7 +103,7 @@ class WallData:
             bad = self.conditions[self.part[np.argmax(~np.isfinite(out))]]
             raise SpecError(
                 f"boundary.{bad.datum_key}",
-                f"{bad.datum.text!r} is not finite on the wall at t = {t:g}",
+                f"{shown(bad.datum.text)} is not finite on the wall at t = {t:g}",
             )
         return out
 
@@ -448,7 +449,7 @@ def _outside_lattice(problem: Problem, dx: float, reach: float) -> np.ndarray:
     counts = problem.lattice(round(problem.lengths[0] / dx))[1]
     lo = np.array([a for a, _ in problem.domain])
     points = lattice_points(lo, dx, [(-layers, n + layers) for n in counts])
-    distance = problem.shape.sdf(points)
+    distance = problem.shape.sdf_within(points, 2 * reach)
     problem.shape.prepare(dx / 4)
     points = points[(distance >= -ON_WALL * dx) & (distance < reach)]
     points = points[~problem.shape.inside(points, ON_WALL * dx)]

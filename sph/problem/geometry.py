@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 from sph.problem.errors import SpecError
-from sph.problem.validate import mapping, number, unknown_key
+from sph.problem.validate import listing, mapping, number, shown, unknown_key
 
 AXES = "xyz"
 EPS = 1e-9  # relative to the bounding box: the step off a boundary that tells its sides apart
@@ -74,14 +75,20 @@ class Shape:
     def sample(self, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise NotImplementedError
 
+    def sdf_within(self, x: np.ndarray, width: float) -> np.ndarray:
+        """``sdf(x)`` where it is below ``width`` in magnitude, and -width or width (its
+        sign) beyond: what a test against a band of the wall needs, at the cost of the
+        band (a polygon searches its edges no farther than ``width``)."""
+        return np.clip(self.sdf(x), -width, width)
+
     def contains(self, x: np.ndarray) -> np.ndarray:
-        return self.sdf(np.asarray(x, dtype=float)) < 0
+        return self.sdf_within(np.asarray(x, dtype=float), EPS * self.scale) < 0
 
     def inside(self, x: np.ndarray, tol: float) -> np.ndarray:
         """Points strictly inside: farther than ``tol`` from the wall. A point with
         |sdf| <= tol is on the wall only if its nearest wall point is within ``tol`` (a
         union's members meet on faces where sdf is 0 inside the union)."""
-        distance = self.sdf(x)
+        distance = self.sdf_within(x, 2 * tol) if tol > 0 else self.sdf(x)
         out = distance < -tol
         near = np.flatnonzero(np.abs(distance) <= tol)
         if len(near):
@@ -98,6 +105,20 @@ class Shape:
         if spacing not in cache:
             cache[spacing] = self.sample(spacing)
         return cache[spacing]
+
+    def part_samples(self, spacing: float, part: str) -> np.ndarray:
+        """The points of ``samples(spacing)`` on the wall part ``part``, in their order;
+        grouped once per spacing, so that asking for every part costs one pass over the
+        samples (a polygon may have thousands of parts)."""
+        cache = self.__dict__.setdefault("_parts_at", {})
+        if spacing not in cache:
+            points, _normals, parts = self.samples(spacing)
+            order = np.argsort(parts, kind="stable")
+            starts = np.searchsorted(parts[order], np.arange(len(self.parts) + 1))
+            cache[spacing] = (points[order], starts, {p: k for k, p in enumerate(self.parts)})
+        points, starts, index = cache[spacing]
+        k = index[part]
+        return points[starts[k] : starts[k + 1]]
 
     @property
     def scale(self) -> float:
@@ -118,7 +139,8 @@ class Box(Shape):
         self.dim = len(pairs)
         self.parts = tuple(AXES[a] + s for a in range(self.dim) for s in "-+")
         self.bounds = tuple((float(a), float(b)) for a, b in zip(self.lo, self.hi))
-        self.measure = float(np.prod(self.hi - self.lo))
+        with np.errstate(over="ignore"):  # refused when not finite (_sized)
+            self.measure = float(np.prod(self.hi - self.lo))
 
     def _excess(self, x):
         return np.maximum(self.lo - x, x - self.hi)  # > 0 beyond a face, per axis
@@ -174,7 +196,8 @@ class Ball(Shape):
         self.c, self.R, self.dim = np.asarray(center, dtype=float), float(radius), dim
         self.parts = ("wall",)
         self.bounds = tuple((float(c - radius), float(c + radius)) for c in self.c)
-        self.measure = math.pi * self.R**2 if dim == 2 else 4 / 3 * math.pi * self.R**3
+        R = self.R  # products, not powers: an overflow is inf, not an OverflowError
+        self.measure = math.pi * R * R if dim == 2 else 4 / 3 * math.pi * R * R * R
 
     def sdf(self, x):
         return norm(x - self.c) - self.R
@@ -212,7 +235,7 @@ class Annulus(Shape):
         )
         self.parts = ("inner", "outer")
         self.bounds = tuple((float(c - outer), float(c + outer)) for c in self.c)
-        self.measure = math.pi * (self.Ro**2 - self.Ri**2)
+        self.measure = math.pi * (self.Ro - self.Ri) * (self.Ro + self.Ri)
 
     def sdf(self, x):
         r = norm(x - self.c)
@@ -235,10 +258,20 @@ class Annulus(Shape):
         return np.vstack(points), np.vstack(normals), np.concatenate(parts)
 
 
+MAX_VERTICES = 100_000  # vertices of a polygon, its holes' included, at most
+MAX_PARTS = 10_000  # wall parts of a domain at most (a polygon's edge is one, unless named)
+DIRECT_EDGES = 64  # up to this many edges the nearest is found by a loop over them
+NEAREST_CHUNK = 100_000  # points per query of the edges' search tree
+
+
 class Polygon(Shape):
     """A polygon with holes (2D); parts ``edge0``, ``edge1``, ... of the outer ring in the
     order given (edge i from vertex i to vertex i + 1), then ``hole0_edge0``, ..., or
-    ``names`` given for the outer ring."""
+    ``names`` given for the outer ring.
+
+    Its cost is near-linear in the vertex count: the nearest edge of a point is looked up
+    in a search tree of the edges (shapely's STRtree) beyond DIRECT_EDGES edges, and the
+    parts and samples are built without a loop over the edges."""
 
     def __init__(self, vertices, holes=(), names=None):
         import shapely
@@ -259,36 +292,123 @@ class Polygon(Shape):
             d = b - a
             normal = sign * np.column_stack([d[:, 1], -d[:, 0]]) / norm(d)[:, None]
             starts.append(a), ends.append(b), outward.append(normal)
-            for k in range(len(ring)):
-                if index == 0:
-                    names_out.append(names[k] if names is not None else f"edge{k}")
-                else:
-                    names_out.append(f"hole{index - 1}_edge{k}")
+            if index == 0:
+                names_out += (
+                    list(names) if names is not None else [f"edge{k}" for k in range(len(ring))]
+                )
+            else:
+                names_out += [f"hole{index - 1}_edge{k}" for k in range(len(ring))]
         self.a, self.b = np.vstack(starts), np.vstack(ends)
         self.edge_normal = np.vstack(outward)
-        self.parts = tuple(dict.fromkeys(names_out))
-        self.edge_part = np.array([self.parts.index(n) for n in names_out])
+        part_of = {n: k for k, n in enumerate(dict.fromkeys(names_out))}
+        self.parts = tuple(part_of)
+        self.edge_part = np.array([part_of[n] for n in names_out])
         lo, hi = rings[0].min(axis=0), rings[0].max(axis=0)
         self.bounds = tuple((float(a), float(b)) for a, b in zip(lo, hi))
         self.measure = float(self.polygon.area)
+        self._tree = self._segments = None
 
-    def _nearest(self, x):
-        """Per point: the nearest edge, the nearest point on it and where along it (0..1)."""
-        best = np.full(len(x), np.inf)
-        point, edge, along = np.zeros_like(x), np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
-        for k, (a, b) in enumerate(zip(self.a, self.b)):
-            d = b - a
-            s = np.clip(((x - a) @ d) / (d @ d), 0, 1)
-            p = a + s[:, None] * d
-            dist = norm(x - p)
-            closer = dist < best
-            best[closer], point[closer], edge[closer], along[closer] = (
-                dist[closer],
-                p[closer],
-                k,
-                s[closer],
-            )
+    def _nearest(self, x, within=None):
+        """Per point: the nearest edge, the nearest point on it and where along it (0..1);
+        of equally near edges the first. Up to DIRECT_EDGES edges by a pass over each
+        edge; beyond, only the edges that have a point of ``_pieces`` within the nearest
+        distance plus half a piece are measured, by the same arithmetic (``_on_edges``),
+        so the answer is the same. With ``within``, a point farther than that from every
+        edge is not searched: its distance is inf (and its other values 0)."""
+        if len(self.a) <= DIRECT_EDGES:
+            best = np.full(len(x), np.inf)
+            point = np.zeros_like(x)
+            edge, along = np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
+            for k in range(len(self.a)):
+                dist, p, s = self._on_edges(x, np.full(len(x), k))
+                closer = dist < best
+                best[closer], point[closer], edge[closer], along[closer] = (
+                    dist[closer],
+                    p[closer],
+                    k,
+                    s[closer],
+                )
+            if within is not None:
+                best[best > within] = np.inf
+            return best, point, edge, along
+        parts = [
+            self._nearest_in_tree(x[k : k + NEAREST_CHUNK], within)
+            for k in range(0, len(x), NEAREST_CHUNK)
+        ]
+        if not parts:
+            return np.zeros(0), np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0)
+        best, point, edge, along = (np.concatenate(column) for column in zip(*parts))
         return best, point, edge, along
+
+    def _pieces(self):
+        """A k-d tree of the midpoints of the edges cut into pieces of at most the mean
+        edge length (at most twice as many pieces as edges): every point of an edge is
+        within ``_half`` of a midpoint of its own pieces (``_piece_edge``)."""
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            length = norm(self.b - self.a)
+            count = np.maximum(1, np.ceil(length / length.mean())).astype(np.int64)
+            edge = np.repeat(np.arange(len(self.a)), count)
+            k = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+            s = (k + 0.5) / count[edge]
+            self._tree = cKDTree(self.a[edge] + s[:, None] * (self.b - self.a)[edge])
+            self._piece_edge = edge
+            self._half = float((length / count).max() / 2) + 1e-12 * self.scale
+        return self._tree
+
+    def _nearest_in_tree(self, x, within=None):
+        """``_nearest`` beyond DIRECT_EDGES edges: the nearest piece (``_pieces``) gives an
+        edge and its distance d0, at least the nearest distance d; the edges within d0
+        (shapely's STRtree of the edges, with a margin for rounding) hold every edge
+        within d, and only those are measured."""
+        import shapely
+
+        tree = self._pieces()
+        bound = np.inf if within is None else within + self._half
+        r0, i0 = tree.query(x, distance_upper_bound=bound * (1 + 1e-9))
+        found = np.flatnonzero(np.isfinite(r0))
+        d0 = self._on_edges(x[found], self._piece_edge[i0[found]])[0]
+        if within is not None:
+            d0 = np.minimum(d0, within)
+        if self._segments is None:
+            self._segments = shapely.STRtree(
+                shapely.linestrings(np.stack([self.a, self.b], axis=1))
+            )
+        which, edges = self._segments.query(
+            shapely.points(x[found]),
+            predicate="dwithin",
+            distance=d0 * (1 + 1e-9) + 1e-12 * self.scale,
+        )
+        which = found[which]
+        dist, p, s = self._on_edges(x[which], edges)
+        order = np.lexsort((edges, dist, which))  # per point: the nearest, then the first edge
+        first = order[np.r_[True, which[order][1:] != which[order][:-1]]] if len(order) else order
+        rows = which[first]
+        # each point's nearest edge is among its candidates, or it is farther than within
+        assert within is not None or len(rows) == len(found)
+        best, point = np.full(len(x), np.inf), np.zeros_like(x)
+        edge, along = np.zeros(len(x), dtype=np.int64), np.zeros(len(x))
+        best[rows], point[rows], edge[rows], along[rows] = (
+            dist[first],
+            p[first],
+            edges[first],
+            s[first],
+        )
+        if within is not None:
+            best[best > within] = np.inf
+        return best, point, edge, along
+
+    def _on_edges(self, x, edges):
+        """For each point x[i] and edge edges[i]: the distance to the edge, the nearest point
+        on it and where along it (0..1)."""
+        a, d = self.a[edges], self.b[edges] - self.a[edges]
+        rel = x - a
+        s = np.clip(
+            (rel[:, 0] * d[:, 0] + rel[:, 1] * d[:, 1]) / (d[:, 0] ** 2 + d[:, 1] ** 2), 0, 1
+        )
+        p = a + s[:, None] * d
+        return norm(x - p), p, s
 
     def sdf(self, x):
         import shapely
@@ -297,22 +417,35 @@ class Polygon(Shape):
         inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
         return np.where(inside, -distance, distance)
 
+    def sdf_within(self, x, width):
+        import shapely
+
+        distance = np.minimum(self._nearest(x, within=width)[0], width)
+        inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
+        return np.where(inside, -distance, distance)
+
     def project(self, x):
+        import shapely
+
         distance, point, edge, along = self._nearest(x)
         normal = self.edge_normal[edge]
         at_vertex = (along <= 0) | (along >= 1)
-        outside = self.sdf(x) > 0
+        inside = shapely.contains_xy(self.polygon, x[:, 0], x[:, 1])
+        outside = np.where(inside, -distance, distance) > 0
         toward = _unit(np.where(outside[:, None], x - point, point - x), normal)
         return point, np.where(at_vertex[:, None], toward, normal), self.edge_part[edge]
 
     def sample(self, spacing):
-        points, normals, parts = [], [], []
-        for a, b, n, part in zip(self.a, self.b, self.edge_normal, self.edge_part):
-            count = max(2, math.ceil(np.linalg.norm(b - a) / spacing) + 1)
-            s = np.linspace(0, 1, count)[:, None]
-            points.append(a + s * (b - a)), normals.append(np.tile(n, (count, 1)))
-            parts.append(np.full(count, part))
-        return np.vstack(points), np.vstack(normals), np.concatenate(parts)
+        """Points along each edge, ends included, about ``spacing`` apart (each edge's as
+        ``np.linspace`` places them)."""
+        d = self.b - self.a
+        counts = np.maximum(2, np.ceil(norm(d) / spacing).astype(np.int64) + 1)
+        edge = np.repeat(np.arange(len(self.a)), counts)
+        step = np.arange(len(edge)) - np.repeat(np.cumsum(counts) - counts, counts)
+        s = step * (1.0 / (counts - 1))[edge]
+        s[np.cumsum(counts) - 1] = 1.0  # the last point of each edge at its end
+        points = self.a[edge] + s[:, None] * d[edge]
+        return points, self.edge_normal[edge], self.edge_part[edge]
 
 
 class Cylinder(Shape):
@@ -332,7 +465,7 @@ class Cylinder(Shape):
         half = np.full(3, self.R)
         half[self.axis] = self.L / 2
         self.bounds = tuple((float(c - h), float(c + h)) for c, h in zip(self.c, half))
-        self.measure = math.pi * self.R**2 * self.L
+        self.measure = math.pi * self.R * self.R * self.L
 
     def _split(self, x):
         rel = x - self.c
@@ -390,7 +523,8 @@ class Composite(Shape):
     def __init__(self, kind: str, children: list[Shape]):
         self.kind, self.children, self.dim = kind, children, children[0].dim
         self.parts = tuple(dict.fromkeys(p for c in children for p in c.parts))
-        self.maps = [np.array([self.parts.index(p) for p in c.parts]) for c in children]
+        index = {p: k for k, p in enumerate(self.parts)}
+        self.maps = [np.array([index[p] for p in c.parts]) for c in children]
         first = children[0].bounds
         if kind == "union":
             self.bounds = tuple(
@@ -402,7 +536,13 @@ class Composite(Shape):
         self._spacing, self._tree = None, None
 
     def sdf(self, x):
-        values = [c.sdf(x) for c in self.children]
+        return self._combine([c.sdf(x) for c in self.children])
+
+    def sdf_within(self, x, width):
+        # clipping commutes with the min and max that combine the members
+        return self._combine([c.sdf_within(x, width) for c in self.children])
+
+    def _combine(self, values):
         if self.kind == "union":
             return np.min(values, axis=0)
         return np.maximum(values[0], -values[1])
@@ -412,7 +552,8 @@ class Composite(Shape):
 
     def _kept(self, points, normals) -> np.ndarray:
         eps = EPS * self.scale * 1e3
-        return (self.sdf(points + eps * normals) > 0) & (self.sdf(points - eps * normals) < 0)
+        outer = self.sdf_within(points + eps * normals, eps)
+        return (outer > 0) & (self.sdf_within(points - eps * normals, eps) < 0)
 
     def sample(self, spacing):
         points, normals, parts = [], [], []
@@ -543,17 +684,17 @@ SHAPES = {
 
 def _point(key, value, dim):
     if not isinstance(value, (list, tuple)) or len(value) != dim:
-        raise SpecError(key, f"must be a point of {dim} coordinates, got {value!r}")
+        raise SpecError(key, f"must be a point of {dim} coordinates, got {shown(value)}")
     return [number(key, v) for v in value]
 
 
 def _box(key, value, dim) -> Box:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
-        raise SpecError(key, f"must be {dim} pairs [lo, hi] (one per axis), got {value!r}")
+        raise SpecError(key, f"must be {dim} pairs [lo, hi] (one per axis), got {shown(value)}")
     pairs = []
     for axis, pair in zip(AXES, value):
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-            raise SpecError(f"{key}.{axis}", f"must be a pair [lo, hi], got {pair!r}")
+            raise SpecError(f"{key}.{axis}", f"must be a pair [lo, hi], got {shown(pair)}")
         lo, hi = (number(f"{key}.{axis}", v) for v in pair)
         if not hi > lo:
             raise SpecError(f"{key}.{axis}", f"needs lo < hi, got [{lo:g}, {hi:g}]")
@@ -576,23 +717,62 @@ def _ring(key, value, minimum=3):
     """The points of a closed ring; a point repeated next to itself (the closing point of
     a ring written closed, as shapely and GeoJSON write them) is taken once."""
     if not isinstance(value, (list, tuple)):
-        raise SpecError(key, f"must be a list of at least {minimum} points [x, y], got {value!r}")
+        raise SpecError(
+            key, f"must be a list of at least {minimum} points [x, y], got {shown(value)}"
+        )
     points = [_point(f"{key}[{i}]", v, 2) for i, v in enumerate(value)]
     points = [p for i, p in enumerate(points) if p != points[i - 1]] if len(points) > 1 else points
     if len(points) < minimum:
         raise SpecError(
-            key, f"must be a list of at least {minimum} distinct points [x, y], got {value!r}"
+            key, f"must be a list of at least {minimum} distinct points [x, y], got {shown(value)}"
         )
     return points
 
 
 def parse_shape(key: str, value, dim: int) -> Shape:
-    """The shape of ``domain`` (module docstring; a list of pairs is a box)."""
+    """The shape of ``domain`` (module docstring; a list of pairs is a box), whose bounding
+    box and measure floating point holds (``_sized``)."""
+    shape = _parse_shape(key, value, dim)
+    if isinstance(value, Mapping) and len(value) == 1:
+        key = f"{key}.{next(iter(value))}"
+    return _sized(key, shape)
+
+
+def _sized(key: str, shape: Shape) -> Shape:
+    """``shape``, if its bounding box is finite with every side of positive width in
+    floating point, and a primitive's length, area or volume is finite and positive (a
+    composite's members are checked each)."""
+    for axis, (lo, hi) in zip(AXES, shape.bounds):
+        if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(hi - lo)):
+            raise SpecError(key, f"reaches beyond floating point on axis {axis} ([{lo:g}, {hi:g}])")
+        if not hi - lo > 0:
+            raise SpecError(
+                key,
+                f"has no width on axis {axis} in floating point ([{lo:.17g}, {hi:.17g}]): "
+                "it is smaller than the rounding of its position",
+            )
+    if len(shape.parts) > MAX_PARTS:
+        raise SpecError(
+            key,
+            f"has {len(shape.parts)} wall parts, more than {MAX_PARTS} (each is a boundary "
+            "key and a heat flow); name a polygon's edges to group them (names)",
+        )
+    if not isinstance(shape, Composite):
+        what = ("length", "area", "volume")[shape.dim - 1]
+        measure = float(shape.measure)
+        if not (math.isfinite(measure) and measure > 0):
+            flow = "underflows to 0" if measure == 0 else f"is {measure:g}"
+            raise SpecError(key, f"its {what} {flow} in floating point")
+    return shape
+
+
+def _parse_shape(key: str, value, dim: int) -> Shape:
     if isinstance(value, (list, tuple)):
         return _box(key, value, dim)
     value = mapping(key, value)
     if len(value) != 1:
-        raise SpecError(key, f"must name one shape ({', '.join(SHAPES)}), got {sorted(value)}")
+        names = listing(sorted(map(str, value)))
+        raise SpecError(key, f"must name one shape ({', '.join(SHAPES)}), got {names}")
     ((name, spec),) = value.items()
     if name not in SHAPES:
         raise unknown_key(f"{key}.{name}", tuple(SHAPES))
@@ -623,8 +803,8 @@ def parse_shape(key: str, value, dim: int) -> Shape:
             here, spec, ("center", "radius", "length", "axis"), ("center", "radius", "length")
         )
         axis = spec.get("axis", "z")
-        if axis not in AXES:
-            raise SpecError(f"{here}.axis", f"must be x, y or z, got {axis!r}")
+        if not isinstance(axis, str) or axis not in tuple(AXES):
+            raise SpecError(f"{here}.axis", f"must be x, y or z, got {shown(axis)}")
         return Cylinder(
             _point(f"{here}.center", spec["center"], 3),
             number(f"{here}.radius", spec["radius"], positive=True),
@@ -639,7 +819,7 @@ def parse_shape(key: str, value, dim: int) -> Shape:
         or (name == "difference" and len(spec) != 2)
     ):
         count = "two" if name == "difference" else "at least two"
-        raise SpecError(here, f"must be a list of {count} domains, got {spec!r}")
+        raise SpecError(here, f"must be a list of {count} domains, got {shown(spec)}")
     children = [parse_shape(f"{here}[{i}]", v, dim) for i, v in enumerate(spec)]
     return Composite(name, children)
 
@@ -648,10 +828,23 @@ def _polygon(key, spec) -> Polygon:
     import shapely
 
     spec = _keys(key, spec, ("vertices", "holes", "names"), ("vertices",))
+    if isinstance(spec["vertices"], (list, tuple)) and len(spec["vertices"]) > MAX_VERTICES:
+        raise SpecError(
+            f"{key}.vertices",
+            f"has {len(spec['vertices'])} vertices, more than the {MAX_VERTICES} a polygon may have",
+        )
     vertices = _ring(f"{key}.vertices", spec["vertices"])
     holes = spec.get("holes", [])
     if not isinstance(holes, (list, tuple)):
-        raise SpecError(f"{key}.holes", f"must be a list of rings, got {holes!r}")
+        raise SpecError(f"{key}.holes", f"must be a list of rings, got {shown(holes)}")
+    count = len(spec["vertices"]) + sum(
+        len(h) if isinstance(h, (list, tuple)) else 0 for h in holes
+    )
+    if count > MAX_VERTICES:
+        raise SpecError(
+            f"{key}.vertices",
+            f"has {count} vertices with its holes', more than the {MAX_VERTICES} a polygon may have",
+        )
     holes = [_ring(f"{key}.holes[{i}]", h) for i, h in enumerate(holes)]
     names = spec.get("names")
     if names is not None:
@@ -662,7 +855,7 @@ def _polygon(key, spec) -> Polygon:
         ):
             raise SpecError(
                 f"{key}.names",
-                f"must be {len(vertices)} names, one per edge of the outer ring, got {names!r}",
+                f"must be {len(vertices)} names, one per edge of the outer ring, got {shown(names)}",
             )
     outer = shapely.Polygon(vertices)
     for i, hole in enumerate(holes):

@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterable, Mapping
 from sph.problem.errors import SpecError
 from sph.problem.registry import Registry
 from sph.problem.resolution import Resolution, parse_resolution
-from sph.problem.validate import choice, integer, number
+from sph.problem.validate import choice, integer, number, shown
 
 TABLE_START = (
     "<!-- method keys: from sph/problem/method_keys.py by python -m sph.method --write -->"
@@ -59,7 +59,7 @@ class Key:
         else:
             value = number(key, value, positive=self.positive)
             if self.minimum is not None and value < self.minimum:
-                raise SpecError(key, f"must be >= {self.minimum:g}, got {value!r}")
+                raise SpecError(key, f"must be >= {self.minimum:g}, got {shown(value)}")
         if self.below is not None and not value < self.below:
             note = f" ({self.note})" if self.note else ""
             raise SpecError(key, f"must be < {self.below:g}{note}, got {value:g}")
@@ -234,6 +234,18 @@ class Method:
         "symmetric in i and j; they differ only where `resolution` grades the spacing. See "
         "[Graded resolution](graded-resolution.md)",
         names=("mean_h", "mean_kernel"),
+    )
+    max_wall_s: float | None = _key(
+        "number",
+        None,
+        "the most wall-clock seconds a run may take, or null for no limit",
+        "A run that `sph.estimate` expects to take longer (`Estimate.seconds`) is refused "
+        "before any work, with an error on `max_wall_s`; one that runs over all the same "
+        "stops between two time steps with status `failed`, its message on `max_wall_s` "
+        "(the step it reached and the time). A steady solve is not interrupted. The command "
+        "line's `--max-wall SECONDS` sets it. Example: `max_wall_s: 600`",
+        positive=True,
+        null=True,
     )
     steady_solver: str = _key(
         "name",

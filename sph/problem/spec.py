@@ -11,8 +11,9 @@ unknown key is refused with a "did you mean".
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence  # faster isinstance than typing's aliases
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -23,8 +24,16 @@ from sph.problem.conditions import Condition, parse_condition
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, parse_expression
 from sph.problem.geometry import Box, Shape, parse_shape
-from sph.problem.lattice import lattice_shape
-from sph.problem.validate import integer, mapping, number, unknown_key
+from sph.problem.lattice import lattice_shape, spacing
+from sph.problem.validate import (
+    integer,
+    listing,
+    mapping,
+    number,
+    plain_data,
+    shown,
+    unknown_key,
+)
 
 AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -133,9 +142,9 @@ class Problem:
         """dx and the particle count per axis of the lattice with ``nx`` along axis 0 (of
         the bounding box of a shape, whose lattice covers the box and is then clipped)."""
         if self.shape is not None:
-            dx = float(self.lengths[0] / nx)
+            dx = spacing(self.lengths, nx, self.domain)
             return dx, tuple(int(math.ceil(L / dx - 1e-9)) for L in self.lengths)
-        return lattice_shape(self.lengths, nx)
+        return lattice_shape(self.lengths, nx, self.domain)
 
     def wall_points(self, side: str) -> np.ndarray:
         """Points on ``side`` (``side_points``)."""
@@ -150,7 +159,7 @@ class Problem:
                 raise SpecError(
                     key,
                     f"must be finite and > 0 everywhere in the domain, "
-                    f"got min {np.nanmin(v):g} from {getattr(self, key).text!r}",
+                    f"got min {np.nanmin(v):g} from {shown(getattr(self, key).text)}",
                 )
             values.append(v)
         return tuple(values)
@@ -162,7 +171,7 @@ class Problem:
         s = self.source(points, t)
         if not np.all(np.isfinite(s)):
             raise SpecError(
-                "source", f"{self.source.text!r} is not finite everywhere in the domain"
+                "source", f"{shown(self.source.text)} is not finite everywhere in the domain"
             )
         return s
 
@@ -170,7 +179,7 @@ class Problem:
         u = self.initial(points)
         if not np.all(np.isfinite(u)):
             raise SpecError(
-                "initial", f"{self.initial.text!r} is not finite everywhere in the domain"
+                "initial", f"{shown(self.initial.text)} is not finite everywhere in the domain"
             )
         return u
 
@@ -191,16 +200,19 @@ def _domain(value: Any, dim: int) -> tuple[tuple[tuple[float, float], ...], Shap
 def _box_domain(value: Any, dim: int) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, (list, tuple)) or len(value) != dim:
         raise SpecError(
-            "domain", f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), got {value!r}"
+            "domain",
+            f"must be {dim} pairs [lo, hi] (one per axis for dim = {dim}), got {shown(value)}",
         )
     pairs = []
     for axis, pair in zip(AXES, value):
         key = f"domain.{axis}"
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-            raise SpecError(key, f"must be a pair [lo, hi], got {pair!r}")
+            raise SpecError(key, f"must be a pair [lo, hi], got {shown(pair)}")
         lo, hi = (number(key, v) for v in pair)
         if not hi > lo:
             raise SpecError(key, f"needs lo < hi, got [{lo:g}, {hi:g}]")
+        if not math.isfinite(hi - lo):
+            raise SpecError(key, f"is wider than floating point holds: [{lo:g}, {hi:g}]")
         pairs.append((lo, hi))
     return tuple(pairs)
 
@@ -228,8 +240,7 @@ def side_points(
     (WALL_SAMPLES along the largest extent of its bounding box)."""
     if shape is None:
         return wall_samples(domain, side)
-    points, _normals, part = shape.samples(shape.scale / WALL_SAMPLES)
-    return points[part == shape.parts.index(side)]
+    return shape.part_samples(shape.scale / WALL_SAMPLES, side)
 
 
 def _boundary(
@@ -237,23 +248,30 @@ def _boundary(
 ) -> dict[str, Condition]:
     value = mapping("boundary", value)
     sides = sides_of(dim) if shape is None else shape.parts
+    known = set(sides)
     for side in value:
-        if side != "default" and side not in sides:
+        if side != "default" and side not in known:
             raise SpecError(
                 f"boundary.{side}",
-                f"unknown side for dim = {dim}; valid: {', '.join(sides)}, default",
+                f"unknown side for dim = {dim}; valid: {listing([*sides, 'default'])}",
             )
     resolved: dict[str, Condition] = {}
     taken: dict[str, tuple[int, set[int]]] = {}
+    default = None  # the default condition, parsed once (a list of patches: once per side)
     for side in sides:
         key = f"boundary.{side}" if side in value else "boundary.default"
         if side in value:
             resolved[side] = parse_condition(key, value[side], dim, side)
         elif "default" in value:
-            resolved[side] = parse_condition(key, value["default"], dim, side)
+            if default is None or isinstance(value["default"], (list, tuple)):
+                default = parse_condition(key, value["default"], dim, side)
+            resolved[side] = default
         else:
-            raise SpecError("boundary", f"no condition for side {side!r} and no 'default'")
-        chosen = resolved[side].select(side_points(domain, shape, side))  # patches cover the side
+            raise SpecError("boundary", f"no condition for side {shown(side)} and no 'default'")
+        if resolved[side].patches[0] is resolved[side]:  # one condition: it covers the side
+            chosen = np.zeros(1, dtype=np.int64)
+        else:  # patches must cover the side
+            chosen = resolved[side].select(side_points(domain, shape, side))
         count, seen = taken.setdefault(key, (len(resolved[side].patches), set()))
         seen.update(chosen.tolist())
         if shape is not None and resolved[side].periodic:
@@ -292,7 +310,9 @@ def _probes(
     for name, point in value.items():
         key = f"probes.{name}"
         if not isinstance(point, (list, tuple)) or len(point) != len(domain):
-            raise SpecError(key, f"must be a point of {len(domain)} coordinates, got {point!r}")
+            raise SpecError(
+                key, f"must be a point of {len(domain)} coordinates, got {shown(point)}"
+            )
         point = tuple(number(key, v) for v in point)
         for (lo, hi), v, axis in zip(domain, point, AXES):
             slack = 1e-12 * (hi - lo)
@@ -365,7 +385,7 @@ def _regions(value: Any, dim: int) -> dict[str, Expression]:
     """The material fields of ``materials: [{name, where, conductivity, density,
     heat_capacity}, ...]`` (first match wins; only the last may omit ``where``)."""
     if not isinstance(value, (list, tuple)) or not value:
-        raise SpecError("materials", f"must be a non-empty list of regions, got {value!r}")
+        raise SpecError("materials", f"must be a non-empty list of regions, got {shown(value)}")
     regions = []
     for index, region in enumerate(value):
         key = f"materials[{index}]"
@@ -390,6 +410,23 @@ def _regions(value: Any, dim: int) -> dict[str, Expression]:
             fields[k] = expr
         regions.append((name, where, fields))
     return {k: Regions(k, [(n, w, f[k]) for n, w, f in regions], dim) for k in MATERIAL_KEYS}
+
+
+def _material_conflicts(spec: Mapping) -> None:
+    """Refuse two ways of giving the material at once: ``materials`` beside any of the
+    others, ``diffusivity`` beside conductivity, density or heat_capacity (a tensor or not:
+    one of them would be ignored)."""
+    given = [k for k in MATERIAL_KEYS if k in spec]
+    if "materials" in spec and (given or "diffusivity" in spec):
+        raise SpecError(
+            "materials",
+            "give either materials or diffusivity / conductivity / density / heat_capacity, "
+            "not both",
+        )
+    if "diffusivity" in spec and given:
+        raise SpecError(
+            given[0], "give either diffusivity or conductivity/density/heat_capacity, not both"
+        )
 
 
 def _tensor_material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], np.ndarray] | None:
@@ -466,7 +503,7 @@ def _times(spec: Mapping) -> tuple[float | None, tuple[float, ...]]:
         t_end = number("t_end", spec["t_end"], positive=True)
     raw = spec.get("output_times", [])
     if not isinstance(raw, (list, tuple)):
-        raise SpecError("output_times", f"must be a list of times, got {raw!r}")
+        raise SpecError("output_times", f"must be a list of times, got {shown(raw)}")
     times = tuple(number("output_times", t, nonnegative=True) for t in raw)
     if any(b <= a for a, b in zip(times, times[1:])):
         raise SpecError("output_times", f"must be strictly increasing, got {list(times)}")
@@ -525,12 +562,13 @@ def problem_from(spec: Mapping) -> Problem:
         if key not in spec:
             raise SpecError(key, "missing")
     domain, shape = _domain(spec["domain"], dim)
+    _material_conflicts(spec)
     tensor = _tensor_material(spec, dim)
     material, lam = (tensor[0], None) if tensor else _material(spec, dim)
     t_end, output_times = _times(spec)
     description = spec.get("description", "")
     if not isinstance(description, str):
-        raise SpecError("description", f"must be a string, got {description!r}")
+        raise SpecError("description", f"must be a string, got {shown(description)}")
     source = (
         parse_expression(spec["source"], "source", dim, time=True) if "source" in spec else None
     )
@@ -578,6 +616,7 @@ def parse_problem(spec: Mapping | Problem) -> Problem:
     if isinstance(spec, Problem):
         return spec
     spec = mapping("problem", spec)
+    plain_data("problem", spec)  # bounded plain data before anything walks it
     for key in spec:
         if key not in PROBLEM_KEYS:
             raise unknown_key(key, PROBLEM_KEYS)
