@@ -15,6 +15,7 @@ import os
 import platform
 import sys
 import time
+from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from typing import Callable, Iterable, Mapping
 
@@ -206,15 +207,41 @@ def max_principle_bound(problem: Problem, x: np.ndarray, u0: np.ndarray, t_end: 
     return max(bound, 1e-300)
 
 
-def _schedule(
-    t_end: float, dt: float, output_times: Iterable[float]
-) -> tuple[int, float, np.ndarray]:
-    """Steps, the step that lands exactly on t_end, and the step index of each snapshot."""
-    steps = max(1, math.ceil(t_end / dt * (1 - 1e-12)))
-    dt_used = t_end / steps
-    wanted = sorted(set(output_times) | {t_end})
-    at = np.unique(np.rint(np.array(wanted) / dt_used).astype(np.int64))
-    return steps, dt_used, at
+@dataclass(frozen=True)
+class Schedule:
+    """The steps of a run. Its stored times ``times`` (the output times and t_end, in
+    order) cut [0, t_end] into intervals; interval k, from the time before to times[k],
+    is cut into ``counts[k]`` equal steps ``dts[k]`` = length / counts[k] (at most dt),
+    counts[k] = ceil(length / dt), landing on times[k] (a stored t = 0 has no steps).
+    Without output times: ceil(t_end / dt) steps of t_end / ceil(t_end / dt)."""
+
+    times: np.ndarray
+    counts: np.ndarray
+    dts: np.ndarray
+
+    @property
+    def steps(self) -> int:
+        return int(self.counts.sum())
+
+    @property
+    def dt(self) -> float:
+        """The largest step (the one the stability limit bounds)."""
+        return float(self.dts.max())
+
+    @property
+    def dt_min(self) -> float:
+        return float(self.dts[self.counts > 0].min())
+
+
+def _schedule(t_end: float, dt: float, output_times: Iterable[float]) -> Schedule:
+    """The steps that land exactly on each output time and on t_end (``Schedule``)."""
+    near_end = lambda t: abs(t - t_end) <= 1e-12 * t_end  # steps x dt: the final time
+    times = np.array(sorted({t for t in output_times if not near_end(t)} | {t_end}), dtype=float)
+    lengths = np.diff(times, prepend=0.0)
+    counts = np.ceil(lengths / dt * (1 - 1e-12)).astype(np.int64)
+    counts[lengths > 0] = np.maximum(counts[lengths > 0], 1)
+    dts = np.where(counts > 0, np.minimum(lengths / np.maximum(counts, 1), dt), 0.0)
+    return Schedule(times, counts, dts)
 
 
 def _progress(steps: int, work: float, wanted: bool | None) -> Iterable[int]:
@@ -345,14 +372,16 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     rho_A, growth = spectrum_bounds(system.A, OPERATORS[method.operator].self_adjoint)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
     dt = time_step(method, dt_limit, spec.t_end)
-    refuse_steps(spec.t_end / dt, dt, method)
+    t_end = spec.t_end
+    refuse_steps(t_end / dt, dt, method)
+    schedule = _schedule(t_end, dt, problem.output_times)
+    refuse_steps(schedule.steps, dt, method)  # one more per output time off the steps of dt
     status, message = "ok", ""
     if growth > 1e-6 * rho_A:
         status = "operator_unstable"
         message = f"operator has a growing eigenmode, max Re(lambda) = {growth:.3e}"
-    t_end = spec.t_end
-    steps, dt_used, snap_steps = _schedule(t_end, dt, problem.output_times)
-    snapshots = np.full((len(snap_steps), len(u)), np.nan)
+    steps, dt_used = schedule.steps, schedule.dt
+    snapshots = np.full((len(schedule.times), len(u)), np.nan)
     failed_step = None
     if dt_used > dt_limit * (1 + 1e-9):
         status = "dt_above_limit"
@@ -366,22 +395,27 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
             if bound < sys.float_info.max / GROWTH_LIMIT
             else sys.float_info.max
         )
-        stepper = integrator.stepper(system, dt_used)
-        next_snap = 0
-        if snap_steps[0] == 0:
-            snapshots[0] = u
-            next_snap = 1
+        first = schedule.counts > 0
+        stepper = integrator.stepper(system, float(schedule.dts[first][0]))
+        ends = np.cumsum(schedule.counts)  # the step after which each stored time is reached
+        interval = 0
+        while interval < len(ends) and ends[interval] == 0:  # a stored t = 0
+            snapshots[interval] = u
+            interval += 1
         for n in _progress(steps, steps * system.A.nnz * integrator.stages, progress):
             u = stepper.step(u)
             if not max_abs(u) <= scale:  # beyond the bound, or not finite (inf, nan)
                 status, failed_step = "diverged", n
-                message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})" + (
+                message = f"diverged at step {n} of {steps} (t = {stepper.t:.4g})" + (
                     f"; {message}" if message else ""
                 )  # e.g. the growing eigenmode found before
                 break
-            if next_snap < len(snap_steps) and snap_steps[next_snap] == n:
-                snapshots[next_snap] = u
-                next_snap += 1
+            if ends[interval] == n:  # a stored time: land on it exactly, go on with the next step
+                snapshots[interval] = u
+                stepper.t = float(schedule.times[interval])
+                interval += 1
+                if interval < len(ends):
+                    stepper.retime(float(schedule.dts[interval]))
     if message:
         log.info(message)  # also in meta["message"], which callers report
     wall = time.perf_counter() - started
@@ -390,6 +424,7 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
         "spec_hash": spec_hash(spec.mapping),
         "versions": dict(_versions()),
         "dt": dt_used,
+        "dt_min": schedule.dt_min,
         "dt_requested": method.dt,
         "dt_limit": dt_limit,
         "spectral_radius": rho_A,
@@ -407,7 +442,7 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
         "wall_s": wall,
     }
     final = u if status == "diverged" else snapshots[-1]
-    times = snap_steps * dt_used
+    times = schedule.times
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
     return Result(
         x=particles.x,

@@ -45,7 +45,9 @@ class Stepper:
     """Base of the steppers: ``u = step(u)`` advances u by dt and returns the new state (a
     buffer of the stepper: the old one is reused, so keep copies, not references). Stage
     passes are the fused CSR kernels of ``sph.integrate.sparse``: ``stage(v, u, acc, nxt, a, c)``
-    sets k = A v + b, acc = u + c k (``init``) or acc += c k, and nxt = u + a k."""
+    sets k = A v + b, acc = u + c k (``init``) or acc += c k, and nxt = u + a k.
+    ``retime(dt)`` changes the step for the steps that follow (the solver shortens the
+    steps of an interval so that it lands on a stored time)."""
 
     def __init__(self, system: LinearSystem, dt: float):
         self.system, self.dt, self.n = system, dt, system.n
@@ -58,6 +60,10 @@ class Stepper:
 
     def step(self, u: np.ndarray) -> np.ndarray:
         raise NotImplementedError
+
+    def retime(self, dt: float) -> None:
+        """Steps of dt from here on."""
+        self.dt = dt
 
     def at(self, t: float) -> None:
         """Set b to b(t) for the stages that follow (data that depend on t only)."""
@@ -166,7 +172,7 @@ class CrankNicolson(Stepper):
     """Crank-Nicolson, the implicit trapezoidal rule: order 2, A-stable.
 
     (I - dt/2 A) u^{n+1} = (I + dt/2 A) u^n + dt/2 (b^n + b^{n+1}), with (I - dt/2 A)
-    factorised once (SuperLU) up to IMPLICIT_DIRECT_LIMIT particles; beyond, solved to a
+    factorised once per step size (SuperLU) up to IMPLICIT_DIRECT_LIMIT particles; beyond, solved to a
     relative residual of SOLVE_TOL by Jacobi-preconditioned conjugate gradients or
     BiCGStab (``sph.integrate.krylov``), or, for a step so large that dt/2 rho(A) may exceed STIFF, by
     BiCGStab with algebraic multigrid (``sph.integrate.krylov.Multigrid``), whose iterations do not grow with dt.
@@ -180,17 +186,27 @@ class CrankNicolson(Stepper):
 
     def __init__(self, system, dt):
         super().__init__(system, dt)
-        from scipy.sparse.linalg import splu
-
-        implicit = lambda: sp.identity(system.n, format="csr") - 0.5 * dt * system.A
-        if system.n <= IMPLICIT_DIRECT_LIMIT:
-            self.lu = splu(implicit().tocsc())
-        elif dt * np.abs(system.A.diagonal()).max() > STIFF:
-            self.lu = Multigrid(implicit())
-        else:
-            self.lu = Krylov(system.A, 0.5 * dt)
+        self.lu = self._factorise(dt)
         self.k1 = np.empty(system.n)
         self.taken = 0
+
+    def _factorise(self, dt):
+        """The solver of (I - dt/2 A) x = r: SuperLU, multigrid or a Krylov method."""
+        from scipy.sparse.linalg import splu
+
+        system = self.system
+        implicit = lambda: sp.identity(system.n, format="csr") - 0.5 * dt * system.A
+        if system.n <= IMPLICIT_DIRECT_LIMIT:
+            return splu(implicit().tocsc())
+        if dt * np.abs(system.A.diagonal()).max() > STIFF:
+            return Multigrid(implicit())
+        return Krylov(system.A, 0.5 * dt)
+
+    def retime(self, dt):
+        """A new step: factorised again, unless it equals the step to 1e-12 (round-off of
+        the interval's length / its steps), where the factorised step is kept."""
+        if abs(dt - self.dt) > 1e-12 * self.dt:
+            self.lu, self.dt = self._factorise(dt), dt
 
     def step(self, u):
         half, b = 0.5 * self.dt, self.system.b_at

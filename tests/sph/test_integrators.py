@@ -14,12 +14,12 @@ from sph.solver import build_system
 T_END = 0.01
 
 
-def exact_in_time(spec):
-    """u(T) of the semi-discrete system; b = 0 for Dirichlet 0."""
+def exact_in_time(spec, t=T_END):
+    """u(t) of the semi-discrete system; b = 0 for Dirichlet 0."""
     particles, _, system, _ = build_system(parse_spec(spec))
     assert not system.b.any()
     u0 = np.prod(np.sin(np.pi * particles.x), axis=1) + 0.3 * np.sin(3 * np.pi * particles.x[:, 0])
-    return expm_multiply(system.A * T_END, u0)
+    return expm_multiply(system.A * t, u0)
 
 
 # as_printed is consistent with half the diffusivity, not with this problem (test below)
@@ -43,6 +43,26 @@ def test_time_order_is_the_registered_order(integrator):
     observed = np.polyfit(np.log(T_END / np.array(steps)), np.log(errors), 1)[0]
     print(f"{integrator}: errors {errors}, observed time order {observed:.2f}")
     assert abs(observed - order) < 0.25
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("integrator", CONSISTENT)
+def test_time_order_is_kept_with_steps_that_land_on_output_times(integrator):
+    """Output times that the steps of dt do not divide: each interval takes its own shorter
+    step (crank_nicolson factorises each); the error at every stored time still falls at
+    the registered order."""
+    order, steps, wanted = INTEGRATORS[integrator].order, _steps(integrator), [0.0037, 0.0061]
+    spec = sine_mode(2, 12, t_end=T_END, integrator=integrator, output_times=wanted)
+    spec["initial"] = "sin(pi*x)*sin(pi*y) + 0.3*sin(3*pi*x)"
+    exact = np.array([exact_in_time(spec, t) for t in [*wanted, T_END]])
+    runs = [sph.run({**spec, "dt": T_END / n}) for n in steps]
+    assert all(
+        r.times.tolist() == [*wanted, T_END] and r.meta["dt_min"] < r.meta["dt"] for r in runs
+    )
+    errors = np.array([np.abs(r.snapshots - exact).max(axis=1) for r in runs])  # (runs, times)
+    observed = np.polyfit(np.log(T_END / np.array(steps)), np.log(errors), 1)[0]
+    print(f"{integrator}: errors {errors.tolist()}, observed time orders {observed}")
+    assert np.all(abs(observed - order) < 0.25)
 
 
 def test_as_printed_solves_with_half_the_diffusivity():

@@ -1,5 +1,6 @@
 """The solver's invariants: heat conservation, reproducibility, statuses, round trips."""
 
+import math
 import os
 
 import numpy as np
@@ -99,3 +100,29 @@ def test_growing_eigenmodes_are_flagged():
     result = sph.run(sine_mode(3, 8, operator="laplace"))
     assert result.status == "operator_unstable"
     assert result.meta["max_real_eigenvalue"] > 0
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun", "rk4", "crank_nicolson"])
+@pytest.mark.parametrize("dt", ["auto", 3e-4])
+def test_stored_times_are_the_requested_times_exactly(integrator, dt):
+    """Each interval between stored times is cut into equal steps of at most dt that land
+    on its end: the stored times are the requested ones to the bit (they fell on the step
+    nearest to them before: 0.0102273 for 0.01 with dt auto, 0.00988 with dt = 3e-4)."""
+    wanted = [0.0, 0.01, 0.0137, 0.025]
+    spec = sine_mode(2, 8, t_end=0.05, integrator=integrator, dt=dt, output_times=wanted)
+    result = sph.run(spec)
+    assert result.ok and result.times.tolist() == [*wanted, 0.05]
+    meta = result.meta
+    asked = (
+        3e-4 if dt != "auto" else 0.9 * meta["dt_limit"] if integrator != "crank_nicolson" else 5e-4
+    )
+    assert meta["dt_min"] <= meta["dt"] <= asked * (1 + 1e-12)
+    # one step more than 0.05 / dt for each interval that the steps of dt do not divide
+    assert math.ceil(0.05 / asked - 1e-9) <= meta["steps"] <= math.ceil(0.05 / asked) + 4
+    # the field stored at 0.01 is the one a run to t_end = 0.01 ends with (the same steps,
+    # but for crank_nicolson's auto, 100 steps over the run)
+    alone = sph.run({**spec, "t_end": 0.01, "output_times": [0.0]})
+    if integrator == "crank_nicolson" and dt == "auto":
+        assert np.abs(result.snapshots[1] - alone.u).max() <= 1e-3 * np.abs(alone.u).max()
+    else:
+        assert np.array_equal(result.snapshots[1], alone.u)
