@@ -108,11 +108,23 @@ class WallData:
 
 
 @dataclass(frozen=True)
+class Reflections:
+    """How a box's mirror ghosts were made: ghost g is the image of point ``parent[g]`` (a
+    real particle, or n_real + an earlier ghost) across one side, and ``walls[g]`` is the
+    bit mask of the sides (bit = index in ``sides_of``) of its chain of reflections."""
+
+    parent: np.ndarray
+    walls: np.ndarray
+
+
+@dataclass(frozen=True)
 class Ghosts:
     """Ghost positions, their affine rule u_g = scale * u[source] + offset(t) with the offsets
     G d(t) linear in the wall data (``WallData``), and the boundary part (index into
     ``Problem.parts()``) whose wall each one stands beyond (an edge or corner ghost: the
-    part of its last reflection)."""
+    part of its last reflection). A box's mirror ghosts also have their ``reflections``,
+    by which a corner ghost's heat flow is split among the walls it was reflected across
+    (``sph.discretise.assembly.boundary_flow``)."""
 
     x: np.ndarray
     source: np.ndarray  # the real particle each ghost takes its material from
@@ -122,6 +134,7 @@ class Ghosts:
     side: np.ndarray
     n_real: int  # the real particles' count (the width of ``rule``)
     S: sp.csr_matrix | None = None  # a rule over several particles (a shape's ghosts)
+    reflections: "Reflections | None" = None
 
     @functools.cached_property
     def rule(self) -> sp.csr_matrix:
@@ -205,6 +218,7 @@ def mirror_ghosts(
     n_real, dim = len(particles.x), problem.dim
     x, source = particles.x, np.arange(n_real)
     scale, part_of = np.ones(n_real), np.full(n_real, -1)
+    parent, walls = np.full(n_real, -1), np.zeros(n_real, np.int64)  # of each point so far
     counts, cols, vals = np.zeros(n_real, np.int64), np.zeros(0, np.int64), np.zeros(0)
     starts, points, inside, parts = _part_starts(problem), [], [], []
     n_data = 0
@@ -242,10 +256,12 @@ def mirror_ghosts(
                 if condition.periodic
                 else starts[side] + patch
             )
-            new.append((image, source[near], factor * scale[near], rows, beyond))
-        for image, src, s, (c, j, v), which in new:
+            chain = (near, walls[near] | (1 << index))
+            new.append((image, source[near], factor * scale[near], rows, beyond, chain))
+        for image, src, s, (c, j, v), which, (of, mask) in new:
             x, source = np.vstack([x, image]), np.concatenate([source, src])
             scale, part_of = np.concatenate([scale, s]), np.concatenate([part_of, which])
+            parent, walls = np.concatenate([parent, of]), np.concatenate([walls, mask])
             counts, cols, vals = (
                 np.concatenate([counts, c]),
                 np.concatenate([cols, j]),
@@ -261,6 +277,7 @@ def mirror_ghosts(
         data=_wall_data(problem, points, inside, parts),
         side=part_of[n_real:],
         n_real=n_real,
+        reflections=Reflections(parent[n_real:], walls[n_real:]),
     )
 
 

@@ -298,14 +298,19 @@ def test_nafems_t3_the_references_and_the_corrected_operator_meet_the_target():
     assert errors[-1] < 0.05 and np.all(np.diff(errors) < 0)  # measured 0.23, 0.053, 0.013
 
 
-def test_the_flow_through_an_insulated_patch_beside_a_heater_vanishes_under_refinement():
-    """Near the junction of two patches, pairs across it exchange heat with ghosts of the
-    other patch, so the split of the flow between them is exact only in the limit: the
-    insulated patch's flow falls as dx^(1/2) (the flux singularity of a dirichlet /
-    insulated junction), measured 0.0304, 0.0220, 0.0157 at nx = 20, 40, 80."""
-    flows = [sph.run({**PATCHED, "nx": nx}).heat_flow["insulated"][0] for nx in (20, 40, 80)]
-    orders = np.log2(np.array(flows[:-1]) / flows[1:])
-    assert np.all(orders > 0.4), (flows, orders)
+def test_an_insulated_patch_beside_a_heater_reports_no_flow():
+    """Near the junction of two patches, a pair across it exchanges heat with the ghost of
+    the other patch; the part of that exchange that is not a jump of a condition cancels
+    against the mirrored pair, which lies across the junction the other way. Booked half
+    to each patch, it cancels in each: the insulated patch (and the insulated y- and y+,
+    beside corner ghosts of both patches) report nothing. Booked to the ghost's patch, the
+    insulated patch showed 0.0304, 0.0220, 0.0157 at nx = 20, 40, 80."""
+    for nx in (20, 40):
+        result = sph.run({**PATCHED, "nx": nx})
+        flows = {k: abs(v[0]) for k, v in result.heat_flow.items()}
+        scale = flows["hot"]
+        assert max(flows["insulated"], flows["y-"], flows["y+"]) < 1e-12 * scale, flows
+        assert result.meta["heat_imbalance"] < 1e-11
 
 
 BOX = {
