@@ -11,8 +11,9 @@ Packages by concept, importing downwards only (contracts in ``pyproject.toml``):
 * ``sph.method``, ``sph.sizing``, ``sph.solver``, ``sph.result``, ``sph.cli``: a run from
   its spec to its result
 
-``run``, ``estimate``, ``Result`` and ``parse_spec`` load the numerics on first use (so
-that ``import sph`` stays light). The run spec is documented in docs/run-spec.md.
+``run``, ``estimate``, ``Result``, ``parse_spec`` and ``OperatorUnstableWarning`` (a
+growing mode of a run's operator, before its first step) load the numerics on first use
+(so that ``import sph`` stays light). The run spec is documented in docs/run-spec.md.
 """
 
 from __future__ import annotations
@@ -27,12 +28,21 @@ if TYPE_CHECKING:  # the names a type checker sees; at run time __getattr__ load
     from sph.method import parse_spec
     from sph.result import Result
     from sph.sizing import estimate
-    from sph.solver import run
+    from sph.solver import OperatorUnstableWarning, run
 
-__all__ = ["run", "estimate", "Result", "SpecError", "parse_spec", "parse_problem"]
+__all__ = [
+    "run",
+    "estimate",
+    "Result",
+    "SpecError",
+    "OperatorUnstableWarning",
+    "parse_spec",
+    "parse_problem",
+]
 
 _LAZY = {
     "run": "sph.solver",
+    "OperatorUnstableWarning": "sph.solver",
     "estimate": "sph.sizing",
     "Result": "sph.result",
     "parse_spec": "sph.method",

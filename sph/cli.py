@@ -110,7 +110,7 @@ def summary(result) -> str:
 
 
 def cmd_run(args) -> int:
-    from sph.solver import run
+    from sph.solver import OperatorUnstableWarning, run
 
     spec = load_spec(args.spec, args.set)
     with warnings.catch_warnings(record=True) as caught:
@@ -119,7 +119,8 @@ def cmd_run(args) -> int:
         if args.output:
             result.save(args.output)
         text = summary(result)
-    if not args.quiet:
+    if not args.quiet:  # a growing mode was logged (WARNING: ...) before the first step
+        caught = [w for w in caught if not issubclass(w.category, OperatorUnstableWarning)]
         for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):
             print(f"warning: {message}", file=sys.stderr)  # one line each, no source path
         print(text)

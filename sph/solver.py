@@ -15,6 +15,7 @@ import os
 import platform
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from typing import Callable, Iterable, Mapping
@@ -43,6 +44,24 @@ from sph.result import Result
 from sph.sizing import Estimate, estimate
 
 log = logging.getLogger(__name__)
+log.addHandler(logging.NullHandler())  # no bare copy of its warnings (Python's last resort)
+
+
+class OperatorUnstableWarning(RuntimeWarning):
+    """The assembled operator has a growing eigenmode (status ``operator_unstable``, or
+    ``diverged``): issued, and logged on ``sph.solver``, before the first step."""
+
+
+def growth_warning(operator: str, growth: float, t_end: float) -> str:
+    """One line: max Re(lambda) = g, a mode grows 10x every ln(10) / g, and by
+    exp(g t_end) = 10^(g t_end / ln 10) over the run."""
+    decades = growth * t_end / math.log(10)
+    return (
+        f"operator {operator} has a growing eigenmode: max Re(lambda) = {growth:.3e}, a mode "
+        f"grows 10x in t = {math.log(10) / growth:.3g} (by 10^{decades:.3g} over t_end = "
+        f"{t_end:g})"
+    )
+
 
 GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: diverged
 PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
@@ -343,7 +362,9 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     ``status`` and ``meta`` (the spec with defaults, dt, steps, counts, versions, wall time,
     ``message``). Statuses: ``ok``; ``dt_above_limit`` (not stepped: dt is above the
     stability limit); ``diverged`` (non-finite or far beyond the maximum-principle bound);
-    ``operator_unstable`` (stepped, but the operator has a growing mode); ``failed`` (the
+    ``operator_unstable`` (stepped, but the operator has a growing mode, which is said
+    before the first step: a WARNING on ``sph.solver`` and an
+    :class:`OperatorUnstableWarning`); ``failed`` (the
     solver refused these particles, e.g. too few neighbours for ``corrected``; the reason
     is ``meta["message"]``). A spec that is invalid, or a run this machine cannot hold or
     that needs more than ``max_steps`` steps, raises :class:`sph.SpecError` naming the key.
@@ -377,9 +398,12 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     schedule = _schedule(t_end, dt, problem.output_times)
     refuse_steps(schedule.steps, dt, method)  # one more per output time off the steps of dt
     status, message = "ok", ""
-    if growth > 1e-6 * rho_A:
+    if growth > 1e-6 * rho_A:  # said before any step: the CLI, a script and a run log
         status = "operator_unstable"
         message = f"operator has a growing eigenmode, max Re(lambda) = {growth:.3e}"
+        text = growth_warning(method.operator, growth, t_end)
+        log.warning(text)
+        warnings.warn(text, OperatorUnstableWarning, stacklevel=2)
     steps, dt_used = schedule.steps, schedule.dt
     snapshots = np.full((len(schedule.times), len(u)), np.nan)
     failed_step = None

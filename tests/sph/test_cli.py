@@ -35,6 +35,38 @@ def test_run_prints_summary_and_writes_result(tmp_path):
     assert np.all(np.isfinite(result.u))
 
 
+# records each step on stderr, then runs the command line
+STEPS_SHOWN = (
+    "import sys, sph.integrate.integrators as i; step = i.RK4.step; "
+    "i.RK4.step = lambda self, u: print('STEP', file=sys.stderr) or step(self, u); "
+    "from sph.cli import main; sys.exit(main(sys.argv[1:]))"
+)
+
+
+@pytest.mark.parametrize("operator", ["laplace", "gradient"])
+def test_a_growing_mode_is_printed_once_before_the_first_step(tmp_path, operator):
+    """laplace with the cubic spline in 3D has a growing mode: one line on stderr before
+    any step and before the summary; gradient has none, and prints no warning."""
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(yaml.safe_dump(sine_mode(3, 8, operator=operator, dt=1e-3)))
+    proc = subprocess.run(
+        [sys.executable, "-c", STEPS_SHOWN, "run", str(spec)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lines = proc.stdout.splitlines()
+    said = [k for k, line in enumerate(lines) if "growing eigenmode:" in line]
+    first_step = lines.index("STEP")
+    summary = next(k for k, line in enumerate(lines) if line.startswith("status "))
+    assert first_step < summary
+    if operator == "gradient":
+        assert proc.returncode == 0 and not [x for x in lines if "warning" in x.lower()]
+        return
+    assert proc.returncode == 1 and len(said) == 1 and said[0] < first_step
+    assert lines[said[0]].startswith("WARNING: operator laplace has a growing eigenmode:")
+
+
 @pytest.mark.slow
 def test_non_ok_status_exits_1(tmp_path):
     spec = tmp_path / "spec.yaml"

@@ -1,7 +1,9 @@
 """The solver's invariants: heat conservation, reproducibility, statuses, round trips."""
 
+import logging
 import math
 import os
+import warnings
 
 import numpy as np
 import pytest
@@ -97,9 +99,43 @@ def test_divergence_is_reported_with_its_step():
 
 def test_growing_eigenmodes_are_flagged():
     # the cubic-spline Laplace form has negative weights for q < 1: growing modes in 3D
-    result = sph.run(sine_mode(3, 8, operator="laplace"))
+    with pytest.warns(sph.OperatorUnstableWarning):
+        result = sph.run(sine_mode(3, 8, operator="laplace"))
     assert result.status == "operator_unstable"
     assert result.meta["max_real_eigenvalue"] > 0
+
+
+UNSTABLE = sine_mode(3, 8, operator="laplace", dt=1e-3)  # 20 steps; max Re(lambda) = 14.35
+
+
+def test_a_growing_mode_is_said_before_the_first_step(monkeypatch, caplog):
+    """One line, logged on sph.solver at WARNING and issued as OperatorUnstableWarning,
+    naming the operator, max Re(lambda) and the time a mode takes to grow 10x, before any
+    step: as an error it stops the run with no step taken."""
+    import sph.integrate.integrators as integrators
+
+    steps = []
+    step = integrators.RK4.step
+    monkeypatch.setattr(integrators.RK4, "step", lambda self, u: steps.append(1) or step(self, u))
+    with caplog.at_level(logging.WARNING, logger="sph.solver"), warnings.catch_warnings():
+        warnings.simplefilter("error", sph.OperatorUnstableWarning)
+        with pytest.raises(sph.OperatorUnstableWarning) as raised:
+            sph.run(UNSTABLE)
+    assert steps == []  # refused before the first step
+    text = str(raised.value)
+    assert text.startswith("operator laplace has a growing eigenmode: max Re(lambda) = 1.435e+01")
+    assert f"10x in t = {math.log(10) / 14.35:.3g}" in text and "\n" not in text
+    assert [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING] == [text]
+    with pytest.warns(sph.OperatorUnstableWarning, match="growing eigenmode"):
+        result = sph.run(UNSTABLE)  # a warning, not an error: the run goes on
+    assert result.status == "operator_unstable" and len(steps) == result.meta["steps"] == 20
+
+
+def test_a_stable_run_warns_of_nothing(caplog):
+    with caplog.at_level(logging.WARNING, logger="sph.solver"), warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = sph.run(sine_mode(3, 8, operator="gradient", dt=1e-3))
+    assert result.ok and not [r for r in caplog.records if r.levelno >= logging.WARNING]
 
 
 @pytest.mark.parametrize("integrator", ["euler", "heun", "rk4", "crank_nicolson"])
@@ -126,3 +162,30 @@ def test_stored_times_are_the_requested_times_exactly(integrator, dt):
         assert np.abs(result.snapshots[1] - alone.u).max() <= 1e-3 * np.abs(alone.u).max()
     else:
         assert np.array_equal(result.snapshots[1], alone.u)
+
+
+def test_a_workflow_run_log_has_the_growing_mode(tmp_path):
+    """A workflow run (``analysis.workflow.runner.run_one`` logging to its run's log, as a
+    run job does) logs the line at WARNING on sph.solver."""
+    import json
+    import subprocess
+    import sys
+
+    log, spec = tmp_path / "run.log", tmp_path / "spec.json"
+    spec.write_text(json.dumps(UNSTABLE))
+    script = (
+        "import json, sys; from analysis.workflow.jobs import log_to; "
+        "from analysis.workflow.runner import run_one; log_to(sys.argv[1]); "
+        "run_one(json.load(open(sys.argv[2])), sys.argv[3], 'study', 'run')"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script, str(log), str(spec), str(tmp_path / "run.npz")],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = log.read_text().splitlines()
+    assert any(
+        " WARNING sph.solver: operator laplace has a growing eigenmode: max Re(lambda) = " in x
+        for x in lines
+    ), lines
