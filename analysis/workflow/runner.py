@@ -14,6 +14,7 @@ import json
 import logging
 import time
 import traceback
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,9 @@ def run_one(spec: dict, output: str | Path, study: str = "", run_id: str = "") -
     started = time.perf_counter()
     parsed = sph.parse_spec(spec)  # a configuration error: raised
     try:
-        result = sph.run(parsed)
+        with warnings.catch_warnings():  # a growing mode: its WARNING line on sph.solver says it
+            warnings.simplefilter("ignore", sph.OperatorUnstableWarning)
+            result = sph.run(parsed)
     except (
         SpecError,
         ArithmeticError,

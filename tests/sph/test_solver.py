@@ -166,7 +166,8 @@ def test_stored_times_are_the_requested_times_exactly(integrator, dt):
 
 def test_a_workflow_run_log_has_the_growing_mode(tmp_path):
     """A workflow run (``analysis.workflow.runner.run_one`` logging to its run's log, as a
-    run job does) logs the line at WARNING on sph.solver."""
+    run job does) logs the line once, at WARNING on sph.solver, before the run's status
+    (the log also captures Python warnings: the warning itself would repeat it)."""
     import json
     import subprocess
     import sys
@@ -185,7 +186,11 @@ def test_a_workflow_run_log_has_the_growing_mode(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     lines = log.read_text().splitlines()
-    assert any(
-        " WARNING sph.solver: operator laplace has a growing eigenmode: max Re(lambda) = " in x
-        for x in lines
-    ), lines
+    said = [x for x in lines if "has a growing eigenmode:" in x]  # once (not again as py.warnings)
+    assert len(said) == 1, lines
+    assert (
+        " WARNING sph.solver: operator laplace has a growing eigenmode: max Re(lambda) = "
+        in said[0]
+    )
+    status = next(k for k, x in enumerate(lines) if "status operator_unstable" in x)
+    assert lines.index(said[0]) < status
