@@ -15,7 +15,9 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
+
+import numpy as np
 
 from sph.discretise.ghosts import GHOSTS
 from sph.discretise.kernels import KERNELS
@@ -106,6 +108,43 @@ def time_step(method: Method, dt_limit: float, t_end: float) -> float:
         return method.dt
     dt = method.dt_safety * dt_limit
     return dt if math.isfinite(dt) else t_end / 100
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The steps of a run. Its stored times ``times`` (the output times and t_end, in
+    order) cut [0, t_end] into intervals; interval k, from the time before to times[k],
+    is cut into ``counts[k]`` equal steps ``dts[k]`` = length / counts[k] (at most dt),
+    counts[k] = ceil(length / dt), landing on times[k] (a stored t = 0 has no steps).
+    Without output times: ceil(t_end / dt) steps of t_end / ceil(t_end / dt)."""
+
+    times: np.ndarray
+    counts: np.ndarray
+    dts: np.ndarray
+
+    @property
+    def steps(self) -> int:
+        return int(self.counts.sum())
+
+    @property
+    def dt(self) -> float:
+        """The largest step (the one the stability limit bounds)."""
+        return float(self.dts.max())
+
+    @property
+    def dt_min(self) -> float:
+        return float(self.dts[self.counts > 0].min())
+
+
+def steps_to(t_end: float, dt: float, output_times: Iterable[float]) -> Schedule:
+    """The steps that land exactly on each output time and on t_end (``Schedule``)."""
+    near_end = lambda t: abs(t - t_end) <= 1e-12 * t_end  # steps x dt: the final time
+    times = np.array(sorted({t for t in output_times if not near_end(t)} | {t_end}), dtype=float)
+    lengths = np.diff(times, prepend=0.0)
+    counts = np.ceil(lengths / dt * (1 - 1e-12)).astype(np.int64)
+    counts[lengths > 0] = np.maximum(counts[lengths > 0], 1)
+    dts = np.where(counts > 0, np.minimum(lengths / np.maximum(counts, 1), dt), 0.0)
+    return Schedule(times, counts, dts)
 
 
 def parse_spec(spec: Mapping | RunSpec) -> RunSpec:

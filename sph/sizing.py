@@ -38,7 +38,7 @@ from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import clipped_lattice
 from sph.integrate.sparse import THREADED_MIN_NNZ
-from sph.method import RunSpec, parse_spec, time_step
+from sph.method import RunSpec, parse_spec, steps_to, time_step
 from sph.problem.lattice import lattice_points
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
@@ -378,6 +378,8 @@ def estimate(spec: Mapping | RunSpec) -> Estimate:
         )
         ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan
         steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
+        if math.isfinite(ratio) and ratio < 2**53:  # the solver's steps, landing on each time
+            steps = steps_to(spec.t_end, dt, problem.output_times).steps
     return Estimate(
         n_particles=n,
         n_ghosts=n_ghosts,

@@ -16,7 +16,6 @@ import platform
 import sys
 import time
 import warnings
-from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 from typing import Callable, Iterable, Mapping
 
@@ -35,7 +34,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.krylov import Multigrid
 from sph.integrate.sparse import max_abs
 from sph.integrate.stability import spectrum_bounds
-from sph.method import RunSpec, parse_spec, time_step
+from sph.method import RunSpec, parse_spec, steps_to, time_step
 from sph.problem.errors import SpecError
 from sph.problem.geometry import norm
 from sph.problem.method_keys import Method
@@ -226,43 +225,6 @@ def max_principle_bound(problem: Problem, x: np.ndarray, u0: np.ndarray, t_end: 
     return max(bound, 1e-300)
 
 
-@dataclass(frozen=True)
-class Schedule:
-    """The steps of a run. Its stored times ``times`` (the output times and t_end, in
-    order) cut [0, t_end] into intervals; interval k, from the time before to times[k],
-    is cut into ``counts[k]`` equal steps ``dts[k]`` = length / counts[k] (at most dt),
-    counts[k] = ceil(length / dt), landing on times[k] (a stored t = 0 has no steps).
-    Without output times: ceil(t_end / dt) steps of t_end / ceil(t_end / dt)."""
-
-    times: np.ndarray
-    counts: np.ndarray
-    dts: np.ndarray
-
-    @property
-    def steps(self) -> int:
-        return int(self.counts.sum())
-
-    @property
-    def dt(self) -> float:
-        """The largest step (the one the stability limit bounds)."""
-        return float(self.dts.max())
-
-    @property
-    def dt_min(self) -> float:
-        return float(self.dts[self.counts > 0].min())
-
-
-def _schedule(t_end: float, dt: float, output_times: Iterable[float]) -> Schedule:
-    """The steps that land exactly on each output time and on t_end (``Schedule``)."""
-    near_end = lambda t: abs(t - t_end) <= 1e-12 * t_end  # steps x dt: the final time
-    times = np.array(sorted({t for t in output_times if not near_end(t)} | {t_end}), dtype=float)
-    lengths = np.diff(times, prepend=0.0)
-    counts = np.ceil(lengths / dt * (1 - 1e-12)).astype(np.int64)
-    counts[lengths > 0] = np.maximum(counts[lengths > 0], 1)
-    dts = np.where(counts > 0, np.minimum(lengths / np.maximum(counts, 1), dt), 0.0)
-    return Schedule(times, counts, dts)
-
-
 def _progress(steps: int, work: float, wanted: bool | None) -> Iterable[int]:
     """A tqdm bar over the steps when wanted (None: only on a terminal and for a run that
     should take more than a couple of seconds, ``work`` pair updates at ~5e8 per second)."""
@@ -395,7 +357,7 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     dt = time_step(method, dt_limit, spec.t_end)
     t_end = spec.t_end
     refuse_steps(t_end / dt, dt, method)
-    schedule = _schedule(t_end, dt, problem.output_times)
+    schedule = steps_to(t_end, dt, problem.output_times)
     refuse_steps(schedule.steps, dt, method)  # one more per output time off the steps of dt
     status, message = "ok", ""
     if growth > 1e-6 * rho_A:  # said before any step: the CLI, a script and a run log

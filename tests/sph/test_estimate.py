@@ -90,3 +90,16 @@ def test_two_derivatives_lattice_row_is_its_matrix_row_bit_for_bit(kernel, dim, 
             matrix = sizing.interior_row("two_derivatives", kernel, dim, h, dx, lam)
         assert len(fast[1]) == len(matrix[1]) and (len(fast[1]) > 0) == (radius > 1.0)
         assert all(same_bits(a, b) for a, b in zip(fast, matrix)), (radius, dx, lam)
+
+
+@pytest.mark.parametrize("integrator, dt", [("euler", 2e-4), ("crank_nicolson", "auto")])
+def test_steps_are_the_runs_with_output_times_the_steps_do_not_divide(integrator, dt):
+    """The steps land on each output time, so an interval that the steps of dt do not
+    divide takes one step more: the estimate counts the run's steps (251 against
+    ceil(0.05 / 2e-4) = 250 with euler, 101 against 100 with crank_nicolson's auto)."""
+    times = [0.0037, 0.0051, 0.021]
+    spec = sine_mode(2, 8, t_end=0.05, integrator=integrator, dt=dt, output_times=times)
+    guess, run = sph.estimate(spec), sph.run(spec)
+    assert run.times.tolist() == [*times, 0.05]
+    assert guess.steps == run.meta["steps"] > round(0.05 / guess.dt)
+    assert guess.matrix_passes == run.meta["steps"] * (1 if integrator == "euler" else 2)
