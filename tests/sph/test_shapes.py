@@ -518,7 +518,10 @@ def test_a_growing_mode_found_before_stepping_is_named_when_the_run_diverges():
     """corrected with wall particles on the disk's clipped lattice (a particle 0.047 dx from
     the wall at nx = 32) has growing eigenmodes (max Re 1.2e4 at nx = 32, found by the
     spectrum check); the run then diverges, and its message says both (a finding: on
-    relaxed particles the same combination converges at order 2)."""
-    result = sph.run({**DISK, "nx": 32, "ghosts": "wall", "t_end": 0.05, "source": 0, "initial": 1})
+    relaxed particles the same combination converges at order 2), and it is said before the
+    first step."""
+    spec = {**DISK, "nx": 32, "ghosts": "wall", "t_end": 0.05, "source": 0, "initial": 1}
+    with pytest.warns(sph.OperatorUnstableWarning, match="operator corrected has a growing"):
+        result = sph.run(spec)
     assert result.status == "diverged" and result.meta["max_real_eigenvalue"] > 1e3
     assert "growing eigenmode" in result.meta["message"]
