@@ -169,7 +169,7 @@ def announce(spec, quiet: bool) -> None:
 
 def cmd_run(args) -> int:
     from sph.method import parse_spec
-    from sph.solver import run
+    from sph.solver import OperatorUnstableWarning, run
 
     write = output_writer(args.output)  # a wrong -o is refused before the run
     spec = load_spec(args.spec, args.set)
@@ -183,7 +183,8 @@ def cmd_run(args) -> int:
         if write is not None:
             write(result)
         text = summary(result)
-    if not args.quiet:
+    if not args.quiet:  # a growing mode was logged (WARNING: ...) before the first step
+        caught = [w for w in caught if not issubclass(w.category, OperatorUnstableWarning)]
         for message in dict.fromkeys(str(w.message).splitlines()[0] for w in caught):
             print(f"warning: {message}", file=sys.stderr)  # one line each, no source path
         print(text)

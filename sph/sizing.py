@@ -50,7 +50,7 @@ from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import clipped_lattice
 from sph.integrate.sparse import THREADED_MIN_NNZ
-from sph.method import RunSpec, parse_spec, time_step
+from sph.method import RunSpec, parse_spec, steps_to, time_step
 from sph.problem.errors import SpecError
 from sph.problem.lattice import lattice_points
 from sph.problem.resolution import graded_axes
@@ -549,6 +549,8 @@ def _estimate(spec: RunSpec) -> Estimate:
         )
         ratio = spec.t_end / dt if dt > 0 else math.inf if dt == 0 else math.nan
         steps = max(1, math.ceil(ratio * (1 - 1e-12))) if math.isfinite(ratio) else ratio
+        if math.isfinite(ratio) and ratio < 2**53:  # the solver's steps, landing on each time
+            steps = steps_to(spec.t_end, dt, problem.output_times).steps
     return Estimate(
         n_particles=n,
         n_ghosts=n_ghosts,

@@ -15,6 +15,7 @@ import os
 import platform
 import sys
 import time
+import warnings
 from importlib.metadata import PackageNotFoundError, version
 from typing import Callable, Iterable, Mapping
 
@@ -29,11 +30,11 @@ from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
 from sph.discretise.particles import Particles, make_particles
 from sph.discretise.probes import probe_map
-from sph.integrate.integrators import INTEGRATORS, Stepper
+from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.krylov import Multigrid
 from sph.integrate.sparse import max_abs
 from sph.integrate.stability import spectrum_bounds
-from sph.method import RunSpec, parse_spec, time_step
+from sph.method import RunSpec, parse_spec, steps_to, time_step
 from sph.problem.errors import SpecError
 from sph.problem.geometry import norm
 from sph.problem.method_keys import Method
@@ -42,6 +43,24 @@ from sph.result import Result
 from sph.sizing import Estimate, estimate
 
 log = logging.getLogger(__name__)
+log.addHandler(logging.NullHandler())  # no bare copy of its warnings (Python's last resort)
+
+
+class OperatorUnstableWarning(RuntimeWarning):
+    """The assembled operator has a growing eigenmode (status ``operator_unstable``, or
+    ``diverged``): issued, and logged on ``sph.solver``, before the first step."""
+
+
+def growth_warning(operator: str, growth: float, t_end: float) -> str:
+    """One line: max Re(lambda) = g, a mode grows 10x every ln(10) / g, and by
+    exp(g t_end) = 10^(g t_end / ln 10) over the run."""
+    decades = growth * t_end / math.log(10)
+    return (
+        f"operator {operator} has a growing eigenmode: max Re(lambda) = {growth:.3e}, a mode "
+        f"grows 10x in t = {math.log(10) / growth:.3g} (by 10^{decades:.3g} over t_end = "
+        f"{t_end:g})"
+    )
+
 
 GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: diverged
 PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
@@ -250,17 +269,6 @@ def max_principle_bound(problem: Problem, x: np.ndarray, u0: np.ndarray, t_end: 
     return max(bound, 1e-300)
 
 
-def _schedule(
-    t_end: float, dt: float, output_times: Iterable[float]
-) -> tuple[int, float, np.ndarray]:
-    """Steps, the step that lands exactly on t_end, and the step index of each snapshot."""
-    steps = max(1, math.ceil(t_end / dt * (1 - 1e-12)))
-    dt_used = t_end / steps
-    wanted = sorted(set(output_times) | {t_end})
-    at = np.unique(np.rint(np.array(wanted) / dt_used).astype(np.int64))
-    return steps, dt_used, at
-
-
 def _progress(steps: int, work: float, wanted: bool | None) -> Iterable[int]:
     """A tqdm bar over the steps when wanted (None: only on a terminal and for a run that
     should take more than a couple of seconds, ``work`` pair updates at ~5e8 per second)."""
@@ -328,37 +336,16 @@ class OutOfTime(SpecError):
     """A run stopped past its wall-time limit (``max_wall_s``): its status is ``failed``."""
 
 
-class _Timed:
-    """A stepper that stops the run once it has taken more than ``max_wall_s`` seconds
-    since it started (checked before the first step and then at every step)."""
-
-    def __init__(self, stepper: Stepper, limit: float, started: float, steps: int, dt: float):
-        self.stepper, self.limit, self.started = stepper, limit, started
-        self.steps, self.dt, self.taken = steps, dt, 0
-        self.check()
-
-    def check(self) -> None:
-        spent = time.perf_counter() - self.started
-        if spent > self.limit:
-            raise OutOfTime(
-                "max_wall_s",
-                f"stopped after {spent:.3g} s, above max_wall_s = {self.limit:g} s, at step "
-                f"{self.taken} of {self.steps} (t = {self.taken * self.dt:.4g})",
-            )
-
-    def step(self, u: np.ndarray) -> np.ndarray:
-        self.check()
-        self.taken += 1
-        return self.stepper.step(u)
-
-
-def _timed(
-    stepper: Stepper, method: Method, started: float, steps: int, dt: float
-) -> Stepper | _Timed:
-    """``stepper``, bounded by ``max_wall_s`` when the spec sets it."""
-    if method.max_wall_s is None:
-        return stepper
-    return _Timed(stepper, method.max_wall_s, started, steps, dt)
+def check_wall(method: Method, started: float, taken: int, steps: int, t: float) -> None:
+    """Stop a run (:class:`OutOfTime`) once it has taken more than ``max_wall_s`` seconds
+    since it started; checked before every step when the spec sets ``max_wall_s``."""
+    spent = time.perf_counter() - started
+    if method.max_wall_s is not None and spent > method.max_wall_s:
+        raise OutOfTime(
+            "max_wall_s",
+            f"stopped after {spent:.3g} s, above max_wall_s = {method.max_wall_s:g} s, at "
+            f"step {taken} of {steps} (t = {t:.4g})",
+        )
 
 
 def refuse_steps(steps: float, dt: float, method: Method, exact: bool = True) -> None:
@@ -404,7 +391,9 @@ def run(spec: Mapping | RunSpec, progress: bool | None = None) -> Result:
     ``status`` and ``meta`` (the spec with defaults, dt, steps, counts, versions, wall time,
     ``message``). Statuses: ``ok``; ``dt_above_limit`` (not stepped: dt is above the
     stability limit); ``diverged`` (non-finite or far beyond the maximum-principle bound);
-    ``operator_unstable`` (stepped, but the operator has a growing mode); ``failed`` (the
+    ``operator_unstable`` (stepped, but the operator has a growing mode, which is said
+    before the first step: a WARNING on ``sph.solver`` and an
+    :class:`OperatorUnstableWarning`); ``failed`` (the
     solver refused these particles, e.g. too few neighbours for ``corrected``; the reason
     is ``meta["message"]``). A spec that is invalid, or a run this machine cannot hold or
     that needs more than ``max_steps`` steps, raises :class:`sph.SpecError` naming the key.
@@ -441,14 +430,19 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
     rho_A, growth = spectrum_bounds(system.A, OPERATORS[method.operator].self_adjoint)
     dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
     dt = time_step(method, dt_limit, spec.t_end)
-    refuse_steps(spec.t_end / dt, dt, method)
+    t_end = spec.t_end
+    refuse_steps(t_end / dt, dt, method)
+    schedule = steps_to(t_end, dt, problem.output_times)
+    refuse_steps(schedule.steps, dt, method)  # one more per output time off the steps of dt
     status, message = "ok", ""
-    if growth > 1e-6 * rho_A:
+    if growth > 1e-6 * rho_A:  # said before any step: the CLI, a script and a run log
         status = "operator_unstable"
         message = f"operator has a growing eigenmode, max Re(lambda) = {growth:.3e}"
-    t_end = spec.t_end
-    steps, dt_used, snap_steps = _schedule(t_end, dt, problem.output_times)
-    snapshots = np.full((len(snap_steps), len(u)), np.nan)
+        text = growth_warning(method.operator, growth, t_end)
+        log.warning(text)
+        warnings.warn(text, OperatorUnstableWarning, stacklevel=2)
+    steps, dt_used = schedule.steps, schedule.dt
+    snapshots = np.full((len(schedule.times), len(u)), np.nan)
     failed_step = None
     if dt_used > dt_limit * (1 + 1e-9):
         status = "dt_above_limit"
@@ -462,22 +456,30 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
             if bound < sys.float_info.max / GROWTH_LIMIT
             else sys.float_info.max
         )
-        stepper = _timed(integrator.stepper(system, dt_used), method, started, steps, dt_used)
-        next_snap = 0
-        if snap_steps[0] == 0:
-            snapshots[0] = u
-            next_snap = 1
+        first = schedule.counts > 0
+        stepper = integrator.stepper(system, float(schedule.dts[first][0]))
+        ends = np.cumsum(schedule.counts)  # the step after which each stored time is reached
+        interval = 0
+        while interval < len(ends) and ends[interval] == 0:  # a stored t = 0
+            snapshots[interval] = u
+            interval += 1
+        timed = method.max_wall_s is not None
         for n in _progress(steps, steps * system.A.nnz * integrator.stages, progress):
+            if timed:
+                check_wall(method, started, n - 1, steps, stepper.t)
             u = stepper.step(u)
             if not max_abs(u) <= scale:  # beyond the bound, or not finite (inf, nan)
                 status, failed_step = "diverged", n
-                message = f"diverged at step {n} of {steps} (t = {n * dt_used:.4g})" + (
+                message = f"diverged at step {n} of {steps} (t = {stepper.t:.4g})" + (
                     f"; {message}" if message else ""
                 )  # e.g. the growing eigenmode found before
                 break
-            if next_snap < len(snap_steps) and snap_steps[next_snap] == n:
-                snapshots[next_snap] = u
-                next_snap += 1
+            if ends[interval] == n:  # a stored time: land on it exactly, go on with the next step
+                snapshots[interval] = u
+                stepper.t = float(schedule.times[interval])
+                interval += 1
+                if interval < len(ends):
+                    stepper.retime(float(schedule.dts[interval]))
     if message:
         log.info(message)  # also in meta["message"], which callers report
     wall = time.perf_counter() - started
@@ -486,6 +488,7 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
         "spec_hash": spec_hash(spec.mapping),
         "versions": dict(_versions()),
         "dt": dt_used,
+        "dt_min": schedule.dt_min,
         "dt_requested": method.dt,
         "dt_limit": dt_limit,
         "spectral_radius": rho_A,
@@ -505,7 +508,7 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
         "wall_s": wall,
     }
     final = u if status == "diverged" else snapshots[-1]
-    times = snap_steps * dt_used
+    times = schedule.times
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
     meta.update(heat_flow_note(system, method))
     return Result(

@@ -1,6 +1,9 @@
 """The solver's invariants: heat conservation, reproducibility, statuses, round trips."""
 
+import logging
+import math
 import os
+import warnings
 
 import numpy as np
 import pytest
@@ -96,6 +99,98 @@ def test_divergence_is_reported_with_its_step():
 
 def test_growing_eigenmodes_are_flagged():
     # the cubic-spline Laplace form has negative weights for q < 1: growing modes in 3D
-    result = sph.run(sine_mode(3, 8, operator="laplace"))
+    with pytest.warns(sph.OperatorUnstableWarning):
+        result = sph.run(sine_mode(3, 8, operator="laplace"))
     assert result.status == "operator_unstable"
     assert result.meta["max_real_eigenvalue"] > 0
+
+
+UNSTABLE = sine_mode(3, 8, operator="laplace", dt=1e-3)  # 20 steps; max Re(lambda) = 14.35
+
+
+def test_a_growing_mode_is_said_before_the_first_step(monkeypatch, caplog):
+    """One line, logged on sph.solver at WARNING and issued as OperatorUnstableWarning,
+    naming the operator, max Re(lambda) and the time a mode takes to grow 10x, before any
+    step: as an error it stops the run with no step taken."""
+    import sph.integrate.integrators as integrators
+
+    steps = []
+    step = integrators.RK4.step
+    monkeypatch.setattr(integrators.RK4, "step", lambda self, u: steps.append(1) or step(self, u))
+    with caplog.at_level(logging.WARNING, logger="sph.solver"), warnings.catch_warnings():
+        warnings.simplefilter("error", sph.OperatorUnstableWarning)
+        with pytest.raises(sph.OperatorUnstableWarning) as raised:
+            sph.run(UNSTABLE)
+    assert steps == []  # refused before the first step
+    text = str(raised.value)
+    assert text.startswith("operator laplace has a growing eigenmode: max Re(lambda) = 1.435e+01")
+    assert f"10x in t = {math.log(10) / 14.35:.3g}" in text and "\n" not in text
+    assert [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING] == [text]
+    with pytest.warns(sph.OperatorUnstableWarning, match="growing eigenmode"):
+        result = sph.run(UNSTABLE)  # a warning, not an error: the run goes on
+    assert result.status == "operator_unstable" and len(steps) == result.meta["steps"] == 20
+
+
+def test_a_stable_run_warns_of_nothing(caplog):
+    with caplog.at_level(logging.WARNING, logger="sph.solver"), warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = sph.run(sine_mode(3, 8, operator="gradient", dt=1e-3))
+    assert result.ok and not [r for r in caplog.records if r.levelno >= logging.WARNING]
+
+
+@pytest.mark.parametrize("integrator", ["euler", "heun", "rk4", "crank_nicolson"])
+@pytest.mark.parametrize("dt", ["auto", 3e-4])
+def test_stored_times_are_the_requested_times_exactly(integrator, dt):
+    """Each interval between stored times is cut into equal steps of at most dt that land
+    on its end: the stored times are the requested ones to the bit (they fell on the step
+    nearest to them before: 0.0102273 for 0.01 with dt auto, 0.00988 with dt = 3e-4)."""
+    wanted = [0.0, 0.01, 0.0137, 0.025]
+    spec = sine_mode(2, 8, t_end=0.05, integrator=integrator, dt=dt, output_times=wanted)
+    result = sph.run(spec)
+    assert result.ok and result.times.tolist() == [*wanted, 0.05]
+    meta = result.meta
+    asked = (
+        3e-4 if dt != "auto" else 0.9 * meta["dt_limit"] if integrator != "crank_nicolson" else 5e-4
+    )
+    assert meta["dt_min"] <= meta["dt"] <= asked * (1 + 1e-12)
+    # one step more than 0.05 / dt for each interval that the steps of dt do not divide
+    assert math.ceil(0.05 / asked - 1e-9) <= meta["steps"] <= math.ceil(0.05 / asked) + 4
+    # the field stored at 0.01 is the one a run to t_end = 0.01 ends with (the same steps,
+    # but for crank_nicolson's auto, 100 steps over the run)
+    alone = sph.run({**spec, "t_end": 0.01, "output_times": [0.0]})
+    if integrator == "crank_nicolson" and dt == "auto":
+        assert np.abs(result.snapshots[1] - alone.u).max() <= 1e-3 * np.abs(alone.u).max()
+    else:
+        assert np.array_equal(result.snapshots[1], alone.u)
+
+
+def test_a_workflow_run_log_has_the_growing_mode(tmp_path):
+    """A workflow run (``analysis.workflow.runner.run_one`` logging to its run's log, as a
+    run job does) logs the line once, at WARNING on sph.solver, before the run's status
+    (the log also captures Python warnings: the warning itself would repeat it)."""
+    import json
+    import subprocess
+    import sys
+
+    log, spec = tmp_path / "run.log", tmp_path / "spec.json"
+    spec.write_text(json.dumps(UNSTABLE))
+    script = (
+        "import json, sys; from analysis.workflow.jobs import log_to; "
+        "from analysis.workflow.runner import run_one; log_to(sys.argv[1]); "
+        "run_one(json.load(open(sys.argv[2])), sys.argv[3], 'study', 'run')"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script, str(log), str(spec), str(tmp_path / "run.npz")],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    lines = log.read_text().splitlines()
+    said = [x for x in lines if "has a growing eigenmode:" in x]  # once (not again as py.warnings)
+    assert len(said) == 1, lines
+    assert (
+        " WARNING sph.solver: operator laplace has a growing eigenmode: max Re(lambda) = "
+        in said[0]
+    )
+    status = next(k for k, x in enumerate(lines) if "status operator_unstable" in x)
+    assert lines.index(said[0]) < status
