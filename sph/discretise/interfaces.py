@@ -148,7 +148,8 @@ def cell_material(
     """rho and C of each particle averaged over its cell where a region's interface cuts
     the cell (``materials:``), the particle's own region's values elsewhere.
 
-    A particle i stands for its cell Omega_i (``Particles.cells``), and its heat is
+    A particle i stands for its cell Omega_i (``Particles.cells``: a box of the
+    particle's widths along each axis, a cube on a uniform lattice), and its heat is
     rho_i C_i V_i u_i. With the region of its centre for the whole cell, a cell that the
     interface cuts carries the wrong heat capacity: an O(1) error in a layer of cells
     one spacing thick, which makes the transient first order when rho C jumps (the
@@ -167,24 +168,27 @@ def cell_material(
     The volume fractions f_ir: only particles with a neighbour (real or ghost) in another
     region are candidates (a region thinner than the spacing that holds no particle is not
     seen). Of those, a cell whose 3^dim points (corners, edge and face middles, centre,
-    drawn in by INSET of the side) lie in one region is whole: a plane that cuts the cell
-    separates its corners, and an interface on a face of the cell does not cut it. In 1D the cell is cut into 16 segments, each interface placed by bisection:
-    exact. In 2D the cell is cut into CELL_SUBDIVISIONS^2 squares whose corners are read,
-    each change of region along an edge placed by bisection, and each region's part of a
-    square is the polygon of its corners and crossings (marching squares with exact
-    crossings): exact for a planar interface, O(dx^2) of the cell for a curved one. In
-    3D the same on CELL_SUBDIVISIONS slices, each taken at its mid-plane, across the axis
-    along which the interface turns least (the smallest component of its normal): for a
-    plane the slices' areas are then smooth in the slice coordinate, and the midpoint rule
-    leaves O(1 / CELL_SUBDIVISIONS^2) of the part of the cell near its edges."""
+    drawn in by INSET of its width along each axis) lie in one region is whole: a plane
+    that cuts the cell separates its corners, and an interface on a face of the cell does
+    not cut it. In 1D the cell is cut into 16 segments, each interface placed by
+    bisection: exact. In 2D the cell is cut into CELL_SUBDIVISIONS^2 boxes (a fraction
+    1 / CELL_SUBDIVISIONS of the cell's width along each axis) whose corners are read, each
+    change of region along an edge placed by bisection, and each region's part of a box is
+    the polygon of its corners and crossings (marching squares with exact crossings):
+    exact for a planar interface, O(dx^2) of the cell for a curved one. In 3D the same on
+    CELL_SUBDIVISIONS slices, each taken at its mid-plane, across the axis along which the
+    interface turns least (the smallest component of its normal, in the coordinates of
+    the cell scaled to a unit cube): for a plane the slices' areas are then smooth in the
+    slice coordinate, and the midpoint rule leaves O(1 / CELL_SUBDIVISIONS^2) of the part
+    of the cell near its edges."""
     regions = problem.conductivity
     index = regions.index(sources)
     near = np.unique(row[index[row] != index[col]])
     if len(near) == 0:
         return rho, C
-    centres, side = particles.cells
+    centres, widths = particles.cells
     dim = problem.dim
-    fractions = _fractions(regions, centres[near], side, dim)  # (cell, region)
+    fractions = _fractions(regions, centres[near], widths[near], dim)  # (cell, region)
     at = particles.x[near]
     mean_rho = np.zeros(len(near))
     mean_rho_c = np.zeros(len(near))
@@ -201,38 +205,42 @@ def cell_material(
     return rho, C
 
 
-def _fractions(regions, centres: np.ndarray, side: float, dim: int) -> np.ndarray:
-    """f_ir (cell, region): the fraction of each cube (centre, side) in each region. A cube
-    whose 3^dim points (corners, edge and face middles, centre; drawn in by INSET of the
-    side) lie in one region is taken as whole (a plane through it would separate some of
-    its corners)."""
+def _fractions(regions, centres: np.ndarray, widths, dim: int) -> np.ndarray:
+    """f_ir (cell, region): the fraction of each box (its centre, and its widths along
+    each axis: an (cell, dim) array, or one side for cubes) in each region. A box whose
+    3^dim points (corners, edge and face middles, centre; drawn in by INSET of its width
+    along each axis) lie in one region is taken as whole (a plane through it would
+    separate some of its corners)."""
     n_regions = len(regions.regions)
+    widths = np.broadcast_to(np.asarray(widths, dtype=np.float64), centres.shape)
     inset = 0.5 - INSET  # an interface on a face of the cell does not cut it
     grid = np.stack(np.meshgrid(*[[-inset, 0.0, inset]] * dim, indexing="ij"), -1)
     grid = grid.reshape(-1, dim)
-    index = regions.index((centres[:, None, :] + side * grid).reshape(-1, dim))
+    index = regions.index((centres[:, None, :] + widths[:, None, :] * grid).reshape(-1, dim))
     index = index.reshape(len(centres), -1)
     one = np.all(index == index[:, :1], axis=1)
     out = np.zeros((len(centres), n_regions))
     out[np.flatnonzero(one), index[one, 0]] = 1.0
     cut = np.flatnonzero(~one)
     if len(cut):
-        out[cut] = _cut_fractions(regions, centres[cut], side, dim, n_regions)
+        out[cut] = _cut_fractions(regions, centres[cut], widths[cut], dim, n_regions)
     return out
 
 
 def _cut_fractions(
-    regions, centres: np.ndarray, side: float, dim: int, n_regions: int
+    regions, centres: np.ndarray, widths: np.ndarray, dim: int, n_regions: int
 ) -> np.ndarray:
+    """f_ir of boxes (centres, widths: (cell, dim)) that an interface cuts."""
     if dim == 1:
-        return _fractions_1d(regions, centres[:, 0], side, n_regions)
+        return _fractions_1d(regions, centres[:, 0], widths[:, 0], n_regions)
     if dim == 2:
-        return _fractions_2d(regions, centres, side, n_regions)
+        return _fractions_2d(regions, centres, widths, n_regions)
     # 3D: slices across the axis along which the interface turns least (the smallest
     # component of its normal, from the first moment of the centre's region over the
-    # 3^3 points), so that each slice's area varies smoothly from slice to slice
+    # 3^3 points of the box scaled to a unit cube), so that each slice's area varies
+    # smoothly from slice to slice
     grid = np.stack(np.meshgrid(*[[-0.5, 0.0, 0.5]] * 3, indexing="ij"), -1).reshape(-1, 3)
-    index = regions.index((centres[:, None, :] + side * grid).reshape(-1, 3))
+    index = regions.index((centres[:, None, :] + widths[:, None, :] * grid).reshape(-1, 3))
     inside = index.reshape(len(centres), -1) == index.reshape(len(centres), -1)[:, 13:14]
     across = np.argmin(np.abs(inside.astype(float) @ grid), axis=1)
     q = CELL_SUBDIVISIONS
@@ -244,8 +252,8 @@ def _cut_fractions(
         plane_axes = tuple(a for a in range(3) if a != axis)
         for m in range(q):
             plane = centres[mine].copy()
-            plane[:, axis] += ((m + 0.5) / q - 0.5) * side
-            out[mine] += _fractions_2d(regions, plane, side, n_regions, plane_axes) / q
+            plane[:, axis] += ((m + 0.5) / q - 0.5) * widths[mine, axis]
+            out[mine] += _fractions_2d(regions, plane, widths[mine], n_regions, plane_axes) / q
     return out
 
 
@@ -269,9 +277,11 @@ def _crossings(regions, a: np.ndarray, b: np.ndarray, start: np.ndarray) -> np.n
     return t
 
 
-def _fractions_1d(regions, centres: np.ndarray, side: float, n_regions: int) -> np.ndarray:
+def _fractions_1d(regions, centres: np.ndarray, widths: np.ndarray, n_regions: int) -> np.ndarray:
+    """f_ir of 1D cells (centres, widths: (cell,)), each cut into 4 CELL_SUBDIVISIONS
+    segments of equal length, an interface in a segment placed by bisection."""
     n = 4 * CELL_SUBDIVISIONS
-    s = centres[:, None] + side * (np.arange(n + 1) / n - 0.5)  # (cell, n + 1)
+    s = centres[:, None] + widths[:, None] * (np.arange(n + 1) / n - 0.5)  # (cell, n + 1)
     index = regions.index(s.reshape(-1, 1)).reshape(s.shape)
     out = np.zeros((len(centres), n_regions))
     cells = np.arange(len(centres))
@@ -289,15 +299,22 @@ def _fractions_1d(regions, centres: np.ndarray, side: float, n_regions: int) -> 
 
 
 def _fractions_2d(
-    regions, centres: np.ndarray, side: float, n_regions: int, axes: tuple[int, int] = (0, 1)
+    regions,
+    centres: np.ndarray,
+    widths: np.ndarray,
+    n_regions: int,
+    axes: tuple[int, int] = (0, 1),
 ) -> np.ndarray:
-    """Marching squares with exact crossings over the square of each cell in the plane of
-    ``axes`` (x-y by default) through its centre: a
-    sub-square whose corners lie in one region is that region's; the others are clipped."""
+    """f_ir of the rectangle of each cell (centres, widths: (cell, dim)) in the plane of
+    ``axes`` (x-y by default) through its centre, by marching squares with exact crossings
+    on CELL_SUBDIVISIONS^2 sub-rectangles: one whose corners lie in one region is that
+    region's; the others are clipped along their edges' crossings, each part's area that
+    of its polygon over the cell's area."""
     q, n, dim = CELL_SUBDIVISIONS, len(centres), centres.shape[1]
-    grid = side * (np.arange(q + 1) / q - 0.5)
-    offsets = np.zeros((q + 1, q + 1, dim))
-    offsets[..., axes[0]], offsets[..., axes[1]] = grid[:, None], grid[None, :]
+    base = np.arange(q + 1) / q - 0.5
+    offsets = np.zeros((n, q + 1, q + 1, dim))
+    offsets[..., axes[0]] = (widths[:, axes[0], None] * base)[:, :, None]
+    offsets[..., axes[1]] = (widths[:, axes[1], None] * base)[:, None, :]
     index = regions.index((centres[:, None, None, :] + offsets).reshape(-1, dim))
     index = index.reshape(n, q + 1, q + 1)
     # the sub-squares' corners c0..c3 counter-clockwise: (i, j), (i+1, j), (i+1, j+1), (i, j+1)
@@ -312,7 +329,7 @@ def _fractions_2d(
         return out
     ic = ic[cut_cell, ci, cj]  # (m, 4)
     corner = np.stack(
-        [centres[cut_cell] + offsets[ci + a, cj + b] for a, b in steps], axis=1
+        [centres[cut_cell] + offsets[cut_cell, ci + a, cj + b] for a, b in steps], axis=1
     )  # (m, 4, dim)
     crossing = corner.copy()  # on edge c_k -> c_k+1 where its ends' regions differ
     nxt = [1, 2, 3, 0]
@@ -320,6 +337,9 @@ def _fractions_2d(
     a, b = corner[square, edge], corner[square, np.take(nxt, edge)]
     t = _crossings(regions, a, b, ic[square, edge])
     crossing[square, edge] = a + t[:, None] * (b - a)
+    w0, w1 = widths[cut_cell, axes[0]], widths[cut_cell, axes[1]]
+    # the cell's area: a square's as pow(side, 2) (the cubes' value, bit for bit)
+    measure = np.where(w0 == w1, np.float_power(w0, 2.0), w0 * w1)
     for r in np.unique(ic):
         P = np.empty((len(ic), 8, 2))
         ok = np.empty((len(ic), 8), dtype=bool)
@@ -335,5 +355,5 @@ def _fractions_2d(
                 ok[:, k] |= ok[:, k1]
         Q = np.roll(P, -1, axis=1)
         area = 0.5 * np.sum(P[..., 0] * Q[..., 1] - Q[..., 0] * P[..., 1], axis=1)
-        np.add.at(out[:, r], cut_cell, np.where(ok[:, 0], area, 0.0) / side**2)
+        np.add.at(out[:, r], cut_cell, np.where(ok[:, 0], area, 0.0) / measure)
     return out / out.sum(axis=1, keepdims=True)

@@ -22,9 +22,11 @@ from sph.problem.spec import Problem
 @dataclass(frozen=True)
 class Particles:
     """Real particles: positions (N, dim), volumes (N,), spacing and lattice shape, and
-    each particle's cell: the cube of side ``cell_side`` about ``centres`` (its lattice
-    cell, where a jittered particle stays; a relaxed particle's cube of its volume about
-    itself), over which a cut cell's material is averaged (sph.discretise.interfaces).
+    each particle's cell, over which a cut cell's material is averaged
+    (sph.discretise.interfaces): the box about ``centres`` of widths ``cell_widths`` (N,
+    dim) on a graded lattice (the box between the particle's cell edges), else the cube
+    of side ``cell_side`` about ``centres`` (a relaxed particle's cube of its volume about
+    itself). A jittered particle's cell is the lattice cell it was jittered in.
 
     ``dx`` is the coarsest spacing (the uniform lattice's); on a graded lattice
     (``resolution``) ``spacing`` is each particle's local spacing, the largest width of
@@ -38,6 +40,7 @@ class Particles:
     edges: tuple[np.ndarray, ...] | None = None
     centres: np.ndarray | None = None  # None: the positions x
     cell_side: float | None = None  # None: dx
+    cell_widths: np.ndarray | None = None  # None: cubes of side cell_side
 
     @property
     def graded(self) -> bool:
@@ -53,10 +56,13 @@ class Particles:
         return self.dx if self.spacing is None else float(self.spacing.min())
 
     @property
-    def cells(self) -> tuple[np.ndarray, float]:
-        """The cell centres (N, dim) and the cells' side."""
+    def cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cell centres (N, dim) and the cells' widths along each axis (N, dim)."""
         centres = self.x if self.centres is None else self.centres
-        return centres, self.dx if self.cell_side is None else self.cell_side
+        if self.cell_widths is not None:
+            return centres, self.cell_widths
+        side = self.dx if self.cell_side is None else self.cell_side
+        return centres, np.full(centres.shape, side)
 
 
 def make_particles(
@@ -107,7 +113,9 @@ def graded_particles(
     add up to the box's measure to round-off), local spacing s_a = max_axes w_axis (so the
     support h_factor x support x s_a spans as many cells along every axis as on the uniform
     lattice); jitter moves each coordinate by [-jitter, jitter) times its cell's width on
-    that axis. A uniform field gives the uniform lattice's positions and volumes bit for bit."""
+    that axis. Each particle's cell (``Particles.cells``) is the box of its cell's widths
+    about its cell's centre, where it was before the jitter. A uniform field gives the
+    uniform lattice's positions and volumes bit for bit."""
     dx, counts = problem.lattice(nx)
     edges = graded_axes(problem.domain, dx, counts, resolution)
     flat = [axis_uniform(resolution, a, lo, hi) for a, (lo, hi) in enumerate(problem.domain)]
@@ -116,6 +124,7 @@ def graded_particles(
     grid = lambda axes: [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
     x = np.stack(grid(centres), axis=1)
     w = np.stack(grid(widths), axis=1)
+    cells = x
     if jitter > 0:
         rng = np.random.default_rng(seed)
         x = x + rng.uniform(-jitter, jitter, size=x.shape) * w
@@ -127,6 +136,8 @@ def graded_particles(
         shape=tuple(len(c) for c in centres),
         spacing=w.max(axis=1),
         edges=tuple(edges),
+        centres=cells,
+        cell_widths=w,
     )
 
 
