@@ -24,7 +24,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.problem.errors import SpecError
 from sph.problem.method_keys import KEYS, Method, markdown, with_table
 from sph.problem.resolution import check_resolution
-from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, Regions, shared_problem
+from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
 from sph.problem.validate import mapping, plain, unknown_key
 
 REGISTRIES = {r.kind: r for r in (KERNELS, OPERATORS, INTEGRATORS, GHOSTS)}  # by spec key
@@ -131,13 +131,6 @@ def _check_resolution(problem: Problem, method: Method) -> None:
             "resolution",
             "ghost_layers counts layers of one spacing; with graded particles the ghosts "
             "cover the support: leave ghost_layers auto",
-        )
-    if isinstance(problem.conductivity, Regions) and not problem.steady:
-        raise SpecError(
-            "resolution",
-            "a transient run with materials averages rho C over each cell an interface cuts, "
-            "and that averaging takes cells of one size: use a uniform lattice, or t_end: "
-            "steady (which needs no rho C)",
         )
     periodic = {side: c.periodic for side, c in problem.boundary.items()}
     check_resolution(method.resolution, problem.dim, problem.domain, periodic)

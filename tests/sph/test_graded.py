@@ -5,11 +5,14 @@ import numpy as np
 import pytest
 from helpers import observed_order
 
+import reference
 import sph
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.particles import graded_particles
 from sph.method import parse_spec
+from sph.problem.catalogue import problem
 from sph.problem.errors import SpecError
+from sph.solver import build_system
 
 DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
 PLATE = dict(
@@ -179,15 +182,12 @@ MATERIALS = [
 ]
 
 
-def test_a_transient_run_with_materials_is_refused_and_a_steady_one_runs_exactly():
-    spec = {**PLATE, "materials": MATERIALS, "resolution": BAND}
-    spec.pop("diffusivity")
-    with pytest.raises(SpecError, match="resolution: a transient run with materials"):
-        parse_spec(spec)
-    # steady: rho C does not enter; a field linear in each layer with continuous flux
-    # (k u' = 10/4.6 on both sides) is reproduced by corrected to round-off
+def test_a_steady_run_with_materials_reproduces_a_field_linear_in_each_layer():
+    """rho C does not enter; a field linear in each layer with continuous flux (k u' =
+    10/4.6 on both sides) is reproduced by corrected to round-off."""
     steady = {
-        **spec,
+        **PLATE,
+        "materials": MATERIALS,
         "t_end": "steady",
         "operator": "corrected",
         "boundary": {
@@ -197,10 +197,73 @@ def test_a_transient_run_with_materials_is_refused_and_a_steady_one_runs_exactly
         },
         "resolution": {"near": ["x-"], "finest": 0.5},
     }
+    steady.pop("diffusivity")
     result = sph.run(steady)
     x = result.x[:, 0]
     exact = np.where(x < 0.7, 10 * x, 7 + (x - 0.7)) / 8.3
     assert result.status == "ok" and np.abs(result.u - exact).max() < 1e-10
+
+
+TILTED = [
+    {"name": "below", "where": "y < 0.3 + 0.37*x", "density": 3.0, "heat_capacity": 2.0},
+    {"name": "above", "conductivity": 2.0},
+]
+
+
+@pytest.mark.parametrize(
+    "resolution", [BAND, {"points": [[0.9, 0.63]], "finest": 0.3, "band": 0.05, "grading": 2.0}]
+)
+def test_graded_cells_hold_the_heat_capacity_of_a_tilted_planar_interface_exactly(resolution):
+    """sum_i <rho C>_i V_i over the graded cells (boxes of aspect ratio up to 4) of the
+    plate [0, 2] x [0, 1] with rho C = 6 below the line y = 0.3 + 0.37 x and 1 above is
+    int rho C = 6 A + (2 - A), A = 0.3 b + 0.37 b^2 / 2 + 2 - b, b = 0.7 / 0.37, to the
+    bisection that places each crossing (2^-30 of an edge): measured relative errors 1e-12
+    to 7e-14 at nx = 8, 16, 32. A jittered particle keeps the cell it was jittered in,
+    so jitter leaves the capacities as they are."""
+    b = 0.7 / 0.37
+    below = 0.3 * b + 0.37 * b**2 / 2 + (2 - b)
+    exact = 6 * below + (2 - below)
+    spec = {**PLATE, "materials": TILTED, "resolution": resolution}
+    spec.pop("diffusivity")
+    for nx in (8, 32):
+        particles, _ghosts, system, _pairs = build_system(parse_spec({**spec, "nx": nx}))
+        widths = particles.cells[1]
+        assert (widths.max(axis=1) / widths.min(axis=1)).max() > 2  # boxes, not cubes
+        assert system.flow.capacity.sum() == pytest.approx(exact, rel=1e-11)
+        jittered = build_system(parse_spec({**spec, "nx": nx, "jitter": 0.3}))
+        assert not np.array_equal(jittered[0].x, particles.x)
+        assert np.array_equal(jittered[2].flow.capacity, system.flow.capacity)
+
+
+def test_a_layered_slab_refined_towards_its_interface_converges_at_second_order():
+    """two_layer_slab (k 1 and 10, rho C 1 and 4, interface x = 0.7) with corrected (rk4,
+    dt auto) on particles refined towards the interface point (finest 0.25, grading 1.5),
+    against the exact series (reference.layered): the interface cuts its cell at 0.60 to
+    0.63 of its width at every nx. Measured l2 errors 7.06e-4, 1.88e-4, 4.98e-5 at nx =
+    20, 40, 80 (orders 1.91, 1.92; 1.95 on to nx = 160); with each cell's particle's region
+    for the whole cell they were 7.02e-4, 4.56e-4, 2.58e-4 (orders 0.62, 0.82). The cells
+    hold the slab's heat capacity 0.7 + 4 x 0.3 (measured to 3e-13 of it; with cells of
+    width dx about each particle 3.7e-4, 2.0e-4, 1.0e-4 of it, and l2 orders 1.87, 1.82,
+    1.75 from nx = 20 to 160)."""
+    slab = problem("two_layer_slab")
+    spec = {
+        **slab,
+        "operator": "corrected",
+        "integrator": "rk4",
+        "resolution": {"points": [[0.7]], "finest": 0.25, "grading": 1.5},
+    }
+    nxs, errors = (20, 40, 80), []
+    for nx in nxs:
+        edges = _particles({**spec, "nx": nx}).edges[0]
+        cell = np.searchsorted(edges, 0.7) - 1
+        assert 0.1 < (0.7 - edges[cell]) / (edges[cell + 1] - edges[cell]) < 0.9
+        result = sph.run({**spec, "nx": nx})
+        assert result.status == "ok"
+        assert result.rho_c @ result.volume == pytest.approx(0.7 + 4 * 0.3, rel=1e-11)
+        exact = reference.solve(slab, result.x[:, :1], [0.05]).u[0]
+        errors.append(float(np.sqrt(result.volume @ (result.u - exact) ** 2)))
+    assert observed_order(nxs, errors) > 1.8
+    assert errors[-1] < 2 * 4.98e-5
 
 
 def test_two_derivatives_is_refused_with_the_reason():
