@@ -177,10 +177,10 @@ def cell_material(
     the polygon of its corners and crossings (marching squares with exact crossings):
     exact for a planar interface, O(dx^2) of the cell for a curved one. In 3D the same on
     CELL_SUBDIVISIONS slices, each taken at its mid-plane, across the axis along which the
-    interface turns least (the smallest component of its normal, in the coordinates of
-    the cell scaled to a unit cube): for a plane the slices' areas are then smooth in the
-    slice coordinate, and the midpoint rule leaves O(1 / CELL_SUBDIVISIONS^2) of the part
-    of the cell near its edges."""
+    interface turns least (the smallest component of its normal, estimated from the
+    3^3 points): for a plane the slices' areas are then smooth in the slice coordinate,
+    and the midpoint rule leaves O(1 / CELL_SUBDIVISIONS^2) of the part of the cell near
+    its edges, errors that cancel over the cells when they all slice across one axis."""
     regions = problem.conductivity
     index = regions.index(sources)
     near = np.unique(row[index[row] != index[col]])
@@ -236,13 +236,15 @@ def _cut_fractions(
     if dim == 2:
         return _fractions_2d(regions, centres, widths, n_regions)
     # 3D: slices across the axis along which the interface turns least (the smallest
-    # component of its normal, from the first moment of the centre's region over the
-    # 3^3 points of the box scaled to a unit cube), so that each slice's area varies
-    # smoothly from slice to slice
+    # component of its normal: the first moment of the centre's region over the 3^3
+    # points of the box scaled to a unit cube, over the box's widths), so that each
+    # slice's area varies smoothly from slice to slice; the cut cells of a plane then
+    # slice across one axis, and along a row of boxes that share their widths on it the
+    # midpoint rule's errors cancel (the section of the plane is linear in the slice)
     grid = np.stack(np.meshgrid(*[[-0.5, 0.0, 0.5]] * 3, indexing="ij"), -1).reshape(-1, 3)
     index = regions.index((centres[:, None, :] + widths[:, None, :] * grid).reshape(-1, 3))
     inside = index.reshape(len(centres), -1) == index.reshape(len(centres), -1)[:, 13:14]
-    across = np.argmin(np.abs(inside.astype(float) @ grid), axis=1)
+    across = np.argmin(np.abs(inside.astype(float) @ grid) / widths, axis=1)
     q = CELL_SUBDIVISIONS
     out = np.zeros((len(centres), n_regions))
     for axis in range(3):

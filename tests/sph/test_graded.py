@@ -235,6 +235,27 @@ def test_graded_cells_hold_the_heat_capacity_of_a_tilted_planar_interface_exactl
         assert np.array_equal(jittered[2].flow.capacity, system.flow.capacity)
 
 
+def test_graded_3d_cells_hold_the_heat_capacity_of_a_tilted_plane():
+    """The unit cube graded towards x- and z+ (finest 0.3), rho C 6 below the plane
+    z = 0.3 + 0.37 x + 0.11 y and 1 above: sum_i <rho C>_i V_i = 6 x 0.54 + 0.46 to
+    round-off (measured 8e-14, 6e-14 of it at nx = 5, 8). The cut boxes slice across the
+    axis of the smallest component of the plane's normal in the box's own lengths; taken
+    in the box scaled to a unit cube the choice varied along a column of boxes of
+    different heights, and the totals missed by 1.9e-6 and 6.4e-7 of it."""
+    spec = {
+        "dim": 3,
+        "domain": [[0, 1]] * 3,
+        "initial": 1,
+        "t_end": 0.005,
+        "boundary": {"default": {"type": "neumann", "flux": 0}},
+        "materials": [{**TILTED[0], "where": "z < 0.3 + 0.37*x + 0.11*y"}, TILTED[1]],
+        "resolution": {"near": ["x-", "z+"], "finest": 0.3, "grading": 1.5},
+    }
+    for nx in (5, 8):
+        system = build_system(parse_spec({**spec, "nx": nx}))[2]
+        assert system.flow.capacity.sum() == pytest.approx(6 * 0.54 + 0.46, rel=1e-11)
+
+
 def test_a_layered_slab_refined_towards_its_interface_converges_at_second_order():
     """two_layer_slab (k 1 and 10, rho C 1 and 4, interface x = 0.7) with corrected (rk4,
     dt auto) on particles refined towards the interface point (finest 0.25, grading 1.5),
