@@ -122,3 +122,24 @@ def test_wall_particles_leak_heat_through_an_insulated_side_at_first_order():
     leaks = np.array(leaks)
     orders = np.log2(leaks[:-1] / leaks[1:])
     assert np.all(leaks > 0) and np.all(np.abs(orders - 1) < 0.15), (leaks, orders)
+
+
+def test_the_imbalance_is_round_off_where_no_heat_crosses_the_walls():
+    # insulated walls: every flow is zero and the stored heat constant, so the largest
+    # term is round-off itself; the imbalance is measured against the heat moving inside
+    spec = dict(
+        dim=1,
+        domain=[[0, 1]],
+        materials=[
+            {"name": "a", "where": "x < 0.37", "conductivity": 1},
+            {"name": "b", "conductivity": 10, "density": 4},
+        ],
+        initial="sin(pi*x)",
+        boundary={"default": {"type": "neumann", "flux": 0}},
+        t_end=0.01,
+        nx=20,
+        operator="gradient",
+    )
+    result = sph.run(spec)
+    assert result.ok and all(abs(f).max() == 0 for f in result.heat_flow.values())
+    assert result.meta["heat_imbalance"] < 1e-12
