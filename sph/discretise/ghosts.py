@@ -524,8 +524,15 @@ def wall(
     problem: Problem, particles: Particles, layers: int, reach: float, conductivity: np.ndarray
 ) -> Ghosts:
     """One layer of particles on the wall, about dx apart, holding the wall value that the
-    condition implies: the mean (u_g + u_I) / 2 of a ghost half a spacing beyond the wall
-    and its image (the wall value itself on a dirichlet wall)."""
+    condition implies: the datum on a dirichlet wall; on a flux or robin wall the value
+    p(x_w) of the quadratic MLS fit of the real particles constrained by the condition at
+    the wall point, alpha p + beta dp/dn = g (``sph.discretise.mls.constrained_weights``),
+    O(h^3) for a smooth field. The mean (u_g + u_I) / 2 of a ghost half a spacing beyond
+    the wall and its image, its value before, is off by (dx / 2)^2 / 2 d2u/dn2, an O(1)
+    error in the Laplacian of the particles next to the wall that left those walls first
+    order; it remains where too few particles surround a wall point for the quadratic."""
+    from sph.discretise.kernels import KERNELS
+    from sph.discretise.mls import constrained_weights
     from sph.problem.geometry import Box
 
     shape = problem.shape or Box(problem.domain)
@@ -533,6 +540,42 @@ def wall(
     x, normal = wall_points(problem, particles.dx)
     rule = surface_rule(problem, particles, x, normal, reach, conductivity, shape)
     S, coefficient = rule.surface()
+    conditions = [c for _n, _s, c in problem.parts()]
+    flux = np.flatnonzero([not conditions[p].fixes_value for p in rule.part])
+    if len(flux):
+        k = conductivity[rule.source[flux]]
+        alpha, beta, scale = np.empty(len(flux)), np.empty(len(flux)), np.empty(len(flux))
+        for index in np.unique(rule.part[flux]):
+            at = rule.part[flux] == index
+            alpha[at], beta[at], scale[at] = conditions[index].at_wall(k[at])
+        kernel = KERNELS[MLS_KERNEL]
+        groups = (
+            None
+            if np.all(conductivity == conductivity[0])
+            else (conductivity[rule.source[flux]], conductivity)
+        )
+        W, gamma, bad = constrained_weights(
+            x[flux],
+            normal[flux],
+            alpha,
+            beta,
+            particles.x,
+            kernel,
+            (reach + particles.dx) / kernel.support,  # one-sided: a spacing wider
+            groups,
+        )
+        flux, W, gamma, scale = flux[~bad], W[~bad], gamma[~bad], scale[~bad]
+        keep = np.ones(len(x))
+        keep[flux] = 0.0
+        S = (
+            sp.diags(keep) @ S
+            + sp.csr_matrix(
+                (np.ones(len(flux)), (flux, np.arange(len(flux)))), shape=(len(x), len(flux))
+            )
+            @ W
+        ).tocsr()
+        coefficient = coefficient.copy()
+        coefficient[flux] = gamma * scale
     S.eliminate_zeros()
     return Ghosts(
         x=x,

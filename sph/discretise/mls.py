@@ -10,6 +10,16 @@ products (x_j - p)_a (x_j - p)_b / h^2 added) exact for quadratic fields. Probes
 linear fit (``sph.discretise.probes``); the ghosts of a curved flux or robin wall take their image's
 value from the quadratic one (``sph.discretise.ghosts``), whose O(h^3) error keeps the wall's flux
 second order where the linear fit's O(h^2) left it first order.
+
+``constrained_weights`` fits the quadratic under one linear condition at the point itself,
+alpha p(x_w) + beta n . grad p(x_w) = r (a flux or robin wall: the wall particles of
+``ghosts: wall`` take the fit's value p(x_w)); the weighted least squares with a
+Lagrange multiplier (Lawson & Hanson 1974, ch. 20) gives, with y = M^-1 e_0,
+z = M^-1 c, c = (alpha, beta n / h, 0, ...) and gamma = c . y / c . z,
+
+    p(x_w) = sum_j w_j b_j . (y - gamma z) u_j + gamma r,
+
+exact for quadratic fields that satisfy the condition.
 """
 
 from __future__ import annotations
@@ -146,3 +156,46 @@ def mls_weights(
             @ lower
         ).tocsr()
     return W
+
+
+def constrained_weights(
+    points: np.ndarray,
+    normals: np.ndarray,
+    alpha: np.ndarray,
+    beta: np.ndarray,
+    sources: np.ndarray,
+    kernel: Kernel,
+    h: float,
+    groups=None,
+) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
+    """(W, gamma, bad): the value p(points) = W u(sources) + gamma r of the quadratic MLS fit
+    constrained by alpha p + beta n . grad p = r at each point (module docstring), and the
+    points with too few sources for the quadratic (their rows are left empty)."""
+    dim = sources.shape[1]
+    indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
+    rows = np.repeat(np.arange(len(points)), np.diff(indptr))
+    cols = cols.astype(np.int64)
+    if groups is not None:
+        same = groups[0][rows] == groups[1][cols]
+        rows, cols = rows[same], cols[same]
+    d = sources[cols] - points[rows]
+    w = kernel.w(norm(d), h, dim)
+    basis = _basis(d / h, 2)
+    m = basis.shape[1]
+    M = _moments(rows, basis, w, len(points))
+    count = np.bincount(rows, minlength=len(points))
+    bad = (count < m) | ~(condition_numbers(M, CONDITION_LIMIT) < CONDITION_LIMIT)
+    M[bad] = np.eye(m)
+    c = np.zeros((len(points), m))
+    c[:, 0] = alpha
+    c[:, 1 : 1 + dim] = beta[:, None] * normals / h
+    y = np.linalg.solve(M, np.broadcast_to(np.eye(m)[0], (len(points), m))[..., None])[..., 0]
+    z = np.linalg.solve(M, c[..., None])[..., 0]
+    gamma = np.einsum("pk,pk->p", c, y) / np.einsum("pk,pk->p", c, z)
+    gamma[bad] = 0.0
+    v = y - gamma[:, None] * z
+    weight = w * np.einsum("pk,pk->p", basis, v[rows])
+    weight[bad[rows]] = 0.0
+    W = sp.csr_matrix((weight, (rows, cols)), shape=(len(points), len(sources)))
+    W.eliminate_zeros()
+    return W, gamma, bad

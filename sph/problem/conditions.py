@@ -79,6 +79,12 @@ class Condition:
         """The condition as an equation, for people."""
         raise NotImplementedError
 
+    def at_wall(self, conductivity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(alpha, beta, scale) of the condition as alpha u + beta du/dn = scale g at the
+        wall point (n outward): the constraint of a wall particle's fit
+        (``sph.discretise.mls.constrained_weights``)."""
+        raise NotImplementedError
+
     def data(self, points: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The datum g at wall ``points`` (n, dim) at time t (zeros for a condition without)."""
         if self.datum is None:
@@ -142,6 +148,11 @@ class Dirichlet(Condition):
     def describe(self):
         return f"u = {self.datum.text}"
 
+    def at_wall(self, conductivity):
+        """u = g."""
+        one = np.ones_like(conductivity)
+        return one, 0 * one, one
+
 
 @CONDITIONS.register("neumann")
 @dataclass(frozen=True)
@@ -160,6 +171,10 @@ class Neumann(Condition):
     def rule(self, distance, conductivity):
         """Symmetric image with the flux term: u_g = u_s - 2 d q / k_s."""
         return np.ones_like(distance), -2 * distance / conductivity
+
+    def at_wall(self, conductivity):
+        """-k du/dn = q."""
+        return np.zeros_like(conductivity), -conductivity, np.ones_like(conductivity)
 
     def describe(self):
         return f"-k du/dn = {self.datum.text}" + (
@@ -205,6 +220,11 @@ class Robin(Condition):
         Dirichlet T_inf as b -> inf)."""
         b = self.h * distance / conductivity
         return (1 - b) / (1 + b), 2 * b / (1 + b)
+
+    def at_wall(self, conductivity):
+        """h u + k du/dn = h T_inf."""
+        h = np.full_like(conductivity, self.h)
+        return h, conductivity, h
 
     def describe(self):
         return f"-k du/dn = {self.h:g} (u - {self.datum.text})"
