@@ -16,6 +16,9 @@ side comes from its condition object (``sph.problem.conditions``).
 * ``phantom``: the lattice continued beyond each side, fixed particles holding the
   wall value at the nearest wall point (paper section III); in a corner, the mean of the
   adjacent walls' values.
+* ``wall``: one layer of particles on the wall, about dx apart, holding the datum of a
+  dirichlet wall, or on a flux or robin wall the value at the wall point of the quadratic
+  MLS fit constrained by the condition there (``sph.discretise.mls.constrained_weights``).
 
 Ghost layers reach as far as the kernel support (``reach`` = support radius) unless the
 spec fixes the number of layers (reach = layers * dx).

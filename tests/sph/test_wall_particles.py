@@ -157,3 +157,28 @@ def test_corrected_s_imbalance_with_mirror_ghosts_on_relaxed_particles_does_not_
     ]
     assert 5e-3 < imbalance[0] < 5e-2 and 5e-3 < imbalance[1] < 5e-2, imbalance
     assert imbalance[1] > 0.5 * imbalance[0], imbalance  # not the 1/4 of order 2
+
+
+def test_wall_particles_on_a_curved_convective_wall_converge_at_order_two():
+    """The robin disk (h = 2) from 1 - 0.3 r^2 on relaxed particles against its Bessel
+    series (reference.analytic): order 1.89 at nx = 20, 40 (1.95 to 80); the mean of a
+    half-spacing ghost and its image gave 1.01 (8.9e-3, 4.4e-3)."""
+    import reference
+
+    spec = {
+        "dim": 2,
+        "domain": {"disk": {"center": [0, 0], "radius": 1}},
+        "diffusivity": 1.0,
+        "initial": "1 - 0.3*(x**2 + y**2)",
+        "t_end": T_END,
+        "boundary": {"wall": {"type": "robin", "h": 2, "T_inf": 0}},
+    }
+    errors = []
+    for nx in (20, 40):
+        result = sph.run(
+            {**spec, "nx": nx, "operator": "corrected", "ghosts": "wall", "particles": "relaxed"}
+        )
+        exact = reference.solve(spec, result.x, [T_END], "analytic").u[0]
+        errors.append(np.abs(result.u - exact).max())
+    assert np.log2(errors[0] / errors[1]) > 1.8, errors  # measured 1.89
+    assert errors[1] < 5e-4, errors  # measured 3.7e-4
