@@ -564,7 +564,7 @@ def wall(
             beta,
             particles.x,
             kernel,
-            (reach + particles.dx) / kernel.support,  # one-sided: a spacing wider
+            (reach + particles.dx / 2) / kernel.support,  # one-sided: half a spacing wider
             groups,
         )
         flux, W, gamma, scale = flux[~bad], W[~bad], gamma[~bad], scale[~bad]

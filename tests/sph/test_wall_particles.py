@@ -77,8 +77,8 @@ def plate(wall: dict, nx: int) -> sph.Result:
 @pytest.mark.parametrize(
     "wall,mu,lowest",
     [
-        ({"type": "robin", "h": H, "T_inf": 0}, MU, 1.8),  # measured 1.88, 1.94
-        ({"type": "dirichlet", "value": 0}, np.pi / 2, 1.75),  # measured 1.77, 1.84
+        ({"type": "robin", "h": H, "T_inf": 0}, MU, 1.8),  # measured 1.88, 1.93
+        ({"type": "dirichlet", "value": 0}, np.pi / 2, 1.8),  # measured 1.94, 1.91
     ],
 )
 def test_wall_particles_on_insulated_and_convective_walls_converge_at_order_two(wall, mu, lowest):
@@ -93,7 +93,35 @@ def test_wall_particles_on_insulated_and_convective_walls_converge_at_order_two(
         errors.append(np.abs(result.u - exact * np.exp(-2 * mu**2 * T_END)).max())
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(orders > lowest), (errors, orders)
-    assert errors[-1] < 2e-5, errors  # measured 1.2e-5, 1.4e-5
+    assert errors[-1] < 2e-5, errors  # measured 8.1e-6, 1.5e-5
+
+
+def test_wall_particles_on_an_insulated_box_converge_at_order_two():
+    """1 + cos(pi x) cos(pi y) exp(-2 pi^2 t), every side insulated: the largest error
+    1.6e-3, 4.2e-4, 1.1e-4 at nx = 20, 40, 80; with the mean of a ghost and its image
+    1.5e-2, 1.0e-2, 5.8e-3 (orders 0.56, 0.78). The heat content stays (round-off)."""
+    errors = []
+    for nx in (20, 40, 80):
+        result = sph.run(
+            {
+                "dim": 2,
+                "domain": [[0, 1], [0, 1]],
+                "diffusivity": 1.0,
+                "initial": "cos(pi*x)*cos(pi*y) + 1",
+                "t_end": T_END,
+                "nx": nx,
+                "ghosts": "wall",
+                "operator": "corrected",
+                "boundary": {"default": {"type": "neumann", "flux": 0}},
+            }
+        )
+        x = result.x
+        mode = np.cos(np.pi * x[:, 0]) * np.cos(np.pi * x[:, 1])
+        errors.append(np.abs(result.u - 1 - mode * np.exp(-2 * np.pi**2 * T_END)).max())
+        start = result.volume @ (1 + mode)
+        assert abs(result.volume @ result.u / start - 1) < 1e-12  # measured 7e-14
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(orders > 1.8), (errors, orders)  # measured 1.96, 1.90
 
 
 def test_the_heat_flow_that_corrected_books_to_wall_particles_does_not_converge():
@@ -161,7 +189,7 @@ def test_corrected_s_imbalance_with_mirror_ghosts_on_relaxed_particles_does_not_
 
 def test_wall_particles_on_a_curved_convective_wall_converge_at_order_two():
     """The robin disk (h = 2) from 1 - 0.3 r^2 on relaxed particles against its Bessel
-    series (reference.analytic): order 1.89 at nx = 20, 40 (1.95 to 80); the mean of a
+    series (reference.analytic): order 1.91 at nx = 20, 40 (1.97 to 80); the mean of a
     half-spacing ghost and its image gave 1.01 (8.9e-3, 4.4e-3)."""
     import reference
 
@@ -180,5 +208,5 @@ def test_wall_particles_on_a_curved_convective_wall_converge_at_order_two():
         )
         exact = reference.solve(spec, result.x, [T_END], "analytic").u[0]
         errors.append(np.abs(result.u - exact).max())
-    assert np.log2(errors[0] / errors[1]) > 1.8, errors  # measured 1.89
-    assert errors[1] < 5e-4, errors  # measured 3.7e-4
+    assert np.log2(errors[0] / errors[1]) > 1.8, errors  # measured 1.91
+    assert errors[1] < 5e-4, errors  # measured 2.8e-4
