@@ -565,11 +565,18 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
 
 def configuration(run_id: str) -> str:
     """A run's configuration: its id without the ``nx=`` part (``nx=40_operator=gradient``
-    -> ``operator=gradient``); an id without one (a named run, a check) is its own."""
-    return _NX_PART.sub("", str(run_id)).strip("_") or "base"
+    -> ``operator=gradient``); a check's label without its resolution ``n`` (``fem (n = 40,
+    order = 1)`` -> ``fem (order = 1)``); an id without either (a named run) is its own."""
+    text = str(run_id)
+    check = _CHECK_LABEL.fullmatch(text)
+    if check:
+        options = [o for o in check["options"].split(", ") if not o.startswith("n = ")]
+        return check["method"] + (f" ({', '.join(options)})" if options else "")
+    return _NX_PART.sub("", text).strip("_") or "base"
 
 
 _NX_PART = re.compile(r"(?:^|_)nx=[^_]*(?=_|$)")
+_CHECK_LABEL = re.compile(r"(?P<method>[^ (]+) \((?P<options>.*)\)")
 
 
 def passed_finer(summary_frame: pd.DataFrame) -> pd.Series:
