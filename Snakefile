@@ -43,6 +43,7 @@ localrules:
     compile_solver,
     claims,
     standard_cases,
+    standard_precision,
     paper_figure,
     domain_figure,
     report,

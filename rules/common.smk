@@ -52,6 +52,13 @@ STANDARD_CASES = EXTRAS.standard_cases
 CHECKED_CASES = [name for name, entry in STANDARD_CASES.items() if entry.get("check")]
 STANDARD_OUTPUTS = [f"{OUT}/tables/standard_cases.csv", f"{OUT}/tables/standard_cases_summary.csv",
                     f"{OUT}/tables/standard_cases.md"]
+# their work-precision table (the cheapest passing run per family) and a figure per case
+# (rule standard_precision)
+STANDARD_PRECISION = {
+    "table": f"{OUT}/tables/standard_precision.csv",
+    "png": [f"{OUT}/figures/standard_precision_{name}.png" for name in STANDARD_CASES],
+    "svg": [f"{OUT}/figures/standard_precision_{name}.svg" for name in STANDARD_CASES],
+}
 # The report's "Domains beyond boxes" (domains: of the config): its selected studies, and its
 # figures of shapes, drawn when one of its studies is selected (or it names none, or a
 # user's config with `only:` sets the figure).
@@ -238,7 +245,8 @@ def all_targets():
     if any(True for _ in _claim_cases()):
         targets += [f"{OUT}/tables/claims.csv", f"{OUT}/tables/claims.md"]
     if STANDARD_CASES:
-        targets += STANDARD_OUTPUTS
+        targets += STANDARD_OUTPUTS + [STANDARD_PRECISION["table"]]
+        targets += STANDARD_PRECISION["png"] + STANDARD_PRECISION["svg"]
     targets += [f"{OUT}/figures/{f}.{ext}" for f in DOMAIN_FIGURES for ext in ("png", "svg")]
     targets += SYMBOL_OUTPUTS + SCORECARD_OUTPUTS + MAPS_OUTPUTS
     if BENCHMARK != "none":

@@ -62,3 +62,32 @@ rule domain_figure:
         "envs/sph.yaml"
     script:
         "scripts/domain_figure.py"
+
+
+# The standard cases' work precision (analysis.studies.precision): per case the largest
+# error over the tabulated values divided by its tolerance against the unknowns, a line
+# per SPH configuration and per reference family; the cheapest passing run per family.
+rule standard_precision:
+    input:
+        summary=STANDARD_OUTPUTS[1],
+    output:
+        table=report(
+            STANDARD_PRECISION["table"],
+            caption="captions/standard_precision.rst",
+            category="Standard cases",
+            labels={"table": "work precision"},
+        ),
+        png=STANDARD_PRECISION["png"],
+        svg=STANDARD_PRECISION["svg"],
+    log:
+        f"{OUT}/logs/figures/standard_precision.log",
+    params:
+        cases=list(STANDARD_CASES),
+    threads: 1
+    resources:
+        mem_mb=1500,
+        runtime=5,
+    conda:
+        "envs/sph.yaml"
+    script:
+        "scripts/standard_precision.py"

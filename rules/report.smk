@@ -15,6 +15,9 @@ rule report:
         claims=[f"{OUT}/tables/claims.csv"] if any(True for _ in _claim_cases()) else [],
         bench=BENCH_OUTPUTS if BENCHMARK != "none" else [],
         standard=STANDARD_OUTPUTS[:2] if STANDARD_CASES else [],
+        standard_precision=[STANDARD_PRECISION["table"]] + STANDARD_PRECISION["png"]
+        if STANDARD_CASES
+        else [],
         domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],
         scorecard=SCORECARD_OUTPUTS[:1],

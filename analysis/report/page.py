@@ -553,12 +553,19 @@ def standard_cases_html(
     problems: Mapping,
     out: str,
     user_configfiles: Sequence[str],
+    precision: pd.DataFrame | None = None,
+    precision_figures: Mapping[str, str] | None = None,
 ) -> tuple[Markup, tuple[tuple[str, str], ...]]:
     """The report's "Standard cases": per case (folded, its verdict in the heading) its
     source, references, the operators run, the findings
-    (``analysis.studies.standard_findings``) and its table; and the cases' anchors for the
-    contents."""
+    (``analysis.studies.standard_findings``), its table and, when built, its work-precision
+    figure and the cheapest passing run per family (``precision``, the table of
+    ``analysis.studies.precision.cheapest``; ``precision_figures``: case -> PNG); and the
+    cases' anchors for the contents."""
     from analysis.studies.standard import CASES
+
+    precision_figures = precision_figures or {}
+    figure_command = rebuild_command([f"{out}/tables/standard_precision.csv"], user_configfiles)
 
     cases = []
     for name in dict.fromkeys(summary["case"]):
@@ -582,6 +589,12 @@ def standard_cases_html(
                 "findings": sentences(standard_findings.case_findings(rows, summ)),
                 "table": standard_case_table(rows, summ, name),
                 "summary": case_summary(summ),
+                "precision": precision_table(precision, name) if precision is not None else None,
+                "precision_figure": figure(
+                    precision_figures[name], PRECISION_CAPTION, figure_command
+                )
+                if name in precision_figures
+                else None,
                 "steady": (problems.get(problem) or {}).get("t_end") == "steady",
             }
         )
@@ -604,6 +617,49 @@ def standard_cases_html(
         ),
     )
     return body, tuple((f"standard-case-{c['name']}", c["name"]) for c in cases)
+
+
+PRECISION_CAPTION = (
+    "Work precision: the largest error over the tabulated values divided by its tolerance "
+    "(at most 1, on or below the dotted pass line: the run passes the case), against the "
+    "unknowns (SPH: particles; finite elements: degrees of freedom), log axes; a line per "
+    "SPH configuration of the study (a colour per operator, a marker per kernel) and per "
+    "reference family (crosses). Lines of operators whose errors agree lie on one another. "
+    "A ratio of exactly 0 is drawn at 1e-6."
+)
+
+
+def precision_table(cheapest: pd.DataFrame, case: str) -> Table | None:
+    """Per family, the cheapest run whose pass holds at every finer size of its line, its
+    unknowns and error ratio; 'none' where no run of the family does."""
+    rows = cheapest[cheapest["case"] == case]
+    if rows.empty:
+        return None
+    head = [
+        Cell(t, "th")
+        for t in (
+            "family",
+            "cheapest passing run",
+            "unknowns",
+            "|error| / tolerance",
+            "wall time, s",
+            "SPH unknowns / these",
+        )
+    ]
+    body = []
+    for r in rows.itertuples(index=False):
+        found = isinstance(r.run_id, str) and r.run_id != ""
+        body.append(
+            [
+                Cell(r.family),
+                Cell(r.run_id if found else "none passes at every finer size", breaks=True),
+                Cell(cell_text(r.unknowns), cls="num"),
+                Cell(cell_text(r.error_ratio, "{:.3g}"), cls="num"),
+                Cell(cell_text(r.wall_s, "{:.3g}"), cls="num"),
+                Cell(cell_text(r.sph_unknowns_ratio, "{:.3g}"), cls="num"),
+            ]
+        )
+    return Table(body, head, id=f"standard-precision-{case}")
 
 
 def case_summary(summary: pd.DataFrame) -> str:
@@ -1006,6 +1062,8 @@ def build(
             problems,
             out,
             user,
+            standard.get("precision"),
+            standard.get("precision_figures"),
         )
         sections.append(Section("standard", "Standard cases", body, children))
     if domains and (domains.get("studies") or domain_figures):

@@ -50,6 +50,12 @@ standard_tables = (
     if smk.input.standard
     else None
 )
+if standard_tables is not None and smk.input.standard_precision:
+    standard_tables["precision"] = pd.read_csv(smk.input.standard_precision[0])
+    standard_tables["precision_figures"] = {
+        Path(p).stem.removeprefix("standard_precision_"): p
+        for p in smk.input.standard_precision[1:]
+    }
 bench_figs = [
     (p, caption)
     for p, caption in zip(

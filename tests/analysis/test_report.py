@@ -639,7 +639,7 @@ def test_muller_note_reads_the_study_table(tmp_path):
 def _every_section(tmp_path, request, probes=((10, 2.3), (20, 2.05)), **overrides):
     """A page with every section, each from small constructed tables: the toy case's SPH
     runs at (nx, T(mid)) ``probes``; ``overrides`` replace arguments of report.build."""
-    from analysis.studies import findings, standard, symbol
+    from analysis.studies import findings, precision, standard, symbol
     from analysis.studies.standard import PROBE, Case, Quantity
 
     png = tmp_path / "fig.png"
@@ -702,7 +702,12 @@ def _every_section(tmp_path, request, probes=((10, 2.3), (20, 2.05)), **override
         out="results/mine",
         user_configfiles=["mine.yaml"],
         claim_settings={},
-        standard={"table": rows, "summary": standard.summary(rows)},
+        standard={
+            "table": rows,
+            "summary": standard.summary(rows),
+            "precision": precision.cheapest(standard.summary(rows)),
+            "precision_figures": {"toy": str(png)},
+        },
         standard_settings={"toy": {"studies": ["s"]}},
         domains={"studies": ["s"], "corners": {}},
         domain_figures=[("shapes", str(png), "Shapes.")],
@@ -740,7 +745,11 @@ def test_the_page_is_valid_html_with_every_section(tmp_path, request):
         "performance",
     ):
         assert f"<h2 id='{anchor}'>" in html and f"href='#{anchor}'" in html, anchor
-    assert html.count("data:image/png;base64,") == 6  # every figure embedded
+    assert html.count("data:image/png;base64,") == 7  # every figure embedded
+    # the toy case's work precision: nx = 20 passes (T = 2.05), nx = 10 does not (2.3)
+    assert 'id="standard-precision-toy"' in html
+    num = '<td class="num">'
+    assert f"<td>SPH</td><td>nx=20</td>{num}20</td>{num}0.5</td>" in html
     assert "Standard cases passed by some SPH run: toy; every case is passed." in html
     assert "The cheapest passing run is corrected / cubic_spline / nx = 20" in html
     assert "growing modes: laplace with cubic_spline, jitter 0, at h/dx 1.2" in html
