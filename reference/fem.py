@@ -436,6 +436,16 @@ def _stencils(times: np.ndarray, dt: float, count: int) -> list[tuple[np.ndarray
     return out
 
 
+def unknowns(problem: Problem, options: dict) -> int:
+    """The degrees of freedom :func:`discretise` solves for at ``options`` (defaults filled
+    in): its mesh and element's DOFs, counted without a solve."""
+    from skfem.assembly import Dofs
+
+    n, order = integer("n", options["n"], minimum=1), integer("order", options["order"])
+    cells = options["cells"]
+    return int(Dofs(_mesh(problem, n, cells, order), ELEMENTS[cells, order]()).N)
+
+
 def discretise(problem: Problem, times: np.ndarray, options: dict):
     """The finite-element states at ``times`` (the module docstring), solved once: returns the
     function of (checked) points that probes them into a Solution."""

@@ -175,6 +175,21 @@ def at_particles(
     return u
 
 
+def unknowns(problem: Mapping, method: str, options: Mapping | None = None) -> float:
+    """The degrees of freedom of ``method`` on ``problem`` at ``options`` (its defaults
+    filled in), for a method that counts them (``unknowns(problem, options)`` in its module:
+    fem); NaN for the others."""
+    from reference.common import check_options
+    from sph.problem.spec import parse_problem
+
+    module = reference.METHODS[reference.METHODS.choose("method", method)].load()
+    count = getattr(module, "unknowns", None)
+    if count is None:
+        return float("nan")
+    parsed = parse_problem(dict(problem))
+    return float(count(parsed, check_options(method, dict(options or {}), module.defaults(parsed))))
+
+
 def semidiscrete(spec: Mapping, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Exact solution of the run's own ODE system at ``times``; also the particle positions."""
     from sph.method import parse_spec
