@@ -12,17 +12,20 @@ axes); the runs not drawn are named under the plot.
 
 from __future__ import annotations
 
+import math
 import textwrap
 from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 import pandas as pd
+from matplotlib import ticker
 
 from analysis.figures import style
 from analysis.figures.plots import plt, save
 from analysis.studies import precision
 
+WIDE_DECADES = 1.5  # an axis over this many decades is labelled at its decades alone
 RATIO_FLOOR = 1e-6  # where a ratio of exactly 0 is drawn on the log axis
 FAMILY_STYLES = ("-", "--", "-.", ":")
 
@@ -119,8 +122,13 @@ def case_figure(
         y = np.maximum(rows[precision.RATIO].astype(float), RATIO_FLOOR)
         ax.set_xlim(x.min() / 1.6, x.max() * 1.6)
         ax.set_ylim(min(y.min(), 1.0) / 2, max(y.max(), 1.0) * 2)
-    style.readable_log(ax.xaxis)
-    style.readable_log(ax.yaxis)
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        if math.log10(hi / lo) < WIDE_DECADES:
+            style.readable_log(axis)
+        else:  # labels of 1, 2 and 5 per decade would run into each other: decades only
+            axis.set_major_locator(ticker.LogLocator(base=10, numticks=10))
+            axis.set_major_formatter(ticker.LogFormatterSciNotation())
+            axis.set_minor_formatter(ticker.NullFormatter())
     ax.grid(True, which="major", color="0.9", lw=0.6)
     _legends(fig, ax, handles, labels)
     if not_drawn:
