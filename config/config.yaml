@@ -615,22 +615,22 @@ domains:
 
 # The standard cases judged on their tabulated quantities (analysis.studies.standard.CASES): the
 # studies that run each, and a reference solver at the case's probe points (is the set-up
-# the standard's?).
+# the standard's?), a solve per size (sizes: the work-precision figures' finite elements).
 standard_cases:
   nafems_t3:
     studies: [nafems_t3]
-    check: {method: fem, options: {n: 200}}
+    check: {method: fem, sizes: {n: [50, 100, 200]}}
   iso10211_case1:
     studies: [iso10211_case1]
-    check: {method: fem, options: {n: 64}}
+    check: {method: fem, sizes: {n: [16, 32, 64]}}
   iso10211_case2:
     studies: [iso10211_case2]
-    check: {method: fem, options: {n: 1000, order: 1}}
+    check: {method: fem, options: {order: 1}, sizes: {n: [250, 500, 1000]}}
   iso10211_case3:
     studies: [iso10211_case3]
   iso10211_case4:
     studies: [iso10211_case4]
-    check: {method: fem, options: {n: 40}}
+    check: {method: fem, sizes: {n: [10, 20, 40]}}
   nafems_t4:
     studies: [nafems_t4]
-    check: {method: fem, options: {n: 60}}
+    check: {method: fem, sizes: {n: [15, 30, 60]}}

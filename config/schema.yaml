@@ -367,6 +367,20 @@ $defs:
         properties:
           method: {type: string, description: a method of reference.solve (reference.METHODS)}
           options: {type: object, default: {}, description: its resolution options}
+          sizes:
+            description: >-
+              a solve per size: the method's resolution option (n for fem, nx for fd) and
+              its values, e.g. {n: [20, 40, 80]}, each solve with the other options; the
+              option is then not in options
+            type: object
+            minProperties: 1
+            maxProperties: 1
+            propertyNames: {enum: [n, nx]}
+            additionalProperties:
+              type: array
+              items: {type: integer, minimum: 1}
+              minItems: 1
+              uniqueItems: true
 
   paper_figure:
     type: object

@@ -64,6 +64,7 @@ COLUMNS = [
     "h_factor",
     "nx",
     "n_particles",
+    "unknowns",
     "n_pairs",
     "wall_s",
     "value",
@@ -84,6 +85,7 @@ SUMMARY_COLUMNS = [
     "h_factor",
     "nx",
     "n_particles",
+    "unknowns",
     "n_pairs",
     "wall_s",
     "n_quantities",
@@ -426,6 +428,7 @@ def run_record(result, study: str, run_id: str) -> dict:
         "h_factor": spec.get("h_factor"),
         "nx": spec.get("nx"),
         "n_particles": meta.get("n_particles", len(result.u)),
+        "unknowns": meta.get("n_particles", len(result.u)),
         "n_pairs": meta.get("n_pairs"),
         "wall_s": meta.get("wall_s"),
         "probes": last,
@@ -433,21 +436,50 @@ def run_record(result, study: str, run_id: str) -> dict:
     }
 
 
-def check_record(method: str, options: Mapping, values: Mapping[str, float]) -> dict:
-    """A reference solver's values at the probe points, as a record like a run's."""
-    label = method + (
+# the options that set a check's resolution: its size (``nx`` of its record), left out
+# of its configuration (``configuration``), so that a check's sizes make one line
+RESOLUTION_OPTIONS = ("n", "nx")
+
+
+def check_label(method: str, options: Mapping) -> str:
+    """``fem (n = 40, order = 1)``: the method and its options, as a check's run_id."""
+    return method + (
         " (" + ", ".join(f"{k} = {v}" for k, v in options.items()) + ")" if options else ""
     )
+
+
+def check_options(check: Mapping) -> list[dict]:
+    """The options of each solve of a ``check`` (``{method, options, sizes}`` of the
+    config): one per value of its ``sizes`` (``{n: [20, 40]}``: the resolution option and
+    its values, smallest first), the size first among the options; ``options`` alone
+    without sizes."""
+    options = dict(check.get("options") or {})
+    sizes = dict(check.get("sizes") or {})
+    if not sizes:
+        return [options]
+    ((key, values),) = sizes.items()
+    rest = {k: v for k, v in options.items() if k != key}
+    return [{key: v, **rest} for v in sorted(values)]
+
+
+def check_record(
+    method: str, options: Mapping, values: Mapping[str, float], unknowns: float = math.nan
+) -> dict:
+    """A reference solver's values at the probe points, as a record like a run's: its
+    resolution option (``n``, ``nx``) as its ``nx``, its degrees of freedom as its
+    ``unknowns`` (NaN when not counted)."""
+    size = next((options[k] for k in RESOLUTION_OPTIONS if k in options), math.nan)
     return {
         "solver": method,
         "study": "",
-        "run_id": label,
+        "run_id": check_label(method, options),
         "status": "ok",
         "operator": "",
         "kernel": "",
         "h_factor": math.nan,
-        "nx": math.nan,
+        "nx": size,
         "n_particles": math.nan,
+        "unknowns": unknowns,
         "n_pairs": math.nan,
         "wall_s": math.nan,
         "probes": dict(values),
@@ -471,6 +503,15 @@ def check_values(
     problem = {k: v for k, v in problem.items() if k != "description"}
     u = at_particles(problem, points, times, method, dict(options or {}), cache_dir)
     return dict(zip(names, map(float, u[-1])))
+
+
+def check_unknowns(problem: Mapping, method: str, options: Mapping | None = None) -> float:
+    """The degrees of freedom of a reference solve of ``problem`` (NaN for a method that
+    does not count them: ``analysis.measure.references.unknowns``)."""
+    from analysis.measure.references import unknowns
+
+    problem = {k: v for k, v in problem.items() if k != "description"}
+    return unknowns(problem, method, dict(options or {}))
 
 
 def case_rows(case: Case, records: Iterable[Mapping]) -> list[dict]:
@@ -501,6 +542,7 @@ def case_rows(case: Case, records: Iterable[Mapping]) -> list[dict]:
                             "h_factor",
                             "nx",
                             "n_particles",
+                            "unknowns",
                             "n_pairs",
                             "wall_s",
                         )
@@ -543,7 +585,7 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
         worst = judged.loc[ratio.idxmax()] if len(judged) else None
         out.append(
             {
-                **{c: first[c] for c in SUMMARY_COLUMNS[:12]},
+                **{c: first[c] for c in SUMMARY_COLUMNS[:13]},
                 "n_quantities": len(judged),
                 "n_passed": int(passed.sum()),
                 "passed": bool(len(judged) and passed.all()),
@@ -566,11 +608,16 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
 def configuration(run_id: str) -> str:
     """A run's configuration: its id without the ``nx=`` part (``nx=40_operator=gradient``
     -> ``operator=gradient``); a check's label without its resolution ``n`` (``fem (n = 40,
-    order = 1)`` -> ``fem (order = 1)``); an id without either (a named run) is its own."""
+    order = 1)`` -> ``fem (order = 1)``; likewise ``nx``); an id without either (a named run)
+    is its own."""
     text = str(run_id)
     check = _CHECK_LABEL.fullmatch(text)
     if check:
-        options = [o for o in check["options"].split(", ") if not o.startswith("n = ")]
+        options = [
+            o
+            for o in check["options"].split(", ")
+            if not o.startswith(tuple(f"{k} = " for k in RESOLUTION_OPTIONS))
+        ]
         return check["method"] + (f" ({', '.join(options)})" if options else "")
     return _NX_PART.sub("", text).strip("_") or "base"
 

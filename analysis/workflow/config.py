@@ -503,6 +503,12 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
     check = entry.get("check")
     if check and check["method"] not in reference.METHODS:
         errors.append(f"{where}.check.method: {reference.METHODS.unknown(check['method'])}")
+    both = sorted(set((check or {}).get("sizes") or {}) & set((check or {}).get("options") or {}))
+    if both:
+        errors.append(
+            f"{where}.check.sizes: {both[0]!r} is given in options too; give its values "
+            "in sizes alone"
+        )
     return errors
 
 

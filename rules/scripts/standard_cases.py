@@ -3,6 +3,7 @@ and per reference check of rule standard_check), its summary per case and run
 (standard_cases_summary.csv, with the cheapest passing run) and standard_cases.md."""
 
 import json
+import math
 from pathlib import Path
 
 from script_job import start
@@ -23,9 +24,15 @@ for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
             records[name].append(standard.run_record(result, study, run_id))
 for path in map(Path, smk.input.checks):  # OUT/standard_checks/<case>.json
     check = json.loads(path.read_text())
-    records[path.stem].append(
-        standard.check_record(check["method"], check["options"], check["values"])
-    )
+    for solve in check["solves"]:  # a solve per size of the check
+        records[path.stem].append(
+            standard.check_record(
+                check["method"],
+                solve["options"],
+                solve["values"],
+                math.nan if solve.get("unknowns") is None else solve["unknowns"],
+            )
+        )
 for name in cases:
     log.info("%s: %d records", name, len(records[name]))
 table = standard.standard_table(records)

@@ -167,6 +167,49 @@ def test_a_check_gives_no_heat_flow_and_is_never_the_cheapest():
     assert not summary["cheapest"].any()
 
 
+def test_a_check_at_several_sizes_is_one_configuration_judged_at_every_finer_size():
+    check = {"method": "fem", "options": {"order": 1}, "sizes": {"n": [40, 10, 20]}}
+    assert standard.check_options(check) == [
+        {"n": 10, "order": 1},
+        {"n": 20, "order": 1},
+        {"n": 40, "order": 1},
+    ]
+    assert standard.check_options({"method": "fem", "options": {"n": 30}}) == [{"n": 30}]
+    # T(mid) 2.05 at n = 10 passes by chance, 2.2 at n = 20 fails, 2.01 at n = 40 passes
+    records = [
+        standard.check_record("fem", o, {"mid": mid}, unknowns=(o["n"] + 1) ** 2)
+        for o, mid in zip(standard.check_options(check), (2.05, 2.2, 2.01))
+    ]
+    assert [r["run_id"] for r in records] == [
+        "fem (n = 10, order = 1)",
+        "fem (n = 20, order = 1)",
+        "fem (n = 40, order = 1)",
+    ]
+    assert [r["nx"] for r in records] == [10, 20, 40]
+    summary = standard.summary(
+        pd.DataFrame(standard.case_rows(TOY, records), columns=standard.COLUMNS)
+    )
+    assert list(summary["unknowns"]) == [121, 441, 1681]
+    assert list(summary["passed"]) == [True, False, True]
+    assert list(summary["passed_finer"]) == [False, False, True]
+
+
+def test_a_fem_check_counts_its_degrees_of_freedom_without_a_solve():
+    from analysis.measure.references import unknowns
+
+    square = {
+        **BAR,
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+        "probes": {},
+    }
+    assert unknowns(square, "fem", {"n": 4, "order": 1}) == 25  # 5 x 5 vertices
+    assert unknowns(square, "fem", {"n": 4}) == 81  # Q2: 9 x 9 nodes
+    assert unknowns(BAR, "fem", {"n": 10, "order": 2}) == 21
+    assert math.isnan(unknowns(BAR, "fd", {"nx": 10}))
+
+
 def test_tables_survive_a_csv_round_trip(tmp_path):
     records = [
         record("a", 10, mid=2.05, flow_x=-5.2),
@@ -274,6 +317,22 @@ def test_the_config_names_known_cases_existing_studies_and_the_probes_they_read(
             }
         )
     assert "check.method: unknown reference 'femm' (did you mean 'fem'?)" in str(err.value)
+    for sizes, expected in (
+        ({"n": [10, 10]}, "non-unique"),
+        ({"n": [0]}, "less than the minimum"),
+        ({"order": [1, 2]}, "'order' is not one of"),
+        ({"n": [10], "nx": [10]}, "too many properties"),
+    ):
+        with pytest.raises(ConfigError) as err:
+            check = {"method": "fem", "sizes": sizes}
+            make_plan(
+                {**base, "standard_cases": {"steady_bar": {"studies": ["bar"], "check": check}}}
+            )
+        assert "check" in str(err.value) and expected in str(err.value), str(err.value)
+    with pytest.raises(ConfigError) as err:
+        check = {"method": "fem", "options": {"n": 10}, "sizes": {"n": [10, 20]}}
+        make_plan({**base, "standard_cases": {"steady_bar": {"studies": ["bar"], "check": check}}})
+    assert "check.sizes: 'n' is given in options too" in str(err.value)
     with pytest.raises(ConfigError) as err:  # the schema: studies required
         make_plan({**base, "standard_cases": {"steady_bar": {}}})
     assert "studies" in str(err.value)
@@ -340,14 +399,23 @@ def test_the_workflow_writes_the_standard_case_tables(built):
     assert check["passed"] and abs(check["value"] - 18.25) < 0.02  # measured 18.2538 at n = 60
     # the check is its own job (rule standard_check, no run needed): its values, as tabled
     checked = json.loads((built / "results/standard_checks/nafems_t4.json").read_text())
-    assert checked["method"] == "fem" and checked["options"] == {"n": 30}
-    assert list(checked["values"].values()) == [
-        pytest.approx(check["value"], rel=1e-9)
-    ]  # CSV digits
+    (solve,) = checked["solves"]
+    assert checked["method"] == "fem" and solve["options"] == {"n": 30}
+    assert solve["unknowns"] == 61 * 101  # Q2 on 30 x 50 cells of the 0.6 m by 1 m plate
+    assert list(solve["values"].values()) == [pytest.approx(check["value"], rel=1e-9)]  # CSV digits
     summary = standard.read(built / "results/tables/standard_cases_summary.csv")
     cheapest = summary[summary["cheapest"]]
     assert len(cheapest) == 1 and cheapest.iloc[0]["nx"] == 24
     assert cheapest.iloc[0]["n_particles"] == 960
+    # the work precision: per family the cheapest run whose pass holds at every finer size
+    best = pd.read_csv(built / "results/tables/standard_precision.csv").set_index("family")
+    assert list(best.index) == ["SPH", "fem"]
+    assert best.loc["SPH", "unknowns"] == 960 and best.loc["fem", "unknowns"] == 6161
+    assert best.loc["fem", "run_id"] == "fem (n = 30)"
+    assert best.loc["fem", "sph_unknowns_ratio"] == pytest.approx(960 / 6161)
+    ratio = abs(check["value"] - 18.25) / 0.1  # the value to the CSV's 10 digits
+    assert best.loc["fem", "error_ratio"] == pytest.approx(ratio, rel=1e-5)
+    assert (built / "results/figures/standard_precision_nafems_t4.png").stat().st_size > 0
     md = (built / "results/tables/standard_cases.md").read_text()
     assert "## NAFEMS T4" in md and "Cheapest passing run: nx=24_operator=" in md
 
@@ -364,3 +432,6 @@ def test_the_report_has_the_standard_cases_section(built):
         "cubic_spline from nx = 24." in html
     )
     assert "NAFEMS publishes the target value alone" in html
+    assert (
+        'id="standard-precision-nafems_t4"' in html and 'alt="standard_precision_nafems_t4"' in html
+    )
