@@ -15,7 +15,7 @@ from typing import Mapping
 
 import pandas as pd
 
-from analysis.studies.standard import SPH
+from analysis.studies.standard import SPH, configuration
 
 
 def flags(values: pd.Series) -> pd.Series:
@@ -308,9 +308,20 @@ def _misses(sph_rows: pd.DataFrame, passable: set, n_quantities: int) -> tuple[O
     return tuple(out)
 
 
+def _finest_checks(summary: pd.DataFrame) -> pd.DataFrame:
+    """The checks of ``summary``, of each a check solved at several sizes its finest alone:
+    whether the set-up gives the published values is the finest solve's to say (the
+    coarser ones are its work-precision line)."""
+    checks = summary[summary["solver"] != SPH]
+    size = pd.to_numeric(checks["nx"], errors="coerce").fillna(-1.0)
+    line = checks["solver"].astype(str) + "|" + checks["run_id"].map(configuration)
+    finest = size.groupby(line).transform("max")
+    return checks[size == finest]
+
+
 def _checks(rows: pd.DataFrame, summary: pd.DataFrame) -> tuple[CheckVerdict, ...]:
     out = []
-    for c in summary[summary["solver"] != SPH].itertuples(index=False):
+    for c in _finest_checks(summary).itertuples(index=False):
         crow = rows[(rows["solver"] == c.solver) & (rows["run_id"] == c.run_id)]
         judged = crow[crow["passed"].notna()]
         if judged.empty:

@@ -118,6 +118,21 @@ def test_a_quantity_no_run_passes_gets_its_order_and_the_nx_it_would_need():
     assert "(observed order 2.00; if that order held, the tolerance would need nx ≈ 57)" in text
 
 
+def test_a_check_at_several_sizes_is_judged_by_its_finest_solve():
+    rows, summary = tables(MID, EDGE)
+    case = Case(name="toy", description="A toy", tabulated=lambda: (MID, EDGE), source="made up")
+    coarse = [  # T(edge) 0.05 and 0.02 off at n = 10 and 20: not converged, not the set-up's
+        standard.check_record("fem", {"n": n}, {"mid": 2.02, "edge": edge}, unknowns=n + 1)
+        for n, edge in ((10, 1.05), (20, 1.02))
+    ]
+    more = pd.DataFrame(standard.case_rows(case, coarse), columns=standard.COLUMNS)
+    rows = pd.concat([rows[rows["solver"] == "sph"], more], ignore_index=True)
+    found = sf.case_findings(rows, standard.summary(rows))
+    (check,) = found.checks  # n = 20 alone: n = 10 is its line's coarser point
+    assert (check.run_id, check.passed) == ("fem (n = 20)", False)
+    assert check.worst_abs_error == pytest.approx(0.02)
+
+
 def test_passed_cases_and_their_cheapest_runs_over_the_cases():
     a_rows, a = tables(MID, HEAT)
     b = tables(MID, HEAT, EDGE)[1].assign(case="b")

@@ -38,5 +38,14 @@ def test_my_study_plans_only_its_own_jobs(tmp_path):
     }, jobs
     # the default config alone keeps them
     jobs = dry_run_jobs(tmp_path)
-    for rule in ("maps", "symbol", "scorecard", "bench_part", "wall_accuracy", "domain_figure"):
+    for rule in (
+        "maps",
+        "symbol",
+        "scorecard",
+        "bench_part",
+        "wall_accuracy",
+        "domain_figure",
+        "standard_check",
+        "standard_precision",
+    ):
         assert jobs.get(rule), rule
