@@ -130,26 +130,32 @@ def case_figure(
             axis.set_major_formatter(ticker.LogFormatterSciNotation())
             axis.set_minor_formatter(ticker.NullFormatter())
     ax.grid(True, which="major", color="0.9", lw=0.6)
-    _legends(fig, ax, handles, labels)
     if not_drawn:
         text = "not drawn: " + "; ".join(not_drawn)
         fig.text(0.02, -0.02, "\n".join(textwrap.wrap(text, 110)), fontsize=style.SMALL, va="top")
     fig.tight_layout()
+    _legends(fig, ax, handles, labels)  # after the layout: placed by the axes' final box
     return fig
 
 
 def _legends(fig, ax, handles, labels) -> None:
-    """Legends of at most MAX_LEGEND entries, stacked beside the axes."""
-    n = style.MAX_LEGEND
-    chunks = [(handles[i : i + n], labels[i : i + n]) for i in range(0, len(handles), n)]
+    """Legends of at most MAX_LEGEND entries, as even as they can be, stacked beside the
+    axes (each below the one before it, by its drawn height)."""
+    count = -(-len(handles) // style.MAX_LEGEND)  # ceil
+    size = -(-len(handles) // max(count, 1))
+    renderer = fig.canvas.get_renderer()
     top = 1.0
-    for i, (h, lab) in enumerate(chunks):
-        legend = ax.legend(
-            h, lab, loc="upper left", bbox_to_anchor=(1.02, top), borderaxespad=0.0, frameon=False
+    for i in range(0, len(handles), size):
+        legend = fig.legend(
+            handles[i : i + size],
+            labels[i : i + size],
+            loc="upper left",
+            bbox_to_anchor=(1.02, top),
+            bbox_transform=ax.transAxes,
+            borderaxespad=0.0,
+            frameon=False,
         )
-        if i < len(chunks) - 1:  # the axes keeps the last one; the others as artists
-            ax.add_artist(legend)
-        top -= 0.062 * len(lab) + 0.03
+        top -= legend.get_window_extent(renderer).height / ax.bbox.height + 0.04
 
 
 def draw(

@@ -147,9 +147,8 @@ def test_many_configurations_split_the_legend_and_every_line_is_named():
     ]
     pts = precision.points(pd.DataFrame(rows))
     fig = figures.case_figure(pts, "c", "Twelve configurations")
-    legends = [a for a in fig.axes[0].get_children() if a.__class__.__name__ == "Legend"]
-    counts = [len(legend.get_texts()) for legend in legends]
-    assert sum(counts) == 13 and max(counts) <= 8  # 12 lines and the pass line
+    counts = [len(legend.get_texts()) for legend in fig.legends]
+    assert counts == [7, 6]  # 12 lines and the pass line, in two even legends
     found = legibility(fig)
     assert_legible(found)
     assert "SPH laplace_naive, quintic_spline" in found["texts"]
