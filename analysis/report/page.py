@@ -541,6 +541,10 @@ def standard_case_table(rows: pd.DataFrame, summary: pd.DataFrame, case: str) ->
         )
     )
     body.append(footer("particles", lambda c: Cell(cell_text(c.n_particles), cls="num")))
+    if "unknowns" in summary and summary.loc[summary["solver"] != "sph", "unknowns"].notna().any():
+        body.append(  # a check's degrees of freedom beside the runs' particles
+            footer("unknowns (particles; dofs)", lambda c: Cell(cell_text(c.unknowns), cls="num"))
+        )
     body.append(footer("wall time, s", lambda c: Cell(cell_text(c.wall_s, "{:.3g}"), cls="num")))
     return Table(body, head, id=f"standard-{case}")
 

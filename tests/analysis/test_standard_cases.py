@@ -427,6 +427,9 @@ def test_the_report_has_the_standard_cases_section(built):
     section = re.search(r"<table id=.standard-nafems_t4.>(.*?)</table>", html, re.S).group(1)
     assert section.count(f"background:{report.PASS_COLOUR}") >= 3  # 2 runs at nx = 24, the check
     assert section.count(f"background:{report.FAIL_COLOUR}") >= 2  # 2 runs at nx = 6
+    unknowns = re.search(r"unknowns \(particles; dofs\)</th>(.*?)</tr>", section, re.S).group(1)
+    # the check's Q2 dofs, then 6 x 10 and 24 x 40 particles per operator
+    assert re.findall(r">(\d+)<", unknowns) == ["6161", "60", "960", "60", "960"]
     assert (
         "Every quantity within its tolerance: gradient / cubic_spline and corrected / "
         "cubic_spline from nx = 24." in html
