@@ -43,7 +43,9 @@ STUDY = "slurm_smoke"
 TARGETS = [f"results/tables/{STUDY}.csv", f"results/tables/{STUDY}_convergence.csv"]
 GROUP = "sph_small"
 GROUP_SIZE = 2  # 6 runs in chunks of 2 (slurm_config.yaml) -> 3 chunks -> 2 group jobs
-WALL_CLOCK = {"wall_s"}  # the only columns that may differ between the runs
+# the only columns that may differ between the runs: a run's wall time, and in a
+# convergence table each nx's (wall_s@nx=...)
+WALL_CLOCK = re.compile(r"wall_s(@.*)?")
 STATE = Path(os.environ.get("SPH_SLURM_DIR", "/tmp/sph-slurm-pytest"))
 ACCOUNTING = os.environ.get("SPH_SLURM_ACCOUNTING", "slurmdbd")
 SNAKEMAKE_TIMEOUT = 300  # `timeout -k 10 300`: a stuck status check never ends
@@ -219,7 +221,7 @@ def _slurm_jobs(job_ids: list[str]) -> dict[str, dict]:
 def _read_table(path: Path) -> pd.DataFrame:
     table = pd.read_csv(path)
     return (
-        table.drop(columns=[c for c in WALL_CLOCK if c in table.columns])
+        table.drop(columns=[c for c in table.columns if WALL_CLOCK.fullmatch(c)])
         .sort_values(list(table.columns[:2]))
         .reset_index(drop=True)
     )
