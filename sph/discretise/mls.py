@@ -74,6 +74,24 @@ def _moments(rows, basis, w, n_points):
     return M
 
 
+def _pairs(points, sources, radius, groups=None):
+    """(rows, cols, d): every point-source pair within ``radius`` (one per point, or one for
+    all), d = x_source - x_point; with ``groups`` = (group of each point, group of each
+    source), only the pairs of one group."""
+    if np.ndim(radius) == 1:
+        indptr, cols = neighbour_lists(
+            points, sources, radius, exclude_self=False, source_radius=np.zeros(len(sources))
+        )
+    else:
+        indptr, cols = neighbour_lists(points, sources, radius, exclude_self=False)
+    rows = np.repeat(np.arange(len(points)), np.diff(indptr))
+    cols = cols.astype(np.int64)
+    if groups is not None:
+        same = groups[0][rows] == groups[1][cols]
+        rows, cols = rows[same], cols[same]
+    return rows, cols, sources[cols] - points[rows]
+
+
 def mls_weights(
     points: np.ndarray,
     sources: np.ndarray,
@@ -97,28 +115,13 @@ def mls_weights(
     per_point = np.ndim(h) == 1
     if per_point:
         h = np.asarray(h, dtype=float)
-        indptr, cols = neighbour_lists(
-            points,
-            sources,
-            kernel.support * h,
-            exclude_self=False,
-            source_radius=np.zeros(len(sources)),
-        )
-    else:
-        indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
-    rows = np.repeat(np.arange(len(points)), np.diff(indptr))
-    cols = cols.astype(np.int64)
-    if groups is not None:
-        same = groups[0][rows] == groups[1][cols]
-        rows, cols = rows[same], cols[same]
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(points)))])
-    d = sources[cols] - points[rows]
+    rows, cols, d = _pairs(points, sources, kernel.support * h, groups)
     h_pair = h[rows] if per_point else h  # type: ignore[index]
     w = kernel.w(norm(d), h_pair, dim)
     basis = _basis(d / (h_pair[:, None] if per_point else h_pair), degree)
     m = basis.shape[1]
     M = _moments(rows, basis, w, len(points))
-    count = np.diff(indptr)
+    count = np.bincount(rows, minlength=len(points))
     bad = (count < m) | ~(condition_numbers(M, CONDITION_LIMIT) < CONDITION_LIMIT)
     if np.any(bad) and fallback and degree > 1:
         M[bad] = np.eye(m)  # solved, then replaced by the lower-degree fit
@@ -172,13 +175,7 @@ def constrained_weights(
     constrained by alpha p + beta n . grad p = r at each point (module docstring), and the
     points with too few sources for the quadratic (their rows are left empty)."""
     dim = sources.shape[1]
-    indptr, cols = neighbour_lists(points, sources, kernel.support * h, exclude_self=False)
-    rows = np.repeat(np.arange(len(points)), np.diff(indptr))
-    cols = cols.astype(np.int64)
-    if groups is not None:
-        same = groups[0][rows] == groups[1][cols]
-        rows, cols = rows[same], cols[same]
-    d = sources[cols] - points[rows]
+    rows, cols, d = _pairs(points, sources, kernel.support * h, groups)
     w = kernel.w(norm(d), h, dim)
     basis = _basis(d / h, 2)
     m = basis.shape[1]
