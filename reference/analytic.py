@@ -32,10 +32,24 @@ the series is not used and u0 is returned as given: for data that jump at the wa
 paper's plate (u0 = 1 inside, u = 0 on the sides), no truncated series converges uniformly at
 t = 0, while for t > 0 the series converges absolutely with about L / pi * sqrt(log(1 / tol) /
 (lam t)) modes per axis.
+
+A periodic axis is two problems of these (Folland 1992, ch. 2): a periodic u0 splits into
+its parts even and odd about the axis's midpoint, u0 = e + o, e(s) = (u0(s) + u0(L - s)) / 2;
+the even part's cosine series (neumann-neumann) and the odd part's sine series
+(dirichlet-dirichlet, o(0) = o(L) = 0) hold only the modes of period L, so each evolves
+as the periodic problem does, and u is the sum over the 2^p choices of the p periodic
+axes (``_periodic``).
+
+A material moving at a uniform velocity b (``velocity``) has u(x, t) = u_rest(x - b t, t) by
+Galilean invariance, where the flow runs along periodic axes only (it cannot cross a wall,
+``sph.problem.flows``): the series at rest, shifted and wrapped into the box. Any other flow
+is refused (``reference.pulse`` has the Gaussian pulse in an affine flow).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import warnings
 from dataclasses import dataclass
 
@@ -99,7 +113,9 @@ SERIES = {
     "dirichlet": _value,
     "neumann": _flux,
     "robin": Refusal(f"has no series for a robin side {NO_SERIES}; use method 'fd' or 'fem'"),
-    "periodic": Refusal(f"has no series for a periodic side {NO_SERIES}; use method 'fd'"),
+    "periodic": Refusal(
+        "takes a periodic side only as a pair on one axis with constant data elsewhere"
+    ),
     PATCHES: Refusal(
         "has no series for a side of patches (a list of conditions); use method 'fd' or 'fem'"
     ),
@@ -349,16 +365,113 @@ class _Transformed:
         return _evaluate(weights, phis), bound, kept
 
 
+def _periodic_axes(problem: Problem) -> list[int]:
+    return [
+        a
+        for a in range(problem.dim)
+        if problem.shape is None and problem.boundary[AXES[a] + "-"].periodic
+    ]
+
+
+def _periodic(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
+    """u of a box with periodic axes: the sum of the even and odd problems of each (docstring)."""
+    from sph.problem.conditions import parse_condition
+    from sph.problem.expressions import Expression
+
+    periodic = _periodic_axes(problem)
+    walls = {
+        "even": parse_condition("boundary", {"type": "neumann", "flux": 0}, problem.dim),
+        "odd": parse_condition("boundary", {"type": "dirichlet", "value": 0}, problem.dim),
+    }
+    lo = np.array([a for a, _b in problem.domain])
+    hi = np.array([b for _a, b in problem.domain])
+    total, bounds = np.zeros((len(times), len(points))), np.zeros(len(times))
+    for parity in itertools.product(("even", "odd"), repeat=len(periodic)):
+        boundary = dict(problem.boundary)
+        if "odd" in parity:  # the walls' (constant) data are even: the even part holds them
+            for side, condition in problem.boundary.items():
+                if not condition.periodic and condition.datum is not None:
+                    homogeneous = {"type": condition.type, condition.datum_key: 0}
+                    boundary[side] = parse_condition("boundary", homogeneous, problem.dim)
+        for a, kind in zip(periodic, parity):
+            boundary[AXES[a] + "-"] = boundary[AXES[a] + "+"] = walls[kind]
+
+        def part(coords, parity=parity):
+            x = np.stack(np.broadcast_arrays(*coords[: problem.dim]), axis=-1).reshape(
+                -1, problem.dim
+            )
+            out = np.zeros(len(x))
+            for mirror in itertools.product((False, True), repeat=len(periodic)):
+                y, sign = x.copy(), 1.0
+                for a, kind, flip in zip(periodic, parity, mirror):
+                    if flip:
+                        y[:, a] = lo[a] + hi[a] - y[:, a]
+                        sign *= -1.0 if kind == "odd" else 1.0
+                out += sign * problem.initial_values(y)
+            return out / 2 ** len(periodic)
+
+        text = f"{'/'.join(parity)} part of {problem.initial.text}"
+        posed = dataclasses.replace(
+            problem, boundary=boundary, initial=Expression(text, problem.dim, part, None)
+        )
+        solution = solve(posed, points, times, options)
+        total += solution.u
+        bounds += np.asarray(solution.meta.get("error_bound", np.zeros(len(times))))
+    return Solution(
+        u=total,
+        times=times,
+        points=points,
+        meta={"method": "analytic", "error_bound": bounds.tolist(), "periodic": len(periodic)},
+    )
+
+
 def discretise(problem: Problem, times: np.ndarray, options: dict):
     """The function of the points that gives their Solution (:func:`solve`): with a
     conductivity tensor its coefficients are computed here, once (``reference.anisotropic``);
     the box's and the radial series at each call (a box's u0 coefficients are kept anyway,
     ``_Transformed``)."""
+    if problem.velocity is not None:
+        return _translated(problem, times, options)
     if problem.tensor is not None:
         from reference import anisotropic
 
         return anisotropic.discretise(problem, times, options)
     return lambda points: solve(problem, points, times, options)
+
+
+MOVING = True  # a uniform translation (reference.field)
+
+
+def _translated(problem: Problem, times: np.ndarray, options: dict):
+    """u_rest(x - b t, t) for a uniform velocity b along the periodic axes (docstring)."""
+    flow = problem.velocity
+    lo = np.array([a for a, _b in problem.domain])
+    probe = lo + problem.lengths * np.array(
+        [[0.5] * problem.dim, *(np.eye(problem.dim) * 0.25 + 0.5)]
+    )
+    A, b = flow.linear(probe, 0.0, 1e-4 * float(problem.lengths.max()))
+    if flow.uses_time or np.abs(A).max() > 1e-12 * max(np.abs(b).max(), 1e-300):
+        raise SpecError(
+            "velocity",
+            "method 'analytic' has a material moving at one constant velocity only "
+            "(use method 'pulse' for a Gaussian in an affine flow)",
+        )
+    rest = dataclasses.replace(problem, velocity=None)
+    periodic = [a for a in range(problem.dim) if problem.boundary[AXES[a] + "-"].periodic]
+
+    def at(points: np.ndarray) -> Solution:
+        u = np.empty((len(times), len(points)))
+        bounds = []
+        for k, t in enumerate(times):
+            shifted = points - b * t  # b is zero along the axes of walls
+            for a in periodic:
+                shifted[:, a] = lo[a] + np.mod(shifted[:, a] - lo[a], problem.lengths[a])
+            solution = discretise(rest, np.array([t]), options)(shifted)
+            u[k] = solution.u[0]
+            bounds.extend(solution.meta.get("error_bound", [0.0]))
+        return Solution(u=u, times=times, points=points, meta={"error_bound": bounds})
+
+    return at
 
 
 def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict) -> Solution:
@@ -368,6 +481,8 @@ def solve(problem: Problem, points: np.ndarray, times: np.ndarray, options: dict
         from reference import anisotropic
 
         return anisotropic.solve(problem, points, times, options)
+    if _periodic_axes(problem):
+        return _periodic(problem, points, times, options)
     if problem.shape is not None:
         from reference import radial
 

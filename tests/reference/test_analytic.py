@@ -295,3 +295,39 @@ def test_transform_kept_for_the_same_initial_and_box_only():
         assert np.array_equal(reference.solve(problem, points, [0.02]).u, expected)
     assert len(analytic._TRANSFORMS) == len(cases)
     assert not np.array_equal(fresh[0], fresh[1]) and not np.array_equal(fresh[0], fresh[2])
+
+
+PERIODIC = {"type": "periodic"}
+
+
+def test_a_periodic_box_is_the_sum_of_its_even_and_odd_problems():
+    """Modes of period 1 along both periodic axes, and along the periodic axis of a channel
+    (even and odd parts about the midpoint), against their closed forms."""
+    lam, t = 0.01, 0.3
+    points = np.random.default_rng(3).random((40, 2))
+    x, y = points.T
+    box = {
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "diffusivity": lam,
+        "initial": "sin(2*pi*x)*cos(4*pi*y) + cos(2*pi*(x + 0.1)) + 0.5",
+        "boundary": {"default": PERIODIC},
+        "t_end": t,
+    }
+    k = 2 * math.pi
+    exact = (
+        math.exp(-lam * 5 * k**2 * t) * np.sin(k * x) * np.cos(2 * k * y)
+        + math.exp(-lam * k**2 * t) * np.cos(k * (x + 0.1))
+        + 0.5
+    )
+    assert np.abs(reference.solve(box, points, [t]).u[0] - exact).max() < 1e-12
+    channel = {
+        **box,
+        "initial": "sin(pi*y)*(cos(2*pi*x) + sin(4*pi*x))",
+        "boundary": {"x-": PERIODIC, "x+": PERIODIC, "default": {"type": "dirichlet", "value": 0}},
+    }
+    exact = np.sin(math.pi * y) * (
+        math.exp(-lam * (math.pi**2 + k**2) * t) * np.cos(k * x)
+        + math.exp(-lam * (math.pi**2 + 4 * k**2) * t) * np.sin(2 * k * x)
+    )
+    assert np.abs(reference.solve(channel, points, [t]).u[0] - exact).max() < 1e-12

@@ -86,6 +86,5 @@ def test_what_periodic_cannot_go_with_is_refused():
     with pytest.raises(sph.SpecError) as err:
         sph.run({**SLAB, "nx": 10, "ghosts": "phantom"})
     assert err.value.key == "ghosts"
-    for method in ("fem", "analytic"):
-        with pytest.raises(sph.SpecError):
-            reference.solve(SLAB, [[0.5, 0.5]], [0.02], method)
+    with pytest.raises(sph.SpecError):
+        reference.solve(SLAB, [[0.5, 0.5]], [0.02], "fem")
