@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import os
+import platform
+import time
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +18,37 @@ import numpy as np
 from sph.atomic import atomic_write
 
 STATUSES = ("ok", "dt_above_limit", "diverged", "operator_unstable", "failed")
+
+
+PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
+
+
+@functools.cache
+def _versions() -> dict[str, str | None]:
+    """Package versions, looked up once per process (metadata reads are file I/O)."""
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def spec_hash(mapping: dict) -> str:
+    return hashlib.sha256(json.dumps(mapping, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def run_meta(mapping: dict, started: float, **fields: Any) -> dict:
+    """A result's meta: the spec (with its defaults) ``mapping``, its hash, the versions,
+    ``fields`` and the wall time since ``started`` (a ``time.perf_counter()``)."""
+    return {
+        "spec": mapping,
+        "spec_hash": spec_hash(mapping),
+        "versions": dict(_versions()),
+        **fields,
+        "wall_s": time.perf_counter() - started,
+    }
 
 
 @dataclass
@@ -30,7 +66,10 @@ class Result:
     ``meta["heat_imbalance"]`` the relative mismatch of stored heat and flows; ``rho_c``
     (N,) the heat capacity per unit volume each particle carries, so that its heat is
     rho_c V u (with ``materials:`` the mean over its cell where an interface cuts it,
-    sph.discretise.interfaces; None for a result without it). A steady run
+    sph.discretise.interfaces; None for a result without it); ``positions``
+    (len(times), N, dim) the particles' positions at each stored time when they move
+    (``velocity``; then ``x`` is where they end, and ``meta["disorder"]`` measures their
+    disorder at each stored time, ``sph.motion.disorder``), else None. A steady run
     (``t_end: steady``) stores the one time inf.
     """
 
@@ -46,6 +85,7 @@ class Result:
     # side -> heat leaving at the stored times
     heat_flow: dict[str, np.ndarray] = field(default_factory=dict)
     rho_c: np.ndarray | None = None  # rho C per particle, as the solver took it
+    positions: np.ndarray | None = None  # (times, N, dim) for moving particles
 
     @property
     def ok(self) -> bool:
@@ -54,6 +94,8 @@ class Result:
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write an npz atomically (``sph.atomic``): a whole file or none."""
         extra: dict[str, Any] = {} if self.rho_c is None else {"rho_c": self.rho_c}
+        if self.positions is not None:
+            extra["positions"] = self.positions
         return atomic_write(
             path,
             lambda fh: np.savez(
@@ -130,4 +172,5 @@ class Result:
                 probes=probes,
                 heat_flow=flows,
                 rho_c=data["rho_c"] if "rho_c" in data else None,
+                positions=data["positions"] if "positions" in data else None,
             )

@@ -6,40 +6,33 @@ are computed once and the run reduces to du/dt = A u + b (``sph.discretise.assem
 
 from __future__ import annotations
 
-import functools
-import hashlib
-import json
 import logging
 import math
 import os
-import platform
 import sys
 import time
 import warnings
-from importlib.metadata import PackageNotFoundError, version
 from typing import Callable, Iterable, Mapping
 
 import numpy as np
 import scipy.sparse as sp
 
-from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
-from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
-from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity
+from sph.discretise.assembly import LinearSystem, heat_flows
+from sph.discretise.ghosts import Ghosts, surface_rule
 from sph.discretise.kernels import KERNELS
-from sph.discretise.neighbours import neighbour_lists
-from sph.discretise.operators import OPERATORS, Pairs
+from sph.discretise.operators import OPERATORS
 from sph.discretise.particles import Particles, make_particles
 from sph.discretise.probes import probe_map
+from sph.discretise.system import assemble
 from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.krylov import Multigrid
 from sph.integrate.sparse import max_abs
 from sph.integrate.stability import spectrum_bounds
 from sph.method import RunSpec, parse_spec, steps_to, time_step
+from sph.problem.bounds import max_principle_bound
 from sph.problem.errors import SpecError
-from sph.problem.geometry import norm
 from sph.problem.method_keys import Method
-from sph.problem.spec import Problem, Regions
-from sph.result import Result
+from sph.result import Result, run_meta
 from sph.sizing import Estimate, estimate
 
 log = logging.getLogger(__name__)
@@ -63,151 +56,16 @@ def growth_warning(operator: str, growth: float, t_end: float) -> str:
 
 
 GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: diverged
-PACKAGES = ("sph-diffusion", "numpy", "numba", "scipy")
-
-
-@functools.cache
-def _versions() -> dict[str, str | None]:
-    """Package versions, looked up once per process (metadata reads are file I/O)."""
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = version(name)
-        except PackageNotFoundError:
-            out[name] = None
-    return out
-
-
-def spec_hash(mapping: dict) -> str:
-    return hashlib.sha256(json.dumps(mapping, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     """Particles, ghosts, and the assembled du/dt = A u + b (with its boundary heat-flow
     map, ``system.flow``); also the neighbour-pair count."""
-    problem, method = spec.problem, spec.method
-    kernel = KERNELS[method.kernel]
+    method = spec.method
     particles = make_particles(
-        problem, method.nx, method.jitter, method.seed, method.particles, method.resolution
+        spec.problem, method.nx, method.jitter, method.seed, method.particles, method.resolution
     )
-    h = method.h_factor * particles.dx
-    h_all = None  # h per particle, real then ghost: graded particles only
-    radius = kernel.support * h
-    k, rho, C = problem.material(particles.x)
-    if particles.graded:  # the ghosts cover the largest support; each keeps its source's h
-        h_real = particles.h(method.h_factor)
-        assert isinstance(h_real, np.ndarray)
-        ghosts = make_ghosts(
-            problem, particles, method.ghosts, kernel.support * h_real.max(), None, k
-        )
-        h_all = np.concatenate([h_real, h_real[ghosts.source]])
-        sources = np.vstack([particles.x, ghosts.x])
-        indptr, col = neighbour_lists(
-            particles.x,
-            sources,
-            kernel.support * h_real,
-            source_radius=kernel.support * h_all,
-        )
-    else:
-        ghosts = make_ghosts(problem, particles, method.ghosts, radius, method.ghost_layers, k)
-        sources = np.vstack([particles.x, ghosts.x])
-        indptr, col = neighbour_lists(particles.x, sources, radius)
-    row = np.repeat(np.arange(len(particles.x)), np.diff(indptr))
-    xij = particles.x[row] - sources[col]
-    extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
-    regions = problem.conductivity if isinstance(problem.conductivity, Regions) else None
-    if regions is not None and not problem.steady:  # a cut cell holds its contents' mean
-        rho, C = cell_material(problem, particles, rho, C, sources, row, col)
-    pairs = Pairs(
-        row=row,
-        col=col,
-        xij=xij,
-        r=norm(xij),
-        n_real=len(particles.x),
-        volume=extend(particles.volume),
-        conductivity=extend(k),
-        density=extend(rho),
-        heat_capacity=extend(C),
-        kernel=kernel,
-        h=h,
-        dim=problem.dim,
-        pair_conductivity=pair_conductivity(
-            regions,
-            sources,
-            row,
-            col,
-            extend(k),
-            box_fold(problem) if regions is not None else None,
-        ),
-        tensor=problem.K,
-        ghost_source=ghosts.source,
-        h_particle=h_all,
-        pair_kernel=method.pair_kernel,
-    )
-    operator = OPERATORS[method.operator]
-    n = len(particles.x)
-    pairwise = operator.pairwise
-    if pairwise:
-        w, diag = operator.weights(pairs)
-        A, B = fold_ghosts(row, col, w, diag, n, ghosts)
-    else:  # a map over the real particles (periodic sides: nothing to fold)
-        matrix = operator.weights(pairs)
-        assert not isinstance(matrix, tuple)  # not pairwise: a matrix, not pair weights
-        A, B = matrix.tocsr(), sp.csr_matrix((n, len(ghosts)))
-        A.sort_indices()
-        row, col, w = row[:0], col[:0], np.zeros(0)
-    capacity = rho * C * particles.volume
-    source = lambda t: (
-        problem.source_values(particles.x, t) / (rho * C)
-    )  # du_i/dt gains s_i / (rho_i C_i)
-    forcing = Forcing((B @ ghosts.G).tocsr(), ghosts.data.values, source)
-    heating = lambda t: float(problem.source_values(particles.x, t) @ particles.volume)
-    flow = boundary_flow(
-        row,
-        col,
-        w,
-        n,
-        ghosts,
-        capacity,
-        [name for name, _s, _c in problem.parts()],
-        heating,
-        pairwise,
-    )
-    system = LinearSystem(
-        A=A,
-        b=B @ ghosts.offset + source(0.0),
-        flow=flow,
-        forcing=forcing if problem.unsteady_data else None,
-    )
-    return particles, ghosts, system, len(row)
-
-
-def heat_flows(
-    system: LinearSystem, snapshots: np.ndarray, times: np.ndarray
-) -> tuple[dict[str, np.ndarray], float]:
-    """The heat leaving through each boundary part at each stored time, and the largest
-    imbalance |d/dt stored heat + sum of flows - heat made by the source| relative to the
-    largest term or the heat moving inside, sum_i |rho_i C_i V_i du_i/dt| (round-off for a
-    conservative operator, also where no heat crosses the walls)."""
-    flow = system.flow
-    if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
-        return {}, math.nan
-    assert flow is not None  # build_system gives every system its flow map
-    if not flow.known:  # not a sum of pair fluxes: no flows (meta["heat_flow_note"] says why)
-        return {}, math.nan
-    steady = len(times) == 1 and times[0] == math.inf
-    at = [0.0 if steady else t for t in times]
-    rates = np.column_stack([flow.rates(u, t) for u, t in zip(snapshots, at)])
-    change = [flow.capacity * (system.A @ u + system.b_at(t)) for u, t in zip(snapshots, at)]
-    stored = np.array([c.sum() for c in change])
-    moving = max(np.abs(c).sum() for c in change)
-    heating = np.array([flow.heating(t) for t in at])
-    scale = max(np.abs(rates).max(), np.abs(stored).max(), np.abs(heating).max(), moving, 1e-300)
-    imbalance = float(np.abs(stored + rates.sum(axis=0) - heating).max() / scale)
-    flows: dict[str, np.ndarray] = {}
-    for k, name in enumerate(flow.sides):  # patches that share a name report their sum
-        flows[name] = flows.get(name, 0.0) + rates[k]
-    return flows, imbalance
+    return (particles, *assemble(spec.problem, method, particles))
 
 
 def heat_flow_note(system: LinearSystem, method: Method) -> dict[str, str]:
@@ -221,53 +79,6 @@ def heat_flow_note(system: LinearSystem, method: Method) -> dict[str, str]:
         "crossing each side is not computed: heat_flow is empty and heat_imbalance NaN "
         "(every side is periodic, so no heat leaves the domain)"
     }
-
-
-WALL_TIMES = 65  # times in [0, t_end] at which time-dependent wall data are sampled for the bound
-
-
-def _data_bound(problem: Problem, t_end: float, key: str) -> float:
-    """max |datum| over the parts whose datum is ``key`` (value and T_inf, or flux), sampled
-    on each side and, for data that depend on t, at WALL_TIMES times up to t_end; a datum
-    not finite there is refused before any step."""
-    bound = 0.0
-    for _name, side, condition in problem.parts():
-        if condition.datum is None or (condition.datum_key == "flux") != (key == "flux"):
-            continue
-        points = problem.wall_points(side)
-        patches = problem.boundary[side].patches
-        mine = problem.boundary[side].select(points) == next(
-            i for i, p in enumerate(patches) if p is condition
-        )
-        times = np.linspace(0, t_end, WALL_TIMES) if condition.datum.uses_time else [0.0]
-        for t in times:
-            values = condition.data(points[mine], t)
-            if not np.all(np.isfinite(values)):
-                raise SpecError(
-                    f"boundary.{side}.{condition.datum_key}",
-                    f"{condition.datum.text!r} is not finite on the side at t = {t:g}",
-                )
-            bound = max(bound, float(np.abs(values).max(initial=0.0)))
-    return bound
-
-
-def max_principle_bound(problem: Problem, x: np.ndarray, u0: np.ndarray, t_end: float) -> float:
-    """A bound on |u| for the exact solution: max(|u0|, |wall values|) by the maximum
-    principle, plus for flux sides q L / k (steady offset) times (1 + lambda t / L^2) and
-    for a source max |s| t_end / (rho C) (s sampled at the particles x at WALL_TIMES times)."""
-    bound = max(np.abs(u0).max(), _data_bound(problem, t_end, "value"))
-    flux = _data_bound(problem, t_end, "flux")
-    if flux or problem.source is not None:
-        if problem.lam is None:
-            return np.inf  # heterogeneous material: only non-finite values count
-        length = problem.lengths.max()
-        k = problem.conductivity.constant
-        bound += flux * length / k * (1 + problem.lam * t_end / length**2)
-    if problem.source is not None:
-        times = np.linspace(0, t_end, WALL_TIMES) if problem.source.uses_time else [0.0]
-        s_max = max(np.abs(problem.source_values(x, t)).max() for t in times)
-        bound += s_max * t_end * problem.lam / problem.conductivity.constant
-    return max(bound, 1e-300)
 
 
 def _progress(steps: int, work: float, wanted: bool | None) -> Iterable[int]:
@@ -363,14 +174,7 @@ def refuse_steps(steps: float, dt: float, method: Method, exact: bool = True) ->
 def failed(spec: RunSpec, error: Exception, started: float) -> Result:
     """The result of a run the solver refused for its particles (status ``failed``)."""
     dim = spec.problem.dim
-    meta = {
-        "spec": spec.mapping,
-        "spec_hash": spec_hash(spec.mapping),
-        "versions": dict(_versions()),
-        "message": str(error),
-        "n_particles": 0,
-        "wall_s": time.perf_counter() - started,
-    }
+    meta = run_meta(spec.mapping, started, message=str(error), n_particles=0)
     return Result(
         x=np.zeros((0, dim)),
         u=np.zeros(0),
@@ -418,6 +222,10 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
     except SpecError as err:
         return failed(spec, err, started)
     refuse_oversize(size, spec)
+    if problem.velocity is not None:  # particles carried by the flow
+        from sph.motion.lagrangian import run_moving
+
+        return run_moving(spec, started)
     try:
         particles, ghosts, system, n_pairs = build_system(spec)
         u = problem.initial_values(particles.x)
@@ -483,31 +291,28 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
                     stepper.retime(float(schedule.dts[interval]))
     if message:
         log.info(message)  # also in meta["message"], which callers report
-    wall = time.perf_counter() - started
-    meta = {
-        "spec": spec.mapping,
-        "spec_hash": spec_hash(spec.mapping),
-        "versions": dict(_versions()),
-        "dt": dt_used,
-        "dt_min": schedule.dt_min,
-        "dt_requested": method.dt,
-        "dt_limit": dt_limit,
-        "spectral_radius": rho_A,
-        "max_real_eigenvalue": growth,
-        "steps": steps,
-        "t_end": t_end,
-        "n_particles": len(u),
-        "n_ghosts": len(ghosts),
-        "n_pairs": n_pairs,
-        "dx": particles.dx,
-        "h": method.h_factor * particles.dx,
-        "dx_min": particles.finest,
-        "h_min": method.h_factor * particles.finest,
-        "failed_step": failed_step,
-        "message": message,
-        "build_s": build_s,
-        "wall_s": wall,
-    }
+    meta = run_meta(
+        spec.mapping,
+        started,
+        dt=dt_used,
+        dt_min=schedule.dt_min,
+        dt_requested=method.dt,
+        dt_limit=dt_limit,
+        spectral_radius=rho_A,
+        max_real_eigenvalue=growth,
+        steps=steps,
+        t_end=t_end,
+        n_particles=len(u),
+        n_ghosts=len(ghosts),
+        n_pairs=n_pairs,
+        dx=particles.dx,
+        h=method.h_factor * particles.dx,
+        dx_min=particles.finest,
+        h_min=method.h_factor * particles.finest,
+        failed_step=failed_step,
+        message=message,
+        build_s=build_s,
+    )
     final = u if status == "diverged" else snapshots[-1]
     times = schedule.times
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
@@ -646,30 +451,28 @@ def _steady(
             + ("; try steady_solver: direct)" if solver == "amg" else ")")
         )
     snapshots = u[None, :]
-    meta = {
-        "spec": spec.mapping,
-        "spec_hash": spec_hash(spec.mapping),
-        "versions": dict(_versions()),
-        "dt": math.nan,
-        "dt_requested": None,
-        "dt_limit": math.nan,
-        "steps": 0,
-        "t_end": math.inf,
-        "n_particles": len(u),
-        "n_ghosts": len(ghosts),
-        "n_pairs": n_pairs,
-        "dx": particles.dx,
-        "h": spec.method.h_factor * particles.dx,
-        "dx_min": particles.finest,
-        "h_min": spec.method.h_factor * particles.finest,
-        "residual": residual,
-        "steady_solver": solver,
-        "iterations": iterations,
-        "failed_step": None,
-        "message": message,
-        "build_s": build_s,
-        "wall_s": time.perf_counter() - started,
-    }
+    meta = run_meta(
+        spec.mapping,
+        started,
+        dt=math.nan,
+        dt_requested=None,
+        dt_limit=math.nan,
+        steps=0,
+        t_end=math.inf,
+        n_particles=len(u),
+        n_ghosts=len(ghosts),
+        n_pairs=n_pairs,
+        dx=particles.dx,
+        h=spec.method.h_factor * particles.dx,
+        dx_min=particles.finest,
+        h_min=spec.method.h_factor * particles.finest,
+        residual=residual,
+        steady_solver=solver,
+        iterations=iterations,
+        failed_step=None,
+        message=message,
+        build_s=build_s,
+    )
     times = np.array([math.inf])
     flows, meta["heat_imbalance"] = heat_flows(system, snapshots, times)
     meta.update(heat_flow_note(system, spec.method))

@@ -18,6 +18,7 @@ so the stored heat and the flows balance to round-off.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -181,3 +182,31 @@ def fold_ghosts(row, col, w, diag, n_real, ghosts) -> tuple[sp.csr_matrix, sp.cs
     A.sum_duplicates()
     A.sort_indices()
     return A, B
+
+
+def heat_flows(
+    system: LinearSystem, snapshots: np.ndarray, times: np.ndarray
+) -> tuple[dict[str, np.ndarray], float]:
+    """The heat leaving through each boundary part at each stored time, and the largest
+    imbalance |d/dt stored heat + sum of flows - heat made by the source| relative to the
+    largest term or the heat moving inside, sum_i |rho_i C_i V_i du_i/dt| (round-off for a
+    conservative operator, also where no heat crosses the walls)."""
+    flow = system.flow
+    if snapshots.size == 0 or not np.all(np.isfinite(snapshots)):
+        return {}, math.nan
+    assert flow is not None  # build_system gives every system its flow map
+    if not flow.known:  # not a sum of pair fluxes: no flows (meta["heat_flow_note"] says why)
+        return {}, math.nan
+    steady = len(times) == 1 and times[0] == math.inf
+    at = [0.0 if steady else t for t in times]
+    rates = np.column_stack([flow.rates(u, t) for u, t in zip(snapshots, at)])
+    change = [flow.capacity * (system.A @ u + system.b_at(t)) for u, t in zip(snapshots, at)]
+    stored = np.array([c.sum() for c in change])
+    moving = max(np.abs(c).sum() for c in change)
+    heating = np.array([flow.heating(t) for t in at])
+    scale = max(np.abs(rates).max(), np.abs(stored).max(), np.abs(heating).max(), moving, 1e-300)
+    imbalance = float(np.abs(stored + rates.sum(axis=0) - heating).max() / scale)
+    flows: dict[str, np.ndarray] = {}
+    for k, name in enumerate(flow.sides):  # patches that share a name report their sum
+        flows[name] = flows.get(name, 0.0) + rates[k]
+    return flows, imbalance
