@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 from numpy.typing import ArrayLike
 
 from reference.common import Field, Solution, check_options, check_points, check_times
+from sph.problem.errors import SpecError
 from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, parse_problem
 
@@ -65,6 +66,17 @@ def _fem() -> ModuleType:
     return importlib.import_module("reference.fem")
 
 
+@METHODS.register("pulse")
+def _pulse() -> ModuleType:
+    """A Gaussian pulse carried by an affine flow (translation, rotation, shear): closed form."""
+    return importlib.import_module("reference.pulse")
+
+
+def moving_methods() -> list[str]:
+    """The methods that pose a problem with a ``velocity`` (their module says ``MOVING``)."""
+    return [m.name for m in METHODS.entries() if getattr(m.load(), "MOVING", False)]
+
+
 def solve(
     problem: Mapping[str, Any] | Problem,
     points: ArrayLike,
@@ -92,6 +104,12 @@ def field(
     every set of points; the series are summed at each set."""
     module = METHODS[METHODS.choose("method", method)].load()
     problem = parse_problem(problem)
+    if problem.velocity is not None and not getattr(module, "MOVING", False):
+        raise SpecError(
+            "velocity",
+            f"method {method!r} solves the heat equation in a material at rest; for a "
+            f"moving one use {' or '.join(moving_methods())}",
+        )
     times = check_times(times, problem)
     options = check_options(method, options, module.defaults(problem))
     return Field(problem, times, options, module)

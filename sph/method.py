@@ -26,7 +26,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.problem.errors import SpecError
 from sph.problem.method_keys import KEYS, Method, markdown, with_table
 from sph.problem.resolution import check_resolution
-from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, shared_problem
+from sph.problem.spec import METHOD_DEFAULTS, PROBLEM_KEYS, Problem, Regions, shared_problem
 from sph.problem.validate import mapping, plain, plain_data, unknown_key
 
 REGISTRIES = {r.kind: r for r in (KERNELS, OPERATORS, INTEGRATORS, GHOSTS)}  # by spec key
@@ -77,6 +77,8 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             "not unique (any constant is one); give a dirichlet or robin side",
         )
     GHOSTS[method.ghosts].check(problem)
+    if problem.velocity is not None:
+        _check_moving(problem, method)
     if method.resolution is not None:
         _check_resolution(problem, method)
     operator = OPERATORS[method.operator]
@@ -101,6 +103,29 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             f"{method.operator} discretises k Laplacian(u) and needs a "
             f"constant conductivity; use {' or '.join(general)} for "
             "div(k grad u) with variable k",
+        )
+
+
+def _check_moving(problem: Problem, method: Method) -> None:
+    """Refuse, naming the key, what particles carried by a flow do not support."""
+    if INTEGRATORS[method.integrator].tableau is None:
+        able = [i.name for i in INTEGRATORS.entries() if i.tableau is not None]
+        raise SpecError(
+            "integrator",
+            f"{method.integrator}: moving particles are advanced with their temperatures by "
+            f"an explicit Runge-Kutta tableau, one of {', '.join(able)}",
+        )
+    if method.ghosts != "mirror":
+        raise SpecError(
+            "ghosts",
+            f"{method.ghosts}: a fixed layer does not follow moving particles; use ghosts: "
+            "mirror (images of the particles, rebuilt at every stage)",
+        )
+    if method.resolution is not None and not method.resolution.uniform:
+        raise SpecError("resolution", "a graded lattice is not carried by a flow here")
+    if isinstance(problem.conductivity, Regions):
+        raise SpecError(
+            "materials", "material regions are fixed in space; a moving material has none here"
         )
 
 

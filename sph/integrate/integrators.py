@@ -25,7 +25,8 @@ from sph.problem.registry import Entry, Registry
 @dataclass(frozen=True)
 class Integrator(Entry):
     """A registered time integrator: order, matrix products per step, stability on the
-    negative real axis (stable for dt |lambda| <= limit), implicit or not."""
+    negative real axis (stable for dt |lambda| <= limit), implicit or not, and its
+    Butcher tableau where it is an explicit Runge-Kutta method."""
 
     name: str
     description: str
@@ -34,6 +35,9 @@ class Integrator(Entry):
     stages: int
     real_axis_limit: float
     implicit: bool = False
+    # (a, b, c) of an explicit Runge-Kutta method (Butcher 2008, sec. 23): what advances
+    # particles that move with their temperatures (sph.motion.lagrangian); None otherwise
+    tableau: tuple | None = None
 
 
 INTEGRATORS: Registry[Integrator] = Registry(
@@ -83,7 +87,7 @@ class Stepper:
         return out
 
 
-@INTEGRATORS.register("euler", order=1, stages=1, real_axis_limit=2.0)
+@INTEGRATORS.register("euler", order=1, stages=1, real_axis_limit=2.0, tableau=((), (1.0,), (0.0,)))
 class Euler(Stepper):
     """Forward Euler: u^{n+1} = u^n + dt D(u^n). Order 1."""
 
@@ -95,7 +99,9 @@ class Euler(Stepper):
         return new
 
 
-@INTEGRATORS.register("heun", order=2, stages=2, real_axis_limit=2.0)
+@INTEGRATORS.register(
+    "heun", order=2, stages=2, real_axis_limit=2.0, tableau=(((1.0,),), (0.5, 0.5), (0.0, 1.0))
+)
 class Heun(Stepper):
     """Predictor-corrector, order 2: the paper's "velocity Verlet" (docs/paper-notes.md).
 
@@ -140,7 +146,17 @@ class AsPrinted(Stepper):
         return new
 
 
-@INTEGRATORS.register("rk4", order=4, stages=4, real_axis_limit=2.785293563405)
+@INTEGRATORS.register(
+    "rk4",
+    order=4,
+    stages=4,
+    real_axis_limit=2.785293563405,
+    tableau=(
+        ((0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)),
+        (1 / 6, 1 / 3, 1 / 3, 1 / 6),
+        (0.0, 0.5, 0.5, 1.0),
+    ),
+)
 class RK4(Stepper):
     """Classical fourth-order Runge-Kutta: four stages per step."""
 

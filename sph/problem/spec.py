@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence  # faster isinstance than typing's aliases
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from sph.problem.anisotropy import is_tensor, parse_tensor
 from sph.problem.conditions import Condition, parse_condition
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, parse_expression
+from sph.problem.flows import Flow, check_flow, parse_velocity
 from sph.problem.geometry import Box, Shape, parse_shape
 from sph.problem.lattice import lattice_shape, spacing
 from sph.problem.validate import (
@@ -53,6 +54,7 @@ PROBLEM_KEYS = (
     "probes",
     "materials",
     "source",
+    "velocity",
 )
 METHOD_DEFAULTS: dict[str, Any] = {k: key.default for k, key in method_keys.KEYS.items()}
 MATERIAL_KEYS = ("conductivity", "density", "heat_capacity")
@@ -84,6 +86,7 @@ class Problem:
     tensor: tuple[tuple[float, ...], ...] | None = (
         None  # K of div(K grad u) (sph.problem.anisotropy)
     )
+    velocity: Flow | None = None  # the flow that carries the material (sph.problem.flows)
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -585,10 +588,14 @@ def problem_from(spec: Mapping) -> Problem:
         description=description,
         shape=shape,
         tensor=None if tensor is None else tuple(map(tuple, tensor[1])),
-        **material,
+        conductivity=material["conductivity"],
+        density=material["density"],
+        heat_capacity=material["heat_capacity"],
     )
     if tensor is not None:
         _tensor_walls(problem)
+    if "velocity" in spec:
+        problem = replace(problem, velocity=_velocity(spec["velocity"], problem))
     if problem.steady and problem.unsteady_data:
         raise SpecError(
             "t_end",
@@ -596,6 +603,29 @@ def problem_from(spec: Mapping) -> Problem:
             "(a steady state needs constant data); give a t_end",
         )
     return problem
+
+
+def _velocity(value: Any, problem: Problem) -> Flow:
+    """The ``velocity`` key, checked against the problem: no steady state, no divergence,
+    no flow across a wall (``sph.problem.flows.check_flow``)."""
+    flow = parse_velocity(value, problem.dim)
+    if problem.steady:
+        raise SpecError("velocity", "a moving material has no steady state here; give a t_end")
+    walls = []
+    for name, side, condition in problem.parts():
+        if condition.periodic:
+            continue
+        points = problem.wall_points(side)
+        if problem.shape is None:
+            normal = np.zeros(problem.dim)
+            normal[AXES.index(side[0])] = 1.0 if side[1] == "+" else -1.0
+            normals = np.broadcast_to(normal, points.shape)
+        else:
+            normals = problem.shape.project(points)[1]
+        walls.append((name, points, normals))
+    inside = problem.shape.contains if problem.shape is not None else None
+    check_flow(flow, problem.domain, walls, inside, problem.t_end)
+    return flow
 
 
 def _tensor_walls(problem: Problem) -> None:

@@ -11,6 +11,9 @@ from sph.problem import catalogue
 from sph.problem.errors import SpecError
 from sph.problem.spec import PROBLEM_KEYS, parse_problem
 
+# the references that solve any problem they can pose (reference.pulse has one closed form)
+SOLVERS = ("analytic", "fd", "fem")
+
 CATALOGUE = catalogue.load()
 
 
@@ -54,7 +57,7 @@ def test_catalogue_entries_are_valid_problems_with_a_description():
 def test_the_three_agree_on_the_paper_plate():
     problem = CATALOGUE["paper_2d"]
     points = interior(problem)
-    u = {m: reference.solve(problem, points, [0.05], method=m).u[0] for m in reference.METHODS}
+    u = {m: reference.solve(problem, points, [0.05], method=m).u[0] for m in SOLVERS}
     for a, b in [("analytic", "fd"), ("analytic", "fem"), ("fd", "fem")]:
         assert np.abs(u[a] - u[b]).max() <= 2e-3, (a, b)
     assert np.abs(u["fem"] - u["analytic"]).max() <= 1e-4  # Q2 is much closer than FD at 80^2
@@ -96,7 +99,7 @@ def test_insulated_catalogue_case_keeps_its_mean_in_all_three():
 def test_the_three_agree_on_the_cube():
     problem = CATALOGUE["cube_3d"]
     points = interior(problem, count=100)
-    u = {m: reference.solve(problem, points, None, method=m).u[-1] for m in reference.METHODS}
+    u = {m: reference.solve(problem, points, None, method=m).u[-1] for m in SOLVERS}
     assert np.abs(u["fd"] - u["analytic"]).max() < 6e-3  # 16^3 cells
     assert np.abs(u["fem"] - u["analytic"]).max() < 1e-3  # Q2 on 6^3 elements
 
@@ -113,7 +116,7 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("method", list(reference.METHODS))
+@pytest.mark.parametrize("method", SOLVERS)
 @pytest.mark.parametrize("change, key", BAD)
 def test_bad_problems_get_the_solver_parser_message(method, change, key):
     problem = {**CATALOGUE["paper_1d"], **change}
@@ -125,7 +128,7 @@ def test_bad_problems_get_the_solver_parser_message(method, change, key):
     assert str(got.value) == str(expected.value)
 
 
-@pytest.mark.parametrize("method", list(reference.METHODS))
+@pytest.mark.parametrize("method", SOLVERS)
 def test_meta_is_plain_json(method):
     sol = reference.solve(CATALOGUE["paper_1d"], [[0.5]], [0.0, 0.5], method=method)
     meta = json.loads(json.dumps(sol.meta))

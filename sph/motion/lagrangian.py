@@ -1,0 +1,189 @@
+"""Particles carried by a prescribed flow: the heat equation in the material frame.
+
+With the velocity v(x, t) of ``velocity`` (``sph.problem.flows``) the state is the pair
+(x, u), positions and temperatures, and
+
+    dx_i/dt = v(x_i, t),    du_i/dt = (A(x) u + b(x, t))_i,
+
+A(x) u + b the operator assembled over the particles at their current positions (their
+ghosts rebuilt from them: mirror images of the walls, copies across periodic sides;
+``sph.solver.assemble``). Both are advanced by the same explicit Runge-Kutta tableau
+(Butcher 2008, sec. 23), so the pair keeps the integrator's order: each stage
+s moves the positions X_s = x + dt sum_j a_sj v(X_j, t_j) and the temperatures
+U_s = u + dt sum_j a_sj (A(X_j) U_j + b(X_j, t_j)) together, and assembles A at X_s.
+The neighbours are found again at every stage (no skin: a stage's operator is the one of
+its positions, exactly). A particle that crosses a periodic side is wrapped back into
+the box. Volumes are constant, exact for the incompressible flows the key admits.
+
+The step: ``dt: auto`` takes the smaller of dt_safety times the stability limit of the
+operator at t = 0 and the advective limit CFL h / max |v| (a particle moves at most a
+quarter of h a step, so its neighbours change gradually); the largest diagonal entry of A at each step over its value at t = 0 is recorded
+(``meta["stiffening"]``): a flow that packs particles raises it, and with it the
+operator's spectral radius (for these M-matrix-like operators at most twice that entry).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+
+import numpy as np
+
+from sph.discretise.assembly import LinearSystem, heat_flows
+from sph.discretise.ghosts import Ghosts
+from sph.discretise.kernels import KERNELS
+from sph.discretise.operators import OPERATORS
+from sph.discretise.particles import Particles, make_particles
+from sph.discretise.system import assemble
+from sph.integrate.integrators import INTEGRATORS
+from sph.integrate.stability import spectrum_bounds
+from sph.method import RunSpec, steps_to, time_step
+from sph.motion.disorder import FIELDS, measure
+from sph.problem.bounds import max_principle_bound
+from sph.problem.errors import SpecError
+from sph.problem.spec import AXES, Problem
+from sph.result import Result, run_meta
+
+CFL = 0.25  # dt <= CFL h / max |v| (Monaghan 1992, sec. 10) with dt: auto
+GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: diverged
+
+
+def _periodic_axes(problem: Problem) -> list[int]:
+    return [
+        a
+        for a in range(problem.dim)
+        if problem.shape is None and problem.boundary[AXES[a] + "-"].periodic
+    ]
+
+
+def _wrap(x: np.ndarray, problem: Problem, axes: list[int]) -> np.ndarray:
+    """Positions moved back into the box across its periodic sides."""
+    for a in axes:
+        lo, hi = problem.domain[a]
+        x[:, a] = lo + np.mod(x[:, a] - lo, hi - lo)
+    return x
+
+
+def run_moving(spec: RunSpec, started: float) -> Result:
+    """One run on moving particles (module docstring), as ``sph.run`` returns it."""
+    problem, method = spec.problem, spec.method
+    flow = problem.velocity
+    assert flow is not None
+    integrator = INTEGRATORS[method.integrator]
+    assert integrator.tableau is not None  # sph.method refuses the others
+    a_coef, b_coef, c_coef = integrator.tableau
+    kernel = KERNELS[method.kernel]
+    start = make_particles(problem, method.nx, method.jitter, method.seed, method.particles)
+    h = method.h_factor * start.dx
+    ghosts, system, n_pairs = assemble(problem, method, start)
+    build_s = time.perf_counter() - started
+    axes = _periodic_axes(problem)
+    moved = lambda x: dataclasses.replace(start, x=_wrap(x, problem, axes), centres=None)
+    rho_A, growth = spectrum_bounds(system.A, OPERATORS[method.operator].self_adjoint)
+    dt_limit = integrator.real_axis_limit / rho_A if rho_A > 0 else math.inf
+    t_end = spec.t_end
+    dt = time_step(method, dt_limit, t_end)
+    if method.dt is None:  # the advective limit too: a particle moves at most CFL h a step
+        speed = (
+            float(np.abs(flow(start.x, 0.0)).max())
+            if not flow.uses_time
+            else max(float(np.abs(flow(start.x, t)).max()) for t in np.linspace(0, t_end, 9))
+        )
+        if speed > 0:
+            dt = min(dt, CFL * h / speed)
+    schedule = steps_to(t_end, dt, problem.output_times)
+    if not schedule.steps <= method.max_steps:
+        raise SpecError("max_steps", f"the run needs {schedule.steps} steps, above max_steps")
+    diagonal0 = float(np.abs(system.A.diagonal()).max())
+    x, u = start.x.copy(), problem.initial_values(start.x)
+    limit = GROWTH_LIMIT * max_principle_bound(problem, x, u, t_end)
+    scale = limit if limit < sys.float_info.max else sys.float_info.max
+    n_times = len(schedule.times)
+    snapshots = np.full((n_times, len(u)), np.nan)
+    positions = np.full((n_times, *x.shape), np.nan)
+    disorder: dict[str, list[float]] = {name: [] for name in FIELDS}
+    flows: dict[str, list[float]] = {}
+    imbalance, stiffening, status, message, t, taken = 0.0, 1.0, "ok", "", 0.0, 0
+
+    def store(k: int, particles: Particles, system: LinearSystem, ghosts: Ghosts) -> float:
+        snapshots[k], positions[k] = u, particles.x
+        measured = measure(particles.x, particles.volume, ghosts, kernel, h)
+        for name, number in measured.items():
+            disorder[name].append(number)
+        booked, worst = heat_flows(system, u[None, :], np.array([schedule.times[k]]))
+        for side, values in booked.items():
+            flows.setdefault(side, []).append(float(values[0]))
+        return worst
+
+    def rates(X: np.ndarray, U: np.ndarray, ts: float, reuse: bool) -> tuple[np.ndarray, ...]:
+        """(dx/dt, du/dt) at the stage state (X, U) and time ts."""
+        here = moved(X)
+        stage = system if reuse else assemble(problem, method, here)[1]
+        return flow(here.x, ts), stage.A @ U + stage.b_at(ts), stage.A.diagonal()
+
+    for k, (count, dt) in enumerate(zip(schedule.counts, schedule.dts)):
+        for n in range(int(count)):
+            slopes_x: list[np.ndarray] = []
+            slopes_u: list[np.ndarray] = []
+            for s, ts in enumerate(t + np.asarray(c_coef) * dt):
+                X, U = x.copy(), u.copy()
+                for j, a in enumerate(a_coef[s - 1] if s else ()):
+                    X += dt * a * slopes_x[j]
+                    U += dt * a * slopes_u[j]
+                vx, vu, diagonal = rates(X, U, float(ts), reuse=s == 0 and taken == 0)
+                slopes_x.append(vx)
+                slopes_u.append(vu)
+                if s == 0:
+                    stiffening = max(stiffening, float(np.abs(diagonal).max()) / diagonal0)
+            x = _wrap(x + dt * sum(b * v for b, v in zip(b_coef, slopes_x)), problem, axes)
+            u = u + dt * sum(b * v for b, v in zip(b_coef, slopes_u))
+            taken += 1
+            t = float(schedule.times[k]) if n == count - 1 else t + dt
+            if not np.abs(u).max() <= scale:
+                status = "diverged"
+                message = f"diverged at step {taken} of {schedule.steps} (t = {t:.4g})"
+                break
+        if status != "ok":
+            break
+        here = moved(x.copy())
+        stored_ghosts, stored_system, _pairs = assemble(problem, method, here)
+        imbalance = max(imbalance, store(k, here, stored_system, stored_ghosts))
+    meta = run_meta(
+        spec.mapping,
+        started,
+        dt=float(schedule.dts.max()),
+        dt_min=schedule.dt_min,
+        dt_limit=dt_limit,
+        spectral_radius=rho_A,
+        max_real_eigenvalue=growth,
+        steps=schedule.steps,
+        t_end=t_end,
+        n_particles=len(u),
+        n_ghosts=len(ghosts),
+        n_pairs=n_pairs,
+        dx=start.dx,
+        h=h,
+        message=message,
+        build_s=build_s,
+        heat_imbalance=imbalance if status == "ok" else math.nan,
+        stiffening=stiffening,
+        disorder=disorder,
+        heat=[float(system.flow.capacity @ s) for s in snapshots] if system.flow else [],
+        heat_initial=float(system.flow.capacity @ problem.initial_values(start.x))
+        if system.flow
+        else math.nan,
+    )
+    return Result(
+        x=x,
+        u=u.copy(),
+        volume=start.volume,
+        times=schedule.times,
+        snapshots=snapshots,
+        status=status,
+        meta=meta,
+        heat_flow={side: np.array(v) for side, v in flows.items()},
+        rho_c=system.flow.capacity / start.volume if system.flow is not None else None,
+        positions=positions,
+    )

@@ -1,0 +1,148 @@
+"""Particles carried by a flow (sph.motion.lagrangian): the moving machinery against the
+solver at rest, the exact pulse, conservation, the time order of the coupled pair, and
+what it refuses."""
+
+import math
+
+import numpy as np
+import pytest
+
+import reference
+import sph
+
+PERIODIC = {"type": "periodic"}
+WALL = {"type": "neumann", "flux": 0}
+PROBLEM = {
+    "dim": 2,
+    "domain": [[0, 1], [0, 1]],
+    "diffusivity": 0.01,
+    "initial": "sin(2*pi*x)*cos(2*pi*y) + 1",
+    "boundary": {"default": PERIODIC},
+    "t_end": 0.5,
+    "output_times": [0.25],
+}
+MODE = {**PROBLEM, "nx": 16, "integrator": "rk4", "dt": 0.01}
+SIGMA = 0.1
+SHEAR_PROBLEM = {
+    "dim": 2,
+    "domain": [[-1, 1], [-0.7, 0.7]],
+    "diffusivity": 2e-3,
+    "initial": f"exp(-(x**2 + y**2) / (2*{SIGMA}**2))",
+    "boundary": {"x-": PERIODIC, "x+": PERIODIC, "y-": WALL, "y+": WALL},
+    "t_end": 1.0,
+    "velocity": {"flow": "shear", "rate": 1.5},
+}
+SHEAR = {**SHEAR_PROBLEM, "integrator": "heun"}
+
+
+@pytest.mark.parametrize("operator", ["laplace", "gradient", "corrected"])
+def test_a_translated_lattice_has_the_errors_of_the_lattice_at_rest(operator):
+    """A uniform translation moves the lattice rigidly: against the exact (shifted) mode the
+    moving run's error is the run at rest's, particle for particle, to round-off."""
+    speed = [1.0, -0.5]
+    rest = sph.run({**MODE, "operator": operator})
+    moving = sph.run(
+        {**MODE, "operator": operator, "velocity": {"flow": "translation", "speed": speed}}
+    )
+    assert moving.ok and moving.positions.shape == (2, 256, 2)
+    shift = np.array(speed) * MODE["t_end"]
+    assert np.abs(np.mod(rest.x + shift, 1.0) - moving.x).max() < 1e-12
+    exact_rest = reference.solve(PROBLEM, rest.x, rest.times).u
+    carried = {**PROBLEM, "velocity": {"flow": "translation", "speed": speed}}
+    exact_moving = np.array(
+        [reference.solve(carried, p, [t]).u[0] for p, t in zip(moving.positions, moving.times)]
+    )
+    error_rest, error_moving = rest.snapshots - exact_rest, moving.snapshots - exact_moving
+    assert np.abs(error_rest).max() > 1e-5  # a discretisation error to compare
+    assert np.abs(error_moving - error_rest).max() < 1e-12
+
+
+@pytest.mark.parametrize("operator", ["laplace", "gradient"])
+@pytest.mark.parametrize(
+    "flow, boundary",
+    [
+        ({"flow": "taylor_green", "amplitude": 0.5}, {"default": PERIODIC}),
+        ({"flow": "shear", "rate": 1.0}, {"x-": PERIODIC, "x+": PERIODIC, "y-": WALL, "y+": WALL}),
+    ],
+    ids=["taylor_green", "shear"],
+)
+def test_conservative_operators_keep_the_heat_on_moving_particles(operator, flow, boundary):
+    result = sph.run(
+        {**MODE, "operator": operator, "velocity": flow, "boundary": boundary, "jitter": 0.1}
+    )
+    assert result.ok
+    heat = np.array(result.meta["heat"]) / result.meta["heat_initial"] - 1
+    assert np.abs(heat).max() < 1e-13
+    assert result.meta["heat_imbalance"] < 1e-12
+
+
+def test_the_sheared_pulse_converges_to_the_closed_form():
+    errors = []
+    for nx in (20, 40):
+        result = sph.run({**SHEAR, "nx": nx, "operator": "corrected"})
+        exact = reference.solve(SHEAR_PROBLEM, result.x, [1.0], "pulse", center=[0, 0], width=SIGMA)
+        errors.append(np.abs(result.u - exact.u[0]).max())
+    order = math.log2(errors[0] / errors[1])
+    assert errors[1] < 0.05 and order > 1.4, (errors, order)
+
+
+@pytest.mark.parametrize("integrator, order", [("heun", 2), ("rk4", 4)])
+def test_positions_and_temperatures_advance_at_the_integrators_order(integrator, order):
+    """The Taylor-Green cells with the quintic spline (whose pair weights are smooth where
+    a pair leaves the support): positions and field against a run at a step 16 times
+    smaller, at dt and dt / 2."""
+    spec = {
+        **MODE,
+        "velocity": {"flow": "taylor_green", "amplitude": 0.5},
+        "operator": "gradient",
+        "kernel": "quintic_spline",
+        "integrator": integrator,
+        "output_times": [],
+    }
+    runs = {dt: sph.run({**spec, "dt": dt}) for dt in (0.05, 0.025, 0.0015625)}
+    fine = runs[0.0015625]
+    position = [np.abs(runs[dt].x - fine.x).max() for dt in (0.05, 0.025)]
+    field = [np.abs(runs[dt].u - fine.u).max() for dt in (0.05, 0.025)]
+    assert math.log2(position[0] / position[1]) > order - 0.3, position
+    assert math.log2(field[0] / field[1]) > order - 0.3, field
+
+
+def test_disorder_grows_where_the_flow_packs_particles_and_not_under_translation():
+    times = {"output_times": [0.0, 0.25]}
+    translated = sph.run({**MODE, **times, "velocity": {"flow": "translation", "speed": [1, 0]}})
+    cells = sph.run({**MODE, **times, "velocity": {"flow": "taylor_green", "amplitude": 1.0}})
+    moment = translated.meta["disorder"]["moment_max"]
+    assert len(moment) == 3 and max(moment) < 1e-12  # a lattice: the first moment vanishes
+    packed = cells.meta["disorder"]
+    assert packed["moment_max"][0] < 1e-12 and packed["moment_max"][-1] > 1e-2
+    assert packed["sum_max"][-1] > 100 * packed["sum_max"][0]
+
+
+def test_a_moving_result_keeps_its_positions_through_a_file(tmp_path):
+    result = sph.run({**MODE, "velocity": {"flow": "taylor_green"}, "output_times": []})
+    back = sph.Result.load(result.save(tmp_path / "moving.npz"))
+    assert np.array_equal(back.positions, result.positions)
+    assert back.meta["disorder"] == result.meta["disorder"]
+
+
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        ({"integrator": "crank_nicolson"}, "integrator"),
+        ({"ghosts": "wall", "boundary": {"default": WALL}, "velocity": ["0", "0"]}, "ghosts"),
+        ({"resolution": {"near": ["x-"], "finest": 0.5}}, "resolution"),
+        (
+            {
+                "materials": [{"where": "x < 0.5", "conductivity": 2}, {"conductivity": 1}],
+                "diffusivity": None,
+            },
+            "materials",
+        ),
+    ],
+)
+def test_what_moving_particles_do_not_support_is_refused(change, key):
+    spec = {**MODE, "velocity": {"flow": "taylor_green"}, **change}
+    spec = {k: v for k, v in spec.items() if v is not None}
+    with pytest.raises(sph.SpecError) as err:
+        sph.parse_spec(spec)
+    assert err.value.key == key
