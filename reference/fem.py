@@ -37,6 +37,19 @@ the four nearest steps (error O(dt^4), below the scheme's O(dt^2)).
 The step: ``dt="auto"`` is t_max / 1000, at most a twentieth of the first positive output
 time, at least t_max / 20000.
 
+A graded mesh (``resolution``, the mapping of the SPH method key of that name:
+``sph.problem.resolution``, docs/graded-resolution.md): the size field
+
+    s(d) = min(h, f + alpha max(d - band, 0)),   f = finest h,   alpha = (g - 1) / (g + 1),
+
+h = L_0 / n the uniform mesh's element size and g the ``grading``. On a box d is the
+distance along each axis to that axis's feature coordinates, and the nodes of an axis with
+a feature are the SPH graded lattice's cell edges at dx = h (``axis_edges``: they
+equidistribute 1 / s; Thompson, Warsi & Mastin 1985, ch. 8), the other axes uniform: a
+graded SPH run at nx and a graded FEM run at n = nx share one size field. A shape's gmsh
+mesh takes s of the Euclidean distance to the nearest point and bounding-box side plane
+as its background size (``reference.meshing``).
+
 A domain other than a box (``problem.shape``, 2D and 3D) is meshed by gmsh
 (``reference.meshing``) into triangles or tetrahedra of size h = (the bounding box's width
 along axis 0) / n; for order 2 the mesh is of second order (MeshTri2 / MeshTet2: the edge
@@ -65,6 +78,13 @@ from skfem.helpers import dot, grad
 
 from reference.common import PATCHES, Refusal, Solution, finite_solution, pose
 from sph.problem.errors import SpecError
+from sph.problem.resolution import (
+    Resolution,
+    axis_edges,
+    axis_uniform,
+    check_resolution,
+    parse_resolution,
+)
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import choice, integer, number
 
@@ -99,20 +119,44 @@ ELEMENTS = {
 
 def defaults(problem: Problem) -> dict:
     cells = CELLS[problem.dim][0] if problem.shape is None else SIMPLICES.get(problem.dim)
-    return {"n": N[problem.dim], "order": 2, "cells": cells, "dt": "auto"}
+    return {"n": N[problem.dim], "order": 2, "cells": cells, "dt": "auto", "resolution": None}
 
 
-def _mesh(problem: Problem, n: int, cells: str, order: int) -> skfem.Mesh:
+def graded(problem: Problem, value) -> Resolution | None:
+    """The ``resolution`` option parsed (``parse_resolution``: a SpecError names the entry,
+    ``resolution.finest``) and checked against the (bounding) box: sides of its dimension,
+    points inside it; None for none, or for a field that is h everywhere (``finest: 1``)."""
+    if value is None:
+        return None
+    resolution = parse_resolution("resolution", value)
+    check_resolution(resolution, problem.dim, problem.domain, {})
+    return None if resolution.uniform else resolution
+
+
+def box_nodes(problem: Problem, n: int, resolution: Resolution | None) -> list[np.ndarray]:
+    """The nodes of each axis of a box's tensor mesh: round(n L_a / L_0) elements of the
+    axis, uniform; an axis with a feature of ``resolution`` the SPH graded lattice's cell
+    edges at dx = L_0 / n (module docstring)."""
     lengths = problem.lengths
+    out = []
+    for axis, (lo, hi) in enumerate(problem.domain):
+        count = max(1, round(n * (hi - lo) / lengths[0]))
+        if resolution is None or axis_uniform(resolution, axis, lo, hi):
+            out.append(np.linspace(lo, hi, count + 1))
+        else:
+            out.append(axis_edges(lo, hi, float(lengths[0] / n), count, resolution, axis))
+    return out
+
+
+def _mesh(
+    problem: Problem, n: int, cells: str, order: int, resolution: Resolution | None
+) -> skfem.Mesh:
     if problem.shape is not None:  # gmsh, curved walls to second order (reference.meshing)
         from reference.meshing import mesh_shape
 
-        return mesh_shape(problem.shape, float(lengths[0] / n), order)
-    nodes = [
-        np.linspace(lo, hi, max(1, round(n * (hi - lo) / lengths[0])) + 1)
-        for lo, hi in problem.domain
-    ]
-    return MESHES[cells].init_tensor(*nodes)
+        h = float(problem.lengths[0] / n)
+        return mesh_shape(problem.shape, h, order, resolution, problem.domain)
+    return MESHES[cells].init_tensor(*box_nodes(problem, n, resolution))
 
 
 def _material(problem: Problem, x: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -442,8 +486,8 @@ def unknowns(problem: Problem, options: dict) -> int:
     from skfem.assembly import Dofs
 
     n, order = integer("n", options["n"], minimum=1), integer("order", options["order"])
-    cells = options["cells"]
-    return int(Dofs(_mesh(problem, n, cells, order), ELEMENTS[cells, order]()).N)
+    cells, resolution = options["cells"], graded(problem, options["resolution"])
+    return int(Dofs(_mesh(problem, n, cells, order, resolution), ELEMENTS[cells, order]()).N)
 
 
 def discretise(problem: Problem, times: np.ndarray, options: dict):
@@ -467,7 +511,7 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             f"a domain other than a box is meshed by gmsh into "
             f"{SIMPLICES[problem.dim]} cells, not {cells}",
         )
-    mesh = _mesh(problem, n, cells, order)
+    mesh = _mesh(problem, n, cells, order, graded(problem, options["resolution"]))
     basis = skfem.Basis(mesh, ELEMENTS[cells, order]())
     h = float(problem.lengths[0] / n)
 

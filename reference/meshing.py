@@ -14,6 +14,18 @@ surfaces: the walls are represented by piecewise quadratics, to O(h^3) in positi
 (isoparametric P2 on skfem's MeshTri2 / MeshTet2). ``order`` 1 keeps straight-sided
 elements (walls to O(h^2)). gmsh runs headless; it is started (and finalised) here unless
 the caller has started it, in which case a model of its own is added and removed.
+
+Graded (a ``resolution``, ``sph.problem.resolution``): the element size is gmsh's
+background field s = min(h, f + alpha max(d - band, 0)), f = finest h, alpha = (g - 1) /
+(g + 1) for the grading g, of the Euclidean distance d to the nearest feature: a
+``Distance`` field to each point (an OpenCASCADE point of its own, in no entity of the
+shape, so the mesh does not pass through it) and a ``MathEval`` field |x_a - wall| to each
+named side plane of the bounding box; each goes through a ``Threshold`` field (SizeMin f
+below DistMin = band, SizeMax h from DistMax = band + (h - f) / alpha, linear between:
+s exactly) and their ``Min`` is the background mesh (Geuzaine & Remacle 2009, sec. 5;
+the gmsh manual, "Specifying mesh element sizes"). The size is then read from the field
+alone, not extended from the boundary; still one thread, so the same call gives the same
+mesh.
 """
 
 from __future__ import annotations
@@ -23,6 +35,7 @@ import skfem
 
 from sph.problem.errors import SpecError
 from sph.problem.geometry import Annulus, Ball, Box, Composite, Cylinder, Polygon, Shape
+from sph.problem.resolution import Resolution
 
 # gmsh element types: (dim, order) -> (type number, node permutation to skfem's order)
 TYPES = {
@@ -78,9 +91,48 @@ def _build(occ, shape: Shape) -> list[tuple[int, int]]:
     raise SpecError("domain", f"method 'fem' cannot mesh a {type(shape).__name__}")
 
 
-def mesh_shape(shape: Shape, h: float, order: int) -> skfem.Mesh:
-    """A conforming simplex mesh of ``shape`` with elements of size about ``h``; of second
-    order geometry (curved walls to O(h^3)) for ``order`` 2 (module docstring)."""
+def _size_field(resolution: Resolution, h: float, box) -> None:
+    """The background size field of a graded mesh (module docstring): the minimum over the
+    features of a Threshold of each one's distance. ``box`` is the shape's bounding box
+    [[lo, hi], ...], the planes of ``resolution.near``."""
+    import gmsh
+
+    field = gmsh.model.mesh.field
+    finest = resolution.finest * h
+    distances = []
+    for point in resolution.points:
+        xyz = (*point, 0.0) if len(point) == 2 else point
+        distance = field.add("Distance")
+        field.setNumbers(distance, "PointsList", [gmsh.model.occ.addPoint(*xyz)])
+        distances.append(distance)
+    for side in resolution.near:
+        axis = "xyz".index(side[0])
+        wall = float(box[axis][0 if side[1] == "-" else 1])
+        plane = field.add("MathEval")
+        field.setString(plane, "F", f"Abs({side[0]} - ({wall!r}))")
+        distances.append(plane)
+    gmsh.model.occ.synchronize()
+    thresholds = []
+    for distance in distances:
+        threshold = field.add("Threshold")
+        field.setNumber(threshold, "InField", distance)
+        field.setNumber(threshold, "SizeMin", finest)
+        field.setNumber(threshold, "SizeMax", h)
+        field.setNumber(threshold, "DistMin", resolution.band)
+        field.setNumber(threshold, "DistMax", resolution.band + (h - finest) / resolution.slope)
+        thresholds.append(threshold)
+    smallest = field.add("Min")
+    field.setNumbers(smallest, "FieldsList", thresholds)
+    field.setAsBackgroundMesh(smallest)
+
+
+def mesh_shape(
+    shape: Shape, h: float, order: int, resolution: Resolution | None = None, box=None
+) -> skfem.Mesh:
+    """A conforming simplex mesh of ``shape`` with elements of size about ``h``, or graded
+    by ``resolution`` from h down to its finest fraction of h near its points and the
+    planes of the sides of ``box`` (the bounding box) it names; of second order geometry
+    (curved walls to O(h^3)) for ``order`` 2 (module docstring)."""
     import gmsh
 
     dim = shape.dim
@@ -108,6 +160,11 @@ def mesh_shape(shape: Shape, h: float, order: int) -> skfem.Mesh:
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
         gmsh.option.setNumber("Mesh.ElementOrder", 1)
+        # a graded size is the field's alone; uniform, gmsh's default (a caller's session
+        # may have set it otherwise)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0 if resolution else 1)
+        if resolution is not None:
+            _size_field(resolution, h, box)
         try:
             gmsh.model.mesh.generate(dim)
             if order == 2:
