@@ -360,27 +360,42 @@ $defs:
       check:
         description: >-
           a reference solver evaluated at the case's probe points beside the runs (is the
-          set-up itself the standard's?); no heat flows
+          set-up itself the standard's?), or a list of them (each a family of its own in the
+          work precision, e.g. finite elements on a uniform and on a graded mesh); no heat
+          flows
+        # if/then/else, not oneOf: a mistake is reported by the branch its type takes, and
+        # only that branch fills in defaults
+        if: {type: array}
+        then: {items: {$ref: "#/$defs/reference_check"}, minItems: 1}
+        else: {$ref: "#/$defs/reference_check"}
+
+  reference_check:
+    type: object
+    additionalProperties: false
+    required: [method]
+    properties:
+      method: {type: string, description: a method of reference.solve (reference.METHODS)}
+      name:
+        description: >-
+          the check's label in the tables beside its method, in place of its options that
+          are mappings or lists (fem's resolution): fem (graded, n = 50, order = 1)
+        type: string
+        pattern: "^[^(),=\\s]([^(),=]*[^(),=\\s])?$"
+      options: {type: object, default: {}, description: its resolution options}
+      sizes:
+        description: >-
+          a solve per size: the method's resolution option (n for fem, nx for fd) and
+          its values, e.g. {n: [20, 40, 80]}, each solve with the other options; the
+          option is then not in options
         type: object
-        additionalProperties: false
-        required: [method]
-        properties:
-          method: {type: string, description: a method of reference.solve (reference.METHODS)}
-          options: {type: object, default: {}, description: its resolution options}
-          sizes:
-            description: >-
-              a solve per size: the method's resolution option (n for fem, nx for fd) and
-              its values, e.g. {n: [20, 40, 80]}, each solve with the other options; the
-              option is then not in options
-            type: object
-            minProperties: 1
-            maxProperties: 1
-            propertyNames: {enum: [n, nx]}
-            additionalProperties:
-              type: array
-              items: {type: integer, minimum: 1}
-              minItems: 1
-              uniqueItems: true
+        minProperties: 1
+        maxProperties: 1
+        propertyNames: {enum: [n, nx]}
+        additionalProperties:
+          type: array
+          items: {type: integer, minimum: 1}
+          minItems: 1
+          uniqueItems: true
 
   paper_figure:
     type: object

@@ -10,8 +10,8 @@ freedom (the summary's ``unknowns`` column where it has one, else ``n_particles`
 :func:`points` gives a row per run with a finite ratio and a known count, each in a
 *family* and a *line*: the SPH runs are one family, a line per configuration of their
 study (``standard.configuration``: the run id without its ``nx=`` part); the reference
-checks are a family per method and options other than the resolution (``fem``, ``fem
-(mesh = graded)``), one line each. :func:`cheapest` gives per case and family the cheapest
+checks are a family per method, name and options other than the resolution (``fem``,
+``fem (graded)``), one line each. :func:`cheapest` gives per case and family the cheapest
 run whose pass holds at every finer size of its line (``passed_finer``): the fewest
 unknowns; for SPH the run ``standard.summary`` marks cheapest (then fewer pairs, then the
 shorter wall time). :func:`not_drawn` names the runs :func:`points` leaves out.
@@ -69,8 +69,9 @@ def _unknowns(summary: pd.DataFrame) -> pd.Series:
 
 
 def family(solver: str, run_id: str) -> str:
-    """'SPH' for an SPH run; a check's method and its options other than the resolution
-    (``fem (n = 40, order = 1)`` -> ``fem (order = 1)``)."""
+    """'SPH' for an SPH run; a check's method, name and options other than the resolution
+    (``fem (n = 40, order = 1)`` -> ``fem (order = 1)``, ``fem (graded, n = 5)`` -> ``fem
+    (graded)``)."""
     return SPH_FAMILY if solver == SPH else configuration(run_id)
 
 

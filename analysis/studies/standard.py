@@ -25,11 +25,13 @@ configuration in the study: the runs whose ids differ only in their ``nx=`` part
 passes at one coarse nx by chance and fails at every finer one; such a pass is not the
 configuration's, and it is neither the cheapest run nor a case passed.
 
-A case may also name a reference solver (``check`` in the config, e.g. finite elements)
-evaluated at its probe points: its rows (``solver`` = the method) show whether the set-up
-itself reproduces the published values, so that a miss of the SPH runs is theirs and
-not the set-up's. A check gives no heat flows (its rows there are empty) and is never a
-candidate for the cheapest run.
+A case may also name reference solvers (``check`` in the config, one or a list, e.g.
+finite elements on a uniform and on a graded mesh) evaluated at its probe points: their
+rows (``solver`` = the method) show whether the set-up itself reproduces the published
+values, so that a miss of the SPH runs is theirs and not the set-up's. A check gives no
+heat flows (its rows there are empty) and is never a candidate for the cheapest run. A
+check's ``name`` stands in its label for the options that are mappings or lists (a
+graded mesh's ``resolution``): ``fem (graded, n = 50, order = 1)``.
 """
 
 from __future__ import annotations
@@ -441,11 +443,22 @@ def run_record(result, study: str, run_id: str) -> dict:
 RESOLUTION_OPTIONS = ("n", "nx")
 
 
-def check_label(method: str, options: Mapping) -> str:
-    """``fem (n = 40, order = 1)``: the method and its options, as a check's run_id."""
-    return method + (
-        " (" + ", ".join(f"{k} = {v}" for k, v in options.items()) + ")" if options else ""
-    )
+def case_checks(entry: Mapping) -> list[dict]:
+    """The checks of a case's config entry: its ``check``, one mapping or a list of them
+    (none: [])."""
+    check = entry.get("check")
+    if not check:
+        return []
+    return [dict(c) for c in (check if isinstance(check, (list, tuple)) else [check])]
+
+
+def check_label(method: str, options: Mapping, name: str | None = None) -> str:
+    """``fem (n = 40, order = 1)``: the method and its options, as a check's run_id; a
+    ``name`` first among them and in place of the options whose values are mappings or
+    lists (``fem (graded, n = 40, order = 1)``), which the label does not show."""
+    shown = [name] if name else []
+    shown += [f"{k} = {v}" for k, v in options.items() if not isinstance(v, (Mapping, list, tuple))]
+    return method + (" (" + ", ".join(shown) + ")" if shown else "")
 
 
 def check_options(check: Mapping) -> list[dict]:
@@ -463,16 +476,21 @@ def check_options(check: Mapping) -> list[dict]:
 
 
 def check_record(
-    method: str, options: Mapping, values: Mapping[str, float], unknowns: float = math.nan
+    method: str,
+    options: Mapping,
+    values: Mapping[str, float],
+    unknowns: float = math.nan,
+    name: str | None = None,
 ) -> dict:
     """A reference solver's values at the probe points, as a record like a run's: its
     resolution option (``n``, ``nx``) as its ``nx``, its degrees of freedom as its
-    ``unknowns`` (NaN when not counted)."""
+    ``unknowns`` (NaN when not counted), its label (``check_label``, with the check's
+    ``name``) as its run_id."""
     size = next((options[k] for k in RESOLUTION_OPTIONS if k in options), math.nan)
     return {
         "solver": method,
         "study": "",
-        "run_id": check_label(method, options),
+        "run_id": check_label(method, options, name),
         "status": "ok",
         "operator": "",
         "kernel": "",

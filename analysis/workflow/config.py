@@ -29,6 +29,7 @@ from analysis.measure.references import EXACT, exact_expression, methods, unknow
 from analysis.measure.tables import table_columns
 from analysis.studies.claims import CLAIMS, config_key
 from analysis.studies.standard import CASES as STANDARD_CASES
+from analysis.studies.standard import case_checks, check_label, check_options
 from analysis.workflow.expansion import (
     Run,
     StudyError,
@@ -475,7 +476,8 @@ def make_plan(
 
 def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
     """A registered standard case (analysis.studies.standard.CASES), studies that exist and whose
-    runs have every probe the case reads and the sides of its heat flows, a known check method."""
+    runs have every probe the case reads and the sides of its heat flows; its checks (one or
+    a list) of known methods, each solve labelled apart from the others (its run_id)."""
     where = f"standard_cases.{name}"
     if name not in STANDARD_CASES:
         return [f"{where}: {STANDARD_CASES.unknown(name)}"]
@@ -500,15 +502,28 @@ def _standard_case_errors(plan: Plan, name: str, entry: Mapping) -> list[str]:
                     f"{', '.join(spec.get('probes') or {}) or 'none'})"
                 )
                 break
-    check = entry.get("check")
-    if check and check["method"] not in reference.METHODS:
-        errors.append(f"{where}.check.method: {reference.METHODS.unknown(check['method'])}")
-    both = sorted(set((check or {}).get("sizes") or {}) & set((check or {}).get("options") or {}))
-    if both:
-        errors.append(
-            f"{where}.check.sizes: {both[0]!r} is given in options too; give its values "
-            "in sizes alone"
-        )
+    checks = case_checks(entry)
+    labels: dict[str, str] = {}
+    for index, check in enumerate(checks):
+        at = f"{where}.check" + (f".{index}" if isinstance(entry["check"], list) else "")
+        if check["method"] not in reference.METHODS:
+            errors.append(f"{at}.method: {reference.METHODS.unknown(check['method'])}")
+        options, sizes = check.get("options") or {}, check.get("sizes") or {}
+        both = sorted(set(sizes) & set(options))
+        if both:
+            errors.append(
+                f"{at}.sizes: {both[0]!r} is given in options too; give its values in sizes alone"
+            )
+        for solve in check_options(check):  # each solve's run_id is its own
+            label = check_label(check["method"], solve, check.get("name"))
+            if label in labels:
+                errors.append(
+                    f"{at}: its solve {label!r} has the label of one of {labels[label]} "
+                    "(a label leaves out options that are mappings or lists): give one of "
+                    "the checks a name"
+                )
+                break
+            labels[label] = at
     return errors
 
 

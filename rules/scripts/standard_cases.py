@@ -14,7 +14,7 @@ import sph
 from analysis.measure.tables import write_table
 from analysis.studies import standard
 
-cases = dict(smk.params.cases)  # case -> {studies: [...], check: {method, options}}
+cases = dict(smk.params.cases)  # case -> {studies: [...], check: a check or a list of them}
 records = {name: [] for name in cases}
 for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
     study, run_id = path.parent.name, path.stem
@@ -23,14 +23,14 @@ for path in map(Path, smk.input.runs):  # OUT/runs/<study>/<run_id>.npz
         if study in entry["studies"]:
             records[name].append(standard.run_record(result, study, run_id))
 for path in map(Path, smk.input.checks):  # OUT/standard_checks/<case>.json
-    check = json.loads(path.read_text())
-    for solve in check["solves"]:  # a solve per size of the check
+    for solve in json.loads(path.read_text())["solves"]:  # per check and size of it
         records[path.stem].append(
             standard.check_record(
-                check["method"],
+                solve["method"],
                 solve["options"],
                 solve["values"],
                 math.nan if solve.get("unknowns") is None else solve["unknowns"],
+                solve.get("name"),
             )
         )
 for name in cases:

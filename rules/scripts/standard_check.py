@@ -1,9 +1,11 @@
-"""Rule standard_check: results/standard_checks/<case>.json, a reference solver's values at
-a standard case's probe points and its degrees of freedom, a solve per size of the check
-(analysis.studies.standard.check_values, check_options), for rule standard_cases."""
+"""Rule standard_check: results/standard_checks/<case>.json, the reference solvers' values at
+a standard case's probe points and their degrees of freedom: a solve per check of the case
+and per size of that check (analysis.studies.standard.case_checks, check_values,
+check_options), for rule standard_cases."""
 
 import json
 import math
+import time
 from pathlib import Path
 
 from script_job import start
@@ -12,17 +14,32 @@ smk = snakemake
 log = start(smk)
 from analysis.studies import standard
 
-case, check = smk.wildcards.case, dict(smk.params.check)
-problem = dict(smk.params.problem)
+case, problem = smk.wildcards.case, dict(smk.params.problem)
 solves = []
-for options in standard.check_options(check):
-    values = standard.check_values(
-        standard.CASES[case], problem, check["method"], options, smk.params.cache
-    )
-    unknowns = standard.check_unknowns(problem, check["method"], options)
-    log.info(
-        "%s: %s %s at %d probes, %g unknowns", case, check["method"], options, len(values), unknowns
-    )
-    counted = unknowns if math.isfinite(unknowns) else None  # JSON has no NaN
-    solves.append({"options": options, "values": values, "unknowns": counted})
-Path(smk.output[0]).write_text(json.dumps({"method": check["method"], "solves": solves}, indent=1))
+for check in standard.case_checks({"check": smk.params.check}):
+    method, name = check["method"], check.get("name")
+    for options in standard.check_options(check):
+        began = time.perf_counter()
+        values = standard.check_values(
+            standard.CASES[case], problem, method, options, smk.params.cache
+        )
+        unknowns = standard.check_unknowns(problem, method, options)
+        log.info(
+            "%s: %s at %d probes, %g unknowns, %.1f s",
+            case,
+            standard.check_label(method, options, name),
+            len(values),
+            unknowns,
+            time.perf_counter() - began,
+        )
+        counted = unknowns if math.isfinite(unknowns) else None  # JSON has no NaN
+        solves.append(
+            {
+                "method": method,
+                "name": name,
+                "options": options,
+                "values": values,
+                "unknowns": counted,
+            }
+        )
+Path(smk.output[0]).write_text(json.dumps({"solves": solves}, indent=1))

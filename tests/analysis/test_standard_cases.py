@@ -15,7 +15,7 @@ from workflow_helpers import snakemake
 
 import sph
 from analysis.report import page as report
-from analysis.studies import standard
+from analysis.studies import precision, standard
 from analysis.studies.standard import HEAT_FLOW, PROBE, Case, Quantity
 from analysis.workflow.config import ConfigError, make_plan
 
@@ -194,6 +194,48 @@ def test_a_check_at_several_sizes_is_one_configuration_judged_at_every_finer_siz
     assert list(summary["passed_finer"]) == [False, False, True]
 
 
+def test_a_case_lists_checks_each_a_configuration_of_its_own():
+    """A graded check (its resolution a mapping) is labelled by its name, so that its sizes
+    are one configuration apart from the uniform check's."""
+    uniform = {"method": "fem", "options": {"order": 1}, "sizes": {"n": [10, 20]}}
+    graded = {
+        "method": "fem",
+        "name": "graded",
+        "options": {"order": 1, "resolution": {"points": [[0.5]], "finest": 0.25}},
+        "sizes": {"n": [5, 10]},
+    }
+    assert standard.case_checks({"check": uniform}) == [uniform]
+    assert standard.case_checks({"check": [uniform, graded]}) == [uniform, graded]
+    assert standard.case_checks({}) == []
+    records = [
+        standard.check_record(c["method"], o, {"mid": mid}, unknowns=u, name=c.get("name"))
+        for c, o, mid, u in zip(
+            [uniform, uniform, graded, graded],
+            standard.check_options(uniform) + standard.check_options(graded),
+            (2.2, 2.01, 2.05, 2.02),
+            (11, 21, 9, 14),
+        )
+    ]
+    assert [r["run_id"] for r in records] == [
+        "fem (n = 10, order = 1)",
+        "fem (n = 20, order = 1)",
+        "fem (graded, n = 5, order = 1)",
+        "fem (graded, n = 10, order = 1)",
+    ]
+    assert {standard.configuration(r["run_id"]) for r in records} == {
+        "fem (order = 1)",
+        "fem (graded, order = 1)",
+    }
+    summary = standard.summary(
+        pd.DataFrame(standard.case_rows(TOY, records), columns=standard.COLUMNS)
+    )
+    # the uniform line fails at n = 10 but passes at its finest; the graded passes at both
+    assert list(summary["passed_finer"]) == [False, True, True, True]
+    best = precision.cheapest(summary).set_index("family")
+    assert best.loc["fem (order = 1)", "unknowns"] == 21
+    assert best.loc["fem (graded, order = 1)", "run_id"] == "fem (graded, n = 5, order = 1)"
+
+
 def test_a_fem_check_counts_its_degrees_of_freedom_without_a_solve():
     from analysis.measure.references import unknowns
 
@@ -338,6 +380,37 @@ def test_the_config_names_known_cases_existing_studies_and_the_probes_they_read(
     assert "studies" in str(err.value)
 
 
+def test_a_case_s_list_of_checks_is_validated_entry_by_entry(new_case):
+    base = {
+        "problem_catalogue": "",
+        "problems": {"bar": BAR},
+        "studies": {"bar": {"problem": "bar", "sweep": {"nx": [10]}}},
+    }
+    uniform = {"method": "fem", "sizes": {"n": [10, 20]}}
+    graded = {"method": "fem", "name": "graded", "options": {"resolution": {"points": [[0.5]]}}}
+    plan = make_plan(
+        {**base, "standard_cases": {"steady_bar": {"studies": ["bar"], "check": [uniform, graded]}}}
+    )
+    assert [c["method"] for c in plan.extras.standard_cases["steady_bar"]["check"]] == ["fem"] * 2
+    for checks, expected in (
+        ([uniform, {**graded, "method": "femm"}], "check.1.method: unknown reference 'femm'"),
+        ([uniform, {**graded, "sizes": {"n": [0]}}], "check.1.sizes.n.0: 0 is less than"),
+        ([uniform, {**graded, "name": "a, b"}], "check.1.name: 'a, b' does not match"),
+        ([uniform, {**graded, "colour": "red"}], "check.1: unknown key 'colour'"),
+        ([], "check: [] should be non-empty"),
+        (  # without a name the resolution is not in the label: fem (n = 10) twice
+            [uniform, {"method": "fem", "options": graded["options"], "sizes": {"n": [10]}}],
+            "check.1: its solve 'fem (n = 10)' has the label of one of "
+            "standard_cases.steady_bar.check.0",
+        ),
+    ):
+        with pytest.raises(ConfigError) as err:
+            make_plan(
+                {**base, "standard_cases": {"steady_bar": {"studies": ["bar"], "check": checks}}}
+            )
+        assert f"standard_cases.steady_bar.{expected}" in str(err.value), str(err.value)
+
+
 def test_the_default_config_judges_the_three_cases_with_the_registry_s_operators():
     config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     plan = make_plan(config, ROOT)
@@ -369,9 +442,21 @@ T4_CONFIG = {
         }
     },
     "standard_cases": {
-        "nafems_t4": {"studies": ["t4"], "check": {"method": "fem", "options": {"n": 30}}}
+        "nafems_t4": {
+            "studies": ["t4"],
+            "check": [
+                {"method": "fem", "options": {"n": 30}},
+                {  # Q1 graded towards E, a family of its own
+                    "method": "fem",
+                    "name": "graded",
+                    "options": {"order": 1, "resolution": {"points": [[0.6, 0.2]], "finest": 0.25}},
+                    "sizes": {"n": [5, 10]},
+                },
+            ],
+        }
     },
 }
+GRADED_T4 = "fem (graded, order = 1)"
 
 
 @pytest.fixture(scope="module")
@@ -387,7 +472,7 @@ def built(tmp_path_factory):
 def test_the_workflow_writes_the_standard_case_tables(built):
     table = standard.read(built / "results/tables/standard_cases.csv")
     assert list(table.columns) == standard.COLUMNS
-    assert len(table) == 4 + 1  # 4 runs and the check, one quantity each
+    assert len(table) == 4 + 3  # 4 runs and 3 check solves, one quantity each
     sph_rows = table[table["solver"] == "sph"].set_index(["operator", "nx"])
     # measured 18.331 (gradient) and 18.331 (corrected) at nx = 24, 19.44 at nx = 6
     for op in ("gradient", "corrected"):
@@ -395,24 +480,37 @@ def test_the_workflow_writes_the_standard_case_tables(built):
             sph_rows.loc[(op, 24), "passed"] and abs(sph_rows.loc[(op, 24), "value"] - 18.25) < 0.1
         )
         assert not sph_rows.loc[(op, 6), "passed"] and sph_rows.loc[(op, 6), "abs_error"] > 0.5
-    check = table[table["solver"] == "fem"].iloc[0]
+    checks = table[table["solver"] == "fem"].set_index("run_id")
+    assert list(checks.index) == [
+        "fem (n = 30)",
+        "fem (graded, n = 5, order = 1)",
+        "fem (graded, n = 10, order = 1)",
+    ]
+    check = checks.loc["fem (n = 30)"]
     assert check["passed"] and abs(check["value"] - 18.25) < 0.02  # measured 18.2538 at n = 60
-    # the check is its own job (rule standard_check, no run needed): its values, as tabled
+    # measured 18.2275 and 18.2307: graded towards E, Q1 passes from n = 5 (uniform from 10)
+    assert checks["passed"].all() and (abs(checks["value"] - 18.25) < 0.03).all()
+    # the checks are one job (rule standard_check, no run needed): their values, as tabled
     checked = json.loads((built / "results/standard_checks/nafems_t4.json").read_text())
-    (solve,) = checked["solves"]
-    assert checked["method"] == "fem" and solve["options"] == {"n": 30}
+    solve, *graded = checked["solves"]
+    assert solve["method"] == "fem" and solve["name"] is None and solve["options"] == {"n": 30}
     assert solve["unknowns"] == 61 * 101  # Q2 on 30 x 50 cells of the 0.6 m by 1 m plate
     assert list(solve["values"].values()) == [pytest.approx(check["value"], rel=1e-9)]  # CSV digits
+    assert [(g["name"], g["options"]["n"]) for g in graded] == [("graded", 5), ("graded", 10)]
+    # Q1: the nodes' product, 260 and 558, above the uniform 6 x 9 and 11 x 18
+    assert [g["unknowns"] for g in graded] == [260, 558]
     summary = standard.read(built / "results/tables/standard_cases_summary.csv")
     cheapest = summary[summary["cheapest"]]
     assert len(cheapest) == 1 and cheapest.iloc[0]["nx"] == 24
     assert cheapest.iloc[0]["n_particles"] == 960
     # the work precision: per family the cheapest run whose pass holds at every finer size
     best = pd.read_csv(built / "results/tables/standard_precision.csv").set_index("family")
-    assert list(best.index) == ["SPH", "fem"]
+    assert list(best.index) == ["SPH", "fem", GRADED_T4]
     assert best.loc["SPH", "unknowns"] == 960 and best.loc["fem", "unknowns"] == 6161
     assert best.loc["fem", "run_id"] == "fem (n = 30)"
     assert best.loc["fem", "sph_unknowns_ratio"] == pytest.approx(960 / 6161)
+    assert best.loc[GRADED_T4, "run_id"] == "fem (graded, n = 5, order = 1)"
+    assert best.loc[GRADED_T4, "unknowns"] == 260
     ratio = abs(check["value"] - 18.25) / 0.1  # the value to the CSV's 10 digits
     assert best.loc["fem", "error_ratio"] == pytest.approx(ratio, rel=1e-5)
     assert (built / "results/figures/standard_precision_nafems_t4.png").stat().st_size > 0
@@ -428,8 +526,8 @@ def test_the_report_has_the_standard_cases_section(built):
     assert section.count(f"background:{report.PASS_COLOUR}") >= 3  # 2 runs at nx = 24, the check
     assert section.count(f"background:{report.FAIL_COLOUR}") >= 2  # 2 runs at nx = 6
     unknowns = re.search(r"unknowns \(particles; dofs\)</th>(.*?)</tr>", section, re.S).group(1)
-    # the check's Q2 dofs, then 6 x 10 and 24 x 40 particles per operator
-    assert re.findall(r">(\d+)<", unknowns) == ["6161", "60", "960", "60", "960"]
+    # the checks' dofs (Q2, then Q1 graded), then 6 x 10 and 24 x 40 particles per operator
+    assert re.findall(r">(\d+)<", unknowns) == ["6161", "260", "558", "60", "960", "60", "960"]
     assert (
         "Every quantity within its tolerance: gradient / cubic_spline and corrected / "
         "cubic_spline from nx = 24." in html
