@@ -614,8 +614,9 @@ domains:
         solution's gradient is singular.
 
 # The standard cases judged on their tabulated quantities (analysis.studies.standard.CASES): the
-# studies that run each, and a reference solver at the case's probe points (is the set-up
-# the standard's?), a solve per size (sizes: the work-precision figures' finite elements).
+# studies that run each, and reference solvers at the case's probe points (is the set-up
+# the standard's?), a solve per size (sizes: the work-precision figures' finite elements);
+# cases 2 and 4 also on a graded mesh (the fem option resolution), a family of its own.
 standard_cases:
   nafems_t3:
     studies: [nafems_t3]
@@ -625,12 +626,29 @@ standard_cases:
     check: {method: fem, sizes: {n: [16, 32, 64]}}
   iso10211_case2:
     studies: [iso10211_case2]
-    check: {method: fem, options: {order: 1}, sizes: {n: [250, 500, 1000]}}
+    check:
+      - {method: fem, options: {order: 1}, sizes: {n: [250, 500, 1000]}}
+      - method: fem
+        name: graded
+        options:
+          order: 1
+          # the corners of the aluminium section and the wood, G among them, at 1/32 of h
+          resolution:
+            points: [[0.0015, 0.0015], [0.015, 0.035], [0.015, 0.0365], [0.015, 0.0415]]
+            finest: 0.03125
+            grading: 2
+        sizes: {n: [50, 100, 200]}
   iso10211_case3:
     studies: [iso10211_case3]
   iso10211_case4:
     studies: [iso10211_case4]
-    check: {method: fem, sizes: {n: [10, 20, 40]}}
+    check:
+      - {method: fem, sizes: {n: [10, 20, 40]}}
+      - method: fem
+        name: graded
+        # the bar's exterior end, the probe, at h / 8 within 50 mm
+        options: {resolution: {points: [[0.5, 0, 0.5]], finest: 0.125, band: 0.05, grading: 2}}
+        sizes: {n: [5, 10, 20]}
   nafems_t4:
     studies: [nafems_t4]
     check: {method: fem, sizes: {n: [15, 30, 60]}}
