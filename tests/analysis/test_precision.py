@@ -44,8 +44,9 @@ def _row(run_id, nx, unknowns, error, tolerance=0.1, passed_finer=None, **extra)
 
 def summary() -> pd.DataFrame:
     """Case c: corrected passes at nx = 10 by chance (fails at 20, passes at 40); gradient
-    passes from nx = 20 on; finite elements pass from n = 16 on; a diverged run and a check
-    without its unknowns are not drawn. Case d: nothing passes."""
+    passes from nx = 20 on; finite elements pass from n = 16 on, on a graded mesh from
+    n = 4 on; a diverged run and a check without its unknowns are not drawn. Case d:
+    nothing passes."""
     rows = [
         _row("nx=10_operator=corrected", 10, 100, 0.08, passed_finer=False),
         _row("nx=20_operator=corrected", 20, 400, 0.15),
@@ -57,6 +58,8 @@ def summary() -> pd.DataFrame:
         _row("fem (n = 16)", 16, 289, 0.04, solver="fem"),
         _row("fem (n = 32)", 32, 1089, 0.01, solver="fem"),
         _row("fem (n = 16, order = 2)", 16, math.nan, 0.001, solver="fem"),
+        _row("fem (graded, n = 4)", 4, 60, 0.06, solver="fem"),
+        _row("fem (graded, n = 8)", 8, 150, 0.02, solver="fem"),
         _row("nx=10", 10, 100, 0.3, case="d"),
         _row("nx=20", 20, 400, 0.2, case="d"),
     ]
@@ -69,8 +72,8 @@ def test_the_ratio_is_the_worst_error_over_its_tolerance_per_family_and_line():
     assert c.loc["nx=20_operator=corrected", precision.RATIO] == np.float64(0.15) / 0.1
     assert c.loc["fem (n = 16)", precision.RATIO] == np.float64(0.04) / 0.1
     # a line per SPH configuration, a family per check method and its non-size options
-    assert set(c["line"]) == {"operator=corrected", "operator=gradient", "fem"}
-    assert set(c["family"]) == {"SPH", "fem"}
+    assert set(c["line"]) == {"operator=corrected", "operator=gradient", "fem", "fem (graded)"}
+    assert set(c["family"]) == {"SPH", "fem", "fem (graded)"}
     assert c.loc["fem (n = 32)", "unknowns"] == 1089
     # the diverged run and the check without a count of unknowns are left out, and named
     assert "nx=40_operator=gradient" not in c.index
@@ -90,6 +93,9 @@ def test_the_cheapest_run_per_family_passes_at_every_finer_size():
     assert best.loc[("c", "fem"), "unknowns"] == 289
     assert best.loc[("c", "fem"), "sph_unknowns_ratio"] == 400 / 289
     assert best.loc[("c", "SPH"), "sph_unknowns_ratio"] == 1.0
+    # the graded mesh, a family of its own by its name, passes with the fewest unknowns
+    assert best.loc[("c", "fem (graded)"), "run_id"] == "fem (graded, n = 4)"
+    assert best.loc[("c", "fem (graded)"), "sph_unknowns_ratio"] == 400 / 60
     # the options other than the size make a family of their own: no count, no cheapest
     assert best.loc[("c", "fem (order = 2)"), "run_id"] == ""
     assert math.isnan(best.loc[("c", "fem (order = 2)"), "unknowns"])
@@ -103,7 +109,7 @@ def test_a_check_s_family_and_line_leave_out_its_size_only():
     assert standard.configuration("fem (order = 1, n = 40)") == "fem (order = 1)"
     assert standard.configuration("fem (n = 40)") == "fem"
     assert standard.configuration("nx=40_operator=gradient") == "operator=gradient"
-    assert precision.family("fem", "fem (n = 40, mesh = graded)") == "fem (mesh = graded)"
+    assert precision.family("fem", "fem (graded, n = 40, order = 1)") == "fem (graded, order = 1)"
 
 
 def test_the_figure_draws_a_line_per_configuration_and_family_and_stays_legible():
@@ -115,6 +121,9 @@ def test_the_figure_draws_a_line_per_configuration_and_family_and_stays_legible(
     assert data[(100.0, 400.0, 1600.0)] == pytest.approx([0.8, 1.5, 0.5])  # corrected
     assert data[(100.0, 400.0)] == pytest.approx([1.2, 0.9])  # gradient
     assert data[(81.0, 289.0, 1089.0)] == pytest.approx([2.0, 0.4, 0.1])  # finite elements
+    assert data[(60.0, 150.0)] == pytest.approx([0.6, 0.2])  # graded finite elements
+    styles = {tuple(line.get_xdata()): line.get_linestyle() for line in drawn}
+    assert styles[(81.0, 289.0, 1089.0)] != styles[(60.0, 150.0)]
     assert data[(0.0, 1.0)] == [1.0, 1.0]  # the pass line
     assert ax.get_xscale() == "log" and ax.get_yscale() == "log"
     found = legibility(fig)
@@ -123,6 +132,7 @@ def test_the_figure_draws_a_line_per_configuration_and_family_and_stays_legible(
         "SPH corrected",
         "SPH gradient",
         "fem, dofs",
+        "fem (graded), dofs",
         "pass line: error = tolerance",
     ):
         assert text in found["texts"]
