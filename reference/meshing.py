@@ -22,10 +22,9 @@ background field s = min(h, f + alpha max(d - band, 0)), f = finest h, alpha = (
 shape, so the mesh does not pass through it) and a ``MathEval`` field |x_a - wall| to each
 named side plane of the bounding box; each goes through a ``Threshold`` field (SizeMin f
 below DistMin = band, SizeMax h from DistMax = band + (h - f) / alpha, linear between:
-s exactly) and their ``Min`` is the background mesh (Geuzaine & Remacle 2009, sec. 5;
-the gmsh manual, "Specifying mesh element sizes"). The size is then read from the field
-alone, not extended from the boundary; still one thread, so the same call gives the same
-mesh.
+s exactly) and their ``Min`` is the background mesh (the gmsh reference manual,
+"Specifying mesh element sizes"). The size is then read from the field alone, not
+extended from the boundary; still one thread, so the same call gives the same mesh.
 """
 
 from __future__ import annotations
