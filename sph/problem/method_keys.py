@@ -217,11 +217,13 @@ class Method:
         "mapping",
         None,
         "the particle spacing as a field, finer near named sides and points (null: uniform)",
-        "`{near: [sides], points: [[x, ...]], finest, band, grading}`: the spacing along each "
-        "axis falls from dx to `finest` x dx (default 0.5) towards the named features, held "
-        "finest within `band` (a length, default 0) of them, growing by at most the ratio "
-        "`grading` (default 1.2, at most 2) between neighbouring particles; `nx` stays the "
-        "coarsest spacing. A box with mirror ghosts only. See "
+        "`{near: [sides], points: [[x, ...]], planes: {x: [...], ...}, finest, band, grading}`: "
+        "the spacing along each axis falls from dx to `finest` x dx (default 0.5) towards the "
+        "named features, held finest within `band` (a length, default 0) of them, growing by "
+        "at most the ratio `grading` (default 1.2, at most 2) between neighbouring particles; "
+        "`planes` puts cell faces at the given coordinates of each axis (planar material "
+        "interfaces: no cell cut by them); `nx` stays the coarsest spacing. A box with mirror "
+        "ghosts only. See "
         "[Graded resolution](graded-resolution.md)",
         null=True,
         parser=parse_resolution,

@@ -35,7 +35,8 @@ import numpy as np
 from sph.problem.errors import SpecError
 from sph.problem.validate import mapping, number, unknown_key
 
-KEYS = ("near", "points", "finest", "band", "grading")
+KEYS = ("near", "points", "planes", "finest", "band", "grading")
+AXES = "xyz"
 SIDES = ("x-", "x+", "y-", "y+", "z-", "z+")
 GRADING_MAX = 2.0  # neighbouring cells differ by at most this ratio
 DEFAULT_GRADING = 1.2
@@ -51,6 +52,7 @@ class Resolution:
     finest: float  # the finest spacing, a fraction of dx
     band: float  # the width beside each feature held at the finest spacing (a length)
     grading: float  # the largest ratio of neighbouring cells
+    planes: tuple[tuple[float, ...], ...] = ((), (), ())  # forced cell edges of x, y, z
 
     @property
     def uniform(self) -> bool:
@@ -89,8 +91,9 @@ def parse_resolution(key: str, value: Any) -> Resolution:
         if not isinstance(point, (list, tuple)) or not point:
             raise SpecError(where, f"must be a point [x, y, ...], got {point!r}")
         parsed.append(tuple(number(where, c) for c in point))
-    if not near and not parsed:
-        raise SpecError(key, "names no feature: give near (box sides) or points")
+    planes = _parse_planes(f"{key}.planes", value.get("planes", {}))
+    if not near and not parsed and not any(planes):
+        raise SpecError(key, "names no feature: give near (box sides), points or planes")
     finest = number(f"{key}.finest", value.get("finest", 0.5), positive=True)
     if finest > 1:
         raise SpecError(
@@ -104,7 +107,22 @@ def parse_resolution(key: str, value: Any) -> Resolution:
             f"must be > 1 and <= {GRADING_MAX:g} (the largest ratio of neighbouring "
             f"spacings), got {grading:g}",
         )
-    return Resolution(tuple(near), tuple(parsed), finest, band, grading)
+    return Resolution(tuple(near), tuple(parsed), finest, band, grading, planes)
+
+
+def _parse_planes(key: str, value: Any) -> tuple[tuple[float, ...], ...]:
+    """``planes: {x: [...], y: [...], z: [...]}``: the forced cell edges of each axis,
+    sorted, without repeats."""
+    value = mapping(key, value)
+    out: list[tuple[float, ...]] = [(), (), ()]
+    for name, coordinates in value.items():
+        if name not in AXES:
+            raise unknown_key(f"{key}.{name}", tuple(AXES), what=f"axis {name!r}")
+        if not isinstance(coordinates, (list, tuple)):
+            coordinates = [coordinates]
+        parsed = [number(f"{key}.{name}[{i}]", c) for i, c in enumerate(coordinates)]
+        out[AXES.index(name)] = tuple(sorted(set(parsed)))
+    return tuple(out)
 
 
 def check_resolution(
@@ -125,6 +143,21 @@ def check_resolution(
             raise SpecError(where, f"has {len(point)} coordinates in a {dim}D domain")
         if any(not lo <= c <= hi for c, (lo, hi) in zip(point, domain)):
             raise SpecError(where, f"{list(point)} is outside the domain {domain}")
+    for axis, planes in enumerate(resolution.planes):
+        if not planes:
+            continue
+        where = f"resolution.planes.{AXES[axis]}"
+        if axis >= dim:
+            raise SpecError(where, f"{AXES[axis]} is not an axis of a {dim}D box")
+        lo, hi = domain[axis]
+        if any(not lo < c < hi for c in planes):
+            raise SpecError(where, f"{list(planes)} must lie strictly inside [{lo:g}, {hi:g}]")
+        if periodic.get(f"{AXES[axis]}-") or periodic.get(f"{AXES[axis]}+"):
+            raise SpecError(
+                where,
+                "a periodic axis cannot have planes (its period would join cells of "
+                "different widths)",
+            )
     if resolution.points and any(periodic.values()):
         raise SpecError(
             "resolution.points",
@@ -153,24 +186,30 @@ def size_field(x: np.ndarray, at: np.ndarray, dx: float, resolution: Resolution)
 def axis_edges(
     lo: float, hi: float, dx: float, n_uniform: int, resolution: Resolution, axis: int
 ) -> np.ndarray:
-    """The cell edges of one axis equidistributing 1 / s (module docstring); the uniform
-    lattice's edges lo + i dx (n_uniform cells) where the field is dx on the whole axis."""
-    at = features(resolution, axis, lo, hi)
-    if resolution.uniform or not len(at):
+    """The cell edges of one axis equidistributing 1 / s on each segment between its
+    forced edges (module docstring); the uniform lattice's edges lo + i dx (n_uniform
+    cells) where the field is dx on the whole axis and it has no planes."""
+    if axis_uniform(resolution, axis, lo, hi):
         return lo + np.arange(n_uniform + 1) * dx
+    at = features(resolution, axis, lo, hi)
+    bounds = np.array([lo, *resolution.planes[axis], hi])
     samples = int(math.ceil(QUADRATURE * (hi - lo) / (resolution.finest * dx))) + 1
     x = np.unique(
         np.concatenate(
-            [np.linspace(lo, hi, samples), at, at - resolution.band, at + resolution.band]
+            [np.linspace(lo, hi, samples), at, at - resolution.band, at + resolution.band, bounds]
         )
     )
     x = x[(x >= lo) & (x <= hi)]
     density = 1.0 / size_field(x, at, dx, resolution)
     phi = np.concatenate([[0.0], np.cumsum(np.diff(x) * (density[1:] + density[:-1]) / 2)])
-    n = max(1, int(math.ceil(phi[-1] * (1 - 1e-12))))
-    edges = np.interp(np.arange(n + 1) * (phi[-1] / n), phi, x)
-    edges[0], edges[-1] = lo, hi
-    return edges
+    at_bounds = phi[np.searchsorted(x, bounds)]  # each bound is a sample
+    edges = [np.array([lo])]
+    for k in range(len(bounds) - 1):
+        segment = at_bounds[k + 1] - at_bounds[k]
+        n = max(1, int(math.ceil(segment * (1 - 1e-12))))
+        inner = np.interp(at_bounds[k] + np.arange(1, n) * (segment / n), phi, x)
+        edges += [inner, bounds[k + 1 : k + 2]]
+    return np.concatenate(edges)
 
 
 def graded_axes(domain, dx: float, counts, resolution: Resolution) -> list[np.ndarray]:
@@ -190,4 +229,7 @@ def axis_centres(edges: np.ndarray, lo: float, dx: float, uniform: bool) -> np.n
 
 
 def axis_uniform(resolution: Resolution, axis: int, lo: float, hi: float) -> bool:
-    return resolution.uniform or not len(features(resolution, axis, lo, hi))
+    """Whether the axis is the uniform lattice's: no planes, and the field dx on it."""
+    return not resolution.planes[axis] and (
+        resolution.uniform or not len(features(resolution, axis, lo, hi))
+    )

@@ -12,6 +12,7 @@ from sph.discretise.particles import graded_particles
 from sph.method import parse_spec
 from sph.problem.catalogue import problem
 from sph.problem.errors import SpecError
+from sph.problem.resolution import features, size_field
 from sph.solver import build_system
 
 DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
@@ -53,6 +54,51 @@ def test_the_graded_lattice_fills_the_box_with_a_bounded_grading(resolution):
     # the first particle of each axis is half its cell's width from the wall
     first = np.unique(p.x[:, 0])[0]
     assert first == pytest.approx(np.diff(p.edges[0])[0] / 2, rel=1e-14)
+
+
+def _segment_fill(lo, hi, dx, resolution, axis, n):
+    """c = Phi / n of the segment [lo, hi] cut into n cells (Phi by a fine trapezoid rule)."""
+    x = np.linspace(lo, hi, 200001)
+    s = size_field(x, features(resolution, axis, 0.0, 2.0), dx, resolution)
+    return np.trapezoid(1 / s, x) / n
+
+
+@pytest.mark.parametrize("finest, grading", [(0.25, 1.5), (0.5, 2.0), (1.0, 1.2)])
+def test_planes_are_cell_faces_and_bound_the_grading_by_the_segments_fill(finest, grading):
+    """Each plane is a cell edge; inside a segment neighbours differ by at most g, across a
+    plane by at most g max(c_left / c_right, c_right / c_left), c = Phi_k / n_k of each
+    segment (sph.problem.resolution)."""
+    planes = {"x": [0.13, 0.61, 0.64, 1.37], "y": [0.5]}
+    resolution = {"points": [[0.6, 0.5]], "finest": finest, "grading": grading, "planes": planes}
+    spec = parse_spec({**PLATE, "resolution": resolution})
+    parsed = spec.method.resolution
+    p = graded_particles(spec.problem, 16, parsed)
+    dx = 2 / 16
+    assert abs(p.volume.sum() - 2.0) < 1e-14 * 2
+    across = []
+    for axis, name in enumerate("xy"):
+        edges = p.edges[axis]
+        bounds = [PLATE["domain"][axis][0], *planes[name], PLATE["domain"][axis][1]]
+        at = [int(np.flatnonzero(edges == b)[0]) for b in bounds]  # every plane an edge, exactly
+        w = np.diff(edges)
+        assert w.max() <= dx * (1 + 1e-12)
+        fill = []
+        for k in range(len(bounds) - 1):
+            inside = w[at[k] : at[k + 1]]
+            ratio = np.maximum(inside[1:] / inside[:-1], inside[:-1] / inside[1:])
+            assert ratio.max(initial=1.0) <= grading * (1 + 1e-12)
+            fill.append(_segment_fill(bounds[k], bounds[k + 1], dx, parsed, axis, len(inside)))
+        for k, edge in enumerate(at[1:-1]):
+            ratio = max(w[edge] / w[edge - 1], w[edge - 1] / w[edge])
+            bound = grading * max(fill[k] / fill[k + 1], fill[k + 1] / fill[k])
+            assert ratio <= bound * (1 + 1e-6)
+            across.append(ratio)
+        # the particles beside each plane are half their cell's width from it
+        centres = np.unique(p.x[:, axis])
+        for edge in at[1:-1]:
+            assert centres[edge - 1] == pytest.approx(edges[edge] - w[edge - 1] / 2, rel=1e-14)
+            assert centres[edge] == pytest.approx(edges[edge] + w[edge] / 2, rel=1e-14)
+    assert max(across) > grading  # the bound g alone does not hold across a plane
 
 
 def test_a_uniform_resolution_is_the_uniform_run_bit_for_bit():
@@ -162,6 +208,14 @@ def test_the_estimate_counts_graded_particles_and_the_finest_step():
         ({"resolution": {"near": ["x-"], "band": -1}}, "resolution.band", ">= 0"),
         ({"resolution": {"nearr": ["x-"]}}, "resolution.nearr", "did you mean 'near'"),
         ({"resolution": {}}, "resolution", "names no feature"),
+        ({"resolution": {"planes": {"z": [0.5]}}}, "resolution.planes.z", "not an axis"),
+        ({"resolution": {"planes": {"x": [2.0]}}}, "resolution.planes.x", "strictly inside"),
+        ({"resolution": {"planes": {"q": [0.5]}}}, "resolution.planes.q", "unknown axis"),
+        (
+            {"resolution": {"planes": {"y": [0.5]}}, "boundary": {"default": {"type": "periodic"}}},
+            "resolution.planes.y",
+            "periodic",
+        ),
         ({"resolution": [1]}, "resolution", "must be a mapping"),
     ],
 )
