@@ -24,7 +24,13 @@ import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
-from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity
+from sph.discretise.interfaces import (
+    RAY_RADIUS,
+    box_fold,
+    cell_material,
+    pair_conductivity,
+    sectors_at,
+)
 from sph.discretise.kernels import KERNELS
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
@@ -544,10 +550,16 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts) -> Probe:
         nearest = cKDTree(particles.x).query(points)[1]
         h = np.asarray(particles.h(spec.method.h_factor))[nearest]
     kernel = KERNELS[spec.method.kernel]
-    materials = None
+    materials, through = None, None
     if problem.conductivity.constant is None and names:  # fit within each material
         materials = (problem.material(points)[0], problem.material(particles.x)[0])
-    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h, materials)
+    if isinstance(problem.conductivity, Regions) and names:  # the interfaces through each probe
+        fold, h_points = box_fold(problem), np.broadcast_to(h, (len(points),))
+        through = [
+            sectors_at(problem.conductivity, p, RAY_RADIUS * hp, fold)
+            for p, hp in zip(points, h_points)
+        ]
+    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h, materials, through)
     if problem.shape is None or not names:
         return names, P, Q, ghosts.offsets
     wall, normal, _part = problem.shape.project(points)

@@ -359,3 +359,47 @@ def _fractions_2d(
         area = 0.5 * np.sum(P[..., 0] * Q[..., 1] - Q[..., 0] * P[..., 1], axis=1)
         np.add.at(out[:, r], cut_cell, np.where(ok[:, 0], area, 0.0) / measure)
     return out / out.sum(axis=1, keepdims=True)
+
+
+# -- the interfaces through a point -----------------------------------------------------
+
+RAY_SAMPLES = 360  # directions about a point at which the region's k is read (2D)
+RAY_BISECTIONS = 52  # halvings of the arc where k changes: the ray's angle to round-off
+RAY_RADIUS = 1e-3  # the circle's radius, a fraction of the point's smoothing length: the
+# round-off of an expression's coordinates (1e-17 m of 0.05 m) moves a ray's angle by
+# their ratio to it, 1e-10 rad at h = 1e-4 m
+
+
+def sectors_at(regions, point: np.ndarray, radius: float, fold=None) -> list[tuple]:
+    """The materials that meet at ``point`` of the field ``regions`` (a Regions
+    conductivity, read at the points ``fold`` maps them to, ``box_fold``: beyond a mirror
+    wall the materials of the mirror image); empty where one k holds all about it. In 1D
+    [(k_left, k_right)], read at point -+ radius. In 2D the sectors (start, end, k), angles
+    increasing from start to end and the last sector's end the first one's start + 2 pi:
+    k is read on a circle of ``radius`` about the point at RAY_SAMPLES directions, and each
+    change of k between neighbouring directions is a ray of an interface from the point,
+    its angle placed by bisection (a straight interface through the point gives two rays,
+    a junction of m regions m). A region narrower than the arc between two directions is
+    not seen. 3D is not read: no sectors (its probes keep the fit of one material)."""
+    dim = len(point)
+    k = regions if fold is None else _Folded(regions, fold)
+    if dim == 1:
+        kl, kr = k(np.array([[point[0] - radius], [point[0] + radius]]))
+        return [] if kl == kr else [(float(kl), float(kr))]
+    if dim != 2:
+        return []
+    ring = lambda phi: point + radius * np.stack([np.cos(phi), np.sin(phi)], axis=1)
+    phi = 2 * np.pi * np.arange(RAY_SAMPLES) / RAY_SAMPLES
+    values = k(ring(phi))
+    change = np.flatnonzero(values != np.roll(values, -1))
+    if not len(change):
+        return []
+    lo, hi = phi[change], phi[change] + 2 * np.pi / RAY_SAMPLES
+    before = values[change]
+    for _ in range(RAY_BISECTIONS):
+        mid = (lo + hi) / 2
+        same = k(ring(mid)) == before
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    rays, after = (lo + hi) / 2, k(ring(hi))
+    ends = np.append(rays[1:], rays[0] + 2 * np.pi)
+    return [(float(a), float(b), float(kk)) for a, b, kk in zip(rays, ends, after)]

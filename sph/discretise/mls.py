@@ -20,11 +20,39 @@ z = M^-1 c, c = (alpha, beta n / h, 0, ...) and gamma = c . y / c . z,
     p(x_w) = sum_j w_j b_j . (y - gamma z) u_j + gamma r,
 
 exact for quadratic fields that satisfy the condition.
+
+``junction_weights`` fits a point p where materials meet (a probe on an interface, or at
+a junction of several) with the leading terms of the field's expansion there (Kellogg
+1975, Applicable Anal. 4, 101): about p, in polar coordinates (r, theta), a field that
+satisfies div(k grad u) = 0 with k constant in each sector of the junction, u and the
+normal flux k (1/r) du/dtheta continuous across each ray between sectors, is
+
+    u = a + sum_lambda c_lambda r^lambda Phi_lambda(theta),
+    Phi_lambda = A_s cos(lambda theta) + B_s sin(lambda theta) in sector s,
+
+the exponents lambda > 0 those for which the 2m conditions on the (A_s, B_s) of the m
+sectors have a solution (``junction_modes``: the zeros of the smallest singular value of
+their matrix). The fit takes a and every mode of 0 < lambda < 2, the analogue of the
+linear fit's 1 and x (error O(r^2) for a smooth field): across a straight interface
+lambda = 1 twice, and the modes are the fields linear on either side with the
+temperature and the normal flux continuous (each region's own linear fit, with the
+interface conditions); at a junction of three regions the exponents move off 1 (at ISO
+10211 case 2's point G, 0.798 and 1.202: the gradient is singular there, and no linear
+fit of one region can follow it). The weighted least squares over the sources of the
+junction's materials with the basis b_j = (1, (r_j / h)^lambda Phi_lambda(theta_j), ...)
+gives
+
+    u(p) = a = sum_j w_j b_j . M^-1 e_0 u_j,   M = sum_j w_j b_j b_j^T,
+
+exact for every field that is a sum of these modes, so for every field linear in each
+material that satisfies the interface conditions (it is a mode of lambda = 1). In 1D the
+one mode is u = a + c x / k_side (k du/dx = c on both sides).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.optimize
 import scipy.sparse as sp
 from numba import njit
 
@@ -35,6 +63,9 @@ from sph.problem.errors import SpecError
 from sph.problem.geometry import norm
 
 CONDITION_LIMIT = 1e12  # a moment matrix M beyond this condition number has too few sources
+MODE_GRID = 4000  # exponents scanned in (0, 2) for a junction's modes
+MODE_TOLERANCE = 1e-8  # a mode's conditions singular to this (relative): the rays' angles
+# are placed to 1e-10 rad
 
 
 @njit(cache=True)
@@ -196,3 +227,95 @@ def constrained_weights(
     W = sp.csr_matrix((weight, (rows, cols)), shape=(len(points), len(sources)))
     W.eliminate_zeros()
     return W, gamma, bad
+
+
+def _junction_matrix(lam: np.ndarray, sectors) -> np.ndarray:
+    """The conditions on (A_0, B_0, A_1, ...) of the modes of exponents ``lam`` (one
+    matrix each): u and k dPhi/dtheta continuous across the ray at the end of each sector
+    (the flux rows scaled by the larger k)."""
+    m = len(sectors)
+    out = np.zeros((len(lam), 2 * m, 2 * m))
+    for i, (_start, end, ki) in enumerate(sectors):
+        j = (i + 1) % m
+        start_j, kj = sectors[j][0], sectors[j][2]  # each sector in its own angles
+        scale = max(ki, kj)
+        for col, angle, sign, kk in ((2 * i, end, 1.0, ki), (2 * j, start_j, -1.0, kj)):
+            c, s = np.cos(lam * angle), np.sin(lam * angle)
+            out[:, 2 * i, col] += sign * c
+            out[:, 2 * i, col + 1] += sign * s
+            out[:, 2 * i + 1, col] -= sign * kk * s / scale
+            out[:, 2 * i + 1, col + 1] += sign * kk * c / scale
+    return out
+
+
+def junction_modes(sectors) -> list[tuple[float, np.ndarray]]:
+    """The modes r^lambda Phi(theta) of 0 < lambda < 2 of a 2D junction (module docstring;
+    ``sectors`` from ``sph.discretise.interfaces.sectors_at``): (lambda, (A_s, B_s) of each
+    sector as an (m, 2) array) each, lambda repeated with its multiplicity. The smallest
+    singular value of the conditions' matrix over its largest is scanned at MODE_GRID
+    exponents, each local minimum refined (Brent) and kept where it falls below
+    MODE_TOLERANCE; lambda = 1 is taken exactly where it is a zero (a straight
+    interface, and every field linear on each side that satisfies the conditions)."""
+    ratio = lambda lam: (lambda s: s[:, -1] / s[:, 0])(  # noqa: E731
+        np.linalg.svd(_junction_matrix(np.atleast_1d(lam), sectors), compute_uv=False)
+    )
+    grid = np.linspace(0.0, 2.0, MODE_GRID + 1)[1:-1]
+    values = ratio(grid)
+    roots = [1.0] if ratio(1.0)[0] < MODE_TOLERANCE else []
+    for g in np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:])) + 1:
+        found = scipy.optimize.minimize_scalar(
+            lambda lam: ratio(lam)[0],
+            bounds=(grid[g - 1], grid[g + 1]),
+            method="bounded",
+            options={"xatol": 1e-14},
+        )
+        if found.fun < MODE_TOLERANCE and not any(abs(found.x - r) < 1e-6 for r in roots):
+            roots.append(float(found.x))
+    out = []
+    for lam in sorted(roots):
+        _u, sigma, vt = np.linalg.svd(_junction_matrix(np.array([lam]), sectors)[0])
+        for v in vt[sigma < MODE_TOLERANCE * sigma[0]]:
+            out.append((lam, v.reshape(-1, 2)))
+    return out
+
+
+def junction_weights(
+    point: np.ndarray,
+    sectors,
+    sources: np.ndarray,
+    k_sources: np.ndarray,
+    kernel: Kernel,
+    h: float,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(columns, weights) with u(point) = sum weights u(sources[columns]): the fit of the
+    module docstring at one point where materials meet, ``sectors`` the materials about it
+    (``sph.discretise.interfaces.sectors_at``), ``k_sources`` the k of each source (its
+    material). Only the sources within the kernel support whose k is that of the sector
+    (1D: the side) they lie in take part. None where they are too few for the fit (the
+    moment matrix singular beyond CONDITION_LIMIT)."""
+    dim = len(point)
+    _rows, cols, d = _pairs(point[None, :], sources, kernel.support * h)
+    k = k_sources[cols]
+    if dim == 1:
+        kl, kr = sectors[0]
+        side = np.where(d[:, 0] < 0, kl, kr)
+        mine = k == side
+        basis = np.stack([np.ones(mine.sum()), d[mine, 0] / (h * side[mine])], axis=1)
+    else:
+        start = np.array([s[0] for s in sectors])
+        theta = start[0] + np.mod(np.arctan2(d[:, 1], d[:, 0]) - start[0], 2 * np.pi)
+        sector = np.clip(np.searchsorted(start, theta, side="right") - 1, 0, len(sectors) - 1)
+        mine = k == np.array([s[2] for s in sectors])[sector]
+        r, theta, sector = norm(d[mine]) / h, theta[mine], sector[mine]
+        columns = [np.ones(mine.sum())]
+        for lam, ab in junction_modes(sectors):
+            columns.append(
+                r**lam * (ab[sector, 0] * np.cos(lam * theta) + ab[sector, 1] * np.sin(lam * theta))
+            )
+        basis = np.stack(columns, axis=1)
+    cols, d = cols[mine], d[mine]
+    w = kernel.w(norm(d), h, dim)
+    M = (basis * w[:, None]).T @ basis
+    if not condition_numbers(M[None], CONDITION_LIMIT)[0] < CONDITION_LIMIT:
+        return None
+    return cols, w * (basis @ np.linalg.solve(M, np.eye(len(M))[0]))
