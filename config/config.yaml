@@ -186,8 +186,10 @@ studies:
       section and insulation between convective faces): the temperatures at A to I and the
       heat flow through the interior face. Only the operators the registry allows for a
       varying conductivity; dx = 0.5 mm (nx = 1000, the coarsest lattice on the material
-      interfaces) with two kernels, 0.25 mm with corrected and the cubic spline. Field
-      errors against finite differences on the 0.5 mm grid.
+      interfaces) with two kernels, 0.25 mm with corrected and the cubic spline; and
+      corrected graded towards G (finest dx / 4, grading 1.5) with cell faces on every
+      planar interface (resolution.planes) at nx = 800, 1000, 1200. Field errors against
+      finite differences on the 0.5 mm grid.
     problem: iso10211_case2
     reference: fd
     reference_options: {nx: 1000}
@@ -198,6 +200,17 @@ studies:
       kernel: [cubic_spline, wendland_c2]
     runs:
       - {nx: 2000, operator: corrected, kernel: cubic_spline}
+      - &graded_g
+        nx: 800
+        operator: corrected
+        kernel: cubic_spline
+        resolution:
+          points: [[0.015, 0.0365]]
+          finest: 0.25
+          grading: 1.5
+          planes: {x: [0.0015, 0.015], y: [0.0015, 0.035, 0.0365, 0.0415]}
+      - {<<: *graded_g, nx: 1000}
+      - {<<: *graded_g, nx: 1200}
     plot: {kind: none}
 
   iso10211_case3:

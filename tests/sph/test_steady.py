@@ -154,17 +154,18 @@ ISO2 = catalogue.problem("iso10211_case2")  # concrete, wood, aluminium, insulat
 
 def test_iso_10211_case_2_heat_flow_through_the_interior_face():
     """The composite of case 2 at dx = 0.5 mm (the 1.5 mm aluminium is three particles
-    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m), and every point
-    but G is within 0.1 K (measured off by 0.028 to 0.079 K; each probe fits only the
-    particles of its own material: one fit across an interface put C, D, F off by 0.22 to
-    0.32 K). Not asserted, because no configuration passes it (a finding, in docs/results.md):
-    G, where wood, aluminium and insulation meet, off by 0.245 K here and 0.124 K at
-    dx = 0.25 mm (first order; 0.28 and 0.14 K with the harmonic mean of the pair's ends
-    in place of the series conductance across the interfaces)."""
+    thick): 9.5 W/m enter through the interior face (tolerance 0.1 W/m), and all nine
+    points are within 0.1 K (measured off by 0.028 to 0.090 K). The probes on an
+    interface take the junction fit (sph.discretise.mls.junction_weights); G, where wood,
+    aluminium and insulation meet, is off by 0.090 K with it, 0.245 K with the fit of its
+    own material (first order: 0.124 K at dx = 0.25 mm)."""
     result = sph.run({**ISO2, "nx": 1000, "operator": "corrected"})
     q_in = -result.heat_flow["y-"][0]
     assert result.status == "ok" and abs(q_in - 9.5) < 0.1  # measured 9.462
-    published = {"A": 7.1, "B": 0.8, "C": 7.9, "D": 6.3, "E": 0.8, "F": 16.4, "H": 16.8, "I": 18.3}
+    published = {
+        **{"A": 7.1, "B": 0.8, "C": 7.9, "D": 6.3, "E": 0.8, "F": 16.4, "G": 16.3},
+        **{"H": 16.8, "I": 18.3},
+    }
     for point, value in published.items():
         assert abs(result.probes[point][0] - value) < 0.1, (point, result.probes[point][0])
     assert abs(result.heat_flow["y+"][0] - q_in) < 1e-9 * q_in  # what enters leaves
