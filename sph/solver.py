@@ -553,7 +553,11 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts) -> Probe:
     materials, through = None, None
     if problem.conductivity.constant is None and names:  # fit within each material
         materials = (problem.material(points)[0], problem.material(particles.x)[0])
-    if isinstance(problem.conductivity, Regions) and names:  # the interfaces through each probe
+    if (
+        isinstance(problem.conductivity, Regions)
+        and all(value.constant is not None for _n, _w, value in problem.conductivity.regions)
+        and names
+    ):  # the materials that meet at each probe (the modes take one k per material)
         fold, h_points = box_fold(problem), np.broadcast_to(h, (len(points),))
         through = [
             sectors_at(problem.conductivity, p, RAY_RADIUS * hp, fold)

@@ -10,9 +10,9 @@ particle's. In a composite each probe fits only the particles of its own materia
 one the first matching region gives at the probe), since the field has a kink at an
 interface that no linear fit across it can follow.
 
-A probe on an interface (materials of more than one k on a small circle about it,
-``sph.discretise.interfaces.sectors_at``, and particles of more than one of them within
-its support) takes instead the junction fit (``sph.discretise.mls.junction_weights``):
+With every material's k a constant, a probe on an interface (materials of more than one
+k on a small circle about it, ``sph.discretise.interfaces.sectors_at``, and particles of
+more than one of them within its support) takes instead the junction fit (``sph.discretise.mls.junction_weights``):
 the leading terms of the field's expansion about a junction, each continuous in the
 temperature and the normal flux k du/dn across every interface through the probe, fitted
 to the particles and ghosts of all the materials that meet there. It is exact for a
