@@ -20,7 +20,24 @@ so that no cell is wider than s_a at its point of the mean value theorem (hence 
 wider than dx), a particle sits at each cell centre (half its cell's width from a wall,
 as on the uniform lattice) and its volume is the product of its cell's widths: the
 volumes add up to the box's measure. An axis with no feature (or ``finest: 1``) keeps
-the uniform lattice's coordinates lo + (i + 1/2) dx exactly.
+the uniform lattice's coordinates lo + (i + 1/2) dx exactly, where it has no planes.
+
+``planes`` forces cell edges at given coordinates of each axis (the planar material
+interfaces, say): the planes b_0 = lo < b_1 < ... < b_m = hi cut the axis into segments,
+and each segment is equidistributed on its own, n_k = ceil(Phi_k) cells of equal
+integral Phi_k / n_k, Phi_k = integral_{b_k}^{b_k+1} dx / s_a. Every plane is then a cell
+face and the particles beside it are half their cells' widths from it, as from a wall.
+Inside a segment the ratio bound g holds as above (w = c_k s(xi), c_k = Phi_k / n_k);
+across a plane the two cells come from segments of different c, and the same argument
+gives
+
+    w_right / w_left <= c_right (1 + alpha c_left) / (c_left (1 - alpha c_right)) <= g c_right / c_left,
+
+so the bound becomes g max(c_left / c_right, c_right / c_left) (tested): near g between
+long segments (c -> 1), at most 2 g beside a segment of Phi_k >= 1 (c_k >= 1/2), and up
+to g / Phi_k beside a segment thinner than one cell of the field (it gets one cell, of
+its own width). An axis with planes is never the uniform lattice's, even where every
+plane lies on a uniform cell face (its cells are equal parts of the segments).
 Pure geometry: the particles (``sph.discretise.particles``) and the estimate use it.
 """
 
