@@ -19,6 +19,7 @@ import scipy.sparse as sp
 
 from sph.discretise.assembly import LinearSystem, heat_flows
 from sph.discretise.ghosts import Ghosts, surface_rule
+from sph.discretise.interfaces import RAY_RADIUS, box_fold, sectors_at
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
 from sph.discretise.particles import Particles, make_particles
@@ -32,6 +33,7 @@ from sph.method import RunSpec, parse_spec, steps_to, time_step
 from sph.problem.bounds import max_principle_bound
 from sph.problem.errors import SpecError
 from sph.problem.method_keys import Method
+from sph.problem.spec import Regions
 from sph.result import Result, run_meta
 from sph.sizing import Estimate, estimate
 
@@ -349,10 +351,20 @@ def _probe_map(spec: RunSpec, particles: Particles, ghosts: Ghosts) -> Probe:
         nearest = cKDTree(particles.x).query(points)[1]
         h = np.asarray(particles.h(spec.method.h_factor))[nearest]
     kernel = KERNELS[spec.method.kernel]
-    materials = None
+    materials, through = None, None
     if problem.conductivity.constant is None and names:  # fit within each material
         materials = (problem.material(points)[0], problem.material(particles.x)[0])
-    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h, materials)
+    if (
+        isinstance(problem.conductivity, Regions)
+        and all(value.constant is not None for _n, _w, value in problem.conductivity.regions)
+        and names
+    ):  # the materials that meet at each probe (the modes take one k per material)
+        fold, h_points = box_fold(problem), np.broadcast_to(h, (len(points),))
+        through = [
+            sectors_at(problem.conductivity, p, RAY_RADIUS * hp, fold)
+            for p, hp in zip(points, h_points)
+        ]
+    P, Q = probe_map(names, points, particles.x, ghosts, kernel, h, materials, through)
     if problem.shape is None or not names:
         return names, P, Q, ghosts.offsets
     wall, normal, _part = problem.shape.project(points)
