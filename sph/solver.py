@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
-from sph.discretise.ghosts import Ghosts, make_ghosts, surface_rule
+from sph.discretise.ghosts import GHOSTS, Ghosts, make_ghosts, surface_rule
 from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity
 from sph.discretise.kernels import KERNELS
 from sph.discretise.neighbours import neighbour_lists
@@ -88,7 +88,13 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     problem, method = spec.problem, spec.method
     kernel = KERNELS[method.kernel]
     particles = make_particles(
-        problem, method.nx, method.jitter, method.seed, method.particles, method.resolution
+        problem,
+        method.nx,
+        method.jitter,
+        method.seed,
+        method.particles,
+        method.resolution,
+        GHOSTS[method.ghosts].clearance,
     )
     h = method.h_factor * particles.dx
     h_all = None  # h per particle, real then ghost: graded particles only

@@ -58,6 +58,7 @@ class GhostTreatment(Entry):
     box_only: bool = False  # continues a box's lattice: no shapes
     periodic_sides: bool = True  # can wrap a periodic axis round
     covers_support: bool = True  # ghosts fill every wall particle's kernel support
+    clearance: float = 0.0  # real particles kept this many spacings from the wall
 
     def check(self, problem: Problem) -> None:
         """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
@@ -539,7 +540,16 @@ def _wall_count(problem: Problem, counts, layers: int, reach: float, dx: float) 
     return len(wall_points(problem, dx)[0])
 
 
-@GHOSTS.register("wall", count=_wall_count, periodic_sides=False, covers_support=False)
+WALL_CLEARANCE = 0.25  # no real particle nearer a wall of wall particles (in dx): wall()
+
+
+@GHOSTS.register(
+    "wall",
+    count=_wall_count,
+    periodic_sides=False,
+    covers_support=False,
+    clearance=WALL_CLEARANCE,
+)
 def wall(
     problem: Problem, particles: Particles, layers: int, reach: float, conductivity: np.ndarray
 ) -> Ghosts:
@@ -550,7 +560,20 @@ def wall(
     O(h^3) for a smooth field. The mean (u_g + u_I) / 2 of a ghost half a spacing beyond
     the wall and its image, its value before, is off by (dx / 2)^2 / 2 d2u/dn2, an O(1)
     error in the Laplacian of the particles next to the wall that left those walls first
-    order; it remains where too few particles surround a wall point for the quadratic."""
+    order; it remains where too few particles surround a wall point for the quadratic.
+
+    The real particles keep ``WALL_CLEARANCE`` dx from the wall (one nearer is moved there
+    along its wall normal, ``sph.discretise.particles.keep_clear``). A particle at
+    d << dx from the wall, between two wall particles, has a one-sided support whose
+    second-moment matrix M_i of ``corrected`` is ill-conditioned (on the unit disk's clipped
+    lattice, d = 0.047 to 0.094 dx: condition numbers 30 to 2e4, against 2.5 inside and at
+    most 12 beyond 0.25 dx); the fitted weights to the two wall particles are then large
+    and negative (-13.8 and -9.4 / dx^2 at d = 0.047 dx, nx = 32), the row's weights sum
+    below zero, and A_ii = -sum_j w_ij > 0 (+26 to +47 / dx^2 at nx = 32, +7.7e3 / dx^2
+    at nx = 48): a growing mode carried by that particle alone (each of the six at nx = 32
+    has more than 99.96 % of its norm there).
+    Moved to 0.25 dx, no mode grows at any nx from 12 to 128 on the disk's lattice, with a
+    dirichlet or a robin wall, nor jittered by 0.1 dx (docs/run-spec.md, Domains)."""
     from sph.discretise.kernels import KERNELS
     from sph.discretise.mls import constrained_weights
     from sph.problem.geometry import Box

@@ -72,15 +72,17 @@ def make_particles(
     seed: int = 0,
     distribution: str = "lattice",
     resolution: Resolution | None = None,
+    clearance: float = 0.0,
 ) -> Particles:
     """The lattice of ``problem``'s box at resolution ``nx``, jittered by ``jitter`` * dx.
     For a shape (``problem.shape``), the lattice of its bounding box clipped to it: the
     cell centres inside, ``relaxed`` to a uniform wall-conforming distribution if asked,
     a jittered particle that would leave kept where it was, each volume measure / N so
     that the volumes sum to the shape's measure. With ``resolution`` (a box), the graded
-    lattice (``graded_particles``)."""
+    lattice (``graded_particles``). Last, every particle is kept ``clearance`` spacings
+    from the wall (``keep_clear``; the wall treatment's, ``sph.discretise.ghosts``)."""
     if resolution is not None:
-        return graded_particles(problem, nx, resolution, jitter, seed)
+        return graded_particles(problem, nx, resolution, jitter, seed, clearance)
     dx, shape = problem.lattice(nx)
     x = clipped_lattice(problem, nx)
     if problem.shape is not None and distribution == "relaxed":
@@ -92,6 +94,7 @@ def make_particles(
         if problem.shape is not None:
             moved = np.where(problem.shape.contains(moved)[:, None], moved, x)
         x = moved
+    x = keep_clear(problem, x, clearance * dx)
     cell = dx**problem.dim if problem.shape is None else problem.shape.measure / len(x)
     volume = np.full(len(x), cell)
     relaxed = problem.shape is not None and distribution == "relaxed"
@@ -106,7 +109,12 @@ def make_particles(
 
 
 def graded_particles(
-    problem: Problem, nx: int, resolution: Resolution, jitter: float = 0.0, seed: int = 0
+    problem: Problem,
+    nx: int,
+    resolution: Resolution,
+    jitter: float = 0.0,
+    seed: int = 0,
+    clearance: float = 0.0,
 ) -> Particles:
     """The tensor-product graded lattice of a box (``sph.problem.resolution``): particle a at
     the centre of its cell, volume V_a = prod_axes w_axis (the cell's widths, so the volumes
@@ -114,8 +122,9 @@ def graded_particles(
     support h_factor x support x s_a spans as many cells along every axis as on the uniform
     lattice); jitter moves each coordinate by [-jitter, jitter) times its cell's width on
     that axis. Each particle's cell (``Particles.cells``) is the box of its cell's widths
-    about its cell's centre, where it was before the jitter. A uniform field gives the
-    uniform lattice's positions and volumes bit for bit."""
+    about its cell's centre, where it was before the jitter; a particle is kept
+    ``clearance`` times its cell's width from each face (``keep_clear``). A uniform field
+    gives the uniform lattice's positions and volumes bit for bit."""
     dx, counts = problem.lattice(nx)
     edges = graded_axes(problem.domain, dx, counts, resolution)
     flat = [axis_uniform(resolution, a, lo, hi) for a, (lo, hi) in enumerate(problem.domain)]
@@ -128,6 +137,9 @@ def graded_particles(
     if jitter > 0:
         rng = np.random.default_rng(seed)
         x = x + rng.uniform(-jitter, jitter, size=x.shape) * w
+    if clearance > 0:
+        lo, hi = (np.array(ends) for ends in zip(*problem.domain))
+        x = np.clip(x, lo + clearance * w, hi - clearance * w)
     volume = np.prod(w, axis=1) if problem.dim > 1 else w[:, 0].copy()
     return Particles(
         x=x,
@@ -159,6 +171,27 @@ def clipped_lattice(problem: Problem, nx: int) -> np.ndarray:
                 f"is empty or thinner than the particle spacing dx = "
                 f"{dx:g} (nx = {nx}): no particle lies inside it; raise nx",
             )
+    return x
+
+
+def keep_clear(problem: Problem, x: np.ndarray, gap: float) -> np.ndarray:
+    """The particles x with each one nearer the wall than ``gap`` moved to ``gap`` inside its
+    nearest wall point, x_w - gap n (n the outward normal there), up to dim times (a point
+    near two walls, at an edge or corner, then clears both); a box's, by clipping each
+    coordinate to [lo + gap, hi - gap]. Wall particles ask for it (``GhostTreatment.clearance``;
+    why: ``sph.discretise.ghosts.wall``)."""
+    if gap <= 0:
+        return x
+    if problem.shape is None:
+        lo, hi = (np.array(ends) for ends in zip(*problem.domain))
+        return np.clip(x, lo + gap, hi - gap)
+    for _ in range(problem.dim):
+        near = np.flatnonzero(problem.shape.sdf_within(x, 2 * gap) > -gap * (1 - 1e-9))
+        if not len(near):
+            break
+        wall, normal, _part = problem.shape.project(x[near])
+        x = x.copy()
+        x[near] = wall - gap * normal
     return x
 
 

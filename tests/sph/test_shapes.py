@@ -514,14 +514,79 @@ def test_lattice_points_on_the_wall_are_ghosts_and_on_a_union_seam_particles():
     assert estimate(spec).n_ghosts == result.meta["n_ghosts"]
 
 
-def test_a_growing_mode_found_before_stepping_is_named_when_the_run_diverges():
-    """corrected with wall particles on the disk's clipped lattice (a particle 0.047 dx from
-    the wall at nx = 32) has growing eigenmodes (max Re 1.2e4 at nx = 32, found by the
-    spectrum check); the run then diverges, and its message says both (a finding: on
-    relaxed particles the same combination converges at order 2), and it is said before the
-    first step."""
-    spec = {**DISK, "nx": 32, "ghosts": "wall", "t_end": 0.05, "source": 0, "initial": 1}
-    with pytest.warns(sph.OperatorUnstableWarning, match="operator corrected has a growing"):
-        result = sph.run(spec)
-    assert result.status == "diverged" and result.meta["max_real_eigenvalue"] > 1e3
-    assert "growing eigenmode" in result.meta["message"]
+def test_wall_particles_keep_the_real_particles_clear_of_the_wall():
+    """With ``ghosts: wall`` no real particle is nearer the wall than WALL_CLEARANCE dx:
+    the clipped lattice's nearest (0.047 dx at nx = 32) is moved there along its normal,
+    the particle count and volumes kept; the mirror keeps the clipped lattice as it is.
+    A box's lattice (dx / 2 from its faces) is left as it is."""
+    from sph.discretise.ghosts import WALL_CLEARANCE
+
+    problem = parse_spec({**DISK, "nx": 32}).problem
+    lattice = make_particles(problem, 32)
+    cleared = make_particles(problem, 32, clearance=WALL_CLEARANCE)
+    distance = lambda p: -problem.shape.sdf(p.x) / lattice.dx
+    assert distance(lattice).min() == pytest.approx(0.0469, abs=1e-4)
+    assert distance(cleared).min() == pytest.approx(WALL_CLEARANCE, rel=1e-9)
+    moved = np.flatnonzero(np.any(lattice.x != cleared.x, axis=1))
+    assert len(moved) == 24 and np.all(distance(lattice)[moved] < WALL_CLEARANCE)
+    assert np.array_equal(lattice.volume, cleared.volume)
+    result = sph.run({**DISK, "nx": 32, "ghosts": "wall"})
+    assert (
+        len(result.x)
+        == len(lattice.x)
+        == estimate({**DISK, "nx": 32, "ghosts": "wall"}).n_particles
+    )
+    assert distance(result).min() == pytest.approx(WALL_CLEARANCE, rel=1e-9)
+    square = {
+        "domain": [[0, 1], [0, 1]],
+        "boundary": {"default": {"type": "dirichlet", "value": 0}},
+    }
+    box = parse_spec({**DISK, **square}).problem
+    assert np.array_equal(make_particles(box, 16).x, make_particles(box, 16, clearance=0.25).x)
+
+
+@pytest.mark.parametrize("wall", ["dirichlet", "robin"])
+def test_corrected_with_wall_particles_on_the_clipped_lattice_is_stable_at_order_two(wall):
+    """corrected with wall particles on the disk's clipped lattice: a particle 0.047 dx from
+    the wall (nx = 32) had a positive diagonal and carried a growing mode (six at nx = 32,
+    max Re 1.2e4; at nx = 16, 20, 32, 40, 64 on the Bessel mode and the robin disk, at 23
+    of the 30 nx from 16 to 128). Kept 0.25 dx from the wall, no eigenvalue has a positive
+    real part (dense spectra to nx = 40; at 64 the solver's check) and the error against
+    the exact solution falls at order 2: measured l2_rel 2.90e-3, 1.84e-3, 7.23e-4,
+    4.63e-4, 1.81e-4 (order 2.00 from 16 to 64) on the Bessel mode; 1.88e-3 ... 1.34e-4
+    (1.90) on the robin disk."""
+    import reference
+    from sph.solver import build_system
+
+    spec = (
+        {**DISK, "initial": f"j0({J01}*sqrt(x**2 + y**2))", "source": 0, "t_end": 0.05}
+        if wall == "dirichlet"
+        else {
+            **DISK,
+            "initial": "1 - 0.3*(x**2 + y**2)",
+            "source": 0,
+            "t_end": 0.05,
+            "boundary": {"wall": {"type": "robin", "h": 2, "T_inf": 0}},
+        }
+    )
+    spec = {**spec, "ghosts": "wall", "dt": "auto"}
+    errors = []
+    for nx in (16, 20, 32, 40, 64):
+        system = build_system(parse_spec({**spec, "nx": nx}))[2]
+        if nx <= 40:
+            assert np.linalg.eigvals(system.A.toarray()).real.max() < 0, nx
+        result = sph.run({**spec, "nx": nx})
+        assert (
+            result.status == "ok"
+            and result.meta["max_real_eigenvalue"] <= 1e-6 * (result.meta["spectral_radius"])
+        ), nx
+        problem = {k: v for k, v in spec.items() if k not in ("ghosts", "dt", "operator")}
+        exact = reference.solve(problem, result.x, [0.05], "analytic").u[0]
+        errors.append(
+            np.sqrt(
+                np.sum(result.volume * (result.u - exact) ** 2) / np.sum(result.volume * exact**2)
+            )
+        )
+    order = np.log(errors[0] / errors[-1]) / np.log(4)
+    assert order > 1.8, errors  # measured 2.00 (dirichlet), 1.90 (robin)
+    assert errors[-1] < 3e-4, errors  # measured 1.81e-4, 1.34e-4

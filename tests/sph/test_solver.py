@@ -131,6 +131,18 @@ def test_a_growing_mode_is_said_before_the_first_step(monkeypatch, caplog):
     assert result.status == "operator_unstable" and len(steps) == result.meta["steps"] == 20
 
 
+def test_a_growing_mode_found_before_stepping_is_named_when_the_run_diverges():
+    """The 3D Laplace form from u = 1 to t = 1: its growing mode (max Re 14.35) carries the
+    field beyond 10 times the maximum-principle bound at step 20 of 40, and the message
+    says both, the growth said before the first step."""
+    spec = {**UNSTABLE, "initial": 1, "t_end": 1.0, "dt": "auto"}
+    with pytest.warns(sph.OperatorUnstableWarning, match="operator laplace has a growing"):
+        result = sph.run(spec)
+    assert result.status == "diverged" and result.meta["max_real_eigenvalue"] > 14
+    assert result.meta["failed_step"] < result.meta["steps"]
+    assert "growing eigenmode" in result.meta["message"]
+
+
 def test_a_stable_run_warns_of_nothing(caplog):
     with caplog.at_level(logging.WARNING, logger="sph.solver"), warnings.catch_warnings():
         warnings.simplefilter("error")
