@@ -27,6 +27,7 @@ spec fixes the number of layers (reach = layers * dx).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -333,6 +334,39 @@ def surface_rule(
     )
 
 
+def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray, delta: float):
+    """``part`` (the side of each wall point) with a wall point where a wall that fixes the
+    value meets one that does not, at an edge or corner, given to the former. A point
+    outside a convex edge or corner has the edge as its nearest wall point, and
+    ``project`` names one face of it; on the face of a flux or robin wall its ghost would
+    take the symmetric image, u_g ~ u_I, where the antisymmetric one through the edge's
+    value, u_g = 2 g - u_I, holds to O(d^2) in every direction (u(p - s) + u(p + s) =
+    2 u(p) + O(|s|^2)). The walls at a point p are found as the parts of the nearest wall
+    points of p + delta v, v each vector of {-1, 0, 1}^dim but 0, that lie within
+    2 sqrt(dim) delta of p: at a box's edge or corner each face that meets there (the
+    probes in the faces' planes), elsewhere the parts of the wall within about delta."""
+    conditions = [problem.boundary[side] for side in problem.sides]
+    fixes = [[piece.fixes_value for piece in c.patches] for c in conditions]
+    if not any(any(f) for f in fixes) or all(all(f) for f in fixes):
+        return part
+    flux = np.array([not all(f) for f in fixes])
+    part = part.copy()
+    at = np.flatnonzero(flux[part])
+    steps = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=problem.dim)))
+    reach = 2 * delta * np.sqrt(problem.dim)
+    for step in steps[np.any(steps != 0, axis=1)]:
+        near, _normal, side = shape.project(wall[at] + delta * step)
+        close = ((near - wall[at]) ** 2).sum(axis=1) <= reach**2
+        for index, condition in enumerate(conditions):
+            mine = np.flatnonzero(close & (side == index))
+            if not len(mine):
+                continue
+            patch = condition.select(near[mine])
+            value = np.array([condition.patches[k].fixes_value for k in patch], dtype=bool)
+            part[at[mine[value]]] = index
+    return part
+
+
 def wall_rule(
     problem: Problem,
     particles: Particles,
@@ -348,7 +382,9 @@ def wall_rule(
     from sph.discretise.kernels import KERNELS
     from sph.discretise.mls import mls_weights
 
-    wall, _normal, part = (shape or problem.shape).project(x)
+    shape = shape or problem.shape
+    wall, _normal, part = shape.project(x)
+    part = _value_junctions(problem, shape, wall, part, particles.dx / 8)
     d = np.sqrt(((x - wall) ** 2).sum(axis=1))
     image = 2 * wall - x
     kernel = KERNELS[MLS_KERNEL]

@@ -132,7 +132,8 @@ class Method:
         "See [Boundary conditions](#boundary-conditions) and, for shapes, [Domains](#domains). "
         "`phantom` needs a dirichlet condition on every side (a neumann or robin side is "
         "refused) and a box. `wall` (any domain, no periodic side) puts one layer of particles "
-        "on the wall about dx apart, each holding the wall value its condition implies",
+        "on the wall about dx apart, each holding the wall value its condition implies, and "
+        "moves a real particle nearer the wall than dx / 4 to dx / 4 from it",
         registry="sph.discretise.ghosts.GHOSTS",
     )
     ghost_layers: int | None = _key(

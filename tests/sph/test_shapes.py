@@ -409,9 +409,12 @@ def test_the_re_entrant_corner_limits_the_order_as_the_theory_says():
 def test_a_thin_slanted_strip_converges_with_walls_inside_every_support():
     """A strip 0.08 wide at 30 degrees, 3.5 then 7 spacings across (the support is 4.8
     spacings wide, so each reaches both long walls), insulated along its sides and held
-    at the linear field u = 3 s at its ends: the error falls at order 1.8 (measured 1.77,
-    from 1.9e-2) and the flow through it tends to k 3 W = 0.48 (measured 0.492, 0.484 in
-    and out at nx = 80, the sides' flows, from corner ghosts, 0.012 and 0.021)."""
+    at the linear field u = 3 s at its ends: corrected holds that linear field to
+    round-off (5e-13 at nx = 40 and 80). The ghosts beyond a corner, whose nearest wall
+    point is the corner, take the held end's antisymmetric image there, exact for a
+    linear field; named after the insulated side, their symmetric image left errors of
+    1.8e-2 and 5.7e-3. The flow through it is near k 3 W = 0.48 (measured 0.473 in and
+    0.495 out at nx = 80, the sides' flows, from corner ghosts, 0.003 and 0.024)."""
     c, s = float(np.cos(np.pi / 6)), float(np.sin(np.pi / 6))
     vertices = np.array([[0, 0], [1, 0], [1, 0.08], [0, 0.08]]) @ np.array([[c, s], [-s, c]])
     wall = f"3*({c!r}*x + {s!r}*y)"
@@ -434,10 +437,36 @@ def test_a_thin_slanted_strip_converges_with_walls_inside_every_support():
     for nx in (40, 80):
         result = sph.run({**spec, "nx": nx})
         errors.append(np.abs(result.u - 3 * (c * result.x[:, 0] + s * result.x[:, 1])).max())
-    assert errors[1] < errors[0] / 3
+    assert max(errors) < 1e-10, errors
     flows = result.heat_flow
     assert abs(flows["end"][0] + 0.48) < 0.03 and abs(flows["start"][0] - 0.48) < 0.03
     assert abs(flows["side1"][0]) < 0.05 and abs(flows["side2"][0]) < 0.05
+
+
+def test_ghosts_beyond_the_corners_of_a_box_union_take_the_held_wall_s_image():
+    """A 2D fin, [0, 1] x [0, 0.5] and [0.25, 0.75] x [0, 1], its bottom and tops held at
+    u = 1 + 2 y and its upright faces insulated: a ghost beyond a corner where a held face
+    meets an insulated one has the corner as its nearest wall point, which the box names
+    after the insulated face (the axis of the larger excess, x on the diagonal); with the
+    held face's antisymmetric image through the corner, exact for a linear field,
+    corrected holds u to round-off, where the insulated face's symmetric image left
+    errors of 1.1e-2 and 5.5e-3 at nx = 16 and 32."""
+    spec = {
+        "dim": 2,
+        "domain": {"union": [[[0, 1], [0, 0.5]], [[0.25, 0.75], [0, 1]]]},
+        "conductivity": 1,
+        "initial": 0,
+        "t_end": "steady",
+        "operator": "corrected",
+        "boundary": {
+            "default": {"type": "neumann", "flux": 0},
+            "y-": {"type": "dirichlet", "value": "1 + 2*y"},
+            "y+": {"type": "dirichlet", "value": "1 + 2*y"},
+        },
+    }
+    for nx in (16, 32):
+        result = sph.run({**spec, "nx": nx})
+        assert np.abs(result.u - 1 - 2 * result.x[:, 1]).max() < 1e-10, nx
 
 
 def test_ball_mode_decays_as_the_spherical_bessel_mode():
