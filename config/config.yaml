@@ -206,10 +206,12 @@ studies:
       insulation to a balcony, three environments through surface resistances): the heat
       flows to the exterior and from each room and each room's lowest surface temperature,
       corrected at nx = 52 (dx = 25 mm, the 50 mm layers two spacings thick), generalised
-      mirror, cubic spline. Field errors against P1 finite elements at h = 0.1 m.
+      mirror, cubic spline. Field errors against P2 finite elements at h = 0.1 m, on a mesh
+      whose element faces follow the external leaves and the insulation (the problem's
+      domain lists them as members; docs/results.md, case 3).
     problem: iso10211_case3
     reference: fem
-    reference_options: {n: 13, order: 1}
+    reference_options: {n: 13, order: 2}
     fixed: {ghosts: mirror, h_factor: 1.2, kernel: cubic_spline, operator: corrected}
     sweep:
       nx: [52]

@@ -148,8 +148,12 @@ iso10211_case2:
 iso10211_case3:
   description: "ISO 10211 test reference case 3 (3D), in m: a building corner, two walls 2.15 m high (external leaf 0.1 m, k = 1.0; insulation 0.05 m, k = 0.04; internal leaf 0.15 m, k = 0.7) whose insulation the floor slab (0.15 m, k = 2.5) pierces on the y side to a balcony 0.6 m deep, with a floor layer (0.05 m, k = 1.0) on the slab; exterior 0 C through Rse = 0.05 (the outer faces and the balcony), the lower room 20 C and the upper room 15 C through Rsi = 0.2, the cut planes x = 1.2, y = 1.2, z = 0 and z = 2.15 adiabatic; steady; probes at the rooms' corners where the walls meet the slab"
   dim: 3
+  # the last four members (the external leaves and the insulation) lie inside the first
+  # two: the shape is the same, and a mesh of it has element faces on those layers
   domain: {union: [[[-0.1, 0.2], [-0.1, 1.2], [0, 2.15]], [[-0.1, 1.2], [-0.1, 0.2], [0, 2.15]],
-                   [[0.05, 1.2], [-0.7, 1.2], [1.0, 1.15]], [[0.2, 1.2], [0.2, 1.2], [1.15, 1.2]]]}
+                   [[0.05, 1.2], [-0.7, 1.2], [1.0, 1.15]], [[0.2, 1.2], [0.2, 1.2], [1.15, 1.2]],
+                   [[-0.1, 0], [-0.1, 1.2], [0, 2.15]], [[0, 0.05], [-0.1, 1.2], [0, 2.15]],
+                   [[-0.1, 1.2], [-0.1, 0], [0, 2.15]], [[-0.1, 1.2], [0, 0.05], [0, 2.15]]]}
   materials:
     - {name: slab, where: "(x >= 0.05) & (z >= 1.0) & (z <= 1.15)", conductivity: 2.5}
     - {name: floor, where: "(x >= 0.2) & (y >= 0.2) & (z > 1.15)", conductivity: 1.0}
