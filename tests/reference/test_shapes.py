@@ -564,3 +564,23 @@ def test_shapes_are_refused_where_a_method_has_nothing(method, change, key):
             problem, points, None if problem.get("t_end") == "steady" else [0.05], method, **options
         )
     assert error.value.key == key, str(error.value)
+
+
+def test_the_iso10211_case3_mesh_follows_its_layers():
+    """ISO 10211 case 3's domain lists its external leaves and insulation as members of its
+    union, so that the mesh (gmsh's fragment of the members) has element faces on the
+    planes x, y = 0 and 0.05 where the conductivity jumps 1 -> 0.04 -> 0.7: with elements
+    that cut them the field was several C off inside the walls (docs/results.md, case 3).
+    Every element lies in one material (the slab and the floor are members too): points
+    just inside it by each vertex have its centroid's conductivity."""
+    import reference.meshing as meshing
+    from sph.method import parse_spec
+    from sph.problem.catalogue import problem
+
+    case = parse_spec({**problem("iso10211_case3"), "nx": 52}).problem
+    mesh = meshing.mesh_shape(case.shape, 0.1, 1)
+    centroids = mesh.p[:, mesh.t].mean(axis=1).T
+    k_centre = case.material(centroids)[0]
+    for vertex in range(mesh.t.shape[0]):  # a vertex of an element is on its closure
+        inward = 0.999 * mesh.p[:, mesh.t[vertex]].T + 0.001 * centroids
+        assert np.array_equal(case.material(inward)[0], k_centre), vertex
