@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from sph.discretise.assembly import LinearSystem, heat_flows
-from sph.discretise.ghosts import Ghosts, surface_rule
+from sph.discretise.ghosts import GHOSTS, Ghosts, surface_rule
 from sph.discretise.interfaces import RAY_RADIUS, box_fold, sectors_at
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
@@ -65,7 +65,13 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     map, ``system.flow``); also the neighbour-pair count."""
     method = spec.method
     particles = make_particles(
-        spec.problem, method.nx, method.jitter, method.seed, method.particles, method.resolution
+        spec.problem,
+        method.nx,
+        method.jitter,
+        method.seed,
+        method.particles,
+        method.resolution,
+        GHOSTS[method.ghosts].clearance,
     )
     return (particles, *assemble(spec.problem, method, particles))
 

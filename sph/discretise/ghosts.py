@@ -27,6 +27,7 @@ spec fixes the number of layers (reach = layers * dx).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -58,6 +59,7 @@ class GhostTreatment(Entry):
     box_only: bool = False  # continues a box's lattice: no shapes
     periodic_sides: bool = True  # can wrap a periodic axis round
     covers_support: bool = True  # ghosts fill every wall particle's kernel support
+    clearance: float = 0.0  # real particles kept this many spacings from the wall
 
     def check(self, problem: Problem) -> None:
         """Refuse, before any work, a problem whose conditions this treatment cannot hold."""
@@ -332,6 +334,39 @@ def surface_rule(
     )
 
 
+def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray, delta: float):
+    """``part`` (the side of each wall point) with a wall point where a wall that fixes the
+    value meets one that does not, at an edge or corner, given to the former. A point
+    outside a convex edge or corner has the edge as its nearest wall point, and
+    ``project`` names one face of it; on the face of a flux or robin wall its ghost would
+    take the symmetric image, u_g ~ u_I, where the antisymmetric one through the edge's
+    value, u_g = 2 g - u_I, holds to O(d^2) in every direction (u(p - s) + u(p + s) =
+    2 u(p) + O(|s|^2)). The walls at a point p are found as the parts of the nearest wall
+    points of p + delta v, v each vector of {-1, 0, 1}^dim but 0, that lie within
+    2 sqrt(dim) delta of p: at a box's edge or corner each face that meets there (the
+    probes in the faces' planes), elsewhere the parts of the wall within about delta."""
+    conditions = [problem.boundary[side] for side in problem.sides]
+    fixes = [[piece.fixes_value for piece in c.patches] for c in conditions]
+    if not any(any(f) for f in fixes) or all(all(f) for f in fixes):
+        return part
+    flux = np.array([not all(f) for f in fixes])
+    part = part.copy()
+    at = np.flatnonzero(flux[part])
+    steps = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=problem.dim)))
+    reach = 2 * delta * np.sqrt(problem.dim)
+    for step in steps[np.any(steps != 0, axis=1)]:
+        near, _normal, side = shape.project(wall[at] + delta * step)
+        close = ((near - wall[at]) ** 2).sum(axis=1) <= reach**2
+        for index, condition in enumerate(conditions):
+            mine = np.flatnonzero(close & (side == index))
+            if not len(mine):
+                continue
+            patch = condition.select(near[mine])
+            value = np.array([condition.patches[k].fixes_value for k in patch], dtype=bool)
+            part[at[mine[value]]] = index
+    return part
+
+
 def wall_rule(
     problem: Problem,
     particles: Particles,
@@ -347,7 +382,9 @@ def wall_rule(
     from sph.discretise.kernels import KERNELS
     from sph.discretise.mls import mls_weights
 
-    wall, _normal, part = (shape or problem.shape).project(x)
+    shape = shape or problem.shape
+    wall, _normal, part = shape.project(x)
+    part = _value_junctions(problem, shape, wall, part, particles.dx / 8)
     d = np.sqrt(((x - wall) ** 2).sum(axis=1))
     image = 2 * wall - x
     kernel = KERNELS[MLS_KERNEL]
@@ -539,7 +576,16 @@ def _wall_count(problem: Problem, counts, layers: int, reach: float, dx: float) 
     return len(wall_points(problem, dx)[0])
 
 
-@GHOSTS.register("wall", count=_wall_count, periodic_sides=False, covers_support=False)
+WALL_CLEARANCE = 0.25  # no real particle nearer a wall of wall particles (in dx): wall()
+
+
+@GHOSTS.register(
+    "wall",
+    count=_wall_count,
+    periodic_sides=False,
+    covers_support=False,
+    clearance=WALL_CLEARANCE,
+)
 def wall(
     problem: Problem, particles: Particles, layers: int, reach: float, conductivity: np.ndarray
 ) -> Ghosts:
@@ -550,7 +596,20 @@ def wall(
     O(h^3) for a smooth field. The mean (u_g + u_I) / 2 of a ghost half a spacing beyond
     the wall and its image, its value before, is off by (dx / 2)^2 / 2 d2u/dn2, an O(1)
     error in the Laplacian of the particles next to the wall that left those walls first
-    order; it remains where too few particles surround a wall point for the quadratic."""
+    order; it remains where too few particles surround a wall point for the quadratic.
+
+    The real particles keep ``WALL_CLEARANCE`` dx from the wall (one nearer is moved there
+    along its wall normal, ``sph.discretise.particles.keep_clear``). A particle at
+    d << dx from the wall, between two wall particles, has a one-sided support whose
+    second-moment matrix M_i of ``corrected`` is ill-conditioned (on the unit disk's clipped
+    lattice, d = 0.047 to 0.094 dx: condition numbers 30 to 2e4, against 2.5 inside and at
+    most 12 beyond 0.25 dx); the fitted weights to the two wall particles are then large
+    and negative (-13.8 and -9.4 / dx^2 at d = 0.047 dx, nx = 32), the row's weights sum
+    below zero, and A_ii = -sum_j w_ij > 0 (+26 to +47 / dx^2 at nx = 32, +7.7e3 / dx^2
+    at nx = 48): a growing mode carried by that particle alone (each of the six at nx = 32
+    has more than 99.96 % of its norm there).
+    Moved to 0.25 dx, no mode grows at any nx from 12 to 128 on the disk's lattice, with a
+    dirichlet or a robin wall, nor jittered by 0.1 dx (docs/run-spec.md, Domains)."""
     from sph.discretise.kernels import KERNELS
     from sph.discretise.mls import constrained_weights
     from sph.problem.geometry import Box
