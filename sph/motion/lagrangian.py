@@ -15,6 +15,14 @@ The neighbours are found again at every stage (no skin: a stage's operator is th
 its positions, exactly). A particle that crosses a periodic side is wrapped back into
 the box. Volumes are constant, exact for the incompressible flows the key admits.
 
+A stage needs only the product A(X_s) U_s + b: where ``sph.motion.fused`` covers the
+run (a box with mirror ghosts, the pairwise operators, the built-in kernels) it is
+computed in one compiled pass over the pairs without a matrix, equal to the assembled
+product to round-off; elsewhere the operator is assembled (``sph.discretise.system``)
+at every stage. ``meta["stage_rates"]`` says which, and why a run is assembled;
+``meta["stage_s"]`` is the time the stages' rates took. The stored times are assembled
+in either case (their heat flows and disorder need the ghosts and the operator).
+
 The step: ``dt: auto`` takes the smaller of dt_safety times the stability limit of the
 operator at t = 0 and the advective limit CFL h / max |v| (a particle moves at most a
 quarter of h a step, so its neighbours change gradually); the largest diagonal entry of A at each step over its value at t = 0 is recorded
@@ -41,6 +49,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.stability import spectrum_bounds
 from sph.method import RunSpec, steps_to, time_step
 from sph.motion.disorder import FIELDS, measure
+from sph.motion.fused import fused_rates, unfused_reason
 from sph.problem.bounds import max_principle_bound
 from sph.problem.errors import SpecError
 from sph.problem.spec import AXES, Problem
@@ -66,8 +75,9 @@ def _wrap(x: np.ndarray, problem: Problem, axes: list[int]) -> np.ndarray:
     return x
 
 
-def run_moving(spec: RunSpec, started: float) -> Result:
-    """One run on moving particles (module docstring), as ``sph.run`` returns it."""
+def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
+    """One run on moving particles (module docstring), as ``sph.run`` returns it;
+    ``fused`` False assembles every stage, also where the fused rates cover the run."""
     problem, method = spec.problem, spec.method
     flow = problem.velocity
     assert flow is not None
@@ -78,6 +88,8 @@ def run_moving(spec: RunSpec, started: float) -> Result:
     start = make_particles(problem, method.nx, method.jitter, method.seed, method.particles)
     h = method.h_factor * start.dx
     ghosts, system, n_pairs = assemble(problem, method, start)
+    reason = unfused_reason(problem, method) if fused else "asked for"
+    fast = fused_rates(problem, method, start.dx, start.volume) if reason is None else None
     build_s = time.perf_counter() - started
     axes = _periodic_axes(problem)
     moved = lambda x: dataclasses.replace(start, x=_wrap(x, problem, axes), centres=None)
@@ -117,11 +129,20 @@ def run_moving(spec: RunSpec, started: float) -> Result:
             flows.setdefault(side, []).append(float(values[0]))
         return worst
 
+    stage_s = 0.0
+
     def rates(X: np.ndarray, U: np.ndarray, ts: float, reuse: bool) -> tuple[np.ndarray, ...]:
-        """(dx/dt, du/dt) at the stage state (X, U) and time ts."""
+        """(dx/dt, du/dt, diag A) at the stage state (X, U) and time ts."""
+        nonlocal stage_s
+        begun = time.perf_counter()
         here = moved(X)
-        stage = system if reuse else assemble(problem, method, here)[1]
-        return flow(here.x, ts), stage.A @ U + stage.b_at(ts), stage.A.diagonal()
+        if fast is not None:
+            du, diagonal = fast(here.x, U, ts)
+        else:
+            stage = system if reuse else assemble(problem, method, here)[1]
+            du, diagonal = stage.A @ U + stage.b_at(ts), stage.A.diagonal()
+        stage_s += time.perf_counter() - begun
+        return flow(here.x, ts), du, diagonal
 
     for k, (count, dt) in enumerate(zip(schedule.counts, schedule.dts)):
         for n in range(int(count)):
@@ -169,6 +190,8 @@ def run_moving(spec: RunSpec, started: float) -> Result:
         build_s=build_s,
         heat_imbalance=imbalance if status == "ok" else math.nan,
         stiffening=stiffening,
+        stage_rates="fused" if fast is not None else f"assembled ({reason})",
+        stage_s=stage_s,
         disorder=disorder,
         heat=[float(system.flow.capacity @ s) for s in snapshots] if system.flow else [],
         heat_initial=float(system.flow.capacity @ problem.initial_values(start.x))
