@@ -198,6 +198,16 @@ class FusedRates:
         self.target = np.array(target)
         # a homogeneous material's k, rho, C, evaluated (and checked) once
         self._constant = problem.material(np.zeros((1, self.dim))) if problem.homogeneous else None
+        self.uniform = 0.0  # the constant factor of w_ij = w_ji (_weight_uniform), or 0
+        if self._constant is not None and np.all(volume == volume[0]):
+            k, rho, C = (float(v[0]) for v in self._constant)
+            V = float(volume[0])
+            if self.op == GRADIENT:  # 4 V_j / (rho_i C_i) k_i k_j / (k_i + k_j)
+                self.uniform = 4 * V / (rho * C) * (k * k / (k + k))
+            elif self.op == LAPLACE:  # lambda_i V_j (rho_i + rho_j) / (2 rho_i)
+                self.uniform = k / (rho * C) * V * ((rho + rho) / (2 * rho))
+            elif self.op == NAIVE:
+                self.uniform = k / (rho * C) * V
 
     def material(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """k, rho, C at the positions x (``Problem.material``)."""
@@ -223,7 +233,7 @@ class FusedRates:
         if self.op != CORRECTED:
             _stage_pairs(
                 self.op, self.kernel, self.dim, *common, self.scale2, self.lap0, self.tensor,
-                self.K3, rate, diag,
+                self.K3, self.uniform, rate, diag,
             )  # fmt: skip
         else:
             d, m = self.dim, len(self.comps)
@@ -456,6 +466,16 @@ def _weights(op, kernel, dim, r, d0, d1, d2, inv_h, scale1, scale2, eta2, tensor
     return Vt / rcs * common, Vs / rct * common
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _weight_uniform(op, kernel, dim, r, inv_h, scale1, scale2, eta2, c):
+    """w_ij = w_ji of a pair at distance r for one material and one volume: c K(r), with
+    c the weights' constant factor (``FusedRates``) in the order the operator takes it."""
+    dwq, lapq = _profile(kernel, r * inv_h, dim)
+    if op == GRADIENT:
+        return c * (-r * (scale1 * dwq)) / (r * r + eta2)
+    return c * (scale2 * lapq)
+
+
 @njit(cache=True, error_model="numpy")
 def _stage_pairs(
     op,
@@ -477,6 +497,7 @@ def _stage_pairs(
     lap0,
     tensor,
     K3,
+    uniform,
     rate,
     diag,
 ):
@@ -488,7 +509,10 @@ def _stage_pairs(
     Each pair of sorted points s < t once, its weights both ways summed into both points'
     sums: a ghost's sums are not read, so a pair of two ghosts costs a little and needs
     no test. A_ii = -sum_j w_ij (laplace_naive: its self term) plus w_ig scale_g for
-    the ghosts g of i itself, which a pass over the ghosts adds."""
+    the ghosts g of i itself, which a pass over the ghosts adds. ``uniform`` (a float,
+    0 for none): the constant factor of w_ij = w_ji where every point has the same
+    material and volume (``_weight_uniform``). The loops count with unsigned integers
+    (no wrap-around test of negative indices, ``sph.integrate.sparse``)."""
     lo, inv_size, ncell, start, order = _bin(points, radius, dim)
     X, data = _sorted(points, values, volume, conductivity, density, capacity, order)
     n_all = len(order)
@@ -497,7 +521,8 @@ def _stage_pairs(
     inv_h, eta2 = 1.0 / h, (0.1 * h) ** 2
     keep = 0.0 if op == NAIVE else 1.0  # sum w (u_j - keep u_i)
     X0, X1, X2, U = X[0], X[1], X[2], data[0]
-    for s in range(n_all):
+    for si in range(n_all):
+        s = np.uint64(si)
         c = _cell_of((X0[s], X1[s], X2[s]), lo, inv_size, ncell)
         a0, a1 = _runs(c, ncell, dim)
         us, xs0, xs1, xs2 = U[s], X0[s], X1[s], X2[s]
@@ -505,7 +530,7 @@ def _stage_pairs(
         for x0 in range(a0[0], a0[1]):
             for x1 in range(a1[0], a1[1]):
                 first, last = _run(c, x0, x1, ncell, start, dim)
-                for t in range(max(first, s + 1), last):
+                for t in range(np.uint64(max(first, si + 1)), np.uint64(last)):
                     d0 = xs0 - X0[t]
                     d1 = xs1 - X1[t]
                     d2 = xs2 - X2[t]
@@ -515,10 +540,16 @@ def _stage_pairs(
                     r = math.sqrt(r2)
                     if not r < radius:
                         continue
-                    w_st, w_ts = _weights(
-                        op, kernel, dim, r, d0, d1, d2, inv_h, scale1, scale2, eta2, tensor,
-                        K3, data, s, t,
-                    )  # fmt: skip
+                    if uniform != 0.0:
+                        w_st = _weight_uniform(
+                            op, kernel, dim, r, inv_h, scale1, scale2, eta2, uniform
+                        )
+                        w_ts = w_st
+                    else:
+                        w_st, w_ts = _weights(
+                            op, kernel, dim, r, d0, d1, d2, inv_h, scale1, scale2, eta2,
+                            tensor, K3, data, s, t,
+                        )  # fmt: skip
                     ut = U[t]
                     acc_s += w_st * (ut - keep * us)
                     wsum_s += w_st
@@ -544,10 +575,13 @@ def _stage_pairs(
         r2 = d0 * d0 + d1 * d1 + d2 * d2
         r = math.sqrt(r2)
         if r2 < r2max and r < radius:
-            w_st = _weights(
-                op, kernel, dim, r, d0, d1, d2, inv_h, scale1, scale2, eta2, tensor, K3, data,
-                s, t,
-            )[0]  # fmt: skip
+            if uniform != 0.0:
+                w_st = _weight_uniform(op, kernel, dim, r, inv_h, scale1, scale2, eta2, uniform)
+            else:
+                w_st = _weights(
+                    op, kernel, dim, r, d0, d1, d2, inv_h, scale1, scale2, eta2, tensor, K3,
+                    data, s, t,
+                )[0]  # fmt: skip
             diag[ghost_source[g]] += w_st * ghost_scale[g]
 
 

@@ -68,10 +68,13 @@ def _periodic_axes(problem: Problem) -> list[int]:
 
 
 def _wrap(x: np.ndarray, problem: Problem, axes: list[int]) -> np.ndarray:
-    """Positions moved back into the box across its periodic sides."""
+    """Positions moved back into the box across its periodic sides (those outside only:
+    a stage moves a few)."""
     for a in axes:
         lo, hi = problem.domain[a]
-        x[:, a] = lo + np.mod(x[:, a] - lo, hi - lo)
+        out = np.flatnonzero((x[:, a] < lo) | (x[:, a] >= hi))
+        if len(out):
+            x[out, a] = lo + np.mod(x[out, a] - lo, hi - lo)
     return x
 
 
