@@ -114,19 +114,21 @@ def mirror_state(
                 f"the kernel support ({reach:g}) is wider than the domain "
                 f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor",
             )
+        near_sides = _near_sides(points[:, axis], lo, hi, reach)
         new = []
-        for index, wall, sign in ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)):
+        for (index, wall, sign), near in zip(
+            ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)), near_sides
+        ):
             condition = problem.boundary[sides_of(dim)[index]]
-            d = sign * (points[:, axis] - wall)
-            near = np.flatnonzero((d >= 0) & (d < reach))
             image = points[near]  # a copy (fancy indexing)
             if condition.periodic:
                 image[:, axis] += sign * (hi - lo)
                 new.append((image, near, scale[near], offset[near]))
                 continue
+            dn = sign * (image[:, axis] - wall)
             image[:, axis] = 2 * wall - image[:, axis]
-            dn, k = d[near], conductivity[source[near]]
-            foot = points[near].copy()
+            k = conductivity[source[near]]
+            foot = points[near]
             foot[:, axis] = wall  # the wall point between the point and its image
             inside = np.clip(foot, [a for a, _ in problem.domain], [b for _, b in problem.domain])
             inside[:, axis] = wall
@@ -138,11 +140,30 @@ def mirror_state(
                 datum = _datum(part, foot[at], inside[at], t)
                 factor[at], add[at] = f, c * datum
             new.append((image, near, factor * scale[near], factor * offset[near] + add))
-        for image, near, s, o in new:
-            points = np.vstack([points, image])
-            source = np.concatenate([source, source[near]])
-            scale, offset = np.concatenate([scale, s]), np.concatenate([offset, o])
+        points = np.concatenate([points] + [image for image, *_ in new])
+        source = np.concatenate([source] + [source[near] for _, near, *_ in new])
+        scale = np.concatenate([scale] + [s for *_, s, _ in new])
+        offset = np.concatenate([offset] + [o for *_, o in new])
     return GhostState(points[n_real:], source[n_real:], scale[n_real:], offset[n_real:])
+
+
+@njit(cache=True)
+def _near_sides(column, lo, hi, reach):
+    """The points within ``reach`` of each side of an axis (0 <= d < reach, d = x - lo and
+    hi - x), in order: what ``mirror_ghosts`` selects, in one pass."""
+    n = len(column)
+    low, high = np.empty(n, np.int64), np.empty(n, np.int64)
+    a = b = 0
+    for i in range(n):
+        d = column[i] - lo
+        if d >= 0 and d < reach:
+            low[a] = i
+            a += 1
+        d = -(column[i] - hi)
+        if d >= 0 and d < reach:
+            high[b] = i
+            b += 1
+    return low[:a], high[:b]
 
 
 def _datum(condition, points: np.ndarray, inside: np.ndarray, t: float) -> np.ndarray:
@@ -221,15 +242,20 @@ class FusedRates:
         problem, n = self.problem, len(x)
         k, rho, C = self.material(x)
         ghosts = mirror_state(problem, x, k, self.reach, t)
-        src = ghosts.source
-        points = np.zeros((n + len(src), 3))
-        points[:n, : self.dim] = x
-        points[n:, : self.dim] = ghosts.x
-        extend = lambda v: np.concatenate([v, v[src]])
-        values = np.concatenate([u, ghosts.scale * u[src] + ghosts.offset])
         rate, diag = np.empty(n), np.empty(n)
-        common = (points, values, extend(self.volume), extend(k), extend(rho), extend(C), n)
-        common += (src, ghosts.scale, self.radius, self.h, self.scale1)
+        common = (
+            x,
+            ghosts.x,
+            u,
+            ghosts.source,
+            ghosts.scale,
+            ghosts.offset,
+            self.volume,
+            k,
+            rho,
+            C,
+        )
+        common += (self.radius, self.h, self.scale1)
         if self.op != CORRECTED:
             _stage_pairs(
                 self.op, self.kernel, self.dim, *common, self.scale2, self.lap0, self.tensor,
@@ -414,18 +440,42 @@ def _run(c, x0, x1, ncell, start, dim):
 
 
 @njit(cache=True)
-def _sorted(points, values, volume, conductivity, density, capacity, order):
+def _points(x, ghost_x):
+    """The real particles' and then the ghosts' positions, (n_all, 3) (zeros beyond dim)."""
+    n, dim = x.shape
+    out = np.zeros((n + len(ghost_x), 3))
+    for i in range(n):
+        for a in range(dim):
+            out[i, a] = x[i, a]
+    for g in range(len(ghost_x)):
+        for a in range(dim):
+            out[n + g, a] = ghost_x[g, a]
+    return out
+
+
+@njit(cache=True)
+def _sorted(
+    points, order, u, ghost_source, ghost_scale, ghost_offset, volume, conductivity, density,
+    capacity,
+):  # fmt: skip
     """The points' data in cell order, a row each: positions (3, n) and (u, V, k, rho,
-    rho C) (5, n)."""
-    n_all = len(order)
+    rho C) (5, n); a ghost's u by its rule, scale u_src + offset, its material and volume
+    its source's."""
+    n_all, n_real = len(order), len(u)
     X = np.empty((3, n_all))
     data = np.empty((5, n_all))
     for s in range(n_all):
         j = order[s]
         X[0, s], X[1, s], X[2, s] = points[j, 0], points[j, 1], points[j, 2]
-        data[0, s], data[1, s] = values[j], volume[j]
-        data[2, s], data[3, s] = conductivity[j], density[j]
-        data[4, s] = density[j] * capacity[j]
+        if j < n_real:
+            i = j
+            data[0, s] = u[i]
+        else:
+            g = j - n_real
+            i = ghost_source[g]
+            data[0, s] = ghost_scale[g] * u[i] + ghost_offset[g]
+        data[1, s], data[2, s], data[3, s] = volume[i], conductivity[i], density[i]
+        data[4, s] = density[i] * capacity[i]
     return X, data
 
 
@@ -481,15 +531,16 @@ def _stage_pairs(
     op,
     kernel,
     dim,
-    points,
-    values,
+    x,
+    ghost_x,
+    u,
+    ghost_source,
+    ghost_scale,
+    ghost_offset,
     volume,
     conductivity,
     density,
     capacity,
-    n_real,
-    ghost_source,
-    ghost_scale,
     radius,
     h,
     scale1,
@@ -513,8 +564,13 @@ def _stage_pairs(
     0 for none): the constant factor of w_ij = w_ji where every point has the same
     material and volume (``_weight_uniform``). The loops count with unsigned integers
     (no wrap-around test of negative indices, ``sph.integrate.sparse``)."""
+    points = _points(x, ghost_x)
+    n_real = len(x)
     lo, inv_size, ncell, start, order = _bin(points, radius, dim)
-    X, data = _sorted(points, values, volume, conductivity, density, capacity, order)
+    X, data = _sorted(
+        points, order, u, ghost_source, ghost_scale, ghost_offset, volume, conductivity,
+        density, capacity,
+    )  # fmt: skip
     n_all = len(order)
     acc, wsum = np.zeros(n_all), np.zeros(n_all)
     r2max = radius * radius
@@ -589,15 +645,16 @@ def _stage_pairs(
 def _stage_corrected(
     dim,
     kernel,
-    points,
-    values,
+    x,
+    ghost_x,
+    u,
+    ghost_source,
+    ghost_scale,
+    ghost_offset,
     volume,
     conductivity,
     density,
     capacity,
-    n_real,
-    ghost_source,
-    ghost_scale,
     radius,
     h,
     scale1,
@@ -615,8 +672,13 @@ def _stage_corrected(
     (``sph.discretise.operators.corrected``), row by row from the row's pairs; each
     row's moment matrices into B_out and M_out, and the rows whose Frobenius bound is not
     below ``screen`` flagged (1: B, 2: M)."""
+    points = _points(x, ghost_x)
+    n_real = len(x)
     lo, inv_size, ncell, start, order = _bin(points, radius, dim)
-    X, data = _sorted(points, values, volume, conductivity, density, capacity, order)
+    X, data = _sorted(
+        points, order, u, ghost_source, ghost_scale, ghost_offset, volume, conductivity,
+        density, capacity,
+    )  # fmt: skip
     n_all = len(order)
     X0, X1, X2, U = X[0], X[1], X[2], data[0]
     r2max = radius * radius
