@@ -44,7 +44,10 @@ Cases:
   each on a problem with a closed-form solution, and both at smaller N as panels of the
   work-precision figure (error against the time from the assembly to the solution);
 * ``slurm_planning`` (full only): Snakemake's dry run of a sweep of 10,000 small runs
-  through ``profiles/slurm``, whole process, with the submissions it plans.
+  through ``profiles/slurm``, whole process, with the submissions it plans;
+* ``moving_stage``, ``moving_loop``, ``moving_tg`` (full only): particles carried by the
+  Taylor-Green cells at nx = 160, a stage and the time loop assembled against fused, and
+  the whole run against PySPH's (``analysis.bench.moving``, which also runs them alone).
 """
 
 from __future__ import annotations
@@ -1060,6 +1063,9 @@ def serial_rows(quick: bool) -> list[dict]:
     if not quick:
         rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
         rows += planning_rows()
+        from analysis.bench.moving import moving_rows
+
+        rows += moving_rows(quick=False)
     return rows
 
 
