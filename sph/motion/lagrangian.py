@@ -78,6 +78,15 @@ def _wrap(x: np.ndarray, problem: Problem, axes: list[int]) -> np.ndarray:
     return x
 
 
+def _combined(dt: float, weights: tuple, slopes: list[np.ndarray]) -> np.ndarray:
+    """dt sum_j b_j k_j, in place: the values of dt * sum(b * k for ...) (0 + a is a)."""
+    out = weights[0] * slopes[0]
+    for b, k in zip(weights[1:], slopes[1:]):
+        out += b * k
+    out *= dt
+    return out
+
+
 def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
     """One run on moving particles (module docstring), as ``sph.run`` returns it;
     ``fused`` False assembles every stage, also where the fused rates cover the run."""
@@ -138,14 +147,15 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
         """(dx/dt, du/dt, diag A) at the stage state (X, U) and time ts."""
         nonlocal stage_s
         begun = time.perf_counter()
-        here = moved(X)
+        X = _wrap(X, problem, axes)
         if fast is not None:
-            du, diagonal = fast(here.x, U, ts)
+            du, diagonal = fast(X, U, ts)
         else:
+            here = dataclasses.replace(start, x=X, centres=None)
             stage = system if reuse else assemble(problem, method, here)[1]
             du, diagonal = stage.A @ U + stage.b_at(ts), stage.A.diagonal()
         stage_s += time.perf_counter() - begun
-        return flow(here.x, ts), du, diagonal
+        return flow(X, ts), du, diagonal
 
     for k, (count, dt) in enumerate(zip(schedule.counts, schedule.dts)):
         for n in range(int(count)):
@@ -154,15 +164,16 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
             for s, ts in enumerate(t + np.asarray(c_coef) * dt):
                 X, U = x.copy(), u.copy()
                 for j, a in enumerate(a_coef[s - 1] if s else ()):
-                    X += dt * a * slopes_x[j]
-                    U += dt * a * slopes_u[j]
+                    if a != 0:  # X + 0 v is X
+                        X += dt * a * slopes_x[j]
+                        U += dt * a * slopes_u[j]
                 vx, vu, diagonal = rates(X, U, float(ts), reuse=s == 0 and taken == 0)
                 slopes_x.append(vx)
                 slopes_u.append(vu)
                 if s == 0:
                     stiffening = max(stiffening, float(np.abs(diagonal).max()) / diagonal0)
-            x = _wrap(x + dt * sum(b * v for b, v in zip(b_coef, slopes_x)), problem, axes)
-            u = u + dt * sum(b * v for b, v in zip(b_coef, slopes_u))
+            x = _wrap(x + _combined(dt, b_coef, slopes_x), problem, axes)
+            u = u + _combined(dt, b_coef, slopes_u)
             taken += 1
             t = float(schedule.times[k]) if n == count - 1 else t + dt
             if not np.abs(u).max() <= scale:
