@@ -742,21 +742,21 @@ def _stage_corrected(
         for x0 in range(a0[0], a0[1]):
             for x1 in range(a1[0], a1[1]):
                 first, last = _run(c, x0, x1, ncell, start, dim)
-                for t in range(first, last):
+                for t in range(first, last):  # gathered without a branch (_pass)
                     d0 = X0[t] - xs0
                     d1 = X1[t] - xs1
                     d2 = X2[t] - xs2
                     r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if not r2 < r2max or t == s:
-                        continue
-                    r = math.sqrt(r2)
-                    if not r < radius:
-                        continue
                     row_t[count] = t
-                    row_x[count, 0], row_x[count, 1], row_x[count, 2] = d0, d1, d2
-                    row_r[count] = r
-                    row_dw[count] = scale1 * _profile(kernel, r * inv_h, dim)[0]
-                    count += 1
+                    row_r[count] = r2
+                    count += (r2 < r2max) & (t != s)
+        for p in range(count):
+            t = row_t[p]
+            row_x[p, 0], row_x[p, 1], row_x[p, 2] = X0[t] - xs0, X1[t] - xs1, X2[t] - xs2
+            r = math.sqrt(row_r[p])
+            row_r[p] = r
+            # a pair on the support's edge (r rounds to R): dW/dr 0, a term of zero
+            row_dw[p] = scale1 * _profile(kernel, r * inv_h, dim)[0] if r < radius else 0.0
         Bi[:] = 0.0
         Ti[:] = 0.0
         for p in range(count):
