@@ -79,6 +79,8 @@ def _check_consistency(problem: Problem, method: Method) -> None:
     GHOSTS[method.ghosts].check(problem)
     if problem.velocity is not None:
         _check_moving(problem, method)
+    elif method.shifting != "none":
+        raise SpecError("shifting", "shifts particles carried by a flow: give a velocity")
     if method.resolution is not None:
         _check_resolution(problem, method)
     operator = OPERATORS[method.operator]

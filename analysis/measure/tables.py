@@ -7,7 +7,11 @@ same norms against further references (``l2_rel_vs_fd`` ...); with ``semidiscret
 norms against the exact solution of the run's own ODE (``l2_rel_semi`` ..., the pure time
 error); the heat balance (``heat_drift`` = (Q(t_end) - Q(0)) / |Q(0)| with Q = sum V rho C u,
 ``heat_error`` = Q(t_end) / Q_ref(t_end) - 1); the maximum principle (``mp_violations``,
-``mp_undershoot``, see :func:`maximum_principle`); the run's ``dt_used``, ``dt_limit``,
+``mp_undershoot``, see :func:`maximum_principle`); for particles carried by a flow
+(``velocity``) the norms are taken at their positions at each stored time, and
+``disorder_sum`` and ``disorder_moment`` are the largest |sum_j V_j W_ij - 1| and
+|sum_j V_j (x_j - x_i) W_ij| / h at the final time (``sph.motion.disorder``; NaN at rest);
+the run's ``dt_used``, ``dt_limit``,
 ``n_steps``, ``t_final``, ``n_ghosts``, ``n_pairs``, ``wall_s``, ``message``; then every spec key (nested
 values as JSON).
 """
@@ -36,7 +40,8 @@ log = logging.getLogger(__name__)
 # method setting) when it is one of these or starts with RESULT_PREFIXES.
 LEAD_COLUMNS = ["study", "run_id", "status", "n_particles", "n_ghosts", "n_pairs"]
 META_COLUMNS = ["dt_used", "dt_limit", "n_steps", "t_final", "wall_s", "message"]
-RESULT_PREFIXES = tuple(NORMS) + ("heat_", "mp_")
+RESULT_PREFIXES = tuple(NORMS) + ("heat_", "mp_", "disorder_")
+DISORDER_COLUMNS = ["disorder_sum", "disorder_moment"]  # moving particles (disorder)
 PRINCIPLE_COLUMNS = ["mp_violations", "mp_undershoot"]  # the maximum principle (maximum_principle)
 MP_TOL = 1e-12  # of the range: round-off is not a violation
 RESULT_COLUMNS = frozenset(LEAD_COLUMNS + META_COLUMNS + ["description"])
@@ -80,6 +85,7 @@ def table_columns(study: Mapping) -> list[str]:
         + norms
         + ["heat_drift", "heat_error"]
         + PRINCIPLE_COLUMNS
+        + DISORDER_COLUMNS
         + META_COLUMNS
         + list(SPEC_KEYS)
     )
@@ -122,22 +128,15 @@ def run_row(
     problem = problem_part(spec)
     final_ref = None
     if has_data:
-        ref = references.at_particles(
-            problem, result.x, result.times, reference_name, options, cache_dir
-        )
+        ref = _reference(result, problem, reference_name, options, cache_dir)
         final_ref = ref[-1]
         row.update(norms_over_time(result.snapshots, ref, result.volume, final=result.u))
     else:
         row.update(_nan_norms())
     for extra in settings["also_against"]:
         if has_data:
-            ref_x = references.at_particles(
-                problem,
-                result.x,
-                result.times,
-                extra,
-                settings["also_options"].get(extra, {}),
-                cache_dir,
+            ref_x = _reference(
+                result, problem, extra, settings["also_options"].get(extra, {}), cache_dir
             )
             row.update(
                 {
@@ -167,6 +166,7 @@ def run_row(
     parsed = _parsed(json.dumps(problem, sort_keys=True)) if len(result.u) else None
     row.update(heat_balance(result, parsed, final_ref))
     row.update(maximum_principle(result, parsed))
+    row.update(disorder(result))
     row.update(
         {
             "dt_used": meta.get("dt"),
@@ -180,6 +180,28 @@ def run_row(
     for key, value in spec.items():
         row[key] = _cell(value)
     return row
+
+
+def _reference(
+    result: sph.Result, problem: Mapping, method: str, options: Mapping, cache_dir
+) -> np.ndarray:
+    """The reference at the particles at each stored time: where they stood then, for
+    particles carried by a flow."""
+    if result.positions is None:
+        return references.at_particles(problem, result.x, result.times, method, options, cache_dir)
+    return np.vstack(
+        [
+            references.at_particles(problem, x, np.array([t]), method, options, cache_dir)
+            for x, t in zip(result.positions, result.times)
+        ]
+    )
+
+
+def disorder(result: sph.Result) -> dict:
+    """The disorder of moving particles at the final time (module docstring); NaN at rest."""
+    measured = result.meta.get("disorder") or {}
+    last = lambda name: measured[name][-1] if measured.get(name) else float("nan")
+    return {"disorder_sum": last("sum_max"), "disorder_moment": last("moment_max")}
 
 
 @functools.lru_cache(maxsize=16)
@@ -201,8 +223,11 @@ def heat_balance(result: sph.Result, problem: Problem | None, final_ref: np.ndar
         _k, rho, C = problem.material(result.x)
         rho_c = rho * C
     weight = rho_c
-    q0 = heat(problem.initial_values(result.x), result.volume, weight)
-    q1 = heat(result.u, result.volume, weight)
+    if result.positions is not None:  # the solver weighed the heat where the particles stood
+        q0, q1 = result.meta["heat_initial"], result.meta["heat"][-1]
+    else:
+        q0 = heat(problem.initial_values(result.x), result.volume, weight)
+        q1 = heat(result.u, result.volume, weight)
     if q0 != 0:
         out["heat_drift"] = (q1 - q0) / abs(q0)
     if final_ref is not None:
@@ -226,7 +251,7 @@ def maximum_principle(result: sph.Result, problem: Problem | None) -> dict:
     if problem.source is not None:
         return out
     u0 = problem.initial_values(result.x)
-    values = [u0.min(), u0.max()]
+    values = [u0.min(), u0.max()] if result.positions is None else result.meta["initial_range"]
     for _name, _side, condition in problem.parts():
         if condition.periodic:
             continue

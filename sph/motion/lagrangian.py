@@ -7,7 +7,7 @@ With the velocity v(x, t) of ``velocity`` (``sph.problem.flows``) the state is t
 
 A(x) u + b the operator assembled over the particles at their current positions (their
 ghosts rebuilt from them: mirror images of the walls, copies across periodic sides;
-``sph.solver.assemble``). Both are advanced by the same explicit Runge-Kutta tableau
+``sph.discretise.system.assemble``). Both are advanced by the same explicit Runge-Kutta tableau
 (Butcher 2008, sec. 23), so the pair keeps the integrator's order: each stage
 s moves the positions X_s = x + dt sum_j a_sj v(X_j, t_j) and the temperatures
 U_s = u + dt sum_j a_sj (A(X_j) U_j + b(X_j, t_j)) together, and assembles A at X_s.
@@ -32,8 +32,8 @@ import time
 import numpy as np
 
 from sph.discretise.assembly import LinearSystem, heat_flows
-from sph.discretise.ghosts import Ghosts
-from sph.discretise.kernels import KERNELS
+from sph.discretise.ghosts import Ghosts, make_ghosts
+from sph.discretise.kernels import KERNELS, Kernel
 from sph.discretise.operators import OPERATORS
 from sph.discretise.particles import Particles, make_particles
 from sph.discretise.system import assemble
@@ -41,11 +41,14 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.stability import spectrum_bounds
 from sph.method import RunSpec, steps_to, time_step
 from sph.motion.disorder import FIELDS, measure
+from sph.motion.shifting import shift
 from sph.problem.bounds import max_principle_bound
 from sph.problem.errors import SpecError
+from sph.problem.method_keys import Method
 from sph.problem.spec import AXES, Problem
 from sph.result import Result, run_meta
 
+CLEARANCE = 0.25  # a shift stops this many dx short of a wall
 CFL = 0.25  # dt <= CFL h / max |v| (Monaghan 1992, sec. 10) with dt: auto
 GROWTH_LIMIT = 10.0  # |u| beyond this many times the maximum-principle bound: diverged
 
@@ -64,6 +67,40 @@ def _wrap(x: np.ndarray, problem: Problem, axes: list[int]) -> np.ndarray:
         lo, hi = problem.domain[a]
         x[:, a] = lo + np.mod(x[:, a] - lo, hi - lo)
     return x
+
+
+def _shifted(
+    problem: Problem,
+    method: Method,
+    particles: Particles,
+    u: np.ndarray,
+    t: float,
+    dt: float,
+    axes: list[int],
+    kernel: Kernel,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and field after a Fickian shift (``sph.motion.shifting``); a particle the
+    shift would take within CLEARANCE dx of a wall (or out of the box) stays put."""
+    h = method.h_factor * particles.dx
+    k = problem.material(particles.x)[0]
+    ghosts = make_ghosts(problem, particles, method.ghosts, kernel.support * h, None, k)
+    ghost_u = ghosts.rule @ u + ghosts.offsets(t)
+    assert problem.velocity is not None
+    distance = float(np.abs(problem.velocity(particles.x, t)).max()) * dt
+    x, v = shift(
+        particles.x, u, ghost_u, particles.volume, ghosts, kernel, h, particles.dx, distance
+    )
+    margin = CLEARANCE * particles.dx
+    if problem.shape is not None:
+        inside = problem.shape.sdf(x) < -margin
+    else:
+        inside = np.ones(len(x), dtype=bool)
+        for a in range(problem.dim):
+            if a not in axes:
+                lo, hi = problem.domain[a]
+                inside &= (x[:, a] > lo + margin) & (x[:, a] < hi - margin)
+    x[~inside], v[~inside] = particles.x[~inside], u[~inside]
+    return _wrap(x, problem, axes), v
 
 
 def run_moving(spec: RunSpec, started: float) -> Result:
@@ -98,6 +135,7 @@ def run_moving(spec: RunSpec, started: float) -> Result:
         raise SpecError("max_steps", f"the run needs {schedule.steps} steps, above max_steps")
     diagonal0 = float(np.abs(system.A.diagonal()).max())
     x, u = start.x.copy(), problem.initial_values(start.x)
+    u0 = u.copy()
     limit = GROWTH_LIMIT * max_principle_bound(problem, x, u, t_end)
     scale = limit if limit < sys.float_info.max else sys.float_info.max
     n_times = len(schedule.times)
@@ -141,6 +179,8 @@ def run_moving(spec: RunSpec, started: float) -> Result:
             u = u + dt * sum(b * v for b, v in zip(b_coef, slopes_u))
             taken += 1
             t = float(schedule.times[k]) if n == count - 1 else t + dt
+            if method.shifting == "lind":
+                x, u = _shifted(problem, method, moved(x), u, t, dt, axes, kernel)
             if not np.abs(u).max() <= scale:
                 status = "diverged"
                 message = f"diverged at step {taken} of {schedule.steps} (t = {t:.4g})"
@@ -171,9 +211,8 @@ def run_moving(spec: RunSpec, started: float) -> Result:
         stiffening=stiffening,
         disorder=disorder,
         heat=[float(system.flow.capacity @ s) for s in snapshots] if system.flow else [],
-        heat_initial=float(system.flow.capacity @ problem.initial_values(start.x))
-        if system.flow
-        else math.nan,
+        heat_initial=float(system.flow.capacity @ u0) if system.flow else math.nan,
+        initial_range=[float(u0.min()), float(u0.max())],
     )
     return Result(
         x=x,

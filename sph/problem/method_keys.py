@@ -238,6 +238,16 @@ class Method:
         "[Graded resolution](graded-resolution.md)",
         names=("mean_h", "mean_kernel"),
     )
+    shifting: str = _key(
+        "name",
+        "none",
+        "particle shifting on particles carried by a flow (`velocity`)",
+        "`none`: the particles follow the flow; `lind`: after each step each particle is "
+        "moved down the gradient of its kernel sum (Fickian shifting, Lind et al. 2012) "
+        "and its temperature corrected by its gradient. See "
+        "[Moving particles](moving-particles.md)",
+        names=("none", "lind"),
+    )
     max_wall_s: float | None = _key(
         "number",
         None,

@@ -146,3 +146,53 @@ def test_what_moving_particles_do_not_support_is_refused(change, key):
     with pytest.raises(sph.SpecError) as err:
         sph.parse_spec(spec)
     assert err.value.key == key
+
+
+def test_shifting_keeps_flow_packed_particles_spread_and_makes_corrected_usable():
+    """The Taylor-Green cells pile particles up along the separatrices: the kernel sum
+    drifts far from 1 and corrected diverges there; Fickian shifting keeps the spread."""
+    spec = {
+        **MODE,
+        "diffusivity": 2e-4,
+        "initial": "exp(-((x - 0.5)**2 + (y - 0.3)**2) / 0.02)",
+        "velocity": {"flow": "taylor_green", "amplitude": 1.0},
+        "nx": 24,
+        "dt": None,
+        "output_times": [],
+        "operator": "corrected",
+    }
+    spec = {k: v for k, v in spec.items() if v is not None}
+    plain = sph.run({**spec, "operator": "gradient"})
+    shifted = sph.run({**spec, "shifting": "lind"})
+    assert shifted.ok and sph.run(spec).status == "diverged"
+    assert shifted.meta["disorder"]["sum_max"][-1] < 0.1 * plain.meta["disorder"]["sum_max"][-1]
+
+
+def test_a_shift_carries_a_linear_field_exactly_and_leaves_a_lattice_alone():
+    from sph.discretise.ghosts import make_ghosts
+    from sph.discretise.kernels import KERNELS
+    from sph.discretise.particles import make_particles
+    from sph.motion.shifting import shift
+    from sph.problem.spec import parse_problem
+
+    problem = parse_problem({**PROBLEM, "velocity": {"flow": "taylor_green"}})
+    kernel, h = KERNELS["cubic_spline"], 1.2 / 20
+    for jitter in (0.0, 0.2):
+        particles = make_particles(problem, 20, jitter, seed=1)
+        ghosts = make_ghosts(problem, particles, "mirror", kernel.support * h, None, np.ones(400))
+        u = 2.0 + 3.0 * particles.x[:, 0] - 1.0 * particles.x[:, 1]  # linear inside
+        ghost_x = ghosts.x
+        ghost_u = 2.0 + 3.0 * ghost_x[:, 0] - 1.0 * ghost_x[:, 1]  # the same plane beyond
+        x, v = shift(particles.x, u, ghost_u, particles.volume, ghosts, kernel, h, 0.05, 0.01)
+        moved = np.abs(x - particles.x).max()
+        if jitter == 0.0:
+            assert moved < 1e-14
+        else:
+            assert moved > 1e-4
+            assert np.abs(v - (2.0 + 3.0 * x[:, 0] - 1.0 * x[:, 1])).max() < 1e-12
+
+
+def test_shifting_without_a_flow_is_refused():
+    with pytest.raises(sph.SpecError) as err:
+        sph.parse_spec({**MODE, "shifting": "lind"})
+    assert err.value.key == "shifting"
