@@ -114,6 +114,7 @@ properties:
       lattice: {$ref: "#/$defs/score_source", description: the study and rows of the order on the lattice}
       jitter: {$ref: "#/$defs/score_source", description: the study and rows of the order on jittered particles}
       conservation: {$ref: "#/$defs/score_source", description: the study whose runs' heat drift is read}
+      flow: {$ref: "#/$defs/score_source", description: the study of particles a flow disorders whose order and heat drift are read}
       symbol:
         type: object
         additionalProperties: false
@@ -188,6 +189,19 @@ properties:
           kernel: {type: string}
           dim: {enum: [1, 2, 3]}
           h_factor: {type: number, exclusiveMinimum: 0}
+  moving:
+    description: >-
+      the report's "Moving particles": the studies of particles carried by a flow (problems
+      with a velocity) whose orders, heat drift and disorder it states per flow
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      studies:
+        description: studies whose convergence tables the section reads (each with a velocity)
+        type: array
+        items: {type: string}
+        default: []
   domains:
     description: >-
       the report's "Domains beyond boxes": the studies on shapes whose orders it states, the

@@ -65,6 +65,8 @@ STANDARD_PRECISION = {
 DOMAINS = config["domains"]
 DOMAIN_STUDIES = EXTRAS.domain_studies
 DOMAIN_FIGURES = {name: DOMAINS["figures"][name] for name in EXTRAS.domain_figures}
+# The report's "Moving particles" (moving: of the config): its studies that are built.
+MOVING_STUDIES = [s for s in config["moving"]["studies"] if s in SELECTED]
 
 
 # the studies whose table job also draws their plot (rule study_table_and_plot)

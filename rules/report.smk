@@ -36,6 +36,7 @@ rule report:
         claims=CLAIMS,
         standard_cases=STANDARD_CASES,
         domains={**DOMAINS, "studies": DOMAIN_STUDIES, "figures": DOMAIN_FIGURES},
+        moving={"studies": MOVING_STUDIES},
         # the config files the report names: the default, then the --configfile ones
         configfiles=[DEFAULT_CONFIG] + [
             str(f) for f in workflow.overwrite_configfiles

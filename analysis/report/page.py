@@ -31,6 +31,7 @@ through the macro ``table`` of ``macros.html``, cells from ``analysis.report.tab
 from __future__ import annotations
 
 import base64
+import json
 import math
 from dataclasses import dataclass, replace
 from importlib import resources
@@ -64,7 +65,7 @@ from analysis.report.text import (
     status_counts,
     times_text,
 )
-from analysis.studies import domain_findings, explanations, standard_findings
+from analysis.studies import domain_findings, explanations, moving_findings, standard_findings
 from analysis.studies.verdicts import Verdicts
 
 VERDICT_COLOURS = {
@@ -745,6 +746,59 @@ def domains_html(
     return render("domains.html", studies=names, figures=shown, problems=sections, command=command)
 
 
+# -- moving particles -----------------------------------------------------------------------
+
+MOVING_COLUMNS = ("operator", "kernel", "shifting", "distribution", "n_fitted")
+
+
+def moving_html(
+    names: Sequence[str],
+    studies: Mapping,
+    parts: Mapping,
+    problems: Mapping,
+    out: str,
+    user_configfiles: Sequence[str],
+) -> Markup | None:
+    """The report's "Moving particles" (None without a convergence table of its studies):
+    per flow, a table of the errors, fitted orders, heat drift and final disorder per
+    operator x kernel x shifting x initial distribution, and the findings read from it
+    (``analysis.studies.moving_findings``)."""
+    names = [s for s in names if s in studies]
+    rows = moving_findings.moving_orders(names, studies, parts)
+    sections = []
+    for problem, prows in rows.groupby("problem", sort=False) if not rows.empty else ():
+        first = studies[prows["study"].iloc[0]]
+        p = problems.get(problem) or {}
+        ref = reference_text(first.get("reference", "analytic"), first.get("reference_options"), p)
+        description = (p.get("description") or "").strip()
+        description += "." if description and not description.endswith(".") else ""
+        prows = domain_findings.sort_methods(prows).dropna(axis=1, how="all")
+        errors = sorted((c for c in prows.columns if "@" in c), key=domain_findings.resolution)
+        show = (
+            [c for c in MOVING_COLUMNS if c in prows]
+            + errors
+            + [c for c in prows.columns if c.startswith("order")]
+            + [c for c in ("heat drift", "disorder at finest", "not ok") if c in prows]
+        )
+        sections.append(
+            {
+                "name": problem,
+                "description": description,
+                "velocity": json.dumps(p.get("velocity")),
+                "reference": ref,
+                "studies": list(dict.fromkeys(prows["study"])),
+                "table": frame_table(prows[show]),
+                "findings": sentences(moving_findings.flow_findings(prows)),
+            }
+        )
+    if not sections:
+        return None
+    command = rebuild_command(
+        [f"{out}/tables/{s}_convergence.csv" for s in names], user_configfiles
+    )
+    return render("moving.html", studies=names, flows=sections, command=command)
+
+
 # -- symbols and maps -----------------------------------------------------------------------
 
 SYMBOL_H = 1.2  # the default h / dx, at which the section states the bias
@@ -1002,6 +1056,7 @@ def build(
     standard_settings: Mapping | None = None,
     domains: Mapping | None = None,
     domain_figures: Sequence[tuple[str, str, str]] = (),
+    moving: Mapping | None = None,
     symbols: Mapping | None = None,
     scorecard: pd.DataFrame | None = None,
     findings: Sequence = (),
@@ -1019,7 +1074,8 @@ def build(
     (``analysis.studies.standard``) and ``standard_settings`` the config's
     ``standard_cases:``, when built; ``domains``: the config's ``domains:`` (its selected
     studies) and ``domain_figures`` its figures as (name, png, caption), for "Domains
-    beyond boxes"; ``symbols``: the symbol tables {"table", "unbiased"} and their
+    beyond boxes"; ``moving``: the config's ``moving:`` (its built studies), for "Moving
+    particles"; ``symbols``: the symbol tables {"table", "unbiased"} and their
     "figures" (png, caption), for "Fourier symbols"; ``scorecard``: the operator scorecard
     (``analysis.studies.scorecard``); ``findings``: the Key findings
     (``analysis.studies.findings``); ``maps``: the maps' tables {"fit", "stability"} and
@@ -1074,6 +1130,10 @@ def build(
         body = domains_html(domains, studies, study_parts, problems, domain_figures, out, user)
         if body is not None:
             sections.append(Section("domains", "Domains beyond boxes", body))
+    if moving and moving.get("studies"):
+        body = moving_html(moving["studies"], studies, study_parts, problems, out, user)
+        if body is not None:
+            sections.append(Section("moving", "Moving particles", body))
     if scorecard is not None and len(scorecard):
         from analysis.studies.scorecard import RULE
 

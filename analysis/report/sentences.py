@@ -32,6 +32,7 @@ from analysis.studies.findings import (
     SymbolRuns,
     TradeOffs,
 )
+from analysis.studies.moving_findings import FlowFindings
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
 from analysis.studies.verdicts import Verdict
 
@@ -700,3 +701,41 @@ def verdict_detail(v: Verdict) -> str:
             text += f"; largest heat drift {v.drift:.2g}"
         return text
     return ""
+
+
+# -- moving particles ------------------------------------------------------------------------
+
+
+def _moving_method(operator: str, kernel: str, shifting: str) -> str:
+    return (
+        f"{operator} ({kernel}, "
+        + ("no shifting" if shifting == "none" else f"{shifting} shifting")
+        + ")"
+    )
+
+
+@sentences.register
+def _(f: FlowFindings) -> list[str]:
+    out = []
+    if f.best is not None:
+        b = f.best
+        order = f", order {b.order:.2f}" if math.isfinite(b.order) else ""
+        out.append(
+            f"Most accurate at nx = {cell_text(b.nx)}: {_moving_method(b.operator, b.kernel, b.shifting)} "
+            f"on the {b.distribution}, {f.norm} {b.error:.2g}{order}."
+        )
+    for operator, shifting, why in f.failed:
+        out.append(f"{operator} with shifting {shifting}: {why}.")
+    if math.isfinite(f.drift_plain):
+        out.append(f"Without shifting the heat drifts by at most {f.drift_plain:.1g}.")
+    if math.isfinite(f.disorder_shifted) and math.isfinite(f.disorder_plain):
+        out.append(
+            f"Shifting holds the kernel sum within {f.disorder_shifted:.2g} of 1 at the finest "
+            f"resolution ({f.disorder_plain:.2g} without), at a heat drift of up to "
+            f"{f.drift_shifted:.1g}."
+        )
+    elif math.isfinite(f.disorder_plain):
+        out.append(
+            f"The kernel sum strays by up to {f.disorder_plain:.2g} from 1 at the finest resolution."
+        )
+    return out

@@ -71,6 +71,12 @@ COLUMN_GLOSSARY = (
         "negative when the run lost too much heat",
     ),
     (
+        "disorder_sum, disorder_moment",
+        "particles carried by a flow, at t_end: the largest |sum_j V_j W_ij - 1| and "
+        "|sum_j V_j (x_j - x_i) W_ij| / h over the particles (on a lattice about 2e-4 "
+        "and 0)",
+    ),
+    (
         "dt_used, dt_limit, n_steps",
         "the step taken, the integrator's stability limit, the number of steps",
     ),
@@ -100,6 +106,7 @@ REFERENCES = {
     "fd": "finite differences (py-pde)",
     "fem": "finite elements (scikit-fem)",
     "exact": "the exact solution in closed form",
+    "pulse": "the Gaussian pulse in its flow, in closed form",
 }
 
 

@@ -15,6 +15,9 @@ Columns (NaN, or an empty cell, where the workflow has not measured the combinat
   jittered periodic lattice has a growing mode, or ``none`` (empty without the map);
 * ``heat_drift``: the largest |Q(t_end) / Q(0) - 1| over the ``conservation`` study's
   ok runs (insulated walls: 0 for a conservative operator);
+* ``order_flow``, ``heat_drift_flow``: on particles a flow has disordered (the ``flow``
+  study and row filter, e.g. the Taylor-Green cells at a fixed time), the fitted order
+  and the largest |Q(t_end) / Q(0) - 1| over its ok runs;
 * ``pairs_per_particle``: the neighbours of an interior particle at the default h / dx,
   the cost of a step per particle (each pair is one multiply-add per stage);
 * ``standard_passed``: "p / n", the standard cases of which at least one run passes at
@@ -48,6 +51,7 @@ DEFAULTS = {
     "lattice": None,
     "jitter": None,
     "conservation": None,
+    "flow": None,
     "symbol": {"dim": 2, "h_factor": 1.2},
     "geometry": [],
     "min_order": 1.0,
@@ -64,6 +68,8 @@ COLUMNS = [
     "growing_h",
     "growing_h_jittered",
     "heat_drift",
+    "order_flow",
+    "heat_drift_flow",
     "pairs_per_particle",
     "standard_passed",
     "geometry_passed",
@@ -141,6 +147,8 @@ def scorecard(
             )
             row["growing_h_jittered"] = _jittered(stability, operator, kernel)
             row["heat_drift"] = _drift(runs, settings.get("conservation"), operator, kernel)
+            row["order_flow"] = _order(convergence, settings.get("flow"), operator, kernel, norm)
+            row["heat_drift_flow"] = _drift(runs, settings.get("flow"), operator, kernel)
             row["standard_passed"] = _standard(standard_summary, operator, kernel)
             row["geometry_passed"] = _geometry(
                 convergence, settings["geometry"], operator, kernel, norm, min_order

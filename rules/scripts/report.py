@@ -150,6 +150,7 @@ html = report.build(
     standard_settings=dict(smk.params.standard_cases),
     domains=domains,
     domain_figures=domain_figs,
+    moving=dict(smk.params.moving),
     symbols=symbols,
     scorecard=card,
     findings=findings,

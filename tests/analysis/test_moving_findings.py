@@ -1,0 +1,62 @@
+"""The moving-particle findings (analysis.studies.moving_findings) and their report section."""
+
+import math
+
+import pandas as pd
+
+from analysis.report import page
+from analysis.report.sentences import sentences
+from analysis.studies.moving_findings import flow_findings, moving_orders
+
+CONVERGENCE = pd.DataFrame(
+    {
+        "operator": ["gradient", "corrected", "corrected"],
+        "kernel": ["cubic_spline"] * 3,
+        "shifting": ["none", "none", "lind"],
+        "l2_rel@nx=16": [4e-2, float("nan"), 3e-2],
+        "l2_rel@nx=32": [1e-2, float("nan"), 8e-3],
+        "n_fitted": [2, 0, 2],
+        "order_l2_rel": [2.0, float("nan"), math.log2(30 / 8)],
+        "note": ["", "nx=16: diverged; nx=32: diverged", ""],
+    }
+)
+TABLE = pd.DataFrame(
+    {
+        "operator": ["gradient"] * 2 + ["corrected"] * 4,
+        "kernel": ["cubic_spline"] * 6,
+        "shifting": ["none", "none", "none", "none", "lind", "lind"],
+        "nx": [16, 32] * 3,
+        "status": ["ok", "ok", "diverged", "diverged", "ok", "ok"],
+        "heat_drift": [1e-16, -3e-16, float("nan"), float("nan"), 2e-4, -5e-4],
+        "disorder_sum": [1.5, 2.2, float("nan"), float("nan"), 0.2, 0.09],
+    }
+)
+STUDIES = {"tg": {"problem": "taylor_green", "reference": "spectral"}}
+PARTS = {"tg": {"convergence": CONVERGENCE, "table": TABLE}}
+
+
+def test_each_method_carries_its_heat_drift_and_final_disorder():
+    rows = moving_orders(["tg"], STUDIES, PARTS)
+    assert list(rows["shifting"]) == ["none", "none", "lind"]
+    assert rows["heat drift"].tolist()[0] == 3e-16 and rows["heat drift"].tolist()[2] == 5e-4
+    assert rows["disorder at finest"].tolist()[0] == 2.2
+    assert rows["disorder at finest"].tolist()[2] == 0.09
+
+
+def test_the_findings_name_the_best_the_failed_and_what_shifting_did():
+    found = flow_findings(moving_orders(["tg"], STUDIES, PARTS))
+    assert found.best.operator == "corrected" and found.best.shifting == "lind"
+    assert found.best.error == 8e-3 and abs(found.best.order - math.log2(30 / 8)) < 1e-12
+    assert found.failed == (("corrected", "none", "diverged at nx = 16, 32"),)
+    assert found.drift_plain == 3e-16 and found.drift_shifted == 5e-4
+    assert found.disorder_plain == 2.2 and found.disorder_shifted == 0.09
+    text = " ".join(sentences(found))
+    assert "corrected (cubic_spline, lind shifting)" in text and "0.008" in text
+    assert "within 0.09 of 1" in text and "(2.2 without)" in text
+
+
+def test_the_section_has_a_heading_and_a_table_per_flow():
+    problems = {"taylor_green": {"description": "cells", "velocity": {"flow": "taylor_green"}}}
+    html = str(page.moving_html(["tg"], STUDIES, PARTS, problems, "results", []))
+    assert "id='moving-taylor_green'" in html and "disorder at finest" in html
+    assert page.moving_html(["absent"], STUDIES, PARTS, problems, "results", []) is None
