@@ -64,6 +64,34 @@ rule domain_figure:
         "scripts/domain_figure.py"
 
 
+# The figure of a study of moving particles (moving.studies): one run's particles at its stored
+# times coloured by temperature, and each method's error against time (analysis.figures.motion).
+rule moving_figure:
+    input:
+        runs=run_files,
+    output:
+        png=report(
+            f"{OUT}/figures/moving_{{study}}.png",
+            caption="captions/moving_figure.rst",
+            category="Moving particles",
+            labels={"figure": "{study}"},
+        ),
+        svg=f"{OUT}/figures/moving_{{study}}.svg",
+    log:
+        f"{OUT}/logs/figures/moving_{{study}}.log",
+    params:
+        reference=lambda wildcards: PLAN.studies[wildcards.study]["reference"],
+        options=lambda wildcards: PLAN.studies[wildcards.study]["reference_options"],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "envs/sph.yaml"
+    script:
+        "scripts/moving_figure.py"
+
+
 # The standard cases' work precision (analysis.studies.precision): per case the largest
 # error over the tabulated values divided by its tolerance against the unknowns, a line
 # per SPH configuration and per reference family; the cheapest passing run per family.

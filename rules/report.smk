@@ -19,6 +19,7 @@ rule report:
         if STANDARD_CASES
         else [],
         domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
+        moving_figures=[f"{OUT}/figures/moving_{s}.png" for s in MOVING_STUDIES],
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],
         scorecard=SCORECARD_OUTPUTS[:1],
         maps=[p for p in MAPS_OUTPUTS if not p.endswith(".svg")],

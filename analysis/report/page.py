@@ -758,6 +758,7 @@ def moving_html(
     problems: Mapping,
     out: str,
     user_configfiles: Sequence[str],
+    figures: Mapping[str, str] | None = None,
 ) -> Markup | None:
     """The report's "Moving particles" (None without a convergence table of its studies):
     per flow, a table of the errors, fitted orders, heat drift and final disorder per
@@ -765,6 +766,7 @@ def moving_html(
     (``analysis.studies.moving_findings``)."""
     names = [s for s in names if s in studies]
     rows = moving_findings.moving_orders(names, studies, parts)
+    figures = figures or {}
     sections = []
     for problem, prows in rows.groupby("problem", sort=False) if not rows.empty else ():
         first = studies[prows["study"].iloc[0]]
@@ -789,6 +791,16 @@ def moving_html(
                 "studies": list(dict.fromkeys(prows["study"])),
                 "table": frame_table(prows[show]),
                 "findings": sentences(moving_findings.flow_findings(prows)),
+                "figures": [
+                    figure(
+                        figures[s],
+                        "The particles of one run at its stored times coloured by "
+                        "temperature, and each method's l2_rel over time at the finest nx.",
+                        rebuild_command([f"{out}/figures/moving_{s}.png"], user_configfiles),
+                    )
+                    for s in dict.fromkeys(prows["study"])
+                    if s in figures
+                ],
             }
         )
     if not sections:
@@ -1131,7 +1143,9 @@ def build(
         if body is not None:
             sections.append(Section("domains", "Domains beyond boxes", body))
     if moving and moving.get("studies"):
-        body = moving_html(moving["studies"], studies, study_parts, problems, out, user)
+        body = moving_html(
+            moving["studies"], studies, study_parts, problems, out, user, moving.get("figures")
+        )
         if body is not None:
             sections.append(Section("moving", "Moving particles", body))
     if scorecard is not None and len(scorecard):

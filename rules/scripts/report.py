@@ -150,7 +150,10 @@ html = report.build(
     standard_settings=dict(smk.params.standard_cases),
     domains=domains,
     domain_figures=domain_figs,
-    moving=dict(smk.params.moving),
+    moving={
+        **dict(smk.params.moving),
+        "figures": {Path(p).stem.removeprefix("moving_"): p for p in smk.input.moving_figures},
+    },
     symbols=symbols,
     scorecard=card,
     findings=findings,
