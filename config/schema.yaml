@@ -189,6 +189,39 @@ properties:
           kernel: {type: string}
           dim: {enum: [1, 2, 3]}
           h_factor: {type: number, exclusiveMinimum: 0}
+  peclet:
+    description: >-
+      Lagrangian SPH against Eulerian solvers across Péclet numbers
+      (analysis.studies.peclet; results/tables/peclet.csv, the report's "Moving particles"):
+      a problem with a velocity whose diffusivity is set to U L / Pe for each Pe
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      problem: {type: string, description: a problem of the catalogue or of problems, with a velocity}
+      peclet: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+      nx: {type: integer, minimum: 2, description: the SPH runs' nx}
+      methods:
+        description: the SPH methods, each a mapping of method keys
+        type: array
+        items: {type: object}
+        minItems: 1
+      eulerian:
+        description: "solver -> {nx: [...]}: reference methods that pose the advection term"
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [nx]
+          properties:
+            nx: {type: array, items: {type: integer, minimum: 2}, minItems: 1}
+      reference:
+        type: object
+        additionalProperties: false
+        required: [method]
+        properties:
+          method: {type: string}
+          options: {type: object, default: {}}
   moving:
     description: >-
       the report's "Moving particles": the studies of particles carried by a flow (problems

@@ -65,8 +65,12 @@ STANDARD_PRECISION = {
 DOMAINS = config["domains"]
 DOMAIN_STUDIES = EXTRAS.domain_studies
 DOMAIN_FIGURES = {name: DOMAINS["figures"][name] for name in EXTRAS.domain_figures}
-# The report's "Moving particles" (moving: of the config): its studies that are built.
+# The report's "Moving particles" (moving: of the config): its studies that are built, and
+# the comparison with the Eulerian solvers over Péclet numbers (peclet:, rule peclet).
 MOVING_STUDIES = [s for s in config["moving"]["studies"] if s in SELECTED]
+PECLET_OUTPUTS = ([f"{OUT}/tables/peclet.csv", f"{OUT}/tables/peclet_verdicts.csv",
+                   f"{OUT}/figures/peclet.png", f"{OUT}/figures/peclet.svg"]
+                  if EXTRAS.peclet else [])
 
 
 # the studies whose table job also draws their plot (rule study_table_and_plot)
@@ -250,7 +254,7 @@ def all_targets():
         targets += STANDARD_OUTPUTS + [STANDARD_PRECISION["table"]]
         targets += STANDARD_PRECISION["png"] + STANDARD_PRECISION["svg"]
     targets += [f"{OUT}/figures/{f}.{ext}" for f in DOMAIN_FIGURES for ext in ("png", "svg")]
-    targets += SYMBOL_OUTPUTS + SCORECARD_OUTPUTS + MAPS_OUTPUTS
+    targets += SYMBOL_OUTPUTS + SCORECARD_OUTPUTS + MAPS_OUTPUTS + PECLET_OUTPUTS
     if BENCHMARK != "none":
         targets += BENCH_OUTPUTS
     targets.append(f"{OUT}/report.html")

@@ -92,6 +92,34 @@ rule moving_figure:
         "scripts/moving_figure.py"
 
 
+# SPH against the Eulerian solvers across Péclet numbers (peclet:, analysis.studies.peclet):
+# its own SPH runs and grid solves, a few tens of seconds.
+rule peclet:
+    output:
+        table=report(
+            f"{OUT}/tables/peclet.csv",
+            caption="captions/peclet.rst",
+            category="Moving particles",
+            labels={"table": "peclet"},
+        ),
+        verdicts=f"{OUT}/tables/peclet_verdicts.csv",
+        png=f"{OUT}/figures/peclet.png",
+        svg=f"{OUT}/figures/peclet.svg",
+    log:
+        f"{OUT}/logs/peclet.log",
+    params:
+        settings=config["peclet"],
+        problem=lambda wildcards: PLAN.problems[config["peclet"]["problem"]],
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=20,
+    conda:
+        "envs/sph.yaml"
+    script:
+        "scripts/peclet.py"
+
+
 # The standard cases' work precision (analysis.studies.precision): per case the largest
 # error over the tabulated values divided by its tolerance against the unknowns, a line
 # per SPH configuration and per reference family; the cheapest passing run per family.

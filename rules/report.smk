@@ -20,6 +20,7 @@ rule report:
         else [],
         domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
         moving_figures=[f"{OUT}/figures/moving_{s}.png" for s in MOVING_STUDIES],
+        peclet=PECLET_OUTPUTS[1:3],
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],
         scorecard=SCORECARD_OUTPUTS[:1],
         maps=[p for p in MAPS_OUTPUTS if not p.endswith(".svg")],

@@ -181,9 +181,11 @@ rule symbol_runs:
 rule scorecard:
     input:
         convergence=[f"{OUT}/tables/{s}_convergence.csv" for s in SELECTED],
-        runs=[f"{OUT}/tables/{SCORECARD['conservation']['study']}.csv"]
-        if SCORECARD.get("conservation") and SCORECARD["conservation"]["study"] in SELECTED
-        else [],
+        runs=[
+            f"{OUT}/tables/{SCORECARD[source]['study']}.csv"
+            for source in ("conservation", "flow")
+            if SCORECARD.get(source) and SCORECARD[source]["study"] in SELECTED
+        ],
         symbol=f"{OUT}/tables/symbol.csv",
         symbol_runs=f"{OUT}/tables/symbol_runs.csv",
         standard=STANDARD_OUTPUTS[1:2] if STANDARD_CASES else [],

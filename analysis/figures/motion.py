@@ -84,3 +84,20 @@ def motion_figure(
     ax.legend(fontsize=style.SMALL, ncols=2)
     fig.suptitle(title or f"{_label(shown.meta['spec'])} at nx = {finest}", fontsize=style.SMALL)
     return save(fig, stem)
+
+
+def peclet_figure(table, stem: str | Path) -> list[Path]:
+    """Each solver's l2_rel against the Péclet number (``analysis.studies.peclet``): a line
+    per SPH method and per Eulerian solver and resolution, with its unknowns."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
+    for (solver, method, nx), rows in table.groupby(["solver", "method", "nx"], sort=False):
+        rows = rows.sort_values("peclet")
+        label = f"SPH {method}, nx = {nx}" if solver == "sph" else f"{solver}, {nx}^d cells"
+        style_kw = {"marker": "o"} if solver == "sph" else {"marker": "s", "linestyle": "--"}
+        ax.plot(rows["peclet"], rows["l2_rel"], label=label, **style_kw)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("Péclet number U L / lambda")
+    ax.set_ylabel("l2_rel at t_end")
+    ax.legend(fontsize=style.SMALL)
+    return save(fig, stem)

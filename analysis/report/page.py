@@ -65,7 +65,13 @@ from analysis.report.text import (
     status_counts,
     times_text,
 )
-from analysis.studies import domain_findings, explanations, moving_findings, standard_findings
+from analysis.studies import (
+    domain_findings,
+    explanations,
+    moving_findings,
+    peclet,
+    standard_findings,
+)
 from analysis.studies.verdicts import Verdicts
 
 VERDICT_COLOURS = {
@@ -759,11 +765,14 @@ def moving_html(
     out: str,
     user_configfiles: Sequence[str],
     figures: Mapping[str, str] | None = None,
+    peclet_table: pd.DataFrame | None = None,
+    peclet_png: str | None = None,
 ) -> Markup | None:
     """The report's "Moving particles" (None without a convergence table of its studies):
     per flow, a table of the errors, fitted orders, heat drift and final disorder per
     operator x kernel x shifting x initial distribution, and the findings read from it
-    (``analysis.studies.moving_findings``)."""
+    (``analysis.studies.moving_findings``); then SPH against the Eulerian solvers over
+    Péclet numbers (``peclet_table``, ``analysis.studies.peclet.verdicts``, and its figure)."""
     names = [s for s in names if s in studies]
     rows = moving_findings.moving_orders(names, studies, parts)
     figures = figures or {}
@@ -803,12 +812,27 @@ def moving_html(
                 ],
             }
         )
-    if not sections:
+    comparison = None
+    if peclet_table is not None and len(peclet_table):
+        comparison = {
+            "table": frame_table(peclet_table),
+            "findings": [t for f in peclet.findings(peclet_table) for t in sentences(f)],
+            "figures": [
+                figure(
+                    peclet_png,
+                    "Each solver's l2_rel at t_end against the Péclet number.",
+                    rebuild_command([f"{out}/figures/peclet.png"], user_configfiles),
+                )
+            ]
+            if peclet_png
+            else [],
+        }
+    if not sections and comparison is None:
         return None
     command = rebuild_command(
         [f"{out}/tables/{s}_convergence.csv" for s in names], user_configfiles
     )
-    return render("moving.html", studies=names, flows=sections, command=command)
+    return render("moving.html", studies=names, flows=sections, command=command, peclet=comparison)
 
 
 # -- symbols and maps -----------------------------------------------------------------------
@@ -1142,9 +1166,17 @@ def build(
         body = domains_html(domains, studies, study_parts, problems, domain_figures, out, user)
         if body is not None:
             sections.append(Section("domains", "Domains beyond boxes", body))
-    if moving and moving.get("studies"):
+    if moving and (moving.get("studies") or moving.get("peclet") is not None):
         body = moving_html(
-            moving["studies"], studies, study_parts, problems, out, user, moving.get("figures")
+            moving["studies"],
+            studies,
+            study_parts,
+            problems,
+            out,
+            user,
+            moving.get("figures"),
+            moving.get("peclet"),
+            moving.get("peclet_png"),
         )
         if body is not None:
             sections.append(Section("moving", "Moving particles", body))

@@ -33,6 +33,7 @@ from analysis.studies.findings import (
     TradeOffs,
 )
 from analysis.studies.moving_findings import FlowFindings
+from analysis.studies.peclet import PecletFinding
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
 from analysis.studies.verdicts import Verdict
 
@@ -739,3 +740,18 @@ def _(f: FlowFindings) -> list[str]:
             f"The kernel sum strays by up to {f.disorder_plain:.2g} from 1 at the finest resolution."
         )
     return out
+
+
+def _ratio(other: float, own: float) -> str:
+    if not (math.isfinite(other) and math.isfinite(own)) or own == 0:
+        return ""
+    return f", {other / own:.2g} times SPH's"
+
+
+@sentences.register
+def _(f: PecletFinding) -> list[str]:
+    return [
+        f"At Pe = {f.peclet:g}, SPH {f.method}: l2_rel {_g3(f.sph)}; {f.eulerian} at equal "
+        f"unknowns {_g3(f.equal_unknowns)}{_ratio(f.equal_unknowns, f.sph)}, at the nearest "
+        f"wall time (nx = {f.equal_time_nx}) {_g3(f.equal_time)}{_ratio(f.equal_time, f.sph)}."
+    ]

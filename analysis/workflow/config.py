@@ -85,6 +85,7 @@ class Extras:
     domain_studies: list = field(default_factory=list)  # the selected studies of domains
     domain_figures: list = field(default_factory=list)  # the names of domains.figures drawn
     wall_accuracy: bool = False  # claim 7's comparison (domains.wall_accuracy)
+    peclet: bool = False  # SPH against the Eulerian solvers over Péclet numbers (peclet:)
 
 
 @dataclass
@@ -208,7 +209,7 @@ def extras(config: Mapping, selected: list, user: Mapping | None = None) -> Extr
     benchmark when it sets them itself, the scorecard when it sets it or one of the
     scorecard's studies is selected (and the symbols with it, which it reads), a figure of
     ``domains`` and claim 7's comparison when it sets them or one of the section's studies
-    is selected. Otherwise (the default config alone, or a config that only adds studies)
+    is selected, the Péclet comparison when it sets it. Otherwise (the default config alone, or a config that only adds studies)
     everything the merged config sets is built. Either way a standard case and the section
     "Domains beyond boxes" follow their selected studies."""
     own = bool(user and user.get("only"))
@@ -222,7 +223,7 @@ def extras(config: Mapping, selected: list, user: Mapping | None = None) -> Extr
     chosen = set(selected)
     scorecard = dict(config.get("scorecard") or {})
     score_studies = {
-        (scorecard.get(k) or {}).get("study") for k in ("lattice", "jitter", "conservation")
+        (scorecard.get(k) or {}).get("study") for k in ("lattice", "jitter", "conservation", "flow")
     } | set(scorecard.get("geometry") or [])
     on_scorecard = bool(scorecard and config.get("symbol")) and (
         not own or asks("scorecard") or bool(score_studies & chosen)
@@ -254,6 +255,7 @@ def extras(config: Mapping, selected: list, user: Mapping | None = None) -> Extr
         domain_studies=domain_studies,
         domain_figures=figures,
         wall_accuracy=wall,
+        peclet=bool(config.get("peclet")) and (not own or asks("peclet")),
     )
 
 

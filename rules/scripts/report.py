@@ -153,6 +153,8 @@ html = report.build(
     moving={
         **dict(smk.params.moving),
         "figures": {Path(p).stem.removeprefix("moving_"): p for p in smk.input.moving_figures},
+        "peclet": pd.read_csv(smk.input.peclet[0]) if smk.input.peclet else None,
+        "peclet_png": smk.input.peclet[1] if smk.input.peclet else None,
     },
     symbols=symbols,
     scorecard=card,
