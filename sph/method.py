@@ -98,6 +98,9 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             "only for the copies of periodic sides: make every side "
             "periodic, or use another operator",
         )
+    _check_pair_conductivity(problem, method)
+    if problem.nonlinear:
+        _check_nonlinear(problem, method)
     if operator.constant_conductivity and problem.conductivity.constant is None:
         general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]
         raise SpecError(
@@ -106,6 +109,67 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             f"constant conductivity; use {' or '.join(general)} for "
             "div(k grad u) with variable k",
         )
+
+
+def _check_pair_conductivity(problem: Problem, method: Method) -> None:
+    """Refuse a pair rule that the material cannot take: kirchhoff integrates k over T
+    (a conductivity of T alone), material regions take the harmonic mean and their series
+    conductance."""
+    rule = method.pair_conductivity
+    if rule == "kirchhoff" and not (
+        problem.conductivity.uses_temperature and not problem.conductivity.uses_space
+    ):
+        raise SpecError(
+            "pair_conductivity",
+            "kirchhoff integrates the conductivity over the temperatures of a pair: it needs "
+            "a conductivity of T alone (e.g. '1 + 0.5*T'); use harmonic or arithmetic",
+        )
+    if rule != "harmonic" and isinstance(problem.conductivity, Regions):
+        raise SpecError(
+            "pair_conductivity",
+            f"{rule}: with materials a pair takes the harmonic mean, or its series "
+            "conductance across an interface; use harmonic",
+        )
+
+
+def _check_nonlinear(problem: Problem, method: Method) -> None:
+    """Refuse, naming the key, what the nonlinear run (a material of T) does not support."""
+    operator = OPERATORS[method.operator]
+    if not operator.pairwise or operator.constant_conductivity:
+        able = [o.name for o in OPERATORS.entries() if o.pairwise and not o.constant_conductivity]
+        raise SpecError(
+            "operator",
+            f"{method.operator}: a material of T takes an operator whose weights are pair "
+            f"terms k_ij x geometry (one of {', '.join(able)})",
+        )
+    integrator = INTEGRATORS[method.integrator]
+    if integrator.tableau is None and integrator.name != "crank_nicolson":
+        able = [i.name for i in INTEGRATORS.entries() if i.tableau is not None]
+        raise SpecError(
+            "integrator",
+            f"{method.integrator}: a material of T is stepped by {', '.join(able)} or "
+            "crank_nicolson (Newton's method at each step)",
+        )
+    if problem.probes:
+        raise SpecError(
+            "probes",
+            "probes are not read from a run whose material depends on T; read the field at "
+            "the particles (result.x, result.u)",
+        )
+    for name, side, condition in problem.parts():
+        if condition.periodic or condition.fixes_value:
+            continue
+        insulated = (
+            condition.type == "neumann"
+            and condition.datum is not None
+            and condition.datum.constant == 0.0
+        )
+        if not insulated:
+            raise SpecError(
+                f"boundary.{side}",
+                f"{name} is {condition.describe()}: with a conductivity of T the walls are "
+                "dirichlet, insulated (neumann, flux 0) or periodic",
+            )
 
 
 def _check_moving(problem: Problem, method: Method) -> None:

@@ -158,7 +158,9 @@ def _largest_diffusivity(spec: RunSpec) -> float:
         return problem.lam
     axes = [np.linspace(lo, hi, MATERIAL_SAMPLES) for lo, hi in problem.domain]
     points = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-    k, rho, c = problem.material(points)
+    # a material of T at the initial temperatures (the nonlinear run re-estimates its step)
+    T = problem.initial_values(points) if problem.nonlinear else None
+    k, rho, c = problem.material(points, T)
     return float(np.max(k / (rho * c)))
 
 

@@ -58,6 +58,22 @@ def box_fold(problem):
     return fold
 
 
+def pair_rule(
+    rule: str, ki: np.ndarray, kj: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """k_ij of the pairs by the mean ``rule`` of the ends' k (the method key
+    ``pair_conductivity``) and its derivatives (dk_ij/dk_i, dk_ij/dk_j): ``harmonic``
+    2 k_i k_j / (k_i + k_j), ``arithmetic`` (k_i + k_j) / 2. (``kirchhoff`` integrates k
+    over temperature: ``sph.nonlinear.conductivity``.)"""
+    if rule == "harmonic":
+        total = ki + kj
+        return 2 * ki * kj / total, 2 * (kj / total) ** 2, 2 * (ki / total) ** 2
+    if rule == "arithmetic":
+        half = np.full(len(ki), 0.5)
+        return (ki + kj) / 2, half, half
+    raise ValueError(f"pair rule {rule!r} is not a mean of the ends' conductivities")
+
+
 def pair_conductivity(
     regions,
     x: np.ndarray,

@@ -16,9 +16,11 @@ Grammar (Python syntax, this subset only)::
            | cond & cond | cond | cond    (elementwise and / or of conditions;
                                            parenthesise: (x > 0.2) & (x < 0.5))
 
-Only the first ``dim`` of ``x, y, z`` exist, and the time ``t`` only where the key allows
-it (``parse_expression(..., time=True)``: wall data and the source). Numbers must be
-finite reals.
+Only the first ``dim`` of ``x, y, z`` exist, the time ``t`` only where the key allows
+it (``parse_expression(..., time=True)``: wall data and the source), and the temperature
+``T`` only where the key allows it (``temperature=True``: the material keys
+``conductivity``, ``density``, ``heat_capacity``, which a nonlinear run evaluates at the
+current temperatures). Numbers must be finite reals.
 A condition is allowed as the whole expression (it evaluates to 1.0 / 0.0), as
 the first argument of ``where`` and as an operand of ``&`` and ``|``; nowhere
 else. ``and``, ``or``, ``not`` and ``a if c else b`` are refused: use ``&``,
@@ -41,6 +43,7 @@ MAX_DEPTH = 50
 
 VARIABLES = ("x", "y", "z")
 TIME = "t"
+TEMPERATURE = "T"
 CONSTANTS = {"pi": np.pi, "e": np.e}
 FUNCTIONS = {
     name: getattr(np, name)
@@ -130,30 +133,60 @@ NUMBER, CONDITION = "number", "condition"
 class Expression:
     """A parsed expression: ``e(points, t)`` maps (n, dim) points (and the time t, for an
     expression that may use it) to (n,) float64 values. ``constant`` is its value when it
-    uses no variable, ``uses_time`` says whether it uses t."""
+    uses no variable, ``uses_time`` says whether it uses t, ``uses_temperature`` whether it
+    uses T and ``uses_space`` whether it uses a coordinate."""
 
-    def __init__(self, text, dim, function, constant, uses_time=False):
+    def __init__(
+        self,
+        text,
+        dim,
+        function,
+        constant,
+        uses_time=False,
+        uses_temperature=False,
+        uses_space=None,
+    ):
         self.text = text
         self.dim = dim
         self.constant = constant
         self.uses_time = uses_time
+        self.uses_temperature = uses_temperature
+        # without a record (a subclass, a number): any non-constant field uses space
+        self.uses_space = (constant is None) if uses_space is None else uses_space
         self._function = function
 
-    def __call__(self, points, t=0.0):
+    def __call__(self, points, t=0.0, T=None):
+        """The values at ``points`` (n, dim), at time t and, for an expression of the
+        temperature, at the temperatures ``T`` ((n,) or a number; required then)."""
         points = np.asarray(points, dtype=np.float64)
         if points.ndim != 2 or points.shape[1] != self.dim:
             raise ValueError(f"expected points of shape (n, {self.dim}), got {points.shape}")
+        if T is None:
+            if self.uses_temperature:
+                raise ValueError(f"{self.text!r} depends on the temperature T: give T")
+            T = np.float64(0.0)
         with np.errstate(all="ignore"):
-            values = self._function((*points.T, np.float64(t)))
+            values = self._function((*points.T, np.float64(t), T))
         return np.array(np.broadcast_to(np.asarray(values, dtype=np.float64), (len(points),)))
+
+    def of_temperature(self, T, t=0.0):
+        """The values of an expression that uses no coordinate at the temperatures ``T``
+        (an array, any shape; no points needed: the quadrature of a pair's conductivity
+        evaluates k at a few temperatures per pair)."""
+        assert not self.uses_space, "an expression of the coordinates needs points"
+        T = np.asarray(T, dtype=np.float64)
+        zeros = (np.float64(0.0),) * self.dim
+        with np.errstate(all="ignore"):
+            values = self._function((*zeros, np.float64(t), T))
+        return np.array(np.broadcast_to(np.asarray(values, dtype=np.float64), T.shape))
 
     def __repr__(self):
         return f"Expression({self.text!r}, dim={self.dim})"
 
 
-def parse_expression(value, key, dim, time=False):
+def parse_expression(value, key, dim, time=False, temperature=False):
     """Parse a number or an expression string of the run spec key ``key`` (``time``: it
-    may use t as well as the coordinates).
+    may use t as well as the coordinates; ``temperature``: it may use T).
 
     Raises ``SpecError(key, ...)`` naming the offending token for anything outside
     the grammar of the module docstring.
@@ -173,13 +206,21 @@ def parse_expression(value, key, dim, time=False):
     except (SyntaxError, ValueError, RecursionError, MemoryError) as error:
         detail = getattr(error, "msg", None) or str(error) or type(error).__name__
         raise SpecError(key, f"cannot parse expression {_short(value)!r}: {detail}") from None
-    builder = _Builder(source, key, dim, time)
+    builder = _Builder(source, key, dim, time, temperature)
     function, _, uses_variables = builder.build(tree.body, 1)
     constant = None
     if not uses_variables:
         with np.errstate(all="ignore"):
             constant = float(function(()))
-    return Expression(value, dim, function, constant, uses_time=builder.uses_time)
+    return Expression(
+        value,
+        dim,
+        function,
+        constant,
+        uses_time=builder.uses_time,
+        uses_temperature=builder.uses_temperature,
+        uses_space=builder.uses_space,
+    )
 
 
 def _finite(number, token, key):
@@ -199,14 +240,16 @@ def _short(token, limit=40):
 class _Builder:
     """Checks one parsed tree and turns it into closures over the coordinate columns."""
 
-    def __init__(self, source, key, dim, time=False):
+    def __init__(self, source, key, dim, time=False, temperature=False):
         self.source, self.key, self.dim, self.time = source, key, dim, time
-        self.uses_time = False
+        self.temperature = temperature
+        self.uses_time = self.uses_temperature = self.uses_space = False
 
     def refuse(self, node, what, why="is not allowed", allowed=True):
         """Refuse ``node``, naming it (an excerpt) and, with ``allowed``, what is allowed."""
         token = _short(ast.get_source_segment(self.source, node) or type(node).__name__)
-        forms = ALLOWED.format(variables=", ".join(VARIABLES[: self.dim] + (TIME,) * self.time))
+        names = VARIABLES[: self.dim] + (TIME,) * self.time + (TEMPERATURE,) * self.temperature
+        forms = ALLOWED.format(variables=", ".join(names))
         raise SpecError(self.key, f"{what} {token!r} {why}" + (f"; {forms}" if allowed else ""))
 
     def refuse_kind(self, node, kind):
@@ -278,13 +321,24 @@ class _Builder:
     def _name(self, node):
         if node.id in VARIABLES[: self.dim]:
             axis = VARIABLES.index(node.id)
+            self.uses_space = True
             return (lambda coords: coords[axis]), NUMBER, True
         if node.id in CONSTANTS:
             constant = np.float64(CONSTANTS[node.id])
             return (lambda coords: constant), NUMBER, False
         if node.id == TIME and self.time:
             self.uses_time = True
+            return (lambda coords: coords[-2]), NUMBER, True
+        if node.id == TEMPERATURE and self.temperature:
+            self.uses_temperature = True
             return (lambda coords: coords[-1]), NUMBER, True
+        if node.id == TEMPERATURE:
+            self.refuse(
+                node,
+                "variable",
+                "is not allowed here: only the material (conductivity, density, "
+                "heat_capacity) may depend on the temperature",
+            )
         if node.id == TIME:
             self.refuse(
                 node,

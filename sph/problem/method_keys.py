@@ -125,6 +125,18 @@ class Method:
         "See [Operators](#operators)",
         registry="sph.discretise.operators.OPERATORS",
     )
+    pair_conductivity: str = _key(
+        "name",
+        "harmonic",
+        "the conductivity k_ij of a pair of particles from the k_i, k_j at its ends",
+        "`harmonic`: 2 k_i k_j / (k_i + k_j); `arithmetic`: (k_i + k_j) / 2; `kirchhoff` "
+        "(a conductivity that depends on T only): the mean of k(T) between the pair's "
+        "temperatures, (1 / (T_j - T_i)) times the integral of k from T_i to T_j, by "
+        "Gauss-Legendre quadrature, k(T_i) where T_i = T_j. With `materials:`, harmonic "
+        "only (a pair across an interface takes its series conductance). See "
+        "[Nonlinear conduction](nonlinear-conduction.md)",
+        names=("harmonic", "arithmetic", "kirchhoff"),
+    )
     ghosts: str = _key(
         "name",
         "mirror",

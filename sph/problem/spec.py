@@ -153,16 +153,38 @@ class Problem:
         """Points on ``side`` (``side_points``)."""
         return side_points(self.domain, self.shape, side)
 
-    def material(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """k, rho, C at ``points`` (n, dim); each must come out finite and positive."""
+    @property
+    def nonlinear(self) -> bool:
+        """True when the conductivity, density or heat capacity depends on the temperature
+        T: rho C(T) u_t = div(k(T) grad u), the nonlinear run (``sph.nonlinear``)."""
+        return any(getattr(self, key).uses_temperature for key in MATERIAL_KEYS)
+
+    def material(
+        self, points: np.ndarray, T: np.ndarray | float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """k, rho, C at ``points`` (n, dim) and, for a material that depends on the
+        temperature, at the temperatures ``T`` there (without T such a material is
+        refused, naming its key); each must come out finite and positive."""
         values = []
         for key in MATERIAL_KEYS:
-            v = getattr(self, key)(points)
+            expression = getattr(self, key)
+            if T is None and expression.uses_temperature:
+                raise SpecError(
+                    key,
+                    f"{shown(expression.text)} depends on the temperature T, which only the "
+                    "SPH solver's nonlinear run evaluates; give a material independent of T",
+                )
+            v = expression(points, T=T) if expression.uses_temperature else expression(points)
             if not np.all(np.isfinite(v)) or np.any(v <= 0):
+                where = ""
+                if expression.uses_temperature and T is not None:
+                    at = np.flatnonzero(~(np.isfinite(v) & (v > 0)))[0]
+                    temperature = np.broadcast_to(np.asarray(T, dtype=float), (len(v),))[at]
+                    where = f" (at T = {temperature:.6g})"
                 raise SpecError(
                     key,
                     f"must be finite and > 0 everywhere in the domain, "
-                    f"got min {np.nanmin(v):g} from {shown(getattr(self, key).text)}",
+                    f"got min {np.nanmin(v):g}{where} from {shown(expression.text)}",
                 )
             values.append(v)
         return tuple(values)
@@ -372,8 +394,8 @@ class Regions(Expression):
             out &= earlier(points) == 0
         return out
 
-    def __call__(self, points: ArrayLike, t: float = 0.0) -> np.ndarray:
-        points = np.asarray(points, dtype=np.float64)
+    def __call__(self, points: ArrayLike, t: float = 0.0, T: object = None) -> np.ndarray:
+        points = np.asarray(points, dtype=np.float64)  # (no region depends on T)
         region, out = self.index(points), np.full(len(points), np.nan)
         for number_, (_name, _where, value) in enumerate(self.regions):
             hit = region == number_
@@ -489,7 +511,7 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
     fields = {}
     for key in MATERIAL_KEYS:
         raw = spec.get(key, 1.0)
-        expr = parse_expression(raw, key, dim)
+        expr = parse_expression(raw, key, dim, temperature=True)
         if expr.constant is not None:
             number(key, expr.constant, positive=True)
         fields[key] = expr
@@ -594,6 +616,12 @@ def problem_from(spec: Mapping) -> Problem:
     )
     if tensor is not None:
         _tensor_walls(problem)
+    if "velocity" in spec and problem.nonlinear:
+        raise SpecError(
+            "velocity",
+            "a material whose conductivity, density or heat capacity depends on T is "
+            "solved at rest here; give no velocity, or a material independent of T",
+        )
     if "velocity" in spec:
         problem = replace(problem, velocity=_velocity(spec["velocity"], problem))
     if problem.steady and problem.unsteady_data:
