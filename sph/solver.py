@@ -230,6 +230,14 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
     except SpecError as err:
         return failed(spec, err, started)
     refuse_oversize(size, spec)
+    if problem.nonlinear:  # a material of T: the nonlinear run on the fixed geometry
+        from sph.nonlinear.operator import NotPositive
+        from sph.nonlinear.run import RunFailed, run_nonlinear
+
+        try:
+            return run_nonlinear(spec, started)
+        except (RunFailed, NotPositive) as err:
+            return failed(spec, err, started)
     if problem.velocity is not None:  # particles carried by the flow
         from sph.motion.lagrangian import run_moving
 

@@ -8,12 +8,14 @@ stage (``sph.motion.lagrangian``).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.ghosts import Ghosts, make_ghosts
-from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity
+from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity, pair_rule
 from sph.discretise.kernels import KERNELS
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
@@ -30,28 +32,8 @@ def assemble(
     du/dt = A u + b over them with its heat-flow map, and the neighbour-pair count."""
     kernel = KERNELS[method.kernel]
     h = method.h_factor * particles.dx
-    h_all = None  # h per particle, real then ghost: graded particles only
-    radius = kernel.support * h
     k, rho, C = problem.material(particles.x)
-    if particles.graded:  # the ghosts cover the largest support; each keeps its source's h
-        h_real = particles.h(method.h_factor)
-        assert isinstance(h_real, np.ndarray)
-        ghosts = make_ghosts(
-            problem, particles, method.ghosts, kernel.support * h_real.max(), None, k
-        )
-        h_all = np.concatenate([h_real, h_real[ghosts.source]])
-        sources = np.vstack([particles.x, ghosts.x])
-        indptr, col = neighbour_lists(
-            particles.x,
-            sources,
-            kernel.support * h_real,
-            source_radius=kernel.support * h_all,
-        )
-    else:
-        ghosts = make_ghosts(problem, particles, method.ghosts, radius, method.ghost_layers, k)
-        sources = np.vstack([particles.x, ghosts.x])
-        indptr, col = neighbour_lists(particles.x, sources, radius)
-    row = np.repeat(np.arange(len(particles.x)), np.diff(indptr))
+    ghosts, sources, row, col, h_all = neighbourhood(problem, method, particles, k)
     xij = particles.x[row] - sources[col]
     extend = lambda values: np.concatenate([values, values[ghosts.source]])  # ghosts inherit
     regions = problem.conductivity if isinstance(problem.conductivity, Regions) else None
@@ -77,7 +59,9 @@ def assemble(
             col,
             extend(k),
             box_fold(problem) if regions is not None else None,
-        ),
+        )
+        if method.pair_conductivity == "harmonic"
+        else pair_rule(method.pair_conductivity, extend(k)[row], extend(k)[col])[0],
         tensor=problem.K,
         ghost_source=ghosts.source,
         h_particle=h_all,
@@ -119,3 +103,84 @@ def assemble(
         forcing=forcing if problem.unsteady_data else None,
     )
     return ghosts, system, len(row)
+
+
+def neighbourhood(
+    problem: Problem, method: Method, particles: Particles, k: np.ndarray
+) -> tuple[Ghosts, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The ghosts of ``particles`` (their rules built with the conductivity ``k`` of the
+    real particles), the positions of real then ghost particles, the neighbour pairs
+    (row i real, col j real or ghost) and, on graded particles, h of each (else None)."""
+    kernel = KERNELS[method.kernel]
+    h = method.h_factor * particles.dx
+    h_all = None  # h per particle, real then ghost: graded particles only
+    radius = kernel.support * h
+    if particles.graded:  # the ghosts cover the largest support; each keeps its source's h
+        h_real = particles.h(method.h_factor)
+        assert isinstance(h_real, np.ndarray)
+        ghosts = make_ghosts(
+            problem, particles, method.ghosts, kernel.support * h_real.max(), None, k
+        )
+        h_all = np.concatenate([h_real, h_real[ghosts.source]])
+        sources = np.vstack([particles.x, ghosts.x])
+        indptr, col = neighbour_lists(
+            particles.x,
+            sources,
+            kernel.support * h_real,
+            source_radius=kernel.support * h_all,
+        )
+    else:
+        ghosts = make_ghosts(problem, particles, method.ghosts, radius, method.ghost_layers, k)
+        sources = np.vstack([particles.x, ghosts.x])
+        indptr, col = neighbour_lists(particles.x, sources, radius)
+    row = np.repeat(np.arange(len(particles.x)), np.diff(indptr))
+    return ghosts, sources, row, col, h_all
+
+
+@dataclass(frozen=True)
+class PairGeometry:
+    """The fixed part of a pairwise operator on particles at rest: du_i/dt =
+    (1 / (rho_i C_i)) sum_j k_ij g_ij (u_j - u_i), the pairs (row i real, col j real or
+    ghost, ``n`` real particles), their geometric weights ``g`` (the operator's weights for
+    k_ij = rho = C = 1), the ghosts and the positions of real then ghost particles."""
+
+    ghosts: Ghosts
+    x: np.ndarray
+    row: np.ndarray
+    col: np.ndarray
+    g: np.ndarray
+    n: int
+    volume: np.ndarray  # V_i of the real particles
+
+
+def pair_geometry(problem: Problem, method: Method, particles: Particles) -> PairGeometry:
+    """The geometric weights of the pairwise operator ``method.operator``: its weights with a
+    unit material, which scale by k_ij / (rho_i C_i) (each pairwise operator is linear in
+    k_ij and divides by rho_i C_i). The ghosts' rules take k = 1: the walls they model
+    (dirichlet, insulated, periodic: ``sph.method``) do not depend on k."""
+    n = len(particles.x)
+    ghosts, sources, row, col, h_all = neighbourhood(problem, method, particles, np.ones(n))
+    xij = particles.x[row] - sources[col]
+    ones = np.ones(len(sources))
+    pairs = Pairs(
+        row=row,
+        col=col,
+        xij=xij,
+        r=norm(xij),
+        n_real=n,
+        volume=np.concatenate([particles.volume, particles.volume[ghosts.source]]),
+        conductivity=ones,
+        density=ones,
+        heat_capacity=ones,
+        kernel=KERNELS[method.kernel],
+        h=method.h_factor * particles.dx,
+        dim=problem.dim,
+        pair_conductivity=np.ones(len(row)),
+        ghost_source=ghosts.source,
+        h_particle=h_all,
+        pair_kernel=method.pair_kernel,
+    )
+    operator = OPERATORS[method.operator]
+    assert operator.pairwise  # sph.method refuses the others for a material of T
+    w, _diag = operator.weights(pairs)
+    return PairGeometry(ghosts, sources, row, col, np.asarray(w), n, particles.volume)
