@@ -72,6 +72,12 @@ def _pulse() -> ModuleType:
     return importlib.import_module("reference.pulse")
 
 
+@METHODS.register("kirchhoff")
+def _kirchhoff() -> ModuleType:
+    """The steady slab of a conductivity of T between two fixed temperatures: closed form."""
+    return importlib.import_module("reference.kirchhoff")
+
+
 def moving_methods() -> list[str]:
     """The methods that pose a problem with a ``velocity`` (their module says ``MOVING``)."""
     return [m.name for m in METHODS.entries() if getattr(m.load(), "MOVING", False)]

@@ -107,6 +107,7 @@ REFERENCES = {
     "fem": "finite elements (scikit-fem)",
     "exact": "the exact solution in closed form",
     "pulse": "the Gaussian pulse in its flow, in closed form",
+    "kirchhoff": "the steady slab of a conductivity of T, in closed form (Kirchhoff transform)",
 }
 
 

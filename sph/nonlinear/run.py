@@ -16,7 +16,10 @@ by Newton's method with a backtracking line search (docs/nonlinear-conduction.md
 * ``t_end: steady``: R(T) = 0 by Newton's method from the linear initial guess (the steady
   state of the operator frozen at the ``initial`` field), each step halved until the 2-norm
   of R falls by at least ARMIJO of the step's fraction (backtracking line search), until
-  the relative residual max|R| / (size of R's terms) is below STEADY_TOL.
+  the relative residual max|R| / (size of R's terms) is below STEADY_TOL at an iterate
+  that the last step changed by at most STEADY_STEP of max|T| (then the error, which
+  that step's size measures, is round-off), or below STEADY_TOL where no step reduces R
+  any more (round-off).
   (STEADY_TOL, 1e-13). ``meta["residuals"]`` lists the relative residual at each iterate, ``meta["residual"]``
   the last, ``meta["iterations"]`` the Newton steps taken; no convergence within
   NEWTON_MAXITER steps, or a line search that cannot reduce R, ends the run ``failed``.
@@ -48,6 +51,7 @@ from sph.result import Result, run_meta
 
 STEADY_TOL = 1e-13  # the relative residual of an ok steady state (Newton's last step costs
 # little and takes a quadratically converging iterate from ~1e-10 to round-off)
+STEADY_STEP = 1e-10  # ... reached by a Newton step that changed T by at most this of max|T|
 NEWTON_MAXITER = 50  # Newton steps of a steady solve at most
 ARMIJO = 1e-4  # the line search's sufficient decrease
 HALVINGS = 30  # the line search's halvings at most
@@ -187,6 +191,7 @@ def _steady(
     steps: list[float] = []
     status, message = "failed", ""
     e = op.evaluate(T)
+    change = math.inf  # the last Newton step's largest change of T
     for iteration in range(NEWTON_MAXITER + 1):
         _check_wall(spec, started, f"at Newton iteration {iteration}")
         scale = op.scale(e, T)
@@ -195,7 +200,7 @@ def _steady(
         if not np.isfinite(residual):
             message = "t_end: Newton's method reached a non-finite residual"
             break
-        if residual <= STEADY_TOL:
+        if residual <= STEADY_TOL and change <= STEADY_STEP * float(np.abs(T).max()):
             status = "ok"
             break
         if iteration == NEWTON_MAXITER:
@@ -212,10 +217,16 @@ def _steady(
                 trial = op.evaluate(T + fraction * delta)
             except NotPositive:
                 trial = None
-            if trial is not None and np.linalg.norm(trial.R) <= (1 - ARMIJO * fraction) * norm:
+            if trial is not None and (
+                np.linalg.norm(trial.R) <= (1 - ARMIJO * fraction) * norm
+                or np.abs(trial.R).max() <= STEADY_TOL * op.scale(trial, T + fraction * delta)
+            ):  # a sufficient decrease, or a step to round-off (which need not decrease)
                 accepted = trial
                 break
             fraction /= 2
+        if accepted is None and residual <= STEADY_TOL:  # at round-off already
+            status = "ok"
+            break
         if accepted is None:
             message = (
                 f"t_end: Newton's line search could not reduce the residual after iteration "
@@ -224,6 +235,7 @@ def _steady(
             )
             break
         T, e = T + fraction * delta, accepted
+        change = float(np.abs(fraction * delta).max())
         steps.append(fraction)
     fields = dict(
         dt=math.nan,
