@@ -78,6 +78,12 @@ def _kirchhoff() -> ModuleType:
     return importlib.import_module("reference.kirchhoff")
 
 
+@METHODS.register("spectral")
+def _spectral() -> ModuleType:
+    """Fourier pseudo-spectral on a periodic box (2/3 rule), ETDRK4 in time, moving or at rest."""
+    return importlib.import_module("reference.spectral")
+
+
 def moving_methods() -> list[str]:
     """The methods that pose a problem with a ``velocity`` (their module says ``MOVING``)."""
     return [m.name for m in METHODS.entries() if getattr(m.load(), "MOVING", False)]
