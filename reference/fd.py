@@ -23,6 +23,22 @@ rho C u_t = div(k grad u) + s,
 with harmonic means k_{i+1/2} = 2 k_i k_{i+1} / (k_i + k_{i+1}) at the faces (Patankar 1980,
 section 4.2-3), exact for a jump of k on a face, and k_i of the cell at the wall faces.
 
+A moving material (``velocity``, divergence-free and tangential to the walls) adds the
+advection term in the same flux form, div(v u) = v . grad u when div v = 0:
+
+    du_i/dt += -sum_a [F_{i+1/2} - F_{i-1/2}] / dx_a,   F_{i+1/2} = v_a(x_{i+1/2}, t) (u_i + u_{i+1}) / 2,
+
+v_a the normal velocity at the face centre, zero at a wall face (no heat is carried
+through a wall), the face across a periodic side shared by its two cells (``FaceVelocity``).
+These are central differences: second order, the sum of u over the cells kept to rounding
+on a periodic box, no numerical diffusion, but no maximum principle once the cell Peclet
+number Pe_h = max|v| dx / lambda exceeds 2 (the downstream coefficient lambda / dx^2 -
+v / (2 dx) turns negative; Patankar 1980, section 5.2): a layer or a front thinner than a
+few cells then rings, with values beyond the data's range, where an upwind scheme would
+smear it at first order instead. ``meta["cell_peclet"]`` records Pe_h (at t = 0); a
+smooth solution resolved by the grid, as a Gaussian pulse a few cells wide, still
+converges at order 2 above it (tests/reference/test_advection.py: Pe_h 27 to 7).
+
 Time: the method of lines on py-pde's right-hand side (``make_pde_rhs``, numpy backend) with
 scipy's variable-order BDF, ``solve_ivp(method="BDF")`` (Shampine & Reichelt 1997), at
 tolerances ``rtol``, ``atol``: the call ``pde.ScipySolver`` makes, here once over all output
@@ -30,10 +46,14 @@ times (``t_eval``) so that BDF does not restart at each. The right-hand side is 
 A u + b(t): each call takes the time BDF asks for, which reaches the ghost cells
 (``set_ghost_cells(..., args={"t": t})``) and the source, so data that depend on t are
 evaluated at the stage times. A does not depend on t (the factors are constants), so its
-exact Jacobian is probed once at t = 0 with 2 dim + 2 evaluations (a distance-2 colouring of
-the star stencil, Curtis, Powell & Reid 1974) and handed to BDF, whose orders 1-5 are stable
-on the negative real axis where the spectrum lies: no step-size limit, nothing that can blow
-up. A steady problem (data constant in time) is the one sparse solve A u = -b.
+exact Jacobian is probed once at t = 0 with one evaluation per colour of a distance-2
+colouring of the star stencil (Curtis, Powell & Reid 1974; ``_jacobian``) and handed to BDF,
+whose orders 1-5 are stable on the negative real axis where the spectrum of diffusion
+lies: no step-size limit, nothing that can blow up. Advection moves the spectrum off that
+axis (central differences of a divergence-free flow: towards the imaginary axis), where
+orders 3-5 are not A-stable; BDF's error control then keeps to steps and orders that are
+stable, at some cost in steps. A flow that depends on t makes A depend on t: its
+Jacobian is probed again at each time BDF asks for one. A steady problem (data constant in time) is the one sparse solve A u = -b.
 
 Points: multilinear interpolation (``scipy.interpolate.RegularGridInterpolator``) between the
 cell centres and the ghost cells at the output time, edges and corners filled by reflecting
@@ -63,6 +83,7 @@ from sph.problem.spec import AXES, Problem
 from sph.problem.validate import integer, number
 
 NX = {1: 400, 2: 80, 3: 16}
+MOVING = True  # poses a problem with a velocity on a box (reference.field)
 
 
 RADIAL_NX = 800  # a disk or ball: 400 cells along its radius (reference.radial)
@@ -125,16 +146,25 @@ def _reflection(condition, distance: float, conductivity: float) -> float:
 
 
 class HeatPDE(pde.PDEBase):
-    """rho C u_t = div(k grad u) in flux form with harmonic face means of k."""
+    """rho C (u_t + v . grad u) = div(k grad u) + s in flux form: harmonic face means of k,
+    and for a flow ``velocity`` the central advective flux v_f (u_L + u_R) / 2 at each face
+    (v_f the normal velocity at the face centre, zero on a wall)."""
 
     def __init__(
-        self, grid: pde.CartesianGrid, k: np.ndarray, capacity: np.ndarray, bc: dict, source=None
+        self,
+        grid: pde.CartesianGrid,
+        k: np.ndarray,
+        capacity: np.ndarray,
+        bc: dict,
+        source=None,
+        velocity: "FaceVelocity | None" = None,
     ):
         super().__init__()
         self.source = 0.0 if source is None else source  # an array, or a function of t
         self.bcs = grid.get_boundary_conditions(bc)
         self.capacity = capacity
         self.spacing = grid.discretization
+        self.velocity = velocity
         self.faces = []
         for a in range(grid.dim):
             inner = 2 * k * np.roll(k, -1, axis=a) / (k + np.roll(k, -1, axis=a))
@@ -147,11 +177,60 @@ class HeatPDE(pde.PDEBase):
         dim = state.grid.dim
         full = _with_ghosts(state.data, self.bcs, t=t)
         rate = np.zeros_like(state.data)
+        carried = np.zeros_like(state.data)
+        flow = self.velocity(t) if self.velocity is not None else None
         for a, (k, dx) in enumerate(zip(self.faces, self.spacing)):
             line = full[tuple(slice(None) if b == a else slice(1, -1) for b in range(dim))]
             rate += np.diff(k * np.diff(line, axis=a), axis=a) / dx**2
+            if flow is not None:
+                middle = (
+                    line[tuple(slice(1, None) if b == a else slice(None) for b in range(dim))]
+                    + line[tuple(slice(None, -1) if b == a else slice(None) for b in range(dim))]
+                ) / 2
+                carried += np.diff(flow[a] * middle, axis=a) / dx
         source = self.source(t) if callable(self.source) else self.source
-        return pde.ScalarField(state.grid, (rate + source) / self.capacity)
+        return pde.ScalarField(state.grid, (rate + source) / self.capacity - carried)
+
+
+class FaceVelocity:
+    """The normal velocity v_a at the centres of the cell faces of each axis a, arrays of
+    the grid's shape with one more along a (the faces at lo and hi included): zero on the
+    faces of a wall (the flow is tangential there, ``sph.problem.flows.check_flow``), the
+    face at hi also the one at lo on a periodic axis. A flow that depends on t is evaluated
+    again at each time asked for."""
+
+    def __init__(self, flow, grid: pde.CartesianGrid, periodic):
+        self.flow, self.periodic = flow, list(periodic)
+        self.points = []
+        for a in range(grid.dim):
+            lines = list(grid.axes_coords)
+            lo, hi = grid.axes_bounds[a]
+            lines[a] = np.linspace(lo, hi, grid.shape[a] + 1)
+            self.points.append(np.stack(np.meshgrid(*lines, indexing="ij"), axis=-1))
+        self.steady = None if flow.uses_time else self._at(0.0)
+
+    def _at(self, t: float) -> list[np.ndarray]:
+        out = []
+        for a, points in enumerate(self.points):
+            v = self.flow(points.reshape(-1, points.shape[-1]), t)[:, a].reshape(points.shape[:-1])
+            ends = [0, -1]
+            if self.periodic[a]:
+                first = np.take(v, [-1], axis=a)
+                v = np.concatenate([first, np.delete(v, 0, axis=a)], axis=a)
+            else:
+                index = [slice(None)] * v.ndim
+                for end in ends:
+                    index[a] = end
+                    v[tuple(index)] = 0.0
+            out.append(v)
+        return out
+
+    def __call__(self, t: float) -> list[np.ndarray]:
+        return self.steady if self.steady is not None else self._at(float(t))
+
+    def cell_peclet(self, spacing, lam: float) -> float:
+        """max over the faces of |v_a| dx_a / lambda (a time-dependent flow: at t = 0)."""
+        return max(float(np.abs(v).max()) * dx / lam for v, dx in zip(self(0.0), spacing))
 
 
 class Wall:
@@ -303,30 +382,37 @@ def _boundary(problem: Problem, grid, k: np.ndarray) -> tuple[dict, dict]:
     return bc, walls
 
 
-def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
-    """The matrix A of the affine rhs(u) = A u + b on the star stencil, probed by colours.
+def _colours(count: int, periodic: bool) -> np.ndarray:
+    """Colours of the cells 0..count-1 of an axis such that any two of i - 1, i, i + 1
+    differ (wrapping round on a periodic axis): i mod 3, the last count mod 3 cells of a
+    periodic axis whose count is no multiple of 3 taking colours 3 and 4."""
+    colour = np.arange(count) % 3
+    if periodic and count % 3:
+        colour[count - count % 3 :] = 3 + np.arange(count % 3)
+    return colour
 
-    Colour (sum_a (a + 1) i_a) mod (2 dim + 1) differs across every star, so one evaluation
-    per colour gives each row's entry at the one cell of that colour in its star. A star
-    that wraps round a periodic axis breaks the colouring: there each column is probed."""
+
+def _jacobian(rhs, shape: tuple[int, ...], periodic=(), t: float = 0.0) -> sparse.csc_matrix:
+    """The matrix A of the affine rhs(u, t) = A(t) u + b(t) on the star stencil, probed by
+    colours at time t.
+
+    Each cell's colour is the tuple of its axes' colours (``_colours``), so two cells of one
+    star (its centre and its neighbours along each axis, across a periodic side too) differ
+    in colour, and one evaluation per colour gives each row's entry at the one cell of that
+    colour in its star (Curtis, Powell & Reid 1974): at most 3^dim evaluations, 5^dim with
+    periodic axes whose counts are no multiple of 3."""
     dim, n = len(shape), int(np.prod(shape))
-    if any(periodic):
-        offset = rhs(np.zeros(shape), 0.0).ravel()
-        columns = []
-        for j in range(n):
-            unit = np.zeros(n)
-            unit[j] = 1.0
-            columns.append(
-                sparse.csc_matrix((rhs(unit.reshape(shape), 0.0).ravel() - offset)[:, None])
-            )
-        return sparse.hstack(columns, format="csc")
+    wraps = list(periodic) or [False] * dim
     index = np.indices(shape).reshape(dim, -1)
-    colour = (np.arange(1, dim + 1) @ index) % (2 * dim + 1)
-    offset = rhs(np.zeros(shape), 0.0).ravel()
+    code = np.zeros(n, dtype=int)
+    for a in range(dim):
+        code = code * 5 + _colours(shape[a], wraps[a])[index[a]]
+    _, colour = np.unique(code, return_inverse=True)
+    offset = rhs(np.zeros(shape), t).ravel()
     probes = np.array(
         [
-            rhs((colour == c).astype(float).reshape(shape), 0.0).ravel() - offset
-            for c in range(2 * dim + 1)
+            rhs((colour == c).astype(float).reshape(shape), t).ravel() - offset
+            for c in range(colour.max() + 1)
         ]
     )
     rows, cols = [np.arange(n)], [np.arange(n)]
@@ -334,15 +420,20 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=()) -> sparse.csc_matrix:
         for step in (-1, 1):
             neighbour = index.copy()
             neighbour[a] += step
-            inside = (neighbour[a] >= 0) & (neighbour[a] < shape[a])
+            if wraps[a]:
+                neighbour[a] %= shape[a]
+                inside = np.ones(n, dtype=bool)
+            else:
+                inside = (neighbour[a] >= 0) & (neighbour[a] < shape[a])
             rows.append(np.flatnonzero(inside))
             cols.append(np.ravel_multi_index(neighbour[:, inside], shape))
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    pairs = np.unique(np.concatenate(rows) * n + np.concatenate(cols))  # 2 cells: one pair
+    rows, cols = pairs // n, pairs % n
     matrix = sparse.csc_matrix((probes[colour[cols], rows], (rows, cols)), shape=(n, n))
     test = np.random.default_rng(0).standard_normal(n)
     if not np.allclose(
         matrix @ test + offset,
-        rhs(test.reshape(shape), 0.0).ravel(),
+        rhs(test.reshape(shape), t).ravel(),
         rtol=1e-9,
         atol=1e-9 * np.abs(matrix).max(),
     ):
@@ -479,6 +570,12 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             "or 'fem'",
         )
     if problem.shape is not None:
+        if problem.velocity is not None:
+            raise SpecError(
+                "velocity",
+                "method 'fd' carries a material on a box only (its radial grids hold "
+                "fields of r alone); use method 'fem' or 'pulse'",
+            )
         return lambda points: _solve_radial(problem, points, times, nx, rtol, atol)
     lengths = problem.lengths
     shape = tuple(max(2, round(nx * L / lengths[0])) for L in lengths)
@@ -491,10 +588,11 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         source = lambda t: problem.source_values(centres, t).reshape(shape)  # noqa: E731
     else:
         source = problem.source_values(centres).reshape(shape)
-    if problem.homogeneous and problem.source is None:
+    flow = None if problem.velocity is None else FaceVelocity(problem.velocity, grid, periodic)
+    if problem.homogeneous and problem.source is None and flow is None:
         equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
     else:
-        equation = HeatPDE(grid, k, rho * capacity, bc, source)
+        equation = HeatPDE(grid, k, rho * capacity, bc, source, flow)
     state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
     half = grid.discretization / 2  # a ghost cell centre lies half a cell beyond the wall
@@ -511,6 +609,8 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     ]
     rhs = equation.make_pde_rhs(state, backend="numpy")
     jacobian = _jacobian(rhs, shape, periodic)
+    if flow is not None and problem.velocity.uses_time:  # A(t): probed again when BDF asks
+        jacobian = lambda t, y: _jacobian(rhs, shape, periodic, t)  # noqa: E731
     states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
     meta = {
         "method": "fd",
@@ -518,8 +618,9 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         "spacing": grid.discretization.tolist(),
         "operator": (
             "pde.DiffusionPDE"
-            if problem.homogeneous and problem.source is None
+            if isinstance(equation, pde.DiffusionPDE)
             else "flux form, harmonic face means of k"
+            + ("; central advective fluxes v_f (u_L + u_R) / 2" if flow is not None else "")
         ),
         "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
         "rule_sides": sorted(walls),  # sides whose ghosts come from Condition.rule per cell
@@ -529,6 +630,9 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         "notes": "values between cell centres by multilinear interpolation; t = 0 is the "
         "initial grid function",
     }
+    if flow is not None:  # above 2 central differences may oscillate (module docstring)
+        lam = float(np.min(k / (rho * capacity)))
+        meta["cell_peclet"] = flow.cell_peclet(grid.discretization, lam)
 
     def at(points: np.ndarray) -> Solution:
         u = np.array(

@@ -1,6 +1,7 @@
 """The Gaussian pulse in an affine flow (reference.pulse): its PDE, its moments, its heat."""
 
 import math
+import types
 
 import numpy as np
 import pytest
@@ -114,10 +115,24 @@ def test_what_the_closed_form_does_not_cover_is_refused(change, options, key):
     assert err.value.key == key
 
 
-def test_the_references_at_rest_refuse_a_moving_material():
-    with pytest.raises(SpecError, match="at rest") as err:
-        reference.solve(SHEAR, [[0.0, 0.0]], [0.5], "fd")
+def test_a_method_at_rest_refuses_a_moving_material():
+    """A method whose module does not say MOVING (a plugin's, here a stand-in) is refused a
+    velocity before it solves, the message naming the methods that move."""
+    at_rest = types.SimpleNamespace(defaults=lambda problem: {}, discretise=None)
+
+    def load():
+        """A stand-in for a method of a material at rest."""
+        return at_rest
+
+    reference.METHODS.register("at_rest")(load)
+    try:
+        with pytest.raises(SpecError, match="at rest") as err:
+            reference.solve(SHEAR, [[0.0, 0.0]], [0.5], "at_rest")
+    finally:
+        reference.METHODS.remove("at_rest")
     assert err.value.key == "velocity"
+    for method in ("analytic", "fd", "pulse", "spectral"):
+        assert method in str(err.value)
 
 
 def test_a_translated_mode_is_the_mode_at_rest_shifted():
