@@ -34,6 +34,21 @@ on two dirichlet sides or patches takes the later one in x-, x+, y-, ... order).
 ``points`` by ``basis.probes``; a time between steps by cubic Lagrange interpolation of
 the four nearest steps (error O(dt^4), below the scheme's O(dt^2)).
 
+A moving material (``velocity``, a flow steady in time, divergence-free and tangential to
+every wall, ``sph.problem.flows``) adds the Galerkin convection term (rho C v . grad u_h, v)
+to the left-hand side, v and rho C at the quadrature points: K above becomes K + C, no
+longer symmetric, assembled once, and the time stepping is the same (BDF2 is A-stable,
+so the imaginary eigenvalues of convection need no step limit; its O(dt^2) error is a
+lag of the phase). No boundary term arises (v . n = 0 on the walls), and for div v = 0
+the form is skew, (v . grad u, u) = 0, so convection neither makes nor destroys heat or
+the L2 norm. No stabilisation is added (no SUPG): Galerkin is of the element's order
+(2 for P1, 3 for P2) where the solution is resolved, but once the mesh Peclet number
+Pe_h = max|v| h / (2 lambda) exceeds 1 a layer thinner than an element rings (undershoots
+below the data's minimum, wiggles that travel upstream), and nothing damps them; a
+steeper problem needs a finer mesh. ``meta["mesh_peclet"]`` records Pe_h. Periodic sides
+are not posed, and a flow that depends on t is refused (the matrix is assembled once):
+those go to method 'fd' or, on a periodic box, 'spectral'.
+
 The step: ``dt="auto"`` is t_max / 1000, at most a twentieth of the first positive output
 time, at least t_max / 20000.
 
@@ -89,6 +104,7 @@ from sph.problem.spec import AXES, Problem
 from sph.problem.validate import choice, integer, number
 
 N = {1: 64, 2: 40, 3: 6}
+MOVING = True  # poses a problem with a steady velocity (reference.field)
 CELLS = {1: ("line",), 2: ("quad", "tri"), 3: ("hex", "tet")}
 # Steady systems of at least AMG_MIN_DOFS free DOFs take multigrid-preconditioned CG
 # (``_steady``); below it SuperLU is as fast and needs no stopping rule.
@@ -452,6 +468,26 @@ FEM_TERMS = {
 }
 
 
+def _convection(problem: Problem, basis, heat_capacity: np.ndarray):
+    """The matrix of (rho C v . grad u, phi) for the steady flow ``velocity``, v and rho C at
+    the quadrature points (module docstring, "A moving material"), and max |v| there."""
+    flow = problem.velocity
+    if flow.uses_time:
+        raise SpecError(
+            "velocity",
+            "method 'fem' assembles its convection matrix once, for a flow steady in time; "
+            "for a flow that changes use method 'fd' (on a box)",
+        )
+    x = _values(basis.global_coordinates())
+    v = flow(x.reshape(len(x), -1).T, 0.0).T.reshape(x.shape)
+
+    @skfem.BilinearForm
+    def convection(u, phi, w):
+        return w.capacity * dot(w.v, grad(u)) * phi
+
+    return convection.assemble(basis, v=v, capacity=heat_capacity), float(np.abs(v).max())
+
+
 def _steps(times: np.ndarray, option) -> tuple[float, int]:
     t_max = float(times.max())
     if t_max == 0:
@@ -557,6 +593,11 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             raise RuntimeError(f"fem: facets of side {side} belong to no patch")
     for matrix in data.stiffness:
         K = K + matrix
+    peclet = None
+    if problem.velocity is not None:  # (rho C v . grad u, phi): the Galerkin convection term
+        convection, speed = _convection(problem, basis, rho * capacity)
+        K = K + convection
+        peclet = speed * h / (2 * float(np.min(k / (rho * capacity))))
     fixed = data.fixed
     free = np.flatnonzero(~fixed)
 
@@ -648,6 +689,8 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         "notes": "t = 0 is the nodal interpolant of u0 with the dirichlet values; times between "
         "steps by cubic Lagrange interpolation",
     }
+    if peclet is not None:  # above 1 Galerkin may ring at layers (module docstring)
+        meta["mesh_peclet"] = peclet
 
     def at(points: np.ndarray) -> Solution:
         at_points = probes(points)

@@ -117,3 +117,82 @@ def test_fd_refuses_a_moving_material_on_a_disk():
     with pytest.raises(SpecError, match="on a box only") as err:
         reference.solve(disk, [[0.0, 0.0]], [0.5], "fd")
     assert err.value.key == "velocity"
+
+
+# the catalogue's rotating_pulse: a solid-body turn in a disk, the pulse 0.5 from the centre
+ROTATION = {
+    "dim": 2,
+    "domain": {"disk": {"center": [0, 0], "radius": 1.5}},
+    "diffusivity": LAM,
+    "initial": f"exp(-((x - 0.5)**2 + y**2) / (2*{SIGMA}**2))",
+    "boundary": {"default": WALL},
+    "t_end": 1.0,
+    "velocity": {"flow": "rotation", "rate": 1.0},
+}
+
+
+def _turned_pulse(count=300):
+    """Points about where the pulse is at t = 1 (turned by one radian)."""
+    centre = 0.5 * np.array([math.cos(1.0), math.sin(1.0)])
+    return centre + np.random.default_rng(0).normal(0, 0.12, (count, 2))
+
+
+@pytest.mark.parametrize(
+    "order, sizes, band, last",
+    [(1, (20, 40, 80), (1.6, 2.3), 0.02), (2, (20, 40), (2.5, 3.5), 4e-3)],
+    ids=["P1", "P2"],
+)
+def test_fem_converges_at_its_order_on_the_rotating_pulse(order, sizes, band, last):
+    """Galerkin (no SUPG) at mesh Peclet numbers 56 to 14 (at the wall; 19 to 5 where the
+    pulse is): P1 at order 2 (1.8, 2.0), P2 at order 3 (2.8), against the closed form; the
+    heat 2 pi sigma^2 kept to 1e-9 (the skew convection form makes none)."""
+    points = _turned_pulse()
+    exact = reference.solve(ROTATION, points, [1.0], "pulse", center=[0.5, 0], width=SIGMA).u
+    errors = []
+    for n in sizes:
+        sol = reference.solve(ROTATION, points, [1.0], "fem", n=n, order=order)
+        errors.append(np.abs(sol.u - exact).max())
+        assert sol.meta["mesh_peclet"] == pytest.approx(1.5 * (3 / n) / (2 * LAM), rel=0.02)
+    assert all(band[0] < p < band[1] for p in _orders(errors)), _orders(errors)
+    assert errors[-1] < last
+    assert abs(sol.meta["heat"][-1] / (2 * math.pi * SIGMA**2) - 1) < 1e-9
+
+
+def test_fd_and_fem_agree_on_a_walled_taylor_green_cell():
+    """One Taylor-Green cell between insulated walls (the flow runs along them), no closed
+    form: fd at nx 40 and 80 approaches the Q2 solution at order 2."""
+    cell = {
+        "dim": 2,
+        "domain": [[0, 0.5], [0, 0.5]],
+        "diffusivity": 0.01,
+        "initial": "cos(2*pi*x)",
+        "boundary": {"default": WALL},
+        "t_end": 0.5,
+        "velocity": {"flow": "taylor_green"},
+    }
+    points = 0.5 * np.random.default_rng(3).random((200, 2))
+    fem = reference.solve(cell, points, [0.5], "fem", n=40).u
+    gaps = [
+        np.abs(reference.solve(cell, points, [0.5], "fd", nx=nx).u - fem).max() for nx in (40, 80)
+    ]
+    assert gaps[1] < 1.5e-3 and 1.7 < _orders(gaps)[0] < 2.3
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"velocity": ["-y*(1 + t)", "x*(1 + t)"]}, "steady in time"),
+        (
+            {
+                "domain": [[-1, 1], [-1, 1]],
+                "boundary": {"default": PERIODIC},
+                "velocity": ["1", "0"],
+            },
+            "periodic",
+        ),
+    ],
+    ids=["unsteady-flow", "periodic"],
+)
+def test_what_fem_does_not_pose_is_refused(change, match):
+    with pytest.raises(SpecError, match=match):
+        reference.solve({**ROTATION, **change}, [[0.0, 0.0]], [0.5], "fem")
