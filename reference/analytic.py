@@ -421,7 +421,12 @@ def _periodic(problem: Problem, points: np.ndarray, times: np.ndarray, options: 
         u=total,
         times=times,
         points=points,
-        meta={"method": "analytic", "error_bound": bounds.tolist(), "periodic": len(periodic)},
+        meta={
+            "method": "analytic",
+            "error_bound": bounds.tolist(),
+            "tol": number("tol", options["tol"], positive=True),
+            "periodic": len(periodic),
+        },
     )
 
 
@@ -461,7 +466,7 @@ def _translated(problem: Problem, times: np.ndarray, options: dict):
 
     def at(points: np.ndarray) -> Solution:
         u = np.empty((len(times), len(points)))
-        bounds = []
+        bounds, meta = [], {}
         for k, t in enumerate(times):
             shifted = points - b * t  # b is zero along the axes of walls
             for a in periodic:
@@ -469,7 +474,13 @@ def _translated(problem: Problem, times: np.ndarray, options: dict):
             solution = discretise(rest, np.array([t]), options)(shifted)
             u[k] = solution.u[0]
             bounds.extend(solution.meta.get("error_bound", [0.0]))
-        return Solution(u=u, times=times, points=points, meta={"error_bound": bounds})
+            meta = solution.meta
+        return Solution(
+            u=u,
+            times=times,
+            points=points,
+            meta={**meta, "error_bound": bounds, "velocity": b.tolist()},
+        )
 
     return at
 
