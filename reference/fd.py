@@ -70,6 +70,8 @@ initial field of r alone) goes to py-pde's PolarSymGrid or SphericalSymGrid inst
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pde
 import scipy.sparse as sparse
@@ -230,7 +232,7 @@ class FaceVelocity:
 
     def cell_peclet(self, spacing, lam: float) -> float:
         """max over the faces of |v_a| dx_a / lambda (a time-dependent flow: at t = 0)."""
-        return max(float(np.abs(v).max()) * dx / lam for v, dx in zip(self(0.0), spacing))
+        return max(float(np.abs(v).max() * dx / lam) for v, dx in zip(self(0.0), spacing))
 
 
 class Wall:
@@ -400,14 +402,19 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=(), t: float = 0.0) -> spars
     star (its centre and its neighbours along each axis, across a periodic side too) differ
     in colour, and one evaluation per colour gives each row's entry at the one cell of that
     colour in its star (Curtis, Powell & Reid 1974): at most 3^dim evaluations, 5^dim with
-    periodic axes whose counts are no multiple of 3."""
+    periodic axes whose counts are no multiple of 3. A grid without periodic axes takes the
+    2 dim + 1 colours (sum_a (a + 1) i_a) mod (2 dim + 1) instead, which differ across
+    every star that does not wrap round."""
     dim, n = len(shape), int(np.prod(shape))
     wraps = list(periodic) or [False] * dim
     index = np.indices(shape).reshape(dim, -1)
-    code = np.zeros(n, dtype=int)
-    for a in range(dim):
-        code = code * 5 + _colours(shape[a], wraps[a])[index[a]]
-    _, colour = np.unique(code, return_inverse=True)
+    if any(wraps):
+        code = np.zeros(n, dtype=int)
+        for a in range(dim):
+            code = code * 5 + _colours(shape[a], wraps[a])[index[a]]
+        _, colour = np.unique(code, return_inverse=True)
+    else:  # without periodic axes 2 dim + 1 colours do: sum_a (a + 1) i_a mod (2 dim + 1)
+        colour = (np.arange(1, dim + 1) @ index) % (2 * dim + 1)
     offset = rhs(np.zeros(shape), t).ravel()
     probes = np.array(
         [
@@ -454,16 +461,22 @@ def _march(
         states, later = {np.inf: solution.reshape(shape)}, []
         work = {"rhs_evaluations": 2 * len(shape) + 2, "lu_factorisations": 1}
     if len(later):
-        run = solve_ivp(
-            lambda t, y: rhs(y.reshape(shape), t).ravel(),
-            (0.0, later[-1]),
-            initial.ravel(),
-            method="BDF",
-            t_eval=later,
-            jac=jacobian,
-            rtol=rtol,
-            atol=atol,
-        )
+        with warnings.catch_warnings():
+            # scipy's BDF subtracts a row of its difference array that it left unset
+            # (np.empty) when it first reaches order 5, and overwrites the result
+            warnings.filterwarnings(
+                "ignore", "invalid value encountered in subtract", RuntimeWarning, "scipy"
+            )
+            run = solve_ivp(
+                lambda t, y: rhs(y.reshape(shape), t).ravel(),
+                (0.0, later[-1]),
+                initial.ravel(),
+                method="BDF",
+                t_eval=later,
+                jac=jacobian,
+                rtol=rtol,
+                atol=atol,
+            )
         if not run.success:
             raise RuntimeError(f"fd: BDF failed: {run.message}")
         states.update(zip(later, run.y.T.reshape(-1, *shape)))

@@ -288,3 +288,48 @@ aniso_linear:
   initial: 0
   boundary: {default: {type: dirichlet, value: x + 2*y}}
   t_end: steady
+
+# -- a moving material (docs/run-spec.md, "A moving material"): u_t + v . grad u = lambda Laplacian(u) --
+taylor_green:
+  description: "Periodic unit square in the steady Taylor-Green cells v = U (sin 2 pi x cos 2 pi y, -cos 2 pi x sin 2 pi y), U = 1, lambda = 0.01 (Peclet number U L / lambda = 100, L the side), from the periodic blob u0 = exp(-4 (cos 2 pi x + cos 2 pi y + 2)) of peak 1 on the stagnation point (0.5, 0.5), drawn out along the separatrices into the four cells; to t = 1, no closed form (reference spectral, its own error about 1e-8 at n = 128)"
+  dim: 2
+  domain: [[0, 1], [0, 1]]
+  diffusivity: 0.01
+  initial: exp(-4*(cos(2*pi*x) + cos(2*pi*y) + 2))
+  boundary: {default: {type: periodic}}
+  t_end: 1.0
+  velocity: {flow: taylor_green, amplitude: 1.0}
+
+shear_pulse:
+  description: "Gaussian pulse of peak 1 and width 0.1 at the origin in the linear shear v = (1.5 y, 0), x periodic on [-1, 1], insulated walls at y = -0.75 and 0.75 that move with the flow, lambda = 2.0e-3 (Peclet number 1.5 x 0.75 x 2 / lambda = 1125); to t = 1 it tilts and stretches along x and stays below 1e-8 of its peak on the walls: the closed form (reference pulse, center [0, 0], width 0.1)"
+  dim: 2
+  domain: [[-1, 1], [-0.75, 0.75]]
+  diffusivity: 2.0e-3
+  initial: exp(-(x**2 + y**2) / (2*0.1**2))
+  boundary:
+    x-: {type: periodic}
+    x+: {type: periodic}
+    y-: {type: neumann, flux: 0}
+    y+: {type: neumann, flux: 0}
+  t_end: 1.0
+  velocity: {flow: shear, rate: 1.5}
+
+rotating_pulse:
+  description: "Gaussian pulse of peak 1 and width 0.1 at (0.5, 0) in a disk of radius 1.5 turning as a solid body at rate 1 about its centre, insulated wall, lambda = 2.0e-3 (Peclet number 1.5 x 3 / lambda = 2250 at the wall); to t = 1, one radian round: the closed form (reference pulse, center [0.5, 0], width 0.1)"
+  dim: 2
+  domain: {disk: {center: [0, 0], radius: 1.5}}
+  diffusivity: 2.0e-3
+  initial: exp(-((x - 0.5)**2 + y**2) / (2*0.1**2))
+  boundary: {default: {type: neumann, flux: 0}}
+  t_end: 1.0
+  velocity: {flow: rotation, rate: 1.0}
+
+translated_mode:
+  description: "Periodic unit square carried at the uniform velocity (1, -0.5), lambda = 0.01 (Peclet number |v| L / lambda = 112), from u0 = sin(2 pi x) cos(2 pi y): u = exp(-8 pi^2 lambda t) u0(x - v t), exact (reference analytic, the shifted series)"
+  dim: 2
+  domain: [[0, 1], [0, 1]]
+  diffusivity: 0.01
+  initial: sin(2*pi*x)*cos(2*pi*y)
+  boundary: {default: {type: periodic}}
+  t_end: 1.0
+  velocity: {flow: translation, speed: [1.0, -0.5]}

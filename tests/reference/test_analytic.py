@@ -262,8 +262,8 @@ def test_bad_points_and_times(points, times, words):
 
 
 def test_unknown_method():
-    with pytest.raises(SpecError, match="valid: analytic, fd, fem") as error:
-        reference.solve(box(1), [[0.5]], [0.01], method="spectral")
+    with pytest.raises(SpecError, match="valid: analytic, fd, fem, pulse, spectral") as error:
+        reference.solve(box(1), [[0.5]], [0.01], method="chebyshev")
     assert error.value.key == "method"
 
 

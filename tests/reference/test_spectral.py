@@ -7,19 +7,11 @@ import numpy as np
 import pytest
 
 import reference
+from sph.problem import catalogue
 from sph.problem.errors import SpecError
 
 PERIODIC = {"default": {"type": "periodic"}}
-# the catalogue's taylor_green (sph/problem/problems.yaml): Peclet number U L / lambda = 100
-TAYLOR_GREEN = {
-    "dim": 2,
-    "domain": [[0, 1], [0, 1]],
-    "diffusivity": 0.01,
-    "initial": "exp(-4*(cos(2*pi*x) + cos(2*pi*y) + 2))",
-    "boundary": PERIODIC,
-    "t_end": 1.0,
-    "velocity": {"flow": "taylor_green", "amplitude": 1.0},
-}
+TAYLOR_GREEN = catalogue.problem("taylor_green")  # Peclet number U L / lambda = 100
 POINTS = np.random.default_rng(0).random((150, 2))
 
 
