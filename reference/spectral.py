@@ -31,15 +31,16 @@ imaginary axis, and set for accuracy:
   pure diffusion without a source, where N = 0 and the step is exact), run at h and h / 2,
   and halve again until the difference of the last two runs, divided by 2^4 - 1 (Richardson:
   the error of the finer of two runs of a fourth-order scheme), is at most ``tol`` times
-  max|u0|; the finer run is the answer. A given ``dt`` (a number) runs at dt and 2 dt.
-  Each interval between output times gets a whole number of equal steps.
+  max|u| (over the grid and the output times); the finer run is the answer. A given
+  ``dt`` (a number) runs at dt and 2 dt. Each interval between output times gets a whole
+  number of equal steps.
 
 Error: ``meta["time_error"]`` is that Richardson estimate (max over the grid and the output
 times); ``meta["space_error"]`` is max |u_n - u_{n/2}| at the nodes of the coarser grid (a
 subset of the finer one) for a run at n / 2 with the same steps: the error of the run at
 n / 2, which bounds that of the run at n when the coefficients decay geometrically (a
 smooth solution: each halving of the mesh at least squares the error). ``error_estimate``
-is their sum, relative to max|u0| in ``relative_error_estimate``.
+is their sum, relative to max|u| in ``relative_error_estimate``.
 
 Points: the trigonometric polynomial of the kept modes evaluated at each point (per axis
 the factors exp(i k_a x_a), their tensor product summed), exact for the discrete field; at

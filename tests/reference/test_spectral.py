@@ -118,6 +118,17 @@ def test_a_time_dependent_source_is_stepped_to_its_tolerance():
     assert 0.3 * error < sol.meta["time_error"] < 3 * error
 
 
+@pytest.mark.parametrize("name", ["aniso_mode", "aniso_pulse"])
+def test_a_conductivity_tensor_is_the_series_of_the_catalogue(name):
+    """K = R diag(1, 0.1) R^T: -(k . K k) per mode, one exact step at rest; the narrow
+    pulse's estimate (the run at n / 2) is far above its error at n = 128."""
+    problem = catalogue.problem(name)
+    sol = reference.solve(problem, POINTS, None, "spectral")
+    exact = reference.solve(problem, POINTS, None, "analytic")
+    assert np.abs(sol.u - exact.u).max() < 1e-10 and sol.meta["steps"] == 1
+    assert sol.meta["error_estimate"] < (1e-13 if name == "aniso_mode" else 2e-3)
+
+
 def test_pure_diffusion_takes_one_exact_step():
     problem = {
         "dim": 1,
