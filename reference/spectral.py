@@ -45,7 +45,8 @@ is their sum, relative to max|u| in ``relative_error_estimate``.
 Points: the trigonometric polynomial of the kept modes evaluated at each point (per axis
 the factors exp(i k_a x_a), their tensor product summed), exact for the discrete field; at
 t = 0 it is the band-limited u0. Refused: a side that is not periodic (key
-``boundary.<side>``), a domain other than a box (``domain``), a varying material (its key).
+``boundary.<side>``), a domain other than a box (``domain``), a varying material (its key),
+a steady problem (``t_end``).
 """
 
 from __future__ import annotations
@@ -73,6 +74,11 @@ def defaults(problem: Problem) -> dict:
 
 
 def _check(problem: Problem) -> None:
+    if problem.steady:
+        raise SpecError(
+            "t_end",
+            "method 'spectral' marches in time; a periodic box has no unique steady state",
+        )
     if problem.shape is not None:
         raise SpecError(
             "domain",

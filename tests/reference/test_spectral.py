@@ -153,13 +153,15 @@ def test_pure_diffusion_takes_one_exact_step():
         ),
         ({"domain": {"disk": {"center": [0.5, 0.5], "radius": 0.5}}, "velocity": None}, "domain"),
         ({"conductivity": "1 + x*(1 - x)", "diffusivity": None}, "conductivity"),
+        ({"t_end": "steady", "velocity": None}, "t_end"),
     ],
-    ids=["walls", "disk", "varying-material"],
+    ids=["walls", "disk", "varying-material", "steady"],
 )
 def test_what_is_not_a_periodic_homogeneous_box_is_refused(change, key):
     problem = {k: v for k, v in {**TAYLOR_GREEN, **change}.items() if v is not None}
     if "disk" in str(problem["domain"]):
         problem["boundary"] = {"default": {"type": "neumann", "flux": 0}}
     with pytest.raises(SpecError) as err:
-        reference.solve(problem, [[0.5, 0.5]], [0.1], "spectral")
+        times = None if problem["t_end"] == "steady" else [0.1]
+        reference.solve(problem, [[0.5, 0.5]], times, "spectral")
     assert err.value.key == key
