@@ -13,7 +13,7 @@ k = 2 pi m / L (m integer, per axis) the wavenumbers of the grid of ``n`` points
 
 Space: u is held by its Fourier coefficients (numpy's real FFT). N is formed
 pseudo-spectrally: u on the grid, the products v_a u there, their transforms times -i k_a.
-Every coefficient with |m_a| > n_a / 3 on some axis is zeroed, in u0 and in N at each
+Every coefficient with 3 |m_a| >= n_a on some axis is zeroed, in u0 and in N at each
 evaluation (the 2/3 rule, Orszag 1971): a product of two fields of that band aliases only
 onto modes outside it, so the kept modes are those of the exact product (for a velocity
 whose own modes lie in the band, as for the named flows; the Taylor-Green cells have
@@ -100,6 +100,12 @@ def _check(problem: Problem) -> None:
             )
 
 
+def kept(n: int) -> int:
+    """The largest |m| the 2/3 rule keeps of n points: 3 |m| < n, so that a product's modes
+    |m| <= 2 kept(n) alias (to m -+ n) beyond the kept band."""
+    return (n - 1) // 3
+
+
 class Grid:
     """The grid of ``shape`` points on the box, its wavenumbers and the 2/3-rule mask of the
     real FFT's coefficients (the last axis halved)."""
@@ -120,13 +126,11 @@ class Grid:
         ]
         keep = np.ones(tuple(len(m) for m in modes), dtype=bool)
         for a, m in enumerate(modes):
-            keep &= (np.abs(m) <= shape[a] / 3).reshape(
+            keep &= (3 * np.abs(m) < shape[a]).reshape(
                 [-1 if b == a else 1 for b in range(self.dim)]
             )
         self.keep = keep
-        self.k_max = max(
-            2 * math.pi / self.lengths[a] * math.floor(n / 3) for a, n in enumerate(shape)
-        )
+        self.k_max = max(2 * math.pi / self.lengths[a] * kept(n) for a, n in enumerate(shape))
 
     def forward(self, values: np.ndarray) -> np.ndarray:
         return np.fft.rfftn(values.reshape(self.shape))
@@ -345,7 +349,7 @@ def discretise(
     meta = {
         "method": "spectral",
         "grid": list(shape),
-        "kept_modes": [int(math.floor(s / 3)) for s in shape],
+        "kept_modes": [kept(s) for s in shape],
         "scheme": "Fourier pseudo-spectral (2/3 rule), ETDRK4 (Cox & Matthews 2002)",
         "dt": float(h_used),
         "steps": int(sum(counts)),
@@ -357,17 +361,15 @@ def discretise(
         "notes": "space_error is max |u_n - u_(n/2)| on the coarser nodes (the run at n/2); "
         "time_error the Richardson estimate of the finer of the last two step sizes",
     }
-    kept = [np.flatnonzero(np.abs(m) <= s / 3) for m, s in zip(grid.modes, shape)]
-    wavenumbers = [2 * math.pi * grid.modes[a][kept[a]] / grid.lengths[a] for a in range(grid.dim)]
+    band = [np.flatnonzero(3 * np.abs(m) < s) for m, s in zip(grid.modes, shape)]
+    wavenumbers = [2 * math.pi * grid.modes[a][band[a]] / grid.lengths[a] for a in range(grid.dim)]
     total = int(np.prod(shape))
 
     def values(coefficients: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """The trigonometric polynomial at the points: the real FFT's half axis doubled
-        (but for its zero mode and, when kept, its Nyquist mode)."""
-        c = coefficients[np.ix_(*kept)] / total
-        last = grid.modes[-1][kept[-1]]
-        weight = np.where((last == 0) | (last == shape[-1] / 2), 1.0, 2.0)
-        c = c * weight
+        """The trigonometric polynomial of the kept modes at the points: the real FFT's half
+        axis doubled but for its zero mode (the Nyquist mode is never kept)."""
+        c = coefficients[np.ix_(*band)] / total
+        c = c * np.where(grid.modes[-1][band[-1]] == 0, 1.0, 2.0)
         offset = points - grid.lo
         out = np.empty(len(points))
         per = max(1, CHUNK // max(1, c.size))

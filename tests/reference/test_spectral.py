@@ -129,6 +129,18 @@ def test_a_conductivity_tensor_is_the_series_of_the_catalogue(name):
     assert sol.meta["error_estimate"] < (1e-13 if name == "aniso_mode" else 2e-3)
 
 
+def test_the_two_thirds_rule_keeps_modes_whose_products_alias_beyond_the_band():
+    """3 |m| < n: for n = 96 the modes up to 31 (a product's mode 2 x 32 = 64 would alias to
+    64 - 96 = -32, a kept mode, were 32 kept); the meta says how many."""
+    from reference.spectral import kept
+
+    assert [kept(n) for n in (95, 96, 97, 128)] == [31, 31, 32, 42]
+    for n in (95, 96, 97, 128):
+        assert 2 * kept(n) - n < -kept(n)
+    sol = reference.solve(TAYLOR_GREEN, POINTS, [0.01], "spectral", n=96)
+    assert sol.meta["kept_modes"] == [31, 31]
+
+
 def test_pure_diffusion_takes_one_exact_step():
     problem = {
         "dim": 1,
