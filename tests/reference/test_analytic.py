@@ -262,7 +262,9 @@ def test_bad_points_and_times(points, times, words):
 
 
 def test_unknown_method():
-    with pytest.raises(SpecError, match="valid: analytic, fd, fem, pulse, kirchhoff, spectral") as error:
+    with pytest.raises(
+        SpecError, match="valid: analytic, fd, fem, pulse, kirchhoff, spectral"
+    ) as error:
         reference.solve(box(1), [[0.5]], [0.01], method="chebyshev")
     assert error.value.key == "method"
 
