@@ -278,6 +278,65 @@ studies:
       - {nx: 24, operator: laplace_naive, kernel: cubic_spline}
     plot: {kind: convergence, hue: [operator], facet: kernel}
 
+  # -- moving particles (the report's "Moving particles"; moving: and peclet: below) ----------
+  # Particles carried by a prescribed flow (docs/moving-particles.md), heun, cubic spline,
+  # h = 1.2 dx, dt = auto (the advective limit 0.25 h / max|v| binds); each error taken where
+  # the particles stood at each stored time.
+  moving_translation:
+    description: >-
+      The mode sin(2 pi x) cos(2 pi y) carried at (1, -0.5) across the periodic unit square,
+      against the shifted exact series: the lattice moves rigidly, so each operator's error
+      is its error at rest.
+    problem: translated_mode
+    fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, output_times: [0, 0.5]}
+    sweep:
+      nx: [16, 24, 32]
+      operator: [laplace, gradient, corrected]
+    plot: {kind: none}
+
+  moving_shear:
+    description: >-
+      A Gaussian pulse in the linear shear v = (1.5 y, 0) between insulated walls that move
+      with it, against its closed form: the lattice is sheared (a lattice again whenever
+      1.5 t is a whole number); on the lattice and jittered by 0.1 dx.
+    problem: shear_pulse
+    reference: pulse
+    reference_options: {center: [0, 0], width: 0.1}
+    fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, seed: 0, output_times: [0, 0.33, 0.67]}
+    sweep:
+      nx: [40, 60, 80]
+      operator: [gradient, corrected]
+      jitter: [0.0, 0.1]
+    plot: {kind: none}
+
+  moving_rotation:
+    description: >-
+      A Gaussian pulse at (0.5, 0) in a disk of radius 1.5 turning as a solid body, against
+      its closed form: the clipped lattice turns rigidly, its mirror ghosts rebuilt from the
+      particles at every stage.
+    problem: rotating_pulse
+    reference: pulse
+    reference_options: {center: [0.5, 0], width: 0.1}
+    fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, output_times: [0, 0.5]}
+    sweep:
+      nx: [48, 72, 96]
+      operator: [gradient, corrected]
+    plot: {kind: none}
+
+  moving_taylor_green:
+    description: >-
+      A blob on the stagnation point of the Taylor-Green cells (Peclet number 100), drawn out
+      along the separatrices, where the particles pile up: gradient and corrected without
+      and with Fickian shifting, against the spectral reference.
+    problem: taylor_green
+    reference: spectral
+    fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, output_times: [0, 0.25, 0.5, 0.75]}
+    sweep:
+      nx: [16, 24, 32]
+      operator: [gradient, corrected]
+      shifting: [none, lind]
+    plot: {kind: none}
+
   # -- domains beyond boxes (the report's "Domains beyond boxes"; domains: below) --------------
   # The consistent operators x wall treatment (the generalised mirror, wall particles) x
   # particle distribution: the clipped lattice, the lattice jittered by 0.1 dx (seed 0), and
@@ -542,6 +601,7 @@ scorecard:
   lattice: {study: mode_operators, match: {h_factor: 1.2}}
   jitter: {study: jitter, match: {jitter: 0.1}}
   conservation: {study: insulated_heat}
+  flow: {study: moving_taylor_green, match: {shifting: none}}
   symbol: {dim: 2, h_factor: 1.2}
   geometry: [disk_lattice, disk_relaxed, annulus_lattice, annulus_relaxed, l_corner, fin_3d]
   min_order: 1.0
@@ -569,6 +629,25 @@ symbol:
   dims: [1, 2, 3]
   h_factor: {start: 0.5, stop: 2.5, step: 0.05}
   dispersion: {kernel: cubic_spline, dim: 2, h_factor: 1.2}
+
+# The report's "Moving particles" (analysis.studies.moving_findings): the studies of particles
+# carried by a flow whose errors, orders, heat drift and disorder it states per flow, each
+# with its figure (the particles at the stored times, the error over time).
+moving:
+  studies: [moving_translation, moving_shear, moving_rotation, moving_taylor_green]
+
+# Lagrangian SPH against Eulerian finite differences over Peclet numbers (analysis.studies.peclet):
+# the Taylor-Green cells with lambda = U L / Pe, SPH at nx = 32 (1024 particles), py-pde's
+# central differences at 16^2, 32^2 and 64^2 cells, all against the spectral reference.
+peclet:
+  problem: taylor_green
+  peclet: [1, 100, 1000]
+  nx: 32
+  methods:
+    - {operator: gradient, integrator: heun}
+    - {operator: corrected, integrator: heun, shifting: lind}
+  eulerian: {fd: {nx: [16, 32, 64]}}
+  reference: {method: spectral, options: {n: 256}}
 
 domains:
   studies: [disk_lattice, disk_relaxed, annulus_lattice, annulus_relaxed, l_corner, fin_3d]
