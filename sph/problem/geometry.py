@@ -150,8 +150,11 @@ class Box(Shape):
         return norm(np.maximum(q, 0)) + np.minimum(_row_max(q), 0)
 
     def project(self, x):
+        """The nearest point of the faces; of faces equally near (within EPS of the scale:
+        a point beyond an edge or corner, or on a diagonal inside) the first axis's,
+        whatever the rounding of the point's coordinates."""
         q = self._excess(x)
-        axis = np.argmax(q, axis=1)
+        axis = np.argmax(q >= q.max(axis=1, keepdims=True) - EPS * self.scale, axis=1)
         rows = np.arange(len(x))
         upper = (x[rows, axis] - (self.lo[axis] + self.hi[axis]) / 2) > 0
         inside = q.max(axis=1) <= 0
@@ -580,7 +583,9 @@ class Composite(Shape):
 
     def project(self, x):
         """The nearest of: the nearest kept sample, and each child's nearest point where
-        that point is kept."""
+        that point is kept; of two children's points equally near (within EPS of the
+        scale: a point beyond a concave edge, on the bisector of its faces) the later
+        child's, whatever the rounding of the point's coordinates."""
         if self._tree is None:
             self.prepare(self.scale / 400)
         samples, normals, parts = self._samples
@@ -594,7 +599,7 @@ class Composite(Shape):
             p, n, k = child.project(x)
             n = self._flip(index) * n
             distance = norm(p - x)
-            better = self._kept(p, n) & (distance <= best)
+            better = self._kept(p, n) & (distance <= best + EPS * self.scale)
             point[better], normal[better] = p[better], n[better]
             part[better], best[better] = self.maps[index][k[better]], distance[better]
         return point, normal, part
@@ -617,6 +622,19 @@ class Composite(Shape):
         if self.dim == 2:
             return float(_shapely(self).area)
         return _quadrature_measure(self, 160 if self.dim == 3 else 10**6)
+
+
+def box_faces(shape: Shape) -> tuple[tuple[float, ...], ...] | None:
+    """The coordinates of the faces of a box, or of the member boxes of a union or
+    difference of boxes, along each axis (sorted, each once); None for a shape with any
+    other member (a curved or slanted wall, which no axis-aligned plane holds)."""
+    leaves = list(shape.leaves()) if isinstance(shape, Composite) else [shape]
+    if not all(isinstance(leaf, Box) for leaf in leaves):
+        return None
+    return tuple(
+        tuple(sorted({float(v) for leaf in leaves for v in (leaf.lo[a], leaf.hi[a])}))
+        for a in range(shape.dim)
+    )
 
 
 def _box_measure(shape: Composite) -> float:
