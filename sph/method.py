@@ -135,11 +135,11 @@ GRADED_OPERATORS = ("laplace_naive", "laplace", "gradient", "corrected", "brooks
 def _check_resolution(problem: Problem, method: Method) -> None:
     """Refuse what graded particles do not support yet, with the reason (docs/graded-resolution.md)."""
     assert method.resolution is not None
-    if problem.shape is not None:
+    if problem.shape is not None and method.particles != "lattice":
         raise SpecError(
             "resolution",
-            "graded particles are built on a box only (a shape's clipped or relaxed particles "
-            "are uniform): use a box domain, or no resolution",
+            f"graded particles are a lattice clipped to the shape (particles: "
+            f"{method.particles} is laid at one spacing): use particles: lattice",
         )
     if method.ghosts != "mirror":
         raise SpecError(
@@ -160,7 +160,7 @@ def _check_resolution(problem: Problem, method: Method) -> None:
             "cover the support: leave ghost_layers auto",
         )
     periodic = {side: c.periodic for side, c in problem.boundary.items()}
-    check_resolution(method.resolution, problem.dim, problem.domain, periodic)
+    check_resolution(method.resolution, problem.dim, problem.domain, periodic, problem.shape)
 
 
 def time_step(method: Method, dt_limit: float, t_end: float) -> float:

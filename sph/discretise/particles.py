@@ -15,7 +15,13 @@ import numpy as np
 from sph.problem.errors import SpecError
 from sph.problem.geometry import ON_WALL, norm
 from sph.problem.lattice import lattice_points
-from sph.problem.resolution import Resolution, axis_centres, axis_uniform, graded_axes
+from sph.problem.resolution import (
+    Resolution,
+    axis_centres,
+    axis_uniform,
+    graded_axes,
+    wall_planes,
+)
 from sph.problem.spec import Problem
 
 
@@ -124,8 +130,16 @@ def graded_particles(
     that axis. Each particle's cell (``Particles.cells``) is the box of its cell's widths
     about its cell's centre, where it was before the jitter; a particle is kept
     ``clearance`` times its cell's width from each face (``keep_clear``). A uniform field
-    gives the uniform lattice's positions and volumes bit for bit."""
+    gives the uniform lattice's positions and volumes bit for bit.
+
+    A union or difference of boxes (``problem.shape``) takes the lattice of its bounding
+    box with a cell face at every face coordinate of its member boxes
+    (``sph.problem.resolution.wall_planes``), clipped to the cells whose centres lie
+    inside: each cell is inside or outside whole, so the volumes add up to the shape's
+    measure and every wall is a face of the cells beside it."""
     dx, counts = problem.lattice(nx)
+    if problem.shape is not None:
+        resolution = wall_planes(resolution, problem.shape, problem.domain)
     edges = graded_axes(problem.domain, dx, counts, resolution)
     flat = [axis_uniform(resolution, a, lo, hi) for a, (lo, hi) in enumerate(problem.domain)]
     centres = [axis_centres(e, lo, dx, u) for e, (lo, _), u in zip(edges, problem.domain, flat)]
@@ -133,11 +147,17 @@ def graded_particles(
     grid = lambda axes: [g.ravel() for g in np.meshgrid(*axes, indexing="ij")]
     x = np.stack(grid(centres), axis=1)
     w = np.stack(grid(widths), axis=1)
+    if problem.shape is not None:  # no centre lies on a wall: each is a cell's midpoint
+        problem.shape.prepare(dx / 4)  # its wall samples, as for the uniform lattice
+        inside = problem.shape.contains(x)
+        x, w = x[inside], w[inside]
     cells = x
     if jitter > 0:
         rng = np.random.default_rng(seed)
         x = x + rng.uniform(-jitter, jitter, size=x.shape) * w
-    if clearance > 0:
+    if clearance > 0 and problem.shape is not None:  # each wall is a face of the cells beside it
+        x = np.clip(x, cells - (0.5 - clearance) * w, cells + (0.5 - clearance) * w)
+    elif clearance > 0:
         lo, hi = (np.array(ends) for ends in zip(*problem.domain))
         x = np.clip(x, lo + clearance * w, hi - clearance * w)
     volume = np.prod(w, axis=1) if problem.dim > 1 else w[:, 0].copy()

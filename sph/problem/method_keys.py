@@ -223,8 +223,9 @@ class Method:
         "named features, held finest within `band` (a length, default 0) of them, growing by "
         "at most the ratio `grading` (default 1.2, at most 2) between neighbouring particles; "
         "`planes` puts cell faces at the given coordinates of each axis (planar material "
-        "interfaces: no cell cut by them); `nx` stays the coarsest spacing. A box with mirror "
-        "ghosts only. See "
+        "interfaces: no cell cut by them); `nx` stays the coarsest spacing. A box, or a union "
+        "or difference of boxes (the bounding box's lattice with a cell face on every wall, "
+        "clipped to the shape), with mirror ghosts only. See "
         "[Graded resolution](graded-resolution.md)",
         null=True,
         parser=parse_resolution,

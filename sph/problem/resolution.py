@@ -38,18 +38,24 @@ long segments (c -> 1), at most 2 g beside a segment of Phi_k >= 1 (c_k >= 1/2),
 to g / Phi_k beside a segment thinner than one cell of the field (it gets one cell, of
 its own width). An axis with planes is never the uniform lattice's, even where every
 plane lies on a uniform cell face (its cells are equal parts of the segments).
+On a union or difference of boxes (``wall_planes``) the lattice is that of the bounding
+box with a plane at every face coordinate of the member boxes, clipped to the cells whose
+centres lie inside: every wall is then a cell face, each particle beside a wall is half
+its cell's width from it, and the cells kept tile the shape (their volumes add up to its
+measure). Another shape has walls no axis-aligned plane holds, and is refused.
 Pure geometry: the particles (``sph.discretise.particles``) and the estimate use it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
 import numpy as np
 
 from sph.problem.errors import SpecError
+from sph.problem.geometry import box_faces
 from sph.problem.validate import mapping, number, unknown_key
 
 KEYS = ("near", "points", "planes", "finest", "band", "grading")
@@ -142,11 +148,37 @@ def _parse_planes(key: str, value: Any) -> tuple[tuple[float, ...], ...]:
     return tuple(out)
 
 
+def wall_planes(resolution: Resolution, shape, domain) -> Resolution:
+    """``resolution`` with a plane at every face coordinate of ``shape``'s member boxes
+    that lies strictly inside the bounding box ``domain`` (the user's planes kept): the
+    lattice whose cells, clipped to the shape, have every wall as a face. A SpecError on
+    ``resolution`` for a shape with a member that is not a box."""
+    faces = box_faces(shape)
+    if faces is None:
+        raise SpecError(
+            "resolution",
+            "graded particles are built on a box or on unions and differences of "
+            "axis-aligned boxes only, whose every wall a cell face of the graded lattice "
+            "holds; this domain has a curved or slanted wall (a disk, sphere, annulus, "
+            "cylinder or polygon): use a box domain, or no resolution",
+        )
+    planes = tuple(
+        tuple(sorted({*own, *(c for c in axis if lo < c < hi)}))
+        for own, axis, (lo, hi) in zip(resolution.planes, faces, domain)
+    )
+    planes += ((),) * (3 - len(planes))
+    return replace(resolution, planes=planes)
+
+
 def check_resolution(
-    resolution: Resolution, dim: int, domain, periodic: Mapping[str, bool]
+    resolution: Resolution, dim: int, domain, periodic: Mapping[str, bool], shape=None
 ) -> None:
     """Refuse features that the box does not have: a side beyond ``dim``, a periodic side
-    (no wall to refine towards), a point of the wrong dimension or outside the box."""
+    (no wall to refine towards), a point of the wrong dimension or outside the box (with
+    a ``shape``, outside the shape: ``domain`` is then its bounding box, whose sides
+    ``near`` names; a shape that is not made of boxes, ``wall_planes``)."""
+    if shape is not None:
+        wall_planes(resolution, shape, domain)
     for side in resolution.near:
         if SIDES.index(side) >= 2 * dim:
             raise SpecError("resolution.near", f"{side} is not a side of a {dim}D box")
@@ -160,6 +192,8 @@ def check_resolution(
             raise SpecError(where, f"has {len(point)} coordinates in a {dim}D domain")
         if any(not lo <= c <= hi for c, (lo, hi) in zip(point, domain)):
             raise SpecError(where, f"{list(point)} is outside the domain {domain}")
+        if shape is not None and shape.sdf(np.array([point]))[0] > 1e-9 * shape.scale:
+            raise SpecError(where, f"{list(point)} is outside the domain's shape")
     for axis, planes in enumerate(resolution.planes):
         if not planes:
             continue

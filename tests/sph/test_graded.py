@@ -190,7 +190,7 @@ def test_the_estimate_counts_graded_particles_and_the_finest_step():
 @pytest.mark.parametrize(
     "change,key,fragment",
     [
-        ({"domain": {"disk": {"center": [0, 0], "radius": 1}}}, "resolution", "box only"),
+        ({"domain": {"disk": {"center": [0, 0], "radius": 1}}}, "resolution", "curved or slanted"),
         ({"ghosts": "phantom", "boundary": DIRICHLET0}, "resolution", "mirror ghosts only"),
         ({"ghosts": "wall"}, "resolution", "mirror ghosts only"),
         ({"ghost_layers": 2}, "resolution", "ghost_layers"),
