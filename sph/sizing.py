@@ -53,7 +53,7 @@ from sph.integrate.sparse import THREADED_MIN_NNZ
 from sph.method import RunSpec, parse_spec, steps_to, time_step
 from sph.problem.errors import SpecError
 from sph.problem.lattice import lattice_points
-from sph.problem.resolution import graded_axes
+from sph.problem.resolution import graded_axes, wall_planes
 from sph.problem.spec import Problem
 
 # A second thread speeds up the time loop only; the assembly is serial, 0.6 us a pair for
@@ -379,13 +379,20 @@ def _graded_counts(
     repeated reflection prod_a (n_a + m_a- + m_a+) - prod_a n_a), the pairs as each
     particle's own support on a lattice of its cell's volume, sum_i m s_i^d / V_i (m the
     uniform lattice's neighbours; the pairs that the larger support of a pair adds where
-    the spacing grows are not counted)."""
+    the spacing grows are not counted). A union or difference of boxes: its particles
+    and its ghosts (the cells of the continued lattice within a real particle's support,
+    ``sph.discretise.ghosts.graded_outside``) built and counted as the run builds them;
+    beyond GRADED_BUILD_LIMIT cells of the bounding box, its particles from the shape's
+    share of the box's measure and its ghosts as the box's."""
+    from sph.discretise.ghosts import graded_outside
     from sph.discretise.particles import graded_particles
 
     problem, method = spec.problem, spec.method
     resolution = method.resolution
     assert resolution is not None
     dx, counts = problem.lattice(method.nx)
+    if problem.shape is not None:
+        resolution = wall_planes(resolution, problem.shape, problem.domain)
     if max(counts) / resolution.finest > GRADED_AXIS_LIMIT:
         raise SpecError(
             "nx",
@@ -409,7 +416,14 @@ def _graded_counts(
         assert particles.spacing is not None
         per_volume = float(np.sum(particles.spacing**problem.dim / particles.volume))
         finest = float(particles.spacing.min())
+        if problem.shape is not None:
+            n = len(particles.x)
+            per_spacing = KERNELS[method.kernel].support * method.h_factor
+            n_ghosts = len(graded_outside(problem, particles, per_spacing)[0])
     else:  # beyond any machine's memory: an upper bound, s_i^d / V_i <= largest^d / min V
+        if problem.shape is not None:
+            share = getattr(problem.shape, "measure") / math.prod(problem.lengths)
+            n = _as_count(n * share)
         per_volume = n * largest**problem.dim / math.prod(float(w.min()) for w in widths)
     n_pairs = per_volume * _neighbours(stencil, problem.dim, radius_cells)
     return n, n_ghosts, n_pairs, finest

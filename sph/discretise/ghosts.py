@@ -141,6 +141,10 @@ class Ghosts:
     n_real: int  # the real particles' count (the width of ``rule``)
     S: sp.csr_matrix | None = None  # a rule over several particles (a shape's ghosts)
     reflections: "Reflections | None" = None
+    # a graded shape's ghosts are cells of the graded lattice continued beyond the wall:
+    # each one's own volume and local spacing (None: its source's, as for an image)
+    volume: np.ndarray | None = None
+    spacing: np.ndarray | None = None
 
     @functools.cached_property
     def rule(self) -> sp.csr_matrix:
@@ -328,13 +332,22 @@ def surface_rule(
     shape=None,
 ) -> WallRule:
     """The generalised mirror of points half a spacing beyond the wall points ``wall``
-    (outward ``normal``), whose ``surface`` is the wall value that the condition implies."""
-    return wall_rule(
-        problem, particles, wall + particles.dx / 2 * normal, reach, conductivity, shape
-    )
+    (outward ``normal``), whose ``surface`` is the wall value that the condition implies.
+    On graded particles the half spacing is that of the particle nearest each wall point,
+    half its cell's width along the normal (the distance of the particles beside a wall
+    that is a cell face)."""
+    half: float | np.ndarray = particles.dx / 2
+    if particles.graded and len(wall):
+        from scipy.spatial import cKDTree
+
+        nearest = cKDTree(particles.x).query(wall)[1]
+        half = (particles.cells[1][nearest] * np.abs(normal)).sum(axis=1)[:, None] / 2
+    return wall_rule(problem, particles, wall + half * normal, reach, conductivity, shape)
 
 
-def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray, delta: float):
+def _value_junctions(
+    problem: Problem, shape, wall: np.ndarray, part: np.ndarray, delta: float | np.ndarray
+):
     """``part`` (the side of each wall point) with a wall point where a wall that fixes the
     value meets one that does not, at an edge or corner, given to the former. A point
     outside a convex edge or corner has the edge as its nearest wall point, and
@@ -344,7 +357,8 @@ def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray
     2 u(p) + O(|s|^2)). The walls at a point p are found as the parts of the nearest wall
     points of p + delta v, v each vector of {-1, 0, 1}^dim but 0, that lie within
     2 sqrt(dim) delta of p: at a box's edge or corner each face that meets there (the
-    probes in the faces' planes), elsewhere the parts of the wall within about delta."""
+    probes in the faces' planes), elsewhere the parts of the wall within about delta
+    (``delta`` one, or one per point)."""
     conditions = [problem.boundary[side] for side in problem.sides]
     fixes = [[piece.fixes_value for piece in c.patches] for c in conditions]
     if not any(any(f) for f in fixes) or all(all(f) for f in fixes):
@@ -353,7 +367,8 @@ def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray
     part = part.copy()
     at = np.flatnonzero(flux[part])
     steps = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=problem.dim)))
-    reach = 2 * delta * np.sqrt(problem.dim)
+    delta = np.broadcast_to(np.asarray(delta, dtype=float), (len(wall),))[at][:, None]
+    reach = 2 * delta[:, 0] * np.sqrt(problem.dim)
     for step in steps[np.any(steps != 0, axis=1)]:
         near, _normal, side = shape.project(wall[at] + delta * step)
         close = ((near - wall[at]) ** 2).sum(axis=1) <= reach**2
@@ -371,12 +386,13 @@ def wall_rule(
     problem: Problem,
     particles: Particles,
     x: np.ndarray,
-    reach: float,
+    reach: float | np.ndarray,
     conductivity: np.ndarray,
     shape=None,
 ) -> WallRule:
     """The generalised mirror (``WallRule``) of the points x outside ``shape`` (default
-    ``problem.shape``)."""
+    ``problem.shape``), the fit of each image over ``reach`` (one, or one per point: on
+    graded particles, each point's own support)."""
     from scipy.spatial import cKDTree
 
     from sph.discretise.kernels import KERNELS
@@ -384,11 +400,12 @@ def wall_rule(
 
     shape = shape or problem.shape
     wall, _normal, part = shape.project(x)
-    part = _value_junctions(problem, shape, wall, part, particles.dx / 8)
-    d = np.sqrt(((x - wall) ** 2).sum(axis=1))
     image = 2 * wall - x
-    kernel = KERNELS[MLS_KERNEL]
     source = cKDTree(particles.x).query(image)[1]
+    spacing = particles.dx if particles.spacing is None else particles.spacing[source]
+    part = _value_junctions(problem, shape, wall, part, spacing / 8)
+    d = np.sqrt(((x - wall) ** 2).sum(axis=1))
+    kernel = KERNELS[MLS_KERNEL]
     factor, coefficient, part_of = np.empty(len(x)), np.empty(len(x)), np.empty(len(x), np.int64)
     fixed = np.zeros(len(x), dtype=bool)
     starts = _part_starts(problem)
@@ -449,6 +466,88 @@ def shape_mirror_ghosts(
         n_real=len(particles.x),
         S=S,
     )
+
+
+def graded_shape_ghosts(
+    problem: Problem, particles: Particles, reach: float, conductivity: np.ndarray
+) -> Ghosts:
+    """The generalised mirror on the graded lattice of a union or difference of boxes:
+    the ghosts are the cells of the lattice continued beyond the wall (``graded_outside``),
+    each with its own cell's volume and local spacing, and the rule of
+    ``shape_mirror_ghosts`` with the image's fit over the ghost's own support. ``reach``
+    is the largest support, that of the particle of the largest spacing: each cell's
+    support is the same multiple of its own spacing."""
+    assert particles.spacing is not None
+    per_spacing = reach / float(particles.spacing.max())
+    x, widths = graded_outside(problem, particles, per_spacing)
+    spacing = widths.max(axis=1)
+    rule = wall_rule(problem, particles, x, per_spacing * spacing, conductivity)
+    S = (sp.diags(rule.factor) @ rule.fit).tocsr()
+    S.eliminate_zeros()
+    return Ghosts(
+        x=rule.x,
+        source=rule.source,
+        scale=np.zeros(len(rule.x)),
+        G=sp.diags(rule.coefficient).tocsr(),
+        data=rule.data(problem),
+        side=rule.part,
+        n_real=len(particles.x),
+        S=S,
+        volume=np.prod(widths, axis=1),
+        spacing=spacing,
+    )
+
+
+def _continued(widths: np.ndarray, reach: float, dx: float) -> np.ndarray:
+    """The widths of the cells beyond one end of an axis, outwards, whose first is
+    ``widths[0]``: the axis's cells mirrored about its end, then cells of dx, until they
+    span ``reach``."""
+    total = np.cumsum(widths)
+    if total[-1] >= reach:
+        return widths[: int(np.searchsorted(total, reach)) + 1]
+    return np.concatenate([widths, np.full(int(math.ceil((reach - total[-1]) / dx)), dx)])
+
+
+def graded_outside(
+    problem: Problem, particles: Particles, per_spacing: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cells of a shape's graded lattice (``particles.edges``, continued beyond the
+    bounding box by ``_continued``) whose centres lie outside the shape and within the
+    support of a real particle, support = ``per_spacing`` x the larger of the two cells'
+    spacings (their largest widths), as the pairs of the run take it: their centres and
+    their widths (n, dim). A cell of the lattice is inside or outside whole (every wall is
+    a cell face), so no centre lies on the wall."""
+    from sph.discretise.neighbours import neighbour_lists
+
+    assert particles.edges is not None and particles.spacing is not None
+    reach = per_spacing * float(particles.spacing.max())
+    centres, sizes = [], []
+    for edges in particles.edges:
+        w = np.diff(edges)
+        below = _continued(w, reach, particles.dx)
+        above = _continued(w[::-1], reach, particles.dx)
+        e = np.concatenate([edges[0] - np.cumsum(below)[::-1], edges, edges[-1] + np.cumsum(above)])
+        centres.append((e[1:] + e[:-1]) / 2)
+        sizes.append(np.diff(e))
+    grid = lambda axes: np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    x, widths = grid(centres), grid(sizes)
+    distance = problem.shape.sdf_within(x, 2 * reach)
+    near = np.flatnonzero((distance > 0) & (distance < reach))
+    x, widths = x[near], widths[near]
+    wall = problem.shape.project(x)[0]
+    near = np.flatnonzero(((x - wall) ** 2).sum(axis=1) < reach**2)
+    x, widths = x[near], widths[near]
+    if not len(x):
+        return x, widths
+    indptr, _col = neighbour_lists(
+        x,
+        particles.x,
+        per_spacing * widths.max(axis=1),
+        exclude_self=False,
+        source_radius=per_spacing * particles.spacing,
+    )
+    used = np.flatnonzero(np.diff(indptr) > 0)
+    return x[used], widths[used]
 
 
 def phantom_values(problem: Problem) -> None:
@@ -545,6 +644,8 @@ def mirror(
 ) -> Ghosts:
     """Images through the wall with the condition's rule: a box's by reflection (corners
     by repeated reflection), a shape's through the nearest wall point."""
+    if problem.shape is not None and particles.graded:
+        return graded_shape_ghosts(problem, particles, reach, conductivity)
     if problem.shape is not None:
         return shape_mirror_ghosts(
             problem, particles, min(layers * particles.dx, reach), conductivity

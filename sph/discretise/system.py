@@ -39,7 +39,10 @@ def assemble(
         ghosts = make_ghosts(
             problem, particles, method.ghosts, kernel.support * h_real.max(), None, k
         )
-        h_all = np.concatenate([h_real, h_real[ghosts.source]])
+        h_ghost = (  # a graded shape's ghost is a cell of its own (ghosts.graded_shape_ghosts)
+            h_real[ghosts.source] if ghosts.spacing is None else method.h_factor * ghosts.spacing
+        )
+        h_all = np.concatenate([h_real, h_ghost])
         sources = np.vstack([particles.x, ghosts.x])
         indptr, col = neighbour_lists(
             particles.x,
@@ -63,7 +66,11 @@ def assemble(
         xij=xij,
         r=norm(xij),
         n_real=len(particles.x),
-        volume=extend(particles.volume),
+        volume=(
+            extend(particles.volume)
+            if ghosts.volume is None
+            else np.concatenate([particles.volume, ghosts.volume])
+        ),
         conductivity=extend(k),
         density=extend(rho),
         heat_capacity=extend(C),
