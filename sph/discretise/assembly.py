@@ -106,7 +106,10 @@ def _booking(i, g, c, n_real, ghosts, n_parts) -> tuple[sp.csr_matrix, sp.csr_ma
     * a ghost that holds wall data alone, u_g = sum_k G_gk d_k (phantoms, wall particles on
       a dirichlet wall): -c (G_gk d_k - u_i G_gk / sum_k G_gk) to the part of datum k (a
       corner phantom, the mean of two walls, half to each);
-    * any other ghost: all to its part (``ghosts.side``).
+    * any other ghost: all to its part (``ghosts.side``); but a shape's edge or corner
+      ghost reflected across several faces (``ghosts.jumps``): each jump of its chain but
+      the last, u(x_k-1) - u(x_k), to the part of the face it crosses, the rest,
+      u(x_last) - u_i, to its part.
     """
     n_g, side = len(ghosts), ghosts.side
     rule, G = ghosts.rule.tocsr(), ghosts.G.tocsr()
@@ -140,6 +143,14 @@ def _booking(i, g, c, n_real, ghosts, n_parts) -> tuple[sp.csr_matrix, sp.csr_ma
     part, cp = ghosts.data.part[Gp.col], c[pick][Gp.row]
     Fd = Fd + matrix(-cp * Gp.data, part, Gp.col, G.shape[1])
     F = F + matrix(cp * Gp.data / total, part, i[pick][Gp.row], n_real)
+    jumps = ghosts.jumps
+    if jumps is not None and len(jumps.ghost):  # each jump moved from side(g) to its face
+        b = np.bincount(g[~pick], weights=-c[~pick], minlength=n_g)[jumps.ghost]
+        count = np.arange(len(jumps.ghost))
+        move = matrix(b, jumps.part, count, len(count)) - matrix(
+            b, side[jumps.ghost], count, len(count)
+        )
+        F, Fd = F + move @ jumps.S, Fd + move @ jumps.G
     return F, Fd
 
 

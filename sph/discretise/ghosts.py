@@ -37,7 +37,7 @@ import scipy.sparse as sp
 
 from sph.discretise.particles import Particles
 from sph.problem.errors import SpecError
-from sph.problem.geometry import ON_WALL
+from sph.problem.geometry import EPS, ON_WALL, box_faces
 from sph.problem.lattice import lattice_points
 from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, sides_of
@@ -124,6 +124,20 @@ class Reflections:
 
 
 @dataclass(frozen=True)
+class Jumps:
+    """The jumps u(x_k-1) - u(x_k) = S u + G d of the chains of reflections of a shape's
+    edge and corner ghosts (``_compose_edges``), each across the face of ``part``, but the
+    last of each chain (the ghost's own ``side``): ``ghost`` is the ghost of each jump.
+    The heat a pair sends to the ghost is booked jump by jump to the faces' parts
+    (``sph.discretise.assembly.boundary_flow``), so that an insulated face gets none."""
+
+    ghost: np.ndarray
+    part: np.ndarray
+    S: sp.csr_matrix
+    G: sp.csr_matrix
+
+
+@dataclass(frozen=True)
 class Ghosts:
     """Ghost positions, their affine rule u_g = scale * u[source] + offset(t) with the offsets
     G d(t) linear in the wall data (``WallData``), and the boundary part (index into
@@ -145,6 +159,9 @@ class Ghosts:
     # each one's own volume and local spacing (None: its source's, as for an image)
     volume: np.ndarray | None = None
     spacing: np.ndarray | None = None
+    # the ghosts beyond a convex edge or corner of a union of boxes, reflected across each
+    # of its faces in turn (``_compose_edges``): the jumps of their chains but the last
+    jumps: "Jumps | None" = None
 
     @functools.cached_property
     def rule(self) -> sp.csr_matrix:
@@ -454,6 +471,167 @@ def shape_mirror_ghosts(
     rule = wall_rule(
         problem, particles, _outside_lattice(problem, particles.dx, reach), reach, conductivity
     )
+    return _shape_ghosts(problem, particles, rule, conductivity)
+
+
+EDGE_STEP = 1e-5  # along a face from its edge (of the shape's scale): a point of that face
+
+
+def _edge_steps(problem, shape, rule, conductivity, multi, beyond, delta):
+    """The reflections of the points ``multi`` (beyond two faces or more) across each of
+    their faces in ascending order of axis (``_compose_edges``): a list, by step k, of
+    (the points' rows in ``multi`` that take a k-th step, factor, coefficient, part,
+    datum point); and whether each point has a face that fixes the value."""
+    x, wall = rule.x, rule.wall
+    count = beyond[multi].sum(axis=1)
+    axes = np.argsort(~beyond[multi], axis=1, kind="stable")  # each point's axes, ascending
+    starts = _part_starts(problem)
+    steps = []
+    fixed = np.zeros(len(multi), dtype=bool)
+    current = x[multi].copy()
+    k_image = conductivity[rule.source[multi]]
+    for k in range(int(count.max(initial=0))):
+        at = np.flatnonzero(count > k)
+        axis = axes[at, k]
+        rows = np.arange(len(at))
+        on_face = wall[multi[at]].copy()  # a point of the face of ``axis`` beside the edge
+        others = beyond[multi[at]].copy()
+        others[rows, axis] = False
+        on_face -= EDGE_STEP * shape.scale * np.sign(delta[multi[at]]) * others
+        face = shape.project(on_face)[2]
+        d = np.abs(delta[multi[at], axis])
+        midpoint = current[at].copy()
+        midpoint[rows, axis] = wall[multi[at], axis]
+        factor, coefficient, part = np.empty(len(at)), np.empty(len(at)), np.empty(len(at), int)
+        for index in np.unique(face):
+            side = problem.sides[index]
+            condition = problem.boundary[side]
+            mine = np.flatnonzero(face == index)
+            patch = condition.select(on_face[mine])
+            for p, piece in enumerate(condition.patches):
+                sel = mine[patch == p]
+                factor[sel], coefficient[sel] = piece.rule(d[sel], k_image[at[sel]])
+                fixed[at[sel]] |= piece.fixes_value
+            part[mine] = starts[side] + patch
+        steps.append((at, factor, coefficient, part, midpoint))
+        current[at, axis] = 2 * wall[multi[at], axis] - current[at, axis]
+    return steps, fixed
+
+
+def _compose_edges(
+    problem: Problem, shape, rule: WallRule, conductivity: np.ndarray
+) -> tuple[sp.csr_matrix, sp.csr_matrix, WallData, np.ndarray, Jumps]:
+    """The rules of the generalised mirror of a union or difference of boxes with its edge
+    and corner ghosts reflected across each face in turn, as a box's mirror ghosts are:
+    (S, G, data, side, jumps) of the ghosts u = S u_real + G d.
+
+    A ghost x beyond a convex edge or corner has the edge for its nearest wall point p,
+    and x - p has m >= 2 components a_1 < ... < a_m. The reflections across the planes
+    x_a = p_a of those faces in that order take x = x_0 to x_1, ..., x_m = 2 p - x, the
+    image whose fit u_I the rule already has; each is the face's own rule at its own
+    distance d_k = |x - p|_a_k, u(x_k-1) = f_k u(x_k) + c_k g_k(w_k), its datum at the
+    midpoint w_k of x_k-1 and x_k (beyond the face's end, where a linear datum stays
+    exact; at p where the datum is not finite), f_k, c_k with the conductivity of the
+    image's particle. The chain is exact for a field linear near the edge that satisfies
+    each face's condition, where the one rule of the face ``project`` names, at the
+    distance |x - p| along the diagonal, is not (a slab's 1D field, u linear across it,
+    is then off at every edge of an insulated side). An edge where a face fixes the value
+    keeps the antisymmetric image through p that ``_value_junctions`` gives it, u_g =
+    2 g(p) - u_I, exact for a linear field already and with its datum on the wall (a
+    datum beyond a side's end may cross a branch cut of the wall's expression). The
+    other ghosts keep the rule."""
+    x, wall = rule.x, rule.wall
+    n, dim = x.shape
+    delta = x - wall
+    beyond = np.abs(delta) > EPS * shape.scale
+    count = beyond.sum(axis=1)
+    multi = np.flatnonzero(count >= 2)
+    steps, fixed = _edge_steps(problem, shape, rule, conductivity, multi, beyond, delta)
+    if fixed.any():  # an edge with a value wall keeps the antisymmetric image through it
+        multi = multi[~fixed]
+        steps, _fixed = _edge_steps(problem, shape, rule, conductivity, multi, beyond, delta)
+    single = np.setdiff1d(np.arange(n), multi)
+    count = np.where(np.isin(np.arange(n), multi), count, 1)
+    # the data: the single points' own (their wall points), then one per step
+    n_data = len(single) + sum(len(at) for at, *_ in steps)
+    points = np.zeros((n_data, dim))
+    inside = np.zeros((n_data, dim))
+    data_part = np.zeros(n_data, np.int64)
+    points[: len(single)] = inside[: len(single)] = wall[single]
+    data_part[: len(single)] = rule.part[single]
+    columns = []
+    start = len(single)
+    for at, _f, _c, part, midpoint in steps:
+        columns.append(start + np.arange(len(at)))
+        points[columns[-1]] = midpoint
+        inside[columns[-1]] = wall[multi[at]]
+        data_part[columns[-1]] = part
+        start += len(at)
+    # u(x_k) = a u_I + V d for each multi point, from u(x_m) = u_I back to u(x_0) = u_g
+    fit = rule.fit[multi]
+    a, V = np.ones(len(multi)), sp.csr_matrix((len(multi), n_data))
+    side = rule.part.copy()
+    jump_ghost, jump_part, jump_S, jump_G = [], [], [], []
+    for k in range(len(steps) - 1, -1, -1):
+        at, factor, coefficient, part, _midpoint = steps[k]
+        own = sp.csr_matrix((coefficient, (at, columns[k])), shape=(len(multi), n_data))
+        last = count[multi[at]] == k + 1  # the chain's last step: the ghost's side
+        side[multi[at[last]]] = part[last]
+        inner = np.flatnonzero(~last)
+        if len(inner):  # u(x_k-1) - u(x_k) = (f_k - 1) u(x_k) + c_k g_k
+            rows = at[inner]
+            jump_ghost.append(multi[rows])
+            jump_part.append(part[inner])
+            jump_S.append(sp.diags((factor[inner] - 1) * a[rows]) @ fit[rows])
+            jump_G.append(sp.diags(factor[inner] - 1) @ V[rows] + own[rows])
+        scale = np.ones(len(multi))
+        scale[at] = factor
+        V = (sp.diags(scale) @ V + own).tocsr()
+        a = a * scale
+    G = sp.vstack([sp.csr_matrix((len(single), n_data)), V]).tocsr()
+    G = G + sp.csr_matrix(
+        (rule.coefficient[single], (np.arange(len(single)), np.arange(len(single)))),
+        shape=(n, n_data),
+    )
+    S = sp.vstack([sp.diags(rule.factor[single]) @ rule.fit[single], sp.diags(a) @ fit]).tocsr()
+    back = np.argsort(np.concatenate([single, multi]))
+    S, G = S[back], G[back]
+    S.eliminate_zeros()
+    stack = lambda blocks, width: sp.vstack(blocks).tocsr() if blocks else sp.csr_matrix((0, width))
+    jumps = Jumps(
+        ghost=np.concatenate(jump_ghost) if jump_ghost else np.zeros(0, np.int64),
+        part=np.concatenate(jump_part) if jump_part else np.zeros(0, np.int64),
+        S=stack(jump_S, rule.fit.shape[1]),
+        G=stack(jump_G, n_data),
+    )
+    data = WallData(
+        points=points,
+        inside=inside,
+        part=data_part,
+        conditions=tuple(c for _n, _s, c in problem.parts()),
+    )
+    return S, G.tocsr(), data, side, jumps
+
+
+def _shape_ghosts(
+    problem: Problem, particles: Particles, rule: WallRule, conductivity: np.ndarray, **cells
+) -> Ghosts:
+    """The ghosts of a shape's generalised mirror ``rule``; a union or difference of boxes'
+    with its edge and corner ghosts reflected across each face (``_compose_edges``)."""
+    if box_faces(problem.shape) is not None:
+        S, G, data, side, jumps = _compose_edges(problem, problem.shape, rule, conductivity)
+        return Ghosts(
+            x=rule.x,
+            source=rule.source,
+            scale=np.zeros(len(rule.x)),
+            G=G,
+            data=data,
+            side=side,
+            n_real=len(particles.x),
+            S=S,
+            jumps=jumps,
+            **cells,
+        )
     S = (sp.diags(rule.factor) @ rule.fit).tocsr()
     S.eliminate_zeros()
     return Ghosts(
@@ -465,6 +643,7 @@ def shape_mirror_ghosts(
         side=rule.part,
         n_real=len(particles.x),
         S=S,
+        **cells,
     )
 
 
@@ -482,19 +661,8 @@ def graded_shape_ghosts(
     x, widths = graded_outside(problem, particles, per_spacing)
     spacing = widths.max(axis=1)
     rule = wall_rule(problem, particles, x, per_spacing * spacing, conductivity)
-    S = (sp.diags(rule.factor) @ rule.fit).tocsr()
-    S.eliminate_zeros()
-    return Ghosts(
-        x=rule.x,
-        source=rule.source,
-        scale=np.zeros(len(rule.x)),
-        G=sp.diags(rule.coefficient).tocsr(),
-        data=rule.data(problem),
-        side=rule.part,
-        n_real=len(particles.x),
-        S=S,
-        volume=np.prod(widths, axis=1),
-        spacing=spacing,
+    return _shape_ghosts(
+        problem, particles, rule, conductivity, volume=np.prod(widths, axis=1), spacing=spacing
     )
 
 

@@ -185,6 +185,47 @@ def test_a_graded_union_conserves_heat_and_its_ghosts_are_its_own_cells():
     ) <= set(np.round(widths, 12))
 
 
+SLAB = {"union": [[[0, 0.5], [0, 0.2], [0, 1]], [[0.5, 1], [0, 0.2], [0, 1]]]}
+SLAB_SIDES = {
+    "y-": {"type": "robin", "resistance": 0.1, "T_inf": 0},
+    "default": [
+        {
+            "where": "(x < 1e-9) | (x > 1 - 1e-9) | (z < 1e-9) | (z > 1 - 1e-9)",
+            "type": "neumann",
+            "flux": 0,
+            "name": "cut",
+        },
+        {"type": "robin", "resistance": 0.1, "T_inf": 1, "name": "interior"},
+    ],
+}
+
+
+@pytest.mark.parametrize(
+    "nx,resolution", [(20, None), (10, {"planes": {"x": [0.33], "z": [0.61]}})]
+)
+def test_a_slab_of_boxes_between_two_convective_faces_is_exact(nx, resolution):
+    """ISO 10211 case 4's insulation alone, as a union of two boxes: the 1D field between
+    its convective faces, u = q (R_se + y / k), q = 1 / (R_se + 0.2 / k + R_si), linear
+    across the slab, is reproduced to round-off, and so is its heat flow, none of it
+    through the insulated cut faces. The ghosts beyond the edges where a cut face meets
+    a convective one are reflected across each face in turn; by the one rule of the face
+    nearest them they were off by twice their distance times the field's slope (the
+    heat flow 1.1 % low at nx = 20)."""
+    spec = {
+        **_steady(SLAB, nx, resolution, boundary=SLAB_SIDES, dim=3),
+        "conductivity": 0.1,
+    }
+    result = sph.run(spec)
+    assert result.status == "ok", result.meta["message"]
+    q = 1 / (0.1 + 0.2 / 0.1 + 0.1)
+    exact = q * (0.1 + result.x[:, 1] / 0.1)
+    assert np.abs(result.u - exact).max() < 1e-9
+    flows = {side: float(v[-1]) for side, v in result.heat_flow.items()}
+    assert flows["y-"] == pytest.approx(q, rel=1e-9)
+    assert flows["interior"] == pytest.approx(-q, rel=1e-9)
+    assert abs(flows["cut"]) < 1e-9
+
+
 @pytest.mark.parametrize(
     "domain,change,key,fragment",
     [
