@@ -235,8 +235,11 @@ studies:
       ISO 10211 test reference case 4 (3D, an iron bar through an insulation layer, convective
       faces): the warmest exterior surface temperature and the heat flow through the exterior
       face, corrected and gradient at nx = 40 and 80 (dx = 25 and 12.5 mm, on the bar's faces),
-      generalised mirror, cubic spline. Field errors against P2 finite elements at h = 50 mm
-      (a conforming gmsh mesh, element-wise materials).
+      generalised mirror, cubic spline; and corrected graded towards the bar's four edges
+      (finest dx / 2 within 30 mm of them and of the exterior face, grading 2; a cell face
+      on every face of the bar) at nx = 60, 70, 80: the heat flow passes from nx = 60, the
+      bar end's temperature not (0.815 C at nx = 80). Field errors against P2 finite
+      elements at h = 50 mm (a conforming gmsh mesh, element-wise materials).
     problem: iso10211_case4
     reference: fem
     reference_options: {n: 20}
@@ -244,6 +247,17 @@ studies:
     sweep:
       nx: [40, 80]
       operator: [gradient, corrected]
+    runs:
+      - &graded_bar
+        nx: 60
+        operator: corrected
+        resolution:
+          points: [[0.45, 0, 0.475], [0.55, 0, 0.525]]
+          finest: 0.5
+          band: 0.03
+          grading: 2
+      - {<<: *graded_bar, nx: 70}
+      - {<<: *graded_bar, nx: 80}
     plot: {kind: none}
 
   nafems_t3:
