@@ -84,8 +84,8 @@ def make_particles(
     For a shape (``problem.shape``), the lattice of its bounding box clipped to it: the
     cell centres inside, ``relaxed`` to a uniform wall-conforming distribution if asked,
     a jittered particle that would leave kept where it was, each volume measure / N so
-    that the volumes sum to the shape's measure. With ``resolution`` (a box), the graded
-    lattice (``graded_particles``). Last, every particle is kept ``clearance`` spacings
+    that the volumes sum to the shape's measure. With ``resolution`` (a box, or a union or
+    difference of boxes), the graded lattice (``graded_particles``). Last, every particle is kept ``clearance`` spacings
     from the wall (``keep_clear``; the wall treatment's, ``sph.discretise.ghosts``)."""
     if resolution is not None:
         return graded_particles(problem, nx, resolution, jitter, seed, clearance)

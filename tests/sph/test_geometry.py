@@ -113,3 +113,30 @@ def test_mirror_ghosts_are_exact_for_linear_fields(operator, side, condition, u)
     rate = system.A @ field + system.b
     near = np.abs(x - (0 if side == "x-" else 1)) < 0.2
     assert np.abs(rate[near]).max() < 1e-8 * np.abs(system.A).max()
+
+
+def test_a_wall_point_equally_near_two_faces_goes_to_one_face_whatever_the_rounding():
+    """Beyond a concave edge of an L (on the bisector of its faces) a union names the later
+    member's face, and beyond a box's corner the first axis's, for the exact point and for
+    the same point moved by a few ulps either way: the face picks a ghost's rule and
+    material, and it was the rounding's choice."""
+    from sph.problem.geometry import parse_shape
+
+    shape = parse_shape("domain", {"union": [[[0, 1], [0, 0.5]], [[0, 0.5], [0, 1]]]}, 2)
+    shape.prepare(0.01)
+    notch = np.array([[0.55, 0.55]])  # 0.05 from x = 0.5 (member 1) and from y = 0.5 (member 0)
+    for shift in (0.0, 3e-16, -3e-16):
+        for axis in (0, 1):
+            point = notch.copy()
+            point[0, axis] += shift
+            wall, normal, part = shape.project(point)
+            assert shape.parts[part[0]] == "x+"  # member 1's face x = 0.5
+            assert wall[0] == pytest.approx([0.5, 0.55], abs=1e-15)
+            assert normal[0] == pytest.approx([1.0, 0.0])
+    box = parse_shape("domain", {"box": [[0, 1], [0, 1], [0, 1]]}, 3)
+    corner = np.array([[1.25, 1.25, 1.25]])
+    for shift in (0.0, 4e-16, -4e-16):
+        for axis in range(3):
+            point = corner.copy()
+            point[0, axis] += shift
+            assert box.parts[box.project(point)[2][0]] == "x+"
