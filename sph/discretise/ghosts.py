@@ -37,7 +37,7 @@ import scipy.sparse as sp
 
 from sph.discretise.particles import Particles
 from sph.problem.errors import SpecError
-from sph.problem.geometry import ON_WALL
+from sph.problem.geometry import EPS, ON_WALL, box_faces
 from sph.problem.lattice import lattice_points
 from sph.problem.registry import Entry, Registry
 from sph.problem.spec import Problem, sides_of
@@ -124,6 +124,20 @@ class Reflections:
 
 
 @dataclass(frozen=True)
+class Jumps:
+    """The jumps u(x_k-1) - u(x_k) = S u + G d of the chains of reflections of a shape's
+    edge and corner ghosts (``_compose_edges``), each across the face of ``part``, but the
+    last of each chain (the ghost's own ``side``): ``ghost`` is the ghost of each jump.
+    The heat a pair sends to the ghost is booked jump by jump to the faces' parts
+    (``sph.discretise.assembly.boundary_flow``), so that an insulated face gets none."""
+
+    ghost: np.ndarray
+    part: np.ndarray
+    S: sp.csr_matrix
+    G: sp.csr_matrix
+
+
+@dataclass(frozen=True)
 class Ghosts:
     """Ghost positions, their affine rule u_g = scale * u[source] + offset(t) with the offsets
     G d(t) linear in the wall data (``WallData``), and the boundary part (index into
@@ -141,6 +155,13 @@ class Ghosts:
     n_real: int  # the real particles' count (the width of ``rule``)
     S: sp.csr_matrix | None = None  # a rule over several particles (a shape's ghosts)
     reflections: "Reflections | None" = None
+    # a graded shape's ghosts are cells of the graded lattice continued beyond the wall:
+    # each one's own volume and local spacing (None: its source's, as for an image)
+    volume: np.ndarray | None = None
+    spacing: np.ndarray | None = None
+    # the ghosts beyond a convex edge or corner of a union of boxes, reflected across each
+    # of its faces in turn (``_compose_edges``): the jumps of their chains but the last
+    jumps: "Jumps | None" = None
 
     @functools.cached_property
     def rule(self) -> sp.csr_matrix:
@@ -328,13 +349,22 @@ def surface_rule(
     shape=None,
 ) -> WallRule:
     """The generalised mirror of points half a spacing beyond the wall points ``wall``
-    (outward ``normal``), whose ``surface`` is the wall value that the condition implies."""
-    return wall_rule(
-        problem, particles, wall + particles.dx / 2 * normal, reach, conductivity, shape
-    )
+    (outward ``normal``), whose ``surface`` is the wall value that the condition implies.
+    On graded particles the half spacing is that of the particle nearest each wall point,
+    half its cell's width along the normal (the distance of the particles beside a wall
+    that is a cell face)."""
+    half: float | np.ndarray = particles.dx / 2
+    if particles.graded and len(wall):
+        from scipy.spatial import cKDTree
+
+        nearest = cKDTree(particles.x).query(wall)[1]
+        half = (particles.cells[1][nearest] * np.abs(normal)).sum(axis=1)[:, None] / 2
+    return wall_rule(problem, particles, wall + half * normal, reach, conductivity, shape)
 
 
-def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray, delta: float):
+def _value_junctions(
+    problem: Problem, shape, wall: np.ndarray, part: np.ndarray, delta: float | np.ndarray
+):
     """``part`` (the side of each wall point) with a wall point where a wall that fixes the
     value meets one that does not, at an edge or corner, given to the former. A point
     outside a convex edge or corner has the edge as its nearest wall point, and
@@ -344,7 +374,8 @@ def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray
     2 u(p) + O(|s|^2)). The walls at a point p are found as the parts of the nearest wall
     points of p + delta v, v each vector of {-1, 0, 1}^dim but 0, that lie within
     2 sqrt(dim) delta of p: at a box's edge or corner each face that meets there (the
-    probes in the faces' planes), elsewhere the parts of the wall within about delta."""
+    probes in the faces' planes), elsewhere the parts of the wall within about delta
+    (``delta`` one, or one per point)."""
     conditions = [problem.boundary[side] for side in problem.sides]
     fixes = [[piece.fixes_value for piece in c.patches] for c in conditions]
     if not any(any(f) for f in fixes) or all(all(f) for f in fixes):
@@ -353,7 +384,8 @@ def _value_junctions(problem: Problem, shape, wall: np.ndarray, part: np.ndarray
     part = part.copy()
     at = np.flatnonzero(flux[part])
     steps = np.array(list(itertools.product((-1.0, 0.0, 1.0), repeat=problem.dim)))
-    reach = 2 * delta * np.sqrt(problem.dim)
+    delta = np.broadcast_to(np.asarray(delta, dtype=float), (len(wall),))[at][:, None]
+    reach = 2 * delta[:, 0] * np.sqrt(problem.dim)
     for step in steps[np.any(steps != 0, axis=1)]:
         near, _normal, side = shape.project(wall[at] + delta * step)
         close = ((near - wall[at]) ** 2).sum(axis=1) <= reach**2
@@ -371,12 +403,13 @@ def wall_rule(
     problem: Problem,
     particles: Particles,
     x: np.ndarray,
-    reach: float,
+    reach: float | np.ndarray,
     conductivity: np.ndarray,
     shape=None,
 ) -> WallRule:
     """The generalised mirror (``WallRule``) of the points x outside ``shape`` (default
-    ``problem.shape``)."""
+    ``problem.shape``), the fit of each image over ``reach`` (one, or one per point: on
+    graded particles, each point's own support)."""
     from scipy.spatial import cKDTree
 
     from sph.discretise.kernels import KERNELS
@@ -384,11 +417,12 @@ def wall_rule(
 
     shape = shape or problem.shape
     wall, _normal, part = shape.project(x)
-    part = _value_junctions(problem, shape, wall, part, particles.dx / 8)
-    d = np.sqrt(((x - wall) ** 2).sum(axis=1))
     image = 2 * wall - x
-    kernel = KERNELS[MLS_KERNEL]
     source = cKDTree(particles.x).query(image)[1]
+    spacing = particles.dx if particles.spacing is None else particles.spacing[source]
+    part = _value_junctions(problem, shape, wall, part, spacing / 8)
+    d = np.sqrt(((x - wall) ** 2).sum(axis=1))
+    kernel = KERNELS[MLS_KERNEL]
     factor, coefficient, part_of = np.empty(len(x)), np.empty(len(x)), np.empty(len(x), np.int64)
     fixed = np.zeros(len(x), dtype=bool)
     starts = _part_starts(problem)
@@ -437,6 +471,167 @@ def shape_mirror_ghosts(
     rule = wall_rule(
         problem, particles, _outside_lattice(problem, particles.dx, reach), reach, conductivity
     )
+    return _shape_ghosts(problem, particles, rule, conductivity)
+
+
+EDGE_STEP = 1e-5  # along a face from its edge (of the shape's scale): a point of that face
+
+
+def _edge_steps(problem, shape, rule, conductivity, multi, beyond, delta):
+    """The reflections of the points ``multi`` (beyond two faces or more) across each of
+    their faces in ascending order of axis (``_compose_edges``): a list, by step k, of
+    (the points' rows in ``multi`` that take a k-th step, factor, coefficient, part,
+    datum point); and whether each point has a face that fixes the value."""
+    x, wall = rule.x, rule.wall
+    count = beyond[multi].sum(axis=1)
+    axes = np.argsort(~beyond[multi], axis=1, kind="stable")  # each point's axes, ascending
+    starts = _part_starts(problem)
+    steps = []
+    fixed = np.zeros(len(multi), dtype=bool)
+    current = x[multi].copy()
+    k_image = conductivity[rule.source[multi]]
+    for k in range(int(count.max(initial=0))):
+        at = np.flatnonzero(count > k)
+        axis = axes[at, k]
+        rows = np.arange(len(at))
+        on_face = wall[multi[at]].copy()  # a point of the face of ``axis`` beside the edge
+        others = beyond[multi[at]].copy()
+        others[rows, axis] = False
+        on_face -= EDGE_STEP * shape.scale * np.sign(delta[multi[at]]) * others
+        face = shape.project(on_face)[2]
+        d = np.abs(delta[multi[at], axis])
+        midpoint = current[at].copy()
+        midpoint[rows, axis] = wall[multi[at], axis]
+        factor, coefficient, part = np.empty(len(at)), np.empty(len(at)), np.empty(len(at), int)
+        for index in np.unique(face):
+            side = problem.sides[index]
+            condition = problem.boundary[side]
+            mine = np.flatnonzero(face == index)
+            patch = condition.select(on_face[mine])
+            for p, piece in enumerate(condition.patches):
+                sel = mine[patch == p]
+                factor[sel], coefficient[sel] = piece.rule(d[sel], k_image[at[sel]])
+                fixed[at[sel]] |= piece.fixes_value
+            part[mine] = starts[side] + patch
+        steps.append((at, factor, coefficient, part, midpoint))
+        current[at, axis] = 2 * wall[multi[at], axis] - current[at, axis]
+    return steps, fixed
+
+
+def _compose_edges(
+    problem: Problem, shape, rule: WallRule, conductivity: np.ndarray
+) -> tuple[sp.csr_matrix, sp.csr_matrix, WallData, np.ndarray, Jumps]:
+    """The rules of the generalised mirror of a union or difference of boxes with its edge
+    and corner ghosts reflected across each face in turn, as a box's mirror ghosts are:
+    (S, G, data, side, jumps) of the ghosts u = S u_real + G d.
+
+    A ghost x beyond a convex edge or corner has the edge for its nearest wall point p,
+    and x - p has m >= 2 components a_1 < ... < a_m. The reflections across the planes
+    x_a = p_a of those faces in that order take x = x_0 to x_1, ..., x_m = 2 p - x, the
+    image whose fit u_I the rule already has; each is the face's own rule at its own
+    distance d_k = |x - p|_a_k, u(x_k-1) = f_k u(x_k) + c_k g_k(w_k), its datum at the
+    midpoint w_k of x_k-1 and x_k (beyond the face's end, where a linear datum stays
+    exact; at p where the datum is not finite), f_k, c_k with the conductivity of the
+    image's particle. The chain is exact for a field linear near the edge that satisfies
+    each face's condition, where the one rule of the face ``project`` names, at the
+    distance |x - p| along the diagonal, is not (a slab's 1D field, u linear across it,
+    is then off at every edge of an insulated side). An edge where a face fixes the value
+    keeps the antisymmetric image through p that ``_value_junctions`` gives it, u_g =
+    2 g(p) - u_I, exact for a linear field already and with its datum on the wall (a
+    datum beyond a side's end may cross a branch cut of the wall's expression). The
+    other ghosts keep the rule."""
+    x, wall = rule.x, rule.wall
+    n, dim = x.shape
+    delta = x - wall
+    beyond = np.abs(delta) > EPS * shape.scale
+    count = beyond.sum(axis=1)
+    multi = np.flatnonzero(count >= 2)
+    steps, fixed = _edge_steps(problem, shape, rule, conductivity, multi, beyond, delta)
+    if fixed.any():  # an edge with a value wall keeps the antisymmetric image through it
+        multi = multi[~fixed]
+        steps, _fixed = _edge_steps(problem, shape, rule, conductivity, multi, beyond, delta)
+    single = np.setdiff1d(np.arange(n), multi)
+    count = np.where(np.isin(np.arange(n), multi), count, 1)
+    # the data: the single points' own (their wall points), then one per step
+    n_data = len(single) + sum(len(at) for at, *_ in steps)
+    points = np.zeros((n_data, dim))
+    inside = np.zeros((n_data, dim))
+    data_part = np.zeros(n_data, np.int64)
+    points[: len(single)] = inside[: len(single)] = wall[single]
+    data_part[: len(single)] = rule.part[single]
+    columns = []
+    start = len(single)
+    for at, _f, _c, part, midpoint in steps:
+        columns.append(start + np.arange(len(at)))
+        points[columns[-1]] = midpoint
+        inside[columns[-1]] = wall[multi[at]]
+        data_part[columns[-1]] = part
+        start += len(at)
+    # u(x_k) = a u_I + V d for each multi point, from u(x_m) = u_I back to u(x_0) = u_g
+    fit = rule.fit[multi]
+    a, V = np.ones(len(multi)), sp.csr_matrix((len(multi), n_data))
+    side = rule.part.copy()
+    jump_ghost, jump_part, jump_S, jump_G = [], [], [], []
+    for k in range(len(steps) - 1, -1, -1):
+        at, factor, coefficient, part, _midpoint = steps[k]
+        own = sp.csr_matrix((coefficient, (at, columns[k])), shape=(len(multi), n_data))
+        last = count[multi[at]] == k + 1  # the chain's last step: the ghost's side
+        side[multi[at[last]]] = part[last]
+        inner = np.flatnonzero(~last)
+        if len(inner):  # u(x_k-1) - u(x_k) = (f_k - 1) u(x_k) + c_k g_k
+            rows = at[inner]
+            jump_ghost.append(multi[rows])
+            jump_part.append(part[inner])
+            jump_S.append(sp.diags((factor[inner] - 1) * a[rows]) @ fit[rows])
+            jump_G.append(sp.diags(factor[inner] - 1) @ V[rows] + own[rows])
+        scale = np.ones(len(multi))
+        scale[at] = factor
+        V = (sp.diags(scale) @ V + own).tocsr()
+        a = a * scale
+    G = sp.vstack([sp.csr_matrix((len(single), n_data)), V]).tocsr()
+    G = G + sp.csr_matrix(
+        (rule.coefficient[single], (np.arange(len(single)), np.arange(len(single)))),
+        shape=(n, n_data),
+    )
+    S = sp.vstack([sp.diags(rule.factor[single]) @ rule.fit[single], sp.diags(a) @ fit]).tocsr()
+    back = np.argsort(np.concatenate([single, multi]))
+    S, G = S[back], G[back]
+    S.eliminate_zeros()
+    stack = lambda blocks, width: sp.vstack(blocks).tocsr() if blocks else sp.csr_matrix((0, width))
+    jumps = Jumps(
+        ghost=np.concatenate(jump_ghost) if jump_ghost else np.zeros(0, np.int64),
+        part=np.concatenate(jump_part) if jump_part else np.zeros(0, np.int64),
+        S=stack(jump_S, rule.fit.shape[1]),
+        G=stack(jump_G, n_data),
+    )
+    data = WallData(
+        points=points,
+        inside=inside,
+        part=data_part,
+        conditions=tuple(c for _n, _s, c in problem.parts()),
+    )
+    return S, G.tocsr(), data, side, jumps
+
+
+def _shape_ghosts(
+    problem: Problem, particles: Particles, rule: WallRule, conductivity: np.ndarray, **cells
+) -> Ghosts:
+    """The ghosts of a shape's generalised mirror ``rule``; a union or difference of boxes'
+    with its edge and corner ghosts reflected across each face (``_compose_edges``)."""
+    if box_faces(problem.shape) is not None:
+        S, G, data, side, jumps = _compose_edges(problem, problem.shape, rule, conductivity)
+        return Ghosts(
+            x=rule.x,
+            source=rule.source,
+            scale=np.zeros(len(rule.x)),
+            G=G,
+            data=data,
+            side=side,
+            n_real=len(particles.x),
+            S=S,
+            jumps=jumps,
+            **cells,
+        )
     S = (sp.diags(rule.factor) @ rule.fit).tocsr()
     S.eliminate_zeros()
     return Ghosts(
@@ -448,7 +643,79 @@ def shape_mirror_ghosts(
         side=rule.part,
         n_real=len(particles.x),
         S=S,
+        **cells,
     )
+
+
+def graded_shape_ghosts(
+    problem: Problem, particles: Particles, reach: float, conductivity: np.ndarray
+) -> Ghosts:
+    """The generalised mirror on the graded lattice of a union or difference of boxes:
+    the ghosts are the cells of the lattice continued beyond the wall (``graded_outside``),
+    each with its own cell's volume and local spacing, and the rule of
+    ``shape_mirror_ghosts`` with the image's fit over the ghost's own support. ``reach``
+    is the largest support, that of the particle of the largest spacing: each cell's
+    support is the same multiple of its own spacing."""
+    assert particles.spacing is not None
+    per_spacing = reach / float(particles.spacing.max())
+    x, widths = graded_outside(problem, particles, per_spacing)
+    spacing = widths.max(axis=1)
+    rule = wall_rule(problem, particles, x, per_spacing * spacing, conductivity)
+    return _shape_ghosts(
+        problem, particles, rule, conductivity, volume=np.prod(widths, axis=1), spacing=spacing
+    )
+
+
+def _continued(widths: np.ndarray, reach: float, dx: float) -> np.ndarray:
+    """The widths of the cells beyond one end of an axis, outwards, whose first is
+    ``widths[0]``: the axis's cells mirrored about its end, then cells of dx, until they
+    span ``reach``."""
+    total = np.cumsum(widths)
+    if total[-1] >= reach:
+        return widths[: int(np.searchsorted(total, reach)) + 1]
+    return np.concatenate([widths, np.full(int(math.ceil((reach - total[-1]) / dx)), dx)])
+
+
+def graded_outside(
+    problem: Problem, particles: Particles, per_spacing: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cells of a shape's graded lattice (``particles.edges``, continued beyond the
+    bounding box by ``_continued``) whose centres lie outside the shape and within the
+    support of a real particle, support = ``per_spacing`` x the larger of the two cells'
+    spacings (their largest widths), as the pairs of the run take it: their centres and
+    their widths (n, dim). A cell of the lattice is inside or outside whole (every wall is
+    a cell face), so no centre lies on the wall."""
+    from sph.discretise.neighbours import neighbour_lists
+
+    assert particles.edges is not None and particles.spacing is not None
+    reach = per_spacing * float(particles.spacing.max())
+    centres, sizes = [], []
+    for edges in particles.edges:
+        w = np.diff(edges)
+        below = _continued(w, reach, particles.dx)
+        above = _continued(w[::-1], reach, particles.dx)
+        e = np.concatenate([edges[0] - np.cumsum(below)[::-1], edges, edges[-1] + np.cumsum(above)])
+        centres.append((e[1:] + e[:-1]) / 2)
+        sizes.append(np.diff(e))
+    grid = lambda axes: np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    x, widths = grid(centres), grid(sizes)
+    distance = problem.shape.sdf_within(x, 2 * reach)
+    near = np.flatnonzero((distance > 0) & (distance < reach))
+    x, widths = x[near], widths[near]
+    wall = problem.shape.project(x)[0]
+    near = np.flatnonzero(((x - wall) ** 2).sum(axis=1) < reach**2)
+    x, widths = x[near], widths[near]
+    if not len(x):
+        return x, widths
+    indptr, _col = neighbour_lists(
+        x,
+        particles.x,
+        per_spacing * widths.max(axis=1),
+        exclude_self=False,
+        source_radius=per_spacing * particles.spacing,
+    )
+    used = np.flatnonzero(np.diff(indptr) > 0)
+    return x[used], widths[used]
 
 
 def phantom_values(problem: Problem) -> None:
@@ -545,6 +812,8 @@ def mirror(
 ) -> Ghosts:
     """Images through the wall with the condition's rule: a box's by reflection (corners
     by repeated reflection), a shape's through the nearest wall point."""
+    if problem.shape is not None and particles.graded:
+        return graded_shape_ghosts(problem, particles, reach, conductivity)
     if problem.shape is not None:
         return shape_mirror_ghosts(
             problem, particles, min(layers * particles.dx, reach), conductivity
