@@ -222,7 +222,10 @@ def run_moving(spec: RunSpec, started: float) -> Result:
         snapshots=snapshots,
         status=status,
         meta=meta,
-        heat_flow={side: np.array(v) for side, v in flows.items()},
+        heat_flow={  # NaN at the stored times a diverged run did not reach
+            side: np.concatenate([v, np.full(n_times - len(v), np.nan)])
+            for side, v in flows.items()
+        },
         rho_c=system.flow.capacity / start.volume if system.flow is not None else None,
         positions=positions,
     )

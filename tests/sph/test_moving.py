@@ -196,3 +196,24 @@ def test_shifting_without_a_flow_is_refused():
     with pytest.raises(sph.SpecError) as err:
         sph.parse_spec({**MODE, "shifting": "lind"})
     assert err.value.key == "shifting"
+
+
+def test_a_diverged_moving_run_keeps_its_shape_through_a_file(tmp_path):
+    """corrected diverges on the packed Taylor-Green particles: the times it did not reach
+    hold NaN, in the field and in the heat flows, and the file round trip keeps them."""
+    spec = {
+        **MODE,
+        "diffusivity": 2e-4,
+        "initial": "exp(-((x - 0.5)**2 + (y - 0.3)**2) / 0.02)",
+        "velocity": {"flow": "taylor_green", "amplitude": 1.0},
+        "boundary": {"x-": PERIODIC, "x+": PERIODIC, "y-": WALL, "y+": WALL},
+        "nx": 24,
+        "output_times": [0.1, 0.25],
+        "operator": "corrected",
+    }
+    del spec["dt"]
+    result = sph.run(spec)
+    assert result.status == "diverged"
+    back = sph.Result.load(result.save(tmp_path / "diverged.npz"))
+    assert back.snapshots.shape == (3, 576) and np.isnan(back.snapshots[-1]).all()
+    assert all(len(v) == 3 for v in back.heat_flow.values())
