@@ -26,6 +26,7 @@ from sph.problem.expressions import Expression, parse_expression
 from sph.problem.flows import Flow, check_flow, parse_velocity
 from sph.problem.geometry import Box, Shape, parse_shape
 from sph.problem.lattice import lattice_shape, spacing
+from sph.problem.phase import PHASE_KEYS, Phases, parse_phases
 from sph.problem.validate import (
     integer,
     listing,
@@ -55,6 +56,7 @@ PROBLEM_KEYS = (
     "materials",
     "source",
     "velocity",
+    *PHASE_KEYS,
 )
 METHOD_DEFAULTS: dict[str, Any] = {k: key.default for k, key in method_keys.KEYS.items()}
 MATERIAL_KEYS = ("conductivity", "density", "heat_capacity")
@@ -87,6 +89,7 @@ class Problem:
         None  # K of div(K grad u) (sph.problem.anisotropy)
     )
     velocity: Flow | None = None  # the flow that carries the material (sph.problem.flows)
+    phase: Phases | None = None  # latent heat and melting range (sph.problem.phase)
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -188,6 +191,17 @@ class Problem:
                 )
             values.append(v)
         return tuple(values)
+
+    def phase_values(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The latent heat L, solidus T_s and liquidus T_l at ``points`` (each of its
+        region's, with ``materials``; L = 0, T_s = T_l = 0 where nothing changes phase)."""
+        if self.phase is None:
+            zero = np.zeros(len(points))
+            return zero, zero.copy(), zero.copy()
+        regions = self.conductivity if isinstance(self.conductivity, Regions) else None
+        index = regions.index(points) if regions is not None else None
+        L, solidus, liquidus = self.phase.values(index, len(points))
+        return L, solidus, liquidus
 
     def source_values(self, points: np.ndarray, t: float = 0.0) -> np.ndarray:
         """s at ``points`` and time t (zeros without a source); it must come out finite."""
@@ -403,7 +417,7 @@ class Regions(Expression):
         return out
 
 
-MATERIAL_REGION_KEYS = ("name", "where") + MATERIAL_KEYS
+MATERIAL_REGION_KEYS = ("name", "where") + MATERIAL_KEYS + PHASE_KEYS
 
 
 def _regions(value: Any, dim: int) -> dict[str, Expression]:
@@ -616,6 +630,15 @@ def problem_from(spec: Mapping) -> Problem:
     )
     if tensor is not None:
         _tensor_walls(problem)
+    phases = parse_phases(spec, spec["materials"] if "materials" in spec else None)
+    if phases is not None:
+        problem = replace(problem, phase=phases)
+        _phase_material(problem)
+    if "velocity" in spec and problem.phase is not None:
+        raise SpecError(
+            "velocity",
+            "a material that changes phase (latent_heat) is solved at rest here; give no velocity",
+        )
     if "velocity" in spec and problem.nonlinear:
         raise SpecError(
             "velocity",
@@ -631,6 +654,29 @@ def problem_from(spec: Mapping) -> Problem:
             "(a steady state needs constant data); give a t_end",
         )
     return problem
+
+
+def _phase_material(problem: Problem) -> None:
+    """A phase change takes a density and heat capacity independent of T (its enthalpy
+    rho C (T - T_s) + rho L f(T) is then piecewise linear, sph.nonlinear.enthalpy), a
+    material at rest and a transient run."""
+    for key in ("density", "heat_capacity"):
+        expression = getattr(problem, key)
+        if expression.uses_temperature:
+            raise SpecError(
+                key,
+                f"{shown(expression.text)} depends on T: with a phase change (latent_heat) "
+                "the density and heat capacity are independent of T, the latent heat "
+                "giving the change of the heat content at melting",
+            )
+    if problem.steady:
+        raise SpecError(
+            "t_end",
+            "steady: a steady state does not depend on the latent heat; give a t_end for "
+            "the melting or freezing, or no latent_heat for the steady state",
+        )
+    if problem.tensor is not None:
+        raise SpecError("latent_heat", "a phase change takes a scalar conductivity here")
 
 
 def _velocity(value: Any, problem: Problem) -> Flow:
