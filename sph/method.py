@@ -101,6 +101,8 @@ def _check_consistency(problem: Problem, method: Method) -> None:
     _check_pair_conductivity(problem, method)
     if problem.nonlinear:
         _check_nonlinear(problem, method)
+    if problem.phase is not None:
+        _check_phase(problem, method)
     if operator.constant_conductivity and problem.conductivity.constant is None:
         general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]
         raise SpecError(
@@ -170,6 +172,26 @@ def _check_nonlinear(problem: Problem, method: Method) -> None:
                 f"{name} is {condition.describe()}: with a conductivity of T the walls are "
                 "dirichlet, insulated (neumann, flux 0) or periodic",
             )
+
+
+def _check_phase(problem: Problem, method: Method) -> None:
+    """Refuse, naming the key, what the enthalpy method's run (``latent_heat``) does not
+    support: implicit steps (T(H) has corners) and probes."""
+    integrator = INTEGRATORS[method.integrator]
+    if integrator.tableau is None:
+        able = [i.name for i in INTEGRATORS.entries() if i.tableau is not None]
+        raise SpecError(
+            "integrator",
+            f"{method.integrator}: a material that changes phase is stepped by "
+            f"{', '.join(able)} (explicit steps of its enthalpy); an implicit step would solve "
+            "T(H), which has corners at the solidus and liquidus, by Newton's method",
+        )
+    if problem.probes:
+        raise SpecError(
+            "probes",
+            "probes are not read from a run with a phase change; read the field at the "
+            "particles (result.x, result.u, result.liquid_fraction)",
+        )
 
 
 def _check_moving(problem: Problem, method: Method) -> None:

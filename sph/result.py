@@ -69,7 +69,10 @@ class Result:
     sph.discretise.interfaces; None for a result without it); ``positions``
     (len(times), N, dim) the particles' positions at each stored time when they move
     (``velocity``; then ``x`` is where they end, and ``meta["disorder"]`` measures their
-    disorder at each stored time, ``sph.motion.disorder``), else None. A steady run
+    disorder at each stored time, ``sph.motion.disorder``), else None; ``enthalpy`` and
+    ``liquid_fraction`` (len(times), N) the volumetric enthalpy H and the liquid fraction f
+    at each stored time of a material that changes phase (``latent_heat``,
+    ``sph.nonlinear.phase``), else None. A steady run
     (``t_end: steady``) stores the one time inf.
     """
 
@@ -86,6 +89,8 @@ class Result:
     heat_flow: dict[str, np.ndarray] = field(default_factory=dict)
     rho_c: np.ndarray | None = None  # rho C per particle, as the solver took it
     positions: np.ndarray | None = None  # (times, N, dim) for moving particles
+    enthalpy: np.ndarray | None = None  # (times, N) volumetric enthalpy H with a phase change
+    liquid_fraction: np.ndarray | None = None  # (times, N) liquid fraction f, likewise
 
     @property
     def ok(self) -> bool:
@@ -94,8 +99,9 @@ class Result:
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write an npz atomically (``sph.atomic``): a whole file or none."""
         extra: dict[str, Any] = {} if self.rho_c is None else {"rho_c": self.rho_c}
-        if self.positions is not None:
-            extra["positions"] = self.positions
+        for name in ("positions", "enthalpy", "liquid_fraction"):
+            if getattr(self, name) is not None:
+                extra[name] = getattr(self, name)
         return atomic_write(
             path,
             lambda fh: np.savez(
@@ -173,4 +179,6 @@ class Result:
                 heat_flow=flows,
                 rho_c=data["rho_c"] if "rho_c" in data else None,
                 positions=data["positions"] if "positions" in data else None,
+                enthalpy=data["enthalpy"] if "enthalpy" in data else None,
+                liquid_fraction=data["liquid_fraction"] if "liquid_fraction" in data else None,
             )

@@ -230,6 +230,15 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
     except SpecError as err:
         return failed(spec, err, started)
     refuse_oversize(size, spec)
+    if problem.phase is not None:  # a phase change: the enthalpy method
+        from sph.nonlinear.operator import NotPositive
+        from sph.nonlinear.phase import run_phase
+        from sph.nonlinear.run import RunFailed
+
+        try:
+            return run_phase(spec, started)
+        except (RunFailed, NotPositive) as err:
+            return failed(spec, err, started)
     if problem.nonlinear:  # a material of T: the nonlinear run on the fixed geometry
         from sph.nonlinear.operator import NotPositive
         from sph.nonlinear.run import RunFailed, run_nonlinear

@@ -142,13 +142,13 @@ def run_nonlinear(spec: RunSpec, started: float) -> Result:
         if INTEGRATORS[spec.method.integrator].implicit:
             times, snapshots, status, fields = _implicit(spec, op, u0, started)
         else:
-            times, snapshots, status, fields = _explicit(spec, op, u0, started)
+            times, snapshots, status, fields = explicit(spec, op.rate, u0, started)
         u = snapshots[-1] if status == "ok" else fields.pop("last")
     meta = run_meta(spec.mapping, started, **common, **fields)
     flows: dict[str, np.ndarray] = {}
     meta["heat_imbalance"] = math.nan
     if status == "ok":
-        flows, meta["heat_imbalance"] = _heat_flows(op, snapshots, times)
+        flows, meta["heat_imbalance"] = nonlinear_heat_flows(op, snapshots, times)
     return Result(
         x=particles.x,
         u=u.copy(),
@@ -162,7 +162,7 @@ def run_nonlinear(spec: RunSpec, started: float) -> Result:
     )
 
 
-def _heat_flows(
+def nonlinear_heat_flows(
     op: NonlinearOperator, snapshots: np.ndarray, times: np.ndarray
 ) -> tuple[dict[str, np.ndarray], float]:
     """The heat leaving through each part at each stored time, from the operator frozen at
@@ -257,9 +257,16 @@ def _steady(
 # -- explicit steps ---------------------------------------------------------------------
 
 
-def _explicit(
-    spec: RunSpec, op: NonlinearOperator, u0: np.ndarray, started: float
+def explicit(
+    spec: RunSpec,
+    rate: Callable[[np.ndarray, float], tuple[np.ndarray, float]],
+    u0: np.ndarray,
+    started: float,
 ) -> tuple[np.ndarray, np.ndarray, str, dict]:
+    """du/dt = F(u, t) from u0 by the spec's Runge-Kutta tableau, ``rate(u, t)`` giving
+    F and the bound on the spectral radius of its Jacobian at u (module docstring); the
+    stored times, the states there, the status and the meta fields (``last``: the state
+    reached)."""
     method, problem = spec.method, spec.problem
     integrator = INTEGRATORS[method.integrator]
     assert integrator.tableau is not None  # sph.method refuses the others
@@ -281,7 +288,7 @@ def _explicit(
     limits: list[float] = []
     while interval < len(times):
         _check_wall(spec, started, f"at step {taken} (t = {t:.4g})")
-        k0, rho = op.rate(T, t)
+        k0, rho = rate(T, t)
         dt_limit = limit / rho if rho > 0 else math.inf
         limits.append(dt_limit)
         target = float(times[interval])
@@ -303,7 +310,7 @@ def _explicit(
         stages = [k0]
         for s in range(1, len(b)):
             y = T + dt * sum(a[s - 1][j] * stages[j] for j in range(s))
-            stages.append(op.rate(y, t + c[s] * dt)[0])
+            stages.append(rate(y, t + c[s] * dt)[0])
         T = T + dt * sum(bs * ks for bs, ks in zip(b, stages))
         taken += 1
         dts.append(dt)
