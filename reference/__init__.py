@@ -78,6 +78,12 @@ def _kirchhoff() -> ModuleType:
     return importlib.import_module("reference.kirchhoff")
 
 
+@METHODS.register("stefan")
+def _stefan() -> ModuleType:
+    """Melting or freezing of a half-line from a held wall (Neumann's solution): closed form."""
+    return importlib.import_module("reference.stefan")
+
+
 def moving_methods() -> list[str]:
     """The methods that pose a problem with a ``velocity`` (their module says ``MOVING``)."""
     return [m.name for m in METHODS.entries() if getattr(m.load(), "MOVING", False)]

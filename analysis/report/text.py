@@ -108,6 +108,7 @@ REFERENCES = {
     "exact": "the exact solution in closed form",
     "pulse": "the Gaussian pulse in its flow, in closed form",
     "kirchhoff": "the steady slab of a conductivity of T, in closed form (Kirchhoff transform)",
+    "stefan": "the melting or freezing half-line, in closed form (Neumann's similarity solution)",
 }
 
 
