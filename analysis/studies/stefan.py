@@ -1,0 +1,260 @@
+"""The enthalpy method's melting front against Neumann's solution (``reference.stefan``).
+
+A slab 0 < x < length, k = rho = C = 1, melting temperature 0, solid at T_0 <= 0, the wall
+x = 0 held at 1 from t = 0, the far end insulated; latent heat L = 1 / St (St = C (T_w -
+T_m) / L). The run stores many times, and at each the front is read from the particles
+four ways (:func:`fronts`):
+
+* ``volume``: the melted volume per unit area, a + sum_i f_i V_i / A (A the cross-section);
+  in 1D the liquid particles' cells plus the melting particle's fraction of its cell;
+* ``half``: where the liquid fraction, linearly interpolated between particles, crosses 1/2;
+* ``jumps``: a + dx x the number of particles wholly melted (f = 1), the staircase;
+* ``isotherm``: where T, linearly interpolated between particles, crosses T_m last.
+
+The enthalpy method melts one particle at a time: while the front crosses a particle's
+cell the particle absorbs its latent heat with T held at T_m (the plateau), and the
+particles beyond it see a wall at T_m that does not move; f_i, and so ``volume``, keeps
+moving, while ``jumps`` and ``isotherm`` step by dx once per particle (:func:`plateaus`
+gives each particle's melting interval against the times the exact front enters and
+leaves its cell).
+
+``python -m analysis.studies.stefan`` prints the front errors against nx per Stefan
+number, their orders, and the plateaus (docs/nonlinear-conduction.md quotes them).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+import reference
+import sph
+from reference.stefan import Neumann, setup
+from sph.problem.spec import PROBLEM_KEYS, parse_problem
+
+ESTIMATES = ("volume", "half", "jumps", "isotherm")
+
+
+def stefan_spec(
+    st: float,
+    nx: int,
+    t_end: float | None = None,
+    T_0: float = 0.0,
+    length: float | None = None,
+    stored: int = 200,
+    **method: Any,
+) -> dict:
+    """The slab of the module docstring with ``nx`` particles per unit length; t_end by
+    default the time the exact front takes to reach x = 1/2; the length by default 1 for
+    the one-phase problem (T_0 = 0: the solid stays at T_m, the far end is never felt) and
+    for the two-phase one 1/2 + 7 sqrt(alpha_2 t_end) rounded up (the erfc tail there below
+    1e-6, as reference.stefan asks); ``stored`` output times evenly over (0, t_end]."""
+    spec: dict[str, Any] = dict(
+        dim=1,
+        domain=[[0.0, 1.0]],
+        conductivity=1.0,
+        initial=T_0,
+        boundary={"x-": {"type": "dirichlet", "value": 1.0}, "x+": {"type": "neumann", "flux": 0}},
+        latent_heat=1.0 / st,
+        melting_temperature=0.0,
+        t_end=1.0,
+    )
+    solution = exact(spec)
+    if t_end is None:
+        t_end = (0.5 / (2 * solution.lam)) ** 2
+    if length is None:
+        length = 1.0 if T_0 == 0 else math.ceil(0.5 + 7 * math.sqrt(solution.alpha2 * t_end))
+    spec["domain"] = [[0.0, float(length)]]
+    spec["t_end"] = t_end
+    spec["output_times"] = [t_end * (i + 1) / stored for i in range(stored - 1)]
+    return {**spec, "nx": int(round(nx * length)), **method}
+
+
+def exact(spec: dict, check: bool = False) -> Neumann:
+    """Neumann's solution of the spec's problem (``check``: refused, as reference.stefan
+    refuses it, where the far end would feel the front by t_end)."""
+    problem = parse_problem({k: v for k, v in spec.items() if k in PROBLEM_KEYS})
+    if check:
+        reference.field(problem, None, method="stefan")
+    return setup(problem)[0]
+
+
+def fronts(result: sph.Result, T_m: float = 0.0, a: float = 0.0) -> dict[str, np.ndarray]:
+    """The front at each stored time by each of ESTIMATES (module docstring), in 1D on a
+    lattice (particles ordered along x)."""
+    assert result.liquid_fraction is not None
+    x = result.x[:, 0]
+    order = np.argsort(x)
+    x = x[order]
+    f = result.liquid_fraction[:, order]
+    T = result.snapshots[:, order]
+    V = result.volume[order]
+    dx = float(np.diff(x).mean()) if len(x) > 1 else 1.0
+    area = float(V.mean() / dx)
+    out = {name: np.zeros(len(result.times)) for name in ESTIMATES}
+    for k in range(len(result.times)):
+        out["volume"][k] = a + float(f[k] @ V) / area
+        out["jumps"][k] = a + dx * float(np.sum(f[k] >= 1.0))
+        out["half"][k] = _crossing(x, f[k], 0.5, a)
+        out["isotherm"][k] = _crossing(x, T[k], T_m, a)
+    return out
+
+
+def _crossing(x: np.ndarray, values: np.ndarray, level: float, a: float) -> float:
+    """The last x where ``values`` (falling through ``level`` with x) crosses it, linearly
+    interpolated; a where it is below everywhere, x[-1] where above."""
+    above = np.flatnonzero(values > level)
+    if not len(above):
+        return a
+    i = int(above[-1])
+    if i == len(x) - 1:
+        return float(x[-1])
+    v0, v1 = values[i], values[i + 1]
+    return float(x[i] + (v0 - level) / (v0 - v1) * (x[i + 1] - x[i]))
+
+
+def front_errors(result: sph.Result, solution: Neumann) -> dict[str, float]:
+    """The largest |front - X(t)| over the stored times after the first tenth of the run,
+    per estimate, and the mean signed error of ``volume``."""
+    times = result.times
+    X = solution.front(times)
+    later = times >= 0.1 * times[-1]
+    estimates = fronts(result, solution.T_m, solution.a)
+    out = {name: float(np.abs(v - X)[later].max()) for name, v in estimates.items()}
+    out["volume_bias"] = float((estimates["volume"] - X)[later].mean())
+    return out
+
+
+def plateaus(result: sph.Result, solution: Neumann) -> list[dict[str, float]]:
+    """Each particle that melts completely: the stored times when its f leaves 0 and
+    reaches 1, the times the exact front enters and leaves its cell, and how far its T
+    moved while it melted (0 on an isothermal plateau)."""
+    assert result.liquid_fraction is not None
+    x = result.x[:, 0]
+    times = result.times
+    dx = float(result.volume.mean())  # 1D: V = dx
+    rows = []
+    for i in np.argsort(x):
+        f = result.liquid_fraction[:, i]
+        if not (f[-1] >= 1 and f[0] < 1):
+            continue
+        start = int(np.argmax(f > 0))
+        done = int(np.argmax(f >= 1))
+        melting = (f > 0) & (f < 1)
+        span = np.ptp(result.snapshots[melting, i]) if melting.any() else math.nan
+        enter, leave = (
+            ((xe - solution.a) / (2 * solution.lam)) ** 2 / solution.alpha1
+            for xe in (x[i] - dx / 2, x[i] + dx / 2)
+        )
+        rows.append(
+            dict(
+                x=float(x[i]),
+                starts=float(times[start]),
+                ends=float(times[done]),
+                enters=float(enter),
+                leaves=float(leave),
+                T_span=float(span),
+            )
+        )
+    return rows
+
+
+def mushy_count(result: sph.Result) -> int:
+    """The most particles melting (0 < f < 1) at once over the stored times."""
+    assert result.liquid_fraction is not None
+    f = result.liquid_fraction
+    return int(((f > 0) & (f < 1)).sum(axis=1).max())
+
+
+def order(errors: list[float], nxs: list[int]) -> list[float]:
+    """log2 ratios of successive errors at doubling nx."""
+    return [
+        math.log(e0 / e1) / math.log(n1 / n0)
+        for e0, e1, n0, n1 in zip(errors, errors[1:], nxs, nxs[1:])
+    ]
+
+
+def study(
+    stefan_numbers: tuple[float, ...] = (0.1, 1.0, 10.0),
+    nxs: tuple[int, ...] = (20, 40, 80, 160),
+    T_0: float = 0.0,
+    **method: Any,
+) -> list[dict[str, Any]]:
+    """A row per (St, nx): the front errors of each estimate, the run's steps and wall time."""
+    rows = []
+    for st in stefan_numbers:
+        for nx in nxs:
+            spec = stefan_spec(st, nx, T_0=T_0, **method)
+            started = time.perf_counter()
+            result = sph.run(spec)
+            assert result.status == "ok", result.meta["message"]
+            errors = front_errors(result, exact(spec, check=True))
+            rows.append(
+                dict(
+                    st=st,
+                    nx=nx,
+                    t_end=spec["t_end"],
+                    steps=result.meta["steps"],
+                    particles=result.meta["n_particles"],
+                    mushy=mushy_count(result),
+                    wall_s=time.perf_counter() - started,
+                    drift=abs(result.meta["enthalpy_total"][-1] - result.meta["enthalpy_initial"]),
+                    **errors,
+                )
+            )
+    return rows
+
+
+def _table(rows: list[dict[str, Any]], nxs: tuple[int, ...]) -> str:
+    lines = []
+    for st in sorted({r["st"] for r in rows}):
+        mine = [r for r in rows if r["st"] == st]
+        lines.append(f"St = {st:g}, t_end = {mine[0]['t_end']:.4g}")
+        for name in (*ESTIMATES, "volume_bias"):
+            errors = [r[name] for r in mine]
+            orders = order([abs(e) for e in errors], list(nxs)) if name != "volume_bias" else []
+            lines.append(
+                f"  {name:12s} "
+                + ", ".join(f"{e:.3e}" for e in errors)
+                + ("   orders " + ", ".join(f"{o:.2f}" for o in orders) if orders else "")
+            )
+        lines.append(
+            "  particles "
+            + ", ".join(str(r["particles"]) for r in mine)
+            + "; melting at once at most "
+            + ", ".join(str(r["mushy"]) for r in mine)
+        )
+        lines.append(
+            "  steps "
+            + ", ".join(str(r["steps"]) for r in mine)
+            + "; wall "
+            + ", ".join(f"{r['wall_s']:.1f}" for r in mine)
+            + " s; |H drift| "
+            + ", ".join(f"{r['drift']:.1e}" for r in mine)
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str]) -> None:
+    nxs = tuple(int(a) for a in argv) or (20, 40, 80, 160)
+    for T_0 in (0.0, -0.5):
+        print(f"T_0 = {T_0:g} ({'one' if T_0 == 0 else 'two'}-phase), nx = {list(nxs)}")
+        print(_table(study(nxs=nxs, T_0=T_0), nxs))
+    spec = stefan_spec(1.0, 20, T_0=-0.5)
+    result = sph.run(spec)
+    print(
+        "plateaus, St = 1, T_0 = -0.5, nx = 20 (x, f leaves 0, f reaches 1, front enters, leaves)"
+    )
+    for row in plateaus(result, exact(spec))[:6]:
+        print(
+            f"  {row['x']:.3f}: {row['starts']:.4f} {row['ends']:.4f}  "
+            f"{row['enters']:.4f} {row['leaves']:.4f}  T span {row['T_span']:.1e}"
+        )
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
