@@ -89,6 +89,11 @@ def moving_methods() -> list[str]:
     return [m.name for m in METHODS.entries() if getattr(m.load(), "MOVING", False)]
 
 
+def phase_methods() -> list[str]:
+    """The methods that pose a phase change (their module says ``PHASE``)."""
+    return [m.name for m in METHODS.entries() if getattr(m.load(), "PHASE", False)]
+
+
 def solve(
     problem: Mapping[str, Any] | Problem,
     points: ArrayLike,
@@ -121,6 +126,12 @@ def field(
             "velocity",
             f"method {method!r} solves the heat equation in a material at rest; for a "
             f"moving one use {' or '.join(moving_methods())}",
+        )
+    if problem.phase is not None and not getattr(module, "PHASE", False):
+        raise SpecError(
+            "latent_heat",
+            f"method {method!r} solves the heat equation without a phase change; for "
+            f"melting and freezing use {' or '.join(phase_methods())}",
         )
     times = check_times(times, problem)
     options = check_options(method, options, module.defaults(problem))

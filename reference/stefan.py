@@ -67,6 +67,7 @@ from reference.common import Solution, finite_solution
 from sph.problem.errors import SpecError
 from sph.problem.spec import Problem, Regions
 
+PHASE = True  # poses a problem with a phase change (reference.field)
 TAIL = 1e-6  # phase 2's departure from T_0 at the far end, relative to |T_w - T_0|
 SAMPLES = 33  # temperatures per phase at which a conductivity of T must be constant
 CONSTANT = 1e-12  # ... to this relative spread

@@ -233,27 +233,56 @@ def _table(rows: list[dict[str, Any]], nxs: tuple[int, ...]) -> str:
             + ", ".join(str(r["steps"]) for r in mine)
             + "; wall "
             + ", ".join(f"{r['wall_s']:.1f}" for r in mine)
-            + " s; |H drift| "
+            + " s; H gained through the wall "
             + ", ".join(f"{r['drift']:.1e}" for r in mine)
         )
     return "\n".join(lines)
 
 
+def staircase(result: sph.Result, solution: Neumann) -> dict[str, float]:
+    """How the front moves particle by particle: the most particles melting at once, the
+    share of the run (after its first tenth) with none melting, and, relative to each
+    cell's crossing time by the exact front, the pause between one particle's end of
+    melting and the next one's start (negative: they overlap) and how long before the
+    exact front leaves its cell each particle ends (its lag), as (min, max)."""
+    assert result.liquid_fraction is not None
+    f = result.liquid_fraction
+    melting = ((f > 0) & (f < 1)).sum(axis=1)
+    later = result.times >= 0.1 * result.times[-1]
+    rows = plateaus(result, solution)[1:]  # the first starts at the wall
+    crossing = [r["leaves"] - r["enters"] for r in rows]
+    pauses = [(b["starts"] - a["ends"]) / c for a, b, c in zip(rows, rows[1:], crossing[1:])]
+    lags = [(r["leaves"] - r["ends"]) / c for r, c in zip(rows, crossing)]
+    return dict(
+        most=int(melting.max()),
+        idle=float((melting[later] == 0).mean()),
+        pause=(min(pauses), max(pauses)),
+        lag=(min(lags), max(lags)),
+        T_span=max(r["T_span"] for r in rows),
+    )
+
+
 def main(argv: list[str]) -> None:
+    """``python -m analysis.studies.stefan [--operator NAME] [nx ...]``"""
+    method = {}
+    if argv[:1] == ["--operator"]:
+        method["operator"] = argv[1]
+        argv = argv[2:]
     nxs = tuple(int(a) for a in argv) or (20, 40, 80, 160)
     for T_0 in (0.0, -0.5):
-        print(f"T_0 = {T_0:g} ({'one' if T_0 == 0 else 'two'}-phase), nx = {list(nxs)}")
-        print(_table(study(nxs=nxs, T_0=T_0), nxs))
-    spec = stefan_spec(1.0, 20, T_0=-0.5)
-    result = sph.run(spec)
-    print(
-        "plateaus, St = 1, T_0 = -0.5, nx = 20 (x, f leaves 0, f reaches 1, front enters, leaves)"
-    )
-    for row in plateaus(result, exact(spec))[:6]:
-        print(
-            f"  {row['x']:.3f}: {row['starts']:.4f} {row['ends']:.4f}  "
-            f"{row['enters']:.4f} {row['leaves']:.4f}  T span {row['T_span']:.1e}"
-        )
+        print(f"T_0 = {T_0:g} ({'one' if T_0 == 0 else 'two'}-phase), nx = {list(nxs)}, {method}")
+        print(_table(study(nxs=nxs, T_0=T_0, **method), nxs))
+    print("staircase at nx = 20, 4000 stored times (pause and lag per cell crossing time)")
+    for T_0 in (0.0, -0.5):
+        for st in (0.1, 1.0, 10.0):
+            spec = stefan_spec(st, 20, T_0=T_0, stored=4000, **method)
+            stats = staircase(sph.run(spec), exact(spec))
+            print(
+                f"  T_0 = {T_0:g}, St = {st:g}: at once {stats['most']}, none melting "
+                f"{stats['idle']:.3f} of the run, pause {stats['pause'][0]:.3f} .. "
+                f"{stats['pause'][1]:.3f}, lag {stats['lag'][0]:.3f} .. {stats['lag'][1]:.3f}, "
+                f"T span while melting {stats['T_span']:.1e}"
+            )
 
 
 if __name__ == "__main__":

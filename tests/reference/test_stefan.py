@@ -165,3 +165,11 @@ def test_the_far_tail_is_reported_and_bounded():
     expected = math.erfc(6 / (2 * math.sqrt(0.1))) / math.erfc(lam) * 0.5 / 1.5
     assert sol.meta["far_tail"] == pytest.approx(expected, rel=1e-12)
     assert sol.u[0, 0] == pytest.approx(-0.5, abs=1e-30)
+
+
+@pytest.mark.parametrize("method", ["analytic", "fd", "fem"])
+def test_the_other_references_refuse_a_phase_change(method):
+    with pytest.raises(SpecError) as refused:
+        reference.solve(half_line(), np.array([[0.5]]), method=method)
+    assert refused.value.key == "latent_heat"
+    assert "stefan" in str(refused.value)
