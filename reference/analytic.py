@@ -113,6 +113,9 @@ SERIES = {
     "dirichlet": _value,
     "neumann": _flux,
     "robin": Refusal(f"has no series for a robin side {NO_SERIES}; use method 'fd' or 'fem'"),
+    "radiation": Refusal(
+        "has no series for a radiation side (its flux is nonlinear in the wall temperature)"
+    ),
     "periodic": Refusal(
         "takes a periodic side only as a pair on one axis with constant data elsewhere"
     ),

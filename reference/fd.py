@@ -104,6 +104,9 @@ PYPDE = {
     "neumann": _derivative,
     "robin": _mixed,
     "periodic": _periodic,
+    "radiation": Refusal(
+        "poses linear walls only; a radiation side's flux is nonlinear in the wall temperature"
+    ),
     PATCHES: Refusal(
         "has no single py-pde condition for a side of patches; its ghost cells take their "
         "patches' rules (Wall)"

@@ -445,6 +445,9 @@ FEM_TERMS = {
     "dirichlet": _fix,
     "neumann": _flux,
     "robin": _robin,
+    "radiation": Refusal(
+        "assembles linear walls only; a radiation side's flux is nonlinear in the wall temperature"
+    ),
     "periodic": Refusal(
         "has no periodic sides (its box meshes are not joined across them); use method 'fd'"
     ),

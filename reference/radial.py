@@ -165,6 +165,7 @@ WALLS = {
     "dirichlet": DirichletWall,
     "neumann": NeumannWall,
     "robin": RobinWall,
+    "radiation": Refusal(f"{ONE_PER_WALL}, not a radiation wall (nonlinear in its temperature)"),
     "periodic": Refusal(
         f"{ONE_PER_WALL}, not a periodic wall (periodic sides are a box's); use method 'fem'"
     ),

@@ -99,7 +99,7 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             "periodic, or use another operator",
         )
     _check_pair_conductivity(problem, method)
-    if problem.nonlinear:
+    if problem.nonlinear or problem.radiates:
         _check_nonlinear(problem, method)
     if problem.phase is not None:
         _check_phase(problem, method)
@@ -135,13 +135,15 @@ def _check_pair_conductivity(problem: Problem, method: Method) -> None:
 
 
 def _check_nonlinear(problem: Problem, method: Method) -> None:
-    """Refuse, naming the key, what the nonlinear run (a material of T) does not support."""
+    """Refuse, naming the key, what the nonlinear run (a material of T, a radiation wall)
+    does not support."""
     operator = OPERATORS[method.operator]
     if not operator.pairwise or operator.constant_conductivity:
         able = [o.name for o in OPERATORS.entries() if o.pairwise and not o.constant_conductivity]
         raise SpecError(
             "operator",
-            f"{method.operator}: a material of T takes an operator whose weights are pair "
+            f"{method.operator}: a material of T or a radiation wall takes an operator whose "
+            "weights are pair "
             f"terms k_ij x geometry (one of {', '.join(able)})",
         )
     integrator = INTEGRATORS[method.integrator]
@@ -149,15 +151,30 @@ def _check_nonlinear(problem: Problem, method: Method) -> None:
         able = [i.name for i in INTEGRATORS.entries() if i.tableau is not None]
         raise SpecError(
             "integrator",
-            f"{method.integrator}: a material of T is stepped by {', '.join(able)} or "
+            f"{method.integrator}: a material of T or a radiation wall is stepped by "
+            f"{', '.join(able)} or "
             "crank_nicolson (Newton's method at each step)",
         )
     if problem.probes:
         raise SpecError(
             "probes",
-            "probes are not read from a run whose material depends on T; read the field at "
+            "probes are not read from a nonlinear run (a material of T, a radiation wall); "
+            "read the field at "
             "the particles (result.x, result.u)",
         )
+    if problem.radiates:
+        if isinstance(problem.conductivity, Regions):
+            raise SpecError(
+                "materials",
+                "a radiation wall is modelled for one material here (the nonlinear run takes "
+                "the harmonic mean of a pair, not the series conductance across an interface)",
+            )
+        if problem.shape is not None or method.ghosts != "mirror":
+            raise SpecError(
+                "ghosts",
+                "a radiation wall's ghosts are mirror images on a box (each solves its "
+                "wall's quartic); use ghosts: mirror on a box domain",
+            )
     for name, side, condition in problem.parts():
         if condition.periodic or condition.fixes_value:
             continue
@@ -166,11 +183,12 @@ def _check_nonlinear(problem: Problem, method: Method) -> None:
             and condition.datum is not None
             and condition.datum.constant == 0.0
         )
-        if not insulated:
+        if problem.nonlinear and not insulated:
             raise SpecError(
                 f"boundary.{side}",
                 f"{name} is {condition.describe()}: with a conductivity of T the walls are "
-                "dirichlet, insulated (neumann, flux 0) or periodic",
+                "dirichlet, insulated (neumann, flux 0) or periodic (a heat flux, convective "
+                "or radiating wall needs k at the unknown wall temperature)",
             )
 
 

@@ -239,7 +239,7 @@ def _run(spec: RunSpec, progress: bool | None, started: float) -> Result:
             return run_phase(spec, started)
         except (RunFailed, NotPositive) as err:
             return failed(spec, err, started)
-    if problem.nonlinear:  # a material of T: the nonlinear run on the fixed geometry
+    if problem.nonlinear or problem.radiates:  # the nonlinear run on the fixed geometry
         from sph.nonlinear.operator import NotPositive
         from sph.nonlinear.run import RunFailed, run_nonlinear
 

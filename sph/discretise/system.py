@@ -153,13 +153,18 @@ class PairGeometry:
     volume: np.ndarray  # V_i of the real particles
 
 
-def pair_geometry(problem: Problem, method: Method, particles: Particles) -> PairGeometry:
+def pair_geometry(
+    problem: Problem, method: Method, particles: Particles, conductivity: np.ndarray | None = None
+) -> PairGeometry:
     """The geometric weights of the pairwise operator ``method.operator``: its weights with a
     unit material, which scale by k_ij / (rho_i C_i) (each pairwise operator is linear in
-    k_ij and divides by rho_i C_i). The ghosts' rules take k = 1: the walls they model
-    (dirichlet, insulated, periodic: ``sph.method``) do not depend on k."""
+    k_ij and divides by rho_i C_i). The ghosts' rules take the particles' ``conductivity``
+    (a material independent of T, whose flux and convective walls' rules divide by k), or
+    k = 1: the walls of a material of T (dirichlet, insulated, periodic: ``sph.method``) do
+    not depend on k."""
     n = len(particles.x)
-    ghosts, sources, row, col, h_all = neighbourhood(problem, method, particles, np.ones(n))
+    k = np.ones(n) if conductivity is None else conductivity
+    ghosts, sources, row, col, h_all = neighbourhood(problem, method, particles, k)
     xij = particles.x[row] - sources[col]
     ones = np.ones(len(sources))
     pairs = Pairs(

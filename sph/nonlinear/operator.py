@@ -30,13 +30,17 @@ of the expression (step FD_STEP x max(1, |T|)); for kirchhoff, the derivatives o
 integral, k(T_j) and -k(T_i) (the quadrature's own derivative differs by its error, zero
 for a polynomial k of degree below 2 GAUSS_POINTS). rho C(T) and its derivative likewise.
 
+A radiation wall's ghosts solve its quartic in the wall temperature at each evaluation
+(``sph.nonlinear.radiation``): their data are the fluxes of the state, and their rows
+of dT_ghost / dT the rule's scaled by du_g / du_p.
+
 A conductivity, density or heat capacity that is not finite and positive at a temperature
 reached raises :class:`NotPositive` naming its key and that temperature.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -44,6 +48,8 @@ import scipy.sparse as sp
 from sph.discretise.assembly import LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.interfaces import pair_rule
 from sph.discretise.system import PairGeometry
+from sph.nonlinear.errors import NotPositive
+from sph.nonlinear.radiation import radiation_ghosts
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression
 from sph.problem.method_keys import Method
@@ -54,10 +60,6 @@ _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_POINTS)
 NODES, WEIGHTS = (_NODES + 1) / 2, _WEIGHTS / 2  # on [0, 1]
 FD_STEP = 1e-6  # the central difference of k(T), relative to max(1, |T|)
 CONSTANTS = 1e-9  # a kirchhoff ghost rule's sum S + sum G may differ from 1 by this
-
-
-class NotPositive(SpecError):
-    """A material value is not finite and positive at a temperature reached."""
 
 
 def _checked(key: str, values: np.ndarray, T: np.ndarray, expression: Expression) -> np.ndarray:
@@ -101,8 +103,17 @@ class NonlinearOperator:
         self.ghost = self.col >= self.n
         self.source_of = np.concatenate([np.arange(self.n), ghosts.source])  # col -> real
         self.x_real = geo.x[: self.n]
+        self.radiation = radiation_ghosts(problem, geometry)
+        # a material independent of T (here for a radiation wall): each ghost takes the
+        # conductivity of its real particle, as in the linear runs and the walls' rules
+        self._k_fixed = (
+            None
+            if problem.nonlinear
+            else self._material("conductivity", self.x_real, np.zeros(self.n))[self.source_of]
+        )
         self.constant_data = not problem.unsteady_data
-        self._offsets = ghosts.offset if self.constant_data else None
+        self._offsets = ghosts.offset if self.constant_data and self.radiation is None else None
+        self._data = ghosts.data.values(0.0) if self.constant_data else None
         self._source = problem.source_values(self.x_real, 0.0) if self.constant_data else None
         if self.rule == "kirchhoff":
             self._kirchhoff_entries()
@@ -141,12 +152,38 @@ class NonlinearOperator:
         return self._derivative("density", x, T) * C + rho * self._derivative("heat_capacity", x, T)
 
     def _k(self, T_all: np.ndarray) -> np.ndarray:
+        if self._k_fixed is not None:
+            return self._k_fixed
         return self._material("conductivity", self.geometry.x, T_all)
 
     # -- data --------------------------------------------------------------------------
 
-    def offsets(self, t: float) -> np.ndarray:
-        return self._offsets if self._offsets is not None else self.geometry.ghosts.offsets(t)
+    def wall_data(self, T: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray | None]:
+        """The ghosts' wall data d at time t, each radiation datum replaced by its flux at
+        the state T, and the radiation ghosts' factors du_g / du_p (None without)
+        (``sph.nonlinear.radiation``)."""
+        base = self._data if self._data is not None else self.geometry.ghosts.data.values(t)
+        if self.radiation is None:
+            return base, None
+        return self.radiation.data(T, base, self.S, self.geometry.ghosts.G)
+
+    def offsets(self, t: float, T: np.ndarray | None = None) -> np.ndarray:
+        """The ghosts' offsets G d at time t (with a radiation wall: at the state T)."""
+        if self._offsets is not None:
+            return self._offsets
+        if self.radiation is None:
+            return self.geometry.ghosts.offsets(t)
+        assert T is not None, "a radiation wall's offsets depend on the state"
+        return self.geometry.ghosts.G @ self.wall_data(T, t)[0]
+
+    def ghost_rule(self, T: np.ndarray, t: float) -> sp.csr_matrix:
+        """dT_ghost / dT at the state: the ghosts' linear rule S, with a radiation wall its
+        rows scaled by the factors of its reflections."""
+        if self.radiation is None:
+            return self.S
+        factor = self.wall_data(T, t)[1]
+        assert factor is not None
+        return self.radiation.ghost_jacobian(self.S, factor)
 
     def source(self, t: float) -> np.ndarray:
         if self._source is not None:
@@ -157,7 +194,7 @@ class NonlinearOperator:
         """Real then ghost temperatures, each ghost by its (linear) wall rule."""
         if not len(self.geometry.ghosts):
             return T
-        return np.concatenate([T, self.S @ T + self.offsets(t)])
+        return np.concatenate([T, self.S @ T + self.offsets(t, T)])
 
     # -- kirchhoff ---------------------------------------------------------------------
 
@@ -291,7 +328,7 @@ class NonlinearOperator:
             B = sp.csr_matrix(
                 (d_other[ghost], (row[ghost], col[ghost] - n)), shape=(n, self.S.shape[0])
             )
-            J = J + B @ self.S
+            J = J + B @ self.ghost_rule(T, e.t)
         return (J + sp.diags(np.bincount(row, weights=d_own, minlength=n))).tocsr()
 
     def rate_jacobian(self, T: np.ndarray, e: Evaluation) -> sp.csr_matrix:
@@ -316,7 +353,7 @@ class NonlinearOperator:
             self.n,
             self.geometry.ghosts,
         )
-        return A, B @ self.offsets(0.0) + self.source(0.0)
+        return A, B @ self.offsets(0.0, T) + self.source(0.0)
 
     def frozen(self, T: np.ndarray, t: float = 0.0) -> LinearSystem:
         """du/dt = A u + b with the material frozen at the state T: A u + b = F(u) at u = T
@@ -335,6 +372,7 @@ class NonlinearOperator:
             geo.ghosts,
         )
         capacity = e.c * geo.volume
+        data = self.wall_data(T, t)[0]
         flow = boundary_flow(
             self.row,
             self.col,
@@ -346,4 +384,6 @@ class NonlinearOperator:
             lambda time: float(self.source(time) @ geo.volume),
             True,
         )
-        return LinearSystem(A=A, b=B @ self.offsets(t) + e.source / e.c, flow=flow)
+        if self.radiation is not None:  # the fluxes of the state, not T_inf, are its data
+            flow = replace(flow, data=lambda _time: data)
+        return LinearSystem(A=A, b=B @ self.offsets(t, T) + e.source / e.c, flow=flow)

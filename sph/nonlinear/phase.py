@@ -60,7 +60,7 @@ from sph.integrate.stability import gershgorin, spectrum_bounds
 from sph.method import RunSpec
 from sph.nonlinear.enthalpy import EnthalpyMap
 from sph.nonlinear.operator import NonlinearOperator, NotPositive
-from sph.nonlinear.run import RunFailed, explicit, nonlinear_heat_flows
+from sph.nonlinear.run import RunFailed, explicit, nonlinear_heat_flows, wall_conductivity
 from sph.problem.errors import SpecError
 from sph.result import Result, run_meta
 
@@ -110,7 +110,9 @@ def _nonlinear(
     spec: RunSpec, particles: Particles, T0: np.ndarray
 ) -> tuple[np.ndarray, Callable[[EnthalpyMap], Rate], Flows, dict]:
     """rho C, the rate of H and the heat flows by the nonlinear operator (k of T)."""
-    geometry = pair_geometry(spec.problem, spec.method, particles)
+    geometry = pair_geometry(
+        spec.problem, spec.method, particles, wall_conductivity(spec, particles)
+    )
     op = NonlinearOperator(spec.problem, spec.method, geometry)
     c = op.capacity(T0)  # rho and C do not depend on T here (sph.problem.spec)
 
@@ -138,7 +140,8 @@ def run_phase(spec: RunSpec, started: float) -> Result:
     try:
         particles = _particles(spec)
         T0 = problem.initial_values(particles.x)
-        route = _nonlinear(spec, particles, T0) if problem.nonlinear else _linear(spec, particles)
+        nonlinear = problem.nonlinear or problem.radiates
+        route = _nonlinear(spec, particles, T0) if nonlinear else _linear(spec, particles)
     except NotPositive:
         raise
     except SpecError as err:  # refused for these particles (too few neighbours, ...)

@@ -14,7 +14,10 @@ by Newton's method with a backtracking line search (docs/nonlinear-conduction.md
   state's size; the first two steps are each two backward-Euler half steps (the
   Rannacher start of the linear runs). ``dt: auto`` is t_end / 100.
 * ``t_end: steady``: R(T) = 0 by Newton's method from the linear initial guess (the steady
-  state of the operator frozen at the ``initial`` field), each step halved until the 2-norm
+  state of the operator frozen at the ``initial`` field; with a radiation wall the
+  ``initial`` field itself, whose first Newton step takes the radiation's tangent there,
+  where a flux frozen at the initial wall temperature can put the wall below 0 K),
+  each step halved until the 2-norm
   of R falls by at least ARMIJO of the step's fraction (backtracking line search), until
   the relative residual max|R| / (size of R's terms) is below STEADY_TOL at an iterate
   that the last step changed by at most STEADY_STEP of max|T| (then the error, which
@@ -108,8 +111,17 @@ def build(spec: RunSpec) -> tuple[Particles, NonlinearOperator, int]:
         method.resolution,
         GHOSTS[method.ghosts].clearance,
     )
-    geometry = pair_geometry(spec.problem, method, particles)
+    geometry = pair_geometry(spec.problem, method, particles, wall_conductivity(spec, particles))
     return particles, NonlinearOperator(spec.problem, method, geometry), len(geometry.row)
+
+
+def wall_conductivity(spec: RunSpec, particles: Particles) -> np.ndarray | None:
+    """k at the particles for the ghosts' rules of a material independent of T (its flux,
+    convective and radiating walls divide by it), None for a material of T."""
+    problem = spec.problem
+    if problem.nonlinear:
+        return None
+    return problem.material(particles.x)[0]
 
 
 def run_nonlinear(spec: RunSpec, started: float) -> Result:
@@ -185,8 +197,11 @@ def _steady(
     spec: RunSpec, op: NonlinearOperator, u0: np.ndarray, started: float
 ) -> tuple[np.ndarray, str, dict]:
     solve = _solver(spec, op.n)
-    A, b = op.linear_guess(u0)
-    T = solve(A, -b)  # the linear initial guess
+    if op.radiation is None:
+        A, b = op.linear_guess(u0)
+        T = solve(A, -b)  # the linear initial guess
+    else:  # Newton's first step from the initial field takes the radiation's tangent
+        T = u0.copy()
     residuals: list[float] = []
     steps: list[float] = []
     status, message = "failed", ""

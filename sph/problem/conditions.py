@@ -62,6 +62,7 @@ class Condition:
     datum_key: ClassVar[str | None] = None  # the spec key of the datum g of ``rule``
     anchors: ClassVar[bool] = True  # ties u to a level (a steady state is unique with one)
     periodic: ClassVar[bool] = False  # the side wraps round to its partner (no wall)
+    nonlinear: ClassVar[bool] = False  # its flux depends on the wall temperature (radiation)
 
     datum: Expression | None = None
     where: Expression | None = None  # the part of the side it holds on (a patch)
@@ -228,6 +229,77 @@ class Robin(Condition):
 
     def describe(self):
         return f"-k du/dn = {self.h:g} (u - {self.datum.text})"
+
+
+SIGMA = 5.670374419e-8  # the Stefan-Boltzmann constant, W m^-2 K^-4 (CODATA 2018, exact)
+
+
+@CONDITIONS.register("radiation")
+@dataclass(frozen=True)
+class Radiation(Condition):
+    """-k du/dn = emissivity sigma (u^4 - T_inf^4) on the side: a grey wall radiating to
+    surroundings at T_inf, temperatures absolute (kelvin).
+
+    Its ghost rule is nonlinear: the flux depends on the wall temperature. ``rule`` gives
+    its linear part, the symmetric image of neumann, u_g = u_s - 2 d q / k_s, whose datum
+    q (the flux) the nonlinear run fills in from the state
+    (``sph.nonlinear.operator.NonlinearOperator``): with u_w = (u_s + u_g) / 2 and
+    beta = emissivity sigma d / k_s, the flux balance is the quartic
+    beta u_w^4 + u_w = u_s + beta T_inf^4 in the wall temperature."""
+
+    keys: ClassVar[tuple[str, ...]] = ("type", "emissivity", "T_inf")
+    fixes_value: ClassVar[bool] = False
+    datum_key: ClassVar[str] = "T_inf"
+    nonlinear: ClassVar[bool] = True
+
+    emissivity: float = 1.0
+
+    @classmethod
+    def parse(cls, key, spec, dim):
+        if "emissivity" not in spec:
+            raise SpecError(f"{key}.emissivity", "a radiation condition needs its emissivity")
+        emissivity = number(f"{key}.emissivity", spec["emissivity"], positive=True)
+        if emissivity > 1:
+            raise SpecError(
+                f"{key}.emissivity", f"must be in (0, 1] (a grey surface), got {emissivity:g}"
+            )
+        if "T_inf" not in spec:
+            raise SpecError(
+                f"{key}.T_inf",
+                "a radiation condition needs T_inf, the absolute temperature (K) of the "
+                "surroundings it radiates to",
+            )
+        datum = _datum(key, spec, "T_inf", dim)
+        if datum.constant is not None and datum.constant < 0:
+            raise SpecError(
+                f"{key}.T_inf",
+                f"{datum.constant:g} is a negative absolute temperature: radiation takes "
+                "kelvin temperatures (>= 0)",
+            )
+        return cls(emissivity=emissivity, datum=datum)
+
+    def data(self, points, t=0.0):
+        values = super().data(points, t)
+        if np.any(values < 0):
+            raise SpecError(
+                f"boundary.{self.datum_key}",
+                f"{shown(self.datum.text)} is {values.min():g} on the wall at t = {t:g}: a "
+                "negative absolute temperature (radiation takes kelvin temperatures)",
+            )
+        return values
+
+    def rule(self, distance, conductivity):
+        """The linear part: neumann's symmetric image with the flux as its datum."""
+        return np.ones_like(distance), -2 * distance / conductivity
+
+    def at_wall(self, conductivity):
+        raise SpecError(
+            "ghosts",
+            "a radiation wall's condition is nonlinear in the wall temperature: use ghosts: mirror",
+        )
+
+    def describe(self):
+        return f"-k du/dn = {self.emissivity:g} sigma (u^4 - {self.datum.text}^4)"
 
 
 @CONDITIONS.register("periodic")

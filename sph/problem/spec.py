@@ -112,6 +112,12 @@ class Problem:
         )
 
     @property
+    def radiates(self) -> bool:
+        """True when a wall's flux depends on its temperature (``radiation``): the nonlinear
+        run (``sph.nonlinear``) solves it."""
+        return any(c.nonlinear for _n, _s, c in self.parts())
+
+    @property
     def unsteady_data(self) -> bool:
         """True when a wall datum or the source depends on t (b of du/dt = A u + b varies)."""
         data = [p.datum for c in self.boundary.values() for p in c.patches] + [self.source]
@@ -634,6 +640,22 @@ def problem_from(spec: Mapping) -> Problem:
     if phases is not None:
         problem = replace(problem, phase=phases)
         _phase_material(problem)
+    if problem.radiates and problem.initial.constant is not None and problem.initial.constant < 0:
+        raise SpecError(
+            "initial",
+            f"{problem.initial.constant:g} is a negative absolute temperature: with a "
+            "radiation wall the temperatures are kelvin (>= 0)",
+        )
+    for _name, side, condition in problem.parts() if problem.radiates else ():
+        datum = condition.datum
+        if condition.fixes_value and datum is not None and (datum.constant or 0.0) < 0:
+            raise SpecError(
+                f"boundary.{side}.value",
+                f"{datum.constant:g} is a negative absolute temperature: with a radiation "
+                "wall the temperatures are kelvin (>= 0)",
+            )
+    if "velocity" in spec and problem.radiates:
+        raise SpecError("velocity", "a radiation wall is solved for a material at rest here")
     if "velocity" in spec and problem.phase is not None:
         raise SpecError(
             "velocity",

@@ -27,6 +27,7 @@ EXAMPLES = {
     "neumann": {"type": "neumann", "flux": 1.0},
     "robin": {"type": "robin", "h": 2.0, "T_inf": 1.0},
     "periodic": {"type": "periodic"},
+    "radiation": {"type": "radiation", "emissivity": 0.8, "T_inf": 300.0},
     "patches": [
         {"type": "dirichlet", "value": 1.0, "where": "y < 0.5"},
         {"type": "neumann", "flux": 0.5},

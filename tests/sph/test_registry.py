@@ -73,6 +73,7 @@ CONDITION_EXAMPLES = {
     "neumann": {"flux": 1.0},
     "robin": {"h": 2.0, "T_inf": 1.0},
     "periodic": {},
+    "radiation": {"emissivity": 0.8, "T_inf": 300.0},
 }
 
 
