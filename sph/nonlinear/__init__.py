@@ -1,9 +1,12 @@
-"""The nonlinear heat equation rho C(T) T_t = div(k(T) grad T) + s on particles at rest.
+"""The nonlinear heat equation rho C(T) T_t = div(k(T) grad T) + s on particles at rest,
+phase change and radiation walls.
 
 A pairwise operator's weight is the pair's conductivity times a geometric part,
 w_ij = k_ij g_ij / (rho_i C_i), so the geometry is assembled once
 (``sph.discretise.system.pair_geometry``) and only k_ij and rho C are recomputed at each
 evaluation of du/dt = F(T) (``operator.NonlinearOperator``); ``run.run_nonlinear`` steps it
-explicitly or by Newton's method, or solves its steady state by Newton's method
+explicitly or by Newton's method, or solves its steady state by Newton's method. A
+radiation wall's ghosts solve their wall's quartic at each evaluation (``radiation``). A
+phase change steps the volumetric enthalpy H with T = T(H) (``enthalpy``, ``phase``)
 (docs/nonlinear-conduction.md).
 """
