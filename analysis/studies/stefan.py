@@ -37,6 +37,11 @@ from reference.stefan import Neumann, setup
 from sph.problem.spec import PROBLEM_KEYS, parse_problem
 
 ESTIMATES = ("volume", "half", "jumps", "isotherm")
+TIMES = (
+    0.3,
+    0.6,
+    0.9,
+)  # shares of the run at which the front's signed error is given (X/2 = sqrt(share): off the cell edges, where a subcooled run pauses on a whole particle count)
 
 
 def stefan_spec(
@@ -126,6 +131,9 @@ def front_errors(result: sph.Result, solution: Neumann) -> dict[str, float]:
     estimates = fronts(result, solution.T_m, solution.a)
     out = {name: float(np.abs(v - X)[later].max()) for name, v in estimates.items()}
     out["volume_bias"] = float((estimates["volume"] - X)[later].mean())
+    for share in TIMES:  # the melted volume's signed error at these shares of the run
+        at = int(np.argmin(np.abs(times - share * times[-1])))
+        out[f"volume@{share:g}"] = float(estimates["volume"][at] - X[at])
     return out
 
 
@@ -214,9 +222,9 @@ def _table(rows: list[dict[str, Any]], nxs: tuple[int, ...]) -> str:
     for st in sorted({r["st"] for r in rows}):
         mine = [r for r in rows if r["st"] == st]
         lines.append(f"St = {st:g}, t_end = {mine[0]['t_end']:.4g}")
-        for name in (*ESTIMATES, "volume_bias"):
+        for name in (*ESTIMATES, "volume_bias", *(f"volume@{share:g}" for share in TIMES)):
             errors = [r[name] for r in mine]
-            orders = order([abs(e) for e in errors], list(nxs)) if name != "volume_bias" else []
+            orders = order([abs(e) for e in errors], list(nxs)) if name in ESTIMATES else []
             lines.append(
                 f"  {name:12s} "
                 + ", ".join(f"{e:.3e}" for e in errors)
