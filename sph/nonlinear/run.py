@@ -14,7 +14,10 @@ by Newton's method with a backtracking line search (docs/nonlinear-conduction.md
   state's size; the first two steps are each two backward-Euler half steps (the
   Rannacher start of the linear runs). ``dt: auto`` is t_end / 100.
 * ``t_end: steady``: R(T) = 0 by Newton's method from the linear initial guess (the steady
-  state of the operator frozen at the ``initial`` field), each step halved until the 2-norm
+  state of the operator frozen at the ``initial`` field; with a radiation wall the
+  ``initial`` field itself, whose first Newton step takes the radiation's tangent there,
+  where a flux frozen at the initial wall temperature can put the wall below 0 K),
+  each step halved until the 2-norm
   of R falls by at least ARMIJO of the step's fraction (backtracking line search), until
   the relative residual max|R| / (size of R's terms) is below STEADY_TOL at an iterate
   that the last step changed by at most STEADY_STEP of max|T| (then the error, which
@@ -108,8 +111,17 @@ def build(spec: RunSpec) -> tuple[Particles, NonlinearOperator, int]:
         method.resolution,
         GHOSTS[method.ghosts].clearance,
     )
-    geometry = pair_geometry(spec.problem, method, particles)
+    geometry = pair_geometry(spec.problem, method, particles, wall_conductivity(spec, particles))
     return particles, NonlinearOperator(spec.problem, method, geometry), len(geometry.row)
+
+
+def wall_conductivity(spec: RunSpec, particles: Particles) -> np.ndarray | None:
+    """k at the particles for the ghosts' rules of a material independent of T (its flux,
+    convective and radiating walls divide by it), None for a material of T."""
+    problem = spec.problem
+    if problem.nonlinear:
+        return None
+    return problem.material(particles.x)[0]
 
 
 def run_nonlinear(spec: RunSpec, started: float) -> Result:
@@ -142,13 +154,13 @@ def run_nonlinear(spec: RunSpec, started: float) -> Result:
         if INTEGRATORS[spec.method.integrator].implicit:
             times, snapshots, status, fields = _implicit(spec, op, u0, started)
         else:
-            times, snapshots, status, fields = _explicit(spec, op, u0, started)
+            times, snapshots, status, fields = explicit(spec, op.rate, u0, started)
         u = snapshots[-1] if status == "ok" else fields.pop("last")
     meta = run_meta(spec.mapping, started, **common, **fields)
     flows: dict[str, np.ndarray] = {}
     meta["heat_imbalance"] = math.nan
     if status == "ok":
-        flows, meta["heat_imbalance"] = _heat_flows(op, snapshots, times)
+        flows, meta["heat_imbalance"] = nonlinear_heat_flows(op, snapshots, times)
     return Result(
         x=particles.x,
         u=u.copy(),
@@ -162,7 +174,7 @@ def run_nonlinear(spec: RunSpec, started: float) -> Result:
     )
 
 
-def _heat_flows(
+def nonlinear_heat_flows(
     op: NonlinearOperator, snapshots: np.ndarray, times: np.ndarray
 ) -> tuple[dict[str, np.ndarray], float]:
     """The heat leaving through each part at each stored time, from the operator frozen at
@@ -185,8 +197,11 @@ def _steady(
     spec: RunSpec, op: NonlinearOperator, u0: np.ndarray, started: float
 ) -> tuple[np.ndarray, str, dict]:
     solve = _solver(spec, op.n)
-    A, b = op.linear_guess(u0)
-    T = solve(A, -b)  # the linear initial guess
+    if op.radiation is None:
+        A, b = op.linear_guess(u0)
+        T = solve(A, -b)  # the linear initial guess
+    else:  # Newton's first step from the initial field takes the radiation's tangent
+        T = u0.copy()
     residuals: list[float] = []
     steps: list[float] = []
     status, message = "failed", ""
@@ -257,9 +272,16 @@ def _steady(
 # -- explicit steps ---------------------------------------------------------------------
 
 
-def _explicit(
-    spec: RunSpec, op: NonlinearOperator, u0: np.ndarray, started: float
+def explicit(
+    spec: RunSpec,
+    rate: Callable[[np.ndarray, float], tuple[np.ndarray, float]],
+    u0: np.ndarray,
+    started: float,
 ) -> tuple[np.ndarray, np.ndarray, str, dict]:
+    """du/dt = F(u, t) from u0 by the spec's Runge-Kutta tableau, ``rate(u, t)`` giving
+    F and the bound on the spectral radius of its Jacobian at u (module docstring); the
+    stored times, the states there, the status and the meta fields (``last``: the state
+    reached)."""
     method, problem = spec.method, spec.problem
     integrator = INTEGRATORS[method.integrator]
     assert integrator.tableau is not None  # sph.method refuses the others
@@ -281,7 +303,7 @@ def _explicit(
     limits: list[float] = []
     while interval < len(times):
         _check_wall(spec, started, f"at step {taken} (t = {t:.4g})")
-        k0, rho = op.rate(T, t)
+        k0, rho = rate(T, t)
         dt_limit = limit / rho if rho > 0 else math.inf
         limits.append(dt_limit)
         target = float(times[interval])
@@ -303,7 +325,7 @@ def _explicit(
         stages = [k0]
         for s in range(1, len(b)):
             y = T + dt * sum(a[s - 1][j] * stages[j] for j in range(s))
-            stages.append(op.rate(y, t + c[s] * dt)[0])
+            stages.append(rate(y, t + c[s] * dt)[0])
         T = T + dt * sum(bs * ks for bs, ks in zip(b, stages))
         taken += 1
         dts.append(dt)
