@@ -25,6 +25,7 @@ from analysis.studies.findings import (
     ClaimCounts,
     GrowingPairs,
     NoHeat,
+    OnFlow,
     Ranked,
     Stalls,
     StandardPassed,
@@ -754,4 +755,17 @@ def _(f: PecletFinding) -> list[str]:
         f"At Pe = {f.peclet:g}, SPH {f.method}: l2_rel {_g3(f.sph)}; {f.eulerian} at equal "
         f"unknowns {_g3(f.equal_unknowns)}{_ratio(f.equal_unknowns, f.sph)}, at the nearest "
         f"wall time (nx = {f.equal_time_nx}) {_g3(f.equal_time)}{_ratio(f.equal_time, f.sph)}."
+    ]
+
+
+@sentences.register
+def _(f: OnFlow) -> list[str]:
+    parts = [
+        f"{operator} ({kernel}) order {order:.2f}, heat drift {drift:.1g}"
+        for operator, kernel, order, drift in f.rows
+    ]
+    return [
+        "On particles the Taylor-Green cells carry and pile up (the scorecard's flow study): "
+        + "; ".join(parts)
+        + " (an operator and kernel missing here has no order there: it failed or was not run)."
     ]

@@ -415,6 +415,35 @@ def _finest(row: pd.Series, errors) -> tuple[float, float]:
     return max(values) if values else (math.nan, math.inf)
 
 
+@dataclass(frozen=True)
+class OnFlow:
+    """The scorecard's orders on particles a flow disordered (``order_flow``), best first,
+    each with its heat drift there: (operator, kernel, order, drift)."""
+
+    rows: tuple[tuple[str, str, float, float], ...]
+
+
+def on_flow(scorecard: pd.DataFrame) -> OnFlow | None:
+    """The measured ``order_flow`` rows of the scorecard, best first; None without any."""
+    if "order_flow" not in scorecard:
+        return None
+    rows = scorecard[pd.to_numeric(scorecard["order_flow"], errors="coerce").notna()]
+    if rows.empty:
+        return None
+    rows = rows.sort_values("order_flow", ascending=False)
+    return OnFlow(
+        tuple(
+            (
+                str(r["operator"]),
+                str(r["kernel"]),
+                float(r["order_flow"]),
+                float(r["heat_drift_flow"]),
+            )
+            for _, r in rows.iterrows()
+        )
+    )
+
+
 def key_findings(
     scorecard: pd.DataFrame | None = None,
     claims: pd.DataFrame | None = None,
@@ -436,6 +465,9 @@ def key_findings(
         out.append(found)
     if scorecard is not None and len(scorecard):
         out += scorecard_findings(scorecard)[1:]
+        flow = on_flow(scorecard)
+        if flow is not None:
+            out.append(flow)
     if symbol_runs is not None and len(symbol_runs):
         out.append(symbol_run_counts(symbol_runs))
     if claims is not None and len(claims):

@@ -60,3 +60,20 @@ def test_the_section_has_a_heading_and_a_table_per_flow():
     html = str(page.moving_html(["tg"], STUDIES, PARTS, problems, "results", []))
     assert "id='moving-taylor_green'" in html and "disorder at finest" in html
     assert page.moving_html(["absent"], STUDIES, PARTS, problems, "results", []) is None
+
+
+def test_the_key_findings_rank_the_operators_on_flow_disordered_particles():
+    from analysis.studies.findings import on_flow
+
+    card = pd.DataFrame(
+        {
+            "operator": ["gradient", "corrected", "laplace"],
+            "kernel": ["cubic_spline"] * 3,
+            "order_flow": [1.6, float("nan"), 1.9],
+            "heat_drift_flow": [1e-16, float("nan"), 2e-16],
+        }
+    )
+    found = on_flow(card)
+    assert [r[0] for r in found.rows] == ["laplace", "gradient"]
+    assert "laplace (cubic_spline) order 1.90" in sentences(found)[0]
+    assert on_flow(card.drop(columns=["order_flow"])) is None
