@@ -318,7 +318,7 @@ studies:
     reference_options: {center: [0, 0], width: 0.1}
     fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, seed: 0, output_times: [0, 0.33, 0.67]}
     sweep:
-      nx: [40, 60, 80]
+      nx: [30, 45, 60]
       operator: [gradient, corrected]
       jitter: [0.0, 0.1]
     plot: {kind: none}
@@ -333,7 +333,7 @@ studies:
     reference_options: {center: [0.5, 0], width: 0.1}
     fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, output_times: [0, 0.5]}
     sweep:
-      nx: [48, 72, 96]
+      nx: [36, 54, 72]
       operator: [gradient, corrected]
     plot: {kind: none}
 

@@ -70,13 +70,13 @@ def motion_figure(
     for result in top:
         spec = result.meta["spec"]
         problem = problem_part(spec)
+        ref = references.along_paths(problem, result.positions, result.times, reference, options)
         times, errors = [], []
-        for x, t, u in zip(result.positions, result.times, result.snapshots):
+        for t, u, exact in zip(result.times, result.snapshots, ref):
             if t == 0:  # the initial values themselves: no error to draw on a log scale
                 continue
-            ref = references.at_particles(problem, x, np.array([t]), reference, options)
             times.append(t)
-            errors.append(norms_over_time(u[None, :], ref, result.volume)["l2_rel"])
+            errors.append(norms_over_time(u[None, :], exact[None, :], result.volume)["l2_rel"])
         ax.plot(times, errors, marker="o", label=_label(spec))
     ax.set_yscale("log")
     ax.set_xlabel("t")

@@ -175,6 +175,32 @@ def at_particles(
     return u
 
 
+def along_paths(
+    problem: Mapping,
+    positions: np.ndarray,
+    times: np.ndarray,
+    method: str,
+    options: Mapping | None = None,
+) -> np.ndarray:
+    """Reference u (n_times, n_points) for particles that move: at time k, at
+    ``positions[k]``. The field is solved once for all the times (``reference.field``) and
+    evaluated at each time's positions; a time whose positions are not finite (a run that
+    diverged before it) is NaN."""
+    positions, times = np.asarray(positions, dtype=float), np.asarray(times, dtype=float)
+    out = np.full(positions.shape[:2], np.nan)
+    reached = [k for k in range(len(times)) if np.all(np.isfinite(positions[k]))]
+    if not reached:
+        return out
+    if method == EXACT:
+        for k in reached:
+            out[k] = _exact(problem, positions[k], times[k : k + 1], dict(options or {}))[0]
+        return out
+    field = _field(problem, times[reached], method, dict(options or {}))
+    for j, k in enumerate(reached):
+        out[k] = np.asarray(field.at(positions[k]).u, dtype=float)[j]
+    return out
+
+
 def unknowns(problem: Mapping, method: str, options: Mapping | None = None) -> float:
     """The degrees of freedom of ``method`` on ``problem`` at ``options`` (its defaults
     filled in), for a method that counts them (``unknowns(problem, options)`` in its module:

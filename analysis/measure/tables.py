@@ -189,12 +189,7 @@ def _reference(
     particles carried by a flow."""
     if result.positions is None:
         return references.at_particles(problem, result.x, result.times, method, options, cache_dir)
-    return np.vstack(
-        [
-            references.at_particles(problem, x, np.array([t]), method, options, cache_dir)
-            for x, t in zip(result.positions, result.times)
-        ]
-    )
+    return references.along_paths(problem, result.positions, result.times, method, options)
 
 
 def disorder(result: sph.Result) -> dict:

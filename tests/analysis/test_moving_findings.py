@@ -77,3 +77,21 @@ def test_the_key_findings_rank_the_operators_on_flow_disordered_particles():
     assert [r[0] for r in found.rows] == ["laplace", "gradient"]
     assert "laplace (cubic_spline) order 1.90" in sentences(found)[0]
     assert on_flow(card.drop(columns=["order_flow"])) is None
+
+
+def test_the_reference_along_paths_is_the_reference_at_each_time_s_positions():
+    import numpy as np
+
+    import reference
+    from analysis.measure.references import along_paths
+    from sph.problem import catalogue
+
+    problem = catalogue.load()["translated_mode"]
+    positions = np.random.default_rng(0).random((3, 12, 2))
+    positions[2] = np.nan  # a run that diverged before its last stored time
+    times = np.array([0.0, 0.5, 1.0])
+    u = along_paths(problem, positions, times, "analytic")
+    for k in (0, 1):
+        exact = reference.solve(problem, positions[k], [times[k]]).u[0]
+        assert np.abs(u[k] - exact).max() < 1e-14
+    assert np.isnan(u[2]).all()
