@@ -318,7 +318,7 @@ studies:
     reference_options: {center: [0, 0], width: 0.1}
     fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, seed: 0, output_times: [0, 0.33, 0.67]}
     sweep:
-      nx: [30, 45, 60]
+      nx: [32, 48, 64]
       operator: [gradient, corrected]
       jitter: [0.0, 0.1]
     plot: {kind: none}
