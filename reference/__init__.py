@@ -72,9 +72,32 @@ def _pulse() -> ModuleType:
     return importlib.import_module("reference.pulse")
 
 
+@METHODS.register("kirchhoff")
+def _kirchhoff() -> ModuleType:
+    """The steady slab of a conductivity of T between two fixed temperatures: closed form."""
+    return importlib.import_module("reference.kirchhoff")
+
+
+@METHODS.register("spectral")
+def _spectral() -> ModuleType:
+    """Fourier pseudo-spectral on a periodic box (2/3 rule), ETDRK4 in time, moving or at rest."""
+    return importlib.import_module("reference.spectral")
+
+
+@METHODS.register("stefan")
+def _stefan() -> ModuleType:
+    """Melting or freezing of a half-line from a held wall (Neumann's solution): closed form."""
+    return importlib.import_module("reference.stefan")
+
+
 def moving_methods() -> list[str]:
     """The methods that pose a problem with a ``velocity`` (their module says ``MOVING``)."""
     return [m.name for m in METHODS.entries() if getattr(m.load(), "MOVING", False)]
+
+
+def phase_methods() -> list[str]:
+    """The methods that pose a phase change (their module says ``PHASE``)."""
+    return [m.name for m in METHODS.entries() if getattr(m.load(), "PHASE", False)]
 
 
 def solve(
@@ -109,6 +132,12 @@ def field(
             "velocity",
             f"method {method!r} solves the heat equation in a material at rest; for a "
             f"moving one use {' or '.join(moving_methods())}",
+        )
+    if problem.phase is not None and not getattr(module, "PHASE", False):
+        raise SpecError(
+            "latent_heat",
+            f"method {method!r} solves the heat equation without a phase change; for "
+            f"melting and freezing use {' or '.join(phase_methods())}",
         )
     times = check_times(times, problem)
     options = check_options(method, options, module.defaults(problem))

@@ -113,6 +113,9 @@ SERIES = {
     "dirichlet": _value,
     "neumann": _flux,
     "robin": Refusal(f"has no series for a robin side {NO_SERIES}; use method 'fd' or 'fem'"),
+    "radiation": Refusal(
+        "has no series for a radiation side (its flux is nonlinear in the wall temperature)"
+    ),
     "periodic": Refusal(
         "takes a periodic side only as a pair on one axis with constant data elsewhere"
     ),
@@ -421,7 +424,12 @@ def _periodic(problem: Problem, points: np.ndarray, times: np.ndarray, options: 
         u=total,
         times=times,
         points=points,
-        meta={"method": "analytic", "error_bound": bounds.tolist(), "periodic": len(periodic)},
+        meta={
+            "method": "analytic",
+            "error_bound": bounds.tolist(),
+            "tol": number("tol", options["tol"], positive=True),
+            "periodic": len(periodic),
+        },
     )
 
 
@@ -461,7 +469,7 @@ def _translated(problem: Problem, times: np.ndarray, options: dict):
 
     def at(points: np.ndarray) -> Solution:
         u = np.empty((len(times), len(points)))
-        bounds = []
+        bounds, meta = [], {}
         for k, t in enumerate(times):
             shifted = points - b * t  # b is zero along the axes of walls
             for a in periodic:
@@ -469,7 +477,13 @@ def _translated(problem: Problem, times: np.ndarray, options: dict):
             solution = discretise(rest, np.array([t]), options)(shifted)
             u[k] = solution.u[0]
             bounds.extend(solution.meta.get("error_bound", [0.0]))
-        return Solution(u=u, times=times, points=points, meta={"error_bound": bounds})
+            meta = solution.meta
+        return Solution(
+            u=u,
+            times=times,
+            points=points,
+            meta={**meta, "error_bound": bounds, "velocity": b.tolist()},
+        )
 
     return at
 

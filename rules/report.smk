@@ -19,6 +19,8 @@ rule report:
         if STANDARD_CASES
         else [],
         domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
+        moving_figures=[f"{OUT}/figures/moving_{s}.png" for s in MOVING_STUDIES],
+        peclet=PECLET_OUTPUTS[1:3],
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],
         scorecard=SCORECARD_OUTPUTS[:1],
         maps=[p for p in MAPS_OUTPUTS if not p.endswith(".svg")],
@@ -36,6 +38,7 @@ rule report:
         claims=CLAIMS,
         standard_cases=STANDARD_CASES,
         domains={**DOMAINS, "studies": DOMAIN_STUDIES, "figures": DOMAIN_FIGURES},
+        moving={"studies": MOVING_STUDIES},
         # the config files the report names: the default, then the --configfile ones
         configfiles=[DEFAULT_CONFIG] + [
             str(f) for f in workflow.overwrite_configfiles

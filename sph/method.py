@@ -79,6 +79,8 @@ def _check_consistency(problem: Problem, method: Method) -> None:
     GHOSTS[method.ghosts].check(problem)
     if problem.velocity is not None:
         _check_moving(problem, method)
+    elif method.shifting != "none":
+        raise SpecError("shifting", "shifts particles carried by a flow: give a velocity")
     if method.resolution is not None:
         _check_resolution(problem, method)
     operator = OPERATORS[method.operator]
@@ -96,6 +98,11 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             "only for the copies of periodic sides: make every side "
             "periodic, or use another operator",
         )
+    _check_pair_conductivity(problem, method)
+    if problem.nonlinear or problem.radiates:
+        _check_nonlinear(problem, method)
+    if problem.phase is not None:
+        _check_phase(problem, method)
     if operator.constant_conductivity and problem.conductivity.constant is None:
         general = [o.name for o in OPERATORS.entries() if not o.constant_conductivity]
         raise SpecError(
@@ -103,6 +110,105 @@ def _check_consistency(problem: Problem, method: Method) -> None:
             f"{method.operator} discretises k Laplacian(u) and needs a "
             f"constant conductivity; use {' or '.join(general)} for "
             "div(k grad u) with variable k",
+        )
+
+
+def _check_pair_conductivity(problem: Problem, method: Method) -> None:
+    """Refuse a pair rule that the material cannot take: kirchhoff integrates k over T
+    (a conductivity of T alone), material regions take the harmonic mean and their series
+    conductance."""
+    rule = method.pair_conductivity
+    if rule == "kirchhoff" and not (
+        problem.conductivity.uses_temperature and not problem.conductivity.uses_space
+    ):
+        raise SpecError(
+            "pair_conductivity",
+            "kirchhoff integrates the conductivity over the temperatures of a pair: it needs "
+            "a conductivity of T alone (e.g. '1 + 0.5*T'); use harmonic or arithmetic",
+        )
+    if rule != "harmonic" and isinstance(problem.conductivity, Regions):
+        raise SpecError(
+            "pair_conductivity",
+            f"{rule}: with materials a pair takes the harmonic mean, or its series "
+            "conductance across an interface; use harmonic",
+        )
+
+
+def _check_nonlinear(problem: Problem, method: Method) -> None:
+    """Refuse, naming the key, what the nonlinear run (a material of T, a radiation wall)
+    does not support."""
+    operator = OPERATORS[method.operator]
+    if not operator.pairwise or operator.constant_conductivity:
+        able = [o.name for o in OPERATORS.entries() if o.pairwise and not o.constant_conductivity]
+        raise SpecError(
+            "operator",
+            f"{method.operator}: a material of T or a radiation wall takes an operator whose "
+            "weights are pair "
+            f"terms k_ij x geometry (one of {', '.join(able)})",
+        )
+    integrator = INTEGRATORS[method.integrator]
+    if integrator.tableau is None and integrator.name != "crank_nicolson":
+        able = [i.name for i in INTEGRATORS.entries() if i.tableau is not None]
+        raise SpecError(
+            "integrator",
+            f"{method.integrator}: a material of T or a radiation wall is stepped by "
+            f"{', '.join(able)} or "
+            "crank_nicolson (Newton's method at each step)",
+        )
+    if problem.probes:
+        raise SpecError(
+            "probes",
+            "probes are not read from a nonlinear run (a material of T, a radiation wall); "
+            "read the field at "
+            "the particles (result.x, result.u)",
+        )
+    if problem.radiates:
+        if isinstance(problem.conductivity, Regions):
+            raise SpecError(
+                "materials",
+                "a radiation wall is modelled for one material here (the nonlinear run takes "
+                "the harmonic mean of a pair, not the series conductance across an interface)",
+            )
+        if problem.shape is not None or method.ghosts != "mirror":
+            raise SpecError(
+                "ghosts",
+                "a radiation wall's ghosts are mirror images on a box (each solves its "
+                "wall's quartic); use ghosts: mirror on a box domain",
+            )
+    for name, side, condition in problem.parts():
+        if condition.periodic or condition.fixes_value:
+            continue
+        insulated = (
+            condition.type == "neumann"
+            and condition.datum is not None
+            and condition.datum.constant == 0.0
+        )
+        if problem.nonlinear and not insulated:
+            raise SpecError(
+                f"boundary.{side}",
+                f"{name} is {condition.describe()}: with a conductivity of T the walls are "
+                "dirichlet, insulated (neumann, flux 0) or periodic (a heat flux, convective "
+                "or radiating wall needs k at the unknown wall temperature)",
+            )
+
+
+def _check_phase(problem: Problem, method: Method) -> None:
+    """Refuse, naming the key, what the enthalpy method's run (``latent_heat``) does not
+    support: implicit steps (T(H) has corners) and probes."""
+    integrator = INTEGRATORS[method.integrator]
+    if integrator.tableau is None:
+        able = [i.name for i in INTEGRATORS.entries() if i.tableau is not None]
+        raise SpecError(
+            "integrator",
+            f"{method.integrator}: a material that changes phase is stepped by "
+            f"{', '.join(able)} (explicit steps of its enthalpy); an implicit step would solve "
+            "T(H), which has corners at the solidus and liquidus, by Newton's method",
+        )
+    if problem.probes:
+        raise SpecError(
+            "probes",
+            "probes are not read from a run with a phase change; read the field at the "
+            "particles (result.x, result.u, result.liquid_fraction)",
         )
 
 
@@ -135,11 +241,11 @@ GRADED_OPERATORS = ("laplace_naive", "laplace", "gradient", "corrected", "brooks
 def _check_resolution(problem: Problem, method: Method) -> None:
     """Refuse what graded particles do not support yet, with the reason (docs/graded-resolution.md)."""
     assert method.resolution is not None
-    if problem.shape is not None:
+    if problem.shape is not None and method.particles != "lattice":
         raise SpecError(
             "resolution",
-            "graded particles are built on a box only (a shape's clipped or relaxed particles "
-            "are uniform): use a box domain, or no resolution",
+            f"graded particles are a lattice clipped to the shape (particles: "
+            f"{method.particles} is laid at one spacing): use particles: lattice",
         )
     if method.ghosts != "mirror":
         raise SpecError(
@@ -160,7 +266,7 @@ def _check_resolution(problem: Problem, method: Method) -> None:
             "cover the support: leave ghost_layers auto",
         )
     periodic = {side: c.periodic for side, c in problem.boundary.items()}
-    check_resolution(method.resolution, problem.dim, problem.domain, periodic)
+    check_resolution(method.resolution, problem.dim, problem.domain, periodic, problem.shape)
 
 
 def time_step(method: Method, dt_limit: float, t_end: float) -> float:

@@ -79,6 +79,8 @@ def unfused_reason(problem: Problem, method: Method) -> str | None:
         return f"ghosts: {method.ghosts}"
     if method.resolution is not None and not method.resolution.uniform:
         return "graded particles"
+    if method.pair_conductivity != "harmonic":
+        return f"pair_conductivity: {method.pair_conductivity}"
     if OPERATORS[method.operator].weights not in OPERATORS_FUSED:
         return f"operator {method.operator} has no compiled stage"
     if KERNELS[method.kernel].profile not in KERNEL_CODES:

@@ -125,6 +125,18 @@ class Method:
         "See [Operators](#operators)",
         registry="sph.discretise.operators.OPERATORS",
     )
+    pair_conductivity: str = _key(
+        "name",
+        "harmonic",
+        "the conductivity k_ij of a pair of particles from the k_i, k_j at its ends",
+        "`harmonic`: 2 k_i k_j / (k_i + k_j); `arithmetic`: (k_i + k_j) / 2; `kirchhoff` "
+        "(a conductivity that depends on T only): the mean of k(T) between the pair's "
+        "temperatures, (1 / (T_j - T_i)) times the integral of k from T_i to T_j, by "
+        "Gauss-Legendre quadrature, k(T_i) where T_i = T_j. With `materials:`, harmonic "
+        "only (a pair across an interface takes its series conductance). See "
+        "[Nonlinear conduction](nonlinear-conduction.md)",
+        names=("harmonic", "arithmetic", "kirchhoff"),
+    )
     ghosts: str = _key(
         "name",
         "mirror",
@@ -223,8 +235,9 @@ class Method:
         "named features, held finest within `band` (a length, default 0) of them, growing by "
         "at most the ratio `grading` (default 1.2, at most 2) between neighbouring particles; "
         "`planes` puts cell faces at the given coordinates of each axis (planar material "
-        "interfaces: no cell cut by them); `nx` stays the coarsest spacing. A box with mirror "
-        "ghosts only. See "
+        "interfaces: no cell cut by them); `nx` stays the coarsest spacing. A box, or a union "
+        "or difference of boxes (the bounding box's lattice with a cell face on every wall, "
+        "clipped to the shape), with mirror ghosts only. See "
         "[Graded resolution](graded-resolution.md)",
         null=True,
         parser=parse_resolution,
@@ -237,6 +250,16 @@ class Method:
         "symmetric in i and j; they differ only where `resolution` grades the spacing. See "
         "[Graded resolution](graded-resolution.md)",
         names=("mean_h", "mean_kernel"),
+    )
+    shifting: str = _key(
+        "name",
+        "none",
+        "particle shifting on particles carried by a flow (`velocity`)",
+        "`none`: the particles follow the flow; `lind`: after each step each particle is "
+        "moved down the gradient of its kernel sum (Fickian shifting, Lind et al. 2012) "
+        "and its temperature corrected by its gradient. See "
+        "[Moving particles](moving-particles.md)",
+        names=("none", "lind"),
     )
     max_wall_s: float | None = _key(
         "number",

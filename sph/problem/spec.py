@@ -26,6 +26,7 @@ from sph.problem.expressions import Expression, parse_expression
 from sph.problem.flows import Flow, check_flow, parse_velocity
 from sph.problem.geometry import Box, Shape, parse_shape
 from sph.problem.lattice import lattice_shape, spacing
+from sph.problem.phase import PHASE_KEYS, Phases, parse_phases
 from sph.problem.validate import (
     integer,
     listing,
@@ -55,6 +56,7 @@ PROBLEM_KEYS = (
     "materials",
     "source",
     "velocity",
+    *PHASE_KEYS,
 )
 METHOD_DEFAULTS: dict[str, Any] = {k: key.default for k, key in method_keys.KEYS.items()}
 MATERIAL_KEYS = ("conductivity", "density", "heat_capacity")
@@ -87,6 +89,7 @@ class Problem:
         None  # K of div(K grad u) (sph.problem.anisotropy)
     )
     velocity: Flow | None = None  # the flow that carries the material (sph.problem.flows)
+    phase: Phases | None = None  # latent heat and melting range (sph.problem.phase)
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -107,6 +110,12 @@ class Problem:
             for c in [self.boundary[side]]
             for p in c.patches
         )
+
+    @property
+    def radiates(self) -> bool:
+        """True when a wall's flux depends on its temperature (``radiation``): the nonlinear
+        run (``sph.nonlinear``) solves it."""
+        return any(c.nonlinear for _n, _s, c in self.parts())
 
     @property
     def unsteady_data(self) -> bool:
@@ -153,19 +162,52 @@ class Problem:
         """Points on ``side`` (``side_points``)."""
         return side_points(self.domain, self.shape, side)
 
-    def material(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """k, rho, C at ``points`` (n, dim); each must come out finite and positive."""
+    @property
+    def nonlinear(self) -> bool:
+        """True when the conductivity, density or heat capacity depends on the temperature
+        T: rho C(T) u_t = div(k(T) grad u), the nonlinear run (``sph.nonlinear``)."""
+        return any(getattr(self, key).uses_temperature for key in MATERIAL_KEYS)
+
+    def material(
+        self, points: np.ndarray, T: np.ndarray | float | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """k, rho, C at ``points`` (n, dim) and, for a material that depends on the
+        temperature, at the temperatures ``T`` there (without T such a material is
+        refused, naming its key); each must come out finite and positive."""
         values = []
         for key in MATERIAL_KEYS:
-            v = getattr(self, key)(points)
+            expression = getattr(self, key)
+            if T is None and expression.uses_temperature:
+                raise SpecError(
+                    key,
+                    f"{shown(expression.text)} depends on the temperature T, which only the "
+                    "SPH solver's nonlinear run evaluates; give a material independent of T",
+                )
+            v = expression(points, T=T) if expression.uses_temperature else expression(points)
             if not np.all(np.isfinite(v)) or np.any(v <= 0):
+                where = ""
+                if expression.uses_temperature and T is not None:
+                    at = np.flatnonzero(~(np.isfinite(v) & (v > 0)))[0]
+                    temperature = np.broadcast_to(np.asarray(T, dtype=float), (len(v),))[at]
+                    where = f" (at T = {temperature:.6g})"
                 raise SpecError(
                     key,
                     f"must be finite and > 0 everywhere in the domain, "
-                    f"got min {np.nanmin(v):g} from {shown(getattr(self, key).text)}",
+                    f"got min {np.nanmin(v):g}{where} from {shown(expression.text)}",
                 )
             values.append(v)
         return tuple(values)
+
+    def phase_values(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The latent heat L, solidus T_s and liquidus T_l at ``points`` (each of its
+        region's, with ``materials``; L = 0, T_s = T_l = 0 where nothing changes phase)."""
+        if self.phase is None:
+            zero = np.zeros(len(points))
+            return zero, zero.copy(), zero.copy()
+        regions = self.conductivity if isinstance(self.conductivity, Regions) else None
+        index = regions.index(points) if regions is not None else None
+        L, solidus, liquidus = self.phase.values(index, len(points))
+        return L, solidus, liquidus
 
     def source_values(self, points: np.ndarray, t: float = 0.0) -> np.ndarray:
         """s at ``points`` and time t (zeros without a source); it must come out finite."""
@@ -372,8 +414,8 @@ class Regions(Expression):
             out &= earlier(points) == 0
         return out
 
-    def __call__(self, points: ArrayLike, t: float = 0.0) -> np.ndarray:
-        points = np.asarray(points, dtype=np.float64)
+    def __call__(self, points: ArrayLike, t: float = 0.0, T: object = None) -> np.ndarray:
+        points = np.asarray(points, dtype=np.float64)  # (no region depends on T)
         region, out = self.index(points), np.full(len(points), np.nan)
         for number_, (_name, _where, value) in enumerate(self.regions):
             hit = region == number_
@@ -381,7 +423,7 @@ class Regions(Expression):
         return out
 
 
-MATERIAL_REGION_KEYS = ("name", "where") + MATERIAL_KEYS
+MATERIAL_REGION_KEYS = ("name", "where") + MATERIAL_KEYS + PHASE_KEYS
 
 
 def _regions(value: Any, dim: int) -> dict[str, Expression]:
@@ -489,7 +531,7 @@ def _material(spec: Mapping, dim: int) -> tuple[dict[str, Expression], float | N
     fields = {}
     for key in MATERIAL_KEYS:
         raw = spec.get(key, 1.0)
-        expr = parse_expression(raw, key, dim)
+        expr = parse_expression(raw, key, dim, temperature=True)
         if expr.constant is not None:
             number(key, expr.constant, positive=True)
         fields[key] = expr
@@ -594,6 +636,37 @@ def problem_from(spec: Mapping) -> Problem:
     )
     if tensor is not None:
         _tensor_walls(problem)
+    phases = parse_phases(spec, spec["materials"] if "materials" in spec else None)
+    if phases is not None:
+        problem = replace(problem, phase=phases)
+        _phase_material(problem)
+    if problem.radiates and problem.initial.constant is not None and problem.initial.constant < 0:
+        raise SpecError(
+            "initial",
+            f"{problem.initial.constant:g} is a negative absolute temperature: with a "
+            "radiation wall the temperatures are kelvin (>= 0)",
+        )
+    for _name, side, condition in problem.parts() if problem.radiates else ():
+        datum = condition.datum
+        if condition.fixes_value and datum is not None and (datum.constant or 0.0) < 0:
+            raise SpecError(
+                f"boundary.{side}.value",
+                f"{datum.constant:g} is a negative absolute temperature: with a radiation "
+                "wall the temperatures are kelvin (>= 0)",
+            )
+    if "velocity" in spec and problem.radiates:
+        raise SpecError("velocity", "a radiation wall is solved for a material at rest here")
+    if "velocity" in spec and problem.phase is not None:
+        raise SpecError(
+            "velocity",
+            "a material that changes phase (latent_heat) is solved at rest here; give no velocity",
+        )
+    if "velocity" in spec and problem.nonlinear:
+        raise SpecError(
+            "velocity",
+            "a material whose conductivity, density or heat capacity depends on T is "
+            "solved at rest here; give no velocity, or a material independent of T",
+        )
     if "velocity" in spec:
         problem = replace(problem, velocity=_velocity(spec["velocity"], problem))
     if problem.steady and problem.unsteady_data:
@@ -603,6 +676,29 @@ def problem_from(spec: Mapping) -> Problem:
             "(a steady state needs constant data); give a t_end",
         )
     return problem
+
+
+def _phase_material(problem: Problem) -> None:
+    """A phase change takes a density and heat capacity independent of T (its enthalpy
+    rho C (T - T_s) + rho L f(T) is then piecewise linear, sph.nonlinear.enthalpy), a
+    material at rest and a transient run."""
+    for key in ("density", "heat_capacity"):
+        expression = getattr(problem, key)
+        if expression.uses_temperature:
+            raise SpecError(
+                key,
+                f"{shown(expression.text)} depends on T: with a phase change (latent_heat) "
+                "the density and heat capacity are independent of T, the latent heat "
+                "giving the change of the heat content at melting",
+            )
+    if problem.steady:
+        raise SpecError(
+            "t_end",
+            "steady: a steady state does not depend on the latent heat; give a t_end for "
+            "the melting or freezing, or no latent_heat for the steady state",
+        )
+    if problem.tensor is not None:
+        raise SpecError("latent_heat", "a phase change takes a scalar conductivity here")
 
 
 def _velocity(value: Any, problem: Problem) -> Flow:
