@@ -18,7 +18,7 @@ spline at h = 1.2 dx, Heun's method, dt = 1e-3 for 200 steps (t = 0.2) at nx = 1
   cache, best of 3), and the same run in PySPH (``analysis.bench.pysph_moving``: serial,
   its own neighbour search and periodic ghosts, the Brookshaw equation; the second of
   two processes, the first compiles), each with its error against the Fourier reference
-  (``analysis.bench.spectral``, m = 128) at its own particles' final positions, and
+  (``reference.spectral``, 128^2) at its own particles' final positions, and
   where each one's time goes: ours from one stage timed in parts (the ghosts, the cell
   binning, the pair pass, the velocity) and the time loop's rest (the Runge-Kutta
   arithmetic and the wrap), PySPH's from its own profiler (neighbour binning, periodic
@@ -221,19 +221,15 @@ def _whole_process(args: list[str], python: str = sys.executable) -> float:
 
 
 def reference_error(x: np.ndarray, u: np.ndarray, run: dict) -> dict[str, float]:
-    """Errors of u at the particles x against the Fourier reference at t_end."""
-    from analysis.bench import spectral
+    """Errors of u at the particles x against the Fourier reference at t_end
+    (``reference.spectral``: the run's problem, Eulerian, on a 128^2 grid, ETDRK4, its own
+    error estimate about 1e-10)."""
+    import reference
     from analysis.measure.norms import error_norms
+    from sph.problem.spec import PROBLEM_KEYS
 
-    coefficients = spectral.solve(
-        lambda a, b: np.sin(2 * math.pi * a) * np.cos(2 * math.pi * b) + 1,
-        spectral.taylor_green(),
-        run["diffusivity"],
-        run["t_end"],
-        m=128,
-        steps=int(round(2000 * run["t_end"])),
-    )
-    exact = spectral.evaluate(coefficients, x)
+    problem = {key: value for key, value in run.items() if key in PROBLEM_KEYS}
+    exact = reference.solve(problem, x, [run["t_end"]], "spectral").u[0]
     return error_norms(u, exact, np.full(len(u), 1.0 / len(u)))
 
 
