@@ -11,9 +11,10 @@ spline at h = 1.2 dx, Heun's method, dt = 1e-3 for 200 steps (t = 0.2) at nx = 1
   (``sph.motion.fused``), per operator (laplace, gradient, corrected), best of several,
   with the largest difference of the two rates over the largest rate; the same in the
   sheared box with insulated walls (mirror ghosts), gradient;
-* ``moving_loop``: the time loop of the whole run in this process (``sph.run`` less its
-  build), fused and assembled (``sph.motion.lagrangian.run_moving(fused=False)``), with
-  the largest difference of the final fields;
+* ``moving_loop``: the steps of the whole run in this process (``meta["steps_s"]``: the
+  run less its build and its stored time), fused and assembled
+  (``sph.motion.lagrangian.run_moving(fused=False)``), with the largest difference of the
+  final fields;
 * ``moving_tg``: the whole run as a process, ``python -m sph run`` (serial, warm numba
   cache, best of 3), and the same run in PySPH (``analysis.bench.pysph_moving``: serial,
   its own neighbour search and periodic ghosts, the Brookshaw equation; the second of
@@ -174,7 +175,7 @@ def loop_rows(quick: bool) -> list[dict]:
     rows = []
     for fused, (wall, result) in results.items():
         steps = result.meta["steps"]
-        loop = wall - result.meta["build_s"]
+        loop = result.meta["steps_s"]
         rows.append(
             dict(
                 case="moving_loop",
@@ -186,8 +187,8 @@ def loop_rows(quick: bool) -> list[dict]:
                 step_s=loop / steps,
                 wall_s=wall,
                 note=f"{'fused' if fused else 'assembled'}: {steps} Heun steps in this "
-                f"process, time loop {loop:.2f} s (the stages' rates {result.meta['stage_s']:.2f}"
-                f" s), build {result.meta['build_s']:.2f} s; final fields differ by "
+                f"process, {loop:.2f} s (the stages' rates {result.meta['stage_s']:.2f} s), "
+                f"build {result.meta['build_s']:.2f} s, run {wall:.2f} s; final fields differ by "
                 f"{difference:.1e} of the largest; {_load()}",
             )
         )
@@ -244,21 +245,24 @@ def peer_rows(quick: bool, python: str | None = None) -> list[dict]:
         path.write_text(yaml.safe_dump(run))
         args = ["-m", "sph", "run", str(path), "-q", "-o", str(out)]
         _whole_process(args)  # warm the numba cache
-        wall = min(_whole_process(args) for _ in range(3))
-        result = Result.load(out)
+        walls, loops = [], []
+        for _ in range(3):
+            walls.append(_whole_process(args))
+            result = Result.load(out)
+            loops.append(result.meta["steps_s"])  # the steps, as PySPH's Solver.solve
+    wall, loop = min(walls), min(loops)
     errors = reference_error(result.x, result.u, run)
     parts = _parts(run)
-    loop = result.meta["wall_s"] - result.meta["build_s"]
     stages = 2 * steps
     pair_pass = parts["stage"] - parts["ghosts"] - parts["binning"]
     rest = loop - stages * (parts["stage"] + parts["velocity"])
     note = (
-        f"sph whole process, serial, warm, best of 3; time loop {loop:.2f} s "
+        f"sph whole process, serial, warm, best of 3; time loop {loop:.2f} s (the best of 3) "
         f"({loop / steps * 1e3:.1f} ms a step); a stage {parts['stage'] * 1e3:.2f} ms: ghosts "
         f"{parts['ghosts'] * 1e3:.2f}, cell binning {parts['binning'] * 1e3:.2f}, pair pass "
         f"{pair_pass * 1e3:.2f}, velocity {parts['velocity'] * 1e3:.2f} ms; the loop's rest "
-        f"(Runge-Kutta arithmetic, wrap) {rest:.2f} s; start-up and build "
-        f"{wall - loop:.2f} s; {_load()}"
+        f"(Runge-Kutta arithmetic, wrap) {rest:.2f} s; start-up, build and the stored time "
+        f"(its ghosts, operator, heat flows, disorder) {wall - loop:.2f} s; {_load()}"
     )
     rows = [
         dict(
@@ -281,7 +285,7 @@ def peer_rows(quick: bool, python: str | None = None) -> list[dict]:
     if probe.returncode != 0:
         print("moving_tg: PySPH is not installed (pip install -e '.[peers]'); peer row skipped")
         return rows
-    walls, peer = [], {}
+    walls, peer_loops, peer = [], [], {}
     with tempfile.TemporaryDirectory() as tmp:
         for profile in (False, False, True):  # the first compiles; the third profiles
             command = ["-m", "analysis.bench.pysph_moving", "--nx", str(run["nx"])]
@@ -300,6 +304,7 @@ def peer_rows(quick: bool, python: str | None = None) -> list[dict]:
                 peer["profile"] = report["profile"]
             else:
                 walls.append(time.perf_counter() - start)
+                peer_loops.append(report["wall_s"])  # Solver.solve: compiled before it
                 peer.update(report)
         saved = np.load(f"{tmp}/p.npz")
         peer_errors = reference_error(saved["x"], saved["u"], run)
@@ -308,9 +313,10 @@ def peer_rows(quick: bool, python: str | None = None) -> list[dict]:
     velocity = sum(v for k, v in prof.items() if k.endswith("d_fluid.initialize"))
     stepping = sum(prof.get(k, 0.0) for k in ("Integrator.stage1", "Integrator.stage2"))
     stepping += prof.get("Integrator.initialize", 0.0)
-    peer_step = peer["wall_s"] / steps
+    peer_step = min(peer_loops) / steps
     note = (
-        f"pysph whole process, serial, warm (second of two); time loop {peer['wall_s']:.2f} s "
+        f"pysph whole process, serial, warm (the second of two; the first compiles); time loop "
+        f"{min(peer_loops):.2f} s (the better of the two) "
         f"({peer_step * 1e3:.1f} ms a step), set-up {peer['setup_s']:.2f} s; its profiler "
         f"(a third process): neighbour binning (nnps.update) {prof.get('nnps.update', 0):.2f} s, "
         f"periodic ghosts (update_domain) {prof.get('Integrator.update_domain', 0):.2f} s, "

@@ -107,8 +107,9 @@ def mirror_state(
     factor offset_p + coefficient datum, the condition's rule at the wall point between
     them, its datum there (at the nearest point of the side where it is not finite)."""
     n_real, dim = x.shape
-    points, source = x, np.arange(n_real)
-    scale, offset = np.ones(n_real), np.zeros(n_real)
+    # the ghosts so far (the points are the real particles, then these), grown per axis
+    gx, source = np.zeros((0, dim)), np.zeros(0, np.int64)
+    scale, offset = np.zeros(0), np.zeros(0)
     for axis, (lo, hi) in enumerate(problem.domain):
         if reach > hi - lo:
             raise SpecError(
@@ -116,37 +117,41 @@ def mirror_state(
                 f"the kernel support ({reach:g}) is wider than the domain "
                 f"along {'xyz'[axis]} ({hi - lo:g}); refine nx or lower h_factor",
             )
-        near_sides = _near_sides(points[:, axis], lo, hi, reach)
+        real_sides = _near_sides(x[:, axis], lo, hi, reach)
+        ghost_sides = _near_sides(gx[:, axis], lo, hi, reach)
         new = []
-        for (index, wall, sign), near in zip(
-            ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)), near_sides
+        for (index, wall, sign), near, near_g in zip(
+            ((2 * axis, lo, 1.0), (2 * axis + 1, hi, -1.0)), real_sides, ghost_sides
         ):
             condition = problem.boundary[sides_of(dim)[index]]
-            image = points[near]  # a copy (fancy indexing)
+            image = np.concatenate([x[near], gx[near_g]])  # the points near, in order
+            src = np.concatenate([near, source[near_g]])
+            s_near = np.concatenate([np.ones(len(near)), scale[near_g]])
+            o_near = np.concatenate([np.zeros(len(near)), offset[near_g]])
             if condition.periodic:
                 image[:, axis] += sign * (hi - lo)
-                new.append((image, near, scale[near], offset[near]))
+                new.append((image, src, s_near, o_near))
                 continue
             dn = sign * (image[:, axis] - wall)
-            image[:, axis] = 2 * wall - image[:, axis]
-            k = conductivity[source[near]]
-            foot = points[near]
+            foot = image.copy()
             foot[:, axis] = wall  # the wall point between the point and its image
+            image[:, axis] = 2 * wall - image[:, axis]
+            k = conductivity[src]
             inside = np.clip(foot, [a for a, _ in problem.domain], [b for _, b in problem.domain])
             inside[:, axis] = wall
             patch = condition.select(inside)
-            factor, add = np.empty(len(near)), np.empty(len(near))
+            factor, add = np.empty(len(src)), np.empty(len(src))
             for p, part in enumerate(condition.patches):
                 at = patch == p if len(condition.patches) > 1 else slice(None)
                 f, c = part.rule(dn[at], k[at])
                 datum = _datum(part, foot[at], inside[at], t)
                 factor[at], add[at] = f, c * datum
-            new.append((image, near, factor * scale[near], factor * offset[near] + add))
-        points = np.concatenate([points] + [image for image, *_ in new])
-        source = np.concatenate([source] + [source[near] for _, near, *_ in new])
+            new.append((image, src, factor * s_near, factor * o_near + add))
+        gx = np.concatenate([gx] + [image for image, *_ in new])
+        source = np.concatenate([source] + [src for _, src, *_ in new])
         scale = np.concatenate([scale] + [s for *_, s, _ in new])
         offset = np.concatenate([offset] + [o for *_, o in new])
-    return GhostState(points[n_real:], source[n_real:], scale[n_real:], offset[n_real:])
+    return GhostState(gx, source, scale, offset)
 
 
 @njit(cache=True)

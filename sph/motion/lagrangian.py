@@ -20,8 +20,9 @@ run (a box with mirror ghosts, the pairwise operators, the built-in kernels) it 
 computed in one compiled pass over the pairs without a matrix, equal to the assembled
 product to round-off; elsewhere the operator is assembled (``sph.discretise.system``)
 at every stage. ``meta["stage_rates"]`` says which, and why a run is assembled;
-``meta["stage_s"]`` is the time the stages' rates took. The stored times are assembled
-in either case (their heat flows and disorder need the ghosts and the operator).
+``meta["stage_s"]`` is the time the stages' rates took, ``meta["steps_s"]`` that of the
+steps (the stored times' work aside). The stored times are assembled in either case
+(their heat flows and disorder need the ghosts and the operator).
 
 The step: ``dt: auto`` takes the smaller of dt_safety times the stability limit of the
 operator at t = 0 and the advective limit CFL h / max |v| (a particle moves at most a
@@ -195,7 +196,9 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
         stage_s += time.perf_counter() - begun
         return flow(X, ts), du, diagonal
 
+    steps_s = 0.0  # the time of the steps, the stored times' work aside
     for k, (count, dt) in enumerate(zip(schedule.counts, schedule.dts)):
+        stepping = time.perf_counter()
         for n in range(int(count)):
             slopes_x: list[np.ndarray] = []
             slopes_u: list[np.ndarray] = []
@@ -220,6 +223,7 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
                 status = "diverged"
                 message = f"diverged at step {taken} of {schedule.steps} (t = {t:.4g})"
                 break
+        steps_s += time.perf_counter() - stepping
         if status != "ok":
             break
         here = moved(x.copy())
@@ -246,6 +250,7 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
         stiffening=stiffening,
         stage_rates="fused" if fast is not None else f"assembled ({reason})",
         stage_s=stage_s,
+        steps_s=steps_s,
         disorder=disorder,
         heat=[float(system.flow.capacity @ s) for s in snapshots] if system.flow else [],
         heat_initial=float(system.flow.capacity @ u0) if system.flow else math.nan,
