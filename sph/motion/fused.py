@@ -729,16 +729,37 @@ def _stage_corrected(
                 first, last = _run(c, x0, x1, ncell, start, dim)
                 held += last - first
         most = max(most, held)
-    row_t = np.empty(most, np.int64)
-    row_x = np.empty((most, 3))
-    row_r, row_dw = np.empty(most), np.empty(most)
-    resid = np.empty((most, m))
+    rows = (np.empty(most, np.int64), np.empty((most, 3)), np.empty(most), np.empty(most))
+    grid = (lo, inv_size, ncell, start)
+    terms = (r2max, radius, inv_h, scale1, screen, tensor, n_real)
+    out = (rate, diag, B_out, M_out, flags)
+    # 2D compiled with its sizes (the moment loops unrolled); every other dimension general
+    if dim == 2:
+        _rows(2, 3, kernel, X0, X1, X2, U, data, order, grid, terms, comps, target,
+              ghost_source, ghost_scale, rows, out)  # fmt: skip
+    else:
+        _rows(dim, m, kernel, X0, X1, X2, U, data, order, grid, terms, comps, target,
+              ghost_source, ghost_scale, rows, out)  # fmt: skip
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _rows(dim, m, kernel, X0, X1, X2, U, data, order, grid, terms, comps, target,
+          ghost_source, ghost_scale, rows, out):  # fmt: skip
+    """The corrected operator's rows (``_stage_corrected``), d = ``dim`` and m = d (d + 1) / 2
+    moments, each row from its own pairs: psi and phi of each pair once, kept for the
+    second moments."""
+    lo, inv_size, ncell, start = grid
+    r2max, radius, inv_h, scale1, screen, tensor, n_real = terms
+    rate, diag, B_out, M_out, flags = out
+    row_t, row_x, row_r, row_dw = rows
+    most = len(row_t)
+    psi_all, phi_all, resid = np.empty((most, dim)), np.empty((most, m)), np.empty((most, m))
     Bi, Binv = np.zeros((dim, dim)), np.zeros((dim, dim))
     Ti, Mi = np.zeros((m, dim)), np.zeros((m, m))
     MT, MTinv = np.zeros((m, m)), np.zeros((m, m))
     psi, phi, g, quad, y = np.empty(dim), np.empty(m), np.empty(dim), np.empty(m), np.empty(m)
     work_d, work_m = np.empty((dim, 2 * dim)), np.empty((m, 2 * m))
-    for s in range(n_all):
+    for s in range(len(order)):
         i = order[s]
         if i >= n_real:
             continue
@@ -770,27 +791,30 @@ def _stage_corrected(
             V = data[1, row_t[p]]
             _psi_phi(row_x, p, row_r[p], row_dw[p], comps, psi, phi)
             for a in range(dim):
+                psi_all[p, a] = psi[a]
                 for b in range(dim):
                     Bi[a, b] += V * psi[a] * row_x[p, b]
             for q in range(m):
+                phi_all[p, q] = phi[q]
                 for a in range(dim):
                     Ti[q, a] += V * phi[q] * row_x[p, a]
-        B_out[i] = Bi
+        for a in range(dim):
+            for b in range(dim):
+                B_out[i, a, b] = Bi[a, b]
         if not _invert(Bi, Binv, dim, work_d) < screen:
             flags[i] = flags[i] | 1
         Mi[:] = 0.0
         for p in range(count):
             V = data[1, row_t[p]]
-            _psi_phi(row_x, p, row_r[p], row_dw[p], comps, psi, phi)
             for a in range(dim):
                 g[a] = 0.0
                 for b in range(dim):
-                    g[a] += Binv[a, b] * psi[b]
+                    g[a] += Binv[a, b] * psi_all[p, b]
             for q in range(m):
                 tg = 0.0
                 for a in range(dim):
                     tg += Ti[q, a] * g[a]
-                resid[p, q] = phi[q] - tg
+                resid[p, q] = phi_all[p, q] - tg
             for q in range(m):
                 a, b = comps[q, 0], comps[q, 1]
                 quad[q] = row_x[p, a] * row_x[p, b] * (0.5 if a == b else 1.0)
@@ -798,9 +822,9 @@ def _stage_corrected(
                 v = V * resid[p, q]
                 for q2 in range(m):
                     Mi[q, q2] += v * quad[q2]
-        M_out[i] = Mi
         for q in range(m):
             for q2 in range(m):
+                M_out[i, q, q2] = Mi[q, q2]
                 MT[q, q2] = Mi[q2, q]
         if not _invert(MT, MTinv, m, work_m) < screen:
             flags[i] = flags[i] | 2
