@@ -23,7 +23,7 @@ stage's positions, once; here it is computed directly:
 
 Nothing is stored per pair. The sums run over the pairs in another order than the
 assembled CSR product, so the two agree to round-off (tests/sph/test_fused.py: within
-1e-14 of sum_j |w_ij u_j| + |b_i|, 1e-12 of the rate itself).
+1e-14 of the largest sum_j |w_ij u_j| + |b_i|, 1e-12 of the largest rate).
 
 Covered (``fused_rates`` returns None otherwise, and the run assembles): a box (no shape)
 with ``ghosts: mirror``, uniform particles, the operators of ``OPERATORS_FUSED`` and the
