@@ -110,6 +110,14 @@ def test_the_fused_rate_is_the_assembled_one_in_a_sheared_box_with_neumann_walls
     _check(_both(spec, x, u, 0.15))
 
 
+@pytest.mark.parametrize("operator", ["gradient", "corrected"])
+def test_fewer_ghost_layers_than_the_support_give_the_assembled_rate(operator):
+    """ghost_layers: 1 leaves the ghosts of the second layer out, in both paths alike."""
+    spec = {**SHEAR, "operator": operator, "ghost_layers": 1}
+    x, u = _moved_state({**spec, "operator": "gradient"}, 0.15)
+    _check(_both(spec, x, u, 0.15))
+
+
 @pytest.mark.parametrize("operator", [o for o in OPERATORS if o not in CONSTANT_K])
 def test_the_fused_rate_holds_the_wall_data_the_source_and_a_varying_conductivity(operator):
     """Dirichlet data in y and t, a robin wall, a side of patches (a flux along x), a
