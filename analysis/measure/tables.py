@@ -193,9 +193,11 @@ def _reference(
 
 
 def disorder(result: sph.Result) -> dict:
-    """The disorder of moving particles at the final time (module docstring); NaN at rest."""
+    """The disorder of moving particles at the final time (module docstring); NaN at rest
+    and for a run that did not reach it."""
     measured = result.meta.get("disorder") or {}
-    last = lambda name: measured[name][-1] if measured.get(name) else float("nan")
+    reached = lambda name: len(measured.get(name) or []) == len(result.times)
+    last = lambda name: measured[name][-1] if reached(name) else float("nan")
     return {"disorder_sum": last("sum_max"), "disorder_moment": last("moment_max")}
 
 

@@ -31,7 +31,7 @@ def _method_value(conv_row: pd.Series, table: pd.DataFrame | None, key: str, def
 def moving_orders(studies: Sequence[str], settings: Mapping, parts: Mapping) -> pd.DataFrame:
     """The rows of ``domain_orders`` (errors per nx, fitted orders, runs not ok) for the
     moving studies, each with its ``kernel`` and ``shifting``, the largest |heat_drift|
-    over its runs and ``disorder_sum`` at its finest run."""
+    over its ok runs and ``disorder_sum`` at its finest ok run."""
     rows = domain_orders(studies, settings, parts)
     if rows.empty:
         return rows
@@ -50,9 +50,10 @@ def moving_orders(studies: Sequence[str], settings: Mapping, parts: Mapping) -> 
                     if key in table:
                         runs = runs[runs[key].astype(str) == str(value)]
             drift = disorder = math.nan
-            if runs is not None and len(runs):
-                drift = float(pd.to_numeric(runs["heat_drift"], errors="coerce").abs().max())
-                finest = runs.loc[pd.to_numeric(runs["nx"], errors="coerce").idxmax()]
+            ok = runs[runs["status"] == "ok"] if runs is not None and "status" in runs else runs
+            if ok is not None and len(ok):
+                drift = float(pd.to_numeric(ok["heat_drift"], errors="coerce").abs().max())
+                finest = ok.loc[pd.to_numeric(ok["nx"], errors="coerce").idxmax()]
                 disorder = float(pd.to_numeric(finest.get("disorder_sum"), errors="coerce"))
             extra.append(
                 {
