@@ -15,6 +15,15 @@ The neighbours are found again at every stage (no skin: a stage's operator is th
 its positions, exactly). A particle that crosses a periodic side is wrapped back into
 the box. Volumes are constant, exact for the incompressible flows the key admits.
 
+A stage needs only the product A(X_s) U_s + b: where ``sph.motion.fused`` covers the
+run (a box with mirror ghosts, the pairwise operators, the built-in kernels) it is
+computed in one compiled pass over the pairs without a matrix, equal to the assembled
+product to round-off; elsewhere the operator is assembled (``sph.discretise.system``)
+at every stage. ``meta["stage_rates"]`` says which, and why a run is assembled;
+``meta["stage_s"]`` is the time the stages' rates took, ``meta["steps_s"]`` that of the
+steps (the stored times' work aside). The stored times are assembled in either case
+(their heat flows and disorder need the ghosts and the operator).
+
 The step: ``dt: auto`` takes the smaller of dt_safety times the stability limit of the
 operator at t = 0 and the advective limit CFL h / max |v| (a particle moves at most a
 quarter of h a step, so its neighbours change gradually); the largest diagonal entry of A at each step over its value at t = 0 is recorded
@@ -41,6 +50,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.stability import spectrum_bounds
 from sph.method import RunSpec, steps_to, time_step
 from sph.motion.disorder import FIELDS, measure
+from sph.motion.fused import fused_rates, unfused_reason
 from sph.motion.shifting import shift
 from sph.problem.bounds import max_principle_bound
 from sph.problem.errors import SpecError
@@ -62,11 +72,23 @@ def _periodic_axes(problem: Problem) -> list[int]:
 
 
 def _wrap(x: np.ndarray, problem: Problem, axes: list[int]) -> np.ndarray:
-    """Positions moved back into the box across its periodic sides."""
+    """Positions moved back into the box across its periodic sides (those outside only:
+    a stage moves a few)."""
     for a in axes:
         lo, hi = problem.domain[a]
-        x[:, a] = lo + np.mod(x[:, a] - lo, hi - lo)
+        out = np.flatnonzero((x[:, a] < lo) | (x[:, a] >= hi))
+        if len(out):
+            x[out, a] = lo + np.mod(x[out, a] - lo, hi - lo)
     return x
+
+
+def _combined(dt: float, weights: tuple, slopes: list[np.ndarray]) -> np.ndarray:
+    """dt sum_j b_j k_j, in place: the values of dt * sum(b * k for ...) (0 + a is a)."""
+    out = weights[0] * slopes[0]
+    for b, k in zip(weights[1:], slopes[1:]):
+        out += b * k
+    out *= dt
+    return out
 
 
 def _shifted(
@@ -103,8 +125,9 @@ def _shifted(
     return _wrap(x, problem, axes), v
 
 
-def run_moving(spec: RunSpec, started: float) -> Result:
-    """One run on moving particles (module docstring), as ``sph.run`` returns it."""
+def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
+    """One run on moving particles (module docstring), as ``sph.run`` returns it;
+    ``fused`` False assembles every stage, also where the fused rates cover the run."""
     problem, method = spec.problem, spec.method
     flow = problem.velocity
     assert flow is not None
@@ -115,6 +138,8 @@ def run_moving(spec: RunSpec, started: float) -> Result:
     start = make_particles(problem, method.nx, method.jitter, method.seed, method.particles)
     h = method.h_factor * start.dx
     ghosts, system, n_pairs = assemble(problem, method, start)
+    reason = unfused_reason(problem, method) if fused else "asked for"
+    fast = fused_rates(problem, method, start.dx, start.volume) if reason is None else None
     build_s = time.perf_counter() - started
     axes = _periodic_axes(problem)
     moved = lambda x: dataclasses.replace(start, x=_wrap(x, problem, axes), centres=None)
@@ -155,28 +180,41 @@ def run_moving(spec: RunSpec, started: float) -> Result:
             flows.setdefault(side, []).append(float(values[0]))
         return worst
 
-    def rates(X: np.ndarray, U: np.ndarray, ts: float, reuse: bool) -> tuple[np.ndarray, ...]:
-        """(dx/dt, du/dt) at the stage state (X, U) and time ts."""
-        here = moved(X)
-        stage = system if reuse else assemble(problem, method, here)[1]
-        return flow(here.x, ts), stage.A @ U + stage.b_at(ts), stage.A.diagonal()
+    stage_s = 0.0
 
+    def rates(X: np.ndarray, U: np.ndarray, ts: float, reuse: bool) -> tuple[np.ndarray, ...]:
+        """(dx/dt, du/dt, diag A) at the stage state (X, U) and time ts."""
+        nonlocal stage_s
+        begun = time.perf_counter()
+        X = _wrap(X, problem, axes)
+        if fast is not None:
+            du, diagonal = fast(X, U, ts)
+        else:
+            here = dataclasses.replace(start, x=X, centres=None)
+            stage = system if reuse else assemble(problem, method, here)[1]
+            du, diagonal = stage.A @ U + stage.b_at(ts), stage.A.diagonal()
+        stage_s += time.perf_counter() - begun
+        return flow(X, ts), du, diagonal
+
+    steps_s = 0.0  # the time of the steps, the stored times' work aside
     for k, (count, dt) in enumerate(zip(schedule.counts, schedule.dts)):
+        stepping = time.perf_counter()
         for n in range(int(count)):
             slopes_x: list[np.ndarray] = []
             slopes_u: list[np.ndarray] = []
             for s, ts in enumerate(t + np.asarray(c_coef) * dt):
                 X, U = x.copy(), u.copy()
                 for j, a in enumerate(a_coef[s - 1] if s else ()):
-                    X += dt * a * slopes_x[j]
-                    U += dt * a * slopes_u[j]
+                    if a != 0:  # X + 0 v is X
+                        X += dt * a * slopes_x[j]
+                        U += dt * a * slopes_u[j]
                 vx, vu, diagonal = rates(X, U, float(ts), reuse=s == 0 and taken == 0)
                 slopes_x.append(vx)
                 slopes_u.append(vu)
                 if s == 0:
                     stiffening = max(stiffening, float(np.abs(diagonal).max()) / diagonal0)
-            x = _wrap(x + dt * sum(b * v for b, v in zip(b_coef, slopes_x)), problem, axes)
-            u = u + dt * sum(b * v for b, v in zip(b_coef, slopes_u))
+            x = _wrap(x + _combined(dt, b_coef, slopes_x), problem, axes)
+            u = u + _combined(dt, b_coef, slopes_u)
             taken += 1
             t = float(schedule.times[k]) if n == count - 1 else t + dt
             if method.shifting == "lind":
@@ -185,6 +223,7 @@ def run_moving(spec: RunSpec, started: float) -> Result:
                 status = "diverged"
                 message = f"diverged at step {taken} of {schedule.steps} (t = {t:.4g})"
                 break
+        steps_s += time.perf_counter() - stepping
         if status != "ok":
             break
         here = moved(x.copy())
@@ -209,6 +248,9 @@ def run_moving(spec: RunSpec, started: float) -> Result:
         build_s=build_s,
         heat_imbalance=imbalance if status == "ok" else math.nan,
         stiffening=stiffening,
+        stage_rates="fused" if fast is not None else f"assembled ({reason})",
+        stage_s=stage_s,
+        steps_s=steps_s,
         disorder=disorder,
         heat=[float(system.flow.capacity @ s) for s in snapshots] if system.flow else [],
         heat_initial=float(system.flow.capacity @ u0) if system.flow else math.nan,
