@@ -10,9 +10,10 @@ ghosts rebuilt from them: mirror images of the walls, copies across periodic sid
 ``sph.discretise.system.assemble``). Both are advanced by the same explicit Runge-Kutta tableau
 (Butcher 2008, sec. 23), so the pair keeps the integrator's order: each stage
 s moves the positions X_s = x + dt sum_j a_sj v(X_j, t_j) and the temperatures
-U_s = u + dt sum_j a_sj (A(X_j) U_j + b(X_j, t_j)) together, and assembles A at X_s.
+U_s = u + dt sum_j a_sj (A(X_j) U_j + b(X_j, t_j)) together, and evaluates A at X_s.
 The neighbours are found again at every stage (no skin: a stage's operator is the one of
-its positions, exactly). A particle that crosses a periodic side is wrapped back into
+its positions, exactly; with moves of CFL h a step, a skin that lasted a few steps would
+hold two to three times the pairs, and the pair pass costs per candidate). A particle that crosses a periodic side is wrapped back into
 the box. Volumes are constant, exact for the incompressible flows the key admits.
 
 A stage needs only the product A(X_s) U_s + b: where ``sph.motion.fused`` covers the
