@@ -208,7 +208,9 @@ class FusedRates:
         self.op = OPERATORS_FUSED[OPERATORS[method.operator].weights]
         self.kernel = KERNEL_CODES[kernel.profile]
         sigma = kernel.sigma(self.dim)
+        self.scale0 = sigma / self.h**self.dim
         self.scale1 = sigma / self.h ** (self.dim + 1)
+        self.w_dx = float(kernel.w(np.array([dx]), self.h, self.dim)[0])  # the shift's W(dx)
         self.scale2 = sigma / self.h ** (self.dim + 2)
         # laplace_naive's self term lambda_i V_i Laplacian(W)(0)
         self.lap0 = float(kernel.laplacian(np.zeros(1), self.h, self.dim)[0])
@@ -283,6 +285,26 @@ class FusedRates:
         if problem.source is not None:
             rate += problem.source_values(x, t) / (rho * C)
         return rate, diag
+
+    def shift(
+        self, x: np.ndarray, u: np.ndarray, t: float, distance: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The Fickian shift of ``sph.motion.shifting.shift`` at positions x (in the box)
+        and values u at time t, ``distance`` = |v|_max dt, in one compiled pass over each
+        particle's pairs: (shifted positions, the field carried to them)."""
+        from sph.motion import shifting as S
+
+        k = self.material(x)[0]
+        ghosts = mirror_state(self.problem, x, k, self.radius, t)  # the support's ghosts
+        n, dim = x.shape
+        delta, grad_u = np.empty((n, dim)), np.empty((n, dim))
+        shift_data = (self.scale0, self.scale1, self.w_dx, S.SHIFT_R, S.SHIFT_N)
+        shift_data += (-S.SHIFT_A * self.h * distance, S.SHIFT_CAP * self.h)
+        _shift_rows(
+            self.kernel, dim, x, ghosts.x, u, ghosts.source, ghosts.scale, ghosts.offset,
+            self.volume, self.radius, self.h, shift_data, delta, grad_u,
+        )  # fmt: skip
+        return x + delta, u + np.sum(delta * grad_u, axis=1)
 
 
 def fused_rates(problem: Problem, method: Method, dx: float, volume: np.ndarray):
@@ -861,3 +883,129 @@ def _psi_phi(x, p, r, dw, comps, psi, phi):
         phi[q] = F * psi[comps[q, 0]] * psi[comps[q, 1]]
     for a in range(len(psi)):
         psi[a] = dw / r * x[p, a]
+
+
+@njit(cache=True, inline="always")
+def _value(kernel, q, dim):
+    """f(q) of the kernel profile (``sph.discretise.kernels``), 0 beyond the support."""
+    if kernel == 0:
+        s1, s2 = max(2.0 - q, 0.0), max(1.0 - q, 0.0)
+        return 0.0 + 1 / 6 * (s1 * s1 * s1) + -4 / 6 * (s2 * s2 * s2)
+    if kernel == 1:
+        s1, s2, s3 = max(3.0 - q, 0.0), max(2.0 - q, 0.0), max(1.0 - q, 0.0)
+        return 0.0 + s1**5 + -6.0 * s2**5 + 15.0 * s3**5
+    if kernel == 2:
+        s = 1.0 - q / 2
+        return s**4 * (2 * q + 1) if q < 2.0 else 0.0
+    if kernel == 3:
+        s = 1.0 - q / 2
+        return s**6 * (35 * q**2 / 12 + 3 * q + 1) if q < 2.0 else 0.0
+    if kernel == 4:
+        return math.exp(-(q**2)) if q < 3.0 else 0.0
+    if q >= 1.0:
+        return 0.0
+    if dim == 1:
+        return (1 - q) ** 3
+    if dim == 2:
+        return q**2 / 4 - q**3 / 9 - math.log(q) / 6 - 5 / 36
+    return -(q**3) / 2 + q**2 + 1 / (2 * q) - 1
+
+
+@njit(cache=True, error_model="numpy")
+def _shift_rows(
+    kernel, dim, x, ghost_x, u, ghost_source, ghost_scale, ghost_offset, volume, radius, h,
+    shift_data, delta, grad_u,
+):  # fmt: skip
+    """Each real particle's shift and corrected gradient of u (``sph.motion.shifting.shift``)
+    from its pairs with the real particles and the ghosts: grad C_i = sum_j V_j (1 + R
+    (W_ij / W(dx))^n) grad_i W_ij, delta_i = -A h |v| dt grad C_i capped at SHIFT_CAP h,
+    grad u_i = L_i^-T b_i with b_i = sum_j V_j (u_j - u_i) grad_i W_ij and
+    L_i = sum_j V_j (x_j - x_i) (x) grad_i W_ij. 2D is compiled with its size."""
+    ones = np.ones(len(u))
+    points = _points(x, ghost_x)
+    lo, inv_size, ncell, start, order = _bin(points, radius, dim)
+    X, data = _sorted(
+        points, order, u, ghost_source, ghost_scale, ghost_offset, volume, ones, ones, ones
+    )
+    grid = (lo, inv_size, ncell, start)
+    if dim == 2:
+        _shift_pass(kernel, 2, X, data, order, len(x), grid, radius, h, shift_data, delta, grad_u)
+    else:
+        _shift_pass(kernel, dim, X, data, order, len(x), grid, radius, h, shift_data, delta, grad_u)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _shift_pass(kernel, dim, X, data, order, n_real, grid, radius, h, shift_data, delta, grad_u):
+    """``_shift_rows`` over the sorted points (``dim`` a constant where it can be)."""
+    scale0, scale1, w_dx, tension, power, factor, cap = shift_data
+    lo, inv_size, ncell, start = grid
+    X0, X1, X2, U = X[0], X[1], X[2], data[0]
+    r2max = radius * radius
+    inv_h = 1.0 / h
+    near = np.empty(len(order), np.int64)
+    near_r2 = np.empty(len(order))
+    gc, b = np.empty(dim), np.empty(dim)
+    L, LT, LTinv = np.empty((dim, dim)), np.empty((dim, dim)), np.empty((dim, dim))
+    work = np.empty((dim, 2 * dim))
+    xs, xij, grad = np.empty(3), np.empty(3), np.empty(3)
+    for s in range(len(order)):
+        i = order[s]
+        if i >= n_real:
+            continue
+        c = _cell_of((X0[s], X1[s], X2[s]), lo, inv_size, ncell)
+        a0, a1 = _runs(c, ncell, dim)
+        xs[0], xs[1], xs[2], us = X0[s], X1[s], X2[s], U[s]
+        count = 0
+        for x0 in range(a0[0], a0[1]):
+            for x1 in range(a1[0], a1[1]):
+                first, last = _run(c, x0, x1, ncell, start, dim)
+                for t in range(first, last):
+                    d0 = xs[0] - X0[t]
+                    d1 = xs[1] - X1[t]
+                    d2 = xs[2] - X2[t]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    near[count] = t
+                    near_r2[count] = r2
+                    count += (r2 < r2max) & (t != s)
+        gc[:] = 0.0
+        b[:] = 0.0
+        L[:] = 0.0
+        for p in range(count):
+            t = near[p]
+            xij[0], xij[1], xij[2] = xs[0] - X0[t], xs[1] - X1[t], xs[2] - X2[t]
+            r = math.sqrt(near_r2[p])
+            if not r < radius:
+                continue
+            q = r * inv_h
+            w = scale0 * _value(kernel, q, dim)
+            dw = scale1 * _profile(kernel, q, dim)[0]
+            V = data[1, t]
+            ratio = w / w_dx
+            if power == 4:  # Lind et al.'s n
+                ratio *= ratio
+                tensile = 1.0 + tension * (ratio * ratio)
+            else:
+                tensile = 1.0 + tension * ratio**power
+            for a in range(dim):
+                grad[a] = dw / (r if r > 0 else 1.0) * xij[a]
+                gc[a] += V * tensile * grad[a]
+                b[a] += V * (U[t] - us) * grad[a]
+            for a in range(dim):
+                for cc in range(dim):
+                    L[a, cc] += V * -xij[a] * grad[cc]
+        size = 0.0
+        for a in range(dim):
+            delta[i, a] = factor * gc[a]
+            size += delta[i, a] * delta[i, a]
+        size = math.sqrt(size)
+        limit = min(1.0, cap / (size if size > 0 else 1.0))
+        for a in range(dim):
+            delta[i, a] *= limit
+            for cc in range(dim):
+                LT[a, cc] = L[cc, a]
+        _invert(LT, LTinv, dim, work)
+        for a in range(dim):
+            g = 0.0
+            for cc in range(dim):
+                g += LTinv[a, cc] * b[cc]
+            grad_u[i, a] = g

@@ -22,7 +22,8 @@ computed in one compiled pass over the pairs without a matrix, equal to the asse
 product to round-off; elsewhere the operator is assembled (``sph.discretise.system``)
 at every stage. ``meta["stage_rates"]`` says which, and why a run is assembled;
 ``meta["stage_s"]`` is the time the stages' rates took, ``meta["steps_s"]`` that of the
-steps (the stored times' work aside). The stored times are assembled in either case
+steps (the stored times' work aside). A ``shifting: lind`` step is fused alike
+(``FusedRates.shift``). The stored times are assembled in either case
 (their heat flows and disorder need the ghosts and the operator).
 
 The step: ``dt: auto`` takes the smaller of dt_safety times the stability limit of the
@@ -51,7 +52,7 @@ from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.stability import spectrum_bounds
 from sph.method import RunSpec, steps_to, time_step
 from sph.motion.disorder import FIELDS, measure
-from sph.motion.fused import fused_rates, unfused_reason
+from sph.motion.fused import FusedRates, fused_rates, unfused_reason
 from sph.motion.shifting import shift
 from sph.problem.bounds import max_principle_bound
 from sph.problem.errors import SpecError
@@ -101,18 +102,23 @@ def _shifted(
     dt: float,
     axes: list[int],
     kernel: Kernel,
+    fast: FusedRates | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Positions and field after a Fickian shift (``sph.motion.shifting``); a particle the
-    shift would take within CLEARANCE dx of a wall (or out of the box) stays put."""
-    h = method.h_factor * particles.dx
-    k = problem.material(particles.x)[0]
-    ghosts = make_ghosts(problem, particles, method.ghosts, kernel.support * h, None, k)
-    ghost_u = ghosts.rule @ u + ghosts.offsets(t)
+    shift would take within CLEARANCE dx of a wall (or out of the box) stays put. With
+    ``fast`` (the run's fused stages) the shift is its compiled pass, equal to round-off."""
     assert problem.velocity is not None
     distance = float(np.abs(problem.velocity(particles.x, t)).max()) * dt
-    x, v = shift(
-        particles.x, u, ghost_u, particles.volume, ghosts, kernel, h, particles.dx, distance
-    )
+    if fast is not None:
+        x, v = fast.shift(particles.x, u, t, distance)
+    else:
+        h = method.h_factor * particles.dx
+        k = problem.material(particles.x)[0]
+        ghosts = make_ghosts(problem, particles, method.ghosts, kernel.support * h, None, k)
+        ghost_u = ghosts.rule @ u + ghosts.offsets(t)
+        x, v = shift(
+            particles.x, u, ghost_u, particles.volume, ghosts, kernel, h, particles.dx, distance
+        )
     margin = CLEARANCE * particles.dx
     if problem.shape is not None:
         inside = problem.shape.sdf(x) < -margin
@@ -219,7 +225,7 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
             taken += 1
             t = float(schedule.times[k]) if n == count - 1 else t + dt
             if method.shifting == "lind":
-                x, u = _shifted(problem, method, moved(x), u, t, dt, axes, kernel)
+                x, u = _shifted(problem, method, moved(x), u, t, dt, axes, kernel, fast)
             if not np.abs(u).max() <= scale:
                 status = "diverged"
                 message = f"diverged at step {taken} of {schedule.steps} (t = {t:.4g})"

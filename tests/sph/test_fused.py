@@ -14,6 +14,7 @@ from sph.discretise.system import assemble
 from sph.method import parse_spec
 from sph.motion.fused import FusedRates, fused_rates, mirror_state, unfused_reason
 from sph.motion.lagrangian import run_moving
+from sph.motion.shifting import shift
 
 PERIODIC = {"type": "periodic"}
 WALL = {"type": "neumann", "flux": 0}
@@ -274,3 +275,39 @@ def test_what_the_fused_rates_do_not_cover_is_assembled_and_says_why():
     assert result.meta["stage_rates"].startswith("assembled (a shape's ghosts")
     parsed = parse_spec({**TAYLOR_GREEN, "operator": "two_derivatives"})
     assert "two_derivatives" in unfused_reason(parsed.problem, parsed.method)
+
+
+@pytest.mark.parametrize("case", ["taylor_green", "shear"])
+def test_the_fused_shift_is_the_assembled_shift(case):
+    """Fickian shifting's positions and carried field from the compiled pass against
+    sph.motion.shifting.shift over make_ghosts' ghosts, at a stirred or sheared state."""
+    spec = {**(TAYLOR_GREEN if case == "taylor_green" else SHEAR), "operator": "gradient"}
+    x, u = _moved_state(spec, 0.15)
+    parsed = parse_spec(spec)
+    problem, method = parsed.problem, parsed.method
+    start = make_particles(problem, method.nx)
+    here = dataclasses.replace(start, x=x, centres=None)
+    kernel, h = sph.discretise.kernels.KERNELS[method.kernel], method.h_factor * start.dx
+    k = problem.material(x)[0]
+    ghosts = make_ghosts(problem, here, "mirror", kernel.support * h, None, k)
+    distance = 0.01
+    expected = shift(
+        x, u, ghosts.rule @ u + ghosts.offsets(0.15), start.volume, ghosts, kernel, h,
+        start.dx, distance,
+    )  # fmt: skip
+    fused = FusedRates(problem, method, start.dx, start.volume).shift(x, u, 0.15, distance)
+    moved = np.abs(expected[0] - x).max()
+    assert moved > 1e-4 * start.dx  # a shift to compare
+    assert np.abs(fused[0] - expected[0]).max() < 1e-12 * moved
+    carried = np.abs(expected[1] - u).max()  # the field's change, to round-off of u
+    assert carried > 0 and np.abs(fused[1] - expected[1]).max() < 1e-14 * np.abs(u).max()
+
+
+@pytest.mark.parametrize("spec", [TAYLOR_GREEN, SHEAR], ids=["taylor_green", "shear"])
+def test_a_fused_shifting_run_is_the_assembled_run(spec):
+    parsed = parse_spec({**spec, "operator": "gradient", "shifting": "lind", "t_end": 0.1})
+    fused = run_moving(parsed, 0.0)
+    assembled = run_moving(parsed, 0.0, fused=False)
+    assert fused.ok and assembled.ok and fused.meta["stage_rates"] == "fused"
+    assert np.abs(fused.x - assembled.x).max() < 1e-10 * parsed.method.nx**-1
+    assert np.abs(fused.u - assembled.u).max() < 1e-10 * np.abs(assembled.u).max()
