@@ -1,9 +1,6 @@
-"""The moving-run benchmark's helpers (analysis.bench.moving, analysis.bench.pysph_moving):
-its error against the Fourier reference, and PySPH's run against ours where PySPH is
-installed. Nothing about speed is asserted."""
-
-import numpy as np
-import pytest
+"""The moving-run benchmark's helper (analysis.bench.moving): its error against the Fourier
+reference. PySPH's run against ours is the benchmark's own check (it needs the extra
+``peers``). Nothing about speed is asserted."""
 
 import sph
 from analysis.bench import moving
@@ -20,15 +17,3 @@ def test_the_benchmark_run_converges_to_the_fourier_reference():
         assert result.ok
         errors.append(moving.reference_error(result.x, result.u, run)["l2"])
     assert errors[1] < errors[0] / 2.5, errors
-
-
-def test_pysph_runs_the_benchmark_as_we_do():
-    """Same particles, kernel, conduction term, periodic copies and Heun steps: the same
-    positions and values to round-off (PySPH installed with the extra ``peers``)."""
-    pytest.importorskip("pysph")
-    from analysis.bench.pysph_moving import run_moving
-
-    peer = run_moving(nx=16, steps=10, dt=2e-3)
-    ours = sph.run({**moving.spec(quick=True), "nx": 16, "t_end": 0.02, "dt": 2e-3})
-    assert np.abs(peer["x"] - ours.x).max() < 1e-13
-    assert np.abs(peer["u"] - ours.u).max() < 1e-12

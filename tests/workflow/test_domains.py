@@ -83,7 +83,7 @@ def test_a_bad_exact_reference_is_refused_before_any_job(options, key, text):
 
 def test_an_unknown_reference_names_exact_among_the_valid_ones():
     (line,) = _plan_errors({"studies": {"c": {"problem": "l_corner", "reference": "exakt"}}})
-    assert "did you mean 'exact'" in line and "analytic, fd, fem, exact" in line
+    assert "did you mean 'exact'" in line and "valid: analytic, fd, fem" in line
 
 
 # -- the domains key -----------------------------------------------------------------------
