@@ -44,6 +44,7 @@ RESULT_PREFIXES = tuple(NORMS) + ("heat_", "mp_", "disorder_")
 DISORDER_COLUMNS = ["disorder_sum", "disorder_moment"]  # moving particles (disorder)
 PRINCIPLE_COLUMNS = ["mp_violations", "mp_undershoot"]  # the maximum principle (maximum_principle)
 MP_TOL = 1e-12  # of the range: round-off is not a violation
+HEAT_FLOOR = 1e-9  # a net heat below this share of sum V rho C |u0| has no relative drift
 RESULT_COLUMNS = frozenset(LEAD_COLUMNS + META_COLUMNS + ["description"])
 # What the report shows of a table, where present.
 SUMMARY_COLUMNS = [
@@ -222,6 +223,8 @@ def heat_balance(result: sph.Result, problem: Problem | None, final_ref: np.ndar
     weight = rho_c
     if result.positions is not None:  # the solver weighed the heat where the particles stood
         q0, q1 = result.meta["heat_initial"], result.meta["heat"][-1]
+        if not abs(q0) > HEAT_FLOOR * result.meta.get("heat_scale", abs(q0)):
+            q0 = 0.0  # a field of no net heat (a mode): no relative drift to state
     else:
         q0 = heat(problem.initial_values(result.x), result.volume, weight)
         q1 = heat(result.u, result.volume, weight)

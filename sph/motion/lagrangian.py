@@ -261,6 +261,7 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
         disorder=disorder,
         heat=[float(system.flow.capacity @ s) for s in snapshots] if system.flow else [],
         heat_initial=float(system.flow.capacity @ u0) if system.flow else math.nan,
+        heat_scale=float(system.flow.capacity @ np.abs(u0)) if system.flow else math.nan,
         initial_range=[float(u0.min()), float(u0.max())],
     )
     return Result(

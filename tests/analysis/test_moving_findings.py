@@ -95,3 +95,16 @@ def test_the_reference_along_paths_is_the_reference_at_each_time_s_positions():
         exact = reference.solve(problem, positions[k], [times[k]]).u[0]
         assert np.abs(u[k] - exact).max() < 1e-14
     assert np.isnan(u[2]).all()
+
+
+def test_a_field_of_no_net_heat_states_no_relative_drift_and_a_blob_does():
+    import sph
+    from analysis.measure.tables import heat_balance
+    from sph.problem import catalogue
+
+    problems = catalogue.load()
+    mode = {**problems["translated_mode"], "nx": 8, "t_end": 0.05, "integrator": "heun"}
+    blob = {**problems["taylor_green"], "nx": 8, "t_end": 0.05, "integrator": "heun"}
+    drift = lambda spec: heat_balance(sph.run(spec), sph.parse_spec(spec).problem, None)
+    assert math.isnan(drift(mode)["heat_drift"])  # sin cos: its net heat is round-off
+    assert abs(drift({**blob, "operator": "gradient"})["heat_drift"]) < 1e-13
