@@ -18,13 +18,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from sph.discretise.assembly import LinearSystem, heat_flows
-from sph.discretise.ghosts import GHOSTS, Ghosts, surface_rule
+from sph.discretise.ghosts import Ghosts, surface_rule
 from sph.discretise.interfaces import RAY_RADIUS, box_fold, sectors_at
 from sph.discretise.kernels import KERNELS
 from sph.discretise.operators import OPERATORS
-from sph.discretise.particles import Particles, make_particles
+from sph.discretise.particles import Particles
 from sph.discretise.probes import probe_map
-from sph.discretise.system import assemble
+from sph.discretise.system import assemble, method_particles
 from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.krylov import Multigrid
 from sph.integrate.sparse import max_abs
@@ -64,15 +64,7 @@ def build_system(spec: RunSpec) -> tuple[Particles, Ghosts, LinearSystem, int]:
     """Particles, ghosts, and the assembled du/dt = A u + b (with its boundary heat-flow
     map, ``system.flow``); also the neighbour-pair count."""
     method = spec.method
-    particles = make_particles(
-        spec.problem,
-        method.nx,
-        method.jitter,
-        method.seed,
-        method.particles,
-        method.resolution,
-        GHOSTS[method.ghosts].clearance,
-    )
+    particles = method_particles(spec.problem, method)
     return (particles, *assemble(spec.problem, method, particles))
 
 

@@ -14,15 +14,29 @@ import numpy as np
 import scipy.sparse as sp
 
 from sph.discretise.assembly import Forcing, LinearSystem, boundary_flow, fold_ghosts
-from sph.discretise.ghosts import Ghosts, make_ghosts
+from sph.discretise.ghosts import GHOSTS, Ghosts, make_ghosts
 from sph.discretise.interfaces import box_fold, cell_material, pair_conductivity, pair_rule
 from sph.discretise.kernels import KERNELS
 from sph.discretise.neighbours import neighbour_lists
 from sph.discretise.operators import OPERATORS, Pairs
-from sph.discretise.particles import Particles
+from sph.discretise.particles import Particles, make_particles
 from sph.problem.geometry import norm
 from sph.problem.method_keys import Method
 from sph.problem.spec import Problem, Regions
+
+
+def method_particles(problem: Problem, method: Method) -> Particles:
+    """The particles a run's method keys make (``nx``, ``jitter``, ``seed``,
+    ``particles``, ``resolution``), clear of the walls by the wall treatment's clearance."""
+    return make_particles(
+        problem,
+        method.nx,
+        method.jitter,
+        method.seed,
+        method.particles,
+        method.resolution,
+        GHOSTS[method.ghosts].clearance,
+    )
 
 
 def assemble(

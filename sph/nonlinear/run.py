@@ -42,9 +42,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from sph.discretise.assembly import heat_flows
-from sph.discretise.ghosts import GHOSTS
-from sph.discretise.particles import Particles, make_particles
-from sph.discretise.system import pair_geometry
+from sph.discretise.particles import Particles
+from sph.discretise.system import method_particles, pair_geometry
 from sph.integrate.integrators import INTEGRATORS
 from sph.integrate.krylov import Multigrid
 from sph.method import RunSpec, steps_to
@@ -102,15 +101,7 @@ def _check_wall(spec: RunSpec, started: float, where: str) -> None:
 def build(spec: RunSpec) -> tuple[Particles, NonlinearOperator, int]:
     """The particles, the nonlinear operator on their fixed geometry, the pair count."""
     method = spec.method
-    particles = make_particles(
-        spec.problem,
-        method.nx,
-        method.jitter,
-        method.seed,
-        method.particles,
-        method.resolution,
-        GHOSTS[method.ghosts].clearance,
-    )
+    particles = method_particles(spec.problem, method)
     geometry = pair_geometry(spec.problem, method, particles, wall_conductivity(spec, particles))
     return particles, NonlinearOperator(spec.problem, method, geometry), len(geometry.row)
 
