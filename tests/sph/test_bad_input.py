@@ -829,13 +829,14 @@ DISK = {
 def _no_work(monkeypatch):
     """Building the particles or a shape's clipped lattice fails the test: what is refused
     must be refused before any of it."""
-    from sph import sizing, solver
+    from sph import sizing
+    from sph.discretise import system
 
     def built(*args, **kwargs):
         raise AssertionError("particles built before the refusal")
 
     monkeypatch.setattr(sizing, "clipped_lattice", built)
-    monkeypatch.setattr(solver, "make_particles", built)
+    monkeypatch.setattr(system, "make_particles", built)
 
 
 def test_a_large_shaped_run_is_refused_before_its_lattice_is_built(monkeypatch):
