@@ -197,7 +197,7 @@ def disorder(result: sph.Result) -> dict:
     """The disorder of moving particles at the final time (module docstring); NaN at rest
     and for a run that did not reach it."""
     measured = result.meta.get("disorder") or {}
-    reached = lambda name: len(measured.get(name) or []) == len(result.times)
+    reached = lambda name: name in measured and len(measured[name]) == len(result.times) > 0
     last = lambda name: measured[name][-1] if reached(name) else float("nan")
     return {"disorder_sum": last("sum_max"), "disorder_moment": last("moment_max")}
 
