@@ -108,3 +108,20 @@ def test_a_field_of_no_net_heat_states_no_relative_drift_and_a_blob_does():
     drift = lambda spec: heat_balance(sph.run(spec), sph.parse_spec(spec).problem, None)
     assert math.isnan(drift(mode)["heat_drift"])  # sin cos: its net heat is round-off
     assert abs(drift({**blob, "operator": "gradient"})["heat_drift"]) < 1e-13
+
+
+def test_the_disorder_of_a_run_is_its_last_stored_one_and_nan_without_any():
+    from types import SimpleNamespace
+
+    from analysis.measure.tables import disorder
+
+    moving = SimpleNamespace(
+        times=[0.1, 0.2], meta={"disorder": {"sum_max": [0.1, 0.3], "moment_max": [0.0, 0.02]}}
+    )
+    assert disorder(moving) == {"disorder_sum": 0.3, "disorder_moment": 0.02}
+    for unmeasured in (
+        SimpleNamespace(times=[], meta={"disorder": {}}),  # failed before its first time
+        SimpleNamespace(times=[], meta={}),  # at rest, nothing stored
+        SimpleNamespace(times=[0.1, 0.2], meta={"disorder": {"sum_max": [0.1]}}),  # stopped
+    ):
+        assert all(math.isnan(v) for v in disorder(unmeasured).values())
