@@ -26,9 +26,10 @@ over its real and ghost neighbours j, with the pair's term q_ij by the rule
 The Jacobian dR/dT is analytic in the pair rule: for the means, dq_ij/dT_j =
 k_ij + dk_ij/dk_j k'(T_j) (T_j - T_i) and dq_ij/dT_i = -k_ij + dk_ij/dk_i k'(T_i)
 (T_j - T_i), through the ghost rule's S for a ghost j, with k'(T) by a central difference
-of the expression (step FD_STEP x max(1, |T|)); for kirchhoff, the derivatives of the
-integral, k(T_j) and -k(T_i) (the quadrature's own derivative differs by its error, zero
-for a polynomial k of degree below 2 GAUSS_POINTS). rho C(T) and its derivative likewise.
+of the expression (step 1e-6 max(1, |T|), ``sph.problem.expressions.temperature_derivative``,
+which method 'fem' uses too); for kirchhoff, the derivatives of the integral, k(T_j) and
+-k(T_i) (the quadrature's own derivative differs by its error, zero for a polynomial k of
+degree below 2 GAUSS_POINTS). rho C(T) and its derivative likewise.
 
 A radiation wall's ghosts solve its quartic in the wall temperature at each evaluation
 (``sph.nonlinear.radiation``): their data are the fluxes of the state, and their rows
@@ -51,14 +52,13 @@ from sph.discretise.system import PairGeometry
 from sph.nonlinear.errors import NotPositive
 from sph.nonlinear.radiation import radiation_ghosts
 from sph.problem.errors import SpecError
-from sph.problem.expressions import Expression
+from sph.problem.expressions import Expression, temperature_derivative
 from sph.problem.method_keys import Method
 from sph.problem.spec import Problem
 
 GAUSS_POINTS = 4
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_POINTS)
 NODES, WEIGHTS = (_NODES + 1) / 2, _WEIGHTS / 2  # on [0, 1]
-FD_STEP = 1e-6  # the central difference of k(T), relative to max(1, |T|)
 CONSTANTS = 1e-9  # a kirchhoff ghost rule's sum S + sum G may differ from 1 by this
 
 
@@ -135,10 +135,7 @@ class NonlinearOperator:
         """d(key)/dT at (points, T) by a central difference."""
         if not getattr(self.problem, key).uses_temperature:
             return np.zeros(np.shape(T))
-        step = FD_STEP * np.maximum(1.0, np.abs(T))
-        up = self._material(key, points, T + step)
-        down = self._material(key, points, T - step)
-        return (up - down) / (2 * step)
+        return temperature_derivative(lambda T: self._material(key, points, T), T)
 
     def capacity(self, T: np.ndarray) -> np.ndarray:
         """rho C at the real particles."""

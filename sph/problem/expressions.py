@@ -128,6 +128,16 @@ ALLOWED = (
 )
 
 NUMBER, CONDITION = "number", "condition"
+FD_STEP = 1e-6  # the central difference in T, relative to max(1, |T|)
+
+
+def temperature_derivative(values, T):
+    """d values / dT at the temperatures T by a central difference, step FD_STEP max(1, |T|)
+    (error about 1e-11 relative for a smooth material): ``values(T)`` is a material of T
+    evaluated at T (any array of the shape of T's last axes)."""
+    T = np.asarray(T, dtype=np.float64)
+    step = FD_STEP * np.maximum(1.0, np.abs(T))
+    return (values(T + step) - values(T - step)) / (2 * step)
 
 
 class Expression:
