@@ -79,6 +79,12 @@ the max norm). Values at points by the element whose reference coordinates (Newt
 on a curved element) lie least outside the reference simplex, among the nearest centroids:
 a point of the shape just outside the curved mesh (by O(h^3)) is evaluated by continuing
 that element's polynomial. ``meta["heat"]`` is int rho C u_h dx at each time (1^T M u).
+
+A material of T (``Problem.nonlinear``) or a radiation wall, -k du/dn = e sigma (u^4 -
+T_inf^4), is solved on the same mesh, basis, side facets and probes by Newton's method
+(``reference.fem_nonlinear``: the steady state, or BDF2 in the enthalpy with the same
+extrapolated start); every other problem takes the linear path above, unchanged.
+``meta["heat_gained"]`` is then (1, E(u_h) - E(u_h^0)), E the enthalpy.
 """
 
 from __future__ import annotations
@@ -338,6 +344,7 @@ class Data:
         self.fixed = np.zeros(size, bool)
         self.fixes = []  # (dofs, points, g) in side order: a later side wins on a shared DOF
         self.stiffness = []  # Robin matrices, added to K in side order
+        self.radiating = []  # radiating parts (reference.fem_nonlinear.Radiating)
 
     def add(self, basis, function, uses_time: bool) -> None:
         """The load (f, v) of ``function(points, t)`` on the quadrature points of ``basis``."""
@@ -417,6 +424,15 @@ class SideTerms:
         else:
             self.data.add(facets, lambda x, t: h * T(x, t), T.uses_time)
 
+    def radiation(self, condition, side: str) -> None:
+        """The flux e sigma (u^4 - T_inf^4) out of these facets (``reference.fem_nonlinear``)."""
+        if not len(self.facets):
+            return
+        from reference.fem_nonlinear import Radiating
+
+        part = Radiating(self._facet_basis(), condition.emissivity, condition, f"boundary.{side}")
+        self.data.radiating.append(part)
+
     def fix(self, g) -> None:
         if not len(self.facets):
             return
@@ -450,6 +466,11 @@ def _robin(condition, side: str, terms: SideTerms) -> None:
     terms.robin(condition.h, condition.datum)
 
 
+def _radiation(condition, side: str, terms: SideTerms) -> None:
+    """-k du/dn = e sigma (u^4 - T_inf^4): the nonlinear term <e sigma (u^4 - T_inf^4), v>."""
+    terms.radiation(condition, side)
+
+
 def _patches(condition, side: str, terms: SideTerms) -> None:
     """Each patch's terms on the facets its ``where`` claims (the first that holds wins)."""
     for patch in condition.parts:
@@ -461,9 +482,7 @@ FEM_TERMS = {
     "dirichlet": _fix,
     "neumann": _flux,
     "robin": _robin,
-    "radiation": Refusal(
-        "assembles linear walls only; a radiation side's flux is nonlinear in the wall temperature"
-    ),
+    "radiation": _radiation,
     "periodic": Refusal(
         "has no periodic sides (its box meshes are not joined across them); use method 'fd'"
     ),
@@ -569,11 +588,6 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             )
         return w.k * dot(grad(u), grad(v))
 
-    # k, rho, C at the quadrature points, evaluated once (the forms run per pair of basis
-    # functions: 100 pairs for P2 tetrahedra)
-    k, rho, capacity = _material(problem, basis.global_coordinates().value)
-    M = mass.assemble(basis, rho=rho, capacity=capacity)
-    K = stiffness.assemble(basis, k=k)
     data = Data(basis.N)
     source = problem.source
     if source is not None and not source.uses_time:  # (s, v), assembled once
@@ -594,40 +608,17 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         if terms.parted and not terms.claimed.all():  # no patch holds at some midpoint
             condition.select(terms.midpoints()[~terms.claimed])  # its SpecError, as in fd
             raise RuntimeError(f"fem: facets of side {side} belong to no patch")
-    for matrix in data.stiffness:
-        K = K + matrix
-    peclet = None
-    if problem.velocity is not None:  # (rho C v . grad u, phi): the Galerkin convection term
-        convection, speed = _convection(problem, basis, rho * capacity)
-        K = K + convection
-        peclet = speed * h / (2 * float(np.min(k / (rho * capacity))))
     fixed = data.fixed
     free = np.flatnonzero(~fixed)
-
+    nonlinear = problem.nonlinear or problem.radiates
     dt, count = _steps(times, options["dt"]) if not problem.steady else (0.0, 0)
     stencils = _stencils(times, dt, count)
     wanted = {int(j) for nodes, _ in stencils for j in nodes}
     u0 = np.where(fixed, data.wall_at(0.0), problem.initial_values(basis.doflocs.T))
-    content = M @ np.ones(basis.N)  # the heat int rho C u_h dx is content @ u (M symmetric)
-    states = {0: u0} if 0 in wanted else {}  # the DOFs at the steps the stencils take
-    heats = {0: content @ u0} if 0 in wanted else {}
 
     def probes(points: np.ndarray):
         """The matrix of the basis functions' values at ``points``."""
         return basis.probes(points.T) if shape is None else _shape_probes(basis, points).tocsr()
-
-    def stepper(matrix):
-        """u^{n+1} from the right-hand side and the wall values at t_{n+1}: dirichlet DOFs
-        fixed, the rest by one LU."""
-        lu = splu(matrix[free][:, free].tocsc())
-        coupling = matrix[free][:, fixed]
-
-        def step(rhs, wall):
-            out = wall.copy()
-            out[free] = lu.solve(rhs[free] - coupling @ wall[fixed])
-            return out
-
-        return step
 
     if shape is None:
         described = {"mesh": [len(np.unique(mesh.p[a])) - 1 for a in range(problem.dim)]}
@@ -644,20 +635,94 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             },
             "wall_facets": {side: int(len(f)) for side, (f, _w) in walls.items()},
         }
-    if problem.steady:  # K u = load with the wall values: one solve
-        u, scheme = _steady(K, data.load_at(0.0), data.wall_at(0.0), free, fixed)
-        meta = {
-            "method": "fem",
-            "element": type(basis.elem).__name__,
-            "cells": cells,
-            **described,
-            "dofs": int(basis.N),
-            "scheme": f"steady: K u = f, {scheme}",
-            "heat": [float(content @ u)],
-        }
-        return lambda points: Solution(
-            u=np.array([probes(points) @ u]), times=times, points=points, meta=dict(meta)
+    common = {
+        "method": "fem",
+        "element": type(basis.elem).__name__,
+        "cells": cells,
+        **described,
+        "dofs": int(basis.N),
+    }
+    if nonlinear:  # k, rho C of T or a radiating wall: Newton's method (reference.fem_nonlinear)
+        from reference import fem_nonlinear
+
+        forms = fem_nonlinear.Forms(problem, basis, data)
+        if problem.steady:
+            u, solved = fem_nonlinear.steady(forms, data, u0, free)
+            meta = {**common, **solved}
+            return lambda points: Solution(
+                u=np.array([probes(points) @ u]), times=times, points=points, meta=dict(meta)
+            )
+        states, heats, solved = fem_nonlinear.transient(forms, data, u0, free, dt, count, wanted)
+        heat_key = "heat_gained"
+    else:
+        # k, rho, C at the quadrature points, evaluated once (the forms run per pair of basis
+        # functions: 100 pairs for P2 tetrahedra)
+        k, rho, capacity = _material(problem, basis.global_coordinates().value)
+        M = mass.assemble(basis, rho=rho, capacity=capacity)
+        K = stiffness.assemble(basis, k=k)
+        for matrix in data.stiffness:
+            K = K + matrix
+        peclet = None
+        if problem.velocity is not None:  # (rho C v . grad u, phi): the Galerkin convection term
+            convection, speed = _convection(problem, basis, rho * capacity)
+            K = K + convection
+            peclet = speed * h / (2 * float(np.min(k / (rho * capacity))))
+        content = M @ np.ones(basis.N)  # the heat int rho C u_h dx is content @ u (M symmetric)
+        if problem.steady:  # K u = load with the wall values: one solve
+            u, scheme = _steady(K, data.load_at(0.0), data.wall_at(0.0), free, fixed)
+            meta = {**common, "scheme": f"steady: K u = f, {scheme}", "heat": [float(content @ u)]}
+            return lambda points: Solution(
+                u=np.array([probes(points) @ u]), times=times, points=points, meta=dict(meta)
+            )
+        states, heats = _linear_steps(M, K, data, u0, free, fixed, dt, count, wanted, content)
+        solved = {"scheme": "BDF2, started by extrapolated backward Euler"}
+        if peclet is not None:  # above 1 Galerkin may ring at layers (module docstring)
+            solved["mesh_peclet"] = peclet
+        heat_key = "heat"
+    meta = {
+        **common,
+        "scheme": solved.pop("scheme"),
+        "dt": dt,
+        "steps": count,
+        heat_key: [
+            float(sum(w * heats[int(j)] for j, w in zip(nodes, weights)))
+            for nodes, weights in stencils
+        ],
+        "notes": "t = 0 is the nodal interpolant of u0 with the dirichlet values; times between "
+        "steps by cubic Lagrange interpolation",
+        **solved,
+    }
+
+    def at(points: np.ndarray) -> Solution:
+        at_points = probes(points)
+        values = {j: at_points @ u for j, u in states.items()}
+        result = np.array(
+            [sum(w * values[int(j)] for j, w in zip(nodes, weights)) for nodes, weights in stencils]
         )
+        return finite_solution("fem", result, times, points, meta)
+
+    return at
+
+
+def _linear_steps(M, K, data: Data, u0, free, fixed, dt: float, count: int, wanted, content):
+    """The states and heats 1^T M u at the ``wanted`` steps of the linear BDF2 (module
+    docstring), each of its three matrices LU-factorised once."""
+
+    def stepper(matrix):
+        """u^{n+1} from the right-hand side and the wall values at t_{n+1}: dirichlet DOFs
+        fixed, the rest by one LU."""
+        lu = splu(matrix[free][:, free].tocsc())
+        coupling = matrix[free][:, fixed]
+
+        def step(rhs, wall):
+            out = wall.copy()
+            out[free] = lu.solve(rhs[free] - coupling @ wall[fixed])
+            return out
+
+        return step
+
+    states = {0: u0} if 0 in wanted else {}  # the DOFs at the steps the stencils take
+    heats = {0: content @ u0} if 0 in wanted else {}
     previous, u = None, u0
     if count:
         half, euler, bdf2 = (
@@ -676,31 +741,4 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             previous, u = u, bdf2(M @ (4 * u - previous) + 2 * dt * load(t), wall(t))
         if step in wanted:
             states[step], heats[step] = u, content @ u
-    meta = {
-        "method": "fem",
-        "element": type(basis.elem).__name__,
-        "cells": cells,
-        **described,
-        "dofs": int(basis.N),
-        "scheme": "BDF2, started by extrapolated backward Euler",
-        "dt": dt,
-        "steps": count,
-        "heat": [
-            float(sum(w * heats[int(j)] for j, w in zip(nodes, weights)))
-            for nodes, weights in stencils
-        ],
-        "notes": "t = 0 is the nodal interpolant of u0 with the dirichlet values; times between "
-        "steps by cubic Lagrange interpolation",
-    }
-    if peclet is not None:  # above 1 Galerkin may ring at layers (module docstring)
-        meta["mesh_peclet"] = peclet
-
-    def at(points: np.ndarray) -> Solution:
-        at_points = probes(points)
-        values = {j: at_points @ u for j, u in states.items()}
-        result = np.array(
-            [sum(w * values[int(j)] for j, w in zip(nodes, weights)) for nodes, weights in stencils]
-        )
-        return finite_solution("fem", result, times, points, meta)
-
-    return at
+    return states, heats

@@ -112,6 +112,9 @@ class RecordedTerms:
     def robin(self, h, T):
         self.calls.append("robin")
 
+    def radiation(self, condition, side):
+        self.calls.append("radiation")
+
     def part(self, where):
         self.calls.append("part")
         return RecordedTerms(self.calls)
@@ -128,6 +131,7 @@ def test_fem_adds_terms(name):
         "dirichlet": ["fix"],
         "neumann": ["flux"],
         "robin": ["robin"],
+        "radiation": ["radiation"],
         "patches": ["part", "fix", "part", "flux"],
     }
     assert terms.calls == expected[name]

@@ -328,8 +328,9 @@ def test_what_the_nonlinear_run_does_not_model_is_refused(keys, key):
     assert refused.value.key == key
 
 
-@pytest.mark.parametrize("method", ["fd", "fem", "analytic"])
+@pytest.mark.parametrize("method", ["fd", "analytic"])
 def test_the_references_refuse_a_material_of_T(method):
+    """fd and the series refuse it (fem solves it: tests/reference/test_fem_nonlinear.py)."""
     spec = {**slab(0.5)}
     with pytest.raises((SpecError, NotImplementedError)) as refused:
         reference.solve(spec, np.array([[0.5]]), method=method)

@@ -252,8 +252,9 @@ def test_what_radiation_walls_do_not_take_is_refused(keys, key):
     assert refused.value.key == key
 
 
-@pytest.mark.parametrize("method", ["fd", "fem", "analytic"])
+@pytest.mark.parametrize("method", ["fd", "analytic"])
 def test_the_references_refuse_a_radiation_wall(method):
+    """fd and the series refuse it (fem solves it: tests/reference/test_fem_nonlinear.py)."""
     with pytest.raises(SpecError) as refused:
         problem = {k: v for k, v in slab(t_end=0.1).items() if k != "nx"}
         reference.solve(problem, np.array([[0.05]]), method=method)
