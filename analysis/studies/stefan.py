@@ -18,7 +18,9 @@ moving, while ``jumps`` and ``isotherm`` step by dx once per particle (:func:`pl
 gives each particle's melting interval against the times the exact front enters and
 leaves its cell).
 
-``python -m analysis.studies.stefan`` prints the front errors against nx per Stefan
+:func:`study_table` runs the config's ``nonlinear: stefan:`` settings (rule
+``nonlinear``) and :func:`front_findings` states the front error at the default
+resolution, per operator and problem, with its order. ``python -m analysis.studies.stefan`` prints the front errors against nx per Stefan
 number, their orders, and the plateaus (docs/nonlinear-conduction.md quotes them).
 """
 
@@ -27,9 +29,11 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Mapping
 
 import numpy as np
+import pandas as pd
 
 import reference
 import sph
@@ -215,6 +219,70 @@ def study(
                 )
             )
     return rows
+
+
+def study_table(settings: Mapping) -> pd.DataFrame:
+    """:func:`study`'s rows per operator and initial solid temperature of ``settings``
+    (``operators``, ``T_0``, ``stefan_numbers``, ``nx``), with those two as columns."""
+    rows = []
+    for operator in settings["operators"]:
+        for T_0 in settings["T_0"]:
+            found = study(
+                tuple(settings["stefan_numbers"]),
+                tuple(settings["nx"]),
+                T_0=float(T_0),
+                operator=operator,
+            )
+            rows += [{"operator": operator, "T_0": float(T_0), **row} for row in found]
+    return pd.DataFrame(rows)
+
+
+@dataclass(frozen=True)
+class FrontError:
+    """One operator on one problem (T_0 = 0: one-phase) at one Stefan number: the largest
+    front error of the melted volume and of the whole-particle count at ``nx``, with
+    the orders fitted over every nx of the study."""
+
+    operator: str
+    T_0: float
+    st: float
+    nx: int
+    volume: float
+    volume_order: float
+    jumps: float
+    jumps_order: float
+
+
+def _fitted(nx: np.ndarray, errors: np.ndarray) -> float:
+    """The least-squares slope of -log error against log nx."""
+    if len(nx) < 2:
+        return math.nan
+    return float(-np.polyfit(np.log(nx), np.log(errors), 1)[0])
+
+
+def front_findings(table: pd.DataFrame, nx: int) -> list[FrontError]:
+    """A :class:`FrontError` per operator, T_0 and St of a :func:`study_table` at ``nx``
+    (one of its resolutions)."""
+    out = []
+    for (operator, T_0, st), group in table.groupby(["operator", "T_0", "st"], sort=False):
+        group = group.sort_values("nx")
+        at = group[group["nx"] == nx]
+        if at.empty:
+            continue
+        n = group["nx"].to_numpy(float)
+        out.append(
+            FrontError(
+                str(operator),
+                float(T_0),
+                float(st),
+                int(nx),
+                float(at["volume"].iloc[0]),
+                _fitted(n, group["volume"].to_numpy(float)),
+                float(at["jumps"].iloc[0]),
+                _fitted(n, group["jumps"].to_numpy(float)),
+            )
+        )
+    return out
 
 
 def _table(rows: list[dict[str, Any]], nxs: tuple[int, ...]) -> str:
