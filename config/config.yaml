@@ -292,6 +292,22 @@ studies:
       - {nx: 24, operator: laplace_naive, kernel: cubic_spline}
     plot: {kind: convergence, hue: [operator], facet: kernel}
 
+  # -- nonlinear conduction (the report's "Nonlinear conduction"; nonlinear: below) ---------
+  radiating_plate:
+    description: >-
+      A plate held at 1000 K on one side and radiating from the opposite one to surroundings
+      whose temperature varies along the wall, steady (Newton's method), against P2 finite
+      elements at 32 elements a side (Newton on the weak form): gradient and corrected,
+      cubic spline, mirror ghosts.
+    problem: radiating_plate
+    reference: fem
+    reference_options: {n: 32, order: 2}
+    fixed: {kernel: cubic_spline, h_factor: 1.2, ghosts: mirror}
+    sweep:
+      nx: [20, 40, 80]
+      operator: [gradient, corrected]
+    plot: {kind: none}
+
   # -- moving particles (the report's "Moving particles"; moving: and peclet: below) ----------
   # Particles carried by a prescribed flow (docs/moving-particles.md), heun, cubic spline,
   # h = 1.2 dx, dt = auto (the advective limit 0.25 h / max|v| binds); each error taken where
@@ -662,6 +678,23 @@ peclet:
     - {operator: corrected, integrator: heun, shifting: lind}
   eulerian: {fd: {nx: [16, 32, 64]}}
   reference: {method: spectral, options: {n: 256}}
+
+# The report's "Nonlinear conduction" (rule nonlinear): every pairwise operator x pair rule
+# on the steady slab of k = 1 + beta T and on a manufactured transient with k(T) and rho C(T)
+# (analysis.studies.pair_rules), and the enthalpy method's melting front against Neumann's
+# solution, one-phase and two-phase (analysis.studies.stefan). About four minutes.
+nonlinear:
+  studies: [radiating_plate]
+  operators: [gradient, corrected, brookshaw_tensor]
+  pair_conductivity: [harmonic, arithmetic, kirchhoff]
+  slab: {beta: [-0.5, 0.5, 2], nx: [10, 20, 40, 80]}
+  manufactured: {beta: [-0.5, 0.5, 2], nx: [10, 20, 40], heat_capacity: 0.2, t_end: 0.2, integrator: rk4}
+  stefan:
+    operators: [gradient, corrected]
+    stefan_numbers: [0.1, 1, 10]
+    T_0: [0, -0.5]
+    nx: [20, 40, 80, 160]
+    default_nx: 40
 
 domains:
   studies: [disk_lattice, disk_relaxed, annulus_lattice, annulus_relaxed, l_corner, fin_3d]

@@ -222,6 +222,67 @@ properties:
         properties:
           method: {type: string}
           options: {type: object, default: {}}
+  nonlinear:
+    description: >-
+      the report's "Nonlinear conduction" (rule nonlinear): the pair conductivity rules on a
+      conductivity of T (analysis.studies.pair_rules; results/tables/pair_rules.csv) and the
+      enthalpy method's melting front against Neumann's solution (analysis.studies.stefan;
+      results/tables/stefan.csv)
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      studies:
+        description: studies of nonlinear problems (e.g. radiation walls) the section links to
+        type: array
+        items: {type: string}
+        default: []
+      operators:
+        description: the pairwise operators run on the k(T) problems
+        type: array
+        items: {type: string}
+        minItems: 1
+      pair_conductivity:
+        description: the pair rules compared (method key pair_conductivity)
+        type: array
+        items: {type: string, enum: [harmonic, arithmetic, kirchhoff]}
+        minItems: 1
+      slab:
+        description: the steady slab k = 1 + beta T between T = 0 and 1, against its closed form
+        type: object
+        additionalProperties: false
+        required: [beta, nx]
+        properties:
+          beta: {type: array, items: {type: number}, minItems: 1}
+          nx: {type: array, items: {type: integer, minimum: 2}, minItems: 1}
+      manufactured:
+        description: >-
+          the transient T = 1 + sin(pi x) e^-t / 2 with k = 1 + beta T, rho C = 1 +
+          heat_capacity T and its source, compared at t_end
+        type: object
+        additionalProperties: false
+        required: [beta, nx, heat_capacity, t_end, integrator]
+        properties:
+          beta: {type: array, items: {type: number}, minItems: 1}
+          nx: {type: array, items: {type: integer, minimum: 2}, minItems: 1}
+          heat_capacity: {type: number}
+          t_end: {type: number, exclusiveMinimum: 0}
+          integrator: {type: string}
+      stefan:
+        description: the melting slab of analysis.studies.stefan against Neumann's solution
+        type: object
+        additionalProperties: false
+        required: [operators, stefan_numbers, T_0, nx, default_nx]
+        properties:
+          operators: {type: array, items: {type: string}, minItems: 1}
+          stefan_numbers: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+          T_0:
+            description: "the solid's initial temperature: 0, the melting one, for the one-phase problem, below it for the two-phase one"
+            type: array
+            items: {type: number, maximum: 0}
+            minItems: 1
+          nx: {type: array, items: {type: integer, minimum: 2}, minItems: 2}
+          default_nx: {type: integer, minimum: 2, description: the nx (one of nx) at which the findings state the front error}
   moving:
     description: >-
       the report's "Moving particles": the studies of particles carried by a flow (problems

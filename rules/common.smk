@@ -71,6 +71,14 @@ MOVING_STUDIES = [s for s in config["moving"]["studies"] if s in SELECTED]
 PECLET_OUTPUTS = ([f"{OUT}/tables/peclet.csv", f"{OUT}/tables/peclet_verdicts.csv",
                    f"{OUT}/figures/peclet.png", f"{OUT}/figures/peclet.svg"]
                   if EXTRAS.peclet else [])
+# The report's "Nonlinear conduction" (nonlinear: of the config): the pair rules on k(T)
+# (rule pair_rules) and the Stefan fronts (rule stefan), each a table and a figure.
+NONLINEAR_OUTPUTS = {
+    "pair_rules": [f"{OUT}/tables/pair_rules.csv", f"{OUT}/tables/pair_rules_orders.csv",
+                   f"{OUT}/figures/pair_rules.png", f"{OUT}/figures/pair_rules.svg"],
+    "stefan": [f"{OUT}/tables/stefan.csv", f"{OUT}/figures/stefan.png",
+               f"{OUT}/figures/stefan.svg"],
+} if EXTRAS.nonlinear else {"pair_rules": [], "stefan": []}
 
 
 # the studies whose table job also draws their plot (rule study_table_and_plot)
@@ -255,6 +263,7 @@ def all_targets():
         targets += STANDARD_PRECISION["png"] + STANDARD_PRECISION["svg"]
     targets += [f"{OUT}/figures/{f}.{ext}" for f in DOMAIN_FIGURES for ext in ("png", "svg")]
     targets += SYMBOL_OUTPUTS + SCORECARD_OUTPUTS + MAPS_OUTPUTS + PECLET_OUTPUTS
+    targets += NONLINEAR_OUTPUTS["pair_rules"] + NONLINEAR_OUTPUTS["stefan"]
     if BENCHMARK != "none":
         targets += BENCH_OUTPUTS
     targets.append(f"{OUT}/report.html")

@@ -147,3 +147,56 @@ rule standard_precision:
         "envs/sph.yaml"
     script:
         "scripts/standard_precision.py"
+
+
+# The pair conductivity rules on a conductivity of T (nonlinear:, analysis.studies.pair_rules):
+# its own runs, every operator x rule x beta x nx on the slab and the manufactured transient.
+rule pair_rules:
+    output:
+        table=report(
+            NONLINEAR_OUTPUTS["pair_rules"][0],
+            caption="captions/pair_rules.rst",
+            category="Nonlinear conduction",
+            labels={"table": "pair rules"},
+        ),
+        orders=NONLINEAR_OUTPUTS["pair_rules"][1],
+        png=NONLINEAR_OUTPUTS["pair_rules"][2],
+        svg=NONLINEAR_OUTPUTS["pair_rules"][3],
+    log:
+        f"{OUT}/logs/pair_rules.log",
+    params:
+        settings=config["nonlinear"],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    conda:
+        "envs/sph.yaml"
+    script:
+        "scripts/pair_rules.py"
+
+
+# The enthalpy method's melting front against Neumann's solution (nonlinear: stefan:,
+# analysis.studies.stefan): its own runs, per operator, initial solid temperature, St and nx.
+rule stefan:
+    output:
+        table=report(
+            NONLINEAR_OUTPUTS["stefan"][0],
+            caption="captions/stefan.rst",
+            category="Nonlinear conduction",
+            labels={"table": "stefan"},
+        ),
+        png=NONLINEAR_OUTPUTS["stefan"][1],
+        svg=NONLINEAR_OUTPUTS["stefan"][2],
+    log:
+        f"{OUT}/logs/stefan.log",
+    params:
+        settings=config["nonlinear"].get("stefan", {}),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    conda:
+        "envs/sph.yaml"
+    script:
+        "scripts/stefan.py"

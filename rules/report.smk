@@ -21,6 +21,8 @@ rule report:
         domain_figures=[f"{OUT}/figures/{f}.png" for f in DOMAIN_FIGURES],
         moving_figures=[f"{OUT}/figures/moving_{s}.png" for s in MOVING_STUDIES],
         peclet=PECLET_OUTPUTS[1:3],
+        pair_rules=NONLINEAR_OUTPUTS["pair_rules"][1:3],
+        stefan=NONLINEAR_OUTPUTS["stefan"][:2],
         symbol=[p for p in SYMBOL_OUTPUTS if not p.endswith(".svg")],
         scorecard=SCORECARD_OUTPUTS[:1],
         maps=[p for p in MAPS_OUTPUTS if not p.endswith(".svg")],
@@ -39,6 +41,7 @@ rule report:
         standard_cases=STANDARD_CASES,
         domains={**DOMAINS, "studies": DOMAIN_STUDIES, "figures": DOMAIN_FIGURES},
         moving={"studies": MOVING_STUDIES},
+        nonlinear=config["nonlinear"],
         # the config files the report names: the default, then the --configfile ones
         configfiles=[DEFAULT_CONFIG] + [
             str(f) for f in workflow.overwrite_configfiles

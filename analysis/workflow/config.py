@@ -86,6 +86,7 @@ class Extras:
     domain_figures: list = field(default_factory=list)  # the names of domains.figures drawn
     wall_accuracy: bool = False  # claim 7's comparison (domains.wall_accuracy)
     peclet: bool = False  # SPH against the Eulerian solvers over Péclet numbers (peclet:)
+    nonlinear: bool = False  # the pair rules on k(T) and the Stefan fronts (nonlinear:)
 
 
 @dataclass
@@ -256,6 +257,7 @@ def extras(config: Mapping, selected: list, user: Mapping | None = None) -> Extr
         domain_figures=figures,
         wall_accuracy=wall,
         peclet=bool(config.get("peclet")) and (not own or asks("peclet")),
+        nonlinear=bool(config.get("nonlinear")) and (not own or asks("nonlinear")),
     )
 
 

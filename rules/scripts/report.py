@@ -120,6 +120,13 @@ summary = standard_tables["summary"] if standard_tables else None
 verdict_table = verdicts.verdicts(
     verdicts.cases(studies, parts, problems), summary, symbols["table"] if symbols else None
 )
+nonlinear = {
+    "settings": dict(smk.params.nonlinear),
+    "pair_rules": pd.read_csv(smk.input.pair_rules[0]) if smk.input.pair_rules else None,
+    "pair_rules_png": smk.input.pair_rules[1] if smk.input.pair_rules else None,
+    "stefan": pd.read_csv(smk.input.stefan[0]) if smk.input.stefan else None,
+    "stefan_png": smk.input.stefan[1] if smk.input.stefan else None,
+}
 findings = key_findings(
     card,
     claims,
@@ -127,6 +134,7 @@ findings = key_findings(
     symbols["runs"] if symbols else None,
     verdict_table,
     study_results(studies, parts) if card is None else None,
+    nonlinear,
 )
 user_configfiles = [shown(f) for f in smk.params.user_configfiles]
 configfiles = [shown(f) for f in smk.params.configfiles]
@@ -156,6 +164,7 @@ html = report.build(
         "peclet": pd.read_csv(smk.input.peclet[0]) if smk.input.peclet else None,
         "peclet_png": smk.input.peclet[1] if smk.input.peclet else None,
     },
+    nonlinear=nonlinear,
     symbols=symbols,
     scorecard=card,
     findings=findings,

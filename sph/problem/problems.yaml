@@ -333,3 +333,15 @@ translated_mode:
   boundary: {default: {type: periodic}}
   t_end: 1.0
   velocity: {flow: translation, speed: [1.0, -0.5]}
+
+radiating_plate:
+  description: "Unit square plate (k = 50 W/m/K) held at 1000 K at x = 0, radiating at x = 1 with emissivity 0.8 to surroundings at 300 + 600 y K, its other sides insulated, steady: the heat leaves by e sigma (T^4 - T_inf^4), nonlinear in the wall temperature; against finite elements (reference fem, Newton on the weak form)"
+  dim: 2
+  domain: [[0, 1], [0, 1]]
+  conductivity: 50
+  initial: 1000
+  boundary:
+    x-: {type: dirichlet, value: 1000}
+    x+: {type: radiation, emissivity: 0.8, T_inf: "300 + 600*y"}
+    default: {type: neumann, flux: 0}
+  t_end: steady

@@ -36,6 +36,7 @@ def test_the_default_config_alone_builds_every_extra(default):
     assert alone.benchmark == "quick" and alone.maps and alone.symbol and alone.scorecard
     assert set(alone.standard_cases) == set(default["standard_cases"])
     assert alone.domain_figures == list(default["domains"]["figures"]) and alone.wall_accuracy
+    assert alone.peclet and alone.nonlinear
     # a config that only adds a study builds the default's extras too
     adds = built({"studies": {"mine": MINE}})
     assert adds == alone
@@ -45,6 +46,7 @@ def test_a_user_config_with_only_gets_only_its_studies(default):
     own = built({"only": ["mine"], "studies": {"mine": MINE}})
     assert own.benchmark == "none"
     assert not (own.maps or own.symbol or own.scorecard or own.wall_accuracy)
+    assert not (own.peclet or own.nonlinear)
     assert own.standard_cases == {} and own.domain_figures == [] and own.domain_studies == []
 
 
@@ -63,6 +65,7 @@ def test_a_user_config_with_only_gets_the_extras_it_sets(default):
     assert own.domain_figures == ["mine_particles"] and not own.wall_accuracy  # not the default's
     mine = {"only": ["mine"], "studies": {"mine": MINE}}
     assert built({**mine, "symbol": {"dims": [2]}}).symbol
+    assert built({**mine, "nonlinear": {"operators": ["corrected"]}}).nonlinear
     # an empty setting asks for nothing (Snakemake's merge keeps the default's under it)
     assert not built({**mine, "maps": {}}).maps
 
