@@ -69,8 +69,10 @@ from analysis.studies import (
     domain_findings,
     explanations,
     moving_findings,
+    pair_rules,
     peclet,
     standard_findings,
+    stefan,
 )
 from analysis.studies.verdicts import Verdicts
 
@@ -783,6 +785,7 @@ def moving_html(
         ref = reference_text(first.get("reference", "analytic"), first.get("reference_options"), p)
         description = (p.get("description") or "").strip()
         description += "." if description and not description.endswith(".") else ""
+        found = moving_findings.flow_findings(prows)  # before the empty columns go
         prows = domain_findings.sort_methods(prows).dropna(axis=1, how="all")
         errors = sorted((c for c in prows.columns if "@" in c), key=domain_findings.resolution)
         show = (
@@ -799,7 +802,7 @@ def moving_html(
                 "reference": ref,
                 "studies": list(dict.fromkeys(prows["study"])),
                 "table": frame_table(prows[show]),
-                "findings": sentences(moving_findings.flow_findings(prows)),
+                "findings": sentences(found),
                 "figures": [
                     figure(
                         figures[s],
@@ -833,6 +836,59 @@ def moving_html(
         [f"{out}/tables/{s}_convergence.csv" for s in names], user_configfiles
     )
     return render("moving.html", studies=names, flows=sections, command=command, peclet=comparison)
+
+
+def nonlinear_html(
+    nonlinear: Mapping, out: str, user_configfiles: Sequence[str], studies: Sequence[str] = ()
+) -> Markup | None:
+    """The report's "Nonlinear conduction" (None when neither study was built), linking
+    ``studies`` (the built studies of nonlinear problems): the pair rules on a conductivity of T (``analysis.studies.pair_rules``: its orders table, the
+    findings read from it, its figure) and the Stefan fronts (``analysis.studies.stefan``:
+    the front errors at the default nx, the table, its figure)."""
+    orders, fronts = nonlinear.get("pair_rules"), nonlinear.get("stefan")
+    if orders is None and fronts is None:
+        return None
+    settings = nonlinear.get("settings") or {}
+    parts = {}
+    if orders is not None and len(orders):
+        found = pair_rules.findings(orders)
+        parts["pair_rules"] = {
+            "table": frame_table(orders.dropna(axis=1, how="all")),
+            "findings": sentences(found) if found is not None else [],
+            "figures": [
+                figure(
+                    nonlinear["pair_rules_png"],
+                    "The max error against nx per problem and beta, a line per operator "
+                    "(colour) and pair rule (line style); round-off drawn at 1e-17.",
+                    rebuild_command([f"{out}/figures/pair_rules.png"], user_configfiles),
+                )
+            ]
+            if nonlinear.get("pair_rules_png")
+            else [],
+        }
+    if fronts is not None and len(fronts):
+        nx = int(settings.get("stefan", {}).get("default_nx", 0))
+        shown = [c for c in fronts.columns if c not in ("t_end",)]
+        parts["stefan"] = {
+            "nx": nx,
+            "table": frame_table(fronts[shown]),
+            "findings": [t for f in stefan.front_findings(fronts, nx) for t in sentences(f)],
+            "figures": [
+                figure(
+                    nonlinear["stefan_png"],
+                    "The largest front error after the first tenth of the run against nx: "
+                    "the melted volume (solid) and the count of wholly melted particles "
+                    "(dashed), per operator and Stefan number.",
+                    rebuild_command([f"{out}/figures/stefan.png"], user_configfiles),
+                )
+            ]
+            if nonlinear.get("stefan_png")
+            else [],
+        }
+    command = rebuild_command(
+        [f"{out}/tables/pair_rules.csv", f"{out}/tables/stefan.csv"], user_configfiles
+    )
+    return render("nonlinear.html", command=command, studies=list(studies), **parts)
 
 
 # -- symbols and maps -----------------------------------------------------------------------
@@ -1093,6 +1149,7 @@ def build(
     domains: Mapping | None = None,
     domain_figures: Sequence[tuple[str, str, str]] = (),
     moving: Mapping | None = None,
+    nonlinear: Mapping | None = None,
     symbols: Mapping | None = None,
     scorecard: pd.DataFrame | None = None,
     findings: Sequence = (),
@@ -1111,7 +1168,9 @@ def build(
     ``standard_cases:``, when built; ``domains``: the config's ``domains:`` (its selected
     studies) and ``domain_figures`` its figures as (name, png, caption), for "Domains
     beyond boxes"; ``moving``: the config's ``moving:`` (its built studies), for "Moving
-    particles"; ``symbols``: the symbol tables {"table", "unbiased"} and their
+    particles"; ``nonlinear``: the pair-rule orders and the Stefan table with their
+    figures and the config's ``nonlinear:`` (``settings``), for "Nonlinear conduction";
+    ``symbols``: the symbol tables {"table", "unbiased"} and their
     "figures" (png, caption), for "Fourier symbols"; ``scorecard``: the operator scorecard
     (``analysis.studies.scorecard``); ``findings``: the Key findings
     (``analysis.studies.findings``); ``maps``: the maps' tables {"fit", "stability"} and
@@ -1180,6 +1239,11 @@ def build(
         )
         if body is not None:
             sections.append(Section("moving", "Moving particles", body))
+    if nonlinear:
+        linked = [s for s in (nonlinear.get("settings") or {}).get("studies", ()) if s in studies]
+        body = nonlinear_html(nonlinear, out, user, linked)
+        if body is not None:
+            sections.append(Section("nonlinear", "Nonlinear conduction", body))
     if scorecard is not None and len(scorecard):
         from analysis.studies.scorecard import RULE
 

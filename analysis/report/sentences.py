@@ -25,6 +25,7 @@ from analysis.studies.findings import (
     ClaimCounts,
     GrowingPairs,
     NoHeat,
+    NonlinearChoice,
     OnFlow,
     Ranked,
     Stalls,
@@ -34,8 +35,10 @@ from analysis.studies.findings import (
     TradeOffs,
 )
 from analysis.studies.moving_findings import FlowFindings
+from analysis.studies.pair_rules import DEFAULT_RULE, PairRuleFindings, RuleChoice
 from analysis.studies.peclet import PecletFinding
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
+from analysis.studies.stefan import FrontError
 from analysis.studies.verdicts import Verdict
 
 
@@ -769,3 +772,86 @@ def _(f: OnFlow) -> list[str]:
         + "; ".join(parts)
         + " (an operator and kernel missing here has no order there: it failed or was not run)."
     ]
+
+
+# -- nonlinear conduction --------------------------------------------------------------------
+
+PROBLEM_WORDS = {
+    "slab": "the steady slab",
+    "manufactured": "the manufactured transient",
+}
+SAME = 0.05  # rules whose largest errors differ by less than this share do not differ
+
+
+def _orders(orders: tuple[float, float]) -> str:
+    lo, hi = orders
+    if not math.isfinite(lo):
+        return "exact to round-off"
+    return f"order {lo:.2f}" if abs(hi - lo) < 0.005 else f"orders {lo:.2f} to {hi:.2f}"
+
+
+def _choice(c: RuleChoice, default: str) -> str:
+    if c.best == default or not math.isfinite(c.default_error):
+        return f"{c.operator}: {c.best} (largest error {c.best_error:.2g})"
+    share = (c.default_error - c.best_error) / c.default_error
+    if share < SAME:
+        return (
+            f"{c.operator}: the rules do not differ ({c.best} {c.best_error:.2g}, {default} "
+            f"{c.default_error:.2g}; the operator's own error dominates)"
+        )
+    return f"{c.operator}: {c.best} ({c.best_error:.2g} against {default}'s {c.default_error:.2g})"
+
+
+@sentences.register
+def _(f: PairRuleFindings) -> list[str]:
+    out = []
+    for problem in dict.fromkeys(r.problem for r in f.rules):
+        parts = []
+        for r in (r for r in f.rules if r.problem == problem):
+            text = f"{r.rule} {_orders(r.orders)}, largest error {r.largest_error:.2g} at nx = {r.finest_nx}"
+            if math.isfinite(r.orders[0]):
+                text += f", bias up to {r.largest_bias:.2g}"
+            if math.isfinite(r.newton_max):
+                text += f", at most {r.newton_max:g} Newton iterations"
+            if r.failed:
+                text += f", {plural(r.failed, 'line')} with runs not ok"
+            parts.append(text)
+        out.append(f"On {PROBLEM_WORDS.get(problem, problem)}: " + "; ".join(parts) + ".")
+    out.append(
+        "The rule with the smallest largest error over both problems, per operator: "
+        + "; ".join(_choice(c, f.default) for c in f.choices)
+        + "."
+    )
+    return out
+
+
+def _phases(T_0: float) -> str:
+    return "one-phase" if T_0 == 0 else f"two-phase (T_0 = {T_0:g})"
+
+
+@sentences.register
+def _(f: FrontError) -> list[str]:
+    return [
+        f"{f.operator}, {_phases(f.T_0)}, St = {f.st:g}: at nx = {f.nx} the melted volume's "
+        f"front errs by up to {f.volume:.2g} (order {f.volume_order:.2f} over the study's nx), "
+        f"the count of whole particles by {f.jumps:.2g} (order {f.jumps_order:.2f})."
+    ]
+
+
+@sentences.register
+def _(f: NonlinearChoice) -> list[str]:
+    out = []
+    if f.choices:
+        out.append(
+            "With a conductivity of T, the pair rule with the smallest error per operator: "
+            + "; ".join(_choice(c, DEFAULT_RULE) for c in f.choices)
+            + "."
+        )
+    if f.fronts:
+        out.append(
+            f"The enthalpy method's melting front at nx = {f.nx} (the melted volume, Stefan "
+            "numbers and problems of the study): "
+            + "; ".join(f"{op} {lo:.2g} to {hi:.2g}" for op, lo, hi in f.fronts)
+            + "."
+        )
+    return out

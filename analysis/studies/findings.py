@@ -20,6 +20,7 @@ from typing import Mapping
 
 import pandas as pd
 
+from analysis.studies import pair_rules, stefan
 from analysis.studies.claims import select
 from analysis.studies.standard_findings import Cheapest, cases_cheapest, passed_cases
 from analysis.studies.verdicts import HEAT_TOL, RECOMMENDED, Verdicts
@@ -444,6 +445,36 @@ def on_flow(scorecard: pd.DataFrame) -> OnFlow | None:
     )
 
 
+@dataclass(frozen=True)
+class NonlinearChoice:
+    """The nonlinear studies in one finding: per operator the pair rule to use on a
+    conductivity of T (``pair_rules.RuleChoice``), and per operator the smallest and
+    largest melted-volume front error of the Stefan problems at the default ``nx``."""
+
+    choices: tuple[pair_rules.RuleChoice, ...]
+    nx: int
+    fronts: tuple[tuple[str, float, float], ...]  # (operator, smallest, largest)
+
+
+def nonlinear_choice(nonlinear: Mapping | None) -> NonlinearChoice | None:
+    """From the report's nonlinear part ({"pair_rules": orders table, "stefan": table,
+    "settings": the config's nonlinear:}); None when neither was built."""
+    if not nonlinear:
+        return None
+    orders, fronts = nonlinear.get("pair_rules"), nonlinear.get("stefan")
+    found = pair_rules.findings(orders) if orders is not None else None
+    nx = int((nonlinear.get("settings") or {}).get("stefan", {}).get("default_nx", 0))
+    ranges: list[tuple[str, float, float]] = []
+    if fronts is not None and len(fronts) and nx:
+        at = stefan.front_findings(fronts, nx)
+        for operator in dict.fromkeys(f.operator for f in at):
+            errors = [f.volume for f in at if f.operator == operator]
+            ranges.append((operator, min(errors), max(errors)))
+    if found is None and not ranges:
+        return None
+    return NonlinearChoice(found.choices if found else (), nx, tuple(ranges))
+
+
 def key_findings(
     scorecard: pd.DataFrame | None = None,
     claims: pd.DataFrame | None = None,
@@ -451,6 +482,7 @@ def key_findings(
     symbol_runs: pd.DataFrame | None = None,
     verdicts: Verdicts | None = None,
     studies: list | None = None,
+    nonlinear: Mapping | None = None,
 ) -> list:
     """The Key findings from whichever of the tables were built, in the report's order;
     ``studies``: the :func:`study_results`, shown when there is no scorecard (a user's
@@ -476,4 +508,7 @@ def key_findings(
             out.append(counts)
     if standard_summary is not None and len(standard_summary):
         out += standard_passed(standard_summary)
+    choice = nonlinear_choice(nonlinear)
+    if choice is not None:
+        out.append(choice)
     return out

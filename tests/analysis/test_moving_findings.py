@@ -125,3 +125,12 @@ def test_the_disorder_of_a_run_is_its_last_stored_one_and_nan_without_any():
         SimpleNamespace(times=[0.1, 0.2], meta={"disorder": {"sum_max": [0.1]}}),  # stopped
     ):
         assert all(math.isnan(v) for v in disorder(unmeasured).values())
+
+
+def test_a_flow_whose_field_has_no_net_heat_still_gets_its_section():
+    """A mode's runs have no heat drift (NaN in every row): the column is not shown, the
+    findings still read."""
+    no_drift = {"tg": {**PARTS["tg"], "table": TABLE.assign(heat_drift=float("nan"))}}
+    problems = {"taylor_green": {"description": "cells", "velocity": {"flow": "taylor_green"}}}
+    html = str(page.moving_html(["tg"], STUDIES, no_drift, problems, "results", []))
+    assert "Most accurate at nx = 32" in html and "heat drift</th>" not in html

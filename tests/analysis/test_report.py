@@ -723,8 +723,53 @@ def _every_section(tmp_path, request, probes=((10, 2.3), (20, 2.05)), **override
             "stability": stability,
             "figures": [(str(png), "Maps.")],
         },
+        nonlinear=_nonlinear(str(png)),
     )
     return report.build(**{**arguments, **overrides})
+
+
+def _nonlinear(png: str) -> dict:
+    """The nonlinear section's part: two slab runs per rule and a Stefan line."""
+    from analysis.studies import pair_rules
+
+    runs = pd.DataFrame(
+        [
+            dict(
+                problem="slab",
+                operator="corrected",
+                pair_conductivity=rule,
+                beta=2.0,
+                nx=nx,
+                status="ok",
+                max_error=e / nx**2,
+                mean_error=e / nx**2,
+                iterations=4,
+                steps=float("nan"),
+                wall_s=0.1,
+            )
+            for rule, e in (("harmonic", 1.0), ("kirchhoff", 1e-14))
+            for nx in (10, 20)
+        ],
+        columns=pair_rules.COLUMNS,
+    )
+    fronts = pd.DataFrame(
+        {
+            "operator": ["corrected"] * 2,
+            "T_0": [0.0] * 2,
+            "st": [1.0] * 2,
+            "nx": [20, 40],
+            "volume": [4e-3, 1e-3],
+            "jumps": [5e-2, 2.5e-2],
+            "t_end": [0.1] * 2,
+        }
+    )
+    return {
+        "settings": {"stefan": {"default_nx": 40}},
+        "pair_rules": pair_rules.orders(runs),
+        "pair_rules_png": png,
+        "stefan": fronts,
+        "stefan_png": png,
+    }
 
 
 def test_the_page_is_valid_html_with_every_section(tmp_path, request):
@@ -740,12 +785,13 @@ def test_the_page_is_valid_html_with_every_section(tmp_path, request):
         "domains",
         "symbols",
         "maps",
+        "nonlinear",
         "scorecard",
         "studies",
         "performance",
     ):
         assert f"<h2 id='{anchor}'>" in html and f"href='#{anchor}'" in html, anchor
-    assert html.count("data:image/png;base64,") == 7  # every figure embedded
+    assert html.count("data:image/png;base64,") == 9  # every figure embedded
     # the toy case's work precision: nx = 20 passes (T = 2.05), nx = 10 does not (2.3)
     assert 'id="standard-precision-toy"' in html
     num = '<td class="num">'
