@@ -1056,10 +1056,14 @@ def threaded_rows(quick: bool) -> list[dict]:
 
 def serial_rows(quick: bool) -> list[dict]:
     """The cases of one process at a time, each serial: start-up, the run jobs, the
-    work-precision and implicit comparisons, and (full) PySPH and the SLURM planning."""
+    work-precision and implicit comparisons, the nonlinear steady solve beside the linear
+    one (``analysis.bench.nonlinear``), and (full) PySPH and the SLURM planning."""
     jobs, warm_repeats = (3, 1) if quick else (CHUNK_RUNS, 3)
     fixed = fixed_cost_rows(warm_repeats)
     rows = fixed + run_job_rows(jobs) + work_precision_rows(quick) + implicit_rows(quick)
+    from analysis.bench.nonlinear import nonlinear_rows
+
+    rows += nonlinear_rows(quick)
     if not quick:
         rows += plate_rows(160, fixed[0]["wall_s"]) + plate_rows(320, fixed[0]["wall_s"])
         rows += planning_rows()
