@@ -42,10 +42,12 @@ def motion_figure(
     title: str = "",
 ) -> list[Path]:
     """The figure (module docstring) of ``runs`` (a study's moving results); the top row is
-    the first ok run at the finest nx."""
+    the first ok run at the finest nx, the lines below the ok runs there with its kernel
+    (a study that sweeps kernels shows one kernel's: the table has the others)."""
     finest = max(int(r.meta["spec"]["nx"]) for r in runs)
     top = [r for r in runs if int(r.meta["spec"]["nx"]) == finest and r.status == "ok"]
     shown = top[0] if top else runs[0]
+    top = [r for r in top if r.meta["spec"]["kernel"] == shown.meta["spec"]["kernel"]]
     count = min(PANELS, len(shown.times))
     picks = np.unique(np.linspace(0, len(shown.times) - 1, count).round().astype(int))
     fig = plt.figure(figsize=(3.0 * max(len(picks), 2), 6.4), layout="constrained")
