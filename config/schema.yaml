@@ -281,6 +281,14 @@ properties:
             type: array
             items: {type: number, maximum: 0}
             minItems: 1
+          mushy_range:
+            description: >-
+              widths w of the melting range [T_m, T_m + w] (0: a sharp front),
+              each judged against the sharp front of Neumann's solution
+            type: array
+            items: {type: number, minimum: 0}
+            minItems: 1
+            default: [0]
           nx: {type: array, items: {type: integer, minimum: 2}, minItems: 2}
           default_nx: {type: integer, minimum: 2, description: the nx (one of nx) at which the findings state the front error}
   moving:

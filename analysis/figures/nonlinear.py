@@ -57,30 +57,45 @@ def pair_rules_figure(table: pd.DataFrame, stem: str | Path) -> list[Path]:
 
 
 def stefan_figure(table: pd.DataFrame, stem: str | Path) -> list[Path]:
-    """A panel per initial solid temperature: the melted volume's largest front error
-    (solid) and the whole-particle count's (dashed) against nx, per operator and St."""
-    panels = list(table.groupby("T_0", sort=False))
+    """A panel per initial solid temperature and mushy range: the melted volume's largest
+    front error (solid) and the whole-particle count's (dashed) against nx, per operator
+    and St."""
+    if "mushy_range" not in table:
+        table = table.assign(mushy_range=0.0)
+    panels = list(table.groupby(["T_0", "mushy_range"], sort=False))
+    columns = min(2, len(panels))
+    rows = -(-len(panels) // columns)
     fig, axes = plt.subplots(
-        1,
-        len(panels),
-        figsize=(min(style.MAX_WIDTH_IN, 4.4 * len(panels)), 3.4),
+        rows,
+        columns,
+        figsize=(min(style.MAX_WIDTH_IN, 4.4 * columns), 3.4 * rows),
         layout="constrained",
         squeeze=False,
     )
     keys = list(dict.fromkeys(zip(table["operator"], table["st"])))
-    for ax, (T_0, group) in zip(axes.flat, panels):
+    for ax, ((T_0, width), group) in zip(axes.flat, panels):
         for (operator, st), line in group.groupby(["operator", "st"], sort=False):
             line = line.sort_values("nx")
             color = f"C{keys.index((operator, st)) % 10}"
             ax.plot(line["nx"], line["volume"], "-o", color=color, label=f"{operator}, St = {st:g}")
             ax.plot(line["nx"], line["jumps"], "--", color=color)
-        phases = "one-phase" if T_0 == 0 else "two-phase"
-        ax.set_title(f"{phases}, T_0 = {T_0:g} (dashed: whole particles)", fontsize=style.SMALL)
+        phases = "one-phase" if T_0 == 0 else f"two-phase, T_0 = {T_0:g}"
+        mushy = f", mushy range {width:g}" if width else ", sharp front"
+        ax.set_title(f"{phases}{mushy}", fontsize=style.SMALL)
         ax.set_xscale("log")
         ax.set_yscale("log")
         style.value_ticks(ax.xaxis, group["nx"])
         ax.set_xlabel("nx (particles per unit length)")
         ax.set_ylabel("largest |front - X(t)|")
+    for ax in axes.flat[len(panels) :]:
+        ax.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, fontsize=style.SMALL, loc="outside right upper")
+    fig.legend(
+        handles,
+        labels,
+        fontsize=style.SMALL,
+        loc="outside right upper",
+        title="dashed: whole particles",
+        title_fontsize=style.SMALL,
+    )
     return save(fig, stem)

@@ -872,7 +872,7 @@ def nonlinear_html(
         parts["stefan"] = {
             "nx": nx,
             "table": frame_table(fronts[shown]),
-            "findings": [t for f in stefan.front_findings(fronts, nx) for t in sentences(f)],
+            "findings": [t for f in stefan.front_lines(fronts, nx) for t in sentences(f)],
             "figures": [
                 figure(
                     nonlinear["stefan_png"],

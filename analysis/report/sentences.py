@@ -38,7 +38,7 @@ from analysis.studies.moving_findings import FlowFindings
 from analysis.studies.pair_rules import DEFAULT_RULE, PairRuleFindings, RuleChoice
 from analysis.studies.peclet import PecletFinding
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
-from analysis.studies.stefan import FrontError
+from analysis.studies.stefan import FrontLine
 from analysis.studies.verdicts import Verdict
 
 
@@ -829,12 +829,21 @@ def _phases(T_0: float) -> str:
     return "one-phase" if T_0 == 0 else f"two-phase (T_0 = {T_0:g})"
 
 
+def _listed(values, digits: str = ".2g") -> str:
+    return ", ".join(f"{v:{digits}}" for v in values)
+
+
 @sentences.register
-def _(f: FrontError) -> list[str]:
+def _(f: FrontLine) -> list[str]:
+    e = f.errors
     return [
-        f"{f.operator}, {_phases(f.T_0)}, St = {f.st:g}: at nx = {f.nx} the melted volume's "
-        f"front errs by up to {f.volume:.2g} (order {f.volume_order:.2f} over the study's nx), "
-        f"the count of whole particles by {f.jumps:.2g} (order {f.jumps_order:.2f})."
+        f"{f.operator}, {_phases(f.T_0)}"
+        + (f", mushy range {f.mushy_range:g}" if f.mushy_range else ", sharp front")
+        + f": at nx = {e[0].nx} and St = {_listed([x.st for x in e], 'g')} the melted volume's "
+        f"front errs by up to {_listed([x.volume for x in e])} (orders "
+        f"{_listed([x.volume_order for x in e], '.2f')} over the study's nx), the count of whole "
+        f"particles by {_listed([x.jumps for x in e])} (orders "
+        f"{_listed([x.jumps_order for x in e], '.2f')})."
     ]
 
 

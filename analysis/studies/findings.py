@@ -449,7 +449,8 @@ def on_flow(scorecard: pd.DataFrame) -> OnFlow | None:
 class NonlinearChoice:
     """The nonlinear studies in one finding: per operator the pair rule to use on a
     conductivity of T (``pair_rules.RuleChoice``), and per operator the smallest and
-    largest melted-volume front error of the Stefan problems at the default ``nx``."""
+    largest melted-volume front error of the Stefan problems with a sharp front (no mushy
+    range) at the default ``nx``."""
 
     choices: tuple[pair_rules.RuleChoice, ...]
     nx: int
@@ -466,7 +467,7 @@ def nonlinear_choice(nonlinear: Mapping | None) -> NonlinearChoice | None:
     nx = int((nonlinear.get("settings") or {}).get("stefan", {}).get("default_nx", 0))
     ranges: list[tuple[str, float, float]] = []
     if fronts is not None and len(fronts) and nx:
-        at = stefan.front_findings(fronts, nx)
+        at = [f for f in stefan.front_findings(fronts, nx) if f.mushy_range == 0]
         for operator in dict.fromkeys(f.operator for f in at):
             errors = [f.volume for f in at if f.operator == operator]
             ranges.append((operator, min(errors), max(errors)))

@@ -190,19 +190,34 @@ def order(errors: list[float], nxs: list[int]) -> list[float]:
     ]
 
 
+def with_range(spec: dict, width: float) -> dict:
+    """``spec`` melting over the mushy range [T_m, T_m + width] (``solidus``,
+    ``liquidus``) instead of at T_m: melting starts where the sharp problem's does, so the
+    one-phase problem's solid at T_m stays solid; itself for width 0."""
+    if width == 0:
+        return spec
+    out = {k: v for k, v in spec.items() if k != "melting_temperature"}
+    T_m = float(spec["melting_temperature"])
+    return {**out, "solidus": T_m, "liquidus": T_m + width}
+
+
 def study(
     stefan_numbers: tuple[float, ...] = (0.1, 1.0, 10.0),
     nxs: tuple[int, ...] = (20, 40, 80, 160),
     T_0: float = 0.0,
+    mushy_range: float = 0.0,
     **method: Any,
 ) -> list[dict[str, Any]]:
-    """A row per (St, nx): the front errors of each estimate, the run's steps and wall time."""
+    """A row per (St, nx): the front errors of each estimate, the run's steps and wall time.
+    With a ``mushy_range`` the runs melt over that range about T_m (:func:`with_range`)
+    and are judged against the sharp front of Neumann's solution: the error then holds the
+    model's difference too."""
     rows = []
     for st in stefan_numbers:
         for nx in nxs:
             spec = stefan_spec(st, nx, T_0=T_0, **method)
             started = time.perf_counter()
-            result = sph.run(spec)
+            result = sph.run(with_range(spec, mushy_range))
             assert result.status == "ok", result.meta["message"]
             errors = front_errors(result, exact(spec, check=True))
             rows.append(
@@ -222,29 +237,36 @@ def study(
 
 
 def study_table(settings: Mapping) -> pd.DataFrame:
-    """:func:`study`'s rows per operator and initial solid temperature of ``settings``
-    (``operators``, ``T_0``, ``stefan_numbers``, ``nx``), with those two as columns."""
+    """:func:`study`'s rows per operator, initial solid temperature and mushy range of
+    ``settings`` (``operators``, ``T_0``, ``mushy_range`` (default [0]),
+    ``stefan_numbers``, ``nx``), with those three as columns."""
     rows = []
     for operator in settings["operators"]:
         for T_0 in settings["T_0"]:
-            found = study(
-                tuple(settings["stefan_numbers"]),
-                tuple(settings["nx"]),
-                T_0=float(T_0),
-                operator=operator,
-            )
-            rows += [{"operator": operator, "T_0": float(T_0), **row} for row in found]
+            for width in settings.get("mushy_range", [0.0]):
+                found = study(
+                    tuple(settings["stefan_numbers"]),
+                    tuple(settings["nx"]),
+                    T_0=float(T_0),
+                    mushy_range=float(width),
+                    operator=operator,
+                )
+                rows += [
+                    {"operator": operator, "T_0": float(T_0), "mushy_range": float(width), **row}
+                    for row in found
+                ]
     return pd.DataFrame(rows)
 
 
 @dataclass(frozen=True)
 class FrontError:
-    """One operator on one problem (T_0 = 0: one-phase) at one Stefan number: the largest
-    front error of the melted volume and of the whole-particle count at ``nx``, with
-    the orders fitted over every nx of the study."""
+    """One operator on one problem (T_0 = 0: one-phase; a mushy range or none) at one
+    Stefan number: the largest front error of the melted volume and of the whole-particle
+    count at ``nx``, with the orders fitted over every nx of the study."""
 
     operator: str
     T_0: float
+    mushy_range: float
     st: float
     nx: int
     volume: float
@@ -264,7 +286,10 @@ def front_findings(table: pd.DataFrame, nx: int) -> list[FrontError]:
     """A :class:`FrontError` per operator, T_0 and St of a :func:`study_table` at ``nx``
     (one of its resolutions)."""
     out = []
-    for (operator, T_0, st), group in table.groupby(["operator", "T_0", "st"], sort=False):
+    if "mushy_range" not in table:
+        table = table.assign(mushy_range=0.0)
+    keys = ["operator", "T_0", "mushy_range", "st"]
+    for (operator, T_0, width, st), group in table.groupby(keys, sort=False):
         group = group.sort_values("nx")
         at = group[group["nx"] == nx]
         if at.empty:
@@ -274,6 +299,7 @@ def front_findings(table: pd.DataFrame, nx: int) -> list[FrontError]:
             FrontError(
                 str(operator),
                 float(T_0),
+                float(width),
                 float(st),
                 int(nx),
                 float(at["volume"].iloc[0]),
@@ -283,6 +309,27 @@ def front_findings(table: pd.DataFrame, nx: int) -> list[FrontError]:
             )
         )
     return out
+
+
+@dataclass(frozen=True)
+class FrontLine:
+    """The :class:`FrontError` of one operator, problem and mushy range, one per Stefan
+    number."""
+
+    operator: str
+    T_0: float
+    mushy_range: float
+    errors: tuple[FrontError, ...]
+
+
+def front_lines(table: pd.DataFrame, nx: int) -> list[FrontLine]:
+    """:func:`front_findings` grouped by operator, T_0 and mushy range, in table order."""
+    found = front_findings(table, nx)
+    keys = dict.fromkeys((f.operator, f.T_0, f.mushy_range) for f in found)
+    return [
+        FrontLine(*key, tuple(f for f in found if (f.operator, f.T_0, f.mushy_range) == key))
+        for key in keys
+    ]
 
 
 def _table(rows: list[dict[str, Any]], nxs: tuple[int, ...]) -> str:

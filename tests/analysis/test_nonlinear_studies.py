@@ -116,7 +116,16 @@ def test_the_front_findings_are_at_the_default_nx_with_their_orders():
     assert first.volume == pytest.approx(0.1 * 0.1 / 40**1.5)
     assert first.volume_order == pytest.approx(1.5) and first.jumps_order == pytest.approx(1.0)
     assert stefan.front_findings(_fronts(), 30) == []  # not a resolution of the study
-    assert "at nx = 40 the melted volume's front errs" in sentences(first)[0]
+    lines = stefan.front_lines(_fronts(), 40)
+    assert [(line.operator, line.T_0, len(line.errors)) for line in lines] == [
+        ("gradient", 0.0, 2),
+        ("gradient", -0.5, 2),
+        ("corrected", 0.0, 2),
+        ("corrected", -0.5, 2),
+    ]
+    text = sentences(lines[0])[0]
+    assert text.startswith("gradient, one-phase, sharp front: at nx = 40 and St = 0.1, 10")
+    assert "orders 1.50, 1.50" in text
 
 
 def test_the_key_finding_names_the_rule_and_the_front_range():
@@ -144,5 +153,17 @@ def test_the_section_shows_both_studies_and_is_left_out_without_them():
     }
     html = str(page.nonlinear_html(nonlinear, "results", []))
     assert "The pair conductivity on a conductivity of T" in html and "Stefan problem" in html
-    assert "harmonic order 2.00" in html and "at nx = 40 the melted volume" in html
+    assert "harmonic order 2.00" in html and "the melted volume&#39;s front errs" in html
     assert page.nonlinear_html({"pair_rules": None, "stefan": None}, "results", []) is None
+
+
+def test_a_mushy_range_starts_at_the_melting_temperature():
+    sharp = stefan.stefan_spec(1.0, 20)
+    assert stefan.with_range(sharp, 0.0) is sharp
+    mushy = stefan.with_range(sharp, 0.2)
+    assert "melting_temperature" not in mushy
+    assert (mushy["solidus"], mushy["liquidus"]) == (0.0, 0.2)
+    import sph
+
+    start = sph.run({**mushy, "t_end": 1e-6, "output_times": []})
+    assert start.ok and float(start.liquid_fraction.max()) < 0.5  # the solid at T_m stays solid
