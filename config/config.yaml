@@ -356,14 +356,16 @@ studies:
   moving_taylor_green:
     description: >-
       A blob on the stagnation point of the Taylor-Green cells (Peclet number 100), drawn out
-      along the separatrices, where the particles pile up: gradient and corrected without
-      and with Fickian shifting, against the spectral reference.
+      along the separatrices, where the particles pile up: laplace, gradient, brookshaw_tensor
+      and corrected with four kernels, without and with Fickian shifting, against the
+      spectral reference.
     problem: taylor_green
     reference: spectral
-    fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, output_times: [0, 0.25, 0.5, 0.75]}
+    fixed: {integrator: heun, h_factor: 1.2, output_times: [0, 0.25, 0.5, 0.75]}
     sweep:
       nx: [16, 24, 32]
-      operator: [gradient, corrected]
+      operator: [laplace, gradient, brookshaw_tensor, corrected]
+      kernel: [cubic_spline, quintic_spline, wendland_c2, wendland_c4]
       shifting: [none, lind]
     plot: {kind: none}
 
@@ -682,7 +684,8 @@ peclet:
 # The report's "Nonlinear conduction" (rule nonlinear): every pairwise operator x pair rule
 # on the steady slab of k = 1 + beta T and on a manufactured transient with k(T) and rho C(T)
 # (analysis.studies.pair_rules), and the enthalpy method's melting front against Neumann's
-# solution, one-phase and two-phase (analysis.studies.stefan). About four minutes.
+# solution, one-phase and two-phase, with a sharp front and melting over a range of 0.2
+# about the melting temperature (analysis.studies.stefan). About five minutes of runs.
 nonlinear:
   studies: [radiating_plate]
   operators: [gradient, corrected, brookshaw_tensor]
@@ -693,6 +696,7 @@ nonlinear:
     operators: [gradient, corrected]
     stefan_numbers: [0.1, 1, 10]
     T_0: [0, -0.5]
+    mushy_range: [0, 0.2]
     nx: [20, 40, 80, 160]
     default_nx: 40
 
