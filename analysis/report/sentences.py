@@ -791,14 +791,13 @@ def _orders(orders: tuple[float, float]) -> str:
 
 
 def _choice(c: RuleChoice, default: str) -> str:
-    if c.best == default or not math.isfinite(c.default_error):
-        return f"{c.operator}: {c.best} (largest error {c.best_error:.2g})"
-    share = (c.default_error - c.best_error) / c.default_error
-    if share < SAME:
+    if c.worst_error - c.best_error < SAME * c.worst_error:
         return (
-            f"{c.operator}: the rules do not differ ({c.best} {c.best_error:.2g}, {default} "
-            f"{c.default_error:.2g}; the operator's own error dominates)"
+            f"{c.operator}: the rules do not differ (largest errors {c.best_error:.2g} to "
+            f"{c.worst_error:.2g}: the operator's own error dominates)"
         )
+    if c.best == default or not math.isfinite(c.default_error):
+        return f"{c.operator}: {c.best} ({c.best_error:.2g}; the others up to {c.worst_error:.2g})"
     return f"{c.operator}: {c.best} ({c.best_error:.2g} against {default}'s {c.default_error:.2g})"
 
 

@@ -190,12 +190,14 @@ class RuleOnProblem:
 @dataclass(frozen=True)
 class RuleChoice:
     """For one operator, the rule whose largest error at the finest nx over every problem
-    and beta is the smallest, that error, and the default rule's."""
+    and beta is the smallest, that error, the default rule's and the largest of any
+    rule's."""
 
     operator: str
     best: str
     best_error: float
     default_error: float
+    worst_error: float
 
 
 @dataclass(frozen=True)
@@ -231,7 +233,7 @@ def findings(table: pd.DataFrame) -> PairRuleFindings | None:
                 (float(order.min()), float(order.max())) if len(order) else (math.nan, math.nan),
                 _largest(pd.to_numeric(group["bias_at_finest"], errors="coerce").abs()),
                 _largest(group["newton_max"]),
-                int((group["not ok"].astype(str) != "").sum()),
+                int((group["not ok"].fillna("").astype(str) != "").sum()),
             )
         )
     choices = []
@@ -244,6 +246,7 @@ def findings(table: pd.DataFrame) -> PairRuleFindings | None:
                 best,
                 float(worst[best]),
                 float(worst.get(DEFAULT_RULE, math.nan)),
+                float(worst.max()),
             )
         )
     return PairRuleFindings(tuple(rules), tuple(choices), DEFAULT_RULE)

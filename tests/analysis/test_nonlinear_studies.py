@@ -46,6 +46,7 @@ def test_the_orders_are_fitted_and_round_off_has_none():
     assert np.allclose(fitted["order"], 2.0)
     exact = orders[(orders["pair_conductivity"] == "kirchhoff") & (orders["problem"] == "slab")]
     assert exact["order"].isna().all() and (exact["error_at_finest"] < 1e-15).all()
+    assert (orders["not ok"] == "").all()
     row = orders.iloc[0]
     assert row["finest_nx"] == 40 and row["bias_at_finest"] == row["error_at_finest"] / 2
     assert row["newton_max"] == 5
@@ -66,9 +67,14 @@ def test_the_rule_to_use_is_the_one_with_the_smallest_largest_error():
 
 
 def test_rules_within_five_percent_are_said_not_to_differ():
-    close = pair_rules.RuleChoice("gradient", "arithmetic", 3.1e-3, 3.2e-3)
+    close = pair_rules.RuleChoice("gradient", "harmonic", 3.1e-3, 3.1e-3, 3.2e-3)
     found = pair_rules.PairRuleFindings((), (close,), "harmonic")
-    assert "the rules do not differ" in sentences(found)[-1]
+    assert (
+        "gradient: the rules do not differ (largest errors 0.0031 to 0.0032" in sentences(found)[-1]
+    )
+    apart = pair_rules.RuleChoice("gradient", "harmonic", 3.1e-3, 3.1e-3, 4e-3)
+    text = sentences(pair_rules.PairRuleFindings((), (apart,), "harmonic"))[-1]
+    assert "gradient: harmonic (0.0031; the others up to 0.004)" in text
 
 
 def test_the_k_of_t_problems_are_exact_where_they_must_be():
@@ -167,3 +173,14 @@ def test_a_mushy_range_starts_at_the_melting_temperature():
 
     start = sph.run({**mushy, "t_end": 1e-6, "output_times": []})
     assert start.ok and float(start.liquid_fraction.max()) < 0.5  # the solid at T_m stays solid
+
+
+def test_lines_read_back_from_their_csv_have_no_failed_runs(tmp_path):
+    """The orders table read back from its CSV (empty cells: NaN) counts no failed line."""
+    path = tmp_path / "orders.csv"
+    pair_rules.orders(_runs()).to_csv(path, index=False)
+    found = pair_rules.findings(pd.read_csv(path))
+    assert all(r.failed == 0 for r in found.rules)
+    failing = _runs()
+    failing.loc[0, ["status", "max_error"]] = ["failed", math.nan]
+    assert sum(r.failed for r in pair_rules.findings(pair_rules.orders(failing)).rules) == 1
