@@ -233,7 +233,7 @@ def findings(table: pd.DataFrame) -> PairRuleFindings | None:
                 (float(order.min()), float(order.max())) if len(order) else (math.nan, math.nan),
                 _largest(pd.to_numeric(group["bias_at_finest"], errors="coerce").abs()),
                 _largest(group["newton_max"]),
-                int((group["not ok"].fillna("").astype(str) != "").sum()),
+                int(group["not ok"].astype(object).fillna("").astype(str).ne("").sum()),
             )
         )
     choices = []
