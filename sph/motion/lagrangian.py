@@ -28,9 +28,15 @@ steps (the stored times' work aside). A ``shifting: lind`` step is fused alike
 
 The step: ``dt: auto`` takes the smaller of dt_safety times the stability limit of the
 operator at t = 0 and the advective limit CFL h / max |v| (a particle moves at most a
-quarter of h a step, so its neighbours change gradually); the largest diagonal entry of A at each step over its value at t = 0 is recorded
-(``meta["stiffening"]``): a flow that packs particles raises it, and with it the
-operator's spectral radius (for these M-matrix-like operators at most twice that entry).
+quarter of h a step, so its neighbours change gradually). The largest diagonal entry of
+A at each step's first stage over its value at t = 0, s, is recorded (its largest:
+``meta["stiffening"]``): a flow that packs particles raises it, and with it the
+operator's spectral radius (for these M-matrix-like operators at most twice that entry),
+which is taken to scale with s: with ``dt: auto``, once dt_safety x the limit at t = 0 / s
+falls below the step, the rest of the stored interval is cut into equal steps of at most
+that (``meta["dt_reduced"]`` counts the cuts, ``meta["dt_min"]`` is the smallest step),
+so a run whose particles pile up keeps within its stability limit. A numeric ``dt`` is
+taken as given.
 """
 
 from __future__ import annotations
@@ -204,9 +210,21 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
         return flow(X, ts), du, diagonal
 
     steps_s = 0.0  # the time of the steps, the stored times' work aside
+    current, reduced, dt_taken = 1.0, 0, math.inf  # the last step's stiffening; steps cut
     for k, (count, dt) in enumerate(zip(schedule.counts, schedule.dts)):
         stepping = time.perf_counter()
-        for n in range(int(count)):
+        left, target = int(count), float(schedule.times[k])
+        while left > 0:
+            if method.dt is None and current > 1.0:  # the stiffened operator's limit
+                allowed = method.dt_safety * dt_limit / current
+                if allowed < dt:  # the rest of the interval in steps of at most allowed
+                    left = math.ceil((target - t) / allowed)
+                    dt = (target - t) / left
+                    reduced += 1
+            if taken >= method.max_steps:
+                status = "failed"
+                message = f"max_steps: {taken} steps taken before t = {target:.4g}"
+                break
             slopes_x: list[np.ndarray] = []
             slopes_u: list[np.ndarray] = []
             for s, ts in enumerate(t + np.asarray(c_coef) * dt):
@@ -219,11 +237,14 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
                 slopes_x.append(vx)
                 slopes_u.append(vu)
                 if s == 0:
-                    stiffening = max(stiffening, float(np.abs(diagonal).max()) / diagonal0)
+                    current = float(np.abs(diagonal).max()) / diagonal0
+                    stiffening = max(stiffening, current)
             x = _wrap(x + _combined(dt, b_coef, slopes_x), problem, axes)
             u = u + _combined(dt, b_coef, slopes_u)
             taken += 1
-            t = float(schedule.times[k]) if n == count - 1 else t + dt
+            dt_taken = min(dt_taken, dt)
+            left -= 1
+            t = target if left == 0 else t + dt
             if method.shifting == "lind":
                 x, u = _shifted(problem, method, moved(x), u, t, dt, axes, kernel, fast)
             if not np.abs(u).max() <= scale:
@@ -240,11 +261,12 @@ def run_moving(spec: RunSpec, started: float, fused: bool = True) -> Result:
         spec.mapping,
         started,
         dt=float(schedule.dts.max()),
-        dt_min=schedule.dt_min,
+        dt_min=min(schedule.dt_min, dt_taken),
         dt_limit=dt_limit,
+        dt_reduced=reduced,
         spectral_radius=rho_A,
         max_real_eigenvalue=growth,
-        steps=schedule.steps,
+        steps=taken,
         t_end=t_end,
         n_particles=len(u),
         n_ghosts=len(ghosts),

@@ -217,3 +217,31 @@ def test_a_diverged_moving_run_keeps_its_shape_through_a_file(tmp_path):
     back = sph.Result.load(result.save(tmp_path / "diverged.npz"))
     assert back.snapshots.shape == (3, 576) and np.isnan(back.snapshots[-1]).all()
     assert all(len(v) == 3 for v in back.heat_flow.values())
+
+
+def test_an_automatic_step_follows_the_operator_as_the_flow_stiffens_it():
+    """The Taylor-Green cells at Pe = 1 / 2 (diffusivity 2) pile the particles up and
+    stiffen the operator (its largest diagonal entry 2.3 times that at t = 0): with dt: auto
+    the steps are cut as it stiffens and the run stays bounded, its heat kept by gradient;
+    at the initial automatic step throughout it diverges."""
+    spec = {
+        "dim": 2,
+        "domain": [[0, 1], [0, 1]],
+        "diffusivity": 2.0,
+        "initial": "exp(-4*(cos(2*pi*x) + cos(2*pi*y) + 2))",
+        "boundary": {"default": PERIODIC},
+        "t_end": 1.0,
+        "velocity": {"flow": "taylor_green", "amplitude": 1.0},
+        "nx": 16,
+        "operator": "gradient",
+        "integrator": "heun",
+    }
+    adaptive = sph.run(spec)
+    assert adaptive.status == "ok"
+    assert adaptive.meta["stiffening"] > 2 and adaptive.meta["dt_reduced"] > 0
+    assert adaptive.meta["dt_min"] < adaptive.meta["dt"] / adaptive.meta["stiffening"]
+    heat = adaptive.meta["heat"]
+    assert abs(heat[-1] - adaptive.meta["heat_initial"]) < 1e-12 * adaptive.meta["heat_scale"]
+    assert np.abs(adaptive.u).max() <= 1.0 + 1e-12  # the maximum principle of the pulse
+    fixed = sph.run({**spec, "dt": adaptive.meta["dt"]})
+    assert fixed.status == "diverged"
