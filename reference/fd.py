@@ -397,9 +397,8 @@ def _colours(count: int, periodic: bool) -> np.ndarray:
     return colour
 
 
-def _jacobian(rhs, shape: tuple[int, ...], periodic=(), t: float = 0.0) -> sparse.csc_matrix:
-    """The matrix A of the affine rhs(u, t) = A(t) u + b(t) on the star stencil, probed by
-    colours at time t.
+def _stars(shape: tuple[int, ...], periodic=()) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The colour of each cell and the (row, column) pairs of the star stencil.
 
     Each cell's colour is the tuple of its axes' colours (``_colours``), so two cells of one
     star (its centre and its neighbours along each axis, across a periodic side too) differ
@@ -418,13 +417,6 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=(), t: float = 0.0) -> spars
         _, colour = np.unique(code, return_inverse=True)
     else:  # without periodic axes 2 dim + 1 colours do: sum_a (a + 1) i_a mod (2 dim + 1)
         colour = (np.arange(1, dim + 1) @ index) % (2 * dim + 1)
-    offset = rhs(np.zeros(shape), t).ravel()
-    probes = np.array(
-        [
-            rhs((colour == c).astype(float).reshape(shape), t).ravel() - offset
-            for c in range(colour.max() + 1)
-        ]
-    )
     rows, cols = [np.arange(n)], [np.arange(n)]
     for a in range(dim):
         for step in (-1, 1):
@@ -438,7 +430,21 @@ def _jacobian(rhs, shape: tuple[int, ...], periodic=(), t: float = 0.0) -> spars
             rows.append(np.flatnonzero(inside))
             cols.append(np.ravel_multi_index(neighbour[:, inside], shape))
     pairs = np.unique(np.concatenate(rows) * n + np.concatenate(cols))  # 2 cells: one pair
-    rows, cols = pairs // n, pairs % n
+    return colour, pairs // n, pairs % n
+
+
+def _jacobian(rhs, shape: tuple[int, ...], periodic=(), t: float = 0.0) -> sparse.csc_matrix:
+    """The matrix A of the affine rhs(u, t) = A(t) u + b(t) on the star stencil, probed by
+    colours at time t (``_stars``): A's columns of one colour are rhs(mask) - rhs(0)."""
+    n = int(np.prod(shape))
+    colour, rows, cols = _stars(shape, periodic)
+    offset = rhs(np.zeros(shape), t).ravel()
+    probes = np.array(
+        [
+            rhs((colour == c).astype(float).reshape(shape), t).ravel() - offset
+            for c in range(colour.max() + 1)
+        ]
+    )
     matrix = sparse.csc_matrix((probes[colour[cols], rows], (rows, cols)), shape=(n, n))
     test = np.random.default_rng(0).standard_normal(n)
     if not np.allclose(

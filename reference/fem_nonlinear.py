@@ -20,10 +20,8 @@ Steady: R_i(u) = a(u; phi_i) - l(phi_i) = 0 on the free DOFs, Jacobian
 k' = dk/du by ``sph.problem.expressions.temperature_derivative`` (the SPH Jacobian's
 central difference). Start: the linear solve with k frozen at the initial field (the
 radiation's tangent there), or the initial field itself where that solve leaves the
-material's range. Newton's steps J du = -R, each halved until |R|_2 falls by at least ARMIJO
-of the fraction taken (at most HALVINGS; a trial where the material is not positive or a
-radiating wall is below 0 K is halved too), until max_i |R_i| <= TOL max_i (|J| |u| + |l|)_i
-over the free DOFs.
+material's range. Newton's steps J du = -R with ``reference.newton``'s line search, until
+max_i |R_i| <= TOL max_i (|J| |u| + |l|)_i over the free DOFs.
 
 Transient: the steps of ``reference.fem`` in E. Backward Euler from u^n at t over h,
 
@@ -43,7 +41,7 @@ is the linear one's, M (3 u - 4 u^n + u^{n-1}).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sparse
@@ -52,21 +50,17 @@ from scipy.sparse.linalg import splu
 from skfem.helpers import dot, grad
 
 from reference.fem import Data, _quadrature, _values
+from reference.newton import TOL, Evaluation, newton
 from sph.problem.conditions import SIGMA, Condition
 from sph.problem.errors import SpecError
 from sph.problem.expressions import temperature_derivative
 from sph.problem.spec import Problem
 
-TOL = 1e-12  # Newton's relative residual
 STEADY_MAXITER = 50
 STEP_MAXITER = 25
-ARMIJO = 1e-4
-HALVINGS = 30
 GAUSS = 4
 _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS)
 NODES, WEIGHTS = (_NODES + 1) / 2, _WEIGHTS / 2  # on [0, 1]
-
-Evaluation = tuple[np.ndarray, sparse.spmatrix, np.ndarray]  # R, J, the size of R's terms
 
 
 @skfem.LinearForm
@@ -154,48 +148,6 @@ class Forms:
         return self.P @ ((high - low) * ((rho * C).reshape(s.shape) @ WEIGHTS)).ravel()
 
 
-def newton(
-    evaluate: Callable[[np.ndarray], Evaluation], u: np.ndarray, free: np.ndarray, maxiter: int
-) -> tuple[np.ndarray, list[float]]:
-    """R(u) = 0 on the free DOFs by Newton's method with the backtracking line search of the
-    module docstring; u and the relative residuals max|R| / max(size) of its iterates.
-    A RuntimeError where it does not converge in ``maxiter`` steps or the line search fails;
-    the SpecError of the last trial where every trial left the material's range."""
-    R, J, size = evaluate(u)
-    history = [float(np.abs(R[free]).max(initial=0.0) / max(size[free].max(initial=0.0), 1e-300))]
-    for _ in range(maxiter):
-        if history[-1] <= TOL:
-            return u, history
-        step = np.zeros_like(u)
-        step[free] = splu(J.tocsr()[free][:, free].tocsc()).solve(-R[free])
-        norm, fraction, error = np.linalg.norm(R[free]), 1.0, None
-        for _ in range(HALVINGS):
-            try:
-                trial = evaluate(u + fraction * step)
-            except SpecError as err:
-                error, fraction = err, fraction / 2
-                continue
-            if np.linalg.norm(trial[0][free]) <= (1 - ARMIJO * fraction) * norm:
-                break
-            error, fraction = None, fraction / 2
-        else:
-            if error is not None:
-                raise error
-            raise RuntimeError(
-                f"fem: Newton's line search cannot reduce the residual {history[-1]:.3g} "
-                f"(relative) after {len(history) - 1} steps"
-            )
-        u = u + fraction * step
-        R, J, size = trial
-        history.append(float(np.abs(R[free]).max() / max(size[free].max(), 1e-300)))
-    if history[-1] <= TOL:
-        return u, history
-    raise RuntimeError(
-        f"fem: Newton's method did not converge in {maxiter} steps: relative residual "
-        f"{history[-1]:.3g} > {TOL:g}"
-    )
-
-
 def steady(
     forms: Forms, data: Data, u0: np.ndarray, free: np.ndarray
 ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -213,7 +165,7 @@ def steady(
         evaluate(start)
     except SpecError:  # the frozen solve left the material's range: from u0 itself
         start = u0
-    u, history = newton(evaluate, start, free, STEADY_MAXITER)
+    u, history = newton(evaluate, start, free, STEADY_MAXITER, "fem")
     scheme = (
         "steady: Newton's method on the weak form with its exact Jacobian and a backtracking "
         f"line search, from the linear solve with k at the initial field, to |R| <= {TOL:g}"
@@ -255,7 +207,7 @@ def transient(
             return R, J, abs(J) @ np.abs(u) + np.abs(old) + tau * np.abs(load)
 
         try:
-            u, history = newton(evaluate, u, free, STEP_MAXITER)
+            u, history = newton(evaluate, u, free, STEP_MAXITER, "fem")
         except RuntimeError as err:
             raise SpecError("dt", f"{err} at t = {t:g}; give a smaller dt") from None
         iterations.append(len(history) - 1)
