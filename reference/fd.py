@@ -61,6 +61,12 @@ the face ghosts again (with the factor of each wall cell's patch; the affine par
 linearly along the wall within a patch, so data linear along the wall are met at a corner),
 so a wall value is met on the whole wall.
 
+A material of T (``Problem.nonlinear``) or a radiation wall (its ghost cells from the quartic
+in the wall temperature, :class:`Wall`) is solved on the same grid, walls and interpolation
+by ``reference.fd_nonlinear``: k at the faces from the two cells' temperatures (Kirchhoff
+means), Newton's method for the steady state, BDF with the Jacobian probed at the state for
+a transient; every other problem takes the linear path above, unchanged.
+
 A disk, a sphere or an annulus with radially symmetric data (``reference.radial``: a
 homogeneous material, a constant source, one condition of constant data per wall, an
 initial field of r alone) goes to py-pde's PolarSymGrid or SphericalSymGrid instead
@@ -80,6 +86,8 @@ from scipy.interpolate import RegularGridInterpolator
 from scipy.sparse.linalg import spsolve
 
 from reference.common import PATCHES, Refusal, Solution, finite_solution, pose
+from sph.nonlinear.radiation import wall_temperature
+from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import integer, number
@@ -128,7 +136,7 @@ PYPDE = {
     "robin": _mixed,
     "periodic": _periodic,
     "radiation": Refusal(
-        "poses linear walls only; a radiation side's flux is nonlinear in the wall temperature"
+        "poses a radiation side by its ghost cells' quartic (Wall), not a py-pde condition"
     ),
     PATCHES: Refusal(
         "has no single py-pde condition for a side of patches; its ghost cells take their "
@@ -239,24 +247,42 @@ class FaceVelocity:
 
 
 class Wall:
-    """The ghost cells of a side whose data vary along it or in time, or that has patches:
-    u_g = factor u_adjacent + coefficient g(wall point, t), (factor, coefficient) the rule of
-    the patch holding at the wall point (``Condition.rule`` at half a cell, k of the adjacent
-    cell). A py-pde ``ExpressionBC`` calls it, target "virtual_point", with the adjacent
-    cell values of the whole side (an array of the side's shape), dx, the wall points'
-    coordinates and t (the ``args={"t": t}`` of ``set_ghost_cells``)."""
+    """The ghost cells of a side whose data vary along it or in time, that has patches, or
+    that radiates: u_g = factor u_adjacent + coefficient g(wall point, t), (factor,
+    coefficient) the rule of the patch holding at the wall point (``Condition.rule`` at half
+    a cell, k of the adjacent cell). A py-pde ``ExpressionBC`` calls it, target
+    "virtual_point", with the adjacent cell values of the whole side (an array of the side's
+    shape), dx, the wall points' coordinates and t (the ``args={"t": t}`` of
+    ``set_ghost_cells``).
 
-    def __init__(self, condition, points: np.ndarray, distance: float, conductivity: np.ndarray):
+    A radiation patch's datum is its flux g = q = e sigma (u_w^4 - T_inf^4) (the rule is
+    neumann's, u_g = u_0 - 2 d q / k_0, d half a cell) at the wall temperature
+    u_w = (u_0 + u_g) / 2: eliminating u_g, u_w is the root of the quartic
+    beta u_w^4 + u_w = u_0 + beta T_inf^4, beta = e sigma d / k_0, per wall face
+    (``sph.nonlinear.radiation.wall_temperature``, Newton's method from above)."""
+
+    def __init__(
+        self,
+        condition,
+        points: np.ndarray,
+        distance: float,
+        conductivity: np.ndarray,
+        side: str = "",
+    ):
         self.shape = conductivity.shape  # the side's cells: the grid's shape less one axis
         self.points = points.reshape(-1, points.shape[-1])
         patch = condition.select(self.points)
         k = np.broadcast_to(conductivity, self.shape).ravel()
         factor, coefficient = np.empty(len(patch)), np.empty(len(patch))
-        self.static, self.timed = np.zeros(len(patch)), []
+        self.static, self.timed, self.radiating = np.zeros(len(patch)), [], []
+        self.key = f"boundary.{side}"
         for index, part in enumerate(condition.patches):
             hit = patch == index
             factor[hit], coefficient[hit] = part.rule(np.full(hit.sum(), distance), k[hit])
-            if part.datum is not None and part.datum.uses_time:
+            if part.nonlinear:  # radiation: its flux from the state at each call
+                beta = part.emissivity * SIGMA * distance / k[hit]
+                self.radiating.append((hit, part, coefficient[hit], beta))
+            elif part.datum is not None and part.datum.uses_time:
                 self.timed.append((hit, part, coefficient[hit]))
             elif hit.any():
                 self.static[hit] = coefficient[hit] * part.data(self.points[hit])
@@ -280,7 +306,26 @@ class Wall:
             if given.shape != self.points.shape or not np.allclose(given, self.points):
                 raise RuntimeError("fd: py-pde's wall points differ from the side's cell faces")
             self.checked = True
-        return self.factor * value + self.affine(float(t))
+        ghost = self.factor * value + self.affine(float(t))
+        return ghost + self.radiated(value, float(t)) if self.radiating else ghost
+
+    def radiated(self, value: np.ndarray, t: float) -> np.ndarray:
+        """coefficient q on the side's cells, q the radiation patches' flux at the wall
+        temperature their quartic gives from the adjacent cell values (zero elsewhere)."""
+        out = np.zeros(len(self.points))
+        adjacent = np.broadcast_to(np.asarray(value, dtype=float), self.shape).ravel()
+        for hit, part, coefficient, beta in self.radiating:
+            T_inf = part.data(self.points[hit], t)
+            r = adjacent[hit] + beta * T_inf**4
+            if r.size and r.min() < 0:
+                raise SpecError(
+                    self.key,
+                    "radiation takes absolute (kelvin) temperatures: the cell next to the wall "
+                    f"reached {adjacent[hit][np.argmin(r)]:.6g}",
+                )
+            u_w = wall_temperature(beta, r)
+            out[hit] = coefficient * part.emissivity * SIGMA * (u_w**4 - T_inf**4)
+        return out.reshape(self.shape)
 
 
 def _continue(beta, factor, patch, axis: int):
@@ -368,20 +413,24 @@ def _face_points(problem: Problem, grid, axis: int, side: str) -> np.ndarray:
 
 def _boundary(problem: Problem, grid, k: np.ndarray) -> tuple[dict, dict]:
     """py-pde conditions per side: py-pde's own for one condition of constant data
-    (``PYPDE``), else an ``ExpressionBC`` with the side's :class:`Wall` (also returned, per
-    side)."""
+    (``PYPDE``), else (data that vary, patches, radiation) an ``ExpressionBC`` with the
+    side's :class:`Wall` (also returned, per side)."""
     bc, walls = {}, {}
     for a in range(problem.dim):
         for s, end in zip("-+", (0, -1)):
             side, wall_k = AXES[a] + s, np.take(k, end, axis=a)
             condition = problem.boundary[side]
-            if not condition.varies:
+            if not condition.varies and not any(p.nonlinear for p in condition.patches):
                 bc[side] = pypde_condition(
                     condition, side, wall_k if wall_k.ndim else float(wall_k)
                 )
                 continue
             walls[side] = Wall(
-                condition, _face_points(problem, grid, a, s), grid.discretization[a] / 2, wall_k
+                condition,
+                _face_points(problem, grid, a, s),
+                grid.discretization[a] / 2,
+                wall_k,
+                side,
             )
             bc[side] = {"virtual_point": walls[side]}
     return bc, walls
@@ -591,6 +640,11 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
             "conductivity tensor use method 'analytic' (periodic) "
             "or 'fem'",
         )
+    nonlinear = problem.nonlinear or problem.radiates
+    if nonlinear:  # a material of T or a radiating wall: reference.fd_nonlinear
+        from reference import fd_nonlinear
+
+        fd_nonlinear.check(problem)
     if problem.shape is not None:
         if problem.velocity is not None:
             raise SpecError(
@@ -604,18 +658,14 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
     periodic = [problem.boundary[AXES[a] + "-"].periodic for a in range(problem.dim)]
     grid = pde.CartesianGrid([list(d) for d in problem.domain], list(shape), periodic=periodic)
     centres = grid.cell_coords.reshape(-1, problem.dim)
-    k, rho, capacity = (v.reshape(shape) for v in problem.material(centres))
+    initial = problem.initial_values(centres) if nonlinear else None
+    k, rho, capacity = (v.reshape(shape) for v in problem.material(centres, initial))
     bc, walls = _boundary(problem, grid, k)
     if problem.source is not None and problem.source.uses_time:  # s(t) at each rhs call
         source = lambda t: problem.source_values(centres, t).reshape(shape)  # noqa: E731
     else:
         source = problem.source_values(centres).reshape(shape)
     flow = None if problem.velocity is None else FaceVelocity(problem.velocity, grid, periodic)
-    if problem.homogeneous and problem.source is None and flow is None:
-        equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
-    else:
-        equation = HeatPDE(grid, k, rho * capacity, bc, source, flow)
-    state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
     bcs = grid.get_boundary_conditions(bc)
     half = grid.discretization / 2  # a ghost cell centre lies half a cell beyond the wall
     reflections = [
@@ -629,26 +679,43 @@ def discretise(problem: Problem, times: np.ndarray, options: dict):
         ]
         for a in range(problem.dim)
     ]
-    rhs = equation.make_pde_rhs(state, backend="numpy")
-    jacobian = _jacobian(rhs, shape, periodic)
-    if flow is not None and problem.velocity.uses_time:  # A(t): probed again when BDF asks
-        jacobian = lambda t, y: _jacobian(rhs, shape, periodic, t)  # noqa: E731
-    states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
-    meta = {
-        "method": "fd",
-        "grid": list(shape),
-        "spacing": grid.discretization.tolist(),
-        "operator": (
+    if nonlinear:
+        conduction = fd_nonlinear.Conduction(problem, grid, bc, source)
+        start = initial.reshape(shape)
+        if problem.steady:
+            u, solved = fd_nonlinear.steady(conduction, start)
+            states = {np.inf: u}
+        else:
+            states, solved = fd_nonlinear.transient(conduction, start, times, rtol, atol)
+        operator = "flux form, harmonic means of the cells' Kirchhoff means of k(T) at the faces"
+    else:
+        if problem.homogeneous and problem.source is None and flow is None:
+            equation = pde.DiffusionPDE(diffusivity=problem.lam, bc=bc)
+        else:
+            equation = HeatPDE(grid, k, rho * capacity, bc, source, flow)
+        state = pde.ScalarField(grid, problem.initial_values(centres).reshape(shape))
+        rhs = equation.make_pde_rhs(state, backend="numpy")
+        jacobian = _jacobian(rhs, shape, periodic)
+        if flow is not None and problem.velocity.uses_time:  # A(t): probed again when asked
+            jacobian = lambda t, y: _jacobian(rhs, shape, periodic, t)  # noqa: E731
+        states, work = _march(rhs, jacobian, state.data, times, problem.steady, rtol, atol)
+        solved = {"solver": "scipy solve_ivp BDF with the probed constant Jacobian", **work}
+        operator = (
             "pde.DiffusionPDE"
             if isinstance(equation, pde.DiffusionPDE)
             else "flux form, harmonic face means of k"
             + ("; central advective fluxes v_f (u_L + u_R) / 2" if flow is not None else "")
-        ),
-        "solver": "scipy solve_ivp BDF with the probed constant Jacobian",
+        )
+    meta = {
+        "method": "fd",
+        "grid": list(shape),
+        "spacing": grid.discretization.tolist(),
+        "operator": operator,
+        "solver": solved.pop("solver"),
         "rule_sides": sorted(walls),  # sides whose ghosts come from Condition.rule per cell
         "rtol": rtol,
         "atol": atol,
-        **work,
+        **solved,
         "notes": "values between cell centres by multilinear interpolation; t = 0 is the "
         "initial grid function",
     }
