@@ -60,12 +60,9 @@ Rate = Callable[[np.ndarray, float], np.ndarray]
 
 
 def check(problem: Problem) -> None:
-    """Refuse what this module does not pose: a flow, a domain other than a box, and a
-    conductivity of T with a side whose ghost rule takes k (a flux, robin or radiation)."""
-    if problem.velocity is not None:
-        raise SpecError(
-            "velocity", "method 'fd' solves a material of T or a radiation wall at rest only"
-        )
+    """Refuse what this module does not pose: a domain other than a box, and a conductivity
+    of T with a side whose ghost rule takes k (a flux, robin or radiation). (A flow with
+    either is refused by the problem's parser.)"""
     if problem.shape is not None:
         raise SpecError(
             "domain",

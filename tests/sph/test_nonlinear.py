@@ -328,11 +328,11 @@ def test_what_the_nonlinear_run_does_not_model_is_refused(keys, key):
     assert refused.value.key == key
 
 
-@pytest.mark.parametrize("method", ["fd", "analytic"])
-def test_the_references_refuse_a_material_of_T(method):
-    """fd and the series refuse it (fem solves it: tests/reference/test_fem_nonlinear.py)."""
+def test_the_series_refuse_a_material_of_T():
+    """The series refuse it (fd and fem solve it: tests/reference/test_fd_nonlinear.py,
+    test_fem_nonlinear.py)."""
     spec = {**slab(0.5)}
     with pytest.raises((SpecError, NotImplementedError)) as refused:
-        reference.solve(spec, np.array([[0.5]]), method=method)
+        reference.solve(spec, np.array([[0.5]]), method="analytic")
     if isinstance(refused.value, SpecError):
         assert refused.value.key in ("conductivity", "t_end", "method")

@@ -252,11 +252,11 @@ def test_what_radiation_walls_do_not_take_is_refused(keys, key):
     assert refused.value.key == key
 
 
-@pytest.mark.parametrize("method", ["fd", "analytic"])
-def test_the_references_refuse_a_radiation_wall(method):
-    """fd and the series refuse it (fem solves it: tests/reference/test_fem_nonlinear.py)."""
+def test_the_series_refuse_a_radiation_wall():
+    """The series refuse it (fd and fem solve it: tests/reference/test_fd_nonlinear.py,
+    test_fem_nonlinear.py)."""
     with pytest.raises(SpecError) as refused:
         problem = {k: v for k, v in slab(t_end=0.1).items() if k != "nx"}
-        reference.solve(problem, np.array([[0.05]]), method=method)
+        reference.solve(problem, np.array([[0.05]]), method="analytic")
     assert refused.value.key == "boundary.x+"
     assert "radiation" in str(refused.value)
