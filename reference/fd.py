@@ -86,9 +86,9 @@ from scipy.interpolate import RegularGridInterpolator
 from scipy.sparse.linalg import spsolve
 
 from reference.common import PATCHES, Refusal, Solution, finite_solution, pose
-from sph.nonlinear.radiation import wall_temperature
 from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
+from sph.problem.quartic import wall_temperature
 from sph.problem.spec import AXES, Problem
 from sph.problem.validate import integer, number
 
@@ -259,7 +259,7 @@ class Wall:
     neumann's, u_g = u_0 - 2 d q / k_0, d half a cell) at the wall temperature
     u_w = (u_0 + u_g) / 2: eliminating u_g, u_w is the root of the quartic
     beta u_w^4 + u_w = u_0 + beta T_inf^4, beta = e sigma d / k_0, per wall face
-    (``sph.nonlinear.radiation.wall_temperature``, Newton's method from above)."""
+    (``sph.problem.quartic.wall_temperature``, Newton's method from above)."""
 
     def __init__(
         self,

@@ -12,10 +12,8 @@ wall. Eliminating u_g gives the wall temperature as the root of a quartic,
 
     beta u_w^4 + u_w = u_p + beta T_inf^4 = r,    beta = e sigma d / k,
 
-which for r >= 0 has exactly one root u_w >= 0: the left side increases from 0 for
-u_w >= 0, and at u_w = min(r, (r / beta)^(1/4)) it is >= r. Newton's method from there
-(the left side convex) falls monotonically onto the root; QUARTIC_STEPS steps at most,
-stopping at a change of 1e-15 of u_w (a handful of steps in practice). Then
+which for r >= 0 has exactly one root u_w >= 0, found by Newton's method from above
+(``sph.problem.quartic.wall_temperature``). Then
 q = e sigma (u_w^4 - T_inf^4) is the ghost's datum (``Ghosts.G`` maps it into the ghost
 values as it maps a neumann flux) and
 
@@ -39,23 +37,8 @@ import scipy.sparse as sp
 from sph.discretise.system import PairGeometry
 from sph.nonlinear.errors import NegativeTemperature
 from sph.problem.conditions import SIGMA
+from sph.problem.quartic import wall_temperature
 from sph.problem.spec import Problem
-
-QUARTIC_STEPS = 60
-QUARTIC_TOL = 1e-15
-
-
-def wall_temperature(beta: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """The root u >= 0 of beta u^4 + u = r (r >= 0, beta >= 0), by Newton from above."""
-    with np.errstate(divide="ignore"):
-        start = np.where(beta > 0, (r / np.where(beta > 0, beta, 1.0)) ** 0.25, np.inf)
-    u = np.minimum(r, start)
-    for _ in range(QUARTIC_STEPS):
-        step = (beta * u**4 + u - r) / (4 * beta * u**3 + 1)
-        u = u - step
-        if np.all(np.abs(step) <= QUARTIC_TOL * np.maximum(np.abs(u), 1e-300)):
-            break
-    return u
 
 
 @dataclass(frozen=True)

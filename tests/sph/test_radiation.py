@@ -9,10 +9,10 @@ import pytest
 import reference
 import sph
 from sph.method import parse_spec
-from sph.nonlinear.radiation import wall_temperature
 from sph.nonlinear.run import build
 from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
+from sph.problem.quartic import wall_temperature
 
 E, K, L, T_A, T_INF = 0.8, 1.0, 0.1, 1000.0, 300.0
 
