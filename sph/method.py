@@ -162,21 +162,24 @@ def _check_nonlinear(problem: Problem, method: Method) -> None:
             "read the field at "
             "the particles (result.x, result.u)",
         )
-    if problem.radiates:
+    solved = [side for _name, side, c in problem.parts() if c.solved(problem.nonlinear)]
+    if solved:
+        walls = "a radiation wall" if problem.radiates else "a heat flux or convective wall"
         if isinstance(problem.conductivity, Regions):
             raise SpecError(
                 "materials",
-                "a radiation wall is modelled for one material here (the nonlinear run takes "
-                "the harmonic mean of a pair, not the series conductance across an interface)",
+                f"{walls} of a nonlinear run is modelled for one material here (the nonlinear "
+                "run takes the harmonic mean of a pair, not the series conductance across an "
+                "interface)",
             )
         if problem.shape is not None or method.ghosts != "mirror":
             raise SpecError(
                 "ghosts",
-                "a radiation wall's ghosts are mirror images on a box (each solves its "
-                "wall's quartic); use ghosts: mirror on a box domain",
+                f"{walls} of a nonlinear run has mirror ghosts on a box (each solves its "
+                f"wall's flux, side {solved[0]}); use ghosts: mirror on a box domain",
             )
     for name, side, condition in problem.parts():
-        if condition.periodic or condition.fixes_value:
+        if condition.periodic or condition.fixes_value or condition.solved(problem.nonlinear):
             continue
         insulated = (
             condition.type == "neumann"
@@ -186,9 +189,9 @@ def _check_nonlinear(problem: Problem, method: Method) -> None:
         if problem.nonlinear and not insulated:
             raise SpecError(
                 f"boundary.{side}",
-                f"{name} is {condition.describe()}: with a conductivity of T the walls are "
-                "dirichlet, insulated (neumann, flux 0) or periodic (a heat flux, convective "
-                "or radiating wall needs k at the unknown wall temperature)",
+                f"{name} is {condition.describe()}: with a conductivity of T a wall is "
+                "dirichlet, neumann, robin, radiation or periodic (its ghost rule needs k at "
+                "the unknown wall temperature)",
             )
 
 

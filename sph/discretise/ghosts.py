@@ -11,8 +11,10 @@ side comes from its condition object (``sph.problem.conditions``).
   condition's ``rule`` (a periodic side: the particle's copy one period along, beyond
   the opposite side) (Dirichlet u = v: antisymmetric image u_g = 2 v - u_s, the
   interpolant through the wall value; Neumann -k du/dn = q: symmetric image with the
-  flux term u_g = u_s - 2 d q / k_s). Edges and corners come from reflecting the ghosts
-  of earlier axes again (repeated reflection), so the rules compose.
+  flux term u_g = u_s - 2 d q / k_s; a wall whose flux the nonlinear run solves per ghost,
+  ``Condition.solved``, takes that image with the flux as datum, ``Condition.image``).
+  Edges and corners come from reflecting the ghosts of earlier axes again (repeated
+  reflection), so the rules compose.
 * ``phantom``: the lattice continued beyond each side, fixed particles holding the
   wall value at the nearest wall point (paper section III); in a corner, the mean of the
   adjacent walls' values.
@@ -272,7 +274,8 @@ def mirror_ghosts(
             factor, coefficient = np.empty(len(near)), np.empty(len(near))
             for p, part in enumerate(condition.patches):
                 at = patch == p
-                factor[at], coefficient[at] = part.rule(d[near][at], conductivity[source[near]][at])
+                rule = part.image if part.solved(problem.nonlinear) else part.rule
+                factor[at], coefficient[at] = rule(d[near][at], conductivity[source[near]][at])
             rows = _ghost_rows(counts, cols, vals, near, factor, coefficient, n_data)
             points.append(_wall_point(x[near], axis, wall))
             inside.append(foot)

@@ -181,8 +181,8 @@ def pair_geometry(
     unit material, which scale by k_ij / (rho_i C_i) (each pairwise operator is linear in
     k_ij and divides by rho_i C_i). The ghosts' rules take the particles' ``conductivity``
     (a material independent of T, whose flux and convective walls' rules divide by k), or
-    k = 1: the walls of a material of T (dirichlet, insulated, periodic: ``sph.method``) do
-    not depend on k."""
+    k = 1 for a material of T, whose flux and convective walls the run solves per ghost
+    (``sph.nonlinear.walls``)."""
     n = len(particles.x)
     k = np.ones(n) if conductivity is None else conductivity
     ghosts, sources, row, col, h_all = neighbourhood(problem, method, particles, k)

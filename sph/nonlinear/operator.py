@@ -13,7 +13,7 @@ over its real and ghost neighbours j, with the pair's term q_ij by the rule
   is its wall rule T_g = (S T)_g + offset_g(t) (``sph.discretise.ghosts``), its k that of
   its position and temperature.
 * ``kirchhoff`` (k of T alone): q_ij = integral from T_i to T_j of k(T) dT = k_ij (T_j - T_i)
-  with k_ij the mean of k over the pair's temperatures, by GAUSS_POINTS-point
+  with k_ij the mean of k over the pair's temperatures, by GAUSS_POINTS-point (``sph.nonlinear.walls``)
   Gauss-Legendre quadrature on [T_i, T_j] (exact for a k polynomial of degree up to
   2 GAUSS_POINTS - 1; it tends to k(T_i) (T_j - T_i) as T_j -> T_i, no division). A
   ghost's term is the wall rule taken in the Kirchhoff variable phi = integral of k dT:
@@ -31,9 +31,11 @@ which method 'fem' uses too); for kirchhoff, the derivatives of the integral, k(
 -k(T_i) (the quadrature's own derivative differs by its error, zero for a polynomial k of
 degree below 2 GAUSS_POINTS). rho C(T) and its derivative likewise.
 
-A radiation wall's ghosts solve its quartic in the wall temperature at each evaluation
-(``sph.nonlinear.radiation``): their data are the fluxes of the state, and their rows
-of dT_ghost / dT the rule's scaled by du_g / du_p.
+The ghosts of a radiation wall, and with a conductivity of T of a heat-flux or convective
+wall, solve their wall's flux balance at each evaluation (``sph.nonlinear.walls``): their
+data are the state's, their rows of dT_ghost / dT the rule's scaled by du_g / du_p (the
+means), or for kirchhoff the fluxes enter the ghost's phi, q_ig += sum_k G_gk q_k, with
+their derivatives dq_k / dT_s at the chain's real particle s.
 
 A conductivity, density or heat capacity that is not finite and positive at a temperature
 reached raises :class:`NotPositive` naming its key and that temperature.
@@ -50,15 +52,12 @@ from sph.discretise.assembly import LinearSystem, boundary_flow, fold_ghosts
 from sph.discretise.interfaces import pair_rule
 from sph.discretise.system import PairGeometry
 from sph.nonlinear.errors import NotPositive
-from sph.nonlinear.radiation import radiation_ghosts
+from sph.nonlinear.walls import WallState, flux_ghosts, mean_k
 from sph.problem.errors import SpecError
 from sph.problem.expressions import Expression, temperature_derivative
 from sph.problem.method_keys import Method
 from sph.problem.spec import Problem
 
-GAUSS_POINTS = 4
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS_POINTS)
-NODES, WEIGHTS = (_NODES + 1) / 2, _WEIGHTS / 2  # on [0, 1]
 CONSTANTS = 1e-9  # a kirchhoff ghost rule's sum S + sum G may differ from 1 by this
 
 
@@ -87,6 +86,7 @@ class Evaluation:
     T_all: np.ndarray  # real then ghost temperatures by the (linear) wall rules
     source: np.ndarray
     t: float
+    walls: WallState | None  # the solved walls' data at the state
 
 
 class NonlinearOperator:
@@ -103,7 +103,7 @@ class NonlinearOperator:
         self.ghost = self.col >= self.n
         self.source_of = np.concatenate([np.arange(self.n), ghosts.source])  # col -> real
         self.x_real = geo.x[: self.n]
-        self.radiation = radiation_ghosts(problem, geometry)
+        self.walls = flux_ghosts(problem, geometry, self.rule)
         # a material independent of T (here for a radiation wall): each ghost takes the
         # conductivity of its real particle, as in the linear runs and the walls' rules
         self._k_fixed = (
@@ -112,7 +112,7 @@ class NonlinearOperator:
             else self._material("conductivity", self.x_real, np.zeros(self.n))[self.source_of]
         )
         self.constant_data = not problem.unsteady_data
-        self._offsets = ghosts.offset if self.constant_data and self.radiation is None else None
+        self._offsets = ghosts.offset if self.constant_data and self.walls is None else None
         self._data = ghosts.data.values(0.0) if self.constant_data else None
         self._source = problem.source_values(self.x_real, 0.0) if self.constant_data else None
         if self.rule == "kirchhoff":
@@ -155,43 +155,54 @@ class NonlinearOperator:
 
     # -- data --------------------------------------------------------------------------
 
-    def wall_data(self, T: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray | None]:
-        """The ghosts' wall data d at time t, each radiation datum replaced by its flux at
-        the state T, and the radiation ghosts' factors du_g / du_p (None without)
-        (``sph.nonlinear.radiation``)."""
-        base = self._data if self._data is not None else self.geometry.ghosts.data.values(t)
-        if self.radiation is None:
-            return base, None
-        return self.radiation.data(T, base, self.S, self.geometry.ghosts.G)
+    def _base(self, t: float) -> np.ndarray:
+        return self._data if self._data is not None else self.geometry.ghosts.data.values(t)
+
+    def wall_state(self, T: np.ndarray, t: float) -> WallState | None:
+        """The solved walls' data at the state T and time t (``sph.nonlinear.walls``), None
+        without a solved wall."""
+        if self.walls is None:
+            return None
+        dk = lambda points, T: self._derivative("conductivity", points, T)
+        return self.walls.state(
+            T, self._base(t), self.S, self.geometry.ghosts.G, self._conductivity, dk
+        )
+
+    def wall_data(self, T: np.ndarray, t: float) -> np.ndarray:
+        """The ghosts' wall data d at time t, each solved datum the state T's."""
+        state = self.wall_state(T, t)
+        return self._base(t) if state is None else state.data
 
     def offsets(self, t: float, T: np.ndarray | None = None) -> np.ndarray:
-        """The ghosts' offsets G d at time t (with a radiation wall: at the state T)."""
+        """The ghosts' offsets G d at time t (with a solved wall: at the state T)."""
         if self._offsets is not None:
             return self._offsets
-        if self.radiation is None:
+        if self.walls is None:
             return self.geometry.ghosts.offsets(t)
-        assert T is not None, "a radiation wall's offsets depend on the state"
-        return self.geometry.ghosts.G @ self.wall_data(T, t)[0]
+        assert T is not None, "a solved wall's offsets depend on the state"
+        return self.geometry.ghosts.G @ self.wall_data(T, t)
 
-    def ghost_rule(self, T: np.ndarray, t: float) -> sp.csr_matrix:
-        """dT_ghost / dT at the state: the ghosts' linear rule S, with a radiation wall its
-        rows scaled by the factors of its reflections."""
-        if self.radiation is None:
+    def _ghost_rule(self, walls: WallState | None) -> sp.csr_matrix:
+        """dT_ghost / dT at the state (the pair means): the ghosts' linear rule S, with a
+        solved wall its rows scaled by the factors of its reflections (``walls``)."""
+        if walls is None or self.walls is None:
             return self.S
-        factor = self.wall_data(T, t)[1]
-        assert factor is not None
-        return self.radiation.ghost_jacobian(self.S, factor)
+        return self.walls.ghost_jacobian(self.S, walls.factor)
 
     def source(self, t: float) -> np.ndarray:
         if self._source is not None:
             return self._source
         return self.problem.source_values(self.x_real, t)
 
-    def ghost_temperatures(self, T: np.ndarray, t: float) -> np.ndarray:
-        """Real then ghost temperatures, each ghost by its (linear) wall rule."""
+    def ghost_temperatures(
+        self, T: np.ndarray, t: float, walls: WallState | None = None
+    ) -> np.ndarray:
+        """Real then ghost temperatures, each ghost by its (linear) wall rule (with a solved
+        wall, its data ``walls`` at the state T)."""
         if not len(self.geometry.ghosts):
             return T
-        return np.concatenate([T, self.S @ T + self.offsets(t, T)])
+        offsets = self.offsets(t, T) if walls is None else self.geometry.ghosts.G @ walls.data
+        return np.concatenate([T, self.S @ T + offsets])
 
     # -- kirchhoff ---------------------------------------------------------------------
 
@@ -213,6 +224,9 @@ class NonlinearOperator:
         )  # the data that are wall temperatures (the others: zero fluxes)
         G = ghosts.G.tocsc()[:, np.flatnonzero(temperature)].tocsr()
         self._datum_index = np.flatnonzero(temperature)
+        flux = np.flatnonzero(~temperature)  # their phi data: fluxes (zero, given or solved)
+        PF = (P @ ghosts.G.tocsc()[:, flux].tocsr()).tocoo()
+        self._f_pair, self._f_target, self._f_weight = gp[PF.row], flux[PF.col], PF.data
         if len(ghosts):
             total = np.asarray(self.S.sum(axis=1)).ravel() + np.asarray(G.sum(axis=1)).ravel()
             used = np.unique(self.col[gp] - n)
@@ -230,18 +244,20 @@ class NonlinearOperator:
         self._weight = np.concatenate([np.ones(len(real)), PS.data])
         self._d_pair, self._d_target, self._d_weight = gp[PG.row], PG.col, PG.data
 
+    def _conductivity(self, points: np.ndarray | None, T: np.ndarray) -> np.ndarray:
+        return self._material("conductivity", points, T)
+
     def _mean_k(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The mean of k(T) over [a, b] by Gauss-Legendre (k(a) where a = b)."""
-        nodes = a[:, None] + (b - a)[:, None] * NODES
-        k = self._material("conductivity", None, nodes)
-        return k @ WEIGHTS
+        return mean_k(self._conductivity, None, a, b)
 
     # -- evaluations -------------------------------------------------------------------
 
     def evaluate(self, T: np.ndarray, t: float = 0.0) -> Evaluation:
         """R, rho C and the pair conductivities at the state T (time t)."""
         row, col, g = self.row, self.col, self.g
-        T_all = self.ghost_temperatures(T, t)
+        walls = self.wall_state(T, t)
+        T_all = self.ghost_temperatures(T, t, walls)
         source = self.source(t)
         c = self.capacity(T)
         if self.rule == "kirchhoff":
@@ -252,12 +268,18 @@ class NonlinearOperator:
                 self._pair, weights=self._weight * (upper - Ti) * mean, minlength=len(row)
             )
             if len(self._d_pair):
-                d = self.geometry.ghosts.data.values(t)[self._datum_index][self._d_target]
+                d = self._base(t)[self._datum_index][self._d_target]
                 Td = T[row[self._d_pair]]
                 q += np.bincount(
                     self._d_pair,
                     weights=self._d_weight * (d - Td) * self._mean_k(Td, d),
                     minlength=len(row),
+                )
+            if len(self._f_pair):
+                phi = self._base(t) if walls is None else walls.phi_data
+                assert phi is not None
+                q += np.bincount(
+                    self._f_pair, weights=self._f_weight * phi[self._f_target], minlength=len(row)
                 )
             k_real = self._material("conductivity", None, T)
             k_src = k_real[self.source_of[col]]
@@ -275,7 +297,7 @@ class NonlinearOperator:
                 np.bincount(row, weights=g * k_pair * (T_all[col] - T[row]), minlength=self.n)
                 + source
             )
-        return Evaluation(R, c, k_pair, k_top, T_all, source, t)
+        return Evaluation(R, c, k_pair, k_top, T_all, source, t, walls)
 
     def rate(self, T: np.ndarray, t: float = 0.0) -> tuple[np.ndarray, float]:
         """F(T) = R / (rho C) and the bound on its frozen operator's spectral radius."""
@@ -311,6 +333,14 @@ class NonlinearOperator:
                     di, weights=g[self._d_pair] * self._d_weight * k_real[di], minlength=n
                 )
             J = sp.csr_matrix((w * k_real[self._target], (i, self._target)), shape=(n, n))
+            if e.walls is not None and len(self._f_pair):  # dq/dT_s of the solved fluxes
+                J = J + sp.csr_matrix(
+                    (
+                        g[self._f_pair] * self._f_weight * e.walls.factor[self._f_target],
+                        (row[self._f_pair], self.geometry.ghosts.source[self._f_target]),
+                    ),
+                    shape=(n, n),
+                )
             return (J + sp.diags(diag)).tocsr()
         T_all = e.T_all
         k_all = self._k(T_all)
@@ -325,7 +355,7 @@ class NonlinearOperator:
             B = sp.csr_matrix(
                 (d_other[ghost], (row[ghost], col[ghost] - n)), shape=(n, self.S.shape[0])
             )
-            J = J + B @ self.ghost_rule(T, e.t)
+            J = J + B @ self._ghost_rule(e.walls)
         return (J + sp.diags(np.bincount(row, weights=d_own, minlength=n))).tocsr()
 
     def rate_jacobian(self, T: np.ndarray, e: Evaluation) -> sp.csr_matrix:
@@ -369,7 +399,7 @@ class NonlinearOperator:
             geo.ghosts,
         )
         capacity = e.c * geo.volume
-        data = self.wall_data(T, t)[0]
+        data = self._base(t) if e.walls is None else e.walls.data
         flow = boundary_flow(
             self.row,
             self.col,
@@ -381,6 +411,6 @@ class NonlinearOperator:
             lambda time: float(self.source(time) @ geo.volume),
             True,
         )
-        if self.radiation is not None:  # the fluxes of the state, not T_inf, are its data
+        if e.walls is not None:  # the solved data of the state, not T_inf, are its data
             flow = replace(flow, data=lambda _time: data)
-        return LinearSystem(A=A, b=B @ self.offsets(t, T) + e.source / e.c, flow=flow)
+        return LinearSystem(A=A, b=B @ (geo.ghosts.G @ data) + e.source / e.c, flow=flow)

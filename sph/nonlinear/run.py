@@ -14,9 +14,10 @@ by Newton's method with a backtracking line search (docs/nonlinear-conduction.md
   state's size; the first two steps are each two backward-Euler half steps (the
   Rannacher start of the linear runs). ``dt: auto`` is t_end / 100.
 * ``t_end: steady``: R(T) = 0 by Newton's method from the linear initial guess (the steady
-  state of the operator frozen at the ``initial`` field; with a radiation wall the
-  ``initial`` field itself, whose first Newton step takes the radiation's tangent there,
-  where a flux frozen at the initial wall temperature can put the wall below 0 K),
+  state of the operator frozen at the ``initial`` field; with a wall whose flux is solved
+  per ghost (``sph.nonlinear.walls``) the ``initial`` field itself, whose first Newton
+  step takes the wall's tangent there, where a flux frozen at the initial wall
+  temperature can put a radiating wall below 0 K),
   each step halved until the 2-norm
   of R falls by at least ARMIJO of the step's fraction (backtracking line search), until
   the relative residual max|R| / (size of R's terms) is below STEADY_TOL at an iterate
@@ -188,10 +189,10 @@ def _steady(
     spec: RunSpec, op: NonlinearOperator, u0: np.ndarray, started: float
 ) -> tuple[np.ndarray, str, dict]:
     solve = _solver(spec, op.n)
-    if op.radiation is None:
+    if op.walls is None:
         A, b = op.linear_guess(u0)
         T = solve(A, -b)  # the linear initial guess
-    else:  # Newton's first step from the initial field takes the radiation's tangent
+    else:  # Newton's first step from the initial field takes the walls' tangent
         T = u0.copy()
     residuals: list[float] = []
     steps: list[float] = []

@@ -63,6 +63,7 @@ class Condition:
     anchors: ClassVar[bool] = True  # ties u to a level (a steady state is unique with one)
     periodic: ClassVar[bool] = False  # the side wraps round to its partner (no wall)
     nonlinear: ClassVar[bool] = False  # its flux depends on the wall temperature (radiation)
+    lowest: ClassVar[float] = -np.inf  # the lowest wall temperature its flux takes
 
     datum: Expression | None = None
     where: Expression | None = None  # the part of the side it holds on (a patch)
@@ -79,6 +80,23 @@ class Condition:
     def describe(self) -> str:
         """The condition as an equation, for people."""
         raise NotImplementedError
+
+    def solved(self, material_of_T: bool) -> bool:
+        """Whether the nonlinear run solves this wall's flux per ghost from the state
+        (``sph.nonlinear.walls``): a flux of the wall temperature, or any flux with a
+        conductivity of T (the rule needs k at the unknown wall temperature). Its ghosts
+        then take ``image``, their data the state's."""
+        return self.nonlinear
+
+    def image(
+        self, distance: np.ndarray, conductivity: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Neumann's symmetric image with the flux as datum, u_g = u_s - 2 d q / k_s."""
+        return np.ones_like(distance), -2 * distance / conductivity
+
+    def flux(self, u: np.ndarray, datum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q, dq/du): the flux -k du/dn at wall temperature u, given the datum."""
+        raise SpecError("boundary", f"a {self.type} wall has no flux of its wall temperature")
 
     def at_wall(self, conductivity: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(alpha, beta, scale) of the condition as alpha u + beta du/dn = scale g at the
@@ -171,7 +189,15 @@ class Neumann(Condition):
 
     def rule(self, distance, conductivity):
         """Symmetric image with the flux term: u_g = u_s - 2 d q / k_s."""
-        return np.ones_like(distance), -2 * distance / conductivity
+        return self.image(distance, conductivity)
+
+    def solved(self, material_of_T):
+        """A flux other than 0 with a conductivity of T."""
+        return material_of_T and not (self.datum is not None and self.datum.constant == 0)
+
+    def flux(self, u, datum):
+        """q, a datum of the wall point and t."""
+        return datum + 0 * u, 0 * u
 
     def at_wall(self, conductivity):
         """-k du/dn = q."""
@@ -227,6 +253,13 @@ class Robin(Condition):
         h = np.full_like(conductivity, self.h)
         return h, conductivity, h
 
+    def solved(self, material_of_T):
+        return material_of_T
+
+    def flux(self, u, datum):
+        """h (u - T_inf)."""
+        return self.h * (u - datum), np.full_like(u, self.h)
+
     def describe(self):
         return f"-k du/dn = {self.h:g} (u - {self.datum.text})"
 
@@ -242,8 +275,8 @@ class Radiation(Condition):
 
     Its ghost rule is nonlinear: the flux depends on the wall temperature. ``rule`` gives
     its linear part, the symmetric image of neumann, u_g = u_s - 2 d q / k_s, whose datum
-    q (the flux) the nonlinear run fills in from the state
-    (``sph.nonlinear.operator.NonlinearOperator``): with u_w = (u_s + u_g) / 2 and
+    q (the flux) the nonlinear run fills in from the state (``sph.nonlinear.walls``):
+    with u_w = (u_s + u_g) / 2 and
     beta = emissivity sigma d / k_s, the flux balance is the quartic
     beta u_w^4 + u_w = u_s + beta T_inf^4 in the wall temperature."""
 
@@ -251,6 +284,7 @@ class Radiation(Condition):
     fixes_value: ClassVar[bool] = False
     datum_key: ClassVar[str] = "T_inf"
     nonlinear: ClassVar[bool] = True
+    lowest: ClassVar[float] = 0.0
 
     emissivity: float = 1.0
 
@@ -290,7 +324,11 @@ class Radiation(Condition):
 
     def rule(self, distance, conductivity):
         """The linear part: neumann's symmetric image with the flux as its datum."""
-        return np.ones_like(distance), -2 * distance / conductivity
+        return self.image(distance, conductivity)
+
+    def flux(self, u, datum):
+        """emissivity sigma (u^4 - T_inf^4)."""
+        return self.emissivity * SIGMA * (u**4 - datum**4), 4 * self.emissivity * SIGMA * u**3
 
     def at_wall(self, conductivity):
         raise SpecError(

@@ -300,8 +300,11 @@ REFUSED = [
     ({"operator": "laplace"}, "operator"),
     ({"operator": "two_derivatives"}, "operator"),
     ({"integrator": "as_printed", "t_end": 0.1}, "integrator"),
-    ({"boundary": {**WALLS, "x+": {"type": "robin", "h": 1, "T_inf": 0}}}, "boundary.x+"),
-    ({"boundary": {**WALLS, "x+": {"type": "neumann", "flux": 1}}}, "boundary.x+"),
+    (
+        {"boundary": {**WALLS, "x+": {"type": "robin", "h": 1, "T_inf": 0}}, "ghosts": "wall"},
+        "ghosts",
+    ),
+    ({"boundary": {**WALLS, "x+": {"type": "neumann", "flux": 1}}, "ghosts": "wall"}, "ghosts"),
     ({"probes": {"mid": [0.5]}}, "probes"),
     ({"conductivity": "1 + x*T", "pair_conductivity": "kirchhoff"}, "pair_conductivity"),
     ({"conductivity": "1 + x", "pair_conductivity": "kirchhoff"}, "pair_conductivity"),

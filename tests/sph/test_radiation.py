@@ -1,4 +1,4 @@
-"""Radiation walls, -k du/dn = e sigma (u^4 - T_inf^4) (sph.nonlinear.radiation): the
+"""Radiation walls, -k du/dn = e sigma (u^4 - T_inf^4) (sph.nonlinear.walls): the
 steady slab against the root of its quartic, Newton's convergence, the ghosts' Jacobian
 against finite differences, the heat balance of transient runs, and the refusals
 (docs/nonlinear-conduction.md, "Radiation walls")."""
@@ -9,7 +9,6 @@ import pytest
 import reference
 import sph
 from sph.method import parse_spec
-from sph.nonlinear.radiation import wall_temperature
 from sph.nonlinear.run import build
 from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
@@ -42,13 +41,20 @@ def quartic_root() -> float:
     return float(T_b)
 
 
-def test_the_quartic_root():
-    """Newton from above on beta u^4 + u = r, against numpy's companion-matrix roots."""
-    beta = np.array([1e-9, 1e-3, 1.0, 50.0])
-    r = np.array([1000.0, 3.0, 2.0, 0.0])
-    u = wall_temperature(beta, r)
-    assert np.abs(beta * u**4 + u - r).max() <= 1e-12 * r.max()
-    assert u[-1] == 0.0
+def test_the_ghosts_wall_temperatures_solve_the_quartic():
+    """Each radiating ghost's u_w = u_p - d q / k solves beta u_w^4 + u_w = u_p + beta
+    T_inf^4 (beta = e sigma d / k), against numpy's companion-matrix root of the slab."""
+    _particles, op, _pairs = build(parse_spec(slab()))
+    walls = op.walls
+    assert walls is not None
+    T = np.linspace(900.0, 400.0, op.n)
+    q = op.wall_state(T, 0.0).data[walls.ghost]
+    u_p = T[walls.parent[walls.ghost]]
+    d = walls.distance
+    u_w = u_p - d * q / K
+    beta = E * SIGMA * d / K
+    r = u_p + beta * T_INF**4
+    assert np.abs(beta * u_w**4 + u_w - r).max() <= 1e-12 * r.max()
     assert quartic_root() == pytest.approx(567.2074498430135, rel=1e-14)
 
 
@@ -102,7 +108,7 @@ def test_the_jacobian_of_the_radiating_ghosts_is_their_derivative():
     """Two radiating sides meeting at a corner (ghosts reflected across both: two
     generations), against central differences of R: measured 2.9e-10 relative."""
     _particles, op, _pairs = build(parse_spec(BOX))
-    assert op.radiation is not None and len(op.radiation.generations) == 2
+    assert op.walls is not None and len(op.walls.generations) == 2
     T = 400 + 50 * np.random.default_rng(0).random(op.n)
     J = op.jacobian(T, op.evaluate(T)).toarray()
     h = 1e-4
@@ -230,7 +236,6 @@ REFUSED = [
         "boundary.x-.value",
     ),
     ({"initial": -3.0}, "initial"),
-    ({"conductivity": "1 + 0.001*T"}, "boundary.x+"),
     ({"ghosts": "wall"}, "ghosts"),
     ({"operator": "laplace"}, "operator"),
     ({"probes": {"mid": [0.05]}}, "probes"),
