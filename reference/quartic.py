@@ -8,9 +8,10 @@ u_p and the wall at distance d, balances k (u_p - u_w) / d against that flux:
 For r >= 0 there is exactly one root u_w >= 0: the left side increases from 0 for
 u_w >= 0, and at u_w = min(r, (r / beta)^(1/4)) it is >= r. Newton's method from there
 (the left side convex) falls monotonically onto the root; QUARTIC_STEPS steps at most,
-stopping at a change of QUARTIC_TOL of u_w (a handful of steps in practice). The SPH
-ghosts of a radiation wall (``sph.nonlinear.radiation``) and the finite-difference
-reference's ghost cells (``reference.fd_nonlinear``) both solve it.
+stopping at a change of QUARTIC_TOL of u_w (a handful of steps in practice): the
+finite-difference reference's ghost cells of a radiation wall (``reference.fd``), for a
+material independent of T (the SPH ghosts solve the general balance of a k(T),
+``sph.nonlinear.walls``).
 """
 
 from __future__ import annotations
