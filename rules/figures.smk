@@ -52,6 +52,7 @@ rule domain_figure:
     log:
         f"{OUT}/logs/figures/{{domfig}}.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         entry=lambda wildcards: DOMAINS["figures"][wildcards.domfig],
         spec=lambda wildcards: PLAN.domain_figures[wildcards.domfig],
     threads: 1
@@ -80,6 +81,7 @@ rule moving_figure:
     log:
         f"{OUT}/logs/figures/moving_{{study}}.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         reference=lambda wildcards: PLAN.studies[wildcards.study]["reference"],
         options=lambda wildcards: PLAN.studies[wildcards.study]["reference_options"],
     threads: 1
@@ -108,6 +110,7 @@ rule peclet:
     log:
         f"{OUT}/logs/peclet.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         settings=config["peclet"],
         problem=lambda wildcards: PLAN.problems[config["peclet"]["problem"]],
     threads: 1
@@ -165,6 +168,7 @@ rule pair_rules:
     log:
         f"{OUT}/logs/pair_rules.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         settings=config["nonlinear"],
     threads: 1
     resources:
@@ -191,6 +195,7 @@ rule stefan:
     log:
         f"{OUT}/logs/stefan.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         settings=config["nonlinear"].get("stefan", {}),
     threads: 1
     resources:

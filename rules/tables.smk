@@ -117,6 +117,7 @@ rule symbol:
     log:
         f"{OUT}/logs/symbol.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         settings=SYMBOL,
     priority: SYMBOL_PRIORITY
     threads: 1
@@ -148,6 +149,7 @@ rule maps:
     log:
         f"{OUT}/logs/maps.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         settings=MAPS,
     priority: INDEPENDENT_PRIORITY
     threads: 1
@@ -168,6 +170,8 @@ rule symbol_runs:
         f"{OUT}/tables/symbol_runs.csv",
     log:
         f"{OUT}/logs/symbol_runs.log",
+    params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
     threads: 1
     resources:
         mem_mb=1000,
@@ -225,6 +229,7 @@ rule wall_accuracy:
     log:
         f"{OUT}/logs/wall_accuracy.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         entry=DOMAINS.get("wall_accuracy"),
         spec=PLAN.wall_accuracy,
     priority: INDEPENDENT_PRIORITY
@@ -244,6 +249,7 @@ rule standard_check:
     log:
         f"{OUT}/logs/standard_checks/{{case}}.log",
     params:
+        code=CODE_VERSION,  # the solver's code: its runs are redone when it changes
         check=lambda wildcards: STANDARD_CASES[wildcards.case]["check"],
         problem=lambda wildcards: standard_case_problems()[wildcards.case],
         cache="results/reference",
