@@ -10,6 +10,41 @@ DIRICHLET0 = {"default": {"type": "dirichlet", "value": 0}}
 INSULATED = {"default": {"type": "neumann", "flux": 0}}
 
 
+def k_of_t_slab(beta: float, dim: int = 1) -> dict:
+    """k = 1 + beta T between T(0) = 0 and T(1) = 1, the other sides insulated, steady."""
+    boundary = {**INSULATED}
+    boundary |= {"x-": {"type": "dirichlet", "value": 0}, "x+": {"type": "dirichlet", "value": 1}}
+    return {
+        "dim": dim,
+        "domain": [[0, 1]] * dim,
+        "conductivity": f"1 + {beta}*T",
+        "initial": 0,
+        "boundary": boundary,
+        "t_end": "steady",
+    }
+
+
+# the radiating slab: 0 < x < L held at T_A at x = 0, radiating (emissivity E) to T_INF
+RADIATING = dict(E=0.8, L=0.1, T_A=1000.0, T_INF=300.0)
+
+
+def radiating_slab(conductivity=1.0, **keys) -> dict:
+    """The steady slab of RADIATING with the conductivity given (a number or of T)."""
+    r = RADIATING
+    return {
+        "dim": 1,
+        "domain": [[0, r["L"]]],
+        "conductivity": conductivity,
+        "initial": r["T_A"],
+        "boundary": {
+            "x-": {"type": "dirichlet", "value": r["T_A"]},
+            "x+": {"type": "radiation", "emissivity": r["E"], "T_inf": r["T_INF"]},
+        },
+        "t_end": "steady",
+        **keys,
+    }
+
+
 def sine_problem(dim: int, t_end: float = 0.05, **keys) -> dict:
     """The problem u = prod sin(pi x_a) on the unit box, Dirichlet 0, lambda = 1."""
     problem = dict(

@@ -6,25 +6,13 @@ transient, agreement with fem on a radiating plate, and the refusals
 
 import numpy as np
 import pytest
-from helpers import observed_order
+from helpers import RADIATING, k_of_t_slab, observed_order, radiating_slab
 
 import reference
+from analysis.studies.pair_rules import manufactured_spec
+from sph.problem.catalogue import problem
 from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
-
-
-def slab(beta: float, dim: int = 1) -> dict:
-    """k = 1 + beta T between T(0) = 0 and T(1) = 1, the other sides insulated."""
-    boundary = {"default": {"type": "neumann", "flux": 0}}
-    boundary |= {"x-": {"type": "dirichlet", "value": 0}, "x+": {"type": "dirichlet", "value": 1}}
-    return {
-        "dim": dim,
-        "domain": [[0, 1]] * dim,
-        "conductivity": f"1 + {beta}*T",
-        "initial": 0,
-        "boundary": boundary,
-        "t_end": "steady",
-    }
 
 
 def centres(nx: int) -> np.ndarray:
@@ -42,11 +30,13 @@ def test_the_steady_slab_is_exact_at_the_cell_centres(beta):
     errors = []
     for nx in (16, 32, 64):
         points = np.concatenate([centres(nx), [0.0, 1.0]])[:, None]
-        exact = reference.solve(slab(beta), points, method="kirchhoff").u[0]
-        u = reference.solve(slab(beta), points, method="fd", nx=nx).u[0]
+        exact = reference.solve(k_of_t_slab(beta), points, method="kirchhoff").u[0]
+        u = reference.solve(k_of_t_slab(beta), points, method="fd", nx=nx).u[0]
         assert np.abs(u - exact).max() <= 1e-14
-        exact = reference.solve(slab(beta), between, method="kirchhoff").u[0]
-        errors.append(np.abs(reference.solve(slab(beta), between, method="fd", nx=nx).u[0] - exact))
+        exact = reference.solve(k_of_t_slab(beta), between, method="kirchhoff").u[0]
+        errors.append(
+            np.abs(reference.solve(k_of_t_slab(beta), between, method="fd", nx=nx).u[0] - exact)
+        )
     assert observed_order([32, 64], [e.max() for e in errors[1:]]) == pytest.approx(2.0, abs=0.15)
 
 
@@ -55,28 +45,14 @@ def test_the_slab_on_a_box_is_the_same():
     exact at the cell centres again."""
     x = centres(32)
     points = np.stack(np.meshgrid(x, x, indexing="ij"), -1).reshape(-1, 2)
-    u = reference.solve(slab(2.0, dim=2), points, method="fd", nx=32).u[0]
-    line = reference.solve(slab(2.0), points[:, :1], method="fd", nx=32).u[0]
-    exact = reference.solve(slab(2.0), points[:, :1], method="kirchhoff").u[0]
+    u = reference.solve(k_of_t_slab(2.0, dim=2), points, method="fd", nx=32).u[0]
+    line = reference.solve(k_of_t_slab(2.0), points[:, :1], method="fd", nx=32).u[0]
+    exact = reference.solve(k_of_t_slab(2.0), points[:, :1], method="kirchhoff").u[0]
     assert np.abs(u - line).max() <= 1e-14
     assert np.abs(u - exact).max() <= 1e-14
 
 
-E, L, T_A, T_INF = 0.8, 0.1, 1000.0, 300.0
-
-
-def radiating_slab(conductivity=1.0) -> dict:
-    return {
-        "dim": 1,
-        "domain": [[0, L]],
-        "conductivity": conductivity,
-        "initial": T_A,
-        "boundary": {
-            "x-": {"type": "dirichlet", "value": T_A},
-            "x+": {"type": "radiation", "emissivity": E, "T_inf": T_INF},
-        },
-        "t_end": "steady",
-    }
+E, L, T_A, T_INF = (RADIATING[key] for key in ("E", "L", "T_A", "T_INF"))
 
 
 @pytest.mark.parametrize("nx", [4, 16, 64])
@@ -99,7 +75,7 @@ def test_newton_converges_quadratically():
     with k = 1): measured 5 steps, relative residuals 1, 0.11, 1.6e-2, 2.1e-4, 3.1e-8,
     6.5e-16: r_{k+1} / r_k^2 = 0.7 near the solution (the Jacobian by central differences).
     beta = 2 takes 5 steps too, 1, 1.1e-4, 5.7e-5, 2.9e-7, 1.1e-11, 2.4e-17 (89, 128)."""
-    sol = reference.solve(slab(1.0), np.array([[0.5]]), method="fd", nx=32)
+    sol = reference.solve(k_of_t_slab(1.0), np.array([[0.5]]), method="fd", nx=32)
     r = np.array(sol.meta["residuals"])
     assert sol.meta["newton_iterations"] == len(r) - 1 <= 8
     assert sol.meta["residual"] == r[-1] <= 1e-12
@@ -108,21 +84,9 @@ def test_newton_converges_quadratically():
     assert np.all(r[1:][near] <= 10 * r[:-1][near] ** 2)
 
 
-# T = 1 + sin(pi x) e^-t / 2 with k = 1 + T / 2, rho C = 1 + T / 5 and the source
-# s = rho C T_t - k'(T) T_x^2 - k T_xx (tests/sph/test_nonlinear.py's MANUFACTURED)
-_T = "(1 + 0.5*sin(pi*x)*exp(-t))"
-_S, _C = "sin(pi*x)*exp(-t)", "cos(pi*x)*exp(-t)"
-MANUFACTURED = dict(
-    dim=1,
-    domain=[[0, 1]],
-    conductivity="1 + 0.5*T",
-    heat_capacity="1 + 0.2*T",
-    initial="1 + 0.5*sin(pi*x)",
-    source=f"(1 + 0.2*{_T})*(-0.5*{_S}) - 0.5*(0.5*pi*{_C})**2 + (1 + 0.5*{_T})*0.5*pi**2*{_S}",
-    boundary={"default": {"type": "dirichlet", "value": 1}},
-    t_end=0.2,
-    output_times=[0.2],
-)
+# T = 1 + sin(pi x) e^-t / 2 with k = 1 + T / 2, rho C = 1 + T / 5 and the source that
+# makes it exact (analysis.studies.pair_rules, as tests/sph/test_nonlinear.py)
+MANUFACTURED = {**manufactured_spec(0.5, 0.2, 0.2), "output_times": [0.2]}
 
 
 def test_the_manufactured_transient_is_second_order_in_space():
@@ -159,22 +123,11 @@ def test_the_heat_gained_is_what_the_source_gave(capacity, tolerance):
 
 
 def test_the_radiating_plate_agrees_with_fem():
-    """The plate of tests/reference/test_fem_nonlinear.py (x- at 1000 K, x+ radiating to
+    """The catalogue's radiating_plate (x- at 1000 K, x+ radiating to
     300 + 600 y, k = 50, y insulated, steady) by fd against fem (P2, n = 32): max difference
     6.2e-4 and 1.6e-4 of max T at nx = 20 and 40 (4.1e-5 at nx = 80 against n = 64),
     fd's order 2; 4 Newton steps each."""
-    plate = {
-        "dim": 2,
-        "domain": [[0, 1], [0, 1]],
-        "conductivity": 50,
-        "initial": 1000,
-        "boundary": {
-            "x-": {"type": "dirichlet", "value": 1000},
-            "x+": {"type": "radiation", "emissivity": 0.8, "T_inf": "300 + 600*y"},
-            "default": {"type": "neumann", "flux": 0},
-        },
-        "t_end": "steady",
-    }
+    plate = problem("radiating_plate")
     line = np.linspace(0, 1, 21)
     points = np.stack(np.meshgrid(line, line, indexing="ij"), -1).reshape(-1, 2)
     fem = reference.solve(plate, points, method="fem", n=32, order=2).u[0]
@@ -198,7 +151,7 @@ REFUSED = [
         {"boundary": {"default": {"type": "robin", "h": 1, "T_inf": 0}}},
         "conductivity",
     ),
-    ({**slab(0.5, dim=2), **DISK}, "domain"),
+    ({**k_of_t_slab(0.5, dim=2), **DISK}, "domain"),
     (
         {"latent_heat": 1.0, "melting_temperature": 0.5, "conductivity": 1, "t_end": 0.1},
         "latent_heat",
@@ -208,7 +161,7 @@ REFUSED = [
 
 @pytest.mark.parametrize("keys, key", REFUSED)
 def test_what_fd_does_not_pose_is_refused(keys, key):
-    problem = {**slab(0.5), **keys}
+    problem = {**k_of_t_slab(0.5), **keys}
     points = np.full((1, problem["dim"]), 0.5)
     with pytest.raises(SpecError) as refused:
         reference.solve(problem, points, method="fd", nx=8)
@@ -218,7 +171,7 @@ def test_what_fd_does_not_pose_is_refused(keys, key):
 
 def test_a_conductivity_not_positive_at_the_temperatures_reached_is_refused():
     """k = 1 - T is negative above T = 1, which the slab between 0 and 2 must reach."""
-    problem = {**slab(0.0), "conductivity": "1 - T"}
+    problem = {**k_of_t_slab(0.0), "conductivity": "1 - T"}
     problem["boundary"] = {**problem["boundary"], "x+": {"type": "dirichlet", "value": 2}}
     with pytest.raises(SpecError) as refused:
         reference.solve(problem, np.array([[0.5]]), method="fd", nx=8)

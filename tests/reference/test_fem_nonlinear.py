@@ -6,26 +6,13 @@ enthalpy, agreement with the SPH solver on a radiating plate, and the refusals
 
 import numpy as np
 import pytest
-from helpers import gauss, observed_order
+from helpers import RADIATING, gauss, k_of_t_slab, observed_order, radiating_slab
 
 import reference
 import sph
+from sph.problem.catalogue import problem
 from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
-
-
-def slab(beta: float, dim: int = 1) -> dict:
-    """k = 1 + beta T between T(0) = 0 and T(1) = 1, the other sides insulated."""
-    boundary = {"default": {"type": "neumann", "flux": 0}}
-    boundary |= {"x-": {"type": "dirichlet", "value": 0}, "x+": {"type": "dirichlet", "value": 1}}
-    return {
-        "dim": dim,
-        "domain": [[0, 1]] * dim,
-        "conductivity": f"1 + {beta}*T",
-        "initial": 0,
-        "boundary": boundary,
-        "t_end": "steady",
-    }
 
 
 def l2_errors(problem: dict, dim: int, order: int, resolutions, cells: int) -> list[float]:
@@ -44,7 +31,7 @@ def test_the_steady_slab_converges_at_the_elements_order(beta, order, expected):
     """L2 error against reference.kirchhoff at n = 8, 16, 32; the order between 16 and 32:
     measured 1.99 (P1; beta = 2: 1.98) and 2.99 (P2; beta = 2, whose profile is steepest at
     x = 0: 2.93, from 2.80 between 8 and 16)."""
-    errors = l2_errors(slab(beta), 1, order, [8, 16, 32], cells=64)
+    errors = l2_errors(k_of_t_slab(beta), 1, order, [8, 16, 32], cells=64)
     assert observed_order([16, 32], errors[1:]) == pytest.approx(expected, abs=0.1)
 
 
@@ -52,26 +39,12 @@ def test_the_steady_slab_converges_at_the_elements_order(beta, order, expected):
 def test_the_slab_on_a_box_is_the_same(order, expected):
     """The same slab (beta = 1) on the unit square, y sides insulated (Q1, Q2 cells): the
     1D errors again (7.92e-5 and 5.11e-7 at n = 32)."""
-    errors = l2_errors(slab(1.0, dim=2), 2, order, [8, 16, 32], cells=32)
+    errors = l2_errors(k_of_t_slab(1.0, dim=2), 2, order, [8, 16, 32], cells=32)
     assert observed_order([16, 32], errors[1:]) == pytest.approx(expected, abs=0.1)
-    assert errors[-1] == pytest.approx(l2_errors(slab(1.0), 1, order, [32], 32)[0], rel=1e-6)
+    assert errors[-1] == pytest.approx(l2_errors(k_of_t_slab(1.0), 1, order, [32], 32)[0], rel=1e-6)
 
 
-E, L, T_A, T_INF = 0.8, 0.1, 1000.0, 300.0
-
-
-def radiating_slab(conductivity) -> dict:
-    return {
-        "dim": 1,
-        "domain": [[0, L]],
-        "conductivity": conductivity,
-        "initial": T_A,
-        "boundary": {
-            "x-": {"type": "dirichlet", "value": T_A},
-            "x+": {"type": "radiation", "emissivity": E, "T_inf": T_INF},
-        },
-        "t_end": "steady",
-    }
+E, L, T_A, T_INF = (RADIATING[key] for key in ("E", "L", "T_A", "T_INF"))
 
 
 def positive_root(coefficients) -> float:
@@ -100,7 +73,7 @@ def test_newton_converges_quadratically():
     """The slab beta = 2 (P1, n = 32) from the linear solve with k at the initial field:
     measured 4 steps, residuals 4.0e-3, 8.9e-5, 4.3e-7, 1.3e-11, 2.5e-17: r_{k+1} / r_k^2
     = 5.7, 54, 72 above round-off (the last step lands on round-off)."""
-    sol = reference.solve(slab(2.0), np.array([[0.5]]), method="fem", n=32, order=1)
+    sol = reference.solve(k_of_t_slab(2.0), np.array([[0.5]]), method="fem", n=32, order=1)
     r = np.array(sol.meta["residuals"])
     assert sol.meta["newton_iterations"] == len(r) - 1 <= 8
     assert sol.meta["residual"] == r[-1] <= 1e-12
@@ -163,21 +136,10 @@ def test_the_heat_gained_is_what_the_source_gave(capacity, tolerance):
 
 
 def test_the_radiating_plate_agrees_with_sph():
-    """The unit square held at 1000 K at x-, radiating at x+ (e = 0.8) to 300 + 600 y,
+    """The catalogue's radiating_plate: the unit square held at 1000 K at x-, radiating at x+ (e = 0.8) to 300 + 600 y,
     k = 50, y sides insulated, steady: SPH (nx = 40, Newton) against fem (P2, n = 32),
     max difference 1.9e-4 of max T (5.9e-4 at nx = 20, 6.0e-5 at nx = 80)."""
-    plate = {
-        "dim": 2,
-        "domain": [[0, 1], [0, 1]],
-        "conductivity": 50,
-        "initial": 1000,
-        "boundary": {
-            "x-": {"type": "dirichlet", "value": 1000},
-            "x+": {"type": "radiation", "emissivity": 0.8, "T_inf": "300 + 600*y"},
-            "default": {"type": "neumann", "flux": 0},
-        },
-        "t_end": "steady",
-    }
+    plate = problem("radiating_plate")
     result = sph.run({**plate, "nx": 40})
     assert result.status == "ok"
     fem = reference.solve(plate, result.x, method="fem", n=32, order=2)
@@ -187,7 +149,7 @@ def test_the_radiating_plate_agrees_with_sph():
 
 def test_a_conductivity_not_positive_at_the_temperatures_reached_is_refused():
     """k = 1 - T is negative above T = 1, which the slab between 0 and 2 must reach."""
-    problem = {**slab(0.0), "conductivity": "1 - T"}
+    problem = {**k_of_t_slab(0.0), "conductivity": "1 - T"}
     problem["boundary"] = {**problem["boundary"], "x+": {"type": "dirichlet", "value": 2}}
     with pytest.raises(SpecError) as refused:
         reference.solve(problem, np.array([[0.5]]), method="fem", n=8)

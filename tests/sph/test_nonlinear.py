@@ -10,6 +10,7 @@ import pytest
 
 import reference
 import sph
+from analysis.studies.pair_rules import manufactured_exact, manufactured_spec
 from sph.problem.errors import SpecError
 
 WALLS = {"x-": {"type": "dirichlet", "value": 0}, "x+": {"type": "dirichlet", "value": 1}}
@@ -206,24 +207,9 @@ def test_a_conductivity_that_goes_non_positive_ends_failed_with_its_temperature(
 # -- transient: a manufactured solution -------------------------------------------------
 
 # T = 1 + sin(pi x) e^-t / 2 with k = 1 + T / 2, rho C = 1 + T / 5, and the source
-# s = rho C T_t - k'(T) T_x^2 - k T_xx
-_T = "(1 + 0.5*sin(pi*x)*exp(-t))"
-_S, _C = "sin(pi*x)*exp(-t)", "cos(pi*x)*exp(-t)"
-MANUFACTURED = dict(
-    dim=1,
-    domain=[[0, 1]],
-    conductivity="1 + 0.5*T",
-    heat_capacity="1 + 0.2*T",
-    initial="1 + 0.5*sin(pi*x)",
-    source=f"(1 + 0.2*{_T})*(-0.5*{_S}) - 0.5*(0.5*pi*{_C})**2 + (1 + 0.5*{_T})*0.5*pi**2*{_S}",
-    boundary={"default": {"type": "dirichlet", "value": 1}},
-    t_end=0.2,
-    nx=10,
-)
-
-
-def manufactured(x: np.ndarray, t: float) -> np.ndarray:
-    return 1 + 0.5 * np.sin(np.pi * x) * np.exp(-t)
+# s = rho C T_t - k'(T) T_x^2 - k T_xx (analysis.studies.pair_rules)
+MANUFACTURED = {**manufactured_spec(0.5, 0.2, 0.2), "nx": 10}
+manufactured = manufactured_exact
 
 
 @functools.cache

@@ -5,6 +5,7 @@ against finite differences, the heat balance of transient runs, and the refusals
 
 import numpy as np
 import pytest
+from helpers import RADIATING, radiating_slab
 
 import reference
 import sph
@@ -13,24 +14,13 @@ from sph.nonlinear.run import build
 from sph.problem.conditions import SIGMA
 from sph.problem.errors import SpecError
 
-E, K, L, T_A, T_INF = 0.8, 1.0, 0.1, 1000.0, 300.0
+E, L, T_A, T_INF = (RADIATING[key] for key in ("E", "L", "T_A", "T_INF"))
+K = 1.0
 
 
 def slab(**keys) -> dict:
-    """0 < x < L held at T_A at x = 0, radiating to T_INF at x = L."""
-    return {
-        "dim": 1,
-        "domain": [[0, L]],
-        "conductivity": K,
-        "initial": T_A,
-        "boundary": {
-            "x-": {"type": "dirichlet", "value": T_A},
-            "x+": {"type": "radiation", "emissivity": E, "T_inf": T_INF},
-        },
-        "t_end": "steady",
-        "nx": 20,
-        **keys,
-    }
+    """0 < x < L held at T_A at x = 0, radiating to T_INF at x = L (``helpers``), nx = 20."""
+    return {**radiating_slab(K, nx=20), **keys}
 
 
 def quartic_root() -> float:
