@@ -136,7 +136,8 @@ def test_the_heat_gained_is_what_the_source_gave(capacity, tolerance):
 
 
 def test_the_radiating_plate_agrees_with_sph():
-    """The catalogue's radiating_plate: the unit square held at 1000 K at x-, radiating at x+ (e = 0.8) to 300 + 600 y,
+    """The catalogue's radiating_plate: the unit square held at 1000 K at x-, radiating at
+    x+ (e = 0.8) to 300 + 600 y,
     k = 50, y sides insulated, steady: SPH (nx = 40, Newton) against fem (P2, n = 32),
     max difference 1.9e-4 of max T (5.9e-4 at nx = 20, 6.0e-5 at nx = 80)."""
     plate = problem("radiating_plate")
