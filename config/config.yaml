@@ -321,21 +321,22 @@ studies:
     fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, output_times: [0, 0.5]}
     sweep:
       nx: [16, 24, 32]
-      operator: [laplace, gradient, corrected]
+      operator: [laplace, gradient, brookshaw_tensor, corrected]
     plot: {kind: none}
 
   moving_shear:
     description: >-
       A Gaussian pulse in the linear shear v = (1.5 y, 0) between insulated walls that move
       with it, against its closed form: the lattice is sheared (a lattice again whenever
-      1.5 t is a whole number); on the lattice and jittered by 0.1 dx.
+      1.5 t is a whole number); laplace, gradient, brookshaw_tensor and corrected on the
+      lattice and jittered by 0.1 dx.
     problem: shear_pulse
     reference: pulse
     reference_options: {center: [0, 0], width: 0.1}
     fixed: {integrator: heun, kernel: cubic_spline, h_factor: 1.2, seed: 0, output_times: [0, 0.33, 0.67]}
     sweep:
       nx: [32, 48, 64]
-      operator: [gradient, corrected]
+      operator: [laplace, gradient, brookshaw_tensor, corrected]
       jitter: [0.0, 0.1]
     plot: {kind: none}
 
