@@ -79,3 +79,35 @@ def test_what_it_cannot_solve_is_refused_naming_the_key(walls, key):
     with pytest.raises(SpecError) as err:
         solve(walls)
     assert err.value.key == key
+
+
+@pytest.mark.parametrize(
+    "walls",
+    [
+        {"x-": ZERO, "x+": {"type": "dirichlet", "value": 1}},
+        {"x-": ZERO, "x+": {"type": "neumann", "flux": -1}},
+        {"x-": ZERO, "x+": {"type": "robin", "h": 2, "T_inf": 1.5}},
+    ],
+)
+def test_the_solution_solves_its_pde_and_its_walls_by_finite_differences(walls):
+    """d/dx (k(T) dT/dx) = 0 inside and -k dT/dn the wall's flux at x = 1, from central and
+    one-sided differences of the reference on a grid of h = 1e-3 (errors O(h^2))."""
+    h = 1e-3
+    x = np.linspace(0, 1, 1001)[:, None]
+    spec = dict(dim=1, domain=[[0, 1]], conductivity="1 + 0.5*T", initial=0.0)
+    problem = parse_spec({**spec, "boundary": walls, "t_end": "steady", "nx": 10}).problem
+    T = reference.solve(problem, x, method="kirchhoff").u[0]
+    k = lambda T: 1 + 0.5 * T  # noqa: E731
+    flux = k((T[1:] + T[:-1]) / 2) * np.diff(T) / h  # k T' at the midpoints
+    assert np.abs(np.diff(flux) / h).max() <= 1e-5 * np.abs(flux).max()  # (k T')' = 0
+    T_b = T[-1]
+    slope = (3 * T[-1] - 4 * T[-2] + T[-3]) / (2 * h)  # second-order one-sided T'(1)
+    outward = -k(T_b) * slope  # -k dT/dn at x = 1, n = +x
+    wall = walls["x+"]
+    if wall["type"] == "dirichlet":
+        assert T_b == pytest.approx(wall["value"], abs=1e-14)
+    elif wall["type"] == "neumann":
+        assert outward == pytest.approx(wall["flux"], abs=1e-5)
+    else:
+        assert outward == pytest.approx(wall["h"] * (T_b - wall["T_inf"]), abs=1e-5)
+    assert T[0] == pytest.approx(0.0, abs=1e-14)
