@@ -72,6 +72,7 @@ rule bench_part:
         f"{OUT}/logs/bench_{{part}}.log",
     params:
         quick=["--quick"] if config["benchmark"] != "full" else [],
+        code=CODE_VERSION,  # the solver's code: it is timed again when it changes
     wildcard_constraints:
         part="threaded|serial",
     priority: INDEPENDENT_PRIORITY
