@@ -36,7 +36,7 @@ from analysis.studies.findings import (
 )
 from analysis.studies.moving_findings import FlowFindings
 from analysis.studies.pair_rules import DEFAULT_RULE, PairRuleFindings, RuleChoice
-from analysis.studies.peclet import PecletFinding
+from analysis.studies.peclet import DECAYED, PecletFinding
 from analysis.studies.standard_findings import CaseFindings, CaseOperators, Run
 from analysis.studies.stefan import FrontLine
 from analysis.studies.verdicts import Verdict
@@ -757,7 +757,13 @@ def _(f: PecletFinding) -> list[str]:
     return [
         f"At Pe = {f.peclet:g}, SPH {f.method}: l2_rel {_g3(f.sph)}; {f.eulerian} at equal "
         f"unknowns {_g3(f.equal_unknowns)}{_ratio(f.equal_unknowns, f.sph)}, at the nearest "
-        f"wall time (nx = {f.equal_time_nx}) {_g3(f.equal_time)}{_ratio(f.equal_time, f.sph)}."
+        f"wall time (nx = {f.equal_time_nx}) {_g3(f.equal_time)}{_ratio(f.equal_time, f.sph)}"
+        + (
+            f"; the field has decayed to its mean (contrast {f.contrast:.1g}): the errors "
+            "measure only what keeps the mean."
+            if f.contrast < DECAYED
+            else "."
+        )
     ]
 
 

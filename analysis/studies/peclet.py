@@ -42,7 +42,9 @@ COLUMNS = [
     "status",
     "wall_s",
     "l2_rel",
+    "contrast",
 ]
+DECAYED = 1e-6  # a reference contrast below this: the field is its mean to round-off
 
 
 def _speed(problem: Mapping) -> float:
@@ -83,10 +85,12 @@ def compare(settings: Mapping, problem: Mapping) -> pd.DataFrame:
                 "status": result.status,
                 "wall_s": result.meta.get("wall_s"),
                 "l2_rel": math.nan,
+                "contrast": math.nan,
             }
             if result.ok:
                 exact = reference.solve(posed, result.x, [t_end], ref_method, **ref_options).u
                 row["l2_rel"] = norms_over_time(result.u[None, :], exact, result.volume)["l2_rel"]
+                row["contrast"] = float(np.ptp(exact) / np.abs(exact).max())
                 if points is None:
                     points, volume = result.x, result.volume
             rows.append(row)
@@ -114,6 +118,7 @@ def compare(settings: Mapping, problem: Mapping) -> pd.DataFrame:
                         "status": status,
                         "wall_s": time.perf_counter() - started,
                         "l2_rel": error,
+                        "contrast": math.nan,
                     }
                 )
     return pd.DataFrame(rows, columns=COLUMNS)
@@ -130,6 +135,7 @@ def verdicts(table: pd.DataFrame) -> pd.DataFrame:
                 equal = grid[grid["unknowns"] == s["unknowns"]]
                 timed = grid.iloc[(grid["wall_s"] - s["wall_s"]).abs().argsort()[:1]]
                 row = {"peclet": pe, "method": s["method"], "sph_l2_rel": s["l2_rel"]}
+                row["contrast"] = s.get("contrast", math.nan)
                 row["eulerian"] = solver
                 row["equal_unknowns_l2_rel"] = (
                     float(equal["l2_rel"].iloc[0]) if len(equal) else math.nan
@@ -158,6 +164,7 @@ class PecletFinding:
     equal_unknowns: float
     equal_time_nx: int
     equal_time: float
+    contrast: float  # (max - min) / max |u| of the reference at t_end
 
 
 def findings(verdicts_table: pd.DataFrame) -> list[PecletFinding]:
@@ -171,6 +178,7 @@ def findings(verdicts_table: pd.DataFrame) -> list[PecletFinding]:
             float(r["equal_unknowns_l2_rel"]),
             int(r["equal_time_nx"]),
             float(r["equal_time_l2_rel"]),
+            float(r.get("contrast", math.nan)),
         )
         for _, r in verdicts_table.iterrows()
     ]
