@@ -10,7 +10,10 @@ Eulerian fields interpolated there) at t_end:
 
 * *equal unknowns*: the Eulerian solve whose unknowns (grid cells, nx^dim on a box) equal
   the particles';
-* *equal wall time*: the Eulerian solve whose wall time is nearest the SPH run's.
+* *equal wall time*: the Eulerian solve whose wall time is nearest the SPH run's: the
+  run's own ``wall_s`` (its numba functions compiled, as in any run after the first) and
+  the grid's solve with its interpolation to the particles, after an untimed first solve
+  on that grid, each without the accurate reference's solve.
 
 SPH has no advection term to discretise, so its error should not grow with Pe the way
 a grid's does once the cell Péclet number U dx / lambda exceeds 2 (central differences
@@ -67,6 +70,7 @@ def compare(settings: Mapping, problem: Mapping) -> pd.DataFrame:
     speed = _speed(problem)
     ref_method, ref_options = settings["reference"]["method"], settings["reference"]["options"]
     rows = []
+    warmed: set[tuple[str, int]] = set()
     for pe in settings["peclet"]:
         lam = speed * lengths[0] / pe
         posed = {**problem, "diffusivity": lam}
@@ -96,17 +100,24 @@ def compare(settings: Mapping, problem: Mapping) -> pd.DataFrame:
             rows.append(row)
         if points is None:  # no SPH run to compare the grids with at this Pe
             continue
+        exact = reference.solve(posed, points, [t_end], ref_method, **ref_options).u
         for solver, options in settings["eulerian"].items():
             for nx in options["nx"]:
-                started = time.perf_counter()
+                if (solver, nx) not in warmed:  # a first solve compiles the grid's operators
+                    warmed.add((solver, nx))
+                    try:
+                        reference.field(posed, [t_end], solver, nx=nx)
+                    except RuntimeError:
+                        pass  # the timed solve below records the failure
+                started = time.perf_counter()  # the grid's solve and its interpolation
                 status, error = "ok", math.nan
                 try:
-                    field = reference.field(posed, [t_end], solver, nx=nx)
-                    values = field.at(points).u
-                    exact = reference.solve(posed, points, [t_end], ref_method, **ref_options).u
-                    error = norms_over_time(values, exact, volume)["l2_rel"]
+                    values = reference.field(posed, [t_end], solver, nx=nx).at(points).u
                 except RuntimeError as err:  # a grid solve that failed (non-finite values)
                     status = f"failed: {err}"
+                wall = time.perf_counter() - started
+                if status == "ok":
+                    error = norms_over_time(values, exact, volume)["l2_rel"]
                 rows.append(
                     {
                         "peclet": pe,
@@ -116,7 +127,7 @@ def compare(settings: Mapping, problem: Mapping) -> pd.DataFrame:
                         "nx": nx,
                         "unknowns": nx ** len(lengths),
                         "status": status,
-                        "wall_s": time.perf_counter() - started,
+                        "wall_s": wall,
                         "l2_rel": error,
                         "contrast": math.nan,
                     }

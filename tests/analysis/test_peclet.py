@@ -45,3 +45,36 @@ def test_a_field_decayed_to_its_mean_is_said_to_be():
     measure there."""
     text = sentences(findings(verdicts(TABLE))[0])[0]
     assert "the field has decayed to its mean (contrast 1e-17)" in text
+
+
+def test_a_grid_solve_is_timed_without_the_reference_and_after_a_first_solve(monkeypatch):
+    """compare on the Taylor-Green cells with a reference that takes 0.5 s (a stand-in for
+    the spectral solve): the grid's wall time holds neither it nor the first solve, which
+    compiles the grid's operators."""
+    import time
+
+    import reference
+    from analysis.studies import peclet
+    from sph.problem.catalogue import problem
+
+    real = reference.solve
+    calls = []
+
+    def slow(posed, points, times, method, **options):
+        calls.append(method)
+        time.sleep(0.5)
+        return real(posed, points, times, "fd", nx=16)
+
+    monkeypatch.setattr(peclet.reference, "solve", slow)
+    settings = {
+        "peclet": [100],
+        "nx": 8,
+        "methods": [{"operator": "gradient"}],
+        "eulerian": {"fd": {"nx": [8]}},
+        "reference": {"method": "spectral", "options": {}},
+    }
+    table = peclet.compare(settings, {**problem("taylor_green"), "t_end": 0.05})
+    grid = table[table["solver"] == "fd"].iloc[0]
+    assert grid["status"] == "ok" and grid["wall_s"] < 0.4
+    assert calls == ["spectral", "spectral"]  # once for SPH, once for the grids
+    assert 0 < grid["l2_rel"] < 1  # the 8^2 grid against the 16^2 stand-in
