@@ -859,7 +859,8 @@ def nonlinear_html(
                 figure(
                     nonlinear["pair_rules_png"],
                     "The max error against nx per problem and beta, a line per operator "
-                    "(colour) and pair rule (line style); round-off drawn at 1e-17.",
+                    "(colour) and pair rule (line style); round-off drawn at 1e-17. Operators "
+                    "equal in 1D (brookshaw_tensor and gradient) draw one over the other.",
                     rebuild_command([f"{out}/figures/pair_rules.png"], user_configfiles),
                 )
             ]
