@@ -231,6 +231,11 @@ properties:
     type: object
     additionalProperties: false
     default: {}
+    dependentRequired:
+      operators: [pair_conductivity, slab, manufactured]
+      pair_conductivity: [operators]
+      slab: [operators]
+      manufactured: [operators]
     properties:
       studies:
         description: studies of nonlinear problems (e.g. radiation walls) the section links to

@@ -73,12 +73,18 @@ PECLET_OUTPUTS = ([f"{OUT}/tables/peclet.csv", f"{OUT}/tables/peclet_verdicts.cs
                   if EXTRAS.peclet else [])
 # The report's "Nonlinear conduction" (nonlinear: of the config): the pair rules on k(T)
 # (rule pair_rules) and the Stefan fronts (rule stefan), each a table and a figure.
-NONLINEAR_OUTPUTS = {
+NONLINEAR_PATHS = {
     "pair_rules": [f"{OUT}/tables/pair_rules.csv", f"{OUT}/tables/pair_rules_orders.csv",
                    f"{OUT}/figures/pair_rules.png", f"{OUT}/figures/pair_rules.svg"],
     "stefan": [f"{OUT}/tables/stefan.csv", f"{OUT}/figures/stefan.png",
                f"{OUT}/figures/stefan.svg"],
-} if EXTRAS.nonlinear else {"pair_rules": [], "stefan": []}
+}
+# built when the config sets their keys: `operators` (and the rest) for the pair rules,
+# `stefan` for the fronts
+NONLINEAR_OUTPUTS = {
+    name: paths if EXTRAS.nonlinear and key in config["nonlinear"] else []
+    for (name, paths), key in zip(NONLINEAR_PATHS.items(), ("operators", "stefan"))
+}
 
 
 # the studies whose table job also draws their plot (rule study_table_and_plot)

@@ -157,14 +157,14 @@ rule standard_precision:
 rule pair_rules:
     output:
         table=report(
-            NONLINEAR_OUTPUTS["pair_rules"][0],
+            NONLINEAR_PATHS["pair_rules"][0],
             caption="captions/pair_rules.rst",
             category="Nonlinear conduction",
             labels={"table": "pair rules"},
         ),
-        orders=NONLINEAR_OUTPUTS["pair_rules"][1],
-        png=NONLINEAR_OUTPUTS["pair_rules"][2],
-        svg=NONLINEAR_OUTPUTS["pair_rules"][3],
+        orders=NONLINEAR_PATHS["pair_rules"][1],
+        png=NONLINEAR_PATHS["pair_rules"][2],
+        svg=NONLINEAR_PATHS["pair_rules"][3],
     log:
         f"{OUT}/logs/pair_rules.log",
     params:
@@ -185,13 +185,13 @@ rule pair_rules:
 rule stefan:
     output:
         table=report(
-            NONLINEAR_OUTPUTS["stefan"][0],
+            NONLINEAR_PATHS["stefan"][0],
             caption="captions/stefan.rst",
             category="Nonlinear conduction",
             labels={"table": "stefan"},
         ),
-        png=NONLINEAR_OUTPUTS["stefan"][1],
-        svg=NONLINEAR_OUTPUTS["stefan"][2],
+        png=NONLINEAR_PATHS["stefan"][1],
+        svg=NONLINEAR_PATHS["stefan"][2],
     log:
         f"{OUT}/logs/stefan.log",
     params:

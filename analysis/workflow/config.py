@@ -71,6 +71,10 @@ def _checked(config: Mapping) -> tuple[dict | None, list[str], set[str]]:
         return (None if rest is None else with_defaults(rest)), lines, refused
 
 
+# the keys of the config's nonlinear: that make its own studies (rules pair_rules, stefan)
+NONLINEAR_STUDIES = {"operators", "stefan"}
+
+
 @dataclass
 class Extras:
     """What a build makes beside its studies' tables and plots (the paper figures and the
@@ -257,7 +261,8 @@ def extras(config: Mapping, selected: list, user: Mapping | None = None) -> Extr
         domain_figures=figures,
         wall_accuracy=wall,
         peclet=bool(config.get("peclet")) and (not own or asks("peclet")),
-        nonlinear=bool(config.get("nonlinear")) and (not own or asks("nonlinear")),
+        nonlinear=bool(NONLINEAR_STUDIES & set(config.get("nonlinear") or {}))
+        and (not own or asks("nonlinear")),
     )
 
 

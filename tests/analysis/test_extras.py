@@ -93,3 +93,26 @@ def test_user_config_merges_the_given_files_but_the_default_and_the_command_line
     assert user_config([tmp_path / "a.yaml"], DEFAULT, {"benchmark": "quick"})["benchmark"] == (
         "quick"
     )
+
+
+def test_nonlinear_is_built_only_for_the_studies_it_sets():
+    """A config of its own without nonlinear: (its schema default holds an empty list of
+    linked studies) builds none of it; the pair rules need their four keys together."""
+    from analysis.workflow.config import ConfigError, make_plan
+
+    config = with_defaults({"title": "t", "studies": {"mine": MINE}})
+    assert config["nonlinear"] == {"studies": []}
+    assert not extras(config, ["mine"], None).nonlinear
+    stefan = {"operators": ["gradient"], "stefan_numbers": [1], "T_0": [0], "nx": [10, 20]}
+    fronts = with_defaults(
+        {
+            "title": "t",
+            "studies": {"mine": MINE},
+            "nonlinear": {"stefan": {**stefan, "default_nx": 10}},
+        }
+    )
+    assert extras(fronts, ["mine"], None).nonlinear
+    with pytest.raises(ConfigError, match="'slab' is a dependency of 'operators'"):
+        make_plan(
+            {"title": "t", "studies": {"mine": MINE}, "nonlinear": {"operators": ["gradient"]}}
+        )
