@@ -18,19 +18,25 @@ RULE_STYLE = {"harmonic": "-", "arithmetic": "--", "kirchhoff": ":"}
 FLOOR = 1e-17  # errors at round-off are drawn here, not dropped
 
 
+def _panels(count: int, columns: int, width: float, height: float):
+    """A figure of ``count`` panels, ``columns`` to a row, each width x height inches (the
+    whole no wider than the report's column); the panels' axes as a 2D array."""
+    columns = min(columns, count)
+    rows = -(-count // columns)
+    return plt.subplots(
+        rows,
+        columns,
+        figsize=(min(style.MAX_WIDTH_IN, width * columns), height * rows),
+        layout="constrained",
+        squeeze=False,
+    )
+
+
 def pair_rules_figure(table: pd.DataFrame, stem: str | Path) -> list[Path]:
     """A panel per problem x beta: the max error against nx, a line per operator x rule
     (line style the rule), round-off drawn at FLOOR."""
     panels = list(table.groupby(["problem", "beta"], sort=False))
-    columns = min(3, len(panels))
-    rows = -(-len(panels) // columns)
-    fig, axes = plt.subplots(
-        rows,
-        columns,
-        figsize=(min(style.MAX_WIDTH_IN, 3.6 * columns), 3.0 * rows),
-        layout="constrained",
-        squeeze=False,
-    )
+    fig, axes = _panels(len(panels), 3, 3.6, 3.0)
     operators = list(dict.fromkeys(table["operator"]))
     for ax, ((problem, beta), group) in zip(axes.flat, panels):
         for (operator, rule), line in group.groupby(["operator", "pair_conductivity"], sort=False):
@@ -63,15 +69,7 @@ def stefan_figure(table: pd.DataFrame, stem: str | Path) -> list[Path]:
     if "mushy_range" not in table:
         table = table.assign(mushy_range=0.0)
     panels = list(table.groupby(["T_0", "mushy_range"], sort=False))
-    columns = min(2, len(panels))
-    rows = -(-len(panels) // columns)
-    fig, axes = plt.subplots(
-        rows,
-        columns,
-        figsize=(min(style.MAX_WIDTH_IN, 4.4 * columns), 3.4 * rows),
-        layout="constrained",
-        squeeze=False,
-    )
+    fig, axes = _panels(len(panels), 2, 4.4, 3.4)
     keys = list(dict.fromkeys(zip(table["operator"], table["st"])))
     for ax, ((T_0, width), group) in zip(axes.flat, panels):
         for (operator, st), line in group.groupby(["operator", "st"], sort=False):

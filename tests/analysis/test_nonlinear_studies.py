@@ -184,3 +184,16 @@ def test_lines_read_back_from_their_csv_have_no_failed_runs(tmp_path):
     failing = _runs()
     failing.loc[0, ["status", "max_error"]] = ["failed", math.nan]
     assert sum(r.failed for r in pair_rules.findings(pair_rules.orders(failing)).rules) == 1
+
+
+def test_the_figures_have_a_panel_per_problem(tmp_path, monkeypatch):
+    from analysis.figures import nonlinear
+
+    shown = []
+    monkeypatch.setattr(nonlinear, "save", lambda fig, stem: shown.append(fig) or [])
+    nonlinear.pair_rules_figure(_runs(), tmp_path / "rules")
+    nonlinear.stefan_figure(_fronts(), tmp_path / "fronts")
+    rules, fronts = ([ax for ax in fig.axes if ax.get_visible()] for fig in shown)
+    assert len(rules) == 2 and len(fronts) == 2  # slab, manufactured; one- and two-phase
+    assert len(rules[0].get_lines()) == 6  # two operators x three rules
+    assert len(fronts[0].get_lines()) == 8  # two operators x two St, solid and dashed
