@@ -45,6 +45,32 @@ def radiating_slab(conductivity=1.0, **keys) -> dict:
     }
 
 
+def heated_slab(capacity) -> dict:
+    """An insulated slab with k = 1 + T, rho C = ``capacity`` and the source 1 + x, to
+    t = 0.2: it gains 0.2 x 1.5 of heat."""
+    return {
+        "dim": 1,
+        "domain": [[0, 1]],
+        "conductivity": "1 + T",
+        "heat_capacity": capacity,
+        "initial": "1 + 0.5*cos(pi*x)",
+        "source": "1 + x",
+        "boundary": INSULATED,
+        "t_end": 0.2,
+        "output_times": [0.2],
+    }
+
+
+def central_jacobian(op, T: np.ndarray, h: float) -> np.ndarray:
+    """dR/dT of a nonlinear operator by central differences of step h, column by column."""
+    columns = []
+    for j in range(op.n):
+        step = np.zeros(op.n)
+        step[j] = h
+        columns.append((op.evaluate(T + step).R - op.evaluate(T - step).R) / (2 * h))
+    return np.array(columns).T
+
+
 def sine_problem(dim: int, t_end: float = 0.05, **keys) -> dict:
     """The problem u = prod sin(pi x_a) on the unit box, Dirichlet 0, lambda = 1."""
     problem = dict(

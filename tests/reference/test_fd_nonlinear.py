@@ -6,7 +6,7 @@ transient, agreement with fem on a radiating plate, and the refusals
 
 import numpy as np
 import pytest
-from helpers import RADIATING, k_of_t_slab, observed_order, radiating_slab
+from helpers import RADIATING, heated_slab, k_of_t_slab, observed_order, radiating_slab
 
 import reference
 from analysis.studies.pair_rules import manufactured_spec
@@ -107,17 +107,7 @@ def test_the_heat_gained_is_what_the_source_gave(capacity, tolerance):
     at t = 0.2 is 0.2 x 1.5. The flux form conserves it semi-discretely; BDF keeps it to
     round-off for rho C = 1 (a linear invariant) and to its tolerance for rho C(T), as it
     steps u rather than E: measured 8.3e-7 at rtol 1e-6, 2.7e-8 at rtol 1e-8."""
-    problem = {
-        "dim": 1,
-        "domain": [[0, 1]],
-        "conductivity": "1 + T",
-        "heat_capacity": capacity,
-        "initial": "1 + 0.5*cos(pi*x)",
-        "source": "1 + x",
-        "boundary": {"default": {"type": "neumann", "flux": 0}},
-        "t_end": 0.2,
-        "output_times": [0.2],
-    }
+    problem = heated_slab(capacity)
     sol = reference.solve(problem, np.array([[0.5]]), method="fd", nx=32, rtol=1e-8)
     assert sol.meta["heat_gained"][0] == pytest.approx(0.3, abs=tolerance)
 

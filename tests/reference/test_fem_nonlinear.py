@@ -6,7 +6,7 @@ enthalpy, agreement with the SPH solver on a radiating plate, and the refusals
 
 import numpy as np
 import pytest
-from helpers import RADIATING, gauss, k_of_t_slab, observed_order, radiating_slab
+from helpers import RADIATING, gauss, heated_slab, k_of_t_slab, observed_order, radiating_slab
 
 import reference
 import sph
@@ -120,17 +120,7 @@ def test_the_heat_gained_is_what_the_source_gave(capacity, tolerance):
     """An insulated slab with k = 1 + T and the source 1 + x: (1, E(u_h) - E(u_h^0)) at
     t = 0.2 is 0.2 x 1.5. With rho C of T the extrapolated start is off by O(dt^3)
     (measured 1.2e-5 at dt = 0.02, 1.3e-6 at dt = 0.01, of 0.3), BDF2 then keeps the heat."""
-    problem = {
-        "dim": 1,
-        "domain": [[0, 1]],
-        "conductivity": "1 + T",
-        "heat_capacity": capacity,
-        "initial": "1 + 0.5*cos(pi*x)",
-        "source": "1 + x",
-        "boundary": {"default": {"type": "neumann", "flux": 0}},
-        "t_end": 0.2,
-        "output_times": [0.2],
-    }
+    problem = heated_slab(capacity)
     sol = reference.solve(problem, np.array([[0.5]]), method="fem", n=16, dt=0.01)
     assert sol.meta["heat_gained"][0] == pytest.approx(0.3, abs=tolerance)
 

@@ -5,6 +5,7 @@ heat balance, and what stays refused (docs/nonlinear-conduction.md)."""
 
 import numpy as np
 import pytest
+from helpers import central_jacobian
 
 import reference
 import sph
@@ -104,13 +105,7 @@ def test_the_jacobian_of_the_solved_ghosts_is_their_derivative(rule):
     assert op.walls is not None and len(op.walls.generations) == 2
     T = 0.3 + 0.4 * np.random.default_rng(0).random(op.n)
     J = op.jacobian(T, op.evaluate(T)).toarray()
-    h = 1e-5
-    columns = []
-    for j in range(op.n):
-        step = np.zeros(op.n)
-        step[j] = h
-        columns.append((op.evaluate(T + step).R - op.evaluate(T - step).R) / (2 * h))
-    assert np.abs(J - np.array(columns).T).max() <= 1e-7 * np.abs(J).max()
+    assert np.abs(J - central_jacobian(op, T, 1e-5)).max() <= 1e-7 * np.abs(J).max()
 
 
 @pytest.mark.parametrize("integrator", ["heun", "crank_nicolson"])

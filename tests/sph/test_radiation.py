@@ -5,7 +5,7 @@ against finite differences, the heat balance of transient runs, and the refusals
 
 import numpy as np
 import pytest
-from helpers import RADIATING, radiating_slab
+from helpers import RADIATING, central_jacobian, radiating_slab
 
 import reference
 import sph
@@ -101,13 +101,7 @@ def test_the_jacobian_of_the_radiating_ghosts_is_their_derivative():
     assert op.walls is not None and len(op.walls.generations) == 2
     T = 400 + 50 * np.random.default_rng(0).random(op.n)
     J = op.jacobian(T, op.evaluate(T)).toarray()
-    h = 1e-4
-    columns = []
-    for j in range(op.n):
-        step = np.zeros(op.n)
-        step[j] = h
-        columns.append((op.evaluate(T + step).R - op.evaluate(T - step).R) / (2 * h))
-    assert np.abs(J - np.array(columns).T).max() <= 1e-8 * np.abs(J).max()
+    assert np.abs(J - central_jacobian(op, T, 1e-4)).max() <= 1e-8 * np.abs(J).max()
 
 
 @pytest.mark.parametrize("integrator", ["heun", "crank_nicolson"])
